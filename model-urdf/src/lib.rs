@@ -1,0 +1,2 @@
+//! URDF to rigid-body dynamics, linearisation and zero-order-hold discrete LTI models.
+#![warn(missing_docs)]

@@ -1,0 +1,2 @@
+//! RRBot demo command-line tool.
+fn main() {}

@@ -1,0 +1,2 @@
+//! Clarabel (pure Rust interior point) backend for the MPC QP solver trait.
+#![warn(missing_docs)]

@@ -1,0 +1,2 @@
+//! OSQP (ADMM) backend for the MPC QP solver trait.
+#![warn(missing_docs)]
