@@ -1,0 +1,506 @@
+//! The typed, validated controller configuration, built from [`Parameters`].
+//!
+//! ```
+//! use mpc_traits::config::MpcConfig;
+//! let yaml = r#"
+//! mpc_controller:
+//!   ros__parameters:
+//!     joints: [joint1]
+//!     prediction_horizon: 10
+//!     dt: 0.01
+//!     A_data: [1.0, 0.01, 0.0, 1.0]
+//!     B_data: [0.0, 0.01]
+//!     Q_diag: [10.0, 1.0]
+//!     R_diag: [0.1]
+//!     input_lower: [-3.0]
+//!     input_upper: [3.0]
+//!     input_rate_lower: [-10.0]
+//!     input_rate_upper: [10.0]
+//! "#;
+//! let cfg = MpcConfig::from_yaml_str(yaml, None).unwrap();
+//! assert_eq!((cfg.nx(), cfg.nu()), (2, 1));
+//! // Rates are per second in the file, per step in the problem:
+//! assert!((cfg.spec.delta_upper[0] - 0.1).abs() < 1e-12);
+//! ```
+
+use crate::error::ConfigError;
+use crate::model::LtiModel;
+use crate::mpc::{MpcSpec, SlackPenalty, TerminalCost, Weights};
+use crate::params::Parameters;
+use crate::solver::QpSettings;
+use std::time::Duration;
+
+/// Which QP formulation to build.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FormulationKind {
+    /// States substituted out; `z = [U, ε]`; Hessian cached.
+    Condensed,
+    /// States kept as variables, dynamics as equality rows.
+    Sparse,
+}
+
+/// Which QP backend to use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SolverKind {
+    /// The native dual active-set solver (`solver-activeset`).
+    ActiveSet,
+    /// Clarabel interior point (`solver-clarabel`).
+    Clarabel,
+    /// OSQP ADMM (`solver-osqp`, cargo feature `osqp`).
+    Osqp,
+}
+
+impl SolverKind {
+    /// Parses `activeset | clarabel | osqp`.
+    pub fn parse(s: &str) -> Result<Self, ConfigError> {
+        match s {
+            "activeset" | "active_set" | "daqp" => Ok(Self::ActiveSet),
+            "clarabel" => Ok(Self::Clarabel),
+            "osqp" => Ok(Self::Osqp),
+            other => Err(ConfigError::new(
+                "solver",
+                format!("unknown solver `{other}`; expected activeset | clarabel | osqp"),
+            )),
+        }
+    }
+    /// The config spelling.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::ActiveSet => "activeset",
+            Self::Clarabel => "clarabel",
+            Self::Osqp => "osqp",
+        }
+    }
+}
+
+impl FormulationKind {
+    /// Parses `condensed | sparse`.
+    pub fn parse(s: &str) -> Result<Self, ConfigError> {
+        match s {
+            "condensed" => Ok(Self::Condensed),
+            "sparse" => Ok(Self::Sparse),
+            other => Err(ConfigError::new(
+                "formulation",
+                format!("unknown formulation `{other}`; expected condensed | sparse"),
+            )),
+        }
+    }
+    /// The config spelling.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Condensed => "condensed",
+            Self::Sparse => "sparse",
+        }
+    }
+}
+
+/// When a non-optimal solve is still used ("approximate").
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ApproximateAcceptance {
+    /// Maximum primal residual.
+    pub primal_tol: f64,
+    /// Maximum dual residual.
+    pub dual_tol: f64,
+}
+
+/// The full controller configuration.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MpcConfig {
+    /// Joint names, in model order.
+    pub joints: Vec<String>,
+    /// Prediction step (s).
+    pub dt: f64,
+    /// The MPC problem (weights, bounds, horizon, terminal cost).
+    pub spec: MpcSpec,
+    /// The model from `A_data`/`B_data`/`c_data`, if given in the file.
+    pub model: Option<LtiModel>,
+    /// Backend settings.
+    pub qp: QpSettings,
+    /// Backend.
+    pub solver: SolverKind,
+    /// Formulation.
+    pub formulation: FormulationKind,
+    /// Use full reference trajectories.
+    pub reference_preview: bool,
+    /// Thresholds for using a non-optimal solve.
+    pub approximate: ApproximateAcceptance,
+    /// Expected initial state, checked against the state bounds.
+    pub initial_state: Option<Vec<f64>>,
+}
+
+fn expand_or_default(
+    p: &Parameters,
+    name: &str,
+    len: usize,
+    default: f64,
+) -> Result<Vec<f64>, ConfigError> {
+    let v = p.doubles(name)?;
+    if v.is_empty() {
+        Ok(vec![default; len])
+    } else if v.len() == len {
+        Ok(v.to_vec())
+    } else {
+        Err(ConfigError::new(
+            name,
+            format!("expected {len} values (or none), got {}", v.len()),
+        ))
+    }
+}
+
+fn positive(p: &Parameters, name: &str) -> Result<f64, ConfigError> {
+    let v = p.double(name)?;
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(ConfigError::new(
+            name,
+            format!("must be a finite number > 0, got {v}"),
+        ))
+    }
+}
+
+impl MpcConfig {
+    /// Parses YAML (flat or ros2_control form) and validates.
+    pub fn from_yaml_str(text: &str, controller_name: Option<&str>) -> Result<Self, ConfigError> {
+        Self::from_parameters(&Parameters::from_yaml_str(text, controller_name)?)
+    }
+
+    /// Reads a YAML file and validates.
+    pub fn from_yaml_file(
+        path: &std::path::Path,
+        controller_name: Option<&str>,
+    ) -> Result<Self, ConfigError> {
+        Self::from_parameters(&Parameters::from_yaml_file(path, controller_name)?)
+    }
+
+    /// Builds and validates the typed configuration. Every inconsistency is an error naming
+    /// the parameter: lengths, intervals, weights, model sizes, indices, and an initial state
+    /// outside hard bounds.
+    pub fn from_parameters(p: &Parameters) -> Result<Self, ConfigError> {
+        let q = p.doubles("Q_diag")?.to_vec();
+        let r = p.doubles("R_diag")?.to_vec();
+        let (nx, nu) = (q.len(), r.len());
+        if nx == 0 {
+            return Err(ConfigError::new(
+                "Q_diag",
+                "must have one weight per state (nx ≥ 1)",
+            ));
+        }
+        if nu == 0 {
+            return Err(ConfigError::new(
+                "R_diag",
+                "must have one weight per input (nu ≥ 1)",
+            ));
+        }
+        let horizon = p.integer("prediction_horizon")?;
+        if !(1..=10_000).contains(&horizon) {
+            return Err(ConfigError::new(
+                "prediction_horizon",
+                format!("must be between 1 and 10000, got {horizon}"),
+            ));
+        }
+        let dt = positive(p, "dt")?;
+        let s = expand_or_default(p, "S_diag", nu, 0.0)?;
+        let inf = f64::INFINITY;
+        let state_lower = expand_or_default(p, "state_lower", nx, -inf)?;
+        let state_upper = expand_or_default(p, "state_upper", nx, inf)?;
+        let input_lower = p.doubles("input_lower")?.to_vec();
+        let input_upper = p.doubles("input_upper")?.to_vec();
+        let rate_lower = expand_or_default(p, "input_rate_lower", nu, -inf)?;
+        let rate_upper = expand_or_default(p, "input_rate_upper", nu, inf)?;
+        let soft_indices = p
+            .integers("velocity_indices")?
+            .iter()
+            .enumerate()
+            .map(|(k, &i)| {
+                usize::try_from(i).map_err(|_| {
+                    ConfigError::new(
+                        format!("velocity_indices[{k}]"),
+                        format!("must be ≥ 0, got {i}"),
+                    )
+                })
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        let terminal = match p.string("terminal_cost")? {
+            "none" => TerminalCost::None,
+            "scaled_q" => TerminalCost::ScaledQ(p.double("terminal_cost_scale")?),
+            "dare" => TerminalCost::Dare,
+            other => {
+                return Err(ConfigError::new(
+                    "terminal_cost",
+                    format!("unknown terminal cost `{other}`; expected none | scaled_q | dare"),
+                ))
+            }
+        };
+        let spec = MpcSpec {
+            horizon: horizon as usize,
+            weights: Weights { q, r, s },
+            terminal,
+            state_lower,
+            state_upper,
+            soft_indices,
+            slack: SlackPenalty {
+                rho1: p.double("slack_rho_1")?,
+                rho2: p.double("slack_rho_2")?,
+            },
+            input_lower,
+            input_upper,
+            delta_lower: rate_lower.iter().map(|r| r * dt).collect(),
+            delta_upper: rate_upper.iter().map(|r| r * dt).collect(),
+        };
+        spec.validate(nx, nu)?;
+
+        let a = p.doubles("A_data")?;
+        let b = p.doubles("B_data")?;
+        let c = p.doubles("c_data")?;
+        let model = match (a.is_empty(), b.is_empty()) {
+            (true, true) if c.is_empty() => None,
+            (true, true) => {
+                return Err(ConfigError::new(
+                    "c_data",
+                    "given without A_data and B_data",
+                ))
+            }
+            (false, true) => {
+                return Err(ConfigError::new(
+                    "B_data",
+                    "A_data is given but B_data is not",
+                ))
+            }
+            (true, false) => {
+                return Err(ConfigError::new(
+                    "A_data",
+                    "B_data is given but A_data is not",
+                ))
+            }
+            (false, false) => {
+                if a.len() != nx * nx {
+                    return Err(ConfigError::new(
+                        "A_data",
+                        format!(
+                            "expected nx*nx = {} values (nx = {nx} from Q_diag), got {}",
+                            nx * nx,
+                            a.len()
+                        ),
+                    ));
+                }
+                if b.len() != nx * nu {
+                    return Err(ConfigError::new(
+                        "B_data",
+                        format!(
+                            "expected nx*nu = {} values (nx = {nx} from Q_diag, nu = {nu} from R_diag), got {}",
+                            nx * nu,
+                            b.len()
+                        ),
+                    ));
+                }
+                if !c.is_empty() && c.len() != nx {
+                    return Err(ConfigError::new(
+                        "c_data",
+                        format!("expected nx = {nx} values, got {}", c.len()),
+                    ));
+                }
+                let c = (!c.is_empty()).then_some(c);
+                Some(
+                    LtiModel::from_row_major(nx, nu, a, b, c)
+                        .map_err(|e| ConfigError::new("A_data", e.to_string()))?,
+                )
+            }
+        };
+
+        let max_iter = p.integer("max_iterations")?;
+        if !(1..=u32::MAX as i64).contains(&max_iter) {
+            return Err(ConfigError::new(
+                "max_iterations",
+                format!("must be ≥ 1, got {max_iter}"),
+            ));
+        }
+        let time_limit = p.double("time_limit")?;
+        if !(time_limit.is_finite() && time_limit >= 0.0) {
+            return Err(ConfigError::new(
+                "time_limit",
+                format!("must be ≥ 0 s, got {time_limit}"),
+            ));
+        }
+        let qp = QpSettings {
+            max_iter: max_iter as u32,
+            eps_abs: p.double("abs_tol")?,
+            eps_rel: p.double("rel_tol")?,
+            time_limit: (time_limit > 0.0).then(|| Duration::from_secs_f64(time_limit)),
+            polish: p.boolean("polish")?,
+            adaptive_rho: p.boolean("adaptive_rho")?,
+            ..QpSettings::default()
+        };
+        qp.validate().map_err(|e| {
+            let field = match &e {
+                crate::error::SolverError::InvalidSetting {
+                    field: "eps_abs", ..
+                } => "abs_tol",
+                crate::error::SolverError::InvalidSetting {
+                    field: "eps_rel", ..
+                } => "rel_tol",
+                _ => "solver",
+            };
+            ConfigError::new(field, e.to_string())
+        })?;
+
+        let joints = p.strings("joints")?.to_vec();
+        if let Some(i) = joints.iter().position(|j| j.trim().is_empty()) {
+            return Err(ConfigError::new(
+                format!("joints[{i}]"),
+                "joint names cannot be empty",
+            ));
+        }
+        let initial = p.doubles("initial_state")?;
+        let initial_state = if initial.is_empty() {
+            None
+        } else if initial.len() != nx {
+            return Err(ConfigError::new(
+                "initial_state",
+                format!("expected nx = {nx} values, got {}", initial.len()),
+            ));
+        } else {
+            Some(initial.to_vec())
+        };
+        let cfg = Self {
+            joints,
+            dt,
+            spec,
+            model,
+            qp,
+            solver: SolverKind::parse(p.string("solver")?)?,
+            formulation: FormulationKind::parse(p.string("formulation")?)?,
+            reference_preview: p.boolean("reference_preview")?,
+            approximate: ApproximateAcceptance {
+                primal_tol: positive(p, "approx_primal_tol")?,
+                dual_tol: positive(p, "approx_dual_tol")?,
+            },
+            initial_state,
+        };
+        if let Some(x0) = &cfg.initial_state {
+            cfg.check_initial_state(x0)?;
+        }
+        Ok(cfg)
+    }
+
+    /// States.
+    pub fn nx(&self) -> usize {
+        self.spec.weights.q.len()
+    }
+    /// Inputs.
+    pub fn nu(&self) -> usize {
+        self.spec.weights.r.len()
+    }
+
+    /// Checks that a state satisfies the **hard** state bounds. A start outside them makes
+    /// the first QP infeasible (the original's failure with ±2.5 rad bounds and a start near
+    /// ±3.14): better refused at configure time. Soft bounds may be violated.
+    pub fn check_initial_state(&self, x0: &[f64]) -> Result<(), ConfigError> {
+        if x0.len() != self.nx() {
+            return Err(ConfigError::new(
+                "initial_state",
+                format!("expected nx = {} values, got {}", self.nx(), x0.len()),
+            ));
+        }
+        for (i, &x) in x0.iter().enumerate() {
+            if !x.is_finite() {
+                return Err(ConfigError::new(
+                    format!("initial_state[{i}]"),
+                    "is not finite",
+                ));
+            }
+            if self.spec.soft_indices.contains(&i) {
+                continue;
+            }
+            let (lo, hi) = (self.spec.state_lower[i], self.spec.state_upper[i]);
+            if x < lo || x > hi {
+                return Err(ConfigError::new(
+                    format!("state_lower[{i}]"),
+                    format!(
+                        "the initial state x[{i}] = {x} is outside the hard bounds [{lo}, {hi}]: the first QP would be infeasible"
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Checks that a model matches the configured sizes.
+    pub fn check_model_size(&self, nx: usize, nu: usize) -> Result<(), ConfigError> {
+        if nx != self.nx() {
+            return Err(ConfigError::new(
+                "Q_diag",
+                format!(
+                    "has {} weights but the model has nx = {nx} states",
+                    self.nx()
+                ),
+            ));
+        }
+        if nu != self.nu() {
+            return Err(ConfigError::new(
+                "R_diag",
+                format!(
+                    "has {} weights but the model has nu = {nu} inputs",
+                    self.nu()
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const BASE: &str = "Q_diag: [1, 1]\nR_diag: [1]\ninput_lower: [-1]\ninput_upper: [1]\n";
+
+    fn err(extra: &str) -> ConfigError {
+        MpcConfig::from_yaml_str(&format!("{BASE}{extra}"), None).unwrap_err()
+    }
+
+    #[test]
+    fn minimal_config_uses_defaults() {
+        let c = MpcConfig::from_yaml_str(BASE, None).unwrap();
+        assert_eq!(c.spec.horizon, 20);
+        assert_eq!(c.spec.slack.rho1, 100.0);
+        assert_eq!(c.spec.slack.rho2, 10.0);
+        assert_eq!(c.qp.max_iter, 4000);
+        assert!(c.model.is_none());
+        assert_eq!(c.solver, SolverKind::ActiveSet);
+    }
+
+    #[test]
+    fn inconsistencies_name_the_field() {
+        assert_eq!(err("A_data: [1, 0, 0]\nB_data: [0, 1]\n").field, "A_data");
+        assert_eq!(
+            err("A_data: [1, 0, 0, 1]\nB_data: [0, 1, 2]\n").field,
+            "B_data"
+        );
+        assert_eq!(
+            err("state_lower: [0, 2]\nstate_upper: [1, 1]\n").field,
+            "state_lower[1]"
+        );
+        assert_eq!(err("S_diag: [-1]\n").field, "S_diag[0]");
+        assert_eq!(
+            err("velocity_indices: [5]\nstate_lower: [-1, -1]\nstate_upper: [1, 1]\n").field,
+            "velocity_indices[0]"
+        );
+        assert_eq!(err("solver: qpoases\n").field, "solver");
+        assert_eq!(err("dt: -0.1\n").field, "dt");
+        assert_eq!(
+            err("state_lower: [-1, -1]\nstate_upper: [1, 1]\ninitial_state: [3.14, 0]\n").field,
+            "state_lower[0]"
+        );
+        assert_eq!(err("state_lower: [.nan, -1]\n").field, "state_lower[0]");
+    }
+
+    #[test]
+    fn soft_states_may_start_outside_their_bounds() {
+        let c = MpcConfig::from_yaml_str(
+            &format!("{BASE}state_lower: [-1, -1]\nstate_upper: [1, 1]\nvelocity_indices: [1]\ninitial_state: [0, 5]\n"),
+            None,
+        );
+        assert!(c.is_ok());
+    }
+}

@@ -1,0 +1,322 @@
+//! The self-describing diagnostics array published every cycle.
+//!
+//! The layout is the original controller's, extended. The first two entries give `nx` and `nu`,
+//! so a reader can locate every other field without knowing the model:
+//!
+//! | index | field |
+//! |---|---|
+//! | 0 | nx |
+//! | 1 | nu |
+//! | 2 | solve time, µs |
+//! | 3 | solver iterations |
+//! | 4 | solved flag (1 = optimal) |
+//! | 5 .. 5+nx | state x |
+//! | 5+nx .. 5+2nx | reference r (first step of the horizon) |
+//! | 5+2nx .. 5+3nx | tracking error r − x |
+//! | 5+3nx .. 5+3nx+nu | control input applied |
+//! | j = 5+3nx+nu | objective |
+//! | j+1 | setup time, µs |
+//! | j+2 | total cycle time, µs |
+//! | j+3 | native solver status code |
+//! | j+4 | primal residual |
+//! | j+5 | dual residual |
+//! | j+6 | approximate flag (solution used although not optimal) |
+//! | j+7 | hold flag (fallback command applied) |
+//! | j+8 | cycle index |
+//! | j+9 | deadline-missed flag |
+//! | j+10 | max slack |
+//! | j+11 | slack L1 norm |
+//! | j+12 | number of slacks > 1e-6 |
+//!
+//! Total length `5 + 3nx + nu + 13`; for nx = 4, nu = 2 that is 32 values.
+
+use crate::error::DiagnosticsError;
+
+/// Threshold above which a slack counts as active in the diagnostics (`j+12`).
+pub const SLACK_ACTIVE_THRESHOLD: f64 = 1e-6;
+
+/// Number of trailing scalar fields after the control input block.
+const TAIL_FIELDS: usize = 13;
+
+/// Index arithmetic of the diagnostics array for given `nx`, `nu`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct DiagnosticsLayout {
+    nx: usize,
+    nu: usize,
+}
+
+/// Named scalar fields of the diagnostics tail (after the control input block).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TailField {
+    /// QP objective (full MPC cost, constants included).
+    Objective = 0,
+    /// Setup / refresh time, µs.
+    SetupTimeUs = 1,
+    /// Total cycle compute time, µs.
+    CycleTimeUs = 2,
+    /// Backend-native status code.
+    NativeStatus = 3,
+    /// Primal residual reported by the backend.
+    PrimalResidual = 4,
+    /// Dual residual reported by the backend.
+    DualResidual = 5,
+    /// 1 when a non-optimal but acceptable solution was used.
+    ApproximateFlag = 6,
+    /// 1 when the fallback (hold) command was applied.
+    HoldFlag = 7,
+    /// Cycle counter since activation.
+    CycleIndex = 8,
+    /// 1 when the cycle's compute time exceeded the period.
+    DeadlineMissed = 9,
+    /// Largest slack value.
+    MaxSlack = 10,
+    /// Sum of slack values.
+    SlackL1 = 11,
+    /// Number of slacks above [`SLACK_ACTIVE_THRESHOLD`].
+    ActiveSlacks = 12,
+}
+
+impl DiagnosticsLayout {
+    /// Index of nx.
+    pub const NX: usize = 0;
+    /// Index of nu.
+    pub const NU: usize = 1;
+    /// Index of the solve time (µs).
+    pub const SOLVE_TIME_US: usize = 2;
+    /// Index of the iteration count.
+    pub const ITERATIONS: usize = 3;
+    /// Index of the solved (optimal) flag.
+    pub const SOLVED: usize = 4;
+    /// First index of the state block.
+    pub const STATE: usize = 5;
+
+    /// Layout for a model with `nx` states and `nu` inputs.
+    pub const fn new(nx: usize, nu: usize) -> Self {
+        Self { nx, nu }
+    }
+
+    /// Reads the layout from a received array, checking that its length matches its own header.
+    pub fn from_array(data: &[f64]) -> Result<Self, DiagnosticsError> {
+        if data.len() < 2 {
+            return Err(DiagnosticsError::TooShort { len: data.len() });
+        }
+        let (nx, nu) = (data[0], data[1]);
+        let valid = |v: f64| v.is_finite() && v >= 0.0 && v.fract() == 0.0 && v < 1e6;
+        if !valid(nx) || !valid(nu) {
+            return Err(DiagnosticsError::BadHeader { nx, nu });
+        }
+        let layout = Self::new(nx as usize, nu as usize);
+        if layout.len() != data.len() {
+            return Err(DiagnosticsError::LengthMismatch {
+                nx: layout.nx,
+                nu: layout.nu,
+                expected: layout.len(),
+                got: data.len(),
+            });
+        }
+        Ok(layout)
+    }
+
+    /// Number of states.
+    pub const fn nx(&self) -> usize {
+        self.nx
+    }
+    /// Number of inputs.
+    pub const fn nu(&self) -> usize {
+        self.nu
+    }
+    /// Total array length, `5 + 3nx + nu + 13`.
+    pub const fn len(&self) -> usize {
+        5 + 3 * self.nx + self.nu + TAIL_FIELDS
+    }
+    /// Always false: the array has at least the header and the tail.
+    pub const fn is_empty(&self) -> bool {
+        false
+    }
+    /// Range of the state block.
+    pub const fn state(&self) -> std::ops::Range<usize> {
+        5..5 + self.nx
+    }
+    /// Range of the reference block.
+    pub const fn reference(&self) -> std::ops::Range<usize> {
+        5 + self.nx..5 + 2 * self.nx
+    }
+    /// Range of the tracking-error block (reference − state).
+    pub const fn tracking_error(&self) -> std::ops::Range<usize> {
+        5 + 2 * self.nx..5 + 3 * self.nx
+    }
+    /// Range of the control input block.
+    pub const fn control(&self) -> std::ops::Range<usize> {
+        5 + 3 * self.nx..5 + 3 * self.nx + self.nu
+    }
+    /// Index `j` of the first tail field (the objective).
+    pub const fn tail_start(&self) -> usize {
+        5 + 3 * self.nx + self.nu
+    }
+    /// Index of a tail field.
+    pub const fn tail(&self, field: TailField) -> usize {
+        self.tail_start() + field as usize
+    }
+
+    /// Human-readable name of every index, e.g. `state[2]`, `objective`.
+    pub fn field_name(&self, index: usize) -> Option<String> {
+        const TAIL: [&str; TAIL_FIELDS] = [
+            "objective",
+            "setup_time_us",
+            "cycle_time_us",
+            "native_status",
+            "primal_residual",
+            "dual_residual",
+            "approximate",
+            "hold",
+            "cycle_index",
+            "deadline_missed",
+            "max_slack",
+            "slack_l1",
+            "active_slacks",
+        ];
+        let name = match index {
+            0 => "nx".to_string(),
+            1 => "nu".to_string(),
+            2 => "solve_time_us".to_string(),
+            3 => "iterations".to_string(),
+            4 => "solved".to_string(),
+            i if self.state().contains(&i) => format!("state[{}]", i - 5),
+            i if self.reference().contains(&i) => format!("reference[{}]", i - 5 - self.nx),
+            i if self.tracking_error().contains(&i) => {
+                format!("tracking_error[{}]", i - 5 - 2 * self.nx)
+            }
+            i if self.control().contains(&i) => format!("control[{}]", i - 5 - 3 * self.nx),
+            i if i < self.len() => TAIL[i - self.tail_start()].to_string(),
+            _ => return None,
+        };
+        Some(name)
+    }
+}
+
+/// One cycle's diagnostics, preallocated once and refilled in place every cycle.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Diagnostics {
+    layout: DiagnosticsLayout,
+    data: Vec<f64>,
+}
+
+impl Diagnostics {
+    /// Allocates the array for `nx` states and `nu` inputs, header filled, everything else 0.
+    pub fn new(nx: usize, nu: usize) -> Self {
+        let layout = DiagnosticsLayout::new(nx, nu);
+        let mut data = vec![0.0; layout.len()];
+        data[DiagnosticsLayout::NX] = nx as f64;
+        data[DiagnosticsLayout::NU] = nu as f64;
+        Self { layout, data }
+    }
+
+    /// The layout.
+    pub fn layout(&self) -> DiagnosticsLayout {
+        self.layout
+    }
+
+    /// The whole array, as published.
+    pub fn as_slice(&self) -> &[f64] {
+        &self.data
+    }
+
+    /// Writes the solver summary: solve time (µs), iterations, optimal flag.
+    pub fn set_solver(&mut self, solve_time_us: f64, iterations: u32, solved: bool) {
+        self.data[DiagnosticsLayout::SOLVE_TIME_US] = solve_time_us;
+        self.data[DiagnosticsLayout::ITERATIONS] = iterations as f64;
+        self.data[DiagnosticsLayout::SOLVED] = if solved { 1.0 } else { 0.0 };
+    }
+
+    /// Writes state, reference and the tracking error `reference − state`.
+    ///
+    /// Slices shorter or longer than `nx` are a programming error and are truncated to `nx`.
+    pub fn set_tracking(&mut self, state: &[f64], reference: &[f64]) {
+        let l = self.layout;
+        for i in 0..l.nx().min(state.len()).min(reference.len()) {
+            self.data[l.state().start + i] = state[i];
+            self.data[l.reference().start + i] = reference[i];
+            self.data[l.tracking_error().start + i] = reference[i] - state[i];
+        }
+    }
+
+    /// Writes the applied control input.
+    pub fn set_control(&mut self, u: &[f64]) {
+        let r = self.layout.control();
+        for (d, v) in self.data[r].iter_mut().zip(u) {
+            *d = *v;
+        }
+    }
+
+    /// Writes one tail field.
+    pub fn set(&mut self, field: TailField, value: f64) {
+        let i = self.layout.tail(field);
+        self.data[i] = value;
+    }
+
+    /// Writes one boolean tail field as 0/1.
+    pub fn set_flag(&mut self, field: TailField, value: bool) {
+        self.set(field, if value { 1.0 } else { 0.0 });
+    }
+
+    /// Writes the slack statistics (max, L1 norm, count above [`SLACK_ACTIVE_THRESHOLD`]).
+    pub fn set_slacks(&mut self, slacks: &[f64]) {
+        let mut max = 0.0f64;
+        let mut l1 = 0.0;
+        let mut count = 0usize;
+        for &s in slacks {
+            max = max.max(s);
+            l1 += s.abs();
+            if s > SLACK_ACTIVE_THRESHOLD {
+                count += 1;
+            }
+        }
+        self.set(TailField::MaxSlack, max);
+        self.set(TailField::SlackL1, l1);
+        self.set(TailField::ActiveSlacks, count as f64);
+    }
+
+    /// Reads one tail field.
+    pub fn get(&self, field: TailField) -> f64 {
+        self.data[self.layout.tail(field)]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rrbot_layout_has_32_fields_at_documented_indices() {
+        let l = DiagnosticsLayout::new(4, 2);
+        assert_eq!(l.len(), 32);
+        assert_eq!(l.state(), 5..9);
+        assert_eq!(l.reference(), 9..13);
+        assert_eq!(l.tracking_error(), 13..17);
+        assert_eq!(l.control(), 17..19);
+        assert_eq!(l.tail(TailField::Objective), 19);
+        assert_eq!(l.tail(TailField::ActiveSlacks), 31);
+        assert_eq!(l.field_name(31).as_deref(), Some("active_slacks"));
+        assert_eq!(l.field_name(32), None);
+    }
+
+    #[test]
+    fn header_is_checked_against_length() {
+        let d = Diagnostics::new(3, 1);
+        assert_eq!(
+            DiagnosticsLayout::from_array(d.as_slice()).unwrap(),
+            d.layout()
+        );
+        assert!(DiagnosticsLayout::from_array(&d.as_slice()[..10]).is_err());
+        assert!(DiagnosticsLayout::from_array(&[f64::NAN, 1.0]).is_err());
+    }
+
+    #[test]
+    fn slack_statistics() {
+        let mut d = Diagnostics::new(4, 2);
+        d.set_slacks(&[0.0, 0.5, 1e-7, 0.25]);
+        assert_eq!(d.get(TailField::MaxSlack), 0.5);
+        assert!((d.get(TailField::SlackL1) - 0.7500001).abs() < 1e-12);
+        assert_eq!(d.get(TailField::ActiveSlacks), 2.0);
+    }
+}

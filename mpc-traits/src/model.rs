@@ -1,0 +1,277 @@
+//! Prediction models: the `ModelBase` idea of the original.
+//!
+//! A model gives, for each prediction stage `k = 0..N−1`, the affine discrete-time dynamics
+//!
+//! ```text
+//! x_{k+1} = A_k x_k + B_k u_k + c_k
+//! ```
+//!
+//! Linear time-invariant models return the same matrices for every stage (and say so through
+//! [`ModelBase::is_time_invariant`], which lets formulations cache more). `c_k` is zero for a
+//! purely linear model and carries, for a model linearised away from an equilibrium, the drift
+//! of the nonlinear dynamics (e.g. gravity not balanced by the operating-point input).
+
+use crate::error::ModelError;
+use nalgebra::{DMatrix, DVector};
+
+/// The dynamics of one prediction stage.
+#[derive(Debug, Clone, Copy)]
+pub struct Stage<'a> {
+    /// State transition matrix, `nx × nx`.
+    pub a: &'a DMatrix<f64>,
+    /// Input matrix, `nx × nu`.
+    pub b: &'a DMatrix<f64>,
+    /// Affine term, length `nx`.
+    pub c: &'a DVector<f64>,
+}
+
+/// A discrete-time affine prediction model. Implement this for your own robot.
+///
+/// ```
+/// use mpc_traits::model::{ModelBase, Stage, LtiModel};
+/// use nalgebra::{dmatrix, dvector};
+/// // A double integrator with dt = 0.1.
+/// let m = LtiModel::new(
+///     dmatrix![1.0, 0.1; 0.0, 1.0],
+///     dmatrix![0.005; 0.1],
+///     dvector![0.0, 0.0],
+/// ).unwrap();
+/// assert_eq!((m.nx(), m.nu()), (2, 1));
+/// let s: Stage = m.stage(7);
+/// assert_eq!(s.a[(0, 1)], 0.1);
+/// ```
+pub trait ModelBase: Send + Sync {
+    /// Number of states.
+    fn nx(&self) -> usize;
+    /// Number of inputs.
+    fn nu(&self) -> usize;
+    /// Dynamics of stage `k` (`0 ≤ k < N`). Must not allocate.
+    fn stage(&self, k: usize) -> Stage<'_>;
+    /// True when [`stage`](Self::stage) returns the same matrices for every `k`.
+    fn is_time_invariant(&self) -> bool {
+        true
+    }
+}
+
+/// A linear time-invariant affine model `x⁺ = A x + B u + c`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LtiModel {
+    a: DMatrix<f64>,
+    b: DMatrix<f64>,
+    c: DVector<f64>,
+}
+
+fn check_finite(name: &'static str, m: &DMatrix<f64>) -> Result<(), ModelError> {
+    for c in 0..m.ncols() {
+        for r in 0..m.nrows() {
+            if !m[(r, c)].is_finite() {
+                return Err(ModelError::NonFinite {
+                    name,
+                    row: r,
+                    col: c,
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+impl LtiModel {
+    /// Builds the model, checking shapes (`A` square `nx × nx`, `B` `nx × nu`, `c` length `nx`)
+    /// and that every entry is finite.
+    pub fn new(a: DMatrix<f64>, b: DMatrix<f64>, c: DVector<f64>) -> Result<Self, ModelError> {
+        let nx = a.nrows();
+        if a.ncols() != nx {
+            return Err(ModelError::Shape {
+                name: "A",
+                expected_rows: nx,
+                expected_cols: nx,
+                rows: a.nrows(),
+                cols: a.ncols(),
+            });
+        }
+        if b.nrows() != nx {
+            return Err(ModelError::Shape {
+                name: "B",
+                expected_rows: nx,
+                expected_cols: b.ncols(),
+                rows: b.nrows(),
+                cols: b.ncols(),
+            });
+        }
+        if c.len() != nx {
+            return Err(ModelError::Shape {
+                name: "c",
+                expected_rows: nx,
+                expected_cols: 1,
+                rows: c.len(),
+                cols: 1,
+            });
+        }
+        if nx == 0 || b.ncols() == 0 {
+            return Err(ModelError::Empty { nx, nu: b.ncols() });
+        }
+        check_finite("A", &a)?;
+        check_finite("B", &b)?;
+        check_finite("c", &DMatrix::from_column_slice(nx, 1, c.as_slice()))?;
+        Ok(Self { a, b, c })
+    }
+
+    /// A purely linear model (`c = 0`).
+    pub fn linear(a: DMatrix<f64>, b: DMatrix<f64>) -> Result<Self, ModelError> {
+        let nx = a.nrows();
+        Self::new(a, b, DVector::zeros(nx))
+    }
+
+    /// Builds from row-major data, as the configuration's `A_data` / `B_data` lists.
+    pub fn from_row_major(
+        nx: usize,
+        nu: usize,
+        a_data: &[f64],
+        b_data: &[f64],
+        c_data: Option<&[f64]>,
+    ) -> Result<Self, ModelError> {
+        if a_data.len() != nx * nx {
+            return Err(ModelError::Shape {
+                name: "A",
+                expected_rows: nx,
+                expected_cols: nx,
+                rows: a_data.len() / nx.max(1),
+                cols: nx,
+            });
+        }
+        if b_data.len() != nx * nu {
+            return Err(ModelError::Shape {
+                name: "B",
+                expected_rows: nx,
+                expected_cols: nu,
+                rows: b_data.len() / nu.max(1),
+                cols: nu,
+            });
+        }
+        let c = match c_data {
+            Some(c) => DVector::from_column_slice(c),
+            None => DVector::zeros(nx),
+        };
+        Self::new(
+            DMatrix::from_row_slice(nx, nx, a_data),
+            DMatrix::from_row_slice(nx, nu, b_data),
+            c,
+        )
+    }
+
+    /// `A`.
+    pub fn a(&self) -> &DMatrix<f64> {
+        &self.a
+    }
+    /// `B`.
+    pub fn b(&self) -> &DMatrix<f64> {
+        &self.b
+    }
+    /// `c`.
+    pub fn c(&self) -> &DVector<f64> {
+        &self.c
+    }
+}
+
+impl ModelBase for LtiModel {
+    fn nx(&self) -> usize {
+        self.a.nrows()
+    }
+    fn nu(&self) -> usize {
+        self.b.ncols()
+    }
+    fn stage(&self, _k: usize) -> Stage<'_> {
+        Stage {
+            a: &self.a,
+            b: &self.b,
+            c: &self.c,
+        }
+    }
+}
+
+/// A linear time-varying model: one [`LtiModel`] per stage (e.g. linearised along a trajectory).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LtvModel {
+    stages: Vec<LtiModel>,
+}
+
+impl LtvModel {
+    /// Builds from per-stage models, which must all have the same `nx`, `nu`.
+    pub fn new(stages: Vec<LtiModel>) -> Result<Self, ModelError> {
+        let Some(first) = stages.first() else {
+            return Err(ModelError::Empty { nx: 0, nu: 0 });
+        };
+        let (nx, nu) = (first.nx(), first.nu());
+        for s in &stages {
+            if s.nx() != nx || s.nu() != nu {
+                return Err(ModelError::Shape {
+                    name: "B",
+                    expected_rows: nx,
+                    expected_cols: nu,
+                    rows: s.nx(),
+                    cols: s.nu(),
+                });
+            }
+        }
+        Ok(Self { stages })
+    }
+
+    /// Number of stages given; stages past the last reuse the last one.
+    pub fn len(&self) -> usize {
+        self.stages.len()
+    }
+
+    /// Always false (construction requires one stage).
+    pub fn is_empty(&self) -> bool {
+        false
+    }
+}
+
+impl ModelBase for LtvModel {
+    fn nx(&self) -> usize {
+        self.stages[0].nx()
+    }
+    fn nu(&self) -> usize {
+        self.stages[0].nu()
+    }
+    fn stage(&self, k: usize) -> Stage<'_> {
+        self.stages[k.min(self.stages.len() - 1)].stage(k)
+    }
+    fn is_time_invariant(&self) -> bool {
+        self.stages.len() == 1
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shapes_and_finiteness_are_checked() {
+        let a = DMatrix::identity(2, 2);
+        let b = DMatrix::zeros(2, 1);
+        assert!(LtiModel::linear(a.clone(), b.clone()).is_ok());
+        assert!(matches!(
+            LtiModel::linear(a.clone(), DMatrix::zeros(3, 1)),
+            Err(ModelError::Shape { name: "B", .. })
+        ));
+        let mut bad = a.clone();
+        bad[(1, 0)] = f64::NAN;
+        assert_eq!(
+            LtiModel::linear(bad, b).unwrap_err(),
+            ModelError::NonFinite {
+                name: "A",
+                row: 1,
+                col: 0
+            }
+        );
+    }
+
+    #[test]
+    fn row_major_data_is_read_row_by_row() {
+        let m = LtiModel::from_row_major(2, 1, &[1.0, 2.0, 3.0, 4.0], &[5.0, 6.0], None).unwrap();
+        assert_eq!(m.a()[(0, 1)], 2.0);
+        assert_eq!(m.b()[(1, 0)], 6.0);
+    }
+}

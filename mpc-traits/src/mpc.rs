@@ -1,0 +1,383 @@
+//! The MPC problem, independent of how it is turned into a QP, and the [`MpcSolver`] trait the
+//! controller talks to.
+//!
+//! # The problem solved every cycle
+//!
+//! Given the measured state `x₀`, the last applied input `u₋₁` and references `r₁ … r_N`:
+//!
+//! ```text
+//! min  Σ_{k=1..N} (x_k − r_k)ᵀ Q (x_k − r_k)  +  (x_N − r_N)ᵀ P_N (x_N − r_N)
+//!    + Σ_{k=0..N−1} [ u_kᵀ R u_k + Δu_kᵀ S Δu_k ]  +  ρ₁ Σ ε  +  ρ₂ Σ ε²
+//! s.t. x_{k+1} = A_k x_k + B_k u_k + c_k                      k = 0..N−1
+//!      x_lo[i] ≤ x_k[i] ≤ x_hi[i]                 hard i,     k = 1..N
+//!      x_lo[i] − ε_{k,i} ≤ x_k[i] ≤ x_hi[i] + ε_{k,i},  ε ≥ 0   soft i,  k = 1..N
+//!      u_lo ≤ u_k ≤ u_hi                                       k = 0..N−1
+//!      Δ_lo ≤ u_k − u_{k−1} ≤ Δ_hi                             k = 0..N−1
+//! ```
+//!
+//! with `Δu_k = u_k − u_{k−1}`. No ½ factors: the cost is exactly as written (the QP's
+//! `½ zᵀPz` therefore carries `P = 2·(…)`). Reported objectives are this full cost, constants
+//! (`rᵀQr` terms) included, so that formulations can be compared directly.
+//!
+//! An OCP-structured backend (e.g. a Riccati interior point) can implement [`MpcSolver`]
+//! straight from an [`MpcSpec`] and a model, without going through a QP.
+
+use crate::error::{ConfigError, SolverError};
+use crate::solver::SolveInfo;
+use std::time::Duration;
+
+/// Diagonal weights; the live-retunable part of the problem.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Weights {
+    /// State weight diagonal (length nx).
+    pub q: Vec<f64>,
+    /// Input weight diagonal (length nu).
+    pub r: Vec<f64>,
+    /// Input-rate weight diagonal (length nu).
+    pub s: Vec<f64>,
+}
+
+impl Weights {
+    /// Checks lengths and that every weight is finite and ≥ 0 (`R` > 0 is not required when
+    /// `S` or the dynamics make the QP strictly convex, but a fully zero `R` and `S` is refused).
+    pub fn validate(&self, nx: usize, nu: usize) -> Result<(), ConfigError> {
+        for (field, v, len) in [
+            ("Q_diag", &self.q, nx),
+            ("R_diag", &self.r, nu),
+            ("S_diag", &self.s, nu),
+        ] {
+            if v.len() != len {
+                return Err(ConfigError::new(
+                    field,
+                    format!(
+                        "expected {len} values (one per {}), got {}",
+                        if field == "Q_diag" { "state" } else { "input" },
+                        v.len()
+                    ),
+                ));
+            }
+            if let Some(i) = v.iter().position(|w| !(w.is_finite() && *w >= 0.0)) {
+                return Err(ConfigError::new(
+                    format!("{field}[{i}]"),
+                    format!("weights must be finite and ≥ 0, got {}", v[i]),
+                ));
+            }
+        }
+        for j in 0..nu {
+            if self.r[j] == 0.0 && self.s[j] == 0.0 {
+                return Err(ConfigError::new(
+                    format!("R_diag[{j}]"),
+                    "R_diag and S_diag are both 0 for this input: the QP would not be strictly convex",
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Terminal weight `P_N`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum TerminalCost {
+    /// `P_N = 0`.
+    None,
+    /// `P_N = factor · Q`.
+    ScaledQ(f64),
+    /// `P_N = P_∞ − Q` where `P_∞` solves the discrete algebraic Riccati equation of
+    /// `(A, B, Q, R)`, so that `Q + P_N = P_∞`: the cost-to-go of the unconstrained infinite
+    /// horizon LQR. Requires an LTI model.
+    Dare,
+}
+
+/// Penalty of the soft-constraint slacks.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SlackPenalty {
+    /// Linear weight ρ₁ (`slack_rho_1`): exact penalty when larger than the constraint's dual.
+    pub rho1: f64,
+    /// Quadratic weight ρ₂ (`slack_rho_2`): keeps the QP strictly convex in ε.
+    pub rho2: f64,
+}
+
+/// Everything but the model that defines the MPC problem.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MpcSpec {
+    /// Prediction horizon N.
+    pub horizon: usize,
+    /// Stage weights.
+    pub weights: Weights,
+    /// Terminal weight.
+    pub terminal: TerminalCost,
+    /// State lower bounds (length nx; `-inf` = none).
+    pub state_lower: Vec<f64>,
+    /// State upper bounds (length nx; `+inf` = none).
+    pub state_upper: Vec<f64>,
+    /// State indices whose bounds are soft (each gets one slack per step).
+    pub soft_indices: Vec<usize>,
+    /// Slack penalty.
+    pub slack: SlackPenalty,
+    /// Input lower bounds (length nu).
+    pub input_lower: Vec<f64>,
+    /// Input upper bounds (length nu).
+    pub input_upper: Vec<f64>,
+    /// Lower bound of `u_k − u_{k−1}` per step (length nu; already multiplied by dt).
+    pub delta_lower: Vec<f64>,
+    /// Upper bound of `u_k − u_{k−1}` per step (length nu).
+    pub delta_upper: Vec<f64>,
+}
+
+fn check_interval(
+    lo_name: &str,
+    hi_name: &str,
+    lo: &[f64],
+    hi: &[f64],
+    len: usize,
+) -> Result<(), ConfigError> {
+    for (name, v) in [(lo_name, lo), (hi_name, hi)] {
+        if v.len() != len {
+            return Err(ConfigError::new(
+                name,
+                format!("expected {len} values, got {}", v.len()),
+            ));
+        }
+        if let Some(i) = v.iter().position(|x| x.is_nan()) {
+            return Err(ConfigError::new(format!("{name}[{i}]"), "is NaN"));
+        }
+    }
+    for i in 0..len {
+        if lo[i] > hi[i] {
+            return Err(ConfigError::new(
+                format!("{lo_name}[{i}]"),
+                format!("lower bound {} is above {hi_name}[{i}] = {}", lo[i], hi[i]),
+            ));
+        }
+        if lo[i] == f64::INFINITY || hi[i] == f64::NEG_INFINITY {
+            return Err(ConfigError::new(
+                format!("{lo_name}[{i}]"),
+                "an interval cannot start at +inf or end at -inf",
+            ));
+        }
+    }
+    Ok(())
+}
+
+impl MpcSpec {
+    /// Number of soft indices (slacks per step).
+    pub fn n_soft(&self) -> usize {
+        self.soft_indices.len()
+    }
+
+    /// Checks every length, interval and weight against the model size, naming the parameter.
+    pub fn validate(&self, nx: usize, nu: usize) -> Result<(), ConfigError> {
+        if self.horizon == 0 {
+            return Err(ConfigError::new("prediction_horizon", "must be at least 1"));
+        }
+        self.weights.validate(nx, nu)?;
+        check_interval(
+            "state_lower",
+            "state_upper",
+            &self.state_lower,
+            &self.state_upper,
+            nx,
+        )?;
+        check_interval(
+            "input_lower",
+            "input_upper",
+            &self.input_lower,
+            &self.input_upper,
+            nu,
+        )?;
+        check_interval(
+            "input_rate_lower",
+            "input_rate_upper",
+            &self.delta_lower,
+            &self.delta_upper,
+            nu,
+        )?;
+        for (j, (lo, hi)) in self.delta_lower.iter().zip(&self.delta_upper).enumerate() {
+            if *lo > 0.0 || *hi < 0.0 {
+                return Err(ConfigError::new(
+                    format!("input_rate_lower[{j}]"),
+                    "the rate interval must contain 0, or holding an input would be infeasible",
+                ));
+            }
+        }
+        for (j, (lo, hi)) in self.input_lower.iter().zip(&self.input_upper).enumerate() {
+            if !lo.is_finite() || !hi.is_finite() {
+                return Err(ConfigError::new(
+                    format!("input_lower[{j}]"),
+                    "input bounds must be finite (they are what the actuator can do)",
+                ));
+            }
+        }
+        let mut seen = vec![false; nx];
+        for (k, &i) in self.soft_indices.iter().enumerate() {
+            if i >= nx {
+                return Err(ConfigError::new(
+                    format!("velocity_indices[{k}]"),
+                    format!("state index {i} is out of range 0..{nx}"),
+                ));
+            }
+            if seen[i] {
+                return Err(ConfigError::new(
+                    format!("velocity_indices[{k}]"),
+                    format!("state index {i} is listed twice"),
+                ));
+            }
+            seen[i] = true;
+            if !self.state_lower[i].is_finite() && !self.state_upper[i].is_finite() {
+                return Err(ConfigError::new(
+                    format!("velocity_indices[{k}]"),
+                    format!("state {i} is soft but has no finite bound to soften"),
+                ));
+            }
+        }
+        let SlackPenalty { rho1, rho2 } = self.slack;
+        if !(rho1.is_finite() && rho1 >= 0.0) {
+            return Err(ConfigError::new(
+                "slack_rho_1",
+                format!("must be finite and ≥ 0, got {rho1}"),
+            ));
+        }
+        if !(rho2.is_finite() && rho2 > 0.0) && self.n_soft() > 0 {
+            return Err(ConfigError::new(
+                "slack_rho_2",
+                format!("must be finite and > 0 (keeps the QP strictly convex in the slacks), got {rho2}"),
+            ));
+        }
+        match self.terminal {
+            TerminalCost::ScaledQ(f) if !(f.is_finite() && f >= 0.0) => Err(ConfigError::new(
+                "terminal_cost_scale",
+                format!("must be finite and ≥ 0, got {f}"),
+            )),
+            _ => Ok(()),
+        }
+    }
+}
+
+/// Sizes of an MPC problem.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct MpcDims {
+    /// States.
+    pub nx: usize,
+    /// Inputs.
+    pub nu: usize,
+    /// Horizon N.
+    pub horizon: usize,
+    /// Slacks per step.
+    pub n_soft: usize,
+}
+
+/// The per-cycle data.
+#[derive(Debug, Clone, Copy)]
+pub struct MpcInput<'a> {
+    /// Measured state, length nx.
+    pub x0: &'a [f64],
+    /// Either one setpoint (nx values, used for every step) or a trajectory `r₁ … r_N`
+    /// (N·nx values, step-major).
+    pub reference: &'a [f64],
+    /// Last applied input `u₋₁`, length nu.
+    pub u_prev: &'a [f64],
+}
+
+impl MpcInput<'_> {
+    /// Checks lengths and finiteness against `dims`, naming the field.
+    pub fn validate(&self, dims: MpcDims) -> Result<(), SolverError> {
+        let d = |what, expected, got| SolverError::Dimension {
+            what,
+            expected,
+            got,
+        };
+        if self.x0.len() != dims.nx {
+            return Err(d("x0", dims.nx, self.x0.len()));
+        }
+        if self.u_prev.len() != dims.nu {
+            return Err(d("u_prev", dims.nu, self.u_prev.len()));
+        }
+        let r = self.reference.len();
+        if r != dims.nx && r != dims.nx * dims.horizon {
+            return Err(d("reference (nx or N·nx)", dims.nx * dims.horizon, r));
+        }
+        for (what, v) in [
+            ("x0", self.x0),
+            ("reference", self.reference),
+            ("u_prev", self.u_prev),
+        ] {
+            if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+                return Err(SolverError::InvalidData(format!(
+                    "{what}[{i}] is not finite"
+                )));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// How the solve was started.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum WarmStart {
+    /// From scratch: first cycle, or after [`MpcSolver::reset`].
+    Cold,
+    /// From the previous solution shifted one step.
+    Shifted,
+    /// Cold because the previous solve failed.
+    ColdAfterFailure,
+    /// Cold because the shifted previous solution had a non-finite value.
+    ColdAfterNonFinite,
+}
+
+/// What one MPC solve reports.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MpcOutcome {
+    /// The backend's report.
+    pub info: SolveInfo,
+    /// How it was started.
+    pub warm_start: WarmStart,
+    /// Full MPC cost at the returned iterate (constants included).
+    pub cost: f64,
+    /// Time spent refreshing the QP data (linear term, bounds, warm start) before the solve.
+    pub refresh_time: Duration,
+}
+
+/// Prepared data for a retune, built off the real-time thread by a [`WeightTuner`] and applied
+/// on it by [`MpcSolver::apply_weights`] (a copy, no allocation).
+#[derive(Debug, Clone, PartialEq)]
+pub struct WeightUpdate {
+    /// The new weights.
+    pub weights: Weights,
+    /// Formulation-specific derived data (Hessian values, linear-term maps, terminal weight).
+    pub data: Vec<f64>,
+}
+
+/// Turns new weights into a [`WeightUpdate`]; lives on a non-real-time thread.
+pub trait WeightTuner: Send {
+    /// A correctly sized update buffer (allocates; call once per buffer at configure).
+    fn new_update(&self) -> WeightUpdate;
+    /// Validates `weights` and writes everything the solver needs into `out`.
+    fn prepare(&mut self, weights: &Weights, out: &mut WeightUpdate) -> Result<(), ConfigError>;
+}
+
+/// An MPC solver: a formulation plus a backend, or a structured solver of its own.
+pub trait MpcSolver: Send {
+    /// Problem sizes.
+    fn dims(&self) -> MpcDims;
+    /// Solves one cycle. `Err` only for misuse (lengths, non-finite input); solver failures
+    /// are in the outcome's status, with the best iterate still readable.
+    fn solve(&mut self, input: &MpcInput<'_>) -> Result<MpcOutcome, SolverError>;
+    /// The planned inputs `u₀ … u_{N−1}` of the last solve (nu·N, step-major).
+    fn inputs(&self) -> &[f64];
+    /// The slacks of the last solve (n_soft·N, step-major).
+    fn slacks(&self) -> &[f64];
+    /// Predicted states `x₁ … x_N` of the last solve (nx·N, step-major).
+    fn predicted_states(&self) -> &[f64];
+    /// Forgets the warm start: the next solve is cold.
+    fn reset(&mut self);
+    /// The weights in force.
+    fn weights(&self) -> &Weights;
+    /// A tuner for this solver's structure, to be moved to a non-real-time thread.
+    fn tuner(&self) -> Box<dyn WeightTuner>;
+    /// Applies a prepared retune (takes effect on the next solve). No allocation.
+    fn apply_weights(&mut self, update: &WeightUpdate) -> Result<(), SolverError>;
+    /// Backend name.
+    fn backend(&self) -> &'static str;
+    /// True when [`solve`](Self::solve) may allocate.
+    fn allocates_in_solve(&self) -> bool;
+}

@@ -1,0 +1,501 @@
+//! ROS 2–style parameters: typed values, the declared parameter table with defaults and
+//! descriptions, and YAML loading (flat, or the ros2_control
+//! `<controller_name>: ros__parameters: {…}` form).
+//!
+//! The table is the single source of truth for names, defaults, descriptions and which
+//! parameters may change while the controller is active: the controller's `on_init`, the ROS 2
+//! node's parameter services and the configuration reference in `docs/` all read it.
+
+use crate::error::ConfigError;
+use std::collections::BTreeMap;
+use std::fmt;
+
+/// A parameter value, with the types ROS 2 parameters have.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ParamValue {
+    /// `bool`.
+    Bool(bool),
+    /// `int64`.
+    Integer(i64),
+    /// `double`.
+    Double(f64),
+    /// `string`.
+    String(String),
+    /// `int64[]`.
+    IntegerArray(Vec<i64>),
+    /// `double[]`.
+    DoubleArray(Vec<f64>),
+    /// `string[]`.
+    StringArray(Vec<String>),
+}
+
+/// The type of a declared parameter.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ParamType {
+    /// `bool`.
+    Bool,
+    /// `int64`.
+    Integer,
+    /// `double`.
+    Double,
+    /// `string`.
+    String,
+    /// `int64[]`.
+    IntegerArray,
+    /// `double[]`.
+    DoubleArray,
+    /// `string[]`.
+    StringArray,
+}
+
+impl fmt::Display for ParamType {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            ParamType::Bool => "a bool",
+            ParamType::Integer => "an integer",
+            ParamType::Double => "a number",
+            ParamType::String => "a string",
+            ParamType::IntegerArray => "a list of integers",
+            ParamType::DoubleArray => "a list of numbers",
+            ParamType::StringArray => "a list of strings",
+        })
+    }
+}
+
+impl ParamValue {
+    /// The value's type.
+    pub fn param_type(&self) -> ParamType {
+        match self {
+            ParamValue::Bool(_) => ParamType::Bool,
+            ParamValue::Integer(_) => ParamType::Integer,
+            ParamValue::Double(_) => ParamType::Double,
+            ParamValue::String(_) => ParamType::String,
+            ParamValue::IntegerArray(_) => ParamType::IntegerArray,
+            ParamValue::DoubleArray(_) => ParamType::DoubleArray,
+            ParamValue::StringArray(_) => ParamType::StringArray,
+        }
+    }
+
+    /// Converts to the declared type where that loses nothing (an integer where a number is
+    /// expected, an integer list where a list of numbers is expected, an empty list of any
+    /// kind); anything else is an error naming the parameter.
+    pub fn coerce(self, name: &str, ty: ParamType) -> Result<ParamValue, ConfigError> {
+        use ParamValue as V;
+        let got = self.param_type();
+        let v = match (self, ty) {
+            (v, t) if v.param_type() == t => v,
+            (V::Integer(i), ParamType::Double) => V::Double(i as f64),
+            (V::IntegerArray(v), ParamType::DoubleArray) => {
+                V::DoubleArray(v.into_iter().map(|i| i as f64).collect())
+            }
+            (V::IntegerArray(v), ParamType::StringArray) if v.is_empty() => V::StringArray(vec![]),
+            (V::DoubleArray(v), ParamType::IntegerArray) if v.is_empty() => V::IntegerArray(vec![]),
+            (V::IntegerArray(v), t) if v.is_empty() && t == ParamType::DoubleArray => {
+                V::DoubleArray(vec![])
+            }
+            _ => return Err(ConfigError::new(name, format!("expected {ty}, got {got}"))),
+        };
+        Ok(v)
+    }
+}
+
+impl fmt::Display for ParamValue {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ParamValue::Bool(b) => write!(f, "{b}"),
+            ParamValue::Integer(i) => write!(f, "{i}"),
+            ParamValue::Double(d) => write!(f, "{d}"),
+            ParamValue::String(s) => write!(f, "\"{s}\""),
+            ParamValue::IntegerArray(v) => write!(f, "{v:?}"),
+            ParamValue::DoubleArray(v) => write!(f, "{v:?}"),
+            ParamValue::StringArray(v) => write!(f, "{v:?}"),
+        }
+    }
+}
+
+/// When a parameter may change.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Reload {
+    /// Changeable while active; takes effect on the next cycle (`ros2 param set`).
+    Live,
+    /// Needs deactivate → cleanup → configure.
+    Reconfigure,
+}
+
+/// One declared parameter.
+#[derive(Debug, Clone, Copy)]
+pub struct ParamDescriptor {
+    /// Name as written in YAML and seen by `ros2 param`.
+    pub name: &'static str,
+    /// Type.
+    pub ty: ParamType,
+    /// Default as YAML text; `None` = required.
+    pub default: Option<&'static str>,
+    /// When it may change.
+    pub reload: Reload,
+    /// What it means, units included.
+    pub description: &'static str,
+}
+
+macro_rules! p {
+    ($name:literal, $ty:ident, $default:expr, $reload:ident, $desc:literal) => {
+        ParamDescriptor {
+            name: $name,
+            ty: ParamType::$ty,
+            default: $default,
+            reload: Reload::$reload,
+            description: $desc,
+        }
+    };
+}
+
+/// Every parameter the controller declares, in documentation order. The original's names are
+/// unchanged; the others are new.
+pub const PARAMETERS: &[ParamDescriptor] = &[
+    p!("joints", StringArray, Some("[]"), Reconfigure, "Joint names, in the model's order. Each joint claims <joint>/effort and reads <joint>/position, <joint>/velocity; the state is [q1, qd1, q2, qd2, ...]."),
+    p!("prediction_horizon", Integer, Some("20"), Reconfigure, "Horizon N (steps)."),
+    p!("dt", Double, Some("0.01"), Reconfigure, "Prediction step (s); also the expected control period."),
+    p!("A_data", DoubleArray, Some("[]"), Reconfigure, "Discrete A (nx*nx, row-major). Empty when the model is supplied in code (e.g. from a URDF)."),
+    p!("B_data", DoubleArray, Some("[]"), Reconfigure, "Discrete B (nx*nu, row-major)."),
+    p!("c_data", DoubleArray, Some("[]"), Reconfigure, "Affine term c (nx), x+ = A x + B u + c. Empty = 0."),
+    p!("Q_diag", DoubleArray, None, Live, "State weight diagonal; its length defines nx."),
+    p!("R_diag", DoubleArray, None, Live, "Input weight diagonal; its length defines nu."),
+    p!("S_diag", DoubleArray, Some("[]"), Live, "Input-rate weight diagonal (nu). Empty = zeros."),
+    p!("state_lower", DoubleArray, Some("[]"), Reconfigure, "State lower bounds (nx; -.inf = none). Empty = none."),
+    p!("state_upper", DoubleArray, Some("[]"), Reconfigure, "State upper bounds (nx; .inf = none). Empty = none."),
+    p!("input_lower", DoubleArray, None, Reconfigure, "Input lower bounds (nu), e.g. N*m."),
+    p!("input_upper", DoubleArray, None, Reconfigure, "Input upper bounds (nu)."),
+    p!("input_rate_lower", DoubleArray, Some("[]"), Reconfigure, "Input rate lower bounds per SECOND (nu); the QP uses rate*dt per step. Empty = none."),
+    p!("input_rate_upper", DoubleArray, Some("[]"), Reconfigure, "Input rate upper bounds per second (nu). Empty = none."),
+    p!("velocity_indices", IntegerArray, Some("[]"), Reconfigure, "State indices whose bounds are soft (one slack per index per step)."),
+    p!("slack_rho_1", Double, Some("100.0"), Reconfigure, "Linear slack penalty rho_1."),
+    p!("slack_rho_2", Double, Some("10.0"), Reconfigure, "Quadratic slack penalty rho_2."),
+    p!("max_iterations", Integer, Some("4000"), Reconfigure, "Solver iteration cap."),
+    p!("abs_tol", Double, Some("1e-5"), Reconfigure, "Solver absolute tolerance."),
+    p!("rel_tol", Double, Some("1e-5"), Reconfigure, "Solver relative tolerance."),
+    p!("time_limit", Double, Some("0.0"), Reconfigure, "Solver time budget per solve (s); 0 = none."),
+    p!("polish", Bool, Some("true"), Reconfigure, "OSQP solution polishing."),
+    p!("adaptive_rho", Bool, Some("true"), Reconfigure, "OSQP adaptive rho."),
+    p!("solver", String, Some("\"activeset\""), Reconfigure, "QP backend: activeset | clarabel | osqp."),
+    p!("formulation", String, Some("\"condensed\""), Reconfigure, "QP formulation: condensed | sparse."),
+    p!("terminal_cost", String, Some("\"none\""), Reconfigure, "Terminal weight P_N: none | scaled_q | dare."),
+    p!("terminal_cost_scale", Double, Some("1.0"), Reconfigure, "Factor of Q when terminal_cost = scaled_q."),
+    p!("reference_preview", Bool, Some("true"), Reconfigure, "Use a full N*nx reference trajectory when given; false = first setpoint for every step."),
+    p!("approx_primal_tol", Double, Some("1e-3"), Reconfigure, "A max-iterations/inaccurate solve is used (flagged approximate) when its primal residual is below this."),
+    p!("approx_dual_tol", Double, Some("1e-2"), Reconfigure, "... and its dual residual below this."),
+    p!("initial_state", DoubleArray, Some("[]"), Reconfigure, "Expected initial state (nx), checked against the state bounds at configure. Empty = not checked."),
+];
+
+/// Looks up a declared parameter.
+pub fn descriptor(name: &str) -> Option<&'static ParamDescriptor> {
+    PARAMETERS.iter().find(|d| d.name == name)
+}
+
+/// A set of parameter values: declared defaults overridden by YAML or `set`.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Parameters {
+    values: BTreeMap<String, ParamValue>,
+}
+
+fn yaml_to_value(name: &str, y: &serde_norway::Value) -> Result<ParamValue, ConfigError> {
+    use serde_norway::Value as Y;
+    let scalar = |y: &Y| -> Option<ParamValue> {
+        match y {
+            Y::Bool(b) => Some(ParamValue::Bool(*b)),
+            Y::Number(n) => n
+                .as_i64()
+                .map(ParamValue::Integer)
+                .or_else(|| n.as_f64().map(ParamValue::Double)),
+            Y::String(s) => Some(ParamValue::String(s.clone())),
+            _ => None,
+        }
+    };
+    match y {
+        Y::Sequence(items) => {
+            let vals: Vec<ParamValue> = items
+                .iter()
+                .enumerate()
+                .map(|(i, it)| {
+                    scalar(it).ok_or_else(|| {
+                        ConfigError::new(format!("{name}[{i}]"), "expected a scalar list element")
+                    })
+                })
+                .collect::<Result<_, _>>()?;
+            if vals.iter().all(|v| matches!(v, ParamValue::Integer(_))) {
+                Ok(ParamValue::IntegerArray(
+                    vals.iter()
+                        .map(|v| {
+                            if let ParamValue::Integer(i) = v {
+                                *i
+                            } else {
+                                0
+                            }
+                        })
+                        .collect(),
+                ))
+            } else if vals
+                .iter()
+                .all(|v| matches!(v, ParamValue::Integer(_) | ParamValue::Double(_)))
+            {
+                Ok(ParamValue::DoubleArray(
+                    vals.iter()
+                        .map(|v| match v {
+                            ParamValue::Integer(i) => *i as f64,
+                            ParamValue::Double(d) => *d,
+                            _ => 0.0,
+                        })
+                        .collect(),
+                ))
+            } else if vals.iter().all(|v| matches!(v, ParamValue::String(_))) {
+                Ok(ParamValue::StringArray(
+                    vals.into_iter()
+                        .map(|v| {
+                            if let ParamValue::String(s) = v {
+                                s
+                            } else {
+                                String::new()
+                            }
+                        })
+                        .collect(),
+                ))
+            } else {
+                Err(ConfigError::new(
+                    name,
+                    "list elements must all be numbers or all be strings",
+                ))
+            }
+        }
+        other => scalar(other)
+            .ok_or_else(|| ConfigError::new(name, "expected a scalar or a list of scalars")),
+    }
+}
+
+impl Parameters {
+    /// All declared parameters that have a default, at their default (the controller's
+    /// `on_init`).
+    pub fn with_defaults() -> Self {
+        let mut values = BTreeMap::new();
+        for d in PARAMETERS {
+            if let Some(text) = d.default {
+                let y: serde_norway::Value =
+                    serde_norway::from_str(text).expect("defaults in PARAMETERS are valid YAML");
+                let v = yaml_to_value(d.name, &y)
+                    .and_then(|v| v.coerce(d.name, d.ty))
+                    .expect("defaults in PARAMETERS have the declared type");
+                values.insert(d.name.to_string(), v);
+            }
+        }
+        Self { values }
+    }
+
+    /// Defaults overridden by a YAML document: either a flat map of parameters, or the
+    /// ros2_control form `<controller_name>: { ros__parameters: { … } }` (a single controller
+    /// entry, or the one named `controller_name`). Unknown keys are errors (a typo must not be
+    /// silently ignored).
+    pub fn from_yaml_str(text: &str, controller_name: Option<&str>) -> Result<Self, ConfigError> {
+        use serde_norway::Value as Y;
+        let doc: Y = serde_norway::from_str(text)
+            .map_err(|e| ConfigError::new("<yaml>", format!("not valid YAML: {e}")))?;
+        let Y::Mapping(top) = doc else {
+            return Err(ConfigError::new(
+                "<yaml>",
+                "expected a mapping of parameters at the top level",
+            ));
+        };
+        // Find the ros2_control form: entries whose value has `ros__parameters`.
+        let nested: Vec<(String, &Y)> = top
+            .iter()
+            .filter_map(|(k, v)| {
+                let Y::Mapping(m) = v else { return None };
+                m.get("ros__parameters")
+                    .map(|p| (k.as_str().unwrap_or("").to_string(), p))
+            })
+            .collect();
+        let params: &serde_norway::Mapping = if nested.is_empty() {
+            &top
+        } else {
+            let chosen = match controller_name {
+                Some(name) => nested.iter().find(|(k, _)| k == name).ok_or_else(|| {
+                    ConfigError::new(
+                        name,
+                        format!(
+                            "no `{name}: ros__parameters:` section; found {:?}",
+                            nested.iter().map(|(k, _)| k).collect::<Vec<_>>()
+                        ),
+                    )
+                })?,
+                None if nested.len() == 1 => &nested[0],
+                None => {
+                    return Err(ConfigError::new(
+                        "<yaml>",
+                        format!(
+                            "several controllers with ros__parameters ({:?}): name the one to use",
+                            nested.iter().map(|(k, _)| k).collect::<Vec<_>>()
+                        ),
+                    ))
+                }
+            };
+            match chosen.1 {
+                Y::Mapping(m) => m,
+                _ => {
+                    return Err(ConfigError::new(
+                        format!("{}.ros__parameters", chosen.0),
+                        "expected a mapping of parameters",
+                    ))
+                }
+            }
+        };
+        let mut out = Self::with_defaults();
+        for (k, v) in params {
+            let Some(name) = k.as_str() else {
+                return Err(ConfigError::new(
+                    format!("{k:?}"),
+                    "parameter names must be strings",
+                ));
+            };
+            let value = yaml_to_value(name, v)?;
+            out.set(name, value)?;
+        }
+        Ok(out)
+    }
+
+    /// Reads a YAML file (see [`from_yaml_str`](Self::from_yaml_str)).
+    pub fn from_yaml_file(
+        path: &std::path::Path,
+        controller_name: Option<&str>,
+    ) -> Result<Self, ConfigError> {
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            ConfigError::new("<file>", format!("cannot read {}: {e}", path.display()))
+        })?;
+        Self::from_yaml_str(&text, controller_name).map_err(|e| ConfigError {
+            field: e.field,
+            message: format!("{} (in {})", e.message, path.display()),
+        })
+    }
+
+    /// Sets a declared parameter, converting losslessly to its declared type.
+    pub fn set(&mut self, name: &str, value: ParamValue) -> Result<(), ConfigError> {
+        let d = descriptor(name).ok_or_else(|| {
+            ConfigError::new(name, "unknown parameter (see the configuration reference)")
+        })?;
+        let v = value.coerce(name, d.ty)?;
+        self.values.insert(name.to_string(), v);
+        Ok(())
+    }
+
+    /// The value of a parameter, if set.
+    pub fn get(&self, name: &str) -> Option<&ParamValue> {
+        self.values.get(name)
+    }
+
+    /// Iterates over `(name, value)` in name order.
+    pub fn iter(&self) -> impl Iterator<Item = (&str, &ParamValue)> {
+        self.values.iter().map(|(k, v)| (k.as_str(), v))
+    }
+
+    fn require(&self, name: &str) -> Result<&ParamValue, ConfigError> {
+        self.values
+            .get(name)
+            .ok_or_else(|| ConfigError::new(name, "is required and was not given"))
+    }
+
+    /// A `double` parameter.
+    pub fn double(&self, name: &str) -> Result<f64, ConfigError> {
+        match self.require(name)? {
+            ParamValue::Double(d) => Ok(*d),
+            v => Err(ConfigError::new(
+                name,
+                format!("expected a number, got {v}"),
+            )),
+        }
+    }
+    /// An `int64` parameter.
+    pub fn integer(&self, name: &str) -> Result<i64, ConfigError> {
+        match self.require(name)? {
+            ParamValue::Integer(i) => Ok(*i),
+            v => Err(ConfigError::new(
+                name,
+                format!("expected an integer, got {v}"),
+            )),
+        }
+    }
+    /// A `bool` parameter.
+    pub fn boolean(&self, name: &str) -> Result<bool, ConfigError> {
+        match self.require(name)? {
+            ParamValue::Bool(b) => Ok(*b),
+            v => Err(ConfigError::new(name, format!("expected a bool, got {v}"))),
+        }
+    }
+    /// A `string` parameter.
+    pub fn string(&self, name: &str) -> Result<&str, ConfigError> {
+        match self.require(name)? {
+            ParamValue::String(s) => Ok(s),
+            v => Err(ConfigError::new(
+                name,
+                format!("expected a string, got {v}"),
+            )),
+        }
+    }
+    /// A `double[]` parameter.
+    pub fn doubles(&self, name: &str) -> Result<&[f64], ConfigError> {
+        match self.require(name)? {
+            ParamValue::DoubleArray(v) => Ok(v),
+            v => Err(ConfigError::new(
+                name,
+                format!("expected a list of numbers, got {v}"),
+            )),
+        }
+    }
+    /// An `int64[]` parameter.
+    pub fn integers(&self, name: &str) -> Result<&[i64], ConfigError> {
+        match self.require(name)? {
+            ParamValue::IntegerArray(v) => Ok(v),
+            v => Err(ConfigError::new(
+                name,
+                format!("expected a list of integers, got {v}"),
+            )),
+        }
+    }
+    /// A `string[]` parameter.
+    pub fn strings(&self, name: &str) -> Result<&[String], ConfigError> {
+        match self.require(name)? {
+            ParamValue::StringArray(v) => Ok(v),
+            v => Err(ConfigError::new(
+                name,
+                format!("expected a list of strings, got {v}"),
+            )),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_parse() {
+        let p = Parameters::with_defaults();
+        assert_eq!(p.double("slack_rho_1").unwrap(), 100.0);
+        assert_eq!(p.integer("max_iterations").unwrap(), 4000);
+        assert!(p.get("Q_diag").is_none());
+    }
+
+    #[test]
+    fn nested_and_flat_forms_agree() {
+        let flat = "Q_diag: [1, 2]\nR_diag: [0.5]\n";
+        let nested = "mpc_controller:\n  ros__parameters:\n    Q_diag: [1, 2]\n    R_diag: [0.5]\n";
+        let a = Parameters::from_yaml_str(flat, None).unwrap();
+        let b = Parameters::from_yaml_str(nested, None).unwrap();
+        assert_eq!(a, b);
+        assert_eq!(a.doubles("Q_diag").unwrap(), &[1.0, 2.0]);
+    }
+
+    #[test]
+    fn unknown_and_mistyped_parameters_are_named() {
+        let e = Parameters::from_yaml_str("Q_diagg: [1]\n", None).unwrap_err();
+        assert_eq!(e.field, "Q_diagg");
+        let e = Parameters::from_yaml_str("dt: [1, 2]\n", None).unwrap_err();
+        assert_eq!(e.field, "dt");
+        assert!(e.message.contains("expected a number"));
+    }
+}

@@ -1,0 +1,256 @@
+//! The QP backend trait (the original's `SolverBase`), its settings and its outcome.
+//!
+//! A backend is set up once from a [`QpProblem`] — which fixes the sparsity of `P` and `A` and
+//! which bounds are infinite — and then, every cycle, receives new values without a re-setup:
+//!
+//! ```text
+//! setup(problem, settings)            once (allocates)
+//! loop {
+//!     update_linear_term(q)            every cycle
+//!     update_bounds(bounds)            every cycle
+//!     update_hessian(p_values)         only after a retune
+//!     warm_start(z, y) | cold_start()
+//!     solve() -> SolveInfo             status is data, not an error
+//!     primal(), dual_rows(), ...       best iterate, even when not optimal
+//! }
+//! ```
+//!
+//! Outcomes such as infeasibility are a typed [`SolverStatus`], never an `Err`: errors are for
+//! misuse (wrong lengths, invalid data).
+
+use crate::error::SolverError;
+use crate::qp::QpBounds;
+use std::time::Duration;
+
+/// How a solve ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum SolverStatus {
+    /// Optimal to the requested tolerances.
+    Solved,
+    /// The backend stopped with a solution it calls inaccurate / approximate.
+    SolvedInaccurate,
+    /// The iteration cap was reached.
+    MaxIterations,
+    /// The constraints cannot all hold.
+    PrimalInfeasible,
+    /// The objective is unbounded below.
+    DualInfeasible,
+    /// The time budget ran out.
+    TimeLimit,
+    /// A numerical failure (factorisation, non-finite iterate, …).
+    NumericalError,
+    /// No solve has run yet.
+    Unsolved,
+}
+
+impl SolverStatus {
+    /// True for [`SolverStatus::Solved`].
+    pub fn is_optimal(self) -> bool {
+        self == SolverStatus::Solved
+    }
+
+    /// True when the solve stopped early with an iterate that might be usable (inaccurate,
+    /// max iterations, time limit): whether to use it is the caller's decision, usually by
+    /// looking at the residuals.
+    pub fn is_early_stop(self) -> bool {
+        matches!(
+            self,
+            SolverStatus::SolvedInaccurate | SolverStatus::MaxIterations | SolverStatus::TimeLimit
+        )
+    }
+
+    /// True when the problem was proven infeasible (primal or dual).
+    pub fn is_infeasible(self) -> bool {
+        matches!(
+            self,
+            SolverStatus::PrimalInfeasible | SolverStatus::DualInfeasible
+        )
+    }
+}
+
+/// What one solve reports.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SolveInfo {
+    /// Typed status.
+    pub status: SolverStatus,
+    /// The backend's own status code (OSQP's `status_val`, Clarabel's enum index, …).
+    pub native_status: i64,
+    /// Iterations taken.
+    pub iterations: u32,
+    /// QP objective `½ zᵀPz + qᵀz` at the returned iterate.
+    pub objective: f64,
+    /// Primal residual (backend-defined norm, usually ∞-norm of constraint violation).
+    pub primal_residual: f64,
+    /// Dual residual (∞-norm of the stationarity violation).
+    pub dual_residual: f64,
+    /// Time spent in the last setup / data update before this solve.
+    pub setup_time: Duration,
+    /// Time spent in the solve itself.
+    pub solve_time: Duration,
+}
+
+impl Default for SolveInfo {
+    fn default() -> Self {
+        Self {
+            status: SolverStatus::Unsolved,
+            native_status: 0,
+            iterations: 0,
+            objective: f64::NAN,
+            primal_residual: f64::NAN,
+            dual_residual: f64::NAN,
+            setup_time: Duration::ZERO,
+            solve_time: Duration::ZERO,
+        }
+    }
+}
+
+/// Settings shared by all backends. Backend-specific knobs that a backend does not have are
+/// ignored by it (documented per backend).
+#[derive(Debug, Clone, PartialEq)]
+pub struct QpSettings {
+    /// Iteration cap (`max_iterations`).
+    pub max_iter: u32,
+    /// Absolute tolerance (`abs_tol`).
+    pub eps_abs: f64,
+    /// Relative tolerance (`rel_tol`).
+    pub eps_rel: f64,
+    /// Time budget for one solve; `None` = unlimited.
+    pub time_limit: Option<Duration>,
+    /// OSQP: solution polishing.
+    pub polish: bool,
+    /// OSQP: adaptive step-size ρ.
+    pub adaptive_rho: bool,
+    /// OSQP: initial ρ.
+    pub rho: f64,
+    /// OSQP: number of Ruiz scaling iterations (0 = off).
+    pub scaling: u32,
+    /// Print the backend's own log.
+    pub verbose: bool,
+}
+
+impl Default for QpSettings {
+    fn default() -> Self {
+        Self {
+            max_iter: 4000,
+            eps_abs: 1e-5,
+            eps_rel: 1e-5,
+            time_limit: None,
+            polish: true,
+            adaptive_rho: true,
+            rho: 0.1,
+            scaling: 10,
+            verbose: false,
+        }
+    }
+}
+
+impl QpSettings {
+    /// Checks ranges, naming the offending setting.
+    pub fn validate(&self) -> Result<(), SolverError> {
+        let bad = |field: &'static str, message: String| {
+            Err(SolverError::InvalidSetting { field, message })
+        };
+        if self.max_iter == 0 {
+            return bad("max_iter", "must be at least 1".into());
+        }
+        if !(self.eps_abs.is_finite() && self.eps_abs >= 0.0) {
+            return bad(
+                "eps_abs",
+                format!("must be a finite value ≥ 0, got {}", self.eps_abs),
+            );
+        }
+        if !(self.eps_rel.is_finite() && self.eps_rel >= 0.0) {
+            return bad(
+                "eps_rel",
+                format!("must be a finite value ≥ 0, got {}", self.eps_rel),
+            );
+        }
+        if self.eps_abs == 0.0 && self.eps_rel == 0.0 {
+            return bad("eps_abs", "eps_abs and eps_rel cannot both be 0".into());
+        }
+        if !(self.rho.is_finite() && self.rho > 0.0) {
+            return bad(
+                "rho",
+                format!("must be a finite value > 0, got {}", self.rho),
+            );
+        }
+        if let Some(t) = self.time_limit {
+            if t.is_zero() {
+                return bad("time_limit", "must be > 0 (use None for no limit)".into());
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Dual values for a warm start, in the sign convention of [`crate::qp`].
+#[derive(Debug, Clone, Copy)]
+pub struct DualWarmStart<'a> {
+    /// Duals of the variable bounds (length n).
+    pub bounds: &'a [f64],
+    /// Duals of the general rows (length m).
+    pub rows: &'a [f64],
+}
+
+/// A QP backend. Object safe: formulations hold a `Box<dyn QpSolver>`.
+pub trait QpSolver: Send {
+    /// Short backend name (`"clarabel"`, `"osqp"`, `"activeset"`).
+    fn backend(&self) -> &'static str;
+    /// `(n, m)`: variables and general rows, as set up.
+    fn dimensions(&self) -> (usize, usize);
+    /// Replaces the linear term `q`.
+    fn update_linear_term(&mut self, q: &[f64]) -> Result<(), SolverError>;
+    /// Replaces the bounds. Which entries are infinite must not change.
+    fn update_bounds(&mut self, bounds: QpBounds<'_>) -> Result<(), SolverError>;
+    /// Replaces the values of `P` (upper triangle) in the pattern given at setup.
+    fn update_hessian(&mut self, p_values: &[f64]) -> Result<(), SolverError>;
+    /// Replaces the values of `A` in the pattern given at setup.
+    fn update_constraint_matrix(&mut self, a_values: &[f64]) -> Result<(), SolverError>;
+    /// Starts the next solve from this primal (and, if given, dual) point. Backends without
+    /// warm start ignore it (and say so in their docs).
+    fn warm_start(
+        &mut self,
+        primal: &[f64],
+        dual: Option<DualWarmStart<'_>>,
+    ) -> Result<(), SolverError>;
+    /// Forgets any previous iterate / working set: the next solve starts cold.
+    fn cold_start(&mut self);
+    /// Solves with the current data.
+    fn solve(&mut self) -> SolveInfo;
+    /// Primal iterate of the last solve (best available even when not optimal), length n.
+    fn primal(&self) -> &[f64];
+    /// Duals of the variable bounds, length n.
+    fn dual_bounds(&self) -> &[f64];
+    /// Duals of the general rows, length m.
+    fn dual_rows(&self) -> &[f64];
+    /// True when `solve()` may allocate on the heap (not real-time safe).
+    fn allocates_in_solve(&self) -> bool;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn settings_are_validated_with_field_names() {
+        assert!(QpSettings::default().validate().is_ok());
+        let s = QpSettings {
+            eps_abs: f64::NAN,
+            ..Default::default()
+        };
+        assert!(matches!(
+            s.validate(),
+            Err(SolverError::InvalidSetting {
+                field: "eps_abs",
+                ..
+            })
+        ));
+    }
+
+    #[test]
+    fn early_stops_are_not_optimal() {
+        assert!(SolverStatus::MaxIterations.is_early_stop());
+        assert!(!SolverStatus::MaxIterations.is_optimal());
+        assert!(SolverStatus::PrimalInfeasible.is_infeasible());
+    }
+}
