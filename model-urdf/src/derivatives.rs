@@ -1,0 +1,188 @@
+//! Analytic first derivatives of inverse and forward dynamics, by forward-mode (tangent)
+//! differentiation of the RNEA — exact up to rounding, allocation-free.
+//!
+//! For a direction `qⱼ`, differentiating the RNEA recursions (using `∂Xᵢ/∂qᵢ = −Sᵢ× Xᵢ`) gives
+//!
+//! ```text
+//! dvᵢ = Xᵢ dvᵢ₋₁ + δᵢⱼ (Xᵢ vᵢ₋₁) × Sᵢ
+//! daᵢ = Xᵢ daᵢ₋₁ + δᵢⱼ (Xᵢ aᵢ₋₁) × Sᵢ + dvᵢ × Sᵢ q̇ᵢ
+//! dfᵢ = Iᵢ daᵢ + dvᵢ ×* Iᵢ vᵢ + vᵢ ×* Iᵢ dvᵢ
+//! dτᵢ = Sᵢᵀ dfᵢ ,  dfᵢ₋₁ += Xᵢᵀ (dfᵢ + δᵢⱼ Sᵢ ×* fᵢ)      (fᵢ the accumulated force)
+//! ```
+//!
+//! and for a direction `q̇ⱼ`
+//!
+//! ```text
+//! dvᵢ = Xᵢ dvᵢ₋₁ + δᵢⱼ Sᵢ
+//! daᵢ = Xᵢ daᵢ₋₁ + dvᵢ × Sᵢ q̇ᵢ + δᵢⱼ vᵢ × Sᵢ
+//! dfᵢ as above ,  dτᵢ = Sᵢᵀ dfᵢ ,  dfᵢ₋₁ += Xᵢᵀ dfᵢ
+//! ```
+//!
+//! plus the joint friction slope on the diagonal of `∂τ/∂q̇`. The forward-dynamics
+//! derivatives follow from differentiating `ID(q, q̇, FD(q, q̇, τ)) = τ`:
+//!
+//! ```text
+//! ∂q̈/∂q = −M⁻¹ ∂ID/∂q ,   ∂q̈/∂q̇ = −M⁻¹ ∂ID/∂q̇ ,   ∂q̈/∂τ = M⁻¹ ,
+//! ```
+//!
+//! with the ID derivatives taken at `q̈ = FD(q, q̇, τ)`.
+
+use crate::cholesky;
+use crate::dynamics::{check_arg, check_out, check_square, DynamicsWorkspace, RigidBodyModel};
+use crate::error::DynamicsError;
+use crate::spatial::{cross_force, cross_motion, SpatialVector};
+use nalgebra::DMatrix;
+
+/// Which variable a tangent pass differentiates with respect to.
+#[derive(Clone, Copy)]
+enum Direction {
+    Position(usize),
+    Velocity(usize),
+}
+
+impl RigidBodyModel {
+    /// One tangent pass; `ws` holds a completed RNEA at the point. Writes column `j` of `out`.
+    fn tangent_pass(
+        &self,
+        ws: &mut DynamicsWorkspace,
+        qd: &[f64],
+        dir: Direction,
+        out: &mut DMatrix<f64>,
+    ) {
+        let n = self.dof();
+        let a0 = self.base_acceleration(true);
+        for i in 0..n {
+            let s = self.subspace(i);
+            let x = ws.x[i];
+            let (dvp, dap) = if i == 0 {
+                (SpatialVector::zeros(), SpatialVector::zeros())
+            } else {
+                (ws.dv[i - 1], ws.da[i - 1])
+            };
+            let mut dv = x.motion(&dvp);
+            let mut da = x.motion(&dap);
+            match dir {
+                Direction::Position(j) if j == i => {
+                    let (vp, ap) = if i == 0 {
+                        (SpatialVector::zeros(), a0)
+                    } else {
+                        (ws.v[i - 1], ws.a[i - 1])
+                    };
+                    dv += cross_motion(&x.motion(&vp), s);
+                    da += cross_motion(&x.motion(&ap), s);
+                }
+                Direction::Velocity(j) if j == i => {
+                    dv += s;
+                    da += cross_motion(&ws.v[i], s);
+                }
+                _ => {}
+            }
+            da += cross_motion(&dv, &(s * qd[i]));
+            let inertia = self.body_inertia(i);
+            let v = ws.v[i];
+            ws.df[i] =
+                inertia * da + cross_force(&dv, &(inertia * v)) + cross_force(&v, &(inertia * dv));
+            ws.dv[i] = dv;
+            ws.da[i] = da;
+        }
+        let col = match dir {
+            Direction::Position(j) | Direction::Velocity(j) => j,
+        };
+        for i in (0..n).rev() {
+            out[(i, col)] = self.subspace(i).dot(&ws.df[i]);
+            if i > 0 {
+                let mut df = ws.df[i];
+                if let Direction::Position(j) = dir {
+                    if j == i {
+                        df += cross_force(self.subspace(i), &ws.f[i]);
+                    }
+                }
+                let dfp = ws.x[i].inv_force(&df);
+                ws.df[i - 1] += dfp;
+            }
+        }
+    }
+
+    /// Derivatives of [`inverse_dynamics`](Self::inverse_dynamics) at `(q, q̇, q̈)`:
+    /// `∂τ/∂q` into `dtau_dq` and `∂τ/∂q̇` (including damping and friction) into `dtau_dqd`,
+    /// both `n × n`. Allocates nothing.
+    pub fn inverse_dynamics_derivatives(
+        &self,
+        ws: &mut DynamicsWorkspace,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+        dtau_dq: &mut DMatrix<f64>,
+        dtau_dqd: &mut DMatrix<f64>,
+    ) -> Result<(), DynamicsError> {
+        let n = self.dof();
+        self.check_workspace(ws)?;
+        check_arg("q", q, n)?;
+        check_arg("qd", qd, n)?;
+        check_arg("qdd", qdd, n)?;
+        check_square("dtau_dq", dtau_dq, n)?;
+        check_square("dtau_dqd", dtau_dqd, n)?;
+        self.id_derivatives_unchecked(ws, q, qd, qdd, dtau_dq, dtau_dqd);
+        Ok(())
+    }
+
+    fn id_derivatives_unchecked(
+        &self,
+        ws: &mut DynamicsWorkspace,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+        dtau_dq: &mut DMatrix<f64>,
+        dtau_dqd: &mut DMatrix<f64>,
+    ) {
+        let n = self.dof();
+        // The RNEA writes τ somewhere; the derivative column buffer is free for it.
+        let mut tau = std::mem::take(&mut ws.rhs);
+        self.rnea(ws, q, Some(qd), Some(qdd), true, &mut tau);
+        ws.rhs = tau;
+        for j in 0..n {
+            self.tangent_pass(ws, qd, Direction::Position(j), dtau_dq);
+            self.tangent_pass(ws, qd, Direction::Velocity(j), dtau_dqd);
+        }
+        for i in 0..n {
+            dtau_dqd[(i, i)] += self.joint_friction_slope(i, qd[i]);
+        }
+    }
+
+    /// Forward dynamics and its derivatives at `(q, q̇, τ)`: `q̈` into `qdd`, `∂q̈/∂q` into
+    /// `dqdd_dq`, `∂q̈/∂q̇` into `dqdd_dqd` and `∂q̈/∂τ = M⁻¹` into `minv` (all `n × n`).
+    /// Allocates nothing.
+    #[allow(clippy::too_many_arguments)]
+    pub fn forward_dynamics_derivatives(
+        &self,
+        ws: &mut DynamicsWorkspace,
+        q: &[f64],
+        qd: &[f64],
+        tau: &[f64],
+        qdd: &mut [f64],
+        dqdd_dq: &mut DMatrix<f64>,
+        dqdd_dqd: &mut DMatrix<f64>,
+        minv: &mut DMatrix<f64>,
+    ) -> Result<(), DynamicsError> {
+        let n = self.dof();
+        check_out("qdd", qdd, n)?;
+        check_square("dqdd_dq", dqdd_dq, n)?;
+        check_square("dqdd_dqd", dqdd_dqd, n)?;
+        check_square("minv", minv, n)?;
+        // Leaves L (M = L Lᵀ) in ws.mass, which the derivative passes do not touch.
+        self.forward_dynamics(ws, q, qd, tau, qdd)?;
+        self.id_derivatives_unchecked(ws, q, qd, qdd, dqdd_dq, dqdd_dqd);
+        // Column-major storage: each column is a contiguous slice to solve in place.
+        for m in [&mut *dqdd_dq, &mut *dqdd_dqd] {
+            for col in m.as_mut_slice().chunks_exact_mut(n) {
+                col.iter_mut().for_each(|x| *x = -*x);
+                cholesky::solve_in_place(&ws.mass, col);
+            }
+        }
+        minv.fill_with_identity();
+        for col in minv.as_mut_slice().chunks_exact_mut(n) {
+            cholesky::solve_in_place(&ws.mass, col);
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,231 @@
+//! Error types, one per stage: reading the description ([`UrdfError`]), evaluating the
+//! dynamics ([`DynamicsError`]) and linearising/discretising ([`LinearizeError`]).
+//!
+//! Every variant names the link, joint or argument at fault, so that a message alone tells
+//! the user what to fix.
+
+use thiserror::Error;
+
+/// The URDF could not be read, or describes something this crate cannot model.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum UrdfError {
+    /// The file could not be read.
+    #[error("cannot read URDF file `{path}`: {message}")]
+    Io {
+        /// The path as given.
+        path: String,
+        /// The operating system's message.
+        message: String,
+    },
+    /// The text is not well-formed URDF XML (urdf-rs' message is kept).
+    #[error("malformed URDF: {message}")]
+    Malformed {
+        /// What the XML/URDF parser reported.
+        message: String,
+    },
+    /// The robot has no links at all.
+    #[error("URDF robot `{robot}` has no links")]
+    NoLinks {
+        /// The `<robot name>`.
+        robot: String,
+    },
+    /// Two links share one name.
+    #[error("link name `{link}` is used more than once")]
+    DuplicateLink {
+        /// The repeated name.
+        link: String,
+    },
+    /// Two joints share one name.
+    #[error("joint name `{joint}` is used more than once")]
+    DuplicateJoint {
+        /// The repeated name.
+        joint: String,
+    },
+    /// A joint refers to a link that is not declared.
+    #[error("joint `{joint}` refers to {role} link `{link}`, which is not declared")]
+    UnknownLink {
+        /// The joint.
+        joint: String,
+        /// `parent` or `child`.
+        role: &'static str,
+        /// The missing link name.
+        link: String,
+    },
+    /// A link is the child of two joints (the graph is not a tree).
+    #[error(
+        "link `{link}` is the child of two joints, `{first}` and `{second}`: a URDF must be a tree"
+    )]
+    TwoParents {
+        /// The link.
+        link: String,
+        /// First joint naming it as child.
+        first: String,
+        /// Second joint naming it as child.
+        second: String,
+    },
+    /// Not exactly one link is without a parent joint.
+    #[error("a URDF must have exactly one root link (a link that is no joint's child); found {}: [{}]", roots.len(), roots.join(", "))]
+    RootCount {
+        /// The links that are no joint's child (empty when the joints form a cycle).
+        roots: Vec<String>,
+    },
+    /// A link that cannot be reached from the root (its joints form a cycle).
+    #[error(
+        "link `{link}` is not connected to the root link `{root}` (do its joints form a cycle?)"
+    )]
+    Disconnected {
+        /// The unreachable link.
+        link: String,
+        /// The root link.
+        root: String,
+    },
+    /// A body carries two moving joints: the robot is a tree, not a serial chain.
+    #[error("the kinematic tree branches at link `{link}`: moving joints `{first}` and `{second}` both hang from it (only serial chains are supported)")]
+    Branch {
+        /// The link (or the first link of the rigid body formed by fixed joints) that branches.
+        link: String,
+        /// One moving joint below it.
+        first: String,
+        /// Another moving joint below it.
+        second: String,
+    },
+    /// A floating, planar or spherical joint.
+    #[error("joint `{joint}` has type `{kind}`, which is not supported (only revolute, continuous, prismatic and fixed joints)")]
+    UnsupportedJointType {
+        /// The joint.
+        joint: String,
+        /// Its URDF type.
+        kind: String,
+    },
+    /// A joint with a `<mimic>` element.
+    #[error("joint `{joint}` mimics joint `{mimicked}`; mimic joints are not supported")]
+    MimicJoint {
+        /// The mimicking joint.
+        joint: String,
+        /// The joint it follows.
+        mimicked: String,
+    },
+    /// The rigid body moved by a joint has no mass (no `<inertial>`, or mass 0).
+    #[error("link `{link}`, moved by joint `{joint}`, has no inertial (mass 0): add an <inertial> with positive mass")]
+    MissingInertial {
+        /// The child link of the joint.
+        link: String,
+        /// The joint that moves it.
+        joint: String,
+    },
+    /// An inertial that is not physical (negative mass, non-finite, or an inertia tensor that
+    /// is not positive semi-definite / violates the triangle inequality).
+    #[error("link `{link}` has an invalid inertial: {reason}")]
+    InvalidInertial {
+        /// The link.
+        link: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A moving joint's axis has zero length or non-finite components.
+    #[error("joint `{joint}` has an invalid axis {axis:?}: it must be a finite, non-zero vector")]
+    InvalidAxis {
+        /// The joint.
+        joint: String,
+        /// The axis as written.
+        axis: [f64; 3],
+    },
+    /// A number in the description that must be finite (or non-negative) is not.
+    #[error("joint `{joint}`: `{field}` = {value} is invalid ({expected})")]
+    InvalidJointValue {
+        /// The joint.
+        joint: String,
+        /// The attribute (`origin xyz`, `limit lower`, `dynamics damping`, ...).
+        field: &'static str,
+        /// The value found.
+        value: f64,
+        /// What was expected.
+        expected: &'static str,
+    },
+    /// The description has no revolute, continuous or prismatic joint.
+    #[error("URDF robot `{robot}` has no moving (revolute, continuous or prismatic) joint")]
+    NoMovingJoints {
+        /// The `<robot name>`.
+        robot: String,
+    },
+    /// A joint name that the chain does not contain.
+    #[error("joint `{name}` is not a moving joint of this chain (known: [{}])", known.join(", "))]
+    UnknownJoint {
+        /// The name asked for.
+        name: String,
+        /// The chain's moving joints, root first.
+        known: Vec<String>,
+    },
+}
+
+/// Bad arguments to, or a singular result from, a dynamics computation.
+///
+/// These are returned before any work is done (lengths, finiteness) or when the mass matrix
+/// cannot be factored. Building one never allocates (all fields are `'static` or `Copy`), so
+/// the real-time path stays allocation-free even when it fails.
+#[derive(Debug, Clone, Copy, PartialEq, Error)]
+pub enum DynamicsError {
+    /// A slice has the wrong length.
+    #[error("`{argument}` must have length {expected} (one entry per moving joint), got {got}")]
+    Dimension {
+        /// The argument (`q`, `qd`, `qdd`, `tau`, `out`, ...).
+        argument: &'static str,
+        /// The length required.
+        expected: usize,
+        /// The length given.
+        got: usize,
+    },
+    /// An input contains NaN or infinity.
+    #[error("`{argument}[{index}]` is not finite ({value})")]
+    NonFinite {
+        /// The argument.
+        argument: &'static str,
+        /// The first bad index.
+        index: usize,
+        /// The value found.
+        value: f64,
+    },
+    /// The mass matrix is not positive definite (a massless chain end, or non-finite state).
+    #[error("the mass matrix is not positive definite (pivot {pivot} is {value})")]
+    MassMatrixNotPositiveDefinite {
+        /// The Cholesky pivot at which it failed.
+        pivot: usize,
+        /// The value of that pivot before the square root.
+        value: f64,
+    },
+    /// A step size that is not a positive finite number.
+    #[error("the step `dt` = {dt} must be positive and finite")]
+    InvalidStep {
+        /// The step given.
+        dt: f64,
+    },
+}
+
+/// Linearisation or discretisation failed.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum LinearizeError {
+    /// Evaluating the dynamics at the operating point failed.
+    #[error("at the operating point: {0}")]
+    Dynamics(#[from] DynamicsError),
+    /// The sampling time is not a positive finite number.
+    #[error("the sampling time `dt` = {dt} must be positive and finite")]
+    InvalidSamplingTime {
+        /// The sampling time given.
+        dt: f64,
+    },
+    /// A finite-difference step that is not a positive finite number.
+    #[error("the finite-difference step {step} must be positive and finite")]
+    InvalidStep {
+        /// The step given.
+        step: f64,
+    },
+    /// The matrix exponential produced a non-finite entry (`A_c dt` far too large).
+    #[error("the matrix exponential of the augmented matrix is not finite (is `dt` = {dt} far too large?)")]
+    NonFiniteExponential {
+        /// The sampling time.
+        dt: f64,
+    },
+    /// The result could not be turned into an mpc-traits model.
+    #[error("building the LTI model: {0}")]
+    Model(#[from] mpc_traits::error::ModelError),
+}
