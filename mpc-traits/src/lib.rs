@@ -8,6 +8,7 @@
 //! - [`mpc`]: the MPC problem ([`mpc::MpcSpec`]: weights, bounds, horizon, terminal cost) with
 //!   its exact cost convention, and the [`mpc::MpcSolver`] trait the controller talks to;
 //! - [`qp`]: the QP a formulation hands to a backend ([`qp::QpProblem`], CSC matrices);
+//! - [`kkt`]: KKT residuals of a primal-dual point (backends' residuals, tests of the duals);
 //! - [`solver`]: the backend trait ([`solver::QpSolver`], the original's `SolverBase`), its
 //!   settings and its typed outcome ([`solver::SolverStatus`], kept apart from errors);
 //! - [`params`] and [`config`]: the parameter table (names, defaults, descriptions, which ones
@@ -26,10 +27,13 @@
 //! assert_eq!((model.nx(), model.nu()), (2, 1));
 //! ```
 #![warn(missing_docs)]
+// Index loops mirror the math (row i, column j, step k) in this numerical code.
+#![allow(clippy::needless_range_loop)]
 
 pub mod config;
 pub mod diagnostics;
 pub mod error;
+pub mod kkt;
 pub mod model;
 pub mod mpc;
 pub mod params;

@@ -1,0 +1,110 @@
+//! Stage-major blocks of variables or rows, and how they shift along the horizon.
+//!
+//! Both formulations lay out their variables and their constraint rows as blocks of `per_step`
+//! entries repeated for each of `steps` prediction steps (`U` is a block of `nu` per step, `ε`
+//! one of `n_soft`, the rate rows one of `nu`, …). The warm start moves every block on its own:
+//! step `k` of the new guess is step `k+1` of the previous solution, and the last step repeats.
+//! Shifting the whole vector by one offset would push, say, slacks into inputs — the original's
+//! warm start shifted `[U, ε]` as one vector, which is what let a NaN slack cascade.
+
+/// A block of `per_step × steps` consecutive entries starting at `start`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Block {
+    /// First index.
+    pub start: usize,
+    /// Entries per step.
+    pub per_step: usize,
+    /// Number of steps.
+    pub steps: usize,
+}
+
+impl Block {
+    /// One past the last index.
+    pub fn end(&self) -> usize {
+        self.start + self.per_step * self.steps
+    }
+}
+
+/// A vector made of consecutive [`Block`]s.
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub struct BlockLayout {
+    blocks: Vec<Block>,
+}
+
+impl BlockLayout {
+    /// An empty layout.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Appends a block and returns it.
+    pub fn push(&mut self, per_step: usize, steps: usize) -> Block {
+        let start = self.len();
+        let b = Block {
+            start,
+            per_step,
+            steps,
+        };
+        self.blocks.push(b);
+        b
+    }
+
+    /// Total length.
+    pub fn len(&self) -> usize {
+        self.blocks.last().map_or(0, Block::end)
+    }
+
+    /// True when there are no entries.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The blocks.
+    pub fn blocks(&self) -> &[Block] {
+        &self.blocks
+    }
+
+    /// Writes into `out` the previous vector `prev` advanced one step, block by block: step
+    /// `k` of each block takes step `k+1`, the last step keeps its previous value. Returns
+    /// `false` (and leaves `out` partially written) if any value is not finite.
+    pub fn shift_into(&self, prev: &[f64], out: &mut [f64]) -> bool {
+        for b in &self.blocks {
+            let p = b.per_step;
+            for k in 0..b.steps {
+                let src = if k + 1 < b.steps { k + 1 } else { k };
+                for i in 0..p {
+                    let v = prev[b.start + src * p + i];
+                    if !v.is_finite() {
+                        return false;
+                    }
+                    out[b.start + k * p + i] = v;
+                }
+            }
+        }
+        true
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn each_block_shifts_on_its_own() {
+        let mut l = BlockLayout::new();
+        l.push(2, 3); // U: u0 u1 u2 (nu = 2)
+        l.push(1, 3); // ε: e0 e1 e2
+        let prev = [1.0, 1.5, 2.0, 2.5, 3.0, 3.5, 10.0, 20.0, 30.0];
+        let mut out = [0.0; 9];
+        assert!(l.shift_into(&prev, &mut out));
+        assert_eq!(out, [2.0, 2.5, 3.0, 3.5, 3.0, 3.5, 20.0, 30.0, 30.0]);
+    }
+
+    #[test]
+    fn a_non_finite_value_refuses_the_shift() {
+        let mut l = BlockLayout::new();
+        l.push(1, 2);
+        let mut out = [0.0; 2];
+        assert!(!l.shift_into(&[1.0, f64::NAN], &mut out));
+    }
+}

@@ -1,0 +1,408 @@
+//! The condensed formulation: states substituted out, `z = [U, ε]`.
+//!
+//! # Math
+//!
+//! Stacking `X = [x₁; …; x_N]`, `U = [u₀; …; u_{N−1}]`, the dynamics give
+//! `X = Φ x₀ + Γ U + w` with, for stage matrices `(A_k, B_k, c_k)`,
+//!
+//! ```text
+//! Φ_k = A_k Φ_{k−1}              (Φ_{−1} = I)            rows of x_{k+1}
+//! Γ_{k,j} = A_k ⋯ A_{j+1} B_j    (j ≤ k, 0 otherwise)
+//! w_k = A_k w_{k−1} + c_k        (w_{−1} = 0)
+//! ```
+//!
+//! With `Q̄ = blkdiag(Q, …, Q, Q + P_N)`, `R̄ = blkdiag(R)`, `S̄ = blkdiag(S)`, `D` the
+//! first-difference operator (`(DU)_k = u_k − u_{k−1}`, `(DU)_0 = u_0`) and the deviation of the
+//! free response from the reference `d = Φ x₀ + w − r`, the cost of the module [`mpc`] docs is
+//! `½ zᵀPz + qᵀz + const` with
+//!
+//! ```text
+//! P_UU = 2 (Γᵀ Q̄ Γ + R̄ + Dᵀ S̄ D)          P_εε = 2 ρ₂ I
+//! q_U  = G d − 2 [S u₋₁; 0; …; 0]         q_ε  = ρ₁ 1,        G = 2 Γᵀ Q̄
+//! const = dᵀ Q̄ d + u₋₁ᵀ S u₋₁
+//! ```
+//!
+//! `P` and `G` depend only on the model and the weights: they are computed once (and on a
+//! retune, off the real-time thread) and cached. Each cycle only computes `Φx₀ + w` (nx·N·nx
+//! flops), `q_U = G d` (nu·N·nx·N flops) and the row bounds.
+//!
+//! Rows (step-major): for each step `k = 1..N` the state rows of [`rows::state_rows_per_step`]
+//! (`Γ_row U` with, for soft rows, `± ε_{k,s}`), then for each step the rate rows `(DU)_k`.
+//! Variable bounds: `u_lo ≤ u_k ≤ u_hi`, `ε ≥ 0`.
+//!
+//! [`mpc`]: mpc_traits::mpc
+//! [`rows::state_rows_per_step`]: crate::rows::state_rows_per_step
+
+use crate::blocks::BlockLayout;
+use crate::quad::fill_values_from_dense;
+use crate::rows::{
+    rate_inputs, rate_row_bounds, state_row_bounds, state_rows_per_step, StateRow, StateRowKind,
+};
+use crate::weights::{state_weight_entry, terminal_weight};
+use mpc_traits::error::ConfigError;
+use mpc_traits::model::ModelBase;
+use mpc_traits::mpc::{MpcDims, MpcSpec, Weights};
+use mpc_traits::qp::{CscMatrix, QpProblem};
+use nalgebra::{DMatrix, DVector};
+
+/// The condensed QP and everything needed to refresh it cheaply.
+#[derive(Debug, Clone)]
+pub struct CondensedQp {
+    dims: MpcDims,
+    spec: MpcSpec,
+    phi: DMatrix<f64>,
+    gamma: DMatrix<f64>,
+    w: DVector<f64>,
+    /// `G = 2 Γᵀ Q̄` (weight-dependent, cached).
+    g: DMatrix<f64>,
+    /// `P_N` (weight-dependent, cached).
+    terminal: DMatrix<f64>,
+    state_rows: Vec<StateRow>,
+    rate_inputs: Vec<usize>,
+    problem: QpProblem,
+    vars: BlockLayout,
+    rows: BlockLayout,
+    // Per-cycle scratch.
+    free: DVector<f64>,
+    dev: DVector<f64>,
+    q_u: DVector<f64>,
+    constant: f64,
+}
+
+/// Dense first-difference operator `D` (nu·N square).
+fn difference_operator(nu: usize, n: usize) -> DMatrix<f64> {
+    let mut d = DMatrix::identity(nu * n, nu * n);
+    for k in 1..n {
+        for j in 0..nu {
+            d[(k * nu + j, (k - 1) * nu + j)] = -1.0;
+        }
+    }
+    d
+}
+
+impl CondensedQp {
+    /// Builds the QP for `model` and `spec` (validated here). Allocates.
+    pub fn new(model: &dyn ModelBase, spec: &MpcSpec) -> Result<Self, ConfigError> {
+        let (nx, nu, n) = (model.nx(), model.nu(), spec.horizon);
+        spec.validate(nx, nu)?;
+        let ns = spec.n_soft();
+        let dims = MpcDims {
+            nx,
+            nu,
+            horizon: n,
+            n_soft: ns,
+        };
+
+        // Prediction matrices by the recursions in the module docs.
+        let mut phi = DMatrix::zeros(nx * n, nx);
+        let mut gamma = DMatrix::zeros(nx * n, nu * n);
+        let mut w = DVector::zeros(nx * n);
+        for k in 0..n {
+            let st = model.stage(k);
+            if k == 0 {
+                phi.rows_mut(0, nx).copy_from(st.a);
+                gamma.view_mut((0, 0), (nx, nu)).copy_from(st.b);
+                w.rows_mut(0, nx).copy_from(st.c);
+            } else {
+                let prev_phi = phi.rows((k - 1) * nx, nx).clone_owned();
+                phi.rows_mut(k * nx, nx).copy_from(&(st.a * prev_phi));
+                let prev_gamma = gamma.view(((k - 1) * nx, 0), (nx, nu * k)).clone_owned();
+                gamma
+                    .view_mut((k * nx, 0), (nx, nu * k))
+                    .copy_from(&(st.a * prev_gamma));
+                gamma.view_mut((k * nx, k * nu), (nx, nu)).copy_from(st.b);
+                let prev_w = w.rows((k - 1) * nx, nx).clone_owned();
+                w.rows_mut(k * nx, nx).copy_from(&(st.a * prev_w + st.c));
+            }
+        }
+
+        let mut vars = BlockLayout::new();
+        vars.push(nu, n);
+        vars.push(ns, n);
+        let state_rows = state_rows_per_step(spec, true);
+        let rate_inputs = rate_inputs(spec);
+        let mut rows = BlockLayout::new();
+        rows.push(state_rows.len(), n);
+        rows.push(rate_inputs.len(), n);
+        let nz = vars.len();
+        let m = rows.len();
+
+        // Constraint matrix, dense first (sizes are small), then compressed keeping only the
+        // entries that are non-zero: A depends on the model alone, so its pattern is fixed.
+        let mut a = DMatrix::zeros(m, nz);
+        for k in 0..n {
+            for (r, row) in state_rows.iter().enumerate() {
+                let ri = k * state_rows.len() + r;
+                let gi = k * nx + row.state;
+                for c in 0..nu * (k + 1) {
+                    a[(ri, c)] = gamma[(gi, c)];
+                }
+                match row.kind {
+                    StateRowKind::Hard => {}
+                    StateRowKind::SoftLower(s) => a[(ri, nu * n + k * ns + s)] = 1.0,
+                    StateRowKind::SoftUpper(s) => a[(ri, nu * n + k * ns + s)] = -1.0,
+                }
+            }
+            for (r, &j) in rate_inputs.iter().enumerate() {
+                let ri = rows.blocks()[1].start + k * rate_inputs.len() + r;
+                a[(ri, k * nu + j)] = 1.0;
+                if k > 0 {
+                    a[(ri, (k - 1) * nu + j)] = -1.0;
+                }
+            }
+        }
+        let a_csc = CscMatrix::from_fn_pattern(m, nz, |r, c| a[(r, c)] != 0.0, |r, c| a[(r, c)]);
+        // Hessian pattern: the full upper triangle of the U block, the diagonal of the ε block.
+        let nuu = nu * n;
+        let p_csc =
+            CscMatrix::from_fn_pattern(nz, nz, |r, c| r <= c && (c < nuu || r == c), |_, _| 0.0);
+
+        let mut lb = vec![0.0; nz];
+        let mut ub = vec![f64::INFINITY; nz];
+        for k in 0..n {
+            for j in 0..nu {
+                lb[k * nu + j] = spec.input_lower[j];
+                ub[k * nu + j] = spec.input_upper[j];
+            }
+        }
+        let mut q = vec![0.0; nz];
+        for v in q.iter_mut().skip(nuu) {
+            *v = spec.slack.rho1;
+        }
+        let problem = QpProblem {
+            p: p_csc,
+            q,
+            a: a_csc,
+            l: vec![0.0; m],
+            u: vec![0.0; m],
+            lb,
+            ub,
+        };
+        let mut qp = Self {
+            dims,
+            spec: spec.clone(),
+            phi,
+            gamma,
+            w,
+            g: DMatrix::zeros(nuu, nx * n),
+            terminal: DMatrix::zeros(nx, nx),
+            state_rows,
+            rate_inputs,
+            problem,
+            vars,
+            rows,
+            free: DVector::zeros(nx * n),
+            dev: DVector::zeros(nx * n),
+            q_u: DVector::zeros(nuu),
+            constant: 0.0,
+        };
+        let mut data = vec![0.0; qp.weight_data_len()];
+        qp.prepare_weights(model, &spec.weights, &mut data)?;
+        qp.apply_weights(&data);
+        // Row bounds for a zero state so that the problem is valid before the first refresh.
+        let zeros_x = vec![0.0; nx];
+        let zeros_u = vec![0.0; nu];
+        let r0 = vec![0.0; nx * n];
+        qp.refresh(&zeros_x, &r0, &zeros_u);
+        Ok(qp)
+    }
+
+    /// Problem sizes.
+    pub fn dims(&self) -> MpcDims {
+        self.dims
+    }
+
+    /// The QP with the data of the last refresh.
+    pub fn problem(&self) -> &QpProblem {
+        &self.problem
+    }
+
+    /// Variable blocks `[U, ε]`.
+    pub fn variable_layout(&self) -> &BlockLayout {
+        &self.vars
+    }
+
+    /// Row blocks `[state rows, rate rows]`.
+    pub fn row_layout(&self) -> &BlockLayout {
+        &self.rows
+    }
+
+    /// Constant term of the cost at the last refresh.
+    pub fn constant(&self) -> f64 {
+        self.constant
+    }
+
+    /// `Φ` (nx·N × nx).
+    pub fn phi(&self) -> &DMatrix<f64> {
+        &self.phi
+    }
+
+    /// `Γ` (nx·N × nu·N).
+    pub fn gamma(&self) -> &DMatrix<f64> {
+        &self.gamma
+    }
+
+    /// Length of the weight-dependent data: P values, then `G`, then `P_N`.
+    pub fn weight_data_len(&self) -> usize {
+        let (nx, nu, n) = (self.dims.nx, self.dims.nu, self.dims.horizon);
+        self.problem.p.nnz() + nu * n * nx * n + nx * nx
+    }
+
+    /// Computes the weight-dependent data for `weights` into `out` (allocates; run off the
+    /// real-time thread).
+    pub fn prepare_weights(
+        &self,
+        model: &dyn ModelBase,
+        weights: &Weights,
+        out: &mut [f64],
+    ) -> Result<(), ConfigError> {
+        let (nx, nu, n, ns) = (
+            self.dims.nx,
+            self.dims.nu,
+            self.dims.horizon,
+            self.dims.n_soft,
+        );
+        weights.validate(nx, nu)?;
+        let terminal = terminal_weight(model, n, self.spec.terminal, weights)?;
+        let mut qbar = DMatrix::zeros(nx * n, nx * n);
+        for k in 0..n {
+            for i in 0..nx {
+                for j in 0..nx {
+                    qbar[(k * nx + i, k * nx + j)] =
+                        state_weight_entry(&weights.q, &terminal, k, n, i, j);
+                }
+            }
+        }
+        let g = self.gamma.transpose() * &qbar * 2.0;
+        let d = difference_operator(nu, n);
+        let rbar = DMatrix::from_fn(
+            nu * n,
+            nu * n,
+            |r, c| if r == c { weights.r[r % nu] } else { 0.0 },
+        );
+        let sbar = DMatrix::from_fn(
+            nu * n,
+            nu * n,
+            |r, c| if r == c { weights.s[r % nu] } else { 0.0 },
+        );
+        let h_uu = (&g * &self.gamma) + (rbar + d.transpose() * sbar * &d) * 2.0;
+        let nz = nu * n + ns * n;
+        let mut h = DMatrix::zeros(nz, nz);
+        h.view_mut((0, 0), (nu * n, nu * n))
+            .copy_from(&((&h_uu + h_uu.transpose()) * 0.5));
+        for i in nu * n..nz {
+            h[(i, i)] = 2.0 * self.spec.slack.rho2;
+        }
+        let mut p = self.problem.p.clone();
+        fill_values_from_dense(&mut p, &h);
+        let nnz = p.nnz();
+        out[..nnz].copy_from_slice(&p.nzval);
+        out[nnz..nnz + g.len()].copy_from_slice(g.as_slice());
+        out[nnz + g.len()..].copy_from_slice(terminal.as_slice());
+        Ok(())
+    }
+
+    /// Installs data made by [`prepare_weights`](Self::prepare_weights). No allocation.
+    pub fn apply_weights(&mut self, data: &[f64]) {
+        let nnz = self.problem.p.nnz();
+        let gl = self.g.len();
+        self.problem.p.nzval.copy_from_slice(&data[..nnz]);
+        self.g.as_mut_slice().copy_from_slice(&data[nnz..nnz + gl]);
+        self.terminal
+            .as_mut_slice()
+            .copy_from_slice(&data[nnz + gl..]);
+    }
+
+    /// Sets the weights the constant term uses (the vectors keep their lengths: no allocation).
+    pub fn set_weight_vectors(&mut self, weights: &Weights) {
+        self.spec.weights.q.copy_from_slice(&weights.q);
+        self.spec.weights.r.copy_from_slice(&weights.r);
+        self.spec.weights.s.copy_from_slice(&weights.s);
+    }
+
+    /// Refreshes the linear term and the row bounds for a new state, reference trajectory
+    /// (`nx·N`, step-major, already expanded) and previous input. No allocation.
+    pub fn refresh(&mut self, x0: &[f64], reference: &[f64], u_prev: &[f64]) {
+        let (nx, nu, n) = (self.dims.nx, self.dims.nu, self.dims.horizon);
+        // free = Φ x0 + w
+        self.free.copy_from(&self.w);
+        for c in 0..nx {
+            let xc = x0[c];
+            if xc != 0.0 {
+                for r in 0..nx * n {
+                    self.free[r] += self.phi[(r, c)] * xc;
+                }
+            }
+        }
+        for r in 0..nx * n {
+            self.dev[r] = self.free[r] - reference[r];
+        }
+        // q_U = G d − 2 [S u_prev; 0]
+        self.q_u.gemv(1.0, &self.g, &self.dev, 0.0);
+        for j in 0..nu {
+            self.q_u[j] -= 2.0 * self.spec.weights.s[j] * u_prev[j];
+        }
+        self.problem.q[..nu * n].copy_from_slice(self.q_u.as_slice());
+        // const = dᵀ Q̄ d + u₋₁ᵀ S u₋₁
+        let mut c = 0.0;
+        for k in 0..n {
+            for i in 0..nx {
+                let di = self.dev[k * nx + i];
+                c += self.spec.weights.q[i] * di * di;
+                if k + 1 == n {
+                    for j in 0..nx {
+                        c += di * self.terminal[(i, j)] * self.dev[k * nx + j];
+                    }
+                }
+            }
+        }
+        for j in 0..nu {
+            c += self.spec.weights.s[j] * u_prev[j] * u_prev[j];
+        }
+        self.constant = c;
+        // Row bounds.
+        let ns_rows = self.state_rows.len();
+        for k in 0..n {
+            for (r, row) in self.state_rows.iter().enumerate() {
+                let (l, u) = state_row_bounds(&self.spec, *row, self.free[k * nx + row.state]);
+                self.problem.l[k * ns_rows + r] = l;
+                self.problem.u[k * ns_rows + r] = u;
+            }
+        }
+        let base = self.rows.blocks()[1].start;
+        let nr = self.rate_inputs.len();
+        for k in 0..n {
+            for (r, &j) in self.rate_inputs.iter().enumerate() {
+                let (l, u) = rate_row_bounds(&self.spec, j, k, u_prev);
+                self.problem.l[base + k * nr + r] = l;
+                self.problem.u[base + k * nr + r] = u;
+            }
+        }
+    }
+
+    /// Predicted states `X = Φ x₀ + Γ U + w` for the `U` part of `z` (uses the free response
+    /// of the last refresh). No allocation.
+    pub fn predict_states(&self, z: &[f64], out: &mut [f64]) {
+        let (nx, nu, n) = (self.dims.nx, self.dims.nu, self.dims.horizon);
+        out[..nx * n].copy_from_slice(self.free.as_slice());
+        for c in 0..nu * n {
+            let zc = z[c];
+            if zc != 0.0 {
+                for r in (c / nu) * nx..nx * n {
+                    out[r] += self.gamma[(r, c)] * zc;
+                }
+            }
+        }
+    }
+
+    /// Index range of `U` in `z`.
+    pub fn input_range(&self) -> std::ops::Range<usize> {
+        0..self.dims.nu * self.dims.horizon
+    }
+
+    /// Index range of `ε` in `z`.
+    pub fn slack_range(&self) -> std::ops::Range<usize> {
+        let s = self.dims.nu * self.dims.horizon;
+        s..s + self.dims.n_soft * self.dims.horizon
+    }
+}

@@ -1,0 +1,106 @@
+//! One type for either formulation, so that the MPC layer handles both the same way.
+
+use crate::blocks::BlockLayout;
+use crate::condensed::CondensedQp;
+use crate::sparse::SparseQp;
+use mpc_traits::config::FormulationKind;
+use mpc_traits::error::ConfigError;
+use mpc_traits::model::ModelBase;
+use mpc_traits::mpc::{MpcDims, MpcSpec, Weights};
+use mpc_traits::qp::QpProblem;
+
+/// A QP formulation of the MPC problem.
+#[derive(Debug, Clone)]
+pub enum Formulation {
+    /// States substituted out.
+    Condensed(CondensedQp),
+    /// States kept, dynamics as equalities.
+    Sparse(SparseQp),
+}
+
+macro_rules! each {
+    ($self:expr, $f:ident => $e:expr) => {
+        match $self {
+            Formulation::Condensed($f) => $e,
+            Formulation::Sparse($f) => $e,
+        }
+    };
+}
+
+impl Formulation {
+    /// Builds the formulation of `kind`.
+    pub fn new(
+        kind: FormulationKind,
+        model: &dyn ModelBase,
+        spec: &MpcSpec,
+    ) -> Result<Self, ConfigError> {
+        Ok(match kind {
+            FormulationKind::Condensed => Self::Condensed(CondensedQp::new(model, spec)?),
+            FormulationKind::Sparse => Self::Sparse(SparseQp::new(model, spec)?),
+        })
+    }
+
+    /// Which kind.
+    pub fn kind(&self) -> FormulationKind {
+        match self {
+            Self::Condensed(_) => FormulationKind::Condensed,
+            Self::Sparse(_) => FormulationKind::Sparse,
+        }
+    }
+    /// Problem sizes.
+    pub fn dims(&self) -> MpcDims {
+        each!(self, f => f.dims())
+    }
+    /// The QP with the data of the last refresh.
+    pub fn problem(&self) -> &QpProblem {
+        each!(self, f => f.problem())
+    }
+    /// Variable blocks.
+    pub fn variable_layout(&self) -> &BlockLayout {
+        each!(self, f => f.variable_layout())
+    }
+    /// Row blocks.
+    pub fn row_layout(&self) -> &BlockLayout {
+        each!(self, f => f.row_layout())
+    }
+    /// Constant of the cost at the last refresh.
+    pub fn constant(&self) -> f64 {
+        each!(self, f => f.constant())
+    }
+    /// Refreshes for a state, an expanded reference trajectory (nx·N) and `u₋₁`. No allocation.
+    pub fn refresh(&mut self, x0: &[f64], reference: &[f64], u_prev: &[f64]) {
+        each!(self, f => f.refresh(x0, reference, u_prev))
+    }
+    /// Length of a weight update's data.
+    pub fn weight_data_len(&self) -> usize {
+        each!(self, f => f.weight_data_len())
+    }
+    /// Computes weight-dependent data (allocates).
+    pub fn prepare_weights(
+        &self,
+        model: &dyn ModelBase,
+        weights: &Weights,
+        out: &mut [f64],
+    ) -> Result<(), ConfigError> {
+        each!(self, f => f.prepare_weights(model, weights, out))
+    }
+    /// Installs prepared weight data and the weight vectors. No allocation.
+    pub fn apply_weights(&mut self, weights: &Weights, data: &[f64]) {
+        each!(self, f => { f.apply_weights(data); f.set_weight_vectors(weights) })
+    }
+    /// Range of `U` in `z`.
+    pub fn input_range(&self) -> std::ops::Range<usize> {
+        each!(self, f => f.input_range())
+    }
+    /// Range of `ε` in `z`.
+    pub fn slack_range(&self) -> std::ops::Range<usize> {
+        each!(self, f => f.slack_range())
+    }
+    /// Predicted states `x₁ … x_N` for `z`. No allocation.
+    pub fn predicted_states(&self, z: &[f64], out: &mut [f64]) {
+        match self {
+            Self::Condensed(f) => f.predict_states(z, out),
+            Self::Sparse(f) => out.copy_from_slice(&z[f.state_range()]),
+        }
+    }
+}

@@ -1,0 +1,345 @@
+//! [`QpMpc`]: a formulation plus a QP backend, implementing [`MpcSolver`].
+//!
+//! Per cycle: expand the reference, refresh the QP data, hand the backend the new linear term
+//! and bounds, warm start it from the previous solution shifted one step (each variable block
+//! and each dual row block on its own, see [`BlockLayout::shift_into`]), solve, and extract the
+//! plan. A previous solve that failed or produced a non-finite value is never used as a warm
+//! start: the next solve is cold and the outcome says why ([`WarmStart`]). This is the fix for
+//! the original's cascade, where a NaN slack in one cycle's solution was shifted into every
+//! following cycle's warm start.
+
+use crate::blocks::BlockLayout;
+use crate::formulation::Formulation;
+use crate::quad::{dot, half_quad_upper};
+use mpc_traits::config::FormulationKind;
+use mpc_traits::error::{ConfigError, SolverError};
+use mpc_traits::model::ModelBase;
+use mpc_traits::mpc::{
+    MpcDims, MpcInput, MpcOutcome, MpcSolver, MpcSpec, WarmStart, WeightTuner, WeightUpdate,
+    Weights,
+};
+use mpc_traits::qp::QpProblem;
+use mpc_traits::solver::{DualWarmStart, QpSolver, SolverStatus};
+use std::sync::Arc;
+use std::time::Instant;
+
+/// A formulation and a backend, solving one MPC cycle at a time.
+pub struct QpMpc {
+    model: Arc<dyn ModelBase>,
+    formulation: Formulation,
+    solver: Box<dyn QpSolver>,
+    weights: Weights,
+    reference_preview: bool,
+    dims: MpcDims,
+    // Buffers sized at construction.
+    reference: Vec<f64>,
+    z_prev: Vec<f64>,
+    yb_prev: Vec<f64>,
+    yr_prev: Vec<f64>,
+    z_warm: Vec<f64>,
+    yb_warm: Vec<f64>,
+    yr_warm: Vec<f64>,
+    inputs: Vec<f64>,
+    slacks: Vec<f64>,
+    states: Vec<f64>,
+    /// Whether `*_prev` hold a usable previous solution.
+    have_prev: bool,
+    /// Whether the last solve failed (for the outcome's warm-start reason).
+    last_failed: bool,
+}
+
+impl std::fmt::Debug for QpMpc {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("QpMpc")
+            .field("formulation", &self.formulation.kind())
+            .field("backend", &self.solver.backend())
+            .field("dims", &self.dims)
+            .finish()
+    }
+}
+
+/// Errors building a [`QpMpc`].
+#[derive(Debug, Clone, PartialEq)]
+pub enum BuildError {
+    /// The spec or weights are inconsistent.
+    Config(ConfigError),
+    /// The backend refused the QP.
+    Solver(SolverError),
+}
+
+impl std::fmt::Display for BuildError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            BuildError::Config(e) => e.fmt(f),
+            BuildError::Solver(e) => e.fmt(f),
+        }
+    }
+}
+
+impl std::error::Error for BuildError {}
+
+impl From<ConfigError> for BuildError {
+    fn from(e: ConfigError) -> Self {
+        BuildError::Config(e)
+    }
+}
+impl From<SolverError> for BuildError {
+    fn from(e: SolverError) -> Self {
+        BuildError::Solver(e)
+    }
+}
+
+/// True when a status leaves an iterate worth warm starting from (if it is finite).
+fn keeps_iterate(s: SolverStatus) -> bool {
+    s.is_optimal() || s.is_early_stop()
+}
+
+impl QpMpc {
+    /// Builds the formulation of `kind` for `model` and `spec`, then the backend by calling
+    /// `make_solver` with the QP (which fixes its sparsity).
+    pub fn new(
+        model: Arc<dyn ModelBase>,
+        spec: &MpcSpec,
+        kind: FormulationKind,
+        make_solver: impl FnOnce(&QpProblem) -> Result<Box<dyn QpSolver>, SolverError>,
+    ) -> Result<Self, BuildError> {
+        let formulation = Formulation::new(kind, model.as_ref(), spec)?;
+        let solver = make_solver(formulation.problem())?;
+        let p = formulation.problem();
+        let (n, m) = (p.n(), p.m());
+        if solver.dimensions() != (n, m) {
+            return Err(BuildError::Solver(SolverError::Dimension {
+                what: "backend variables",
+                expected: n,
+                got: solver.dimensions().0,
+            }));
+        }
+        let dims = formulation.dims();
+        let (nx, nu, h, ns) = (dims.nx, dims.nu, dims.horizon, dims.n_soft);
+        Ok(Self {
+            model,
+            solver,
+            weights: spec.weights.clone(),
+            reference_preview: true,
+            dims,
+            reference: vec![0.0; nx * h],
+            z_prev: vec![0.0; n],
+            yb_prev: vec![0.0; n],
+            yr_prev: vec![0.0; m],
+            z_warm: vec![0.0; n],
+            yb_warm: vec![0.0; n],
+            yr_warm: vec![0.0; m],
+            inputs: vec![0.0; nu * h],
+            slacks: vec![0.0; ns * h],
+            states: vec![0.0; nx * h],
+            have_prev: false,
+            last_failed: false,
+            formulation,
+        })
+    }
+
+    /// With `false`, a trajectory reference (N·nx values) uses only its first setpoint for every
+    /// step. Default `true`.
+    pub fn set_reference_preview(&mut self, on: bool) {
+        self.reference_preview = on;
+    }
+
+    /// The formulation (read-only: the QP as last refreshed).
+    pub fn formulation(&self) -> &Formulation {
+        &self.formulation
+    }
+
+    /// The backend (read-only).
+    pub fn solver(&self) -> &dyn QpSolver {
+        self.solver.as_ref()
+    }
+
+    fn expand_reference(&mut self, r: &[f64]) {
+        let nx = self.dims.nx;
+        if r.len() == nx || !self.reference_preview {
+            for k in 0..self.dims.horizon {
+                self.reference[k * nx..(k + 1) * nx].copy_from_slice(&r[..nx]);
+            }
+        } else {
+            self.reference.copy_from_slice(r);
+        }
+    }
+
+    fn shift(layout: &BlockLayout, prev: &[f64], out: &mut [f64]) -> bool {
+        layout.shift_into(prev, out)
+    }
+
+    /// Chooses and installs the warm start for this cycle.
+    fn install_warm_start(&mut self) -> WarmStart {
+        if !self.have_prev {
+            self.solver.cold_start();
+            return if self.last_failed {
+                WarmStart::ColdAfterFailure
+            } else {
+                WarmStart::Cold
+            };
+        }
+        let vars = self.formulation.variable_layout();
+        let rows = self.formulation.row_layout();
+        let finite = Self::shift(vars, &self.z_prev, &mut self.z_warm)
+            && Self::shift(vars, &self.yb_prev, &mut self.yb_warm)
+            && Self::shift(rows, &self.yr_prev, &mut self.yr_warm);
+        if !finite {
+            self.have_prev = false;
+            self.solver.cold_start();
+            return WarmStart::ColdAfterNonFinite;
+        }
+        let dual = DualWarmStart {
+            bounds: &self.yb_warm,
+            rows: &self.yr_warm,
+        };
+        match self.solver.warm_start(&self.z_warm, Some(dual)) {
+            Ok(()) => WarmStart::Shifted,
+            Err(_) => {
+                self.solver.cold_start();
+                WarmStart::ColdAfterNonFinite
+            }
+        }
+    }
+}
+
+impl MpcSolver for QpMpc {
+    fn dims(&self) -> MpcDims {
+        self.dims
+    }
+
+    fn solve(&mut self, input: &MpcInput<'_>) -> Result<MpcOutcome, SolverError> {
+        input.validate(self.dims)?;
+        let t0 = Instant::now();
+        self.expand_reference(input.reference);
+        self.formulation
+            .refresh(input.x0, &self.reference, input.u_prev);
+        let p = self.formulation.problem();
+        self.solver.update_linear_term(&p.q)?;
+        self.solver.update_bounds(p.bounds())?;
+        let warm_start = self.install_warm_start();
+        let refresh_time = t0.elapsed();
+
+        let mut info = self.solver.solve();
+        let z = self.solver.primal();
+        let finite = z.iter().all(|v| v.is_finite());
+        if !finite
+            && info.status != SolverStatus::PrimalInfeasible
+            && info.status != SolverStatus::DualInfeasible
+        {
+            // A backend that claims success with a NaN in its iterate is a numerical failure.
+            info.status = SolverStatus::NumericalError;
+        }
+        let usable = finite && keeps_iterate(info.status);
+        let cost = if finite {
+            let p = self.formulation.problem();
+            half_quad_upper(&p.p, z) + dot(&p.q, z) + self.formulation.constant()
+        } else {
+            f64::NAN
+        };
+        if finite {
+            self.inputs
+                .copy_from_slice(&z[self.formulation.input_range()]);
+            self.slacks
+                .copy_from_slice(&z[self.formulation.slack_range()]);
+            self.formulation.predicted_states(z, &mut self.states);
+        }
+        if usable {
+            self.z_prev.copy_from_slice(z);
+            self.yb_prev.copy_from_slice(self.solver.dual_bounds());
+            self.yr_prev.copy_from_slice(self.solver.dual_rows());
+        }
+        self.have_prev = usable;
+        self.last_failed = !usable;
+        Ok(MpcOutcome {
+            info,
+            warm_start,
+            cost,
+            refresh_time,
+        })
+    }
+
+    fn inputs(&self) -> &[f64] {
+        &self.inputs
+    }
+    fn slacks(&self) -> &[f64] {
+        &self.slacks
+    }
+    fn predicted_states(&self) -> &[f64] {
+        &self.states
+    }
+    fn reset(&mut self) {
+        self.have_prev = false;
+        self.last_failed = false;
+        self.solver.cold_start();
+    }
+    fn weights(&self) -> &Weights {
+        &self.weights
+    }
+    fn tuner(&self) -> Box<dyn WeightTuner> {
+        Box::new(FormulationTuner {
+            model: Arc::clone(&self.model),
+            formulation: self.formulation.clone(),
+        })
+    }
+    fn apply_weights(&mut self, update: &WeightUpdate) -> Result<(), SolverError> {
+        if update.data.len() != self.formulation.weight_data_len() {
+            return Err(SolverError::Dimension {
+                what: "weight update data",
+                expected: self.formulation.weight_data_len(),
+                got: update.data.len(),
+            });
+        }
+        let w = &update.weights;
+        if w.q.len() != self.dims.nx || w.r.len() != self.dims.nu || w.s.len() != self.dims.nu {
+            return Err(SolverError::Dimension {
+                what: "weights",
+                expected: self.dims.nx,
+                got: w.q.len(),
+            });
+        }
+        self.formulation.apply_weights(w, &update.data);
+        self.solver
+            .update_hessian(&self.formulation.problem().p.nzval)?;
+        self.weights.q.copy_from_slice(&w.q);
+        self.weights.r.copy_from_slice(&w.r);
+        self.weights.s.copy_from_slice(&w.s);
+        Ok(())
+    }
+    fn backend(&self) -> &'static str {
+        self.solver.backend()
+    }
+    fn allocates_in_solve(&self) -> bool {
+        self.solver.allocates_in_solve()
+    }
+}
+
+/// The [`WeightTuner`] of a [`QpMpc`]: a copy of its formulation's structure that computes
+/// Hessians and terminal weights off the real-time thread.
+struct FormulationTuner {
+    model: Arc<dyn ModelBase>,
+    formulation: Formulation,
+}
+
+impl WeightTuner for FormulationTuner {
+    fn new_update(&self) -> WeightUpdate {
+        let d = self.formulation.dims();
+        WeightUpdate {
+            weights: Weights {
+                q: vec![0.0; d.nx],
+                r: vec![0.0; d.nu],
+                s: vec![0.0; d.nu],
+            },
+            data: vec![0.0; self.formulation.weight_data_len()],
+        }
+    }
+
+    fn prepare(&mut self, weights: &Weights, out: &mut WeightUpdate) -> Result<(), ConfigError> {
+        self.formulation
+            .prepare_weights(self.model.as_ref(), weights, &mut out.data)?;
+        out.weights.q.clone_from(&weights.q);
+        out.weights.r.clone_from(&weights.r);
+        out.weights.s.clone_from(&weights.s);
+        Ok(())
+    }
+}

@@ -1,0 +1,343 @@
+//! The sparse formulation: states kept as variables, dynamics as equality rows,
+//! `z = [U, X, ε]`.
+//!
+//! # Math
+//!
+//! With `X = [x₁; …; x_N]` the cost of the [`mpc`](mpc_traits::mpc) docs is
+//! `½ zᵀPz + qᵀz + const` with
+//!
+//! ```text
+//! P_UU = 2 (R̄ + Dᵀ S̄ D)    (block tridiagonal)      q_U = −2 [S u₋₁; 0; …]
+//! P_XX = 2 Q̄               (block diagonal)         q_X = −2 Q̄ r
+//! P_εε = 2 ρ₂ I                                      q_ε = ρ₁ 1
+//! const = rᵀ Q̄ r + u₋₁ᵀ S u₋₁
+//! ```
+//!
+//! Rows (step-major blocks): dynamics `x_{k+1} − A_k x_k − B_k u_k = c_k` (for `k = 0` the
+//! right-hand side is `A_0 x₀ + c_0`), then the soft state rows `x_k[i] ± ε_{k,s}`, then the rate
+//! rows. Hard state bounds are variable bounds on `X`. The Hessian does not depend on the
+//! model, and only the first dynamics block's bounds depend on `x₀`.
+
+use crate::blocks::BlockLayout;
+use crate::quad::fill_values_from_dense;
+use crate::rows::{
+    rate_inputs, rate_row_bounds, state_row_bounds, state_rows_per_step, StateRow, StateRowKind,
+};
+use crate::weights::{state_weight_entry, terminal_weight};
+use mpc_traits::error::ConfigError;
+use mpc_traits::model::ModelBase;
+use mpc_traits::mpc::{MpcDims, MpcSpec, Weights};
+use mpc_traits::qp::{CscMatrix, QpProblem};
+use nalgebra::{DMatrix, DVector};
+
+/// The sparse QP and what is needed to refresh it.
+#[derive(Debug, Clone)]
+pub struct SparseQp {
+    dims: MpcDims,
+    spec: MpcSpec,
+    /// `A_0 x₀ + c_0` needs `A_0` and `c_0` every cycle.
+    a0: DMatrix<f64>,
+    c0: DVector<f64>,
+    /// `P_N` (weight-dependent, cached).
+    terminal: DMatrix<f64>,
+    soft_rows: Vec<StateRow>,
+    rate_inputs: Vec<usize>,
+    problem: QpProblem,
+    vars: BlockLayout,
+    rows: BlockLayout,
+    constant: f64,
+}
+
+impl SparseQp {
+    /// Builds the QP for `model` and `spec` (validated here). Allocates.
+    pub fn new(model: &dyn ModelBase, spec: &MpcSpec) -> Result<Self, ConfigError> {
+        let (nx, nu, n) = (model.nx(), model.nu(), spec.horizon);
+        spec.validate(nx, nu)?;
+        let ns = spec.n_soft();
+        let dims = MpcDims {
+            nx,
+            nu,
+            horizon: n,
+            n_soft: ns,
+        };
+        let mut vars = BlockLayout::new();
+        let ub_ = vars.push(nu, n);
+        let xb = vars.push(nx, n);
+        let eb = vars.push(ns, n);
+        let soft_rows = state_rows_per_step(spec, false);
+        let rate_inputs = rate_inputs(spec);
+        let mut rows = BlockLayout::new();
+        let dyn_b = rows.push(nx, n);
+        let soft_b = rows.push(soft_rows.len(), n);
+        let rate_b = rows.push(rate_inputs.len(), n);
+        let (nz, m) = (vars.len(), rows.len());
+        let ui = |k: usize, j: usize| ub_.start + k * nu + j;
+        let xi = |k: usize, i: usize| xb.start + k * nx + i; // x_{k+1}
+        let ei = |k: usize, s: usize| eb.start + k * ns + s;
+
+        let mut a = DMatrix::zeros(m, nz);
+        let mut keep = vec![false; m * nz];
+        let mut set = |a: &mut DMatrix<f64>, r: usize, c: usize, v: f64| {
+            a[(r, c)] = v;
+            keep[c * m + r] = true;
+        };
+        for k in 0..n {
+            let st = model.stage(k);
+            for i in 0..nx {
+                let r = dyn_b.start + k * nx + i;
+                set(&mut a, r, xi(k, i), 1.0);
+                for j in 0..nu {
+                    if st.b[(i, j)] != 0.0 {
+                        set(&mut a, r, ui(k, j), -st.b[(i, j)]);
+                    }
+                }
+                if k > 0 {
+                    for c in 0..nx {
+                        if st.a[(i, c)] != 0.0 {
+                            set(&mut a, r, xi(k - 1, c), -st.a[(i, c)]);
+                        }
+                    }
+                }
+            }
+            for (s, row) in soft_rows.iter().enumerate() {
+                let r = soft_b.start + k * soft_rows.len() + s;
+                set(&mut a, r, xi(k, row.state), 1.0);
+                match row.kind {
+                    StateRowKind::SoftLower(e) => set(&mut a, r, ei(k, e), 1.0),
+                    StateRowKind::SoftUpper(e) => set(&mut a, r, ei(k, e), -1.0),
+                    StateRowKind::Hard => {}
+                }
+            }
+            for (s, &j) in rate_inputs.iter().enumerate() {
+                let r = rate_b.start + k * rate_inputs.len() + s;
+                set(&mut a, r, ui(k, j), 1.0);
+                if k > 0 {
+                    set(&mut a, r, ui(k - 1, j), -1.0);
+                }
+            }
+        }
+        let a_csc = CscMatrix::from_fn_pattern(m, nz, |r, c| keep[c * m + r], |r, c| a[(r, c)]);
+        // Hessian pattern: U entries of the same input in the same or adjacent steps; X diagonal
+        // plus the full last block (P_N); ε diagonal.
+        let p_keep = |r: usize, c: usize| {
+            if r > c {
+                return false;
+            }
+            if c < xb.start {
+                let (kr, jr, kc, jc) = (r / nu, r % nu, c / nu, c % nu);
+                jr == jc && kc - kr <= 1
+            } else if c < eb.start {
+                r == c || (r >= xb.start + (n - 1) * nx)
+            } else {
+                r == c
+            }
+        };
+        let p_csc = CscMatrix::from_fn_pattern(nz, nz, p_keep, |_, _| 0.0);
+
+        let mut lb = vec![f64::NEG_INFINITY; nz];
+        let mut ub = vec![f64::INFINITY; nz];
+        for k in 0..n {
+            for j in 0..nu {
+                lb[ui(k, j)] = spec.input_lower[j];
+                ub[ui(k, j)] = spec.input_upper[j];
+            }
+            for i in 0..nx {
+                if !spec.soft_indices.contains(&i) {
+                    lb[xi(k, i)] = spec.state_lower[i];
+                    ub[xi(k, i)] = spec.state_upper[i];
+                }
+            }
+            for s in 0..ns {
+                lb[ei(k, s)] = 0.0;
+            }
+        }
+        let mut q = vec![0.0; nz];
+        for v in &mut q[eb.start..] {
+            *v = spec.slack.rho1;
+        }
+        let st0 = model.stage(0);
+        let mut qp = Self {
+            dims,
+            spec: spec.clone(),
+            a0: st0.a.clone(),
+            c0: st0.c.clone(),
+            terminal: DMatrix::zeros(nx, nx),
+            soft_rows,
+            rate_inputs,
+            problem: QpProblem {
+                p: p_csc,
+                q,
+                a: a_csc,
+                l: vec![0.0; m],
+                u: vec![0.0; m],
+                lb,
+                ub,
+            },
+            vars,
+            rows,
+            constant: 0.0,
+        };
+        // Rows that never change: dynamics k ≥ 1 (= c_k), soft rows.
+        for k in 1..n {
+            let c = model.stage(k).c;
+            for i in 0..nx {
+                qp.problem.l[dyn_b.start + k * nx + i] = c[i];
+                qp.problem.u[dyn_b.start + k * nx + i] = c[i];
+            }
+        }
+        for k in 0..n {
+            for (s, row) in qp.soft_rows.iter().enumerate() {
+                let (l, u) = state_row_bounds(spec, *row, 0.0);
+                qp.problem.l[soft_b.start + k * qp.soft_rows.len() + s] = l;
+                qp.problem.u[soft_b.start + k * qp.soft_rows.len() + s] = u;
+            }
+        }
+        let mut data = vec![0.0; qp.weight_data_len()];
+        qp.prepare_weights(model, &spec.weights, &mut data)?;
+        qp.apply_weights(&data);
+        qp.refresh(&vec![0.0; nx], &vec![0.0; nx * n], &vec![0.0; nu]);
+        Ok(qp)
+    }
+
+    /// Problem sizes.
+    pub fn dims(&self) -> MpcDims {
+        self.dims
+    }
+    /// The QP with the data of the last refresh.
+    pub fn problem(&self) -> &QpProblem {
+        &self.problem
+    }
+    /// Variable blocks `[U, X, ε]`.
+    pub fn variable_layout(&self) -> &BlockLayout {
+        &self.vars
+    }
+    /// Row blocks `[dynamics, soft state rows, rate rows]`.
+    pub fn row_layout(&self) -> &BlockLayout {
+        &self.rows
+    }
+    /// Constant term of the cost at the last refresh.
+    pub fn constant(&self) -> f64 {
+        self.constant
+    }
+
+    /// Length of the weight-dependent data: P values, then `P_N`.
+    pub fn weight_data_len(&self) -> usize {
+        self.problem.p.nnz() + self.dims.nx * self.dims.nx
+    }
+
+    /// Computes the weight-dependent data into `out` (allocates; off the real-time thread).
+    pub fn prepare_weights(
+        &self,
+        model: &dyn ModelBase,
+        weights: &Weights,
+        out: &mut [f64],
+    ) -> Result<(), ConfigError> {
+        let (nx, nu, n) = (self.dims.nx, self.dims.nu, self.dims.horizon);
+        weights.validate(nx, nu)?;
+        let terminal = terminal_weight(model, n, self.spec.terminal, weights)?;
+        let nz = self.vars.len();
+        let mut h = DMatrix::zeros(nz, nz);
+        for k in 0..n {
+            for j in 0..nu {
+                let i = k * nu + j;
+                // Δu_k = u_k − u_{k−1} puts S on (k,k) and, for k+1 < N, again on (k,k) from
+                // Δu_{k+1}, and −S on (k, k+1).
+                let next = if k + 1 < n { weights.s[j] } else { 0.0 };
+                h[(i, i)] = 2.0 * (weights.r[j] + weights.s[j] + next);
+                if k + 1 < n {
+                    h[(i, i + nu)] = -2.0 * weights.s[j];
+                    h[(i + nu, i)] = -2.0 * weights.s[j];
+                }
+            }
+            let xs = self.vars.blocks()[1].start + k * nx;
+            for i in 0..nx {
+                for j in 0..nx {
+                    h[(xs + i, xs + j)] =
+                        2.0 * state_weight_entry(&weights.q, &terminal, k, n, i, j);
+                }
+            }
+        }
+        for i in self.vars.blocks()[2].start..nz {
+            h[(i, i)] = 2.0 * self.spec.slack.rho2;
+        }
+        let mut p = self.problem.p.clone();
+        fill_values_from_dense(&mut p, &h);
+        let nnz = p.nnz();
+        out[..nnz].copy_from_slice(&p.nzval);
+        out[nnz..].copy_from_slice(terminal.as_slice());
+        Ok(())
+    }
+
+    /// Installs data made by [`prepare_weights`](Self::prepare_weights). No allocation.
+    pub fn apply_weights(&mut self, data: &[f64]) {
+        let nnz = self.problem.p.nnz();
+        self.problem.p.nzval.copy_from_slice(&data[..nnz]);
+        self.terminal.as_mut_slice().copy_from_slice(&data[nnz..]);
+    }
+
+    /// Sets the weights the linear term and constant use (lengths unchanged: no allocation).
+    pub fn set_weight_vectors(&mut self, weights: &Weights) {
+        self.spec.weights.q.copy_from_slice(&weights.q);
+        self.spec.weights.r.copy_from_slice(&weights.r);
+        self.spec.weights.s.copy_from_slice(&weights.s);
+    }
+
+    /// Refreshes the linear term and bounds. No allocation.
+    pub fn refresh(&mut self, x0: &[f64], reference: &[f64], u_prev: &[f64]) {
+        let (nx, nu, n) = (self.dims.nx, self.dims.nu, self.dims.horizon);
+        let xs = self.vars.blocks()[1].start;
+        for j in 0..nu {
+            self.problem.q[j] = -2.0 * self.spec.weights.s[j] * u_prev[j];
+        }
+        let mut c = 0.0;
+        for k in 0..n {
+            for i in 0..nx {
+                let mut qr = 0.0;
+                for j in 0..nx {
+                    qr += state_weight_entry(&self.spec.weights.q, &self.terminal, k, n, i, j)
+                        * reference[k * nx + j];
+                }
+                self.problem.q[xs + k * nx + i] = -2.0 * qr;
+                c += reference[k * nx + i] * qr;
+            }
+        }
+        for j in 0..nu {
+            c += self.spec.weights.s[j] * u_prev[j] * u_prev[j];
+        }
+        self.constant = c;
+        // First dynamics block: x₁ − B₀u₀ = A₀x₀ + c₀.
+        for i in 0..nx {
+            let mut v = self.c0[i];
+            for j in 0..nx {
+                v += self.a0[(i, j)] * x0[j];
+            }
+            self.problem.l[i] = v;
+            self.problem.u[i] = v;
+        }
+        let base = self.rows.blocks()[2].start;
+        let nr = self.rate_inputs.len();
+        for k in 0..n {
+            for (r, &j) in self.rate_inputs.iter().enumerate() {
+                let (l, u) = rate_row_bounds(&self.spec, j, k, u_prev);
+                self.problem.l[base + k * nr + r] = l;
+                self.problem.u[base + k * nr + r] = u;
+            }
+        }
+    }
+
+    /// Index range of `U` in `z`.
+    pub fn input_range(&self) -> std::ops::Range<usize> {
+        let b = self.vars.blocks()[0];
+        b.start..b.end()
+    }
+    /// Index range of `X` in `z`.
+    pub fn state_range(&self) -> std::ops::Range<usize> {
+        let b = self.vars.blocks()[1];
+        b.start..b.end()
+    }
+    /// Index range of `ε` in `z`.
+    pub fn slack_range(&self) -> std::ops::Range<usize> {
+        let b = self.vars.blocks()[2];
+        b.start..b.end()
+    }
+}

@@ -1,0 +1,59 @@
+//! Weight matrices shared by both formulations: the per-step state weight and the terminal
+//! weight `P_N`.
+
+use crate::dare::solve_dare;
+use mpc_traits::error::ConfigError;
+use mpc_traits::model::ModelBase;
+use mpc_traits::mpc::{TerminalCost, Weights};
+use nalgebra::DMatrix;
+
+/// `P_N` for the given terminal cost (see [`TerminalCost`]).
+///
+/// For [`TerminalCost::Dare`] the Riccati equation is solved for the dynamics of the last
+/// stage (`k = N−1`; for an LTI model, the model), and `P_N = P_∞ − Q` so that the total
+/// weight on `x_N`, `Q + P_N`, is the infinite-horizon cost-to-go `P_∞`.
+pub fn terminal_weight(
+    model: &dyn ModelBase,
+    horizon: usize,
+    terminal: TerminalCost,
+    weights: &Weights,
+) -> Result<DMatrix<f64>, ConfigError> {
+    let nx = model.nx();
+    let q = DMatrix::from_diagonal(&nalgebra::DVector::from_column_slice(&weights.q));
+    match terminal {
+        TerminalCost::None => Ok(DMatrix::zeros(nx, nx)),
+        TerminalCost::ScaledQ(f) => Ok(q * f),
+        TerminalCost::Dare => {
+            if weights.r.iter().any(|r| *r <= 0.0) {
+                return Err(ConfigError::new(
+                    "terminal_cost",
+                    "`dare` needs every R_diag entry > 0",
+                ));
+            }
+            let stage = model.stage(horizon.saturating_sub(1));
+            let r = DMatrix::from_diagonal(&nalgebra::DVector::from_column_slice(&weights.r));
+            let p = solve_dare(stage.a, stage.b, &q, &r)
+                .map_err(|e| ConfigError::new("terminal_cost", e.to_string()))?;
+            let pn = p - q;
+            Ok((&pn + pn.transpose()) * 0.5)
+        }
+    }
+}
+
+/// The weight on `x_k` in the stacked cost: `Q` for `k < N`, `Q + P_N` for `k = N`
+/// (`k` is 1-based as in the cost; `step = k − 1`).
+pub fn state_weight_entry(
+    q: &[f64],
+    terminal: &DMatrix<f64>,
+    step: usize,
+    horizon: usize,
+    i: usize,
+    j: usize,
+) -> f64 {
+    let diag = if i == j { q[i] } else { 0.0 };
+    if step + 1 == horizon {
+        diag + terminal[(i, j)]
+    } else {
+        diag
+    }
+}
