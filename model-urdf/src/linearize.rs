@@ -1,0 +1,245 @@
+//! Linearisation of the state-space dynamics `ẋ = f(x, u)` at an operating point.
+//!
+//! The state is **interleaved** per joint, as the controller orders it:
+//! `x = [q₁, q̇₁, q₂, q̇₂, …]`, and `u = τ` (joint efforts). Then
+//!
+//! ```text
+//! f(x, u) = [q̇₁, q̈₁, q̇₂, q̈₂, …],   q̈ = FD(q, q̇, τ)
+//!
+//! A_c[2i,   2j]   = 0            A_c[2i,   2j+1] = δᵢⱼ          B_c[2i,   j] = 0
+//! A_c[2i+1, 2j]   = ∂q̈ᵢ/∂qⱼ      A_c[2i+1, 2j+1] = ∂q̈ᵢ/∂q̇ⱼ      B_c[2i+1, j] = (M⁻¹)ᵢⱼ
+//! ```
+//!
+//! so that near `(x₀, u₀)`
+//!
+//! ```text
+//! ẋ ≈ f₀ + A_c (x − x₀) + B_c (u − u₀) = A_c x + B_c u + c_c,   c_c = f₀ − A_c x₀ − B_c u₀.
+//! ```
+//!
+//! The derivatives are [analytic](DerivativeMethod::Analytic) by default (tangent RNEA, see
+//! [`crate::derivatives`]); [central differences](DerivativeMethod::CentralDifference) of the
+//! forward dynamics are available as a cross-check, and the tests hold the two together.
+
+use crate::dynamics::{check_arg, RigidBodyModel};
+use crate::error::{DynamicsError, LinearizeError};
+use crate::zoh::{zoh_discretize, DiscreteLinearization};
+use nalgebra::{DMatrix, DVector};
+
+/// How the Jacobians of the forward dynamics are computed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum DerivativeMethod {
+    /// Exact (to rounding) forward-mode differentiation of the RNEA.
+    Analytic,
+    /// Central differences of the forward dynamics with step `h = relative_step · max(1, |xⱼ|)`
+    /// per variable (truncation error O(h²)).
+    CentralDifference {
+        /// Relative step; `f64::EPSILON.cbrt()` (≈ 6·10⁻⁶) balances truncation and rounding.
+        relative_step: f64,
+    },
+}
+
+impl Default for DerivativeMethod {
+    fn default() -> Self {
+        DerivativeMethod::Analytic
+    }
+}
+
+impl DerivativeMethod {
+    /// Central differences with the usual step `ε^{1/3}`.
+    pub fn central_difference() -> Self {
+        DerivativeMethod::CentralDifference {
+            relative_step: f64::EPSILON.cbrt(),
+        }
+    }
+}
+
+/// The continuous-time linearisation at `(q₀, q̇₀, u₀)`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ContinuousLinearization {
+    /// Joint positions of the operating point.
+    pub q0: DVector<f64>,
+    /// Joint velocities of the operating point.
+    pub qd0: DVector<f64>,
+    /// Efforts of the operating point.
+    pub u0: DVector<f64>,
+    /// The interleaved state `[q₁, q̇₁, …]` of the operating point.
+    pub x0: DVector<f64>,
+    /// `A_c = ∂f/∂x`, `2n × 2n`.
+    pub a: DMatrix<f64>,
+    /// `B_c = ∂f/∂u`, `2n × n`.
+    pub b: DMatrix<f64>,
+    /// The drift `f(x₀, u₀)` (zero at an equilibrium).
+    pub f0: DVector<f64>,
+    /// `M(q₀)`.
+    pub mass_matrix: DMatrix<f64>,
+    /// `g(q₀)`.
+    pub gravity: DVector<f64>,
+}
+
+impl ContinuousLinearization {
+    /// The affine term in absolute coordinates, `c_c = f₀ − A_c x₀ − B_c u₀`.
+    pub fn affine_term(&self) -> DVector<f64> {
+        &self.f0 - &self.a * &self.x0 - &self.b * &self.u0
+    }
+
+    /// Exact zero-order-hold discretisation with sampling time `dt` (see [`crate::zoh`]).
+    pub fn discretize(&self, dt: f64) -> Result<DiscreteLinearization, LinearizeError> {
+        let (a, b, c) = zoh_discretize(&self.a, &self.b, &self.affine_term(), dt)?;
+        Ok(DiscreteLinearization {
+            dt,
+            a,
+            b,
+            c,
+            x0: self.x0.clone(),
+            u0: self.u0.clone(),
+        })
+    }
+
+    /// The linear model's prediction of `ẋ` at `(x, u)`.
+    pub fn eval(&self, x: &DVector<f64>, u: &DVector<f64>) -> DVector<f64> {
+        &self.f0 + &self.a * (x - &self.x0) + &self.b * (u - &self.u0)
+    }
+}
+
+/// Interleaves positions and velocities into `[q₁, q̇₁, q₂, q̇₂, …]`.
+pub fn interleave(q: &[f64], qd: &[f64]) -> DVector<f64> {
+    DVector::from_iterator(2 * q.len(), q.iter().zip(qd).flat_map(|(&p, &v)| [p, v]))
+}
+
+/// Splits an interleaved state `[q₁, q̇₁, …]` into positions and velocities.
+pub fn deinterleave(x: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    (
+        x.iter().step_by(2).copied().collect(),
+        x.iter().skip(1).step_by(2).copied().collect(),
+    )
+}
+
+impl RigidBodyModel {
+    /// The static-hold effort `u₀ = g(q₀)`: what keeps the chain at rest at `q₀`.
+    pub fn static_hold(&self, q0: &[f64]) -> Result<DVector<f64>, DynamicsError> {
+        let mut ws = self.workspace();
+        let mut g = DVector::zeros(self.dof());
+        self.gravity_torques(&mut ws, q0, g.as_mut_slice())?;
+        Ok(g)
+    }
+
+    /// Linearises `ẋ = f(x, u)` at `(q₀, q̇₀, u₀)` (allocates: a setup-time operation).
+    pub fn linearize(
+        &self,
+        q0: &[f64],
+        qd0: &[f64],
+        u0: &[f64],
+        method: DerivativeMethod,
+    ) -> Result<ContinuousLinearization, LinearizeError> {
+        let n = self.dof();
+        check_arg("q0", q0, n)?;
+        check_arg("qd0", qd0, n)?;
+        check_arg("u0", u0, n)?;
+        let mut ws = self.workspace();
+        let mut qdd = vec![0.0; n];
+        let mut dq = DMatrix::zeros(n, n);
+        let mut dqd = DMatrix::zeros(n, n);
+        let mut minv = DMatrix::zeros(n, n);
+        match method {
+            DerivativeMethod::Analytic => self.forward_dynamics_derivatives(
+                &mut ws, q0, qd0, u0, &mut qdd, &mut dq, &mut dqd, &mut minv,
+            )?,
+            DerivativeMethod::CentralDifference { relative_step } => {
+                if !(relative_step > 0.0 && relative_step.is_finite()) {
+                    return Err(LinearizeError::InvalidStep {
+                        step: relative_step,
+                    });
+                }
+                self.forward_dynamics(&mut ws, q0, qd0, u0, &mut qdd)?;
+                let mut fd = CentralDifferences {
+                    model: self,
+                    ws: &mut ws,
+                    plus: vec![0.0; n],
+                    minus: vec![0.0; n],
+                    relative_step,
+                };
+                fd.jacobian(q0, qd0, u0, 0, &mut dq)?;
+                fd.jacobian(q0, qd0, u0, 1, &mut dqd)?;
+                fd.jacobian(q0, qd0, u0, 2, &mut minv)?;
+            }
+        }
+        let mut a = DMatrix::zeros(2 * n, 2 * n);
+        let mut b = DMatrix::zeros(2 * n, n);
+        let mut f0 = DVector::zeros(2 * n);
+        for i in 0..n {
+            a[(2 * i, 2 * i + 1)] = 1.0;
+            f0[2 * i] = qd0[i];
+            f0[2 * i + 1] = qdd[i];
+            for j in 0..n {
+                a[(2 * i + 1, 2 * j)] = dq[(i, j)];
+                a[(2 * i + 1, 2 * j + 1)] = dqd[(i, j)];
+                b[(2 * i + 1, j)] = minv[(i, j)];
+            }
+        }
+        let mut mass_matrix = DMatrix::zeros(n, n);
+        self.mass_matrix(&mut ws, q0, &mut mass_matrix)?;
+        let mut gravity = DVector::zeros(n);
+        self.gravity_torques(&mut ws, q0, gravity.as_mut_slice())?;
+        Ok(ContinuousLinearization {
+            q0: DVector::from_column_slice(q0),
+            qd0: DVector::from_column_slice(qd0),
+            u0: DVector::from_column_slice(u0),
+            x0: interleave(q0, qd0),
+            a,
+            b,
+            f0,
+            mass_matrix,
+            gravity,
+        })
+    }
+
+    /// Linearises at rest (`q̇₀ = 0`) with the static-hold effort `u₀ = g(q₀)`: an
+    /// equilibrium, so `f₀ = 0`.
+    pub fn linearize_static_hold(
+        &self,
+        q0: &[f64],
+        method: DerivativeMethod,
+    ) -> Result<ContinuousLinearization, LinearizeError> {
+        let u0 = self.static_hold(q0)?;
+        self.linearize(q0, &vec![0.0; self.dof()], u0.as_slice(), method)
+    }
+}
+
+/// Central differences of the forward dynamics, reusing one workspace.
+struct CentralDifferences<'m, 'w> {
+    model: &'m RigidBodyModel,
+    ws: &'w mut crate::dynamics::DynamicsWorkspace,
+    plus: Vec<f64>,
+    minus: Vec<f64>,
+    relative_step: f64,
+}
+
+impl CentralDifferences<'_, '_> {
+    /// `∂q̈/∂(q | q̇ | τ)` for `which` = 0 | 1 | 2.
+    fn jacobian(
+        &mut self,
+        q: &[f64],
+        qd: &[f64],
+        tau: &[f64],
+        which: usize,
+        out: &mut DMatrix<f64>,
+    ) -> Result<(), DynamicsError> {
+        let n = q.len();
+        let mut args = [q.to_vec(), qd.to_vec(), tau.to_vec()];
+        for j in 0..n {
+            let x = args[which][j];
+            let h = self.relative_step * x.abs().max(1.0);
+            args[which][j] = x + h;
+            self.model
+                .forward_dynamics(self.ws, &args[0], &args[1], &args[2], &mut self.plus)?;
+            args[which][j] = x - h;
+            self.model
+                .forward_dynamics(self.ws, &args[0], &args[1], &args[2], &mut self.minus)?;
+            args[which][j] = x;
+            for i in 0..n {
+                out[(i, j)] = (self.plus[i] - self.minus[i]) / (2.0 * h);
+            }
+        }
+        Ok(())
+    }
+}

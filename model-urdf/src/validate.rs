@@ -1,0 +1,370 @@
+//! Checks a controller configuration against the robot description before the first cycle.
+//!
+//! The controller's bounds live in its YAML, the hardware's limits in the URDF; nothing ties
+//! them together unless someone compares them. [`check_bounds`] does, and reports every
+//! mismatch as a [`Finding`] (an error or a warning, naming the configuration field):
+//!
+//! | check | severity |
+//! |---|---|
+//! | joint names unknown, repeated, missing or in another order than the URDF chain | error |
+//! | a bound list or the initial state with the wrong length, or a NaN | error |
+//! | a lower bound above its upper bound | error |
+//! | position bounds outside the URDF position limits | error |
+//! | effort bounds beyond the URDF effort limit (the drive would saturate unseen) | error |
+//! | the initial state outside a **hard** state bound (the first QP is infeasible) | error |
+//! | the initial position outside the URDF position limits | error |
+//! | velocity bounds beyond the URDF velocity limit | warning |
+//! | the initial state outside a **soft** state bound (the first cycles use slack) | warning |
+//! | the URDF states no effort limit, so the effort bounds cannot be checked | warning |
+//!
+//! The original controller started RRBot near ±3.14 rad with ±2.5 rad hard position bounds:
+//! the very first QP was infeasible and the whole run failed. Here that is an error at
+//! configure time:
+//!
+//! ```
+//! # let urdf = include_str!("../../rrbot/description/rrbot.urdf");
+//! # let chain = model_urdf::Chain::from_urdf_str(urdf).unwrap();
+//! use model_urdf::validate::{check_bounds, BoundsCheck, Severity};
+//! let findings = check_bounds(&chain, &BoundsCheck {
+//!     joints: &["joint1", "joint2"],
+//!     state_lower: &[-2.5, -5.0, -2.5, -5.0],
+//!     state_upper: &[2.5, 5.0, 2.5, 5.0],
+//!     input_lower: &[-3.0, -3.0],
+//!     input_upper: &[3.0, 3.0],
+//!     soft_state_indices: &[1, 3],
+//!     initial_state: Some(&[3.14, 0.0, 0.0, 0.0]),
+//! });
+//! assert_eq!(findings.len(), 1);
+//! assert_eq!(findings[0].severity, Severity::Error);
+//! assert_eq!(findings[0].field, "initial_state[0]");
+//! ```
+
+use crate::chain::{Chain, ChainJoint};
+use std::fmt;
+
+/// How serious a finding is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Severity {
+    /// Works, but probably not as intended.
+    Warning,
+    /// Must be fixed before running.
+    Error,
+}
+
+/// One problem found in a configuration.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Finding {
+    /// Error or warning.
+    pub severity: Severity,
+    /// The configuration field at fault, as written in the YAML (`state_lower[2]`, `joints`).
+    pub field: String,
+    /// What is wrong and what would be right.
+    pub message: String,
+}
+
+impl fmt::Display for Finding {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let level = match self.severity {
+            Severity::Error => "error",
+            Severity::Warning => "warning",
+        };
+        write!(f, "{level}: `{}`: {}", self.field, self.message)
+    }
+}
+
+/// True if any finding is an error.
+pub fn has_errors(findings: &[Finding]) -> bool {
+    findings.iter().any(|f| f.severity == Severity::Error)
+}
+
+/// The configuration values to check, as plain slices (independent of any config type).
+///
+/// The state is interleaved per joint, `[q₁, q̇₁, q₂, q̇₂, …]`; inputs are joint efforts.
+#[derive(Debug, Clone, Copy)]
+pub struct BoundsCheck<'a, S: AsRef<str>> {
+    /// The controlled joints' names, in the controller's order.
+    pub joints: &'a [S],
+    /// Lower state bounds, `2 × joints` (−∞ allowed).
+    pub state_lower: &'a [f64],
+    /// Upper state bounds, `2 × joints` (+∞ allowed).
+    pub state_upper: &'a [f64],
+    /// Lower effort bounds, one per joint.
+    pub input_lower: &'a [f64],
+    /// Upper effort bounds, one per joint.
+    pub input_upper: &'a [f64],
+    /// Indices of the state bounds that are soft (may be violated at a cost).
+    pub soft_state_indices: &'a [usize],
+    /// The state the controller is expected to start from, if known.
+    pub initial_state: Option<&'a [f64]>,
+}
+
+struct Report(Vec<Finding>);
+
+impl Report {
+    fn push(&mut self, severity: Severity, field: impl Into<String>, message: impl Into<String>) {
+        self.0.push(Finding {
+            severity,
+            field: field.into(),
+            message: message.into(),
+        });
+    }
+    fn error(&mut self, field: impl Into<String>, message: impl Into<String>) {
+        self.push(Severity::Error, field, message);
+    }
+    fn warning(&mut self, field: impl Into<String>, message: impl Into<String>) {
+        self.push(Severity::Warning, field, message);
+    }
+}
+
+/// Units of a joint's position, velocity and effort.
+fn units(j: &ChainJoint) -> (&'static str, &'static str, &'static str) {
+    if j.kind.is_rotational() {
+        ("rad", "rad/s", "N m")
+    } else {
+        ("m", "m/s", "N")
+    }
+}
+
+fn above(x: f64, limit: f64) -> bool {
+    x > limit + 1e-9 * limit.abs().max(1.0)
+}
+
+fn below(x: f64, limit: f64) -> bool {
+    x < limit - 1e-9 * limit.abs().max(1.0)
+}
+
+/// Checks a list's length and that it holds no NaN; reports and returns false if not.
+fn usable(report: &mut Report, field: &str, values: &[f64], expected: usize, shape: &str) -> bool {
+    if values.len() != expected {
+        report.error(
+            field,
+            format!("expected {expected} values ({shape}), got {}", values.len()),
+        );
+        return false;
+    }
+    if let Some(i) = values.iter().position(|x| x.is_nan()) {
+        report.error(format!("{field}[{i}]"), "is NaN");
+        return false;
+    }
+    true
+}
+
+/// Compares the configuration with the chain's limits. See the [module docs](self) for the
+/// list of checks. An empty result means nothing to report.
+pub fn check_bounds<S: AsRef<str>>(chain: &Chain, cfg: &BoundsCheck<'_, S>) -> Vec<Finding> {
+    let mut r = Report(Vec::new());
+    let known: Vec<&str> = chain.joint_names();
+    let names: Vec<&str> = cfg.joints.iter().map(AsRef::as_ref).collect();
+
+    // Joint names → chain indices.
+    let mut index: Vec<Option<usize>> = Vec::with_capacity(names.len());
+    for (k, name) in names.iter().enumerate() {
+        let i = known.iter().position(|j| j == name);
+        if i.is_none() {
+            r.error(
+                format!("joints[{k}]"),
+                format!(
+                    "joint `{name}` is not a moving joint of URDF robot `{}` (its joints: [{}])",
+                    chain.robot_name,
+                    known.join(", ")
+                ),
+            );
+        } else if names[..k].contains(name) {
+            r.error(
+                format!("joints[{k}]"),
+                format!("joint `{name}` is listed twice"),
+            );
+        }
+        index.push(i);
+    }
+    if names.is_empty() {
+        r.error(
+            "joints",
+            format!("no joints given; the URDF chain has [{}]", known.join(", ")),
+        );
+    } else if names != known && index.iter().all(Option::is_some) {
+        r.error(
+            "joints",
+            format!(
+                "the joints [{}] are not the URDF chain [{}] in its order; the model's states \
+                 and inputs follow the chain, so list exactly its joints, root first",
+                names.join(", "),
+                known.join(", ")
+            ),
+        );
+    }
+
+    let n = names.len();
+    let state_shape = "two per joint: position, velocity";
+    let lower_ok = usable(&mut r, "state_lower", cfg.state_lower, 2 * n, state_shape);
+    let upper_ok = usable(&mut r, "state_upper", cfg.state_upper, 2 * n, state_shape);
+    let in_lower_ok = usable(&mut r, "input_lower", cfg.input_lower, n, "one per joint");
+    let in_upper_ok = usable(&mut r, "input_upper", cfg.input_upper, n, "one per joint");
+    let x0 = cfg
+        .initial_state
+        .filter(|x0| usable(&mut r, "initial_state", x0, 2 * n, state_shape));
+
+    if lower_ok && upper_ok {
+        for s in 0..2 * n {
+            let (lo, hi) = (cfg.state_lower[s], cfg.state_upper[s]);
+            if lo > hi {
+                r.error(
+                    format!("state_lower[{s}]"),
+                    format!("lower bound {lo} is above the upper bound state_upper[{s}] = {hi}"),
+                );
+            }
+        }
+    }
+    if in_lower_ok && in_upper_ok {
+        for k in 0..n {
+            let (lo, hi) = (cfg.input_lower[k], cfg.input_upper[k]);
+            if lo > hi {
+                r.error(
+                    format!("input_lower[{k}]"),
+                    format!("lower bound {lo} is above the upper bound input_upper[{k}] = {hi}"),
+                );
+            }
+        }
+    }
+
+    for (k, i) in index.iter().enumerate() {
+        let Some(i) = *i else { continue };
+        let j = &chain.joints[i];
+        let (pu, vu, eu) = units(j);
+        let name = &j.name;
+        let (p, v) = (2 * k, 2 * k + 1);
+        // Positions.
+        if lower_ok {
+            if let Some(l) = j.limits.lower {
+                let x = cfg.state_lower[p];
+                if below(x, l) {
+                    r.error(
+                        format!("state_lower[{p}]"),
+                        format!("{x} {pu} lets `{name}` go below its URDF lower limit {l} {pu}"),
+                    );
+                }
+            }
+        }
+        if upper_ok {
+            if let Some(u) = j.limits.upper {
+                let x = cfg.state_upper[p];
+                if above(x, u) {
+                    r.error(
+                        format!("state_upper[{p}]"),
+                        format!("{x} {pu} lets `{name}` go above its URDF upper limit {u} {pu}"),
+                    );
+                }
+            }
+        }
+        // Velocities.
+        if let Some(vmax) = j.limits.velocity {
+            if lower_ok && below(cfg.state_lower[v], -vmax) {
+                r.warning(
+                    format!("state_lower[{v}]"),
+                    format!(
+                        "{} {vu} is beyond `{name}`'s URDF velocity limit {vmax} {vu}",
+                        cfg.state_lower[v]
+                    ),
+                );
+            }
+            if upper_ok && above(cfg.state_upper[v], vmax) {
+                r.warning(
+                    format!("state_upper[{v}]"),
+                    format!(
+                        "{} {vu} is beyond `{name}`'s URDF velocity limit {vmax} {vu}",
+                        cfg.state_upper[v]
+                    ),
+                );
+            }
+        }
+        // Efforts.
+        match j.limits.effort {
+            Some(emax) => {
+                let saturates = "the drive saturates there and the MPC would plan with \
+                                 efforts it cannot get";
+                if in_lower_ok && below(cfg.input_lower[k], -emax) {
+                    r.error(
+                        format!("input_lower[{k}]"),
+                        format!(
+                            "{} {eu} is beyond `{name}`'s URDF effort limit ±{emax} {eu}: {saturates}",
+                            cfg.input_lower[k]
+                        ),
+                    );
+                }
+                if in_upper_ok && above(cfg.input_upper[k], emax) {
+                    r.error(
+                        format!("input_upper[{k}]"),
+                        format!(
+                            "{} {eu} is beyond `{name}`'s URDF effort limit ±{emax} {eu}: {saturates}",
+                            cfg.input_upper[k]
+                        ),
+                    );
+                }
+            }
+            None => r.warning(
+                format!("input_upper[{k}]"),
+                format!("the URDF states no effort limit for `{name}`, so the effort bounds cannot be checked"),
+            ),
+        }
+        // Initial position against the URDF.
+        if let Some(x0) = x0 {
+            let q = x0[p];
+            let outside = j.limits.lower.is_some_and(|l| below(q, l))
+                || j.limits.upper.is_some_and(|u| above(q, u));
+            if outside {
+                r.error(
+                    format!("initial_state[{p}]"),
+                    format!(
+                        "{q} {pu} is outside `{name}`'s URDF position limits [{}, {}] {pu}",
+                        j.limits.lower.unwrap_or(f64::NEG_INFINITY),
+                        j.limits.upper.unwrap_or(f64::INFINITY)
+                    ),
+                );
+            }
+        }
+    }
+
+    // Initial state against the controller's own bounds.
+    if let (Some(x0), true, true) = (x0, lower_ok, upper_ok) {
+        for (s, &x) in x0.iter().enumerate() {
+            let (lo, hi) = (cfg.state_lower[s], cfg.state_upper[s]);
+            if x >= lo && x <= hi {
+                continue;
+            }
+            if cfg.soft_state_indices.contains(&s) {
+                r.warning(
+                    format!("initial_state[{s}]"),
+                    format!(
+                        "x[{s}] = {x} is outside the soft bounds [{lo}, {hi}]: the first cycles will pay slack"
+                    ),
+                );
+            } else {
+                r.error(
+                    format!("initial_state[{s}]"),
+                    format!(
+                        "x[{s}] = {x} is outside the hard bounds [{lo}, {hi}] (state_lower[{s}], \
+                         state_upper[{s}]): the first QP would be infeasible"
+                    ),
+                );
+            }
+        }
+    }
+    r.0
+}
+
+/// [`check_bounds`] for an mpc-traits [`MpcConfig`](mpc_traits::config::MpcConfig). Uses the
+/// configuration's `initial_state` if it has one.
+pub fn check_config(chain: &Chain, cfg: &mpc_traits::config::MpcConfig) -> Vec<Finding> {
+    check_bounds(
+        chain,
+        &BoundsCheck {
+            joints: &cfg.joints,
+            state_lower: &cfg.spec.state_lower,
+            state_upper: &cfg.spec.state_upper,
+            input_lower: &cfg.spec.input_lower,
+            input_upper: &cfg.spec.input_upper,
+            soft_state_indices: &cfg.spec.soft_indices,
+            initial_state: cfg.initial_state.as_deref(),
+        },
+    )
+}
