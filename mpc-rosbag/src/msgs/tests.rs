@@ -1,0 +1,175 @@
+use super::*;
+use proptest::prelude::*;
+
+/// Bytes `rosbags` 0.11 produces for
+/// `JointState(header=Header(stamp=Time(1, 2), frame_id='abcde'), name=[], position=[],
+/// velocity=[1.5], effort=[])`: pins the empty-sequence alignment rule.
+const ROSBAGS_JOINT_STATE: &str = "00 01 00 00 01 00 00 00 02 00 00 00 06 00 00 00 61 62 63 64 65 00 00 00 00 00 00 00 00 00 00 00 01 00 00 00 00 00 00 00 00 00 f8 3f 00 00 00 00";
+
+fn hex(s: &str) -> Vec<u8> {
+    s.split_whitespace()
+        .map(|b| u8::from_str_radix(b, 16).unwrap())
+        .collect()
+}
+
+#[test]
+fn joint_state_matches_rosbags_bytes() {
+    let m = JointState {
+        header: Header {
+            stamp: Time { sec: 1, nanosec: 2 },
+            frame_id: "abcde".into(),
+        },
+        velocity: vec![1.5],
+        ..Default::default()
+    };
+    let mut buf = Vec::new();
+    m.encode(&mut buf).unwrap();
+    assert_eq!(buf, hex(ROSBAGS_JOINT_STATE));
+    assert_eq!(JointState::decode(&buf).unwrap(), m);
+}
+
+#[test]
+fn float64_multi_array_layout() {
+    let m = Float64MultiArray::from_slice(&[1.0, -2.0]);
+    let mut buf = Vec::new();
+    m.encode(&mut buf).unwrap();
+    // header, dim count 0, data_offset 0, data count 2, (already 8-aligned at 12? no: 12 % 8 = 4)
+    // → 4 bytes padding, then two f64.
+    assert_eq!(buf.len(), 4 + 4 + 4 + 4 + 4 + 16);
+    assert_eq!(&buf[12..16], &2u32.to_le_bytes());
+    assert_eq!(Float64MultiArray::decode(&buf).unwrap(), m);
+}
+
+#[test]
+fn encode_reuses_the_buffer() {
+    let m = Float64MultiArray::from_slice(&[0.0; 32]);
+    let mut buf = Vec::new();
+    m.encode(&mut buf).unwrap();
+    let cap = buf.capacity();
+    let ptr = buf.as_ptr();
+    for _ in 0..10 {
+        m.encode(&mut buf).unwrap();
+    }
+    assert_eq!((buf.capacity(), buf.as_ptr()), (cap, ptr));
+}
+
+#[test]
+fn truncated_payload_names_the_field() {
+    let m = JointState {
+        name: vec!["joint1".into()],
+        position: vec![0.1],
+        ..Default::default()
+    };
+    let mut buf = Vec::new();
+    m.encode(&mut buf).unwrap();
+    let err = JointState::decode(&buf[..buf.len() - 3]).unwrap_err();
+    assert!(
+        err.to_string().contains("effort") || err.to_string().contains("position"),
+        "{err}"
+    );
+}
+
+#[test]
+fn definitions_use_the_standard_separator() {
+    let sep = format!("{}\n", "=".repeat(80));
+    assert_eq!(Float64MultiArray::DEFINITION.matches(&sep).count(), 2);
+    assert!(Float64MultiArray::DEFINITION.contains("MSG: std_msgs/MultiArrayDimension\n"));
+    assert_eq!(JointState::DEFINITION.matches(&sep).count(), 2);
+    assert!(JointState::DEFINITION.contains("MSG: builtin_interfaces/Time\n"));
+    assert!(Header::DEFINITION.starts_with("builtin_interfaces/Time stamp\n"));
+}
+
+#[test]
+fn time_from_nanos() {
+    let t = Time::from_nanos(65_010_000_000).unwrap();
+    assert_eq!((t.sec, t.nanosec), (65, 10_000_000));
+    assert_eq!(t.as_nanos(), 65_010_000_000);
+    assert!(Time::from_nanos(u64::MAX).is_none());
+}
+
+fn arb_string() -> impl Strategy<Value = String> {
+    "[a-zA-Z0-9_/ é]{0,12}"
+}
+
+fn arb_f64s() -> impl Strategy<Value = Vec<f64>> {
+    prop::collection::vec(-1e6f64..1e6, 0..8)
+}
+
+prop_compose! {
+    fn arb_multi_array()(
+        dims in prop::collection::vec((arb_string(), any::<u32>(), any::<u32>()), 0..3),
+        data_offset in any::<u32>(),
+        data in arb_f64s(),
+    ) -> Float64MultiArray {
+        Float64MultiArray {
+            layout: MultiArrayLayout {
+                dim: dims
+                    .into_iter()
+                    .map(|(label, size, stride)| MultiArrayDimension { label, size, stride })
+                    .collect(),
+                data_offset,
+            },
+            data,
+        }
+    }
+}
+
+prop_compose! {
+    fn arb_joint_state()(
+        sec in any::<i32>(), nanosec in 0u32..1_000_000_000, frame_id in arb_string(),
+        name in prop::collection::vec(arb_string(), 0..4),
+        position in arb_f64s(), velocity in arb_f64s(), effort in arb_f64s(),
+    ) -> JointState {
+        JointState {
+            header: Header { stamp: Time { sec, nanosec }, frame_id },
+            name, position, velocity, effort,
+        }
+    }
+}
+
+proptest! {
+    #[test]
+    fn multi_array_round_trips(m in arb_multi_array()) {
+        let mut buf = Vec::new();
+        m.encode(&mut buf).unwrap();
+        prop_assert_eq!(Float64MultiArray::decode(&buf).unwrap(), m.clone());
+        // decode_into over a dirty value gives the same result
+        let mut dirty = Float64MultiArray::from_slice(&[9.0; 5]);
+        dirty.layout.dim.push(MultiArrayDimension { label: "x".into(), size: 1, stride: 1 });
+        dirty.decode_into(&buf).unwrap();
+        prop_assert_eq!(dirty, m);
+    }
+
+    #[test]
+    fn joint_state_round_trips(m in arb_joint_state()) {
+        let mut buf = Vec::new();
+        m.encode(&mut buf).unwrap();
+        prop_assert_eq!(JointState::decode(&buf).unwrap(), m);
+    }
+
+    #[test]
+    fn random_bytes_never_panic(bytes in prop::collection::vec(any::<u8>(), 0..200)) {
+        let _ = Float64MultiArray::decode(&bytes);
+        let _ = JointState::decode(&bytes);
+        let _ = MultiArrayLayout::decode(&bytes);
+        let _ = Header::decode(&bytes);
+        let _ = Time::decode(&bytes);
+    }
+
+    #[test]
+    fn random_body_after_valid_header_never_panics(body in prop::collection::vec(any::<u8>(), 0..200)) {
+        let mut bytes = vec![0, 1, 0, 0];
+        bytes.extend(body);
+        let _ = Float64MultiArray::decode(&bytes);
+        let _ = JointState::decode(&bytes);
+    }
+
+    #[test]
+    fn every_truncation_of_a_valid_message_is_an_error(m in arb_joint_state(), cut in 0usize..1000) {
+        let mut buf = Vec::new();
+        m.encode(&mut buf).unwrap();
+        // The encoder writes no trailing padding, so losing any byte loses part of a field.
+        let keep = cut % buf.len();
+        prop_assert!(JointState::decode(&buf[..keep]).is_err());
+    }
+}
