@@ -1,0 +1,884 @@
+//! [`MpcController`]: the lifecycle and the real-time `update()`.
+
+use crate::backends::{DefaultSolverBuilder, SolverBuilder};
+use crate::cycle::{CommandSource, ControllerStats, CycleReport, FallbackReason};
+use crate::fallback::{CommandLimits, FallbackPlan};
+use crate::interfaces::{InterfaceConfiguration, LoanedInterfaces};
+use crate::lifecycle::{AllowedStates, ControllerError, LifecycleState, ReturnType, UpdateError};
+use crate::reference::{self, ReferenceShared, ReferenceSlot, ReferenceWriter};
+use crate::shared::lock;
+use crate::telemetry::{self, DiagnosticsPublisher, DiagnosticsReader, DiagnosticsShared};
+use crate::tuning::{self, ParamSharedRef, ParameterHandle, WeightSlot};
+use mpc_traits::config::MpcConfig;
+use mpc_traits::diagnostics::{Diagnostics, TailField};
+use mpc_traits::model::ModelBase;
+use mpc_traits::mpc::{MpcDims, MpcInput, MpcSolver, Weights};
+use mpc_traits::params::{ParamValue, Parameters};
+use mpc_traits::solver::SolveInfo;
+use mpc_traits::{ConfigError, SolverError};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+use triple_buffer::Output;
+
+use LifecycleState as S;
+
+/// The ros2_control-shaped MPC controller. See the [crate docs](crate) for the lifecycle, the
+/// threading model and the real-time guarantees.
+pub struct MpcController {
+    state: LifecycleState,
+    params: ParamSharedRef,
+    references: ReferenceShared,
+    diagnostics_shared: DiagnosticsShared,
+    model: Option<Arc<dyn ModelBase>>,
+    builder: Box<dyn SolverBuilder>,
+    expected_period: Option<Duration>,
+    rt: Option<Box<Runtime>>,
+}
+
+impl std::fmt::Debug for MpcController {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("MpcController")
+            .field("state", &self.state)
+            .field("model_in_code", &self.model.is_some())
+            .field("backend", &self.rt.as_ref().map(|r| r.solver.backend()))
+            .finish()
+    }
+}
+
+impl Default for MpcController {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// Everything that exists from configure to cleanup. Allocated once at configure.
+struct Runtime {
+    config: MpcConfig,
+    dims: MpcDims,
+    solver: Box<dyn MpcSolver>,
+    weights_rx: Output<WeightSlot>,
+    reference_rx: Output<ReferenceSlot>,
+    diagnostics_tx: DiagnosticsPublisher,
+    diagnostics: Diagnostics,
+    state_interfaces: InterfaceConfiguration,
+    command_interfaces: InterfaceConfiguration,
+    x: Vec<f64>,
+    /// The reference in force: `reference_len` (nx or N·nx) of N·nx preallocated values.
+    reference: Vec<f64>,
+    reference_len: usize,
+    last_command: Vec<f64>,
+    command: Vec<f64>,
+    plan: FallbackPlan,
+    limits: CommandLimits,
+    expected_period: Duration,
+    cycle: u64,
+    last: Option<CycleReport>,
+    stats: ControllerStats,
+    weights_revision: u64,
+}
+
+/// µs as f64.
+fn micros(d: Duration) -> f64 {
+    d.as_secs_f64() * 1e6
+}
+
+/// Solver-provided numbers that are not finite are written as −1 ("not available"), so the
+/// diagnostics stream never carries NaN.
+fn finite_or_unavailable(v: f64) -> f64 {
+    if v.is_finite() {
+        v
+    } else {
+        -1.0
+    }
+}
+
+impl Runtime {
+    /// Length of the reference slice handed to the solver: the whole trajectory with
+    /// preview, else its first setpoint (see the reference module docs).
+    fn reference_len_for_solve(&self) -> usize {
+        if self.config.reference_preview {
+            self.reference_len
+        } else {
+            self.dims.nx
+        }
+    }
+
+    /// Applies a pending retune, if any. No allocation.
+    fn apply_pending_weights(&mut self) -> bool {
+        if !self.weights_rx.update() {
+            return false;
+        }
+        let slot = self.weights_rx.output_buffer();
+        if slot.revision <= self.weights_revision {
+            return false;
+        }
+        self.weights_revision = slot.revision;
+        match self.solver.apply_weights(&slot.update) {
+            Ok(()) => {
+                self.stats.retunes_applied += 1;
+                true
+            }
+            Err(_) => {
+                self.stats.retune_errors += 1;
+                false
+            }
+        }
+    }
+
+    /// Picks up a pending reference, if any. No allocation.
+    fn take_pending_reference(&mut self) -> bool {
+        if !self.reference_rx.update() {
+            return false;
+        }
+        let slot = self.reference_rx.output_buffer();
+        if slot.len == 0 {
+            return false;
+        }
+        self.reference[..slot.len].copy_from_slice(&slot.data[..slot.len]);
+        self.reference_len = slot.len;
+        self.stats.references_received += 1;
+        true
+    }
+
+    /// Writes the fallback command into `self.command`: the next plan step, else hold, both
+    /// projected onto the admissible set.
+    fn fallback(&mut self) -> CommandSource {
+        match self.plan.next_input() {
+            Some((k, u)) => {
+                self.limits
+                    .project(u, &self.last_command, &mut self.command);
+                CommandSource::PlanStep(k)
+            }
+            None => {
+                self.limits
+                    .project(&self.last_command, &self.last_command, &mut self.command);
+                CommandSource::Hold
+            }
+        }
+    }
+
+    /// One control cycle. Never allocates, never locks.
+    fn cycle(
+        &mut self,
+        start: Instant,
+        io: LoanedInterfaces<'_>,
+    ) -> Result<CycleReport, UpdateError> {
+        let (nx, nu) = (self.dims.nx, self.dims.nu);
+        let retune_applied = self.apply_pending_weights();
+        let reference_updated = self.take_pending_reference();
+        if io.command.len() != nu {
+            self.stats.faults += 1;
+            return Err(UpdateError::InterfaceLength {
+                which: "command",
+                expected: nu,
+                got: io.command.len(),
+            });
+        }
+
+        let mut fault = None;
+        let mut reason = None;
+        if io.state.len() != nx {
+            fault = Some(UpdateError::InterfaceLength {
+                which: "state",
+                expected: nx,
+                got: io.state.len(),
+            });
+            reason = Some(FallbackReason::StateLength);
+        } else {
+            self.x.copy_from_slice(io.state);
+            if let Some(index) = self.x.iter().position(|v| !v.is_finite()) {
+                fault = Some(UpdateError::NonFiniteState { index });
+                reason = Some(FallbackReason::NonFiniteState);
+            }
+        }
+
+        let mut info = SolveInfo::default();
+        let mut cost = f64::NAN;
+        let mut refresh = Duration::ZERO;
+        let mut warm_start = None;
+        let mut source = None;
+        if fault.is_none() {
+            let reference_len = self.reference_len_for_solve();
+            let input = MpcInput {
+                x0: &self.x,
+                reference: &self.reference[..reference_len],
+                u_prev: &self.last_command,
+            };
+            match self.solver.solve(&input) {
+                Ok(outcome) => {
+                    info = outcome.info;
+                    cost = outcome.cost;
+                    refresh = outcome.refresh_time;
+                    warm_start = Some(outcome.warm_start);
+                    let approx = self.config.approximate;
+                    let usable = if info.status.is_optimal() {
+                        Some(CommandSource::Optimal)
+                    } else if info.status.is_early_stop()
+                        && info.primal_residual <= approx.primal_tol
+                        && info.dual_residual <= approx.dual_tol
+                    {
+                        // NaN residuals fail both comparisons.
+                        Some(CommandSource::Approximate)
+                    } else {
+                        reason = Some(FallbackReason::Solver(info.status));
+                        None
+                    };
+                    if let Some(src) = usable {
+                        let inputs = self.solver.inputs();
+                        let u0 = &inputs[..nu.min(inputs.len())];
+                        if u0.len() != nu || u0.iter().any(|v| !v.is_finite()) {
+                            reason = Some(FallbackReason::NonFiniteSolution);
+                        } else if !self
+                            .limits
+                            .admits(u0, &self.last_command, approx.primal_tol)
+                        {
+                            reason = Some(FallbackReason::OutsideLimits);
+                        } else {
+                            self.limits
+                                .project(u0, &self.last_command, &mut self.command);
+                            self.plan.store(inputs);
+                            source = Some(src);
+                        }
+                    }
+                }
+                Err(_) => {
+                    fault = Some(UpdateError::SolverMisuse);
+                    reason = Some(FallbackReason::SolverMisuse);
+                }
+            }
+        }
+        let source = match source {
+            Some(s) => s,
+            None => self.fallback(),
+        };
+
+        // Final write: `self.command` is finite and inside the admissible set by construction.
+        io.command.copy_from_slice(&self.command);
+        self.last_command.copy_from_slice(&self.command);
+
+        // Diagnostics.
+        let d = &mut self.diagnostics;
+        d.set_solver(
+            micros(info.solve_time),
+            info.iterations,
+            info.status.is_optimal(),
+        );
+        d.set_tracking(&self.x, &self.reference[..nx]);
+        d.set_control(&self.command);
+        d.set(TailField::Objective, finite_or_unavailable(cost));
+        d.set(TailField::SetupTimeUs, micros(refresh));
+        d.set(TailField::NativeStatus, info.native_status as f64);
+        d.set(
+            TailField::PrimalResidual,
+            finite_or_unavailable(info.primal_residual),
+        );
+        d.set(
+            TailField::DualResidual,
+            finite_or_unavailable(info.dual_residual),
+        );
+        d.set_flag(
+            TailField::ApproximateFlag,
+            source == CommandSource::Approximate,
+        );
+        d.set_flag(TailField::HoldFlag, source.is_fallback());
+        d.set(TailField::CycleIndex, self.cycle as f64);
+        if source.is_fallback() {
+            d.set_slacks(&[]);
+        } else {
+            d.set_slacks(self.solver.slacks());
+            for f in [
+                TailField::MaxSlack,
+                TailField::SlackL1,
+                TailField::ActiveSlacks,
+            ] {
+                let v = d.get(f);
+                d.set(f, finite_or_unavailable(v));
+            }
+        }
+        let compute_time = start.elapsed();
+        let deadline_missed = compute_time > self.expected_period;
+        d.set(TailField::CycleTimeUs, micros(compute_time));
+        d.set_flag(TailField::DeadlineMissed, deadline_missed);
+        self.diagnostics_tx.publish(self.diagnostics.as_slice());
+
+        let report = CycleReport {
+            cycle_index: self.cycle,
+            source,
+            fallback_reason: if source.is_fallback() { reason } else { None },
+            status: info.status,
+            warm_start,
+            compute_time,
+            deadline_missed,
+            retune_applied,
+            reference_updated,
+        };
+        self.cycle += 1;
+        let st = &mut self.stats;
+        st.cycles += 1;
+        match source {
+            CommandSource::Optimal => st.optimal += 1,
+            CommandSource::Approximate => st.approximate += 1,
+            _ => st.fallbacks += 1,
+        }
+        st.deadline_misses += deadline_missed as u64;
+        self.last = Some(report);
+        match fault {
+            Some(e) => {
+                st.faults += 1;
+                Err(e)
+            }
+            None => Ok(report),
+        }
+    }
+}
+
+impl MpcController {
+    /// A controller in the `Uninitialized` state, with the default solver builder
+    /// ([`DefaultSolverBuilder`]).
+    pub fn new() -> Self {
+        Self {
+            state: S::Uninitialized,
+            params: tuning::new_shared(),
+            references: Arc::new(Mutex::new(None)),
+            diagnostics_shared: Arc::new(Mutex::new(None)),
+            model: None,
+            builder: Box::new(DefaultSolverBuilder),
+            expected_period: None,
+            rt: None,
+        }
+    }
+
+    /// The lifecycle state.
+    pub fn state(&self) -> LifecycleState {
+        self.state
+    }
+
+    fn require(
+        &self,
+        call: &'static str,
+        allowed: &'static [LifecycleState],
+    ) -> Result<(), ControllerError> {
+        if allowed.contains(&self.state) {
+            Ok(())
+        } else {
+            Err(ControllerError::WrongState {
+                call,
+                current: self.state,
+                required: AllowedStates(allowed),
+            })
+        }
+    }
+
+    fn set_state(&mut self, state: LifecycleState) {
+        self.state = state;
+        lock(&self.params).state = state;
+    }
+
+    /// Removes the configured runtime and the non-RT ends of its buffers.
+    fn release(&mut self) {
+        self.rt = None;
+        *lock(&self.references) = None;
+        *lock(&self.diagnostics_shared) = None;
+        lock(&self.params).session = None;
+    }
+
+    // ---------------------------------------------------------------- lifecycle
+
+    /// Declares every parameter of [`PARAMETERS`](mpc_traits::params::PARAMETERS) with its
+    /// default. `Uninitialized → Unconfigured`.
+    pub fn on_init(&mut self) -> Result<(), ControllerError> {
+        self.require("on_init", &[S::Uninitialized])?;
+        lock(&self.params).params = Parameters::with_defaults();
+        self.set_state(S::Unconfigured);
+        Ok(())
+    }
+
+    /// Reads and validates the parameters, builds the model, the solver and every buffer.
+    /// `Unconfigured → Inactive`; on error the controller stays unconfigured with nothing
+    /// allocated.
+    ///
+    /// The model is the one given with [`set_model`](Self::set_model) if any, else the one in
+    /// `A_data`/`B_data`/`c_data`; giving both is an error (naming `A_data`), as is giving
+    /// neither. With joints named, nx must be 2·joints and nu must be joints.
+    pub fn on_configure(&mut self) -> Result<(), ControllerError> {
+        self.require("on_configure", &[S::Unconfigured])?;
+        // Held for the whole configure so that no parameter changes between the snapshot and
+        // the installation of the retune session.
+        let mut shared = lock(&self.params);
+        let config = MpcConfig::from_parameters(&shared.params)?;
+        let model: Arc<dyn ModelBase> = match (&self.model, &config.model) {
+            (Some(_), Some(_)) => {
+                return Err(ConfigError::new(
+                    "A_data",
+                    "a model was supplied in code (set_model); leave A_data, B_data and c_data empty",
+                )
+                .into())
+            }
+            (Some(m), None) => m.clone(),
+            (None, Some(lti)) => Arc::new(lti.clone()),
+            (None, None) => {
+                return Err(ConfigError::new(
+                    "A_data",
+                    "no model: give A_data and B_data (row-major), or supply a model in code with set_model",
+                )
+                .into())
+            }
+        };
+        config.check_model_size(model.nx(), model.nu())?;
+        let (nx, nu, horizon) = (config.nx(), config.nu(), config.spec.horizon);
+        check_joints(&config.joints, nx, nu)?;
+
+        let solver = self.builder.build(model, &config)?;
+        let dims = solver.dims();
+        let expected = MpcDims {
+            nx,
+            nu,
+            horizon,
+            n_soft: config.spec.n_soft(),
+        };
+        if dims != expected {
+            return Err(SolverError::InvalidData(format!(
+                "the solver was built with sizes {dims:?}, the configuration needs {expected:?}"
+            ))
+            .into());
+        }
+        let (tune_session, weights_rx) = tuning::channel(solver.tuner(), solver.weights().clone());
+        let (reference_session, reference_rx) = reference::channel(nx, horizon);
+        let diagnostics = Diagnostics::new(nx, nu);
+        let (diagnostics_session, diagnostics_tx) = telemetry::channel(diagnostics.layout());
+        let spec = &config.spec;
+        let limits = CommandLimits {
+            lower: spec.input_lower.clone(),
+            upper: spec.input_upper.clone(),
+            delta_lower: spec.delta_lower.clone(),
+            delta_upper: spec.delta_upper.clone(),
+        };
+        let expected_period = self
+            .expected_period
+            .unwrap_or_else(|| Duration::from_secs_f64(config.dt));
+        let rt = Runtime {
+            dims,
+            solver,
+            weights_rx,
+            reference_rx,
+            diagnostics_tx,
+            diagnostics,
+            state_interfaces: InterfaceConfiguration::states(&config.joints),
+            command_interfaces: InterfaceConfiguration::commands(&config.joints),
+            x: vec![0.0; nx],
+            reference: vec![0.0; nx * horizon],
+            reference_len: nx,
+            last_command: vec![0.0; nu],
+            command: vec![0.0; nu],
+            plan: FallbackPlan::new(nu, horizon),
+            limits,
+            expected_period,
+            cycle: 0,
+            last: None,
+            stats: ControllerStats::default(),
+            weights_revision: 0,
+            config,
+        };
+        shared.session = Some(tune_session);
+        shared.state = S::Inactive;
+        drop(shared);
+        *lock(&self.references) = Some(reference_session);
+        *lock(&self.diagnostics_shared) = Some(diagnostics_session);
+        self.rt = Some(Box::new(rt));
+        self.state = S::Inactive;
+        Ok(())
+    }
+
+    /// Starts controlling from `initial_state` (nx values, the state interfaces in order),
+    /// which becomes the reference until one is written, and `current_command` (nu values)
+    /// as `u₋₁` for the rate constraint — `None` means 0. `Inactive → Active`.
+    ///
+    /// Refused (staying inactive) when a value is not finite, when the state violates a
+    /// **hard** state bound (the first QP would be infeasible), or when `u₋₁` is outside
+    /// the input limits ([`ControllerError::CommandOutOfLimits`]: it is never clamped).
+    /// A retune made while inactive is applied now; a reference written while inactive is
+    /// discarded.
+    pub fn on_activate(
+        &mut self,
+        initial_state: &[f64],
+        current_command: Option<&[f64]>,
+    ) -> Result<(), ControllerError> {
+        self.require("on_activate", &[S::Inactive])?;
+        let Some(rt) = self.rt.as_mut() else {
+            return Err(ControllerError::WrongState {
+                call: "on_activate",
+                current: self.state,
+                required: AllowedStates(&[S::Inactive]),
+            });
+        };
+        let (nx, nu) = (rt.dims.nx, rt.dims.nu);
+        check_values("initial_state", initial_state, nx)?;
+        rt.config.check_initial_state(initial_state)?;
+        let zeros = [0.0; 0];
+        let u = current_command.unwrap_or(&zeros);
+        if current_command.is_some() {
+            check_values("current_command", u, nu)?;
+        }
+        for j in 0..nu {
+            let value = u.get(j).copied().unwrap_or(0.0);
+            let (lower, upper) = (rt.limits.lower[j], rt.limits.upper[j]);
+            if !(lower..=upper).contains(&value) {
+                return Err(ControllerError::CommandOutOfLimits {
+                    index: j,
+                    value,
+                    lower,
+                    upper,
+                });
+            }
+            rt.last_command[j] = value;
+            rt.command[j] = value;
+        }
+        rt.apply_pending_weights();
+        rt.reference_rx.update(); // discard a reference written while inactive
+        rt.reference[..nx].copy_from_slice(initial_state);
+        rt.reference_len = nx;
+        rt.x.copy_from_slice(initial_state);
+        rt.plan.clear();
+        rt.solver.reset();
+        rt.cycle = 0;
+        rt.last = None;
+        rt.stats = ControllerStats::default();
+        rt.diagnostics.set_tracking(initial_state, initial_state);
+        rt.diagnostics.set_control(&rt.last_command);
+        self.set_state(S::Active);
+        Ok(())
+    }
+
+    /// Stops controlling. `Active → Inactive`. Nothing is written to the command interfaces:
+    /// the hardware keeps the last command, as in ros2_control.
+    pub fn on_deactivate(&mut self) -> Result<(), ControllerError> {
+        self.require("on_deactivate", &[S::Active])?;
+        self.set_state(S::Inactive);
+        Ok(())
+    }
+
+    /// Frees the solver and the buffers; parameters are kept. `Inactive → Unconfigured`.
+    pub fn on_cleanup(&mut self) -> Result<(), ControllerError> {
+        self.require("on_cleanup", &[S::Inactive])?;
+        self.release();
+        self.set_state(S::Unconfigured);
+        Ok(())
+    }
+
+    /// Error processing: frees everything as cleanup does (parameters are kept) and returns
+    /// to `Unconfigured`, from `Unconfigured`, `Inactive` or `Active`.
+    pub fn on_error(&mut self) -> Result<(), ControllerError> {
+        self.require("on_error", &[S::Unconfigured, S::Inactive, S::Active])?;
+        self.release();
+        self.set_state(S::Unconfigured);
+        Ok(())
+    }
+
+    /// Frees everything; every later call is refused. From `Unconfigured`, `Inactive` or
+    /// `Active` to `Finalized`.
+    pub fn on_shutdown(&mut self) -> Result<(), ControllerError> {
+        self.require("on_shutdown", &[S::Unconfigured, S::Inactive, S::Active])?;
+        self.release();
+        self.set_state(S::Finalized);
+        Ok(())
+    }
+
+    // ---------------------------------------------------------------- real time
+
+    /// One control cycle (ros2_control's `update(time, period)`): reads the state
+    /// interfaces, solves, writes the command interfaces. `Error` when not active or when the
+    /// interface data is bad (see [`try_update`](Self::try_update)). Real-time safe after
+    /// `on_activate`: no allocation, no lock.
+    pub fn update(
+        &mut self,
+        time: Duration,
+        period: Duration,
+        io: LoanedInterfaces<'_>,
+    ) -> ReturnType {
+        match self.try_update(time, period, io) {
+            Ok(_) => ReturnType::Ok,
+            Err(_) => ReturnType::Error,
+        }
+    }
+
+    /// [`update`](Self::update) with the cycle's summary or a typed error.
+    ///
+    /// - Wrong state, or a command slice of the wrong length: `Err`, nothing written.
+    /// - A state slice of the wrong length or a non-finite state value: a fallback command is
+    ///   written (hold flag) and `Err` is returned, so the caller learns the hardware data is
+    ///   bad while the actuator still gets a safe command.
+    /// - A solve that fails: the fallback command is written and flagged; this is `Ok` (it is
+    ///   an expected, handled condition).
+    ///
+    /// `time` and `period` are accepted for ros2_control compatibility; the deadline is the
+    /// expected period ([`set_expected_period`](Self::set_expected_period), default `dt`),
+    /// compared with this call's own compute time.
+    pub fn try_update(
+        &mut self,
+        _time: Duration,
+        _period: Duration,
+        io: LoanedInterfaces<'_>,
+    ) -> Result<CycleReport, UpdateError> {
+        let start = Instant::now();
+        if self.state != S::Active {
+            return Err(UpdateError::WrongState {
+                current: self.state,
+            });
+        }
+        match self.rt.as_mut() {
+            Some(rt) => rt.cycle(start, io),
+            None => Err(UpdateError::WrongState {
+                current: self.state,
+            }),
+        }
+    }
+
+    // ---------------------------------------------------------------- parameters
+
+    /// Sets one parameter, with the rules of [`ParameterHandle::set`] (any parameter while
+    /// unconfigured; only Q/R/S while configured, applied at the next cycle).
+    pub fn set_parameter(&mut self, name: &str, value: ParamValue) -> Result<(), ControllerError> {
+        Ok(lock(&self.params).set(name, value)?)
+    }
+
+    /// Replaces all parameter values with the defaults overridden by a YAML document (flat,
+    /// or ros2_control's `<controller_name>: ros__parameters: {…}`; `controller_name` picks
+    /// one when several are present). Only while unconfigured. Values set earlier with
+    /// [`set_parameter`](Self::set_parameter) are replaced too: the file is the whole set.
+    pub fn load_parameters_yaml(
+        &mut self,
+        text: &str,
+        controller_name: Option<&str>,
+    ) -> Result<(), ControllerError> {
+        self.require("load_parameters_yaml", &[S::Unconfigured])?;
+        let p = Parameters::from_yaml_str(text, controller_name)?;
+        lock(&self.params).params = p;
+        Ok(())
+    }
+
+    /// [`load_parameters_yaml`](Self::load_parameters_yaml) from a file.
+    pub fn load_parameters_file(
+        &mut self,
+        path: &std::path::Path,
+        controller_name: Option<&str>,
+    ) -> Result<(), ControllerError> {
+        self.require("load_parameters_file", &[S::Unconfigured])?;
+        let p = Parameters::from_yaml_file(path, controller_name)?;
+        lock(&self.params).params = p;
+        Ok(())
+    }
+
+    /// Replaces all parameter values. Only while unconfigured.
+    pub fn set_parameters(&mut self, parameters: Parameters) -> Result<(), ControllerError> {
+        self.require("set_parameters", &[S::Unconfigured])?;
+        lock(&self.params).params = parameters;
+        Ok(())
+    }
+
+    /// A snapshot of all parameter values (empty before `on_init`).
+    pub fn parameters(&self) -> Parameters {
+        lock(&self.params).params.clone()
+    }
+
+    /// The value of one parameter.
+    pub fn get_parameter(&self, name: &str) -> Option<ParamValue> {
+        lock(&self.params).params.get(name).cloned()
+    }
+
+    // ---------------------------------------------------------------- setup
+
+    /// Supplies the prediction model in code (e.g. linearised from a URDF); `A_data`/`B_data`
+    /// must then be empty. Before configure only.
+    pub fn set_model(&mut self, model: Box<dyn ModelBase>) -> Result<(), ControllerError> {
+        self.set_model_arc(Arc::from(model))
+    }
+
+    /// [`set_model`](Self::set_model) with a shared model.
+    pub fn set_model_arc(&mut self, model: Arc<dyn ModelBase>) -> Result<(), ControllerError> {
+        self.require("set_model", &[S::Uninitialized, S::Unconfigured])?;
+        self.model = Some(model);
+        Ok(())
+    }
+
+    /// Removes a model given with [`set_model`](Self::set_model). Before configure only.
+    pub fn clear_model(&mut self) -> Result<(), ControllerError> {
+        self.require("clear_model", &[S::Uninitialized, S::Unconfigured])?;
+        self.model = None;
+        Ok(())
+    }
+
+    /// Replaces the solver builder (default: [`DefaultSolverBuilder`]). Before configure only.
+    pub fn set_solver_builder(
+        &mut self,
+        builder: Box<dyn SolverBuilder>,
+    ) -> Result<(), ControllerError> {
+        self.require("set_solver_builder", &[S::Uninitialized, S::Unconfigured])?;
+        self.builder = builder;
+        Ok(())
+    }
+
+    /// Sets the period the control loop runs at (the deadline of each cycle). Default: `dt`.
+    /// Set it when the loop runs faster than the prediction step (e.g. 1 kHz with
+    /// `dt: 0.01`). Not while active.
+    pub fn set_expected_period(&mut self, period: Duration) -> Result<(), ControllerError> {
+        self.require(
+            "set_expected_period",
+            &[S::Uninitialized, S::Unconfigured, S::Inactive],
+        )?;
+        if period.is_zero() {
+            return Err(ConfigError::new("expected_period", "must be > 0").into());
+        }
+        self.expected_period = Some(period);
+        if let Some(rt) = self.rt.as_mut() {
+            rt.expected_period = period;
+        }
+        Ok(())
+    }
+
+    /// The deadline in force (`None` before configure unless set).
+    pub fn expected_period(&self) -> Option<Duration> {
+        self.rt
+            .as_ref()
+            .map(|r| r.expected_period)
+            .or(self.expected_period)
+    }
+
+    // ---------------------------------------------------------------- interfaces & handles
+
+    /// The command interfaces claimed: `<joint>/effort` per joint (from the configured
+    /// `joints`, or the current parameter value before configure).
+    pub fn command_interface_configuration(&self) -> InterfaceConfiguration {
+        match &self.rt {
+            Some(rt) => rt.command_interfaces.clone(),
+            None => InterfaceConfiguration::commands(&self.joints_parameter()),
+        }
+    }
+
+    /// The state interfaces read: `<joint>/position, <joint>/velocity` per joint.
+    pub fn state_interface_configuration(&self) -> InterfaceConfiguration {
+        match &self.rt {
+            Some(rt) => rt.state_interfaces.clone(),
+            None => InterfaceConfiguration::states(&self.joints_parameter()),
+        }
+    }
+
+    fn joints_parameter(&self) -> Vec<String> {
+        match lock(&self.params).params.get("joints") {
+            Some(ParamValue::StringArray(j)) => j.clone(),
+            _ => Vec::new(),
+        }
+    }
+
+    /// A writer for the reference channel (for a non-real-time thread). Valid for the
+    /// controller's whole life; writes are refused while not configured.
+    pub fn reference_writer(&self) -> ReferenceWriter {
+        ReferenceWriter::new(self.references.clone())
+    }
+
+    /// A handle for reading and changing parameters from a non-real-time thread.
+    pub fn parameter_handle(&self) -> ParameterHandle {
+        ParameterHandle::new(self.params.clone())
+    }
+
+    /// A wait-free reader of the latest diagnostics, for a non-real-time thread.
+    pub fn diagnostics_reader(&self) -> DiagnosticsReader {
+        DiagnosticsReader::new(self.diagnostics_shared.clone())
+    }
+
+    // ---------------------------------------------------------------- inspection
+
+    /// The validated configuration (after configure).
+    pub fn config(&self) -> Option<&MpcConfig> {
+        self.rt.as_ref().map(|r| &r.config)
+    }
+
+    /// The diagnostics of the last cycle (after configure; all zeros but the header before
+    /// the first cycle). See [`mpc_traits::diagnostics`] for the layout.
+    pub fn diagnostics(&self) -> Option<&Diagnostics> {
+        self.rt.as_ref().map(|r| &r.diagnostics)
+    }
+
+    /// The summary of the last cycle since activation.
+    pub fn last_cycle(&self) -> Option<CycleReport> {
+        self.rt.as_ref().and_then(|r| r.last)
+    }
+
+    /// Counters since activation (zeros when not configured).
+    pub fn stats(&self) -> ControllerStats {
+        self.rt.as_ref().map(|r| r.stats).unwrap_or_default()
+    }
+
+    /// The last command written (or `u₋₁` right after activation).
+    pub fn last_command(&self) -> Option<&[f64]> {
+        self.rt.as_ref().map(|r| r.last_command.as_slice())
+    }
+
+    /// The reference in force: nx values (a setpoint) or N·nx (a trajectory).
+    pub fn reference(&self) -> Option<&[f64]> {
+        self.rt.as_ref().map(|r| &r.reference[..r.reference_len])
+    }
+
+    /// The weights the solver uses now (a retune shows here after the cycle that applied it).
+    pub fn weights(&self) -> Option<&Weights> {
+        self.rt.as_ref().map(|r| r.solver.weights())
+    }
+
+    /// The solver (for the plan `inputs()`, `predicted_states()`, `slacks()` of the last
+    /// solve).
+    pub fn solver(&self) -> Option<&dyn MpcSolver> {
+        self.rt.as_ref().map(|r| r.solver.as_ref())
+    }
+}
+
+fn check_values(what: &'static str, v: &[f64], len: usize) -> Result<(), ControllerError> {
+    if v.len() != len {
+        return Err(ControllerError::Length {
+            what,
+            expected: len,
+            got: v.len(),
+        });
+    }
+    if let Some(index) = v.iter().position(|x| !x.is_finite()) {
+        return Err(ControllerError::NonFinite {
+            what,
+            index,
+            value: v[index],
+        });
+    }
+    Ok(())
+}
+
+fn check_joints(joints: &[String], nx: usize, nu: usize) -> Result<(), ConfigError> {
+    if joints.is_empty() {
+        return Ok(());
+    }
+    if joints.len() != nu {
+        return Err(ConfigError::new(
+            "joints",
+            format!(
+                "{} joints claim {} effort commands, but the model has nu = {nu} inputs (R_diag)",
+                joints.len(),
+                joints.len()
+            ),
+        ));
+    }
+    if 2 * joints.len() != nx {
+        return Err(ConfigError::new(
+            "joints",
+            format!(
+                "each joint gives a position and a velocity state: {} joints make nx = {}, but the model has nx = {nx} (Q_diag)",
+                joints.len(),
+                2 * joints.len()
+            ),
+        ));
+    }
+    for (i, j) in joints.iter().enumerate() {
+        if joints[..i].contains(j) {
+            return Err(ConfigError::new(
+                format!("joints[{i}]"),
+                format!("joint `{j}` is listed twice"),
+            ));
+        }
+    }
+    Ok(())
+}

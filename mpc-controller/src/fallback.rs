@@ -1,0 +1,163 @@
+//! The command guard and the fallback plan: what is written when a solve cannot be used, and
+//! the final check every command goes through.
+//!
+//! # The admissible set
+//!
+//! With `u₋₁` the last *applied* command, the command of this cycle must lie in
+//!
+//! ```text
+//! C = [u_lo, u_hi] ∩ [u₋₁ + Δ_lo, u₋₁ + Δ_hi]       (per input, Δ = rate · dt)
+//! ```
+//!
+//! which is never empty: `u₋₁ ∈ [u_lo, u_hi]` (checked at activation, kept by induction) and
+//! `Δ_lo ≤ 0 ≤ Δ_hi` (checked at configure).
+//!
+//! # Fallback
+//!
+//! When the solve is neither optimal nor an acceptable approximation, the controller applies,
+//! in order of preference: the next unused input of the last good plan (`u₁`, then `u₂`, … as
+//! failures continue), else the last applied command (hold). Either is projected onto `C`, so
+//! it respects the input and rate limits relative to the command actually applied.
+//!
+//! # Final guard
+//!
+//! A solution that is used (optimal or approximate) may miss a bound by solver tolerance; it
+//! is accepted when every input is finite and within `tol` of `C` (tol = `approx_primal_tol`,
+//! the residual we already accept), then projected exactly onto `C`. Anything further out is
+//! treated as a failed solve. So no NaN and no out-of-limit effort is ever written.
+
+/// Per-input limits of the command.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct CommandLimits {
+    pub(crate) lower: Vec<f64>,
+    pub(crate) upper: Vec<f64>,
+    pub(crate) delta_lower: Vec<f64>,
+    pub(crate) delta_upper: Vec<f64>,
+}
+
+impl CommandLimits {
+    /// The interval of `C` for input `j` given the last applied command.
+    fn interval(&self, j: usize, last: f64) -> (f64, f64) {
+        let lo = self.lower[j].max(last + self.delta_lower[j]);
+        let hi = self.upper[j].min(last + self.delta_upper[j]);
+        // `last` is inside [lower, upper] by induction, so lo ≤ hi; guard anyway so a broken
+        // invariant degrades to the input limits rather than an inverted interval.
+        if lo <= hi {
+            (lo, hi)
+        } else {
+            (self.lower[j], self.upper[j])
+        }
+    }
+
+    /// True when every `u[j]` is finite and within `tol` of `C`.
+    pub(crate) fn admits(&self, u: &[f64], last: &[f64], tol: f64) -> bool {
+        u.iter().enumerate().all(|(j, &v)| {
+            let (lo, hi) = self.interval(j, last[j]);
+            v.is_finite() && v >= lo - tol && v <= hi + tol
+        })
+    }
+
+    /// Writes the projection of `candidate` onto `C` into `out`; a non-finite candidate entry
+    /// is replaced by the last command (projected too).
+    pub(crate) fn project(&self, candidate: &[f64], last: &[f64], out: &mut [f64]) {
+        for j in 0..out.len() {
+            let (lo, hi) = self.interval(j, last[j]);
+            let v = if candidate[j].is_finite() {
+                candidate[j]
+            } else {
+                last[j]
+            };
+            out[j] = v.clamp(lo, hi);
+        }
+    }
+}
+
+/// The last good plan `u₀ … u_{N−1}` and which step the fallback uses next.
+#[derive(Debug, Clone)]
+pub(crate) struct FallbackPlan {
+    nu: usize,
+    plan: Vec<f64>,
+    /// Index of the next step to use; `horizon` (or more) = plan exhausted.
+    next: usize,
+    valid: bool,
+}
+
+impl FallbackPlan {
+    pub(crate) fn new(nu: usize, horizon: usize) -> Self {
+        Self {
+            nu,
+            plan: vec![0.0; nu * horizon],
+            next: 0,
+            valid: false,
+        }
+    }
+
+    /// Forgets the plan (activation).
+    pub(crate) fn clear(&mut self) {
+        self.valid = false;
+    }
+
+    /// Stores a good plan whose `u₀` is being applied now. A plan with a non-finite value is
+    /// not stored (the previous one is forgotten instead).
+    pub(crate) fn store(&mut self, inputs: &[f64]) {
+        if inputs.len() == self.plan.len() && inputs.iter().all(|v| v.is_finite()) {
+            self.plan.copy_from_slice(inputs);
+            self.next = 1;
+            self.valid = true;
+        } else {
+            self.valid = false;
+        }
+    }
+
+    /// The next unused step of the plan, advancing; `None` when there is none.
+    pub(crate) fn next_input(&mut self) -> Option<(usize, &[f64])> {
+        if !self.valid || (self.next + 1) * self.nu > self.plan.len() {
+            return None;
+        }
+        let k = self.next;
+        self.next += 1;
+        Some((k, &self.plan[k * self.nu..(k + 1) * self.nu]))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn limits() -> CommandLimits {
+        CommandLimits {
+            lower: vec![-3.0],
+            upper: vec![3.0],
+            delta_lower: vec![-0.1],
+            delta_upper: vec![0.1],
+        }
+    }
+
+    #[test]
+    fn projection_respects_limits_and_rate_from_the_last_command() {
+        let l = limits();
+        let mut out = [0.0];
+        l.project(&[5.0], &[2.95], &mut out);
+        assert_eq!(out[0], 3.0);
+        l.project(&[-5.0], &[2.95], &mut out);
+        assert!((out[0] - 2.85).abs() < 1e-12);
+        l.project(&[f64::NAN], &[1.0], &mut out);
+        assert_eq!(out[0], 1.0);
+        assert!(l.admits(&[1.05], &[1.0], 0.0));
+        assert!(!l.admits(&[1.2], &[1.0], 1e-3));
+        assert!(l.admits(&[1.1005], &[1.0], 1e-3));
+        assert!(!l.admits(&[f64::INFINITY], &[1.0], 1e9));
+    }
+
+    #[test]
+    fn plan_steps_through_then_runs_out() {
+        let mut p = FallbackPlan::new(1, 3);
+        assert!(p.next_input().is_none());
+        p.store(&[1.0, 2.0, 3.0]);
+        assert_eq!(p.next_input(), Some((1, &[2.0][..])));
+        assert_eq!(p.next_input(), Some((2, &[3.0][..])));
+        assert_eq!(p.next_input(), None);
+        p.store(&[1.0, f64::NAN, 3.0]);
+        assert_eq!(p.next_input(), None);
+    }
+}

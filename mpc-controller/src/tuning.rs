@@ -1,0 +1,317 @@
+//! Parameters: reading them (for ROS 2 parameter services) and changing them, including live
+//! retuning of `Q_diag`, `R_diag`, `S_diag` while active.
+//!
+//! # Who may change what, when
+//!
+//! | state | parameter with reload `Live` (Q/R/S) | any other parameter |
+//! |---|---|---|
+//! | uninitialized, finalized | refused (not declared) | refused |
+//! | unconfigured | stored; read at `on_configure` | stored; read at `on_configure` |
+//! | inactive, active | validated, prepared, applied at the next `update()` | refused: needs reconfigure |
+//!
+//! # A live retune
+//!
+//! On the caller's (non-real-time) thread, [`ParameterHandle::set`]:
+//! 1. builds the new [`Weights`] (the one changed diagonal, the others as in force) and
+//!    validates them ([`Weights::validate`]): a refused value changes nothing;
+//! 2. runs the solver's [`WeightTuner`] (Hessian rebuild, DARE terminal weight, …) writing
+//!    straight into the back slot of a triple buffer of preallocated [`WeightUpdate`]s;
+//! 3. publishes the slot (wait-free) and records the new value.
+//!
+//! The next `update()` sees the new slot and calls [`MpcSolver::apply_weights`] — a copy, no
+//! allocation — before it solves. Several retunes between two cycles: the latest wins (each
+//! slot holds the complete weight set, so nothing is lost).
+//!
+//! [`MpcSolver::apply_weights`]: mpc_traits::mpc::MpcSolver::apply_weights
+
+use crate::lifecycle::LifecycleState;
+use crate::shared::lock;
+use mpc_traits::mpc::{WeightTuner, WeightUpdate, Weights};
+use mpc_traits::params::{descriptor, ParamDescriptor, ParamValue, Parameters, Reload, PARAMETERS};
+use mpc_traits::ConfigError;
+use std::sync::{Arc, Mutex};
+use thiserror::Error;
+use triple_buffer::{Input, Output};
+
+/// Why a parameter change was refused. Nothing was changed.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum ParameterError {
+    /// Parameters are not declared in this state (before `on_init`, after `on_shutdown`).
+    #[error("parameter `{name}`: parameters are not declared while the controller is {state} (call on_init first)")]
+    NotDeclared {
+        /// Parameter name.
+        name: String,
+        /// Current state.
+        state: LifecycleState,
+    },
+    /// Not a declared parameter.
+    #[error("parameter `{0}`: unknown parameter (see the parameter reference)")]
+    Unknown(String),
+    /// The parameter cannot change while configured.
+    #[error("parameter `{name}` cannot change while the controller is {state}: it needs reconfigure ({steps}); only Q_diag, R_diag and S_diag change live")]
+    NeedsReconfigure {
+        /// Parameter name.
+        name: String,
+        /// Current state.
+        state: LifecycleState,
+        /// The transitions to go through.
+        steps: &'static str,
+    },
+    /// The value is invalid (wrong type, length, negative weight, …).
+    #[error(transparent)]
+    Invalid(#[from] ConfigError),
+    /// Loading a whole parameter set is only possible before configure.
+    #[error("parameters can only be loaded as a whole while the controller is unconfigured (it is {state})")]
+    NotUnconfigured {
+        /// Current state.
+        state: LifecycleState,
+    },
+}
+
+/// One declared parameter with its current value, as a ROS 2 `ListParameters` /
+/// `DescribeParameters` answer needs.
+#[derive(Debug, Clone)]
+pub struct ParameterInfo {
+    /// Name, type, default, description, reload kind.
+    pub descriptor: &'static ParamDescriptor,
+    /// Current value (`None` for a required parameter not set yet).
+    pub value: Option<ParamValue>,
+    /// True when a `set` would be refused in the current state (ROS 2 `read_only` hint).
+    pub read_only_now: bool,
+}
+
+/// One slot of the retune triple buffer.
+#[derive(Debug, Clone)]
+pub(crate) struct WeightSlot {
+    pub(crate) revision: u64,
+    pub(crate) update: WeightUpdate,
+}
+
+/// The non-real-time end of a configured controller's retuning.
+pub(crate) struct TuneSession {
+    tuner: Box<dyn WeightTuner>,
+    weights: Weights,
+    nx: usize,
+    nu: usize,
+    input: Input<WeightSlot>,
+    revision: u64,
+}
+
+/// Everything behind a [`ParameterHandle`], shared with the controller's lifecycle calls.
+pub(crate) struct ParamShared {
+    pub(crate) state: LifecycleState,
+    pub(crate) params: Parameters,
+    pub(crate) session: Option<TuneSession>,
+}
+
+pub(crate) type ParamSharedRef = Arc<Mutex<ParamShared>>;
+
+pub(crate) fn new_shared() -> ParamSharedRef {
+    Arc::new(Mutex::new(ParamShared {
+        state: LifecycleState::Uninitialized,
+        params: Parameters::default(),
+        session: None,
+    }))
+}
+
+/// Builds the retune channel for a freshly configured solver: the session (installed in the
+/// shared state) and the real-time end.
+pub(crate) fn channel(
+    tuner: Box<dyn WeightTuner>,
+    weights: Weights,
+) -> (TuneSession, Output<WeightSlot>) {
+    let initial = WeightSlot {
+        revision: 0,
+        update: tuner.new_update(),
+    };
+    let (input, output) = triple_buffer::triple_buffer(&initial);
+    let (nx, nu) = (weights.q.len(), weights.r.len());
+    (
+        TuneSession {
+            tuner,
+            weights,
+            nx,
+            nu,
+            input,
+            revision: 0,
+        },
+        output,
+    )
+}
+
+fn steps_for(state: LifecycleState) -> &'static str {
+    match state {
+        LifecycleState::Active => "deactivate → cleanup → set → configure → activate",
+        _ => "cleanup → set → configure",
+    }
+}
+
+impl ParamShared {
+    pub(crate) fn set(&mut self, name: &str, value: ParamValue) -> Result<(), ParameterError> {
+        let state = self.state;
+        if matches!(
+            state,
+            LifecycleState::Uninitialized | LifecycleState::Finalized
+        ) {
+            return Err(ParameterError::NotDeclared {
+                name: name.to_string(),
+                state,
+            });
+        }
+        let d = descriptor(name).ok_or_else(|| ParameterError::Unknown(name.to_string()))?;
+        let value = value.coerce(name, d.ty)?;
+        let Some(session) = self.session.as_mut() else {
+            // Unconfigured: stored, validated as a whole at on_configure.
+            self.params.set(name, value)?;
+            return Ok(());
+        };
+        if d.reload != Reload::Live {
+            return Err(ParameterError::NeedsReconfigure {
+                name: name.to_string(),
+                state,
+                steps: steps_for(state),
+            });
+        }
+        let ParamValue::DoubleArray(v) = &value else {
+            return Err(ConfigError::new(name, "expected a list of numbers").into());
+        };
+        let mut w = session.weights.clone();
+        match name {
+            "Q_diag" => w.q = v.clone(),
+            "R_diag" => w.r = v.clone(),
+            // S_diag: empty means zeros, as in the configuration.
+            "S_diag" if v.is_empty() => w.s = vec![0.0; session.nu],
+            "S_diag" => w.s = v.clone(),
+            _ => {
+                return Err(ConfigError::new(name, "is live but not a weight (internal)").into());
+            }
+        }
+        w.validate(session.nx, session.nu)?;
+        let slot = session.input.input_buffer_mut();
+        session.tuner.prepare(&w, &mut slot.update)?;
+        session.revision += 1;
+        slot.revision = session.revision;
+        session.input.publish();
+        session.weights = w;
+        self.params.set(name, value)?;
+        Ok(())
+    }
+}
+
+/// The non-real-time handle for reading and changing parameters (a ROS 2 node's parameter
+/// services, a tuning GUI). Cheap to clone; valid for the controller's whole life.
+#[derive(Clone)]
+pub struct ParameterHandle {
+    shared: ParamSharedRef,
+}
+
+impl std::fmt::Debug for ParameterHandle {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ParameterHandle")
+            .field("state", &self.state())
+            .finish()
+    }
+}
+
+impl ParameterHandle {
+    pub(crate) fn new(shared: ParamSharedRef) -> Self {
+        Self { shared }
+    }
+
+    /// Sets a parameter (see the [module docs](self) for what is allowed when). While active,
+    /// a weight change takes effect at the next `update()`. On `Err` nothing changed; the
+    /// message names the parameter and says what to do.
+    pub fn set(&self, name: &str, value: ParamValue) -> Result<(), String> {
+        self.try_set(name, value).map_err(|e| e.to_string())
+    }
+
+    /// [`set`](Self::set) with a typed error.
+    pub fn try_set(&self, name: &str, value: ParamValue) -> Result<(), ParameterError> {
+        lock(&self.shared).set(name, value)
+    }
+
+    /// The current value of a parameter (`None` when undeclared or a required one not set).
+    pub fn get(&self, name: &str) -> Option<ParamValue> {
+        lock(&self.shared).params.get(name).cloned()
+    }
+
+    /// A snapshot of all values.
+    pub fn values(&self) -> Parameters {
+        lock(&self.shared).params.clone()
+    }
+
+    /// Every declared parameter, in [`PARAMETERS`] order, with its value and whether it is
+    /// read-only in the current state. Empty before `on_init`.
+    pub fn list(&self) -> Vec<ParameterInfo> {
+        let g = lock(&self.shared);
+        if matches!(
+            g.state,
+            LifecycleState::Uninitialized | LifecycleState::Finalized
+        ) {
+            return Vec::new();
+        }
+        let configured = g.session.is_some();
+        PARAMETERS
+            .iter()
+            .map(|d| ParameterInfo {
+                descriptor: d,
+                value: g.params.get(d.name).cloned(),
+                read_only_now: configured && d.reload != Reload::Live,
+            })
+            .collect()
+    }
+
+    /// The controller's lifecycle state as last seen by the lifecycle calls.
+    pub fn state(&self) -> LifecycleState {
+        lock(&self.shared).state
+    }
+
+    /// How many live retunes were accepted since configure.
+    pub fn retunes_accepted(&self) -> u64 {
+        lock(&self.shared)
+            .session
+            .as_ref()
+            .map_or(0, |s| s.revision)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn before_init_nothing_is_declared() {
+        let h = ParameterHandle::new(new_shared());
+        assert!(matches!(
+            h.try_set("dt", ParamValue::Double(0.1)),
+            Err(ParameterError::NotDeclared { .. })
+        ));
+        assert!(h.list().is_empty());
+    }
+
+    #[test]
+    fn unconfigured_stores_values_with_type_coercion() {
+        let shared = new_shared();
+        {
+            let mut g = shared.lock().unwrap();
+            g.state = LifecycleState::Unconfigured;
+            g.params = Parameters::with_defaults();
+        }
+        let h = ParameterHandle::new(shared);
+        h.set("prediction_horizon", ParamValue::Integer(5)).unwrap();
+        h.set("Q_diag", ParamValue::IntegerArray(vec![1, 2]))
+            .unwrap();
+        assert_eq!(
+            h.get("Q_diag"),
+            Some(ParamValue::DoubleArray(vec![1.0, 2.0]))
+        );
+        assert!(h.set("dt", ParamValue::String("fast".into())).is_err());
+        assert!(matches!(
+            h.try_set("no_such", ParamValue::Bool(true)),
+            Err(ParameterError::Unknown(_))
+        ));
+        let list = h.list();
+        assert_eq!(list.len(), PARAMETERS.len());
+        assert!(list.iter().all(|p| !p.read_only_now));
+    }
+}
