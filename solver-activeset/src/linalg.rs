@@ -1,0 +1,157 @@
+//! Small dense kernels on plain slices.
+//!
+//! At the sizes this solver targets (n ≤ a few hundred) hand-written loops over
+//! contiguous slices beat calling into a BLAS: there is no dispatch overhead and
+//! the compiler vectorises the multi-accumulator loops below.
+
+/// Dot product of two equally long slices.
+///
+/// Four independent accumulators break the floating-point dependency chain so
+/// the loop vectorises (the summation order is fixed, hence deterministic).
+#[inline]
+pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let len = a.len().min(b.len());
+    let (a, b) = (&a[..len], &b[..len]);
+    let mut acc = [0.0f64; 4];
+    let chunks_a = a.chunks_exact(4);
+    let chunks_b = b.chunks_exact(4);
+    let rem_a = chunks_a.remainder();
+    let rem_b = chunks_b.remainder();
+    for (x, y) in chunks_a.zip(chunks_b) {
+        acc[0] += x[0] * y[0];
+        acc[1] += x[1] * y[1];
+        acc[2] += x[2] * y[2];
+        acc[3] += x[3] * y[3];
+    }
+    let mut tail = 0.0;
+    for (x, y) in rem_a.iter().zip(rem_b) {
+        tail += x * y;
+    }
+    (acc[0] + acc[2]) + (acc[1] + acc[3]) + tail
+}
+
+/// `y += alpha * x` over equally long slices.
+#[inline]
+pub(crate) fn axpy(alpha: f64, x: &[f64], y: &mut [f64]) {
+    for (yi, xi) in y.iter_mut().zip(x) {
+        *yi += alpha * xi;
+    }
+}
+
+/// Error of [`cholesky_in_place`]: the matrix is not (numerically) positive definite.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct NotPositiveDefinite {
+    /// Index of the first non-positive pivot.
+    pub(crate) index: usize,
+    /// Value of that pivot (before the square root).
+    pub(crate) pivot: f64,
+}
+
+/// Cholesky factorisation `H = L Lᵀ`.
+///
+/// `h` holds the symmetric `n × n` matrix (only its lower triangle is read, row-major,
+/// which for a symmetric matrix equals column-major upper). `l` receives `L` row-major
+/// with an explicit zero upper triangle.
+pub(crate) fn cholesky_in_place(
+    n: usize,
+    h: &[f64],
+    l: &mut [f64],
+) -> Result<(), NotPositiveDefinite> {
+    debug_assert_eq!(h.len(), n * n);
+    debug_assert_eq!(l.len(), n * n);
+    l.fill(0.0);
+    for i in 0..n {
+        for j in 0..=i {
+            let s = h[i * n + j] - dot(&l[i * n..i * n + j], &l[j * n..j * n + j]);
+            if i == j {
+                // A relative pivot test: cancellation leaves noise of order eps·H_ii.
+                if !(s > f64::EPSILON * h[i * n + i].abs()) || !s.is_finite() {
+                    return Err(NotPositiveDefinite { index: i, pivot: s });
+                }
+                l[i * n + i] = s.sqrt();
+            } else {
+                l[i * n + j] = s / l[j * n + j];
+            }
+        }
+    }
+    Ok(())
+}
+
+/// `R⁻¹ = L⁻ᵀ` (upper triangular, row-major) from the Cholesky factor `L`.
+///
+/// Row `k` of `L⁻ᵀ` is column `k` of `L⁻¹`, i.e. the solution of `L x = e_k`,
+/// which is zero above index `k`; rows are written in place one at a time.
+pub(crate) fn inverse_transpose_of_lower(n: usize, l: &[f64], rinv: &mut [f64]) {
+    rinv.fill(0.0);
+    for k in 0..n {
+        let row = &mut rinv[k * n..(k + 1) * n];
+        row[k] = 1.0 / l[k * n + k];
+        for i in k + 1..n {
+            let s = dot(&l[i * n + k..i * n + i], &row[k..i]);
+            row[i] = -s / l[i * n + i];
+        }
+    }
+}
+
+/// First and one-past-last index of the non-zero entries of `row` (`(0, 0)` if none).
+pub(crate) fn nonzero_range(row: &[f64]) -> (usize, usize) {
+    let start = row.iter().position(|&v| v != 0.0);
+    match start {
+        None => (0, 0),
+        Some(s) => {
+            let e = row.iter().rposition(|&v| v != 0.0).map_or(s, |e| e + 1);
+            (s, e)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn dot_matches_naive_for_all_tail_lengths() {
+        for len in 0..11 {
+            let a: Vec<f64> = (0..len).map(|i| i as f64 * 0.5 - 1.0).collect();
+            let b: Vec<f64> = (0..len).map(|i| (i * i) as f64 - 3.0).collect();
+            let naive: f64 = a.iter().zip(&b).map(|(x, y)| x * y).sum();
+            assert!((dot(&a, &b) - naive).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn cholesky_and_inverse_reproduce_identity() {
+        let n = 4;
+        let m = [4.0, 1.0, 0.5, 0.0, 1.0, 3.0, 0.2, 0.1, 0.5, 0.2, 2.0, 0.3, 0.0, 0.1, 0.3, 1.5];
+        let mut l = vec![0.0; n * n];
+        cholesky_in_place(n, &m, &mut l).unwrap();
+        let mut rinv = vec![0.0; n * n];
+        inverse_transpose_of_lower(n, &l, &mut rinv);
+        // Rinv Rinvᵀ = H⁻¹  ⇒  H · Rinv Rinvᵀ = I.
+        for i in 0..n {
+            for j in 0..n {
+                let mut s = 0.0;
+                for k in 0..n {
+                    let hinv_kj: f64 = (0..n).map(|c| rinv[k * n + c] * rinv[j * n + c]).sum();
+                    s += m[i * n + k] * hinv_kj;
+                }
+                let expect = if i == j { 1.0 } else { 0.0 };
+                assert!((s - expect).abs() < 1e-12, "({i},{j}) = {s}");
+            }
+        }
+    }
+
+    #[test]
+    fn cholesky_rejects_indefinite() {
+        let m = [1.0, 2.0, 2.0, 1.0];
+        let mut l = vec![0.0; 4];
+        let err = cholesky_in_place(2, &m, &mut l).unwrap_err();
+        assert_eq!(err.index, 1);
+    }
+
+    #[test]
+    fn nonzero_range_trims_both_ends() {
+        assert_eq!(nonzero_range(&[0.0, 0.0, 1.0, 0.0, 2.0, 0.0]), (2, 5));
+        assert_eq!(nonzero_range(&[0.0, 0.0]), (0, 0));
+    }
+}

@@ -1,0 +1,686 @@
+//! The solver object (setup, updates, hot/cold start, accessors) and the dual
+//! active-set iteration itself. The method is described in the crate docs.
+
+use std::time::{Duration, Instant};
+
+use thiserror::Error;
+
+use crate::info::{SolveInfo, SolverStatus, StartKind};
+use crate::ldl::Singular;
+use crate::linalg::dot;
+use crate::problem::{DenseQp, ProblemError};
+use crate::settings::{Settings, SettingsError};
+use crate::transform::Transform;
+use crate::working_set::{ActiveState, Kind};
+use crate::workspace::{Workspace, NOT_IN_W};
+
+/// Errors of setup and of the `update_*` / `set_*` methods (bad input). The outcome
+/// of a solve is never an error: it is a [`SolverStatus`].
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum SolverError {
+    /// Invalid problem data.
+    #[error("invalid problem data: {0}")]
+    Problem(#[from] ProblemError),
+    /// Invalid settings.
+    #[error("invalid settings: {0}")]
+    Settings(#[from] SettingsError),
+    /// The Cholesky factorisation of `H` failed: `H` is not positive definite.
+    #[error("`h` is not positive definite: Cholesky pivot {index} is {pivot}")]
+    NotPositiveDefinite {
+        /// Index of the failing pivot.
+        index: usize,
+        /// Its value.
+        pivot: f64,
+    },
+    /// A working-set or dual slice has the wrong length.
+    #[error("`{field}` has length {actual}, expected {expected}")]
+    Length {
+        /// Field name.
+        field: &'static str,
+        /// Expected length.
+        expected: usize,
+        /// Actual length.
+        actual: usize,
+    },
+    /// A warm-start value is NaN or infinite.
+    #[error("`{field}[{index}]` is {value}, expected a finite number")]
+    NotFinite {
+        /// Field name.
+        field: &'static str,
+        /// Index.
+        index: usize,
+        /// Value.
+        value: f64,
+    },
+}
+
+/// Dense dual active-set QP solver. See the crate docs for the method.
+///
+/// Setup ([`Solver::new`], [`Solver::update_hessian`], [`Solver::update_constraint_matrix`])
+/// allocates and factors; [`Solver::solve`] and the other updates never allocate.
+#[derive(Debug, Clone)]
+pub struct Solver {
+    problem: DenseQp,
+    settings: Settings,
+    transform: Transform,
+    ws: Workspace,
+    /// Working-set flags in the joint numbering (bounds `0..n`, rows `n..n+m`).
+    states: Vec<ActiveState>,
+    y_bound: Vec<f64>,
+    y_row: Vec<f64>,
+    next_start: StartKind,
+    info: SolveInfo,
+}
+
+fn check_len(field: &'static str, actual: usize, expected: usize) -> Result<(), SolverError> {
+    if actual != expected {
+        return Err(SolverError::Length {
+            field,
+            expected,
+            actual,
+        });
+    }
+    Ok(())
+}
+
+impl Solver {
+    /// Validates the settings, factors `H` and sizes every buffer. The first solve is cold.
+    pub fn new(problem: DenseQp, settings: Settings) -> Result<Self, SolverError> {
+        settings.validate()?;
+        let start = Instant::now();
+        let (n, m) = (problem.num_variables(), problem.num_rows());
+        let mut transform = Transform::new(n, m);
+        transform
+            .refactor(problem.hessian(), problem.constraint_matrix())
+            .map_err(|e| SolverError::NotPositiveDefinite {
+                index: e.index,
+                pivot: e.pivot,
+            })?;
+        Ok(Self {
+            problem,
+            settings,
+            transform,
+            ws: Workspace::new(n, m),
+            states: vec![ActiveState::Inactive; n + m],
+            y_bound: vec![0.0; n],
+            y_row: vec![0.0; m],
+            next_start: StartKind::Cold,
+            info: SolveInfo::unsolved(start.elapsed()),
+        })
+    }
+
+    /// Number of `f64` values held by the solver's buffers for `n` variables and `m`
+    /// rows (the problem copy excluded): what [`Solver::new`] allocates once.
+    pub fn required_f64s(n: usize, m: usize) -> usize {
+        Workspace::required_f64s(n, m) + (n + m) * n + n * n + 2 * (n + m) + n + m
+    }
+
+    /// The problem data.
+    pub fn problem(&self) -> &DenseQp {
+        &self.problem
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &Settings {
+        &self.settings
+    }
+
+    /// Replaces the settings (validated first).
+    pub fn update_settings(&mut self, settings: Settings) -> Result<(), SolverError> {
+        settings.validate()?;
+        self.settings = settings;
+        Ok(())
+    }
+
+    /// Replaces `f`. No allocation; the working set is kept for a hot start.
+    pub fn update_linear_term(&mut self, f: &[f64]) -> Result<(), SolverError> {
+        self.problem.update_linear_term(f)?;
+        Ok(())
+    }
+
+    /// Replaces the row bounds `l`, `u`. No allocation.
+    pub fn update_row_bounds(&mut self, l: &[f64], u: &[f64]) -> Result<(), SolverError> {
+        self.problem.update_row_bounds(l, u)?;
+        Ok(())
+    }
+
+    /// Replaces the variable bounds `lb`, `ub`. No allocation.
+    pub fn update_var_bounds(&mut self, lb: &[f64], ub: &[f64]) -> Result<(), SolverError> {
+        self.problem.update_var_bounds(lb, ub)?;
+        Ok(())
+    }
+
+    /// Replaces `H` and refactors (`O(n³ + nnz(A)·n)`, no allocation). On failure
+    /// (not positive definite) the previous `H` stays in force.
+    pub fn update_hessian(&mut self, h: &[f64]) -> Result<(), SolverError> {
+        let start = Instant::now();
+        crate::problem::validate_hessian(self.problem.num_variables(), h)?;
+        if let Err(e) = self.transform.refactor(h, self.problem.constraint_matrix()) {
+            self.transform
+                .refactor(self.problem.hessian(), self.problem.constraint_matrix())
+                .expect("the previous Hessian factored before");
+            return Err(SolverError::NotPositiveDefinite {
+                index: e.index,
+                pivot: e.pivot,
+            });
+        }
+        self.problem.update_hessian(h)?;
+        self.ws.factor_valid = false;
+        self.info.setup_time = start.elapsed();
+        Ok(())
+    }
+
+    /// Replaces `A` (row-major) and recomputes the transformed rows (`O(nnz(A)·n)`;
+    /// allocates only if `A` has more non-zeros than ever before).
+    pub fn update_constraint_matrix(&mut self, a: &[f64]) -> Result<(), SolverError> {
+        let start = Instant::now();
+        self.problem.update_constraint_matrix(a)?;
+        self.transform
+            .refactor(self.problem.hessian(), self.problem.constraint_matrix())
+            .expect("H is unchanged and factored before");
+        self.ws.factor_valid = false;
+        self.info.setup_time = start.elapsed();
+        Ok(())
+    }
+
+    /// The next solve starts from the equalities only.
+    pub fn cold_start(&mut self) {
+        self.next_start = StartKind::Cold;
+    }
+
+    /// The next solve starts hot from these flags (bounds and rows separately).
+    ///
+    /// A flag naming an infinite side is ignored (that side can never be active);
+    /// equalities are always in the working set.
+    pub fn set_working_set(
+        &mut self,
+        bounds: &[ActiveState],
+        rows: &[ActiveState],
+    ) -> Result<(), SolverError> {
+        let n = self.problem.num_variables();
+        check_len("bounds", bounds.len(), n)?;
+        check_len("rows", rows.len(), self.problem.num_rows())?;
+        self.states[..n].copy_from_slice(bounds);
+        self.states[n..].copy_from_slice(rows);
+        self.next_start = StartKind::Hot;
+        Ok(())
+    }
+
+    /// The next solve starts hot from the working set implied by the signs of the
+    /// given multipliers (OSQP convention: `y > threshold` ⇒ upper bound active,
+    /// `y < −threshold` ⇒ lower bound active).
+    pub fn set_working_set_from_duals(
+        &mut self,
+        bound_duals: &[f64],
+        row_duals: &[f64],
+        threshold: f64,
+    ) -> Result<(), SolverError> {
+        let n = self.problem.num_variables();
+        check_len("bound_duals", bound_duals.len(), n)?;
+        check_len("row_duals", row_duals.len(), self.problem.num_rows())?;
+        for (field, v) in [("bound_duals", bound_duals), ("row_duals", row_duals)] {
+            if let Some(index) = v.iter().position(|x| !x.is_finite()) {
+                return Err(SolverError::NotFinite {
+                    field,
+                    index,
+                    value: v[index],
+                });
+            }
+        }
+        for (s, &y) in self.states.iter_mut().zip(bound_duals.iter().chain(row_duals)) {
+            *s = ActiveState::from_dual(y, threshold);
+        }
+        self.next_start = StartKind::Hot;
+        Ok(())
+    }
+
+    /// Primal solution `z` of the last solve (the best iterate if it stopped early).
+    pub fn solution(&self) -> &[f64] {
+        &self.ws.z
+    }
+
+    /// `A z` at the last solution.
+    pub fn row_values(&self) -> &[f64] {
+        &self.ws.az
+    }
+
+    /// Multipliers of the general rows (`y > 0` ⇒ upper active, `y < 0` ⇒ lower active).
+    pub fn row_duals(&self) -> &[f64] {
+        &self.y_row
+    }
+
+    /// Multipliers of the simple bounds (same sign convention).
+    pub fn bound_duals(&self) -> &[f64] {
+        &self.y_bound
+    }
+
+    /// Final working-set flags of the simple bounds.
+    pub fn bound_working_set(&self) -> &[ActiveState] {
+        &self.states[..self.problem.num_variables()]
+    }
+
+    /// Final working-set flags of the general rows.
+    pub fn row_working_set(&self) -> &[ActiveState] {
+        &self.states[self.problem.num_variables()..]
+    }
+
+    /// Report of the last solve.
+    pub fn info(&self) -> &SolveInfo {
+        &self.info
+    }
+
+    /// Solves the QP in place. Never allocates.
+    pub fn solve(&mut self) -> SolveInfo {
+        let start = Instant::now();
+        let kind = self.next_start;
+        let p = &self.problem;
+        let tr = &self.transform;
+        let ws = &mut self.ws;
+        refresh_unconstrained(p, tr, ws);
+        match kind {
+            StartKind::Cold => start_cold(p, tr, ws, self.settings.singular_tol),
+            StartKind::Hot => start_hot(p, tr, ws, &mut self.states, self.settings.singular_tol),
+        }
+        let outcome = iterate(p, tr, ws, &self.settings, start);
+        let info = finish(
+            p,
+            tr,
+            ws,
+            &self.settings,
+            &mut self.states,
+            &mut self.y_bound,
+            &mut self.y_row,
+            outcome,
+        );
+        self.info = SolveInfo {
+            start: kind,
+            solve_time: start.elapsed(),
+            setup_time: self.info.setup_time,
+            ..info
+        };
+        self.next_start = if self.info.status.is_solved() || !self.settings.cold_start_after_failure {
+            StartKind::Hot
+        } else {
+            StartKind::Cold
+        };
+        self.info
+    }
+}
+
+/// Value of constraint `c` (`z_c` or `(A z)_{c−n}`) for the given primal vectors.
+#[inline]
+fn value_of(n: usize, z: &[f64], az: &[f64], c: usize) -> f64 {
+    if c < n {
+        z[c]
+    } else {
+        az[c - n]
+    }
+}
+
+/// `b̃_c` for side `kind`: the bound minus the constraint's value at the
+/// unconstrained minimiser, so that `m_cᵀ u = b̃_c` ⇔ `a_cᵀ z = bound`.
+#[inline]
+fn shifted_rhs(p: &DenseQp, ws: &Workspace, c: usize, kind: Kind) -> f64 {
+    let (lo, hi) = p.bounds_of(c);
+    let bound = if kind == Kind::Lower { lo } else { hi };
+    bound - value_of(p.num_variables(), &ws.z_unc, &ws.az_unc, c)
+}
+
+/// Which side of `c` a hot start should hold, if any.
+fn desired_kind(p: &DenseQp, c: usize, state: ActiveState) -> Option<Kind> {
+    let (lo, hi) = p.bounds_of(c);
+    if lo == hi {
+        return Some(Kind::Equality);
+    }
+    match state {
+        ActiveState::Upper if hi.is_finite() => Some(Kind::Upper),
+        ActiveState::Lower if lo.is_finite() => Some(Kind::Lower),
+        _ => None,
+    }
+}
+
+/// `z_unc = −H⁻¹ f = −R⁻¹ R⁻ᵀ f` and `A z_unc`: the per-solve refresh, `n² + nnz(A)`.
+fn refresh_unconstrained(p: &DenseQp, tr: &Transform, ws: &mut Workspace) {
+    tr.apply_rinv_transpose(p.linear_term(), &mut ws.t);
+    tr.apply_rinv(&ws.t, &mut ws.z_unc);
+    for v in ws.z_unc.iter_mut() {
+        *v = -*v;
+    }
+    tr.apply_a(&ws.z_unc, &mut ws.az_unc);
+}
+
+/// Working set = the equalities (dependent ones are skipped: they are either
+/// implied, or the iteration finds them violated and reports infeasibility).
+fn start_cold(p: &DenseQp, tr: &Transform, ws: &mut Workspace, tol: f64) {
+    ws.clear();
+    for c in 0..p.num_variables() + p.num_rows() {
+        let (lo, hi) = p.bounds_of(c);
+        if lo == hi {
+            let rhs = shifted_rhs(p, ws, c, Kind::Equality);
+            let _ = ws.try_add(tr, c, Kind::Equality, rhs, tol);
+        }
+    }
+}
+
+/// Working set = the flagged constraints (plus equalities). Reuses the current
+/// factorisation when it is valid and most of it survives: removals and additions
+/// are low-rank updates, cheaper than refactoring.
+fn start_hot(
+    p: &DenseQp,
+    tr: &Transform,
+    ws: &mut Workspace,
+    states: &mut [ActiveState],
+    tol: f64,
+) {
+    if ws.factor_valid {
+        let w = ws.len();
+        let dropped = (0..w)
+            .filter(|&i| desired_kind(p, ws.con[i], states[ws.con[i]]).is_none())
+            .count();
+        if 2 * dropped > w {
+            ws.clear();
+        } else {
+            for i in (0..w).rev() {
+                match desired_kind(p, ws.con[i], states[ws.con[i]]) {
+                    None => ws.remove(i),
+                    Some(k) => ws.kind[i] = k,
+                }
+            }
+        }
+    } else {
+        ws.clear();
+    }
+    // Equalities first so a dependent inequality, not an equality, is the one skipped.
+    for pass in 0..2 {
+        for c in 0..states.len() {
+            if ws.pos_of[c] != NOT_IN_W {
+                continue;
+            }
+            if let Some(kind) = desired_kind(p, c, states[c]) {
+                if (kind == Kind::Equality) != (pass == 0) {
+                    continue;
+                }
+                let rhs = shifted_rhs(p, ws, c, kind);
+                if ws.try_add(tr, c, kind, rhs, tol).is_err() {
+                    states[c] = ActiveState::Inactive;
+                }
+            }
+        }
+    }
+    for i in 0..ws.len() {
+        ws.rhs[i] = shifted_rhs(p, ws, ws.con[i], ws.kind[i]);
+        ws.lam[i] = 0.0;
+    }
+}
+
+/// Result of the iteration, before the report is assembled.
+#[derive(Debug, Clone, Copy)]
+struct Outcome {
+    status: SolverStatus,
+    iterations: usize,
+    additions: usize,
+    removals: usize,
+    /// Whether `ws.z`/`ws.az` already correspond to `ws.lam`.
+    primal_current: bool,
+}
+
+/// `z = z_unc − R⁻¹ M_Wᵀ λ = −H⁻¹(f + A_Wᵀ λ)` and `A z`.
+fn compute_primal(tr: &Transform, ws: &mut Workspace) {
+    ws.t.fill(0.0);
+    for i in 0..ws.len() {
+        if ws.lam[i] != 0.0 {
+            tr.add_row(ws.lam[i], ws.con[i], &mut ws.t);
+        }
+    }
+    tr.apply_rinv(&ws.t, &mut ws.z);
+    for (z, zu) in ws.z.iter_mut().zip(&ws.z_unc) {
+        *z = zu - *z;
+    }
+    tr.apply_a(&ws.z, &mut ws.az);
+}
+
+/// The constraint outside the working set with the largest violation measured as a
+/// distance in `u`-space (violation / ‖m_c‖), among those violated by more than
+/// `primal_tol`; ties go to the lowest index. Returns `(c, side, σ)` where `σ = +1`
+/// if the upper side is violated.
+fn most_violated(p: &DenseQp, tr: &Transform, ws: &Workspace, tol: f64) -> Option<(usize, Kind, f64)> {
+    let n = p.num_variables();
+    let mut best: Option<(usize, Kind, f64)> = None;
+    let mut best_score = 0.0;
+    let mut scan = |c: usize, v: f64, lo: f64, hi: f64| {
+        if ws.pos_of[c] != NOT_IN_W {
+            return;
+        }
+        let (viol, sigma) = if v > hi {
+            (v - hi, 1.0)
+        } else if v < lo {
+            (lo - v, -1.0)
+        } else {
+            return;
+        };
+        if viol > tol {
+            let score = viol * tr.inv_norm(c);
+            if score > best_score {
+                best_score = score;
+                let kind = if lo == hi {
+                    Kind::Equality
+                } else if sigma > 0.0 {
+                    Kind::Upper
+                } else {
+                    Kind::Lower
+                };
+                best = Some((c, kind, sigma));
+            }
+        }
+    };
+    let (lb, ub) = (p.var_lower(), p.var_upper());
+    for k in 0..n {
+        scan(k, ws.z[k], lb[k], ub[k]);
+    }
+    let (l, u) = (p.row_lower(), p.row_upper());
+    for i in 0..p.num_rows() {
+        scan(n + i, ws.az[i], l[i], u[i]);
+    }
+    best
+}
+
+/// The dual active-set loop (see the crate docs). On entry the working set is
+/// factored and `λ = 0`, which is dual feasible for any working set.
+fn iterate(
+    p: &DenseQp,
+    tr: &Transform,
+    ws: &mut Workspace,
+    settings: &Settings,
+    start: Instant,
+) -> Outcome {
+    let mut out = Outcome {
+        status: SolverStatus::MaxIterations,
+        iterations: 0,
+        additions: 0,
+        removals: 0,
+        primal_current: false,
+    };
+    loop {
+        if out.iterations >= settings.max_iter {
+            out.status = SolverStatus::MaxIterations;
+            return out;
+        }
+        if let Some(limit) = settings.time_limit {
+            if start.elapsed() >= limit {
+                out.status = SolverStatus::TimeLimit;
+                return out;
+            }
+        }
+        out.iterations += 1;
+        out.primal_current = false;
+
+        // Subproblem: M_W M_Wᵀ λ* = −b̃_W.
+        let w = ws.len();
+        for i in 0..w {
+            ws.lam_star[i] = -ws.rhs[i];
+        }
+        ws.ldl.solve_in_place(&mut ws.lam_star[..w]);
+        if !ws.lam_star[..w].iter().all(|v| v.is_finite()) {
+            out.status = SolverStatus::NumericalError;
+            return out;
+        }
+
+        // Dual step: walk from λ towards λ*; the first wrong-signed multiplier to
+        // reach zero blocks and leaves the working set.
+        let mut block = None;
+        let mut alpha = f64::INFINITY;
+        for i in 0..w {
+            let s = ws.kind[i].sign();
+            if s == 0.0 {
+                continue;
+            }
+            let target = s * ws.lam_star[i];
+            if target < -settings.dual_tol {
+                let current = (s * ws.lam[i]).max(0.0);
+                let a = current / (current - target);
+                if a < alpha {
+                    alpha = a;
+                    block = Some(i);
+                }
+            }
+        }
+        if let Some(k) = block {
+            for i in 0..w {
+                ws.lam[i] += alpha * (ws.lam_star[i] - ws.lam[i]);
+            }
+            ws.lam[k] = 0.0;
+            ws.remove(k);
+            out.removals += 1;
+            continue;
+        }
+
+        // Full step: λ = λ*, the primal iterate follows, and the most violated
+        // constraint enters.
+        ws.lam[..w].copy_from_slice(&ws.lam_star[..w]);
+        compute_primal(tr, ws);
+        out.primal_current = true;
+        let Some((j, kind, sigma)) = most_violated(p, tr, ws, settings.primal_tol) else {
+            out.status = SolverStatus::Solved;
+            return out;
+        };
+        let rhs = shifted_rhs(p, ws, j, kind);
+        let mut lam_j = 0.0;
+        loop {
+            match ws.try_add(tr, j, kind, rhs, settings.singular_tol) {
+                Ok(()) => {
+                    let last = ws.len() - 1;
+                    ws.lam[last] = lam_j;
+                    out.additions += 1;
+                    break;
+                }
+                Err(Singular) => {
+                    // m_j = M_Wᵀ c: along p = σ(−c, 1) the dual objective grows
+                    // linearly without bound unless a multiplier hits zero.
+                    let w = ws.len();
+                    ws.ldl.singular_direction(&mut ws.scratch[..w]);
+                    let cmax = ws.scratch[..w].iter().fold(0.0f64, |a, v| a.max(v.abs()));
+                    let mut block = None;
+                    let mut alpha = f64::INFINITY;
+                    for i in 0..w {
+                        let s = ws.kind[i].sign();
+                        let pi = -sigma * ws.scratch[i];
+                        if s == 0.0 || pi.abs() <= 1e-12 * cmax {
+                            continue;
+                        }
+                        let rate = s * pi;
+                        if rate < 0.0 {
+                            let a = (s * ws.lam[i]).max(0.0) / -rate;
+                            if a < alpha {
+                                alpha = a;
+                                block = Some(i);
+                            }
+                        }
+                    }
+                    let Some(k) = block else {
+                        out.status = SolverStatus::PrimalInfeasible;
+                        out.primal_current = false;
+                        return out;
+                    };
+                    for i in 0..w {
+                        ws.lam[i] += alpha * (-sigma * ws.scratch[i]);
+                    }
+                    lam_j += alpha * sigma;
+                    ws.lam[k] = 0.0;
+                    ws.remove(k);
+                    out.removals += 1;
+                    out.primal_current = false;
+                }
+            }
+        }
+    }
+}
+
+/// Assembles duals, working-set flags, objective and residuals.
+#[allow(clippy::too_many_arguments)]
+fn finish(
+    p: &DenseQp,
+    tr: &Transform,
+    ws: &mut Workspace,
+    settings: &Settings,
+    states: &mut [ActiveState],
+    y_bound: &mut [f64],
+    y_row: &mut [f64],
+    outcome: Outcome,
+) -> SolveInfo {
+    let n = p.num_variables();
+    if !outcome.primal_current {
+        compute_primal(tr, ws);
+    }
+    let mut status = outcome.status;
+    if !ws.z.iter().all(|v| v.is_finite()) {
+        status = SolverStatus::NumericalError;
+    }
+    y_bound.fill(0.0);
+    y_row.fill(0.0);
+    states.fill(ActiveState::Inactive);
+    // ½ zᵀHz = −½ zᵀ(f + A_Wᵀλ) because z = −H⁻¹(f + A_Wᵀλ) exactly.
+    let mut objective = 0.5 * dot(p.linear_term(), &ws.z);
+    for i in 0..ws.len() {
+        let (c, lam) = (ws.con[i], ws.lam[i]);
+        objective -= 0.5 * lam * value_of(n, &ws.z, &ws.az, c);
+        if c < n {
+            y_bound[c] = lam;
+        } else {
+            y_row[c - n] = lam;
+        }
+        states[c] = match ws.kind[i] {
+            Kind::Upper => ActiveState::Upper,
+            Kind::Lower => ActiveState::Lower,
+            Kind::Equality if lam >= 0.0 => ActiveState::Upper,
+            Kind::Equality => ActiveState::Lower,
+        };
+    }
+    let mut primal_residual: f64 = 0.0;
+    for c in 0..n + p.num_rows() {
+        let (lo, hi) = p.bounds_of(c);
+        let v = value_of(n, &ws.z, &ws.az, c);
+        primal_residual = primal_residual.max(lo - v).max(v - hi);
+    }
+    let dual_residual = settings.compute_dual_residual.then(|| {
+        // H z + f + Aᵀ y + y_b
+        let h = p.hessian();
+        for r in 0..n {
+            ws.t[r] = dot(&h[r * n..(r + 1) * n], &ws.z) + p.linear_term()[r] + y_bound[r];
+        }
+        tr.add_a_transpose(y_row, &mut ws.t);
+        ws.t.iter().fold(0.0f64, |a, v| a.max(v.abs()))
+    });
+    SolveInfo {
+        status,
+        start: StartKind::Cold,
+        iterations: outcome.iterations,
+        additions: outcome.additions,
+        removals: outcome.removals,
+        working_set_size: ws.len(),
+        objective,
+        primal_residual,
+        dual_residual,
+        solve_time: Duration::ZERO,
+        setup_time: Duration::ZERO,
+    }
+}

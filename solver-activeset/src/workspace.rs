@@ -1,0 +1,127 @@
+//! Everything a solve writes to, sized once from `(n, m)`.
+//!
+//! faer-style: [`Workspace::new`] is the only place that allocates; the solve works
+//! in place on these buffers. [`Workspace::required_f64s`] reports the size up front.
+
+use crate::ldl::{Singular, WorkingSetLdl};
+use crate::transform::Transform;
+use crate::working_set::Kind;
+
+/// Marker for "not in the working set" in [`Workspace::pos_of`].
+pub(crate) const NOT_IN_W: usize = usize::MAX;
+
+/// Working set, its factorisation and the primal/dual scratch vectors.
+#[derive(Debug, Clone)]
+pub(crate) struct Workspace {
+    /// `M_W M_Wᵀ = L D Lᵀ`.
+    pub(crate) ldl: WorkingSetLdl,
+    /// Whether `ldl` matches the current `H`, `A` and `con` (false after a refactor).
+    pub(crate) factor_valid: bool,
+    /// Constraint index at each working-set position.
+    pub(crate) con: Vec<usize>,
+    /// Side held at each position.
+    pub(crate) kind: Vec<Kind>,
+    /// Right-hand side `b̃` of each position in `u`-space (`m_cᵀ u = b̃`).
+    pub(crate) rhs: Vec<f64>,
+    /// Current (dual-feasible) multipliers, per position.
+    pub(crate) lam: Vec<f64>,
+    /// Subproblem solution `λ*`, per position.
+    pub(crate) lam_star: Vec<f64>,
+    /// Gram entries of an entering constraint / singular direction, per position.
+    pub(crate) scratch: Vec<f64>,
+    /// Position of each constraint in the working set, or [`NOT_IN_W`].
+    pub(crate) pos_of: Vec<usize>,
+    /// Unconstrained minimiser `−H⁻¹ f`.
+    pub(crate) z_unc: Vec<f64>,
+    /// `A z_unc`.
+    pub(crate) az_unc: Vec<f64>,
+    /// Primal iterate.
+    pub(crate) z: Vec<f64>,
+    /// `A z`.
+    pub(crate) az: Vec<f64>,
+    /// `n`-vector scratch (`M_Wᵀ λ`, residuals).
+    pub(crate) t: Vec<f64>,
+}
+
+impl Workspace {
+    /// Number of `f64` the workspace holds for `n` variables and `m` rows
+    /// (the [`Transform`] adds `(n + m)·n + n²` more).
+    pub(crate) fn required_f64s(n: usize, m: usize) -> usize {
+        let cap = n + 1;
+        (cap + 1) * cap + cap + 5 * cap + 4 * n + 2 * m
+    }
+
+    pub(crate) fn new(n: usize, m: usize) -> Self {
+        // At most n linearly independent constraints fit in R^n; one more row of room
+        // lets the singular test run when the working set is full.
+        let cap = n + 1;
+        Self {
+            ldl: WorkingSetLdl::new(n),
+            factor_valid: false,
+            con: vec![0; cap],
+            kind: vec![Kind::Upper; cap],
+            rhs: vec![0.0; cap],
+            lam: vec![0.0; cap],
+            lam_star: vec![0.0; cap],
+            scratch: vec![0.0; cap],
+            pos_of: vec![NOT_IN_W; n + m],
+            z_unc: vec![0.0; n],
+            az_unc: vec![0.0; m],
+            z: vec![0.0; n],
+            az: vec![0.0; m],
+            t: vec![0.0; n],
+        }
+    }
+
+    /// Size of the working set.
+    #[inline]
+    pub(crate) fn len(&self) -> usize {
+        self.ldl.len()
+    }
+
+    /// Empties the working set.
+    pub(crate) fn clear(&mut self) {
+        for i in 0..self.len() {
+            self.pos_of[self.con[i]] = NOT_IN_W;
+        }
+        self.ldl.clear();
+        self.factor_valid = true;
+    }
+
+    /// Appends constraint `c` held on side `kind` with right-hand side `rhs` and
+    /// multiplier 0, or reports that its row depends on the working set.
+    pub(crate) fn try_add(
+        &mut self,
+        tr: &Transform,
+        c: usize,
+        kind: Kind,
+        rhs: f64,
+        tol: f64,
+    ) -> Result<(), Singular> {
+        let w = self.len();
+        for i in 0..w {
+            self.scratch[i] = tr.gram(self.con[i], c);
+        }
+        self.ldl.try_append(&self.scratch[..w], tr.norm_sq(c), tol)?;
+        self.con[w] = c;
+        self.kind[w] = kind;
+        self.rhs[w] = rhs;
+        self.lam[w] = 0.0;
+        self.pos_of[c] = w;
+        Ok(())
+    }
+
+    /// Removes the constraint at position `k` (downdating the factorisation).
+    pub(crate) fn remove(&mut self, k: usize) {
+        let w = self.len();
+        self.pos_of[self.con[k]] = NOT_IN_W;
+        self.ldl.remove(k);
+        self.con.copy_within(k + 1..w, k);
+        self.kind.copy_within(k + 1..w, k);
+        self.rhs.copy_within(k + 1..w, k);
+        self.lam.copy_within(k + 1..w, k);
+        for i in k..w - 1 {
+            self.pos_of[self.con[i]] = i;
+        }
+    }
+}
