@@ -16,8 +16,7 @@ pub(crate) fn factor_in_place(m: &mut DMatrix<f64>) -> Result<(), DynamicsError>
         for k in 0..j {
             d -= m[(j, k)] * m[(j, k)];
         }
-        // `!(d > 0)` also catches NaN.
-        if !(d > 0.0) || !d.is_finite() {
+        if d.is_nan() || d <= 0.0 || d.is_infinite() {
             return Err(DynamicsError::MassMatrixNotPositiveDefinite { pivot: j, value: d });
         }
         let ljj = d.sqrt();

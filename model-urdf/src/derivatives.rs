@@ -42,6 +42,8 @@ enum Direction {
 
 impl RigidBodyModel {
     /// One tangent pass; `ws` holds a completed RNEA at the point. Writes column `j` of `out`.
+    // The recursion reads several per-body arrays at the same index: indices say it plainest.
+    #[allow(clippy::needless_range_loop)]
     fn tangent_pass(
         &self,
         ws: &mut DynamicsWorkspace,

@@ -494,8 +494,8 @@ impl RigidBodyModel {
         self.update_transforms(ws, q);
         let mut v = SpatialVector::zeros();
         let mut e = 0.0;
-        for i in 0..n {
-            v = ws.x[i].motion(&v) + self.subspace[i] * qd[i];
+        for (i, &qdi) in qd.iter().enumerate() {
+            v = ws.x[i].motion(&v) + self.subspace[i] * qdi;
             e += 0.5 * v.dot(&(self.inertia[i] * v));
         }
         Ok(e)
@@ -513,8 +513,8 @@ impl RigidBodyModel {
         check_arg("q", q, n)?;
         let mut to_body = Transform::identity();
         let mut e = 0.0;
-        for i in 0..n {
-            to_body = to_body.then(&self.joint_transform(i, q[i]));
+        for (i, &qi) in q.iter().enumerate() {
+            to_body = to_body.then(&self.joint_transform(i, qi));
             let body = &self.chain.joints[i].body;
             let p = to_body.inv_point(&body.com);
             e -= body.mass * self.gravity.dot(&p);

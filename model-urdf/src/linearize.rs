@@ -26,9 +26,10 @@ use crate::zoh::{zoh_discretize, DiscreteLinearization};
 use nalgebra::{DMatrix, DVector};
 
 /// How the Jacobians of the forward dynamics are computed.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub enum DerivativeMethod {
     /// Exact (to rounding) forward-mode differentiation of the RNEA.
+    #[default]
     Analytic,
     /// Central differences of the forward dynamics with step `h = relative_step · max(1, |xⱼ|)`
     /// per variable (truncation error O(h²)).
@@ -36,12 +37,6 @@ pub enum DerivativeMethod {
         /// Relative step; `f64::EPSILON.cbrt()` (≈ 6·10⁻⁶) balances truncation and rounding.
         relative_step: f64,
     },
-}
-
-impl Default for DerivativeMethod {
-    fn default() -> Self {
-        DerivativeMethod::Analytic
-    }
 }
 
 impl DerivativeMethod {

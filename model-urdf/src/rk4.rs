@@ -65,15 +65,15 @@ pub fn rk4_step(
         });
     }
     let offsets = [0.0, 0.5 * dt, 0.5 * dt, dt];
-    for s in 0..4 {
+    for (s, &offset) in offsets.iter().enumerate() {
         for i in 0..n {
             let (dq, dv) = if s == 0 {
                 (0.0, 0.0)
             } else {
                 (ws.kq[s - 1][i], ws.kv[s - 1][i])
             };
-            ws.q_stage[i] = q[i] + offsets[s] * dq;
-            ws.qd_stage[i] = qd[i] + offsets[s] * dv;
+            ws.q_stage[i] = q[i] + offset * dq;
+            ws.qd_stage[i] = qd[i] + offset * dv;
         }
         ws.kq[s].copy_from_slice(&ws.qd_stage);
         model.forward_dynamics(

@@ -158,6 +158,7 @@ pub fn check_bounds<S: AsRef<str>>(chain: &Chain, cfg: &BoundsCheck<'_, S>) -> V
 
     // Joint names → chain indices.
     let mut index: Vec<Option<usize>> = Vec::with_capacity(names.len());
+    let mut duplicates = false;
     for (k, name) in names.iter().enumerate() {
         let i = known.iter().position(|j| j == name);
         if i.is_none() {
@@ -170,6 +171,7 @@ pub fn check_bounds<S: AsRef<str>>(chain: &Chain, cfg: &BoundsCheck<'_, S>) -> V
                 ),
             );
         } else if names[..k].contains(name) {
+            duplicates = true;
             r.error(
                 format!("joints[{k}]"),
                 format!("joint `{name}` is listed twice"),
@@ -182,7 +184,7 @@ pub fn check_bounds<S: AsRef<str>>(chain: &Chain, cfg: &BoundsCheck<'_, S>) -> V
             "joints",
             format!("no joints given; the URDF chain has [{}]", known.join(", ")),
         );
-    } else if names != known && index.iter().all(Option::is_some) {
+    } else if names != known && !duplicates && index.iter().all(Option::is_some) {
         r.error(
             "joints",
             format!(

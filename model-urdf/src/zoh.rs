@@ -31,6 +31,9 @@ use crate::error::LinearizeError;
 use mpc_traits::model::LtiModel;
 use nalgebra::{DMatrix, DVector};
 
+/// `(A_d, B_d, c_d)` of [`zoh_discretize`].
+pub type ZohMatrices = (DMatrix<f64>, DMatrix<f64>, DVector<f64>);
+
 /// Discretises `ẋ = a x + b u + c` exactly for a zero-order hold of `dt` seconds.
 /// Returns `(A_d, B_d, c_d)`.
 pub fn zoh_discretize(
@@ -38,7 +41,7 @@ pub fn zoh_discretize(
     b: &DMatrix<f64>,
     c: &DVector<f64>,
     dt: f64,
-) -> Result<(DMatrix<f64>, DMatrix<f64>, DVector<f64>), LinearizeError> {
+) -> Result<ZohMatrices, LinearizeError> {
     if !(dt > 0.0 && dt.is_finite()) {
         return Err(LinearizeError::InvalidSamplingTime { dt });
     }

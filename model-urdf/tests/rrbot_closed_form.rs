@@ -20,7 +20,10 @@ fn chain_has_the_two_joints_in_order() {
     let j1 = model.chain().joint("joint1").unwrap();
     assert_eq!(j1.limits.effort, Some(3.0));
     assert_eq!(j1.limits.velocity, Some(5.0));
-    assert_eq!(j1.limits.lower, Some(-3.14159));
+    // ±3.14159 as written in the URDF (just inside ±π).
+    #[allow(clippy::approx_constant)]
+    let limit = 3.14159;
+    assert_eq!(j1.limits.lower, Some(-limit));
     assert_eq!(j1.dynamics.damping, DAMPING);
 }
 
