@@ -303,8 +303,8 @@ fn activation_refuses_bad_state_and_out_of_limit_commands() {
         c.on_activate(&[f64::NAN, 0.0, 0.0, 0.0], None),
         Err(ControllerError::NonFinite { index: 0, .. })
     ));
-    // Position 3.14 is outside the hard bound 3.1.
-    match c.on_activate(&[3.14, 0.0, 0.0, 0.0], None) {
+    // Position 3.2 is outside the hard bound 3.1.
+    match c.on_activate(&[3.2, 0.0, 0.0, 0.0], None) {
         Err(ControllerError::Config(e)) => assert_eq!(e.field, "state_lower[0]"),
         r => panic!("{r:?}"),
     }

@@ -10,7 +10,7 @@ use mpc_traits::mpc::{
 };
 use mpc_traits::solver::{SolveInfo, SolverStatus};
 use mpc_traits::{ConfigError, SolverError};
-use std::sync::atomic::{AtomicU8, Ordering};
+use std::sync::atomic::{AtomicU8, AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 
@@ -61,14 +61,21 @@ pub enum Mode {
 
 /// Tells a mock (from the test thread) how to answer.
 #[derive(Debug, Default)]
-pub struct MockControl(AtomicU8);
+pub struct MockControl {
+    mode: AtomicU8,
+    reference_len: AtomicUsize,
+}
 
 impl MockControl {
     pub fn set(&self, m: Mode) {
-        self.0.store(m as u8, Ordering::SeqCst);
+        self.mode.store(m as u8, Ordering::SeqCst);
+    }
+    /// Length of the reference slice the last solve received.
+    pub fn reference_len(&self) -> usize {
+        self.reference_len.load(Ordering::SeqCst)
     }
     fn get(&self) -> Mode {
-        match self.0.load(Ordering::SeqCst) {
+        match self.mode.load(Ordering::SeqCst) {
             1 => Mode::Fail,
             2 => Mode::Approximate,
             3 => Mode::NanSolution,
@@ -141,6 +148,9 @@ impl MpcSolver for MockSolver {
 
     fn solve(&mut self, input: &MpcInput<'_>) -> Result<MpcOutcome, SolverError> {
         input.validate(self.dims)?;
+        self.control
+            .reference_len
+            .store(input.reference.len(), Ordering::SeqCst);
         let MpcDims {
             nx, nu, horizon, ..
         } = self.dims;
