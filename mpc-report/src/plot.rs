@@ -1,0 +1,632 @@
+//! The 2×2 dashboard and the solve-latency histogram, as PNG or SVG (by file extension).
+//!
+//! Text is rendered with DejaVu Sans embedded in the binary (plotters' `ab_glyph` backend), so
+//! PNGs have labels on a machine without any system font.
+
+use std::path::{Path, PathBuf};
+use std::sync::Once;
+
+use mpc_traits::diagnostics::DiagnosticsLayout;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use crate::error::ReportError;
+use crate::metrics::{percentile, PositionIndices};
+use crate::run::RunData;
+
+/// What the plots show and how they are labelled.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlotOptions {
+    /// Which state indices are positions (default: even indices).
+    pub positions: PositionIndices,
+    /// Names of the positions, in the order of `positions` (default `joint1`, `joint2`, …).
+    pub position_names: Vec<String>,
+    /// Unit of the positions (default `rad`).
+    pub position_unit: String,
+    /// Names of the inputs (default `u1`, `u2`, …).
+    pub input_names: Vec<String>,
+    /// Unit of the inputs (default `N·m`).
+    pub input_unit: String,
+    /// Input limits `(lower, upper)`, one per input, drawn as dashed lines; empty: none drawn.
+    pub input_limits: Vec<(f64, f64)>,
+    /// Title above the dashboard (default: the run's name).
+    pub title: Option<String>,
+    /// Dashboard size in pixels (default 1600 × 1000).
+    pub dashboard_size: (u32, u32),
+    /// Histogram size in pixels (default 1000 × 600).
+    pub histogram_size: (u32, u32),
+}
+
+impl Default for PlotOptions {
+    fn default() -> Self {
+        Self {
+            positions: PositionIndices::Even,
+            position_names: Vec::new(),
+            position_unit: "rad".to_string(),
+            input_names: Vec::new(),
+            input_unit: "N·m".to_string(),
+            input_limits: Vec::new(),
+            title: None,
+            dashboard_size: (1600, 1000),
+            histogram_size: (1000, 600),
+        }
+    }
+}
+
+const PALETTE: [RGBColor; 6] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+];
+const ALERT: RGBColor = RGBColor(214, 39, 40);
+const FONT: &str = "sans-serif";
+
+fn color(i: usize) -> RGBColor {
+    PALETTE[i % PALETTE.len()]
+}
+
+/// A darker shade of a palette colour, for the reference drawn over its state.
+fn darker(c: RGBColor) -> RGBColor {
+    let d = |v: u8| (f64::from(v) * 0.55) as u8;
+    RGBColor(d(c.0), d(c.1), d(c.2))
+}
+
+fn register_fonts() {
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        // The embedded fonts are valid TrueType files; a failure would only mean no text.
+        let _ = plotters::style::register_font(FONT, FontStyle::Normal, dejavu::sans::regular());
+        let _ = plotters::style::register_font(FONT, FontStyle::Bold, dejavu::sans::bold());
+    });
+}
+
+/// Keeps at most ~`2·buckets` points: per bucket of consecutive samples its min and max, in
+/// time order, so spikes stay visible while SVGs stay small.
+fn decimate(t: &[f64], y: &[f64], buckets: usize) -> Vec<(f64, f64)> {
+    let n = t.len().min(y.len());
+    if n <= 2 * buckets {
+        return t.iter().copied().zip(y.iter().copied()).take(n).collect();
+    }
+    let per = n.div_ceil(buckets);
+    let mut out = Vec::with_capacity(2 * buckets + 2);
+    for start in (0..n).step_by(per) {
+        let end = (start + per).min(n);
+        let (mut lo, mut hi) = (start, start);
+        for k in start..end {
+            if y[k] < y[lo] {
+                lo = k;
+            }
+            if y[k] > y[hi] {
+                hi = k;
+            }
+        }
+        let (a, b) = if lo <= hi { (lo, hi) } else { (hi, lo) };
+        out.push((t[a], y[a]));
+        if b != a {
+            out.push((t[b], y[b]));
+        }
+    }
+    out
+}
+
+/// Range covering all values with a 5 % margin (a flat series gets a unit-wide range).
+fn padded_range<'a>(values: impl IntoIterator<Item = &'a f64>) -> std::ops::Range<f64> {
+    let (lo, hi) = values
+        .into_iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+            (lo.min(*v), hi.max(*v))
+        });
+    if !lo.is_finite() || !hi.is_finite() {
+        return 0.0..1.0;
+    }
+    let span = hi - lo;
+    let pad = if span > 0.0 {
+        0.05 * span
+    } else {
+        0.5 * lo.abs().max(1e-3)
+    };
+    (lo - pad)..(hi + pad)
+}
+
+type DrawResult<DB> = Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
+
+struct Series {
+    label: String,
+    color: RGBColor,
+    points: Vec<(f64, f64)>,
+    dashed: bool,
+}
+
+#[allow(clippy::too_many_arguments)]
+fn line_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    caption: &str,
+    y_desc: &str,
+    x_range: std::ops::Range<f64>,
+    series: &[Series],
+    hlines: &[(f64, RGBColor, Option<String>)],
+    legend_pos: SeriesLabelPosition,
+) -> DrawResult<DB> {
+    let y_range = padded_range(
+        series
+            .iter()
+            .flat_map(|s| s.points.iter().map(|p| &p.1))
+            .chain(hlines.iter().map(|h| &h.0)),
+    );
+    let mut chart = ChartBuilder::on(area)
+        .caption(caption, (FONT, 22).into_font().style(FontStyle::Bold))
+        .margin(12)
+        .x_label_area_size(48)
+        .y_label_area_size(80)
+        .build_cartesian_2d(x_range.clone(), y_range)?;
+    chart
+        .configure_mesh()
+        .x_desc("time [s]")
+        .y_desc(y_desc)
+        .label_style((FONT, 15))
+        .axis_desc_style((FONT, 17))
+        .bold_line_style(BLACK.mix(0.12))
+        .light_line_style(BLACK.mix(0.04))
+        .draw()?;
+    for (y, c, label) in hlines {
+        let style = ShapeStyle::from(c).stroke_width(2);
+        let pts = vec![(x_range.start, *y), (x_range.end, *y)];
+        let drawn = chart.draw_series(DashedLineSeries::new(pts, 10, 6, style))?;
+        if let Some(label) = label {
+            drawn
+                .label(label.clone())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], style));
+        }
+    }
+    for s in series {
+        let style = ShapeStyle::from(&s.color).stroke_width(2);
+        let drawn = if s.dashed {
+            chart.draw_series(DashedLineSeries::new(s.points.clone(), 8, 5, style))?
+        } else {
+            chart.draw_series(LineSeries::new(s.points.clone(), style))?
+        };
+        let label_style = style;
+        drawn
+            .label(s.label.clone())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], label_style));
+    }
+    chart
+        .configure_series_labels()
+        .position(legend_pos)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK.mix(0.3))
+        .label_font((FONT, 15))
+        .draw()?;
+    Ok(())
+}
+
+fn solver_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    run: &RunData,
+    x_range: std::ops::Range<f64>,
+    buckets: usize,
+) -> DrawResult<DB> {
+    let t = run.times_s();
+    let solve: Vec<f64> = run.column(DiagnosticsLayout::SOLVE_TIME_US).collect();
+    let iters: Vec<f64> = run.column(DiagnosticsLayout::ITERATIONS).collect();
+    let solved: Vec<f64> = run.column(DiagnosticsLayout::SOLVED).collect();
+    let y_max = solve.iter().copied().fold(0.0f64, f64::max).max(1.0) * 1.08;
+    let it_max = iters.iter().copied().fold(0.0f64, f64::max).max(1.0) * 1.08;
+    let mut chart = ChartBuilder::on(area)
+        .caption("Solver", (FONT, 22).into_font().style(FontStyle::Bold))
+        .margin(12)
+        .x_label_area_size(48)
+        .y_label_area_size(80)
+        .right_y_label_area_size(70)
+        .build_cartesian_2d(x_range.clone(), 0.0..y_max)?
+        .set_secondary_coord(x_range, 0.0..it_max);
+    chart
+        .configure_mesh()
+        .x_desc("time [s]")
+        .y_desc("solve time [µs]")
+        .label_style((FONT, 15))
+        .axis_desc_style((FONT, 17))
+        .bold_line_style(BLACK.mix(0.12))
+        .light_line_style(BLACK.mix(0.04))
+        .draw()?;
+    chart
+        .configure_secondary_axes()
+        .y_desc("iterations")
+        .label_style((FONT, 15))
+        .axis_desc_style((FONT, 17))
+        .draw()?;
+    let it_style = ShapeStyle::from(&color(1).mix(0.8)).stroke_width(1);
+    chart
+        .draw_secondary_series(LineSeries::new(decimate(t, &iters, buckets), it_style))?
+        .label("iterations (right axis)")
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], it_style));
+    let st_style = ShapeStyle::from(&color(0)).stroke_width(2);
+    chart
+        .draw_series(LineSeries::new(decimate(t, &solve, buckets), st_style))?
+        .label("solve time")
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], st_style));
+    let failed: Vec<(f64, f64)> = (0..run.cycles())
+        .filter(|&k| solved[k] != 1.0)
+        .map(|k| (t[k], solve[k]))
+        .collect();
+    if !failed.is_empty() {
+        let n = failed.len();
+        chart
+            .draw_series(
+                failed
+                    .into_iter()
+                    .map(|p| Cross::new(p, 5, ShapeStyle::from(&ALERT).stroke_width(2))),
+            )?
+            .label(format!("not optimal ({n} cycles)"))
+            .legend(|(x, y)| Cross::new((x + 12, y), 5, ShapeStyle::from(&ALERT).stroke_width(2)));
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK.mix(0.3))
+        .label_font((FONT, 15))
+        .draw()?;
+    Ok(())
+}
+
+fn names(given: &[String], n: usize, prefix: &str) -> Vec<String> {
+    (0..n)
+        .map(|i| {
+            given
+                .get(i)
+                .cloned()
+                .unwrap_or_else(|| format!("{prefix}{}", i + 1))
+        })
+        .collect()
+}
+
+fn draw_dashboard<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    run: &RunData,
+    opts: &PlotOptions,
+    positions: &[usize],
+) -> DrawResult<DB> {
+    root.fill(&WHITE)?;
+    let title = opts.title.clone().unwrap_or_else(|| run.name().to_string());
+    let root = root.titled(
+        &format!("{title} — {} cycles", run.cycles()),
+        (FONT, 28).into_font().style(FontStyle::Bold),
+    )?;
+    let panels = root.split_evenly((2, 2));
+    let l = run.layout();
+    let t = run.times_s();
+    let x_range = 0.0..t.last().copied().unwrap_or(0.0).max(1e-3);
+    let buckets = (opts.dashboard_size.0 as usize / 2).max(100);
+    let col = |i: usize| run.column(i).collect::<Vec<f64>>();
+    let pos_names = names(&opts.position_names, positions.len(), "joint");
+    let unit = &opts.position_unit;
+
+    let mut tracking = Vec::new();
+    let mut errors = Vec::new();
+    for (j, &i) in positions.iter().enumerate() {
+        tracking.push(Series {
+            label: format!("{} state", pos_names[j]),
+            color: color(j),
+            points: decimate(t, &col(l.state().start + i), buckets),
+            dashed: false,
+        });
+        tracking.push(Series {
+            label: format!("{} reference", pos_names[j]),
+            color: darker(color(j)),
+            points: decimate(t, &col(l.reference().start + i), buckets),
+            dashed: true,
+        });
+        errors.push(Series {
+            label: format!("{} r − q", pos_names[j]),
+            color: color(j),
+            points: decimate(t, &col(l.tracking_error().start + i), buckets),
+            dashed: false,
+        });
+    }
+    line_panel(
+        &panels[0],
+        "Joint positions: state vs reference",
+        &format!("position [{unit}]"),
+        x_range.clone(),
+        &tracking,
+        &[],
+        SeriesLabelPosition::UpperRight,
+    )?;
+    line_panel(
+        &panels[1],
+        "Tracking error (reference − state)",
+        &format!("error [{unit}]"),
+        x_range.clone(),
+        &errors,
+        &[(0.0, RGBColor(120, 120, 120), None)],
+        SeriesLabelPosition::UpperRight,
+    )?;
+    solver_panel(&panels[2], run, x_range.clone(), buckets)?;
+
+    let in_names = names(&opts.input_names, l.nu(), "u");
+    let inputs: Vec<Series> = (0..l.nu())
+        .map(|j| Series {
+            label: in_names[j].clone(),
+            color: color(j),
+            points: decimate(t, &col(l.control().start + j), buckets),
+            dashed: false,
+        })
+        .collect();
+    let mut limits = Vec::new();
+    let shared = opts.input_limits.windows(2).all(|w| w[0] == w[1]);
+    for (j, (lo, hi)) in opts.input_limits.iter().enumerate() {
+        let (c, label) = if shared {
+            (
+                ALERT,
+                (j == 0).then(|| format!("limits [{lo}, {hi}] {}", opts.input_unit)),
+            )
+        } else {
+            (
+                color(j),
+                Some(format!(
+                    "{} limits [{lo}, {hi}]",
+                    in_names.get(j).cloned().unwrap_or_default()
+                )),
+            )
+        };
+        limits.push((*lo, c, label));
+        limits.push((*hi, c, None));
+    }
+    line_panel(
+        &panels[3],
+        "Control input",
+        &format!("input [{}]", opts.input_unit),
+        x_range,
+        &inputs,
+        &limits,
+        SeriesLabelPosition::UpperRight,
+    )?;
+    root.present()?;
+    Ok(())
+}
+
+/// Histogram bins `(lower edge, upper edge, count)` over `[0, upper)`; values ≥ `upper` are
+/// not binned (the caller reports them).
+fn bins(values: &[f64], upper: f64, n_bins: usize) -> Vec<(f64, f64, u32)> {
+    let w = upper / n_bins as f64;
+    let mut counts = vec![0u32; n_bins];
+    for &v in values {
+        if v >= 0.0 && v < upper {
+            counts[((v / w) as usize).min(n_bins - 1)] += 1;
+        }
+    }
+    counts
+        .into_iter()
+        .enumerate()
+        .map(|(i, c)| (i as f64 * w, (i + 1) as f64 * w, c))
+        .collect()
+}
+
+fn draw_histogram<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    run: &RunData,
+    opts: &PlotOptions,
+) -> DrawResult<DB> {
+    root.fill(&WHITE)?;
+    let solve: Vec<f64> = run.column(DiagnosticsLayout::SOLVE_TIME_US).collect();
+    let mean = solve.iter().sum::<f64>() / solve.len().max(1) as f64;
+    let p95 = percentile(&solve, 0.95);
+    let max = solve.iter().copied().fold(0.0f64, f64::max);
+    // A few extreme outliers would squash the distribution into one bar: cut the axis at
+    // 1.5 × P99.5 and say how many cycles lie beyond.
+    let p995 = percentile(&solve, 0.995);
+    let upper = if max <= 2.0 * p995 {
+        max * 1.02
+    } else {
+        (1.5 * p995).max(1.1 * p95)
+    }
+    .max(1e-3);
+    let beyond = solve.iter().filter(|v| **v >= upper).count();
+    let bins = bins(&solve, upper, 60);
+    let y_max = bins.iter().map(|b| b.2).max().unwrap_or(1).max(1) as f64 * 1.12;
+    let title = opts.title.clone().unwrap_or_else(|| run.name().to_string());
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            format!("Solve latency — {title} ({} cycles)", run.cycles()),
+            (FONT, 24).into_font().style(FontStyle::Bold),
+        )
+        .margin(16)
+        .x_label_area_size(50)
+        .y_label_area_size(80)
+        .build_cartesian_2d(0.0..upper, 0.0..y_max)?;
+    chart
+        .configure_mesh()
+        .x_desc("solve time [µs]")
+        .y_desc("cycles")
+        .label_style((FONT, 15))
+        .axis_desc_style((FONT, 17))
+        .bold_line_style(BLACK.mix(0.12))
+        .light_line_style(BLACK.mix(0.04))
+        .y_label_formatter(&|v| format!("{v:.0}"))
+        .draw()?;
+    let bar = color(0).mix(0.75).filled();
+    chart
+        .draw_series(
+            bins.iter()
+                .map(|&(a, b, c)| Rectangle::new([(a, 0.0), (b, c as f64)], bar)),
+        )?
+        .label("cycles per bin")
+        .legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 20, y + 6)], bar));
+    let mean_style = ShapeStyle::from(&BLACK).stroke_width(3);
+    chart
+        .draw_series(DashedLineSeries::new(
+            vec![(mean, 0.0), (mean, y_max)],
+            10,
+            6,
+            mean_style,
+        ))?
+        .label(format!("mean {mean:.1} µs"))
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], mean_style));
+    let p95_style = ShapeStyle::from(&ALERT).stroke_width(3);
+    chart
+        .draw_series(LineSeries::new(vec![(p95, 0.0), (p95, y_max)], p95_style))?
+        .label(format!("P95 {p95:.1} µs"))
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], p95_style));
+    if beyond > 0 {
+        let note = format!("{beyond} cycles ≥ {upper:.0} µs not shown (max {max:.0} µs)");
+        chart
+            .draw_series(std::iter::once(PathElement::new(
+                Vec::<(f64, f64)>::new(),
+                WHITE,
+            )))?
+            .label(note)
+            .legend(|(x, y)| PathElement::new(vec![(x, y)], WHITE));
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK.mix(0.3))
+        .label_font((FONT, 16))
+        .draw()?;
+    root.present()?;
+    Ok(())
+}
+
+enum Format {
+    Png,
+    Svg,
+}
+
+fn format_of(path: &Path) -> Result<Format, ReportError> {
+    match path.extension().and_then(|e| e.to_str()) {
+        Some(e) if e.eq_ignore_ascii_case("png") => Ok(Format::Png),
+        Some(e) if e.eq_ignore_ascii_case("svg") => Ok(Format::Svg),
+        _ => Err(ReportError::Plot {
+            path: path.to_path_buf(),
+            message: "unknown image format: the file name must end in .png or .svg".to_string(),
+        }),
+    }
+}
+
+fn plot_err(path: &Path, e: impl std::fmt::Display) -> ReportError {
+    ReportError::Plot {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    }
+}
+
+fn ensure_parent(path: &Path) -> Result<(), ReportError> {
+    if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(parent).map_err(|e| plot_err(path, e))?;
+    }
+    Ok(())
+}
+
+/// Draws the 2×2 dashboard of a run to `path` (`.png` or `.svg`): positions vs reference,
+/// tracking error, solve time with iterations (non-optimal cycles marked), control input with
+/// its limits.
+pub fn dashboard(run: &RunData, opts: &PlotOptions, path: &Path) -> Result<(), ReportError> {
+    register_fonts();
+    let positions = opts.positions.resolve(run.layout().nx())?;
+    let format = format_of(path)?;
+    ensure_parent(path)?;
+    let size = opts.dashboard_size;
+    match format {
+        Format::Png => {
+            draw_dashboard(
+                BitMapBackend::new(path, size).into_drawing_area(),
+                run,
+                opts,
+                &positions,
+            )
+        }
+        .map_err(|e| plot_err(path, e)),
+        Format::Svg => {
+            draw_dashboard(
+                SVGBackend::new(path, size).into_drawing_area(),
+                run,
+                opts,
+                &positions,
+            )
+        }
+        .map_err(|e| plot_err(path, e)),
+    }
+}
+
+/// Draws the solve-latency histogram of a run to `path` (`.png` or `.svg`), mean and P95
+/// marked.
+pub fn latency_histogram(
+    run: &RunData,
+    opts: &PlotOptions,
+    path: &Path,
+) -> Result<(), ReportError> {
+    register_fonts();
+    let format = format_of(path)?;
+    ensure_parent(path)?;
+    let size = opts.histogram_size;
+    match format {
+        Format::Png => draw_histogram(
+            BitMapBackend::new(path, size).into_drawing_area(),
+            run,
+            opts,
+        )
+        .map_err(|e| plot_err(path, e)),
+        Format::Svg => draw_histogram(SVGBackend::new(path, size).into_drawing_area(), run, opts)
+            .map_err(|e| plot_err(path, e)),
+    }
+}
+
+/// Writes `<run>_dashboard.{png,svg}` and `<run>_latency.{png,svg}` into `dir`; returns the
+/// four paths.
+pub fn write_plots(
+    run: &RunData,
+    opts: &PlotOptions,
+    dir: &Path,
+) -> Result<Vec<PathBuf>, ReportError> {
+    let stem: String = run
+        .name()
+        .chars()
+        .map(|c| {
+            if c.is_alphanumeric() || c == '-' || c == '_' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    let mut out = Vec::new();
+    for ext in ["png", "svg"] {
+        let d = dir.join(format!("{stem}_dashboard.{ext}"));
+        dashboard(run, opts, &d)?;
+        out.push(d);
+        let h = dir.join(format!("{stem}_latency.{ext}"));
+        latency_histogram(run, opts, &h)?;
+        out.push(h);
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn decimation_keeps_extremes_and_order() {
+        let t: Vec<f64> = (0..10_000).map(|k| k as f64).collect();
+        let mut y = vec![0.0; 10_000];
+        y[4321] = 5.0;
+        y[7000] = -3.0;
+        let d = decimate(&t, &y, 100);
+        assert!(d.len() <= 202);
+        assert!(d.contains(&(4321.0, 5.0)) && d.contains(&(7000.0, -3.0)));
+        assert!(d.windows(2).all(|w| w[0].0 < w[1].0));
+    }
+
+    #[test]
+    fn bins_count_everything_below_the_cut() {
+        let b = bins(&[0.0, 0.5, 1.0, 9.99, 10.0, 50.0], 10.0, 10);
+        assert_eq!(b.iter().map(|b| b.2).sum::<u32>(), 4);
+        assert_eq!(b[0].2, 2);
+        assert_eq!(b[9].2, 1);
+    }
+}
