@@ -9,31 +9,37 @@
 //! plugs in through [`MpcController::set_solver_builder`](crate::MpcController::set_solver_builder)
 //! without touching the controller.
 
+use crate::lifecycle::ControllerError;
+use mpc_condense::{BuildError, QpMpc};
 use mpc_traits::config::{MpcConfig, SolverKind};
 use mpc_traits::model::ModelBase;
 use mpc_traits::mpc::MpcSolver;
+use mpc_traits::qp::QpProblem;
+use mpc_traits::solver::{QpSettings, QpSolver};
 use mpc_traits::SolverError;
 use std::sync::Arc;
 
 /// Builds the solver at `on_configure` from the model and the validated configuration.
 pub trait SolverBuilder: Send {
-    /// Builds (and allocates) everything the solver needs.
+    /// Builds (and allocates) everything the solver needs. A configuration problem is
+    /// [`ControllerError::Config`] (naming the parameter), a backend problem
+    /// [`ControllerError::Solver`].
     fn build(
         &self,
         model: Arc<dyn ModelBase>,
         config: &MpcConfig,
-    ) -> Result<Box<dyn MpcSolver>, SolverError>;
+    ) -> Result<Box<dyn MpcSolver>, ControllerError>;
 }
 
 impl<F> SolverBuilder for F
 where
-    F: Fn(Arc<dyn ModelBase>, &MpcConfig) -> Result<Box<dyn MpcSolver>, SolverError> + Send,
+    F: Fn(Arc<dyn ModelBase>, &MpcConfig) -> Result<Box<dyn MpcSolver>, ControllerError> + Send,
 {
     fn build(
         &self,
         model: Arc<dyn ModelBase>,
         config: &MpcConfig,
-    ) -> Result<Box<dyn MpcSolver>, SolverError> {
+    ) -> Result<Box<dyn MpcSolver>, ControllerError> {
         self(model, config)
     }
 }
@@ -41,7 +47,8 @@ where
 /// True when the backend is compiled in.
 pub fn is_available(kind: SolverKind) -> bool {
     match kind {
-        SolverKind::ActiveSet => cfg!(feature = "activeset"),
+        // The feature exists; the `QpSolver` adapter of solver-activeset is not released yet.
+        SolverKind::ActiveSet => false,
         SolverKind::Clarabel => cfg!(feature = "clarabel"),
         SolverKind::Osqp => cfg!(feature = "osqp"),
     }
@@ -60,6 +67,11 @@ pub fn available() -> Vec<SolverKind> {
 }
 
 fn unavailable(kind: SolverKind) -> SolverError {
+    if kind == SolverKind::ActiveSet && cfg!(feature = "activeset") {
+        return SolverError::Unavailable(
+            "activeset (solver-activeset has no QpSolver adapter yet; use solver: clarabel)".into(),
+        );
+    }
     SolverError::Unavailable(format!(
         "{} (cargo feature `{}` of mpc-controller)",
         kind.name(),
@@ -67,23 +79,49 @@ fn unavailable(kind: SolverKind) -> SolverError {
     ))
 }
 
-/// The default builder: the formulation named by `formulation` with the backend named by
-/// `solver`.
+/// Sets up the QP backend `kind` for `problem` (which fixes the sparsity) with `settings`.
+/// A backend not compiled in is [`SolverError::Unavailable`].
+pub fn qp_backend(
+    kind: SolverKind,
+    problem: &QpProblem,
+    settings: &QpSettings,
+) -> Result<Box<dyn QpSolver>, SolverError> {
+    // Each arm is compiled only with its feature; the others fall through to `unavailable`.
+    let _ = (problem, settings);
+    match kind {
+        #[cfg(feature = "clarabel")]
+        SolverKind::Clarabel => Ok(Box::new(solver_clarabel::ClarabelSolver::setup(
+            problem, settings,
+        )?)),
+        #[cfg(feature = "osqp")]
+        SolverKind::Osqp => Ok(Box::new(solver_osqp::OsqpSolver::setup(problem, settings)?)),
+        other => Err(unavailable(other)),
+    }
+}
+
+/// The default builder: [`QpMpc`] with the formulation named by `formulation` and the
+/// backend named by `solver` ([`qp_backend`]), reference preview as configured.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct DefaultSolverBuilder;
 
 impl SolverBuilder for DefaultSolverBuilder {
     fn build(
         &self,
-        _model: Arc<dyn ModelBase>,
+        model: Arc<dyn ModelBase>,
         config: &MpcConfig,
-    ) -> Result<Box<dyn MpcSolver>, SolverError> {
-        if !is_available(config.solver) {
-            return Err(unavailable(config.solver));
+    ) -> Result<Box<dyn MpcSolver>, ControllerError> {
+        let kind = config.solver;
+        if !is_available(kind) {
+            return Err(unavailable(kind).into());
         }
-        Err(SolverError::Unavailable(format!(
-            "{} (the QP formulation crate is not wired in yet)",
-            config.solver.name()
-        )))
+        let mut mpc = QpMpc::new(model, &config.spec, config.formulation, |p| {
+            qp_backend(kind, p, &config.qp)
+        })
+        .map_err(|e| match e {
+            BuildError::Config(c) => ControllerError::Config(c),
+            BuildError::Solver(s) => ControllerError::Solver(s),
+        })?;
+        mpc.set_reference_preview(config.reference_preview);
+        Ok(Box::new(mpc))
     }
 }

@@ -1,6 +1,5 @@
-//! Reference tables generated from the single sources of truth
-//! ([`PARAMETERS`](mpc_traits::params::PARAMETERS) and
-//! [`DiagnosticsLayout`](mpc_traits::diagnostics::DiagnosticsLayout)), for `docs/`.
+//! Reference tables generated from the single sources of truth ([`PARAMETERS`] and
+//! [`DiagnosticsLayout`]), for `docs/`.
 
 use mpc_traits::diagnostics::DiagnosticsLayout;
 use mpc_traits::params::{ParamType, Reload, PARAMETERS};

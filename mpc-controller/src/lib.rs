@@ -1,5 +1,163 @@
-//! ros2_control-shaped MPC controller: lifecycle, real-time reference buffer, live retuning,
-//! diagnostics, fallback.
+//! # mpc-controller
+//!
+//! The MPC controller shaped like a ros2_control `ControllerInterface` (the original's
+//! `MPCController`), usable from any control loop — the RRBot simulation, a ROS 2 node, a C ABI
+//! later — without knowing which: the loop owns an [`MpcController`], drives its lifecycle and
+//! calls [`update`](MpcController::update) with the loaned interface values.
+//!
+//! ```
+//! use mpc_controller::{LoanedInterfaces, MpcController, ReturnType};
+//! use std::time::Duration;
+//!
+//! let mut c = MpcController::new();
+//! c.on_init().unwrap(); // declares every parameter with its default
+//! c.load_parameters_yaml(r#"
+//! mpc_controller:
+//!   ros__parameters:
+//!     joints: [joint1]
+//!     solver: clarabel
+//!     prediction_horizon: 10
+//!     A_data: [1.0, 0.01, 0.0, 1.0]
+//!     B_data: [0.00005, 0.01]
+//!     Q_diag: [100.0, 1.0]
+//!     R_diag: [0.1]
+//!     input_lower: [-3.0]
+//!     input_upper: [3.0]
+//!     input_rate_lower: [-10.0]
+//!     input_rate_upper: [10.0]
+//! "#, None).unwrap();
+//! c.on_configure().unwrap(); // validates, builds model + QP + backend, allocates everything
+//! assert_eq!(c.state_interface_configuration().names, ["joint1/position", "joint1/velocity"]);
+//! assert_eq!(c.command_interface_configuration().names, ["joint1/effort"]);
+//!
+//! let reference = c.reference_writer(); // Send: hand it to a non-real-time thread
+//! let mut state = [0.0, 0.0];
+//! c.on_activate(&state, None).unwrap(); // holds the current state, u₋₁ = 0
+//! reference.write(&[0.1, 0.0]).unwrap();
+//!
+//! let mut effort = [0.0];
+//! for _ in 0..100 {
+//!     let io = LoanedInterfaces { state: &state, command: &mut effort };
+//!     assert_eq!(c.update(Duration::ZERO, Duration::from_millis(10), io), ReturnType::Ok);
+//!     // (a toy plant: the model itself)
+//!     state = [state[0] + 0.01 * state[1] + 0.00005 * effort[0], state[1] + 0.01 * effort[0]];
+//! }
+//! assert!((state[0] - 0.1).abs() < 0.02);
+//! let d = c.diagnostics().unwrap();
+//! assert_eq!(d.as_slice().len(), 5 + 3 * 2 + 1 + 13);
+//! ```
+//!
+//! # Lifecycle
+//!
+//! ```text
+//!  new() → uninitialized
+//!    on_init ─────────────► unconfigured   parameters declared with their defaults; set them
+//!                                          (YAML, flat or ros2_control form, or one by one),
+//!                                          supply a model in code (set_model) if not in YAML
+//!    on_configure ────────► inactive       parameters validated (MpcConfig::from_parameters),
+//!                                          model, formulation, backend, buffers allocated;
+//!                                          failure: stays unconfigured, nothing kept
+//!    on_activate(x, u) ───► active         x becomes the reference, u (or 0) becomes u₋₁;
+//!                                          refused if not finite, x violates a hard state
+//!                                          bound or u is outside the input limits
+//!    update() …                            only while active
+//!    on_deactivate ───────► inactive       nothing written; hardware keeps the last command
+//!    on_cleanup ──────────► unconfigured   (from inactive) solver and buffers freed,
+//!                                          parameters kept
+//!    on_error ────────────► unconfigured   (from unconfigured, inactive, active) as cleanup
+//!    on_shutdown ─────────► finalized      (from unconfigured, inactive, active) every later
+//!                                          call refused
+//! ```
+//!
+//! Any other call is [`ControllerError::WrongState`] (naming the call, the current state and
+//! the states that allow it) and changes nothing; `update()` outside `active` returns
+//! [`ReturnType::Error`] ([`UpdateError::WrongState`] from
+//! [`try_update`](MpcController::try_update)). Nothing panics.
+//!
+//! `u₋₁` out of the input limits is an error, not clamped: the rate constraint would start
+//! from a point the limits exclude and the fallback "hold" would hold an illegal effort. When
+//! the current command is not known, `None` means 0, which must then be within the limits.
+//!
+//! # Threading model
+//!
+//! | who | what | how it reaches `update()` |
+//! |---|---|---|
+//! | control (RT) thread | owns the `MpcController`; `update()` every cycle | — |
+//! | any thread | [`ReferenceWriter::write`] | validated on the writer's thread, then a wait-free triple buffer; `update()` takes the latest at the start of its cycle |
+//! | any thread | [`ParameterHandle::set`] (Q/R/S live) | validated, Hessian / DARE rebuilt by the solver's [`WeightTuner`](mpc_traits::mpc::WeightTuner) on the caller's thread into a preallocated slot of a triple buffer; `update()` applies it with `MpcSolver::apply_weights` (a copy) before the next solve |
+//! | any thread | [`DiagnosticsReader`] | `update()` copies its diagnostics into a triple buffer; the reader takes the latest |
+//! | lifecycle caller | `on_*` transitions | non-real-time; installs / removes the buffers |
+//!
+//! The handles are `Send + Sync + Clone` and stay valid across reconfigurations. The locks
+//! inside them serialise only non-real-time parties (several writers, the lifecycle
+//! transitions); `update()` holds its ends of the triple buffers directly and never locks.
+//!
+//! **Real-time guarantee**: after `on_activate`, `update()` performs no heap allocation or
+//! deallocation and takes no lock, references and retunes included — proved by
+//! `tests/alloc_free.rs` (a counting global allocator over 1,000 cycles with another thread
+//! writing references and retunes), provided the solver's own `solve` does not allocate
+//! ([`MpcSolver::allocates_in_solve`](mpc_traits::mpc::MpcSolver::allocates_in_solve):
+//! Clarabel does, the active-set and OSQP backends do not).
+//!
+//! # One cycle
+//!
+//! 1. apply a pending retune; take a pending reference;
+//! 2. read the state from the state interfaces (nx values in model order);
+//! 3. solve with `u₋₁` = the last *applied* command;
+//! 4. decide the command ([`fallback`] module): `u₀` when optimal, or when the solver stopped
+//!    early (max iterations, inaccurate, time limit) with primal and dual residuals under
+//!    `approx_primal_tol` / `approx_dual_tol` (flagged approximate); otherwise the next input
+//!    of the last good plan (`u₁`, `u₂`, … as failures continue), else hold the last command —
+//!    always projected onto the input limits and the rate limits relative to the last applied
+//!    command (flagged hold);
+//! 5. write the command (finite and within limits by construction), fill the diagnostics,
+//!    compare the cycle's own compute time with the expected period (flag a miss), publish.
+//!
+//! A non-finite state value or a state slice of the wrong length: a fallback command is still
+//! written (hold flag) and `update()` returns `Error`, so the caller learns its hardware data
+//! is bad while the actuator gets a safe command. A command slice of the wrong length: `Error`,
+//! nothing written.
+//!
+//! # Parameters
+//!
+//! The table [`PARAMETERS`](mpc_traits::params::PARAMETERS) (names, types, defaults,
+//! descriptions) is the single source; [`parameter_reference_markdown`] renders it for
+//! `docs/`. Q_diag, R_diag, S_diag are *live* (settable while active, in force from the next
+//! cycle); everything else needs reconfigure (deactivate → cleanup → set → configure) and is
+//! refused while configured, with a message saying so. See the [`tuning`] module.
+//!
+//! # Diagnostics
+//!
+//! Each cycle fills a preallocated [`Diagnostics`](mpc_traits::diagnostics::Diagnostics)
+//! array, self-describing (nx and nu first); for nx = 4, nu = 2 (RRBot) it has 32 values:
+//!
+//! | index | field | index | field |
+//! |---|---|---|---|
+//! | 0 | nx | j = 5+3nx+nu | objective (the full MPC cost, `MpcOutcome::cost`) |
+//! | 1 | nu | j+1 | setup (QP refresh) time, µs |
+//! | 2 | solve time, µs | j+2 | total cycle compute time, µs |
+//! | 3 | solver iterations | j+3 | native solver status code |
+//! | 4 | solved flag (1 = optimal) | j+4 | primal residual |
+//! | 5 .. 5+nx | state | j+5 | dual residual |
+//! | 5+nx .. 5+2nx | reference (first step) | j+6 | approximate flag |
+//! | 5+2nx .. 5+3nx | tracking error r − x | j+7 | hold flag |
+//! | 5+3nx .. 5+3nx+nu | command written | j+8 | cycle index since activation |
+//! | | | j+9 | deadline-missed flag |
+//! | | | j+10 | max slack |
+//! | | | j+11 | slack L1 norm |
+//! | | | j+12 | number of slacks > 1e-6 |
+//!
+//! Objective and residuals the solver could not give (NaN) are written as −1; slack statistics
+//! are those of the applied solution, 0 on fallback cycles; on a cycle where no solve ran
+//! (bad state) iterations, times and status are 0. [`diagnostics_reference_markdown`] renders
+//! the table for any size.
+//!
+//! # Dependencies
+//!
+//! `mpc-traits` (vocabulary), `mpc-condense` (the default builder's QP formulations),
+//! `solver-clarabel` / `solver-osqp` (optional backends, cargo features `clarabel` (default),
+//! `osqp`; `activeset` (default) once its adapter exists), `triple_buffer` (wait-free latest-value
+//! buffers between threads), `thiserror` (typed errors).
 #![warn(missing_docs)]
 #![forbid(unsafe_code)]
 

@@ -284,7 +284,9 @@ pub fn mock_controller(yaml: &str) -> (MpcController, Arc<MockControl>) {
     c.on_init().unwrap();
     c.load_parameters_yaml(yaml, None).unwrap();
     c.set_solver_builder(Box::new(
-        move |_m: Arc<dyn ModelBase>, cfg: &MpcConfig| -> Result<Box<dyn MpcSolver>, SolverError> {
+        move |_m: Arc<dyn ModelBase>,
+              cfg: &MpcConfig|
+              -> Result<Box<dyn MpcSolver>, mpc_controller::ControllerError> {
             Ok(Box::new(MockSolver::new(cfg, c2.clone())))
         },
     ))
