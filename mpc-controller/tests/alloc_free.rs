@@ -12,8 +12,18 @@
 mod common;
 
 use common::{mock_controller, RRBOT_YAML};
-use mpc_controller::{LoanedInterfaces, MpcController, ReturnType};
+use mpc_controller::backends::is_available;
+use mpc_controller::{
+    ControllerError, DefaultSolverBuilder, LoanedInterfaces, MpcController, ReturnType,
+    SolverBuilder,
+};
+use mpc_traits::config::{MpcConfig, SolverKind};
+use mpc_traits::model::ModelBase;
+use mpc_traits::mpc::{
+    MpcDims, MpcInput, MpcOutcome, MpcSolver, WeightTuner, WeightUpdate, Weights,
+};
 use mpc_traits::params::ParamValue;
+use mpc_traits::SolverError;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -25,13 +35,20 @@ struct Counting;
 /// Per-thread counting state: tests run in parallel, and each must see only its own thread.
 struct Counters {
     on: Cell<bool>,
+    /// `PauseCountingInSolve` pauses only while this is set.
+    pause_in_solve: Cell<bool>,
     allocs: Cell<usize>,
     frees: Cell<usize>,
 }
 
 thread_local! {
     static COUNTERS: Counters = const {
-        Counters { on: Cell::new(false), allocs: Cell::new(0), frees: Cell::new(0) }
+        Counters {
+            on: Cell::new(false),
+            pause_in_solve: Cell::new(true),
+            allocs: Cell::new(0),
+            frees: Cell::new(0),
+        }
     };
 }
 
@@ -190,4 +207,122 @@ fn a_thousand_cycles_with_references_and_retunes_allocate_nothing_mock_solver() 
     );
     assert_eq!(allocs, 0, "allocations inside update()");
     assert_eq!(frees, 0, "deallocations inside update()");
+}
+
+/// Delegates to a real solver, with counting paused inside `solve()` only when the backend
+/// declares that its solve allocates (Clarabel): the controller's own path, the real
+/// formulation's `apply_weights` (Hessian value update) and everything else stay counted.
+struct PauseCountingInSolve(Box<dyn MpcSolver>);
+
+impl MpcSolver for PauseCountingInSolve {
+    fn dims(&self) -> MpcDims {
+        self.0.dims()
+    }
+    fn solve(&mut self, input: &MpcInput<'_>) -> Result<MpcOutcome, SolverError> {
+        if !self.0.allocates_in_solve() || !COUNTERS.with(|c| c.pause_in_solve.get()) {
+            return self.0.solve(input);
+        }
+        let was = COUNTERS.with(|c| c.on.replace(false));
+        let r = self.0.solve(input);
+        COUNTERS.with(|c| c.on.set(was));
+        r
+    }
+    fn inputs(&self) -> &[f64] {
+        self.0.inputs()
+    }
+    fn slacks(&self) -> &[f64] {
+        self.0.slacks()
+    }
+    fn predicted_states(&self) -> &[f64] {
+        self.0.predicted_states()
+    }
+    fn reset(&mut self) {
+        self.0.reset()
+    }
+    fn weights(&self) -> &Weights {
+        self.0.weights()
+    }
+    fn tuner(&self) -> Box<dyn WeightTuner> {
+        self.0.tuner()
+    }
+    fn apply_weights(&mut self, update: &WeightUpdate) -> Result<(), SolverError> {
+        self.0.apply_weights(update)
+    }
+    fn backend(&self) -> &'static str {
+        self.0.backend()
+    }
+    fn allocates_in_solve(&self) -> bool {
+        self.0.allocates_in_solve()
+    }
+}
+
+#[test]
+fn a_thousand_cycles_allocate_nothing_on_the_real_stack() {
+    for kind in [
+        SolverKind::ActiveSet,
+        SolverKind::Clarabel,
+        SolverKind::Osqp,
+    ] {
+        if !is_available(kind) {
+            continue;
+        }
+        for formulation in ["condensed", "sparse"] {
+            let mut c = MpcController::new();
+            c.on_init().unwrap();
+            c.load_parameters_yaml(RRBOT_YAML, None).unwrap();
+            c.set_parameter("solver", ParamValue::String(kind.name().into()))
+                .unwrap();
+            c.set_parameter("formulation", ParamValue::String(formulation.into()))
+                .unwrap();
+            c.set_parameter("terminal_cost", ParamValue::String("dare".into()))
+                .unwrap();
+            c.set_solver_builder(Box::new(
+                |m: Arc<dyn ModelBase>,
+                 cfg: &MpcConfig|
+                 -> Result<Box<dyn MpcSolver>, ControllerError> {
+                    Ok(Box::new(PauseCountingInSolve(
+                        DefaultSolverBuilder.build(m, cfg)?,
+                    )))
+                },
+            ))
+            .unwrap();
+            c.on_configure().unwrap();
+            let paused = c.solver().unwrap().allocates_in_solve();
+            let (allocs, frees, retunes, refs) = hammer(&mut c, 4, 10);
+            println!(
+                "{}/{formulation}: {allocs} allocations, {frees} frees in update() over 1000 cycles \
+                 ({retunes} retunes, {refs} references applied){}",
+                kind.name(),
+                if paused { "; the backend's own solve() is excluded: it declares that it allocates" } else { "" }
+            );
+            assert!(retunes > 0 && refs > 0);
+            assert_eq!((allocs, frees), (0, 0), "{}/{formulation}", kind.name());
+            if paused {
+                // For the record: what the backend's solve allocates per cycle.
+                let mut u = [0.0; 2];
+                let x = [0.05, 0.0, 0.05, 0.0];
+                COUNTERS.with(|c| c.pause_in_solve.set(false));
+                let (a0, _) = counts();
+                for _ in 0..100 {
+                    counted(|| {
+                        c.update(
+                            Duration::ZERO,
+                            Duration::ZERO,
+                            LoanedInterfaces {
+                                state: &x,
+                                command: &mut u,
+                            },
+                        )
+                    });
+                }
+                let (a1, _) = counts();
+                COUNTERS.with(|c| c.pause_in_solve.set(true));
+                println!(
+                    "  {}/{formulation} solve() itself: {:.1} allocations per cycle",
+                    kind.name(),
+                    (a1 - a0) as f64 / 100.0
+                );
+            }
+        }
+    }
 }
