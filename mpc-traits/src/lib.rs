@@ -8,11 +8,13 @@
 //! - [`mpc`]: the MPC problem ([`mpc::MpcSpec`]: weights, bounds, horizon, terminal cost) with
 //!   its exact cost convention, and the [`mpc::MpcSolver`] trait the controller talks to;
 //! - [`qp`]: the QP a formulation hands to a backend ([`qp::QpProblem`], CSC matrices);
+//! - [`pattern`]: which bounds are finite, fixed at setup and checked on every bound update;
 //! - [`kkt`]: KKT residuals of a primal-dual point (backends' residuals, tests of the duals);
 //! - [`solver`]: the backend trait ([`solver::QpSolver`], the original's `SolverBase`), its
 //!   settings and its typed outcome ([`solver::SolverStatus`], kept apart from errors);
 //! - [`params`] and [`config`]: the parameter table (names, defaults, descriptions, which ones
 //!   hot-reload) and the validated configuration read from YAML;
+//! - [`conformance`]: the contract every QP backend must meet, as checks backend tests run;
 //! - [`diagnostics`]: the self-describing per-cycle diagnostics array;
 //! - [`error`]: error types that name what is wrong.
 //!
@@ -31,12 +33,14 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod config;
+pub mod conformance;
 pub mod diagnostics;
 pub mod error;
 pub mod kkt;
 pub mod model;
 pub mod mpc;
 pub mod params;
+pub mod pattern;
 pub mod qp;
 pub mod solver;
 
