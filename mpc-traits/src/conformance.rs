@@ -135,6 +135,109 @@ pub fn fixtures() -> Vec<Fixture> {
     ]
 }
 
+/// A deterministic SplitMix64 stream, so random problems need no extra dependency and are
+/// reproducible from their seed.
+#[derive(Debug, Clone)]
+pub struct SplitMix64(u64);
+
+impl SplitMix64 {
+    /// A stream starting from `seed`.
+    pub fn new(seed: u64) -> Self {
+        Self(seed)
+    }
+
+    /// The next 64 random bits.
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in `[0, 1)`.
+    pub fn unit(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// Uniform in `[lo, hi)`.
+    pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.unit()
+    }
+}
+
+/// A random strictly convex QP that is feasible by construction.
+///
+/// `P = MᵀM + 0.1·I` (M sparse, so P has a random sparsity pattern plus its diagonal), `q`,
+/// `A` (≈ 40 % dense, every row non-empty) uniform in `[−1, 1]`. A point `z*` in `[−1, 1]ⁿ`
+/// is drawn and every bound is placed around `z*` (resp. `A z*`): an interval `[v − a, v + b]`,
+/// one-sided, an equality `v`, or free, with `a, b ∈ [0, 1)` — so `z*` is feasible, many bounds
+/// are active at the optimum, and the optimum is unique.
+pub fn random_qp(seed: u64, n: usize, m: usize) -> QpProblem {
+    let mut rng = SplitMix64::new(seed);
+    let mut mm = vec![0.0; n * n];
+    for v in mm.iter_mut() {
+        if rng.unit() < 0.3 {
+            *v = rng.uniform(-1.0, 1.0);
+        }
+    }
+    // P = MᵀM + 0.1 I, column-major dense.
+    let mut p = vec![0.0; n * n];
+    for c in 0..n {
+        for r in 0..=c {
+            let mut s: f64 = (0..n).map(|k| mm[k * n + r] * mm[k * n + c]).sum();
+            if r == c {
+                s += 0.1;
+            }
+            p[c * n + r] = s;
+        }
+    }
+    let q: Vec<f64> = (0..n).map(|_| rng.uniform(-1.0, 1.0)).collect();
+    let mut a = vec![0.0; m * n];
+    for r in 0..m {
+        for c in 0..n {
+            if rng.unit() < 0.4 {
+                a[r * n + c] = rng.uniform(-1.0, 1.0);
+            }
+        }
+        let c = (rng.next_u64() % n.max(1) as u64) as usize;
+        if n > 0 && a[r * n + c] == 0.0 {
+            a[r * n + c] = 1.0;
+        }
+    }
+    let z_star: Vec<f64> = (0..n).map(|_| rng.uniform(-1.0, 1.0)).collect();
+    let az: Vec<f64> = (0..m)
+        .map(|r| (0..n).map(|c| a[r * n + c] * z_star[c]).sum())
+        .collect();
+    let mut bound = |v: f64| -> (f64, f64) {
+        let kind = rng.unit();
+        let (lo, hi) = (v - rng.unit(), v + rng.unit());
+        match kind {
+            k if k < 0.5 => (lo, hi),
+            k if k < 0.65 => (lo, INF),
+            k if k < 0.8 => (-INF, hi),
+            k if k < 0.9 => (v, v),
+            _ => (-INF, INF),
+        }
+    };
+    let (lb, ub): (Vec<f64>, Vec<f64>) = z_star.iter().map(|&v| bound(v)).unzip();
+    let (l, u): (Vec<f64>, Vec<f64>) = az.iter().map(|&v| bound(v)).unzip();
+    QpProblem {
+        p: CscMatrix::from_fn_pattern(
+            n,
+            n,
+            |r, c| r <= c && p[c * n + r] != 0.0,
+            |r, c| p[c * n + r],
+        ),
+        q,
+        a: dense(m, n, &a),
+        l,
+        u,
+        lb,
+        ub,
+    }
+}
+
 fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
     a.iter()
         .zip(b)
@@ -286,6 +389,16 @@ pub fn check_all(setup: SetupFn<'_>, settings: &QpSettings, tol: f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn random_qps_are_valid_and_feasible_by_construction() {
+        for seed in 0..20 {
+            let p = random_qp(seed, 6, 5);
+            p.validate().unwrap();
+            assert!(p.p.nnz() >= 6, "diagonal always present");
+        }
+        assert_eq!(random_qp(3, 4, 4), random_qp(3, 4, 4));
+    }
 
     #[test]
     fn fixture_solutions_satisfy_kkt() {

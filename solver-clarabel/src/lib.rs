@@ -128,6 +128,7 @@
 //!   which clarabel 0.11.1 does not compile (its error type names `serde_json`
 //!   unconditionally); its JSON I/O is not used.
 #![warn(missing_docs)]
+#![forbid(unsafe_code)]
 
 mod layout;
 mod settings;
