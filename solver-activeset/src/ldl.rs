@@ -5,6 +5,11 @@
 //! Storage is one preallocated `(cap+1) × cap` row-major array for the unit lower
 //! factor `L` (row `i` uses its first `i` entries, the diagonal ones are implicit) and
 //! a vector for `D`. Nothing here allocates after [`WorkingSetLdl::new`].
+//!
+//! The factorisation also owns the right-hand side `r = −b̃_W` of the working-set
+//! subproblem and its forward substitution `y = L⁻¹ r` (as DAQP does): appending a
+//! row extends `y` by one entry and removing row `k` recomputes `y` from `k` on, so
+//! each subproblem solve is only the back substitution `λ* = L⁻ᵀ D⁻¹ y`.
 
 use crate::linalg::dot;
 
@@ -24,6 +29,10 @@ pub(crate) struct WorkingSetLdl {
     len: usize,
     l: Vec<f64>,
     d: Vec<f64>,
+    /// Right-hand side per row.
+    r: Vec<f64>,
+    /// `L⁻¹ r`.
+    y: Vec<f64>,
 }
 
 impl WorkingSetLdl {
@@ -34,6 +43,8 @@ impl WorkingSetLdl {
             len: 0,
             l: vec![0.0; (cap + 1) * cap.max(1)],
             d: vec![0.0; cap + 1],
+            r: vec![0.0; cap + 1],
+            y: vec![0.0; cap + 1],
         }
     }
 
@@ -47,17 +58,38 @@ impl WorkingSetLdl {
         self.len = 0;
     }
 
+    #[cfg(test)]
     fn row(&self, i: usize) -> &[f64] {
         &self.l[i * self.cap..i * self.cap + i]
     }
 
+    /// Right-hand sides, one per row; call [`Self::refresh_forward`] after writing.
+    pub(crate) fn rhs_mut(&mut self) -> &mut [f64] {
+        &mut self.r[..self.len]
+    }
+
+    /// Recomputes `y = L⁻¹ r` from row `from` on.
+    pub(crate) fn refresh_forward(&mut self, from: usize) {
+        for i in from..self.len {
+            let s = dot(&self.l[i * self.cap..i * self.cap + i], &self.y[..i]);
+            self.y[i] = self.r[i] - s;
+        }
+    }
+
     /// Tries to append a constraint whose Gram entries with the current rows are
-    /// `g` (length `len`) and whose squared norm is `gamma`.
+    /// `g` (length `len`), whose squared norm is `gamma` and whose right-hand side
+    /// is `rhs`.
     ///
     /// New row: `L D l = g`, new pivot `d = γ − lᵀ D l`. The pivot is the squared
     /// distance of the new row from the span of the working set; when it falls below
     /// `tol · γ` the rows are treated as linearly dependent and [`Singular`] is returned.
-    pub(crate) fn try_append(&mut self, g: &[f64], gamma: f64, tol: f64) -> Result<(), Singular> {
+    pub(crate) fn try_append(
+        &mut self,
+        g: &[f64],
+        gamma: f64,
+        tol: f64,
+        rhs: f64,
+    ) -> Result<(), Singular> {
         let n = self.len;
         debug_assert_eq!(g.len(), n);
         if n >= self.cap + 1 {
@@ -83,6 +115,8 @@ impl WorkingSetLdl {
             return Err(Singular);
         }
         self.d[n] = pivot;
+        self.r[n] = rhs;
+        self.y[n] = rhs - dot(&self.l[n * cap..n * cap + n], &self.y[..n]);
         self.len = n + 1;
         Ok(())
     }
@@ -95,7 +129,18 @@ impl WorkingSetLdl {
         self.back_substitute(&mut c[..n]);
     }
 
-    /// Solves `L D Lᵀ x = rhs` in place.
+    /// Solves `L D Lᵀ x = r` (the stored right-hand side) into `x`.
+    pub(crate) fn solve(&self, x: &mut [f64]) {
+        let n = self.len;
+        let x = &mut x[..n];
+        for ((xi, yi), di) in x.iter_mut().zip(&self.y).zip(&self.d) {
+            *xi = yi / di;
+        }
+        self.back_substitute(x);
+    }
+
+    /// Solves `L D Lᵀ x = rhs` in place (for tests; the solver uses [`Self::solve`]).
+    #[cfg(test)]
     pub(crate) fn solve_in_place(&self, x: &mut [f64]) {
         let n = self.len;
         let x = &mut x[..n];
@@ -157,7 +202,9 @@ impl WorkingSetLdl {
             self.l.copy_within(src + k + 1..src + i, dst + k);
             self.d[i - 1] = self.d[i];
         }
+        self.r.copy_within(k + 1..n, k);
         self.len = n - 1;
+        self.refresh_forward(k);
     }
 }
 
@@ -185,12 +232,12 @@ mod tests {
         let mut f = WorkingSetLdl::new(5);
         for (i, ri) in r.iter().enumerate() {
             let g: Vec<f64> = r[..i].iter().map(|b| dot(ri, b)).collect();
-            f.try_append(&g, dot(ri, ri), 1e-12).unwrap();
+            f.try_append(&g, dot(ri, ri), 1e-12, 0.0).unwrap();
         }
         f
     }
 
-    fn check_solve(f: &WorkingSetLdl, r: &[Vec<f64>]) {
+    fn check_solve(f: &mut WorkingSetLdl, r: &[Vec<f64>]) {
         let g = gram(r);
         let rhs: Vec<f64> = (0..r.len()).map(|i| i as f64 + 1.0).collect();
         let mut x = rhs.clone();
@@ -199,12 +246,20 @@ mod tests {
             let s: f64 = (0..r.len()).map(|j| g[i][j] * x[j]).sum();
             assert!((s - rhs[i]).abs() < 1e-10, "row {i}: {s} vs {}", rhs[i]);
         }
+        // The stored right-hand side path gives the same answer.
+        f.rhs_mut().copy_from_slice(&rhs);
+        f.refresh_forward(0);
+        let mut x2 = vec![0.0; r.len()];
+        f.solve(&mut x2);
+        for (a, b) in x.iter().zip(&x2) {
+            assert!((a - b).abs() < 1e-12);
+        }
     }
 
     #[test]
     fn append_then_solve() {
         let r = rows();
-        check_solve(&build(&r), &r);
+        check_solve(&mut build(&r), &r);
     }
 
     #[test]
@@ -215,13 +270,13 @@ mod tests {
             f.remove(k);
             r.remove(k);
             assert_eq!(f.len(), 3);
-            check_solve(&f, &r);
+            check_solve(&mut f, &r);
             // And appending after a removal still works.
             let extra = vec![0.3, 0.3, -0.2, 0.1, -1.0];
             let g: Vec<f64> = r.iter().map(|b| dot(&extra, b)).collect();
-            f.try_append(&g, dot(&extra, &extra), 1e-12).unwrap();
+            f.try_append(&g, dot(&extra, &extra), 1e-12, 0.0).unwrap();
             r.push(extra);
-            check_solve(&f, &r);
+            check_solve(&mut f, &r);
         }
     }
 
@@ -232,7 +287,7 @@ mod tests {
         // new = 2 r0 - r2
         let new: Vec<f64> = (0..5).map(|c| 2.0 * r[0][c] - r[2][c]).collect();
         let g: Vec<f64> = r[..3].iter().map(|b| dot(&new, b)).collect();
-        assert_eq!(f.try_append(&g, dot(&new, &new), 1e-12), Err(Singular));
+        assert_eq!(f.try_append(&g, dot(&new, &new), 1e-12, 0.0), Err(Singular));
         assert_eq!(f.len(), 3);
         let mut c = vec![0.0; 3];
         f.singular_direction(&mut c);

@@ -5,6 +5,7 @@ mod info;
 mod ldl;
 mod linalg;
 mod problem;
+mod rows;
 mod settings;
 mod solver;
 mod transform;

@@ -93,18 +93,6 @@ pub(crate) fn inverse_transpose_of_lower(n: usize, l: &[f64], rinv: &mut [f64]) 
     }
 }
 
-/// First and one-past-last index of the non-zero entries of `row` (`(0, 0)` if none).
-pub(crate) fn nonzero_range(row: &[f64]) -> (usize, usize) {
-    let start = row.iter().position(|&v| v != 0.0);
-    match start {
-        None => (0, 0),
-        Some(s) => {
-            let e = row.iter().rposition(|&v| v != 0.0).map_or(s, |e| e + 1);
-            (s, e)
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -147,11 +135,5 @@ mod tests {
         let mut l = vec![0.0; 4];
         let err = cholesky_in_place(2, &m, &mut l).unwrap_err();
         assert_eq!(err.index, 1);
-    }
-
-    #[test]
-    fn nonzero_range_trims_both_ends() {
-        assert_eq!(nonzero_range(&[0.0, 0.0, 1.0, 0.0, 2.0, 0.0]), (2, 5));
-        assert_eq!(nonzero_range(&[0.0, 0.0]), (0, 0));
     }
 }

@@ -68,6 +68,9 @@ pub struct Solver {
     states: Vec<ActiveState>,
     y_bound: Vec<f64>,
     y_row: Vec<f64>,
+    /// Initial multipliers for the next hot start (joint numbering), if given.
+    warm_duals: Vec<f64>,
+    use_warm_duals: bool,
     next_start: StartKind,
     info: SolveInfo,
 }
@@ -104,6 +107,8 @@ impl Solver {
             states: vec![ActiveState::Inactive; n + m],
             y_bound: vec![0.0; n],
             y_row: vec![0.0; m],
+            warm_duals: vec![0.0; n + m],
+            use_warm_duals: false,
             next_start: StartKind::Cold,
             info: SolveInfo::unsolved(start.elapsed()),
         })
@@ -186,6 +191,7 @@ impl Solver {
     /// The next solve starts from the equalities only.
     pub fn cold_start(&mut self) {
         self.next_start = StartKind::Cold;
+        self.use_warm_duals = false;
     }
 
     /// The next solve starts hot from these flags (bounds and rows separately).
@@ -203,12 +209,18 @@ impl Solver {
         self.states[..n].copy_from_slice(bounds);
         self.states[n..].copy_from_slice(rows);
         self.next_start = StartKind::Hot;
+        self.use_warm_duals = false;
         Ok(())
     }
 
     /// The next solve starts hot from the working set implied by the signs of the
     /// given multipliers (OSQP convention: `y > threshold` ⇒ upper bound active,
-    /// `y < −threshold` ⇒ lower bound active).
+    /// `y < −threshold` ⇒ lower bound active), and the iteration starts from these
+    /// multiplier values instead of zero.
+    ///
+    /// Any sign-consistent multiplier vector is dual feasible, so a good guess (the
+    /// previous solution shifted along the horizon) lets the first dual steps make
+    /// real progress rather than dropping wrong constraints one at a time at `λ = 0`.
     pub fn set_working_set_from_duals(
         &mut self,
         bound_duals: &[f64],
@@ -230,6 +242,9 @@ impl Solver {
         for (s, &y) in self.states.iter_mut().zip(bound_duals.iter().chain(row_duals)) {
             *s = ActiveState::from_dual(y, threshold);
         }
+        self.warm_duals[..n].copy_from_slice(bound_duals);
+        self.warm_duals[n..].copy_from_slice(row_duals);
+        self.use_warm_duals = true;
         self.next_start = StartKind::Hot;
         Ok(())
     }
@@ -279,8 +294,12 @@ impl Solver {
         refresh_unconstrained(p, tr, ws);
         match kind {
             StartKind::Cold => start_cold(p, tr, ws, self.settings.singular_tol),
-            StartKind::Hot => start_hot(p, tr, ws, &mut self.states, self.settings.singular_tol),
+            StartKind::Hot => {
+                let duals = self.use_warm_duals.then_some(&self.warm_duals[..]);
+                start_hot(p, tr, ws, &mut self.states, duals, self.settings.singular_tol)
+            }
         }
+        self.use_warm_duals = false;
         let outcome = iterate(p, tr, ws, &self.settings, start);
         let info = finish(
             p,
@@ -370,6 +389,7 @@ fn start_hot(
     tr: &Transform,
     ws: &mut Workspace,
     states: &mut [ActiveState],
+    duals: Option<&[f64]>,
     tol: f64,
 ) {
     if ws.factor_valid {
@@ -407,10 +427,20 @@ fn start_hot(
             }
         }
     }
+    // f and the bounds changed since the factorisation was built: refresh b̃_W.
+    // Initial multipliers: zero, or the given ones with their sign made consistent
+    // with the side held (either choice is dual feasible).
     for i in 0..ws.len() {
-        ws.rhs[i] = shifted_rhs(p, ws, ws.con[i], ws.kind[i]);
-        ws.lam[i] = 0.0;
+        let b = shifted_rhs(p, ws, ws.con[i], ws.kind[i]);
+        ws.ldl.rhs_mut()[i] = -b;
+        let y = duals.map_or(0.0, |d| d[ws.con[i]]);
+        ws.lam[i] = match ws.kind[i] {
+            Kind::Upper => y.max(0.0),
+            Kind::Lower => y.min(0.0),
+            Kind::Equality => y,
+        };
     }
+    ws.ldl.refresh_forward(0);
 }
 
 /// Result of the iteration, before the report is assembled.
@@ -516,19 +546,19 @@ fn iterate(
 
         // Subproblem: M_W M_Wᵀ λ* = −b̃_W.
         let w = ws.len();
-        for i in 0..w {
-            ws.lam_star[i] = -ws.rhs[i];
-        }
-        ws.ldl.solve_in_place(&mut ws.lam_star[..w]);
+        ws.ldl.solve(&mut ws.lam_star[..w]);
         if !ws.lam_star[..w].iter().all(|v| v.is_finite()) {
             out.status = SolverStatus::NumericalError;
             return out;
         }
 
         // Dual step: walk from λ towards λ*; the first wrong-signed multiplier to
-        // reach zero blocks and leaves the working set.
+        // reach zero blocks and leaves the working set. Ties (typically several
+        // multipliers already at zero after a hot start, α = 0) go to the most
+        // wrong-signed λ*_i, the choice that most often leaves the others right-signed.
         let mut block = None;
         let mut alpha = f64::INFINITY;
+        let mut worst = 0.0;
         for i in 0..w {
             let s = ws.kind[i].sign();
             if s == 0.0 {
@@ -538,8 +568,9 @@ fn iterate(
             if target < -settings.dual_tol {
                 let current = (s * ws.lam[i]).max(0.0);
                 let a = current / (current - target);
-                if a < alpha {
+                if a < alpha || (a == alpha && target < worst) {
                     alpha = a;
+                    worst = target;
                     block = Some(i);
                 }
             }

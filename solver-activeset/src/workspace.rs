@@ -21,8 +21,6 @@ pub(crate) struct Workspace {
     pub(crate) con: Vec<usize>,
     /// Side held at each position.
     pub(crate) kind: Vec<Kind>,
-    /// Right-hand side `b̃` of each position in `u`-space (`m_cᵀ u = b̃`).
-    pub(crate) rhs: Vec<f64>,
     /// Current (dual-feasible) multipliers, per position.
     pub(crate) lam: Vec<f64>,
     /// Subproblem solution `λ*`, per position.
@@ -48,7 +46,7 @@ impl Workspace {
     /// (the [`Transform`] adds `(n + m)·n + n²` more).
     pub(crate) fn required_f64s(n: usize, m: usize) -> usize {
         let cap = n + 1;
-        (cap + 1) * cap + cap + 5 * cap + 4 * n + 2 * m
+        (cap + 1) * cap + 3 * cap + 5 * cap + 4 * n + 2 * m
     }
 
     pub(crate) fn new(n: usize, m: usize) -> Self {
@@ -60,7 +58,6 @@ impl Workspace {
             factor_valid: false,
             con: vec![0; cap],
             kind: vec![Kind::Upper; cap],
-            rhs: vec![0.0; cap],
             lam: vec![0.0; cap],
             lam_star: vec![0.0; cap],
             scratch: vec![0.0; cap],
@@ -88,8 +85,9 @@ impl Workspace {
         self.factor_valid = true;
     }
 
-    /// Appends constraint `c` held on side `kind` with right-hand side `rhs` and
-    /// multiplier 0, or reports that its row depends on the working set.
+    /// Appends constraint `c` held on side `kind` with shifted bound `b̃ = rhs`
+    /// (`m_cᵀ u = b̃`) and multiplier 0, or reports that its row depends on the
+    /// working set.
     pub(crate) fn try_add(
         &mut self,
         tr: &Transform,
@@ -102,10 +100,10 @@ impl Workspace {
         for i in 0..w {
             self.scratch[i] = tr.gram(self.con[i], c);
         }
-        self.ldl.try_append(&self.scratch[..w], tr.norm_sq(c), tol)?;
+        self.ldl
+            .try_append(&self.scratch[..w], tr.norm_sq(c), tol, -rhs)?;
         self.con[w] = c;
         self.kind[w] = kind;
-        self.rhs[w] = rhs;
         self.lam[w] = 0.0;
         self.pos_of[c] = w;
         Ok(())
@@ -118,7 +116,6 @@ impl Workspace {
         self.ldl.remove(k);
         self.con.copy_within(k + 1..w, k);
         self.kind.copy_within(k + 1..w, k);
-        self.rhs.copy_within(k + 1..w, k);
         self.lam.copy_within(k + 1..w, k);
         for i in k..w - 1 {
             self.pos_of[self.con[i]] = i;

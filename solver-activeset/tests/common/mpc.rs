@@ -295,8 +295,17 @@ impl CondensedMpc {
         out_bounds: &mut [ActiveState],
         out_rows: &mut [ActiveState],
     ) {
+        self.shift(bounds, rows, out_bounds, out_rows);
+    }
+
+    /// Same shift for multipliers.
+    pub fn shift_duals(&self, bounds: &[f64], rows: &[f64], out_bounds: &mut [f64], out_rows: &mut [f64]) {
+        self.shift(bounds, rows, out_bounds, out_rows);
+    }
+
+    fn shift<T: Copy>(&self, bounds: &[T], rows: &[T], out_bounds: &mut [T], out_rows: &mut [T]) {
         let nn = self.horizon;
-        let shift = |src: &[ActiveState], dst: &mut [ActiveState], per: usize| {
+        let shift = |src: &[T], dst: &mut [T], per: usize| {
             let len = src.len();
             dst[..len - per].copy_from_slice(&src[per..]);
             dst[len - per..].copy_from_slice(&src[len - per..]);
