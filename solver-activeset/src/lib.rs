@@ -1,6 +1,7 @@
 //! Native dense dual active-set QP solver (Goldfarb-Idnani family), hot-started and allocation-free.
 #![warn(missing_docs)]
 
+mod backend;
 mod info;
 mod ldl;
 mod linalg;
@@ -12,6 +13,7 @@ mod transform;
 mod working_set;
 mod workspace;
 
+pub use backend::{settings_from, ActiveSetSolver, DUAL_ACTIVE_THRESHOLD};
 pub use info::{SolveInfo, SolverStatus, StartKind};
 pub use problem::{DenseQp, ProblemError};
 pub use settings::{Settings, SettingsError};

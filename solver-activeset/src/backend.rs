@@ -1,0 +1,306 @@
+//! [`ActiveSetSolver`]: the framework's [`QpSolver`] trait on top of [`Solver`].
+//!
+//! The CSC data of a [`QpProblem`] is scattered into dense buffers once at setup and
+//! again on a Hessian or matrix update (both preallocated, so updates do not allocate).
+//! Warm starts map to hot starts: the signs of the warm-start duals give the working
+//! set (OSQP convention) and their values the initial multipliers; without duals the
+//! previous solve's own working set is kept. The primal warm start carries no
+//! information a dual method can use and is only checked.
+
+use std::time::Instant;
+
+use mpc_traits::pattern::BoundPattern;
+use mpc_traits::qp::{check_bounds, CscMatrix, QpBounds, QpProblem};
+use mpc_traits::solver::{
+    DualWarmStart, QpSettings, QpSolver, SolveInfo as TraitInfo, SolverStatus as TraitStatus,
+};
+use mpc_traits::SolverError as TraitError;
+
+use crate::info::SolverStatus;
+use crate::problem::DenseQp;
+use crate::settings::Settings;
+use crate::solver::{Solver, SolverError};
+
+/// Multipliers of magnitude at most this count as zero when a dual warm start is turned
+/// into a working set: our own shifted duals are exact zeros off the working set, and
+/// another backend's near-zero interior-point duals should not flag a constraint.
+pub const DUAL_ACTIVE_THRESHOLD: f64 = 1e-9;
+
+/// The dense dual active-set backend behind the framework's [`QpSolver`] trait.
+#[derive(Debug, Clone)]
+pub struct ActiveSetSolver {
+    inner: Solver,
+    pattern: BoundPattern,
+    /// Pattern of `P` (upper triangle) and of `A`, as set up.
+    p_pattern: CscMatrix,
+    a_pattern: CscMatrix,
+    /// Dense `H` (full symmetric) and `A` (row-major), rewritten on updates.
+    h_dense: Vec<f64>,
+    a_dense: Vec<f64>,
+    /// Setup / update time not yet reported by a solve.
+    pending_setup: std::time::Duration,
+}
+
+/// Maps the framework settings onto this solver's.
+///
+/// * `max_iter` → [`Settings::max_iter`], `time_limit` → [`Settings::time_limit`];
+/// * `eps_abs` → [`Settings::primal_tol`] (the accepted constraint violation; `eps_rel`
+///   is used if `eps_abs` is 0). The active-set solution is otherwise exact, so there is
+///   no dual or gap tolerance to map;
+/// * `polish`, `adaptive_rho`, `rho`, `scaling`, `verbose` are ignored (OSQP knobs).
+pub fn settings_from(qs: &QpSettings) -> Result<Settings, TraitError> {
+    qs.validate()?;
+    let tol = if qs.eps_abs > 0.0 {
+        qs.eps_abs
+    } else {
+        qs.eps_rel
+    };
+    let s = Settings {
+        max_iter: qs.max_iter as usize,
+        time_limit: qs.time_limit,
+        primal_tol: tol,
+        // The trait reports a dual residual; computing it costs one n² product.
+        compute_dual_residual: true,
+        ..Settings::default()
+    };
+    s.validate().map_err(|e| TraitError::InvalidSetting {
+        field: "eps_abs",
+        message: e.to_string(),
+    })?;
+    Ok(s)
+}
+
+fn to_trait_error(e: SolverError) -> TraitError {
+    match e {
+        SolverError::NotPositiveDefinite { .. } => TraitError::Setup {
+            backend: "activeset",
+            message: e.to_string(),
+        },
+        SolverError::Length {
+            field,
+            expected,
+            actual,
+        } => TraitError::Dimension {
+            what: field,
+            expected,
+            got: actual,
+        },
+        other => TraitError::InvalidData(other.to_string()),
+    }
+}
+
+fn check_values(what: &'static str, v: &[f64], len: usize) -> Result<(), TraitError> {
+    if v.len() != len {
+        return Err(TraitError::Dimension {
+            what,
+            expected: len,
+            got: v.len(),
+        });
+    }
+    if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+        return Err(TraitError::InvalidData(format!(
+            "{what}[{i}] is {}, expected a finite number",
+            v[i]
+        )));
+    }
+    Ok(())
+}
+
+/// Writes the upper-triangle CSC `p` as a full symmetric dense `n × n` array.
+fn scatter_symmetric(p: &CscMatrix, values: &[f64], out: &mut [f64]) {
+    let n = p.ncols;
+    out.fill(0.0);
+    for c in 0..n {
+        for k in p.colptr[c]..p.colptr[c + 1] {
+            let r = p.rowval[k];
+            out[r * n + c] = values[k];
+            out[c * n + r] = values[k];
+        }
+    }
+}
+
+/// Writes CSC `a` as a dense row-major array.
+fn scatter_row_major(a: &CscMatrix, values: &[f64], out: &mut [f64]) {
+    let n = a.ncols;
+    out.fill(0.0);
+    for c in 0..n {
+        for k in a.colptr[c]..a.colptr[c + 1] {
+            out[a.rowval[k] * n + c] = values[k];
+        }
+    }
+}
+
+/// Native status code reported as `native_status`.
+fn native_code(s: SolverStatus) -> i64 {
+    match s {
+        SolverStatus::Unsolved => 0,
+        SolverStatus::Solved => 1,
+        SolverStatus::PrimalInfeasible => 2,
+        SolverStatus::MaxIterations => 3,
+        SolverStatus::TimeLimit => 4,
+        SolverStatus::NumericalError => 5,
+    }
+}
+
+fn map_status(s: SolverStatus) -> TraitStatus {
+    match s {
+        SolverStatus::Unsolved => TraitStatus::Unsolved,
+        SolverStatus::Solved => TraitStatus::Solved,
+        SolverStatus::PrimalInfeasible => TraitStatus::PrimalInfeasible,
+        SolverStatus::MaxIterations => TraitStatus::MaxIterations,
+        SolverStatus::TimeLimit => TraitStatus::TimeLimit,
+        SolverStatus::NumericalError => TraitStatus::NumericalError,
+    }
+}
+
+impl ActiveSetSolver {
+    /// Validates `problem` and `settings`, converts the CSC data to dense and factors `P`.
+    /// `P` must be positive definite (the condensed MPC Hessian is).
+    pub fn setup(problem: &QpProblem, settings: &QpSettings) -> Result<Self, TraitError> {
+        let start = Instant::now();
+        problem.validate()?;
+        let settings = settings_from(settings)?;
+        let (n, m) = (problem.n(), problem.m());
+        let mut h_dense = vec![0.0; n * n];
+        let mut a_dense = vec![0.0; m * n];
+        scatter_symmetric(&problem.p, &problem.p.nzval, &mut h_dense);
+        scatter_row_major(&problem.a, &problem.a.nzval, &mut a_dense);
+        let dense = DenseQp::new(
+            h_dense.clone(),
+            problem.q.clone(),
+            a_dense.clone(),
+            problem.l.clone(),
+            problem.u.clone(),
+            problem.lb.clone(),
+            problem.ub.clone(),
+        )
+        .map_err(|e| TraitError::InvalidData(e.to_string()))?;
+        let inner = Solver::new(dense, settings).map_err(to_trait_error)?;
+        Ok(Self {
+            inner,
+            pattern: BoundPattern::of(problem.bounds()),
+            p_pattern: problem.p.clone(),
+            a_pattern: problem.a.clone(),
+            h_dense,
+            a_dense,
+            pending_setup: start.elapsed(),
+        })
+    }
+
+    /// The underlying solver (working-set flags, [`crate::SolveInfo`] with hot/cold detail).
+    pub fn inner(&self) -> &Solver {
+        &self.inner
+    }
+
+    /// The underlying solver, mutably (to set a working set directly, change settings).
+    pub fn inner_mut(&mut self) -> &mut Solver {
+        &mut self.inner
+    }
+}
+
+impl QpSolver for ActiveSetSolver {
+    fn backend(&self) -> &'static str {
+        "activeset"
+    }
+
+    fn dimensions(&self) -> (usize, usize) {
+        let p = self.inner.problem();
+        (p.num_variables(), p.num_rows())
+    }
+
+    fn update_linear_term(&mut self, q: &[f64]) -> Result<(), TraitError> {
+        check_values("q", q, self.dimensions().0)?;
+        self.inner.update_linear_term(q).map_err(to_trait_error)
+    }
+
+    fn update_bounds(&mut self, bounds: QpBounds<'_>) -> Result<(), TraitError> {
+        let (n, m) = self.dimensions();
+        check_bounds(bounds, n, m)?;
+        // Equalities are re-detected every solve, so an equality may open up again.
+        self.pattern.check(bounds, false)?;
+        self.inner
+            .update_var_bounds(bounds.lb, bounds.ub)
+            .map_err(to_trait_error)?;
+        self.inner
+            .update_row_bounds(bounds.l, bounds.u)
+            .map_err(to_trait_error)
+    }
+
+    fn update_hessian(&mut self, p_values: &[f64]) -> Result<(), TraitError> {
+        check_values("P values", p_values, self.p_pattern.nnz())?;
+        let start = Instant::now();
+        scatter_symmetric(&self.p_pattern, p_values, &mut self.h_dense);
+        let result = self.inner.update_hessian(&self.h_dense);
+        if result.is_err() {
+            // Keep the dense copy in step with the Hessian still in force.
+            self.h_dense.copy_from_slice(self.inner.problem().hessian());
+        }
+        result.map_err(to_trait_error)?;
+        self.pending_setup += start.elapsed();
+        Ok(())
+    }
+
+    fn update_constraint_matrix(&mut self, a_values: &[f64]) -> Result<(), TraitError> {
+        check_values("A values", a_values, self.a_pattern.nnz())?;
+        let start = Instant::now();
+        scatter_row_major(&self.a_pattern, a_values, &mut self.a_dense);
+        self.inner
+            .update_constraint_matrix(&self.a_dense)
+            .map_err(to_trait_error)?;
+        self.pending_setup += start.elapsed();
+        Ok(())
+    }
+
+    /// Checks the primal guess (unused by a dual method); with duals, hot-starts from
+    /// the working set their signs imply and from their values.
+    fn warm_start(
+        &mut self,
+        primal: &[f64],
+        dual: Option<DualWarmStart<'_>>,
+    ) -> Result<(), TraitError> {
+        let (n, m) = self.dimensions();
+        check_values("warm-start primal", primal, n)?;
+        if let Some(d) = dual {
+            check_values("warm-start bound duals", d.bounds, n)?;
+            check_values("warm-start row duals", d.rows, m)?;
+            self.inner
+                .set_working_set_from_duals(d.bounds, d.rows, DUAL_ACTIVE_THRESHOLD)
+                .map_err(to_trait_error)?;
+        }
+        Ok(())
+    }
+
+    fn cold_start(&mut self) {
+        self.inner.cold_start();
+    }
+
+    fn solve(&mut self) -> TraitInfo {
+        let info = self.inner.solve();
+        TraitInfo {
+            status: map_status(info.status),
+            native_status: native_code(info.status),
+            iterations: info.iterations.min(u32::MAX as usize) as u32,
+            objective: info.objective,
+            primal_residual: info.primal_residual,
+            dual_residual: info.dual_residual.unwrap_or(0.0),
+            setup_time: std::mem::take(&mut self.pending_setup),
+            solve_time: info.solve_time,
+        }
+    }
+
+    fn primal(&self) -> &[f64] {
+        self.inner.solution()
+    }
+
+    fn dual_bounds(&self) -> &[f64] {
+        self.inner.bound_duals()
+    }
+
+    fn dual_rows(&self) -> &[f64] {
+        self.inner.row_duals()
+    }
+
+    fn allocates_in_solve(&self) -> bool {
+        false
+    }
+}
