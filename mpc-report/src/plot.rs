@@ -1,7 +1,8 @@
 //! The 2×2 dashboard and the solve-latency histogram, as PNG or SVG (by file extension).
 //!
-//! Text is rendered with DejaVu Sans embedded in the binary (plotters' `ab_glyph` backend), so
-//! PNGs have labels on a machine without any system font.
+//! Each figure is drawn once with plotters' SVG backend; a `.png` is that SVG rasterised by
+//! resvg. Text uses DejaVu Sans embedded in the binary (for plotters' layout metrics and for
+//! resvg's rendering), so PNGs have labels on a machine without any system font.
 
 use std::path::{Path, PathBuf};
 use std::sync::Once;
@@ -426,7 +427,8 @@ fn draw_histogram<DB: DrawingBackend>(
     }
     .max(1e-3);
     let beyond = solve.iter().filter(|v| **v >= upper).count();
-    let bins = bins(&solve, upper, 60);
+    let bins = bins(&solve, upper, 100);
+    let bin_width = upper / 100.0;
     let y_max = bins.iter().map(|b| b.2).max().unwrap_or(1).max(1) as f64 * 1.12;
     let title = opts.title.clone().unwrap_or_else(|| run.name().to_string());
     let mut chart = ChartBuilder::on(&root)
@@ -454,7 +456,7 @@ fn draw_histogram<DB: DrawingBackend>(
             bins.iter()
                 .map(|&(a, b, c)| Rectangle::new([(a, 0.0), (b, c as f64)], bar)),
         )?
-        .label("cycles per bin")
+        .label(format!("cycles per {bin_width:.1} µs bin"))
         .legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 20, y + 6)], bar));
     let mean_style = ShapeStyle::from(&BLACK).stroke_width(3);
     chart
@@ -515,42 +517,75 @@ fn plot_err(path: &Path, e: impl std::fmt::Display) -> ReportError {
     }
 }
 
-fn ensure_parent(path: &Path) -> Result<(), ReportError> {
+/// Draws with plotters' SVG backend into a string.
+fn render_svg<F>(size: (u32, u32), path: &Path, draw: F) -> Result<String, ReportError>
+where
+    F: FnOnce(DrawingArea<SVGBackend<'_>, Shift>) -> DrawResult<SVGBackend<'_>>,
+{
+    register_fonts();
+    let mut svg = String::new();
+    draw(SVGBackend::with_string(&mut svg, size).into_drawing_area())
+        .map_err(|e| plot_err(path, e))?;
+    Ok(svg)
+}
+
+/// Rasterises an SVG to PNG bytes with resvg, using only the embedded DejaVu Sans.
+fn svg_to_png(svg: &str, path: &Path) -> Result<Vec<u8>, ReportError> {
+    use resvg::{tiny_skia, usvg};
+    let mut opt = usvg::Options {
+        font_family: "DejaVu Sans".to_string(),
+        ..Default::default()
+    };
+    let db = opt.fontdb_mut();
+    db.load_font_data(dejavu::sans::regular().to_vec());
+    db.load_font_data(dejavu::sans::bold().to_vec());
+    db.set_sans_serif_family("DejaVu Sans");
+    let tree = usvg::Tree::from_str(svg, &opt).map_err(|e| plot_err(path, e))?;
+    let size = tree.size().to_int_size();
+    let mut pixmap = tiny_skia::Pixmap::new(size.width(), size.height())
+        .ok_or_else(|| plot_err(path, "image has zero size"))?;
+    pixmap.fill(tiny_skia::Color::WHITE);
+    resvg::render(&tree, tiny_skia::Transform::default(), &mut pixmap.as_mut());
+    pixmap.encode_png().map_err(|e| plot_err(path, e))
+}
+
+fn write_file(path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
     if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
         std::fs::create_dir_all(parent).map_err(|e| plot_err(path, e))?;
     }
+    std::fs::write(path, bytes).map_err(|e| plot_err(path, e))
+}
+
+/// Writes one drawing to `paths`, each `.svg` (as drawn) or `.png` (rasterised).
+fn save(svg: &str, paths: &[&Path]) -> Result<(), ReportError> {
+    for path in paths {
+        match format_of(path)? {
+            Format::Svg => write_file(path, svg.as_bytes())?,
+            Format::Png => write_file(path, &svg_to_png(svg, path)?)?,
+        }
+    }
     Ok(())
+}
+
+fn dashboard_svg(run: &RunData, opts: &PlotOptions, path: &Path) -> Result<String, ReportError> {
+    let positions = opts.positions.resolve(run.layout().nx())?;
+    render_svg(opts.dashboard_size, path, |root| {
+        draw_dashboard(root, run, opts, &positions)
+    })
+}
+
+fn histogram_svg(run: &RunData, opts: &PlotOptions, path: &Path) -> Result<String, ReportError> {
+    render_svg(opts.histogram_size, path, |root| {
+        draw_histogram(root, run, opts)
+    })
 }
 
 /// Draws the 2×2 dashboard of a run to `path` (`.png` or `.svg`): positions vs reference,
 /// tracking error, solve time with iterations (non-optimal cycles marked), control input with
 /// its limits.
 pub fn dashboard(run: &RunData, opts: &PlotOptions, path: &Path) -> Result<(), ReportError> {
-    register_fonts();
-    let positions = opts.positions.resolve(run.layout().nx())?;
-    let format = format_of(path)?;
-    ensure_parent(path)?;
-    let size = opts.dashboard_size;
-    match format {
-        Format::Png => {
-            draw_dashboard(
-                BitMapBackend::new(path, size).into_drawing_area(),
-                run,
-                opts,
-                &positions,
-            )
-        }
-        .map_err(|e| plot_err(path, e)),
-        Format::Svg => {
-            draw_dashboard(
-                SVGBackend::new(path, size).into_drawing_area(),
-                run,
-                opts,
-                &positions,
-            )
-        }
-        .map_err(|e| plot_err(path, e)),
-    }
+    format_of(path)?;
+    save(&dashboard_svg(run, opts, path)?, &[path])
 }
 
 /// Draws the solve-latency histogram of a run to `path` (`.png` or `.svg`), mean and P95
@@ -560,24 +595,12 @@ pub fn latency_histogram(
     opts: &PlotOptions,
     path: &Path,
 ) -> Result<(), ReportError> {
-    register_fonts();
-    let format = format_of(path)?;
-    ensure_parent(path)?;
-    let size = opts.histogram_size;
-    match format {
-        Format::Png => draw_histogram(
-            BitMapBackend::new(path, size).into_drawing_area(),
-            run,
-            opts,
-        )
-        .map_err(|e| plot_err(path, e)),
-        Format::Svg => draw_histogram(SVGBackend::new(path, size).into_drawing_area(), run, opts)
-            .map_err(|e| plot_err(path, e)),
-    }
+    format_of(path)?;
+    save(&histogram_svg(run, opts, path)?, &[path])
 }
 
-/// Writes `<run>_dashboard.{png,svg}` and `<run>_latency.{png,svg}` into `dir`; returns the
-/// four paths.
+/// Writes `<run>_dashboard.{png,svg}` and `<run>_latency.{png,svg}` into `dir` (created if
+/// needed); returns the four paths.
 pub fn write_plots(
     run: &RunData,
     opts: &PlotOptions,
@@ -594,16 +617,12 @@ pub fn write_plots(
             }
         })
         .collect();
-    let mut out = Vec::new();
-    for ext in ["png", "svg"] {
-        let d = dir.join(format!("{stem}_dashboard.{ext}"));
-        dashboard(run, opts, &d)?;
-        out.push(d);
-        let h = dir.join(format!("{stem}_latency.{ext}"));
-        latency_histogram(run, opts, &h)?;
-        out.push(h);
-    }
-    Ok(out)
+    let file = |kind: &str, ext: &str| dir.join(format!("{stem}_{kind}.{ext}"));
+    let (d_png, d_svg) = (file("dashboard", "png"), file("dashboard", "svg"));
+    let (h_png, h_svg) = (file("latency", "png"), file("latency", "svg"));
+    save(&dashboard_svg(run, opts, &d_svg)?, &[&d_svg, &d_png])?;
+    save(&histogram_svg(run, opts, &h_svg)?, &[&h_svg, &h_png])?;
+    Ok(vec![d_png, h_png, d_svg, h_svg])
 }
 
 #[cfg(test)]

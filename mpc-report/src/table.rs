@@ -19,6 +19,17 @@ const HEADERS: [&str; 13] = [
     "gate",
 ];
 
+/// Slack values span many decades: plain for 0 and ≥ 0.01, scientific below.
+fn slack(v: f64) -> String {
+    if v == 0.0 {
+        "0".to_string()
+    } else if v.abs() >= 0.01 {
+        format!("{v:.3}")
+    } else {
+        format!("{v:.1e}")
+    }
+}
+
 fn row(m: &RunMetrics, gate: &str) -> Vec<String> {
     vec![
         m.name.clone(),
@@ -32,7 +43,7 @@ fn row(m: &RunMetrics, gate: &str) -> Vec<String> {
         format!("{:.5}", m.position_rms),
         m.hold_cycles.to_string(),
         m.approximate_cycles.to_string(),
-        format!("{:.3e}", m.max_slack),
+        slack(m.max_slack),
         gate.to_string(),
     ]
 }
@@ -52,7 +63,10 @@ fn rows(report: &Report) -> Vec<Vec<String>> {
             row(m, &verdict)
         })
         .collect();
-    let runs = |m: &RunMetrics| format!("{} runs", m.runs);
+    let runs = |m: &RunMetrics| match m.runs {
+        1 => "1 run".to_string(),
+        n => format!("{n} runs"),
+    };
     rows.push(row(&report.aggregate, &runs(&report.aggregate)));
     match &report.clean_aggregate {
         Some(c) => rows.push(row(c, &format!("{}, ≤{pct:.0}% failed", runs(c)))),
