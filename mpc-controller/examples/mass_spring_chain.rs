@@ -60,7 +60,11 @@ impl ModelBase for MassSpringChain {
         self.b.ncols()
     }
     fn stage(&self, _k: usize) -> Stage<'_> {
-        Stage { a: &self.a, b: &self.b, c: &self.c }
+        Stage {
+            a: &self.a,
+            b: &self.b,
+            c: &self.c,
+        }
     }
 }
 
@@ -113,7 +117,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let t0 = Instant::now();
         for cycle in 0..150 {
             let state = x.clone();
-            let io = LoanedInterfaces { state: state.as_slice(), command: &mut command };
+            let io = LoanedInterfaces {
+                state: state.as_slice(),
+                command: &mut command,
+            };
             let time = Duration::from_secs_f64(cycle as f64 * dt);
             if ctrl.update(time, Duration::from_secs_f64(dt), io) != ReturnType::Ok {
                 return Err(format!("{}: update failed", kind.name()).into());

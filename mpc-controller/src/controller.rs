@@ -8,7 +8,7 @@ use crate::lifecycle::{AllowedStates, ControllerError, LifecycleState, ReturnTyp
 use crate::reference::{self, ReferenceShared, ReferenceSlot, ReferenceWriter};
 use crate::shared::lock;
 use crate::telemetry::{self, DiagnosticsPublisher, DiagnosticsReader, DiagnosticsShared};
-use crate::tuning::{self, ParamSharedRef, ParameterHandle, WeightSlot};
+use crate::tuning::{self, ParamSharedRef, ParameterHandle, StateMirror, WeightSlot};
 use mpc_traits::config::MpcConfig;
 use mpc_traits::diagnostics::{Diagnostics, TailField};
 use mpc_traits::model::ModelBase;
@@ -26,6 +26,7 @@ use LifecycleState as S;
 /// threading model and the real-time guarantees.
 pub struct MpcController {
     state: LifecycleState,
+    state_mirror: StateMirror,
     params: ParamSharedRef,
     references: ReferenceShared,
     diagnostics_shared: DiagnosticsShared,
@@ -336,9 +337,11 @@ impl MpcController {
     /// A controller in the `Uninitialized` state, with the default solver builder
     /// ([`DefaultSolverBuilder`]).
     pub fn new() -> Self {
+        let (params, state_mirror) = tuning::new_shared();
         Self {
             state: S::Uninitialized,
-            params: tuning::new_shared(),
+            state_mirror,
+            params,
             references: Arc::new(Mutex::new(None)),
             diagnostics_shared: Arc::new(Mutex::new(None)),
             model: None,
@@ -369,9 +372,10 @@ impl MpcController {
         }
     }
 
+    /// Records the new state; lock-free (an atomic mirror for the handles).
     fn set_state(&mut self, state: LifecycleState) {
         self.state = state;
-        lock(&self.params).state = state;
+        self.state_mirror.set(state);
     }
 
     /// Removes the configured runtime and the non-RT ends of its buffers.
@@ -480,12 +484,11 @@ impl MpcController {
             config,
         };
         shared.session = Some(tune_session);
-        shared.state = S::Inactive;
         drop(shared);
         *lock(&self.references) = Some(reference_session);
         *lock(&self.diagnostics_shared) = Some(diagnostics_session);
         self.rt = Some(Box::new(rt));
-        self.state = S::Inactive;
+        self.set_state(S::Inactive);
         Ok(())
     }
 
@@ -497,7 +500,8 @@ impl MpcController {
     /// **hard** state bound (the first QP would be infeasible), or when `u₋₁` is outside
     /// the input limits ([`ControllerError::CommandOutOfLimits`]: it is never clamped).
     /// A retune made while inactive is applied now; a reference written while inactive is
-    /// discarded.
+    /// discarded. Takes no lock and, when it succeeds, allocates nothing: a node may call it
+    /// (and [`on_deactivate`](Self::on_deactivate)) from its real-time thread.
     pub fn on_activate(
         &mut self,
         initial_state: &[f64],
@@ -636,7 +640,9 @@ impl MpcController {
     // ---------------------------------------------------------------- parameters
 
     /// Sets one parameter, with the rules of [`ParameterHandle::set`] (any parameter while
-    /// unconfigured; only Q/R/S while configured, applied at the next cycle).
+    /// unconfigured; only Q/R/S while configured, applied at the next cycle). Not real-time:
+    /// a retune runs the solver's tuner (Hessian, DARE) on the calling thread; from a control
+    /// loop, use a [`ParameterHandle`] on another thread.
     pub fn set_parameter(&mut self, name: &str, value: ParamValue) -> Result<(), ControllerError> {
         Ok(lock(&self.params).set(name, value)?)
     }
@@ -777,7 +783,7 @@ impl MpcController {
 
     /// A handle for reading and changing parameters from a non-real-time thread.
     pub fn parameter_handle(&self) -> ParameterHandle {
-        ParameterHandle::new(self.params.clone())
+        ParameterHandle::new(self.params.clone(), self.state_mirror.clone())
     }
 
     /// A wait-free reader of the latest diagnostics, for a non-real-time thread.

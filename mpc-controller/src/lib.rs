@@ -147,10 +147,13 @@
 //! | | | j+11 | slack L1 norm |
 //! | | | j+12 | number of slacks > 1e-6 |
 //!
-//! Objective and residuals the solver could not give (NaN) are written as −1; slack statistics
-//! are those of the applied solution, 0 on fallback cycles; on a cycle where no solve ran
-//! (bad state) iterations, times and status are 0. [`diagnostics_reference_markdown`] renders
-//! the table for any size.
+//! Objective and residuals the solver could not give (NaN) are written as −1, so a healthy
+//! stream never carries NaN; slack statistics are those of the applied solution, 0 on fallback
+//! cycles. On a cycle where no solve ran because the state was bad (`update()` returned
+//! `Error`) iterations, times and status are 0 and the state block is what the interfaces gave
+//! (non-finite values included — that is the fault being reported), or the last valid state
+//! when the slice had the wrong length. [`diagnostics_reference_markdown`] renders the table
+//! for any size.
 //!
 //! # Dependencies
 //!

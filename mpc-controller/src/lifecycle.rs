@@ -18,6 +18,7 @@ use thiserror::Error;
 
 /// Where the controller is in its lifecycle.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[repr(u8)]
 pub enum LifecycleState {
     /// Created; `on_init` not called yet: no parameter is declared.
     Uninitialized,
@@ -32,6 +33,20 @@ pub enum LifecycleState {
 }
 
 impl LifecycleState {
+    pub(crate) fn to_u8(self) -> u8 {
+        self as u8
+    }
+
+    pub(crate) fn from_u8(v: u8) -> Self {
+        match v {
+            0 => Self::Uninitialized,
+            1 => Self::Unconfigured,
+            2 => Self::Inactive,
+            3 => Self::Active,
+            _ => Self::Finalized,
+        }
+    }
+
     /// The ROS 2 spelling (`unconfigured`, `inactive`, …).
     pub fn name(self) -> &'static str {
         match self {

@@ -29,6 +29,7 @@ use crate::shared::lock;
 use mpc_traits::mpc::{WeightTuner, WeightUpdate, Weights};
 use mpc_traits::params::{descriptor, ParamDescriptor, ParamValue, Parameters, Reload, PARAMETERS};
 use mpc_traits::ConfigError;
+use std::sync::atomic::{AtomicU8, Ordering};
 use std::sync::{Arc, Mutex};
 use thiserror::Error;
 use triple_buffer::{Input, Output};
@@ -97,21 +98,40 @@ pub(crate) struct TuneSession {
     revision: u64,
 }
 
+/// The controller's lifecycle state, mirrored for the handles. An atomic, so that
+/// `on_activate` / `on_deactivate` (which a node may call from its real-time thread) never
+/// wait for a retune in progress.
+#[derive(Debug, Clone)]
+pub(crate) struct StateMirror(Arc<AtomicU8>);
+
+impl StateMirror {
+    pub(crate) fn get(&self) -> LifecycleState {
+        LifecycleState::from_u8(self.0.load(Ordering::Acquire))
+    }
+    pub(crate) fn set(&self, s: LifecycleState) {
+        self.0.store(s.to_u8(), Ordering::Release);
+    }
+}
+
 /// Everything behind a [`ParameterHandle`], shared with the controller's lifecycle calls.
 pub(crate) struct ParamShared {
-    pub(crate) state: LifecycleState,
+    pub(crate) state: StateMirror,
     pub(crate) params: Parameters,
     pub(crate) session: Option<TuneSession>,
 }
 
 pub(crate) type ParamSharedRef = Arc<Mutex<ParamShared>>;
 
-pub(crate) fn new_shared() -> ParamSharedRef {
-    Arc::new(Mutex::new(ParamShared {
-        state: LifecycleState::Uninitialized,
+pub(crate) fn new_shared() -> (ParamSharedRef, StateMirror) {
+    let state = StateMirror(Arc::new(AtomicU8::new(
+        LifecycleState::Uninitialized.to_u8(),
+    )));
+    let shared = Arc::new(Mutex::new(ParamShared {
+        state: state.clone(),
         params: Parameters::default(),
         session: None,
-    }))
+    }));
+    (shared, state)
 }
 
 /// Builds the retune channel for a freshly configured solver: the session (installed in the
@@ -148,7 +168,7 @@ fn steps_for(state: LifecycleState) -> &'static str {
 
 impl ParamShared {
     pub(crate) fn set(&mut self, name: &str, value: ParamValue) -> Result<(), ParameterError> {
-        let state = self.state;
+        let state = self.state.get();
         if matches!(
             state,
             LifecycleState::Uninitialized | LifecycleState::Finalized
@@ -203,6 +223,7 @@ impl ParamShared {
 #[derive(Clone)]
 pub struct ParameterHandle {
     shared: ParamSharedRef,
+    state: StateMirror,
 }
 
 impl std::fmt::Debug for ParameterHandle {
@@ -214,8 +235,8 @@ impl std::fmt::Debug for ParameterHandle {
 }
 
 impl ParameterHandle {
-    pub(crate) fn new(shared: ParamSharedRef) -> Self {
-        Self { shared }
+    pub(crate) fn new(shared: ParamSharedRef, state: StateMirror) -> Self {
+        Self { shared, state }
     }
 
     /// Sets a parameter (see the [module docs](self) for what is allowed when). While active,
@@ -245,7 +266,7 @@ impl ParameterHandle {
     pub fn list(&self) -> Vec<ParameterInfo> {
         let g = lock(&self.shared);
         if matches!(
-            g.state,
+            g.state.get(),
             LifecycleState::Uninitialized | LifecycleState::Finalized
         ) {
             return Vec::new();
@@ -263,7 +284,7 @@ impl ParameterHandle {
 
     /// The controller's lifecycle state as last seen by the lifecycle calls.
     pub fn state(&self) -> LifecycleState {
-        lock(&self.shared).state
+        self.state.get()
     }
 
     /// How many live retunes were accepted since configure.
@@ -281,7 +302,8 @@ mod tests {
 
     #[test]
     fn before_init_nothing_is_declared() {
-        let h = ParameterHandle::new(new_shared());
+        let (shared, state) = new_shared();
+        let h = ParameterHandle::new(shared, state);
         assert!(matches!(
             h.try_set("dt", ParamValue::Double(0.1)),
             Err(ParameterError::NotDeclared { .. })
@@ -291,13 +313,10 @@ mod tests {
 
     #[test]
     fn unconfigured_stores_values_with_type_coercion() {
-        let shared = new_shared();
-        {
-            let mut g = shared.lock().unwrap();
-            g.state = LifecycleState::Unconfigured;
-            g.params = Parameters::with_defaults();
-        }
-        let h = ParameterHandle::new(shared);
+        let (shared, state) = new_shared();
+        state.set(LifecycleState::Unconfigured);
+        shared.lock().unwrap().params = Parameters::with_defaults();
+        let h = ParameterHandle::new(shared, state);
         h.set("prediction_horizon", ParamValue::Integer(5)).unwrap();
         h.set("Q_diag", ParamValue::IntegerArray(vec![1, 2]))
             .unwrap();

@@ -207,6 +207,14 @@ fn a_thousand_cycles_with_references_and_retunes_allocate_nothing_mock_solver() 
     );
     assert_eq!(allocs, 0, "allocations inside update()");
     assert_eq!(frees, 0, "deallocations inside update()");
+    // A node may deactivate / reactivate from its real-time thread (e.g. on stale joint
+    // states): those transitions allocate nothing either (and take no lock).
+    let before = counts();
+    counted(|| {
+        c.on_deactivate().unwrap();
+        c.on_activate(&[0.0; 4], Some(&[0.0, 0.0])).unwrap();
+    });
+    assert_eq!(counts(), before, "on_deactivate + on_activate allocated");
 }
 
 /// Delegates to a real solver, with counting paused inside `solve()` only when the backend
@@ -297,6 +305,18 @@ fn a_thousand_cycles_allocate_nothing_on_the_real_stack() {
             );
             assert!(retunes > 0 && refs > 0);
             assert_eq!((allocs, frees), (0, 0), "{}/{formulation}", kind.name());
+            let before = counts();
+            counted(|| {
+                c.on_deactivate().unwrap();
+                c.on_activate(&[0.0; 4], Some(&[0.0, 0.0])).unwrap();
+            });
+            let after = counts();
+            println!(
+                "  {}/{formulation} on_deactivate + on_activate: {} allocations, {} frees",
+                kind.name(),
+                after.0 - before.0,
+                after.1 - before.1
+            );
             if paused {
                 // For the record: what the backend's solve allocates per cycle.
                 let mut u = [0.0; 2];

@@ -408,3 +408,23 @@ fn bad_interface_slices_are_errors_not_panics() {
     assert_eq!(u, [0.0; 2], "a hold command (u₋₁ = 0) was written");
     assert_eq!(c.state(), S::Active);
 }
+
+#[test]
+fn the_controller_moves_to_an_rt_thread_and_the_handles_are_shareable() {
+    fn send<T: Send>() {}
+    fn send_sync_clone<T: Send + Sync + Clone>() {}
+    send::<MpcController>();
+    send_sync_clone::<mpc_controller::ReferenceWriter>();
+    send_sync_clone::<mpc_controller::ParameterHandle>();
+    send_sync_clone::<mpc_controller::DiagnosticsReader>();
+    let mut c = controller_in(S::Inactive);
+    let h = c.parameter_handle();
+    assert_eq!(h.state(), S::Inactive);
+    let t = std::thread::spawn(move || {
+        c.on_activate(&X0, None).unwrap();
+        let mut u = [0.0; 2];
+        step(&mut c, &X0, &mut u)
+    });
+    assert_eq!(t.join().unwrap(), ReturnType::Ok);
+    assert_eq!(h.state(), S::Active, "the handle sees lifecycle changes");
+}

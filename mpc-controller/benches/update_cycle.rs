@@ -1,0 +1,118 @@
+//! The controller's overhead: one closed-loop cycle through `MpcController::update()` against
+//! the same cycle calling the solver directly (`MpcSolver::solve`), RRBot size (nx = 4, nu = 2,
+//! two soft velocities, N = 20), for every compiled-in backend and formulation. Read the
+//! result as a ratio between the two variants of one backend in the same run.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use mpc_controller::backends::is_available;
+use mpc_controller::{DefaultSolverBuilder, LoanedInterfaces, MpcController, SolverBuilder};
+use mpc_traits::config::{MpcConfig, SolverKind};
+use mpc_traits::model::ModelBase;
+use mpc_traits::mpc::MpcInput;
+use mpc_traits::params::{ParamValue, Parameters};
+use std::sync::Arc;
+use std::time::Duration;
+
+const YAML: &str = r#"
+joints: [joint1, joint2]
+prediction_horizon: 20
+dt: 0.01
+A_data: [1.0, 0.01, 0.0, 0.0,  0.0, 1.0, 0.0, 0.0,  0.0, 0.0, 1.0, 0.01,  0.0, 0.0, 0.0, 1.0]
+B_data: [0.00005, 0.0,  0.01, 0.0,  0.0, 0.00005,  0.0, 0.01]
+Q_diag: [100.0, 1.0, 100.0, 1.0]
+R_diag: [0.1, 0.1]
+S_diag: [1.0, 1.0]
+state_lower: [-3.1, -5.0, -3.1, -5.0]
+state_upper: [3.1, 5.0, 3.1, 5.0]
+velocity_indices: [1, 3]
+input_lower: [-3.0, -3.0]
+input_upper: [3.0, 3.0]
+input_rate_lower: [-10.0, -10.0]
+input_rate_upper: [10.0, 10.0]
+"#;
+
+fn plant(x: &mut [f64; 4], u: &[f64]) {
+    let dt = 0.01;
+    for j in 0..2 {
+        x[2 * j] += dt * x[2 * j + 1] + 0.5 * dt * dt * u[j];
+        x[2 * j + 1] += dt * u[j];
+    }
+}
+
+fn reference(k: u64) -> [f64; 4] {
+    let t = k as f64 * 0.01;
+    let q = 0.05 * (std::f64::consts::PI * t).sin();
+    [q, 0.0, q, 0.0]
+}
+
+fn bench(c: &mut Criterion) {
+    let mut g = c.benchmark_group("cycle_rrbot_n20");
+    for kind in [
+        SolverKind::ActiveSet,
+        SolverKind::Clarabel,
+        SolverKind::Osqp,
+    ] {
+        if !is_available(kind) {
+            continue;
+        }
+        for formulation in ["condensed", "sparse"] {
+            let mut p = Parameters::from_yaml_str(YAML, None).unwrap();
+            p.set("solver", ParamValue::String(kind.name().into()))
+                .unwrap();
+            p.set("formulation", ParamValue::String(formulation.into()))
+                .unwrap();
+
+            // Direct: the solver alone.
+            let cfg = MpcConfig::from_parameters(&p).unwrap();
+            let model: Arc<dyn ModelBase> = Arc::new(cfg.model.clone().unwrap());
+            let mut solver = DefaultSolverBuilder.build(model, &cfg).unwrap();
+            let (mut x, mut u, mut k) = ([0.0; 4], [0.0; 2], 0u64);
+            g.bench_function(format!("{}/{formulation}/solver.solve", kind.name()), |b| {
+                b.iter(|| {
+                    let r = reference(k);
+                    solver
+                        .solve(&MpcInput {
+                            x0: &x,
+                            reference: &r,
+                            u_prev: &u,
+                        })
+                        .unwrap();
+                    u.copy_from_slice(&solver.inputs()[..2]);
+                    plant(&mut x, &u);
+                    k += 1;
+                })
+            });
+
+            // Through the controller: reference buffer, guard, diagnostics, publication.
+            let mut ctl = MpcController::new();
+            ctl.on_init().unwrap();
+            ctl.set_parameters(p).unwrap();
+            ctl.on_configure().unwrap();
+            let (mut x, mut u, mut k) = ([0.0; 4], [0.0; 2], 0u64);
+            ctl.on_activate(&x, None).unwrap();
+            let writer = ctl.reference_writer();
+            g.bench_function(
+                format!("{}/{formulation}/controller.update", kind.name()),
+                |b| {
+                    b.iter(|| {
+                        writer.write(&reference(k)).unwrap();
+                        ctl.update(
+                            Duration::ZERO,
+                            Duration::from_millis(10),
+                            LoanedInterfaces {
+                                state: &x,
+                                command: &mut u,
+                            },
+                        );
+                        plant(&mut x, &u);
+                        k += 1;
+                    })
+                },
+            );
+        }
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
