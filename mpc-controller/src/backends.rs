@@ -47,8 +47,7 @@ where
 /// True when the backend is compiled in.
 pub fn is_available(kind: SolverKind) -> bool {
     match kind {
-        // The feature exists; the `QpSolver` adapter of solver-activeset is not released yet.
-        SolverKind::ActiveSet => false,
+        SolverKind::ActiveSet => cfg!(feature = "activeset"),
         SolverKind::Clarabel => cfg!(feature = "clarabel"),
         SolverKind::Osqp => cfg!(feature = "osqp"),
     }
@@ -67,11 +66,6 @@ pub fn available() -> Vec<SolverKind> {
 }
 
 fn unavailable(kind: SolverKind) -> SolverError {
-    if kind == SolverKind::ActiveSet && cfg!(feature = "activeset") {
-        return SolverError::Unavailable(
-            "activeset (solver-activeset has no QpSolver adapter yet; use solver: clarabel)".into(),
-        );
-    }
     SolverError::Unavailable(format!(
         "{} (cargo feature `{}` of mpc-controller)",
         kind.name(),
@@ -89,6 +83,10 @@ pub fn qp_backend(
     // Each arm is compiled only with its feature; the others fall through to `unavailable`.
     let _ = (problem, settings);
     match kind {
+        #[cfg(feature = "activeset")]
+        SolverKind::ActiveSet => Ok(Box::new(
+            solver_activeset::ActiveSetSolver::setup(problem, settings)?,
+        )),
         #[cfg(feature = "clarabel")]
         SolverKind::Clarabel => Ok(Box::new(solver_clarabel::ClarabelSolver::setup(
             problem, settings,

@@ -158,9 +158,10 @@
 //! # Dependencies
 //!
 //! `mpc-traits` (vocabulary), `mpc-condense` (the default builder's QP formulations),
-//! `solver-clarabel` / `solver-osqp` (optional backends, cargo features `clarabel` (default),
-//! `osqp`; `activeset` (default) once its adapter exists), `triple_buffer` (wait-free latest-value
-//! buffers between threads), `thiserror` (typed errors).
+//! `solver-activeset` / `solver-clarabel` / `solver-osqp` (optional backends, cargo features
+//! `activeset` and `clarabel` on by default, `osqp` off: it builds OSQP's C library with
+//! CMake), `triple_buffer` (wait-free latest-value buffers between threads), `thiserror`
+//! (typed errors).
 #![warn(missing_docs)]
 #![forbid(unsafe_code)]
 
