@@ -1,1 +1,131 @@
-//! Cross-crate integration and property tests live in `tests/`.
+//! Fixtures shared by the cross-crate tests and benchmarks: every compiled-in QP backend behind
+//! one constructor, the RRBot MPC problem (model linearised from its URDF), and random MPC
+//! problems.
+#![warn(missing_docs)]
+
+use model_urdf::{DerivativeMethod, RigidBodyModel};
+use mpc_traits::error::SolverError;
+use mpc_traits::model::LtiModel;
+use mpc_traits::mpc::{MpcSpec, SlackPenalty, TerminalCost, Weights};
+use mpc_traits::qp::QpProblem;
+use mpc_traits::solver::{QpSettings, QpSolver};
+
+/// The RRBot description shipped by the `rrbot` crate.
+pub const RRBOT_URDF: &str = include_str!("../../rrbot/description/rrbot.urdf");
+
+/// Builds a backend for a QP.
+pub type MakeSolver = fn(&QpProblem, &QpSettings) -> Result<Box<dyn QpSolver>, SolverError>;
+
+/// A compiled-in backend.
+#[derive(Clone, Copy)]
+pub struct Backend {
+    /// Name, as in the `solver` parameter.
+    pub name: &'static str,
+    /// Constructor.
+    pub make: MakeSolver,
+}
+
+fn make_clarabel(p: &QpProblem, s: &QpSettings) -> Result<Box<dyn QpSolver>, SolverError> {
+    Ok(Box::new(solver_clarabel::ClarabelSolver::setup(p, s)?))
+}
+
+fn make_activeset(p: &QpProblem, s: &QpSettings) -> Result<Box<dyn QpSolver>, SolverError> {
+    Ok(Box::new(solver_activeset::ActiveSetSolver::setup(p, s)?))
+}
+
+#[cfg(feature = "osqp")]
+fn make_osqp(p: &QpProblem, s: &QpSettings) -> Result<Box<dyn QpSolver>, SolverError> {
+    Ok(Box::new(solver_osqp::OsqpSolver::setup(p, s)?))
+}
+
+/// Every backend compiled into this build: activeset, clarabel, and osqp with feature `osqp`.
+pub fn backends() -> Vec<Backend> {
+    #[allow(unused_mut)] // pushed to with feature `osqp`
+    let mut v = vec![
+        Backend {
+            name: "activeset",
+            make: make_activeset,
+        },
+        Backend {
+            name: "clarabel",
+            make: make_clarabel,
+        },
+    ];
+    #[cfg(feature = "osqp")]
+    v.push(Backend {
+        name: "osqp",
+        make: make_osqp,
+    });
+    v
+}
+
+/// Tight settings for agreement tests: each backend as accurate as it usefully gets.
+pub fn tight_settings() -> QpSettings {
+    QpSettings {
+        eps_abs: 1e-8,
+        eps_rel: 1e-8,
+        max_iter: 20_000,
+        polish: true,
+        ..QpSettings::default()
+    }
+}
+
+/// The RRBot linearised upright (q = 0) with the static-hold input, discretised at `dt`.
+pub fn rrbot_model(dt: f64) -> LtiModel {
+    let model = RigidBodyModel::from_urdf_str(RRBOT_URDF).expect("shipped URDF parses");
+    model
+        .linearize_static_hold(&[0.0, 0.0], DerivativeMethod::Analytic)
+        .expect("upright linearisation")
+        .discretize(dt)
+        .expect("ZOH")
+        .to_lti_model()
+        .expect("finite model")
+}
+
+/// The original's RRBot problem (`seed` scenario values) at horizon `n`, with the given
+/// terminal cost: Q = [100, 1, 100, 1], R = 0.1, S = 1, positions ±3.10 rad hard, velocities
+/// ±5 rad/s soft (ρ₁ = 100, ρ₂ = 10), efforts ±3 N·m, effort rate ±10 N·m/s.
+pub fn rrbot_spec(n: usize, dt: f64, terminal: TerminalCost) -> MpcSpec {
+    MpcSpec {
+        horizon: n,
+        weights: Weights {
+            q: vec![100.0, 1.0, 100.0, 1.0],
+            r: vec![0.1, 0.1],
+            s: vec![1.0, 1.0],
+        },
+        terminal,
+        state_lower: vec![-3.1, -5.0, -3.1, -5.0],
+        state_upper: vec![3.1, 5.0, 3.1, 5.0],
+        soft_indices: vec![1, 3],
+        slack: SlackPenalty {
+            rho1: 100.0,
+            rho2: 10.0,
+        },
+        input_lower: vec![-3.0, -3.0],
+        input_upper: vec![3.0, 3.0],
+        delta_lower: vec![-10.0 * dt, -10.0 * dt],
+        delta_upper: vec![10.0 * dt, 10.0 * dt],
+    }
+}
+
+/// A small deterministic generator (xorshift), so fixtures need no RNG crate.
+#[derive(Debug, Clone)]
+pub struct Rng(u64);
+
+impl Rng {
+    /// Seeded generator (a zero seed is replaced).
+    pub fn new(seed: u64) -> Self {
+        Self(seed.max(1).wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1)
+    }
+    /// Uniform in [-1, 1).
+    pub fn uniform(&mut self) -> f64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        (self.0 >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+    }
+    /// Uniform in [lo, hi).
+    pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * 0.5 * (self.uniform() + 1.0)
+    }
+}
