@@ -86,8 +86,8 @@
 //! ## Warm start and iterate reset
 //!
 //! OSQP starts every solve from its current iterate: the previous solution, or what
-//! [`QpSolver::warm_start`] set (primal and, if given, duals; without duals they start at zero,
-//! so stale duals are never mixed with a new primal), or zero after [`QpSolver::cold_start`].
+//! [`QpSolver::warm_start`](mpc_traits::solver::QpSolver::warm_start) set (primal and, if given, duals; without duals they start at zero,
+//! so stale duals are never mixed with a new primal), or zero after [`QpSolver::cold_start`](mpc_traits::solver::QpSolver::cold_start).
 //! After an infeasible or failed solve the backend resets the iterate to zero itself, so a
 //! diverged iterate cannot seed the next cycle.
 //!
@@ -110,7 +110,7 @@
 //! stacked copies in place and hand OSQP borrowed views; the solution is copied into our own
 //! buffers, so `primal()` and the duals are plain slices. OSQP's `solve` allocates nothing —
 //! **except polishing**: OSQP 0.6 `malloc`s the reduced KKT system in C each time it polishes a
-//! `Solved` result. [`QpSolver::allocates_in_solve`] therefore returns the `polish` setting:
+//! `Solved` result. [`QpSolver::allocates_in_solve`](mpc_traits::solver::QpSolver::allocates_in_solve) therefore returns the `polish` setting:
 //! **turn polishing off on a real-time thread.** A Rust counting allocator cannot see C
 //! `malloc`; the crate's allocation test counts the Rust side (0 in 200 cycles, either mode),
 //! and valgrind counted the C side on the same 40-variable, 60-row problem: 183 heap

@@ -192,3 +192,20 @@ fn settings_and_problem_are_validated() {
         })
     ));
 }
+
+#[test]
+fn unconstrained_problem_has_no_stacked_rows() {
+    let p = QpProblem {
+        p: CscMatrix::from_fn_pattern(2, 2, |r, c| r == c, |_, _| 2.0),
+        q: vec![-2.0, 4.0],
+        a: CscMatrix::zeros(0, 2),
+        l: vec![],
+        u: vec![],
+        lb: vec![f64::NEG_INFINITY; 2],
+        ub: vec![f64::INFINITY; 2],
+    };
+    let mut s = OsqpSolver::setup(&p, &tight()).unwrap();
+    assert_eq!(s.stacked_rows(), 0);
+    assert_eq!(s.solve().status, SolverStatus::Solved);
+    assert!((s.primal()[0] - 1.0).abs() < 1e-6 && (s.primal()[1] + 2.0).abs() < 1e-6);
+}
