@@ -4,7 +4,7 @@
 //! A counting global allocator (`stats_alloc`, safe API) wraps the system one. This test binary
 //! has no libtest harness (`harness = false`), so no other thread allocates while it counts.
 
-use mpc_traits::conformance;
+use mpc_traits::conformance::{self, random_qp};
 use mpc_traits::solver::{QpSettings, QpSolver, SolverStatus};
 use solver_clarabel::ClarabelSolver;
 use stats_alloc::{Region, StatsAlloc, INSTRUMENTED_SYSTEM};
@@ -44,5 +44,17 @@ fn main() {
     );
     // Updates write preallocated buffers; only Clarabel's solve() allocates.
     assert_eq!(update_allocs, 0);
+
+    // An MPC-sized problem: does the count grow with size?
+    let p = random_qp(7, 40, 60);
+    let mut s = ClarabelSolver::setup(&p, &QpSettings::default()).unwrap();
+    s.solve();
+    let region = Region::new(GLOBAL);
+    let info = s.solve();
+    let st = region.change();
+    println!(
+        "clarabel: solve (n = 40, 60 rows, {} iterations, {:?}): {} allocations, {} reallocations, {} bytes",
+        info.iterations, info.status, st.allocations, st.reallocations, st.bytes_allocated
+    );
     println!("clarabel allocation report: ok");
 }
