@@ -1,0 +1,169 @@
+//! `mpc_controller_node`: the MPC controller as a standalone ROS 2 node.
+//!
+//! ```text
+//! mpc_controller_node --params controller.yaml [--name mpc_controller] [--namespace /]
+//!     [--rate 100] [--command-topic /effort_controller/commands] ...
+//! ```
+//!
+//! The parameter file is the controller's YAML (flat, or ros2_control's
+//! `<name>: ros__parameters: {…}` form); the model comes from its `A_data`/`B_data`/`c_data`.
+
+use clap::Parser;
+use mpc_controller::MpcController;
+use mpc_ros2::{
+    DdsConfig, DiscoveryRange, MpcNode, NodeConfig, NodeError, ServiceMapping, StalePolicy,
+};
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+
+/// Runs the MPC controller as a ROS 2 node over DDS: subscribes ~/reference and the joint
+/// states, publishes effort commands and ~/diagnostics, serves ROS 2 parameters.
+#[derive(Parser, Debug)]
+#[command(version, about, long_about = None)]
+struct Args {
+    /// Controller parameter YAML (flat, or `<name>: ros__parameters:` as ros2_control's).
+    #[arg(long)]
+    params: PathBuf,
+    /// Which `<name>: ros__parameters:` section to read when the file has several
+    /// (default: the node name).
+    #[arg(long)]
+    controller_name: Option<String>,
+    /// Node name.
+    #[arg(long, default_value = "mpc_controller")]
+    name: String,
+    /// Node namespace.
+    #[arg(long, default_value = "/")]
+    namespace: String,
+    /// Control rate in Hz (default: 1/dt from the parameters).
+    #[arg(long)]
+    rate: Option<f64>,
+    /// Joint states topic (sensor_msgs/msg/JointState).
+    #[arg(long, default_value = "/joint_states")]
+    joint_states_topic: String,
+    /// Effort command topic (std_msgs/msg/Float64MultiArray), the `~/commands` of a
+    /// JointGroupEffortController.
+    #[arg(long, default_value = "/effort_controller/commands")]
+    command_topic: String,
+    /// Joint states older than this (milliseconds) are stale: the node stops commanding.
+    #[arg(long, default_value_t = 100)]
+    stale_timeout_ms: u64,
+    /// While joint states are stale: `stop` publishing (the effort controller holds the last
+    /// command) or publish `zero` effort.
+    #[arg(long, default_value = "stop")]
+    stale_policy: String,
+    /// Service layout of the parameter services: `fastdds` (rmw_fastrtps_cpp, ROS 2's default)
+    /// or `cyclone` (rmw_cyclonedds_cpp).
+    #[arg(long, default_value = "fastdds")]
+    service_mapping: String,
+    /// DDS domain (default: ROS_DOMAIN_ID, else 0).
+    #[arg(long)]
+    domain_id: Option<u16>,
+    /// `localhost` (this machine only) or `subnet` (all interfaces). Default: localhost, or
+    /// ROS_AUTOMATIC_DISCOVERY_RANGE when set.
+    #[arg(long)]
+    discovery_range: Option<String>,
+    /// Stop after this many seconds (default: run until interrupted).
+    #[arg(long)]
+    duration: Option<f64>,
+    /// Log level: error, warn, info, debug.
+    #[arg(long, default_value = "info")]
+    log_level: String,
+}
+
+/// A minimal stderr logger (RustDDS's own chatter is kept at warnings, and its per-peer
+/// "No locators" warnings, harmless with Cyclone peers, at errors only).
+struct StderrLogger {
+    level: log::LevelFilter,
+}
+
+impl log::Log for StderrLogger {
+    fn enabled(&self, m: &log::Metadata<'_>) -> bool {
+        let t = m.target();
+        if t.starts_with("rustdds::rtps::rtps_reader_proxy") {
+            return m.level() <= log::Level::Error;
+        }
+        if t.starts_with("rustdds") || t.starts_with("ros2_client") {
+            return m.level() <= log::Level::Warn.min(self.level.to_level().unwrap_or(log::Level::Error));
+        }
+        m.level() <= self.level
+    }
+    fn log(&self, r: &log::Record<'_>) {
+        if self.enabled(r.metadata()) {
+            eprintln!("[{}] {}: {}", r.level(), r.target(), r.args());
+        }
+    }
+    fn flush(&self) {}
+}
+
+fn run(args: Args) -> Result<(), String> {
+    let level: log::LevelFilter = args
+        .log_level
+        .parse()
+        .map_err(|_| format!("--log-level: expected error|warn|info|debug, got `{}`", args.log_level))?;
+    let logger = Box::leak(Box::new(StderrLogger { level }));
+    log::set_logger(logger).map_err(|e| e.to_string())?;
+    log::set_max_level(level.max(log::LevelFilter::Warn));
+
+    let discovery = match (&args.discovery_range, std::env::var("ROS_AUTOMATIC_DISCOVERY_RANGE")) {
+        (Some(s), _) => DiscoveryRange::parse(s),
+        (None, Ok(s)) if !s.is_empty() => DiscoveryRange::parse(&s),
+        _ => Ok(DiscoveryRange::Localhost),
+    }
+    .map_err(|e| e.to_string())?;
+    let config = NodeConfig {
+        node_name: args.name.clone(),
+        namespace: args.namespace.clone(),
+        rate_hz: args.rate,
+        joint_states_topic: args.joint_states_topic.clone(),
+        command_topic: args.command_topic.clone(),
+        stale_timeout: Duration::from_millis(args.stale_timeout_ms),
+        stale_policy: StalePolicy::parse(&args.stale_policy).map_err(|e| e.to_string())?,
+        service_mapping: ServiceMapping::parse(&args.service_mapping)
+            .map_err(|e| e.to_string())?,
+        dds: DdsConfig {
+            domain_id: args.domain_id,
+            discovery,
+        },
+    };
+    if let Some(d) = args.duration {
+        if !(d.is_finite() && d > 0.0) {
+            return Err(format!("--duration: expected seconds > 0, got {d}"));
+        }
+    }
+
+    let mut controller = MpcController::new();
+    controller.on_init().map_err(|e| e.to_string())?;
+    let text = std::fs::read_to_string(&args.params)
+        .map_err(|e| format!("--params {}: {e}", args.params.display()))?;
+    let section = args.controller_name.as_deref().unwrap_or(&args.name);
+    // A flat file has no sections; a ros2_control file is read at the node's name unless told.
+    let load = controller.load_parameters_yaml(&text, Some(section));
+    if load.is_err() {
+        controller
+            .load_parameters_yaml(&text, None)
+            .map_err(|e| format!("--params {}: {e}", args.params.display()))?;
+    }
+    let node = MpcNode::start(controller, config).map_err(|e: NodeError| e.to_string())?;
+    let until = args.duration.map(|d| Instant::now() + Duration::from_secs_f64(d));
+    loop {
+        std::thread::sleep(Duration::from_millis(200));
+        if until.is_some_and(|t| Instant::now() >= t) {
+            break;
+        }
+    }
+    let stats = node.stats();
+    node.shutdown();
+    eprintln!("{stats:#?}");
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    match run(Args::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
