@@ -84,9 +84,9 @@ pub fn qp_backend(
     let _ = (problem, settings);
     match kind {
         #[cfg(feature = "activeset")]
-        SolverKind::ActiveSet => Ok(Box::new(
-            solver_activeset::ActiveSetSolver::setup(problem, settings)?,
-        )),
+        SolverKind::ActiveSet => Ok(Box::new(solver_activeset::ActiveSetSolver::setup(
+            problem, settings,
+        )?)),
         #[cfg(feature = "clarabel")]
         SolverKind::Clarabel => Ok(Box::new(solver_clarabel::ClarabelSolver::setup(
             problem, settings,

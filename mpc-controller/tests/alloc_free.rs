@@ -338,7 +338,8 @@ fn a_thousand_cycles_allocate_nothing_on_the_real_stack() {
                 let (a1, _) = counts();
                 COUNTERS.with(|c| c.pause_in_solve.set(true));
                 println!(
-                    "  {}/{formulation} solve() itself: {:.1} allocations per cycle",
+                    "  {}/{formulation} solve() itself: {:.1} Rust-heap allocations per cycle \
+                     (a C library's own malloc is not seen by this counter)",
                     kind.name(),
                     (a1 - a0) as f64 / 100.0
                 );
