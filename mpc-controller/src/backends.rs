@@ -80,21 +80,40 @@ pub fn qp_backend(
     problem: &QpProblem,
     settings: &QpSettings,
 ) -> Result<Box<dyn QpSolver>, SolverError> {
-    // Each arm is compiled only with its feature; the others fall through to `unavailable`.
-    let _ = (problem, settings);
     match kind {
-        #[cfg(feature = "activeset")]
-        SolverKind::ActiveSet => Ok(Box::new(solver_activeset::ActiveSetSolver::setup(
-            problem, settings,
-        )?)),
-        #[cfg(feature = "clarabel")]
-        SolverKind::Clarabel => Ok(Box::new(solver_clarabel::ClarabelSolver::setup(
-            problem, settings,
-        )?)),
-        #[cfg(feature = "osqp")]
-        SolverKind::Osqp => Ok(Box::new(solver_osqp::OsqpSolver::setup(problem, settings)?)),
-        other => Err(unavailable(other)),
+        SolverKind::ActiveSet => activeset(problem, settings),
+        SolverKind::Clarabel => clarabel(problem, settings),
+        SolverKind::Osqp => osqp(problem, settings),
     }
+}
+
+// One constructor per backend, each with a stand-in when its feature is off.
+
+#[cfg(feature = "activeset")]
+fn activeset(p: &QpProblem, s: &QpSettings) -> Result<Box<dyn QpSolver>, SolverError> {
+    Ok(Box::new(solver_activeset::ActiveSetSolver::setup(p, s)?))
+}
+#[cfg(not(feature = "activeset"))]
+fn activeset(_: &QpProblem, _: &QpSettings) -> Result<Box<dyn QpSolver>, SolverError> {
+    Err(unavailable(SolverKind::ActiveSet))
+}
+
+#[cfg(feature = "clarabel")]
+fn clarabel(p: &QpProblem, s: &QpSettings) -> Result<Box<dyn QpSolver>, SolverError> {
+    Ok(Box::new(solver_clarabel::ClarabelSolver::setup(p, s)?))
+}
+#[cfg(not(feature = "clarabel"))]
+fn clarabel(_: &QpProblem, _: &QpSettings) -> Result<Box<dyn QpSolver>, SolverError> {
+    Err(unavailable(SolverKind::Clarabel))
+}
+
+#[cfg(feature = "osqp")]
+fn osqp(p: &QpProblem, s: &QpSettings) -> Result<Box<dyn QpSolver>, SolverError> {
+    Ok(Box::new(solver_osqp::OsqpSolver::setup(p, s)?))
+}
+#[cfg(not(feature = "osqp"))]
+fn osqp(_: &QpProblem, _: &QpSettings) -> Result<Box<dyn QpSolver>, SolverError> {
+    Err(unavailable(SolverKind::Osqp))
 }
 
 /// The default builder: [`QpMpc`] with the formulation named by `formulation` and the

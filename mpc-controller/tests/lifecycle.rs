@@ -428,3 +428,20 @@ fn the_controller_moves_to_an_rt_thread_and_the_handles_are_shareable() {
     assert_eq!(t.join().unwrap(), ReturnType::Ok);
     assert_eq!(h.state(), S::Active, "the handle sees lifecycle changes");
 }
+
+#[cfg(not(feature = "osqp"))]
+#[test]
+fn a_backend_not_compiled_in_is_unavailable_at_configure() {
+    let mut c = MpcController::new();
+    c.on_init().unwrap();
+    c.load_parameters_yaml(RRBOT_YAML, None).unwrap();
+    c.set_parameter("solver", ParamValue::String("osqp".into()))
+        .unwrap();
+    match c.on_configure().unwrap_err() {
+        ControllerError::Solver(mpc_traits::SolverError::Unavailable(what)) => {
+            assert!(what.contains("osqp"), "{what}")
+        }
+        e => panic!("{e}"),
+    }
+    assert_eq!(c.state(), S::Unconfigured);
+}
