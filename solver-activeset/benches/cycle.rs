@@ -146,7 +146,11 @@ struct Stats {
 
 fn summary(mut v: Vec<Duration>) -> [Duration; 3] {
     v.sort();
-    [percentile(&v, 0.5), percentile(&v, 0.99), *v.last().unwrap()]
+    [
+        percentile(&v, 0.5),
+        percentile(&v, 0.99),
+        *v.last().unwrap(),
+    ]
 }
 
 fn distribution(rec: &Recorded, variant: Variant, passes: usize) -> Stats {
@@ -185,8 +189,19 @@ fn bench(c: &mut Criterion) {
     println!("(µs; wall = Instant around the cycle, cpu = thread CPU time of the cycle)");
     println!(
         "{:>4} {:>4} {:>4} {:>14} | {:>9} {:>9} {:>9} | {:>9} {:>9} {:>9} | {:>6} {:>6} {:>6}",
-        "N", "n", "m", "variant", "wall med", "wall p99", "wall max", "cpu med", "cpu p99", "cpu max",
-        "it mean", "it med", "it max"
+        "N",
+        "n",
+        "m",
+        "variant",
+        "wall med",
+        "wall p99",
+        "wall max",
+        "cpu med",
+        "cpu p99",
+        "cpu max",
+        "it mean",
+        "it med",
+        "it max"
     );
     let us = |d: Duration| d.as_secs_f64() * 1e6;
     for rec in &recs {
@@ -209,7 +224,9 @@ fn bench(c: &mut Criterion) {
         return;
     }
     let mut group = c.benchmark_group("cycle");
-    group.sample_size(30).measurement_time(Duration::from_secs(3));
+    group
+        .sample_size(30)
+        .measurement_time(Duration::from_secs(3));
     for rec in &recs {
         for &v in &variants {
             let mut runner = Runner::new(rec);

@@ -32,14 +32,22 @@ fn main() {
             mpc.shift_duals(solver.bound_duals(), solver.row_duals(), &mut yb, &mut yr);
             solver.set_working_set_from_duals(&yb, &yr, 0.0).unwrap();
         } else if cycle > 0 {
-            mpc.shift_working_set(solver.bound_working_set(), solver.row_working_set(), &mut bw, &mut rw);
+            mpc.shift_working_set(
+                solver.bound_working_set(),
+                solver.row_working_set(),
+                &mut bw,
+                &mut rw,
+            );
             solver.set_working_set(&bw, &rw).unwrap();
         }
         let info = solver.solve();
         assert!(info.status.is_solved(), "cycle {cycle}: {info:?}");
         iters += info.iterations;
         if std::env::var_os("VERBOSE").is_some() && info.iterations > 10 {
-            println!("cycle {cycle}: {} iterations (+{} -{}), |W| {}", info.iterations, info.additions, info.removals, info.working_set_size);
+            println!(
+                "cycle {cycle}: {} iterations (+{} -{}), |W| {}",
+                info.iterations, info.additions, info.removals, info.working_set_size
+            );
         }
         max_iters = max_iters.max(info.iterations);
         ws += info.working_set_size;

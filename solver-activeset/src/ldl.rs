@@ -13,8 +13,8 @@
 
 use crate::linalg::dot;
 
-/// The appended row made `M_W M_Wᵀ` (numerically) singular: the new constraint's
-/// transformed row lies in the span of the rows already in the working set.
+/// The appended row would make `M_W M_Wᵀ` (numerically) singular: the new
+/// constraint's transformed row lies in the span of the rows already in the working set.
 ///
 /// The factor is left unchanged, but the would-be row `l = D⁻¹ L⁻¹ g` stays in the
 /// scratch row, so [`WorkingSetLdl::singular_direction`] can recover the coefficients
@@ -76,13 +76,53 @@ impl WorkingSetLdl {
         }
     }
 
-    /// Tries to append a constraint whose Gram entries with the current rows are
-    /// `g` (length `len`), whose squared norm is `gamma` and whose right-hand side
-    /// is `rhs`.
+    /// Computes the would-be new row for a constraint whose Gram entries with the
+    /// current rows are `g` (length `len`) and whose squared norm is `gamma`, without
+    /// committing it: `L D l = g` into the scratch row, and returns the pivot
+    /// `d = γ − lᵀ D l`, the squared distance of the new row from the span of the
+    /// working set. [`Self::commit`] appends it; [`Self::singular_direction`] reads it.
     ///
-    /// New row: `L D l = g`, new pivot `d = γ − lᵀ D l`. The pivot is the squared
-    /// distance of the new row from the span of the working set; when it falls below
-    /// `tol · γ` the rows are treated as linearly dependent and [`Singular`] is returned.
+    /// `d` comes from a cancellation, so its absolute error grows with the condition
+    /// of `L D Lᵀ`; the caller re-measures small pivots directly (see the workspace).
+    pub(crate) fn stage(&mut self, g: &[f64], gamma: f64) -> f64 {
+        let n = self.len;
+        debug_assert_eq!(g.len(), n);
+        let cap = self.cap;
+        let (head, tail) = self.l.split_at_mut(n * cap);
+        let new = &mut tail[..n];
+        // Forward substitution w = L⁻¹ g (written into the new row), then l = D⁻¹ w.
+        for i in 0..n {
+            let li = &head[i * cap..i * cap + i];
+            new[i] = g[i] - dot(li, &new[..i]);
+        }
+        let mut pivot = gamma;
+        for i in 0..n {
+            let wi = new[i];
+            let li = wi / self.d[i];
+            pivot -= wi * li;
+            new[i] = li;
+        }
+        pivot
+    }
+
+    /// Whether another row fits.
+    pub(crate) fn is_full(&self) -> bool {
+        self.len >= self.cap
+    }
+
+    /// Appends the staged row with pivot `pivot` (> 0) and right-hand side `rhs`.
+    pub(crate) fn commit(&mut self, pivot: f64, rhs: f64) {
+        let n = self.len;
+        let cap = self.cap;
+        debug_assert!(n < cap && pivot > 0.0);
+        self.d[n] = pivot;
+        self.r[n] = rhs;
+        self.y[n] = rhs - dot(&self.l[n * cap..n * cap + n], &self.y[..n]);
+        self.len = n + 1;
+    }
+
+    /// [`Self::stage`] then [`Self::commit`] if the pivot exceeds `tol · γ`.
+    #[cfg(test)]
     pub(crate) fn try_append(
         &mut self,
         g: &[f64],
@@ -90,39 +130,17 @@ impl WorkingSetLdl {
         tol: f64,
         rhs: f64,
     ) -> Result<(), Singular> {
-        let n = self.len;
-        debug_assert_eq!(g.len(), n);
-        if n >= self.cap + 1 {
+        let pivot = self.stage(g, gamma);
+        if self.is_full() || !(pivot > tol * gamma) || !pivot.is_finite() {
             return Err(Singular);
         }
-        let cap = self.cap;
-        let (head, tail) = self.l.split_at_mut(n * cap);
-        let new = &mut tail[..n];
-        // Forward substitution w = L⁻¹ g (written into the new row), then l = D⁻¹ w.
-        let mut pivot = gamma;
-        for i in 0..n {
-            let li = &head[i * cap..i * cap + i];
-            let wi = g[i] - dot(li, &new[..i]);
-            new[i] = wi;
-        }
-        for i in 0..n {
-            let wi = new[i];
-            let li = wi / self.d[i];
-            pivot -= wi * li;
-            new[i] = li;
-        }
-        if n >= cap || !(pivot > tol * gamma) || !pivot.is_finite() {
-            return Err(Singular);
-        }
-        self.d[n] = pivot;
-        self.r[n] = rhs;
-        self.y[n] = rhs - dot(&self.l[n * cap..n * cap + n], &self.y[..n]);
-        self.len = n + 1;
+        self.commit(pivot, rhs);
         Ok(())
     }
 
-    /// After [`Singular`]: `c` (length `len`) with `M_Wᵀ c = m_new`, i.e. the solution
-    /// of `Lᵀ c = l` where `l` is the scratch row left by the failed append.
+    /// For the staged row: `c` (length `len`) with `M_W M_Wᵀ c = M_W m_new`, i.e. the
+    /// solution of `Lᵀ c = l`; `M_Wᵀ c` is the projection of `m_new` on the span of the
+    /// working set (equal to `m_new` when it is dependent).
     pub(crate) fn singular_direction(&self, c: &mut [f64]) {
         let n = self.len;
         c[..n].copy_from_slice(&self.l[n * self.cap..n * self.cap + n]);

@@ -110,7 +110,9 @@ mod tests {
     #[test]
     fn cholesky_and_inverse_reproduce_identity() {
         let n = 4;
-        let m = [4.0, 1.0, 0.5, 0.0, 1.0, 3.0, 0.2, 0.1, 0.5, 0.2, 2.0, 0.3, 0.0, 0.1, 0.3, 1.5];
+        let m = [
+            4.0, 1.0, 0.5, 0.0, 1.0, 3.0, 0.2, 0.1, 0.5, 0.2, 2.0, 0.3, 0.0, 0.1, 0.3, 1.5,
+        ];
         let mut l = vec![0.0; n * n];
         cholesky_in_place(n, &m, &mut l).unwrap();
         let mut rinv = vec![0.0; n * n];

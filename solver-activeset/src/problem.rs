@@ -37,7 +37,9 @@ pub enum ProblemError {
         value: f64,
     },
     /// A bound is NaN, or a lower bound is +∞, or an upper bound is −∞.
-    #[error("`{field}[{index}]` is {value}: bounds may be ±∞ only on their own side and never NaN")]
+    #[error(
+        "`{field}[{index}]` is {value}: bounds may be ±∞ only on their own side and never NaN"
+    )]
     BadBound {
         /// Field name.
         field: &'static str,
@@ -313,13 +315,28 @@ mod tests {
     fn errors_name_the_field() {
         let mut p = ok();
         let e = p.update_row_bounds(&[2.0], &[1.0]).unwrap_err();
-        assert!(e.to_string().contains("`l[0]` = 2 exceeds `u[0]` = 1"), "{e}");
+        assert!(
+            e.to_string().contains("`l[0]` = 2 exceeds `u[0]` = 1"),
+            "{e}"
+        );
         let e = p.update_linear_term(&[1.0]).unwrap_err();
-        assert!(e.to_string().contains("`f` has length 1, expected 2"), "{e}");
+        assert!(
+            e.to_string().contains("`f` has length 1, expected 2"),
+            "{e}"
+        );
         let e = p.update_linear_term(&[1.0, f64::NAN]).unwrap_err();
         assert!(e.to_string().contains("`f[1]`"), "{e}");
-        let e = p.update_var_bounds(&[f64::INFINITY, 0.0], &[1.0, 1.0]).unwrap_err();
-        assert!(matches!(e, ProblemError::BadBound { field: "lb", index: 0, .. }));
+        let e = p
+            .update_var_bounds(&[f64::INFINITY, 0.0], &[1.0, 1.0])
+            .unwrap_err();
+        assert!(matches!(
+            e,
+            ProblemError::BadBound {
+                field: "lb",
+                index: 0,
+                ..
+            }
+        ));
         let e = p.update_hessian(&[2.0, 1.0, 0.0, 2.0]).unwrap_err();
         assert!(matches!(e, ProblemError::NotSymmetric { .. }));
         // Nothing was half-applied.

@@ -22,12 +22,16 @@ pub(crate) struct SegmentedRows {
 }
 
 impl SegmentedRows {
+    /// Zero rows. The segment storage is reserved for the worst case (segments are
+    /// separated by at least [`MERGE_GAP`] zeros), so re-indexing after a value update
+    /// never allocates.
     pub(crate) fn new(rows: usize, cols: usize) -> Self {
+        let max_per_row = cols.div_ceil(MERGE_GAP + 1);
         Self {
             cols,
             values: vec![0.0; rows * cols],
             ptr: vec![0; rows + 1],
-            segs: Vec::new(),
+            segs: Vec::with_capacity(rows * max_per_row),
         }
     }
 
@@ -131,8 +135,16 @@ mod tests {
         let mut rows = SegmentedRows::new(3, cols);
         let v = rows.values_mut();
         for j in 0..cols {
-            v[j] = if j < 5 || j == 20 { j as f64 + 1.0 } else { 0.0 };
-            v[cols + j] = if (3..12).contains(&j) || j == 29 { 0.5 * j as f64 } else { 0.0 };
+            v[j] = if j < 5 || j == 20 {
+                j as f64 + 1.0
+            } else {
+                0.0
+            };
+            v[cols + j] = if (3..12).contains(&j) || j == 29 {
+                0.5 * j as f64
+            } else {
+                0.0
+            };
         }
         rows.index();
         assert_eq!(rows.segments(0), &[(0, 5), (20, 21)]);

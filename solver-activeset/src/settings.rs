@@ -39,6 +39,11 @@ pub struct Settings {
     /// on the working set (`d ≤ tol · ‖m_j‖²`, i.e. the squared sine of its angle with
     /// their span). Default 1e-11.
     pub singular_tol: f64,
+    /// A constraint that depends linearly on the working set and is violated although
+    /// no multiplier can make room for it proves infeasibility only if its violation
+    /// exceeds `infeasibility_tol · (1 + |bound|)`; below that it is rounding noise on a
+    /// redundant row (e.g. a repeated equality) and is set aside. Default 1e-6.
+    pub infeasibility_tol: f64,
     /// Start the next solve cold after any solve that did not end [`crate::SolverStatus::Solved`].
     /// Default true.
     pub cold_start_after_failure: bool,
@@ -55,6 +60,7 @@ impl Default for Settings {
             primal_tol: 1e-8,
             dual_tol: 1e-12,
             singular_tol: 1e-11,
+            infeasibility_tol: 1e-6,
             cold_start_after_failure: true,
             compute_dual_residual: false,
         }
@@ -68,6 +74,7 @@ impl Settings {
             ("primal_tol", self.primal_tol),
             ("dual_tol", self.dual_tol),
             ("singular_tol", self.singular_tol),
+            ("infeasibility_tol", self.infeasibility_tol),
         ] {
             if !(value.is_finite() && value > 0.0) {
                 return Err(SettingsError::Tolerance { field, value });

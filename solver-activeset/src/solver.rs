@@ -239,7 +239,11 @@ impl Solver {
                 });
             }
         }
-        for (s, &y) in self.states.iter_mut().zip(bound_duals.iter().chain(row_duals)) {
+        for (s, &y) in self
+            .states
+            .iter_mut()
+            .zip(bound_duals.iter().chain(row_duals))
+        {
             *s = ActiveState::from_dual(y, threshold);
         }
         self.warm_duals[..n].copy_from_slice(bound_duals);
@@ -296,7 +300,14 @@ impl Solver {
             StartKind::Cold => start_cold(p, tr, ws, self.settings.singular_tol),
             StartKind::Hot => {
                 let duals = self.use_warm_duals.then_some(&self.warm_duals[..]);
-                start_hot(p, tr, ws, &mut self.states, duals, self.settings.singular_tol)
+                start_hot(
+                    p,
+                    tr,
+                    ws,
+                    &mut self.states,
+                    duals,
+                    self.settings.singular_tol,
+                )
             }
         }
         self.use_warm_duals = false;
@@ -317,7 +328,8 @@ impl Solver {
             setup_time: self.info.setup_time,
             ..info
         };
-        self.next_start = if self.info.status.is_solved() || !self.settings.cold_start_after_failure {
+        self.next_start = if self.info.status.is_solved() || !self.settings.cold_start_after_failure
+        {
             StartKind::Hot
         } else {
             StartKind::Cold
@@ -471,14 +483,19 @@ fn compute_primal(tr: &Transform, ws: &mut Workspace) {
 
 /// The constraint outside the working set with the largest violation measured as a
 /// distance in `u`-space (violation / ‖m_c‖), among those violated by more than
-/// `primal_tol`; ties go to the lowest index. Returns `(c, side, σ)` where `σ = +1`
-/// if the upper side is violated.
-fn most_violated(p: &DenseQp, tr: &Transform, ws: &Workspace, tol: f64) -> Option<(usize, Kind, f64)> {
+/// `primal_tol`; ties go to the lowest index. Returns `(c, side, σ, violation)` where
+/// `σ = +1` if the upper side is violated. Constraints set aside as redundant are skipped.
+fn most_violated(
+    p: &DenseQp,
+    tr: &Transform,
+    ws: &Workspace,
+    tol: f64,
+) -> Option<(usize, Kind, f64, f64)> {
     let n = p.num_variables();
-    let mut best: Option<(usize, Kind, f64)> = None;
+    let mut best: Option<(usize, Kind, f64, f64)> = None;
     let mut best_score = 0.0;
     let mut scan = |c: usize, v: f64, lo: f64, hi: f64| {
-        if ws.pos_of[c] != NOT_IN_W {
+        if ws.pos_of[c] != NOT_IN_W || ws.redundant[c] {
             return;
         }
         let (viol, sigma) = if v > hi {
@@ -499,7 +516,7 @@ fn most_violated(p: &DenseQp, tr: &Transform, ws: &Workspace, tol: f64) -> Optio
                 } else {
                     Kind::Lower
                 };
-                best = Some((c, kind, sigma));
+                best = Some((c, kind, sigma, viol));
             }
         }
     };
@@ -530,6 +547,8 @@ fn iterate(
         removals: 0,
         primal_current: false,
     };
+    ws.clear_redundant();
+    let mut last_added = usize::MAX;
     loop {
         if out.iterations >= settings.max_iter {
             out.status = SolverStatus::MaxIterations;
@@ -576,11 +595,20 @@ fn iterate(
             }
         }
         if let Some(k) = block {
+            if alpha == 0.0 && ws.con[k] == last_added && ws.lam[k] == 0.0 {
+                // The constraint that just entered at λ = 0 leaves at once: in exact
+                // arithmetic its multiplier must grow (GI's step-length argument), so
+                // this is rounding, and the next iteration would repeat this one.
+                out.status = SolverStatus::NumericalError;
+                return out;
+            }
             for i in 0..w {
                 ws.lam[i] += alpha * (ws.lam_star[i] - ws.lam[i]);
             }
             ws.lam[k] = 0.0;
             ws.remove(k);
+            // The span of the working set shrank: set-aside rows may be independent now.
+            ws.clear_redundant();
             out.removals += 1;
             continue;
         }
@@ -590,7 +618,7 @@ fn iterate(
         ws.lam[..w].copy_from_slice(&ws.lam_star[..w]);
         compute_primal(tr, ws);
         out.primal_current = true;
-        let Some((j, kind, sigma)) = most_violated(p, tr, ws, settings.primal_tol) else {
+        let Some((j, kind, sigma, viol)) = most_violated(p, tr, ws, settings.primal_tol) else {
             out.status = SolverStatus::Solved;
             return out;
         };
@@ -601,6 +629,7 @@ fn iterate(
                 Ok(()) => {
                     let last = ws.len() - 1;
                     ws.lam[last] = lam_j;
+                    last_added = j;
                     out.additions += 1;
                     break;
                 }
@@ -628,6 +657,15 @@ fn iterate(
                         }
                     }
                     let Some(k) = block else {
+                        // No multiplier can make room: the dual is unbounded along p,
+                        // unless the violation is rounding noise on a redundant row (a
+                        // dependent equality that holds up to floating-point error).
+                        let (lo, hi) = p.bounds_of(j);
+                        let bound = if sigma > 0.0 { hi } else { lo };
+                        if viol <= settings.infeasibility_tol * (1.0 + bound.abs()) {
+                            ws.set_redundant(j);
+                            break;
+                        }
                         out.status = SolverStatus::PrimalInfeasible;
                         out.primal_current = false;
                         return out;
@@ -638,6 +676,7 @@ fn iterate(
                     lam_j += alpha * sigma;
                     ws.lam[k] = 0.0;
                     ws.remove(k);
+                    ws.clear_redundant();
                     out.removals += 1;
                     out.primal_current = false;
                 }

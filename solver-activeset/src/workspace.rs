@@ -10,6 +10,10 @@ use crate::working_set::Kind;
 /// Marker for "not in the working set" in [`Workspace::pos_of`].
 pub(crate) const NOT_IN_W: usize = usize::MAX;
 
+/// Pivots below this fraction of `‖m_c‖²` are re-measured directly before the
+/// singular test (rare: only nearly dependent constraints get there).
+const RECHECK_PIVOT: f64 = 1e-6;
+
 /// Working set, its factorisation and the primal/dual scratch vectors.
 #[derive(Debug, Clone)]
 pub(crate) struct Workspace {
@@ -39,6 +43,11 @@ pub(crate) struct Workspace {
     pub(crate) az: Vec<f64>,
     /// `n`-vector scratch (`M_Wᵀ λ`, residuals).
     pub(crate) t: Vec<f64>,
+    /// Constraints set aside for now as redundant (dependent on the working set and
+    /// satisfied up to rounding), and the list of them for a quick reset.
+    pub(crate) redundant: Vec<bool>,
+    redundant_list: Vec<usize>,
+    redundant_count: usize,
 }
 
 impl Workspace {
@@ -46,7 +55,7 @@ impl Workspace {
     /// (the [`Transform`] adds `(n + m)·n + n²` more).
     pub(crate) fn required_f64s(n: usize, m: usize) -> usize {
         let cap = n + 1;
-        (cap + 1) * cap + 3 * cap + 5 * cap + 4 * n + 2 * m
+        (cap + 1) * cap + 3 * cap + 5 * cap + 4 * n + 2 * m + (n + m)
     }
 
     pub(crate) fn new(n: usize, m: usize) -> Self {
@@ -67,6 +76,9 @@ impl Workspace {
             z: vec![0.0; n],
             az: vec![0.0; m],
             t: vec![0.0; n],
+            redundant: vec![false; n + m],
+            redundant_list: vec![0; n + m],
+            redundant_count: 0,
         }
     }
 
@@ -74,6 +86,23 @@ impl Workspace {
     #[inline]
     pub(crate) fn len(&self) -> usize {
         self.ldl.len()
+    }
+
+    /// Sets constraint `c` aside as redundant until the working set loses a member.
+    pub(crate) fn set_redundant(&mut self, c: usize) {
+        if !self.redundant[c] {
+            self.redundant[c] = true;
+            self.redundant_list[self.redundant_count] = c;
+            self.redundant_count += 1;
+        }
+    }
+
+    /// Forgets every set-aside constraint.
+    pub(crate) fn clear_redundant(&mut self) {
+        for &c in &self.redundant_list[..self.redundant_count] {
+            self.redundant[c] = false;
+        }
+        self.redundant_count = 0;
     }
 
     /// Empties the working set.
@@ -100,8 +129,25 @@ impl Workspace {
         for i in 0..w {
             self.scratch[i] = tr.gram(self.con[i], c);
         }
-        self.ldl
-            .try_append(&self.scratch[..w], tr.norm_sq(c), tol, -rhs)?;
+        let gamma = tr.norm_sq(c);
+        let mut pivot = self.ldl.stage(&self.scratch[..w], gamma);
+        if !(pivot > RECHECK_PIVOT * gamma) {
+            // The cancellation γ − lᵀDl loses digits in proportion to the condition of
+            // M_W M_Wᵀ (a dependent row can come out at 1e-11·γ instead of 0). Re-measure
+            // the distance directly: d = ‖m_c − M_Wᵀ c‖², accurate to rounding in the
+            // residual, so dependent rows are told apart from merely close ones.
+            self.ldl.singular_direction(&mut self.scratch[..w]);
+            self.t.fill(0.0);
+            tr.add_row(1.0, c, &mut self.t);
+            for i in 0..w {
+                tr.add_row(-self.scratch[i], self.con[i], &mut self.t);
+            }
+            pivot = self.t.iter().map(|v| v * v).sum();
+        }
+        if self.ldl.is_full() || !(pivot > tol * gamma) || !pivot.is_finite() {
+            return Err(Singular);
+        }
+        self.ldl.commit(pivot, -rhs);
         self.con[w] = c;
         self.kind[w] = kind;
         self.lam[w] = 0.0;

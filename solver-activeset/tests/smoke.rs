@@ -21,15 +21,28 @@ fn closed_loop_matches_clarabel() {
             let r = clarabel(&mpc.qp);
             assert_eq!(r.status, RefStatus::Solved);
             let z = solver.solution();
-            let dz = z.iter().zip(&r.z).fold(0.0f64, |a, (p, q)| a.max((p - q).abs()));
-            println!("cycle {cycle}: iters {} ws {} obj {} vs {} dz {dz:e}", info.iterations, info.working_set_size, info.objective, r.objective);
+            let dz = z
+                .iter()
+                .zip(&r.z)
+                .fold(0.0f64, |a, (p, q)| a.max((p - q).abs()));
+            println!(
+                "cycle {cycle}: iters {} ws {} obj {} vs {} dz {dz:e}",
+                info.iterations, info.working_set_size, info.objective, r.objective
+            );
             assert!(dz < 1e-5);
-            assert!((info.objective - mpc.qp.objective(z)).abs() < 1e-8 * (1.0 + info.objective.abs()));
+            assert!(
+                (info.objective - mpc.qp.objective(z)).abs() < 1e-8 * (1.0 + info.objective.abs())
+            );
         }
         let z = solver.solution();
         u_prev = [z[0], z[1]];
         x = mpc.step(&x, &u_prev);
-        mpc.shift_working_set(solver.bound_working_set(), solver.row_working_set(), &mut bw, &mut rw);
+        mpc.shift_working_set(
+            solver.bound_working_set(),
+            solver.row_working_set(),
+            &mut bw,
+            &mut rw,
+        );
         solver.set_working_set(&bw, &rw).unwrap();
     }
 }

@@ -193,3 +193,154 @@ pub fn clarabel(qp: &Qp) -> Reference {
         y_row,
     }
 }
+
+impl Qp {
+    /// Dense copy of a framework QP (P upper-triangle CSC → full symmetric).
+    pub fn from_problem(p: &mpc_traits::qp::QpProblem) -> Self {
+        let (n, m) = (p.n(), p.m());
+        let mut h = vec![0.0; n * n];
+        for c in 0..n {
+            for k in p.p.colptr[c]..p.p.colptr[c + 1] {
+                let r = p.p.rowval[k];
+                h[r * n + c] = p.p.nzval[k];
+                h[c * n + r] = p.p.nzval[k];
+            }
+        }
+        let mut a = vec![0.0; m * n];
+        for c in 0..n {
+            for k in p.a.colptr[c]..p.a.colptr[c + 1] {
+                a[p.a.rowval[k] * n + c] = p.a.nzval[k];
+            }
+        }
+        Self {
+            n,
+            m,
+            h,
+            f: p.q.clone(),
+            a,
+            l: p.l.clone(),
+            u: p.u.clone(),
+            lb: p.lb.clone(),
+            ub: p.ub.clone(),
+        }
+    }
+
+    /// KKT residuals of `(z, y_bound, y_row)` in the OSQP sign convention:
+    /// `(primal violation, ‖Hz + f + Aᵀy + y_b‖∞, complementarity, worst wrong-signed dual)`.
+    pub fn kkt(&self, z: &[f64], yb: &[f64], yr: &[f64]) -> (f64, f64, f64, f64) {
+        let n = self.n;
+        let mut stat: f64 = 0.0;
+        for i in 0..n {
+            let mut g = self.f[i] + yb[i];
+            for j in 0..n {
+                g += self.h[i * n + j] * z[j];
+            }
+            for r in 0..self.m {
+                g += self.a[r * n + i] * yr[r];
+            }
+            stat = stat.max(g.abs());
+        }
+        let mut comp: f64 = 0.0;
+        let mut sign: f64 = 0.0;
+        // y > 0 needs v at hi, y < 0 needs v at lo: report min(|y|, distance to that side),
+        // and a multiplier on an infinite side as a sign error.
+        let mut check = |v: f64, lo: f64, hi: f64, y: f64| {
+            let side = if y > 0.0 { hi } else { lo };
+            if y == 0.0 {
+                return;
+            }
+            if side.is_finite() {
+                comp = comp.max(y.abs().min((v - side).abs()));
+            } else {
+                sign = sign.max(y.abs());
+            }
+        };
+        for k in 0..n {
+            check(z[k], self.lb[k], self.ub[k], yb[k]);
+        }
+        for r in 0..self.m {
+            check(self.row_value(r, z), self.l[r], self.u[r], yr[r]);
+        }
+        (self.violation(z), stat, comp, sign)
+    }
+}
+
+/// Deterministic random numbers for fixture generation (SplitMix64).
+pub struct Rng(pub u64);
+
+impl Rng {
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    pub fn unit(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+    pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.unit()
+    }
+    pub fn below(&mut self, n: usize) -> usize {
+        (self.next_u64() % n as u64) as usize
+    }
+}
+
+/// Random SPD `H = BᵀB + μI` (n × n) and a dense `m × n` matrix with ≈ `density` non-zeros.
+pub fn random_hessian(rng: &mut Rng, n: usize, mu: f64) -> Vec<f64> {
+    let b: Vec<f64> = (0..n * n).map(|_| rng.uniform(-1.0, 1.0)).collect();
+    let mut h = vec![0.0; n * n];
+    for i in 0..n {
+        for j in 0..n {
+            let s: f64 = (0..n).map(|k| b[k * n + i] * b[k * n + j]).sum();
+            h[i * n + j] = s + if i == j { mu } else { 0.0 };
+        }
+    }
+    h
+}
+
+pub fn random_matrix(rng: &mut Rng, m: usize, n: usize, density: f64) -> Vec<f64> {
+    let mut a = vec![0.0; m * n];
+    for r in 0..m {
+        for c in 0..n {
+            if rng.unit() < density {
+                a[r * n + c] = rng.uniform(-1.0, 1.0);
+            }
+        }
+        let c = rng.below(n);
+        if a[r * n + c] == 0.0 {
+            a[r * n + c] = 1.0;
+        }
+    }
+    a
+}
+
+impl Qp {
+    /// The framework form of this QP (CSC with the non-zero pattern, `P` upper triangle).
+    pub fn to_problem(&self) -> mpc_traits::qp::QpProblem {
+        use mpc_traits::qp::CscMatrix;
+        let n = self.n;
+        let h = &self.h;
+        let a = &self.a;
+        mpc_traits::qp::QpProblem {
+            p: CscMatrix::from_fn_pattern(
+                n,
+                n,
+                |r, c| r <= c && h[r * n + c] != 0.0,
+                |r, c| h[r * n + c],
+            ),
+            q: self.f.clone(),
+            a: CscMatrix::from_fn_pattern(
+                self.m,
+                n,
+                |r, c| a[r * n + c] != 0.0,
+                |r, c| a[r * n + c],
+            ),
+            l: self.l.clone(),
+            u: self.u.clone(),
+            lb: self.lb.clone(),
+            ub: self.ub.clone(),
+        }
+    }
+}

@@ -299,7 +299,13 @@ impl CondensedMpc {
     }
 
     /// Same shift for multipliers.
-    pub fn shift_duals(&self, bounds: &[f64], rows: &[f64], out_bounds: &mut [f64], out_rows: &mut [f64]) {
+    pub fn shift_duals(
+        &self,
+        bounds: &[f64],
+        rows: &[f64],
+        out_bounds: &mut [f64],
+        out_rows: &mut [f64],
+    ) {
         self.shift(bounds, rows, out_bounds, out_rows);
     }
 

@@ -1,0 +1,227 @@
+//! Zero heap allocations per cycle after setup, counted by a global allocator.
+//!
+//! One `#[test]` only, so no other test thread allocates while counting. Every cycle's
+//! data is prepared before the counting window; inside it run exactly the calls an MPC
+//! cycle makes (updates, working-set / dual warm start, solve, reading results), on
+//! both the dense API and the `QpSolver` adapter, plus the rarer paths: cold start,
+//! Hessian retune, constraint-matrix update, infeasible problem, iteration cap, time limit.
+
+mod common;
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::time::Duration;
+
+use common::mpc::{reference_at, CondensedMpc, NU, NX};
+use mpc_traits::solver::{DualWarmStart, QpSettings, QpSolver};
+use solver_activeset::{ActiveSetSolver, ActiveState, Settings, Solver, SolverStatus};
+
+struct Counting;
+
+static COUNTING: AtomicBool = AtomicBool::new(false);
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        if COUNTING.load(Ordering::Relaxed) {
+            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        }
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        if COUNTING.load(Ordering::Relaxed) {
+            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        }
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn counted<R>(f: impl FnOnce() -> R) -> (R, usize) {
+    ALLOCATIONS.store(0, Ordering::SeqCst);
+    COUNTING.store(true, Ordering::SeqCst);
+    let r = f();
+    COUNTING.store(false, Ordering::SeqCst);
+    (r, ALLOCATIONS.load(Ordering::SeqCst))
+}
+
+struct Cycle {
+    f: Vec<f64>,
+    l: Vec<f64>,
+    u: Vec<f64>,
+}
+
+/// A recorded closed loop (the data of each cycle), so the counted loop only replays it.
+fn record(horizon: usize, cycles: usize) -> (CondensedMpc, Vec<Cycle>) {
+    let mut mpc = CondensedMpc::new(horizon);
+    let mut solver = Solver::new(mpc.qp.dense(), Settings::default()).unwrap();
+    let (mut x, mut u_prev) = ([0.0; NX], [0.0; NU]);
+    let mut out = Vec::new();
+    for k in 0..cycles {
+        mpc.refresh(&x, &u_prev, &reference_at(k * 5));
+        out.push(Cycle {
+            f: mpc.qp.f.clone(),
+            l: mpc.qp.l.clone(),
+            u: mpc.qp.u.clone(),
+        });
+        solver.update_linear_term(&mpc.qp.f).unwrap();
+        solver.update_row_bounds(&mpc.qp.l, &mpc.qp.u).unwrap();
+        solver.solve();
+        let z = solver.solution();
+        u_prev = [z[0], z[1]];
+        x = mpc.step(&x, &u_prev);
+    }
+    (mpc, out)
+}
+
+#[test]
+fn no_allocation_per_cycle_after_setup() {
+    // The counter counts (so a zero below means something).
+    let (v, allocs) = counted(|| std::hint::black_box(vec![1u8; 16]));
+    assert_eq!((v.len(), allocs), (16, 1));
+
+    let (mpc, cycles) = record(20, 200);
+    let (n, m) = (mpc.qp.n, mpc.qp.m);
+
+    // Dense API: shifted working set (flags) and shifted duals, alternating.
+    let mut solver = Solver::new(mpc.qp.dense(), Settings::default()).unwrap();
+    let mut bw = vec![ActiveState::Inactive; n];
+    let mut rw = vec![ActiveState::Inactive; m];
+    let (mut yb, mut yr) = (vec![0.0; n], vec![0.0; m]);
+    let mut h2 = mpc.qp.h.clone();
+    for v in h2.iter_mut() {
+        *v *= 1.5;
+    }
+    let a2 = mpc.qp.a.clone();
+    let ((iters, solved), allocs) = counted(|| {
+        let (mut iters, mut solved) = (0, 0);
+        for (k, c) in cycles.iter().enumerate() {
+            solver.update_linear_term(&c.f).unwrap();
+            solver.update_row_bounds(&c.l, &c.u).unwrap();
+            if k % 2 == 0 {
+                mpc.shift_working_set(
+                    solver.bound_working_set(),
+                    solver.row_working_set(),
+                    &mut bw,
+                    &mut rw,
+                );
+                solver.set_working_set(&bw, &rw).unwrap();
+            } else {
+                mpc.shift_duals(solver.bound_duals(), solver.row_duals(), &mut yb, &mut yr);
+                solver.set_working_set_from_duals(&yb, &yr, 0.0).unwrap();
+            }
+            if k % 50 == 49 {
+                solver.cold_start();
+            }
+            if k == 100 {
+                solver.update_hessian(&h2).unwrap();
+            }
+            if k == 150 {
+                solver.update_constraint_matrix(&a2).unwrap();
+            }
+            let info = solver.solve();
+            iters += info.iterations;
+            solved += info.status.is_solved() as usize;
+            std::hint::black_box(solver.solution());
+        }
+        (iters, solved)
+    });
+    assert_eq!(solved, cycles.len());
+    assert!(iters > cycles.len(), "the loop did real work");
+    assert_eq!(
+        allocs,
+        0,
+        "dense API allocated {allocs} times in {} cycles",
+        cycles.len()
+    );
+
+    // Early stops: iteration cap and time limit (settings swapped outside the window).
+    solver.cold_start();
+    solver
+        .update_settings(Settings {
+            max_iter: 3,
+            ..Settings::default()
+        })
+        .unwrap();
+    let (info, allocs) = counted(|| solver.solve());
+    assert_eq!(info.status, SolverStatus::MaxIterations);
+    assert_eq!(allocs, 0);
+    solver.cold_start();
+    solver
+        .update_settings(Settings {
+            time_limit: Some(Duration::from_nanos(1)),
+            ..Settings::default()
+        })
+        .unwrap();
+    let (info, allocs) = counted(|| solver.solve());
+    assert_eq!(info.status, SolverStatus::TimeLimit);
+    assert_eq!(allocs, 0);
+
+    // Infeasible: a hard position bound the first step cannot reach.
+    let mut bad = mpc.clone();
+    bad.refresh(
+        &[bad.limits.q_max + 0.3, 0.0, 0.0, 0.0],
+        &[0.0; NU],
+        &[0.0; NX],
+    );
+    solver.update_settings(Settings::default()).unwrap();
+    let (info, allocs) = counted(|| {
+        solver.update_linear_term(&bad.qp.f).unwrap();
+        solver.update_row_bounds(&bad.qp.l, &bad.qp.u).unwrap();
+        solver.solve()
+    });
+    assert_eq!(info.status, SolverStatus::PrimalInfeasible);
+    assert_eq!(allocs, 0);
+
+    // The QpSolver adapter, the way the MPC layer drives it: shifted duals every cycle.
+    let problem = mpc.qp.to_problem();
+    let mut backend = ActiveSetSolver::setup(&problem, &QpSettings::default()).unwrap();
+    let z_guess = vec![0.0; n];
+    let p_values: Vec<f64> = problem.p.nzval.iter().map(|v| 2.0 * v).collect();
+    let mut lb = mpc.qp.lb.clone();
+    let ub = mpc.qp.ub.clone();
+    let ((solved, dual_res), allocs) = counted(|| {
+        let (mut solved, mut dual_res) = (0, 0.0f64);
+        for (k, c) in cycles.iter().enumerate() {
+            backend.update_linear_term(&c.f).unwrap();
+            lb[0] = -3.0 + 1e-3 * (k % 3) as f64;
+            backend
+                .update_bounds(mpc_traits::qp::QpBounds {
+                    lb: &lb,
+                    ub: &ub,
+                    l: &c.l,
+                    u: &c.u,
+                })
+                .unwrap();
+            if k > 0 {
+                mpc.shift_duals(backend.dual_bounds(), backend.dual_rows(), &mut yb, &mut yr);
+                backend
+                    .warm_start(
+                        &z_guess,
+                        Some(DualWarmStart {
+                            bounds: &yb,
+                            rows: &yr,
+                        }),
+                    )
+                    .unwrap();
+            }
+            if k == 120 {
+                backend.update_hessian(&p_values).unwrap();
+            }
+            let info = backend.solve();
+            solved += info.status.is_optimal() as usize;
+            dual_res = dual_res.max(info.dual_residual);
+            std::hint::black_box(backend.primal());
+        }
+        (solved, dual_res)
+    });
+    assert_eq!(solved, cycles.len());
+    assert!(dual_res < 1e-8, "stationarity residual {dual_res:e}");
+    assert_eq!(allocs, 0, "QpSolver adapter allocated {allocs} times");
+    assert!(!backend.allocates_in_solve());
+}
