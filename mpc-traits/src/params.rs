@@ -174,7 +174,7 @@ pub const PARAMETERS: &[ParamDescriptor] = &[
     p!("abs_tol", Double, Some("1e-5"), Reconfigure, "Solver absolute tolerance."),
     p!("rel_tol", Double, Some("1e-5"), Reconfigure, "Solver relative tolerance."),
     p!("time_limit", Double, Some("0.0"), Reconfigure, "Solver time budget per solve (s); 0 = none."),
-    p!("polish", Bool, Some("true"), Reconfigure, "OSQP solution polishing."),
+    p!("polish", Bool, Some("false"), Reconfigure, "OSQP solution polishing (allocates in every solve: off for real time)."),
     p!("adaptive_rho", Bool, Some("true"), Reconfigure, "OSQP adaptive rho."),
     p!("solver", String, Some("\"activeset\""), Reconfigure, "QP backend: activeset | clarabel | osqp."),
     p!("formulation", String, Some("\"condensed\""), Reconfigure, "QP formulation: condensed | sparse."),

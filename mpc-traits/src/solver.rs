@@ -1,6 +1,6 @@
 //! The QP backend trait (the original's `SolverBase`), its settings and its outcome.
 //!
-//! A backend is set up once from a [`QpProblem`] — which fixes the sparsity of `P` and `A` and
+//! A backend is set up once from a [`QpProblem`](crate::qp::QpProblem) — which fixes the sparsity of `P` and `A` and
 //! which bounds are infinite — and then, every cycle, receives new values without a re-setup:
 //!
 //! ```text
@@ -116,7 +116,8 @@ pub struct QpSettings {
     pub eps_rel: f64,
     /// Time budget for one solve; `None` = unlimited.
     pub time_limit: Option<Duration>,
-    /// OSQP: solution polishing.
+    /// OSQP: solution polishing. Off by default: OSQP's polish step `malloc`s in every solve
+    /// (measured with valgrind), which the real-time path must not do.
     pub polish: bool,
     /// OSQP: adaptive step-size ρ.
     pub adaptive_rho: bool,
@@ -135,7 +136,7 @@ impl Default for QpSettings {
             eps_abs: 1e-5,
             eps_rel: 1e-5,
             time_limit: None,
-            polish: true,
+            polish: false,
             adaptive_rho: true,
             rho: 0.1,
             scaling: 10,

@@ -3,9 +3,10 @@
 //!
 //! Tolerances, and why:
 //! - Clarabel and the active-set solver are run at 1e-8: interior point to a 1e-8 duality gap,
-//!   active set to machine precision on its working set. The cost is compared to 1e-6 relative
-//!   and `u₀` to 1e-5 absolute: with `R ≥ 0.1` the QP is strongly convex in `U` with modulus at
-//!   least 2·0.1, so a cost error δ bounds the input error by √(δ / 0.1).
+//!   active set to machine precision on its working set. The cost is compared to 1e-6 relative.
+//!   `u₀` is compared to 2e-4 absolute: with `R ≥ 0.1` the QP is strongly convex in `U` with
+//!   modulus at least 2·0.1, so a cost error δ bounds the input error by √(δ / 0.1); at the
+//!   interior point's δ ≈ 1e-8·(1 + |J|) that is ~3e-4 in the worst case (1.5e-5 seen).
 //! - OSQP (feature `osqp`) is a first-order method; with polishing at 1e-8 it usually lands on
 //!   the exact active set, but when polishing fails it stops at ADMM accuracy. It is compared at
 //!   1e-4 relative cost and 1e-3 on `u₀`.
@@ -108,7 +109,7 @@ fn tolerances(name: &str) -> (f64, f64) {
     if name == "osqp" {
         (1e-4, 1e-3)
     } else {
-        (1e-6, 1e-5)
+        (1e-6, 2e-4)
     }
 }
 
