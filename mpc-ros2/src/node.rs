@@ -7,7 +7,7 @@ use crate::joint_state::JointStateMap;
 use crate::msgs::{Float64MultiArray, JointState};
 use crate::names::{node_name, topic_name};
 use crate::parameters;
-use crate::rt::{CommandSlot, NodeStatus, RtLoop, Shared, StateSlot};
+use crate::rt::{CommandReader, ControlLoop, LoopMonitor, LoopSettings, NodeStatus, Shared, StateWriter};
 use futures::{FutureExt, StreamExt};
 use log::{debug, info, warn};
 use mpc_controller::{
@@ -22,7 +22,7 @@ use ros2_client::rcl_interfaces::{
 };
 use ros2_client::{Name, Node, NodeOptions, Publisher, Server, ServiceTypeName};
 use std::sync::atomic::Ordering;
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
@@ -73,7 +73,7 @@ pub struct NodeStats {
 /// diagnostics, status log lines).
 pub struct MpcNode {
     shared: Arc<Shared>,
-    stats_rx: Mutex<triple_buffer::Output<ControllerStats>>,
+    monitor: LoopMonitor,
     stop_in: Option<futures::channel::oneshot::Sender<()>>,
     rt: Option<JoinHandle<MpcController>>,
     threads: Vec<JoinHandle<()>>,
@@ -111,7 +111,7 @@ struct Endpoints {
 
 struct Handlers {
     map: JointStateMap,
-    state_tx: triple_buffer::Input<StateSlot>,
+    state_tx: StateWriter,
     writer: ReferenceWriter,
     params: ParameterHandle,
     shared: Arc<Shared>,
@@ -131,7 +131,7 @@ struct Services {
 struct Outputs {
     commands: Publisher<Float64MultiArray>,
     diagnostics: Publisher<Float64MultiArray>,
-    command_rx: triple_buffer::Output<CommandSlot>,
+    command_rx: CommandReader,
     reader: DiagnosticsReader,
     shared: Arc<Shared>,
     idle: Duration,
@@ -180,7 +180,6 @@ impl MpcNode {
                 reason: "the node picks joints out of /joint_states by name: set the controller parameter `joints` (e.g. [joint1, joint2])".into(),
             });
         }
-        let (nx, nu) = (cfg.nx(), cfg.nu());
 
         let fqn = config.fully_qualified_name();
         let name = node_name(&config.namespace, &config.node_name)?;
@@ -239,22 +238,23 @@ impl MpcNode {
         let services = Services::create(&mut node, &fqn, config.service_mapping)?;
 
         let shared = Arc::new(Shared::new());
-        let (state_tx, state_rx) = triple_buffer::triple_buffer(&StateSlot::new(nx));
-        let (command_tx, command_rx) = triple_buffer::triple_buffer(&CommandSlot {
-            tick: 0,
-            publish: false,
-            values: vec![0.0; nu],
-        });
-        let (stats_tx, stats_rx) = triple_buffer::triple_buffer(&ControllerStats::default());
         let (stop_in, stop_rx) = futures::channel::oneshot::channel();
         let params = controller.parameter_handle();
         let references = controller.reference_writer();
+        let reader = controller.diagnostics_reader();
+        let settings = LoopSettings {
+            period,
+            stale_timeout: config.stale_timeout,
+            policy: config.stale_policy,
+        };
+        let (mut control, state_tx, command_rx, monitor) =
+            ControlLoop::with_shared(controller, settings, shared.clone())?;
 
         let outputs = Outputs {
             commands,
             diagnostics,
             command_rx,
-            reader: controller.diagnostics_reader(),
+            reader,
             shared: shared.clone(),
             idle: (4 * period).max(Duration::from_millis(20)),
             command_topic: config.command_topic.clone(),
@@ -279,23 +279,8 @@ impl MpcNode {
             stop: stop_rx,
         };
         let input = spawn("mpc-dds-in", move || inputs.run())?;
-        let rt = RtLoop {
-            controller,
-            period,
-            stale_timeout: config.stale_timeout,
-            policy: config.stale_policy,
-            state_rx,
-            command_tx,
-            stats_tx,
-            shared: shared.clone(),
-            notify: out.thread().clone(),
-            command: vec![0.0; nu],
-            zeros: vec![0.0; nu],
-            start: Instant::now(),
-            tick: 0,
-            last_activation_attempt: None,
-        };
-        let rt = spawn("mpc-rt", move || rt.run())?;
+        control.notify(out.thread().clone());
+        let rt = spawn("mpc-rt", move || control.run())?;
         info!(
             target: LOG,
             "{fqn} on ROS_DOMAIN_ID {domain_id} ({:?} discovery): {:.1} Hz, joints {:?}, \
@@ -309,7 +294,7 @@ impl MpcNode {
         );
         Ok(Self {
             shared,
-            stats_rx: Mutex::new(stats_rx),
+            monitor,
             stop_in: Some(stop_in),
             rt: Some(rt),
             threads: vec![input, out],
@@ -330,11 +315,7 @@ impl MpcNode {
     pub fn stats(&self) -> NodeStats {
         let s = &self.shared;
         let load = |c: &std::sync::atomic::AtomicU64| c.load(Ordering::Relaxed);
-        let controller = {
-            let mut rx = self.stats_rx.lock().unwrap_or_else(|p| p.into_inner());
-            rx.update();
-            *rx.output_buffer()
-        };
+        let controller = self.monitor.controller_stats();
         NodeStats {
             status: s.status(),
             ticks: load(&s.ticks),
@@ -487,13 +468,14 @@ fn suppressed(n: u64) -> String {
 
 impl Handlers {
     fn on_joint_state(&mut self, m: &JointState) {
-        let slot = self.state_tx.input_buffer_mut();
-        match self.map.extract(&m.name, &m.position, &m.velocity, &mut slot.x) {
+        let received = Instant::now();
+        match self
+            .map
+            .extract(&m.name, &m.position, &m.velocity, self.state_tx.state_mut())
+        {
             Ok(()) => {
-                let seq = self.shared.joint_states_received.fetch_add(1, Ordering::Relaxed) + 1;
-                slot.seq = seq;
-                slot.received = Some(Instant::now());
-                self.state_tx.publish();
+                Shared::bump(&self.shared.joint_states_received);
+                self.state_tx.publish(received);
             }
             Err(e) => {
                 Shared::bump(&self.shared.joint_states_rejected);
@@ -673,10 +655,9 @@ impl Outputs {
         let mut buf = Float64MultiArray::default();
         loop {
             std::thread::park_timeout(self.idle);
-            if self.command_rx.update() {
-                let slot = self.command_rx.output_buffer();
-                if slot.publish {
-                    match self.commands.publish(Float64MultiArray::from_slice(&slot.values)) {
+            if let Some(cmd) = self.command_rx.read_new() {
+                if cmd.publish {
+                    match self.commands.publish(Float64MultiArray::from_slice(cmd.values)) {
                         Ok(()) => Shared::bump(&self.shared.commands_published),
                         Err(_) => Shared::bump(&self.shared.publish_errors),
                     }
@@ -697,9 +678,7 @@ impl Outputs {
                 self.log_transition(last_status, status);
                 last_status = status;
             }
-            if status == NodeStatus::Stopped
-                || (self.shared.stop.load(Ordering::Acquire) && !self.command_rx.update())
-            {
+            if status == NodeStatus::Stopped || self.shared.stop.load(Ordering::Acquire) {
                 break;
             }
         }

@@ -150,38 +150,239 @@ impl Shared {
 /// How long to wait before retrying a refused activation.
 const ACTIVATION_RETRY: Duration = Duration::from_secs(1);
 
-/// The real-time loop. Built on the calling thread, then moved into its own thread.
-pub(crate) struct RtLoop {
-    pub(crate) controller: MpcController,
-    pub(crate) period: Duration,
-    pub(crate) stale_timeout: Duration,
-    pub(crate) policy: StalePolicy,
-    pub(crate) state_rx: Output<StateSlot>,
-    pub(crate) command_tx: Input<CommandSlot>,
-    pub(crate) stats_tx: Input<ControllerStats>,
-    pub(crate) shared: Arc<Shared>,
-    pub(crate) notify: Thread,
-    pub(crate) command: Vec<f64>,
-    pub(crate) zeros: Vec<f64>,
-    pub(crate) start: Instant,
-    pub(crate) tick: u64,
-    pub(crate) last_activation_attempt: Option<Instant>,
+/// Timing and staleness settings of a [`ControlLoop`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LoopSettings {
+    /// Tick period (the controller's expected period).
+    pub period: Duration,
+    /// A state older than this is stale.
+    pub stale_timeout: Duration,
+    /// What to do while stale.
+    pub policy: StalePolicy,
 }
 
-impl RtLoop {
-    /// One tick at `now`. Allocation-free while active (the counting-allocator test drives this).
-    pub(crate) fn tick(&mut self, now: Instant) {
+/// Writes joint states (in the model's order) for the loop; the non-real-time end.
+pub struct StateWriter {
+    input: Input<StateSlot>,
+    seq: u64,
+}
+
+impl std::fmt::Debug for StateWriter {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("StateWriter").field("seq", &self.seq).finish()
+    }
+}
+
+impl StateWriter {
+    /// The slot to fill (nx values), then [`publish`](Self::publish) it.
+    pub fn state_mut(&mut self) -> &mut [f64] {
+        &mut self.input.input_buffer_mut().x
+    }
+
+    /// Publishes the filled slot, stamped `received` (when the measurement arrived).
+    pub fn publish(&mut self, received: Instant) {
+        self.seq += 1;
+        let slot = self.input.input_buffer_mut();
+        slot.seq = self.seq;
+        slot.received = Some(received);
+        self.input.publish();
+    }
+
+    /// Copies `x` (nx values) and publishes it, stamped now.
+    pub fn write(&mut self, x: &[f64]) {
+        self.state_mut().copy_from_slice(x);
+        self.publish(Instant::now());
+    }
+}
+
+/// The command of one tick, as read by [`CommandReader::read_new`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TickCommand<'a> {
+    /// Tick counter of the loop.
+    pub tick: u64,
+    /// Whether to send it to the actuators (false while waiting or stale under
+    /// [`StalePolicy::StopPublishing`]).
+    pub publish: bool,
+    /// Efforts, nu values.
+    pub values: &'a [f64],
+}
+
+/// Reads the newest command of the loop; the non-real-time end.
+pub struct CommandReader {
+    output: Output<CommandSlot>,
+}
+
+impl std::fmt::Debug for CommandReader {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("CommandReader").finish()
+    }
+}
+
+impl CommandReader {
+    /// The newest tick's command if a tick ran since the last call.
+    pub fn read_new(&mut self) -> Option<TickCommand<'_>> {
+        if !self.output.update() {
+            return None;
+        }
+        let s = self.output.output_buffer();
+        Some(TickCommand {
+            tick: s.tick,
+            publish: s.publish,
+            values: &s.values,
+        })
+    }
+}
+
+/// Status and counters of a running [`ControlLoop`], readable from any thread.
+pub struct LoopMonitor {
+    pub(crate) shared: Arc<Shared>,
+    pub(crate) stats: Mutex<Output<ControllerStats>>,
+}
+
+impl std::fmt::Debug for LoopMonitor {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("LoopMonitor").field("status", &self.status()).finish()
+    }
+}
+
+impl LoopMonitor {
+    /// What the loop is doing.
+    pub fn status(&self) -> NodeStatus {
+        self.shared.status()
+    }
+
+    /// Ticks run.
+    pub fn ticks(&self) -> u64 {
+        self.shared.ticks.load(Ordering::Relaxed)
+    }
+
+    /// The controller's counters as of the last tick.
+    pub fn controller_stats(&self) -> ControllerStats {
+        let mut rx = self.stats.lock().unwrap_or_else(|p| p.into_inner());
+        rx.update();
+        *rx.output_buffer()
+    }
+
+    /// Asks [`ControlLoop::run`] to return after the current tick.
+    pub fn request_stop(&self) {
+        self.shared.stop.store(true, Ordering::Release);
+    }
+}
+
+/// The real-time control loop without DDS: ticks at a fixed period, reads the newest state
+/// from a [`StateWriter`], runs the controller (activating it on the first fresh state) and
+/// hands each tick's command to a [`CommandReader`]. The node wires DDS to both ends; a test
+/// or another transport can drive it directly.
+pub struct ControlLoop {
+    controller: MpcController,
+    settings: LoopSettings,
+    state_rx: Output<StateSlot>,
+    command_tx: Input<CommandSlot>,
+    stats_tx: Input<ControllerStats>,
+    shared: Arc<Shared>,
+    notify: Option<Thread>,
+    command: Vec<f64>,
+    zeros: Vec<f64>,
+    start: Instant,
+    tick: u64,
+    last_activation_attempt: Option<Instant>,
+}
+
+impl std::fmt::Debug for ControlLoop {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ControlLoop")
+            .field("settings", &self.settings)
+            .field("tick", &self.tick)
+            .finish()
+    }
+}
+
+impl ControlLoop {
+    /// A loop for a configured (inactive) controller; allocates every buffer now.
+    pub fn new(
+        controller: MpcController,
+        settings: LoopSettings,
+    ) -> Result<(Self, StateWriter, CommandReader, LoopMonitor), crate::NodeError> {
+        Self::with_shared(controller, settings, Arc::new(Shared::new()))
+    }
+
+    pub(crate) fn with_shared(
+        controller: MpcController,
+        settings: LoopSettings,
+        shared: Arc<Shared>,
+    ) -> Result<(Self, StateWriter, CommandReader, LoopMonitor), crate::NodeError> {
+        let Some(cfg) = controller.config() else {
+            return Err(crate::NodeError::Config {
+                field: "controller",
+                reason: format!("must be configured (inactive), it is {}", controller.state()),
+            });
+        };
+        if settings.period.is_zero() || settings.stale_timeout.is_zero() {
+            return Err(crate::NodeError::Config {
+                field: "period",
+                reason: "period and stale timeout must be > 0".into(),
+            });
+        }
+        let (nx, nu) = (cfg.nx(), cfg.nu());
+        let (state_tx, state_rx) = triple_buffer::triple_buffer(&StateSlot::new(nx));
+        let (command_tx, command_rx) = triple_buffer::triple_buffer(&CommandSlot {
+            tick: 0,
+            publish: false,
+            values: vec![0.0; nu],
+        });
+        let (stats_tx, stats_rx) = triple_buffer::triple_buffer(&ControllerStats::default());
+        let lp = Self {
+            controller,
+            settings,
+            state_rx,
+            command_tx,
+            stats_tx,
+            shared: shared.clone(),
+            notify: None,
+            command: vec![0.0; nu],
+            zeros: vec![0.0; nu],
+            start: Instant::now(),
+            tick: 0,
+            last_activation_attempt: None,
+        };
+        Ok((
+            lp,
+            StateWriter {
+                input: state_tx,
+                seq: 0,
+            },
+            CommandReader { output: command_rx },
+            LoopMonitor {
+                shared,
+                stats: Mutex::new(stats_rx),
+            },
+        ))
+    }
+
+    /// Wakes `thread` (with `unpark`) after every tick: the consumer of the commands.
+    pub fn notify(&mut self, thread: Thread) {
+        self.notify = Some(thread);
+    }
+
+    /// The controller (for inspection between ticks).
+    pub fn controller(&self) -> &MpcController {
+        &self.controller
+    }
+
+    /// One tick at `now`. Allocation-free while active (tested with a counting allocator).
+    pub fn tick(&mut self, now: Instant) {
         self.state_rx.update();
         let slot = self.state_rx.output_buffer();
         let fresh = slot
             .received
-            .is_some_and(|t| now.saturating_duration_since(t) <= self.stale_timeout);
+            .is_some_and(|t| now.saturating_duration_since(t) <= self.settings.stale_timeout);
         let status = self.shared.status();
+        let policy = self.settings.policy;
         let mut publish = false;
         if fresh {
             let ready = match status {
                 NodeStatus::Active => true,
-                NodeStatus::Stale if self.policy == StalePolicy::StopPublishing => {
+                NodeStatus::Stale if policy == StalePolicy::StopPublishing => {
                     // The effort controller held our last command: it is u₋₁ as it is.
                     self.shared.set_status(NodeStatus::Active);
                     true
@@ -203,7 +404,11 @@ impl RtLoop {
                     command: &mut self.command,
                 };
                 let time = now.saturating_duration_since(self.start);
-                if self.controller.try_update(time, self.period, io).is_err() {
+                if self
+                    .controller
+                    .try_update(time, self.settings.period, io)
+                    .is_err()
+                {
                     // Bad state data still yields a safe (hold) command; count it.
                     Shared::bump(&self.shared.update_errors);
                 }
@@ -213,7 +418,7 @@ impl RtLoop {
             self.shared.set_status(NodeStatus::Stale);
             Shared::bump(&self.shared.stale_events);
         }
-        if self.shared.status() == NodeStatus::Stale && self.policy == StalePolicy::PublishZero {
+        if self.shared.status() == NodeStatus::Stale && policy == StalePolicy::PublishZero {
             self.command.copy_from_slice(&self.zeros);
             publish = true;
         }
@@ -227,7 +432,9 @@ impl RtLoop {
         self.stats_tx.publish();
         self.tick += 1;
         self.shared.ticks.store(self.tick, Ordering::Relaxed);
-        self.notify.unpark();
+        if let Some(t) = &self.notify {
+            t.unpark();
+        }
     }
 
     /// Activates on the newest state (a lifecycle transition, not a control cycle). `zero_u`:
@@ -260,13 +467,15 @@ impl RtLoop {
         }
     }
 
-    /// Runs ticks at the period until asked to stop; returns the controller, deactivated.
-    pub(crate) fn run(mut self) -> MpcController {
+    /// Runs ticks at the period until [`LoopMonitor::request_stop`]; returns the controller,
+    /// deactivated.
+    pub fn run(mut self) -> MpcController {
+        let period = self.settings.period;
         let mut next = Instant::now();
         while !self.shared.stop.load(Ordering::Acquire) {
-            next += self.period;
+            next += period;
             let now = Instant::now();
-            if now > next + self.period {
+            if now > next + period {
                 // More than a whole period late: count it and restart the schedule from now
                 // rather than firing a burst of catch-up cycles.
                 Shared::bump(&self.shared.overruns);
@@ -280,7 +489,9 @@ impl RtLoop {
             let _ = self.controller.on_deactivate();
         }
         self.shared.set_status(NodeStatus::Stopped);
-        self.notify.unpark();
+        if let Some(t) = &self.notify {
+            t.unpark();
+        }
         self.controller
     }
 }
