@@ -1,0 +1,430 @@
+//! `rrbot bench`: closed-loop A/B comparison of backends × formulations × scenarios.
+//!
+//! Like the original's paired A/B benchmark, variants run in **alternating order** —
+//! `A B A B …` (or `A B C A B C …`), several runs each — so that a slow drift of the machine
+//! (thermal state, another process) falls on every variant alike instead of on whichever ran
+//! last. Every run is a full simulation recorded to its own bag; the table is computed by
+//! mpc-report from those bags, one cycle-weighted aggregate per variant, side by side, with
+//! each variant's difference and ratio to the first.
+
+use crate::output::custom_data;
+use crate::scenario::{Overrides, Scenario, ScenarioError};
+use crate::sim::{RunSummary, SimError, Simulation};
+use mpc_report::{Report, ReportError, ReportOptions, RunData, RunMetrics};
+use mpc_traits::config::{FormulationKind, SolverKind};
+use std::path::{Path, PathBuf};
+use thiserror::Error;
+
+/// Why the benchmark stopped.
+#[derive(Debug, Error)]
+pub enum BenchError {
+    /// A scenario could not be loaded.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// A run failed.
+    #[error("{variant}, run {run}: {error}")]
+    Run {
+        /// Variant label.
+        variant: String,
+        /// Run number (from 1).
+        run: usize,
+        /// What failed.
+        error: SimError,
+    },
+    /// Reading the bags back failed.
+    #[error(transparent)]
+    Report(#[from] ReportError),
+    /// Nothing to run.
+    #[error("{0}")]
+    Options(String),
+}
+
+/// Where a variant's scenario comes from.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum ScenarioSource {
+    /// A built-in scenario.
+    Builtin(String),
+    /// A YAML file.
+    File(PathBuf),
+}
+
+impl ScenarioSource {
+    /// A path if `s` looks like one (has a `/` or ends in `.yaml`/`.yml`), else a name.
+    pub fn parse(s: &str) -> Self {
+        if s.contains('/') || s.ends_with(".yaml") || s.ends_with(".yml") {
+            Self::File(PathBuf::from(s))
+        } else {
+            Self::Builtin(s.to_string())
+        }
+    }
+
+    fn load(&self, overrides: &Overrides) -> Result<Scenario, ScenarioError> {
+        match self {
+            Self::Builtin(n) => Scenario::builtin(n, overrides),
+            Self::File(p) => Scenario::from_file(p, overrides),
+        }
+    }
+
+    fn label(&self) -> String {
+        match self {
+            Self::Builtin(n) => n.clone(),
+            Self::File(p) => p
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_else(|| p.display().to_string()),
+        }
+    }
+}
+
+/// One benchmarked combination.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Variant {
+    /// Scenario.
+    pub scenario: ScenarioSource,
+    /// Backend.
+    pub solver: SolverKind,
+    /// Formulation.
+    pub formulation: FormulationKind,
+}
+
+impl Variant {
+    /// `scenario/solver/formulation`.
+    pub fn label(&self) -> String {
+        format!(
+            "{}/{}/{}",
+            self.scenario.label(),
+            self.solver.name(),
+            self.formulation.name()
+        )
+    }
+}
+
+/// Every combination, scenarios outermost.
+pub fn variants(
+    scenarios: &[ScenarioSource],
+    solvers: &[SolverKind],
+    formulations: &[FormulationKind],
+) -> Vec<Variant> {
+    let mut v = Vec::new();
+    for s in scenarios {
+        for &solver in solvers {
+            for &formulation in formulations {
+                v.push(Variant {
+                    scenario: s.clone(),
+                    solver,
+                    formulation,
+                });
+            }
+        }
+    }
+    v
+}
+
+/// What to run.
+#[derive(Debug, Clone)]
+pub struct BenchOptions {
+    /// The variants, the first being the baseline `A`.
+    pub variants: Vec<Variant>,
+    /// Runs per variant.
+    pub runs: usize,
+    /// Overrides applied to every scenario (duration, rate, ...; solver and formulation are
+    /// the variant's).
+    pub overrides: Overrides,
+    /// Pace every run to the wall clock.
+    pub realtime: bool,
+    /// The benchmark folder (bags in `<out>/<variant>/run_NN`).
+    pub out: PathBuf,
+}
+
+/// One finished run.
+#[derive(Debug, Clone)]
+pub struct BenchRun {
+    /// Index into the variants.
+    pub variant: usize,
+    /// Run number from 1.
+    pub run: usize,
+    /// The bag.
+    pub bag: PathBuf,
+    /// The simulation's counters.
+    pub summary: RunSummary,
+}
+
+/// The benchmark's results.
+#[derive(Debug, Clone)]
+pub struct BenchResult {
+    /// The variants, in order.
+    pub variants: Vec<Variant>,
+    /// Every run, in the order run.
+    pub runs: Vec<BenchRun>,
+    /// Per variant: the report over its runs (read back from the bags).
+    pub reports: Vec<Report>,
+    /// The benchmark folder.
+    pub out: PathBuf,
+}
+
+fn folder_name(label: &str) -> String {
+    label.replace('/', "-")
+}
+
+/// Runs the benchmark. `on_run` is called before (`None`) and after (`Some`) each run, for
+/// progress output.
+pub fn run_bench(
+    opts: &BenchOptions,
+    mut on_run: impl FnMut(usize, usize, &Variant, Option<&BenchRun>),
+) -> Result<BenchResult, BenchError> {
+    if opts.variants.is_empty() {
+        return Err(BenchError::Options("no variant to run".into()));
+    }
+    if opts.runs == 0 {
+        return Err(BenchError::Options("--runs must be at least 1".into()));
+    }
+    // Load every scenario first, so a bad name or file fails before any run.
+    let scenarios = opts
+        .variants
+        .iter()
+        .map(|v| {
+            let o = Overrides {
+                solver: Some(v.solver),
+                formulation: Some(v.formulation),
+                ..opts.overrides.clone()
+            };
+            v.scenario.load(&o)
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut runs = Vec::new();
+    for (vi, run) in run_order(opts.variants.len(), opts.runs) {
+        {
+            let (variant, scenario) = (&opts.variants[vi], &scenarios[vi]);
+            on_run(vi, run, variant, None);
+            let err = |error| BenchError::Run {
+                variant: variant.label(),
+                run,
+                error,
+            };
+            let mut sim = Simulation::new(scenario.clone()).map_err(err)?;
+            let summary = sim.run(opts.realtime, None).map_err(err)?;
+            let bag = opts
+                .out
+                .join(folder_name(&variant.label()))
+                .join(format!("run_{run:02}"));
+            sim.log()
+                .write_bag(&bag, custom_data(scenario, opts.realtime))
+                .map_err(|e| err(SimError::from(e)))?;
+            let r = BenchRun {
+                variant: vi,
+                run,
+                bag,
+                summary,
+            };
+            on_run(vi, run, variant, Some(&r));
+            runs.push(r);
+        }
+    }
+    let mut reports = Vec::new();
+    for (vi, v) in opts.variants.iter().enumerate() {
+        let data = runs
+            .iter()
+            .filter(|r| r.variant == vi)
+            .map(|r| {
+                RunData::load(&r.bag).map(|d| d.with_name(format!("{} run {}", v.label(), r.run)))
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        reports.push(Report::new(&data, &ReportOptions::default())?);
+    }
+    Ok(BenchResult {
+        variants: opts.variants.clone(),
+        runs,
+        reports,
+        out: opts.out.clone(),
+    })
+}
+
+/// One row of the comparison: name, unit, value of a metrics record, decimals.
+struct Row {
+    name: &'static str,
+    value: fn(&RunMetrics) -> f64,
+    decimals: usize,
+}
+
+const ROWS: &[Row] = &[
+    Row {
+        name: "runs",
+        value: |m| m.runs as f64,
+        decimals: 0,
+    },
+    Row {
+        name: "cycles",
+        value: |m| m.cycles as f64,
+        decimals: 0,
+    },
+    Row {
+        name: "optimal rate (%)",
+        value: |m| 100.0 * m.optimal_rate,
+        decimals: 2,
+    },
+    Row {
+        name: "failed rate (%)",
+        value: |m| 100.0 * m.failed_rate,
+        decimals: 2,
+    },
+    Row {
+        name: "hold cycles",
+        value: |m| m.hold_cycles as f64,
+        decimals: 0,
+    },
+    Row {
+        name: "mean solve (µs)",
+        value: |m| m.mean_solve_us,
+        decimals: 1,
+    },
+    Row {
+        name: "P95 solve (µs)",
+        value: |m| m.p95_solve_us,
+        decimals: 1,
+    },
+    Row {
+        name: "mean cycle (µs)",
+        value: |m| m.mean_cycle_us,
+        decimals: 1,
+    },
+    Row {
+        name: "mean iterations",
+        value: |m| m.mean_iterations,
+        decimals: 2,
+    },
+    Row {
+        name: "deadline-miss rate (%)",
+        value: |m| 100.0 * m.deadline_miss_rate,
+        decimals: 2,
+    },
+    Row {
+        name: "position RMS (rad)",
+        value: |m| m.position_rms,
+        decimals: 5,
+    },
+    Row {
+        name: "max slack",
+        value: |m| m.max_slack,
+        decimals: 4,
+    },
+];
+
+/// The side-by-side table: one column per variant (its aggregate over runs), then for every
+/// variant after the first its difference `X − A` and ratio `X / A` to the first.
+pub fn comparison_table(result: &BenchResult) -> String {
+    let letters: Vec<String> = (0..result.variants.len())
+        .map(|i| {
+            let c = (b'A' + (i % 26) as u8) as char;
+            if i < 26 {
+                c.to_string()
+            } else {
+                format!("{c}{}", i / 26)
+            }
+        })
+        .collect();
+    let mut header = vec!["metric".to_string()];
+    header.extend(letters.iter().cloned());
+    for l in &letters[1..] {
+        header.push(format!("{l}−A"));
+        header.push(format!("{l}/A"));
+    }
+    let mut rows = vec![header];
+    for row in ROWS {
+        let vals: Vec<f64> = result
+            .reports
+            .iter()
+            .map(|r| (row.value)(&r.aggregate))
+            .collect();
+        let d = row.decimals;
+        let mut cells = vec![row.name.to_string()];
+        cells.extend(vals.iter().map(|v| format!("{v:.d$}")));
+        for v in &vals[1..] {
+            cells.push(format!("{:+.d$}", v - vals[0]));
+            cells.push(if vals[0] != 0.0 {
+                format!("{:.3}×", v / vals[0])
+            } else if *v == 0.0 {
+                "=".to_string()
+            } else {
+                "—".to_string()
+            });
+        }
+        rows.push(cells);
+    }
+    let widths: Vec<usize> = (0..rows[0].len())
+        .map(|c| rows.iter().map(|r| r[c].chars().count()).max().unwrap_or(0))
+        .collect();
+    let mut out = String::new();
+    for (i, r) in rows.iter().enumerate() {
+        let line: Vec<String> = r
+            .iter()
+            .enumerate()
+            .map(|(c, s)| {
+                let pad = widths[c] - s.chars().count();
+                if c == 0 {
+                    format!("{s}{}", " ".repeat(pad))
+                } else {
+                    format!("{}{s}", " ".repeat(pad))
+                }
+            })
+            .collect();
+        out.push_str(line.join("  ").trim_end());
+        out.push('\n');
+        if i == 0 {
+            out.push_str(&"-".repeat(widths.iter().sum::<usize>() + 2 * (widths.len() - 1)));
+            out.push('\n');
+        }
+    }
+    out.push('\n');
+    for (l, v) in letters.iter().zip(&result.variants) {
+        out.push_str(&format!(
+            "{l} = {}  (bags: {})\n",
+            v.label(),
+            result.out.join(folder_name(&v.label())).display()
+        ));
+    }
+    out
+}
+
+/// The run order for `variants` × `runs` as `(variant, run)` pairs: `A1 B1 A2 B2 …`.
+pub fn run_order(variants: usize, runs: usize) -> Vec<(usize, usize)> {
+    (1..=runs)
+        .flat_map(|r| (0..variants).map(move |v| (v, r)))
+        .collect()
+}
+
+/// The default benchmark folder under `root`.
+pub fn default_out(root: &Path) -> PathBuf {
+    crate::output::fresh_dir(root, "bench")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn order_alternates_variants() {
+        assert_eq!(
+            run_order(2, 3),
+            [(0, 1), (1, 1), (0, 2), (1, 2), (0, 3), (1, 3)]
+        );
+    }
+
+    #[test]
+    fn sources_and_labels() {
+        assert_eq!(
+            ScenarioSource::parse("seed"),
+            ScenarioSource::Builtin("seed".into())
+        );
+        assert_eq!(
+            ScenarioSource::parse("my.yaml"),
+            ScenarioSource::File("my.yaml".into())
+        );
+        let v = variants(
+            &[ScenarioSource::Builtin("tracking".into())],
+            &[SolverKind::ActiveSet, SolverKind::Clarabel],
+            &[FormulationKind::Condensed],
+        );
+        assert_eq!(v.len(), 2);
+        assert_eq!(v[1].label(), "tracking/clarabel/condensed");
+    }
+}

@@ -1,0 +1,61 @@
+//! # rrbot
+//!
+//! The RRBot demo: the MPC controller in closed loop with a nonlinear simulation of the
+//! two-link arm, shaped like ros2_control, recorded as rosbag2 bags. What the original did
+//! with Gazebo, `ros2 bag record` and a Python plotting script, in one binary (`rrbot`, see
+//! `rrbot --help`).
+//!
+//! The pieces, one module each:
+//!
+//! - [`plant`]: the RRBot's rigid-body dynamics from its URDF (model-urdf), RK4 at 1 kHz,
+//!   joint damping, gravity, effort saturated at the URDF limit;
+//! - [`hardware`]: a simulated ros2_control `SystemInterface` around the plant
+//!   (`joint*/position`, `joint*/velocity` state interfaces, `joint*/effort` commands);
+//! - [`manager`]: a controller-manager-shaped loop: read → `update()` → write;
+//! - [`prediction`]: the controller's prediction model, linearised from the same URDF;
+//! - [`scenario`]: named YAML scenarios (ros2_control parameter files plus a `sim:` section)
+//!   shipped in the crate, or the user's own;
+//! - [`reference`]: the sine reference, as a setpoint or a preview over the horizon;
+//! - [`sim`]: the closed loop on one simulated clock, optionally paced to the wall clock;
+//! - [`record`]: the run log and the rosbag2 folder it becomes;
+//! - [`output`]: a run's folder: bag, scenario, metrics table and plots (mpc-report);
+//! - [`bench`]: alternating A/B closed-loop benchmarks of backends × formulations × scenarios;
+//! - [`solve`]: one MPC cycle outside the loop, as JSON.
+//!
+//! ```
+//! use rrbot::scenario::{Overrides, Scenario};
+//! use rrbot::sim::Simulation;
+//!
+//! let over = Overrides { duration: Some(0.05), ..Default::default() };
+//! let scenario = Scenario::builtin("tracking", &over).unwrap();
+//! let mut sim = Simulation::new(scenario).unwrap();
+//! let summary = sim.run(false, None).unwrap();
+//! assert_eq!(summary.cycles, 5); // 50 ms at 100 Hz
+//! assert!(summary.all_finite);
+//! ```
+//!
+//! ## Dependencies
+//!
+//! model-urdf (dynamics, linearisation), mpc-traits (configuration, diagnostics layout),
+//! mpc-controller (the controller), mpc-rosbag (bags); clap and indicatif for the command
+//! line; serde, serde_norway, serde_json for the scenario files and JSON output; thiserror
+//! for errors that name what is wrong; nalgebra for the model matrices.
+#![warn(missing_docs)]
+#![forbid(unsafe_code)]
+// Index loops mirror the math (joint i, step k).
+#![allow(clippy::needless_range_loop)]
+
+pub mod bench;
+pub mod hardware;
+pub mod manager;
+pub mod output;
+pub mod plant;
+pub mod prediction;
+pub mod record;
+pub mod reference;
+pub mod scenario;
+pub mod sim;
+pub mod solve;
+
+/// The RRBot description (`rrbot/description/rrbot.urdf`), embedded.
+pub const RRBOT_URDF: &str = include_str!("../description/rrbot.urdf");

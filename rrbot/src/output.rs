@@ -1,0 +1,280 @@
+//! A run's output folder: the bag, the scenario it ran, the metrics table and the plots.
+//!
+//! ```text
+//! rrbot-out/tracking-20260101-120000/
+//! ├── bag/                      rosbag2 folder (metadata.yaml + bag_0.mcap)
+//! ├── scenario.yaml             the scenario file as run (overrides listed on top)
+//! ├── report.md                 mpc-report's metrics table + the simulation's own counters
+//! ├── tracking_dashboard.png    2×2 dashboard (positions vs reference, error, solve time, input)
+//! ├── tracking_dashboard.svg
+//! ├── tracking_latency.png      solve-latency histogram (mean and P95)
+//! └── tracking_latency.svg
+//! ```
+//!
+//! The table and the plots are computed by mpc-report **from the bag**, exactly as
+//! `rrbot report --bags …` would, so what the folder shows is what the bag holds.
+
+use crate::scenario::Scenario;
+use crate::sim::{RunSummary, SimError, Simulation};
+use mpc_report::plot::{self, PlotOptions};
+use mpc_report::{markdown_table, Report, ReportError, ReportOptions, RunData};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::time::{SystemTime, UNIX_EPOCH};
+use thiserror::Error;
+
+/// Why the outputs could not be written.
+#[derive(Debug, Error)]
+pub enum OutputError {
+    /// The output folder already holds a bag.
+    #[error("{} already exists; choose another --out folder or remove it", path.display())]
+    Exists {
+        /// The path.
+        path: PathBuf,
+    },
+    /// A file could not be written.
+    #[error("cannot write {}: {error}", path.display())]
+    Io {
+        /// The path.
+        path: PathBuf,
+        /// The I/O error.
+        error: std::io::Error,
+    },
+    /// The simulation failed.
+    #[error(transparent)]
+    Sim(#[from] SimError),
+    /// Reading the bag back or plotting failed.
+    #[error(transparent)]
+    Report(#[from] ReportError),
+}
+
+/// What was written.
+#[derive(Debug, Clone)]
+pub struct RunOutputs {
+    /// The run folder.
+    pub dir: PathBuf,
+    /// The bag folder.
+    pub bag: PathBuf,
+    /// The Markdown report.
+    pub report_md: PathBuf,
+    /// The plots (PNG and SVG), empty when plots were not asked for.
+    pub plots: Vec<PathBuf>,
+    /// The metrics computed from the bag.
+    pub report: Report,
+    /// The simulation's counters.
+    pub summary: RunSummary,
+}
+
+/// `YYYYmmdd-HHMMSS` in UTC, for folder names.
+pub fn timestamp() -> String {
+    let secs = SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map(|d| d.as_secs())
+        .unwrap_or(0);
+    let (days, rem) = (secs / 86_400, secs % 86_400);
+    // Civil date from days since 1970-01-01 (Howard Hinnant's algorithm).
+    let z = days as i64 + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + (m <= 2) as i64;
+    format!(
+        "{y:04}{m:02}{d:02}-{:02}{:02}{:02}",
+        rem / 3600,
+        (rem / 60) % 60,
+        rem % 60
+    )
+}
+
+/// A fresh folder under `root` named `<name>-<timestamp>` (with a numeric suffix if taken).
+pub fn fresh_dir(root: &Path, name: &str) -> PathBuf {
+    let base = root.join(format!("{name}-{}", timestamp()));
+    let mut dir = base.clone();
+    let mut k = 2;
+    while dir.exists() {
+        dir = PathBuf::from(format!("{}-{k}", base.display()));
+        k += 1;
+    }
+    dir
+}
+
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> OutputError + '_ {
+    move |error| OutputError::Io {
+        path: path.to_path_buf(),
+        error,
+    }
+}
+
+/// Plot labels for an RRBot run of `scenario`.
+pub fn plot_options(scenario: &Scenario, title: String) -> PlotOptions {
+    let joints = &scenario.config.joints;
+    PlotOptions {
+        position_names: joints.clone(),
+        input_names: joints.iter().map(|j| format!("{j} effort")).collect(),
+        input_limits: scenario
+            .config
+            .spec
+            .input_lower
+            .iter()
+            .zip(&scenario.config.spec.input_upper)
+            .map(|(l, u)| (*l, *u))
+            .collect(),
+        title: Some(title),
+        ..PlotOptions::default()
+    }
+}
+
+/// One line naming the run: scenario, backend, formulation, rate, realtime.
+pub fn run_label(scenario: &Scenario, realtime: bool) -> String {
+    format!(
+        "{} — {} / {}, {} Hz{}",
+        scenario.name,
+        scenario.config.solver.name(),
+        scenario.config.formulation.name(),
+        scenario.update_rate,
+        if realtime { ", realtime" } else { "" }
+    )
+}
+
+/// `metadata.yaml` custom data describing the run.
+pub fn custom_data(scenario: &Scenario, realtime: bool) -> BTreeMap<String, String> {
+    let c = &scenario.config;
+    BTreeMap::from([
+        ("rrbot.scenario".to_string(), scenario.name.clone()),
+        ("rrbot.solver".to_string(), c.solver.name().to_string()),
+        (
+            "rrbot.formulation".to_string(),
+            c.formulation.name().to_string(),
+        ),
+        (
+            "rrbot.update_rate_hz".to_string(),
+            scenario.update_rate.to_string(),
+        ),
+        (
+            "rrbot.physics_rate_hz".to_string(),
+            scenario.sim.physics_rate.to_string(),
+        ),
+        (
+            "rrbot.duration_s".to_string(),
+            scenario.sim.duration.to_string(),
+        ),
+        ("rrbot.realtime".to_string(), realtime.to_string()),
+    ])
+}
+
+/// Writes the bag of a finished simulation into `dir/bag`, then the scenario, the report and
+/// (if `plots`) the plots, all read back from the bag.
+pub fn write_run(
+    sim: &Simulation,
+    summary: &RunSummary,
+    dir: &Path,
+    plots: bool,
+) -> Result<RunOutputs, OutputError> {
+    let bag = dir.join("bag");
+    if bag.exists() {
+        return Err(OutputError::Exists { path: bag });
+    }
+    std::fs::create_dir_all(dir).map_err(io(dir))?;
+    let scenario = sim.scenario();
+    sim.log()
+        .write_bag(&bag, custom_data(scenario, summary.realtime))
+        .map_err(SimError::from)?;
+
+    let yaml_path = dir.join("scenario.yaml");
+    let header = format!(
+        "# Run: {}\n# Origin: {}\n# Effective: duration {} s, update rate {} Hz, solver {}, formulation {}\n",
+        run_label(scenario, summary.realtime),
+        scenario.origin,
+        scenario.sim.duration,
+        scenario.update_rate,
+        scenario.config.solver.name(),
+        scenario.config.formulation.name(),
+    );
+    std::fs::write(&yaml_path, format!("{header}{}", scenario.yaml)).map_err(io(&yaml_path))?;
+
+    let run = RunData::load(&bag)?.with_name(scenario.name.clone());
+    let report = Report::new(std::slice::from_ref(&run), &ReportOptions::default())?;
+    let report_md = dir.join("report.md");
+    let text = format!(
+        "# {}\n\n{}\n{}",
+        run_label(scenario, summary.realtime),
+        markdown_table(&report),
+        summary_markdown(summary)
+    );
+    std::fs::write(&report_md, text).map_err(io(&report_md))?;
+    let plots = if plots {
+        plot::write_plots(
+            &run,
+            &plot_options(scenario, run_label(scenario, summary.realtime)),
+            dir,
+        )?
+    } else {
+        Vec::new()
+    };
+    Ok(RunOutputs {
+        dir: dir.to_path_buf(),
+        bag,
+        report_md,
+        plots,
+        report,
+        summary: *summary,
+    })
+}
+
+/// The simulation's own counters as a Markdown list.
+pub fn summary_markdown(s: &RunSummary) -> String {
+    let mut out =
+        format!(
+        "Simulation: {} cycles, {:.2} s simulated in {:.2} s wall clock ({:.1}× real time{}).\n\n\
+         - optimal / approximate / held cycles: {} / {} / {}\n\
+         - controller deadline misses (compute time > period): {}\n\
+         - position RMS error, reference and position at the same instant: {:.5} rad\n\
+         - largest |q| reached: {:.3} rad{}\n\
+         - efforts cut at the drive limit: {}\n\
+         - update() errors: {}, hardware errors: {}\n\
+         - every recorded value finite: {}\n",
+        s.cycles,
+        s.sim_time,
+        s.wall_time.as_secs_f64(),
+        s.sim_time / s.wall_time.as_secs_f64().max(1e-9),
+        if s.realtime { ", paced" } else { "" },
+        s.optimal,
+        s.approximate,
+        s.holds,
+        s.deadline_misses,
+        s.aligned_position_rms,
+        s.max_abs_position,
+        if s.max_abs_position > 0.5 { " (the arm left the upright region)" } else { "" },
+        s.saturations,
+        s.update_errors,
+        s.hardware_errors,
+        if s.all_finite { "yes" } else { "NO" },
+    );
+    if s.realtime {
+        out.push_str(&format!(
+            "- wall-clock loop overruns (a cycle ending after the next one was due): {}\n\
+             - largest wake-up latency: {:.0} µs\n",
+            s.loop_overruns,
+            s.max_wake_latency.as_secs_f64() * 1e6
+        ));
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn timestamp_has_the_folder_format() {
+        let t = timestamp();
+        assert_eq!(t.len(), 15, "{t}");
+        assert_eq!(&t[8..9], "-");
+        assert!(t[..8].chars().all(|c| c.is_ascii_digit()));
+        assert!(t.starts_with("20"), "{t}");
+    }
+}

@@ -1,0 +1,224 @@
+//! The simulated robot: the RRBot's nonlinear rigid-body dynamics from its URDF, integrated
+//! with RK4 at a fixed physics step (1 kHz by default).
+//!
+//! ```text
+//! M(q) q̈ + C(q, q̇) q̇ + g(q) + D q̇ = τ,    τ = sat(τ_cmd, ±τ_max)
+//! ```
+//!
+//! `D` is the URDF joint damping (0.7 N·m·s/rad on both RRBot joints), gravity is on, and the
+//! effort is saturated at the URDF `<limit effort>`: that is what the drive can do, so a
+//! larger command is cut there — counted in [`Plant::saturations`], never silently. The
+//! effort is held constant over each physics step (zero-order hold, as a drive between two
+//! commands). Nothing here allocates after [`Plant::new`].
+
+use model_urdf::{rk4_step, DynamicsError, RigidBodyModel, Rk4Workspace};
+use thiserror::Error;
+
+/// Why a plant could not be built or stepped.
+#[derive(Debug, Error)]
+pub enum PlantError {
+    /// The URDF states no effort limit for a joint: the hardware limit is unknown.
+    #[error("joint `{joint}` has no effort limit in the URDF (<limit effort=...>); the simulated drive needs one")]
+    NoEffortLimit {
+        /// Joint name.
+        joint: String,
+    },
+    /// A vector has the wrong length or a non-finite value.
+    #[error("{what}: {message}")]
+    BadValue {
+        /// What was passed.
+        what: &'static str,
+        /// What is wrong.
+        message: String,
+    },
+    /// The physics step is not a finite positive number.
+    #[error("physics step must be a finite number > 0 s, got {0}")]
+    BadStep(f64),
+    /// The dynamics failed (singular mass matrix, non-finite state).
+    #[error("plant dynamics: {0}")]
+    Dynamics(DynamicsError),
+}
+
+// `From` by hand, not `#[from]`: the message already shows the inner error, so it must not
+// also be its `source()` (the CLI prints the source chain, which would repeat it).
+impl From<DynamicsError> for PlantError {
+    fn from(e: DynamicsError) -> Self {
+        Self::Dynamics(e)
+    }
+}
+
+/// The nonlinear plant: state, held effort, integrator workspace.
+#[derive(Debug, Clone)]
+pub struct Plant {
+    model: RigidBodyModel,
+    ws: Rk4Workspace,
+    step: f64,
+    q: Vec<f64>,
+    qd: Vec<f64>,
+    effort: Vec<f64>,
+    effort_limit: Vec<f64>,
+    saturations: u64,
+    steps: u64,
+}
+
+fn check(what: &'static str, v: &[f64], n: usize) -> Result<(), PlantError> {
+    if v.len() != n {
+        return Err(PlantError::BadValue {
+            what,
+            message: format!("expected {n} values (one per joint), got {}", v.len()),
+        });
+    }
+    if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+        return Err(PlantError::BadValue {
+            what,
+            message: format!("value {i} is not finite ({})", v[i]),
+        });
+    }
+    Ok(())
+}
+
+impl Plant {
+    /// A plant at `(q0, qd0)` with zero effort, integrated with physics step `step` seconds.
+    pub fn new(
+        model: RigidBodyModel,
+        step: f64,
+        q0: &[f64],
+        qd0: &[f64],
+    ) -> Result<Self, PlantError> {
+        if !(step.is_finite() && step > 0.0) {
+            return Err(PlantError::BadStep(step));
+        }
+        let n = model.dof();
+        check("initial positions", q0, n)?;
+        check("initial velocities", qd0, n)?;
+        let effort_limit = model
+            .chain()
+            .joints
+            .iter()
+            .map(|j| {
+                j.limits.effort.ok_or_else(|| PlantError::NoEffortLimit {
+                    joint: j.name.clone(),
+                })
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(Self {
+            ws: Rk4Workspace::new(&model),
+            model,
+            step,
+            q: q0.to_vec(),
+            qd: qd0.to_vec(),
+            effort: vec![0.0; n],
+            effort_limit,
+            saturations: 0,
+            steps: 0,
+        })
+    }
+
+    /// Degrees of freedom.
+    pub fn dof(&self) -> usize {
+        self.q.len()
+    }
+
+    /// The rigid-body model.
+    pub fn model(&self) -> &RigidBodyModel {
+        &self.model
+    }
+
+    /// Physics step (s).
+    pub fn step_size(&self) -> f64 {
+        self.step
+    }
+
+    /// Joint positions (rad).
+    pub fn position(&self) -> &[f64] {
+        &self.q
+    }
+
+    /// Joint velocities (rad/s).
+    pub fn velocity(&self) -> &[f64] {
+        &self.qd
+    }
+
+    /// The effort being applied (after saturation), N·m.
+    pub fn effort(&self) -> &[f64] {
+        &self.effort
+    }
+
+    /// The drive limits `τ_max` (URDF `<limit effort>`), N·m.
+    pub fn effort_limit(&self) -> &[f64] {
+        &self.effort_limit
+    }
+
+    /// Commands (per joint) that exceeded the drive limit and were cut to it.
+    pub fn saturations(&self) -> u64 {
+        self.saturations
+    }
+
+    /// Physics steps taken.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// Sets the effort held from now on, saturated at `±τ_max`. A non-finite entry is refused
+    /// (the held effort is unchanged) and reported; it never reaches the dynamics.
+    pub fn set_effort(&mut self, tau: &[f64]) -> Result<(), PlantError> {
+        check("effort command", tau, self.dof())?;
+        for ((held, &cmd), &lim) in self.effort.iter_mut().zip(tau).zip(&self.effort_limit) {
+            if cmd.abs() > lim {
+                self.saturations += 1;
+            }
+            *held = cmd.clamp(-lim, lim);
+        }
+        Ok(())
+    }
+
+    /// Advances one physics step under the held effort. On error the state is unchanged.
+    pub fn advance(&mut self) -> Result<(), PlantError> {
+        rk4_step(
+            &self.model,
+            &mut self.ws,
+            &mut self.q,
+            &mut self.qd,
+            &self.effort,
+            self.step,
+        )?;
+        self.steps += 1;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rrbot() -> RigidBodyModel {
+        RigidBodyModel::from_urdf_str(crate::RRBOT_URDF).unwrap()
+    }
+
+    #[test]
+    fn efforts_are_saturated_and_counted() {
+        let mut p = Plant::new(rrbot(), 1e-3, &[0.0, 0.0], &[0.0, 0.0]).unwrap();
+        p.set_effort(&[5.0, -1.0]).unwrap();
+        assert_eq!(p.effort(), &[3.0, -1.0]);
+        assert_eq!(p.saturations(), 1);
+        assert!(p.set_effort(&[f64::NAN, 0.0]).is_err());
+        assert_eq!(p.effort(), &[3.0, -1.0]);
+    }
+
+    #[test]
+    fn upright_arm_falls_without_effort_and_damping_bleeds_energy() {
+        // Unstable equilibrium: a small tilt grows.
+        let mut p = Plant::new(rrbot(), 1e-3, &[0.01, 0.0], &[0.0, 0.0]).unwrap();
+        for _ in 0..500 {
+            p.advance().unwrap();
+        }
+        assert!(p.position()[0] > 0.05, "q1 = {}", p.position()[0]);
+        // Hanging down (q1 = π) is stable: after a long damped run it is at rest near π.
+        let mut p = Plant::new(rrbot(), 1e-3, &[3.0, 0.0], &[0.0, 0.0]).unwrap();
+        for _ in 0..60_000 {
+            p.advance().unwrap();
+        }
+        assert!((p.position()[0] - std::f64::consts::PI).abs() < 1e-2);
+        assert!(p.velocity().iter().all(|v| v.abs() < 1e-2));
+    }
+}

@@ -1,0 +1,45 @@
+//! The controller's prediction model, derived from the same URDF as the plant: linearised at
+//! rest at `q₀` with the static-hold effort `u₀ = g(q₀)`, discretised exactly (zero-order
+//! hold) at the controller's `dt`:
+//!
+//! ```text
+//! x_{k+1} = A_d x_k + B_d u_k + c_d
+//! ```
+//!
+//! With `affine: false` the model is `A_d, B_d` alone (`c_d` dropped), as the original's
+//! hand-typed matrices were. At an equilibrium (upright at rest, `q₀ = 0`) `c_d` is zero
+//! anyway; away from one it carries the gravity the operating point does not balance.
+
+use crate::scenario::PredictionModelSettings;
+use model_urdf::{DerivativeMethod, DiscreteLinearization, LinearizeError, RigidBodyModel};
+use mpc_traits::model::LtiModel;
+use nalgebra::DVector;
+
+/// The discretised linearisation and the model handed to the controller.
+#[derive(Debug, Clone)]
+pub struct PredictionModel {
+    /// The full ZOH linearisation (with `c_d`).
+    pub discrete: DiscreteLinearization,
+    /// What the controller gets (without `c_d` when `affine` is off).
+    pub model: LtiModel,
+}
+
+/// Builds the prediction model for `settings` at step `dt`.
+pub fn prediction_model(
+    robot: &RigidBodyModel,
+    settings: &PredictionModelSettings,
+    dt: f64,
+) -> Result<PredictionModel, LinearizeError> {
+    let lin = robot.linearize_static_hold(&settings.linearize_at, DerivativeMethod::Analytic)?;
+    let discrete = lin.discretize(dt)?;
+    let model = if settings.affine {
+        discrete.to_lti_model()?
+    } else {
+        LtiModel::new(
+            discrete.a.clone(),
+            discrete.b.clone(),
+            DVector::zeros(discrete.a.nrows()),
+        )?
+    };
+    Ok(PredictionModel { discrete, model })
+}

@@ -1,0 +1,463 @@
+//! The closed loop: plant, hardware component, controller manager, controller, reference and
+//! recording, on one simulated clock.
+//!
+//! ```text
+//! for each controller cycle k, t = k·T (T = 1 / update_rate):
+//!     reference writer  ← sine at t (nx values) or at t + i·dt, i = 1..N (N·nx values)
+//!     hardware.read()   → controller.update(t, T) → hardware.write()   (controller manager)
+//!     record diagnostics, reference, joint state at t
+//!     T / h RK4 steps of the plant, h = 1 / physics_rate, effort held
+//!     --realtime: sleep until the wall clock reaches start + (k+1)·T
+//! ```
+//!
+//! Everything is built and allocated in [`Simulation::new`]; a cycle ([`Simulation::step`])
+//! allocates nothing and takes no lock another thread holds (the reference writer's lock is
+//! taken on this same thread, so it is never contended — the write is made here, not on a
+//! separate publisher thread, so that runs are reproducible cycle for cycle).
+//!
+//! In `--realtime` mode each cycle is paced to the wall clock on an absolute schedule, so a
+//! cycle that overruns its period is a real miss ([`RunSummary::loop_overruns`]), on top of
+//! the controller's own deadline flag (its compute time against the period).
+
+use crate::hardware::SimulatedSystem;
+use crate::manager::{ControllerManager, ManagerError};
+use crate::plant::{Plant, PlantError};
+use crate::prediction::{prediction_model, PredictionModel};
+use crate::record::RunLog;
+use crate::reference::SineReference;
+use crate::scenario::Scenario;
+use model_urdf::validate::has_errors;
+use model_urdf::{Finding, LinearizeError, RigidBodyModel, UrdfError};
+use mpc_controller::{ControllerError, MpcController, ReferenceError, ReferenceWriter};
+use mpc_rosbag::BagError;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+use thiserror::Error;
+
+/// Why a simulation could not be built or run.
+#[derive(Debug, Error)]
+pub enum SimError {
+    /// The URDF could not be read.
+    #[error("robot description: {0}")]
+    Urdf(UrdfError),
+    /// The configuration does not fit the robot description (model-urdf's checks).
+    #[error("the controller configuration does not fit the robot description:\n  {}", findings.iter().map(|f| f.to_string()).collect::<Vec<_>>().join("\n  "))]
+    Validation {
+        /// Every finding (errors and warnings).
+        findings: Vec<Finding>,
+    },
+    /// Linearising the URDF model failed.
+    #[error("prediction model: {0}")]
+    Model(LinearizeError),
+    /// The plant could not be built or stepped.
+    #[error("plant: {0}")]
+    Plant(PlantError),
+    /// A controller lifecycle call failed.
+    #[error("controller {call}: {error}")]
+    Controller {
+        /// The lifecycle call.
+        call: &'static str,
+        /// The controller's error.
+        error: ControllerError,
+    },
+    /// The controller could not be attached to the hardware.
+    #[error("controller manager: {0}")]
+    Manager(ManagerError),
+    /// The reference writer refused a message (a bug in the scenario's sizes).
+    #[error("reference: {0}")]
+    Reference(ReferenceError),
+    /// The run would not fit in memory.
+    #[error("a run of {cycles} cycles would need {gib:.1} GiB of recording buffers; shorten sim.duration or lower the rate")]
+    TooLong {
+        /// Cycles.
+        cycles: u64,
+        /// Memory needed.
+        gib: f64,
+    },
+    /// Writing the bag failed.
+    #[error("writing the bag: {0}")]
+    Bag(BagError),
+}
+
+// `From` by hand, not `#[from]`: the message already shows the inner error, so it must not
+// also be its `source()` (the CLI prints the source chain, which would repeat it).
+impl From<UrdfError> for SimError {
+    fn from(e: UrdfError) -> Self {
+        Self::Urdf(e)
+    }
+}
+
+impl From<LinearizeError> for SimError {
+    fn from(e: LinearizeError) -> Self {
+        Self::Model(e)
+    }
+}
+
+impl From<PlantError> for SimError {
+    fn from(e: PlantError) -> Self {
+        Self::Plant(e)
+    }
+}
+
+impl From<ManagerError> for SimError {
+    fn from(e: ManagerError) -> Self {
+        Self::Manager(e)
+    }
+}
+
+impl From<ReferenceError> for SimError {
+    fn from(e: ReferenceError) -> Self {
+        Self::Reference(e)
+    }
+}
+
+impl From<BagError> for SimError {
+    fn from(e: BagError) -> Self {
+        Self::Bag(e)
+    }
+}
+
+/// The embedded RRBot description the plant and model are built from.
+pub fn rrbot_model() -> Result<RigidBodyModel, UrdfError> {
+    RigidBodyModel::from_urdf_str(crate::RRBOT_URDF)
+}
+
+/// Progress shared with a non-real-time thread (the progress bar): cycles done so far.
+#[derive(Debug, Default)]
+pub struct Progress {
+    done: AtomicU64,
+}
+
+impl Progress {
+    /// Cycles completed.
+    pub fn cycles_done(&self) -> u64 {
+        self.done.load(Ordering::Relaxed)
+    }
+}
+
+/// Counters of one run, beyond the controller's own.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct RunSummary {
+    /// Controller cycles run.
+    pub cycles: u64,
+    /// Cycles whose command was an optimal solution.
+    pub optimal: u64,
+    /// Cycles whose command was an approximate solution (flagged).
+    pub approximate: u64,
+    /// Cycles whose command was a fallback (hold flag).
+    pub holds: u64,
+    /// Cycles whose compute time exceeded the period (the controller's deadline flag).
+    pub deadline_misses: u64,
+    /// `update()` calls that returned an error.
+    pub update_errors: u64,
+    /// Hardware `read`/`write` calls that failed.
+    pub hardware_errors: u64,
+    /// Commands cut at the drive limit by the plant.
+    pub saturations: u64,
+    /// `--realtime`: cycles whose work ended after the next cycle's scheduled start.
+    pub loop_overruns: u64,
+    /// `--realtime`: the largest delay between a cycle's scheduled and actual start.
+    pub max_wake_latency: Duration,
+    /// Wall-clock time of the loop.
+    pub wall_time: Duration,
+    /// Simulated time (s).
+    pub sim_time: f64,
+    /// Largest |q| reached by any joint (rad): did the arm fall?
+    pub max_abs_position: f64,
+    /// RMS over all cycles and joints of `q_ref(t) − q(t)`, reference and position at the
+    /// same time `t`. (The diagnostics' tracking error, which mpc-report's RMS uses, compares
+    /// the state with the *first reference of the horizon*: with a preview that is
+    /// `q_ref(t + dt)`, one step ahead.)
+    pub aligned_position_rms: f64,
+    /// Whether every recorded value is finite.
+    pub all_finite: bool,
+    /// Whether the loop was paced to the wall clock.
+    pub realtime: bool,
+}
+
+/// The whole closed loop of one scenario.
+pub struct Simulation {
+    scenario: Scenario,
+    manager: ControllerManager,
+    writer: ReferenceWriter,
+    reference: SineReference,
+    prediction: PredictionModel,
+    warnings: Vec<Finding>,
+    log: RunLog,
+    period: Duration,
+    period_ns: u64,
+    physics_steps: u64,
+    cycle: u64,
+    total_cycles: u64,
+    summary: RunSummary,
+}
+
+impl std::fmt::Debug for Simulation {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Simulation")
+            .field("scenario", &self.scenario.name)
+            .field("cycle", &self.cycle)
+            .field("total_cycles", &self.total_cycles)
+            .finish()
+    }
+}
+
+fn controller_err(call: &'static str) -> impl FnOnce(ControllerError) -> SimError {
+    move |error| SimError::Controller { call, error }
+}
+
+/// The largest recording buffer one run may allocate.
+const MAX_LOG_BYTES: usize = 4 << 30;
+
+impl Simulation {
+    /// Builds the plant, the hardware, the prediction model and the controller (configured and
+    /// activated from the initial state), and sizes every buffer for the whole run.
+    pub fn new(scenario: Scenario) -> Result<Self, SimError> {
+        let robot = rrbot_model()?;
+        let config = &scenario.config;
+        let findings = model_urdf::check_config(robot.chain(), config);
+        if has_errors(&findings) {
+            return Err(SimError::Validation { findings });
+        }
+        let prediction = prediction_model(&robot, &scenario.sim.prediction_model, config.dt)?;
+
+        let x0 = &scenario.sim.initial_state;
+        let q0: Vec<f64> = x0.iter().step_by(2).copied().collect();
+        let qd0: Vec<f64> = x0.iter().skip(1).step_by(2).copied().collect();
+        let physics_dt = scenario.physics_step_ns() as f64 * 1e-9;
+        let plant = Plant::new(robot, physics_dt, &q0, &qd0)?;
+        let hardware = SimulatedSystem::new(plant);
+
+        let period_ns = scenario.period_ns();
+        let period = Duration::from_nanos(period_ns);
+        let mut controller = MpcController::new();
+        controller.on_init().map_err(controller_err("on_init"))?;
+        controller
+            .set_parameters(scenario.parameters.clone())
+            .map_err(controller_err("set_parameters"))?;
+        controller
+            .set_model(Box::new(prediction.model.clone()))
+            .map_err(controller_err("set_model"))?;
+        controller
+            .set_expected_period(period)
+            .map_err(controller_err("set_expected_period"))?;
+        controller
+            .on_configure()
+            .map_err(controller_err("on_configure"))?;
+        let mut manager = ControllerManager::new(hardware, controller)?;
+        manager.activate().map_err(controller_err("on_activate"))?;
+        let writer = manager.controller().reference_writer();
+
+        let reference = SineReference::new(
+            scenario.sim.reference.clone(),
+            config.dt,
+            config.spec.horizon,
+        );
+        let diag_len = manager
+            .controller()
+            .diagnostics()
+            .map(|d| d.as_slice().len())
+            .unwrap_or(0);
+        let total_cycles = scenario.cycles();
+        let joints = manager.hardware().joint_names();
+        let bytes = RunLog::bytes_for(
+            joints.len(),
+            diag_len,
+            reference.message_len(),
+            total_cycles as usize,
+        );
+        if bytes > MAX_LOG_BYTES {
+            return Err(SimError::TooLong {
+                cycles: total_cycles,
+                gib: bytes as f64 / (1u64 << 30) as f64,
+            });
+        }
+        let log = RunLog::with_capacity(
+            joints,
+            config.nx(),
+            diag_len,
+            reference.message_len(),
+            total_cycles as usize,
+        );
+        Ok(Self {
+            physics_steps: scenario.physics_steps_per_cycle(),
+            warnings: findings,
+            scenario,
+            manager,
+            writer,
+            reference,
+            prediction,
+            log,
+            period,
+            period_ns,
+            cycle: 0,
+            total_cycles,
+            summary: RunSummary::default(),
+        })
+    }
+
+    /// The scenario.
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+
+    /// Warnings of the configuration check against the URDF (errors stop [`new`](Self::new)).
+    pub fn warnings(&self) -> &[Finding] {
+        &self.warnings
+    }
+
+    /// The prediction model the controller uses.
+    pub fn prediction(&self) -> &PredictionModel {
+        &self.prediction
+    }
+
+    /// The controller manager (hardware and controller).
+    pub fn manager(&self) -> &ControllerManager {
+        &self.manager
+    }
+
+    /// The recorded cycles.
+    pub fn log(&self) -> &RunLog {
+        &self.log
+    }
+
+    /// Cycles in the whole run.
+    pub fn total_cycles(&self) -> u64 {
+        self.total_cycles
+    }
+
+    /// True when every cycle of the run has been stepped.
+    pub fn finished(&self) -> bool {
+        self.cycle >= self.total_cycles
+    }
+
+    /// The counters so far.
+    pub fn summary(&self) -> RunSummary {
+        let mut s = self.summary;
+        s.saturations = self.manager.hardware().plant().saturations();
+        s.all_finite = self.log.all_finite();
+        s.aligned_position_rms = self.aligned_position_rms();
+        s
+    }
+
+    fn aligned_position_rms(&self) -> f64 {
+        let mut r = vec![0.0; self.reference.nx()];
+        let (mut sum, mut count) = (0.0, 0usize);
+        for (k, &t) in self.log.times_ns().iter().enumerate() {
+            self.reference.sample(t as f64 * 1e-9, &mut r);
+            let (q, _, _) = self.log.joint_state(k);
+            for (j, qj) in q.iter().enumerate() {
+                sum += (r[2 * j] - qj).powi(2);
+                count += 1;
+            }
+        }
+        if count == 0 {
+            0.0
+        } else {
+            (sum / count as f64).sqrt()
+        }
+    }
+
+    /// One controller cycle and the physics up to the next. Allocates nothing.
+    pub fn step(&mut self) -> Result<(), SimError> {
+        let t_ns = self.cycle * self.period_ns;
+        let t = Duration::from_nanos(t_ns);
+        let message = self.reference.message(t_ns as f64 * 1e-9);
+        self.writer.write(message)?;
+        let mc = self.manager.update(t, self.period);
+
+        let s = &mut self.summary;
+        s.cycles += 1;
+        match mc.controller {
+            Ok(report) => {
+                match report.source {
+                    mpc_controller::CommandSource::Optimal => s.optimal += 1,
+                    mpc_controller::CommandSource::Approximate => s.approximate += 1,
+                    _ => s.holds += 1,
+                }
+                s.deadline_misses += report.deadline_missed as u64;
+            }
+            Err(_) => {
+                s.update_errors += 1;
+                if let Some(r) = self.manager.controller().last_cycle() {
+                    s.holds += r.source.is_fallback() as u64;
+                }
+            }
+        }
+        s.hardware_errors += (mc.read != crate::hardware::HardwareReturn::Ok) as u64
+            + (mc.write != crate::hardware::HardwareReturn::Ok) as u64;
+
+        let hw = self.manager.hardware();
+        let plant = hw.plant();
+        for q in plant.position() {
+            s.max_abs_position = s.max_abs_position.max(q.abs());
+        }
+        let diag = self
+            .manager
+            .controller()
+            .diagnostics()
+            .map(|d| d.as_slice())
+            .unwrap_or(&[]);
+        // The state recorded is what the controller read at the cycle start.
+        let state = hw.state_values();
+        let n = plant.dof();
+        let mut pos = [0.0; 8];
+        let mut vel = [0.0; 8];
+        for i in 0..n.min(8) {
+            pos[i] = state[2 * i];
+            vel[i] = state[2 * i + 1];
+        }
+        self.log.push(
+            t_ns,
+            diag,
+            self.reference.last_message(),
+            &pos[..n],
+            &vel[..n],
+            plant.effort(),
+        );
+
+        let hw = self.manager.hardware_mut();
+        for _ in 0..self.physics_steps {
+            hw.advance()?;
+        }
+        self.cycle += 1;
+        self.summary.sim_time = self.cycle as f64 * self.period_ns as f64 * 1e-9;
+        Ok(())
+    }
+
+    /// Runs every remaining cycle, paced to the wall clock when `realtime`, reporting
+    /// progress through `progress`.
+    pub fn run(
+        &mut self,
+        realtime: bool,
+        progress: Option<&Arc<Progress>>,
+    ) -> Result<RunSummary, SimError> {
+        self.summary.realtime = realtime;
+        let start = Instant::now();
+        let first = self.cycle;
+        while !self.finished() {
+            if realtime {
+                let k = self.cycle - first;
+                let scheduled = start + Duration::from_nanos(self.period_ns * k);
+                let now = Instant::now();
+                if now < scheduled {
+                    std::thread::sleep(scheduled - now);
+                }
+                let late = Instant::now().saturating_duration_since(scheduled);
+                self.summary.max_wake_latency = self.summary.max_wake_latency.max(late);
+                self.step()?;
+                if Instant::now() > scheduled + self.period {
+                    self.summary.loop_overruns += 1;
+                }
+            } else {
+                self.step()?;
+            }
+            if let Some(p) = progress {
+                p.done.store(self.cycle, Ordering::Relaxed);
+            }
+        }
+        self.summary.wall_time = start.elapsed();
+        Ok(self.summary())
+    }
+}

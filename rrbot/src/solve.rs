@@ -1,0 +1,145 @@
+//! One MPC cycle outside the loop (`rrbot solve`): the scenario's controller configuration and
+//! prediction model, one state, one reference, one previous input — and the whole solution.
+//!
+//! The solver is built exactly as the controller builds it at `on_configure`
+//! ([`mpc_controller::DefaultSolverBuilder`]), and solved once from a cold start.
+
+use crate::prediction::prediction_model;
+use crate::scenario::Scenario;
+use crate::sim::{rrbot_model, SimError};
+use mpc_controller::{ControllerError, DefaultSolverBuilder, SolverBuilder};
+use mpc_traits::mpc::MpcInput;
+use mpc_traits::SolverError;
+use serde::Serialize;
+use std::sync::Arc;
+use thiserror::Error;
+
+/// Why the cycle could not be solved.
+#[derive(Debug, Error)]
+pub enum SolveError {
+    /// The model could not be built.
+    #[error(transparent)]
+    Sim(#[from] SimError),
+    /// The solver could not be built from the configuration.
+    #[error("building the solver: {0}")]
+    Build(ControllerError),
+    /// The input was refused (wrong length, non-finite value).
+    #[error(transparent)]
+    Input(#[from] SolverError),
+}
+
+// `From` by hand, not `#[from]`: the message already shows the inner error, so it must not
+// also be its `source()` (the CLI prints the source chain, which would repeat it).
+impl From<ControllerError> for SolveError {
+    fn from(e: ControllerError) -> Self {
+        Self::Build(e)
+    }
+}
+
+/// The solution of one cycle, as printed by `rrbot solve`.
+#[derive(Debug, Clone, Serialize)]
+pub struct SolveReport {
+    /// Scenario name.
+    pub scenario: String,
+    /// Backend.
+    pub solver: String,
+    /// QP formulation.
+    pub formulation: String,
+    /// Typed status (`Solved`, `MaxIterations`, `PrimalInfeasible`, ...).
+    pub status: String,
+    /// True when optimal.
+    pub optimal: bool,
+    /// The backend's own status code.
+    pub native_status: i64,
+    /// Iterations.
+    pub iterations: u32,
+    /// The MPC objective: the full cost with constants (`Σ (x−r)ᵀQ(x−r) + …`).
+    pub objective: f64,
+    /// The QP objective `½zᵀPz + qᵀz` the backend reports.
+    pub qp_objective: f64,
+    /// Primal residual.
+    pub primal_residual: f64,
+    /// Dual residual.
+    pub dual_residual: f64,
+    /// Solve time (µs).
+    pub solve_time_us: f64,
+    /// Data refresh time before the solve (µs).
+    pub setup_time_us: f64,
+    /// The input to apply now, `u₀` (N·m).
+    pub u0: Vec<f64>,
+    /// The planned inputs `u₀ … u_{N−1}`, one row per step.
+    pub inputs: Vec<Vec<f64>>,
+    /// The slacks of the soft state bounds, one row per step (`velocity_indices` order).
+    pub slacks: Vec<Vec<f64>>,
+    /// The predicted states `x₁ … x_N`, one row per step.
+    pub predicted_states: Vec<Vec<f64>>,
+    /// The inputs of the cycle, echoed.
+    pub x0: Vec<f64>,
+    /// The reference, echoed (nx or N·nx values).
+    pub reference: Vec<f64>,
+    /// `u₋₁`, echoed.
+    pub u_prev: Vec<f64>,
+}
+
+fn rows(v: &[f64], width: usize) -> Vec<Vec<f64>> {
+    if width == 0 {
+        return Vec::new();
+    }
+    v.chunks(width).map(|c| c.to_vec()).collect()
+}
+
+/// The default reference of a scenario for `rrbot solve`: its sine at `t = 0`, as the
+/// simulation sends it (setpoint or preview).
+pub fn default_reference(scenario: &Scenario) -> Vec<f64> {
+    let mut r = crate::reference::SineReference::new(
+        scenario.sim.reference.clone(),
+        scenario.config.dt,
+        scenario.config.spec.horizon,
+    );
+    r.message(0.0).to_vec()
+}
+
+/// Solves one cycle of `scenario`'s MPC at `x0` with `reference` and `u_prev`.
+pub fn solve_once(
+    scenario: &Scenario,
+    x0: &[f64],
+    reference: &[f64],
+    u_prev: &[f64],
+) -> Result<SolveReport, SolveError> {
+    let robot = rrbot_model().map_err(SimError::from)?;
+    let config = &scenario.config;
+    let pm = prediction_model(&robot, &scenario.sim.prediction_model, config.dt)
+        .map_err(SimError::from)?;
+    let mut solver = DefaultSolverBuilder.build(Arc::new(pm.model), config)?;
+    let input = MpcInput {
+        x0,
+        reference,
+        u_prev,
+    };
+    input.validate(solver.dims())?;
+    let outcome = solver.solve(&input)?;
+    let dims = solver.dims();
+    let info = outcome.info;
+    Ok(SolveReport {
+        scenario: scenario.name.clone(),
+        solver: solver.backend().to_string(),
+        formulation: config.formulation.name().to_string(),
+        status: format!("{:?}", info.status),
+        optimal: info.status.is_optimal(),
+        native_status: info.native_status,
+        iterations: info.iterations,
+        objective: outcome.cost,
+        qp_objective: info.objective,
+        primal_residual: info.primal_residual,
+        dual_residual: info.dual_residual,
+        solve_time_us: info.solve_time.as_secs_f64() * 1e6,
+        setup_time_us: outcome.refresh_time.as_secs_f64() * 1e6,
+        u0: solver.inputs()[..dims.nu].to_vec(),
+        inputs: rows(solver.inputs(), dims.nu),
+        slacks: rows(solver.slacks(), dims.n_soft),
+        predicted_states: rows(solver.predicted_states(), dims.nx),
+        x0: x0.to_vec(),
+        reference: reference.to_vec(),
+        u_prev: u_prev.to_vec(),
+    })
+}
