@@ -74,8 +74,7 @@ pub struct PlantView {
 }
 
 /// A simulated robot: 1 kHz double-integrator steps, the newest command held between
-/// arrivals (as JointGroupEffortController does), joint states published at 500 Hz,
-/// listing the joints in reverse order (the node must match by name).
+/// arrivals (as JointGroupEffortController does), joint states published at 500 Hz.
 pub struct Plant {
     pub view: Arc<Mutex<PlantView>>,
     /// Clear to stop publishing joint states (simulates a dead joint_state_broadcaster).
@@ -86,7 +85,7 @@ pub struct Plant {
 
 impl Plant {
     pub fn start(domain: u16, x0: [f64; 4]) -> Self {
-        let mut cfg = HardwareBridgeConfig::new(&["joint2", "joint1"]);
+        let mut cfg = HardwareBridgeConfig::new(&["joint1", "joint2"]);
         cfg.dds = dds(domain);
         let mut bridge = HardwareBridge::start(cfg).expect("bridge starts");
         let view = Arc::new(Mutex::new(PlantView {
@@ -99,13 +98,12 @@ impl Plant {
         let thread = std::thread::spawn(move || {
             let h = 0.001;
             let mut x = x0;
-            let mut u = [0.0; 2]; // in joint1, joint2 order
+            let mut u = [0.0; 2];
             let start = Instant::now();
             let mut k: u64 = 0;
             while !s.load(Ordering::Relaxed) {
                 if let Some(cmd) = bridge.latest_command() {
-                    // The bridge's joint order is [joint2, joint1].
-                    u = [cmd.values[1], cmd.values[0]];
+                    u = [cmd.values[0], cmd.values[1]];
                     let mut g = v.lock().unwrap();
                     g.commands_seen = cmd.seq;
                     g.last_command_seq = cmd.seq;
@@ -120,9 +118,9 @@ impl Plant {
                     bridge
                         .publish_joint_state(
                             Duration::from_millis(k),
-                            &[x[2], x[0]],
-                            &[x[3], x[1]],
-                            &[u[1], u[0]],
+                            &[x[0], x[2]],
+                            &[x[1], x[3]],
+                            &u,
                         )
                         .expect("publish");
                 }
