@@ -67,7 +67,9 @@ impl CommandLimits {
             } else {
                 last[j]
             };
-            out[j] = v.clamp(lo, hi);
+            // max/min rather than `clamp`, which panics on an inverted or NaN interval; the
+            // result is in [lo, hi] whenever lo ≤ hi, and never NaN (lo, hi are finite here).
+            out[j] = v.max(lo).min(hi);
         }
     }
 }
@@ -159,5 +161,49 @@ mod tests {
         assert_eq!(p.next_input(), None);
         p.store(&[1.0, f64::NAN, 3.0]);
         assert_eq!(p.next_input(), None);
+    }
+
+    use proptest::prelude::*;
+
+    fn candidate() -> impl Strategy<Value = f64> {
+        prop_oneof![
+            8 => -1e3..1e3f64,
+            1 => Just(f64::NAN),
+            1 => Just(f64::INFINITY),
+            1 => Just(f64::NEG_INFINITY),
+        ]
+    }
+
+    proptest! {
+        /// Whatever the candidate (NaN and ±inf included), the projection is finite, inside
+        /// the input limits and inside the rate interval around the last command.
+        #[test]
+        fn projection_is_always_admissible(
+            lo in -10.0..0.0f64,
+            width in 0.0..20.0f64,
+            last_frac in 0.0..=1.0f64,
+            dlo in prop_oneof![Just(f64::NEG_INFINITY), -5.0..=0.0f64],
+            dhi in prop_oneof![Just(f64::INFINITY), 0.0..=5.0f64],
+            c in candidate(),
+        ) {
+            let hi = lo + width;
+            let last = lo + last_frac * width;
+            let l = CommandLimits {
+                lower: vec![lo],
+                upper: vec![hi],
+                delta_lower: vec![dlo],
+                delta_upper: vec![dhi],
+            };
+            let mut out = [f64::NAN];
+            l.project(&[c], &[last], &mut out);
+            let u = out[0];
+            prop_assert!(u.is_finite());
+            prop_assert!(lo <= u && u <= hi, "{u} outside [{lo}, {hi}]");
+            prop_assert!(u - last >= dlo - 1e-12 && u - last <= dhi + 1e-12);
+            prop_assert!(l.admits(&out, &[last], 0.0));
+            if c.is_finite() && l.admits(&[c], &[last], 0.0) {
+                prop_assert_eq!(u, c, "an admissible command is not changed");
+            }
+        }
     }
 }
