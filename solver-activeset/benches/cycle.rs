@@ -17,12 +17,16 @@ use std::time::{Duration, Instant};
 
 use common::mpc::{reference_at, CondensedMpc};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
-use solver_activeset::{ActiveState, Settings, Solver, SolverStatus};
+use mpc_traits::qp::{QpBounds, QpProblem};
+use mpc_traits::solver::{DualWarmStart, QpSettings, QpSolver};
+use solver_activeset::{ActiveSetSolver, ActiveState, Settings, Solver, SolverStatus};
+use solver_clarabel::ClarabelSolver;
 
 const CYCLES: usize = 600;
 
 struct Recorded {
     mpc: CondensedMpc,
+    problem: QpProblem,
     f: Vec<Vec<f64>>,
     l: Vec<Vec<f64>>,
     u: Vec<Vec<f64>>,
@@ -46,45 +50,85 @@ fn record(horizon: usize) -> Recorded {
         u_prev = [z[0], z[1]];
         x = mpc.step(&x, &u_prev);
     }
-    Recorded { mpc, f, l, u }
+    let problem = mpc.qp.to_problem();
+    Recorded {
+        mpc,
+        problem,
+        f,
+        l,
+        u,
+    }
 }
 
 #[derive(Clone, Copy, PartialEq)]
 enum Variant {
-    /// Previous working set shifted one stage (what the MPC layer does).
-    HotShifted,
+    /// Previous working set shifted one stage, as flags (`set_working_set`).
+    HotFlags,
+    /// Previous duals shifted one stage (`set_working_set_from_duals`): the working set
+    /// from their signs and the first iterate from their values.
+    HotDuals,
     /// Previous working set as is (no shift).
     HotUnshifted,
     /// Equalities only, every cycle.
     Cold,
+    /// The `QpSolver` adapter driven as the MPC layer drives it (bounds update, shifted
+    /// primal + duals warm start, dual residual computed).
+    Adapter,
+    /// Clarabel through the same trait (no warm start), for the ratio.
+    Clarabel,
 }
 
 impl Variant {
     fn name(self) -> &'static str {
         match self {
-            Variant::HotShifted => "hot-shifted",
+            Variant::HotFlags => "hot-flags",
+            Variant::HotDuals => "hot-duals",
             Variant::HotUnshifted => "hot-unshifted",
             Variant::Cold => "cold",
+            Variant::Adapter => "adapter",
+            Variant::Clarabel => "clarabel",
         }
     }
 }
 
+enum Engine {
+    Dense(Box<Solver>),
+    Trait(Box<dyn QpSolver>),
+}
+
 struct Runner<'a> {
     rec: &'a Recorded,
-    solver: Solver,
+    engine: Engine,
     bw: Vec<ActiveState>,
     rw: Vec<ActiveState>,
+    yb: Vec<f64>,
+    yr: Vec<f64>,
+    z: Vec<f64>,
     next: usize,
 }
 
 impl<'a> Runner<'a> {
-    fn new(rec: &'a Recorded) -> Self {
-        let solver = Solver::new(rec.mpc.qp.dense(), Settings::default()).unwrap();
+    fn new(rec: &'a Recorded, variant: Variant) -> Self {
+        let (n, m) = (rec.mpc.qp.n, rec.mpc.qp.m);
+        let engine = match variant {
+            Variant::Adapter => Engine::Trait(Box::new(
+                ActiveSetSolver::setup(&rec.problem, &QpSettings::default()).unwrap(),
+            )),
+            Variant::Clarabel => Engine::Trait(Box::new(
+                ClarabelSolver::setup(&rec.problem, &QpSettings::default()).unwrap(),
+            )),
+            _ => Engine::Dense(Box::new(
+                Solver::new(rec.mpc.qp.dense(), Settings::default()).unwrap(),
+            )),
+        };
         Self {
             rec,
-            bw: vec![ActiveState::Inactive; rec.mpc.qp.n],
-            rw: vec![ActiveState::Inactive; rec.mpc.qp.m],
-            solver,
+            engine,
+            bw: vec![ActiveState::Inactive; n],
+            rw: vec![ActiveState::Inactive; m],
+            yb: vec![0.0; n],
+            yr: vec![0.0; m],
+            z: vec![0.0; n],
             next: 0,
         }
     }
@@ -94,28 +138,71 @@ impl<'a> Runner<'a> {
     fn cycle(&mut self, variant: Variant) -> usize {
         let k = self.next;
         self.next = (self.next + 1) % CYCLES;
-        if k == 0 {
-            self.solver.cold_start();
-        }
-        let s = &mut self.solver;
-        s.update_linear_term(&self.rec.f[k]).unwrap();
-        s.update_row_bounds(&self.rec.l[k], &self.rec.u[k]).unwrap();
-        match variant {
-            Variant::HotShifted if k > 0 => {
-                self.rec.mpc.shift_working_set(
-                    s.bound_working_set(),
-                    s.row_working_set(),
-                    &mut self.bw,
-                    &mut self.rw,
-                );
-                s.set_working_set(&self.bw, &self.rw).unwrap();
+        let rec = self.rec;
+        match &mut self.engine {
+            Engine::Dense(s) => {
+                if k == 0 {
+                    s.cold_start();
+                }
+                s.update_linear_term(&rec.f[k]).unwrap();
+                s.update_row_bounds(&rec.l[k], &rec.u[k]).unwrap();
+                match variant {
+                    Variant::HotFlags if k > 0 => {
+                        rec.mpc.shift_working_set(
+                            s.bound_working_set(),
+                            s.row_working_set(),
+                            &mut self.bw,
+                            &mut self.rw,
+                        );
+                        s.set_working_set(&self.bw, &self.rw).unwrap();
+                    }
+                    Variant::HotDuals if k > 0 => {
+                        rec.mpc.shift_duals(
+                            s.bound_duals(),
+                            s.row_duals(),
+                            &mut self.yb,
+                            &mut self.yr,
+                        );
+                        s.set_working_set_from_duals(&self.yb, &self.yr, 0.0)
+                            .unwrap();
+                    }
+                    Variant::Cold => s.cold_start(),
+                    _ => {}
+                }
+                let info = s.solve();
+                debug_assert!(info.status.is_solved());
+                info.iterations
             }
-            Variant::Cold => s.cold_start(),
-            _ => {}
+            Engine::Trait(s) => {
+                s.update_linear_term(&rec.f[k]).unwrap();
+                let p = &rec.mpc.qp;
+                s.update_bounds(QpBounds {
+                    lb: &p.lb,
+                    ub: &p.ub,
+                    l: &rec.l[k],
+                    u: &rec.u[k],
+                })
+                .unwrap();
+                if k == 0 {
+                    s.cold_start();
+                } else {
+                    rec.mpc.shift_primal(s.primal(), &mut self.z);
+                    rec.mpc
+                        .shift_duals(s.dual_bounds(), s.dual_rows(), &mut self.yb, &mut self.yr);
+                    s.warm_start(
+                        &self.z,
+                        Some(DualWarmStart {
+                            bounds: &self.yb,
+                            rows: &self.yr,
+                        }),
+                    )
+                    .unwrap();
+                }
+                let info = s.solve();
+                debug_assert!(info.status.is_optimal());
+                info.iterations as usize
+            }
         }
-        let info = s.solve();
-        debug_assert!(info.status.is_solved());
-        info.iterations
     }
 }
 
@@ -154,7 +241,7 @@ fn summary(mut v: Vec<Duration>) -> [Duration; 3] {
 }
 
 fn distribution(rec: &Recorded, variant: Variant, passes: usize) -> Stats {
-    let mut runner = Runner::new(rec);
+    let mut runner = Runner::new(rec, variant);
     // Warm-up pass.
     for _ in 0..CYCLES {
         runner.cycle(variant);
@@ -183,7 +270,14 @@ fn distribution(rec: &Recorded, variant: Variant, passes: usize) -> Stats {
 
 fn bench(c: &mut Criterion) {
     let horizons = [20usize, 50, 100];
-    let variants = [Variant::HotShifted, Variant::HotUnshifted, Variant::Cold];
+    let variants = [
+        Variant::HotFlags,
+        Variant::HotDuals,
+        Variant::HotUnshifted,
+        Variant::Cold,
+        Variant::Adapter,
+        Variant::Clarabel,
+    ];
     let recs: Vec<Recorded> = horizons.iter().map(|&n| record(n)).collect();
     println!("\nper-cycle distribution ({CYCLES}-cycle closed loop, replayed):");
     println!("(µs; wall = Instant around the cycle, cpu = thread CPU time of the cycle)");
@@ -206,7 +300,14 @@ fn bench(c: &mut Criterion) {
     let us = |d: Duration| d.as_secs_f64() * 1e6;
     for rec in &recs {
         for &v in &variants {
-            let passes = if rec.mpc.horizon >= 100 { 1 } else { 3 };
+            if v == Variant::Clarabel && rec.mpc.horizon > 20 {
+                continue;
+            }
+            let passes = if rec.mpc.horizon >= 100 || v == Variant::Clarabel {
+                1
+            } else {
+                3
+            };
             let s = distribution(rec, v, passes);
             println!(
                 "{:>4} {:>4} {:>4} {:>14} | {:>9.1} {:>9.1} {:>9.1} | {:>9.1} {:>9.1} {:>9.1} | {:>6.2} {:>6} {:>6}",
@@ -229,7 +330,10 @@ fn bench(c: &mut Criterion) {
         .measurement_time(Duration::from_secs(3));
     for rec in &recs {
         for &v in &variants {
-            let mut runner = Runner::new(rec);
+            if v == Variant::Clarabel && rec.mpc.horizon > 20 {
+                continue;
+            }
+            let mut runner = Runner::new(rec, v);
             group.bench_function(BenchmarkId::new(v.name(), rec.mpc.horizon), |b| {
                 b.iter(|| runner.cycle(v))
             });

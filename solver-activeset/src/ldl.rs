@@ -131,7 +131,7 @@ impl WorkingSetLdl {
         rhs: f64,
     ) -> Result<(), Singular> {
         let pivot = self.stage(g, gamma);
-        if self.is_full() || !(pivot > tol * gamma) || !pivot.is_finite() {
+        if self.is_full() || !pivot.is_finite() || pivot <= tol * gamma {
             return Err(Singular);
         }
         self.commit(pivot, rhs);

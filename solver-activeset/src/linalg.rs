@@ -8,10 +8,10 @@
 ///
 /// Four independent accumulators break the floating-point dependency chain so
 /// the loop vectorises (the summation order is fixed, hence deterministic).
-#[inline]
+#[inline(always)]
 pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let len = a.len().min(b.len());
-    let (a, b) = (&a[..len], &b[..len]);
+    debug_assert_eq!(a.len(), b.len());
+    let b = &b[..a.len()];
     let mut acc = [0.0f64; 4];
     let chunks_a = a.chunks_exact(4);
     let chunks_b = b.chunks_exact(4);
@@ -65,7 +65,7 @@ pub(crate) fn cholesky_in_place(
             let s = h[i * n + j] - dot(&l[i * n..i * n + j], &l[j * n..j * n + j]);
             if i == j {
                 // A relative pivot test: cancellation leaves noise of order eps·H_ii.
-                if !(s > f64::EPSILON * h[i * n + i].abs()) || !s.is_finite() {
+                if s.is_nan() || s <= f64::EPSILON * h[i * n + i].abs() || !s.is_finite() {
                     return Err(NotPositiveDefinite { index: i, pivot: s });
                 }
                 l[i * n + i] = s.sqrt();

@@ -80,16 +80,23 @@ impl SegmentedRows {
         }
     }
 
-    /// `row_r · x`.
-    #[inline]
-    pub(crate) fn dot_vec(&self, r: usize, x: &[f64]) -> f64 {
-        let row = self.row(r);
-        let mut s = 0.0;
-        for &(a, b) in self.segments(r) {
-            let (a, b) = (a as usize, b as usize);
-            s += dot(&row[a..b], &x[a..b]);
+    /// `out[r] = row_r · x` for every row: one pass over the values and segments,
+    /// without per-row call overhead (rows are short, so that overhead dominates).
+    pub(crate) fn mul_vec(&self, x: &[f64], out: &mut [f64]) {
+        let cols = self.cols;
+        let x = &x[..cols];
+        for ((o, w), row) in out
+            .iter_mut()
+            .zip(self.ptr.windows(2))
+            .zip(self.values.chunks_exact(cols.max(1)))
+        {
+            let mut s = 0.0;
+            for &(a, b) in &self.segs[w[0]..w[1]] {
+                let (a, b) = (a as usize, b as usize);
+                s += dot(&row[a..b], &x[a..b]);
+            }
+            *o = s;
         }
-        s
     }
 
     /// `y += alpha · row_r`.
@@ -157,8 +164,12 @@ mod tests {
             assert!((rows.dot_rows(r, s) - dense(r, s)).abs() < 1e-12);
         }
         let x: Vec<f64> = (0..cols).map(|j| (j as f64).sin()).collect();
-        let naive: f64 = (0..cols).map(|j| rows.row(1)[j] * x[j]).sum();
-        assert!((rows.dot_vec(1, &x) - naive).abs() < 1e-12);
+        let mut out = vec![0.0; 3];
+        rows.mul_vec(&x, &mut out);
+        for (r, o) in out.iter().enumerate() {
+            let naive: f64 = (0..cols).map(|j| rows.row(r)[j] * x[j]).sum();
+            assert!((o - naive).abs() < 1e-12);
+        }
         let mut y = vec![1.0; cols];
         rows.axpy_into(2.0, 0, &mut y);
         assert_eq!(y[4], 11.0);

@@ -423,19 +423,21 @@ fn start_hot(
         ws.clear();
     }
     // Equalities first so a dependent inequality, not an equality, is the one skipped.
-    for pass in 0..2 {
-        for c in 0..states.len() {
-            if ws.pos_of[c] != NOT_IN_W {
-                continue;
-            }
-            if let Some(kind) = desired_kind(p, c, states[c]) {
-                if (kind == Kind::Equality) != (pass == 0) {
-                    continue;
-                }
-                let rhs = shifted_rhs(p, ws, c, kind);
-                if ws.try_add(tr, c, kind, rhs, tol).is_err() {
-                    states[c] = ActiveState::Inactive;
-                }
+    for c in 0..states.len() {
+        let (lo, hi) = p.bounds_of(c);
+        if lo == hi && ws.pos_of[c] == NOT_IN_W {
+            let rhs = shifted_rhs(p, ws, c, Kind::Equality);
+            let _ = ws.try_add(tr, c, Kind::Equality, rhs, tol);
+        }
+    }
+    for c in 0..states.len() {
+        if states[c] == ActiveState::Inactive || ws.pos_of[c] != NOT_IN_W {
+            continue;
+        }
+        if let Some(kind) = desired_kind(p, c, states[c]) {
+            let rhs = shifted_rhs(p, ws, c, kind);
+            if ws.try_add(tr, c, kind, rhs, tol).is_err() {
+                states[c] = ActiveState::Inactive;
             }
         }
     }

@@ -8,10 +8,10 @@
 //! * `m_{n+i} = a_iᵀ R⁻¹` for general row `i`.
 //!
 //! Both live in one `(n + m) × n` row-major array, bounds first, so the rest of the
-//! solver treats a constraint as an index `c`. Each row also stores the range of its
+//! solver treats a constraint as an index `c`. Each row also stores the segments of its
 //! non-zero entries: the bound rows are triangular (row `k` starts at column `k`) and
 //! in MPC problems many rows are shorter still (slack columns decoupled in `H`), so
-//! dot products run over the overlap of two ranges only.
+//! dot products run over the overlap of the segments only.
 
 use crate::linalg::{axpy, cholesky_in_place, inverse_transpose_of_lower};
 use crate::rows::SegmentedRows;
@@ -109,9 +109,8 @@ impl Transform {
 
     /// `out = R⁻¹ t` (`R⁻¹` upper triangular, each row over its non-zero segments).
     pub(crate) fn apply_rinv(&self, t: &[f64], out: &mut [f64]) {
-        for (r, o) in out.iter_mut().enumerate().take(self.n) {
-            *o = self.rows.dot_vec(r, t);
-        }
+        // The first n transformed rows are R⁻¹.
+        self.rows.mul_vec(t, &mut out[..self.n]);
     }
 
     /// `out = R⁻ᵀ t` (row-oriented axpys, so `R⁻¹` is read by rows).
@@ -127,9 +126,7 @@ impl Transform {
 
     /// `out = A z`.
     pub(crate) fn apply_a(&self, z: &[f64], out: &mut [f64]) {
-        for (i, o) in out.iter_mut().enumerate().take(self.m) {
-            *o = self.a.dot_vec(i, z);
-        }
+        self.a.mul_vec(z, &mut out[..self.m]);
     }
 
     /// `out += Aᵀ y` over the rows with `y_i ≠ 0`.

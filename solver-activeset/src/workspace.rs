@@ -131,7 +131,7 @@ impl Workspace {
         }
         let gamma = tr.norm_sq(c);
         let mut pivot = self.ldl.stage(&self.scratch[..w], gamma);
-        if !(pivot > RECHECK_PIVOT * gamma) {
+        if pivot.is_nan() || pivot <= RECHECK_PIVOT * gamma {
             // The cancellation γ − lᵀDl loses digits in proportion to the condition of
             // M_W M_Wᵀ (a dependent row can come out at 1e-11·γ instead of 0). Re-measure
             // the distance directly: d = ‖m_c − M_Wᵀ c‖², accurate to rounding in the
@@ -144,7 +144,7 @@ impl Workspace {
             }
             pivot = self.t.iter().map(|v| v * v).sum();
         }
-        if self.ldl.is_full() || !(pivot > tol * gamma) || !pivot.is_finite() {
+        if self.ldl.is_full() || !pivot.is_finite() || pivot <= tol * gamma {
             return Err(Singular);
         }
         self.ldl.commit(pivot, -rhs);

@@ -16,6 +16,8 @@
 //!   degenerate families (duplicate / dependent rows) have non-unique multipliers, so
 //!   only `z` and the objective are compared there.
 
+#![allow(clippy::needless_range_loop)]
+
 mod common;
 
 use common::mpc::{CondensedMpc, Limits, NU, NX};

@@ -1,6 +1,6 @@
 //! Test fixtures shared by the integration tests and the benches: a plain QP
 //! container, the Clarabel reference solve, and a condensed MPC problem generator.
-#![allow(dead_code)]
+#![allow(dead_code, clippy::needless_range_loop, clippy::type_complexity)]
 
 pub mod mpc;
 

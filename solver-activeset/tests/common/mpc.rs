@@ -309,13 +309,16 @@ impl CondensedMpc {
         self.shift(bounds, rows, out_bounds, out_rows);
     }
 
+    /// Same shift for a primal vector `z = [U, ε]`.
+    pub fn shift_primal(&self, z: &[f64], out: &mut [f64]) {
+        let nn = self.horizon;
+        shift_block(&z[..NU * nn], &mut out[..NU * nn], NU);
+        shift_block(&z[NU * nn..], &mut out[NU * nn..], NS);
+    }
+
     fn shift<T: Copy>(&self, bounds: &[T], rows: &[T], out_bounds: &mut [T], out_rows: &mut [T]) {
         let nn = self.horizon;
-        let shift = |src: &[T], dst: &mut [T], per: usize| {
-            let len = src.len();
-            dst[..len - per].copy_from_slice(&src[per..]);
-            dst[len - per..].copy_from_slice(&src[len - per..]);
-        };
+        let shift = shift_block::<T>;
         shift(&bounds[..NU * nn], &mut out_bounds[..NU * nn], NU);
         shift(&bounds[NU * nn..], &mut out_bounds[NU * nn..], NS);
         let blk = ROWS_PER_STAGE * nn;
@@ -327,6 +330,12 @@ impl CondensedMpc {
             );
         }
     }
+}
+
+fn shift_block<T: Copy>(src: &[T], dst: &mut [T], per: usize) {
+    let len = src.len();
+    dst[..len - per].copy_from_slice(&src[per..]);
+    dst[len - per..].copy_from_slice(&src[len - per..]);
 }
 
 /// The reference schedule of the closed-loop scenario: steps that drive the joints
