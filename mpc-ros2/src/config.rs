@@ -194,7 +194,11 @@ impl NodeConfig {
         if self.namespace == "/" || self.namespace.is_empty() {
             format!("/{}", self.node_name)
         } else {
-            format!("{}/{}", self.namespace.trim_end_matches('/'), self.node_name)
+            format!(
+                "{}/{}",
+                self.namespace.trim_end_matches('/'),
+                self.node_name
+            )
         }
     }
 
@@ -238,11 +242,23 @@ mod tests {
             ..Default::default()
         };
         assert_eq!(c.fully_qualified_name(), "/robot1/mpc_controller");
-        assert_eq!(NodeConfig::default().fully_qualified_name(), "/mpc_controller");
-        assert_eq!(StalePolicy::parse("zero").unwrap(), StalePolicy::PublishZero);
+        assert_eq!(
+            NodeConfig::default().fully_qualified_name(),
+            "/mpc_controller"
+        );
+        assert_eq!(
+            StalePolicy::parse("zero").unwrap(),
+            StalePolicy::PublishZero
+        );
         assert!(StalePolicy::parse("hold").is_err());
-        assert_eq!(ServiceMapping::parse("cyclone").unwrap(), ServiceMapping::Cyclone);
-        assert_eq!(DiscoveryRange::parse("SUBNET").unwrap(), DiscoveryRange::Subnet);
+        assert_eq!(
+            ServiceMapping::parse("cyclone").unwrap(),
+            ServiceMapping::Cyclone
+        );
+        assert_eq!(
+            DiscoveryRange::parse("SUBNET").unwrap(),
+            DiscoveryRange::Subnet
+        );
         assert_eq!(parse_domain_id(" 42 ").unwrap(), 42);
         assert!(parse_domain_id("x").is_err());
         let too_big = DdsConfig {

@@ -176,21 +176,29 @@ impl HardwareBridge {
                     .start_parameter_services(false),
             )
             .map_err(|e| NodeError::dds(format!("node {fqn}"), e))?;
-        let js_name = topic_name(&cfg.joint_states_topic, &fqn).map_err(|reason| {
-            NodeError::Config {
+        let js_name =
+            topic_name(&cfg.joint_states_topic, &fqn).map_err(|reason| NodeError::Config {
                 field: "joint_states_topic",
                 reason,
-            }
-        })?;
-        let cmd_name = topic_name(&cfg.command_topic, &fqn).map_err(|reason| NodeError::Config {
-            field: "command_topic",
-            reason,
-        })?;
+            })?;
+        let cmd_name =
+            topic_name(&cfg.command_topic, &fqn).map_err(|reason| NodeError::Config {
+                field: "command_topic",
+                reason,
+            })?;
         let js_topic = node
-            .create_topic(&js_name, JointState::type_name(), &dds::latest_value_writer())
+            .create_topic(
+                &js_name,
+                JointState::type_name(),
+                &dds::latest_value_writer(),
+            )
             .map_err(|e| NodeError::dds(format!("topic {js_name}"), e))?;
         let cmd_topic = node
-            .create_topic(&cmd_name, Float64MultiArray::type_name(), &dds::reliable_reader())
+            .create_topic(
+                &cmd_name,
+                Float64MultiArray::type_name(),
+                &dds::reliable_reader(),
+            )
             .map_err(|e| NodeError::dds(format!("topic {cmd_name}"), e))?;
         let publisher = node
             .create_publisher(&js_topic, None)
@@ -361,7 +369,9 @@ mod tests {
     fn commands_are_checked_against_the_joints() {
         let j = vec!["joint1".to_string(), "joint2".to_string()];
         assert!(validate_command(&[0.1, -0.2], &j).is_ok());
-        assert!(validate_command(&[0.1], &j).unwrap_err().contains("expected 2 efforts"));
+        assert!(validate_command(&[0.1], &j)
+            .unwrap_err()
+            .contains("expected 2 efforts"));
         assert!(validate_command(&[0.1, f64::INFINITY], &j)
             .unwrap_err()
             .contains("joint2"));

@@ -24,7 +24,9 @@ pub enum JointStateError {
         present: Vec<String>,
     },
     /// `position` or `velocity` does not have one value per name.
-    #[error("joint state dropped: `{field}` has {got} values for {names} names (one per name expected)")]
+    #[error(
+        "joint state dropped: `{field}` has {got} values for {names} names (one per name expected)"
+    )]
     Length {
         /// `position` or `velocity`.
         field: &'static str,
@@ -108,7 +110,10 @@ impl JointStateMap {
                     joint: joint.clone(),
                 });
             }
-            for (field, value, slot) in [("position", position[k], 2 * j), ("velocity", velocity[k], 2 * j + 1)] {
+            for (field, value, slot) in [
+                ("position", position[k], 2 * j),
+                ("velocity", velocity[k], 2 * j + 1),
+            ] {
                 if !value.is_finite() {
                     return Err(JointStateError::NonFinite {
                         joint: joint.clone(),
@@ -170,11 +175,23 @@ mod tests {
             }
         );
         let e = m
-            .extract(&s(&["joint1", "joint2"]), &[0.0, f64::NAN], &[0.0, 0.0], &mut x)
+            .extract(
+                &s(&["joint1", "joint2"]),
+                &[0.0, f64::NAN],
+                &[0.0, 0.0],
+                &mut x,
+            )
             .unwrap_err();
-        assert!(matches!(e, JointStateError::NonFinite { ref joint, field: "position", .. } if joint == "joint2"));
+        assert!(
+            matches!(e, JointStateError::NonFinite { ref joint, field: "position", .. } if joint == "joint2")
+        );
         let e = m
-            .extract(&s(&["joint1", "joint1", "joint2"]), &[0.0; 3], &[0.0; 3], &mut x)
+            .extract(
+                &s(&["joint1", "joint1", "joint2"]),
+                &[0.0; 3],
+                &[0.0; 3],
+                &mut x,
+            )
             .unwrap_err();
         assert!(matches!(e, JointStateError::Duplicate { .. }));
     }

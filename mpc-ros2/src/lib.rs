@@ -1,4 +1,120 @@
-//! The MPC controller as a ROS 2 node over DDS (ros2-client / RustDDS).
+//! # mpc-ros2
+//!
+//! The MPC controller ([`mpc_controller::MpcController`]) as a ROS 2 node over DDS, with no
+//! ROS installation: [`ros2-client`](ros2_client) over RustDDS speaks the RTPS protocol and
+//! CDR payloads of ROS 2's default middleware. See `README.md` for running it next to a real
+//! ros2_control system.
+//!
+//! ## What the node does ([`MpcNode`])
+//!
+//! Node `mpc_controller` (name, namespace configurable in [`NodeConfig`]):
+//!
+//! - subscribes `~/reference` (`std_msgs/msg/Float64MultiArray`): written into the
+//!   controller's wait-free reference buffer through its
+//!   [`ReferenceWriter`](mpc_controller::ReferenceWriter); a message of the wrong length or
+//!   with a NaN is logged with the writer's reason and dropped, the last good reference stays;
+//! - subscribes `/joint_states` (`sensor_msgs/msg/JointState`): the controller's joints are
+//!   picked by name in any order ([`joint_state::JointStateMap`]), state
+//!   `[q₁, q̇₁, q₂, q̇₂, …]`;
+//! - publishes effort commands (`std_msgs/msg/Float64MultiArray`, one per joint in the
+//!   `joints` order) on `/effort_controller/commands`, the `~/commands` input of ros2_control's
+//!   `effort_controllers/JointGroupEffortController`. **The effort controller's `joints` must
+//!   list the same joints in the same order**: a command array carries no names;
+//! - publishes `~/diagnostics` every cycle (the self-describing layout of
+//!   [`mpc_traits::diagnostics`], 32 values for nx = 4, nu = 2);
+//! - serves the ROS 2 parameter services ([`parameters`]): every parameter of
+//!   [`PARAMETERS`](mpc_traits::params::PARAMETERS) with its type, value and description;
+//!   `Q_diag`/`R_diag`/`S_diag` settable while active through the controller's
+//!   [`ParameterHandle`](mpc_controller::ParameterHandle) (a refused value answers
+//!   `successful: false` with the reason), the rest read-only while configured;
+//! - stops commanding when joint states are older than [`NodeConfig::stale_timeout`], and says
+//!   so; what the robot is left with is the [`StalePolicy`].
+//!
+//! ## Threads (real time first)
+//!
+//! ```text
+//!  mpc-dds-in  ── joint state ──► StateWriter ═══╗          ╔═══► CommandReader ── mpc-dds-out ──► commands
+//!  (DDS reads, ── reference ───► ReferenceWriter ║  mpc-rt  ║     DiagnosticsReader ────────────► ~/diagnostics
+//!   services)  ── param set ───► ParameterHandle ╚► tick() ═╝     (wait-free triple buffers ═══)
+//! ```
+//!
+//! [`rt::ControlLoop`] is the real-time part: a fixed-period loop that reads the newest state,
+//! calls `update()` and writes the command, touching only wait-free buffers and atomics — no
+//! allocation (a counting-allocator test runs 1,000 ticks while another thread writes states,
+//! references and retunes), no lock a DDS thread can hold, no logging. All DDS work (decoding,
+//! parameter validation and the Hessian rebuild of a retune, publishing, logging) runs on the
+//! two DDS threads. Lifecycle transitions (activation on the first joint state, re-activation
+//! after a stale period under [`StalePolicy::PublishZero`]) happen on the RT thread but are not
+//! control cycles.
+//!
+//! ## DDS
+//!
+//! Discovery is loopback-only by default ([`DiscoveryRange::Localhost`]) and the domain is
+//! `ROS_DOMAIN_ID` ([`DdsConfig`]). Parameter services use the Fast DDS request/reply layout
+//! by default; [`ServiceMapping::Cyclone`] serves rmw_cyclonedds_cpp's layout. Both are tested
+//! against Eclipse Cyclone DDS (PyPI `cyclonedds`) as an independent peer.
+//!
+//! ## Pieces for other programs
+//!
+//! - [`hardware_bridge::HardwareBridge`]: the robot side (joint states out, commands in) for a
+//!   simulation, as `joint_state_broadcaster` + `JointGroupEffortController` are for hardware;
+//! - [`peer::Peer`]: the tool side (publish references, read diagnostics, get/set parameters),
+//!   as `ros2 topic pub` / `ros2 param set`;
+//! - [`msgs`]: serde mirrors of the ROS messages (byte-identical to `mpc-rosbag`'s encoder).
+//!
+//! ## Example
+//!
+//! A controller and a simulated robot, both over DDS on loopback:
+//!
+//! ```no_run
+//! use mpc_controller::MpcController;
+//! use mpc_ros2::hardware_bridge::{HardwareBridge, HardwareBridgeConfig};
+//! use mpc_ros2::{MpcNode, NodeConfig, NodeStatus};
+//! use std::time::Duration;
+//!
+//! let yaml = "joints: [j1]\ndt: 0.01\nA_data: [1, 0.01, 0, 1]\nB_data: [0.00005, 0.01]\n\
+//!             Q_diag: [10, 1]\nR_diag: [0.1]\ninput_lower: [-1]\ninput_upper: [1]\n";
+//! let mut controller = MpcController::new();
+//! controller.on_init()?;
+//! controller.load_parameters_yaml(yaml, None)?;
+//! let node = MpcNode::start(controller, NodeConfig::default())?;
+//!
+//! let mut robot = HardwareBridge::start(HardwareBridgeConfig::new(&["j1"]))?;
+//! let (mut q, mut qd, mut u) = (0.2, 0.0, 0.0);
+//! for k in 0..2000u64 {
+//!     if let Some(cmd) = robot.latest_command() {
+//!         u = cmd.values[0];
+//!     }
+//!     (q, qd) = (q + 0.001 * qd, qd + 0.001 * u); // 1 kHz unit mass
+//!     robot.publish_joint_state(Duration::from_millis(k), &[q], &[qd], &[u])?;
+//!     std::thread::sleep(Duration::from_millis(1));
+//! }
+//! assert_eq!(node.status(), NodeStatus::Active);
+//! println!("{:#?}", node.stats());
+//! node.shutdown();
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
+//! (Not run as a doctest: it needs a few seconds of wall-clock time and DDS discovery; the
+//! `loopback` integration test does the same with assertions.) A doc test that runs:
+//!
+//! ```
+//! use mpc_ros2::joint_state::JointStateMap;
+//! let map = JointStateMap::new(&["joint1".into(), "joint2".into()]);
+//! let mut x = [0.0; 4];
+//! map.extract(&["joint2".into(), "joint1".into()], &[0.2, 0.1], &[-0.2, -0.1], &mut x)?;
+//! assert_eq!(x, [0.1, -0.1, 0.2, -0.2]);
+//! # Ok::<(), mpc_ros2::joint_state::JointStateError>(())
+//! ```
+//!
+//! ## Dependencies
+//!
+//! `ros2-client` (ROS 2 names, QoS, topics, services, discovery info; DDS backend only),
+//! `rustdds` (the participant: domain and loopback-only discovery), `futures` (executor and
+//! `select!` for ros2-client's async streams), `serde` (message mirrors), `triple_buffer`
+//! (wait-free buffers to and from the RT thread), `mpc-controller` / `mpc-traits` (the
+//! controller and its parameter table), `log`, `thiserror`, `clap` (the
+//! `mpc_controller_node` binary).
 #![warn(missing_docs)]
 #![forbid(unsafe_code)]
 

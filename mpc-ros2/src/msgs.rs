@@ -146,7 +146,9 @@ mod tests {
             RepresentationIdentifier::CDR_LE
         );
         let mut out = vec![0x00, 0x01, 0x00, 0x00];
-        out.extend_from_slice(&<CDRSerializerAdapter<T> as SerializerAdapter<T>>::to_bytes(m).unwrap());
+        out.extend_from_slice(
+            &<CDRSerializerAdapter<T> as SerializerAdapter<T>>::to_bytes(m).unwrap(),
+        );
         out
     }
 

@@ -45,8 +45,14 @@ mod tests {
 
     #[test]
     fn private_relative_and_absolute_names_resolve() {
-        assert_eq!(dds("~/reference", "/mpc_controller"), "rt/mpc_controller/reference");
-        assert_eq!(dds("~/diagnostics", "/robot1/mpc"), "rt/robot1/mpc/diagnostics");
+        assert_eq!(
+            dds("~/reference", "/mpc_controller"),
+            "rt/mpc_controller/reference"
+        );
+        assert_eq!(
+            dds("~/diagnostics", "/robot1/mpc"),
+            "rt/robot1/mpc/diagnostics"
+        );
         assert_eq!(dds("/joint_states", "/robot1/mpc"), "rt/joint_states");
         assert_eq!(dds("joint_states", "/robot1/mpc"), "rt/robot1/joint_states");
         assert_eq!(dds("joint_states", "/mpc"), "rt/joint_states");

@@ -7,7 +7,9 @@ use crate::joint_state::JointStateMap;
 use crate::msgs::{Float64MultiArray, JointState};
 use crate::names::{node_name, topic_name};
 use crate::parameters;
-use crate::rt::{CommandReader, ControlLoop, LoopMonitor, LoopSettings, NodeStatus, Shared, StateWriter};
+use crate::rt::{
+    CommandReader, ControlLoop, LoopMonitor, LoopSettings, NodeStatus, Shared, StateWriter,
+};
 use futures::{FutureExt, StreamExt};
 use log::{debug, info, warn};
 use mpc_controller::{
@@ -16,9 +18,9 @@ use mpc_controller::{
 };
 use ros2_client::rcl_interfaces::{
     DescribeParametersRequest, DescribeParametersResponse, GetParameterTypesRequest,
-    GetParameterTypesResponse, GetParametersRequest, GetParametersResponse,
-    ListParametersRequest, ListParametersResponse, SetParametersAtomicallyResponse,
-    SetParametersRequest, SetParametersResponse,
+    GetParameterTypesResponse, GetParametersRequest, GetParametersResponse, ListParametersRequest,
+    ListParametersResponse, SetParametersAtomicallyResponse, SetParametersRequest,
+    SetParametersResponse,
 };
 use ros2_client::{Name, Node, NodeOptions, Publisher, Server, ServiceTypeName};
 use std::sync::atomic::Ordering;
@@ -517,7 +519,15 @@ impl Handlers {
         }
     }
 
-    fn log_refusals<'a>(&self, results: impl IntoIterator<Item = (&'a str, &'a ros2_client::parameters::raw::SetParametersResult)>) {
+    fn log_refusals<'a>(
+        &self,
+        results: impl IntoIterator<
+            Item = (
+                &'a str,
+                &'a ros2_client::parameters::raw::SetParametersResult,
+            ),
+        >,
+    ) {
         for (name, r) in results {
             if r.successful {
                 info!(target: LOG, "parameter `{name}` set");
@@ -657,7 +667,10 @@ impl Outputs {
             std::thread::park_timeout(self.idle);
             if let Some(cmd) = self.command_rx.read_new() {
                 if cmd.publish {
-                    match self.commands.publish(Float64MultiArray::from_slice(cmd.values)) {
+                    match self
+                        .commands
+                        .publish(Float64MultiArray::from_slice(cmd.values))
+                    {
                         Ok(()) => Shared::bump(&self.shared.commands_published),
                         Err(_) => Shared::bump(&self.shared.publish_errors),
                     }

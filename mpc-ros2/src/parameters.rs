@@ -93,10 +93,14 @@ pub fn from_wire(name: &str, w: &raw::ParameterValue) -> Result<ParamValue, Stri
         }
         T::BYTE_ARRAY | T::BOOL_ARRAY => {
             return Err(format!(
-                "parameter `{name}`: byte and bool arrays are not a type any controller parameter has"
+            "parameter `{name}`: byte and bool arrays are not a type any controller parameter has"
+        ))
+        }
+        other => {
+            return Err(format!(
+                "parameter `{name}`: unknown parameter type code {other}"
             ))
         }
-        other => return Err(format!("parameter `{name}`: unknown parameter type code {other}")),
     })
 }
 
@@ -205,7 +209,7 @@ pub fn describe_parameters(
                 d.read_only = infos
                     .iter()
                     .find(|i| i.descriptor.name == desc.name)
-                    .map_or(true, |i| i.read_only_now);
+                    .is_none_or(|i| i.read_only_now);
             } else {
                 d.description = "unknown parameter".into();
             }
@@ -243,7 +247,10 @@ fn result(r: Result<(), String>) -> raw::SetParametersResult {
 }
 
 /// `set_parameters`: each parameter on its own, one result each (as rclcpp).
-pub fn set_parameters(handle: &ParameterHandle, params: &[raw::Parameter]) -> SetParametersResponse {
+pub fn set_parameters(
+    handle: &ParameterHandle,
+    params: &[raw::Parameter],
+) -> SetParametersResponse {
     SetParametersResponse {
         results: params.iter().map(|p| result(set_one(handle, p))).collect(),
     }
@@ -268,12 +275,16 @@ pub fn set_parameters_atomically(
             };
         };
         if let Err(e) = from_wire(&p.name, &p.value) {
-            return SetParametersAtomicallyResponse { result: result(Err(e)) };
+            return SetParametersAtomicallyResponse {
+                result: result(Err(e)),
+            };
         }
         if configured && d.reload != Reload::Live {
             // Let the controller phrase the refusal (it names the steps to take).
             if let Err(e) = set_one(handle, p) {
-                return SetParametersAtomicallyResponse { result: result(Err(e)) };
+                return SetParametersAtomicallyResponse {
+                    result: result(Err(e)),
+                };
             }
         }
     }
@@ -287,11 +298,15 @@ pub fn set_parameters_atomically(
                     let _ = handle.set(&name, old);
                 }
             }
-            return SetParametersAtomicallyResponse { result: result(Err(e)) };
+            return SetParametersAtomicallyResponse {
+                result: result(Err(e)),
+            };
         }
         applied.push((p.name.clone(), before));
     }
-    SetParametersAtomicallyResponse { result: result(Ok(())) }
+    SetParametersAtomicallyResponse {
+        result: result(Ok(())),
+    }
 }
 
 #[cfg(test)]
@@ -323,9 +338,13 @@ mod tests {
         }
         let mut w = to_wire(&ParamValue::Bool(true));
         w.ptype = raw::ParameterType::BYTE_ARRAY;
-        assert!(from_wire("p", &w).unwrap_err().contains("byte and bool arrays"));
+        assert!(from_wire("p", &w)
+            .unwrap_err()
+            .contains("byte and bool arrays"));
         w.ptype = raw::ParameterType::NOT_SET;
-        assert!(from_wire("p", &w).unwrap_err().contains("cannot be deleted"));
+        assert!(from_wire("p", &w)
+            .unwrap_err()
+            .contains("cannot be deleted"));
     }
 
     #[test]
@@ -341,7 +360,10 @@ mod tests {
             assert_eq!(names[i], d.name);
             assert_eq!(types[i], type_code(d.ty));
             assert_eq!(described[i].description, d.description);
-            assert!(!described[i].read_only, "unconfigured: everything is settable");
+            assert!(
+                !described[i].read_only,
+                "unconfigured: everything is settable"
+            );
         }
         assert_eq!(get_parameter_types(&["nope".into()]).values, [0]);
         let got = get_parameters(&h, &["dt".into(), "nope".into()]).values;
@@ -368,7 +390,10 @@ mod tests {
             ],
         );
         assert!(r.results[0].successful, "{}", r.results[0].reason);
-        assert_eq!(h.get("Q_diag"), Some(ParamValue::DoubleArray(vec![1.0, 2.0])));
+        assert_eq!(
+            h.get("Q_diag"),
+            Some(ParamValue::DoubleArray(vec![1.0, 2.0]))
+        );
         assert!(!r.results[1].successful && r.results[1].reason.contains("dt"));
         assert!(!r.results[2].successful && r.results[2].reason.contains("unknown"));
         assert!(!r.results[3].successful && r.results[3].reason.contains("read-only"));

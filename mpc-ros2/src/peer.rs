@@ -96,7 +96,11 @@ impl Peer {
         self.domain_id
     }
 
-    fn topic(&mut self, private: &str, qos: &ros2_client::QosProfile) -> Result<rustdds::Topic, NodeError> {
+    fn topic(
+        &mut self,
+        private: &str,
+        qos: &ros2_client::QosProfile,
+    ) -> Result<rustdds::Topic, NodeError> {
         let n = topic_name(private, &self.target).map_err(|reason| NodeError::Config {
             field: "target",
             reason,
@@ -127,10 +131,14 @@ impl Peer {
     }
 
     /// A client of the target's parameter services, with the given service mapping.
-    pub fn parameter_client(&mut self, mapping: ServiceMapping) -> Result<ParameterClient, NodeError> {
+    pub fn parameter_client(
+        &mut self,
+        mapping: ServiceMapping,
+    ) -> Result<ParameterClient, NodeError> {
         let m = mapping.to_ros2_client();
         let name = |s: &str| {
-            Name::new(&self.target, s).map_err(|e| NodeError::dds(format!("service {}/{s}", self.target), e))
+            Name::new(&self.target, s)
+                .map_err(|e| NodeError::dds(format!("service {}/{s}", self.target), e))
         };
         let (set_name, get_name) = (name("set_parameters")?, name("get_parameters")?);
         let set = self
@@ -248,7 +256,11 @@ impl ParameterClient {
     }
 
     /// `get_parameters`: the values (`None` for an unknown name).
-    pub fn get(&self, names: &[&str], timeout: Duration) -> Result<Vec<Option<ParamValue>>, CallError> {
+    pub fn get(
+        &self,
+        names: &[&str],
+        timeout: Duration,
+    ) -> Result<Vec<Option<ParamValue>>, CallError> {
         let req = GetParametersRequest {
             names: names.iter().map(|n| n.to_string()).collect(),
         };

@@ -4,14 +4,15 @@
 //!  DDS in thread ──StateSlot (triple buffer)──► RT thread ──CommandSlot (triple buffer)──► DDS out thread
 //!  /joint_states                                 update()                                   command topic
 //!  ~/reference ──ReferenceWriter──────────────►  (controller)  ──DiagnosticsReader────────► ~/diagnostics
-//!  parameter services ──ParameterHandle───────►                ──stats (triple buffer)────► NodeHandle::stats
+//!  parameter services ──ParameterHandle───────►                ──stats (triple buffer)────► MpcNode::stats
 //! ```
 //!
 //! Per tick the thread reads the newest joint state, decides from its age whether it may
 //! control, runs one `update()` (or not), writes the command slot and wakes the publishing
 //! thread (`Thread::unpark`: an atomic and at most a futex wake, never a lock). It never logs,
 //! never allocates and never takes a lock a DDS thread can hold while active; what it has to
-//! say goes through atomics ([`Shared`]) that the publishing thread turns into log lines.
+//! say goes through atomics (read with [`LoopMonitor`] and
+//! [`MpcNode::stats`](crate::MpcNode::stats)) that the publishing thread turns into log lines.
 //! The only exceptions are lifecycle transitions (activation, and re-activation after a stale
 //! period under [`StalePolicy::PublishZero`]), which are not control cycles.
 
@@ -169,7 +170,9 @@ pub struct StateWriter {
 
 impl std::fmt::Debug for StateWriter {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("StateWriter").field("seq", &self.seq).finish()
+        f.debug_struct("StateWriter")
+            .field("seq", &self.seq)
+            .finish()
     }
 }
 
@@ -241,7 +244,9 @@ pub struct LoopMonitor {
 
 impl std::fmt::Debug for LoopMonitor {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("LoopMonitor").field("status", &self.status()).finish()
+        f.debug_struct("LoopMonitor")
+            .field("status", &self.status())
+            .finish()
     }
 }
 
@@ -314,7 +319,10 @@ impl ControlLoop {
         let Some(cfg) = controller.config() else {
             return Err(crate::NodeError::Config {
                 field: "controller",
-                reason: format!("must be configured (inactive), it is {}", controller.state()),
+                reason: format!(
+                    "must be configured (inactive), it is {}",
+                    controller.state()
+                ),
             });
         };
         if settings.period.is_zero() || settings.stale_timeout.is_zero() {

@@ -68,7 +68,8 @@ fn cyclone_config(dir: &std::path::Path) -> std::path::PathBuf {
 
 /// Runs the Python peer with a hard time limit; returns (exit code, stdout, stderr).
 fn run_peer(domain: u16, mapping: &str) -> (Option<i32>, String, String) {
-    let dir = std::env::temp_dir().join(format!("mpc_ros2_cyclone_{}_{domain}", std::process::id()));
+    let dir =
+        std::env::temp_dir().join(format!("mpc_ros2_cyclone_{}_{domain}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let config = cyclone_config(&dir);
     let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/cyclone_peer.py");
@@ -94,8 +95,18 @@ fn run_peer(domain: u16, mapping: &str) -> (Option<i32>, String, String) {
         std::thread::sleep(Duration::from_millis(50));
     };
     let (mut out, mut err) = (String::new(), String::new());
-    child.stdout.take().unwrap().read_to_string(&mut out).unwrap();
-    child.stderr.take().unwrap().read_to_string(&mut err).unwrap();
+    child
+        .stdout
+        .take()
+        .unwrap()
+        .read_to_string(&mut out)
+        .unwrap();
+    child
+        .stderr
+        .take()
+        .unwrap()
+        .read_to_string(&mut err)
+        .unwrap();
     let _ = std::fs::remove_dir_all(&dir);
     (code, out, err)
 }
@@ -131,12 +142,19 @@ fn interop(domain: u16, mapping: ServiceMapping, arg: &str) {
     // The node saw it all from its side too.
     let s = node.stats();
     assert!(s.references_accepted >= 1, "{s:#?}");
-    assert!(s.parameter_sets_accepted >= 1 && s.parameter_sets_refused >= 1, "{s:#?}");
-    let (s, ok) = node.wait_until(Duration::from_secs(2), |s| s.controller.retunes_applied >= 1);
+    assert!(
+        s.parameter_sets_accepted >= 1 && s.parameter_sets_refused >= 1,
+        "{s:#?}"
+    );
+    let (s, ok) = node.wait_until(Duration::from_secs(2), |s| {
+        s.controller.retunes_applied >= 1
+    });
     assert!(ok, "the Q_diag set by Cyclone took effect: {s:#?}");
     assert_eq!(
         node.parameter_handle().get("Q_diag"),
-        Some(mpc_traits::params::ParamValue::DoubleArray(vec![50.0, 1.0, 50.0, 1.0]))
+        Some(mpc_traits::params::ParamValue::DoubleArray(vec![
+            50.0, 1.0, 50.0, 1.0
+        ]))
     );
     drop(plant);
 }

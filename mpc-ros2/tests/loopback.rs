@@ -64,7 +64,10 @@ fn closed_loop_tracks_a_setpoint_and_drops_a_malformed_reference() {
         (x[0] - 0.3).abs() < 0.01 && (x[2] + 0.2).abs() < 0.01,
         "positions {x:?} should have reached the setpoint {setpoint:?}"
     );
-    assert!(x[1].abs() < 0.05 && x[3].abs() < 0.05, "velocities {x:?} should have settled");
+    assert!(
+        x[1].abs() < 0.05 && x[3].abs() < 0.05,
+        "velocities {x:?} should have settled"
+    );
     let s = node.stats();
     assert!(s.commands_published >= 250, "{s:#?}");
     assert!(s.controller.optimal >= 250, "{s:#?}");
@@ -73,7 +76,9 @@ fn closed_loop_tracks_a_setpoint_and_drops_a_malformed_reference() {
     assert!(plant.commands_seen() >= 250);
 
     // Diagnostics as a ROS tool sees them: 32 values for nx = 4, nu = 2, reference in force.
-    let d = diagnostics.wait(Duration::from_secs(5)).expect("diagnostics arrive");
+    let d = diagnostics
+        .wait(Duration::from_secs(5))
+        .expect("diagnostics arrive");
     assert_eq!(d.len(), 32);
     assert_eq!((d[0], d[1]), (4.0, 2.0));
     assert_eq!(&d[9..13], &setpoint, "reference block of the diagnostics");
@@ -89,13 +94,23 @@ fn closed_loop_tracks_a_setpoint_and_drops_a_malformed_reference() {
     let after = node.stats();
     assert_eq!(after.references_rejected, 2, "{after:#?}");
     assert_eq!(after.references_accepted, before.references_accepted);
-    assert!(after.ticks >= before.ticks + 40, "the loop kept running: {after:#?}");
+    assert!(
+        after.ticks >= before.ticks + 40,
+        "the loop kept running: {after:#?}"
+    );
     assert!(after.commands_published >= before.commands_published + 40);
     assert_eq!(after.status, NodeStatus::Active);
     let d = diagnostics.wait(Duration::from_secs(5)).unwrap();
-    assert_eq!(&d[9..13], &setpoint, "the last good reference stays in force");
+    assert_eq!(
+        &d[9..13],
+        &setpoint,
+        "the last good reference stays in force"
+    );
     let x = plant.state();
-    assert!((x[0] - 0.3).abs() < 0.01 && (x[2] + 0.2).abs() < 0.01, "{x:?}");
+    assert!(
+        (x[0] - 0.3).abs() < 0.01 && (x[2] + 0.2).abs() < 0.01,
+        "{x:?}"
+    );
 
     let controller = node.shutdown().expect("controller back");
     assert_eq!(controller.state(), mpc_controller::LifecycleState::Inactive);
@@ -113,7 +128,9 @@ fn a_live_retune_takes_effect_and_a_reconfigure_parameter_is_refused() {
     let t = Duration::from_secs(10);
 
     // Declared parameters are readable with their values.
-    let got = params.get(&["prediction_horizon", "R_diag", "no_such"], t).unwrap();
+    let got = params
+        .get(&["prediction_horizon", "R_diag", "no_such"], t)
+        .unwrap();
     assert_eq!(got[0], Some(ParamValue::Integer(20)));
     assert_eq!(got[1], Some(ParamValue::DoubleArray(vec![0.1, 0.1])));
     assert_eq!(got[2], None);
@@ -129,7 +146,9 @@ fn a_live_retune_takes_effect_and_a_reconfigure_parameter_is_refused() {
         .set("R_diag", &ParamValue::IntegerArray(vec![1000, 1000]), t)
         .unwrap();
     assert_eq!(r, Ok(()));
-    let (s, ok) = node.wait_until(Duration::from_secs(2), |s| s.controller.retunes_applied == 1);
+    let (s, ok) = node.wait_until(Duration::from_secs(2), |s| {
+        s.controller.retunes_applied == 1
+    });
     assert!(ok, "retune applied at the next cycle: {s:#?}");
     assert_eq!(
         params.get(&["R_diag"], t).unwrap()[0],
@@ -150,7 +169,11 @@ fn a_live_retune_takes_effect_and_a_reconfigure_parameter_is_refused() {
     let reason = r.expect_err("horizon change while active must be refused");
     assert!(reason.contains("reconfigure"), "{reason}");
     let r = params
-        .set("Q_diag", &ParamValue::DoubleArray(vec![-1.0, 1.0, 1.0, 1.0]), t)
+        .set(
+            "Q_diag",
+            &ParamValue::DoubleArray(vec![-1.0, 1.0, 1.0, 1.0]),
+            t,
+        )
         .unwrap();
     let reason = r.expect_err("negative weight must be refused");
     assert!(reason.contains("Q_diag"), "{reason}");
@@ -163,7 +186,11 @@ fn a_live_retune_takes_effect_and_a_reconfigure_parameter_is_refused() {
         Some(ParamValue::Integer(20))
     );
     let s = node.stats();
-    assert_eq!((s.parameter_sets_accepted, s.parameter_sets_refused), (1, 3), "{s:#?}");
+    assert_eq!(
+        (s.parameter_sets_accepted, s.parameter_sets_refused),
+        (1, 3),
+        "{s:#?}"
+    );
     assert_eq!(s.controller.retunes_applied, 1);
     assert_eq!(s.status, NodeStatus::Active);
 }
@@ -180,7 +207,9 @@ fn stale_case(domain: u16, policy: StalePolicy) {
     wait_active(&node);
     std::thread::sleep(Duration::from_millis(300));
 
-    plant.publishing.store(false, std::sync::atomic::Ordering::Relaxed);
+    plant
+        .publishing
+        .store(false, std::sync::atomic::Ordering::Relaxed);
     let (s, ok) = node.wait_until(Duration::from_secs(2), |s| s.status == NodeStatus::Stale);
     assert!(ok, "{s:#?}");
     assert_eq!(s.stale_events, 1);
@@ -190,7 +219,10 @@ fn stale_case(domain: u16, policy: StalePolicy) {
     let s = node.stats();
     match policy {
         StalePolicy::StopPublishing => {
-            assert!(s.commands_published <= published + 1, "stopped commanding: {s:#?}");
+            assert!(
+                s.commands_published <= published + 1,
+                "stopped commanding: {s:#?}"
+            );
             assert!(plant.commands_seen() <= seen + 1);
         }
         StalePolicy::PublishZero => {
@@ -200,12 +232,17 @@ fn stale_case(domain: u16, policy: StalePolicy) {
     }
     let cycles = s.controller.cycles;
 
-    plant.publishing.store(true, std::sync::atomic::Ordering::Relaxed);
+    plant
+        .publishing
+        .store(true, std::sync::atomic::Ordering::Relaxed);
     let (s, ok) = node.wait_until(Duration::from_secs(2), |s| s.status == NodeStatus::Active);
     assert!(ok, "{s:#?}");
     std::thread::sleep(Duration::from_millis(300));
     let s = node.stats();
-    assert!(s.commands_published >= published + 20, "commanding again: {s:#?}");
+    assert!(
+        s.commands_published >= published + 20,
+        "commanding again: {s:#?}"
+    );
     let expected_activations = match policy {
         StalePolicy::StopPublishing => 1,
         StalePolicy::PublishZero => 2,

@@ -87,7 +87,8 @@ fn a_thousand_ticks_allocate_nothing() {
             if k % 50 == 0 {
                 let q = 100.0 + (k % 100) as f64;
                 let _ = params.set("Q_diag", ParamValue::DoubleArray(vec![q, 1.0, q, 1.0]));
-                let _ = params.set("R_diag", ParamValue::DoubleArray(vec![-1.0, 1.0])); // refused
+                let _ = params.set("R_diag", ParamValue::DoubleArray(vec![-1.0, 1.0]));
+                // refused
             }
             k += 1;
             std::thread::sleep(Duration::from_micros(200));
@@ -114,6 +115,9 @@ fn a_thousand_ticks_allocate_nothing() {
     assert_eq!(published, 1000);
     let stats = monitor.controller_stats();
     assert!(stats.cycles >= 1000, "{stats:?}");
-    assert!(stats.retunes_applied >= 1, "retunes arrived during the run: {stats:?}");
+    assert!(
+        stats.retunes_applied >= 1,
+        "retunes arrived during the run: {stats:?}"
+    );
     assert!(stats.references_received >= 1, "{stats:?}");
 }

@@ -84,7 +84,8 @@ impl log::Log for StderrLogger {
             return m.level() <= log::Level::Error;
         }
         if t.starts_with("rustdds") || t.starts_with("ros2_client") {
-            return m.level() <= log::Level::Warn.min(self.level.to_level().unwrap_or(log::Level::Error));
+            return m.level()
+                <= log::Level::Warn.min(self.level.to_level().unwrap_or(log::Level::Error));
         }
         m.level() <= self.level
     }
@@ -97,15 +98,20 @@ impl log::Log for StderrLogger {
 }
 
 fn run(args: Args) -> Result<(), String> {
-    let level: log::LevelFilter = args
-        .log_level
-        .parse()
-        .map_err(|_| format!("--log-level: expected error|warn|info|debug, got `{}`", args.log_level))?;
+    let level: log::LevelFilter = args.log_level.parse().map_err(|_| {
+        format!(
+            "--log-level: expected error|warn|info|debug, got `{}`",
+            args.log_level
+        )
+    })?;
     let logger = Box::leak(Box::new(StderrLogger { level }));
     log::set_logger(logger).map_err(|e| e.to_string())?;
     log::set_max_level(level.max(log::LevelFilter::Warn));
 
-    let discovery = match (&args.discovery_range, std::env::var("ROS_AUTOMATIC_DISCOVERY_RANGE")) {
+    let discovery = match (
+        &args.discovery_range,
+        std::env::var("ROS_AUTOMATIC_DISCOVERY_RANGE"),
+    ) {
         (Some(s), _) => DiscoveryRange::parse(s),
         (None, Ok(s)) if !s.is_empty() => DiscoveryRange::parse(&s),
         _ => Ok(DiscoveryRange::Localhost),
@@ -119,8 +125,7 @@ fn run(args: Args) -> Result<(), String> {
         command_topic: args.command_topic.clone(),
         stale_timeout: Duration::from_millis(args.stale_timeout_ms),
         stale_policy: StalePolicy::parse(&args.stale_policy).map_err(|e| e.to_string())?,
-        service_mapping: ServiceMapping::parse(&args.service_mapping)
-            .map_err(|e| e.to_string())?,
+        service_mapping: ServiceMapping::parse(&args.service_mapping).map_err(|e| e.to_string())?,
         dds: DdsConfig {
             domain_id: args.domain_id,
             discovery,
@@ -145,7 +150,9 @@ fn run(args: Args) -> Result<(), String> {
             .map_err(|e| format!("--params {}: {e}", args.params.display()))?;
     }
     let node = MpcNode::start(controller, config).map_err(|e: NodeError| e.to_string())?;
-    let until = args.duration.map(|d| Instant::now() + Duration::from_secs_f64(d));
+    let until = args
+        .duration
+        .map(|d| Instant::now() + Duration::from_secs_f64(d));
     loop {
         std::thread::sleep(Duration::from_millis(200));
         if until.is_some_and(|t| Instant::now() >= t) {
