@@ -186,10 +186,10 @@ impl RigidBodyModel {
     ) -> Result<Self, DynamicsError> {
         if let CoulombFriction::Smooth { velocity_scale } = coulomb {
             if !(velocity_scale > 0.0 && velocity_scale.is_finite()) {
-                return Err(DynamicsError::NonFinite {
+                return Err(DynamicsError::InvalidParameter {
                     argument: "velocity_scale",
-                    index: 0,
                     value: velocity_scale,
+                    expected: "positive and finite",
                 });
             }
         }

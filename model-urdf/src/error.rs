@@ -193,6 +193,16 @@ pub enum DynamicsError {
         /// The value of that pivot before the square root.
         value: f64,
     },
+    /// A model parameter out of its range.
+    #[error("`{argument}` = {value} is invalid: it must be {expected}")]
+    InvalidParameter {
+        /// The parameter.
+        argument: &'static str,
+        /// The value given.
+        value: f64,
+        /// The range expected.
+        expected: &'static str,
+    },
     /// A step size that is not a positive finite number.
     #[error("the step `dt` = {dt} must be positive and finite")]
     InvalidStep {
