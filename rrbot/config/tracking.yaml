@@ -10,8 +10,16 @@
 # - the prediction model keeps its affine term c_d (gravity not balanced at the operating
 #   point). Upright at rest the operating point is an equilibrium, so c_d = 0 here; it matters
 #   as soon as the model is linearised elsewhere (sim.prediction_model.linearize_at).
+# - weights Q = [100, 300, 100, 300], R = [0.05, 0.05], S = [1, 1]. The reference carries the
+#   sine's velocity, so a velocity error is a tracking (phase) error too: weighting it is what
+#   removes the lag that preview alone leaves. R is halved: it penalises the absolute effort,
+#   and this sine needs about 2 N m on joint 1. Higher position gains (Q_q >= 300 with
+#   Q_qd <= 10, or R <= 0.03 with S = 1) make the first, rate-limited effort ramp overshoot
+#   from rest, and with +-10 N m/s the arm cannot be caught again: it falls. The chosen point
+#   sits in the middle of a plateau of equally good settings (see results-sim.md).
 # Limits (positions +-3.10 rad hard, velocities +-5 rad/s soft, efforts +-3 N m, effort rate
-# +-10 N m/s), horizon and step are `seed`'s.
+# +-10 N m/s), horizon, step and reference are `seed`'s. From rest upright the arm is caught
+# from joint-1 tilts up to about 0.08 rad; at 0.1 rad it falls (the limits, not the tuning).
 
 controller_manager:
   ros__parameters:
@@ -22,8 +30,8 @@ mpc_controller:
     joints: [joint1, joint2]
     prediction_horizon: 20
     dt: 0.01                    # s
-    Q_diag: [100.0, 1.0, 100.0, 1.0]
-    R_diag: [0.1, 0.1]
+    Q_diag: [100.0, 300.0, 100.0, 300.0]
+    R_diag: [0.05, 0.05]
     S_diag: [1.0, 1.0]
     state_lower: [-3.10, -5.0, -3.10, -5.0]
     state_upper: [3.10, 5.0, 3.10, 5.0]

@@ -28,8 +28,8 @@ pub enum BenchError {
         variant: String,
         /// Run number (from 1).
         run: usize,
-        /// What failed.
-        error: SimError,
+        /// What failed (boxed: a simulation error is large and this is a cold path).
+        error: Box<SimError>,
     },
     /// Reading the bags back failed.
     #[error(transparent)]
@@ -199,7 +199,7 @@ pub fn run_bench(
             let err = |error| BenchError::Run {
                 variant: variant.label(),
                 run,
-                error,
+                error: Box::new(error),
             };
             let mut sim = Simulation::new(scenario.clone()).map_err(err)?;
             let summary = sim.run(opts.realtime, None).map_err(err)?;

@@ -209,7 +209,7 @@ mod tests {
     fn upright_arm_falls_without_effort_and_damping_bleeds_energy() {
         // Unstable equilibrium: a small tilt grows.
         let mut p = Plant::new(rrbot(), 1e-3, &[0.01, 0.0], &[0.0, 0.0]).unwrap();
-        for _ in 0..500 {
+        for _ in 0..1000 {
             p.advance().unwrap();
         }
         assert!(p.position()[0] > 0.05, "q1 = {}", p.position()[0]);

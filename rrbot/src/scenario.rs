@@ -330,7 +330,10 @@ impl Scenario {
                 _ => {
                     return Err(ScenarioError::field(
                         &origin,
-                        format!("{k:?}").trim_matches('"'),
+                        match k.as_str() {
+                            Some(name) => name.to_string(),
+                            None => format!("{k:?}"),
+                        },
                         "unknown top-level key; expected `mpc_controller: ros__parameters:`, `controller_manager: ros__parameters:` or `sim:`",
                     ))
                 }

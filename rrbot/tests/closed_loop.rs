@@ -1,0 +1,161 @@
+//! Closed-loop runs of the built-in scenarios, shortened, checked through their bags.
+
+use mpc_report::{Report, ReportOptions, RunData};
+use mpc_rosbag::msgs::{Float64MultiArray, JointState};
+use mpc_rosbag::Bag;
+use rrbot::output::custom_data;
+use rrbot::record::{DIAGNOSTICS_TOPIC, JOINT_STATES_TOPIC, REFERENCE_TOPIC};
+use rrbot::scenario::{Overrides, Scenario};
+use rrbot::sim::{RunSummary, Simulation};
+use std::path::PathBuf;
+
+fn temp_bag(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("rrbot-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+/// Runs a built-in scenario for `duration` s at `rate` Hz and writes its bag.
+fn run(name: &str, duration: f64, rate: f64) -> (Simulation, RunSummary, PathBuf) {
+    let o = Overrides {
+        duration: Some(duration),
+        rate: Some(rate),
+        ..Default::default()
+    };
+    let scenario = Scenario::builtin(name, &o).unwrap();
+    let mut sim = Simulation::new(scenario).unwrap();
+    let summary = sim.run(false, None).unwrap();
+    let bag = temp_bag(&format!("{name}-{rate}"));
+    sim.log()
+        .write_bag(&bag, custom_data(sim.scenario(), false))
+        .unwrap();
+    (sim, summary, bag)
+}
+
+/// Every topic has one message per cycle, every number in it is finite, stamps are sim time.
+fn check_bag_complete(bag: &PathBuf, cycles: u64, period_ns: u64) {
+    let b = Bag::open(bag).unwrap();
+    for t in [DIAGNOSTICS_TOPIC, REFERENCE_TOPIC, JOINT_STATES_TOPIC] {
+        assert_eq!(b.topic(t).unwrap().message_count, cycles, "{t}");
+    }
+    let diag = b.read_all::<Float64MultiArray>(DIAGNOSTICS_TOPIC).unwrap();
+    for (k, m) in diag.iter().enumerate() {
+        assert_eq!(m.log_time_ns, k as u64 * period_ns);
+        assert_eq!(m.message.data.len(), 32, "the RRBot's 32-field layout");
+        assert!(m.message.data.iter().all(|v| v.is_finite()), "cycle {k}");
+        assert_eq!(m.message.data[27], k as f64, "cycle index field");
+    }
+    for m in b.read_all::<JointState>(JOINT_STATES_TOPIC).unwrap() {
+        assert_eq!(m.message.name, ["joint1", "joint2"]);
+        let all = m
+            .message
+            .position
+            .iter()
+            .chain(&m.message.velocity)
+            .chain(&m.message.effort);
+        assert!(all.clone().all(|v| v.is_finite()));
+        assert!(m.message.effort.iter().all(|e| e.abs() <= 3.0));
+    }
+    for m in b.read_all::<Float64MultiArray>(REFERENCE_TOPIC).unwrap() {
+        assert!(m.message.data.iter().all(|v| v.is_finite()));
+    }
+}
+
+/// RMS of the diagnostics' position tracking errors (`r − q`, joints 1 and 2) over the
+/// cycles at `t ≥ from` seconds: the error once the start-up transient from rest is over.
+fn steady_state_rms(run: &RunData, from: f64) -> f64 {
+    let layout = run.layout();
+    let e = layout.tracking_error();
+    let (mut sum, mut n) = (0.0, 0usize);
+    for (k, &t) in run.times_s().iter().enumerate() {
+        if t >= from {
+            let c = run.cycle(k);
+            sum += c[e.start].powi(2) + c[e.start + 2].powi(2);
+            n += 2;
+        }
+    }
+    (sum / n as f64).sqrt()
+}
+
+#[test]
+fn tracking_tracks_the_sine_without_holds() {
+    let (sim, s, bag) = run("tracking", 5.0, 100.0);
+    assert_eq!(s.cycles, 500);
+    assert_eq!(s.holds, 0, "{s:?}");
+    assert_eq!(s.update_errors + s.hardware_errors, 0);
+    assert!(s.all_finite);
+    assert!(s.max_abs_position < 0.1, "the arm stays up: {s:?}");
+    check_bag_complete(&bag, 500, 10_000_000);
+    // The metrics, as mpc-report computes them from the bag.
+    let run = RunData::load(&bag).unwrap();
+    let report = Report::new(std::slice::from_ref(&run), &ReportOptions::default()).unwrap();
+    let m = &report.runs[0];
+    assert_eq!(m.cycles, 500);
+    assert_eq!(m.hold_cycles, 0);
+    assert_eq!(m.optimal_rate, 1.0);
+    // Five seconds are dominated by the start from rest (the sine starts at 0.16 rad/s and
+    // the arm at rest); past it the error is well inside 10% of the amplitude.
+    assert!(
+        m.position_rms <= 0.01,
+        "position RMS {} rad",
+        m.position_rms
+    );
+    let ss = steady_state_rms(&run, 2.0);
+    assert!(ss <= 0.005, "steady-state position RMS {ss} rad");
+    // The preview is N·nx values, sampled at the future steps.
+    assert_eq!(sim.log().reference(0).len(), 80);
+    std::fs::remove_dir_all(&bag).ok();
+}
+
+#[test]
+fn tracking_over_the_whole_run_is_within_ten_percent_of_the_amplitude() {
+    let (_, s, bag) = run("tracking", 65.0, 100.0);
+    assert_eq!(s.holds, 0, "{s:?}");
+    let run = RunData::load(&bag).unwrap();
+    let report = Report::new(&[run], &ReportOptions::default()).unwrap();
+    let rms = report.runs[0].position_rms;
+    assert!(rms <= 0.005, "position RMS over 65 s: {rms} rad");
+    assert!(
+        s.aligned_position_rms <= 0.005,
+        "{}",
+        s.aligned_position_rms
+    );
+    std::fs::remove_dir_all(&bag).ok();
+}
+
+#[test]
+fn tracking_at_one_kilohertz() {
+    let (_, s, bag) = run("tracking", 5.0, 1000.0);
+    assert_eq!(s.cycles, 5000);
+    assert_eq!(s.holds, 0, "{s:?}");
+    check_bag_complete(&bag, 5000, 1_000_000);
+    let run = RunData::load(&bag).unwrap();
+    let ss = steady_state_rms(&run, 2.0);
+    assert!(ss <= 0.005, "steady-state position RMS {ss} rad");
+    std::fs::remove_dir_all(&bag).ok();
+}
+
+#[test]
+fn seed_and_hard_baseline_run_to_the_end_whatever_the_arm_does() {
+    // 12 s: long enough for the original's settings to lose the upright arm.
+    for name in ["seed", "hard-baseline"] {
+        let (_, s, bag) = run(name, 12.0, 100.0);
+        assert_eq!(s.cycles, 1200, "{name}");
+        assert!(s.all_finite, "{name}");
+        assert_eq!(
+            s.optimal + s.approximate + s.holds,
+            s.cycles,
+            "{name}: every cycle counted"
+        );
+        check_bag_complete(&bag, 1200, 10_000_000);
+        // Every failed cycle is held and flagged: the report's hold count is the sim's.
+        let run = RunData::load(&bag).unwrap();
+        let report = Report::new(&[run], &ReportOptions::default()).unwrap();
+        assert_eq!(report.runs[0].hold_cycles as u64, s.holds, "{name}");
+        assert!(
+            report.runs[0].failed_cycles as u64 <= s.holds,
+            "{name}: a failed cycle is held"
+        );
+        std::fs::remove_dir_all(&bag).ok();
+    }
+}
