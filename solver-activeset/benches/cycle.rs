@@ -67,6 +67,8 @@ enum Variant {
     /// Previous duals shifted one stage (`set_working_set_from_duals`): the working set
     /// from their signs and the first iterate from their values.
     HotDuals,
+    /// As `HotDuals`, without the Gram cache (`gram_cache_bytes = 0`).
+    HotDualsNoGram,
     /// Previous working set as is (no shift).
     HotUnshifted,
     /// Equalities only, every cycle.
@@ -83,6 +85,7 @@ impl Variant {
         match self {
             Variant::HotFlags => "hot-flags",
             Variant::HotDuals => "hot-duals",
+            Variant::HotDualsNoGram => "hot-duals-nogram",
             Variant::HotUnshifted => "hot-unshifted",
             Variant::Cold => "cold",
             Variant::Adapter => "adapter",
@@ -116,6 +119,16 @@ impl<'a> Runner<'a> {
             )),
             Variant::Clarabel => Engine::Trait(Box::new(
                 ClarabelSolver::setup(&rec.problem, &QpSettings::default()).unwrap(),
+            )),
+            Variant::HotDualsNoGram => Engine::Dense(Box::new(
+                Solver::new(
+                    rec.mpc.qp.dense(),
+                    Settings {
+                        gram_cache_bytes: 0,
+                        ..Settings::default()
+                    },
+                )
+                .unwrap(),
             )),
             _ => Engine::Dense(Box::new(
                 Solver::new(rec.mpc.qp.dense(), Settings::default()).unwrap(),
@@ -156,7 +169,7 @@ impl<'a> Runner<'a> {
                         );
                         s.set_working_set(&self.bw, &self.rw).unwrap();
                     }
-                    Variant::HotDuals if k > 0 => {
+                    Variant::HotDuals | Variant::HotDualsNoGram if k > 0 => {
                         rec.mpc.shift_duals(
                             s.bound_duals(),
                             s.row_duals(),
@@ -226,6 +239,8 @@ fn percentile(sorted: &[Duration], p: f64) -> Duration {
 struct Stats {
     wall: [Duration; 3],
     cpu: [Duration; 3],
+    /// Per cycle the least CPU time over the passes, then median / p99 / max over cycles.
+    cpu_min: [Duration; 3],
     mean_iters: f64,
     median_iters: usize,
     max_iters: usize,
@@ -249,12 +264,15 @@ fn distribution(rec: &Recorded, variant: Variant, passes: usize) -> Stats {
     let mut wall = Vec::with_capacity(passes * CYCLES);
     let mut cpu = Vec::with_capacity(passes * CYCLES);
     let mut iters = Vec::with_capacity(passes * CYCLES);
-    for _ in 0..passes * CYCLES {
+    let mut best = vec![Duration::MAX; CYCLES];
+    for i in 0..passes * CYCLES {
         let c0 = thread_cpu_time();
         let t = Instant::now();
         let it = runner.cycle(variant);
         wall.push(t.elapsed());
-        cpu.push(thread_cpu_time() - c0);
+        let c = thread_cpu_time() - c0;
+        cpu.push(c);
+        best[i % CYCLES] = best[i % CYCLES].min(c);
         iters.push(it);
     }
     let mean_iters = iters.iter().sum::<usize>() as f64 / iters.len() as f64;
@@ -262,6 +280,7 @@ fn distribution(rec: &Recorded, variant: Variant, passes: usize) -> Stats {
     Stats {
         wall: summary(wall),
         cpu: summary(cpu),
+        cpu_min: summary(best),
         mean_iters,
         median_iters: iters[iters.len() / 2],
         max_iters: *iters.last().unwrap(),
@@ -273,6 +292,7 @@ fn bench(c: &mut Criterion) {
     let variants = [
         Variant::HotFlags,
         Variant::HotDuals,
+        Variant::HotDualsNoGram,
         Variant::HotUnshifted,
         Variant::Cold,
         Variant::Adapter,
@@ -282,7 +302,7 @@ fn bench(c: &mut Criterion) {
     println!("\nper-cycle distribution ({CYCLES}-cycle closed loop, replayed):");
     println!("(µs; wall = Instant around the cycle, cpu = thread CPU time of the cycle)");
     println!(
-        "{:>4} {:>4} {:>4} {:>14} | {:>9} {:>9} {:>9} | {:>9} {:>9} {:>9} | {:>6} {:>6} {:>6}",
+        "{:>4} {:>4} {:>4} {:>16} | {:>9} {:>9} {:>9} | {:>9} {:>9} {:>9} | {:>6} {:>6} {:>6}",
         "N",
         "n",
         "m",
@@ -303,20 +323,23 @@ fn bench(c: &mut Criterion) {
             if v == Variant::Clarabel && rec.mpc.horizon > 20 {
                 continue;
             }
-            let passes = if rec.mpc.horizon >= 100 || v == Variant::Clarabel {
-                1
-            } else {
-                3
+            // Per-cycle minimum over the passes filters the other load on a shared machine.
+            let passes = match rec.mpc.horizon {
+                _ if v == Variant::Clarabel => 2,
+                h if h >= 100 => 2,
+                h if h >= 50 => 3,
+                _ => 5,
             };
             let s = distribution(rec, v, passes);
             println!(
-                "{:>4} {:>4} {:>4} {:>14} | {:>9.1} {:>9.1} {:>9.1} | {:>9.1} {:>9.1} {:>9.1} | {:>6.2} {:>6} {:>6}",
+                "{:>4} {:>4} {:>4} {:>16} | {:>9.1} {:>9.1} | {:>9.1} {:>9.1} | {:>9.1} {:>9.1} {:>9.1} | {:>6.2} {:>6} {:>6}",
                 rec.mpc.horizon,
                 rec.mpc.qp.n,
                 rec.mpc.qp.m,
                 v.name(),
-                us(s.wall[0]), us(s.wall[1]), us(s.wall[2]),
-                us(s.cpu[0]), us(s.cpu[1]), us(s.cpu[2]),
+                us(s.wall[0]), us(s.wall[1]),
+                us(s.cpu[0]), us(s.cpu[1]),
+                us(s.cpu_min[0]), us(s.cpu_min[1]), us(s.cpu_min[2]),
                 s.mean_iters, s.median_iters, s.max_iters
             );
         }

@@ -47,6 +47,15 @@ pub struct Settings {
     /// Start the next solve cold after any solve that did not end [`crate::SolverStatus::Solved`].
     /// Default true.
     pub cold_start_after_failure: bool,
+    /// Memory budget for caching the Gram matrix of all `n + m` constraints
+    /// (`(n + m)²` doubles), read by [`crate::Solver::new`]. With the cache an entering
+    /// constraint's Gram entries are loads and a primal step is a sum of sparse columns;
+    /// without it both are computed from the transformed rows (slower, less memory).
+    /// Default 2 MiB: the cache pays while it stays in the core's caches (RRBot N = 20,
+    /// 460 kB: −12 % per cycle); measured no gain at N = 50 (2.9 MB) and a loss at
+    /// N = 100 (11.5 MB), where its dense columns cost more than the rows they replace.
+    /// 0 disables the cache.
+    pub gram_cache_bytes: usize,
     /// Compute `‖H z + f + Aᵀ y + y_b‖∞` at the end of each solve (costs `n²`). Default false:
     /// the method keeps stationarity exact by construction, so this is a diagnostic.
     pub compute_dual_residual: bool,
@@ -62,6 +71,7 @@ impl Default for Settings {
             singular_tol: 1e-11,
             infeasibility_tol: 1e-6,
             cold_start_after_failure: true,
+            gram_cache_bytes: 2 << 20,
             compute_dual_residual: false,
         }
     }

@@ -92,7 +92,7 @@ impl Solver {
         settings.validate()?;
         let start = Instant::now();
         let (n, m) = (problem.num_variables(), problem.num_rows());
-        let mut transform = Transform::new(n, m);
+        let mut transform = Transform::new(n, m, settings.gram_cache_bytes);
         transform
             .refactor(problem.hessian(), problem.constraint_matrix())
             .map_err(|e| SolverError::NotPositiveDefinite {
@@ -115,9 +115,16 @@ impl Solver {
     }
 
     /// Number of `f64` values held by the solver's buffers for `n` variables and `m`
-    /// rows (the problem copy excluded): what [`Solver::new`] allocates once.
-    pub fn required_f64s(n: usize, m: usize) -> usize {
-        Workspace::required_f64s(n, m) + (n + m) * n + n * n + 2 * (n + m) + n + m
+    /// rows (the problem copy and index lists excluded): what [`Solver::new`] allocates
+    /// once, the Gram cache included when `settings` allow it.
+    pub fn required_f64s(n: usize, m: usize, settings: &Settings) -> usize {
+        let k = n + m;
+        let gram = if k * k * std::mem::size_of::<f64>() <= settings.gram_cache_bytes {
+            k * k
+        } else {
+            0
+        };
+        Workspace::required_f64s(n, m) + k * n + 2 * n * n + m * n + 2 * k + n + m + gram
     }
 
     /// The problem data.
@@ -255,12 +262,12 @@ impl Solver {
 
     /// Primal solution `z` of the last solve (the best iterate if it stopped early).
     pub fn solution(&self) -> &[f64] {
-        &self.ws.z
+        &self.ws.v[..self.problem.num_variables()]
     }
 
     /// `A z` at the last solution.
     pub fn row_values(&self) -> &[f64] {
-        &self.ws.az
+        &self.ws.v[self.problem.num_variables()..]
     }
 
     /// Multipliers of the general rows (`y > 0` ⇒ upper active, `y < 0` ⇒ lower active).
@@ -338,23 +345,13 @@ impl Solver {
     }
 }
 
-/// Value of constraint `c` (`z_c` or `(A z)_{c−n}`) for the given primal vectors.
-#[inline]
-fn value_of(n: usize, z: &[f64], az: &[f64], c: usize) -> f64 {
-    if c < n {
-        z[c]
-    } else {
-        az[c - n]
-    }
-}
-
 /// `b̃_c` for side `kind`: the bound minus the constraint's value at the
 /// unconstrained minimiser, so that `m_cᵀ u = b̃_c` ⇔ `a_cᵀ z = bound`.
 #[inline]
 fn shifted_rhs(p: &DenseQp, ws: &Workspace, c: usize, kind: Kind) -> f64 {
     let (lo, hi) = p.bounds_of(c);
     let bound = if kind == Kind::Lower { lo } else { hi };
-    bound - value_of(p.num_variables(), &ws.z_unc, &ws.az_unc, c)
+    bound - ws.v_unc[c]
 }
 
 /// Which side of `c` a hot start should hold, if any.
@@ -372,12 +369,14 @@ fn desired_kind(p: &DenseQp, c: usize, state: ActiveState) -> Option<Kind> {
 
 /// `z_unc = −H⁻¹ f = −R⁻¹ R⁻ᵀ f` and `A z_unc`: the per-solve refresh, `n² + nnz(A)`.
 fn refresh_unconstrained(p: &DenseQp, tr: &Transform, ws: &mut Workspace) {
+    let n = p.num_variables();
     tr.apply_rinv_transpose(p.linear_term(), &mut ws.t);
-    tr.apply_rinv(&ws.t, &mut ws.z_unc);
-    for v in ws.z_unc.iter_mut() {
+    let (z_unc, az_unc) = ws.v_unc.split_at_mut(n);
+    tr.apply_rinv(&ws.t, z_unc);
+    for v in z_unc.iter_mut() {
         *v = -*v;
     }
-    tr.apply_a(&ws.z_unc, &mut ws.az_unc);
+    tr.apply_a(z_unc, az_unc);
 }
 
 /// Working set = the equalities (dependent ones are skipped: they are either
@@ -464,23 +463,39 @@ struct Outcome {
     iterations: usize,
     additions: usize,
     removals: usize,
-    /// Whether `ws.z`/`ws.az` already correspond to `ws.lam`.
+    /// Whether `ws.v` already corresponds to `ws.lam`.
     primal_current: bool,
 }
 
-/// `z = z_unc − R⁻¹ M_Wᵀ λ = −H⁻¹(f + A_Wᵀ λ)` and `A z`.
+/// The primal iterate `z = z_unc − R⁻¹ M_Wᵀ λ = −H⁻¹(f + A_Wᵀ λ)` and `A z`, as the
+/// joint value vector `v = [z; A z]`.
+///
+/// With the Gram cache, `v = v_unc − Σ_W λ_i G[:, c_i]` (`G = T Tᵀ` over all
+/// constraints, each column a segmented axpy; columns of bounds on decoupled slacks
+/// have a handful of entries). Without it, `t = M_Wᵀλ`, `z = z_unc − R⁻¹ t`, `A z`.
 fn compute_primal(tr: &Transform, ws: &mut Workspace) {
+    let n = tr.n();
+    if tr.has_gram_cache() {
+        ws.v.copy_from_slice(&ws.v_unc);
+        for i in 0..ws.len() {
+            if ws.lam[i] != 0.0 {
+                tr.sub_gram_column(ws.lam[i], ws.con[i], &mut ws.v);
+            }
+        }
+        return;
+    }
     ws.t.fill(0.0);
     for i in 0..ws.len() {
         if ws.lam[i] != 0.0 {
             tr.add_row(ws.lam[i], ws.con[i], &mut ws.t);
         }
     }
-    tr.apply_rinv(&ws.t, &mut ws.z);
-    for (z, zu) in ws.z.iter_mut().zip(&ws.z_unc) {
-        *z = zu - *z;
+    let (z, az) = ws.v.split_at_mut(n);
+    tr.apply_rinv(&ws.t, z);
+    for (zi, zu) in z.iter_mut().zip(&ws.v_unc[..n]) {
+        *zi = zu - *zi;
     }
-    tr.apply_a(&ws.z, &mut ws.az);
+    tr.apply_a(z, az);
 }
 
 /// The constraint outside the working set with the largest violation measured as a
@@ -524,11 +539,11 @@ fn most_violated(
     };
     let (lb, ub) = (p.var_lower(), p.var_upper());
     for k in 0..n {
-        scan(k, ws.z[k], lb[k], ub[k]);
+        scan(k, ws.v[k], lb[k], ub[k]);
     }
     let (l, u) = (p.row_lower(), p.row_upper());
     for i in 0..p.num_rows() {
-        scan(n + i, ws.az[i], l[i], u[i]);
+        scan(n + i, ws.v[n + i], l[i], u[i]);
     }
     best
 }
@@ -704,17 +719,17 @@ fn finish(
         compute_primal(tr, ws);
     }
     let mut status = outcome.status;
-    if !ws.z.iter().all(|v| v.is_finite()) {
+    if !ws.v.iter().all(|v| v.is_finite()) {
         status = SolverStatus::NumericalError;
     }
     y_bound.fill(0.0);
     y_row.fill(0.0);
     states.fill(ActiveState::Inactive);
     // ½ zᵀHz = −½ zᵀ(f + A_Wᵀλ) because z = −H⁻¹(f + A_Wᵀλ) exactly.
-    let mut objective = 0.5 * dot(p.linear_term(), &ws.z);
+    let mut objective = 0.5 * dot(p.linear_term(), &ws.v[..n]);
     for i in 0..ws.len() {
         let (c, lam) = (ws.con[i], ws.lam[i]);
-        objective -= 0.5 * lam * value_of(n, &ws.z, &ws.az, c);
+        objective -= 0.5 * lam * ws.v[c];
         if c < n {
             y_bound[c] = lam;
         } else {
@@ -730,15 +745,20 @@ fn finish(
     let mut primal_residual: f64 = 0.0;
     for c in 0..n + p.num_rows() {
         let (lo, hi) = p.bounds_of(c);
-        let v = value_of(n, &ws.z, &ws.az, c);
+        let v = ws.v[c];
         primal_residual = primal_residual.max(lo - v).max(v - hi);
     }
     let dual_residual = settings.compute_dual_residual.then(|| {
-        // H z + f + Aᵀ y + y_b
-        let h = p.hessian();
+        // With H z at hand the objective is computed directly, free of the
+        // cancellation in the formula above when multipliers are large.
+        let f = p.linear_term();
+        let z = &ws.v[..n];
+        tr.apply_h(z, &mut ws.t);
+        objective = 0.5 * dot(z, &ws.t) + dot(f, z);
         for r in 0..n {
-            ws.t[r] = dot(&h[r * n..(r + 1) * n], &ws.z) + p.linear_term()[r] + y_bound[r];
+            ws.t[r] += f[r] + y_bound[r];
         }
+        // H z + f + Aᵀ y + y_b
         tr.add_a_transpose(y_row, &mut ws.t);
         ws.t.iter().fold(0.0f64, |a, v| a.max(v.abs()))
     });

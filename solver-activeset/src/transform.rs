@@ -33,11 +33,22 @@ pub(crate) struct Transform {
     inv_norm: Vec<f64>,
     /// A copy of `A` with its non-zero segments, for evaluating `A z`.
     a: SegmentedRows,
+    /// `H` with its non-zero segments, for the optional stationarity residual.
+    h: SegmentedRows,
+    /// `G = T Tᵀ`, all pairwise products of transformed rows (symmetric), when it fits
+    /// the memory budget: Gram entries become loads and the primal iterate a sum of
+    /// sparse columns of `G`.
+    gram: Option<SegmentedRows>,
 }
 
 impl Transform {
-    /// Allocates storage for `n` variables and `m` rows (values set by [`Self::refactor`]).
-    pub(crate) fn new(n: usize, m: usize) -> Self {
+    /// Allocates storage for `n` variables and `m` rows (values set by [`Self::refactor`]),
+    /// with the Gram cache if `(n + m)²` doubles fit in `gram_budget_bytes`.
+    pub(crate) fn new(n: usize, m: usize, gram_budget_bytes: usize) -> Self {
+        let k = n + m;
+        let gram_bytes = k
+            .saturating_mul(k)
+            .saturating_mul(std::mem::size_of::<f64>());
         Self {
             n,
             m,
@@ -46,6 +57,26 @@ impl Transform {
             norm_sq: vec![0.0; n + m],
             inv_norm: vec![1.0; n + m],
             a: SegmentedRows::new(m, n),
+            h: SegmentedRows::new(n, n),
+            gram: (gram_bytes <= gram_budget_bytes).then(|| SegmentedRows::new(k, k)),
+        }
+    }
+
+    /// Number of variables.
+    pub(crate) fn n(&self) -> usize {
+        self.n
+    }
+
+    /// Whether the Gram matrix of all constraints is cached.
+    pub(crate) fn has_gram_cache(&self) -> bool {
+        self.gram.is_some()
+    }
+
+    /// `v −= alpha · G[:, c]` (a column of `G`, read as a row by symmetry).
+    #[inline]
+    pub(crate) fn sub_gram_column(&self, alpha: f64, c: usize, v: &mut [f64]) {
+        if let Some(g) = &self.gram {
+            g.axpy_into(-alpha, c, v);
         }
     }
 
@@ -56,6 +87,8 @@ impl Transform {
     pub(crate) fn refactor(&mut self, h: &[f64], a: &[f64]) -> Result<(), NotPositiveDefinite> {
         let (n, m) = (self.n, self.m);
         cholesky_in_place(n, h, &mut self.l)?;
+        self.h.values_mut().copy_from_slice(h);
+        self.h.index();
         self.a.values_mut().copy_from_slice(a);
         self.a.index();
         let values = self.rows.values_mut();
@@ -80,13 +113,31 @@ impl Transform {
             self.norm_sq[c] = nsq;
             self.inv_norm[c] = if nsq > 0.0 { 1.0 / nsq.sqrt() } else { 1.0 };
         }
+        if let Some(g) = &mut self.gram {
+            // (n+m)²/2 products over shared segments; exact zeros (disjoint rows) are
+            // skipped by the segment lists of G itself.
+            let k = n + m;
+            let values = g.values_mut();
+            for c in 0..k {
+                for d in c..k {
+                    let v = self.rows.dot_rows(c, d);
+                    values[c * k + d] = v;
+                    values[d * k + c] = v;
+                }
+            }
+            g.index();
+        }
         Ok(())
     }
 
-    /// `m_cᵀ m_d`, over the overlap of the two rows' non-zero segments.
+    /// `m_cᵀ m_d`: a load from the Gram cache, or a product over the overlap of the
+    /// two rows' non-zero segments.
     #[inline]
     pub(crate) fn gram(&self, c: usize, d: usize) -> f64 {
-        self.rows.dot_rows(c, d)
+        match &self.gram {
+            Some(g) => g.row(c)[d],
+            None => self.rows.dot_rows(c, d),
+        }
     }
 
     /// `‖m_c‖²`.
@@ -127,6 +178,11 @@ impl Transform {
     /// `out = A z`.
     pub(crate) fn apply_a(&self, z: &[f64], out: &mut [f64]) {
         self.a.mul_vec(z, &mut out[..self.m]);
+    }
+
+    /// `out = H z` (over the non-zero segments of `H`: slack blocks are diagonal).
+    pub(crate) fn apply_h(&self, z: &[f64], out: &mut [f64]) {
+        self.h.mul_vec(z, &mut out[..self.n]);
     }
 
     /// `out += Aᵀ y` over the rows with `y_i ≠ 0`.

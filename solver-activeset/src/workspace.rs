@@ -33,14 +33,11 @@ pub(crate) struct Workspace {
     pub(crate) scratch: Vec<f64>,
     /// Position of each constraint in the working set, or [`NOT_IN_W`].
     pub(crate) pos_of: Vec<usize>,
-    /// Unconstrained minimiser `−H⁻¹ f`.
-    pub(crate) z_unc: Vec<f64>,
-    /// `A z_unc`.
-    pub(crate) az_unc: Vec<f64>,
-    /// Primal iterate.
-    pub(crate) z: Vec<f64>,
-    /// `A z`.
-    pub(crate) az: Vec<f64>,
+    /// Constraint values at the unconstrained minimiser: `[z_unc; A z_unc]` with
+    /// `z_unc = −H⁻¹ f` (joint numbering: bounds `0..n`, rows `n..n+m`).
+    pub(crate) v_unc: Vec<f64>,
+    /// Constraint values at the primal iterate: `[z; A z]`.
+    pub(crate) v: Vec<f64>,
     /// `n`-vector scratch (`M_Wᵀ λ`, residuals).
     pub(crate) t: Vec<f64>,
     /// Constraints set aside for now as redundant (dependent on the working set and
@@ -71,10 +68,8 @@ impl Workspace {
             lam_star: vec![0.0; cap],
             scratch: vec![0.0; cap],
             pos_of: vec![NOT_IN_W; n + m],
-            z_unc: vec![0.0; n],
-            az_unc: vec![0.0; m],
-            z: vec![0.0; n],
-            az: vec![0.0; m],
+            v_unc: vec![0.0; n + m],
+            v: vec![0.0; n + m],
             t: vec![0.0; n],
             redundant: vec![false; n + m],
             redundant_list: vec![0; n + m],

@@ -45,9 +45,26 @@ fn max_diff(a: &[f64], b: &[f64]) -> f64 {
 }
 
 /// Solves with our solver (cold), checks our KKT conditions, returns the solver.
+/// Also solves without the Gram cache (the other primal-step path) and compares.
 fn solve_checked(qp: &Qp) -> Solver {
     let mut s = Solver::new(qp.dense(), settings()).unwrap();
     let info = s.solve();
+    let mut plain = Solver::new(
+        qp.dense(),
+        Settings {
+            gram_cache_bytes: 0,
+            ..settings()
+        },
+    )
+    .unwrap();
+    let plain_info = plain.solve();
+    assert_eq!(plain_info.status, info.status);
+    let zscale = 1.0 + max_abs(s.solution());
+    assert!(
+        max_diff(plain.solution(), s.solution()) <= 1e-8 * zscale,
+        "with and without the Gram cache: |Δz| = {:e}",
+        max_diff(plain.solution(), s.solution())
+    );
     assert_eq!(info.status, SolverStatus::Solved, "{info:?}");
     let z = s.solution();
     let scale = 1.0 + max_abs(z) + max_abs(&qp.f);
@@ -64,7 +81,24 @@ fn solve_checked(qp: &Qp) -> Solver {
             ActiveState::Inactive => assert_eq!(y, 0.0),
         }
     }
-    assert!((info.objective - qp.objective(z)).abs() <= 1e-9 * (1.0 + info.objective.abs()));
+    // The cheap objective ½fᵀz − ½Σλ_i a_iᵀz cancels in proportion to the multipliers.
+    let lam_scale: f64 = s
+        .bound_duals()
+        .iter()
+        .zip(z)
+        .map(|(y, v)| (y * v).abs())
+        .sum::<f64>()
+        + s.row_duals()
+            .iter()
+            .zip(s.row_values())
+            .map(|(y, v)| (y * v).abs())
+            .sum::<f64>();
+    let direct = qp.objective(z);
+    assert!(
+        (info.objective - direct).abs() <= 1e-10 * (1.0 + direct.abs() + lam_scale),
+        "objective {} vs direct {direct}",
+        info.objective
+    );
     s
 }
 

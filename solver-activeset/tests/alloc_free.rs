@@ -140,6 +140,30 @@ fn no_allocation_per_cycle_after_setup() {
         cycles.len()
     );
 
+    // The same loop without the Gram cache (the large-problem path).
+    let mut plain = Solver::new(
+        mpc.qp.dense(),
+        Settings {
+            gram_cache_bytes: 0,
+            ..Settings::default()
+        },
+    )
+    .unwrap();
+    let (solved, allocs) = counted(|| {
+        let mut solved = 0;
+        for c in &cycles {
+            plain.update_linear_term(&c.f).unwrap();
+            plain.update_row_bounds(&c.l, &c.u).unwrap();
+            mpc.shift_duals(plain.bound_duals(), plain.row_duals(), &mut yb, &mut yr);
+            plain.set_working_set_from_duals(&yb, &yr, 0.0).unwrap();
+            solved += plain.solve().status.is_solved() as usize;
+        }
+        plain.update_hessian(&h2).unwrap();
+        solved
+    });
+    assert_eq!(solved, cycles.len());
+    assert_eq!(allocs, 0, "no-cache path allocated {allocs} times");
+
     // Early stops: iteration cap and time limit (settings swapped outside the window).
     solver.cold_start();
     solver
