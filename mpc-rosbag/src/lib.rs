@@ -67,6 +67,18 @@
 //! # Ok(()) }
 //! ```
 //!
+//! # Reading real recordings
+//!
+//! [`Bag::open`] accepts what Jazzy's `ros2 bag record` writes (metadata version 8 or 9,
+//! `offered_qos_profiles` as a YAML list or a YAML string, zstd- or lz4-compressed MCAP chunks,
+//! several storage files) and, with the `sqlite` cargo feature, the older sqlite3 storage
+//! (`.db3`, tables `topics` and `messages`). The feature is off by default because it compiles
+//! SQLite from C (about 75 s of CPU on this project's 2-core machine). Topic counts come from
+//! the storage itself (MCAP summary statistics, or a scan of a file without summary), not from
+//! `metadata.yaml`. A truncated MCAP (a recorder killed before closing) is an error naming the
+//! file, not silently a shorter run. Bags compressed per file or per message
+//! (`compression_mode: file|message`) are refused with a message saying so.
+//!
 //! # Dependencies
 //!
 //! `mcap` (the container; features `zstd` and `lz4` because real bags are compressed),

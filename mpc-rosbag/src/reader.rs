@@ -301,7 +301,7 @@ fn mcap_topics(path: &Path, data: &[u8]) -> Result<Vec<TopicInfo>, BagError> {
             s.channels.values().cloned().collect()
         }
         _ => {
-            // No usable summary (e.g. a recording that was killed): count by reading everything.
+            // A valid file written without summary statistics: count by reading everything.
             let mut channels = HashMap::new();
             let mut stream =
                 mcap::read::RawMessageStream::new(data).map_err(|e| BagError::mcap(path, e))?;
