@@ -210,7 +210,8 @@ impl QpSolver for ActiveSetSolver {
 
     fn update_linear_term(&mut self, q: &[f64]) -> Result<(), TraitError> {
         check_values("q", q, self.dimensions().0)?;
-        self.inner.update_linear_term(q).map_err(to_trait_error)
+        self.inner.set_data_unchecked(Some(q), None);
+        Ok(())
     }
 
     fn update_bounds(&mut self, bounds: QpBounds<'_>) -> Result<(), TraitError> {
@@ -218,12 +219,10 @@ impl QpSolver for ActiveSetSolver {
         check_bounds(bounds, n, m)?;
         // Equalities are re-detected every solve, so an equality may open up again.
         self.pattern.check(bounds, false)?;
+        // check_bounds verified exactly what DenseQp's own checks would.
         self.inner
-            .update_var_bounds(bounds.lb, bounds.ub)
-            .map_err(to_trait_error)?;
-        self.inner
-            .update_row_bounds(bounds.l, bounds.u)
-            .map_err(to_trait_error)
+            .set_data_unchecked(None, Some((bounds.lb, bounds.ub, bounds.l, bounds.u)));
+        Ok(())
     }
 
     fn update_hessian(&mut self, p_values: &[f64]) -> Result<(), TraitError> {
@@ -264,8 +263,7 @@ impl QpSolver for ActiveSetSolver {
             check_values("warm-start bound duals", d.bounds, n)?;
             check_values("warm-start row duals", d.rows, m)?;
             self.inner
-                .set_working_set_from_duals(d.bounds, d.rows, DUAL_ACTIVE_THRESHOLD)
-                .map_err(to_trait_error)?;
+                .set_duals_unchecked(d.bounds, d.rows, DUAL_ACTIVE_THRESHOLD);
         }
         Ok(())
     }

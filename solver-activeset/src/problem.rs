@@ -76,6 +76,9 @@ pub enum ProblemError {
     },
 }
 
+/// `(lb, ub, l, u)`, borrowed.
+pub(crate) type BoundSlices<'a> = (&'a [f64], &'a [f64], &'a [f64], &'a [f64]);
+
 /// A dense strictly convex QP with simple bounds and two-sided general rows.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DenseQp {
@@ -280,6 +283,24 @@ impl DenseQp {
         check_finite("a", a)?;
         self.a.copy_from_slice(a);
         Ok(())
+    }
+
+    /// Replaces `f` and all bounds without validation: for callers that validated the
+    /// same conditions already (the `QpSolver` adapter runs the framework's checks).
+    pub(crate) fn set_unchecked(
+        &mut self,
+        f: Option<&[f64]>,
+        bounds: Option<BoundSlices<'_>>,
+    ) {
+        if let Some(f) = f {
+            self.f.copy_from_slice(f);
+        }
+        if let Some((lb, ub, l, u)) = bounds {
+            self.lb.copy_from_slice(lb);
+            self.ub.copy_from_slice(ub);
+            self.l.copy_from_slice(l);
+            self.u.copy_from_slice(u);
+        }
     }
 
     /// Bounds `(lower, upper)` of constraint `c` in the solver's joint numbering:

@@ -260,6 +260,37 @@ impl Solver {
         Ok(())
     }
 
+    /// Validated elsewhere (the adapter): replaces `f` and/or the bounds.
+    pub(crate) fn set_data_unchecked(
+        &mut self,
+        f: Option<&[f64]>,
+        bounds: Option<crate::problem::BoundSlices<'_>>,
+    ) {
+        self.problem.set_unchecked(f, bounds);
+    }
+
+    /// Validated elsewhere (the adapter): [`Self::set_working_set_from_duals`] without
+    /// the length and finiteness checks.
+    pub(crate) fn set_duals_unchecked(
+        &mut self,
+        bound_duals: &[f64],
+        row_duals: &[f64],
+        threshold: f64,
+    ) {
+        let n = bound_duals.len();
+        for (s, &y) in self
+            .states
+            .iter_mut()
+            .zip(bound_duals.iter().chain(row_duals))
+        {
+            *s = ActiveState::from_dual(y, threshold);
+        }
+        self.warm_duals[..n].copy_from_slice(bound_duals);
+        self.warm_duals[n..].copy_from_slice(row_duals);
+        self.use_warm_duals = true;
+        self.next_start = StartKind::Hot;
+    }
+
     /// Primal solution `z` of the last solve (the best iterate if it stopped early).
     pub fn solution(&self) -> &[f64] {
         &self.ws.v[..self.problem.num_variables()]
