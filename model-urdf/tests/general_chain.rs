@@ -151,3 +151,34 @@ proptest! {
         check_gravity_is_potential_gradient(&model, &q);
     }
 }
+
+#[test]
+fn inertial_rpy_rotates_the_inertia_tensor() {
+    // diag(a, b, c) in an inertial frame pitched by 90° is diag(c, b, a) in the link frame;
+    // an off-diagonal ixz appears for a 45° pitch.
+    let urdf = |rpy: &str, ixx: f64, izz: f64| {
+        format!(
+            r#"<robot name="r"><link name="base"/>
+            <joint name="j" type="continuous"><parent link="base"/><child link="l"/>
+              <axis xyz="1 0 0"/></joint>
+            <link name="l"><inertial><origin xyz="0 0 0.2" rpy="{rpy}"/><mass value="1"/>
+              <inertia ixx="{ixx}" ixy="0" ixz="0" iyy="0.2" iyz="0" izz="{izz}"/></inertial></link>
+            </robot>"#
+        )
+    };
+    let body = |text: String| RigidBodyModel::from_urdf_str(&text).unwrap().chain().joints[0].body;
+    let pitched = body(urdf("0 1.5707963267948966 0", 0.1, 0.3));
+    let plain = body(urdf("0 0 0", 0.3, 0.1));
+    assert!((pitched.inertia_com - plain.inertia_com).abs().max() < 1e-12);
+    let half = body(urdf("0 0.7853981633974483 0", 0.1, 0.3));
+    let i = half.inertia_com;
+    assert!((i[(0, 0)] - 0.2).abs() < 1e-12 && (i[(2, 2)] - 0.2).abs() < 1e-12);
+    assert!((i[(0, 2)].abs() - 0.1).abs() < 1e-12);
+    // It is what the dynamics use: about the x axis the rotated ixx counts.
+    let model = RigidBodyModel::from_urdf_str(&urdf("0 1.5707963267948966 0", 0.1, 0.3)).unwrap();
+    let mut m = DMatrix::zeros(1, 1);
+    model
+        .mass_matrix(&mut model.workspace(), &[0.0], &mut m)
+        .unwrap();
+    assert!((m[(0, 0)] - (0.3 + 0.2 * 0.2)).abs() < 1e-12);
+}
