@@ -10,6 +10,7 @@ use crate::parameters;
 use crate::rt::{
     CommandReader, ControlLoop, LoopMonitor, LoopSettings, NodeStatus, Shared, StateWriter,
 };
+use futures::future::FusedFuture;
 use futures::{FutureExt, StreamExt};
 use log::{debug, info, warn};
 use mpc_controller::{
@@ -557,13 +558,14 @@ impl Inputs {
             mut handlers,
             stop,
         } = self;
-        futures::executor::block_on(serve(&endpoints, &mut handlers, spinner, stop));
+        futures::executor::block_on(serve(&node, &endpoints, &mut handlers, spinner, stop));
         drop(endpoints);
         drop(node);
     }
 }
 
 async fn serve(
+    node: &Node,
     e: &Endpoints,
     h: &mut Handlers,
     spinner: Option<ros2_client::Spinner>,
@@ -656,6 +658,12 @@ async fn serve(
             _ = spin => {},
             _ = stop => break,
         }
+    }
+    // Let the spinner see the stop and finish before the node is dropped (else it logs that it
+    // could not be told to stop).
+    if !spin.is_terminated() {
+        node.stop_spinner();
+        spin.await;
     }
 }
 

@@ -71,8 +71,9 @@ struct Args {
     log_level: String,
 }
 
-/// A minimal stderr logger (RustDDS's own chatter is kept at warnings, and its per-peer
-/// "No locators" warnings, harmless with Cyclone peers, at errors only).
+/// A minimal stderr logger. RustDDS and ros2-client are kept at warnings; RustDDS's per-peer
+/// `send_message_to_readers: No locators` warnings (harmless: it falls back to the peer's
+/// loopback locator, data still flows) are dropped unless `--log-level debug`.
 struct StderrLogger {
     level: log::LevelFilter,
 }
@@ -80,9 +81,6 @@ struct StderrLogger {
 impl log::Log for StderrLogger {
     fn enabled(&self, m: &log::Metadata<'_>) -> bool {
         let t = m.target();
-        if t.starts_with("rustdds::rtps::rtps_reader_proxy") {
-            return m.level() <= log::Level::Error;
-        }
         if t.starts_with("rustdds") || t.starts_with("ros2_client") {
             return m.level()
                 <= log::Level::Warn.min(self.level.to_level().unwrap_or(log::Level::Error));
@@ -90,7 +88,17 @@ impl log::Log for StderrLogger {
         m.level() <= self.level
     }
     fn log(&self, r: &log::Record<'_>) {
-        if self.enabled(r.metadata()) {
+        let noise = r.target().starts_with("rustdds")
+            && self.level < log::LevelFilter::Debug
+            && r.args().as_str().map_or_else(
+                || {
+                    r.args()
+                        .to_string()
+                        .contains("No locators for RtpsReaderProxy")
+                },
+                |s| s.contains("No locators for RtpsReaderProxy"),
+            );
+        if self.enabled(r.metadata()) && !noise {
             eprintln!("[{}] {}: {}", r.level(), r.target(), r.args());
         }
     }
