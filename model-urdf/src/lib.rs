@@ -74,7 +74,8 @@
 //! **Derivatives** ([`derivatives`]): forward-mode differentiation of the RNEA gives
 //! `∂τ/∂q`, `∂τ/∂q̇` exactly; then `∂q̈/∂q = −M⁻¹ ∂τ/∂q`, `∂q̈/∂q̇ = −M⁻¹ ∂τ/∂q̇`,
 //! `∂q̈/∂τ = M⁻¹`. Central differences are available as a cross-check
-//! ([`DerivativeMethod::CentralDifference`]); the tests hold them within 10⁻⁶.
+//! ([`DerivativeMethod::CentralDifference`]); the tests hold the two within 10⁻⁸ relative
+//! (about 10⁻¹⁰ observed), and the analytic ones against closed forms.
 //!
 //! **ZOH** ([`zoh`]): for `ẋ = A_c x + B_c u + c_c` with `c_c = f₀ − A_c x₀ − B_c u₀`,
 //!

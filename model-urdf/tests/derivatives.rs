@@ -110,7 +110,7 @@ fn linearisations_agree_between_methods() {
         let da = max_abs(&(&an.a - &fd.a)) / max_abs(&an.a);
         let db = max_abs(&(&an.b - &fd.b)) / max_abs(&an.b);
         assert!(
-            da < 1e-7 && db < 1e-7,
+            da < 1e-8 && db < 1e-8,
             "relative differences A {da:e}, B {db:e}"
         );
         assert_eq!(an.f0, fd.f0);
