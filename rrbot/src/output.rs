@@ -235,6 +235,7 @@ pub fn summary_markdown(s: &RunSummary) -> String {
          - position RMS error, reference and position at the same instant: {:.5} rad\n\
          - largest |q| reached: {:.3} rad{}\n\
          - efforts cut at the drive limit: {}\n\
+         - largest effort rate applied: {:.1} N·m/s\n\
          - update() errors: {}, hardware errors: {}\n\
          - every recorded value finite: {}\n",
         s.cycles,
@@ -250,6 +251,7 @@ pub fn summary_markdown(s: &RunSummary) -> String {
         s.max_abs_position,
         if s.max_abs_position > 0.5 { " (the arm left the upright region)" } else { "" },
         s.saturations,
+        s.max_effort_rate,
         s.update_errors,
         s.hardware_errors,
         if s.all_finite { "yes" } else { "NO" },

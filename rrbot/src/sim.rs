@@ -170,6 +170,9 @@ pub struct RunSummary {
     /// the state with the *first reference of the horizon*: with a preview that is
     /// `q_ref(t + dt)`, one step ahead.)
     pub aligned_position_rms: f64,
+    /// Largest change of the applied effort between two cycles divided by the period
+    /// (N·m/s), over all joints: what the drive saw, to compare with `input_rate_*`.
+    pub max_effort_rate: f64,
     /// Whether every recorded value is finite.
     pub all_finite: bool,
     /// Whether the loop was paced to the wall clock.
@@ -338,7 +341,21 @@ impl Simulation {
         s.saturations = self.manager.hardware().plant().saturations();
         s.all_finite = self.log.all_finite();
         s.aligned_position_rms = self.aligned_position_rms();
+        s.max_effort_rate = self.max_effort_rate();
         s
+    }
+
+    fn max_effort_rate(&self) -> f64 {
+        let period = self.period_ns as f64 * 1e-9;
+        let mut max = 0.0f64;
+        for k in 1..self.log.len() {
+            let (_, _, e0) = self.log.joint_state(k - 1);
+            let (_, _, e1) = self.log.joint_state(k);
+            for (a, b) in e0.iter().zip(e1) {
+                max = max.max((b - a).abs() / period);
+            }
+        }
+        max
     }
 
     fn aligned_position_rms(&self) -> f64 {

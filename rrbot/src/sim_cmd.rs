@@ -1,0 +1,130 @@
+//! `rrbot sim` (and `rrbot` with no arguments): run a scenario in closed loop, write its
+//! folder (bag, scenario, report, plots) and print the metrics table.
+
+use crate::cli_args::{print_out, CliError, ScenarioSelect, SimOverrides};
+use clap::Args;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use rrbot::output::{fresh_dir, run_label, summary_markdown, write_run, RunOutputs};
+use rrbot::scenario::Scenario;
+use rrbot::sim::{Progress, RunSummary, Simulation};
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Duration;
+
+/// Arguments of `rrbot sim`.
+#[derive(Debug, Clone, Args)]
+pub struct SimArgs {
+    #[command(flatten)]
+    pub select: ScenarioSelect,
+    #[command(flatten)]
+    pub overrides: SimOverrides,
+    /// Output folder for the run (bag/, scenario.yaml, report.md, dashboard and latency
+    /// plots). Default: ./rrbot-out/<scenario>-<UTC timestamp>. Must not already hold a bag.
+    #[arg(long, short = 'o', value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Pace every controller cycle to the wall clock (sleep until the next period), so the
+    /// run takes its simulated duration and a late cycle is a real deadline miss. Without
+    /// it the simulation runs as fast as it can.
+    #[arg(long)]
+    pub realtime: bool,
+    /// Do not draw the dashboard and latency plots.
+    #[arg(long)]
+    pub no_plots: bool,
+}
+
+/// The arguments of `rrbot` without a subcommand: the `tracking` demo, default folder.
+pub fn demo_args() -> SimArgs {
+    use clap::{Args as _, FromArgMatches};
+    let cmd = SimArgs::augment_args(clap::Command::new("sim"));
+    let m = cmd
+        .try_get_matches_from(["sim"])
+        .expect("the demo's arguments are the defaults");
+    SimArgs::from_arg_matches(&m).expect("the demo's arguments are the defaults")
+}
+
+/// Runs `sim` with a progress bar on stderr (hidden when stderr is not a terminal).
+pub fn run_with_progress(
+    sim: &mut Simulation,
+    realtime: bool,
+) -> Result<RunSummary, rrbot::sim::SimError> {
+    let total = sim.total_cycles();
+    let bar = if std::io::stderr().is_terminal() {
+        let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr());
+        bar.set_style(
+            ProgressStyle::with_template(
+                "{prefix} [{bar:40}] {pos}/{len} cycles  {elapsed_precise} (eta {eta})",
+            )
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> "),
+        );
+        bar
+    } else {
+        ProgressBar::hidden()
+    };
+    bar.set_prefix(sim.scenario().name.clone());
+    let progress = Arc::new(Progress::default());
+    let stop = AtomicBool::new(false);
+    // The bar is drawn from its own thread, off the control loop: the loop only stores a
+    // counter.
+    std::thread::scope(|scope| {
+        scope.spawn(|| {
+            while !stop.load(Ordering::Relaxed) {
+                bar.set_position(progress.cycles_done());
+                std::thread::sleep(Duration::from_millis(100));
+            }
+            bar.set_position(progress.cycles_done());
+            bar.finish_and_clear();
+        });
+        let result = sim.run(realtime, Some(&progress));
+        stop.store(true, Ordering::Relaxed);
+        result
+    })
+}
+
+fn print_header(scenario: &Scenario, sim: &Simulation, realtime: bool) {
+    eprintln!(
+        "rrbot: running {} ({}): {} s at {} Hz, physics {} Hz{}",
+        run_label(scenario, realtime),
+        scenario.origin,
+        scenario.sim.duration,
+        scenario.update_rate,
+        scenario.sim.physics_rate,
+        if realtime {
+            ", paced to the wall clock"
+        } else {
+            ""
+        }
+    );
+    for w in sim.warnings() {
+        eprintln!("rrbot: {w}");
+    }
+}
+
+/// Runs one scenario and writes its folder.
+pub fn simulate(args: &SimArgs, root: &Path) -> Result<RunOutputs, CliError> {
+    let scenario = args.select.load(&args.overrides)?;
+    let dir = args
+        .out
+        .clone()
+        .unwrap_or_else(|| fresh_dir(root, &scenario.name));
+    let mut sim = Simulation::new(scenario.clone())?;
+    print_header(&scenario, &sim, args.realtime);
+    let summary = run_with_progress(&mut sim, args.realtime)?;
+    Ok(write_run(&sim, &summary, &dir, !args.no_plots)?)
+}
+
+/// `rrbot sim`: simulate, write, print.
+pub fn run(args: &SimArgs) -> Result<(), CliError> {
+    let out = simulate(args, Path::new("rrbot-out"))?;
+    print_out(&mpc_report::text_table(&out.report))?;
+    print_out(&summary_markdown(&out.summary))?;
+    print_out(&format!("Outputs in {}", out.dir.display()))?;
+    print_out(&format!("  bag:    {}", out.bag.display()))?;
+    print_out(&format!("  report: {}", out.report_md.display()))?;
+    for p in &out.plots {
+        print_out(&format!("  plot:   {}", p.display()))?;
+    }
+    Ok(())
+}
