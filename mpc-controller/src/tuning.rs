@@ -7,7 +7,7 @@
 //! |---|---|---|
 //! | uninitialized, finalized | refused (not declared) | refused |
 //! | unconfigured | stored; read at `on_configure` | stored; read at `on_configure` |
-//! | inactive, active | validated, prepared, applied at the next `update()` | refused: needs reconfigure |
+//! | inactive, active | validated, prepared, applied at the next `update()` (or `on_activate`) | refused: needs reconfigure |
 //!
 //! # A live retune
 //!
@@ -61,12 +61,6 @@ pub enum ParameterError {
     /// The value is invalid (wrong type, length, negative weight, …).
     #[error(transparent)]
     Invalid(#[from] ConfigError),
-    /// Loading a whole parameter set is only possible before configure.
-    #[error("parameters can only be loaded as a whole while the controller is unconfigured (it is {state})")]
-    NotUnconfigured {
-        /// Current state.
-        state: LifecycleState,
-    },
 }
 
 /// One declared parameter with its current value, as a ROS 2 `ListParameters` /
