@@ -300,19 +300,23 @@ fn bench(c: &mut Criterion) {
     ];
     let recs: Vec<Recorded> = horizons.iter().map(|&n| record(n)).collect();
     println!("\nper-cycle distribution ({CYCLES}-cycle closed loop, replayed):");
-    println!("(µs; wall = Instant around the cycle, cpu = thread CPU time of the cycle)");
     println!(
-        "{:>4} {:>4} {:>4} {:>16} | {:>9} {:>9} {:>9} | {:>9} {:>9} {:>9} | {:>6} {:>6} {:>6}",
+        "(µs; wall = Instant around the cycle, cpu = thread CPU time of the cycle, \
+         best = per cycle the least CPU time over the passes, which filters other load)"
+    );
+    println!(
+        "{:>4} {:>4} {:>4} {:>16} | {:>9} {:>9} | {:>9} {:>9} | {:>9} {:>9} {:>9} | {:>6} {:>6} {:>6}",
         "N",
         "n",
         "m",
         "variant",
         "wall med",
         "wall p99",
-        "wall max",
         "cpu med",
         "cpu p99",
-        "cpu max",
+        "best med",
+        "best p99",
+        "best max",
         "it mean",
         "it med",
         "it max"
@@ -320,12 +324,15 @@ fn bench(c: &mut Criterion) {
     let us = |d: Duration| d.as_secs_f64() * 1e6;
     for rec in &recs {
         for &v in &variants {
-            if v == Variant::Clarabel && rec.mpc.horizon > 20 {
-                continue;
-            }
             // Per-cycle minimum over the passes filters the other load on a shared machine.
             let passes = match rec.mpc.horizon {
-                _ if v == Variant::Clarabel => 2,
+                h if v == Variant::Clarabel => {
+                    if h >= 50 {
+                        1
+                    } else {
+                        2
+                    }
+                }
                 h if h >= 100 => 2,
                 h if h >= 50 => 3,
                 _ => 5,

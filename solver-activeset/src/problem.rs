@@ -287,11 +287,7 @@ impl DenseQp {
 
     /// Replaces `f` and all bounds without validation: for callers that validated the
     /// same conditions already (the `QpSolver` adapter runs the framework's checks).
-    pub(crate) fn set_unchecked(
-        &mut self,
-        f: Option<&[f64]>,
-        bounds: Option<BoundSlices<'_>>,
-    ) {
+    pub(crate) fn set_unchecked(&mut self, f: Option<&[f64]>, bounds: Option<BoundSlices<'_>>) {
         if let Some(f) = f {
             self.f.copy_from_slice(f);
         }

@@ -1,3 +1,6 @@
+//! A closed loop of the RRBot-sized condensed MPC, hot-started from shifted working-set
+//! flags, compared with Clarabel every ten cycles.
+
 mod common;
 use common::mpc::{reference_at, CondensedMpc};
 use common::{clarabel, RefStatus};
