@@ -31,8 +31,10 @@ fn main() {
     let mut rw = vec![ActiveState::Inactive; m];
     let (mut yb, mut yr, mut zw) = (vec![0.0; n], vec![0.0; m], vec![0.0; n]);
     let (mut iters, mut max_iters) = (0, 0);
+    let mut times = Vec::with_capacity(cycles);
     for cycle in 0..cycles {
         mpc.refresh(&x, &u_prev, &reference_at(cycle));
+        let t0 = std::time::Instant::now();
         let (it, z0) = if mode == "adapter" {
             let b = &mut backend;
             b.update_linear_term(&mpc.qp.f).unwrap();
@@ -90,13 +92,19 @@ fn main() {
             }
             (info.iterations, [s.solution()[0], s.solution()[1]])
         };
+        times.push(t0.elapsed());
         iters += it;
         max_iters = max_iters.max(it);
         u_prev = z0;
         x = mpc.step(&x, &u_prev);
     }
+    times.sort();
+    let pct = |p: f64| times[((times.len() - 1) as f64 * p).round() as usize].as_secs_f64() * 1e6;
     println!(
-        "N={horizon} n={n} m={m} cycles={cycles} mode={mode}: mean iterations {:.2}, max {max_iters}",
-        iters as f64 / cycles as f64
+        "N={horizon} n={n} m={m} cycles={cycles} mode={mode}: mean iterations {:.2}, max {max_iters}; \
+         solver-side cycle median {:.1} µs, p99 {:.1} µs (wall)",
+        iters as f64 / cycles as f64,
+        pct(0.5),
+        pct(0.99)
     );
 }

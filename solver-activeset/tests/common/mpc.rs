@@ -97,7 +97,12 @@ impl CondensedMpc {
     }
 
     pub fn with_limits(horizon: usize, limits: Limits) -> Self {
-        let (a, b) = model(0.01);
+        Self::with_dt(horizon, limits, 0.01)
+    }
+
+    /// Same problem with sampling time `dt` (the rate limit is per step, so it is kept).
+    pub fn with_dt(horizon: usize, limits: Limits, dt: f64) -> Self {
+        let (a, b) = model(dt);
         let nn = horizon;
         let nv = NU * nn + NS * nn;
         let m = BLOCKS * ROWS_PER_STAGE * nn;
