@@ -15,11 +15,11 @@
 //! - [`prediction`]: the controller's prediction model, linearised from the same URDF;
 //! - [`scenario`]: named YAML scenarios (ros2_control parameter files plus a `sim:` section)
 //!   shipped in the crate, or the user's own;
-//! - [`reference`]: the sine reference, as a setpoint or a preview over the horizon;
+//! - [`reference`](mod@reference): the sine reference, as a setpoint or a preview over the horizon;
 //! - [`sim`]: the closed loop on one simulated clock, optionally paced to the wall clock;
 //! - [`record`]: the run log and the rosbag2 folder it becomes;
 //! - [`output`]: a run's folder: bag, scenario, metrics table and plots (mpc-report);
-//! - [`bench`]: alternating A/B closed-loop benchmarks of backends × formulations × scenarios;
+//! - [`bench`](mod@bench): alternating A/B closed-loop benchmarks of backends × formulations × scenarios;
 //! - [`solve`]: one MPC cycle outside the loop, as JSON.
 //!
 //! ```
@@ -33,6 +33,30 @@
 //! assert_eq!(summary.cycles, 5); // 50 ms at 100 Hz
 //! assert!(summary.all_finite);
 //! ```
+//!
+//! ## The command line
+//!
+//! ```text
+//! rrbot                                   the `tracking` demo → ./rrbot-out/tracking-<timestamp>/
+//! rrbot sim --scenario seed|hard-baseline|tracking | --config FILE
+//!           [--solver activeset|clarabel|osqp] [--formulation condensed|sparse]
+//!           [--duration S] [--rate HZ] [--out DIR] [--realtime] [--no-plots]
+//! rrbot report --bags DIR... [--plot OUT]   |   rrbot report --demo --plot OUT
+//! rrbot bench [--scenarios ...] [--solvers ...] [--formulations ...] [--runs N] [--duration S]
+//! rrbot solve [--scenario NAME | --config FILE] [--x0 ...] [--reference ...] [--u-prev ...]
+//! rrbot model [--urdf FILE] [--q ...] [--qd ...] [--u ...] [--dt ...]
+//! ```
+//!
+//! ## What the scenarios show
+//!
+//! `q = 0` is upright: the RRBot is an inverted double pendulum (open-loop poles at
+//! +3.39 and +2.65 rad/s). With ±3 N·m joint 1 can hold itself only within ~±0.17 rad; the
+//! 0.05 rad, 0.5 Hz sine needs about 2 N·m and 6 N·m/s of the ±10 N·m/s effort-rate limit.
+//! `seed` (the original's settings: N = 20 at 10 ms, no terminal cost) does not keep the arm
+//! up — it falls in the first seconds and the run goes on for its 65 s with every failed cycle
+//! held and flagged. `tracking` (DARE terminal cost, preview, velocity-weighted) keeps it up
+//! and tracks within 10 % of the amplitude. The plant has no joint stops: a falling arm swings
+//! past the URDF position limits (reported as the largest |q|).
 //!
 //! ## Dependencies
 //!

@@ -4,7 +4,9 @@ use crate::cli_args::{print_out, CliError};
 use crate::sim_cmd::{demo_args, simulate};
 use clap::Args;
 use mpc_report::plot::{self, PlotOptions};
-use mpc_report::{find_bags, markdown_table, text_table, QualityGate, Report, ReportOptions};
+use mpc_report::{
+    find_bags, markdown_table, text_table, QualityGate, Report, ReportOptions, RunData,
+};
 use rrbot::output::fresh_dir;
 use std::path::{Path, PathBuf};
 
@@ -13,7 +15,8 @@ use std::path::{Path, PathBuf};
 pub struct ReportArgs {
     /// Bags to report on: rosbag2 folders (metadata.yaml + .mcap), .mcap files, or folders
     /// holding bags (searched one level deep, e.g. a `rrbot bench` variant folder). Bags a
-    /// real `ros2 bag record` made of /mpc_controller/diagnostics work too. One table row
+    /// real `ros2 bag record` made of /mpc_controller/diagnostics work too (sqlite3 `.db3`
+    /// storage when rrbot is built with the `sqlite` feature). One table row
     /// per bag, then the cycle-weighted aggregate and the clean aggregate.
     #[arg(long, value_name = "DIR", num_args = 1.., required_unless_present = "demo", conflicts_with = "demo")]
     pub bags: Vec<PathBuf>,
@@ -33,6 +36,17 @@ pub struct ReportArgs {
     /// Print the table as Markdown instead of aligned text.
     #[arg(long)]
     pub markdown: bool,
+}
+
+/// The run's name in the table: the bag's name, or for the `bag` folder of an rrbot run
+/// folder (`rrbot-out/tracking-…/bag`), the run folder's name.
+fn run_name(bag: &Path) -> String {
+    let name = |p: &Path| p.file_name().map(|n| n.to_string_lossy().into_owned());
+    match (name(bag), bag.parent().and_then(name)) {
+        (Some(b), Some(parent)) if b == "bag" => parent,
+        (Some(b), _) => b,
+        _ => bag.display().to_string(),
+    }
 }
 
 /// `rrbot report`.
@@ -59,7 +73,11 @@ pub fn run(args: &ReportArgs) -> Result<(), CliError> {
     } else {
         find_bags(&args.bags)?
     };
-    let (report, runs) = Report::from_bags(&bags, &options)?;
+    let runs = bags
+        .iter()
+        .map(|b| RunData::load(b).map(|r| r.with_name(run_name(b))))
+        .collect::<Result<Vec<_>, _>>()?;
+    let report = Report::new(&runs, &options)?;
     if args.markdown {
         print_out(&markdown_table(&report))?;
     } else {

@@ -112,6 +112,15 @@ pub fn simulate(args: &SimArgs, root: &Path) -> Result<RunOutputs, CliError> {
     let mut sim = Simulation::new(scenario.clone())?;
     print_header(&scenario, &sim, args.realtime);
     let summary = run_with_progress(&mut sim, args.realtime)?;
+    eprintln!(
+        "rrbot: writing the bag{} to {}",
+        if args.no_plots {
+            ""
+        } else {
+            ", report and plots"
+        },
+        dir.display()
+    );
     Ok(write_run(&sim, &summary, &dir, !args.no_plots)?)
 }
 

@@ -159,3 +159,18 @@ fn seed_and_hard_baseline_run_to_the_end_whatever_the_arm_does() {
         std::fs::remove_dir_all(&bag).ok();
     }
 }
+
+#[test]
+fn realtime_paces_the_loop_to_the_wall_clock() {
+    let o = Overrides {
+        duration: Some(0.2),
+        ..Default::default()
+    };
+    let mut sim = Simulation::new(Scenario::builtin("tracking", &o).unwrap()).unwrap();
+    let s = sim.run(true, None).unwrap();
+    assert!(s.realtime);
+    assert_eq!(s.cycles, 20);
+    // 20 cycles of 10 ms on an absolute schedule: the last starts at 190 ms. (A lower bound
+    // only: how late a loaded machine wakes the thread is measured, not asserted.)
+    assert!(s.wall_time.as_secs_f64() >= 0.19, "{:?}", s.wall_time);
+}
