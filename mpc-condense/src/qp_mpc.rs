@@ -301,9 +301,7 @@ impl MpcSolver for QpMpc {
         self.formulation.apply_weights(w, &update.data);
         self.solver
             .update_hessian(&self.formulation.problem().p.nzval)?;
-        self.weights.q.copy_from_slice(&w.q);
-        self.weights.r.copy_from_slice(&w.r);
-        self.weights.s.copy_from_slice(&w.s);
+        crate::weights::copy_weights(&mut self.weights, w);
         Ok(())
     }
     fn backend(&self) -> &'static str {

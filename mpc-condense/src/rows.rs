@@ -78,3 +78,23 @@ pub fn rate_row_bounds(spec: &MpcSpec, j: usize, k: usize, u_prev: &[f64]) -> (f
     let shift = if k == 0 { u_prev[j] } else { 0.0 };
     (spec.delta_lower[j] + shift, spec.delta_upper[j] + shift)
 }
+
+/// Writes the rate-row bounds of every step into `l[start..]`, `u[start..]` (step-major,
+/// `inputs.len()` rows per step). No allocation.
+pub fn write_rate_bounds(
+    spec: &MpcSpec,
+    inputs: &[usize],
+    u_prev: &[f64],
+    start: usize,
+    l: &mut [f64],
+    u: &mut [f64],
+) {
+    let nr = inputs.len();
+    for k in 0..spec.horizon {
+        for (r, &j) in inputs.iter().enumerate() {
+            let (lo, hi) = rate_row_bounds(spec, j, k, u_prev);
+            l[start + k * nr + r] = lo;
+            u[start + k * nr + r] = hi;
+        }
+    }
+}

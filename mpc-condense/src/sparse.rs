@@ -21,9 +21,9 @@
 use crate::blocks::BlockLayout;
 use crate::quad::fill_values_from_dense;
 use crate::rows::{
-    rate_inputs, rate_row_bounds, state_row_bounds, state_rows_per_step, StateRow, StateRowKind,
+    rate_inputs, state_row_bounds, state_rows_per_step, write_rate_bounds, StateRow, StateRowKind,
 };
-use crate::weights::{state_weight_entry, terminal_weight};
+use crate::weights::{copy_weights, state_weight_entry, terminal_weight};
 use mpc_traits::error::ConfigError;
 use mpc_traits::model::ModelBase;
 use mpc_traits::mpc::{MpcDims, MpcSpec, Weights};
@@ -277,9 +277,7 @@ impl SparseQp {
 
     /// Sets the weights the linear term and constant use (lengths unchanged: no allocation).
     pub fn set_weight_vectors(&mut self, weights: &Weights) {
-        self.spec.weights.q.copy_from_slice(&weights.q);
-        self.spec.weights.r.copy_from_slice(&weights.r);
-        self.spec.weights.s.copy_from_slice(&weights.s);
+        copy_weights(&mut self.spec.weights, weights);
     }
 
     /// Refreshes the linear term and bounds. No allocation.
@@ -314,15 +312,14 @@ impl SparseQp {
             self.problem.l[i] = v;
             self.problem.u[i] = v;
         }
-        let base = self.rows.blocks()[2].start;
-        let nr = self.rate_inputs.len();
-        for k in 0..n {
-            for (r, &j) in self.rate_inputs.iter().enumerate() {
-                let (l, u) = rate_row_bounds(&self.spec, j, k, u_prev);
-                self.problem.l[base + k * nr + r] = l;
-                self.problem.u[base + k * nr + r] = u;
-            }
-        }
+        write_rate_bounds(
+            &self.spec,
+            &self.rate_inputs,
+            u_prev,
+            self.rows.blocks()[2].start,
+            &mut self.problem.l,
+            &mut self.problem.u,
+        );
     }
 
     /// Index range of `U` in `z`.

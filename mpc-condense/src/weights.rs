@@ -57,3 +57,10 @@ pub fn state_weight_entry(
         diag
     }
 }
+
+/// Copies weight values into `dst` in place (lengths are equal by construction: no allocation).
+pub fn copy_weights(dst: &mut Weights, src: &Weights) {
+    dst.q.copy_from_slice(&src.q);
+    dst.r.copy_from_slice(&src.r);
+    dst.s.copy_from_slice(&src.s);
+}
