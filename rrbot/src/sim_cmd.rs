@@ -24,9 +24,11 @@ pub struct SimArgs {
     /// plots). Default: ./rrbot-out/<scenario>-<UTC timestamp>. Must not already hold a bag.
     #[arg(long, short = 'o', value_name = "DIR")]
     pub out: Option<PathBuf>,
-    /// Pace every controller cycle to the wall clock (sleep until the next period), so the
-    /// run takes its simulated duration and a late cycle is a real deadline miss. Without
-    /// it the simulation runs as fast as it can.
+    /// Pace every controller cycle to the wall clock (sleep until the next period, on an
+    /// absolute schedule), so the run takes its simulated duration and a late cycle is a real
+    /// deadline miss. Without it the simulation runs as fast as it can. For a real-time
+    /// scheduling class, as ros2_control's controller_manager uses, run it under
+    /// `chrt -f 50 rrbot sim --realtime ...`.
     #[arg(long)]
     pub realtime: bool,
     /// Do not draw the dashboard and latency plots.
