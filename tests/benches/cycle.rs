@@ -49,7 +49,7 @@ impl Variant {
             eps_rel: 1e-6,
             ..QpSettings::default()
         };
-        let mpc = QpMpc::new(model, &spec, kind, |qp| (backend.make)(qp, &settings))
+        let mpc = QpMpc::new(model, &spec, kind, |qp| backend.make(qp, &settings))
             .expect("RRBot QP builds");
         Self {
             label: format!("{} / {}", backend.name, kind.name()),

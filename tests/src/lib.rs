@@ -4,6 +4,8 @@
 #![warn(missing_docs)]
 
 use model_urdf::{DerivativeMethod, RigidBodyModel};
+use mpc_controller::backends::{available, qp_backend};
+use mpc_traits::config::SolverKind;
 use mpc_traits::error::SolverError;
 use mpc_traits::model::LtiModel;
 use mpc_traits::mpc::{MpcSpec, SlackPenalty, TerminalCost, Weights};
@@ -13,50 +15,31 @@ use mpc_traits::solver::{QpSettings, QpSolver};
 /// The RRBot description shipped by the `rrbot` crate.
 pub const RRBOT_URDF: &str = include_str!("../../rrbot/description/rrbot.urdf");
 
-/// Builds a backend for a QP.
-pub type MakeSolver = fn(&QpProblem, &QpSettings) -> Result<Box<dyn QpSolver>, SolverError>;
-
-/// A compiled-in backend.
+/// A compiled-in backend, built through the controller's own backend factory
+/// ([`mpc_controller::backends::qp_backend`]), so tests exercise exactly what users get.
 #[derive(Clone, Copy)]
 pub struct Backend {
     /// Name, as in the `solver` parameter.
     pub name: &'static str,
-    /// Constructor.
-    pub make: MakeSolver,
+    kind: SolverKind,
 }
 
-fn make_clarabel(p: &QpProblem, s: &QpSettings) -> Result<Box<dyn QpSolver>, SolverError> {
-    Ok(Box::new(solver_clarabel::ClarabelSolver::setup(p, s)?))
-}
-
-fn make_activeset(p: &QpProblem, s: &QpSettings) -> Result<Box<dyn QpSolver>, SolverError> {
-    Ok(Box::new(solver_activeset::ActiveSetSolver::setup(p, s)?))
-}
-
-#[cfg(feature = "osqp")]
-fn make_osqp(p: &QpProblem, s: &QpSettings) -> Result<Box<dyn QpSolver>, SolverError> {
-    Ok(Box::new(solver_osqp::OsqpSolver::setup(p, s)?))
+impl Backend {
+    /// Sets the backend up for a QP.
+    pub fn make(&self, p: &QpProblem, s: &QpSettings) -> Result<Box<dyn QpSolver>, SolverError> {
+        qp_backend(self.kind, p, s)
+    }
 }
 
 /// Every backend compiled into this build: activeset, clarabel, and osqp with feature `osqp`.
 pub fn backends() -> Vec<Backend> {
-    #[allow(unused_mut)] // pushed to with feature `osqp`
-    let mut v = vec![
-        Backend {
-            name: "activeset",
-            make: make_activeset,
-        },
-        Backend {
-            name: "clarabel",
-            make: make_clarabel,
-        },
-    ];
-    #[cfg(feature = "osqp")]
-    v.push(Backend {
-        name: "osqp",
-        make: make_osqp,
-    });
-    v
+    available()
+        .into_iter()
+        .map(|kind| Backend {
+            name: kind.name(),
+            kind,
+        })
+        .collect()
 }
 
 /// Tight settings for agreement tests: each backend as accurate as it usefully gets.

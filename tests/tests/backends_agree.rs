@@ -88,7 +88,7 @@ struct Solved {
 fn solve(c: &Case, backend: Backend, kind: FormulationKind) -> Solved {
     let settings = tight_settings();
     let mut mpc = QpMpc::new(Arc::new(c.model.clone()), &c.spec, kind, |qp| {
-        (backend.make)(qp, &settings)
+        backend.make(qp, &settings)
     })
     .unwrap_or_else(|e| panic!("{} {kind:?} setup: {e}", backend.name));
     let out = mpc
@@ -129,7 +129,8 @@ proptest! {
         if mpc_condense::Formulation::new(FormulationKind::Condensed, &c.model, &c.spec).is_err() {
             return Ok(());
         }
-        let reference = solve(&c, backends()[1], FormulationKind::Condensed); // clarabel
+        let clarabel = backends().into_iter().find(|b| b.name == "clarabel").expect("clarabel is a default backend");
+        let reference = solve(&c, clarabel, FormulationKind::Condensed);
         let infeasible = reference.status.is_infeasible();
         prop_assume!(infeasible || reference.status == SolverStatus::Solved);
         for b in backends() {

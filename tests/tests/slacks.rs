@@ -16,7 +16,7 @@ fn slacks_for(x0: [f64; 4]) -> Vec<(String, f64)> {
                 Arc::new(rrbot_model(0.01)),
                 &rrbot_spec(20, 0.01, TerminalCost::Dare),
                 kind,
-                |qp| (b.make)(qp, &s),
+                |qp| b.make(qp, &s),
             )
             .unwrap();
             let o = mpc
