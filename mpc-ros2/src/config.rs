@@ -106,6 +106,18 @@ impl DiscoveryRange {
     }
 }
 
+impl DiscoveryRange {
+    /// The range in force: `flag` (a command-line value) when given, else
+    /// `ROS_AUTOMATIC_DISCOVERY_RANGE` when set and not empty, else [`Localhost`](Self::Localhost).
+    pub fn resolve(flag: Option<&str>) -> Result<Self, NodeError> {
+        match (flag, std::env::var("ROS_AUTOMATIC_DISCOVERY_RANGE")) {
+            (Some(s), _) => Self::parse(s),
+            (None, Ok(s)) if !s.is_empty() => Self::parse(&s),
+            _ => Ok(Self::Localhost),
+        }
+    }
+}
+
 /// DDS participant settings, shared by the controller node and the hardware bridge.
 #[derive(Debug, Clone, PartialEq, Eq, Default)]
 pub struct DdsConfig {

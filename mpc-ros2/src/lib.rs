@@ -60,6 +60,7 @@
 //!   simulation, as `joint_state_broadcaster` + `JointGroupEffortController` are for hardware;
 //! - [`peer::Peer`]: the tool side (publish references, read diagnostics, get/set parameters),
 //!   as `ros2 topic pub` / `ros2 param set`;
+//! - [`logging`]: the stderr logger of the binaries built on this crate;
 //! - [`msgs`]: serde mirrors of the ROS messages (byte-identical to `mpc-rosbag`'s encoder).
 //!
 //! ## Example
@@ -123,6 +124,7 @@ mod dds;
 pub mod error;
 pub mod hardware_bridge;
 pub mod joint_state;
+pub mod logging;
 pub mod msgs;
 pub mod names;
 mod node;

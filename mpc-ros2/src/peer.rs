@@ -185,6 +185,16 @@ impl DiagnosticsSubscription {
         last
     }
 
+    /// The oldest diagnostics array not yet read, if any: one call per controller cycle
+    /// received, for a recorder that must not skip cycles (the subscription is reliable and
+    /// keeps the last 10 samples, so read at least every 10 cycles).
+    pub fn next(&self) -> Option<Vec<f64>> {
+        match self.subscription.take() {
+            Ok(Some((m, _))) => Some(m.data),
+            _ => None,
+        }
+    }
+
     /// Waits up to `timeout` for a diagnostics array.
     pub fn wait(&self, timeout: Duration) -> Option<Vec<f64>> {
         let end = Instant::now() + timeout;

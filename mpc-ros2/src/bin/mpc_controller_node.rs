@@ -71,60 +71,13 @@ struct Args {
     log_level: String,
 }
 
-/// A minimal stderr logger. RustDDS and ros2-client are kept at warnings; RustDDS's per-peer
-/// `send_message_to_readers: No locators` warnings (harmless: it falls back to the peer's
-/// loopback locator, data still flows) are dropped unless `--log-level debug`.
-struct StderrLogger {
-    level: log::LevelFilter,
-}
-
-impl log::Log for StderrLogger {
-    fn enabled(&self, m: &log::Metadata<'_>) -> bool {
-        let t = m.target();
-        if t.starts_with("rustdds") || t.starts_with("ros2_client") {
-            return m.level()
-                <= log::Level::Warn.min(self.level.to_level().unwrap_or(log::Level::Error));
-        }
-        m.level() <= self.level
-    }
-    fn log(&self, r: &log::Record<'_>) {
-        let noise = r.target().starts_with("rustdds")
-            && self.level < log::LevelFilter::Debug
-            && r.args().as_str().map_or_else(
-                || {
-                    r.args()
-                        .to_string()
-                        .contains("No locators for RtpsReaderProxy")
-                },
-                |s| s.contains("No locators for RtpsReaderProxy"),
-            );
-        if self.enabled(r.metadata()) && !noise {
-            eprintln!("[{}] {}: {}", r.level(), r.target(), r.args());
-        }
-    }
-    fn flush(&self) {}
-}
-
 fn run(args: Args) -> Result<(), String> {
-    let level: log::LevelFilter = args.log_level.parse().map_err(|_| {
-        format!(
-            "--log-level: expected error|warn|info|debug, got `{}`",
-            args.log_level
-        )
-    })?;
-    let logger = Box::leak(Box::new(StderrLogger { level }));
-    log::set_logger(logger).map_err(|e| e.to_string())?;
-    log::set_max_level(level.max(log::LevelFilter::Warn));
+    let level =
+        mpc_ros2::logging::parse_level(&args.log_level).map_err(|e| format!("--log-level: {e}"))?;
+    mpc_ros2::logging::init(level, "")?;
 
-    let discovery = match (
-        &args.discovery_range,
-        std::env::var("ROS_AUTOMATIC_DISCOVERY_RANGE"),
-    ) {
-        (Some(s), _) => DiscoveryRange::parse(s),
-        (None, Ok(s)) if !s.is_empty() => DiscoveryRange::parse(&s),
-        _ => Ok(DiscoveryRange::Localhost),
-    }
-    .map_err(|e| e.to_string())?;
+    let discovery =
+        DiscoveryRange::resolve(args.discovery_range.as_deref()).map_err(|e| e.to_string())?;
     let config = NodeConfig {
         node_name: args.name.clone(),
         namespace: args.namespace.clone(),
@@ -168,6 +121,7 @@ fn run(args: Args) -> Result<(), String> {
         }
     }
     let stats = node.stats();
+    mpc_ros2::logging::shutting_down();
     node.shutdown();
     eprintln!("{stats:#?}");
     Ok(())
