@@ -135,6 +135,26 @@ pub enum CliError {
     /// One solve.
     #[error(transparent)]
     Solve(#[from] rrbot::solve::SolveError),
+    /// A command-line value is out of range.
+    #[error("{field}: {message}")]
+    Argument {
+        /// The option.
+        field: &'static str,
+        /// What is wrong and what is expected.
+        message: String,
+    },
+    /// A child process could not be started.
+    #[error("{what}: {error}")]
+    Process {
+        /// What was being done.
+        what: String,
+        /// The OS error.
+        error: std::io::Error,
+    },
+    /// A live run over DDS.
+    #[cfg(feature = "dds")]
+    #[error(transparent)]
+    Live(#[from] rrbot::live::LiveError),
     /// Writing to stdout failed (other than a closed pipe).
     #[error("writing to stdout: {0}")]
     Stdout(std::io::Error),

@@ -20,7 +20,9 @@
 //! - [`record`]: the run log and the rosbag2 folder it becomes;
 //! - [`output`]: a run's folder: bag, scenario, metrics table and plots (mpc-report);
 //! - [`bench`](mod@bench): alternating A/B closed-loop benchmarks of backends × formulations × scenarios;
-//! - [`solve`]: one MPC cycle outside the loop, as JSON.
+//! - [`solve`]: one MPC cycle outside the loop, as JSON;
+//! - `live` (feature `dds`): the closed loop across processes over DDS, the controller as an
+//!   `mpc-ros2` node and this crate's plant as its hardware.
 //!
 //! ```
 //! use rrbot::scenario::{Overrides, Scenario};
@@ -71,6 +73,8 @@
 
 pub mod bench;
 pub mod hardware;
+#[cfg(feature = "dds")]
+pub mod live;
 pub mod manager;
 pub mod output;
 pub mod plant;

@@ -7,6 +7,8 @@
 
 mod bench_cmd;
 mod cli_args;
+#[cfg(feature = "dds")]
+mod live_cmd;
 mod model_cmd;
 mod report_cmd;
 mod sim_cmd;
@@ -59,6 +61,14 @@ enum Command {
     /// Solve one MPC cycle of a scenario's controller and print the solution as JSON
     /// (u0, the planned inputs, slacks, predicted states, objective, status, iterations).
     Solve(solve_cmd::SolveArgs),
+    /// Run a scenario's closed loop across processes over DDS (the ROS 2 wire protocol): the
+    /// simulated RRBot publishes /joint_states and applies /effort_controller/commands, the
+    /// controller runs as a ROS 2 node (/mpc_controller: ~/reference, ~/diagnostics,
+    /// parameter services) in a child process. Paced to the wall clock; writes the same
+    /// folder as `rrbot sim`, recorded from what arrived over DDS. Built with the `dds`
+    /// feature.
+    #[cfg(feature = "dds")]
+    Live(live_cmd::LiveArgs),
 }
 
 fn main() -> ExitCode {
@@ -73,12 +83,11 @@ fn main() -> ExitCode {
         Some(Command::Report(args)) => done(report_cmd::run(&args)),
         Some(Command::Bench(args)) => done(bench_cmd::run(&args)),
         Some(Command::Solve(args)) => done(solve_cmd::run(&args)),
+        #[cfg(feature = "dds")]
+        Some(Command::Live(args)) => done(live_cmd::run(&args)),
         Some(Command::Model(args)) => match model_cmd::run(&args, rrbot::RRBOT_URDF) {
             Ok(report) => match serde_json::to_string_pretty(&report) {
-                Ok(json) => {
-                    println!("{json}");
-                    ExitCode::SUCCESS
-                }
+                Ok(json) => done(cli_args::print_out(&json)),
                 Err(e) => fail(&e),
             },
             Err(e) => fail(&e),

@@ -14,6 +14,7 @@
 //! The table and the plots are computed by mpc-report **from the bag**, exactly as
 //! `rrbot report --bags …` would, so what the folder shows is what the bag holds.
 
+use crate::record::RunLog;
 use crate::scenario::Scenario;
 use crate::sim::{RunSummary, SimError, Simulation};
 use mpc_report::plot::{self, PlotOptions};
@@ -174,14 +175,24 @@ pub fn write_run(
     dir: &Path,
     plots: bool,
 ) -> Result<RunOutputs, OutputError> {
+    write_log(sim.scenario(), sim.log(), summary, dir, plots)
+}
+
+/// Writes the bag of `log` (a run of `scenario`, simulated or live) into `dir/bag`, then the
+/// scenario, the report and (if `plots`) the plots, all read back from the bag.
+pub fn write_log(
+    scenario: &Scenario,
+    log: &RunLog,
+    summary: &RunSummary,
+    dir: &Path,
+    plots: bool,
+) -> Result<RunOutputs, OutputError> {
     let bag = dir.join("bag");
     if bag.exists() {
         return Err(OutputError::Exists { path: bag });
     }
     std::fs::create_dir_all(dir).map_err(io(dir))?;
-    let scenario = sim.scenario();
-    sim.log()
-        .write_bag(&bag, custom_data(scenario, summary.realtime))
+    log.write_bag(&bag, custom_data(scenario, summary.realtime))
         .map_err(SimError::from)?;
 
     let yaml_path = dir.join("scenario.yaml");

@@ -134,6 +134,11 @@ impl Progress {
     pub fn cycles_done(&self) -> u64 {
         self.done.load(Ordering::Relaxed)
     }
+
+    /// Sets the cycles completed (by the loop that runs them).
+    pub fn set(&self, cycles: u64) {
+        self.done.store(cycles, Ordering::Relaxed);
+    }
 }
 
 /// Counters of one run, beyond the controller's own.
@@ -210,6 +215,101 @@ fn controller_err(call: &'static str) -> impl FnOnce(ControllerError) -> SimErro
     move |error| SimError::Controller { call, error }
 }
 
+/// A scenario's controller, configured (not yet active), with what it was built from.
+pub struct ConfiguredController {
+    /// The controller: initialised, parameters set, prediction model given, expected period
+    /// set to the scenario's control period, configured.
+    pub controller: MpcController,
+    /// The prediction model it was given.
+    pub prediction: PredictionModel,
+    /// Warnings of the configuration check against the URDF (errors are refused).
+    pub warnings: Vec<Finding>,
+    /// The robot the plant is built from.
+    pub robot: RigidBodyModel,
+}
+
+/// Builds the controller of a scenario as both the simulation and `rrbot live`'s controller
+/// node run it: checks the configuration against the URDF, linearises the prediction model,
+/// sets the parameters and the expected period, and configures.
+pub fn configured_controller(scenario: &Scenario) -> Result<ConfiguredController, SimError> {
+    let robot = rrbot_model()?;
+    let config = &scenario.config;
+    let warnings = model_urdf::check_config(robot.chain(), config);
+    if has_errors(&warnings) {
+        return Err(SimError::Validation { findings: warnings });
+    }
+    let prediction = prediction_model(&robot, &scenario.sim.prediction_model, config.dt)?;
+    let mut controller = MpcController::new();
+    controller.on_init().map_err(controller_err("on_init"))?;
+    controller
+        .set_parameters(scenario.parameters.clone())
+        .map_err(controller_err("set_parameters"))?;
+    controller
+        .set_model(Box::new(prediction.model.clone()))
+        .map_err(controller_err("set_model"))?;
+    controller
+        .set_expected_period(Duration::from_nanos(scenario.period_ns()))
+        .map_err(controller_err("set_expected_period"))?;
+    controller
+        .on_configure()
+        .map_err(controller_err("on_configure"))?;
+    Ok(ConfiguredController {
+        controller,
+        prediction,
+        warnings,
+        robot,
+    })
+}
+
+/// The plant of a scenario at its initial state (`sim.initial_state`, interleaved
+/// `[q₁, q̇₁, q₂, q̇₂]`), stepped at its physics rate.
+pub fn initial_plant(robot: RigidBodyModel, scenario: &Scenario) -> Result<Plant, SimError> {
+    let x0 = &scenario.sim.initial_state;
+    let q0: Vec<f64> = x0.iter().step_by(2).copied().collect();
+    let qd0: Vec<f64> = x0.iter().skip(1).step_by(2).copied().collect();
+    let physics_dt = scenario.physics_step_ns() as f64 * 1e-9;
+    Ok(Plant::new(robot, physics_dt, &q0, &qd0)?)
+}
+
+/// Largest change of the recorded effort between two consecutive log entries divided by the
+/// time between them (N·m/s), over all joints.
+pub fn max_effort_rate(log: &RunLog) -> f64 {
+    let t = log.times_ns();
+    let mut max = 0.0f64;
+    for k in 1..log.len() {
+        let dt = (t[k].saturating_sub(t[k - 1])) as f64 * 1e-9;
+        if dt <= 0.0 {
+            continue;
+        }
+        let (_, _, e0) = log.joint_state(k - 1);
+        let (_, _, e1) = log.joint_state(k);
+        for (a, b) in e0.iter().zip(e1) {
+            max = max.max((b - a).abs() / dt);
+        }
+    }
+    max
+}
+
+/// RMS over all log entries and joints of `q_ref(t) − q(t)`, the reference sampled at each
+/// entry's own time.
+pub fn aligned_position_rms(log: &RunLog, reference: &SineReference) -> f64 {
+    let mut r = vec![0.0; reference.nx()];
+    let (mut sum, mut count) = (0.0, 0usize);
+    for (k, &t) in log.times_ns().iter().enumerate() {
+        reference.sample(t as f64 * 1e-9, &mut r);
+        let (q, _, _) = log.joint_state(k);
+        for (j, qj) in q.iter().enumerate() {
+            sum += (r[2 * j] - qj).powi(2);
+            count += 1;
+        }
+    }
+    if count == 0 {
+        0.0
+    } else {
+        (sum / count as f64).sqrt()
+    }
+}
+
 /// The largest recording buffer one run may allocate.
 const MAX_LOG_BYTES: usize = 4 << 30;
 
@@ -217,37 +317,16 @@ impl Simulation {
     /// Builds the plant, the hardware, the prediction model and the controller (configured and
     /// activated from the initial state), and sizes every buffer for the whole run.
     pub fn new(scenario: Scenario) -> Result<Self, SimError> {
-        let robot = rrbot_model()?;
+        let ConfiguredController {
+            controller,
+            prediction,
+            warnings: findings,
+            robot,
+        } = configured_controller(&scenario)?;
         let config = &scenario.config;
-        let findings = model_urdf::check_config(robot.chain(), config);
-        if has_errors(&findings) {
-            return Err(SimError::Validation { findings });
-        }
-        let prediction = prediction_model(&robot, &scenario.sim.prediction_model, config.dt)?;
-
-        let x0 = &scenario.sim.initial_state;
-        let q0: Vec<f64> = x0.iter().step_by(2).copied().collect();
-        let qd0: Vec<f64> = x0.iter().skip(1).step_by(2).copied().collect();
-        let physics_dt = scenario.physics_step_ns() as f64 * 1e-9;
-        let plant = Plant::new(robot, physics_dt, &q0, &qd0)?;
-        let hardware = SimulatedSystem::new(plant);
-
+        let hardware = SimulatedSystem::new(initial_plant(robot, &scenario)?);
         let period_ns = scenario.period_ns();
         let period = Duration::from_nanos(period_ns);
-        let mut controller = MpcController::new();
-        controller.on_init().map_err(controller_err("on_init"))?;
-        controller
-            .set_parameters(scenario.parameters.clone())
-            .map_err(controller_err("set_parameters"))?;
-        controller
-            .set_model(Box::new(prediction.model.clone()))
-            .map_err(controller_err("set_model"))?;
-        controller
-            .set_expected_period(period)
-            .map_err(controller_err("set_expected_period"))?;
-        controller
-            .on_configure()
-            .map_err(controller_err("on_configure"))?;
         let mut manager = ControllerManager::new(hardware, controller)?;
         manager.activate().map_err(controller_err("on_activate"))?;
         let writer = manager.controller().reference_writer();
@@ -340,40 +419,9 @@ impl Simulation {
         let mut s = self.summary;
         s.saturations = self.manager.hardware().plant().saturations();
         s.all_finite = self.log.all_finite();
-        s.aligned_position_rms = self.aligned_position_rms();
-        s.max_effort_rate = self.max_effort_rate();
+        s.aligned_position_rms = aligned_position_rms(&self.log, &self.reference);
+        s.max_effort_rate = max_effort_rate(&self.log);
         s
-    }
-
-    fn max_effort_rate(&self) -> f64 {
-        let period = self.period_ns as f64 * 1e-9;
-        let mut max = 0.0f64;
-        for k in 1..self.log.len() {
-            let (_, _, e0) = self.log.joint_state(k - 1);
-            let (_, _, e1) = self.log.joint_state(k);
-            for (a, b) in e0.iter().zip(e1) {
-                max = max.max((b - a).abs() / period);
-            }
-        }
-        max
-    }
-
-    fn aligned_position_rms(&self) -> f64 {
-        let mut r = vec![0.0; self.reference.nx()];
-        let (mut sum, mut count) = (0.0, 0usize);
-        for (k, &t) in self.log.times_ns().iter().enumerate() {
-            self.reference.sample(t as f64 * 1e-9, &mut r);
-            let (q, _, _) = self.log.joint_state(k);
-            for (j, qj) in q.iter().enumerate() {
-                sum += (r[2 * j] - qj).powi(2);
-                count += 1;
-            }
-        }
-        if count == 0 {
-            0.0
-        } else {
-            (sum / count as f64).sqrt()
-        }
     }
 
     /// One controller cycle and the physics up to the next. Allocates nothing.
@@ -471,7 +519,7 @@ impl Simulation {
                 self.step()?;
             }
             if let Some(p) = progress {
-                p.done.store(self.cycle, Ordering::Relaxed);
+                p.set(self.cycle);
             }
         }
         self.summary.wall_time = start.elapsed();

@@ -51,7 +51,13 @@ pub fn run_with_progress(
     sim: &mut Simulation,
     realtime: bool,
 ) -> Result<RunSummary, rrbot::sim::SimError> {
-    let total = sim.total_cycles();
+    let (total, name) = (sim.total_cycles(), sim.scenario().name.clone());
+    with_progress(total, &name, |progress| sim.run(realtime, Some(progress)))
+}
+
+/// Runs `work` while a progress bar on stderr (hidden when stderr is not a terminal) shows
+/// the cycles it reports through its [`Progress`], out of `total`.
+pub fn with_progress<T>(total: u64, prefix: &str, work: impl FnOnce(&Arc<Progress>) -> T) -> T {
     let bar = if std::io::stderr().is_terminal() {
         let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr());
         bar.set_style(
@@ -65,7 +71,7 @@ pub fn run_with_progress(
     } else {
         ProgressBar::hidden()
     };
-    bar.set_prefix(sim.scenario().name.clone());
+    bar.set_prefix(prefix.to_string());
     let progress = Arc::new(Progress::default());
     let stop = AtomicBool::new(false);
     // The bar is drawn from its own thread, off the control loop: the loop only stores a
@@ -79,7 +85,7 @@ pub fn run_with_progress(
             bar.set_position(progress.cycles_done());
             bar.finish_and_clear();
         });
-        let result = sim.run(realtime, Some(&progress));
+        let result = work(&progress);
         stop.store(true, Ordering::Relaxed);
         result
     })

@@ -1,0 +1,186 @@
+//! `rrbot live` (feature `dds`): the closed loop over DDS on loopback — the controller node
+//! and the simulated RRBot as two DDS participants, in one process and, through the binary,
+//! in two. Each test uses its own DDS domain so that tests running at once do not meet.
+
+use mpc_ros2::peer::Peer;
+use mpc_ros2::{DdsConfig, ServiceMapping};
+use mpc_traits::params::ParamValue;
+use rrbot::live::{start_controller, LiveError, LiveHardware, LiveOptions};
+use rrbot::scenario::{Overrides, Scenario};
+use std::path::PathBuf;
+use std::process::{Command, Output};
+use std::sync::atomic::AtomicBool;
+use std::time::Duration;
+
+fn options(domain: u16) -> LiveOptions {
+    LiveOptions {
+        dds: DdsConfig {
+            domain_id: Some(domain),
+            ..Default::default()
+        },
+        connect_timeout: Duration::from_secs(15),
+        ..Default::default()
+    }
+}
+
+fn tracking(seconds: f64) -> Scenario {
+    let over = Overrides {
+        duration: Some(seconds),
+        ..Default::default()
+    };
+    Scenario::builtin("tracking", &over).unwrap()
+}
+
+/// Three seconds of the `tracking` scenario over DDS, with a live retune, a refused retune
+/// and a malformed reference sent by a third node while the loop runs.
+#[test]
+fn the_arm_tracks_over_dds_through_a_retune_and_a_malformed_reference() {
+    let domain = 161;
+    let scenario = tracking(3.0);
+    let (node, warnings) = start_controller(&scenario, &options(domain)).unwrap();
+    assert!(!model_urdf::validate::has_errors(&warnings), "{warnings:?}");
+    let mut hw = LiveHardware::new(scenario, options(domain)).unwrap();
+    let stop = AtomicBool::new(false);
+    hw.wait_for_controller(&stop).unwrap();
+
+    let summary = std::thread::scope(|scope| {
+        let run = scope.spawn(|| hw.run(&stop, None));
+        let mut tool =
+            Peer::start("rrbot_live_test", "/mpc_controller", &options(domain).dds).unwrap();
+        let params = tool.parameter_client(ServiceMapping::FastDds).unwrap();
+        let refs = tool.reference_publisher().unwrap();
+        std::thread::sleep(Duration::from_millis(500));
+        let set = |name: &str, v: Vec<f64>| {
+            params
+                .set(name, &ParamValue::DoubleArray(v), Duration::from_secs(5))
+                .expect("the parameter service answers")
+        };
+        // The tracking scenario's R, doubled: accepted while active.
+        assert_eq!(set("R_diag", vec![0.02, 0.02]), Ok(()));
+        // Negative weights are refused, with the reason.
+        let refused = set("Q_diag", vec![-1.0, 0.0, 0.0, 0.0]).unwrap_err();
+        assert!(refused.contains("Q_diag"), "{refused}");
+        // Three values are neither a setpoint (4) nor a preview (N·4): dropped.
+        for _ in 0..5 {
+            refs.publish(&[0.1, 0.0, 0.1]).unwrap();
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        run.join().unwrap()
+    })
+    .unwrap();
+
+    let stats = node.stats();
+    node.shutdown();
+    let run = summary.run;
+    assert!(
+        run.cycles >= 280 && run.cycles <= 320,
+        "3 s at 100 Hz: {run:?}"
+    );
+    assert!(
+        run.optimal as f64 >= 0.95 * run.cycles as f64,
+        "optimal cycles: {run:?}"
+    );
+    assert_eq!(run.holds, 0, "{run:?}");
+    assert!(run.all_finite);
+    // The arm stays up and follows the 0.05 rad sine (the start-up transient included: the
+    // simulation's own RMS over the same 3 s is 0.008 rad).
+    assert!(run.max_abs_position < 0.15, "{run:?}");
+    assert!(run.aligned_position_rms < 0.02, "{run:?}");
+    assert!(run.max_effort_rate <= 10.0 * 1.01, "rate limit: {run:?}");
+    assert_eq!(summary.diagnostics_rejected, 0);
+    assert_eq!(summary.commands_rejected, 0);
+    assert!(summary.commands_received >= 280, "{summary:?}");
+    assert!(stats.parameter_sets_accepted >= 1, "{stats:?}");
+    assert!(stats.parameter_sets_refused >= 1, "{stats:?}");
+    assert!(stats.references_rejected >= 1, "{stats:?}");
+    assert!(stats.controller.retunes_applied >= 1, "{stats:?}");
+}
+
+#[test]
+fn the_hardware_side_alone_says_that_no_controller_answers() {
+    let mut o = options(162);
+    o.connect_timeout = Duration::from_millis(800);
+    let mut hw = LiveHardware::new(tracking(1.0), o).unwrap();
+    match hw.wait_for_controller(&AtomicBool::new(false)) {
+        Err(e @ LiveError::NoController { .. }) => {
+            let m = e.to_string();
+            assert!(m.contains("/effort_controller/commands"), "{m}");
+            assert!(m.contains("ROS_DOMAIN_ID (162)"), "{m}");
+        }
+        other => panic!("expected NoController, got {other:?}"),
+    }
+}
+
+fn rrbot(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_rrbot"))
+        .args(args)
+        .current_dir(std::env::temp_dir())
+        .output()
+        .expect("the rrbot binary runs")
+}
+
+fn temp(name: &str) -> PathBuf {
+    let p = std::env::temp_dir().join(format!("rrbot-live-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&p);
+    p
+}
+
+/// One command starts both sides in two processes and writes the run's folder.
+#[test]
+fn rrbot_live_runs_the_controller_in_a_second_process_and_records_the_run() {
+    let dir = temp("both");
+    let o = rrbot(&[
+        "live",
+        "--duration",
+        "2",
+        "--domain-id",
+        "163",
+        "--no-plots",
+        "-o",
+        dir.to_str().unwrap(),
+    ]);
+    let (out, err) = (
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr),
+    );
+    assert!(o.status.success(), "stdout: {out}\nstderr: {err}");
+    assert!(!err.contains("panicked"), "{err}");
+    // The controller ran in the child and said so when it stopped.
+    assert!(
+        err.contains("rrbot live (controller): node /mpc_controller"),
+        "{err}"
+    );
+    assert!(
+        err.contains("rrbot live (controller):") && err.contains("ticks"),
+        "{err}"
+    );
+    assert!(out.contains("over DDS:"), "{out}");
+    assert!(dir.join("bag/metadata.yaml").exists());
+    let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    assert!(report.contains("diagnostics recorded"), "{report}");
+    // The bag reads back like a simulated run's.
+    let run = mpc_report::RunData::load(dir.join("bag")).unwrap();
+    let r = mpc_report::Report::new(&[run], &mpc_report::ReportOptions::default()).unwrap();
+    let m = &r.runs[0];
+    assert!(m.cycles >= 180, "{m:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn bad_live_arguments_name_the_option() {
+    let o = rrbot(&["live", "--connect-timeout", "0"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(err.contains("--connect-timeout"), "{err}");
+    let o = rrbot(&[
+        "live",
+        "--role",
+        "controller",
+        "--namespace",
+        "not a namespace",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(err.contains("namespace"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+}
