@@ -136,6 +136,7 @@ pub enum CliError {
     #[error(transparent)]
     Solve(#[from] rrbot::solve::SolveError),
     /// A command-line value is out of range.
+    #[cfg(feature = "dds")]
     #[error("{field}: {message}")]
     Argument {
         /// The option.
@@ -144,6 +145,7 @@ pub enum CliError {
         message: String,
     },
     /// A child process could not be started.
+    #[cfg(feature = "dds")]
     #[error("{what}: {error}")]
     Process {
         /// What was being done.
