@@ -1,6 +1,7 @@
 //! A minimal stderr logger for programs built on this crate (`mpc_controller_node`,
-//! `rrbot live`): the node's own messages at the chosen level, RustDDS and ros2-client kept at
-//! warnings.
+//! `rrbot live`): this project's messages (targets `mpc_*`, `rrbot*`) at the chosen level,
+//! RustDDS and ros2-client kept at warnings, every other crate at errors (a plotting library's
+//! warnings are not the operator's business).
 //!
 //! RustDDS's per-peer `No locators for RtpsReaderProxy` warnings are dropped below `debug`:
 //! they are harmless (it falls back to the peer's loopback locator and data still flows) and
@@ -33,11 +34,17 @@ fn from_dds_stack(target: &str) -> bool {
 
 impl Log for StderrLogger {
     fn enabled(&self, m: &Metadata<'_>) -> bool {
+        if self.level == LevelFilter::Off {
+            return false;
+        }
         if from_dds_stack(m.target()) {
             if SHUTTING_DOWN.load(Ordering::Relaxed) {
                 return self.level >= LevelFilter::Debug;
             }
             return m.level() <= Level::Warn.min(self.level.to_level().unwrap_or(Level::Error));
+        }
+        if !(m.target().starts_with("mpc_") || m.target().starts_with("rrbot")) {
+            return m.level() <= Level::Error.min(self.level.to_level().unwrap_or(Level::Error));
         }
         m.level() <= self.level
     }
@@ -100,5 +107,7 @@ mod tests {
         assert!(l.enabled(&meta("mpc_ros2", Level::Info)));
         assert!(!l.enabled(&meta("rustdds::rtps", Level::Info)));
         assert!(l.enabled(&meta("rustdds::rtps", Level::Warn)));
+        assert!(!l.enabled(&meta("usvg::parser", Level::Warn)));
+        assert!(l.enabled(&meta("usvg::parser", Level::Error)));
     }
 }

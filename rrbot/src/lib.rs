@@ -47,6 +47,7 @@
 //! rrbot bench [--scenarios ...] [--solvers ...] [--formulations ...] [--runs N] [--duration S]
 //! rrbot solve [--scenario NAME | --config FILE] [--x0 ...] [--reference ...] [--u-prev ...]
 //! rrbot model [--urdf FILE] [--q ...] [--qd ...] [--u ...] [--dt ...]
+//! rrbot live [--role both|hardware|controller] [--domain-id ID] [scenario options]  (feature dds)
 //! ```
 //!
 //! ## What the scenarios show

@@ -185,9 +185,10 @@ pub struct LiveHardware {
     layout: DiagnosticsLayout,
     log: RunLog,
     summary: LiveSummary,
-    /// The last command applied and its sequence number (for the effort rate per command).
-    applied: Vec<f64>,
-    applied_seq: u64,
+    /// The command and cycle index of the last diagnostics recorded (for the effort rate
+    /// between consecutive cycles).
+    last_control: Vec<f64>,
+    last_cycle: Option<f64>,
     max_command_rate: f64,
 }
 
@@ -255,8 +256,8 @@ impl LiveHardware {
             layout,
             log,
             summary: LiveSummary::default(),
-            applied: vec![0.0; nu],
-            applied_seq: 0,
+            last_control: vec![0.0; nu],
+            last_cycle: None,
             max_command_rate: 0.0,
         })
     }
@@ -335,6 +336,20 @@ impl LiveHardware {
             s.optimal += 1;
         }
         s.deadline_misses += flag(TailField::DeadlineMissed) as u64;
+        // The effort rate the drive sees: the commands of consecutive cycles, one controller
+        // period apart. (Not from the commands as applied here: a stall of this process
+        // coalesces several commands into one, and not between log entries, whose arrival
+        // stamps jitter.)
+        let cycle = diag[self.layout.tail(TailField::CycleIndex)];
+        let control = &diag[self.layout.control()];
+        if self.last_cycle == Some(cycle - 1.0) {
+            let period = self.scenario.period_ns() as f64 * 1e-9;
+            for (a, b) in self.last_control.iter().zip(control) {
+                self.max_command_rate = self.max_command_rate.max((b - a).abs() / period);
+            }
+        }
+        self.last_cycle = Some(cycle);
+        self.last_control.copy_from_slice(control);
         self.log.push(
             now_ns,
             diag,
@@ -357,7 +372,6 @@ impl LiveHardware {
         let total_steps = self.scenario.cycles() * per_cycle;
         let every = self.options.joint_state_every.max(1);
         let (mut age_sum, mut age_count) = (Duration::ZERO, 0u32);
-        let period = self.scenario.period_ns() as f64 * 1e-9;
         let start = Instant::now();
         self.summary.run.realtime = true;
         for i in 0..total_steps {
@@ -386,17 +400,6 @@ impl LiveHardware {
             let age = match self.bridge.latest_command() {
                 Some(cmd) => {
                     self.plant.set_effort(cmd.values).map_err(SimError::from)?;
-                    if cmd.seq != self.applied_seq {
-                        // Commands of consecutive cycles, one controller period apart.
-                        if self.applied_seq != 0 && cmd.seq == self.applied_seq + 1 {
-                            for (a, b) in self.applied.iter().zip(cmd.values) {
-                                self.max_command_rate =
-                                    self.max_command_rate.max((b - a).abs() / period);
-                            }
-                        }
-                        self.applied.copy_from_slice(cmd.values);
-                        self.applied_seq = cmd.seq;
-                    }
                     cmd.age
                 }
                 // Only before `wait_for_controller`: the bridge keeps its newest command.
@@ -452,8 +455,6 @@ impl LiveHardware {
         s.run.saturations = self.plant.saturations();
         s.run.all_finite = self.log.all_finite();
         s.run.aligned_position_rms = aligned_position_rms(&self.log, &self.reference);
-        // Per command (each one controller period after the previous one), not between log
-        // entries: entries are stamped with their arrival time, whose jitter would inflate it.
         s.run.max_effort_rate = self.max_command_rate;
         s
     }

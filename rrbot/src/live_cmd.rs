@@ -6,12 +6,12 @@
 //! stops. `--role hardware` and `--role controller` run one side each, for two terminals, or
 //! next to a real ROS 2 system.
 
-use crate::cli_args::{print_out, CliError, ScenarioSelect, SimOverrides};
-use crate::sim_cmd::with_progress;
+use crate::cli_args::{CliError, ScenarioSelect, SimOverrides};
+use crate::sim_cmd::{print_outputs, with_progress};
 use clap::{Args, ValueEnum};
 use mpc_ros2::{DdsConfig, DiscoveryRange};
 use rrbot::live::{start_controller, LiveError, LiveHardware, LiveOptions, LiveSummary};
-use rrbot::output::{fresh_dir, run_label, summary_markdown, write_log};
+use rrbot::output::{fresh_dir, run_label, write_log};
 use rrbot::scenario::Scenario;
 use std::ffi::OsString;
 use std::io::Read;
@@ -350,16 +350,7 @@ fn record_run(
             error: e,
         })
     })?;
-    print_out(&mpc_report::text_table(&out.report))?;
-    print_out(&summary_markdown(&out.summary))?;
-    print_out(&extra)?;
-    print_out(&format!("Outputs in {}", out.dir.display()))?;
-    print_out(&format!("  bag:    {}", out.bag.display()))?;
-    print_out(&format!("  report: {}", out.report_md.display()))?;
-    for p in &out.plots {
-        print_out(&format!("  plot:   {}", p.display()))?;
-    }
-    Ok(())
+    print_outputs(&out, &extra)
 }
 
 /// The DDS counters of a live run as a Markdown list.

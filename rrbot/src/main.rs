@@ -1,7 +1,8 @@
 //! `rrbot`: the RRBot demo's command-line tool.
 //!
 //! Each subcommand's logic lives in its own module (`model_cmd.rs` for `rrbot model`,
-//! `sim_cmd.rs`, `report_cmd.rs`, `bench_cmd.rs`, `solve_cmd.rs`); this file only parses the
+//! `sim_cmd.rs`, `report_cmd.rs`, `bench_cmd.rs`, `solve_cmd.rs`, `live_cmd.rs` with the `dds`
+//! feature); this file only parses the
 //! command line, dispatches, prints and turns errors into an exit code. Without a
 //! subcommand, `rrbot` runs the `tracking` demo (as `rrbot sim`).
 

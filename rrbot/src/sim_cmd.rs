@@ -135,8 +135,16 @@ pub fn simulate(args: &SimArgs, root: &Path) -> Result<RunOutputs, CliError> {
 /// `rrbot sim`: simulate, write, print.
 pub fn run(args: &SimArgs) -> Result<(), CliError> {
     let out = simulate(args, Path::new("rrbot-out"))?;
+    print_outputs(&out, "")
+}
+
+/// Prints a run's metrics table, its counters (and `extra` lines) and where its files are.
+pub fn print_outputs(out: &RunOutputs, extra: &str) -> Result<(), CliError> {
     print_out(&mpc_report::text_table(&out.report))?;
     print_out(&summary_markdown(&out.summary))?;
+    if !extra.is_empty() {
+        print_out(extra)?;
+    }
     print_out(&format!("Outputs in {}", out.dir.display()))?;
     print_out(&format!("  bag:    {}", out.bag.display()))?;
     print_out(&format!("  report: {}", out.report_md.display()))?;

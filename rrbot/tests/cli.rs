@@ -1,24 +1,10 @@
 //! The `rrbot` binary: errors name what is wrong and exit non-zero without a panic; the
 //! subcommands produce what they promise.
 
-use std::path::PathBuf;
+mod common;
+
+use common::{rrbot, stderr, stdout, temp};
 use std::process::{Command, Output};
-
-fn rrbot(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_rrbot"))
-        .args(args)
-        .current_dir(std::env::temp_dir())
-        .output()
-        .expect("the rrbot binary runs")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
 
 /// Fails cleanly: non-zero exit, `rrbot: error:` naming `needle`, no panic.
 fn assert_clean_failure(o: &Output, needle: &str) {
@@ -27,13 +13,6 @@ fn assert_clean_failure(o: &Output, needle: &str) {
     assert!(e.contains("rrbot: error:"), "stderr: {e}");
     assert!(e.contains(needle), "stderr should name `{needle}`: {e}");
     assert!(!e.contains("panicked"), "stderr: {e}");
-}
-
-fn temp(name: &str) -> PathBuf {
-    let p = std::env::temp_dir().join(format!("rrbot-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&p);
-    let _ = std::fs::remove_file(&p);
-    p
 }
 
 #[test]
@@ -215,5 +194,27 @@ fn help_explains_every_subcommand() {
         "--realtime",
     ] {
         assert!(h.contains(flag), "{flag}: {h}");
+    }
+}
+
+/// `rrbot model | head -1`, `rrbot solve | head -1`: a reader that goes away ends the output
+/// quietly (exit 0, no panic message), as Unix tools do.
+#[test]
+fn a_closed_stdout_pipe_ends_the_output_without_a_panic() {
+    use std::process::Stdio;
+    for args in [&["model"][..], &["solve"][..]] {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_rrbot"))
+            .args(args)
+            .current_dir(std::env::temp_dir())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("the rrbot binary runs");
+        // Close the read end before the program writes: its write meets a broken pipe.
+        drop(child.stdout.take());
+        let o = child.wait_with_output().unwrap();
+        let e = stderr(&o);
+        assert!(!e.contains("panicked"), "{args:?}: {e}");
+        assert!(o.status.success(), "{args:?}: {e}");
     }
 }

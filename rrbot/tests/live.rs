@@ -2,13 +2,14 @@
 //! and the simulated RRBot as two DDS participants, in one process and, through the binary,
 //! in two. Each test uses its own DDS domain so that tests running at once do not meet.
 
+mod common;
+
+use common::{rrbot, stderr, stdout, temp};
 use mpc_ros2::peer::Peer;
 use mpc_ros2::{DdsConfig, ServiceMapping};
 use mpc_traits::params::ParamValue;
 use rrbot::live::{start_controller, LiveError, LiveHardware, LiveOptions};
 use rrbot::scenario::{Overrides, Scenario};
-use std::path::PathBuf;
-use std::process::{Command, Output};
 use std::sync::atomic::AtomicBool;
 use std::time::Duration;
 
@@ -111,20 +112,6 @@ fn the_hardware_side_alone_says_that_no_controller_answers() {
     }
 }
 
-fn rrbot(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_rrbot"))
-        .args(args)
-        .current_dir(std::env::temp_dir())
-        .output()
-        .expect("the rrbot binary runs")
-}
-
-fn temp(name: &str) -> PathBuf {
-    let p = std::env::temp_dir().join(format!("rrbot-live-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&p);
-    p
-}
-
 /// One command starts both sides in two processes and writes the run's folder.
 #[test]
 fn rrbot_live_runs_the_controller_in_a_second_process_and_records_the_run() {
@@ -139,10 +126,7 @@ fn rrbot_live_runs_the_controller_in_a_second_process_and_records_the_run() {
         "-o",
         dir.to_str().unwrap(),
     ]);
-    let (out, err) = (
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr),
-    );
+    let (out, err) = (stdout(&o), stderr(&o));
     assert!(o.status.success(), "stdout: {out}\nstderr: {err}");
     assert!(!err.contains("panicked"), "{err}");
     // The controller ran in the child and said so when it stopped.
@@ -169,7 +153,7 @@ fn rrbot_live_runs_the_controller_in_a_second_process_and_records_the_run() {
 #[test]
 fn bad_live_arguments_name_the_option() {
     let o = rrbot(&["live", "--connect-timeout", "0"]);
-    let err = String::from_utf8_lossy(&o.stderr);
+    let err = stderr(&o);
     assert!(!o.status.success());
     assert!(err.contains("--connect-timeout"), "{err}");
     let o = rrbot(&[
@@ -179,7 +163,7 @@ fn bad_live_arguments_name_the_option() {
         "--namespace",
         "not a namespace",
     ]);
-    let err = String::from_utf8_lossy(&o.stderr);
+    let err = stderr(&o);
     assert!(!o.status.success());
     assert!(err.contains("namespace"), "{err}");
     assert!(!err.contains("panicked"), "{err}");
