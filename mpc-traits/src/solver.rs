@@ -193,6 +193,74 @@ pub struct DualWarmStart<'a> {
     pub rows: &'a [f64],
 }
 
+/// Checks that `values` has length `expected` and only finite entries: the argument check of
+/// every `update_*` and `warm_start` of a backend, so that all backends refuse bad data alike.
+/// Allocates only when it fails.
+pub fn check_values(
+    what: &'static str,
+    values: &[f64],
+    expected: usize,
+) -> Result<(), SolverError> {
+    if values.len() != expected {
+        return Err(SolverError::Dimension {
+            what,
+            expected,
+            got: values.len(),
+        });
+    }
+    match values.iter().position(|v| !v.is_finite()) {
+        Some(i) => Err(SolverError::InvalidData(format!(
+            "{what}[{i}] is {}, expected a finite number",
+            values[i]
+        ))),
+        None => Ok(()),
+    }
+}
+
+/// Checks a warm start for a problem with `n` variables and `m` rows: the primal guess
+/// (length n) and, when given, the bound duals (n) and row duals (m), all finite.
+pub fn check_warm_start(
+    primal: &[f64],
+    dual: Option<DualWarmStart<'_>>,
+    n: usize,
+    m: usize,
+) -> Result<(), SolverError> {
+    check_values("warm-start primal", primal, n)?;
+    if let Some(d) = dual {
+        check_values("warm-start bound duals", d.bounds, n)?;
+        check_values("warm-start row duals", d.rows, m)?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod check_tests {
+    use super::*;
+
+    #[test]
+    fn bad_lengths_and_non_finite_values_are_named() {
+        assert!(check_values("q", &[1.0, 2.0], 2).is_ok());
+        let e = check_values("q", &[1.0], 2).unwrap_err().to_string();
+        assert!(
+            e.contains("q") && e.contains("expected length 2, got 1"),
+            "{e}"
+        );
+        let e = check_values("A values", &[1.0, f64::NAN], 2)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("A values[1] is NaN"), "{e}");
+        let dual = DualWarmStart {
+            bounds: &[0.0, 0.0],
+            rows: &[0.0],
+        };
+        assert!(check_warm_start(&[0.0, 0.0], Some(dual), 2, 1).is_ok());
+        let e = check_warm_start(&[0.0, 0.0], Some(dual), 2, 2)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("warm-start row duals"), "{e}");
+    }
+}
+
 /// A QP backend. Object safe: formulations hold a `Box<dyn QpSolver>`.
 pub trait QpSolver: Send {
     /// Short backend name (`"clarabel"`, `"osqp"`, `"activeset"`).

@@ -12,7 +12,8 @@ use std::time::Instant;
 use mpc_traits::pattern::BoundPattern;
 use mpc_traits::qp::{check_bounds, CscMatrix, QpBounds, QpProblem};
 use mpc_traits::solver::{
-    DualWarmStart, QpSettings, QpSolver, SolveInfo as TraitInfo, SolverStatus as TraitStatus,
+    check_values, check_warm_start, DualWarmStart, QpSettings, QpSolver, SolveInfo as TraitInfo,
+    SolverStatus as TraitStatus,
 };
 use mpc_traits::SolverError as TraitError;
 
@@ -87,23 +88,6 @@ fn to_trait_error(e: SolverError) -> TraitError {
         },
         other => TraitError::InvalidData(other.to_string()),
     }
-}
-
-fn check_values(what: &'static str, v: &[f64], len: usize) -> Result<(), TraitError> {
-    if v.len() != len {
-        return Err(TraitError::Dimension {
-            what,
-            expected: len,
-            got: v.len(),
-        });
-    }
-    if let Some(i) = v.iter().position(|x| !x.is_finite()) {
-        return Err(TraitError::InvalidData(format!(
-            "{what}[{i}] is {}, expected a finite number",
-            v[i]
-        )));
-    }
-    Ok(())
 }
 
 /// Writes the upper-triangle CSC `p` as a full symmetric dense `n × n` array.
@@ -258,10 +242,8 @@ impl QpSolver for ActiveSetSolver {
         dual: Option<DualWarmStart<'_>>,
     ) -> Result<(), TraitError> {
         let (n, m) = self.dimensions();
-        check_values("warm-start primal", primal, n)?;
+        check_warm_start(primal, dual, n, m)?;
         if let Some(d) = dual {
-            check_values("warm-start bound duals", d.bounds, n)?;
-            check_values("warm-start row duals", d.rows, m)?;
             self.inner
                 .set_duals_unchecked(d.bounds, d.rows, DUAL_ACTIVE_THRESHOLD);
         }

@@ -7,7 +7,9 @@ use clarabel::algebra::CscMatrix as ClarabelCsc;
 use clarabel::solver::{DefaultSolver, IPSolver};
 use mpc_traits::kkt::KktScratch;
 use mpc_traits::qp::{check_bounds, QpBounds, QpProblem};
-use mpc_traits::solver::{DualWarmStart, QpSettings, QpSolver, SolveInfo};
+use mpc_traits::solver::{
+    check_values, check_warm_start, DualWarmStart, QpSettings, QpSolver, SolveInfo,
+};
 use mpc_traits::SolverError;
 use std::time::{Duration, Instant};
 
@@ -96,24 +98,6 @@ impl ClarabelSolver {
     }
 }
 
-/// Checks `values` has length `expected` and only finite entries.
-fn check_values(what: &'static str, values: &[f64], expected: usize) -> Result<(), SolverError> {
-    if values.len() != expected {
-        return Err(SolverError::Dimension {
-            what,
-            expected,
-            got: values.len(),
-        });
-    }
-    match values.iter().position(|v| !v.is_finite()) {
-        Some(i) => Err(SolverError::InvalidData(format!(
-            "{what}: entry {i} is {}, expected a finite value",
-            values[i]
-        ))),
-        None => Ok(()),
-    }
-}
-
 impl QpSolver for ClarabelSolver {
     fn backend(&self) -> &'static str {
         BACKEND
@@ -184,12 +168,7 @@ impl QpSolver for ClarabelSolver {
         dual: Option<DualWarmStart<'_>>,
     ) -> Result<(), SolverError> {
         let (n, m) = self.dimensions();
-        check_values("warm-start primal", primal, n)?;
-        if let Some(d) = dual {
-            check_values("warm-start bound duals", d.bounds, n)?;
-            check_values("warm-start row duals", d.rows, m)?;
-        }
-        Ok(())
+        check_warm_start(primal, dual, n, m)
     }
 
     /// Nothing to forget: every Clarabel solve is a cold start.

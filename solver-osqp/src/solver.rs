@@ -5,7 +5,9 @@ use crate::stacking::Stacking;
 use crate::status::map_status;
 use mpc_traits::pattern::BoundPattern;
 use mpc_traits::qp::{check_bounds, QpBounds, QpProblem};
-use mpc_traits::solver::{DualWarmStart, QpSettings, QpSolver, SolveInfo, SolverStatus};
+use mpc_traits::solver::{
+    check_values, check_warm_start, DualWarmStart, QpSettings, QpSolver, SolveInfo, SolverStatus,
+};
 use mpc_traits::SolverError;
 use osqp::{CscMatrix, Problem, Status};
 use std::borrow::Cow;
@@ -55,24 +57,6 @@ fn csc_view<'a>(
         indptr: Cow::Borrowed(colptr),
         indices: Cow::Borrowed(rowval),
         data: Cow::Borrowed(values),
-    }
-}
-
-/// Checks `values` has length `expected` and only finite entries.
-fn check_values(what: &'static str, values: &[f64], expected: usize) -> Result<(), SolverError> {
-    if values.len() != expected {
-        return Err(SolverError::Dimension {
-            what,
-            expected,
-            got: values.len(),
-        });
-    }
-    match values.iter().position(|v| !v.is_finite()) {
-        Some(i) => Err(SolverError::InvalidData(format!(
-            "{what}: entry {i} is {}, expected a finite value",
-            values[i]
-        ))),
-        None => Ok(()),
     }
 }
 
@@ -209,11 +193,9 @@ impl QpSolver for OsqpSolver {
         primal: &[f64],
         dual: Option<DualWarmStart<'_>>,
     ) -> Result<(), SolverError> {
-        check_values("warm-start primal", primal, self.n)?;
+        check_warm_start(primal, dual, self.n, self.m)?;
         self.y.fill(0.0);
         if let Some(d) = dual {
-            check_values("warm-start bound duals", d.bounds, self.n)?;
-            check_values("warm-start row duals", d.rows, self.m)?;
             self.stacking.join_duals(d.bounds, d.rows, &mut self.y);
         }
         self.prob.warm_start(primal, &self.y);
