@@ -167,7 +167,8 @@
 //! `solver-activeset` / `solver-clarabel` / `solver-osqp` (optional backends, cargo features
 //! `activeset` and `clarabel` on by default, `osqp` off: it builds OSQP's C library with
 //! CMake), `triple_buffer` (wait-free latest-value buffers between threads), `thiserror`
-//! (typed errors).
+//! (typed errors), `thread-priority` ([`realtime`]: `SCHED_FIFO` for the control thread, as
+//! ros2_control's controller manager uses, without `unsafe` here).
 #![warn(missing_docs)]
 #![forbid(unsafe_code)]
 
@@ -178,6 +179,7 @@ pub mod docs;
 pub mod fallback;
 pub mod interfaces;
 pub mod lifecycle;
+pub mod realtime;
 pub mod reference;
 mod shared;
 pub mod telemetry;

@@ -168,6 +168,10 @@ pub struct NodeConfig {
     pub namespace: String,
     /// Control rate in Hz; `None` = `1/dt` of the controller configuration.
     pub rate_hz: Option<f64>,
+    /// `SCHED_FIFO` priority (1..=99) of the real-time thread, as ros2_control's controller
+    /// manager uses (50); `None` (default) keeps the normal policy. Refused by a system
+    /// without the privileges: the node then logs a warning and runs anyway.
+    pub rt_priority: Option<u8>,
     /// Joint states topic (default `/joint_states`).
     pub joint_states_topic: String,
     /// Effort command topic (default `/effort_controller/commands`, the `~/commands` input of
@@ -190,6 +194,7 @@ impl Default for NodeConfig {
             node_name: "mpc_controller".into(),
             namespace: "/".into(),
             rate_hz: None,
+            rt_priority: None,
             joint_states_topic: "/joint_states".into(),
             command_topic: "/effort_controller/commands".into(),
             stale_timeout: Duration::from_millis(100),
@@ -221,6 +226,14 @@ impl NodeConfig {
                 return Err(NodeError::Config {
                     field: "rate_hz",
                     reason: format!("must be a number in (0, 10000] Hz, got {r}"),
+                });
+            }
+        }
+        if let Some(p) = self.rt_priority {
+            if !(1..=99).contains(&p) {
+                return Err(NodeError::Config {
+                    field: "rt_priority",
+                    reason: format!("must be a SCHED_FIFO priority in 1..=99, got {p}"),
                 });
             }
         }
@@ -299,6 +312,13 @@ mod tests {
                 ..Default::default()
             }),
             "command_topic"
+        );
+        assert_eq!(
+            bad(NodeConfig {
+                rt_priority: Some(0),
+                ..Default::default()
+            }),
+            "rt_priority"
         );
         assert_eq!(
             bad(NodeConfig {

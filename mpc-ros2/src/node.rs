@@ -13,6 +13,7 @@ use crate::rt::{
 use futures::future::FusedFuture;
 use futures::{FutureExt, StreamExt};
 use log::{debug, info, warn};
+use mpc_controller::realtime::set_current_thread_fifo;
 use mpc_controller::{
     ControllerStats, DiagnosticsReader, LifecycleState, MpcController, ParameterHandle,
     ReferenceWriter,
@@ -85,6 +86,7 @@ pub struct MpcNode {
     domain_id: u16,
     fqn: String,
     period: Duration,
+    realtime_priority: Option<u8>,
 }
 
 impl std::fmt::Debug for MpcNode {
@@ -283,7 +285,25 @@ impl MpcNode {
         };
         let input = spawn("mpc-dds-in", move || inputs.run())?;
         control.notify(out.thread().clone());
-        let rt = spawn("mpc-rt", move || control.run())?;
+        // SCHED_FIFO is set from inside the thread, before its first tick; the result comes
+        // back here to be logged (the RT thread does not log).
+        let priority = config.rt_priority;
+        let (fifo_tx, fifo_rx) = std::sync::mpsc::sync_channel(1);
+        let rt = spawn("mpc-rt", move || {
+            let _ = fifo_tx.send(priority.map(set_current_thread_fifo));
+            control.run()
+        })?;
+        let realtime_priority = match fifo_rx.recv() {
+            Ok(Some(Ok(()))) => {
+                info!(target: LOG, "mpc-rt runs under SCHED_FIFO priority {}", priority.unwrap_or(0));
+                priority
+            }
+            Ok(Some(Err(e))) => {
+                warn!(target: LOG, "{e}");
+                None
+            }
+            _ => None,
+        };
         info!(
             target: LOG,
             "{fqn} on ROS_DOMAIN_ID {domain_id} ({:?} discovery): {:.1} Hz, joints {:?}, \
@@ -306,7 +326,15 @@ impl MpcNode {
             domain_id,
             fqn,
             period,
+            realtime_priority,
         })
+    }
+
+    /// The `SCHED_FIFO` priority the real-time thread runs at: `None` when none was asked for
+    /// ([`NodeConfig::rt_priority`](crate::NodeConfig::rt_priority)) or the system refused it
+    /// (logged as a warning).
+    pub fn realtime_priority(&self) -> Option<u8> {
+        self.realtime_priority
     }
 
     /// What the node is doing now.

@@ -136,7 +136,6 @@ pub enum CliError {
     #[error(transparent)]
     Solve(#[from] rrbot::solve::SolveError),
     /// A command-line value is out of range.
-    #[cfg(feature = "dds")]
     #[error("{field}: {message}")]
     Argument {
         /// The option.

@@ -105,6 +105,9 @@ pub struct LiveOptions {
     /// The hardware side publishes joint states every this many physics steps (default 1:
     /// at the physics rate, 1 kHz for the built-in scenarios).
     pub joint_state_every: u64,
+    /// `SCHED_FIFO` priority of the controller node's real-time thread (see
+    /// [`NodeConfig::rt_priority`]); `None` keeps the normal policy.
+    pub rt_priority: Option<u8>,
 }
 
 impl Default for LiveOptions {
@@ -118,6 +121,7 @@ impl Default for LiveOptions {
             command_topic: node.command_topic,
             connect_timeout: Duration::from_secs(20),
             joint_state_every: 1,
+            rt_priority: None,
         }
     }
 }
@@ -131,6 +135,7 @@ impl LiveOptions {
             joint_states_topic: self.joint_states_topic.clone(),
             command_topic: self.command_topic.clone(),
             dds: self.dds.clone(),
+            rt_priority: self.rt_priority,
             ..NodeConfig::default()
         }
     }

@@ -77,6 +77,11 @@ pub struct LiveArgs {
     /// Publish joint states every this many physics steps (1 = at the physics rate).
     #[arg(long, value_name = "STEPS", default_value_t = 1)]
     pub joint_state_every: u64,
+    /// SCHED_FIFO priority (1..=99) of the controller's real-time thread and of the plant's
+    /// loop (ros2_control's controller manager uses 50). Needs root, CAP_SYS_NICE or an
+    /// rtprio limit; without them both sides say so and run at normal priority.
+    #[arg(long, value_name = "PRIORITY")]
+    pub rt_priority: Option<u8>,
     /// Log level of the DDS node(s): error, warn, info, debug.
     #[arg(long, default_value = "warn")]
     pub log_level: String,
@@ -113,6 +118,7 @@ impl LiveArgs {
             command_topic: self.command_topic.clone(),
             connect_timeout: Duration::from_secs_f64(self.connect_timeout),
             joint_state_every: self.joint_state_every,
+            rt_priority: self.rt_priority,
         })
     }
 }
@@ -128,6 +134,7 @@ pub fn run(args: &LiveArgs) -> Result<(), CliError> {
         joint_states_topic: options.joint_states_topic.clone(),
         command_topic: options.command_topic.clone(),
         dds: options.dds.clone(),
+        rt_priority: options.rt_priority,
         ..Default::default()
     }
     .validate()
@@ -171,11 +178,15 @@ fn run_controller(
         eprintln!("rrbot live (controller): {w}");
     }
     eprintln!(
-        "rrbot live (controller): node {} on DDS domain {}, {} at {} Hz; waiting for joint states on {}",
+        "rrbot live (controller): node {} on DDS domain {}, {} at {} Hz{}; waiting for joint states on {}",
         node.fully_qualified_name(),
         node.domain_id(),
         run_label(scenario, false),
         scenario.update_rate,
+        match node.realtime_priority() {
+            Some(p) => format!(", SCHED_FIFO {p}"),
+            None => String::new(),
+        },
         options.joint_states_topic,
     );
     let stop = Arc::new(AtomicBool::new(false));
@@ -333,6 +344,9 @@ fn record_run(
         options.command_topic,
     );
     let waited = hw.wait_for_controller(stop)?;
+    if let Some(p) = options.rt_priority {
+        crate::sim_cmd::apply_rt_priority(p, "rrbot live")?;
+    }
     eprintln!(
         "rrbot live: controller answered after {:.1} s; running {} s",
         waited.as_secs_f64(),

@@ -27,10 +27,14 @@ pub struct SimArgs {
     /// Pace every controller cycle to the wall clock (sleep until the next period, on an
     /// absolute schedule), so the run takes its simulated duration and a late cycle is a real
     /// deadline miss. Without it the simulation runs as fast as it can. For a real-time
-    /// scheduling class, as ros2_control's controller_manager uses, run it under
-    /// `chrt -f 50 rrbot sim --realtime ...`.
+    /// scheduling class, as ros2_control's controller_manager uses, add `--rt-priority 50`.
     #[arg(long)]
     pub realtime: bool,
+    /// With --realtime: run the loop under SCHED_FIFO at this priority (1..=99; ros2_control's
+    /// controller manager uses 50). Needs root, CAP_SYS_NICE or an rtprio limit; without them
+    /// rrbot says so and runs at normal priority.
+    #[arg(long, value_name = "PRIORITY", requires = "realtime")]
+    pub rt_priority: Option<u8>,
     /// Do not draw the dashboard and latency plots.
     #[arg(long)]
     pub no_plots: bool,
@@ -110,6 +114,26 @@ fn print_header(scenario: &Scenario, sim: &Simulation, realtime: bool) {
     }
 }
 
+/// Puts this thread under SCHED_FIFO at `priority`; a refusal by the system is reported on
+/// stderr and the run goes on at normal priority, an out-of-range value is an error.
+pub fn apply_rt_priority(priority: u8, who: &str) -> Result<(), CliError> {
+    use mpc_controller::realtime::{set_current_thread_fifo, RealtimeError};
+    match set_current_thread_fifo(priority) {
+        Ok(()) => {
+            eprintln!("{who}: the loop runs under SCHED_FIFO priority {priority}");
+            Ok(())
+        }
+        Err(e @ RealtimeError::Refused { .. }) => {
+            eprintln!("{who}: {e}");
+            Ok(())
+        }
+        Err(e) => Err(CliError::Argument {
+            field: "--rt-priority",
+            message: e.to_string(),
+        }),
+    }
+}
+
 /// Runs one scenario and writes its folder.
 pub fn simulate(args: &SimArgs, root: &Path) -> Result<RunOutputs, CliError> {
     let scenario = args.select.load(&args.overrides)?;
@@ -119,6 +143,9 @@ pub fn simulate(args: &SimArgs, root: &Path) -> Result<RunOutputs, CliError> {
         .unwrap_or_else(|| fresh_dir(root, &scenario.name));
     let mut sim = Simulation::new(scenario.clone())?;
     print_header(&scenario, &sim, args.realtime);
+    if let Some(p) = args.rt_priority {
+        apply_rt_priority(p, "rrbot")?;
+    }
     let summary = run_with_progress(&mut sim, args.realtime)?;
     eprintln!(
         "rrbot: writing the bag{} to {}",

@@ -218,3 +218,37 @@ fn a_closed_stdout_pipe_ends_the_output_without_a_panic() {
         assert!(o.status.success(), "{args:?}: {e}");
     }
 }
+
+/// `--rt-priority` is for paced runs, in SCHED_FIFO's range; a valid one is applied or the
+/// system's refusal is reported, and the run goes on either way.
+#[test]
+fn rt_priority_is_checked_and_applied_or_refused_aloud() {
+    let o = rrbot(&["sim", "--rt-priority", "10", "--duration", "0.05"]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("--realtime"), "{}", stderr(&o));
+    let o = rrbot(&[
+        "sim",
+        "--realtime",
+        "--rt-priority",
+        "0",
+        "--duration",
+        "0.05",
+    ]);
+    assert_clean_failure(&o, "--rt-priority");
+    let out = temp("rt");
+    let o = rrbot(&[
+        "sim",
+        "--realtime",
+        "--rt-priority",
+        "10",
+        "--duration",
+        "0.1",
+        "--no-plots",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    let e = stderr(&o);
+    assert!(o.status.success(), "{e}");
+    assert!(e.contains("SCHED_FIFO"), "{e}");
+    let _ = std::fs::remove_dir_all(&out);
+}

@@ -38,6 +38,10 @@ struct Args {
     /// Control rate in Hz (default: 1/dt from the parameters).
     #[arg(long)]
     rate: Option<f64>,
+    /// SCHED_FIFO priority (1..=99) of the real-time thread, as ros2_control's controller
+    /// manager (50). Needs privileges; without them the node warns and runs anyway.
+    #[arg(long, value_name = "PRIORITY")]
+    rt_priority: Option<u8>,
     /// Joint states topic (sensor_msgs/msg/JointState).
     #[arg(long, default_value = "/joint_states")]
     joint_states_topic: String,
@@ -82,6 +86,7 @@ fn run(args: Args) -> Result<(), String> {
         node_name: args.name.clone(),
         namespace: args.namespace.clone(),
         rate_hz: args.rate,
+        rt_priority: args.rt_priority,
         joint_states_topic: args.joint_states_topic.clone(),
         command_topic: args.command_topic.clone(),
         stale_timeout: Duration::from_millis(args.stale_timeout_ms),
