@@ -203,7 +203,7 @@ impl CondensedQp {
         let zeros_x = vec![0.0; nx];
         let zeros_u = vec![0.0; nu];
         let r0 = vec![0.0; nx * n];
-        qp.refresh(&zeros_x, &r0, &zeros_u);
+        qp.refresh(&zeros_x, &r0, &zeros_u, 1.0);
         Ok(qp)
     }
 
@@ -319,8 +319,16 @@ impl CondensedQp {
     }
 
     /// Refreshes the linear term and the row bounds for a new state, reference trajectory
-    /// (`nx·N`, step-major, already expanded) and previous input. No allocation.
-    pub fn refresh(&mut self, x0: &[f64], reference: &[f64], u_prev: &[f64]) {
+    /// (`nx·N`, step-major, already expanded), previous input and first-step rate scale
+    /// ([`MpcInput::first_step_scale`](mpc_traits::mpc::MpcInput::first_step_scale)). The
+    /// cached matrices are untouched. No allocation.
+    pub fn refresh(
+        &mut self,
+        x0: &[f64],
+        reference: &[f64],
+        u_prev: &[f64],
+        first_step_scale: f64,
+    ) {
         let (nx, nu, n) = (self.dims.nx, self.dims.nu, self.dims.horizon);
         // free = Φ x0 + w
         self.free.copy_from(&self.w);
@@ -371,6 +379,7 @@ impl CondensedQp {
             &self.spec,
             &self.rate_inputs,
             u_prev,
+            first_step_scale,
             self.rows.blocks()[1].start,
             &mut self.problem.l,
             &mut self.problem.u,

@@ -67,9 +67,16 @@ impl Formulation {
     pub fn constant(&self) -> f64 {
         each!(self, f => f.constant())
     }
-    /// Refreshes for a state, an expanded reference trajectory (nx·N) and `u₋₁`. No allocation.
-    pub fn refresh(&mut self, x0: &[f64], reference: &[f64], u_prev: &[f64]) {
-        each!(self, f => f.refresh(x0, reference, u_prev))
+    /// Refreshes for a state, an expanded reference trajectory (nx·N), `u₋₁` and the scale of
+    /// the first rate row (control period / dt). No allocation.
+    pub fn refresh(
+        &mut self,
+        x0: &[f64],
+        reference: &[f64],
+        u_prev: &[f64],
+        first_step_scale: f64,
+    ) {
+        each!(self, f => f.refresh(x0, reference, u_prev, first_step_scale))
     }
     /// Length of a weight update's data.
     pub fn weight_data_len(&self) -> usize {

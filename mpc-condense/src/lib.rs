@@ -37,7 +37,8 @@
 //!     delta_upper: vec![f64::INFINITY],
 //! };
 //! let mut qp = CondensedQp::new(&model, &spec).unwrap();
-//! qp.refresh(&[0.5, 0.0], &vec![0.0; 20], &[0.0]);
+//! // x₀, the reference trajectory, u₋₁, and the first rate row's scale (period / dt).
+//! qp.refresh(&[0.5, 0.0], &vec![0.0; 20], &[0.0], 1.0);
 //! let p = qp.problem();
 //! // 10 inputs + 10 slacks; hard position rows (10) and two soft velocity rows per step (20).
 //! assert_eq!((p.n(), p.m()), (20, 30));

@@ -212,8 +212,12 @@ impl MpcSolver for QpMpc {
         input.validate(self.dims)?;
         let t0 = Instant::now();
         self.expand_reference(input.reference);
-        self.formulation
-            .refresh(input.x0, &self.reference, input.u_prev);
+        self.formulation.refresh(
+            input.x0,
+            &self.reference,
+            input.u_prev,
+            input.first_step_scale,
+        );
         let p = self.formulation.problem();
         self.solver.update_linear_term(&p.q)?;
         self.solver.update_bounds(p.bounds())?;

@@ -72,19 +72,29 @@ pub fn rate_inputs(spec: &MpcSpec) -> Vec<usize> {
         .collect()
 }
 
-/// Bounds of the rate row of input `j` at step `k`: `u_k − u_{k−1} ∈ [Δlo, Δhi]`, where for
-/// `k = 0` the row is `u_0` alone and `u_{−1}` moves to the bounds.
-pub fn rate_row_bounds(spec: &MpcSpec, j: usize, k: usize, u_prev: &[f64]) -> (f64, f64) {
+/// Bounds of the rate row of input `j` at step `k`: `u_k − u_{k−1} ∈ [Δlo, Δhi]` from
+/// [`MpcSpec::rate_interval`] (scaled by `first_step_scale` at `k = 0`, whose change spans one
+/// control period), where for `k = 0` the row is `u_0` alone and `u_{−1}` moves to the bounds.
+pub fn rate_row_bounds(
+    spec: &MpcSpec,
+    j: usize,
+    k: usize,
+    u_prev: &[f64],
+    first_step_scale: f64,
+) -> (f64, f64) {
+    let (lo, hi) = spec.rate_interval(j, k, first_step_scale);
     let shift = if k == 0 { u_prev[j] } else { 0.0 };
-    (spec.delta_lower[j] + shift, spec.delta_upper[j] + shift)
+    (lo + shift, hi + shift)
 }
 
 /// Writes the rate-row bounds of every step into `l[start..]`, `u[start..]` (step-major,
-/// `inputs.len()` rows per step). No allocation.
+/// `inputs.len()` rows per step). Only bounds change with `u_prev` and `first_step_scale`:
+/// the row matrix is fixed. No allocation.
 pub fn write_rate_bounds(
     spec: &MpcSpec,
     inputs: &[usize],
     u_prev: &[f64],
+    first_step_scale: f64,
     start: usize,
     l: &mut [f64],
     u: &mut [f64],
@@ -92,7 +102,7 @@ pub fn write_rate_bounds(
     let nr = inputs.len();
     for k in 0..spec.horizon {
         for (r, &j) in inputs.iter().enumerate() {
-            let (lo, hi) = rate_row_bounds(spec, j, k, u_prev);
+            let (lo, hi) = rate_row_bounds(spec, j, k, u_prev, first_step_scale);
             l[start + k * nr + r] = lo;
             u[start + k * nr + r] = hi;
         }

@@ -195,7 +195,7 @@ impl SparseQp {
         let mut data = vec![0.0; qp.weight_data_len()];
         qp.prepare_weights(model, &spec.weights, &mut data)?;
         qp.apply_weights(&data);
-        qp.refresh(&vec![0.0; nx], &vec![0.0; nx * n], &vec![0.0; nu]);
+        qp.refresh(&vec![0.0; nx], &vec![0.0; nx * n], &vec![0.0; nu], 1.0);
         Ok(qp)
     }
 
@@ -280,8 +280,15 @@ impl SparseQp {
         copy_weights(&mut self.spec.weights, weights);
     }
 
-    /// Refreshes the linear term and bounds. No allocation.
-    pub fn refresh(&mut self, x0: &[f64], reference: &[f64], u_prev: &[f64]) {
+    /// Refreshes the linear term and bounds (arguments as in
+    /// [`CondensedQp::refresh`](crate::condensed::CondensedQp::refresh)). No allocation.
+    pub fn refresh(
+        &mut self,
+        x0: &[f64],
+        reference: &[f64],
+        u_prev: &[f64],
+        first_step_scale: f64,
+    ) {
         let (nx, nu, n) = (self.dims.nx, self.dims.nu, self.dims.horizon);
         let xs = self.vars.blocks()[1].start;
         for j in 0..nu {
@@ -316,6 +323,7 @@ impl SparseQp {
             &self.spec,
             &self.rate_inputs,
             u_prev,
+            first_step_scale,
             self.rows.blocks()[2].start,
             &mut self.problem.l,
             &mut self.problem.u,

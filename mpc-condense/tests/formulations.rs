@@ -80,55 +80,65 @@ struct Case {
     x0: Vec<f64>,
     r: Vec<f64>,
     u_prev: Vec<f64>,
+    /// Control period / dt: scales the first rate row.
+    first_step_scale: f64,
     u: Vec<f64>,
     eps: Vec<f64>,
 }
 
 fn case() -> impl Strategy<Value = Case> {
-    (1usize..4, 1usize..3, 1usize..6, any::<u64>()).prop_map(|(nx, nu, n, seed)| {
-        let mut s = seed;
-        let mut rnd = move || {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            (s % 20_000) as f64 / 10_000.0 - 1.0
-        };
-        let a = DMatrix::from_fn(nx, nx, |_, _| rnd() * 0.8);
-        let b = DMatrix::from_fn(nx, nu, |_, _| rnd());
-        let c = DVector::from_fn(nx, |_, _| rnd() * 0.1);
-        let model = LtiModel::new(a, b, c).unwrap();
-        let soft: Vec<usize> = (0..nx).filter(|i| i % 2 == 1).collect();
-        let spec = MpcSpec {
-            horizon: n,
-            weights: Weights {
-                q: (0..nx).map(|_| rnd().abs() + 0.1).collect(),
-                r: (0..nu).map(|_| rnd().abs() + 0.1).collect(),
-                s: (0..nu).map(|_| rnd().abs()).collect(),
-            },
-            terminal: TerminalCost::ScaledQ(2.0),
-            state_lower: vec![-1.0; nx],
-            state_upper: vec![1.0; nx],
-            soft_indices: soft,
-            slack: SlackPenalty {
-                rho1: 3.0,
-                rho2: 2.0,
-            },
-            input_lower: vec![-1.0; nu],
-            input_upper: vec![1.0; nu],
-            delta_lower: vec![-0.5; nu],
-            delta_upper: vec![0.5; nu],
-        };
-        let ns = spec.n_soft();
-        Case {
-            x0: (0..nx).map(|_| rnd()).collect(),
-            r: (0..nx * n).map(|_| rnd()).collect(),
-            u_prev: (0..nu).map(|_| rnd()).collect(),
-            u: (0..nu * n).map(|_| rnd()).collect(),
-            eps: (0..ns * n).map(|_| rnd().abs()).collect(),
-            model,
-            spec,
-        }
-    })
+    (
+        1usize..4,
+        1usize..3,
+        1usize..6,
+        any::<u64>(),
+        prop_oneof![Just(1.0), 0.05..3.0f64],
+    )
+        .prop_map(|(nx, nu, n, seed, first_step_scale)| {
+            let mut s = seed;
+            let mut rnd = move || {
+                s ^= s << 13;
+                s ^= s >> 7;
+                s ^= s << 17;
+                (s % 20_000) as f64 / 10_000.0 - 1.0
+            };
+            let a = DMatrix::from_fn(nx, nx, |_, _| rnd() * 0.8);
+            let b = DMatrix::from_fn(nx, nu, |_, _| rnd());
+            let c = DVector::from_fn(nx, |_, _| rnd() * 0.1);
+            let model = LtiModel::new(a, b, c).unwrap();
+            let soft: Vec<usize> = (0..nx).filter(|i| i % 2 == 1).collect();
+            let spec = MpcSpec {
+                horizon: n,
+                weights: Weights {
+                    q: (0..nx).map(|_| rnd().abs() + 0.1).collect(),
+                    r: (0..nu).map(|_| rnd().abs() + 0.1).collect(),
+                    s: (0..nu).map(|_| rnd().abs()).collect(),
+                },
+                terminal: TerminalCost::ScaledQ(2.0),
+                state_lower: vec![-1.0; nx],
+                state_upper: vec![1.0; nx],
+                soft_indices: soft,
+                slack: SlackPenalty {
+                    rho1: 3.0,
+                    rho2: 2.0,
+                },
+                input_lower: vec![-1.0; nu],
+                input_upper: vec![1.0; nu],
+                delta_lower: vec![-0.5; nu],
+                delta_upper: vec![0.5; nu],
+            };
+            let ns = spec.n_soft();
+            Case {
+                x0: (0..nx).map(|_| rnd()).collect(),
+                r: (0..nx * n).map(|_| rnd()).collect(),
+                u_prev: (0..nu).map(|_| rnd()).collect(),
+                first_step_scale,
+                u: (0..nu * n).map(|_| rnd()).collect(),
+                eps: (0..ns * n).map(|_| rnd().abs()).collect(),
+                model,
+                spec,
+            }
+        })
 }
 
 fn rows_satisfied(f: &Formulation, z: &[f64]) -> Vec<bool> {
@@ -152,12 +162,12 @@ proptest! {
         let want = direct_cost(&c.model, &c.spec, &pn, &c.x0, &c.r, &c.u_prev, &c.u, &c.eps);
 
         let mut cond = Formulation::new(FormulationKind::Condensed, &c.model, &c.spec).unwrap();
-        cond.refresh(&c.x0, &c.r, &c.u_prev);
+        cond.refresh(&c.x0, &c.r, &c.u_prev, c.first_step_scale);
         let zc: Vec<f64> = c.u.iter().chain(&c.eps).copied().collect();
         prop_assert!((qp_cost(&cond, &zc) - want).abs() <= 1e-8 * (1.0 + want.abs()));
 
         let mut sp = Formulation::new(FormulationKind::Sparse, &c.model, &c.spec).unwrap();
-        sp.refresh(&c.x0, &c.r, &c.u_prev);
+        sp.refresh(&c.x0, &c.r, &c.u_prev, c.first_step_scale);
         let x = simulate(&c.model, &c.x0, &c.u, n);
         let zs: Vec<f64> = c.u.iter().chain(&x).chain(&c.eps).copied().collect();
         prop_assert!((qp_cost(&sp, &zs) - want).abs() <= 1e-8 * (1.0 + want.abs()));
@@ -179,9 +189,9 @@ proptest! {
     fn both_formulations_encode_the_same_constraints(c in case()) {
         let n = c.spec.horizon;
         let mut cond = Formulation::new(FormulationKind::Condensed, &c.model, &c.spec).unwrap();
-        cond.refresh(&c.x0, &c.r, &c.u_prev);
+        cond.refresh(&c.x0, &c.r, &c.u_prev, c.first_step_scale);
         let mut sp = Formulation::new(FormulationKind::Sparse, &c.model, &c.spec).unwrap();
-        sp.refresh(&c.x0, &c.r, &c.u_prev);
+        sp.refresh(&c.x0, &c.r, &c.u_prev, c.first_step_scale);
         let zc: Vec<f64> = c.u.iter().chain(&c.eps).copied().collect();
         let x = simulate(&c.model, &c.x0, &c.u, n);
         let zs: Vec<f64> = c.u.iter().chain(&x).chain(&c.eps).copied().collect();
@@ -191,6 +201,23 @@ proptest! {
                 && z.iter().enumerate().all(|(i, v)| *v >= p.lb[i] - 1e-9 && *v <= p.ub[i] + 1e-9)
         };
         prop_assert_eq!(within(&cond, &zc), within(&sp, &zs));
+        // The rate rows of both hold iff the documented rate constraints hold, evaluated
+        // directly: σ·Δ for u_0 − u_{−1}, Δ between prediction steps.
+        let nu = c.model.nu();
+        let direct = (0..n).all(|k| {
+            (0..nu).all(|j| {
+                let prev = if k == 0 { c.u_prev[j] } else { c.u[(k - 1) * nu + j] };
+                let du = c.u[k * nu + j] - prev;
+                let scale = if k == 0 { c.first_step_scale } else { 1.0 };
+                du >= c.spec.delta_lower[j] * scale - 1e-9 && du <= c.spec.delta_upper[j] * scale + 1e-9
+            })
+        });
+        for (f, z) in [(&cond, &zc), (&sp, &zs)] {
+            let rows = f.row_layout().blocks();
+            let rate = rows[rows.len() - 1];
+            let ok = rows_satisfied(f, z);
+            prop_assert_eq!(ok[rate.start..rate.end()].iter().all(|b| *b), direct, "{:?}", f.kind());
+        }
     }
 }
 
@@ -272,9 +299,9 @@ fn cached_hessian_equals_a_fresh_build_after_a_retune() {
         }
         // And the linear term follows the new weights too.
         let (x0, r, up) = ([0.1, 0.2, -0.1, 0.0], vec![0.05; 80], [0.5, -0.5]);
-        f.refresh(&x0, &r, &up);
+        f.refresh(&x0, &r, &up, 1.0);
         let mut fresh = fresh;
-        fresh.refresh(&x0, &r, &up);
+        fresh.refresh(&x0, &r, &up, 1.0);
         for (a, b) in f.problem().q.iter().zip(&fresh.problem().q) {
             assert!((a - b).abs() <= 1e-9 * (1.0 + b.abs()));
         }
@@ -287,7 +314,7 @@ fn rate_rows_use_the_last_applied_input() {
     let (model, spec) = rrbot_like();
     for kind in [FormulationKind::Condensed, FormulationKind::Sparse] {
         let mut f = Formulation::new(kind, &model, &spec).unwrap();
-        f.refresh(&[0.0; 4], &[0.0; 80], &[1.5, -2.0]);
+        f.refresh(&[0.0; 4], &[0.0; 80], &[1.5, -2.0], 1.0);
         let rows = f.row_layout().blocks();
         let rate = rows[rows.len() - 1];
         let p = f.problem();
@@ -299,5 +326,40 @@ fn rate_rows_use_the_last_applied_input() {
         assert!(
             (p.l[rate.start + 2] + 0.1).abs() < 1e-12 && (p.u[rate.start + 2] - 0.1).abs() < 1e-12
         );
+    }
+}
+
+/// The first rate row spans one control period: at 1 kHz with dt = 0.01 (scale 0.1) it allows
+/// a tenth of a prediction step's change, at 50 Hz (scale 2) twice; the rows between
+/// prediction steps, the matrix and the cost are unchanged.
+#[test]
+fn first_rate_row_is_scaled_by_the_control_period() {
+    let (model, spec) = rrbot_like();
+    for kind in [FormulationKind::Condensed, FormulationKind::Sparse] {
+        let mut at_dt = Formulation::new(kind, &model, &spec).unwrap();
+        at_dt.refresh(&[0.1; 4], &[0.2; 80], &[1.5, -2.0], 1.0);
+        for (scale, half_width) in [(0.1, 0.01), (2.0, 0.2)] {
+            let mut f = at_dt.clone();
+            f.refresh(&[0.1; 4], &[0.2; 80], &[1.5, -2.0], scale);
+            let rows = f.row_layout().blocks();
+            let rate = rows[rows.len() - 1];
+            let (p, p1) = (f.problem(), at_dt.problem());
+            for (r, up) in [(rate.start, 1.5), (rate.start + 1, -2.0)] {
+                assert!(
+                    (p.l[r] - (up - half_width)).abs() < 1e-12
+                        && (p.u[r] - (up + half_width)).abs() < 1e-12,
+                    "{kind:?} scale {scale}: [{}, {}]",
+                    p.l[r],
+                    p.u[r]
+                );
+            }
+            assert_eq!(p.l[rate.start + 2..], p1.l[rate.start + 2..], "k ≥ 1 rows");
+            assert_eq!(p.u[rate.start + 2..], p1.u[rate.start + 2..]);
+            assert_eq!(p.l[..rate.start], p1.l[..rate.start], "other rows");
+            assert_eq!(p.u[..rate.start], p1.u[..rate.start]);
+            assert_eq!(p.a.nzval, p1.a.nzval);
+            assert_eq!(p.p.nzval, p1.p.nzval);
+            assert_eq!(p.q, p1.q);
+        }
     }
 }

@@ -143,6 +143,7 @@ fn input() -> MpcInput<'static> {
         x0: &[0.1, 0.0],
         reference: &[0.0, 0.0],
         u_prev: &[0.0],
+        first_step_scale: 1.0,
     }
 }
 
@@ -213,14 +214,22 @@ fn bad_input_is_an_error_not_a_solve() {
     let (mut mpc, _) = build(vec![]);
     let e = mpc.solve(&MpcInput {
         x0: &[f64::NAN, 0.0],
-        reference: &[0.0, 0.0],
-        u_prev: &[0.0],
+        ..input()
     });
     assert!(matches!(e, Err(SolverError::InvalidData(_))));
     let e = mpc.solve(&MpcInput {
-        x0: &[0.0, 0.0],
         reference: &[0.0; 3],
-        u_prev: &[0.0],
+        ..input()
     });
     assert!(matches!(e, Err(SolverError::Dimension { .. })));
+    for scale in [0.0, -0.1, f64::NAN, f64::INFINITY] {
+        let e = mpc.solve(&MpcInput {
+            first_step_scale: scale,
+            ..input()
+        });
+        assert!(
+            matches!(&e, Err(SolverError::InvalidData(m)) if m.contains("first_step_scale")),
+            "{scale}: {e:?}"
+        );
+    }
 }

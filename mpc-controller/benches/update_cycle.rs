@@ -75,6 +75,7 @@ fn bench(c: &mut Criterion) {
                             x0: &x,
                             reference: &r,
                             u_prev: &u,
+                            first_step_scale: 1.0,
                         })
                         .unwrap();
                     u.copy_from_slice(&solver.inputs()[..2]);

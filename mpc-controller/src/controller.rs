@@ -204,6 +204,9 @@ impl Runtime {
                 x0: &self.x,
                 reference: &self.reference[..reference_len],
                 u_prev: &self.last_command,
+                // The same σ as the command guard's: the QP's first rate row and the guard
+                // bound the same interval.
+                first_step_scale: self.limits.first_step_scale,
             };
             match self.solver.solve(&input) {
                 Ok(outcome) => {
@@ -450,16 +453,10 @@ impl MpcController {
         let (reference_session, reference_rx) = reference::channel(nx, horizon);
         let diagnostics = Diagnostics::new(nx, nu);
         let (diagnostics_session, diagnostics_tx) = telemetry::channel(diagnostics.layout());
-        let spec = &config.spec;
-        let limits = CommandLimits {
-            lower: spec.input_lower.clone(),
-            upper: spec.input_upper.clone(),
-            delta_lower: spec.delta_lower.clone(),
-            delta_upper: spec.delta_upper.clone(),
-        };
         let expected_period = self
             .expected_period
             .unwrap_or_else(|| Duration::from_secs_f64(config.dt));
+        let limits = CommandLimits::new(&config.spec, config.first_step_scale(expected_period));
         let rt = Runtime {
             dims,
             solver,
@@ -723,9 +720,12 @@ impl MpcController {
         Ok(())
     }
 
-    /// Sets the period the control loop runs at (the deadline of each cycle). Default: `dt`.
-    /// Set it when the loop runs faster than the prediction step (e.g. 1 kHz with
-    /// `dt: 0.01`). Not while active.
+    /// Sets the period `T` the control loop runs at. Default: `dt`. It is the deadline of each
+    /// cycle and the time between two applied commands, so the effort-rate limit allows
+    /// `rate · T` from one command to the next (the QP's first rate row and the command
+    /// guard; the rows between prediction steps keep `rate · dt`). Set it whenever the loop
+    /// does not run at `1/dt` (e.g. 1 kHz with `dt: 0.01`): otherwise the first step may
+    /// move by `rate · dt` every cycle, 10× the limit at 1 kHz. Not while active.
     pub fn set_expected_period(&mut self, period: Duration) -> Result<(), ControllerError> {
         self.require(
             "set_expected_period",
@@ -737,6 +737,7 @@ impl MpcController {
         self.expected_period = Some(period);
         if let Some(rt) = self.rt.as_mut() {
             rt.expected_period = period;
+            rt.limits = CommandLimits::new(&rt.config.spec, rt.config.first_step_scale(period));
         }
         Ok(())
     }

@@ -3,13 +3,17 @@
 //!
 //! # The admissible set
 //!
-//! With `u₋₁` the last *applied* command, the command of this cycle must lie in
+//! With `u₋₁` the last *applied* command, one control period `T` ago, the command of this
+//! cycle must lie in
 //!
 //! ```text
-//! C = [u_lo, u_hi] ∩ [u₋₁ + Δ_lo, u₋₁ + Δ_hi]       (per input, Δ = rate · dt)
+//! C = [u_lo, u_hi] ∩ [u₋₁ + σ·Δ_lo, u₋₁ + σ·Δ_hi]    (per input, σ·Δ = rate · T, σ = T/dt)
 //! ```
 //!
-//! which is never empty: `u₋₁ ∈ [u_lo, u_hi]` (checked at activation, kept by induction) and
+//! the same interval as the QP's first rate row (both come from
+//! [`MpcSpec::rate_interval`] with the same σ, which the controller also hands the solver as
+//! [`MpcInput::first_step_scale`](mpc_traits::mpc::MpcInput::first_step_scale)). It is never
+//! empty: `u₋₁ ∈ [u_lo, u_hi]` (checked at activation, kept by induction) and
 //! `Δ_lo ≤ 0 ≤ Δ_hi` (checked at configure).
 //!
 //! # Fallback
@@ -26,16 +30,36 @@
 //! the residual we already accept), then projected exactly onto `C`. Anything further out is
 //! treated as a failed solve. So no NaN and no out-of-limit effort is ever written.
 
+use mpc_traits::mpc::MpcSpec;
+
 /// Per-input limits of the command.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct CommandLimits {
     pub(crate) lower: Vec<f64>,
     pub(crate) upper: Vec<f64>,
+    /// Bounds of `u − u₋₁` over one control period: `rate · T`.
     pub(crate) delta_lower: Vec<f64>,
     pub(crate) delta_upper: Vec<f64>,
+    /// `σ = T/dt`, the scale that turned the spec's per-step `Δ` into the two vectors above.
+    pub(crate) first_step_scale: f64,
 }
 
 impl CommandLimits {
+    /// The limits of a loop whose period is `first_step_scale · dt` (allocates: configure
+    /// time only).
+    pub(crate) fn new(spec: &MpcSpec, first_step_scale: f64) -> Self {
+        let (delta_lower, delta_upper) = (0..spec.delta_lower.len())
+            .map(|j| spec.rate_interval(j, 0, first_step_scale))
+            .unzip();
+        Self {
+            lower: spec.input_lower.clone(),
+            upper: spec.input_upper.clone(),
+            delta_lower,
+            delta_upper,
+            first_step_scale,
+        }
+    }
+
     /// The interval of `C` for input `j` given the last applied command.
     fn interval(&self, j: usize, last: f64) -> (f64, f64) {
         let lo = self.lower[j].max(last + self.delta_lower[j]);
@@ -132,6 +156,64 @@ mod tests {
             upper: vec![3.0],
             delta_lower: vec![-0.1],
             delta_upper: vec![0.1],
+            first_step_scale: 1.0,
+        }
+    }
+
+    fn spec() -> MpcSpec {
+        use mpc_traits::mpc::{SlackPenalty, TerminalCost, Weights};
+        MpcSpec {
+            horizon: 3,
+            weights: Weights {
+                q: vec![1.0],
+                r: vec![1.0],
+                s: vec![0.0],
+            },
+            terminal: TerminalCost::None,
+            state_lower: vec![f64::NEG_INFINITY],
+            state_upper: vec![f64::INFINITY],
+            soft_indices: vec![],
+            slack: SlackPenalty {
+                rho1: 0.0,
+                rho2: 1.0,
+            },
+            input_lower: vec![-3.0, -3.0],
+            input_upper: vec![3.0, 3.0],
+            // 10 N·m/s · dt = 0.01 s; the second input has no rate limit.
+            delta_lower: vec![-0.1, f64::NEG_INFINITY],
+            delta_upper: vec![0.1, f64::INFINITY],
+        }
+    }
+
+    #[test]
+    fn the_rate_limit_spans_one_control_period() {
+        // 1 kHz with dt = 0.01: 10 N·m/s · 1 ms.
+        let l = CommandLimits::new(&spec(), 0.1);
+        assert!((l.delta_upper[0] - 0.01).abs() < 1e-15);
+        assert!((l.delta_lower[0] + 0.01).abs() < 1e-15);
+        assert_eq!(l.delta_upper[1], f64::INFINITY);
+        assert_eq!(l.delta_lower[1], f64::NEG_INFINITY);
+        let mut out = [0.0; 2];
+        l.project(&[1.0, 1.0], &[0.0, 0.0], &mut out);
+        assert!((out[0] - 0.01).abs() < 1e-15, "{out:?}");
+        assert_eq!(out[1], 1.0);
+        assert!(!l.admits(&[0.05, 0.0], &[0.0, 0.0], 1e-3));
+        // At 1/dt the prediction step's 0.1; at 50 Hz twice that.
+        let l = CommandLimits::new(&spec(), 1.0);
+        assert_eq!(l, limits_2(0.1));
+        assert!(l.admits(&[0.05, 0.0], &[0.0, 0.0], 0.0));
+        let l = CommandLimits::new(&spec(), 2.0);
+        l.project(&[1.0, 1.0], &[0.0, 0.0], &mut out);
+        assert!((out[0] - 0.2).abs() < 1e-15);
+    }
+
+    fn limits_2(d: f64) -> CommandLimits {
+        CommandLimits {
+            lower: vec![-3.0; 2],
+            upper: vec![3.0; 2],
+            delta_lower: vec![-d, f64::NEG_INFINITY],
+            delta_upper: vec![d, f64::INFINITY],
+            first_step_scale: 1.0,
         }
     }
 
@@ -193,6 +275,7 @@ mod tests {
                 upper: vec![hi],
                 delta_lower: vec![dlo],
                 delta_upper: vec![dhi],
+                first_step_scale: 1.0,
             };
             let mut out = [f64::NAN];
             l.project(&[c], &[last], &mut out);

@@ -109,7 +109,8 @@
 //!
 //! 1. apply a pending retune; take a pending reference;
 //! 2. read the state from the state interfaces (nx values in model order);
-//! 3. solve with `u₋₁` = the last *applied* command;
+//! 3. solve with `u₋₁` = the last *applied* command, one expected period `T` ago: the first
+//!    rate row allows `rate · T`, the rows between prediction steps `rate · dt`;
 //! 4. decide the command ([`fallback`] module): `u₀` when optimal, or when the solver stopped
 //!    early (max iterations, inaccurate, time limit) with primal and dual residuals under
 //!    `approx_primal_tol` / `approx_dual_tol` (flagged approximate); otherwise the next input

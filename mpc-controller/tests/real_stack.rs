@@ -235,3 +235,43 @@ fn one_iteration_is_not_enough_then_reconfigure_recovers() {
         assert_eq!(c.last_cycle().unwrap().source, CommandSource::Optimal);
     }
 }
+
+/// The effort-rate limit spans one control period: at 1 kHz with dt = 0.01 the first command
+/// moves at most 10 N·m/s · 1 ms = 0.01 from `u₋₁ = 0`, and so does every later one; at the
+/// default period (dt) the first move may reach 0.1. A reference far away wants the full
+/// effort, so the limit is what binds. The command is the QP's own (optimal, not a guard
+/// rejection): the first rate row and the command guard bound the same interval. The period
+/// is changed after configure, as a node does.
+#[test]
+fn the_first_command_moves_at_most_rate_times_the_period() {
+    let x = [0.0; 4];
+    for (solver, formulation) in variants() {
+        let mut c = controller(RRBOT_YAML, solver, formulation);
+        for (period, max_move) in [
+            (Duration::from_millis(1), 0.01),
+            (Duration::from_millis(10), 0.1),
+            (Duration::from_millis(1), 0.01),
+        ] {
+            c.set_expected_period(period).unwrap();
+            c.on_activate(&x, None).unwrap();
+            c.reference_writer().write(&[1.0, 0.0, -1.0, 0.0]).unwrap();
+            let (mut u, mut last) = ([0.0; 2], [0.0; 2]);
+            for k in 0..5 {
+                assert_eq!(cycle(&mut c, &x, &mut u), ReturnType::Ok);
+                let r = c.last_cycle().unwrap();
+                let what = format!("{solver}/{formulation} T = {period:?} cycle {k}");
+                assert_eq!(r.source, CommandSource::Optimal, "{what}: {r:?}");
+                for j in 0..2 {
+                    let du = (u[j] - last[j]).abs();
+                    assert!(du <= max_move * (1.0 + 1e-9), "{what}: |Δu| = {du}");
+                    assert!(
+                        du >= 0.99 * max_move,
+                        "{what}: the limit binds, |Δu| = {du}"
+                    );
+                }
+                last = u;
+            }
+            c.on_deactivate().unwrap();
+        }
+    }
+}

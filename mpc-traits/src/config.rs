@@ -19,7 +19,8 @@
 //! "#;
 //! let cfg = MpcConfig::from_yaml_str(yaml, None).unwrap();
 //! assert_eq!((cfg.nx(), cfg.nu()), (2, 1));
-//! // Rates are per second in the file, per step in the problem:
+//! // Rates are per second in the file, per prediction step in the problem (the first step,
+//! // one control period long, is scaled by `MpcInput::first_step_scale`):
 //! assert!((cfg.spec.delta_upper[0] - 0.1).abs() < 1e-12);
 //! ```
 
@@ -390,6 +391,21 @@ impl MpcConfig {
     /// Inputs.
     pub fn nu(&self) -> usize {
         self.spec.weights.r.len()
+    }
+
+    /// [`MpcInput::first_step_scale`](crate::mpc::MpcInput::first_step_scale) for a loop
+    /// running every `period`: `period / dt`, so that the first rate row allows
+    /// `rate · period` (the rows between prediction steps keep `rate · dt`).
+    ///
+    /// ```
+    /// # use mpc_traits::config::MpcConfig;
+    /// # use std::time::Duration;
+    /// # let cfg = MpcConfig::from_yaml_str("dt: 0.01\nQ_diag: [1]\nR_diag: [1]\ninput_lower: [-1]\ninput_upper: [1]\n", None).unwrap();
+    /// assert!((cfg.first_step_scale(Duration::from_millis(1)) - 0.1).abs() < 1e-12);
+    /// assert!((cfg.first_step_scale(Duration::from_millis(10)) - 1.0).abs() < 1e-12);
+    /// ```
+    pub fn first_step_scale(&self, period: Duration) -> f64 {
+        period.as_secs_f64() / self.dt
     }
 
     /// Checks that a state satisfies the **hard** state bounds. A start outside them makes

@@ -3,7 +3,8 @@
 //!
 //! # The problem solved every cycle
 //!
-//! Given the measured state `x₀`, the last applied input `u₋₁` and references `r₁ … r_N`:
+//! Given the measured state `x₀`, the last applied input `u₋₁`, the time `T` since it was
+//! applied (the control period) and references `r₁ … r_N`:
 //!
 //! ```text
 //! min  Σ_{k=1..N} (x_k − r_k)ᵀ Q (x_k − r_k)  +  (x_N − r_N)ᵀ P_N (x_N − r_N)
@@ -12,10 +13,14 @@
 //!      x_lo[i] ≤ x_k[i] ≤ x_hi[i]                 hard i,     k = 1..N
 //!      x_lo[i] − ε_{k,i} ≤ x_k[i] ≤ x_hi[i] + ε_{k,i},  ε ≥ 0   soft i,  k = 1..N
 //!      u_lo ≤ u_k ≤ u_hi                                       k = 0..N−1
-//!      Δ_lo ≤ u_k − u_{k−1} ≤ Δ_hi                             k = 0..N−1
+//!      σ·Δ_lo ≤ u_0 − u_{−1} ≤ σ·Δ_hi,   σ = T/dt
+//!      Δ_lo ≤ u_k − u_{k−1} ≤ Δ_hi                             k = 1..N−1
 //! ```
 //!
-//! with `Δu_k = u_k − u_{k−1}`. No ½ factors: the cost is exactly as written (the QP's
+//! with `Δu_k = u_k − u_{k−1}`. `Δ = rate·dt` bounds the change over one prediction step; the
+//! first change spans the time between the last applied command and this one, so its bound is
+//! `rate·T = σ·Δ` ([`MpcInput::first_step_scale`], [`MpcSpec::rate_interval`]). At `T = dt`,
+//! `σ = 1` and every row is the same. No ½ factors: the cost is exactly as written (the QP's
 //! `½ zᵀPz` therefore carries `P = 2·(…)`). Reported objectives are this full cost, constants
 //! (`rᵀQr` terms) included, so that formulations can be compared directly.
 //!
@@ -118,9 +123,11 @@ pub struct MpcSpec {
     pub input_lower: Vec<f64>,
     /// Input upper bounds (length nu).
     pub input_upper: Vec<f64>,
-    /// Lower bound of `u_k − u_{k−1}` per step (length nu; already multiplied by dt).
+    /// Lower bound of `u_k − u_{k−1}` per prediction step (length nu; `rate·dt`). The first
+    /// change, `u_0 − u_{−1}`, is scaled by [`MpcInput::first_step_scale`]: see
+    /// [`rate_interval`](Self::rate_interval).
     pub delta_lower: Vec<f64>,
-    /// Upper bound of `u_k − u_{k−1}` per step (length nu).
+    /// Upper bound of `u_k − u_{k−1}` per prediction step (length nu; `rate·dt`).
     pub delta_upper: Vec<f64>,
 }
 
@@ -163,6 +170,41 @@ impl MpcSpec {
     /// Number of soft indices (slacks per step).
     pub fn n_soft(&self) -> usize {
         self.soft_indices.len()
+    }
+
+    /// Bounds of `u_k[j] − u_{k−1}[j]`: `[Δ_lo, Δ_hi]` between prediction steps (`k ≥ 1`),
+    /// `first_step_scale · [Δ_lo, Δ_hi]` for `k = 0`, whose change spans one control period
+    /// `T` rather than `dt` (`first_step_scale = T/dt`, see [`MpcInput::first_step_scale`]).
+    /// The one place this scaling is written: the QP formulations and the controller's command
+    /// guard both call it. Infinite bounds stay infinite (the scale is > 0).
+    ///
+    /// ```
+    /// # use mpc_traits::mpc::*;
+    /// # let spec = MpcSpec {
+    /// #     horizon: 2,
+    /// #     weights: Weights { q: vec![1.0], r: vec![1.0], s: vec![0.0] },
+    /// #     terminal: TerminalCost::None,
+    /// #     state_lower: vec![f64::NEG_INFINITY],
+    /// #     state_upper: vec![f64::INFINITY],
+    /// #     soft_indices: vec![],
+    /// #     slack: SlackPenalty { rho1: 0.0, rho2: 1.0 },
+    /// #     input_lower: vec![-3.0],
+    /// #     input_upper: vec![3.0],
+    /// #     delta_lower: vec![-0.1], // 10 N·m/s · dt = 0.01 s
+    /// #     delta_upper: vec![0.1],
+    /// # };
+    /// // A 1 kHz loop with dt = 0.01: the first change may be 10 N·m/s · 1 ms.
+    /// let (lo, hi) = spec.rate_interval(0, 0, 0.1);
+    /// assert!((lo + 0.01).abs() < 1e-15 && (hi - 0.01).abs() < 1e-15);
+    /// assert_eq!(spec.rate_interval(0, 1, 0.1), (-0.1, 0.1));
+    /// ```
+    pub fn rate_interval(&self, j: usize, k: usize, first_step_scale: f64) -> (f64, f64) {
+        let (lo, hi) = (self.delta_lower[j], self.delta_upper[j]);
+        if k == 0 {
+            (lo * first_step_scale, hi * first_step_scale)
+        } else {
+            (lo, hi)
+        }
     }
 
     /// Checks every length, interval and weight against the model size, naming the parameter.
@@ -276,6 +318,10 @@ pub struct MpcInput<'a> {
     pub reference: &'a [f64],
     /// Last applied input `u₋₁`, length nu.
     pub u_prev: &'a [f64],
+    /// `T/dt`: the time between `u₋₁` and `u₀` (the control period `T`) in prediction steps.
+    /// The first rate row allows `first_step_scale · [Δ_lo, Δ_hi]` ([`MpcSpec::rate_interval`]).
+    /// `1.0` when the loop runs at `1/dt`; `0.1` at 1 kHz with `dt = 0.01`. Finite and > 0.
+    pub first_step_scale: f64,
 }
 
 impl MpcInput<'_> {
@@ -306,6 +352,12 @@ impl MpcInput<'_> {
                     "{what}[{i}] is not finite"
                 )));
             }
+        }
+        if !(self.first_step_scale.is_finite() && self.first_step_scale > 0.0) {
+            return Err(SolverError::InvalidData(format!(
+                "first_step_scale must be finite and > 0 (control period / dt), got {}",
+                self.first_step_scale
+            )));
         }
         Ok(())
     }

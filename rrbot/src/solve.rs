@@ -99,7 +99,8 @@ pub fn default_reference(scenario: &Scenario) -> Vec<f64> {
     r.message(0.0).to_vec()
 }
 
-/// Solves one cycle of `scenario`'s MPC at `x0` with `reference` and `u_prev`.
+/// Solves one cycle of `scenario`'s MPC at `x0` with `reference` and `u_prev` (applied one control
+/// period ago: the first rate row allows `rate · period`).
 pub fn solve_once(
     scenario: &Scenario,
     x0: &[f64],
@@ -111,10 +112,13 @@ pub fn solve_once(
     let pm = prediction_model(&robot, &scenario.sim.prediction_model, config.dt)
         .map_err(SimError::from)?;
     let mut solver = DefaultSolverBuilder.build(Arc::new(pm.model), config)?;
+    let period = std::time::Duration::from_nanos(scenario.period_ns());
     let input = MpcInput {
         x0,
         reference,
         u_prev,
+        // `u_prev` was applied one control period ago, as in the simulation.
+        first_step_scale: config.first_step_scale(period),
     };
     input.validate(solver.dims())?;
     let outcome = solver.solve(&input)?;

@@ -123,11 +123,39 @@ fn tracking_over_the_whole_run_is_within_ten_percent_of_the_amplitude() {
     std::fs::remove_dir_all(&bag).ok();
 }
 
+/// The configured effort-rate limit (N·m/s) of a run's scenario.
+fn rate_limit(sim: &Simulation) -> f64 {
+    let c = &sim.scenario().config;
+    c.spec.delta_upper[0] / c.dt
+}
+
+/// At 1 kHz with dt = 0.01 the applied effort changes by at most the configured rate, start-up
+/// from rest included: the first rate row spans the 1 ms control period, not dt (it allowed
+/// 10× the limit, 100 N·m/s, before).
+#[test]
+fn the_effort_rate_limit_holds_at_one_kilohertz() {
+    let (sim, s, bag) = run("tracking", 0.3, 1000.0);
+    assert_eq!(s.holds, 0, "{s:?}");
+    let limit = rate_limit(&sim);
+    assert!(
+        s.max_effort_rate <= limit * (1.0 + 1e-6),
+        "max effort rate {} N·m/s > {limit} N·m/s",
+        s.max_effort_rate
+    );
+    // The start from rest needs the full rate: the limit is what binds.
+    assert!(s.max_effort_rate >= 0.9 * limit, "{}", s.max_effort_rate);
+    std::fs::remove_dir_all(&bag).ok();
+}
+
 #[test]
 fn tracking_at_one_kilohertz() {
-    let (_, s, bag) = run("tracking", 5.0, 1000.0);
+    let (sim, s, bag) = run("tracking", 5.0, 1000.0);
     assert_eq!(s.cycles, 5000);
     assert_eq!(s.holds, 0, "{s:?}");
+    assert!(
+        s.max_effort_rate <= rate_limit(&sim) * (1.0 + 1e-6),
+        "{s:?}"
+    );
     check_bag_complete(&bag, 5000, 1_000_000);
     let run = RunData::load(&bag).unwrap();
     let ss = steady_state_rms(&run, 2.0);

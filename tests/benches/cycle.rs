@@ -73,6 +73,7 @@ impl Variant {
                 x0: &self.x,
                 reference: r,
                 u_prev: &self.u,
+                first_step_scale: 1.0,
             })
             .expect("valid input");
         let us = t0.elapsed().as_secs_f64() * 1e6;

@@ -28,10 +28,13 @@ struct Case {
     x0: Vec<f64>,
     reference: Vec<f64>,
     u_prev: Vec<f64>,
+    /// Control period / dt (the first rate row's scale): at, above or below 1.
+    first_step_scale: f64,
 }
 
 /// Random controllable systems (scaled random A with spectral radius around 1, random B),
-/// random weights, bounds (odd states soft), a start inside the hard bounds.
+/// random weights, bounds (odd states soft), a start inside the hard bounds, a control period
+/// from a tenth of the prediction step to twice it.
 fn random_case(seed: u64, nx: usize, nu: usize, n: usize, terminal: u8) -> Case {
     let mut g = Rng::new(seed);
     let mut a = DMatrix::from_fn(nx, nx, |_, _| g.uniform());
@@ -74,6 +77,11 @@ fn random_case(seed: u64, nx: usize, nu: usize, n: usize, terminal: u8) -> Case 
         x0: hi.iter().map(|h| g.range(-0.6, 0.6) * h).collect(),
         reference: (0..nx * n).map(|_| g.range(-1.0, 1.0)).collect(),
         u_prev: umax.iter().map(|u| g.range(-0.9, 0.9) * u).collect(),
+        first_step_scale: match g.range(0.0, 3.0) {
+            s if s < 1.0 => 1.0,
+            s if s < 2.0 => g.range(0.1, 1.0),
+            _ => g.range(1.0, 2.0),
+        },
         model,
         spec,
     }
@@ -96,6 +104,7 @@ fn solve(c: &Case, backend: Backend, kind: FormulationKind) -> Solved {
             x0: &c.x0,
             reference: &c.reference,
             u_prev: &c.u_prev,
+            first_step_scale: c.first_step_scale,
         })
         .unwrap();
     Solved {
@@ -149,6 +158,13 @@ proptest! {
                 for (a, r) in s.u0.iter().zip(&reference.u0) {
                     prop_assert!((a - r).abs() <= tu, "{} {kind:?}: u0 {:?} vs {:?}", b.name, s.u0, reference.u0);
                 }
+                // The first move spans one control period: σ·Δ, not Δ.
+                for j in 0..s.u0.len() {
+                    let du = s.u0[j] - c.u_prev[j];
+                    let (lo, hi) = (c.spec.delta_lower[j] * c.first_step_scale, c.spec.delta_upper[j] * c.first_step_scale);
+                    prop_assert!(du >= lo - tu && du <= hi + tu,
+                        "{} {kind:?}: u0 − u_prev = {du} outside σ·Δ = [{lo}, {hi}] (σ = {})", b.name, c.first_step_scale);
+                }
             }
         }
     }
@@ -177,7 +193,7 @@ proptest! {
             delta_upper: vec![f64::INFINITY],
         };
         // x₁ = 0.99 + dt·v0 ± dt²·0.05 > 1.
-        let c = Case { model, spec, x0: vec![0.99, v0], reference: vec![0.0, 0.0], u_prev: vec![0.0] };
+        let c = Case { model, spec, x0: vec![0.99, v0], reference: vec![0.0, 0.0], u_prev: vec![0.0], first_step_scale: 1.0 };
         for b in backends() {
             for kind in [FormulationKind::Condensed, FormulationKind::Sparse] {
                 let s = solve(&c, b, kind);

@@ -24,6 +24,7 @@ fn slacks_for(x0: [f64; 4]) -> Vec<(String, f64)> {
                     x0: &x0,
                     reference: &[0.0; 4],
                     u_prev: &[0.0, 0.0],
+                    first_step_scale: 1.0,
                 })
                 .unwrap();
             assert!(

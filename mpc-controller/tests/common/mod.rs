@@ -6,7 +6,8 @@ use mpc_controller::{LoanedInterfaces, MpcController};
 use mpc_traits::config::MpcConfig;
 use mpc_traits::model::ModelBase;
 use mpc_traits::mpc::{
-    MpcDims, MpcInput, MpcOutcome, MpcSolver, WarmStart, WeightTuner, WeightUpdate, Weights,
+    MpcDims, MpcInput, MpcOutcome, MpcSolver, MpcSpec, WarmStart, WeightTuner, WeightUpdate,
+    Weights,
 };
 use mpc_traits::solver::{SolveInfo, SolverStatus};
 use mpc_traits::{ConfigError, SolverError};
@@ -93,10 +94,7 @@ impl MockControl {
 pub struct MockSolver {
     dims: MpcDims,
     weights: Weights,
-    lower: Vec<f64>,
-    upper: Vec<f64>,
-    dlo: Vec<f64>,
-    dhi: Vec<f64>,
+    spec: MpcSpec,
     inputs: Vec<f64>,
     slacks: Vec<f64>,
     states: Vec<f64>,
@@ -115,10 +113,7 @@ impl MockSolver {
         Self {
             dims,
             weights: config.spec.weights.clone(),
-            lower: config.spec.input_lower.clone(),
-            upper: config.spec.input_upper.clone(),
-            dlo: config.spec.delta_lower.clone(),
-            dhi: config.spec.delta_upper.clone(),
+            spec: config.spec.clone(),
             inputs: vec![0.0; dims.nu * dims.horizon],
             slacks: vec![0.0; dims.n_soft * dims.horizon],
             states: vec![0.0; dims.nx * dims.horizon],
@@ -161,8 +156,9 @@ impl MpcSolver for MockSolver {
         }
         for j in 0..nu {
             let raw = -qe / (qsum + self.weights.r[j] + self.weights.s[j]);
-            let lo = self.lower[j].max(input.u_prev[j] + self.dlo[j]);
-            let hi = self.upper[j].min(input.u_prev[j] + self.dhi[j]);
+            let (dlo, dhi) = self.spec.rate_interval(j, 0, input.first_step_scale);
+            let lo = self.spec.input_lower[j].max(input.u_prev[j] + dlo);
+            let hi = self.spec.input_upper[j].min(input.u_prev[j] + dhi);
             let u0 = raw.clamp(lo, hi);
             for k in 0..horizon {
                 self.inputs[k * nu + j] = u0 * 0.5f64.powi(k as i32);
