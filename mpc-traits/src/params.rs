@@ -165,7 +165,7 @@ pub const PARAMETERS: &[ParamDescriptor] = &[
     p!("state_upper", DoubleArray, Some("[]"), Reconfigure, "State upper bounds (nx; .inf = none). Empty = none."),
     p!("input_lower", DoubleArray, None, Reconfigure, "Input lower bounds (nu), e.g. N*m."),
     p!("input_upper", DoubleArray, None, Reconfigure, "Input upper bounds (nu)."),
-    p!("input_rate_lower", DoubleArray, Some("[]"), Reconfigure, "Input rate lower bounds per SECOND (nu); the QP uses rate*dt per step. Empty = none."),
+    p!("input_rate_lower", DoubleArray, Some("[]"), Reconfigure, "Input rate lower bounds per SECOND (nu): the QP allows rate*dt between prediction steps and rate*period from the last applied command to the first one (period = the control period). Empty = none."),
     p!("input_rate_upper", DoubleArray, Some("[]"), Reconfigure, "Input rate upper bounds per second (nu). Empty = none."),
     p!("velocity_indices", IntegerArray, Some("[]"), Reconfigure, "State indices whose bounds are soft (one slack per index per step)."),
     p!("slack_rho_1", Double, Some("100.0"), Reconfigure, "Linear slack penalty rho_1."),
