@@ -8,7 +8,8 @@
 //! The pieces, one module each:
 //!
 //! - [`plant`]: the RRBot's rigid-body dynamics from its URDF (model-urdf), RK4 at 1 kHz,
-//!   joint damping, gravity, effort saturated at the URDF limit;
+//!   joint damping, gravity, effort saturated at the URDF limit, joint stops at the URDF
+//!   position limits;
 //! - [`hardware`]: a simulated ros2_control `SystemInterface` around the plant
 //!   (`joint*/position`, `joint*/velocity` state interfaces, `joint*/effort` commands);
 //! - [`manager`]: a controller-manager-shaped loop: read → `update()` → write;
@@ -58,8 +59,8 @@
 //! `seed` (the original's settings: N = 20 at 10 ms, no terminal cost) does not keep the arm
 //! up — it falls in the first seconds and the run goes on for its 65 s with every failed cycle
 //! held and flagged. `tracking` (DARE terminal cost, preview, velocity-weighted) keeps it up
-//! and tracks within 10 % of the amplitude. The plant has no joint stops: a falling arm swings
-//! past the URDF position limits (reported as the largest |q|).
+//! and tracks within 10 % of the amplitude. The URDF position limits (±π) are joint stops, as
+//! in Gazebo: a falling arm ends up on them (counted as stop hits, largest |q| ≤ π).
 //!
 //! ## Dependencies
 //!

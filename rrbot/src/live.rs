@@ -458,6 +458,7 @@ impl LiveHardware {
         s.commands_rejected = bridge.commands_rejected;
         s.joint_states_published = bridge.joint_states_published;
         s.run.saturations = self.plant.saturations();
+        s.run.stop_hits = self.plant.stop_hits();
         s.run.all_finite = self.log.all_finite();
         s.run.aligned_position_rms = aligned_position_rms(&self.log, &self.reference);
         s.run.max_effort_rate = self.max_command_rate;

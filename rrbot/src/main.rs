@@ -45,7 +45,7 @@ enum Command {
     /// [q1, qd1, q2, qd2, ...]; matrices are lists of rows.
     Model(model_cmd::ModelArgs),
     /// Run a scenario in closed loop: the nonlinear RRBot (RK4 at 1 kHz, damping, gravity,
-    /// efforts saturated at the URDF limit) behind a simulated ros2_control hardware
+    /// efforts saturated at the URDF limit, joint stops at its position limits) behind a simulated ros2_control hardware
     /// component, the MPC controller updated at the controller rate. Writes a folder with the
     /// rosbag2 bag (/mpc_controller/diagnostics, /mpc_controller/reference, /joint_states,
     /// sim time), the scenario, the metrics table and the dashboard/latency plots, and prints

@@ -245,6 +245,7 @@ pub fn summary_markdown(s: &RunSummary) -> String {
          - controller deadline misses (compute time > period): {}\n\
          - position RMS error, reference and position at the same instant: {:.5} rad\n\
          - largest |q| reached: {:.3} rad{}\n\
+         - joint stops hit (URDF position limits): {}\n\
          - efforts cut at the drive limit: {}\n\
          - largest effort rate applied: {:.1} N·m/s\n\
          - update() errors: {}, hardware errors: {}\n\
@@ -261,6 +262,7 @@ pub fn summary_markdown(s: &RunSummary) -> String {
         s.aligned_position_rms,
         s.max_abs_position,
         if s.max_abs_position > 0.5 { " (the arm left the upright region)" } else { "" },
+        s.stop_hits,
         s.saturations,
         s.max_effort_rate,
         s.update_errors,

@@ -9,7 +9,13 @@
 //! effort is saturated at the URDF `<limit effort>`: that is what the drive can do, so a
 //! larger command is cut there — counted in [`Plant::saturations`], never silently. The
 //! effort is held constant over each physics step (zero-order hold, as a drive between two
-//! commands). Nothing here allocates after [`Plant::new`].
+//! commands).
+//!
+//! The URDF position limits (`<limit lower upper>`, ±π on the RRBot) are **joint stops**, as
+//! Gazebo enforces them: a joint that would pass one after a step is put on it and its
+//! velocity into the stop is removed (an inelastic contact; it can move away freely). Each
+//! arrival at a stop is counted in [`Plant::stop_hits`]. Nothing here allocates after
+//! [`Plant::new`].
 
 use model_urdf::{rk4_step, DynamicsError, RigidBodyModel, Rk4Workspace};
 use thiserror::Error;
@@ -57,6 +63,11 @@ pub struct Plant {
     qd: Vec<f64>,
     effort: Vec<f64>,
     effort_limit: Vec<f64>,
+    /// Position limits `(lower, upper)` per joint (±∞ where the URDF has none).
+    stops: Vec<(f64, f64)>,
+    /// Whether each joint is on a stop after the last step.
+    at_stop: Vec<bool>,
+    stop_hits: u64,
     saturations: u64,
     steps: u64,
 }
@@ -101,6 +112,26 @@ impl Plant {
                 })
             })
             .collect::<Result<Vec<_>, _>>()?;
+        let stops: Vec<(f64, f64)> = model
+            .chain()
+            .joints
+            .iter()
+            .map(|j| {
+                (
+                    j.limits.lower.unwrap_or(f64::NEG_INFINITY),
+                    j.limits.upper.unwrap_or(f64::INFINITY),
+                )
+            })
+            .collect();
+        if let Some(i) = (0..n).find(|&i| !(stops[i].0..=stops[i].1).contains(&q0[i])) {
+            return Err(PlantError::BadValue {
+                what: "initial positions",
+                message: format!(
+                    "joint {i} starts at {} rad, outside its URDF limits [{}, {}]",
+                    q0[i], stops[i].0, stops[i].1
+                ),
+            });
+        }
         Ok(Self {
             ws: Rk4Workspace::new(&model),
             model,
@@ -109,6 +140,9 @@ impl Plant {
             qd: qd0.to_vec(),
             effort: vec![0.0; n],
             effort_limit,
+            stops,
+            at_stop: vec![false; n],
+            stop_hits: 0,
             saturations: 0,
             steps: 0,
         })
@@ -154,6 +188,11 @@ impl Plant {
         self.saturations
     }
 
+    /// Arrivals of a joint at one of its stops (URDF position limits).
+    pub fn stop_hits(&self) -> u64 {
+        self.stop_hits
+    }
+
     /// Physics steps taken.
     pub fn steps(&self) -> u64 {
         self.steps
@@ -182,6 +221,22 @@ impl Plant {
             &self.effort,
             self.step,
         )?;
+        for (i, &(lo, hi)) in self.stops.iter().enumerate() {
+            let (q, qd) = (&mut self.q[i], &mut self.qd[i]);
+            let on = if *q >= hi {
+                *q = hi;
+                *qd = qd.min(0.0);
+                true
+            } else if *q <= lo {
+                *q = lo;
+                *qd = qd.max(0.0);
+                true
+            } else {
+                false
+            };
+            self.stop_hits += (on && !self.at_stop[i]) as u64;
+            self.at_stop[i] = on;
+        }
         self.steps += 1;
         Ok(())
     }
@@ -220,5 +275,25 @@ mod tests {
         }
         assert!((p.position()[0] - std::f64::consts::PI).abs() < 1e-2);
         assert!(p.velocity().iter().all(|v| v.abs() < 1e-2));
+    }
+
+    #[test]
+    fn joints_stop_at_their_urdf_limits_and_leave_them_freely() {
+        // Joint 1 driven hard towards +π: it arrives at the stop, stays on it, never passes.
+        let mut p = Plant::new(rrbot(), 1e-3, &[3.0, 0.0], &[4.0, 0.0]).unwrap();
+        for _ in 0..200 {
+            p.advance().unwrap();
+            assert!(p.position()[0] <= 3.14159);
+        }
+        assert_eq!(p.position()[0], 3.14159);
+        assert!(p.velocity()[0] <= 0.0);
+        assert_eq!(p.stop_hits(), 1);
+        // Pushed away, it leaves the stop.
+        p.set_effort(&[-3.0, 0.0]).unwrap();
+        for _ in 0..100 {
+            p.advance().unwrap();
+        }
+        assert!(p.position()[0] < 3.14159);
+        assert!(Plant::new(rrbot(), 1e-3, &[3.2, 0.0], &[0.0, 0.0]).is_err());
     }
 }

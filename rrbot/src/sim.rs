@@ -160,6 +160,8 @@ pub struct RunSummary {
     pub hardware_errors: u64,
     /// Commands cut at the drive limit by the plant.
     pub saturations: u64,
+    /// Arrivals of a joint at a joint stop (the URDF position limits).
+    pub stop_hits: u64,
     /// `--realtime`: cycles whose work ended after the next cycle's scheduled start.
     pub loop_overruns: u64,
     /// `--realtime`: the largest delay between a cycle's scheduled and actual start.
@@ -418,6 +420,7 @@ impl Simulation {
     pub fn summary(&self) -> RunSummary {
         let mut s = self.summary;
         s.saturations = self.manager.hardware().plant().saturations();
+        s.stop_hits = self.manager.hardware().plant().stop_hits();
         s.all_finite = self.log.all_finite();
         s.aligned_position_rms = aligned_position_rms(&self.log, &self.reference);
         s.max_effort_rate = max_effort_rate(&self.log);
