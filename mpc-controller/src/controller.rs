@@ -144,7 +144,7 @@ impl Runtime {
     /// Writes the fallback command into `self.command`: the next plan step, else hold, both
     /// projected onto the admissible set.
     fn fallback(&mut self) -> CommandSource {
-        match self.plan.next_input() {
+        match self.plan.next_input(self.limits.first_step_scale) {
             Some((k, u)) => {
                 self.limits
                     .project(u, &self.last_command, &mut self.command);

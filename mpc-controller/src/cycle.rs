@@ -13,7 +13,9 @@ pub enum CommandSource {
     /// `u₀` of an early-stopped solve whose residuals were under `approx_primal_tol` /
     /// `approx_dual_tol` (diagnostics: approximate flag).
     Approximate,
-    /// Step `k ≥ 1` of the last good plan (fallback; diagnostics: hold flag).
+    /// Step `k` of the last good plan, the one meant for now (`k = ⌊c·T/dt⌋` after `c` failed
+    /// periods; `k = 0` re-applies `u₀` while the controller runs faster than 1/dt)
+    /// (fallback; diagnostics: hold flag).
     PlanStep(usize),
     /// The last applied command, held (fallback; diagnostics: hold flag).
     Hold,

@@ -98,13 +98,14 @@ impl CommandLimits {
     }
 }
 
-/// The last good plan `u₀ … u_{N−1}` and which step the fallback uses next.
+/// The last good plan `u₀ … u_{N−1}` (step k meant for `[k·dt, (k+1)·dt)` after the cycle
+/// that computed it) and how many fallback cycles have used it since.
 #[derive(Debug, Clone)]
 pub(crate) struct FallbackPlan {
     nu: usize,
     plan: Vec<f64>,
-    /// Index of the next step to use; `horizon` (or more) = plan exhausted.
-    next: usize,
+    /// Control periods since the plan was computed (0 = the cycle that stored it).
+    periods: u64,
     valid: bool,
 }
 
@@ -113,7 +114,7 @@ impl FallbackPlan {
         Self {
             nu,
             plan: vec![0.0; nu * horizon],
-            next: 0,
+            periods: 0,
             valid: false,
         }
     }
@@ -128,20 +129,28 @@ impl FallbackPlan {
     pub(crate) fn store(&mut self, inputs: &[f64]) {
         if inputs.len() == self.plan.len() && inputs.iter().all(|v| v.is_finite()) {
             self.plan.copy_from_slice(inputs);
-            self.next = 1;
+            self.periods = 0;
             self.valid = true;
         } else {
             self.valid = false;
         }
     }
 
-    /// The next unused step of the plan, advancing; `None` when there is none.
-    pub(crate) fn next_input(&mut self) -> Option<(usize, &[f64])> {
-        if !self.valid || (self.next + 1) * self.nu > self.plan.len() {
+    /// The plan step for the next control period, advancing one period; `None` once the plan
+    /// is exhausted. `period_in_steps` is `σ = T/dt`: after `c` periods the plan is `c·T` old,
+    /// so its step `k = ⌊c·σ⌋` applies (at 1/dt, one step a period; at 1 kHz with dt = 10 ms,
+    /// each step for ten periods, as the zero-order hold the plan was computed for).
+    pub(crate) fn next_input(&mut self, period_in_steps: f64) -> Option<(usize, &[f64])> {
+        if !self.valid {
             return None;
         }
-        let k = self.next;
-        self.next += 1;
+        self.periods += 1;
+        // The small margin keeps ⌊10 · 0.1⌋ at 1 despite rounding.
+        let k = (self.periods as f64 * period_in_steps + 1e-9).floor();
+        if !(k.is_finite() && k >= 0.0) || (k as usize + 1) * self.nu > self.plan.len() {
+            return None;
+        }
+        let k = k as usize;
         Some((k, &self.plan[k * self.nu..(k + 1) * self.nu]))
     }
 }
@@ -236,13 +245,31 @@ mod tests {
     #[test]
     fn plan_steps_through_then_runs_out() {
         let mut p = FallbackPlan::new(1, 3);
-        assert!(p.next_input().is_none());
+        assert!(p.next_input(1.0).is_none());
         p.store(&[1.0, 2.0, 3.0]);
-        assert_eq!(p.next_input(), Some((1, &[2.0][..])));
-        assert_eq!(p.next_input(), Some((2, &[3.0][..])));
-        assert_eq!(p.next_input(), None);
+        assert_eq!(p.next_input(1.0), Some((1, &[2.0][..])));
+        assert_eq!(p.next_input(1.0), Some((2, &[3.0][..])));
+        assert_eq!(p.next_input(1.0), None);
+        p.clear();
+        assert_eq!(p.next_input(1.0), None);
         p.store(&[1.0, f64::NAN, 3.0]);
-        assert_eq!(p.next_input(), None);
+        assert_eq!(p.next_input(1.0), None);
+    }
+
+    #[test]
+    fn the_plan_is_followed_in_time_whatever_the_control_rate() {
+        // 1 kHz with dt = 10 ms: each plan step serves ten periods.
+        let mut p = FallbackPlan::new(1, 3);
+        p.store(&[1.0, 2.0, 3.0]);
+        let steps: Vec<usize> = (0..29).map(|_| p.next_input(0.1).unwrap().0).collect();
+        assert_eq!(steps[..9], [0; 9]);
+        assert_eq!(steps[9..19], [1; 10]);
+        assert_eq!(steps[19..], [2; 10]);
+        assert_eq!(p.next_input(0.1), None);
+        // 50 Hz with dt = 10 ms: two plan steps per period.
+        p.store(&[1.0, 2.0, 3.0]);
+        assert_eq!(p.next_input(2.0), Some((2, &[3.0][..])));
+        assert_eq!(p.next_input(2.0), None);
     }
 
     use proptest::prelude::*;

@@ -113,8 +113,10 @@
 //!    rate row allows `rate · T`, the rows between prediction steps `rate · dt`;
 //! 4. decide the command ([`fallback`] module): `u₀` when optimal, or when the solver stopped
 //!    early (max iterations, inaccurate, time limit) with primal and dual residuals under
-//!    `approx_primal_tol` / `approx_dual_tol` (flagged approximate); otherwise the next input
-//!    of the last good plan (`u₁`, `u₂`, … as failures continue), else hold the last command —
+//!    `approx_primal_tol` / `approx_dual_tol` (flagged approximate); otherwise the input the
+//!    last good plan holds for now (`u_k`, `k = ⌊c·T/dt⌋` after `c` failed periods: `u₁`,
+//!    `u₂`, … at 1/dt, each `u_k` for ten periods at 1 kHz with dt = 10 ms), else hold the
+//!    last command —
 //!    always projected onto the input limits and the rate limits relative to the last applied
 //!    command (flagged hold);
 //! 5. write the command (finite and within limits by construction), fill the diagnostics,

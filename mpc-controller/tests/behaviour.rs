@@ -305,6 +305,36 @@ fn failed_solves_step_through_the_plan_then_hold_then_recover() {
     assert_eq!(c.diagnostics().unwrap().get(TailField::HoldFlag), 0.0);
 }
 
+/// At a control period of dt/4 the plan's step k covers four periods: the fallback follows
+/// the plan in time (u₀ for three more periods, then u₁ for four, ...), not a step a period.
+#[test]
+fn at_a_faster_rate_the_fallback_follows_the_plan_in_time() {
+    let (mut c, m) = mock_controller(RRBOT_YAML);
+    let dt = 0.01; // RRBOT_YAML's
+    c.set_expected_period(Duration::from_secs_f64(dt / 4.0))
+        .unwrap();
+    c.on_configure().unwrap();
+    assert_eq!(c.config().unwrap().dt, dt);
+    c.on_activate(&X0, None).unwrap();
+    c.reference_writer().write(&[0.0; 4]).unwrap();
+    let mut u = [0.0; 2];
+    for _ in 0..5 {
+        step(&mut c, &X0, &mut u);
+    }
+    m.set(Mode::Fail);
+    let sources: Vec<CommandSource> = (0..10)
+        .map(|_| {
+            step(&mut c, &X0, &mut u);
+            c.last_cycle().unwrap().source
+        })
+        .collect();
+    use CommandSource::PlanStep as P;
+    assert_eq!(
+        sources,
+        [P(0), P(0), P(0), P(1), P(1), P(1), P(1), P(2), P(2), P(2)]
+    );
+}
+
 #[test]
 fn an_approximate_solution_is_used_and_flagged() {
     let (mut c, mock) = active();
