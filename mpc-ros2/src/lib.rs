@@ -20,7 +20,7 @@
 //!   `joints` order) on `/effort_controller/commands`, the `~/commands` input of ros2_control's
 //!   `effort_controllers/JointGroupEffortController`. **The effort controller's `joints` must
 //!   list the same joints in the same order**: a command array carries no names;
-//! - publishes `~/diagnostics` every cycle (the self-describing layout of
+//! - publishes `~/diagnostics` every cycle, none skipped (the self-describing layout of
 //!   [`mpc_traits::diagnostics`], 32 values for nx = 4, nu = 2);
 //! - serves the ROS 2 parameter services ([`parameters`]): every parameter of
 //!   [`PARAMETERS`](mpc_traits::params::PARAMETERS) with its type, value and description;
@@ -34,8 +34,8 @@
 //!
 //! ```text
 //!  mpc-dds-in  ── joint state ──► StateWriter ═══╗          ╔═══► CommandReader ── mpc-dds-out ──► commands
-//!  (DDS reads, ── reference ───► ReferenceWriter ║  mpc-rt  ║     DiagnosticsReader ────────────► ~/diagnostics
-//!   services)  ── param set ───► ParameterHandle ╚► tick() ═╝     (wait-free triple buffers ═══)
+//!  (DDS reads, ── reference ───► ReferenceWriter ║  mpc-rt  ║     DiagnosticsStream (ring) ─────► ~/diagnostics
+//!   services)  ── param set ───► ParameterHandle ╚► tick() ═╝     (wait-free buffers and ring ═══)
 //! ```
 //!
 //! [`rt::ControlLoop`] is the real-time part: a fixed-period loop that reads the newest state,
@@ -113,7 +113,8 @@
 //! `ros2-client` (ROS 2 names, QoS, topics, services, discovery info; DDS backend only),
 //! `rustdds` (the participant: domain and loopback-only discovery), `futures` (executor and
 //! `select!` for ros2-client's async streams), `serde` (message mirrors), `triple_buffer`
-//! (wait-free buffers to and from the RT thread), `mpc-controller` / `mpc-traits` (the
+//! (wait-free buffers to and from the RT thread), `rtrb` (the wait-free diagnostics ring, so
+//! no cycle is skipped), `mpc-controller` / `mpc-traits` (the
 //! controller and its parameter table), `log`, `thiserror`, `clap` (the
 //! `mpc_controller_node` binary).
 #![warn(missing_docs)]

@@ -8,15 +8,15 @@ use crate::msgs::{Float64MultiArray, JointState};
 use crate::names::{node_name, topic_name};
 use crate::parameters;
 use crate::rt::{
-    CommandReader, ControlLoop, LoopMonitor, LoopSettings, NodeStatus, Shared, StateWriter,
+    CommandReader, ControlLoop, DiagnosticsStream, LoopMonitor, LoopSettings, NodeStatus, Shared,
+    StateWriter,
 };
 use futures::future::FusedFuture;
 use futures::{FutureExt, StreamExt};
 use log::{debug, info, warn};
 use mpc_controller::realtime::set_current_thread_fifo;
 use mpc_controller::{
-    ControllerStats, DiagnosticsReader, LifecycleState, MpcController, ParameterHandle,
-    ReferenceWriter,
+    ControllerStats, LifecycleState, MpcController, ParameterHandle, ReferenceWriter,
 };
 use ros2_client::rcl_interfaces::{
     DescribeParametersRequest, DescribeParametersResponse, GetParameterTypesRequest,
@@ -61,8 +61,11 @@ pub struct NodeStats {
     pub parameter_sets_refused: u64,
     /// Effort commands published.
     pub commands_published: u64,
-    /// Diagnostics messages published.
+    /// Diagnostics messages published (one per control cycle).
     pub diagnostics_published: u64,
+    /// Cycles whose diagnostics were dropped because the publisher fell more than a second
+    /// behind (the ring between the threads was full).
+    pub diagnostics_dropped: u64,
     /// Publishes that failed (e.g. a reliable reader's window full).
     pub publish_errors: u64,
     /// The controller's own counters (cycles, optimal, fallbacks, retunes applied, …).
@@ -137,7 +140,7 @@ struct Outputs {
     commands: Publisher<Float64MultiArray>,
     diagnostics: Publisher<Float64MultiArray>,
     command_rx: CommandReader,
-    reader: DiagnosticsReader,
+    stream: DiagnosticsStream,
     shared: Arc<Shared>,
     idle: Duration,
     command_topic: String,
@@ -246,7 +249,6 @@ impl MpcNode {
         let (stop_in, stop_rx) = futures::channel::oneshot::channel();
         let params = controller.parameter_handle();
         let references = controller.reference_writer();
-        let reader = controller.diagnostics_reader();
         let settings = LoopSettings {
             period,
             stale_timeout: config.stale_timeout,
@@ -254,12 +256,15 @@ impl MpcNode {
         };
         let (mut control, state_tx, command_rx, monitor) =
             ControlLoop::with_shared(controller, settings, shared.clone())?;
+        // Room for a second of cycles (at least 64): a publisher that stalls that long drops.
+        let ring_cycles = ((1.0 / period.as_secs_f64()).ceil() as usize).clamp(64, 10_000);
+        let stream = control.diagnostics_stream(ring_cycles);
 
         let outputs = Outputs {
             commands,
             diagnostics,
             command_rx,
-            reader,
+            stream,
             shared: shared.clone(),
             idle: (4 * period).max(Duration::from_millis(20)),
             command_topic: config.command_topic.clone(),
@@ -362,6 +367,7 @@ impl MpcNode {
             parameter_sets_refused: load(&s.parameter_sets_refused),
             commands_published: load(&s.commands_published),
             diagnostics_published: load(&s.diagnostics_published),
+            diagnostics_dropped: load(&s.diagnostics_dropped),
             publish_errors: load(&s.publish_errors),
             controller,
         }
@@ -712,16 +718,15 @@ impl Outputs {
                     }
                 }
             }
-            let fresh = self.reader.read_new(|d| {
+            let (publisher, shared) = (&self.diagnostics, &self.shared);
+            self.stream.drain(|d| {
                 buf.data.clear();
                 buf.data.extend_from_slice(d);
-            });
-            if fresh.is_some() {
-                match self.diagnostics.publish(buf.clone()) {
-                    Ok(()) => Shared::bump(&self.shared.diagnostics_published),
-                    Err(_) => Shared::bump(&self.shared.publish_errors),
+                match publisher.publish(buf.clone()) {
+                    Ok(()) => Shared::bump(&shared.diagnostics_published),
+                    Err(_) => Shared::bump(&shared.publish_errors),
                 }
-            }
+            });
             let status = self.shared.status();
             if status != last_status {
                 self.log_transition(last_status, status);

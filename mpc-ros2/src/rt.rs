@@ -3,7 +3,7 @@
 //! ```text
 //!  DDS in thread ──StateSlot (triple buffer)──► RT thread ──CommandSlot (triple buffer)──► DDS out thread
 //!  /joint_states                                 update()                                   command topic
-//!  ~/reference ──ReferenceWriter──────────────►  (controller)  ──DiagnosticsReader────────► ~/diagnostics
+//!  ~/reference ──ReferenceWriter──────────────►  (controller)  ──DiagnosticsStream (ring)──► ~/diagnostics
 //!  parameter services ──ParameterHandle───────►                ──stats (triple buffer)────► MpcNode::stats
 //! ```
 //!
@@ -106,6 +106,7 @@ pub(crate) struct Shared {
     pub(crate) parameter_sets_refused: AtomicU64,
     pub(crate) commands_published: AtomicU64,
     pub(crate) diagnostics_published: AtomicU64,
+    pub(crate) diagnostics_dropped: AtomicU64,
     pub(crate) publish_errors: AtomicU64,
     /// Why the last activation failed (written with `try_lock` by the RT thread, so it never
     /// waits; read by the publishing thread for the log).
@@ -130,6 +131,7 @@ impl Shared {
             parameter_sets_refused: AtomicU64::new(0),
             commands_published: AtomicU64::new(0),
             diagnostics_published: AtomicU64::new(0),
+            diagnostics_dropped: AtomicU64::new(0),
             publish_errors: AtomicU64::new(0),
             activation_error: Mutex::new(None),
         }
@@ -268,6 +270,11 @@ impl LoopMonitor {
         *rx.output_buffer()
     }
 
+    /// Cycles whose diagnostics the [`DiagnosticsStream`] had no room for.
+    pub fn diagnostics_dropped(&self) -> u64 {
+        self.shared.diagnostics_dropped.load(Ordering::Relaxed)
+    }
+
     /// Asks [`ControlLoop::run`] to return after the current tick.
     pub fn request_stop(&self) {
         self.shared.stop.store(true, Ordering::Release);
@@ -291,6 +298,57 @@ pub struct ControlLoop {
     start: Instant,
     tick: u64,
     last_activation_attempt: Option<Instant>,
+    /// Every cycle's diagnostics to the publisher, when a stream was asked for.
+    diagnostics_tx: Option<rtrb::Producer<f64>>,
+    diagnostics_len: usize,
+}
+
+/// Every control cycle's diagnostics array, in order, from the real-time thread to one
+/// reader (the `~/diagnostics` publisher): a wait-free ring of whole arrays. Unlike the
+/// controller's latest-value [`DiagnosticsReader`](mpc_controller::DiagnosticsReader), a
+/// reader that is late (a DDS publish that took a while) catches up instead of skipping
+/// cycles; only when the ring is full does the real-time thread drop a cycle, and counts it
+/// ([`NodeStats::diagnostics_dropped`](crate::NodeStats::diagnostics_dropped)).
+pub struct DiagnosticsStream {
+    rx: rtrb::Consumer<f64>,
+    len: usize,
+    scratch: Vec<f64>,
+}
+
+impl std::fmt::Debug for DiagnosticsStream {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("DiagnosticsStream")
+            .field("array_len", &self.len)
+            .field("queued_cycles", &(self.rx.slots() / self.len.max(1)))
+            .finish()
+    }
+}
+
+impl DiagnosticsStream {
+    /// Values per array (the diagnostics layout's length).
+    pub fn array_len(&self) -> usize {
+        self.len
+    }
+
+    /// Calls `f` with each cycle's array not read yet, oldest first; returns how many.
+    pub fn drain(&mut self, mut f: impl FnMut(&[f64])) -> usize {
+        let mut n = 0;
+        while let Ok(chunk) = self.rx.read_chunk(self.len) {
+            let (a, b) = chunk.as_slices();
+            if b.is_empty() {
+                f(a);
+            } else {
+                // The array wraps around the end of the ring.
+                self.scratch.clear();
+                self.scratch.extend_from_slice(a);
+                self.scratch.extend_from_slice(b);
+                f(&self.scratch);
+            }
+            chunk.commit_all();
+            n += 1;
+        }
+        n
+    }
 }
 
 impl std::fmt::Debug for ControlLoop {
@@ -352,6 +410,8 @@ impl ControlLoop {
             start: Instant::now(),
             tick: 0,
             last_activation_attempt: None,
+            diagnostics_tx: None,
+            diagnostics_len: mpc_traits::diagnostics::DiagnosticsLayout::new(nx, nu).len(),
         };
         Ok((
             lp,
@@ -365,6 +425,40 @@ impl ControlLoop {
                 stats: Mutex::new(stats_rx),
             },
         ))
+    }
+
+    /// A stream of every cycle's diagnostics, with room for `cycles` arrays (allocated now).
+    /// Asking again replaces the previous stream.
+    pub fn diagnostics_stream(&mut self, cycles: usize) -> DiagnosticsStream {
+        let len = self.diagnostics_len;
+        let (tx, rx) = rtrb::RingBuffer::new(len * cycles.max(1));
+        self.diagnostics_tx = Some(tx);
+        DiagnosticsStream {
+            rx,
+            len,
+            scratch: Vec::with_capacity(len),
+        }
+    }
+
+    /// Copies this cycle's diagnostics into the stream, or counts a drop when it is full.
+    fn stream_diagnostics(&mut self) {
+        let (Some(tx), Some(d)) = (self.diagnostics_tx.as_mut(), self.controller.diagnostics())
+        else {
+            return;
+        };
+        let d = d.as_slice();
+        match tx.write_chunk(self.diagnostics_len) {
+            Ok(mut chunk) if d.len() == self.diagnostics_len => {
+                let (a, b) = chunk.as_mut_slices();
+                let (da, db) = d.split_at(a.len());
+                a.copy_from_slice(da);
+                b.copy_from_slice(db);
+                chunk.commit_all();
+            }
+            // Full (the reader is far behind), or a layout that changed under us: drop
+            // (an uncommitted chunk is discarded) and count.
+            _ => Shared::bump(&self.shared.diagnostics_dropped),
+        }
     }
 
     /// Wakes `thread` (with `unpark`) after every tick: the consumer of the commands.
@@ -420,6 +514,7 @@ impl ControlLoop {
                     // Bad state data still yields a safe (hold) command; count it.
                     Shared::bump(&self.shared.update_errors);
                 }
+                self.stream_diagnostics();
                 publish = true;
             }
         } else if status == NodeStatus::Active {

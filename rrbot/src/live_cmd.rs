@@ -200,12 +200,13 @@ fn run_controller(
     mpc_ros2::logging::shutting_down();
     node.shutdown();
     eprintln!(
-        "rrbot live (controller): {} ticks, {} commands and {} diagnostics published, \
-         {} optimal / {} fallback cycles, {} overruns, {} stale events, {} references \
+        "rrbot live (controller): {} ticks, {} commands and {} diagnostics published ({} \
+         dropped), {} optimal / {} fallback cycles, {} overruns, {} stale events, {} references \
          accepted / {} rejected",
         s.ticks,
         s.commands_published,
         s.diagnostics_published,
+        s.diagnostics_dropped,
         s.controller.optimal,
         s.controller.fallbacks,
         s.overruns,

@@ -281,11 +281,13 @@ mod tests {
     fn joints_stop_at_their_urdf_limits_and_leave_them_freely() {
         // Joint 1 driven hard towards +π: it arrives at the stop, stays on it, never passes.
         let mut p = Plant::new(rrbot(), 1e-3, &[3.0, 0.0], &[4.0, 0.0]).unwrap();
+        let upper = p.model().chain().joints[0].limits.upper.unwrap(); // 3.14159 in the URDF
+        assert!((upper - std::f64::consts::PI).abs() < 1e-5);
         for _ in 0..200 {
             p.advance().unwrap();
-            assert!(p.position()[0] <= 3.14159);
+            assert!(p.position()[0] <= upper);
         }
-        assert_eq!(p.position()[0], 3.14159);
+        assert_eq!(p.position()[0], upper);
         assert!(p.velocity()[0] <= 0.0);
         assert_eq!(p.stop_hits(), 1);
         // Pushed away, it leaves the stop.
@@ -293,7 +295,7 @@ mod tests {
         for _ in 0..100 {
             p.advance().unwrap();
         }
-        assert!(p.position()[0] < 3.14159);
+        assert!(p.position()[0] < upper);
         assert!(Plant::new(rrbot(), 1e-3, &[3.2, 0.0], &[0.0, 0.0]).is_err());
     }
 }

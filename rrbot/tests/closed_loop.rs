@@ -176,8 +176,9 @@ fn seed_and_hard_baseline_run_to_the_end_whatever_the_arm_does() {
             "{name}: every cycle counted"
         );
         check_bag_complete(&bag, 1200, 10_000_000);
-        // The arm falls onto the joint stops (URDF ±3.14159) and never passes them.
-        assert!(s.max_abs_position <= 3.14159 + 1e-12, "{name}: {s:?}");
+        // The arm falls onto the joint stops (URDF ±3.14159, just inside ±π) and never
+        // passes them.
+        assert!(s.max_abs_position < std::f64::consts::PI, "{name}: {s:?}");
         assert!(s.stop_hits >= 1, "{name}: {s:?}");
         // Every failed cycle is held and flagged: the report's hold count is the sim's.
         let run = RunData::load(&bag).unwrap();

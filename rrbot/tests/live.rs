@@ -95,6 +95,10 @@ fn the_arm_tracks_over_dds_through_a_retune_and_a_malformed_reference() {
     assert!(stats.parameter_sets_refused >= 1, "{stats:?}");
     assert!(stats.references_rejected >= 1, "{stats:?}");
     assert!(stats.controller.retunes_applied >= 1, "{stats:?}");
+    // Every cycle's diagnostics went out (none dropped between the threads) and the hardware
+    // side recorded all it received.
+    assert_eq!(stats.diagnostics_dropped, 0, "{stats:?}");
+    assert!(stats.diagnostics_published >= run.cycles, "{stats:?}");
 }
 
 #[test]

@@ -1,0 +1,55 @@
+//! Every control cycle's diagnostics reach the publisher, in order, even when it reads late
+//! (the ring between the real-time thread and the DDS thread); a full ring drops and counts.
+
+mod common;
+
+use mpc_ros2::rt::{ControlLoop, LoopSettings};
+use mpc_ros2::StalePolicy;
+use mpc_traits::diagnostics::{DiagnosticsLayout, TailField};
+use std::time::{Duration, Instant};
+
+fn settings() -> LoopSettings {
+    LoopSettings {
+        period: Duration::from_millis(10),
+        stale_timeout: Duration::from_secs(3600),
+        policy: StalePolicy::StopPublishing,
+    }
+}
+
+#[test]
+fn a_late_reader_gets_every_cycle_in_order_and_a_full_ring_counts_its_drops() {
+    let mut controller = common::controller();
+    controller.on_configure().unwrap();
+    let (mut control, mut states, _commands, monitor) =
+        ControlLoop::new(controller, settings()).unwrap();
+    // Room for 7 cycles: the ring wraps around after a few reads.
+    let mut stream = control.diagnostics_stream(7);
+    let layout = DiagnosticsLayout::new(4, 2);
+    assert_eq!(stream.array_len(), layout.len());
+    states.write(&[0.1, 0.0, -0.1, 0.0]);
+
+    let mut seen = Vec::new();
+    let mut record = |d: &[f64]| {
+        assert_eq!(d.len(), layout.len());
+        assert_eq!((d[0], d[1]), (4.0, 2.0), "a whole array, header first");
+        seen.push(d[layout.tail(TailField::CycleIndex)]);
+    };
+    // Read 5 cycles at a time, 4 times over: 20 cycles through a 7-cycle ring.
+    for _ in 0..4 {
+        for _ in 0..5 {
+            control.tick(Instant::now());
+        }
+        assert_eq!(stream.drain(&mut record), 5);
+    }
+    let first = seen[0];
+    let expected: Vec<f64> = (0..20).map(|k| first + k as f64).collect();
+    assert_eq!(seen, expected, "every cycle once, in order");
+    assert_eq!(monitor.diagnostics_dropped(), 0);
+
+    // A reader that does not read: 7 fit, the next 3 are dropped and counted.
+    for _ in 0..10 {
+        control.tick(Instant::now());
+    }
+    assert_eq!(monitor.diagnostics_dropped(), 3);
+    assert_eq!(stream.drain(|_| {}), 7);
+}
