@@ -131,8 +131,9 @@
 //!
 //! **Real time.** [`Solver::new`] sizes every buffer (working-set factor for up to
 //! `n` constraints, transformed rows, scratch); `solve`, the `update_*` methods (even
-//! the Hessian refactorisation) and the warm starts never allocate — proved by a
-//! counting global allocator in `tests/alloc_free.rs`. No `unsafe`.
+//! the Hessian refactorisation) and the warm starts never allocate or free — proved by
+//! `tests/alloc_free.rs`, which counts this thread's heap operations with the
+//! `allocation-counter` crate (a dev-dependency). No `unsafe`.
 //!
 //! ## Cost
 //!

@@ -1,53 +1,33 @@
-//! Zero heap allocations per cycle after setup, counted by a global allocator.
+//! Zero heap allocations and frees per cycle after setup, counted by `allocation_counter`.
 //!
-//! One `#[test]` only, so no other test thread allocates while counting. Every cycle's
-//! data is prepared before the counting window; inside it run exactly the calls an MPC
-//! cycle makes (updates, working-set / dual warm start, solve, reading results), on
+//! `allocation_counter` is this test binary's global allocator and counts per thread, inside
+//! `measure(..)` only; the solver runs on the calling thread, so that thread's count is the
+//! whole story. (The counter's own self-test is in `mpc-controller/tests/alloc_free.rs`.)
+//! Every cycle's data is prepared before the counting window; inside it run exactly the calls
+//! an MPC cycle makes (updates, working-set / dual warm start, solve, reading results), on
 //! both the dense API and the `QpSolver` adapter, plus the rarer paths: cold start,
 //! Hessian retune, constraint-matrix update, infeasible problem, iteration cap, time limit.
+//!
+//! "Nothing allocated, nothing freed" is `count_total == 0 && count_current == 0`:
+//! `count_total` counts allocations in the window (a `realloc` is an allocation plus a
+//! free, the trait's default the crate keeps) and `count_current` is allocations minus frees
+//! there, so a free of memory allocated before the window makes it negative.
 
 mod common;
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::Duration;
 
+use allocation_counter::{measure, AllocationInfo};
 use common::mpc::{reference_at, CondensedMpc, NU, NX};
 use mpc_traits::solver::{DualWarmStart, QpSettings, QpSolver};
 use solver_activeset::{ActiveSetSolver, ActiveState, Settings, Solver, SolverStatus};
 
-struct Counting;
-
-static COUNTING: AtomicBool = AtomicBool::new(false);
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if COUNTING.load(Ordering::Relaxed) {
-            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        }
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        if COUNTING.load(Ordering::Relaxed) {
-            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        }
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
-
-fn counted<R>(f: impl FnOnce() -> R) -> (R, usize) {
-    ALLOCATIONS.store(0, Ordering::SeqCst);
-    COUNTING.store(true, Ordering::SeqCst);
-    let r = f();
-    COUNTING.store(false, Ordering::SeqCst);
-    (r, ALLOCATIONS.load(Ordering::SeqCst))
+/// (allocations, frees) in a `measure` window.
+fn allocs_frees(info: AllocationInfo) -> (u64, i64) {
+    (
+        info.count_total,
+        info.count_total as i64 - info.count_current,
+    )
 }
 
 struct Cycle {
@@ -81,10 +61,6 @@ fn record(horizon: usize, cycles: usize) -> (CondensedMpc, Vec<Cycle>) {
 
 #[test]
 fn no_allocation_per_cycle_after_setup() {
-    // The counter counts (so a zero below means something).
-    let (v, allocs) = counted(|| std::hint::black_box(vec![1u8; 16]));
-    assert_eq!((v.len(), allocs), (16, 1));
-
     let (mpc, cycles) = record(20, 200);
     let (n, m) = (mpc.qp.n, mpc.qp.m);
 
@@ -98,8 +74,8 @@ fn no_allocation_per_cycle_after_setup() {
         *v *= 1.5;
     }
     let a2 = mpc.qp.a.clone();
-    let ((iters, solved), allocs) = counted(|| {
-        let (mut iters, mut solved) = (0, 0);
+    let (mut iters, mut solved) = (0, 0);
+    let info = measure(|| {
         for (k, c) in cycles.iter().enumerate() {
             solver.update_linear_term(&c.f).unwrap();
             solver.update_row_bounds(&c.l, &c.u).unwrap();
@@ -129,14 +105,13 @@ fn no_allocation_per_cycle_after_setup() {
             solved += info.status.is_solved() as usize;
             std::hint::black_box(solver.solution());
         }
-        (iters, solved)
     });
     assert_eq!(solved, cycles.len());
     assert!(iters > cycles.len(), "the loop did real work");
     assert_eq!(
-        allocs,
-        0,
-        "dense API allocated {allocs} times in {} cycles",
+        allocs_frees(info),
+        (0, 0),
+        "dense API: (allocations, frees) in {} cycles",
         cycles.len()
     );
 
@@ -149,8 +124,8 @@ fn no_allocation_per_cycle_after_setup() {
         },
     )
     .unwrap();
-    let (solved, allocs) = counted(|| {
-        let mut solved = 0;
+    let mut solved = 0;
+    let info = measure(|| {
         for c in &cycles {
             plain.update_linear_term(&c.f).unwrap();
             plain.update_row_bounds(&c.l, &c.u).unwrap();
@@ -159,10 +134,9 @@ fn no_allocation_per_cycle_after_setup() {
             solved += plain.solve().status.is_solved() as usize;
         }
         plain.update_hessian(&h2).unwrap();
-        solved
     });
     assert_eq!(solved, cycles.len());
-    assert_eq!(allocs, 0, "no-cache path allocated {allocs} times");
+    assert_eq!(allocs_frees(info), (0, 0), "no-cache path");
 
     // Early stops: iteration cap and time limit (settings swapped outside the window).
     solver.cold_start();
@@ -172,9 +146,10 @@ fn no_allocation_per_cycle_after_setup() {
             ..Settings::default()
         })
         .unwrap();
-    let (info, allocs) = counted(|| solver.solve());
-    assert_eq!(info.status, SolverStatus::MaxIterations);
-    assert_eq!(allocs, 0);
+    let mut status = SolverStatus::Solved;
+    let info = measure(|| status = solver.solve().status);
+    assert_eq!(status, SolverStatus::MaxIterations);
+    assert_eq!(allocs_frees(info), (0, 0), "iteration cap");
     solver.cold_start();
     solver
         .update_settings(Settings {
@@ -182,9 +157,9 @@ fn no_allocation_per_cycle_after_setup() {
             ..Settings::default()
         })
         .unwrap();
-    let (info, allocs) = counted(|| solver.solve());
-    assert_eq!(info.status, SolverStatus::TimeLimit);
-    assert_eq!(allocs, 0);
+    let info = measure(|| status = solver.solve().status);
+    assert_eq!(status, SolverStatus::TimeLimit);
+    assert_eq!(allocs_frees(info), (0, 0), "time limit");
 
     // Infeasible: a hard position bound the first step cannot reach.
     let mut bad = mpc.clone();
@@ -194,13 +169,13 @@ fn no_allocation_per_cycle_after_setup() {
         &[0.0; NX],
     );
     solver.update_settings(Settings::default()).unwrap();
-    let (info, allocs) = counted(|| {
+    let info = measure(|| {
         solver.update_linear_term(&bad.qp.f).unwrap();
         solver.update_row_bounds(&bad.qp.l, &bad.qp.u).unwrap();
-        solver.solve()
+        status = solver.solve().status;
     });
-    assert_eq!(info.status, SolverStatus::PrimalInfeasible);
-    assert_eq!(allocs, 0);
+    assert_eq!(status, SolverStatus::PrimalInfeasible);
+    assert_eq!(allocs_frees(info), (0, 0), "infeasible");
 
     // The QpSolver adapter, the way the MPC layer drives it: shifted duals every cycle.
     let problem = mpc.qp.to_problem();
@@ -209,8 +184,8 @@ fn no_allocation_per_cycle_after_setup() {
     let p_values: Vec<f64> = problem.p.nzval.iter().map(|v| 2.0 * v).collect();
     let mut lb = mpc.qp.lb.clone();
     let ub = mpc.qp.ub.clone();
-    let ((solved, dual_res), allocs) = counted(|| {
-        let (mut solved, mut dual_res) = (0, 0.0f64);
+    let (mut solved, mut dual_res) = (0, 0.0f64);
+    let info = measure(|| {
         for (k, c) in cycles.iter().enumerate() {
             backend.update_linear_term(&c.f).unwrap();
             lb[0] = -3.0 + 1e-3 * (k % 3) as f64;
@@ -242,10 +217,9 @@ fn no_allocation_per_cycle_after_setup() {
             dual_res = dual_res.max(info.dual_residual);
             std::hint::black_box(backend.primal());
         }
-        (solved, dual_res)
     });
     assert_eq!(solved, cycles.len());
     assert!(dual_res < 1e-8, "stationarity residual {dual_res:e}");
-    assert_eq!(allocs, 0, "QpSolver adapter allocated {allocs} times");
+    assert_eq!(allocs_frees(info), (0, 0), "QpSolver adapter");
     assert!(!backend.allocates_in_solve());
 }
