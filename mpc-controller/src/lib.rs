@@ -94,8 +94,9 @@
 //!
 //! **Real-time guarantee**: after `on_activate`, `update()` performs no heap allocation or
 //! deallocation and takes no lock, references and retunes included — proved by
-//! `tests/alloc_free.rs` (a counting global allocator over 1,000 cycles with another thread
-//! writing references and retunes), provided the solver's own `solve` does not allocate
+//! `tests/alloc_free.rs` (the real-time thread's heap operations counted with the
+//! `allocation-counter` crate over 1,000 cycles while another thread writes references and
+//! retunes), provided the solver's own `solve` does not allocate
 //! ([`MpcSolver::allocates_in_solve`](mpc_traits::mpc::MpcSolver::allocates_in_solve):
 //! Clarabel does, the active-set and OSQP backends do not).
 //!

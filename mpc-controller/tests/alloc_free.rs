@@ -2,124 +2,96 @@
 //! bad), retunes Q/R/S (good and bad) and reads diagnostics — zero heap allocations and zero
 //! deallocations on the real-time thread inside `update()`.
 //!
-//! The counting allocator is this test binary's own `#[global_allocator]`. It counts only
-//! while a thread-local flag is set, and the flag is set only on the control thread around
-//! each `update()` call, so the other thread's (legitimate) allocations are not counted.
+//! `allocation_counter` is this test binary's global allocator. It counts per thread, inside
+//! `measure(..)` only, and the control thread measures only around each `update()` call, so
+//! the other thread's (legitimate) allocations are not counted. The first test below checks
+//! that the counter sees what it must (it is the workspace's one self-test of the counter;
+//! the other zero-allocation tests rely on it).
 //!
-//! `unsafe` here is the unavoidable `unsafe impl GlobalAlloc` forwarding to `System`; the
-//! library itself is `#![forbid(unsafe_code)]`.
+//! "Nothing allocated, nothing freed" is `count_total == 0 && count_current == 0`:
+//! `count_total` counts allocations in the window (a `realloc` is an allocation plus a
+//! free, the trait's default the crate keeps) and `count_current` is allocations minus frees
+//! there, so a free of memory allocated before the window makes it negative. Hence frees =
+//! `count_total − count_current`.
 
 mod common;
 
+use allocation_counter::{measure, opt_out, AllocationInfo};
 use common::{mock_controller, RRBOT_YAML};
-use mpc_controller::backends::is_available;
+use mpc_controller::backends::available;
 use mpc_controller::{
     ControllerError, DefaultSolverBuilder, LoanedInterfaces, MpcController, ReturnType,
     SolverBuilder,
 };
-use mpc_traits::config::{MpcConfig, SolverKind};
+use mpc_traits::config::MpcConfig;
 use mpc_traits::model::ModelBase;
 use mpc_traits::mpc::{
     MpcDims, MpcInput, MpcOutcome, MpcSolver, WeightTuner, WeightUpdate, Weights,
 };
 use mpc_traits::params::ParamValue;
 use mpc_traits::SolverError;
-use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 
-struct Counting;
-
-/// Per-thread counting state: tests run in parallel, and each must see only its own thread.
-struct Counters {
-    on: Cell<bool>,
-    /// `PauseCountingInSolve` pauses only while this is set.
-    pause_in_solve: Cell<bool>,
-    allocs: Cell<usize>,
-    frees: Cell<usize>,
-}
-
 thread_local! {
-    static COUNTERS: Counters = const {
-        Counters {
-            on: Cell::new(false),
-            pause_in_solve: Cell::new(true),
-            allocs: Cell::new(0),
-            frees: Cell::new(0),
-        }
-    };
+    /// `PauseCountingInSolve` pauses only while this is set (per thread: tests run in parallel).
+    static PAUSE_IN_SOLVE: Cell<bool> = const { Cell::new(true) };
 }
 
-fn note(free: bool) {
-    // `try_with`: never touch a destroyed thread-local during thread teardown.
-    let _ = COUNTERS.try_with(|c| {
-        if c.on.get() {
-            let n = if free { &c.frees } else { &c.allocs };
-            n.set(n.get() + 1);
-        }
-    });
+/// (allocations, frees) in a `measure` window.
+fn allocs_frees(info: AllocationInfo) -> (u64, i64) {
+    (
+        info.count_total,
+        info.count_total as i64 - info.count_current,
+    )
 }
 
-// SAFETY: every method forwards unchanged to `System`, which upholds the `GlobalAlloc`
-// contract; the counting touches only const-initialised thread-local `Cell`s (no allocation,
-// no destructor registration).
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        note(false);
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        note(false);
-        unsafe { System.alloc_zeroed(layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        note(false);
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        note(true);
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
-
-/// Runs `f` with counting on for this thread.
-fn counted<R>(f: impl FnOnce() -> R) -> R {
-    COUNTERS.with(|c| c.on.set(true));
-    let r = f();
-    COUNTERS.with(|c| c.on.set(false));
-    r
-}
-
-/// (allocations, deallocations) counted on this thread so far.
-fn counts() -> (usize, usize) {
-    COUNTERS.with(|c| (c.allocs.get(), c.frees.get()))
-}
-
-/// The counter itself works (otherwise a zero proves nothing).
+/// The counter itself works (otherwise a zero proves nothing): on this thread it sees an
+/// allocation, a free (also of memory allocated before the window), a `realloc`, and hides
+/// what runs under `opt_out`; another thread allocating during the window is not counted.
 #[test]
 fn the_counter_sees_allocations_on_this_thread_only() {
-    let before = counts();
-    let v = counted(|| std::hint::black_box(vec![1u8; 64]));
-    counted(|| drop(v));
-    let after = counts();
-    assert_eq!((after.0 - before.0, after.1 - before.1), (1, 1));
-    std::thread::spawn(|| counted(|| std::hint::black_box(vec![1u8; 64])))
-        .join()
-        .unwrap();
+    let info = measure(|| drop(std::hint::black_box(vec![1u8; 64])));
+    assert_eq!(allocs_frees(info), (1, 1), "allocate and free");
+    let mut kept = Vec::new();
+    let info = measure(|| kept = std::hint::black_box(vec![1u8; 64]));
+    assert_eq!(allocs_frees(info), (1, 0), "allocate, keep");
+    let info = measure(|| kept.reserve_exact(4096));
+    assert_eq!(allocs_frees(info), (1, 1), "realloc");
+    let info = measure(|| drop(kept));
+    assert_eq!(allocs_frees(info), (0, 1), "free of older memory");
+    let info = measure(|| opt_out(|| drop(std::hint::black_box(vec![1u8; 64]))));
+    assert_eq!(allocs_frees(info), (0, 0), "opt_out");
+
+    let stop = Arc::new(AtomicBool::new(false));
+    let made = Arc::new(AtomicUsize::new(0));
+    let (stop2, made2) = (stop.clone(), made.clone());
+    let other = std::thread::spawn(move || {
+        while !stop2.load(Ordering::Relaxed) {
+            drop(std::hint::black_box(vec![1u8; 64]));
+            made2.fetch_add(1, Ordering::Relaxed);
+        }
+    });
+    let info = measure(|| {
+        let start = made.load(Ordering::Relaxed);
+        while made.load(Ordering::Relaxed) < start + 1000 {
+            std::thread::yield_now();
+        }
+    });
+    stop.store(true, Ordering::Relaxed);
+    other.join().unwrap();
     assert_eq!(
-        counts(),
-        after,
+        allocs_frees(info),
+        (0, 0),
         "another thread's allocations are not counted here"
     );
 }
 
-/// 1,000 cycles with a busy non-RT thread; returns (allocations, frees, retunes, references).
-fn hammer(c: &mut MpcController, nx: usize, horizon: usize) -> (usize, usize, u64, u64) {
+/// 1,000 cycles with a busy non-RT thread; returns (what `update()` allocated and freed on
+/// this thread, retunes, references).
+fn hammer(c: &mut MpcController, nx: usize, horizon: usize) -> (AllocationInfo, u64, u64) {
     let x0 = vec![0.05; nx];
     c.on_activate(&x0, None).unwrap();
     let writer = c.reference_writer();
@@ -163,11 +135,12 @@ fn hammer(c: &mut MpcController, nx: usize, horizon: usize) -> (usize, usize, u6
     let before = c.stats();
     let mut u = vec![0.0; nu];
     let mut state = x0.clone();
-    let (a0, f0) = counts();
+    let mut in_update = AllocationInfo::default();
     for k in 0..1000 {
         state[0] = 0.05 + 0.01 * ((k % 50) as f64 / 50.0);
-        let r = counted(|| {
-            c.update(
+        let mut r = ReturnType::Error;
+        in_update += measure(|| {
+            r = c.update(
                 Duration::from_millis(k),
                 Duration::from_millis(10),
                 LoanedInterfaces {
@@ -181,15 +154,13 @@ fn hammer(c: &mut MpcController, nx: usize, horizon: usize) -> (usize, usize, u6
         // arriving between cycles, as they would at 1 kHz.
         std::thread::sleep(Duration::from_micros(100));
     }
-    let (a1, f1) = counts();
     stop.store(true, Ordering::Relaxed);
     let published = busy.join().unwrap();
     assert!(published > 0, "the reader saw diagnostics");
     let after = c.stats();
     assert!(u.iter().all(|v| v.is_finite()));
     (
-        a1 - a0,
-        f1 - f0,
+        in_update,
         after.retunes_applied - before.retunes_applied,
         after.references_received - before.references_received,
     )
@@ -199,7 +170,8 @@ fn hammer(c: &mut MpcController, nx: usize, horizon: usize) -> (usize, usize, u6
 fn a_thousand_cycles_with_references_and_retunes_allocate_nothing_mock_solver() {
     let (mut c, _) = mock_controller(RRBOT_YAML);
     c.on_configure().unwrap();
-    let (allocs, frees, retunes, refs) = hammer(&mut c, 4, 10);
+    let (in_update, retunes, refs) = hammer(&mut c, 4, 10);
+    let (allocs, frees) = allocs_frees(in_update);
     println!("mock: {allocs} allocations, {frees} frees, {retunes} retunes and {refs} references applied in 1000 cycles");
     assert!(
         retunes > 0 && refs > 0,
@@ -209,16 +181,19 @@ fn a_thousand_cycles_with_references_and_retunes_allocate_nothing_mock_solver() 
     assert_eq!(frees, 0, "deallocations inside update()");
     // A node may deactivate / reactivate from its real-time thread (e.g. on stale joint
     // states): those transitions allocate nothing either (and take no lock).
-    let before = counts();
-    counted(|| {
+    let info = measure(|| {
         c.on_deactivate().unwrap();
         c.on_activate(&[0.0; 4], Some(&[0.0, 0.0])).unwrap();
     });
-    assert_eq!(counts(), before, "on_deactivate + on_activate allocated");
+    assert_eq!(
+        allocs_frees(info),
+        (0, 0),
+        "on_deactivate + on_activate: (allocations, frees)"
+    );
 }
 
-/// Delegates to a real solver, with counting paused inside `solve()` only when the backend
-/// declares that its solve allocates (Clarabel): the controller's own path, the real
+/// Delegates to a real solver, with counting paused (`opt_out`) inside `solve()` only when the
+/// backend declares that its solve allocates (Clarabel): the controller's own path, the real
 /// formulation's `apply_weights` (Hessian value update) and everything else stay counted.
 struct PauseCountingInSolve(Box<dyn MpcSolver>);
 
@@ -227,13 +202,12 @@ impl MpcSolver for PauseCountingInSolve {
         self.0.dims()
     }
     fn solve(&mut self, input: &MpcInput<'_>) -> Result<MpcOutcome, SolverError> {
-        if !self.0.allocates_in_solve() || !COUNTERS.with(|c| c.pause_in_solve.get()) {
+        if !self.0.allocates_in_solve() || !PAUSE_IN_SOLVE.get() {
             return self.0.solve(input);
         }
-        let was = COUNTERS.with(|c| c.on.replace(false));
-        let r = self.0.solve(input);
-        COUNTERS.with(|c| c.on.set(was));
-        r
+        let mut r = None;
+        opt_out(|| r = Some(self.0.solve(input)));
+        r.expect("opt_out runs its closure")
     }
     fn inputs(&self) -> &[f64] {
         self.0.inputs()
@@ -266,14 +240,7 @@ impl MpcSolver for PauseCountingInSolve {
 
 #[test]
 fn a_thousand_cycles_allocate_nothing_on_the_real_stack() {
-    for kind in [
-        SolverKind::ActiveSet,
-        SolverKind::Clarabel,
-        SolverKind::Osqp,
-    ] {
-        if !is_available(kind) {
-            continue;
-        }
+    for kind in available() {
         for formulation in ["condensed", "sparse"] {
             let mut c = MpcController::new();
             c.on_init().unwrap();
@@ -296,7 +263,8 @@ fn a_thousand_cycles_allocate_nothing_on_the_real_stack() {
             .unwrap();
             c.on_configure().unwrap();
             let paused = c.solver().unwrap().allocates_in_solve();
-            let (allocs, frees, retunes, refs) = hammer(&mut c, 4, 10);
+            let (in_update, retunes, refs) = hammer(&mut c, 4, 10);
+            let (allocs, frees) = allocs_frees(in_update);
             println!(
                 "{}/{formulation}: {allocs} allocations, {frees} frees in update() over 1000 cycles \
                  ({retunes} retunes, {refs} references applied){}",
@@ -305,26 +273,21 @@ fn a_thousand_cycles_allocate_nothing_on_the_real_stack() {
             );
             assert!(retunes > 0 && refs > 0);
             assert_eq!((allocs, frees), (0, 0), "{}/{formulation}", kind.name());
-            let before = counts();
-            counted(|| {
+            let (allocs, frees) = allocs_frees(measure(|| {
                 c.on_deactivate().unwrap();
                 c.on_activate(&[0.0; 4], Some(&[0.0, 0.0])).unwrap();
-            });
-            let after = counts();
+            }));
             println!(
-                "  {}/{formulation} on_deactivate + on_activate: {} allocations, {} frees",
+                "  {}/{formulation} on_deactivate + on_activate: {allocs} allocations, {frees} frees",
                 kind.name(),
-                after.0 - before.0,
-                after.1 - before.1
             );
             if paused {
                 // For the record: what the backend's solve allocates per cycle.
                 let mut u = [0.0; 2];
                 let x = [0.05, 0.0, 0.05, 0.0];
-                COUNTERS.with(|c| c.pause_in_solve.set(false));
-                let (a0, _) = counts();
-                for _ in 0..100 {
-                    counted(|| {
+                PAUSE_IN_SOLVE.set(false);
+                let info = measure(|| {
+                    for _ in 0..100 {
                         c.update(
                             Duration::ZERO,
                             Duration::ZERO,
@@ -332,16 +295,15 @@ fn a_thousand_cycles_allocate_nothing_on_the_real_stack() {
                                 state: &x,
                                 command: &mut u,
                             },
-                        )
-                    });
-                }
-                let (a1, _) = counts();
-                COUNTERS.with(|c| c.pause_in_solve.set(true));
+                        );
+                    }
+                });
+                PAUSE_IN_SOLVE.set(true);
                 println!(
                     "  {}/{formulation} solve() itself: {:.1} Rust-heap allocations per cycle \
                      (a C library's own malloc is not seen by this counter)",
                     kind.name(),
-                    (a1 - a0) as f64 / 100.0
+                    info.count_total as f64 / 100.0
                 );
             }
         }
