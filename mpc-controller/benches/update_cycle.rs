@@ -4,32 +4,17 @@
 //! result as a ratio between the two variants of one backend in the same run.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use mpc_controller::backends::is_available;
+use mpc_controller::backends::available;
 use mpc_controller::{DefaultSolverBuilder, LoanedInterfaces, MpcController, SolverBuilder};
-use mpc_traits::config::{MpcConfig, SolverKind};
+use mpc_traits::config::MpcConfig;
 use mpc_traits::model::ModelBase;
 use mpc_traits::mpc::MpcInput;
 use mpc_traits::params::{ParamValue, Parameters};
 use std::sync::Arc;
 use std::time::Duration;
 
-const YAML: &str = r#"
-joints: [joint1, joint2]
-prediction_horizon: 20
-dt: 0.01
-A_data: [1.0, 0.01, 0.0, 0.0,  0.0, 1.0, 0.0, 0.0,  0.0, 0.0, 1.0, 0.01,  0.0, 0.0, 0.0, 1.0]
-B_data: [0.00005, 0.0,  0.01, 0.0,  0.0, 0.00005,  0.0, 0.01]
-Q_diag: [100.0, 1.0, 100.0, 1.0]
-R_diag: [0.1, 0.1]
-S_diag: [1.0, 1.0]
-state_lower: [-3.1, -5.0, -3.1, -5.0]
-state_upper: [3.1, 5.0, 3.1, 5.0]
-velocity_indices: [1, 3]
-input_lower: [-3.0, -3.0]
-input_upper: [3.0, 3.0]
-input_rate_lower: [-10.0, -10.0]
-input_rate_upper: [10.0, 10.0]
-"#;
+/// The tests' RRBot configuration (horizon 10 there; set to 20 below).
+const YAML: &str = include_str!("../tests/common/rrbot.yaml");
 
 fn plant(x: &mut [f64; 4], u: &[f64]) {
     let dt = 0.01;
@@ -47,16 +32,11 @@ fn reference(k: u64) -> [f64; 4] {
 
 fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("cycle_rrbot_n20");
-    for kind in [
-        SolverKind::ActiveSet,
-        SolverKind::Clarabel,
-        SolverKind::Osqp,
-    ] {
-        if !is_available(kind) {
-            continue;
-        }
+    for kind in available() {
         for formulation in ["condensed", "sparse"] {
             let mut p = Parameters::from_yaml_str(YAML, None).unwrap();
+            p.set("prediction_horizon", ParamValue::Integer(20))
+                .unwrap();
             p.set("solver", ParamValue::String(kind.name().into()))
                 .unwrap();
             p.set("formulation", ParamValue::String(formulation.into()))

@@ -14,32 +14,9 @@ use std::sync::atomic::{AtomicU8, AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 
-/// A 2-joint arm, nx = 4, nu = 2, the RRBot's sizes and limits.
-pub const RRBOT_YAML: &str = r#"
-mpc_controller:
-  ros__parameters:
-    joints: [joint1, joint2]
-    prediction_horizon: 10
-    dt: 0.01
-    A_data: [1.0, 0.01, 0.0, 0.0,
-             0.0, 1.0,  0.0, 0.0,
-             0.0, 0.0,  1.0, 0.01,
-             0.0, 0.0,  0.0, 1.0]
-    B_data: [0.00005, 0.0,
-             0.01,    0.0,
-             0.0,     0.00005,
-             0.0,     0.01]
-    Q_diag: [100.0, 1.0, 100.0, 1.0]
-    R_diag: [0.1, 0.1]
-    S_diag: [1.0, 1.0]
-    state_lower: [-3.1, -5.0, -3.1, -5.0]
-    state_upper: [3.1, 5.0, 3.1, 5.0]
-    velocity_indices: [1, 3]
-    input_lower: [-3.0, -3.0]
-    input_upper: [3.0, 3.0]
-    input_rate_lower: [-10.0, -10.0]
-    input_rate_upper: [10.0, 10.0]
-"#;
+/// A 2-joint arm, nx = 4, nu = 2, the RRBot's sizes and limits, horizon 10 (the benchmark
+/// `benches/update_cycle.rs` reads the same file).
+pub const RRBOT_YAML: &str = include_str!("rrbot.yaml");
 
 /// How the mock answers.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
