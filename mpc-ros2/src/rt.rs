@@ -377,7 +377,8 @@ impl ControlLoop {
         &self.controller
     }
 
-    /// One tick at `now`. Allocation-free while active (tested with a counting allocator).
+    /// One tick at `now`. Allocation-free while active (`tests/rt_alloc.rs` counts this
+    /// thread's heap operations over 1,000 ticks).
     pub fn tick(&mut self, now: Instant) {
         self.state_rx.update();
         let slot = self.state_rx.output_buffer();

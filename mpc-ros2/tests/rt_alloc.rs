@@ -1,55 +1,23 @@
 //! The node's real-time tick allocates nothing: 1,000 `ControlLoop::tick` calls while another
 //! thread writes joint states, references (good and bad) and retunes, as the DDS thread does.
 //!
-//! The counting allocator is this test binary's own `#[global_allocator]`; it counts only
-//! while a thread-local flag is set, and the flag is set only around `tick()` on the control
-//! thread. `unsafe` is the unavoidable `unsafe impl GlobalAlloc` forwarding to `System`; the
-//! library itself is `#![forbid(unsafe_code)]`.
+//! `allocation_counter` is this test binary's global allocator. It counts per thread, inside
+//! `measure(..)` only, and only `tick()` on the control thread is measured, so the other
+//! thread's allocations are not counted. (The counter's own self-test is in
+//! `mpc-controller/tests/alloc_free.rs`.) "Nothing allocated, nothing freed" is
+//! `count_total == 0 && count_current == 0`: `count_total` counts the allocations in the
+//! window (a `realloc` is an allocation plus a free) and `count_current` is allocations minus
+//! frees there, so a free of older memory (say, a dropped message) makes it negative.
 
 mod common;
 
+use allocation_counter::{measure, AllocationInfo};
 use mpc_ros2::rt::{ControlLoop, LoopSettings, NodeStatus};
 use mpc_ros2::StalePolicy;
 use mpc_traits::params::ParamValue;
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
-
-thread_local! {
-    static COUNTING: Cell<bool> = const { Cell::new(false) };
-    static EVENTS: Cell<u64> = const { Cell::new(0) };
-}
-
-struct Counting;
-
-fn note() {
-    // `try_with`: the allocator may run during thread teardown.
-    let _ = COUNTING.try_with(|on| {
-        if on.get() {
-            let _ = EVENTS.try_with(|e| e.set(e.get() + 1));
-        }
-    });
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        note();
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        note();
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        note();
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
 
 #[test]
 fn a_thousand_ticks_allocate_nothing() {
@@ -95,14 +63,10 @@ fn a_thousand_ticks_allocate_nothing() {
         }
     });
 
-    let mut events = 0;
+    let mut in_tick = AllocationInfo::default();
     let mut published = 0;
     for _ in 0..1000 {
-        EVENTS.with(|e| e.set(0));
-        COUNTING.with(|c| c.set(true));
-        control.tick(Instant::now());
-        COUNTING.with(|c| c.set(false));
-        events += EVENTS.with(|e| e.get());
+        in_tick += measure(|| control.tick(Instant::now()));
         if commands.read_new().is_some_and(|c| c.publish) {
             published += 1;
         }
@@ -111,7 +75,11 @@ fn a_thousand_ticks_allocate_nothing() {
     stop.store(true, Ordering::Relaxed);
     other.join().unwrap();
 
-    assert_eq!(events, 0, "heap allocations or frees inside tick()");
+    assert_eq!(
+        (in_tick.count_total, in_tick.count_current),
+        (0, 0),
+        "heap allocations or frees inside tick(): {in_tick:?}"
+    );
     assert_eq!(published, 1000);
     let stats = monitor.controller_stats();
     assert!(stats.cycles >= 1000, "{stats:?}");
