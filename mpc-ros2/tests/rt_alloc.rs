@@ -32,6 +32,8 @@ fn a_thousand_ticks_allocate_nothing() {
     };
     let (mut control, mut states, mut commands, monitor) =
         ControlLoop::new(controller, settings).unwrap();
+    // The node's diagnostics ring is written inside tick() too.
+    let mut diagnostics = control.diagnostics_stream(64);
 
     states.write(&[0.0, 0.0, 0.0, 0.0]);
     control.tick(Instant::now()); // activation: a lifecycle transition, not counted
@@ -63,13 +65,15 @@ fn a_thousand_ticks_allocate_nothing() {
         }
     });
 
+    diagnostics.drain(|_| {});
     let mut in_tick = AllocationInfo::default();
-    let mut published = 0;
+    let (mut published, mut streamed) = (0, 0);
     for _ in 0..1000 {
         in_tick += measure(|| control.tick(Instant::now()));
         if commands.read_new().is_some_and(|c| c.publish) {
             published += 1;
         }
+        streamed += diagnostics.drain(|_| {});
         std::thread::sleep(Duration::from_micros(300));
     }
     stop.store(true, Ordering::Relaxed);
@@ -81,6 +85,8 @@ fn a_thousand_ticks_allocate_nothing() {
         "heap allocations or frees inside tick(): {in_tick:?}"
     );
     assert_eq!(published, 1000);
+    assert_eq!(streamed, 1000, "every cycle's diagnostics through the ring");
+    assert_eq!(monitor.diagnostics_dropped(), 0);
     let stats = monitor.controller_stats();
     assert!(stats.cycles >= 1000, "{stats:?}");
     assert!(
