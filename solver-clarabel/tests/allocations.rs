@@ -1,17 +1,13 @@
 //! How much Clarabel allocates per cycle after setup (reported, not required to be zero:
 //! `allocates_in_solve()` says so), and that the updates themselves allocate nothing.
 //!
-//! A counting global allocator (`stats_alloc`, safe API) wraps the system one. This test binary
-//! has no libtest harness (`harness = false`), so no other thread allocates while it counts.
+//! Counted with `allocation-counter` (the workspace's allocation counter: per thread, inside
+//! `measure` only; a realloc counts as one allocation).
 
+use allocation_counter::measure;
 use mpc_traits::conformance::{self, random_qp};
 use mpc_traits::solver::{QpSettings, QpSolver, SolverStatus};
 use solver_clarabel::ClarabelSolver;
-use stats_alloc::{Region, StatsAlloc, INSTRUMENTED_SYSTEM};
-use std::alloc::System;
-
-#[global_allocator]
-static GLOBAL: &StatsAlloc<System> = &INSTRUMENTED_SYSTEM;
 
 fn main() {
     let f = conformance::fixtures().remove(3);
@@ -22,21 +18,21 @@ fn main() {
     let mut update_allocs = 0;
     for k in 0..5 {
         q[0] = 1.0 + 0.1 * k as f64;
-        let region = Region::new(GLOBAL);
-        s.update_linear_term(&q).unwrap();
-        s.update_bounds(f.problem.bounds()).unwrap();
-        s.update_hessian(&f.problem.p.nzval).unwrap();
-        s.warm_start(&f.solution, None).unwrap();
-        let upd = region.change();
-        update_allocs += upd.allocations + upd.reallocations;
+        let upd = measure(|| {
+            s.update_linear_term(&q).unwrap();
+            s.update_bounds(f.problem.bounds()).unwrap();
+            s.update_hessian(&f.problem.p.nzval).unwrap();
+            s.warm_start(&f.solution, None).unwrap();
+        });
+        update_allocs += upd.count_total;
 
-        let region = Region::new(GLOBAL);
-        let info = s.solve();
-        let st = region.change();
+        let mut info = None;
+        let st = measure(|| info = Some(s.solve()));
+        let info = info.expect("solve ran");
         assert_eq!(info.status, SolverStatus::Solved);
         println!(
-            "clarabel: solve {k} (n = 2, 3 rows, {} iterations): {} allocations, {} reallocations, {} bytes",
-            info.iterations, st.allocations, st.reallocations, st.bytes_allocated
+            "clarabel: solve {k} (n = 2, 3 rows, {} iterations): {} allocations, {} bytes",
+            info.iterations, st.count_total, st.bytes_total
         );
     }
     println!(
@@ -49,12 +45,12 @@ fn main() {
     let p = random_qp(7, 40, 60);
     let mut s = ClarabelSolver::setup(&p, &QpSettings::default()).unwrap();
     s.solve();
-    let region = Region::new(GLOBAL);
-    let info = s.solve();
-    let st = region.change();
+    let mut info = None;
+    let st = measure(|| info = Some(s.solve()));
+    let info = info.expect("solve ran");
     println!(
-        "clarabel: solve (n = 40, 60 rows, {} iterations, {:?}): {} allocations, {} reallocations, {} bytes",
-        info.iterations, info.status, st.allocations, st.reallocations, st.bytes_allocated
+        "clarabel: solve (n = 40, 60 rows, {} iterations, {:?}): {} allocations, {} bytes",
+        info.iterations, info.status, st.count_total, st.bytes_total
     );
     println!("clarabel allocation report: ok");
 }

@@ -1,8 +1,9 @@
 //! After setup, a real-time cycle — `update_linear_term` + `update_bounds` + `warm_start` +
 //! `solve` + reading the solution — performs zero heap allocations on the Rust side.
 //!
-//! A counting global allocator (`stats_alloc`, safe API) wraps the system one. This test binary
-//! has no libtest harness (`harness = false`), so no other thread allocates while it counts.
+//! Counted with `allocation-counter` (the workspace's allocation counter: per thread, inside
+//! `measure` only). `count_total` is the allocations (a realloc counts as one) and
+//! `count_current` allocations minus frees, so "nothing allocated, nothing freed" is both zero.
 //!
 //! OSQP's C code calls `malloc` directly, which no Rust allocator sees. That side was checked
 //! once with valgrind's total heap counts, which do not grow with the number of cycles when
@@ -10,18 +11,15 @@
 //! `valgrind <test binary> <cycles> [polish|no-polish]` prints them; this test takes the cycle
 //! count and the mode as arguments for that purpose.
 
+use allocation_counter::measure;
 use mpc_traits::conformance::{random_qp, SplitMix64};
 use mpc_traits::qp::QpBounds;
 use mpc_traits::solver::{DualWarmStart, QpSettings, QpSolver, SolverStatus};
 use solver_osqp::OsqpSolver;
-use stats_alloc::{Region, StatsAlloc, INSTRUMENTED_SYSTEM};
-use std::alloc::System;
 
-#[global_allocator]
-static GLOBAL: &StatsAlloc<System> = &INSTRUMENTED_SYSTEM;
-
-/// Runs `cycles` update + warm start + solve cycles; returns (allocations, solved count).
-fn run(polish: bool, cycles: usize) -> (usize, usize) {
+/// Runs `cycles` update + warm start + solve cycles; returns (allocations, net allocations
+/// minus frees, solved count).
+fn run(polish: bool, cycles: usize) -> (u64, i64, usize) {
     // An MPC-sized problem: 40 variables, 60 rows, random bounds (equalities included).
     let problem = random_qp(7, 40, 60);
     let settings = QpSettings {
@@ -43,44 +41,44 @@ fn run(polish: bool, cycles: usize) -> (usize, usize) {
     let mut yr = vec![0.0; problem.m()];
     let mut solved = 0;
 
-    let region = Region::new(GLOBAL);
-    for _ in 0..cycles {
-        for v in q.iter_mut() {
-            *v += rng.uniform(-0.05, 0.05);
+    let stats = measure(|| {
+        for _ in 0..cycles {
+            for v in q.iter_mut() {
+                *v += rng.uniform(-0.05, 0.05);
+            }
+            // Shift every finite row bound a little (same finiteness, intervals stay intervals).
+            let shift = rng.uniform(-0.02, 0.02);
+            for (lo, hi) in l.iter_mut().zip(u.iter_mut()) {
+                *lo += shift;
+                *hi += shift;
+            }
+            solver.update_linear_term(&q).unwrap();
+            let bounds = QpBounds {
+                lb: &problem.lb,
+                ub: &problem.ub,
+                l: &l,
+                u: &u,
+            };
+            solver.update_bounds(bounds).unwrap();
+            solver
+                .warm_start(
+                    &z,
+                    Some(DualWarmStart {
+                        bounds: &yb,
+                        rows: &yr,
+                    }),
+                )
+                .unwrap();
+            let info = solver.solve();
+            if info.status == SolverStatus::Solved {
+                solved += 1;
+            }
+            z.copy_from_slice(solver.primal());
+            yb.copy_from_slice(solver.dual_bounds());
+            yr.copy_from_slice(solver.dual_rows());
         }
-        // Shift every finite row bound a little (same finiteness, intervals stay intervals).
-        let shift = rng.uniform(-0.02, 0.02);
-        for (lo, hi) in l.iter_mut().zip(u.iter_mut()) {
-            *lo += shift;
-            *hi += shift;
-        }
-        solver.update_linear_term(&q).unwrap();
-        let bounds = QpBounds {
-            lb: &problem.lb,
-            ub: &problem.ub,
-            l: &l,
-            u: &u,
-        };
-        solver.update_bounds(bounds).unwrap();
-        solver
-            .warm_start(
-                &z,
-                Some(DualWarmStart {
-                    bounds: &yb,
-                    rows: &yr,
-                }),
-            )
-            .unwrap();
-        let info = solver.solve();
-        if info.status == SolverStatus::Solved {
-            solved += 1;
-        }
-        z.copy_from_slice(solver.primal());
-        yb.copy_from_slice(solver.dual_bounds());
-        yr.copy_from_slice(solver.dual_rows());
-    }
-    let stats = region.change();
-    (stats.allocations + stats.reallocations, solved)
+    });
+    (stats.count_total, stats.count_current, solved)
 }
 
 fn main() {
@@ -95,12 +93,16 @@ fn main() {
         _ => &[false, true],
     };
     for &polish in modes {
-        let (allocations, solved) = run(polish, cycles);
+        let (allocations, net, solved) = run(polish, cycles);
         println!(
-            "osqp (polish = {polish}): {cycles} cycles, {solved} solved, {allocations} Rust heap allocations"
+            "osqp (polish = {polish}): {cycles} cycles, {solved} solved, {allocations} Rust heap allocations, {net} net"
         );
         assert_eq!(solved, cycles, "every cycle should solve");
-        assert_eq!(allocations, 0, "a real-time cycle must not allocate");
+        assert_eq!(
+            (allocations, net),
+            (0, 0),
+            "a real-time cycle must neither allocate nor free"
+        );
     }
     println!("osqp allocation test: ok");
 }
