@@ -378,6 +378,58 @@ pub fn check_misuse_errors(setup: SetupFn<'_>, settings: &QpSettings) {
     assert!(max_abs_diff(s.primal(), &fixture.solution) < 1e-3);
 }
 
+/// Generates a backend's contract tests: `known_solutions_and_dual_signs`,
+/// `primal_infeasible_is_never_solved`, `updates_match_a_fresh_setup` and
+/// `misuse_is_an_error` (the four checks of this module), and the `setup` function they use
+/// (the backend's `setup(&QpProblem, &QpSettings) -> Result<Self, SolverError>` boxed as a
+/// `dyn QpSolver`). `settings` and `tol` apply to the two accuracy checks; the infeasibility
+/// and misuse checks run with the default settings. Use it at the top level of an
+/// integration-test file:
+///
+/// ```ignore
+/// mpc_traits::qp_solver_contract_tests!(ClarabelSolver, settings = tight(), tol = 1e-6);
+/// ```
+#[macro_export]
+macro_rules! qp_solver_contract_tests {
+    ($backend:ty, settings = $settings:expr, tol = $tol:expr) => {
+        fn setup(
+            p: &$crate::qp::QpProblem,
+            s: &$crate::solver::QpSettings,
+        ) -> ::std::result::Result<
+            ::std::boxed::Box<dyn $crate::solver::QpSolver>,
+            $crate::SolverError,
+        > {
+            Ok(::std::boxed::Box::new(<$backend>::setup(p, s)?))
+        }
+
+        #[test]
+        fn known_solutions_and_dual_signs() {
+            $crate::conformance::check_known_solutions(&setup, &$settings, $tol);
+        }
+
+        #[test]
+        fn primal_infeasible_is_never_solved() {
+            $crate::conformance::check_primal_infeasible(
+                &setup,
+                &$crate::solver::QpSettings::default(),
+            );
+        }
+
+        #[test]
+        fn updates_match_a_fresh_setup() {
+            $crate::conformance::check_updates_match_fresh_setup(&setup, &$settings, $tol);
+        }
+
+        #[test]
+        fn misuse_is_an_error() {
+            $crate::conformance::check_misuse_errors(
+                &setup,
+                &$crate::solver::QpSettings::default(),
+            );
+        }
+    };
+}
+
 /// Runs every check.
 pub fn check_all(setup: SetupFn<'_>, settings: &QpSettings, tol: f64) {
     check_known_solutions(setup, settings, tol);

@@ -7,10 +7,6 @@ use mpc_traits::SolverError;
 use solver_clarabel::ClarabelSolver;
 use std::time::Duration;
 
-fn setup(p: &QpProblem, s: &QpSettings) -> Result<Box<dyn QpSolver>, SolverError> {
-    Ok(Box::new(ClarabelSolver::setup(p, s)?))
-}
-
 /// Tight tolerances: Clarabel reaches them in a few extra iterations and the fixtures are
 /// compared to hand-derived values.
 fn tight() -> QpSettings {
@@ -21,25 +17,7 @@ fn tight() -> QpSettings {
     }
 }
 
-#[test]
-fn known_solutions_and_dual_signs() {
-    conformance::check_known_solutions(&setup, &tight(), 1e-6);
-}
-
-#[test]
-fn primal_infeasible_is_never_solved() {
-    conformance::check_primal_infeasible(&setup, &QpSettings::default());
-}
-
-#[test]
-fn updates_match_a_fresh_setup() {
-    conformance::check_updates_match_fresh_setup(&setup, &tight(), 1e-6);
-}
-
-#[test]
-fn misuse_is_an_error() {
-    conformance::check_misuse_errors(&setup, &QpSettings::default());
-}
+mpc_traits::qp_solver_contract_tests!(ClarabelSolver, settings = tight(), tol = 1e-6);
 
 #[test]
 fn infeasible_iterate_is_nan_not_a_certificate() {

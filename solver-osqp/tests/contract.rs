@@ -7,10 +7,6 @@ use mpc_traits::SolverError;
 use solver_osqp::OsqpSolver;
 use std::time::Duration;
 
-fn setup(p: &QpProblem, s: &QpSettings) -> Result<Box<dyn QpSolver>, SolverError> {
-    Ok(Box::new(OsqpSolver::setup(p, s)?))
-}
-
 /// Tight tolerances with polishing: the polished point is exact up to the linear solve, so the
 /// fixtures' hand-derived values are matched to 1e-6.
 fn tight() -> QpSettings {
@@ -22,10 +18,7 @@ fn tight() -> QpSettings {
     }
 }
 
-#[test]
-fn known_solutions_and_dual_signs() {
-    conformance::check_known_solutions(&setup, &tight(), 1e-6);
-}
+mpc_traits::qp_solver_contract_tests!(OsqpSolver, settings = tight(), tol = 1e-6);
 
 #[test]
 fn known_solutions_without_polish() {
@@ -34,21 +27,6 @@ fn known_solutions_without_polish() {
         ..tight()
     };
     conformance::check_known_solutions(&setup, &s, 1e-5);
-}
-
-#[test]
-fn primal_infeasible_is_never_solved() {
-    conformance::check_primal_infeasible(&setup, &QpSettings::default());
-}
-
-#[test]
-fn updates_match_a_fresh_setup() {
-    conformance::check_updates_match_fresh_setup(&setup, &tight(), 1e-6);
-}
-
-#[test]
-fn misuse_is_an_error() {
-    conformance::check_misuse_errors(&setup, &QpSettings::default());
 }
 
 #[test]
