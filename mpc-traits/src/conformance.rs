@@ -56,6 +56,20 @@ fn dense(m: usize, n: usize, a_row_major: &[f64]) -> CscMatrix {
     )
 }
 
+/// The smallest primal-infeasible QP: one variable, `min ½z²` with `z ≥ 0` as a bound and
+/// `z ≤ −1` as a row. For backend tests of what an infeasible solve leaves behind.
+pub fn row_infeasible_1d() -> QpProblem {
+    QpProblem {
+        p: dense_upper(1, &[1.0]),
+        q: vec![0.0],
+        a: dense(1, 1, &[1.0]),
+        l: vec![-INF],
+        u: vec![-1.0],
+        lb: vec![0.0],
+        ub: vec![INF],
+    }
+}
+
 /// Small strictly convex QPs with known solutions and duals (all strictly complementary, so the
 /// duals are unique).
 pub fn fixtures() -> Vec<Fixture> {

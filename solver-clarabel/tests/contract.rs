@@ -21,15 +21,7 @@ mpc_traits::qp_solver_contract_tests!(ClarabelSolver, settings = tight(), tol = 
 
 #[test]
 fn infeasible_iterate_is_nan_not_a_certificate() {
-    let p = QpProblem {
-        p: CscMatrix::from_fn_pattern(1, 1, |_, _| true, |_, _| 1.0),
-        q: vec![0.0],
-        a: CscMatrix::from_fn_pattern(1, 1, |_, _| true, |_, _| 1.0),
-        l: vec![-f64::INFINITY],
-        u: vec![-1.0],
-        lb: vec![0.0],
-        ub: vec![f64::INFINITY],
-    };
+    let p = conformance::row_infeasible_1d();
     let mut s = ClarabelSolver::setup(&p, &QpSettings::default()).unwrap();
     let info = s.solve();
     assert_eq!(info.status, SolverStatus::PrimalInfeasible);

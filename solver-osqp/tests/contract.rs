@@ -41,16 +41,7 @@ fn free_rows_and_bounds_are_not_stacked() {
 
 #[test]
 fn infeasible_iterate_is_nan_and_the_next_solve_starts_cold() {
-    // z ≥ 0 and z ≤ −1 (as a row).
-    let p = QpProblem {
-        p: CscMatrix::from_fn_pattern(1, 1, |_, _| true, |_, _| 1.0),
-        q: vec![0.0],
-        a: CscMatrix::from_fn_pattern(1, 1, |_, _| true, |_, _| 1.0),
-        l: vec![-f64::INFINITY],
-        u: vec![-1.0],
-        lb: vec![0.0],
-        ub: vec![f64::INFINITY],
-    };
+    let p = conformance::row_infeasible_1d();
     let mut s = OsqpSolver::setup(&p, &QpSettings::default()).unwrap();
     let info = s.solve();
     assert_eq!(info.status, SolverStatus::PrimalInfeasible, "{info:?}");
