@@ -145,8 +145,9 @@ impl FallbackPlan {
             return None;
         }
         self.periods += 1;
-        // The small margin keeps ⌊10 · 0.1⌋ at 1 despite rounding.
-        let k = (self.periods as f64 * period_in_steps + 1e-9).floor();
+        // A relative margin: σ comes from a period rounded to whole nanoseconds (dt = 1/30 s
+        // gives σ = 0.99999999), and ⌊10 · 0.1⌋ must stay 1 despite rounding.
+        let k = (self.periods as f64 * period_in_steps * (1.0 + 1e-6)).floor();
         if !(k.is_finite() && k >= 0.0) || (k as usize + 1) * self.nu > self.plan.len() {
             return None;
         }
@@ -266,6 +267,12 @@ mod tests {
         assert_eq!(steps[9..19], [1; 10]);
         assert_eq!(steps[19..], [2; 10]);
         assert_eq!(p.next_input(0.1), None);
+        // σ a hair below 1 (a period rounded to whole ns): still one plan step per period.
+        p.store(&[1.0, 2.0, 3.0]);
+        let sigma = std::time::Duration::from_secs_f64(1.0 / 30.0).as_secs_f64() * 30.0;
+        assert!(sigma < 1.0);
+        assert_eq!(p.next_input(sigma), Some((1, &[2.0][..])));
+        assert_eq!(p.next_input(sigma), Some((2, &[3.0][..])));
         // 50 Hz with dt = 10 ms: two plan steps per period.
         p.store(&[1.0, 2.0, 3.0]);
         assert_eq!(p.next_input(2.0), Some((2, &[3.0][..])));

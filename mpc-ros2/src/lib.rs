@@ -20,7 +20,8 @@
 //!   `joints` order) on `/effort_controller/commands`, the `~/commands` input of ros2_control's
 //!   `effort_controllers/JointGroupEffortController`. **The effort controller's `joints` must
 //!   list the same joints in the same order**: a command array carries no names;
-//! - publishes `~/diagnostics` every cycle, none skipped (the self-describing layout of
+//! - publishes `~/diagnostics` every cycle, none skipped between the real-time thread and
+//!   the publisher (the self-describing layout of
 //!   [`mpc_traits::diagnostics`], 32 values for nx = 4, nu = 2);
 //! - serves the ROS 2 parameter services ([`parameters`]): every parameter of
 //!   [`PARAMETERS`](mpc_traits::params::PARAMETERS) with its type, value and description;

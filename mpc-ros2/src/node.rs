@@ -718,24 +718,31 @@ impl Outputs {
                     }
                 }
             }
-            let (publisher, shared) = (&self.diagnostics, &self.shared);
-            self.stream.drain(|d| {
-                buf.data.clear();
-                buf.data.extend_from_slice(d);
-                match publisher.publish(buf.clone()) {
-                    Ok(()) => Shared::bump(&shared.diagnostics_published),
-                    Err(_) => Shared::bump(&shared.publish_errors),
-                }
-            });
+            self.publish_diagnostics(&mut buf);
             let status = self.shared.status();
             if status != last_status {
                 self.log_transition(last_status, status);
                 last_status = status;
             }
             if status == NodeStatus::Stopped || self.shared.stop.load(Ordering::Acquire) {
+                // The cycles of the last wake-up, which the drain above may have missed.
+                self.publish_diagnostics(&mut buf);
                 break;
             }
         }
+    }
+
+    /// Publishes every cycle's diagnostics not published yet, oldest first.
+    fn publish_diagnostics(&mut self, buf: &mut Float64MultiArray) {
+        let (publisher, shared) = (&self.diagnostics, &self.shared);
+        self.stream.drain(|d| {
+            buf.data.clear();
+            buf.data.extend_from_slice(d);
+            match publisher.publish(buf.clone()) {
+                Ok(()) => Shared::bump(&shared.diagnostics_published),
+                Err(_) => Shared::bump(&shared.publish_errors),
+            }
+        });
     }
 
     fn log_transition(&self, from: NodeStatus, to: NodeStatus) {

@@ -143,8 +143,7 @@ pub enum CliError {
         /// What is wrong and what is expected.
         message: String,
     },
-    /// A child process could not be started.
-    #[cfg(feature = "dds")]
+    /// A child process or thread could not be started.
     #[error("{what}: {error}")]
     Process {
         /// What was being done.

@@ -27,8 +27,9 @@
 //!
 //! The hardware side records what it observes, one entry per **diagnostics message
 //! received** (one per controller cycle): the diagnostics as published by the controller, the
-//! last reference sent, and the plant's joint state when the message arrived, stamped with
-//! the arrival time (ns since the start of the run). The bag has the same topics and layout as
+//! last reference sent, and the plant's joint state at the physics step the message arrived
+//! in, stamped with that step's time (ns since the start of the run, the clock of the
+//! published joint states). The bag has the same topics and layout as
 //! a simulated run's ([`crate::record`]), so `rrbot report` reads both alike; the tracking error
 //! in the diagnostics is the controller's own (its state against its reference).
 //!
@@ -77,12 +78,9 @@ pub enum LiveError {
         /// True when commands stopped arriving after the run had started.
         during_run: bool,
     },
-    /// The run was interrupted (Ctrl-C, or the controller process ended).
-    #[error("interrupted after {cycles} cycles")]
-    Interrupted {
-        /// Controller cycles recorded before the stop.
-        cycles: u64,
-    },
+    /// Stopped (Ctrl-C, or the controller process ended) before the controller answered.
+    #[error("stopped before the controller answered")]
+    Interrupted,
 }
 
 /// Where the two sides meet.
@@ -169,6 +167,12 @@ pub struct LiveSummary {
     pub joint_states_published: u64,
     /// Diagnostics messages that did not fit the layout (wrong length) and were not recorded.
     pub diagnostics_rejected: u64,
+    /// Diagnostics messages not recorded because the recorder was full (a controller running
+    /// faster than the scenario's rate).
+    pub diagnostics_unrecorded: u64,
+    /// True when the run was stopped before its end (Ctrl-C, the controller process ended):
+    /// the counters and the recording cover the part that ran.
+    pub interrupted: bool,
     /// Largest age of the command applied at a physics step: the command path's latency
     /// plus the controller period.
     pub max_command_age: Duration,
@@ -303,7 +307,7 @@ impl LiveHardware {
         let start = Instant::now();
         while self.bridge.latest_command().is_none() {
             if stop.load(Ordering::Relaxed) {
-                return Err(LiveError::Interrupted { cycles: 0 });
+                return Err(LiveError::Interrupted);
             }
             if start.elapsed() > self.options.connect_timeout {
                 return Err(self.no_controller(start.elapsed(), false));
@@ -325,9 +329,22 @@ impl LiveHardware {
         }
     }
 
-    fn record(&mut self, diag: &[f64], now_ns: u64) {
+    /// Records one diagnostics message with the plant's state at `t_ns` (the physics time of
+    /// the step it arrived in, the clock the joint states are stamped with).
+    fn record(&mut self, diag: &[f64], t_ns: u64) {
         if diag.len() != self.layout.len() {
             self.summary.diagnostics_rejected += 1;
+            return;
+        }
+        if !self.log.push(
+            t_ns,
+            diag,
+            self.reference.last_message(),
+            self.plant.position(),
+            self.plant.velocity(),
+            self.plant.effort(),
+        ) {
+            self.summary.diagnostics_unrecorded += 1;
             return;
         }
         let flag = |f: TailField| diag[self.layout.tail(f)] > 0.5;
@@ -355,18 +372,11 @@ impl LiveHardware {
         }
         self.last_cycle = Some(cycle);
         self.last_control.copy_from_slice(control);
-        self.log.push(
-            now_ns,
-            diag,
-            self.reference.last_message(),
-            self.plant.position(),
-            self.plant.velocity(),
-            self.plant.effort(),
-        );
     }
 
     /// Runs the scenario for its duration, paced to the wall clock at the physics rate, until
-    /// done or `stop` is set. Call [`wait_for_controller`](Self::wait_for_controller) first.
+    /// done or `stop` is set (then [`LiveSummary::interrupted`] says so and the summary covers
+    /// what ran). Call [`wait_for_controller`](Self::wait_for_controller) first.
     pub fn run(
         &mut self,
         stop: &AtomicBool,
@@ -379,11 +389,11 @@ impl LiveHardware {
         let (mut age_sum, mut age_count) = (Duration::ZERO, 0u32);
         let start = Instant::now();
         self.summary.run.realtime = true;
+        let mut steps_run = 0;
         for i in 0..total_steps {
             if stop.load(Ordering::Relaxed) {
-                return Err(LiveError::Interrupted {
-                    cycles: self.summary.run.cycles,
-                });
+                self.summary.interrupted = true;
+                break;
             }
             let scheduled = start + Duration::from_nanos(i * h_ns);
             let now = Instant::now();
@@ -419,11 +429,11 @@ impl LiveHardware {
             if i % every == 0 {
                 self.publish_state(Duration::from_nanos(t_ns))?;
             }
-            let now_ns = start.elapsed().as_nanos() as u64;
             while let Some(diag) = self.diagnostics.next() {
-                self.record(&diag, now_ns);
+                self.record(&diag, t_ns);
             }
             self.plant.advance().map_err(SimError::from)?;
+            steps_run = i + 1;
             for q in self.plant.position() {
                 let s = &mut self.summary.run;
                 s.max_abs_position = s.max_abs_position.max(q.abs());
@@ -432,20 +442,18 @@ impl LiveHardware {
                 self.summary.run.loop_overruns += 1;
             }
         }
-        // The last cycles' diagnostics may still be on the way.
+        // The last cycles' diagnostics may still be on the way; the plant is at its final time.
+        let end_ns = steps_run * h_ns;
         let drain_until = Instant::now() + Duration::from_millis(50);
         while Instant::now() < drain_until {
             match self.diagnostics.next() {
-                Some(diag) => {
-                    let now_ns = start.elapsed().as_nanos() as u64;
-                    self.record(&diag, now_ns);
-                }
+                Some(diag) => self.record(&diag, end_ns),
                 None => std::thread::sleep(Duration::from_millis(2)),
             }
         }
         let s = &mut self.summary;
         s.run.wall_time = start.elapsed();
-        s.run.sim_time = (total_steps * h_ns) as f64 * 1e-9;
+        s.run.sim_time = end_ns as f64 * 1e-9;
         s.mean_command_age = age_sum.checked_div(age_count).unwrap_or_default();
         Ok(self.summary())
     }

@@ -7,7 +7,7 @@
 //! next to a real ROS 2 system.
 
 use crate::cli_args::{CliError, ScenarioSelect, SimOverrides};
-use crate::sim_cmd::{print_outputs, with_progress};
+use crate::sim_cmd::{on_loop_thread, print_outputs, with_progress};
 use clap::{Args, ValueEnum};
 use mpc_ros2::{DdsConfig, DiscoveryRange};
 use rrbot::live::{start_controller, LiveError, LiveHardware, LiveOptions, LiveSummary};
@@ -158,6 +158,21 @@ pub fn run(args: &LiveArgs) -> Result<(), CliError> {
     }
 }
 
+/// The process-wide stop flag: set by Ctrl-C (SIGINT/SIGTERM), by the end of stdin for a
+/// controller child, or when the controller process ends. Every role stops cleanly on it:
+/// the controller prints its counters, the hardware side writes what it recorded.
+fn stop_flag() -> Arc<AtomicBool> {
+    static STOP: std::sync::OnceLock<Arc<AtomicBool>> = std::sync::OnceLock::new();
+    STOP.get_or_init(|| {
+        let stop = Arc::new(AtomicBool::new(false));
+        let s = stop.clone();
+        // Refused only if a handler exists already; Ctrl-C then ends the process as usual.
+        let _ = ctrlc::set_handler(move || s.store(true, Ordering::Relaxed));
+        stop
+    })
+    .clone()
+}
+
 /// Sets `stop` when stdin reaches its end (the parent process closed the pipe or ended).
 fn stop_on_stdin_eof(stop: Arc<AtomicBool>) {
     std::thread::spawn(move || {
@@ -189,7 +204,7 @@ fn run_controller(
         },
         options.joint_states_topic,
     );
-    let stop = Arc::new(AtomicBool::new(false));
+    let stop = stop_flag();
     if args.stop_on_stdin_eof {
         stop_on_stdin_eof(stop.clone());
     }
@@ -272,8 +287,17 @@ fn run_hardware(
     child: Option<Child>,
 ) -> Result<(), CliError> {
     let child = child.map(Mutex::new);
-    let stop = AtomicBool::new(false);
+    let stop = stop_flag();
+    let stop = &*stop;
     let done = AtomicBool::new(false);
+    /// Sets `done` however the hardware side ends (a panic included), so that the watcher
+    /// thread ends and the scope can finish and stop the child.
+    struct SetOnDrop<'a>(&'a AtomicBool);
+    impl Drop for SetOnDrop<'_> {
+        fn drop(&mut self) {
+            self.0.store(true, Ordering::Relaxed);
+        }
+    }
     let result = std::thread::scope(|scope| {
         if let Some(c) = &child {
             // A controller process that ends early ends the run: say so instead of waiting
@@ -291,9 +315,8 @@ fn run_hardware(
                 }
             });
         }
-        let r = hardware_side(args, scenario, options, &stop);
-        done.store(true, Ordering::Relaxed);
-        r
+        let _done = SetOnDrop(&done);
+        hardware_side(args, scenario, options, stop)
     });
     if let Some(c) = child {
         if let Ok(mut c) = c.into_inner() {
@@ -345,16 +368,21 @@ fn record_run(
         options.command_topic,
     );
     let waited = hw.wait_for_controller(stop)?;
-    if let Some(p) = options.rt_priority {
-        crate::sim_cmd::apply_rt_priority(p, "rrbot live")?;
-    }
     eprintln!(
         "rrbot live: controller answered after {:.1} s; running {} s",
         waited.as_secs_f64(),
         scenario.sim.duration
     );
     let total = scenario.cycles();
-    let summary = with_progress(total, &scenario.name, |p| hw.run(stop, Some(p)))?;
+    let summary = with_progress(total, &scenario.name, |p| {
+        on_loop_thread(options.rt_priority, "rrbot live", || hw.run(stop, Some(p)))
+    })??;
+    if summary.interrupted {
+        eprintln!(
+            "rrbot live: stopped after {:.1} s; writing what was recorded",
+            summary.run.sim_time
+        );
+    }
     eprintln!("rrbot live: writing the bag to {}", dir.display());
     let out = write_log(scenario, hw.log(), &summary.run, dir, !args.no_plots)?;
     let extra = live_markdown(&summary);
@@ -372,13 +400,19 @@ fn record_run(
 fn live_markdown(s: &LiveSummary) -> String {
     format!(
         "- over DDS: {} joint states published, {} commands received ({} refused), {} \
-         diagnostics recorded ({} of the wrong length)\n\
+         diagnostics recorded ({} of the wrong length, {} beyond the recorder's room){}\n\
          - age of the command applied at a physics step: mean {:.2} ms, max {:.2} ms\n",
         s.joint_states_published,
         s.commands_received,
         s.commands_rejected,
         s.run.cycles,
         s.diagnostics_rejected,
+        s.diagnostics_unrecorded,
+        if s.interrupted {
+            "; the run was stopped early"
+        } else {
+            ""
+        },
         s.mean_command_age.as_secs_f64() * 1e3,
         s.max_command_age.as_secs_f64() * 1e3,
     )

@@ -12,9 +12,11 @@
 //! commands).
 //!
 //! The URDF position limits (`<limit lower upper>`, ±π on the RRBot) are **joint stops**, as
-//! Gazebo enforces them: a joint that would pass one after a step is put on it and its
-//! velocity into the stop is removed (an inelastic contact; it can move away freely). Each
-//! arrival at a stop is counted in [`Plant::stop_hits`]. Nothing here allocates after
+//! Gazebo enforces joint limits: a joint that would pass one after a step is put on it and
+//! its velocity into the stop is removed (an inelastic contact; it can move away freely).
+//! Simplification: only that joint's velocity changes; a physical impact would also change
+//! the other joints' velocities through the mass matrix (`Δq̇ = M⁻¹ eᵢ λ`). Each arrival at a
+//! stop is counted in [`Plant::stop_hits`]. Nothing here allocates after
 //! [`Plant::new`].
 
 use model_urdf::{rk4_step, DynamicsError, RigidBodyModel, Rk4Workspace};

@@ -50,13 +50,18 @@ pub fn demo_args() -> SimArgs {
     SimArgs::from_arg_matches(&m).expect("the demo's arguments are the defaults")
 }
 
-/// Runs `sim` with a progress bar on stderr (hidden when stderr is not a terminal).
+/// Runs `sim` with a progress bar on stderr (hidden when stderr is not a terminal), on a loop
+/// thread of its own under SCHED_FIFO when `rt_priority` is given.
 pub fn run_with_progress(
     sim: &mut Simulation,
     realtime: bool,
-) -> Result<RunSummary, rrbot::sim::SimError> {
+    rt_priority: Option<u8>,
+) -> Result<RunSummary, CliError> {
     let (total, name) = (sim.total_cycles(), sim.scenario().name.clone());
-    with_progress(total, &name, |progress| sim.run(realtime, Some(progress)))
+    let summary = with_progress(total, &name, |progress| {
+        on_loop_thread(rt_priority, "rrbot", || sim.run(realtime, Some(progress)))
+    })??;
+    Ok(summary)
 }
 
 /// Runs `work` while a progress bar on stderr (hidden when stderr is not a terminal) shows
@@ -114,24 +119,47 @@ fn print_header(scenario: &Scenario, sim: &Simulation, realtime: bool) {
     }
 }
 
-/// Puts this thread under SCHED_FIFO at `priority`; a refusal by the system is reported on
-/// stderr and the run goes on at normal priority, an out-of-range value is an error.
-pub fn apply_rt_priority(priority: u8, who: &str) -> Result<(), CliError> {
+/// Runs `work` on a thread of its own (`rrbot-loop`) which, when `rt_priority` is given,
+/// first puts itself under SCHED_FIFO at that priority. Only the loop runs at real-time
+/// priority: the progress bar and the writing of the bag and plots afterwards keep the normal
+/// policy (a thread created by a SCHED_FIFO thread would inherit it). A refusal by the system
+/// is reported on stderr and the loop runs at normal priority; an out-of-range value is an
+/// error.
+pub fn on_loop_thread<T: Send>(
+    rt_priority: Option<u8>,
+    who: &str,
+    work: impl FnOnce() -> T + Send,
+) -> Result<T, CliError> {
     use mpc_controller::realtime::{set_current_thread_fifo, RealtimeError};
-    match set_current_thread_fifo(priority) {
-        Ok(()) => {
-            eprintln!("{who}: the loop runs under SCHED_FIFO priority {priority}");
-            Ok(())
-        }
-        Err(e @ RealtimeError::Refused { .. }) => {
-            eprintln!("{who}: {e}");
-            Ok(())
-        }
-        Err(e) => Err(CliError::Argument {
+    if let Some(p) = rt_priority.filter(|p| !(1..=99).contains(p)) {
+        return Err(CliError::Argument {
             field: "--rt-priority",
-            message: e.to_string(),
-        }),
+            message: RealtimeError::Priority(p).to_string(),
+        });
     }
+    std::thread::scope(|scope| {
+        let handle = std::thread::Builder::new()
+            .name("rrbot-loop".into())
+            .spawn_scoped(scope, || {
+                match rt_priority.map(set_current_thread_fifo) {
+                    Some(Ok(())) => eprintln!(
+                        "{who}: the loop runs under SCHED_FIFO priority {}",
+                        rt_priority.unwrap_or(0)
+                    ),
+                    Some(Err(e)) => eprintln!("{who}: {e}"),
+                    None => {}
+                }
+                work()
+            })
+            .map_err(|error| CliError::Process {
+                what: "starting the loop thread".into(),
+                error,
+            })?;
+        // A panic in the loop is the loop's: pass it on unchanged.
+        Ok(handle
+            .join()
+            .unwrap_or_else(|panic| std::panic::resume_unwind(panic)))
+    })
 }
 
 /// Runs one scenario and writes its folder.
@@ -143,10 +171,7 @@ pub fn simulate(args: &SimArgs, root: &Path) -> Result<RunOutputs, CliError> {
         .unwrap_or_else(|| fresh_dir(root, &scenario.name));
     let mut sim = Simulation::new(scenario.clone())?;
     print_header(&scenario, &sim, args.realtime);
-    if let Some(p) = args.rt_priority {
-        apply_rt_priority(p, "rrbot")?;
-    }
-    let summary = run_with_progress(&mut sim, args.realtime)?;
+    let summary = run_with_progress(&mut sim, args.realtime, args.rt_priority)?;
     eprintln!(
         "rrbot: writing the bag{} to {}",
         if args.no_plots {

@@ -172,3 +172,69 @@ fn bad_live_arguments_name_the_option() {
     assert!(err.contains("namespace"), "{err}");
     assert!(!err.contains("panicked"), "{err}");
 }
+
+/// Sends SIGINT (what Ctrl-C sends) to a process.
+fn interrupt(pid: u32) {
+    let ok = std::process::Command::new("kill")
+        .args(["-INT", &pid.to_string()])
+        .status()
+        .expect("kill runs")
+        .success();
+    assert!(ok, "kill -INT {pid}");
+}
+
+/// Ctrl-C in the middle of a run: the hardware side stops, writes the folder of what it
+/// recorded and says the run was stopped early; its controller child stops with it.
+#[test]
+fn ctrl_c_stops_a_live_run_and_keeps_what_was_recorded() {
+    use std::process::Stdio;
+    let dir = temp("interrupted");
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_rrbot"))
+        .args([
+            "live",
+            "--duration",
+            "60",
+            "--domain-id",
+            "166",
+            "--no-plots",
+            "-o",
+            dir.to_str().unwrap(),
+        ])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Long enough for discovery and a second or two of control.
+    std::thread::sleep(Duration::from_secs(4));
+    interrupt(child.id());
+    let o = child.wait_with_output().unwrap();
+    let (out, err) = (stdout(&o), stderr(&o));
+    assert!(o.status.success(), "stdout: {out}\nstderr: {err}");
+    assert!(err.contains("stopped after"), "{err}");
+    assert!(out.contains("the run was stopped early"), "{out}");
+    // The controller child printed its counters as it stopped (its stdin closed).
+    assert!(err.contains("rrbot live (controller):") && err.contains("ticks"), "{err}");
+    let run = mpc_report::RunData::load(dir.join("bag")).unwrap();
+    let r = mpc_report::Report::new(&[run], &mpc_report::ReportOptions::default()).unwrap();
+    assert!(r.runs[0].cycles >= 50, "{:?}", r.runs[0]);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `--role controller` runs until Ctrl-C, then prints its counters and exits cleanly.
+#[test]
+fn ctrl_c_stops_the_controller_role_cleanly() {
+    use std::process::Stdio;
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_rrbot"))
+        .args(["live", "--role", "controller", "--domain-id", "167"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(1500));
+    interrupt(child.id());
+    let o = child.wait_with_output().unwrap();
+    let err = stderr(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("ticks"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+}
