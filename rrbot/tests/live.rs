@@ -213,7 +213,10 @@ fn ctrl_c_stops_a_live_run_and_keeps_what_was_recorded() {
     assert!(err.contains("stopped after"), "{err}");
     assert!(out.contains("the run was stopped early"), "{out}");
     // The controller child printed its counters as it stopped (its stdin closed).
-    assert!(err.contains("rrbot live (controller):") && err.contains("ticks"), "{err}");
+    assert!(
+        err.contains("rrbot live (controller):") && err.contains("ticks"),
+        "{err}"
+    );
     let run = mpc_report::RunData::load(dir.join("bag")).unwrap();
     let r = mpc_report::Report::new(&[run], &mpc_report::ReportOptions::default()).unwrap();
     assert!(r.runs[0].cycles >= 50, "{:?}", r.runs[0]);
