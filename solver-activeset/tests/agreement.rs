@@ -131,21 +131,29 @@ fn agree(qp: &Qp, compare_active_set: bool) {
         .bound_working_set()
         .iter()
         .chain(ours.row_working_set());
+    // Clarabel's duals are accurate relative to the problem's scale (its tolerances are
+    // relative), so "clearly active" is judged against the largest multiplier.
+    let y_tol = 1e-5
+        * (1.0
+            + r.y_bound
+                .iter()
+                .chain(&r.y_row)
+                .fold(0.0f64, |m, v| m.max(v.abs())));
     for (c, ((&y, &yr), &st)) in pairs.zip(states).enumerate() {
-        if yr > 1e-5 {
+        if yr > y_tol {
             assert_eq!(
                 st,
                 ActiveState::Upper,
                 "constraint {c}: Clarabel y = {yr}, ours {y}"
             );
-        } else if yr < -1e-5 {
+        } else if yr < -y_tol {
             assert_eq!(
                 st,
                 ActiveState::Lower,
                 "constraint {c}: Clarabel y = {yr}, ours {y}"
             );
         }
-        if y.abs() > 1e-5 {
+        if y.abs() > y_tol {
             assert!(y * yr > 0.0, "constraint {c}: ours y = {y}, Clarabel {yr}");
             assert!(
                 (y - yr).abs() <= 1e-4 * (1.0 + y.abs()),
@@ -195,7 +203,7 @@ fn licq_holds(qp: &Qp, z: &[f64]) -> bool {
 /// Feasible by construction: bounds placed around a random point `z*`.
 /// `mix` chooses the kinds of bounds: (interval, one-sided, equality, free) weights.
 fn random_feasible(seed: u64, n: usize, m: usize, width: f64, eq_share: f64) -> Qp {
-    let mut rng = Rng(seed);
+    let mut rng = Rng::new(seed);
     let h = random_hessian(&mut rng, n, 0.1);
     let f: Vec<f64> = (0..n).map(|_| rng.uniform(-3.0, 3.0)).collect();
     let a = random_matrix(&mut rng, m, n, 0.5);
@@ -275,7 +283,7 @@ proptest! {
     #[test]
     fn saturated_bounds(seed in any::<u64>(), n in 2usize..12, m in 0usize..6) {
         let mut qp = random_feasible(seed, n, m, 2.0, 0.0);
-        let mut rng = Rng(seed ^ 0xABCD);
+        let mut rng = Rng::new(seed ^ 0xABCD);
         for k in 0..n {
             qp.f[k] = 50.0 * if rng.unit() < 0.5 { 1.0 } else { -1.0 };
             qp.lb[k] = -0.1;
@@ -303,7 +311,7 @@ proptest! {
     #[test]
     fn degenerate(seed in any::<u64>(), n in 3usize..10, m in 2usize..8) {
         let mut qp = random_feasible(seed, n, m, 0.3, 0.1);
-        let mut rng = Rng(seed ^ 0x1234);
+        let mut rng = Rng::new(seed ^ 0x1234);
         // Duplicate every row, and add r0 + r1 with bounds u0 + u1 / l0 + l1.
         let (a0, l0, u0) = (qp.a.clone(), qp.l.clone(), qp.u.clone());
         qp.a.extend_from_slice(&a0);
@@ -373,7 +381,7 @@ proptest! {
         prop_assert!(info.iterations <= 1, "{:?}", info);
         prop_assert!(max_diff(hot.solution(), cold.solution()) < 1e-9);
 
-        let mut rng = Rng(seed ^ 0x5555);
+        let mut rng = Rng::new(seed ^ 0x5555);
         let pick = |rng: &mut Rng| match rng.below(3) {
             0 => ActiveState::Inactive,
             1 => ActiveState::Lower,
