@@ -70,6 +70,20 @@ pub fn row_infeasible_1d() -> QpProblem {
     }
 }
 
+/// `min x₁² + x₂² − 2x₁ + 4x₂` with no rows and free variables: solution `(1, −2)`. For
+/// backend tests of the problem without constraints.
+pub fn unconstrained_2d() -> QpProblem {
+    QpProblem {
+        p: dense_upper(2, &[2.0, 0.0, 0.0, 2.0]),
+        q: vec![-2.0, 4.0],
+        a: CscMatrix::zeros(0, 2),
+        l: vec![],
+        u: vec![],
+        lb: vec![-INF; 2],
+        ub: vec![INF; 2],
+    }
+}
+
 /// Small strictly convex QPs with known solutions and duals (all strictly complementary, so the
 /// duals are unique).
 pub fn fixtures() -> Vec<Fixture> {
@@ -177,6 +191,11 @@ impl SplitMix64 {
     /// Uniform in `[lo, hi)`.
     pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
         lo + (hi - lo) * self.unit()
+    }
+
+    /// An index in `0..n` (`n > 0`; the modulo bias is irrelevant for test fixtures).
+    pub fn below(&mut self, n: usize) -> usize {
+        (self.next_u64() % n as u64) as usize
     }
 }
 

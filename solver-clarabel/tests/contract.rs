@@ -1,7 +1,6 @@
 //! The backend contract of `mpc_traits::conformance`, plus Clarabel-specific behaviour.
 
 use mpc_traits::conformance;
-use mpc_traits::qp::{CscMatrix, QpProblem};
 use mpc_traits::solver::{QpSettings, QpSolver, SolverStatus};
 use mpc_traits::SolverError;
 use solver_clarabel::ClarabelSolver;
@@ -32,15 +31,7 @@ fn infeasible_iterate_is_nan_not_a_certificate() {
 #[test]
 fn unconstrained_problem_has_no_cones() {
     // All bounds infinite: Clarabel gets an empty A_c.
-    let p = QpProblem {
-        p: CscMatrix::from_fn_pattern(2, 2, |r, c| r == c, |_, _| 2.0),
-        q: vec![-2.0, 4.0],
-        a: CscMatrix::zeros(0, 2),
-        l: vec![],
-        u: vec![],
-        lb: vec![f64::NEG_INFINITY; 2],
-        ub: vec![f64::INFINITY; 2],
-    };
+    let p = conformance::unconstrained_2d();
     let mut s = ClarabelSolver::setup(&p, &tight()).unwrap();
     assert_eq!(s.solve().status, SolverStatus::Solved);
     assert!((s.primal()[0] - 1.0).abs() < 1e-8 && (s.primal()[1] + 2.0).abs() < 1e-8);

@@ -1,7 +1,6 @@
 //! The backend contract of `mpc_traits::conformance`, plus OSQP-specific behaviour.
 
 use mpc_traits::conformance;
-use mpc_traits::qp::{CscMatrix, QpProblem};
 use mpc_traits::solver::{DualWarmStart, QpSettings, QpSolver, SolverStatus};
 use mpc_traits::SolverError;
 use solver_osqp::OsqpSolver;
@@ -164,15 +163,7 @@ fn settings_and_problem_are_validated() {
 
 #[test]
 fn unconstrained_problem_has_no_stacked_rows() {
-    let p = QpProblem {
-        p: CscMatrix::from_fn_pattern(2, 2, |r, c| r == c, |_, _| 2.0),
-        q: vec![-2.0, 4.0],
-        a: CscMatrix::zeros(0, 2),
-        l: vec![],
-        u: vec![],
-        lb: vec![f64::NEG_INFINITY; 2],
-        ub: vec![f64::INFINITY; 2],
-    };
+    let p = conformance::unconstrained_2d();
     let mut s = OsqpSolver::setup(&p, &tight()).unwrap();
     assert_eq!(s.stacked_rows(), 0);
     assert_eq!(s.solve().status, SolverStatus::Solved);

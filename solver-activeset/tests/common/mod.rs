@@ -265,27 +265,8 @@ impl Qp {
     }
 }
 
-/// Deterministic random numbers for fixture generation (SplitMix64).
-pub struct Rng(pub u64);
-
-impl Rng {
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    pub fn unit(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-    }
-    pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.unit()
-    }
-    pub fn below(&mut self, n: usize) -> usize {
-        (self.next_u64() % n as u64) as usize
-    }
-}
+/// Deterministic random numbers for fixture generation: the workspace's SplitMix64.
+pub use mpc_traits::conformance::SplitMix64 as Rng;
 
 /// Random SPD `H = BᵀB + μI` (n × n) and a dense `m × n` matrix with ≈ `density` non-zeros.
 pub fn random_hessian(rng: &mut Rng, n: usize, mu: f64) -> Vec<f64> {
