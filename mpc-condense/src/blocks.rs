@@ -3,7 +3,8 @@
 //! Both formulations lay out their variables and their constraint rows as blocks of `per_step`
 //! entries repeated for each of `steps` prediction steps (`U` is a block of `nu` per step, `ε`
 //! one of `n_soft`, the rate rows one of `nu`, …). The warm start moves every block on its own:
-//! step `k` of the new guess is step `k+1` of the previous solution, and the last step repeats.
+//! step `k` of the new guess is step `k+s` of the previous solution (`s` the number of
+//! prediction steps the plan has aged, usually one), and the last step repeats.
 //! Shifting the whole vector by one offset would push, say, slacks into inputs — the original's
 //! warm start shifted `[U, ε]` as one vector, which is what let a NaN slack cascade.
 
@@ -64,14 +65,15 @@ impl BlockLayout {
         &self.blocks
     }
 
-    /// Writes into `out` the previous vector `prev` advanced one step, block by block: step
-    /// `k` of each block takes step `k+1`, the last step keeps its previous value. Returns
-    /// `false` (and leaves `out` partially written) if any value is not finite.
-    pub fn shift_into(&self, prev: &[f64], out: &mut [f64]) -> bool {
+    /// Writes into `out` the previous vector `prev` advanced `steps` steps, block by block:
+    /// step `k` of each block takes step `min(k + steps, last)`, so the last step repeats
+    /// (`steps = 0` copies). Returns `false` (and leaves `out` partially written) if any value
+    /// is not finite.
+    pub fn shift_into(&self, prev: &[f64], out: &mut [f64], steps: usize) -> bool {
         for b in &self.blocks {
             let p = b.per_step;
             for k in 0..b.steps {
-                let src = if k + 1 < b.steps { k + 1 } else { k };
+                let src = k.saturating_add(steps).min(b.steps - 1);
                 for i in 0..p {
                     let v = prev[b.start + src * p + i];
                     if !v.is_finite() {
@@ -96,8 +98,23 @@ mod tests {
         l.push(1, 3); // ε: e0 e1 e2
         let prev = [1.0, 1.5, 2.0, 2.5, 3.0, 3.5, 10.0, 20.0, 30.0];
         let mut out = [0.0; 9];
-        assert!(l.shift_into(&prev, &mut out));
+        assert!(l.shift_into(&prev, &mut out, 1));
         assert_eq!(out, [2.0, 2.5, 3.0, 3.5, 3.0, 3.5, 20.0, 30.0, 30.0]);
+    }
+
+    #[test]
+    fn zero_steps_copy_and_long_shifts_repeat_the_last_step() {
+        let mut l = BlockLayout::new();
+        l.push(1, 3);
+        l.push(2, 2);
+        let prev = [1.0, 2.0, 3.0, 10.0, 11.0, 20.0, 21.0];
+        let mut out = [0.0; 7];
+        assert!(l.shift_into(&prev, &mut out, 0));
+        assert_eq!(out, prev);
+        assert!(l.shift_into(&prev, &mut out, 2));
+        assert_eq!(out, [3.0, 3.0, 3.0, 20.0, 21.0, 20.0, 21.0]);
+        assert!(l.shift_into(&prev, &mut out, usize::MAX));
+        assert_eq!(out, [3.0, 3.0, 3.0, 20.0, 21.0, 20.0, 21.0]);
     }
 
     #[test]
@@ -105,6 +122,6 @@ mod tests {
         let mut l = BlockLayout::new();
         l.push(1, 2);
         let mut out = [0.0; 2];
-        assert!(!l.shift_into(&[1.0, f64::NAN], &mut out));
+        assert!(!l.shift_into(&[1.0, f64::NAN], &mut out, 1));
     }
 }

@@ -1,14 +1,15 @@
 //! [`QpMpc`]: a formulation plus a QP backend, implementing [`MpcSolver`].
 //!
 //! Per cycle: expand the reference, refresh the QP data, hand the backend the new linear term
-//! and bounds, warm start it from the previous solution shifted one step (each variable block
-//! and each dual row block on its own, see [`BlockLayout::shift_into`]), solve, and extract the
-//! plan. A previous solve that failed or produced a non-finite value is never used as a warm
-//! start: the next solve is cold and the outcome says why ([`WarmStart`]). This is the fix for
-//! the original's cascade, where a NaN slack in one cycle's solution was shifted into every
+//! and bounds, warm start it from the previous solution shifted by the prediction steps it has
+//! aged ([`MpcInput::plan_age_steps`]: one at `T = dt`, none at 1 kHz with `dt = 10 ms`),
+//! each variable block and each dual row block on its own
+//! ([`BlockLayout::shift_into`](crate::blocks::BlockLayout::shift_into)), solve, and extract
+//! the plan. A previous solve that failed or produced a non-finite value is never used as a
+//! warm start: the next solve is cold and the outcome says why ([`WarmStart`]). This is the fix
+//! for the original's cascade, where a NaN slack in one cycle's solution was shifted into every
 //! following cycle's warm start.
 
-use crate::blocks::BlockLayout;
 use crate::formulation::Formulation;
 use crate::quad::{dot, half_quad_upper};
 use mpc_traits::config::FormulationKind;
@@ -165,12 +166,9 @@ impl QpMpc {
         }
     }
 
-    fn shift(layout: &BlockLayout, prev: &[f64], out: &mut [f64]) -> bool {
-        layout.shift_into(prev, out)
-    }
-
-    /// Chooses and installs the warm start for this cycle.
-    fn install_warm_start(&mut self) -> WarmStart {
+    /// Chooses and installs the warm start for this cycle, the previous plan being `age`
+    /// prediction steps old.
+    fn install_warm_start(&mut self, age: usize) -> WarmStart {
         if !self.have_prev {
             self.solver.cold_start();
             return if self.last_failed {
@@ -181,9 +179,9 @@ impl QpMpc {
         }
         let vars = self.formulation.variable_layout();
         let rows = self.formulation.row_layout();
-        let finite = Self::shift(vars, &self.z_prev, &mut self.z_warm)
-            && Self::shift(vars, &self.yb_prev, &mut self.yb_warm)
-            && Self::shift(rows, &self.yr_prev, &mut self.yr_warm);
+        let finite = vars.shift_into(&self.z_prev, &mut self.z_warm, age)
+            && vars.shift_into(&self.yb_prev, &mut self.yb_warm, age)
+            && rows.shift_into(&self.yr_prev, &mut self.yr_warm, age);
         if !finite {
             self.have_prev = false;
             self.solver.cold_start();
@@ -221,7 +219,7 @@ impl MpcSolver for QpMpc {
         let p = self.formulation.problem();
         self.solver.update_linear_term(&p.q)?;
         self.solver.update_bounds(p.bounds())?;
-        let warm_start = self.install_warm_start();
+        let warm_start = self.install_warm_start(input.plan_age_steps());
         let refresh_time = t0.elapsed();
 
         let mut info = self.solver.solve();

@@ -167,6 +167,31 @@ fn each_block_is_shifted_on_its_own() {
 }
 
 #[test]
+fn the_shift_follows_the_time_the_plan_has_aged() {
+    // z = [u0 u1 u2 | e0 e1 e2]; one solve, then warm starts at three control periods.
+    let ok = vec![0.1, 0.2, 0.3, 1.0, 2.0, 3.0];
+    let (mut mpc, seen) = build(vec![(SolverStatus::Solved, ok.clone()); 4]);
+    mpc.solve(&input()).unwrap();
+    for scale in [0.1, 2.0, 0.6] {
+        let out = mpc
+            .solve(&MpcInput {
+                first_step_scale: scale,
+                ..input()
+            })
+            .unwrap();
+        assert_eq!(out.warm_start, WarmStart::Shifted);
+    }
+    let s = seen.lock().unwrap();
+    // 1 kHz with dt = 10 ms: the plan is a tenth of a step old, so it is kept in place
+    // (shifting it a whole step each 1 ms cycle would run it ahead of time).
+    assert_eq!(s.warm_primal[0], ok);
+    // T = 2·dt: two steps.
+    assert_eq!(s.warm_primal[1], vec![0.3, 0.3, 0.3, 3.0, 3.0, 3.0]);
+    // σ = 0.6 rounds to one step.
+    assert_eq!(s.warm_primal[2], vec![0.2, 0.3, 0.3, 2.0, 3.0, 3.0]);
+}
+
+#[test]
 fn a_nan_slack_cannot_leak_into_the_next_cycle() {
     let bad = vec![0.1, 0.2, 0.3, 1.0, f64::NAN, 3.0];
     let ok = vec![0.1, 0.2, 0.3, 0.0, 0.0, 0.0];

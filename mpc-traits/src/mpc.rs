@@ -325,6 +325,26 @@ pub struct MpcInput<'a> {
 }
 
 impl MpcInput<'_> {
+    /// How many prediction steps the previous cycle's plan has aged: `σ = first_step_scale`
+    /// rounded to the nearest integer. The warm start shifts the previous solution by this
+    /// many steps, so that its step `k` is the plan's value nearest in time to this cycle's
+    /// step `k`: one step at `T = dt`, none at 1 kHz with `dt = 10 ms` (the plan is only a
+    /// tenth of a step old), two at `T = 2·dt`. Shifting one step every cycle regardless
+    /// would run the guess ahead of time by `1 − σ` steps a cycle.
+    ///
+    /// ```
+    /// # use mpc_traits::mpc::MpcInput;
+    /// let at = |s| MpcInput { x0: &[], reference: &[], u_prev: &[], first_step_scale: s };
+    /// assert_eq!(at(1.0).plan_age_steps(), 1);
+    /// assert_eq!(at(0.1).plan_age_steps(), 0);
+    /// assert_eq!(at(0.6).plan_age_steps(), 1);
+    /// assert_eq!(at(2.0).plan_age_steps(), 2);
+    /// ```
+    pub fn plan_age_steps(&self) -> usize {
+        // `as` saturates: a huge σ means "older than the horizon", which the shift handles.
+        (self.first_step_scale + 0.5).floor().max(0.0) as usize
+    }
+
     /// Checks lengths and finiteness against `dims`, naming the field.
     pub fn validate(&self, dims: MpcDims) -> Result<(), SolverError> {
         let d = |what, expected, got| SolverError::Dimension {
@@ -368,7 +388,8 @@ impl MpcInput<'_> {
 pub enum WarmStart {
     /// From scratch: first cycle, or after [`MpcSolver::reset`].
     Cold,
-    /// From the previous solution shifted one step.
+    /// From the previous solution, shifted by the steps the plan has aged
+    /// ([`MpcInput::plan_age_steps`]: one at `T = dt`, none at 1 kHz with `dt = 10 ms`).
     Shifted,
     /// Cold because the previous solve failed.
     ColdAfterFailure,
