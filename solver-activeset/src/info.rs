@@ -52,7 +52,12 @@ pub struct SolveInfo {
     pub removals: usize,
     /// Size of the final working set.
     pub working_set_size: usize,
-    /// `½ zᵀ H z + fᵀ z` at the returned iterate.
+    /// `½ zᵀ H z + fᵀ z` at the returned iterate. Computed directly when
+    /// [`crate::Settings::compute_dual_residual`] is set; otherwise, to spare the `H z`
+    /// product, as `½ fᵀz − ½ Σ λᵢ aᵢᵀz` (equal in exact arithmetic, since
+    /// `z = −H⁻¹(f + A_Wᵀλ)`), whose rounding error grows with `Σ |λᵢ aᵢᵀz|`: with
+    /// multipliers of 10⁴–10⁵ it can be off in the sixth digit. The MPC layer reports its
+    /// own cost, evaluated directly.
     pub objective: f64,
     /// Largest constraint violation `max(l − Az, Az − u, lb − z, z − ub, 0)` (∞-norm).
     pub primal_residual: f64,

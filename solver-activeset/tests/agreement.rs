@@ -5,8 +5,9 @@
 //! * Our own KKT conditions are checked tightly (1e-8 scaled): an active-set solution
 //!   is exact up to rounding, primal feasibility is enforced to `primal_tol = 1e-9`,
 //!   and stationarity holds by construction (`z = −H⁻¹(f + Aᵀy)`).
-//! * Against Clarabel (stopped at gap and feasibility 1e-10): objective within
-//!   1e-7·(1 + |f*|), `z` within 1e-5·(1 + ‖z*‖∞). An interior-point iterate with gap ε
+//! * Against Clarabel (stopped at gap and feasibility 1e-10): the objective at our `z`
+//!   within 1e-7·(1 + |f*|) (the solver's reported objective is checked against that value
+//!   separately, with the cancellation error its cheap formula has), `z` within 1e-5·(1 + ‖z*‖∞). An interior-point iterate with gap ε
 //!   is within `√(2ε/μ)` of the optimum for `μ = λ_min(H)` in the worst case
 //!   (`μ ≥ 0.1` here gives ~4e-5), in practice far closer; 1e-5 keeps the test about
 //!   disagreements in the active set, which move `z` by O(1).
@@ -111,7 +112,11 @@ fn agree(qp: &Qp, compare_active_set: bool) {
         RefStatus::Solved,
         "Clarabel did not solve a feasible problem"
     );
-    let obj = ours.info().objective;
+    // The objective at our solution, evaluated directly: the reported one is checked
+    // against it in `solve_checked`, with the error its formula has when multipliers are
+    // large (a square system of 11 equalities in 11 variables has |λ| ~ 7e4, where the
+    // reported value is 1.3e-6 off while z agrees with Clarabel to 7e-11).
+    let obj = qp.objective(ours.solution());
     assert!(
         (obj - r.objective).abs() <= 1e-7 * (1.0 + r.objective.abs()),
         "objective {obj} vs Clarabel {}",
