@@ -452,6 +452,30 @@ impl RigidBodyModel {
         Ok(())
     }
 
+    /// The inverse mass matrix `M(q)⁻¹` (written into `out`, `n × n`). Column `j` is the
+    /// joint-velocity change a unit impulse on joint `j` causes, `Δq̇ = M⁻¹ eⱼ`: what a contact
+    /// at a joint stop needs.
+    /// Allocates nothing.
+    pub fn inverse_mass_matrix(
+        &self,
+        ws: &mut DynamicsWorkspace,
+        q: &[f64],
+        out: &mut DMatrix<f64>,
+    ) -> Result<(), DynamicsError> {
+        let n = self.dof();
+        self.check_workspace(ws)?;
+        check_arg("q", q, n)?;
+        check_square("out", out, n)?;
+        self.crba(ws, q);
+        cholesky::factor_in_place(&mut ws.mass)?;
+        out.fill_with_identity();
+        for j in 0..n {
+            // Columns of a column-major matrix are contiguous.
+            cholesky::solve_in_place(&ws.mass, out.column_mut(j).as_mut_slice());
+        }
+        Ok(())
+    }
+
     /// Forward dynamics: `q̈ = M⁻¹ (τ − C q̇ − g − D q̇ − τ_c)` (writes `qdd`).
     ///
     /// Leaves the Cholesky factor of `M(q)` in the workspace.

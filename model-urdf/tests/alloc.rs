@@ -33,6 +33,7 @@ fn count_allocations(model: &RigidBodyModel) -> AllocationInfo {
                 .inverse_dynamics(&mut ws, &q, &qd, &out, &mut out2)
                 .unwrap();
             model.mass_matrix(&mut ws, &q, &mut m).unwrap();
+            model.inverse_mass_matrix(&mut ws, &q, &mut m).unwrap();
             model.gravity_torques(&mut ws, &q, &mut out).unwrap();
             model.bias_torques(&mut ws, &q, &qd, &mut out).unwrap();
             model.coriolis_torques(&mut ws, &q, &qd, &mut out).unwrap();

@@ -49,6 +49,21 @@ fn mass_matrix_matches_closed_form() {
 }
 
 #[test]
+fn inverse_mass_matrix_inverts_the_closed_form() {
+    let model = rrbot();
+    let mut ws = model.workspace();
+    let mut minv = DMatrix::zeros(2, 2);
+    for q in CONFIGS {
+        model.inverse_mass_matrix(&mut ws, &q, &mut minv).unwrap();
+        let m = closed_form_mass(q);
+        let m = DMatrix::from_row_slice(2, 2, &[m[0][0], m[0][1], m[1][0], m[1][1]]);
+        let err = (&m * &minv - DMatrix::<f64>::identity(2, 2)).abs().max();
+        assert!(err < 1e-12, "M·M⁻¹ − I at {q:?}: {err:e}");
+        assert!((minv[(0, 1)] - minv[(1, 0)]).abs() < 1e-14, "not symmetric");
+    }
+}
+
+#[test]
 fn gravity_matches_closed_form() {
     let model = rrbot();
     let mut ws = model.workspace();

@@ -75,6 +75,7 @@
 
 pub mod bench;
 pub mod hardware;
+pub mod joint_stops;
 #[cfg(feature = "dds")]
 pub mod live;
 pub mod manager;

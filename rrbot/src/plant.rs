@@ -13,12 +13,12 @@
 //!
 //! The URDF position limits (`<limit lower upper>`, ±π on the RRBot) are **joint stops**, as
 //! Gazebo enforces joint limits: a joint that would pass one after a step is put on it and
-//! its velocity into the stop is removed (an inelastic contact; it can move away freely).
-//! Simplification: only that joint's velocity changes; a physical impact would also change
-//! the other joints' velocities through the mass matrix (`Δq̇ = M⁻¹ eᵢ λ`). Each arrival at a
-//! stop is counted in [`Plant::stop_hits`]. Nothing here allocates after
-//! [`Plant::new`].
+//! its velocity into the stop is removed by an impulse through the mass matrix (an inelastic
+//! contact; it can move away freely, and the other joint feels the impact through `M`, see
+//! [`crate::joint_stops`]). Each arrival at a stop is counted in [`Plant::stop_hits`].
+//! Nothing here allocates after [`Plant::new`].
 
+use crate::joint_stops::JointStops;
 use model_urdf::{rk4_step, DynamicsError, RigidBodyModel, Rk4Workspace};
 use thiserror::Error;
 
@@ -65,11 +65,7 @@ pub struct Plant {
     qd: Vec<f64>,
     effort: Vec<f64>,
     effort_limit: Vec<f64>,
-    /// Position limits `(lower, upper)` per joint (±∞ where the URDF has none).
-    stops: Vec<(f64, f64)>,
-    /// Whether each joint is on a stop after the last step.
-    at_stop: Vec<bool>,
-    stop_hits: u64,
+    stops: JointStops,
     saturations: u64,
     steps: u64,
 }
@@ -114,23 +110,17 @@ impl Plant {
                 })
             })
             .collect::<Result<Vec<_>, _>>()?;
-        let stops: Vec<(f64, f64)> = model
-            .chain()
-            .joints
-            .iter()
-            .map(|j| {
-                (
-                    j.limits.lower.unwrap_or(f64::NEG_INFINITY),
-                    j.limits.upper.unwrap_or(f64::INFINITY),
-                )
-            })
-            .collect();
-        if let Some(i) = (0..n).find(|&i| !(stops[i].0..=stops[i].1).contains(&q0[i])) {
+        let stops = JointStops::new(&model);
+        if let Some(i) = (0..n).find(|&i| {
+            let (lo, hi) = stops.limits(i);
+            !(lo..=hi).contains(&q0[i])
+        }) {
+            let (lo, hi) = stops.limits(i);
             return Err(PlantError::BadValue {
                 what: "initial positions",
                 message: format!(
-                    "joint {i} starts at {} rad, outside its URDF limits [{}, {}]",
-                    q0[i], stops[i].0, stops[i].1
+                    "joint {i} starts at {} rad, outside its URDF limits [{lo}, {hi}]",
+                    q0[i]
                 ),
             });
         }
@@ -143,8 +133,6 @@ impl Plant {
             effort: vec![0.0; n],
             effort_limit,
             stops,
-            at_stop: vec![false; n],
-            stop_hits: 0,
             saturations: 0,
             steps: 0,
         })
@@ -192,7 +180,7 @@ impl Plant {
 
     /// Arrivals of a joint at one of its stops (URDF position limits).
     pub fn stop_hits(&self) -> u64 {
-        self.stop_hits
+        self.stops.hits()
     }
 
     /// Physics steps taken.
@@ -213,7 +201,8 @@ impl Plant {
         Ok(())
     }
 
-    /// Advances one physics step under the held effort. On error the state is unchanged.
+    /// Advances one physics step under the held effort, then resolves the joint stops. On an
+    /// error in the integration the state is unchanged.
     pub fn advance(&mut self) -> Result<(), PlantError> {
         rk4_step(
             &self.model,
@@ -223,22 +212,7 @@ impl Plant {
             &self.effort,
             self.step,
         )?;
-        for (i, &(lo, hi)) in self.stops.iter().enumerate() {
-            let (q, qd) = (&mut self.q[i], &mut self.qd[i]);
-            let on = if *q >= hi {
-                *q = hi;
-                *qd = qd.min(0.0);
-                true
-            } else if *q <= lo {
-                *q = lo;
-                *qd = qd.max(0.0);
-                true
-            } else {
-                false
-            };
-            self.stop_hits += (on && !self.at_stop[i]) as u64;
-            self.at_stop[i] = on;
-        }
+        self.stops.resolve(&self.model, &mut self.q, &mut self.qd)?;
         self.steps += 1;
         Ok(())
     }
@@ -292,12 +266,17 @@ mod tests {
         assert_eq!(p.position()[0], upper);
         assert!(p.velocity()[0] <= 0.0);
         assert_eq!(p.stop_hits(), 1);
-        // Pushed away, it leaves the stop.
+        // The impact went through the mass matrix: link 2, which was at rest relative to
+        // link 1, swings on (about 5 rad/s), and its swing keeps link 1 pressed on the stop.
+        assert!(p.velocity()[1] > 1.0, "{:?}", p.velocity());
+        // At rest on the stop and pushed away, it leaves it.
+        let mut p = Plant::new(rrbot(), 1e-3, &[upper, 0.0], &[0.0, 0.0]).unwrap();
         p.set_effort(&[-3.0, 0.0]).unwrap();
         for _ in 0..100 {
             p.advance().unwrap();
         }
         assert!(p.position()[0] < upper);
+        assert_eq!(p.stop_hits(), 0);
         assert!(Plant::new(rrbot(), 1e-3, &[3.2, 0.0], &[0.0, 0.0]).is_err());
     }
 }
