@@ -454,22 +454,18 @@ impl RigidBodyModel {
 
     /// The inverse mass matrix `M(q)⁻¹` (written into `out`, `n × n`). Column `j` is the
     /// joint-velocity change a unit impulse on joint `j` causes, `Δq̇ = M⁻¹ eⱼ`: what a contact
-    /// at a joint stop needs.
-    /// Allocates nothing.
+    /// at a joint stop needs. Allocates nothing.
     pub fn inverse_mass_matrix(
         &self,
         ws: &mut DynamicsWorkspace,
         q: &[f64],
         out: &mut DMatrix<f64>,
     ) -> Result<(), DynamicsError> {
-        let n = self.dof();
-        self.check_workspace(ws)?;
-        check_arg("q", q, n)?;
-        check_square("out", out, n)?;
-        self.crba(ws, q);
+        // Checks the arguments and leaves M(q) in the workspace (and, unused, in `out`).
+        self.mass_matrix(ws, q, out)?;
         cholesky::factor_in_place(&mut ws.mass)?;
         out.fill_with_identity();
-        for j in 0..n {
+        for j in 0..self.dof() {
             // Columns of a column-major matrix are contiguous.
             cholesky::solve_in_place(&ws.mass, out.column_mut(j).as_mut_slice());
         }
