@@ -73,6 +73,9 @@ struct Runtime {
     limits: CommandLimits,
     expected_period: Duration,
     cycle: u64,
+    /// Cycles in a row without a usable solve (fallback commands), for
+    /// `max_consecutive_failures`.
+    failed_in_a_row: u64,
     last: Option<CycleReport>,
     stats: ControllerStats,
     weights_revision: u64,
@@ -252,9 +255,23 @@ impl Runtime {
             }
         }
         let source = match source {
-            Some(s) => s,
-            None => self.fallback(),
+            Some(s) => {
+                self.failed_in_a_row = 0;
+                s
+            }
+            None => {
+                self.failed_in_a_row += 1;
+                self.fallback()
+            }
         };
+        if let (None, Some(limit)) = (&fault, self.config.max_consecutive_failures) {
+            if self.failed_in_a_row >= u64::from(limit) {
+                fault = Some(UpdateError::ConsecutiveFailures {
+                    count: self.failed_in_a_row,
+                    limit,
+                });
+            }
+        }
 
         // Final write: `self.command` is finite and inside the admissible set by construction.
         io.command.copy_from_slice(&self.command);
@@ -475,6 +492,7 @@ impl MpcController {
             limits,
             expected_period,
             cycle: 0,
+            failed_in_a_row: 0,
             last: None,
             stats: ControllerStats::default(),
             weights_revision: 0,
@@ -542,6 +560,7 @@ impl MpcController {
         rt.plan.clear();
         rt.solver.reset();
         rt.cycle = 0;
+        rt.failed_in_a_row = 0;
         rt.last = None;
         rt.stats = ControllerStats::default();
         rt.diagnostics.set_tracking(initial_state, initial_state);

@@ -128,6 +128,14 @@
 //! is bad while the actuator gets a safe command. A command slice of the wrong length: `Error`,
 //! nothing written.
 //!
+//! A failed solve is an expected, handled condition: `Ok`, with the fallback command. With
+//! `max_consecutive_failures: K` (default 0 = never), the K-th failed cycle in a row and every
+//! one after it return `Error` ([`UpdateError::ConsecutiveFailures`]), still writing the
+//! fallback command; the first usable solve ends it. ros2_control's controller manager (Jazzy)
+//! deactivates a controller whose update returns `ERROR` and activates the controllers listed
+//! in its `fallback_controllers`, e.g. a joint-space PD that holds the arm: that is the way
+//! to hand a robot over when the MPC cannot control it.
+//!
 //! # Parameters
 //!
 //! The table [`PARAMETERS`](mpc_traits::params::PARAMETERS) (names, types, defaults,

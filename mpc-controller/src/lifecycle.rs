@@ -183,6 +183,17 @@ pub enum UpdateError {
     /// command was written.
     #[error("the MPC solver refused the cycle's input; a hold command was written")]
     SolverMisuse,
+    /// `max_consecutive_failures` cycles in a row had no usable solve: the controller gives
+    /// up, so that a controller manager can hand over to a fallback controller. The fallback
+    /// command of this cycle was written; every further failed cycle reports this again, and
+    /// the first usable solve ends it.
+    #[error("{count} consecutive cycles without a usable solve (max_consecutive_failures = {limit}); a fallback command was written")]
+    ConsecutiveFailures {
+        /// Failed cycles in a row so far.
+        count: u64,
+        /// The configured limit.
+        limit: u32,
+    },
 }
 
 #[cfg(test)]

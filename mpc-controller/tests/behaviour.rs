@@ -528,3 +528,79 @@ fn a_cycle_longer_than_the_expected_period_is_flagged() {
     assert!(!c.last_cycle().unwrap().deadline_missed);
     assert_eq!(c.diagnostics().unwrap().get(TailField::DeadlineMissed), 0.0);
 }
+
+// ------------------------------------------------------------------ giving up
+
+#[test]
+fn after_max_consecutive_failures_update_returns_error_but_still_writes_the_fallback() {
+    let (mut c, mock) = mock_controller(RRBOT_YAML);
+    c.set_parameter("max_consecutive_failures", ParamValue::Integer(3))
+        .unwrap();
+    c.on_configure().unwrap();
+    c.on_activate(&X0, None).unwrap();
+    let mut u = [0.0; 2];
+    assert_eq!(step(&mut c, &X0, &mut u), ReturnType::Ok);
+    mock.set(Mode::Infeasible);
+    // Two failed cycles are handled (plan steps, flagged) and are not errors.
+    for _ in 0..2 {
+        assert_eq!(step(&mut c, &X0, &mut u), ReturnType::Ok);
+        assert!(c.last_cycle().unwrap().source.is_fallback());
+    }
+    // The third gives up: ERROR for the controller manager, a safe command all the same.
+    let before = u;
+    let r = c.try_update(
+        Duration::ZERO,
+        Duration::from_millis(10),
+        LoanedInterfaces {
+            state: &X0,
+            command: &mut u,
+        },
+    );
+    assert_eq!(
+        r.unwrap_err(),
+        UpdateError::ConsecutiveFailures { count: 3, limit: 3 }
+    );
+    assert!(c.last_cycle().unwrap().source.is_fallback());
+    assert!(u.iter().all(|v| v.is_finite()));
+    for j in 0..2 {
+        assert!(
+            (u[j] - before[j]).abs() <= 0.1 + 1e-12,
+            "within the rate limit"
+        );
+    }
+    assert_eq!(c.diagnostics().unwrap().get(TailField::HoldFlag), 1.0);
+    assert_eq!(
+        step(&mut c, &X0, &mut u),
+        ReturnType::Error,
+        "and every failed cycle after"
+    );
+    assert_eq!(c.stats().faults, 2);
+    // The first usable solve ends it, and the count starts again.
+    mock.set(Mode::Normal);
+    assert_eq!(step(&mut c, &X0, &mut u), ReturnType::Ok);
+    mock.set(Mode::Fail);
+    assert_eq!(step(&mut c, &X0, &mut u), ReturnType::Ok);
+}
+
+#[test]
+fn by_default_failures_never_make_update_an_error() {
+    let (mut c, mock) = active();
+    mock.set(Mode::Infeasible);
+    let mut u = [0.0; 2];
+    for _ in 0..100 {
+        assert_eq!(step(&mut c, &X0, &mut u), ReturnType::Ok);
+    }
+    assert_eq!(c.last_cycle().unwrap().source, CommandSource::Hold);
+}
+
+#[test]
+fn a_negative_max_consecutive_failures_is_refused_by_name() {
+    let (mut c, _) = mock_controller(RRBOT_YAML);
+    c.set_parameter("max_consecutive_failures", ParamValue::Integer(-1))
+        .unwrap();
+    let e = c.on_configure().unwrap_err().to_string();
+    assert!(
+        e.contains("max_consecutive_failures") && e.contains("≥ 0"),
+        "{e}"
+    );
+}

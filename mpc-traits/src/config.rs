@@ -127,6 +127,9 @@ pub struct MpcConfig {
     pub approximate: ApproximateAcceptance,
     /// Expected initial state, checked against the state bounds.
     pub initial_state: Option<Vec<f64>>,
+    /// After this many consecutive cycles without a usable solve, `update()` reports an error
+    /// (still writing the fallback command); `None` (parameter 0) = never.
+    pub max_consecutive_failures: Option<u32>,
 }
 
 fn expand_or_default(
@@ -363,6 +366,13 @@ impl MpcConfig {
         } else {
             Some(initial.to_vec())
         };
+        let max_failures = p.integer("max_consecutive_failures")?;
+        if !(0..=u32::MAX as i64).contains(&max_failures) {
+            return Err(ConfigError::new(
+                "max_consecutive_failures",
+                format!("must be ≥ 0 (0 = never give up), got {max_failures}"),
+            ));
+        }
         let cfg = Self {
             joints,
             dt,
@@ -377,6 +387,7 @@ impl MpcConfig {
                 dual_tol: positive(p, "approx_dual_tol")?,
             },
             initial_state,
+            max_consecutive_failures: (max_failures > 0).then_some(max_failures as u32),
         };
         if let Some(x0) = &cfg.initial_state {
             cfg.check_initial_state(x0)?;
