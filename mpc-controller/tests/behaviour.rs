@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{mock_controller, step, Mode, RRBOT_YAML};
+use common::{mock_controller, step, try_step, Mode, RRBOT_YAML};
 use mpc_controller::{
     CommandSource, FallbackReason, LoanedInterfaces, ParameterError, ReferenceError, ReturnType,
     UpdateError,
@@ -548,16 +548,8 @@ fn after_max_consecutive_failures_update_returns_error_but_still_writes_the_fall
     }
     // The third gives up: ERROR for the controller manager, a safe command all the same.
     let before = u;
-    let r = c.try_update(
-        Duration::ZERO,
-        Duration::from_millis(10),
-        LoanedInterfaces {
-            state: &X0,
-            command: &mut u,
-        },
-    );
     assert_eq!(
-        r.unwrap_err(),
+        try_step(&mut c, &X0, &mut u).unwrap_err(),
         UpdateError::ConsecutiveFailures { count: 3, limit: 3 }
     );
     assert!(c.last_cycle().unwrap().source.is_fallback());

@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{mock_controller, step, RRBOT_YAML};
+use common::{mock_controller, step, try_step, RRBOT_YAML};
 use mpc_controller::{
     ControllerError, InterfaceConfigurationType, LifecycleState as S, LoanedInterfaces,
     MpcController, ReturnType, UpdateError,
@@ -116,14 +116,7 @@ fn every_call_in_every_state_follows_the_table() {
             let want = expected(state, k);
             if k == Call::Update {
                 let mut u = [0.0; 2];
-                let r = c.try_update(
-                    Duration::ZERO,
-                    Duration::from_millis(10),
-                    LoanedInterfaces {
-                        state: &X0,
-                        command: &mut u,
-                    },
-                );
+                let r = try_step(&mut c, &X0, &mut u);
                 match want {
                     Some(_) => assert!(r.is_ok(), "update in {state}: {r:?}"),
                     None => {

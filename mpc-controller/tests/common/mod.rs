@@ -267,13 +267,27 @@ pub fn mock_controller(yaml: &str) -> (MpcController, Arc<MockControl>) {
     (c, control)
 }
 
-/// Runs one cycle with `state`, returning the command written.
+/// Runs one cycle with `state` (writing `command`), as ros2_control's `update` returns it.
 pub fn step(
     c: &mut MpcController,
     state: &[f64],
     command: &mut [f64],
 ) -> mpc_controller::ReturnType {
     c.update(
+        Duration::ZERO,
+        Duration::from_millis(10),
+        LoanedInterfaces { state, command },
+    )
+}
+
+/// [`step`] with the typed result (`try_update`).
+#[allow(dead_code)] // not every test binary that includes `common` uses it
+pub fn try_step(
+    c: &mut MpcController,
+    state: &[f64],
+    command: &mut [f64],
+) -> Result<mpc_controller::CycleReport, mpc_controller::UpdateError> {
+    c.try_update(
         Duration::ZERO,
         Duration::from_millis(10),
         LoanedInterfaces { state, command },
