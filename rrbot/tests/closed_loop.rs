@@ -9,11 +9,7 @@ use rrbot::scenario::{Overrides, Scenario};
 use rrbot::sim::{RunSummary, Simulation};
 use std::path::PathBuf;
 
-fn temp_bag(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("rrbot-test-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    dir
-}
+mod common;
 
 /// Runs a built-in scenario for `duration` s at `rate` Hz and writes its bag.
 fn run(name: &str, duration: f64, rate: f64) -> (Simulation, RunSummary, PathBuf) {
@@ -25,7 +21,9 @@ fn run(name: &str, duration: f64, rate: f64) -> (Simulation, RunSummary, PathBuf
     let scenario = Scenario::builtin(name, &o).unwrap();
     let mut sim = Simulation::new(scenario).unwrap();
     let summary = sim.run(false, None).unwrap();
-    let bag = temp_bag(&format!("{name}-{rate}"));
+    // Tests run in parallel in one process: the path must differ for every call here (two
+    // tests once shared `tracking-100`, and one removed the other's bag while it was read).
+    let bag = common::temp(&format!("{name}-{rate}hz-{duration}s"));
     sim.log()
         .write_bag(&bag, custom_data(sim.scenario(), false))
         .unwrap();
