@@ -341,8 +341,9 @@ impl MpcInput<'_> {
     /// assert_eq!(at(2.0).plan_age_steps(), 2);
     /// ```
     pub fn plan_age_steps(&self) -> usize {
-        // `as` saturates: a huge σ means "older than the horizon", which the shift handles.
-        (self.first_step_scale + 0.5).floor().max(0.0) as usize
+        // `as` saturates: a huge σ means "older than the horizon", which the shift handles
+        // (σ > 0 is checked by `validate`).
+        (self.first_step_scale + 0.5).floor() as usize
     }
 
     /// Checks lengths and finiteness against `dims`, naming the field.

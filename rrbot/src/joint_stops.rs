@@ -76,9 +76,11 @@ impl JointStops {
         self.hits
     }
 
-    /// Whether joint `i` ended the last step on a stop.
-    pub fn on_stop(&self, i: usize) -> bool {
-        self.side[i] != 0.0
+    /// The first joint of `q` outside its limits, if any (a start state the stops refuse).
+    pub fn first_outside(&self, q: &[f64]) -> Option<usize> {
+        q.iter()
+            .zip(&self.limits)
+            .position(|(q, &(lo, hi))| !(lo..=hi).contains(q))
     }
 
     /// Puts every joint past a stop back on it and applies the contact impulses (module docs).
@@ -209,7 +211,11 @@ mod tests {
         stops.resolve(&model, &mut q, &mut qd).unwrap();
         assert_eq!(q[1], lo);
         assert_eq!(qd, [-1.0, 0.4]);
-        assert!(stops.on_stop(1) && !stops.on_stop(0));
+        assert_eq!(
+            stops.side,
+            [0.0, 1.0],
+            "joint 2 on its lower stop, joint 1 free"
+        );
     }
 
     #[test]

@@ -111,10 +111,7 @@ impl Plant {
             })
             .collect::<Result<Vec<_>, _>>()?;
         let stops = JointStops::new(&model);
-        if let Some(i) = (0..n).find(|&i| {
-            let (lo, hi) = stops.limits(i);
-            !(lo..=hi).contains(&q0[i])
-        }) {
+        if let Some(i) = stops.first_outside(q0) {
             let (lo, hi) = stops.limits(i);
             return Err(PlantError::BadValue {
                 what: "initial positions",
