@@ -92,8 +92,8 @@
 //!   stack, so the dynamics never allocate), `DMatrix` for the joint-space results, and the
 //!   matrix exponential;
 //! * `thiserror` — the typed errors;
-//! * `mpc-traits` — the model type ([`mpc_traits::model::LtiModel`]) and configuration this
-//!   crate feeds.
+//! * `mpc-traits` — the model type ([`mpc_traits::model::LtiModel`]) this crate feeds;
+//! * `mpc-config` — the configuration [`validate::check_config`] checks against the URDF.
 #![warn(missing_docs)]
 
 pub mod chain;

@@ -354,9 +354,9 @@ pub fn check_bounds<S: AsRef<str>>(chain: &Chain, cfg: &BoundsCheck<'_, S>) -> V
     r.0
 }
 
-/// [`check_bounds`] for an mpc-traits [`MpcConfig`](mpc_traits::config::MpcConfig). Uses the
+/// [`check_bounds`] for an mpc-config [`MpcConfig`](mpc_config::config::MpcConfig). Uses the
 /// configuration's `initial_state` if it has one.
-pub fn check_config(chain: &Chain, cfg: &mpc_traits::config::MpcConfig) -> Vec<Finding> {
+pub fn check_config(chain: &Chain, cfg: &mpc_config::config::MpcConfig) -> Vec<Finding> {
     check_bounds(
         chain,
         &BoundsCheck {

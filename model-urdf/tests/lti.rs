@@ -4,7 +4,7 @@
 mod common;
 use common::*;
 use model_urdf::DerivativeMethod;
-use mpc_traits::config::MpcConfig;
+use mpc_config::config::MpcConfig;
 use mpc_traits::model::ModelBase;
 
 #[test]

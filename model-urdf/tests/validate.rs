@@ -176,7 +176,7 @@ fn an_mpc_config_can_be_checked_directly() {
                 state_lower: [-3.1, -5.0, -3.1, -5.0]\nstate_upper: [3.1, 5.0, 3.1, 5.0]\n\
                 velocity_indices: [1, 3]\n\
                 input_lower: [-3.0, -3.0]\ninput_upper: [4.0, 3.0]\n";
-    let cfg = mpc_traits::config::MpcConfig::from_yaml_str(yaml, None).unwrap();
+    let cfg = mpc_config::config::MpcConfig::from_yaml_str(yaml, None).unwrap();
     let f = check_config(&chain(), &cfg);
     assert_eq!(fields(&f, Severity::Error), ["input_upper[0]"], "{f:?}");
 }

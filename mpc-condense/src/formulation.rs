@@ -3,7 +3,7 @@
 use crate::blocks::BlockLayout;
 use crate::condensed::CondensedQp;
 use crate::sparse::SparseQp;
-use mpc_traits::config::FormulationKind;
+use mpc_config::config::FormulationKind;
 use mpc_traits::error::ConfigError;
 use mpc_traits::model::ModelBase;
 use mpc_traits::mpc::{MpcDims, MpcSpec, Weights};

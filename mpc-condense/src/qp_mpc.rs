@@ -12,7 +12,7 @@
 
 use crate::formulation::Formulation;
 use crate::quad::{dot, half_quad_upper};
-use mpc_traits::config::FormulationKind;
+use mpc_config::config::FormulationKind;
 use mpc_traits::error::{ConfigError, SolverError};
 use mpc_traits::model::ModelBase;
 use mpc_traits::mpc::{

@@ -2,7 +2,7 @@
 //! never leak into the next cycle (the original's NaN-slack cascade).
 
 use mpc_condense::QpMpc;
-use mpc_traits::config::FormulationKind;
+use mpc_config::config::FormulationKind;
 use mpc_traits::error::SolverError;
 use mpc_traits::model::LtiModel;
 use mpc_traits::mpc::{

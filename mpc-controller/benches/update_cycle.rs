@@ -4,12 +4,12 @@
 //! result as a ratio between the two variants of one backend in the same run.
 
 use criterion::{criterion_group, criterion_main, Criterion};
+use mpc_config::config::MpcConfig;
+use mpc_config::params::{ParamValue, Parameters};
 use mpc_controller::backends::available;
 use mpc_controller::{DefaultSolverBuilder, LoanedInterfaces, MpcController, SolverBuilder};
-use mpc_traits::config::MpcConfig;
 use mpc_traits::model::ModelBase;
 use mpc_traits::mpc::MpcInput;
-use mpc_traits::params::{ParamValue, Parameters};
 use std::sync::Arc;
 use std::time::Duration;
 

@@ -10,9 +10,9 @@
 //! The backends are cargo features of `mpc-controller`; the `solver` parameter picks one at
 //! configure time. Nothing else in the user's code changes.
 
+use mpc_config::params::ParamValue;
 use mpc_controller::{backends, LoanedInterfaces, MpcController, ReturnType};
 use mpc_traits::model::{ModelBase, Stage};
-use mpc_traits::params::ParamValue;
 use nalgebra::{DMatrix, DVector};
 use std::time::{Duration, Instant};
 

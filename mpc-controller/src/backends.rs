@@ -11,7 +11,7 @@
 
 use crate::lifecycle::ControllerError;
 use mpc_condense::{BuildError, QpMpc};
-use mpc_traits::config::{MpcConfig, SolverKind};
+use mpc_config::config::{MpcConfig, SolverKind};
 use mpc_traits::model::ModelBase;
 use mpc_traits::mpc::MpcSolver;
 use mpc_traits::qp::QpProblem;

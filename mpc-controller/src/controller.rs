@@ -9,11 +9,11 @@ use crate::reference::{self, ReferenceShared, ReferenceSlot, ReferenceWriter};
 use crate::shared::lock;
 use crate::telemetry::{self, DiagnosticsPublisher, DiagnosticsReader, DiagnosticsShared};
 use crate::tuning::{self, ParamSharedRef, ParameterHandle, StateMirror, WeightSlot};
-use mpc_traits::config::MpcConfig;
-use mpc_traits::diagnostics::{Diagnostics, TailField};
+use mpc_config::config::MpcConfig;
+use mpc_diagnostics::{Diagnostics, TailField};
 use mpc_traits::model::ModelBase;
 use mpc_traits::mpc::{MpcDims, MpcInput, MpcSolver, Weights};
-use mpc_traits::params::{ParamValue, Parameters};
+use mpc_config::params::{ParamValue, Parameters};
 use mpc_traits::solver::SolveInfo;
 use mpc_traits::{ConfigError, SolverError};
 use std::sync::{Arc, Mutex};
@@ -408,7 +408,7 @@ impl MpcController {
 
     // ---------------------------------------------------------------- lifecycle
 
-    /// Declares every parameter of [`PARAMETERS`](mpc_traits::params::PARAMETERS) with its
+    /// Declares every parameter of [`PARAMETERS`](mpc_config::params::PARAMETERS) with its
     /// default. `Uninitialized → Unconfigured`.
     pub fn on_init(&mut self) -> Result<(), ControllerError> {
         self.require("on_init", &[S::Uninitialized])?;
@@ -819,7 +819,7 @@ impl MpcController {
     }
 
     /// The diagnostics of the last cycle (after configure; all zeros but the header before
-    /// the first cycle). See [`mpc_traits::diagnostics`] for the layout.
+    /// the first cycle). See [`mpc_diagnostics`] for the layout.
     pub fn diagnostics(&self) -> Option<&Diagnostics> {
         self.rt.as_ref().map(|r| &r.diagnostics)
     }

@@ -1,8 +1,8 @@
 //! Reference tables generated from the single sources of truth ([`PARAMETERS`] and
 //! [`DiagnosticsLayout`]), for `docs/`.
 
-use mpc_traits::diagnostics::DiagnosticsLayout;
-use mpc_traits::params::{ParamType, Reload, PARAMETERS};
+use mpc_config::params::{ParamType, Reload, PARAMETERS};
+use mpc_diagnostics::DiagnosticsLayout;
 
 fn type_name(t: ParamType) -> &'static str {
     match t {

@@ -138,7 +138,7 @@
 //!
 //! # Parameters
 //!
-//! The table [`PARAMETERS`](mpc_traits::params::PARAMETERS) (names, types, defaults,
+//! The table [`PARAMETERS`](mpc_config::params::PARAMETERS) (names, types, defaults,
 //! descriptions) is the single source; [`parameter_reference_markdown`] renders it for
 //! `docs/`. Q_diag, R_diag, S_diag are *live* (settable while active, in force from the next
 //! cycle); everything else needs reconfigure (deactivate → cleanup → set → configure) and is
@@ -146,7 +146,7 @@
 //!
 //! # Diagnostics
 //!
-//! Each cycle fills a preallocated [`Diagnostics`](mpc_traits::diagnostics::Diagnostics)
+//! Each cycle fills a preallocated [`Diagnostics`](mpc_diagnostics::Diagnostics)
 //! array, self-describing (nx and nu first); for nx = 4, nu = 2 (RRBot) it has 32 values:
 //!
 //! | index | field | index | field |
@@ -175,7 +175,8 @@
 //!
 //! # Dependencies
 //!
-//! `mpc-traits` (vocabulary), `mpc-condense` (the default builder's QP formulations),
+//! `mpc-traits` (vocabulary), `mpc-config` (parameter table, validated configuration),
+//! `mpc-diagnostics` (the diagnostics layout), `mpc-condense` (the default builder's QP formulations),
 //! `solver-activeset` / `solver-clarabel` / `solver-osqp` (optional backends, cargo features
 //! `activeset` and `clarabel` on by default, `osqp` off: it builds OSQP's C library with
 //! CMake), `triple_buffer` (wait-free latest-value buffers between threads), `thiserror`

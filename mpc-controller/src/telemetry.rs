@@ -1,7 +1,7 @@
 //! Wait-free access to the latest diagnostics from a non-real-time thread (the ROS 2 node's
 //! `~/diagnostics` publisher, a logger).
 //!
-//! Every `update()` copies its [`Diagnostics`](mpc_traits::diagnostics::Diagnostics) array into
+//! Every `update()` copies its [`Diagnostics`](mpc_diagnostics::Diagnostics) array into
 //! the back slot of a triple buffer and publishes it (a `copy_from_slice` and an atomic swap).
 //! A [`DiagnosticsReader`] sees the latest published cycle. It is a "latest value" channel: a
 //! reader slower than the control loop skips cycles (the cycle index field, `j+8`, tells how
@@ -10,7 +10,7 @@
 //! instead.
 
 use crate::shared::lock;
-use mpc_traits::diagnostics::DiagnosticsLayout;
+use mpc_diagnostics::DiagnosticsLayout;
 use std::sync::{Arc, Mutex};
 use triple_buffer::{Input, Output};
 

@@ -26,8 +26,8 @@
 
 use crate::lifecycle::LifecycleState;
 use crate::shared::lock;
+use mpc_config::params::{descriptor, ParamDescriptor, ParamValue, Parameters, Reload, PARAMETERS};
 use mpc_traits::mpc::{WeightTuner, WeightUpdate, Weights};
-use mpc_traits::params::{descriptor, ParamDescriptor, ParamValue, Parameters, Reload, PARAMETERS};
 use mpc_traits::ConfigError;
 use std::sync::atomic::{AtomicU8, Ordering};
 use std::sync::{Arc, Mutex};

@@ -18,17 +18,17 @@ mod common;
 
 use allocation_counter::{measure, opt_out, AllocationInfo};
 use common::{mock_controller, RRBOT_YAML};
+use mpc_config::config::MpcConfig;
+use mpc_config::params::ParamValue;
 use mpc_controller::backends::available;
 use mpc_controller::{
     ControllerError, DefaultSolverBuilder, LoanedInterfaces, MpcController, ReturnType,
     SolverBuilder,
 };
-use mpc_traits::config::MpcConfig;
 use mpc_traits::model::ModelBase;
 use mpc_traits::mpc::{
     MpcDims, MpcInput, MpcOutcome, MpcSolver, WeightTuner, WeightUpdate, Weights,
 };
-use mpc_traits::params::ParamValue;
 use mpc_traits::SolverError;
 use std::cell::Cell;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};

@@ -4,12 +4,12 @@
 mod common;
 
 use common::{mock_controller, step, try_step, Mode, RRBOT_YAML};
+use mpc_config::params::ParamValue;
 use mpc_controller::{
     CommandSource, FallbackReason, LoanedInterfaces, ParameterError, ReferenceError, ReturnType,
     UpdateError,
 };
-use mpc_traits::diagnostics::{DiagnosticsLayout, TailField};
-use mpc_traits::params::ParamValue;
+use mpc_diagnostics::{DiagnosticsLayout, TailField};
 use std::time::Duration;
 
 const X0: [f64; 4] = [0.1, 0.0, -0.1, 0.0];

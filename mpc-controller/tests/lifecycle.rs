@@ -5,12 +5,12 @@
 mod common;
 
 use common::{mock_controller, step, try_step, RRBOT_YAML};
+use mpc_config::params::ParamValue;
 use mpc_controller::{
     ControllerError, InterfaceConfigurationType, LifecycleState as S, LoanedInterfaces,
     MpcController, ReturnType, UpdateError,
 };
 use mpc_traits::model::LtiModel;
-use mpc_traits::params::ParamValue;
 use nalgebra::DMatrix;
 use std::time::Duration;
 

@@ -5,11 +5,11 @@
 mod common;
 
 use common::RRBOT_YAML;
+use mpc_config::config::SolverKind;
+use mpc_config::params::ParamValue;
 use mpc_controller::backends::is_available;
 use mpc_controller::{CommandSource, LoanedInterfaces, MpcController, ReturnType};
-use mpc_traits::config::SolverKind;
-use mpc_traits::diagnostics::{DiagnosticsLayout, TailField};
-use mpc_traits::params::ParamValue;
+use mpc_diagnostics::{DiagnosticsLayout, TailField};
 use mpc_traits::solver::SolverStatus;
 use std::time::Duration;
 

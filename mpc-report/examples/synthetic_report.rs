@@ -7,11 +7,11 @@
 
 use std::path::PathBuf;
 
+use mpc_diagnostics::{Diagnostics, TailField};
 use mpc_report::plot::{self, PlotOptions};
 use mpc_report::{markdown_table, text_table, Report, ReportOptions, RunData};
 use mpc_rosbag::msgs::{Float64MultiArray, JointState};
 use mpc_rosbag::{BagWriter, QosProfile};
-use mpc_traits::diagnostics::{Diagnostics, TailField};
 
 /// A small deterministic pseudo-random generator (no dependency needed for an example).
 struct Lcg(u64);

@@ -2,7 +2,7 @@
 //! counterpart of the original's `benchmark_plot.py`.
 //!
 //! A *run* is one bag holding `/mpc_controller/diagnostics` (std_msgs/msg/Float64MultiArray, the
-//! self-describing layout of [`mpc_traits::diagnostics`]: `nx`, `nu` first, 32 values for the
+//! self-describing layout of [`mpc_diagnostics`]: `nx`, `nu` first, 32 values for the
 //! RRBot); `/joint_states` and `/mpc_controller/reference` are optional. The bag may come from
 //! this project's simulator or from a real `ros2 bag record` (MCAP; sqlite3 with
 //! `mpc-rosbag`'s `sqlite` feature).
@@ -25,7 +25,7 @@
 //!
 //! ```
 //! use mpc_report::{markdown_table, plot, text_table, Report, ReportOptions, RunData};
-//! use mpc_traits::diagnostics::{Diagnostics, TailField};
+//! use mpc_diagnostics::{Diagnostics, TailField};
 //!
 //! # fn main() -> Result<(), mpc_report::ReportError> {
 //! // Ten cycles of a 4-state, 2-input controller (in practice: `RunData::load("bag_dir")`).
@@ -56,8 +56,8 @@
 //!
 //! # Dependencies
 //!
-//! `mpc-rosbag` (bags and messages), `mpc-traits` (the diagnostics layout, shared with the
-//! controller that writes it), `plotters` (PNG via `bitmap_backend`/`bitmap_encoder`, SVG via
+//! `mpc-rosbag` (bags and messages), `mpc-diagnostics` (the diagnostics layout, shared with
+//! the controller that writes it), `plotters` (PNG via `bitmap_backend`/`bitmap_encoder`, SVG via
 //! `svg_backend`, `line_series`, text via `ab_glyph`), `dejavu` (the embedded font, so text
 //! renders without system fonts), `thiserror` (errors naming bag, cycle and field).
 #![warn(missing_docs)]

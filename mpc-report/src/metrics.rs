@@ -1,7 +1,7 @@
 //! Per-run metrics, the cycle-weighted aggregate and the quality gate.
 //!
 //! For a run of `n` cycles `k = 0..n` with diagnostics fields as in
-//! [`mpc_traits::diagnostics`]:
+//! [`mpc_diagnostics`]:
 //!
 //! - **optimal rate** = #{k : solved_k = 1} / n
 //! - **approximate cycles** = #{k : approximate_k = 1}; **hold cycles** = #{k : hold_k = 1}
@@ -30,7 +30,7 @@
 //! **Quality gate**: a run is clean when its failed rate ≤ the threshold (default 10 %); the
 //! clean aggregate is the aggregate over clean runs only.
 
-use mpc_traits::diagnostics::{DiagnosticsLayout, TailField};
+use mpc_diagnostics::{DiagnosticsLayout, TailField};
 
 use crate::error::ReportError;
 use crate::run::RunData;

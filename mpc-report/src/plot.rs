@@ -7,7 +7,7 @@
 use std::path::{Path, PathBuf};
 use std::sync::Once;
 
-use mpc_traits::diagnostics::DiagnosticsLayout;
+use mpc_diagnostics::DiagnosticsLayout;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 

@@ -2,9 +2,9 @@
 
 use std::path::{Path, PathBuf};
 
+use mpc_diagnostics::{DiagnosticsLayout, TailField};
 use mpc_rosbag::msgs::{Float64MultiArray, JointState};
 use mpc_rosbag::Bag;
-use mpc_traits::diagnostics::{DiagnosticsLayout, TailField};
 
 use crate::error::ReportError;
 

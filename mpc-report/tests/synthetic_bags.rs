@@ -2,6 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
+use mpc_diagnostics::{Diagnostics, TailField};
 use mpc_report::plot::{self, PlotOptions};
 use mpc_report::{
     find_bags, markdown_table, text_table, PositionIndices, QualityGate, Report, ReportError,
@@ -9,7 +10,6 @@ use mpc_report::{
 };
 use mpc_rosbag::msgs::{Float64MultiArray, JointState};
 use mpc_rosbag::{BagWriter, QosProfile, TopicSpec};
-use mpc_traits::diagnostics::{Diagnostics, TailField};
 
 fn scratch(name: &str) -> PathBuf {
     let nanos = std::time::SystemTime::now()

@@ -22,9 +22,9 @@
 //!   list the same joints in the same order**: a command array carries no names;
 //! - publishes `~/diagnostics` every cycle, none skipped between the real-time thread and
 //!   the publisher (the self-describing layout of
-//!   [`mpc_traits::diagnostics`], 32 values for nx = 4, nu = 2);
+//!   [`mpc_diagnostics`], 32 values for nx = 4, nu = 2);
 //! - serves the ROS 2 parameter services ([`parameters`]): every parameter of
-//!   [`PARAMETERS`](mpc_traits::params::PARAMETERS) with its type, value and description;
+//!   [`PARAMETERS`](mpc_config::params::PARAMETERS) with its type, value and description;
 //!   `Q_diag`/`R_diag`/`S_diag` settable while active through the controller's
 //!   [`ParameterHandle`](mpc_controller::ParameterHandle) (a refused value answers
 //!   `successful: false` with the reason), the rest read-only while configured;
@@ -115,8 +115,8 @@
 //! `rustdds` (the participant: domain and loopback-only discovery), `futures` (executor and
 //! `select!` for ros2-client's async streams), `serde` (message mirrors), `triple_buffer`
 //! (wait-free buffers to and from the RT thread), `rtrb` (the wait-free diagnostics ring, so
-//! no cycle is skipped), `mpc-controller` / `mpc-traits` (the
-//! controller and its parameter table), `log`, `thiserror`, `clap` (the
+//! no cycle is skipped), `mpc-controller` / `mpc-config` / `mpc-diagnostics`
+//! (the controller, its parameter table, the diagnostics layout), `log`, `thiserror`, `clap` (the
 //! `mpc_controller_node` binary).
 #![warn(missing_docs)]
 #![forbid(unsafe_code)]

@@ -18,8 +18,8 @@
 //!
 //! The functions here are the service logic without DDS, so they are unit-tested directly.
 
+use mpc_config::params::{descriptor, ParamType, ParamValue, Reload, PARAMETERS};
 use mpc_controller::ParameterHandle;
-use mpc_traits::params::{descriptor, ParamType, ParamValue, Reload, PARAMETERS};
 use ros2_client::parameters::raw;
 use ros2_client::rcl_interfaces::{
     DescribeParametersResponse, GetParameterTypesResponse, GetParametersResponse,

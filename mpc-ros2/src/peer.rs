@@ -10,7 +10,7 @@ use crate::error::NodeError;
 use crate::msgs::Float64MultiArray;
 use crate::names::{node_name, topic_name};
 use crate::parameters::{from_wire, to_wire};
-use mpc_traits::params::ParamValue;
+use mpc_config::params::ParamValue;
 use ros2_client::parameters::raw;
 use ros2_client::rcl_interfaces::{
     GetParametersRequest, GetParametersResponse, SetParametersRequest, SetParametersResponse,

@@ -411,7 +411,7 @@ impl ControlLoop {
             tick: 0,
             last_activation_attempt: None,
             diagnostics_tx: None,
-            diagnostics_len: mpc_traits::diagnostics::DiagnosticsLayout::new(nx, nu).len(),
+            diagnostics_len: mpc_diagnostics::DiagnosticsLayout::new(nx, nu).len(),
         };
         Ok((
             lp,

@@ -152,7 +152,7 @@ fn interop(domain: u16, mapping: ServiceMapping, arg: &str) {
     assert!(ok, "the Q_diag set by Cyclone took effect: {s:#?}");
     assert_eq!(
         node.parameter_handle().get("Q_diag"),
-        Some(mpc_traits::params::ParamValue::DoubleArray(vec![
+        Some(mpc_config::params::ParamValue::DoubleArray(vec![
             50.0, 1.0, 50.0, 1.0
         ]))
     );

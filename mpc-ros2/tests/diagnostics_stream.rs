@@ -3,9 +3,9 @@
 
 mod common;
 
+use mpc_diagnostics::{DiagnosticsLayout, TailField};
 use mpc_ros2::rt::{ControlLoop, LoopSettings};
 use mpc_ros2::StalePolicy;
-use mpc_traits::diagnostics::{DiagnosticsLayout, TailField};
 use std::time::{Duration, Instant};
 
 fn settings() -> LoopSettings {

@@ -5,9 +5,9 @@
 mod common;
 
 use common::{dds, eventually, start_node, Plant};
+use mpc_config::params::ParamValue;
 use mpc_ros2::peer::Peer;
 use mpc_ros2::{MpcNode, NodeConfig, NodeStatus, ServiceMapping, StalePolicy};
-use mpc_traits::params::ParamValue;
 use std::time::{Duration, Instant};
 
 const DISCOVERY: Duration = Duration::from_secs(15);

@@ -12,9 +12,9 @@
 mod common;
 
 use allocation_counter::{measure, AllocationInfo};
+use mpc_config::params::ParamValue;
 use mpc_ros2::rt::{ControlLoop, LoopSettings, NodeStatus};
 use mpc_ros2::StalePolicy;
-use mpc_traits::params::ParamValue;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};

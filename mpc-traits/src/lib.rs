@@ -1,7 +1,7 @@
 //! # mpc-traits
 //!
-//! The shared vocabulary of the MPC framework. Every other crate depends on this one and on
-//! nothing above it:
+//! The shared vocabulary of the MPC framework: what a model, a QP, a backend and an MPC solver
+//! are. Every other crate depends on this one and on nothing above it:
 //!
 //! - [`model`]: the prediction model trait ([`model::ModelBase`], the original's `ModelBase`)
 //!   and the LTI / LTV models most users need;
@@ -12,34 +12,29 @@
 //! - [`kkt`]: KKT residuals of a primal-dual point (backends' residuals, tests of the duals);
 //! - [`solver`]: the backend trait ([`solver::QpSolver`], the original's `SolverBase`), its
 //!   settings and its typed outcome ([`solver::SolverStatus`], kept apart from errors);
-//! - [`params`] and [`config`]: the parameter table (names, defaults, descriptions, which ones
-//!   hot-reload) and the validated configuration read from YAML;
-//! - [`conformance`]: the contract every QP backend must meet, as checks backend tests run;
-//! - [`diagnostics`]: the self-describing per-cycle diagnostics array;
-//! - [`error`]: error types that name what is wrong.
+//! - [`error`]: error types that name what is wrong;
+//! - `conformance` (feature `testing`): the contract every QP backend must meet, as checks its
+//!   tests run, with the fixtures and the seeded RNG they use. Backend crates enable the
+//!   feature in `[dev-dependencies]` only, so no release build links test code.
+//!
+//! The rest lives in rooms of its own: the parameter table and the YAML configuration in
+//! `mpc-config`, the per-cycle diagnostics array in `mpc-diagnostics`.
 //!
 //! ```
-//! use mpc_traits::{config::MpcConfig, model::ModelBase};
-//! let cfg = MpcConfig::from_yaml_str(
-//!     "A_data: [1.0, 0.1, 0.0, 1.0]\nB_data: [0.005, 0.1]\n\
-//!      Q_diag: [1.0, 0.1]\nR_diag: [0.01]\ninput_lower: [-1]\ninput_upper: [1]\n",
-//!     None,
-//! ).unwrap();
-//! let model = cfg.model.unwrap();
+//! use mpc_traits::model::{LtiModel, ModelBase};
+//! let model = LtiModel::from_row_major(2, 1, &[1.0, 0.1, 0.0, 1.0], &[0.005, 0.1], None).unwrap();
 //! assert_eq!((model.nx(), model.nu()), (2, 1));
 //! ```
 #![warn(missing_docs)]
 // Index loops mirror the math (row i, column j, step k) in this numerical code.
 #![allow(clippy::needless_range_loop)]
 
-pub mod config;
+#[cfg(feature = "testing")]
 pub mod conformance;
-pub mod diagnostics;
 pub mod error;
 pub mod kkt;
 pub mod model;
 pub mod mpc;
-pub mod params;
 pub mod pattern;
 pub mod qp;
 pub mod solver;

@@ -10,8 +10,8 @@
 use crate::output::custom_data;
 use crate::scenario::{Overrides, Scenario, ScenarioError};
 use crate::sim::{RunSummary, SimError, Simulation};
+use mpc_config::config::{FormulationKind, SolverKind};
 use mpc_report::{Report, ReportError, ReportOptions, RunData, RunMetrics};
-use mpc_traits::config::{FormulationKind, SolverKind};
 use std::path::{Path, PathBuf};
 use thiserror::Error;
 

@@ -3,7 +3,7 @@
 
 use crate::cli_args::{parse_formulation, parse_solver, print_out, CliError};
 use clap::Args;
-use mpc_traits::config::{FormulationKind, SolverKind};
+use mpc_config::config::{FormulationKind, SolverKind};
 use rrbot::bench::{
     comparison_table, default_out, run_bench, variants, BenchOptions, ScenarioSource,
 };

@@ -3,7 +3,7 @@
 //! returns.
 
 use clap::Args;
-use mpc_traits::config::{FormulationKind, SolverKind};
+use mpc_config::config::{FormulationKind, SolverKind};
 use rrbot::scenario::{Overrides, Scenario, ScenarioError};
 use std::path::PathBuf;
 

@@ -64,7 +64,8 @@
 //!
 //! ## Dependencies
 //!
-//! model-urdf (dynamics, linearisation), mpc-traits (configuration, diagnostics layout),
+//! model-urdf (dynamics, linearisation), mpc-traits (vocabulary), mpc-config (configuration),
+//! mpc-diagnostics (diagnostics layout),
 //! mpc-controller (the controller), mpc-rosbag (bags); clap and indicatif for the command
 //! line; serde, serde_norway, serde_json for the scenario files and JSON output; thiserror
 //! for errors that name what is wrong; nalgebra for the model matrices.

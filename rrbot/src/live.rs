@@ -48,10 +48,10 @@ use crate::sim::{
     RunSummary, SimError,
 };
 use model_urdf::Finding;
+use mpc_diagnostics::{DiagnosticsLayout, TailField};
 use mpc_ros2::hardware_bridge::{HardwareBridge, HardwareBridgeConfig};
 use mpc_ros2::peer::{DiagnosticsSubscription, Peer, ReferencePublisher};
 use mpc_ros2::{DdsConfig, MpcNode, NodeConfig, NodeError};
-use mpc_traits::diagnostics::{DiagnosticsLayout, TailField};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};

@@ -30,8 +30,8 @@
 //! values), `hard-baseline` (the same with hard velocity bounds) and `tracking` (the
 //! framework's recommended setup).
 
-use mpc_traits::config::{FormulationKind, MpcConfig, SolverKind};
-use mpc_traits::params::{ParamValue, Parameters};
+use mpc_config::config::{FormulationKind, MpcConfig, SolverKind};
+use mpc_config::params::{ParamValue, Parameters};
 use mpc_traits::ConfigError;
 use serde::Deserialize;
 use std::fmt;

@@ -5,9 +5,9 @@
 mod common;
 
 use common::{rrbot, stderr, stdout, temp};
+use mpc_config::params::ParamValue;
 use mpc_ros2::peer::Peer;
 use mpc_ros2::{DdsConfig, ServiceMapping};
-use mpc_traits::params::ParamValue;
 use rrbot::live::{start_controller, LiveError, LiveHardware, LiveOptions};
 use rrbot::scenario::{Overrides, Scenario};
 use std::sync::atomic::AtomicBool;

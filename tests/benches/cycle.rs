@@ -9,8 +9,8 @@
 //! `target/bench-cycle.md` as well as stdout. Set `MPC_BENCH_CYCLES` to change the count.
 
 use mpc_condense::QpMpc;
+use mpc_config::config::FormulationKind;
 use mpc_tests::{backends, rrbot_model, rrbot_spec, Backend};
-use mpc_traits::config::FormulationKind;
 use mpc_traits::model::ModelBase;
 use mpc_traits::mpc::{MpcInput, MpcSolver, TerminalCost};
 use mpc_traits::solver::QpSettings;

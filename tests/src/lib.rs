@@ -4,8 +4,8 @@
 #![warn(missing_docs)]
 
 use model_urdf::{DerivativeMethod, RigidBodyModel};
+use mpc_config::config::SolverKind;
 use mpc_controller::backends::{available, qp_backend};
-use mpc_traits::config::SolverKind;
 use mpc_traits::error::SolverError;
 use mpc_traits::model::LtiModel;
 use mpc_traits::mpc::{MpcSpec, SlackPenalty, TerminalCost, Weights};

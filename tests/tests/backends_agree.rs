@@ -12,8 +12,8 @@
 //!   1e-4 relative cost and 1e-3 on `u₀`.
 
 use mpc_condense::QpMpc;
+use mpc_config::config::FormulationKind;
 use mpc_tests::{backends, tight_settings, Backend, Rng};
-use mpc_traits::config::FormulationKind;
 use mpc_traits::model::LtiModel;
 use mpc_traits::mpc::{MpcInput, MpcSolver, MpcSpec, SlackPenalty, TerminalCost, Weights};
 use mpc_traits::solver::SolverStatus;

@@ -2,8 +2,8 @@
 //! positive when they must be violated, with every backend.
 
 use mpc_condense::QpMpc;
+use mpc_config::config::FormulationKind;
 use mpc_tests::{backends, rrbot_model, rrbot_spec, tight_settings};
-use mpc_traits::config::FormulationKind;
 use mpc_traits::mpc::{MpcInput, MpcSolver, TerminalCost};
 use std::sync::Arc;
 

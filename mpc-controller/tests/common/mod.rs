@@ -2,8 +2,8 @@
 //! configurations.
 #![allow(dead_code)]
 
+use mpc_config::config::MpcConfig;
 use mpc_controller::{LoanedInterfaces, MpcController};
-use mpc_traits::config::MpcConfig;
 use mpc_traits::model::ModelBase;
 use mpc_traits::mpc::{
     MpcDims, MpcInput, MpcOutcome, MpcSolver, MpcSpec, WarmStart, WeightTuner, WeightUpdate,

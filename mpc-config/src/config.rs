@@ -1,7 +1,7 @@
 //! The typed, validated controller configuration, built from [`Parameters`].
 //!
 //! ```
-//! use mpc_traits::config::MpcConfig;
+//! use mpc_config::config::MpcConfig;
 //! let yaml = r#"
 //! mpc_controller:
 //!   ros__parameters:
@@ -409,7 +409,7 @@ impl MpcConfig {
     /// `rate · period` (the rows between prediction steps keep `rate · dt`).
     ///
     /// ```
-    /// # use mpc_traits::config::MpcConfig;
+    /// # use mpc_config::config::MpcConfig;
     /// # use std::time::Duration;
     /// # let cfg = MpcConfig::from_yaml_str("dt: 0.01\nQ_diag: [1]\nR_diag: [1]\ninput_lower: [-1]\ninput_upper: [1]\n", None).unwrap();
     /// assert!((cfg.first_step_scale(Duration::from_millis(1)) - 0.1).abs() < 1e-12);
