@@ -62,7 +62,7 @@
 //! - [`peer::Peer`]: the tool side (publish references, read diagnostics, get/set parameters),
 //!   as `ros2 topic pub` / `ros2 param set`;
 //! - [`logging`]: the stderr logger of the binaries built on this crate;
-//! - [`msgs`]: serde mirrors of the ROS messages (byte-identical to `mpc-rosbag`'s encoder).
+//! - [`msgs`]: the ROS messages, the shared `mpc-msgs` types (the bags' too).
 //!
 //! ## Example
 //!
@@ -113,7 +113,7 @@
 //!
 //! `ros2-client` (ROS 2 names, QoS, topics, services, discovery info; DDS backend only),
 //! `rustdds` (the participant: domain and loopback-only discovery), `futures` (executor and
-//! `select!` for ros2-client's async streams), `serde` (message mirrors), `triple_buffer`
+//! `select!` for ros2-client's async streams), `mpc-msgs` (the message types, shared with the bags), `triple_buffer`
 //! (wait-free buffers to and from the RT thread), `rtrb` (the wait-free diagnostics ring, so
 //! no cycle is skipped), `mpc-controller` / `mpc-config` / `mpc-diagnostics`
 //! (the controller, its parameter table, the diagnostics layout), `log`, `thiserror`, `clap` (the

@@ -1,12 +1,12 @@
-//! rosbag2 recordings of the MPC topics, without a ROS install: the ROS 2 message types they
-//! carry (hand-written CDR), a writer producing bags that ROS 2 tools open, and a reader for
-//! those and for bags a real `ros2 bag record` made.
+//! rosbag2 recordings of the MPC topics, without a ROS install: a writer producing bags that
+//! ROS 2 tools open, and a reader for those and for bags a real `ros2 bag record` made.
 //!
-//! - [`msgs`]: `builtin_interfaces/Time`, `std_msgs/Header`, `std_msgs/MultiArrayDimension`,
-//!   `std_msgs/MultiArrayLayout`, `std_msgs/Float64MultiArray`, `sensor_msgs/JointState`, each
-//!   with its ROS name, concatenated `.msg` definition and RIHS01 hash ([`RosMessage`]).
-//!   Independent of bags: a DDS node can reuse them.
-//! - [`cdr`]: the XCDR1 little-endian encoder/decoder (allocation-aware, panic-free on garbage).
+//! - [`msgs`] (the `mpc-msgs` crate, re-exported): `builtin_interfaces/Time`, `std_msgs/Header`,
+//!   `std_msgs/MultiArrayDimension`, `std_msgs/MultiArrayLayout`, `std_msgs/Float64MultiArray`,
+//!   `sensor_msgs/JointState`, each with its ROS name, concatenated `.msg` definition and
+//!   RIHS01 hash ([`RosMessage`]). The same types the DDS node (`mpc-ros2`) publishes.
+//! - [`cdr`] (from `mpc-msgs`): the XCDR1 little-endian encoder/decoder (allocation-aware,
+//!   panic-free on garbage).
 //! - [`BagWriter`]: a bag folder with `metadata.yaml` (version 9, storage `mcap`) and
 //!   `<name>_0.mcap`.
 //! - [`Bag`]: opens a bag folder, a `.mcap` file, or (feature `sqlite`) a `.db3` storage; lists
@@ -87,10 +87,10 @@
 #![warn(missing_docs)]
 #![forbid(unsafe_code)]
 
-pub mod cdr;
+pub use mpc_msgs::cdr;
 mod error;
 mod metadata;
-pub mod msgs;
+pub use mpc_msgs as msgs;
 mod qos;
 mod reader;
 #[cfg(feature = "sqlite")]

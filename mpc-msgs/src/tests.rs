@@ -173,3 +173,32 @@ proptest! {
         prop_assert!(JointState::decode(&buf[..keep]).is_err());
     }
 }
+
+/// The body (after the encapsulation header) as the serde CDR serializer RustDDS uses writes it.
+fn serde_cdr_body<T: serde::Serialize>(m: &T) -> Vec<u8> {
+    cdr_encoding::to_vec::<T, byteorder::LittleEndian>(m).unwrap()
+}
+
+proptest! {
+    /// One set of types, two encoders: the hand-written codec (bags) and serde (DDS through
+    /// ros2-client) produce the same bytes, and each decodes what the other wrote.
+    #[test]
+    fn the_codec_and_serde_cdr_agree_on_multi_arrays(m in arb_multi_array()) {
+        let mut buf = Vec::new();
+        m.encode(&mut buf).unwrap();
+        prop_assert_eq!(&buf[4..], &serde_cdr_body(&m)[..]);
+        let (back, _) =
+            cdr_encoding::from_bytes::<Float64MultiArray, byteorder::LittleEndian>(&buf[4..]).unwrap();
+        prop_assert_eq!(back, m);
+    }
+
+    #[test]
+    fn the_codec_and_serde_cdr_agree_on_joint_states(m in arb_joint_state()) {
+        let mut buf = Vec::new();
+        m.encode(&mut buf).unwrap();
+        prop_assert_eq!(&buf[4..], &serde_cdr_body(&m)[..]);
+        let mut wire = cdr::ENCAPSULATION_HEADER.to_vec();
+        wire.extend(serde_cdr_body(&m));
+        prop_assert_eq!(JointState::decode(&wire).unwrap(), m);
+    }
+}

@@ -2,12 +2,13 @@
 
 use super::{separator, Header, RosMessage};
 use crate::cdr::{CdrError, CdrReader, CdrWriter};
+use serde::{Deserialize, Serialize};
 
 /// `sensor_msgs/msg/JointState`: named joints with position, velocity and effort.
 ///
 /// As in ROS, `position`, `velocity` and `effort` are either empty or as long as `name`;
 /// this type does not enforce it (a subscriber should match joints by name).
-#[derive(Debug, Clone, Default, PartialEq)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct JointState {
     /// Stamp and frame.
     pub header: Header,

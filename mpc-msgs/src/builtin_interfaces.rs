@@ -2,9 +2,12 @@
 
 use super::RosMessage;
 use crate::cdr::{CdrError, CdrReader, CdrWriter};
+use serde::{Deserialize, Serialize};
 
 /// `builtin_interfaces/msg/Time`: seconds and nanoseconds (sim or wall clock).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, PartialOrd, Ord, Hash)]
+#[derive(
+    Debug, Clone, Copy, Default, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize,
+)]
 pub struct Time {
     /// Whole seconds.
     pub sec: i32,
@@ -20,6 +23,23 @@ impl Time {
             sec,
             nanosec: (ns % 1_000_000_000) as u32,
         })
+    }
+
+    /// From a duration since the epoch of the clock used (saturating at `i32::MAX` s).
+    pub fn from_duration(d: std::time::Duration) -> Self {
+        Self {
+            sec: i32::try_from(d.as_secs()).unwrap_or(i32::MAX),
+            nanosec: d.subsec_nanos(),
+        }
+    }
+
+    /// Wall-clock time now (ROS's default clock).
+    pub fn now() -> Self {
+        Self::from_duration(
+            std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .unwrap_or_default(),
+        )
     }
 
     /// Total nanoseconds (negative before the epoch).

@@ -2,6 +2,7 @@
 
 use super::{separator, RosMessage, Time};
 use crate::cdr::{CdrError, CdrReader, CdrWriter};
+use serde::{Deserialize, Serialize};
 
 macro_rules! time_def {
     () => {
@@ -33,7 +34,7 @@ const HEADER_DEFINITION: &str = concat!(
 );
 
 /// `std_msgs/msg/Header`: a timestamp and a coordinate frame id.
-#[derive(Debug, Clone, Default, PartialEq, Eq)]
+#[derive(Debug, Clone, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Header {
     /// Acquisition time.
     pub stamp: Time,
@@ -69,7 +70,7 @@ impl RosMessage for Header {
 }
 
 /// `std_msgs/msg/MultiArrayDimension`: one dimension of a multi-array layout.
-#[derive(Debug, Clone, Default, PartialEq, Eq)]
+#[derive(Debug, Clone, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct MultiArrayDimension {
     /// Label of the dimension.
     pub label: String,
@@ -111,7 +112,7 @@ impl RosMessage for MultiArrayDimension {
 }
 
 /// `std_msgs/msg/MultiArrayLayout`: dimensions and data offset of a multi-array.
-#[derive(Debug, Clone, Default, PartialEq, Eq)]
+#[derive(Debug, Clone, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct MultiArrayLayout {
     /// Dimensions, outermost first.
     pub dim: Vec<MultiArrayDimension>,
@@ -165,7 +166,7 @@ impl RosMessage for MultiArrayLayout {
 }
 
 /// `std_msgs/msg/Float64MultiArray`: the diagnostics, reference and command topics.
-#[derive(Debug, Clone, Default, PartialEq)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Float64MultiArray {
     /// Layout (usually empty: a flat vector).
     pub layout: MultiArrayLayout,

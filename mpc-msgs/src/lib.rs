@@ -1,0 +1,95 @@
+//! # mpc-msgs
+//!
+//! The ROS 2 messages the framework speaks, as one set of plain Rust structs serving both the
+//! bags (`mpc-rosbag`) and DDS (`mpc-ros2`): `std_msgs/Float64MultiArray` (references,
+//! commands, diagnostics), `sensor_msgs/JointState`, and what they contain.
+//!
+//! Each type has two encodings that produce the same bytes:
+//!
+//! - a hand-written CDR codec ([`RosMessage::encode`] / [`RosMessage::decode_into`], module
+//!   [`cdr`]): what bags are written and read with. It reuses the caller's buffers, checks
+//!   every length against the bytes left before allocating, and names the field a truncated
+//!   payload broke in;
+//! - `serde` derives, with which ros2-client (RustDDS) puts the same types on the wire. With the
+//!   feature `ros2-client` the types implement `ros2_client::Message` and give their
+//!   `MessageTypeName` — implemented here because the orphan rule allows it only in the crate
+//!   of the type or of the trait.
+//!
+//! That both encodings agree byte for byte is a test of this crate (against the
+//! `cdr-encoding` serializer RustDDS uses) and of `mpc-ros2` (against RustDDS's own adapter);
+//! that the bytes, definitions and type hashes are what ROS 2 Jazzy tools read and write is
+//! checked against PyPI `rosbags` (`mpc-rosbag`'s `independent_reader` test).
+//!
+//! Each type knows its ROS name, its concatenated `.msg` definition (what rosbag2 stores as the
+//! MCAP schema, dependencies appended after a line of 80 `=` and a `MSG: pkg/Type` header) and
+//! its RIHS01 type hash.
+//!
+//! ```
+//! use mpc_msgs::{Float64MultiArray, RosMessage};
+//! let mut payload = Vec::new();
+//! Float64MultiArray::from_slice(&[1.0, -2.0]).encode(&mut payload).unwrap();
+//! assert_eq!(&payload[..4], &mpc_msgs::cdr::ENCAPSULATION_HEADER);
+//! assert_eq!(Float64MultiArray::decode(&payload).unwrap().data, [1.0, -2.0]);
+//! ```
+#![warn(missing_docs)]
+#![forbid(unsafe_code)]
+
+mod builtin_interfaces;
+pub mod cdr;
+#[cfg(feature = "ros2-client")]
+mod ros2;
+mod sensor_msgs;
+mod std_msgs;
+
+pub use builtin_interfaces::Time;
+pub use sensor_msgs::JointState;
+pub use std_msgs::{Float64MultiArray, Header, MultiArrayDimension, MultiArrayLayout};
+
+use crate::cdr::{CdrError, CdrReader, CdrWriter};
+
+/// The separator line rosbag2 puts between a definition and each dependency.
+macro_rules! separator {
+    () => {
+        "================================================================================\n"
+    };
+}
+pub(crate) use separator;
+
+/// A ROS 2 message type with its CDR wire format.
+pub trait RosMessage: Sized + Default {
+    /// Full ROS type name, e.g. `std_msgs/msg/Float64MultiArray`.
+    const TYPE_NAME: &'static str;
+    /// Concatenated `.msg` definition (MCAP schema encoding `ros2msg`).
+    const DEFINITION: &'static str;
+    /// RIHS01 type hash, e.g. `RIHS01_1025dd…`.
+    const TYPE_HASH: &'static str;
+
+    /// Writes the fields (no encapsulation header) in declaration order.
+    fn write_fields(&self, w: &mut CdrWriter<'_>) -> Result<(), CdrError>;
+
+    /// Reads the fields into `self`, reusing its allocations.
+    fn read_fields(&mut self, r: &mut CdrReader<'_>) -> Result<(), CdrError>;
+
+    /// Encodes into `buf` (cleared first): header `00 01 00 00` then the body.
+    fn encode(&self, buf: &mut Vec<u8>) -> Result<(), CdrError> {
+        let mut w = CdrWriter::new(buf);
+        self.write_fields(&mut w)
+    }
+
+    /// Decodes a whole payload (header included).
+    fn decode(payload: &[u8]) -> Result<Self, CdrError> {
+        let mut m = Self::default();
+        m.decode_into(payload)?;
+        Ok(m)
+    }
+
+    /// Decodes a whole payload into `self`, reusing its vectors and strings.
+    fn decode_into(&mut self, payload: &[u8]) -> Result<(), CdrError> {
+        let mut r = CdrReader::new(payload)?;
+        self.read_fields(&mut r)?;
+        r.finish()
+    }
+}
+
+#[cfg(test)]
+mod tests;
