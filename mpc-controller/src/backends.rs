@@ -9,7 +9,7 @@
 //! plugs in through [`MpcController::set_solver_builder`](crate::MpcController::set_solver_builder)
 //! without touching the controller.
 
-use crate::lifecycle::ControllerError;
+use crate::error::ControllerError;
 use mpc_condense::{BuildError, QpMpc};
 use mpc_config::config::{MpcConfig, SolverKind};
 use mpc_traits::model::ModelBase;

@@ -2,18 +2,19 @@
 
 use crate::backends::{DefaultSolverBuilder, SolverBuilder};
 use crate::cycle::{CommandSource, ControllerStats, CycleReport, FallbackReason};
+use crate::error::{ControllerError, UpdateError};
 use crate::fallback::{CommandLimits, FallbackPlan};
 use crate::interfaces::{InterfaceConfiguration, LoanedInterfaces};
-use crate::lifecycle::{AllowedStates, ControllerError, LifecycleState, ReturnType, UpdateError};
+use crate::lifecycle::{AllowedStates, LifecycleState, ReturnType};
 use crate::reference::{self, ReferenceShared, ReferenceSlot, ReferenceWriter};
 use crate::shared::lock;
 use crate::telemetry::{self, DiagnosticsPublisher, DiagnosticsReader, DiagnosticsShared};
 use crate::tuning::{self, ParamSharedRef, ParameterHandle, StateMirror, WeightSlot};
 use mpc_config::config::MpcConfig;
+use mpc_config::params::{ParamValue, Parameters};
 use mpc_diagnostics::{Diagnostics, TailField};
 use mpc_traits::model::ModelBase;
 use mpc_traits::mpc::{MpcDims, MpcInput, MpcSolver, Weights};
-use mpc_config::params::{ParamValue, Parameters};
 use mpc_traits::solver::SolveInfo;
 use mpc_traits::{ConfigError, SolverError};
 use std::sync::{Arc, Mutex};

@@ -95,13 +95,15 @@ mod qos;
 mod reader;
 #[cfg(feature = "sqlite")]
 mod sqlite;
+mod topic;
 mod writer;
 
 pub use error::BagError;
 pub use metadata::{BagMetadata, METADATA_FILE, METADATA_VERSION};
 pub use msgs::RosMessage;
 pub use qos::{QosDurability, QosDuration, QosHistory, QosLiveliness, QosProfile, QosReliability};
-pub use reader::{Bag, Messages, RawMessage, RawMessages, Stamped, TopicInfo};
+pub use reader::{Bag, Messages, RawMessage, RawMessages, Stamped};
+pub use topic::TopicInfo;
 pub use writer::{
     BagSummary, BagWriter, ChunkCompression, RawTopic, Topic, TopicSpec, WriterOptions,
 };

@@ -8,25 +8,7 @@ use std::path::{Path, PathBuf};
 use crate::error::BagError;
 use crate::metadata::{BagInfo, BagMetadata, MetadataFile, METADATA_FILE};
 use crate::msgs::RosMessage;
-
-/// One topic of a bag, as the storage describes it.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct TopicInfo {
-    /// Topic name.
-    pub name: String,
-    /// ROS type, e.g. `std_msgs/msg/Float64MultiArray`.
-    pub type_name: String,
-    /// Serialization format (`cdr`).
-    pub serialization_format: String,
-    /// Messages recorded (counted from the storage, not trusted from `metadata.yaml`).
-    pub message_count: u64,
-    /// Offered QoS profiles as YAML text (list or legacy string form, as stored).
-    pub offered_qos_profiles: String,
-    /// RIHS01 type hash, empty if the recorder did not store one.
-    pub type_hash: String,
-    /// Message definition stored with the bag (MCAP schema), if any.
-    pub definition: Option<String>,
-}
+use crate::topic::TopicInfo;
 
 /// A message as stored: timestamps and the CDR payload.
 #[derive(Debug, Clone)]

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use rusqlite::{Connection, OpenFlags};
 
 use crate::error::BagError;
-use crate::reader::TopicInfo;
+use crate::topic::TopicInfo;
 
 pub(crate) struct SqliteFile {
     path: PathBuf,
