@@ -94,6 +94,10 @@
 //! * `thiserror` — the typed errors;
 //! * `mpc-traits` — the model type ([`mpc_traits::model::LtiModel`]) and configuration this
 //!   crate feeds.
+//!
+//! faer is not used: measured against nalgebra on this crate's sizes (`cargo bench -p mpc-tests
+//! --features faer --bench dense_kernels`, numbers in the guide's `docs/benchmarks.md`), its
+//! Cholesky is slower than the in-place one here for n ≤ 6, and it has no matrix exponential.
 #![warn(missing_docs)]
 
 pub mod chain;
@@ -115,3 +119,8 @@ pub use linearize::{deinterleave, interleave, ContinuousLinearization, Derivativ
 pub use rk4::{rk4_step, Rk4Workspace};
 pub use validate::{check_bounds, check_config, BoundsCheck, Finding, Severity};
 pub use zoh::{zoh_discretize, DiscreteLinearization};
+
+// The README's example runs as a doctest too, so the crates.io page cannot drift from the API.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

@@ -43,6 +43,11 @@
 //! // 10 inputs + 10 slacks; hard position rows (10) and two soft velocity rows per step (20).
 //! assert_eq!((p.n(), p.m()), (20, 30));
 //! ```
+//!
+//! Dense algebra is nalgebra's. faer was measured on the same data (`cargo bench -p mpc-tests
+//! --features faer --bench dense_kernels`, numbers in the guide's `docs/benchmarks.md`): for
+//! the condensed Hessian (`2ΓᵀQ̄Γ`, at configure and on a retune) it was within 15 % of
+//! nalgebra, and slower for the DARE at these sizes (nx ≤ 12), so it is not a dependency.
 #![warn(missing_docs)]
 // Index loops mirror the math (row i, column j, step k) in this numerical code.
 #![allow(clippy::needless_range_loop)]
@@ -59,3 +64,8 @@ pub mod weights;
 
 pub use formulation::Formulation;
 pub use qp_mpc::{BuildError, QpMpc};
+
+// The README's example runs as a doctest too, so the crates.io page cannot drift from the API.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

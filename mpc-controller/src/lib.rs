@@ -181,6 +181,8 @@
 //! CMake), `triple_buffer` (wait-free latest-value buffers between threads), `thiserror`
 //! (typed errors), `thread-priority` ([`realtime`]: `SCHED_FIFO` for the control thread, as
 //! ros2_control's controller manager uses, without `unsafe` here).
+// docs.rs (`--cfg docsrs`, nightly): badges naming the cargo feature each gated item needs.
+#![cfg_attr(docsrs, feature(doc_cfg))]
 #![warn(missing_docs)]
 #![forbid(unsafe_code)]
 
@@ -206,3 +208,8 @@ pub use lifecycle::{ControllerError, LifecycleState, ReturnType, UpdateError};
 pub use reference::{ReferenceError, ReferenceWriter};
 pub use telemetry::DiagnosticsReader;
 pub use tuning::{ParameterError, ParameterHandle, ParameterInfo};
+
+// The README's example runs as a doctest too, so the crates.io page cannot drift from the API.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

@@ -75,3 +75,8 @@ pub use metrics::{percentile, PositionIndices, QualityGate, RunMetrics};
 pub use report::{find_bags, Report, ReportOptions};
 pub use run::{RunData, DIAGNOSTICS_TOPIC, JOINT_STATES_TOPIC, REFERENCE_TOPIC};
 pub use table::{markdown_table, text_table};
+
+// The README's example runs as a doctest too, so the crates.io page cannot drift from the API.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

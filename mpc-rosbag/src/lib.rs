@@ -84,6 +84,8 @@
 //! `mcap` (the container; features `zstd` and `lz4` because real bags are compressed),
 //! `serde` + `serde_norway` (metadata.yaml, QoS YAML), `thiserror` (errors naming file and
 //! problem), optional `rusqlite` with SQLite bundled (feature `sqlite`, the `.db3` storage).
+// docs.rs (`--cfg docsrs`, nightly): badges naming the cargo feature each gated item needs.
+#![cfg_attr(docsrs, feature(doc_cfg))]
 #![warn(missing_docs)]
 #![forbid(unsafe_code)]
 
@@ -117,3 +119,8 @@ pub fn is_bag(path: &std::path::Path) -> bool {
             Some("mcap") | Some("db3")
         )
 }
+
+// The README's example runs as a doctest too, so the crates.io page cannot drift from the API.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

@@ -45,3 +45,8 @@ pub mod qp;
 pub mod solver;
 
 pub use error::{ConfigError, ModelError, SolverError};
+
+// The README's example runs as a doctest too, so the crates.io page cannot drift from the API.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

@@ -68,6 +68,8 @@
 //! mpc-controller (the controller), mpc-rosbag (bags); clap and indicatif for the command
 //! line; serde, serde_norway, serde_json for the scenario files and JSON output; thiserror
 //! for errors that name what is wrong; nalgebra for the model matrices.
+// docs.rs (`--cfg docsrs`, nightly): badges naming the cargo feature each gated item needs.
+#![cfg_attr(docsrs, feature(doc_cfg))]
 #![warn(missing_docs)]
 #![forbid(unsafe_code)]
 // Index loops mirror the math (joint i, step k).

@@ -136,3 +136,8 @@ mod solver;
 mod status;
 
 pub use solver::ClarabelSolver;
+
+// The README's example runs as a doctest too, so the crates.io page cannot drift from the API.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

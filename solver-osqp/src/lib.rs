@@ -132,3 +132,8 @@ mod stacking;
 mod status;
 
 pub use solver::OsqpSolver;
+
+// The README's example runs as a doctest too, so the crates.io page cannot drift from the API.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;
