@@ -1,16 +1,26 @@
-//! From configuration to an [`MpcSolver`]: the [`SolverBuilder`] seam and the default builder
-//! (a QP formulation from `mpc-condense` with the backend named by the `solver` parameter).
+//! From configuration to an [`MpcSolver`]: the [`SolverBuilder`] seam, the QP backend
+//! registry ([`BackendRegistry`]: backends by name, open to user code) and the default builder
+//! (a QP formulation from `mpc-condense` with the compiled-in backend named by `solver`).
 //!
-//! Backends are cargo features of this crate: `activeset` (default), `clarabel` (default),
-//! `osqp` (off; needs CMake). Asking for a backend that is not compiled in is
-//! [`SolverError::Unavailable`], reported by `on_configure`.
+//! Two seams, from narrow to wide:
 //!
-//! A solver that is not a QP formulation (an OCP-structured Riccati solver, a test double)
-//! plugs in through [`MpcController::set_solver_builder`](crate::MpcController::set_solver_builder)
-//! without touching the controller.
+//! - **a QP backend** of your own (a type implementing [`QpSolver`] and
+//!   [`QpBackend`](mpc_traits::solver::QpBackend), whose `setup` builds it from a `QpProblem`
+//!   and `QpSettings`; or any [`BackendFactory`]): register it by name in a
+//!   [`BackendRegistry`] and hand the registry to
+//!   [`MpcController::set_solver_builder`](crate::MpcController::set_solver_builder); the
+//!   `solver` parameter then selects it like a built-in one, with either formulation;
+//! - **a whole [`MpcSolver`]** that is not a QP formulation (an OCP-structured Riccati solver,
+//!   a test double): implement [`SolverBuilder`] (or pass a closure) and hand it to the same
+//!   call; the controller does not change.
+//!
+//! The built-in backends are cargo features of this crate: `activeset` (default), `clarabel`
+//! (default), `osqp` (off; needs CMake). A `solver` left empty selects the first compiled in,
+//! in that order; naming one that is not compiled in is [`SolverError::Unavailable`], reported
+//! by `on_configure`; naming one that is not registered is a configuration error for
+//! `solver` listing the registered names.
 
 use crate::lifecycle::ControllerError;
-use mpc_condense::{BuildError, QpMpc};
 use mpc_traits::config::{MpcConfig, SolverKind};
 use mpc_traits::model::ModelBase;
 use mpc_traits::mpc::MpcSolver;
@@ -18,6 +28,8 @@ use mpc_traits::qp::QpProblem;
 use mpc_traits::solver::{QpSettings, QpSolver};
 use mpc_traits::SolverError;
 use std::sync::Arc;
+
+pub use crate::registry::{BackendFactory, BackendRegistry, RegistryError};
 
 /// Builds the solver at `on_configure` from the model and the validated configuration.
 pub trait SolverBuilder: Send {
@@ -44,7 +56,7 @@ where
     }
 }
 
-/// True when the backend is compiled in.
+/// True when the built-in backend is compiled in.
 pub fn is_available(kind: SolverKind) -> bool {
     match kind {
         SolverKind::ActiveSet => cfg!(feature = "activeset"),
@@ -53,7 +65,8 @@ pub fn is_available(kind: SolverKind) -> bool {
     }
 }
 
-/// The backends compiled in.
+/// The built-in backends compiled in, in default order (activeset, clarabel, osqp): the
+/// entries of [`BackendRegistry::builtin`].
 pub fn available() -> Vec<SolverKind> {
     [
         SolverKind::ActiveSet,
@@ -65,59 +78,31 @@ pub fn available() -> Vec<SolverKind> {
     .collect()
 }
 
-fn unavailable(kind: SolverKind) -> SolverError {
-    SolverError::Unavailable(format!(
-        "{} (cargo feature `{}` of mpc-controller)",
-        kind.name(),
-        kind.name()
-    ))
+/// The name of the built-in backend `config` selects: its `solver`, or when that is empty the
+/// default (the first compiled in); `"none"` in a build without any backend feature.
+pub fn backend_name(config: &MpcConfig) -> &str {
+    match &config.solver {
+        Some(name) => name,
+        None => available().first().map_or("none", |k| k.name()),
+    }
 }
 
-/// Sets up the QP backend `kind` for `problem` (which fixes the sparsity) with `settings`.
-/// A backend not compiled in is [`SolverError::Unavailable`].
+/// Sets up the built-in backend `kind` for `problem` (which fixes the sparsity) with
+/// `settings`, through [`BackendRegistry::builtin`]. A backend not compiled in is
+/// [`SolverError::Unavailable`].
 pub fn qp_backend(
     kind: SolverKind,
     problem: &QpProblem,
     settings: &QpSettings,
 ) -> Result<Box<dyn QpSolver>, SolverError> {
-    match kind {
-        SolverKind::ActiveSet => activeset(problem, settings),
-        SolverKind::Clarabel => clarabel(problem, settings),
-        SolverKind::Osqp => osqp(problem, settings),
-    }
+    BackendRegistry::builtin().setup(Some(kind.name()), problem, settings)
 }
 
-// One constructor per backend, each with a stand-in when its feature is off.
-
-#[cfg(feature = "activeset")]
-fn activeset(p: &QpProblem, s: &QpSettings) -> Result<Box<dyn QpSolver>, SolverError> {
-    Ok(Box::new(solver_activeset::ActiveSetSolver::setup(p, s)?))
-}
-#[cfg(not(feature = "activeset"))]
-fn activeset(_: &QpProblem, _: &QpSettings) -> Result<Box<dyn QpSolver>, SolverError> {
-    Err(unavailable(SolverKind::ActiveSet))
-}
-
-#[cfg(feature = "clarabel")]
-fn clarabel(p: &QpProblem, s: &QpSettings) -> Result<Box<dyn QpSolver>, SolverError> {
-    Ok(Box::new(solver_clarabel::ClarabelSolver::setup(p, s)?))
-}
-#[cfg(not(feature = "clarabel"))]
-fn clarabel(_: &QpProblem, _: &QpSettings) -> Result<Box<dyn QpSolver>, SolverError> {
-    Err(unavailable(SolverKind::Clarabel))
-}
-
-#[cfg(feature = "osqp")]
-fn osqp(p: &QpProblem, s: &QpSettings) -> Result<Box<dyn QpSolver>, SolverError> {
-    Ok(Box::new(solver_osqp::OsqpSolver::setup(p, s)?))
-}
-#[cfg(not(feature = "osqp"))]
-fn osqp(_: &QpProblem, _: &QpSettings) -> Result<Box<dyn QpSolver>, SolverError> {
-    Err(unavailable(SolverKind::Osqp))
-}
-
-/// The default builder: [`QpMpc`] with the formulation named by `formulation` and the
-/// backend named by `solver` ([`qp_backend`]), reference preview as configured.
+/// The default builder: [`BackendRegistry::builtin`] — [`QpMpc`](mpc_condense::QpMpc) with
+/// the formulation named by `formulation` and the compiled-in backend named by `solver` (empty
+/// = the first of activeset, clarabel, osqp), reference preview as configured. For a registry
+/// with backends of your own, pass the registry itself to
+/// [`MpcController::set_solver_builder`](crate::MpcController::set_solver_builder).
 #[derive(Debug, Clone, Copy, Default)]
 pub struct DefaultSolverBuilder;
 
@@ -127,18 +112,6 @@ impl SolverBuilder for DefaultSolverBuilder {
         model: Arc<dyn ModelBase>,
         config: &MpcConfig,
     ) -> Result<Box<dyn MpcSolver>, ControllerError> {
-        let kind = config.solver;
-        if !is_available(kind) {
-            return Err(unavailable(kind).into());
-        }
-        let mut mpc = QpMpc::new(model, &config.spec, config.formulation, |p| {
-            qp_backend(kind, p, &config.qp)
-        })
-        .map_err(|e| match e {
-            BuildError::Config(c) => ControllerError::Config(c),
-            BuildError::Solver(s) => ControllerError::Solver(s),
-        })?;
-        mpc.set_reference_preview(config.reference_preview);
-        Ok(Box::new(mpc))
+        BackendRegistry::builtin().build(model, config)
     }
 }

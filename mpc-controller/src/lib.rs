@@ -144,6 +144,30 @@
 //! cycle); everything else needs reconfigure (deactivate → cleanup → set → configure) and is
 //! refused while configured, with a message saying so. See the [`tuning`] module.
 //!
+//! # Backends and solvers
+//!
+//! The `solver` parameter names a QP backend in a [`BackendRegistry`] (module [`backends`]):
+//! the built-in ones are cargo features (`activeset`, `clarabel` on by default, `osqp` off);
+//! empty (the default) selects the first compiled in, in that order. A backend of your own
+//! implements [`QpSolver`](mpc_traits::solver::QpSolver) and either
+//! [`QpBackend`](mpc_traits::solver::QpBackend) (setup from a `QpProblem` in the trait) or a
+//! [`BackendFactory`]; register it by name and hand the registry to
+//! [`set_solver_builder`](MpcController::set_solver_builder):
+//!
+//! ```no_run
+//! # fn my_factory(p: &mpc_traits::qp::QpProblem, s: &mpc_traits::solver::QpSettings)
+//! #     -> Result<Box<dyn mpc_traits::solver::QpSolver>, mpc_traits::SolverError> { unimplemented!() }
+//! let mut backends = mpc_controller::BackendRegistry::builtin();
+//! backends.register_factory("mine", my_factory).unwrap(); // then `solver: mine` selects it
+//! let mut c = mpc_controller::MpcController::new();
+//! c.set_solver_builder(Box::new(backends)).unwrap();
+//! ```
+//!
+//! The workspace's `examples/custom-backend` crate does this end to end with a counting
+//! wrapper around the active-set solver and a cart model of its own. A solver that is not a QP
+//! formulation implements [`MpcSolver`](mpc_traits::mpc::MpcSolver) and is built by a
+//! [`SolverBuilder`] of its own.
+//!
 //! # Diagnostics
 //!
 //! Each cycle fills a preallocated [`Diagnostics`](mpc_traits::diagnostics::Diagnostics)
@@ -193,11 +217,12 @@ pub mod interfaces;
 pub mod lifecycle;
 pub mod realtime;
 pub mod reference;
+mod registry;
 mod shared;
 pub mod telemetry;
 pub mod tuning;
 
-pub use backends::{DefaultSolverBuilder, SolverBuilder};
+pub use backends::{BackendFactory, BackendRegistry, DefaultSolverBuilder, SolverBuilder};
 pub use controller::MpcController;
 pub use cycle::{CommandSource, ControllerStats, CycleReport, FallbackReason};
 pub use docs::{diagnostics_reference_markdown, parameter_reference_markdown};

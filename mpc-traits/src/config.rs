@@ -40,7 +40,9 @@ pub enum FormulationKind {
     Sparse,
 }
 
-/// Which QP backend to use.
+/// The built-in QP backends, by the names they are registered under in the controller's
+/// backend registry (`mpc_controller::backends`). The `solver` parameter is a name, not this
+/// enum, so that a user's own backend can be selected the same way.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum SolverKind {
     /// The native dual active-set solver (`solver-activeset`).
@@ -117,8 +119,11 @@ pub struct MpcConfig {
     pub model: Option<LtiModel>,
     /// Backend settings.
     pub qp: QpSettings,
-    /// Backend.
-    pub solver: SolverKind,
+    /// Backend, by name (`solver`): looked up in the controller's backend registry at
+    /// configure, which refuses a name it does not know and lists the ones it does. `None`
+    /// (the parameter left empty) = the registry's default, the first compiled-in backend of
+    /// activeset, clarabel, osqp.
+    pub solver: Option<String>,
     /// Formulation.
     pub formulation: FormulationKind,
     /// Use full reference trajectories.
@@ -159,6 +164,23 @@ fn positive(p: &Parameters, name: &str) -> Result<f64, ConfigError> {
         Err(ConfigError::new(
             name,
             format!("must be a finite number > 0, got {v}"),
+        ))
+    }
+}
+
+/// The `solver` parameter: empty = the default backend; otherwise a name (checked here for its
+/// spelling only: which names exist is the registry's business, at configure).
+fn solver_name(name: &str) -> Result<Option<String>, ConfigError> {
+    if name.is_empty() {
+        Ok(None)
+    } else if crate::solver::is_backend_name(name) {
+        Ok(Some(name.to_string()))
+    } else {
+        Err(ConfigError::new(
+            "solver",
+            format!(
+                "`{name}` is not a backend name (ASCII letters, digits, `_`, `-`, `.`); leave it empty for the default backend"
+            ),
         ))
     }
 }
@@ -379,7 +401,7 @@ impl MpcConfig {
             spec,
             model,
             qp,
-            solver: SolverKind::parse(p.string("solver")?)?,
+            solver: solver_name(p.string("solver")?)?,
             formulation: FormulationKind::parse(p.string("formulation")?)?,
             reference_preview: p.boolean("reference_preview")?,
             approximate: ApproximateAcceptance {
@@ -494,7 +516,7 @@ mod tests {
         assert_eq!(c.spec.slack.rho2, 10.0);
         assert_eq!(c.qp.max_iter, 4000);
         assert!(c.model.is_none());
-        assert_eq!(c.solver, SolverKind::ActiveSet);
+        assert_eq!(c.solver, None, "the registry picks the default backend");
     }
 
     #[test]
@@ -513,7 +535,7 @@ mod tests {
             err("velocity_indices: [5]\nstate_lower: [-1, -1]\nstate_upper: [1, 1]\n").field,
             "velocity_indices[0]"
         );
-        assert_eq!(err("solver: qpoases\n").field, "solver");
+        assert_eq!(err("solver: qp oases\n").field, "solver");
         assert_eq!(err("dt: -0.1\n").field, "dt");
         assert_eq!(
             err("state_lower: [-1, -1]\nstate_upper: [1, 1]\ninitial_state: [3.14, 0]\n").field,

@@ -176,7 +176,7 @@ pub const PARAMETERS: &[ParamDescriptor] = &[
     p!("time_limit", Double, Some("0.0"), Reconfigure, "Solver time budget per solve (s); 0 = none."),
     p!("polish", Bool, Some("false"), Reconfigure, "OSQP solution polishing (allocates in every solve: off for real time)."),
     p!("adaptive_rho", Bool, Some("true"), Reconfigure, "OSQP adaptive rho."),
-    p!("solver", String, Some("\"activeset\""), Reconfigure, "QP backend: activeset | clarabel | osqp."),
+    p!("solver", String, Some("\"\""), Reconfigure, "QP backend, by the name it is registered under: activeset | clarabel | osqp (each with its cargo feature of mpc-controller), or a backend registered in code (mpc_controller::backends::BackendRegistry). Empty = the first available of activeset, clarabel, osqp. An unknown name is refused at configure with the list of registered names."),
     p!("formulation", String, Some("\"condensed\""), Reconfigure, "QP formulation: condensed | sparse."),
     p!("terminal_cost", String, Some("\"none\""), Reconfigure, "Terminal weight P_N: none | scaled_q | dare."),
     p!("terminal_cost_scale", Double, Some("1.0"), Reconfigure, "Factor of Q when terminal_cost = scaled_q."),

@@ -4,7 +4,7 @@
 //! which bounds are infinite — and then, every cycle, receives new values without a re-setup:
 //!
 //! ```text
-//! setup(problem, settings)            once (allocates)
+//! QpBackend::setup(problem, settings) once (allocates)
 //! loop {
 //!     update_linear_term(q)            every cycle
 //!     update_bounds(bounds)            every cycle
@@ -19,7 +19,7 @@
 //! misuse (wrong lengths, invalid data).
 
 use crate::error::SolverError;
-use crate::qp::QpBounds;
+use crate::qp::{QpBounds, QpProblem};
 use std::time::Duration;
 
 /// How a solve ended.
@@ -294,6 +294,40 @@ pub trait QpSolver: Send {
     fn dual_rows(&self) -> &[f64];
     /// True when `solve()` may allocate on the heap (not real-time safe).
     fn allocates_in_solve(&self) -> bool;
+}
+
+/// A [`QpSolver`] with its construction in the trait: set up from the problem it will solve
+/// and the shared settings. This is what lets a backend be chosen by name at configure (the
+/// controller's backend registry calls `setup` for the name in the `solver` parameter) — the
+/// way Clarabel's `DefaultSolver::new(P, q, A, b, cones, settings)` or argmin's solvers are
+/// constructed, but behind one trait so that any crate can add a backend.
+///
+/// A backend that needs state of its own at construction (a shared counter, a license handle,
+/// a thread pool) registers a factory object instead (`mpc_controller::backends::BackendFactory`).
+///
+/// ```
+/// use mpc_traits::solver::{is_backend_name, QpBackend};
+/// fn name_of<B: QpBackend>() -> &'static str { B::NAME }
+/// assert!(is_backend_name("activeset") && !is_backend_name("two words"));
+/// ```
+pub trait QpBackend: QpSolver + Sized + 'static {
+    /// The name the backend is registered under: the value of the `solver` parameter that
+    /// selects it, and what [`QpSolver::backend`] returns. Must satisfy [`is_backend_name`].
+    const NAME: &'static str;
+
+    /// Sets the backend up for `problem`, which fixes the sparsity of `P` and `A` and which
+    /// bounds are infinite; allocates everything later solves need. Invalid problem data or
+    /// settings are an `Err` naming what is wrong.
+    fn setup(problem: &QpProblem, settings: &QpSettings) -> Result<Self, SolverError>;
+}
+
+/// True when `name` can name a backend: non-empty, ASCII letters, digits, `_`, `-` or `.`
+/// (a YAML scalar and a ROS parameter value without quoting).
+pub fn is_backend_name(name: &str) -> bool {
+    !name.is_empty()
+        && name
+            .bytes()
+            .all(|b| b.is_ascii_alphanumeric() || matches!(b, b'_' | b'-' | b'.'))
 }
 
 #[cfg(test)]

@@ -134,7 +134,7 @@ pub fn run_label(scenario: &Scenario, realtime: bool) -> String {
     format!(
         "{} — {} / {}, {} Hz{}",
         scenario.name,
-        scenario.config.solver.name(),
+        mpc_controller::backends::backend_name(&scenario.config),
         scenario.config.formulation.name(),
         scenario.update_rate,
         if realtime { ", realtime" } else { "" }
@@ -146,7 +146,10 @@ pub fn custom_data(scenario: &Scenario, realtime: bool) -> BTreeMap<String, Stri
     let c = &scenario.config;
     BTreeMap::from([
         ("rrbot.scenario".to_string(), scenario.name.clone()),
-        ("rrbot.solver".to_string(), c.solver.name().to_string()),
+        (
+            "rrbot.solver".to_string(),
+            mpc_controller::backends::backend_name(c).to_string(),
+        ),
         (
             "rrbot.formulation".to_string(),
             c.formulation.name().to_string(),
@@ -202,7 +205,7 @@ pub fn write_log(
         scenario.origin,
         scenario.sim.duration,
         scenario.update_rate,
-        scenario.config.solver.name(),
+        mpc_controller::backends::backend_name(&scenario.config),
         scenario.config.formulation.name(),
     );
     std::fs::write(&yaml_path, format!("{header}{}", scenario.yaml)).map_err(io(&yaml_path))?;

@@ -699,7 +699,7 @@ mod tests {
             ..Default::default()
         };
         let s = Scenario::builtin("tracking", &o).unwrap();
-        assert_eq!(s.config.solver, SolverKind::Clarabel);
+        assert_eq!(s.config.solver.as_deref(), Some("clarabel"));
         assert_eq!(s.cycles(), 2000);
         assert_eq!(s.physics_steps_per_cycle(), 1);
         assert_eq!(s.sim.reference.amplitude, [0.02, 0.02]);

@@ -182,6 +182,15 @@ impl ActiveSetSolver {
     }
 }
 
+/// Registered as `activeset` (the `solver` parameter); `setup` is [`ActiveSetSolver::setup`].
+impl mpc_traits::solver::QpBackend for ActiveSetSolver {
+    const NAME: &'static str = "activeset";
+
+    fn setup(problem: &QpProblem, settings: &QpSettings) -> Result<Self, TraitError> {
+        ActiveSetSolver::setup(problem, settings)
+    }
+}
+
 impl QpSolver for ActiveSetSolver {
     fn backend(&self) -> &'static str {
         "activeset"

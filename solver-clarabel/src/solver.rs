@@ -98,6 +98,15 @@ impl ClarabelSolver {
     }
 }
 
+/// Registered as `clarabel` (the `solver` parameter); `setup` is [`ClarabelSolver::setup`].
+impl mpc_traits::solver::QpBackend for ClarabelSolver {
+    const NAME: &'static str = BACKEND;
+
+    fn setup(problem: &QpProblem, settings: &QpSettings) -> Result<Self, SolverError> {
+        ClarabelSolver::setup(problem, settings)
+    }
+}
+
 impl QpSolver for ClarabelSolver {
     fn backend(&self) -> &'static str {
         BACKEND

@@ -134,6 +134,15 @@ impl OsqpSolver {
     }
 }
 
+/// Registered as `osqp` (the `solver` parameter); `setup` is [`OsqpSolver::setup`].
+impl mpc_traits::solver::QpBackend for OsqpSolver {
+    const NAME: &'static str = BACKEND;
+
+    fn setup(problem: &QpProblem, settings: &QpSettings) -> Result<Self, SolverError> {
+        OsqpSolver::setup(problem, settings)
+    }
+}
+
 impl QpSolver for OsqpSolver {
     fn backend(&self) -> &'static str {
         BACKEND

@@ -1,0 +1,364 @@
+//! The QP backend registry: backends by name, open to user code (re-exported from
+//! [`backends`](crate::backends), where the seams are described).
+
+use crate::backends::SolverBuilder;
+use crate::lifecycle::ControllerError;
+use mpc_condense::{BuildError, QpMpc};
+use mpc_traits::config::{MpcConfig, SolverKind};
+use mpc_traits::model::ModelBase;
+use mpc_traits::mpc::MpcSolver;
+use mpc_traits::qp::QpProblem;
+use mpc_traits::solver::{is_backend_name, QpBackend, QpSettings, QpSolver};
+use mpc_traits::{ConfigError, SolverError};
+use std::fmt;
+use std::marker::PhantomData;
+use std::sync::Arc;
+
+/// Builds a QP backend for a problem: the object a registry entry holds. Implemented for every
+/// `Fn(&QpProblem, &QpSettings) -> Result<Box<dyn QpSolver>, SolverError>` closure, and by the
+/// registry itself for any [`QpBackend`] type ([`BackendRegistry::register`]).
+///
+/// `setup` runs at configure (not on the real-time path): it may allocate. Everything the
+/// backend's `solve` needs should be allocated here.
+pub trait BackendFactory: Send + Sync {
+    /// Sets a backend up for `problem` (which fixes the sparsity) with `settings`.
+    fn setup(
+        &self,
+        problem: &QpProblem,
+        settings: &QpSettings,
+    ) -> Result<Box<dyn QpSolver>, SolverError>;
+}
+
+impl<F> BackendFactory for F
+where
+    F: Fn(&QpProblem, &QpSettings) -> Result<Box<dyn QpSolver>, SolverError> + Send + Sync,
+{
+    fn setup(
+        &self,
+        problem: &QpProblem,
+        settings: &QpSettings,
+    ) -> Result<Box<dyn QpSolver>, SolverError> {
+        self(problem, settings)
+    }
+}
+
+/// The factory of a [`QpBackend`] type: its `setup`, boxed.
+struct Typed<B>(PhantomData<fn() -> B>);
+
+impl<B: QpBackend> BackendFactory for Typed<B> {
+    fn setup(
+        &self,
+        problem: &QpProblem,
+        settings: &QpSettings,
+    ) -> Result<Box<dyn QpSolver>, SolverError> {
+        Ok(Box::new(B::setup(problem, settings)?))
+    }
+}
+
+/// A registration the registry refused.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum RegistryError {
+    /// The name is taken (names are unique: the `solver` parameter must mean one backend).
+    #[error("a QP backend named `{0}` is already registered")]
+    Duplicate(String),
+    /// The name could not be written as the `solver` parameter.
+    #[error("`{0}` cannot name a QP backend: use ASCII letters, digits, `_`, `-` or `.`")]
+    InvalidName(String),
+}
+
+#[derive(Clone)]
+struct Entry {
+    name: String,
+    factory: Arc<dyn BackendFactory>,
+}
+
+/// QP backends by name, in registration order (the first is the default). Cloning shares the
+/// factories.
+///
+/// A [`BackendRegistry`] maps names (the values of the `solver` parameter) to
+/// [`BackendFactory`]s, in registration order. [`BackendRegistry::builtin`] holds the backends
+/// compiled in — `activeset`, `clarabel`, `osqp`, each behind its cargo feature, in that order —
+/// and a user's backend is added with [`register`](BackendRegistry::register) (a type
+/// implementing [`QpBackend`], whose `setup` is in the trait) or
+/// [`register_factory`](BackendRegistry::register_factory) (an object or closure, for a
+/// backend that needs state of its own to be built). The registry is itself a
+/// [`SolverBuilder`]: hand it to
+/// [`MpcController::set_solver_builder`](crate::MpcController::set_solver_builder) and the
+/// controller builds its QP formulation with the backend the configuration names.
+///
+/// At configure, the name is resolved ([`resolve`](BackendRegistry::resolve)):
+///
+/// - empty (`solver: ""`, the parameter's default) → the first registered backend: with
+///   [`builtin`](BackendRegistry::builtin), the first compiled-in one of activeset, clarabel,
+///   osqp — so a build with only `--features clarabel` needs no `solver:` line;
+/// - a registered name → that backend (`active_set` and `daqp` are accepted for `activeset`);
+/// - a built-in name whose cargo feature is off → [`SolverError::Unavailable`], saying which
+///   feature to enable and which backends are registered;
+/// - any other name → [`ConfigError`] for the field `solver`, listing the registered names.
+///
+/// ```
+/// use mpc_controller::backends::BackendRegistry;
+/// use mpc_controller::MpcController;
+/// use mpc_traits::qp::QpProblem;
+/// use mpc_traits::solver::{QpSettings, QpSolver};
+/// use mpc_traits::SolverError;
+///
+/// let mut backends = BackendRegistry::builtin();
+/// // Any constructor from (problem, settings) can be registered by name; here a built-in one,
+/// // a user's own backend would return its own type.
+/// backends
+///     .register_factory("mine", |p: &QpProblem, s: &QpSettings| {
+///         BackendRegistry::builtin().setup(None, p, s)
+///     })
+///     .unwrap();
+/// assert_eq!(backends.names().last(), Some(&"mine"));
+/// let e = backends.resolve(Some("qpoases")).unwrap_err().to_string();
+/// assert!(e.contains("`solver`") && e.contains("mine"), "{e}");
+///
+/// let mut c = MpcController::new();
+/// c.set_solver_builder(Box::new(backends)).unwrap();
+/// ```
+#[derive(Clone, Default)]
+pub struct BackendRegistry {
+    entries: Vec<Entry>,
+}
+
+impl fmt::Debug for BackendRegistry {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("BackendRegistry")
+            .field("names", &self.names())
+            .finish()
+    }
+}
+
+impl BackendRegistry {
+    /// A registry without any backend.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// The backends compiled into this build, in default order: activeset, clarabel, osqp
+    /// (cargo features `activeset`, `clarabel` — both on by default — and `osqp`).
+    pub fn builtin() -> Self {
+        #[allow(unused_mut)] // a build without any backend feature registers nothing
+        let mut r = Self::new();
+        #[cfg(feature = "activeset")]
+        r.insert::<solver_activeset::ActiveSetSolver>();
+        #[cfg(feature = "clarabel")]
+        r.insert::<solver_clarabel::ClarabelSolver>();
+        #[cfg(feature = "osqp")]
+        r.insert::<solver_osqp::OsqpSolver>();
+        r
+    }
+
+    #[allow(dead_code)] // unused in a build without any backend feature
+    fn insert<B: QpBackend>(&mut self) {
+        self.register::<B>()
+            .expect("the built-in backends have distinct, valid names");
+    }
+
+    /// Registers the backend type `B` under [`B::NAME`](QpBackend::NAME).
+    pub fn register<B: QpBackend>(&mut self) -> Result<&mut Self, RegistryError> {
+        self.register_factory(B::NAME, Typed::<B>(PhantomData))
+    }
+
+    /// Registers `factory` under `name`. The name must be new and spelled as a `solver`
+    /// parameter value can be ([`is_backend_name`]).
+    pub fn register_factory(
+        &mut self,
+        name: &str,
+        factory: impl BackendFactory + 'static,
+    ) -> Result<&mut Self, RegistryError> {
+        if !is_backend_name(name) {
+            return Err(RegistryError::InvalidName(name.to_string()));
+        }
+        if self.contains(name) {
+            return Err(RegistryError::Duplicate(name.to_string()));
+        }
+        self.entries.push(Entry {
+            name: name.to_string(),
+            factory: Arc::new(factory),
+        });
+        Ok(self)
+    }
+
+    /// The registered names, in registration order.
+    pub fn names(&self) -> Vec<&str> {
+        self.entries.iter().map(|e| e.name.as_str()).collect()
+    }
+
+    /// True when `name` is registered (exactly; aliases are resolved by
+    /// [`resolve`](Self::resolve)).
+    pub fn contains(&self, name: &str) -> bool {
+        self.entry(name).is_some()
+    }
+
+    /// The backend used when the configuration names none: the first registered.
+    pub fn default_name(&self) -> Option<&str> {
+        self.entries.first().map(|e| e.name.as_str())
+    }
+
+    fn entry(&self, name: &str) -> Option<&Entry> {
+        self.entries.iter().find(|e| e.name == name)
+    }
+
+    fn listing(&self) -> String {
+        match self.names().as_slice() {
+            [] => "none".to_string(),
+            names => names.join(", "),
+        }
+    }
+
+    /// The registered name that the `solver` parameter `requested` selects (`None` = the
+    /// default). Errors as in the [type docs](Self): a [`ConfigError`] for `solver` listing
+    /// the registered names, or [`SolverError::Unavailable`] for a built-in backend whose
+    /// cargo feature is off.
+    pub fn resolve(&self, requested: Option<&str>) -> Result<&str, ControllerError> {
+        let Some(name) = requested else {
+            return self.default_name().ok_or_else(|| {
+                ConfigError::new(
+                    "solver",
+                    "no QP backend is registered: enable a backend feature of mpc-controller \
+                     (activeset, clarabel, osqp) or register one (BackendRegistry::register)",
+                )
+                .into()
+            });
+        };
+        if let Some(e) = self.entry(name) {
+            return Ok(&e.name);
+        }
+        // The built-ins' other spellings (`active_set`, `daqp`), and the feature to enable
+        // for a built-in that is not compiled in.
+        if let Ok(kind) = SolverKind::parse(name) {
+            if let Some(e) = self.entry(kind.name()) {
+                return Ok(&e.name);
+            }
+            if !crate::backends::is_available(kind) {
+                return Err(SolverError::Unavailable(format!(
+                    "{} (cargo feature `{}` of mpc-controller); registered: {}",
+                    kind.name(),
+                    kind.name(),
+                    self.listing()
+                ))
+                .into());
+            }
+        }
+        Err(ConfigError::new(
+            "solver",
+            format!(
+                "unknown QP backend `{name}`; registered: {} (empty = the first)",
+                self.listing()
+            ),
+        )
+        .into())
+    }
+
+    /// Sets up the backend `requested` selects ([`resolve`](Self::resolve)) for `problem`.
+    /// A name that does not resolve is [`SolverError::Unavailable`] with the reason.
+    pub fn setup(
+        &self,
+        requested: Option<&str>,
+        problem: &QpProblem,
+        settings: &QpSettings,
+    ) -> Result<Box<dyn QpSolver>, SolverError> {
+        let factory = self.factory(requested).map_err(|e| match e {
+            ControllerError::Solver(s) => s,
+            other => SolverError::Unavailable(other.to_string()),
+        })?;
+        factory.setup(problem, settings)
+    }
+
+    fn factory(&self, requested: Option<&str>) -> Result<&dyn BackendFactory, ControllerError> {
+        let name = self.resolve(requested)?;
+        let entry = self.entry(name).expect("resolve returns registered names");
+        Ok(entry.factory.as_ref())
+    }
+}
+
+/// The QP formulation named by `formulation` ([`QpMpc`]) with the backend named by `solver`,
+/// reference preview as configured.
+impl SolverBuilder for BackendRegistry {
+    fn build(
+        &self,
+        model: Arc<dyn ModelBase>,
+        config: &MpcConfig,
+    ) -> Result<Box<dyn MpcSolver>, ControllerError> {
+        let factory = self.factory(config.solver.as_deref())?;
+        let mut mpc = QpMpc::new(model, &config.spec, config.formulation, |p| {
+            factory.setup(p, &config.qp)
+        })
+        .map_err(|e| match e {
+            BuildError::Config(c) => ControllerError::Config(c),
+            BuildError::Solver(s) => ControllerError::Solver(s),
+        })?;
+        mpc.set_reference_preview(config.reference_preview);
+        Ok(Box::new(mpc))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn refuse(_: &QpProblem, _: &QpSettings) -> Result<Box<dyn QpSolver>, SolverError> {
+        Err(SolverError::InvalidData("test factory".into()))
+    }
+
+    #[test]
+    fn names_are_unique_and_spelled_as_parameters() {
+        let mut r = BackendRegistry::new();
+        assert!(r.default_name().is_none());
+        r.register_factory("first", refuse).unwrap();
+        r.register_factory("second", refuse).unwrap();
+        assert_eq!(
+            r.register_factory("first", refuse).unwrap_err(),
+            RegistryError::Duplicate("first".into())
+        );
+        assert_eq!(
+            r.register_factory("two words", refuse).unwrap_err(),
+            RegistryError::InvalidName("two words".into())
+        );
+        assert_eq!(r.names(), ["first", "second"]);
+        assert_eq!(r.default_name(), Some("first"));
+        assert_eq!(r.resolve(None).unwrap(), "first");
+        assert_eq!(r.resolve(Some("second")).unwrap(), "second");
+    }
+
+    #[test]
+    fn an_unknown_name_is_a_config_error_listing_the_registered_names() {
+        let mut r = BackendRegistry::new();
+        match r.resolve(None).unwrap_err() {
+            ControllerError::Config(e) => assert_eq!(e.field, "solver"),
+            e => panic!("{e}"),
+        }
+        r.register_factory("mine", refuse).unwrap();
+        match r.resolve(Some("qpoases")).unwrap_err() {
+            ControllerError::Config(e) => {
+                assert_eq!(e.field, "solver");
+                assert!(
+                    e.message.contains("qpoases") && e.message.contains("mine"),
+                    "{e}"
+                );
+            }
+            e => panic!("{e}"),
+        }
+    }
+
+    #[test]
+    fn the_builtin_registry_follows_the_features_in_default_order() {
+        let expected: Vec<&str> = [
+            (cfg!(feature = "activeset"), "activeset"),
+            (cfg!(feature = "clarabel"), "clarabel"),
+            (cfg!(feature = "osqp"), "osqp"),
+        ]
+        .into_iter()
+        .filter_map(|(on, name)| on.then_some(name))
+        .collect();
+        let r = BackendRegistry::builtin();
+        assert_eq!(r.names(), expected);
+        assert_eq!(r.default_name(), expected.first().copied());
+        if cfg!(feature = "activeset") {
+            assert_eq!(r.resolve(Some("daqp")).unwrap(), "activeset");
+        }
+    }
+}
