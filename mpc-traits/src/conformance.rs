@@ -5,11 +5,16 @@
 //! (instead of each crate copying its own fixtures). The checks panic with a message naming the
 //! fixture and the quantity on failure: they are meant to be called from `#[test]` functions.
 //!
+//! [`reference_tool`] holds the one skip policy of tests that need an independent reference
+//! tool (fail in CI, say SKIPPED with the install command elsewhere).
+//!
 //! ```
 //! use mpc_traits::conformance;
 //! // A backend's test: `conformance::check_known_solutions(&|p, s| Ok(Box::new(MySolver::setup(p, s)?)), &settings, 1e-6);`
 //! assert!(conformance::fixtures().len() >= 4);
 //! ```
+
+pub mod reference_tool;
 
 use crate::error::SolverError;
 use crate::qp::{CscMatrix, QpBounds, QpProblem};
