@@ -14,7 +14,9 @@
 //! reset, the full cost (constants included), retuning through a
 //! [`WeightTuner`](mpc_traits::mpc::WeightTuner) that runs off the real-time thread.
 //!
-//! The terminal weight can be the DARE solution ([`dare`]).
+//! The terminal weight can be the DARE solution ([`dare`]). [`footprint`] estimates the
+//! memory and work a formulation and a backend imply from the sizes alone, before building
+//! anything (configure refuses what does not fit).
 //!
 //! ```
 //! use mpc_condense::condensed::CondensedQp;
@@ -50,6 +52,7 @@
 pub mod blocks;
 pub mod condensed;
 pub mod dare;
+pub mod footprint;
 pub mod formulation;
 pub mod qp_mpc;
 mod quad;

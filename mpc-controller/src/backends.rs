@@ -131,6 +131,8 @@ impl SolverBuilder for DefaultSolverBuilder {
         if !is_available(kind) {
             return Err(unavailable(kind).into());
         }
+        // Refuse what would not fit before allocating it (`max_solver_memory_mb`).
+        crate::budget::check(config, model.nx(), model.nu())?;
         let mut mpc = QpMpc::new(model, &config.spec, config.formulation, |p| {
             qp_backend(kind, p, &config.qp)
         })

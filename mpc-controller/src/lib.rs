@@ -185,6 +185,7 @@
 #![forbid(unsafe_code)]
 
 pub mod backends;
+pub mod budget;
 mod controller;
 mod cycle;
 pub mod docs;

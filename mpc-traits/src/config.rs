@@ -130,6 +130,8 @@ pub struct MpcConfig {
     /// After this many consecutive cycles without a usable solve, `update()` reports an error
     /// (still writing the fallback command); `None` (parameter 0) = never.
     pub max_consecutive_failures: Option<u32>,
+    /// Configure refuses a configuration whose estimated memory exceeds this (MB = 10⁶ bytes).
+    pub max_solver_memory_mb: u64,
 }
 
 fn expand_or_default(
@@ -373,6 +375,13 @@ impl MpcConfig {
                 format!("must be ≥ 0 (0 = never give up), got {max_failures}"),
             ));
         }
+        let max_memory = p.integer("max_solver_memory_mb")?;
+        if max_memory < 1 {
+            return Err(ConfigError::new(
+                "max_solver_memory_mb",
+                format!("must be ≥ 1 (MB), got {max_memory}"),
+            ));
+        }
         let cfg = Self {
             joints,
             dt,
@@ -388,6 +397,7 @@ impl MpcConfig {
             },
             initial_state,
             max_consecutive_failures: (max_failures > 0).then_some(max_failures as u32),
+            max_solver_memory_mb: max_memory as u64,
         };
         if let Some(x0) = &cfg.initial_state {
             cfg.check_initial_state(x0)?;

@@ -184,6 +184,7 @@ pub const PARAMETERS: &[ParamDescriptor] = &[
     p!("approx_primal_tol", Double, Some("1e-3"), Reconfigure, "A max-iterations/inaccurate solve is used (flagged approximate) when its primal residual is below this."),
     p!("approx_dual_tol", Double, Some("1e-2"), Reconfigure, "... and its dual residual below this."),
     p!("max_consecutive_failures", Integer, Some("0"), Reconfigure, "After this many consecutive cycles without a usable solve, update() returns ERROR (the fallback command is still written), so that ros2_control's controller manager deactivates the controller and activates its fallback_controllers. 0 = never: follow the last plan, then hold."),
+    p!("max_solver_memory_mb", Integer, Some("1024"), Reconfigure, "Configure refuses a configuration whose estimated memory (formulation and backend, from the horizon and sizes) exceeds this many MB (10^6 bytes), with an error naming the estimate, instead of running out of memory."),
     p!("initial_state", DoubleArray, Some("[]"), Reconfigure, "Expected initial state (nx), checked against the state bounds at configure. Empty = not checked."),
 ];
 

@@ -1,0 +1,85 @@
+//! The memory budget of configure: the default builder estimates what the configured
+//! formulation and backend will allocate ([`mpc_condense::footprint`]) and refuses, with a
+//! [`ConfigError`] naming the parameters and the estimate, a configuration over
+//! `max_solver_memory_mb` — before allocating anything, so that a `prediction_horizon` of
+//! 10 000 is an error at configure instead of an aborted process or an OOM kill.
+//!
+//! ```
+//! use mpc_traits::config::MpcConfig;
+//! let base = "Q_diag: [1, 1, 1, 1]\nR_diag: [1, 1]\ninput_lower: [-1, -1]\ninput_upper: [1, 1]\n";
+//! let ok = MpcConfig::from_yaml_str(base, None).unwrap();
+//! assert!(mpc_controller::budget::check(&ok, 4, 2).is_ok());
+//! let big = MpcConfig::from_yaml_str(&format!("{base}prediction_horizon: 10000\n"), None).unwrap();
+//! let err = mpc_controller::budget::check(&big, 4, 2).unwrap_err();
+//! assert_eq!(err.field, "prediction_horizon");
+//! assert!(err.message.contains("max_solver_memory_mb"));
+//! ```
+
+use mpc_condense::footprint::{estimate, BackendClass, Estimate};
+use mpc_traits::config::{FormulationKind, MpcConfig};
+use mpc_traits::error::ConfigError;
+
+/// How the backend named `solver` stores and factors the QP; `None` for a backend this table
+/// does not know (only the formulation is then counted).
+pub fn backend_class(solver: &str) -> Option<BackendClass> {
+    match solver {
+        "activeset" => Some(BackendClass::DenseActiveSet),
+        "clarabel" => Some(BackendClass::InteriorPoint),
+        "osqp" => Some(BackendClass::Admm),
+        _ => None,
+    }
+}
+
+/// The estimate for `config` with a model of `nx` states and `nu` inputs.
+pub fn estimate_config(config: &MpcConfig, nx: usize, nu: usize) -> Estimate {
+    estimate(
+        config.formulation,
+        backend_class(config.solver.name()),
+        nx,
+        nu,
+        &config.spec,
+    )
+}
+
+fn human_bytes(b: f64) -> String {
+    if b >= 1e9 {
+        format!("{:.1} GB", b / 1e9)
+    } else {
+        format!("{:.1} MB", b / 1e6)
+    }
+}
+
+/// `Ok(estimate)` when `config` fits in `max_solver_memory_mb`; otherwise an error on
+/// `prediction_horizon` (the size that drives the estimate) naming the formulation, the
+/// solver, the estimate and the limit.
+pub fn check(config: &MpcConfig, nx: usize, nu: usize) -> Result<Estimate, ConfigError> {
+    let e = estimate_config(config, nx, nu);
+    let limit = config.max_solver_memory_mb as f64 * 1e6;
+    let total = e.total();
+    if total.peak_bytes() <= limit {
+        return Ok(e);
+    }
+    let other = match config.formulation {
+        FormulationKind::Condensed => FormulationKind::Sparse,
+        FormulationKind::Sparse => FormulationKind::Condensed,
+    };
+    let alt = estimate(other, backend_class(config.solver.name()), nx, nu, &config.spec);
+    Err(ConfigError::new(
+        "prediction_horizon",
+        format!(
+            "prediction_horizon = {} with formulation `{}` and solver `{}` (nx = {nx}, nu = {nu}: a QP of {} variables and {} rows) needs an estimated {} at configure (setup ≈ {:.1e} flop, ≈ {:.1e} flop per cycle and iteration), over the limit max_solver_memory_mb = {} ({}; formulation `{}` would need {}): shorten prediction_horizon or raise max_solver_memory_mb",
+            config.spec.horizon,
+            config.formulation.name(),
+            config.solver.name(),
+            e.shape.n,
+            e.shape.m,
+            human_bytes(total.peak_bytes()),
+            total.setup_flops,
+            total.cycle_flops,
+            config.max_solver_memory_mb,
+            human_bytes(limit),
+            other.name(),
+            human_bytes(alt.total().peak_bytes()),
+        ),
+    ))
+}

@@ -1,0 +1,103 @@
+//! Configure's memory budget (`max_solver_memory_mb`, `mpc_controller::budget`): a
+//! configuration whose estimated memory is over the limit is refused by `on_configure` with
+//! an error naming the parameters, before anything is allocated; and the estimate is honest —
+//! within a factor of 2 of the peak heap `on_configure` really uses (counted with
+//! `allocation-counter`) for every formulation and backend.
+
+mod common;
+
+use common::RRBOT_YAML;
+use mpc_controller::budget::estimate_config;
+use mpc_controller::{ControllerError, LifecycleState, MpcController};
+use mpc_traits::config::MpcConfig;
+use mpc_traits::params::ParamValue;
+
+fn controller(changes: &[(&str, ParamValue)]) -> MpcController {
+    let mut c = MpcController::new();
+    c.on_init().unwrap();
+    c.load_parameters_yaml(RRBOT_YAML, Some("mpc_controller"))
+        .unwrap();
+    for (name, value) in changes {
+        c.set_parameter(name, value.clone()).unwrap();
+    }
+    c
+}
+
+fn config_of(c: &MpcController) -> MpcConfig {
+    MpcConfig::from_parameters(&c.parameters()).unwrap()
+}
+
+#[test]
+fn a_horizon_of_ten_thousand_is_refused_naming_the_parameters() {
+    for formulation in ["condensed", "sparse"] {
+        let mut c = controller(&[
+            ("prediction_horizon", ParamValue::Integer(10_000)),
+            ("formulation", ParamValue::String(formulation.into())),
+        ]);
+        let err = c.on_configure().unwrap_err();
+        let ControllerError::Config(e) = &err else {
+            panic!("expected a configuration error, got {err}");
+        };
+        assert_eq!(e.field, "prediction_horizon");
+        for needle in [
+            "prediction_horizon = 10000",
+            formulation,
+            "activeset",
+            "max_solver_memory_mb = 1024",
+            "GB",
+        ] {
+            assert!(e.message.contains(needle), "names `{needle}`: {e}");
+        }
+        assert_eq!(c.state(), LifecycleState::Unconfigured);
+    }
+}
+
+#[test]
+fn the_limit_is_a_parameter() {
+    // The RRBot at N = 10 needs well under a megabyte: refused at a limit of 1 MB only when
+    // the horizon grows.
+    let mut small = controller(&[("max_solver_memory_mb", ParamValue::Integer(1))]);
+    small.on_configure().unwrap();
+    let mut big = controller(&[
+        ("max_solver_memory_mb", ParamValue::Integer(1)),
+        ("prediction_horizon", ParamValue::Integer(200)),
+    ]);
+    let e = big.on_configure().unwrap_err().to_string();
+    assert!(e.contains("max_solver_memory_mb = 1 "), "{e}");
+    let mut zero = controller(&[("max_solver_memory_mb", ParamValue::Integer(0))]);
+    assert!(zero
+        .on_configure()
+        .unwrap_err()
+        .to_string()
+        .contains("max_solver_memory_mb"));
+}
+
+#[test]
+fn the_estimate_is_within_a_factor_of_two_of_what_configure_allocates() {
+    let mut solvers = vec!["activeset", "clarabel"];
+    if cfg!(feature = "osqp") {
+        solvers.push("osqp");
+    }
+    for formulation in ["condensed", "sparse"] {
+        for &solver in &solvers {
+            let mut c = controller(&[
+                ("prediction_horizon", ParamValue::Integer(60)),
+                ("formulation", ParamValue::String(formulation.into())),
+                ("solver", ParamValue::String(solver.into())),
+            ]);
+            let estimate = estimate_config(&config_of(&c), 4, 2).total().peak_bytes();
+            let info = allocation_counter::measure(|| c.on_configure().unwrap());
+            let peak = info.bytes_max as f64;
+            let ratio = estimate / peak;
+            println!(
+                "{formulation:9} {solver:9}: estimated {:8.0} kB, configure's peak {:8.0} kB, ratio {ratio:.2}",
+                estimate / 1e3,
+                peak / 1e3
+            );
+            assert!(
+                (0.5..=2.0).contains(&ratio),
+                "{formulation}/{solver}: estimate {estimate} B vs peak {peak} B (ratio {ratio:.2})"
+            );
+        }
+    }
+}
