@@ -111,11 +111,13 @@
 //! buffers, so `primal()` and the duals are plain slices. OSQP's `solve` allocates nothing —
 //! **except polishing**: OSQP 0.6 `malloc`s the reduced KKT system in C each time it polishes a
 //! `Solved` result. [`QpSolver::allocates_in_solve`](mpc_traits::solver::QpSolver::allocates_in_solve) therefore returns the `polish` setting:
-//! **turn polishing off on a real-time thread.** A Rust counting allocator cannot see C
-//! `malloc`; the crate's allocation test counts the Rust side (0 in 200 cycles, either mode),
-//! and valgrind counted the C side on the same 40-variable, 60-row problem: 183 heap
-//! allocations in total (all at setup) for 10 and for 60 cycles without polish; with polish,
-//! 42 more allocations (≈ 136 kB) per cycle.
+//! **turn polishing off on a real-time thread.** The crate's allocation test
+//! (`tests/allocations.rs`) counts both sides of a cycle: Rust's heap with
+//! `allocation-counter`, and C's by interposing `malloc`/`calloc`/`realloc`/`free` in the test
+//! binary (a self-check first proves it sees OSQP's own C allocations at setup). On a
+//! 40-variable, 60-row problem, 200 cycles: without polish **zero** heap calls per cycle, C
+//! included; with polish zero on the Rust side and 42 C allocations (≈ 136 kB), all freed,
+//! per polished solve.
 //!
 //! ## Dependencies
 //!
