@@ -127,10 +127,7 @@ pub fn qp_shape(kind: FormulationKind, nx: usize, nu: usize, spec: &MpcSpec) -> 
     match kind {
         FormulationKind::Condensed => {
             let rows = state_rows_per_step(spec, true);
-            let soft = rows
-                .iter()
-                .filter(|r| r.kind != StateRowKind::Hard)
-                .count() as f64;
+            let soft = rows.iter().filter(|r| r.kind != StateRowKind::Hard).count() as f64;
             let nsr = rows.len() as f64;
             QpShape {
                 n: nuu + ns * n_h,
@@ -147,7 +144,10 @@ pub fn qp_shape(kind: FormulationKind, nx: usize, nu: usize, spec: &MpcSpec) -> 
                 n: (nuf + nxf + ns) * n_h,
                 m: (nxf + soft + nrate) * n_h,
                 nnz_p: nuu + nuf * (n_h - 1.0) + nxf * n_h + nxf * (nxf - 1.0) / 2.0 + ns * n_h,
-                nnz_a: nxf * n_h + nxf * nuf * n_h + nxf * nxf * (n_h - 1.0) + 2.0 * soft * n_h
+                nnz_a: nxf * n_h
+                    + nxf * nuf * n_h
+                    + nxf * nxf * (n_h - 1.0)
+                    + 2.0 * soft * n_h
                     + rate_nnz,
                 horizon: n_h,
             }
@@ -162,7 +162,12 @@ fn qp_storage(s: &QpShape) -> f64 {
 }
 
 /// Memory and work of the formulation `kind`.
-pub fn formulation_footprint(kind: FormulationKind, nx: usize, nu: usize, s: &QpShape) -> Footprint {
+pub fn formulation_footprint(
+    kind: FormulationKind,
+    nx: usize,
+    nu: usize,
+    s: &QpShape,
+) -> Footprint {
     let (n, m, n_h) = (s.n, s.m, s.horizon);
     let (nxf, nuf) = (nx as f64, nu as f64);
     match kind {
@@ -297,7 +302,11 @@ mod tests {
             // Entry counts are upper bounds (a zero of Γ or B is not stored), and close.
             assert_eq!(s.nnz_p, p.p.nnz() as f64, "{kind:?} P");
             let nnz_a = p.a.nnz() as f64;
-            assert!(nnz_a <= s.nnz_a && s.nnz_a <= 1.5 * nnz_a, "{kind:?} A: {nnz_a} vs {}", s.nnz_a);
+            assert!(
+                nnz_a <= s.nnz_a && s.nnz_a <= 1.5 * nnz_a,
+                "{kind:?} A: {nnz_a} vs {}",
+                s.nnz_a
+            );
         }
     }
 
@@ -312,7 +321,13 @@ mod tests {
         );
         // The dense A alone that aborted `rrbot solve`: 80 000 × 40 000 f64 = 25.6 GB.
         assert!(e.total().peak_bytes() > 25.6e9, "{:?}", e.total());
-        let small = estimate(FormulationKind::Sparse, Some(BackendClass::Admm), 4, 2, &spec(20));
+        let small = estimate(
+            FormulationKind::Sparse,
+            Some(BackendClass::Admm),
+            4,
+            2,
+            &spec(20),
+        );
         assert!(small.total().peak_bytes() < 10e6, "{:?}", small.total());
     }
 }

@@ -63,7 +63,13 @@ pub fn check(config: &MpcConfig, nx: usize, nu: usize) -> Result<Estimate, Confi
         FormulationKind::Condensed => FormulationKind::Sparse,
         FormulationKind::Sparse => FormulationKind::Condensed,
     };
-    let alt = estimate(other, backend_class(config.solver.name()), nx, nu, &config.spec);
+    let alt = estimate(
+        other,
+        backend_class(config.solver.name()),
+        nx,
+        nu,
+        &config.spec,
+    );
     Err(ConfigError::new(
         "prediction_horizon",
         format!(

@@ -66,9 +66,9 @@ pub fn require(available: bool, why: &str, install: &str) -> bool {
         return true;
     }
     match policy(in_ci()) {
-        Missing::Fail => panic!(
-            "{why}; a reference tool is required in CI (CI is set), install with: {install}"
-        ),
+        Missing::Fail => {
+            panic!("{why}; a reference tool is required in CI (CI is set), install with: {install}")
+        }
         Missing::Skip => {
             let _ = writeln!(std::io::stderr(), "{}", skipped_line(why, install));
             false
