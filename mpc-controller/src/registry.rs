@@ -284,6 +284,8 @@ impl SolverBuilder for BackendRegistry {
         config: &MpcConfig,
     ) -> Result<Box<dyn MpcSolver>, ControllerError> {
         let factory = self.factory(config.solver.as_deref())?;
+        // Refuse what would not fit before allocating it (`max_solver_memory_mb`).
+        crate::budget::check(config, model.nx(), model.nu())?;
         let mut mpc = QpMpc::new(model, &config.spec, config.formulation, |p| {
             factory.setup(p, &config.qp)
         })
