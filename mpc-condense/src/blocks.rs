@@ -70,10 +70,29 @@ impl BlockLayout {
     /// (`steps = 0` copies). Returns `false` (and leaves `out` partially written) if any value
     /// is not finite.
     pub fn shift_into(&self, prev: &[f64], out: &mut [f64], steps: usize) -> bool {
+        self.shift_into_from(prev, out, steps, steps)
+    }
+
+    /// [`shift_into`](Self::shift_into) where step 0 takes step `first_from` and step `k ≥ 1`
+    /// step `k + steps` (each capped at the last): on a grid whose first interval is shorter
+    /// than the others, the new step 0 lies inside the old step 1 whatever the age
+    /// ([`PredictionGrid::warm_source_of_first`](crate::grid::PredictionGrid::warm_source_of_first)).
+    pub fn shift_into_from(
+        &self,
+        prev: &[f64],
+        out: &mut [f64],
+        first_from: usize,
+        steps: usize,
+    ) -> bool {
         for b in &self.blocks {
             let p = b.per_step;
             for k in 0..b.steps {
-                let src = k.saturating_add(steps).min(b.steps - 1);
+                let from = if k == 0 {
+                    first_from
+                } else {
+                    k.saturating_add(steps)
+                };
+                let src = from.min(b.steps - 1);
                 for i in 0..p {
                     let v = prev[b.start + src * p + i];
                     if !v.is_finite() {
@@ -115,6 +134,19 @@ mod tests {
         assert_eq!(out, [3.0, 3.0, 3.0, 20.0, 21.0, 20.0, 21.0]);
         assert!(l.shift_into(&prev, &mut out, usize::MAX));
         assert_eq!(out, [3.0, 3.0, 3.0, 20.0, 21.0, 20.0, 21.0]);
+    }
+
+    #[test]
+    fn on_a_short_first_interval_step_zero_takes_the_old_step_one() {
+        let mut l = BlockLayout::new();
+        l.push(1, 4);
+        let prev = [0.0, 1.0, 2.0, 3.0];
+        let mut out = [9.0; 4];
+        // 1 kHz with dt = 10 ms: the plan aged 0 steps, but its step 0 (1 ms) is over.
+        assert!(l.shift_into_from(&prev, &mut out, 1, 0));
+        assert_eq!(out, [1.0, 1.0, 2.0, 3.0]);
+        assert!(l.shift_into_from(&prev, &mut out, 1, 1));
+        assert_eq!(out, [1.0, 2.0, 3.0, 3.0]);
     }
 
     #[test]

@@ -22,7 +22,11 @@
 //! const = dᵀ Q̄ d + u₋₁ᵀ S u₋₁
 //! ```
 //!
-//! `P` and `G` depend only on the model and the weights: they are computed once (and on a
+//! On the prediction grid of a loop not at `1/dt` ([`crate::grid`]), stage 0 of `Φ`, `Γ`, `w`
+//! spans the control period, `Q̄` and `R̄` weigh stage 0 by `σ = T/dt` and `S̄` weighs the
+//! first two moves by `1/σ` (in `q_U` and `const` too); at `σ = 1` nothing changes.
+//!
+//! `P` and `G` depend only on the model, the grid and the weights: they are computed once (and on a
 //! retune, off the real-time thread) and cached. Each cycle only computes `Φx₀ + w` (nx·N·nx
 //! flops), `q_U = G d` (nu·N·nx·N flops) and the row bounds.
 //!
@@ -34,6 +38,7 @@
 //! [`rows::state_rows_per_step`]: crate::rows::state_rows_per_step
 
 use crate::blocks::BlockLayout;
+use crate::grid::{GridModel, PredictionGrid};
 use crate::quad::fill_values_from_dense;
 use crate::rows::{
     rate_inputs, state_row_bounds, state_rows_per_step, write_rate_bounds, StateRow, StateRowKind,
@@ -50,6 +55,7 @@ use nalgebra::{DMatrix, DVector};
 pub struct CondensedQp {
     dims: MpcDims,
     spec: MpcSpec,
+    grid: PredictionGrid,
     phi: DMatrix<f64>,
     gamma: DMatrix<f64>,
     w: DVector<f64>,
@@ -81,10 +87,21 @@ fn difference_operator(nu: usize, n: usize) -> DMatrix<f64> {
 }
 
 impl CondensedQp {
-    /// Builds the QP for `model` and `spec` (validated here). Allocates.
+    /// Builds the QP for `model` and `spec` (validated here) on the uniform grid. Allocates.
     pub fn new(model: &dyn ModelBase, spec: &MpcSpec) -> Result<Self, ConfigError> {
+        Self::on_grid(model, spec, PredictionGrid::uniform())
+    }
+
+    /// Builds the QP on `grid` ([`crate::grid`]): stage 0 of `model` resampled to the first
+    /// interval, the stage weights and `S` scaled to it. `model` is the `dt` model. Allocates.
+    pub fn on_grid(
+        model: &dyn ModelBase,
+        spec: &MpcSpec,
+        grid: PredictionGrid,
+    ) -> Result<Self, ConfigError> {
         let (nx, nu, n) = (model.nx(), model.nu(), spec.horizon);
         spec.validate(nx, nu)?;
+        let staged = GridModel::new(model, grid)?;
         let ns = spec.n_soft();
         let dims = MpcDims {
             nx,
@@ -98,7 +115,7 @@ impl CondensedQp {
         let mut gamma = DMatrix::zeros(nx * n, nu * n);
         let mut w = DVector::zeros(nx * n);
         for k in 0..n {
-            let st = model.stage(k);
+            let st = staged.stage(k);
             if k == 0 {
                 phi.rows_mut(0, nx).copy_from(st.a);
                 gamma.view_mut((0, 0), (nx, nu)).copy_from(st.b);
@@ -181,6 +198,7 @@ impl CondensedQp {
         let mut qp = Self {
             dims,
             spec: spec.clone(),
+            grid,
             phi,
             gamma,
             w,
@@ -210,6 +228,11 @@ impl CondensedQp {
     /// Problem sizes.
     pub fn dims(&self) -> MpcDims {
         self.dims
+    }
+
+    /// The prediction grid it was built on.
+    pub fn grid(&self) -> PredictionGrid {
+        self.grid
     }
 
     /// The QP with the data of the last refresh.
@@ -268,23 +291,35 @@ impl CondensedQp {
         for k in 0..n {
             for i in 0..nx {
                 for j in 0..nx {
-                    qbar[(k * nx + i, k * nx + j)] =
-                        state_weight_entry(&weights.q, &terminal, k, n, i, j);
+                    qbar[(k * nx + i, k * nx + j)] = state_weight_entry(
+                        &weights.q,
+                        &terminal,
+                        k,
+                        n,
+                        self.grid.stage_scale(k),
+                        (i, j),
+                    );
                 }
             }
         }
         let g = self.gamma.transpose() * &qbar * 2.0;
         let d = difference_operator(nu, n);
-        let rbar = DMatrix::from_fn(
-            nu * n,
-            nu * n,
-            |r, c| if r == c { weights.r[r % nu] } else { 0.0 },
-        );
-        let sbar = DMatrix::from_fn(
-            nu * n,
-            nu * n,
-            |r, c| if r == c { weights.s[r % nu] } else { 0.0 },
-        );
+        let grid = self.grid;
+        let rbar = DMatrix::from_fn(nu * n, nu * n, |r, c| {
+            if r == c {
+                weights.r[r % nu] * grid.stage_scale(r / nu)
+            } else {
+                0.0
+            }
+        });
+        // Row k of D is the move Δu_k.
+        let sbar = DMatrix::from_fn(nu * n, nu * n, |r, c| {
+            if r == c {
+                weights.s[r % nu] * grid.move_weight_scale(r / nu)
+            } else {
+                0.0
+            }
+        });
         let h_uu = (&g * &self.gamma) + (rbar + d.transpose() * sbar * &d) * 2.0;
         let nz = nu * n + ns * n;
         let mut h = DMatrix::zeros(nz, nz);
@@ -343,18 +378,20 @@ impl CondensedQp {
         for r in 0..nx * n {
             self.dev[r] = self.free[r] - reference[r];
         }
-        // q_U = G d − 2 [S u_prev; 0]
+        // q_U = G d − 2 [S₀ u_prev; 0], S₀ the first move's weight.
+        let s0 = self.grid.move_weight_scale(0);
         self.q_u.gemv(1.0, &self.g, &self.dev, 0.0);
         for j in 0..nu {
-            self.q_u[j] -= 2.0 * self.spec.weights.s[j] * u_prev[j];
+            self.q_u[j] -= 2.0 * (self.spec.weights.s[j] * s0) * u_prev[j];
         }
         self.problem.q[..nu * n].copy_from_slice(self.q_u.as_slice());
         // const = dᵀ Q̄ d + u₋₁ᵀ S u₋₁
         let mut c = 0.0;
         for k in 0..n {
+            let scale = self.grid.stage_scale(k);
             for i in 0..nx {
                 let di = self.dev[k * nx + i];
-                c += self.spec.weights.q[i] * di * di;
+                c += self.spec.weights.q[i] * scale * di * di;
                 if k + 1 == n {
                     for j in 0..nx {
                         c += di * self.terminal[(i, j)] * self.dev[k * nx + j];
@@ -363,7 +400,7 @@ impl CondensedQp {
             }
         }
         for j in 0..nu {
-            c += self.spec.weights.s[j] * u_prev[j] * u_prev[j];
+            c += self.spec.weights.s[j] * s0 * u_prev[j] * u_prev[j];
         }
         self.constant = c;
         // Row bounds.
@@ -377,6 +414,7 @@ impl CondensedQp {
         }
         write_rate_bounds(
             &self.spec,
+            &self.grid,
             &self.rate_inputs,
             u_prev,
             first_step_scale,

@@ -2,6 +2,7 @@
 
 use crate::blocks::BlockLayout;
 use crate::condensed::CondensedQp;
+use crate::grid::PredictionGrid;
 use crate::sparse::SparseQp;
 use mpc_traits::config::FormulationKind;
 use mpc_traits::error::ConfigError;
@@ -28,16 +29,33 @@ macro_rules! each {
 }
 
 impl Formulation {
-    /// Builds the formulation of `kind`.
+    /// Builds the formulation of `kind` on the uniform grid.
     pub fn new(
         kind: FormulationKind,
         model: &dyn ModelBase,
         spec: &MpcSpec,
     ) -> Result<Self, ConfigError> {
+        Self::on_grid(kind, model, spec, PredictionGrid::uniform())
+    }
+
+    /// Builds the formulation of `kind` on `grid` ([`crate::grid`]); `model` is the `dt` model.
+    pub fn on_grid(
+        kind: FormulationKind,
+        model: &dyn ModelBase,
+        spec: &MpcSpec,
+        grid: PredictionGrid,
+    ) -> Result<Self, ConfigError> {
         Ok(match kind {
-            FormulationKind::Condensed => Self::Condensed(CondensedQp::new(model, spec)?),
-            FormulationKind::Sparse => Self::Sparse(SparseQp::new(model, spec)?),
+            FormulationKind::Condensed => {
+                Self::Condensed(CondensedQp::on_grid(model, spec, grid)?)
+            }
+            FormulationKind::Sparse => Self::Sparse(SparseQp::on_grid(model, spec, grid)?),
         })
+    }
+
+    /// The prediction grid it was built on.
+    pub fn grid(&self) -> PredictionGrid {
+        each!(self, f => f.grid())
     }
 
     /// Which kind.

@@ -14,7 +14,10 @@
 //! reset, the full cost (constants included), retuning through a
 //! [`WeightTuner`](mpc_traits::mpc::WeightTuner) that runs off the real-time thread.
 //!
-//! The terminal weight can be the DARE solution ([`dare`]).
+//! The terminal weight can be the DARE solution ([`dare`]). Both forms are built on a
+//! [`PredictionGrid`] ([`grid`]): first interval the controller's period `T`, then `dt`, with
+//! stage 0's model resampled to `T` and the weights scaled so that the cost is the same
+//! continuous-time cost at every rate (at `T = dt`, the uniform grid, bit-identical).
 //!
 //! ```
 //! use mpc_condense::condensed::CondensedQp;
@@ -51,6 +54,7 @@ pub mod blocks;
 pub mod condensed;
 pub mod dare;
 pub mod formulation;
+pub mod grid;
 pub mod qp_mpc;
 mod quad;
 pub mod rows;
@@ -58,4 +62,5 @@ pub mod sparse;
 pub mod weights;
 
 pub use formulation::Formulation;
+pub use grid::PredictionGrid;
 pub use qp_mpc::{BuildError, QpMpc};

@@ -11,6 +11,7 @@
 //! following cycle's warm start.
 
 use crate::formulation::Formulation;
+use crate::grid::PredictionGrid;
 use crate::quad::{dot, half_quad_upper};
 use mpc_traits::config::FormulationKind;
 use mpc_traits::error::{ConfigError, SolverError};
@@ -96,15 +97,28 @@ fn keeps_iterate(s: SolverStatus) -> bool {
 }
 
 impl QpMpc {
-    /// Builds the formulation of `kind` for `model` and `spec`, then the backend by calling
-    /// `make_solver` with the QP (which fixes its sparsity).
+    /// Builds the formulation of `kind` for `model` and `spec` on the uniform grid, then the
+    /// backend by calling `make_solver` with the QP (which fixes its sparsity).
     pub fn new(
         model: Arc<dyn ModelBase>,
         spec: &MpcSpec,
         kind: FormulationKind,
         make_solver: impl FnOnce(&QpProblem) -> Result<Box<dyn QpSolver>, SolverError>,
     ) -> Result<Self, BuildError> {
-        let formulation = Formulation::new(kind, model.as_ref(), spec)?;
+        Self::on_grid(model, spec, kind, PredictionGrid::uniform(), make_solver)
+    }
+
+    /// [`new`](Self::new) on `grid` ([`crate::grid`]: first interval = the control period).
+    /// `model` is the `dt` model; the cached Hessian depends on the grid, so a new control
+    /// period means a new `QpMpc`.
+    pub fn on_grid(
+        model: Arc<dyn ModelBase>,
+        spec: &MpcSpec,
+        kind: FormulationKind,
+        grid: PredictionGrid,
+        make_solver: impl FnOnce(&QpProblem) -> Result<Box<dyn QpSolver>, SolverError>,
+    ) -> Result<Self, BuildError> {
+        let formulation = Formulation::on_grid(kind, model.as_ref(), spec, grid)?;
         let solver = make_solver(formulation.problem())?;
         let p = formulation.problem();
         let (n, m) = (p.n(), p.m());
@@ -179,9 +193,10 @@ impl QpMpc {
         }
         let vars = self.formulation.variable_layout();
         let rows = self.formulation.row_layout();
-        let finite = vars.shift_into(&self.z_prev, &mut self.z_warm, age)
-            && vars.shift_into(&self.yb_prev, &mut self.yb_warm, age)
-            && rows.shift_into(&self.yr_prev, &mut self.yr_warm, age);
+        let first = self.formulation.grid().warm_source_of_first(age);
+        let finite = vars.shift_into_from(&self.z_prev, &mut self.z_warm, first, age)
+            && vars.shift_into_from(&self.yb_prev, &mut self.yb_warm, first, age)
+            && rows.shift_into_from(&self.yr_prev, &mut self.yr_warm, first, age);
         if !finite {
             self.have_prev = false;
             self.solver.cold_start();

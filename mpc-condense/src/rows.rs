@@ -1,6 +1,7 @@
 //! Constraint rows common to both formulations: state bounds (hard, or softened by a slack)
 //! and input-rate bounds.
 
+use crate::grid::PredictionGrid;
 use mpc_traits::mpc::MpcSpec;
 
 /// Which side of a state bound a row enforces, and with which slack.
@@ -73,16 +74,24 @@ pub fn rate_inputs(spec: &MpcSpec) -> Vec<usize> {
 }
 
 /// Bounds of the rate row of input `j` at step `k`: `u_k − u_{k−1} ∈ [Δlo, Δhi]` from
-/// [`MpcSpec::rate_interval`] (scaled by `first_step_scale` at `k = 0`, whose change spans one
-/// control period), where for `k = 0` the row is `u_0` alone and `u_{−1}` moves to the bounds.
+/// [`MpcSpec::rate_interval`], scaled by the steps the move spans: `first_step_scale` (the
+/// time since `u₋₁` was applied, in steps) at `k = 0`, the grid's first interval at `k = 1`
+/// ([`PredictionGrid::move_steps`]), 1 after. For `k = 0` the row is `u_0` alone and `u_{−1}`
+/// moves to the bounds.
 pub fn rate_row_bounds(
     spec: &MpcSpec,
+    grid: &PredictionGrid,
     j: usize,
     k: usize,
     u_prev: &[f64],
     first_step_scale: f64,
 ) -> (f64, f64) {
-    let (lo, hi) = spec.rate_interval(j, k, first_step_scale);
+    let (lo, hi) = match k {
+        0 => spec.rate_interval(j, 0, first_step_scale),
+        // `rate_interval` scales step 0 only; the grid's second move spans T as well.
+        1 if !grid.is_uniform() => spec.rate_interval(j, 0, grid.move_steps(1)),
+        _ => spec.rate_interval(j, k, first_step_scale),
+    };
     let shift = if k == 0 { u_prev[j] } else { 0.0 };
     (lo + shift, hi + shift)
 }
@@ -90,8 +99,10 @@ pub fn rate_row_bounds(
 /// Writes the rate-row bounds of every step into `l[start..]`, `u[start..]` (step-major,
 /// `inputs.len()` rows per step). Only bounds change with `u_prev` and `first_step_scale`:
 /// the row matrix is fixed. No allocation.
+#[allow(clippy::too_many_arguments)]
 pub fn write_rate_bounds(
     spec: &MpcSpec,
+    grid: &PredictionGrid,
     inputs: &[usize],
     u_prev: &[f64],
     first_step_scale: f64,
@@ -102,7 +113,7 @@ pub fn write_rate_bounds(
     let nr = inputs.len();
     for k in 0..spec.horizon {
         for (r, &j) in inputs.iter().enumerate() {
-            let (lo, hi) = rate_row_bounds(spec, j, k, u_prev, first_step_scale);
+            let (lo, hi) = rate_row_bounds(spec, grid, j, k, u_prev, first_step_scale);
             l[start + k * nr + r] = lo;
             u[start + k * nr + r] = hi;
         }

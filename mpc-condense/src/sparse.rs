@@ -15,10 +15,13 @@
 //!
 //! Rows (step-major blocks): dynamics `x_{k+1} − A_k x_k − B_k u_k = c_k` (for `k = 0` the
 //! right-hand side is `A_0 x₀ + c_0`), then the soft state rows `x_k[i] ± ε_{k,s}`, then the rate
-//! rows. Hard state bounds are variable bounds on `X`. The Hessian does not depend on the
+//! rows. Hard state bounds are variable bounds on `X`. On a non-uniform prediction grid
+//! ([`crate::grid`]) the first dynamics block is stage 0 over the control period and the
+//! weights are scaled as in the condensed form. The Hessian does not depend on the
 //! model, and only the first dynamics block's bounds depend on `x₀`.
 
 use crate::blocks::BlockLayout;
+use crate::grid::{GridModel, PredictionGrid};
 use crate::quad::fill_values_from_dense;
 use crate::rows::{
     rate_inputs, state_row_bounds, state_rows_per_step, write_rate_bounds, StateRow, StateRowKind,
@@ -35,6 +38,7 @@ use nalgebra::{DMatrix, DVector};
 pub struct SparseQp {
     dims: MpcDims,
     spec: MpcSpec,
+    grid: PredictionGrid,
     /// `A_0 x₀ + c_0` needs `A_0` and `c_0` every cycle.
     a0: DMatrix<f64>,
     c0: DVector<f64>,
@@ -49,10 +53,21 @@ pub struct SparseQp {
 }
 
 impl SparseQp {
-    /// Builds the QP for `model` and `spec` (validated here). Allocates.
+    /// Builds the QP for `model` and `spec` (validated here) on the uniform grid. Allocates.
     pub fn new(model: &dyn ModelBase, spec: &MpcSpec) -> Result<Self, ConfigError> {
+        Self::on_grid(model, spec, PredictionGrid::uniform())
+    }
+
+    /// Builds the QP on `grid` (as [`CondensedQp::on_grid`](crate::condensed::CondensedQp::on_grid)).
+    /// Allocates.
+    pub fn on_grid(
+        model: &dyn ModelBase,
+        spec: &MpcSpec,
+        grid: PredictionGrid,
+    ) -> Result<Self, ConfigError> {
         let (nx, nu, n) = (model.nx(), model.nu(), spec.horizon);
         spec.validate(nx, nu)?;
+        let staged = GridModel::new(model, grid)?;
         let ns = spec.n_soft();
         let dims = MpcDims {
             nx,
@@ -82,7 +97,7 @@ impl SparseQp {
             keep[c * m + r] = true;
         };
         for k in 0..n {
-            let st = model.stage(k);
+            let st = staged.stage(k);
             for i in 0..nx {
                 let r = dyn_b.start + k * nx + i;
                 set(&mut a, r, xi(k, i), 1.0);
@@ -155,10 +170,11 @@ impl SparseQp {
         for v in &mut q[eb.start..] {
             *v = spec.slack.rho1;
         }
-        let st0 = model.stage(0);
+        let st0 = staged.stage(0);
         let mut qp = Self {
             dims,
             spec: spec.clone(),
+            grid,
             a0: st0.a.clone(),
             c0: st0.c.clone(),
             terminal: DMatrix::zeros(nx, nx),
@@ -179,7 +195,7 @@ impl SparseQp {
         };
         // Rows that never change: dynamics k ≥ 1 (= c_k), soft rows.
         for k in 1..n {
-            let c = model.stage(k).c;
+            let c = staged.stage(k).c;
             for i in 0..nx {
                 qp.problem.l[dyn_b.start + k * nx + i] = c[i];
                 qp.problem.u[dyn_b.start + k * nx + i] = c[i];
@@ -202,6 +218,11 @@ impl SparseQp {
     /// Problem sizes.
     pub fn dims(&self) -> MpcDims {
         self.dims
+    }
+
+    /// The prediction grid it was built on.
+    pub fn grid(&self) -> PredictionGrid {
+        self.grid
     }
     /// The QP with the data of the last refresh.
     pub fn problem(&self) -> &QpProblem {
@@ -240,20 +261,30 @@ impl SparseQp {
         for k in 0..n {
             for j in 0..nu {
                 let i = k * nu + j;
-                // Δu_k = u_k − u_{k−1} puts S on (k,k) and, for k+1 < N, again on (k,k) from
-                // Δu_{k+1}, and −S on (k, k+1).
-                let next = if k + 1 < n { weights.s[j] } else { 0.0 };
-                h[(i, i)] = 2.0 * (weights.r[j] + weights.s[j] + next);
+                // Δu_k = u_k − u_{k−1} puts S_k on (k,k) and, for k+1 < N, Δu_{k+1} puts S_{k+1}
+                // on (k,k) and −S_{k+1} on (k, k+1); S_k = S · the grid's move weight.
+                let g = &self.grid;
+                let s_k = weights.s[j] * g.move_weight_scale(k);
+                let s_next = weights.s[j] * g.move_weight_scale(k + 1);
+                let next = if k + 1 < n { s_next } else { 0.0 };
+                h[(i, i)] = 2.0 * (weights.r[j] * g.stage_scale(k) + s_k + next);
                 if k + 1 < n {
-                    h[(i, i + nu)] = -2.0 * weights.s[j];
-                    h[(i + nu, i)] = -2.0 * weights.s[j];
+                    h[(i, i + nu)] = -2.0 * s_next;
+                    h[(i + nu, i)] = -2.0 * s_next;
                 }
             }
             let xs = self.vars.blocks()[1].start + k * nx;
             for i in 0..nx {
                 for j in 0..nx {
-                    h[(xs + i, xs + j)] =
-                        2.0 * state_weight_entry(&weights.q, &terminal, k, n, i, j);
+                    h[(xs + i, xs + j)] = 2.0
+                        * state_weight_entry(
+                            &weights.q,
+                            &terminal,
+                            k,
+                            n,
+                            self.grid.stage_scale(k),
+                            (i, j),
+                        );
                 }
             }
         }
@@ -291,15 +322,18 @@ impl SparseQp {
     ) {
         let (nx, nu, n) = (self.dims.nx, self.dims.nu, self.dims.horizon);
         let xs = self.vars.blocks()[1].start;
+        let s0 = self.grid.move_weight_scale(0);
         for j in 0..nu {
-            self.problem.q[j] = -2.0 * self.spec.weights.s[j] * u_prev[j];
+            self.problem.q[j] = -2.0 * (self.spec.weights.s[j] * s0) * u_prev[j];
         }
         let mut c = 0.0;
         for k in 0..n {
+            let scale = self.grid.stage_scale(k);
             for i in 0..nx {
                 let mut qr = 0.0;
                 for j in 0..nx {
-                    qr += state_weight_entry(&self.spec.weights.q, &self.terminal, k, n, i, j)
+                    let w = &self.spec.weights.q;
+                    qr += state_weight_entry(w, &self.terminal, k, n, scale, (i, j))
                         * reference[k * nx + j];
                 }
                 self.problem.q[xs + k * nx + i] = -2.0 * qr;
@@ -307,7 +341,7 @@ impl SparseQp {
             }
         }
         for j in 0..nu {
-            c += self.spec.weights.s[j] * u_prev[j] * u_prev[j];
+            c += self.spec.weights.s[j] * s0 * u_prev[j] * u_prev[j];
         }
         self.constant = c;
         // First dynamics block: x₁ − B₀u₀ = A₀x₀ + c₀.
@@ -321,6 +355,7 @@ impl SparseQp {
         }
         write_rate_bounds(
             &self.spec,
+            &self.grid,
             &self.rate_inputs,
             u_prev,
             first_step_scale,

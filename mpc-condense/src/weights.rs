@@ -11,7 +11,9 @@ use nalgebra::DMatrix;
 ///
 /// For [`TerminalCost::Dare`] the Riccati equation is solved for the dynamics of the last
 /// stage (`k = N−1`; for an LTI model, the model), and `P_N = P_∞ − Q` so that the total
-/// weight on `x_N`, `Q + P_N`, is the infinite-horizon cost-to-go `P_∞`.
+/// weight on `x_N`, `Q + P_N`, is the infinite-horizon cost-to-go `P_∞`. `model` is the
+/// model on steps of `dt` (not resampled to the control period): past the horizon the plan
+/// continues on `dt` steps, so `P_N` does not depend on the controller's period.
 pub fn terminal_weight(
     model: &dyn ModelBase,
     horizon: usize,
@@ -40,17 +42,19 @@ pub fn terminal_weight(
     }
 }
 
-/// The weight on `x_k` in the stacked cost: `Q` for `k < N`, `Q + P_N` for `k = N`
-/// (`k` is 1-based as in the cost; `step = k − 1`).
+/// The weight on `x_k` in the stacked cost: `scale·Q` for `k < N`, `scale·Q + P_N` for
+/// `k = N` (`k` is 1-based as in the cost; `step = k − 1`; `scale` the stage's
+/// [`PredictionGrid::stage_scale`](crate::grid::PredictionGrid::stage_scale), exactly 1 on a
+/// uniform grid). `P_N`, the cost-to-go of the `dt` tail past the horizon, is not scaled.
 pub fn state_weight_entry(
     q: &[f64],
     terminal: &DMatrix<f64>,
     step: usize,
     horizon: usize,
-    i: usize,
-    j: usize,
+    scale: f64,
+    (i, j): (usize, usize),
 ) -> f64 {
-    let diag = if i == j { q[i] } else { 0.0 };
+    let diag = if i == j { q[i] * scale } else { 0.0 };
     if step + 1 == horizon {
         diag + terminal[(i, j)]
     } else {

@@ -111,6 +111,10 @@ pub struct MpcConfig {
     pub joints: Vec<String>,
     /// Prediction step (s).
     pub dt: f64,
+    /// The period `T` the control loop runs at (s): the first interval of the prediction grid
+    /// (docs/formulation.md). Not a parameter: `dt` as read from the parameters; the
+    /// controller sets it from its expected period before it builds the solver.
+    pub control_period: f64,
     /// The MPC problem (weights, bounds, horizon, terminal cost).
     pub spec: MpcSpec,
     /// The model from `A_data`/`B_data`/`c_data`, if given in the file.
@@ -376,6 +380,7 @@ impl MpcConfig {
         let cfg = Self {
             joints,
             dt,
+            control_period: dt,
             spec,
             model,
             qp,
@@ -417,6 +422,18 @@ impl MpcConfig {
     /// ```
     pub fn first_step_scale(&self, period: Duration) -> f64 {
         period.as_secs_f64() / self.dt
+    }
+
+    /// The first interval of the prediction grid in prediction steps: `control_period / dt`,
+    /// snapped to exactly 1 within 1e-6 (a period rounded to whole nanoseconds, such as
+    /// `dt = 1/30 s`, stays the uniform grid).
+    pub fn first_interval_steps(&self) -> f64 {
+        let s = self.control_period / self.dt;
+        if (s - 1.0).abs() < 1e-6 {
+            1.0
+        } else {
+            s
+        }
     }
 
     /// Checks that a state satisfies the **hard** state bounds. A start outside them makes

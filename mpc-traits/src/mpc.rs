@@ -314,7 +314,8 @@ pub struct MpcInput<'a> {
     /// Measured state, length nx.
     pub x0: &'a [f64],
     /// Either one setpoint (nx values, used for every step) or a trajectory `r₁ … r_N`
-    /// (N·nx values, step-major).
+    /// (N·nx values, step-major), `r_k` for the prediction grid's time `t_k` (`t₁ = T`, then
+    /// steps of `dt`; docs/formulation.md).
     pub reference: &'a [f64],
     /// Last applied input `u₋₁`, length nu.
     pub u_prev: &'a [f64],
