@@ -10,7 +10,7 @@
 //! without touching the controller.
 
 use crate::lifecycle::ControllerError;
-use mpc_condense::{BuildError, QpMpc};
+use mpc_condense::{BuildError, PredictionGrid, QpMpc};
 use mpc_traits::config::{MpcConfig, SolverKind};
 use mpc_traits::model::ModelBase;
 use mpc_traits::mpc::MpcSolver;
@@ -117,7 +117,8 @@ fn osqp(_: &QpProblem, _: &QpSettings) -> Result<Box<dyn QpSolver>, SolverError>
 }
 
 /// The default builder: [`QpMpc`] with the formulation named by `formulation` and the
-/// backend named by `solver` ([`qp_backend`]), reference preview as configured.
+/// backend named by `solver` ([`qp_backend`]), reference preview as configured, on the
+/// prediction grid of the configuration's `control_period` ([`PredictionGrid`]).
 #[derive(Debug, Clone, Copy, Default)]
 pub struct DefaultSolverBuilder;
 
@@ -131,7 +132,9 @@ impl SolverBuilder for DefaultSolverBuilder {
         if !is_available(kind) {
             return Err(unavailable(kind).into());
         }
-        let mut mpc = QpMpc::new(model, &config.spec, config.formulation, |p| {
+        // The first prediction interval is the control period (docs/formulation.md).
+        let grid = PredictionGrid::with_first_interval(config.first_interval_steps())?;
+        let mut mpc = QpMpc::on_grid(model, &config.spec, config.formulation, grid, |p| {
             qp_backend(kind, p, &config.qp)
         })
         .map_err(|e| match e {

@@ -12,7 +12,7 @@ use crate::tuning::{self, ParamSharedRef, ParameterHandle, StateMirror, WeightSl
 use mpc_traits::config::MpcConfig;
 use mpc_traits::diagnostics::{Diagnostics, TailField};
 use mpc_traits::model::ModelBase;
-use mpc_traits::mpc::{MpcDims, MpcInput, MpcSolver, Weights};
+use mpc_traits::mpc::{MpcDims, MpcInput, MpcSolver, WarmStart, Weights};
 use mpc_traits::params::{ParamValue, Parameters};
 use mpc_traits::solver::SolveInfo;
 use mpc_traits::{ConfigError, SolverError};
@@ -55,6 +55,8 @@ impl Default for MpcController {
 /// Everything that exists from configure to cleanup. Allocated once at configure.
 struct Runtime {
     config: MpcConfig,
+    /// The prediction model (on steps of `dt`), kept to rebuild the solver for a new period.
+    model: Arc<dyn ModelBase>,
     dims: MpcDims,
     solver: Box<dyn MpcSolver>,
     weights_rx: Output<WeightSlot>,
@@ -147,7 +149,11 @@ impl Runtime {
     /// Writes the fallback command into `self.command`: the next plan step, else hold, both
     /// projected onto the admissible set.
     fn fallback(&mut self) -> CommandSource {
-        match self.plan.next_input(self.limits.first_step_scale) {
+        let first_interval = self.config.first_interval_steps();
+        match self
+            .plan
+            .next_input(self.limits.first_step_scale, first_interval)
+        {
             Some((k, u)) => {
                 self.limits
                     .project(u, &self.last_command, &mut self.command);
@@ -167,7 +173,7 @@ impl Runtime {
         start: Instant,
         io: LoanedInterfaces<'_>,
     ) -> Result<CycleReport, UpdateError> {
-        let (nx, nu) = (self.dims.nx, self.dims.nu);
+        let nu = self.dims.nu;
         let retune_applied = self.apply_pending_weights();
         let reference_updated = self.take_pending_reference();
         if io.command.len() != nu {
@@ -178,83 +184,137 @@ impl Runtime {
                 got: io.command.len(),
             });
         }
-
-        let mut fault = None;
-        let mut reason = None;
-        if io.state.len() != nx {
-            fault = Some(UpdateError::InterfaceLength {
-                which: "state",
-                expected: nx,
-                got: io.state.len(),
-            });
-            reason = Some(FallbackReason::StateLength);
-        } else {
-            self.x.copy_from_slice(io.state);
-            if let Some(index) = self.x.iter().position(|v| !v.is_finite()) {
-                fault = Some(UpdateError::NonFiniteState { index });
-                reason = Some(FallbackReason::NonFiniteState);
-            }
-        }
-
-        let mut info = SolveInfo::default();
-        let mut cost = f64::NAN;
-        let mut refresh = Duration::ZERO;
-        let mut warm_start = None;
-        let mut source = None;
+        let (mut fault, mut reason) = match self.read_state(io.state) {
+            Ok(()) => (None, None),
+            Err((fault, reason)) => (Some(fault), Some(reason)),
+        };
+        let mut solved = SolveSummary::not_solved();
+        let mut usable = None;
         if fault.is_none() {
-            let reference_len = self.reference_len_for_solve();
-            let input = MpcInput {
-                x0: &self.x,
-                reference: &self.reference[..reference_len],
-                u_prev: &self.last_command,
-                // The same σ as the command guard's: the QP's first rate row and the guard
-                // bound the same interval.
-                first_step_scale: self.limits.first_step_scale,
-            };
-            match self.solver.solve(&input) {
-                Ok(outcome) => {
-                    info = outcome.info;
-                    cost = outcome.cost;
-                    refresh = outcome.refresh_time;
-                    warm_start = Some(outcome.warm_start);
-                    let approx = self.config.approximate;
-                    let usable = if info.status.is_optimal() {
-                        Some(CommandSource::Optimal)
-                    } else if info.status.is_early_stop()
-                        && info.primal_residual <= approx.primal_tol
-                        && info.dual_residual <= approx.dual_tol
-                    {
-                        // NaN residuals fail both comparisons.
-                        Some(CommandSource::Approximate)
-                    } else {
-                        reason = Some(FallbackReason::Solver(info.status));
-                        None
-                    };
-                    if let Some(src) = usable {
-                        let inputs = self.solver.inputs();
-                        let u0 = &inputs[..nu.min(inputs.len())];
-                        if u0.len() != nu || u0.iter().any(|v| !v.is_finite()) {
-                            reason = Some(FallbackReason::NonFiniteSolution);
-                        } else if !self
-                            .limits
-                            .admits(u0, &self.last_command, approx.primal_tol)
-                        {
-                            reason = Some(FallbackReason::OutsideLimits);
-                        } else {
-                            self.limits
-                                .project(u0, &self.last_command, &mut self.command);
-                            self.plan.store(inputs);
-                            source = Some(src);
-                        }
-                    }
-                }
-                Err(_) => {
+            match self.solve_for_command(&mut solved) {
+                Ok(src) => usable = Some(src),
+                Err(FallbackReason::SolverMisuse) => {
                     fault = Some(UpdateError::SolverMisuse);
                     reason = Some(FallbackReason::SolverMisuse);
                 }
+                Err(why) => reason = Some(why),
             }
         }
-        let source = match source {
+        let source = self.command_source(usable);
+        if fault.is_none() {
+            fault = self.consecutive_failures_fault();
+        }
+        // Final write: `self.command` is finite and inside the admissible set by construction.
+        io.command.copy_from_slice(&self.command);
+        self.last_command.copy_from_slice(&self.command);
+
+        self.write_diagnostics(&solved, source);
+        let compute_time = start.elapsed();
+        let deadline_missed = self.publish_diagnostics(compute_time);
+        let report = CycleReport {
+            cycle_index: self.cycle,
+            source,
+            fallback_reason: if source.is_fallback() { reason } else { None },
+            status: solved.info.status,
+            warm_start: solved.warm_start,
+            compute_time,
+            deadline_missed,
+            retune_applied,
+            reference_updated,
+        };
+        self.count_cycle(report, fault.is_some());
+        match fault {
+            Some(e) => Err(e),
+            None => Ok(report),
+        }
+    }
+
+    /// Copies the state interfaces into `self.x`; a slice of the wrong length or a
+    /// non-finite value is a fault (and the reason for the fallback command).
+    fn read_state(&mut self, state: &[f64]) -> Result<(), (UpdateError, FallbackReason)> {
+        let nx = self.dims.nx;
+        if state.len() != nx {
+            let fault = UpdateError::InterfaceLength {
+                which: "state",
+                expected: nx,
+                got: state.len(),
+            };
+            return Err((fault, FallbackReason::StateLength));
+        }
+        self.x.copy_from_slice(state);
+        match self.x.iter().position(|v| !v.is_finite()) {
+            Some(index) => Err((
+                UpdateError::NonFiniteState { index },
+                FallbackReason::NonFiniteState,
+            )),
+            None => Ok(()),
+        }
+    }
+
+    /// Solves for the state in `self.x` and, when the solution may be applied, writes its
+    /// `u₀` (projected) into `self.command` and keeps the plan. `solved` gets what the
+    /// solver reported. `Err(SolverMisuse)` means the solver refused the input.
+    fn solve_for_command(
+        &mut self,
+        solved: &mut SolveSummary,
+    ) -> Result<CommandSource, FallbackReason> {
+        let reference_len = self.reference_len_for_solve();
+        let input = MpcInput {
+            x0: &self.x,
+            reference: &self.reference[..reference_len],
+            u_prev: &self.last_command,
+            // The same σ as the command guard's: the QP's first rate row and the guard
+            // bound the same interval.
+            first_step_scale: self.limits.first_step_scale,
+        };
+        let outcome = self
+            .solver
+            .solve(&input)
+            .map_err(|_| FallbackReason::SolverMisuse)?;
+        solved.info = outcome.info;
+        solved.cost = outcome.cost;
+        solved.refresh = outcome.refresh_time;
+        solved.warm_start = Some(outcome.warm_start);
+        self.accept_solution(&outcome.info)
+    }
+
+    /// Whether the last solve's `u₀` may be applied: optimal, or an early stop within the
+    /// approximate tolerances, finite and admissible. If so it is projected into
+    /// `self.command` and the plan is stored for the fallback.
+    fn accept_solution(&mut self, info: &SolveInfo) -> Result<CommandSource, FallbackReason> {
+        let (nu, approx) = (self.dims.nu, self.config.approximate);
+        let source = if info.status.is_optimal() {
+            CommandSource::Optimal
+        } else if info.status.is_early_stop()
+            && info.primal_residual <= approx.primal_tol
+            && info.dual_residual <= approx.dual_tol
+        {
+            // NaN residuals fail both comparisons.
+            CommandSource::Approximate
+        } else {
+            return Err(FallbackReason::Solver(info.status));
+        };
+        let inputs = self.solver.inputs();
+        let u0 = &inputs[..nu.min(inputs.len())];
+        if u0.len() != nu || u0.iter().any(|v| !v.is_finite()) {
+            return Err(FallbackReason::NonFiniteSolution);
+        }
+        if !self
+            .limits
+            .admits(u0, &self.last_command, approx.primal_tol)
+        {
+            return Err(FallbackReason::OutsideLimits);
+        }
+        self.limits
+            .project(u0, &self.last_command, &mut self.command);
+        self.plan.store(inputs);
+        Ok(source)
+    }
+
+    /// The source of this cycle's command: the solve's, or else the fallback's (which it
+    /// writes into `self.command`); counts consecutive failures.
+    fn command_source(&mut self, usable: Option<CommandSource>) -> CommandSource {
+        match usable {
             Some(s) => {
                 self.failed_in_a_row = 0;
                 s
@@ -263,21 +323,22 @@ impl Runtime {
                 self.failed_in_a_row += 1;
                 self.fallback()
             }
-        };
-        if let (None, Some(limit)) = (&fault, self.config.max_consecutive_failures) {
-            if self.failed_in_a_row >= u64::from(limit) {
-                fault = Some(UpdateError::ConsecutiveFailures {
-                    count: self.failed_in_a_row,
-                    limit,
-                });
-            }
         }
+    }
 
-        // Final write: `self.command` is finite and inside the admissible set by construction.
-        io.command.copy_from_slice(&self.command);
-        self.last_command.copy_from_slice(&self.command);
+    /// The fault of `max_consecutive_failures`, once that many cycles in a row failed.
+    fn consecutive_failures_fault(&self) -> Option<UpdateError> {
+        let limit = self.config.max_consecutive_failures?;
+        (self.failed_in_a_row >= u64::from(limit)).then_some(UpdateError::ConsecutiveFailures {
+            count: self.failed_in_a_row,
+            limit,
+        })
+    }
 
-        // Diagnostics.
+    /// Fills the diagnostics of this cycle, all but the timing fields.
+    fn write_diagnostics(&mut self, solved: &SolveSummary, source: CommandSource) {
+        let nx = self.dims.nx;
+        let info = &solved.info;
         let d = &mut self.diagnostics;
         d.set_solver(
             micros(info.solve_time),
@@ -286,8 +347,8 @@ impl Runtime {
         );
         d.set_tracking(&self.x, &self.reference[..nx]);
         d.set_control(&self.command);
-        d.set(TailField::Objective, finite_or_unavailable(cost));
-        d.set(TailField::SetupTimeUs, micros(refresh));
+        d.set(TailField::Objective, finite_or_unavailable(solved.cost));
+        d.set(TailField::SetupTimeUs, micros(solved.refresh));
         d.set(TailField::NativeStatus, info.native_status as f64);
         d.set(
             TailField::PrimalResidual,
@@ -316,39 +377,50 @@ impl Runtime {
                 d.set(f, finite_or_unavailable(v));
             }
         }
-        let compute_time = start.elapsed();
+    }
+
+    /// Adds the cycle's compute time and deadline flag (the deadline is the control period
+    /// `T`) to the diagnostics and publishes them. Returns whether the deadline was missed.
+    fn publish_diagnostics(&mut self, compute_time: Duration) -> bool {
         let deadline_missed = compute_time > self.expected_period;
+        let d = &mut self.diagnostics;
         d.set(TailField::CycleTimeUs, micros(compute_time));
         d.set_flag(TailField::DeadlineMissed, deadline_missed);
         self.diagnostics_tx.publish(self.diagnostics.as_slice());
+        deadline_missed
+    }
 
-        let report = CycleReport {
-            cycle_index: self.cycle,
-            source,
-            fallback_reason: if source.is_fallback() { reason } else { None },
-            status: info.status,
-            warm_start,
-            compute_time,
-            deadline_missed,
-            retune_applied,
-            reference_updated,
-        };
+    /// Counts the finished cycle in the statistics and keeps its report.
+    fn count_cycle(&mut self, report: CycleReport, fault: bool) {
         self.cycle += 1;
         let st = &mut self.stats;
         st.cycles += 1;
-        match source {
+        match report.source {
             CommandSource::Optimal => st.optimal += 1,
             CommandSource::Approximate => st.approximate += 1,
             _ => st.fallbacks += 1,
         }
-        st.deadline_misses += deadline_missed as u64;
+        st.deadline_misses += report.deadline_missed as u64;
+        st.faults += fault as u64;
         self.last = Some(report);
-        match fault {
-            Some(e) => {
-                st.faults += 1;
-                Err(e)
-            }
-            None => Ok(report),
+    }
+}
+
+/// What the solve of a cycle reported (defaults when there was no solve).
+struct SolveSummary {
+    info: SolveInfo,
+    cost: f64,
+    refresh: Duration,
+    warm_start: Option<WarmStart>,
+}
+
+impl SolveSummary {
+    fn not_solved() -> Self {
+        Self {
+            info: SolveInfo::default(),
+            cost: f64::NAN,
+            refresh: Duration::ZERO,
+            warm_start: None,
         }
     }
 }
@@ -429,7 +501,12 @@ impl MpcController {
         // Held for the whole configure so that no parameter changes between the snapshot and
         // the installation of the retune session.
         let mut shared = lock(&self.params);
-        let config = MpcConfig::from_parameters(&shared.params)?;
+        let mut config = MpcConfig::from_parameters(&shared.params)?;
+        let expected_period = self
+            .expected_period
+            .unwrap_or_else(|| Duration::from_secs_f64(config.dt));
+        // The first interval of the prediction grid is the control period.
+        config.control_period = expected_period.as_secs_f64();
         let model: Arc<dyn ModelBase> = match (&self.model, &config.model) {
             (Some(_), Some(_)) => {
                 return Err(ConfigError::new(
@@ -452,29 +529,15 @@ impl MpcController {
         let (nx, nu, horizon) = (config.nx(), config.nu(), config.spec.horizon);
         check_joints(&config.joints, nx, nu)?;
 
-        let solver = self.builder.build(model, &config)?;
+        let solver = build_solver(self.builder.as_ref(), &model, &config)?;
         let dims = solver.dims();
-        let expected = MpcDims {
-            nx,
-            nu,
-            horizon,
-            n_soft: config.spec.n_soft(),
-        };
-        if dims != expected {
-            return Err(SolverError::InvalidData(format!(
-                "the solver was built with sizes {dims:?}, the configuration needs {expected:?}"
-            ))
-            .into());
-        }
         let (tune_session, weights_rx) = tuning::channel(solver.tuner(), solver.weights().clone());
         let (reference_session, reference_rx) = reference::channel(nx, horizon);
         let diagnostics = Diagnostics::new(nx, nu);
         let (diagnostics_session, diagnostics_tx) = telemetry::channel(diagnostics.layout());
-        let expected_period = self
-            .expected_period
-            .unwrap_or_else(|| Duration::from_secs_f64(config.dt));
         let limits = CommandLimits::new(&config.spec, config.first_step_scale(expected_period));
         let rt = Runtime {
+            model,
             dims,
             solver,
             weights_rx,
@@ -740,11 +803,16 @@ impl MpcController {
     }
 
     /// Sets the period `T` the control loop runs at. Default: `dt`. It is the deadline of each
-    /// cycle and the time between two applied commands, so the effort-rate limit allows
-    /// `rate · T` from one command to the next (the QP's first rate row and the command
-    /// guard; the rows between prediction steps keep `rate · dt`). Set it whenever the loop
-    /// does not run at `1/dt` (e.g. 1 kHz with `dt: 0.01`): otherwise the first step may
-    /// move by `rate · dt` every cycle, 10× the limit at 1 kHz. Not while active.
+    /// cycle, the time between two applied commands (the effort-rate limit allows `rate · T`
+    /// from one command to the next: the QP's first rate row and the command guard) and the
+    /// first interval of the prediction grid (docs/formulation.md: stage 0 is discretised
+    /// over `T`, its cost and the first moves' `S` weighted for `T`, the reference preview
+    /// sampled at `t + T, t + T + dt, …`). Set it whenever the loop does not run at `1/dt`
+    /// (e.g. 1 kHz with `dt: 0.01`). Not while active.
+    ///
+    /// Configured (inactive), a new period rebuilds the solver and its retune channel on the
+    /// calling thread (allocates; the cached Hessian depends on `T`), with the weights of
+    /// the latest retune. On error the controller keeps its previous period and solver.
     pub fn set_expected_period(&mut self, period: Duration) -> Result<(), ControllerError> {
         self.require(
             "set_expected_period",
@@ -753,11 +821,27 @@ impl MpcController {
         if period.is_zero() {
             return Err(ConfigError::new("expected_period", "must be > 0").into());
         }
-        self.expected_period = Some(period);
         if let Some(rt) = self.rt.as_mut() {
+            let mut config = rt.config.clone();
+            config.control_period = period.as_secs_f64();
+            if config.first_interval_steps() != rt.config.first_interval_steps() {
+                let mut shared = lock(&self.params);
+                if let Some(w) = shared.session.as_ref().map(|s| s.weights()) {
+                    config.spec.weights.clone_from(w);
+                }
+                let solver = build_solver(self.builder.as_ref(), &rt.model, &config)?;
+                let (session, weights_rx) =
+                    tuning::channel(solver.tuner(), solver.weights().clone());
+                shared.session = Some(session);
+                rt.solver = solver;
+                rt.weights_rx = weights_rx;
+                rt.weights_revision = 0;
+            }
+            rt.limits = CommandLimits::new(&config.spec, config.first_step_scale(period));
+            rt.config = config;
             rt.expected_period = period;
-            rt.limits = CommandLimits::new(&rt.config.spec, rt.config.first_step_scale(period));
         }
+        self.expected_period = Some(period);
         Ok(())
     }
 
@@ -854,6 +938,30 @@ impl MpcController {
     pub fn solver(&self) -> Option<&dyn MpcSolver> {
         self.rt.as_ref().map(|r| r.solver.as_ref())
     }
+}
+
+/// Builds the solver for `config` (its `control_period` fixes the prediction grid) and
+/// checks its sizes against the configuration.
+fn build_solver(
+    builder: &dyn SolverBuilder,
+    model: &Arc<dyn ModelBase>,
+    config: &MpcConfig,
+) -> Result<Box<dyn MpcSolver>, ControllerError> {
+    let solver = builder.build(Arc::clone(model), config)?;
+    let dims = solver.dims();
+    let expected = MpcDims {
+        nx: config.nx(),
+        nu: config.nu(),
+        horizon: config.spec.horizon,
+        n_soft: config.spec.n_soft(),
+    };
+    if dims != expected {
+        return Err(SolverError::InvalidData(format!(
+            "the solver was built with sizes {dims:?}, the configuration needs {expected:?}"
+        ))
+        .into());
+    }
+    Ok(solver)
 }
 
 fn check_values(what: &'static str, v: &[f64], len: usize) -> Result<(), ControllerError> {

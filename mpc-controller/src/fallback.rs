@@ -98,8 +98,9 @@ impl CommandLimits {
     }
 }
 
-/// The last good plan `u₀ … u_{N−1}` (step k meant for `[k·dt, (k+1)·dt)` after the cycle
-/// that computed it) and how many fallback cycles have used it since.
+/// The last good plan `u₀ … u_{N−1}` (step k meant for `[t_k, t_{k+1})` after the cycle that
+/// computed it, on the prediction grid `t₀ = 0`, `t₁ = T₀`, `t_k = T₀ + (k−1)·dt` whose first
+/// interval `T₀` is the control period) and how many fallback cycles have used it since.
 #[derive(Debug, Clone)]
 pub(crate) struct FallbackPlan {
     nu: usize,
@@ -137,17 +138,30 @@ impl FallbackPlan {
     }
 
     /// The plan step for the next control period, advancing one period; `None` once the plan
-    /// is exhausted. `period_in_steps` is `σ = T/dt`: after `c` periods the plan is `c·T` old,
-    /// so its step `k = ⌊c·σ⌋` applies (at 1/dt, one step a period; at 1 kHz with dt = 10 ms,
-    /// each step for ten periods, as the zero-order hold the plan was computed for).
-    pub(crate) fn next_input(&mut self, period_in_steps: f64) -> Option<(usize, &[f64])> {
+    /// is exhausted. `period_in_steps` is `σ = T/dt`, `first_interval` the plan's first
+    /// interval in steps (`T₀/dt`). After `c ≥ 1` periods the plan is `e = c·σ` steps old: on
+    /// the uniform grid (`first_interval = 1`) its step `k = ⌊e⌋` applies (at 1/dt, one step a
+    /// period); on the grid of a fast loop, step `k = 1 + ⌊e − T₀/dt⌋` (at 1 kHz with
+    /// dt = 10 ms, step 1 for ten periods, then step 2 …, as the plan was computed for).
+    pub(crate) fn next_input(
+        &mut self,
+        period_in_steps: f64,
+        first_interval: f64,
+    ) -> Option<(usize, &[f64])> {
         if !self.valid {
             return None;
         }
         self.periods += 1;
+        let elapsed = self.periods as f64 * period_in_steps;
         // A relative margin: σ comes from a period rounded to whole nanoseconds (dt = 1/30 s
         // gives σ = 0.99999999), and ⌊10 · 0.1⌋ must stay 1 despite rounding.
-        let k = (self.periods as f64 * period_in_steps * (1.0 + 1e-6)).floor();
+        let k = if first_interval == 1.0 {
+            (elapsed * (1.0 + 1e-6)).floor()
+        } else if elapsed < first_interval * (1.0 - 1e-6) {
+            0.0
+        } else {
+            1.0 + ((elapsed - first_interval) * (1.0 + 1e-6) + 1e-9).floor()
+        };
         if !(k.is_finite() && k >= 0.0) || (k as usize + 1) * self.nu > self.plan.len() {
             return None;
         }
@@ -246,15 +260,15 @@ mod tests {
     #[test]
     fn plan_steps_through_then_runs_out() {
         let mut p = FallbackPlan::new(1, 3);
-        assert!(p.next_input(1.0).is_none());
+        assert!(p.next_input(1.0, 1.0).is_none());
         p.store(&[1.0, 2.0, 3.0]);
-        assert_eq!(p.next_input(1.0), Some((1, &[2.0][..])));
-        assert_eq!(p.next_input(1.0), Some((2, &[3.0][..])));
-        assert_eq!(p.next_input(1.0), None);
+        assert_eq!(p.next_input(1.0, 1.0), Some((1, &[2.0][..])));
+        assert_eq!(p.next_input(1.0, 1.0), Some((2, &[3.0][..])));
+        assert_eq!(p.next_input(1.0, 1.0), None);
         p.clear();
-        assert_eq!(p.next_input(1.0), None);
+        assert_eq!(p.next_input(1.0, 1.0), None);
         p.store(&[1.0, f64::NAN, 3.0]);
-        assert_eq!(p.next_input(1.0), None);
+        assert_eq!(p.next_input(1.0, 1.0), None);
     }
 
     #[test]
@@ -262,21 +276,39 @@ mod tests {
         // 1 kHz with dt = 10 ms: each plan step serves ten periods.
         let mut p = FallbackPlan::new(1, 3);
         p.store(&[1.0, 2.0, 3.0]);
-        let steps: Vec<usize> = (0..29).map(|_| p.next_input(0.1).unwrap().0).collect();
+        let steps: Vec<usize> = (0..29).map(|_| p.next_input(0.1, 1.0).unwrap().0).collect();
         assert_eq!(steps[..9], [0; 9]);
         assert_eq!(steps[9..19], [1; 10]);
         assert_eq!(steps[19..], [2; 10]);
-        assert_eq!(p.next_input(0.1), None);
+        assert_eq!(p.next_input(0.1, 1.0), None);
         // σ a hair below 1 (a period rounded to whole ns): still one plan step per period.
         p.store(&[1.0, 2.0, 3.0]);
         let sigma = std::time::Duration::from_secs_f64(1.0 / 30.0).as_secs_f64() * 30.0;
         assert!(sigma < 1.0);
-        assert_eq!(p.next_input(sigma), Some((1, &[2.0][..])));
-        assert_eq!(p.next_input(sigma), Some((2, &[3.0][..])));
+        assert_eq!(p.next_input(sigma, 1.0), Some((1, &[2.0][..])));
+        assert_eq!(p.next_input(sigma, 1.0), Some((2, &[3.0][..])));
         // 50 Hz with dt = 10 ms: two plan steps per period.
         p.store(&[1.0, 2.0, 3.0]);
-        assert_eq!(p.next_input(2.0), Some((2, &[3.0][..])));
-        assert_eq!(p.next_input(2.0), None);
+        assert_eq!(p.next_input(2.0, 1.0), Some((2, &[3.0][..])));
+        assert_eq!(p.next_input(2.0, 1.0), None);
+    }
+
+    #[test]
+    fn on_the_grid_of_a_fast_loop_the_plan_is_followed_from_its_step_one() {
+        // 1 kHz, dt = 10 ms, first interval 1 ms: u₀ was for [0, 1 ms), u₁ for [1, 11) ms,
+        // u₂ for [11, 21) ms.
+        let mut p = FallbackPlan::new(1, 3);
+        p.store(&[1.0, 2.0, 3.0]);
+        let steps: Vec<usize> = (0..20).map(|_| p.next_input(0.1, 0.1).unwrap().0).collect();
+        assert_eq!(steps[..10], [1; 10]);
+        assert_eq!(steps[10..], [2; 10]);
+        assert_eq!(p.next_input(0.1, 0.1), None);
+        // 50 Hz with dt = 10 ms: t₁ = 20 ms, t₂ = 30 ms, t₃ = 40 ms.
+        let mut p = FallbackPlan::new(1, 4);
+        p.store(&[1.0, 2.0, 3.0, 4.0]);
+        assert_eq!(p.next_input(2.0, 2.0), Some((1, &[2.0][..])));
+        assert_eq!(p.next_input(2.0, 2.0), Some((3, &[4.0][..])));
+        assert_eq!(p.next_input(2.0, 2.0), None);
     }
 
     use proptest::prelude::*;

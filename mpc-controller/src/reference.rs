@@ -9,7 +9,10 @@
 //! Accepted shapes (step-major, each step in the model's state order):
 //!
 //! - `nx` values: a setpoint, used for every step of the horizon;
-//! - `N·nx` values: a trajectory `r₁ … r_N` over the horizon. With
+//! - `N·nx` values: a trajectory `r₁ … r_N` over the horizon, `r_k` the setpoint for the
+//!   prediction grid's time `t_k` after the cycle that uses it: `t₁ = T` (the expected
+//!   period), `t_k = T + (k−1)·dt` (docs/formulation.md; `k·dt` when the loop runs at
+//!   `1/dt`). A publisher that samples a trajectory samples it at these times. With
 //!   `reference_preview: false` only its first setpoint `r₁` is used, for every step (the
 //!   message is still accepted, so a publisher need not know the setting).
 //!

@@ -130,6 +130,13 @@ pub(crate) fn new_shared() -> (ParamSharedRef, StateMirror) {
 
 /// Builds the retune channel for a freshly configured solver: the session (installed in the
 /// shared state) and the real-time end.
+impl TuneSession {
+    /// The weights of the latest accepted retune (the configured ones before any).
+    pub(crate) fn weights(&self) -> &Weights {
+        &self.weights
+    }
+}
+
 pub(crate) fn channel(
     tuner: Box<dyn WeightTuner>,
     weights: Weights,

@@ -240,7 +240,12 @@ impl MpcSolver for PauseCountingInSolve {
 
 #[test]
 fn a_thousand_cycles_allocate_nothing_on_the_real_stack() {
-    for kind in available() {
+    // At the default period (dt = 10 ms, the uniform grid) and at 1 kHz (the grid's first
+    // interval 1 ms, set after configure as a node does: the solver is rebuilt for it).
+    for (kind, period) in available()
+        .into_iter()
+        .flat_map(|k| [(k, None), (k, Some(Duration::from_millis(1)))])
+    {
         for formulation in ["condensed", "sparse"] {
             let mut c = MpcController::new();
             c.on_init().unwrap();
@@ -262,11 +267,14 @@ fn a_thousand_cycles_allocate_nothing_on_the_real_stack() {
             ))
             .unwrap();
             c.on_configure().unwrap();
+            if let Some(p) = period {
+                c.set_expected_period(p).unwrap();
+            }
             let paused = c.solver().unwrap().allocates_in_solve();
             let (in_update, retunes, refs) = hammer(&mut c, 4, 10);
             let (allocs, frees) = allocs_frees(in_update);
             println!(
-                "{}/{formulation}: {allocs} allocations, {frees} frees in update() over 1000 cycles \
+                "{}/{formulation} period {period:?}: {allocs} allocations, {frees} frees in update() over 1000 cycles \
                  ({retunes} retunes, {refs} references applied){}",
                 kind.name(),
                 if paused { "; the backend's own solve() is excluded: it declares that it allocates" } else { "" }

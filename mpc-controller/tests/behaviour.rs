@@ -305,8 +305,10 @@ fn failed_solves_step_through_the_plan_then_hold_then_recover() {
     assert_eq!(c.diagnostics().unwrap().get(TailField::HoldFlag), 0.0);
 }
 
-/// At a control period of dt/4 the plan's step k covers four periods: the fallback follows
-/// the plan in time (u₀ for three more periods, then u₁ for four, ...), not a step a period.
+/// At a control period of dt/4 the plan lives on the grid `t₁ = T`, `t_k = T + (k−1)·dt`:
+/// `u₀` was for the period just over, and each later step covers four periods. The fallback
+/// follows the plan in time (u₁ for four periods, then u₂ for four, ...), not a step a
+/// period.
 #[test]
 fn at_a_faster_rate_the_fallback_follows_the_plan_in_time() {
     let (mut c, m) = mock_controller(RRBOT_YAML);
@@ -331,7 +333,7 @@ fn at_a_faster_rate_the_fallback_follows_the_plan_in_time() {
     use CommandSource::PlanStep as P;
     assert_eq!(
         sources,
-        [P(0), P(0), P(0), P(1), P(1), P(1), P(1), P(2), P(2), P(2)]
+        [P(1), P(1), P(1), P(1), P(2), P(2), P(2), P(2), P(3), P(3)]
     );
 }
 

@@ -275,3 +275,46 @@ fn the_first_command_moves_at_most_rate_times_the_period() {
         }
     }
 }
+
+/// A new period after configure rebuilds the solver on the new prediction grid, with the
+/// weights of a retune made while inactive; the result is the same as configuring at that
+/// period from the start with those weights.
+#[test]
+fn a_new_period_after_configure_rebuilds_the_grid_with_the_retuned_weights() {
+    let x = [0.3, 0.0];
+    for (solver, formulation) in variants() {
+        let mut c = controller(FREE_YAML, solver, formulation);
+        c.parameter_handle()
+            .set("R_diag", ParamValue::DoubleArray(vec![1.0]))
+            .unwrap();
+        c.set_expected_period(Duration::from_millis(1)).unwrap();
+        assert_eq!(c.weights().unwrap().r, [1.0], "{solver}/{formulation}");
+        assert_eq!(c.config().unwrap().control_period, 0.001);
+        c.on_activate(&[0.0, 0.0], None).unwrap();
+        c.reference_writer().write(&[0.0, 0.0]).unwrap();
+        let mut u = [0.0];
+        cycle(&mut c, &x, &mut u);
+        assert_eq!(c.last_cycle().unwrap().source, CommandSource::Optimal);
+
+        let fresh_yaml = FREE_YAML.replace("R_diag: [0.01]", "R_diag: [1.0]");
+        let mut f = MpcController::new();
+        f.on_init().unwrap();
+        f.load_parameters_yaml(&fresh_yaml, None).unwrap();
+        f.set_parameter("solver", ParamValue::String(solver.into()))
+            .unwrap();
+        f.set_parameter("formulation", ParamValue::String(formulation.into()))
+            .unwrap();
+        f.set_expected_period(Duration::from_millis(1)).unwrap();
+        f.on_configure().unwrap();
+        f.on_activate(&[0.0, 0.0], None).unwrap();
+        f.reference_writer().write(&[0.0, 0.0]).unwrap();
+        let mut uf = [0.0];
+        cycle(&mut f, &x, &mut uf);
+        assert!(
+            (uf[0] - u[0]).abs() < 1e-6 * (1.0 + uf[0].abs()),
+            "{solver}/{formulation}: rebuilt {} vs configured at 1 kHz {}",
+            u[0],
+            uf[0]
+        );
+    }
+}
