@@ -17,6 +17,10 @@
 //! The terminal weight can be the DARE solution ([`dare`]). [`footprint`] estimates the
 //! memory and work a formulation and a backend imply from the sizes alone, before building
 //! anything (configure refuses what does not fit).
+//! Both forms are built on a
+//! [`PredictionGrid`] ([`grid`]): first interval the controller's period `T`, then `dt`, with
+//! stage 0's model resampled to `T` and the weights scaled so that the cost is the same
+//! continuous-time cost at every rate (at `T = dt`, the uniform grid, bit-identical).
 //!
 //! ```
 //! use mpc_condense::condensed::CondensedQp;
@@ -59,6 +63,7 @@ pub mod condensed;
 pub mod dare;
 pub mod footprint;
 pub mod formulation;
+pub mod grid;
 pub mod qp_mpc;
 mod quad;
 pub mod rows;
@@ -66,6 +71,7 @@ pub mod sparse;
 pub mod weights;
 
 pub use formulation::Formulation;
+pub use grid::PredictionGrid;
 pub use qp_mpc::{BuildError, QpMpc};
 
 // The README's example runs as a doctest too, so the crates.io page cannot drift from the API.

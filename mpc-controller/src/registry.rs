@@ -3,7 +3,7 @@
 
 use crate::backends::SolverBuilder;
 use crate::lifecycle::ControllerError;
-use mpc_condense::{BuildError, QpMpc};
+use mpc_condense::{BuildError, PredictionGrid, QpMpc};
 use mpc_config::config::{MpcConfig, SolverKind};
 use mpc_traits::model::ModelBase;
 use mpc_traits::mpc::MpcSolver;
@@ -286,7 +286,9 @@ impl SolverBuilder for BackendRegistry {
         let factory = self.factory(config.solver.as_deref())?;
         // Refuse what would not fit before allocating it (`max_solver_memory_mb`).
         crate::budget::check(config, model.nx(), model.nu())?;
-        let mut mpc = QpMpc::new(model, &config.spec, config.formulation, |p| {
+        // The first prediction interval is the control period (docs/formulation.md).
+        let grid = PredictionGrid::with_first_interval(config.first_interval_steps())?;
+        let mut mpc = QpMpc::on_grid(model, &config.spec, config.formulation, grid, |p| {
             factory.setup(p, &config.qp)
         })
         .map_err(|e| match e {
