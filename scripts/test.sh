@@ -4,5 +4,10 @@
 # Needs: the Rust toolchain, a C compiler, Python 3 with pip. Nothing else.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-python3 -m pip install --quiet --disable-pip-version-check -r scripts/requirements-test.txt
+req=scripts/requirements-test.txt
+pip_install() { python3 -m pip install --quiet --disable-pip-version-check "$@"; }
+# Everything but example-robot-data with its dependencies; that one without (only its URDFs
+# are read).
+pip_install -r <(grep -v '^example-robot-data' "$req")
+pip_install --no-deps $(grep '^example-robot-data' "$req")
 cargo test --locked

@@ -1,5 +1,12 @@
-//! The serial kinematic chain read from a URDF: moving joints root first, each with the rigid
-//! body it moves (fixed joints already folded in).
+//! The kinematic chain read from a URDF: the controlled (independent) joints root first, each
+//! with the rigid body it moves (fixed joints already folded in), plus the passive
+//! [mimic joints](MimicJoint) that follow them, arranged as a [tree](TreeNode).
+//!
+//! A plain serial arm has no mimic joints and its tree is the chain itself. A gripper whose
+//! second finger mimics the first (Franka Panda) adds one mimic body hanging from the hand:
+//! its position is `q = k · q_leader + offset`, so it adds no state but its inertia enters
+//! `M(q)`, `g(q)` and the Coriolis terms through the chain rule (`M = Gᵀ M_tree G` with
+//! `G = ∂q_tree/∂q`).
 
 use crate::error::UrdfError;
 use crate::spatial::{BodyInertia, Transform};
@@ -57,8 +64,9 @@ pub struct ChainJoint {
     pub kind: JointKind,
     /// The URDF link it moves (the first link of its rigid body).
     pub child_link: String,
-    /// Transform from the previous body's frame (the root body for the first joint) to this
-    /// joint's frame at `q = 0`, including any fixed joints in between.
+    /// Transform from its parent body's frame (the root body for the first joint; see
+    /// [`Chain::tree`]) to this joint's frame at `q = 0`, including any fixed (or folded)
+    /// joints in between.
     pub origin: Transform,
     /// The unit joint axis in the joint frame.
     pub axis: Unit<Vector3<f64>>,
@@ -71,15 +79,54 @@ pub struct ChainJoint {
     pub body: BodyInertia,
 }
 
-/// A serial chain of moving joints, root first.
+/// A passive joint that follows an independent joint: `q = multiplier · q_leader + offset`
+/// (URDF `<mimic>`, resolved through chains of mimics to an independent leader).
+#[derive(Debug, Clone, PartialEq)]
+pub struct MimicJoint {
+    /// The joint and the body it moves (its limits and damping as in the URDF).
+    pub joint: ChainJoint,
+    /// Index in [`Chain::joints`] of the independent joint it follows.
+    pub leader: usize,
+    /// `k` in `q = k · q_leader + offset`.
+    pub multiplier: f64,
+    /// The offset (rad or m).
+    pub offset: f64,
+}
+
+/// Which joint moves a node of the [kinematic tree](Chain::tree).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TreeJoint {
+    /// `Chain::joints[i]`, an independent (controlled) joint.
+    Independent(usize),
+    /// `Chain::mimics[i]`, a passive mimic joint.
+    Mimic(usize),
+}
+
+/// One moving body of the kinematic tree.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct TreeNode {
+    /// The index in [`Chain::tree`] of the body it hangs from; `None` for the root body.
+    /// Always smaller than this node's own index (parents come first).
+    pub parent: Option<usize>,
+    /// The joint that moves it.
+    pub joint: TreeJoint,
+}
+
+/// The moving joints of a robot: a serial chain of independent joints, root first, plus the
+/// mimic joints that follow them.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Chain {
     /// The `<robot name>`.
     pub robot_name: String,
     /// The root link (fixed to the world; gravity is expressed in its frame).
     pub root_link: String,
-    /// The moving joints, from the root outward.
+    /// The independent (controlled) moving joints, from the root outward.
     pub joints: Vec<ChainJoint>,
+    /// The mimic joints (empty for most arms).
+    pub mimics: Vec<MimicJoint>,
+    /// Every moving body, parents before children. Empty means the plain serial chain
+    /// `joints[0] → joints[1] → …` (what a hand-built `Chain` may leave it as).
+    pub tree: Vec<TreeNode>,
 }
 
 impl Chain {
@@ -107,5 +154,45 @@ impl Chain {
     /// The moving joint called `name`.
     pub fn joint(&self, name: &str) -> Result<&ChainJoint, UrdfError> {
         self.joint_index(name).map(|i| &self.joints[i])
+    }
+
+    /// The kinematic tree, with the serial default spelled out when [`tree`](Self::tree)
+    /// is empty. Allocates (setup time).
+    pub fn tree_nodes(&self) -> Vec<TreeNode> {
+        if !self.tree.is_empty() {
+            return self.tree.clone();
+        }
+        (0..self.joints.len())
+            .map(|i| TreeNode {
+                parent: i.checked_sub(1),
+                joint: TreeJoint::Independent(i),
+            })
+            .collect()
+    }
+
+    /// The URDF effort limit of every independent joint, root first, or an error naming the
+    /// first joint whose URDF states none (`<limit effort>` absent or 0): a plant or a
+    /// controller that bounds the effort by the URDF needs one for every joint.
+    pub fn effort_limits(&self) -> Result<Vec<f64>, UrdfError> {
+        self.joints
+            .iter()
+            .map(|j| {
+                j.limits.effort.ok_or_else(|| UrdfError::NoEffortLimit {
+                    joint: j.name.clone(),
+                })
+            })
+            .collect()
+    }
+
+    /// The middle of each independent joint's position range (0 where a limit is missing,
+    /// e.g. a continuous joint): a neutral starting configuration.
+    pub fn mid_range(&self) -> Vec<f64> {
+        self.joints
+            .iter()
+            .map(|j| match (j.limits.lower, j.limits.upper) {
+                (Some(l), Some(u)) => 0.5 * (l + u),
+                _ => 0.0,
+            })
+            .collect()
     }
 }

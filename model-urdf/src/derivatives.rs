@@ -44,42 +44,45 @@ impl RigidBodyModel {
     /// One tangent pass; `ws` holds a completed RNEA at the point. Writes column `j` of `out`.
     // The recursion reads several per-body arrays at the same index: indices say it plainest.
     #[allow(clippy::needless_range_loop)]
-    fn tangent_pass(
-        &self,
-        ws: &mut DynamicsWorkspace,
-        qd: &[f64],
-        dir: Direction,
-        out: &mut DMatrix<f64>,
-    ) {
-        let n = self.dof();
+    fn tangent_pass(&self, ws: &mut DynamicsWorkspace, dir: Direction, out: &mut DMatrix<f64>) {
+        let nb = self.body_count();
         let a0 = self.base_acceleration(true);
-        for i in 0..n {
+        let col = match dir {
+            Direction::Position(j) | Direction::Velocity(j) => j,
+        };
+        // ∂q_b/∂q_col: the multiplier of a body following coordinate `col`, else 0.
+        let weight = |i: usize| match self.coupling(i) {
+            (c, k) if c == col => k,
+            _ => 0.0,
+        };
+        for i in 0..nb {
             let s = self.subspace(i);
             let x = ws.x[i];
-            let (dvp, dap) = if i == 0 {
-                (SpatialVector::zeros(), SpatialVector::zeros())
-            } else {
-                (ws.dv[i - 1], ws.da[i - 1])
+            let parent = self.parent(i);
+            let (dvp, dap) = match parent {
+                None => (SpatialVector::zeros(), SpatialVector::zeros()),
+                Some(p) => (ws.dv[p], ws.da[p]),
             };
             let mut dv = x.motion(&dvp);
             let mut da = x.motion(&dap);
-            match dir {
-                Direction::Position(j) if j == i => {
-                    let (vp, ap) = if i == 0 {
-                        (SpatialVector::zeros(), a0)
-                    } else {
-                        (ws.v[i - 1], ws.a[i - 1])
-                    };
-                    dv += cross_motion(&x.motion(&vp), s);
-                    da += cross_motion(&x.motion(&ap), s);
+            let w = weight(i);
+            if w != 0.0 {
+                match dir {
+                    Direction::Position(_) => {
+                        let (vp, ap) = match parent {
+                            None => (SpatialVector::zeros(), a0),
+                            Some(p) => (ws.v[p], ws.a[p]),
+                        };
+                        dv += cross_motion(&x.motion(&vp), s) * w;
+                        da += cross_motion(&x.motion(&ap), s) * w;
+                    }
+                    Direction::Velocity(_) => {
+                        dv += s * w;
+                        da += cross_motion(&ws.v[i], s) * w;
+                    }
                 }
-                Direction::Velocity(j) if j == i => {
-                    dv += s;
-                    da += cross_motion(&ws.v[i], s);
-                }
-                _ => {}
             }
-            da += cross_motion(&dv, &(s * qd[i]));
+            da += cross_motion(&dv, &(s * ws.qdb[i]));
             let inertia = self.body_inertia(i);
             let v = ws.v[i];
             ws.df[i] =
@@ -87,20 +90,20 @@ impl RigidBodyModel {
             ws.dv[i] = dv;
             ws.da[i] = da;
         }
-        let col = match dir {
-            Direction::Position(j) | Direction::Velocity(j) => j,
-        };
-        for i in (0..n).rev() {
-            out[(i, col)] = self.subspace(i).dot(&ws.df[i]);
-            if i > 0 {
+        out.column_mut(col).fill(0.0);
+        for i in (0..nb).rev() {
+            let (c, k) = self.coupling(i);
+            out[(c, col)] += k * self.subspace(i).dot(&ws.df[i]);
+            if let Some(p) = self.parent(i) {
                 let mut df = ws.df[i];
-                if let Direction::Position(j) = dir {
-                    if j == i {
-                        df += cross_force(self.subspace(i), &ws.f[i]);
+                if let Direction::Position(_) = dir {
+                    let w = weight(i);
+                    if w != 0.0 {
+                        df += cross_force(self.subspace(i), &ws.f[i]) * w;
                     }
                 }
                 let dfp = ws.x[i].inv_force(&df);
-                ws.df[i - 1] += dfp;
+                ws.df[p] += dfp;
             }
         }
     }
@@ -143,12 +146,10 @@ impl RigidBodyModel {
         self.rnea(ws, q, Some(qd), Some(qdd), true, &mut tau);
         ws.rhs = tau;
         for j in 0..n {
-            self.tangent_pass(ws, qd, Direction::Position(j), dtau_dq);
-            self.tangent_pass(ws, qd, Direction::Velocity(j), dtau_dqd);
+            self.tangent_pass(ws, Direction::Position(j), dtau_dq);
+            self.tangent_pass(ws, Direction::Velocity(j), dtau_dqd);
         }
-        for i in 0..n {
-            dtau_dqd[(i, i)] += self.joint_friction_slope(i, qd[i]);
-        }
+        self.add_friction_slopes(qd, dtau_dqd);
     }
 
     /// Forward dynamics and its derivatives at `(q, q̇, τ)`: `q̈` into `qdd`, `∂q̈/∂q` into

@@ -28,8 +28,16 @@
 //!
 //! **Forward dynamics**: `q̈ = M⁻¹ (τ − h)`, `h = RNEA(q, q̇, 0)` (Coriolis, gravity, damping,
 //! friction), with `M = L Lᵀ` factored in place.
+//!
+//! **Trees and mimic joints**: the recursions run over every moving body of the
+//! [tree](crate::chain::TreeNode), with `i−1` read as "the parent of `i`". A body moved by a
+//! mimic joint has the tree coordinate `q_b = k q_c + o` of its leader `c`, so with
+//! `G = ∂q_tree/∂q` (one entry `k` per row) the independent-coordinate dynamics are
+//! `M = Gᵀ M_tree G`, `h = Gᵀ h_tree(q_tree, G q̇)`, `D = Gᵀ D_tree G`: each tree torque is
+//! added to its leader's row times `k`, each `M_tree` entry to its leaders' entry times
+//! `k_i k_j`. For a serial chain without mimics `G = I` and nothing changes.
 
-use crate::chain::{Chain, JointKind};
+use crate::chain::{Chain, JointKind, TreeJoint};
 use crate::cholesky;
 use crate::error::{DynamicsError, UrdfError};
 use crate::spatial::{
@@ -68,6 +76,26 @@ pub struct RigidBodyModel {
     inertia: Vec<Matrix6<f64>>,
     /// Motion subspace of each joint in its child frame.
     subspace: Vec<SpatialVector>,
+    /// How each body of the tree hangs and moves.
+    bodies: Vec<TreeBody>,
+}
+
+/// One moving body of the tree, flattened for the recursions.
+#[derive(Debug, Clone)]
+struct TreeBody {
+    parent: Option<usize>,
+    /// The independent coordinate it follows, `q_b = k q[coord] + offset`.
+    coord: usize,
+    k: f64,
+    offset: f64,
+    kind: JointKind,
+    axis: nalgebra::Unit<Vector3<f64>>,
+    origin: Transform,
+    damping: f64,
+    friction: f64,
+    /// Mass and centre of mass, for the potential energy.
+    mass: f64,
+    com: Vector3<f64>,
 }
 
 /// Preallocated scratch storage for one [`RigidBodyModel`]'s computations.
@@ -84,6 +112,10 @@ pub struct DynamicsWorkspace {
     /// Mass matrix, or its Cholesky factor after a forward-dynamics call.
     pub(crate) mass: DMatrix<f64>,
     pub(crate) rhs: Vec<f64>,
+    /// Tree coordinates: positions, velocities, accelerations of every body's joint.
+    pub(crate) qb: Vec<f64>,
+    pub(crate) qdb: Vec<f64>,
+    pub(crate) qddb: Vec<f64>,
 }
 
 impl DynamicsWorkspace {
@@ -141,11 +173,42 @@ pub(crate) fn check_square(
 impl RigidBodyModel {
     /// Builds the model with standard gravity `(0, 0, −9.81)` and Coulomb friction ignored.
     pub fn new(chain: Chain) -> Self {
-        let inertia = chain.joints.iter().map(|j| j.body.spatial()).collect();
-        let subspace = chain
-            .joints
+        let bodies: Vec<TreeBody> = chain
+            .tree_nodes()
             .iter()
-            .map(|j| {
+            .map(|node| {
+                let (j, coord, k, offset) = match node.joint {
+                    TreeJoint::Independent(i) => (&chain.joints[i], i, 1.0, 0.0),
+                    TreeJoint::Mimic(m) => {
+                        let mimic = &chain.mimics[m];
+                        (&mimic.joint, mimic.leader, mimic.multiplier, mimic.offset)
+                    }
+                };
+                TreeBody {
+                    parent: node.parent,
+                    coord,
+                    k,
+                    offset,
+                    kind: j.kind,
+                    axis: j.axis,
+                    origin: j.origin,
+                    damping: j.dynamics.damping,
+                    friction: j.dynamics.friction,
+                    mass: j.body.mass,
+                    com: j.body.com,
+                }
+            })
+            .collect();
+        let joint_of = |node: &crate::chain::TreeNode| match node.joint {
+            TreeJoint::Independent(i) => &chain.joints[i],
+            TreeJoint::Mimic(m) => &chain.mimics[m].joint,
+        };
+        let nodes = chain.tree_nodes();
+        let inertia = nodes.iter().map(|n| joint_of(n).body.spatial()).collect();
+        let subspace = nodes
+            .iter()
+            .map(|n| {
+                let j = joint_of(n);
                 let zero = Vector3::zeros();
                 match j.kind {
                     JointKind::Revolute | JointKind::Continuous => stack(&j.axis, &zero),
@@ -159,7 +222,13 @@ impl RigidBodyModel {
             coulomb: CoulombFriction::Ignored,
             inertia,
             subspace,
+            bodies,
         }
+    }
+
+    /// Number of moving bodies (independent joints plus mimic joints).
+    pub fn body_count(&self) -> usize {
+        self.bodies.len()
     }
 
     /// Reads the URDF text and builds the model (see [`Chain::from_urdf_str`]).
@@ -220,18 +289,22 @@ impl RigidBodyModel {
     /// A workspace sized for this model. Allocates; do it once, at setup.
     pub fn workspace(&self) -> DynamicsWorkspace {
         let n = self.dof();
+        let nb = self.body_count();
         let z = SpatialVector::zeros();
         DynamicsWorkspace {
-            x: vec![Transform::identity(); n],
-            v: vec![z; n],
-            a: vec![z; n],
-            f: vec![z; n],
-            composite: vec![Matrix6::zeros(); n],
-            dv: vec![z; n],
-            da: vec![z; n],
-            df: vec![z; n],
+            x: vec![Transform::identity(); nb],
+            v: vec![z; nb],
+            a: vec![z; nb],
+            f: vec![z; nb],
+            composite: vec![Matrix6::zeros(); nb],
+            dv: vec![z; nb],
+            da: vec![z; nb],
+            df: vec![z; nb],
             mass: DMatrix::zeros(n, n),
             rhs: vec![0.0; n],
+            qb: vec![0.0; nb],
+            qdb: vec![0.0; nb],
+            qddb: vec![0.0; nb],
         }
     }
 
@@ -243,7 +316,24 @@ impl RigidBodyModel {
                 got: ws.dof(),
             });
         }
+        if ws.qb.len() != self.body_count() {
+            return Err(DynamicsError::Dimension {
+                argument: "workspace bodies",
+                expected: self.body_count(),
+                got: ws.qb.len(),
+            });
+        }
         Ok(())
+    }
+
+    /// The parent body of body `i` (`None`: the root).
+    pub(crate) fn parent(&self, i: usize) -> Option<usize> {
+        self.bodies[i].parent
+    }
+
+    /// The independent coordinate body `i` follows and its multiplier `k`.
+    pub(crate) fn coupling(&self, i: usize) -> (usize, f64) {
+        (self.bodies[i].coord, self.bodies[i].k)
     }
 
     pub(crate) fn subspace(&self, i: usize) -> &SpatialVector {
@@ -263,20 +353,30 @@ impl RigidBodyModel {
         }
     }
 
-    /// `Xᵢ(qᵢ)`: from body `i−1` (the root for `i = 0`) to body `i`.
-    pub(crate) fn joint_transform(&self, i: usize, q: f64) -> Transform {
-        let j = &self.chain.joints[i];
-        let motion = match j.kind {
-            JointKind::Revolute | JointKind::Continuous => revolute_transform(&j.axis, q),
-            JointKind::Prismatic => prismatic_transform(&j.axis, q),
+    /// `Xᵢ(q_b)`: from body `i`'s parent (the root body) to body `i`, at tree coordinate `q_b`.
+    pub(crate) fn joint_transform(&self, i: usize, q_b: f64) -> Transform {
+        let b = &self.bodies[i];
+        let motion = match b.kind {
+            JointKind::Revolute | JointKind::Continuous => revolute_transform(&b.axis, q_b),
+            JointKind::Prismatic => prismatic_transform(&b.axis, q_b),
         };
-        j.origin.then(&motion)
+        b.origin.then(&motion)
     }
 
-    /// Fills `ws.x` for configuration `q`.
+    /// Fills the tree coordinates `ws.qb` and the transforms `ws.x` for configuration `q`.
     pub(crate) fn update_transforms(&self, ws: &mut DynamicsWorkspace, q: &[f64]) {
-        for (i, &qi) in q.iter().enumerate() {
-            ws.x[i] = self.joint_transform(i, qi);
+        for (i, b) in self.bodies.iter().enumerate() {
+            let qb = b.k * q[b.coord] + b.offset;
+            ws.qb[i] = qb;
+            ws.x[i] = self.joint_transform(i, qb);
+        }
+    }
+
+    /// Fills the tree velocities (`None`: zero) and accelerations.
+    fn update_rates(&self, ws: &mut DynamicsWorkspace, qd: Option<&[f64]>, qdd: Option<&[f64]>) {
+        for (i, b) in self.bodies.iter().enumerate() {
+            ws.qdb[i] = qd.map_or(0.0, |v| b.k * v[b.coord]);
+            ws.qddb[i] = qdd.map_or(0.0, |v| b.k * v[b.coord]);
         }
     }
 
@@ -291,17 +391,17 @@ impl RigidBodyModel {
         with_gravity: bool,
         tau: &mut [f64],
     ) {
-        let n = self.dof();
+        let nb = self.body_count();
         self.update_transforms(ws, q);
+        self.update_rates(ws, qd, qdd);
         let a0 = self.base_acceleration(with_gravity);
-        for i in 0..n {
+        for i in 0..nb {
             let s = &self.subspace[i];
-            let qdi = qd.map_or(0.0, |v| v[i]);
-            let qddi = qdd.map_or(0.0, |v| v[i]);
-            let (vp, ap) = if i == 0 {
-                (SpatialVector::zeros(), a0)
-            } else {
-                (ws.v[i - 1], ws.a[i - 1])
+            let qdi = ws.qdb[i];
+            let qddi = ws.qddb[i];
+            let (vp, ap) = match self.bodies[i].parent {
+                None => (SpatialVector::zeros(), a0),
+                Some(p) => (ws.v[p], ws.a[p]),
             };
             let x = &ws.x[i];
             let vj = s * qdi;
@@ -312,34 +412,52 @@ impl RigidBodyModel {
             ws.v[i] = v;
             ws.a[i] = a;
         }
-        for i in (0..n).rev() {
-            tau[i] = self.subspace[i].dot(&ws.f[i]);
-            if i > 0 {
+        tau.fill(0.0);
+        for i in (0..nb).rev() {
+            let b = &self.bodies[i];
+            tau[b.coord] += b.k * self.subspace[i].dot(&ws.f[i]);
+            if let Some(p) = b.parent {
                 let fp = ws.x[i].inv_force(&ws.f[i]);
-                ws.f[i - 1] += fp;
+                ws.f[p] += fp;
             }
         }
     }
 
     /// Adds the joint-space damping and Coulomb friction torques for `qd` to `tau`.
+    /// A mimic body's friction acts on its leader through `k`: `τ_c += k · τ_b(k q̇_c)`.
     fn add_joint_friction(&self, qd: &[f64], tau: &mut [f64]) {
-        for (i, j) in self.chain.joints.iter().enumerate() {
-            tau[i] += j.dynamics.damping * qd[i];
+        for b in &self.bodies {
+            let qdb = b.k * qd[b.coord];
+            let mut t = b.damping * qdb;
             if let CoulombFriction::Smooth { velocity_scale } = self.coulomb {
-                tau[i] += j.dynamics.friction * (qd[i] / velocity_scale).tanh();
+                t += b.friction * (qdb / velocity_scale).tanh();
             }
+            tau[b.coord] += b.k * t;
         }
     }
 
-    /// `∂τ_friction/∂q̇ᵢ` (diagonal): damping plus the smoothed Coulomb slope.
-    pub(crate) fn joint_friction_slope(&self, i: usize, qd: f64) -> f64 {
-        let j = &self.chain.joints[i];
-        let mut d = j.dynamics.damping;
-        if let CoulombFriction::Smooth { velocity_scale } = self.coulomb {
-            let t = (qd / velocity_scale).tanh();
-            d += j.dynamics.friction * (1.0 - t * t) / velocity_scale;
+    /// Adds `∂τ_friction/∂q̇` (diagonal: `Σ k² ·` damping plus the smoothed Coulomb slope of
+    /// every body following a coordinate) to `out`.
+    pub(crate) fn add_friction_slopes(&self, qd: &[f64], out: &mut DMatrix<f64>) {
+        for b in &self.bodies {
+            let qdb = b.k * qd[b.coord];
+            let mut d = b.damping;
+            if let CoulombFriction::Smooth { velocity_scale } = self.coulomb {
+                let t = (qdb / velocity_scale).tanh();
+                d += b.friction * (1.0 - t * t) / velocity_scale;
+            }
+            out[(b.coord, b.coord)] += b.k * b.k * d;
         }
-        d
+    }
+
+    /// The damping coefficient on the diagonal of `D = Gᵀ D_tree G` for joint `i`
+    /// (N m s/rad): the URDF damping of the joint plus `k²` times that of its mimics.
+    pub fn joint_damping(&self, i: usize) -> f64 {
+        self.bodies
+            .iter()
+            .filter(|b| b.coord == i)
+            .map(|b| b.k * b.k * b.damping)
+            .sum()
     }
 
     /// Inverse dynamics: `τ = M q̈ + C q̇ + g + D q̇ + τ_c` (writes `tau`).
@@ -414,24 +532,29 @@ impl RigidBodyModel {
 
     /// The CRBA into `ws.mass` (full symmetric matrix); `q` already checked.
     pub(crate) fn crba(&self, ws: &mut DynamicsWorkspace, q: &[f64]) {
-        let n = self.dof();
+        let nb = self.body_count();
         self.update_transforms(ws, q);
         ws.composite.copy_from_slice(&self.inertia);
-        for i in (1..n).rev() {
-            let xm = ws.x[i].motion_matrix();
-            let add = xm.transpose() * ws.composite[i] * xm;
-            ws.composite[i - 1] += add;
+        for i in (0..nb).rev() {
+            if let Some(p) = self.bodies[i].parent {
+                let xm = ws.x[i].motion_matrix();
+                let add = xm.transpose() * ws.composite[i] * xm;
+                ws.composite[p] += add;
+            }
         }
-        for i in 0..n {
+        ws.mass.fill(0.0);
+        for i in 0..nb {
+            let (ci, ki) = (self.bodies[i].coord, self.bodies[i].k);
             let mut f = ws.composite[i] * self.subspace[i];
-            ws.mass[(i, i)] = self.subspace[i].dot(&f);
+            ws.mass[(ci, ci)] += ki * ki * self.subspace[i].dot(&f);
             let mut j = i;
-            while j > 0 {
+            while let Some(p) = self.bodies[j].parent {
                 f = ws.x[j].inv_force(&f);
-                j -= 1;
-                let mij = self.subspace[j].dot(&f);
-                ws.mass[(i, j)] = mij;
-                ws.mass[(j, i)] = mij;
+                j = p;
+                let (cj, kj) = (self.bodies[j].coord, self.bodies[j].k);
+                let mij = ki * kj * self.subspace[j].dot(&f);
+                ws.mass[(ci, cj)] += mij;
+                ws.mass[(cj, ci)] += mij;
             }
         }
     }
@@ -470,6 +593,33 @@ impl RigidBodyModel {
             cholesky::solve_in_place(&ws.mass, out.column_mut(j).as_mut_slice());
         }
         Ok(())
+    }
+
+    /// An upper bound on the damping rate `λ_max(M(q)⁻¹ D)` (1/s): how stiff the joint damping
+    /// makes `q̈ = M⁻¹(τ − … − D q̇)` at `q`. An explicit integrator is stable only for steps
+    /// `h ≲ c / λ` (`c ≈ 2.79` for RK4 on the negative real axis). xArm7's last joint
+    /// (≈ 10⁻⁴ kg m², 2 N m s/rad) has `λ ≈ 1.5 · 10⁴ s⁻¹`.
+    ///
+    /// `M⁻¹D` is similar to the symmetric `D^½ M⁻¹ D^½`, whose largest eigenvalue is bounded
+    /// by its largest Gershgorin row sum `maxᵢ Σⱼ √dᵢ |M⁻¹ᵢⱼ| √dⱼ`. Uses `minv` (`n × n`) as
+    /// scratch; allocates nothing.
+    pub fn damping_rate_bound(
+        &self,
+        ws: &mut DynamicsWorkspace,
+        q: &[f64],
+        minv: &mut DMatrix<f64>,
+    ) -> Result<f64, DynamicsError> {
+        self.inverse_mass_matrix(ws, q, minv)?;
+        let n = self.dof();
+        let mut bound: f64 = 0.0;
+        for i in 0..n {
+            let di = self.joint_damping(i).sqrt();
+            let row: f64 = (0..n)
+                .map(|j| di * minv[(i, j)].abs() * self.joint_damping(j).sqrt())
+                .sum();
+            bound = bound.max(row);
+        }
+        Ok(bound)
     }
 
     /// Forward dynamics: `q̈ = M⁻¹ (τ − C q̇ − g − D q̇ − τ_c)` (writes `qdd`).
@@ -512,10 +662,14 @@ impl RigidBodyModel {
         check_arg("q", q, n)?;
         check_arg("qd", qd, n)?;
         self.update_transforms(ws, q);
-        let mut v = SpatialVector::zeros();
+        self.update_rates(ws, Some(qd), None);
         let mut e = 0.0;
-        for (i, &qdi) in qd.iter().enumerate() {
-            v = ws.x[i].motion(&v) + self.subspace[i] * qdi;
+        for i in 0..self.body_count() {
+            let vp = self.bodies[i]
+                .parent
+                .map_or(SpatialVector::zeros(), |p| ws.v[p]);
+            let v = ws.x[i].motion(&vp) + self.subspace[i] * ws.qdb[i];
+            ws.v[i] = v;
             e += 0.5 * v.dot(&(self.inertia[i] * v));
         }
         Ok(e)
@@ -531,13 +685,16 @@ impl RigidBodyModel {
         let n = self.dof();
         self.check_workspace(ws)?;
         check_arg("q", q, n)?;
-        let mut to_body = Transform::identity();
+        // ws.x[i] becomes the transform from the root to body i (parents come first).
+        self.update_transforms(ws, q);
         let mut e = 0.0;
-        for (i, &qi) in q.iter().enumerate() {
-            to_body = to_body.then(&self.joint_transform(i, qi));
-            let body = &self.chain.joints[i].body;
-            let p = to_body.inv_point(&body.com);
-            e -= body.mass * self.gravity.dot(&p);
+        for i in 0..self.body_count() {
+            if let Some(p) = self.bodies[i].parent {
+                ws.x[i] = ws.x[p].then(&ws.x[i]);
+            }
+            let b = &self.bodies[i];
+            let p = ws.x[i].inv_point(&b.com);
+            e -= b.mass * self.gravity.dot(&p);
         }
         Ok(e)
     }

@@ -80,7 +80,7 @@ pub enum UrdfError {
         root: String,
     },
     /// A body carries two moving joints: the robot is a tree, not a serial chain.
-    #[error("the kinematic tree branches at link `{link}`: moving joints `{first}` and `{second}` both hang from it (only serial chains are supported)")]
+    #[error("the kinematic tree branches at link `{link}`: moving joints `{first}` and `{second}` both hang from it; set `tip_link` to choose the chain from the root to one link (the other branches are then folded in as fixed bodies)")]
     Branch {
         /// The link (or the first link of the rigid body formed by fixed joints) that branches.
         link: String,
@@ -97,13 +97,42 @@ pub enum UrdfError {
         /// Its URDF type.
         kind: String,
     },
-    /// A joint with a `<mimic>` element.
-    #[error("joint `{joint}` mimics joint `{mimicked}`; mimic joints are not supported")]
-    MimicJoint {
+    /// A `<mimic>` element that cannot be followed: its leader is unknown, not a moving
+    /// joint, or the multiplier/offset is not finite.
+    #[error("joint `{joint}` mimics `{leader}`, which cannot be followed: {reason}")]
+    MimicLeader {
         /// The mimicking joint.
         joint: String,
-        /// The joint it follows.
-        mimicked: String,
+        /// The joint named in its `<mimic joint=…>`.
+        leader: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// Mimic joints that follow each other round in a circle.
+    #[error("the mimic joints form a cycle: {}", joints.join(" → "))]
+    MimicCycle {
+        /// The joints of the cycle, each mimicking the next (the first repeated at the end).
+        joints: Vec<String>,
+    },
+    /// The `tip_link` option names a link the URDF does not declare.
+    #[error("`tip_link` = `{link}` is not a link of URDF robot `{robot}`")]
+    UnknownTipLink {
+        /// The link asked for.
+        link: String,
+        /// The `<robot name>`.
+        robot: String,
+    },
+    /// A joint named in the `locked` option is not a moving joint of the URDF.
+    #[error("`locked` names joint `{joint}`, which is not a moving joint of the URDF")]
+    UnknownLockedJoint {
+        /// The name given.
+        joint: String,
+    },
+    /// A joint whose URDF `<limit effort>` is absent or 0, where an effort limit is required.
+    #[error("joint `{joint}` has no effort limit (`<limit effort=…>` absent or 0); the plant and the controller's effort bounds need one")]
+    NoEffortLimit {
+        /// The joint.
+        joint: String,
     },
     /// The rigid body moved by a joint has no mass (no `<inertial>`, or mass 0).
     #[error("link `{link}`, moved by joint `{joint}`, has no inertial (mass 0): add an <inertial> with positive mass")]

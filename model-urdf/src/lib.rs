@@ -7,10 +7,13 @@
 //!
 //! The pipeline:
 //!
-//! 1. [`Chain`] — parse with urdf-rs, check that it is a serial chain of revolute, continuous
-//!    or prismatic joints (fixed joints folded into their parent body), read origins, axes,
-//!    inertials, limits and damping. Anything else is a typed [`UrdfError`] naming the link
-//!    or joint.
+//! 1. [`Chain`] — parse with urdf-rs, check that its independent joints form a serial chain
+//!    of revolute, continuous or prismatic joints (fixed joints folded into their parent
+//!    body), read origins, axes, inertials, limits and damping. `<mimic>` joints follow their
+//!    leader (`q = k · q_leader + offset`) with their inertia in the dynamics, or are
+//!    [locked](ChainOptions::locked); a [`tip_link`](ChainOptions::tip_link) selects the
+//!    chain from the root to one link of a tree and folds every other branch in as fixed
+//!    bodies. Anything else is a typed [`UrdfError`] naming the link or joint.
 //! 2. [`RigidBodyModel`] — inverse dynamics (RNEA), mass matrix (CRBA), gravity, Coriolis,
 //!    forward dynamics, energies and their analytic derivatives, all in a preallocated
 //!    [`DynamicsWorkspace`]: nothing allocates after setup, so the plant simulation and any
@@ -101,6 +104,7 @@ mod cholesky;
 pub mod derivatives;
 pub mod dynamics;
 pub mod error;
+pub mod example_robots;
 pub mod linearize;
 mod parse;
 pub mod rk4;
@@ -108,10 +112,13 @@ pub mod spatial;
 pub mod validate;
 pub mod zoh;
 
-pub use chain::{Chain, ChainJoint, JointDynamics, JointKind, JointLimits};
+pub use chain::{
+    Chain, ChainJoint, JointDynamics, JointKind, JointLimits, MimicJoint, TreeJoint, TreeNode,
+};
 pub use dynamics::{CoulombFriction, DynamicsWorkspace, RigidBodyModel, STANDARD_GRAVITY};
 pub use error::{DynamicsError, LinearizeError, UrdfError};
 pub use linearize::{deinterleave, interleave, ContinuousLinearization, DerivativeMethod};
+pub use parse::ChainOptions;
 pub use rk4::{rk4_step, Rk4Workspace};
 pub use validate::{check_bounds, check_config, BoundsCheck, Finding, Severity};
 pub use zoh::{zoh_discretize, DiscreteLinearization};

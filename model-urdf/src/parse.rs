@@ -1,13 +1,51 @@
-//! URDF → [`Chain`]: checks the tree, folds fixed joints into their parent body and collects
-//! the moving joints root first.
+//! URDF → [`Chain`]: checks the tree, resolves mimic joints, selects the chain to the
+//! `tip_link` (folding every other branch in as fixed bodies), folds fixed joints into their
+//! parent body and collects the moving joints root first.
 
-use crate::chain::{Chain, ChainJoint, JointDynamics, JointKind, JointLimits};
+use crate::chain::{
+    Chain, ChainJoint, JointDynamics, JointKind, JointLimits, MimicJoint, TreeJoint, TreeNode,
+};
 use crate::error::UrdfError;
-use crate::spatial::{rpy_matrix, BodyInertia, Transform};
+use crate::spatial::{prismatic_transform, revolute_transform, rpy_matrix, BodyInertia, Transform};
 use nalgebra::{Matrix3, SymmetricEigen, Unit, Vector3};
 use std::collections::{HashMap, HashSet};
 use std::path::Path;
 use urdf_rs::{JointType, Robot};
+
+/// How to read a URDF that is more than one serial chain.
+///
+/// ```
+/// let options = model_urdf::ChainOptions::default()
+///     .with_tip_link("panda_hand")
+///     .with_locked("panda_finger_joint1", 0.02);
+/// assert_eq!(options.tip_link.as_deref(), Some("panda_hand"));
+/// ```
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ChainOptions {
+    /// The controlled chain runs from the root link to this link. Every moving joint off that
+    /// path (other limbs, the subtree beyond the tip) is folded in as a fixed joint at its
+    /// [`locked`](Self::locked) position, or 0, unless it mimics a joint of the chain (then it
+    /// stays a mimic body). `None`: the whole robot, whose independent joints must then form
+    /// one serial chain.
+    pub tip_link: Option<String>,
+    /// Joints held at a fixed position (rad or m) and folded in as fixed bodies — e.g. a
+    /// mimic gripper finger that should not add its inertia's motion to the arm.
+    pub locked: Vec<(String, f64)>,
+}
+
+impl ChainOptions {
+    /// Sets [`tip_link`](Self::tip_link).
+    pub fn with_tip_link(mut self, link: impl Into<String>) -> Self {
+        self.tip_link = Some(link.into());
+        self
+    }
+
+    /// Adds a joint to [`locked`](Self::locked).
+    pub fn with_locked(mut self, joint: impl Into<String>, position: f64) -> Self {
+        self.locked.push((joint.into(), position));
+        self
+    }
+}
 
 impl Chain {
     /// Reads a chain from URDF text.
@@ -27,26 +65,57 @@ impl Chain {
     /// assert_eq!(chain.joint_names(), ["hinge"]);
     /// ```
     pub fn from_urdf_str(text: &str) -> Result<Chain, UrdfError> {
+        Chain::from_urdf_str_with(text, &ChainOptions::default())
+    }
+
+    /// Reads a chain from URDF text with [`ChainOptions`] (tip link, locked joints).
+    pub fn from_urdf_str_with(text: &str, options: &ChainOptions) -> Result<Chain, UrdfError> {
         let robot = urdf_rs::read_from_string(text).map_err(|e| UrdfError::Malformed {
             message: e.to_string(),
         })?;
-        Chain::from_robot(&robot)
+        Chain::from_robot_with(&robot, options)
     }
 
     /// Reads a chain from a URDF file.
     pub fn from_urdf_file(path: impl AsRef<Path>) -> Result<Chain, UrdfError> {
+        Chain::from_urdf_file_with(path, &ChainOptions::default())
+    }
+
+    /// Reads a chain from a URDF file with [`ChainOptions`].
+    pub fn from_urdf_file_with(
+        path: impl AsRef<Path>,
+        options: &ChainOptions,
+    ) -> Result<Chain, UrdfError> {
         let path = path.as_ref();
         let text = std::fs::read_to_string(path).map_err(|e| UrdfError::Io {
             path: path.display().to_string(),
             message: e.to_string(),
         })?;
-        Chain::from_urdf_str(&text)
+        Chain::from_urdf_str_with(&text, options)
     }
 
     /// Builds a chain from an already parsed [`urdf_rs::Robot`].
     pub fn from_robot(robot: &Robot) -> Result<Chain, UrdfError> {
-        Builder::new(robot)?.build()
+        Chain::from_robot_with(robot, &ChainOptions::default())
     }
+
+    /// Builds a chain from an already parsed [`urdf_rs::Robot`] with [`ChainOptions`].
+    pub fn from_robot_with(robot: &Robot, options: &ChainOptions) -> Result<Chain, UrdfError> {
+        let builder = Builder::new(robot)?;
+        let roles = builder.roles(options)?;
+        Walk::new(&builder, roles).run()
+    }
+}
+
+/// What becomes of a moving URDF joint.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Role {
+    /// An independent joint of the controlled chain.
+    Active,
+    /// Follows the independent joint with this URDF index: `q = k q_leader + offset`.
+    Mimic { leader: usize, k: f64, offset: f64 },
+    /// Held at this position and folded in as a fixed joint.
+    Folded(f64),
 }
 
 /// Indexes of the parsed robot, and the checks that need all of it.
@@ -56,6 +125,10 @@ struct Builder<'a> {
     links: HashMap<&'a str, usize>,
     /// Parent link name → indexes of its joints, in document order.
     children: HashMap<&'a str, Vec<usize>>,
+    /// Child link name → index of the joint it hangs from.
+    parent_joint: HashMap<&'a str, usize>,
+    /// Joint name → index in `robot.joints`.
+    joint_index: HashMap<&'a str, usize>,
     root: &'a str,
 }
 
@@ -74,11 +147,11 @@ impl<'a> Builder<'a> {
                 });
             }
         }
-        let mut joint_names = HashSet::new();
-        let mut parent_of: HashMap<&str, &str> = HashMap::new();
+        let mut joint_index = HashMap::new();
+        let mut parent_joint: HashMap<&str, usize> = HashMap::new();
         let mut children: HashMap<&str, Vec<usize>> = HashMap::new();
         for (i, j) in robot.joints.iter().enumerate() {
-            if !joint_names.insert(j.name.as_str()) {
+            if joint_index.insert(j.name.as_str(), i).is_some() {
                 return Err(UrdfError::DuplicateJoint {
                     joint: j.name.clone(),
                 });
@@ -93,10 +166,10 @@ impl<'a> Builder<'a> {
                     });
                 }
             }
-            if let Some(first) = parent_of.insert(j.child.link.as_str(), j.name.as_str()) {
+            if let Some(first) = parent_joint.insert(j.child.link.as_str(), i) {
                 return Err(UrdfError::TwoParents {
                     link: j.child.link.clone(),
-                    first: first.to_owned(),
+                    first: robot.joints[first].name.clone(),
                     second: j.name.clone(),
                 });
             }
@@ -106,7 +179,7 @@ impl<'a> Builder<'a> {
             .links
             .iter()
             .map(|l| l.name.as_str())
-            .filter(|l| !parent_of.contains_key(l))
+            .filter(|l| !parent_joint.contains_key(l))
             .collect();
         if roots.len() != 1 {
             return Err(UrdfError::RootCount {
@@ -117,89 +190,304 @@ impl<'a> Builder<'a> {
             robot,
             links,
             children,
+            parent_joint,
+            joint_index,
             root: roots[0],
         })
     }
 
-    fn build(self) -> Result<Chain, UrdfError> {
-        let mut visited = HashSet::new();
-        let mut joints: Vec<ChainJoint> = Vec::new();
-        let mut body_link = self.root;
-        loop {
-            let (inertia, moving) = self.collect_body(body_link, &mut visited)?;
-            if let Some(last) = joints.last_mut() {
-                if inertia.mass <= 0.0 {
-                    return Err(UrdfError::MissingInertial {
-                        link: last.child_link.clone(),
-                        joint: last.name.clone(),
-                    });
-                }
-                last.body = inertia;
-            }
-            let Some((index, to_parent_link)) = moving else {
-                break;
+    /// Follows a `<mimic>` through mimics of mimics to an independent joint: returns its
+    /// index and the composed `(k, offset)`, or `None` for a joint that mimics nothing.
+    fn resolve_mimic(&self, joint: usize) -> Result<Option<(usize, f64, f64)>, UrdfError> {
+        let (mut k, mut offset) = (1.0, 0.0);
+        let mut path = vec![joint];
+        let mut current = joint;
+        while let Some(m) = &self.robot.joints[current].mimic {
+            let j = &self.robot.joints[current];
+            let bad = |reason: &str| UrdfError::MimicLeader {
+                joint: j.name.clone(),
+                leader: m.joint.clone(),
+                reason: reason.to_owned(),
             };
-            let j = &self.robot.joints[index];
-            joints.push(moving_joint(j, to_parent_link)?);
-            body_link = j.child.link.as_str();
+            let Some(&leader) = self.joint_index.get(m.joint.as_str()) else {
+                return Err(bad("no joint of that name is declared"));
+            };
+            if self.robot.joints[leader].joint_type == JointType::Fixed {
+                return Err(bad("it is a fixed joint"));
+            }
+            let (mk, mo) = (m.multiplier.unwrap_or(1.0), m.offset.unwrap_or(0.0));
+            if !(mk.is_finite() && mo.is_finite()) {
+                return Err(bad("the multiplier and offset must be finite"));
+            }
+            // q_current = mk q_leader + mo, and q_joint = k q_current + offset.
+            offset += k * mo;
+            k *= mk;
+            if path.contains(&leader) {
+                let mut joints: Vec<String> = path
+                    .iter()
+                    .skip_while(|&&p| p != leader)
+                    .map(|&p| self.robot.joints[p].name.clone())
+                    .collect();
+                joints.push(self.robot.joints[leader].name.clone());
+                return Err(UrdfError::MimicCycle { joints });
+            }
+            path.push(leader);
+            current = leader;
         }
-        if let Some(l) = self
-            .robot
+        Ok((current != joint).then_some((current, k, offset)))
+    }
+
+    /// The links from the root to `tip`.
+    fn path_to(&self, tip: &str) -> Result<HashSet<&'a str>, UrdfError> {
+        let Some((&tip, _)) = self.links.get_key_value(tip) else {
+            return Err(UrdfError::UnknownTipLink {
+                link: tip.to_owned(),
+                robot: self.robot.name.clone(),
+            });
+        };
+        let mut path = HashSet::from([tip]);
+        let mut link = tip;
+        while let Some(&j) = self.parent_joint.get(link) {
+            link = self.robot.joints[j].parent.link.as_str();
+            if !path.insert(link) {
+                break; // a cycle; the walk reports it as disconnected links
+            }
+        }
+        Ok(path)
+    }
+
+    /// The role of every joint (fixed joints get `Folded(0)`, unused).
+    fn roles(&self, options: &ChainOptions) -> Result<Vec<Role>, UrdfError> {
+        let mut locked: HashMap<usize, f64> = HashMap::new();
+        for (name, position) in &options.locked {
+            let index = self.joint_index.get(name.as_str()).copied();
+            let Some(i) = index.filter(|&i| self.robot.joints[i].joint_type != JointType::Fixed)
+            else {
+                return Err(UrdfError::UnknownLockedJoint {
+                    joint: name.clone(),
+                });
+            };
+            if !position.is_finite() {
+                return Err(UrdfError::InvalidJointValue {
+                    joint: name.clone(),
+                    field: "locked position",
+                    value: *position,
+                    expected: "finite",
+                });
+            }
+            locked.insert(i, *position);
+        }
+        let path = options
+            .tip_link
+            .as_deref()
+            .map(|tip| self.path_to(tip))
+            .transpose()?;
+        // Independent joints first: mimics look their leader's role up.
+        let independent = |i: usize| -> Role {
+            if let Some(&p) = locked.get(&i) {
+                return Role::Folded(p);
+            }
+            let child = self.robot.joints[i].child.link.as_str();
+            match &path {
+                Some(path) if !path.contains(child) => Role::Folded(0.0),
+                _ => Role::Active,
+            }
+        };
+        let mut roles = Vec::with_capacity(self.robot.joints.len());
+        for (i, j) in self.robot.joints.iter().enumerate() {
+            let role = if j.joint_type == JointType::Fixed {
+                Role::Folded(0.0)
+            } else if let Some(&p) = locked.get(&i) {
+                Role::Folded(p)
+            } else if let Some((leader, k, offset)) = self.resolve_mimic(i)? {
+                match independent(leader) {
+                    Role::Folded(p) => Role::Folded(k * p + offset),
+                    _ => Role::Mimic { leader, k, offset },
+                }
+            } else {
+                independent(i)
+            };
+            roles.push(role);
+        }
+        Ok(roles)
+    }
+}
+
+/// The depth-first walk from the root that builds the tree of moving bodies.
+struct Walk<'b, 'a> {
+    builder: &'b Builder<'a>,
+    roles: Vec<Role>,
+    visited: HashSet<&'a str>,
+    tree: Vec<TreeNode>,
+    joints: Vec<ChainJoint>,
+    /// URDF index of each entry of `joints`.
+    joint_urdf: Vec<usize>,
+    /// The mimic joints with their leader's URDF index (resolved at the end).
+    mimics: Vec<(ChainJoint, usize, f64, f64)>,
+}
+
+impl<'b, 'a> Walk<'b, 'a> {
+    fn new(builder: &'b Builder<'a>, roles: Vec<Role>) -> Self {
+        Self {
+            builder,
+            roles,
+            visited: HashSet::new(),
+            tree: Vec::new(),
+            joints: Vec::new(),
+            joint_urdf: Vec::new(),
+            mimics: Vec::new(),
+        }
+    }
+
+    fn run(mut self) -> Result<Chain, UrdfError> {
+        let robot = self.builder.robot;
+        self.body(self.builder.root, None)?;
+        if let Some(l) = robot
             .links
             .iter()
-            .find(|l| !visited.contains(l.name.as_str()))
+            .find(|l| !self.visited.contains(l.name.as_str()))
         {
             return Err(UrdfError::Disconnected {
                 link: l.name.clone(),
-                root: self.root.to_owned(),
+                root: self.builder.root.to_owned(),
             });
         }
-        if joints.is_empty() {
+        if self.joints.is_empty() {
             return Err(UrdfError::NoMovingJoints {
-                robot: self.robot.name.clone(),
+                robot: robot.name.clone(),
+            });
+        }
+        let index_of = |urdf: usize| self.joint_urdf.iter().position(|&u| u == urdf);
+        let mut mimics = Vec::with_capacity(self.mimics.len());
+        for (joint, leader_urdf, multiplier, offset) in std::mem::take(&mut self.mimics) {
+            // A mimic's leader is Active by construction of the roles, so it was walked.
+            let leader = index_of(leader_urdf).ok_or_else(|| UrdfError::MimicLeader {
+                joint: joint.name.clone(),
+                leader: robot.joints[leader_urdf].name.clone(),
+                reason: "it is not reachable from the root".into(),
+            })?;
+            mimics.push(MimicJoint {
+                joint,
+                leader,
+                multiplier,
+                offset,
             });
         }
         Ok(Chain {
-            robot_name: self.robot.name.clone(),
-            root_link: self.root.to_owned(),
-            joints,
+            robot_name: robot.name.clone(),
+            root_link: self.builder.root.to_owned(),
+            joints: self.joints,
+            mimics,
+            tree: self.tree,
         })
     }
 
-    /// Walks the rigid body that starts at `start` through fixed joints. Returns its inertia
-    /// (in `start`'s frame) and the one moving joint hanging from it, with the transform from
-    /// `start`'s frame to that joint's parent link frame.
-    #[allow(clippy::type_complexity)]
-    fn collect_body(
-        &self,
-        start: &'a str,
-        visited: &mut HashSet<&'a str>,
-    ) -> Result<(BodyInertia, Option<(usize, Transform)>), UrdfError> {
-        let mut inertia = BodyInertia::zero();
-        let mut moving: Option<(usize, Transform)> = None;
-        let mut stack = vec![(start, Transform::identity())];
-        while let Some((link, to_link)) = stack.pop() {
-            visited.insert(link);
-            let l = &self.robot.links[self.links[link]];
-            inertia = inertia.combine(&link_inertia(l)?.expressed_in_parent(&to_link));
-            for &ji in self.children.get(link).map(Vec::as_slice).unwrap_or(&[]) {
-                let j = &self.robot.joints[ji];
-                if j.joint_type == JointType::Fixed {
-                    let origin = joint_origin(j)?;
-                    stack.push((j.child.link.as_str(), to_link.then(&origin)));
-                } else if let Some((first, _)) = moving {
+    /// Walks the rigid body that starts at `start` (moved by tree node `node`), then the
+    /// bodies hanging from it. Returns whether an independent joint moves anything in it.
+    fn body(&mut self, start: &'a str, node: Option<usize>) -> Result<bool, UrdfError> {
+        let (inertia, hanging) = self.collect_body(start)?;
+        if let Some(n) = node {
+            let joint = match self.tree[n].joint {
+                TreeJoint::Independent(i) => &mut self.joints[i],
+                TreeJoint::Mimic(i) => &mut self.mimics[i].0,
+            };
+            if inertia.mass <= 0.0 && matches!(self.tree[n].joint, TreeJoint::Independent(_)) {
+                return Err(UrdfError::MissingInertial {
+                    link: joint.child_link.clone(),
+                    joint: joint.name.clone(),
+                });
+            }
+            joint.body = inertia;
+        }
+        let robot = self.builder.robot;
+        let mut active_branch: Option<usize> = None;
+        for (ji, to_parent_link) in hanging {
+            let j = &robot.joints[ji];
+            let joint = moving_joint(j, to_parent_link)?;
+            let index = self.tree.len();
+            let tree_joint = match self.roles[ji] {
+                Role::Mimic { leader, k, offset } => {
+                    self.mimics.push((joint, leader, k, offset));
+                    TreeJoint::Mimic(self.mimics.len() - 1)
+                }
+                _ => {
+                    self.joints.push(joint);
+                    self.joint_urdf.push(ji);
+                    TreeJoint::Independent(self.joints.len() - 1)
+                }
+            };
+            self.tree.push(TreeNode {
+                parent: node,
+                joint: tree_joint,
+            });
+            let active = self.body(j.child.link.as_str(), Some(index))?
+                || matches!(tree_joint, TreeJoint::Independent(_));
+            if active {
+                if let Some(first) = active_branch {
                     return Err(UrdfError::Branch {
                         link: start.to_owned(),
-                        first: self.robot.joints[first].name.clone(),
+                        first: robot.joints[first].name.clone(),
                         second: j.name.clone(),
                     });
-                } else {
-                    moving = Some((ji, to_link));
+                }
+                active_branch = Some(ji);
+            }
+        }
+        Ok(active_branch.is_some())
+    }
+
+    /// Walks the rigid body that starts at `start` through fixed and folded joints. Returns
+    /// its inertia (in `start`'s frame) and the moving joints hanging from it, each with the
+    /// transform from `start`'s frame to that joint's parent link frame.
+    #[allow(clippy::type_complexity)]
+    fn collect_body(
+        &mut self,
+        start: &'a str,
+    ) -> Result<(BodyInertia, Vec<(usize, Transform)>), UrdfError> {
+        let b = self.builder;
+        let mut inertia = BodyInertia::zero();
+        let mut moving = Vec::new();
+        let mut stack = vec![(start, Transform::identity())];
+        while let Some((link, to_link)) = stack.pop() {
+            self.visited.insert(link);
+            let l = &b.robot.links[b.links[link]];
+            inertia = inertia.combine(&link_inertia(l)?.expressed_in_parent(&to_link));
+            for &ji in b.children.get(link).map(Vec::as_slice).unwrap_or(&[]) {
+                let j = &b.robot.joints[ji];
+                match self.roles[ji] {
+                    Role::Folded(position) => {
+                        let to_child = to_link.then(&folded_transform(j, position)?);
+                        stack.push((j.child.link.as_str(), to_child));
+                    }
+                    _ => moving.push((ji, to_link)),
                 }
             }
         }
         Ok((inertia, moving))
     }
+}
+
+/// Origin and joint motion of a fixed joint, or of a moving joint held at `position`.
+fn folded_transform(j: &urdf_rs::Joint, position: f64) -> Result<Transform, UrdfError> {
+    let origin = joint_origin(j)?;
+    let motion = match j.joint_type {
+        JointType::Fixed => return Ok(origin),
+        JointType::Prismatic => prismatic_transform(&joint_axis(j)?, position),
+        _ => revolute_transform(&joint_axis(j)?, position),
+    };
+    Ok(origin.then(&motion))
+}
+
+fn joint_axis(j: &urdf_rs::Joint) -> Result<Unit<Vector3<f64>>, UrdfError> {
+    let axis_xyz = j.axis.xyz.0;
+    let axis = Vector3::from(axis_xyz);
+    if !axis.iter().all(|x| x.is_finite()) || axis.norm() < 1e-12 {
+        return Err(UrdfError::InvalidAxis {
+            joint: j.name.clone(),
+            axis: axis_xyz,
+        });
+    }
+    Ok(Unit::new_normalize(axis))
 }
 
 fn check_joint_type(j: &urdf_rs::Joint) -> Result<(), UrdfError> {
@@ -215,12 +503,6 @@ fn check_joint_type(j: &urdf_rs::Joint) -> Result<(), UrdfError> {
         return Err(UrdfError::UnsupportedJointType {
             joint: j.name.clone(),
             kind: kind.to_owned(),
-        });
-    }
-    if let Some(m) = &j.mimic {
-        return Err(UrdfError::MimicJoint {
-            joint: j.name.clone(),
-            mimicked: m.joint.clone(),
         });
     }
     Ok(())
@@ -279,7 +561,7 @@ fn moving_joint(j: &urdf_rs::Joint, to_parent_link: Transform) -> Result<ChainJo
         JointType::Revolute => JointKind::Revolute,
         JointType::Continuous => JointKind::Continuous,
         JointType::Prismatic => JointKind::Prismatic,
-        // `collect_body` only hands over moving joints, and `check_joint_type` rejected the
+        // The walk only hands over moving joints, and `check_joint_type` rejected the
         // rest; answer with an error rather than a panic all the same.
         ref other => {
             return Err(UrdfError::UnsupportedJointType {
@@ -288,14 +570,7 @@ fn moving_joint(j: &urdf_rs::Joint, to_parent_link: Transform) -> Result<ChainJo
             })
         }
     };
-    let axis_xyz = j.axis.xyz.0;
-    let axis = Vector3::from(axis_xyz);
-    if !axis.iter().all(|x| x.is_finite()) || axis.norm() < 1e-12 {
-        return Err(UrdfError::InvalidAxis {
-            joint: j.name.clone(),
-            axis: axis_xyz,
-        });
-    }
+    let axis = joint_axis(j)?;
     let lim = &j.limit;
     let mut limits = JointLimits {
         lower: None,
@@ -340,7 +615,7 @@ fn moving_joint(j: &urdf_rs::Joint, to_parent_link: Transform) -> Result<ChainJo
         kind,
         child_link: j.child.link.clone(),
         origin: to_parent_link.then(&joint_origin(j)?),
-        axis: Unit::new_normalize(axis),
+        axis,
         limits,
         dynamics,
         body: BodyInertia::zero(),

@@ -83,23 +83,115 @@ fn unsupported_joint_types() {
     }
 }
 
-#[test]
-fn mimic_joint() {
-    let text = robot(&format!(
-        r#"{}{}<joint name="follower" type="revolute"><parent link="a"/><child link="b"/>
+fn mimic(name: &str, parent: &str, child: &str, leader: &str) -> String {
+    format!(
+        r#"<joint name="{name}" type="revolute"><parent link="{parent}"/><child link="{child}"/>
            <axis xyz="0 1 0"/><limit lower="-1" upper="1" effort="1" velocity="1"/>
-           <mimic joint="leader" multiplier="2"/></joint>{}"#,
+           <mimic joint="{leader}" multiplier="2" offset="0.1"/></joint>"#
+    )
+}
+
+#[test]
+fn mimic_joints() {
+    // A follower on the chain is a mimic body, not a degree of freedom.
+    let text = robot(&format!(
+        "{}{}{}{}",
         joint("leader", "revolute", "base", "a"),
+        link("a"),
+        mimic("follower", "a", "b", "leader"),
+        link("b")
+    ));
+    let chain = Chain::from_urdf_str(&text).unwrap();
+    assert_eq!(chain.joint_names(), ["leader"]);
+    assert_eq!(chain.mimics[0].joint.name, "follower");
+    assert_eq!(
+        (chain.mimics[0].multiplier, chain.mimics[0].offset),
+        (2.0, 0.1)
+    );
+    // Following an unknown joint.
+    let text = robot(&format!(
+        "{}{}{}{}",
+        joint("leader", "revolute", "base", "a"),
+        link("a"),
+        mimic("follower", "a", "b", "nobody"),
+        link("b")
+    ));
+    assert!(matches!(
+        err(&text),
+        UrdfError::MimicLeader { joint, leader, .. } if joint == "follower" && leader == "nobody"
+    ));
+    // A cycle: x follows y, y follows x.
+    let text = robot(&format!(
+        "{}{}{}{}{}{}",
+        joint("leader", "revolute", "base", "a"),
+        link("a"),
+        mimic("x", "a", "b", "y"),
+        link("b"),
+        mimic("y", "b", "c", "x"),
+        link("c")
+    ));
+    let e = err(&text);
+    assert_eq!(
+        e,
+        UrdfError::MimicCycle {
+            joints: vec!["x".into(), "y".into(), "x".into()]
+        }
+    );
+    assert!(e.to_string().contains("x → y → x"), "{e}");
+    // Locked instead: folded in as a fixed body, and a lock of an unknown joint is named.
+    let text = robot(&format!(
+        "{}{}{}{}",
+        joint("leader", "revolute", "base", "a"),
+        link("a"),
+        mimic("follower", "a", "b", "leader"),
+        link("b")
+    ));
+    let locked = model_urdf::ChainOptions::default().with_locked("follower", 0.3);
+    let chain = Chain::from_urdf_str_with(&text, &locked).unwrap();
+    assert!(chain.mimics.is_empty());
+    let bad = model_urdf::ChainOptions::default().with_locked("nobody", 0.3);
+    assert_eq!(
+        Chain::from_urdf_str_with(&text, &bad).unwrap_err(),
+        UrdfError::UnknownLockedJoint {
+            joint: "nobody".into()
+        }
+    );
+}
+
+#[test]
+fn a_joint_without_effort_limit_is_named_where_one_is_required() {
+    let text = robot(&format!(
+        r#"{}{}<joint name="free" type="continuous"><parent link="a"/><child link="b"/>
+           <axis xyz="0 1 0"/></joint>{}"#,
+        joint("j1", "revolute", "base", "a"),
         link("a"),
         link("b")
     ));
+    let chain = Chain::from_urdf_str(&text).unwrap();
+    let e = chain.effort_limits().unwrap_err();
     assert_eq!(
-        err(&text),
-        UrdfError::MimicJoint {
-            joint: "follower".into(),
-            mimicked: "leader".into()
+        e,
+        UrdfError::NoEffortLimit {
+            joint: "free".into()
         }
     );
+    assert!(e.to_string().contains("`free`"));
+}
+
+#[test]
+fn a_tip_link_selects_one_branch() {
+    let text = robot(&format!(
+        "{}{}{}{}",
+        joint("left", "revolute", "base", "a"),
+        link("a"),
+        joint("right", "revolute", "base", "b"),
+        link("b"),
+    ));
+    let options = model_urdf::ChainOptions::default().with_tip_link("b");
+    let chain = Chain::from_urdf_str_with(&text, &options).unwrap();
+    assert_eq!(chain.joint_names(), ["right"]);
+    // The other branch is folded in as a fixed body of the root: not moved, not a body.
+    assert_eq!(chain.tree.len(), 1);
 }
 
 #[test]

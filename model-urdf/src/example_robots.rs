@@ -1,0 +1,75 @@
+//! Where the URDFs of PyPI [`example-robot-data`](https://pypi.org/project/example-robot-data/)
+//! are installed, for tests and examples that run real arms (UR5, xArm7, Kinova, Z1, Panda,
+//! Talos, …) without copying third-party files into this repository.
+//!
+//! The package is installed with `python3 -m pip install --no-deps example-robot-data` (its
+//! dependencies, Pinocchio among them, are not needed for the URDFs); the descriptions are
+//! then under `site-packages/cmeel.prefix/share/example-robot-data/robots/`. The directory is
+//! found by asking `python3`, or taken from the environment variable
+//! `EXAMPLE_ROBOT_DATA_ROBOTS` when set.
+//!
+//! [`require`] applies the workspace's policy for a missing reference: with `CI=true` it
+//! panics (a test that cannot run fails), elsewhere it prints `SKIPPED` with the install
+//! command and returns `None`.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+/// The command that installs the package.
+pub const INSTALL: &str = "python3 -m pip install --no-deps example-robot-data";
+
+/// UR5, relative to the robots directory.
+pub const UR5: &str = "ur_description/urdf/ur5_robot.urdf";
+/// UFactory xArm7.
+pub const XARM7: &str = "xarm_description/urdf/xarm7.urdf";
+/// Kinova Jaco j2s6s200.
+pub const KINOVA: &str = "kinova_description/robots/kinova.urdf";
+/// Unitree Z1 (with its gripper joint).
+pub const Z1: &str = "z1_description/urdf/z1.urdf";
+/// Franka Panda with its two fingers (the second mimics the first).
+pub const PANDA: &str = "panda_description/urdf/panda.urdf";
+/// PAL Talos, reduced model (a humanoid tree: legs, torso, arms, head).
+pub const TALOS_REDUCED: &str = "talos_data/robots/talos_reduced.urdf";
+/// PAL Talos, full model with mimic-joint grippers.
+pub const TALOS_FULL: &str = "talos_data/robots/talos_full_v2.urdf";
+
+const FIND: &str = "import os, site, sys\n\
+paths = site.getsitepackages() + [site.getusersitepackages()] + sys.path\n\
+for p in paths:\n\
+    d = os.path.join(p, 'cmeel.prefix', 'share', 'example-robot-data', 'robots')\n\
+    if os.path.isdir(d):\n\
+        print(d)\n\
+        break\n";
+
+/// The installed `robots/` directory, if any (runs `python3` once per call).
+pub fn robots_dir() -> Option<PathBuf> {
+    if let Some(dir) = std::env::var_os("EXAMPLE_ROBOT_DATA_ROBOTS") {
+        return Some(PathBuf::from(dir)).filter(|d| d.is_dir());
+    }
+    let out = Command::new("python3").args(["-c", FIND]).output().ok()?;
+    let text = String::from_utf8(out.stdout).ok()?;
+    let dir = PathBuf::from(text.trim());
+    (out.status.success() && !text.trim().is_empty() && dir.is_dir()).then_some(dir)
+}
+
+/// The path of one description (e.g. [`UR5`]) if the package is installed and has it.
+pub fn find(relative: &str) -> Option<PathBuf> {
+    robots_dir()
+        .map(|d| d.join(relative))
+        .filter(|p| p.is_file())
+}
+
+/// [`find`] with the test policy: panics under `CI=true`, else prints `SKIPPED` and the
+/// install command and returns `None`.
+pub fn require(relative: &str) -> Option<PathBuf> {
+    let found = find(relative);
+    if found.is_none() {
+        let message =
+            format!("example-robot-data's `{relative}` was not found (install it: {INSTALL})");
+        if std::env::var("CI").is_ok_and(|v| v == "true") {
+            panic!("{message}");
+        }
+        eprintln!("SKIPPED: {message}");
+    }
+    found
+}
