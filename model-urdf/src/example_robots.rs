@@ -33,13 +33,15 @@ pub const TALOS_REDUCED: &str = "talos_data/robots/talos_reduced.urdf";
 /// PAL Talos, full model with mimic-joint grippers.
 pub const TALOS_FULL: &str = "talos_data/robots/talos_full_v2.urdf";
 
-const FIND: &str = "import os, site, sys\n\
-paths = site.getsitepackages() + [site.getusersitepackages()] + sys.path\n\
-for p in paths:\n\
-    d = os.path.join(p, 'cmeel.prefix', 'share', 'example-robot-data', 'robots')\n\
-    if os.path.isdir(d):\n\
-        print(d)\n\
-        break\n";
+const FIND: &str = r#"
+import os, site, sys
+paths = site.getsitepackages() + [site.getusersitepackages()] + sys.path
+for p in paths:
+    d = os.path.join(p, "cmeel.prefix", "share", "example-robot-data", "robots")
+    if os.path.isdir(d):
+        print(d)
+        break
+"#;
 
 /// The installed `robots/` directory, if any (runs `python3` once per call).
 pub fn robots_dir() -> Option<PathBuf> {
