@@ -1,0 +1,359 @@
+//! Creation, destruction, the lifecycle transitions, and the model and backend choice.
+
+use crate::handle::{
+    c_str, doubles, guarded, opt_c_str, report, with_handle, MpcHandle, WhenPoisoned,
+};
+use crate::model::{urdf_prediction_model, UrdfModelSource};
+use crate::status::{Failure, MpcStatus};
+use mpc_controller::{LifecycleState, MpcController};
+use mpc_traits::params::ParamValue;
+use std::ffi::c_char;
+
+/// The controller's lifecycle state, as ros2_control's primary states.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MpcLifecycleState {
+    /// Created, not initialised (not reachable through the C ABI: `mpc_create` initialises).
+    Uninitialized = 0,
+    /// Parameters declared and settable; nothing allocated.
+    Unconfigured = 1,
+    /// Configured: model, solver and buffers allocated.
+    Inactive = 2,
+    /// Controlling.
+    Active = 3,
+    /// Shut down.
+    Finalized = 4,
+}
+
+impl From<LifecycleState> for MpcLifecycleState {
+    fn from(s: LifecycleState) -> Self {
+        match s {
+            LifecycleState::Uninitialized => Self::Uninitialized,
+            LifecycleState::Unconfigured => Self::Unconfigured,
+            LifecycleState::Inactive => Self::Inactive,
+            LifecycleState::Active => Self::Active,
+            LifecycleState::Finalized => Self::Finalized,
+        }
+    }
+}
+
+/// Creates a controller, runs `on_init` (every parameter declared with its default) and loads
+/// the parameters from `params_yaml` — flat, or ros2_control's
+/// `<controller_name>: ros__parameters: {…}` (`controller_name` picks one; null takes the only
+/// one). Returns null on error, with the message in `err`.
+///
+/// # Safety
+/// `params_yaml` is a NUL-terminated string; `controller_name` is null or one; `err` is null
+/// or valid for `err_len` bytes.
+#[no_mangle]
+pub unsafe extern "C" fn mpc_create(
+    params_yaml: *const c_char,
+    controller_name: *const c_char,
+    err: *mut c_char,
+    err_len: usize,
+) -> *mut MpcHandle {
+    let made = guarded(|| {
+        // SAFETY: forwarded caller contract.
+        let yaml = unsafe { c_str(params_yaml, "params_yaml") }?;
+        let name = unsafe { opt_c_str(controller_name, "controller_name") }?;
+        let mut c = MpcController::new();
+        c.on_init()?;
+        c.load_parameters_yaml(yaml, name)?;
+        Ok(Box::new(MpcHandle::new(c)))
+    });
+    match made {
+        Ok(h) => Box::into_raw(h),
+        Err(f) => {
+            report(err, err_len, f);
+            std::ptr::null_mut()
+        }
+    }
+}
+
+/// Frees a controller made by `mpc_create` (null is ignored). Runs `on_shutdown` first when
+/// the controller is not finalized, so nothing keeps running.
+///
+/// # Safety
+/// `handle` is null or from `mpc_create`, not used again afterwards.
+#[no_mangle]
+pub unsafe extern "C" fn mpc_destroy(handle: *mut MpcHandle) {
+    if handle.is_null() {
+        return;
+    }
+    // SAFETY: from Box::into_raw in mpc_create, by contract not used again.
+    let mut h = unsafe { Box::from_raw(handle) };
+    let _ = std::panic::catch_unwind(std::panic::AssertUnwindSafe(move || {
+        if h.controller.state() != LifecycleState::Finalized {
+            let _ = h.controller.on_shutdown();
+        }
+        drop(h);
+    }));
+}
+
+/// The lifecycle state (`Finalized` for a null handle).
+///
+/// # Safety
+/// `handle` is null or live.
+#[no_mangle]
+pub unsafe extern "C" fn mpc_state(handle: *const MpcHandle) -> MpcLifecycleState {
+    // SAFETY: by contract.
+    match unsafe { handle.as_ref() } {
+        Some(h) => h.controller.state().into(),
+        None => MpcLifecycleState::Finalized,
+    }
+}
+
+/// Whether a panic has poisoned the handle (see `MPC_STATUS_POISONED`).
+///
+/// # Safety
+/// `handle` is null or live.
+#[no_mangle]
+pub unsafe extern "C" fn mpc_is_poisoned(handle: *const MpcHandle) -> bool {
+    // SAFETY: by contract.
+    unsafe { handle.as_ref() }.is_some_and(|h| h.poisoned)
+}
+
+/// Selects the QP backend by name (the `solver` parameter: `activeset`, `clarabel`, `osqp` —
+/// those compiled in). Only while unconfigured; checked at configure.
+///
+/// # Safety
+/// `handle` live; `name` NUL-terminated; `err` null or `err_len` bytes.
+#[no_mangle]
+pub unsafe extern "C" fn mpc_set_backend(
+    handle: *mut MpcHandle,
+    name: *const c_char,
+    err: *mut c_char,
+    err_len: usize,
+) -> MpcStatus {
+    // SAFETY: forwarded contract.
+    unsafe {
+        with_handle(handle, err, err_len, WhenPoisoned::Refuse, |h| {
+            let name = c_str(name, "name")?;
+            Ok(h.controller
+                .set_parameter("solver", ParamValue::String(name.to_string()))?)
+        })
+    }
+}
+
+/// Takes the prediction model from a URDF (e.g. `robot_description`): at configure it is
+/// linearised at rest at the joint positions `q0` (`q0_len` values, one per joint; null and 0
+/// mean all zero) and discretised at `dt`; `A_data`/`B_data` must then be empty. A null `urdf`
+/// removes a model given earlier. Only while unconfigured.
+///
+/// # Safety
+/// `handle` live; `urdf` null or NUL-terminated; `q0` null or `q0_len` values; `err` null or
+/// `err_len` bytes.
+#[no_mangle]
+pub unsafe extern "C" fn mpc_set_model_urdf(
+    handle: *mut MpcHandle,
+    urdf: *const c_char,
+    q0: *const f64,
+    q0_len: usize,
+    err: *mut c_char,
+    err_len: usize,
+) -> MpcStatus {
+    // SAFETY: forwarded contract.
+    unsafe {
+        with_handle(handle, err, err_len, WhenPoisoned::Refuse, |h| {
+            if h.controller.state() != LifecycleState::Unconfigured {
+                return Err(Failure::fixed(
+                    MpcStatus::WrongState,
+                    "mpc_set_model_urdf: only while unconfigured",
+                ));
+            }
+            let urdf = opt_c_str(urdf, "urdf")?;
+            let q0 = doubles(q0, q0_len, "q0 is null")?;
+            h.urdf = urdf.map(|u| UrdfModelSource {
+                urdf: u.to_string(),
+                linearize_at: q0.to_vec(),
+            });
+            Ok(())
+        })
+    }
+}
+
+/// `on_configure`: validates the parameters, builds the model (from the URDF when one was
+/// given) and the solver, allocates every buffer. On error the controller stays unconfigured.
+///
+/// # Safety
+/// `handle` live; `err` null or `err_len` bytes.
+#[no_mangle]
+pub unsafe extern "C" fn mpc_on_configure(
+    handle: *mut MpcHandle,
+    err: *mut c_char,
+    err_len: usize,
+) -> MpcStatus {
+    // SAFETY: forwarded contract.
+    unsafe { with_handle(handle, err, err_len, WhenPoisoned::Refuse, configure) }
+}
+
+fn configure(h: &mut MpcHandle) -> Result<(), Failure> {
+    if let Some(source) = &h.urdf {
+        let joints = match h.controller.get_parameter("joints") {
+            Some(ParamValue::StringArray(j)) => j,
+            _ => Vec::new(),
+        };
+        let dt = match h.controller.get_parameter("dt") {
+            Some(ParamValue::Double(dt)) => dt,
+            _ => return Err(Failure::fixed(MpcStatus::Config, "dt: not set")),
+        };
+        let model = urdf_prediction_model(source, &joints, dt)
+            .map_err(|e| Failure::text(MpcStatus::Config, e))?;
+        h.controller.set_model(Box::new(model))?;
+    }
+    Ok(h.controller.on_configure()?)
+}
+
+/// `on_activate`: the measured state (`state_len` values, the state interfaces' order) becomes
+/// the reference to hold; `command` (`command_len` values, or null and 0 for "all zero") is the
+/// command the hardware has now, `u₋₁`.
+///
+/// # Safety
+/// `handle` live; `state` `state_len` values; `command` null or `command_len` values; `err`
+/// null or `err_len` bytes.
+#[no_mangle]
+pub unsafe extern "C" fn mpc_on_activate(
+    handle: *mut MpcHandle,
+    state: *const f64,
+    state_len: usize,
+    command: *const f64,
+    command_len: usize,
+    err: *mut c_char,
+    err_len: usize,
+) -> MpcStatus {
+    // SAFETY: forwarded contract.
+    unsafe {
+        with_handle(handle, err, err_len, WhenPoisoned::Refuse, |h| {
+            let x = doubles(state, state_len, "state is null")?;
+            let u = if command.is_null() {
+                None
+            } else {
+                Some(doubles(command, command_len, "command is null")?)
+            };
+            Ok(h.controller.on_activate(x, u)?)
+        })
+    }
+}
+
+/// Runs a transition; `clears` ends a poisoned state when it succeeds.
+///
+/// # Safety
+/// As the exported transitions.
+unsafe fn transition(
+    handle: *mut MpcHandle,
+    err: *mut c_char,
+    err_len: usize,
+    clears: bool,
+    call: fn(&mut MpcController) -> Result<(), mpc_controller::ControllerError>,
+) -> MpcStatus {
+    // SAFETY: forwarded contract.
+    unsafe {
+        with_handle(handle, err, err_len, WhenPoisoned::Allow, |h| {
+            call(&mut h.controller)?;
+            if clears {
+                h.poisoned = false;
+            }
+            Ok(())
+        })
+    }
+}
+
+/// `on_deactivate`: stops controlling; nothing is written (the hardware keeps the last
+/// command).
+///
+/// # Safety
+/// `handle` live; `err` null or `err_len` bytes.
+#[no_mangle]
+pub unsafe extern "C" fn mpc_on_deactivate(
+    handle: *mut MpcHandle,
+    err: *mut c_char,
+    err_len: usize,
+) -> MpcStatus {
+    // SAFETY: forwarded contract.
+    unsafe { transition(handle, err, err_len, false, MpcController::on_deactivate) }
+}
+
+/// `on_cleanup` (from inactive): frees the solver and buffers, keeps the parameters, and
+/// clears a poisoned handle.
+///
+/// # Safety
+/// `handle` live; `err` null or `err_len` bytes.
+#[no_mangle]
+pub unsafe extern "C" fn mpc_on_cleanup(
+    handle: *mut MpcHandle,
+    err: *mut c_char,
+    err_len: usize,
+) -> MpcStatus {
+    // SAFETY: forwarded contract.
+    unsafe { transition(handle, err, err_len, true, MpcController::on_cleanup) }
+}
+
+/// `on_error`: back to unconfigured from any working state, as cleanup; clears a poisoned
+/// handle.
+///
+/// # Safety
+/// `handle` live; `err` null or `err_len` bytes.
+#[no_mangle]
+pub unsafe extern "C" fn mpc_on_error(
+    handle: *mut MpcHandle,
+    err: *mut c_char,
+    err_len: usize,
+) -> MpcStatus {
+    // SAFETY: forwarded contract.
+    unsafe { transition(handle, err, err_len, true, MpcController::on_error) }
+}
+
+/// `on_shutdown`: finalizes; every later call is refused.
+///
+/// # Safety
+/// `handle` live; `err` null or `err_len` bytes.
+#[no_mangle]
+pub unsafe extern "C" fn mpc_on_shutdown(
+    handle: *mut MpcHandle,
+    err: *mut c_char,
+    err_len: usize,
+) -> MpcStatus {
+    // SAFETY: forwarded contract.
+    unsafe { transition(handle, err, err_len, false, MpcController::on_shutdown) }
+}
+
+/// Test-only (cargo feature `fault-injection`): the next call on this handle that goes
+/// through the boundary panics inside the library, to show that the panic is caught.
+///
+/// # Safety
+/// `handle` null or live.
+#[cfg(feature = "fault-injection")]
+#[no_mangle]
+pub unsafe extern "C" fn mpc_debug_inject_panic(handle: *mut MpcHandle) {
+    // SAFETY: by contract.
+    if let Some(h) = unsafe { handle.as_mut() } {
+        h.panic_next = true;
+    }
+}
+
+/// Sets the control period `T` in seconds (controller_manager's `1 / update_rate`): the
+/// deadline of every cycle and the time between two applied commands (see
+/// `MpcController::set_expected_period`). Default `dt`. Not while active.
+///
+/// # Safety
+/// `handle` live; `err` null or `err_len` bytes.
+#[no_mangle]
+pub unsafe extern "C" fn mpc_set_expected_period(
+    handle: *mut MpcHandle,
+    period_s: f64,
+    err: *mut c_char,
+    err_len: usize,
+) -> MpcStatus {
+    // SAFETY: forwarded contract.
+    unsafe {
+        with_handle(handle, err, err_len, WhenPoisoned::Refuse, |h| {
+            let period = std::time::Duration::try_from_secs_f64(period_s).map_err(|_| {
+                Failure::text(
+                    MpcStatus::InvalidArgument,
+                    format!("expected_period: {period_s} s is not a positive finite duration"),
+                )
+            })?;
+            Ok(h.controller.set_expected_period(period)?)
+        })
+    }
+}

@@ -1,0 +1,74 @@
+//! The reference channel: a handle another thread (a subscriber callback) or the real-time
+//! thread itself (chained mode) writes setpoints or trajectories through.
+
+use crate::handle::{doubles, guarded, report, MpcHandle};
+use crate::status::MpcStatus;
+use mpc_controller::ReferenceWriter;
+use std::ffi::c_char;
+
+/// A reference writer (opaque). `Send`: it may live on another thread than the controller;
+/// writes take effect at the start of the next `mpc_update`. Valid across reconfigurations.
+pub struct MpcReferenceWriter {
+    writer: ReferenceWriter,
+}
+
+/// Makes a reference writer for the controller (null on a null handle). Free it with
+/// `mpc_reference_writer_free`; it may outlive nothing: free it before `mpc_destroy`.
+///
+/// # Safety
+/// `handle` null or live.
+#[no_mangle]
+pub unsafe extern "C" fn mpc_reference_writer_new(
+    handle: *const MpcHandle,
+) -> *mut MpcReferenceWriter {
+    // SAFETY: by contract.
+    match unsafe { handle.as_ref() } {
+        Some(h) => Box::into_raw(Box::new(MpcReferenceWriter {
+            writer: h.controller.reference_writer(),
+        })),
+        None => std::ptr::null_mut(),
+    }
+}
+
+/// Frees a writer (null is ignored).
+///
+/// # Safety
+/// `writer` null or from `mpc_reference_writer_new`, not used again.
+#[no_mangle]
+pub unsafe extern "C" fn mpc_reference_writer_free(writer: *mut MpcReferenceWriter) {
+    if !writer.is_null() {
+        // SAFETY: from Box::into_raw, by contract not used again.
+        drop(unsafe { Box::from_raw(writer) });
+    }
+}
+
+/// Publishes a reference: `nx` values (a setpoint, held over the horizon) or `N·nx` (a
+/// trajectory, step-major: `r₁ … r_N`), validated (length, finite values) — a refused one
+/// changes nothing (`MPC_STATUS_REFUSED`, the message names the bad index). Wait-free for the
+/// real-time thread, allocation-free here when `err` is null (writes from several threads are
+/// serialised among themselves only).
+///
+/// # Safety
+/// `writer` live; `values` `len` values; `err` null or `err_len` bytes.
+#[no_mangle]
+pub unsafe extern "C" fn mpc_reference_write(
+    writer: *const MpcReferenceWriter,
+    values: *const f64,
+    len: usize,
+    err: *mut c_char,
+    err_len: usize,
+) -> MpcStatus {
+    let done = guarded(|| {
+        // SAFETY: by contract.
+        let w = unsafe { writer.as_ref() }.ok_or(crate::status::Failure::fixed(
+            MpcStatus::InvalidArgument,
+            "writer is null",
+        ))?;
+        let v = unsafe { doubles(values, len, "values is null") }?;
+        Ok(w.writer.write(v)?)
+    });
+    match done {
+        Ok(()) => MpcStatus::Ok,
+        Err(f) => report(err, err_len, f),
+    }
+}

@@ -1,0 +1,201 @@
+//! The C++ test program `tests/cpp/closed_loop.cpp`, compiled with the system `g++ -std=c++17
+//! -Wall -Wextra -Werror` against the static library, drives the RRBot closed loop through the
+//! C ABI (it checks the lifecycle, the failure paths and that no heap operation happens in any
+//! update, counting malloc/free on the C side). Its trace — every state it fed and every
+//! command it got, as exact hexadecimal floats — is then replayed here into the Rust
+//! controller, which must produce the same commands bit for bit.
+
+use mpc_capi::{urdf_prediction_model, UrdfModelSource};
+use mpc_controller::{LoanedInterfaces, MpcController};
+use mpc_traits::params::ParamValue;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Duration;
+
+const PERIOD: Duration = Duration::from_millis(1);
+
+fn workspace() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+/// The static library cargo built with this test: `cargo test` leaves it in
+/// `target/<profile>/deps/libmpc_capi-<hash>.a` without copying it up, so the newest one there
+/// is this build's (it has the test-only fault injection, which the link then needs).
+fn staticlib() -> PathBuf {
+    let exe = std::env::current_exe().expect("test binary path");
+    let deps = exe.parent().expect("target/<profile>/deps");
+    let newest = std::fs::read_dir(deps)
+        .expect("read deps")
+        .filter_map(Result::ok)
+        .filter(|e| {
+            let n = e.file_name();
+            let n = n.to_string_lossy();
+            n.starts_with("libmpc_capi-") && n.ends_with(".a")
+        })
+        .max_by_key(|e| e.metadata().and_then(|m| m.modified()).ok());
+    newest.map(|e| e.path()).unwrap_or_else(|| {
+        panic!(
+            "no libmpc_capi-*.a in {}: the crate-type list must include staticlib",
+            deps.display()
+        )
+    })
+}
+
+/// `g++`, or the reference-tool policy: a failure in CI, SKIPPED elsewhere.
+fn gxx() -> Option<&'static str> {
+    if Command::new("g++").arg("--version").output().is_ok() {
+        return Some("g++");
+    }
+    let why = "g++ not found; install with: apt-get install g++";
+    assert!(std::env::var("CI").as_deref() != Ok("true"), "{why}");
+    eprintln!("SKIPPED: {why}");
+    None
+}
+
+fn build_program(out_dir: &Path) -> PathBuf {
+    let crate_dir = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let exe = out_dir.join("closed_loop");
+    let status = Command::new("g++")
+        .args(["-std=c++17", "-Wall", "-Wextra", "-Werror", "-O1"])
+        .arg("-DMPC_CAPI_FAULT_INJECTION")
+        .arg("-I")
+        .arg(crate_dir.join("include"))
+        .arg(crate_dir.join("tests/cpp/closed_loop.cpp"))
+        .arg(staticlib())
+        .args(["-lpthread", "-ldl", "-lm", "-o"])
+        .arg(&exe)
+        .status()
+        .expect("run g++");
+    assert!(status.success(), "g++ failed to build closed_loop.cpp");
+    exe
+}
+
+fn hex_float(s: &str) -> f64 {
+    // C's %a: [-]0x1.<hex>p<exp>, or 0x0p+0, inf, nan.
+    let (neg, s) = s.strip_prefix('-').map_or((false, s), |r| (true, r));
+    let v = if let Some(body) = s.strip_prefix("0x") {
+        let (mantissa, exp) = body.split_once('p').expect("exponent");
+        let (int, frac) = mantissa.split_once('.').unwrap_or((mantissa, ""));
+        let mut m = u64::from_str_radix(int, 16).expect("integer part") as f64;
+        let mut scale = 1.0 / 16.0;
+        for c in frac.chars() {
+            m += c.to_digit(16).expect("hex digit") as f64 * scale;
+            scale /= 16.0;
+        }
+        m * 2f64.powi(exp.parse::<i32>().expect("exponent value"))
+    } else {
+        s.parse::<f64>().expect("inf or nan")
+    };
+    if neg {
+        -v
+    } else {
+        v
+    }
+}
+
+/// The controller the C++ program drove, built the same way in Rust.
+fn rust_controller(yaml: &str, urdf: &str) -> MpcController {
+    let mut c = MpcController::new();
+    c.on_init().unwrap();
+    c.load_parameters_yaml(yaml, Some("mpc_controller"))
+        .unwrap();
+    let joints = match c.get_parameter("joints") {
+        Some(ParamValue::StringArray(j)) => j,
+        other => panic!("joints: {other:?}"),
+    };
+    let Some(ParamValue::Double(dt)) = c.get_parameter("dt") else {
+        panic!("dt")
+    };
+    let source = UrdfModelSource {
+        urdf: urdf.to_string(),
+        linearize_at: Vec::new(),
+    };
+    let model = urdf_prediction_model(&source, &joints, dt).unwrap();
+    c.set_model(Box::new(model)).unwrap();
+    c.set_expected_period(PERIOD).unwrap();
+    c.on_configure().unwrap();
+    c
+}
+
+fn values(fields: &[&str]) -> Vec<f64> {
+    fields.iter().map(|s| hex_float(s)).collect()
+}
+
+/// Replays the trace into the Rust controller; returns how many commands matched.
+fn replay(trace: &str, c: &mut MpcController) -> usize {
+    let params = c.parameter_handle();
+    let reference = c.reference_writer();
+    let mut x: Vec<f64> = Vec::new();
+    let mut u = [0.0; 2];
+    let mut matched = 0;
+    for line in trace.lines() {
+        let fields: Vec<&str> = line.split_whitespace().collect();
+        match fields.as_slice() {
+            ["R", _, v @ ..] => reference.write(&values(v)).unwrap(),
+            ["P", _, name, v @ ..] => params
+                .set(name, ParamValue::DoubleArray(values(v)))
+                .unwrap(),
+            ["S", k, v @ ..] => {
+                x = values(v);
+                if *k == "0" {
+                    c.on_activate(&x, Some(&[0.0, 0.0])).unwrap();
+                }
+            }
+            ["U", k, v @ ..] => {
+                let io = LoanedInterfaces {
+                    state: &x,
+                    command: &mut u,
+                };
+                c.try_update(Duration::ZERO, PERIOD, io).unwrap();
+                let cpp = values(v);
+                for j in 0..2 {
+                    assert_eq!(
+                        u[j].to_bits(),
+                        cpp[j].to_bits(),
+                        "cycle {k}, command {j}: Rust {} vs C ABI {}",
+                        u[j],
+                        cpp[j]
+                    );
+                }
+                matched += 1;
+            }
+            _ => panic!("unexpected trace line {line:?}"),
+        }
+    }
+    matched
+}
+
+#[test]
+fn cpp_program_drives_the_closed_loop_and_matches_the_rust_controller_bit_for_bit() {
+    if gxx().is_none() {
+        return;
+    }
+    let dir = std::env::temp_dir().join(format!("mpc-capi-cpp-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let exe = build_program(&dir);
+    let yaml_path = workspace().join("rrbot/config/tracking.yaml");
+    let urdf_path = workspace().join("rrbot/description/rrbot.urdf");
+    let trace_path = dir.join("trace.txt");
+    let out = Command::new(&exe)
+        .arg(&yaml_path)
+        .arg(&urdf_path)
+        .arg(&trace_path)
+        .output()
+        .expect("run the C++ program");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        out.status.success(),
+        "C++ program failed:\n{stdout}\n{stderr}"
+    );
+    assert!(stdout.contains(" 0 failed"), "{stdout}");
+    println!("{stdout}");
+
+    let yaml = std::fs::read_to_string(&yaml_path).unwrap();
+    let urdf = std::fs::read_to_string(&urdf_path).unwrap();
+    let trace = std::fs::read_to_string(&trace_path).unwrap();
+    let mut c = rust_controller(&yaml, &urdf);
+    let matched = replay(&trace, &mut c);
+    assert_eq!(matched, 3000, "every cycle of the C++ run was replayed");
+    std::fs::remove_dir_all(&dir).ok();
+}
