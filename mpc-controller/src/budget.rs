@@ -30,11 +30,22 @@ pub fn backend_class(solver: &str) -> Option<BackendClass> {
     }
 }
 
+/// The backend `config` asks for: its `solver`, or the default of the built-in registry (the
+/// first compiled in) when it names none.
+fn solver_name(config: &MpcConfig) -> String {
+    config.solver.clone().unwrap_or_else(|| {
+        crate::registry::BackendRegistry::builtin()
+            .default_name()
+            .unwrap_or("")
+            .to_string()
+    })
+}
+
 /// The estimate for `config` with a model of `nx` states and `nu` inputs.
 pub fn estimate_config(config: &MpcConfig, nx: usize, nu: usize) -> Estimate {
     estimate(
         config.formulation,
-        backend_class(config.solver.name()),
+        backend_class(&solver_name(config)),
         nx,
         nu,
         &config.spec,
@@ -65,7 +76,7 @@ pub fn check(config: &MpcConfig, nx: usize, nu: usize) -> Result<Estimate, Confi
     };
     let alt = estimate(
         other,
-        backend_class(config.solver.name()),
+        backend_class(&solver_name(config)),
         nx,
         nu,
         &config.spec,
@@ -76,7 +87,7 @@ pub fn check(config: &MpcConfig, nx: usize, nu: usize) -> Result<Estimate, Confi
             "prediction_horizon = {} with formulation `{}` and solver `{}` (nx = {nx}, nu = {nu}: a QP of {} variables and {} rows) needs an estimated {} at configure (setup ≈ {:.1e} flop, ≈ {:.1e} flop per cycle and iteration), over the limit max_solver_memory_mb = {} ({}; formulation `{}` would need {}): shorten prediction_horizon or raise max_solver_memory_mb",
             config.spec.horizon,
             config.formulation.name(),
-            config.solver.name(),
+            solver_name(config),
             e.shape.n,
             e.shape.m,
             human_bytes(total.peak_bytes()),

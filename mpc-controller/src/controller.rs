@@ -15,7 +15,6 @@ use mpc_config::params::{ParamValue, Parameters};
 use mpc_diagnostics::{Diagnostics, TailField};
 use mpc_traits::model::ModelBase;
 use mpc_traits::mpc::{MpcDims, MpcInput, MpcSolver, WarmStart, Weights};
-use mpc_config::params::{ParamValue, Parameters};
 use mpc_traits::solver::SolveInfo;
 use mpc_traits::{ConfigError, SolverError};
 use std::sync::{Arc, Mutex};

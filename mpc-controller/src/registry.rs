@@ -2,7 +2,7 @@
 //! [`backends`](crate::backends), where the seams are described).
 
 use crate::backends::SolverBuilder;
-use crate::lifecycle::ControllerError;
+use crate::error::ControllerError;
 use mpc_condense::{BuildError, PredictionGrid, QpMpc};
 use mpc_config::config::{MpcConfig, SolverKind};
 use mpc_traits::model::ModelBase;
