@@ -153,10 +153,51 @@ fn usable(report: &mut Report, field: &str, values: &[f64], expected: usize, sha
 /// list of checks. An empty result means nothing to report.
 pub fn check_bounds<S: AsRef<str>>(chain: &Chain, cfg: &BoundsCheck<'_, S>) -> Vec<Finding> {
     let mut r = Report(Vec::new());
-    let known: Vec<&str> = chain.joint_names();
     let names: Vec<&str> = cfg.joints.iter().map(AsRef::as_ref).collect();
+    let index = match_joints(&mut r, chain, &names);
 
-    // Joint names → chain indices.
+    let n = names.len();
+    let state_shape = "two per joint: position, velocity";
+    let ok = Usable {
+        state_lower: usable(&mut r, "state_lower", cfg.state_lower, 2 * n, state_shape),
+        state_upper: usable(&mut r, "state_upper", cfg.state_upper, 2 * n, state_shape),
+        input_lower: usable(&mut r, "input_lower", cfg.input_lower, n, "one per joint"),
+        input_upper: usable(&mut r, "input_upper", cfg.input_upper, n, "one per joint"),
+    };
+    let x0 = cfg
+        .initial_state
+        .filter(|x0| usable(&mut r, "initial_state", x0, 2 * n, state_shape));
+
+    check_intervals(&mut r, cfg, ok, n);
+    for (k, i) in index.iter().enumerate() {
+        let Some(i) = *i else { continue };
+        let joint = &chain.joints[i];
+        check_positions(&mut r, cfg, ok, joint, k);
+        check_velocities(&mut r, cfg, ok, joint, k);
+        check_efforts(&mut r, cfg, ok, joint, k);
+        if let Some(x0) = x0 {
+            check_initial_position(&mut r, joint, k, x0);
+        }
+    }
+    if let (Some(x0), true, true) = (x0, ok.state_lower, ok.state_upper) {
+        check_initial_state(&mut r, cfg, x0);
+    }
+    r.0
+}
+
+/// Which bound lists have the right length and no NaN (the per-joint checks read only those).
+#[derive(Debug, Clone, Copy)]
+struct Usable {
+    state_lower: bool,
+    state_upper: bool,
+    input_lower: bool,
+    input_upper: bool,
+}
+
+/// Joint names → chain indices (`None` for a name the chain does not have), reporting unknown,
+/// duplicate and misordered joints.
+fn match_joints(r: &mut Report, chain: &Chain, names: &[&str]) -> Vec<Option<usize>> {
+    let known: Vec<&str> = chain.joint_names();
     let mut index: Vec<Option<usize>> = Vec::with_capacity(names.len());
     let mut duplicates = false;
     for (k, name) in names.iter().enumerate() {
@@ -195,20 +236,14 @@ pub fn check_bounds<S: AsRef<str>>(chain: &Chain, cfg: &BoundsCheck<'_, S>) -> V
             ),
         );
     }
+    index
+}
 
-    let n = names.len();
-    let state_shape = "two per joint: position, velocity";
-    let lower_ok = usable(&mut r, "state_lower", cfg.state_lower, 2 * n, state_shape);
-    let upper_ok = usable(&mut r, "state_upper", cfg.state_upper, 2 * n, state_shape);
-    let in_lower_ok = usable(&mut r, "input_lower", cfg.input_lower, n, "one per joint");
-    let in_upper_ok = usable(&mut r, "input_upper", cfg.input_upper, n, "one per joint");
-    let x0 = cfg
-        .initial_state
-        .filter(|x0| usable(&mut r, "initial_state", x0, 2 * n, state_shape));
-
-    if lower_ok && upper_ok {
+/// Every lower bound at most its upper bound.
+fn check_intervals<S: AsRef<str>>(r: &mut Report, c: &BoundsCheck<'_, S>, ok: Usable, n: usize) {
+    if ok.state_lower && ok.state_upper {
         for s in 0..2 * n {
-            let (lo, hi) = (cfg.state_lower[s], cfg.state_upper[s]);
+            let (lo, hi) = (c.state_lower[s], c.state_upper[s]);
             if lo > hi {
                 r.error(
                     format!("state_lower[{s}]"),
@@ -217,9 +252,9 @@ pub fn check_bounds<S: AsRef<str>>(chain: &Chain, cfg: &BoundsCheck<'_, S>) -> V
             }
         }
     }
-    if in_lower_ok && in_upper_ok {
+    if ok.input_lower && ok.input_upper {
         for k in 0..n {
-            let (lo, hi) = (cfg.input_lower[k], cfg.input_upper[k]);
+            let (lo, hi) = (c.input_lower[k], c.input_upper[k]);
             if lo > hi {
                 r.error(
                     format!("input_lower[{k}]"),
@@ -228,130 +263,160 @@ pub fn check_bounds<S: AsRef<str>>(chain: &Chain, cfg: &BoundsCheck<'_, S>) -> V
             }
         }
     }
+}
 
-    for (k, i) in index.iter().enumerate() {
-        let Some(i) = *i else { continue };
-        let j = &chain.joints[i];
-        let (pu, vu, eu) = units(j);
-        let name = &j.name;
-        let (p, v) = (2 * k, 2 * k + 1);
-        // Positions.
-        if lower_ok {
-            if let Some(l) = j.limits.lower {
-                let x = cfg.state_lower[p];
-                if below(x, l) {
-                    r.error(
-                        format!("state_lower[{p}]"),
-                        format!("{x} {pu} lets `{name}` go below its URDF lower limit {l} {pu}"),
-                    );
-                }
-            }
-        }
-        if upper_ok {
-            if let Some(u) = j.limits.upper {
-                let x = cfg.state_upper[p];
-                if above(x, u) {
-                    r.error(
-                        format!("state_upper[{p}]"),
-                        format!("{x} {pu} lets `{name}` go above its URDF upper limit {u} {pu}"),
-                    );
-                }
-            }
-        }
-        // Velocities.
-        if let Some(vmax) = j.limits.velocity {
-            if lower_ok && below(cfg.state_lower[v], -vmax) {
-                r.warning(
-                    format!("state_lower[{v}]"),
-                    format!(
-                        "{} {vu} is beyond `{name}`'s URDF velocity limit {vmax} {vu}",
-                        cfg.state_lower[v]
-                    ),
-                );
-            }
-            if upper_ok && above(cfg.state_upper[v], vmax) {
-                r.warning(
-                    format!("state_upper[{v}]"),
-                    format!(
-                        "{} {vu} is beyond `{name}`'s URDF velocity limit {vmax} {vu}",
-                        cfg.state_upper[v]
-                    ),
+/// Position bounds within the URDF's joint limits.
+fn check_positions<S: AsRef<str>>(
+    r: &mut Report,
+    c: &BoundsCheck<'_, S>,
+    ok: Usable,
+    j: &ChainJoint,
+    k: usize,
+) {
+    let (pu, _, _) = units(j);
+    let name = &j.name;
+    let p = 2 * k;
+    if ok.state_lower {
+        if let Some(l) = j.limits.lower {
+            let x = c.state_lower[p];
+            if below(x, l) {
+                r.error(
+                    format!("state_lower[{p}]"),
+                    format!("{x} {pu} lets `{name}` go below its URDF lower limit {l} {pu}"),
                 );
             }
         }
-        // Efforts.
-        match j.limits.effort {
-            Some(emax) => {
-                let saturates = "the drive saturates there and the MPC would plan with \
-                                 efforts it cannot get";
-                if in_lower_ok && below(cfg.input_lower[k], -emax) {
-                    r.error(
-                        format!("input_lower[{k}]"),
-                        format!(
-                            "{} {eu} is beyond `{name}`'s URDF effort limit ±{emax} {eu}: {saturates}",
-                            cfg.input_lower[k]
-                        ),
-                    );
-                }
-                if in_upper_ok && above(cfg.input_upper[k], emax) {
-                    r.error(
-                        format!("input_upper[{k}]"),
-                        format!(
-                            "{} {eu} is beyond `{name}`'s URDF effort limit ±{emax} {eu}: {saturates}",
-                            cfg.input_upper[k]
-                        ),
-                    );
-                }
+    }
+    if ok.state_upper {
+        if let Some(u) = j.limits.upper {
+            let x = c.state_upper[p];
+            if above(x, u) {
+                r.error(
+                    format!("state_upper[{p}]"),
+                    format!("{x} {pu} lets `{name}` go above its URDF upper limit {u} {pu}"),
+                );
             }
-            None => r.warning(
-                format!("input_upper[{k}]"),
-                format!("the URDF states no effort limit for `{name}`, so the effort bounds cannot be checked"),
+        }
+    }
+}
+
+/// Velocity bounds beyond the URDF's velocity limit (a warning: the limit is the drive's).
+fn check_velocities<S: AsRef<str>>(
+    r: &mut Report,
+    c: &BoundsCheck<'_, S>,
+    ok: Usable,
+    j: &ChainJoint,
+    k: usize,
+) {
+    let (_, vu, _) = units(j);
+    let name = &j.name;
+    let v = 2 * k + 1;
+    if let Some(vmax) = j.limits.velocity {
+        if ok.state_lower && below(c.state_lower[v], -vmax) {
+            r.warning(
+                format!("state_lower[{v}]"),
+                format!(
+                    "{} {vu} is beyond `{name}`'s URDF velocity limit {vmax} {vu}",
+                    c.state_lower[v]
+                ),
+            );
+        }
+        if ok.state_upper && above(c.state_upper[v], vmax) {
+            r.warning(
+                format!("state_upper[{v}]"),
+                format!(
+                    "{} {vu} is beyond `{name}`'s URDF velocity limit {vmax} {vu}",
+                    c.state_upper[v]
+                ),
+            );
+        }
+    }
+}
+
+/// Effort bounds within the URDF's effort limit.
+fn check_efforts<S: AsRef<str>>(
+    r: &mut Report,
+    c: &BoundsCheck<'_, S>,
+    ok: Usable,
+    j: &ChainJoint,
+    k: usize,
+) {
+    let (_, _, eu) = units(j);
+    let name = &j.name;
+    match j.limits.effort {
+        Some(emax) => {
+            let saturates = "the drive saturates there and the MPC would plan with \
+                             efforts it cannot get";
+            if ok.input_lower && below(c.input_lower[k], -emax) {
+                r.error(
+                    format!("input_lower[{k}]"),
+                    format!(
+                        "{} {eu} is beyond `{name}`'s URDF effort limit ±{emax} {eu}: {saturates}",
+                        c.input_lower[k]
+                    ),
+                );
+            }
+            if ok.input_upper && above(c.input_upper[k], emax) {
+                r.error(
+                    format!("input_upper[{k}]"),
+                    format!(
+                        "{} {eu} is beyond `{name}`'s URDF effort limit ±{emax} {eu}: {saturates}",
+                        c.input_upper[k]
+                    ),
+                );
+            }
+        }
+        None => r.warning(
+            format!("input_upper[{k}]"),
+            format!("the URDF states no effort limit for `{name}`, so the effort bounds cannot be checked"),
+        ),
+    }
+}
+
+/// The initial position of joint `k` within the URDF's position limits.
+fn check_initial_position(r: &mut Report, j: &ChainJoint, k: usize, x0: &[f64]) {
+    let (pu, _, _) = units(j);
+    let name = &j.name;
+    let p = 2 * k;
+    let q = x0[p];
+    let outside =
+        j.limits.lower.is_some_and(|l| below(q, l)) || j.limits.upper.is_some_and(|u| above(q, u));
+    if outside {
+        r.error(
+            format!("initial_state[{p}]"),
+            format!(
+                "{q} {pu} is outside `{name}`'s URDF position limits [{}, {}] {pu}",
+                j.limits.lower.unwrap_or(f64::NEG_INFINITY),
+                j.limits.upper.unwrap_or(f64::INFINITY)
             ),
-        }
-        // Initial position against the URDF.
-        if let Some(x0) = x0 {
-            let q = x0[p];
-            let outside = j.limits.lower.is_some_and(|l| below(q, l))
-                || j.limits.upper.is_some_and(|u| above(q, u));
-            if outside {
-                r.error(
-                    format!("initial_state[{p}]"),
-                    format!(
-                        "{q} {pu} is outside `{name}`'s URDF position limits [{}, {}] {pu}",
-                        j.limits.lower.unwrap_or(f64::NEG_INFINITY),
-                        j.limits.upper.unwrap_or(f64::INFINITY)
-                    ),
-                );
-            }
-        }
+        );
     }
+}
 
-    // Initial state against the controller's own bounds.
-    if let (Some(x0), true, true) = (x0, lower_ok, upper_ok) {
-        for (s, &x) in x0.iter().enumerate() {
-            let (lo, hi) = (cfg.state_lower[s], cfg.state_upper[s]);
-            if x >= lo && x <= hi {
-                continue;
-            }
-            if cfg.soft_state_indices.contains(&s) {
-                r.warning(
-                    format!("initial_state[{s}]"),
-                    format!(
-                        "x[{s}] = {x} is outside the soft bounds [{lo}, {hi}]: the first cycles will pay slack"
-                    ),
-                );
-            } else {
-                r.error(
-                    format!("initial_state[{s}]"),
-                    format!(
-                        "x[{s}] = {x} is outside the hard bounds [{lo}, {hi}] (state_lower[{s}], \
-                         state_upper[{s}]): the first QP would be infeasible"
-                    ),
-                );
-            }
+/// The initial state against the controller's own bounds (soft ones only warn).
+fn check_initial_state<S: AsRef<str>>(r: &mut Report, c: &BoundsCheck<'_, S>, x0: &[f64]) {
+    for (s, &x) in x0.iter().enumerate() {
+        let (lo, hi) = (c.state_lower[s], c.state_upper[s]);
+        if x >= lo && x <= hi {
+            continue;
+        }
+        if c.soft_state_indices.contains(&s) {
+            r.warning(
+                format!("initial_state[{s}]"),
+                format!(
+                    "x[{s}] = {x} is outside the soft bounds [{lo}, {hi}]: the first cycles will pay slack"
+                ),
+            );
+        } else {
+            r.error(
+                format!("initial_state[{s}]"),
+                format!(
+                    "x[{s}] = {x} is outside the hard bounds [{lo}, {hi}] (state_lower[{s}], \
+                     state_upper[{s}]): the first QP would be infeasible"
+                ),
+            );
         }
     }
-    r.0
 }
 
 /// [`check_bounds`] for an mpc-config [`MpcConfig`](mpc_config::config::MpcConfig). Uses the

@@ -181,6 +181,18 @@ impl MpcConfig {
     /// the parameter: lengths, intervals, weights, model sizes, indices, and an initial state
     /// outside hard bounds.
     pub fn from_parameters(p: &Parameters) -> Result<Self, ConfigError> {
+        // The parts are read in the order the parameters were always checked, so that the
+        // first error reported for a file with several problems stays the same.
+        let (spec, dt) = Self::spec_from_parameters(p)?;
+        let (nx, nu) = (spec.weights.q.len(), spec.weights.r.len());
+        let model = Self::model_from_parameters(p, nx, nu)?;
+        let qp = Self::qp_settings_from_parameters(p)?;
+        Self::assemble(p, spec, dt, model, qp)
+    }
+
+    /// The MPC problem (weights, horizon, bounds, slacks, terminal cost; validated) and the
+    /// prediction step.
+    fn spec_from_parameters(p: &Parameters) -> Result<(MpcSpec, f64), ConfigError> {
         let q = p.doubles("Q_diag")?.to_vec();
         let r = p.doubles("R_diag")?.to_vec();
         let (nx, nu) = (q.len(), r.len());
@@ -253,7 +265,15 @@ impl MpcConfig {
             delta_upper: rate_upper.iter().map(|r| r * dt).collect(),
         };
         spec.validate(nx, nu)?;
+        Ok((spec, dt))
+    }
 
+    /// The model from `A_data` / `B_data` / `c_data` (row-major), if the file gives one.
+    fn model_from_parameters(
+        p: &Parameters,
+        nx: usize,
+        nu: usize,
+    ) -> Result<Option<LtiModel>, ConfigError> {
         let a = p.doubles("A_data")?;
         let b = p.doubles("B_data")?;
         let c = p.doubles("c_data")?;
@@ -311,7 +331,11 @@ impl MpcConfig {
                 )
             }
         };
+        Ok(model)
+    }
 
+    /// The backend settings: iteration and time limits, tolerances, polishing.
+    fn qp_settings_from_parameters(p: &Parameters) -> Result<QpSettings, ConfigError> {
         let max_iter = p.integer("max_iterations")?;
         if !(1..=u32::MAX as i64).contains(&max_iter) {
             return Err(ConfigError::new(
@@ -347,7 +371,19 @@ impl MpcConfig {
             };
             ConfigError::new(field, e.to_string())
         })?;
+        Ok(qp)
+    }
 
+    /// The configuration from its checked parts and the remaining parameters (joints, initial
+    /// state, solver, formulation, loop settings).
+    fn assemble(
+        p: &Parameters,
+        spec: MpcSpec,
+        dt: f64,
+        model: Option<LtiModel>,
+        qp: QpSettings,
+    ) -> Result<Self, ConfigError> {
+        let nx = spec.weights.q.len();
         let joints = p.strings("joints")?.to_vec();
         if let Some(i) = joints.iter().position(|j| j.trim().is_empty()) {
             return Err(ConfigError::new(

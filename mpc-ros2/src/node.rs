@@ -14,6 +14,7 @@ use crate::rt::{
 use futures::future::FusedFuture;
 use futures::{FutureExt, StreamExt};
 use log::{debug, info, warn};
+use mpc_config::config::MpcConfig;
 use mpc_controller::realtime::set_current_thread_fifo;
 use mpc_controller::{
     ControllerStats, LifecycleState, MpcController, ParameterHandle, ReferenceWriter,
@@ -157,6 +158,133 @@ fn spawn<T: Send + 'static>(
         .map_err(|source| NodeError::Thread { name, source })
 }
 
+/// Configures the controller if it is not yet and sets the loop period it will be called at;
+/// returns its configuration and that period. The node needs joint names to pick joints out
+/// of `/joint_states`.
+fn prepare_controller(
+    controller: &mut MpcController,
+    config: &NodeConfig,
+) -> Result<(MpcConfig, Duration), NodeError> {
+    match controller.state() {
+        LifecycleState::Unconfigured => controller.on_configure()?,
+        LifecycleState::Inactive => {}
+        other => {
+            return Err(NodeError::Config {
+                field: "controller",
+                reason: format!(
+                    "the controller must be unconfigured or inactive (initialised with on_init, parameters loaded), it is {other}"
+                ),
+            })
+        }
+    }
+    let cfg = controller.config().expect("configured above").clone();
+    let period = match config.rate_hz {
+        Some(hz) => Duration::from_secs_f64(1.0 / hz),
+        None => Duration::from_secs_f64(cfg.dt),
+    };
+    controller.set_expected_period(period)?;
+    if cfg.joints.is_empty() {
+        return Err(NodeError::Config {
+            field: "joints",
+            reason: "the node picks joints out of /joint_states by name: set the controller parameter `joints` (e.g. [joint1, joint2])".into(),
+        });
+    }
+    Ok((cfg, period))
+}
+
+/// The node's topics, subscriptions, publishers and parameter services: what the DDS-in
+/// thread reads, and the command and diagnostics publishers of the DDS-out thread.
+fn create_endpoints(
+    node: &mut Node,
+    fqn: &str,
+    config: &NodeConfig,
+) -> Result<
+    (
+        Endpoints,
+        Publisher<Float64MultiArray>,
+        Publisher<Float64MultiArray>,
+    ),
+    NodeError,
+> {
+    let resolve = |field: &'static str, topic: &str| -> Result<Name, NodeError> {
+        topic_name(topic, fqn).map_err(|reason| NodeError::Config { field, reason })
+    };
+    let f64_array = Float64MultiArray::type_name;
+    let topic = |node: &mut Node, n: &Name, ty, qos: &ros2_client::QosProfile| {
+        node.create_topic(n, ty, qos)
+            .map_err(|e| NodeError::dds(format!("topic {n}"), e))
+    };
+    let reference_t = topic(
+        node,
+        &resolve("reference", "~/reference")?,
+        f64_array(),
+        &dds::reliable_reader(),
+    )?;
+    let diagnostics_t = topic(
+        node,
+        &resolve("diagnostics", "~/diagnostics")?,
+        f64_array(),
+        &dds::diagnostics_writer(),
+    )?;
+    let commands_t = topic(
+        node,
+        &resolve("command_topic", &config.command_topic)?,
+        f64_array(),
+        &dds::latest_value_writer(),
+    )?;
+    let joint_states_t = topic(
+        node,
+        &resolve("joint_states_topic", &config.joint_states_topic)?,
+        JointState::type_name(),
+        &dds::joint_state_reader(),
+    )?;
+    let reference = node
+        .create_subscription(&reference_t, None)
+        .map_err(|e| NodeError::dds("the ~/reference subscription", e))?;
+    let joint_states = node
+        .create_subscription(&joint_states_t, None)
+        .map_err(|e| NodeError::dds("the joint states subscription", e))?;
+    let diagnostics = node
+        .create_publisher(&diagnostics_t, None)
+        .map_err(|e| NodeError::dds("the ~/diagnostics publisher", e))?;
+    let commands = node
+        .create_publisher(&commands_t, None)
+        .map_err(|e| NodeError::dds("the command publisher", e))?;
+    let services = Services::create(node, fqn, config.service_mapping)?;
+    let endpoints = Endpoints {
+        joint_states,
+        reference,
+        services,
+    };
+    Ok((endpoints, commands, diagnostics))
+}
+
+/// Starts the `mpc-rt` thread. `SCHED_FIFO` is set from inside the thread, before its first
+/// tick; the result comes back here to be logged (the RT thread does not log). Returns the
+/// priority in effect (`None` when none was asked for or the system refused it).
+fn spawn_realtime(
+    control: ControlLoop,
+    priority: Option<u8>,
+) -> Result<(JoinHandle<MpcController>, Option<u8>), NodeError> {
+    let (fifo_tx, fifo_rx) = std::sync::mpsc::sync_channel(1);
+    let rt = spawn("mpc-rt", move || {
+        let _ = fifo_tx.send(priority.map(set_current_thread_fifo));
+        control.run()
+    })?;
+    let realtime_priority = match fifo_rx.recv() {
+        Ok(Some(Ok(()))) => {
+            info!(target: LOG, "mpc-rt runs under SCHED_FIFO priority {}", priority.unwrap_or(0));
+            priority
+        }
+        Ok(Some(Err(e))) => {
+            warn!(target: LOG, "{e}");
+            None
+        }
+        _ => None,
+    };
+    Ok((rt, realtime_priority))
+}
+
 impl MpcNode {
     /// Configures the controller if it is not yet (it must be initialised, with its parameters
     /// loaded and a model given in code or in `A_data`/`B_data`), creates the ROS 2 node and
@@ -164,30 +292,7 @@ impl MpcNode {
     /// arrives (that state becomes the initial reference, u₋₁ = 0).
     pub fn start(mut controller: MpcController, config: NodeConfig) -> Result<Self, NodeError> {
         config.validate()?;
-        match controller.state() {
-            LifecycleState::Unconfigured => controller.on_configure()?,
-            LifecycleState::Inactive => {}
-            other => {
-                return Err(NodeError::Config {
-                    field: "controller",
-                    reason: format!(
-                        "the controller must be unconfigured or inactive (initialised with on_init, parameters loaded), it is {other}"
-                    ),
-                })
-            }
-        }
-        let cfg = controller.config().expect("configured above").clone();
-        let period = match config.rate_hz {
-            Some(hz) => Duration::from_secs_f64(1.0 / hz),
-            None => Duration::from_secs_f64(cfg.dt),
-        };
-        controller.set_expected_period(period)?;
-        if cfg.joints.is_empty() {
-            return Err(NodeError::Config {
-                field: "joints",
-                reason: "the node picks joints out of /joint_states by name: set the controller parameter `joints` (e.g. [joint1, joint2])".into(),
-            });
-        }
+        let (cfg, period) = prepare_controller(&mut controller, &config)?;
 
         let fqn = config.fully_qualified_name();
         let name = node_name(&config.namespace, &config.node_name)?;
@@ -198,52 +303,7 @@ impl MpcNode {
         let mut node = ctx
             .new_node(name, options)
             .map_err(|e| NodeError::dds(format!("node {fqn}"), e))?;
-
-        let resolve = |field: &'static str, topic: &str| -> Result<Name, NodeError> {
-            topic_name(topic, &fqn).map_err(|reason| NodeError::Config { field, reason })
-        };
-        let f64_array = Float64MultiArray::type_name;
-        let topic = |node: &mut Node, n: &Name, ty, qos: &ros2_client::QosProfile| {
-            node.create_topic(n, ty, qos)
-                .map_err(|e| NodeError::dds(format!("topic {n}"), e))
-        };
-        let reference_t = topic(
-            &mut node,
-            &resolve("reference", "~/reference")?,
-            f64_array(),
-            &dds::reliable_reader(),
-        )?;
-        let diagnostics_t = topic(
-            &mut node,
-            &resolve("diagnostics", "~/diagnostics")?,
-            f64_array(),
-            &dds::diagnostics_writer(),
-        )?;
-        let commands_t = topic(
-            &mut node,
-            &resolve("command_topic", &config.command_topic)?,
-            f64_array(),
-            &dds::latest_value_writer(),
-        )?;
-        let joint_states_t = topic(
-            &mut node,
-            &resolve("joint_states_topic", &config.joint_states_topic)?,
-            JointState::type_name(),
-            &dds::joint_state_reader(),
-        )?;
-        let reference = node
-            .create_subscription(&reference_t, None)
-            .map_err(|e| NodeError::dds("the ~/reference subscription", e))?;
-        let joint_states = node
-            .create_subscription(&joint_states_t, None)
-            .map_err(|e| NodeError::dds("the joint states subscription", e))?;
-        let diagnostics = node
-            .create_publisher(&diagnostics_t, None)
-            .map_err(|e| NodeError::dds("the ~/diagnostics publisher", e))?;
-        let commands = node
-            .create_publisher(&commands_t, None)
-            .map_err(|e| NodeError::dds("the command publisher", e))?;
-        let services = Services::create(&mut node, &fqn, config.service_mapping)?;
+        let (endpoints, commands, diagnostics) = create_endpoints(&mut node, &fqn, &config)?;
 
         let shared = Arc::new(Shared::new());
         let (stop_in, stop_rx) = futures::channel::oneshot::channel();
@@ -273,11 +333,7 @@ impl MpcNode {
         let out = spawn("mpc-dds-out", move || outputs.run())?;
         let inputs = Inputs {
             node,
-            endpoints: Endpoints {
-                joint_states,
-                reference,
-                services,
-            },
+            endpoints,
             handlers: Handlers {
                 map: JointStateMap::new(&cfg.joints),
                 state_tx,
@@ -290,25 +346,7 @@ impl MpcNode {
         };
         let input = spawn("mpc-dds-in", move || inputs.run())?;
         control.notify(out.thread().clone());
-        // SCHED_FIFO is set from inside the thread, before its first tick; the result comes
-        // back here to be logged (the RT thread does not log).
-        let priority = config.rt_priority;
-        let (fifo_tx, fifo_rx) = std::sync::mpsc::sync_channel(1);
-        let rt = spawn("mpc-rt", move || {
-            let _ = fifo_tx.send(priority.map(set_current_thread_fifo));
-            control.run()
-        })?;
-        let realtime_priority = match fifo_rx.recv() {
-            Ok(Some(Ok(()))) => {
-                info!(target: LOG, "mpc-rt runs under SCHED_FIFO priority {}", priority.unwrap_or(0));
-                priority
-            }
-            Ok(Some(Err(e))) => {
-                warn!(target: LOG, "{e}");
-                None
-            }
-            _ => None,
-        };
+        let (rt, realtime_priority) = spawn_realtime(control, config.rt_priority)?;
         info!(
             target: LOG,
             "{fqn} on ROS_DOMAIN_ID {domain_id} ({:?} discovery): {:.1} Hz, joints {:?}, \
@@ -598,6 +636,10 @@ impl Inputs {
     }
 }
 
+/// The DDS-in thread's event loop. Longer than a screen on purpose: one `select!` over every
+/// stream the thread serves (joint states, references, six parameter services, the spinner,
+/// stop) is a flat dispatch table with one short arm per stream; the arms already call out to
+/// the handlers and to [`parameters`].
 async fn serve(
     node: &Node,
     e: &Endpoints,

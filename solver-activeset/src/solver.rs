@@ -581,6 +581,12 @@ fn most_violated(
 
 /// The dual active-set loop (see the crate docs). On entry the working set is
 /// factored and `λ = 0`, which is dual feasible for any working set.
+///
+/// Longer than a screen on purpose: one iteration (pick the most violated constraint, step
+/// direction, partial/full step, drop or add, refactor) reads top to bottom as the algorithm
+/// in the crate docs, and its state (step lengths, the blocking index, the last addition that
+/// guards against cycling) is shared across those phases; split into functions it would be
+/// passed around as a bundle of `&mut`s without making any phase testable on its own.
 fn iterate(
     p: &DenseQp,
     tr: &Transform,
