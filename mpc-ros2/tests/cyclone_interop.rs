@@ -126,7 +126,8 @@ fn interop(domain: u16, mapping: ServiceMapping, arg: &str) {
         };
         MpcNode::start(common::controller(), cfg).unwrap()
     };
-    let (s, ok) = node.wait_until(Duration::from_secs(15), |s| s.status == NodeStatus::Active);
+    // Every wait is on an event with a generous bound (a loaded machine is slower, not wrong).
+    let (s, ok) = node.wait_until(Duration::from_secs(30), |s| s.status == NodeStatus::Active);
     assert!(ok, "{s:#?}");
 
     let (code, out, err) = run_peer(domain, arg);
@@ -139,14 +140,15 @@ fn interop(domain: u16, mapping: ServiceMapping, arg: &str) {
     assert_eq!(report["set_q_diag"][0]["successful"], true);
     assert_eq!(report["set_horizon"][0]["successful"], false);
 
-    // The node saw it all from its side too.
-    let s = node.stats();
-    assert!(s.references_accepted >= 1, "{s:#?}");
-    assert!(
-        s.parameter_sets_accepted >= 1 && s.parameter_sets_refused >= 1,
-        "{s:#?}"
-    );
-    let (s, ok) = node.wait_until(Duration::from_secs(2), |s| {
+    // The node saw it all from its side too (the reference may still be in flight when the
+    // peer exits).
+    let (s, ok) = node.wait_until(Duration::from_secs(30), |s| {
+        s.references_accepted >= 1
+            && s.parameter_sets_accepted >= 1
+            && s.parameter_sets_refused >= 1
+    });
+    assert!(ok, "{s:#?}");
+    let (s, ok) = node.wait_until(Duration::from_secs(30), |s| {
         s.controller.retunes_applied >= 1
     });
     assert!(ok, "the Q_diag set by Cyclone took effect: {s:#?}");

@@ -1,6 +1,11 @@
 //! The node against a simulated robot over DDS on loopback: closed-loop tracking, a malformed
 //! reference, live retuning and a refused parameter, stale joint states. Each test uses its own
-//! ROS_DOMAIN_ID so they can run in parallel without cross-talk; every wait is bounded.
+//! ROS_DOMAIN_ID so they can run in parallel without cross-talk.
+//!
+//! Every wait is on an event — a counter reaching a value, the plant reaching a state — with a
+//! generous bound ([`EVENT`]), never a fixed sleep followed by a count: a loaded 2-core machine
+//! may run the loop slower, but not differently. The only fixed windows are where the claim is
+//! that something does *not* happen (commands stop while stale).
 
 mod common;
 
@@ -10,7 +15,9 @@ use mpc_ros2::peer::Peer;
 use mpc_ros2::{MpcNode, NodeConfig, NodeStatus, ServiceMapping, StalePolicy};
 use std::time::{Duration, Instant};
 
-const DISCOVERY: Duration = Duration::from_secs(15);
+const DISCOVERY: Duration = Duration::from_secs(30);
+/// Bound on waiting for anything that should happen within a second or two.
+const EVENT: Duration = Duration::from_secs(30);
 
 fn wait_active(node: &MpcNode) {
     let (s, ok) = node.wait_until(DISCOVERY, |s| s.status == NodeStatus::Active);
@@ -57,28 +64,30 @@ fn closed_loop_tracks_a_setpoint_and_drops_a_malformed_reference() {
     send_reference(&node, &reference, &setpoint);
     assert_eq!(node.stats().references_accepted, 1);
 
-    // Three seconds of closed loop across two DDS participants.
-    std::thread::sleep(Duration::from_secs(3));
-    let x = plant.state();
+    // Closed loop across two DDS participants (about 3 s on an idle machine): the plant
+    // settles at the setpoint after at least 250 commands.
+    let settled = eventually(EVENT, || {
+        let x = plant.state();
+        let s = node.stats();
+        ((x[0] - 0.3).abs() < 0.01
+            && (x[2] + 0.2).abs() < 0.01
+            && x[1].abs() < 0.05
+            && x[3].abs() < 0.05
+            && s.commands_published >= 250
+            && s.controller.optimal >= 250
+            && plant.commands_seen() >= 250)
+            .then_some(())
+    });
+    let (x, s) = (plant.state(), node.stats());
     assert!(
-        (x[0] - 0.3).abs() < 0.01 && (x[2] + 0.2).abs() < 0.01,
-        "positions {x:?} should have reached the setpoint {setpoint:?}"
+        settled.is_some(),
+        "positions {x:?} should have reached the setpoint {setpoint:?} and settled: {s:#?}"
     );
-    assert!(
-        x[1].abs() < 0.05 && x[3].abs() < 0.05,
-        "velocities {x:?} should have settled"
-    );
-    let s = node.stats();
-    assert!(s.commands_published >= 250, "{s:#?}");
-    assert!(s.controller.optimal >= 250, "{s:#?}");
     assert_eq!(s.controller.fallbacks, 0, "{s:#?}");
     assert_eq!(s.stale_events, 0, "{s:#?}");
-    assert!(plant.commands_seen() >= 250);
 
     // Diagnostics as a ROS tool sees them: 32 values for nx = 4, nu = 2, reference in force.
-    let d = diagnostics
-        .wait(Duration::from_secs(5))
-        .expect("diagnostics arrive");
+    let d = diagnostics.wait(EVENT).expect("diagnostics arrive");
     assert_eq!(d.len(), 32);
     assert_eq!((d[0], d[1]), (4.0, 2.0));
     assert_eq!(&d[9..13], &setpoint, "reference block of the diagnostics");
@@ -90,17 +99,14 @@ fn closed_loop_tracks_a_setpoint_and_drops_a_malformed_reference() {
     send_reference(&node, &reference, &[1.0, 2.0, 3.0]);
     // And a non-finite one.
     send_reference(&node, &reference, &[0.0, 0.0, f64::NAN, 0.0]);
-    std::thread::sleep(Duration::from_millis(500));
-    let after = node.stats();
+    let (after, ran_on) = node.wait_until(EVENT, |s| {
+        s.ticks >= before.ticks + 40 && s.commands_published >= before.commands_published + 40
+    });
+    assert!(ran_on, "the loop kept running: {after:#?}");
     assert_eq!(after.references_rejected, 2, "{after:#?}");
     assert_eq!(after.references_accepted, before.references_accepted);
-    assert!(
-        after.ticks >= before.ticks + 40,
-        "the loop kept running: {after:#?}"
-    );
-    assert!(after.commands_published >= before.commands_published + 40);
     assert_eq!(after.status, NodeStatus::Active);
-    let d = diagnostics.wait(Duration::from_secs(5)).unwrap();
+    let d = diagnostics.wait(EVENT).unwrap();
     assert_eq!(
         &d[9..13],
         &setpoint,
@@ -125,7 +131,7 @@ fn a_live_retune_takes_effect_and_a_reconfigure_parameter_is_refused() {
     let mut peer = Peer::start("tuner", "/mpc_controller", &dds(domain)).unwrap();
     let reference = peer.reference_publisher().unwrap();
     let params = peer.parameter_client(ServiceMapping::FastDds).unwrap();
-    let t = Duration::from_secs(10);
+    let t = EVENT;
 
     // Declared parameters are readable with their values.
     let got = params
@@ -139,16 +145,26 @@ fn a_live_retune_takes_effect_and_a_reconfigure_parameter_is_refused() {
     send_reference(&node, &reference, &[0.2, 0.0, 0.2, 0.0]);
     let aggressive = max_effort_over(&plant, Duration::from_millis(800));
     assert!(aggressive > 2.9, "max effort with R = 0.1: {aggressive}");
-    std::thread::sleep(Duration::from_millis(1500));
+    // Let the step settle before retuning, so the step back starts from rest.
+    let settled = eventually(EVENT, || {
+        let x = plant.state();
+        x.iter()
+            .zip([0.2, 0.0, 0.2, 0.0])
+            .all(|(x, r)| (x - r).abs() < 0.01)
+            .then_some(())
+    });
+    assert!(
+        settled.is_some(),
+        "the 0.2 rad step settles: {:?}",
+        plant.state()
+    );
 
     // Retune R live (integers, as `ros2 param set ... "[1000, 1000]"` sends them).
     let r = params
         .set("R_diag", &ParamValue::IntegerArray(vec![1000, 1000]), t)
         .unwrap();
     assert_eq!(r, Ok(()));
-    let (s, ok) = node.wait_until(Duration::from_secs(2), |s| {
-        s.controller.retunes_applied == 1
-    });
+    let (s, ok) = node.wait_until(EVENT, |s| s.controller.retunes_applied == 1);
     assert!(ok, "retune applied at the next cycle: {s:#?}");
     assert_eq!(
         params.get(&["R_diag"], t).unwrap()[0],
@@ -205,44 +221,55 @@ fn stale_case(domain: u16, policy: StalePolicy) {
     };
     let node = MpcNode::start(common::controller(), cfg).unwrap();
     wait_active(&node);
-    std::thread::sleep(Duration::from_millis(300));
+    let (s, ok) = node.wait_until(EVENT, |s| s.commands_published >= 20);
+    assert!(ok, "commanding before the joint states stop: {s:#?}");
 
     plant
         .publishing
         .store(false, std::sync::atomic::Ordering::Relaxed);
-    let (s, ok) = node.wait_until(Duration::from_secs(2), |s| s.status == NodeStatus::Stale);
+    let (s, ok) = node.wait_until(EVENT, |s| s.status == NodeStatus::Stale);
     assert!(ok, "{s:#?}");
     assert_eq!(s.stale_events, 1);
     let published = s.commands_published;
     let seen = plant.commands_seen();
-    std::thread::sleep(Duration::from_millis(400));
-    let s = node.stats();
-    match policy {
+    let s = match policy {
         StalePolicy::StopPublishing => {
+            // A claim that nothing happens needs a window: 400 ms is 40 periods.
+            std::thread::sleep(Duration::from_millis(400));
+            let s = node.stats();
             assert!(
                 s.commands_published <= published + 1,
                 "stopped commanding: {s:#?}"
             );
             assert!(plant.commands_seen() <= seen + 1);
+            s
         }
         StalePolicy::PublishZero => {
-            assert!(s.commands_published >= published + 20, "{s:#?}");
-            assert_eq!(plant.effort(), [0.0, 0.0], "zero effort while stale");
+            let (s, ok) = node.wait_until(EVENT, |s| s.commands_published >= published + 20);
+            assert!(ok, "{s:#?}");
+            let zero = eventually(EVENT, || (plant.effort() == [0.0, 0.0]).then_some(()));
+            assert!(
+                zero.is_some(),
+                "zero effort while stale: {:?}",
+                plant.effort()
+            );
+            s
         }
-    }
+    };
     let cycles = s.controller.cycles;
 
     plant
         .publishing
         .store(true, std::sync::atomic::Ordering::Relaxed);
-    let (s, ok) = node.wait_until(Duration::from_secs(2), |s| s.status == NodeStatus::Active);
+    let (s, ok) = node.wait_until(EVENT, |s| s.status == NodeStatus::Active);
     assert!(ok, "{s:#?}");
-    std::thread::sleep(Duration::from_millis(300));
-    let s = node.stats();
-    assert!(
-        s.commands_published >= published + 20,
-        "commanding again: {s:#?}"
-    );
+    let resumed = |s: &mpc_ros2::NodeStats| {
+        policy != StalePolicy::StopPublishing || s.controller.cycles > cycles
+    };
+    let (s, ok) = node.wait_until(EVENT, |s| {
+        s.commands_published >= published + 20 && resumed(s)
+    });
+    assert!(ok, "commanding again: {s:#?}");
     let expected_activations = match policy {
         StalePolicy::StopPublishing => 1,
         StalePolicy::PublishZero => 2,

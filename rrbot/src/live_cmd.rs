@@ -189,6 +189,8 @@ fn run_controller(
     options: &LiveOptions,
 ) -> Result<(), CliError> {
     let (node, warnings) = start_controller(scenario, options)?;
+    // Ctrl-C is handled from here on, before the announcement a script may wait for.
+    let stop = stop_flag();
     for w in warnings {
         eprintln!("rrbot live (controller): {w}");
     }
@@ -204,7 +206,6 @@ fn run_controller(
         },
         options.joint_states_topic,
     );
-    let stop = stop_flag();
     if args.stop_on_stdin_eof {
         stop_on_stdin_eof(stop.clone());
     }

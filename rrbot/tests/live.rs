@@ -50,10 +50,11 @@ fn the_arm_tracks_over_dds_through_a_retune_and_a_malformed_reference() {
             Peer::start("rrbot_live_test", "/mpc_controller", &options(domain).dds).unwrap();
         let params = tool.parameter_client(ServiceMapping::FastDds).unwrap();
         let refs = tool.reference_publisher().unwrap();
-        std::thread::sleep(Duration::from_millis(500));
+        // Waits are on events with generous bounds: the service call waits for its answer,
+        // the malformed reference is sent until the node has counted it.
         let set = |name: &str, v: Vec<f64>| {
             params
-                .set(name, &ParamValue::DoubleArray(v), Duration::from_secs(5))
+                .set(name, &ParamValue::DoubleArray(v), Duration::from_secs(30))
                 .expect("the parameter service answers")
         };
         // The tracking scenario's R, doubled: accepted while active.
@@ -61,8 +62,10 @@ fn the_arm_tracks_over_dds_through_a_retune_and_a_malformed_reference() {
         // Negative weights are refused, with the reason.
         let refused = set("Q_diag", vec![-1.0, 0.0, 0.0, 0.0]).unwrap_err();
         assert!(refused.contains("Q_diag"), "{refused}");
-        // Three values are neither a setpoint (4) nor a preview (N·4): dropped.
-        for _ in 0..5 {
+        // Three values are neither a setpoint (4) nor a preview (N·4): dropped. Sent until the
+        // node has rejected one (its subscription may match the new publisher late) or the
+        // run ends.
+        while node.stats().references_rejected == 0 && !run.is_finished() {
             refs.publish(&[0.1, 0.0, 0.1]).unwrap();
             std::thread::sleep(Duration::from_millis(20));
         }
@@ -173,6 +176,55 @@ fn bad_live_arguments_name_the_option() {
     assert!(!err.contains("panicked"), "{err}");
 }
 
+/// Bound on waiting for an event of a child process (discovery, a line on stderr).
+const EVENT: Duration = Duration::from_secs(30);
+
+/// Starts `rrbot` with `args`, stdout and stderr piped; a thread forwards stderr line by line
+/// so that a test can wait for what the process says.
+fn spawn_rrbot(args: &[&str]) -> (std::process::Child, std::sync::mpsc::Receiver<String>) {
+    use std::io::BufRead;
+    use std::process::Stdio;
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_rrbot"))
+        .args(args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let stderr = std::io::BufReader::new(child.stderr.take().unwrap());
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        for line in stderr.lines().map_while(Result::ok) {
+            if tx.send(line).is_err() {
+                break;
+            }
+        }
+    });
+    (child, rx)
+}
+
+/// Collects stderr lines into `seen` until one contains `marker` (true) or [`EVENT`] passes
+/// or the stream ends (false).
+fn wait_for_line(
+    lines: &std::sync::mpsc::Receiver<String>,
+    marker: &str,
+    seen: &mut String,
+) -> bool {
+    let end = std::time::Instant::now() + EVENT;
+    while let Some(left) = end.checked_duration_since(std::time::Instant::now()) {
+        match lines.recv_timeout(left) {
+            Ok(line) => {
+                seen.push_str(&line);
+                seen.push('\n');
+                if line.contains(marker) {
+                    return true;
+                }
+            }
+            Err(_) => return false,
+        }
+    }
+    false
+}
+
 /// Sends SIGINT (what Ctrl-C sends) to a process.
 fn interrupt(pid: u32) {
     let ok = std::process::Command::new("kill")
@@ -187,28 +239,29 @@ fn interrupt(pid: u32) {
 /// recorded and says the run was stopped early; its controller child stops with it.
 #[test]
 fn ctrl_c_stops_a_live_run_and_keeps_what_was_recorded() {
-    use std::process::Stdio;
     let dir = temp("interrupted");
-    let child = std::process::Command::new(env!("CARGO_BIN_EXE_rrbot"))
-        .args([
-            "live",
-            "--duration",
-            "60",
-            "--domain-id",
-            "166",
-            "--no-plots",
-            "-o",
-            dir.to_str().unwrap(),
-        ])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    // Long enough for discovery and a second or two of control.
-    std::thread::sleep(Duration::from_secs(4));
+    let (child, lines) = spawn_rrbot(&[
+        "live",
+        "--duration",
+        "60",
+        "--domain-id",
+        "166",
+        "--no-plots",
+        "-o",
+        dir.to_str().unwrap(),
+    ]);
+    // Discovery is awaited as an event; then two seconds of control at 100 Hz, four times
+    // the 50 cycles asserted below.
+    let mut err = String::new();
+    let running = wait_for_line(&lines, "controller answered", &mut err);
+    if running {
+        std::thread::sleep(Duration::from_secs(2));
+    }
     interrupt(child.id());
     let o = child.wait_with_output().unwrap();
-    let (out, err) = (stdout(&o), stderr(&o));
+    err.extend(lines.iter().map(|l| l + "\n"));
+    assert!(running, "the controller never answered: {err}");
+    let out = stdout(&o);
     assert!(o.status.success(), "stdout: {out}\nstderr: {err}");
     assert!(err.contains("stopped after"), "{err}");
     assert!(out.contains("the run was stopped early"), "{out}");
@@ -226,17 +279,14 @@ fn ctrl_c_stops_a_live_run_and_keeps_what_was_recorded() {
 /// `--role controller` runs until Ctrl-C, then prints its counters and exits cleanly.
 #[test]
 fn ctrl_c_stops_the_controller_role_cleanly() {
-    use std::process::Stdio;
-    let child = std::process::Command::new(env!("CARGO_BIN_EXE_rrbot"))
-        .args(["live", "--role", "controller", "--domain-id", "167"])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    std::thread::sleep(Duration::from_millis(1500));
+    let (child, lines) = spawn_rrbot(&["live", "--role", "controller", "--domain-id", "167"]);
+    // The node says it waits for joint states once Ctrl-C is handled.
+    let mut err = String::new();
+    let started = wait_for_line(&lines, "waiting for joint states", &mut err);
     interrupt(child.id());
     let o = child.wait_with_output().unwrap();
-    let err = stderr(&o);
+    err.extend(lines.iter().map(|l| l + "\n"));
+    assert!(started, "the controller never started: {err}");
     assert!(o.status.success(), "{err}");
     assert!(err.contains("ticks"), "{err}");
     assert!(!err.contains("panicked"), "{err}");
