@@ -298,7 +298,7 @@ fn dare_faer(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMatrix<f
     let r_inv = faer_ref(r).llt(Side::Lower).expect("R ≻ 0").inverse();
     let bf = faer_ref(b);
     let mut ak = faer_ref(a).to_owned();
-    let mut gk = &bf * &r_inv * bf.transpose();
+    let mut gk = bf * &r_inv * bf.transpose();
     let mut hk = faer_ref(q).to_owned();
     let eye = Mat::<f64>::identity(n, n);
     for _ in 0..200 {
