@@ -74,19 +74,18 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod bench;
-pub mod hardware;
-pub mod joint_stops;
 #[cfg(feature = "dds")]
 pub mod live;
-pub mod manager;
 pub mod output;
-pub mod plant;
 pub mod prediction;
-pub mod record;
 pub mod reference;
 pub mod scenario;
 pub mod sim;
 pub mod solve;
+
+// The generic closed-loop machinery lives in mpc-sim (shared with every other arm); the
+// paths `rrbot::plant`, `rrbot::hardware`, … stay as they were.
+pub use mpc_sim::{hardware, joint_stops, manager, plant, record};
 
 /// The RRBot description (`rrbot/description/rrbot.urdf`), embedded.
 pub const RRBOT_URDF: &str = include_str!("../description/rrbot.urdf");

@@ -152,7 +152,7 @@ mod tests {
     use super::*;
 
     fn rrbot() -> RigidBodyModel {
-        RigidBodyModel::from_urdf_str(crate::RRBOT_URDF).unwrap()
+        RigidBodyModel::from_urdf_str(crate::RRBOT_URDF_FOR_TESTS).unwrap()
     }
 
     fn momentum(model: &RigidBodyModel, q: &[f64], qd: &[f64]) -> [f64; 2] {

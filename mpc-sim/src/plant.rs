@@ -1,5 +1,6 @@
-//! The simulated robot: the RRBot's nonlinear rigid-body dynamics from its URDF, integrated
-//! with RK4 at a fixed physics step (1 kHz by default).
+//! The simulated robot: an arm's nonlinear rigid-body dynamics from its URDF, integrated
+//! with RK4 at a fixed physics step (1 kHz by default), substepped where the joint damping
+//! is stiff.
 //!
 //! ```text
 //! M(q) q̈ + C(q, q̇) q̇ + g(q) + D q̇ = τ,    τ = sat(τ_cmd, ±τ_max)
@@ -11,6 +12,15 @@
 //! effort is held constant over each physics step (zero-order hold, as a drive between two
 //! commands).
 //!
+//! **Stiff damping.** Damping on a light joint is fast: xArm7's last joint (≈ 10⁻⁴ kg m²,
+//! 2 N m s/rad) relaxes its velocity at `λ ≈ 1.5·10⁴ s⁻¹`, the Z1's at `≈ 3.3·10³ s⁻¹`, and
+//! explicit RK4 is stable only for `h λ < 2.79` — below 0.19 ms and 0.84 ms, not at 1 ms.
+//! Each physics step therefore bounds `λ ≥ λ_max(M⁻¹ D)` at the current configuration
+//! ([`RigidBodyModel::damping_rate_bound`]) and splits the step into
+//! `⌈h λ / `[`MAX_STEP_TIMES_RATE`]`⌉` equal RK4 substeps: plain RK4 (one substep, results
+//! unchanged) on a gently damped arm such as the RRBot, and stable, fourth-order accurate
+//! integration on the stiff ones ([`Plant::substeps`] tells how many the last step took).
+//!
 //! The URDF position limits (`<limit lower upper>`, ±π on the RRBot) are **joint stops**, as
 //! Gazebo enforces joint limits: a joint that would pass one after a step is put on it and
 //! its velocity into the stop is removed by an impulse through the mass matrix (an inelastic
@@ -19,8 +29,17 @@
 //! Nothing here allocates after [`Plant::new`].
 
 use crate::joint_stops::JointStops;
-use model_urdf::{rk4_step, DynamicsError, RigidBodyModel, Rk4Workspace};
+use model_urdf::{rk4_step, DynamicsError, DynamicsWorkspace, RigidBodyModel, Rk4Workspace};
+use nalgebra::DMatrix;
 use thiserror::Error;
+
+/// The largest `substep × damping-rate bound`: well inside RK4's real-axis stability limit
+/// (2.79) and accurate there (the damped mode's one-step factor is within 2 % of `e^{−hλ}`).
+pub const MAX_STEP_TIMES_RATE: f64 = 1.0;
+
+/// More substeps than this per physics step are refused as a modelling error (a damping
+/// rate above ~10⁶ s⁻¹ at 1 ms: a massless joint with damping).
+pub const MAX_SUBSTEPS: usize = 1000;
 
 /// Why a plant could not be built or stepped.
 #[derive(Debug, Error)]
@@ -45,6 +64,15 @@ pub enum PlantError {
     /// The dynamics failed (singular mass matrix, non-finite state).
     #[error("plant dynamics: {0}")]
     Dynamics(DynamicsError),
+    /// The joint damping is so stiff that a physics step would need more than
+    /// [`MAX_SUBSTEPS`] substeps.
+    #[error("the joint damping rate bound {rate:.3e} 1/s needs more than {MAX_SUBSTEPS} RK4 substeps per physics step of {step} s (a damped joint with almost no inertia?)")]
+    TooStiff {
+        /// The damping-rate bound (1/s).
+        rate: f64,
+        /// The physics step (s).
+        step: f64,
+    },
 }
 
 // `From` by hand, not `#[from]`: the message already shows the inner error, so it must not
@@ -68,6 +96,10 @@ pub struct Plant {
     stops: JointStops,
     saturations: u64,
     steps: u64,
+    /// Scratch of the stiffness bound.
+    bound_ws: DynamicsWorkspace,
+    inverse_mass: DMatrix<f64>,
+    substeps: usize,
 }
 
 fn check(what: &'static str, v: &[f64], n: usize) -> Result<(), PlantError> {
@@ -100,16 +132,13 @@ impl Plant {
         let n = model.dof();
         check("initial positions", q0, n)?;
         check("initial velocities", qd0, n)?;
-        let effort_limit = model
-            .chain()
-            .joints
-            .iter()
-            .map(|j| {
-                j.limits.effort.ok_or_else(|| PlantError::NoEffortLimit {
-                    joint: j.name.clone(),
-                })
-            })
-            .collect::<Result<Vec<_>, _>>()?;
+        let effort_limit = model.chain().effort_limits().map_err(|e| match e {
+            model_urdf::UrdfError::NoEffortLimit { joint } => PlantError::NoEffortLimit { joint },
+            other => PlantError::BadValue {
+                what: "effort limits",
+                message: other.to_string(),
+            },
+        })?;
         let stops = JointStops::new(&model);
         if let Some(i) = stops.first_outside(q0) {
             let (lo, hi) = stops.limits(i);
@@ -123,7 +152,6 @@ impl Plant {
         }
         Ok(Self {
             ws: Rk4Workspace::new(&model),
-            model,
             step,
             q: q0.to_vec(),
             qd: qd0.to_vec(),
@@ -132,7 +160,16 @@ impl Plant {
             stops,
             saturations: 0,
             steps: 0,
+            bound_ws: model.workspace(),
+            inverse_mass: DMatrix::zeros(n, n),
+            substeps: 1,
+            model,
         })
+    }
+
+    /// RK4 substeps the last physics step took (1 unless the damping is stiff).
+    pub fn substeps(&self) -> usize {
+        self.substeps
     }
 
     /// Degrees of freedom.
@@ -198,18 +235,36 @@ impl Plant {
         Ok(())
     }
 
-    /// Advances one physics step under the held effort, then resolves the joint stops. On an
-    /// error in the integration the state is unchanged.
+    /// Advances one physics step under the held effort, resolving the joint stops. On an
+    /// error the state is that of the last substep that succeeded (all of them finite).
+    ///
+    /// The step is split into [`substeps`](Self::substeps) equal RK4 steps as the damping's
+    /// stiffness at the current configuration requires (see the [module docs](self)); the
+    /// stops are resolved after each.
     pub fn advance(&mut self) -> Result<(), PlantError> {
-        rk4_step(
-            &self.model,
-            &mut self.ws,
-            &mut self.q,
-            &mut self.qd,
-            &self.effort,
-            self.step,
-        )?;
-        self.stops.resolve(&self.model, &mut self.q, &mut self.qd)?;
+        let rate =
+            self.model
+                .damping_rate_bound(&mut self.bound_ws, &self.q, &mut self.inverse_mass)?;
+        let needed = (self.step * rate / MAX_STEP_TIMES_RATE).ceil();
+        if needed.is_nan() || needed > MAX_SUBSTEPS as f64 {
+            return Err(PlantError::TooStiff {
+                rate,
+                step: self.step,
+            });
+        }
+        self.substeps = (needed as usize).max(1);
+        let h = self.step / self.substeps as f64;
+        for _ in 0..self.substeps {
+            rk4_step(
+                &self.model,
+                &mut self.ws,
+                &mut self.q,
+                &mut self.qd,
+                &self.effort,
+                h,
+            )?;
+            self.stops.resolve(&self.model, &mut self.q, &mut self.qd)?;
+        }
         self.steps += 1;
         Ok(())
     }
@@ -220,7 +275,7 @@ mod tests {
     use super::*;
 
     fn rrbot() -> RigidBodyModel {
-        RigidBodyModel::from_urdf_str(crate::RRBOT_URDF).unwrap()
+        RigidBodyModel::from_urdf_str(crate::RRBOT_URDF_FOR_TESTS).unwrap()
     }
 
     #[test]

@@ -155,7 +155,7 @@ mod tests {
 
     #[test]
     fn exports_ros2_control_interface_names_and_rejects_nan() {
-        let model = RigidBodyModel::from_urdf_str(crate::RRBOT_URDF).unwrap();
+        let model = RigidBodyModel::from_urdf_str(crate::RRBOT_URDF_FOR_TESTS).unwrap();
         let plant = Plant::new(model, 1e-3, &[0.1, 0.0], &[0.0, 0.2]).unwrap();
         let mut hw = SimulatedSystem::new(plant);
         assert_eq!(
