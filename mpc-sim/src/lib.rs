@@ -10,7 +10,13 @@
 //! - [`joint_stops`]: the inelastic contact at a stop, resolved through the mass matrix;
 //! - [`hardware`]: a simulated ros2_control `SystemInterface` around the plant;
 //! - [`manager`]: a controller-manager-shaped loop, read → `update()` → write;
-//! - [`record`]: the run log and the rosbag2 folder it becomes.
+//! - [`record`]: the run log and the rosbag2 folder it becomes;
+//! - [`model_cmd`]: `mpc-sim model` (and `rrbot model`): a URDF's dynamics, linearisation and
+//!   damping stiffness at one operating point, as JSON.
+//!
+//! The `mpc-sim` binary: `mpc-sim model --urdf FILE [--tip-link LINK] [--q ...] [--dt S]`.
+//! (The closed loop `mpc-sim sim --urdf FILE` is not there yet: the scenario and loop
+//! modules still live in `rrbot` and move here next.)
 //!
 //! ```
 //! use model_urdf::RigidBodyModel;
@@ -26,7 +32,8 @@
 //! ## Dependencies
 //!
 //! model-urdf (dynamics, limits), mpc-controller (the controller the manager drives),
-//! mpc-rosbag (bags), nalgebra (matrices), thiserror (errors naming what is wrong).
+//! mpc-rosbag (bags), nalgebra (matrices), thiserror (errors naming what is wrong); clap,
+//! serde and serde_json for the command line and its JSON output.
 #![warn(missing_docs)]
 #![forbid(unsafe_code)]
 // Index loops mirror the math (joint i, step k).
@@ -35,6 +42,7 @@
 pub mod hardware;
 pub mod joint_stops;
 pub mod manager;
+pub mod model_cmd;
 pub mod plant;
 pub mod record;
 

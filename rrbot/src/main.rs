@@ -10,12 +10,12 @@ mod bench_cmd;
 mod cli_args;
 #[cfg(feature = "dds")]
 mod live_cmd;
-mod model_cmd;
 mod report_cmd;
 mod sim_cmd;
 mod solve_cmd;
 
 use clap::{Parser, Subcommand};
+use mpc_sim::model_cmd;
 use std::process::ExitCode;
 
 /// The RRBot demo: a two-link arm under linear MPC, with its dynamics from the URDF.

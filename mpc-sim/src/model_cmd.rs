@@ -1,20 +1,25 @@
-//! `rrbot model`: the robot description's dynamics and linearisation at one operating point,
-//! as JSON — for checking a robot (the RRBot by default, or any serial-chain URDF) before
-//! handing its model to the controller.
+//! `mpc-sim model` / `rrbot model`: the robot description's dynamics and linearisation at
+//! one operating point, as JSON — for checking a robot (any serial arm's URDF, a chain of a
+//! tree through `--tip-link`; the RRBot by default in `rrbot`) before handing its model to
+//! the controller.
 
 use clap::Args;
-use model_urdf::{DerivativeMethod, RigidBodyModel};
+use model_urdf::{Chain, ChainOptions, DerivativeMethod, RigidBodyModel};
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 use std::path::PathBuf;
 
-/// Arguments of `rrbot model`.
+/// Arguments of `model`.
 #[derive(Debug, Args)]
 pub struct ModelArgs {
-    /// URDF file to read (a serial chain of revolute/continuous/prismatic joints). Default:
-    /// the RRBot description built into this binary.
+    /// URDF file to read (a serial chain of revolute/continuous/prismatic joints, mimic
+    /// joints allowed). Default (rrbot only): the RRBot description built into the binary.
     #[arg(long, value_name = "FILE")]
     pub urdf: Option<PathBuf>,
+    /// Control the chain from the root link to this link; every other branch of the tree is
+    /// folded in as a fixed body (e.g. `arm_left_7_link` of a humanoid).
+    #[arg(long, value_name = "LINK")]
+    pub tip_link: Option<String>,
     /// Joint positions of the operating point, comma-separated, one per moving joint in chain
     /// order (rad or m). Default: all zero (the RRBot upright).
     #[arg(long, value_name = "Q1,Q2,...", allow_hyphen_values = true)]
@@ -48,7 +53,7 @@ pub struct Eigenvalue {
     pub im: f64,
 }
 
-/// What `rrbot model` prints. Matrices are lists of rows; the state is interleaved
+/// What `model` prints. Matrices are lists of rows; the state is interleaved
 /// `[q1, qd1, q2, qd2, ...]`.
 #[derive(Debug, Serialize)]
 pub struct ModelReport {
@@ -56,6 +61,13 @@ pub struct ModelReport {
     pub robot: String,
     /// The moving joints, root first (the order of q, qd, u).
     pub joints: Vec<String>,
+    /// The mimic joints, each as `name = k · leader + offset`.
+    pub mimics: Vec<String>,
+    /// URDF effort limit per joint (`null`: none stated).
+    pub effort_limits: Vec<Option<f64>>,
+    /// Upper bound on the damping rate λ_max(M⁻¹D) at q (1/s): explicit RK4 needs steps
+    /// below ≈ 2.79/λ, so the simulated plant substeps where it is large.
+    pub damping_rate_bound: f64,
     /// The state names, interleaved.
     pub state: Vec<String>,
     /// Operating point: positions.
@@ -102,7 +114,7 @@ pub struct ModelReport {
     pub eigenvalues_a_d: Vec<Eigenvalue>,
 }
 
-/// Why `rrbot model` could not answer.
+/// Why `model` could not answer.
 #[derive(Debug, thiserror::Error)]
 pub enum ModelCmdError {
     /// A list argument is malformed or has the wrong length.
@@ -183,10 +195,14 @@ pub fn run(args: &ModelArgs, builtin_urdf: &str) -> Result<ModelReport, ModelCmd
             message: format!("must be a finite number of seconds > 0, got {}", args.dt),
         });
     }
-    let model = match &args.urdf {
-        Some(path) => RigidBodyModel::from_urdf_file(path)?,
-        None => RigidBodyModel::from_urdf_str(builtin_urdf)?,
+    let options = ChainOptions {
+        tip_link: args.tip_link.clone(),
+        ..ChainOptions::default()
     };
+    let model = RigidBodyModel::new(match &args.urdf {
+        Some(path) => Chain::from_urdf_file_with(path, &options)?,
+        None => Chain::from_urdf_str_with(builtin_urdf, &options)?,
+    });
     let n = model.dof();
     let joints: Vec<String> = model
         .chain()
@@ -212,8 +228,25 @@ pub fn run(args: &ModelArgs, builtin_urdf: &str) -> Result<ModelReport, ModelCmd
     let lin = model.linearize(&q, &qd, &u, method)?;
     let discrete = lin.discretize(args.dt)?;
     let vec = |v: &DVector<f64>| v.as_slice().to_vec();
+    let chain = model.chain();
+    let mimics = chain
+        .mimics
+        .iter()
+        .map(|m| {
+            let leader = &chain.joints[m.leader].name;
+            format!(
+                "{} = {} · {leader} + {}",
+                m.joint.name, m.multiplier, m.offset
+            )
+        })
+        .collect();
+    let mut minv = DMatrix::zeros(n, n);
+    let damping_rate_bound = model.damping_rate_bound(&mut model.workspace(), &q, &mut minv)?;
     Ok(ModelReport {
-        robot: model.chain().robot_name.clone(),
+        robot: chain.robot_name.clone(),
+        mimics,
+        effort_limits: chain.joints.iter().map(|j| j.limits.effort).collect(),
+        damping_rate_bound,
         state: joints
             .iter()
             .flat_map(|j| [format!("{j}/position"), format!("{j}/velocity")])
@@ -250,6 +283,7 @@ mod tests {
     fn args(q: Option<&str>, u: Option<&str>) -> ModelArgs {
         ModelArgs {
             urdf: None,
+            tip_link: None,
             q: q.map(String::from),
             qd: None,
             u: u.map(String::from),
@@ -260,7 +294,7 @@ mod tests {
 
     #[test]
     fn upright_rrbot_is_an_unstable_equilibrium() {
-        let r = run(&args(None, None), rrbot::RRBOT_URDF).unwrap();
+        let r = run(&args(None, None), crate::RRBOT_URDF_FOR_TESTS).unwrap();
         assert_eq!(r.joints, ["joint1", "joint2"]);
         assert!(r.u_is_static_hold);
         assert!(r.f0.iter().all(|f| f.abs() < 1e-15));
@@ -273,7 +307,7 @@ mod tests {
     fn horizontal_arm_hold_is_17_7_newton_metres() {
         let r = run(
             &args(Some("1.5707963267948966, 0"), None),
-            rrbot::RRBOT_URDF,
+            crate::RRBOT_URDF_FOR_TESTS,
         )
         .unwrap();
         assert!((r.u[0] + 17.658).abs() < 1e-9);
@@ -291,18 +325,22 @@ mod tests {
             (Some("0.1,NaN"), None, "--q: value 2 is NaN"),
             (None, Some("1,2,3"), "--u: expected 2"),
         ] {
-            let e = run(&args(q, u), rrbot::RRBOT_URDF).unwrap_err().to_string();
+            let e = run(&args(q, u), crate::RRBOT_URDF_FOR_TESTS)
+                .unwrap_err()
+                .to_string();
             assert!(e.starts_with(needle), "{e}");
         }
         let mut a = args(None, None);
         a.dt = 0.0;
-        assert!(run(&a, rrbot::RRBOT_URDF)
+        assert!(run(&a, crate::RRBOT_URDF_FOR_TESTS)
             .unwrap_err()
             .to_string()
             .starts_with("--dt"));
         a.dt = 0.01;
         a.urdf = Some("/no/such/robot.urdf".into());
-        let e = run(&a, rrbot::RRBOT_URDF).unwrap_err().to_string();
+        let e = run(&a, crate::RRBOT_URDF_FOR_TESTS)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("/no/such/robot.urdf"), "{e}");
     }
 }
