@@ -1,0 +1,102 @@
+# mpc_ros2_control: the Rust MPC controller (crate mpc-capi, a staticlib behind a C header)
+# as a ros2_control chainable controller plugin. Needs a Rust toolchain (cargo) on PATH.
+cmake_minimum_required(VERSION 3.16)
+project(mpc_ros2_control LANGUAGES CXX)
+
+if(NOT CMAKE_CXX_STANDARD)
+  set(CMAKE_CXX_STANDARD 17)
+  set(CMAKE_CXX_STANDARD_REQUIRED ON)
+endif()
+if(CMAKE_CXX_COMPILER_ID MATCHES "(GNU|Clang)")
+  add_compile_options(-Wall -Wextra -Wpedantic)
+endif()
+
+set(THIS_PACKAGE_INCLUDE_DEPENDS
+  controller_interface
+  hardware_interface
+  pluginlib
+  rclcpp
+  rclcpp_lifecycle
+  realtime_tools
+  std_msgs
+)
+
+find_package(ament_cmake REQUIRED)
+foreach(dependency IN ITEMS ${THIS_PACKAGE_INCLUDE_DEPENDS})
+  find_package(${dependency} REQUIRED)
+endforeach()
+
+# ---------------------------------------------------------------- the Rust staticlib
+# The Cargo workspace is the repository this package sits in (ros2/mpc_ros2_control -> ../..).
+set(MPC_WORKSPACE_ROOT "${CMAKE_CURRENT_SOURCE_DIR}/../.." CACHE PATH
+  "Root of the mpc Cargo workspace (the directory holding Cargo.toml)")
+get_filename_component(MPC_WORKSPACE_ROOT "${MPC_WORKSPACE_ROOT}" ABSOLUTE)
+if(NOT EXISTS "${MPC_WORKSPACE_ROOT}/Cargo.toml")
+  message(FATAL_ERROR "MPC_WORKSPACE_ROOT=${MPC_WORKSPACE_ROOT} holds no Cargo.toml")
+endif()
+find_program(CARGO_EXECUTABLE cargo HINTS "$ENV{HOME}/.cargo/bin")
+if(NOT CARGO_EXECUTABLE)
+  message(FATAL_ERROR "cargo not found: install a Rust toolchain (https://rustup.rs)")
+endif()
+
+# Cargo's output stays inside this build directory (nothing is written into the sources).
+set(MPC_CARGO_TARGET_DIR "${CMAKE_CURRENT_BINARY_DIR}/cargo-target")
+set(MPC_CAPI_LIBRARY
+  "${MPC_CARGO_TARGET_DIR}/release/${CMAKE_STATIC_LIBRARY_PREFIX}mpc_capi${CMAKE_STATIC_LIBRARY_SUFFIX}")
+
+# Always run: cargo knows the Rust sources and is a no-op when nothing changed.
+add_custom_target(mpc_capi_cargo ALL
+  COMMAND "${CARGO_EXECUTABLE}" build --release -p mpc-capi
+    --manifest-path "${MPC_WORKSPACE_ROOT}/Cargo.toml"
+    --target-dir "${MPC_CARGO_TARGET_DIR}"
+  BYPRODUCTS "${MPC_CAPI_LIBRARY}"
+  WORKING_DIRECTORY "${MPC_WORKSPACE_ROOT}"
+  COMMENT "cargo build --release -p mpc-capi"
+  USES_TERMINAL
+  VERBATIM
+)
+
+add_library(mpc_capi STATIC IMPORTED)
+set_target_properties(mpc_capi PROPERTIES
+  IMPORTED_LOCATION "${MPC_CAPI_LIBRARY}"
+  INTERFACE_INCLUDE_DIRECTORIES "${MPC_WORKSPACE_ROOT}/mpc-capi/include"
+)
+add_dependencies(mpc_capi mpc_capi_cargo)
+
+# ---------------------------------------------------------------- the plugin
+add_library(mpc_ros2_control SHARED
+  src/mpc_controller.cpp
+  src/parameter_bridge.cpp
+)
+add_dependencies(mpc_ros2_control mpc_capi_cargo)
+target_compile_features(mpc_ros2_control PUBLIC cxx_std_17)
+target_include_directories(mpc_ros2_control PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<BUILD_INTERFACE:${MPC_WORKSPACE_ROOT}/mpc-capi/include>
+  $<INSTALL_INTERFACE:include/mpc_ros2_control>
+)
+# The Rust standard library needs these from the C runtime.
+target_link_libraries(mpc_ros2_control PRIVATE mpc_capi pthread dl m)
+ament_target_dependencies(mpc_ros2_control PUBLIC ${THIS_PACKAGE_INCLUDE_DEPENDS})
+if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
+  # Keep the Rust symbols private to this plugin: another plugin in the same controller_manager
+  # process may link its own copy of a Rust standard library.
+  target_link_options(mpc_ros2_control PRIVATE "LINKER:--exclude-libs,ALL")
+endif()
+
+pluginlib_export_plugin_description_file(controller_interface mpc_ros2_control.xml)
+
+install(DIRECTORY include/ DESTINATION include/mpc_ros2_control)
+install(FILES "${MPC_WORKSPACE_ROOT}/mpc-capi/include/mpc_capi.h"
+  DESTINATION include/mpc_ros2_control)
+install(TARGETS mpc_ros2_control
+  EXPORT export_mpc_ros2_control
+  ARCHIVE DESTINATION lib
+  LIBRARY DESTINATION lib
+  RUNTIME DESTINATION bin
+)
+install(DIRECTORY config launch DESTINATION share/mpc_ros2_control)
+
+ament_export_targets(export_mpc_ros2_control HAS_LIBRARY_TARGET)
+ament_export_dependencies(${THIS_PACKAGE_INCLUDE_DEPENDS})
+ament_package()
