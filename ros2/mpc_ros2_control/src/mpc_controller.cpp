@@ -429,6 +429,12 @@ CallbackReturn MpcController::on_deactivate(const rclcpp_lifecycle::State &)
   if (mpc_last_update_error(handle_, err.data(), err.size()) == MPC_STATUS_OK && err[0] != '\0') {
     RCLCPP_WARN(get_node()->get_logger(), "last update error: %s", err.data());
   }
+  const std::uint64_t write_failures = command_write_failures_.exchange(0);
+  if (write_failures > 0) {
+    RCLCPP_WARN(
+      get_node()->get_logger(), "%llu command interface write(s) failed while active",
+      static_cast<unsigned long long>(write_failures));
+  }
   const MpcStatus s = mpc_on_deactivate(handle_, err.data(), err.size());
   if (s != MPC_STATUS_OK) {
     log_failure("deactivate", s, err.data());
