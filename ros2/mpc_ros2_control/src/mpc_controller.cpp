@@ -199,23 +199,32 @@ rcl_interfaces::msg::SetParametersResult MpcController::on_parameters_set(
 {
   rcl_interfaces::msg::SetParametersResult result;
   result.successful = true;
+  // What the library held before this call, for the ones already passed on: a batch is all or
+  // nothing in ROS, so a refusal later in it puts them back.
+  std::vector<rclcpp::Parameter> applied;
   for (const auto & parameter : parameters) {
     const std::string & name = parameter.get_name();
     // Only the library's table goes through its setters; the plugin's own parameters and the
     // ones controller_manager declares (update_rate, ...) are left to ROS.
-    if (name == kRobotDescription || name == kUrdfPath || name == kLinearizeAt ||
-      name == kDiagnosticsDecimation)
-    {
-      continue;
-    }
     if (std::find(table_names_.begin(), table_names_.end(), name) == table_names_.end()) {
       continue;
     }
+    rclcpp::Parameter previous;
+    const bool had_value = get_node()->get_parameter(name, previous);  // not committed yet
     std::string error;
     if (set_table_value(params_, name, parameter.get_parameter_value(), error) != MPC_STATUS_OK) {
       result.successful = false;
       result.reason = error;
-      return result;
+      break;
+    }
+    if (had_value) {
+      applied.push_back(previous);
+    }
+  }
+  if (!result.successful) {
+    for (auto it = applied.rbegin(); it != applied.rend(); ++it) {
+      std::string ignored;
+      set_table_value(params_, it->get_name(), it->get_parameter_value(), ignored);
     }
   }
   return result;
