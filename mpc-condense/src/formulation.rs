@@ -46,9 +46,7 @@ impl Formulation {
         grid: PredictionGrid,
     ) -> Result<Self, ConfigError> {
         Ok(match kind {
-            FormulationKind::Condensed => {
-                Self::Condensed(CondensedQp::on_grid(model, spec, grid)?)
-            }
+            FormulationKind::Condensed => Self::Condensed(CondensedQp::on_grid(model, spec, grid)?),
             FormulationKind::Sparse => Self::Sparse(SparseQp::on_grid(model, spec, grid)?),
         })
     }

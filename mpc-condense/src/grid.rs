@@ -14,10 +14,13 @@
 //! and every term of the cost is the discretisation of its integral on that grid:
 //!
 //! - stage `k` (input `u_k`, state `x_{k+1}`) weighs `h_k/dt`: `σ·Q` on `x₁`, `σ·R` on `u₀`;
-//! - `S` discretises `∫ u̇ᵀ s u̇ dt` with `S = s/dt`: the move `Δu_k = u_k − u_{k−1}` spans
-//!   `t_k − t_{k−1}` (`T` for `k = 0` — `u₋₁` was applied one period ago — and for `k = 1`,
-//!   then `dt`), so it weighs `S·dt/(t_k − t_{k−1})`: `S/σ` for `k = 0, 1`;
-//! - the rate rows bound `Δu_k` by `rate·(t_k − t_{k−1})`: `σ·Δ` for `k = 0, 1`;
+//! - `S` discretises `∫ u̇ᵀ s u̇ dt` with `S = s/dt`: `u_k` is the input held over interval
+//!   `k`, so the move `Δu_k = u_k − u_{k−1}` spans the time between the two intervals'
+//!   midpoints, `τ_k = (h_{k−1} + h_k)/2` (`h₋₁ = T`: `u₋₁` was applied over the last
+//!   period) — `T` for `k = 0`, `(T + dt)/2` for `k = 1`, then `dt` — and it weighs
+//!   `S·dt/τ_k`: `S/σ` for the first move, `S·2/(1 + σ)` for the second. A ramp sampled at
+//!   the midpoints then pays exactly `∫ s u̇² dt`;
+//! - the rate rows bound `Δu_k` by `rate·τ_k`: `σ·Δ` for `k = 0`, `(1 + σ)/2·Δ` for `k = 1`;
 //! - stage 0's model is discretised over `T` ([`resample_stage`]).
 //!
 //! At `T = dt` (σ = 1) every scale is exactly `1.0` and stage 0 is the model's own: the QP
@@ -81,20 +84,21 @@ impl PredictionGrid {
         }
     }
 
-    /// `(t_k − t_{k−1})/dt`: how many prediction steps the move `Δu_k` spans (σ for `k = 0`
-    /// and `k = 1`, else 1). The rate row of `Δu_k` is `this · [Δ_lo, Δ_hi]`.
+    /// `τ_k/dt`: how many prediction steps the move `Δu_k` spans, midpoint to midpoint of
+    /// the intervals of `u_{k−1}` and `u_k` (σ for `k = 0`, `(1 + σ)/2` for `k = 1`, else 1).
+    /// The rate row of `Δu_k` is `this · [Δ_lo, Δ_hi]`.
     pub fn move_steps(&self, k: usize) -> f64 {
-        if k <= 1 {
-            self.first
-        } else {
-            1.0
+        match k {
+            0 => self.first,
+            1 => 0.5 * (1.0 + self.first),
+            _ => 1.0,
         }
     }
 
-    /// `dt/(t_k − t_{k−1})`: the factor on `S` for the move `Δu_k`.
+    /// `dt/τ_k`: the factor on `S` for the move `Δu_k` (exactly 1 on the uniform grid).
     pub fn move_weight_scale(&self, k: usize) -> f64 {
         if k <= 1 && !self.is_uniform() {
-            1.0 / self.first
+            1.0 / self.move_steps(k)
         } else {
             1.0
         }
@@ -290,7 +294,10 @@ mod tests {
             let err_a = (&a - exact.view((0, 0), (4, 4))).norm();
             let err_b = (&b - exact.view((0, 4), (4, 2))).norm();
             let err_c = (&c - exact.view((0, 6), (4, 1)).column(0)).norm();
-            assert!(err_a < 1e-11 && err_b < 1e-11 && err_c < 1e-11, "σ = {steps}: {err_a:e} {err_b:e} {err_c:e}");
+            assert!(
+                err_a < 1e-11 && err_b < 1e-11 && err_c < 1e-11,
+                "σ = {steps}: {err_a:e} {err_b:e} {err_c:e}"
+            );
         }
     }
 

@@ -75,8 +75,8 @@ pub fn rate_inputs(spec: &MpcSpec) -> Vec<usize> {
 
 /// Bounds of the rate row of input `j` at step `k`: `u_k − u_{k−1} ∈ [Δlo, Δhi]` from
 /// [`MpcSpec::rate_interval`], scaled by the steps the move spans: `first_step_scale` (the
-/// time since `u₋₁` was applied, in steps) at `k = 0`, the grid's first interval at `k = 1`
-/// ([`PredictionGrid::move_steps`]), 1 after. For `k = 0` the row is `u_0` alone and `u_{−1}`
+/// time since `u₋₁` was applied, in steps) at `k = 0`, the grid's
+/// [`PredictionGrid::move_steps`] at `k = 1`, 1 after. For `k = 0` the row is `u_0` alone and `u_{−1}`
 /// moves to the bounds.
 pub fn rate_row_bounds(
     spec: &MpcSpec,
@@ -88,7 +88,7 @@ pub fn rate_row_bounds(
 ) -> (f64, f64) {
     let (lo, hi) = match k {
         0 => spec.rate_interval(j, 0, first_step_scale),
-        // `rate_interval` scales step 0 only; the grid's second move spans T as well.
+        // `rate_interval` scales step 0 only; the grid's second move spans (T + dt)/2.
         1 if !grid.is_uniform() => spec.rate_interval(j, 0, grid.move_steps(1)),
         _ => spec.rate_interval(j, k, first_step_scale),
     };

@@ -21,7 +21,10 @@ fn assert_same_dump(what: &str, got: &str) {
     let golden = include_str!("data/uniform_grid_qp.txt");
     for (g, n) in golden.lines().zip(got.lines()) {
         let name = g.split(' ').next().unwrap_or("");
-        assert_eq!(g, n, "{what}: `{name}` differs from the code before the grid");
+        assert_eq!(
+            g, n,
+            "{what}: `{name}` differs from the code before the grid"
+        );
     }
     assert_eq!(golden.lines().count(), got.lines().count(), "{what}");
 }
@@ -99,15 +102,22 @@ fn a_constant_effort_ramp_pays_the_same_smoothing_cost_at_every_rate() {
             let sigma = t / DT;
             let grid = PredictionGrid::with_first_interval(sigma).unwrap();
             let mut f = Formulation::on_grid(kind, &model, &spec, grid).unwrap();
-            // u(t) = slope · t sampled at the command times: −T, then the grid's t_k.
-            let time = |k: usize| if k == 0 { 0.0 } else { t + (k - 1) as f64 * DT };
-            let u_prev: Vec<f64> = slope.iter().map(|a| -a * t).collect();
+            // u(t) = slope · t at the midpoints of the intervals each input is held over:
+            // −T/2 for u₋₁, T/2 for u₀, then T + (k − ½)·dt.
+            let time = |k: usize| {
+                if k == 0 {
+                    0.5 * t
+                } else {
+                    t + (k as f64 - 0.5) * DT
+                }
+            };
+            let u_prev: Vec<f64> = slope.iter().map(|a| -a * 0.5 * t).collect();
             let plan: Vec<f64> = (0..n)
                 .flat_map(|k| slope.iter().map(move |a| a * time(k)))
                 .collect();
             f.refresh(&[0.0; 4], &[0.0; 4 * 8], &u_prev, sigma);
-            // ∫ s |u̇|² dt from −T to t_{N−1}: exact for a ramp on any grid.
-            let expected = s * a2 * (t + time(n - 1));
+            // ∫ s |u̇|² dt from −T/2 to the last midpoint: exact for a ramp on any grid.
+            let expected = s * a2 * (0.5 * t + time(n - 1));
             let cost = qp_cost(&f, &z_of(&f, &plan));
             assert!(
                 (cost - expected).abs() < 1e-9 * expected,
@@ -115,7 +125,9 @@ fn a_constant_effort_ramp_pays_the_same_smoothing_cost_at_every_rate() {
             );
             // What a cycle pays for the move it applies (then held): s·|a|²·T, i.e. s·|a|²
             // per second of control at every rate. The uniform grid paid (T/dt)× that.
-            let step: Vec<f64> = (0..n).flat_map(|_| [0.0, 0.0]).collect();
+            let step: Vec<f64> = (0..n)
+                .flat_map(|_| slope.iter().map(move |a| a * 0.5 * t))
+                .collect();
             let per_cycle = qp_cost(&f, &z_of(&f, &step));
             let per_second = per_cycle * rate;
             assert!(
@@ -129,7 +141,11 @@ fn a_constant_effort_ramp_pays_the_same_smoothing_cost_at_every_rate() {
 
 /// Stage matrices `(A_k, B_k, c_k)` on the grid, computed independently of the crate's
 /// grid model: stage 0 resampled, the rest the model's.
-fn grid_stage(model: &dyn ModelBase, k: usize, sigma: f64) -> (DMatrix<f64>, DMatrix<f64>, DVector<f64>) {
+fn grid_stage(
+    model: &dyn ModelBase,
+    k: usize,
+    sigma: f64,
+) -> (DMatrix<f64>, DMatrix<f64>, DVector<f64>) {
     let st = model.stage(k);
     if k == 0 && sigma != 1.0 {
         resample_stage(st.a, st.b, st.c, sigma).unwrap()
@@ -152,7 +168,12 @@ fn direct_cost(
     let (nx, nu, n) = (model.nx(), model.nu(), spec.horizon);
     let w = &spec.weights;
     let stage_w = |k: usize| if k == 0 { sigma } else { 1.0 };
-    let move_w = |k: usize| if k <= 1 { 1.0 / sigma } else { 1.0 };
+    // dt over the time between the midpoints of the intervals of u_{k−1} and u_k.
+    let move_w = |k: usize| match k {
+        0 => 1.0 / sigma,
+        1 => 2.0 / (1.0 + sigma),
+        _ => 1.0,
+    };
     let mut x = DVector::from_column_slice(x0);
     let mut up = DVector::from_column_slice(u_prev);
     let (mut j, mut states) = (0.0, Vec::new());
@@ -196,11 +217,10 @@ fn both_formulations_are_the_cost_on_the_grid_for_fixed_and_time_varying_models(
         for sigma in [0.1, 0.5, 1.0, 2.0] {
             let grid = PredictionGrid::with_first_interval(sigma).unwrap();
             let (expected, states) = direct_cost(model, &spec, sigma, &x0, &r, &u_prev, &u);
-            let mut c = Formulation::on_grid(FormulationKind::Condensed, model, &spec, grid)
-                .unwrap();
+            let mut c =
+                Formulation::on_grid(FormulationKind::Condensed, model, &spec, grid).unwrap();
             c.refresh(&x0, &r, &u_prev, sigma);
-            let mut s =
-                Formulation::on_grid(FormulationKind::Sparse, model, &spec, grid).unwrap();
+            let mut s = Formulation::on_grid(FormulationKind::Sparse, model, &spec, grid).unwrap();
             s.refresh(&x0, &r, &u_prev, sigma);
             let zc = z_of(&c, &u);
             let mut zs = z_of(&s, &u);
@@ -259,11 +279,14 @@ fn the_rate_rows_bound_each_move_by_rate_times_the_time_it_spans() {
         let p = f.problem();
         let row = |k: usize| (p.l[rate_block.start + k], p.u[rate_block.start + k]);
         let close = |a: f64, b: f64| (a - b).abs() < 1e-12;
-        // Δu₀ spans T since u₋₁, Δu₁ spans the first interval T, Δu₂ one dt.
+        // Δu₀ spans T since u₋₁, Δu₁ (T + dt)/2 midpoint to midpoint, Δu₂ one dt.
         let (l0, u0) = row(0);
-        assert!(close(l0, u_prev[0] - 0.05) && close(u0, u_prev[0] + 0.05), "{kind:?}");
+        assert!(
+            close(l0, u_prev[0] - 0.05) && close(u0, u_prev[0] + 0.05),
+            "{kind:?}"
+        );
         let (l1, u1) = row(1);
-        assert!(close(l1, -0.05) && close(u1, 0.05), "{kind:?}");
+        assert!(close(l1, -0.275) && close(u1, 0.275), "{kind:?}");
         assert_eq!(row(2), (-0.5, 0.5), "{kind:?}");
     }
 }
