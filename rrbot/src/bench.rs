@@ -77,7 +77,7 @@ impl ScenarioSource {
 }
 
 /// One benchmarked combination.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Variant {
     /// Scenario.
     pub scenario: ScenarioSource,
@@ -85,35 +85,52 @@ pub struct Variant {
     pub solver: SolverKind,
     /// Formulation.
     pub formulation: FormulationKind,
+    /// Controller update rate (Hz) of this variant (`--rates`), else the options' or the
+    /// scenario's.
+    pub rate: Option<f64>,
 }
 
 impl Variant {
-    /// `scenario/solver/formulation`.
+    /// `scenario/solver/formulation`, then `@<rate>Hz` when the variant sets a rate.
     pub fn label(&self) -> String {
-        format!(
+        let base = format!(
             "{}/{}/{}",
             self.scenario.label(),
             self.solver.name(),
             self.formulation.name()
-        )
+        );
+        match self.rate {
+            Some(hz) => format!("{base}@{hz}Hz"),
+            None => base,
+        }
     }
 }
 
-/// Every combination, scenarios outermost.
+/// Every combination, scenarios outermost, rates innermost (`rates` empty: one variant per
+/// combination at the scenario's rate).
 pub fn variants(
     scenarios: &[ScenarioSource],
     solvers: &[SolverKind],
     formulations: &[FormulationKind],
+    rates: &[f64],
 ) -> Vec<Variant> {
+    let rates: Vec<Option<f64>> = if rates.is_empty() {
+        vec![None]
+    } else {
+        rates.iter().copied().map(Some).collect()
+    };
     let mut v = Vec::new();
     for s in scenarios {
         for &solver in solvers {
             for &formulation in formulations {
-                v.push(Variant {
-                    scenario: s.clone(),
-                    solver,
-                    formulation,
-                });
+                for &rate in &rates {
+                    v.push(Variant {
+                        scenario: s.clone(),
+                        solver,
+                        formulation,
+                        rate,
+                    });
+                }
             }
         }
     }
@@ -186,6 +203,7 @@ pub fn run_bench(
             let o = Overrides {
                 solver: Some(v.solver),
                 formulation: Some(v.formulation),
+                rate: v.rate.or(opts.overrides.rate),
                 ..opts.overrides.clone()
             };
             v.scenario.load(&o)
@@ -329,14 +347,20 @@ pub fn comparison_table(result: &BenchResult) -> String {
         header.push(format!("{l}/A"));
     }
     let mut rows = vec![header];
-    for row in ROWS {
+    let metric_rows = ROWS.iter().map(|row| {
         let vals: Vec<f64> = result
             .reports
             .iter()
             .map(|r| (row.value)(&r.aggregate))
             .collect();
-        let d = row.decimals;
-        let mut cells = vec![row.name.to_string()];
+        (row.name, vals, row.decimals)
+    });
+    let aligned = (0..result.variants.len())
+        .map(|vi| aligned_rms(result, vi))
+        .collect();
+    let all = metric_rows.chain(std::iter::once(("same-instant RMS (rad)", aligned, 5)));
+    for (name, vals, d) in all {
+        let mut cells = vec![name.to_string()];
         cells.extend(vals.iter().map(|v| format!("{v:.d$}")));
         for v in &vals[1..] {
             cells.push(format!("{:+.d$}", v - vals[0]));
@@ -385,6 +409,22 @@ pub fn comparison_table(result: &BenchResult) -> String {
     out
 }
 
+/// A variant's position RMS with reference and position at the same instant (the
+/// simulation's `aligned_position_rms`), combined over its runs weighted by cycles.
+fn aligned_rms(result: &BenchResult, variant: usize) -> f64 {
+    let (mut sum, mut cycles) = (0.0, 0.0);
+    for r in result.runs.iter().filter(|r| r.variant == variant) {
+        let n = r.summary.cycles as f64;
+        sum += n * r.summary.aligned_position_rms.powi(2);
+        cycles += n;
+    }
+    if cycles > 0.0 {
+        (sum / cycles).sqrt()
+    } else {
+        f64::NAN
+    }
+}
+
 /// The run order for `variants` × `runs` as `(variant, run)` pairs: `A1 B1 A2 B2 …`.
 pub fn run_order(variants: usize, runs: usize) -> Vec<(usize, usize)> {
     (1..=runs)
@@ -423,8 +463,17 @@ mod tests {
             &[ScenarioSource::Builtin("tracking".into())],
             &[SolverKind::ActiveSet, SolverKind::Clarabel],
             &[FormulationKind::Condensed],
+            &[],
         );
         assert_eq!(v.len(), 2);
         assert_eq!(v[1].label(), "tracking/clarabel/condensed");
+        let v = variants(
+            &[ScenarioSource::Builtin("tracking".into())],
+            &[SolverKind::ActiveSet],
+            &[FormulationKind::Condensed],
+            &[100.0, 1000.0],
+        );
+        assert_eq!(v.len(), 2);
+        assert_eq!(v[1].label(), "tracking/activeset/condensed@1000Hz");
     }
 }

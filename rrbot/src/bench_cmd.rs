@@ -37,8 +37,12 @@ pub struct BenchArgs {
     #[arg(long, value_name = "SECONDS")]
     pub duration: Option<f64>,
     /// Controller update rate in Hz for every run (100 Hz in the built-in scenarios).
-    #[arg(long, value_name = "HZ")]
+    #[arg(long, value_name = "HZ", conflicts_with = "rates")]
     pub rate: Option<f64>,
+    /// A rate sweep: one variant per controller update rate (Hz), comma-separated, e.g.
+    /// `--rates 100,200,500,1000` (each must divide the physics rate).
+    #[arg(long, value_name = "LIST", value_delimiter = ',')]
+    pub rates: Vec<f64>,
     /// Pace every run to the wall clock (each takes its simulated duration).
     #[arg(long)]
     pub realtime: bool,
@@ -61,7 +65,7 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
         .map(|s| ScenarioSource::parse(s))
         .collect();
     let opts = BenchOptions {
-        variants: variants(&scenarios, &solvers, &args.formulations),
+        variants: variants(&scenarios, &solvers, &args.formulations, &args.rates),
         runs: args.runs,
         overrides: Overrides {
             duration: args.duration,

@@ -239,8 +239,9 @@ impl LiveHardware {
         let mut peer = Peer::start("rrbot_reference", &target, &options.dds)?;
         let references = peer.reference_publisher()?;
         let diagnostics = peer.diagnostics_subscription()?;
-        let reference = SineReference::new(
+        let reference = SineReference::on_grid(
             scenario.sim.reference.clone(),
+            std::time::Duration::from_nanos(scenario.period_ns()).as_secs_f64(),
             config.dt,
             config.spec.horizon,
         );

@@ -7,8 +7,10 @@
 //!
 //! in the controller's interleaved state order `[q₁, q̇₁, q₂, q̇₂]`. Each cycle at time `t` it
 //! is sent either as one setpoint (`nx` values, the sine at `t`, as the original's publisher
-//! did) or as a preview over the horizon (`N·nx` values, the sine at `t + k·dt`, `k = 1..N`:
-//! the times the predicted states `x₁ … x_N` refer to).
+//! did) or as a preview over the horizon (`N·nx` values, the sine at the prediction grid's
+//! times `t + t_k`, `k = 1..N`, with `t₁ = T` (the control period) and `t_k = T + (k−1)·dt`:
+//! the times the predicted states `x₁ … x_N` refer to, docs/formulation.md). At `T = dt`
+//! these are `t + k·dt`.
 
 use crate::scenario::{ReferenceSettings, ReferenceVelocity};
 use std::f64::consts::TAU;
@@ -17,20 +19,30 @@ use std::f64::consts::TAU;
 #[derive(Debug, Clone)]
 pub struct SineReference {
     settings: ReferenceSettings,
-    /// Prediction step (s) between preview samples.
+    /// Prediction step (s) between preview samples after the first.
     dt: f64,
+    /// First interval of the grid (s): the control period `T`.
+    first: f64,
     horizon: usize,
     buffer: Vec<f64>,
 }
 
 impl SineReference {
-    /// A generator for `settings`, previewing `horizon` steps of `dt` when asked to.
+    /// A generator for `settings`, previewing `horizon` steps of `dt` when asked to (a loop
+    /// running at `1/dt`; see [`on_grid`](Self::on_grid) otherwise).
     pub fn new(settings: ReferenceSettings, dt: f64, horizon: usize) -> Self {
+        Self::on_grid(settings, dt, dt, horizon)
+    }
+
+    /// A generator whose preview samples the prediction grid of a loop with period `period`:
+    /// `t + period`, then steps of `dt`.
+    pub fn on_grid(settings: ReferenceSettings, period: f64, dt: f64, horizon: usize) -> Self {
         let nx = 2 * settings.amplitude.len();
         let len = if settings.preview { nx * horizon } else { nx };
         Self {
             settings,
             dt,
+            first: period,
             horizon,
             buffer: vec![0.0; len],
         }
@@ -71,7 +83,13 @@ impl SineReference {
         let mut buffer = std::mem::take(&mut self.buffer);
         if self.settings.preview {
             for k in 0..self.horizon {
-                let tk = t + (k + 1) as f64 * self.dt;
+                // t_{k+1} = T + k·dt; written as on the uniform grid when T = dt, so that
+                // the samples are bit-identical to (k + 1)·dt there.
+                let tk = if self.first == self.dt {
+                    t + (k + 1) as f64 * self.dt
+                } else {
+                    t + self.first + k as f64 * self.dt
+                };
                 self.sample(tk, &mut buffer[k * nx..(k + 1) * nx]);
             }
         } else {
@@ -111,6 +129,17 @@ mod tests {
             let t = (k + 1) as f64 * 0.01;
             assert!((m[4 * k] - 0.05 * (w * t).sin()).abs() < 1e-15);
             assert!((m[4 * k + 1] - 0.05 * w * (w * t).cos()).abs() < 1e-15);
+        }
+    }
+
+    #[test]
+    fn preview_on_a_fast_loop_samples_the_grid() {
+        let mut p = SineReference::on_grid(settings(true), 0.001, 0.01, 20);
+        let m = p.message(0.0).to_vec();
+        let w = std::f64::consts::PI;
+        for k in 0..20 {
+            let t = 0.001 + k as f64 * 0.01;
+            assert!((m[4 * k] - 0.05 * (w * t).sin()).abs() < 1e-15);
         }
     }
 }

@@ -3,7 +3,7 @@
 //!
 //! ```text
 //! for each controller cycle k, t = k·T (T = 1 / update_rate):
-//!     reference writer  ← sine at t (nx values) or at t + i·dt, i = 1..N (N·nx values)
+//!     reference writer  ← sine at t (nx values) or at the grid times t + T + i·dt, i = 0..N−1 (N·nx)
 //!     hardware.read()   → controller.update(t, T) → hardware.write()   (controller manager)
 //!     record diagnostics, reference, joint state at t
 //!     T / h RK4 steps of the plant, h = 1 / physics_rate, effort held
@@ -175,7 +175,7 @@ pub struct RunSummary {
     /// RMS over all cycles and joints of `q_ref(t) − q(t)`, reference and position at the
     /// same time `t`. (The diagnostics' tracking error, which mpc-report's RMS uses, compares
     /// the state with the *first reference of the horizon*: with a preview that is
-    /// `q_ref(t + dt)`, one step ahead.)
+    /// `q_ref(t + T)`, one control period ahead — the prediction grid's `t₁`.)
     pub aligned_position_rms: f64,
     /// Largest change of the applied effort between two cycles divided by the period
     /// (N·m/s), over all joints: what the drive saw, to compare with `input_rate_*`.
@@ -333,8 +333,9 @@ impl Simulation {
         manager.activate().map_err(controller_err("on_activate"))?;
         let writer = manager.controller().reference_writer();
 
-        let reference = SineReference::new(
+        let reference = SineReference::on_grid(
             scenario.sim.reference.clone(),
+            std::time::Duration::from_nanos(scenario.period_ns()).as_secs_f64(),
             config.dt,
             config.spec.horizon,
         );

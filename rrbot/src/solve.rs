@@ -91,8 +91,9 @@ fn rows(v: &[f64], width: usize) -> Vec<Vec<f64>> {
 /// The default reference of a scenario for `rrbot solve`: its sine at `t = 0`, as the
 /// simulation sends it (setpoint or preview).
 pub fn default_reference(scenario: &Scenario) -> Vec<f64> {
-    let mut r = crate::reference::SineReference::new(
+    let mut r = crate::reference::SineReference::on_grid(
         scenario.sim.reference.clone(),
+        std::time::Duration::from_nanos(scenario.period_ns()).as_secs_f64(),
         scenario.config.dt,
         scenario.config.spec.horizon,
     );
@@ -108,11 +109,14 @@ pub fn solve_once(
     u_prev: &[f64],
 ) -> Result<SolveReport, SolveError> {
     let robot = rrbot_model().map_err(SimError::from)?;
-    let config = &scenario.config;
+    let period = std::time::Duration::from_nanos(scenario.period_ns());
+    // The prediction grid's first interval is the control period, as in the simulation.
+    let mut on_grid = scenario.config.clone();
+    on_grid.control_period = period.as_secs_f64();
+    let config = &on_grid;
     let pm = prediction_model(&robot, &scenario.sim.prediction_model, config.dt)
         .map_err(SimError::from)?;
     let mut solver = DefaultSolverBuilder.build(Arc::new(pm.model), config)?;
-    let period = std::time::Duration::from_nanos(scenario.period_ns());
     let input = MpcInput {
         x0,
         reference,
