@@ -24,7 +24,8 @@
 //!
 //! On the prediction grid of a loop not at `1/dt` ([`crate::grid`]), stage 0 of `Φ`, `Γ`, `w`
 //! spans the control period, `Q̄` and `R̄` weigh stage 0 by `σ = T/dt` and `S̄` weighs the
-//! first two moves by `1/σ` (in `q_U` and `const` too); at `σ = 1` nothing changes.
+//! first two moves by `1/σ` and `2/(1+σ)` (in `q_U` and `const` too); at `σ = 1` nothing
+//! changes.
 //!
 //! `P` and `G` depend only on the model, the grid and the weights: they are computed once (and on a
 //! retune, off the real-time thread) and cached. Each cycle only computes `Φx₀ + w` (nx·N·nx
