@@ -158,6 +158,9 @@ impl ModelBase for GridModel<'_> {
     }
 }
 
+/// `(A, B, c)` of one stage.
+pub type StageMatrices = (DMatrix<f64>, DMatrix<f64>, DVector<f64>);
+
 /// The augmented ZOH matrix `[[A, B, c], [0, I, 0], [0, 0, 1]]` of one stage.
 fn augmented(a: &DMatrix<f64>, b: &DMatrix<f64>, c: &DVector<f64>) -> DMatrix<f64> {
     let (nx, nu) = (a.nrows(), b.ncols());
@@ -227,7 +230,7 @@ pub fn resample_stage(
     b: &DMatrix<f64>,
     c: &DVector<f64>,
     steps: f64,
-) -> Result<(DMatrix<f64>, DMatrix<f64>, DVector<f64>), ConfigError> {
+) -> Result<StageMatrices, ConfigError> {
     let (nx, nu) = (a.nrows(), b.ncols());
     let m = augmented(a, b, c);
     let refuse = |why: &str| {

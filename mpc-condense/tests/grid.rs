@@ -246,8 +246,8 @@ fn both_formulations_are_the_cost_on_the_grid_for_fixed_and_time_varying_models(
             let p = s.problem();
             let mut ax = vec![0.0; p.m()];
             p.a.mul_add(&zs, &mut ax);
-            for i in 0..4 * n {
-                assert!((ax[i] - p.l[i]).abs() < 1e-9, "{name} σ = {sigma}: row {i}");
+            for (i, (a, l)) in ax.iter().zip(&p.l).take(4 * n).enumerate() {
+                assert!((a - l).abs() < 1e-9, "{name} σ = {sigma}: row {i}");
             }
         }
     }
