@@ -80,3 +80,8 @@ pub use params::*;
 pub use reference::*;
 pub use status::MpcStatus;
 pub use update::*;
+
+// The README's example runs as a doctest too, so the crates.io page cannot drift from the API.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

@@ -31,3 +31,8 @@ use mpc_traits::{error, model, mpc, solver};
 
 pub mod config;
 pub mod params;
+
+// The README's example runs as a doctest too, so the crates.io page cannot drift from the API.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

@@ -27,3 +27,8 @@ pub mod layout;
 
 pub use error::DiagnosticsError;
 pub use layout::{Diagnostics, DiagnosticsLayout, TailField, SLACK_ACTIVE_THRESHOLD};
+
+// The README's example runs as a doctest too, so the crates.io page cannot drift from the API.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

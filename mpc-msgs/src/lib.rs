@@ -93,3 +93,8 @@ pub trait RosMessage: Sized + Default {
 
 #[cfg(test)]
 mod tests;
+
+// The README's example runs as a doctest too, so the crates.io page cannot drift from the API.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

@@ -49,3 +49,8 @@ pub mod record;
 /// The RRBot description, for the unit tests of the moved modules (the demo crate owns it).
 #[cfg(test)]
 pub(crate) const RRBOT_URDF_FOR_TESTS: &str = include_str!("../../rrbot/description/rrbot.urdf");
+
+// The README's example runs as a doctest too, so the crates.io page cannot drift from the API.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;
