@@ -88,6 +88,7 @@
 #![forbid(unsafe_code)]
 
 pub mod cdr;
+mod chunk_guard;
 mod error;
 mod metadata;
 pub mod msgs;

@@ -260,6 +260,7 @@ fn open_storage(bag: &Path, file: &Path) -> Result<Storage, BagError> {
     match ext {
         "mcap" => {
             let data = std::fs::read(file).map_err(|e| BagError::io(file, e))?;
+            crate::chunk_guard::check_lengths(file, &data)?;
             Ok(Storage::Mcap {
                 path: file.to_path_buf(),
                 data,

@@ -2,7 +2,9 @@
 //! a bag this crate writes is read back by them, and bags `rosbags` writes (standing in for a
 //! real `ros2 bag record`) are read by this crate.
 //!
-//! Needs: `pip install rosbags mcap-ros2-support`.
+//! Needs: `python3 -m pip install rosbags mcap-ros2-support`. Without them the tests fail in
+//! CI and say SKIPPED elsewhere (the workspace's one policy,
+//! `mpc_traits::conformance::reference_tool`).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -11,9 +13,16 @@ use mpc_rosbag::msgs::{
     Float64MultiArray, Header, JointState, MultiArrayDimension, MultiArrayLayout, Time,
 };
 use mpc_rosbag::{Bag, BagWriter, QosProfile, RosMessage};
+use mpc_traits::conformance::reference_tool;
 use serde_json::Value;
 
-const PIP_HINT: &str = "pip install rosbags mcap-ros2-support";
+const PIP_HINT: &str = "python3 -m pip install rosbags mcap-ros2-support";
+
+/// `true` = the independent readers are installed and the test runs; `false` = SKIPPED
+/// (outside CI; in CI a missing reader fails the test).
+fn readers_available() -> bool {
+    reference_tool::python_modules(&["rosbags", "mcap_ros2"], PIP_HINT)
+}
 
 fn scratch(name: &str) -> PathBuf {
     let nanos = std::time::SystemTime::now()
@@ -124,6 +133,9 @@ fn floats(v: &Value) -> Vec<f64> {
 
 #[test]
 fn bag_written_here_is_read_by_rosbags_and_mcap_ros2() {
+    if !readers_available() {
+        return;
+    }
     let root = scratch("to_python");
     let bag = root.join("run_01");
     let cycles = 25;
@@ -279,6 +291,9 @@ fn rosbags_bag(storage: &str, version: &str) -> PathBuf {
 
 #[test]
 fn mcap_bag_written_by_rosbags_v9_is_read_here() {
+    if !readers_available() {
+        return;
+    }
     let bag = rosbags_bag("mcap", "9");
     check_rosbags_written(&bag);
     let opened = Bag::open(&bag).unwrap();
@@ -295,6 +310,9 @@ fn mcap_bag_written_by_rosbags_v9_is_read_here() {
 
 #[test]
 fn mcap_bag_written_by_rosbags_v8_is_read_here() {
+    if !readers_available() {
+        return;
+    }
     // Version 8 stores offered_qos_profiles as a YAML string with integer enums.
     let bag = rosbags_bag("mcap", "8");
     let text = std::fs::read_to_string(bag.join("metadata.yaml")).unwrap();
@@ -306,6 +324,9 @@ fn mcap_bag_written_by_rosbags_v8_is_read_here() {
 #[cfg(feature = "sqlite")]
 #[test]
 fn sqlite_bag_written_by_rosbags_is_read_here() {
+    if !readers_available() {
+        return;
+    }
     for version in ["8", "9"] {
         let bag = rosbags_bag("sqlite3", version);
         check_rosbags_written(&bag);
@@ -324,6 +345,9 @@ fn sqlite_bag_written_by_rosbags_is_read_here() {
 #[cfg(not(feature = "sqlite"))]
 #[test]
 fn sqlite_bag_without_the_feature_is_a_clear_error() {
+    if !readers_available() {
+        return;
+    }
     let bag = rosbags_bag("sqlite3", "9");
     let err = Bag::open(&bag).unwrap_err().to_string();
     assert!(
