@@ -226,13 +226,23 @@ fn check_joint_type(j: &urdf_rs::Joint) -> Result<(), UrdfError> {
     Ok(())
 }
 
+/// The largest magnitude accepted for a length (m), a mass (kg) or an inertia entry
+/// (kg m²). Finite values far beyond any robot's (a centre of mass 10²⁸⁴ m away, found by
+/// `tests/fuzz_urdf.rs`) overflow the dynamics to NaN; they are refused instead.
+pub(crate) const MAX_MAGNITUDE: f64 = 1e9;
+
+/// Finite and at most [`MAX_MAGNITUDE`] in magnitude.
+fn sane(x: f64) -> bool {
+    x.is_finite() && x.abs() <= MAX_MAGNITUDE
+}
+
 fn finite3(joint: &str, field: &'static str, v: [f64; 3]) -> Result<[f64; 3], UrdfError> {
-    match v.iter().find(|x| !x.is_finite()) {
+    match v.iter().find(|x| !sane(**x)) {
         Some(&value) => Err(UrdfError::InvalidJointValue {
             joint: joint.to_owned(),
             field,
             value,
-            expected: "finite",
+            expected: "finite, magnitude at most 1e9",
         }),
         None => Ok(v),
     }
@@ -355,8 +365,10 @@ fn link_inertia(l: &urdf_rs::Link) -> Result<BodyInertia, UrdfError> {
         reason,
     };
     let mass = inertial.mass.value;
-    if !mass.is_finite() || mass < 0.0 {
-        return Err(bad(format!("mass {mass} must be finite and non-negative")));
+    if !sane(mass) || mass < 0.0 {
+        return Err(bad(format!(
+            "mass {mass} must be finite, non-negative and at most 1e9 kg"
+        )));
     }
     let i = &inertial.inertia;
     let tensor = Matrix3::new(
@@ -364,8 +376,10 @@ fn link_inertia(l: &urdf_rs::Link) -> Result<BodyInertia, UrdfError> {
         i.ixy, i.iyy, i.iyz, //
         i.ixz, i.iyz, i.izz,
     );
-    if !tensor.iter().all(|x| x.is_finite()) {
-        return Err(bad("the inertia tensor has a non-finite entry".into()));
+    if !tensor.iter().all(|x| sane(*x)) {
+        return Err(bad(
+            "the inertia tensor has a non-finite entry or one above 1e9 kg m^2".into(),
+        ));
     }
     let scale = tensor.abs().max();
     let min_eig = SymmetricEigen::new(tensor).eigenvalues.min();
@@ -376,8 +390,10 @@ fn link_inertia(l: &urdf_rs::Link) -> Result<BodyInertia, UrdfError> {
     }
     let xyz = inertial.origin.xyz.0;
     let rpy = inertial.origin.rpy.0;
-    if !xyz.iter().chain(rpy.iter()).all(|x| x.is_finite()) {
-        return Err(bad("the inertial origin has a non-finite entry".into()));
+    if !xyz.iter().chain(rpy.iter()).all(|x| sane(*x)) {
+        return Err(bad(
+            "the inertial origin has a non-finite entry or one above 1e9 m".into(),
+        ));
     }
     // The tensor is given in the inertial frame, rotated by rpy from the link frame.
     let r = rpy_matrix(rpy);
