@@ -8,6 +8,8 @@
 
 mod bench_cmd;
 mod cli_args;
+#[cfg(test)]
+mod cli_fuzz;
 #[cfg(feature = "dds")]
 mod live_cmd;
 mod model_cmd;

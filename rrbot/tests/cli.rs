@@ -66,6 +66,36 @@ fn malformed_configs_name_the_problem() {
 }
 
 #[test]
+fn a_horizon_too_large_for_memory_is_refused_at_configure_not_an_abort() {
+    // Once "memory allocation of 25600000000 bytes failed" inside CondensedQp::new.
+    let tracking = include_str!("../config/tracking.yaml");
+    let f = temp("horizon10000.yaml");
+    let text = tracking.replace("prediction_horizon: 20", "prediction_horizon: 10000");
+    assert_ne!(text, tracking);
+    std::fs::write(&f, text).unwrap();
+    for formulation in ["condensed", "sparse"] {
+        let o = rrbot(&[
+            "solve",
+            "--config",
+            f.to_str().unwrap(),
+            "--formulation",
+            formulation,
+        ]);
+        assert_clean_failure(&o, "prediction_horizon = 10000");
+        let e = stderr(&o);
+        for needle in [
+            formulation,
+            "activeset",
+            "max_solver_memory_mb = 1024",
+            "GB",
+        ] {
+            assert!(e.contains(needle), "names `{needle}`: {e}");
+        }
+    }
+    std::fs::remove_file(&f).ok();
+}
+
+#[test]
 fn bad_arguments_are_refused() {
     let o = rrbot(&["solve", "--x0", "0,zero,0,0"]);
     assert!(!o.status.success());

@@ -1,11 +1,15 @@
 //! A simulation's bag read by an independent implementation: the `rosbags` Python package
-//! (the reader ROS 2 users rely on without a ROS install). Skipped, saying so, when Python or
-//! `rosbags` is not installed (`pip install rosbags`).
+//! (the reader ROS 2 users rely on without a ROS install). Without Python or `rosbags` the
+//! test fails in CI and says SKIPPED elsewhere (the workspace's one policy,
+//! `mpc_traits::conformance::reference_tool`); install with `python3 -m pip install rosbags`.
 
+use mpc_traits::conformance::reference_tool;
 use rrbot::output::custom_data;
 use rrbot::scenario::{Overrides, Scenario};
 use rrbot::sim::Simulation;
 use std::process::Command;
+
+const PIP: &str = "python3 -m pip install rosbags";
 
 const CHECK: &str = r#"
 import math, sys
@@ -40,15 +44,7 @@ assert bad == 0
 
 #[test]
 fn rosbags_reads_the_simulation_bag() {
-    let available = Command::new("python3")
-        .args(["-c", "import rosbags"])
-        .output()
-        .map(|o| o.status.success())
-        .unwrap_or(false);
-    if !available {
-        eprintln!(
-            "SKIPPED: python3 with the `rosbags` package is not installed (pip install rosbags)"
-        );
+    if !reference_tool::python_modules(&["rosbags"], PIP) {
         return;
     }
     let o = Overrides {
