@@ -49,7 +49,7 @@ fn mutated_rrbot() -> impl Strategy<Value = String> {
     let spans = number_spans(RRBOT_URDF);
     let n = spans.len();
     prop::collection::vec((0..n, junk()), 1..4).prop_map(move |mut picks| {
-        picks.sort_by(|a, b| b.0.cmp(&a.0));
+        picks.sort_by_key(|p| std::cmp::Reverse(p.0));
         picks.dedup_by_key(|p| p.0);
         let mut text = RRBOT_URDF.to_string();
         for (k, v) in picks {

@@ -72,7 +72,7 @@ fn mutated_tracking() -> impl Strategy<Value = String> {
     let n = spans.len();
     prop::collection::vec((0..n, junk_value()), 1..5).prop_map(move |changes| {
         let mut picks: Vec<(usize, String)> = changes;
-        picks.sort_by(|a, b| b.0.cmp(&a.0));
+        picks.sort_by_key(|p| std::cmp::Reverse(p.0));
         picks.dedup_by_key(|p| p.0);
         let mut text = tracking().to_string();
         for (k, v) in picks {
