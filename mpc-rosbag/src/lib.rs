@@ -90,6 +90,7 @@
 #![forbid(unsafe_code)]
 
 pub use mpc_msgs::cdr;
+mod chunk_guard;
 mod error;
 mod metadata;
 pub use mpc_msgs as msgs;
