@@ -5,8 +5,8 @@ use crate::handle::{
 };
 use crate::model::{urdf_prediction_model, UrdfModelSource};
 use crate::status::{Failure, MpcStatus};
-use mpc_controller::{LifecycleState, MpcController};
 use mpc_config::params::ParamValue;
+use mpc_controller::{LifecycleState, MpcController};
 use std::ffi::c_char;
 
 /// The controller's lifecycle state, as ros2_control's primary states.

@@ -8,8 +8,8 @@
 
 use crate::handle::{c_str, copy_out_str, guarded, report, MpcHandle};
 use crate::status::{Failure, MpcStatus};
-use mpc_controller::{ParameterHandle, ParameterInfo};
 use mpc_config::params::{descriptor, ParamType, ParamValue, Reload, PARAMETERS};
+use mpc_controller::{ParameterHandle, ParameterInfo};
 use std::ffi::c_char;
 
 /// A parameter client (opaque, `Send + Sync`): free it with `mpc_parameters_free` before

@@ -6,8 +6,8 @@
 //! controller, which must produce the same commands bit for bit.
 
 use mpc_capi::{urdf_prediction_model, UrdfModelSource};
-use mpc_controller::{LoanedInterfaces, MpcController};
 use mpc_config::params::ParamValue;
+use mpc_controller::{LoanedInterfaces, MpcController};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Duration;

@@ -5,8 +5,8 @@
 //! an abort (which would take the test process down).
 
 use mpc_config::config::MpcConfig;
-use mpc_diagnostics::DiagnosticsLayout;
 use mpc_config::params::PARAMETERS;
+use mpc_diagnostics::DiagnosticsLayout;
 use proptest::prelude::*;
 
 /// A configuration that parses, the starting point of the mutations.

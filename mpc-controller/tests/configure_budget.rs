@@ -7,10 +7,10 @@
 mod common;
 
 use common::RRBOT_YAML;
-use mpc_controller::budget::estimate_config;
-use mpc_controller::{ControllerError, LifecycleState, MpcController};
 use mpc_config::config::MpcConfig;
 use mpc_config::params::ParamValue;
+use mpc_controller::budget::estimate_config;
+use mpc_controller::{ControllerError, LifecycleState, MpcController};
 
 fn controller(changes: &[(&str, ParamValue)]) -> MpcController {
     let mut c = MpcController::new();

@@ -3,9 +3,9 @@
 //! feature set works with a YAML that names no solver — CI runs this file with
 //! `--no-default-features --features clarabel` as well as with the defaults.
 
+use mpc_config::params::ParamValue;
 use mpc_controller::backends::BackendRegistry;
 use mpc_controller::{CommandSource, ControllerError, LoanedInterfaces, MpcController};
-use mpc_config::params::ParamValue;
 use mpc_traits::qp::QpProblem;
 use mpc_traits::solver::{QpSettings, QpSolver};
 use mpc_traits::SolverError;

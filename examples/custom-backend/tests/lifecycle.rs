@@ -4,8 +4,8 @@
 use custom_backend::{
     controller, registry, run, CallCounts, Cart, CYCLES, CYCLES_AFTER_RECONFIGURE, DT, TARGET,
 };
-use mpc_controller::ControllerError;
 use mpc_config::params::ParamValue;
+use mpc_controller::ControllerError;
 use std::sync::Arc;
 
 #[test]
