@@ -8,6 +8,7 @@
 use mpc_capi::{urdf_prediction_model, UrdfModelSource};
 use mpc_config::params::ParamValue;
 use mpc_controller::{LoanedInterfaces, MpcController};
+use mpc_traits::conformance::reference_tool;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Duration;
@@ -41,15 +42,14 @@ fn staticlib() -> PathBuf {
     })
 }
 
-/// `g++`, or the reference-tool policy: a failure in CI, SKIPPED elsewhere.
-fn gxx() -> Option<&'static str> {
-    if Command::new("g++").arg("--version").output().is_ok() {
-        return Some("g++");
-    }
-    let why = "g++ not found; install with: apt-get install g++";
-    assert!(std::env::var("CI").as_deref() != Ok("true"), "{why}");
-    eprintln!("SKIPPED: {why}");
-    None
+/// Whether `g++` runs, by the workspace's one reference-tool policy (a failure in CI, SKIPPED
+/// with the install command elsewhere).
+fn gxx_available() -> bool {
+    reference_tool::require(
+        reference_tool::program_runs("g++", &["--version"]),
+        "g++ is not available, so the C++ test program did not run",
+        "apt-get install g++",
+    )
 }
 
 fn build_program(out_dir: &Path) -> PathBuf {
@@ -167,7 +167,7 @@ fn replay(trace: &str, c: &mut MpcController) -> usize {
 
 #[test]
 fn cpp_program_drives_the_closed_loop_and_matches_the_rust_controller_bit_for_bit() {
-    if gxx().is_none() {
+    if !gxx_available() {
         return;
     }
     let dir = std::env::temp_dir().join(format!("mpc-capi-cpp-{}", std::process::id()));

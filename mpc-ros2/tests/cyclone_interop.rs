@@ -10,34 +10,17 @@ mod common;
 
 use common::{dds, start_node, Plant};
 use mpc_ros2::{MpcNode, NodeConfig, NodeStatus, ServiceMapping};
+use mpc_traits::conformance::reference_tool;
 use std::io::Read;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 const PIP: &str = "python3 -m pip install cyclonedds";
 
-fn in_ci() -> bool {
-    std::env::var("CI").is_ok_and(|v| !v.is_empty() && v != "false" && v != "0")
-}
-
-/// `true` when python cyclonedds can be used; `false` = skip (outside CI only).
+/// `true` when python cyclonedds can be used; `false` = skip (outside CI only), by the
+/// workspace's one reference-tool policy.
 fn cyclonedds_available() -> bool {
-    let ok = Command::new("python3")
-        .args(["-c", "import cyclonedds.domain"])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .status()
-        .is_ok_and(|s| s.success());
-    if !ok {
-        assert!(
-            !in_ci(),
-            "python cyclonedds is required in CI for the interoperability tests: {PIP}"
-        );
-        eprintln!(
-            "SKIPPED: python cyclonedds is not installed; the Cyclone DDS interoperability test did not run ({PIP})"
-        );
-    }
-    ok
+    reference_tool::python_modules(&["cyclonedds.domain"], PIP)
 }
 
 /// A loopback-only Cyclone DDS configuration (unicast discovery to 127.0.0.1: `lo` has no

@@ -312,6 +312,8 @@ void check_panic(MpcHandle *mpc) {
   check(mpc_on_configure(mpc, err, sizeof err) == MPC_STATUS_OK, std::string("reconfigure: ") + err);
   check(mpc_on_activate(mpc, x, 4, nullptr, 0, err, sizeof err) == MPC_STATUS_OK, "reactivate");
   check(mpc_update(mpc, 0.0, kPeriod, x, 3, u, 2) == MPC_STATUS_INVALID_ARGUMENT, "a state array of the wrong length");
+  check(mpc_last_update_error(mpc, err, sizeof err) == MPC_STATUS_OK && std::strstr(err, "expected 4") != nullptr,
+        std::string("the wrong length is explained: ") + err);
   check(mpc_update(mpc, 0.0, kPeriod, x, 4, u, 1) == MPC_STATUS_INVALID_ARGUMENT, "a command array of the wrong length");
   check(mpc_update(mpc, 0.0, kPeriod, nullptr, 4, u, 2) == MPC_STATUS_INVALID_ARGUMENT, "a null state array");
   mpc_debug_inject_panic(mpc);
