@@ -23,6 +23,8 @@
 //! | you want to… | start from | here as |
 //! |---|---|---|
 //! | run MPC in your control loop (the ros2_control shape: `on_configure`, `on_activate`, `update`) | [`mpc-controller`](mpc_controller) | [`controller`], [`MpcController`] |
+//! | read and validate the controller's parameters (YAML, the ROS 2-style table) | [`mpc-config`](mpc_config) | [`config`] |
+//! | read the per-cycle diagnostics array the controller publishes | [`mpc-diagnostics`](mpc_diagnostics) | [`diagnostics`] |
 //! | describe your robot's prediction model | [`ModelBase`] / [`LtiModel`] in [`mpc-traits`](mpc_traits) | [`traits`] |
 //! | get that model from a URDF (dynamics, linearisation, exact ZOH) | [`model-urdf`](https://docs.rs/model-urdf) | `urdf` (feature `urdf`, default) |
 //! | build and solve the QP yourself, outside the controller | [`mpc-condense`](mpc_condense) ([`condense::QpMpc`]) | [`condense`] |
@@ -30,6 +32,9 @@
 //! | record and read rosbag2 bags | [`mpc-rosbag`](https://docs.rs/mpc-rosbag) | `rosbag` (feature) |
 //! | metrics and plots from a recording | [`mpc-report`](https://docs.rs/mpc-report) | `report` (feature) |
 //! | the controller as a ROS 2 node over DDS | [`mpc-ros2`](https://docs.rs/mpc-ros2) | `ros2` (feature) |
+//! | the ROS 2 message types for bags and DDS | [`mpc-msgs`](https://docs.rs/mpc-msgs) | through `rosbag` |
+//! | simulate any serial arm from its URDF in the loop | [`mpc-sim`](https://docs.rs/mpc-sim) | — |
+//! | call the controller from C or C++ (the ros2_control plugin) | [`mpc-capi`](https://docs.rs/mpc-capi) and its header `mpc_capi.h` | — |
 //! | see it all in closed loop on a simulated arm | the [`rrbot`](https://docs.rs/rrbot) demo (`cargo install rrbot`, then `rrbot sim`) | — |
 //!
 //! Dependencies flow one way: `mpc-traits` (the vocabulary) at the bottom, the formulations
@@ -122,7 +127,9 @@
 #![warn(missing_docs)]
 
 pub use mpc_condense as condense;
+pub use mpc_config as config;
 pub use mpc_controller as controller;
+pub use mpc_diagnostics as diagnostics;
 pub use mpc_traits as traits;
 /// The matrix types of models and weights are nalgebra's.
 pub use nalgebra;
