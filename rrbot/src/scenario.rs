@@ -314,87 +314,20 @@ impl Scenario {
                     .into(),
             ));
         };
-        let mut has_controller = false;
-        let mut update_rate = 100.0;
-        for (k, v) in top {
-            let key = k.as_str().unwrap_or("");
-            let ros = match v {
-                Y::Mapping(m) => m.get("ros__parameters"),
-                _ => None,
-            };
-            match (key, ros) {
-                ("sim", _) => {}
-                (CONTROLLER_NAME, Some(_)) => has_controller = true,
-                ("controller_manager", Some(p)) => update_rate = controller_manager_rate(&origin, p)?,
-                (_, Some(_)) => {} // another node's parameters: not ours to run
-                _ => {
-                    return Err(ScenarioError::field(
-                        &origin,
-                        match k.as_str() {
-                            Some(name) => name.to_string(),
-                            None => format!("{k:?}"),
-                        },
-                        "unknown top-level key; expected `mpc_controller: ros__parameters:`, `controller_manager: ros__parameters:` or `sim:`",
-                    ))
-                }
-            }
-        }
-        if !has_controller {
-            return Err(ScenarioError::field(
-                &origin,
-                CONTROLLER_NAME,
-                "missing section `mpc_controller: ros__parameters: {...}` with the controller's parameters",
-            ));
-        }
+        let mut update_rate = top_level_update_rate(&origin, top)?;
         let mut parameters = Parameters::from_yaml_str(text, Some(CONTROLLER_NAME))
             .map_err(|e| ScenarioError::config(&origin, e))?;
         let mut sim = serde_norway::from_str::<SimOnly>(text)
             .map_err(|e| yaml_err(format!("in the `sim:` section: {e}")))?
             .sim;
 
-        // Command-line overrides.
-        let set = |p: &mut Parameters, name: &str, v: ParamValue| {
-            p.set(name, v)
-                .map_err(|e| ScenarioError::config(&origin, e))
-        };
-        if let Some(s) = overrides.solver {
-            set(
-                &mut parameters,
-                "solver",
-                ParamValue::String(s.name().into()),
-            )?;
-        }
-        if let Some(f) = overrides.formulation {
-            set(
-                &mut parameters,
-                "formulation",
-                ParamValue::String(f.name().into()),
-            )?;
-        }
-        if let Some(d) = overrides.duration {
-            sim.duration = d;
-        }
-        if let Some(r) = overrides.rate {
-            update_rate = r;
-        }
-        if let Some(a) = overrides.amplitude {
-            sim.reference.amplitude = vec![a; sim.reference.amplitude.len().max(1)];
-        }
-        if let Some(f) = overrides.frequency {
-            sim.reference.frequency = f;
-        }
-        if let Some(x0) = &overrides.initial_state {
-            sim.initial_state = x0.clone();
-        }
-        // The controller checks its own initial state at configure: hand it the sim's.
-        if matches!(parameters.get("initial_state"), Some(ParamValue::DoubleArray(v)) if v.is_empty())
-        {
-            set(
-                &mut parameters,
-                "initial_state",
-                ParamValue::DoubleArray(sim.initial_state.clone()),
-            )?;
-        }
+        apply_overrides(
+            &origin,
+            overrides,
+            &mut parameters,
+            &mut sim,
+            &mut update_rate,
+        )?;
         let config = MpcConfig::from_parameters(&parameters)
             .map_err(|e| ScenarioError::config(&origin, e))?;
         validate(&origin, &config, update_rate, &sim)?;
@@ -428,6 +361,96 @@ impl Scenario {
     pub fn physics_step_ns(&self) -> u64 {
         (1e9 / self.sim.physics_rate).round() as u64
     }
+}
+
+/// Checks the scenario's top-level sections and reads the controller manager's update rate
+/// (100 Hz when not given). Errors come in document order, then a missing controller section.
+fn top_level_update_rate(
+    origin: &Origin,
+    top: &serde_norway::Mapping,
+) -> Result<f64, ScenarioError> {
+    use serde_norway::Value as Y;
+    let mut has_controller = false;
+    let mut update_rate = 100.0;
+    for (k, v) in top {
+        let key = k.as_str().unwrap_or("");
+        let ros = match v {
+            Y::Mapping(m) => m.get("ros__parameters"),
+            _ => None,
+        };
+        match (key, ros) {
+            ("sim", _) => {}
+            (CONTROLLER_NAME, Some(_)) => has_controller = true,
+            ("controller_manager", Some(p)) => update_rate = controller_manager_rate(origin, p)?,
+            (_, Some(_)) => {} // another node's parameters: not ours to run
+            _ => {
+                return Err(ScenarioError::field(
+                    origin,
+                    match k.as_str() {
+                        Some(name) => name.to_string(),
+                        None => format!("{k:?}"),
+                    },
+                    "unknown top-level key; expected `mpc_controller: ros__parameters:`, `controller_manager: ros__parameters:` or `sim:`",
+                ))
+            }
+        }
+    }
+    if !has_controller {
+        return Err(ScenarioError::field(
+            origin,
+            CONTROLLER_NAME,
+            "missing section `mpc_controller: ros__parameters: {...}` with the controller's parameters",
+        ));
+    }
+    Ok(update_rate)
+}
+
+/// Applies the command-line overrides to the parsed parameters and sim settings, and hands the
+/// controller the sim's initial state when its own is left empty.
+fn apply_overrides(
+    origin: &Origin,
+    overrides: &Overrides,
+    parameters: &mut Parameters,
+    sim: &mut SimSettings,
+    update_rate: &mut f64,
+) -> Result<(), ScenarioError> {
+    let set = |p: &mut Parameters, name: &str, v: ParamValue| {
+        p.set(name, v).map_err(|e| ScenarioError::config(origin, e))
+    };
+    if let Some(s) = overrides.solver {
+        set(parameters, "solver", ParamValue::String(s.name().into()))?;
+    }
+    if let Some(f) = overrides.formulation {
+        set(
+            parameters,
+            "formulation",
+            ParamValue::String(f.name().into()),
+        )?;
+    }
+    if let Some(d) = overrides.duration {
+        sim.duration = d;
+    }
+    if let Some(r) = overrides.rate {
+        *update_rate = r;
+    }
+    if let Some(a) = overrides.amplitude {
+        sim.reference.amplitude = vec![a; sim.reference.amplitude.len().max(1)];
+    }
+    if let Some(f) = overrides.frequency {
+        sim.reference.frequency = f;
+    }
+    if let Some(x0) = &overrides.initial_state {
+        sim.initial_state = x0.clone();
+    }
+    // The controller checks its own initial state at configure: hand it the sim's.
+    if matches!(parameters.get("initial_state"), Some(ParamValue::DoubleArray(v)) if v.is_empty()) {
+        set(
+            parameters,
+            "initial_state",
+            ParamValue::DoubleArray(sim.initial_state.clone()),
+        )?;
+    }
+    Ok(())
 }
 
 fn controller_manager_rate(origin: &Origin, p: &serde_norway::Value) -> Result<f64, ScenarioError> {
@@ -497,7 +520,6 @@ fn validate(
     update_rate: f64,
     sim: &SimSettings,
 ) -> Result<(), ScenarioError> {
-    let f = |field: &str, message: String| ScenarioError::field(origin, field, message);
     let joints = config.joints.len();
     if joints == 0 {
         return Err(ScenarioError::config(
@@ -508,7 +530,33 @@ fn validate(
             ),
         ));
     }
-    let nx = config.nx();
+    validate_timing(origin, update_rate, sim)?;
+    finite_list(
+        origin,
+        "sim.initial_state",
+        &sim.initial_state,
+        config.nx(),
+        "[q1, qd1, q2, qd2, ...]: one position and one velocity per joint",
+    )?;
+    validate_reference(origin, config, sim)?;
+    finite_list(
+        origin,
+        "sim.prediction_model.linearize_at",
+        &sim.prediction_model.linearize_at,
+        joints,
+        "one joint position in rad per joint",
+    )?;
+    Ok(())
+}
+
+/// Checks the run's duration, the controller and physics rates, and that they fit together:
+/// whole nanoseconds per physics step, whole physics steps per controller cycle.
+fn validate_timing(
+    origin: &Origin,
+    update_rate: f64,
+    sim: &SimSettings,
+) -> Result<(), ScenarioError> {
+    let f = |field: &str, message: String| ScenarioError::field(origin, field, message);
     if !(sim.duration.is_finite() && sim.duration > 0.0) {
         return Err(f(
             "sim.duration",
@@ -567,13 +615,18 @@ fn validate(
             ),
         ));
     }
-    finite_list(
-        origin,
-        "sim.initial_state",
-        &sim.initial_state,
-        nx,
-        "[q1, qd1, q2, qd2, ...]: one position and one velocity per joint",
-    )?;
+    Ok(())
+}
+
+/// Checks the reference trajectory: one finite, non-negative amplitude and one offset per
+/// joint, a finite frequency, and a sweep that stays inside the position bounds.
+fn validate_reference(
+    origin: &Origin,
+    config: &MpcConfig,
+    sim: &SimSettings,
+) -> Result<(), ScenarioError> {
+    let f = |field: &str, message: String| ScenarioError::field(origin, field, message);
+    let joints = config.joints.len();
     let r = &sim.reference;
     finite_list(
         origin,
@@ -615,13 +668,6 @@ fn validate(
             ));
         }
     }
-    finite_list(
-        origin,
-        "sim.prediction_model.linearize_at",
-        &sim.prediction_model.linearize_at,
-        joints,
-        "one joint position in rad per joint",
-    )?;
     Ok(())
 }
 
