@@ -187,49 +187,56 @@ fn eigenvalues(name: &'static str, m: &DMatrix<f64>) -> Result<Vec<Eigenvalue>, 
     Ok(e)
 }
 
-/// Builds the report for `args`, with `builtin_urdf` as the default description.
-pub fn run(args: &ModelArgs, builtin_urdf: &str) -> Result<ModelReport, ModelCmdError> {
-    if !(args.dt > 0.0 && args.dt.is_finite()) {
-        return Err(ModelCmdError::Argument {
-            arg: "dt",
-            message: format!("must be a finite number of seconds > 0, got {}", args.dt),
-        });
-    }
+/// The robot model from `--urdf`, or from `builtin_urdf` when none is given.
+fn load_model(args: &ModelArgs, builtin_urdf: &str) -> Result<RigidBodyModel, ModelCmdError> {
     let options = ChainOptions {
         tip_link: args.tip_link.clone(),
         ..ChainOptions::default()
     };
-    let model = RigidBodyModel::new(match &args.urdf {
+    Ok(RigidBodyModel::new(match &args.urdf {
         Some(path) => Chain::from_urdf_file_with(path, &options)?,
         None => Chain::from_urdf_str_with(builtin_urdf, &options)?,
-    });
+    }))
+}
+
+/// Where the model is linearized.
+struct OperatingPoint {
+    q: Vec<f64>,
+    qd: Vec<f64>,
+    u: Vec<f64>,
+    /// `u` was not given: it is the torque that holds `q` still against gravity.
+    u_is_static_hold: bool,
+}
+
+/// The operating point from the arguments: `q` and `qd` default to zero, `u` to the torque
+/// that holds `q` still against gravity.
+fn operating_point(
+    args: &ModelArgs,
+    model: &RigidBodyModel,
+    joints: &[String],
+) -> Result<OperatingPoint, ModelCmdError> {
     let n = model.dof();
-    let joints: Vec<String> = model
-        .chain()
-        .joints
-        .iter()
-        .map(|j| j.name.clone())
-        .collect();
     let list = |arg, text: &Option<String>| match text {
-        Some(t) => parse_list(arg, t, n, &joints),
+        Some(t) => parse_list(arg, t, n, joints),
         None => Ok(vec![0.0; n]),
     };
     let q = list("q", &args.q)?;
     let qd = list("qd", &args.qd)?;
     let (u, u_is_static_hold) = match &args.u {
-        Some(t) => (parse_list("u", t, n, &joints)?, false),
+        Some(t) => (parse_list("u", t, n, joints)?, false),
         None => (model.static_hold(&q)?.as_slice().to_vec(), true),
     };
-    let method = if args.finite_differences {
-        DerivativeMethod::central_difference()
-    } else {
-        DerivativeMethod::Analytic
-    };
-    let lin = model.linearize(&q, &qd, &u, method)?;
-    let discrete = lin.discretize(args.dt)?;
-    let vec = |v: &DVector<f64>| v.as_slice().to_vec();
-    let chain = model.chain();
-    let mimics = chain
+    Ok(OperatingPoint {
+        q,
+        qd,
+        u,
+        u_is_static_hold,
+    })
+}
+
+/// One line per mimic joint: `joint = multiplier · leader + offset`.
+fn mimic_descriptions(chain: &Chain) -> Vec<String> {
+    chain
         .mimics
         .iter()
         .map(|m| {
@@ -239,12 +246,45 @@ pub fn run(args: &ModelArgs, builtin_urdf: &str) -> Result<ModelReport, ModelCmd
                 m.joint.name, m.multiplier, m.offset
             )
         })
+        .collect()
+}
+
+/// Builds the report for `args`, with `builtin_urdf` as the default description.
+pub fn run(args: &ModelArgs, builtin_urdf: &str) -> Result<ModelReport, ModelCmdError> {
+    if !(args.dt > 0.0 && args.dt.is_finite()) {
+        return Err(ModelCmdError::Argument {
+            arg: "dt",
+            message: format!("must be a finite number of seconds > 0, got {}", args.dt),
+        });
+    }
+    let model = load_model(args, builtin_urdf)?;
+    let n = model.dof();
+    let joints: Vec<String> = model
+        .chain()
+        .joints
+        .iter()
+        .map(|j| j.name.clone())
         .collect();
+    let OperatingPoint {
+        q,
+        qd,
+        u,
+        u_is_static_hold,
+    } = operating_point(args, &model, &joints)?;
+    let method = if args.finite_differences {
+        DerivativeMethod::central_difference()
+    } else {
+        DerivativeMethod::Analytic
+    };
+    let lin = model.linearize(&q, &qd, &u, method)?;
+    let discrete = lin.discretize(args.dt)?;
+    let vec = |v: &DVector<f64>| v.as_slice().to_vec();
+    let chain = model.chain();
     let mut minv = DMatrix::zeros(n, n);
     let damping_rate_bound = model.damping_rate_bound(&mut model.workspace(), &q, &mut minv)?;
     Ok(ModelReport {
         robot: chain.robot_name.clone(),
-        mimics,
+        mimics: mimic_descriptions(chain),
         effort_limits: chain.joints.iter().map(|j| j.limits.effort).collect(),
         damping_rate_bound,
         state: joints
