@@ -25,18 +25,10 @@ impl Lcg {
     }
 }
 
-fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let out = PathBuf::from(
-        std::env::args()
-            .nth(1)
-            .unwrap_or_else(|| "synthetic_report".into()),
-    );
-    std::fs::create_dir_all(&out)?;
-    let bag = out.join("synthetic_run");
-    if bag.exists() {
-        std::fs::remove_dir_all(&bag)?;
-    }
-    let mut w = BagWriter::create(&bag)?;
+/// Writes 65 s of a plausible 100 Hz tracking run (diagnostics and joint states) to `bag`,
+/// with a burst of failed solves at 21 s and occasional latency spikes.
+fn write_synthetic_bag(bag: &std::path::Path) -> Result<(), Box<dyn std::error::Error>> {
+    let mut w = BagWriter::create(bag)?;
     let qos = QosProfile::default_publisher();
     let diag = w.add_topic::<Float64MultiArray>("/mpc_controller/diagnostics", &qos)?;
     let joints = w.add_topic::<JointState>("/joint_states", &qos)?;
@@ -93,6 +85,21 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         summary.path.display(),
         summary.message_count
     );
+    Ok(())
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let out = PathBuf::from(
+        std::env::args()
+            .nth(1)
+            .unwrap_or_else(|| "synthetic_report".into()),
+    );
+    std::fs::create_dir_all(&out)?;
+    let bag = out.join("synthetic_run");
+    if bag.exists() {
+        std::fs::remove_dir_all(&bag)?;
+    }
+    write_synthetic_bag(&bag)?;
 
     let run = RunData::load(&bag)?;
     let report = Report::new(std::slice::from_ref(&run), &ReportOptions::default())?;

@@ -285,27 +285,18 @@ fn names(given: &[String], n: usize, prefix: &str) -> Vec<String> {
         .collect()
 }
 
-fn draw_dashboard<DB: DrawingBackend>(
-    root: DrawingArea<DB, Shift>,
+/// The dashboard's position panels: per joint, state and (dashed) reference, and the
+/// tracking error r − q.
+fn position_series(
     run: &RunData,
     opts: &PlotOptions,
     positions: &[usize],
-) -> DrawResult<DB> {
-    root.fill(&WHITE)?;
-    let title = opts.title.clone().unwrap_or_else(|| run.name().to_string());
-    let root = root.titled(
-        &format!("{title} — {} cycles", run.cycles()),
-        (FONT, 28).into_font().style(FontStyle::Bold),
-    )?;
-    let panels = root.split_evenly((2, 2));
+    buckets: usize,
+) -> (Vec<Series>, Vec<Series>) {
     let l = run.layout();
     let t = run.times_s();
-    let x_range = 0.0..t.last().copied().unwrap_or(0.0).max(1e-3);
-    let buckets = (opts.dashboard_size.0 as usize / 2).max(100);
     let col = |i: usize| run.column(i).collect::<Vec<f64>>();
     let pos_names = names(&opts.position_names, positions.len(), "joint");
-    let unit = &opts.position_unit;
-
     let mut tracking = Vec::new();
     let mut errors = Vec::new();
     for (j, &i) in positions.iter().enumerate() {
@@ -328,6 +319,57 @@ fn draw_dashboard<DB: DrawingBackend>(
             dashed: false,
         });
     }
+    (tracking, errors)
+}
+
+/// Horizontal lines at the input limits: one labelled pair in the alert colour when every
+/// input shares the same limits, otherwise one labelled pair per input in its own colour.
+fn input_limit_lines(
+    opts: &PlotOptions,
+    in_names: &[String],
+) -> Vec<(f64, RGBColor, Option<String>)> {
+    let mut limits = Vec::new();
+    let shared = opts.input_limits.windows(2).all(|w| w[0] == w[1]);
+    for (j, (lo, hi)) in opts.input_limits.iter().enumerate() {
+        let (c, label) = if shared {
+            (
+                ALERT,
+                (j == 0).then(|| format!("limits [{lo}, {hi}] {}", opts.input_unit)),
+            )
+        } else {
+            (
+                color(j),
+                Some(format!(
+                    "{} limits [{lo}, {hi}]",
+                    in_names.get(j).cloned().unwrap_or_default()
+                )),
+            )
+        };
+        limits.push((*lo, c, label));
+        limits.push((*hi, c, None));
+    }
+    limits
+}
+
+fn draw_dashboard<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    run: &RunData,
+    opts: &PlotOptions,
+    positions: &[usize],
+) -> DrawResult<DB> {
+    root.fill(&WHITE)?;
+    let title = opts.title.clone().unwrap_or_else(|| run.name().to_string());
+    let root = root.titled(
+        &format!("{title} — {} cycles", run.cycles()),
+        (FONT, 28).into_font().style(FontStyle::Bold),
+    )?;
+    let panels = root.split_evenly((2, 2));
+    let l = run.layout();
+    let t = run.times_s();
+    let x_range = 0.0..t.last().copied().unwrap_or(0.0).max(1e-3);
+    let buckets = (opts.dashboard_size.0 as usize / 2).max(100);
+    let unit = &opts.position_unit;
+    let (tracking, errors) = position_series(run, opts, positions, buckets);
     line_panel(
         &panels[0],
         "Joint positions: state vs reference",
@@ -353,30 +395,15 @@ fn draw_dashboard<DB: DrawingBackend>(
         .map(|j| Series {
             label: in_names[j].clone(),
             color: color(j),
-            points: decimate(t, &col(l.control().start + j), buckets),
+            points: decimate(
+                t,
+                &run.column(l.control().start + j).collect::<Vec<f64>>(),
+                buckets,
+            ),
             dashed: false,
         })
         .collect();
-    let mut limits = Vec::new();
-    let shared = opts.input_limits.windows(2).all(|w| w[0] == w[1]);
-    for (j, (lo, hi)) in opts.input_limits.iter().enumerate() {
-        let (c, label) = if shared {
-            (
-                ALERT,
-                (j == 0).then(|| format!("limits [{lo}, {hi}] {}", opts.input_unit)),
-            )
-        } else {
-            (
-                color(j),
-                Some(format!(
-                    "{} limits [{lo}, {hi}]",
-                    in_names.get(j).cloned().unwrap_or_default()
-                )),
-            )
-        };
-        limits.push((*lo, c, label));
-        limits.push((*hi, c, None));
-    }
+    let limits = input_limit_lines(opts, &in_names);
     line_panel(
         &panels[3],
         "Control input",
@@ -407,6 +434,42 @@ fn bins(values: &[f64], upper: f64, n_bins: usize) -> Vec<(f64, f64, u32)> {
         .collect()
 }
 
+/// What the latency histogram shows of the solve times (µs).
+struct LatencyStats {
+    mean: f64,
+    p95: f64,
+    max: f64,
+    /// Upper end of the x axis.
+    upper: f64,
+    /// Cycles at or beyond `upper`, not drawn.
+    beyond: usize,
+}
+
+impl LatencyStats {
+    fn of(solve: &[f64]) -> Self {
+        let mean = solve.iter().sum::<f64>() / solve.len().max(1) as f64;
+        let p95 = percentile(solve, 0.95);
+        let max = solve.iter().copied().fold(0.0f64, f64::max);
+        // A few extreme outliers would squash the distribution into one bar: cut the axis at
+        // 1.5 × P99.5 and say how many cycles lie beyond.
+        let p995 = percentile(solve, 0.995);
+        let upper = if max <= 2.0 * p995 {
+            max * 1.02
+        } else {
+            (1.5 * p995).max(1.1 * p95)
+        }
+        .max(1e-3);
+        let beyond = solve.iter().filter(|v| **v >= upper).count();
+        Self {
+            mean,
+            p95,
+            max,
+            upper,
+            beyond,
+        }
+    }
+}
+
 fn draw_histogram<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
     run: &RunData,
@@ -414,19 +477,13 @@ fn draw_histogram<DB: DrawingBackend>(
 ) -> DrawResult<DB> {
     root.fill(&WHITE)?;
     let solve: Vec<f64> = run.column(DiagnosticsLayout::SOLVE_TIME_US).collect();
-    let mean = solve.iter().sum::<f64>() / solve.len().max(1) as f64;
-    let p95 = percentile(&solve, 0.95);
-    let max = solve.iter().copied().fold(0.0f64, f64::max);
-    // A few extreme outliers would squash the distribution into one bar: cut the axis at
-    // 1.5 × P99.5 and say how many cycles lie beyond.
-    let p995 = percentile(&solve, 0.995);
-    let upper = if max <= 2.0 * p995 {
-        max * 1.02
-    } else {
-        (1.5 * p995).max(1.1 * p95)
-    }
-    .max(1e-3);
-    let beyond = solve.iter().filter(|v| **v >= upper).count();
+    let LatencyStats {
+        mean,
+        p95,
+        max,
+        upper,
+        beyond,
+    } = LatencyStats::of(&solve);
     let bins = bins(&solve, upper, 100);
     let bin_width = upper / 100.0;
     let y_max = bins.iter().map(|b| b.2).max().unwrap_or(1).max(1) as f64 * 1.12;

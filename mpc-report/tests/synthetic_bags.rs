@@ -229,6 +229,7 @@ fn array_disagreeing_with_its_header_names_the_cycle() {
     std::fs::remove_dir_all(root).ok();
 }
 
+// Long because it walks the malformed-bag cases one after another, each a few lines in one scratch dir.
 #[test]
 fn malformed_bags_give_clear_errors() {
     let root = scratch("malformed");
