@@ -156,6 +156,50 @@ pub fn validate_command(values: &[f64], joints: &[String]) -> Result<(), String>
     Ok(())
 }
 
+/// The receiving thread's loop: checks each command and hands the valid ones to the
+/// real-time side through the triple buffer; rejected ones are counted and logged (throttled).
+/// Returns when `stop_rx` fires (or its sender is dropped).
+fn receive_commands(
+    subscription: ros2_client::Subscription<Float64MultiArray>,
+    stop_rx: futures::channel::oneshot::Receiver<()>,
+    joints: &[String],
+    mut tx: triple_buffer::Input<CommandSlot>,
+    c: &Counters,
+) {
+    let mut throttle = Throttle::default();
+    let mut stream = std::pin::pin!(subscription.async_stream());
+    let mut stop = futures::FutureExt::fuse(stop_rx);
+    futures::executor::block_on(async {
+        loop {
+            futures::select! {
+                m = stream.select_next_some() => {
+                    let checked = match m {
+                        Ok((m, _)) => validate_command(&m.data, joints).map(|()| m.data),
+                        Err(e) => Err(format!("command dropped: undecodable ({e:?})")),
+                    };
+                    match checked {
+                        Ok(values) => {
+                            let seq = c.received.fetch_add(1, Ordering::Relaxed) + 1;
+                            let slot = tx.input_buffer_mut();
+                            slot.values.copy_from_slice(&values);
+                            slot.seq = seq;
+                            slot.received = Some(Instant::now());
+                            tx.publish();
+                        }
+                        Err(e) => {
+                            c.rejected.fetch_add(1, Ordering::Relaxed);
+                            if throttle.check(Instant::now()).is_some() {
+                                warn!(target: LOG, "{e}");
+                            }
+                        }
+                    }
+                }
+                _ = stop => break,
+            }
+        }
+    });
+}
+
 impl HardwareBridge {
     /// Creates the node (publisher of joint states, subscriber of commands) and its thread.
     pub fn start(cfg: HardwareBridgeConfig) -> Result<Self, NodeError> {
@@ -208,7 +252,7 @@ impl HardwareBridge {
             .map_err(|e| NodeError::dds("the command subscription", e))?;
 
         let n = cfg.joints.len();
-        let (mut tx, commands) = triple_buffer::triple_buffer(&CommandSlot {
+        let (tx, commands) = triple_buffer::triple_buffer(&CommandSlot {
             seq: 0,
             received: None,
             values: vec![0.0; n],
@@ -220,39 +264,9 @@ impl HardwareBridge {
         let thread = std::thread::Builder::new()
             .name("hw-bridge-in".into())
             .spawn(move || {
+                // The node lives as long as the thread that reads its subscription.
                 let _node: Node = node;
-                let mut throttle = Throttle::default();
-                let mut stream = std::pin::pin!(subscription.async_stream());
-                let mut stop = futures::FutureExt::fuse(stop_rx);
-                futures::executor::block_on(async {
-                    loop {
-                        futures::select! {
-                            m = stream.select_next_some() => {
-                                let checked = match m {
-                                    Ok((m, _)) => validate_command(&m.data, &joints).map(|()| m.data),
-                                    Err(e) => Err(format!("command dropped: undecodable ({e:?})")),
-                                };
-                                match checked {
-                                    Ok(values) => {
-                                        let seq = c.received.fetch_add(1, Ordering::Relaxed) + 1;
-                                        let slot = tx.input_buffer_mut();
-                                        slot.values.copy_from_slice(&values);
-                                        slot.seq = seq;
-                                        slot.received = Some(Instant::now());
-                                        tx.publish();
-                                    }
-                                    Err(e) => {
-                                        c.rejected.fetch_add(1, Ordering::Relaxed);
-                                        if throttle.check(Instant::now()).is_some() {
-                                            warn!(target: LOG, "{e}");
-                                        }
-                                    }
-                                }
-                            }
-                            _ = stop => break,
-                        }
-                    }
-                });
+                receive_commands(subscription, stop_rx, &joints, tx, &c);
             })
             .map_err(|source| NodeError::Thread {
                 name: "hw-bridge-in",

@@ -285,6 +285,27 @@ fn spawn_realtime(
     Ok((rt, realtime_priority))
 }
 
+/// One line at start-up saying where the node runs and what it reads and writes.
+fn log_started(
+    fqn: &str,
+    domain_id: u16,
+    config: &NodeConfig,
+    period: Duration,
+    joints: &[String],
+) {
+    info!(
+        target: LOG,
+        "{fqn} on ROS_DOMAIN_ID {domain_id} ({:?} discovery): {:.1} Hz, joints {:?}, \
+         ~/reference + {} in, {} + ~/diagnostics out, parameter services ({:?} mapping)",
+        config.dds.discovery,
+        1.0 / period.as_secs_f64(),
+        joints,
+        config.joint_states_topic,
+        config.command_topic,
+        config.service_mapping,
+    );
+}
+
 impl MpcNode {
     /// Configures the controller if it is not yet (it must be initialised, with its parameters
     /// loaded and a model given in code or in `A_data`/`B_data`), creates the ROS 2 node and
@@ -347,17 +368,7 @@ impl MpcNode {
         let input = spawn("mpc-dds-in", move || inputs.run())?;
         control.notify(out.thread().clone());
         let (rt, realtime_priority) = spawn_realtime(control, config.rt_priority)?;
-        info!(
-            target: LOG,
-            "{fqn} on ROS_DOMAIN_ID {domain_id} ({:?} discovery): {:.1} Hz, joints {:?}, \
-             ~/reference + {} in, {} + ~/diagnostics out, parameter services ({:?} mapping)",
-            config.dds.discovery,
-            1.0 / period.as_secs_f64(),
-            cfg.joints,
-            config.joint_states_topic,
-            config.command_topic,
-            config.service_mapping,
-        );
+        log_started(&fqn, domain_id, &config, period, &cfg.joints);
         Ok(Self {
             shared,
             monitor,

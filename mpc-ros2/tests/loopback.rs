@@ -122,6 +122,7 @@ fn closed_loop_tracks_a_setpoint_and_drops_a_malformed_reference() {
     assert_eq!(controller.state(), mpc_controller::LifecycleState::Inactive);
 }
 
+// Long because it is one scenario on one live node: retune, see it act, then a refused reconfigure.
 #[test]
 fn a_live_retune_takes_effect_and_a_reconfigure_parameter_is_refused() {
     let domain = 172;
