@@ -131,6 +131,7 @@ fn floats(v: &Value) -> Vec<f64> {
         .collect()
 }
 
+// Long because it writes one bag and checks it field by field in two independent readers' output.
 #[test]
 fn bag_written_here_is_read_by_rosbags_and_mcap_ros2() {
     if !readers_available() {
