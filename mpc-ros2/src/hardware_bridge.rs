@@ -38,7 +38,7 @@ use crate::msgs::{Float64MultiArray, Header, JointState, Time};
 use crate::names::{node_name, topic_name};
 use futures::StreamExt;
 use log::warn;
-use ros2_client::{Node, NodeOptions, Publisher};
+use ros2_client::{Name, Node, NodeOptions, Publisher};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 use std::thread::JoinHandle;
@@ -156,6 +156,19 @@ pub fn validate_command(values: &[f64], joints: &[String]) -> Result<(), String>
     Ok(())
 }
 
+/// The joint-states and command topic names, resolved against the node's name.
+fn bridge_topic_names(cfg: &HardwareBridgeConfig, fqn: &str) -> Result<(Name, Name), NodeError> {
+    let js_name = topic_name(&cfg.joint_states_topic, fqn).map_err(|reason| NodeError::Config {
+        field: "joint_states_topic",
+        reason,
+    })?;
+    let cmd_name = topic_name(&cfg.command_topic, fqn).map_err(|reason| NodeError::Config {
+        field: "command_topic",
+        reason,
+    })?;
+    Ok((js_name, cmd_name))
+}
+
 /// The receiving thread's loop: checks each command and hands the valid ones to the
 /// real-time side through the triple buffer; rejected ones are counted and logged (throttled).
 /// Returns when `stop_rx` fires (or its sender is dropped).
@@ -220,16 +233,7 @@ impl HardwareBridge {
                     .start_parameter_services(false),
             )
             .map_err(|e| NodeError::dds(format!("node {fqn}"), e))?;
-        let js_name =
-            topic_name(&cfg.joint_states_topic, &fqn).map_err(|reason| NodeError::Config {
-                field: "joint_states_topic",
-                reason,
-            })?;
-        let cmd_name =
-            topic_name(&cfg.command_topic, &fqn).map_err(|reason| NodeError::Config {
-                field: "command_topic",
-                reason,
-            })?;
+        let (js_name, cmd_name) = bridge_topic_names(&cfg, &fqn)?;
         let js_topic = node
             .create_topic(
                 &js_name,
