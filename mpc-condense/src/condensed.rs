@@ -87,6 +87,103 @@ fn difference_operator(nu: usize, n: usize) -> DMatrix<f64> {
     d
 }
 
+/// `Φ`, `Γ` and `w` by the recursions in the module docs.
+fn prediction_matrices(
+    staged: &GridModel<'_>,
+    nx: usize,
+    nu: usize,
+    n: usize,
+) -> (DMatrix<f64>, DMatrix<f64>, DVector<f64>) {
+    let mut phi = DMatrix::zeros(nx * n, nx);
+    let mut gamma = DMatrix::zeros(nx * n, nu * n);
+    let mut w = DVector::zeros(nx * n);
+    for k in 0..n {
+        let st = staged.stage(k);
+        if k == 0 {
+            phi.rows_mut(0, nx).copy_from(st.a);
+            gamma.view_mut((0, 0), (nx, nu)).copy_from(st.b);
+            w.rows_mut(0, nx).copy_from(st.c);
+        } else {
+            let prev_phi = phi.rows((k - 1) * nx, nx).clone_owned();
+            phi.rows_mut(k * nx, nx).copy_from(&(st.a * prev_phi));
+            let prev_gamma = gamma.view(((k - 1) * nx, 0), (nx, nu * k)).clone_owned();
+            gamma
+                .view_mut((k * nx, 0), (nx, nu * k))
+                .copy_from(&(st.a * prev_gamma));
+            gamma.view_mut((k * nx, k * nu), (nx, nu)).copy_from(st.b);
+            let prev_w = w.rows((k - 1) * nx, nx).clone_owned();
+            w.rows_mut(k * nx, nx).copy_from(&(st.a * prev_w + st.c));
+        }
+    }
+    (phi, gamma, w)
+}
+
+/// The constraint matrix: state rows `Γ_row U (± ε)`, then rate rows `(DU)_k`.
+///
+/// Built dense first (sizes are small), then compressed keeping only the entries that are
+/// non-zero: A depends on the model alone, so its pattern is fixed.
+fn constraint_matrix(
+    gamma: &DMatrix<f64>,
+    state_rows: &[StateRow],
+    rate_inputs: &[usize],
+    rows: &BlockLayout,
+    dims: MpcDims,
+) -> CscMatrix {
+    let (nx, nu, n, ns) = (dims.nx, dims.nu, dims.horizon, dims.n_soft);
+    let (m, nz) = (rows.len(), nu * n + ns * n);
+    let mut a = DMatrix::zeros(m, nz);
+    for k in 0..n {
+        for (r, row) in state_rows.iter().enumerate() {
+            let ri = k * state_rows.len() + r;
+            let gi = k * nx + row.state;
+            for c in 0..nu * (k + 1) {
+                a[(ri, c)] = gamma[(gi, c)];
+            }
+            match row.kind {
+                StateRowKind::Hard => {}
+                StateRowKind::SoftLower(s) => a[(ri, nu * n + k * ns + s)] = 1.0,
+                StateRowKind::SoftUpper(s) => a[(ri, nu * n + k * ns + s)] = -1.0,
+            }
+        }
+        for (r, &j) in rate_inputs.iter().enumerate() {
+            let ri = rows.blocks()[1].start + k * rate_inputs.len() + r;
+            a[(ri, k * nu + j)] = 1.0;
+            if k > 0 {
+                a[(ri, (k - 1) * nu + j)] = -1.0;
+            }
+        }
+    }
+    CscMatrix::from_fn_pattern(m, nz, |r, c| a[(r, c)] != 0.0, |r, c| a[(r, c)])
+}
+
+/// Hessian pattern (values filled by the weights): the full upper triangle of the U block
+/// (`nuu` wide), the diagonal of the ε block.
+fn hessian_pattern(nz: usize, nuu: usize) -> CscMatrix {
+    CscMatrix::from_fn_pattern(nz, nz, |r, c| r <= c && (c < nuu || r == c), |_, _| 0.0)
+}
+
+/// Variable bounds: `u_lo ≤ u_k ≤ u_hi`, `ε ≥ 0`.
+fn variable_bounds(spec: &MpcSpec, nz: usize, nu: usize, n: usize) -> (Vec<f64>, Vec<f64>) {
+    let mut lb = vec![0.0; nz];
+    let mut ub = vec![f64::INFINITY; nz];
+    for k in 0..n {
+        for j in 0..nu {
+            lb[k * nu + j] = spec.input_lower[j];
+            ub[k * nu + j] = spec.input_upper[j];
+        }
+    }
+    (lb, ub)
+}
+
+/// `q` before the first refresh: zero on U, `ρ₁` on ε.
+fn linear_cost_template(spec: &MpcSpec, nz: usize, nuu: usize) -> Vec<f64> {
+    let mut q = vec![0.0; nz];
+    for v in q.iter_mut().skip(nuu) {
+        *v = spec.slack.rho1;
+    }
+    q
+}
+
 impl CondensedQp {
     /// Builds the QP for `model` and `spec` (validated here) on the uniform grid. Allocates.
     pub fn new(model: &dyn ModelBase, spec: &MpcSpec) -> Result<Self, ConfigError> {
@@ -111,29 +208,7 @@ impl CondensedQp {
             n_soft: ns,
         };
 
-        // Prediction matrices by the recursions in the module docs.
-        let mut phi = DMatrix::zeros(nx * n, nx);
-        let mut gamma = DMatrix::zeros(nx * n, nu * n);
-        let mut w = DVector::zeros(nx * n);
-        for k in 0..n {
-            let st = staged.stage(k);
-            if k == 0 {
-                phi.rows_mut(0, nx).copy_from(st.a);
-                gamma.view_mut((0, 0), (nx, nu)).copy_from(st.b);
-                w.rows_mut(0, nx).copy_from(st.c);
-            } else {
-                let prev_phi = phi.rows((k - 1) * nx, nx).clone_owned();
-                phi.rows_mut(k * nx, nx).copy_from(&(st.a * prev_phi));
-                let prev_gamma = gamma.view(((k - 1) * nx, 0), (nx, nu * k)).clone_owned();
-                gamma
-                    .view_mut((k * nx, 0), (nx, nu * k))
-                    .copy_from(&(st.a * prev_gamma));
-                gamma.view_mut((k * nx, k * nu), (nx, nu)).copy_from(st.b);
-                let prev_w = w.rows((k - 1) * nx, nx).clone_owned();
-                w.rows_mut(k * nx, nx).copy_from(&(st.a * prev_w + st.c));
-            }
-        }
-
+        let (phi, gamma, w) = prediction_matrices(&staged, nx, nu, n);
         let mut vars = BlockLayout::new();
         vars.push(nu, n);
         vars.push(ns, n);
@@ -142,57 +217,14 @@ impl CondensedQp {
         let mut rows = BlockLayout::new();
         rows.push(state_rows.len(), n);
         rows.push(rate_inputs.len(), n);
-        let nz = vars.len();
-        let m = rows.len();
-
-        // Constraint matrix, dense first (sizes are small), then compressed keeping only the
-        // entries that are non-zero: A depends on the model alone, so its pattern is fixed.
-        let mut a = DMatrix::zeros(m, nz);
-        for k in 0..n {
-            for (r, row) in state_rows.iter().enumerate() {
-                let ri = k * state_rows.len() + r;
-                let gi = k * nx + row.state;
-                for c in 0..nu * (k + 1) {
-                    a[(ri, c)] = gamma[(gi, c)];
-                }
-                match row.kind {
-                    StateRowKind::Hard => {}
-                    StateRowKind::SoftLower(s) => a[(ri, nu * n + k * ns + s)] = 1.0,
-                    StateRowKind::SoftUpper(s) => a[(ri, nu * n + k * ns + s)] = -1.0,
-                }
-            }
-            for (r, &j) in rate_inputs.iter().enumerate() {
-                let ri = rows.blocks()[1].start + k * rate_inputs.len() + r;
-                a[(ri, k * nu + j)] = 1.0;
-                if k > 0 {
-                    a[(ri, (k - 1) * nu + j)] = -1.0;
-                }
-            }
-        }
-        let a_csc = CscMatrix::from_fn_pattern(m, nz, |r, c| a[(r, c)] != 0.0, |r, c| a[(r, c)]);
-        // Hessian pattern: the full upper triangle of the U block, the diagonal of the ε block.
         let nuu = nu * n;
-        let p_csc =
-            CscMatrix::from_fn_pattern(nz, nz, |r, c| r <= c && (c < nuu || r == c), |_, _| 0.0);
-
-        let mut lb = vec![0.0; nz];
-        let mut ub = vec![f64::INFINITY; nz];
-        for k in 0..n {
-            for j in 0..nu {
-                lb[k * nu + j] = spec.input_lower[j];
-                ub[k * nu + j] = spec.input_upper[j];
-            }
-        }
-        let mut q = vec![0.0; nz];
-        for v in q.iter_mut().skip(nuu) {
-            *v = spec.slack.rho1;
-        }
+        let (lb, ub) = variable_bounds(spec, vars.len(), nu, n);
         let problem = QpProblem {
-            p: p_csc,
-            q,
-            a: a_csc,
-            l: vec![0.0; m],
-            u: vec![0.0; m],
+            p: hessian_pattern(vars.len(), nuu),
+            q: linear_cost_template(spec, vars.len(), nuu),
+            a: constraint_matrix(&gamma, &state_rows, &rate_inputs, &rows, dims),
+            l: vec![0.0; rows.len()],
+            u: vec![0.0; rows.len()],
             lb,
             ub,
         };

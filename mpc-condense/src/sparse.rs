@@ -20,7 +20,7 @@
 //! weights are scaled as in the condensed form. The Hessian does not depend on the
 //! model, and only the first dynamics block's bounds depend on `x₀`.
 
-use crate::blocks::BlockLayout;
+use crate::blocks::{Block, BlockLayout};
 use crate::grid::{GridModel, PredictionGrid};
 use crate::quad::fill_values_from_dense;
 use crate::rows::{
@@ -52,6 +52,136 @@ pub struct SparseQp {
     constant: f64,
 }
 
+/// Indices of the variables `z = [U, X, ε]` (`X` holds `x₁ … x_N`).
+struct VarIndex {
+    u: Block,
+    x: Block,
+    e: Block,
+    dims: MpcDims,
+}
+
+impl VarIndex {
+    /// `u_k[j]`.
+    fn u(&self, k: usize, j: usize) -> usize {
+        self.u.start + k * self.dims.nu + j
+    }
+    /// `x_{k+1}[i]`.
+    fn x(&self, k: usize, i: usize) -> usize {
+        self.x.start + k * self.dims.nx + i
+    }
+    /// `ε_{k,s}`.
+    fn e(&self, k: usize, s: usize) -> usize {
+        self.e.start + k * self.dims.n_soft + s
+    }
+}
+
+/// The three row blocks: dynamics, soft state rows, rate rows.
+struct RowBlocks {
+    dynamics: Block,
+    soft: Block,
+    rate: Block,
+}
+
+/// The constraint matrix (`m` rows) of the module docs, with exactly the structurally set
+/// entries kept (zeros of `A_k`, `B_k` left out), so the pattern is fixed by the model.
+fn constraint_matrix(
+    staged: &GridModel<'_>,
+    soft_rows: &[StateRow],
+    rate_inputs: &[usize],
+    idx: &VarIndex,
+    rb: &RowBlocks,
+    m: usize,
+) -> CscMatrix {
+    let (nx, nu, n) = (idx.dims.nx, idx.dims.nu, idx.dims.horizon);
+    let nz = idx.e.end();
+    let mut a = DMatrix::zeros(m, nz);
+    let mut keep = vec![false; m * nz];
+    let mut set = |a: &mut DMatrix<f64>, r: usize, c: usize, v: f64| {
+        a[(r, c)] = v;
+        keep[c * m + r] = true;
+    };
+    for k in 0..n {
+        let st = staged.stage(k);
+        for i in 0..nx {
+            let r = rb.dynamics.start + k * nx + i;
+            set(&mut a, r, idx.x(k, i), 1.0);
+            for j in 0..nu {
+                if st.b[(i, j)] != 0.0 {
+                    set(&mut a, r, idx.u(k, j), -st.b[(i, j)]);
+                }
+            }
+            if k > 0 {
+                for c in 0..nx {
+                    if st.a[(i, c)] != 0.0 {
+                        set(&mut a, r, idx.x(k - 1, c), -st.a[(i, c)]);
+                    }
+                }
+            }
+        }
+        for (s, row) in soft_rows.iter().enumerate() {
+            let r = rb.soft.start + k * soft_rows.len() + s;
+            set(&mut a, r, idx.x(k, row.state), 1.0);
+            match row.kind {
+                StateRowKind::SoftLower(e) => set(&mut a, r, idx.e(k, e), 1.0),
+                StateRowKind::SoftUpper(e) => set(&mut a, r, idx.e(k, e), -1.0),
+                StateRowKind::Hard => {}
+            }
+        }
+        for (s, &j) in rate_inputs.iter().enumerate() {
+            let r = rb.rate.start + k * rate_inputs.len() + s;
+            set(&mut a, r, idx.u(k, j), 1.0);
+            if k > 0 {
+                set(&mut a, r, idx.u(k - 1, j), -1.0);
+            }
+        }
+    }
+    CscMatrix::from_fn_pattern(m, nz, |r, c| keep[c * m + r], |r, c| a[(r, c)])
+}
+
+/// Hessian pattern (values filled by the weights): U entries of the same input in the same or
+/// adjacent steps; X diagonal plus the full last block (P_N); ε diagonal.
+fn hessian_pattern(idx: &VarIndex, nz: usize) -> CscMatrix {
+    let (nx, nu, n) = (idx.dims.nx, idx.dims.nu, idx.dims.horizon);
+    let (xb, eb) = (idx.x, idx.e);
+    let p_keep = |r: usize, c: usize| {
+        if r > c {
+            return false;
+        }
+        if c < xb.start {
+            let (kr, jr, kc, jc) = (r / nu, r % nu, c / nu, c % nu);
+            jr == jc && kc - kr <= 1
+        } else if c < eb.start {
+            r == c || (r >= xb.start + (n - 1) * nx)
+        } else {
+            r == c
+        }
+    };
+    CscMatrix::from_fn_pattern(nz, nz, p_keep, |_, _| 0.0)
+}
+
+/// Variable bounds: input bounds on U, hard state bounds on X, `ε ≥ 0`.
+fn variable_bounds(spec: &MpcSpec, idx: &VarIndex, nz: usize) -> (Vec<f64>, Vec<f64>) {
+    let (nx, nu, n, ns) = (idx.dims.nx, idx.dims.nu, idx.dims.horizon, idx.dims.n_soft);
+    let mut lb = vec![f64::NEG_INFINITY; nz];
+    let mut ub = vec![f64::INFINITY; nz];
+    for k in 0..n {
+        for j in 0..nu {
+            lb[idx.u(k, j)] = spec.input_lower[j];
+            ub[idx.u(k, j)] = spec.input_upper[j];
+        }
+        for i in 0..nx {
+            if !spec.soft_indices.contains(&i) {
+                lb[idx.x(k, i)] = spec.state_lower[i];
+                ub[idx.x(k, i)] = spec.state_upper[i];
+            }
+        }
+        for s in 0..ns {
+            lb[idx.e(k, s)] = 0.0;
+        }
+    }
+    (lb, ub)
+}
+
 impl SparseQp {
     /// Builds the QP for `model` and `spec` (validated here) on the uniform grid. Allocates.
     pub fn new(model: &dyn ModelBase, spec: &MpcSpec) -> Result<Self, ConfigError> {
@@ -76,98 +206,25 @@ impl SparseQp {
             n_soft: ns,
         };
         let mut vars = BlockLayout::new();
-        let ub_ = vars.push(nu, n);
-        let xb = vars.push(nx, n);
-        let eb = vars.push(ns, n);
+        let idx = VarIndex {
+            u: vars.push(nu, n),
+            x: vars.push(nx, n),
+            e: vars.push(ns, n),
+            dims,
+        };
         let soft_rows = state_rows_per_step(spec, false);
         let rate_inputs = rate_inputs(spec);
         let mut rows = BlockLayout::new();
-        let dyn_b = rows.push(nx, n);
-        let soft_b = rows.push(soft_rows.len(), n);
-        let rate_b = rows.push(rate_inputs.len(), n);
-        let (nz, m) = (vars.len(), rows.len());
-        let ui = |k: usize, j: usize| ub_.start + k * nu + j;
-        let xi = |k: usize, i: usize| xb.start + k * nx + i; // x_{k+1}
-        let ei = |k: usize, s: usize| eb.start + k * ns + s;
-
-        let mut a = DMatrix::zeros(m, nz);
-        let mut keep = vec![false; m * nz];
-        let mut set = |a: &mut DMatrix<f64>, r: usize, c: usize, v: f64| {
-            a[(r, c)] = v;
-            keep[c * m + r] = true;
+        let row_blocks = RowBlocks {
+            dynamics: rows.push(nx, n),
+            soft: rows.push(soft_rows.len(), n),
+            rate: rows.push(rate_inputs.len(), n),
         };
-        for k in 0..n {
-            let st = staged.stage(k);
-            for i in 0..nx {
-                let r = dyn_b.start + k * nx + i;
-                set(&mut a, r, xi(k, i), 1.0);
-                for j in 0..nu {
-                    if st.b[(i, j)] != 0.0 {
-                        set(&mut a, r, ui(k, j), -st.b[(i, j)]);
-                    }
-                }
-                if k > 0 {
-                    for c in 0..nx {
-                        if st.a[(i, c)] != 0.0 {
-                            set(&mut a, r, xi(k - 1, c), -st.a[(i, c)]);
-                        }
-                    }
-                }
-            }
-            for (s, row) in soft_rows.iter().enumerate() {
-                let r = soft_b.start + k * soft_rows.len() + s;
-                set(&mut a, r, xi(k, row.state), 1.0);
-                match row.kind {
-                    StateRowKind::SoftLower(e) => set(&mut a, r, ei(k, e), 1.0),
-                    StateRowKind::SoftUpper(e) => set(&mut a, r, ei(k, e), -1.0),
-                    StateRowKind::Hard => {}
-                }
-            }
-            for (s, &j) in rate_inputs.iter().enumerate() {
-                let r = rate_b.start + k * rate_inputs.len() + s;
-                set(&mut a, r, ui(k, j), 1.0);
-                if k > 0 {
-                    set(&mut a, r, ui(k - 1, j), -1.0);
-                }
-            }
-        }
-        let a_csc = CscMatrix::from_fn_pattern(m, nz, |r, c| keep[c * m + r], |r, c| a[(r, c)]);
-        // Hessian pattern: U entries of the same input in the same or adjacent steps; X diagonal
-        // plus the full last block (P_N); ε diagonal.
-        let p_keep = |r: usize, c: usize| {
-            if r > c {
-                return false;
-            }
-            if c < xb.start {
-                let (kr, jr, kc, jc) = (r / nu, r % nu, c / nu, c % nu);
-                jr == jc && kc - kr <= 1
-            } else if c < eb.start {
-                r == c || (r >= xb.start + (n - 1) * nx)
-            } else {
-                r == c
-            }
-        };
-        let p_csc = CscMatrix::from_fn_pattern(nz, nz, p_keep, |_, _| 0.0);
-
-        let mut lb = vec![f64::NEG_INFINITY; nz];
-        let mut ub = vec![f64::INFINITY; nz];
-        for k in 0..n {
-            for j in 0..nu {
-                lb[ui(k, j)] = spec.input_lower[j];
-                ub[ui(k, j)] = spec.input_upper[j];
-            }
-            for i in 0..nx {
-                if !spec.soft_indices.contains(&i) {
-                    lb[xi(k, i)] = spec.state_lower[i];
-                    ub[xi(k, i)] = spec.state_upper[i];
-                }
-            }
-            for s in 0..ns {
-                lb[ei(k, s)] = 0.0;
-            }
-        }
-        let mut q = vec![0.0; nz];
-        for v in &mut q[eb.start..] {
+        let m = rows.len();
+        let a_csc = constraint_matrix(&staged, &soft_rows, &rate_inputs, &idx, &row_blocks, m);
+        let (lb, ub) = variable_bounds(spec, &idx, vars.len());
+        let mut q = vec![0.0; vars.len()];
+        for v in &mut q[idx.e.start..] {
             *v = spec.slack.rho1;
         }
         let st0 = staged.stage(0);
@@ -181,7 +238,7 @@ impl SparseQp {
             soft_rows,
             rate_inputs,
             problem: QpProblem {
-                p: p_csc,
+                p: hessian_pattern(&idx, vars.len()),
                 q,
                 a: a_csc,
                 l: vec![0.0; m],
@@ -193,26 +250,31 @@ impl SparseQp {
             rows,
             constant: 0.0,
         };
-        // Rows that never change: dynamics k ≥ 1 (= c_k), soft rows.
-        for k in 1..n {
-            let c = staged.stage(k).c;
-            for i in 0..nx {
-                qp.problem.l[dyn_b.start + k * nx + i] = c[i];
-                qp.problem.u[dyn_b.start + k * nx + i] = c[i];
-            }
-        }
-        for k in 0..n {
-            for (s, row) in qp.soft_rows.iter().enumerate() {
-                let (l, u) = state_row_bounds(spec, *row, 0.0);
-                qp.problem.l[soft_b.start + k * qp.soft_rows.len() + s] = l;
-                qp.problem.u[soft_b.start + k * qp.soft_rows.len() + s] = u;
-            }
-        }
+        qp.write_fixed_row_bounds(&staged, &row_blocks);
         let mut data = vec![0.0; qp.weight_data_len()];
         qp.prepare_weights(model, &spec.weights, &mut data)?;
         qp.apply_weights(&data);
         qp.refresh(&vec![0.0; nx], &vec![0.0; nx * n], &vec![0.0; nu], 1.0);
         Ok(qp)
+    }
+
+    /// Row bounds that never change: dynamics `k ≥ 1` (`= c_k`) and the soft rows.
+    fn write_fixed_row_bounds(&mut self, staged: &GridModel<'_>, rb: &RowBlocks) {
+        let (nx, n) = (self.dims.nx, self.dims.horizon);
+        for k in 1..n {
+            let c = staged.stage(k).c;
+            for i in 0..nx {
+                self.problem.l[rb.dynamics.start + k * nx + i] = c[i];
+                self.problem.u[rb.dynamics.start + k * nx + i] = c[i];
+            }
+        }
+        for k in 0..n {
+            for (s, row) in self.soft_rows.iter().enumerate() {
+                let (l, u) = state_row_bounds(&self.spec, *row, 0.0);
+                self.problem.l[rb.soft.start + k * self.soft_rows.len() + s] = l;
+                self.problem.u[rb.soft.start + k * self.soft_rows.len() + s] = u;
+            }
+        }
     }
 
     /// Problem sizes.
