@@ -213,6 +213,13 @@ impl MpcSpec {
             return Err(ConfigError::new("prediction_horizon", "must be at least 1"));
         }
         self.weights.validate(nx, nu)?;
+        self.validate_bounds(nx, nu)?;
+        self.validate_soft_indices(nx)?;
+        self.validate_penalties()
+    }
+
+    /// The state, input and rate intervals: lengths, order, rates containing 0, finite inputs.
+    fn validate_bounds(&self, nx: usize, nu: usize) -> Result<(), ConfigError> {
         check_interval(
             "state_lower",
             "state_upper",
@@ -250,6 +257,11 @@ impl MpcSpec {
                 ));
             }
         }
+        Ok(())
+    }
+
+    /// `velocity_indices`: in range, listed once, each with a finite bound to soften.
+    fn validate_soft_indices(&self, nx: usize) -> Result<(), ConfigError> {
         let mut seen = vec![false; nx];
         for (k, &i) in self.soft_indices.iter().enumerate() {
             if i >= nx {
@@ -272,6 +284,11 @@ impl MpcSpec {
                 ));
             }
         }
+        Ok(())
+    }
+
+    /// The slack penalties and the terminal cost scale.
+    fn validate_penalties(&self) -> Result<(), ConfigError> {
         let SlackPenalty { rho1, rho2 } = self.slack;
         if !(rho1.is_finite() && rho1 >= 0.0) {
             return Err(ConfigError::new(
