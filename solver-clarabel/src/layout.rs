@@ -6,7 +6,7 @@
 use clarabel::algebra::CscMatrix as ClarabelCsc;
 use clarabel::solver::SupportedConeT;
 use mpc_traits::pattern::{BoundPattern, BoundShape};
-use mpc_traits::qp::{QpBounds, QpProblem};
+use mpc_traits::qp::{CscMatrix, QpBounds, QpProblem};
 use mpc_traits::SolverError;
 
 /// Which side of a bound a cone row encodes.
@@ -66,82 +66,105 @@ pub(crate) struct ConeLayout {
     entries: Vec<EntrySource>,
 }
 
+/// Stacked row order: all equalities, then all one-sided rows; sources in order. Returns the
+/// rows and the number of equalities.
+fn stack_rows(pattern: &BoundPattern) -> (Vec<ConeRow>, usize) {
+    let sources = pattern
+        .rows
+        .iter()
+        .enumerate()
+        .map(|(i, s)| (Source::Row(i), *s))
+        .chain(
+            pattern
+                .vars
+                .iter()
+                .enumerate()
+                .map(|(j, s)| (Source::Var(j), *s)),
+        );
+    let mut eq_rows = Vec::new();
+    let mut nn_rows = Vec::new();
+    for (source, shape) in sources {
+        let row = |side| ConeRow { source, side };
+        match shape {
+            BoundShape::Free => {}
+            BoundShape::Equality => eq_rows.push(row(Side::Equality)),
+            BoundShape::UpperOnly => nn_rows.push(row(Side::Upper)),
+            BoundShape::LowerOnly => nn_rows.push(row(Side::Lower)),
+            BoundShape::Interval => {
+                nn_rows.push(row(Side::Upper));
+                nn_rows.push(row(Side::Lower));
+            }
+        }
+    }
+    let n_eq = eq_rows.len();
+    let mut rows = eq_rows;
+    rows.append(&mut nn_rows);
+    (rows, n_eq)
+}
+
+/// For every original constraint (`m` general rows, then `n` variable bounds), the stacked rows
+/// it produced.
+fn targets(rows: &[ConeRow], m: usize, n: usize) -> (Vec<Vec<usize>>, Vec<Vec<usize>>) {
+    let mut row_targets: Vec<Vec<usize>> = vec![Vec::new(); m];
+    let mut var_targets: Vec<Vec<usize>> = vec![Vec::new(); n];
+    for (r, cr) in rows.iter().enumerate() {
+        match cr.source {
+            Source::Row(i) => row_targets[i].push(r),
+            Source::Var(j) => var_targets[j].push(r),
+        }
+    }
+    (row_targets, var_targets)
+}
+
+/// `A_c` column by column (rows sorted within each column), and where each stored entry's
+/// value comes from.
+fn stacked_matrix(
+    a: &CscMatrix,
+    rows: &[ConeRow],
+    row_targets: &[Vec<usize>],
+    var_targets: &[Vec<usize>],
+) -> (ClarabelCsc<f64>, Vec<EntrySource>) {
+    let n = var_targets.len();
+    let mut colptr = Vec::with_capacity(n + 1);
+    let mut rowval = Vec::new();
+    let mut nzval = Vec::new();
+    let mut entries = Vec::new();
+    let mut column: Vec<(usize, f64, EntrySource)> = Vec::new();
+    colptr.push(0);
+    for (c, bound_rows) in var_targets.iter().enumerate() {
+        column.clear();
+        for k in a.colptr[c]..a.colptr[c + 1] {
+            for &r in &row_targets[a.rowval[k]] {
+                let sign = rows[r].side.sign();
+                column.push((r, sign * a.nzval[k], EntrySource::A { k, sign }));
+            }
+        }
+        for &r in bound_rows {
+            column.push((r, rows[r].side.sign(), EntrySource::Identity));
+        }
+        column.sort_by_key(|e| e.0);
+        for &(r, v, e) in &column {
+            rowval.push(r);
+            nzval.push(v);
+            entries.push(e);
+        }
+        colptr.push(rowval.len());
+    }
+    (
+        ClarabelCsc::new(rows.len(), n, colptr, rowval, nzval),
+        entries,
+    )
+}
+
 impl ConeLayout {
     /// Builds the layout and Clarabel's `A_c` (with its values) from a validated problem.
     pub(crate) fn new(problem: &QpProblem) -> (Self, ClarabelCsc<f64>) {
         let (n, m) = (problem.n(), problem.m());
         let pattern = BoundPattern::of(problem.bounds());
 
-        // Stacked row order: all equalities, then all one-sided rows; sources in order.
-        let sources = pattern
-            .rows
-            .iter()
-            .enumerate()
-            .map(|(i, s)| (Source::Row(i), *s))
-            .chain(
-                pattern
-                    .vars
-                    .iter()
-                    .enumerate()
-                    .map(|(j, s)| (Source::Var(j), *s)),
-            );
-        let mut eq_rows = Vec::new();
-        let mut nn_rows = Vec::new();
-        for (source, shape) in sources {
-            let row = |side| ConeRow { source, side };
-            match shape {
-                BoundShape::Free => {}
-                BoundShape::Equality => eq_rows.push(row(Side::Equality)),
-                BoundShape::UpperOnly => nn_rows.push(row(Side::Upper)),
-                BoundShape::LowerOnly => nn_rows.push(row(Side::Lower)),
-                BoundShape::Interval => {
-                    nn_rows.push(row(Side::Upper));
-                    nn_rows.push(row(Side::Lower));
-                }
-            }
-        }
-        let n_eq = eq_rows.len();
-        let mut rows = eq_rows;
-        rows.append(&mut nn_rows);
-
-        // For every original constraint, the stacked rows it produced.
-        let mut row_targets: Vec<Vec<usize>> = vec![Vec::new(); m];
-        let mut var_targets: Vec<Vec<usize>> = vec![Vec::new(); n];
-        for (r, cr) in rows.iter().enumerate() {
-            match cr.source {
-                Source::Row(i) => row_targets[i].push(r),
-                Source::Var(j) => var_targets[j].push(r),
-            }
-        }
-
-        // A_c column by column; rows sorted within each column.
-        let a = &problem.a;
-        let mut colptr = Vec::with_capacity(n + 1);
-        let mut rowval = Vec::new();
-        let mut nzval = Vec::new();
-        let mut entries = Vec::new();
-        let mut column: Vec<(usize, f64, EntrySource)> = Vec::new();
-        colptr.push(0);
-        for (c, bound_rows) in var_targets.iter().enumerate() {
-            column.clear();
-            for k in a.colptr[c]..a.colptr[c + 1] {
-                for &r in &row_targets[a.rowval[k]] {
-                    let sign = rows[r].side.sign();
-                    column.push((r, sign * a.nzval[k], EntrySource::A { k, sign }));
-                }
-            }
-            for &r in bound_rows {
-                column.push((r, rows[r].side.sign(), EntrySource::Identity));
-            }
-            column.sort_by_key(|e| e.0);
-            for &(r, v, e) in &column {
-                rowval.push(r);
-                nzval.push(v);
-                entries.push(e);
-            }
-            colptr.push(rowval.len());
-        }
-        let a_c = ClarabelCsc::new(rows.len(), n, colptr, rowval, nzval);
+        let (rows, n_eq) = stack_rows(&pattern);
+        let (row_targets, var_targets) = targets(&rows, m, n);
+        let (a_c, entries) = stacked_matrix(&problem.a, &rows, &row_targets, &var_targets);
         let layout = Self {
             n,
             m,
