@@ -287,18 +287,8 @@ fn distribution(rec: &Recorded, variant: Variant, passes: usize) -> Stats {
     }
 }
 
-fn bench(c: &mut Criterion) {
-    let horizons = [20usize, 50, 100];
-    let variants = [
-        Variant::HotFlags,
-        Variant::HotDuals,
-        Variant::HotDualsNoGram,
-        Variant::HotUnshifted,
-        Variant::Cold,
-        Variant::Adapter,
-        Variant::Clarabel,
-    ];
-    let recs: Vec<Recorded> = horizons.iter().map(|&n| record(n)).collect();
+/// Prints the per-cycle distribution table of every variant on every recorded loop.
+fn print_distribution_table(recs: &[Recorded], variants: &[Variant]) {
     println!("\nper-cycle distribution ({CYCLES}-cycle closed loop, replayed):");
     println!(
         "(µs; wall = Instant around the cycle, cpu = thread CPU time of the cycle, \
@@ -322,8 +312,8 @@ fn bench(c: &mut Criterion) {
         "it max"
     );
     let us = |d: Duration| d.as_secs_f64() * 1e6;
-    for rec in &recs {
-        for &v in &variants {
+    for rec in recs {
+        for &v in variants {
             // Per-cycle minimum over the passes filters the other load on a shared machine.
             let passes = match rec.mpc.horizon {
                 h if v == Variant::Clarabel => {
@@ -351,6 +341,21 @@ fn bench(c: &mut Criterion) {
             );
         }
     }
+}
+
+fn bench(c: &mut Criterion) {
+    let horizons = [20usize, 50, 100];
+    let variants = [
+        Variant::HotFlags,
+        Variant::HotDuals,
+        Variant::HotDualsNoGram,
+        Variant::HotUnshifted,
+        Variant::Cold,
+        Variant::Adapter,
+        Variant::Clarabel,
+    ];
+    let recs: Vec<Recorded> = horizons.iter().map(|&n| record(n)).collect();
+    print_distribution_table(&recs, &variants);
     if std::env::var_os("CYCLE_TABLE_ONLY").is_some() {
         return;
     }

@@ -15,6 +15,7 @@ use mpc_traits::qp::QpBounds;
 use mpc_traits::solver::{DualWarmStart, QpSettings, QpSolver};
 use solver_activeset::{ActiveSetSolver, ActiveState, Settings, Solver};
 
+// Long because it is the example: the whole closed loop, both solver paths, top to bottom.
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let horizon: usize = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(20);

@@ -63,16 +63,33 @@ fn record(horizon: usize, cycles: usize) -> (CondensedMpc, Vec<Cycle>) {
 fn no_allocation_per_cycle_after_setup() {
     let (mpc, cycles) = record(20, 200);
     let (n, m) = (mpc.qp.n, mpc.qp.m);
-
-    // Dense API: shifted working set (flags) and shifted duals, alternating.
-    let mut solver = Solver::new(mpc.qp.dense(), Settings::default()).unwrap();
-    let mut bw = vec![ActiveState::Inactive; n];
-    let mut rw = vec![ActiveState::Inactive; m];
+    // Dual scratch shared by the loops, allocated here, outside every counting window.
     let (mut yb, mut yr) = (vec![0.0; n], vec![0.0; m]);
     let mut h2 = mpc.qp.h.clone();
     for v in h2.iter_mut() {
         *v *= 1.5;
     }
+    let mut solver = dense_api_loop(&mpc, &cycles, &h2, &mut yb, &mut yr);
+    no_gram_cache_loop(&mpc, &cycles, &h2, &mut yb, &mut yr);
+    early_stops(&mut solver);
+    infeasible(&mpc, &mut solver);
+    qp_solver_adapter_loop(&mpc, &cycles, &mut yb, &mut yr);
+}
+
+/// Dense API: shifted working set (flags) and shifted duals, alternating, with cold starts,
+/// a Hessian retune (`h2`) and a constraint-matrix update on the way. Returns the solver for
+/// the rarer paths.
+fn dense_api_loop(
+    mpc: &CondensedMpc,
+    cycles: &[Cycle],
+    h2: &[f64],
+    yb: &mut [f64],
+    yr: &mut [f64],
+) -> Solver {
+    let (n, m) = (mpc.qp.n, mpc.qp.m);
+    let mut solver = Solver::new(mpc.qp.dense(), Settings::default()).unwrap();
+    let mut bw = vec![ActiveState::Inactive; n];
+    let mut rw = vec![ActiveState::Inactive; m];
     let a2 = mpc.qp.a.clone();
     let (mut iters, mut solved) = (0, 0);
     let info = measure(|| {
@@ -88,14 +105,14 @@ fn no_allocation_per_cycle_after_setup() {
                 );
                 solver.set_working_set(&bw, &rw).unwrap();
             } else {
-                mpc.shift_duals(solver.bound_duals(), solver.row_duals(), &mut yb, &mut yr);
-                solver.set_working_set_from_duals(&yb, &yr, 0.0).unwrap();
+                mpc.shift_duals(solver.bound_duals(), solver.row_duals(), yb, yr);
+                solver.set_working_set_from_duals(yb, yr, 0.0).unwrap();
             }
             if k % 50 == 49 {
                 solver.cold_start();
             }
             if k == 100 {
-                solver.update_hessian(&h2).unwrap();
+                solver.update_hessian(h2).unwrap();
             }
             if k == 150 {
                 solver.update_constraint_matrix(&a2).unwrap();
@@ -114,8 +131,17 @@ fn no_allocation_per_cycle_after_setup() {
         "dense API: (allocations, frees) in {} cycles",
         cycles.len()
     );
+    solver
+}
 
-    // The same loop without the Gram cache (the large-problem path).
+/// The same loop without the Gram cache (the large-problem path).
+fn no_gram_cache_loop(
+    mpc: &CondensedMpc,
+    cycles: &[Cycle],
+    h2: &[f64],
+    yb: &mut [f64],
+    yr: &mut [f64],
+) {
     let mut plain = Solver::new(
         mpc.qp.dense(),
         Settings {
@@ -126,19 +152,22 @@ fn no_allocation_per_cycle_after_setup() {
     .unwrap();
     let mut solved = 0;
     let info = measure(|| {
-        for c in &cycles {
+        for c in cycles {
             plain.update_linear_term(&c.f).unwrap();
             plain.update_row_bounds(&c.l, &c.u).unwrap();
-            mpc.shift_duals(plain.bound_duals(), plain.row_duals(), &mut yb, &mut yr);
-            plain.set_working_set_from_duals(&yb, &yr, 0.0).unwrap();
+            mpc.shift_duals(plain.bound_duals(), plain.row_duals(), yb, yr);
+            plain.set_working_set_from_duals(yb, yr, 0.0).unwrap();
             solved += plain.solve().status.is_solved() as usize;
         }
-        plain.update_hessian(&h2).unwrap();
+        plain.update_hessian(h2).unwrap();
     });
     assert_eq!(solved, cycles.len());
     assert_eq!(allocs_frees(info), (0, 0), "no-cache path");
+}
 
-    // Early stops: iteration cap and time limit (settings swapped outside the window).
+/// Early stops: iteration cap and time limit (settings swapped outside the window).
+fn early_stops(solver: &mut Solver) {
+    let mut status = SolverStatus::Solved;
     solver.cold_start();
     solver
         .update_settings(Settings {
@@ -146,7 +175,6 @@ fn no_allocation_per_cycle_after_setup() {
             ..Settings::default()
         })
         .unwrap();
-    let mut status = SolverStatus::Solved;
     let info = measure(|| status = solver.solve().status);
     assert_eq!(status, SolverStatus::MaxIterations);
     assert_eq!(allocs_frees(info), (0, 0), "iteration cap");
@@ -160,8 +188,11 @@ fn no_allocation_per_cycle_after_setup() {
     let info = measure(|| status = solver.solve().status);
     assert_eq!(status, SolverStatus::TimeLimit);
     assert_eq!(allocs_frees(info), (0, 0), "time limit");
+}
 
-    // Infeasible: a hard position bound the first step cannot reach.
+/// Infeasible: a hard position bound the first step cannot reach.
+fn infeasible(mpc: &CondensedMpc, solver: &mut Solver) {
+    let mut status = SolverStatus::Solved;
     let mut bad = mpc.clone();
     bad.refresh(
         &[bad.limits.q_max + 0.3, 0.0, 0.0, 0.0],
@@ -176,8 +207,11 @@ fn no_allocation_per_cycle_after_setup() {
     });
     assert_eq!(status, SolverStatus::PrimalInfeasible);
     assert_eq!(allocs_frees(info), (0, 0), "infeasible");
+}
 
-    // The QpSolver adapter, the way the MPC layer drives it: shifted duals every cycle.
+/// The QpSolver adapter, the way the MPC layer drives it: shifted duals every cycle.
+fn qp_solver_adapter_loop(mpc: &CondensedMpc, cycles: &[Cycle], yb: &mut [f64], yr: &mut [f64]) {
+    let n = mpc.qp.n;
     let problem = mpc.qp.to_problem();
     let mut backend = ActiveSetSolver::setup(&problem, &QpSettings::default()).unwrap();
     let z_guess = vec![0.0; n];
@@ -198,13 +232,13 @@ fn no_allocation_per_cycle_after_setup() {
                 })
                 .unwrap();
             if k > 0 {
-                mpc.shift_duals(backend.dual_bounds(), backend.dual_rows(), &mut yb, &mut yr);
+                mpc.shift_duals(backend.dual_bounds(), backend.dual_rows(), yb, yr);
                 backend
                     .warm_start(
                         &z_guess,
                         Some(DualWarmStart {
-                            bounds: &yb,
-                            rows: &yr,
+                            bounds: yb,
+                            rows: yr,
                         }),
                     )
                     .unwrap();

@@ -84,15 +84,14 @@ pub struct Reference {
     pub y_row: Vec<f64>,
 }
 
-/// Solves `qp` with Clarabel: equalities as a zero cone, every finite one-sided bound
-/// as a row of a nonnegative cone (`a z ≤ u` → `a z + s = u`; `a z ≥ l` → `−a z + s = −l`),
-/// infinite bounds dropped. Tight tolerances (1e-10) so that the comparison measures
-/// the active-set solver, not the interior point's stopping rule.
-pub fn clarabel(qp: &Qp) -> Reference {
+/// A conic row: coefficients as (col, val), rhs, which: (is_bound, index, sign).
+type ConicRow = (Vec<(usize, f64)>, f64, (bool, usize, f64));
+
+/// The bounds and rows of `qp` as (equality, `≤`) rows, variable bounds first.
+fn conic_rows(qp: &Qp) -> (Vec<ConicRow>, Vec<ConicRow>) {
     let n = qp.n;
-    // (coefficients of the row as (col, val), rhs, which: (is_bound, index, sign))
-    let mut eq: Vec<(Vec<(usize, f64)>, f64, (bool, usize, f64))> = Vec::new();
-    let mut ineq: Vec<(Vec<(usize, f64)>, f64, (bool, usize, f64))> = Vec::new();
+    let mut eq: Vec<ConicRow> = Vec::new();
+    let mut ineq: Vec<ConicRow> = Vec::new();
     let dense_row = |i: usize| -> Vec<(usize, f64)> {
         (0..n)
             .filter_map(|j| {
@@ -129,17 +128,12 @@ pub fn clarabel(qp: &Qp) -> Reference {
             ineq.push((neg, -lo, (false, i, -1.0)));
         }
     }
-    let rows: Vec<_> = eq.iter().chain(ineq.iter()).collect();
-    let (mut ri, mut ci, mut vv) = (Vec::new(), Vec::new(), Vec::new());
-    for (r, (coef, _, _)) in rows.iter().enumerate() {
-        for &(j, v) in coef {
-            ri.push(r);
-            ci.push(j);
-            vv.push(v);
-        }
-    }
-    let a = CscMatrix::new_from_triplets(rows.len(), n, ri, ci, vv);
-    let b: Vec<f64> = rows.iter().map(|r| r.1).collect();
+    (eq, ineq)
+}
+
+/// Upper triangle of `qp.h` as Clarabel's `P`.
+fn upper_triangle(qp: &Qp) -> CscMatrix<f64> {
+    let n = qp.n;
     let (mut pi, mut pj, mut pv) = (Vec::new(), Vec::new(), Vec::new());
     for j in 0..n {
         for i in 0..=j {
@@ -151,7 +145,28 @@ pub fn clarabel(qp: &Qp) -> Reference {
             }
         }
     }
-    let p = CscMatrix::new_from_triplets(n, n, pi, pj, pv);
+    CscMatrix::new_from_triplets(n, n, pi, pj, pv)
+}
+
+/// Solves `qp` with Clarabel: equalities as a zero cone, every finite one-sided bound
+/// as a row of a nonnegative cone (`a z ≤ u` → `a z + s = u`; `a z ≥ l` → `−a z + s = −l`),
+/// infinite bounds dropped. Tight tolerances (1e-10) so that the comparison measures
+/// the active-set solver, not the interior point's stopping rule.
+pub fn clarabel(qp: &Qp) -> Reference {
+    let n = qp.n;
+    let (eq, ineq) = conic_rows(qp);
+    let rows: Vec<_> = eq.iter().chain(ineq.iter()).collect();
+    let (mut ri, mut ci, mut vv) = (Vec::new(), Vec::new(), Vec::new());
+    for (r, (coef, _, _)) in rows.iter().enumerate() {
+        for &(j, v) in coef {
+            ri.push(r);
+            ci.push(j);
+            vv.push(v);
+        }
+    }
+    let a = CscMatrix::new_from_triplets(rows.len(), n, ri, ci, vv);
+    let b: Vec<f64> = rows.iter().map(|r| r.1).collect();
+    let p = upper_triangle(qp);
     let mut cones = Vec::new();
     if !eq.is_empty() {
         cones.push(SupportedConeT::ZeroConeT(eq.len()));

@@ -90,6 +90,125 @@ fn model(dt: f64) -> ([[f64; NX]; NX], [[f64; NU]; NX]) {
     (a, b)
 }
 
+/// `Φ` (`nn·NX × NX`) and `Γ` (`nn·NX × nn·NU`), row-major, by powers of `A`.
+fn prediction_matrices(
+    a: &[[f64; NX]; NX],
+    b: &[[f64; NU]; NX],
+    nn: usize,
+) -> (Vec<f64>, Vec<f64>) {
+    let mut phi = vec![0.0; nn * NX * NX];
+    let mut gamma = vec![0.0; nn * NX * nn * NU];
+    let mut ak = [[0.0; NX]; NX];
+    for (i, row) in ak.iter_mut().enumerate() {
+        row[i] = 1.0;
+    }
+    let mut powers = Vec::new(); // A^k B for k = 0..N-1
+    let mut akb = *b;
+    for _ in 0..nn {
+        powers.push(akb);
+        let mut next = [[0.0; NU]; NX];
+        for i in 0..NX {
+            for j in 0..NU {
+                next[i][j] = (0..NX).map(|l| a[i][l] * akb[l][j]).sum();
+            }
+        }
+        akb = next;
+    }
+    for k in 0..nn {
+        let mut next = [[0.0; NX]; NX];
+        for i in 0..NX {
+            for j in 0..NX {
+                next[i][j] = (0..NX).map(|l| a[i][l] * ak[l][j]).sum();
+            }
+        }
+        ak = next;
+        for i in 0..NX {
+            for j in 0..NX {
+                phi[(k * NX + i) * NX + j] = ak[i][j];
+            }
+            for jst in 0..=k {
+                for j in 0..NU {
+                    gamma[(k * NX + i) * (nn * NU) + jst * NU + j] = powers[k - jst][i][j];
+                }
+            }
+        }
+    }
+    (phi, gamma)
+}
+
+/// Dense row-major Hessian `2 Γᵀ Q̄ Γ + 2 R̄ + 2 DᵀS̄D` on U and `2 ρ₂ I` on the slacks.
+fn hessian(
+    gamma: &[f64],
+    q: &[f64; NX],
+    r: &[f64; NU],
+    s: &[f64; NU],
+    rho2: f64,
+    nn: usize,
+) -> Vec<f64> {
+    let nuu = NU * nn;
+    let nv = NU * nn + NS * nn;
+    let mut h = vec![0.0; nv * nv];
+    // 2 Γᵀ Q̄ Γ
+    for row in 0..nn * NX {
+        let w = 2.0 * q[row % NX];
+        let g = &gamma[row * nuu..(row + 1) * nuu];
+        for i in 0..nuu {
+            if g[i] == 0.0 {
+                continue;
+            }
+            for j in 0..nuu {
+                h[i * nv + j] += w * g[i] * g[j];
+            }
+        }
+    }
+    // 2 R̄ + 2 DᵀS̄D
+    for k in 0..nn {
+        for j in 0..NU {
+            let i = k * NU + j;
+            h[i * nv + i] += 2.0 * r[j] + 2.0 * s[j];
+            if k + 1 < nn {
+                let i2 = (k + 1) * NU + j;
+                h[i * nv + i] += 2.0 * s[j];
+                h[i * nv + i2] -= 2.0 * s[j];
+                h[i2 * nv + i] -= 2.0 * s[j];
+            }
+        }
+    }
+    for e in nuu..nv {
+        h[e * nv + e] = 2.0 * rho2;
+    }
+    h
+}
+
+/// Dense row-major constraint rows: positions, velocity upper/lower (softened), rates.
+fn constraint_rows(gamma: &[f64], nn: usize) -> Vec<f64> {
+    let nuu = NU * nn;
+    let nv = NU * nn + NS * nn;
+    let m = BLOCKS * ROWS_PER_STAGE * nn;
+    let mut amat = vec![0.0; m * nv];
+    let blk = ROWS_PER_STAGE * nn;
+    for k in 0..nn {
+        for i in 0..2 {
+            let g_pos = &gamma[(k * NX + i) * nuu..(k * NX + i + 1) * nuu];
+            let g_vel = &gamma[(k * NX + 2 + i) * nuu..(k * NX + 3 + i) * nuu];
+            let r_pos = k * 2 + i;
+            let r_vu = blk + k * 2 + i;
+            let r_vl = 2 * blk + k * 2 + i;
+            let r_du = 3 * blk + k * 2 + i;
+            amat[r_pos * nv..r_pos * nv + nuu].copy_from_slice(g_pos);
+            amat[r_vu * nv..r_vu * nv + nuu].copy_from_slice(g_vel);
+            amat[r_vu * nv + nuu + k * NS + i] = -1.0;
+            amat[r_vl * nv..r_vl * nv + nuu].copy_from_slice(g_vel);
+            amat[r_vl * nv + nuu + k * NS + i] = 1.0;
+            amat[r_du * nv + k * NU + i] = 1.0;
+            if k > 0 {
+                amat[r_du * nv + (k - 1) * NU + i] = -1.0;
+            }
+        }
+    }
+    amat
+}
+
 impl CondensedMpc {
     /// RRBot-sized problem with horizon `n` at `dt = 0.01 s`.
     pub fn new(horizon: usize) -> Self {
@@ -106,101 +225,14 @@ impl CondensedMpc {
         let nn = horizon;
         let nv = NU * nn + NS * nn;
         let m = BLOCKS * ROWS_PER_STAGE * nn;
-        // Φ and Γ.
-        let mut phi = vec![0.0; nn * NX * NX];
-        let mut gamma = vec![0.0; nn * NX * nn * NU];
-        let mut ak = [[0.0; NX]; NX];
-        for (i, row) in ak.iter_mut().enumerate() {
-            row[i] = 1.0;
-        }
-        let mut powers = Vec::new(); // A^k B for k = 0..N-1
-        let mut akb = b;
-        for _ in 0..nn {
-            powers.push(akb);
-            let mut next = [[0.0; NU]; NX];
-            for i in 0..NX {
-                for j in 0..NU {
-                    next[i][j] = (0..NX).map(|l| a[i][l] * akb[l][j]).sum();
-                }
-            }
-            akb = next;
-        }
-        for k in 0..nn {
-            let mut next = [[0.0; NX]; NX];
-            for i in 0..NX {
-                for j in 0..NX {
-                    next[i][j] = (0..NX).map(|l| a[i][l] * ak[l][j]).sum();
-                }
-            }
-            ak = next;
-            for i in 0..NX {
-                for j in 0..NX {
-                    phi[(k * NX + i) * NX + j] = ak[i][j];
-                }
-                for jst in 0..=k {
-                    for j in 0..NU {
-                        gamma[(k * NX + i) * (nn * NU) + jst * NU + j] = powers[k - jst][i][j];
-                    }
-                }
-            }
-        }
+        let (phi, gamma) = prediction_matrices(&a, &b, nn);
         let q = [100.0, 100.0, 1.0, 1.0];
         let r = [0.01, 0.01];
         let s = [0.1, 0.1];
         let (rho1, rho2) = (100.0, 10.0);
         let nuu = NU * nn;
-        let mut h = vec![0.0; nv * nv];
-        // 2 Γᵀ Q̄ Γ
-        for row in 0..nn * NX {
-            let w = 2.0 * q[row % NX];
-            let g = &gamma[row * nuu..(row + 1) * nuu];
-            for i in 0..nuu {
-                if g[i] == 0.0 {
-                    continue;
-                }
-                for j in 0..nuu {
-                    h[i * nv + j] += w * g[i] * g[j];
-                }
-            }
-        }
-        // 2 R̄ + 2 DᵀS̄D
-        for k in 0..nn {
-            for j in 0..NU {
-                let i = k * NU + j;
-                h[i * nv + i] += 2.0 * r[j] + 2.0 * s[j];
-                if k + 1 < nn {
-                    let i2 = (k + 1) * NU + j;
-                    h[i * nv + i] += 2.0 * s[j];
-                    h[i * nv + i2] -= 2.0 * s[j];
-                    h[i2 * nv + i] -= 2.0 * s[j];
-                }
-            }
-        }
-        for e in nuu..nv {
-            h[e * nv + e] = 2.0 * rho2;
-        }
-        // Rows.
-        let mut amat = vec![0.0; m * nv];
-        let blk = ROWS_PER_STAGE * nn;
-        for k in 0..nn {
-            for i in 0..2 {
-                let g_pos = &gamma[(k * NX + i) * nuu..(k * NX + i + 1) * nuu];
-                let g_vel = &gamma[(k * NX + 2 + i) * nuu..(k * NX + 3 + i) * nuu];
-                let r_pos = k * 2 + i;
-                let r_vu = blk + k * 2 + i;
-                let r_vl = 2 * blk + k * 2 + i;
-                let r_du = 3 * blk + k * 2 + i;
-                amat[r_pos * nv..r_pos * nv + nuu].copy_from_slice(g_pos);
-                amat[r_vu * nv..r_vu * nv + nuu].copy_from_slice(g_vel);
-                amat[r_vu * nv + nuu + k * NS + i] = -1.0;
-                amat[r_vl * nv..r_vl * nv + nuu].copy_from_slice(g_vel);
-                amat[r_vl * nv + nuu + k * NS + i] = 1.0;
-                amat[r_du * nv + k * NU + i] = 1.0;
-                if k > 0 {
-                    amat[r_du * nv + (k - 1) * NU + i] = -1.0;
-                }
-            }
-        }
+        let h = hessian(&gamma, &q, &r, &s, rho2, nn);
+        let amat = constraint_rows(&gamma, nn);
         let mut lb = vec![-limits.u_max; nv];
         let mut ub = vec![limits.u_max; nv];
         for e in nuu..nv {
