@@ -7,10 +7,13 @@
 //!   and stationarity holds by construction (`z = −H⁻¹(f + Aᵀy)`).
 //! * Against Clarabel (stopped at gap and feasibility 1e-10): the objective at our `z`
 //!   within 1e-7·(1 + |f*|) (the solver's reported objective is checked against that value
-//!   separately, with the cancellation error its cheap formula has), `z` within 1e-5·(1 + ‖z*‖∞). An interior-point iterate with gap ε
-//!   is within `√(2ε/μ)` of the optimum for `μ = λ_min(H)` in the worst case
-//!   (`μ ≥ 0.1` here gives ~4e-5), in practice far closer; 1e-5 keeps the test about
-//!   disagreements in the active set, which move `z` by O(1).
+//!   separately, with the cancellation error its cheap formula has), `z` within
+//!   max(1e-5·(1 + ‖z*‖∞), √(2δ/μ)). A feasible point whose objective is δ above the
+//!   optimum is within `√(2δ/μ)` of it for `μ = λ_min(H)`; δ is measured (Clarabel's
+//!   objective minus ours, plus its infeasibility times our ‖y‖₁), not assumed: the gap
+//!   tolerance is relative, so δ reaches 1e-10·|f*|, and a weakly active bound then sits
+//!   ~1e-4 off its side (see `z_determined_to`). A wrong active set makes our objective
+//!   the larger one, δ ≈ 0, and the 1e-5 floor catches the O(1) move in `z`.
 //! * Active set: wherever Clarabel's multiplier is clearly non-zero (> 1e-5) ours must
 //!   hold the same side, and wherever ours is clearly non-zero Clarabel's must have the
 //!   same sign. Weakly active constraints (multiplier ≈ 0) may legitimately differ, and
@@ -123,7 +126,8 @@ fn agree(qp: &Qp, compare_active_set: bool) {
         r.objective
     );
     let dz = max_diff(ours.solution(), &r.z);
-    assert!(dz <= 1e-5 * (1.0 + max_abs(&r.z)), "|Δz| = {dz:e}");
+    let dz_tol = (1e-5 * (1.0 + max_abs(&r.z))).max(z_determined_to(qp, &ours, &r.z));
+    assert!(dz <= dz_tol, "|Δz| = {dz:e} > {dz_tol:e}");
     if !compare_active_set || !licq_holds(qp, &r.z) {
         return;
     }
@@ -168,6 +172,63 @@ fn agree(qp: &Qp, compare_active_set: bool) {
     }
 }
 
+/// How far Clarabel's `zc` may honestly be from our `z*` if ours is optimal.
+///
+/// For `f` strongly convex with `μ = λ_min(H)` and `zc` feasible, optimality of `z*`
+/// (`∇f(z*)ᵀ(zc − z*) ≥ 0`) gives `f(zc) − f(z*) ≥ ½μ‖zc − z*‖²`, so
+/// `‖zc − z*‖∞ ≤ √(2δ/μ)` with `δ = f(zc) − f(z*)`; a `zc` that violates constraints by
+/// `v` adds at most `‖y*‖₁·v` to `δ`, and rounding in the two objectives `1e-13·(1 + |f|)`.
+/// This matters where a bound is weakly active (multiplier ~1e-4): Clarabel's gap
+/// tolerance is relative (absolute gap up to 1e-10·|f*|, 1.3e-8 at f* = 134), and an
+/// interior point leaves such a bound `gap / y` away from its side, ~1e-4 in `z`, while
+/// the objective agrees to 1e-10 (kept as `weakly_active_bound_near_clarabels_gap`).
+/// If ours is not optimal, `f(z*) > f(zc)` pushes `δ` to zero and the plain 1e-5 holds.
+fn z_determined_to(qp: &Qp, ours: &Solver, zc: &[f64]) -> f64 {
+    let z = ours.solution();
+    let y_l1: f64 = ours
+        .bound_duals()
+        .iter()
+        .chain(ours.row_duals())
+        .map(|y| y.abs())
+        .sum();
+    let (fc, fz) = (qp.objective(zc), qp.objective(z));
+    let delta = (fc - fz).max(0.0) + y_l1 * qp.violation(zc) + 1e-13 * (1.0 + fz.abs());
+    (2.0 * delta / min_eigenvalue(&qp.h, qp.n)).sqrt()
+}
+
+/// A lower bound on `λ_min(H)` for symmetric positive definite `H` (row-major `n × n`):
+/// bisection on whether `H − tI` has a Cholesky factor; the lower end of the bracket.
+fn min_eigenvalue(h: &[f64], n: usize) -> f64 {
+    let positive_definite = |t: f64| {
+        let mut l = vec![0.0; n * n];
+        for j in 0..n {
+            let d = h[j * n + j] - t - (0..j).map(|k| l[j * n + k] * l[j * n + k]).sum::<f64>();
+            if d <= 0.0 {
+                return false;
+            }
+            l[j * n + j] = d.sqrt();
+            for i in j + 1..n {
+                let s: f64 = (0..j).map(|k| l[i * n + k] * l[j * n + k]).sum();
+                l[i * n + j] = (h[i * n + j] - s) / l[j * n + j];
+            }
+        }
+        true
+    };
+    let (mut lo, mut hi) = (
+        0.0,
+        (0..n).map(|i| h[i * n + i]).fold(f64::INFINITY, f64::min),
+    );
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if positive_definite(mid) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    lo
+}
+
 /// Whether the constraints tight at `z` (within 1e-7) have linearly independent rows,
 /// i.e. the multipliers are unique and the active sets can be compared.
 fn licq_holds(qp: &Qp, z: &[f64]) -> bool {
@@ -203,6 +264,50 @@ fn licq_holds(qp: &Qp, z: &[f64]) -> bool {
         basis.push(v.iter().map(|x| x / norm).collect());
     }
     true
+}
+
+/// One random condensed MPC problem (see `condensed_mpc_agrees`), compared with Clarabel.
+fn condensed_mpc_case(
+    horizon: usize,
+    x0: [f64; 4],
+    v_scale: f64,
+    u_prev: [f64; 2],
+    target: [f64; 2],
+) {
+    let mut mpc = CondensedMpc::new(horizon);
+    let x = [x0[0], x0[1], v_scale * x0[2], v_scale * x0[3]];
+    mpc.refresh(&x, &u_prev, &[target[0], target[1], 0.0, 0.0]);
+    agree(&mpc.qp, true);
+}
+
+/// Found by `condensed_mpc_agrees`: u₁ at stage 6 sits on its bound 3 with multiplier
+/// 6.9e-5. Ours has KKT residuals ~1e-14 and f = 133.71308164288510; Clarabel at 1e-10
+/// stops with that bound 8.9e-5 away (f higher by 7.9e-9, complementarity 8.8e-5), at
+/// 1e-12 6.3e-7 away, at 1e-14 1.4e-8 away with the same f. The z tolerance follows
+/// from the objective gap (`z_determined_to`: μ = 0.030, so 7.2e-4 here).
+#[test]
+fn weakly_active_bound_near_clarabels_gap() {
+    let (horizon, v_scale) = (7, 1.8716098641037555);
+    let x0 = [
+        0.6928235179896586,
+        -0.9611432053319813,
+        0.8065330902975381,
+        -0.44580916804888837,
+    ];
+    let (u_prev, target) = (
+        [-2.094249128905933, 2.2499606303741744],
+        [0.0, -0.0808415004843974],
+    );
+    condensed_mpc_case(horizon, x0, v_scale, u_prev, target);
+    // Who is right: Clarabel pushed to 1e-14 lands on our z.
+    let mut mpc = CondensedMpc::new(horizon);
+    let x = [x0[0], x0[1], v_scale * x0[2], v_scale * x0[3]];
+    mpc.refresh(&x, &u_prev, &[target[0], target[1], 0.0, 0.0]);
+    let ours = solve_checked(&mpc.qp);
+    let (tight, status, _) = common::clarabel_with(&mpc.qp, 1e-14);
+    assert_eq!(tight.status, RefStatus::Solved, "{status}");
+    let dz = max_diff(ours.solution(), &tight.z);
+    assert!(dz <= 1e-6, "Clarabel at 1e-14: |Δz| = {dz:e}");
 }
 
 /// Feasible by construction: bounds placed around a random point `z*`.
@@ -420,10 +525,7 @@ proptest! {
         u_prev in prop::array::uniform2(-3.0f64..3.0),
         target in prop::array::uniform2(-1.4f64..1.4),
     ) {
-        let mut mpc = CondensedMpc::new(horizon);
-        let x = [x0[0], x0[1], v_scale * x0[2], v_scale * x0[3]];
-        mpc.refresh(&x, &u_prev, &[target[0], target[1], 0.0, 0.0]);
-        agree(&mpc.qp, true);
+        condensed_mpc_case(horizon, x0, v_scale, u_prev, target);
     }
 
     /// A position beyond its hard bound cannot be recovered in one step with |u| ≤ 3:

@@ -151,8 +151,14 @@ fn upper_triangle(qp: &Qp) -> CscMatrix<f64> {
 /// Solves `qp` with Clarabel: equalities as a zero cone, every finite one-sided bound
 /// as a row of a nonnegative cone (`a z ≤ u` → `a z + s = u`; `a z ≥ l` → `−a z + s = −l`),
 /// infinite bounds dropped. Tight tolerances (1e-10) so that the comparison measures
-/// the active-set solver, not the interior point's stopping rule.
+/// the active-set solver, not the interior point's stopping rule; Clarabel's gap test
+/// is relative (`gap ≤ tol·max(1, |f|)`), so the absolute gap scales with the objective.
 pub fn clarabel(qp: &Qp) -> Reference {
+    clarabel_with(qp, 1e-10).0
+}
+
+/// Clarabel at gap and feasibility tolerance `tol`; also returns its raw status and iterations.
+pub fn clarabel_with(qp: &Qp, tol: f64) -> (Reference, String, u32) {
     let n = qp.n;
     let (eq, ineq) = conic_rows(qp);
     let rows: Vec<_> = eq.iter().chain(ineq.iter()).collect();
@@ -176,9 +182,9 @@ pub fn clarabel(qp: &Qp) -> Reference {
     }
     let settings = DefaultSettingsBuilder::default()
         .verbose(false)
-        .tol_gap_abs(1e-10)
-        .tol_gap_rel(1e-10)
-        .tol_feas(1e-10)
+        .tol_gap_abs(tol)
+        .tol_gap_rel(tol)
+        .tol_feas(tol)
         .max_iter(500)
         .build()
         .unwrap();
@@ -200,13 +206,15 @@ pub fn clarabel(qp: &Qp) -> Reference {
             y_row[*idx] += y;
         }
     }
-    Reference {
+    let raw = format!("{:?}", sol.status);
+    let reference = Reference {
         status,
         z: sol.x.clone(),
         objective: sol.obj_val,
         y_bound,
         y_row,
-    }
+    };
+    (reference, raw, sol.iterations)
 }
 
 impl Qp {
