@@ -16,7 +16,9 @@
 //!   the larger one, δ ≈ 0, and the 1e-5 floor catches the O(1) move in `z`.
 //! * Active set: wherever Clarabel's multiplier is clearly non-zero (> 1e-5) ours must
 //!   hold the same side, and wherever ours is clearly non-zero Clarabel's must have the
-//!   same sign. Weakly active constraints (multiplier ≈ 0) may legitimately differ, and
+//!   same sign, and the same value within max(1e-4·(1 + |y|), the bound that
+//!   stationarity of both points puts on the difference, see `duals_determined_to`).
+//!   Weakly active constraints (multiplier ≈ 0) may legitimately differ, and
 //!   degenerate families (duplicate / dependent rows) have non-unique multipliers, so
 //!   only `z` and the objective are compared there.
 
@@ -148,6 +150,7 @@ fn agree(qp: &Qp, compare_active_set: bool) {
                 .iter()
                 .chain(&r.y_row)
                 .fold(0.0f64, |m, v| m.max(v.abs())));
+    let dy_tol = duals_determined_to(qp, &ours, &r);
     for (c, ((&y, &yr), &st)) in pairs.zip(states).enumerate() {
         if yr > y_tol {
             assert_eq!(
@@ -165,8 +168,8 @@ fn agree(qp: &Qp, compare_active_set: bool) {
         if y.abs() > y_tol {
             assert!(y * yr > 0.0, "constraint {c}: ours y = {y}, Clarabel {yr}");
             assert!(
-                (y - yr).abs() <= 1e-4 * (1.0 + y.abs()),
-                "constraint {c}: y {y} vs {yr}"
+                (y - yr).abs() <= (1e-4 * (1.0 + y.abs())).max(dy_tol),
+                "constraint {c}: y {y} vs {yr} (allowed {dy_tol:e})"
             );
         }
     }
@@ -194,6 +197,83 @@ fn z_determined_to(qp: &Qp, ours: &Solver, zc: &[f64]) -> f64 {
     let (fc, fz) = (qp.objective(zc), qp.objective(z));
     let delta = (fc - fz).max(0.0) + y_l1 * qp.violation(zc) + 1e-13 * (1.0 + fz.abs());
     (2.0 * delta / min_eigenvalue(&qp.h, qp.n)).sqrt()
+}
+
+/// How far Clarabel's multipliers on our working set W may be from ours, given LICQ.
+///
+/// Both points are stationary up to residuals `r_o`, `r_c`; subtracting the two gives
+/// `A_Wᵀ(y_c,W − y_W) = r_c − r_o − H(z_c − z) − A_Sᵀ y_c,S`, with S the constraints
+/// Clarabel gives a multiplier and we leave inactive. So `‖Δy_W‖₂` is at most the norm of
+/// the right-hand side over `σ_min(A_W)`. The S term is what matters: an interior point
+/// gives a constraint `s` away from its bound a multiplier ≈ gap/s (2.6e-4 at
+/// s = 1.1e-6 in the kept case of 7 stages, target 0), and chained rate rows
+/// (σ_min small) spread that over W at 100 times its size.
+fn duals_determined_to(qp: &Qp, ours: &Solver, r: &common::Reference) -> f64 {
+    let n = qp.n;
+    let z = ours.solution();
+    let states: Vec<ActiveState> = ours
+        .bound_working_set()
+        .iter()
+        .chain(ours.row_working_set())
+        .copied()
+        .collect();
+    let yo: Vec<f64> = ours
+        .bound_duals()
+        .iter()
+        .chain(ours.row_duals())
+        .copied()
+        .collect();
+    let yc: Vec<f64> = r.y_bound.iter().chain(&r.y_row).copied().collect();
+    let row = |c: usize| -> Vec<f64> {
+        if c < n {
+            let mut e = vec![0.0; n];
+            e[c] = 1.0;
+            e
+        } else {
+            qp.a[(c - n) * n..(c - n + 1) * n].to_vec()
+        }
+    };
+    // The right-hand side's terms, each measured on its own: Clarabel's stationarity
+    // residual r_c, ours r_o, H(z_c − z) and the pull A_Sᵀ y_c,S of the S multipliers.
+    let (mut rc, mut ro) = (qp.f.clone(), qp.f.clone());
+    for i in 0..n {
+        for j in 0..n {
+            rc[i] += qp.h[i * n + j] * r.z[j];
+            ro[i] += qp.h[i * n + j] * z[j];
+        }
+    }
+    let mut spur = vec![0.0; n];
+    for c in 0..yc.len() {
+        let a = row(c);
+        for i in 0..n {
+            rc[i] += a[i] * yc[c];
+            ro[i] += a[i] * yo[c];
+            if states[c] == ActiveState::Inactive {
+                spur[i] += a[i] * yc[c];
+            }
+        }
+    }
+    let mut hdz = vec![0.0; n];
+    for i in 0..n {
+        hdz[i] = (0..n).map(|j| qp.h[i * n + j] * (r.z[j] - z[j])).sum();
+    }
+    let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let bound = norm(&rc) + norm(&ro) + norm(&hdz) + norm(&spur);
+    let w: Vec<Vec<f64>> = (0..yc.len())
+        .filter(|&c| states[c] != ActiveState::Inactive)
+        .map(row)
+        .collect();
+    if w.is_empty() {
+        return 0.0;
+    }
+    let k = w.len();
+    let mut gram = vec![0.0; k * k];
+    for a in 0..k {
+        for b in 0..k {
+            gram[a * k + b] = w[a].iter().zip(&w[b]).map(|(x, y)| x * y).sum();
+        }
+    }
+    bound / min_eigenvalue(&gram, k).sqrt()
 }
 
 /// A lower bound on `λ_min(H)` for symmetric positive definite `H` (row-major `n × n`):
