@@ -152,7 +152,10 @@ fn agree(qp: &Qp, compare_active_set: bool) {
                 .fold(0.0f64, |m, v| m.max(v.abs())));
     let dy_tol = duals_determined_to(qp, &ours, &r);
     for (c, ((&y, &yr), &st)) in pairs.zip(states).enumerate() {
-        if yr > y_tol {
+        if st == ActiveState::Inactive && within_z_resolution(qp, ours.solution(), c, yr, dz_tol) {
+            // Inactive for us but nearer its side than the reference resolves z (kept
+            // case: 2.75e-7 away, Clarabel y = −3.6e-3 at 1e-10, −1.2e-5 at 1e-12).
+        } else if yr > y_tol {
             assert_eq!(
                 st,
                 ActiveState::Upper,
@@ -197,6 +200,23 @@ fn z_determined_to(qp: &Qp, ours: &Solver, zc: &[f64]) -> f64 {
     let (fc, fz) = (qp.objective(zc), qp.objective(z));
     let delta = (fc - fz).max(0.0) + y_l1 * qp.violation(zc) + 1e-13 * (1.0 + fz.abs());
     (2.0 * delta / min_eigenvalue(&qp.h, qp.n)).sqrt()
+}
+
+/// Whether constraint `c` (bounds first, then rows) lies, at our `z`, within the
+/// distance `dz_tol` in `z` can move it (`dz_tol·‖a_c‖₁`) of the side `yr` points to.
+/// The reference's `z` is only resolved to `dz_tol`, and an interior point gives such a
+/// constraint a multiplier ≈ gap/slack even when its true multiplier is 0.
+fn within_z_resolution(qp: &Qp, z: &[f64], c: usize, yr: f64, dz_tol: f64) -> bool {
+    let n = qp.n;
+    let (v, lo, hi, a1) = if c < n {
+        (z[c], qp.lb[c], qp.ub[c], 1.0)
+    } else {
+        let r = c - n;
+        let a1: f64 = qp.a[r * n..(r + 1) * n].iter().map(|x| x.abs()).sum();
+        (qp.row_value(r, z), qp.l[r], qp.u[r], a1)
+    };
+    let side = if yr > 0.0 { hi } else { lo };
+    side.is_finite() && (v - side).abs() <= dz_tol * a1
 }
 
 /// How far Clarabel's multipliers on our working set W may be from ours, given LICQ.
