@@ -13,7 +13,7 @@
 //! |------|---------------|-------------|-------------|
 //! | condensed: `Φ`, `Γ`, `G = 2ΓᵀQ̄` kept | `nx·N·nx + 2·nuu·nx·N` | | `nx²·N + nuu·nx·N` (refresh) |
 //! | condensed: building `A` dense, `Q̄`, `Dᵀ S̄ D`, `P` | `m·n + (nx·N)² + 8·nuu² + n²` (peak, freed) | `2·nuu·(nx·N)² + 2·nuu²·nx·N + 4·nuu³` | |
-//! | sparse: building `A` and `P` dense | `1.125·m·n + n²` (peak, freed) | `m·n + n²` | `nx²·N` (refresh) |
+//! | sparse: building `A` dense, then `P` dense (one after the other) | `max(1.125·m·n, n²)` (peak, freed) | `m·n + n²` | `nx²·N` (refresh) |
 //! | either: the QP in CSC (values + row indices), vectors, and the retuning copy | `2·(2·nnz(P) + 2·nnz(A) + 5·(n + m))` | | |
 //! | [`BackendClass::DenseActiveSet`]: `H`, `A` dense (twice: adapter and solver), `R⁻¹`, `M = A R⁻¹`, working-set factor | `6·n² + 4·m·n` | `n³/3 + m·n²/2` | `2·(n² + nnz(A))` (one iteration) |
 //! | [`BackendClass::InteriorPoint`] / [`BackendClass::Admm`]: KKT matrix `K` (`n + m + n` rows) and its LDLᵀ factor `L` | `4·(nnz(K) + nnz(L))` | condensed `n³/3 + nnz(A)·n`, sparse `K·w²` | IPM: the factorisation again; ADMM: `4·nnz(L)` (one iteration) |
@@ -72,14 +72,18 @@ impl Footprint {
     }
 }
 
-/// Parts built one after the other: what they keep adds up, their temporaries do not
-/// overlap (the peak is the kept memory plus the largest temporary).
+/// Parts built one after the other, `self` first: what they keep adds up, and each part's
+/// temporaries exist only while it is built, so the peak is the larger of `self`'s peak and
+/// `self`'s kept memory plus `o`'s peak. The sum's transient is what makes its
+/// [`peak_bytes`](Footprint::peak_bytes) exactly that.
 impl std::ops::Add for Footprint {
     type Output = Footprint;
     fn add(self, o: Footprint) -> Footprint {
         Footprint {
             bytes: self.bytes + o.bytes,
-            transient_bytes: self.transient_bytes.max(o.transient_bytes),
+            transient_bytes: (self.transient_bytes - o.bytes)
+                .max(o.transient_bytes)
+                .max(0.0),
             setup_flops: self.setup_flops + o.setup_flops,
             cycle_flops: self.cycle_flops + o.cycle_flops,
         }
@@ -190,8 +194,9 @@ pub fn formulation_footprint(
         }
         FormulationKind::Sparse => Footprint {
             bytes: qp_storage(s),
-            // Dense A, its keep mask (one byte per entry) and the dense P while building.
-            transient_bytes: F64 * (1.125 * m * n + n * n),
+            // Dense A with its keep mask (one byte per entry) while the rows are built, then
+            // (A already freed) the dense Hessian while the weights are applied.
+            transient_bytes: F64 * (1.125 * m * n).max(n * n),
             setup_flops: m * n + n * n,
             cycle_flops: 2.0 * nxf * nxf * n_h + 4.0 * (n + m),
         },
