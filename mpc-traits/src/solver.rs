@@ -1,6 +1,6 @@
 //! The QP backend trait (the original's `SolverBase`), its settings and its outcome.
 //!
-//! A backend is set up once from a [`QpProblem`](crate::qp::QpProblem) — which fixes the sparsity of `P` and `A` and
+//! A backend is set up once from a [`QpProblem`] — which fixes the sparsity of `P` and `A` and
 //! which bounds are infinite — and then, every cycle, receives new values without a re-setup:
 //!
 //! ```text
