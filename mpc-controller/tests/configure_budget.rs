@@ -10,7 +10,7 @@ use common::RRBOT_YAML;
 use mpc_config::config::MpcConfig;
 use mpc_config::params::ParamValue;
 use mpc_controller::budget::estimate_config;
-use mpc_controller::{ControllerError, LifecycleState, MpcController};
+use mpc_controller::{BackendRegistry, ControllerError, LifecycleState, MpcController};
 
 fn controller(changes: &[(&str, ParamValue)]) -> MpcController {
     let mut c = MpcController::new();
@@ -39,10 +39,15 @@ fn a_horizon_of_ten_thousand_is_refused_naming_the_parameters() {
             panic!("expected a configuration error, got {err}");
         };
         assert_eq!(e.field, "prediction_horizon");
+        // The configuration names no solver: the first compiled in is the one named.
+        let default = BackendRegistry::builtin()
+            .default_name()
+            .unwrap()
+            .to_string();
         for needle in [
             "prediction_horizon = 10000",
             formulation,
-            "activeset",
+            default.as_str(),
             "max_solver_memory_mb = 1024",
             "GB",
         ] {
@@ -74,10 +79,14 @@ fn the_limit_is_a_parameter() {
 
 #[test]
 fn the_estimate_is_within_a_factor_of_two_of_what_configure_allocates() {
-    let mut solvers = vec!["activeset", "clarabel"];
-    if cfg!(feature = "osqp") {
-        solvers.push("osqp");
-    }
+    let solvers: Vec<&str> = [
+        ("activeset", cfg!(feature = "activeset")),
+        ("clarabel", cfg!(feature = "clarabel")),
+        ("osqp", cfg!(feature = "osqp")),
+    ]
+    .into_iter()
+    .filter_map(|(name, compiled)| compiled.then_some(name))
+    .collect();
     for formulation in ["condensed", "sparse"] {
         for &solver in &solvers {
             let mut c = controller(&[
