@@ -59,6 +59,13 @@ pub enum ModelError {
         /// Inputs.
         nu: usize,
     },
+    /// A [`Linearizer`](crate::model::Linearizer) could not linearise at the point it was
+    /// given (a non-finite state or input, a singular mass matrix, a non-finite result).
+    #[error("linearisation failed: {what}")]
+    Linearization {
+        /// What failed, as a static message (the real-time path does not format strings).
+        what: &'static str,
+    },
 }
 
 /// Misuse of a QP backend: wrong dimensions, invalid settings, a sparsity change.

@@ -25,6 +25,74 @@ pub struct Stage<'a> {
     pub c: &'a DVector<f64>,
 }
 
+/// One stage's matrices, writable: how a time-varying model is refilled in place.
+#[derive(Debug)]
+pub struct StageMut<'a> {
+    /// State transition matrix, `nx × nx`.
+    pub a: &'a mut DMatrix<f64>,
+    /// Input matrix, `nx × nu`.
+    pub b: &'a mut DMatrix<f64>,
+    /// Affine term, length `nx`.
+    pub c: &'a mut DVector<f64>,
+}
+
+/// A nonlinear model that can be linearised and discretised about any point without
+/// allocating: what a time-varying prediction model (`prediction_model: at_state |
+/// along_plan`) calls every cycle, once per stage.
+///
+/// `linearize(x, u, dt, out)` writes the affine discrete model of the dynamics over `dt`
+/// seconds with `u` held (zero-order hold), linearised about `(x, u)`, in **absolute**
+/// coordinates:
+///
+/// ```text
+/// x⁺ ≈ A x' + B u' + c     for (x', u') near (x, u),   with   A x + B u + c = x⁺(x, u)
+/// ```
+///
+/// up to the discretisation's own error (exactly so for an exact ZOH of the linearisation).
+/// Implementations keep every buffer they need from construction.
+///
+/// ```
+/// use mpc_traits::model::{Linearizer, LtvModel, StageMut};
+/// use mpc_traits::ModelError;
+/// /// A pendulum `θ̈ = −sin θ + u`, linearised and discretised by explicit Euler.
+/// struct Pendulum;
+/// impl Linearizer for Pendulum {
+///     fn nx(&self) -> usize { 2 }
+///     fn nu(&self) -> usize { 1 }
+///     fn linearize(&mut self, x: &[f64], u: &[f64], dt: f64, out: StageMut<'_>)
+///         -> Result<(), ModelError> {
+///         let (th, w) = (x[0], x[1]);
+///         let (a, b) = ([[1.0, dt], [-th.cos() * dt, 1.0]], [0.0, dt]);
+///         let next = [th + dt * w, w + dt * (-th.sin() + u[0])];
+///         for i in 0..2 {
+///             for j in 0..2 { out.a[(i, j)] = a[i][j]; }
+///             out.b[(i, 0)] = b[i];
+///             out.c[i] = next[i] - a[i][0] * th - a[i][1] * w - b[i] * u[0];
+///         }
+///         Ok(())
+///     }
+/// }
+/// let mut stages = LtvModel::zeros(2, 1, 3).unwrap();
+/// Pendulum.linearize(&[0.3, 0.0], &[0.0], 0.01, stages.stage_mut(1)).unwrap();
+/// use mpc_traits::model::ModelBase;
+/// assert!((stages.stage(1).a[(1, 0)] + 0.3f64.cos() * 0.01).abs() < 1e-15);
+/// ```
+pub trait Linearizer: Send {
+    /// Number of states.
+    fn nx(&self) -> usize;
+    /// Number of inputs.
+    fn nu(&self) -> usize;
+    /// Writes the discrete affine model over `dt` about `(x, u)` into `out` (shapes
+    /// `nx × nx`, `nx × nu`, `nx`). Must not allocate. An `Err` leaves `out` unspecified.
+    fn linearize(
+        &mut self,
+        x: &[f64],
+        u: &[f64],
+        dt: f64,
+        out: StageMut<'_>,
+    ) -> Result<(), ModelError>;
+}
+
 /// A discrete-time affine prediction model. Implement this for your own robot.
 ///
 /// ```
@@ -215,6 +283,44 @@ impl LtvModel {
             }
         }
         Ok(Self { stages })
+    }
+
+    /// `stages` stages of zeros (`nx × nx`, `nx × nu`, `nx`): storage that a
+    /// [`Linearizer`] fills in place through [`stage_mut`](Self::stage_mut).
+    pub fn zeros(nx: usize, nu: usize, stages: usize) -> Result<Self, ModelError> {
+        if nx == 0 || nu == 0 || stages == 0 {
+            return Err(ModelError::Empty { nx, nu });
+        }
+        let zero = LtiModel {
+            a: DMatrix::zeros(nx, nx),
+            b: DMatrix::zeros(nx, nu),
+            c: DVector::zeros(nx),
+        };
+        Ok(Self {
+            stages: vec![zero; stages],
+        })
+    }
+
+    /// Stage `k`'s matrices, writable in place (no allocation). Values written here are not
+    /// checked: the writer (a [`Linearizer`]) answers for their finiteness, and the
+    /// formulations check what they receive. Panics if `k ≥ len()`.
+    pub fn stage_mut(&mut self, k: usize) -> StageMut<'_> {
+        let s = &mut self.stages[k];
+        StageMut {
+            a: &mut s.a,
+            b: &mut s.b,
+            c: &mut s.c,
+        }
+    }
+
+    /// Sets every stage to `model`'s stage 0 (no allocation when the shapes agree).
+    pub fn fill_from(&mut self, model: &dyn ModelBase) {
+        let st = model.stage(0);
+        for s in &mut self.stages {
+            s.a.copy_from(st.a);
+            s.b.copy_from(st.b);
+            s.c.copy_from(st.c);
+        }
     }
 
     /// Number of stages given; stages past the last reuse the last one.

@@ -472,4 +472,25 @@ pub trait MpcSolver: Send {
     fn backend(&self) -> &'static str;
     /// True when [`solve`](Self::solve) may allocate.
     fn allocates_in_solve(&self) -> bool;
+    /// True when [`update_model`](Self::update_model) is implemented: what a time-varying
+    /// prediction model (`prediction_model: at_state | along_plan`) needs. Default: false.
+    fn supports_model_update(&self) -> bool {
+        false
+    }
+    /// Replaces the prediction model for the next solves. `model.stage(k)` is stage `k` of
+    /// the solver's **prediction grid**: stage 0 spans its first interval (the control
+    /// period `T`), later stages `dt` — the caller discretises each stage over its own
+    /// interval. Rebuilds what depends on the model (prediction matrices, Hessian, constraint
+    /// values) in preallocated storage and hands the new values to the backend without a new
+    /// setup. Weights and the terminal weight stay those in force. No allocation.
+    ///
+    /// The default refuses: a solver that cannot take a new model says so at configure
+    /// through [`supports_model_update`](Self::supports_model_update).
+    fn update_model(&mut self, model: &dyn crate::model::ModelBase) -> Result<(), SolverError> {
+        let _ = model;
+        Err(SolverError::InvalidData(
+            "this MPC solver cannot take a new prediction model (prediction_model must be fixed)"
+                .into(),
+        ))
+    }
 }
