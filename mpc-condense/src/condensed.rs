@@ -51,6 +51,8 @@ use mpc_traits::mpc::{MpcDims, MpcSpec, Weights};
 use mpc_traits::qp::{CscMatrix, QpProblem};
 use nalgebra::{DMatrix, DVector};
 
+mod recondense;
+
 /// The condensed QP and everything needed to refresh it cheaply.
 #[derive(Debug, Clone)]
 pub struct CondensedQp {
@@ -74,6 +76,9 @@ pub struct CondensedQp {
     dev: DVector<f64>,
     q_u: DVector<f64>,
     constant: f64,
+    /// Storage for [`update_model`](Self::update_model); `None` for a formulation built for
+    /// a fixed model.
+    ltv: Option<Box<recondense::Scratch>>,
 }
 
 /// Dense first-difference operator `D` (nu·N square).
@@ -87,47 +92,69 @@ fn difference_operator(nu: usize, n: usize) -> DMatrix<f64> {
     d
 }
 
-/// `Φ`, `Γ` and `w` by the recursions in the module docs.
-fn prediction_matrices(
-    staged: &GridModel<'_>,
-    nx: usize,
-    nu: usize,
-    n: usize,
-) -> (DMatrix<f64>, DMatrix<f64>, DVector<f64>) {
-    let mut phi = DMatrix::zeros(nx * n, nx);
-    let mut gamma = DMatrix::zeros(nx * n, nu * n);
-    let mut w = DVector::zeros(nx * n);
+/// `Φ`, `Γ` and `w` by the recursions in the module docs, into storage of the right size
+/// (`nx·N × nx`, `nx·N × nu·N` lower block triangular, `nx·N`). No allocation: each new
+/// block row is a product of the stage matrix with the block row above it, read through a
+/// split borrow.
+fn fill_prediction_matrices(
+    staged: &dyn ModelBase,
+    phi: &mut DMatrix<f64>,
+    gamma: &mut DMatrix<f64>,
+    w: &mut DVector<f64>,
+) {
+    let (nx, nu) = (staged.nx(), staged.nu());
+    let n = phi.nrows() / nx;
     for k in 0..n {
         let st = staged.stage(k);
         if k == 0 {
             phi.rows_mut(0, nx).copy_from(st.a);
             gamma.view_mut((0, 0), (nx, nu)).copy_from(st.b);
             w.rows_mut(0, nx).copy_from(st.c);
-        } else {
-            let prev_phi = phi.rows((k - 1) * nx, nx).clone_owned();
-            phi.rows_mut(k * nx, nx).copy_from(&(st.a * prev_phi));
-            let prev_gamma = gamma.view(((k - 1) * nx, 0), (nx, nu * k)).clone_owned();
-            gamma
-                .view_mut((k * nx, 0), (nx, nu * k))
-                .copy_from(&(st.a * prev_gamma));
-            gamma.view_mut((k * nx, k * nu), (nx, nu)).copy_from(st.b);
-            let prev_w = w.rows((k - 1) * nx, nx).clone_owned();
-            w.rows_mut(k * nx, nx).copy_from(&(st.a * prev_w + st.c));
+            continue;
         }
+        let (above, mut below) = phi.rows_range_pair_mut(..k * nx, k * nx..);
+        let prev = above.rows((k - 1) * nx, nx);
+        below.rows_mut(0, nx).gemm(1.0, st.a, &prev, 0.0);
+        let (above, mut below) = gamma.rows_range_pair_mut(..k * nx, k * nx..);
+        let prev = above.view(((k - 1) * nx, 0), (nx, nu * k));
+        below
+            .view_mut((0, 0), (nx, nu * k))
+            .gemm(1.0, st.a, &prev, 0.0);
+        below.view_mut((0, k * nu), (nx, nu)).copy_from(st.b);
+        let (above, mut below) = w.rows_range_pair_mut(..k * nx, k * nx..);
+        let prev = above.rows((k - 1) * nx, nx);
+        let mut next = below.rows_mut(0, nx);
+        next.copy_from(st.c);
+        next.gemv(1.0, st.a, &prev, 1.0);
     }
+}
+
+/// `Φ`, `Γ` and `w` of a staged model (allocates the storage).
+fn prediction_matrices(
+    staged: &dyn ModelBase,
+    n: usize,
+) -> (DMatrix<f64>, DMatrix<f64>, DVector<f64>) {
+    let (nx, nu) = (staged.nx(), staged.nu());
+    let mut phi = DMatrix::zeros(nx * n, nx);
+    let mut gamma = DMatrix::zeros(nx * n, nu * n);
+    let mut w = DVector::zeros(nx * n);
+    fill_prediction_matrices(staged, &mut phi, &mut gamma, &mut w);
     (phi, gamma, w)
 }
 
 /// The constraint matrix: state rows `Γ_row U (± ε)`, then rate rows `(DU)_k`.
 ///
-/// Built dense first (sizes are small), then compressed keeping only the entries that are
-/// non-zero: A depends on the model alone, so its pattern is fixed.
+/// Built dense first (sizes are small), then compressed. For a fixed model only the entries
+/// that are non-zero are kept: A depends on the model alone, so its pattern is fixed. With
+/// `structural`, for a model that changes, every entry a stage-varying model can make
+/// non-zero is kept (the full lower block triangle of `Γ` on state rows).
 fn constraint_matrix(
     gamma: &DMatrix<f64>,
     state_rows: &[StateRow],
     rate_inputs: &[usize],
     rows: &BlockLayout,
     dims: MpcDims,
+    structural: bool,
 ) -> CscMatrix {
     let (nx, nu, n, ns) = (dims.nx, dims.nu, dims.horizon, dims.n_soft);
     let (m, nz) = (rows.len(), nu * n + ns * n);
@@ -153,7 +180,15 @@ fn constraint_matrix(
             }
         }
     }
-    CscMatrix::from_fn_pattern(m, nz, |r, c| a[(r, c)] != 0.0, |r, c| a[(r, c)])
+    let state_end = rows.blocks()[0].end();
+    let per_step = state_rows.len().max(1);
+    let in_gamma = |r: usize, c: usize| r < state_end && c < nu * (r / per_step + 1);
+    CscMatrix::from_fn_pattern(
+        m,
+        nz,
+        |r, c| a[(r, c)] != 0.0 || (structural && in_gamma(r, c)),
+        |r, c| a[(r, c)],
+    )
 }
 
 /// Hessian pattern (values filled by the weights): the full upper triangle of the U block
@@ -197,6 +232,27 @@ impl CondensedQp {
         spec: &MpcSpec,
         grid: PredictionGrid,
     ) -> Result<Self, ConfigError> {
+        Self::build(model, spec, grid, false)
+    }
+
+    /// [`on_grid`](Self::on_grid) for a model that will change every cycle
+    /// ([`update_model`](Self::update_model)): the constraint matrix keeps every entry a
+    /// stage-varying model can fill, and the storage of the re-condensing is allocated here.
+    /// Until the first update the QP is that of `model`, as `on_grid` builds it.
+    pub fn time_varying(
+        model: &dyn ModelBase,
+        spec: &MpcSpec,
+        grid: PredictionGrid,
+    ) -> Result<Self, ConfigError> {
+        Self::build(model, spec, grid, true)
+    }
+
+    fn build(
+        model: &dyn ModelBase,
+        spec: &MpcSpec,
+        grid: PredictionGrid,
+        time_varying: bool,
+    ) -> Result<Self, ConfigError> {
         let (nx, nu, n) = (model.nx(), model.nu(), spec.horizon);
         spec.validate(nx, nu)?;
         let staged = GridModel::new(model, grid)?;
@@ -208,7 +264,7 @@ impl CondensedQp {
             n_soft: ns,
         };
 
-        let (phi, gamma, w) = prediction_matrices(&staged, nx, nu, n);
+        let (phi, gamma, w) = prediction_matrices(&staged, n);
         let mut vars = BlockLayout::new();
         vars.push(nu, n);
         vars.push(ns, n);
@@ -222,7 +278,7 @@ impl CondensedQp {
         let problem = QpProblem {
             p: hessian_pattern(vars.len(), nuu),
             q: linear_cost_template(spec, vars.len(), nuu),
-            a: constraint_matrix(&gamma, &state_rows, &rate_inputs, &rows, dims),
+            a: constraint_matrix(&gamma, &state_rows, &rate_inputs, &rows, dims, time_varying),
             l: vec![0.0; rows.len()],
             u: vec![0.0; rows.len()],
             lb,
@@ -246,7 +302,11 @@ impl CondensedQp {
             dev: DVector::zeros(nx * n),
             q_u: DVector::zeros(nuu),
             constant: 0.0,
+            ltv: None,
         };
+        if time_varying {
+            qp.ltv = Some(Box::new(recondense::Scratch::new(&qp)));
+        }
         let mut data = vec![0.0; qp.weight_data_len()];
         qp.prepare_weights(model, &spec.weights, &mut data)?;
         qp.apply_weights(&data);

@@ -5,7 +5,7 @@ use crate::condensed::CondensedQp;
 use crate::grid::PredictionGrid;
 use crate::sparse::SparseQp;
 use mpc_config::config::FormulationKind;
-use mpc_traits::error::ConfigError;
+use mpc_traits::error::{ConfigError, SolverError};
 use mpc_traits::model::ModelBase;
 use mpc_traits::mpc::{MpcDims, MpcSpec, Weights};
 use mpc_traits::qp::QpProblem;
@@ -49,6 +49,39 @@ impl Formulation {
             FormulationKind::Condensed => Self::Condensed(CondensedQp::on_grid(model, spec, grid)?),
             FormulationKind::Sparse => Self::Sparse(SparseQp::on_grid(model, spec, grid)?),
         })
+    }
+
+    /// [`on_grid`](Self::on_grid) for a model that changes every cycle
+    /// ([`update_model`](Self::update_model)): structural sparsity and the storage of the
+    /// re-condensing are allocated here.
+    pub fn time_varying(
+        kind: FormulationKind,
+        model: &dyn ModelBase,
+        spec: &MpcSpec,
+        grid: PredictionGrid,
+    ) -> Result<Self, ConfigError> {
+        Ok(match kind {
+            FormulationKind::Condensed => {
+                Self::Condensed(CondensedQp::time_varying(model, spec, grid)?)
+            }
+            FormulationKind::Sparse => Self::Sparse(SparseQp::time_varying(model, spec, grid)?),
+        })
+    }
+
+    /// True when built by [`time_varying`](Self::time_varying).
+    pub fn supports_model_update(&self) -> bool {
+        each!(self, f => f.supports_model_update())
+    }
+
+    /// Takes a new model whose stage `k` is stage `k` on the grid (see
+    /// [`CondensedQp::update_model`], [`SparseQp::update_model`]). No allocation.
+    pub fn update_model(&mut self, staged: &dyn ModelBase) -> Result<(), SolverError> {
+        each!(self, f => f.update_model(staged))
+    }
+
+    /// True when a model update changes the Hessian (condensed) and not only `A` (sparse).
+    pub fn model_changes_hessian(&self) -> bool {
+        matches!(self, Self::Condensed(_))
     }
 
     /// The prediction grid it was built on.

@@ -119,6 +119,15 @@ impl QpMpc {
         make_solver: impl FnOnce(&QpProblem) -> Result<Box<dyn QpSolver>, SolverError>,
     ) -> Result<Self, BuildError> {
         let formulation = Formulation::on_grid(kind, model.as_ref(), spec, grid)?;
+        Self::with_formulation(model, spec, formulation, make_solver)
+    }
+
+    fn with_formulation(
+        model: Arc<dyn ModelBase>,
+        spec: &MpcSpec,
+        formulation: Formulation,
+        make_solver: impl FnOnce(&QpProblem) -> Result<Box<dyn QpSolver>, SolverError>,
+    ) -> Result<Self, BuildError> {
         let solver = make_solver(formulation.problem())?;
         let p = formulation.problem();
         let (n, m) = (p.n(), p.m());
@@ -151,6 +160,20 @@ impl QpMpc {
             last_failed: false,
             formulation,
         })
+    }
+
+    /// [`on_grid`](Self::on_grid) for a prediction model that changes every cycle
+    /// ([`MpcSolver::update_model`]): the formulation is built by
+    /// [`Formulation::time_varying`]; until the first update it solves `model`'s QP.
+    pub fn time_varying(
+        model: Arc<dyn ModelBase>,
+        spec: &MpcSpec,
+        kind: FormulationKind,
+        grid: PredictionGrid,
+        make_solver: impl FnOnce(&QpProblem) -> Result<Box<dyn QpSolver>, SolverError>,
+    ) -> Result<Self, BuildError> {
+        let formulation = Formulation::time_varying(kind, model.as_ref(), spec, grid)?;
+        Self::with_formulation(model, spec, formulation, make_solver)
     }
 
     /// With `false`, a trajectory reference (N·nx values) uses only its first setpoint for every
@@ -326,6 +349,18 @@ impl MpcSolver for QpMpc {
     }
     fn allocates_in_solve(&self) -> bool {
         self.solver.allocates_in_solve()
+    }
+    fn supports_model_update(&self) -> bool {
+        self.formulation.supports_model_update()
+    }
+    fn update_model(&mut self, model: &dyn ModelBase) -> Result<(), SolverError> {
+        self.formulation.update_model(model)?;
+        let p = self.formulation.problem();
+        let hessian = self
+            .formulation
+            .model_changes_hessian()
+            .then_some(p.p.nzval.as_slice());
+        self.solver.update_matrices(hessian, Some(&p.a.nzval))
     }
 }
 

@@ -27,7 +27,7 @@ use crate::rows::{
     rate_inputs, state_row_bounds, state_rows_per_step, write_rate_bounds, StateRow, StateRowKind,
 };
 use crate::weights::{copy_weights, state_weight_entry, terminal_weight};
-use mpc_traits::error::ConfigError;
+use mpc_traits::error::{ConfigError, SolverError};
 use mpc_traits::model::ModelBase;
 use mpc_traits::mpc::{MpcDims, MpcSpec, Weights};
 use mpc_traits::qp::{CscMatrix, QpProblem};
@@ -50,6 +50,20 @@ pub struct SparseQp {
     vars: BlockLayout,
     rows: BlockLayout,
     constant: f64,
+    /// For a model that changes ([`SparseQp::time_varying`]): where each stored entry of `A`
+    /// comes from in the stage matrices.
+    a_sources: Option<Vec<ModelEntry>>,
+}
+
+/// The origin of a stored entry of the constraint matrix.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum ModelEntry {
+    /// Not from the model (`1` on `x_{k+1}`, slack and rate coefficients).
+    Constant,
+    /// `−A_k[i, j]` (`at` = column-major index in `A_k`).
+    NegA { k: usize, at: usize },
+    /// `−B_k[i, j]`.
+    NegB { k: usize, at: usize },
 }
 
 /// Indices of the variables `z = [U, X, ε]` (`X` holds `x₁ … x_N`).
@@ -83,7 +97,8 @@ struct RowBlocks {
 }
 
 /// The constraint matrix (`m` rows) of the module docs, with exactly the structurally set
-/// entries kept (zeros of `A_k`, `B_k` left out), so the pattern is fixed by the model.
+/// entries kept (zeros of `A_k`, `B_k` left out), so the pattern is fixed by the model — or,
+/// with `structural`, every entry of `A_k` and `B_k`, for a model that changes.
 fn constraint_matrix(
     staged: &GridModel<'_>,
     soft_rows: &[StateRow],
@@ -91,6 +106,7 @@ fn constraint_matrix(
     idx: &VarIndex,
     rb: &RowBlocks,
     m: usize,
+    structural: bool,
 ) -> CscMatrix {
     let (nx, nu, n) = (idx.dims.nx, idx.dims.nu, idx.dims.horizon);
     let nz = idx.e.end();
@@ -106,13 +122,13 @@ fn constraint_matrix(
             let r = rb.dynamics.start + k * nx + i;
             set(&mut a, r, idx.x(k, i), 1.0);
             for j in 0..nu {
-                if st.b[(i, j)] != 0.0 {
+                if structural || st.b[(i, j)] != 0.0 {
                     set(&mut a, r, idx.u(k, j), -st.b[(i, j)]);
                 }
             }
             if k > 0 {
                 for c in 0..nx {
-                    if st.a[(i, c)] != 0.0 {
+                    if structural || st.a[(i, c)] != 0.0 {
                         set(&mut a, r, idx.x(k - 1, c), -st.a[(i, c)]);
                     }
                 }
@@ -136,6 +152,34 @@ fn constraint_matrix(
         }
     }
     CscMatrix::from_fn_pattern(m, nz, |r, c| keep[c * m + r], |r, c| a[(r, c)])
+}
+
+/// Where each stored entry of `a` (the dynamics rows of the module docs) comes from in the
+/// stage matrices.
+fn model_entries(a: &CscMatrix, idx: &VarIndex, rb: &RowBlocks) -> Vec<ModelEntry> {
+    let (nx, nu) = (idx.dims.nx, idx.dims.nu);
+    let mut out = vec![ModelEntry::Constant; a.nnz()];
+    for c in 0..a.ncols {
+        for p in a.colptr[c]..a.colptr[c + 1] {
+            let r = a.rowval[p];
+            if r < rb.dynamics.start || r >= rb.dynamics.end() {
+                continue;
+            }
+            let (k, i) = ((r - rb.dynamics.start) / nx, (r - rb.dynamics.start) % nx);
+            if c >= idx.u.start && c < idx.u.end() {
+                let (kc, j) = ((c - idx.u.start) / nu, (c - idx.u.start) % nu);
+                if kc == k {
+                    out[p] = ModelEntry::NegB { k, at: j * nx + i };
+                }
+            } else if c >= idx.x.start && c < idx.x.end() {
+                let (kc, j) = ((c - idx.x.start) / nx, (c - idx.x.start) % nx);
+                if kc + 1 == k {
+                    out[p] = ModelEntry::NegA { k, at: j * nx + i };
+                }
+            }
+        }
+    }
+    out
 }
 
 /// Hessian pattern (values filled by the weights): U entries of the same input in the same or
@@ -195,6 +239,26 @@ impl SparseQp {
         spec: &MpcSpec,
         grid: PredictionGrid,
     ) -> Result<Self, ConfigError> {
+        Self::build(model, spec, grid, false)
+    }
+
+    /// [`on_grid`](Self::on_grid) for a model that will change every cycle
+    /// ([`update_model`](Self::update_model)): the constraint matrix keeps every entry of the
+    /// stage matrices. Until the first update the QP is that of `model`.
+    pub fn time_varying(
+        model: &dyn ModelBase,
+        spec: &MpcSpec,
+        grid: PredictionGrid,
+    ) -> Result<Self, ConfigError> {
+        Self::build(model, spec, grid, true)
+    }
+
+    fn build(
+        model: &dyn ModelBase,
+        spec: &MpcSpec,
+        grid: PredictionGrid,
+        time_varying: bool,
+    ) -> Result<Self, ConfigError> {
         let (nx, nu, n) = (model.nx(), model.nu(), spec.horizon);
         spec.validate(nx, nu)?;
         let staged = GridModel::new(model, grid)?;
@@ -221,7 +285,16 @@ impl SparseQp {
             rate: rows.push(rate_inputs.len(), n),
         };
         let m = rows.len();
-        let a_csc = constraint_matrix(&staged, &soft_rows, &rate_inputs, &idx, &row_blocks, m);
+        let a_csc = constraint_matrix(
+            &staged,
+            &soft_rows,
+            &rate_inputs,
+            &idx,
+            &row_blocks,
+            m,
+            time_varying,
+        );
+        let a_sources = time_varying.then(|| model_entries(&a_csc, &idx, &row_blocks));
         let (lb, ub) = variable_bounds(spec, &idx, vars.len());
         let mut q = vec![0.0; vars.len()];
         for v in &mut q[idx.e.start..] {
@@ -249,6 +322,7 @@ impl SparseQp {
             vars,
             rows,
             constant: 0.0,
+            a_sources,
         };
         qp.write_fixed_row_bounds(&staged, &row_blocks);
         let mut data = vec![0.0; qp.weight_data_len()];
@@ -258,16 +332,61 @@ impl SparseQp {
         Ok(qp)
     }
 
-    /// Row bounds that never change: dynamics `k ≥ 1` (`= c_k`) and the soft rows.
-    fn write_fixed_row_bounds(&mut self, staged: &GridModel<'_>, rb: &RowBlocks) {
+    /// True when built by [`time_varying`](Self::time_varying).
+    pub fn supports_model_update(&self) -> bool {
+        self.a_sources.is_some()
+    }
+
+    /// Takes a new model: `staged.stage(k)` is stage `k` on this QP's grid (stage 0 over the
+    /// first interval, as the caller discretised it). Rewrites the dynamics rows' values of
+    /// `A`, their right-hand sides `c_k` and the `A_0`, `c_0` the next
+    /// [`refresh`](Self::refresh) uses; the Hessian does not depend on the model. No
+    /// allocation. Pass the new `A` values ([`problem`](Self::problem)) to the backend.
+    pub fn update_model(&mut self, staged: &dyn ModelBase) -> Result<(), SolverError> {
+        let (nx, nu) = (self.dims.nx, self.dims.nu);
+        if staged.nx() != nx || staged.nu() != nu {
+            return Err(SolverError::Dimension {
+                what: "model (nx)",
+                expected: nx,
+                got: staged.nx(),
+            });
+        }
+        let Some(sources) = &self.a_sources else {
+            return Err(SolverError::InvalidData(
+                "this sparse QP was built for a fixed model (use SparseQp::time_varying)".into(),
+            ));
+        };
+        for (v, src) in self.problem.a.nzval.iter_mut().zip(sources) {
+            match *src {
+                ModelEntry::Constant => {}
+                ModelEntry::NegA { k, at } => *v = -staged.stage(k).a.as_slice()[at],
+                ModelEntry::NegB { k, at } => *v = -staged.stage(k).b.as_slice()[at],
+            }
+        }
+        let st0 = staged.stage(0);
+        self.a0.copy_from(st0.a);
+        self.c0.copy_from(st0.c);
+        self.write_dynamics_offsets(staged);
+        Ok(())
+    }
+
+    /// Right-hand sides `c_k` of the dynamics rows `k ≥ 1` (row block 0).
+    fn write_dynamics_offsets(&mut self, staged: &dyn ModelBase) {
         let (nx, n) = (self.dims.nx, self.dims.horizon);
+        let start = self.rows.blocks()[0].start;
         for k in 1..n {
             let c = staged.stage(k).c;
             for i in 0..nx {
-                self.problem.l[rb.dynamics.start + k * nx + i] = c[i];
-                self.problem.u[rb.dynamics.start + k * nx + i] = c[i];
+                self.problem.l[start + k * nx + i] = c[i];
+                self.problem.u[start + k * nx + i] = c[i];
             }
         }
+    }
+
+    /// Row bounds that never change: dynamics `k ≥ 1` (`= c_k`) and the soft rows.
+    fn write_fixed_row_bounds(&mut self, staged: &GridModel<'_>, rb: &RowBlocks) {
+        let n = self.dims.horizon;
+        self.write_dynamics_offsets(staged);
         for k in 0..n {
             for (s, row) in self.soft_rows.iter().enumerate() {
                 let (l, u) = state_row_bounds(&self.spec, *row, 0.0);

@@ -9,6 +9,7 @@
 //!     update_linear_term(q)            every cycle
 //!     update_bounds(bounds)            every cycle
 //!     update_hessian(p_values)         only after a retune
+//!     update_matrices(p, a)            when the prediction model changed (LTV)
 //!     warm_start(z, y) | cold_start()
 //!     solve() -> SolveInfo             status is data, not an error
 //!     primal(), dual_rows(), ...       best iterate, even when not optimal
@@ -275,6 +276,25 @@ pub trait QpSolver: Send {
     fn update_hessian(&mut self, p_values: &[f64]) -> Result<(), SolverError>;
     /// Replaces the values of `A` in the pattern given at setup.
     fn update_constraint_matrix(&mut self, a_values: &[f64]) -> Result<(), SolverError>;
+    /// Replaces `P` and `A` together, as a prediction model that changes every cycle does
+    /// (`None` leaves that matrix as it is). The default calls
+    /// [`update_hessian`](Self::update_hessian) then
+    /// [`update_constraint_matrix`](Self::update_constraint_matrix); a backend that factors
+    /// both at once overrides it to factor once. Backends may also drop caches that only pay
+    /// off when the matrices stay fixed over many solves.
+    fn update_matrices(
+        &mut self,
+        p_values: Option<&[f64]>,
+        a_values: Option<&[f64]>,
+    ) -> Result<(), SolverError> {
+        if let Some(p) = p_values {
+            self.update_hessian(p)?;
+        }
+        if let Some(a) = a_values {
+            self.update_constraint_matrix(a)?;
+        }
+        Ok(())
+    }
     /// Starts the next solve from this primal (and, if given, dual) point. Backends without
     /// warm start ignore it (and say so in their docs).
     fn warm_start(
