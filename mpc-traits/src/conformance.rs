@@ -338,8 +338,9 @@ pub fn check_primal_infeasible(setup: SetupFn<'_>, settings: &QpSettings) {
     assert_eq!(info.status, SolverStatus::PrimalInfeasible, "{info:?}");
 }
 
-/// A problem perturbed by updates (q, bounds, P values, A values) solves to the same point as a
-/// fresh setup of the perturbed problem, within `tol`.
+/// A problem perturbed by updates (q, bounds, P values, A values — one by one, and P and A
+/// together through `update_matrices`) solves to the same point as a fresh setup of the
+/// perturbed problem, within `tol`.
 pub fn check_updates_match_fresh_setup(setup: SetupFn<'_>, settings: &QpSettings, tol: f64) {
     let fixture = &fixtures()[3];
     let p0 = &fixture.problem;
@@ -350,28 +351,41 @@ pub fn check_updates_match_fresh_setup(setup: SetupFn<'_>, settings: &QpSettings
     p1.l = vec![0.5, -0.2, 0.1];
     p1.u = vec![0.5, 0.9, 0.35];
 
-    let mut updated = setup(p0, settings).expect("setup");
-    updated.solve();
-    updated.update_linear_term(&p1.q).expect("update q");
-    updated.update_bounds(p1.bounds()).expect("update bounds");
-    updated.update_hessian(&p1.p.nzval).expect("update P");
-    updated
-        .update_constraint_matrix(&p1.a.nzval)
-        .expect("update A");
-    let info_u = updated.solve();
-
     let mut fresh = setup(&p1, settings).expect("fresh setup");
     let info_f = fresh.solve();
-    assert_eq!(info_u.status, SolverStatus::Solved, "updated: {info_u:?}");
     assert_eq!(info_f.status, SolverStatus::Solved, "fresh: {info_f:?}");
-    let dz = max_abs_diff(updated.primal(), fresh.primal());
-    let dy = max_abs_diff(updated.dual_rows(), fresh.dual_rows());
-    let dobj = (info_u.objective - info_f.objective).abs();
-    assert!(
-        dz <= tol && dy <= tol && dobj <= tol,
-        "updated vs fresh: |Δz| {dz:e}, |Δy| {dy:e}, |Δobj| {dobj:e} (tol {tol:e})"
-    );
-    assert_kkt(updated.as_ref(), &p1, tol, "updated");
+    // Each matrix on its own (a retune), then both at once (a model that changes every cycle).
+    for together in [false, true] {
+        let mut updated = setup(p0, settings).expect("setup");
+        updated.solve();
+        updated.update_linear_term(&p1.q).expect("update q");
+        updated.update_bounds(p1.bounds()).expect("update bounds");
+        if together {
+            updated
+                .update_matrices(Some(&p1.p.nzval), Some(&p1.a.nzval))
+                .expect("update P and A");
+        } else {
+            updated.update_hessian(&p1.p.nzval).expect("update P");
+            updated
+                .update_constraint_matrix(&p1.a.nzval)
+                .expect("update A");
+        }
+        let info_u = updated.solve();
+        let how = if together {
+            "update_matrices"
+        } else {
+            "update_hessian + update_constraint_matrix"
+        };
+        assert_eq!(info_u.status, SolverStatus::Solved, "{how}: {info_u:?}");
+        let dz = max_abs_diff(updated.primal(), fresh.primal());
+        let dy = max_abs_diff(updated.dual_rows(), fresh.dual_rows());
+        let dobj = (info_u.objective - info_f.objective).abs();
+        assert!(
+            dz <= tol && dy <= tol && dobj <= tol,
+            "{how} vs fresh: |Δz| {dz:e}, |Δy| {dy:e}, |Δobj| {dobj:e} (tol {tol:e})"
+        );
+        assert_kkt(updated.as_ref(), &p1, tol, how);
+    }
 }
 
 /// Misuse is an `Err` naming the problem, never a panic: wrong lengths, non-finite data, a

@@ -243,6 +243,39 @@ impl QpSolver for ActiveSetSolver {
         Ok(())
     }
 
+    /// Both matrices with one refactorisation ([`Solver::update_matrices`], which also
+    /// switches the Gram cache off: the matrices now change every cycle).
+    fn update_matrices(
+        &mut self,
+        p_values: Option<&[f64]>,
+        a_values: Option<&[f64]>,
+    ) -> Result<(), TraitError> {
+        if let Some(p) = p_values {
+            check_values("P values", p, self.p_pattern.nnz())?;
+        }
+        if let Some(a) = a_values {
+            check_values("A values", a, self.a_pattern.nnz())?;
+        }
+        let start = Instant::now();
+        if let Some(p) = p_values {
+            scatter_symmetric(&self.p_pattern, p, &mut self.h_dense);
+        }
+        if let Some(a) = a_values {
+            scatter_row_major(&self.a_pattern, a, &mut self.a_dense);
+        }
+        let h = p_values.map(|_| self.h_dense.as_slice());
+        let result = self
+            .inner
+            .update_matrices(h, a_values.map(|_| self.a_dense.as_slice()));
+        if result.is_err() {
+            // Keep the dense copy in step with the Hessian still in force.
+            self.h_dense.copy_from_slice(self.inner.problem().hessian());
+        }
+        result.map_err(to_trait_error)?;
+        self.pending_setup += start.elapsed();
+        Ok(())
+    }
+
     /// Checks the primal guess (unused by a dual method); with duals, hot-starts from
     /// the working set their signs imply and from their values.
     fn warm_start(

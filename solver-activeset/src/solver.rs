@@ -195,6 +195,47 @@ impl Solver {
         Ok(())
     }
 
+    /// Replaces `H` and/or `A` (row-major) with one refactorisation, as a prediction model
+    /// that changes every cycle needs (`O(n³ + nnz(A)·n)`, no allocation while `A` keeps
+    /// its non-zero segments). The Gram cache is switched off for good on the first call:
+    /// with matrices that change every cycle, its `(n + m)²/2` products per refactor cost
+    /// more than they save in the iterations. On failure (`H` not positive definite) the
+    /// previous `H` stays in force, with the new `A`.
+    pub fn update_matrices(
+        &mut self,
+        h: Option<&[f64]>,
+        a: Option<&[f64]>,
+    ) -> Result<(), SolverError> {
+        let start = Instant::now();
+        if let Some(h) = h {
+            crate::problem::validate_hessian(self.problem.num_variables(), h)?;
+        }
+        if let Some(a) = a {
+            self.problem.update_constraint_matrix(a)?;
+        }
+        self.transform.disable_gram_cache();
+        self.ws.factor_valid = false;
+        let a = self.problem.constraint_matrix();
+        let result = match h {
+            Some(h) => self.transform.refactor(h, a),
+            None => self.transform.refactor(self.problem.hessian(), a),
+        };
+        if let Err(e) = result {
+            self.transform
+                .refactor(self.problem.hessian(), self.problem.constraint_matrix())
+                .expect("the previous Hessian factored before");
+            return Err(SolverError::NotPositiveDefinite {
+                index: e.index,
+                pivot: e.pivot,
+            });
+        }
+        if let Some(h) = h {
+            self.problem.update_hessian(h)?;
+        }
+        self.info.setup_time = start.elapsed();
+        Ok(())
+    }
+
     /// The next solve starts from the equalities only.
     pub fn cold_start(&mut self) {
         self.next_start = StartKind::Cold;

@@ -39,6 +39,10 @@ pub(crate) struct Transform {
     /// the memory budget: Gram entries become loads and the primal iterate a sum of
     /// sparse columns of `G`.
     gram: Option<SegmentedRows>,
+    /// Whether the Gram cache is in use: switched off (storage kept, so nothing is freed on
+    /// the real-time path) once the matrices change every cycle, where its `(n + m)²/2`
+    /// products per refactor cost more than the loads save.
+    gram_enabled: bool,
 }
 
 impl Transform {
@@ -59,6 +63,7 @@ impl Transform {
             a: SegmentedRows::new(m, n),
             h: SegmentedRows::new(n, n),
             gram: (gram_bytes <= gram_budget_bytes).then(|| SegmentedRows::new(k, k)),
+            gram_enabled: true,
         }
     }
 
@@ -69,13 +74,19 @@ impl Transform {
 
     /// Whether the Gram matrix of all constraints is cached.
     pub(crate) fn has_gram_cache(&self) -> bool {
-        self.gram.is_some()
+        self.gram.is_some() && self.gram_enabled
+    }
+
+    /// Stops using the Gram cache (for matrices that change every cycle). Takes effect at
+    /// once; no allocation or deallocation.
+    pub(crate) fn disable_gram_cache(&mut self) {
+        self.gram_enabled = false;
     }
 
     /// `v −= alpha · G[:, c]` (a column of `G`, read as a row by symmetry).
     #[inline]
     pub(crate) fn sub_gram_column(&self, alpha: f64, c: usize, v: &mut [f64]) {
-        if let Some(g) = &self.gram {
+        if let (Some(g), true) = (&self.gram, self.gram_enabled) {
             g.axpy_into(-alpha, c, v);
         }
     }
@@ -113,7 +124,7 @@ impl Transform {
             self.norm_sq[c] = nsq;
             self.inv_norm[c] = if nsq > 0.0 { 1.0 / nsq.sqrt() } else { 1.0 };
         }
-        if let Some(g) = &mut self.gram {
+        if let (Some(g), true) = (&mut self.gram, self.gram_enabled) {
             // (n+m)²/2 products over shared segments; exact zeros (disjoint rows) are
             // skipped by the segment lists of G itself.
             let k = n + m;
@@ -135,8 +146,8 @@ impl Transform {
     #[inline]
     pub(crate) fn gram(&self, c: usize, d: usize) -> f64 {
         match &self.gram {
-            Some(g) => g.row(c)[d],
-            None => self.rows.dot_rows(c, d),
+            Some(g) if self.gram_enabled => g.row(c)[d],
+            _ => self.rows.dot_rows(c, d),
         }
     }
 
