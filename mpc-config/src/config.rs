@@ -97,6 +97,47 @@ impl FormulationKind {
     }
 }
 
+/// Which prediction model the MPC uses each cycle (`prediction_model`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PredictionModel {
+    /// The model as configured (`A_data`/`B_data` or `set_model`), linearised once.
+    Fixed,
+    /// Re-linearised about the measured state (and the last command) every cycle, the same
+    /// model for every stage.
+    AtState,
+    /// Stage `k` linearised about the previous cycle's plan, shifted to this cycle (a
+    /// real-time-iteration scheme): `A_k`, `B_k`, `c_k` per stage, prepared after the command
+    /// is written.
+    AlongPlan,
+}
+
+impl PredictionModel {
+    /// Parses `fixed | at_state | along_plan`.
+    pub fn parse(s: &str) -> Result<Self, ConfigError> {
+        match s {
+            "fixed" => Ok(Self::Fixed),
+            "at_state" => Ok(Self::AtState),
+            "along_plan" => Ok(Self::AlongPlan),
+            other => Err(ConfigError::new(
+                "prediction_model",
+                format!("unknown prediction model `{other}`; expected fixed | at_state | along_plan"),
+            )),
+        }
+    }
+    /// The config spelling.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Fixed => "fixed",
+            Self::AtState => "at_state",
+            Self::AlongPlan => "along_plan",
+        }
+    }
+    /// True unless [`Fixed`](Self::Fixed): the model changes every cycle.
+    pub fn is_time_varying(self) -> bool {
+        self != Self::Fixed
+    }
+}
+
 /// When a non-optimal solve is still used ("approximate").
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ApproximateAcceptance {
@@ -130,6 +171,8 @@ pub struct MpcConfig {
     pub solver: Option<String>,
     /// Formulation.
     pub formulation: FormulationKind,
+    /// Prediction model: fixed, or re-linearised every cycle (needs a linearizer in code).
+    pub prediction_model: PredictionModel,
     /// Use full reference trajectories.
     pub reference_preview: bool,
     /// Thresholds for using a non-optimal solve.
@@ -453,6 +496,7 @@ impl MpcConfig {
             qp,
             solver: solver_name(p.string("solver")?)?,
             formulation: FormulationKind::parse(p.string("formulation")?)?,
+            prediction_model: PredictionModel::parse(p.string("prediction_model")?)?,
             reference_preview: p.boolean("reference_preview")?,
             approximate: ApproximateAcceptance {
                 primal_tol: positive(p, "approx_primal_tol")?,

@@ -178,6 +178,7 @@ pub const PARAMETERS: &[ParamDescriptor] = &[
     p!("adaptive_rho", Bool, Some("true"), Reconfigure, "OSQP adaptive rho."),
     p!("solver", String, Some("\"\""), Reconfigure, "QP backend, by the name it is registered under: activeset | clarabel | osqp (each with its cargo feature of mpc-controller), or a backend registered in code (mpc_controller::backends::BackendRegistry). Empty = the first available of activeset, clarabel, osqp. An unknown name is refused at configure with the list of registered names."),
     p!("formulation", String, Some("\"condensed\""), Reconfigure, "QP formulation: condensed | sparse."),
+    p!("prediction_model", String, Some("\"fixed\""), Reconfigure, "Prediction model: fixed (as configured, linearised once) | at_state (re-linearised about the measured state every cycle, one model for all stages) | along_plan (stage k linearised about the previous plan shifted to this cycle, prepared right after the command is written). at_state and along_plan need a linearizer supplied in code (MpcController::set_linearizer, e.g. model_urdf's) and a formulation built for it; DARE terminal weights stay those of the configured model."),
     p!("terminal_cost", String, Some("\"none\""), Reconfigure, "Terminal weight P_N: none | scaled_q | dare."),
     p!("terminal_cost_scale", Double, Some("1.0"), Reconfigure, "Factor of Q when terminal_cost = scaled_q."),
     p!("reference_preview", Bool, Some("true"), Reconfigure, "Use a full N*nx reference trajectory when given; false = first setpoint for every step."),

@@ -7,13 +7,14 @@ use crate::fallback::{CommandLimits, FallbackPlan};
 use crate::interfaces::{InterfaceConfiguration, LoanedInterfaces};
 use crate::lifecycle::{AllowedStates, LifecycleState, ReturnType};
 use crate::reference::{self, ReferenceShared, ReferenceSlot, ReferenceWriter};
+use crate::relinearize::Relinearization;
 use crate::shared::lock;
 use crate::telemetry::{self, DiagnosticsPublisher, DiagnosticsReader, DiagnosticsShared};
 use crate::tuning::{self, ParamSharedRef, ParameterHandle, StateMirror, WeightSlot};
 use mpc_config::config::MpcConfig;
 use mpc_config::params::{ParamValue, Parameters};
 use mpc_diagnostics::{Diagnostics, TailField};
-use mpc_traits::model::ModelBase;
+use mpc_traits::model::{Linearizer, ModelBase};
 use mpc_traits::mpc::{MpcDims, MpcInput, MpcSolver, WarmStart, Weights};
 use mpc_traits::solver::SolveInfo;
 use mpc_traits::{ConfigError, SolverError};
@@ -32,6 +33,8 @@ pub struct MpcController {
     references: ReferenceShared,
     diagnostics_shared: DiagnosticsShared,
     model: Option<Arc<dyn ModelBase>>,
+    /// For a time-varying prediction model; moved into the runtime while configured.
+    linearizer: Option<Box<dyn Linearizer>>,
     builder: Box<dyn SolverBuilder>,
     expected_period: Option<Duration>,
     rt: Option<Box<Runtime>>,
@@ -60,6 +63,8 @@ struct Runtime {
     model: Arc<dyn ModelBase>,
     dims: MpcDims,
     solver: Box<dyn MpcSolver>,
+    /// The time-varying prediction model (`prediction_model` ≠ fixed).
+    relin: Option<Relinearization>,
     weights_rx: Output<WeightSlot>,
     reference_rx: Output<ReferenceSlot>,
     diagnostics_tx: DiagnosticsPublisher,
@@ -192,7 +197,10 @@ impl Runtime {
         let mut solved = SolveSummary::not_solved();
         let mut usable = None;
         if fault.is_none() {
-            match self.solve_for_command(&mut solved) {
+            match self
+                .model_for_this_cycle(retune_applied)
+                .and_then(|()| self.solve_for_command(&mut solved))
+            {
                 Ok(src) => usable = Some(src),
                 Err(FallbackReason::SolverMisuse) => {
                     fault = Some(UpdateError::SolverMisuse);
@@ -208,6 +216,8 @@ impl Runtime {
         // Final write: `self.command` is finite and inside the admissible set by construction.
         io.command.copy_from_slice(&self.command);
         self.last_command.copy_from_slice(&self.command);
+        let feedback_time = start.elapsed();
+        let preparation_time = self.prepare_next_cycle(usable.is_some());
 
         self.write_diagnostics(&solved, source);
         let compute_time = start.elapsed();
@@ -219,6 +229,8 @@ impl Runtime {
             status: solved.info.status,
             warm_start: solved.warm_start,
             compute_time,
+            feedback_time,
+            preparation_time,
             deadline_missed,
             retune_applied,
             reference_updated,
@@ -228,6 +240,52 @@ impl Runtime {
             Some(e) => Err(e),
             None => Ok(report),
         }
+    }
+
+    /// Installs this cycle's prediction model when it is time-varying: linearised at the
+    /// measured state, unless it was prepared along the last plan; re-condensed after a
+    /// retune (the tuner's Hessian is the configured model's). No allocation.
+    fn model_for_this_cycle(&mut self, retune_applied: bool) -> Result<(), FallbackReason> {
+        let Some(relin) = self.relin.as_mut() else {
+            return Ok(());
+        };
+        if !relin.is_prepared() {
+            relin
+                .linearize_at(&self.x, &self.last_command)
+                .map_err(|_| FallbackReason::ModelUpdate)?;
+        } else if !retune_applied {
+            return Ok(());
+        }
+        self.solver
+            .update_model(relin.stages())
+            .map_err(|_| FallbackReason::ModelUpdate)
+    }
+
+    /// `along_plan`, after the command is written: linearises along the plan just solved and
+    /// re-condenses for the next cycle (nothing of it needs the next measurement). Without a
+    /// usable plan, or on a failure, the next cycle linearises at its state instead. Returns
+    /// the time it took. No allocation.
+    fn prepare_next_cycle(&mut self, solved: bool) -> Duration {
+        let start = Instant::now();
+        let Some(relin) = self.relin.as_mut() else {
+            return Duration::ZERO;
+        };
+        if !relin.prepares_along_plan() {
+            return Duration::ZERO;
+        }
+        let prepared = solved
+            && relin
+                .linearize_along(
+                    &self.x,
+                    self.solver.predicted_states(),
+                    self.solver.inputs(),
+                )
+                .is_ok()
+            && self.solver.update_model(relin.stages()).is_ok();
+        if !prepared {
+            relin.invalidate();
+        }
+        start.elapsed()
     }
 
     /// Copies the state interfaces into `self.x`; a slice of the wrong length or a
@@ -438,6 +496,7 @@ impl MpcController {
             references: Arc::new(Mutex::new(None)),
             diagnostics_shared: Arc::new(Mutex::new(None)),
             model: None,
+            linearizer: None,
             builder: Box::new(DefaultSolverBuilder),
             expected_period: None,
             rt: None,
@@ -473,7 +532,9 @@ impl MpcController {
 
     /// Removes the configured runtime and the non-RT ends of its buffers.
     fn release(&mut self) {
-        self.rt = None;
+        if let Some(relin) = self.rt.take().and_then(|rt| rt.relin) {
+            self.linearizer = Some(relin.into_linearizer());
+        }
         *lock(&self.references) = None;
         *lock(&self.diagnostics_shared) = None;
         lock(&self.params).session = None;
@@ -531,6 +592,7 @@ impl MpcController {
         check_joints(&config.joints, nx, nu)?;
 
         let solver = build_solver(self.builder.as_ref(), &model, &config)?;
+        let relin = relinearization(&mut self.linearizer, &config, solver.as_ref())?;
         let dims = solver.dims();
         let (tune_session, weights_rx) = tuning::channel(solver.tuner(), solver.weights().clone());
         let (reference_session, reference_rx) = reference::channel(nx, horizon);
@@ -541,6 +603,7 @@ impl MpcController {
             model,
             dims,
             solver,
+            relin,
             weights_rx,
             reference_rx,
             diagnostics_tx,
@@ -623,6 +686,9 @@ impl MpcController {
         rt.x.copy_from_slice(initial_state);
         rt.plan.clear();
         rt.solver.reset();
+        if let Some(relin) = rt.relin.as_mut() {
+            relin.invalidate();
+        }
         rt.cycle = 0;
         rt.failed_in_a_row = 0;
         rt.last = None;
@@ -786,6 +852,22 @@ impl MpcController {
         Ok(())
     }
 
+    /// Supplies the linearizer of a time-varying prediction model (`prediction_model:
+    /// at_state | along_plan`), e.g. `model_urdf`'s for the robot's URDF: every cycle it
+    /// linearises and discretises the dynamics about the measured state or along the last
+    /// plan ([`Linearizer`]; the controller's module `relinearize` says where each stage is
+    /// linearised). The model of [`set_model`](Self::set_model) (or `A_data`) is still
+    /// needed: it is the first cycle's model until the first linearisation, and the one a
+    /// `dare` terminal weight is computed for. Before configure only; kept across cleanup.
+    pub fn set_linearizer(
+        &mut self,
+        linearizer: Box<dyn Linearizer>,
+    ) -> Result<(), ControllerError> {
+        self.require("set_linearizer", &[S::Uninitialized, S::Unconfigured])?;
+        self.linearizer = Some(linearizer);
+        Ok(())
+    }
+
     /// Removes a model given with [`set_model`](Self::set_model). Before configure only.
     pub fn clear_model(&mut self) -> Result<(), ControllerError> {
         self.require("clear_model", &[S::Uninitialized, S::Unconfigured])?;
@@ -837,6 +919,9 @@ impl MpcController {
                 rt.solver = solver;
                 rt.weights_rx = weights_rx;
                 rt.weights_revision = 0;
+                if let Some(relin) = rt.relin.as_mut() {
+                    relin.set_first_interval(config.control_period);
+                }
             }
             rt.limits = CommandLimits::new(&config.spec, config.first_step_scale(period));
             rt.config = config;
@@ -939,6 +1024,49 @@ impl MpcController {
     pub fn solver(&self) -> Option<&dyn MpcSolver> {
         self.rt.as_ref().map(|r| r.solver.as_ref())
     }
+}
+
+/// Checks a time-varying `prediction_model` against the linearizer and the solver, and
+/// moves the linearizer into its runtime storage (only when everything fits, so that a
+/// failed configure keeps it).
+fn relinearization(
+    linearizer: &mut Option<Box<dyn Linearizer>>,
+    config: &MpcConfig,
+    solver: &dyn MpcSolver,
+) -> Result<Option<Relinearization>, ControllerError> {
+    let mode = config.prediction_model;
+    if !mode.is_time_varying() {
+        return Ok(None);
+    }
+    let field = "prediction_model";
+    let Some(lin) = linearizer.as_ref() else {
+        return Err(ConfigError::new(field, format!(
+            "`{}` re-linearises every cycle and needs a linearizer: supply one with MpcController::set_linearizer (e.g. model_urdf's), or use `fixed`",
+            mode.name()
+        )).into());
+    };
+    if (lin.nx(), lin.nu()) != (config.nx(), config.nu()) {
+        return Err(ConfigError::new(field, format!(
+            "the linearizer has nx = {}, nu = {}; the configuration has nx = {}, nu = {} (Q_diag, R_diag)",
+            lin.nx(), lin.nu(), config.nx(), config.nu()
+        )).into());
+    }
+    if !solver.supports_model_update() {
+        return Err(ConfigError::new(field, format!(
+            "the solver built for this configuration cannot take a new model every cycle (prediction_model `{}`); the built-in formulations can, a custom SolverBuilder must build with QpMpc::time_varying",
+            mode.name()
+        )).into());
+    }
+    let lin = linearizer.take().expect("checked above");
+    Relinearization::new(
+        mode,
+        lin,
+        config.spec.horizon,
+        config.control_period,
+        config.dt,
+    )
+    .map(Some)
+    .map_err(|e| ConfigError::new(field, e.to_string()).into())
 }
 
 /// Builds the solver for `config` (its `control_period` fixes the prediction grid) and

@@ -43,6 +43,9 @@ pub enum FallbackReason {
     StateLength,
     /// The solver refused its input (no usable solve).
     SolverMisuse,
+    /// The time-varying prediction model could not be linearised or installed for this
+    /// cycle (no solve ran).
+    ModelUpdate,
 }
 
 /// The summary of one `update()`.
@@ -60,6 +63,13 @@ pub struct CycleReport {
     pub warm_start: Option<WarmStart>,
     /// Compute time of the whole `update()`.
     pub compute_time: Duration,
+    /// From the start of `update()` to the command written: the *feedback* (with a fixed or
+    /// `at_state` model, all of it but the diagnostics).
+    pub feedback_time: Duration,
+    /// After the command was written, the *preparation* of the next cycle's model
+    /// (`along_plan`: linearisation along the plan, condensing, factorisation); zero
+    /// otherwise.
+    pub preparation_time: Duration,
     /// `compute_time` exceeded the expected period.
     pub deadline_missed: bool,
     /// A retune was applied at the start of this cycle.

@@ -223,6 +223,7 @@ pub mod lifecycle;
 pub mod realtime;
 pub mod reference;
 mod registry;
+mod relinearize;
 mod shared;
 pub mod telemetry;
 pub mod tuning;

@@ -288,10 +288,13 @@ impl SolverBuilder for BackendRegistry {
         crate::budget::check(config, model.nx(), model.nu())?;
         // The first prediction interval is the control period (docs/formulation.md).
         let grid = PredictionGrid::with_first_interval(config.first_interval_steps())?;
-        let mut mpc = QpMpc::on_grid(model, &config.spec, config.formulation, grid, |p| {
-            factory.setup(p, &config.qp)
-        })
-        .map_err(|e| match e {
+        let setup = |p: &QpProblem| factory.setup(p, &config.qp);
+        let built = if config.prediction_model.is_time_varying() {
+            QpMpc::time_varying(model, &config.spec, config.formulation, grid, setup)
+        } else {
+            QpMpc::on_grid(model, &config.spec, config.formulation, grid, setup)
+        };
+        let mut mpc = built.map_err(|e| match e {
             BuildError::Config(c) => ControllerError::Config(c),
             BuildError::Solver(s) => ControllerError::Solver(s),
         })?;

@@ -313,6 +313,24 @@ impl LtvModel {
         }
     }
 
+    /// Copies stage `from` into every stage of `to` (which must not contain `from`). No
+    /// allocation. Panics on an index out of range.
+    pub fn copy_stage(&mut self, from: usize, to: std::ops::Range<usize>) {
+        assert!(!to.contains(&from), "copy_stage: {from} is in the target range {to:?}");
+        for k in to {
+            let (a, b) = if k < from {
+                let (lo, hi) = self.stages.split_at_mut(from);
+                (&mut lo[k], &hi[0])
+            } else {
+                let (lo, hi) = self.stages.split_at_mut(k);
+                (&mut hi[0], &lo[from])
+            };
+            a.a.copy_from(&b.a);
+            a.b.copy_from(&b.b);
+            a.c.copy_from(&b.c);
+        }
+    }
+
     /// Sets every stage to `model`'s stage 0 (no allocation when the shapes agree).
     pub fn fill_from(&mut self, model: &dyn ModelBase) {
         let st = model.stage(0);
