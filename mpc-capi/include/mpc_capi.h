@@ -471,7 +471,7 @@ enum MpcStatus mpc_interface_name(struct MpcHandle *handle,
                                   size_t len,
                                   size_t *needed);
 
-// Length of the diagnostics array (`5 + 3·nx + nu + 13`), 0 before configure.
+// Length of the diagnostics array (`5 + 3·nx + nu + 15`), 0 before configure.
 //
 // # Safety
 // `handle` null or live.

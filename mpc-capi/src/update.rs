@@ -158,7 +158,7 @@ pub unsafe extern "C" fn mpc_interface_name(
     }
 }
 
-/// Length of the diagnostics array (`5 + 3·nx + nu + 13`), 0 before configure.
+/// Length of the diagnostics array (`5 + 3·nx + nu + 15`), 0 before configure.
 ///
 /// # Safety
 /// `handle` null or live.

@@ -120,7 +120,9 @@ impl PredictionModel {
             "along_plan" => Ok(Self::AlongPlan),
             other => Err(ConfigError::new(
                 "prediction_model",
-                format!("unknown prediction model `{other}`; expected fixed | at_state | along_plan"),
+                format!(
+                    "unknown prediction model `{other}`; expected fixed | at_state | along_plan"
+                ),
             )),
         }
     }

@@ -220,6 +220,9 @@ impl Runtime {
         let preparation_time = self.prepare_next_cycle(usable.is_some());
 
         self.write_diagnostics(&solved, source);
+        let d = &mut self.diagnostics;
+        d.set(TailField::FeedbackTimeUs, micros(feedback_time));
+        d.set(TailField::PreparationTimeUs, micros(preparation_time));
         let compute_time = start.elapsed();
         let deadline_missed = self.publish_diagnostics(compute_time);
         let report = CycleReport {

@@ -103,6 +103,8 @@ fn meaning(name: &str) -> &'static str {
         "max_slack" => "largest soft-constraint slack of the applied solution",
         "slack_l1" => "sum of slacks of the applied solution",
         "active_slacks" => "slacks > 1e-6",
+        "feedback_time_us" => "from the start of update() to the command written (state-to-command latency), µs",
+        "preparation_time_us" => "after the command: the next cycle's model (prediction_model along_plan), µs; 0 otherwise",
         _ => "",
     }
 }

@@ -44,7 +44,7 @@
 //! }
 //! assert!((state[0] - 0.1).abs() < 0.02);
 //! let d = c.diagnostics().unwrap();
-//! assert_eq!(d.as_slice().len(), 5 + 3 * 2 + 1 + 13);
+//! assert_eq!(d.as_slice().len(), 5 + 3 * 2 + 1 + 15);
 //! ```
 //!
 //! # Lifecycle
@@ -171,7 +171,7 @@
 //! # Diagnostics
 //!
 //! Each cycle fills a preallocated [`Diagnostics`](mpc_diagnostics::Diagnostics)
-//! array, self-describing (nx and nu first); for nx = 4, nu = 2 (RRBot) it has 32 values:
+//! array, self-describing (nx and nu first); for nx = 4, nu = 2 (RRBot) it has 34 values:
 //!
 //! | index | field | index | field |
 //! |---|---|---|---|
@@ -188,6 +188,8 @@
 //! | | | j+10 | max slack |
 //! | | | j+11 | slack L1 norm |
 //! | | | j+12 | number of slacks > 1e-6 |
+//! | | | j+13 | feedback time, µs (state read → command written) |
+//! | | | j+14 | preparation time, µs (`along_plan`, after the command) |
 //!
 //! Objective and residuals the solver could not give (NaN) are written as −1, so a healthy
 //! stream never carries NaN; slack statistics are those of the applied solution, 0 on fallback

@@ -425,7 +425,7 @@ fn diagnostics_layout_every_index_for_nx4_nu2() {
     step(&mut c, &X0, &mut u);
     step(&mut c, &X0, &mut u);
     let d = c.diagnostics().unwrap().as_slice().to_vec();
-    assert_eq!(d.len(), 32);
+    assert_eq!(d.len(), 34);
     assert_eq!(d[0], 4.0);
     assert_eq!(d[1], 2.0);
     assert!((d[2] - 11.0).abs() < 1e-9, "solve time µs");
@@ -453,12 +453,17 @@ fn diagnostics_layout_every_index_for_nx4_nu2() {
     assert_eq!(d[29], 0.25, "max slack");
     assert_eq!(d[30], 0.25, "slack L1");
     assert_eq!(d[31], 1.0, "slacks > 1e-6");
+    assert!(
+        d[32] > 0.0 && d[32] <= d[21],
+        "feedback time µs, within the cycle"
+    );
+    assert_eq!(d[33], 0.0, "no preparation with a fixed model");
     assert_eq!(
         reader.latest(),
         Some(d.clone()),
         "reader sees the same array"
     );
-    assert_eq!(DiagnosticsLayout::from_array(&d).unwrap().len(), 32);
+    assert_eq!(DiagnosticsLayout::from_array(&d).unwrap().len(), 34);
 }
 
 const TWO_STATE_YAML: &str = r#"
@@ -485,7 +490,7 @@ fn diagnostics_layout_every_index_for_nx2_nu1_raw_interfaces() {
     step(&mut c, &[1.0, 0.0], &mut u);
     let d = c.diagnostics().unwrap().as_slice().to_vec();
     let l = DiagnosticsLayout::new(2, 1);
-    assert_eq!(d.len(), 5 + 3 * 2 + 1 + 13);
+    assert_eq!(d.len(), 5 + 3 * 2 + 1 + 15);
     assert_eq!(d.len(), l.len());
     assert_eq!((d[0], d[1]), (2.0, 1.0));
     assert_eq!(d[4], 0.0, "not solved");

@@ -27,8 +27,13 @@
 //! | j+10 | max slack |
 //! | j+11 | slack L1 norm |
 //! | j+12 | number of slacks > 1e-6 |
+//! | j+13 | feedback time, µs: from reading the state to writing the command |
+//! | j+14 | preparation time, µs: after the command, the next cycle's model (`along_plan`) |
 //!
-//! Total length `5 + 3nx + nu + 13`; for nx = 4, nu = 2 that is 32 values.
+//! Total length `5 + 3nx + nu + 15`; for nx = 4, nu = 2 that is 34 values. Fields are only
+//! ever appended: an array of the previous layout (13 tail fields, without the two times,
+//! 32 values for the RRBot) is still read ([`DiagnosticsLayout::from_array`]), and
+//! [`DiagnosticsLayout::has`] says which fields it carries.
 
 use crate::error::DiagnosticsError;
 
@@ -36,13 +41,18 @@ use crate::error::DiagnosticsError;
 pub const SLACK_ACTIVE_THRESHOLD: f64 = 1e-6;
 
 /// Number of trailing scalar fields after the control input block.
-const TAIL_FIELDS: usize = 13;
+const TAIL_FIELDS: usize = 15;
+
+/// Tail fields of the first layout, before the feedback and preparation times were appended.
+const TAIL_FIELDS_V1: usize = 13;
 
 /// Index arithmetic of the diagnostics array for given `nx`, `nu`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct DiagnosticsLayout {
     nx: usize,
     nu: usize,
+    /// Tail fields present: [`TAIL_FIELDS`], or [`TAIL_FIELDS_V1`] for an older array.
+    tail_fields: usize,
 }
 
 /// Named scalar fields of the diagnostics tail (after the control input block).
@@ -74,6 +84,12 @@ pub enum TailField {
     SlackL1 = 11,
     /// Number of slacks above [`SLACK_ACTIVE_THRESHOLD`].
     ActiveSlacks = 12,
+    /// From the start of the cycle to the command written, µs: the state-to-command latency.
+    FeedbackTimeUs = 13,
+    /// After the command was written, preparing the next cycle's prediction model
+    /// (`prediction_model: along_plan`: linearisation along the plan, condensing,
+    /// factorisation), µs; 0 otherwise.
+    PreparationTimeUs = 14,
 }
 
 impl DiagnosticsLayout {
@@ -92,7 +108,17 @@ impl DiagnosticsLayout {
 
     /// Layout for a model with `nx` states and `nu` inputs.
     pub const fn new(nx: usize, nu: usize) -> Self {
-        Self { nx, nu }
+        Self {
+            nx,
+            nu,
+            tail_fields: TAIL_FIELDS,
+        }
+    }
+
+    /// True when arrays of this layout carry `field` (false for the fields appended after an
+    /// older array was written).
+    pub const fn has(&self, field: TailField) -> bool {
+        (field as usize) < self.tail_fields
     }
 
     /// Reads the layout from a received array, checking that its length matches its own header.
@@ -105,7 +131,10 @@ impl DiagnosticsLayout {
         if !valid(nx) || !valid(nu) {
             return Err(DiagnosticsError::BadHeader { nx, nu });
         }
-        let layout = Self::new(nx as usize, nu as usize);
+        let mut layout = Self::new(nx as usize, nu as usize);
+        if data.len() + TAIL_FIELDS - TAIL_FIELDS_V1 == layout.len() {
+            layout.tail_fields = TAIL_FIELDS_V1;
+        }
         if layout.len() != data.len() {
             return Err(DiagnosticsError::LengthMismatch {
                 nx: layout.nx,
@@ -125,9 +154,9 @@ impl DiagnosticsLayout {
     pub const fn nu(&self) -> usize {
         self.nu
     }
-    /// Total array length, `5 + 3nx + nu + 13`.
+    /// Total array length, `5 + 3nx + nu + 15` (`+ 13` for an array of the first layout).
     pub const fn len(&self) -> usize {
-        5 + 3 * self.nx + self.nu + TAIL_FIELDS
+        5 + 3 * self.nx + self.nu + self.tail_fields
     }
     /// Always false: the array has at least the header and the tail.
     pub const fn is_empty(&self) -> bool {
@@ -174,6 +203,8 @@ impl DiagnosticsLayout {
             "max_slack",
             "slack_l1",
             "active_slacks",
+            "feedback_time_us",
+            "preparation_time_us",
         ];
         let name = match index {
             0 => "nx".to_string(),
@@ -287,9 +318,9 @@ mod tests {
     use super::*;
 
     #[test]
-    fn rrbot_layout_has_32_fields_at_documented_indices() {
+    fn rrbot_layout_has_34_fields_at_documented_indices() {
         let l = DiagnosticsLayout::new(4, 2);
-        assert_eq!(l.len(), 32);
+        assert_eq!(l.len(), 34);
         assert_eq!(l.state(), 5..9);
         assert_eq!(l.reference(), 9..13);
         assert_eq!(l.tracking_error(), 13..17);
@@ -297,7 +328,22 @@ mod tests {
         assert_eq!(l.tail(TailField::Objective), 19);
         assert_eq!(l.tail(TailField::ActiveSlacks), 31);
         assert_eq!(l.field_name(31).as_deref(), Some("active_slacks"));
+        assert_eq!(l.tail(TailField::PreparationTimeUs), 33);
+        assert_eq!(l.field_name(33).as_deref(), Some("preparation_time_us"));
+        assert_eq!(l.field_name(34), None);
+    }
+
+    #[test]
+    fn an_array_of_the_first_layout_is_still_read_without_the_appended_fields() {
+        let d = Diagnostics::new(4, 2);
+        let old = &d.as_slice()[..32];
+        let l = DiagnosticsLayout::from_array(old).unwrap();
+        assert_eq!(l.len(), 32);
+        assert!(l.has(TailField::ActiveSlacks) && !l.has(TailField::FeedbackTimeUs));
+        assert_eq!(l.field_name(31).as_deref(), Some("active_slacks"));
         assert_eq!(l.field_name(32), None);
+        assert!(DiagnosticsLayout::new(4, 2).has(TailField::PreparationTimeUs));
+        assert!(DiagnosticsLayout::from_array(&d.as_slice()[..31]).is_err());
     }
 
     #[test]

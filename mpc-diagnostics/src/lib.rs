@@ -17,7 +17,7 @@
 //! d.set(TailField::Objective, 0.25);
 //! let received = d.as_slice().to_vec(); // e.g. the data of a Float64MultiArray
 //! let layout = DiagnosticsLayout::from_array(&received).unwrap();
-//! assert_eq!(layout.len(), 32);
+//! assert_eq!(layout.len(), 34);
 //! assert_eq!(received[layout.tail(TailField::Objective)], 0.25);
 //! ```
 #![warn(missing_docs)]

@@ -2,7 +2,7 @@
 //! counterpart of the original's `benchmark_plot.py`.
 //!
 //! A *run* is one bag holding `/mpc_controller/diagnostics` (std_msgs/msg/Float64MultiArray, the
-//! self-describing layout of [`mpc_diagnostics`]: `nx`, `nu` first, 32 values for the
+//! self-describing layout of [`mpc_diagnostics`]: `nx`, `nu` first, 34 values for the
 //! RRBot); `/joint_states` and `/mpc_controller/reference` are optional. The bag may come from
 //! this project's simulator or from a real `ros2 bag record` (MCAP; sqlite3 with
 //! `mpc-rosbag`'s `sqlite` feature).

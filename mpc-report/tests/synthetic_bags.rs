@@ -208,7 +208,7 @@ fn array_disagreeing_with_its_header_names_the_cycle() {
     arrays[3].pop();
     write_bag(&root.join("bag"), &arrays);
     let err = RunData::load(root.join("bag")).unwrap_err().to_string();
-    assert!(err.contains("cycle 3") && err.contains("31"), "{err}");
+    assert!(err.contains("cycle 3") && err.contains("33"), "{err}");
 
     let mut arrays = run_a_arrays();
     arrays[6] = Diagnostics::new(3, 1).as_slice().to_vec();

@@ -316,7 +316,10 @@ impl LtvModel {
     /// Copies stage `from` into every stage of `to` (which must not contain `from`). No
     /// allocation. Panics on an index out of range.
     pub fn copy_stage(&mut self, from: usize, to: std::ops::Range<usize>) {
-        assert!(!to.contains(&from), "copy_stage: {from} is in the target range {to:?}");
+        assert!(
+            !to.contains(&from),
+            "copy_stage: {from} is in the target range {to:?}"
+        );
         for k in to {
             let (a, b) = if k < from {
                 let (lo, hi) = self.stages.split_at_mut(from);

@@ -286,8 +286,8 @@ bool run_closed_loop(MpcHandle *mpc, MpcParameters *params, MpcReferenceWriter *
   check(std::fabs(x[0] - 0.05) < 0.01 && std::fabs(x[2] + 0.05) < 0.01, "the arm reached the new setpoint");
   const size_t n = mpc_diagnostics_len(mpc);
   std::vector<double> diag(n);
-  check(n == 32 && mpc_diagnostics_copy(mpc, diag.data(), n) == MPC_STATUS_OK && diag[0] == 4 && diag[1] == 2,
-        "diagnostics: 32 values, nx = 4, nu = 2");
+  check(n == 34 && mpc_diagnostics_copy(mpc, diag.data(), n) == MPC_STATUS_OK && diag[0] == 4 && diag[1] == 2,
+        "diagnostics: 34 values, nx = 4, nu = 2");
   char field[64];
   check(mpc_diagnostics_field_name(mpc, 4, field, sizeof field, nullptr) == MPC_STATUS_OK, "diagnostics field names");
   return true;
