@@ -2,7 +2,7 @@
 
 use crate::config::{DdsConfig, DiscoveryRange};
 use crate::error::NodeError;
-use ros2_client::qos::{History, QosProfile, WhenFull};
+use ros2_client::qos::{Durability, History, QosProfile, WhenFull};
 use ros2_client::Context;
 use std::net::Ipv4Addr;
 use std::time::{Duration, Instant};
@@ -62,12 +62,39 @@ pub(crate) fn service() -> QosProfile {
         .history(History::KeepLast { depth: 10 })
 }
 
+/// `/rosout` writer: rcl's rosout profile (reliable, transient-local, keep-last 1000), so a
+/// console that subscribes late still gets the recent lines.
+pub(crate) fn rosout() -> QosProfile {
+    QosProfile::publisher_default()
+        .reliability_reliable(WhenFull::Fail)
+        .durability(Durability::TransientLocal)
+        .history(History::KeepLast { depth: 1000 })
+}
+
+/// `/parameter_events` writer: rcl's parameter-events profile (reliable, volatile, keep-last
+/// 1000), so a burst of changes reaches a slow reader whole.
+pub(crate) fn parameter_events() -> QosProfile {
+    QosProfile::publisher_default()
+        .reliability_reliable(WhenFull::Fail)
+        .durability(Durability::Volatile)
+        .history(History::KeepLast { depth: 1000 })
+}
+
+/// `~/transition_event` writer: ROS's default profile (reliable, volatile, keep-last 10), as
+/// rcl_lifecycle publishes it.
+pub(crate) fn events() -> QosProfile {
+    QosProfile::publisher_default()
+        .reliability_reliable(WhenFull::Fail)
+        .history(History::KeepLast { depth: 10 })
+}
+
 /// Logs a repeated warning at most once per second, with how many were suppressed (a bad
 /// publisher at 1 kHz must not flood the log).
 #[derive(Debug, Default)]
 pub(crate) struct Throttle {
     last: Option<Instant>,
     suppressed: u64,
+    in_window: u32,
 }
 
 impl Throttle {
@@ -80,8 +107,26 @@ impl Throttle {
             }
             _ => {
                 self.last = Some(now);
+                self.in_window = 1;
                 Some(std::mem::take(&mut self.suppressed))
             }
+        }
+    }
+
+    /// Like [`check`](Self::check), but lets up to `burst` occurrences through per second
+    /// (each one logged; the rest counted and reported with the next one logged).
+    pub(crate) fn check_burst(&mut self, now: Instant, burst: u32) -> Option<u64> {
+        match self.last {
+            Some(t) if now.saturating_duration_since(t) < Duration::from_secs(1) => {
+                if self.in_window < burst {
+                    self.in_window += 1;
+                    Some(0)
+                } else {
+                    self.suppressed += 1;
+                    None
+                }
+            }
+            _ => self.check(now),
         }
     }
 }
@@ -98,5 +143,11 @@ mod tests {
         assert_eq!(t.check(t0 + Duration::from_millis(10)), None);
         assert_eq!(t.check(t0 + Duration::from_millis(20)), None);
         assert_eq!(t.check(t0 + Duration::from_millis(1100)), Some(2));
+        let mut b = Throttle::default();
+        let ms = |n| t0 + Duration::from_millis(n);
+        assert_eq!(b.check_burst(ms(0), 2), Some(0));
+        assert_eq!(b.check_burst(ms(1), 2), Some(0));
+        assert_eq!(b.check_burst(ms(2), 2), None);
+        assert_eq!(b.check_burst(ms(1001), 2), Some(1));
     }
 }

@@ -126,12 +126,14 @@ mod dds;
 pub mod error;
 pub mod hardware_bridge;
 pub mod joint_state;
+pub mod lifecycle;
 pub mod logging;
 pub mod msgs;
 pub mod names;
 mod node;
 pub mod parameters;
 pub mod peer;
+mod rosout;
 pub mod rt;
 
 pub use config::{DdsConfig, DiscoveryRange, NodeConfig, ServiceMapping, StalePolicy};

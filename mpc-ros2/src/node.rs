@@ -4,34 +4,43 @@ use crate::config::NodeConfig;
 use crate::dds::{self, Throttle};
 use crate::error::NodeError;
 use crate::joint_state::JointStateMap;
+use crate::lifecycle::{
+    self, ChangeStateRequest, ChangeStateResponse, EmptyRequest, GetAvailableStatesResponse,
+    GetAvailableTransitionsResponse, GetStateResponse, TransitionEvent,
+};
 use crate::msgs::{Float64MultiArray, JointState};
 use crate::names::{node_name, topic_name};
 use crate::parameters;
+use crate::rosout::{node_log, NodeLog};
 use crate::rt::{
-    CommandReader, ControlLoop, DiagnosticsStream, LoopMonitor, LoopSettings, NodeStatus, Shared,
-    StateWriter,
+    CommandReader, ControlLoop, DiagnosticsStream, LifecycleClient, LoopMonitor, LoopSettings,
+    NodeStatus, Shared, StateWriter,
 };
 use futures::future::FusedFuture;
 use futures::{FutureExt, StreamExt};
-use log::{debug, info, warn};
+use log::Level;
 use mpc_config::config::MpcConfig;
 use mpc_controller::realtime::set_current_thread_fifo;
 use mpc_controller::{
     ControllerStats, LifecycleState, MpcController, ParameterHandle, ReferenceWriter,
 };
+use ros2_client::parameters::raw;
 use ros2_client::rcl_interfaces::{
     DescribeParametersRequest, DescribeParametersResponse, GetParameterTypesRequest,
     GetParameterTypesResponse, GetParametersRequest, GetParametersResponse, ListParametersRequest,
     ListParametersResponse, SetParametersAtomicallyResponse, SetParametersRequest,
     SetParametersResponse,
 };
-use ros2_client::{Name, Node, NodeOptions, Publisher, Server, ServiceTypeName};
+use ros2_client::{
+    Context, MessageTypeName, Name, Node, NodeOptions, Publisher, Server, ServiceTypeName,
+};
 use std::sync::atomic::Ordering;
 use std::sync::Arc;
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-const LOG: &str = "mpc_ros2";
+/// How long a `~/change_state` call waits for the control loop to take the transition.
+const TRANSITION_TIMEOUT: Duration = Duration::from_secs(5);
 
 /// Counters of a running node (since start).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -91,6 +100,7 @@ pub struct MpcNode {
     fqn: String,
     period: Duration,
     realtime_priority: Option<u8>,
+    log: Arc<NodeLog>,
 }
 
 impl std::fmt::Debug for MpcNode {
@@ -116,6 +126,13 @@ struct Endpoints {
     joint_states: ros2_client::Subscription<JointState>,
     reference: ros2_client::Subscription<Float64MultiArray>,
     services: Services,
+    lifecycle: LifecycleServices,
+}
+
+/// What the DDS-in thread publishes about itself: `/parameter_events`, `~/transition_event`.
+struct Events {
+    parameters: Publisher<raw::ParameterEvent>,
+    transitions: Publisher<TransitionEvent>,
 }
 
 struct Handlers {
@@ -125,6 +142,21 @@ struct Handlers {
     params: ParameterHandle,
     shared: Arc<Shared>,
     joint_state_throttle: Throttle,
+    reference_throttle: Throttle,
+    request_throttle: Throttle,
+    lifecycle: LifecycleClient,
+    events: Events,
+    log: Arc<NodeLog>,
+    fqn: String,
+}
+
+/// The managed-node services (`lifecycle_msgs`), see [`crate::lifecycle`].
+struct LifecycleServices {
+    get_state: Server<EmptyRequest, GetStateResponse>,
+    change_state: Server<ChangeStateRequest, ChangeStateResponse>,
+    get_available_states: Server<EmptyRequest, GetAvailableStatesResponse>,
+    get_available_transitions: Server<EmptyRequest, GetAvailableTransitionsResponse>,
+    get_transition_graph: Server<EmptyRequest, GetAvailableTransitionsResponse>,
 }
 
 struct Services {
@@ -146,6 +178,7 @@ struct Outputs {
     idle: Duration,
     command_topic: String,
     stale_timeout: Duration,
+    log: Arc<NodeLog>,
 }
 
 fn spawn<T: Send + 'static>(
@@ -192,15 +225,18 @@ fn prepare_controller(
     Ok((cfg, period))
 }
 
-/// The node's topics, subscriptions, publishers and parameter services: what the DDS-in
-/// thread reads, and the command and diagnostics publishers of the DDS-out thread.
+/// The node's topics, subscriptions, publishers, parameter and lifecycle services: what the
+/// DDS-in thread reads and publishes, and the command and diagnostics publishers of the
+/// DDS-out thread.
 fn create_endpoints(
     node: &mut Node,
+    ctx: &Context,
     fqn: &str,
     config: &NodeConfig,
 ) -> Result<
     (
         Endpoints,
+        Events,
         Publisher<Float64MultiArray>,
         Publisher<Float64MultiArray>,
     ),
@@ -251,12 +287,33 @@ fn create_endpoints(
         .create_publisher(&commands_t, None)
         .map_err(|e| NodeError::dds("the command publisher", e))?;
     let services = Services::create(node, fqn, config.service_mapping)?;
+    let lifecycle = LifecycleServices::create(node, fqn, config.service_mapping)?;
+    let parameters = node
+        .create_publisher(
+            &ctx.get_parameter_events_topic(),
+            Some(dds::parameter_events()),
+        )
+        .map_err(|e| NodeError::dds("the /parameter_events publisher", e))?;
+    let transition_t = topic(
+        node,
+        &resolve("transition_event", "~/transition_event")?,
+        MessageTypeName::new("lifecycle_msgs", "TransitionEvent"),
+        &dds::events(),
+    )?;
+    let transitions = node
+        .create_publisher(&transition_t, None)
+        .map_err(|e| NodeError::dds("the ~/transition_event publisher", e))?;
     let endpoints = Endpoints {
         joint_states,
         reference,
         services,
+        lifecycle,
     };
-    Ok((endpoints, commands, diagnostics))
+    let events = Events {
+        parameters,
+        transitions,
+    };
+    Ok((endpoints, events, commands, diagnostics))
 }
 
 /// Starts the `mpc-rt` thread. `SCHED_FIFO` is set from inside the thread, before its first
@@ -265,6 +322,7 @@ fn create_endpoints(
 fn spawn_realtime(
     control: ControlLoop,
     priority: Option<u8>,
+    log: &NodeLog,
 ) -> Result<(JoinHandle<MpcController>, Option<u8>), NodeError> {
     let (fifo_tx, fifo_rx) = std::sync::mpsc::sync_channel(1);
     let rt = spawn("mpc-rt", move || {
@@ -273,11 +331,16 @@ fn spawn_realtime(
     })?;
     let realtime_priority = match fifo_rx.recv() {
         Ok(Some(Ok(()))) => {
-            info!(target: LOG, "mpc-rt runs under SCHED_FIFO priority {}", priority.unwrap_or(0));
+            node_log!(
+                log,
+                Level::Info,
+                "mpc-rt runs under SCHED_FIFO priority {}",
+                priority.unwrap_or(0)
+            );
             priority
         }
         Ok(Some(Err(e))) => {
-            warn!(target: LOG, "{e}");
+            node_log!(log, Level::Warn, "{e}");
             None
         }
         _ => None,
@@ -287,16 +350,19 @@ fn spawn_realtime(
 
 /// One line at start-up saying where the node runs and what it reads and writes.
 fn log_started(
+    log: &NodeLog,
     fqn: &str,
     domain_id: u16,
     config: &NodeConfig,
     period: Duration,
     joints: &[String],
 ) {
-    info!(
-        target: LOG,
+    node_log!(
+        log,
+        Level::Info,
         "{fqn} on ROS_DOMAIN_ID {domain_id} ({:?} discovery): {:.1} Hz, joints {:?}, \
-         ~/reference + {} in, {} + ~/diagnostics out, parameter services ({:?} mapping)",
+         ~/reference + {} in, {} + ~/diagnostics out, parameter and lifecycle services \
+         ({:?} mapping), /rosout, /parameter_events",
         config.dds.discovery,
         1.0 / period.as_secs_f64(),
         joints,
@@ -324,7 +390,12 @@ impl MpcNode {
         let mut node = ctx
             .new_node(name, options)
             .map_err(|e| NodeError::dds(format!("node {fqn}"), e))?;
-        let (endpoints, commands, diagnostics) = create_endpoints(&mut node, &fqn, &config)?;
+        let rosout = node
+            .create_publisher(&ctx.get_rosout_topic(), Some(dds::rosout()))
+            .map_err(|e| NodeError::dds("the /rosout publisher", e))?;
+        let log = Arc::new(NodeLog::new(Some(rosout), &fqn));
+        let (endpoints, events, commands, diagnostics) =
+            create_endpoints(&mut node, &ctx, &fqn, &config)?;
 
         let shared = Arc::new(Shared::new());
         let (stop_in, stop_rx) = futures::channel::oneshot::channel();
@@ -340,6 +411,7 @@ impl MpcNode {
         // Room for a second of cycles (at least 64): a publisher that stalls that long drops.
         let ring_cycles = ((1.0 / period.as_secs_f64()).ceil() as usize).clamp(64, 10_000);
         let stream = control.diagnostics_stream(ring_cycles);
+        let lifecycle_client = control.lifecycle_client();
 
         let outputs = Outputs {
             commands,
@@ -350,6 +422,7 @@ impl MpcNode {
             idle: (4 * period).max(Duration::from_millis(20)),
             command_topic: config.command_topic.clone(),
             stale_timeout: config.stale_timeout,
+            log: log.clone(),
         };
         let out = spawn("mpc-dds-out", move || outputs.run())?;
         let inputs = Inputs {
@@ -362,13 +435,19 @@ impl MpcNode {
                 params: params.clone(),
                 shared: shared.clone(),
                 joint_state_throttle: Throttle::default(),
+                reference_throttle: Throttle::default(),
+                request_throttle: Throttle::default(),
+                lifecycle: lifecycle_client,
+                events,
+                log: log.clone(),
+                fqn: fqn.clone(),
             },
             stop: stop_rx,
         };
         let input = spawn("mpc-dds-in", move || inputs.run())?;
         control.notify(out.thread().clone());
-        let (rt, realtime_priority) = spawn_realtime(control, config.rt_priority)?;
-        log_started(&fqn, domain_id, &config, period, &cfg.joints);
+        let (rt, realtime_priority) = spawn_realtime(control, config.rt_priority, &log)?;
+        log_started(&log, &fqn, domain_id, &config, period, &cfg.joints);
         Ok(Self {
             shared,
             monitor,
@@ -381,6 +460,7 @@ impl MpcNode {
             fqn,
             period,
             realtime_priority,
+            log,
         })
     }
 
@@ -483,10 +563,16 @@ impl MpcNode {
     /// Stops the threads (the controller is deactivated: nothing more is published, and the
     /// effort controller keeps the last command, as in ros2_control) and returns the
     /// controller.
-    pub fn shutdown(mut self) -> Option<MpcController> {
+    pub fn shutdown(self) -> Option<MpcController> {
+        self.shutdown_with_stats().0
+    }
+
+    /// [`shutdown`](Self::shutdown), and the counters once every thread has stopped (the
+    /// final ones: nothing is published after).
+    pub fn shutdown_with_stats(mut self) -> (Option<MpcController>, NodeStats) {
         let c = self.stop();
-        info!(target: LOG, "{} stopped", self.fqn);
-        c
+        node_log!(self.log, Level::Info, "{} stopped", self.fqn);
+        (c, self.stats())
     }
 }
 
@@ -544,6 +630,70 @@ impl Services {
     }
 }
 
+impl LifecycleServices {
+    fn create(
+        node: &mut Node,
+        fqn: &str,
+        mapping: crate::config::ServiceMapping,
+    ) -> Result<Self, NodeError> {
+        let m = mapping.to_ros2_client();
+        fn server<Req, Resp>(
+            node: &mut Node,
+            fqn: &str,
+            m: ros2_client::ServiceMapping,
+            service: &str,
+            ty: &str,
+        ) -> Result<Server<Req, Resp>, NodeError>
+        where
+            Req: ros2_client::Message + Clone + 'static,
+            Resp: ros2_client::Message + 'static,
+        {
+            let name = Name::new(fqn, service)
+                .map_err(|e| NodeError::dds(format!("service name {fqn}/{service}"), e))?;
+            node.create_server(
+                m,
+                &name,
+                &ServiceTypeName::new("lifecycle_msgs", ty),
+                dds::service(),
+                dds::service(),
+            )
+            .map_err(|e| NodeError::dds(format!("the {fqn}/{service} service"), e))
+        }
+        Ok(Self {
+            get_state: server(node, fqn, m, "get_state", "GetState")?,
+            change_state: server(node, fqn, m, "change_state", "ChangeState")?,
+            get_available_states: server(
+                node,
+                fqn,
+                m,
+                "get_available_states",
+                "GetAvailableStates",
+            )?,
+            get_available_transitions: server(
+                node,
+                fqn,
+                m,
+                "get_available_transitions",
+                "GetAvailableTransitions",
+            )?,
+            get_transition_graph: server(
+                node,
+                fqn,
+                m,
+                "get_transition_graph",
+                "GetAvailableTransitions",
+            )?,
+        })
+    }
+}
+
+/// Nanoseconds since the epoch (the `TransitionEvent` timestamp).
+fn now_nanos() -> u64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos() as u64)
+}
+
 fn suppressed(n: u64) -> String {
     if n == 0 {
         String::new()
@@ -566,13 +716,13 @@ impl Handlers {
             Err(e) => {
                 Shared::bump(&self.shared.joint_states_rejected);
                 if let Some(n) = self.joint_state_throttle.check(Instant::now()) {
-                    warn!(target: LOG, "{e}{}", suppressed(n));
+                    node_log!(self.log, Level::Warn, "{e}{}", suppressed(n));
                 }
             }
         }
     }
 
-    fn on_reference(&self, m: &Float64MultiArray) {
+    fn on_reference(&mut self, m: &Float64MultiArray) {
         let offset = m.layout.data_offset as usize;
         let result = match m.data.get(offset..) {
             Some(values) => self.writer.write(values).map_err(|e| e.to_string()),
@@ -584,11 +734,20 @@ impl Handlers {
         match result {
             Ok(()) => {
                 Shared::bump(&self.shared.references_accepted);
-                debug!(target: LOG, "reference accepted ({} values)", m.data.len() - offset);
+                node_log!(
+                    self.log,
+                    Level::Debug,
+                    "reference accepted ({} values)",
+                    m.data.len() - offset
+                );
             }
             Err(e) => {
                 Shared::bump(&self.shared.references_rejected);
-                warn!(target: LOG, "~/reference: {e}");
+                // Every bad reference is logged up to 10 a second (a broken publisher must not
+                // flood the log); the rest are counted.
+                if let Some(n) = self.reference_throttle.check_burst(Instant::now(), 10) {
+                    node_log!(self.log, Level::Warn, "~/reference: {e}{}", suppressed(n));
+                }
             }
         }
     }
@@ -614,16 +773,94 @@ impl Handlers {
     ) {
         for (name, r) in results {
             if r.successful {
-                info!(target: LOG, "parameter `{name}` set");
+                node_log!(self.log, Level::Info, "parameter `{name}` set");
             } else {
-                warn!(target: LOG, "parameter `{name}` refused: {}", r.reason);
+                node_log!(
+                    self.log,
+                    Level::Warn,
+                    "parameter `{name}` refused: {}",
+                    r.reason
+                );
             }
         }
     }
-}
 
-fn service_error<E: std::fmt::Debug>(service: &str, e: E) {
-    warn!(target: LOG, "{service}: {e:?}");
+    /// One `/parameter_events` message for the parameters just changed (none: nothing sent),
+    /// with their values as they are now, as rclcpp publishes after a set.
+    fn publish_parameter_event<'a>(&self, names: impl IntoIterator<Item = &'a str>) {
+        let changed: Vec<raw::Parameter> = names
+            .into_iter()
+            .map(|name| raw::Parameter {
+                name: name.to_string(),
+                value: parameters::get_parameters(&self.params, &[name.to_string()])
+                    .values
+                    .remove(0),
+            })
+            .collect();
+        if changed.is_empty() {
+            return;
+        }
+        let event = raw::ParameterEvent {
+            stamp: ros2_client::builtin_interfaces::Time::now(),
+            node: self.fqn.clone(),
+            new_parameters: Vec::new(),
+            changed_parameters: changed,
+            deleted_parameters: Vec::new(),
+        };
+        if self.events.parameters.publish(event).is_err() {
+            Shared::bump(&self.shared.publish_errors);
+        }
+    }
+
+    /// `~/change_state`: the transition asked for, if it leaves the current state, taken by the
+    /// control loop; the two `~/transition_event`s around it.
+    fn on_change_state(&mut self, req: &ChangeStateRequest) -> ChangeStateResponse {
+        let current = lifecycle::primary_state(self.shared.status());
+        let edge = match lifecycle::resolve(current, &req.transition) {
+            Ok(e) => e,
+            Err(reason) => {
+                node_log!(self.log, Level::Warn, "~/change_state refused: {reason}");
+                return ChangeStateResponse { success: false };
+            }
+        };
+        let [into, _] = lifecycle::events(&edge, true, now_nanos());
+        self.publish_transition(into);
+        let result = self.lifecycle.request(edge.action, TRANSITION_TIMEOUT);
+        let [_, out] = lifecycle::events(&edge, result.is_ok(), now_nanos());
+        let reached = out.goal_state.label.clone();
+        self.publish_transition(out);
+        match &result {
+            Ok(()) => node_log!(
+                self.log,
+                Level::Info,
+                "lifecycle: {} done, now {reached}",
+                edge.label
+            ),
+            Err(e) => node_log!(
+                self.log,
+                Level::Warn,
+                "lifecycle: {} failed, still {reached}: {e}",
+                edge.label
+            ),
+        }
+        ChangeStateResponse {
+            success: result.is_ok(),
+        }
+    }
+
+    fn publish_transition(&self, e: TransitionEvent) {
+        if self.events.transitions.publish(e).is_err() {
+            Shared::bump(&self.shared.publish_errors);
+        }
+    }
+
+    /// A request that could not be read or a reply that could not be sent (throttled: a
+    /// stream of garbage on a request topic must not flood the log).
+    fn service_error<E: std::fmt::Debug>(&mut self, service: &str, e: E) {
+        if let Some(n) = self.request_throttle.check_burst(Instant::now(), 10) {
+            node_log!(self.log, Level::Warn, "{service}: {e:?}{}", suppressed(n));
+        }
+    }
 }
 
 impl Inputs {
@@ -631,7 +868,11 @@ impl Inputs {
         let spinner = match self.node.spinner() {
             Ok(s) => Some(s),
             Err(e) => {
-                warn!(target: LOG, "ROS 2 spinner not started ({e}); discovery info still flows");
+                node_log!(
+                    self.handlers.log,
+                    Level::Warn,
+                    "ROS 2 spinner not started ({e}); discovery info still flows"
+                );
                 None
             }
         };
@@ -647,10 +888,19 @@ impl Inputs {
     }
 }
 
+/// Sends a service reply; a failure is logged (throttled) with the service's name.
+macro_rules! reply {
+    ($h:expr, $server:expr, $id:expr, $resp:expr, $name:literal) => {
+        if let Err(e) = $server.async_send_response($id, $resp).await {
+            $h.service_error($name, e);
+        }
+    };
+}
+
 /// The DDS-in thread's event loop. Longer than a screen on purpose: one `select!` over every
-/// stream the thread serves (joint states, references, six parameter services, the spinner,
-/// stop) is a flat dispatch table with one short arm per stream; the arms already call out to
-/// the handlers and to [`parameters`].
+/// stream the thread serves (joint states, references, six parameter and five lifecycle
+/// services, the spinner, stop) is a flat dispatch table with one short arm per stream; the
+/// arms call out to the handlers, to [`parameters`] and to [`lifecycle`].
 async fn serve(
     node: &Node,
     e: &Endpoints,
@@ -658,10 +908,11 @@ async fn serve(
     spinner: Option<ros2_client::Spinner>,
     stop: futures::channel::oneshot::Receiver<()>,
 ) {
+    let log = h.log.clone();
     let mut spin = match spinner {
         Some(s) => async move {
             if let Err(e) = s.spin().await {
-                warn!(target: LOG, "ROS 2 spinner stopped: {e}");
+                node_log!(log, Level::Warn, "ROS 2 spinner stopped: {e}");
             }
         }
         .boxed()
@@ -677,6 +928,12 @@ async fn serve(
     let mut set_atomically = s.set_atomically.receive_request_stream();
     let mut list = s.list.receive_request_stream();
     let mut describe = s.describe.receive_request_stream();
+    let l = &e.lifecycle;
+    let mut get_state = l.get_state.receive_request_stream();
+    let mut change_state = l.change_state.receive_request_stream();
+    let mut get_available_states = l.get_available_states.receive_request_stream();
+    let mut get_available_transitions = l.get_available_transitions.receive_request_stream();
+    let mut get_transition_graph = l.get_transition_graph.receive_request_stream();
     let mut stop = stop.fuse();
     loop {
         futures::select! {
@@ -685,7 +942,7 @@ async fn serve(
                 Err(err) => {
                     Shared::bump(&h.shared.joint_states_rejected);
                     if let Some(n) = h.joint_state_throttle.check(Instant::now()) {
-                        warn!(target: LOG, "joint states: undecodable message: {err:?}{}", suppressed(n));
+                        node_log!(h.log, Level::Warn, "joint states: undecodable message dropped: {err:?}{}", suppressed(n));
                     }
                 }
             },
@@ -693,54 +950,91 @@ async fn serve(
                 Ok((m, _)) => h.on_reference(&m),
                 Err(err) => {
                     Shared::bump(&h.shared.references_rejected);
-                    warn!(target: LOG, "~/reference: undecodable message dropped: {err:?}");
+                    if let Some(n) = h.reference_throttle.check_burst(Instant::now(), 10) {
+                        node_log!(h.log, Level::Warn, "~/reference: undecodable message dropped: {err:?}{}", suppressed(n));
+                    }
                 }
             },
             r = get.select_next_some() => match r {
                 Ok((id, req)) => {
                     let resp = parameters::get_parameters(&h.params, &req.names);
-                    s.get.async_send_response(id, resp).await.unwrap_or_else(|e| service_error("get_parameters", e));
+                    reply!(h, s.get, id, resp, "get_parameters");
                 }
-                Err(err) => service_error("get_parameters request", err),
+                Err(err) => h.service_error("get_parameters request", err),
             },
             r = get_types.select_next_some() => match r {
                 Ok((id, req)) => {
                     let resp = parameters::get_parameter_types(&req.names);
-                    s.get_types.async_send_response(id, resp).await.unwrap_or_else(|e| service_error("get_parameter_types", e));
+                    reply!(h, s.get_types, id, resp, "get_parameter_types");
                 }
-                Err(err) => service_error("get_parameter_types request", err),
+                Err(err) => h.service_error("get_parameter_types request", err),
             },
             r = set.select_next_some() => match r {
                 Ok((id, req)) => {
                     let resp = parameters::set_parameters(&h.params, &req.parameter);
                     h.count_sets(resp.results.iter().map(|r| r.successful));
                     h.log_refusals(req.parameter.iter().map(|p| p.name.as_str()).zip(resp.results.iter()));
-                    s.set.async_send_response(id, resp).await.unwrap_or_else(|e| service_error("set_parameters", e));
+                    h.publish_parameter_event(
+                        req.parameter.iter().zip(resp.results.iter()).filter(|(_, r)| r.successful).map(|(p, _)| p.name.as_str()),
+                    );
+                    reply!(h, s.set, id, resp, "set_parameters");
                 }
-                Err(err) => service_error("set_parameters request", err),
+                Err(err) => h.service_error("set_parameters request", err),
             },
             r = set_atomically.select_next_some() => match r {
                 Ok((id, req)) => {
                     let resp = parameters::set_parameters_atomically(&h.params, &req.parameter);
                     h.count_sets([resp.result.successful]);
                     h.log_refusals([("(atomic set)", &resp.result)]);
-                    s.set_atomically.async_send_response(id, resp).await.unwrap_or_else(|e| service_error("set_parameters_atomically", e));
+                    if resp.result.successful {
+                        h.publish_parameter_event(req.parameter.iter().map(|p| p.name.as_str()));
+                    }
+                    reply!(h, s.set_atomically, id, resp, "set_parameters_atomically");
                 }
-                Err(err) => service_error("set_parameters_atomically request", err),
+                Err(err) => h.service_error("set_parameters_atomically request", err),
             },
             r = list.select_next_some() => match r {
                 Ok((id, req)) => {
                     let resp = parameters::list_parameters(&req.prefixes, req.depth);
-                    s.list.async_send_response(id, resp).await.unwrap_or_else(|e| service_error("list_parameters", e));
+                    reply!(h, s.list, id, resp, "list_parameters");
                 }
-                Err(err) => service_error("list_parameters request", err),
+                Err(err) => h.service_error("list_parameters request", err),
             },
             r = describe.select_next_some() => match r {
                 Ok((id, req)) => {
                     let resp = parameters::describe_parameters(&h.params, &req.names);
-                    s.describe.async_send_response(id, resp).await.unwrap_or_else(|e| service_error("describe_parameters", e));
+                    reply!(h, s.describe, id, resp, "describe_parameters");
                 }
-                Err(err) => service_error("describe_parameters request", err),
+                Err(err) => h.service_error("describe_parameters request", err),
+            },
+            r = get_state.select_next_some() => match r {
+                Ok((id, _)) => {
+                    let current_state = lifecycle::state_msg(lifecycle::primary_state(h.shared.status()));
+                    reply!(h, l.get_state, id, GetStateResponse { current_state }, "get_state");
+                }
+                Err(err) => h.service_error("get_state request", err),
+            },
+            r = change_state.select_next_some() => match r {
+                Ok((id, req)) => {
+                    let resp = h.on_change_state(&req);
+                    reply!(h, l.change_state, id, resp, "change_state");
+                }
+                Err(err) => h.service_error("change_state request", err),
+            },
+            r = get_available_states.select_next_some() => match r {
+                Ok((id, _)) => reply!(h, l.get_available_states, id, lifecycle::available_states(), "get_available_states"),
+                Err(err) => h.service_error("get_available_states request", err),
+            },
+            r = get_available_transitions.select_next_some() => match r {
+                Ok((id, _)) => {
+                    let resp = lifecycle::available_transitions(lifecycle::primary_state(h.shared.status()));
+                    reply!(h, l.get_available_transitions, id, resp, "get_available_transitions");
+                }
+                Err(err) => h.service_error("get_available_transitions request", err),
+            },
+            r = get_transition_graph.select_next_some() => match r {
+                Ok((id, _)) => reply!(h, l.get_transition_graph, id, lifecycle::transition_graph(), "get_transition_graph"),
+                Err(err) => h.service_error("get_transition_graph request", err),
             },
             _ = spin => {},
             _ = stop => break,
@@ -799,17 +1093,21 @@ impl Outputs {
     }
 
     fn log_transition(&self, from: NodeStatus, to: NodeStatus) {
+        let log = &self.log;
         match to {
-            NodeStatus::Active if from == NodeStatus::Stale => info!(
-                target: LOG,
+            NodeStatus::Active if from == NodeStatus::Stale => node_log!(
+                log,
+                Level::Info,
                 "joint states are fresh again: commanding {} again", self.command_topic
             ),
-            NodeStatus::Active => info!(
-                target: LOG,
+            NodeStatus::Active => node_log!(
+                log,
+                Level::Info,
                 "first joint state received: controller active, commanding {}", self.command_topic
             ),
-            NodeStatus::Stale => warn!(
-                target: LOG,
+            NodeStatus::Stale => node_log!(
+                log,
+                Level::Warn,
                 "no joint state for {:?}: STOPPED COMMANDING (stale joint states; see the stale policy)",
                 self.stale_timeout
             ),
@@ -821,10 +1119,19 @@ impl Outputs {
                     .map(|g| g.clone())
                     .unwrap_or_default()
                     .unwrap_or_default();
-                warn!(target: LOG, "controller refused to activate: {reason} (retrying every second)");
+                node_log!(log, Level::Warn, "controller refused to activate: {reason} (retrying every second)");
             }
-            NodeStatus::WaitingForJointStates => {}
-            NodeStatus::Stopped => info!(target: LOG, "control loop stopped"),
+            NodeStatus::Inactive => node_log!(
+                log,
+                Level::Info,
+                "inactive: not commanding {} (the effort controller holds the last command)",
+                self.command_topic
+            ),
+            // The lifecycle handler logs these transitions.
+            NodeStatus::WaitingForJointStates
+            | NodeStatus::Unconfigured
+            | NodeStatus::Finalized => {}
+            NodeStatus::Stopped => node_log!(log, Level::Info, "control loop stopped"),
         }
     }
 }

@@ -38,6 +38,15 @@ pub enum NodeStatus {
     ActivationFailed,
     /// The node was shut down.
     Stopped,
+    /// Deactivated through the lifecycle services (`~/change_state`): configured, not
+    /// controlling, nothing published (the effort controller holds the last command).
+    Inactive,
+    /// Cleaned up through the lifecycle services: the controller is unconfigured (every
+    /// parameter settable), nothing published.
+    Unconfigured,
+    /// Shut down through the lifecycle services (`shutdown` transition): the controller is
+    /// finalized; the node does nothing more until it is stopped.
+    Finalized,
 }
 
 impl NodeStatus {
@@ -51,6 +60,9 @@ impl NodeStatus {
             1 => Self::Active,
             2 => Self::Stale,
             3 => Self::ActivationFailed,
+            5 => Self::Inactive,
+            6 => Self::Unconfigured,
+            7 => Self::Finalized,
             _ => Self::Stopped,
         }
     }
@@ -108,6 +120,9 @@ pub(crate) struct Shared {
     pub(crate) diagnostics_published: AtomicU64,
     pub(crate) diagnostics_dropped: AtomicU64,
     pub(crate) publish_errors: AtomicU64,
+    /// A lifecycle transition asked of the loop ([`LoopTransition::code`], 0 = none), taken
+    /// between two ticks.
+    pub(crate) lifecycle_request: AtomicU8,
     /// Why the last activation failed (written with `try_lock` by the RT thread, so it never
     /// waits; read by the publishing thread for the log).
     pub(crate) activation_error: Mutex<Option<String>>,
@@ -133,6 +148,7 @@ impl Shared {
             diagnostics_published: AtomicU64::new(0),
             diagnostics_dropped: AtomicU64::new(0),
             publish_errors: AtomicU64::new(0),
+            lifecycle_request: AtomicU8::new(0),
             activation_error: Mutex::new(None),
         }
     }
@@ -147,6 +163,84 @@ impl Shared {
 
     pub(crate) fn bump(counter: &AtomicU64) {
         counter.fetch_add(1, Ordering::Relaxed);
+    }
+}
+
+/// A lifecycle transition of the control loop (ROS 2's managed-node transitions, see
+/// [`crate::lifecycle`]), asked through a [`LifecycleClient`] and taken by the loop between
+/// two ticks (a transition is not a control cycle: configure allocates).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LoopTransition {
+    /// Unconfigured → inactive: the controller's `on_configure` (with the node's joints).
+    Configure,
+    /// Inactive → unconfigured: `on_cleanup`.
+    Cleanup,
+    /// Inactive → active: the controller activates on the next fresh joint state.
+    Activate,
+    /// Active → inactive: `on_deactivate`; nothing more is published.
+    Deactivate,
+    /// Any → finalized: `on_shutdown`.
+    Shutdown,
+}
+
+impl LoopTransition {
+    fn code(self) -> u8 {
+        match self {
+            Self::Configure => 1,
+            Self::Cleanup => 2,
+            Self::Activate => 3,
+            Self::Deactivate => 4,
+            Self::Shutdown => 5,
+        }
+    }
+
+    fn from_code(c: u8) -> Option<Self> {
+        Some(match c {
+            1 => Self::Configure,
+            2 => Self::Cleanup,
+            3 => Self::Activate,
+            4 => Self::Deactivate,
+            5 => Self::Shutdown,
+            _ => return None,
+        })
+    }
+}
+
+/// Asks the control loop for lifecycle transitions and waits for the outcome; the non-real-time
+/// end ([`ControlLoop::lifecycle_client`]). One caller at a time.
+pub struct LifecycleClient {
+    shared: Arc<Shared>,
+    replies: std::sync::mpsc::Receiver<Result<(), String>>,
+}
+
+impl std::fmt::Debug for LifecycleClient {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("LifecycleClient").finish()
+    }
+}
+
+impl LifecycleClient {
+    /// Asks for `t` and waits up to `timeout` for the loop to take it; `Err` is the reason it
+    /// was refused (or that the loop did not answer: it is not running).
+    pub fn request(&self, t: LoopTransition, timeout: std::time::Duration) -> Result<(), String> {
+        while self.replies.try_recv().is_ok() {} // a late answer to an earlier request
+        self.shared
+            .lifecycle_request
+            .store(t.code(), Ordering::Release);
+        match self.replies.recv_timeout(timeout) {
+            Ok(r) => r,
+            Err(_) => {
+                let _ = self.shared.lifecycle_request.compare_exchange(
+                    t.code(),
+                    0,
+                    Ordering::AcqRel,
+                    Ordering::Relaxed,
+                );
+                Err(format!(
+                    "the control loop did not take the transition within {timeout:?} (is it running?)"
+                ))
+            }
+        }
     }
 }
 
@@ -301,6 +395,12 @@ pub struct ControlLoop {
     /// Every cycle's diagnostics to the publisher, when a stream was asked for.
     diagnostics_tx: Option<rtrb::Producer<f64>>,
     diagnostics_len: usize,
+    /// Where lifecycle outcomes go, when a [`LifecycleClient`] was asked for.
+    lifecycle_tx: Option<std::sync::mpsc::SyncSender<Result<(), String>>>,
+    /// The joints the loop's buffers were sized for (a reconfigure must keep them).
+    joints: Vec<String>,
+    /// Set by a lifecycle transition: the schedule restarts after it (not an overrun).
+    transitioned: bool,
 }
 
 /// Every control cycle's diagnostics array, in order, from the real-time thread to one
@@ -390,6 +490,7 @@ impl ControlLoop {
             });
         }
         let (nx, nu) = (cfg.nx(), cfg.nu());
+        let joints = cfg.joints.clone();
         let (state_tx, state_rx) = triple_buffer::triple_buffer(&StateSlot::new(nx));
         let (command_tx, command_rx) = triple_buffer::triple_buffer(&CommandSlot {
             tick: 0,
@@ -412,6 +513,9 @@ impl ControlLoop {
             last_activation_attempt: None,
             diagnostics_tx: None,
             diagnostics_len: mpc_diagnostics::DiagnosticsLayout::new(nx, nu).len(),
+            lifecycle_tx: None,
+            joints,
+            transitioned: false,
         };
         Ok((
             lp,
@@ -461,6 +565,79 @@ impl ControlLoop {
         }
     }
 
+    /// The requesting end of the loop's lifecycle transitions (asking again replaces it).
+    pub fn lifecycle_client(&mut self) -> LifecycleClient {
+        let (tx, rx) = std::sync::mpsc::sync_channel(1);
+        self.lifecycle_tx = Some(tx);
+        LifecycleClient {
+            shared: self.shared.clone(),
+            replies: rx,
+        }
+    }
+
+    /// Takes a lifecycle transition (between ticks; may allocate: configure builds the solver).
+    #[cold]
+    fn transition(&mut self, t: LoopTransition) {
+        let result = self.take_transition(t);
+        self.transitioned = true;
+        if let Some(tx) = &self.lifecycle_tx {
+            let _ = tx.try_send(result);
+        }
+    }
+
+    fn take_transition(&mut self, t: LoopTransition) -> Result<(), String> {
+        use NodeStatus as N;
+        let status = self.shared.status();
+        let lifecycle_active = matches!(
+            status,
+            N::WaitingForJointStates | N::Active | N::Stale | N::ActivationFailed
+        );
+        let refuse = |what: &str| Err(format!("cannot {what}: the node is {status:?}"));
+        let c = &mut self.controller;
+        match t {
+            LoopTransition::Deactivate if lifecycle_active => {
+                if c.state() == LifecycleState::Active {
+                    c.on_deactivate().map_err(|e| e.to_string())?;
+                }
+                self.shared.set_status(N::Inactive);
+            }
+            LoopTransition::Activate if status == N::Inactive => {
+                self.last_activation_attempt = None;
+                self.shared.set_status(N::WaitingForJointStates);
+            }
+            LoopTransition::Cleanup if status == N::Inactive => {
+                c.on_cleanup().map_err(|e| e.to_string())?;
+                self.shared.set_status(N::Unconfigured);
+            }
+            LoopTransition::Configure if status == N::Unconfigured => {
+                c.on_configure().map_err(|e| e.to_string())?;
+                let cfg = c.config().expect("configured");
+                if cfg.joints != self.joints {
+                    let reason = format!(
+                        "joints {:?}: this node was started for joints {:?} (its buffers are \
+                         sized for them); changing the joints needs a restart",
+                        cfg.joints, self.joints
+                    );
+                    let _ = c.on_cleanup();
+                    return Err(reason);
+                }
+                self.shared.set_status(N::Inactive);
+            }
+            LoopTransition::Shutdown if status != N::Finalized && status != N::Stopped => {
+                if c.state() != LifecycleState::Finalized {
+                    c.on_shutdown().map_err(|e| e.to_string())?;
+                }
+                self.shared.set_status(N::Finalized);
+            }
+            LoopTransition::Deactivate => return refuse("deactivate"),
+            LoopTransition::Activate => return refuse("activate"),
+            LoopTransition::Cleanup => return refuse("clean up"),
+            LoopTransition::Configure => return refuse("configure"),
+            LoopTransition::Shutdown => return refuse("shut down"),
+        }
+        Ok(())
+    }
+
     /// Wakes `thread` (with `unpark`) after every tick: the consumer of the commands.
     pub fn notify(&mut self, thread: Thread) {
         self.notify = Some(thread);
@@ -474,6 +651,13 @@ impl ControlLoop {
     /// One tick at `now`. Allocation-free while active (`tests/rt_alloc.rs` counts this
     /// thread's heap operations over 1,000 ticks).
     pub fn tick(&mut self, now: Instant) {
+        // One atomic load per tick; a transition is taken before the cycle, never during it.
+        if self.shared.lifecycle_request.load(Ordering::Acquire) != 0 {
+            let code = self.shared.lifecycle_request.swap(0, Ordering::AcqRel);
+            if let Some(t) = LoopTransition::from_code(code) {
+                self.transition(t);
+            }
+        }
         self.state_rx.update();
         let slot = self.state_rx.output_buffer();
         let fresh = slot
@@ -498,7 +682,10 @@ impl ControlLoop {
                 NodeStatus::WaitingForJointStates | NodeStatus::ActivationFailed => {
                     self.activate(now, false)
                 }
-                NodeStatus::Stopped => false,
+                NodeStatus::Stopped
+                | NodeStatus::Inactive
+                | NodeStatus::Unconfigured
+                | NodeStatus::Finalized => false,
             };
             if ready {
                 let slot = self.state_rx.output_buffer();
@@ -588,6 +775,10 @@ impl ControlLoop {
                 std::thread::sleep(next - now);
             }
             self.tick(Instant::now());
+            if std::mem::take(&mut self.transitioned) {
+                // A transition (configure builds a solver) took what it took: not an overrun.
+                next = Instant::now();
+            }
         }
         if self.controller.state() == LifecycleState::Active {
             let _ = self.controller.on_deactivate();
