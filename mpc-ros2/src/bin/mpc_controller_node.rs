@@ -11,14 +11,17 @@
 use clap::Parser;
 use mpc_controller::MpcController;
 use mpc_ros2::{
-    DdsConfig, DiscoveryRange, MpcNode, NodeConfig, NodeError, ServiceMapping, StalePolicy,
+    DdsConfig, DiscoveryRange, MpcNode, NodeConfig, NodeError, NodeStatus, ServiceMapping,
+    StalePolicy,
 };
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
 /// Runs the MPC controller as a ROS 2 node over DDS: subscribes ~/reference and the joint
-/// states, publishes effort commands and ~/diagnostics, serves ROS 2 parameters.
+/// states, publishes effort commands and ~/diagnostics, serves ROS 2 parameters and the
+/// lifecycle services, logs to /rosout. SIGINT or SIGTERM (or a lifecycle `shutdown`) stops it
+/// cleanly: the control loop first (no command published after), then a summary line.
 #[derive(Parser, Debug)]
 #[command(version, about, long_about = None)]
 struct Args {
@@ -115,21 +118,58 @@ fn run(args: Args) -> Result<(), String> {
             .load_parameters_yaml(&text, None)
             .map_err(|e| format!("--params {}: {e}", args.params.display()))?;
     }
+    // Before the node starts, so that a signal during start-up is not lost. ctrlc installs
+    // its handler even where the signal was ignored (a background job of a script inherits
+    // SIGINT ignored).
+    let (signal_tx, signal_rx) = std::sync::mpsc::channel();
+    ctrlc::set_handler(move || {
+        let _ = signal_tx.send(());
+    })
+    .map_err(|e| format!("installing the SIGINT/SIGTERM handler: {e}"))?;
+    let started = Instant::now();
     let node = MpcNode::start(controller, config).map_err(|e: NodeError| e.to_string())?;
-    let until = args
-        .duration
-        .map(|d| Instant::now() + Duration::from_secs_f64(d));
-    loop {
-        std::thread::sleep(Duration::from_millis(200));
-        if until.is_some_and(|t| Instant::now() >= t) {
-            break;
+    let until = args.duration.map(|d| started + Duration::from_secs_f64(d));
+    let why = loop {
+        match signal_rx.recv_timeout(Duration::from_millis(100)) {
+            Ok(()) => break "SIGINT/SIGTERM",
+            Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => break "signal handler gone",
+            Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {}
         }
-    }
-    let stats = node.stats();
+        if until.is_some_and(|t| Instant::now() >= t) {
+            break "--duration elapsed";
+        }
+        if node.status() == NodeStatus::Finalized {
+            break "lifecycle shutdown";
+        }
+    };
     mpc_ros2::logging::shutting_down();
-    node.shutdown();
+    // Stops the control loop first: no command is published after this returns.
+    let (_, stats) = node.shutdown_with_stats();
     eprintln!("{stats:#?}");
+    eprintln!("{}", summary_line(why, started.elapsed(), &stats));
     Ok(())
+}
+
+/// One line with what the run did, the last thing the binary prints.
+fn summary_line(why: &str, elapsed: Duration, s: &mpc_ros2::NodeStats) -> String {
+    format!(
+        "mpc_controller_node: stopped ({why}) after {:.1} s: {} ticks, {} overruns, {} commands \
+         and {} diagnostics published ({} dropped), {} joint states ({} rejected), {} references \
+         ({} rejected), {} parameter sets ({} refused), {} publish errors",
+        elapsed.as_secs_f64(),
+        s.ticks,
+        s.overruns,
+        s.commands_published,
+        s.diagnostics_published,
+        s.diagnostics_dropped,
+        s.joint_states_received,
+        s.joint_states_rejected,
+        s.references_accepted,
+        s.references_rejected,
+        s.parameter_sets_accepted,
+        s.parameter_sets_refused,
+        s.publish_errors,
+    )
 }
 
 fn main() -> ExitCode {
