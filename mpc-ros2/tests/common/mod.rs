@@ -2,6 +2,8 @@
 //! the controller configuration that matches it.
 #![allow(dead_code)]
 
+pub mod process;
+
 use mpc_controller::MpcController;
 use mpc_ros2::hardware_bridge::{HardwareBridge, HardwareBridgeConfig};
 use mpc_ros2::{DdsConfig, MpcNode, NodeConfig};

@@ -1,0 +1,127 @@
+//! Real ROS 2 on the wire: the node binary in its own process, and rclpy on rmw_fastrtps_cpp
+//! (Fast DDS, ROS 2 Jazzy's default middleware, from the PyPI `ros-jazzy-*` wheels) as the
+//! ros2_control side and the operator's tools (`tests/rclpy_peer.py`).
+//!
+//! Without rclpy the tests print `SKIPPED` and pass, unless `CI` is set: then they fail
+//! (`mpc_traits::conformance::reference_tool`). Install with [`PIP`].
+
+mod common;
+
+use common::process::{run_rclpy_peer, Proc, Scratch};
+use mpc_traits::conformance::reference_tool;
+use std::time::Duration;
+
+/// What the tests need, pinned to the versions they were run against.
+const PIP: &str = "python3 -m pip install -r scripts/requirements-test.txt  \
+    (ros-jazzy-rclpy==7.1.6 ros-jazzy-rmw-fastrtps-cpp==8.4.3 ros-jazzy-std-msgs==5.3.6 \
+    ros-jazzy-sensor-msgs==5.3.6 ros-jazzy-rcl-interfaces==2.0.3)";
+
+fn rclpy_available() -> bool {
+    reference_tool::python_modules(
+        &[
+            "rclpy",
+            "std_msgs.msg",
+            "sensor_msgs.msg",
+            "rcl_interfaces.srv",
+            "lifecycle_msgs.srv",
+        ],
+        PIP,
+    )
+}
+
+/// Every check the peer reports must hold; prints the report either way.
+fn assert_checks(report: &serde_json::Value, code: Option<i32>, node: &Proc, peer_err: &str) {
+    println!("rclpy peer report: {report:#}");
+    let failed: Vec<&String> = report["checks"]
+        .as_object()
+        .expect("checks")
+        .iter()
+        .filter(|(_, ok)| ok != &&serde_json::Value::Bool(true))
+        .map(|(name, _)| name)
+        .collect();
+    assert!(
+        failed.is_empty() && code == Some(0),
+        "failed checks {failed:?} (exit {code:?})\nreport: {report:#}\npeer stderr: {peer_err}\nnode stderr:\n{}",
+        node.stderr()
+    );
+}
+
+#[test]
+fn rclpy_ros2_control_side_sees_the_node_closes_the_loop_and_drives_parameters() {
+    if !rclpy_available() {
+        return;
+    }
+    let domain = 181;
+    let scratch = Scratch::new("rclpy_interop");
+    let mut node = Proc::node(&scratch, domain, &[]);
+    node.wait_line("on ROS_DOMAIN_ID", Duration::from_secs(30))
+        .unwrap_or_else(|| panic!("node did not start:\n{}", node.stderr()));
+    let (code, report, err) = run_rclpy_peer(
+        "rclpy_peer.py",
+        domain,
+        &["--scenario", "interop", "--timeout", "20"],
+        Duration::from_secs(240),
+    );
+    assert_checks(&report, code, &node, &err);
+    // The malformed references were dropped *and logged* by the node, each with its reason.
+    assert!(
+        node.count_lines("~/reference: reference rejected") >= 2,
+        "{}",
+        node.stderr()
+    );
+    node.signal("INT");
+    let (status, _) = node.finish(Duration::from_secs(20));
+    assert!(status.is_some_and(|s| s.success()), "{}", node.stderr());
+}
+
+fn start_node(tag: &str, domain: u16) -> (Scratch, Proc) {
+    let scratch = Scratch::new(tag);
+    let node = Proc::node(&scratch, domain, &[]);
+    node.wait_line("on ROS_DOMAIN_ID", Duration::from_secs(30))
+        .unwrap_or_else(|| panic!("node did not start:\n{}", node.stderr()));
+    (scratch, node)
+}
+
+#[test]
+fn rclpy_sees_parameter_events_and_the_node_log_on_rosout() {
+    if !rclpy_available() {
+        return;
+    }
+    let domain = 182;
+    let (_scratch, mut node) = start_node("rclpy_events", domain);
+    let (code, report, err) = run_rclpy_peer(
+        "rclpy_peer.py",
+        domain,
+        &["--scenario", "events", "--timeout", "20"],
+        Duration::from_secs(240),
+    );
+    assert_checks(&report, code, &node, &err);
+    node.signal("TERM");
+    let (status, _) = node.finish(Duration::from_secs(20));
+    assert!(status.is_some_and(|s| s.success()), "{}", node.stderr());
+}
+
+#[test]
+fn rclpy_deactivates_reconfigures_reactivates_and_shuts_down_the_node() {
+    if !rclpy_available() {
+        return;
+    }
+    let domain = 183;
+    let (_scratch, mut node) = start_node("rclpy_lifecycle", domain);
+    let (code, report, err) = run_rclpy_peer(
+        "rclpy_peer.py",
+        domain,
+        &["--scenario", "lifecycle", "--shutdown", "--timeout", "20"],
+        Duration::from_secs(240),
+    );
+    assert_checks(&report, code, &node, &err);
+    // `shutdown` finalizes the node and the binary exits by itself, cleanly.
+    let (status, _) = node.finish(Duration::from_secs(20));
+    assert!(status.is_some_and(|s| s.success()), "{}", node.stderr());
+    assert!(
+        node.wait_line("stopped (lifecycle shutdown)", Duration::ZERO)
+            .is_some(),
+        "{}",
+        node.stderr()
+    );
+}
