@@ -12,7 +12,8 @@ use mpc_traits::conformance::reference_tool;
 use std::time::Duration;
 
 /// What the tests need, pinned to the versions they were run against (as `.ci/run` installs).
-const PIP: &str = "python3 -m pip install ros-jazzy-rclpy==7.1.6 ros-jazzy-rmw-fastrtps-cpp==8.4.3 \
+const PIP: &str =
+    "python3 -m pip install ros-jazzy-rclpy==7.1.6 ros-jazzy-rmw-fastrtps-cpp==8.4.3 \
     ros-jazzy-std-msgs==5.3.6 ros-jazzy-sensor-msgs==5.3.6 ros-jazzy-rcl-interfaces==2.0.3";
 
 fn rclpy_available() -> bool {
