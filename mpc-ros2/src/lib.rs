@@ -28,6 +28,11 @@
 //!   `Q_diag`/`R_diag`/`S_diag` settable while active through the controller's
 //!   [`ParameterHandle`](mpc_controller::ParameterHandle) (a refused value answers
 //!   `successful: false` with the reason), the rest read-only while configured;
+//! - serves the managed-node lifecycle services (`~/change_state` and the rest,
+//!   [`lifecycle`]) mapped onto the controller's lifecycle: deactivate, clean up, change a
+//!   structural parameter, configure and activate again without a restart;
+//! - publishes `/parameter_events` on every accepted set and its log lines on `/rosout`
+//!   (`rcl_interfaces/msg/Log`), as an rcl node does;
 //! - stops commanding when joint states are older than [`NodeConfig::stale_timeout`], and says
 //!   so; what the robot is left with is the [`StalePolicy`].
 //!
@@ -53,7 +58,9 @@
 //! Discovery is loopback-only by default ([`DiscoveryRange::Localhost`]) and the domain is
 //! `ROS_DOMAIN_ID` ([`DdsConfig`]). Parameter services use the Fast DDS request/reply layout
 //! by default; [`ServiceMapping::Cyclone`] serves rmw_cyclonedds_cpp's layout. Both are tested
-//! against Eclipse Cyclone DDS (PyPI `cyclonedds`) as an independent peer.
+//! against Eclipse Cyclone DDS (PyPI `cyclonedds`) as an independent peer, and the default
+//! against real ROS 2: rclpy on rmw_fastrtps_cpp (Fast DDS) from the PyPI `ros-jazzy-*`
+//! wheels (`tests/rclpy_interop.rs`).
 //!
 //! ## Pieces for other programs
 //!

@@ -85,21 +85,24 @@ fn random_and_truncated_payloads_are_dropped_and_valid_traffic_is_not_lost() {
         .history(History::KeepLast { depth: 10 })
         .build();
     let publisher = dp.create_publisher(&qos).unwrap();
-    let reference = Float64MultiArray::from_slice(&[0.1, 0.0, -0.1, 0.0]);
+    // Bases to cut and corrupt, chosen so that a corruption that still decodes is refused: a
+    // reference of the wrong length (3 values; a corrupted valid one can be a valid one, e.g. a
+    // 0.0 whose low word became a denormal).
+    let reference = Float64MultiArray::from_slice(&[0.1, 0.0, -0.1]);
     let joint_state = JointState {
         header: Header {
             stamp: Time { sec: 1, nanosec: 2 },
             frame_id: String::new(),
         },
-        name: vec!["joint1".into(), "joint2".into()],
+        // Joints the node does not control: a corruption that decodes is still refused.
+        name: vec!["jointA".into(), "jointB".into()],
         position: vec![0.0; 2],
         velocity: vec![0.0; 2],
         effort: vec![],
     };
-    // Well-formed SetParameters and ChangeState requests to cut and corrupt. Chosen so that a
-    // corruption that still decodes is refused (an unknown parameter, a transition id that
-    // does not exist): otherwise the fuzzing would be valid traffic, e.g. a `deactivate` whose
-    // label got scrambled (a transition is taken by its id).
+    // Requests: an unknown parameter, a transition id that does not exist (otherwise the
+    // fuzzing would be valid traffic, e.g. a `deactivate` whose label got scrambled: a
+    // transition is taken by its id).
     let set_request = ros2_client::rcl_interfaces::SetParametersRequest {
         parameter: vec![ros2_client::parameters::raw::Parameter {
             name: "no_such_parameter".into(),
@@ -208,6 +211,11 @@ fn random_and_truncated_payloads_are_dropped_and_valid_traffic_is_not_lost() {
         after.stale_events - before.stale_events,
     );
     assert!(ok, "valid references lost: {valid_refs} sent\n{after:#?}");
+    assert_eq!(
+        after.references_accepted - before.references_accepted,
+        valid_refs,
+        "only the valid references were accepted"
+    );
     assert_eq!(after.status, NodeStatus::Active, "{after:#?}");
     assert_eq!(
         after.stale_events, before.stale_events,
