@@ -20,7 +20,7 @@
 //! [`crate::derivatives`]); [central differences](DerivativeMethod::CentralDifference) of the
 //! forward dynamics are available as a cross-check, and the tests hold the two together.
 
-use crate::dynamics::{check_arg, RigidBodyModel};
+use crate::dynamics::{check_arg, DynamicsWorkspace, RigidBodyModel};
 use crate::error::{DynamicsError, LinearizeError};
 use crate::zoh::{zoh_discretize, DiscreteLinearization};
 use nalgebra::{DMatrix, DVector};
@@ -109,6 +109,79 @@ pub fn deinterleave(x: &[f64]) -> (Vec<f64>, Vec<f64>) {
     )
 }
 
+/// The forward-dynamics Jacobians at one point, in preallocated storage: what both the
+/// allocating [`RigidBodyModel::linearize`] and the real-time
+/// [`UrdfLinearizer`](crate::UrdfLinearizer) fill, so that the state-space layout is
+/// written in one place.
+#[derive(Debug, Clone)]
+pub(crate) struct FdJacobians {
+    /// `q̈ = FD(q, q̇, τ)`.
+    pub(crate) qdd: Vec<f64>,
+    /// `∂q̈/∂q`.
+    pub(crate) dq: DMatrix<f64>,
+    /// `∂q̈/∂q̇`.
+    pub(crate) dqd: DMatrix<f64>,
+    /// `∂q̈/∂τ = M⁻¹`.
+    pub(crate) minv: DMatrix<f64>,
+}
+
+impl FdJacobians {
+    /// Storage for an `n`-joint chain.
+    pub(crate) fn new(n: usize) -> Self {
+        Self {
+            qdd: vec![0.0; n],
+            dq: DMatrix::zeros(n, n),
+            dqd: DMatrix::zeros(n, n),
+            minv: DMatrix::zeros(n, n),
+        }
+    }
+
+    /// Fills every field analytically at `(q, q̇, τ)` (allocation-free).
+    pub(crate) fn analytic(
+        &mut self,
+        model: &RigidBodyModel,
+        ws: &mut DynamicsWorkspace,
+        q: &[f64],
+        qd: &[f64],
+        tau: &[f64],
+    ) -> Result<(), DynamicsError> {
+        model.forward_dynamics_derivatives(
+            ws,
+            q,
+            qd,
+            tau,
+            &mut self.qdd,
+            &mut self.dq,
+            &mut self.dqd,
+            &mut self.minv,
+        )
+    }
+
+    /// Writes the interleaved `A_c` (`2n × 2n`), `B_c` (`2n × n`) and `f₀ = f(x₀, u₀)` (the
+    /// table in the [module docs](self)), every entry, so that reused storage needs no
+    /// clearing. `qd` is the operating point's velocity. Allocation-free.
+    pub(crate) fn write_state_space(
+        &self,
+        qd: &[f64],
+        a: &mut DMatrix<f64>,
+        b: &mut DMatrix<f64>,
+        f0: &mut DVector<f64>,
+    ) {
+        a.fill(0.0);
+        b.fill(0.0);
+        for i in 0..qd.len() {
+            a[(2 * i, 2 * i + 1)] = 1.0;
+            f0[2 * i] = qd[i];
+            f0[2 * i + 1] = self.qdd[i];
+            for j in 0..qd.len() {
+                a[(2 * i + 1, 2 * j)] = self.dq[(i, j)];
+                a[(2 * i + 1, 2 * j + 1)] = self.dqd[(i, j)];
+                b[(2 * i + 1, j)] = self.minv[(i, j)];
+            }
+        }
+    }
+}
+
 impl RigidBodyModel {
     /// The static-hold effort `u₀ = g(q₀)`: what keeps the chain at rest at `q₀`.
     pub fn static_hold(&self, q0: &[f64]) -> Result<DVector<f64>, DynamicsError> {
@@ -131,21 +204,16 @@ impl RigidBodyModel {
         check_arg("qd0", qd0, n)?;
         check_arg("u0", u0, n)?;
         let mut ws = self.workspace();
-        let mut qdd = vec![0.0; n];
-        let mut dq = DMatrix::zeros(n, n);
-        let mut dqd = DMatrix::zeros(n, n);
-        let mut minv = DMatrix::zeros(n, n);
+        let mut jac = FdJacobians::new(n);
         match method {
-            DerivativeMethod::Analytic => self.forward_dynamics_derivatives(
-                &mut ws, q0, qd0, u0, &mut qdd, &mut dq, &mut dqd, &mut minv,
-            )?,
+            DerivativeMethod::Analytic => jac.analytic(self, &mut ws, q0, qd0, u0)?,
             DerivativeMethod::CentralDifference { relative_step } => {
                 if !(relative_step > 0.0 && relative_step.is_finite()) {
                     return Err(LinearizeError::InvalidStep {
                         step: relative_step,
                     });
                 }
-                self.forward_dynamics(&mut ws, q0, qd0, u0, &mut qdd)?;
+                self.forward_dynamics(&mut ws, q0, qd0, u0, &mut jac.qdd)?;
                 let mut fd = CentralDifferences {
                     model: self,
                     ws: &mut ws,
@@ -153,24 +221,15 @@ impl RigidBodyModel {
                     minus: vec![0.0; n],
                     relative_step,
                 };
-                fd.jacobian(q0, qd0, u0, 0, &mut dq)?;
-                fd.jacobian(q0, qd0, u0, 1, &mut dqd)?;
-                fd.jacobian(q0, qd0, u0, 2, &mut minv)?;
+                fd.jacobian(q0, qd0, u0, 0, &mut jac.dq)?;
+                fd.jacobian(q0, qd0, u0, 1, &mut jac.dqd)?;
+                fd.jacobian(q0, qd0, u0, 2, &mut jac.minv)?;
             }
         }
         let mut a = DMatrix::zeros(2 * n, 2 * n);
         let mut b = DMatrix::zeros(2 * n, n);
         let mut f0 = DVector::zeros(2 * n);
-        for i in 0..n {
-            a[(2 * i, 2 * i + 1)] = 1.0;
-            f0[2 * i] = qd0[i];
-            f0[2 * i + 1] = qdd[i];
-            for j in 0..n {
-                a[(2 * i + 1, 2 * j)] = dq[(i, j)];
-                a[(2 * i + 1, 2 * j + 1)] = dqd[(i, j)];
-                b[(2 * i + 1, j)] = minv[(i, j)];
-            }
-        }
+        jac.write_state_space(qd0, &mut a, &mut b, &mut f0);
         let mut mass_matrix = DMatrix::zeros(n, n);
         self.mass_matrix(&mut ws, q0, &mut mass_matrix)?;
         let mut gravity = DVector::zeros(n);
@@ -203,7 +262,7 @@ impl RigidBodyModel {
 /// Central differences of the forward dynamics, reusing one workspace.
 struct CentralDifferences<'m, 'w> {
     model: &'m RigidBodyModel,
-    ws: &'w mut crate::dynamics::DynamicsWorkspace,
+    ws: &'w mut DynamicsWorkspace,
     plus: Vec<f64>,
     minus: Vec<f64>,
     relative_step: f64,
