@@ -3,7 +3,13 @@
 //!
 //! Every variant names the link, joint or argument at fault, so that a message alone tells
 //! the user what to fix.
+//!
+//! A [`LinearizeError`] converts into mpc-traits' [`ModelError`] (what the
+//! [`Linearizer`](mpc_traits::model::Linearizer) trait returns) without allocating: lengths
+//! become [`ModelError::Shape`], non-finite arguments [`ModelError::NonFinite`] (both naming
+//! the argument), everything else [`ModelError::Linearization`] with a static message.
 
+use mpc_traits::ModelError;
 use thiserror::Error;
 
 /// The URDF could not be read, or describes something this crate cannot model.
@@ -264,7 +270,72 @@ pub enum LinearizeError {
         /// The sampling time.
         dt: f64,
     },
+    /// `‖A_c‖₁ dt` is so large that scaling and squaring would need more than 64 squarings
+    /// (see [`crate::expm`]).
+    #[error("‖A_c‖₁ dt = {norm:e} is out of range for the matrix exponential (is `dt` = {dt} or a damping rate absurd?)")]
+    ExponentialOutOfRange {
+        /// `‖A_c‖₁ dt`.
+        norm: f64,
+        /// The sampling time.
+        dt: f64,
+    },
     /// The result could not be turned into an mpc-traits model.
     #[error("building the LTI model: {0}")]
-    Model(#[from] mpc_traits::error::ModelError),
+    Model(#[from] ModelError),
+}
+
+impl From<DynamicsError> for ModelError {
+    fn from(e: DynamicsError) -> Self {
+        match e {
+            DynamicsError::Dimension {
+                argument,
+                expected,
+                got,
+            } => ModelError::Shape {
+                name: argument,
+                expected_rows: expected,
+                expected_cols: 1,
+                rows: got,
+                cols: 1,
+            },
+            DynamicsError::NonFinite {
+                argument, index, ..
+            } => ModelError::NonFinite {
+                name: argument,
+                row: index,
+                col: 0,
+            },
+            DynamicsError::MassMatrixNotPositiveDefinite { .. } => ModelError::Linearization {
+                what: "the mass matrix is not positive definite at this state",
+            },
+            DynamicsError::InvalidParameter { .. } => ModelError::Linearization {
+                what: "a parameter of the rigid-body model is out of range",
+            },
+            DynamicsError::InvalidStep { .. } => ModelError::Linearization {
+                what: "the step `dt` must be positive and finite",
+            },
+        }
+    }
+}
+
+impl From<LinearizeError> for ModelError {
+    fn from(e: LinearizeError) -> Self {
+        let what = match e {
+            LinearizeError::Model(m) => return m,
+            LinearizeError::Dynamics(d) => return d.into(),
+            LinearizeError::InvalidSamplingTime { .. } => {
+                "the sampling time `dt` must be positive and finite"
+            }
+            LinearizeError::InvalidStep { .. } => {
+                "the finite-difference step must be positive and finite"
+            }
+            LinearizeError::NonFiniteExponential { .. } => {
+                "the discrete model is not finite (is `dt` far too large?)"
+            }
+            LinearizeError::ExponentialOutOfRange { .. } => {
+                "‖A_c‖ dt is out of range for the matrix exponential (is `dt` absurd?)"
+            }
+        };
+        ModelError::Linearization { what }
+    }
 }

@@ -109,6 +109,7 @@ pub mod derivatives;
 pub mod dynamics;
 pub mod error;
 pub mod example_robots;
+pub mod expm;
 pub mod linearize;
 mod parse;
 pub mod rk4;
@@ -121,6 +122,7 @@ pub use chain::{
 };
 pub use dynamics::{CoulombFriction, DynamicsWorkspace, RigidBodyModel, STANDARD_GRAVITY};
 pub use error::{DynamicsError, LinearizeError, UrdfError};
+pub use expm::{ExpmScaling, ZohDiscretizer};
 pub use linearize::{deinterleave, interleave, ContinuousLinearization, DerivativeMethod};
 pub use parse::ChainOptions;
 pub use rk4::{rk4_step, Rk4Workspace};

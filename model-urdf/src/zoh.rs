@@ -23,9 +23,12 @@
 //! `δx = x − x₀`, `δu = u − u₀` reads `δx_{k+1} = A_d δx_k + B_d δu_k + Γ f₀`.) At an
 //! equilibrium (`f₀ = 0`) with `x₀ = 0`, `u₀ = 0`, `c_d = 0`.
 //!
-//! The exponential is nalgebra's `exp()` (scaling and squaring with Padé approximants of
+//! The exponential here is nalgebra's `exp()` (scaling and squaring with Padé approximants of
 //! degree 3–13 after Al-Mohy and Higham, ported from SciPy's `expm`); the tests check it
-//! against closed forms (double integrator, rotation, the defining series).
+//! against closed forms (double integrator, rotation, the defining series). It allocates; the
+//! per-cycle path of a time-varying model uses [`ZohDiscretizer`](crate::ZohDiscretizer)
+//! instead (same result, preallocated, see [`crate::expm`]), and the tests hold the two
+//! together.
 
 use crate::error::LinearizeError;
 use mpc_traits::model::LtiModel;
@@ -42,9 +45,7 @@ pub fn zoh_discretize(
     c: &DVector<f64>,
     dt: f64,
 ) -> Result<ZohMatrices, LinearizeError> {
-    if !(dt > 0.0 && dt.is_finite()) {
-        return Err(LinearizeError::InvalidSamplingTime { dt });
-    }
+    check_sampling_time(dt)?;
     let (nx, nu) = (a.nrows(), b.ncols());
     shape_check("A", a, nx, nx)?;
     shape_check("B", b, nx, nu)?;
@@ -87,6 +88,15 @@ pub fn zoh_discretize(
         e.view((0, nx), (nx, nu)).into_owned(),
         e.column(nx + nu).rows(0, nx).into_owned(),
     ))
+}
+
+/// A sampling time must be a positive finite number of seconds.
+pub(crate) fn check_sampling_time(dt: f64) -> Result<(), LinearizeError> {
+    if dt > 0.0 && dt.is_finite() {
+        Ok(())
+    } else {
+        Err(LinearizeError::InvalidSamplingTime { dt })
+    }
 }
 
 fn shape_check(

@@ -1,0 +1,551 @@
+//! Allocation-free exact zero-order hold: the matrix exponential of the augmented matrix by
+//! scaling and squaring with a Padé approximant, on storage allocated once.
+//!
+//! [`zoh_discretize`](crate::zoh_discretize) calls nalgebra's `exp()`, which allocates every
+//! intermediate (and whose products go through `matrixmultiply`, which allocates packing
+//! buffers). [`ZohDiscretizer`] computes the same `(A_d, B_d, c_d)` in preallocated buffers,
+//! for a time-varying model that re-discretises every stage of every cycle.
+//!
+//! ## Structure
+//!
+//! With `W = [B c]` (`nx × (nu + 1)`), the augmented matrix of [`crate::zoh`] is
+//! `M = [[A, W], [0, 0]] dt`. Every polynomial or rational function of `M` keeps the form
+//!
+//! ```text
+//!   ⎡ X  Y  ⎤        ⎡ X₁ Y₁ ⎤ ⎡ X₂ Y₂ ⎤   ⎡ X₁X₂  X₁Y₂ + α₂Y₁ ⎤
+//!   ⎣ 0  αI ⎦ ,      ⎣ 0 α₁I ⎦ ⎣ 0 α₂I ⎦ = ⎣ 0     α₁α₂ I      ⎦ ,
+//! ```
+//!
+//! so only the top block row `T = [X Y]` (`nx × (nx + nu + 1)`) and the scalar `α` are
+//! stored, and a product costs `nx² (nx + nu + 1)` multiply–adds instead of
+//! `(nx + nu + 1)³`. The result is `[Φ Ψ] = [e^{A dt}, Γ W]`; squaring it is
+//! `[Φ, Ψ]² = [Φ², ΦΨ + Ψ]`.
+//!
+//! ## Approximant
+//!
+//! The diagonal Padé approximant `r_m(X) = q_m(X)⁻¹ p_m(X)` of degree `m ∈ {3, 5, 7, 9, 13}`,
+//! evaluated as in Higham (2005), *The scaling and squaring method for the matrix exponential
+//! revisited*: `U` = the odd part, `V` = the even part, `p_m = V + U`, `q_m = V − U`, with the
+//! even powers `M², M⁴, M⁶ (, M⁸)` formed once (degree 13 needs six products, degree 9 five).
+//! Both `p_m(M)` and `q_m(M)` have the bottom block `b₀ I`, so the solve `q_m F = p_m` is one
+//! `nx × nx` LU factorisation of `V₁₁ − U₁₁` applied to `[V₁₁ + U₁₁, 2 U₁₂]` (the `V₁₂` terms
+//! cancel exactly).
+//!
+//! Padé rather than Taylor: for the same backward error, degree 13 Padé is accurate up to
+//! `‖X‖₁ ≤ θ₁₃ = 5.37` with six products and one small solve; Taylor reaches only `θ₁₈ ≈ 1.09`
+//! with about eight products (Paterson–Stockmeyer), so a stiff arm (‖A dt‖ ≈ 146 for the xArm7
+//! at 10 ms) would need two more squarings on top of the extra products.
+//!
+//! ## Scaling rule and error bound
+//!
+//! Let `ν = ‖A dt‖₁` (largest column sum). The smallest `m ∈ {3, 5, 7, 9}` with `ν ≤ θ_m` is
+//! used without scaling; otherwise `m = 13` and `s = ⌈log₂(ν / θ₁₃)⌉` squarings, with
+//!
+//! ```text
+//!   θ₃ = 1.50e-2,  θ₅ = 2.54e-1,  θ₇ = 9.50e-1,  θ₉ = 2.10,  θ₁₃ = 5.37      (Higham 2005).
+//! ```
+//!
+//! At `‖2⁻ˢ A dt‖₁ ≤ θ_m`, in exact arithmetic `r_m(2⁻ˢ A dt)^{2ˢ} = e^{A dt + ΔA}` with `ΔA` a
+//! function of `A` (so commuting with it) and `‖ΔA‖₁ ≤ u ‖A dt‖₁`, `u = 2⁻⁵³`: the `Φ` block is
+//! the exact exponential of a matrix within unit roundoff of `A dt`.
+//!
+//! The scaling is taken from `‖A dt‖` **alone**, not from the augmented matrix's norm: the
+//! `Ψ` block of `r_m(M)` is `g(A dt) W dt` with `g(z) = (r_m(z) − 1)/z`, while the exact one is
+//! `φ₁(z) = (e^z − 1)/z`. Writing `r_m(z) = e^{z + h(z)}`, `g − φ₁ ≈ e^z h(z)/z`, and
+//! `‖h(X) X⁻¹‖ ≤ Σₖ |hₖ| ‖X‖^{k−1} ≤ u` is exactly the condition that defines `θ_m`. So `Ψ`
+//! has relative error about `u ‖Φ‖` whatever `W` is. Scaling by the augmented norm would add
+//! `log₂(‖W‖/‖A‖)` needless squarings when the drift column is large (gravity through a
+//! 10⁻⁴ kg m² link gives `‖c dt‖` in the thousands), and each squaring adds rounding.
+//!
+//! Rounding errors of the evaluation are modest because `q_m(X)` is well conditioned for
+//! `‖X‖ ≤ θ_m` (Higham 2005, §3); the squarings of a stable, stiff `A` (eigenvalues far in the
+//! left half-plane, `‖Φ‖ ≲ 1`) do not amplify them. The tests hold the result to nalgebra's
+//! `exp()` (Al-Mohy and Higham's 2009 variant) on UR5, xArm7, Z1 and the RRBot to 10⁻¹⁰
+//! relative; the refinements of that variant (norms of powers, to save a squaring on
+//! non-normal matrices) are not needed for that.
+
+use crate::error::LinearizeError;
+use crate::zoh::check_sampling_time;
+use mpc_traits::model::StageMut;
+use mpc_traits::ModelError;
+use nalgebra::{DMatrix, DVector};
+
+/// The Padé degrees used without scaling, with the largest `‖A dt‖₁` each is accurate for.
+const UNSCALED: [(u32, f64); 4] = [
+    (3, 1.495_585_217_958_292e-2),
+    (5, 2.539_398_330_063_23e-1),
+    (7, 9.504_178_996_162_932e-1),
+    (9, 2.097_847_961_257_068e0),
+];
+/// The largest `‖A dt‖₁` the degree-13 approximant is accurate for; beyond it, scale.
+const THETA_13: f64 = 5.371_920_351_148_152;
+/// Beyond `2⁶⁴ θ₁₃ ≈ 10²⁰` the exponential is refused rather than squared for ever.
+const MAX_SQUARINGS: u32 = 64;
+
+/// Coefficients `b₀ … b_m` of the degree-`m` diagonal Padé approximant of `eᶻ`.
+const PADE_3: [f64; 4] = [120.0, 60.0, 12.0, 1.0];
+const PADE_5: [f64; 6] = [30240.0, 15120.0, 3360.0, 420.0, 30.0, 1.0];
+const PADE_7: [f64; 8] = [
+    17297280.0, 8648640.0, 1995840.0, 277200.0, 25200.0, 1512.0, 56.0, 1.0,
+];
+const PADE_9: [f64; 10] = [
+    17643225600.0,
+    8821612800.0,
+    2075673600.0,
+    302702400.0,
+    30270240.0,
+    2162160.0,
+    110880.0,
+    3960.0,
+    90.0,
+    1.0,
+];
+const PADE_13: [f64; 14] = [
+    64764752532480000.0,
+    32382376266240000.0,
+    7771770303897600.0,
+    1187353796428800.0,
+    129060195264000.0,
+    10559470521600.0,
+    670442572800.0,
+    33522128640.0,
+    1323241920.0,
+    40840800.0,
+    960960.0,
+    16380.0,
+    182.0,
+    1.0,
+];
+
+/// How one exponential was computed: the Padé degree and the number of squarings.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ExpmScaling {
+    /// Degree `m` of the Padé approximant (3, 5, 7, 9 or 13).
+    pub degree: u32,
+    /// Number of squarings `s` (the argument was scaled by `2⁻ˢ`).
+    pub squarings: u32,
+}
+
+impl ExpmScaling {
+    /// The rule of the [module docs](self) for `ν = ‖A dt‖₁`; `None` if `ν` is not finite or
+    /// would need more than 64 squarings.
+    pub fn for_norm(norm: f64) -> Option<Self> {
+        if !norm.is_finite() {
+            return None;
+        }
+        if let Some(&(degree, _)) = UNSCALED.iter().find(|(_, theta)| norm <= *theta) {
+            return Some(Self {
+                degree,
+                squarings: 0,
+            });
+        }
+        let squarings = (norm / THETA_13).log2().ceil().max(0.0) as u32;
+        (squarings <= MAX_SQUARINGS).then_some(Self {
+            degree: 13,
+            squarings,
+        })
+    }
+}
+
+/// Exact zero-order-hold discretisation of `ẋ = A x + B u + c` for fixed `nx`, `nu`, without
+/// allocating after [`new`](Self::new): the same `(A_d, B_d, c_d)` as
+/// [`zoh_discretize`](crate::zoh_discretize), written into a [`StageMut`].
+///
+/// ```
+/// use model_urdf::ZohDiscretizer;
+/// use mpc_traits::model::{LtvModel, ModelBase};
+/// use nalgebra::{dmatrix, dvector};
+/// // A stiff first-order lag ẋ = −1000 x + 1000 u over 10 ms: ‖A dt‖ = 10, one squaring.
+/// let mut zoh = ZohDiscretizer::new(1, 1);
+/// let mut stages = LtvModel::zeros(1, 1, 1).unwrap();
+/// let (a, b, c) = (dmatrix![-1000.0], dmatrix![1000.0], dvector![0.0]);
+/// let scaling = zoh.discretize(&a, &b, &c, 0.01, stages.stage_mut(0)).unwrap();
+/// assert_eq!((scaling.degree, scaling.squarings), (13, 1));
+/// let decay = (-10.0f64).exp();
+/// assert!((stages.stage(0).a[(0, 0)] - decay).abs() < 1e-16);
+/// assert!((stages.stage(0).b[(0, 0)] - (1.0 - decay)).abs() < 1e-15);
+/// ```
+#[derive(Debug, Clone)]
+pub struct ZohDiscretizer {
+    nx: usize,
+    nu: usize,
+    /// Top block row `[A B c] dt / 2ˢ` of the scaled augmented matrix.
+    m1: DMatrix<f64>,
+    /// Top block rows of `M², M⁴, M⁶, M⁸` (their bottom blocks are zero).
+    even: [DMatrix<f64>; 4],
+    /// The odd part `U` of the approximant (bottom block 0).
+    u: DMatrix<f64>,
+    /// The even part `V` (bottom block `b₀ I`).
+    v: DMatrix<f64>,
+    /// Scratch for products and squarings.
+    scratch: DMatrix<f64>,
+    /// The result `[Φ Ψ]` (bottom block `I`).
+    f: DMatrix<f64>,
+    /// LU factors of `V₁₁ − U₁₁` and their row interchanges.
+    lu: DMatrix<f64>,
+    pivots: Vec<usize>,
+}
+
+impl ZohDiscretizer {
+    /// Storage for `nx` states and `nu` inputs (allocates, once).
+    pub fn new(nx: usize, nu: usize) -> Self {
+        let top = DMatrix::zeros(nx, nx + nu + 1);
+        Self {
+            nx,
+            nu,
+            m1: top.clone(),
+            even: std::array::from_fn(|_| top.clone()),
+            u: top.clone(),
+            v: top.clone(),
+            scratch: top.clone(),
+            f: top,
+            lu: DMatrix::zeros(nx, nx),
+            pivots: vec![0; nx],
+        }
+    }
+
+    /// Number of states.
+    pub fn nx(&self) -> usize {
+        self.nx
+    }
+
+    /// Number of inputs.
+    pub fn nu(&self) -> usize {
+        self.nu
+    }
+
+    /// Writes `A_d = e^{A dt}`, `B_d = Γ B`, `c_d = Γ c` (`Γ = ∫₀^dt e^{A s} ds`) into `out`
+    /// and returns the degree and squarings used. Allocates nothing, also on error: shapes
+    /// (`A` `nx × nx`, `B` `nx × nu`, `c` `nx`, and `out` alike) and finiteness are checked
+    /// first, a non-finite result is an error. An `Err` leaves `out` unspecified.
+    pub fn discretize(
+        &mut self,
+        a: &DMatrix<f64>,
+        b: &DMatrix<f64>,
+        c: &DVector<f64>,
+        dt: f64,
+        out: StageMut<'_>,
+    ) -> Result<ExpmScaling, LinearizeError> {
+        check_sampling_time(dt)?;
+        self.check_shapes(a, b, c, &out)?;
+        let norm = one_norm(a) * dt;
+        let scaling = ExpmScaling::for_norm(norm).ok_or(if norm.is_finite() {
+            LinearizeError::ExponentialOutOfRange { norm, dt }
+        } else {
+            first_non_finite("A", a).unwrap_or(LinearizeError::NonFiniteExponential { dt })
+        })?;
+        self.load(a, b, c, dt * 0.5f64.powi(scaling.squarings as i32))?;
+        match scaling.degree {
+            13 => self.pade_13_parts(),
+            3 => self.pade_parts(&PADE_3),
+            5 => self.pade_parts(&PADE_5),
+            7 => self.pade_parts(&PADE_7),
+            _ => self.pade_parts(&PADE_9),
+        }
+        self.solve()
+            .ok_or(LinearizeError::NonFiniteExponential { dt })?;
+        for _ in 0..scaling.squarings {
+            mul_top(&self.f, &self.f, 1.0, &mut self.scratch);
+            std::mem::swap(&mut self.f, &mut self.scratch);
+        }
+        if self.f.iter().any(|x| !x.is_finite()) {
+            return Err(LinearizeError::NonFiniteExponential { dt });
+        }
+        let (nx, nu) = (self.nx, self.nu);
+        out.a.copy_from(&self.f.columns(0, nx));
+        out.b.copy_from(&self.f.columns(nx, nu));
+        out.c.copy_from(&self.f.column(nx + nu));
+        Ok(scaling)
+    }
+
+    fn check_shapes(
+        &self,
+        a: &DMatrix<f64>,
+        b: &DMatrix<f64>,
+        c: &DVector<f64>,
+        out: &StageMut<'_>,
+    ) -> Result<(), LinearizeError> {
+        let (nx, nu) = (self.nx, self.nu);
+        for (name, shape, expected) in [
+            ("A", a.shape(), (nx, nx)),
+            ("B", b.shape(), (nx, nu)),
+            ("c", c.shape(), (nx, 1)),
+            ("out.a", out.a.shape(), (nx, nx)),
+            ("out.b", out.b.shape(), (nx, nu)),
+            ("out.c", out.c.shape(), (nx, 1)),
+        ] {
+            if shape != expected {
+                return Err(ModelError::Shape {
+                    name,
+                    expected_rows: expected.0,
+                    expected_cols: expected.1,
+                    rows: shape.0,
+                    cols: shape.1,
+                }
+                .into());
+            }
+        }
+        Ok(())
+    }
+
+    /// `m1 = [A B c] h`, refusing non-finite entries.
+    fn load(
+        &mut self,
+        a: &DMatrix<f64>,
+        b: &DMatrix<f64>,
+        c: &DVector<f64>,
+        h: f64,
+    ) -> Result<(), LinearizeError> {
+        for (name, m) in [("B", b), ("A", a)] {
+            if let Some(e) = first_non_finite(name, m) {
+                return Err(e);
+            }
+        }
+        if let Some(row) = c.iter().position(|x| !x.is_finite()) {
+            return Err(ModelError::NonFinite {
+                name: "c",
+                row,
+                col: 0,
+            }
+            .into());
+        }
+        let (nx, nu) = (self.nx, self.nu);
+        let scaled = self.m1.as_mut_slice();
+        let source = a.as_slice().iter().chain(b.as_slice()).chain(c.as_slice());
+        for (dst, src) in scaled.iter_mut().zip(source) {
+            *dst = src * h;
+        }
+        debug_assert_eq!(scaled.len(), nx * (nx + nu + 1));
+        Ok(())
+    }
+
+    /// `U` and `V` of a degree `m ≤ 9` approximant (coefficients `b`, `m = b.len() − 1`).
+    fn pade_parts(&mut self, b: &[f64]) {
+        let powers = (b.len() - 2) / 2; // M², …, M^{m−1}
+        self.form_even_powers(powers);
+        let even = &self.even[..powers];
+        // U = M (b₁ I + b₃ M² + b₅ M⁴ + …), V = b₀ I + b₂ M² + b₄ M⁴ + …
+        set_combination(&mut self.scratch, b[1], even, |k| b[2 * k + 3]);
+        mul_top(&self.m1, &self.scratch, b[1], &mut self.u);
+        set_combination(&mut self.v, b[0], even, |k| b[2 * k + 2]);
+    }
+
+    /// `U` and `V` of the degree-13 approximant, with Higham's nesting (six products):
+    /// `U = M [M⁶ (b₁₃M⁶ + b₁₁M⁴ + b₉M²) + b₇M⁶ + b₅M⁴ + b₃M² + b₁I]`,
+    /// `V = M⁶ (b₁₂M⁶ + b₁₀M⁴ + b₈M²) + b₆M⁶ + b₄M⁴ + b₂M² + b₀I`.
+    fn pade_13_parts(&mut self) {
+        let b = &PADE_13;
+        self.form_even_powers(3);
+        let even = &self.even[..3];
+        let m6 = &self.even[2];
+        // The high part goes into `v` as scratch, the inner odd sum into `u`.
+        set_combination(&mut self.v, 0.0, even, |k| b[2 * k + 9]);
+        mul_top(m6, &self.v, 0.0, &mut self.u);
+        add_combination(&mut self.u, b[1], even, |k| b[2 * k + 3]);
+        mul_top(&self.m1, &self.u, b[1], &mut self.scratch);
+        std::mem::swap(&mut self.u, &mut self.scratch);
+        set_combination(&mut self.scratch, 0.0, even, |k| b[2 * k + 8]);
+        mul_top(m6, &self.scratch, 0.0, &mut self.v);
+        add_combination(&mut self.v, b[0], even, |k| b[2 * k + 2]);
+    }
+
+    /// `even[k]` = top block row of `M^{2(k+1)}` for `k < count`.
+    fn form_even_powers(&mut self, count: usize) {
+        mul_top(&self.m1, &self.m1, 0.0, &mut self.even[0]);
+        for k in 1..count {
+            let (done, rest) = self.even.split_at_mut(k);
+            mul_top(&done[k - 1], &done[0], 0.0, &mut rest[0]);
+        }
+    }
+
+    /// `f = q_m⁻¹ p_m = (V − U)⁻¹ (V + U)`, by the block structure: `Φ = Q₁₁⁻¹ (V₁₁ + U₁₁)`,
+    /// `Ψ = Q₁₁⁻¹ (2 U₁₂)`. `None` if `Q₁₁` is singular.
+    fn solve(&mut self) -> Option<()> {
+        let nx = self.nx;
+        let split = nx * nx;
+        let (u, v) = (self.u.as_slice(), self.v.as_slice());
+        for ((q, &vi), &ui) in self.lu.as_mut_slice().iter_mut().zip(v).zip(u) {
+            *q = vi - ui;
+        }
+        for (k, (p, (&vi, &ui))) in self
+            .f
+            .as_mut_slice()
+            .iter_mut()
+            .zip(v.iter().zip(u))
+            .enumerate()
+        {
+            *p = if k < split { vi + ui } else { 2.0 * ui };
+        }
+        if !lu_factor_in_place(&mut self.lu, &mut self.pivots) {
+            return None;
+        }
+        for column in self.f.as_mut_slice().chunks_exact_mut(nx) {
+            lu_solve_in_place(&self.lu, &self.pivots, column);
+        }
+        Some(())
+    }
+}
+
+/// The matrix 1-norm, the largest column sum of absolute values (NaN propagates).
+fn one_norm(a: &DMatrix<f64>) -> f64 {
+    let column_sums = a.as_slice().chunks_exact(a.nrows().max(1));
+    column_sums
+        .map(|col| col.iter().map(|x| x.abs()).sum::<f64>())
+        .fold(0.0, |acc, s| {
+            if s.is_nan() || acc.is_nan() {
+                f64::NAN
+            } else {
+                acc.max(s)
+            }
+        })
+}
+
+/// The first non-finite entry of `m`, as the error naming it.
+fn first_non_finite(name: &'static str, m: &DMatrix<f64>) -> Option<LinearizeError> {
+    let k = m.as_slice().iter().position(|x| !x.is_finite())?;
+    let rows = m.nrows();
+    Some(
+        ModelError::NonFinite {
+            name,
+            row: k % rows,
+            col: k / rows,
+        }
+        .into(),
+    )
+}
+
+/// `out = α I + Σₖ coefficient(k) · terms[k]`, on top block rows (`I` = `[I 0]`).
+fn set_combination(
+    out: &mut DMatrix<f64>,
+    identity: f64,
+    terms: &[DMatrix<f64>],
+    coefficient: impl Fn(usize) -> f64,
+) {
+    out.fill(0.0);
+    add_combination(out, identity, terms, coefficient);
+}
+
+/// `out += α I + Σₖ coefficient(k) · terms[k]`, on top block rows.
+fn add_combination(
+    out: &mut DMatrix<f64>,
+    identity: f64,
+    terms: &[DMatrix<f64>],
+    coefficient: impl Fn(usize) -> f64,
+) {
+    for (k, term) in terms.iter().enumerate() {
+        let ck = coefficient(k);
+        for (o, t) in out.as_mut_slice().iter_mut().zip(term.as_slice()) {
+            *o += ck * t;
+        }
+    }
+    for i in 0..out.nrows() {
+        out[(i, i)] += identity;
+    }
+}
+
+/// The product of two structured matrices, on their top block rows: `out = [X₁X₂, X₁Y₂ +
+/// α₂Y₁]` for `left = [X₁ Y₁]`, `right = [X₂ Y₂]` with bottom block `α₂ I`. Column by column,
+/// as sums of contiguous columns of `X₁` (which the compiler vectorises).
+fn mul_top(left: &DMatrix<f64>, right: &DMatrix<f64>, right_alpha: f64, out: &mut DMatrix<f64>) {
+    let nx = left.nrows();
+    let l = left.as_slice();
+    let columns = out.as_mut_slice().chunks_exact_mut(nx);
+    for (j, (o, r)) in columns.zip(right.as_slice().chunks_exact(nx)).enumerate() {
+        if j < nx || right_alpha == 0.0 {
+            o.fill(0.0);
+        } else {
+            for (oi, li) in o.iter_mut().zip(&l[j * nx..(j + 1) * nx]) {
+                *oi = right_alpha * li;
+            }
+        }
+        for (k, &rk) in r.iter().enumerate() {
+            for (oi, li) in o.iter_mut().zip(&l[k * nx..(k + 1) * nx]) {
+                *oi += rk * li;
+            }
+        }
+    }
+}
+
+/// `P a = L U` in place with partial pivoting (unit `L` below the diagonal, `U` on and
+/// above); `pivots[k]` is the row swapped with row `k` at step `k`. False on a zero or
+/// non-finite pivot.
+fn lu_factor_in_place(a: &mut DMatrix<f64>, pivots: &mut [usize]) -> bool {
+    let n = a.nrows();
+    for k in 0..n {
+        let p = (k..n)
+            .max_by(|&i, &j| a[(i, k)].abs().total_cmp(&a[(j, k)].abs()))
+            .unwrap_or(k);
+        pivots[k] = p;
+        let pivot = a[(p, k)];
+        if pivot == 0.0 || !pivot.is_finite() {
+            return false;
+        }
+        a.swap_rows(k, p);
+        for i in k + 1..n {
+            a[(i, k)] /= pivot;
+        }
+        for j in k + 1..n {
+            let akj = a[(k, j)];
+            for i in k + 1..n {
+                a[(i, j)] -= a[(i, k)] * akj;
+            }
+        }
+    }
+    true
+}
+
+/// Solves `A x = b` in place from [`lu_factor_in_place`]'s factors.
+fn lu_solve_in_place(lu: &DMatrix<f64>, pivots: &[usize], b: &mut [f64]) {
+    let n = lu.nrows();
+    for (k, &p) in pivots.iter().enumerate() {
+        b.swap(k, p);
+    }
+    for k in 0..n {
+        let bk = b[k];
+        for i in k + 1..n {
+            b[i] -= lu[(i, k)] * bk;
+        }
+    }
+    for k in (0..n).rev() {
+        b[k] /= lu[(k, k)];
+        let bk = b[k];
+        for i in 0..k {
+            b[i] -= lu[(i, k)] * bk;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn scaling_rule_follows_the_thetas() {
+        let pick = |n: f64| ExpmScaling::for_norm(n).map(|s| (s.degree, s.squarings));
+        assert_eq!(pick(0.0), Some((3, 0)));
+        assert_eq!(pick(0.01), Some((3, 0)));
+        assert_eq!(pick(0.2), Some((5, 0)));
+        assert_eq!(pick(0.9), Some((7, 0)));
+        assert_eq!(pick(2.0), Some((9, 0)));
+        assert_eq!(pick(5.0), Some((13, 0)));
+        assert_eq!(pick(146.0), Some((13, 5)));
+        assert_eq!(pick(f64::NAN), None);
+        assert_eq!(pick(1e30), None);
+    }
+
+    #[test]
+    fn lu_solves_a_system_needing_pivots() {
+        let a = DMatrix::from_row_slice(3, 3, &[0.0, 2.0, 1.0, 1.0, 1.0, 0.0, 3.0, 0.0, 1.0]);
+        let x = [1.0, -2.0, 0.5];
+        let mut b: Vec<f64> = (0..3)
+            .map(|i| (0..3).map(|j| a[(i, j)] * x[j]).sum())
+            .collect();
+        let (mut lu, mut piv) = (a.clone(), vec![0; 3]);
+        assert!(lu_factor_in_place(&mut lu, &mut piv));
+        lu_solve_in_place(&lu, &piv, &mut b);
+        for (bi, xi) in b.iter().zip(x) {
+            assert!((bi - xi).abs() < 1e-15);
+        }
+        assert!(!lu_factor_in_place(&mut DMatrix::zeros(2, 2), &mut piv));
+    }
+}
