@@ -111,6 +111,7 @@ pub mod error;
 pub mod example_robots;
 pub mod expm;
 pub mod linearize;
+pub mod linearizer;
 mod parse;
 pub mod rk4;
 pub mod spatial;
@@ -124,6 +125,7 @@ pub use dynamics::{CoulombFriction, DynamicsWorkspace, RigidBodyModel, STANDARD_
 pub use error::{DynamicsError, LinearizeError, UrdfError};
 pub use expm::{ExpmScaling, ZohDiscretizer};
 pub use linearize::{deinterleave, interleave, ContinuousLinearization, DerivativeMethod};
+pub use linearizer::UrdfLinearizer;
 pub use parse::ChainOptions;
 pub use rk4::{rk4_step, Rk4Workspace};
 pub use validate::{check_bounds, check_config, BoundsCheck, Finding, Severity};
