@@ -7,7 +7,9 @@
 mod common;
 use allocation_counter::{measure, AllocationInfo};
 use common::*;
+use model_urdf::example_robots::{self as erd, require};
 use model_urdf::{rk4_step, RigidBodyModel, Rk4Workspace};
+use mpc_traits::model::{Linearizer, LtvModel};
 use nalgebra::DMatrix;
 
 /// Runs every real-time entry point 100 times and returns the allocations counted.
@@ -23,9 +25,16 @@ fn count_allocations(model: &RigidBodyModel) -> AllocationInfo {
     let mut out = vec![0.0; n];
     let mut out2 = vec![0.0; n];
     let bad = vec![f64::NAN; n];
+    let mut linearizer = model.linearizer();
+    let mut stages = LtvModel::zeros(2 * n, n, 20).unwrap();
+    let x = vec![0.2; 2 * n];
+    let (q0, qd0) = (q.clone(), qd.clone());
 
     measure(|| {
         for _ in 0..100 {
+            // From the same state each time: explicit RK4 at 1 ms diverges on the stiff xArm7.
+            q.copy_from_slice(&q0);
+            qd.copy_from_slice(&qd0);
             model
                 .forward_dynamics(&mut ws, &q, &qd, &tau, &mut out)
                 .unwrap();
@@ -53,13 +62,43 @@ fn count_allocations(model: &RigidBodyModel) -> AllocationInfo {
                 .forward_dynamics(&mut ws, &bad, &qd, &tau, &mut out)
                 .is_err());
             assert!(rk4_step(model, &mut rk, &mut q, &mut qd, &bad, 1e-3).is_err());
+            // The LTV linearizer at every Padé degree and with squarings (dt up to 1 s), and
+            // its error paths.
+            for (k, dt) in [1e-4, 1e-3, 1e-2, 0.1, 1.0].into_iter().enumerate() {
+                linearizer
+                    .linearize(&x, &tau, dt, stages.stage_mut(k))
+                    .unwrap();
+            }
+            assert!(linearizer
+                .linearize(&x[1..], &tau, 1e-2, stages.stage_mut(0))
+                .is_err());
+            assert!(linearizer
+                .linearize(&x, &bad, 1e-2, stages.stage_mut(0))
+                .is_err());
+            assert!(linearizer
+                .linearize(&x, &tau, f64::NAN, stages.stage_mut(0))
+                .is_err());
         }
     })
 }
 
 fn main() {
     let mut failed = 0;
-    for (name, model) in [("rrbot", rrbot()), ("general_chain", general_chain(0.3))] {
+    let mut models = vec![
+        ("rrbot".to_string(), rrbot()),
+        ("general_chain".to_string(), general_chain(0.3)),
+    ];
+    // Real arms (stiff ones too), under the workspace's policy for a missing reference.
+    for urdf in [erd::UR5, erd::XARM7] {
+        if let Some(path) = require(urdf) {
+            models.push((
+                urdf.to_string(),
+                RigidBodyModel::from_urdf_file(path).unwrap(),
+            ));
+        }
+    }
+    let total = models.len();
+    for (name, model) in models {
         let stats = count_allocations(&model);
         let ok = stats.count_total == 0 && stats.count_current == 0;
         println!(
@@ -74,7 +113,7 @@ fn main() {
     println!(
         "\ntest result: {}. {} passed; {failed} failed; 0 ignored; 0 measured; 0 filtered out\n",
         if failed == 0 { "ok" } else { "FAILED" },
-        2 - failed
+        total - failed
     );
     if failed > 0 {
         std::process::exit(1);
