@@ -379,9 +379,7 @@ impl ZohDiscretizer {
         if !lu_factor_in_place(&mut self.lu, &mut self.pivots) {
             return None;
         }
-        for column in self.f.as_mut_slice().chunks_exact_mut(nx) {
-            lu_solve_in_place(&self.lu, &self.pivots, column);
-        }
+        lu_solve_in_place(&self.lu, &self.pivots, &mut self.f);
         Some(())
     }
 }
@@ -444,26 +442,48 @@ fn add_combination(
 }
 
 /// The product of two structured matrices, on their top block rows: `out = [X₁X₂, X₁Y₂ +
-/// α₂Y₁]` for `left = [X₁ Y₁]`, `right = [X₂ Y₂]` with bottom block `α₂ I`. Column by column,
-/// as sums of contiguous columns of `X₁` (which the compiler vectorises).
+/// α₂Y₁]` for `left = [X₁ Y₁]`, `right = [X₂ Y₂]` with bottom block `α₂ I`.
+///
+/// Each output column is `Σₖ right[k, j] · X₁[:, k]`, accumulated over row blocks of 8, 4, 2
+/// and 1 rows held in registers (fixed-size arrays the compiler keeps in vector registers),
+/// so that the inner loop loads one column block of `X₁` per multiply–add and never
+/// reloads or stores the output: at `nx` = 12–14 this is about twice as fast as updating
+/// whole output columns in memory.
 fn mul_top(left: &DMatrix<f64>, right: &DMatrix<f64>, right_alpha: f64, out: &mut DMatrix<f64>) {
     let nx = left.nrows();
     let l = left.as_slice();
     let columns = out.as_mut_slice().chunks_exact_mut(nx);
     for (j, (o, r)) in columns.zip(right.as_slice().chunks_exact(nx)).enumerate() {
-        if j < nx || right_alpha == 0.0 {
-            o.fill(0.0);
-        } else {
-            for (oi, li) in o.iter_mut().zip(&l[j * nx..(j + 1) * nx]) {
-                *oi = right_alpha * li;
-            }
+        let mut row = 0;
+        while row < nx {
+            row += match nx - row {
+                8.. => row_block::<8>(l, nx, row, r, o),
+                4.. => row_block::<4>(l, nx, row, r, o),
+                2.. => row_block::<2>(l, nx, row, r, o),
+                _ => row_block::<1>(l, nx, row, r, o),
+            };
         }
-        for (k, &rk) in r.iter().enumerate() {
-            for (oi, li) in o.iter_mut().zip(&l[k * nx..(k + 1) * nx]) {
-                *oi += rk * li;
+        if j >= nx && right_alpha != 0.0 {
+            for (oi, li) in o.iter_mut().zip(&l[j * nx..(j + 1) * nx]) {
+                *oi += right_alpha * li;
             }
         }
     }
+}
+
+/// `o[row..row + R] = Σₖ r[k] · l[row..row + R, k]` (`l` column-major with `nx` rows);
+/// returns `R`.
+#[inline(always)]
+fn row_block<const R: usize>(l: &[f64], nx: usize, row: usize, r: &[f64], o: &mut [f64]) -> usize {
+    let mut acc = [0.0; R];
+    for (k, &rk) in r.iter().enumerate() {
+        let lk: &[f64; R] = l[k * nx + row..][..R].try_into().expect("R rows in range");
+        for (a, li) in acc.iter_mut().zip(lk) {
+            *a += rk * li;
+        }
+    }
+    o[row..row + R].copy_from_slice(&acc);
+    R
 }
 
 /// `P a = L U` in place with partial pivoting (unit `L` below the diagonal, `U` on and
@@ -494,23 +514,38 @@ fn lu_factor_in_place(a: &mut DMatrix<f64>, pivots: &mut [usize]) -> bool {
     true
 }
 
-/// Solves `A x = b` in place from [`lu_factor_in_place`]'s factors.
-fn lu_solve_in_place(lu: &DMatrix<f64>, pivots: &[usize], b: &mut [f64]) {
+/// Solves `A X = B` in place for every column of `b` (`B` becomes `X`), from
+/// [`lu_factor_in_place`]'s factors. The loops run over the columns innermost: the columns
+/// are independent, so their substitution chains overlap instead of each waiting on its own
+/// divisions (one reciprocal per pivot, not one division per entry).
+fn lu_solve_in_place(lu: &DMatrix<f64>, pivots: &[usize], b: &mut DMatrix<f64>) {
     let n = lu.nrows();
     for (k, &p) in pivots.iter().enumerate() {
-        b.swap(k, p);
+        b.swap_rows(k, p);
     }
+    let ncols = b.ncols();
+    let columns = move || (0..ncols).map(move |j| j * n);
+    let x = b.as_mut_slice();
     for k in 0..n {
-        let bk = b[k];
-        for i in k + 1..n {
-            b[i] -= lu[(i, k)] * bk;
+        let l = &lu.as_slice()[k * n..(k + 1) * n];
+        for j in columns() {
+            let (head, tail) = x[j..j + n].split_at_mut(k + 1);
+            let xk = head[k];
+            for (xi, li) in tail.iter_mut().zip(&l[k + 1..]) {
+                *xi -= li * xk;
+            }
         }
     }
     for k in (0..n).rev() {
-        b[k] /= lu[(k, k)];
-        let bk = b[k];
-        for i in 0..k {
-            b[i] -= lu[(i, k)] * bk;
+        let u = &lu.as_slice()[k * n..(k + 1) * n];
+        let reciprocal = 1.0 / u[k];
+        for j in columns() {
+            let (head, tail) = x[j..j + n].split_at_mut(k);
+            let xk = tail[0] * reciprocal;
+            tail[0] = xk;
+            for (xi, ui) in head.iter_mut().zip(&u[..k]) {
+                *xi -= ui * xk;
+            }
         }
     }
 }
@@ -536,16 +571,12 @@ mod tests {
     #[test]
     fn lu_solves_a_system_needing_pivots() {
         let a = DMatrix::from_row_slice(3, 3, &[0.0, 2.0, 1.0, 1.0, 1.0, 0.0, 3.0, 0.0, 1.0]);
-        let x = [1.0, -2.0, 0.5];
-        let mut b: Vec<f64> = (0..3)
-            .map(|i| (0..3).map(|j| a[(i, j)] * x[j]).sum())
-            .collect();
+        let x = DMatrix::from_row_slice(3, 2, &[1.0, 4.0, -2.0, 0.0, 0.5, -1.0]);
+        let mut b = &a * &x;
         let (mut lu, mut piv) = (a.clone(), vec![0; 3]);
         assert!(lu_factor_in_place(&mut lu, &mut piv));
         lu_solve_in_place(&lu, &piv, &mut b);
-        for (bi, xi) in b.iter().zip(x) {
-            assert!((bi - xi).abs() < 1e-15);
-        }
+        assert!((b - x).abs().max() < 1e-15);
         assert!(!lu_factor_in_place(&mut DMatrix::zeros(2, 2), &mut piv));
     }
 }
