@@ -27,6 +27,12 @@
 //!    `A_data`/`B_data`/`c_data` YAML the configuration reads.
 //! 5. [`validate`] — the configuration's bounds and initial state against the URDF limits,
 //!    before the first cycle.
+//! 6. [`UrdfLinearizer`] — the same linearisation and exact ZOH about any `(x, u)`, every
+//!    cycle and stage, without allocating: mpc-traits'
+//!    [`Linearizer`](mpc_traits::model::Linearizer) for a time-varying prediction model
+//!    (`prediction_model: at_state | along_plan`), built by [`RigidBodyModel::linearizer`].
+//!    Its exponential is [`ZohDiscretizer`] (scaling and squaring with Padé approximants on
+//!    the structure of the augmented matrix, see [`expm`]).
 //!
 //! ```
 //! use model_urdf::{DerivativeMethod, RigidBodyModel};
@@ -88,14 +94,21 @@
 //!       ⎝ ⎣  0    0    0  ⎦    ⎠   ⎣  0    0    1  ⎦
 //! ```
 //!
+//! **ZOH without allocating** ([`expm`]): only the top block row `[Φ Ψ]` of the augmented
+//! exponential is stored and squared (`[Φ, Ψ]² = [Φ², ΦΨ + Ψ]`); the Padé degree
+//! (3, 5, 7, 9, 13) and the number of squarings come from `‖A_c dt‖₁` alone, which keeps the
+//! stiff arms (xArm7: `‖A_c dt‖ ≈ 146` at 10 ms, five squarings) accurate to about 10⁻¹⁴
+//! against nalgebra's `exp()`.
+//!
 //! ## Dependencies
 //!
 //! * `urdf-rs` — the URDF reader (XML to typed links and joints);
 //! * `nalgebra` — fixed-size 3/6-vectors and 3×3/6×6 matrices for the spatial algebra (on the
 //!   stack, so the dynamics never allocate), `DMatrix` for the joint-space results, and the
-//!   matrix exponential;
+//!   matrix exponential of the setup-time path;
 //! * `thiserror` — the typed errors;
-//! * `mpc-traits` — the model type ([`mpc_traits::model::LtiModel`]) this crate feeds;
+//! * `mpc-traits` — the model types ([`mpc_traits::model::LtiModel`], the
+//!   [`Linearizer`](mpc_traits::model::Linearizer) trait) this crate feeds;
 //! * `mpc-config` — the configuration [`validate::check_config`] checks against the URDF.
 //!
 //! faer is not used: measured against nalgebra on this crate's sizes (`cargo bench -p mpc-tests
