@@ -296,7 +296,7 @@ impl ZohDiscretizer {
         c: &DVector<f64>,
         h: f64,
     ) -> Result<(), LinearizeError> {
-        for (name, m) in [("B", b), ("A", a)] {
+        for (name, m) in [("A", a), ("B", b)] {
             if let Some(e) = first_non_finite(name, m) {
                 return Err(e);
             }
@@ -447,8 +447,8 @@ fn add_combination(
 /// Each output column is `Σₖ right[k, j] · X₁[:, k]`, accumulated over row blocks of 8, 4, 2
 /// and 1 rows held in registers (fixed-size arrays the compiler keeps in vector registers),
 /// so that the inner loop loads one column block of `X₁` per multiply–add and never
-/// reloads or stores the output: at `nx` = 12–14 this is about twice as fast as updating
-/// whole output columns in memory.
+/// reloads or stores the output (updating whole output columns in memory instead made the
+/// UR5's exponential about 25 % slower).
 fn mul_top(left: &DMatrix<f64>, right: &DMatrix<f64>, right_alpha: f64, out: &mut DMatrix<f64>) {
     let nx = left.nrows();
     let l = left.as_slice();
