@@ -22,7 +22,7 @@
 //!   list the same joints in the same order**: a command array carries no names;
 //! - publishes `~/diagnostics` every cycle, none skipped between the real-time thread and
 //!   the publisher (the self-describing layout of
-//!   [`mpc_diagnostics`], 32 values for nx = 4, nu = 2);
+//!   [`mpc_diagnostics`], 34 values for nx = 4, nu = 2);
 //! - serves the ROS 2 parameter services ([`parameters`]): every parameter of
 //!   [`PARAMETERS`](mpc_config::params::PARAMETERS) with its type, value and description;
 //!   `Q_diag`/`R_diag`/`S_diag` settable while active through the controller's

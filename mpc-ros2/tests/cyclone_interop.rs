@@ -119,7 +119,7 @@ fn interop(domain: u16, mapping: ServiceMapping, arg: &str) {
     });
     println!("cyclone peer ({arg}): {report}");
     assert_eq!(code, Some(0), "peer failed: {report}\nstderr: {err}");
-    assert_eq!(report["diagnostics_len"], 32);
+    assert_eq!(report["diagnostics_len"], 34);
     assert_eq!(report["set_q_diag"][0]["successful"], true);
     assert_eq!(report["set_horizon"][0]["successful"], false);
 

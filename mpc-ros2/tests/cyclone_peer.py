@@ -6,7 +6,7 @@ definitions (the ROS 2 IDL of std_msgs and rcl_interfaces), not with anything fr
 side:
 
 1. subscribes `rt/<node>/diagnostics` (std_msgs::msg::dds_::Float64MultiArray_) and checks the
-   self-describing layout (nx, nu first; 5 + 3nx + nu + 13 values);
+   self-describing layout (nx, nu first; 5 + 3nx + nu + 15 values);
 2. publishes a setpoint on `rt/<node>/reference` until the diagnostics show it as the
    reference in force;
 3. calls `<node>/set_parameters` (rq/…Request, rr/…Reply) with a valid Q_diag (must succeed)
@@ -184,7 +184,7 @@ def main():
         nx, nu = int(d[0]), int(d[1])
         report["diagnostics_len"] = len(d)
         report["nx"], report["nu"] = nx, nu
-        checks["diagnostics_layout"] = len(d) == 5 + 3 * nx + nu + 13
+        checks["diagnostics_layout"] = len(d) == 5 + 3 * nx + nu + 15
         cycles = [s.data[5 + 3 * nx + nu + 8] for s in samples]
         checks["cycle_index_increases"] = all(b > a for a, b in zip(cycles, cycles[1:]))
     else:

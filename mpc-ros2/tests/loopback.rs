@@ -86,9 +86,9 @@ fn closed_loop_tracks_a_setpoint_and_drops_a_malformed_reference() {
     assert_eq!(s.controller.fallbacks, 0, "{s:#?}");
     assert_eq!(s.stale_events, 0, "{s:#?}");
 
-    // Diagnostics as a ROS tool sees them: 32 values for nx = 4, nu = 2, reference in force.
+    // Diagnostics as a ROS tool sees them: 34 values for nx = 4, nu = 2, reference in force.
     let d = diagnostics.wait(EVENT).expect("diagnostics arrive");
-    assert_eq!(d.len(), 32);
+    assert_eq!(d.len(), 34);
     assert_eq!((d[0], d[1]), (4.0, 2.0));
     assert_eq!(&d[9..13], &setpoint, "reference block of the diagnostics");
     assert_eq!(d[4], 1.0, "solved flag");

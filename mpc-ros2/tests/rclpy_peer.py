@@ -41,7 +41,7 @@ except ImportError as e:  # the Rust test checks for the modules before running 
     sys.exit(2)
 
 NX, NU = 4, 2
-DIAG_LEN = 5 + 3 * NX + NU + 13  # 32
+DIAG_LEN = 5 + 3 * NX + NU + 15  # 34 (mpc-diagnostics layout)
 TAIL = 5 + 3 * NX + NU  # objective index; cycle index = TAIL + 8
 OBJECTIVE, CYCLE_INDEX, HOLD = TAIL, TAIL + 8, TAIL + 7
 REF = slice(5 + NX, 5 + 2 * NX)
@@ -525,7 +525,7 @@ class Peer:
             cycles = [d[CYCLE_INDEX] for _, d in self.diag if len(d) == DIAG_LEN]
         self.report["diagnostics_lengths"] = {str(k): v for k, v in lengths.items()}
         self.measured["diagnostics_received"] = sum(lengths.values())
-        self.check("every_diagnostics_message_32_values", lengths and set(lengths) == {DIAG_LEN}, lengths)
+        self.check("every_diagnostics_message_34_values", lengths and set(lengths) == {DIAG_LEN}, lengths)
         # Cycle indices restart at activation; within a run they go up by one per message.
         gaps = sum(1 for a, b in zip(cycles, cycles[1:]) if b != a + 1 and b > a)
         self.measured["diagnostics_cycle_gaps"] = gaps

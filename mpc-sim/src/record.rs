@@ -7,7 +7,7 @@
 //!
 //! | topic | type | per cycle |
 //! |---|---|---|
-//! | `/mpc_controller/diagnostics` | `std_msgs/msg/Float64MultiArray` | the controller's diagnostics array (32 values for the RRBot, layout in mpc-diagnostics) |
+//! | `/mpc_controller/diagnostics` | `std_msgs/msg/Float64MultiArray` | the controller's diagnostics array (34 values for the RRBot, layout in mpc-diagnostics) |
 //! | `/mpc_controller/reference` | `std_msgs/msg/Float64MultiArray` | the reference message sent (nx values, or N·nx with a `step` × `state` layout) |
 //! | `/joint_states` | `sensor_msgs/msg/JointState` | measured position and velocity at the cycle start, effort applied by the drive |
 

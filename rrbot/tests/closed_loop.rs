@@ -39,7 +39,7 @@ fn check_bag_complete(bag: &PathBuf, cycles: u64, period_ns: u64) {
     let diag = b.read_all::<Float64MultiArray>(DIAGNOSTICS_TOPIC).unwrap();
     for (k, m) in diag.iter().enumerate() {
         assert_eq!(m.log_time_ns, k as u64 * period_ns);
-        assert_eq!(m.message.data.len(), 32, "the RRBot's 32-field layout");
+        assert_eq!(m.message.data.len(), 34, "the RRBot's 34-field layout");
         assert!(m.message.data.iter().all(|v| v.is_finite()), "cycle {k}");
         assert_eq!(m.message.data[27], k as f64, "cycle index field");
     }

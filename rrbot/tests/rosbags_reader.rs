@@ -31,7 +31,7 @@ with Reader(Path(sys.argv[1])) as r:
         else:
             vals = list(m.data)
         if conn.topic == '/mpc_controller/diagnostics':
-            assert len(vals) == 32 and vals[0] == 4 and vals[1] == 2 and vals[27] == k, vals
+            assert len(vals) == 34 and vals[0] == 4 and vals[1] == 2 and vals[27] == k, vals
         assert t == k * 10_000_000, (conn.topic, k, t)
         bad += sum(1 for v in vals if not math.isfinite(v))
 print(sorted(types.items()), sorted(counts.items()), bad)
