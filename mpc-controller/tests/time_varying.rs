@@ -100,10 +100,13 @@ fn yaml(prediction_model: &str) -> String {
 }
 
 fn controller(prediction_model: &str, period: Duration) -> MpcController {
+    controller_with(&yaml(prediction_model), period)
+}
+
+fn controller_with(yaml: &str, period: Duration) -> MpcController {
     let mut c = MpcController::new();
     c.on_init().unwrap();
-    c.load_parameters_yaml(&yaml(prediction_model), None)
-        .unwrap();
+    c.load_parameters_yaml(yaml, None).unwrap();
     c.set_model(Box::new(bottom_model())).unwrap();
     c.set_linearizer(Box::new(Pendulum)).unwrap();
     c.set_expected_period(period).unwrap();
@@ -145,8 +148,12 @@ struct Run {
 
 /// Closed loop for `seconds`, starting on the reference; position RMS after the first second.
 fn run(prediction_model: &str, rate_hz: f64, seconds: f64) -> Run {
+    run_with(&yaml(prediction_model), rate_hz, seconds)
+}
+
+fn run_with(yaml: &str, rate_hz: f64, seconds: f64) -> Run {
     let period = 1.0 / rate_hz;
-    let mut c = controller(prediction_model, Duration::from_secs_f64(period));
+    let mut c = controller_with(yaml, Duration::from_secs_f64(period));
     let mut x = Vector2::from(reference_at(0.0));
     c.on_activate(x.as_slice(), None).unwrap();
     let writer = c.reference_writer();
@@ -203,6 +210,37 @@ fn relinearising_tracks_a_large_swing_several_times_better_than_the_fixed_model(
         along.rms,
         fixed.rms
     );
+}
+
+#[test]
+fn every_backend_and_formulation_takes_the_changing_model() {
+    let fixed = run("fixed", 100.0, 2.0);
+    for backend in mpc_controller::backends::available() {
+        for formulation in ["condensed", "sparse"] {
+            let config = format!(
+                "{}solver: {}\nformulation: {formulation}\n",
+                yaml("along_plan"),
+                backend.name()
+            );
+            let along = run_with(&config, 100.0, 2.0);
+            let label = format!("{} / {formulation}", backend.name());
+            eprintln!(
+                "{label}: along_plan RMS {:.5} (fixed {:.5})",
+                along.rms, fixed.rms
+            );
+            // OSQP (feature) may stop early within the approximate tolerances: usable too.
+            assert!(
+                along.reports.iter().all(|r| !r.source.is_fallback()),
+                "{label}"
+            );
+            assert!(
+                along.rms * 3.0 < fixed.rms,
+                "{label}: {} vs {}",
+                along.rms,
+                fixed.rms
+            );
+        }
+    }
 }
 
 #[test]
