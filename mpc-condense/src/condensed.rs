@@ -238,7 +238,9 @@ impl CondensedQp {
     /// [`on_grid`](Self::on_grid) for a model that will change every cycle
     /// ([`update_model`](Self::update_model)): the constraint matrix keeps every entry a
     /// stage-varying model can fill, and the storage of the re-condensing is allocated here.
-    /// Until the first update the QP is that of `model`, as `on_grid` builds it.
+    /// Until the first update the QP is that of `model` with stage 0 **not** resampled to
+    /// the first interval (the first update brings stage 0 over it; on the uniform grid the
+    /// QP is exactly `on_grid`'s).
     pub fn time_varying(
         model: &dyn ModelBase,
         spec: &MpcSpec,
@@ -255,7 +257,14 @@ impl CondensedQp {
     ) -> Result<Self, ConfigError> {
         let (nx, nu, n) = (model.nx(), model.nu(), spec.horizon);
         spec.validate(nx, nu)?;
-        let staged = GridModel::new(model, grid)?;
+        // A changing model brings stage 0 over the first interval with its first update
+        // (before any solve): resampling the configured one would be wasted, and fails for
+        // stiff models whose `dt` transition has eigenvalues near 0.
+        let staged = if time_varying {
+            GridModel::unresampled(model)
+        } else {
+            GridModel::new(model, grid)?
+        };
         let ns = spec.n_soft();
         let dims = MpcDims {
             nx,

@@ -140,6 +140,15 @@ impl<'a> GridModel<'a> {
     }
 }
 
+impl<'a> GridModel<'a> {
+    /// `base` as it is, stage 0 not resampled: for a formulation built for a model that
+    /// changes ([`crate::condensed::CondensedQp::time_varying`]), whose first update supplies
+    /// stage 0 over the first interval.
+    pub fn unresampled(base: &'a dyn ModelBase) -> Self {
+        Self { base, first: None }
+    }
+}
+
 impl ModelBase for GridModel<'_> {
     fn nx(&self) -> usize {
         self.base.nx()

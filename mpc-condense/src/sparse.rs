@@ -244,7 +244,8 @@ impl SparseQp {
 
     /// [`on_grid`](Self::on_grid) for a model that will change every cycle
     /// ([`update_model`](Self::update_model)): the constraint matrix keeps every entry of the
-    /// stage matrices. Until the first update the QP is that of `model`.
+    /// stage matrices. Until the first update the QP is that of `model`, stage 0 not
+    /// resampled (as [`CondensedQp::time_varying`](crate::condensed::CondensedQp::time_varying)).
     pub fn time_varying(
         model: &dyn ModelBase,
         spec: &MpcSpec,
@@ -261,7 +262,14 @@ impl SparseQp {
     ) -> Result<Self, ConfigError> {
         let (nx, nu, n) = (model.nx(), model.nu(), spec.horizon);
         spec.validate(nx, nu)?;
-        let staged = GridModel::new(model, grid)?;
+        // A changing model brings stage 0 over the first interval with its first update
+        // (before any solve): resampling the configured one would be wasted, and fails for
+        // stiff models whose `dt` transition has eigenvalues near 0.
+        let staged = if time_varying {
+            GridModel::unresampled(model)
+        } else {
+            GridModel::new(model, grid)?
+        };
         let ns = spec.n_soft();
         let dims = MpcDims {
             nx,

@@ -7,7 +7,7 @@ use mpc_condense::grid::{GridModel, PredictionGrid};
 use mpc_condense::Formulation;
 use mpc_config::config::FormulationKind;
 use mpc_traits::conformance::SplitMix64;
-use mpc_traits::model::{LtiModel, LtvModel, ModelBase};
+use mpc_traits::model::{LtiModel, LtvModel};
 use mpc_traits::mpc::{MpcSpec, SlackPenalty, TerminalCost, Weights};
 use mpc_traits::qp::{CscMatrix, QpProblem};
 use nalgebra::{DMatrix, DVector};
@@ -126,6 +126,24 @@ proptest! {
     }
 }
 
+/// A stiff stage (a damping rate of 14 600 s⁻¹, as the xArm7's last joint: its `dt`
+/// transition has an eigenvalue of e⁻¹⁴⁶) cannot be resampled to a tenth of a step, but a
+/// time-varying build does not need it to: the caller's first update brings stage 0.
+#[test]
+fn a_stiff_model_builds_time_varying_on_a_non_uniform_grid() {
+    let (rate, dt) = (14_600.0, 0.01f64);
+    let a = nalgebra::dmatrix![1.0, (1.0 - (-rate * dt).exp()) / rate; 0.0, (-rate * dt).exp()];
+    let b = nalgebra::dmatrix![0.0; (1.0 - (-rate * dt).exp()) / rate];
+    let model = LtiModel::linear(a, b).unwrap();
+    let mut rng = SplitMix64::new(3);
+    let spec = random_spec(&mut rng, 2, 1, 5);
+    let grid = PredictionGrid::with_first_interval(0.1).unwrap();
+    for kind in [FormulationKind::Condensed, FormulationKind::Sparse] {
+        assert!(Formulation::on_grid(kind, &model, &spec, grid).is_err());
+        assert!(Formulation::time_varying(kind, &model, &spec, grid).is_ok());
+    }
+}
+
 #[test]
 fn a_formulation_built_for_a_fixed_model_refuses_an_update() {
     let mut rng = SplitMix64::new(7);
@@ -150,7 +168,8 @@ fn a_time_varying_build_starts_as_the_fixed_build() {
     let model = random_ltv(&mut rng, 3, 2, 4);
     let spec = random_spec(&mut rng, 3, 2, 4);
     for kind in [FormulationKind::Condensed, FormulationKind::Sparse] {
-        let grid = PredictionGrid::with_first_interval(0.1).unwrap();
+        // On the uniform grid (on a non-uniform one stage 0 waits for the first update).
+        let grid = PredictionGrid::uniform();
         let tv = Formulation::time_varying(kind, &model, &spec, grid).unwrap();
         let fixed = Formulation::on_grid(kind, &model, &spec, grid).unwrap();
         assert_same_qp(tv.problem(), fixed.problem());
