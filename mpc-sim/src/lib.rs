@@ -1,8 +1,29 @@
 //! # mpc-sim
 //!
-//! The closed loop of any serial arm described by a URDF, without a robot: the machinery the
-//! `rrbot` demo runs on, for every arm `model-urdf` reads (UR5, xArm7, Kinova, Z1, Panda
-//! with its mimic finger, a Talos arm through `tip_link`, …).
+//! The closed loop of any serial arm described by a URDF, without a robot: the nonlinear
+//! plant behind emulated ros2_control hardware, the MPC controller updated by a simulated
+//! controller manager, a reference, a recording and its report. The `mpc-sim` binary runs it
+//! for any arm `model-urdf` reads (UR5, xArm7, Kinova, Z1, Panda with its mimic finger, a
+//! Talos arm through `tip_link`, …); the `rrbot` demo is one preset of the same machinery.
+//!
+//! ```
+//! use model_urdf::RigidBodyModel;
+//! use mpc_sim::arm::arm_robot;
+//! use mpc_sim::scenario::{Overrides, Scenario};
+//! use mpc_sim::sim::Simulation;
+//! # let urdf = include_str!("../../rrbot/description/rrbot.urdf");
+//! // let urdf = std::fs::read_to_string("ur5_robot.urdf")?;
+//! let robot = arm_robot(RigidBodyModel::from_urdf_str(urdf).unwrap()).unwrap().shared();
+//! // The arm's defaults: start at mid-range, track a 0.3 rad, 0.25 Hz sine on every joint.
+//! let over = Overrides { duration: Some(0.05), ..Default::default() };
+//! let scenario = Scenario::defaults(&robot, "demo", &over).unwrap();
+//! let mut sim = Simulation::new(scenario).unwrap();
+//! let summary = sim.run(false, None).unwrap();
+//! assert_eq!(summary.cycles, 5); // 50 ms at 100 Hz
+//! assert!(summary.all_finite);
+//! ```
+//!
+//! The pieces, one module each:
 //!
 //! - [`plant`]: the nonlinear rigid-body dynamics from the URDF, RK4 with substeps sized to
 //!   the joint damping's stiffness (xArm7's last joint damps at ~1.5·10⁴ s⁻¹, beyond plain RK4
@@ -10,41 +31,65 @@
 //! - [`joint_stops`]: the inelastic contact at a stop, resolved through the mass matrix;
 //! - [`hardware`]: a simulated ros2_control `SystemInterface` around the plant;
 //! - [`manager`]: a controller-manager-shaped loop, read → `update()` → write;
+//! - [`robot`]: a preset — the robot's model and the defaults its scenarios start from;
+//! - [`arm`]: the defaults of any serial arm from its URDF (reference, weights, limits);
+//! - [`scenario`]: a YAML scenario (ros2_control parameter file plus a `sim:` section) over
+//!   a robot's defaults;
+//! - [`prediction`]: the controller's prediction model, linearised from the same URDF;
+//! - [`reference`](mod@reference): the sine reference, as a setpoint or a preview;
+//! - [`sim`]: the closed loop on one simulated clock, optionally paced to the wall clock;
 //! - [`record`]: the run log and the rosbag2 folder it becomes;
-//! - [`model_cmd`]: `mpc-sim model` (and `rrbot model`): a URDF's dynamics, linearisation and
-//!   damping stiffness at one operating point, as JSON.
+//! - [`output`]: a run's folder: bag, scenario, metrics table and plots (mpc-report);
+//! - [`effective`]: the scenario in effect as YAML (for a run from a robot's defaults);
+//! - [`bench`](mod@bench): alternating A/B closed-loop runs of variants, side by side;
+//! - [`solve`]: one MPC cycle outside the loop, as JSON;
+//! - [`model_cmd`]: `model`: a URDF's dynamics, linearisation and damping stiffness at one
+//!   operating point, as JSON;
+//! - [`cli`]: the subcommands both binaries share.
 //!
-//! The `mpc-sim` binary: `mpc-sim model --urdf FILE [--tip-link LINK] [--q ...] [--dt S]`.
-//! (The closed loop `mpc-sim sim --urdf FILE` is not there yet: the scenario and loop
-//! modules still live in `rrbot` and move here next.)
+//! ## The command line
 //!
-//! ```
-//! use model_urdf::RigidBodyModel;
-//! use mpc_sim::plant::Plant;
-//! # let urdf = include_str!("../../rrbot/description/rrbot.urdf");
-//! let model = RigidBodyModel::from_urdf_str(urdf).unwrap();
-//! let mut plant = Plant::new(model, 1e-3, &[0.0, 0.0], &[0.0, 0.0]).unwrap();
-//! plant.set_effort(&[1.0, 0.0]).unwrap();
-//! plant.advance().unwrap();
-//! assert!(plant.velocity()[0].abs() > 0.0);
+//! ```text
+//! mpc-sim sim    --urdf FILE [--tip-link LINK] [--lock JOINT=POS]... [--config SCENARIO.yaml]
+//!                [--solver B] [--formulation F] [--prediction-model fixed|at_state|along_plan]
+//!                [--duration S] [--rate HZ] [--amplitude RAD] [--frequency HZ]
+//!                [--initial-state ...] [--out DIR] [--realtime [--rt-priority P]] [--no-plots]
+//! mpc-sim bench  --urdf FILE [...] [--configs A.yaml,B.yaml] [--prediction-models fixed,...]
+//!                [--solvers ...] [--formulations ...] [--rates ...] [--runs N] [--duration S]
+//! mpc-sim report --bags DIR... [--plot OUT] [--markdown] [--max-failed-rate F]
+//! mpc-sim solve  --urdf FILE [...] [--config FILE] [--x0 ...] [--reference ...] [--u-prev ...]
+//! mpc-sim model  --urdf FILE [--tip-link LINK] [--q ...] [--qd ...] [--u ...] [--dt S]
 //! ```
 //!
 //! ## Dependencies
 //!
-//! model-urdf (dynamics, limits), mpc-controller (the controller the manager drives),
-//! mpc-rosbag (bags), nalgebra (matrices), thiserror (errors naming what is wrong); clap,
-//! serde and serde_json for the command line and its JSON output.
+//! model-urdf (dynamics, limits, linearisation), mpc-traits / mpc-config / mpc-diagnostics
+//! (vocabulary, configuration, diagnostics layout), mpc-controller (the controller the
+//! manager drives), mpc-rosbag (bags), mpc-report (tables, plots), nalgebra (matrices),
+//! thiserror (errors naming what is wrong); serde, serde_norway and serde_json for scenario
+//! files and JSON output; clap and indicatif for the command lines.
 #![warn(missing_docs)]
 #![forbid(unsafe_code)]
 // Index loops mirror the math (joint i, step k).
 #![allow(clippy::needless_range_loop)]
 
+pub mod arm;
+pub mod bench;
+pub mod cli;
+pub mod effective;
 pub mod hardware;
 pub mod joint_stops;
 pub mod manager;
 pub mod model_cmd;
+pub mod output;
 pub mod plant;
+pub mod prediction;
 pub mod record;
+pub mod reference;
+pub mod robot;
+pub mod scenario;
+pub mod sim;
+pub mod solve;
 
 /// The RRBot description, for the unit tests of the moved modules (the demo crate owns it).
 #[cfg(test)]

@@ -1,14 +1,10 @@
-//! `rrbot bench`: alternating A/B closed-loop runs of backends × formulations × scenarios,
-//! compared side by side.
+//! `rrbot bench`: alternating A/B closed-loop runs of the RRBot's scenarios — mpc-sim's
+//! `bench` with scenarios chosen by name or file.
 
-use crate::cli_args::{parse_formulation, parse_solver, print_out, CliError};
+use crate::cli_args::{CliError, TOOL};
 use clap::Args;
-use mpc_config::config::{FormulationKind, SolverKind};
-use rrbot::bench::{
-    comparison_table, default_out, run_bench, variants, BenchOptions, ScenarioSource,
-};
-use rrbot::scenario::Overrides;
-use std::path::{Path, PathBuf};
+use mpc_sim::cli::bench::BenchMatrix;
+use rrbot::bench::ScenarioSource;
 
 /// Arguments of `rrbot bench`.
 #[derive(Debug, Clone, Args)]
@@ -22,82 +18,16 @@ pub struct BenchArgs {
         default_value = "tracking"
     )]
     pub scenarios: Vec<String>,
-    /// Backends to compare, comma-separated (activeset, clarabel, osqp). Default: every
-    /// backend this binary was built with.
-    #[arg(long, value_name = "LIST", value_delimiter = ',', value_parser = parse_solver)]
-    pub solvers: Vec<SolverKind>,
-    /// Formulations to compare, comma-separated (condensed, sparse).
-    #[arg(long, value_name = "LIST", value_delimiter = ',', value_parser = parse_formulation, default_value = "condensed")]
-    pub formulations: Vec<FormulationKind>,
-    /// Runs of each variant. They alternate, A B A B ..., so a drift of the machine affects
-    /// every variant alike.
-    #[arg(long, value_name = "N", default_value_t = 3)]
-    pub runs: usize,
-    /// Simulated seconds per run, overriding the scenarios' `sim.duration` (65 s).
-    #[arg(long, value_name = "SECONDS")]
-    pub duration: Option<f64>,
-    /// Controller update rate in Hz for every run (100 Hz in the built-in scenarios).
-    #[arg(long, value_name = "HZ", conflicts_with = "rates")]
-    pub rate: Option<f64>,
-    /// A rate sweep: one variant per controller update rate (Hz), comma-separated, e.g.
-    /// `--rates 100,200,500,1000` (each must divide the physics rate).
-    #[arg(long, value_name = "LIST", value_delimiter = ',')]
-    pub rates: Vec<f64>,
-    /// Pace every run to the wall clock (each takes its simulated duration).
-    #[arg(long)]
-    pub realtime: bool,
-    /// Benchmark folder (bags in <DIR>/<scenario>-<solver>-<formulation>/run_NN). Default:
-    /// ./rrbot-out/bench-<UTC timestamp>.
-    #[arg(long, short = 'o', value_name = "DIR")]
-    pub out: Option<PathBuf>,
+    #[command(flatten)]
+    pub matrix: BenchMatrix,
 }
 
 /// `rrbot bench`.
 pub fn run(args: &BenchArgs) -> Result<(), CliError> {
-    let solvers = if args.solvers.is_empty() {
-        mpc_controller::backends::available()
-    } else {
-        args.solvers.clone()
-    };
     let scenarios: Vec<ScenarioSource> = args
         .scenarios
         .iter()
         .map(|s| ScenarioSource::parse(s))
         .collect();
-    let opts = BenchOptions {
-        variants: variants(&scenarios, &solvers, &args.formulations, &args.rates),
-        runs: args.runs,
-        overrides: Overrides {
-            duration: args.duration,
-            rate: args.rate,
-            ..Overrides::default()
-        },
-        realtime: args.realtime,
-        out: args
-            .out
-            .clone()
-            .unwrap_or_else(|| default_out(Path::new("rrbot-out"))),
-    };
-    let n = opts.variants.len() * opts.runs;
-    let mut done = 0;
-    let result = run_bench(&opts, |vi, run, v, finished| match finished {
-        None => eprint!(
-            "rrbot bench: [{}/{n}] {} = {}, run {run} ... ",
-            done + 1,
-            (b'A' + (vi % 26) as u8) as char,
-            v.label()
-        ),
-        Some(r) => {
-            done += 1;
-            eprintln!(
-                "{} cycles, {} held, {:.2} s wall",
-                r.summary.cycles,
-                r.summary.holds,
-                r.summary.wall_time.as_secs_f64()
-            );
-        }
-    })?;
-    print_out(&comparison_table(&result))?;
-    print_out(&format!("Bench folder: {}", result.out.display()))?;
-    Ok(())
+    mpc_sim::cli::bench::run(rrbot::preset::robot(), &scenarios, &args.matrix, &TOOL)
 }

@@ -5,32 +5,27 @@
 //! with Gazebo, `ros2 bag record` and a Python plotting script, in one binary (`rrbot`, see
 //! `rrbot --help`).
 //!
-//! The pieces, one module each:
+//! The closed loop is the generic one of [`mpc_sim`], shared with every other arm; the RRBot
+//! is a preset of it. This crate holds what is the RRBot's own:
 //!
-//! - [`plant`]: the RRBot's rigid-body dynamics from its URDF (model-urdf), RK4 at 1 kHz,
-//!   joint damping, gravity, effort saturated at the URDF limit, joint stops at the URDF
-//!   position limits;
-//! - [`hardware`]: a simulated ros2_control `SystemInterface` around the plant
-//!   (`joint*/position`, `joint*/velocity` state interfaces, `joint*/effort` commands);
-//! - [`manager`]: a controller-manager-shaped loop: read → `update()` → write;
-//! - [`prediction`]: the controller's prediction model, linearised from the same URDF;
-//! - [`scenario`]: named YAML scenarios (ros2_control parameter files plus a `sim:` section)
-//!   shipped in the crate, or the user's own;
-//! - [`reference`](mod@reference): the sine reference, as a setpoint or a preview over the horizon;
-//! - [`sim`]: the closed loop on one simulated clock, optionally paced to the wall clock;
-//! - [`record`]: the run log and the rosbag2 folder it becomes;
-//! - [`output`]: a run's folder: bag, scenario, metrics table and plots (mpc-report);
-//! - [`bench`](mod@bench): alternating A/B closed-loop benchmarks of backends × formulations × scenarios;
-//! - [`solve`]: one MPC cycle outside the loop, as JSON;
+//! - [`preset`]: the RRBot as a [`mpc_sim::robot::Robot`] — its embedded URDF
+//!   ([`RRBOT_URDF`]), its historical `sim:` defaults, its built-in scenarios;
+//! - [`scenario`]: those scenarios (`rrbot/config/*.yaml`, ros2_control parameter files plus
+//!   a `sim:` section) by name, or the user's own file, over the preset;
 //! - `live` (feature `dds`): the closed loop across processes over DDS, the controller as an
-//!   `mpc-ros2` node and this crate's plant as its hardware.
+//!   `mpc-ros2` node and the simulated plant as its hardware;
+//! - the `rrbot` command line.
+//!
+//! The machinery is re-exported under its old paths: [`plant`], [`hardware`], [`manager`],
+//! [`prediction`], [`reference`](mod@reference), [`sim`], [`record`], [`output`],
+//! [`bench`](mod@bench), [`solve`] are mpc-sim's modules.
 //!
 //! ```
-//! use rrbot::scenario::{Overrides, Scenario};
+//! use rrbot::scenario::{builtin, Overrides};
 //! use rrbot::sim::Simulation;
 //!
 //! let over = Overrides { duration: Some(0.05), ..Default::default() };
-//! let scenario = Scenario::builtin("tracking", &over).unwrap();
+//! let scenario = builtin("tracking", &over).unwrap();
 //! let mut sim = Simulation::new(scenario).unwrap();
 //! let summary = sim.run(false, None).unwrap();
 //! assert_eq!(summary.cycles, 5); // 50 ms at 100 Hz
@@ -45,7 +40,8 @@
 //!           [--solver activeset|clarabel|osqp] [--formulation condensed|sparse]
 //!           [--duration S] [--rate HZ] [--out DIR] [--realtime] [--no-plots]
 //! rrbot report --bags DIR... [--plot OUT]   |   rrbot report --demo --plot OUT
-//! rrbot bench [--scenarios ...] [--solvers ...] [--formulations ...] [--runs N] [--duration S]
+//! rrbot bench [--scenarios ...] [--solvers ...] [--formulations ...] [--prediction-models ...]
+//!             [--rates ...] [--runs N] [--duration S]
 //! rrbot solve [--scenario NAME | --config FILE] [--x0 ...] [--reference ...] [--u-prev ...]
 //! rrbot model [--urdf FILE] [--q ...] [--qd ...] [--u ...] [--dt ...]
 //! rrbot live [--role both|hardware|controller] [--domain-id ID] [scenario options]  (feature dds)
@@ -64,11 +60,10 @@
 //!
 //! ## Dependencies
 //!
-//! model-urdf (dynamics, linearisation), mpc-traits (vocabulary), mpc-config (configuration),
-//! mpc-diagnostics (diagnostics layout),
-//! mpc-controller (the controller), mpc-rosbag (bags); clap and indicatif for the command
-//! line; serde, serde_norway, serde_json for the scenario files and JSON output; thiserror
-//! for errors that name what is wrong; nalgebra for the model matrices.
+//! mpc-sim (the closed loop, scenarios, outputs, the shared subcommands), model-urdf (the
+//! RRBot's dynamics), mpc-report (`report --demo`), clap for the command line, serde_json
+//! for `model`'s JSON; with `dds`, mpc-ros2, mpc-diagnostics, mpc-controller, thiserror and
+//! ctrlc for `rrbot live`.
 // docs.rs (`--cfg docsrs`, nightly): badges naming the cargo feature each gated item needs.
 #![cfg_attr(docsrs, feature(doc_cfg))]
 #![warn(missing_docs)]
@@ -76,19 +71,16 @@
 // Index loops mirror the math (joint i, step k).
 #![allow(clippy::needless_range_loop)]
 
-pub mod bench;
 #[cfg(feature = "dds")]
 pub mod live;
-pub mod output;
-pub mod prediction;
-pub mod reference;
+pub mod preset;
 pub mod scenario;
-pub mod sim;
-pub mod solve;
 
 // The generic closed-loop machinery lives in mpc-sim (shared with every other arm); the
-// paths `rrbot::plant`, `rrbot::hardware`, … stay as they were.
-pub use mpc_sim::{hardware, joint_stops, manager, plant, record};
+// paths `rrbot::plant`, `rrbot::sim`, … stay as they were.
+pub use mpc_sim::{
+    bench, hardware, joint_stops, manager, output, plant, prediction, record, reference, sim, solve,
+};
 
 /// The RRBot description (`rrbot/description/rrbot.urdf`), embedded.
 pub const RRBOT_URDF: &str = include_str!("../description/rrbot.urdf");

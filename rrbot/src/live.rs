@@ -57,6 +57,13 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 use thiserror::Error;
 
+/// A live run's error, as the shared command line reports it.
+impl From<LiveError> for mpc_sim::cli::args::CliError {
+    fn from(e: LiveError) -> Self {
+        Self::Other(Box::new(e))
+    }
+}
+
 /// Why a live run could not be set up or went wrong.
 #[derive(Debug, Error)]
 pub enum LiveError {
@@ -220,7 +227,7 @@ impl LiveHardware {
     /// Builds the plant at the scenario's initial state and the DDS endpoints (joint states
     /// out, commands in, reference out, diagnostics in), and sizes the recorder for the run.
     pub fn new(scenario: Scenario, options: LiveOptions) -> Result<Self, LiveError> {
-        let robot = crate::sim::rrbot_model().map_err(SimError::from)?;
+        let robot = scenario.robot.model.clone();
         let joints: Vec<String> = robot
             .chain()
             .joint_names()

@@ -6,10 +6,11 @@
 //! stops. `--role hardware` and `--role controller` run one side each, for two terminals, or
 //! next to a real ROS 2 system.
 
-use crate::cli_args::{CliError, ScenarioSelect, SimOverrides};
-use crate::sim_cmd::{on_loop_thread, print_outputs, with_progress};
+use crate::cli_args::{CliError, ScenarioSelect, TOOL};
 use clap::{Args, ValueEnum};
 use mpc_ros2::{DdsConfig, DiscoveryRange};
+use mpc_sim::cli::args::SimOverrides;
+use mpc_sim::cli::run::{on_loop_thread, print_outputs, with_progress};
 use rrbot::live::{start_controller, LiveError, LiveHardware, LiveOptions, LiveSummary};
 use rrbot::output::{fresh_dir, run_label, write_log};
 use rrbot::scenario::Scenario;
@@ -336,7 +337,7 @@ fn hardware_side(
     let dir = args
         .out
         .clone()
-        .unwrap_or_else(|| fresh_dir(Path::new("rrbot-out"), &format!("{}-live", scenario.name)));
+        .unwrap_or_else(|| fresh_dir(Path::new(TOOL.out_root), &format!("{}-live", scenario.name)));
     if dir.join("bag").exists() {
         return Err(rrbot::output::OutputError::Exists {
             path: dir.join("bag"),

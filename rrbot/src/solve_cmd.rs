@@ -1,56 +1,22 @@
-//! `rrbot solve`: one MPC cycle of a scenario's controller, printed as JSON.
+//! `rrbot solve`: one MPC cycle of an RRBot scenario's controller, printed as JSON —
+//! mpc-sim's `solve`.
 
-use crate::cli_args::{parse_floats, print_out, CliError, Floats, ScenarioSelect, SimOverrides};
+use crate::cli_args::{CliError, ScenarioSelect};
 use clap::Args;
-use rrbot::solve::{default_reference, solve_once};
+use mpc_sim::cli::args::SimOverrides;
+use mpc_sim::cli::solve::SolveInputs;
 
 /// Arguments of `rrbot solve`.
 #[derive(Debug, Clone, Args)]
 pub struct SolveArgs {
     #[command(flatten)]
     pub select: ScenarioSelect,
-    /// Measured state x0 = q1,qd1,q2,qd2 (rad, rad/s). Default: the scenario's initial
-    /// state.
-    #[arg(long, value_name = "Q1,QD1,Q2,QD2", allow_hyphen_values = true, value_parser = parse_floats)]
-    pub x0: Option<Floats>,
-    /// Reference: nx = 4 values (one setpoint for every step) or N·nx values (a trajectory
-    /// r1..rN, step-major). Default: the scenario's sine at t = 0, as the simulation sends
-    /// it.
-    #[arg(long, value_name = "R1,R2,...", allow_hyphen_values = true, value_parser = parse_floats)]
-    pub reference: Option<Floats>,
-    /// Previous applied input u_-1 = tau1,tau2 (N m), the start of the effort-rate
-    /// constraint. Default: 0,0.
-    #[arg(long, value_name = "U1,U2", allow_hyphen_values = true, value_parser = parse_floats)]
-    pub u_prev: Option<Floats>,
-    /// Print the JSON on one line.
-    #[arg(long)]
-    pub compact: bool,
+    #[command(flatten)]
+    pub inputs: SolveInputs,
 }
 
 /// `rrbot solve`.
 pub fn run(args: &SolveArgs) -> Result<(), CliError> {
     let scenario = args.select.load(&SimOverrides::default())?;
-    let x0 = args
-        .x0
-        .as_ref()
-        .map(|f| f.0.clone())
-        .unwrap_or_else(|| scenario.sim.initial_state.clone());
-    let reference = args
-        .reference
-        .as_ref()
-        .map(|f| f.0.clone())
-        .unwrap_or_else(|| default_reference(&scenario));
-    let u_prev = args
-        .u_prev
-        .as_ref()
-        .map(|f| f.0.clone())
-        .unwrap_or_else(|| vec![0.0; scenario.config.nu()]);
-    let report = solve_once(&scenario, &x0, &reference, &u_prev)?;
-    let json = if args.compact {
-        serde_json::to_string(&report)?
-    } else {
-        serde_json::to_string_pretty(&report)?
-    };
-    print_out(&json)?;
-    Ok(())
+    mpc_sim::cli::solve::run(&scenario, &args.inputs)
 }

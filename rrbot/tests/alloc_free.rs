@@ -9,7 +9,7 @@
 //! is allocations minus frees there, so a free of older memory makes it negative.
 
 use allocation_counter::{measure, AllocationInfo};
-use rrbot::scenario::{Overrides, Scenario};
+use rrbot::scenario::{self, Overrides};
 use rrbot::sim::Simulation;
 
 /// What `counted` steps allocate on this thread, after `warmup` steps.
@@ -19,7 +19,7 @@ fn allocations_per_run(name: &str, rate: f64, warmup: usize, counted: usize) -> 
         rate: Some(rate),
         ..Default::default()
     };
-    let mut sim = Simulation::new(Scenario::builtin(name, &o).unwrap()).unwrap();
+    let mut sim = Simulation::new(scenario::builtin(name, &o).unwrap()).unwrap();
     for _ in 0..warmup {
         sim.step().unwrap();
     }

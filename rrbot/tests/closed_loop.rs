@@ -5,7 +5,7 @@ use mpc_rosbag::msgs::{Float64MultiArray, JointState};
 use mpc_rosbag::Bag;
 use rrbot::output::custom_data;
 use rrbot::record::{DIAGNOSTICS_TOPIC, JOINT_STATES_TOPIC, REFERENCE_TOPIC};
-use rrbot::scenario::{Overrides, Scenario};
+use rrbot::scenario::{self, Overrides};
 use rrbot::sim::{RunSummary, Simulation};
 use std::path::PathBuf;
 
@@ -18,7 +18,7 @@ fn run(name: &str, duration: f64, rate: f64) -> (Simulation, RunSummary, PathBuf
         rate: Some(rate),
         ..Default::default()
     };
-    let scenario = Scenario::builtin(name, &o).unwrap();
+    let scenario = scenario::builtin(name, &o).unwrap();
     let mut sim = Simulation::new(scenario).unwrap();
     let summary = sim.run(false, None).unwrap();
     // Tests run in parallel in one process: the path must differ for every call here (two
@@ -196,7 +196,7 @@ fn realtime_paces_the_loop_to_the_wall_clock() {
         duration: Some(0.2),
         ..Default::default()
     };
-    let mut sim = Simulation::new(Scenario::builtin("tracking", &o).unwrap()).unwrap();
+    let mut sim = Simulation::new(scenario::builtin("tracking", &o).unwrap()).unwrap();
     let s = sim.run(true, None).unwrap();
     assert!(s.realtime);
     assert_eq!(s.cycles, 20);

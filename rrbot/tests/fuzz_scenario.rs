@@ -1,10 +1,10 @@
-//! Property-based fuzzing of the scenario parser (`Scenario::from_yaml_str`) and of the
+//! Property-based fuzzing of the scenario parser (`rrbot::scenario::from_yaml_str`) and of the
 //! command-line overrides applied to it: whatever the text or the numbers, a scenario or a
 //! typed `ScenarioError` — never a panic, never an abort. Only parsing and validation run (no
 //! solver is built), so the cases are cheap.
 
 use proptest::prelude::*;
-use rrbot::scenario::{Origin, Overrides, Scenario, BUILTIN};
+use rrbot::scenario::{self, Origin, Overrides, Scenario, BUILTIN};
 use rrbot::solve::solve_once;
 
 fn tracking() -> &'static str {
@@ -12,7 +12,7 @@ fn tracking() -> &'static str {
 }
 
 fn parse(text: &str, o: &Overrides) -> Result<Scenario, String> {
-    Scenario::from_yaml_str("fuzz", Origin::Builtin("fuzz".into()), text, o)
+    scenario::from_yaml_str("fuzz", Origin::Builtin("fuzz".into()), text, o)
         .map_err(|e| e.to_string())
 }
 
@@ -183,7 +183,7 @@ proptest! {
         reference in vector(vec![0, 4, 79, 80, 81]),
         u_prev in vector(vec![0, 1, 2, 3]),
     ) {
-        let s = Scenario::builtin("tracking", &Overrides::default()).unwrap();
+        let s = scenario::builtin("tracking", &Overrides::default()).unwrap();
         if let Ok(report) = solve_once(&s, &x0, &reference, &u_prev) {
             // A NaN never reaches a command.
             prop_assert!(report.u0.iter().all(|v| v.is_finite()), "{:?}", report.u0);

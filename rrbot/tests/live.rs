@@ -9,7 +9,7 @@ use mpc_config::params::ParamValue;
 use mpc_ros2::peer::Peer;
 use mpc_ros2::{DdsConfig, ServiceMapping};
 use rrbot::live::{start_controller, LiveError, LiveHardware, LiveOptions};
-use rrbot::scenario::{Overrides, Scenario};
+use rrbot::scenario::{self, Overrides, Scenario};
 use std::sync::atomic::AtomicBool;
 use std::time::Duration;
 
@@ -29,7 +29,7 @@ fn tracking(seconds: f64) -> Scenario {
         duration: Some(seconds),
         ..Default::default()
     };
-    Scenario::builtin("tracking", &over).unwrap()
+    scenario::builtin("tracking", &over).unwrap()
 }
 
 /// Three seconds of the `tracking` scenario over DDS, with a live retune, a refused retune

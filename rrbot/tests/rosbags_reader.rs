@@ -5,7 +5,7 @@
 
 use mpc_traits::conformance::reference_tool;
 use rrbot::output::custom_data;
-use rrbot::scenario::{Overrides, Scenario};
+use rrbot::scenario::{self, Overrides};
 use rrbot::sim::Simulation;
 use std::process::Command;
 
@@ -51,7 +51,7 @@ fn rosbags_reads_the_simulation_bag() {
         duration: Some(1.0),
         ..Default::default()
     };
-    let mut sim = Simulation::new(Scenario::builtin("tracking", &o).unwrap()).unwrap();
+    let mut sim = Simulation::new(scenario::builtin("tracking", &o).unwrap()).unwrap();
     sim.run(false, None).unwrap();
     let bag = std::env::temp_dir().join(format!("rrbot-rosbags-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&bag);

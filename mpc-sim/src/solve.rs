@@ -1,12 +1,14 @@
-//! One MPC cycle outside the loop (`rrbot solve`): the scenario's controller configuration and
-//! prediction model, one state, one reference, one previous input — and the whole solution.
+//! One MPC cycle outside the loop (`rrbot solve`, `mpc-sim solve`): the scenario's controller
+//! configuration and prediction model (the `fixed` one, linearised at
+//! `sim.prediction_model.linearize_at`), one state, one reference, one previous input — and
+//! the whole solution.
 //!
 //! The solver is built exactly as the controller builds it at `on_configure`
 //! ([`mpc_controller::DefaultSolverBuilder`]), and solved once from a cold start.
 
 use crate::prediction::prediction_model;
 use crate::scenario::Scenario;
-use crate::sim::{rrbot_model, SimError};
+use crate::sim::SimError;
 use mpc_controller::{ControllerError, DefaultSolverBuilder, SolverBuilder};
 use mpc_traits::mpc::MpcInput;
 use mpc_traits::SolverError;
@@ -36,7 +38,7 @@ impl From<ControllerError> for SolveError {
     }
 }
 
-/// The solution of one cycle, as printed by `rrbot solve`.
+/// The solution of one cycle, as printed by `solve`.
 #[derive(Debug, Clone, Serialize)]
 pub struct SolveReport {
     /// Scenario name.
@@ -88,7 +90,7 @@ fn rows(v: &[f64], width: usize) -> Vec<Vec<f64>> {
     v.chunks(width).map(|c| c.to_vec()).collect()
 }
 
-/// The default reference of a scenario for `rrbot solve`: its sine at `t = 0`, as the
+/// The default reference of a scenario for `solve`: its sine at `t = 0`, as the
 /// simulation sends it (setpoint or preview).
 pub fn default_reference(scenario: &Scenario) -> Vec<f64> {
     let mut r = crate::reference::SineReference::on_grid(
@@ -108,13 +110,13 @@ pub fn solve_once(
     reference: &[f64],
     u_prev: &[f64],
 ) -> Result<SolveReport, SolveError> {
-    let robot = rrbot_model().map_err(SimError::from)?;
+    let robot = &scenario.robot.model;
     let period = std::time::Duration::from_nanos(scenario.period_ns());
     // The prediction grid's first interval is the control period, as in the simulation.
     let mut on_grid = scenario.config.clone();
     on_grid.control_period = period.as_secs_f64();
     let config = &on_grid;
-    let pm = prediction_model(&robot, &scenario.sim.prediction_model, config.dt)
+    let pm = prediction_model(robot, &scenario.sim.prediction_model, config.dt)
         .map_err(SimError::from)?;
     let mut solver = DefaultSolverBuilder.build(Arc::new(pm.model), config)?;
     let input = MpcInput {

@@ -1,18 +1,25 @@
-//! `rrbot bench`: closed-loop A/B comparison of backends × formulations × scenarios.
+//! `rrbot bench` / `mpc-sim bench`: closed-loop A/B comparison of backends × formulations ×
+//! scenarios × rates × prediction models.
 //!
 //! Like the original's paired A/B benchmark, variants run in **alternating order** —
 //! `A B A B …` (or `A B C A B C …`), several runs each — so that a slow drift of the machine
 //! (thermal state, another process) falls on every variant alike instead of on whichever ran
 //! last. Every run is a full simulation recorded to its own bag; the table is computed by
 //! mpc-report from those bags, one cycle-weighted aggregate per variant, side by side, with
-//! each variant's difference and ratio to the first.
+//! each variant's difference and ratio to the first; the median and P99 of `update()`'s
+//! compute time (the diagnostics' cycle time) and the same-instant tracking RMS are added
+//! from the same runs.
 
 use crate::output::custom_data;
+use crate::prediction::PredictionModelKind;
+use crate::robot::Robot;
 use crate::scenario::{Overrides, Scenario, ScenarioError};
 use crate::sim::{RunSummary, SimError, Simulation};
 use mpc_config::config::{FormulationKind, SolverKind};
-use mpc_report::{Report, ReportError, ReportOptions, RunData, RunMetrics};
+use mpc_diagnostics::TailField;
+use mpc_report::{percentile, Report, ReportError, ReportOptions, RunData, RunMetrics};
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use thiserror::Error;
 
 /// Why the benchmark stopped.
@@ -42,10 +49,12 @@ pub enum BenchError {
 /// Where a variant's scenario comes from.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum ScenarioSource {
-    /// A built-in scenario.
+    /// A built-in scenario of the robot.
     Builtin(String),
     /// A YAML file.
     File(PathBuf),
+    /// The robot's defaults alone, under this name.
+    Defaults(String),
 }
 
 impl ScenarioSource {
@@ -58,16 +67,17 @@ impl ScenarioSource {
         }
     }
 
-    fn load(&self, overrides: &Overrides) -> Result<Scenario, ScenarioError> {
+    fn load(&self, robot: &Arc<Robot>, overrides: &Overrides) -> Result<Scenario, ScenarioError> {
         match self {
-            Self::Builtin(n) => Scenario::builtin(n, overrides),
-            Self::File(p) => Scenario::from_file(p, overrides),
+            Self::Builtin(n) => Scenario::builtin(robot, n, overrides),
+            Self::File(p) => Scenario::from_file(robot, p, overrides),
+            Self::Defaults(n) => Scenario::defaults(robot, n, overrides),
         }
     }
 
     fn label(&self) -> String {
         match self {
-            Self::Builtin(n) => n.clone(),
+            Self::Builtin(n) | Self::Defaults(n) => n.clone(),
             Self::File(p) => p
                 .file_stem()
                 .map(|s| s.to_string_lossy().into_owned())
@@ -88,48 +98,63 @@ pub struct Variant {
     /// Controller update rate (Hz) of this variant (`--rates`), else the options' or the
     /// scenario's.
     pub rate: Option<f64>,
+    /// Prediction model of this variant (`--prediction-models`), else the scenario's.
+    pub prediction_model: Option<PredictionModelKind>,
 }
 
 impl Variant {
-    /// `scenario/solver/formulation`, then `@<rate>Hz` when the variant sets a rate.
+    /// `scenario/solver/formulation`, then `/<prediction model>` and `@<rate>Hz` when the
+    /// variant sets them.
     pub fn label(&self) -> String {
-        let base = format!(
+        let mut label = format!(
             "{}/{}/{}",
             self.scenario.label(),
             self.solver.name(),
             self.formulation.name()
         );
-        match self.rate {
-            Some(hz) => format!("{base}@{hz}Hz"),
-            None => base,
+        if let Some(kind) = self.prediction_model {
+            label.push_str(&format!("/{kind}"));
         }
+        if let Some(hz) = self.rate {
+            label.push_str(&format!("@{hz}Hz"));
+        }
+        label
     }
 }
 
-/// Every combination, scenarios outermost, rates innermost (`rates` empty: one variant per
-/// combination at the scenario's rate).
+/// `values` as `Some` each, or one `None` when empty (the dimension is not varied).
+fn or_unset<T: Copy>(values: &[T]) -> Vec<Option<T>> {
+    if values.is_empty() {
+        vec![None]
+    } else {
+        values.iter().copied().map(Some).collect()
+    }
+}
+
+/// Every combination, scenarios outermost, then solvers, formulations, prediction models,
+/// rates innermost (`prediction_models` / `rates` empty: the scenario's own).
 pub fn variants(
     scenarios: &[ScenarioSource],
     solvers: &[SolverKind],
     formulations: &[FormulationKind],
+    prediction_models: &[PredictionModelKind],
     rates: &[f64],
 ) -> Vec<Variant> {
-    let rates: Vec<Option<f64>> = if rates.is_empty() {
-        vec![None]
-    } else {
-        rates.iter().copied().map(Some).collect()
-    };
+    let (models, rates) = (or_unset(prediction_models), or_unset(rates));
     let mut v = Vec::new();
     for s in scenarios {
         for &solver in solvers {
             for &formulation in formulations {
-                for &rate in &rates {
-                    v.push(Variant {
-                        scenario: s.clone(),
-                        solver,
-                        formulation,
-                        rate,
-                    });
+                for &prediction_model in &models {
+                    for &rate in &rates {
+                        v.push(Variant {
+                            scenario: s.clone(),
+                            solver,
+                            formulation,
+                            rate,
+                            prediction_model,
+                        });
+                    }
                 }
             }
         }
@@ -140,6 +165,8 @@ pub fn variants(
 /// What to run.
 #[derive(Debug, Clone)]
 pub struct BenchOptions {
+    /// The robot every variant runs on.
+    pub robot: Arc<Robot>,
     /// The variants, the first being the baseline `A`.
     pub variants: Vec<Variant>,
     /// Runs per variant.
@@ -175,6 +202,8 @@ pub struct BenchResult {
     pub runs: Vec<BenchRun>,
     /// Per variant: the report over its runs (read back from the bags).
     pub reports: Vec<Report>,
+    /// Per variant: median and P99 of `update()`'s compute time over all its cycles (µs).
+    pub update_times_us: Vec<(f64, f64)>,
     /// The benchmark folder.
     pub out: PathBuf,
 }
@@ -204,9 +233,10 @@ pub fn run_bench(
                 solver: Some(v.solver),
                 formulation: Some(v.formulation),
                 rate: v.rate.or(opts.overrides.rate),
+                prediction_model: v.prediction_model.or(opts.overrides.prediction_model),
                 ..opts.overrides.clone()
             };
-            v.scenario.load(&o)
+            v.scenario.load(&opts.robot, &o)
         })
         .collect::<Result<Vec<_>, _>>()?;
     let mut runs = Vec::new();
@@ -238,7 +268,7 @@ pub fn run_bench(
             runs.push(r);
         }
     }
-    let mut reports = Vec::new();
+    let (mut reports, mut update_times_us) = (Vec::new(), Vec::new());
     for (vi, v) in opts.variants.iter().enumerate() {
         let data = runs
             .iter()
@@ -247,14 +277,25 @@ pub fn run_bench(
                 RunData::load(&r.bag).map(|d| d.with_name(format!("{} run {}", v.label(), r.run)))
             })
             .collect::<Result<Vec<_>, _>>()?;
+        update_times_us.push(update_time_percentiles(&data));
         reports.push(Report::new(&data, &ReportOptions::default())?);
     }
     Ok(BenchResult {
         variants: opts.variants.clone(),
         runs,
         reports,
+        update_times_us,
         out: opts.out.clone(),
     })
+}
+
+/// Median and P99 of the cycle compute time (µs) over every cycle of `runs`.
+fn update_time_percentiles(runs: &[RunData]) -> (f64, f64) {
+    let times: Vec<f64> = runs
+        .iter()
+        .flat_map(|r| r.tail_column(TailField::CycleTimeUs))
+        .collect();
+    (percentile(&times, 0.5), percentile(&times, 0.99))
 }
 
 /// One row of the comparison: name, unit, value of a metrics record, decimals.
@@ -358,7 +399,13 @@ pub fn comparison_table(result: &BenchResult) -> String {
     let aligned = (0..result.variants.len())
         .map(|vi| aligned_rms(result, vi))
         .collect();
-    let all = metric_rows.chain(std::iter::once(("same-instant RMS (rad)", aligned, 5)));
+    let median = result.update_times_us.iter().map(|t| t.0).collect();
+    let p99 = result.update_times_us.iter().map(|t| t.1).collect();
+    let all = metric_rows.chain([
+        ("median update (µs)", median, 1),
+        ("P99 update (µs)", p99, 1),
+        ("same-instant RMS (rad)", aligned, 5),
+    ]);
     for (name, vals, d) in all {
         let mut cells = vec![name.to_string()];
         cells.extend(vals.iter().map(|v| format!("{v:.d$}")));
@@ -464,6 +511,7 @@ mod tests {
             &[SolverKind::ActiveSet, SolverKind::Clarabel],
             &[FormulationKind::Condensed],
             &[],
+            &[],
         );
         assert_eq!(v.len(), 2);
         assert_eq!(v[1].label(), "tracking/clarabel/condensed");
@@ -471,9 +519,19 @@ mod tests {
             &[ScenarioSource::Builtin("tracking".into())],
             &[SolverKind::ActiveSet],
             &[FormulationKind::Condensed],
+            &[],
             &[100.0, 1000.0],
         );
         assert_eq!(v.len(), 2);
         assert_eq!(v[1].label(), "tracking/activeset/condensed@1000Hz");
+        let v = variants(
+            &[ScenarioSource::Defaults("ur5".into())],
+            &[SolverKind::ActiveSet],
+            &[FormulationKind::Condensed],
+            &[PredictionModelKind::Fixed, PredictionModelKind::AlongPlan],
+            &[1000.0],
+        );
+        assert_eq!(v.len(), 2);
+        assert_eq!(v[1].label(), "ur5/activeset/condensed/along_plan@1000Hz");
     }
 }

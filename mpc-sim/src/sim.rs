@@ -22,12 +22,13 @@
 use crate::hardware::SimulatedSystem;
 use crate::manager::{ControllerManager, ManagerError};
 use crate::plant::{Plant, PlantError};
-use crate::prediction::{prediction_model, PredictionModel};
+use crate::prediction::{prediction_model, PredictionModel, PredictionModelKind};
 use crate::record::RunLog;
 use crate::reference::SineReference;
-use crate::scenario::Scenario;
+use crate::scenario::{InitialEffort, Scenario};
 use model_urdf::validate::has_errors;
 use model_urdf::{Finding, LinearizeError, RigidBodyModel, UrdfError};
+use mpc_config::config::MpcConfig;
 use mpc_controller::{ControllerError, MpcController, ReferenceError, ReferenceWriter};
 use mpc_rosbag::BagError;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -50,6 +51,12 @@ pub enum SimError {
     /// Linearising the URDF model failed.
     #[error("prediction model: {0}")]
     Model(LinearizeError),
+    /// A prediction model this build cannot give the controller yet.
+    #[error("sim.prediction_model.kind: `{kind}` needs a controller that re-linearises the model every cycle, which is not wired yet; use `fixed`")]
+    PredictionModelUnavailable {
+        /// The kind asked for.
+        kind: PredictionModelKind,
+    },
     /// The plant could not be built or stepped.
     #[error("plant: {0}")]
     Plant(PlantError),
@@ -116,11 +123,6 @@ impl From<BagError> for SimError {
     fn from(e: BagError) -> Self {
         Self::Bag(e)
     }
-}
-
-/// The embedded RRBot description the plant and model are built from.
-pub fn rrbot_model() -> Result<RigidBodyModel, UrdfError> {
-    RigidBodyModel::from_urdf_str(crate::RRBOT_URDF)
 }
 
 /// Progress shared with a non-real-time thread (the progress bar): cycles done so far.
@@ -198,6 +200,9 @@ pub struct Simulation {
     period: Duration,
     period_ns: u64,
     physics_steps: u64,
+    /// The measured positions and velocities of a cycle, deinterleaved for the log.
+    positions: Vec<f64>,
+    velocities: Vec<f64>,
     cycle: u64,
     total_cycles: u64,
     summary: RunSummary,
@@ -234,21 +239,18 @@ pub struct ConfiguredController {
 /// node run it: checks the configuration against the URDF, linearises the prediction model,
 /// sets the parameters and the expected period, and configures.
 pub fn configured_controller(scenario: &Scenario) -> Result<ConfiguredController, SimError> {
-    let robot = rrbot_model()?;
+    let robot = scenario.robot.model.clone();
     let config = &scenario.config;
     let warnings = model_urdf::check_config(robot.chain(), config);
     if has_errors(&warnings) {
         return Err(SimError::Validation { findings: warnings });
     }
-    let prediction = prediction_model(&robot, &scenario.sim.prediction_model, config.dt)?;
     let mut controller = MpcController::new();
     controller.on_init().map_err(controller_err("on_init"))?;
     controller
         .set_parameters(scenario.parameters.clone())
         .map_err(controller_err("set_parameters"))?;
-    controller
-        .set_model(Box::new(prediction.model.clone()))
-        .map_err(controller_err("set_model"))?;
+    let prediction = give_prediction_model(&mut controller, &robot, scenario, config)?;
     controller
         .set_expected_period(Duration::from_nanos(scenario.period_ns()))
         .map_err(controller_err("set_expected_period"))?;
@@ -263,6 +265,33 @@ pub fn configured_controller(scenario: &Scenario) -> Result<ConfiguredController
     })
 }
 
+/// Gives the controller (initialised, parameters set, not configured) its prediction model
+/// for `sim.prediction_model.kind` — the one place the kind is wired — and returns the
+/// linearisation at `linearize_at` (the whole model for `fixed`; for the time-varying kinds,
+/// the model of the first cycle).
+///
+/// The time-varying kinds will set the controller's `prediction_model` parameter and hand it
+/// the URDF model's linearizer (`set_linearizer`, before `on_configure`); until the
+/// controller has one they are refused.
+fn give_prediction_model(
+    controller: &mut MpcController,
+    robot: &RigidBodyModel,
+    scenario: &Scenario,
+    config: &MpcConfig,
+) -> Result<PredictionModel, SimError> {
+    let settings = &scenario.sim.prediction_model;
+    let prediction = prediction_model(robot, settings, config.dt)?;
+    match settings.kind {
+        PredictionModelKind::Fixed => controller
+            .set_model(Box::new(prediction.model.clone()))
+            .map_err(controller_err("set_model"))?,
+        kind @ (PredictionModelKind::AtState | PredictionModelKind::AlongPlan) => {
+            return Err(SimError::PredictionModelUnavailable { kind })
+        }
+    }
+    Ok(prediction)
+}
+
 /// The plant of a scenario at its initial state (`sim.initial_state`, interleaved
 /// `[q₁, q̇₁, q₂, q̇₂]`), stepped at its physics rate.
 pub fn initial_plant(robot: RigidBodyModel, scenario: &Scenario) -> Result<Plant, SimError> {
@@ -271,6 +300,27 @@ pub fn initial_plant(robot: RigidBodyModel, scenario: &Scenario) -> Result<Plant
     let qd0: Vec<f64> = x0.iter().skip(1).step_by(2).copied().collect();
     let physics_dt = scenario.physics_step_ns() as f64 * 1e-9;
     Ok(Plant::new(robot, physics_dt, &q0, &qd0)?)
+}
+
+/// Puts the drives' effort before the first command: `sim.initial_effort` (zero, or the
+/// static hold `g(q(0))` written to the command interfaces).
+pub fn hold_initial_effort(hw: &mut SimulatedSystem, scenario: &Scenario) -> Result<(), SimError> {
+    if scenario.sim.initial_effort == InitialEffort::Zero {
+        return Ok(());
+    }
+    let hold = hw
+        .plant()
+        .model()
+        .static_hold(hw.plant().position())
+        .map_err(|e| SimError::Plant(PlantError::Dynamics(e)))?;
+    hw.command_values_mut().copy_from_slice(hold.as_slice());
+    match hw.write(Duration::ZERO, Duration::ZERO) {
+        crate::hardware::HardwareReturn::Ok => Ok(()),
+        crate::hardware::HardwareReturn::Error => Err(SimError::Plant(PlantError::BadValue {
+            what: "sim.initial_effort",
+            message: "the static hold at the initial positions is not finite".into(),
+        })),
+    }
 }
 
 /// Largest change of the recorded effort between two consecutive log entries divided by the
@@ -326,7 +376,8 @@ impl Simulation {
             robot,
         } = configured_controller(&scenario)?;
         let config = &scenario.config;
-        let hardware = SimulatedSystem::new(initial_plant(robot, &scenario)?);
+        let mut hardware = SimulatedSystem::new(initial_plant(robot, &scenario)?);
+        hold_initial_effort(&mut hardware, &scenario)?;
         let period_ns = scenario.period_ns();
         let period = Duration::from_nanos(period_ns);
         let mut manager = ControllerManager::new(hardware, controller)?;
@@ -365,8 +416,11 @@ impl Simulation {
             reference.message_len(),
             total_cycles as usize,
         );
+        let dof = manager.hardware().plant().dof();
         Ok(Self {
             physics_steps: scenario.physics_steps_per_cycle(),
+            positions: vec![0.0; dof],
+            velocities: vec![0.0; dof],
             warnings: findings,
             scenario,
             manager,
@@ -470,19 +524,16 @@ impl Simulation {
             .unwrap_or(&[]);
         // The state recorded is what the controller read at the cycle start.
         let state = hw.state_values();
-        let n = plant.dof();
-        let mut pos = [0.0; 8];
-        let mut vel = [0.0; 8];
-        for i in 0..n.min(8) {
-            pos[i] = state[2 * i];
-            vel[i] = state[2 * i + 1];
+        for i in 0..plant.dof() {
+            self.positions[i] = state[2 * i];
+            self.velocities[i] = state[2 * i + 1];
         }
         self.log.push(
             t_ns,
             diag,
             self.reference.last_message(),
-            &pos[..n],
-            &vel[..n],
+            &self.positions,
+            &self.velocities,
             plant.effort(),
         );
 

@@ -12,7 +12,8 @@
 //! ```
 //!
 //! The table and the plots are computed by mpc-report **from the bag**, exactly as
-//! `rrbot report --bags …` would, so what the folder shows is what the bag holds.
+//! `rrbot report --bags …` (or `mpc-sim report`) would, so what the folder shows is what the
+//! bag holds.
 
 use crate::record::RunLog;
 use crate::scenario::Scenario;
@@ -64,6 +65,8 @@ pub struct RunOutputs {
     pub report: Report,
     /// The simulation's counters.
     pub summary: RunSummary,
+    /// Those counters as the Markdown list in `report.md` ([`summary_markdown`]).
+    pub summary_md: String,
 }
 
 /// `YYYYmmdd-HHMMSS` in UTC, for folder names.
@@ -110,7 +113,7 @@ fn io(path: &Path) -> impl FnOnce(std::io::Error) -> OutputError + '_ {
     }
 }
 
-/// Plot labels for an RRBot run of `scenario`.
+/// Plot labels for a run of `scenario`: its joints, their efforts and effort limits.
 pub fn plot_options(scenario: &Scenario, title: String) -> PlotOptions {
     let joints = &scenario.config.joints;
     PlotOptions {
@@ -141,33 +144,26 @@ pub fn run_label(scenario: &Scenario, realtime: bool) -> String {
     )
 }
 
-/// `metadata.yaml` custom data describing the run.
+/// `metadata.yaml` custom data describing the run, keyed `<prefix>.scenario`, … with the
+/// robot's [`metadata_prefix`](crate::robot::Robot::metadata_prefix).
 pub fn custom_data(scenario: &Scenario, realtime: bool) -> BTreeMap<String, String> {
     let c = &scenario.config;
-    BTreeMap::from([
-        ("rrbot.scenario".to_string(), scenario.name.clone()),
+    let prefix = &scenario.robot.metadata_prefix;
+    [
+        ("scenario", scenario.name.clone()),
         (
-            "rrbot.solver".to_string(),
+            "solver",
             mpc_controller::backends::backend_name(c).to_string(),
         ),
-        (
-            "rrbot.formulation".to_string(),
-            c.formulation.name().to_string(),
-        ),
-        (
-            "rrbot.update_rate_hz".to_string(),
-            scenario.update_rate.to_string(),
-        ),
-        (
-            "rrbot.physics_rate_hz".to_string(),
-            scenario.sim.physics_rate.to_string(),
-        ),
-        (
-            "rrbot.duration_s".to_string(),
-            scenario.sim.duration.to_string(),
-        ),
-        ("rrbot.realtime".to_string(), realtime.to_string()),
-    ])
+        ("formulation", c.formulation.name().to_string()),
+        ("update_rate_hz", scenario.update_rate.to_string()),
+        ("physics_rate_hz", scenario.sim.physics_rate.to_string()),
+        ("duration_s", scenario.sim.duration.to_string()),
+        ("realtime", realtime.to_string()),
+    ]
+    .into_iter()
+    .map(|(k, v)| (format!("{prefix}.{k}"), v))
+    .collect()
 }
 
 /// Writes the bag of a finished simulation into `dir/bag`, then the scenario, the report and
@@ -208,16 +204,26 @@ pub fn write_log(
         mpc_controller::backends::backend_name(&scenario.config),
         scenario.config.formulation.name(),
     );
-    std::fs::write(&yaml_path, format!("{header}{}", scenario.yaml)).map_err(io(&yaml_path))?;
+    let body = if scenario.yaml.trim().is_empty() {
+        format!(
+            "# No scenario file: {}, in effect as follows.\n{}",
+            scenario.origin,
+            crate::effective::effective_yaml(scenario)
+        )
+    } else {
+        scenario.yaml.clone()
+    };
+    std::fs::write(&yaml_path, format!("{header}{body}")).map_err(io(&yaml_path))?;
 
     let run = RunData::load(&bag)?.with_name(scenario.name.clone());
     let report = Report::new(std::slice::from_ref(&run), &ReportOptions::default())?;
     let report_md = dir.join("report.md");
+    let summary_md = summary_markdown(summary, scenario.robot.position_note.as_ref());
     let text = format!(
         "# {}\n\n{}\n{}",
         run_label(scenario, summary.realtime),
         markdown_table(&report),
-        summary_markdown(summary)
+        summary_md
     );
     std::fs::write(&report_md, text).map_err(io(&report_md))?;
     let plots = if plots {
@@ -236,13 +242,18 @@ pub fn write_log(
         plots,
         report,
         summary: *summary,
+        summary_md,
     })
 }
 
-/// The simulation's own counters as a Markdown list.
-pub fn summary_markdown(s: &RunSummary) -> String {
-    let mut out =
-        format!(
+/// The simulation's own counters as a Markdown list; `note` is the robot's remark for a
+/// largest |q| above its threshold ([`Robot::position_note`](crate::robot::Robot::position_note)).
+pub fn summary_markdown(s: &RunSummary, note: Option<&(f64, String)>) -> String {
+    let note = match note {
+        Some((limit, text)) if s.max_abs_position > *limit => format!(" ({text})"),
+        _ => String::new(),
+    };
+    let mut out = format!(
         "Simulation: {} cycles, {:.2} s simulated in {:.2} s wall clock ({:.1}× real time{}).\n\n\
          - optimal / approximate / held cycles: {} / {} / {}\n\
          - controller deadline misses (compute time > period): {}\n\
@@ -264,7 +275,7 @@ pub fn summary_markdown(s: &RunSummary) -> String {
         s.deadline_misses,
         s.aligned_position_rms,
         s.max_abs_position,
-        if s.max_abs_position > 0.5 { " (the arm left the upright region)" } else { "" },
+        note,
         s.stop_hits,
         s.saturations,
         s.max_effort_rate,

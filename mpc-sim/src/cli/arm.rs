@@ -1,0 +1,179 @@
+//! The arguments of the `mpc-sim` binary's closed-loop subcommands: which arm (`--urdf`,
+//! `--tip-link`, `--lock`), which scenario file over its defaults (`--config`), and the
+//! subcommands built from them and the shared pieces.
+
+use crate::arm;
+use crate::bench::ScenarioSource;
+use crate::cli::args::{BackendSelect, CliError, SimOverrides, Tool};
+use crate::cli::bench::BenchMatrix;
+use crate::cli::report::ReportOptionsArgs;
+use crate::cli::run::RunArgs;
+use crate::cli::solve::SolveInputs;
+use crate::robot::Robot;
+use crate::scenario::{Overrides, Scenario};
+use clap::Args;
+use model_urdf::ChainOptions;
+use std::path::PathBuf;
+use std::sync::Arc;
+
+/// `mpc-sim`'s name in messages and its output root.
+pub const TOOL: Tool = Tool {
+    name: "mpc-sim",
+    out_root: "mpc-sim-out",
+};
+
+/// Parses `JOINT=POSITION`; the error says which half is wrong.
+pub fn parse_lock(s: &str) -> Result<(String, f64), String> {
+    let (joint, pos) = s
+        .split_once('=')
+        .ok_or_else(|| format!("`{s}`: expected JOINT=POSITION, e.g. panda_finger_joint1=0.02"))?;
+    let pos = pos
+        .trim()
+        .parse::<f64>()
+        .ok()
+        .filter(|p| p.is_finite())
+        .ok_or_else(|| format!("`{s}`: the position `{pos}` is not a finite number"))?;
+    Ok((joint.trim().to_string(), pos))
+}
+
+/// Which arm: its URDF and the chain options.
+#[derive(Debug, Clone, Args)]
+pub struct ArmSource {
+    /// URDF file of the arm: a serial chain of revolute/continuous/prismatic joints (mimic
+    /// joints allowed), or a tree with --tip-link. Every joint needs an effort limit.
+    #[arg(long, value_name = "FILE")]
+    pub urdf: PathBuf,
+    /// Control the chain from the root link to this link; every other branch of the tree is
+    /// folded in as a fixed body (e.g. `arm_left_7_link` of a humanoid).
+    #[arg(long, value_name = "LINK")]
+    pub tip_link: Option<String>,
+    /// Hold a joint at a position (rad or m) and fold it in as a fixed body, JOINT=POSITION;
+    /// repeat for several (e.g. a mimic gripper finger).
+    #[arg(long = "lock", value_name = "JOINT=POSITION", value_parser = parse_lock)]
+    pub lock: Vec<(String, f64)>,
+}
+
+impl ArmSource {
+    /// The arm's preset: its model and the defaults of [`crate::arm`].
+    pub fn robot(&self) -> Result<Arc<Robot>, CliError> {
+        let options = ChainOptions {
+            tip_link: self.tip_link.clone(),
+            locked: self.lock.clone(),
+        };
+        Ok(arm::load(&self.urdf, &options)?.shared())
+    }
+}
+
+/// Which arm and which scenario over its defaults, with which backend and formulation.
+#[derive(Debug, Clone, Args)]
+pub struct ArmScenario {
+    /// The arm.
+    #[command(flatten)]
+    pub arm: ArmSource,
+    /// A scenario YAML whose keys override the arm's defaults (a ros2_control parameter file:
+    /// `mpc_controller: ros__parameters: {...}`, `controller_manager: ros__parameters:
+    /// {update_rate: ...}`, and a `sim:` section with duration, physics_rate,
+    /// initial_state, reference, prediction_model). Without it: the defaults alone.
+    #[arg(long, short = 'c', value_name = "FILE")]
+    pub config: Option<PathBuf>,
+    /// Backend and formulation.
+    #[command(flatten)]
+    pub backend: BackendSelect,
+}
+
+impl ArmScenario {
+    /// Loads the arm and its scenario with `overrides` (the backend's taken from here).
+    pub fn load(&self, overrides: &SimOverrides) -> Result<Scenario, CliError> {
+        let robot = self.arm.robot()?;
+        let o: Overrides = overrides.with_backend(&self.backend);
+        Ok(match &self.config {
+            Some(path) => Scenario::from_file(&robot, path, &o)?,
+            None => Scenario::defaults(&robot, &robot.name, &o)?,
+        })
+    }
+}
+
+/// Arguments of `mpc-sim sim`.
+#[derive(Debug, Clone, Args)]
+pub struct SimArgs {
+    /// The arm and its scenario.
+    #[command(flatten)]
+    pub scenario: ArmScenario,
+    /// Overrides of the scenario's values.
+    #[command(flatten)]
+    pub overrides: SimOverrides,
+    /// Pacing and output folder.
+    #[command(flatten)]
+    pub run: RunArgs,
+}
+
+/// Arguments of `mpc-sim bench`.
+#[derive(Debug, Clone, Args)]
+pub struct BenchArgs {
+    /// The arm.
+    #[command(flatten)]
+    pub arm: ArmSource,
+    /// Scenario YAML files to compare, comma-separated, each over the arm's defaults.
+    /// Default: the defaults alone.
+    #[arg(long, value_name = "LIST", value_delimiter = ',')]
+    pub configs: Vec<PathBuf>,
+    /// What is varied, and for how long.
+    #[command(flatten)]
+    pub matrix: BenchMatrix,
+}
+
+/// Arguments of `mpc-sim report`.
+#[derive(Debug, Clone, Args)]
+pub struct ReportArgs {
+    /// Bags to report on: rosbag2 folders (metadata.yaml + .mcap), .mcap files, or folders
+    /// holding bags (searched one level deep, e.g. a `bench` variant folder). One table row
+    /// per bag, then the cycle-weighted aggregate and the clean aggregate.
+    #[arg(long, value_name = "DIR", num_args = 1.., required = true)]
+    pub bags: Vec<PathBuf>,
+    /// Plots, gate, format.
+    #[command(flatten)]
+    pub options: ReportOptionsArgs,
+}
+
+/// Arguments of `mpc-sim solve`.
+#[derive(Debug, Clone, Args)]
+pub struct SolveArgs {
+    /// The arm and its scenario.
+    #[command(flatten)]
+    pub scenario: ArmScenario,
+    /// The cycle's inputs.
+    #[command(flatten)]
+    pub inputs: SolveInputs,
+}
+
+/// `mpc-sim sim`.
+pub fn sim(args: &SimArgs) -> Result<(), CliError> {
+    let scenario = args.scenario.load(&args.overrides)?;
+    crate::cli::run::run(scenario, &args.run, &TOOL)
+}
+
+/// `mpc-sim bench`.
+pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
+    let robot = args.arm.robot()?;
+    let scenarios: Vec<ScenarioSource> = if args.configs.is_empty() {
+        vec![ScenarioSource::Defaults(robot.name.clone())]
+    } else {
+        args.configs
+            .iter()
+            .cloned()
+            .map(ScenarioSource::File)
+            .collect()
+    };
+    crate::cli::bench::run(robot, &scenarios, &args.matrix, &TOOL)
+}
+
+/// `mpc-sim report`.
+pub fn report(args: &ReportArgs) -> Result<(), CliError> {
+    crate::cli::report::report_bags(&args.bags, &args.options, true)
+}
+
+/// `mpc-sim solve`.
+pub fn solve(args: &SolveArgs) -> Result<(), CliError> {
+    let scenario = args.scenario.load(&SimOverrides::default())?;
+    crate::cli::solve::run(&scenario, &args.inputs)
+}

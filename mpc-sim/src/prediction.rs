@@ -1,0 +1,96 @@
+//! The controller's prediction model, derived from the same URDF as the plant: linearised at
+//! rest at `q₀` with the static-hold effort `u₀ = g(q₀)`, discretised exactly (zero-order
+//! hold) at the controller's `dt`:
+//!
+//! ```text
+//! x_{k+1} = A_d x_k + B_d u_k + c_d
+//! ```
+//!
+//! With `affine: false` the model is `A_d, B_d` alone (`c_d` dropped), as the original's
+//! hand-typed matrices were. At an equilibrium (upright at rest, `q₀ = 0`) `c_d` is zero
+//! anyway; away from one it carries the gravity the operating point does not balance.
+//!
+//! That is [`PredictionModelKind::Fixed`]. The time-varying kinds (`at_state`,
+//! `along_plan`: re-linearised every cycle from the URDF) are parsed already — scenario key
+//! `sim.prediction_model.kind`, `--prediction-model` — and refused when the controller is
+//! built ([`crate::sim::configured_controller`], the one place that gives the controller its
+//! model) until the controller can take a linearizer.
+
+use crate::scenario::PredictionModelSettings;
+use model_urdf::{DerivativeMethod, DiscreteLinearization, LinearizeError, RigidBodyModel};
+use mpc_traits::model::LtiModel;
+use nalgebra::DVector;
+use serde::Deserialize;
+use std::fmt;
+
+/// How the controller's prediction model follows the arm.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PredictionModelKind {
+    /// Linearised once, at rest at `linearize_at` with the static-hold effort, exact ZOH.
+    #[default]
+    Fixed,
+    /// Re-linearised about the measured state every cycle.
+    AtState,
+    /// Every stage linearised about the previous cycle's shifted predicted trajectory.
+    AlongPlan,
+}
+
+impl PredictionModelKind {
+    /// Every kind, in documentation order.
+    pub const ALL: [PredictionModelKind; 3] = [Self::Fixed, Self::AtState, Self::AlongPlan];
+
+    /// The name in scenario files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Fixed => "fixed",
+            Self::AtState => "at_state",
+            Self::AlongPlan => "along_plan",
+        }
+    }
+
+    /// Parses a name (`fixed`, `at_state`, `along_plan`); the error lists them.
+    pub fn parse(s: &str) -> Result<Self, String> {
+        Self::ALL
+            .into_iter()
+            .find(|k| k.name() == s)
+            .ok_or_else(|| {
+                format!("unknown prediction model `{s}`; expected fixed, at_state or along_plan")
+            })
+    }
+}
+
+impl fmt::Display for PredictionModelKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// The discretised linearisation and the model handed to the controller.
+#[derive(Debug, Clone)]
+pub struct PredictionModel {
+    /// The full ZOH linearisation (with `c_d`).
+    pub discrete: DiscreteLinearization,
+    /// What the controller gets (without `c_d` when `affine` is off).
+    pub model: LtiModel,
+}
+
+/// Builds the prediction model for `settings` at step `dt`.
+pub fn prediction_model(
+    robot: &RigidBodyModel,
+    settings: &PredictionModelSettings,
+    dt: f64,
+) -> Result<PredictionModel, LinearizeError> {
+    let lin = robot.linearize_static_hold(&settings.linearize_at, DerivativeMethod::Analytic)?;
+    let discrete = lin.discretize(dt)?;
+    let model = if settings.affine {
+        discrete.to_lti_model()?
+    } else {
+        LtiModel::new(
+            discrete.a.clone(),
+            discrete.b.clone(),
+            DVector::zeros(discrete.a.nrows()),
+        )?
+    };
+    Ok(PredictionModel { discrete, model })
+}

@@ -1,0 +1,64 @@
+//! The RRBot as a preset of the generic machinery ([`mpc_sim::robot::Robot`]): its embedded
+//! URDF, its built-in scenarios, and the historical defaults a scenario file's `sim:` section
+//! overrides (65 s, physics at 1 kHz, upright at rest, a 0.05 rad 0.5 Hz sine sent as a
+//! setpoint, linearised upright with the affine term). Its scenarios bring their whole
+//! controller section: the preset has no default parameters.
+
+use crate::scenario::BUILTIN;
+use model_urdf::RigidBodyModel;
+use mpc_sim::prediction::PredictionModelKind;
+use mpc_sim::robot::Robot;
+use mpc_sim::scenario::{
+    InitialEffort, PredictionModelSettings, ReferenceSettings, ReferenceVelocity, SimSettings,
+};
+use std::sync::{Arc, OnceLock};
+
+/// The `sim:` defaults of an RRBot scenario.
+pub fn sim_defaults() -> SimSettings {
+    SimSettings {
+        duration: 65.0,
+        physics_rate: 1000.0,
+        initial_state: vec![0.0; 4],
+        initial_effort: InitialEffort::Zero,
+        reference: ReferenceSettings {
+            amplitude: vec![0.05, 0.05],
+            frequency: 0.5,
+            offset: vec![0.0, 0.0],
+            velocity: ReferenceVelocity::Derivative,
+            preview: false,
+        },
+        prediction_model: PredictionModelSettings {
+            kind: PredictionModelKind::Fixed,
+            linearize_at: vec![0.0, 0.0],
+            affine: true,
+        },
+    }
+}
+
+/// The embedded RRBot description's dynamics.
+pub fn rrbot_model() -> RigidBodyModel {
+    // The description is part of the binary and parsed by this crate's tests: it cannot fail
+    // at run time.
+    RigidBodyModel::from_urdf_str(crate::RRBOT_URDF).expect("the embedded RRBot URDF parses")
+}
+
+/// The RRBot preset (built once, shared).
+pub fn robot() -> Arc<Robot> {
+    static ROBOT: OnceLock<Arc<Robot>> = OnceLock::new();
+    Arc::clone(ROBOT.get_or_init(|| {
+        Robot {
+            name: "rrbot".into(),
+            model: rrbot_model(),
+            parameters: None,
+            update_rate: 100.0,
+            sim: sim_defaults(),
+            builtins: BUILTIN
+                .iter()
+                .map(|(n, t)| (n.to_string(), t.to_string()))
+                .collect(),
+            metadata_prefix: "rrbot".into(),
+            position_note: Some((0.5, "the arm left the upright region".into())),
+        }
+        .shared()
+    }))
+}
