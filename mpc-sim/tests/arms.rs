@@ -1,0 +1,67 @@
+//! Real arms (PyPI example-robot-data, never copied here) in closed loop with their
+//! defaults: from rest at mid-range, tracking a 0.3 rad, 0.25 Hz sine on every joint, 100 Hz,
+//! the `fixed` prediction model. Every cycle solves, the run stays finite and the tracking
+//! error stays bounded.
+
+mod common;
+
+use model_urdf::example_robots as erd;
+use mpc_sim::sim::{RunSummary, Simulation};
+
+/// Runs `relative`'s defaults for `duration` s at 100 Hz.
+fn run(relative: &str, tip_link: Option<&str>, duration: f64) -> Option<RunSummary> {
+    let robot = common::robot(relative, tip_link)?;
+    let mut sim = Simulation::new(common::defaults(&robot, duration, 100.0)).unwrap();
+    let s = sim.run(false, None).unwrap();
+    assert_eq!(s.cycles, (duration * 100.0).round() as u64, "{relative}");
+    assert!(s.all_finite, "{relative}: {s:?}");
+    assert_eq!(s.update_errors + s.hardware_errors, 0, "{relative}: {s:?}");
+    Some(s)
+}
+
+/// Every cycle optimal, no hold, same-instant position RMS within `rms` rad.
+fn assert_tracks(relative: &str, s: &RunSummary, rms: f64) {
+    assert_eq!(s.optimal, s.cycles, "{relative}: 100 % solved: {s:?}");
+    assert_eq!(s.holds, 0, "{relative}: {s:?}");
+    assert!(
+        s.aligned_position_rms <= rms,
+        "{relative}: position RMS {} rad > {rms}",
+        s.aligned_position_rms
+    );
+}
+
+#[test]
+fn ur5_tracks_its_default_reference() {
+    if let Some(s) = run(erd::UR5, None, 1.5) {
+        assert_tracks("UR5", &s, 0.01);
+    }
+}
+
+#[test]
+fn xarm7_tracks_its_default_reference() {
+    if let Some(s) = run(erd::XARM7, None, 1.5) {
+        assert_tracks("xArm7", &s, 0.01);
+    }
+}
+
+#[test]
+fn kinova_tracks_its_default_reference() {
+    if let Some(s) = run(erd::KINOVA, None, 1.5) {
+        assert_tracks("Kinova", &s, 0.01);
+    }
+}
+
+#[test]
+fn z1_tracks_its_default_reference() {
+    if let Some(s) = run(erd::Z1, None, 1.5) {
+        assert_tracks("Z1", &s, 0.01);
+    }
+}
+
+/// The Panda's second finger mimics the first; Talos's left arm is a sub-chain of a
+/// humanoid tree. Both load and run (their tracking is not what is checked here).
+#[test]
+fn panda_with_its_fingers_and_the_talos_left_arm_load_and_run() {
+    run(erd::PANDA, None, 0.5);
+    run(erd::TALOS_REDUCED, Some("arm_left_7_link"), 0.5);
+}

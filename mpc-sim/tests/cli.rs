@@ -1,0 +1,134 @@
+//! The `mpc-sim` binary's closed-loop subcommands on a UR5: `sim` writes the same folder as
+//! `rrbot sim`, `report` reads it, `bench` compares variants, `solve` prints one cycle.
+
+mod common;
+
+use common::{mpc_sim, stderr, stdout, temp};
+use model_urdf::example_robots as erd;
+
+fn ur5() -> Option<String> {
+    common::urdf(erd::UR5).map(|p| p.to_string_lossy().into_owned())
+}
+
+#[test]
+fn sim_writes_its_folder_and_report_reads_it() {
+    let Some(ur5) = ur5() else { return };
+    let out = temp("sim");
+    let o = mpc_sim(&[
+        "sim",
+        "--urdf",
+        &ur5,
+        "--duration",
+        "0.5",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = stdout(&o);
+    assert!(text.contains("ur5"), "{text}");
+    for f in [
+        "bag/metadata.yaml",
+        "bag/bag_0.mcap",
+        "scenario.yaml",
+        "report.md",
+        "ur5_dashboard.png",
+        "ur5_latency.svg",
+    ] {
+        assert!(out.join(f).is_file(), "{f} missing");
+    }
+    let meta = std::fs::read_to_string(out.join("bag/metadata.yaml")).unwrap();
+    assert!(meta.contains("mpc_sim.scenario"), "{meta}");
+    let o = mpc_sim(&["report", "--bags", out.join("bag").to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains(" 50 "), "50 cycles: {}", stdout(&o));
+    std::fs::remove_dir_all(&out).ok();
+}
+
+#[test]
+fn bench_runs_variants_side_by_side_with_update_times_and_rms() {
+    let Some(ur5) = ur5() else { return };
+    let out = temp("bench");
+    let o = mpc_sim(&[
+        "bench",
+        "--urdf",
+        &ur5,
+        "--solvers",
+        "activeset",
+        "--rates",
+        "100,200",
+        "--runs",
+        "1",
+        "--duration",
+        "0.2",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = stdout(&o);
+    for needle in [
+        "median update (µs)",
+        "P99 update (µs)",
+        "same-instant RMS (rad)",
+        "ur5/activeset/condensed@200Hz",
+        "B/A",
+    ] {
+        assert!(text.contains(needle), "{needle}: {text}");
+    }
+    std::fs::remove_dir_all(&out).ok();
+    // A prediction model the controller cannot take yet is refused, naming it.
+    let o = mpc_sim(&[
+        "bench",
+        "--urdf",
+        &ur5,
+        "--prediction-models",
+        "fixed,along_plan",
+        "--runs",
+        "1",
+        "--duration",
+        "0.05",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    common::assert_clean_failure(&o, "along_plan");
+    std::fs::remove_dir_all(&out).ok();
+}
+
+#[test]
+fn solve_prints_one_cycle_of_the_arm() {
+    let Some(ur5) = ur5() else { return };
+    let o = mpc_sim(&["solve", "--urdf", &ur5, "--compact"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(v["status"], "Solved");
+    assert_eq!(v["u0"].as_array().unwrap().len(), 6);
+    assert_eq!(v["predicted_states"].as_array().unwrap().len(), 20);
+}
+
+#[test]
+fn a_scenario_file_overrides_the_defaults_key_by_key() {
+    let Some(ur5) = ur5() else { return };
+    let f = temp("slow.yaml");
+    std::fs::write(
+        &f,
+        "controller_manager:\n  ros__parameters:\n    update_rate: 200\n\
+         mpc_controller:\n  ros__parameters:\n    prediction_horizon: 10\n\
+         sim:\n  duration: 0.1\n  reference:\n    frequency: 0.1\n",
+    )
+    .unwrap();
+    let out = temp("slow");
+    let o = mpc_sim(&[
+        "sim",
+        "--urdf",
+        &ur5,
+        "--config",
+        f.to_str().unwrap(),
+        "--no-plots",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("0.1 s at 200 Hz"), "{}", stderr(&o));
+    assert!(stdout(&o).contains(" 20 "), "20 cycles: {}", stdout(&o));
+    std::fs::remove_dir_all(&out).ok();
+    std::fs::remove_file(&f).ok();
+}
