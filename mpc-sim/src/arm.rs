@@ -26,11 +26,13 @@
 //! affine term kept).
 //!
 //! Why these numbers: they track the default reference on a UR5 (the issue's test arm)
-//! within a few mrad RMS with every cycle solved, at 100 Hz and at 1 kHz, with the fixed
-//! model (docs/benchmarks.md has the measurements). `R` is small because it weighs the
-//! *absolute* effort, and the static hold of a stretched arm is tens of N·m: a larger `R`
-//! trades tracking for a smaller hold. The velocity weight removes the lag the position
-//! weight alone leaves (the reference carries its velocity).
+//! within ~1.5 mrad RMS with every cycle solved, at 100 Hz and at 1 kHz, with the fixed
+//! model (docs/simulator.md, docs/benchmarks.md); the position weight was raised until it
+//! stopped helping. `R` is small because it weighs the *absolute* effort, and the static hold
+//! of a stretched arm is tens of N·m. The velocity weight is low: the reference carries its
+//! velocity, and weighting it 10× more raised the UR5's error by 75 % when tuned. The
+//! terminal weight is `10 Q`, not the DARE: the Kinova's light, undamped wrist makes the
+//! DARE too ill-conditioned to converge, and on the UR5 the choice does not change the error.
 //!
 //! ```
 //! use mpc_sim::arm::arm_robot;
