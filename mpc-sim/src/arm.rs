@@ -15,7 +15,7 @@
 //! velocity reference its derivative and the N future samples sent as a preview, for
 //! [`DURATION`] s at [`UPDATE_RATE`] Hz, physics at [`PHYSICS_RATE`] Hz.
 //!
-//! **Controller** ([`PARAMETERS`] in order): horizon [`HORIZON`] at [`DT`] s; weights
+//! **Controller** ([`arm_parameters`]): horizon [`HORIZON`] at [`DT`] s; weights
 //! `Q = diag(`[`POSITION_WEIGHT`]`, `[`VELOCITY_WEIGHT`]`)` per joint, `R_j =`
 //! [`EFFORT_WEIGHT`]` / τ_max,j²`, `S_j =` [`EFFORT_RATE_WEIGHT`]` / τ_max,j²` (efforts
 //! weighted relative to each joint's own limit, so a 28 N·m wrist and a 150 N·m shoulder are
@@ -239,4 +239,26 @@ pub fn arm_parameters(chain: &Chain) -> Result<Parameters, ArmError> {
 pub fn load(path: &std::path::Path, options: &model_urdf::ChainOptions) -> Result<Robot, ArmError> {
     let chain = Chain::from_urdf_file_with(path, options)?;
     arm_robot(RigidBodyModel::new(chain))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_sine_is_clipped_inside_the_limits() {
+        let urdf = crate::RRBOT_URDF_FOR_TESTS;
+        let mut chain = Chain::from_urdf_str(urdf).unwrap();
+        assert_eq!(amplitudes(&chain), [AMPLITUDE, AMPLITUDE]);
+        chain.joints[0].limits.lower = Some(0.0);
+        chain.joints[0].limits.upper = Some(0.4);
+        chain.joints[1].limits.lower = Some(-0.04);
+        chain.joints[1].limits.upper = Some(0.04);
+        assert_eq!(start_positions(&chain), [0.2, 0.0]);
+        let a = amplitudes(&chain);
+        assert!((a[0] - 0.15).abs() < 1e-12 && a[1] == 0.0, "{a:?}");
+        chain.joints[0].limits.effort = None;
+        let e = arm_parameters(&chain).unwrap_err().to_string();
+        assert!(e.contains("joint1"), "{e}");
+    }
 }

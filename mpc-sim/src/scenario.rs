@@ -838,3 +838,54 @@ fn validate_reference(
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use model_urdf::RigidBodyModel;
+
+    fn arm() -> Arc<Robot> {
+        let model = RigidBodyModel::from_urdf_str(crate::RRBOT_URDF_FOR_TESTS).unwrap();
+        crate::arm::arm_robot(model).unwrap().shared()
+    }
+
+    fn load(robot: &Arc<Robot>, text: &str) -> Result<Scenario, ScenarioError> {
+        let origin = Origin::File("t.yaml".into());
+        Scenario::from_yaml_str(robot, "t", origin, text, &Overrides::default())
+    }
+
+    #[test]
+    fn a_file_overrides_the_robot_defaults_key_by_key() {
+        let robot = arm();
+        let d = Scenario::defaults(&robot, "rrbot", &Overrides::default()).unwrap();
+        assert_eq!(d.origin.to_string(), "the defaults of `rrbot`");
+        assert_eq!((d.sim.duration, d.update_rate), (20.0, 100.0));
+        let text = "mpc_controller:\n  ros__parameters:\n    prediction_horizon: 10\n\
+                    sim:\n  duration: 2.5\n  reference:\n    frequency: 0.1\n";
+        let s = load(&robot, text).unwrap();
+        assert_eq!(s.config.spec.horizon, 10);
+        assert_eq!(s.config.spec.weights.q, d.config.spec.weights.q);
+        assert_eq!(s.sim.duration, 2.5);
+        assert_eq!(s.sim.reference.frequency, 0.1);
+        assert_eq!(s.sim.reference.amplitude, d.sim.reference.amplitude);
+        assert_eq!(s.sim.prediction_model, d.sim.prediction_model);
+    }
+
+    #[test]
+    fn lists_that_no_longer_fit_the_robot_are_named() {
+        let robot = arm();
+        let e = load(
+            &robot,
+            "mpc_controller:\n  ros__parameters:\n    R_diag: [1.0]\n",
+        );
+        let e = e.unwrap_err().to_string();
+        assert!(
+            e.contains("`mpc_controller.ros__parameters.R_diag`: expected 2"),
+            "{e}"
+        );
+        let e = load(&robot, "sim:\n  initial_state: [0.0]\n").unwrap_err();
+        assert!(e.to_string().contains("`sim.initial_state`"), "{e}");
+        let e = load(&robot, "sim:\n  prediction_model:\n    kind: along_plan\n").unwrap();
+        assert_eq!(e.sim.prediction_model.kind, PredictionModelKind::AlongPlan);
+    }
+}

@@ -46,8 +46,8 @@ pub struct BenchMatrix {
     /// Pace every run to the wall clock (each takes its simulated duration).
     #[arg(long)]
     pub realtime: bool,
-    /// Benchmark folder (bags in <DIR>/<scenario>-<solver>-<formulation>/run_NN). Default:
-    /// bench-<UTC timestamp> under ./rrbot-out (rrbot) or ./mpc-sim-out (mpc-sim).
+    /// Benchmark folder (bags in `DIR/<scenario>-<solver>-<formulation>/run_NN`). Default:
+    /// `bench-<UTC timestamp>` under ./rrbot-out (rrbot) or ./mpc-sim-out (mpc-sim).
     #[arg(long, short = 'o', value_name = "DIR")]
     pub out: Option<PathBuf>,
 }

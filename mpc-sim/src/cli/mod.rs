@@ -7,7 +7,7 @@
 //!   its subcommands;
 //! - [`run`]: `sim` — one run with a progress bar, optionally paced and under SCHED_FIFO,
 //!   its folder written and its table printed;
-//! - [`bench`]: `bench` — variants side by side;
+//! - [`bench`](mod@bench): `bench` — variants side by side;
 //! - [`report`]: `report` — the table (and plots) of bags;
 //! - [`solve`]: `solve` — one cycle as JSON.
 //!

@@ -17,7 +17,7 @@ use std::time::Duration;
 #[derive(Debug, Clone, Default, Args)]
 pub struct RunArgs {
     /// Output folder for the run (bag/, scenario.yaml, report.md, dashboard and latency
-    /// plots). Default: <scenario>-<UTC timestamp> under ./rrbot-out (rrbot) or
+    /// plots). Default: `<scenario>-<UTC timestamp>` under ./rrbot-out (rrbot) or
     /// ./mpc-sim-out (mpc-sim). Must not already hold a bag.
     #[arg(long, short = 'o', value_name = "DIR")]
     pub out: Option<PathBuf>,
