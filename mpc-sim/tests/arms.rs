@@ -1,7 +1,7 @@
 //! Real arms (PyPI example-robot-data, never copied here) in closed loop with their
 //! defaults: from rest at mid-range, tracking a 0.3 rad, 0.25 Hz sine on every joint, 100 Hz,
 //! the `fixed` prediction model. Every cycle solves, the run stays finite and the tracking
-//! error stays bounded.
+//! error stays bounded (same-instant RMS ≤ 5 mrad over 1.5 s from rest; measured 1.7–2.3).
 
 mod common;
 
@@ -33,28 +33,28 @@ fn assert_tracks(relative: &str, s: &RunSummary, rms: f64) {
 #[test]
 fn ur5_tracks_its_default_reference() {
     if let Some(s) = run(erd::UR5, None, 1.5) {
-        assert_tracks("UR5", &s, 0.01);
+        assert_tracks("UR5", &s, 0.005);
     }
 }
 
 #[test]
 fn xarm7_tracks_its_default_reference() {
     if let Some(s) = run(erd::XARM7, None, 1.5) {
-        assert_tracks("xArm7", &s, 0.01);
+        assert_tracks("xArm7", &s, 0.005);
     }
 }
 
 #[test]
 fn kinova_tracks_its_default_reference() {
     if let Some(s) = run(erd::KINOVA, None, 1.5) {
-        assert_tracks("Kinova", &s, 0.01);
+        assert_tracks("Kinova", &s, 0.005);
     }
 }
 
 #[test]
 fn z1_tracks_its_default_reference() {
     if let Some(s) = run(erd::Z1, None, 1.5) {
-        assert_tracks("Z1", &s, 0.01);
+        assert_tracks("Z1", &s, 0.005);
     }
 }
 
