@@ -77,8 +77,10 @@ pub const VELOCITY_WEIGHT: f64 = 10.0;
 pub const EFFORT_WEIGHT: f64 = 1.0;
 /// `S_j · τ_max,j²`: the effort-change weight relative to the joint's effort limit.
 pub const EFFORT_RATE_WEIGHT: f64 = 10.0;
-/// The effort-rate limit, in effort limits per second (10: from 0 to the limit in 0.1 s).
-pub const EFFORT_RATE_PER_LIMIT: f64 = 10.0;
+/// The effort-rate limit, in effort limits per second (100: from 0 to the limit in 10 ms,
+/// one prediction step). At 10 per second it bound in the start-up transient and through
+/// the sine's turns, and tripled the UR5's tracking error (measured, docs/simulator.md).
+pub const EFFORT_RATE_PER_LIMIT: f64 = 100.0;
 /// The terminal weight `P_N = TERMINAL_SCALE · Q` (`terminal_cost: scaled_q`).
 pub const TERMINAL_SCALE: f64 = 10.0;
 /// Sine amplitude before clipping (rad).

@@ -11,10 +11,9 @@
 //! anyway; away from one it carries the gravity the operating point does not balance.
 //!
 //! That is [`PredictionModelKind::Fixed`]. The time-varying kinds (`at_state`,
-//! `along_plan`: re-linearised every cycle from the URDF) are parsed already — scenario key
-//! `sim.prediction_model.kind`, `--prediction-model` — and refused when the controller is
-//! built ([`crate::sim::configured_controller`], the one place that gives the controller its
-//! model) until the controller can take a linearizer.
+//! `along_plan`: re-linearised every cycle from the URDF by `model_urdf::UrdfLinearizer`,
+//! scenario key `sim.prediction_model.kind`, `--prediction-model`) start from the same model
+//! and are given to the controller in one place, [`crate::sim::configured_controller`].
 
 use crate::scenario::PredictionModelSettings;
 use model_urdf::{DerivativeMethod, DiscreteLinearization, LinearizeError, RigidBodyModel};

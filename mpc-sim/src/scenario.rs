@@ -156,8 +156,8 @@ pub struct ReferenceSettings {
 /// How the controller's prediction model is derived from the URDF.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PredictionModelSettings {
-    /// `kind`: linearised once at the start (`fixed`, the only one wired so far), or
-    /// re-linearised every cycle (`at_state`, `along_plan`).
+    /// `kind`: linearised once at the start (`fixed`), or re-linearised from the URDF every
+    /// cycle (`at_state`, `along_plan`).
     pub kind: PredictionModelKind,
     /// Joint positions `q₀` of the operating point (rad); at rest, with the static-hold
     /// effort `u₀ = g(q₀)`.

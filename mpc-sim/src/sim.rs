@@ -29,6 +29,7 @@ use crate::scenario::{InitialEffort, Scenario};
 use model_urdf::validate::has_errors;
 use model_urdf::{Finding, LinearizeError, RigidBodyModel, UrdfError};
 use mpc_config::config::MpcConfig;
+use mpc_config::params::ParamValue;
 use mpc_controller::{ControllerError, MpcController, ReferenceError, ReferenceWriter};
 use mpc_rosbag::BagError;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -51,12 +52,6 @@ pub enum SimError {
     /// Linearising the URDF model failed.
     #[error("prediction model: {0}")]
     Model(LinearizeError),
-    /// A prediction model this build cannot give the controller yet.
-    #[error("sim.prediction_model.kind: `{kind}` needs a controller that re-linearises the model every cycle, which is not wired yet; use `fixed`")]
-    PredictionModelUnavailable {
-        /// The kind asked for.
-        kind: PredictionModelKind,
-    },
     /// The plant could not be built or stepped.
     #[error("plant: {0}")]
     Plant(PlantError),
@@ -268,11 +263,11 @@ pub fn configured_controller(scenario: &Scenario) -> Result<ConfiguredController
 /// Gives the controller (initialised, parameters set, not configured) its prediction model
 /// for `sim.prediction_model.kind` — the one place the kind is wired — and returns the
 /// linearisation at `linearize_at` (the whole model for `fixed`; for the time-varying kinds,
-/// the model of the first cycle).
+/// the configured model, which a `dare` terminal weight is computed for).
 ///
-/// The time-varying kinds will set the controller's `prediction_model` parameter and hand it
-/// the URDF model's linearizer (`set_linearizer`, before `on_configure`); until the
-/// controller has one they are refused.
+/// The time-varying kinds set the controller's `prediction_model` parameter and hand it the
+/// URDF model's allocation-free linearizer (`model_urdf::UrdfLinearizer`), which
+/// re-linearises and discretises every stage each cycle.
 fn give_prediction_model(
     controller: &mut MpcController,
     robot: &RigidBodyModel,
@@ -281,13 +276,17 @@ fn give_prediction_model(
 ) -> Result<PredictionModel, SimError> {
     let settings = &scenario.sim.prediction_model;
     let prediction = prediction_model(robot, settings, config.dt)?;
-    match settings.kind {
-        PredictionModelKind::Fixed => controller
-            .set_model(Box::new(prediction.model.clone()))
-            .map_err(controller_err("set_model"))?,
-        kind @ (PredictionModelKind::AtState | PredictionModelKind::AlongPlan) => {
-            return Err(SimError::PredictionModelUnavailable { kind })
-        }
+    controller
+        .set_model(Box::new(prediction.model.clone()))
+        .map_err(controller_err("set_model"))?;
+    if settings.kind != PredictionModelKind::Fixed {
+        let name = ParamValue::String(settings.kind.name().to_string());
+        controller
+            .set_parameter("prediction_model", name)
+            .map_err(controller_err("set_parameter"))?;
+        controller
+            .set_linearizer(Box::new(robot.linearizer()))
+            .map_err(controller_err("set_linearizer"))?;
     }
     Ok(prediction)
 }

@@ -75,7 +75,7 @@ fn bench_runs_variants_side_by_side_with_update_times_and_rms() {
         assert!(text.contains(needle), "{needle}: {text}");
     }
     std::fs::remove_dir_all(&out).ok();
-    // A prediction model the controller cannot take yet is refused, naming it.
+    // The fixed and a re-linearised model side by side in one run.
     let o = mpc_sim(&[
         "bench",
         "--urdf",
@@ -89,7 +89,9 @@ fn bench_runs_variants_side_by_side_with_update_times_and_rms() {
         "--out",
         out.to_str().unwrap(),
     ]);
-    common::assert_clean_failure(&o, "along_plan");
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains("along_plan"), "{text}");
     std::fs::remove_dir_all(&out).ok();
 }
 
