@@ -257,14 +257,7 @@ impl CondensedQp {
     ) -> Result<Self, ConfigError> {
         let (nx, nu, n) = (model.nx(), model.nu(), spec.horizon);
         spec.validate(nx, nu)?;
-        // A changing model brings stage 0 over the first interval with its first update
-        // (before any solve): resampling the configured one would be wasted, and fails for
-        // stiff models whose `dt` transition has eigenvalues near 0.
-        let staged = if time_varying {
-            GridModel::unresampled(model)
-        } else {
-            GridModel::new(model, grid)?
-        };
+        let staged = GridModel::for_build(model, grid, time_varying)?;
         let ns = spec.n_soft();
         let dims = MpcDims {
             nx,

@@ -147,6 +147,43 @@ impl<'a> GridModel<'a> {
     pub fn unresampled(base: &'a dyn ModelBase) -> Self {
         Self { base, first: None }
     }
+
+    /// The staged model a formulation is built from: [`new`](Self::new), or for a model
+    /// that will change, [`unresampled`](Self::unresampled) — its first update (before any
+    /// solve) brings stage 0 over the first interval, so resampling the configured one would
+    /// be wasted, and it fails for stiff models whose `dt` transition has eigenvalues near 0.
+    pub fn for_build(
+        base: &'a dyn ModelBase,
+        grid: PredictionGrid,
+        time_varying: bool,
+    ) -> Result<Self, ConfigError> {
+        if time_varying {
+            Ok(Self::unresampled(base))
+        } else {
+            Self::new(base, grid)
+        }
+    }
+}
+
+/// Checks that a model given to `update_model` has the formulation's sizes.
+pub(crate) fn check_model_size(
+    staged: &dyn ModelBase,
+    nx: usize,
+    nu: usize,
+) -> Result<(), mpc_traits::SolverError> {
+    for (what, expected, got) in [
+        ("model (nx)", nx, staged.nx()),
+        ("model (nu)", nu, staged.nu()),
+    ] {
+        if expected != got {
+            return Err(mpc_traits::SolverError::Dimension {
+                what,
+                expected,
+                got,
+            });
+        }
+    }
+    Ok(())
 }
 
 impl ModelBase for GridModel<'_> {

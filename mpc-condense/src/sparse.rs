@@ -262,14 +262,7 @@ impl SparseQp {
     ) -> Result<Self, ConfigError> {
         let (nx, nu, n) = (model.nx(), model.nu(), spec.horizon);
         spec.validate(nx, nu)?;
-        // A changing model brings stage 0 over the first interval with its first update
-        // (before any solve): resampling the configured one would be wasted, and fails for
-        // stiff models whose `dt` transition has eigenvalues near 0.
-        let staged = if time_varying {
-            GridModel::unresampled(model)
-        } else {
-            GridModel::new(model, grid)?
-        };
+        let staged = GridModel::for_build(model, grid, time_varying)?;
         let ns = spec.n_soft();
         let dims = MpcDims {
             nx,
@@ -351,14 +344,7 @@ impl SparseQp {
     /// [`refresh`](Self::refresh) uses; the Hessian does not depend on the model. No
     /// allocation. Pass the new `A` values ([`problem`](Self::problem)) to the backend.
     pub fn update_model(&mut self, staged: &dyn ModelBase) -> Result<(), SolverError> {
-        let (nx, nu) = (self.dims.nx, self.dims.nu);
-        if staged.nx() != nx || staged.nu() != nu {
-            return Err(SolverError::Dimension {
-                what: "model (nx)",
-                expected: nx,
-                got: staged.nx(),
-            });
-        }
+        crate::grid::check_model_size(staged, self.dims.nx, self.dims.nu)?;
         let Some(sources) = &self.a_sources else {
             return Err(SolverError::InvalidData(
                 "this sparse QP was built for a fixed model (use SparseQp::time_varying)".into(),

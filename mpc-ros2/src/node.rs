@@ -584,6 +584,31 @@ impl Drop for MpcNode {
     }
 }
 
+/// A service server `fqn/service` of type `package/srv/ty` with the node's QoS.
+fn service_server<Req, Resp>(
+    node: &mut Node,
+    fqn: &str,
+    m: ros2_client::ServiceMapping,
+    package: &str,
+    service: &str,
+    ty: &str,
+) -> Result<Server<Req, Resp>, NodeError>
+where
+    Req: ros2_client::Message + Clone + 'static,
+    Resp: ros2_client::Message + 'static,
+{
+    let name = Name::new(fqn, service)
+        .map_err(|e| NodeError::dds(format!("service name {fqn}/{service}"), e))?;
+    node.create_server(
+        m,
+        &name,
+        &ServiceTypeName::new(package, ty),
+        dds::service(),
+        dds::service(),
+    )
+    .map_err(|e| NodeError::dds(format!("the {fqn}/{service} service"), e))
+}
+
 impl Services {
     fn create(
         node: &mut Node,
@@ -591,41 +616,35 @@ impl Services {
         mapping: crate::config::ServiceMapping,
     ) -> Result<Self, NodeError> {
         let m = mapping.to_ros2_client();
-        fn server<Req, Resp>(
-            node: &mut Node,
-            fqn: &str,
-            m: ros2_client::ServiceMapping,
-            service: &str,
-            ty: &str,
-        ) -> Result<Server<Req, Resp>, NodeError>
-        where
-            Req: ros2_client::Message + Clone + 'static,
-            Resp: ros2_client::Message + 'static,
-        {
-            let name = Name::new(fqn, service)
-                .map_err(|e| NodeError::dds(format!("service name {fqn}/{service}"), e))?;
-            node.create_server(
-                m,
-                &name,
-                &ServiceTypeName::new("rcl_interfaces", ty),
-                dds::service(),
-                dds::service(),
-            )
-            .map_err(|e| NodeError::dds(format!("the {fqn}/{service} service"), e))
-        }
+        const PACKAGE: &str = "rcl_interfaces";
         Ok(Self {
-            get: server(node, fqn, m, "get_parameters", "GetParameters")?,
-            get_types: server(node, fqn, m, "get_parameter_types", "GetParameterTypes")?,
-            set: server(node, fqn, m, "set_parameters", "SetParameters")?,
-            set_atomically: server(
+            get: service_server(node, fqn, m, PACKAGE, "get_parameters", "GetParameters")?,
+            get_types: service_server(
                 node,
                 fqn,
                 m,
+                PACKAGE,
+                "get_parameter_types",
+                "GetParameterTypes",
+            )?,
+            set: service_server(node, fqn, m, PACKAGE, "set_parameters", "SetParameters")?,
+            set_atomically: service_server(
+                node,
+                fqn,
+                m,
+                PACKAGE,
                 "set_parameters_atomically",
                 "SetParametersAtomically",
             )?,
-            list: server(node, fqn, m, "list_parameters", "ListParameters")?,
-            describe: server(node, fqn, m, "describe_parameters", "DescribeParameters")?,
+            list: service_server(node, fqn, m, PACKAGE, "list_parameters", "ListParameters")?,
+            describe: service_server(
+                node,
+                fqn,
+                m,
+                PACKAGE,
+                "describe_parameters",
+                "DescribeParameters",
+            )?,
         })
     }
 }
@@ -637,49 +656,31 @@ impl LifecycleServices {
         mapping: crate::config::ServiceMapping,
     ) -> Result<Self, NodeError> {
         let m = mapping.to_ros2_client();
-        fn server<Req, Resp>(
-            node: &mut Node,
-            fqn: &str,
-            m: ros2_client::ServiceMapping,
-            service: &str,
-            ty: &str,
-        ) -> Result<Server<Req, Resp>, NodeError>
-        where
-            Req: ros2_client::Message + Clone + 'static,
-            Resp: ros2_client::Message + 'static,
-        {
-            let name = Name::new(fqn, service)
-                .map_err(|e| NodeError::dds(format!("service name {fqn}/{service}"), e))?;
-            node.create_server(
-                m,
-                &name,
-                &ServiceTypeName::new("lifecycle_msgs", ty),
-                dds::service(),
-                dds::service(),
-            )
-            .map_err(|e| NodeError::dds(format!("the {fqn}/{service} service"), e))
-        }
+        const PACKAGE: &str = "lifecycle_msgs";
         Ok(Self {
-            get_state: server(node, fqn, m, "get_state", "GetState")?,
-            change_state: server(node, fqn, m, "change_state", "ChangeState")?,
-            get_available_states: server(
+            get_state: service_server(node, fqn, m, PACKAGE, "get_state", "GetState")?,
+            change_state: service_server(node, fqn, m, PACKAGE, "change_state", "ChangeState")?,
+            get_available_states: service_server(
                 node,
                 fqn,
                 m,
+                PACKAGE,
                 "get_available_states",
                 "GetAvailableStates",
             )?,
-            get_available_transitions: server(
+            get_available_transitions: service_server(
                 node,
                 fqn,
                 m,
+                PACKAGE,
                 "get_available_transitions",
                 "GetAvailableTransitions",
             )?,
-            get_transition_graph: server(
+            get_transition_graph: service_server(
                 node,
                 fqn,
                 m,
+                PACKAGE,
                 "get_transition_graph",
                 "GetAvailableTransitions",
             )?,

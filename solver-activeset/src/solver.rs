@@ -167,7 +167,21 @@ impl Solver {
     pub fn update_hessian(&mut self, h: &[f64]) -> Result<(), SolverError> {
         let start = Instant::now();
         crate::problem::validate_hessian(self.problem.num_variables(), h)?;
-        if let Err(e) = self.transform.refactor(h, self.problem.constraint_matrix()) {
+        self.refactor_with(Some(h))?;
+        self.info.setup_time = start.elapsed();
+        Ok(())
+    }
+
+    /// Refactors with the new `h` (or the `H` in force) and the `A` in force; on failure
+    /// refactors the previous `H` again and keeps it. No allocation.
+    fn refactor_with(&mut self, h: Option<&[f64]>) -> Result<(), SolverError> {
+        self.ws.factor_valid = false;
+        let a = self.problem.constraint_matrix();
+        let result = match h {
+            Some(h) => self.transform.refactor(h, a),
+            None => self.transform.refactor(self.problem.hessian(), a),
+        };
+        if let Err(e) = result {
             self.transform
                 .refactor(self.problem.hessian(), self.problem.constraint_matrix())
                 .expect("the previous Hessian factored before");
@@ -176,9 +190,9 @@ impl Solver {
                 pivot: e.pivot,
             });
         }
-        self.problem.update_hessian(h)?;
-        self.ws.factor_valid = false;
-        self.info.setup_time = start.elapsed();
+        if let Some(h) = h {
+            self.problem.update_hessian(h)?;
+        }
         Ok(())
     }
 
@@ -187,10 +201,8 @@ impl Solver {
     pub fn update_constraint_matrix(&mut self, a: &[f64]) -> Result<(), SolverError> {
         let start = Instant::now();
         self.problem.update_constraint_matrix(a)?;
-        self.transform
-            .refactor(self.problem.hessian(), self.problem.constraint_matrix())
-            .expect("H is unchanged and factored before");
-        self.ws.factor_valid = false;
+        // H is unchanged and factored before: this cannot fail.
+        self.refactor_with(None)?;
         self.info.setup_time = start.elapsed();
         Ok(())
     }
@@ -214,24 +226,7 @@ impl Solver {
             self.problem.update_constraint_matrix(a)?;
         }
         self.transform.disable_gram_cache();
-        self.ws.factor_valid = false;
-        let a = self.problem.constraint_matrix();
-        let result = match h {
-            Some(h) => self.transform.refactor(h, a),
-            None => self.transform.refactor(self.problem.hessian(), a),
-        };
-        if let Err(e) = result {
-            self.transform
-                .refactor(self.problem.hessian(), self.problem.constraint_matrix())
-                .expect("the previous Hessian factored before");
-            return Err(SolverError::NotPositiveDefinite {
-                index: e.index,
-                pivot: e.pivot,
-            });
-        }
-        if let Some(h) = h {
-            self.problem.update_hessian(h)?;
-        }
+        self.refactor_with(h)?;
         self.info.setup_time = start.elapsed();
         Ok(())
     }

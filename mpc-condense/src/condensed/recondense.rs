@@ -99,14 +99,7 @@ impl CondensedQp {
     /// [`refresh`](Self::refresh) uses them. No allocation. Pass the new `P` and `A` values
     /// ([`problem`](Self::problem)) to the backend.
     pub fn update_model(&mut self, staged: &dyn ModelBase) -> Result<(), SolverError> {
-        let (nx, nu) = (self.dims.nx, self.dims.nu);
-        if staged.nx() != nx || staged.nu() != nu {
-            return Err(SolverError::Dimension {
-                what: "model (nx)",
-                expected: nx,
-                got: staged.nx(),
-            });
-        }
+        crate::grid::check_model_size(staged, self.dims.nx, self.dims.nu)?;
         let Some(mut scratch) = self.ltv.take() else {
             return Err(SolverError::InvalidData(
                 "this condensed QP was built for a fixed model (use CondensedQp::time_varying)"
