@@ -47,11 +47,25 @@ pub(crate) struct NotPositiveDefinite {
     pub(crate) pivot: f64,
 }
 
+/// Where `H`'s trailing diagonal block starts: the smallest `b` such that every row `i ≥ b`
+/// has no entry left of its diagonal (for MPC QPs, the soft-constraint slacks, which `H`
+/// weighs on the diagonal alone). Rows from `b` on are then trivial in the factorisation and
+/// its inverse. `O(n²)` reads.
+pub(crate) fn diagonal_tail_start(n: usize, h: &[f64]) -> usize {
+    let mut b = n;
+    while b > 0 && h[(b - 1) * n..(b - 1) * n + (b - 1)].iter().all(|v| *v == 0.0) {
+        b -= 1;
+    }
+    b
+}
+
 /// Cholesky factorisation `H = L Lᵀ`.
 ///
 /// `h` holds the symmetric `n × n` matrix (only its lower triangle is read, row-major,
 /// which for a symmetric matrix equals column-major upper). `l` receives `L` row-major
-/// with an explicit zero upper triangle.
+/// with an explicit zero upper triangle. Rows from [`diagonal_tail_start`] on are the square
+/// roots of their diagonal alone (their products with earlier rows are exact zeros, so the
+/// result is the same to the bit).
 pub(crate) fn cholesky_in_place(
     n: usize,
     h: &[f64],
@@ -60,8 +74,10 @@ pub(crate) fn cholesky_in_place(
     debug_assert_eq!(h.len(), n * n);
     debug_assert_eq!(l.len(), n * n);
     l.fill(0.0);
+    let tail = diagonal_tail_start(n, h);
     for i in 0..n {
-        for j in 0..=i {
+        let first = if i >= tail { i } else { 0 };
+        for j in first..=i {
             let s = h[i * n + j] - dot(&l[i * n..i * n + j], &l[j * n..j * n + j]);
             if i == j {
                 // A relative pivot test: cancellation leaves noise of order eps·H_ii.
@@ -81,12 +97,15 @@ pub(crate) fn cholesky_in_place(
 ///
 /// Row `k` of `L⁻ᵀ` is column `k` of `L⁻¹`, i.e. the solution of `L x = e_k`,
 /// which is zero above index `k`; rows are written in place one at a time.
-pub(crate) fn inverse_transpose_of_lower(n: usize, l: &[f64], rinv: &mut [f64]) {
+///
+/// With `tail` from [`diagonal_tail_start`], rows `i ≥ tail` of `L` are diagonal, so row `k`
+/// of `R⁻¹` is zero from `max(k + 1, tail)` on (skipped: exact zeros).
+pub(crate) fn inverse_transpose_of_lower(n: usize, tail: usize, l: &[f64], rinv: &mut [f64]) {
     rinv.fill(0.0);
     for k in 0..n {
         let row = &mut rinv[k * n..(k + 1) * n];
         row[k] = 1.0 / l[k * n + k];
-        for i in k + 1..n {
+        for i in k + 1..tail.max(k + 1).min(n) {
             let s = dot(&l[i * n + k..i * n + i], &row[k..i]);
             row[i] = -s / l[i * n + i];
         }
@@ -116,7 +135,7 @@ mod tests {
         let mut l = vec![0.0; n * n];
         cholesky_in_place(n, &m, &mut l).unwrap();
         let mut rinv = vec![0.0; n * n];
-        inverse_transpose_of_lower(n, &l, &mut rinv);
+        inverse_transpose_of_lower(n, diagonal_tail_start(n, &m), &l, &mut rinv);
         // Rinv Rinvᵀ = H⁻¹  ⇒  H · Rinv Rinvᵀ = I.
         for i in 0..n {
             for j in 0..n {
@@ -128,6 +147,35 @@ mod tests {
                 let expect = if i == j { 1.0 } else { 0.0 };
                 assert!((s - expect).abs() < 1e-12, "({i},{j}) = {s}");
             }
+        }
+    }
+
+    /// A dense block followed by a diagonal one (slacks): the tail is found, and the factor
+    /// and the inverse are those of the dense path to the bit.
+    #[test]
+    fn a_diagonal_tail_gives_the_same_factor_and_inverse() {
+        let n = 6;
+        let mut h = vec![0.0; n * n];
+        let dense = [4.0, 1.0, 0.5, 1.0, 3.0, 0.2, 0.5, 0.2, 2.0];
+        for i in 0..3 {
+            for j in 0..3 {
+                h[i * n + j] = dense[i * 3 + j];
+            }
+        }
+        for i in 3..n {
+            h[i * n + i] = 0.5 + i as f64;
+        }
+        assert_eq!(diagonal_tail_start(n, &h), 3);
+        assert_eq!(diagonal_tail_start(3, &dense), 3);
+        let mut l = vec![0.0; n * n];
+        cholesky_in_place(n, &h, &mut l).unwrap();
+        let (mut fast, mut full) = (vec![0.0; n * n], vec![0.0; n * n]);
+        inverse_transpose_of_lower(n, 3, &l, &mut fast);
+        inverse_transpose_of_lower(n, n, &l, &mut full);
+        assert_eq!(fast, full);
+        for i in 3..n {
+            assert_eq!(l[i * n + i], h[i * n + i].sqrt());
+            assert!(l[i * n..i * n + i].iter().all(|v| *v == 0.0));
         }
     }
 

@@ -13,7 +13,7 @@
 //! in MPC problems many rows are shorter still (slack columns decoupled in `H`), so
 //! dot products run over the overlap of the segments only.
 
-use crate::linalg::{axpy, cholesky_in_place, inverse_transpose_of_lower};
+use crate::linalg::{axpy, cholesky_in_place, diagonal_tail_start, inverse_transpose_of_lower};
 use crate::rows::SegmentedRows;
 
 pub(crate) use crate::linalg::NotPositiveDefinite;
@@ -104,8 +104,11 @@ impl Transform {
         self.a.index();
         let values = self.rows.values_mut();
         let (rinv, general) = values.split_at_mut(n * n);
-        inverse_transpose_of_lower(n, &self.l, rinv);
-        // m_{n+i} = Σ_k a_ik · (row k of R⁻¹); row k of R⁻¹ is zero before column k.
+        // Rows from `tail` on (slacks) are diagonal in H, hence in L and R⁻¹.
+        let tail = diagonal_tail_start(n, h);
+        inverse_transpose_of_lower(n, tail, &self.l, rinv);
+        // m_{n+i} = Σ_k a_ik · (row k of R⁻¹); row k of R⁻¹ is zero before column k, and
+        // from `tail` on for k < tail (only its diagonal for k ≥ tail).
         for i in 0..m {
             let out = &mut general[i * n..(i + 1) * n];
             out.fill(0.0);
@@ -113,7 +116,8 @@ impl Transform {
             for &(s, e) in self.a.segments(i) {
                 for k in s as usize..e as usize {
                     if ai[k] != 0.0 {
-                        axpy(ai[k], &rinv[k * n + k..(k + 1) * n], &mut out[k..]);
+                        let end = if k < tail { tail } else { k + 1 };
+                        axpy(ai[k], &rinv[k * n + k..k * n + end], &mut out[k..end]);
                     }
                 }
             }
