@@ -266,7 +266,7 @@ impl QpSolver for ActiveSetSolver {
         let h = p_values.map(|_| self.h_dense.as_slice());
         let result = self
             .inner
-            .update_matrices(h, a_values.map(|_| self.a_dense.as_slice()));
+            .update_matrices_prechecked(h, a_values.map(|_| self.a_dense.as_slice()));
         if result.is_err() {
             // Keep the dense copy in step with the Hessian still in force.
             self.h_dense.copy_from_slice(self.inner.problem().hessian());

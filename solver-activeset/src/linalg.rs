@@ -53,7 +53,11 @@ pub(crate) struct NotPositiveDefinite {
 /// its inverse. `O(n²)` reads.
 pub(crate) fn diagonal_tail_start(n: usize, h: &[f64]) -> usize {
     let mut b = n;
-    while b > 0 && h[(b - 1) * n..(b - 1) * n + (b - 1)].iter().all(|v| *v == 0.0) {
+    while b > 0
+        && h[(b - 1) * n..(b - 1) * n + (b - 1)]
+            .iter()
+            .all(|v| *v == 0.0)
+    {
         b -= 1;
     }
     b

@@ -285,6 +285,12 @@ impl DenseQp {
         Ok(())
     }
 
+    /// Replaces `A` without validation (lengths and finiteness checked by the caller: the
+    /// `QpSolver` adapter checks the CSC values it scatters).
+    pub(crate) fn set_constraint_matrix_unchecked(&mut self, a: &[f64]) {
+        self.a.copy_from_slice(a);
+    }
+
     /// Replaces `f` and all bounds without validation: for callers that validated the
     /// same conditions already (the `QpSolver` adapter runs the framework's checks).
     pub(crate) fn set_unchecked(&mut self, f: Option<&[f64]>, bounds: Option<BoundSlices<'_>>) {

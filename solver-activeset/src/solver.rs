@@ -218,12 +218,27 @@ impl Solver {
         h: Option<&[f64]>,
         a: Option<&[f64]>,
     ) -> Result<(), SolverError> {
-        let start = Instant::now();
         if let Some(h) = h {
             crate::problem::validate_hessian(self.problem.num_variables(), h)?;
         }
         if let Some(a) = a {
             self.problem.update_constraint_matrix(a)?;
+        }
+        self.update_matrices_prechecked(h, None)
+    }
+
+    /// [`update_matrices`](Self::update_matrices) for data checked by the caller: `h`
+    /// symmetric, finite and `n × n`, `a` finite and `m × n` (the `QpSolver` adapter scatters
+    /// checked CSC values, symmetric by construction). Per cycle these `O(n² + m·n)` passes
+    /// were a tenth of a time-varying cycle.
+    pub(crate) fn update_matrices_prechecked(
+        &mut self,
+        h: Option<&[f64]>,
+        a: Option<&[f64]>,
+    ) -> Result<(), SolverError> {
+        let start = Instant::now();
+        if let Some(a) = a {
+            self.problem.set_constraint_matrix_unchecked(a);
         }
         self.transform.disable_gram_cache();
         self.refactor_with(h)?;
