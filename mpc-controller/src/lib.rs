@@ -123,6 +123,18 @@
 //! 5. write the command (finite and within limits by construction), fill the diagnostics,
 //!    compare the cycle's own compute time with the expected period (flag a miss), publish.
 //!
+//! With a time-varying prediction model (`prediction_model: at_state | along_plan`, a
+//! [`Linearizer`](mpc_traits::model::Linearizer) given with
+//! [`set_linearizer`](MpcController::set_linearizer), e.g. `model_urdf`'s for the robot's
+//! URDF), `at_state` linearises every stage about the measured state before step 3, and
+//! `along_plan` linearises stage `k` about the plan just solved, shifted to the next cycle,
+//! **after** step 5 — so that the next cycle's latency from reading the state to writing the
+//! command is the QP refresh and solve alone (a real-time-iteration scheme). The formulation
+//! re-condenses in preallocated storage and the backend takes the new matrices without a
+//! setup; nothing allocates ([`CycleReport::feedback_time`] and
+//! [`CycleReport::preparation_time`], diagnostics `feedback_time_us`, `preparation_time_us`;
+//! docs/formulation.md says what is recomputed and what it costs).
+//!
 //! A non-finite state value or a state slice of the wrong length: a fallback command is still
 //! written (hold flag) and `update()` returns `Error`, so the caller learns its hardware data
 //! is bad while the actuator gets a safe command. A command slice of the wrong length: `Error`,
