@@ -177,9 +177,16 @@ impl RunData {
         (0..self.cycles()).map(move |k| self.values[k * n + index])
     }
 
-    /// One tail field over all cycles.
+    /// One tail field over all cycles; empty for a field the run's layout does not carry
+    /// (a bag of an older layout, before the field was appended: `DiagnosticsLayout::has`).
     pub fn tail_column(&self, field: TailField) -> impl ExactSizeIterator<Item = f64> + Clone + '_ {
-        self.column(self.layout.tail(field))
+        let (n, index) = (self.layout.len(), self.layout.tail(field));
+        let cycles = if self.layout.has(field) {
+            self.cycles()
+        } else {
+            0
+        };
+        (0..cycles).map(move |k| self.values[k * n + index])
     }
 
     /// `/joint_states` messages in the bag (0 if absent or built from arrays).

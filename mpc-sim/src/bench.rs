@@ -204,6 +204,9 @@ pub struct BenchResult {
     pub reports: Vec<Report>,
     /// Per variant: median and P99 of `update()`'s compute time over all its cycles (µs).
     pub update_times_us: Vec<(f64, f64)>,
+    /// Per variant: median and P99 of the feedback time (state read to command written, µs;
+    /// with `along_plan` the preparation of the next cycle runs after it).
+    pub feedback_times_us: Vec<(f64, f64)>,
     /// The benchmark folder.
     pub out: PathBuf,
 }
@@ -268,7 +271,8 @@ pub fn run_bench(
             runs.push(r);
         }
     }
-    let (mut reports, mut update_times_us) = (Vec::new(), Vec::new());
+    let (mut reports, mut update_times_us, mut feedback_times_us) =
+        (Vec::new(), Vec::new(), Vec::new());
     for (vi, v) in opts.variants.iter().enumerate() {
         let data = runs
             .iter()
@@ -277,7 +281,8 @@ pub fn run_bench(
                 RunData::load(&r.bag).map(|d| d.with_name(format!("{} run {}", v.label(), r.run)))
             })
             .collect::<Result<Vec<_>, _>>()?;
-        update_times_us.push(update_time_percentiles(&data));
+        update_times_us.push(time_percentiles(&data, TailField::CycleTimeUs));
+        feedback_times_us.push(time_percentiles(&data, TailField::FeedbackTimeUs));
         reports.push(Report::new(&data, &ReportOptions::default())?);
     }
     Ok(BenchResult {
@@ -285,16 +290,14 @@ pub fn run_bench(
         runs,
         reports,
         update_times_us,
+        feedback_times_us,
         out: opts.out.clone(),
     })
 }
 
-/// Median and P99 of the cycle compute time (µs) over every cycle of `runs`.
-fn update_time_percentiles(runs: &[RunData]) -> (f64, f64) {
-    let times: Vec<f64> = runs
-        .iter()
-        .flat_map(|r| r.tail_column(TailField::CycleTimeUs))
-        .collect();
+/// Median and P99 of a time field (µs) over every cycle of `runs`.
+fn time_percentiles(runs: &[RunData], field: TailField) -> (f64, f64) {
+    let times: Vec<f64> = runs.iter().flat_map(|r| r.tail_column(field)).collect();
     (percentile(&times, 0.5), percentile(&times, 0.99))
 }
 
@@ -401,9 +404,13 @@ pub fn comparison_table(result: &BenchResult) -> String {
         .collect();
     let median = result.update_times_us.iter().map(|t| t.0).collect();
     let p99 = result.update_times_us.iter().map(|t| t.1).collect();
+    let feedback_median = result.feedback_times_us.iter().map(|t| t.0).collect();
+    let feedback_p99 = result.feedback_times_us.iter().map(|t| t.1).collect();
     let all = metric_rows.chain([
         ("median update (µs)", median, 1),
         ("P99 update (µs)", p99, 1),
+        ("median feedback (µs)", feedback_median, 1),
+        ("P99 feedback (µs)", feedback_p99, 1),
         ("same-instant RMS (rad)", aligned, 5),
     ]);
     for (name, vals, d) in all {

@@ -68,6 +68,7 @@ fn bench_runs_variants_side_by_side_with_update_times_and_rms() {
     for needle in [
         "median update (µs)",
         "P99 update (µs)",
+        "median feedback (µs)",
         "same-instant RMS (rad)",
         "ur5/activeset/condensed@200Hz",
         "B/A",
