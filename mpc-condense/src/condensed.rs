@@ -114,18 +114,16 @@ fn fill_prediction_matrices(
         }
         let (above, mut below) = phi.rows_range_pair_mut(..k * nx, k * nx..);
         let prev = above.rows((k - 1) * nx, nx);
-        below.rows_mut(0, nx).gemm(1.0, st.a, &prev, 0.0);
+        crate::small::mul_into(&mut below.rows_mut(0, nx), st.a, &prev);
         let (above, mut below) = gamma.rows_range_pair_mut(..k * nx, k * nx..);
         let prev = above.view(((k - 1) * nx, 0), (nx, nu * k));
-        below
-            .view_mut((0, 0), (nx, nu * k))
-            .gemm(1.0, st.a, &prev, 0.0);
+        crate::small::mul_into(&mut below.view_mut((0, 0), (nx, nu * k)), st.a, &prev);
         below.view_mut((0, k * nu), (nx, nu)).copy_from(st.b);
         let (above, mut below) = w.rows_range_pair_mut(..k * nx, k * nx..);
         let prev = above.rows((k - 1) * nx, nx);
         let mut next = below.rows_mut(0, nx);
         next.copy_from(st.c);
-        next.gemv(1.0, st.a, &prev, 1.0);
+        crate::small::mul_add_vec(&mut next, st.a, &prev);
     }
 }
 

@@ -67,6 +67,7 @@ pub mod grid;
 pub mod qp_mpc;
 mod quad;
 pub mod rows;
+mod small;
 pub mod sparse;
 pub mod weights;
 

@@ -1,5 +1,7 @@
 //! A UR5's closed loop allocates and frees nothing per cycle once built (reference write,
-//! read → update → write, recording, the stiff-damping-aware physics), at 100 Hz and 1 kHz.
+//! read → update → write, recording, the stiff-damping-aware physics), at 100 Hz and 1 kHz,
+//! with the fixed model and re-linearised from the URDF every cycle (`at_state`,
+//! `along_plan`: 20 stage linearisations, re-condensing and the backend's refactorisation).
 //! `allocation_counter` is this test binary's global allocator and counts per thread, inside
 //! `measure(..)` only.
 
@@ -7,6 +9,7 @@ mod common;
 
 use allocation_counter::measure;
 use model_urdf::example_robots as erd;
+use mpc_sim::prediction::PredictionModelKind;
 use mpc_sim::sim::Simulation;
 
 #[test]
@@ -14,10 +17,18 @@ fn ur5_cycles_do_not_allocate() {
     let Some(robot) = common::robot(erd::UR5, None) else {
         return;
     };
-    for rate in [100.0, 1000.0] {
-        let (warmup, counted) = (10, 300);
+    let variants = [
+        (100.0, PredictionModelKind::Fixed, 300),
+        (1000.0, PredictionModelKind::Fixed, 300),
+        (100.0, PredictionModelKind::AtState, 60),
+        (1000.0, PredictionModelKind::AlongPlan, 60),
+    ];
+    for (rate, kind, counted) in variants {
+        let warmup = 10;
         let duration = (warmup + counted) as f64 / rate;
-        let mut sim = Simulation::new(common::defaults(&robot, duration, rate)).unwrap();
+        let mut scenario = common::defaults(&robot, duration, rate);
+        scenario.sim.prediction_model.kind = kind;
+        let mut sim = Simulation::new(scenario).unwrap();
         for _ in 0..warmup {
             sim.step().unwrap();
         }
@@ -30,7 +41,7 @@ fn ur5_cycles_do_not_allocate() {
         assert_eq!(
             (info.count_total, info.count_current),
             (0, 0),
-            "{rate} Hz: (allocations, allocations − frees) = {info:?}"
+            "{rate} Hz, {kind}: (allocations, allocations − frees) = {info:?}"
         );
     }
 }

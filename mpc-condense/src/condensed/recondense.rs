@@ -22,6 +22,7 @@
 //! ([`CondensedQp::time_varying`]).
 
 use super::{fill_prediction_matrices, CondensedQp};
+use crate::small::{mul_into, mul_tr_into};
 use mpc_traits::error::SolverError;
 use mpc_traits::model::ModelBase;
 use nalgebra::DMatrix;
@@ -165,19 +166,19 @@ impl CondensedQp {
         for j in (0..n).rev() {
             if j + 1 < n {
                 let a = staged.stage(j + 1).a;
-                s.product.gemm(1.0, &s.lyap, a, 0.0);
-                s.lyap_next.gemm_tr(1.0, a, &s.product, 0.0);
+                mul_into(&mut s.product, &s.lyap, a);
+                mul_tr_into(&mut s.lyap_next, a, &s.product);
                 for i in 0..nx {
                     s.lyap_next[(i, i)] += self.stage_weight(j, i, i);
                 }
                 std::mem::swap(&mut s.lyap, &mut s.lyap_next);
             }
-            s.y.gemm(1.0, &s.lyap, staged.stage(j).b, 0.0);
+            mul_into(&mut s.y, &s.lyap, staged.stage(j).b);
             for i in (0..=j).rev() {
-                s.block.gemm_tr(1.0, staged.stage(i).b, &s.y, 0.0);
+                mul_tr_into(&mut s.block, staged.stage(i).b, &s.y);
                 self.write_block(i, j, &s.block);
                 if i > 0 {
-                    s.y_next.gemm_tr(1.0, staged.stage(i).a, &s.y, 0.0);
+                    mul_tr_into(&mut s.y_next, staged.stage(i).a, &s.y);
                     std::mem::swap(&mut s.y, &mut s.y_next);
                 }
             }

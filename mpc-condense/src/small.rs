@@ -1,0 +1,92 @@
+//! Products of the small stage matrices (`nx`, `nu` ≤ a few tens), without allocating.
+//!
+//! nalgebra hands dynamically sized products above a few dozen entries to `matrixmultiply`,
+//! which allocates a packing buffer on every call — on the real-time path of a model that
+//! changes every cycle that was ~80 allocations per cycle for a 6-joint arm. At these sizes a
+//! plain loop over contiguous columns is as fast and allocates nothing.
+
+use nalgebra::{Dim, Matrix, RawStorage, RawStorageMut, U1};
+
+/// `c = a · b` (column-major loops: `c[:, j] = Σ_k a[:, k] b[k, j]`).
+pub(crate) fn mul_into<R1, C1, S1, R2, C2, S2, R3, C3, S3>(
+    c: &mut Matrix<f64, R3, C3, S3>,
+    a: &Matrix<f64, R1, C1, S1>,
+    b: &Matrix<f64, R2, C2, S2>,
+) where
+    R1: Dim,
+    C1: Dim,
+    S1: RawStorage<f64, R1, C1>,
+    R2: Dim,
+    C2: Dim,
+    S2: RawStorage<f64, R2, C2>,
+    R3: Dim,
+    C3: Dim,
+    S3: RawStorageMut<f64, R3, C3>,
+{
+    let (m, inner, n) = (a.nrows(), a.ncols(), b.ncols());
+    debug_assert_eq!((b.nrows(), c.nrows(), c.ncols()), (inner, m, n));
+    for j in 0..n {
+        for i in 0..m {
+            c[(i, j)] = 0.0;
+        }
+        for k in 0..inner {
+            let bkj = b[(k, j)];
+            if bkj != 0.0 {
+                for i in 0..m {
+                    c[(i, j)] += a[(i, k)] * bkj;
+                }
+            }
+        }
+    }
+}
+
+/// `c = aᵀ · b` (`c[i, j] = a[:, i] · b[:, j]`).
+pub(crate) fn mul_tr_into<R1, C1, S1, R2, C2, S2, R3, C3, S3>(
+    c: &mut Matrix<f64, R3, C3, S3>,
+    a: &Matrix<f64, R1, C1, S1>,
+    b: &Matrix<f64, R2, C2, S2>,
+) where
+    R1: Dim,
+    C1: Dim,
+    S1: RawStorage<f64, R1, C1>,
+    R2: Dim,
+    C2: Dim,
+    S2: RawStorage<f64, R2, C2>,
+    R3: Dim,
+    C3: Dim,
+    S3: RawStorageMut<f64, R3, C3>,
+{
+    let (inner, m, n) = (a.nrows(), a.ncols(), b.ncols());
+    debug_assert_eq!((b.nrows(), c.nrows(), c.ncols()), (inner, m, n));
+    for j in 0..n {
+        for i in 0..m {
+            let mut s = 0.0;
+            for k in 0..inner {
+                s += a[(k, i)] * b[(k, j)];
+            }
+            c[(i, j)] = s;
+        }
+    }
+}
+
+/// `y = a · x + y` for a column `x` (used for `w_k = A_k w_{k−1} + c_k`).
+pub(crate) fn mul_add_vec<R1, C1, S1, R2, S2, R3, S3>(
+    y: &mut Matrix<f64, R3, U1, S3>,
+    a: &Matrix<f64, R1, C1, S1>,
+    x: &Matrix<f64, R2, U1, S2>,
+) where
+    R1: Dim,
+    C1: Dim,
+    S1: RawStorage<f64, R1, C1>,
+    R2: Dim,
+    S2: RawStorage<f64, R2, U1>,
+    R3: Dim,
+    S3: RawStorageMut<f64, R3, U1>,
+{
+    for k in 0..a.ncols() {
+        let xk = x[k];
+        for i in 0..a.nrows() {
+            y[i] += a[(i, k)] * xk;
+        }
+    }
+}
