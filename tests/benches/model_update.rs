@@ -15,6 +15,7 @@ use mpc_traits::model::{LtiModel, LtvModel, ModelBase};
 use mpc_traits::mpc::{MpcSolver, MpcSpec, SlackPenalty, TerminalCost, Weights};
 use mpc_traits::solver::QpSettings;
 use nalgebra::{DMatrix, DVector};
+use std::f64::consts::{PI, TAU};
 use std::fmt::Write as _;
 use std::sync::Arc;
 use std::time::Instant;
@@ -57,11 +58,9 @@ fn arm_spec(joints: usize, n: usize) -> MpcSpec {
         },
         terminal: TerminalCost::ScaledQ(5.0),
         state_lower: (0..nx)
-            .map(|i| if i % 2 == 0 { -6.28 } else { -3.14 })
+            .map(|i| if i % 2 == 0 { -TAU } else { -PI })
             .collect(),
-        state_upper: (0..nx)
-            .map(|i| if i % 2 == 0 { 6.28 } else { 3.14 })
-            .collect(),
+        state_upper: (0..nx).map(|i| if i % 2 == 0 { TAU } else { PI }).collect(),
         soft_indices: vec![],
         slack: SlackPenalty {
             rho1: 0.0,
