@@ -277,33 +277,57 @@ fn along_plan_at_1_khz_tracks_with_dt_10_ms() {
     );
 }
 
+/// Every compiled-in backend whose solve does not allocate (Clarabel's does, and says so:
+/// it is left out, as in `alloc_free.rs`), both time-varying models.
 #[test]
 fn update_allocates_nothing_with_a_time_varying_model() {
-    for model in ["at_state", "along_plan"] {
-        let mut c = controller(model, Duration::from_millis(10));
-        let mut x = Vector2::from(reference_at(0.0));
-        c.on_activate(x.as_slice(), None).unwrap();
-        let writer = c.reference_writer();
-        let (mut r, mut u) = (vec![0.0; 2 * HORIZON], [0.0]);
-        let mut total = 0;
-        for i in 0..300 {
-            preview(i as f64 * DT, DT, &mut r);
-            writer.write(&r).unwrap();
-            let info = measure(|| {
-                let io = LoanedInterfaces {
-                    state: x.as_slice(),
-                    command: &mut u,
-                };
-                c.try_update(Duration::ZERO, Duration::ZERO, io).unwrap();
-            });
-            // The first cycles may warm the solver's segment lists.
-            if i >= 3 {
-                total += info.count_total;
+    let mut checked = 0;
+    for backend in mpc_controller::backends::available() {
+        for model in ["at_state", "along_plan"] {
+            let config = format!("{}solver: {}\n", yaml(model), backend.name());
+            let mut c = controller_with(&config, Duration::from_millis(10));
+            if c.solver().unwrap().allocates_in_solve() {
+                eprintln!(
+                    "{}: its solve allocates (declared); not counted",
+                    backend.name()
+                );
+                continue;
             }
-            advance(&mut x, u[0], DT);
+            assert_eq!(
+                allocations_in_update(&mut c),
+                0,
+                "{} / {model}",
+                backend.name()
+            );
+            checked += 1;
         }
-        assert_eq!(total, 0, "{model}: allocations in update()");
     }
+    eprintln!("{checked} backend × model combinations counted zero allocations");
+}
+
+/// Allocations inside 300 closed-loop `update()` calls after 3 warm-up cycles.
+fn allocations_in_update(c: &mut MpcController) -> u64 {
+    let mut x = Vector2::from(reference_at(0.0));
+    c.on_activate(x.as_slice(), None).unwrap();
+    let writer = c.reference_writer();
+    let (mut r, mut u) = (vec![0.0; 2 * HORIZON], [0.0]);
+    let mut total = 0;
+    for i in 0..303 {
+        preview(i as f64 * DT, DT, &mut r);
+        writer.write(&r).unwrap();
+        let info = measure(|| {
+            let io = LoanedInterfaces {
+                state: x.as_slice(),
+                command: &mut u,
+            };
+            c.try_update(Duration::ZERO, Duration::ZERO, io).unwrap();
+        });
+        if i >= 3 {
+            total += info.count_total;
+        }
+        advance(&mut x, u[0], DT);
+    }
+    total
 }
 
 /// A linearizer for a different robot (three states).
