@@ -95,8 +95,8 @@ impl CondensedQp {
 
     /// Re-condenses for a new model: `staged.stage(k)` is stage `k` **on this QP's grid**
     /// (stage 0 over the first interval, as the caller discretised it). Recomputes `Φ`, `Γ`,
-    /// `w`, `G`, the Hessian values and the state rows' values of `A` (module
-    /// [`recondense`](self) docs) with the weights and terminal weight in force; the next
+    /// `w`, `G`, the Hessian values (by the backward sweep of docs/formulation.md) and the
+    /// state rows' values of `A` with the weights and terminal weight in force; the next
     /// [`refresh`](Self::refresh) uses them. No allocation. Pass the new `P` and `A` values
     /// ([`problem`](Self::problem)) to the backend.
     pub fn update_model(&mut self, staged: &dyn ModelBase) -> Result<(), SolverError> {
