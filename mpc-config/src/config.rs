@@ -97,10 +97,13 @@ impl FormulationKind {
     }
 }
 
-/// Which prediction model the MPC uses each cycle (`prediction_model`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// Which prediction model the MPC uses each cycle (`prediction_model`). Deserialises from
+/// its config spelling (`fixed`, `at_state`, `along_plan`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum PredictionModel {
     /// The model as configured (`A_data`/`B_data` or `set_model`), linearised once.
+    #[default]
     Fixed,
     /// Re-linearised about the measured state (and the last command) every cycle, the same
     /// model for every stage.
@@ -121,7 +124,7 @@ impl PredictionModel {
             other => Err(ConfigError::new(
                 "prediction_model",
                 format!(
-                    "unknown prediction model `{other}`; expected fixed | at_state | along_plan"
+                    "unknown prediction model `{other}`; expected fixed, at_state or along_plan"
                 ),
             )),
         }
@@ -137,6 +140,12 @@ impl PredictionModel {
     /// True unless [`Fixed`](Self::Fixed): the model changes every cycle.
     pub fn is_time_varying(self) -> bool {
         self != Self::Fixed
+    }
+}
+
+impl std::fmt::Display for PredictionModel {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
     }
 }
 

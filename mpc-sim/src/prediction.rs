@@ -19,51 +19,10 @@ use crate::scenario::PredictionModelSettings;
 use model_urdf::{DerivativeMethod, DiscreteLinearization, LinearizeError, RigidBodyModel};
 use mpc_traits::model::LtiModel;
 use nalgebra::DVector;
-use serde::Deserialize;
-use std::fmt;
 
-/// How the controller's prediction model follows the arm.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum PredictionModelKind {
-    /// Linearised once, at rest at `linearize_at` with the static-hold effort, exact ZOH.
-    #[default]
-    Fixed,
-    /// Re-linearised about the measured state every cycle.
-    AtState,
-    /// Every stage linearised about the previous cycle's shifted predicted trajectory.
-    AlongPlan,
-}
-
-impl PredictionModelKind {
-    /// Every kind, in documentation order.
-    pub const ALL: [PredictionModelKind; 3] = [Self::Fixed, Self::AtState, Self::AlongPlan];
-
-    /// The name in scenario files and on the command line.
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Fixed => "fixed",
-            Self::AtState => "at_state",
-            Self::AlongPlan => "along_plan",
-        }
-    }
-
-    /// Parses a name (`fixed`, `at_state`, `along_plan`); the error lists them.
-    pub fn parse(s: &str) -> Result<Self, String> {
-        Self::ALL
-            .into_iter()
-            .find(|k| k.name() == s)
-            .ok_or_else(|| {
-                format!("unknown prediction model `{s}`; expected fixed, at_state or along_plan")
-            })
-    }
-}
-
-impl fmt::Display for PredictionModelKind {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
+/// How the controller's prediction model follows the arm: the controller's own choice
+/// (`prediction_model`), read from scenario files and the command line under the same names.
+pub use mpc_config::config::PredictionModel as PredictionModelKind;
 
 /// The discretised linearisation and the model handed to the controller.
 #[derive(Debug, Clone)]

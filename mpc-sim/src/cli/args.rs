@@ -47,7 +47,7 @@ pub fn parse_formulation(s: &str) -> Result<FormulationKind, String> {
 
 /// Parses a prediction model name (`fixed`, `at_state`, `along_plan`).
 pub fn parse_prediction_model(s: &str) -> Result<PredictionModelKind, String> {
-    PredictionModelKind::parse(s)
+    PredictionModelKind::parse(s).map_err(|e| e.message)
 }
 
 /// Which QP backend and formulation, overriding the scenario's.
