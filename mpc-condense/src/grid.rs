@@ -141,24 +141,18 @@ impl<'a> GridModel<'a> {
 }
 
 impl<'a> GridModel<'a> {
-    /// `base` as it is, stage 0 not resampled: for a formulation built for a model that
-    /// changes ([`crate::condensed::CondensedQp::time_varying`]), whose first update supplies
-    /// stage 0 over the first interval.
-    pub fn unresampled(base: &'a dyn ModelBase) -> Self {
-        Self { base, first: None }
-    }
-
     /// The staged model a formulation is built from: [`new`](Self::new), or for a model
-    /// that will change, [`unresampled`](Self::unresampled) — its first update (before any
-    /// solve) brings stage 0 over the first interval, so resampling the configured one would
-    /// be wasted, and it fails for stiff models whose `dt` transition has eigenvalues near 0.
+    /// that will change (`time_varying` builds) `base` as it is, stage 0 not resampled — its
+    /// first update (before any solve) brings stage 0 over the first interval, so resampling
+    /// the configured one would be wasted, and it fails for stiff models whose `dt`
+    /// transition has eigenvalues near 0.
     pub fn for_build(
         base: &'a dyn ModelBase,
         grid: PredictionGrid,
         time_varying: bool,
     ) -> Result<Self, ConfigError> {
         if time_varying {
-            Ok(Self::unresampled(base))
+            Ok(Self { base, first: None })
         } else {
             Self::new(base, grid)
         }

@@ -334,16 +334,6 @@ impl LtvModel {
         }
     }
 
-    /// Sets every stage to `model`'s stage 0 (no allocation when the shapes agree).
-    pub fn fill_from(&mut self, model: &dyn ModelBase) {
-        let st = model.stage(0);
-        for s in &mut self.stages {
-            s.a.copy_from(st.a);
-            s.b.copy_from(st.b);
-            s.c.copy_from(st.c);
-        }
-    }
-
     /// Number of stages given; stages past the last reuse the last one.
     pub fn len(&self) -> usize {
         self.stages.len()
