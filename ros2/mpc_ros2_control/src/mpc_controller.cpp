@@ -444,45 +444,34 @@ CallbackReturn MpcController::on_deactivate(const rclcpp_lifecycle::State &)
       get_node()->get_logger(), "%llu command interface write(s) failed while active",
       static_cast<unsigned long long>(write_failures));
   }
-  const MpcStatus s = mpc_on_deactivate(handle_, err.data(), err.size());
-  if (s != MPC_STATUS_OK) {
-    log_failure("deactivate", s, err.data());
-    return CallbackReturn::ERROR;
-  }
-  return CallbackReturn::SUCCESS;
+  return lifecycle_transition("deactivate", mpc_on_deactivate);
 }
 
 CallbackReturn MpcController::on_cleanup(const rclcpp_lifecycle::State &)
 {
   release_topics();
-  std::array<char, kErrLen> err{};
-  const MpcStatus s = mpc_on_cleanup(handle_, err.data(), err.size());
-  if (s != MPC_STATUS_OK) {
-    log_failure("cleanup", s, err.data());
-    return CallbackReturn::ERROR;
-  }
-  return CallbackReturn::SUCCESS;
+  return lifecycle_transition("cleanup", mpc_on_cleanup);
 }
 
 CallbackReturn MpcController::on_error(const rclcpp_lifecycle::State &)
 {
   release_topics();
-  std::array<char, kErrLen> err{};
-  const MpcStatus s = mpc_on_error(handle_, err.data(), err.size());
-  if (s != MPC_STATUS_OK) {
-    log_failure("on_error", s, err.data());
-    return CallbackReturn::ERROR;
-  }
-  return CallbackReturn::SUCCESS;
+  return lifecycle_transition("on_error", mpc_on_error);
 }
 
 CallbackReturn MpcController::on_shutdown(const rclcpp_lifecycle::State &)
 {
   release_topics();
+  return lifecycle_transition("shutdown", mpc_on_shutdown);
+}
+
+CallbackReturn MpcController::lifecycle_transition(
+  const char * what, MpcStatus (*transition)(MpcHandle *, char *, std::size_t)) const
+{
   std::array<char, kErrLen> err{};
-  const MpcStatus s = mpc_on_shutdown(handle_, err.data(), err.size());
+  const MpcStatus s = transition(handle_, err.data(), err.size());
   if (s != MPC_STATUS_OK) {
-    log_failure("shutdown", s, err.data());
+    log_failure(what, s, err.data());
     return CallbackReturn::ERROR;
   }
   return CallbackReturn::SUCCESS;

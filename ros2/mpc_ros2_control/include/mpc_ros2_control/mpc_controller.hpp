@@ -99,6 +99,11 @@ private:
   /// "`what`: the library's message" as a log line, at error level.
   void log_failure(const std::string & what, MpcStatus status, const char * message) const;
 
+  /// Runs one of the library's lifecycle transitions (`mpc_on_deactivate`, `mpc_on_cleanup`,
+  /// ...): SUCCESS, or the failure logged under `what` and ERROR.
+  controller_interface::CallbackReturn lifecycle_transition(
+    const char * what, MpcStatus (*transition)(MpcHandle *, char *, std::size_t)) const;
+
   MpcHandle * handle_ = nullptr;
   MpcParameters * params_ = nullptr;
   MpcReferenceWriter * reference_writer_ = nullptr;
