@@ -159,8 +159,9 @@ impl<'a> GridModel<'a> {
     }
 }
 
-/// Checks that a model given to `update_model` has the formulation's sizes.
-pub(crate) fn check_model_size(
+/// Checks that a model given to `update_model` has the solver's sizes (`nx`, `nu`), naming
+/// which differs.
+pub fn check_model_size(
     staged: &dyn ModelBase,
     nx: usize,
     nu: usize,

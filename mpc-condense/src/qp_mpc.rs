@@ -20,7 +20,7 @@ use mpc_traits::mpc::{
     MpcDims, MpcInput, MpcOutcome, MpcSolver, MpcSpec, WarmStart, WeightTuner, WeightUpdate,
     Weights,
 };
-use mpc_traits::qp::QpProblem;
+use mpc_traits::qp::{QpBounds, QpProblem};
 use mpc_traits::solver::{DualWarmStart, QpSolver, SolverStatus};
 use std::sync::Arc;
 use std::time::Instant;
@@ -44,6 +44,12 @@ pub struct QpMpc {
     inputs: Vec<f64>,
     slacks: Vec<f64>,
     states: Vec<f64>,
+    /// The input offset of [`MpcSolver::set_input_offset`] (nu) and the variable bounds it
+    /// shifts (n); `offset_active` when it is not all zeros.
+    offset: Vec<f64>,
+    lb_shifted: Vec<f64>,
+    ub_shifted: Vec<f64>,
+    offset_active: bool,
     /// Whether `*_prev` hold a usable previous solution.
     have_prev: bool,
     /// Whether the last solve failed (for the outcome's warm-start reason).
@@ -156,6 +162,10 @@ impl QpMpc {
             inputs: vec![0.0; nu * h],
             slacks: vec![0.0; ns * h],
             states: vec![0.0; nx * h],
+            offset: vec![0.0; nu],
+            lb_shifted: p.lb.clone(),
+            ub_shifted: p.ub.clone(),
+            offset_active: false,
             have_prev: false,
             last_failed: false,
             formulation,
@@ -192,14 +202,16 @@ impl QpMpc {
         self.solver.as_ref()
     }
 
-    fn expand_reference(&mut self, r: &[f64]) {
-        let nx = self.dims.nx;
-        if r.len() == nx || !self.reference_preview {
-            for k in 0..self.dims.horizon {
-                self.reference[k * nx..(k + 1) * nx].copy_from_slice(&r[..nx]);
-            }
-        } else {
-            self.reference.copy_from_slice(r);
+    /// The variable bounds of the formulation with the input block shifted by the offset.
+    fn shift_input_bounds(&mut self) {
+        let p = self.formulation.problem();
+        self.lb_shifted.copy_from_slice(&p.lb);
+        self.ub_shifted.copy_from_slice(&p.ub);
+        let nu = self.dims.nu;
+        for (i, idx) in self.formulation.input_range().enumerate() {
+            // ±∞ stays ±∞: which bounds are infinite is the backend's structure.
+            self.lb_shifted[idx] += self.offset[i % nu];
+            self.ub_shifted[idx] += self.offset[i % nu];
         }
     }
 
@@ -247,7 +259,7 @@ impl MpcSolver for QpMpc {
     fn solve(&mut self, input: &MpcInput<'_>) -> Result<MpcOutcome, SolverError> {
         input.validate(self.dims)?;
         let t0 = Instant::now();
-        self.expand_reference(input.reference);
+        input.expand_reference(self.dims.nx, self.reference_preview, &mut self.reference);
         self.formulation.refresh(
             input.x0,
             &self.reference,
@@ -256,7 +268,18 @@ impl MpcSolver for QpMpc {
         );
         let p = self.formulation.problem();
         self.solver.update_linear_term(&p.q)?;
-        self.solver.update_bounds(p.bounds())?;
+        if self.offset_active {
+            self.shift_input_bounds();
+            let p = self.formulation.problem();
+            self.solver.update_bounds(QpBounds {
+                lb: &self.lb_shifted,
+                ub: &self.ub_shifted,
+                l: &p.l,
+                u: &p.u,
+            })?;
+        } else {
+            self.solver.update_bounds(p.bounds())?;
+        }
         let warm_start = self.install_warm_start(input.plan_age_steps());
         let refresh_time = t0.elapsed();
 
@@ -353,6 +376,17 @@ impl MpcSolver for QpMpc {
     fn supports_model_update(&self) -> bool {
         self.formulation.supports_model_update()
     }
+    fn supports_input_offset(&self) -> bool {
+        true
+    }
+
+    fn set_input_offset(&mut self, offset: &[f64]) -> Result<(), SolverError> {
+        mpc_traits::mpc::check_input_offset(offset, self.dims.nu)?;
+        self.offset.copy_from_slice(offset);
+        self.offset_active = offset.iter().any(|&v| v != 0.0);
+        Ok(())
+    }
+
     fn update_model(&mut self, model: &dyn ModelBase) -> Result<(), SolverError> {
         self.formulation.update_model(model)?;
         let p = self.formulation.problem();

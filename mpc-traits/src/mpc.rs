@@ -364,6 +364,20 @@ impl MpcInput<'_> {
         (self.first_step_scale + 0.5).floor() as usize
     }
 
+    /// Writes the reference of every step `r₁ … r_N` into `out` (`horizon · nx` values): the
+    /// trajectory as given, or — for a single setpoint, or with `preview` off — its first `nx`
+    /// values repeated. The one expansion every MPC solver uses. No allocation.
+    pub fn expand_reference(&self, nx: usize, preview: bool, out: &mut [f64]) {
+        let r = self.reference;
+        if r.len() == nx || !preview {
+            for step in out.chunks_exact_mut(nx) {
+                step.copy_from_slice(&r[..nx]);
+            }
+        } else {
+            out.copy_from_slice(r);
+        }
+    }
+
     /// Checks lengths and finiteness against `dims`, naming the field.
     pub fn validate(&self, dims: MpcDims) -> Result<(), SolverError> {
         let d = |what, expected, got| SolverError::Dimension {
@@ -447,6 +461,24 @@ pub trait WeightTuner: Send {
     fn prepare(&mut self, weights: &Weights, out: &mut WeightUpdate) -> Result<(), ConfigError>;
 }
 
+/// Checks an input offset for [`MpcSolver::set_input_offset`]: `nu` values, all finite. The
+/// one place this check is written: every solver that implements the shift calls it.
+pub fn check_input_offset(offset: &[f64], nu: usize) -> Result<(), SolverError> {
+    if offset.len() != nu {
+        return Err(SolverError::Dimension {
+            what: "input offset",
+            expected: nu,
+            got: offset.len(),
+        });
+    }
+    if let Some(i) = offset.iter().position(|v| !v.is_finite()) {
+        return Err(SolverError::InvalidData(format!(
+            "input offset[{i}] is not finite"
+        )));
+    }
+    Ok(())
+}
+
 /// An MPC solver: a formulation plus a backend, or a structured solver of its own.
 pub trait MpcSolver: Send {
     /// Problem sizes.
@@ -491,6 +523,29 @@ pub trait MpcSolver: Send {
         Err(SolverError::InvalidData(
             "this MPC solver cannot take a new prediction model (prediction_model must be fixed)"
                 .into(),
+        ))
+    }
+    /// True when [`set_input_offset`](Self::set_input_offset) is implemented: what an
+    /// estimated input disturbance (`estimator: kalman`, `disturbance: input`) needs.
+    /// Default: false.
+    fn supports_input_offset(&self) -> bool {
+        false
+    }
+    /// Shifts the input bounds of the next solves by `offset` (nu values): the planned
+    /// inputs become `v = u + offset` with `u_lo + offset ≤ v ≤ u_hi + offset`; the model,
+    /// the weights and the rate rows apply to `v` unchanged. With `offset = d̂`, an estimated
+    /// constant input disturbance (`x⁺ = A x + B (u + d) + c`), the QP plans the total effort
+    /// `v` acting on the plant with the nominal model while the limits bound the command
+    /// `u = v − d̂`: the caller passes `u_prev + d̂` as [`MpcInput::u_prev`] and applies
+    /// `v₀ − d̂`. [`inputs`](Self::inputs) are `v`. Zero restores the unshifted bounds. No
+    /// allocation.
+    ///
+    /// The default refuses: a solver that cannot shift its bounds says so at configure
+    /// through [`supports_input_offset`](Self::supports_input_offset).
+    fn set_input_offset(&mut self, offset: &[f64]) -> Result<(), SolverError> {
+        let _ = offset;
+        Err(SolverError::InvalidData(
+            "this MPC solver cannot shift its input bounds (disturbance: input needs it)".into(),
         ))
     }
 }

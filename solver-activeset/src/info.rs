@@ -17,7 +17,8 @@ pub enum SolverStatus {
     MaxIterations,
     /// `time_limit` reached; the best iterate is kept.
     TimeLimit,
-    /// A NaN or infinity appeared (for example a badly conditioned `H`).
+    /// A NaN or infinity appeared (for example a badly conditioned `H`), or the final
+    /// iterate could not be certified feasible (see the crate docs).
     NumericalError,
 }
 

@@ -10,6 +10,10 @@
 //! subproblem and its forward substitution `y = L⁻¹ r` (as DAQP does): appending a
 //! row extends `y` by one entry and removing row `k` recomputes `y` from `k` on, so
 //! each subproblem solve is only the back substitution `λ* = L⁻ᵀ D⁻¹ y`.
+//!
+//! Public because it is independent of how the Gram entries are computed: the structured
+//! solver of `solver-riccati` keeps its working set in it too, with entries from Riccati
+//! solves instead of transformed rows.
 
 use crate::linalg::dot;
 
@@ -20,11 +24,11 @@ use crate::linalg::dot;
 /// scratch row, so [`WorkingSetLdl::singular_direction`] can recover the coefficients
 /// `c` of that linear combination.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) struct Singular;
+pub struct Singular;
 
 /// Unit lower triangular `L` and diagonal `D` with `L D Lᵀ = M_W M_Wᵀ`.
 #[derive(Debug, Clone)]
-pub(crate) struct WorkingSetLdl {
+pub struct WorkingSetLdl {
     cap: usize,
     len: usize,
     l: Vec<f64>,
@@ -37,7 +41,7 @@ pub(crate) struct WorkingSetLdl {
 
 impl WorkingSetLdl {
     /// Room for up to `cap` rows (plus one scratch row for the singular test).
-    pub(crate) fn new(cap: usize) -> Self {
+    pub fn new(cap: usize) -> Self {
         Self {
             cap,
             len: 0,
@@ -49,12 +53,17 @@ impl WorkingSetLdl {
     }
 
     /// Number of constraints in the factorisation.
-    pub(crate) fn len(&self) -> usize {
+    pub fn len(&self) -> usize {
         self.len
     }
 
+    /// True when no constraint is in the factorisation.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
     /// Drops every row (the working set becomes empty).
-    pub(crate) fn clear(&mut self) {
+    pub fn clear(&mut self) {
         self.len = 0;
     }
 
@@ -64,12 +73,12 @@ impl WorkingSetLdl {
     }
 
     /// Right-hand sides, one per row; call [`Self::refresh_forward`] after writing.
-    pub(crate) fn rhs_mut(&mut self) -> &mut [f64] {
+    pub fn rhs_mut(&mut self) -> &mut [f64] {
         &mut self.r[..self.len]
     }
 
     /// Recomputes `y = L⁻¹ r` from row `from` on.
-    pub(crate) fn refresh_forward(&mut self, from: usize) {
+    pub fn refresh_forward(&mut self, from: usize) {
         for i in from..self.len {
             let s = dot(&self.l[i * self.cap..i * self.cap + i], &self.y[..i]);
             self.y[i] = self.r[i] - s;
@@ -84,7 +93,7 @@ impl WorkingSetLdl {
     ///
     /// `d` comes from a cancellation, so its absolute error grows with the condition
     /// of `L D Lᵀ`; the caller re-measures small pivots directly (see the workspace).
-    pub(crate) fn stage(&mut self, g: &[f64], gamma: f64) -> f64 {
+    pub fn stage(&mut self, g: &[f64], gamma: f64) -> f64 {
         let n = self.len;
         debug_assert_eq!(g.len(), n);
         let cap = self.cap;
@@ -106,12 +115,12 @@ impl WorkingSetLdl {
     }
 
     /// Whether another row fits.
-    pub(crate) fn is_full(&self) -> bool {
+    pub fn is_full(&self) -> bool {
         self.len >= self.cap
     }
 
     /// Appends the staged row with pivot `pivot` (> 0) and right-hand side `rhs`.
-    pub(crate) fn commit(&mut self, pivot: f64, rhs: f64) {
+    pub fn commit(&mut self, pivot: f64, rhs: f64) {
         let n = self.len;
         let cap = self.cap;
         debug_assert!(n < cap && pivot > 0.0);
@@ -123,7 +132,7 @@ impl WorkingSetLdl {
 
     /// [`Self::stage`] then [`Self::commit`] if the pivot exceeds `tol · γ`.
     #[cfg(test)]
-    pub(crate) fn try_append(
+    pub fn try_append(
         &mut self,
         g: &[f64],
         gamma: f64,
@@ -141,14 +150,14 @@ impl WorkingSetLdl {
     /// For the staged row: `c` (length `len`) with `M_W M_Wᵀ c = M_W m_new`, i.e. the
     /// solution of `Lᵀ c = l`; `M_Wᵀ c` is the projection of `m_new` on the span of the
     /// working set (equal to `m_new` when it is dependent).
-    pub(crate) fn singular_direction(&self, c: &mut [f64]) {
+    pub fn singular_direction(&self, c: &mut [f64]) {
         let n = self.len;
         c[..n].copy_from_slice(&self.l[n * self.cap..n * self.cap + n]);
         self.back_substitute(&mut c[..n]);
     }
 
     /// Solves `L D Lᵀ x = r` (the stored right-hand side) into `x`.
-    pub(crate) fn solve(&self, x: &mut [f64]) {
+    pub fn solve(&self, x: &mut [f64]) {
         let n = self.len;
         let x = &mut x[..n];
         for ((xi, yi), di) in x.iter_mut().zip(&self.y).zip(&self.d) {
@@ -159,7 +168,7 @@ impl WorkingSetLdl {
 
     /// Solves `L D Lᵀ x = rhs` in place (for tests; the solver uses [`Self::solve`]).
     #[cfg(test)]
-    pub(crate) fn solve_in_place(&self, x: &mut [f64]) {
+    pub fn solve_in_place(&self, x: &mut [f64]) {
         let n = self.len;
         let x = &mut x[..n];
         for i in 0..n {
@@ -192,7 +201,7 @@ impl WorkingSetLdl {
     /// column leaves the trailing block `L₃₃ D₃ L₃₃ᵀ + d_k l₃₂ l₃₂ᵀ`: a rank-one update
     /// with a positive weight, done stably with the Gill–Golub–Murray–Saunders
     /// recurrence (method C1), then the rows are shifted up by one.
-    pub(crate) fn remove(&mut self, k: usize) {
+    pub fn remove(&mut self, k: usize) {
         let n = self.len;
         debug_assert!(k < n);
         let cap = self.cap;

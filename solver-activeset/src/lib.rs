@@ -116,8 +116,10 @@
 //! noise on a redundant row and are set aside instead); `MaxIterations` and
 //! `TimeLimit` (checked once per iteration, one clock read) — the solution returned is
 //! the last primal iterate, which minimises the Lagrangian for the current dual-feasible
-//! multipliers; `NumericalError` — a non-finite value, or a constraint that entered
-//! leaving immediately without progress (impossible in exact arithmetic). After any
+//! multipliers; `NumericalError` — a non-finite value, a constraint that entered
+//! leaving immediately without progress (impossible in exact arithmetic), or a final
+//! iterate that misses a bound by more than `primal_tol + infeasibility_tol·(1 + |bound|)`
+//! (multipliers grown through nearly dependent rows leave cancellation noise). After any
 //! status but `Solved` the next solve starts cold (configurable).
 //!
 //! **Hot start.** [`Solver::set_working_set`] takes per-constraint flags (inactive /
@@ -154,7 +156,7 @@
 
 mod backend;
 mod info;
-mod ldl;
+pub mod ldl;
 mod linalg;
 mod problem;
 mod rows;

@@ -831,10 +831,22 @@ fn finish(
         };
     }
     let mut primal_residual: f64 = 0.0;
+    let mut certified = true;
     for c in 0..n + p.num_rows() {
         let (lo, hi) = p.bounds_of(c);
         let v = ws.v[c];
-        primal_residual = primal_residual.max(lo - v).max(v - hi);
+        let excess = (lo - v).max(v - hi);
+        primal_residual = primal_residual.max(excess);
+        // A member holds its bound and a row set aside as redundant holds it to
+        // `infeasibility_tol`, but only as accurately as the multipliers are known: on an
+        // ill-conditioned infeasible problem they can grow through nearly dependent rows
+        // until the iterate is cancellation noise (seen: 5e-3 over a bound, "solved").
+        let bound = if excess == lo - v { lo } else { hi };
+        certified &=
+            excess <= settings.primal_tol + settings.infeasibility_tol * (1.0 + bound.abs());
+    }
+    if status == SolverStatus::Solved && !certified {
+        status = SolverStatus::NumericalError;
     }
     let dual_residual = settings.compute_dual_residual.then(|| {
         // With H z at hand the objective is computed directly, free of the
