@@ -28,7 +28,8 @@
 //! | describe your robot's prediction model | [`ModelBase`] / [`LtiModel`] in [`mpc-traits`](mpc_traits) | [`traits`] |
 //! | get that model from a URDF (dynamics, linearisation, exact ZOH) | [`model-urdf`](https://docs.rs/model-urdf) | `urdf` (feature `urdf`, default) |
 //! | build and solve the QP yourself, outside the controller | [`mpc-condense`](mpc_condense) ([`condense::QpMpc`]) | [`condense`] |
-//! | a QP backend, or write your own | [`QpSolver`]; [`solver-activeset`](solver_activeset) (default), [`solver-clarabel`](solver_clarabel), [`solver-osqp`](https://docs.rs/solver-osqp) | [`activeset`], [`clarabel`], `osqp` (feature) |
+//! | a QP backend, or write your own | [`QpSolver`]; [`solver-activeset`](solver_activeset), [`solver-clarabel`](solver_clarabel), [`solver-osqp`](https://docs.rs/solver-osqp) | [`activeset`], [`clarabel`], `osqp` (feature) |
+//! | the default solver, built for long horizons and many joints: the structured solver (`solver: riccati`, cost linear in N) | [`MpcSolver`]; [`solver-riccati`](solver_riccati) | [`riccati`] |
 //! | record and read rosbag2 bags | [`mpc-rosbag`](https://docs.rs/mpc-rosbag) | `rosbag` (feature) |
 //! | metrics and plots from a recording | [`mpc-report`](https://docs.rs/mpc-report) | `report` (feature) |
 //! | the controller as a ROS 2 node over DDS | [`mpc-ros2`](https://docs.rs/mpc-ros2) | `ros2` (feature) |
@@ -111,8 +112,8 @@
 //! | `report` | [`mpc-report`](https://docs.rs/mpc-report) as `report` (and `rosbag`) | no |
 //! | `ros2` | [`mpc-ros2`](https://docs.rs/mpc-ros2) as `ros2` (a full DDS stack) | no |
 //!
-//! The controller's backends `activeset` and `clarabel` are always in (they are
-//! `mpc-controller`'s default features); depend on `mpc-controller` directly with
+//! The controller's backends `activeset` and `clarabel` and the structured `riccati` are always
+//! in (they are `mpc-controller`'s default features); depend on `mpc-controller` directly with
 //! `default-features = false` to choose them one by one.
 //!
 //! ## The guide
@@ -135,6 +136,7 @@ pub use mpc_traits as traits;
 pub use nalgebra;
 pub use solver_activeset as activeset;
 pub use solver_clarabel as clarabel;
+pub use solver_riccati as riccati;
 
 #[cfg(feature = "urdf")]
 pub use model_urdf as urdf;

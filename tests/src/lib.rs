@@ -3,6 +3,8 @@
 //! problems.
 #![warn(missing_docs)]
 
+pub mod cases;
+
 use model_urdf::{DerivativeMethod, RigidBodyModel};
 use mpc_config::config::SolverKind;
 use mpc_controller::backends::{available, qp_backend};
@@ -31,10 +33,12 @@ impl Backend {
     }
 }
 
-/// Every backend compiled into this build: activeset, clarabel, and osqp with feature `osqp`.
+/// Every QP backend compiled into this build: activeset, clarabel, and osqp with feature
+/// `osqp` (the structured riccati solver is not a QP backend; its tests build it directly).
 pub fn backends() -> Vec<Backend> {
     available()
         .into_iter()
+        .filter(|kind| kind.is_qp_backend())
         .map(|kind| Backend {
             name: kind.name(),
             kind,

@@ -1,0 +1,582 @@
+//! The dual active-set iteration (DAQP's, see `solver-activeset`) with every product by
+//! `H⁻¹` done by a Riccati solve ([`crate::riccati`]) instead of a dense factor.
+//!
+//! The primal variables are the inputs `U` and the slacks `ε`; `H` is the Hessian of the
+//! MPC cost in them (the states are eliminated by the dynamics, as in the condensed form,
+//! but never formed). For a working set `W` with multipliers `λ` the primal iterate is one
+//! Riccati solve, `z(λ) = argmin ½ zᵀHz + (f + A_Wᵀλ)ᵀz`, and the Gram matrix
+//! `M = A_W H⁻¹ A_Wᵀ` grows by one column per entering constraint `c`, from one
+//! homogeneous solve `v = −H⁻¹ a_c`: `M_jc = −a_jᵀ v` reads one or two entries of `v` per
+//! member, because every row is local to one or two stages.
+//!
+//! **Slacks without slack bounds.** A soft row `x − ε ≤ hi` shares its slack with no other
+//! member (its lower twin cannot be active at the same time). Its slack is either *fixed*
+//! (`ε = 0`, the bound `ε ≥ 0` active: the row acts as a hard row) or *free* (`ε` a
+//! variable: `H⁻¹` gains `1/(2ρ₂)` on the row's diagonal). Stationarity in `ε` gives the
+//! bound's multiplier `μ = ρ₁ − |λ|`, so a fixed slack needs `|λ| ≤ ρ₁`, a free one
+//! `|λ| ≥ ρ₁` (then `ε = (|λ| − ρ₁)/(2ρ₂) ≥ 0`). These are two more sign conditions on `λ`:
+//! a dual step that reaches `|λ| = ρ₁` switches the row's mode (it is re-entered with the
+//! other geometry) instead of dropping it. The `N·n_soft` slack bounds, almost all active,
+//! thus never enter the factor, whose size is the number of *rows* in `W`.
+
+use crate::constraints::Constraints;
+use crate::riccati::{Riccati, SolveData, Trajectory};
+use mpc_traits::solver::SolverStatus;
+use solver_activeset::ldl::WorkingSetLdl;
+use std::time::{Duration, Instant};
+
+/// Which bound a member holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Side {
+    Lower,
+    Upper,
+    Equal,
+}
+
+impl Side {
+    fn sign(self) -> f64 {
+        match self {
+            Side::Lower => -1.0,
+            Side::Upper => 1.0,
+            Side::Equal => 0.0,
+        }
+    }
+}
+
+/// A constraint in the working set.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Member {
+    pub(crate) id: usize,
+    pub(crate) side: Side,
+    /// A soft row whose slack is free (`|λ| ≥ ρ₁`).
+    pub(crate) free: bool,
+}
+
+/// Tolerances and budget of one solve.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Limits {
+    pub(crate) primal_tol: f64,
+    pub(crate) max_iter: u32,
+    pub(crate) time_limit: Option<Duration>,
+}
+
+/// What stopped a dual step early.
+#[derive(Debug, Clone, Copy)]
+enum Block {
+    Drop(usize),
+    Switch(usize),
+}
+
+/// The working set, its factor and every buffer of the iteration (sized once).
+#[derive(Debug, Clone)]
+pub(crate) struct Engine {
+    pub(crate) members: Vec<Member>,
+    pub(crate) lambda: Vec<f64>,
+    lambda_star: Vec<f64>,
+    ldl: WorkingSetLdl,
+    gram: Vec<f64>,
+    dir: Vec<f64>,
+    /// Member position + 1 per constraint id (0 = not a member).
+    position: Vec<usize>,
+    /// Rows set aside for this solve (rounding noise on a dependent row).
+    ignored: Vec<bool>,
+    /// `‖a_c‖_{H⁻¹}` per constraint: violations are compared as distances.
+    pub(crate) norms: Vec<f64>,
+    rho1: f64,
+    rho2: f64,
+    /// The cycle's linear terms (without multipliers).
+    pub(crate) f_q: Vec<f64>,
+    pub(crate) f_r: Vec<f64>,
+    q: Vec<f64>,
+    r: Vec<f64>,
+    el: Vec<f64>,
+    /// The unconstrained minimiser, the iterate and a homogeneous response.
+    unc: Trajectory,
+    pub(crate) z: Trajectory,
+    pub(crate) eps: Vec<f64>,
+    v: Trajectory,
+    /// The constraint and stage bound `v` was last computed for: a dependent row re-entered
+    /// along a dual ray reuses it instead of another Riccati solve.
+    v_of: Option<(usize, usize)>,
+    zero_e: Vec<f64>,
+    pub(crate) x0: Vec<f64>,
+    pub(crate) u_prev: Vec<f64>,
+}
+
+/// The outcome of [`Engine::solve`].
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Outcome {
+    pub(crate) status: SolverStatus,
+    pub(crate) iterations: u32,
+    pub(crate) primal_residual: f64,
+}
+
+const SINGULAR_TOL: f64 = 1e-11;
+/// Ray components below this fraction of the largest are rounding (as in `solver-activeset`).
+const RAY_TOL: f64 = 1e-12;
+/// Violations up to this multiple of `primal_tol` on a dependent row are rounding.
+const RESIDUAL_FACTOR: f64 = 1e3;
+
+impl Engine {
+    /// Buffers for `cons` (room for `cap` members).
+    pub(crate) fn new(cons: &Constraints, rho1: f64, rho2: f64) -> Self {
+        let (nx, nu, h, ns) = (cons.nx, cons.nu, cons.horizon, cons.ns);
+        let cap = Self::capacity(cons);
+        Self {
+            members: Vec::with_capacity(cap),
+            lambda: Vec::with_capacity(cap),
+            lambda_star: vec![0.0; cap + 1],
+            ldl: WorkingSetLdl::new(cap),
+            gram: vec![0.0; cap + 1],
+            dir: vec![0.0; cap + 1],
+            position: vec![0; cons.len()],
+            ignored: vec![false; cons.len()],
+            norms: vec![1.0; cons.len()],
+            rho1,
+            rho2,
+            f_q: vec![0.0; (h + 1) * nx],
+            f_r: vec![0.0; h * nu],
+            q: vec![0.0; (h + 1) * nx],
+            r: vec![0.0; h * nu],
+            el: vec![0.0; h * ns],
+            unc: Trajectory::new(nx, nu, h),
+            z: Trajectory::new(nx, nu, h),
+            eps: vec![0.0; h * ns],
+            v: Trajectory::new(nx, nu, h),
+            v_of: None,
+            zero_e: vec![0.0; h * ns],
+            x0: vec![0.0; nx],
+            u_prev: vec![0.0; nu],
+        }
+    }
+
+    /// Room for members: at most one per row, and no more independent rows than primal
+    /// variables (`N·nu` inputs, plus one slack per free soft row).
+    pub(crate) fn capacity(cons: &Constraints) -> usize {
+        cons.len().min(cons.horizon * (cons.nu + cons.ns)).max(1)
+    }
+
+    /// `‖a_c‖_{H⁻¹}` of every row with a fixed slack (at configure).
+    pub(crate) fn compute_norms(&mut self, lqr: &mut Riccati, cons: &Constraints) {
+        self.v_of = None; // the factor may be new
+        for id in 0..cons.len() {
+            self.response(lqr, cons, id, cons.stage_of(id) + 1);
+            let v = -cons.value(id, &self.v.u, &self.v.x, &self.zero_e);
+            self.norms[id] = if v.is_finite() && v > 0.0 {
+                v.sqrt()
+            } else {
+                1.0
+            };
+        }
+    }
+
+    /// `v = −H⁻¹ a_id` (inputs and states) up to stage `until − 1`, into `self.v`; nothing
+    /// to do when `v` already holds it up to that stage or further.
+    fn response(&mut self, lqr: &mut Riccati, cons: &Constraints, id: usize, until: usize) {
+        if self
+            .v_of
+            .is_some_and(|(of, reach)| of == id && reach >= until)
+        {
+            return;
+        }
+        self.v_of = Some((id, until));
+        self.q.fill(0.0);
+        self.r.fill(0.0);
+        cons.inject(id, 1.0, &mut self.q, &mut self.r, &mut self.el);
+        let last = cons.stage_of(id);
+        let data = SolveData {
+            q: &self.q,
+            r: &self.r,
+            start: None,
+            affine: false,
+            last,
+            until,
+        };
+        lqr.solve(&data, &mut self.v);
+    }
+
+    /// The free slack's `ε` at the unconstrained minimiser.
+    fn eps_unc(&self) -> f64 {
+        -self.rho1 / (2.0 * self.rho2)
+    }
+
+    fn bound(cons: &Constraints, m: Member) -> f64 {
+        match m.side {
+            Side::Upper => cons.hi[m.id],
+            Side::Lower | Side::Equal => cons.lo[m.id],
+        }
+    }
+
+    /// The subproblem's right-hand side for `m`: `a_mᵀ z_unc − β_m`.
+    fn rhs(&self, cons: &Constraints, m: Member) -> f64 {
+        let mut val = cons.value(m.id, &self.unc.u, &self.unc.x, &self.zero_e);
+        if m.free {
+            if let Some((_, coef)) = cons.slack_of(m.id) {
+                val += coef * self.eps_unc();
+            }
+        }
+        val - Self::bound(cons, m)
+    }
+
+    /// Stages `m` against the members; appends it with multiplier `lambda0` unless the new
+    /// row is dependent (`Err`, the staged row kept for the singular direction).
+    fn add(
+        &mut self,
+        lqr: &mut Riccati,
+        cons: &Constraints,
+        m: Member,
+        lambda0: f64,
+    ) -> Result<(), ()> {
+        // Entries are read at the members' stages only: the forward sweep stops there.
+        let until = self
+            .members
+            .iter()
+            .map(|mj| cons.stage_of(mj.id))
+            .fold(cons.stage_of(m.id), usize::max)
+            + 1;
+        self.response(lqr, cons, m.id, until);
+        let len = self.members.len();
+        for (j, mj) in self.members.iter().enumerate() {
+            self.gram[j] = -cons.value(mj.id, &self.v.u, &self.v.x, &self.zero_e);
+        }
+        let mut gamma = -cons.value(m.id, &self.v.u, &self.v.x, &self.zero_e);
+        if m.free {
+            gamma += 1.0 / (2.0 * self.rho2);
+        }
+        let pivot = self.ldl.stage(&self.gram[..len], gamma);
+        if self.ldl.is_full() || !pivot.is_finite() || pivot <= SINGULAR_TOL * gamma.max(1e-300) {
+            return Err(());
+        }
+        let rhs = self.rhs(cons, m);
+        self.ldl.commit(pivot, rhs);
+        self.members.push(m);
+        self.lambda.push(lambda0);
+        self.position[m.id] = len + 1;
+        Ok(())
+    }
+
+    fn remove(&mut self, i: usize) {
+        self.ldl.remove(i);
+        let gone = self.members.remove(i);
+        self.lambda.remove(i);
+        self.position[gone.id] = 0;
+        for (j, m) in self.members.iter().enumerate().skip(i) {
+            self.position[m.id] = j + 1;
+        }
+    }
+
+    /// Drops member `i` for good: the working set's span shrank, so rows set aside as
+    /// dependent may be independent now and are looked at again.
+    fn drop_member(&mut self, i: usize) {
+        self.remove(i);
+        self.ignored.fill(false);
+    }
+
+    /// `Solved` if the final iterate keeps every row within `RESIDUAL_FACTOR · primal_tol`
+    /// (the threshold below which a dependent row is set aside as rounding), else
+    /// `NumericalError`. Members hold their bounds only as accurately as `λ` is known: on an
+    /// infeasible, ill-conditioned problem the multipliers can grow to ~1e17 through nearly
+    /// dependent rows, and the iterate they give is cancellation noise (seen: 0.8 rad over a
+    /// hard state bound, while the condensed active set and Clarabel said infeasible).
+    fn certified(primal_residual: f64, limits: Limits) -> SolverStatus {
+        if primal_residual <= RESIDUAL_FACTOR * limits.primal_tol {
+            SolverStatus::Solved
+        } else {
+            SolverStatus::NumericalError
+        }
+    }
+
+    /// Re-enters member `i` with its slack in the other mode, keeping its multiplier.
+    fn switch_mode(&mut self, lqr: &mut Riccati, cons: &Constraints, i: usize) {
+        let (m, l) = (self.members[i], self.lambda[i]);
+        self.remove(i);
+        let flipped = Member { free: !m.free, ..m };
+        // A fixed row that is dependent on the others is left out (rare: the free row was
+        // independent only through its slack).
+        let _ = self.add(lqr, cons, flipped, l);
+    }
+
+    /// The unconstrained minimiser for the cycle's linear terms.
+    pub(crate) fn refresh_unconstrained(&mut self, lqr: &mut Riccati) {
+        let data = SolveData {
+            q: &self.f_q,
+            r: &self.f_r,
+            start: Some((&self.x0, &self.u_prev)),
+            affine: true,
+            last: usize::MAX,
+            until: usize::MAX,
+        };
+        lqr.solve(&data, &mut self.unc);
+    }
+
+    /// Starts from `previous` (members with multipliers, already mapped to this cycle's
+    /// stages), skipping any that has become dependent.
+    pub(crate) fn start(
+        &mut self,
+        lqr: &mut Riccati,
+        cons: &Constraints,
+        previous: &[(Member, f64)],
+    ) {
+        self.clear();
+        for &(m, l) in previous {
+            if self.position[m.id] == 0 && !self.ldl.is_full() {
+                let _ = self.add(lqr, cons, m, l);
+            }
+        }
+    }
+
+    /// Empties the working set (and forgets `v`: the factor may have changed since).
+    pub(crate) fn clear(&mut self) {
+        self.v_of = None;
+        for m in &self.members {
+            self.position[m.id] = 0;
+        }
+        self.members.clear();
+        self.lambda.clear();
+        self.ldl.clear();
+    }
+
+    /// The primal iterate for the current multipliers.
+    fn primal(&mut self, lqr: &mut Riccati, cons: &Constraints) {
+        self.q.copy_from_slice(&self.f_q);
+        self.r.copy_from_slice(&self.f_r);
+        self.el.fill(self.rho1);
+        for (m, &l) in self.members.iter().zip(&self.lambda) {
+            cons.inject(m.id, l, &mut self.q, &mut self.r, &mut self.el);
+        }
+        let data = SolveData {
+            q: &self.q,
+            r: &self.r,
+            start: Some((&self.x0, &self.u_prev)),
+            affine: true,
+            last: usize::MAX,
+            until: usize::MAX,
+        };
+        lqr.solve(&data, &mut self.z);
+        self.eps.fill(0.0);
+        for m in self.members.iter().filter(|m| m.free) {
+            if let Some((s, _)) = cons.slack_of(m.id) {
+                self.eps[s] = (-self.el[s] / (2.0 * self.rho2)).max(0.0);
+            }
+        }
+    }
+
+    /// The most violated constraint outside the working set, as (id, side, violation).
+    fn most_violated(&self, cons: &Constraints, tol: f64) -> Option<(usize, Side, f64)> {
+        let mut best: Option<(usize, Side, f64)> = None;
+        let mut best_score = 0.0;
+        for id in 0..cons.len() {
+            if self.position[id] != 0 || self.ignored[id] {
+                continue;
+            }
+            let val = cons.value(id, &self.z.u, &self.z.x, &self.eps);
+            let (lo, hi) = (cons.lo[id], cons.hi[id]);
+            let (viol, side) = if val < lo - tol {
+                (lo - val, if lo == hi { Side::Equal } else { Side::Lower })
+            } else if val > hi + tol {
+                (val - hi, if lo == hi { Side::Equal } else { Side::Upper })
+            } else {
+                continue;
+            };
+            if let Some((s, _)) = cons.slack_of(id) {
+                // The slack is already free for the other side of this bound.
+                if self.eps[s] > 0.0 {
+                    continue;
+                }
+            }
+            let score = viol / self.norms[id];
+            if score > best_score {
+                best_score = score;
+                best = Some((id, side, viol));
+            }
+        }
+        best
+    }
+
+    /// The dual step toward `λ*`: `None` if `λ*` is dual feasible, else the first blocking
+    /// condition and its step length.
+    fn blocking(&self, cons: &Constraints) -> Option<(f64, Block)> {
+        let mut best: Option<(f64, Block)> = None;
+        let mut consider = |a: f64, b: Block| {
+            if best.is_none_or(|(ab, _)| a < ab) {
+                best = Some((a.max(0.0), b));
+            }
+        };
+        for (i, m) in self.members.iter().enumerate() {
+            let s = m.side.sign();
+            if s == 0.0 {
+                continue;
+            }
+            let (mu, mus) = (s * self.lambda[i], s * self.lambda_star[i]);
+            if mus < 0.0 {
+                consider(mu / (mu - mus), Block::Drop(i));
+            }
+            if cons.slack_of(m.id).is_some() {
+                if !m.free && mus > self.rho1 {
+                    consider((self.rho1 - mu) / (mus - mu), Block::Switch(i));
+                } else if m.free && mus < self.rho1 {
+                    consider((mu - self.rho1) / (mu - mus), Block::Switch(i));
+                }
+            }
+        }
+        best
+    }
+
+    /// Runs the iteration from the current working set. No allocation.
+    pub(crate) fn solve(
+        &mut self,
+        lqr: &mut Riccati,
+        cons: &Constraints,
+        limits: Limits,
+    ) -> Outcome {
+        let t0 = Instant::now();
+        self.ignored.fill(false);
+        // The factor may have changed since the last solve (a new model or weights); `start`
+        // and `clear` forget `v` too.
+        self.v_of = None;
+        let mut iterations = 0u32;
+        let status = loop {
+            if iterations >= limits.max_iter {
+                break SolverStatus::MaxIterations;
+            }
+            if limits.time_limit.is_some_and(|t| t0.elapsed() > t) {
+                break SolverStatus::TimeLimit;
+            }
+            iterations += 1;
+            let len = self.members.len();
+            self.ldl.solve(&mut self.lambda_star[..len]);
+            if let Some((alpha, block)) = self.blocking(cons) {
+                for i in 0..len {
+                    self.lambda[i] += alpha * (self.lambda_star[i] - self.lambda[i]);
+                }
+                match block {
+                    Block::Drop(i) => self.drop_member(i),
+                    Block::Switch(i) => self.switch_mode(lqr, cons, i),
+                }
+                continue;
+            }
+            self.lambda.copy_from_slice(&self.lambda_star[..len]);
+            self.primal(lqr, cons);
+            if self.z.u.iter().chain(&self.z.x).any(|v| !v.is_finite()) {
+                break SolverStatus::NumericalError;
+            }
+            let Some((id, side, viol)) = self.most_violated(cons, limits.primal_tol) else {
+                // The iterate is the one just computed: no final solve.
+                let primal_residual = self.max_violation(cons);
+                return Outcome {
+                    status: Self::certified(primal_residual, limits),
+                    iterations,
+                    primal_residual,
+                };
+            };
+            if let Err(status) = self.enter(lqr, cons, id, side, viol, limits) {
+                break status;
+            }
+        };
+        self.primal(lqr, cons);
+        Outcome {
+            status,
+            iterations,
+            primal_residual: self.max_violation(cons),
+        }
+    }
+
+    /// Adds the violated constraint `id`; when its row depends on the working set, walks the
+    /// dual ray first (DAQP's singular update). `Err` with the status that ends the solve.
+    fn enter(
+        &mut self,
+        lqr: &mut Riccati,
+        cons: &Constraints,
+        id: usize,
+        side: Side,
+        viol: f64,
+        limits: Limits,
+    ) -> Result<(), SolverStatus> {
+        let entering_sign = match side {
+            Side::Equal => {
+                let val = cons.value(id, &self.z.u, &self.z.x, &self.eps);
+                if val > cons.hi[id] {
+                    1.0
+                } else {
+                    -1.0
+                }
+            }
+            s => s.sign(),
+        };
+        let soft = cons.slack_of(id).is_some();
+        let mut member = Member {
+            id,
+            side,
+            free: false,
+        };
+        let mut lambda0 = 0.0;
+        for _ in 0..limits.max_iter.max(1) {
+            if self.add(lqr, cons, member, lambda0).is_ok() {
+                return Ok(());
+            }
+            let len = self.members.len();
+            self.ldl.singular_direction(&mut self.dir[..len]);
+            // Along the ray λ_W − t·σ·c, λ_new = σ·t the primal iterate stays put and the dual
+            // objective grows: walk until a member's condition or the entering row's slack
+            // bound stops it.
+            let mut best: Option<(f64, Option<Block>)> = None;
+            // A component at rounding level is not a direction: a step it blocks would be
+            // ~1e16 long and leave multipliers whose primal iterate is cancellation noise.
+            let dmax = self.dir[..len].iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            if soft {
+                best = Some(((self.rho1 - entering_sign * lambda0).max(0.0), None));
+            }
+            for (i, m) in self.members.iter().enumerate() {
+                let s = m.side.sign();
+                if s == 0.0 {
+                    continue;
+                }
+                let mu = s * self.lambda[i];
+                if self.dir[i].abs() <= RAY_TOL * dmax {
+                    continue;
+                }
+                let rate = -entering_sign * s * self.dir[i];
+                let mut cand = |t: f64, b: Block| {
+                    if best.is_none_or(|(bt, _)| t < bt) {
+                        best = Some((t.max(0.0), Some(b)));
+                    }
+                };
+                if rate < 0.0 {
+                    cand(mu / -rate, Block::Drop(i));
+                    if m.free {
+                        cand((mu - self.rho1) / -rate, Block::Switch(i));
+                    }
+                } else if rate > 0.0 && !m.free && cons.slack_of(m.id).is_some() {
+                    cand((self.rho1 - mu) / rate, Block::Switch(i));
+                }
+            }
+            let Some((t, block)) = best else {
+                if viol > RESIDUAL_FACTOR * limits.primal_tol {
+                    return Err(SolverStatus::PrimalInfeasible);
+                }
+                self.ignored[id] = true;
+                return Ok(());
+            };
+            for i in 0..len {
+                self.lambda[i] -= t * entering_sign * self.dir[i];
+            }
+            lambda0 += t * entering_sign;
+            match block {
+                None => member.free = true,
+                Some(Block::Drop(i)) => self.drop_member(i),
+                Some(Block::Switch(i)) => self.switch_mode(lqr, cons, i),
+            }
+        }
+        Err(SolverStatus::MaxIterations)
+    }
+
+    /// Largest bound violation of the iterate.
+    fn max_violation(&self, cons: &Constraints) -> f64 {
+        let mut worst: f64 = 0.0;
+        for id in 0..cons.len() {
+            let val = cons.value(id, &self.z.u, &self.z.x, &self.eps);
+            worst = worst.max(cons.lo[id] - val).max(val - cons.hi[id]);
+        }
+        worst
+    }
+}

@@ -1,0 +1,90 @@
+//! What [`RiccatiMpc::new`](crate::RiccatiMpc::new) will allocate and compute, from the sizes
+//! alone, so that configure can refuse a horizon that would not fit before allocating it
+//! (mpc-controller's `max_solver_memory_mb`), as it does for the QP formulations.
+//!
+//! With `N` the horizon, `n = nx + nu` the augmented state, `m` the constraint rows of all
+//! stages and `c = min(m, N·(nu + n_s))` the working set's capacity (no more independent rows
+//! than primal variables), in `f64`s:
+//!
+//! | part | memory | setup flops | cycle flops |
+//! |------|--------|-------------|-------------|
+//! | Riccati factor: `P_k`, gains, stage matrices | `N·(2n² + nx² + 2nx·nu + nu²) + O(N·n)` | `N·(2n³ + 4nu·n²)` | |
+//! | rows: bounds, norms, positions, the shifted working set | `≈ 9m` | `m · N·n²` (the norms `‖a‖_{H⁻¹}`) | `m` (one scan) |
+//! | working-set `LDLᵀ` and its vectors | `c² + 8c` | | `N·4n²` (one solve per iteration) |
+//!
+//! The `LDLᵀ` is the only part quadratic in `N`: a long horizon with many rows is refused on
+//! it (RRBot, N = 10 000: ~13 GB).
+
+use crate::constraints::Constraints;
+use crate::das::Engine;
+use mpc_condense::footprint::Footprint;
+use mpc_traits::mpc::MpcSpec;
+
+const F64: f64 = 8.0;
+
+/// The estimate for `spec` with `nx` states and `nu` inputs (`spec` as validated by
+/// [`MpcSpec::validate`]). Allocates only the per-row table (`O(N)`, a few bytes per row).
+pub fn footprint(nx: usize, nu: usize, spec: &MpcSpec) -> Footprint {
+    let cons = Constraints::new(spec, nx, nu);
+    let (m, cap) = (cons.len() as f64, Engine::capacity(&cons) as f64);
+    let (nxf, nuf, h) = (nx as f64, nu as f64, spec.horizon as f64);
+    let ns = spec.n_soft() as f64;
+    let n = nxf + nuf;
+    let riccati = h * (2.0 * n * n + nxf * nxf + 2.0 * nxf * nuf + nuf * nuf)
+        + (h + 1.0) * (n * n + 3.0 * nxf)
+        + h * (7.0 * nuf + 2.0 * nxf + 3.0 * ns);
+    // Trajectories (unconstrained, iterate, response; inputs, states, slacks out).
+    let trajectories = 4.0 * h * n + 4.0 * h * ns;
+    // lo, hi, norms (f64); position (usize); members and the two shifted sets (4 words each);
+    // `ignored` (a byte).
+    let rows = 4.0 * m + 4.0 * m + m / F64;
+    let ldl = (cap + 1.0) * cap.max(1.0) + 8.0 * (cap + 1.0) + 4.0 * cap;
+    Footprint {
+        bytes: F64 * (riccati + trajectories + rows + ldl),
+        transient_bytes: 0.0,
+        setup_flops: h * (2.0 * n * n * n + 4.0 * nuf * n * n) + m * h * n * n,
+        cycle_flops: 4.0 * h * n * n + m,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use mpc_traits::mpc::{SlackPenalty, TerminalCost, Weights};
+
+    fn spec(horizon: usize) -> MpcSpec {
+        MpcSpec {
+            horizon,
+            weights: Weights {
+                q: vec![1.0; 4],
+                r: vec![0.1; 2],
+                s: vec![0.1; 2],
+            },
+            terminal: TerminalCost::None,
+            state_lower: vec![-3.0; 4],
+            state_upper: vec![3.0; 4],
+            soft_indices: vec![1, 3],
+            slack: SlackPenalty {
+                rho1: 10.0,
+                rho2: 1.0,
+            },
+            input_lower: vec![-1.0; 2],
+            input_upper: vec![1.0; 2],
+            delta_lower: vec![-0.1; 2],
+            delta_upper: vec![0.1; 2],
+        }
+    }
+
+    #[test]
+    fn the_working_set_factor_makes_long_horizons_quadratic() {
+        let (short, long) = (footprint(4, 2, &spec(100)), footprint(4, 2, &spec(10_000)));
+        assert!(
+            long.bytes > 5e9,
+            "N = 10 000 needs gigabytes: {}",
+            long.bytes
+        );
+        // 100× the horizon, ~10⁴× the memory once the factor dominates.
+        assert!(long.bytes / short.bytes > 2e3);
+        assert!(long.setup_flops > short.setup_flops);
+    }
+}

@@ -1,0 +1,62 @@
+//! # solver-riccati
+//!
+//! A structured MPC solver whose cost per cycle grows **linearly in the horizon** `N`: the
+//! dual active-set method of `solver-activeset` (DAQP's), with every product by the inverse
+//! Hessian done by a **Riccati recursion** over the stages instead of a dense Cholesky factor of
+//! the condensed `(N·nu)²` Hessian.
+//!
+//! It solves the problem of [`mpc_traits::mpc`] exactly as the QP formulations state it — hard
+//! state, input and rate bounds, soft state bounds with the L1 + L2 slack penalty, the terminal
+//! weight (`dare` included), affine and stage-varying models, the prediction grid whose first
+//! interval is the control period — and implements [`MpcSolver`](mpc_traits::mpc::MpcSolver)
+//! directly from an [`MpcSpec`](mpc_traits::mpc::MpcSpec) and a model, so the controller
+//! selects it like a QP backend (`solver: riccati`) without changing.
+//!
+//! The example of the README (it runs as a doctest) builds it for a double integrator.
+//!
+//! ## The method
+//!
+//! * Module `riccati`: the unconstrained problem on the augmented state
+//!   `x̃_k = [x_k; u_{k−1}]` (the rate weight couples consecutive inputs), factored once per
+//!   model or weight change, `O(N·(nx³ + nx²·nu))`, then solved for any linear terms in
+//!   `O(N·(nx² + nx·nu))`. A new model is refactored only from its highest stage whose
+//!   `A_k` or `B_k` changed down to stage 0 (a change of `c_k` alone: no refactorisation),
+//!   bit-identical to a full factorisation.
+//! * The dual active set: the primal iterate for multipliers `λ` on the working set `W` is
+//!   one Riccati solve with linear terms `f + A_Wᵀλ`; a constraint entering `W` costs one
+//!   homogeneous solve (`−H⁻¹a_c`, from which every Gram entry `a_jᵀH⁻¹a_c` is read off one
+//!   or two stages) and an `O(|W|²)` update of the `LDLᵀ` factor shared with
+//!   `solver-activeset` ([`solver_activeset::ldl`]). The soft rows' slacks are eliminated:
+//!   their bounds never enter the factor (module `das`).
+//! * Hot start: the previous cycle's working set and multipliers, shifted by the steps the
+//!   plan has aged, exactly as the QP formulations shift their warm start.
+//!
+//! Per cycle, for an LTI model: one solve for the unconstrained minimiser, `|W|` solves to
+//! rebuild the hot-started factor, then per iteration one solve and a scan of the
+//! `N·rows` constraints. For a time-varying model add one factorisation of the stages up to
+//! the highest one that changed. Nothing is `O(N²)`.
+//!
+//! [`footprint`] estimates the memory and work of a configuration from its sizes, for
+//! configure's budget check.
+//!
+//! ## Dependencies
+//!
+//! `mpc-traits` (the problem and the `MpcSolver` trait), `mpc-condense` (the prediction grid,
+//! the rows and the terminal weight, so both paths state the problem the same way),
+//! `solver-activeset` (its working-set `LDLᵀ`), `nalgebra` (the model's matrix types).
+#![warn(missing_docs)]
+// Index loops mirror the math (row i, column j, step k) in this numerical code.
+#![allow(clippy::needless_range_loop)]
+
+mod constraints;
+mod das;
+pub mod footprint;
+mod mpc;
+mod riccati;
+
+pub use mpc::{BuildError, RiccatiMpc, NAME};
+
+// The README's example runs as a doctest, so the crates.io page cannot drift from the API.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

@@ -1,0 +1,624 @@
+//! [`RiccatiMpc`]: the structured solver behind the framework's [`MpcSolver`] trait.
+
+use crate::constraints::Constraints;
+use crate::das::{Engine, Limits, Member};
+use crate::riccati::{Riccati, StageWeights};
+use mpc_condense::grid::{GridModel, PredictionGrid};
+use mpc_condense::weights::terminal_weight;
+/// Why [`RiccatiMpc::new`] refused: the spec, weights or model (naming the parameter), or the
+/// Riccati recursion (a stage's input Hessian not positive definite). The QP formulations'
+/// error, so a builder maps both the same way.
+pub use mpc_condense::BuildError;
+use mpc_traits::error::{ConfigError, SolverError};
+use mpc_traits::model::ModelBase;
+use mpc_traits::mpc::{
+    MpcDims, MpcInput, MpcOutcome, MpcSolver, MpcSpec, WarmStart, WeightTuner, WeightUpdate,
+    Weights,
+};
+use mpc_traits::solver::{QpSettings, SolveInfo, SolverStatus};
+use std::sync::Arc;
+use std::time::Instant;
+
+/// The backend name (the `solver` parameter's value that selects this solver).
+pub const NAME: &str = "riccati";
+
+/// The MPC problem of [`mpc_traits::mpc`] solved on its stage structure: a dual active set
+/// whose products by `H⁻¹` are Riccati solves (see the crate docs). Built once at configure;
+/// [`MpcSolver::solve`], [`MpcSolver::apply_weights`] and [`MpcSolver::update_model`] never
+/// allocate.
+pub struct RiccatiMpc {
+    /// The `dt` model (for the DARE terminal weight of a retune).
+    model: Arc<dyn ModelBase>,
+    spec: MpcSpec,
+    grid: PredictionGrid,
+    dims: MpcDims,
+    limits: Limits,
+    lqr: Riccati,
+    cons: Constraints,
+    engine: Engine,
+    /// `P_N`, `nx · nx` row-major (not doubled).
+    terminal: Vec<f64>,
+    /// Stage weights in the recursion's `½`-form.
+    wq: Vec<f64>,
+    wr: Vec<f64>,
+    ws: Vec<f64>,
+    wterm: Vec<f64>,
+    reference: Vec<f64>,
+    reference_preview: bool,
+    previous: Vec<(Member, f64)>,
+    mapped: Vec<(Member, f64)>,
+    have_prev: bool,
+    last_failed: bool,
+    inputs: Vec<f64>,
+    slacks: Vec<f64>,
+    states: Vec<f64>,
+}
+
+impl std::fmt::Debug for RiccatiMpc {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("RiccatiMpc")
+            .field("dims", &self.dims)
+            .field("grid", &self.grid)
+            .finish()
+    }
+}
+
+fn not_pd(stage: usize) -> SolverError {
+    SolverError::InvalidData(format!(
+        "Riccati recursion: the input Hessian of stage {stage} is not positive definite (a non-finite model or weight)"
+    ))
+}
+
+/// `P_N` of `spec` for `weights`, row-major.
+fn terminal_rows(
+    model: &dyn ModelBase,
+    spec: &MpcSpec,
+    weights: &Weights,
+    out: &mut [f64],
+) -> Result<(), ConfigError> {
+    let pn = terminal_weight(model, spec.horizon, spec.terminal, weights)?;
+    let nx = model.nx();
+    for i in 0..nx {
+        for j in 0..nx {
+            out[i * nx + j] = pn[(i, j)];
+        }
+    }
+    Ok(())
+}
+
+impl RiccatiMpc {
+    /// Builds the solver for `model` (steps of `dt`) and `spec` on `grid` (first interval =
+    /// the control period; stage 0 is resampled to it unless `time_varying`, whose first
+    /// [`update_model`](MpcSolver::update_model) brings it). `settings`: `max_iter`,
+    /// `eps_abs` (primal feasibility tolerance) and `time_limit` are used.
+    pub fn new(
+        model: Arc<dyn ModelBase>,
+        spec: &MpcSpec,
+        grid: PredictionGrid,
+        settings: &QpSettings,
+        time_varying: bool,
+    ) -> Result<Self, BuildError> {
+        let (nx, nu, h) = (model.nx(), model.nu(), spec.horizon);
+        spec.validate(nx, nu)?;
+        let staged = GridModel::for_build(model.as_ref(), grid, time_varying)?;
+        let mut terminal = vec![0.0; nx * nx];
+        terminal_rows(model.as_ref(), spec, &spec.weights, &mut terminal)?;
+        let mut lqr = Riccati::new(nx, nu, h);
+        lqr.set_model(&staged);
+        let cons = Constraints::new(spec, nx, nu);
+        let engine = Engine::new(
+            &cons,
+            spec.slack.rho1,
+            spec.slack.rho2.max(f64::MIN_POSITIVE),
+        );
+        let cap = Engine::capacity(&cons);
+        let cons_len = cons.len();
+        let mut s = Self {
+            dims: MpcDims {
+                nx,
+                nu,
+                horizon: h,
+                n_soft: spec.n_soft(),
+            },
+            limits: Limits {
+                primal_tol: settings.eps_abs,
+                max_iter: settings.max_iter,
+                time_limit: settings.time_limit,
+            },
+            model,
+            spec: spec.clone(),
+            grid,
+            lqr,
+            cons,
+            engine,
+            terminal,
+            wq: vec![0.0; (h + 1) * nx],
+            wr: vec![0.0; h * nu],
+            ws: vec![0.0; h * nu],
+            wterm: vec![0.0; nx * nx],
+            reference: vec![0.0; h * nx],
+            reference_preview: true,
+            previous: Vec::with_capacity(cap),
+            // A new stage takes all members of one old stage, and two new stages can take the
+            // same old one: up to one entry per constraint, never more (no push allocates).
+            mapped: Vec::with_capacity(cons_len),
+            have_prev: false,
+            last_failed: false,
+            inputs: vec![0.0; h * nu],
+            slacks: vec![0.0; h * spec.n_soft()],
+            states: vec![0.0; h * nx],
+        };
+        s.refactor_weights().map_err(BuildError::Solver)?;
+        s.engine.compute_norms(&mut s.lqr, &s.cons);
+        Ok(s)
+    }
+
+    /// With `false`, a trajectory reference uses only its first setpoint for every step.
+    /// Default `true`.
+    pub fn set_reference_preview(&mut self, on: bool) {
+        self.reference_preview = on;
+    }
+
+    /// The weights in the recursion's form, then the factorisation. No allocation.
+    fn refactor_weights(&mut self) -> Result<(), SolverError> {
+        let (nx, nu, h) = (self.dims.nx, self.dims.nu, self.dims.horizon);
+        let w = &self.spec.weights;
+        self.wq[..nx].fill(0.0);
+        for k in 0..h {
+            let sq = 2.0 * self.grid.stage_scale(k);
+            for i in 0..nx {
+                self.wq[(k + 1) * nx + i] = sq * w.q[i];
+            }
+            let sm = 2.0 * self.grid.move_weight_scale(k);
+            for j in 0..nu {
+                self.wr[k * nu + j] = sq * w.r[j];
+                self.ws[k * nu + j] = sm * w.s[j];
+            }
+        }
+        for (d, t) in self.wterm.iter_mut().zip(&self.terminal) {
+            *d = 2.0 * t;
+        }
+        self.lqr.set_weights(&StageWeights {
+            q: &self.wq,
+            r: &self.wr,
+            s: &self.ws,
+            terminal: &self.wterm,
+        });
+        self.lqr.factor().map_err(|e| not_pd(e.stage))
+    }
+
+    /// The linear terms `−2σQ r_k` (and `−2P_N r_N`) on the states.
+    fn linear_terms(&mut self) {
+        let (nx, h) = (self.dims.nx, self.dims.horizon);
+        let f_q = &mut self.engine.f_q;
+        f_q.fill(0.0);
+        for k in 1..=h {
+            let rk = &self.reference[(k - 1) * nx..k * nx];
+            for i in 0..nx {
+                f_q[k * nx + i] = -self.wq[k * nx + i] * rk[i];
+            }
+        }
+        let rn = &self.reference[(h - 1) * nx..];
+        for i in 0..nx {
+            let mut acc = 0.0;
+            for j in 0..nx {
+                acc += self.wterm[i * nx + j] * rn[j];
+            }
+            f_q[h * nx + i] -= acc;
+        }
+        self.engine.f_r.fill(0.0);
+    }
+
+    /// Maps the previous working set onto this cycle's stages (the plan aged `age` steps).
+    fn map_previous(&mut self, age: usize) {
+        self.mapped.clear();
+        let (h, p) = (self.dims.horizon, self.cons.per_stage());
+        for k in 0..h {
+            let src = if k == 0 {
+                self.grid.warm_source_of_first(age)
+            } else {
+                k.saturating_add(age)
+            }
+            .min(h - 1);
+            for &(m, l) in &self.previous {
+                if m.id / p == src {
+                    let id = k * p + m.id % p;
+                    self.mapped.push((Member { id, ..m }, l));
+                }
+            }
+        }
+    }
+
+    /// The full MPC cost of the iterate (constants included).
+    fn cost(&self) -> f64 {
+        let (nx, nu, h, ns) = (
+            self.dims.nx,
+            self.dims.nu,
+            self.dims.horizon,
+            self.dims.n_soft,
+        );
+        let w = &self.spec.weights;
+        let z = &self.engine.z;
+        let mut cost = 0.0;
+        for k in 0..h {
+            let sq = self.grid.stage_scale(k);
+            for i in 0..nx {
+                let e = z.x[k * nx + i] - self.reference[k * nx + i];
+                cost += sq * w.q[i] * e * e;
+            }
+            let sm = self.grid.move_weight_scale(k);
+            for j in 0..nu {
+                let u = z.u[k * nu + j];
+                let prev = if k == 0 {
+                    self.engine.u_prev[j]
+                } else {
+                    z.u[(k - 1) * nu + j]
+                };
+                cost += sq * w.r[j] * u * u + sm * w.s[j] * (u - prev) * (u - prev);
+            }
+            for s in 0..ns {
+                let e = self.engine.eps[k * ns + s];
+                cost += self.spec.slack.rho1 * e + self.spec.slack.rho2 * e * e;
+            }
+        }
+        let off = (h - 1) * nx;
+        for i in 0..nx {
+            for j in 0..nx {
+                let ei = z.x[off + i] - self.reference[off + i];
+                let ej = z.x[off + j] - self.reference[off + j];
+                cost += ei * self.terminal[i * nx + j] * ej;
+            }
+        }
+        cost
+    }
+}
+
+impl MpcSolver for RiccatiMpc {
+    fn dims(&self) -> MpcDims {
+        self.dims
+    }
+
+    fn solve(&mut self, input: &MpcInput<'_>) -> Result<MpcOutcome, SolverError> {
+        input.validate(self.dims)?;
+        let t0 = Instant::now();
+        input.expand_reference(self.dims.nx, self.reference_preview, &mut self.reference);
+        self.linear_terms();
+        self.engine.x0.copy_from_slice(input.x0);
+        self.engine.u_prev.copy_from_slice(input.u_prev);
+        self.cons
+            .refresh_rates(&self.spec, &self.grid, input.u_prev, input.first_step_scale);
+        self.engine.refresh_unconstrained(&mut self.lqr);
+        let warm_start = if self.have_prev {
+            self.map_previous(input.plan_age_steps());
+            self.engine.start(&mut self.lqr, &self.cons, &self.mapped);
+            WarmStart::Shifted
+        } else {
+            self.engine.clear();
+            if self.last_failed {
+                WarmStart::ColdAfterFailure
+            } else {
+                WarmStart::Cold
+            }
+        };
+        let refresh_time = t0.elapsed();
+        let t1 = Instant::now();
+        let out = self.engine.solve(&mut self.lqr, &self.cons, self.limits);
+        let solve_time = t1.elapsed();
+        let z = &self.engine.z;
+        let finite = z.u.iter().chain(&z.x).all(|v| v.is_finite());
+        let status = if finite || out.status == SolverStatus::PrimalInfeasible {
+            out.status
+        } else {
+            SolverStatus::NumericalError
+        };
+        let cost = if finite { self.cost() } else { f64::NAN };
+        if finite {
+            self.inputs.copy_from_slice(&z.u);
+            self.states.copy_from_slice(&z.x);
+            self.slacks.copy_from_slice(&self.engine.eps);
+        }
+        let usable = finite && (status.is_optimal() || status.is_early_stop());
+        self.previous.clear();
+        if usable {
+            for (m, l) in self.engine.members.iter().zip(&self.engine.lambda) {
+                self.previous.push((*m, *l));
+            }
+        }
+        self.have_prev = usable;
+        self.last_failed = !usable;
+        Ok(MpcOutcome {
+            info: SolveInfo {
+                status,
+                native_status: 0,
+                iterations: out.iterations,
+                objective: cost,
+                primal_residual: out.primal_residual,
+                dual_residual: 0.0,
+                setup_time: refresh_time,
+                solve_time,
+            },
+            warm_start,
+            cost,
+            refresh_time,
+        })
+    }
+
+    fn inputs(&self) -> &[f64] {
+        &self.inputs
+    }
+    fn slacks(&self) -> &[f64] {
+        &self.slacks
+    }
+    fn predicted_states(&self) -> &[f64] {
+        &self.states
+    }
+    fn reset(&mut self) {
+        self.have_prev = false;
+        self.last_failed = false;
+    }
+    fn weights(&self) -> &Weights {
+        &self.spec.weights
+    }
+    fn tuner(&self) -> Box<dyn WeightTuner> {
+        Box::new(Tuner {
+            model: self.model.clone(),
+            spec: self.spec.clone(),
+        })
+    }
+    fn apply_weights(&mut self, update: &WeightUpdate) -> Result<(), SolverError> {
+        let nx = self.dims.nx;
+        if update.data.len() != nx * nx {
+            return Err(SolverError::Dimension {
+                what: "weight update data (P_N)",
+                expected: nx * nx,
+                got: update.data.len(),
+            });
+        }
+        update
+            .weights
+            .validate(nx, self.dims.nu)
+            .map_err(|e| SolverError::InvalidData(e.to_string()))?;
+        mpc_condense::weights::copy_weights(&mut self.spec.weights, &update.weights);
+        self.terminal.copy_from_slice(&update.data);
+        self.refactor_weights()
+    }
+    fn backend(&self) -> &'static str {
+        NAME
+    }
+    fn allocates_in_solve(&self) -> bool {
+        false
+    }
+    fn supports_model_update(&self) -> bool {
+        true
+    }
+    fn supports_input_offset(&self) -> bool {
+        true
+    }
+    fn set_input_offset(&mut self, offset: &[f64]) -> Result<(), SolverError> {
+        mpc_traits::mpc::check_input_offset(offset, self.dims.nu)?;
+        self.cons.shift_inputs(&self.spec, offset);
+        Ok(())
+    }
+    /// Copies the stages and refactors only what changed: the backward recursion runs from
+    /// the highest stage whose `A_k` or `B_k` differs from the last factored copy down to
+    /// stage 0 (stage `k` depends on the stages after it only); a change of `c_k` alone, or
+    /// none, costs the copy and comparison. The result is bit-identical to a full
+    /// factorisation. No allocation.
+    fn update_model(&mut self, model: &dyn ModelBase) -> Result<(), SolverError> {
+        mpc_condense::grid::check_model_size(model, self.dims.nx, self.dims.nu)?;
+        self.lqr.set_model(model);
+        self.lqr.factor().map_err(|e| not_pd(e.stage))
+    }
+}
+
+/// Prepares retunes off the real-time thread: validates the weights and solves the DARE.
+struct Tuner {
+    model: Arc<dyn ModelBase>,
+    spec: MpcSpec,
+}
+
+impl WeightTuner for Tuner {
+    fn new_update(&self) -> WeightUpdate {
+        let nx = self.model.nx();
+        WeightUpdate {
+            weights: self.spec.weights.clone(),
+            data: vec![0.0; nx * nx],
+        }
+    }
+
+    fn prepare(&mut self, weights: &Weights, out: &mut WeightUpdate) -> Result<(), ConfigError> {
+        weights.validate(self.model.nx(), self.model.nu())?;
+        terminal_rows(self.model.as_ref(), &self.spec, weights, &mut out.data)?;
+        mpc_condense::weights::copy_weights(&mut out.weights, weights);
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    //! The partial refactorisation of [`MpcSolver::update_model`] against a fresh build.
+
+    use super::*;
+    use mpc_traits::conformance::SplitMix64;
+    use mpc_traits::model::LtvModel;
+    use mpc_traits::mpc::{SlackPenalty, TerminalCost};
+
+    /// The conformance kit's seeded stream, uniform in `[−1, 1)`.
+    struct Rng(SplitMix64);
+    impl Rng {
+        fn new(seed: u64) -> Self {
+            Self(SplitMix64::new(seed))
+        }
+        fn next(&mut self) -> f64 {
+            self.0.uniform(-1.0, 1.0)
+        }
+    }
+
+    const NX: usize = 4;
+    const NU: usize = 2;
+    const N: usize = 12;
+
+    fn spec(terminal: TerminalCost) -> MpcSpec {
+        MpcSpec {
+            horizon: N,
+            weights: Weights {
+                q: vec![10.0, 1.0, 5.0, 0.5],
+                r: vec![0.1, 0.2],
+                s: vec![0.05, 0.0],
+            },
+            terminal,
+            state_lower: vec![-2.0, -1.0, -2.0, -1.0],
+            state_upper: vec![2.0, 1.0, 2.0, 1.0],
+            soft_indices: vec![1, 3],
+            slack: SlackPenalty {
+                rho1: 50.0,
+                rho2: 5.0,
+            },
+            input_lower: vec![-1.0, -1.5],
+            input_upper: vec![1.0, 1.5],
+            delta_lower: vec![-0.4, -0.6],
+            delta_upper: vec![0.4, 0.6],
+        }
+    }
+
+    /// Stage `k` of `m` set to a random perturbation of a lightly damped double-integrator
+    /// pair, with a random affine term.
+    fn randomize(m: &mut LtvModel, k: usize, g: &mut Rng, ab: bool, c: bool) {
+        let st = m.stage_mut(k);
+        if ab {
+            for i in 0..NX {
+                for j in 0..NX {
+                    let base = if i == j {
+                        1.0
+                    } else if j == i + 1 && i % 2 == 0 {
+                        0.1
+                    } else {
+                        0.0
+                    };
+                    st.a[(i, j)] = base + 0.02 * g.next();
+                }
+                for j in 0..NU {
+                    st.b[(i, j)] = if i / 2 == j { 0.1 } else { 0.0 } + 0.02 * g.next();
+                }
+            }
+        }
+        if c {
+            for i in 0..NX {
+                st.c[i] = 0.01 * g.next();
+            }
+        }
+    }
+
+    fn built(model: &LtvModel, terminal: TerminalCost, grid: PredictionGrid) -> RiccatiMpc {
+        let settings = QpSettings {
+            eps_abs: 1e-9,
+            ..QpSettings::default()
+        };
+        RiccatiMpc::new(
+            Arc::new(model.clone()),
+            &spec(terminal),
+            grid,
+            &settings,
+            true,
+        )
+        .unwrap()
+    }
+
+    /// Cold solves of both from the same data: the same plan to 1e-12.
+    fn assert_same(a: &mut RiccatiMpc, b: &mut RiccatiMpc, g: &mut Rng, what: &str) {
+        let x0: Vec<f64> = (0..NX).map(|_| 0.8 * g.next()).collect();
+        let reference: Vec<f64> = (0..N * NX).map(|_| 0.5 * g.next()).collect();
+        let u_prev = [0.3 * g.next(), 0.3 * g.next()];
+        let input = MpcInput {
+            x0: &x0,
+            reference: &reference,
+            u_prev: &u_prev,
+            first_step_scale: 0.1,
+        };
+        a.reset();
+        b.reset();
+        let (oa, ob) = (a.solve(&input).unwrap(), b.solve(&input).unwrap());
+        assert_eq!(oa.info.status, ob.info.status, "{what}");
+        assert!(oa.info.status.is_optimal(), "{what}: {:?}", oa.info.status);
+        for (name, va, vb) in [
+            ("inputs", a.inputs(), b.inputs()),
+            ("states", a.predicted_states(), b.predicted_states()),
+            ("slacks", a.slacks(), b.slacks()),
+        ] {
+            for (i, (p, q)) in va.iter().zip(vb).enumerate() {
+                assert!(
+                    (p - q).abs() <= 1e-12 * (1.0 + q.abs()),
+                    "{what}: {name}[{i}] {p} vs {q}"
+                );
+            }
+        }
+        assert!(
+            (oa.cost - ob.cost).abs() <= 1e-12 * (1.0 + ob.cost.abs()),
+            "{what}: cost"
+        );
+    }
+
+    #[test]
+    fn partial_refactorisation_matches_a_fresh_build() {
+        let mut g = Rng::new(0x9E37_79B9_7F4A_7C15);
+        let grid = PredictionGrid::with_first_interval(0.1).unwrap();
+        for terminal in [TerminalCost::None, TerminalCost::ScaledQ(5.0)] {
+            let mut model = LtvModel::zeros(NX, NU, N).unwrap();
+            for k in 0..N {
+                randomize(&mut model, k, &mut g, true, true);
+            }
+            let mut incremental = built(&model, terminal, grid);
+            for round in 0..40 {
+                // 0: a random subset of stages (A, B and c); 1: c only; 2: stage 0 only;
+                // 3: the last stage only; 4: nothing.
+                let kind = round % 5;
+                for k in 0..N {
+                    let pick = match kind {
+                        0 => g.next() < -0.4,
+                        2 => k == 0,
+                        3 => k == N - 1,
+                        4 => false,
+                        _ => true,
+                    };
+                    if pick {
+                        randomize(&mut model, k, &mut g, kind != 1, kind <= 1);
+                    }
+                }
+                let top = incremental.lqr.set_model(&model);
+                match kind {
+                    1 | 4 => assert_eq!(top, None, "round {round}: no A, B changed"),
+                    2 => assert_eq!(top, Some(0), "round {round}"),
+                    3 => assert_eq!(top, Some(N - 1), "round {round}"),
+                    _ => {}
+                }
+                incremental.update_model(&model).unwrap();
+                let mut fresh = built(&model, terminal, grid);
+                assert_same(
+                    &mut incremental,
+                    &mut fresh,
+                    &mut g,
+                    &format!("round {round} (kind {kind})"),
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_failed_factorisation_is_redone_in_full() {
+        let mut g = Rng::new(7);
+        let grid = PredictionGrid::uniform();
+        let mut model = LtvModel::zeros(NX, NU, N).unwrap();
+        for k in 0..N {
+            randomize(&mut model, k, &mut g, true, false);
+        }
+        let good = model.clone();
+        let mut s = built(&model, TerminalCost::None, grid);
+        model.stage_mut(5).b[(0, 0)] = f64::NAN;
+        assert!(s.update_model(&model).is_err());
+        // Back to the good stages: only stage 5 differs from the stored copy, but the
+        // factors below it are stale from the failure and must be redone.
+        s.update_model(&good).unwrap();
+        let mut fresh = built(&good, TerminalCost::None, grid);
+        assert_same(&mut s, &mut fresh, &mut g, "after a failure");
+    }
+}

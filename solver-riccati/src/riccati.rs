@@ -1,0 +1,520 @@
+//! The Riccati recursion of the unconstrained problem: one factorisation per model or weight
+//! change — of the stages from the highest changed one down, stage `k` depending only on the
+//! stages after it — then any number of `O(N)` solves.
+//!
+//! # Math
+//!
+//! The rate weight couples `u_k` and `u_{k−1}`, so the recursion runs on the augmented state
+//! `x̃_k = [x_k; u_{k−1}]` (`n = nx + nu`), with
+//!
+//! ```text
+//!   x̃_{k+1} = Ã_k x̃_k + B̃_k u_k + c̃_k,   Ã_k = [A_k 0; 0 0],  B̃_k = [B_k; I],  c̃_k = [c_k; 0]
+//!   ℓ_k = ½ x_kᵀ Q_k x_k + ½ u_kᵀ R_k u_k + ½ (u_k − u_{k−1})ᵀ S_k (u_k − u_{k−1})
+//!         + q_kᵀ x_k + r_kᵀ u_k,           ℓ_N = ½ x_Nᵀ Q_N x_N + q_Nᵀ x_N
+//! ```
+//!
+//! (`Q_0 = 0`: `x₀` is measured). With the cost-to-go `V_{k+1}(x̃) = ½ x̃ᵀ P x̃ + pᵀ x̃`,
+//! `P = [P_xx P_xu; P_ux P_uu]`, stage `k` needs only blocks of `P` (Ã has a zero column
+//! block, so nothing is `n³`):
+//!
+//! ```text
+//!   Y    = P_xx B + P_xu                               (nx × nu)
+//!   H_uu = R + S + Bᵀ Y + P_ux B + P_uu = L Lᵀ         (Cholesky)
+//!   G    = [Aᵀ Y; −S]                                   (n × nu, the x̃–u cross term)
+//!   P_k  = [Q + Aᵀ P_xx A, 0; 0, S] − G H_uu⁻¹ Gᵀ,      K_k = −H_uu⁻¹ Gᵀ
+//! ```
+//!
+//! and a solve for linear terms `q, r` and the affine terms is the backward sweep
+//! `e = p + P c̃`, `d_k = −H_uu⁻¹ (r_k + B̃ᵀ e)`, `p ← [q_k; 0] + Ãᵀ e + G d_k`, then the
+//! forward sweep `u_k = K_k x̃_k + d_k`. Per stage that is `O(nx² + nx·nu)`; the
+//! factorisation is `O(nx³ + nx²·nu)` per stage.
+//!
+//! `H_uu ≻ 0` holds whenever `R + S ≻ 0` (validated: `R_diag` and `S_diag` are never both 0),
+//! because `P ⪰ 0` (a sum of squares).
+
+use mpc_traits::model::ModelBase;
+
+/// The stage matrices and cost of the unconstrained problem, and its Riccati factorisation.
+#[derive(Debug, Clone)]
+pub(crate) struct Riccati {
+    pub(crate) nx: usize,
+    pub(crate) nu: usize,
+    pub(crate) horizon: usize,
+    /// `A_k`, row-major, `N · nx · nx`.
+    a: Vec<f64>,
+    /// `B_k`, row-major, `N · nx · nu`.
+    b: Vec<f64>,
+    /// `c_k`, `N · nx`.
+    c: Vec<f64>,
+    /// Diagonal of `Q_k` on `x_k`, `(N + 1) · nx` (`k = 0` unused).
+    q: Vec<f64>,
+    /// Dense extra weight on `x_N` (`2 P_N`), `nx · nx`.
+    terminal: Vec<f64>,
+    /// Whether any `c_k` is non-zero (else the affine products are skipped).
+    affine: bool,
+    /// The stages the stored factorisation is stale from: stages `0 ..= dirty` must be
+    /// refactored (their `A_k`, `B_k` or a later stage's changed since the last
+    /// factorisation), `None` when the factorisation is current. A weight change or a failed
+    /// factorisation marks every stage.
+    dirty: Option<usize>,
+    /// Diagonal of `R_k`, `N · nu`.
+    r: Vec<f64>,
+    /// Diagonal of `S_k`, `N · nu`.
+    s: Vec<f64>,
+    // The factorisation.
+    p: Vec<f64>,
+    g: Vec<f64>,
+    l: Vec<f64>,
+    k: Vec<f64>,
+    // Scratch.
+    y: Vec<f64>,
+    t: Vec<f64>,
+    z: Vec<f64>,
+    pv: Vec<f64>,
+    e: Vec<f64>,
+    gu: Vec<f64>,
+    d: Vec<f64>,
+    xt: Vec<f64>,
+}
+
+/// `H_uu` of a stage was not positive definite (a non-finite model or weight).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct NotPositiveDefinite {
+    pub(crate) stage: usize,
+}
+
+/// Linear terms and initial state of one solve (the outputs go to [`Trajectory`]).
+pub(crate) struct SolveData<'a> {
+    /// Linear term on `x_k`, `(N + 1) · nx` (`k = 0` ignored).
+    pub(crate) q: &'a [f64],
+    /// Linear term on `u_k`, `N · nu`.
+    pub(crate) r: &'a [f64],
+    /// `x₀` and `u₋₁`, or `None` for zero (a homogeneous solve).
+    pub(crate) start: Option<(&'a [f64], &'a [f64])>,
+    /// Whether the affine terms `c_k` enter.
+    pub(crate) affine: bool,
+    /// The last stage `s` whose linear terms may be non-zero: `r_k = 0` for `k > s` and
+    /// `q_k = 0` for `k > s + 1` (`N − 1` for a full solve).
+    pub(crate) last: usize,
+    /// The forward sweep stops after stage `until − 1` (`N` for a full solve): later inputs
+    /// and states are left as they were.
+    pub(crate) until: usize,
+}
+
+/// Inputs `u₀ … u_{N−1}` and states `x₁ … x_N` of a solve.
+#[derive(Debug, Clone)]
+pub(crate) struct Trajectory {
+    pub(crate) u: Vec<f64>,
+    pub(crate) x: Vec<f64>,
+}
+
+impl Trajectory {
+    pub(crate) fn new(nx: usize, nu: usize, horizon: usize) -> Self {
+        Self {
+            u: vec![0.0; nu * horizon],
+            x: vec![0.0; nx * horizon],
+        }
+    }
+}
+
+/// The cost weights in the recursion's `½`-form (the MPC cost has no `½`, so each is `2×`).
+pub(crate) struct StageWeights<'a> {
+    /// `Q_k` diagonal per `x_k`, `(N + 1) · nx`.
+    pub(crate) q: &'a [f64],
+    /// `R_k` diagonal, `N · nu`.
+    pub(crate) r: &'a [f64],
+    /// `S_k` diagonal, `N · nu`.
+    pub(crate) s: &'a [f64],
+    /// Dense extra weight on `x_N`, `nx · nx`.
+    pub(crate) terminal: &'a [f64],
+}
+
+impl Riccati {
+    /// Storage for `nx`, `nu`, `horizon` (all zero until [`Self::set_model`] and
+    /// [`Self::set_weights`]).
+    pub(crate) fn new(nx: usize, nu: usize, horizon: usize) -> Self {
+        let n = nx + nu;
+        let h = horizon;
+        Self {
+            nx,
+            nu,
+            horizon,
+            a: vec![0.0; h * nx * nx],
+            b: vec![0.0; h * nx * nu],
+            c: vec![0.0; h * nx],
+            q: vec![0.0; (h + 1) * nx],
+            terminal: vec![0.0; nx * nx],
+            affine: false,
+            dirty: h.checked_sub(1),
+            r: vec![0.0; h * nu],
+            s: vec![0.0; h * nu],
+            p: vec![0.0; (h + 1) * n * n],
+            g: vec![0.0; h * n * nu],
+            l: vec![0.0; h * nu * nu],
+            k: vec![0.0; h * nu * n],
+            y: vec![0.0; nx * nu],
+            t: vec![0.0; nx * nx],
+            z: vec![0.0; nu * n],
+            pv: vec![0.0; n],
+            e: vec![0.0; n],
+            gu: vec![0.0; nu],
+            d: vec![0.0; h * nu],
+            xt: vec![0.0; n],
+        }
+    }
+
+    /// Copies the stage matrices of `model` (its stage `k` for `k < N`) and marks the
+    /// factorisation stale from the highest stage whose `A_k` or `B_k` differs from the stored
+    /// copy (a change of `c_k` alone needs no refactorisation: it enters the solves only).
+    /// Returns that stage, `None` when no `A_k`, `B_k` changed. No allocation.
+    pub(crate) fn set_model(&mut self, model: &dyn ModelBase) -> Option<usize> {
+        let (nx, nu) = (self.nx, self.nu);
+        let mut changed = None;
+        for k in 0..self.horizon {
+            let st = model.stage(k);
+            let mut differs = false;
+            for i in 0..nx {
+                for j in 0..nx {
+                    let v = st.a[(i, j)];
+                    let d = &mut self.a[k * nx * nx + i * nx + j];
+                    // Bitwise, so that a NaN (never equal) and −0.0 vs 0.0 count as changes.
+                    differs |= d.to_bits() != v.to_bits();
+                    *d = v;
+                }
+                for j in 0..nu {
+                    let v = st.b[(i, j)];
+                    let d = &mut self.b[k * nx * nu + i * nu + j];
+                    differs |= d.to_bits() != v.to_bits();
+                    *d = v;
+                }
+                self.c[k * nx + i] = st.c[i];
+            }
+            if differs {
+                changed = Some(k);
+            }
+        }
+        self.affine = self.c.iter().any(|v| *v != 0.0);
+        self.dirty = self.dirty.max(changed);
+        changed
+    }
+
+    /// Copies the weights. No allocation.
+    pub(crate) fn set_weights(&mut self, w: &StageWeights<'_>) {
+        self.q.copy_from_slice(w.q);
+        self.r.copy_from_slice(w.r);
+        self.s.copy_from_slice(w.s);
+        self.terminal.copy_from_slice(w.terminal);
+        self.dirty = self.horizon.checked_sub(1);
+    }
+
+    /// The backward recursion for `P_k`, `K_k` and the Cholesky factors of `H_uu`, from the
+    /// highest stale stage down to stage 0 ([`Self::set_model`] and [`Self::set_weights`]
+    /// mark them): stage `k` needs only `P_{k+1}`, so the stages above the highest changed
+    /// one keep their factors and the result equals a full recursion bit for bit. Nothing is
+    /// done when no stage is stale. On failure every stage stays stale. No allocation.
+    pub(crate) fn factor(&mut self) -> Result<(), NotPositiveDefinite> {
+        let Some(top) = self.dirty else {
+            return Ok(());
+        };
+        let (nx, nu, h) = (self.nx, self.nu, self.horizon);
+        let n = nx + nu;
+        if top + 1 >= h {
+            // P_N = [Q_N + terminal, 0; 0, 0].
+            let pn = &mut self.p[h * n * n..(h + 1) * n * n];
+            pn.fill(0.0);
+            for i in 0..nx {
+                for j in 0..nx {
+                    pn[i * n + j] = self.terminal[i * nx + j];
+                }
+                pn[i * n + i] += self.q[h * nx + i];
+            }
+        }
+        for k in (0..=top.min(h - 1)).rev() {
+            if self.factor_stage(k).is_err() {
+                self.dirty = h.checked_sub(1);
+                return Err(NotPositiveDefinite { stage: k });
+            }
+        }
+        self.dirty = None;
+        Ok(())
+    }
+
+    fn factor_stage(&mut self, k: usize) -> Result<(), ()> {
+        let (nx, nu) = (self.nx, self.nu);
+        let n = nx + nu;
+        let (p_lo, p_hi) = self.p.split_at_mut((k + 1) * n * n);
+        let pk = &mut p_lo[k * n * n..];
+        let pn = &p_hi[..n * n];
+        let a = &self.a[k * nx * nx..(k + 1) * nx * nx];
+        let b = &self.b[k * nx * nu..(k + 1) * nx * nu];
+        let s = &self.s[k * nu..(k + 1) * nu];
+        let r = &self.r[k * nu..(k + 1) * nu];
+        // The products below are written as row updates (`row_i += coefficient · row_l`,
+        // contiguous and independent across the row) rather than as one dot product per
+        // entry: a dot product is a chain of dependent additions, bound by their latency,
+        // where a row update vectorises. Each entry still sums its terms in the same order
+        // (`l` ascending), so the result is the dot-product form's bit for bit.
+        // Y = P_xx B + P_xu.
+        for i in 0..nx {
+            let yi = &mut self.y[i * nu..(i + 1) * nu];
+            yi.copy_from_slice(&pn[i * n + nx..(i + 1) * n]);
+            for l in 0..nx {
+                axpy(yi, pn[i * n + l], &b[l * nu..(l + 1) * nu]);
+            }
+        }
+        // H_uu (lower triangle into l) = R + S + Bᵀ Y + P_ux B + P_uu.
+        let lk = &mut self.l[k * nu * nu..(k + 1) * nu * nu];
+        for i in 0..nu {
+            lk[i * nu..i * nu + i + 1]
+                .copy_from_slice(&pn[(nx + i) * n + nx..(nx + i) * n + nx + i + 1]);
+        }
+        for l in 0..nx {
+            let (bl, yl) = (&b[l * nu..(l + 1) * nu], &self.y[l * nu..(l + 1) * nu]);
+            let pl = &pn[l * n + nx..(l + 1) * n];
+            for i in 0..nu {
+                let (bi, pi) = (bl[i], pl[i]);
+                let row = &mut lk[i * nu..i * nu + i + 1];
+                for ((h, &y), &bj) in row.iter_mut().zip(yl).zip(bl) {
+                    *h += bi * y + pi * bj;
+                }
+            }
+        }
+        for i in 0..nu {
+            lk[i * nu + i] += r[i] + s[i];
+        }
+        cholesky_in_place(lk, nu)?;
+        // G = [Aᵀ Y; −S].
+        let gk = &mut self.g[k * n * nu..(k + 1) * n * nu];
+        gk[..nx * nu].fill(0.0);
+        for l in 0..nx {
+            let yl = &self.y[l * nu..(l + 1) * nu];
+            for i in 0..nx {
+                axpy(&mut gk[i * nu..(i + 1) * nu], a[l * nx + i], yl);
+            }
+        }
+        for i in 0..nu {
+            for j in 0..nu {
+                gk[(nx + i) * nu + j] = if i == j { -s[i] } else { 0.0 };
+            }
+        }
+        // Z = L⁻¹ Gᵀ (nu × n), a row at a time: row i of Gᵀ minus the earlier rows.
+        for i in 0..nu {
+            let (done, rest) = self.z.split_at_mut(i * n);
+            let zi = &mut rest[..n];
+            for (c, v) in zi.iter_mut().enumerate() {
+                *v = gk[c * nu + i];
+            }
+            for l in 0..i {
+                axpy(zi, -lk[i * nu + l], &done[l * n..(l + 1) * n]);
+            }
+            let d = lk[i * nu + i];
+            zi.iter_mut().for_each(|v| *v /= d);
+        }
+        // K = −L⁻ᵀ Z, a row at a time from the last.
+        let kk = &mut self.k[k * nu * n..(k + 1) * nu * n];
+        for i in (0..nu).rev() {
+            let (head, done) = kk.split_at_mut((i + 1) * n);
+            let ki = &mut head[i * n..];
+            ki.copy_from_slice(&self.z[i * n..(i + 1) * n]);
+            for l in i + 1..nu {
+                let row = &done[(l - i - 1) * n..(l - i) * n];
+                axpy(ki, -lk[l * nu + i], row);
+            }
+            let d = lk[i * nu + i];
+            ki.iter_mut().for_each(|v| *v /= d);
+        }
+        for v in kk.iter_mut() {
+            *v = -*v;
+        }
+        if k == 0 {
+            // x̃₀ is measured: P₀ is never used.
+            return Ok(());
+        }
+        // T = P_xx A.
+        self.t.fill(0.0);
+        for i in 0..nx {
+            let ti = &mut self.t[i * nx..(i + 1) * nx];
+            for l in 0..nx {
+                axpy(ti, pn[i * n + l], &a[l * nx..(l + 1) * nx]);
+            }
+        }
+        // P_k = [Q + Aᵀ T, 0; 0, S] − Zᵀ Z (upper triangle, then mirrored).
+        let q = &self.q[k * nx..(k + 1) * nx];
+        for i in 0..n {
+            pk[i * n + i..(i + 1) * n].fill(0.0);
+        }
+        for l in 0..nx {
+            let tl = &self.t[l * nx..(l + 1) * nx];
+            for i in 0..nx {
+                axpy(&mut pk[i * n + i..i * n + nx], a[l * nx + i], &tl[i..]);
+            }
+        }
+        for i in 0..nx {
+            pk[i * n + i] += q[i];
+        }
+        for i in nx..n {
+            pk[i * n + i] += s[i - nx];
+        }
+        for l in 0..nu {
+            let zl = &self.z[l * n..(l + 1) * n];
+            for i in 0..n {
+                axpy(&mut pk[i * n + i..(i + 1) * n], -zl[i], &zl[i..]);
+            }
+        }
+        for i in 0..n {
+            for j in i + 1..n {
+                pk[j * n + i] = pk[i * n + j];
+            }
+        }
+        Ok(())
+    }
+
+    /// Solves the unconstrained problem for `data` into `out`. No allocation.
+    pub(crate) fn solve(&mut self, data: &SolveData<'_>, out: &mut Trajectory) {
+        let (nx, nu, h) = (self.nx, self.nu, self.horizon);
+        let n = nx + nu;
+        let last = data.last.min(h - 1);
+        // p at level last + 1.
+        self.pv.fill(0.0);
+        self.pv[..nx].copy_from_slice(&data.q[(last + 1) * nx..(last + 2) * nx]);
+        self.d[(last + 1) * nu..].fill(0.0);
+        for k in (0..=last).rev() {
+            self.backward_stage(k, data);
+        }
+        // Forward.
+        match data.start {
+            Some((x0, up)) => {
+                self.xt[..nx].copy_from_slice(x0);
+                self.xt[nx..].copy_from_slice(up);
+            }
+            None => self.xt.fill(0.0),
+        }
+        let affine = data.affine && self.affine;
+        for k in 0..data.until.min(h) {
+            let kk = &self.k[k * nu * n..(k + 1) * nu * n];
+            let uk = &mut out.u[k * nu..(k + 1) * nu];
+            for i in 0..nu {
+                let mut acc = self.d[k * nu + i];
+                for j in 0..n {
+                    acc += kk[i * n + j] * self.xt[j];
+                }
+                uk[i] = acc;
+            }
+            let a = &self.a[k * nx * nx..(k + 1) * nx * nx];
+            let b = &self.b[k * nx * nu..(k + 1) * nx * nu];
+            let xk = &mut out.x[k * nx..(k + 1) * nx];
+            for i in 0..nx {
+                let mut acc = if affine { self.c[k * nx + i] } else { 0.0 };
+                for j in 0..nx {
+                    acc += a[i * nx + j] * self.xt[j];
+                }
+                for j in 0..nu {
+                    acc += b[i * nu + j] * uk[j];
+                }
+                xk[i] = acc;
+            }
+            self.xt[..nx].copy_from_slice(xk);
+            self.xt[nx..].copy_from_slice(uk);
+        }
+    }
+
+    /// One step of the backward sweep: `pv` holds `p_{k+1}` on entry, `p_k` on exit.
+    fn backward_stage(&mut self, k: usize, data: &SolveData<'_>) {
+        let (nx, nu) = (self.nx, self.nu);
+        let n = nx + nu;
+        // e = p + P c̃.
+        self.e.copy_from_slice(&self.pv);
+        if data.affine && self.affine {
+            let pn = &self.p[(k + 1) * n * n..(k + 2) * n * n];
+            let c = &self.c[k * nx..(k + 1) * nx];
+            for i in 0..n {
+                let mut acc = 0.0;
+                for j in 0..nx {
+                    acc += pn[i * n + j] * c[j];
+                }
+                self.e[i] += acc;
+            }
+        }
+        // g_u = r + Bᵀ e_x + e_u; d = −H_uu⁻¹ g_u.
+        let b = &self.b[k * nx * nu..(k + 1) * nx * nu];
+        for j in 0..nu {
+            self.gu[j] = data.r[k * nu + j] + self.e[nx + j];
+        }
+        for i in 0..nx {
+            axpy(&mut self.gu, self.e[i], &b[i * nu..(i + 1) * nu]);
+        }
+        let lk = &self.l[k * nu * nu..(k + 1) * nu * nu];
+        cholesky_solve(lk, nu, &mut self.gu);
+        let dk = &mut self.d[k * nu..(k + 1) * nu];
+        for j in 0..nu {
+            dk[j] = -self.gu[j];
+        }
+        if k == 0 {
+            return;
+        }
+        // p = [q_k; 0] + [Aᵀ e_x; 0] + G d.
+        let a = &self.a[k * nx * nx..(k + 1) * nx * nx];
+        let gk = &self.g[k * n * nu..(k + 1) * n * nu];
+        // Row updates, each entry summed in the dot-product order (see `factor_stage`).
+        self.pv[nx..].fill(0.0);
+        self.pv[..nx].copy_from_slice(&data.q[k * nx..(k + 1) * nx]);
+        for l in 0..nx {
+            axpy(&mut self.pv[..nx], self.e[l], &a[l * nx..(l + 1) * nx]);
+        }
+        for (i, v) in self.pv.iter_mut().enumerate() {
+            for (g, d) in gk[i * nu..(i + 1) * nu].iter().zip(dk.iter()) {
+                *v += g * d;
+            }
+        }
+    }
+}
+
+/// Lower Cholesky factor of the symmetric matrix whose lower triangle is in `m` (row-major
+/// `n × n`), in place. `Err` unless positive definite.
+fn cholesky_in_place(m: &mut [f64], n: usize) -> Result<(), ()> {
+    for j in 0..n {
+        let mut d = m[j * n + j];
+        for l in 0..j {
+            d -= m[j * n + l] * m[j * n + l];
+        }
+        if !(d > 0.0 && d.is_finite()) {
+            return Err(());
+        }
+        let d = d.sqrt();
+        m[j * n + j] = d;
+        for i in j + 1..n {
+            let mut acc = m[i * n + j];
+            for l in 0..j {
+                acc -= m[i * n + l] * m[j * n + l];
+            }
+            m[i * n + j] = acc / d;
+        }
+    }
+    Ok(())
+}
+
+/// `x ← (L Lᵀ)⁻¹ x` for the factor of [`cholesky_in_place`].
+fn cholesky_solve(l: &[f64], n: usize, x: &mut [f64]) {
+    for i in 0..n {
+        let mut acc = x[i];
+        for j in 0..i {
+            acc -= l[i * n + j] * x[j];
+        }
+        x[i] = acc / l[i * n + i];
+    }
+    for i in (0..n).rev() {
+        let mut acc = x[i];
+        for j in i + 1..n {
+            acc -= l[j * n + i] * x[j];
+        }
+        x[i] = acc / l[i * n + i];
+    }
+}
+
+/// `y ← y + α x` over the common length.
+#[inline]
+fn axpy(y: &mut [f64], alpha: f64, x: &[f64]) {
+    for (yi, &xi) in y.iter_mut().zip(x) {
+        *yi += alpha * xi;
+    }
+}
