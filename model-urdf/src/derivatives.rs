@@ -26,6 +26,20 @@
 //! ```
 //!
 //! with the ID derivatives taken at `q̈ = FD(q, q̇, τ)`.
+//!
+//! Cost: `2n` tangent passes. Bodies before the first one that follows coordinate `j` do not
+//! move with `qⱼ` or `q̇ⱼ` (`dvᵢ = daᵢ = dfᵢ = 0`), so a pass sweeps forward from that body
+//! only — on a serial chain `n(n+1)/2` body steps per direction set instead of `n²` — and
+//! back to the root. The momenta `Iᵢ vᵢ` are the RNEA's, kept in the workspace, so a body
+//! step costs two inertia products (`Iᵢ daᵢ`, `Iᵢ dvᵢ`), not three, each applied through the
+//! inertia's parts, `Iᵢ [ω; v] = [Īᵢ ω + (mc)ᵢ × v; mᵢ v − (mc)ᵢ × ω]` (24 multiplications
+//! instead of 36). The transforms `Xᵢ(q)` are computed once, by the forward dynamics, and
+//! reused by its CRBA, by the RNEA at `q̈` and by the passes. The `3n` Cholesky solves run
+//! row by row across all right-hand sides (same operations, same order, as one solve per
+//! column, but the columns' dependent divisions and subtractions overlap), `M⁻¹`'s column
+//! `j` from row `j` (the forward substitution of `eⱼ` is zero above it). Only the inertia products round differently from
+//! the 6 × 6 product (the Jacobians move in their last bits); the rest gives the same
+//! operations in the same order as the plain passes.
 
 use crate::cholesky;
 use crate::dynamics::{check_arg, check_out, check_square, DynamicsWorkspace, RigidBodyModel};
@@ -41,7 +55,13 @@ enum Direction {
 }
 
 impl RigidBodyModel {
-    /// One tangent pass; `ws` holds a completed RNEA at the point. Writes column `j` of `out`.
+    /// One tangent pass; `ws` holds a completed RNEA at the point (with its momenta
+    /// `ws.h = Iᵢ vᵢ`). Writes column `j` of `out`.
+    ///
+    /// Only the bodies from the first one that follows coordinate `j` on (in the tree's
+    /// parents-first order) can move with `qⱼ` or `q̇ⱼ`: before it `dvᵢ = daᵢ = dfᵢ = 0`, so
+    /// the forward sweep starts there (on a serial chain, half the bodies on average), and
+    /// the backward sweep carries the forces to the root.
     // The recursion reads several per-body arrays at the same index: indices say it plainest.
     #[allow(clippy::needless_range_loop)]
     fn tangent_pass(&self, ws: &mut DynamicsWorkspace, dir: Direction, out: &mut DMatrix<f64>) {
@@ -55,22 +75,24 @@ impl RigidBodyModel {
             (c, k) if c == col => k,
             _ => 0.0,
         };
-        for i in 0..nb {
+        let first = (0..nb).find(|&i| self.coupling(i).0 == col).unwrap_or(nb);
+        let zero = SpatialVector::zeros();
+        ws.df[..first].fill(zero);
+        for i in first..nb {
             let s = self.subspace(i);
             let x = ws.x[i];
             let parent = self.parent(i);
-            let (dvp, dap) = match parent {
-                None => (SpatialVector::zeros(), SpatialVector::zeros()),
-                Some(p) => (ws.dv[p], ws.da[p]),
+            // A parent before `first` has zero tangents.
+            let (mut dv, mut da) = match parent {
+                Some(p) if p >= first => (x.motion(&ws.dv[p]), x.motion(&ws.da[p])),
+                _ => (zero, zero),
             };
-            let mut dv = x.motion(&dvp);
-            let mut da = x.motion(&dap);
             let w = weight(i);
             if w != 0.0 {
                 match dir {
                     Direction::Position(_) => {
                         let (vp, ap) = match parent {
-                            None => (SpatialVector::zeros(), a0),
+                            None => (zero, a0),
                             Some(p) => (ws.v[p], ws.a[p]),
                         };
                         dv += cross_motion(&x.motion(&vp), s) * w;
@@ -83,10 +105,11 @@ impl RigidBodyModel {
                 }
             }
             da += cross_motion(&dv, &(s * ws.qdb[i]));
-            let inertia = self.body_inertia(i);
+            let inertia = self.body_inertia_parts(i);
             let v = ws.v[i];
-            ws.df[i] =
-                inertia * da + cross_force(&dv, &(inertia * v)) + cross_force(&v, &(inertia * dv));
+            ws.df[i] = inertia.apply(&da)
+                + cross_force(&dv, &ws.h[i])
+                + cross_force(&v, &inertia.apply(&dv));
             ws.dv[i] = dv;
             ws.da[i] = da;
         }
@@ -127,14 +150,15 @@ impl RigidBodyModel {
         check_arg("qdd", qdd, n)?;
         check_square("dtau_dq", dtau_dq, n)?;
         check_square("dtau_dqd", dtau_dqd, n)?;
-        self.id_derivatives_unchecked(ws, q, qd, qdd, dtau_dq, dtau_dqd);
+        self.update_transforms(ws, q);
+        self.id_derivatives_unchecked(ws, qd, qdd, dtau_dq, dtau_dqd);
         Ok(())
     }
 
+    /// The ID derivatives at `(q, q̇, q̈)`, with `ws.x` already holding the transforms of `q`.
     fn id_derivatives_unchecked(
         &self,
         ws: &mut DynamicsWorkspace,
-        q: &[f64],
         qd: &[f64],
         qdd: &[f64],
         dtau_dq: &mut DMatrix<f64>,
@@ -143,7 +167,7 @@ impl RigidBodyModel {
         let n = self.dof();
         // The RNEA writes τ somewhere; the derivative column buffer is free for it.
         let mut tau = std::mem::take(&mut ws.rhs);
-        self.rnea(ws, q, Some(qd), Some(qdd), true, &mut tau);
+        self.rnea_at_transforms(ws, Some(qd), Some(qdd), true, &mut tau);
         ws.rhs = tau;
         for j in 0..n {
             self.tangent_pass(ws, Direction::Position(j), dtau_dq);
@@ -172,20 +196,15 @@ impl RigidBodyModel {
         check_square("dqdd_dq", dqdd_dq, n)?;
         check_square("dqdd_dqd", dqdd_dqd, n)?;
         check_square("minv", minv, n)?;
-        // Leaves L (M = L Lᵀ) in ws.mass, which the derivative passes do not touch.
+        // Leaves L (M = L Lᵀ) in ws.mass, which the derivative passes do not touch, and the
+        // transforms of `q` in ws.x, which they reuse.
         self.forward_dynamics(ws, q, qd, tau, qdd)?;
-        self.id_derivatives_unchecked(ws, q, qd, qdd, dqdd_dq, dqdd_dqd);
-        // Column-major storage: each column is a contiguous slice to solve in place.
+        self.id_derivatives_unchecked(ws, qd, qdd, dqdd_dq, dqdd_dqd);
         for m in [&mut *dqdd_dq, &mut *dqdd_dqd] {
-            for col in m.as_mut_slice().chunks_exact_mut(n) {
-                col.iter_mut().for_each(|x| *x = -*x);
-                cholesky::solve_in_place(&ws.mass, col);
-            }
+            m.iter_mut().for_each(|x| *x = -*x);
+            cholesky::solve_columns_in_place(&ws.mass, m);
         }
-        minv.fill_with_identity();
-        for col in minv.as_mut_slice().chunks_exact_mut(n) {
-            cholesky::solve_in_place(&ws.mass, col);
-        }
+        cholesky::inverse_in_place(&ws.mass, minv);
         Ok(())
     }
 }

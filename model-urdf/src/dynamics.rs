@@ -41,8 +41,8 @@ use crate::chain::{Chain, JointKind, TreeJoint};
 use crate::cholesky;
 use crate::error::{DynamicsError, UrdfError};
 use crate::spatial::{
-    cross_force, cross_motion, prismatic_transform, revolute_transform, stack, SpatialVector,
-    Transform,
+    cross_force, cross_motion, prismatic_transform, revolute_transform, stack, InertiaParts,
+    SpatialVector, Transform,
 };
 use nalgebra::{DMatrix, Matrix6, Vector3};
 
@@ -74,6 +74,8 @@ pub struct RigidBodyModel {
     coulomb: CoulombFriction,
     /// Spatial inertia of each body about its frame origin.
     inertia: Vec<Matrix6<f64>>,
+    /// The same by its parts (the tangent passes' inertia products).
+    inertia_parts: Vec<InertiaParts>,
     /// Motion subspace of each joint in its child frame.
     subspace: Vec<SpatialVector>,
     /// How each body of the tree hangs and moves.
@@ -105,6 +107,8 @@ pub struct DynamicsWorkspace {
     pub(crate) v: Vec<SpatialVector>,
     pub(crate) a: Vec<SpatialVector>,
     pub(crate) f: Vec<SpatialVector>,
+    /// Momenta `Iᵢ vᵢ` of the last RNEA (the tangent passes reuse them).
+    pub(crate) h: Vec<SpatialVector>,
     pub(crate) composite: Vec<Matrix6<f64>>,
     pub(crate) dv: Vec<SpatialVector>,
     pub(crate) da: Vec<SpatialVector>,
@@ -204,7 +208,8 @@ impl RigidBodyModel {
             TreeJoint::Mimic(m) => &chain.mimics[m].joint,
         };
         let nodes = chain.tree_nodes();
-        let inertia = nodes.iter().map(|n| joint_of(n).body.spatial()).collect();
+        let inertia: Vec<Matrix6<f64>> = nodes.iter().map(|n| joint_of(n).body.spatial()).collect();
+        let inertia_parts = inertia.iter().map(InertiaParts::of).collect();
         let subspace = nodes
             .iter()
             .map(|n| {
@@ -221,6 +226,7 @@ impl RigidBodyModel {
             gravity: Vector3::from(STANDARD_GRAVITY),
             coulomb: CoulombFriction::Ignored,
             inertia,
+            inertia_parts,
             subspace,
             bodies,
         }
@@ -296,6 +302,7 @@ impl RigidBodyModel {
             v: vec![z; nb],
             a: vec![z; nb],
             f: vec![z; nb],
+            h: vec![z; nb],
             composite: vec![Matrix6::zeros(); nb],
             dv: vec![z; nb],
             da: vec![z; nb],
@@ -340,8 +347,9 @@ impl RigidBodyModel {
         &self.subspace[i]
     }
 
-    pub(crate) fn body_inertia(&self, i: usize) -> &Matrix6<f64> {
-        &self.inertia[i]
+    /// Body `i`'s spatial inertia by its parts.
+    pub(crate) fn body_inertia_parts(&self, i: usize) -> &InertiaParts {
+        &self.inertia_parts[i]
     }
 
     /// The base acceleration that stands in for gravity, `[0; −g]`.
@@ -381,7 +389,8 @@ impl RigidBodyModel {
     }
 
     /// The RNEA proper: rigid-body torques only (no damping/friction). `qd`/`qdd` = `None`
-    /// means zero. Leaves `ws.x`, `ws.v`, `ws.a` and the accumulated `ws.f` filled.
+    /// means zero. Leaves `ws.x`, `ws.v`, `ws.a`, the momenta `ws.h` and the accumulated
+    /// `ws.f` filled.
     pub(crate) fn rnea(
         &self,
         ws: &mut DynamicsWorkspace,
@@ -391,8 +400,20 @@ impl RigidBodyModel {
         with_gravity: bool,
         tau: &mut [f64],
     ) {
-        let nb = self.body_count();
         self.update_transforms(ws, q);
+        self.rnea_at_transforms(ws, qd, qdd, with_gravity, tau);
+    }
+
+    /// [`rnea`](Self::rnea) with `ws.x` already holding the transforms of the configuration.
+    pub(crate) fn rnea_at_transforms(
+        &self,
+        ws: &mut DynamicsWorkspace,
+        qd: Option<&[f64]>,
+        qdd: Option<&[f64]>,
+        with_gravity: bool,
+        tau: &mut [f64],
+    ) {
+        let nb = self.body_count();
         self.update_rates(ws, qd, qdd);
         let a0 = self.base_acceleration(with_gravity);
         for i in 0..nb {
@@ -408,7 +429,9 @@ impl RigidBodyModel {
             let v = x.motion(&vp) + vj;
             let a = x.motion(&ap) + s * qddi + cross_motion(&v, &vj);
             let inertia = &self.inertia[i];
-            ws.f[i] = inertia * a + cross_force(&v, &(inertia * v));
+            let h = inertia * v;
+            ws.f[i] = inertia * a + cross_force(&v, &h);
+            ws.h[i] = h;
             ws.v[i] = v;
             ws.a[i] = a;
         }
@@ -532,8 +555,13 @@ impl RigidBodyModel {
 
     /// The CRBA into `ws.mass` (full symmetric matrix); `q` already checked.
     pub(crate) fn crba(&self, ws: &mut DynamicsWorkspace, q: &[f64]) {
-        let nb = self.body_count();
         self.update_transforms(ws, q);
+        self.crba_at_transforms(ws);
+    }
+
+    /// [`crba`](Self::crba) with `ws.x` already holding the transforms of the configuration.
+    pub(crate) fn crba_at_transforms(&self, ws: &mut DynamicsWorkspace) {
+        let nb = self.body_count();
         ws.composite.copy_from_slice(&self.inertia);
         for i in (0..nb).rev() {
             if let Some(p) = self.bodies[i].parent {
@@ -644,7 +672,8 @@ impl RigidBodyModel {
         for i in 0..n {
             qdd[i] = tau[i] - qdd[i];
         }
-        self.crba(ws, q);
+        // The RNEA left the transforms of `q` in the workspace.
+        self.crba_at_transforms(ws);
         cholesky::factor_in_place(&mut ws.mass)?;
         cholesky::solve_in_place(&ws.mass, qdd);
         Ok(())

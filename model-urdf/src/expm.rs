@@ -21,6 +21,17 @@
 //! `(nx + nu + 1)³`. The result is `[Φ Ψ] = [e^{A dt}, Γ W]`; squaring it is
 //! `[Φ, Ψ]² = [Φ², ΦΨ + Ψ]`.
 //!
+//! The products keep blocks of up to 8 rows × 2 columns of the output in registers; the
+//! solve of the approximant transposes its `nx + nu + 1` right-hand sides and substitutes
+//! by row operations on contiguous rows. Both give every entry the same operations in the
+//! same order as the plain loops, so the result does not depend on the blocking.
+//!
+//! Tried and not kept: a mechanism's `A` has unit rows (`q̇ᵢ` is the rate of `qᵢ`), so in
+//! the order `[q; q̇]` every product with `M` on the left is half a product (its upper half
+//! is a scaled copy). On the UR5 and xArm7 that saved only ~16 % of the product time (the
+//! halves of 6 and 7 rows fill the register blocks less well) and reordering in and out
+//! cost more: 2–8 % slower overall.
+//!
 //! ## Approximant
 //!
 //! The diagonal Padé approximant `r_m(X) = q_m(X)⁻¹ p_m(X)` of degree `m ∈ {3, 5, 7, 9, 13}`,
@@ -235,6 +246,16 @@ impl ZohDiscretizer {
             first_non_finite("A", a).unwrap_or(LinearizeError::NonFiniteExponential { dt })
         })?;
         self.load(a, b, c, dt * 0.5f64.powi(scaling.squarings as i32))?;
+        self.exponential(scaling, dt)?;
+        let (nx, nu) = (self.nx, self.nu);
+        out.a.copy_from(&self.f.columns(0, nx));
+        out.b.copy_from(&self.f.columns(nx, nu));
+        out.c.copy_from(&self.f.column(nx + nu));
+        Ok(scaling)
+    }
+
+    /// The approximant, the solve and the squarings, from `m1` into `f`.
+    fn exponential(&mut self, scaling: ExpmScaling, dt: f64) -> Result<(), LinearizeError> {
         match scaling.degree {
             13 => self.pade_13_parts(),
             3 => self.pade_parts(&PADE_3),
@@ -248,14 +269,10 @@ impl ZohDiscretizer {
             mul_top(&self.f, &self.f, 1.0, &mut self.scratch);
             std::mem::swap(&mut self.f, &mut self.scratch);
         }
-        if self.f.iter().any(|x| !x.is_finite()) {
+        if !all_finite(self.f.as_slice()) {
             return Err(LinearizeError::NonFiniteExponential { dt });
         }
-        let (nx, nu) = (self.nx, self.nu);
-        out.a.copy_from(&self.f.columns(0, nx));
-        out.b.copy_from(&self.f.columns(nx, nu));
-        out.c.copy_from(&self.f.column(nx + nu));
-        Ok(scaling)
+        Ok(())
     }
 
     fn check_shapes(
@@ -296,26 +313,19 @@ impl ZohDiscretizer {
         c: &DVector<f64>,
         h: f64,
     ) -> Result<(), LinearizeError> {
-        for (name, m) in [("A", a), ("B", b)] {
-            if let Some(e) = first_non_finite(name, m) {
-                return Err(e);
+        check_finite(a, b, c)?;
+        let nx = self.nx;
+        let (m_a, rest) = self.m1.as_mut_slice().split_at_mut(nx * nx);
+        let (m_b, m_c) = rest.split_at_mut(nx * self.nu);
+        for (dst, src) in [
+            (m_a, a.as_slice()),
+            (m_b, b.as_slice()),
+            (m_c, c.as_slice()),
+        ] {
+            for (d, x) in dst.iter_mut().zip(src) {
+                *d = x * h;
             }
         }
-        if let Some(row) = c.iter().position(|x| !x.is_finite()) {
-            return Err(ModelError::NonFinite {
-                name: "c",
-                row,
-                col: 0,
-            }
-            .into());
-        }
-        let (nx, nu) = (self.nx, self.nu);
-        let scaled = self.m1.as_mut_slice();
-        let source = a.as_slice().iter().chain(b.as_slice()).chain(c.as_slice());
-        for (dst, src) in scaled.iter_mut().zip(source) {
-            *dst = src * h;
-        }
-        debug_assert_eq!(scaled.len(), nx * (nx + nu + 1));
         Ok(())
     }
 
@@ -362,24 +372,29 @@ impl ZohDiscretizer {
     /// `Ψ = Q₁₁⁻¹ (2 U₁₂)`. `None` if `Q₁₁` is singular.
     fn solve(&mut self) -> Option<()> {
         let nx = self.nx;
-        let split = nx * nx;
         let (u, v) = (self.u.as_slice(), self.v.as_slice());
         for ((q, &vi), &ui) in self.lu.as_mut_slice().iter_mut().zip(v).zip(u) {
             *q = vi - ui;
         }
-        for (k, (p, (&vi, &ui))) in self
-            .f
-            .as_mut_slice()
-            .iter_mut()
-            .zip(v.iter().zip(u))
-            .enumerate()
-        {
-            *p = if k < split { vi + ui } else { 2.0 * ui };
+        // The right-hand side [V₁₁ + U₁₁, 2 U₁₂], written transposed (row-major) for
+        // lu_solve_rows.
+        let w = self.f.ncols();
+        let rows = &mut self.scratch.as_mut_slice()[..nx * w];
+        let columns = v.chunks_exact(nx).zip(u.chunks_exact(nx)).enumerate();
+        for (j, (vj, uj)) in columns {
+            for (i, (&vi, &ui)) in vj.iter().zip(uj).enumerate() {
+                rows[i * w + j] = if j < nx { vi + ui } else { 2.0 * ui };
+            }
         }
         if !lu_factor_in_place(&mut self.lu, &mut self.pivots) {
             return None;
         }
-        lu_solve_in_place(&self.lu, &self.pivots, &mut self.f);
+        lu_solve_rows(&self.lu, &self.pivots, rows, w);
+        for (j, column) in self.f.as_mut_slice().chunks_exact_mut(nx).enumerate() {
+            for (i, x) in column.iter_mut().enumerate() {
+                *x = rows[i * w + j];
+            }
+        }
         Some(())
     }
 }
@@ -396,6 +411,49 @@ fn one_norm(a: &DMatrix<f64>) -> f64 {
                 acc.max(s)
             }
         })
+}
+
+/// The finiteness checks of [`ZohDiscretizer::discretize`]'s input, as the error naming the
+/// first bad entry.
+fn check_finite(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    c: &DVector<f64>,
+) -> Result<(), LinearizeError> {
+    if all_finite(a.as_slice()) && all_finite(b.as_slice()) && all_finite(c.as_slice()) {
+        return Ok(());
+    }
+    for (name, m) in [("A", a), ("B", b)] {
+        if let Some(e) = first_non_finite(name, m) {
+            return Err(e);
+        }
+    }
+    match c.iter().position(|x| !x.is_finite()) {
+        Some(row) => Err(ModelError::NonFinite {
+            name: "c",
+            row,
+            col: 0,
+        }
+        .into()),
+        None => Ok(()),
+    }
+}
+
+/// Whether every entry is finite, without a branch per entry: `x · 0` is `±0` for finite `x`
+/// and NaN otherwise, summed in four lanes.
+fn all_finite(x: &[f64]) -> bool {
+    let mut lanes = [0.0; 4];
+    let chunks = x.chunks_exact(4);
+    let rest = chunks.remainder();
+    for chunk in chunks {
+        for (lane, xi) in lanes.iter_mut().zip(chunk) {
+            *lane += xi * 0.0;
+        }
+    }
+    for (lane, xi) in lanes.iter_mut().zip(rest) {
+        *lane += xi * 0.0;
+    }
+    lanes.iter().all(|&lane| lane == 0.0)
 }
 
 /// The first non-finite entry of `m`, as the error naming it.
@@ -423,21 +481,44 @@ fn set_combination(
     add_combination(out, identity, terms, coefficient);
 }
 
-/// `out += α I + Σₖ coefficient(k) · terms[k]`, on top block rows.
+/// `out += α I + Σₖ coefficient(k) · terms[k]`, on top block rows: one pass over `out`, in
+/// blocks of 8 entries that stay in registers while the terms are added in turn (each
+/// entry sees the same additions in the same order as term by term would).
 fn add_combination(
     out: &mut DMatrix<f64>,
     identity: f64,
     terms: &[DMatrix<f64>],
     coefficient: impl Fn(usize) -> f64,
 ) {
-    for (k, term) in terms.iter().enumerate() {
-        let ck = coefficient(k);
-        for (o, t) in out.as_mut_slice().iter_mut().zip(term.as_slice()) {
-            *o += ck * t;
+    const BLOCK: usize = 8;
+    let nx = out.nrows();
+    debug_assert!(terms.len() <= 4, "at most M², M⁴, M⁶, M⁸");
+    let mut coefficients = [0.0; 4];
+    for (k, ck) in coefficients.iter_mut().take(terms.len()).enumerate() {
+        *ck = coefficient(k);
+    }
+    let o = out.as_mut_slice();
+    let (blocks, rest) = o.split_at_mut(o.len() - o.len() % BLOCK);
+    for (b, block) in blocks.chunks_exact_mut(BLOCK).enumerate() {
+        let mut acc: [f64; BLOCK] = (&*block).try_into().expect("a full block");
+        for (term, ck) in terms.iter().zip(coefficients) {
+            let t: &[f64; BLOCK] = term.as_slice()[b * BLOCK..][..BLOCK]
+                .try_into()
+                .expect("a full block");
+            for (a, ti) in acc.iter_mut().zip(t) {
+                *a += ck * ti;
+            }
+        }
+        block.copy_from_slice(&acc);
+    }
+    let start = blocks.len();
+    for (i, x) in rest.iter_mut().enumerate() {
+        for (term, ck) in terms.iter().zip(coefficients) {
+            *x += ck * term.as_slice()[start + i];
         }
     }
-    for i in 0..out.nrows() {
-        out[(i, i)] += identity;
+    for i in 0..nx {
+        o[i * nx + i] += identity;
     }
 }
 
@@ -445,106 +526,148 @@ fn add_combination(
 /// α₂Y₁]` for `left = [X₁ Y₁]`, `right = [X₂ Y₂]` with bottom block `α₂ I`.
 ///
 /// Each output column is `Σₖ right[k, j] · X₁[:, k]`, accumulated over row blocks of 8, 4, 2
-/// and 1 rows held in registers (fixed-size arrays the compiler keeps in vector registers),
-/// so that the inner loop loads one column block of `X₁` per multiply–add and never
-/// reloads or stores the output (updating whole output columns in memory instead made the
-/// UR5's exponential about 25 % slower).
+/// and 1 rows and two output columns at a time held in registers (fixed-size arrays the
+/// compiler keeps in vector registers), so that the inner loop loads one column block of
+/// `X₁` per two multiply–adds and never reloads or stores the output (updating whole
+/// output columns in memory instead made the UR5's exponential about 25 % slower).
 fn mul_top(left: &DMatrix<f64>, right: &DMatrix<f64>, right_alpha: f64, out: &mut DMatrix<f64>) {
     let nx = left.nrows();
-    let l = left.as_slice();
-    let columns = out.as_mut_slice().chunks_exact_mut(nx);
-    for (j, (o, r)) in columns.zip(right.as_slice().chunks_exact(nx)).enumerate() {
+    let (l, r) = (left.as_slice(), right.as_slice());
+    let width = out.ncols();
+    let o = out.as_mut_slice();
+    let mut j = 0;
+    while j < width {
+        let pair = width - j >= 2;
         let mut row = 0;
         while row < nx {
-            row += match nx - row {
-                8.. => row_block::<8>(l, nx, row, r, o),
-                4.. => row_block::<4>(l, nx, row, r, o),
-                2.. => row_block::<2>(l, nx, row, r, o),
-                _ => row_block::<1>(l, nx, row, r, o),
+            row += match (nx - row, pair) {
+                (8.., true) => block::<8, 2>(l, nx, row, r, j, o),
+                (4.., true) => block::<4, 2>(l, nx, row, r, j, o),
+                (2.., true) => block::<2, 2>(l, nx, row, r, j, o),
+                (_, true) => block::<1, 2>(l, nx, row, r, j, o),
+                (8.., false) => block::<8, 1>(l, nx, row, r, j, o),
+                (4.., false) => block::<4, 1>(l, nx, row, r, j, o),
+                (2.., false) => block::<2, 1>(l, nx, row, r, j, o),
+                (_, false) => block::<1, 1>(l, nx, row, r, j, o),
             };
         }
-        if j >= nx && right_alpha != 0.0 {
-            for (oi, li) in o.iter_mut().zip(&l[j * nx..(j + 1) * nx]) {
+        j += if pair { 2 } else { 1 };
+    }
+    if right_alpha != 0.0 {
+        let columns = o.chunks_exact_mut(nx).zip(l.chunks_exact(nx)).skip(nx);
+        for (oj, lj) in columns {
+            for (oi, li) in oj.iter_mut().zip(lj) {
                 *oi += right_alpha * li;
             }
         }
     }
 }
 
-/// `o[row..row + R] = Σₖ r[k] · l[row..row + R, k]` (`l` column-major with `nx` rows);
-/// returns `R`.
+/// Rows `row..row + R` of output columns `j..j + C`: `o[.., j + c] = Σₖ r[k, j + c] ·
+/// l[.., k]` (`l`, `r`, `o` column-major with `nx` rows); returns `R`. The `R × C`
+/// accumulators stay in registers, and each column block of `l` loaded serves `C` output
+/// columns.
 #[inline(always)]
-fn row_block<const R: usize>(l: &[f64], nx: usize, row: usize, r: &[f64], o: &mut [f64]) -> usize {
-    let mut acc = [0.0; R];
-    for (k, &rk) in r.iter().enumerate() {
+fn block<const R: usize, const C: usize>(
+    l: &[f64],
+    nx: usize,
+    row: usize,
+    r: &[f64],
+    j: usize,
+    o: &mut [f64],
+) -> usize {
+    let mut acc = [[0.0; R]; C];
+    let rc: [&[f64]; C] = std::array::from_fn(|c| &r[(j + c) * nx..][..nx]);
+    for k in 0..nx {
         let lk: &[f64; R] = l[k * nx + row..][..R].try_into().expect("R rows in range");
-        for (a, li) in acc.iter_mut().zip(lk) {
-            *a += rk * li;
+        for (acc_c, r_c) in acc.iter_mut().zip(&rc) {
+            let rk = r_c[k];
+            for (a, li) in acc_c.iter_mut().zip(lk) {
+                *a += rk * li;
+            }
         }
     }
-    o[row..row + R].copy_from_slice(&acc);
+    for (c, acc_c) in acc.iter().enumerate() {
+        o[(j + c) * nx + row..][..R].copy_from_slice(acc_c);
+    }
     R
 }
 
 /// `P a = L U` in place with partial pivoting (unit `L` below the diagonal, `U` on and
 /// above); `pivots[k]` is the row swapped with row `k` at step `k`. False on a zero or
-/// non-finite pivot.
+/// non-finite pivot. On the column-major slice: the trailing update runs down contiguous
+/// columns.
 fn lu_factor_in_place(a: &mut DMatrix<f64>, pivots: &mut [usize]) -> bool {
     let n = a.nrows();
+    let s = a.as_mut_slice();
     for k in 0..n {
+        let column = &s[k * n..(k + 1) * n];
         let p = (k..n)
-            .max_by(|&i, &j| a[(i, k)].abs().total_cmp(&a[(j, k)].abs()))
+            .max_by(|&i, &j| column[i].abs().total_cmp(&column[j].abs()))
             .unwrap_or(k);
         pivots[k] = p;
-        let pivot = a[(p, k)];
+        let pivot = column[p];
         if pivot == 0.0 || !pivot.is_finite() {
             return false;
         }
-        a.swap_rows(k, p);
-        for i in k + 1..n {
-            a[(i, k)] /= pivot;
+        if p != k {
+            for j in 0..n {
+                s.swap(j * n + k, j * n + p);
+            }
         }
-        for j in k + 1..n {
-            let akj = a[(k, j)];
-            for i in k + 1..n {
-                a[(i, j)] -= a[(i, k)] * akj;
+        let (done, trailing) = s.split_at_mut((k + 1) * n);
+        let lk = &mut done[k * n + k + 1..];
+        for l in lk.iter_mut() {
+            *l /= pivot;
+        }
+        for column in trailing.chunks_exact_mut(n) {
+            let akj = column[k];
+            for (x, l) in column[k + 1..].iter_mut().zip(lk.iter()) {
+                *x -= l * akj;
             }
         }
     }
     true
 }
 
-/// Solves `A X = B` in place for every column of `b` (`B` becomes `X`), from
-/// [`lu_factor_in_place`]'s factors. The loops run over the columns innermost: the columns
-/// are independent, so their substitution chains overlap instead of each waiting on its own
-/// divisions (one reciprocal per pivot, not one division per entry).
-fn lu_solve_in_place(lu: &DMatrix<f64>, pivots: &[usize], b: &mut DMatrix<f64>) {
+/// Solves `A X = B` in place (`B` becomes `X`), from [`lu_factor_in_place`]'s factors, for
+/// `B` stored **row-major** in `rows` (`n` rows of `w` entries).
+///
+/// The right-hand sides are many (`nx + nu + 1`) and short (`nx`), so the substitutions
+/// are row operations — `xᵢ −= lᵢₖ xₖ` on whole rows of `w` contiguous entries, one
+/// reciprocal per pivot — instead of one short column at a time. Every entry sees the same
+/// operations in the same order as a column-by-column substitution.
+fn lu_solve_rows(lu: &DMatrix<f64>, pivots: &[usize], rows: &mut [f64], w: usize) {
     let n = lu.nrows();
+    let rows = &mut rows[..n * w];
     for (k, &p) in pivots.iter().enumerate() {
-        b.swap_rows(k, p);
+        if p != k {
+            let (head, tail) = rows.split_at_mut(p * w);
+            head[k * w..(k + 1) * w].swap_with_slice(&mut tail[..w]);
+        }
     }
-    let ncols = b.ncols();
-    let columns = move || (0..ncols).map(move |j| j * n);
-    let x = b.as_mut_slice();
+    let lu = lu.as_slice();
     for k in 0..n {
-        let l = &lu.as_slice()[k * n..(k + 1) * n];
-        for j in columns() {
-            let (head, tail) = x[j..j + n].split_at_mut(k + 1);
-            let xk = head[k];
-            for (xi, li) in tail.iter_mut().zip(&l[k + 1..]) {
-                *xi -= li * xk;
+        let l = &lu[k * n..(k + 1) * n];
+        let (head, tail) = rows.split_at_mut((k + 1) * w);
+        let xk = &head[k * w..];
+        for (row, &lik) in tail.chunks_exact_mut(w).zip(&l[k + 1..]) {
+            for (x, y) in row.iter_mut().zip(xk) {
+                *x -= lik * y;
             }
         }
     }
     for k in (0..n).rev() {
-        let u = &lu.as_slice()[k * n..(k + 1) * n];
+        let u = &lu[k * n..(k + 1) * n];
         let reciprocal = 1.0 / u[k];
-        for j in columns() {
-            let (head, tail) = x[j..j + n].split_at_mut(k);
-            let xk = tail[0] * reciprocal;
-            tail[0] = xk;
-            for (xi, ui) in head.iter_mut().zip(&u[..k]) {
-                *xi -= ui * xk;
+        let (head, tail) = rows.split_at_mut(k * w);
+        let xk = &mut tail[..w];
+        for x in xk.iter_mut() {
+            *x *= reciprocal;
+        }
+        for (row, &uik) in head.chunks_exact_mut(w).zip(&u[..k]) {
+            for (x, y) in row.iter_mut().zip(xk.iter()) {
+                *x -= uik * y;
             }
         }
     }
@@ -572,11 +695,13 @@ mod tests {
     fn lu_solves_a_system_needing_pivots() {
         let a = DMatrix::from_row_slice(3, 3, &[0.0, 2.0, 1.0, 1.0, 1.0, 0.0, 3.0, 0.0, 1.0]);
         let x = DMatrix::from_row_slice(3, 2, &[1.0, 4.0, -2.0, 0.0, 0.5, -1.0]);
-        let mut b = &a * &x;
+        let b = &a * &x;
         let (mut lu, mut piv) = (a.clone(), vec![0; 3]);
         assert!(lu_factor_in_place(&mut lu, &mut piv));
-        lu_solve_in_place(&lu, &piv, &mut b);
-        assert!((b - x).abs().max() < 1e-15);
+        let mut rows: Vec<f64> = b.transpose().as_slice().to_vec();
+        lu_solve_rows(&lu, &piv, &mut rows, 2);
+        let solved = DMatrix::from_row_slice(3, 2, &rows);
+        assert!((solved - x).abs().max() < 1e-15);
         assert!(!lu_factor_in_place(&mut DMatrix::zeros(2, 2), &mut piv));
     }
 }

@@ -167,17 +167,26 @@ impl FdJacobians {
         b: &mut DMatrix<f64>,
         f0: &mut DVector<f64>,
     ) {
-        a.fill(0.0);
-        b.fill(0.0);
-        for i in 0..qd.len() {
-            a[(2 * i, 2 * i + 1)] = 1.0;
-            f0[2 * i] = qd[i];
-            f0[2 * i + 1] = self.qdd[i];
-            for j in 0..qd.len() {
-                a[(2 * i + 1, 2 * j)] = self.dq[(i, j)];
-                a[(2 * i + 1, 2 * j + 1)] = self.dqd[(i, j)];
-                b[(2 * i + 1, j)] = self.minv[(i, j)];
+        let n = qd.len();
+        // Column by column on the column-major storage: column 2j of A is [0, ∂q̈ᵢ/∂qⱼ]
+        // interleaved, column 2j + 1 is [δᵢⱼ, ∂q̈ᵢ/∂q̇ⱼ], column j of B is [0, (M⁻¹)ᵢⱼ].
+        let a_columns = a.as_mut_slice().chunks_exact_mut(2 * n);
+        let b_columns = b.as_mut_slice().chunks_exact_mut(2 * n);
+        let sources = [&self.dq, &self.dqd, &self.minv].map(|m| m.as_slice().chunks_exact(n));
+        let [dq, dqd, minv] = sources;
+        let a_sources = dq.zip(dqd).flat_map(|(p, v)| [p, v]);
+        for (k, (column, source)) in a_columns
+            .chain(b_columns)
+            .zip(a_sources.chain(minv))
+            .enumerate()
+        {
+            for (i, (pair, &x)) in column.chunks_exact_mut(2).zip(source).enumerate() {
+                let unit = k < 2 * n && k == 2 * i + 1;
+                (pair[0], pair[1]) = (if unit { 1.0 } else { 0.0 }, x);
             }
+        }
+        for ((pair, &v), &acc) in f0.as_mut_slice().chunks_exact_mut(2).zip(qd).zip(&self.qdd) {
+            (pair[0], pair[1]) = (v, acc);
         }
     }
 }

@@ -242,6 +242,38 @@ impl BodyInertia {
     }
 }
 
+/// A spatial inertia about a frame origin by its parts, `I = [[Ī, m c×], [m c×ᵀ, m 1]]`
+/// (`Ī = I_c + m c× c×ᵀ`), so that `I [ω; v] = [Ī ω + (m c) × v; m v − (m c) × ω]` costs 24
+/// multiplications instead of the 36 of the 6 × 6 product.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct InertiaParts {
+    rotational: Matrix3<f64>,
+    first_moment: Vector3<f64>,
+    mass: f64,
+}
+
+impl InertiaParts {
+    /// The parts of a spatial inertia built as [`BodyInertia::spatial`] builds it.
+    pub(crate) fn of(i: &Matrix6<f64>) -> Self {
+        Self {
+            rotational: i.fixed_view::<3, 3>(0, 0).into_owned(),
+            // The upper right block is (m c)×.
+            first_moment: Vector3::new(i[(2, 4)], i[(0, 5)], i[(1, 3)]),
+            mass: i[(3, 3)],
+        }
+    }
+
+    /// `I m` for a motion vector `m`: the momentum.
+    #[inline]
+    pub(crate) fn apply(&self, m: &SpatialVector) -> SpatialVector {
+        let (w, v) = (top(m), bottom(m));
+        stack(
+            &(self.rotational * w + self.first_moment.cross(&v)),
+            &(v * self.mass - self.first_moment.cross(&w)),
+        )
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -292,6 +324,19 @@ mod tests {
             &body.combine(&other).spatial(),
             &(body.spatial() + other.spatial())
         ));
+    }
+
+    #[test]
+    fn inertia_parts_apply_the_spatial_inertia() {
+        let body = BodyInertia {
+            mass: 2.5,
+            com: Vector3::new(0.1, -0.2, 0.35),
+            inertia_com: Matrix3::new(0.3, 0.01, 0.02, 0.01, 0.4, 0.03, 0.02, 0.03, 0.5),
+        };
+        let i = body.spatial();
+        let m = Vector6::new(0.1, -0.4, 0.9, 1.5, 0.2, -0.6);
+        let parts = InertiaParts::of(&i);
+        assert!((parts.apply(&m) - i * m).norm() < 1e-14 * (i * m).norm());
     }
 
     #[test]

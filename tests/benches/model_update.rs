@@ -2,7 +2,7 @@
 //! cycle (`prediction_model: at_state | along_plan`) costs per cycle — re-condensing
 //! (`Formulation::update_model`: Φ, Γ, w, G, the Hessian by the backward sweep, A's values) and
 //! the backend taking the new matrices (`QpSolver::update_matrices`: the active set's Cholesky
-//! and transformed rows), for the RRBot's, a UR5's and an xArm7's sizes at N = 20 and 50, with
+//! and transformed rows), for the RRBot's, a UR5's and an xArm7's sizes at N = 20 and 50 (set `MPC_BENCH_HORIZONS`), with
 //! effort, effort-rate and hard joint position/velocity bounds. Stage matrices alternate
 //! between two random stage-varying models, so every update changes every value. Median and
 //! p99 over `MPC_BENCH_CYCLES` (default 300) updates each; writes `target/bench-model-update.md`.
@@ -15,6 +15,7 @@ use mpc_traits::model::{LtiModel, LtvModel, ModelBase};
 use mpc_traits::mpc::{MpcSolver, MpcSpec, SlackPenalty, TerminalCost, Weights};
 use mpc_traits::solver::QpSettings;
 use nalgebra::{DMatrix, DVector};
+use solver_riccati::RiccatiMpc;
 use std::f64::consts::{PI, TAU};
 use std::fmt::Write as _;
 use std::sync::Arc;
@@ -102,9 +103,13 @@ fn main() {
         .unwrap_or(300);
     let mut out = String::from("| variant | median µs | p99 µs |\n|---|---|---|\n");
     print!("{out}");
+    let horizons: Vec<usize> = std::env::var("MPC_BENCH_HORIZONS")
+        .ok()
+        .map(|v| v.split(',').filter_map(|s| s.trim().parse().ok()).collect())
+        .unwrap_or_else(|| vec![20, 50]);
     let grid = PredictionGrid::with_first_interval(0.1).expect("valid");
     for (robot, joints) in [("RRBot", 2), ("UR5", 6), ("xArm7", 7)] {
-        for n in [20, 50] {
+        for &n in &horizons {
             let models = [arm_like(joints, n, 1), arm_like(joints, n, 2)];
             let spec = arm_spec(joints, n);
             for kind in [FormulationKind::Condensed, FormulationKind::Sparse] {
@@ -115,6 +120,13 @@ fn main() {
                 row(&mut out, &label, t);
             }
             let settings = QpSettings::default();
+            let model: Arc<dyn ModelBase> = Arc::new(models[0].clone());
+            let mut ric = RiccatiMpc::new(model, &spec, grid, &settings, true).expect("builds");
+            let label = format!("{robot} N={n} riccati (structured: one factorisation)");
+            let t = time_us(cycles, |i| {
+                ric.update_model(&models[i % 2]).expect("update")
+            });
+            row(&mut out, &label, t);
             for backend in backends().into_iter().filter(active_set_or_clarabel) {
                 let model: Arc<dyn ModelBase> = Arc::new(models[0].clone());
                 let kind = FormulationKind::Condensed;
