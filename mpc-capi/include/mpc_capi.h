@@ -145,7 +145,7 @@ enum MpcLifecycleState mpc_state(const struct MpcHandle *handle);
 // `handle` is null or live.
 bool mpc_is_poisoned(const struct MpcHandle *handle);
 
-// Selects the QP backend by name (the `solver` parameter: `activeset`, `clarabel`, `osqp` —
+// Selects the solver by name (the `solver` parameter: `riccati`, `activeset`, `clarabel`, `osqp` —
 // those compiled in). Only while unconfigured; checked at configure.
 //
 // # Safety

@@ -113,7 +113,7 @@ pub unsafe extern "C" fn mpc_is_poisoned(handle: *const MpcHandle) -> bool {
     unsafe { handle.as_ref() }.is_some_and(|h| h.poisoned)
 }
 
-/// Selects the QP backend by name (the `solver` parameter: `activeset`, `clarabel`, `osqp` —
+/// Selects the solver by name (the `solver` parameter: `riccati`, `activeset`, `clarabel`, `osqp` —
 /// those compiled in). Only while unconfigured; checked at configure.
 ///
 /// # Safety

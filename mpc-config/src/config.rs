@@ -25,6 +25,7 @@
 //! ```
 
 use crate::error::ConfigError;
+use crate::estimator::EstimatorConfig;
 use crate::model::LtiModel;
 use crate::mpc::{MpcSpec, SlackPenalty, TerminalCost, Weights};
 use crate::params::Parameters;
@@ -40,11 +41,16 @@ pub enum FormulationKind {
     Sparse,
 }
 
-/// The built-in QP backends, by the names they are registered under in the controller's
-/// backend registry (`mpc_controller::backends`). The `solver` parameter is a name, not this
-/// enum, so that a user's own backend can be selected the same way.
+/// The built-in solvers, by the names they are registered under in the controller's backend
+/// registry (`mpc_controller::backends`): three QP backends, paired with a `formulation`, and
+/// the structured Riccati solver, which builds from the model directly. The `solver`
+/// parameter is a name, not this enum, so that a user's own backend can be selected the same
+/// way.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum SolverKind {
+    /// The structured dual active set with Riccati solves (`solver-riccati`), cost linear in
+    /// the horizon; not a QP backend (`formulation` does not apply).
+    Riccati,
     /// The native dual active-set solver (`solver-activeset`).
     ActiveSet,
     /// Clarabel interior point (`solver-clarabel`).
@@ -54,25 +60,36 @@ pub enum SolverKind {
 }
 
 impl SolverKind {
-    /// Parses `activeset | clarabel | osqp`.
+    /// Every built-in solver, in the registry's default order (the first compiled in is the
+    /// default).
+    pub const ALL: [SolverKind; 4] = [Self::Riccati, Self::ActiveSet, Self::Clarabel, Self::Osqp];
+
+    /// Parses `riccati | activeset | clarabel | osqp`.
     pub fn parse(s: &str) -> Result<Self, ConfigError> {
         match s {
+            "riccati" => Ok(Self::Riccati),
             "activeset" | "active_set" | "daqp" => Ok(Self::ActiveSet),
             "clarabel" => Ok(Self::Clarabel),
             "osqp" => Ok(Self::Osqp),
             other => Err(ConfigError::new(
                 "solver",
-                format!("unknown solver `{other}`; expected activeset | clarabel | osqp"),
+                format!("unknown solver `{other}`; expected riccati | activeset | clarabel | osqp"),
             )),
         }
     }
     /// The config spelling.
     pub fn name(self) -> &'static str {
         match self {
+            Self::Riccati => "riccati",
             Self::ActiveSet => "activeset",
             Self::Clarabel => "clarabel",
             Self::Osqp => "osqp",
         }
+    }
+    /// True for the QP backends (paired with a `formulation`), false for the structured
+    /// solver.
+    pub fn is_qp_backend(self) -> bool {
+        self != Self::Riccati
     }
 }
 
@@ -149,6 +166,58 @@ impl std::fmt::Display for PredictionModel {
     }
 }
 
+/// Which stages of an `along_plan` prediction model are re-linearised after each cycle
+/// (`relinearize`). Deserialises from its config spelling (`per_step`, `per_step_batched`,
+/// `every_cycle`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Relinearize {
+    /// Rate-consistent: when the plan ages less than half a step per cycle
+    /// (`round(T/dt) = 0`, e.g. 1 kHz with `dt = 10 ms`), stage 0 every cycle and a rotating
+    /// window of the later stages, sized so that each is re-linearised at least once per
+    /// `dt` of elapsed time; otherwise (`T ≥ dt/2`) every stage every cycle.
+    PerStep,
+    /// As `PerStep`, but the later stages are re-linearised into a staging copy, in
+    /// consecutive windows from stage 1 up, and handed to the solver together once all of
+    /// them are refreshed (every `⌊dt/T⌋` cycles); stage 0 is handed over every cycle. A
+    /// solver that refactors only what changed (riccati) then redoes stage 0 alone in the
+    /// other cycles. A later stage's linearisation point is then up to about `2 dt` old
+    /// instead of `dt`. The default.
+    #[default]
+    PerStepBatched,
+    /// Every stage every cycle, whatever the rate.
+    EveryCycle,
+}
+
+impl Relinearize {
+    /// Parses `per_step | per_step_batched | every_cycle`.
+    pub fn parse(s: &str) -> Result<Self, ConfigError> {
+        match s {
+            "per_step" => Ok(Self::PerStep),
+            "per_step_batched" => Ok(Self::PerStepBatched),
+            "every_cycle" => Ok(Self::EveryCycle),
+            other => Err(ConfigError::new(
+                "relinearize",
+                format!("unknown relinearize mode `{other}`; expected per_step, per_step_batched or every_cycle"),
+            )),
+        }
+    }
+    /// The config spelling.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::PerStep => "per_step",
+            Self::PerStepBatched => "per_step_batched",
+            Self::EveryCycle => "every_cycle",
+        }
+    }
+}
+
+impl std::fmt::Display for Relinearize {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 /// When a non-optimal solve is still used ("approximate").
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ApproximateAcceptance {
@@ -177,13 +246,16 @@ pub struct MpcConfig {
     pub qp: QpSettings,
     /// Backend, by name (`solver`): looked up in the controller's backend registry at
     /// configure, which refuses a name it does not know and lists the ones it does. `None`
-    /// (the parameter left empty) = the registry's default, the first compiled-in backend of
-    /// activeset, clarabel, osqp.
+    /// (the parameter left empty) = the registry's default, the first compiled-in solver of
+    /// riccati, activeset, clarabel, osqp.
     pub solver: Option<String>,
     /// Formulation.
     pub formulation: FormulationKind,
     /// Prediction model: fixed, or re-linearised every cycle (needs a linearizer in code).
     pub prediction_model: PredictionModel,
+    /// Which stages of `along_plan` are re-linearised after each cycle (ignored by the other
+    /// prediction models).
+    pub relinearize: Relinearize,
     /// Use full reference trajectories.
     pub reference_preview: bool,
     /// Thresholds for using a non-optimal solve.
@@ -195,6 +267,9 @@ pub struct MpcConfig {
     pub max_consecutive_failures: Option<u32>,
     /// Configure refuses a configuration whose estimated memory exceeds this (MB = 10⁶ bytes).
     pub max_solver_memory_mb: u64,
+    /// The state and disturbance estimator (`estimator: kalman`); `None` = the measured
+    /// state goes to the MPC as it is.
+    pub estimator: Option<EstimatorConfig>,
 }
 
 fn expand_or_default(
@@ -466,6 +541,7 @@ impl MpcConfig {
         qp: QpSettings,
     ) -> Result<Self, ConfigError> {
         let nx = spec.weights.q.len();
+        let spec_nu = spec.weights.r.len();
         let joints = p.strings("joints")?.to_vec();
         if let Some(i) = joints.iter().position(|j| j.trim().is_empty()) {
             return Err(ConfigError::new(
@@ -508,6 +584,7 @@ impl MpcConfig {
             solver: solver_name(p.string("solver")?)?,
             formulation: FormulationKind::parse(p.string("formulation")?)?,
             prediction_model: PredictionModel::parse(p.string("prediction_model")?)?,
+            relinearize: Relinearize::parse(p.string("relinearize")?)?,
             reference_preview: p.boolean("reference_preview")?,
             approximate: ApproximateAcceptance {
                 primal_tol: positive(p, "approx_primal_tol")?,
@@ -516,6 +593,7 @@ impl MpcConfig {
             initial_state,
             max_consecutive_failures: (max_failures > 0).then_some(max_failures as u32),
             max_solver_memory_mb: max_memory as u64,
+            estimator: EstimatorConfig::from_parameters(p, nx, spec_nu)?,
         };
         if let Some(x0) = &cfg.initial_state {
             cfg.check_initial_state(x0)?;
@@ -660,6 +738,19 @@ mod tests {
             "state_lower[0]"
         );
         assert_eq!(err("state_lower: [.nan, -1]\n").field, "state_lower[0]");
+        assert_eq!(err("relinearize: sometimes\n").field, "relinearize");
+    }
+
+    #[test]
+    fn relinearize_defaults_to_per_step_batched_and_parses_the_others() {
+        let c = MpcConfig::from_yaml_str(BASE, None).unwrap();
+        assert_eq!(c.relinearize, Relinearize::PerStepBatched);
+        let c = MpcConfig::from_yaml_str(&format!("{BASE}relinearize: per_step\n"), None).unwrap();
+        assert_eq!(c.relinearize, Relinearize::PerStep);
+        let c =
+            MpcConfig::from_yaml_str(&format!("{BASE}relinearize: every_cycle\n"), None).unwrap();
+        assert_eq!(c.relinearize, Relinearize::EveryCycle);
+        assert_eq!(c.relinearize.to_string(), "every_cycle");
     }
 
     #[test]

@@ -30,6 +30,7 @@
 use mpc_traits::{error, model, mpc, solver};
 
 pub mod config;
+pub mod estimator;
 pub mod params;
 
 // The README's example runs as a doctest too, so the crates.io page cannot drift from the API.

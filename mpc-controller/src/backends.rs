@@ -56,26 +56,23 @@ where
     }
 }
 
-/// True when the built-in backend is compiled in.
+/// True when the built-in solver is compiled in.
 pub fn is_available(kind: SolverKind) -> bool {
     match kind {
+        SolverKind::Riccati => cfg!(feature = "riccati"),
         SolverKind::ActiveSet => cfg!(feature = "activeset"),
         SolverKind::Clarabel => cfg!(feature = "clarabel"),
         SolverKind::Osqp => cfg!(feature = "osqp"),
     }
 }
 
-/// The built-in backends compiled in, in default order (activeset, clarabel, osqp): the
-/// entries of [`BackendRegistry::builtin`].
+/// The built-in solvers compiled in, in default order (riccati, activeset, clarabel, osqp):
+/// the entries of [`BackendRegistry::builtin`].
 pub fn available() -> Vec<SolverKind> {
-    [
-        SolverKind::ActiveSet,
-        SolverKind::Clarabel,
-        SolverKind::Osqp,
-    ]
-    .into_iter()
-    .filter(|k| is_available(*k))
-    .collect()
+    SolverKind::ALL
+        .into_iter()
+        .filter(|k| is_available(*k))
+        .collect()
 }
 
 /// The name of the built-in backend `config` selects: its `solver`, or when that is empty the
@@ -98,9 +95,10 @@ pub fn qp_backend(
     BackendRegistry::builtin().setup(Some(kind.name()), problem, settings)
 }
 
-/// The default builder: [`BackendRegistry::builtin`] — [`QpMpc`](mpc_condense::QpMpc) with
-/// the formulation named by `formulation` and the compiled-in backend named by `solver` (empty
-/// = the first of activeset, clarabel, osqp), reference preview as configured. For a registry
+/// The default builder: [`BackendRegistry::builtin`] — the structured solver when `solver`
+/// names riccati, else [`QpMpc`](mpc_condense::QpMpc) with the formulation named by
+/// `formulation` and the compiled-in backend named by `solver` (empty = the first compiled in
+/// of riccati, activeset, clarabel, osqp), reference preview as configured. For a registry
 /// with backends of your own, pass the registry itself to
 /// [`MpcController::set_solver_builder`](crate::MpcController::set_solver_builder).
 #[derive(Debug, Clone, Copy, Default)]

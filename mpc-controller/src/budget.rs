@@ -1,5 +1,6 @@
 //! The memory budget of configure: the default builder estimates what the configured
-//! formulation and backend will allocate ([`mpc_condense::footprint`]) and refuses, with a
+//! formulation and backend ([`mpc_condense::footprint`]), or the structured solver
+//! (`solver_riccati::footprint`), will allocate and refuses, with a
 //! [`ConfigError`] naming the parameters and the estimate, a configuration over
 //! `max_solver_memory_mb` — before allocating anything, so that a `prediction_horizon` of
 //! 10 000 is an error at configure instead of an aborted process or an OOM kill.
@@ -15,9 +16,30 @@
 //! assert!(err.message.contains("max_solver_memory_mb"));
 //! ```
 
-use mpc_condense::footprint::{estimate, BackendClass, Estimate};
+use mpc_condense::footprint::{estimate, BackendClass, Estimate, Footprint};
 use mpc_config::config::{FormulationKind, MpcConfig};
 use mpc_traits::error::ConfigError;
+
+/// What a configuration is estimated to need at configure.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ConfigEstimate {
+    /// A QP formulation and its backend.
+    Qp(Estimate),
+    /// The structured solver (`solver: riccati`, `solver_riccati::footprint`); `formulation`
+    /// does not apply to it.
+    Structured(Footprint),
+}
+
+impl ConfigEstimate {
+    /// Everything together ([`Footprint::peak_bytes`] of it is the estimate of configure's
+    /// peak).
+    pub fn total(&self) -> Footprint {
+        match self {
+            Self::Qp(e) => e.total(),
+            Self::Structured(f) => *f,
+        }
+    }
+}
 
 /// How the backend named `solver` stores and factors the QP; `None` for a backend this table
 /// does not know (only the formulation is then counted).
@@ -42,14 +64,23 @@ fn solver_name(config: &MpcConfig) -> String {
 }
 
 /// The estimate for `config` with a model of `nx` states and `nu` inputs.
-pub fn estimate_config(config: &MpcConfig, nx: usize, nu: usize) -> Estimate {
-    estimate(
+pub fn estimate_config(config: &MpcConfig, nx: usize, nu: usize) -> ConfigEstimate {
+    let solver = solver_name(config);
+    #[cfg(feature = "riccati")]
+    if solver == solver_riccati::NAME {
+        return ConfigEstimate::Structured(solver_riccati::footprint::footprint(
+            nx,
+            nu,
+            &config.spec,
+        ));
+    }
+    ConfigEstimate::Qp(estimate(
         config.formulation,
-        backend_class(&solver_name(config)),
+        backend_class(&solver),
         nx,
         nu,
         &config.spec,
-    )
+    ))
 }
 
 fn human_bytes(b: f64) -> String {
@@ -61,15 +92,33 @@ fn human_bytes(b: f64) -> String {
 }
 
 /// `Ok(estimate)` when `config` fits in `max_solver_memory_mb`; otherwise an error on
-/// `prediction_horizon` (the size that drives the estimate) naming the formulation, the
-/// solver, the estimate and the limit.
-pub fn check(config: &MpcConfig, nx: usize, nu: usize) -> Result<Estimate, ConfigError> {
-    let e = estimate_config(config, nx, nu);
+/// `prediction_horizon` (the size that drives the estimate) naming the solver (and for a QP
+/// backend the formulation), the estimate and the limit.
+pub fn check(config: &MpcConfig, nx: usize, nu: usize) -> Result<ConfigEstimate, ConfigError> {
+    let estimated = estimate_config(config, nx, nu);
     let limit = config.max_solver_memory_mb as f64 * 1e6;
-    let total = e.total();
+    let total = estimated.total();
     if total.peak_bytes() <= limit {
-        return Ok(e);
+        return Ok(estimated);
     }
+    let e = match estimated {
+        ConfigEstimate::Qp(e) => e,
+        ConfigEstimate::Structured(_) => {
+            return Err(ConfigError::new(
+                "prediction_horizon",
+                format!(
+                    "prediction_horizon = {} with solver `{}` (nx = {nx}, nu = {nu}) needs an estimated {} at configure (mostly the working-set factor, quadratic in the horizon; setup ≈ {:.1e} flop, ≈ {:.1e} flop per cycle and iteration), over the limit max_solver_memory_mb = {} ({}): shorten prediction_horizon or raise max_solver_memory_mb",
+                    config.spec.horizon,
+                    solver_name(config),
+                    human_bytes(total.peak_bytes()),
+                    total.setup_flops,
+                    total.cycle_flops,
+                    config.max_solver_memory_mb,
+                    human_bytes(limit),
+                ),
+            ))
+        }
+    };
     let other = match config.formulation {
         FormulationKind::Condensed => FormulationKind::Sparse,
         FormulationKind::Sparse => FormulationKind::Condensed,

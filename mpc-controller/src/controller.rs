@@ -3,6 +3,7 @@
 use crate::backends::{DefaultSolverBuilder, SolverBuilder};
 use crate::cycle::{CommandSource, ControllerStats, CycleReport, FallbackReason};
 use crate::error::{ControllerError, UpdateError};
+use crate::estimator::runtime::EstimatorRuntime;
 use crate::fallback::{CommandLimits, FallbackPlan};
 use crate::interfaces::{InterfaceConfiguration, LoanedInterfaces};
 use crate::lifecycle::{AllowedStates, LifecycleState, ReturnType};
@@ -65,6 +66,8 @@ struct Runtime {
     solver: Box<dyn MpcSolver>,
     /// The time-varying prediction model (`prediction_model` ≠ fixed).
     relin: Option<Relinearization>,
+    /// The state and disturbance estimator (`estimator: kalman`).
+    estimator: Option<EstimatorRuntime>,
     weights_rx: Output<WeightSlot>,
     reference_rx: Output<ReferenceSlot>,
     diagnostics_tx: DiagnosticsPublisher,
@@ -194,6 +197,7 @@ impl Runtime {
             Ok(()) => (None, None),
             Err((fault, reason)) => (Some(fault), Some(reason)),
         };
+        self.estimate(fault.is_none());
         let mut solved = SolveSummary::not_solved();
         let mut usable = None;
         if fault.is_none() {
@@ -217,6 +221,10 @@ impl Runtime {
         io.command.copy_from_slice(&self.command);
         self.last_command.copy_from_slice(&self.command);
         let feedback_time = start.elapsed();
+        if let Some(est) = self.estimator.as_mut() {
+            let stage = self.relin.as_ref().map(|r| r.stages().stage(0));
+            est.end_cycle(&self.command, stage);
+        }
         let preparation_time = self.prepare_next_cycle(usable.is_some());
 
         self.write_diagnostics(&solved, source);
@@ -253,8 +261,12 @@ impl Runtime {
             return Ok(());
         };
         if !relin.is_prepared() {
+            let (x, u) = match self.estimator.as_ref() {
+                Some(est) => est.linearization_point(),
+                None => (&self.x[..], &self.last_command[..]),
+            };
             relin
-                .linearize_at(&self.x, &self.last_command)
+                .linearize_at(x, u)
                 .map_err(|_| FallbackReason::ModelUpdate)?;
         } else if !retune_applied {
             return Ok(());
@@ -264,10 +276,12 @@ impl Runtime {
             .map_err(|_| FallbackReason::ModelUpdate)
     }
 
-    /// `along_plan`, after the command is written: linearises along the plan just solved and
-    /// re-condenses for the next cycle (nothing of it needs the next measurement). Without a
-    /// usable plan, or on a failure, the next cycle linearises at its state instead. Returns
-    /// the time it took. No allocation.
+    /// `along_plan`, after the command is written: linearises along the plan just solved —
+    /// every stage, or with `relinearize: per_step_batched | per_step` at a rate where the
+    /// plan ages less than half a step per cycle, stage 0 and a window of the later stages
+    /// (module `relinearize`) — and hands the stages to the solver for the next cycle (nothing of it
+    /// needs the next measurement). Without a usable plan, or on a failure, the next cycle
+    /// linearises at its state instead. Returns the time it took. No allocation.
     fn prepare_next_cycle(&mut self, solved: bool) -> Duration {
         let start = Instant::now();
         let Some(relin) = self.relin.as_mut() else {
@@ -276,19 +290,36 @@ impl Runtime {
         if !relin.prepares_along_plan() {
             return Duration::ZERO;
         }
+        let x_now = match self.estimator.as_ref() {
+            Some(est) => est.filter.state(),
+            None => &self.x[..],
+        };
         let prepared = solved
             && relin
-                .linearize_along(
-                    &self.x,
-                    self.solver.predicted_states(),
-                    self.solver.inputs(),
-                )
+                .linearize_along(x_now, self.solver.predicted_states(), self.solver.inputs())
                 .is_ok()
             && self.solver.update_model(relin.stages()).is_ok();
         if !prepared {
             relin.invalidate();
         }
         start.elapsed()
+    }
+
+    /// The estimator's part before the solve: a retuned gain, and the measurement update
+    /// with the state just read (when it was valid). No allocation.
+    fn estimate(&mut self, measured: bool) {
+        let reference_len = self.reference_len_for_solve();
+        let Some(est) = self.estimator.as_mut() else {
+            return;
+        };
+        est.apply_pending_gain();
+        if measured {
+            est.begin_cycle(
+                &self.x,
+                &self.last_command,
+                &self.reference[..reference_len],
+            );
+        }
     }
 
     /// Copies the state interfaces into `self.x`; a slice of the wrong length or a
@@ -321,10 +352,20 @@ impl Runtime {
         solved: &mut SolveSummary,
     ) -> Result<CommandSource, FallbackReason> {
         let reference_len = self.reference_len_for_solve();
+        let (x0, reference, u_prev) = match self.estimator.as_ref() {
+            Some(est) => est
+                .solve_input(self.solver.as_mut(), reference_len)
+                .map_err(|_| FallbackReason::SolverMisuse)?,
+            None => (
+                &self.x[..],
+                &self.reference[..reference_len],
+                &self.last_command[..],
+            ),
+        };
         let input = MpcInput {
-            x0: &self.x,
-            reference: &self.reference[..reference_len],
-            u_prev: &self.last_command,
+            x0,
+            reference,
+            u_prev,
             // The same σ as the command guard's: the QP's first rate row and the guard
             // bound the same interval.
             first_step_scale: self.limits.first_step_scale,
@@ -356,7 +397,10 @@ impl Runtime {
         } else {
             return Err(FallbackReason::Solver(info.status));
         };
-        let inputs = self.solver.inputs();
+        let inputs = match self.estimator.as_mut() {
+            Some(est) => est.commands(self.solver.inputs()),
+            None => self.solver.inputs(),
+        };
         let u0 = &inputs[..nu.min(inputs.len())];
         if u0.len() != nu || u0.iter().any(|v| !v.is_finite()) {
             return Err(FallbackReason::NonFiniteSolution);
@@ -409,6 +453,13 @@ impl Runtime {
         );
         d.set_tracking(&self.x, &self.reference[..nx]);
         d.set_control(&self.command);
+        if let Some(est) = self.estimator.as_ref() {
+            d.set_estimate(
+                est.model_code(),
+                est.filter.state(),
+                est.filter.disturbance(),
+            );
+        }
         d.set(TailField::Objective, finite_or_unavailable(solved.cost));
         d.set(TailField::SetupTimeUs, micros(solved.refresh));
         d.set(TailField::NativeStatus, info.native_status as f64);
@@ -540,7 +591,9 @@ impl MpcController {
         }
         *lock(&self.references) = None;
         *lock(&self.diagnostics_shared) = None;
-        lock(&self.params).session = None;
+        let mut shared = lock(&self.params);
+        shared.session = None;
+        shared.estimator = None;
     }
 
     // ---------------------------------------------------------------- lifecycle
@@ -595,11 +648,20 @@ impl MpcController {
         check_joints(&config.joints, nx, nu)?;
 
         let solver = build_solver(self.builder.as_ref(), &model, &config)?;
+        let (estimator, gain_session) =
+            match EstimatorRuntime::build(&config, model.as_ref(), solver.as_ref(), None)? {
+                Some((e, g)) => (Some(e), Some(g)),
+                None => (None, None),
+            };
         let relin = relinearization(&mut self.linearizer, &config, solver.as_ref())?;
         let dims = solver.dims();
         let (tune_session, weights_rx) = tuning::channel(solver.tuner(), solver.weights().clone());
         let (reference_session, reference_rx) = reference::channel(nx, horizon);
-        let diagnostics = Diagnostics::new(nx, nu);
+        let diagnostics = if estimator.is_some() {
+            Diagnostics::with_estimate(nx, nu)
+        } else {
+            Diagnostics::new(nx, nu)
+        };
         let (diagnostics_session, diagnostics_tx) = telemetry::channel(diagnostics.layout());
         let limits = CommandLimits::new(&config.spec, config.first_step_scale(expected_period));
         let rt = Runtime {
@@ -607,6 +669,7 @@ impl MpcController {
             dims,
             solver,
             relin,
+            estimator,
             weights_rx,
             reference_rx,
             diagnostics_tx,
@@ -629,6 +692,7 @@ impl MpcController {
             config,
         };
         shared.session = Some(tune_session);
+        shared.estimator = gain_session;
         drop(shared);
         *lock(&self.references) = Some(reference_session);
         *lock(&self.diagnostics_shared) = Some(diagnostics_session);
@@ -687,6 +751,9 @@ impl MpcController {
         rt.reference[..nx].copy_from_slice(initial_state);
         rt.reference_len = nx;
         rt.x.copy_from_slice(initial_state);
+        if let Some(est) = rt.estimator.as_mut() {
+            est.reset(initial_state);
+        }
         rt.plan.clear();
         rt.solver.reset();
         if let Some(relin) = rt.relin.as_mut() {
@@ -916,9 +983,22 @@ impl MpcController {
                     config.spec.weights.clone_from(w);
                 }
                 let solver = build_solver(self.builder.as_ref(), &rt.model, &config)?;
+                let noise = shared.estimator.as_ref().map(|e| e.noise().clone());
+                let estimator = EstimatorRuntime::build(
+                    &config,
+                    rt.model.as_ref(),
+                    solver.as_ref(),
+                    noise.as_ref(),
+                )?;
                 let (session, weights_rx) =
                     tuning::channel(solver.tuner(), solver.weights().clone());
                 shared.session = Some(session);
+                let (estimator, gain_session) = match estimator {
+                    Some((e, g)) => (Some(e), Some(g)),
+                    None => (None, None),
+                };
+                shared.estimator = gain_session;
+                rt.estimator = estimator;
                 rt.solver = solver;
                 rt.weights_rx = weights_rx;
                 rt.weights_revision = 0;
@@ -1063,6 +1143,7 @@ fn relinearization(
     let lin = linearizer.take().expect("checked above");
     Relinearization::new(
         mode,
+        config.relinearize,
         lin,
         config.spec.horizon,
         config.control_period,

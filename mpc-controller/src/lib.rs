@@ -129,7 +129,12 @@
 //! URDF), `at_state` linearises every stage about the measured state before step 3, and
 //! `along_plan` linearises stage `k` about the plan just solved, shifted to the next cycle,
 //! **after** step 5 — so that the next cycle's latency from reading the state to writing the
-//! command is the QP refresh and solve alone (a real-time-iteration scheme). The formulation
+//! command is the QP refresh and solve alone (a real-time-iteration scheme). With
+//! `relinearize: per_step_batched` (the default) a loop faster than twice the prediction
+//! rate (`T < dt/2`, e.g. 1 kHz with `dt = 10 ms`) re-linearises stage 0 and a window of the
+//! later stages each cycle, every stage at least once per `dt`, and hands the later stages
+//! to the solver together once per sweep (`per_step`: as they are refreshed);
+//! `every_cycle` forces all stages every cycle. The formulation
 //! re-condenses in preallocated storage and the backend takes the new matrices without a
 //! setup; nothing allocates ([`CycleReport::feedback_time`] and
 //! [`CycleReport::preparation_time`], diagnostics `feedback_time_us`, `preparation_time_us`;
@@ -148,13 +153,31 @@
 //! in its `fallback_controllers`, e.g. a joint-space PD that holds the arm: that is the way
 //! to hand a robot over when the MPC cannot control it.
 //!
+//! # State estimation: offset-free MPC
+//!
+//! With `estimator: kalman` (module [`estimator`]) the MPC is not given the measured state: a
+//! steady-state Kalman filter on the prediction model augmented with constant disturbances
+//! (`disturbance: input | output | none`) estimates the state — a filtered velocity among it
+//! — and the disturbance, and the MPC plans with the estimate (input disturbance: the QP plans
+//! the total effort `u + d̂` with its input bounds shifted,
+//! [`MpcSolver::set_input_offset`](mpc_traits::mpc::MpcSolver::set_input_offset); output:
+//! the reference is shifted), so a constant disturbance or model error leaves no steady
+//! offset. The gain comes from the filter's Riccati equation (mpc-condense's DARE solver) at
+//! configure; the noise covariances are live parameters whose retune redesigns the gain on
+//! the caller's thread, copied in by the next `update()`. Both filter steps are
+//! allocation-free (`tests/alloc_free.rs` covers them); a disturbance that cannot be
+//! estimated, a covariance that is not positive definite or out of range is a configuration
+//! error naming the field. The diagnostics then carry the estimator's block
+//! ([`DiagnosticsLayout::with_estimate`](mpc_diagnostics::DiagnosticsLayout::with_estimate)).
+//!
 //! # Parameters
 //!
 //! The table [`PARAMETERS`](mpc_config::params::PARAMETERS) (names, types, defaults,
 //! descriptions) is the single source; [`parameter_reference_markdown`] renders it for
-//! `docs/`. Q_diag, R_diag, S_diag are *live* (settable while active, in force from the next
-//! cycle); everything else needs reconfigure (deactivate → cleanup → set → configure) and is
-//! refused while configured, with a message saying so. See the [`tuning`] module.
+//! `docs/`. Q_diag, R_diag, S_diag and the estimator's noise covariances are *live*
+//! (settable while active, in force from the next cycle); everything else needs reconfigure
+//! (deactivate → cleanup → set → configure) and is refused while configured, with a message
+//! saying so. See the [`tuning`] module.
 //!
 //! # Backends and solvers
 //!
@@ -203,6 +226,9 @@
 //! | | | j+13 | feedback time, µs (state read → command written) |
 //! | | | j+14 | preparation time, µs (`along_plan`, after the command) |
 //!
+//! With the estimator the array continues with the disturbance model code, the estimated
+//! state (nx) and the estimated disturbance (nu) — 41 values for the RRBot.
+//!
 //! Objective and residuals the solver could not give (NaN) are written as −1, so a healthy
 //! stream never carries NaN; slack statistics are those of the applied solution, 0 on fallback
 //! cycles. On a cycle where no solve ran because the state was bad (`update()` returned
@@ -231,6 +257,7 @@ mod controller;
 mod cycle;
 pub mod docs;
 pub mod error;
+pub mod estimator;
 pub mod fallback;
 pub mod interfaces;
 pub mod lifecycle;

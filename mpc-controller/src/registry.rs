@@ -66,19 +66,28 @@ pub enum RegistryError {
     InvalidName(String),
 }
 
+/// What a name stands for: a QP backend (paired with the configured formulation) or a whole
+/// structured MPC solver (which has its own form of the problem).
+#[derive(Clone)]
+enum Kind {
+    Qp(Arc<dyn BackendFactory>),
+    Structured(Arc<dyn SolverBuilder + Sync>),
+}
+
 #[derive(Clone)]
 struct Entry {
     name: String,
-    factory: Arc<dyn BackendFactory>,
+    kind: Kind,
 }
 
-/// QP backends by name, in registration order (the first is the default). Cloning shares the
-/// factories.
+/// QP backends and structured solvers by name, in registration order (the first is the
+/// default). Cloning shares the factories.
 ///
 /// A [`BackendRegistry`] maps names (the values of the `solver` parameter) to
-/// [`BackendFactory`]s, in registration order. [`BackendRegistry::builtin`] holds the backends
-/// compiled in — `activeset`, `clarabel`, `osqp`, each behind its cargo feature, in that order —
-/// and a user's backend is added with [`register`](BackendRegistry::register) (a type
+/// [`BackendFactory`]s and [`SolverBuilder`]s, in registration order.
+/// [`BackendRegistry::builtin`] holds the solvers compiled in — the structured `riccati`, then
+/// the QP backends `activeset`, `clarabel`, `osqp`, each behind its cargo feature, in that
+/// order — and a user's backend is added with [`register`](BackendRegistry::register) (a type
 /// implementing [`QpBackend`], whose `setup` is in the trait) or
 /// [`register_factory`](BackendRegistry::register_factory) (an object or closure, for a
 /// backend that needs state of its own to be built). The registry is itself a
@@ -88,9 +97,9 @@ struct Entry {
 ///
 /// At configure, the name is resolved ([`resolve`](BackendRegistry::resolve)):
 ///
-/// - empty (`solver: ""`, the parameter's default) → the first registered backend: with
-///   [`builtin`](BackendRegistry::builtin), the first compiled-in one of activeset, clarabel,
-///   osqp — so a build with only `--features clarabel` needs no `solver:` line;
+/// - empty (`solver: ""`, the parameter's default) → the first registered entry: with
+///   [`builtin`](BackendRegistry::builtin), the first compiled-in one of riccati, activeset,
+///   clarabel, osqp — so a build with only `--features clarabel` needs no `solver:` line;
 /// - a registered name → that backend (`active_set` and `daqp` are accepted for `activeset`);
 /// - a built-in name whose cargo feature is off → [`SolverError::Unavailable`], saying which
 ///   feature to enable and which backends are registered;
@@ -137,11 +146,19 @@ impl BackendRegistry {
         Self::default()
     }
 
-    /// The backends compiled into this build, in default order: activeset, clarabel, osqp
-    /// (cargo features `activeset`, `clarabel` — both on by default — and `osqp`).
+    /// The solvers compiled into this build, in default order: the structured solver
+    /// riccati (cargo feature `riccati`), then the QP backends activeset, clarabel, osqp
+    /// (features `activeset`, `clarabel`, `osqp`; all but osqp on by default). Riccati comes
+    /// first because it was the fastest at every horizon measured (docs/benchmarks.md,
+    /// "Structured solve against the horizon": RRBot N = 20 … 200, UR5 N = 20 … 100, the
+    /// closed loops of both), so there is no crossover horizon below which the condensed
+    /// QP wins.
     pub fn builtin() -> Self {
         #[allow(unused_mut)] // a build without any backend feature registers nothing
         let mut r = Self::new();
+        #[cfg(feature = "riccati")]
+        r.register_structured(solver_riccati::NAME, build_riccati)
+            .expect("the built-in solvers have distinct, valid names");
         #[cfg(feature = "activeset")]
         r.insert::<solver_activeset::ActiveSetSolver>();
         #[cfg(feature = "clarabel")]
@@ -169,6 +186,21 @@ impl BackendRegistry {
         name: &str,
         factory: impl BackendFactory + 'static,
     ) -> Result<&mut Self, RegistryError> {
+        self.push(name, Kind::Qp(Arc::new(factory)))
+    }
+
+    /// Registers a whole structured MPC solver under `name`: `solver: <name>` then builds it
+    /// with `builder` from the model and the configuration, instead of pairing a QP backend
+    /// with the `formulation` (which such a solver ignores). The built-in `riccati` is one.
+    pub fn register_structured(
+        &mut self,
+        name: &str,
+        builder: impl SolverBuilder + Sync + 'static,
+    ) -> Result<&mut Self, RegistryError> {
+        self.push(name, Kind::Structured(Arc::new(builder)))
+    }
+
+    fn push(&mut self, name: &str, kind: Kind) -> Result<&mut Self, RegistryError> {
         if !is_backend_name(name) {
             return Err(RegistryError::InvalidName(name.to_string()));
         }
@@ -177,7 +209,7 @@ impl BackendRegistry {
         }
         self.entries.push(Entry {
             name: name.to_string(),
-            factory: Arc::new(factory),
+            kind,
         });
         Ok(self)
     }
@@ -218,8 +250,8 @@ impl BackendRegistry {
             return self.default_name().ok_or_else(|| {
                 ConfigError::new(
                     "solver",
-                    "no QP backend is registered: enable a backend feature of mpc-controller \
-                     (activeset, clarabel, osqp) or register one (BackendRegistry::register)",
+                    "no solver is registered: enable a solver feature of mpc-controller \
+                     (riccati, activeset, clarabel, osqp) or register one (BackendRegistry::register)",
                 )
                 .into()
             });
@@ -269,9 +301,22 @@ impl BackendRegistry {
     }
 
     fn factory(&self, requested: Option<&str>) -> Result<&dyn BackendFactory, ControllerError> {
+        match &self.kind_of(requested)? {
+            Kind::Qp(f) => Ok(f.as_ref()),
+            Kind::Structured(_) => Err(SolverError::Unavailable(format!(
+                "`{}` is a structured MPC solver, not a QP backend: it builds from the model and the configuration (SolverBuilder), not from a QpProblem",
+                requested.unwrap_or_default()
+            ))
+            .into()),
+        }
+    }
+
+    fn kind_of(&self, requested: Option<&str>) -> Result<&Kind, ControllerError> {
         let name = self.resolve(requested)?;
-        let entry = self.entry(name).expect("resolve returns registered names");
-        Ok(entry.factory.as_ref())
+        Ok(&self
+            .entry(name)
+            .expect("resolve returns registered names")
+            .kind)
     }
 }
 
@@ -283,7 +328,10 @@ impl SolverBuilder for BackendRegistry {
         model: Arc<dyn ModelBase>,
         config: &MpcConfig,
     ) -> Result<Box<dyn MpcSolver>, ControllerError> {
-        let factory = self.factory(config.solver.as_deref())?;
+        let factory = match self.kind_of(config.solver.as_deref())? {
+            Kind::Qp(f) => f.as_ref(),
+            Kind::Structured(builder) => return builder.build(model, config),
+        };
         // Refuse what would not fit before allocating it (`max_solver_memory_mb`).
         crate::budget::check(config, model.nx(), model.nu())?;
         // The first prediction interval is the control period (docs/formulation.md).
@@ -301,6 +349,31 @@ impl SolverBuilder for BackendRegistry {
         mpc.set_reference_preview(config.reference_preview);
         Ok(Box::new(mpc))
     }
+}
+
+/// The built-in structured solver (`solver: riccati`) on the configured prediction grid,
+/// time-varying when the prediction model is. `formulation` does not apply to it.
+#[cfg(feature = "riccati")]
+fn build_riccati(
+    model: Arc<dyn ModelBase>,
+    config: &MpcConfig,
+) -> Result<Box<dyn MpcSolver>, ControllerError> {
+    // Refuse what would not fit before allocating it (`max_solver_memory_mb`).
+    crate::budget::check(config, model.nx(), model.nu())?;
+    let grid = PredictionGrid::with_first_interval(config.first_interval_steps())?;
+    let mut mpc = solver_riccati::RiccatiMpc::new(
+        model,
+        &config.spec,
+        grid,
+        &config.qp,
+        config.prediction_model.is_time_varying(),
+    )
+    .map_err(|e| match e {
+        solver_riccati::BuildError::Config(c) => ControllerError::Config(c),
+        solver_riccati::BuildError::Solver(s) => ControllerError::Solver(s),
+    })?;
+    mpc.set_reference_preview(config.reference_preview);
+    Ok(Box::new(mpc))
 }
 
 #[cfg(test)]
@@ -354,6 +427,7 @@ mod tests {
     #[test]
     fn the_builtin_registry_follows_the_features_in_default_order() {
         let expected: Vec<&str> = [
+            (cfg!(feature = "riccati"), "riccati"),
             (cfg!(feature = "activeset"), "activeset"),
             (cfg!(feature = "clarabel"), "clarabel"),
             (cfg!(feature = "osqp"), "osqp"),
@@ -367,5 +441,29 @@ mod tests {
         if cfg!(feature = "activeset") {
             assert_eq!(r.resolve(Some("daqp")).unwrap(), "activeset");
         }
+    }
+
+    /// A structured solver is selected by name like a QP backend, but refuses to be set up on
+    /// a QP.
+    #[cfg(feature = "riccati")]
+    #[test]
+    fn riccati_is_a_structured_entry() {
+        let r = BackendRegistry::builtin();
+        assert_eq!(r.resolve(Some("riccati")).unwrap(), "riccati");
+        let p = QpProblem {
+            p: mpc_traits::qp::CscMatrix::from_fn_pattern(1, 1, |_, _| true, |_, _| 1.0),
+            q: vec![0.0],
+            a: mpc_traits::qp::CscMatrix::zeros(0, 1),
+            l: vec![],
+            u: vec![],
+            lb: vec![-1.0],
+            ub: vec![1.0],
+        };
+        let e = r
+            .setup(Some("riccati"), &p, &QpSettings::default())
+            .err()
+            .expect("not a QP backend")
+            .to_string();
+        assert!(e.contains("structured MPC solver"), "{e}");
     }
 }

@@ -19,10 +19,45 @@
 //!   refresh and solve alone. When there is no usable plan (the first cycle, a failed solve)
 //!   the cycle falls back to `at_state` for that cycle.
 //!
+//! # Which stages `along_plan` refreshes (`relinearize`)
+//!
+//! A stage's linearisation point moves with the plan, which ages by `T/dt` steps per cycle.
+//! When it ages by at least half a step (`a = round(T/dt) ≥ 1`, e.g. `T = dt`), every point
+//! has moved to another plan point and every stage is re-linearised every cycle, as with
+//! `relinearize: every_cycle`. When it ages by less (`a = 0`, e.g. 1 kHz with `dt = 10 ms`:
+//! 0.1 step per cycle), re-linearising every stage every cycle repeats nearly the same work
+//! `dt/T` times per step. `per_step` then refreshes
+//!
+//! - stage 0 every cycle (it spans the coming period `T` from the plan's next point, and it
+//!   is the stage the command depends on most), and
+//! - a rotating window of `B = ⌈(N−1) / ⌊dt/T⌋⌉` of the stages `1 … N−1`,
+//!
+//! so that each later stage is re-linearised at least once every `⌊dt/T⌋` cycles — at least
+//! once per `dt` of elapsed time, the time in which its point moves by one step of the plan
+//! (at 1 kHz, `dt = 10 ms`, `N = 20`: `B = 2`, every stage at least every 10 cycles). That is
+//! the same rate per unit of the plan's motion as `every_cycle` at `T = dt`: the refresh is
+//! consistent across control rates. The stages not refreshed keep their last linearisation
+//! (about a point at most `dt` older); a solver that refactors only what changed (the
+//! riccati solver) then redoes its recursion from the highest refreshed stage down only.
+//! Every stage is re-linearised at the first preparation after an `at_state` cycle (the
+//! first cycle, a failed solve: [`Relinearization::invalidate`]) and after a new control
+//! period.
+//!
+//! `per_step_batched` (the default) refreshes the same stages at the same rate, but the
+//! windows are consecutive (`1 … B`, `B+1 … 2B`, …, the last of a sweep possibly shorter),
+//! linearised into a staging copy, and stages `1 … N−1` are copied into the solver's stages
+//! together when a sweep is complete; stage 0 goes over every cycle. A solver that refactors
+//! only what changed then redoes stage 0 alone in all cycles but one per sweep. A later
+//! stage's point is then up to about `2 dt` old when used, instead of `dt`. Where `per_step`
+//! refreshes every stage at once (after an `at_state` cycle, a new period), the sweep
+//! restarts instead, and the stages linearised at the state serve until it completes: no
+//! cycle re-linearises the whole horizon, so none costs much more than another (the first
+//! cycle of a 1 kHz xArm7 run took 1.6 ms that way).
+//!
 //! Everything here is allocation-free after construction.
 
-use mpc_config::config::PredictionModel;
-use mpc_traits::model::{Linearizer, LtvModel};
+use mpc_config::config::{PredictionModel, Relinearize};
+use mpc_traits::model::{Linearizer, LtvModel, ModelBase};
 use mpc_traits::ModelError;
 
 /// A linearizer and the stages it fills.
@@ -37,35 +72,85 @@ pub(crate) struct Relinearization {
     age: usize,
     /// True when `stages` were prepared along the last plan for the coming cycle.
     prepared: bool,
+    /// `relinearize`: which stages a preparation refreshes.
+    refresh: Relinearize,
+    /// Stages `1 … N−1` refreshed per preparation (`N − 1`: all).
+    window: usize,
+    /// The first later stage (`1 … N−1`) of the next rotating window.
+    cursor: usize,
+    /// True when the next preparation must refresh every stage (the stages are not along a
+    /// plan: built, linearised at the state, invalidated, a new period).
+    full: bool,
+    /// `per_step_batched`: where the windows of later stages are linearised until a sweep
+    /// of `1 … N−1` is complete and they are copied into `stages` together.
+    staging: Option<LtvModel>,
+}
+
+/// The later stages (of `1 … horizon−1`) one preparation refreshes (module docs): all of them
+/// with `every_cycle` or when the plan ages by at least half a step per cycle
+/// (`age = round(T/dt) ≥ 1`), else `⌈(N−1) / ⌊dt/T⌋⌉`.
+fn window_for(
+    refresh: Relinearize,
+    horizon: usize,
+    first_interval: f64,
+    dt: f64,
+    age: usize,
+) -> usize {
+    let later = horizon.saturating_sub(1);
+    if refresh == Relinearize::EveryCycle || age >= 1 || later == 0 {
+        return later;
+    }
+    // Cycles per prediction step; the small margin keeps T = dt/10 at 10, not 9.
+    let cycles = (dt / first_interval * (1.0 + 1e-9)).floor().max(1.0) as usize;
+    later.div_ceil(cycles).clamp(1, later)
 }
 
 impl Relinearization {
-    /// Storage for `horizon` stages; `first_interval` = `T`, `dt` the prediction step.
+    /// Storage for `horizon` stages; `first_interval` = `T`, `dt` the prediction step,
+    /// `refresh` which stages a preparation re-linearises.
     pub(crate) fn new(
         mode: PredictionModel,
+        refresh: Relinearize,
         linearizer: Box<dyn Linearizer>,
         horizon: usize,
         first_interval: f64,
         dt: f64,
     ) -> Result<Self, ModelError> {
         let stages = LtvModel::zeros(linearizer.nx(), linearizer.nu(), horizon)?;
+        let staging = match refresh {
+            Relinearize::PerStepBatched => Some(stages.clone()),
+            _ => None,
+        };
+        let age = (first_interval / dt + 0.5).floor() as usize;
         Ok(Self {
             mode,
             linearizer,
             stages,
             first_interval,
             dt,
-            age: (first_interval / dt + 0.5).floor() as usize,
+            age,
             prepared: false,
+            refresh,
+            window: window_for(refresh, horizon, first_interval, dt, age),
+            cursor: 1,
+            full: true,
+            staging,
         })
     }
 
-    /// A new control period `T`: stage 0's interval and the plan's age per cycle. Forgets
-    /// a preparation.
+    /// A new control period `T`: stage 0's interval, the plan's age per cycle and the
+    /// refresh window. Forgets a preparation.
     pub(crate) fn set_first_interval(&mut self, first_interval: f64) {
         self.first_interval = first_interval;
         self.age = (first_interval / self.dt + 0.5).floor() as usize;
-        self.prepared = false;
+        self.window = window_for(
+            self.refresh,
+            self.stages.len(),
+            first_interval,
+            self.dt,
+            self.age,
+        );
+        self.invalidate();
     }
 
     /// The stages on the prediction grid, as last linearised.
@@ -82,6 +167,7 @@ impl Relinearization {
     /// the state.
     pub(crate) fn invalidate(&mut self) {
         self.prepared = false;
+        self.full = true;
     }
 
     /// True for `along_plan`: the stages are prepared after the command is written.
@@ -96,7 +182,7 @@ impl Relinearization {
 
     /// Every stage about `(x, u)`: stage 0 over `T`, stage 1 over `dt`, copied to the rest.
     pub(crate) fn linearize_at(&mut self, x: &[f64], u: &[f64]) -> Result<(), ModelError> {
-        self.prepared = false;
+        self.invalidate();
         let (first, dt) = (self.first_interval, self.dt);
         self.linearizer
             .linearize(x, u, first, self.stages.stage_mut(0))?;
@@ -109,8 +195,10 @@ impl Relinearization {
         Ok(())
     }
 
-    /// Stage `k` about the point `j(k)` of the plan (module docs): `x_now` is the state the
-    /// plan started from, `states` its `x₁ … x_N`, `inputs` its `u₀ … u_{N−1}`.
+    /// Stage `k` about the point `j(k)` of the plan (module docs) for the stages this
+    /// preparation refreshes (module docs, `relinearize`): `x_now` is the state the plan
+    /// started from, `states` its `x₁ … x_N`, `inputs` its `u₀ … u_{N−1}`. On an `Err` the
+    /// next preparation refreshes every stage (`per_step_batched`: restarts its sweep).
     pub(crate) fn linearize_along(
         &mut self,
         x_now: &[f64],
@@ -118,25 +206,251 @@ impl Relinearization {
         inputs: &[f64],
     ) -> Result<(), ModelError> {
         self.prepared = false;
+        let plan = Plan {
+            x_now,
+            states,
+            inputs,
+        };
         let n = self.stages.len();
-        let (nx, nu) = (self.linearizer.nx(), self.linearizer.nu());
-        for k in 0..n {
-            let j = if k == 0 {
-                self.age.max(1)
+        let later = n - 1;
+        // per_step_batched restarts its sweep instead (below): until it completes, the
+        // stages keep what they hold — linearised at the state, or along an earlier plan.
+        let restart = self.full;
+        let everything = self.window >= later || (restart && self.staging.is_none());
+        // Until this preparation succeeds, the next one must refresh every stage.
+        self.full = true;
+        if everything {
+            for k in 0..n {
+                self.refresh(k, &plan, false)?;
+            }
+            self.cursor = 1;
+        } else if self.staging.is_none() {
+            self.refresh(0, &plan, false)?;
+            for i in 0..self.window {
+                self.refresh(1 + (self.cursor - 1 + i) % later, &plan, false)?;
+            }
+            self.cursor = 1 + (self.cursor - 1 + self.window) % later;
+        } else {
+            // per_step_batched: consecutive windows from stage 1 up (the last of a sweep
+            // may be shorter); the sweep complete, the later stages go over together.
+            if restart {
+                self.cursor = 1;
+            }
+            self.refresh(0, &plan, false)?;
+            let end = (self.cursor + self.window).min(n);
+            for k in self.cursor..end {
+                self.refresh(k, &plan, true)?;
+            }
+            if end == n {
+                self.publish_staging();
+                self.cursor = 1;
             } else {
-                k + self.age
-            };
-            let x = match j.min(n) {
-                0 => x_now,
-                s => &states[(s - 1) * nx..s * nx],
-            };
-            let i = j.min(n - 1);
-            let u = &inputs[i * nu..(i + 1) * nu];
-            let interval = if k == 0 { self.first_interval } else { self.dt };
-            self.linearizer
-                .linearize(x, u, interval, self.stages.stage_mut(k))?;
+                self.cursor = end;
+            }
         }
+        self.full = false;
         self.prepared = true;
         Ok(())
+    }
+
+    /// Stage `k` about its plan point `j(k)` (module docs), over its own interval, into the
+    /// stages or (`staged`) the staging copy.
+    fn refresh(&mut self, k: usize, plan: &Plan<'_>, staged: bool) -> Result<(), ModelError> {
+        let (j, interval) = match k {
+            0 => (self.age.max(1), self.first_interval),
+            _ => (k + self.age, self.dt),
+        };
+        let into = match (staged, self.staging.as_mut()) {
+            (true, Some(staging)) => staging,
+            _ => &mut self.stages,
+        };
+        let n = into.len();
+        let (nx, nu) = (self.linearizer.nx(), self.linearizer.nu());
+        let x = match j.min(n) {
+            0 => plan.x_now,
+            s => &plan.states[(s - 1) * nx..s * nx],
+        };
+        let i = j.min(n - 1);
+        let u = &plan.inputs[i * nu..(i + 1) * nu];
+        self.linearizer.linearize(x, u, interval, into.stage_mut(k))
+    }
+
+    /// Copies the staged later stages `1 … N−1` into the stages. No allocation.
+    fn publish_staging(&mut self) {
+        let Some(staging) = self.staging.as_ref() else {
+            return;
+        };
+        for k in 1..self.stages.len() {
+            let (src, dst) = (staging.stage(k), self.stages.stage_mut(k));
+            dst.a.copy_from(src.a);
+            dst.b.copy_from(src.b);
+            dst.c.copy_from(src.c);
+        }
+    }
+}
+
+/// The plan a preparation linearises along: the state it started from, its `x₁ … x_N` and
+/// its `u₀ … u_{N−1}`.
+struct Plan<'a> {
+    x_now: &'a [f64],
+    states: &'a [f64],
+    inputs: &'a [f64],
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use mpc_traits::model::{ModelBase, StageMut};
+
+    /// Writes a call counter into `c[0]` and the interval into `c[1]`, so a test sees which
+    /// stages a preparation refreshed and over which interval.
+    struct Counting(u64);
+
+    impl Linearizer for Counting {
+        fn nx(&self) -> usize {
+            2
+        }
+        fn nu(&self) -> usize {
+            1
+        }
+        fn linearize(
+            &mut self,
+            x: &[f64],
+            u: &[f64],
+            dt: f64,
+            out: StageMut<'_>,
+        ) -> Result<(), ModelError> {
+            self.0 += 1;
+            out.a.fill(x[0]);
+            out.b.fill(u[0]);
+            out.c[0] = self.0 as f64;
+            out.c[1] = dt;
+            Ok(())
+        }
+    }
+
+    const N: usize = 20;
+    const DT: f64 = 0.01;
+
+    fn relin(refresh: Relinearize, period: f64) -> Relinearization {
+        let mode = PredictionModel::AlongPlan;
+        Relinearization::new(mode, refresh, Box::new(Counting(0)), N, period, DT).unwrap()
+    }
+
+    /// One preparation on a plan whose every value is `v`; returns the stages it refreshed.
+    fn prepare(r: &mut Relinearization, v: f64) -> Vec<usize> {
+        let before: Vec<f64> = (0..N).map(|k| r.stages().stage(k).c[0]).collect();
+        let (states, inputs) = (vec![v; N * 2], vec![v; N]);
+        r.linearize_along(&[v, v], &states, &inputs).unwrap();
+        assert!(r.is_prepared());
+        (0..N)
+            .filter(|&k| r.stages().stage(k).c[0] != before[k])
+            .collect()
+    }
+
+    #[test]
+    fn at_t_equal_dt_every_stage_is_refreshed_every_cycle() {
+        for refresh in [Relinearize::PerStep, Relinearize::EveryCycle] {
+            let mut r = relin(refresh, DT);
+            for cycle in 0..5 {
+                assert_eq!(prepare(&mut r, cycle as f64), (0..N).collect::<Vec<_>>());
+            }
+        }
+    }
+
+    #[test]
+    fn every_cycle_refreshes_every_stage_at_1_khz() {
+        let mut r = relin(Relinearize::EveryCycle, 0.001);
+        for cycle in 0..12 {
+            assert_eq!(prepare(&mut r, cycle as f64), (0..N).collect::<Vec<_>>());
+        }
+    }
+
+    /// At 1 kHz (`T = dt/10`) and at `T = dt/3`: stage 0 every cycle over `T`, the window of
+    /// `⌈(N−1)/⌊dt/T⌋⌉` later stages over `dt`, and every stage within `⌊dt/T⌋ ≤ ⌈dt/T⌉`
+    /// cycles; everything after an invalidation and after a new period.
+    #[test]
+    fn per_step_refreshes_every_stage_within_dt() {
+        for (period, window) in [(0.001, 2), (DT / 3.0, 7), (0.004, 10)] {
+            let cycles_per_step = (DT / period * (1.0 + 1e-9)).floor() as usize;
+            assert!(cycles_per_step <= (DT / period).ceil() as usize);
+            let mut r = relin(Relinearize::PerStep, period);
+            assert_eq!(
+                prepare(&mut r, 0.5),
+                (0..N).collect::<Vec<_>>(),
+                "the first"
+            );
+            let mut last = [0usize; N];
+            for cycle in 1..=60 {
+                let done = prepare(&mut r, cycle as f64);
+                assert_eq!(
+                    done.len(),
+                    1 + window,
+                    "T = {period}, cycle {cycle}: {done:?}"
+                );
+                assert_eq!(done[0], 0);
+                for &k in &done {
+                    last[k] = cycle;
+                }
+                for (k, &l) in last.iter().enumerate() {
+                    assert!(
+                        cycle - l < cycles_per_step,
+                        "T = {period}: stage {k} last refreshed at cycle {l}, now {cycle}"
+                    );
+                }
+                let st = |k: usize| r.stages().stage(k).c[1];
+                assert_eq!(st(0), period);
+                assert!((1..N).all(|k| st(k) == DT));
+            }
+            r.invalidate();
+            assert_eq!(prepare(&mut r, 100.0), (0..N).collect::<Vec<_>>());
+            r.linearize_at(&[1.0, 1.0], &[1.0]).unwrap();
+            assert_eq!(prepare(&mut r, 101.0), (0..N).collect::<Vec<_>>());
+            assert_eq!(prepare(&mut r, 102.0).len(), 1 + window);
+            r.set_first_interval(DT);
+            assert_eq!(prepare(&mut r, 103.0), (0..N).collect::<Vec<_>>());
+            assert_eq!(
+                prepare(&mut r, 104.0),
+                (0..N).collect::<Vec<_>>(),
+                "T = dt now"
+            );
+        }
+    }
+
+    /// `per_step_batched`: stage 0 every cycle; the later stages reach the stages together,
+    /// once per sweep of `⌈(N−1)/window⌉ ≤ ⌊dt/T⌋` cycles, each refreshed in that sweep; a
+    /// cycle at the state restarts the sweep instead of refreshing everything.
+    #[test]
+    fn per_step_batched_hands_the_later_stages_over_once_per_sweep() {
+        for (period, window) in [(0.001, 2), (DT / 3.0, 7), (0.004, 10)] {
+            let cycles_per_step = (DT / period * (1.0 + 1e-9)).floor() as usize;
+            let sweep = (N - 1).div_ceil(window);
+            assert!(sweep <= cycles_per_step);
+            let mut r = relin(Relinearize::PerStepBatched, period);
+            // As the controller's first cycle: every stage at the state.
+            r.linearize_at(&[0.5, 0.5], &[0.5]).unwrap();
+            for cycle in 1..=3 * sweep {
+                let done = prepare(&mut r, cycle as f64);
+                let expected: Vec<usize> = match cycle % sweep {
+                    0 => (0..N).collect(),
+                    _ => vec![0],
+                };
+                assert_eq!(done, expected, "T = {period}, cycle {cycle}");
+                let st = |k: usize| r.stages().stage(k).c[1];
+                assert_eq!(st(0), period);
+                assert!((1..N).all(|k| st(k) == DT));
+            }
+            // Mid-sweep, a cycle at the state (a failed solve): the sweep restarts.
+            assert_eq!(prepare(&mut r, 100.0), vec![0]);
+            r.linearize_at(&[1.0, 1.0], &[1.0]).unwrap();
+            for cycle in 1..sweep {
+                assert_eq!(
+                    prepare(&mut r, 100.0 + cycle as f64),
+                    vec![0],
+                    "cycle {cycle}"
+                );
+            }
+            assert_eq!(prepare(&mut r, 200.0), (0..N).collect::<Vec<_>>());
+        }
     }
 }

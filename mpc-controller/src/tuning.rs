@@ -3,7 +3,7 @@
 //!
 //! # Who may change what, when
 //!
-//! | state | parameter with reload `Live` (Q/R/S) | any other parameter |
+//! | state | parameter with reload `Live` (Q/R/S, the estimator's noise covariances) | any other parameter |
 //! |---|---|---|
 //! | uninitialized, finalized | refused (not declared) | refused |
 //! | unconfigured | stored; read at `on_configure` | stored; read at `on_configure` |
@@ -22,10 +22,16 @@
 //! allocation — before it solves. Several retunes between two cycles: the latest wins (each
 //! slot holds the complete weight set, so nothing is lost).
 //!
+//! The estimator's noise covariances (`estimator_process_noise`, `…_disturbance_noise`,
+//! `…_measurement_noise`) are retuned the same way: checked, the Kalman gain redesigned on
+//! the caller's thread, published to the next `update()`, which copies it in.
+//!
 //! [`MpcSolver::apply_weights`]: mpc_traits::mpc::MpcSolver::apply_weights
 
+use crate::estimator::retune::GainSession;
 use crate::lifecycle::LifecycleState;
 use crate::shared::lock;
+use mpc_config::estimator::NoiseCovariances;
 use mpc_config::params::{descriptor, ParamDescriptor, ParamValue, Parameters, Reload, PARAMETERS};
 use mpc_traits::mpc::{WeightTuner, WeightUpdate, Weights};
 use mpc_traits::ConfigError;
@@ -49,7 +55,7 @@ pub enum ParameterError {
     #[error("parameter `{0}`: unknown parameter (see the parameter reference)")]
     Unknown(String),
     /// The parameter cannot change while configured.
-    #[error("parameter `{name}` cannot change while the controller is {state}: it needs reconfigure ({steps}); only Q_diag, R_diag and S_diag change live")]
+    #[error("parameter `{name}` cannot change while the controller is {state}: it needs reconfigure ({steps}); only Q_diag, R_diag, S_diag and the estimator_*_noise covariances change live")]
     NeedsReconfigure {
         /// Parameter name.
         name: String,
@@ -112,6 +118,8 @@ pub(crate) struct ParamShared {
     pub(crate) state: StateMirror,
     pub(crate) params: Parameters,
     pub(crate) session: Option<TuneSession>,
+    /// The Kalman filter's retune channel (`estimator: kalman`, configured).
+    pub(crate) estimator: Option<GainSession>,
 }
 
 pub(crate) type ParamSharedRef = Arc<Mutex<ParamShared>>;
@@ -124,6 +132,7 @@ pub(crate) fn new_shared() -> (ParamSharedRef, StateMirror) {
         state: state.clone(),
         params: Parameters::default(),
         session: None,
+        estimator: None,
     }));
     (shared, state)
 }
@@ -196,6 +205,15 @@ impl ParamShared {
         let ParamValue::DoubleArray(v) = &value else {
             return Err(ConfigError::new(name, "expected a list of numbers").into());
         };
+        if NoiseCovariances::PARAMETERS.contains(&name) {
+            // Without a filter (estimator: none) the value is only stored, for the next
+            // configure.
+            if let Some(est) = self.estimator.as_mut() {
+                est.retune(name, v)?;
+            }
+            self.params.set(name, value)?;
+            return Ok(());
+        }
         let mut w = session.weights.clone();
         match name {
             "Q_diag" => w.q = v.clone(),

@@ -20,7 +20,7 @@ use allocation_counter::{measure, opt_out, AllocationInfo};
 use common::{mock_controller, RRBOT_YAML};
 use mpc_config::config::MpcConfig;
 use mpc_config::params::ParamValue;
-use mpc_controller::backends::available;
+use mpc_controller::backends::BackendRegistry;
 use mpc_controller::{
     ControllerError, DefaultSolverBuilder, LoanedInterfaces, MpcController, ReturnType,
     SolverBuilder,
@@ -90,8 +90,10 @@ fn the_counter_sees_allocations_on_this_thread_only() {
 }
 
 /// 1,000 cycles with a busy non-RT thread; returns (what `update()` allocated and freed on
-/// this thread, retunes, references).
+/// this thread, retunes, references). With an estimator configured the busy thread also
+/// retunes its process noise (a new Kalman gain every time).
 fn hammer(c: &mut MpcController, nx: usize, horizon: usize) -> (AllocationInfo, u64, u64) {
+    let estimator = c.config().is_some_and(|cfg| cfg.estimator.is_some());
     let x0 = vec![0.05; nx];
     c.on_activate(&x0, None).unwrap();
     let writer = c.reference_writer();
@@ -123,6 +125,18 @@ fn hammer(c: &mut MpcController, nx: usize, horizon: usize) -> (AllocationInfo, 
                 .set("R_diag", ParamValue::DoubleArray(vec![-1.0; nu]))
                 .is_err());
             assert!(params.set("dt", ParamValue::Double(0.02)).is_err());
+            if estimator {
+                let noise = vec![1e-8 * scale; nx];
+                params
+                    .set("estimator_process_noise", ParamValue::DoubleArray(noise))
+                    .unwrap();
+                assert!(params
+                    .set(
+                        "estimator_measurement_noise",
+                        ParamValue::DoubleArray(vec![0.0; nx])
+                    )
+                    .is_err());
+            }
             if reader.read_new(|d| d.len()).is_some() {
                 published += 1;
             }
@@ -236,21 +250,56 @@ impl MpcSolver for PauseCountingInSolve {
     fn allocates_in_solve(&self) -> bool {
         self.0.allocates_in_solve()
     }
+    fn supports_input_offset(&self) -> bool {
+        self.0.supports_input_offset()
+    }
+    fn set_input_offset(&mut self, offset: &[f64]) -> Result<(), SolverError> {
+        self.0.set_input_offset(offset)
+    }
 }
 
 #[test]
 fn a_thousand_cycles_allocate_nothing_on_the_real_stack() {
+    real_stack_allocates_nothing(&[]);
+}
+
+/// The same with the Kalman filter on each disturbance model (input: the QP's shifted input
+/// bounds; output: the shifted reference; none: the filter alone), its gain retuned from the
+/// busy thread. (The RRBot file's model is two free joints, so `output` gets a spring.)
+#[test]
+fn a_thousand_cycles_with_the_estimator_allocate_nothing_on_the_real_stack() {
+    for disturbance in ["input", "output", "none"] {
+        let mut extra = vec![
+            ("estimator", ParamValue::String("kalman".into())),
+            ("disturbance", ParamValue::String(disturbance.into())),
+        ];
+        if disturbance == "output" {
+            let a = [
+                1.0, 0.01, 0.0, 0.0, -0.1, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.01, 0.0, 0.0, -0.1, 1.0,
+            ];
+            extra.push(("A_data", ParamValue::DoubleArray(a.to_vec())));
+        }
+        real_stack_allocates_nothing(&extra);
+    }
+}
+
+fn real_stack_allocates_nothing(extra: &[(&str, ParamValue)]) {
     // At the default period (dt = 10 ms, the uniform grid) and at 1 kHz (the grid's first
     // interval 1 ms, set after configure as a node does: the solver is rebuilt for it).
-    for (kind, period) in available()
-        .into_iter()
+    // Every built-in solver: the QP backends and the structured `riccati`.
+    let names = BackendRegistry::builtin().names().join(" ");
+    for (name, period) in names
+        .split(' ')
         .flat_map(|k| [(k, None), (k, Some(Duration::from_millis(1)))])
     {
         for formulation in ["condensed", "sparse"] {
             let mut c = MpcController::new();
             c.on_init().unwrap();
             c.load_parameters_yaml(RRBOT_YAML, None).unwrap();
-            c.set_parameter("solver", ParamValue::String(kind.name().into()))
+            for (name, value) in extra {
+                c.set_parameter(name, value.clone()).unwrap();
+            }
+            c.set_parameter("solver", ParamValue::String(name.into()))
                 .unwrap();
             c.set_parameter("formulation", ParamValue::String(formulation.into()))
                 .unwrap();
@@ -274,20 +323,20 @@ fn a_thousand_cycles_allocate_nothing_on_the_real_stack() {
             let (in_update, retunes, refs) = hammer(&mut c, 4, 10);
             let (allocs, frees) = allocs_frees(in_update);
             println!(
-                "{}/{formulation} period {period:?}: {allocs} allocations, {frees} frees in update() over 1000 cycles \
+                "{}/{formulation} period {period:?} {extra:?}: {allocs} allocations, {frees} frees in update() over 1000 cycles \
                  ({retunes} retunes, {refs} references applied){}",
-                kind.name(),
+                name,
                 if paused { "; the backend's own solve() is excluded: it declares that it allocates" } else { "" }
             );
             assert!(retunes > 0 && refs > 0);
-            assert_eq!((allocs, frees), (0, 0), "{}/{formulation}", kind.name());
+            assert_eq!((allocs, frees), (0, 0), "{}/{formulation}", name);
             let (allocs, frees) = allocs_frees(measure(|| {
                 c.on_deactivate().unwrap();
                 c.on_activate(&[0.0; 4], Some(&[0.0, 0.0])).unwrap();
             }));
             println!(
                 "  {}/{formulation} on_deactivate + on_activate: {allocs} allocations, {frees} frees",
-                kind.name(),
+                name,
             );
             if paused {
                 // For the record: what the backend's solve allocates per cycle.
@@ -310,7 +359,7 @@ fn a_thousand_cycles_allocate_nothing_on_the_real_stack() {
                 println!(
                     "  {}/{formulation} solve() itself: {:.1} Rust-heap allocations per cycle \
                      (a C library's own malloc is not seen by this counter)",
-                    kind.name(),
+                    name,
                     info.count_total as f64 / 100.0
                 );
             }

@@ -27,33 +27,63 @@ fn config_of(c: &MpcController) -> MpcConfig {
     MpcConfig::from_parameters(&c.parameters()).unwrap()
 }
 
+/// The solvers compiled into this build.
+fn compiled_solvers() -> Vec<&'static str> {
+    [
+        ("riccati", cfg!(feature = "riccati")),
+        ("activeset", cfg!(feature = "activeset")),
+        ("clarabel", cfg!(feature = "clarabel")),
+        ("osqp", cfg!(feature = "osqp")),
+    ]
+    .into_iter()
+    .filter_map(|(name, compiled)| compiled.then_some(name))
+    .collect()
+}
+
+/// Configures with `solver` (`None`: the default) and checks the refusal's message.
+fn refused_at_ten_thousand(solver: Option<&str>, formulation: &str) {
+    let mut changes = vec![
+        ("prediction_horizon", ParamValue::Integer(10_000)),
+        ("formulation", ParamValue::String(formulation.into())),
+    ];
+    if let Some(s) = solver {
+        changes.push(("solver", ParamValue::String(s.into())));
+    }
+    let mut c = controller(&changes);
+    let err = c.on_configure().unwrap_err();
+    let ControllerError::Config(e) = &err else {
+        panic!("expected a configuration error, got {err}");
+    };
+    assert_eq!(e.field, "prediction_horizon");
+    // With no solver named, the first compiled in is the one named.
+    let default = BackendRegistry::builtin()
+        .default_name()
+        .unwrap()
+        .to_string();
+    let name = solver.unwrap_or(&default);
+    let mut needles = vec![
+        "prediction_horizon = 10000",
+        name,
+        "max_solver_memory_mb = 1024",
+        "GB",
+    ];
+    // The structured solver has no formulation to name.
+    if name != "riccati" {
+        needles.push(formulation);
+    }
+    for needle in needles {
+        assert!(e.message.contains(needle), "names `{needle}`: {e}");
+    }
+    assert_eq!(c.state(), LifecycleState::Unconfigured);
+}
+
 #[test]
 fn a_horizon_of_ten_thousand_is_refused_naming_the_parameters() {
     for formulation in ["condensed", "sparse"] {
-        let mut c = controller(&[
-            ("prediction_horizon", ParamValue::Integer(10_000)),
-            ("formulation", ParamValue::String(formulation.into())),
-        ]);
-        let err = c.on_configure().unwrap_err();
-        let ControllerError::Config(e) = &err else {
-            panic!("expected a configuration error, got {err}");
-        };
-        assert_eq!(e.field, "prediction_horizon");
-        // The configuration names no solver: the first compiled in is the one named.
-        let default = BackendRegistry::builtin()
-            .default_name()
-            .unwrap()
-            .to_string();
-        for needle in [
-            "prediction_horizon = 10000",
-            formulation,
-            default.as_str(),
-            "max_solver_memory_mb = 1024",
-            "GB",
-        ] {
-            assert!(e.message.contains(needle), "names `{needle}`: {e}");
+        refused_at_ten_thousand(None, formulation);
+        for solver in compiled_solvers() {
+            refused_at_ten_thousand(Some(solver), formulation);
         }
-        assert_eq!(c.state(), LifecycleState::Unconfigured);
     }
 }
 
@@ -79,14 +109,7 @@ fn the_limit_is_a_parameter() {
 
 #[test]
 fn the_estimate_is_within_a_factor_of_two_of_what_configure_allocates() {
-    let solvers: Vec<&str> = [
-        ("activeset", cfg!(feature = "activeset")),
-        ("clarabel", cfg!(feature = "clarabel")),
-        ("osqp", cfg!(feature = "osqp")),
-    ]
-    .into_iter()
-    .filter_map(|(name, compiled)| compiled.then_some(name))
-    .collect();
+    let solvers = compiled_solvers();
     for formulation in ["condensed", "sparse"] {
         for &solver in &solvers {
             let mut c = controller(&[

@@ -1,5 +1,5 @@
 //! The `solver` parameter is a name resolved against the backend registry at configure: empty
-//! selects the first compiled-in backend (activeset, then clarabel, then osqp), so every
+//! selects the first compiled-in solver (riccati, then activeset, clarabel, osqp), so every
 //! feature set works with a YAML that names no solver — CI runs this file with
 //! `--no-default-features --features clarabel` as well as with the defaults.
 
@@ -16,9 +16,18 @@ use std::time::Duration;
 /// Names no solver.
 const YAML: &str = include_str!("common/rrbot.yaml");
 
-/// The backend a build with these features must pick, spelled out independently of the
+/// The solver a build with these features must pick, spelled out independently of the
 /// registry under test.
 fn expected_default() -> Option<&'static str> {
+    if cfg!(feature = "riccati") {
+        Some("riccati")
+    } else {
+        expected_first_qp_backend()
+    }
+}
+
+/// The first QP backend of a build with these features.
+fn expected_first_qp_backend() -> Option<&'static str> {
     if cfg!(feature = "activeset") {
         Some("activeset")
     } else if cfg!(feature = "clarabel") {
@@ -102,8 +111,8 @@ fn an_unknown_solver_is_refused_naming_the_field_and_the_registered_names() {
 
 #[test]
 fn a_backend_registered_in_code_is_selected_by_name() {
-    let Some(builtin) = expected_default() else {
-        return; // nothing to wrap in a build without backends
+    let Some(builtin) = expected_first_qp_backend() else {
+        return; // nothing to wrap in a build without QP backends
     };
     let setups = Arc::new(AtomicUsize::new(0));
     let seen = setups.clone();
@@ -113,7 +122,7 @@ fn a_backend_registered_in_code_is_selected_by_name() {
             "wrapped",
             move |p: &QpProblem, s: &QpSettings| -> Result<Box<dyn QpSolver>, SolverError> {
                 seen.fetch_add(1, Ordering::Relaxed);
-                BackendRegistry::builtin().setup(None, p, s)
+                BackendRegistry::builtin().setup(Some(builtin), p, s)
             },
         )
         .unwrap();

@@ -13,17 +13,17 @@ use mpc_diagnostics::{DiagnosticsLayout, TailField};
 use mpc_traits::solver::SolverStatus;
 use std::time::Duration;
 
-/// Compiled-in backends, with the formulations to try them on.
+/// Compiled-in solvers, with the formulations to try them on (one for the structured
+/// solver, which has none).
 fn variants() -> Vec<(&'static str, &'static str)> {
     let mut v = Vec::new();
-    for (kind, name) in [
-        (SolverKind::ActiveSet, "activeset"),
-        (SolverKind::Clarabel, "clarabel"),
-        (SolverKind::Osqp, "osqp"),
-    ] {
-        if is_available(kind) {
-            v.push((name, "condensed"));
-            v.push((name, "sparse"));
+    for kind in SolverKind::ALL {
+        if !is_available(kind) {
+            continue;
+        }
+        v.push((kind.name(), "condensed"));
+        if kind.is_qp_backend() {
+            v.push((kind.name(), "sparse"));
         }
     }
     assert!(!v.is_empty(), "no backend compiled in");

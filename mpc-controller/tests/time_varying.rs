@@ -215,15 +215,15 @@ fn relinearising_tracks_a_large_swing_several_times_better_than_the_fixed_model(
 #[test]
 fn every_backend_and_formulation_takes_the_changing_model() {
     let fixed = run("fixed", 100.0, 2.0);
-    for backend in mpc_controller::backends::available() {
+    for backend in mpc_controller::BackendRegistry::builtin().names() {
         for formulation in ["condensed", "sparse"] {
             let config = format!(
                 "{}solver: {}\nformulation: {formulation}\n",
                 yaml("along_plan"),
-                backend.name()
+                backend
             );
             let along = run_with(&config, 100.0, 2.0);
-            let label = format!("{} / {formulation}", backend.name());
+            let label = format!("{} / {formulation}", backend);
             eprintln!(
                 "{label}: along_plan RMS {:.5} (fixed {:.5})",
                 along.rms, fixed.rms
@@ -277,32 +277,127 @@ fn along_plan_at_1_khz_tracks_with_dt_10_ms() {
     );
 }
 
+/// `relinearize`: at `T = dt` every mode re-linearises every stage every cycle (the same loop,
+/// bit for bit); at 1 kHz `per_step` and `per_step_batched` refresh stage 0 and a window of
+/// the later stages each cycle (the batched one handing them over once per sweep) and track
+/// as well as re-linearising everything, with both solvers that take a model.
+#[test]
+fn per_step_is_every_cycle_at_t_equal_dt_and_tracks_as_well_at_1_khz() {
+    let with = |solver: &str, refresh: &str| {
+        format!(
+            "{}solver: {solver}\nrelinearize: {refresh}\n",
+            yaml("along_plan")
+        )
+    };
+    // Those compiled in (CI also runs this file with only clarabel, whose solve allocates
+    // and which is left out here as in the allocation tests).
+    let registry = mpc_controller::BackendRegistry::builtin();
+    for solver in ["activeset", "riccati"]
+        .into_iter()
+        .filter(|s| registry.contains(s))
+    {
+        let every = run_with(&with(solver, "every_cycle"), 100.0, 3.0);
+        for refresh in ["per_step", "per_step_batched"] {
+            let windowed = run_with(&with(solver, refresh), 100.0, 3.0);
+            assert_eq!(
+                every.rms.to_bits(),
+                windowed.rms.to_bits(),
+                "{solver}, {refresh} at 100 Hz"
+            );
+        }
+        let every = run_with(&with(solver, "every_cycle"), 1000.0, 3.0);
+        for refresh in ["per_step", "per_step_batched"] {
+            let windowed = run_with(&with(solver, refresh), 1000.0, 3.0);
+            eprintln!(
+                "{solver}, pendulum at 1 kHz, position RMS: every_cycle {:.6}, {refresh} {:.6}",
+                every.rms, windowed.rms
+            );
+            assert!(
+                all_optimal(&every) && all_optimal(&windowed),
+                "{solver}, {refresh}"
+            );
+            assert!(
+                windowed.rms <= 1.1 * every.rms,
+                "{solver}: {refresh} {} vs every_cycle {}",
+                windowed.rms,
+                every.rms
+            );
+        }
+    }
+}
+
 /// Every compiled-in backend whose solve does not allocate (Clarabel's does, and says so:
 /// it is left out, as in `alloc_free.rs`), both time-varying models.
 #[test]
 fn update_allocates_nothing_with_a_time_varying_model() {
     let mut checked = 0;
-    for backend in mpc_controller::backends::available() {
-        for model in ["at_state", "along_plan"] {
-            let config = format!("{}solver: {}\n", yaml(model), backend.name());
+    for backend in mpc_controller::BackendRegistry::builtin().names() {
+        for (model, estimator) in [
+            ("at_state", "none"),
+            ("along_plan", "none"),
+            ("at_state", "kalman"),
+            ("along_plan", "kalman"),
+        ] {
+            let config = format!(
+                "{}solver: {}\nestimator: {estimator}\n",
+                yaml(model),
+                backend
+            );
             let mut c = controller_with(&config, Duration::from_millis(10));
             if c.solver().unwrap().allocates_in_solve() {
-                eprintln!(
-                    "{}: its solve allocates (declared); not counted",
-                    backend.name()
-                );
+                eprintln!("{}: its solve allocates (declared); not counted", backend);
                 continue;
             }
             assert_eq!(
                 allocations_in_update(&mut c),
                 0,
-                "{} / {model}",
-                backend.name()
+                "{} / {model} / estimator {estimator}",
+                backend
             );
             checked += 1;
         }
     }
     eprintln!("{checked} backend × model combinations counted zero allocations");
+}
+
+/// Holds the pendulum at 0.5 rad for 4 s at 100 Hz under a constant `push` on the plant (a
+/// torque the model does not know); the final angle.
+fn hold(yaml: &str, push: f64) -> f64 {
+    let mut c = controller_with(yaml, Duration::from_millis(10));
+    let mut x = Vector2::zeros();
+    c.on_activate(x.as_slice(), None).unwrap();
+    c.reference_writer().write(&[0.5, 0.0]).unwrap();
+    let mut u = [0.0];
+    for _ in 0..400 {
+        let io = LoanedInterfaces {
+            state: x.as_slice(),
+            command: &mut u,
+        };
+        c.try_update(Duration::ZERO, Duration::ZERO, io).unwrap();
+        advance(&mut x, u[0] + push, DT);
+    }
+    x[0]
+}
+
+/// With a time-varying model too, the estimator removes the offset a constant push leaves:
+/// the pushed pendulum settles where the unpushed one does (holding 0.5 rad costs effort,
+/// which R weighs, so neither sits exactly on the reference).
+#[test]
+fn a_constant_push_leaves_no_offset_with_the_estimator_on_a_time_varying_model() {
+    for model in ["at_state", "along_plan"] {
+        let nominal = hold(&yaml(model), 0.0);
+        let with = hold(&format!("{}estimator: kalman\n", yaml(model)), 0.5);
+        let without = hold(&yaml(model), 0.5);
+        eprintln!("{model}: unpushed {nominal:.6}, pushed with the estimator {with:.6}, without {without:.6}");
+        assert!(
+            (with - nominal).abs() <= 1e-4,
+            "{model}: {with} vs {nominal}"
+        );
+        assert!(
+            (without - nominal).abs() > 1e-3,
+            "{model}: {without} vs {nominal}"
+        );
+    }
 }
 
 /// Allocations inside 300 closed-loop `update()` calls after 3 warm-up cycles.

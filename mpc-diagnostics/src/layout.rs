@@ -30,10 +30,24 @@
 //! | j+13 | feedback time, µs: from reading the state to writing the command |
 //! | j+14 | preparation time, µs: after the command, the next cycle's model (`along_plan`) |
 //!
+//!
 //! Total length `5 + 3nx + nu + 15`; for nx = 4, nu = 2 that is 34 values. Fields are only
 //! ever appended: an array of the previous layout (13 tail fields, without the two times,
 //! 32 values for the RRBot) is still read ([`DiagnosticsLayout::from_array`]), and
 //! [`DiagnosticsLayout::has`] says which fields it carries.
+//!
+//! A controller with a state estimator (`estimator: kalman`) appends its estimate
+//! ([`DiagnosticsLayout::with_estimate`], 41 values for the RRBot):
+//!
+//! | index | field |
+//! |---|---|
+//! | j+15 | disturbance model: 0 none, 1 input, 2 output |
+//! | j+16 .. j+16+nx | estimated state x̂ (what the MPC was given; its velocities are the filtered ones) |
+//! | j+16+nx .. j+16+nx+nu | estimated disturbance d̂ (input: an effort per input; output: an offset per joint position; 0 for none) |
+//!
+//! Length `5 + 3nx + nu + 16 + nx + nu`; the three lengths for one `(nx, nu)` differ, so
+//! [`DiagnosticsLayout::from_array`] tells them apart and [`DiagnosticsLayout::has_estimate`]
+//! says whether the block is there.
 
 use crate::error::DiagnosticsError;
 
@@ -46,12 +60,17 @@ const TAIL_FIELDS: usize = 15;
 /// Tail fields of the first layout, before the feedback and preparation times were appended.
 const TAIL_FIELDS_V1: usize = 13;
 
+/// Tail fields of an array with the estimator block (the disturbance model code), which is
+/// followed by the estimated state (nx) and disturbance (nu).
+const TAIL_FIELDS_ESTIMATE: usize = 16;
+
 /// Index arithmetic of the diagnostics array for given `nx`, `nu`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct DiagnosticsLayout {
     nx: usize,
     nu: usize,
-    /// Tail fields present: [`TAIL_FIELDS`], or [`TAIL_FIELDS_V1`] for an older array.
+    /// Tail fields present: [`TAIL_FIELDS`], [`TAIL_FIELDS_V1`] for an older array, or
+    /// [`TAIL_FIELDS_ESTIMATE`] with the estimator's block after them.
     tail_fields: usize,
 }
 
@@ -90,6 +109,9 @@ pub enum TailField {
     /// (`prediction_model: along_plan`: linearisation along the plan, condensing,
     /// factorisation), µs; 0 otherwise.
     PreparationTimeUs = 14,
+    /// The estimator's disturbance model: 0 none, 1 input, 2 output (only in arrays
+    /// [`with_estimate`](DiagnosticsLayout::with_estimate)).
+    DisturbanceModel = 15,
 }
 
 impl DiagnosticsLayout {
@@ -115,10 +137,46 @@ impl DiagnosticsLayout {
         }
     }
 
+    /// Layout of a controller with a state estimator: the layout of [`new`](Self::new)
+    /// followed by the disturbance model code, the estimated state and the estimated
+    /// disturbance (module docs).
+    pub const fn with_estimate(nx: usize, nu: usize) -> Self {
+        Self {
+            nx,
+            nu,
+            tail_fields: TAIL_FIELDS_ESTIMATE,
+        }
+    }
+
     /// True when arrays of this layout carry `field` (false for the fields appended after an
-    /// older array was written).
+    /// older array was written, and for the estimator's when there is no estimator).
     pub const fn has(&self, field: TailField) -> bool {
         (field as usize) < self.tail_fields
+    }
+
+    /// True when the array carries the estimator's block.
+    pub const fn has_estimate(&self) -> bool {
+        self.tail_fields == TAIL_FIELDS_ESTIMATE
+    }
+
+    /// Range of the estimated state (empty without the estimator's block).
+    pub const fn estimated_state(&self) -> std::ops::Range<usize> {
+        let s = self.tail_start() + TAIL_FIELDS_ESTIMATE;
+        if self.has_estimate() {
+            s..s + self.nx
+        } else {
+            s..s
+        }
+    }
+
+    /// Range of the estimated disturbance, nu values (empty without the estimator's block).
+    pub const fn disturbance(&self) -> std::ops::Range<usize> {
+        let s = self.tail_start() + TAIL_FIELDS_ESTIMATE + self.nx;
+        if self.has_estimate() {
+            s..s + self.nu
+        } else {
+            s..s
+        }
     }
 
     /// Reads the layout from a received array, checking that its length matches its own header.
@@ -134,6 +192,8 @@ impl DiagnosticsLayout {
         let mut layout = Self::new(nx as usize, nu as usize);
         if data.len() + TAIL_FIELDS - TAIL_FIELDS_V1 == layout.len() {
             layout.tail_fields = TAIL_FIELDS_V1;
+        } else if data.len() == Self::with_estimate(layout.nx, layout.nu).len() {
+            layout.tail_fields = TAIL_FIELDS_ESTIMATE;
         }
         if layout.len() != data.len() {
             return Err(DiagnosticsError::LengthMismatch {
@@ -154,9 +214,15 @@ impl DiagnosticsLayout {
     pub const fn nu(&self) -> usize {
         self.nu
     }
-    /// Total array length, `5 + 3nx + nu + 15` (`+ 13` for an array of the first layout).
+    /// Total array length, `5 + 3nx + nu + 15` (`+ 13` for an array of the first layout,
+    /// `+ 16 + nx + nu` with the estimator's block).
     pub const fn len(&self) -> usize {
-        5 + 3 * self.nx + self.nu + self.tail_fields
+        let block = if self.has_estimate() {
+            self.nx + self.nu
+        } else {
+            0
+        };
+        5 + 3 * self.nx + self.nu + self.tail_fields + block
     }
     /// Always false: the array has at least the header and the tail.
     pub const fn is_empty(&self) -> bool {
@@ -189,7 +255,7 @@ impl DiagnosticsLayout {
 
     /// Human-readable name of every index, e.g. `state[2]`, `objective`.
     pub fn field_name(&self, index: usize) -> Option<String> {
-        const TAIL: [&str; TAIL_FIELDS] = [
+        const TAIL: [&str; TAIL_FIELDS_ESTIMATE] = [
             "objective",
             "setup_time_us",
             "cycle_time_us",
@@ -205,6 +271,7 @@ impl DiagnosticsLayout {
             "active_slacks",
             "feedback_time_us",
             "preparation_time_us",
+            "disturbance_model",
         ];
         let name = match index {
             0 => "nx".to_string(),
@@ -218,6 +285,12 @@ impl DiagnosticsLayout {
                 format!("tracking_error[{}]", i - 5 - 2 * self.nx)
             }
             i if self.control().contains(&i) => format!("control[{}]", i - 5 - 3 * self.nx),
+            i if self.estimated_state().contains(&i) => {
+                format!("estimated_state[{}]", i - self.estimated_state().start)
+            }
+            i if self.disturbance().contains(&i) => {
+                format!("disturbance[{}]", i - self.disturbance().start)
+            }
             i if i < self.len() => TAIL[i - self.tail_start()].to_string(),
             _ => return None,
         };
@@ -235,7 +308,16 @@ pub struct Diagnostics {
 impl Diagnostics {
     /// Allocates the array for `nx` states and `nu` inputs, header filled, everything else 0.
     pub fn new(nx: usize, nu: usize) -> Self {
-        let layout = DiagnosticsLayout::new(nx, nu);
+        Self::of_layout(DiagnosticsLayout::new(nx, nu))
+    }
+
+    /// [`new`](Self::new) with the estimator's block ([`DiagnosticsLayout::with_estimate`]).
+    pub fn with_estimate(nx: usize, nu: usize) -> Self {
+        Self::of_layout(DiagnosticsLayout::with_estimate(nx, nu))
+    }
+
+    fn of_layout(layout: DiagnosticsLayout) -> Self {
+        let (nx, nu) = (layout.nx(), layout.nu());
         let mut data = vec![0.0; layout.len()];
         data[DiagnosticsLayout::NX] = nx as f64;
         data[DiagnosticsLayout::NU] = nu as f64;
@@ -307,6 +389,23 @@ impl Diagnostics {
         self.set(TailField::ActiveSlacks, count as f64);
     }
 
+    /// Writes the estimator's block: the disturbance model code, the estimated state and
+    /// the estimated disturbance (missing values 0). Does nothing without the block.
+    pub fn set_estimate(&mut self, model_code: f64, state: &[f64], disturbance: &[f64]) {
+        let l = self.layout;
+        if !l.has_estimate() {
+            return;
+        }
+        self.set(TailField::DisturbanceModel, model_code);
+        for (d, v) in self.data[l.estimated_state()].iter_mut().zip(state) {
+            *d = *v;
+        }
+        let r = l.disturbance();
+        for (k, d) in self.data[r].iter_mut().enumerate() {
+            *d = disturbance.get(k).copied().unwrap_or(0.0);
+        }
+    }
+
     /// Reads one tail field.
     pub fn get(&self, field: TailField) -> f64 {
         self.data[self.layout.tail(field)]
@@ -344,6 +443,30 @@ mod tests {
         assert_eq!(l.field_name(32), None);
         assert!(DiagnosticsLayout::new(4, 2).has(TailField::PreparationTimeUs));
         assert!(DiagnosticsLayout::from_array(&d.as_slice()[..31]).is_err());
+    }
+
+    #[test]
+    fn the_estimator_block_is_appended_and_recognised() {
+        let mut d = Diagnostics::with_estimate(4, 2);
+        assert_eq!(d.as_slice().len(), 41);
+        d.set_estimate(1.0, &[0.1, 0.2, 0.3, 0.4], &[0.5, -0.5]);
+        let l = DiagnosticsLayout::from_array(d.as_slice()).unwrap();
+        assert!(l.has_estimate() && l.has(TailField::DisturbanceModel));
+        assert_eq!(l.estimated_state(), 35..39);
+        assert_eq!(l.disturbance(), 39..41);
+        assert_eq!(d.as_slice()[l.tail(TailField::DisturbanceModel)], 1.0);
+        assert_eq!(&d.as_slice()[39..41], &[0.5, -0.5]);
+        assert_eq!(l.field_name(34).as_deref(), Some("disturbance_model"));
+        assert_eq!(l.field_name(36).as_deref(), Some("estimated_state[1]"));
+        assert_eq!(l.field_name(40).as_deref(), Some("disturbance[1]"));
+        assert_eq!(l.field_name(41), None);
+        // Without the block: the 34 values of before, nothing written by set_estimate.
+        let mut plain = Diagnostics::new(4, 2);
+        plain.set_estimate(1.0, &[1.0; 4], &[1.0; 2]);
+        let p = DiagnosticsLayout::from_array(plain.as_slice()).unwrap();
+        assert!(!p.has_estimate() && !p.has(TailField::DisturbanceModel));
+        assert!(p.estimated_state().is_empty() && p.disturbance().is_empty());
+        assert_eq!(plain, Diagnostics::new(4, 2));
     }
 
     #[test]
