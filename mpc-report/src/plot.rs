@@ -706,3 +706,84 @@ mod tests {
         assert_eq!(b[9].2, 1);
     }
 }
+
+/// One line of a [`scaling_chart`]: a label and its `(x, y)` points (both > 0).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScalingSeries {
+    /// Legend text.
+    pub label: String,
+    /// The points, in order of `x`.
+    pub points: Vec<(f64, f64)>,
+}
+
+/// Draws how a cost grows with a size (e.g. cycle time against the horizon `N`), one line per
+/// method, on log–log axes so that a power law is a straight line, to `path` (`.png` or
+/// `.svg`). Non-positive values are left out.
+pub fn scaling_chart(
+    series: &[ScalingSeries],
+    title: &str,
+    (x_desc, y_desc): (&str, &str),
+    path: &Path,
+) -> Result<(), ReportError> {
+    format_of(path)?;
+    let pts = || {
+        series
+            .iter()
+            .flat_map(|s| s.points.iter())
+            .filter(|p| p.0 > 0.0 && p.1 > 0.0)
+    };
+    let span = |f: fn(&(f64, f64)) -> f64| {
+        pts().map(f).fold((f64::INFINITY, 0.0f64), |(lo, hi), v| {
+            (lo.min(v), hi.max(v))
+        })
+    };
+    let (x0, x1) = span(|p| p.0);
+    let (y0, y1) = span(|p| p.1);
+    if !(x0.is_finite() && y0.is_finite()) {
+        return Err(plot_err(path, "no positive point to draw"));
+    }
+    let svg = render_svg((900, 600), path, |root| {
+        root.fill(&WHITE)?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, (FONT, 22).into_font().style(FontStyle::Bold))
+            .margin(16)
+            .x_label_area_size(50)
+            .y_label_area_size(80)
+            .build_cartesian_2d(
+                (x0 / 1.2..x1 * 1.2).log_scale(),
+                (y0 / 1.5..y1 * 1.5).log_scale(),
+            )?;
+        chart
+            .configure_mesh()
+            .x_desc(x_desc)
+            .y_desc(y_desc)
+            .label_style((FONT, 15))
+            .axis_desc_style((FONT, 17))
+            .bold_line_style(BLACK.mix(0.12))
+            .light_line_style(BLACK.mix(0.04))
+            .draw()?;
+        for (i, s) in series.iter().enumerate() {
+            let style = ShapeStyle::from(&color(i)).stroke_width(3);
+            let line: Vec<(f64, f64)> = s
+                .points
+                .iter()
+                .copied()
+                .filter(|p| p.0 > 0.0 && p.1 > 0.0)
+                .collect();
+            chart.draw_series(line.iter().map(|&p| Circle::new(p, 4, style.filled())))?;
+            chart
+                .draw_series(LineSeries::new(line, style))?
+                .label(s.label.clone())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], style));
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperLeft)
+            .background_style(WHITE.mix(0.9))
+            .border_style(BLACK.mix(0.3))
+            .label_font((FONT, 15))
+            .draw()?;
+        root.present()
+    })?;
+    save(&svg, &[path])
+}

@@ -96,19 +96,21 @@ pub const UPDATE_RATE: f64 = 100.0;
 /// Physics rate (Hz).
 pub const PHYSICS_RATE: f64 = 1000.0;
 
-/// The preset of an arm: its model, the defaults above, no built-in scenarios, bag keys
+/// The preset of an arm: its model, the defaults above, the built-in scenario `robust`
+/// ([`crate::robust`]), bag keys
 /// `mpc_sim.*`, named after the URDF's `<robot name>`. Fails naming the first joint without
 /// an effort limit (the drive and the controller's input bounds need one).
 pub fn arm_robot(model: RigidBodyModel) -> Result<Robot, ArmError> {
     let parameters = arm_parameters(model.chain())?;
     let sim = arm_sim_settings(model.chain());
+    let robust = crate::robust::arm_robust_scenario(model.chain().dof());
     Ok(Robot {
         name: model.chain().robot_name.clone(),
         model,
         parameters: Some(parameters),
         update_rate: UPDATE_RATE,
         sim,
-        builtins: Vec::new(),
+        builtins: vec![(crate::robust::NAME.into(), robust)],
         metadata_prefix: "mpc_sim".into(),
         position_note: None,
     })
@@ -155,6 +157,8 @@ pub fn arm_sim_settings(chain: &Chain) -> SimSettings {
             linearize_at: q0,
             affine: true,
         },
+        plant: Default::default(),
+        sensors: Default::default(),
     }
 }
 

@@ -16,6 +16,7 @@ use crate::robot::Robot;
 use crate::scenario::{Overrides, Scenario, ScenarioError};
 use crate::sim::{RunSummary, SimError, Simulation};
 use mpc_config::config::{FormulationKind, SolverKind};
+use mpc_config::estimator::EstimatorKind;
 use mpc_diagnostics::TailField;
 use mpc_report::{percentile, Report, ReportError, ReportOptions, RunData, RunMetrics};
 use std::path::{Path, PathBuf};
@@ -91,8 +92,9 @@ impl ScenarioSource {
 pub struct Variant {
     /// Scenario.
     pub scenario: ScenarioSource,
-    /// Backend.
-    pub solver: SolverKind,
+    /// Backend, or `None` for the scenario's own `solver` parameter (e.g. `riccati`, the
+    /// structured solver, which is not a QP backend; `bench --scenario-solver`).
+    pub solver: Option<SolverKind>,
     /// Formulation.
     pub formulation: FormulationKind,
     /// Controller update rate (Hz) of this variant (`--rates`), else the options' or the
@@ -100,20 +102,25 @@ pub struct Variant {
     pub rate: Option<f64>,
     /// Prediction model of this variant (`--prediction-models`), else the scenario's.
     pub prediction_model: Option<PredictionModelKind>,
+    /// Estimator of this variant (`--estimators`), else the scenario's.
+    pub estimator: Option<EstimatorKind>,
 }
 
 impl Variant {
-    /// `scenario/solver/formulation`, then `/<prediction model>` and `@<rate>Hz` when the
-    /// variant sets them.
+    /// `scenario/solver/formulation` (`solver` = `scenario` for the scenario's own; no
+    /// formulation for the structured solver, which has none), then `/<prediction model>` and
+    /// `@<rate>Hz` when the variant sets them.
     pub fn label(&self) -> String {
-        let mut label = format!(
-            "{}/{}/{}",
-            self.scenario.label(),
-            self.solver.name(),
-            self.formulation.name()
-        );
+        let solver = self.solver.map_or("scenario", SolverKind::name);
+        let mut label = format!("{}/{solver}", self.scenario.label());
+        if self.solver.is_none_or(SolverKind::is_qp_backend) {
+            label.push_str(&format!("/{}", self.formulation.name()));
+        }
         if let Some(kind) = self.prediction_model {
             label.push_str(&format!("/{kind}"));
+        }
+        if let Some(e) = self.estimator {
+            label.push_str(&format!("/estimator-{e}"));
         }
         if let Some(hz) = self.rate {
             label.push_str(&format!("@{hz}Hz"));
@@ -131,8 +138,24 @@ fn or_unset<T: Copy>(values: &[T]) -> Vec<Option<T>> {
     }
 }
 
+/// The dimensions a benchmark varies besides the scenario (each empty list: not varied).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Dimensions<'a> {
+    /// Backends (empty: each scenario's own `solver`).
+    pub solvers: &'a [SolverKind],
+    /// Formulations.
+    pub formulations: &'a [FormulationKind],
+    /// Prediction models (empty: the scenario's own).
+    pub prediction_models: &'a [PredictionModelKind],
+    /// Estimators (empty: the scenario's own).
+    pub estimators: &'a [EstimatorKind],
+    /// Update rates (empty: the scenario's own).
+    pub rates: &'a [f64],
+}
+
 /// Every combination, scenarios outermost, then solvers, formulations, prediction models,
-/// rates innermost (`prediction_models` / `rates` empty: the scenario's own).
+/// estimators, rates innermost (`prediction_models` / `rates` empty: the scenario's own). The
+/// structured solver runs once, with the first formulation (it ignores the parameter).
 pub fn variants(
     scenarios: &[ScenarioSource],
     solvers: &[SolverKind],
@@ -140,20 +163,43 @@ pub fn variants(
     prediction_models: &[PredictionModelKind],
     rates: &[f64],
 ) -> Vec<Variant> {
-    let (models, rates) = (or_unset(prediction_models), or_unset(rates));
+    variants_of(
+        scenarios,
+        &Dimensions {
+            solvers,
+            formulations,
+            prediction_models,
+            estimators: &[],
+            rates,
+        },
+    )
+}
+
+/// [`variants`] over every dimension of `d`.
+pub fn variants_of(scenarios: &[ScenarioSource], d: &Dimensions<'_>) -> Vec<Variant> {
+    let (models, rates) = (or_unset(d.prediction_models), or_unset(d.rates));
+    let (estimators, solvers) = (or_unset(d.estimators), or_unset(d.solvers));
     let mut v = Vec::new();
     for s in scenarios {
-        for &solver in solvers {
+        for &solver in &solvers {
+            let formulations = if solver.is_none_or(SolverKind::is_qp_backend) {
+                d.formulations
+            } else {
+                &d.formulations[..d.formulations.len().min(1)]
+            };
             for &formulation in formulations {
                 for &prediction_model in &models {
-                    for &rate in &rates {
-                        v.push(Variant {
-                            scenario: s.clone(),
-                            solver,
-                            formulation,
-                            rate,
-                            prediction_model,
-                        });
+                    for &estimator in &estimators {
+                        for &rate in &rates {
+                            v.push(Variant {
+                                scenario: s.clone(),
+                                solver,
+                                formulation,
+                                rate,
+                                prediction_model,
+                                estimator,
+                            });
+                        }
                     }
                 }
             }
@@ -233,10 +279,11 @@ pub fn run_bench(
         .iter()
         .map(|v| {
             let o = Overrides {
-                solver: Some(v.solver),
+                solver: v.solver.or(opts.overrides.solver),
                 formulation: Some(v.formulation),
                 rate: v.rate.or(opts.overrides.rate),
                 prediction_model: v.prediction_model.or(opts.overrides.prediction_model),
+                estimator: v.estimator.or(opts.overrides.estimator),
                 ..opts.overrides.clone()
             };
             v.scenario.load(&opts.robot, &o)
@@ -540,5 +587,32 @@ mod tests {
         );
         assert_eq!(v.len(), 2);
         assert_eq!(v[1].label(), "ur5/activeset/condensed/along_plan@1000Hz");
+        // The structured solver has no formulation: it runs once and its label names none.
+        let v = variants(
+            &[ScenarioSource::Builtin("tracking".into())],
+            &[SolverKind::Riccati, SolverKind::ActiveSet],
+            &[FormulationKind::Condensed, FormulationKind::Sparse],
+            &[],
+            &[],
+        );
+        let labels: Vec<String> = v.iter().map(Variant::label).collect();
+        assert_eq!(
+            labels,
+            [
+                "tracking/riccati",
+                "tracking/activeset/condensed",
+                "tracking/activeset/sparse"
+            ]
+        );
+        let v = variants(
+            &[ScenarioSource::File("riccati.yaml".into())],
+            &[],
+            &[FormulationKind::Condensed],
+            &[],
+            &[],
+        );
+        assert_eq!(v.len(), 1, "no backends: the scenario's own solver");
+        assert_eq!(v[0].solver, None);
+        assert_eq!(v[0].label(), "riccati/scenario/condensed");
     }
 }

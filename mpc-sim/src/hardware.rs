@@ -16,6 +16,7 @@
 //! trust that.
 
 use crate::plant::{Plant, PlantError};
+use crate::realism::{SensorSettings, Sensors};
 use std::time::Duration;
 
 /// ros2_control's `hardware_interface::return_type`.
@@ -39,6 +40,11 @@ pub struct SimulatedSystem {
     /// through the controller manager).
     command: Vec<f64>,
     faults: u64,
+    /// Delay, quantisation and noise between the plant and the state interfaces
+    /// (`sim.sensors`); `None`: the true state at once.
+    sensors: Option<Sensors>,
+    /// The plant's true state, interleaved (scratch of the sensors).
+    truth: Vec<f64>,
 }
 
 impl SimulatedSystem {
@@ -64,11 +70,31 @@ impl SimulatedSystem {
             command: vec![0.0; command_names.len()],
             state_names,
             command_names,
+            truth: vec![0.0; 2 * plant.dof()],
             plant,
             faults: 0,
+            sensors: None,
         };
         sys.copy_state();
         sys
+    }
+
+    /// Puts `settings`' sensors between the plant and the state interfaces (the delay line
+    /// starts filled with the current state). Sensors that change nothing are left out.
+    pub fn with_sensors(mut self, settings: &SensorSettings) -> Self {
+        if !settings.is_none() {
+            self.copy_truth();
+            self.sensors = Some(Sensors::new(settings.clone(), &self.truth));
+            self.copy_state();
+        }
+        self
+    }
+
+    fn copy_truth(&mut self) {
+        for i in 0..self.plant.dof() {
+            self.truth[2 * i] = self.plant.position()[i];
+            self.truth[2 * i + 1] = self.plant.velocity()[i];
+        }
     }
 
     /// Joint names, in chain order.
@@ -93,13 +119,19 @@ impl SimulatedSystem {
     }
 
     fn copy_state(&mut self) {
-        for i in 0..self.plant.dof() {
-            self.state[2 * i] = self.plant.position()[i];
-            self.state[2 * i + 1] = self.plant.velocity()[i];
+        match self.sensors.as_mut() {
+            Some(s) => s.measure(&mut self.state),
+            None => {
+                for i in 0..self.plant.dof() {
+                    self.state[2 * i] = self.plant.position()[i];
+                    self.state[2 * i + 1] = self.plant.velocity()[i];
+                }
+            }
         }
     }
 
-    /// `read(time, period)`: samples the plant into the state interfaces.
+    /// `read(time, period)`: samples the plant into the state interfaces (through the
+    /// sensors, when there are any).
     pub fn read(&mut self, _time: Duration, _period: Duration) -> HardwareReturn {
         self.copy_state();
         HardwareReturn::Ok
@@ -119,7 +151,19 @@ impl SimulatedSystem {
 
     /// One physics step of the plant.
     pub fn advance(&mut self) -> Result<(), PlantError> {
-        self.plant.advance()
+        self.plant.advance()?;
+        if self.sensors.is_some() {
+            self.copy_truth();
+            if let Some(s) = self.sensors.as_mut() {
+                s.record(&self.truth);
+            }
+        }
+        Ok(())
+    }
+
+    /// The plant, for an external torque ([`Plant::set_external_effort`]).
+    pub fn plant_mut(&mut self) -> &mut Plant {
+        &mut self.plant
     }
 
     /// State interface values (as last read).

@@ -55,7 +55,8 @@
 //!                [--duration S] [--rate HZ] [--amplitude RAD] [--frequency HZ]
 //!                [--initial-state ...] [--out DIR] [--realtime [--rt-priority P]] [--no-plots]
 //! mpc-sim bench  --urdf FILE [...] [--configs A.yaml,B.yaml] [--prediction-models fixed,...]
-//!                [--solvers ...] [--formulations ...] [--rates ...] [--runs N] [--duration S]
+//!                [--solvers ... | --scenario-solver] [--formulations ...] [--rates ...]
+//!                [--runs N] [--duration S]
 //! mpc-sim report --bags DIR... [--plot OUT] [--markdown] [--max-failed-rate F]
 //! mpc-sim solve  --urdf FILE [...] [--config FILE] [--x0 ...] [--reference ...] [--u-prev ...]
 //! mpc-sim model  --urdf FILE [--tip-link LINK] [--q ...] [--qd ...] [--u ...] [--dt S]
@@ -84,9 +85,11 @@ pub mod model_cmd;
 pub mod output;
 pub mod plant;
 pub mod prediction;
+pub mod realism;
 pub mod record;
 pub mod reference;
 pub mod robot;
+pub mod robust;
 pub mod scenario;
 pub mod sim;
 pub mod solve;

@@ -92,6 +92,10 @@ pub struct Plant {
     q: Vec<f64>,
     qd: Vec<f64>,
     effort: Vec<f64>,
+    /// An external torque on the joints (`sim.plant.disturbance`), added to the drives'.
+    external: Vec<f64>,
+    /// `effort + external`, what the dynamics get.
+    applied: Vec<f64>,
     effort_limit: Vec<f64>,
     stops: JointStops,
     saturations: u64,
@@ -156,6 +160,8 @@ impl Plant {
             q: q0.to_vec(),
             qd: qd0.to_vec(),
             effort: vec![0.0; n],
+            external: vec![0.0; n],
+            applied: vec![0.0; n],
             effort_limit,
             stops,
             saturations: 0,
@@ -235,6 +241,19 @@ impl Plant {
         Ok(())
     }
 
+    /// Sets the external torque on the joints from now on (a disturbance the controller does
+    /// not know; not saturated: it is not the drives'). A non-finite entry is refused.
+    pub fn set_external_effort(&mut self, tau: &[f64]) -> Result<(), PlantError> {
+        check("external effort", tau, self.dof())?;
+        self.external.copy_from_slice(tau);
+        Ok(())
+    }
+
+    /// The external torque in force (N·m).
+    pub fn external_effort(&self) -> &[f64] {
+        &self.external
+    }
+
     /// Advances one physics step under the held effort, resolving the joint stops. On an
     /// error the state is that of the last substep that succeeded (all of them finite).
     ///
@@ -254,13 +273,21 @@ impl Plant {
         }
         self.substeps = (needed as usize).max(1);
         let h = self.step / self.substeps as f64;
+        for ((a, e), x) in self
+            .applied
+            .iter_mut()
+            .zip(&self.effort)
+            .zip(&self.external)
+        {
+            *a = e + x;
+        }
         for _ in 0..self.substeps {
             rk4_step(
                 &self.model,
                 &mut self.ws,
                 &mut self.q,
                 &mut self.qd,
-                &self.effort,
+                &self.applied,
                 h,
             )?;
             self.stops.resolve(&self.model, &mut self.q, &mut self.qd)?;

@@ -35,8 +35,10 @@
 //! ([`Scenario::builtin`]); a user's file with [`Scenario::from_file`].
 
 use crate::prediction::PredictionModelKind;
+use crate::realism::{PlantErrors, SensorSettings};
 use crate::robot::Robot;
 use mpc_config::config::{FormulationKind, MpcConfig, SolverKind};
+use mpc_config::estimator::EstimatorKind;
 use mpc_config::params::{ParamValue, Parameters};
 use mpc_traits::ConfigError;
 use serde::Deserialize;
@@ -194,6 +196,10 @@ pub struct SimSettings {
     pub reference: ReferenceSettings,
     /// The prediction model.
     pub prediction_model: PredictionModelSettings,
+    /// What the plant has and the model does not (`sim.plant`, [`crate::realism`]).
+    pub plant: PlantErrors,
+    /// What the sensors do to the state they report (`sim.sensors`).
+    pub sensors: SensorSettings,
 }
 
 /// The `sim:` section as written: every key optional, each one given replacing the robot's
@@ -207,6 +213,8 @@ struct SimOverlay {
     initial_effort: Option<InitialEffort>,
     reference: Option<ReferenceOverlay>,
     prediction_model: Option<PredictionOverlay>,
+    plant: Option<PlantErrors>,
+    sensors: Option<SensorSettings>,
 }
 
 #[derive(Deserialize)]
@@ -247,6 +255,8 @@ impl SimOverlay {
         put(&mut sim.physics_rate, self.physics_rate);
         put(&mut sim.initial_state, self.initial_state);
         put(&mut sim.initial_effort, self.initial_effort);
+        put(&mut sim.plant, self.plant);
+        put(&mut sim.sensors, self.sensors);
         if let Some(r) = self.reference {
             let d = &mut sim.reference;
             put(&mut d.amplitude, r.amplitude);
@@ -284,6 +294,8 @@ pub struct Overrides {
     pub initial_state: Option<Vec<f64>>,
     /// `sim.prediction_model.kind`.
     pub prediction_model: Option<PredictionModelKind>,
+    /// `estimator` parameter.
+    pub estimator: Option<EstimatorKind>,
 }
 
 /// A loaded, validated scenario.
@@ -581,6 +593,9 @@ fn apply_overrides(
             ParamValue::String(f.name().into()),
         )?;
     }
+    if let Some(e) = overrides.estimator {
+        set(parameters, "estimator", ParamValue::String(e.name().into()))?;
+    }
     if let Some(d) = overrides.duration {
         sim.duration = d;
     }
@@ -714,6 +729,10 @@ fn validate(
         joints,
         "one joint position in rad per joint",
     )?;
+    sim.plant
+        .validate(joints)
+        .and_then(|()| sim.sensors.validate())
+        .map_err(|(field, message)| ScenarioError::field(origin, field, message))?;
     Ok(())
 }
 

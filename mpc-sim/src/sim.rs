@@ -195,9 +195,11 @@ pub struct Simulation {
     period: Duration,
     period_ns: u64,
     physics_steps: u64,
-    /// The measured positions and velocities of a cycle, deinterleaved for the log.
+    /// The plant's positions and velocities at a cycle's start, for the log.
     positions: Vec<f64>,
     velocities: Vec<f64>,
+    /// The external torque of `sim.plant.disturbance` at the current cycle.
+    external: Vec<f64>,
     cycle: u64,
     total_cycles: u64,
     summary: RunSummary,
@@ -294,6 +296,13 @@ fn give_prediction_model(
 /// The plant of a scenario at its initial state (`sim.initial_state`, interleaved
 /// `[q₁, q̇₁, q₂, q̇₂]`), stepped at its physics rate.
 pub fn initial_plant(robot: RigidBodyModel, scenario: &Scenario) -> Result<Plant, SimError> {
+    // The plant's truth: the URDF's model with `sim.plant`'s differences (the controller's
+    // prediction model was derived from the URDF's before).
+    let robot = scenario
+        .sim
+        .plant
+        .apply(&robot)
+        .map_err(|e| SimError::Plant(PlantError::Dynamics(e)))?;
     let x0 = &scenario.sim.initial_state;
     let q0: Vec<f64> = x0.iter().step_by(2).copied().collect();
     let qd0: Vec<f64> = x0.iter().skip(1).step_by(2).copied().collect();
@@ -375,7 +384,8 @@ impl Simulation {
             robot,
         } = configured_controller(&scenario)?;
         let config = &scenario.config;
-        let mut hardware = SimulatedSystem::new(initial_plant(robot, &scenario)?);
+        let mut hardware = SimulatedSystem::new(initial_plant(robot, &scenario)?)
+            .with_sensors(&scenario.sim.sensors);
         hold_initial_effort(&mut hardware, &scenario)?;
         let period_ns = scenario.period_ns();
         let period = Duration::from_nanos(period_ns);
@@ -417,6 +427,7 @@ impl Simulation {
         );
         let dof = manager.hardware().plant().dof();
         Ok(Self {
+            external: vec![0.0; dof],
             physics_steps: scenario.physics_steps_per_cycle(),
             positions: vec![0.0; dof],
             velocities: vec![0.0; dof],
@@ -487,6 +498,14 @@ impl Simulation {
         let t = Duration::from_nanos(t_ns);
         let message = self.reference.message(t_ns as f64 * 1e-9);
         self.writer.write(message)?;
+        self.scenario
+            .sim
+            .plant
+            .disturbance_at(t_ns as f64 * 1e-9, &mut self.external);
+        self.manager
+            .hardware_mut()
+            .plant_mut()
+            .set_external_effort(&self.external)?;
         let mc = self.manager.update(t, self.period);
 
         let s = &mut self.summary;
@@ -521,12 +540,11 @@ impl Simulation {
             .diagnostics()
             .map(|d| d.as_slice())
             .unwrap_or(&[]);
-        // The state recorded is what the controller read at the cycle start.
-        let state = hw.state_values();
-        for i in 0..plant.dof() {
-            self.positions[i] = state[2 * i];
-            self.velocities[i] = state[2 * i + 1];
-        }
+        // The state recorded is the plant's true state at the cycle start (what the
+        // controller read, unless `sim.sensors` delays, quantises or adds noise to it: the
+        // diagnostics carry what it read).
+        self.positions.copy_from_slice(plant.position());
+        self.velocities.copy_from_slice(plant.velocity());
         self.log.push(
             t_ns,
             diag,

@@ -1,7 +1,10 @@
 //! A UR5's closed loop allocates and frees nothing per cycle once built (reference write,
 //! read → update → write, recording, the stiff-damping-aware physics), at 100 Hz and 1 kHz,
 //! with the fixed model and re-linearised from the URDF every cycle (`at_state`,
-//! `along_plan`: 20 stage linearisations, re-condensing and the backend's refactorisation).
+//! `along_plan`: 20 stage linearisations, re-condensing and the backend's refactorisation),
+//! and with the structured `riccati` solver along the plan at 1 kHz under every
+//! `relinearize` mode (per_step: stage 0 and a rotating window, the partial refactorisation;
+//! per_step_batched: the staging copy handed over once per sweep).
 //! `allocation_counter` is this test binary's global allocator and counts per thread, inside
 //! `measure(..)` only.
 
@@ -10,6 +13,7 @@ mod common;
 use allocation_counter::measure;
 use model_urdf::example_robots as erd;
 use mpc_sim::prediction::PredictionModelKind;
+use mpc_sim::scenario::{Origin, Overrides, Scenario};
 use mpc_sim::sim::Simulation;
 
 #[test]
@@ -28,20 +32,46 @@ fn ur5_cycles_do_not_allocate() {
         let duration = (warmup + counted) as f64 / rate;
         let mut scenario = common::defaults(&robot, duration, rate);
         scenario.sim.prediction_model.kind = kind;
-        let mut sim = Simulation::new(scenario).unwrap();
-        for _ in 0..warmup {
-            sim.step().unwrap();
-        }
-        let info = measure(|| {
-            for _ in 0..counted {
-                sim.step().unwrap();
-            }
-        });
-        assert!(sim.finished());
-        assert_eq!(
-            (info.count_total, info.count_current),
-            (0, 0),
-            "{rate} Hz, {kind}: (allocations, allocations − frees) = {info:?}"
+        counts_nothing(scenario, warmup, counted, &format!("{rate} Hz, {kind}"));
+    }
+    for refresh in ["per_step_batched", "per_step", "every_cycle"] {
+        let (warmup, counted) = (10, 60);
+        let text = format!(
+            "mpc_controller:\n  ros__parameters:\n    solver: riccati\n    relinearize: {refresh}\n\
+             sim:\n  prediction_model:\n    kind: along_plan\n"
+        );
+        let o = Overrides {
+            duration: Some((warmup + counted) as f64 / 1000.0),
+            rate: Some(1000.0),
+            ..Default::default()
+        };
+        let origin = Origin::File("riccati.yaml".into());
+        let scenario = Scenario::from_yaml_str(&robot, "riccati", origin, &text, &o).unwrap();
+        assert_eq!(scenario.config.solver.as_deref(), Some("riccati"));
+        counts_nothing(
+            scenario,
+            warmup,
+            counted,
+            &format!("1 kHz, riccati along_plan {refresh}"),
         );
     }
+}
+
+/// Runs `warmup` cycles, then asserts that the next `counted` allocate and free nothing.
+fn counts_nothing(scenario: Scenario, warmup: usize, counted: usize, what: &str) {
+    let mut sim = Simulation::new(scenario).unwrap();
+    for _ in 0..warmup {
+        sim.step().unwrap();
+    }
+    let info = measure(|| {
+        for _ in 0..counted {
+            sim.step().unwrap();
+        }
+    });
+    assert!(sim.finished());
+    assert_eq!(
+        (info.count_total, info.count_current),
+        (0, 0),
+        "{what}: (allocations, allocations − frees) = {info:?}"
+    );
 }

@@ -37,7 +37,7 @@ mpc_controller:
     rel_tol: 1.0e-5
     terminal_cost: none
     reference_preview: false
-    # solver: osqp             # the original's backend; the default here is activeset
+    # solver: osqp             # the original's backend; the default here is riccati
 
 sim:
   duration: 65.0                # s of simulated time

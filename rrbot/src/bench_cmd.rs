@@ -9,7 +9,8 @@ use rrbot::bench::ScenarioSource;
 /// Arguments of `rrbot bench`.
 #[derive(Debug, Clone, Args)]
 pub struct BenchArgs {
-    /// Scenarios to compare, comma-separated: built-in names (seed, hard-baseline, tracking)
+    /// Scenarios to compare, comma-separated: built-in names (seed, hard-baseline, tracking,
+    /// robust)
     /// or YAML files.
     #[arg(
         long,

@@ -19,8 +19,9 @@ pub const TOOL: Tool = Tool {
 pub struct ScenarioSelect {
     /// Built-in scenario to run: `seed` (the original's values: N=20, dt=0.01, no terminal
     /// cost; the upright arm is expected to fall), `hard-baseline` (seed with hard velocity
-    /// bounds) or `tracking` (the recommended setup: DARE terminal cost, affine model,
-    /// reference preview).
+    /// bounds), `tracking` (the recommended setup: DARE terminal cost, affine model,
+    /// reference preview) or `robust` (tracking on a heavier plant with friction, a step
+    /// torque and velocity noise, with the offset-free MPC).
     #[arg(long, short = 's', value_name = "NAME", default_value = "tracking")]
     pub scenario: String,
     /// A scenario YAML file to run instead of a built-in one: a ros2_control parameter file

@@ -37,7 +37,7 @@
 //! ```text
 //! rrbot                                   the `tracking` demo → ./rrbot-out/tracking-<timestamp>/
 //! rrbot sim --scenario seed|hard-baseline|tracking | --config FILE
-//!           [--solver activeset|clarabel|osqp] [--formulation condensed|sparse]
+//!           [--solver riccati|activeset|clarabel|osqp] [--formulation condensed|sparse]
 //!           [--duration S] [--rate HZ] [--out DIR] [--realtime] [--no-plots]
 //! rrbot report --bags DIR... [--plot OUT]   |   rrbot report --demo --plot OUT
 //! rrbot bench [--scenarios ...] [--solvers ...] [--formulations ...] [--prediction-models ...]

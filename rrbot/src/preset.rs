@@ -32,6 +32,8 @@ pub fn sim_defaults() -> SimSettings {
             linearize_at: vec![0.0, 0.0],
             affine: true,
         },
+        plant: Default::default(),
+        sensors: Default::default(),
     }
 }
 

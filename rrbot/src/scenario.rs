@@ -1,7 +1,8 @@
 //! The RRBot's scenarios: the generic [`mpc_sim::scenario`] (re-exported here) with the
 //! RRBot [preset](crate::preset) — its built-in scenarios ([`BUILTIN`]: `seed`, the
 //! original's values; `hard-baseline`, the same with hard velocity bounds; `tracking`, the
-//! framework's recommended setup) and its defaults.
+//! framework's recommended setup; `robust`, `tracking` on a heavier plant with friction, a
+//! step disturbance and velocity noise, with the offset-free MPC) and its defaults.
 //!
 //! ```
 //! use rrbot::scenario::{builtin, Overrides};
@@ -20,6 +21,7 @@ pub const BUILTIN: &[(&str, &str)] = &[
         include_str!("../config/hard-baseline.yaml"),
     ),
     ("tracking", include_str!("../config/tracking.yaml")),
+    ("robust", include_str!("../config/robust.yaml")),
 ];
 
 /// The names of the built-in scenarios.

@@ -73,22 +73,22 @@ fn a_horizon_too_large_for_memory_is_refused_at_configure_not_an_abort() {
     let text = tracking.replace("prediction_horizon: 20", "prediction_horizon: 10000");
     assert_ne!(text, tracking);
     std::fs::write(&f, text).unwrap();
-    for formulation in ["condensed", "sparse"] {
-        let o = rrbot(&[
-            "solve",
-            "--config",
-            f.to_str().unwrap(),
-            "--formulation",
-            formulation,
-        ]);
+    // The default (riccati: its working-set factor is quadratic in N) and a QP backend on
+    // each formulation.
+    for (solver, formulation) in [
+        ("riccati", None),
+        ("activeset", Some("condensed")),
+        ("activeset", Some("sparse")),
+    ] {
+        let mut args = vec!["solve", "--config", f.to_str().unwrap(), "--solver", solver];
+        if let Some(kind) = formulation {
+            args.extend(["--formulation", kind]);
+        }
+        let o = rrbot(&args);
         assert_clean_failure(&o, "prediction_horizon = 10000");
         let e = stderr(&o);
-        for needle in [
-            formulation,
-            "activeset",
-            "max_solver_memory_mb = 1024",
-            "GB",
-        ] {
+        let needles = [solver, "max_solver_memory_mb = 1024", "GB"];
+        for needle in needles.into_iter().chain(formulation) {
             assert!(e.contains(needle), "names `{needle}`: {e}");
         }
     }

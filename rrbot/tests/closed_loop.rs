@@ -161,6 +161,57 @@ fn tracking_at_one_kilohertz() {
     std::fs::remove_dir_all(&bag).ok();
 }
 
+/// `tracking` for `duration` s at `rate` Hz started on the reference (positions 0, velocities
+/// the sine's `Aω`), so that no catch from rest on the effort-rate limit dominates the error:
+/// the same-instant position RMS (`r(t) − q(t)`) and the diagnostics' (`r₁ − x₀`, the
+/// reference one control period ahead).
+fn started_on_the_reference(duration: f64, rate: f64) -> (RunSummary, f64) {
+    let rest = scenario::builtin("tracking", &Overrides::default()).unwrap();
+    let r = &rest.sim.reference;
+    let w = std::f64::consts::TAU * r.frequency;
+    let x0 = vec![0.0, r.amplitude[0] * w, 0.0, r.amplitude[1] * w];
+    let o = Overrides {
+        duration: Some(duration),
+        rate: Some(rate),
+        initial_state: Some(x0),
+        ..Default::default()
+    };
+    let mut sim = Simulation::new(scenario::builtin("tracking", &o).unwrap()).unwrap();
+    let s = sim.run(false, None).unwrap();
+    let log = sim.log();
+    let (mut sum, mut n) = (0.0, 0usize);
+    for k in 0..log.len() {
+        let (q, _, _) = log.joint_state(k);
+        let r1 = log.reference(k);
+        sum += (r1[0] - q[0]).powi(2) + (r1[2] - q[1]).powi(2);
+        n += 2;
+    }
+    (s, (sum / n as f64).sqrt())
+}
+
+/// Faster must not be worse (issue 17): with the cost the same continuous-time cost at every
+/// rate (the prediction grid's scalings), 1 kHz tracks at least as well as 100 Hz at the same
+/// instant, and the diagnostics' RMS is below 100 Hz's and the issue's 0.0018 rad. Started on
+/// the reference: from rest the first seconds are a catch on the effort-rate limit, in which
+/// a per-cycle rate bound lets the slower loop step ahead (docs/benchmarks.md). Dropping the
+/// grid's stage or move scalings at 1 kHz makes the same-instant RMS 1.8× 100 Hz's.
+#[test]
+fn a_faster_loop_tracks_at_least_as_well() {
+    let (slow, slow_diag) = started_on_the_reference(4.0, 100.0);
+    let (fast, fast_diag) = started_on_the_reference(4.0, 1000.0);
+    for s in [&slow, &fast] {
+        assert_eq!((s.holds, s.approximate), (0, 0), "{s:?}");
+        assert_eq!(s.optimal, s.cycles);
+    }
+    let (a, b) = (slow.aligned_position_rms, fast.aligned_position_rms);
+    assert!(b <= 1.02 * a, "same instant: 1 kHz {b} rad, 100 Hz {a} rad");
+    assert!(b <= 0.001, "same instant at 1 kHz: {b} rad");
+    assert!(
+        fast_diag <= 0.0018 && fast_diag < slow_diag,
+        "diagnostics: 1 kHz {fast_diag} rad, 100 Hz {slow_diag} rad"
+    );
+}
+
 #[test]
 fn seed_and_hard_baseline_run_to_the_end_whatever_the_arm_does() {
     // 12 s: long enough for the original's settings to lose the upright arm.

@@ -6,6 +6,7 @@ use crate::prediction::PredictionModelKind;
 use crate::scenario::{Overrides, ScenarioError};
 use clap::Args;
 use mpc_config::config::{FormulationKind, SolverKind};
+use mpc_config::estimator::EstimatorKind;
 
 /// Which binary is running: its name in messages and its default output folder.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -50,12 +51,18 @@ pub fn parse_prediction_model(s: &str) -> Result<PredictionModelKind, String> {
     PredictionModelKind::parse(s).map_err(|e| e.message)
 }
 
+/// Parses `none | kalman` (the `estimator` parameter's values).
+pub fn parse_estimator(s: &str) -> Result<EstimatorKind, String> {
+    EstimatorKind::parse(s).map_err(|e| e.message)
+}
+
 /// Which QP backend and formulation, overriding the scenario's.
 #[derive(Debug, Clone, Default, Args)]
 pub struct BackendSelect {
-    /// QP backend, overriding the file's `solver` parameter: activeset (native dual active
-    /// set, the default), clarabel (interior point) or osqp (ADMM, only when built with the
-    /// `osqp` feature).
+    /// Solver, overriding the file's `solver` parameter: riccati (structured dual active set
+    /// with Riccati solves, the default; `--formulation` does not apply to it), or a QP
+    /// backend: activeset (native dual active set on the formulation's QP), clarabel
+    /// (interior point) or osqp (ADMM, only when built with the `osqp` feature).
     #[arg(long, value_name = "BACKEND", value_parser = parse_solver)]
     pub solver: Option<SolverKind>,
     /// QP formulation, overriding the file's `formulation` parameter: condensed (states
@@ -86,9 +93,14 @@ pub struct SimOverrides {
     #[arg(long, value_name = "Q1,QD1,Q2,QD2", allow_hyphen_values = true, value_parser = parse_floats)]
     pub initial_state: Option<Floats>,
     /// The controller's prediction model (`sim.prediction_model.kind`): fixed (linearised
-    /// once at the start), at_state or along_plan (re-linearised every cycle; not wired yet).
+    /// once at the start), at_state (re-linearised from the URDF at the measured state every
+    /// cycle) or along_plan (along the last plan, after the command is written; the
+    /// controller's `relinearize` says which stages).
     #[arg(long, value_name = "KIND", value_parser = parse_prediction_model)]
     pub prediction_model: Option<PredictionModelKind>,
+    /// The controller's `estimator` (none, kalman), overriding the scenario's.
+    #[arg(long, value_name = "KIND", value_parser = parse_estimator)]
+    pub estimator: Option<EstimatorKind>,
 }
 
 impl SimOverrides {
@@ -103,6 +115,7 @@ impl SimOverrides {
             frequency: self.frequency,
             initial_state: self.initial_state.as_ref().map(|f| f.0.clone()),
             prediction_model: self.prediction_model,
+            estimator: self.estimator,
         }
     }
 }

@@ -76,6 +76,11 @@ pub struct ArmScenario {
     /// initial_state, reference, prediction_model). Without it: the defaults alone.
     #[arg(long, short = 'c', value_name = "FILE")]
     pub config: Option<PathBuf>,
+    /// A built-in scenario over the arm's defaults instead of a file: `robust` (the plant
+    /// 20 % heavier with a 2 kg payload, friction, a step torque and velocity noise; the
+    /// offset-free MPC).
+    #[arg(long, value_name = "NAME", conflicts_with = "config")]
+    pub scenario: Option<String>,
     /// Backend and formulation.
     #[command(flatten)]
     pub backend: BackendSelect,
@@ -86,9 +91,10 @@ impl ArmScenario {
     pub fn load(&self, overrides: &SimOverrides) -> Result<Scenario, CliError> {
         let robot = self.arm.robot()?;
         let o: Overrides = overrides.with_backend(&self.backend);
-        Ok(match &self.config {
-            Some(path) => Scenario::from_file(&robot, path, &o)?,
-            None => Scenario::defaults(&robot, &robot.name, &o)?,
+        Ok(match (&self.config, &self.scenario) {
+            (Some(path), _) => Scenario::from_file(&robot, path, &o)?,
+            (None, Some(name)) => Scenario::builtin(&robot, name, &o)?,
+            (None, None) => Scenario::defaults(&robot, &robot.name, &o)?,
         })
     }
 }
@@ -117,6 +123,9 @@ pub struct BenchArgs {
     /// Default: the defaults alone.
     #[arg(long, value_name = "LIST", value_delimiter = ',')]
     pub configs: Vec<PathBuf>,
+    /// Built-in scenarios to compare (after the files), comma-separated: `robust`.
+    #[arg(long, value_name = "LIST", value_delimiter = ',')]
+    pub scenarios: Vec<String>,
     /// What is varied, and for how long.
     #[command(flatten)]
     pub matrix: BenchMatrix,
@@ -155,14 +164,12 @@ pub fn sim(args: &SimArgs) -> Result<(), CliError> {
 /// `mpc-sim bench`.
 pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
     let robot = args.arm.robot()?;
-    let scenarios: Vec<ScenarioSource> = if args.configs.is_empty() {
+    let scenarios: Vec<ScenarioSource> = if args.configs.is_empty() && args.scenarios.is_empty() {
         vec![ScenarioSource::Defaults(robot.name.clone())]
     } else {
-        args.configs
-            .iter()
-            .cloned()
-            .map(ScenarioSource::File)
-            .collect()
+        let files = args.configs.iter().cloned().map(ScenarioSource::File);
+        let builtins = args.scenarios.iter().cloned().map(ScenarioSource::Builtin);
+        files.chain(builtins).collect()
     };
     crate::cli::bench::run(robot, &scenarios, &args.matrix, &TOOL)
 }

@@ -2,26 +2,33 @@
 //! rates × scenarios, compared side by side.
 
 use crate::bench::{
-    comparison_table, default_out, run_bench, variants, BenchOptions, ScenarioSource,
+    comparison_table, default_out, run_bench, variants_of, BenchOptions, Dimensions, ScenarioSource,
 };
 use crate::cli::args::{
-    parse_formulation, parse_prediction_model, parse_solver, print_out, CliError, Tool,
+    parse_estimator, parse_formulation, parse_prediction_model, parse_solver, print_out, CliError,
+    Tool,
 };
 use crate::prediction::PredictionModelKind;
 use crate::robot::Robot;
 use crate::scenario::Overrides;
 use clap::Args;
 use mpc_config::config::{FormulationKind, SolverKind};
+use mpc_config::estimator::EstimatorKind;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 /// What `bench` varies and how long each run is (every option but the scenarios).
 #[derive(Debug, Clone, Args)]
 pub struct BenchMatrix {
-    /// Backends to compare, comma-separated (activeset, clarabel, osqp). Default: every
-    /// backend this binary was built with.
+    /// Solvers to compare, comma-separated (riccati, activeset, clarabel, osqp). Default:
+    /// every solver this binary was built with.
     #[arg(long, value_name = "LIST", value_delimiter = ',', value_parser = parse_solver)]
     pub solvers: Vec<SolverKind>,
+    /// Keep each scenario's own `solver` parameter instead of varying backends, e.g. to
+    /// compare scenario files that set `solver: riccati` (the structured solver, not a QP
+    /// backend). Variants are labelled `<scenario>/scenario/<formulation>`.
+    #[arg(long, conflicts_with = "solvers")]
+    pub scenario_solver: bool,
     /// Formulations to compare, comma-separated (condensed, sparse).
     #[arg(long, value_name = "LIST", value_delimiter = ',', value_parser = parse_formulation, default_value = "condensed")]
     pub formulations: Vec<FormulationKind>,
@@ -29,6 +36,10 @@ pub struct BenchMatrix {
     /// each scenario's own (`sim.prediction_model.kind`).
     #[arg(long, value_name = "LIST", value_delimiter = ',', value_parser = parse_prediction_model)]
     pub prediction_models: Vec<PredictionModelKind>,
+    /// Estimators to compare, comma-separated (none, kalman), e.g. `--estimators none,kalman`
+    /// for the offset-free MPC against the plain one. Default: each scenario's own.
+    #[arg(long, value_name = "LIST", value_delimiter = ',', value_parser = parse_estimator)]
+    pub estimators: Vec<EstimatorKind>,
     /// Runs of each variant. They alternate, A B A B ..., so a drift of the machine affects
     /// every variant alike.
     #[arg(long, value_name = "N", default_value_t = 3)]
@@ -59,19 +70,24 @@ pub fn run(
     args: &BenchMatrix,
     tool: &Tool,
 ) -> Result<(), CliError> {
-    let solvers = if args.solvers.is_empty() {
+    let solvers = if args.scenario_solver {
+        Vec::new()
+    } else if args.solvers.is_empty() {
         mpc_controller::backends::available()
     } else {
         args.solvers.clone()
     };
     let opts = BenchOptions {
         robot,
-        variants: variants(
+        variants: variants_of(
             scenarios,
-            &solvers,
-            &args.formulations,
-            &args.prediction_models,
-            &args.rates,
+            &Dimensions {
+                solvers: &solvers,
+                formulations: &args.formulations,
+                prediction_models: &args.prediction_models,
+                estimators: &args.estimators,
+                rates: &args.rates,
+            },
         ),
         runs: args.runs,
         overrides: Overrides {
