@@ -72,6 +72,7 @@ pub fn estimate_config(config: &MpcConfig, nx: usize, nu: usize) -> ConfigEstima
             nx,
             nu,
             &config.spec,
+            config.prediction_model.is_time_varying(),
         ));
     }
     ConfigEstimate::Qp(estimate(

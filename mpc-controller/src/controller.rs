@@ -279,7 +279,8 @@ impl Runtime {
     /// `along_plan`, after the command is written: linearises along the plan just solved —
     /// every stage, or with `relinearize: per_step_batched | per_step` at a rate where the
     /// plan ages less than half a step per cycle, stage 0 and a window of the later stages
-    /// (module `relinearize`) — and hands the stages to the solver for the next cycle (nothing of it
+    /// (module `relinearize`; `per_step_batched` offers each window to the solver as it is
+    /// linearised) — and hands the stages to the solver for the next cycle (nothing of it
     /// needs the next measurement). Without a usable plan, or on a failure, the next cycle
     /// linearises at its state instead. Returns the time it took. No allocation.
     fn prepare_next_cycle(&mut self, solved: bool) -> Duration {
@@ -298,11 +299,45 @@ impl Runtime {
             && relin
                 .linearize_along(x_now, self.solver.predicted_states(), self.solver.inputs())
                 .is_ok()
+            && relin
+                .staged_window()
+                .is_none_or(|(staging, window)| self.solver.offer_stages(staging, window).is_ok())
             && self.solver.update_model(relin.stages()).is_ok();
         if !prepared {
             relin.invalidate();
         }
         start.elapsed()
+    }
+
+    /// `along_plan`, at activation (not real time): the first cycle's model prepared as every
+    /// later cycle's is — linearised at the initial state, a plan solved from it (to the
+    /// reference in force: hold the initial state), and the stages linearised along that
+    /// plan — so that the first `update()` is the feedback alone, like every other, instead
+    /// of a linearisation, a factorisation of the whole horizon and a cold solve (1.7 ms on
+    /// a UR5 at N = 50). Only the prepared stages and the solver's warm start remain: the
+    /// plan is neither applied nor kept for the fallback. If any step fails, the first
+    /// cycle linearises at its state as before. No allocation with an allocation-free solver.
+    fn prepare_at_activation(&mut self) {
+        let along_plan = self.relin.as_ref().is_some_and(|r| r.prepares_along_plan());
+        if !along_plan {
+            return;
+        }
+        let reference_len = self.reference_len_for_solve();
+        if let Some(est) = self.estimator.as_mut() {
+            // x̂ = x after the reset: the correction by the same x changes nothing; it sets
+            // the shifted previous input and reference the solve reads.
+            est.begin_cycle(
+                &self.x,
+                &self.last_command,
+                &self.reference[..reference_len],
+            );
+        }
+        let mut solved = SolveSummary::not_solved();
+        let ok =
+            self.model_for_this_cycle(false).is_ok() && self.solve_for_command(&mut solved).is_ok();
+        self.command.copy_from_slice(&self.last_command);
+        self.plan.clear();
+        self.prepare_next_cycle(ok);
     }
 
     /// The estimator's part before the solve: a retuned gain, and the measurement update
@@ -759,6 +794,7 @@ impl MpcController {
         if let Some(relin) = rt.relin.as_mut() {
             relin.invalidate();
         }
+        rt.prepare_at_activation();
         rt.cycle = 0;
         rt.failed_in_a_row = 0;
         rt.last = None;

@@ -44,10 +44,13 @@
 //! period.
 //!
 //! `per_step_batched` (the default) refreshes the same stages at the same rate, but the
-//! windows are consecutive (`1 … B`, `B+1 … 2B`, …, the last of a sweep possibly shorter),
-//! linearised into a staging copy, and stages `1 … N−1` are copied into the solver's stages
-//! together when a sweep is complete; stage 0 goes over every cycle. A solver that refactors
-//! only what changed then redoes stage 0 alone in all cycles but one per sweep. A later
+//! windows are consecutive from the end (`N−B … N−1`, `N−2B … N−B−1`, …, the last of a
+//! sweep, ending at stage 1, possibly shorter), linearised into a staging copy, and stages
+//! `1 … N−1` are copied into the solver's stages together when a sweep is complete; stage 0
+//! goes over every cycle. Each window is also offered to the solver as it is linearised
+//! (`MpcSolver::offer_stages`): the riccati solver factors it into a second copy of its
+//! factorisation (a backward recursion, hence the order), so that the cycle completing the
+//! sweep factors stage 0 alone, as every other cycle does, instead of the whole horizon. A later
 //! stage's point is then up to about `2 dt` old when used, instead of `dt`. Where `per_step`
 //! refreshes every stage at once (after an `at_state` cycle, a new period), the sweep
 //! restarts instead, and the stages linearised at the state serve until it completes: no
@@ -76,7 +79,9 @@ pub(crate) struct Relinearization {
     refresh: Relinearize,
     /// Stages `1 … N−1` refreshed per preparation (`N − 1`: all).
     window: usize,
-    /// The first later stage (`1 … N−1`) of the next rotating window.
+    /// `per_step`: the first later stage (`1 … N−1`) of the next rotating window;
+    /// `per_step_batched`: the end (exclusive) of the next window, `≤ 1` when a new sweep
+    /// starts from `N`.
     cursor: usize,
     /// True when the next preparation must refresh every stage (the stages are not along a
     /// plan: built, linearised at the state, invalidated, a new period).
@@ -84,6 +89,8 @@ pub(crate) struct Relinearization {
     /// `per_step_batched`: where the windows of later stages are linearised until a sweep
     /// of `1 … N−1` is complete and they are copied into `stages` together.
     staging: Option<LtvModel>,
+    /// `per_step_batched`: the stages of `staging` the last preparation linearised.
+    staged: std::ops::Range<usize>,
 }
 
 /// The later stages (of `1 … horizon−1`) one preparation refreshes (module docs): all of them
@@ -135,6 +142,7 @@ impl Relinearization {
             cursor: 1,
             full: true,
             staging,
+            staged: 0..0,
         })
     }
 
@@ -156,6 +164,15 @@ impl Relinearization {
     /// The stages on the prediction grid, as last linearised.
     pub(crate) fn stages(&self) -> &LtvModel {
         &self.stages
+    }
+
+    /// `per_step_batched`: the staging copy and the window of it the last preparation
+    /// linearised (the solver may factor that window ahead of the sweep's hand-over:
+    /// `MpcSolver::offer_stages`); `None` otherwise, or when that preparation linearised
+    /// nothing into it.
+    pub(crate) fn staged_window(&self) -> Option<(&LtvModel, std::ops::Range<usize>)> {
+        let staging = self.staging.as_ref()?;
+        (!self.staged.is_empty() && self.prepared).then(|| (staging, self.staged.clone()))
     }
 
     /// True when the stages were prepared along the last plan (`along_plan`).
@@ -206,6 +223,7 @@ impl Relinearization {
         inputs: &[f64],
     ) -> Result<(), ModelError> {
         self.prepared = false;
+        self.staged = 0..0;
         let plan = Plan {
             x_now,
             states,
@@ -231,22 +249,23 @@ impl Relinearization {
             }
             self.cursor = 1 + (self.cursor - 1 + self.window) % later;
         } else {
-            // per_step_batched: consecutive windows from stage 1 up (the last of a sweep
-            // may be shorter); the sweep complete, the later stages go over together.
-            if restart {
-                self.cursor = 1;
+            // per_step_batched: consecutive windows from stage N−1 down (the last of a
+            // sweep, at stage 1, may be shorter), so that a solver can factor each window
+            // as it comes (its recursion runs backwards); the sweep complete, the later
+            // stages go over together. `cursor` is the end of the next window.
+            if restart || self.cursor <= 1 {
+                self.cursor = n;
             }
             self.refresh(0, &plan, false)?;
-            let end = (self.cursor + self.window).min(n);
-            for k in self.cursor..end {
+            let start = self.cursor.saturating_sub(self.window).max(1);
+            for k in start..self.cursor {
                 self.refresh(k, &plan, true)?;
             }
-            if end == n {
+            self.staged = start..self.cursor;
+            if start == 1 {
                 self.publish_staging();
-                self.cursor = 1;
-            } else {
-                self.cursor = end;
             }
+            self.cursor = start;
         }
         self.full = false;
         self.prepared = true;
@@ -417,6 +436,10 @@ mod tests {
         }
     }
 
+    fn window_len(period: f64) -> usize {
+        window_for(Relinearize::PerStepBatched, N, period, DT, 0)
+    }
+
     /// `per_step_batched`: stage 0 every cycle; the later stages reach the stages together,
     /// once per sweep of `⌈(N−1)/window⌉ ≤ ⌊dt/T⌋` cycles, each refreshed in that sweep; a
     /// cycle at the state restarts the sweep instead of refreshing everything.
@@ -429,6 +452,7 @@ mod tests {
             let mut r = relin(Relinearize::PerStepBatched, period);
             // As the controller's first cycle: every stage at the state.
             r.linearize_at(&[0.5, 0.5], &[0.5]).unwrap();
+            let mut next_end = N;
             for cycle in 1..=3 * sweep {
                 let done = prepare(&mut r, cycle as f64);
                 let expected: Vec<usize> = match cycle % sweep {
@@ -436,6 +460,14 @@ mod tests {
                     _ => vec![0],
                 };
                 assert_eq!(done, expected, "T = {period}, cycle {cycle}");
+                // The windows offered to the solver: from the end down, each right below
+                // the last, the sweep's last one ending at stage 1 — a backward recursion's
+                // order, every later stage once per sweep.
+                let (_, window) = r.staged_window().expect("a window every cycle");
+                assert_eq!(window.end, next_end, "T = {period}, cycle {cycle}");
+                assert!(window.len() <= window.end.min(window_len(period)));
+                next_end = if window.start == 1 { N } else { window.start };
+                assert_eq!(window.start == 1, cycle % sweep == 0, "cycle {cycle}");
                 let st = |k: usize| r.stages().stage(k).c[1];
                 assert_eq!(st(0), period);
                 assert!((1..N).all(|k| st(k) == DT));

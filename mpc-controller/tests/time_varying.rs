@@ -260,6 +260,72 @@ fn along_plan_prepares_after_the_command_and_at_state_does_not() {
         .all(|r| r.preparation_time == Duration::ZERO));
 }
 
+/// Counts the stage linearisations of [`Pendulum`].
+struct CountingPendulum(std::sync::Arc<std::sync::atomic::AtomicUsize>);
+
+impl Linearizer for CountingPendulum {
+    fn nx(&self) -> usize {
+        2
+    }
+    fn nu(&self) -> usize {
+        1
+    }
+    fn linearize(
+        &mut self,
+        x: &[f64],
+        u: &[f64],
+        dt: f64,
+        out: StageMut<'_>,
+    ) -> Result<(), ModelError> {
+        self.0.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        Pendulum.linearize(x, u, dt, out)
+    }
+}
+
+/// The first cycle after activation is prepared along a plan like every later one: the
+/// activation linearises and solves ahead (not real time), so the first update() does no
+/// linearisation before its solve — the same linearisations as the second, its preparation's
+/// — and its command is optimal. At 1 kHz too (a sweep of windows).
+#[test]
+fn along_plan_prepares_the_first_cycle_at_activation() {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    for rate in [100.0, 1000.0] {
+        let period = 1.0 / rate;
+        let calls = std::sync::Arc::new(AtomicUsize::new(0));
+        let mut c = MpcController::new();
+        c.on_init().unwrap();
+        c.load_parameters_yaml(&yaml("along_plan"), None).unwrap();
+        c.set_model(Box::new(bottom_model())).unwrap();
+        c.set_linearizer(Box::new(CountingPendulum(calls.clone())))
+            .unwrap();
+        c.set_expected_period(Duration::from_secs_f64(period))
+            .unwrap();
+        c.on_configure().unwrap();
+        let x = reference_at(0.0);
+        c.on_activate(&x, None).unwrap();
+        assert!(calls.load(Ordering::Relaxed) > 0, "{rate} Hz: activation");
+        let (mut r, mut u) = (vec![0.0; 2 * HORIZON], [0.0]);
+        let mut per_cycle = Vec::new();
+        for i in 0..3 {
+            preview(i as f64 * period, period, &mut r);
+            c.reference_writer().write(&r).unwrap();
+            let before = calls.load(Ordering::Relaxed);
+            let io = LoanedInterfaces {
+                state: &x,
+                command: &mut u,
+            };
+            let report = c.try_update(Duration::ZERO, Duration::ZERO, io).unwrap();
+            assert_eq!(
+                report.source,
+                CommandSource::Optimal,
+                "{rate} Hz: {report:?}"
+            );
+            per_cycle.push(calls.load(Ordering::Relaxed) - before);
+        }
+        assert_eq!(per_cycle[0], per_cycle[1], "{rate} Hz: {per_cycle:?}");
+    }
+}
+
 #[test]
 fn along_plan_at_1_khz_tracks_with_dt_10_ms() {
     let along = run("along_plan", 1000.0, 3.0);

@@ -525,6 +525,24 @@ pub trait MpcSolver: Send {
                 .into(),
         ))
     }
+    /// Offers stages `stages` of the model that a later [`update_model`](Self::update_model)
+    /// will bring, before it: a solver may prepare them now — the riccati solver factors them
+    /// into a second copy of its factorisation — so that the update costs only the stages
+    /// that differ from the offered ones. The model the solves use does not change. Offers
+    /// made from the last stage down (each window below the previous one) let the backward
+    /// recursion of the next model be spread over several cycles; the result of the update
+    /// is the same whatever was offered. No allocation.
+    ///
+    /// The default ignores the offer ([`update_model`](Self::update_model) does all the
+    /// work), which is always correct.
+    fn offer_stages(
+        &mut self,
+        model: &dyn crate::model::ModelBase,
+        stages: core::ops::Range<usize>,
+    ) -> Result<(), SolverError> {
+        let _ = (model, stages);
+        Ok(())
+    }
     /// True when [`set_input_offset`](Self::set_input_offset) is implemented: what an
     /// estimated input disturbance (`estimator: kalman`, `disturbance: input`) needs.
     /// Default: false.

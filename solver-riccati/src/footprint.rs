@@ -12,6 +12,9 @@
 //! | rows: bounds, norms, positions, the shifted working set | `≈ 9m` | `m · N·n²` (the norms `‖a‖_{H⁻¹}`) | `m` (one scan) |
 //! | working-set `LDLᵀ` and its vectors | `c² + 8c` | | `N·4n²` (one solve per iteration) |
 //!
+//! A time-varying solver holds the Riccati part twice (the second copy factors stages offered
+//! ahead of the next model: `MpcSolver::offer_stages`).
+//!
 //! The `LDLᵀ` is the only part quadratic in `N`: a long horizon with many rows is refused on
 //! it (RRBot, N = 10 000: ~13 GB).
 
@@ -23,15 +26,19 @@ use mpc_traits::mpc::MpcSpec;
 const F64: f64 = 8.0;
 
 /// The estimate for `spec` with `nx` states and `nu` inputs (`spec` as validated by
-/// [`MpcSpec::validate`]). Allocates only the per-row table (`O(N)`, a few bytes per row).
-pub fn footprint(nx: usize, nu: usize, spec: &MpcSpec) -> Footprint {
+/// [`MpcSpec::validate`]), built `time_varying` or not (as
+/// [`RiccatiMpc::new`](crate::RiccatiMpc::new)). Allocates only the per-row table (`O(N)`, a
+/// few bytes per row).
+pub fn footprint(nx: usize, nu: usize, spec: &MpcSpec, time_varying: bool) -> Footprint {
     let cons = Constraints::new(spec, nx, nu);
     let (m, cap) = (cons.len() as f64, Engine::capacity(&cons) as f64);
     let (nxf, nuf, h) = (nx as f64, nu as f64, spec.horizon as f64);
     let ns = spec.n_soft() as f64;
     let n = nxf + nuf;
-    let riccati = h * (2.0 * n * n + nxf * nxf + 2.0 * nxf * nuf + nuf * nuf)
-        + (h + 1.0) * (n * n + 3.0 * nxf)
+    let copies = if time_varying { 2.0 } else { 1.0 };
+    let riccati = copies
+        * (h * (2.0 * n * n + nxf * nxf + 2.0 * nxf * nuf + nuf * nuf)
+            + (h + 1.0) * (n * n + 3.0 * nxf))
         + h * (7.0 * nuf + 2.0 * nxf + 3.0 * ns);
     // Trajectories (unconstrained, iterate, response; inputs, states, slacks out).
     let trajectories = 4.0 * h * n + 4.0 * h * ns;
@@ -77,7 +84,10 @@ mod tests {
 
     #[test]
     fn the_working_set_factor_makes_long_horizons_quadratic() {
-        let (short, long) = (footprint(4, 2, &spec(100)), footprint(4, 2, &spec(10_000)));
+        let (short, long) = (
+            footprint(4, 2, &spec(100), false),
+            footprint(4, 2, &spec(10_000), false),
+        );
         assert!(
             long.bytes > 5e9,
             "N = 10 000 needs gigabytes: {}",

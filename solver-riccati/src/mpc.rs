@@ -34,6 +34,12 @@ pub struct RiccatiMpc {
     dims: MpcDims,
     limits: Limits,
     lqr: Riccati,
+    /// Time-varying only: where stages offered ahead of the next model
+    /// ([`MpcSolver::offer_stages`]) are factored while the solves use `lqr`; the
+    /// [`MpcSolver::update_model`] that brings them swaps the two.
+    next: Option<Riccati>,
+    /// True when stages were offered since the last model update.
+    offered: bool,
     cons: Constraints,
     engine: Engine,
     /// `P_N`, `nx · nx` row-major (not doubled).
@@ -128,6 +134,8 @@ impl RiccatiMpc {
             model,
             spec: spec.clone(),
             grid,
+            next: time_varying.then(|| lqr.clone()),
+            offered: false,
             lqr,
             cons,
             engine,
@@ -178,12 +186,18 @@ impl RiccatiMpc {
         for (d, t) in self.wterm.iter_mut().zip(&self.terminal) {
             *d = 2.0 * t;
         }
-        self.lqr.set_weights(&StageWeights {
+        let weights = StageWeights {
             q: &self.wq,
             r: &self.wr,
             s: &self.ws,
             terminal: &self.wterm,
-        });
+        };
+        self.lqr.set_weights(&weights);
+        // The offered stages' factors were of the old weights: the next model update
+        // refactors every stage of `next` (once).
+        if let Some(next) = self.next.as_mut() {
+            next.set_weights(&weights);
+        }
         self.lqr.factor().map_err(|e| not_pd(e.stage))
     }
 
@@ -404,10 +418,54 @@ impl MpcSolver for RiccatiMpc {
     /// stage 0 (stage `k` depends on the stages after it only); a change of `c_k` alone, or
     /// none, costs the copy and comparison. The result is bit-identical to a full
     /// factorisation. No allocation.
+    ///
+    /// After [`offer_stages`](MpcSolver::offer_stages) the model is set and factored in the
+    /// copy that holds the offered stages' factors, so only the stages that differ from the
+    /// offered ones (stage 0, typically) are factored here; then that copy becomes the one
+    /// the solves use. The same comparison makes the result exact whatever was offered.
     fn update_model(&mut self, model: &dyn ModelBase) -> Result<(), SolverError> {
         mpc_condense::grid::check_model_size(model, self.dims.nx, self.dims.nu)?;
-        self.lqr.set_model(model);
-        self.lqr.factor().map_err(|e| not_pd(e.stage))
+        match self.next.as_mut() {
+            Some(next) if self.offered => {
+                self.offered = false;
+                next.set_model(model);
+                next.factor().map_err(|e| not_pd(e.stage))?;
+                std::mem::swap(&mut self.lqr, next);
+                Ok(())
+            }
+            _ => {
+                self.lqr.set_model(model);
+                self.lqr.factor().map_err(|e| not_pd(e.stage))
+            }
+        }
+    }
+
+    /// Copies stages `stages` of `model` into the second copy of the factorisation and
+    /// factors them there (down to `stages.start`, given `P` of the stage above from an
+    /// earlier offer), leaving the model the solves use unchanged. Offered from the last
+    /// stage down, one window per cycle, the next model's factorisation is spread over the
+    /// cycles instead of falling on the one that brings it. No allocation. A solver built
+    /// without `time_varying` ignores the offer.
+    fn offer_stages(
+        &mut self,
+        model: &dyn ModelBase,
+        stages: std::ops::Range<usize>,
+    ) -> Result<(), SolverError> {
+        mpc_condense::grid::check_model_size(model, self.dims.nx, self.dims.nu)?;
+        let Some(next) = self.next.as_mut() else {
+            return Ok(());
+        };
+        if stages.end > self.dims.horizon {
+            return Err(SolverError::Dimension {
+                what: "offered stages (end)",
+                expected: self.dims.horizon,
+                got: stages.end,
+            });
+        }
+        self.offered = true;
+        let lowest = stages.start;
+        next.set_stages(model, stages);
+        next.factor_down_to(lowest).map_err(|e| not_pd(e.stage))
     }
 }
 
@@ -601,6 +659,62 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// Windows of the next model offered from the last stage down (as `per_step_batched`
+    /// does), then the update that brings it: the plan of a fresh build, with only stage 0
+    /// left to factor at the update. Also with a retune between offers, with offers that
+    /// the update then contradicts, and with a partial sweep: exact in every case.
+    #[test]
+    fn stages_offered_ahead_give_the_same_plan() {
+        let mut g = Rng::new(0xD1B5_4A32_D192_ED03);
+        let grid = PredictionGrid::with_first_interval(0.1).unwrap();
+        let mut model = LtvModel::zeros(NX, NU, N).unwrap();
+        for k in 0..N {
+            randomize(&mut model, k, &mut g, true, true);
+        }
+        let mut s = built(&model, TerminalCost::ScaledQ(3.0), grid);
+        for round in 0..12 {
+            for k in 0..N {
+                randomize(&mut model, k, &mut g, true, true);
+            }
+            let window = 1 + round % 3;
+            let mut end = N;
+            while end > 1 {
+                let start = end.saturating_sub(window).max(1);
+                s.offer_stages(&model, start..end).unwrap();
+                end = start;
+                if round == 5 && end < N / 2 {
+                    // A retune mid-sweep: the offered factors are of the old weights.
+                    let mut w = s.weights().clone();
+                    w.q[0] *= 2.0;
+                    let mut update = s.tuner().new_update();
+                    s.tuner().prepare(&w, &mut update).unwrap();
+                    s.apply_weights(&update).unwrap();
+                }
+                if round == 7 && end < N / 2 {
+                    break; // a partial sweep
+                }
+            }
+            if round % 4 == 0 {
+                // Offered, then contradicted: the update brings another stage 3.
+                randomize(&mut model, 3, &mut g, true, false);
+            }
+            if round == 2 {
+                assert_eq!(s.next.as_ref().unwrap().stale_from(), Some(0));
+            }
+            s.update_model(&model).unwrap();
+            let mut fresh = built(&model, TerminalCost::ScaledQ(3.0), grid);
+            fresh
+                .apply_weights(&{
+                    let mut update = fresh.tuner().new_update();
+                    fresh.tuner().prepare(s.weights(), &mut update).unwrap();
+                    update
+                })
+                .unwrap();
+            assert_same(&mut s, &mut fresh, &mut g, &format!("round {round}"));
+        }
+        assert!(s.offer_stages(&model, 0..N + 1).is_err());
     }
 
     #[test]

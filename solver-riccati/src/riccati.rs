@@ -168,9 +168,19 @@ impl Riccati {
     /// copy (a change of `c_k` alone needs no refactorisation: it enters the solves only).
     /// Returns that stage, `None` when no `A_k`, `B_k` changed. No allocation.
     pub(crate) fn set_model(&mut self, model: &dyn ModelBase) -> Option<usize> {
+        self.set_stages(model, 0..self.horizon)
+    }
+
+    /// [`Self::set_model`] for the stages `stages` of `model` only (the others keep their
+    /// copies). No allocation.
+    pub(crate) fn set_stages(
+        &mut self,
+        model: &dyn ModelBase,
+        stages: std::ops::Range<usize>,
+    ) -> Option<usize> {
         let (nx, nu) = (self.nx, self.nu);
         let mut changed = None;
-        for k in 0..self.horizon {
+        for k in stages {
             let st = model.stage(k);
             let mut differs = false;
             for i in 0..nx {
@@ -198,6 +208,12 @@ impl Riccati {
         changed
     }
 
+    /// The highest stale stage (`None`: the factorisation is current).
+    #[cfg(test)]
+    pub(crate) fn stale_from(&self) -> Option<usize> {
+        self.dirty
+    }
+
     /// Copies the weights. No allocation.
     pub(crate) fn set_weights(&mut self, w: &StageWeights<'_>) {
         self.q.copy_from_slice(w.q);
@@ -213,9 +229,18 @@ impl Riccati {
     /// one keep their factors and the result equals a full recursion bit for bit. Nothing is
     /// done when no stage is stale. On failure every stage stays stale. No allocation.
     pub(crate) fn factor(&mut self) -> Result<(), NotPositiveDefinite> {
+        self.factor_down_to(0)
+    }
+
+    /// [`Self::factor`] for the stale stages down to `lowest` only: the stages below it stay
+    /// stale (they depend on `P_lowest`), to be factored by a later call. No allocation.
+    pub(crate) fn factor_down_to(&mut self, lowest: usize) -> Result<(), NotPositiveDefinite> {
         let Some(top) = self.dirty else {
             return Ok(());
         };
+        if top < lowest {
+            return Ok(());
+        }
         let (nx, nu, h) = (self.nx, self.nu, self.horizon);
         let n = nx + nu;
         if top + 1 >= h {
@@ -229,13 +254,13 @@ impl Riccati {
                 pn[i * n + i] += self.q[h * nx + i];
             }
         }
-        for k in (0..=top.min(h - 1)).rev() {
+        for k in (lowest..=top.min(h - 1)).rev() {
             if self.factor_stage(k).is_err() {
                 self.dirty = h.checked_sub(1);
                 return Err(NotPositiveDefinite { stage: k });
             }
         }
-        self.dirty = None;
+        self.dirty = lowest.checked_sub(1);
         Ok(())
     }
 
