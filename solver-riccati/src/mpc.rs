@@ -38,8 +38,9 @@ pub struct RiccatiMpc {
     /// ([`MpcSolver::offer_stages`]) are factored while the solves use `lqr`; the
     /// [`MpcSolver::update_model`] that brings them swaps the two.
     next: Option<Riccati>,
-    /// True when stages were offered since the last model update.
-    offered: bool,
+    /// The lowest stage of the offers made since the last hand-over, when they form one run
+    /// down from stage `N − 1` (each offer ending where the last began); `None` otherwise.
+    offered_from: Option<usize>,
     cons: Constraints,
     engine: Engine,
     /// `P_N`, `nx · nx` row-major (not doubled).
@@ -135,7 +136,7 @@ impl RiccatiMpc {
             spec: spec.clone(),
             grid,
             next: time_varying.then(|| lqr.clone()),
-            offered: false,
+            offered_from: None,
             lqr,
             cons,
             engine,
@@ -419,15 +420,18 @@ impl MpcSolver for RiccatiMpc {
     /// none, costs the copy and comparison. The result is bit-identical to a full
     /// factorisation. No allocation.
     ///
-    /// After [`offer_stages`](MpcSolver::offer_stages) the model is set and factored in the
-    /// copy that holds the offered stages' factors, so only the stages that differ from the
-    /// offered ones (stage 0, typically) are factored here; then that copy becomes the one
-    /// the solves use. The same comparison makes the result exact whatever was offered.
+    /// Once [`offer_stages`](MpcSolver::offer_stages) has offered every stage from `N − 1`
+    /// down to stage 1, the model is set and factored in the copy that holds the offered
+    /// stages' factors, so only the stages that differ from the offered ones (stage 0,
+    /// typically) are factored here, and that copy becomes the one the solves use. Until
+    /// then the update goes to the copy in use as without offers. The same comparison makes
+    /// the result exact whatever was offered.
     fn update_model(&mut self, model: &dyn ModelBase) -> Result<(), SolverError> {
         mpc_condense::grid::check_model_size(model, self.dims.nx, self.dims.nu)?;
+        let swept = self.offered_from.is_some_and(|lowest| lowest <= 1);
         match self.next.as_mut() {
-            Some(next) if self.offered => {
-                self.offered = false;
+            Some(next) if swept => {
+                self.offered_from = None;
                 next.set_model(model);
                 next.factor().map_err(|e| not_pd(e.stage))?;
                 std::mem::swap(&mut self.lqr, next);
@@ -462,7 +466,13 @@ impl MpcSolver for RiccatiMpc {
                 got: stages.end,
             });
         }
-        self.offered = true;
+        // One run from the end, each offer right below the last; anything else breaks it
+        // (the offers still count: the hand-over compares every stage).
+        self.offered_from = match self.offered_from {
+            _ if stages.end == self.dims.horizon => Some(stages.start),
+            Some(lowest) if stages.end == lowest => Some(stages.start),
+            _ => None,
+        };
         let lowest = stages.start;
         next.set_stages(model, stages);
         next.factor_down_to(lowest).map_err(|e| not_pd(e.stage))
@@ -661,35 +671,60 @@ mod tests {
         }
     }
 
-    /// Windows of the next model offered from the last stage down (as `per_step_batched`
-    /// does), then the update that brings it: the plan of a fresh build, with only stage 0
-    /// left to factor at the update. Also with a retune between offers, with offers that
-    /// the update then contradicts, and with a partial sweep: exact in every case.
+    /// A fresh build of `model` with the weights `like` holds.
+    fn fresh_like(model: &LtvModel, like: &RiccatiMpc, grid: PredictionGrid) -> RiccatiMpc {
+        let mut fresh = built(model, TerminalCost::ScaledQ(3.0), grid);
+        let tuner = fresh.tuner();
+        let mut update = tuner.new_update();
+        let mut tuner = tuner;
+        tuner.prepare(like.weights(), &mut update).unwrap();
+        fresh.apply_weights(&update).unwrap();
+        fresh
+    }
+
+    /// As `per_step_batched` drives it: every cycle the model in use gets a new stage 0 and
+    /// a window of the next model is offered, from the last stage down; the sweep complete,
+    /// the next model (with a new stage 0) is brought. Every plan — mid-sweep and after the
+    /// hand-over — is a fresh build's, and at the hand-over only stage 0 is left to factor
+    /// in the offered copy. Also with a retune between offers, an offer that the hand-over
+    /// then contradicts, and a partial sweep: exact in every case.
     #[test]
     fn stages_offered_ahead_give_the_same_plan() {
         let mut g = Rng::new(0xD1B5_4A32_D192_ED03);
         let grid = PredictionGrid::with_first_interval(0.1).unwrap();
-        let mut model = LtvModel::zeros(NX, NU, N).unwrap();
+        let mut in_use = LtvModel::zeros(NX, NU, N).unwrap();
         for k in 0..N {
-            randomize(&mut model, k, &mut g, true, true);
+            randomize(&mut in_use, k, &mut g, true, true);
         }
-        let mut s = built(&model, TerminalCost::ScaledQ(3.0), grid);
+        let mut s = built(&in_use, TerminalCost::ScaledQ(3.0), grid);
         for round in 0..12 {
-            for k in 0..N {
-                randomize(&mut model, k, &mut g, true, true);
+            let mut next = in_use.clone();
+            for k in 1..N {
+                randomize(&mut next, k, &mut g, true, true);
             }
             let window = 1 + round % 3;
             let mut end = N;
             while end > 1 {
                 let start = end.saturating_sub(window).max(1);
-                s.offer_stages(&model, start..end).unwrap();
+                s.offer_stages(&next, start..end).unwrap();
                 end = start;
+                if end == 1 {
+                    break; // this cycle's update is the hand-over (below)
+                }
+                // The cycle's own update: stage 0 of the model in use.
+                randomize(&mut in_use, 0, &mut g, true, true);
+                s.update_model(&in_use).unwrap();
+                if end % 2 == 0 {
+                    let mut fresh = fresh_like(&in_use, &s, grid);
+                    assert_same(&mut s, &mut fresh, &mut g, &format!("round {round}, {end}"));
+                }
                 if round == 5 && end < N / 2 {
                     // A retune mid-sweep: the offered factors are of the old weights.
                     let mut w = s.weights().clone();
                     w.q[0] *= 2.0;
-                    let mut update = s.tuner().new_update();
-                    s.tuner().prepare(&w, &mut update).unwrap();
+                    let mut tuner = s.tuner();
+                    let mut update = tuner.new_update();
+                    tuner.prepare(&w, &mut update).unwrap();
                     s.apply_weights(&update).unwrap();
                 }
                 if round == 7 && end < N / 2 {
@@ -697,24 +732,21 @@ mod tests {
                 }
             }
             if round % 4 == 0 {
-                // Offered, then contradicted: the update brings another stage 3.
-                randomize(&mut model, 3, &mut g, true, false);
+                // Offered, then contradicted: the hand-over brings another stage 3.
+                randomize(&mut next, 3, &mut g, true, false);
             }
             if round == 2 {
+                // The offered copy: stage 0 (and below) stale only.
+                assert_eq!(s.offered_from, Some(1));
                 assert_eq!(s.next.as_ref().unwrap().stale_from(), Some(0));
             }
-            s.update_model(&model).unwrap();
-            let mut fresh = built(&model, TerminalCost::ScaledQ(3.0), grid);
-            fresh
-                .apply_weights(&{
-                    let mut update = fresh.tuner().new_update();
-                    fresh.tuner().prepare(s.weights(), &mut update).unwrap();
-                    update
-                })
-                .unwrap();
+            randomize(&mut next, 0, &mut g, true, true);
+            s.update_model(&next).unwrap();
+            in_use = next;
+            let mut fresh = fresh_like(&in_use, &s, grid);
             assert_same(&mut s, &mut fresh, &mut g, &format!("round {round}"));
         }
-        assert!(s.offer_stages(&model, 0..N + 1).is_err());
+        assert!(s.offer_stages(&in_use, 0..N + 1).is_err());
     }
 
     #[test]
