@@ -744,8 +744,14 @@ impl MpcController {
     /// **hard** state bound (the first QP would be infeasible), or when `u₋₁` is outside
     /// the input limits ([`ControllerError::CommandOutOfLimits`]: it is never clamped).
     /// A retune made while inactive is applied now; a reference written while inactive is
-    /// discarded. Takes no lock and, when it succeeds, allocates nothing: a node may call it
-    /// (and [`on_deactivate`](Self::on_deactivate)) from its real-time thread.
+    /// discarded. With `prediction_model: along_plan` it also prepares the first cycle
+    /// (linearises at `initial_state`, solves once and linearises along that plan, without
+    /// applying it), so that the first [`update`](Self::update) costs what every later one
+    /// does; that takes about one cycle's worth of the whole horizon (1–2 ms on a UR5 at
+    /// N = 50), work the first update did before. Takes no lock and, when it succeeds,
+    /// allocates nothing (but for the activation's solve with a backend whose solve
+    /// allocates: Clarabel): a node may call it (and
+    /// [`on_deactivate`](Self::on_deactivate)) from its real-time thread.
     pub fn on_activate(
         &mut self,
         initial_state: &[f64],
