@@ -194,8 +194,8 @@ impl RiccatiMpc {
             terminal: &self.wterm,
         };
         self.lqr.set_weights(&weights);
-        // The offered stages' factors were of the old weights: the next model update
-        // refactors every stage of `next` (once).
+        // The offered stages' factors were of the old weights: the next offer (or the
+        // update) refactors `next` from its last stage down, once.
         if let Some(next) = self.next.as_mut() {
             next.set_weights(&weights);
         }
@@ -674,9 +674,8 @@ mod tests {
     /// A fresh build of `model` with the weights `like` holds.
     fn fresh_like(model: &LtvModel, like: &RiccatiMpc, grid: PredictionGrid) -> RiccatiMpc {
         let mut fresh = built(model, TerminalCost::ScaledQ(3.0), grid);
-        let tuner = fresh.tuner();
+        let mut tuner = fresh.tuner();
         let mut update = tuner.new_update();
-        let mut tuner = tuner;
         tuner.prepare(like.weights(), &mut update).unwrap();
         fresh.apply_weights(&update).unwrap();
         fresh
