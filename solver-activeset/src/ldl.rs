@@ -24,7 +24,7 @@ use crate::linalg::dot;
 /// scratch row, so [`WorkingSetLdl::singular_direction`] can recover the coefficients
 /// `c` of that linear combination.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Singular;
+pub(crate) struct Singular;
 
 /// Unit lower triangular `L` and diagonal `D` with `L D Lᵀ = M_W M_Wᵀ`.
 #[derive(Debug, Clone)]
@@ -53,13 +53,8 @@ impl WorkingSetLdl {
     }
 
     /// Number of constraints in the factorisation.
-    pub fn len(&self) -> usize {
+    pub(crate) fn len(&self) -> usize {
         self.len
-    }
-
-    /// True when no constraint is in the factorisation.
-    pub fn is_empty(&self) -> bool {
-        self.len == 0
     }
 
     /// Drops every row (the working set becomes empty).
@@ -73,12 +68,12 @@ impl WorkingSetLdl {
     }
 
     /// Right-hand sides, one per row; call [`Self::refresh_forward`] after writing.
-    pub fn rhs_mut(&mut self) -> &mut [f64] {
+    pub(crate) fn rhs_mut(&mut self) -> &mut [f64] {
         &mut self.r[..self.len]
     }
 
     /// Recomputes `y = L⁻¹ r` from row `from` on.
-    pub fn refresh_forward(&mut self, from: usize) {
+    pub(crate) fn refresh_forward(&mut self, from: usize) {
         for i in from..self.len {
             let s = dot(&self.l[i * self.cap..i * self.cap + i], &self.y[..i]);
             self.y[i] = self.r[i] - s;
@@ -132,7 +127,7 @@ impl WorkingSetLdl {
 
     /// [`Self::stage`] then [`Self::commit`] if the pivot exceeds `tol · γ`.
     #[cfg(test)]
-    pub fn try_append(
+    pub(crate) fn try_append(
         &mut self,
         g: &[f64],
         gamma: f64,
@@ -168,7 +163,7 @@ impl WorkingSetLdl {
 
     /// Solves `L D Lᵀ x = rhs` in place (for tests; the solver uses [`Self::solve`]).
     #[cfg(test)]
-    pub fn solve_in_place(&self, x: &mut [f64]) {
+    pub(crate) fn solve_in_place(&self, x: &mut [f64]) {
         let n = self.len;
         let x = &mut x[..n];
         for i in 0..n {

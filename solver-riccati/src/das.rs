@@ -84,9 +84,11 @@ pub(crate) struct Engine {
     pub(crate) norms: Vec<f64>,
     rho1: f64,
     rho2: f64,
-    /// The cycle's linear terms (without multipliers).
+    /// The cycle's linear terms on the states (without multipliers). Those on the inputs
+    /// are zero: `u₋₁` enters through the augmented start state `x̃₀`.
     pub(crate) f_q: Vec<f64>,
-    pub(crate) f_r: Vec<f64>,
+    /// Zeros, `N · nu`: the inputs' linear term of the unconstrained solve.
+    zero_r: Vec<f64>,
     q: Vec<f64>,
     r: Vec<f64>,
     el: Vec<f64>,
@@ -135,7 +137,7 @@ impl Engine {
             rho1,
             rho2,
             f_q: vec![0.0; (h + 1) * nx],
-            f_r: vec![0.0; h * nu],
+            zero_r: vec![0.0; h * nu],
             q: vec![0.0; (h + 1) * nx],
             r: vec![0.0; h * nu],
             el: vec![0.0; h * ns],
@@ -300,7 +302,7 @@ impl Engine {
     pub(crate) fn refresh_unconstrained(&mut self, lqr: &mut Riccati) {
         let data = SolveData {
             q: &self.f_q,
-            r: &self.f_r,
+            r: &self.zero_r,
             start: Some((&self.x0, &self.u_prev)),
             affine: true,
             last: usize::MAX,
@@ -339,7 +341,7 @@ impl Engine {
     /// The primal iterate for the current multipliers.
     fn primal(&mut self, lqr: &mut Riccati, cons: &Constraints) {
         self.q.copy_from_slice(&self.f_q);
-        self.r.copy_from_slice(&self.f_r);
+        self.r.fill(0.0);
         self.el.fill(self.rho1);
         for (m, &l) in self.members.iter().zip(&self.lambda) {
             cons.inject(m.id, l, &mut self.q, &mut self.r, &mut self.el);

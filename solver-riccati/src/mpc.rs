@@ -206,7 +206,7 @@ impl RiccatiMpc {
     fn linear_terms(&mut self) {
         let (nx, h) = (self.dims.nx, self.dims.horizon);
         let f_q = &mut self.engine.f_q;
-        f_q.fill(0.0);
+        // Every entry from stage 1 on is written below; stage 0's (x₀ is measured) stays 0.
         for k in 1..=h {
             let rk = &self.reference[(k - 1) * nx..k * nx];
             for i in 0..nx {
@@ -221,7 +221,6 @@ impl RiccatiMpc {
             }
             f_q[h * nx + i] -= acc;
         }
-        self.engine.f_r.fill(0.0);
     }
 
     /// Maps the previous working set onto this cycle's stages (the plan aged `age` steps).
