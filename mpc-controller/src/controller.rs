@@ -389,7 +389,7 @@ impl Runtime {
         let reference_len = self.reference_len_for_solve();
         let (x0, reference, u_prev) = match self.estimator.as_ref() {
             Some(est) => est
-                .solve_input(self.solver.as_mut(), reference_len)
+                .solve_input(self.solver.as_mut(), &self.reference[..reference_len])
                 .map_err(|_| FallbackReason::SolverMisuse)?,
             None => (
                 &self.x[..],
@@ -684,10 +684,7 @@ impl MpcController {
 
         let solver = build_solver(self.builder.as_ref(), &model, &config)?;
         let (estimator, gain_session) =
-            match EstimatorRuntime::build(&config, model.as_ref(), solver.as_ref(), None)? {
-                Some((e, g)) => (Some(e), Some(g)),
-                None => (None, None),
-            };
+            EstimatorRuntime::build(&config, model.as_ref(), solver.as_ref(), None)?.unzip();
         let relin = relinearization(&mut self.linearizer, &config, solver.as_ref())?;
         let dims = solver.dims();
         let (tune_session, weights_rx) = tuning::channel(solver.tuner(), solver.weights().clone());
@@ -1035,10 +1032,7 @@ impl MpcController {
                 let (session, weights_rx) =
                     tuning::channel(solver.tuner(), solver.weights().clone());
                 shared.session = Some(session);
-                let (estimator, gain_session) = match estimator {
-                    Some((e, g)) => (Some(e), Some(g)),
-                    None => (None, None),
-                };
+                let (estimator, gain_session) = estimator.unzip();
                 shared.estimator = gain_session;
                 rt.estimator = estimator;
                 rt.solver = solver;

@@ -83,9 +83,6 @@ pub(crate) struct Relinearization {
     /// `per_step_batched`: the end (exclusive) of the next window, `≤ 1` when a new sweep
     /// starts from `N`.
     cursor: usize,
-    /// True when the next preparation must refresh every stage (the stages are not along a
-    /// plan: built, linearised at the state, invalidated, a new period).
-    full: bool,
     /// `per_step_batched`: where the windows of later stages are linearised until a sweep
     /// of `1 … N−1` is complete and they are copied into `stages` together.
     staging: Option<LtvModel>,
@@ -140,7 +137,6 @@ impl Relinearization {
             refresh,
             window: window_for(refresh, horizon, first_interval, dt, age),
             cursor: 1,
-            full: true,
             staging,
             staged: 0..0,
         })
@@ -184,7 +180,6 @@ impl Relinearization {
     /// the state.
     pub(crate) fn invalidate(&mut self) {
         self.prepared = false;
-        self.full = true;
     }
 
     /// True for `along_plan`: the stages are prepared after the command is written.
@@ -222,6 +217,9 @@ impl Relinearization {
         states: &[f64],
         inputs: &[f64],
     ) -> Result<(), ModelError> {
+        // Not along a plan (built, linearised at the state, invalidated, a new period, a
+        // failed preparation): this preparation refreshes every stage, or restarts the sweep.
+        let restart = !self.prepared;
         self.prepared = false;
         self.staged = 0..0;
         let plan = Plan {
@@ -233,10 +231,7 @@ impl Relinearization {
         let later = n - 1;
         // per_step_batched restarts its sweep instead (below): until it completes, the
         // stages keep what they hold — linearised at the state, or along an earlier plan.
-        let restart = self.full;
         let everything = self.window >= later || (restart && self.staging.is_none());
-        // Until this preparation succeeds, the next one must refresh every stage.
-        self.full = true;
         if everything {
             for k in 0..n {
                 self.refresh(k, &plan, false)?;
@@ -267,7 +262,6 @@ impl Relinearization {
             }
             self.cursor = start;
         }
-        self.full = false;
         self.prepared = true;
         Ok(())
     }

@@ -25,6 +25,19 @@ input_rate_lower: [-20.0]
 input_rate_upper: [20.0]
 ";
 
+/// One update with the measured state `x`, writing the command into `u`.
+fn cycle(c: &mut MpcController, x: &[f64], u: &mut [f64]) {
+    c.try_update(
+        Duration::ZERO,
+        Duration::ZERO,
+        LoanedInterfaces {
+            state: x,
+            command: u,
+        },
+    )
+    .unwrap();
+}
+
 const DISTURBANCE: f64 = 0.3;
 const TARGET: f64 = 0.1;
 
@@ -51,15 +64,7 @@ fn run(c: &mut MpcController, period: f64, seconds: f64) -> Vec<f64> {
     let mut u = [0.0];
     let mut tail = Vec::new();
     for k in 0..cycles {
-        c.try_update(
-            Duration::ZERO,
-            Duration::ZERO,
-            LoanedInterfaces {
-                state: &x,
-                command: &mut u,
-            },
-        )
-        .unwrap();
+        cycle(c, &x, &mut u);
         let d = if k as f64 * period >= 1.0 {
             DISTURBANCE
         } else {
@@ -194,15 +199,7 @@ fn the_noise_covariances_retune_live_and_bad_values_change_nothing() {
     let mut x = [0.0, 0.0];
     let mut u = [0.0];
     for _ in 0..10 {
-        c.try_update(
-            Duration::ZERO,
-            Duration::ZERO,
-            LoanedInterfaces {
-                state: &x,
-                command: &mut u,
-            },
-        )
-        .unwrap();
+        cycle(&mut c, &x, &mut u);
         x[1] += 0.01 * u[0];
     }
 }
@@ -239,15 +236,7 @@ input_rate_upper: [100.0]
     c.reference_writer().write(&[0.05, 0.0]).unwrap();
     let mut u = [0.0];
     for k in 0..1500 {
-        c.try_update(
-            Duration::ZERO,
-            Duration::ZERO,
-            LoanedInterfaces {
-                state: &x,
-                command: &mut u,
-            },
-        )
-        .unwrap();
+        cycle(&mut c, &x, &mut u);
         let d = if k >= 100 { push } else { 0.0 };
         for _ in 0..100 {
             // The continuous plant, by small Euler steps (1e-4 s).

@@ -21,7 +21,7 @@ pub(crate) struct EstimatorRuntime {
     gain_revision: u64,
     /// `u₋₁ + d̂` (input disturbance) or `u₋₁`.
     u_prev: Vec<f64>,
-    /// The reference with the positions shifted by `−d̂` (output disturbance), N·nx.
+    /// The reference with the positions shifted by `−d̂` (output disturbance only), N·nx.
     reference: Vec<f64>,
     /// The plan as commands, `v_k − d̂` (input disturbance), nu·N.
     plan: Vec<f64>,
@@ -112,8 +112,8 @@ impl EstimatorRuntime {
         self.offset.fill(0.0);
     }
 
-    /// The measurement update with `y`, then the shifted previous input and reference for
-    /// this cycle's solve. No allocation.
+    /// The measurement update with `y`, then the shifted previous input and (output
+    /// disturbance) reference for this cycle's solve. No allocation.
     pub(crate) fn begin_cycle(&mut self, y: &[f64], last_command: &[f64], reference: &[f64]) {
         let _ = self.filter.correct(y);
         let nx = y.len();
@@ -124,9 +124,9 @@ impl EstimatorRuntime {
         for ((p, u), d) in self.u_prev.iter_mut().zip(last_command).zip(&self.offset) {
             *p = u + d;
         }
-        let r = &mut self.reference[..reference.len()];
-        r.copy_from_slice(reference);
         if model == DisturbanceModel::Output {
+            let r = &mut self.reference[..reference.len()];
+            r.copy_from_slice(reference);
             let d = self.filter.disturbance();
             for step in r.chunks_exact_mut(nx) {
                 for (j, dj) in d.iter().enumerate() {
@@ -136,22 +136,23 @@ impl EstimatorRuntime {
         }
     }
 
-    /// What the solve is given: the estimated state, the reference (shifted for an output
-    /// disturbance) and the previous input (shifted for an input disturbance); the solver's
-    /// input bounds are shifted here. `reference_len` as given to `begin_cycle`.
-    pub(crate) fn solve_input(
-        &self,
+    /// What the solve is given: the estimated state, the reference (`reference`, the one
+    /// given to `begin_cycle`, shifted for an output disturbance) and the previous input
+    /// (shifted for an input disturbance); the solver's input bounds are shifted here.
+    pub(crate) fn solve_input<'a>(
+        &'a self,
         solver: &mut dyn MpcSolver,
-        reference_len: usize,
-    ) -> Result<SolveInput<'_>, SolverError> {
-        if self.filter.disturbance_model() == DisturbanceModel::Input {
-            solver.set_input_offset(&self.offset)?;
-        }
-        Ok((
-            self.filter.state(),
-            &self.reference[..reference_len],
-            &self.u_prev,
-        ))
+        reference: &'a [f64],
+    ) -> Result<SolveInput<'a>, SolverError> {
+        let reference = match self.filter.disturbance_model() {
+            DisturbanceModel::Input => {
+                solver.set_input_offset(&self.offset)?;
+                reference
+            }
+            DisturbanceModel::Output => &self.reference[..reference.len()],
+            DisturbanceModel::None => reference,
+        };
+        Ok((self.filter.state(), reference, &self.u_prev))
     }
 
     /// The plan as commands: `v_k − d̂` for an input disturbance, else as planned.
