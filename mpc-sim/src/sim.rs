@@ -195,9 +195,6 @@ pub struct Simulation {
     period: Duration,
     period_ns: u64,
     physics_steps: u64,
-    /// The plant's positions and velocities at a cycle's start, for the log.
-    positions: Vec<f64>,
-    velocities: Vec<f64>,
     /// The external torque of `sim.plant.disturbance` at the current cycle.
     external: Vec<f64>,
     cycle: u64,
@@ -429,8 +426,6 @@ impl Simulation {
         Ok(Self {
             external: vec![0.0; dof],
             physics_steps: scenario.physics_steps_per_cycle(),
-            positions: vec![0.0; dof],
-            velocities: vec![0.0; dof],
             warnings: findings,
             scenario,
             manager,
@@ -543,14 +538,12 @@ impl Simulation {
         // The state recorded is the plant's true state at the cycle start (what the
         // controller read, unless `sim.sensors` delays, quantises or adds noise to it: the
         // diagnostics carry what it read).
-        self.positions.copy_from_slice(plant.position());
-        self.velocities.copy_from_slice(plant.velocity());
         self.log.push(
             t_ns,
             diag,
             self.reference.last_message(),
-            &self.positions,
-            &self.velocities,
+            plant.position(),
+            plant.velocity(),
             plant.effort(),
         );
 

@@ -13,7 +13,7 @@
 
 use mpc_condense::QpMpc;
 use mpc_config::config::FormulationKind;
-use mpc_tests::{backends, rrbot_model, rrbot_spec, Backend};
+use mpc_tests::{backends, env_list, rrbot_model, rrbot_spec, Backend};
 use mpc_traits::model::ModelBase;
 use mpc_traits::mpc::{MpcInput, MpcSolver, TerminalCost};
 use mpc_traits::solver::QpSettings;
@@ -128,18 +128,15 @@ fn main() {
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(2000);
-    let horizons: Vec<usize> = std::env::var("MPC_BENCH_HORIZONS")
-        .ok()
-        .map(|v| v.split(',').filter_map(|s| s.trim().parse().ok()).collect())
-        .unwrap_or_else(|| vec![20, 50, 100]);
+    let horizons: Vec<usize> = env_list("MPC_BENCH_HORIZONS", vec![20, 50, 100]);
     let model = rrbot_model(0.01);
     let mut out = String::new();
     let mut curves: Vec<Curve> = Vec::new();
     out.push_str(&format!(
         "RRBot cycle (refresh + warm start + solve), {cycles} measured cycles per variant after {WARMUP} warm-up, closed loop on the linearised model.\n\n"
     ));
+    let only = std::env::var("MPC_BENCH_ONLY").ok();
     for &n in &horizons {
-        let only = std::env::var("MPC_BENCH_ONLY").ok();
         let wanted = |name: &str| {
             only.as_deref()
                 .is_none_or(|o| o.split(',').any(|w| w == name))
@@ -196,7 +193,7 @@ fn main() {
                 "| {} | {:.1} | {:.1} | {:.0} | {} | {:.3} |\n",
                 v.label,
                 med,
-                quantile(&v.times_us, 0.99),
+                p99,
                 quantile(&v.iterations, 0.5),
                 v.failures,
                 med / slowest

@@ -10,7 +10,7 @@
 use mpc_condense::grid::PredictionGrid;
 use mpc_condense::{Formulation, QpMpc};
 use mpc_config::config::FormulationKind;
-use mpc_tests::{backends, Backend};
+use mpc_tests::{backends, env_list, Backend};
 use mpc_traits::model::{LtiModel, LtvModel, ModelBase};
 use mpc_traits::mpc::{MpcSolver, MpcSpec, SlackPenalty, TerminalCost, Weights};
 use mpc_traits::solver::QpSettings;
@@ -103,10 +103,7 @@ fn main() {
         .unwrap_or(300);
     let mut out = String::from("| variant | median µs | p99 µs |\n|---|---|---|\n");
     print!("{out}");
-    let horizons: Vec<usize> = std::env::var("MPC_BENCH_HORIZONS")
-        .ok()
-        .map(|v| v.split(',').filter_map(|s| s.trim().parse().ok()).collect())
-        .unwrap_or_else(|| vec![20, 50]);
+    let horizons: Vec<usize> = env_list("MPC_BENCH_HORIZONS", vec![20, 50]);
     let grid = PredictionGrid::with_first_interval(0.1).expect("valid");
     for (robot, joints) in [("RRBot", 2), ("UR5", 6), ("xArm7", 7)] {
         for &n in &horizons {

@@ -95,6 +95,16 @@ pub fn rrbot_spec(n: usize, dt: f64, terminal: TerminalCost) -> MpcSpec {
     }
 }
 
+/// The comma-separated numbers of the environment variable `name` (a benchmark's knob, e.g.
+/// `MPC_BENCH_HORIZONS=20,50`), or `default` when it is unset; entries that do not parse
+/// are skipped.
+pub fn env_list<T: std::str::FromStr>(name: &str, default: Vec<T>) -> Vec<T> {
+    std::env::var(name)
+        .ok()
+        .map(|v| v.split(',').filter_map(|s| s.trim().parse().ok()).collect())
+        .unwrap_or(default)
+}
+
 /// A small deterministic generator (xorshift), so fixtures need no RNG crate.
 #[derive(Debug, Clone)]
 pub struct Rng(u64);

@@ -59,7 +59,6 @@ fn perturbed(c: &Case, g: &mut Rng, out: &mut LtvModel) {
     }
 }
 
-/// Runs `cycles` cycles on both, applying the condensed solver's `u₀` to the model.
 /// Where a row's value is: at a bound, clearly inside, or too close to call.
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Activity {
@@ -113,7 +112,8 @@ fn activity(c: &Case, s: &dyn MpcSolver, u_prev: &[f64]) -> Vec<Activity> {
     out
 }
 
-/// With `varying = Some(seed)` both get a new stage-varying model before every solve.
+/// Runs `cycles` cycles on both, applying the reference solver's `u₀` to the model. With
+/// `varying = Some(seed)` both get a new stage-varying model before every solve.
 fn agree(
     c: &Case,
     cycles: usize,
@@ -135,10 +135,9 @@ fn agree(
         varying.is_some(),
     )
     .map_err(|e| TestCaseError::fail(format!("riccati setup: {e}")))?;
-    let (nx, nu_) = (c.model.a().nrows(), c.model.b().ncols());
-    let mut ltv = LtvModel::zeros(nx, nu_, c.spec.horizon).unwrap();
+    let (nx, nu) = (c.model.a().nrows(), c.model.b().ncols());
+    let mut ltv = LtvModel::zeros(nx, nu, c.spec.horizon).unwrap();
     let mut g = Rng::new(varying.unwrap_or(0));
-    let nu = c.spec.input_lower.len();
     let (mut x, mut u_prev) = (c.x0.clone(), c.u_prev.clone());
     for cycle in 0..cycles {
         if varying.is_some() {
@@ -230,6 +229,15 @@ fn agree(
     Ok(())
 }
 
+/// The degenerate variant (module docs): the first rate row duplicates the input bound
+/// (`Δ = u_max`, `u₋₁ = 0`, a full first step), so both are active together.
+fn make_degenerate(c: &mut Case) {
+    c.spec.delta_lower = c.spec.input_lower.clone();
+    c.spec.delta_upper = c.spec.input_upper.clone();
+    c.u_prev.iter_mut().for_each(|u| *u = 0.0);
+    c.first_step_scale = 1.0;
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(512))]
 
@@ -244,10 +252,7 @@ proptest! {
     ) {
         let mut c = random_case(seed, nx, nu, n, terminal);
         if degenerate {
-            c.spec.delta_lower = c.spec.input_lower.clone();
-            c.spec.delta_upper = c.spec.input_upper.clone();
-            c.u_prev.iter_mut().for_each(|u| *u = 0.0);
-            c.first_step_scale = 1.0;
+            make_degenerate(&mut c);
         }
         agree(&c, 8, PredictionGrid::uniform(), None)?;
     }
@@ -276,10 +281,7 @@ proptest! {
 #[test]
 fn ill_conditioned_infeasible_cases_are_not_reported_solved() {
     let mut c = random_case(6_893_497_877_283_546_889, 3, 1, 9, 0);
-    c.spec.delta_lower = c.spec.input_lower.clone();
-    c.spec.delta_upper = c.spec.input_upper.clone();
-    c.u_prev.iter_mut().for_each(|u| *u = 0.0);
-    c.first_step_scale = 1.0;
+    make_degenerate(&mut c);
     agree(&c, 8, PredictionGrid::uniform(), None).unwrap();
     let c = random_case(9_437_037_284_235_374_343, 2, 2, 6, 2);
     agree(&c, 8, PredictionGrid::uniform(), None).unwrap();
