@@ -341,7 +341,8 @@ impl Runtime {
     }
 
     /// The estimator's part before the solve: a retuned gain, and the measurement update
-    /// with the state just read (when it was valid). No allocation.
+    /// with the state just read (when it was valid; else the prediction stands, and the
+    /// time update after the command goes on from it). No allocation.
     fn estimate(&mut self, measured: bool) {
         let reference_len = self.reference_len_for_solve();
         let Some(est) = self.estimator.as_mut() else {
@@ -354,6 +355,8 @@ impl Runtime {
                 &self.last_command,
                 &self.reference[..reference_len],
             );
+        } else {
+            est.filter.skip_correction();
         }
     }
 

@@ -81,17 +81,12 @@ impl KalmanFilter {
         self.model.disturbance
     }
 
-    /// Replaces the gain (row-major `(nx + n_d) × nx`, the length of [`Self::gain_len`]);
-    /// other lengths are ignored. No allocation.
+    /// Replaces the gain (row-major `(nx + n_d) × nx`); other lengths are ignored. No
+    /// allocation.
     pub fn set_gain(&mut self, gain: &[f64]) {
         if gain.len() == self.gain.len() {
             self.gain.copy_from_slice(gain);
         }
-    }
-
-    /// Length of the row-major gain.
-    pub fn gain_len(&self) -> usize {
-        self.gain.len()
     }
 
     /// Starts from the state `x` (nx values) with no disturbance (activation). `false`
@@ -130,6 +125,13 @@ impl KalmanFilter {
             self.post[r] = v;
         }
         true
+    }
+
+    /// The measurement update of a cycle without a valid measurement: the prediction stands
+    /// as the estimate (`x̂ = x̂⁻`), so that the next [`predict`](Self::predict) goes on from
+    /// it instead of from the last corrected estimate, one period older. No allocation.
+    pub fn skip_correction(&mut self) {
+        self.post.copy_from_slice(&self.prior);
     }
 
     /// The time update over one control period with the command `u` (nu values) just
@@ -227,5 +229,37 @@ mod tests {
             f.disturbance()
         );
         assert!((f.state()[1] - x[1]).abs() < 1e-6);
+    }
+
+    /// A cycle without a measurement: the estimate is the prediction, and the next
+    /// prediction starts from it — two periods of the model from the last corrected state,
+    /// not one.
+    #[test]
+    fn without_a_measurement_the_prediction_goes_on() {
+        let dt = 0.01;
+        let model = EstimatorModel {
+            a: dmatrix![1.0, dt; 0.0, 1.0],
+            b: dmatrix![0.5 * dt * dt; dt],
+            c: DVector::zeros(2),
+            disturbance: DisturbanceModel::Input,
+        };
+        let noise = NoiseCovariances {
+            process: vec![1e-10; 2],
+            disturbance: vec![1e-4],
+            measurement: vec![1e-8, 1e-4],
+        };
+        let gain = model.gain(&noise).unwrap();
+        let mut f = KalmanFilter::new(model.clone(), &gain);
+        let (x0, u) = (DVector::from_vec(vec![0.1, 0.5]), 2.0);
+        f.reset(x0.as_slice());
+        assert!(f.predict(&[u], None));
+        f.skip_correction();
+        let x1 = &model.a * &x0 + &model.b * u;
+        assert!((DVector::from_column_slice(f.state()) - &x1).norm() < 1e-15);
+        assert!(f.predict(&[u], None));
+        f.skip_correction();
+        let x2 = &model.a * &x1 + &model.b * u;
+        assert!((DVector::from_column_slice(f.state()) - &x2).norm() < 1e-15);
+        assert_eq!(f.disturbance(), &[0.0]);
     }
 }
