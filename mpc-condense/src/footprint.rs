@@ -290,6 +290,7 @@ mod tests {
             input_upper: vec![5.0; 2],
             delta_lower: vec![-1.0, -inf],
             delta_upper: vec![1.0, inf],
+            general: Default::default(),
         }
     }
 

@@ -41,6 +41,7 @@
 //!     input_upper: vec![1.0],
 //!     delta_lower: vec![f64::NEG_INFINITY],
 //!     delta_upper: vec![f64::INFINITY],
+//!     general: Default::default(),
 //! };
 //! let mut qp = CondensedQp::new(&model, &spec).unwrap();
 //! // x₀, the reference trajectory, u₋₁, and the first rate row's scale (period / dt).
@@ -63,6 +64,7 @@ pub mod condensed;
 pub mod dare;
 pub mod footprint;
 pub mod formulation;
+pub mod general;
 pub mod grid;
 pub mod qp_mpc;
 mod quad;

@@ -262,14 +262,15 @@ impl SparseQp {
     ) -> Result<Self, ConfigError> {
         let (nx, nu, n) = (model.nx(), model.nu(), spec.horizon);
         spec.validate(nx, nu)?;
+        if !spec.general.is_empty() {
+            return Err(ConfigError::new(
+                "general",
+                "not taken by this formulation yet",
+            ));
+        }
         let staged = GridModel::for_build(model, grid, time_varying)?;
         let ns = spec.n_soft();
-        let dims = MpcDims {
-            nx,
-            nu,
-            horizon: n,
-            n_soft: ns,
-        };
+        let dims = spec.dims(nx, nu);
         let mut vars = BlockLayout::new();
         let idx = VarIndex {
             u: vars.push(nu, n),

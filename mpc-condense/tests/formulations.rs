@@ -126,6 +126,7 @@ fn case() -> impl Strategy<Value = Case> {
                 input_upper: vec![1.0; nu],
                 delta_lower: vec![-0.5; nu],
                 delta_upper: vec![0.5; nu],
+                general: Default::default(),
             };
             let ns = spec.n_soft();
             Case {
@@ -251,6 +252,7 @@ fn rrbot_like() -> (LtiModel, MpcSpec) {
         input_upper: vec![3.0; 2],
         delta_lower: vec![-0.1; 2],
         delta_upper: vec![0.1; 2],
+        general: Default::default(),
     };
     (model, spec)
 }

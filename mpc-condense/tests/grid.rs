@@ -79,6 +79,7 @@ fn smoothing_only(s_per_second: f64, horizon: usize) -> MpcSpec {
         input_upper: vec![1e3; 2],
         delta_lower: vec![f64::NEG_INFINITY; 2],
         delta_upper: vec![f64::INFINITY; 2],
+        general: Default::default(),
     }
 }
 

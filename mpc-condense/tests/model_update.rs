@@ -55,6 +55,7 @@ fn random_spec(rng: &mut SplitMix64, nx: usize, nu: usize, n: usize) -> MpcSpec 
         input_upper: vec![2.0; nu],
         delta_lower: vec![-0.5; nu],
         delta_upper: vec![0.5; nu],
+        general: Default::default(),
     }
 }
 

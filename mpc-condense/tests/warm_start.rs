@@ -111,6 +111,7 @@ fn spec() -> MpcSpec {
         input_upper: vec![1.0],
         delta_lower: vec![f64::NEG_INFINITY],
         delta_upper: vec![f64::INFINITY],
+        general: Default::default(),
     }
 }
 

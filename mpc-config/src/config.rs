@@ -420,6 +420,7 @@ impl MpcConfig {
             input_upper,
             delta_lower: rate_lower.iter().map(|r| r * dt).collect(),
             delta_upper: rate_upper.iter().map(|r| r * dt).collect(),
+            general: Default::default(),
         };
         spec.validate(nx, nu)?;
         Ok((spec, dt))

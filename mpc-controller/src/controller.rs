@@ -1201,12 +1201,7 @@ fn build_solver(
 ) -> Result<Box<dyn MpcSolver>, ControllerError> {
     let solver = builder.build(Arc::clone(model), config)?;
     let dims = solver.dims();
-    let expected = MpcDims {
-        nx: config.nx(),
-        nu: config.nu(),
-        horizon: config.spec.horizon,
-        n_soft: config.spec.n_soft(),
-    };
+    let expected = config.spec.dims(config.nx(), config.nu());
     if dims != expected {
         return Err(SolverError::InvalidData(format!(
             "the solver was built with sizes {dims:?}, the configuration needs {expected:?}"

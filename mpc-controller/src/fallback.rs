@@ -206,6 +206,7 @@ mod tests {
             // 10 N·m/s · dt = 0.01 s; the second input has no rate limit.
             delta_lower: vec![-0.1, f64::NEG_INFINITY],
             delta_upper: vec![0.1, f64::INFINITY],
+            general: Default::default(),
         }
     }
 

@@ -7,6 +7,8 @@
 //!   and the LTI / LTV models most users need;
 //! - [`mpc`]: the MPC problem ([`mpc::MpcSpec`]: weights, bounds, horizon, terminal cost) with
 //!   its exact cost convention, and the [`mpc::MpcSolver`] trait the controller talks to;
+//! - [`terms`]: the general terms of the problem (output cost with full weights, general
+//!   rows, terminal set, soft rows with their own penalties);
 //! - [`qp`]: the QP a formulation hands to a backend ([`qp::QpProblem`], CSC matrices);
 //! - [`pattern`]: which bounds are finite, fixed at setup and checked on every bound update;
 //! - [`kkt`]: KKT residuals of a primal-dual point (backends' residuals, tests of the duals);
@@ -38,6 +40,7 @@ pub mod mpc;
 pub mod pattern;
 pub mod qp;
 pub mod solver;
+pub mod terms;
 
 pub use error::{ConfigError, ModelError, SolverError};
 

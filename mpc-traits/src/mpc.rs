@@ -29,6 +29,7 @@
 
 use crate::error::{ConfigError, SolverError};
 use crate::solver::SolveInfo;
+pub use crate::terms::GeneralTerms;
 use std::time::Duration;
 
 /// Diagonal weights; the live-retunable part of the problem.
@@ -129,6 +130,10 @@ pub struct MpcSpec {
     pub delta_lower: Vec<f64>,
     /// Upper bound of `u_k − u_{k−1}` per prediction step (length nu; `rate·dt`).
     pub delta_upper: Vec<f64>,
+    /// The general terms ([`crate::terms`]): an output cost with full weights, general rows,
+    /// a terminal set, a full rate weight, soft rows. `GeneralTerms::default()` (none) is
+    /// the problem above alone.
+    pub general: GeneralTerms,
 }
 
 fn check_interval(
@@ -167,9 +172,46 @@ fn check_interval(
 }
 
 impl MpcSpec {
-    /// Number of soft indices (slacks per step).
+    /// Slacks per step: one per soft state index ([`soft_indices`](Self::soft_indices)),
+    /// then one per soft general row ([`GeneralTerms::soft_rows`]).
     pub fn n_soft(&self) -> usize {
-        self.soft_indices.len()
+        self.soft_indices.len() + self.general.soft_rows().len()
+    }
+
+    /// Slacks of the soft terminal rows ([`GeneralTerms::soft_terminal_rows`]), after the
+    /// `N · n_soft` per-step slacks.
+    pub fn n_soft_terminal(&self) -> usize {
+        self.general.soft_terminal_rows().len()
+    }
+
+    /// Reference values per step: `nx` (a state), or the output-space dimension of the
+    /// output cost ([`crate::terms::ReferenceSpace`]).
+    pub fn reference_dim(&self, nx: usize) -> usize {
+        self.general
+            .output
+            .as_ref()
+            .map_or(nx, |o| o.reference_dim(nx))
+    }
+
+    /// True when the diagonal state weight and `P_N` track the reference (a state-space
+    /// reference); false when the reference is in output space and they weigh `x` itself.
+    pub fn state_tracks_reference(&self) -> bool {
+        !matches!(
+            self.general.output.as_ref().map(|o| o.reference),
+            Some(crate::terms::ReferenceSpace::Outputs { .. })
+        )
+    }
+
+    /// The sizes of this problem for a model of `nx` states and `nu` inputs.
+    pub fn dims(&self, nx: usize, nu: usize) -> MpcDims {
+        MpcDims {
+            nx,
+            nu,
+            horizon: self.horizon,
+            n_soft: self.n_soft(),
+            n_soft_terminal: self.n_soft_terminal(),
+            reference_dim: self.reference_dim(nx),
+        }
     }
 
     /// Bounds of `u_k[j] − u_{k−1}[j]`: `[Δ_lo, Δ_hi]` between prediction steps (`k ≥ 1`),
@@ -192,6 +234,7 @@ impl MpcSpec {
     /// #     input_upper: vec![3.0],
     /// #     delta_lower: vec![-0.1], // 10 N·m/s · dt = 0.01 s
     /// #     delta_upper: vec![0.1],
+    /// #     general: Default::default(),
     /// # };
     /// // A 1 kHz loop with dt = 0.01: the first change may be 10 N·m/s · 1 ms.
     /// let (lo, hi) = spec.rate_interval(0, 0, 0.1);
@@ -215,7 +258,8 @@ impl MpcSpec {
         self.weights.validate(nx, nu)?;
         self.validate_bounds(nx, nu)?;
         self.validate_soft_indices(nx)?;
-        self.validate_penalties()
+        self.validate_penalties()?;
+        self.general.validate(nx, nu, self.horizon)
     }
 
     /// The state, input and rate intervals: lengths, order, rates containing 0, finite inputs.
@@ -323,6 +367,17 @@ pub struct MpcDims {
     pub horizon: usize,
     /// Slacks per step.
     pub n_soft: usize,
+    /// Slacks of the soft terminal rows (once, after the per-step ones).
+    pub n_soft_terminal: usize,
+    /// Reference values per step (`nx`, or the output-space dimension).
+    pub reference_dim: usize,
+}
+
+impl MpcDims {
+    /// Length of [`MpcSolver::slacks`]: `N · n_soft + n_soft_terminal`.
+    pub fn slack_len(&self) -> usize {
+        self.horizon * self.n_soft + self.n_soft_terminal
+    }
 }
 
 /// The per-cycle data.
@@ -330,9 +385,10 @@ pub struct MpcDims {
 pub struct MpcInput<'a> {
     /// Measured state, length nx.
     pub x0: &'a [f64],
-    /// Either one setpoint (nx values, used for every step) or a trajectory `r₁ … r_N`
-    /// (N·nx values, step-major), `r_k` for the prediction grid's time `t_k` (`t₁ = T`, then
-    /// steps of `dt`; docs/formulation.md).
+    /// Either one setpoint (`reference_dim` values, used for every step: `nx` for a state,
+    /// or the output-space dimension with an output cost) or a trajectory `r₁ … r_N`
+    /// (N·reference_dim values, step-major), `r_k` for the prediction grid's time `t_k`
+    /// (`t₁ = T`, then steps of `dt`; docs/formulation.md).
     pub reference: &'a [f64],
     /// Last applied input `u₋₁`, length nu.
     pub u_prev: &'a [f64],
@@ -364,9 +420,10 @@ impl MpcInput<'_> {
         (self.first_step_scale + 0.5).floor() as usize
     }
 
-    /// Writes the reference of every step `r₁ … r_N` into `out` (`horizon · nx` values): the
-    /// trajectory as given, or — for a single setpoint, or with `preview` off — its first `nx`
-    /// values repeated. The one expansion every MPC solver uses. No allocation.
+    /// Writes the reference of every step `r₁ … r_N` into `out` (`horizon · dim` values, `dim`
+    /// = [`MpcDims::reference_dim`]): the trajectory as given, or — for a single setpoint, or
+    /// with `preview` off — its first `dim` values repeated. The one expansion every MPC
+    /// solver uses. No allocation.
     pub fn expand_reference(&self, nx: usize, preview: bool, out: &mut [f64]) {
         let r = self.reference;
         if r.len() == nx || !preview {
@@ -391,9 +448,13 @@ impl MpcInput<'_> {
         if self.u_prev.len() != dims.nu {
             return Err(d("u_prev", dims.nu, self.u_prev.len()));
         }
-        let r = self.reference.len();
-        if r != dims.nx && r != dims.nx * dims.horizon {
-            return Err(d("reference (nx or N·nx)", dims.nx * dims.horizon, r));
+        let (r, dim) = (self.reference.len(), dims.reference_dim);
+        if r != dim && r != dim * dims.horizon {
+            return Err(d(
+                "reference (one setpoint of reference_dim values, or N of them)",
+                dim * dims.horizon,
+                r,
+            ));
         }
         for (what, v) in [
             ("x0", self.x0),
@@ -488,7 +549,8 @@ pub trait MpcSolver: Send {
     fn solve(&mut self, input: &MpcInput<'_>) -> Result<MpcOutcome, SolverError>;
     /// The planned inputs `u₀ … u_{N−1}` of the last solve (nu·N, step-major).
     fn inputs(&self) -> &[f64];
-    /// The slacks of the last solve (n_soft·N, step-major).
+    /// The slacks of the last solve: `N · n_soft` step-major, then the `n_soft_terminal`
+    /// terminal ones ([`MpcDims::slack_len`]).
     fn slacks(&self) -> &[f64];
     /// Predicted states `x₁ … x_N` of the last solve (nx·N, step-major).
     fn predicted_states(&self) -> &[f64];

@@ -79,6 +79,7 @@ mod tests {
             input_upper: vec![1.0; 2],
             delta_lower: vec![-0.1; 2],
             delta_upper: vec![0.1; 2],
+            general: Default::default(),
         }
     }
 

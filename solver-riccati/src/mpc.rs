@@ -107,6 +107,13 @@ impl RiccatiMpc {
     ) -> Result<Self, BuildError> {
         let (nx, nu, h) = (model.nx(), model.nu(), spec.horizon);
         spec.validate(nx, nu)?;
+        if !spec.general.is_empty() {
+            return Err(mpc_traits::error::ConfigError::new(
+                "general",
+                "the riccati solver does not take general terms yet",
+            )
+            .into());
+        }
         let staged = GridModel::for_build(model.as_ref(), grid, time_varying)?;
         let mut terminal = vec![0.0; nx * nx];
         terminal_rows(model.as_ref(), spec, &spec.weights, &mut terminal)?;
@@ -121,12 +128,7 @@ impl RiccatiMpc {
         let cap = Engine::capacity(&cons);
         let cons_len = cons.len();
         let mut s = Self {
-            dims: MpcDims {
-                nx,
-                nu,
-                horizon: h,
-                n_soft: spec.n_soft(),
-            },
+            dims: spec.dims(nx, nu),
             limits: Limits {
                 primal_tol: settings.eps_abs,
                 max_iter: settings.max_iter,
@@ -545,6 +547,7 @@ mod tests {
             input_upper: vec![1.0, 1.5],
             delta_lower: vec![-0.4, -0.6],
             delta_upper: vec![0.4, 0.6],
+            general: Default::default(),
         }
     }
 

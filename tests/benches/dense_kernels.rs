@@ -119,6 +119,7 @@ fn spec_for(nx: usize, n: usize) -> MpcSpec {
         input_upper: vec![150.0; nu],
         delta_lower: vec![f64::NEG_INFINITY; nu],
         delta_upper: vec![f64::INFINITY; nu],
+        general: Default::default(),
     }
 }
 

@@ -71,6 +71,7 @@ fn arm_spec(joints: usize, n: usize) -> MpcSpec {
         input_upper: vec![150.0; joints],
         delta_lower: vec![-10.0; joints],
         delta_upper: vec![10.0; joints],
+        general: Default::default(),
     }
 }
 

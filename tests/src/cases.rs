@@ -62,6 +62,7 @@ pub fn random_case(seed: u64, nx: usize, nu: usize, n: usize, terminal: u8) -> C
         input_upper: umax.clone(),
         delta_lower: rate.iter().map(|r| -r).collect(),
         delta_upper: rate,
+        general: Default::default(),
     };
     Case {
         x0: hi.iter().map(|h| g.range(-0.6, 0.6) * h).collect(),

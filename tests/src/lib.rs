@@ -92,6 +92,7 @@ pub fn rrbot_spec(n: usize, dt: f64, terminal: TerminalCost) -> MpcSpec {
         input_upper: vec![3.0, 3.0],
         delta_lower: vec![-10.0 * dt, -10.0 * dt],
         delta_upper: vec![10.0 * dt, 10.0 * dt],
+        general: Default::default(),
     }
 }
 

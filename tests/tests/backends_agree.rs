@@ -126,6 +126,7 @@ proptest! {
             input_upper: vec![0.1],
             delta_lower: vec![f64::NEG_INFINITY],
             delta_upper: vec![f64::INFINITY],
+            general: Default::default(),
         };
         // x₁ = 0.99 + dt·v0 ± dt²·0.05 > 1.
         let c = Case { model, spec, x0: vec![0.99, v0], reference: vec![0.0, 0.0], u_prev: vec![0.0], first_step_scale: 1.0 };

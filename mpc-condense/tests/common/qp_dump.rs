@@ -57,6 +57,7 @@ pub fn spec() -> MpcSpec {
         input_upper: vec![20.0, 15.0],
         delta_lower: vec![-0.5, f64::NEG_INFINITY],
         delta_upper: vec![0.5, f64::INFINITY],
+        general: Default::default(),
     }
 }
 

@@ -81,12 +81,7 @@ pub struct MockSolver {
 
 impl MockSolver {
     pub fn new(config: &MpcConfig, control: Arc<MockControl>) -> Self {
-        let dims = MpcDims {
-            nx: config.nx(),
-            nu: config.nu(),
-            horizon: config.spec.horizon,
-            n_soft: config.spec.n_soft(),
-        };
+        let dims = config.spec.dims(config.nx(), config.nu());
         Self {
             dims,
             weights: config.spec.weights.clone(),
