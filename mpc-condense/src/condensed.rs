@@ -51,7 +51,10 @@ use mpc_traits::mpc::{MpcDims, MpcSpec, Weights};
 use mpc_traits::qp::{CscMatrix, QpProblem};
 use nalgebra::{DMatrix, DVector};
 
+mod general;
 mod recondense;
+
+use general::CondensedGeneral;
 
 /// The condensed QP and everything needed to refresh it cheaply.
 #[derive(Debug, Clone)]
@@ -79,6 +82,8 @@ pub struct CondensedQp {
     /// Storage for [`update_model`](Self::update_model); `None` for a formulation built for
     /// a fixed model.
     ltv: Option<Box<recondense::Scratch>>,
+    /// The general terms ([`general`]); `None` without any.
+    general: Option<Box<CondensedGeneral>>,
 }
 
 /// Dense first-difference operator `D` (nu·N square).
@@ -153,9 +158,10 @@ fn constraint_matrix(
     rows: &BlockLayout,
     dims: MpcDims,
     structural: bool,
+    general_rows: impl FnOnce(&mut DMatrix<f64>),
 ) -> CscMatrix {
     let (nx, nu, n, ns) = (dims.nx, dims.nu, dims.horizon, dims.n_soft);
-    let (m, nz) = (rows.len(), nu * n + ns * n);
+    let (m, nz) = (rows.len(), nu * n + dims.slack_len());
     let mut a = DMatrix::zeros(m, nz);
     for k in 0..n {
         for (r, row) in state_rows.iter().enumerate() {
@@ -178,6 +184,7 @@ fn constraint_matrix(
             }
         }
     }
+    general_rows(&mut a);
     let state_end = rows.blocks()[0].end();
     let per_step = state_rows.len().max(1);
     let in_gamma = |r: usize, c: usize| r < state_end && c < nu * (r / per_step + 1);
@@ -208,11 +215,14 @@ fn variable_bounds(spec: &MpcSpec, nz: usize, nu: usize, n: usize) -> (Vec<f64>,
     (lb, ub)
 }
 
-/// `q` before the first refresh: zero on U, `ρ₁` on ε.
+/// `q` before the first refresh: zero on U, each slack's L1 weight on ε.
 fn linear_cost_template(spec: &MpcSpec, nz: usize, nuu: usize) -> Vec<f64> {
     let mut q = vec![0.0; nz];
-    for v in q.iter_mut().skip(nuu) {
-        *v = spec.slack.rho1;
+    for (v, (l1, _)) in q[nuu..]
+        .iter_mut()
+        .zip(crate::general::slack_penalties_in_order(spec))
+    {
+        *v = l1;
     }
     q
 }
@@ -255,10 +265,12 @@ impl CondensedQp {
     ) -> Result<Self, ConfigError> {
         let (nx, nu, n) = (model.nx(), model.nu(), spec.horizon);
         spec.validate(nx, nu)?;
-        if !spec.general.is_empty() {
+        if time_varying && !spec.general.is_empty() {
             return Err(ConfigError::new(
-                "general",
-                "not taken by this formulation yet",
+                "formulation",
+                "the condensed formulation takes general terms (outputs, general rows, a \
+                 terminal set, a full rate weight) with a fixed prediction model only; use \
+                 `formulation: sparse` or the riccati solver with a time-varying one",
             ));
         }
         let staged = GridModel::for_build(model, grid, time_varying)?;
@@ -266,20 +278,45 @@ impl CondensedQp {
         let dims = spec.dims(nx, nu);
 
         let (phi, gamma, w) = prediction_matrices(&staged, n);
+        let general_terms = (!spec.general.is_empty())
+            .then(|| Box::new(CondensedGeneral::new(spec, &grid, &gamma, dims)));
         let mut vars = BlockLayout::new();
         vars.push(nu, n);
         vars.push(ns, n);
+        if dims.n_soft_terminal > 0 {
+            vars.push(dims.n_soft_terminal, 1);
+        }
         let state_rows = state_rows_per_step(spec, true);
         let rate_inputs = rate_inputs(spec);
         let mut rows = BlockLayout::new();
         rows.push(state_rows.len(), n);
         rows.push(rate_inputs.len(), n);
+        if let Some(g) = &general_terms {
+            rows.push(g.rows.stage.len(), n);
+            rows.push(g.rows.terminal.len(), 1);
+        }
         let nuu = nu * n;
         let (lb, ub) = variable_bounds(spec, vars.len(), nu, n);
+        let write_general = |a: &mut DMatrix<f64>| {
+            if let Some(g) = &general_terms {
+                let b = rows.blocks();
+                let starts = (b[2].start, b[3].start);
+                let slack_starts = (nuu, nuu + ns * n);
+                g.write_rows(spec, &gamma, dims, a, starts, slack_starts);
+            }
+        };
         let problem = QpProblem {
             p: hessian_pattern(vars.len(), nuu),
             q: linear_cost_template(spec, vars.len(), nuu),
-            a: constraint_matrix(&gamma, &state_rows, &rate_inputs, &rows, dims, time_varying),
+            a: constraint_matrix(
+                &gamma,
+                &state_rows,
+                &rate_inputs,
+                &rows,
+                dims,
+                time_varying,
+                write_general,
+            ),
             l: vec![0.0; rows.len()],
             u: vec![0.0; rows.len()],
             lb,
@@ -304,6 +341,7 @@ impl CondensedQp {
             q_u: DVector::zeros(nuu),
             constant: 0.0,
             ltv: None,
+            general: general_terms,
         };
         if time_varying {
             qp.ltv = Some(Box::new(recondense::Scratch::new(&qp)));
@@ -314,7 +352,7 @@ impl CondensedQp {
         // Row bounds for a zero state so that the problem is valid before the first refresh.
         let zeros_x = vec![0.0; nx];
         let zeros_u = vec![0.0; nu];
-        let r0 = vec![0.0; nx * n];
+        let r0 = vec![0.0; dims.reference_dim * n];
         qp.refresh(&zeros_x, &r0, &zeros_u, 1.0);
         Ok(qp)
     }
@@ -373,12 +411,7 @@ impl CondensedQp {
         weights: &Weights,
         out: &mut [f64],
     ) -> Result<(), ConfigError> {
-        let (nx, nu, n, ns) = (
-            self.dims.nx,
-            self.dims.nu,
-            self.dims.horizon,
-            self.dims.n_soft,
-        );
+        let (nx, nu, n) = (self.dims.nx, self.dims.nu, self.dims.horizon);
         weights.validate(nx, nu)?;
         let terminal = terminal_weight(model, n, self.spec.terminal, weights)?;
         let mut qbar = DMatrix::zeros(nx * n, nx * n);
@@ -414,13 +447,16 @@ impl CondensedQp {
                 0.0
             }
         });
-        let h_uu = (&g * &self.gamma) + (rbar + d.transpose() * sbar * &d) * 2.0;
-        let nz = nu * n + ns * n;
+        let mut h_uu = (&g * &self.gamma) + (rbar + d.transpose() * sbar * &d) * 2.0;
+        if let Some(general) = &self.general {
+            h_uu += &general.hessian;
+        }
+        let nz = nu * n + self.dims.slack_len();
         let mut h = DMatrix::zeros(nz, nz);
         h.view_mut((0, 0), (nu * n, nu * n))
             .copy_from(&((&h_uu + h_uu.transpose()) * 0.5));
-        for i in nu * n..nz {
-            h[(i, i)] = 2.0 * self.spec.slack.rho2;
+        for (i, (_, l2)) in (nu * n..nz).zip(crate::general::slack_penalties_in_order(&self.spec)) {
+            h[(i, i)] = 2.0 * l2;
         }
         let mut p = self.problem.p.clone();
         fill_values_from_dense(&mut p, &h);
@@ -469,8 +505,13 @@ impl CondensedQp {
                 }
             }
         }
-        for r in 0..nx * n {
-            self.dev[r] = self.free[r] - reference[r];
+        if self.spec.state_tracks_reference() {
+            for r in 0..nx * n {
+                self.dev[r] = self.free[r] - reference[r];
+            }
+        } else {
+            // An output-space reference: the diagonal weights weigh x itself.
+            self.dev.copy_from(&self.free);
         }
         // q_U = G d − 2 [S₀ u_prev; 0], S₀ the first move's weight.
         let s0 = self.grid.move_weight_scale(0);
@@ -495,6 +536,14 @@ impl CondensedQp {
         }
         for j in 0..nu {
             c += self.spec.weights.s[j] * s0 * u_prev[j] * u_prev[j];
+        }
+        if let Some(general) = &mut self.general {
+            c += general.add_linear(&self.free, reference, u_prev, &mut self.q_u, self.dims);
+            self.problem.q[..nu * n].copy_from_slice(self.q_u.as_slice());
+            let b = self.rows.blocks();
+            let starts = (b[2].start, b[3].start);
+            let (l, u) = (&mut self.problem.l, &mut self.problem.u);
+            general.write_bounds(&self.spec, &self.free, self.dims, starts, l, u);
         }
         self.constant = c;
         // Row bounds.
@@ -538,9 +587,9 @@ impl CondensedQp {
         0..self.dims.nu * self.dims.horizon
     }
 
-    /// Index range of `ε` in `z`.
+    /// Index range of `ε` in `z` (the per-step slacks, then the terminal ones).
     pub fn slack_range(&self) -> std::ops::Range<usize> {
         let s = self.dims.nu * self.dims.horizon;
-        s..s + self.dims.n_soft * self.dims.horizon
+        s..s + self.dims.slack_len()
     }
 }

@@ -122,6 +122,18 @@ pub enum RowSide {
     SoftUpper(usize),
 }
 
+impl RowSide {
+    /// The slack and its coefficient in the row: `+1` on a soft lower side, `−1` on an
+    /// upper side; `None` on a hard row.
+    pub fn slack(self) -> Option<(usize, f64)> {
+        match self {
+            RowSide::Hard => None,
+            RowSide::SoftLower(e) => Some((e, 1.0)),
+            RowSide::SoftUpper(e) => Some((e, -1.0)),
+        }
+    }
+}
+
 /// One QP row made from a general (or terminal) row.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct GeneralRow {
@@ -232,6 +244,17 @@ pub fn slack_penalties(spec: &MpcSpec) -> (Vec<(f64, f64)>, Vec<(f64, f64)>) {
         .iter()
         .map(|s| (s.l1, s.l2));
     (state.chain(rows).collect(), terminal.collect())
+}
+
+/// `(l1, l2)` of every slack in the order of the slack vector ([`MpcSolver::slacks`]):
+/// step-major, then the terminal ones.
+///
+/// [`MpcSolver::slacks`]: mpc_traits::mpc::MpcSolver::slacks
+pub fn slack_penalties_in_order(spec: &MpcSpec) -> Vec<(f64, f64)> {
+    let (per_step, terminal) = slack_penalties(spec);
+    let mut all: Vec<_> = (0..spec.horizon).flat_map(|_| per_step.clone()).collect();
+    all.extend(terminal);
+    all
 }
 
 #[cfg(test)]

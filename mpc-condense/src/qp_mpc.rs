@@ -145,14 +145,14 @@ impl QpMpc {
             }));
         }
         let dims = formulation.dims();
-        let (nx, nu, h, ns) = (dims.nx, dims.nu, dims.horizon, dims.n_soft);
+        let (nx, nu, h) = (dims.nx, dims.nu, dims.horizon);
         Ok(Self {
             model,
             solver,
             weights: spec.weights.clone(),
             reference_preview: true,
             dims,
-            reference: vec![0.0; nx * h],
+            reference: vec![0.0; dims.reference_dim * h],
             z_prev: vec![0.0; n],
             yb_prev: vec![0.0; n],
             yr_prev: vec![0.0; m],
@@ -160,7 +160,7 @@ impl QpMpc {
             yb_warm: vec![0.0; n],
             yr_warm: vec![0.0; m],
             inputs: vec![0.0; nu * h],
-            slacks: vec![0.0; ns * h],
+            slacks: vec![0.0; dims.slack_len()],
             states: vec![0.0; nx * h],
             offset: vec![0.0; nu],
             lb_shifted: p.lb.clone(),
@@ -259,7 +259,8 @@ impl MpcSolver for QpMpc {
     fn solve(&mut self, input: &MpcInput<'_>) -> Result<MpcOutcome, SolverError> {
         input.validate(self.dims)?;
         let t0 = Instant::now();
-        input.expand_reference(self.dims.nx, self.reference_preview, &mut self.reference);
+        let dim = self.dims.reference_dim;
+        input.expand_reference(dim, self.reference_preview, &mut self.reference);
         self.formulation.refresh(
             input.x0,
             &self.reference,

@@ -33,6 +33,10 @@ use mpc_traits::mpc::{MpcDims, MpcSpec, Weights};
 use mpc_traits::qp::{CscMatrix, QpProblem};
 use nalgebra::{DMatrix, DVector};
 
+mod general;
+
+use general::SparseGeneral;
+
 /// The sparse QP and what is needed to refresh it.
 #[derive(Debug, Clone)]
 pub struct SparseQp {
@@ -53,6 +57,8 @@ pub struct SparseQp {
     /// For a model that changes ([`SparseQp::time_varying`]): where each stored entry of `A`
     /// comes from in the stage matrices.
     a_sources: Option<Vec<ModelEntry>>,
+    /// The general terms ([`general`]); `None` without any.
+    general: Option<Box<SparseGeneral>>,
 }
 
 /// The origin of a stored entry of the constraint matrix.
@@ -87,18 +93,25 @@ impl VarIndex {
     fn e(&self, k: usize, s: usize) -> usize {
         self.e.start + k * self.dims.n_soft + s
     }
+    /// The terminal slack `s` (after the per-step ones).
+    fn et(&self, s: usize) -> usize {
+        self.e.end() + s
+    }
 }
 
-/// The three row blocks: dynamics, soft state rows, rate rows.
+/// The row blocks: dynamics, soft state rows, rate rows, and with general terms the general
+/// rows of every step and the terminal rows.
 struct RowBlocks {
     dynamics: Block,
     soft: Block,
     rate: Block,
+    general: Option<(Block, Block)>,
 }
 
 /// The constraint matrix (`m` rows) of the module docs, with exactly the structurally set
 /// entries kept (zeros of `A_k`, `B_k` left out), so the pattern is fixed by the model — or,
 /// with `structural`, every entry of `A_k` and `B_k`, for a model that changes.
+#[allow(clippy::too_many_arguments)]
 fn constraint_matrix(
     staged: &GridModel<'_>,
     soft_rows: &[StateRow],
@@ -107,9 +120,10 @@ fn constraint_matrix(
     rb: &RowBlocks,
     m: usize,
     structural: bool,
+    general_rows: impl FnOnce(&mut dyn FnMut(usize, usize, f64)),
 ) -> CscMatrix {
     let (nx, nu, n) = (idx.dims.nx, idx.dims.nu, idx.dims.horizon);
-    let nz = idx.e.end();
+    let nz = idx.et(idx.dims.n_soft_terminal);
     let mut a = DMatrix::zeros(m, nz);
     let mut keep = vec![false; m * nz];
     let mut set = |a: &mut DMatrix<f64>, r: usize, c: usize, v: f64| {
@@ -151,7 +165,50 @@ fn constraint_matrix(
             }
         }
     }
+    general_rows(&mut |r, c, v| set(&mut a, r, c, v));
     CscMatrix::from_fn_pattern(m, nz, |r, c| keep[c * m + r], |r, c| a[(r, c)])
+}
+
+/// The general and terminal rows' coefficients (`G_k` on `x_{k+1}`, `H_k` on `u_k`, `G_N` on
+/// `x_N`, `±1` on a soft row's slack), through `set(row, column, value)`.
+fn write_general_rows(
+    spec: &MpcSpec,
+    general: &SparseGeneral,
+    idx: &VarIndex,
+    (stage, terminal): (Block, Block),
+    set: &mut dyn FnMut(usize, usize, f64),
+) {
+    let (nx, nu, n) = (idx.dims.nx, idx.dims.nu, idx.dims.horizon);
+    if let Some(g) = &spec.general.rows {
+        let per = general.rows.stage.len();
+        for k in 0..n {
+            for (r, row) in general.rows.stage.iter().enumerate() {
+                let ri = stage.start + k * per + r;
+                for i in 0..nx {
+                    set(ri, idx.x(k, i), g.g.at(k)[(row.row, i)]);
+                }
+                if let Some(h) = &g.h {
+                    for j in 0..nu {
+                        set(ri, idx.u(k, j), h.at(k)[(row.row, j)]);
+                    }
+                }
+                if let Some((e, v)) = row.side.slack() {
+                    set(ri, idx.e(k, e), v);
+                }
+            }
+        }
+    }
+    if let Some(t) = &spec.general.terminal_set {
+        for (r, row) in general.rows.terminal.iter().enumerate() {
+            let ri = terminal.start + r;
+            for i in 0..nx {
+                set(ri, idx.x(n - 1, i), t.g[(row.row, i)]);
+            }
+            if let Some((e, v)) = row.side.slack() {
+                set(ri, idx.et(e), v);
+            }
+        }
+    }
 }
 
 /// Where each stored entry of `a` (the dynamics rows of the module docs) comes from in the
@@ -184,7 +241,10 @@ fn model_entries(a: &CscMatrix, idx: &VarIndex, rb: &RowBlocks) -> Vec<ModelEntr
 
 /// Hessian pattern (values filled by the weights): U entries of the same input in the same or
 /// adjacent steps; X diagonal plus the full last block (P_N); ε diagonal.
-fn hessian_pattern(idx: &VarIndex, nz: usize) -> CscMatrix {
+///
+/// With `full` (general terms present) also every pair of inputs of the same or adjacent
+/// steps, the full block of each state, and each state block with the inputs of its stage.
+fn hessian_pattern(idx: &VarIndex, nz: usize, full: bool) -> CscMatrix {
     let (nx, nu, n) = (idx.dims.nx, idx.dims.nu, idx.dims.horizon);
     let (xb, eb) = (idx.x, idx.e);
     let p_keep = |r: usize, c: usize| {
@@ -193,9 +253,12 @@ fn hessian_pattern(idx: &VarIndex, nz: usize) -> CscMatrix {
         }
         if c < xb.start {
             let (kr, jr, kc, jc) = (r / nu, r % nu, c / nu, c % nu);
-            jr == jc && kc - kr <= 1
+            (jr == jc || full) && kc - kr <= 1
         } else if c < eb.start {
-            r == c || (r >= xb.start + (n - 1) * nx)
+            let kc = (c - xb.start) / nx;
+            let same_block = r >= xb.start && (r - xb.start) / nx == kc;
+            let own_inputs = r < xb.start && r / nu == kc;
+            r == c || (r >= xb.start + (n - 1) * nx) || (full && (same_block || own_inputs))
         } else {
             r == c
         }
@@ -222,6 +285,9 @@ fn variable_bounds(spec: &MpcSpec, idx: &VarIndex, nz: usize) -> (Vec<f64>, Vec<
         for s in 0..ns {
             lb[idx.e(k, s)] = 0.0;
         }
+    }
+    for s in 0..idx.dims.n_soft_terminal {
+        lb[idx.et(s)] = 0.0;
     }
     (lb, ub)
 }
@@ -262,15 +328,11 @@ impl SparseQp {
     ) -> Result<Self, ConfigError> {
         let (nx, nu, n) = (model.nx(), model.nu(), spec.horizon);
         spec.validate(nx, nu)?;
-        if !spec.general.is_empty() {
-            return Err(ConfigError::new(
-                "general",
-                "not taken by this formulation yet",
-            ));
-        }
         let staged = GridModel::for_build(model, grid, time_varying)?;
         let ns = spec.n_soft();
         let dims = spec.dims(nx, nu);
+        let general_terms =
+            (!spec.general.is_empty()).then(|| Box::new(SparseGeneral::new(spec, &grid, dims)));
         let mut vars = BlockLayout::new();
         let idx = VarIndex {
             u: vars.push(nu, n),
@@ -278,6 +340,9 @@ impl SparseQp {
             e: vars.push(ns, n),
             dims,
         };
+        if dims.n_soft_terminal > 0 {
+            vars.push(dims.n_soft_terminal, 1);
+        }
         let soft_rows = state_rows_per_step(spec, false);
         let rate_inputs = rate_inputs(spec);
         let mut rows = BlockLayout::new();
@@ -285,8 +350,19 @@ impl SparseQp {
             dynamics: rows.push(nx, n),
             soft: rows.push(soft_rows.len(), n),
             rate: rows.push(rate_inputs.len(), n),
+            general: general_terms.as_ref().map(|g| {
+                (
+                    rows.push(g.rows.stage.len(), n),
+                    rows.push(g.rows.terminal.len(), 1),
+                )
+            }),
         };
         let m = rows.len();
+        let write_general = |set: &mut dyn FnMut(usize, usize, f64)| {
+            if let (Some(g), Some(blocks)) = (&general_terms, row_blocks.general) {
+                write_general_rows(spec, g, &idx, blocks, set);
+            }
+        };
         let a_csc = constraint_matrix(
             &staged,
             &soft_rows,
@@ -295,12 +371,14 @@ impl SparseQp {
             &row_blocks,
             m,
             time_varying,
+            write_general,
         );
         let a_sources = time_varying.then(|| model_entries(&a_csc, &idx, &row_blocks));
         let (lb, ub) = variable_bounds(spec, &idx, vars.len());
         let mut q = vec![0.0; vars.len()];
-        for v in &mut q[idx.e.start..] {
-            *v = spec.slack.rho1;
+        let penalties = crate::general::slack_penalties_in_order(spec);
+        for (v, (l1, _)) in q[idx.e.start..].iter_mut().zip(penalties) {
+            *v = l1;
         }
         let st0 = staged.stage(0);
         let mut qp = Self {
@@ -313,7 +391,7 @@ impl SparseQp {
             soft_rows,
             rate_inputs,
             problem: QpProblem {
-                p: hessian_pattern(&idx, vars.len()),
+                p: hessian_pattern(&idx, vars.len(), general_terms.is_some()),
                 q,
                 a: a_csc,
                 l: vec![0.0; m],
@@ -325,12 +403,14 @@ impl SparseQp {
             rows,
             constant: 0.0,
             a_sources,
+            general: general_terms,
         };
         qp.write_fixed_row_bounds(&staged, &row_blocks);
         let mut data = vec![0.0; qp.weight_data_len()];
         qp.prepare_weights(model, &spec.weights, &mut data)?;
         qp.apply_weights(&data);
-        qp.refresh(&vec![0.0; nx], &vec![0.0; nx * n], &vec![0.0; nu], 1.0);
+        let r0 = vec![0.0; dims.reference_dim * n];
+        qp.refresh(&vec![0.0; nx], &r0, &vec![0.0; nu], 1.0);
         Ok(qp)
     }
 
@@ -387,6 +467,19 @@ impl SparseQp {
                 let (l, u) = state_row_bounds(&self.spec, *row, 0.0);
                 self.problem.l[rb.soft.start + k * self.soft_rows.len() + s] = l;
                 self.problem.u[rb.soft.start + k * self.soft_rows.len() + s] = u;
+            }
+        }
+        if let (Some(g), Some((stage, terminal))) = (&self.general, rb.general) {
+            let (l, u) = (&mut self.problem.l, &mut self.problem.u);
+            for k in 0..n {
+                for r in 0..g.rows.stage.len() {
+                    let at = stage.start + k * g.rows.stage.len() + r;
+                    (l[at], u[at]) = g.rows.stage_bounds(&self.spec, k, r, 0.0);
+                }
+            }
+            for r in 0..g.rows.terminal.len() {
+                (l[terminal.start + r], u[terminal.start + r]) =
+                    g.rows.terminal_bounds(&self.spec, r, 0.0);
             }
         }
     }
@@ -464,8 +557,19 @@ impl SparseQp {
                 }
             }
         }
-        for i in self.vars.blocks()[2].start..nz {
-            h[(i, i)] = 2.0 * self.spec.slack.rho2;
+        if let Some(g) = &self.general {
+            let (ub, xb) = (self.vars.blocks()[0].start, self.vars.blocks()[1].start);
+            g.add_hessian(
+                &mut h,
+                &self.grid,
+                self.dims,
+                |k| ub + k * nu,
+                |k| xb + k * nx,
+            );
+        }
+        let penalties = crate::general::slack_penalties_in_order(&self.spec);
+        for (i, (_, l2)) in (self.vars.blocks()[2].start..nz).zip(penalties) {
+            h[(i, i)] = 2.0 * l2;
         }
         let mut p = self.problem.p.clone();
         fill_values_from_dense(&mut p, &h);
@@ -503,9 +607,15 @@ impl SparseQp {
             self.problem.q[j] = -2.0 * (self.spec.weights.s[j] * s0) * u_prev[j];
         }
         let mut c = 0.0;
+        let tracks = self.spec.state_tracks_reference();
         for k in 0..n {
             let scale = self.grid.stage_scale(k);
             for i in 0..nx {
+                if !tracks {
+                    // An output-space reference: the diagonal weights weigh x itself.
+                    self.problem.q[xs + k * nx + i] = 0.0;
+                    continue;
+                }
                 let mut qr = 0.0;
                 for j in 0..nx {
                     let w = &self.spec.weights.q;
@@ -518,6 +628,10 @@ impl SparseQp {
         }
         for j in 0..nu {
             c += self.spec.weights.s[j] * s0 * u_prev[j] * u_prev[j];
+        }
+        if let Some(g) = &self.general {
+            let starts = (self.vars.blocks()[0].start, xs);
+            c += g.add_linear(&mut self.problem.q, reference, u_prev, self.dims, starts);
         }
         self.constant = c;
         // First dynamics block: x₁ − B₀u₀ = A₀x₀ + c₀.
@@ -551,9 +665,9 @@ impl SparseQp {
         let b = self.vars.blocks()[1];
         b.start..b.end()
     }
-    /// Index range of `ε` in `z`.
+    /// Index range of `ε` in `z` (the per-step slacks, then the terminal ones).
     pub fn slack_range(&self) -> std::ops::Range<usize> {
         let b = self.vars.blocks()[2];
-        b.start..b.end()
+        b.start..b.end() + self.dims.n_soft_terminal
     }
 }
