@@ -229,10 +229,13 @@ fn list(rows: usize, soft: &[SoftRow], first_slack: usize) -> Vec<GeneralRow> {
     out
 }
 
+/// A slack's `(l1, l2)`: its cost is `l1·ε + l2·ε²`.
+pub type SlackWeight = (f64, f64);
+
 /// The L1 and L2 weights of every slack: `(per step, terminal)`, each a list of `(l1, l2)`
 /// in slack order — the soft state indices with `spec.slack`, then the soft general rows,
 /// and the soft terminal rows with their own.
-pub fn slack_penalties(spec: &MpcSpec) -> (Vec<(f64, f64)>, Vec<(f64, f64)>) {
+pub fn slack_penalties(spec: &MpcSpec) -> (Vec<SlackWeight>, Vec<SlackWeight>) {
     let state = spec
         .soft_indices
         .iter()

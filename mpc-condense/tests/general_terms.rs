@@ -4,6 +4,8 @@
 //! simulation (`mpc_traits::terms` docs), for random models, terms, states, references and
 //! points `(U, ε)`.
 
+#![allow(clippy::needless_range_loop)]
+
 use mpc_condense::Formulation;
 use mpc_config::config::FormulationKind;
 use mpc_traits::model::{LtiModel, ModelBase};
