@@ -26,6 +26,7 @@
 
 use crate::error::ConfigError;
 use crate::estimator::EstimatorConfig;
+use crate::general::{general_from_parameters, parameter_of, DefaultPenalty};
 use crate::model::LtiModel;
 use crate::mpc::{MpcSpec, SlackPenalty, TerminalCost, Weights};
 use crate::params::Parameters;
@@ -423,6 +424,19 @@ impl MpcConfig {
             general: Default::default(),
         };
         spec.validate(nx, nu)?;
+        let penalty = DefaultPenalty {
+            l1: spec.slack.rho1,
+            l2: spec.slack.rho2,
+        };
+        let spec = MpcSpec {
+            general: general_from_parameters(p, nx, nu, penalty)?,
+            ..spec
+        };
+        spec.validate(nx, nu)
+            .map_err(|e| match parameter_of(&e.field) {
+                Some(name) => ConfigError::new(name, format!("{} ({})", e.message, e.field)),
+                None => e,
+            })?;
         Ok((spec, dt))
     }
 
@@ -598,6 +612,15 @@ impl MpcConfig {
         };
         if let Some(x0) = &cfg.initial_state {
             cfg.check_initial_state(x0)?;
+        }
+        let output_disturbance = cfg.estimator.as_ref().map(|e| e.disturbance)
+            == Some(crate::estimator::DisturbanceModel::Output);
+        if output_disturbance && !cfg.spec.state_tracks_reference() {
+            return Err(ConfigError::new(
+                "disturbance",
+                "an output disturbance shifts a state reference; with an output-space \
+                 reference (C_data) use `disturbance: input`",
+            ));
         }
         Ok(cfg)
     }

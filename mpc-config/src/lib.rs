@@ -31,6 +31,7 @@ use mpc_traits::{error, model, mpc, solver};
 
 pub mod config;
 pub mod estimator;
+mod general;
 pub mod params;
 
 // The README's example runs as a doctest too, so the crates.io page cannot drift from the API.

@@ -75,9 +75,12 @@ struct Runtime {
     state_interfaces: InterfaceConfiguration,
     command_interfaces: InterfaceConfiguration,
     x: Vec<f64>,
-    /// The reference in force: `reference_len` (nx or N·nx) of N·nx preallocated values.
+    /// The reference in force: `reference_len` (nr or N·nr, nr = `dims.reference_dim`) of
+    /// N·nr preallocated values.
     reference: Vec<f64>,
     reference_len: usize,
+    /// `nx` zeros for the diagnostics' state reference when the reference is in output space.
+    zero_state_reference: Option<Vec<f64>>,
     last_command: Vec<f64>,
     command: Vec<f64>,
     plan: FallbackPlan,
@@ -489,7 +492,12 @@ impl Runtime {
             info.iterations,
             info.status.is_optimal(),
         );
-        d.set_tracking(&self.x, &self.reference[..nx]);
+        // With an output-space reference the state fields track 0 (the zeros kept for it).
+        let state_reference = match &self.zero_state_reference {
+            None => &self.reference[..nx],
+            Some(zeros) => zeros,
+        };
+        d.set_tracking(&self.x, state_reference);
         d.set_control(&self.command);
         if let Some(est) = self.estimator.as_ref() {
             d.set_estimate(
@@ -691,7 +699,8 @@ impl MpcController {
         let relin = relinearization(&mut self.linearizer, &config, solver.as_ref())?;
         let dims = solver.dims();
         let (tune_session, weights_rx) = tuning::channel(solver.tuner(), solver.weights().clone());
-        let (reference_session, reference_rx) = reference::channel(nx, horizon);
+        let nr = config.spec.reference_dim(nx);
+        let (reference_session, reference_rx) = reference::channel(nr, horizon);
         let diagnostics = if estimator.is_some() {
             Diagnostics::with_estimate(nx, nu)
         } else {
@@ -712,8 +721,9 @@ impl MpcController {
             state_interfaces: InterfaceConfiguration::states(&config.joints),
             command_interfaces: InterfaceConfiguration::commands(&config.joints),
             x: vec![0.0; nx],
-            reference: vec![0.0; nx * horizon],
-            reference_len: nx,
+            reference: vec![0.0; nr * horizon],
+            reference_len: nr,
+            zero_state_reference: (!config.spec.state_tracks_reference()).then(|| vec![0.0; nx]),
             last_command: vec![0.0; nu],
             command: vec![0.0; nu],
             plan: FallbackPlan::new(nu, horizon),
@@ -789,8 +799,13 @@ impl MpcController {
         }
         rt.apply_pending_weights();
         rt.reference_rx.update(); // discard a reference written while inactive
-        rt.reference[..nx].copy_from_slice(initial_state);
-        rt.reference_len = nx;
+        hold_reference(
+            &rt.config.spec,
+            initial_state,
+            &rt.last_command,
+            &mut rt.reference,
+        );
+        rt.reference_len = rt.dims.reference_dim;
         rt.x.copy_from_slice(initial_state);
         if let Some(est) = rt.estimator.as_mut() {
             est.reset(initial_state);
@@ -1131,7 +1146,8 @@ impl MpcController {
         self.rt.as_ref().map(|r| r.last_command.as_slice())
     }
 
-    /// The reference in force: nx values (a setpoint) or N·nx (a trajectory).
+    /// The reference in force: `reference_dim` values (a setpoint: nx for a state, the
+    /// output-space dimension with outputs) or N of them (a trajectory).
     pub fn reference(&self) -> Option<&[f64]> {
         self.rt.as_ref().map(|r| &r.reference[..r.reference_len])
     }
@@ -1227,6 +1243,19 @@ fn check_values(what: &'static str, v: &[f64], len: usize) -> Result<(), Control
         });
     }
     Ok(())
+}
+
+/// The reference that holds where the robot is: the state itself, or with an output-space
+/// reference the outputs of stage 0 at it (`C₀ x + D₀ u`). Writes the first
+/// `reference_dim` values of `out`. No allocation.
+fn hold_reference(spec: &mpc_traits::mpc::MpcSpec, x: &[f64], u: &[f64], out: &mut [f64]) {
+    match spec.general.output.as_ref() {
+        Some(o) if !spec.state_tracks_reference() => {
+            let dim = spec.reference_dim(x.len());
+            o.output_at(0, x, u, &mut out[..dim]);
+        }
+        _ => out[..x.len()].copy_from_slice(x),
+    }
 }
 
 fn check_joints(joints: &[String], nx: usize, nu: usize) -> Result<(), ConfigError> {

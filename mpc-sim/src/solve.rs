@@ -153,3 +153,78 @@ pub fn solve_once(
         u_prev: u_prev.to_vec(),
     })
 }
+
+/// The whole plan of one cycle of a user's own discrete model, as `mpc-sim solve --config`
+/// prints it: enough for any independent tool to check it.
+#[derive(Debug, Clone, Serialize)]
+pub struct PlanReport {
+    /// The solver that solved it (its registered name).
+    pub solver: String,
+    /// Typed status (`Solved`, `MaxIterations`, `PrimalInfeasible`, ...).
+    pub status: String,
+    /// True when optimal.
+    pub optimal: bool,
+    /// Iterations.
+    pub iterations: u32,
+    /// The MPC objective: the full cost with constants (docs/formulation.md).
+    pub objective: f64,
+    /// The planned inputs `u₀ … u_{N−1}`, one row per step (N × nu).
+    pub u: Vec<Vec<f64>>,
+    /// The states `x₀ … x_N`, one row per step (N+1 × nx; `x₀` the measured state).
+    pub x: Vec<Vec<f64>>,
+    /// The per-step slacks, one row per step (N × n_soft: the soft state indices, then the
+    /// soft general rows).
+    pub slacks: Vec<Vec<f64>>,
+    /// The slacks of the soft terminal rows.
+    pub terminal_slacks: Vec<f64>,
+    /// The inputs of the cycle, echoed.
+    pub x0: Vec<f64>,
+    /// The reference, echoed (one setpoint of `reference_dim` values, or N of them).
+    pub reference: Vec<f64>,
+    /// `u₋₁`, echoed.
+    pub u_prev: Vec<f64>,
+}
+
+/// Solves one cycle of `config`'s problem with its own model (`A_data`/`B_data`/`c_data`)
+/// from a cold start at `x0`, `reference`, `u_prev` (at the loop rate `1/dt`), with the
+/// solver the configuration names, built as the controller builds it at configure.
+pub fn solve_config(
+    config: &mpc_config::config::MpcConfig,
+    x0: &[f64],
+    reference: &[f64],
+    u_prev: &[f64],
+) -> Result<PlanReport, SolveError> {
+    let model = config.model.clone().ok_or_else(|| {
+        SolveError::Input(SolverError::InvalidData(
+            "the configuration has no model: give A_data and B_data (row-major)".into(),
+        ))
+    })?;
+    let mut solver = DefaultSolverBuilder.build(Arc::new(model), config)?;
+    let input = MpcInput {
+        x0,
+        reference,
+        u_prev,
+        first_step_scale: 1.0,
+    };
+    input.validate(solver.dims())?;
+    let outcome = solver.solve(&input)?;
+    let dims = solver.dims();
+    let mut x = vec![x0.to_vec()];
+    x.extend(rows(solver.predicted_states(), dims.nx));
+    let slacks = solver.slacks();
+    let per_step = dims.horizon * dims.n_soft;
+    Ok(PlanReport {
+        solver: solver.backend().to_string(),
+        status: format!("{:?}", outcome.info.status),
+        optimal: outcome.info.status.is_optimal(),
+        iterations: outcome.info.iterations,
+        objective: outcome.cost,
+        u: rows(solver.inputs(), dims.nu),
+        x,
+        slacks: rows(&slacks[..per_step], dims.n_soft),
+        terminal_slacks: slacks[per_step..].to_vec(),
+        x0: x0.to_vec(),
+        reference: reference.to_vec(),
+        u_prev: u_prev.to_vec(),
+    })
+}

@@ -166,6 +166,20 @@ impl OutputCost {
         self.c.at(0).nrows()
     }
 
+    /// Writes the first `out.len()` outputs of stage `k`, `C_k x + D_k u`, into `out` (a
+    /// controller holding where it is takes this as its output-space reference). No
+    /// allocation; `out.len() ≤ ny`, `x` and `u` of the model's sizes.
+    pub fn output_at(&self, k: usize, x: &[f64], u: &[f64], out: &mut [f64]) {
+        let c = self.c.at(k);
+        for (i, y) in out.iter_mut().enumerate() {
+            *y = (0..c.ncols()).map(|j| c[(i, j)] * x[j]).sum();
+            if let Some(d) = &self.d {
+                let d = d.at(k);
+                *y += (0..d.ncols()).map(|j| d[(i, j)] * u[j]).sum::<f64>();
+            }
+        }
+    }
+
     /// Reference values per stage this cost expects (`nx` for [`ReferenceSpace::States`]).
     pub fn reference_dim(&self, nx: usize) -> usize {
         match self.reference {
