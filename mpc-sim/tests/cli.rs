@@ -107,6 +107,74 @@ fn solve_prints_one_cycle_of_the_arm() {
     assert_eq!(v["predicted_states"].as_array().unwrap().len(), 20);
 }
 
+/// A double integrator of the user's own (`A_data`/`B_data`, no URDF) with an output cost on
+/// the position, a soft row on the velocity and a hard terminal set on the position.
+const OWN_MODEL: &str = "prediction_horizon: 5\ndt: 0.1\nA_data: [1.0, 0.1, 0.0, 1.0]\n\
+B_data: [0.005, 0.1]\nQ_diag: [0.0, 0.1]\nR_diag: [0.01]\ninput_lower: [-1.0]\n\
+input_upper: [1.0]\nC_data: [1.0, 0.0]\nW_diag: [10.0]\nG_data: [0.0, 1.0]\n\
+constraint_lower: [-0.2]\nconstraint_upper: [0.2]\nconstraint_soft_indices: [0]\n\
+terminal_G_data: [1.0, 0.0]\nterminal_upper: [10.0]\n";
+
+#[test]
+fn solve_config_prints_the_whole_plan_of_a_users_own_model() {
+    let dir = temp("solve-config");
+    std::fs::create_dir_all(&dir).unwrap();
+    for (solver, lower) in [("activeset", 0.05), ("clarabel", 0.05), ("activeset", 5.0)] {
+        let file = dir.join("own.yaml");
+        std::fs::write(&file, format!("{OWN_MODEL}terminal_lower: [{lower}]\n")).unwrap();
+        let args = [
+            "solve",
+            "--config",
+            file.to_str().unwrap(),
+            "--solver",
+            solver,
+        ];
+        let o = mpc_sim(
+            &[
+                &args[..],
+                &["--x0", "0.0,0.1", "--reference", "0.3", "--compact"],
+            ]
+            .concat(),
+        );
+        assert!(o.status.success(), "{}", stderr(&o));
+        let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+        if lower > 1.0 {
+            // 5 m in 0.5 s at 1 m/s² is out of reach: the hard terminal set is infeasible.
+            assert_eq!(v["status"], "PrimalInfeasible", "{v}");
+            continue;
+        }
+        assert_eq!(v["status"], "Solved", "{v}");
+        let (u, x) = (v["u"].as_array().unwrap(), v["x"].as_array().unwrap());
+        assert_eq!(
+            (u.len(), x.len(), v["slacks"].as_array().unwrap().len()),
+            (5, 6, 5)
+        );
+        let at = |m: &serde_json::Value, i: usize| m[i].as_f64().unwrap();
+        assert_eq!((at(&x[0], 0), at(&x[0], 1)), (0.0, 0.1));
+        for k in 0..5 {
+            let (p, vel, f) = (at(&x[k], 0), at(&x[k], 1), at(&u[k], 0));
+            assert!((at(&x[k + 1], 0) - (p + 0.1 * vel + 0.005 * f)).abs() < 1e-9);
+            assert!((at(&x[k + 1], 1) - (vel + 0.1 * f)).abs() < 1e-9);
+        }
+        assert!(
+            at(&x[5], 0) >= 0.05 - 1e-6 && at(&x[5], 0) <= 0.5 + 1e-6,
+            "{v}"
+        );
+        assert!(v["objective"].as_f64().unwrap().is_finite());
+    }
+    let e = mpc_sim(&[
+        "solve",
+        "--config",
+        dir.join("own.yaml").to_str().unwrap(),
+        "--solver",
+        "activeset",
+        "--reference",
+        "1,2",
+    ]);
+    assert!(!e.status.success());
+    assert!(stderr(&e).contains("reference"), "{}", stderr(&e));
+}
+
 #[test]
 fn a_scenario_file_overrides_the_defaults_key_by_key() {
     let Some(ur5) = ur5() else { return };

@@ -155,6 +155,9 @@ pub enum CliError {
     /// One solve.
     #[error(transparent)]
     Solve(#[from] crate::solve::SolveError),
+    /// A parameter file (`solve --config` without an arm) is not a valid configuration.
+    #[error("the parameter file: {0}")]
+    Config(mpc_traits::ConfigError),
     /// A command-line value is out of range.
     #[error("{field}: {message}")]
     Argument {
@@ -184,6 +187,12 @@ pub enum CliError {
 
 // `From` by hand, not `#[from]`: the message already shows the inner error, so it must not
 // also be its `source()` (the CLI prints the source chain, which would repeat it).
+impl From<mpc_traits::ConfigError> for CliError {
+    fn from(e: mpc_traits::ConfigError) -> Self {
+        Self::Config(e)
+    }
+}
+
 impl From<serde_json::Error> for CliError {
     fn from(e: serde_json::Error) -> Self {
         Self::Json(e)

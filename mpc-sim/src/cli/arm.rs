@@ -144,15 +144,61 @@ pub struct ReportArgs {
     pub options: ReportOptionsArgs,
 }
 
-/// Arguments of `mpc-sim solve`.
+/// Arguments of `mpc-sim solve`: an arm and its scenario, or — without `--urdf` — a
+/// parameter file whose model is its own discrete `A_data`/`B_data`.
 #[derive(Debug, Clone, Args)]
 pub struct SolveArgs {
-    /// The arm and its scenario.
+    /// URDF file of the arm (as for `sim`). Without it, `--config` is a ros2_control
+    /// parameter file (`mpc_controller: ros__parameters: {...}`, or flat) with the model in
+    /// `A_data`/`B_data`/`c_data`, and the whole plan is printed: u (N × nu), x (N+1 × nx),
+    /// slacks, status, objective.
+    #[arg(long, value_name = "FILE")]
+    pub urdf: Option<PathBuf>,
+    /// Control the chain from the root link to this link (with `--urdf`).
+    #[arg(long, value_name = "LINK", requires = "urdf")]
+    pub tip_link: Option<String>,
+    /// Hold a joint at a position, JOINT=POSITION (with `--urdf`); repeat for several.
+    #[arg(long = "lock", value_name = "JOINT=POSITION", value_parser = parse_lock, requires = "urdf")]
+    pub lock: Vec<(String, f64)>,
+    /// With `--urdf`: a scenario YAML over the arm's defaults (as for `sim`). Without: the
+    /// parameter file with the model.
+    #[arg(
+        long,
+        short = 'c',
+        value_name = "FILE",
+        required_unless_present = "urdf"
+    )]
+    pub config: Option<PathBuf>,
+    /// A built-in scenario over the arm's defaults instead of a file (with `--urdf`).
+    #[arg(
+        long,
+        value_name = "NAME",
+        conflicts_with = "config",
+        requires = "urdf"
+    )]
+    pub scenario: Option<String>,
+    /// Backend and formulation.
     #[command(flatten)]
-    pub scenario: ArmScenario,
+    pub backend: BackendSelect,
     /// The cycle's inputs.
     #[command(flatten)]
     pub inputs: SolveInputs,
+}
+
+impl SolveArgs {
+    /// The arm and scenario, when `--urdf` is given.
+    fn arm_scenario(&self) -> Option<ArmScenario> {
+        Some(ArmScenario {
+            arm: ArmSource {
+                urdf: self.urdf.clone()?,
+                tip_link: self.tip_link.clone(),
+                lock: self.lock.clone(),
+            },
+            config: self.config.clone(),
+            scenario: self.scenario.clone(),
+            backend: self.backend.clone(),
+        })
+    }
 }
 
 /// `mpc-sim sim`.
@@ -181,6 +227,12 @@ pub fn report(args: &ReportArgs) -> Result<(), CliError> {
 
 /// `mpc-sim solve`.
 pub fn solve(args: &SolveArgs) -> Result<(), CliError> {
-    let scenario = args.scenario.load(&SimOverrides::default())?;
-    crate::cli::solve::run(&scenario, &args.inputs)
+    match (args.arm_scenario(), &args.config) {
+        (Some(arm), _) => {
+            let scenario = arm.load(&SimOverrides::default())?;
+            crate::cli::solve::run(&scenario, &args.inputs)
+        }
+        (None, Some(path)) => crate::cli::solve::run_config(path, &args.backend, &args.inputs),
+        (None, None) => unreachable!("clap requires --config without --urdf"),
+    }
 }

@@ -1,9 +1,12 @@
 //! `solve`: one MPC cycle of a scenario's controller, printed as JSON.
 
-use crate::cli::args::{parse_floats, print_out, CliError, Floats};
+use crate::cli::args::{parse_floats, print_out, BackendSelect, CliError, Floats};
 use crate::scenario::Scenario;
-use crate::solve::{default_reference, solve_once};
+use crate::solve::{default_reference, solve_config, solve_once};
 use clap::Args;
+use mpc_config::config::MpcConfig;
+use serde::Serialize;
+use std::path::Path;
 
 /// The inputs of the cycle (`solve`'s options besides the scenario).
 #[derive(Debug, Clone, Args)]
@@ -32,11 +35,46 @@ pub fn run(scenario: &Scenario, inputs: &SolveInputs) -> Result<(), CliError> {
     let x0 = given(&inputs.x0).unwrap_or_else(|| scenario.sim.initial_state.clone());
     let reference = given(&inputs.reference).unwrap_or_else(|| default_reference(scenario));
     let u_prev = given(&inputs.u_prev).unwrap_or_else(|| vec![0.0; scenario.config.nu()]);
-    let report = solve_once(scenario, &x0, &reference, &u_prev)?;
-    let json = if inputs.compact {
-        serde_json::to_string(&report)?
+    print_json(
+        &solve_once(scenario, &x0, &reference, &u_prev)?,
+        inputs.compact,
+    )
+}
+
+/// `solve --config FILE` without an arm: one cycle of the file's own model, the whole plan
+/// as JSON. Defaults: `x0` the file's `initial_state` (else 0), the reference 0 (one
+/// setpoint of the reference's dimension), `u₋₁` 0.
+pub fn run_config(
+    path: &Path,
+    backend: &BackendSelect,
+    inputs: &SolveInputs,
+) -> Result<(), CliError> {
+    let mut config = MpcConfig::from_yaml_file(path, None)?;
+    if let Some(s) = backend.solver {
+        config.solver = Some(s.name().to_string());
+    }
+    if let Some(f) = backend.formulation {
+        config.formulation = f;
+    }
+    let (nx, nu) = (config.nx(), config.nu());
+    let given = |f: &Option<Floats>| f.as_ref().map(|f| f.0.clone());
+    let x0 = given(&inputs.x0)
+        .or_else(|| config.initial_state.clone())
+        .unwrap_or_else(|| vec![0.0; nx]);
+    let reference =
+        given(&inputs.reference).unwrap_or_else(|| vec![0.0; config.spec.reference_dim(nx)]);
+    let u_prev = given(&inputs.u_prev).unwrap_or_else(|| vec![0.0; nu]);
+    print_json(
+        &solve_config(&config, &x0, &reference, &u_prev)?,
+        inputs.compact,
+    )
+}
+
+fn print_json(report: &impl Serialize, compact: bool) -> Result<(), CliError> {
+    let json = if compact {
+        serde_json::to_string(report)?
     } else {
-        serde_json::to_string_pretty(&report)?
+        serde_json::to_string_pretty(report)?
     };
     print_out(&json)?;
     Ok(())
