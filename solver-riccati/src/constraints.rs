@@ -4,14 +4,21 @@
 //! Every stage `k = 0 … N−1` has the same list of rows ([`RowKind`]): input bounds on
 //! `u_k`, rate rows on `u_k − u_{k−1}` (for `k = 0` the row is `u₀` and `u₋₁` moves into the
 //! bounds), hard bounds on `x_{k+1}`, and the soft rows `x_{k+1}[i] ∓ ε_{k,s}` of the soft
-//! indices. A constraint's id is `k · per_stage + local`.
+//! indices, then the general rows `G_k x_{k+1} + H_k u_k` (a soft one as two rows, one per
+//! side, sharing the slack: `mpc_condense::general::GeneralRowList`). A constraint's id is
+//! `k · per_stage + local`; the terminal set's rows `G_N x_N` follow, after the `N` stages
+//! (they belong to stage `N − 1`, whose state is `x_N`).
+//!
+//! Slacks are numbered as `MpcSolver::slacks` lays them out: `k · n_soft + s` for the step
+//! ones, `N · n_soft + t` for the terminal ones.
 
+use mpc_condense::general::{GeneralRowList, RowSide};
 use mpc_condense::grid::PredictionGrid;
 use mpc_condense::rows::{rate_inputs, rate_row_bounds, state_rows_per_step, StateRowKind};
 use mpc_traits::mpc::MpcSpec;
 
 /// One row of a stage.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) enum RowKind {
     /// `u_k[j]`.
     Input(usize),
@@ -25,15 +32,37 @@ pub(crate) enum RowKind {
         slack: usize,
         upper: bool,
     },
+    /// Row `row` of `G_k x_{k+1} + H_k u_k`, with its slack and the slack's coefficient
+    /// (`+1` on a lower side, `−1` on an upper one) when soft.
+    General {
+        row: usize,
+        soft: Option<(usize, f64)>,
+    },
+    /// Row `row` of the terminal set `G_N x_N` (stage `N − 1`), with its terminal slack.
+    Terminal {
+        row: usize,
+        soft: Option<(usize, f64)>,
+    },
 }
 
 impl RowKind {
-    /// The coefficient of the row's slack (`−1` on an upper soft row, `+1` on a lower one).
+    /// The row's slack (its index within its block: the step's or the terminal ones) and the
+    /// slack's coefficient (`−1` on an upper soft row, `+1` on a lower one).
     pub(crate) fn slack(&self) -> Option<(usize, f64)> {
         match *self {
             RowKind::Soft { slack, upper, .. } => Some((slack, if upper { -1.0 } else { 1.0 })),
+            RowKind::General { soft, .. } | RowKind::Terminal { soft, .. } => soft,
             _ => None,
         }
+    }
+}
+
+/// The slack and coefficient of a general row's side.
+fn soft_of(side: RowSide) -> Option<(usize, f64)> {
+    match side {
+        RowSide::Hard => None,
+        RowSide::SoftLower(e) => Some((e, 1.0)),
+        RowSide::SoftUpper(e) => Some((e, -1.0)),
     }
 }
 
@@ -43,8 +72,19 @@ pub(crate) struct Constraints {
     pub(crate) nx: usize,
     pub(crate) nu: usize,
     pub(crate) ns: usize,
+    /// Terminal slacks (after the `N · ns` step ones).
+    pub(crate) nst: usize,
     pub(crate) horizon: usize,
     pub(crate) rows: Vec<RowKind>,
+    /// The terminal set's rows (ids from `N · per_stage`).
+    pub(crate) terminal: Vec<RowKind>,
+    /// General rows per stage, and `G_k` (`N · nc · nx`), `H_k` (`N · nc · nu`, empty when
+    /// absent), row-major.
+    nc: usize,
+    g: Vec<f64>,
+    h: Vec<f64>,
+    /// `G_N` (`nt · nx`), row-major.
+    gt: Vec<f64>,
     /// Bounds per constraint id, refreshed each cycle.
     pub(crate) lo: Vec<f64>,
     pub(crate) hi: Vec<f64>,
@@ -73,13 +113,63 @@ impl Constraints {
                 },
             });
         }
-        let total = rows.len() * spec.horizon;
+        let list = GeneralRowList::new(spec);
+        rows.extend(list.stage.iter().map(|r| RowKind::General {
+            row: r.row,
+            soft: soft_of(r.side),
+        }));
+        let terminal: Vec<RowKind> = list
+            .terminal
+            .iter()
+            .map(|r| RowKind::Terminal {
+                row: r.row,
+                soft: soft_of(r.side),
+            })
+            .collect();
+        let n = spec.horizon;
+        let gen = &spec.general;
+        let nc = gen.nc();
+        let (mut g, mut h) = (vec![0.0; n * nc * nx], Vec::new());
+        if let Some(gr) = &gen.rows {
+            if gr.h.is_some() {
+                h = vec![0.0; n * nc * nu];
+            }
+            for k in 0..n {
+                let gk = gr.g.at(k);
+                for r in 0..nc {
+                    for i in 0..nx {
+                        g[(k * nc + r) * nx + i] = gk[(r, i)];
+                    }
+                    if let Some(hs) = &gr.h {
+                        let hk = hs.at(k);
+                        for j in 0..nu {
+                            h[(k * nc + r) * nu + j] = hk[(r, j)];
+                        }
+                    }
+                }
+            }
+        }
+        let mut gt = vec![0.0; gen.nt() * nx];
+        if let Some(t) = &gen.terminal_set {
+            for r in 0..gen.nt() {
+                for i in 0..nx {
+                    gt[r * nx + i] = t.g[(r, i)];
+                }
+            }
+        }
+        let total = rows.len() * n + terminal.len();
         let mut c = Self {
             nx,
             nu,
             ns: spec.n_soft(),
-            horizon: spec.horizon,
+            nst: spec.n_soft_terminal(),
+            horizon: n,
             rows,
+            terminal,
+            nc,
+            g,
+            h,
+            gt,
             lo: vec![0.0; total],
             hi: vec![0.0; total],
         };
@@ -97,10 +187,21 @@ impl Constraints {
                             (spec.state_lower[state], f64::INFINITY)
                         }
                     }
+                    RowKind::General { .. } => {
+                        let r = local - (c.rows.len() - list.stage.len());
+                        list.stage_bounds(spec, k, r, 0.0)
+                    }
+                    RowKind::Terminal { .. } => unreachable!("terminal rows are not per stage"),
                 };
                 c.lo[id] = lo;
                 c.hi[id] = hi;
             }
+        }
+        let first = n * c.rows.len();
+        for r in 0..c.terminal.len() {
+            let (lo, hi) = list.terminal_bounds(spec, r, 0.0);
+            c.lo[first + r] = lo;
+            c.hi[first + r] = hi;
         }
         c
     }
@@ -116,9 +217,39 @@ impl Constraints {
     }
 
     /// Stage and row of constraint `id`.
+    #[inline]
     pub(crate) fn split(&self, id: usize) -> (usize, RowKind) {
         let p = self.rows.len();
-        (id / p, self.rows[id % p])
+        let k = id / p;
+        if k < self.horizon {
+            (k, self.rows[id % p])
+        } else {
+            (self.horizon - 1, self.terminal[id - self.horizon * p])
+        }
+    }
+
+    /// True for a row of the terminal set.
+    pub(crate) fn is_terminal(&self, id: usize) -> bool {
+        id >= self.horizon * self.rows.len()
+    }
+
+    /// The global slack index of a row's slack (`local` within its block).
+    fn slack_index(&self, k: usize, row: RowKind, local: usize) -> usize {
+        match row {
+            RowKind::Terminal { .. } => self.horizon * self.ns + local,
+            _ => k * self.ns + local,
+        }
+    }
+
+    /// `G_k` row `row`, `H_k` row `row` (empty without `H`).
+    fn general_row(&self, k: usize, row: usize) -> (&[f64], &[f64]) {
+        let (nx, nu, at) = (self.nx, self.nu, k * self.nc + row);
+        let h = if self.h.is_empty() {
+            &[][..]
+        } else {
+            &self.h[at * nu..(at + 1) * nu]
+        };
+        (&self.g[at * nx..(at + 1) * nx], h)
     }
 
     /// The rate-row bounds of this cycle (the only bounds that move: `u₋₁` and the first
@@ -179,6 +310,25 @@ impl Constraints {
                 let eps = e[k * ns + slack];
                 x[k * nx + state] + if upper { -eps } else { eps }
             }
+            RowKind::General { row: r, soft } => {
+                let (g, h) = self.general_row(k, r);
+                let mut v = dot(g, &x[k * nx..(k + 1) * nx]);
+                if !h.is_empty() {
+                    v += dot(h, &u[k * nu..(k + 1) * nu]);
+                }
+                if let Some((s, coef)) = soft {
+                    v += coef * e[self.slack_index(k, row, s)];
+                }
+                v
+            }
+            RowKind::Terminal { row: r, soft } => {
+                let g = &self.gt[r * nx..(r + 1) * nx];
+                let mut v = dot(g, &x[k * nx..(k + 1) * nx]);
+                if let Some((s, coef)) = soft {
+                    v += coef * e[self.slack_index(k, row, s)];
+                }
+                v
+            }
         }
     }
 
@@ -211,17 +361,46 @@ impl Constraints {
                 q[(k + 1) * nx + state] += lambda;
                 el[k * ns + slack] += if upper { -lambda } else { lambda };
             }
+            RowKind::General { row: i, soft } => {
+                let (g, h) = self.general_row(k, i);
+                axpy(&mut q[(k + 1) * nx..(k + 2) * nx], lambda, g);
+                axpy(&mut r[k * nu..(k + 1) * nu], lambda, h);
+                if let Some((s, coef)) = soft {
+                    el[self.slack_index(k, row, s)] += coef * lambda;
+                }
+            }
+            RowKind::Terminal { row: i, soft } => {
+                let g = &self.gt[i * nx..(i + 1) * nx];
+                axpy(&mut q[(k + 1) * nx..(k + 2) * nx], lambda, g);
+                if let Some((s, coef)) = soft {
+                    el[self.slack_index(k, row, s)] += coef * lambda;
+                }
+            }
         }
     }
 
-    /// The slack index (`k · ns + s`) and coefficient of a soft constraint.
+    /// The slack index (`k · ns + s`, terminal: `N · ns + t`) and coefficient of a soft
+    /// constraint.
     pub(crate) fn slack_of(&self, id: usize) -> Option<(usize, f64)> {
         let (k, row) = self.split(id);
-        row.slack().map(|(s, coef)| (k * self.ns + s, coef))
+        row.slack()
+            .map(|(s, coef)| (self.slack_index(k, row, s), coef))
     }
 
     /// The last stage whose linear terms a multiplier on `id` touches.
     pub(crate) fn stage_of(&self, id: usize) -> usize {
-        id / self.rows.len()
+        (id / self.rows.len()).min(self.horizon - 1)
+    }
+}
+
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+#[inline]
+fn axpy(y: &mut [f64], alpha: f64, x: &[f64]) {
+    for (yi, &xi) in y.iter_mut().zip(x) {
+        *yi += alpha * xi;
     }
 }

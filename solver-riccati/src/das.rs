@@ -14,7 +14,9 @@
 //! (`ε = 0`, the bound `ε ≥ 0` active: the row acts as a hard row) or *free* (`ε` a
 //! variable: `H⁻¹` gains `1/(2ρ₂)` on the row's diagonal). Stationarity in `ε` gives the
 //! bound's multiplier `μ = ρ₁ − |λ|`, so a fixed slack needs `|λ| ≤ ρ₁`, a free one
-//! `|λ| ≥ ρ₁` (then `ε = (|λ| − ρ₁)/(2ρ₂) ≥ 0`). These are two more sign conditions on `λ`:
+//! `|λ| ≥ ρ₁` (then `ε = (|λ| − ρ₁)/(2ρ₂) ≥ 0`). `ρ₁`, `ρ₂` are the penalties of the row's
+//! own slack (the state slacks share `slack_rho_1/2`, a soft general or terminal row has
+//! its own `l1`, `l2`). These are two more sign conditions on `λ`:
 //! a dual step that reaches `|λ| = ρ₁` switches the row's mode (it is re-entered with the
 //! other geometry) instead of dropping it. The `N·n_soft` slack bounds, almost all active,
 //! thus never enter the factor, whose size is the number of *rows* in `W`.
@@ -82,13 +84,14 @@ pub(crate) struct Engine {
     ignored: Vec<bool>,
     /// `‖a_c‖_{H⁻¹}` per constraint: violations are compared as distances.
     pub(crate) norms: Vec<f64>,
-    rho1: f64,
-    rho2: f64,
-    /// The cycle's linear terms on the states (without multipliers). Those on the inputs
-    /// are zero: `u₋₁` enters through the augmented start state `x̃₀`.
+    /// The L1 and L2 penalty of every slack (`N · ns + nst`, in the slacks' order).
+    rho1: Vec<f64>,
+    rho2: Vec<f64>,
+    /// The cycle's linear terms on the states (without multipliers).
     pub(crate) f_q: Vec<f64>,
-    /// Zeros, `N · nu`: the inputs' linear term of the unconstrained solve.
-    zero_r: Vec<f64>,
+    /// The cycle's linear terms on the inputs, `N · nu` (zero without an output cost's
+    /// feedthrough: `u₋₁` enters through the augmented start state `x̃₀`).
+    pub(crate) f_r: Vec<f64>,
     q: Vec<f64>,
     r: Vec<f64>,
     el: Vec<f64>,
@@ -120,9 +123,12 @@ const RAY_TOL: f64 = 1e-12;
 const RESIDUAL_FACTOR: f64 = 1e3;
 
 impl Engine {
-    /// Buffers for `cons` (room for `cap` members).
-    pub(crate) fn new(cons: &Constraints, rho1: f64, rho2: f64) -> Self {
-        let (nx, nu, h, ns) = (cons.nx, cons.nu, cons.horizon, cons.ns);
+    /// Buffers for `cons` (room for `cap` members); `penalties` the `(l1, l2)` of every slack
+    /// (`N · ns + nst`, `l2 > 0`).
+    pub(crate) fn new(cons: &Constraints, penalties: &[(f64, f64)]) -> Self {
+        let (nx, nu, h) = (cons.nx, cons.nu, cons.horizon);
+        let ne = h * cons.ns + cons.nst;
+        assert_eq!(penalties.len(), ne, "one penalty per slack");
         let cap = Self::capacity(cons);
         Self {
             members: Vec::with_capacity(cap),
@@ -134,19 +140,19 @@ impl Engine {
             position: vec![0; cons.len()],
             ignored: vec![false; cons.len()],
             norms: vec![1.0; cons.len()],
-            rho1,
-            rho2,
+            rho1: penalties.iter().map(|p| p.0).collect(),
+            rho2: penalties.iter().map(|p| p.1).collect(),
             f_q: vec![0.0; (h + 1) * nx],
-            zero_r: vec![0.0; h * nu],
+            f_r: vec![0.0; h * nu],
             q: vec![0.0; (h + 1) * nx],
             r: vec![0.0; h * nu],
-            el: vec![0.0; h * ns],
+            el: vec![0.0; ne],
             unc: Trajectory::new(nx, nu, h),
             z: Trajectory::new(nx, nu, h),
-            eps: vec![0.0; h * ns],
+            eps: vec![0.0; ne],
             v: Trajectory::new(nx, nu, h),
             v_of: None,
-            zero_e: vec![0.0; h * ns],
+            zero_e: vec![0.0; ne],
             x0: vec![0.0; nx],
             u_prev: vec![0.0; nu],
         }
@@ -155,7 +161,9 @@ impl Engine {
     /// Room for members: at most one per row, and no more independent rows than primal
     /// variables (`N·nu` inputs, plus one slack per free soft row).
     pub(crate) fn capacity(cons: &Constraints) -> usize {
-        cons.len().min(cons.horizon * (cons.nu + cons.ns)).max(1)
+        cons.len()
+            .min(cons.horizon * (cons.nu + cons.ns) + cons.nst)
+            .max(1)
     }
 
     /// `‖a_c‖_{H⁻¹}` of every row with a fixed slack (at configure).
@@ -197,9 +205,14 @@ impl Engine {
         lqr.solve(&data, &mut self.v);
     }
 
-    /// The free slack's `ε` at the unconstrained minimiser.
-    fn eps_unc(&self) -> f64 {
-        -self.rho1 / (2.0 * self.rho2)
+    /// Slack `s`'s `ε` at the unconstrained minimiser (free).
+    fn eps_unc(&self, s: usize) -> f64 {
+        -self.rho1[s] / (2.0 * self.rho2[s])
+    }
+
+    /// The L1 penalty of `id`'s slack (`id` soft).
+    fn rho1_of(&self, cons: &Constraints, id: usize) -> f64 {
+        cons.slack_of(id).map_or(0.0, |(s, _)| self.rho1[s])
     }
 
     fn bound(cons: &Constraints, m: Member) -> f64 {
@@ -213,8 +226,8 @@ impl Engine {
     fn rhs(&self, cons: &Constraints, m: Member) -> f64 {
         let mut val = cons.value(m.id, &self.unc.u, &self.unc.x, &self.zero_e);
         if m.free {
-            if let Some((_, coef)) = cons.slack_of(m.id) {
-                val += coef * self.eps_unc();
+            if let Some((s, coef)) = cons.slack_of(m.id) {
+                val += coef * self.eps_unc(s);
             }
         }
         val - Self::bound(cons, m)
@@ -243,7 +256,9 @@ impl Engine {
         }
         let mut gamma = -cons.value(m.id, &self.v.u, &self.v.x, &self.zero_e);
         if m.free {
-            gamma += 1.0 / (2.0 * self.rho2);
+            if let Some((s, _)) = cons.slack_of(m.id) {
+                gamma += 1.0 / (2.0 * self.rho2[s]);
+            }
         }
         let pivot = self.ldl.stage(&self.gram[..len], gamma);
         if self.ldl.is_full() || !pivot.is_finite() || pivot <= SINGULAR_TOL * gamma.max(1e-300) {
@@ -302,7 +317,7 @@ impl Engine {
     pub(crate) fn refresh_unconstrained(&mut self, lqr: &mut Riccati) {
         let data = SolveData {
             q: &self.f_q,
-            r: &self.zero_r,
+            r: &self.f_r,
             start: Some((&self.x0, &self.u_prev)),
             affine: true,
             last: usize::MAX,
@@ -341,8 +356,8 @@ impl Engine {
     /// The primal iterate for the current multipliers.
     fn primal(&mut self, lqr: &mut Riccati, cons: &Constraints) {
         self.q.copy_from_slice(&self.f_q);
-        self.r.fill(0.0);
-        self.el.fill(self.rho1);
+        self.r.copy_from_slice(&self.f_r);
+        self.el.copy_from_slice(&self.rho1);
         for (m, &l) in self.members.iter().zip(&self.lambda) {
             cons.inject(m.id, l, &mut self.q, &mut self.r, &mut self.el);
         }
@@ -358,7 +373,7 @@ impl Engine {
         self.eps.fill(0.0);
         for m in self.members.iter().filter(|m| m.free) {
             if let Some((s, _)) = cons.slack_of(m.id) {
-                self.eps[s] = (-self.el[s] / (2.0 * self.rho2)).max(0.0);
+                self.eps[s] = (-self.el[s] / (2.0 * self.rho2[s])).max(0.0);
             }
         }
     }
@@ -413,11 +428,12 @@ impl Engine {
             if mus < 0.0 {
                 consider(mu / (mu - mus), Block::Drop(i));
             }
-            if cons.slack_of(m.id).is_some() {
-                if !m.free && mus > self.rho1 {
-                    consider((self.rho1 - mu) / (mus - mu), Block::Switch(i));
-                } else if m.free && mus < self.rho1 {
-                    consider((mu - self.rho1) / (mu - mus), Block::Switch(i));
+            if let Some((sl, _)) = cons.slack_of(m.id) {
+                let rho1 = self.rho1[sl];
+                if !m.free && mus > rho1 {
+                    consider((rho1 - mu) / (mus - mu), Block::Switch(i));
+                } else if m.free && mus < rho1 {
+                    consider((mu - rho1) / (mu - mus), Block::Switch(i));
                 }
             }
         }
@@ -506,6 +522,7 @@ impl Engine {
             s => s.sign(),
         };
         let soft = cons.slack_of(id).is_some();
+        let entering_rho1 = self.rho1_of(cons, id);
         let mut member = Member {
             id,
             side,
@@ -526,7 +543,7 @@ impl Engine {
             // ~1e16 long and leave multipliers whose primal iterate is cancellation noise.
             let dmax = self.dir[..len].iter().fold(0.0f64, |a, v| a.max(v.abs()));
             if soft {
-                best = Some(((self.rho1 - entering_sign * lambda0).max(0.0), None));
+                best = Some(((entering_rho1 - entering_sign * lambda0).max(0.0), None));
             }
             for (i, m) in self.members.iter().enumerate() {
                 let s = m.side.sign();
@@ -538,6 +555,7 @@ impl Engine {
                     continue;
                 }
                 let rate = -entering_sign * s * self.dir[i];
+                let rho1 = self.rho1_of(cons, m.id);
                 let mut cand = |t: f64, b: Block| {
                     if best.is_none_or(|(bt, _)| t < bt) {
                         best = Some((t.max(0.0), Some(b)));
@@ -546,10 +564,10 @@ impl Engine {
                 if rate < 0.0 {
                     cand(mu / -rate, Block::Drop(i));
                     if m.free {
-                        cand((mu - self.rho1) / -rate, Block::Switch(i));
+                        cand((mu - rho1) / -rate, Block::Switch(i));
                     }
                 } else if rate > 0.0 && !m.free && cons.slack_of(m.id).is_some() {
-                    cand((self.rho1 - mu) / rate, Block::Switch(i));
+                    cand((rho1 - mu) / rate, Block::Switch(i));
                 }
             }
             let Some((t, block)) = best else {

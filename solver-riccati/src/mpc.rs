@@ -3,6 +3,7 @@
 use crate::constraints::Constraints;
 use crate::das::{Engine, Limits, Member};
 use crate::riccati::{Riccati, StageWeights};
+use mpc_condense::general::{slack_penalties, StageCosts};
 use mpc_condense::grid::{GridModel, PredictionGrid};
 use mpc_condense::weights::terminal_weight;
 /// Why [`RiccatiMpc::new`] refused: the spec, weights or model (naming the parameter), or the
@@ -50,6 +51,15 @@ pub struct RiccatiMpc {
     wr: Vec<f64>,
     ws: Vec<f64>,
     wterm: Vec<f64>,
+    /// The output cost expanded per stage (`None` without one).
+    costs: Option<StageCosts>,
+    /// The full rate weight `S_full` (`nu · nu`, row-major), if any.
+    rate_full: Option<Vec<f64>>,
+    /// `(l1, l2)` of every slack, `N · n_soft + n_soft_terminal`.
+    penalties: Vec<(f64, f64)>,
+    /// Whether the diagonal `Q` and `P_N` track the reference (else they weigh `x` itself).
+    tracks: bool,
+    /// The cycle's reference, `N · reference_dim`.
     reference: Vec<f64>,
     reference_preview: bool,
     previous: Vec<(Member, f64)>,
@@ -107,24 +117,32 @@ impl RiccatiMpc {
     ) -> Result<Self, BuildError> {
         let (nx, nu, h) = (model.nx(), model.nu(), spec.horizon);
         spec.validate(nx, nu)?;
-        if !spec.general.is_empty() {
-            return Err(mpc_traits::error::ConfigError::new(
-                "general",
-                "the riccati solver does not take general terms yet",
-            )
-            .into());
-        }
         let staged = GridModel::for_build(model.as_ref(), grid, time_varying)?;
         let mut terminal = vec![0.0; nx * nx];
         terminal_rows(model.as_ref(), spec, &spec.weights, &mut terminal)?;
         let mut lqr = Riccati::new(nx, nu, h);
         lqr.set_model(&staged);
+        let costs = StageCosts::new(spec, &grid, nx, nu);
+        let rate_full = spec.general.rate_weight.as_ref().map(|m| {
+            let mut v = vec![0.0; nu * nu];
+            for i in 0..nu {
+                for j in 0..nu {
+                    v[i * nu + j] = m[(i, j)];
+                }
+            }
+            v
+        });
+        let (s_full, blocks) =
+            general_blocks(nx, nu, &grid, h, costs.as_ref(), rate_full.as_deref());
+        lqr.set_blocks(s_full.as_deref(), blocks.as_deref());
         let cons = Constraints::new(spec, nx, nu);
-        let engine = Engine::new(
-            &cons,
-            spec.slack.rho1,
-            spec.slack.rho2.max(f64::MIN_POSITIVE),
-        );
+        let (step, term) = slack_penalties(spec);
+        let penalties: Vec<(f64, f64)> = (0..h)
+            .flat_map(|_| step.iter().copied())
+            .chain(term.iter().copied())
+            .map(|(l1, l2)| (l1, l2.max(f64::MIN_POSITIVE)))
+            .collect();
+        let engine = Engine::new(&cons, &penalties);
         let cap = Engine::capacity(&cons);
         let cons_len = cons.len();
         let mut s = Self {
@@ -147,7 +165,11 @@ impl RiccatiMpc {
             wr: vec![0.0; h * nu],
             ws: vec![0.0; h * nu],
             wterm: vec![0.0; nx * nx],
-            reference: vec![0.0; h * nx],
+            costs,
+            rate_full,
+            penalties,
+            tracks: spec.state_tracks_reference(),
+            reference: vec![0.0; h * spec.reference_dim(nx)],
             reference_preview: true,
             previous: Vec::with_capacity(cap),
             // A new stage takes all members of one old stage, and two new stages can take the
@@ -156,7 +178,7 @@ impl RiccatiMpc {
             have_prev: false,
             last_failed: false,
             inputs: vec![0.0; h * nu],
-            slacks: vec![0.0; h * spec.n_soft()],
+            slacks: vec![0.0; spec.dims(nx, nu).slack_len()],
             states: vec![0.0; h * nx],
         };
         s.refactor_weights().map_err(BuildError::Solver)?;
@@ -204,24 +226,56 @@ impl RiccatiMpc {
         self.lqr.factor().map_err(|e| not_pd(e.stage))
     }
 
-    /// The linear terms `−2σQ r_k` (and `−2P_N r_N`) on the states.
+    /// The linear terms `−2σQ r_k` (and `−2P_N r_N`) on the states when they track the
+    /// reference, and the output cost's `−2L_x r_{k+1}` on `x_{k+1}`, `−2L_u r_{k+1}` on `u_k`.
     fn linear_terms(&mut self) {
-        let (nx, h) = (self.dims.nx, self.dims.horizon);
+        let (nx, nu, h, nr) = (
+            self.dims.nx,
+            self.dims.nu,
+            self.dims.horizon,
+            self.dims.reference_dim,
+        );
         let f_q = &mut self.engine.f_q;
         // Every entry from stage 1 on is written below; stage 0's (x₀ is measured) stays 0.
-        for k in 1..=h {
-            let rk = &self.reference[(k - 1) * nx..k * nx];
+        if self.tracks {
+            for k in 1..=h {
+                let rk = &self.reference[(k - 1) * nx..k * nx];
+                for i in 0..nx {
+                    f_q[k * nx + i] = -self.wq[k * nx + i] * rk[i];
+                }
+            }
+            let rn = &self.reference[(h - 1) * nx..];
             for i in 0..nx {
-                f_q[k * nx + i] = -self.wq[k * nx + i] * rk[i];
+                let mut acc = 0.0;
+                for j in 0..nx {
+                    acc += self.wterm[i * nx + j] * rn[j];
+                }
+                f_q[h * nx + i] -= acc;
             }
+        } else {
+            f_q[nx..].fill(0.0);
         }
-        let rn = &self.reference[(h - 1) * nx..];
-        for i in 0..nx {
-            let mut acc = 0.0;
-            for j in 0..nx {
-                acc += self.wterm[i * nx + j] * rn[j];
+        let Some(costs) = &self.costs else {
+            return;
+        };
+        let f_r = &mut self.engine.f_r;
+        for k in 0..h {
+            let st = costs.stage(k);
+            let r = &self.reference[k * nr..(k + 1) * nr];
+            for i in 0..nx {
+                let mut acc = 0.0;
+                for j in 0..nr {
+                    acc += st.lx[(i, j)] * r[j];
+                }
+                f_q[(k + 1) * nx + i] -= 2.0 * acc;
             }
-            f_q[h * nx + i] -= acc;
+            for i in 0..nu {
+                let mut acc = 0.0;
+                for j in 0..nr {
+                    acc += st.lu[(i, j)] * r[j];
+                }
+                f_r[k * nu + i] = -2.0 * acc;
+            }
         }
     }
 
@@ -237,29 +291,43 @@ impl RiccatiMpc {
             }
             .min(h - 1);
             for &(m, l) in &self.previous {
-                if m.id / p == src {
+                if m.id / p == src && !self.cons.is_terminal(m.id) {
                     let id = k * p + m.id % p;
                     self.mapped.push((Member { id, ..m }, l));
                 }
+            }
+        }
+        // The terminal set's rows stay where they are (on `x_N` every cycle).
+        for &(m, l) in &self.previous {
+            if self.cons.is_terminal(m.id) {
+                self.mapped.push((m, l));
             }
         }
     }
 
     /// The full MPC cost of the iterate (constants included).
     fn cost(&self) -> f64 {
-        let (nx, nu, h, ns) = (
+        let (nx, nu, h, nr) = (
             self.dims.nx,
             self.dims.nu,
             self.dims.horizon,
-            self.dims.n_soft,
+            self.dims.reference_dim,
         );
         let w = &self.spec.weights;
         let z = &self.engine.z;
+        // The diagonal state weight's reference: r itself, or 0 with an output-space one.
+        let target = |k: usize, i: usize| {
+            if self.tracks {
+                self.reference[k * nx + i]
+            } else {
+                0.0
+            }
+        };
         let mut cost = 0.0;
         for k in 0..h {
             let sq = self.grid.stage_scale(k);
             for i in 0..nx {
-                let e = z.x[k * nx + i] - self.reference[k * nx + i];
+                let e = z.x[k * nx + i] - target(k, i);
                 cost += sq * w.q[i] * e * e;
             }
             let sm = self.grid.move_weight_scale(k);
@@ -272,21 +340,113 @@ impl RiccatiMpc {
                 };
                 cost += sq * w.r[j] * u * u + sm * w.s[j] * (u - prev) * (u - prev);
             }
-            for s in 0..ns {
-                let e = self.engine.eps[k * ns + s];
-                cost += self.spec.slack.rho1 * e + self.spec.slack.rho2 * e * e;
+            if let Some(sf) = &self.rate_full {
+                let du = |j: usize| {
+                    let prev = if k == 0 {
+                        self.engine.u_prev[j]
+                    } else {
+                        z.u[(k - 1) * nu + j]
+                    };
+                    z.u[k * nu + j] - prev
+                };
+                for i in 0..nu {
+                    for j in 0..nu {
+                        cost += sm * du(i) * sf[i * nu + j] * du(j);
+                    }
+                }
             }
+            if let Some(costs) = &self.costs {
+                let st = costs.stage(k);
+                let x = &z.x[k * nx..(k + 1) * nx];
+                let u = &z.u[k * nu..(k + 1) * nu];
+                let r = &self.reference[k * nr..(k + 1) * nr];
+                for i in 0..nx {
+                    for j in 0..nx {
+                        cost += x[i] * st.qxx[(i, j)] * x[j];
+                    }
+                    for j in 0..nu {
+                        cost += 2.0 * x[i] * st.qxu[(i, j)] * u[j];
+                    }
+                    for j in 0..nr {
+                        cost -= 2.0 * x[i] * st.lx[(i, j)] * r[j];
+                    }
+                }
+                for i in 0..nu {
+                    for j in 0..nu {
+                        cost += u[i] * st.quu[(i, j)] * u[j];
+                    }
+                    for j in 0..nr {
+                        cost -= 2.0 * u[i] * st.lu[(i, j)] * r[j];
+                    }
+                }
+                for i in 0..nr {
+                    for j in 0..nr {
+                        cost += r[i] * st.k[(i, j)] * r[j];
+                    }
+                }
+            }
+        }
+        for (e, (l1, l2)) in self.engine.eps.iter().zip(&self.penalties) {
+            cost += l1 * e + l2 * e * e;
         }
         let off = (h - 1) * nx;
         for i in 0..nx {
             for j in 0..nx {
-                let ei = z.x[off + i] - self.reference[off + i];
-                let ej = z.x[off + j] - self.reference[off + j];
+                let ei = z.x[off + i] - target(h - 1, i);
+                let ej = z.x[off + j] - target(h - 1, j);
                 cost += ei * self.terminal[i * nx + j] * ej;
             }
         }
         cost
     }
+}
+
+/// The dense blocks of the recursion (`crate::riccati`'s module docs) in its `½`-form:
+/// the full rate weight `2 v_k S_full` per stage, and per level `k + 1` the output cost of
+/// stage `k` on `x̃_{k+1} = [x_{k+1}; u_k]`, `2 [Q_xx, Q_xu; Q_xuᵀ, Q_uu]` (grid weight and
+/// terminal output included by [`StageCosts`]). Allocates (build time).
+fn general_blocks(
+    nx: usize,
+    nu: usize,
+    grid: &PredictionGrid,
+    h: usize,
+    costs: Option<&StageCosts>,
+    rate_full: Option<&[f64]>,
+) -> (Option<Vec<f64>>, Option<Vec<f64>>) {
+    let s_full = rate_full.map(|sf| {
+        let mut v = vec![0.0; h * nu * nu];
+        for k in 0..h {
+            let sm = 2.0 * grid.move_weight_scale(k);
+            for (d, s) in v[k * nu * nu..(k + 1) * nu * nu].iter_mut().zip(sf) {
+                *d = sm * s;
+            }
+        }
+        v
+    });
+    let n = nx + nu;
+    let blocks = costs.map(|c| {
+        let mut v = vec![0.0; (h + 1) * n * n];
+        for k in 0..h {
+            let st = c.stage(k);
+            let w = &mut v[(k + 1) * n * n..(k + 2) * n * n];
+            for i in 0..nx {
+                for j in 0..nx {
+                    w[i * n + j] = 2.0 * st.qxx[(i, j)];
+                }
+                for j in 0..nu {
+                    w[i * n + nx + j] = 2.0 * st.qxu[(i, j)];
+                    w[(nx + j) * n + i] = 2.0 * st.qxu[(i, j)];
+                }
+            }
+            for i in 0..nu {
+                for j in 0..nu {
+                    w[(nx + i) * n + nx + j] = 2.0 * st.quu[(i, j)];
+                }
+            }
+        }
+        v
+    });
+    (s_full, blocks)
 }
 
 impl MpcSolver for RiccatiMpc {
@@ -297,7 +457,11 @@ impl MpcSolver for RiccatiMpc {
     fn solve(&mut self, input: &MpcInput<'_>) -> Result<MpcOutcome, SolverError> {
         input.validate(self.dims)?;
         let t0 = Instant::now();
-        input.expand_reference(self.dims.nx, self.reference_preview, &mut self.reference);
+        input.expand_reference(
+            self.dims.reference_dim,
+            self.reference_preview,
+            &mut self.reference,
+        );
         self.linear_terms();
         self.engine.x0.copy_from_slice(input.x0);
         self.engine.u_prev.copy_from_slice(input.u_prev);

@@ -29,8 +29,30 @@
 //! forward sweep `u_k = K_k x̃_k + d_k`. Per stage that is `O(nx² + nx·nu)`; the
 //! factorisation is `O(nx³ + nx²·nu)` per stage.
 //!
+//! # Full blocks (the general terms of `mpc_traits::terms`)
+//!
+//! Beside the diagonals `Q_k`, `R_k`, `S_k` the recursion takes two optional dense blocks,
+//! both in the `½`-form:
+//!
+//! * `S̄_k` (`nu × nu`, symmetric PSD), a full rate weight added to the diagonal `S_k`: it
+//!   enters exactly where `S_k` does — `H_uu += S̄_k`, the lower block of `G` is
+//!   `−(S_k + S̄_k)` and the `u`-block of `P_k` gains `S̄_k`;
+//! * `W_k` (`n × n`, symmetric PSD) on `x̃_k = [x_k; u_{k−1}]`, `k = 1 … N`: every term of
+//!   the project's stage `k − 1` (`u_{k−1}`, `x_k`) that is not diagonal — the output cost's
+//!   `[2Q_xx, 2Q_xu; 2Q_xuᵀ, 2Q_uu]`, the terminal output folded into `W_N`. It is added to
+//!   `P_k` (and to `P_N`): `P_k` is the Hessian of the cost-to-go from `x̃_k`, and these
+//!   terms depend on `x̃_k` alone. Substituted through the dynamics of stage `k − 1` it gives
+//!   what a cross term on `(x_k, u_{k−1})` must: `H_uu` of stage `k − 1` gains
+//!   `2Q_uu + Bᵀ(2Q_xx)B + Bᵀ(2Q_xu) + (2Q_xu)ᵀB` through `Bᵀ Y + P_ux B + P_uu`, the
+//!   `x̃–u` coupling `G` gains `Aᵀ(2Q_xx B + 2Q_xu)` through `Aᵀ Y`, and the affine term
+//!   `c_{k−1}` enters through `e = p + P c̃` as every other weight on `x_k`.
+//!
+//! Their linear terms (the output reference's `−2L_x r`, `−2L_u r`) are the solve's `q` on
+//! `x_k` and `r` on `u_{k−1}`. Without the blocks the recursion is the diagonal one above,
+//! operation for operation.
+//!
 //! `H_uu ≻ 0` holds whenever `R + S ≻ 0` (validated: `R_diag` and `S_diag` are never both 0),
-//! because `P ⪰ 0` (a sum of squares).
+//! because `P ⪰ 0` (a sum of squares) and the blocks are PSD.
 
 use mpc_traits::model::ModelBase;
 
@@ -61,6 +83,11 @@ pub(crate) struct Riccati {
     r: Vec<f64>,
     /// Diagonal of `S_k`, `N · nu`.
     s: Vec<f64>,
+    /// The full rate weights `S̄_k` (`N · nu · nu`, row-major), or empty (none).
+    s_full: Vec<f64>,
+    /// The dense blocks `W_k` on `x̃_k` (`(N + 1) · n · n`, row-major, level 0 unused), or
+    /// empty (none).
+    blocks: Vec<f64>,
     // The factorisation.
     p: Vec<f64>,
     g: Vec<f64>,
@@ -148,6 +175,8 @@ impl Riccati {
             dirty: h.checked_sub(1),
             r: vec![0.0; h * nu],
             s: vec![0.0; h * nu],
+            s_full: Vec::new(),
+            blocks: Vec::new(),
             p: vec![0.0; (h + 1) * n * n],
             g: vec![0.0; h * n * nu],
             l: vec![0.0; h * nu * nu],
@@ -223,6 +252,23 @@ impl Riccati {
         self.dirty = self.horizon.checked_sub(1);
     }
 
+    /// Sets the dense blocks of the [module docs](self): `s_full` the full rate weights
+    /// `S̄_k` (`N · nu · nu`), `blocks` the `W_k` on `x̃_k` (`(N + 1) · n · n`, level 0
+    /// ignored), both in the `½`-form, symmetric; `None` for none. Marks every stage stale.
+    /// Allocates (build time).
+    pub(crate) fn set_blocks(&mut self, s_full: Option<&[f64]>, blocks: Option<&[f64]>) {
+        self.s_full = s_full.map_or_else(Vec::new, <[f64]>::to_vec);
+        self.blocks = blocks.map_or_else(Vec::new, <[f64]>::to_vec);
+        debug_assert!(
+            self.s_full.is_empty() || self.s_full.len() == self.horizon * self.nu * self.nu
+        );
+        debug_assert!(
+            self.blocks.is_empty()
+                || self.blocks.len() == (self.horizon + 1) * (self.nx + self.nu).pow(2)
+        );
+        self.dirty = self.horizon.checked_sub(1);
+    }
+
     /// The backward recursion for `P_k`, `K_k` and the Cholesky factors of `H_uu`, from the
     /// highest stale stage down to stage 0 ([`Self::set_model`] and [`Self::set_weights`]
     /// mark them): stage `k` needs only `P_{k+1}`, so the stages above the highest changed
@@ -252,6 +298,10 @@ impl Riccati {
                     pn[i * n + j] = self.terminal[i * nx + j];
                 }
                 pn[i * n + i] += self.q[h * nx + i];
+            }
+            if !self.blocks.is_empty() {
+                let w = &self.blocks[h * n * n..(h + 1) * n * n];
+                pn.iter_mut().zip(w).for_each(|(p, w)| *p += w);
             }
         }
         for k in (lowest..=top.min(h - 1)).rev() {
@@ -307,6 +357,18 @@ impl Riccati {
         for i in 0..nu {
             lk[i * nu + i] += r[i] + s[i];
         }
+        let sf = if self.s_full.is_empty() {
+            None
+        } else {
+            Some(&self.s_full[k * nu * nu..(k + 1) * nu * nu])
+        };
+        if let Some(sf) = sf {
+            for i in 0..nu {
+                for j in 0..=i {
+                    lk[i * nu + j] += sf[i * nu + j];
+                }
+            }
+        }
         cholesky_in_place(lk, nu)?;
         // G = [Aᵀ Y; −S].
         let gk = &mut self.g[k * n * nu..(k + 1) * n * nu];
@@ -320,6 +382,13 @@ impl Riccati {
         for i in 0..nu {
             for j in 0..nu {
                 gk[(nx + i) * nu + j] = if i == j { -s[i] } else { 0.0 };
+            }
+        }
+        if let Some(sf) = sf {
+            for i in 0..nu {
+                for j in 0..nu {
+                    gk[(nx + i) * nu + j] -= sf[i * nu + j];
+                }
             }
         }
         // Z = L⁻¹ Gᵀ (nu × n), a row at a time: row i of Gᵀ minus the earlier rows.
@@ -379,6 +448,21 @@ impl Riccati {
         }
         for i in nx..n {
             pk[i * n + i] += s[i - nx];
+        }
+        if let Some(sf) = sf {
+            for i in 0..nu {
+                for j in i..nu {
+                    pk[(nx + i) * n + nx + j] += sf[i * nu + j];
+                }
+            }
+        }
+        if !self.blocks.is_empty() {
+            let w = &self.blocks[k * n * n..(k + 1) * n * n];
+            for i in 0..n {
+                for j in i..n {
+                    pk[i * n + j] += w[i * n + j];
+                }
+            }
         }
         for l in 0..nu {
             let zl = &self.z[l * n..(l + 1) * n];
