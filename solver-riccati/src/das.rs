@@ -327,7 +327,10 @@ impl Engine {
     }
 
     /// Starts from `previous` (members with multipliers, already mapped to this cycle's
-    /// stages), skipping any that has become dependent.
+    /// stages), skipping any that has become dependent. The bounds of a general row may differ
+    /// from stage to stage, so a member mapped to another stage is re-read against the
+    /// bounds there: an equality that is a range there holds the side its multiplier's sign
+    /// says, and a side whose bound is infinite there is left out.
     pub(crate) fn start(
         &mut self,
         lqr: &mut Riccati,
@@ -335,7 +338,13 @@ impl Engine {
         previous: &[(Member, f64)],
     ) {
         self.clear();
-        for &(m, l) in previous {
+        for &(mut m, l) in previous {
+            if m.side == Side::Equal && cons.lo[m.id] != cons.hi[m.id] {
+                m.side = if l >= 0.0 { Side::Upper } else { Side::Lower };
+            }
+            if !Self::bound(cons, m).is_finite() {
+                continue;
+            }
             if self.position[m.id] == 0 && !self.ldl.is_full() {
                 let _ = self.add(lqr, cons, m, l);
             }

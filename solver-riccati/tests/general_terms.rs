@@ -630,9 +630,34 @@ fn riccati(c: &Case) -> RiccatiMpc {
     s
 }
 
+/// Three cycles of a closed loop (the second and third hot-started from the shifted working
+/// set, terminal rows included), each against the dense solve.
 fn check(c: &Case) -> Result<(), TestCaseError> {
-    let (d, lay) = stack(c);
     let mut s = riccati(c);
+    let mut c = Case {
+        spec: c.spec.clone(),
+        stages: c.stages.clone(),
+        x0: c.x0.clone(),
+        u_prev: c.u_prev.clone(),
+        reference: c.reference.clone(),
+    };
+    for cycle in 0..3 {
+        if !check_cycle(&c, &mut s, cycle)? {
+            break;
+        }
+        let nu = c.u_prev.len();
+        let (a, b, cc) = &c.stages[0];
+        let u0 = DVector::from_column_slice(&s.inputs()[..nu]);
+        let x1 = a * DVector::from_column_slice(&c.x0) + b * &u0 + cc;
+        c.x0 = x1.iter().copied().collect();
+        c.u_prev = u0.iter().copied().collect();
+    }
+    Ok(())
+}
+
+/// One cycle; `Ok(false)` when there is nothing to go on from (infeasible, no reference).
+fn check_cycle(c: &Case, s: &mut RiccatiMpc, cycle: usize) -> Result<bool, TestCaseError> {
+    let (d, lay) = stack(c);
     let out = s
         .solve(&MpcInput {
             x0: &c.x0,
@@ -642,20 +667,20 @@ fn check(c: &Case) -> Result<(), TestCaseError> {
         })
         .unwrap();
     let (z, polished) = match dense_solve(&d) {
-        Reference::Unknown => return Ok(()),
+        Reference::Unknown => return Ok(false),
         Reference::Infeasible => {
             prop_assert!(
                 !out.info.status.is_optimal(),
-                "dense: infeasible, riccati {:?}",
+                "cycle {cycle}: dense: infeasible, riccati {:?}",
                 out.info.status
             );
-            return Ok(());
+            return Ok(false);
         }
         Reference::Solved(z, p) => (z, p),
     };
     prop_assert!(
         out.info.status.is_optimal(),
-        "riccati {:?}, dense cost {}",
+        "cycle {cycle}: riccati {:?}, dense cost {}",
         out.info.status,
         d.cost(&z)
     );
@@ -664,7 +689,7 @@ fn check(c: &Case) -> Result<(), TestCaseError> {
     let cost = d.cost(&z);
     prop_assert!(
         (out.cost - cost).abs() <= 1e-6 * (1.0 + cost.abs()),
-        "cost {} vs dense {cost} (polished {polished})",
+        "cycle {cycle}: cost {} vs dense {cost} (polished {polished})",
         out.cost
     );
     let (nx, nu, n) = (lay.nx, lay.nu, lay.n);
@@ -673,14 +698,14 @@ fn check(c: &Case) -> Result<(), TestCaseError> {
             let (a, b) = (s.inputs()[k * nu + j], z[lay.u(k, j)]);
             prop_assert!(
                 (a - b).abs() <= tol * (1.0 + b.abs()),
-                "u[{k}][{j}] {a} vs {b}"
+                "cycle {cycle}: u[{k}][{j}] {a} vs {b}"
             );
         }
         for i in 0..nx {
             let (a, b) = (s.predicted_states()[k * nx + i], z[lay.x(k, i)]);
             prop_assert!(
                 (a - b).abs() <= tol * (1.0 + b.abs()),
-                "x[{k}][{i}] {a} vs {b}"
+                "cycle {cycle}: x[{k}][{i}] {a} vs {b}"
             );
         }
     }
@@ -689,10 +714,10 @@ fn check(c: &Case) -> Result<(), TestCaseError> {
         let b = z[n * (nu + nx) + i];
         prop_assert!(
             (a - b).abs() <= tol * (1.0 + b.abs()),
-            "slack[{i}] {a} vs {b}"
+            "cycle {cycle}: slack[{i}] {a} vs {b}"
         );
     }
-    Ok(())
+    Ok(true)
 }
 
 fn options() -> impl Strategy<Value = Options> {
@@ -788,6 +813,7 @@ fn contradictory_hard_rows_are_reported_infeasible() {
 #[test]
 fn most_references_are_polished_and_some_cases_are_infeasible() {
     let mut counts = [0usize; 4];
+    let mut hot = 0;
     let mut g = Rng(SplitMix64::new(5));
     for seed in 0..400u64 {
         let o = Options {
@@ -809,10 +835,22 @@ fn most_references_are_polished_and_some_cases_are_infeasible() {
         };
         counts[i] += 1;
         check(&c).unwrap();
+        let mut s = riccati(&c);
+        let input = MpcInput {
+            x0: &c.x0,
+            reference: &c.reference,
+            u_prev: &c.u_prev,
+            first_step_scale: 1.0,
+        };
+        s.solve(&input).unwrap();
+        if s.solve(&input).unwrap().warm_start == mpc_traits::mpc::WarmStart::Shifted {
+            hot += 1;
+        }
     }
     let [infeasible, unknown, polished, raw] = counts;
     assert!(
         polished >= 300 && raw + unknown <= 40 && infeasible >= 20,
         "{counts:?}"
     );
+    assert!(hot >= 300, "{hot} of 400 second solves hot-started");
 }
