@@ -291,6 +291,13 @@ impl Constraints {
     /// bound shift: for `k = 0` a rate row reads `u₀` alone.
     pub(crate) fn value(&self, id: usize, u: &[f64], x: &[f64], e: &[f64]) -> f64 {
         let (k, row) = self.split(id);
+        self.value_at(k, row, u, x, e)
+    }
+
+    /// [`Self::value`] of `row` at stage `k` (what `split` gives), for scans that walk the
+    /// stages in order.
+    #[inline]
+    pub(crate) fn value_at(&self, k: usize, row: RowKind, u: &[f64], x: &[f64], e: &[f64]) -> f64 {
         let (nx, nu, ns) = (self.nx, self.nu, self.ns);
         match row {
             RowKind::Input(j) => u[k * nu + j],
@@ -310,26 +317,53 @@ impl Constraints {
                 let eps = e[k * ns + slack];
                 x[k * nx + state] + if upper { -eps } else { eps }
             }
+            RowKind::General { .. } | RowKind::Terminal { .. } => {
+                self.general_value(k, row, u, x, e)
+            }
+        }
+    }
+
+    /// The value of a general or terminal row (out of line: the box rows' scan stays small).
+    #[inline(never)]
+    fn general_value(&self, k: usize, row: RowKind, u: &[f64], x: &[f64], e: &[f64]) -> f64 {
+        let (nx, nu) = (self.nx, self.nu);
+        let (mut v, soft) = match row {
             RowKind::General { row: r, soft } => {
                 let (g, h) = self.general_row(k, r);
                 let mut v = dot(g, &x[k * nx..(k + 1) * nx]);
                 if !h.is_empty() {
                     v += dot(h, &u[k * nu..(k + 1) * nu]);
                 }
-                if let Some((s, coef)) = soft {
-                    v += coef * e[self.slack_index(k, row, s)];
-                }
-                v
+                (v, soft)
             }
-            RowKind::Terminal { row: r, soft } => {
-                let g = &self.gt[r * nx..(r + 1) * nx];
-                let mut v = dot(g, &x[k * nx..(k + 1) * nx]);
-                if let Some((s, coef)) = soft {
-                    v += coef * e[self.slack_index(k, row, s)];
-                }
-                v
+            RowKind::Terminal { row: r, soft } => (
+                dot(&self.gt[r * nx..(r + 1) * nx], &x[k * nx..(k + 1) * nx]),
+                soft,
+            ),
+            _ => unreachable!("not a general row"),
+        };
+        if let Some((s, coef)) = soft {
+            v += coef * e[self.slack_index(k, row, s)];
+        }
+        v
+    }
+
+    /// Calls `f(id, stage, row)` for every constraint, stage by stage, then the terminal set.
+    #[inline]
+    pub(crate) fn scan(&self, mut f: impl FnMut(usize, usize, RowKind)) {
+        let p = self.rows.len();
+        let mut id = 0;
+        for k in 0..self.horizon {
+            for &row in &self.rows {
+                f(id, k, row);
+                id += 1;
             }
         }
+        for &row in &self.terminal {
+            f(id, self.horizon - 1, row);
+            id += 1;
+        }
+        debug_assert_eq!(id, self.horizon * p + self.terminal.len());
     }
 
     /// Adds `λ · a_id` to the linear terms: `q` on `x_k` (`(N + 1) · nx`, `x_{k+1}` of stage

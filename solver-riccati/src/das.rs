@@ -387,27 +387,31 @@ impl Engine {
         }
     }
 
-    /// The most violated constraint outside the working set, as (id, side, violation).
-    fn most_violated(&self, cons: &Constraints, tol: f64) -> Option<(usize, Side, f64)> {
+    /// The most violated constraint outside the working set, as (id, side, violation), and
+    /// the largest bound violation of every row (members and rows set aside included: the
+    /// iterate's primal residual), in one scan.
+    fn most_violated(&self, cons: &Constraints, tol: f64) -> (Option<(usize, Side, f64)>, f64) {
         let mut best: Option<(usize, Side, f64)> = None;
         let mut best_score = 0.0;
-        for id in 0..cons.len() {
-            if self.position[id] != 0 || self.ignored[id] {
-                continue;
-            }
-            let val = cons.value(id, &self.z.u, &self.z.x, &self.eps);
+        let mut worst: f64 = 0.0;
+        cons.scan(|id, k, row| {
+            let val = cons.value_at(k, row, &self.z.u, &self.z.x, &self.eps);
             let (lo, hi) = (cons.lo[id], cons.hi[id]);
+            worst = worst.max(lo - val).max(val - hi);
+            if self.position[id] != 0 || self.ignored[id] {
+                return;
+            }
             let (viol, side) = if val < lo - tol {
                 (lo - val, if lo == hi { Side::Equal } else { Side::Lower })
             } else if val > hi + tol {
                 (val - hi, if lo == hi { Side::Equal } else { Side::Upper })
             } else {
-                continue;
+                return;
             };
             if let Some((s, _)) = cons.slack_of(id) {
                 // The slack is already free for the other side of this bound.
                 if self.eps[s] > 0.0 {
-                    continue;
+                    return;
                 }
             }
             let score = viol / self.norms[id];
@@ -415,8 +419,8 @@ impl Engine {
                 best_score = score;
                 best = Some((id, side, viol));
             }
-        }
-        best
+        });
+        (best, worst)
     }
 
     /// The dual step toward `λ*`: `None` if `λ*` is dual feasible, else the first blocking
@@ -487,9 +491,9 @@ impl Engine {
             if self.z.u.iter().chain(&self.z.x).any(|v| !v.is_finite()) {
                 break SolverStatus::NumericalError;
             }
-            let Some((id, side, viol)) = self.most_violated(cons, limits.primal_tol) else {
-                // The iterate is the one just computed: no final solve.
-                let primal_residual = self.max_violation(cons);
+            let (entering, primal_residual) = self.most_violated(cons, limits.primal_tol);
+            let Some((id, side, viol)) = entering else {
+                // The iterate is the one just computed: no final solve, no second scan.
                 return Outcome {
                     status: Self::certified(primal_residual, limits),
                     iterations,
@@ -602,10 +606,10 @@ impl Engine {
     /// Largest bound violation of the iterate.
     fn max_violation(&self, cons: &Constraints) -> f64 {
         let mut worst: f64 = 0.0;
-        for id in 0..cons.len() {
-            let val = cons.value(id, &self.z.u, &self.z.x, &self.eps);
+        cons.scan(|id, k, row| {
+            let val = cons.value_at(k, row, &self.z.u, &self.z.x, &self.eps);
             worst = worst.max(cons.lo[id] - val).max(val - cons.hi[id]);
-        }
+        });
         worst
     }
 }
