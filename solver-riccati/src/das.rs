@@ -14,7 +14,9 @@
 //! (`ε = 0`, the bound `ε ≥ 0` active: the row acts as a hard row) or *free* (`ε` a
 //! variable: `H⁻¹` gains `1/(2ρ₂)` on the row's diagonal). Stationarity in `ε` gives the
 //! bound's multiplier `μ = ρ₁ − |λ|`, so a fixed slack needs `|λ| ≤ ρ₁`, a free one
-//! `|λ| ≥ ρ₁` (then `ε = (|λ| − ρ₁)/(2ρ₂) ≥ 0`). These are two more sign conditions on `λ`:
+//! `|λ| ≥ ρ₁` (then `ε = (|λ| − ρ₁)/(2ρ₂) ≥ 0`). `ρ₁`, `ρ₂` are the penalties of the row's
+//! own slack (the state slacks share `slack_rho_1/2`, a soft general or terminal row has
+//! its own `l1`, `l2`). These are two more sign conditions on `λ`:
 //! a dual step that reaches `|λ| = ρ₁` switches the row's mode (it is re-entered with the
 //! other geometry) instead of dropping it. The `N·n_soft` slack bounds, almost all active,
 //! thus never enter the factor, whose size is the number of *rows* in `W`.
@@ -82,13 +84,14 @@ pub(crate) struct Engine {
     ignored: Vec<bool>,
     /// `‖a_c‖_{H⁻¹}` per constraint: violations are compared as distances.
     pub(crate) norms: Vec<f64>,
-    rho1: f64,
-    rho2: f64,
-    /// The cycle's linear terms on the states (without multipliers). Those on the inputs
-    /// are zero: `u₋₁` enters through the augmented start state `x̃₀`.
+    /// The L1 and L2 penalty of every slack (`N · ns + nst`, in the slacks' order).
+    rho1: Vec<f64>,
+    rho2: Vec<f64>,
+    /// The cycle's linear terms on the states (without multipliers).
     pub(crate) f_q: Vec<f64>,
-    /// Zeros, `N · nu`: the inputs' linear term of the unconstrained solve.
-    zero_r: Vec<f64>,
+    /// The cycle's linear terms on the inputs, `N · nu` (zero without an output cost's
+    /// feedthrough: `u₋₁` enters through the augmented start state `x̃₀`).
+    pub(crate) f_r: Vec<f64>,
     q: Vec<f64>,
     r: Vec<f64>,
     el: Vec<f64>,
@@ -120,9 +123,12 @@ const RAY_TOL: f64 = 1e-12;
 const RESIDUAL_FACTOR: f64 = 1e3;
 
 impl Engine {
-    /// Buffers for `cons` (room for `cap` members).
-    pub(crate) fn new(cons: &Constraints, rho1: f64, rho2: f64) -> Self {
-        let (nx, nu, h, ns) = (cons.nx, cons.nu, cons.horizon, cons.ns);
+    /// Buffers for `cons` (room for `cap` members); `penalties` the `(l1, l2)` of every slack
+    /// (`N · ns + nst`, `l2 > 0`).
+    pub(crate) fn new(cons: &Constraints, penalties: &[(f64, f64)]) -> Self {
+        let (nx, nu, h) = (cons.nx, cons.nu, cons.horizon);
+        let ne = h * cons.ns + cons.nst;
+        assert_eq!(penalties.len(), ne, "one penalty per slack");
         let cap = Self::capacity(cons);
         Self {
             members: Vec::with_capacity(cap),
@@ -134,19 +140,19 @@ impl Engine {
             position: vec![0; cons.len()],
             ignored: vec![false; cons.len()],
             norms: vec![1.0; cons.len()],
-            rho1,
-            rho2,
+            rho1: penalties.iter().map(|p| p.0).collect(),
+            rho2: penalties.iter().map(|p| p.1).collect(),
             f_q: vec![0.0; (h + 1) * nx],
-            zero_r: vec![0.0; h * nu],
+            f_r: vec![0.0; h * nu],
             q: vec![0.0; (h + 1) * nx],
             r: vec![0.0; h * nu],
-            el: vec![0.0; h * ns],
+            el: vec![0.0; ne],
             unc: Trajectory::new(nx, nu, h),
             z: Trajectory::new(nx, nu, h),
-            eps: vec![0.0; h * ns],
+            eps: vec![0.0; ne],
             v: Trajectory::new(nx, nu, h),
             v_of: None,
-            zero_e: vec![0.0; h * ns],
+            zero_e: vec![0.0; ne],
             x0: vec![0.0; nx],
             u_prev: vec![0.0; nu],
         }
@@ -155,7 +161,9 @@ impl Engine {
     /// Room for members: at most one per row, and no more independent rows than primal
     /// variables (`N·nu` inputs, plus one slack per free soft row).
     pub(crate) fn capacity(cons: &Constraints) -> usize {
-        cons.len().min(cons.horizon * (cons.nu + cons.ns)).max(1)
+        cons.len()
+            .min(cons.horizon * (cons.nu + cons.ns) + cons.nst)
+            .max(1)
     }
 
     /// `‖a_c‖_{H⁻¹}` of every row with a fixed slack (at configure).
@@ -197,9 +205,14 @@ impl Engine {
         lqr.solve(&data, &mut self.v);
     }
 
-    /// The free slack's `ε` at the unconstrained minimiser.
-    fn eps_unc(&self) -> f64 {
-        -self.rho1 / (2.0 * self.rho2)
+    /// Slack `s`'s `ε` at the unconstrained minimiser (free).
+    fn eps_unc(&self, s: usize) -> f64 {
+        -self.rho1[s] / (2.0 * self.rho2[s])
+    }
+
+    /// The L1 penalty of `id`'s slack (`id` soft).
+    fn rho1_of(&self, cons: &Constraints, id: usize) -> f64 {
+        cons.slack_of(id).map_or(0.0, |(s, _)| self.rho1[s])
     }
 
     fn bound(cons: &Constraints, m: Member) -> f64 {
@@ -213,8 +226,8 @@ impl Engine {
     fn rhs(&self, cons: &Constraints, m: Member) -> f64 {
         let mut val = cons.value(m.id, &self.unc.u, &self.unc.x, &self.zero_e);
         if m.free {
-            if let Some((_, coef)) = cons.slack_of(m.id) {
-                val += coef * self.eps_unc();
+            if let Some((s, coef)) = cons.slack_of(m.id) {
+                val += coef * self.eps_unc(s);
             }
         }
         val - Self::bound(cons, m)
@@ -243,7 +256,9 @@ impl Engine {
         }
         let mut gamma = -cons.value(m.id, &self.v.u, &self.v.x, &self.zero_e);
         if m.free {
-            gamma += 1.0 / (2.0 * self.rho2);
+            if let Some((s, _)) = cons.slack_of(m.id) {
+                gamma += 1.0 / (2.0 * self.rho2[s]);
+            }
         }
         let pivot = self.ldl.stage(&self.gram[..len], gamma);
         if self.ldl.is_full() || !pivot.is_finite() || pivot <= SINGULAR_TOL * gamma.max(1e-300) {
@@ -302,7 +317,7 @@ impl Engine {
     pub(crate) fn refresh_unconstrained(&mut self, lqr: &mut Riccati) {
         let data = SolveData {
             q: &self.f_q,
-            r: &self.zero_r,
+            r: &self.f_r,
             start: Some((&self.x0, &self.u_prev)),
             affine: true,
             last: usize::MAX,
@@ -312,7 +327,10 @@ impl Engine {
     }
 
     /// Starts from `previous` (members with multipliers, already mapped to this cycle's
-    /// stages), skipping any that has become dependent.
+    /// stages), skipping any that has become dependent. The bounds of a general row may differ
+    /// from stage to stage, so a member mapped to another stage is re-read against the
+    /// bounds there: an equality that is a range there holds the side its multiplier's sign
+    /// says, and a side whose bound is infinite there is left out.
     pub(crate) fn start(
         &mut self,
         lqr: &mut Riccati,
@@ -320,7 +338,13 @@ impl Engine {
         previous: &[(Member, f64)],
     ) {
         self.clear();
-        for &(m, l) in previous {
+        for &(mut m, l) in previous {
+            if m.side == Side::Equal && cons.lo[m.id] != cons.hi[m.id] {
+                m.side = if l >= 0.0 { Side::Upper } else { Side::Lower };
+            }
+            if !Self::bound(cons, m).is_finite() {
+                continue;
+            }
             if self.position[m.id] == 0 && !self.ldl.is_full() {
                 let _ = self.add(lqr, cons, m, l);
             }
@@ -341,8 +365,8 @@ impl Engine {
     /// The primal iterate for the current multipliers.
     fn primal(&mut self, lqr: &mut Riccati, cons: &Constraints) {
         self.q.copy_from_slice(&self.f_q);
-        self.r.fill(0.0);
-        self.el.fill(self.rho1);
+        self.r.copy_from_slice(&self.f_r);
+        self.el.copy_from_slice(&self.rho1);
         for (m, &l) in self.members.iter().zip(&self.lambda) {
             cons.inject(m.id, l, &mut self.q, &mut self.r, &mut self.el);
         }
@@ -358,32 +382,36 @@ impl Engine {
         self.eps.fill(0.0);
         for m in self.members.iter().filter(|m| m.free) {
             if let Some((s, _)) = cons.slack_of(m.id) {
-                self.eps[s] = (-self.el[s] / (2.0 * self.rho2)).max(0.0);
+                self.eps[s] = (-self.el[s] / (2.0 * self.rho2[s])).max(0.0);
             }
         }
     }
 
-    /// The most violated constraint outside the working set, as (id, side, violation).
-    fn most_violated(&self, cons: &Constraints, tol: f64) -> Option<(usize, Side, f64)> {
+    /// The most violated constraint outside the working set, as (id, side, violation), and
+    /// the largest bound violation of every row (members and rows set aside included: the
+    /// iterate's primal residual), in one scan.
+    fn most_violated(&self, cons: &Constraints, tol: f64) -> (Option<(usize, Side, f64)>, f64) {
         let mut best: Option<(usize, Side, f64)> = None;
         let mut best_score = 0.0;
-        for id in 0..cons.len() {
-            if self.position[id] != 0 || self.ignored[id] {
-                continue;
-            }
-            let val = cons.value(id, &self.z.u, &self.z.x, &self.eps);
+        let mut worst: f64 = 0.0;
+        cons.scan(|id, k, row| {
+            let val = cons.value_at(k, row, &self.z.u, &self.z.x, &self.eps);
             let (lo, hi) = (cons.lo[id], cons.hi[id]);
+            worst = worst.max(lo - val).max(val - hi);
+            if self.position[id] != 0 || self.ignored[id] {
+                return;
+            }
             let (viol, side) = if val < lo - tol {
                 (lo - val, if lo == hi { Side::Equal } else { Side::Lower })
             } else if val > hi + tol {
                 (val - hi, if lo == hi { Side::Equal } else { Side::Upper })
             } else {
-                continue;
+                return;
             };
             if let Some((s, _)) = cons.slack_of(id) {
                 // The slack is already free for the other side of this bound.
                 if self.eps[s] > 0.0 {
-                    continue;
+                    return;
                 }
             }
             let score = viol / self.norms[id];
@@ -391,8 +419,8 @@ impl Engine {
                 best_score = score;
                 best = Some((id, side, viol));
             }
-        }
-        best
+        });
+        (best, worst)
     }
 
     /// The dual step toward `λ*`: `None` if `λ*` is dual feasible, else the first blocking
@@ -413,11 +441,12 @@ impl Engine {
             if mus < 0.0 {
                 consider(mu / (mu - mus), Block::Drop(i));
             }
-            if cons.slack_of(m.id).is_some() {
-                if !m.free && mus > self.rho1 {
-                    consider((self.rho1 - mu) / (mus - mu), Block::Switch(i));
-                } else if m.free && mus < self.rho1 {
-                    consider((mu - self.rho1) / (mu - mus), Block::Switch(i));
+            if let Some((sl, _)) = cons.slack_of(m.id) {
+                let rho1 = self.rho1[sl];
+                if !m.free && mus > rho1 {
+                    consider((rho1 - mu) / (mus - mu), Block::Switch(i));
+                } else if m.free && mus < rho1 {
+                    consider((mu - rho1) / (mu - mus), Block::Switch(i));
                 }
             }
         }
@@ -462,9 +491,9 @@ impl Engine {
             if self.z.u.iter().chain(&self.z.x).any(|v| !v.is_finite()) {
                 break SolverStatus::NumericalError;
             }
-            let Some((id, side, viol)) = self.most_violated(cons, limits.primal_tol) else {
-                // The iterate is the one just computed: no final solve.
-                let primal_residual = self.max_violation(cons);
+            let (entering, primal_residual) = self.most_violated(cons, limits.primal_tol);
+            let Some((id, side, viol)) = entering else {
+                // The iterate is the one just computed: no final solve, no second scan.
                 return Outcome {
                     status: Self::certified(primal_residual, limits),
                     iterations,
@@ -506,6 +535,7 @@ impl Engine {
             s => s.sign(),
         };
         let soft = cons.slack_of(id).is_some();
+        let entering_rho1 = self.rho1_of(cons, id);
         let mut member = Member {
             id,
             side,
@@ -526,7 +556,7 @@ impl Engine {
             // ~1e16 long and leave multipliers whose primal iterate is cancellation noise.
             let dmax = self.dir[..len].iter().fold(0.0f64, |a, v| a.max(v.abs()));
             if soft {
-                best = Some(((self.rho1 - entering_sign * lambda0).max(0.0), None));
+                best = Some(((entering_rho1 - entering_sign * lambda0).max(0.0), None));
             }
             for (i, m) in self.members.iter().enumerate() {
                 let s = m.side.sign();
@@ -538,6 +568,7 @@ impl Engine {
                     continue;
                 }
                 let rate = -entering_sign * s * self.dir[i];
+                let rho1 = self.rho1_of(cons, m.id);
                 let mut cand = |t: f64, b: Block| {
                     if best.is_none_or(|(bt, _)| t < bt) {
                         best = Some((t.max(0.0), Some(b)));
@@ -546,10 +577,10 @@ impl Engine {
                 if rate < 0.0 {
                     cand(mu / -rate, Block::Drop(i));
                     if m.free {
-                        cand((mu - self.rho1) / -rate, Block::Switch(i));
+                        cand((mu - rho1) / -rate, Block::Switch(i));
                     }
                 } else if rate > 0.0 && !m.free && cons.slack_of(m.id).is_some() {
-                    cand((self.rho1 - mu) / rate, Block::Switch(i));
+                    cand((rho1 - mu) / rate, Block::Switch(i));
                 }
             }
             let Some((t, block)) = best else {
@@ -575,10 +606,10 @@ impl Engine {
     /// Largest bound violation of the iterate.
     fn max_violation(&self, cons: &Constraints) -> f64 {
         let mut worst: f64 = 0.0;
-        for id in 0..cons.len() {
-            let val = cons.value(id, &self.z.u, &self.z.x, &self.eps);
+        cons.scan(|id, k, row| {
+            let val = cons.value_at(k, row, &self.z.u, &self.z.x, &self.eps);
             worst = worst.max(cons.lo[id] - val).max(val - cons.hi[id]);
-        }
+        });
         worst
     }
 }
