@@ -9,6 +9,16 @@ use crate::reference::ReferenceError;
 use mpc_traits::{ConfigError, SolverError};
 use thiserror::Error;
 
+/// A formulation's or the structured solver's build error, kept as the same variant.
+impl From<mpc_condense::BuildError> for ControllerError {
+    fn from(e: mpc_condense::BuildError) -> Self {
+        match e {
+            mpc_condense::BuildError::Config(c) => Self::Config(c),
+            mpc_condense::BuildError::Solver(s) => Self::Solver(s),
+        }
+    }
+}
+
 /// A lifecycle call that failed. The controller stays in the state it was in (except where
 /// the method says otherwise); nothing is half-built.
 #[derive(Debug, Clone, PartialEq, Error)]

@@ -252,7 +252,6 @@
 #![forbid(unsafe_code)]
 
 pub mod backends;
-pub mod budget;
 mod controller;
 mod cycle;
 pub mod docs;
@@ -263,7 +262,6 @@ pub mod interfaces;
 pub mod lifecycle;
 pub mod realtime;
 pub mod reference;
-mod registry;
 mod relinearize;
 mod shared;
 pub mod telemetry;

@@ -1,4 +1,4 @@
-//! Configure's memory budget (`max_solver_memory_mb`, `mpc_controller::budget`): a
+//! Configure's memory budget (`max_solver_memory_mb`, `mpc_controller::backends::budget`): a
 //! configuration whose estimated memory is over the limit is refused by `on_configure` with
 //! an error naming the parameters, before anything is allocated; and the estimate is honest —
 //! within a factor of 2 of the peak heap `on_configure` really uses (counted with
@@ -9,8 +9,11 @@ mod common;
 use common::RRBOT_YAML;
 use mpc_config::config::MpcConfig;
 use mpc_config::params::ParamValue;
-use mpc_controller::budget::estimate_config;
+use mpc_controller::backends::budget::estimate_config;
 use mpc_controller::{BackendRegistry, ControllerError, LifecycleState, MpcController};
+use mpc_traits::qp::QpProblem;
+use mpc_traits::solver::{QpSettings, QpSolver};
+use mpc_traits::SolverError;
 
 fn controller(changes: &[(&str, ParamValue)]) -> MpcController {
     let mut c = MpcController::new();
@@ -117,7 +120,9 @@ fn the_estimate_is_within_a_factor_of_two_of_what_configure_allocates() {
                 ("formulation", ParamValue::String(formulation.into())),
                 ("solver", ParamValue::String(solver.into())),
             ]);
-            let estimate = estimate_config(&config_of(&c), 4, 2).total().peak_bytes();
+            let estimate = estimate_config(&config_of(&c), solver, 4, 2)
+                .total()
+                .peak_bytes();
             let info = allocation_counter::measure(|| c.on_configure().unwrap());
             let peak = info.bytes_max as f64;
             let ratio = estimate / peak;
@@ -132,4 +137,29 @@ fn the_estimate_is_within_a_factor_of_two_of_what_configure_allocates() {
             );
         }
     }
+}
+
+/// The budget is the one of the registry that builds: a user's registry whose first (default)
+/// entry is a QP backend is charged that backend with the configured formulation, and its
+/// refusal names that backend, whatever the built-in default is.
+#[test]
+fn the_budget_uses_the_registry_that_builds() {
+    fn never(_: &QpProblem, _: &QpSettings) -> Result<Box<dyn QpSolver>, SolverError> {
+        Err(SolverError::InvalidData(
+            "the budget refuses before setup".into(),
+        ))
+    }
+    let mut registry = BackendRegistry::new();
+    registry.register_factory("mine", never).unwrap();
+    let mut c = controller(&[("prediction_horizon", ParamValue::Integer(10_000))]);
+    c.set_solver_builder(Box::new(registry)).unwrap();
+    let err = c.on_configure().unwrap_err();
+    let ControllerError::Config(e) = &err else {
+        panic!("expected a configuration error, got {err}");
+    };
+    assert_eq!(e.field, "prediction_horizon");
+    for needle in ["solver `mine`", "formulation `condensed`"] {
+        assert!(e.message.contains(needle), "names {needle}: {e}");
+    }
+    assert!(!e.message.contains("riccati"), "{e}");
 }

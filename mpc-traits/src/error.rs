@@ -100,7 +100,9 @@ pub enum SolverError {
         /// Backend message.
         message: String,
     },
-    /// A backend was asked for that is not compiled in.
-    #[error("solver `{0}` is not available in this build (enable its cargo feature)")]
+    /// A solver was asked for that cannot be set up here (not compiled in, or not a QP
+    /// backend where one is needed). The message names the solver and says what to do, e.g.
+    /// which cargo feature to enable.
+    #[error("{0}")]
     Unavailable(String),
 }

@@ -1,10 +1,12 @@
-//! The QP backend registry: backends by name, open to user code (re-exported from
-//! [`backends`](crate::backends), where the seams are described).
+//! The registry: QP backends and structured solvers by name, open to user code. Its built-in
+//! contents are [`BackendRegistry::builtin`] (module `builtin`).
 
-use crate::backends::SolverBuilder;
+use super::budget;
+use super::builder::SolverBuilder;
+use super::catalog::{builtin_kind, is_available};
 use crate::error::ControllerError;
-use mpc_condense::{BuildError, PredictionGrid, QpMpc};
-use mpc_config::config::{MpcConfig, SolverKind};
+use mpc_condense::{PredictionGrid, QpMpc};
+use mpc_config::config::MpcConfig;
 use mpc_traits::model::ModelBase;
 use mpc_traits::mpc::MpcSolver;
 use mpc_traits::qp::QpProblem;
@@ -146,34 +148,6 @@ impl BackendRegistry {
         Self::default()
     }
 
-    /// The solvers compiled into this build, in default order: the structured solver
-    /// riccati (cargo feature `riccati`), then the QP backends activeset, clarabel, osqp
-    /// (features `activeset`, `clarabel`, `osqp`; all but osqp on by default). Riccati comes
-    /// first because it was the fastest at every horizon measured (docs/benchmarks.md,
-    /// "Structured solve against the horizon": RRBot N = 20 … 200, UR5 N = 20 … 100, the
-    /// closed loops of both), so there is no crossover horizon below which the condensed
-    /// QP wins.
-    pub fn builtin() -> Self {
-        #[allow(unused_mut)] // a build without any backend feature registers nothing
-        let mut r = Self::new();
-        #[cfg(feature = "riccati")]
-        r.register_structured(solver_riccati::NAME, build_riccati)
-            .expect("the built-in solvers have distinct, valid names");
-        #[cfg(feature = "activeset")]
-        r.insert::<solver_activeset::ActiveSetSolver>();
-        #[cfg(feature = "clarabel")]
-        r.insert::<solver_clarabel::ClarabelSolver>();
-        #[cfg(feature = "osqp")]
-        r.insert::<solver_osqp::OsqpSolver>();
-        r
-    }
-
-    #[allow(dead_code)] // unused in a build without any backend feature
-    fn insert<B: QpBackend>(&mut self) {
-        self.register::<B>()
-            .expect("the built-in backends have distinct, valid names");
-    }
-
     /// Registers the backend type `B` under [`B::NAME`](QpBackend::NAME).
     pub fn register<B: QpBackend>(&mut self) -> Result<&mut Self, RegistryError> {
         self.register_factory(B::NAME, Typed::<B>(PhantomData))
@@ -261,14 +235,14 @@ impl BackendRegistry {
         }
         // The built-ins' other spellings (`active_set`, `daqp`), and the feature to enable
         // for a built-in that is not compiled in.
-        if let Ok(kind) = SolverKind::parse(name) {
+        if let Some(kind) = builtin_kind(name) {
             if let Some(e) = self.entry(kind.name()) {
                 return Ok(&e.name);
             }
-            if !crate::backends::is_available(kind) {
+            if !is_available(kind) {
                 return Err(SolverError::Unavailable(format!(
-                    "{} (cargo feature `{}` of mpc-controller); registered: {}",
-                    kind.name(),
+                    "solver `{0}` is not available in this build (cargo feature `{0}` of \
+                     mpc-controller); registered: {1}",
                     kind.name(),
                     self.listing()
                 ))
@@ -301,39 +275,38 @@ impl BackendRegistry {
     }
 
     fn factory(&self, requested: Option<&str>) -> Result<&dyn BackendFactory, ControllerError> {
-        match &self.kind_of(requested)? {
-            Kind::Qp(f) => Ok(f.as_ref()),
-            Kind::Structured(_) => Err(SolverError::Unavailable(format!(
-                "`{}` is a structured MPC solver, not a QP backend: it builds from the model and the configuration (SolverBuilder), not from a QpProblem",
-                requested.unwrap_or_default()
+        match self.kind_of(requested)? {
+            (_, Kind::Qp(f)) => Ok(f.as_ref()),
+            (name, Kind::Structured(_)) => Err(SolverError::Unavailable(format!(
+                "solver `{name}` is a structured MPC solver, not a QP backend: it builds from the model and the configuration (SolverBuilder), not from a QpProblem"
             ))
             .into()),
         }
     }
 
-    fn kind_of(&self, requested: Option<&str>) -> Result<&Kind, ControllerError> {
+    /// The registered name `requested` resolves to, and what it stands for.
+    fn kind_of(&self, requested: Option<&str>) -> Result<(&str, &Kind), ControllerError> {
         let name = self.resolve(requested)?;
-        Ok(&self
-            .entry(name)
-            .expect("resolve returns registered names")
-            .kind)
+        let entry = self.entry(name).expect("resolve returns registered names");
+        Ok((&entry.name, &entry.kind))
     }
 }
 
-/// The QP formulation named by `formulation` ([`QpMpc`]) with the backend named by `solver`,
-/// reference preview as configured.
+/// The entry `solver` names: a structured solver builds itself; a QP backend is paired with
+/// the formulation named by `formulation` ([`QpMpc`]), reference preview as configured, after
+/// the memory budget ([`budget::check`]) of this registry's entry.
 impl SolverBuilder for BackendRegistry {
     fn build(
         &self,
         model: Arc<dyn ModelBase>,
         config: &MpcConfig,
     ) -> Result<Box<dyn MpcSolver>, ControllerError> {
-        let factory = match self.kind_of(config.solver.as_deref())? {
-            Kind::Qp(f) => f.as_ref(),
-            Kind::Structured(builder) => return builder.build(model, config),
+        let (name, factory) = match self.kind_of(config.solver.as_deref())? {
+            (name, Kind::Qp(f)) => (name, f.as_ref()),
+            (_, Kind::Structured(builder)) => return builder.build(model, config),
         };
         // Refuse what would not fit before allocating it (`max_solver_memory_mb`).
-        crate::budget::check(config, model.nx(), model.nu())?;
+        budget::check(config, name, model.nx(), model.nu())?;
         // The first prediction interval is the control period (docs/formulation.md).
         let grid = PredictionGrid::with_first_interval(config.first_interval_steps())?;
         let setup = |p: &QpProblem| factory.setup(p, &config.qp);
@@ -342,38 +315,10 @@ impl SolverBuilder for BackendRegistry {
         } else {
             QpMpc::on_grid(model, &config.spec, config.formulation, grid, setup)
         };
-        let mut mpc = built.map_err(|e| match e {
-            BuildError::Config(c) => ControllerError::Config(c),
-            BuildError::Solver(s) => ControllerError::Solver(s),
-        })?;
+        let mut mpc = built?;
         mpc.set_reference_preview(config.reference_preview);
         Ok(Box::new(mpc))
     }
-}
-
-/// The built-in structured solver (`solver: riccati`) on the configured prediction grid,
-/// time-varying when the prediction model is. `formulation` does not apply to it.
-#[cfg(feature = "riccati")]
-fn build_riccati(
-    model: Arc<dyn ModelBase>,
-    config: &MpcConfig,
-) -> Result<Box<dyn MpcSolver>, ControllerError> {
-    // Refuse what would not fit before allocating it (`max_solver_memory_mb`).
-    crate::budget::check(config, model.nx(), model.nu())?;
-    let grid = PredictionGrid::with_first_interval(config.first_interval_steps())?;
-    let mut mpc = solver_riccati::RiccatiMpc::new(
-        model,
-        &config.spec,
-        grid,
-        &config.qp,
-        config.prediction_model.is_time_varying(),
-    )
-    .map_err(|e| match e {
-        solver_riccati::BuildError::Config(c) => ControllerError::Config(c),
-        solver_riccati::BuildError::Solver(s) => ControllerError::Solver(s),
-    })?;
-    mpc.set_reference_preview(config.reference_preview);
-    Ok(Box::new(mpc))
 }
 
 #[cfg(test)]
@@ -422,48 +367,5 @@ mod tests {
             }
             e => panic!("{e}"),
         }
-    }
-
-    #[test]
-    fn the_builtin_registry_follows_the_features_in_default_order() {
-        let expected: Vec<&str> = [
-            (cfg!(feature = "riccati"), "riccati"),
-            (cfg!(feature = "activeset"), "activeset"),
-            (cfg!(feature = "clarabel"), "clarabel"),
-            (cfg!(feature = "osqp"), "osqp"),
-        ]
-        .into_iter()
-        .filter_map(|(on, name)| on.then_some(name))
-        .collect();
-        let r = BackendRegistry::builtin();
-        assert_eq!(r.names(), expected);
-        assert_eq!(r.default_name(), expected.first().copied());
-        if cfg!(feature = "activeset") {
-            assert_eq!(r.resolve(Some("daqp")).unwrap(), "activeset");
-        }
-    }
-
-    /// A structured solver is selected by name like a QP backend, but refuses to be set up on
-    /// a QP.
-    #[cfg(feature = "riccati")]
-    #[test]
-    fn riccati_is_a_structured_entry() {
-        let r = BackendRegistry::builtin();
-        assert_eq!(r.resolve(Some("riccati")).unwrap(), "riccati");
-        let p = QpProblem {
-            p: mpc_traits::qp::CscMatrix::from_fn_pattern(1, 1, |_, _| true, |_, _| 1.0),
-            q: vec![0.0],
-            a: mpc_traits::qp::CscMatrix::zeros(0, 1),
-            l: vec![],
-            u: vec![],
-            lb: vec![-1.0],
-            ub: vec![1.0],
-        };
-        let e = r
-            .setup(Some("riccati"), &p, &QpSettings::default())
-            .err()
-            .expect("not a QP backend")
-            .to_string();
-        assert!(e.contains("structured MPC solver"), "{e}");
     }
 }

@@ -1,22 +1,30 @@
-//! The memory budget of configure: the default builder estimates what the configured
-//! formulation and backend ([`mpc_condense::footprint`]), or the structured solver
-//! (`solver_riccati::footprint`), will allocate and refuses, with a
-//! [`ConfigError`] naming the parameters and the estimate, a configuration over
-//! `max_solver_memory_mb` — before allocating anything, so that a `prediction_horizon` of
-//! 10 000 is an error at configure instead of an aborted process or an OOM kill.
+//! The memory budget of configure: a registry estimates what the configured formulation and
+//! the backend it resolved ([`mpc_condense::footprint`]), or the structured solver
+//! (`solver_riccati::footprint`), will allocate and refuses, with a [`ConfigError`] naming
+//! the parameters and the estimate, a configuration over `max_solver_memory_mb` — before
+//! allocating anything, so that a `prediction_horizon` of 10 000 is an error at configure
+//! instead of an aborted process or an OOM kill.
+//!
+//! The solver is passed by its registered name (what
+//! [`BackendRegistry::resolve`](super::BackendRegistry::resolve) returns), so the estimate is
+//! the one of the registry that builds, its default included.
 //!
 //! ```
 //! use mpc_config::config::MpcConfig;
+//! use mpc_controller::backends::budget;
 //! let base = "Q_diag: [1, 1, 1, 1]\nR_diag: [1, 1]\ninput_lower: [-1, -1]\ninput_upper: [1, 1]\n";
 //! let ok = MpcConfig::from_yaml_str(base, None).unwrap();
-//! assert!(mpc_controller::budget::check(&ok, 4, 2).is_ok());
+//! assert!(budget::check(&ok, "activeset", 4, 2).is_ok());
 //! let big = MpcConfig::from_yaml_str(&format!("{base}prediction_horizon: 10000\n"), None).unwrap();
-//! let err = mpc_controller::budget::check(&big, 4, 2).unwrap_err();
+//! let err = budget::check(&big, "activeset", 4, 2).unwrap_err();
 //! assert_eq!(err.field, "prediction_horizon");
 //! assert!(err.message.contains("max_solver_memory_mb"));
 //! ```
 
-use mpc_condense::footprint::{estimate, BackendClass, Estimate, Footprint};
+use super::catalog::backend_class;
+#[cfg(feature = "riccati")]
+use super::catalog::builtin_kind;
+use mpc_condense::footprint::{estimate, Estimate, Footprint};
 use mpc_config::config::{FormulationKind, MpcConfig};
 use mpc_traits::error::ConfigError;
 
@@ -41,33 +49,12 @@ impl ConfigEstimate {
     }
 }
 
-/// How the backend named `solver` stores and factors the QP; `None` for a backend this table
-/// does not know (only the formulation is then counted).
-pub fn backend_class(solver: &str) -> Option<BackendClass> {
-    match solver {
-        "activeset" => Some(BackendClass::DenseActiveSet),
-        "clarabel" => Some(BackendClass::InteriorPoint),
-        "osqp" => Some(BackendClass::Admm),
-        _ => None,
-    }
-}
-
-/// The backend `config` asks for: its `solver`, or the default of the built-in registry (the
-/// first compiled in) when it names none.
-fn solver_name(config: &MpcConfig) -> String {
-    config.solver.clone().unwrap_or_else(|| {
-        crate::registry::BackendRegistry::builtin()
-            .default_name()
-            .unwrap_or("")
-            .to_string()
-    })
-}
-
-/// The estimate for `config` with a model of `nx` states and `nu` inputs.
-pub fn estimate_config(config: &MpcConfig, nx: usize, nu: usize) -> ConfigEstimate {
-    let solver = solver_name(config);
+/// The estimate for `config` solved by the solver registered as `solver` (the structured
+/// riccati, or a QP backend with the configured formulation), with a model of `nx` states and
+/// `nu` inputs. Arithmetic on the sizes only: nothing is allocated.
+pub fn estimate_config(config: &MpcConfig, solver: &str, nx: usize, nu: usize) -> ConfigEstimate {
     #[cfg(feature = "riccati")]
-    if solver == solver_riccati::NAME {
+    if builtin_kind(solver) == Some(mpc_config::config::SolverKind::Riccati) {
         return ConfigEstimate::Structured(solver_riccati::footprint::footprint(
             nx,
             nu,
@@ -77,7 +64,7 @@ pub fn estimate_config(config: &MpcConfig, nx: usize, nu: usize) -> ConfigEstima
     }
     ConfigEstimate::Qp(estimate(
         config.formulation,
-        backend_class(&solver),
+        backend_class(solver),
         nx,
         nu,
         &config.spec,
@@ -92,11 +79,17 @@ fn human_bytes(b: f64) -> String {
     }
 }
 
-/// `Ok(estimate)` when `config` fits in `max_solver_memory_mb`; otherwise an error on
-/// `prediction_horizon` (the size that drives the estimate) naming the solver (and for a QP
-/// backend the formulation), the estimate and the limit.
-pub fn check(config: &MpcConfig, nx: usize, nu: usize) -> Result<ConfigEstimate, ConfigError> {
-    let estimated = estimate_config(config, nx, nu);
+/// `Ok(estimate)` when `config` solved by `solver` ([`estimate_config`]) fits in
+/// `max_solver_memory_mb`; otherwise an error on `prediction_horizon` (the size that drives
+/// the estimate) naming the solver (and for a QP backend the formulation), the estimate and
+/// the limit.
+pub fn check(
+    config: &MpcConfig,
+    solver: &str,
+    nx: usize,
+    nu: usize,
+) -> Result<ConfigEstimate, ConfigError> {
+    let estimated = estimate_config(config, solver, nx, nu);
     let limit = config.max_solver_memory_mb as f64 * 1e6;
     let total = estimated.total();
     if total.peak_bytes() <= limit {
@@ -110,7 +103,7 @@ pub fn check(config: &MpcConfig, nx: usize, nu: usize) -> Result<ConfigEstimate,
                 format!(
                     "prediction_horizon = {} with solver `{}` (nx = {nx}, nu = {nu}) needs an estimated {} at configure (mostly the working-set factor, quadratic in the horizon; setup ≈ {:.1e} flop, ≈ {:.1e} flop per cycle and iteration), over the limit max_solver_memory_mb = {} ({}): shorten prediction_horizon or raise max_solver_memory_mb",
                     config.spec.horizon,
-                    solver_name(config),
+                    solver,
                     human_bytes(total.peak_bytes()),
                     total.setup_flops,
                     total.cycle_flops,
@@ -124,20 +117,14 @@ pub fn check(config: &MpcConfig, nx: usize, nu: usize) -> Result<ConfigEstimate,
         FormulationKind::Condensed => FormulationKind::Sparse,
         FormulationKind::Sparse => FormulationKind::Condensed,
     };
-    let alt = estimate(
-        other,
-        backend_class(&solver_name(config)),
-        nx,
-        nu,
-        &config.spec,
-    );
+    let alt = estimate(other, backend_class(solver), nx, nu, &config.spec);
     Err(ConfigError::new(
         "prediction_horizon",
         format!(
             "prediction_horizon = {} with formulation `{}` and solver `{}` (nx = {nx}, nu = {nu}: a QP of {} variables and {} rows) needs an estimated {} at configure (setup ≈ {:.1e} flop, ≈ {:.1e} flop per cycle and iteration), over the limit max_solver_memory_mb = {} ({}; formulation `{}` would need {}): shorten prediction_horizon or raise max_solver_memory_mb",
             config.spec.horizon,
             config.formulation.name(),
-            solver_name(config),
+            solver,
             e.shape.n,
             e.shape.m,
             human_bytes(total.peak_bytes()),
