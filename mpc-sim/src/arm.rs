@@ -43,11 +43,11 @@
 //! assert_eq!(robot.sim.reference.frequency, 0.25);
 //! ```
 
-use crate::prediction::PredictionModelKind;
 use crate::robot::Robot;
-use crate::scenario::{
-    InitialEffort, PredictionModelSettings, ReferenceSettings, ReferenceVelocity, SimSettings,
-    CONTROLLER_NAME,
+use crate::scenario::CONTROLLER_NAME;
+use crate::settings::{
+    InitialEffort, PredictionModelKind, PredictionModelSettings, ReferenceSettings,
+    ReferenceVelocity, SimSettings,
 };
 use model_urdf::{Chain, RigidBodyModel, UrdfError};
 use mpc_config::params::{ParamValue, Parameters};

@@ -11,9 +11,9 @@
 //! from the same runs.
 
 use crate::output::custom_data;
-use crate::prediction::PredictionModelKind;
 use crate::robot::Robot;
 use crate::scenario::{Overrides, Scenario, ScenarioError};
+use crate::settings::PredictionModelKind;
 use crate::sim::{RunSummary, SimError, Simulation};
 use mpc_config::config::{FormulationKind, SolverKind};
 use mpc_config::estimator::EstimatorKind;

@@ -2,7 +2,8 @@
 //! manager's rate and the `sim:` section in effect — written into a run's `scenario.yaml`
 //! when the run came from a robot's defaults rather than a file, so the folder says what ran.
 
-use crate::scenario::{InitialEffort, ReferenceVelocity, Scenario, CONTROLLER_NAME};
+use crate::scenario::{Scenario, CONTROLLER_NAME};
+use crate::settings::{InitialEffort, ReferenceVelocity};
 use mpc_config::params::ParamValue;
 
 /// A number as YAML (`.inf`, `-.inf`, `.nan` for the non-finite ones).

@@ -91,6 +91,7 @@ pub mod reference;
 pub mod robot;
 pub mod robust;
 pub mod scenario;
+pub mod settings;
 pub mod sim;
 pub mod solve;
 

@@ -10,19 +10,15 @@
 //! hand-typed matrices were. At an equilibrium (upright at rest, `q₀ = 0`) `c_d` is zero
 //! anyway; away from one it carries the gravity the operating point does not balance.
 //!
-//! That is [`PredictionModelKind::Fixed`]. The time-varying kinds (`at_state`,
+//! That is [`PredictionModelKind::Fixed`](crate::settings::PredictionModelKind::Fixed). The time-varying kinds (`at_state`,
 //! `along_plan`: re-linearised every cycle from the URDF by `model_urdf::UrdfLinearizer`,
 //! scenario key `sim.prediction_model.kind`, `--prediction-model`) start from the same model
 //! and are given to the controller in one place, [`crate::sim::configured_controller`].
 
-use crate::scenario::PredictionModelSettings;
+use crate::settings::PredictionModelSettings;
 use model_urdf::{DerivativeMethod, DiscreteLinearization, LinearizeError, RigidBodyModel};
 use mpc_traits::model::LtiModel;
 use nalgebra::DVector;
-
-/// How the controller's prediction model follows the arm: the controller's own choice
-/// (`prediction_model`), read from scenario files and the command line under the same names.
-pub use mpc_config::config::PredictionModel as PredictionModelKind;
 
 /// The discretised linearisation and the model handed to the controller.
 #[derive(Debug, Clone)]

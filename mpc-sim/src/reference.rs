@@ -12,7 +12,7 @@
 //! the times the predicted states `x₁ … x_N` refer to, docs/formulation.md). At `T = dt`
 //! these are `t + k·dt`.
 
-use crate::scenario::{ReferenceSettings, ReferenceVelocity};
+use crate::settings::{ReferenceSettings, ReferenceVelocity};
 use std::f64::consts::TAU;
 
 /// The sine generator and its preallocated message buffer.

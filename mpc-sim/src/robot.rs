@@ -7,7 +7,7 @@
 //! one preset (its URDF, its hand-written scenarios, its historical defaults);
 //! [`crate::arm::arm_robot`] makes one for any serial arm from its URDF alone.
 
-use crate::scenario::SimSettings;
+use crate::settings::SimSettings;
 use model_urdf::RigidBodyModel;
 use mpc_config::params::Parameters;
 use std::sync::Arc;

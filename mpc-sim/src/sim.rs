@@ -22,10 +22,11 @@
 use crate::hardware::SimulatedSystem;
 use crate::manager::{ControllerManager, ManagerError};
 use crate::plant::{Plant, PlantError};
-use crate::prediction::{prediction_model, PredictionModel, PredictionModelKind};
+use crate::prediction::{prediction_model, PredictionModel};
 use crate::record::RunLog;
 use crate::reference::SineReference;
-use crate::scenario::{InitialEffort, Scenario};
+use crate::scenario::Scenario;
+use crate::settings::{InitialEffort, PredictionModelKind};
 use model_urdf::validate::has_errors;
 use model_urdf::{Finding, LinearizeError, RigidBodyModel, UrdfError};
 use mpc_config::config::MpcConfig;

@@ -12,8 +12,8 @@ mod common;
 
 use allocation_counter::measure;
 use model_urdf::example_robots as erd;
-use mpc_sim::prediction::PredictionModelKind;
 use mpc_sim::scenario::{Origin, Overrides, Scenario};
+use mpc_sim::settings::PredictionModelKind;
 use mpc_sim::sim::Simulation;
 
 #[test]

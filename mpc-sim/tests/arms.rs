@@ -6,7 +6,7 @@
 mod common;
 
 use model_urdf::example_robots as erd;
-use mpc_sim::prediction::PredictionModelKind;
+use mpc_sim::settings::PredictionModelKind;
 use mpc_sim::sim::{RunSummary, Simulation};
 
 /// Runs `relative`'s defaults for `duration` s at 100 Hz.

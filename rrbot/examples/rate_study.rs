@@ -24,9 +24,10 @@
 //! - the share of cycles whose plan has the first move's rate row, the second's, a later one,
 //!   or an effort bound active, and the time the first move's row was last active.
 
-use rrbot::reference::SineReference;
-use rrbot::scenario::{from_yaml_str, Origin, Overrides, Scenario, BUILTIN};
-use rrbot::sim::Simulation;
+use mpc_sim::reference::SineReference;
+use mpc_sim::sim::Simulation;
+use rrbot::preset::BUILTIN;
+use rrbot::scenario::{from_yaml_str, Origin, Overrides, Scenario};
 
 /// Which rows of each cycle's plan were active, counted over the run.
 #[derive(Debug, Default)]

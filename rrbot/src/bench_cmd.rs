@@ -3,8 +3,8 @@
 
 use crate::cli_args::{CliError, TOOL};
 use clap::Args;
+use mpc_sim::bench::ScenarioSource;
 use mpc_sim::cli::bench::BenchMatrix;
-use rrbot::bench::ScenarioSource;
 
 /// Arguments of `rrbot bench`.
 #[derive(Debug, Clone, Args)]

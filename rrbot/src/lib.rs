@@ -16,13 +16,11 @@
 //!   `mpc-ros2` node and the simulated plant as its hardware;
 //! - the `rrbot` command line.
 //!
-//! The machinery is re-exported under its old paths: [`plant`], [`hardware`], [`manager`],
-//! [`prediction`], [`reference`](mod@reference), [`sim`], [`record`], [`output`],
-//! [`bench`](mod@bench), [`solve`] are mpc-sim's modules.
+//! The machinery is mpc-sim's: [`mpc_sim::plant`], [`mpc_sim::sim`], [`mpc_sim::record`], …
 //!
 //! ```
+//! use mpc_sim::sim::Simulation;
 //! use rrbot::scenario::{builtin, Overrides};
-//! use rrbot::sim::Simulation;
 //!
 //! let over = Overrides { duration: Some(0.05), ..Default::default() };
 //! let scenario = builtin("tracking", &over).unwrap();
@@ -75,12 +73,6 @@
 pub mod live;
 pub mod preset;
 pub mod scenario;
-
-// The generic closed-loop machinery lives in mpc-sim (shared with every other arm); the
-// paths `rrbot::plant`, `rrbot::sim`, … stay as they were.
-pub use mpc_sim::{
-    bench, hardware, joint_stops, manager, output, plant, prediction, record, reference, sim, solve,
-};
 
 /// The RRBot description (`rrbot/description/rrbot.urdf`), embedded.
 pub const RRBOT_URDF: &str = include_str!("../description/rrbot.urdf");

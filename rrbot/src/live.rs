@@ -30,7 +30,7 @@
 //! last reference sent, and the plant's joint state at the physics step the message arrived
 //! in, stamped with that step's time (ns since the start of the run, the clock of the
 //! published joint states). The bag has the same topics and layout as
-//! a simulated run's ([`crate::record`]), so `rrbot report` reads both alike; the tracking error
+//! a simulated run's ([`mpc_sim::record`]), so `rrbot report` reads both alike; the tracking error
 //! in the diagnostics is the controller's own (its state against its reference).
 //!
 //! ## Before the run
@@ -39,19 +39,19 @@
 //! first effort command arrives ([`LiveHardware::wait_for_controller`]): the node activates on
 //! its first joint state, with that state as its reference. Then the clock starts.
 
-use crate::plant::Plant;
-use crate::record::RunLog;
-use crate::reference::SineReference;
 use crate::scenario::Scenario;
-use crate::sim::{
-    aligned_position_rms, configured_controller, initial_plant, ConfiguredController, Progress,
-    RunSummary, SimError,
-};
 use model_urdf::Finding;
 use mpc_diagnostics::{DiagnosticsLayout, TailField};
 use mpc_ros2::hardware_bridge::{HardwareBridge, HardwareBridgeConfig};
 use mpc_ros2::peer::{DiagnosticsSubscription, Peer, ReferencePublisher};
 use mpc_ros2::{DdsConfig, MpcNode, NodeConfig, NodeError};
+use mpc_sim::plant::Plant;
+use mpc_sim::record::RunLog;
+use mpc_sim::reference::SineReference;
+use mpc_sim::sim::{
+    aligned_position_rms, configured_controller, initial_plant, ConfiguredController, Progress,
+    RunSummary, SimError,
+};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};

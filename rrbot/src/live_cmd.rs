@@ -11,8 +11,8 @@ use clap::{Args, ValueEnum};
 use mpc_ros2::{DdsConfig, DiscoveryRange};
 use mpc_sim::cli::args::SimOverrides;
 use mpc_sim::cli::run::{on_loop_thread, print_outputs, with_progress};
+use mpc_sim::output::{fresh_dir, run_label, write_log};
 use rrbot::live::{start_controller, LiveError, LiveHardware, LiveOptions, LiveSummary};
-use rrbot::output::{fresh_dir, run_label, write_log};
 use rrbot::scenario::Scenario;
 use std::ffi::OsString;
 use std::io::Read;
@@ -339,7 +339,7 @@ fn hardware_side(
         .clone()
         .unwrap_or_else(|| fresh_dir(Path::new(TOOL.out_root), &format!("{}-live", scenario.name)));
     if dir.join("bag").exists() {
-        return Err(rrbot::output::OutputError::Exists {
+        return Err(mpc_sim::output::OutputError::Exists {
             path: dir.join("bag"),
         }
         .into());
@@ -390,7 +390,7 @@ fn record_run(
     let extra = live_markdown(&summary);
     let report = std::fs::read_to_string(&out.report_md).unwrap_or_default();
     std::fs::write(&out.report_md, format!("{report}{extra}")).map_err(|e| {
-        CliError::Output(rrbot::output::OutputError::Io {
+        CliError::Output(mpc_sim::output::OutputError::Io {
             path: out.report_md.clone(),
             error: e,
         })

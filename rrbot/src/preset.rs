@@ -4,14 +4,24 @@
 //! setpoint, linearised upright with the affine term). Its scenarios bring their whole
 //! controller section: the preset has no default parameters.
 
-use crate::scenario::BUILTIN;
 use model_urdf::RigidBodyModel;
-use mpc_sim::prediction::PredictionModelKind;
 use mpc_sim::robot::Robot;
-use mpc_sim::scenario::{
-    InitialEffort, PredictionModelSettings, ReferenceSettings, ReferenceVelocity, SimSettings,
+use mpc_sim::settings::{
+    InitialEffort, PredictionModelKind, PredictionModelSettings, ReferenceSettings,
+    ReferenceVelocity, SimSettings,
 };
 use std::sync::{Arc, OnceLock};
+
+/// The built-in scenarios: name and YAML text.
+pub const BUILTIN: &[(&str, &str)] = &[
+    ("seed", include_str!("../config/seed.yaml")),
+    (
+        "hard-baseline",
+        include_str!("../config/hard-baseline.yaml"),
+    ),
+    ("tracking", include_str!("../config/tracking.yaml")),
+    ("robust", include_str!("../config/robust.yaml")),
+];
 
 /// The `sim:` defaults of an RRBot scenario.
 pub fn sim_defaults() -> SimSettings {

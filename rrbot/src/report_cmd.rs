@@ -6,7 +6,7 @@ use crate::sim_cmd::{demo_args, simulate_args};
 use clap::Args;
 use mpc_report::QualityGate;
 use mpc_sim::cli::report::{report_bags, ReportOptionsArgs};
-use rrbot::output::fresh_dir;
+use mpc_sim::output::fresh_dir;
 use std::path::{Path, PathBuf};
 
 /// Arguments of `rrbot report`.

@@ -1,5 +1,5 @@
 //! The RRBot's scenarios: the generic [`mpc_sim::scenario`] (re-exported here) with the
-//! RRBot [preset](crate::preset) — its built-in scenarios ([`BUILTIN`]: `seed`, the
+//! RRBot [preset](crate::preset) — its built-in scenarios ([`BUILTIN`](crate::preset::BUILTIN): `seed`, the
 //! original's values; `hard-baseline`, the same with hard velocity bounds; `tracking`, the
 //! framework's recommended setup; `robust`, `tracking` on a heavier plant with friction, a
 //! step disturbance and velocity noise, with the offset-free MPC) and its defaults.
@@ -10,19 +10,9 @@
 //! assert_eq!(s.config.spec.horizon, 20);
 //! ```
 
+use crate::preset::BUILTIN;
 pub use mpc_sim::scenario::*;
 use std::path::Path;
-
-/// The built-in scenarios: name and YAML text.
-pub const BUILTIN: &[(&str, &str)] = &[
-    ("seed", include_str!("../config/seed.yaml")),
-    (
-        "hard-baseline",
-        include_str!("../config/hard-baseline.yaml"),
-    ),
-    ("tracking", include_str!("../config/tracking.yaml")),
-    ("robust", include_str!("../config/robust.yaml")),
-];
 
 /// The names of the built-in scenarios.
 pub fn builtin_names() -> Vec<&'static str> {

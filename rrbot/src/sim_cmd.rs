@@ -6,7 +6,7 @@ use crate::cli_args::{CliError, ScenarioSelect, TOOL};
 use clap::Args;
 use mpc_sim::cli::args::SimOverrides;
 use mpc_sim::cli::run::{print_outputs, simulate, RunArgs};
-use rrbot::output::RunOutputs;
+use mpc_sim::output::RunOutputs;
 
 /// Arguments of `rrbot sim`.
 #[derive(Debug, Clone, Args)]

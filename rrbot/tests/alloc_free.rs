@@ -9,8 +9,8 @@
 //! is allocations minus frees there, so a free of older memory makes it negative.
 
 use allocation_counter::{measure, AllocationInfo};
+use mpc_sim::sim::Simulation;
 use rrbot::scenario::{self, Overrides};
-use rrbot::sim::Simulation;
 
 /// What `counted` steps allocate on this thread, after `warmup` steps.
 fn allocations_per_run(name: &str, rate: f64, warmup: usize, counted: usize) -> AllocationInfo {

@@ -3,10 +3,10 @@
 use mpc_report::{Report, ReportOptions, RunData};
 use mpc_rosbag::msgs::{Float64MultiArray, JointState};
 use mpc_rosbag::Bag;
-use rrbot::output::custom_data;
-use rrbot::record::{DIAGNOSTICS_TOPIC, JOINT_STATES_TOPIC, REFERENCE_TOPIC};
+use mpc_sim::output::custom_data;
+use mpc_sim::record::{DIAGNOSTICS_TOPIC, JOINT_STATES_TOPIC, REFERENCE_TOPIC};
+use mpc_sim::sim::{RunSummary, Simulation};
 use rrbot::scenario::{self, Overrides};
-use rrbot::sim::{RunSummary, Simulation};
 use std::path::PathBuf;
 
 mod common;

@@ -3,9 +3,10 @@
 //! typed `ScenarioError` — never a panic, never an abort. Only parsing and validation run (no
 //! solver is built), so the cases are cheap.
 
+use mpc_sim::solve::solve_once;
 use proptest::prelude::*;
-use rrbot::scenario::{self, Origin, Overrides, Scenario, BUILTIN};
-use rrbot::solve::solve_once;
+use rrbot::preset::BUILTIN;
+use rrbot::scenario::{self, Origin, Overrides, Scenario};
 
 fn tracking() -> &'static str {
     BUILTIN.iter().find(|(n, _)| *n == "tracking").unwrap().1

@@ -5,8 +5,8 @@
 //! 4 mrad, docs/benchmarks.md); without the estimator the arm falls.
 
 use mpc_config::estimator::EstimatorKind;
+use mpc_sim::sim::{RunSummary, Simulation};
 use rrbot::scenario::{self, Overrides};
-use rrbot::sim::{RunSummary, Simulation};
 
 fn run(estimator: EstimatorKind) -> RunSummary {
     let o = Overrides {

@@ -3,10 +3,10 @@
 //! test fails in CI and says SKIPPED elsewhere (the workspace's one policy,
 //! `mpc_traits::conformance::reference_tool`); install with `python3 -m pip install rosbags`.
 
+use mpc_sim::output::custom_data;
+use mpc_sim::sim::Simulation;
 use mpc_traits::conformance::reference_tool;
-use rrbot::output::custom_data;
 use rrbot::scenario::{self, Overrides};
-use rrbot::sim::Simulation;
 use std::process::Command;
 
 const PIP: &str = "python3 -m pip install rosbags";

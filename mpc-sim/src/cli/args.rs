@@ -2,8 +2,8 @@
 //! `mpc-sim` and `rrbot`: backend and formulation, overriding a scenario's values, number
 //! lists, printing, and the error type every subcommand returns.
 
-use crate::prediction::PredictionModelKind;
 use crate::scenario::{Overrides, ScenarioError};
+use crate::settings::PredictionModelKind;
 use clap::Args;
 use mpc_config::config::{FormulationKind, SolverKind};
 use mpc_config::estimator::EstimatorKind;

@@ -8,9 +8,9 @@ use crate::cli::args::{
     parse_estimator, parse_formulation, parse_prediction_model, parse_solver, print_out, CliError,
     Tool,
 };
-use crate::prediction::PredictionModelKind;
 use crate::robot::Robot;
 use crate::scenario::Overrides;
+use crate::settings::PredictionModelKind;
 use clap::Args;
 use mpc_config::config::{FormulationKind, SolverKind};
 use mpc_config::estimator::EstimatorKind;
