@@ -39,13 +39,19 @@
 //! - [`reference`](mod@reference): the sine reference, as a setpoint or a preview;
 //! - [`sim`]: the closed loop on one simulated clock, optionally paced to the wall clock;
 //! - [`record`]: the run log and the rosbag2 folder it becomes;
-//! - [`output`]: a run's folder: bag, scenario, metrics table and plots (mpc-report);
+//! - `output` (feature `cli`): a run's folder: bag, scenario, metrics table and plots
+//!   (mpc-report);
 //! - [`effective`]: the scenario in effect as YAML (for a run from a robot's defaults);
-//! - [`bench`](mod@bench): alternating A/B closed-loop runs of variants, side by side;
+//! - `bench` (feature `cli`): alternating A/B closed-loop runs of variants, side by side;
 //! - [`solve`]: one MPC cycle outside the loop, as JSON;
-//! - [`model_cmd`]: `model`: a URDF's dynamics, linearisation and damping stiffness at one
+//! - `model_cmd` (feature `cli`): `model`: a URDF's dynamics, linearisation and damping stiffness at one
 //!   operating point, as JSON;
-//! - [`cli`]: the subcommands both binaries share.
+//! - `cli` (feature `cli`): the subcommands both binaries share.
+//!
+//! Without features the crate is the library alone: the plant, the loop, scenarios and the
+//! recording, without clap, indicatif, serde_json or mpc-report (plotters). Feature `cli`
+//! adds the command line: the `mpc-sim` binary (`cargo install mpc-sim --features cli`,
+//! `cargo run -p mpc-sim --features cli -- …`) and the modules it runs on.
 //!
 //! ## The command line
 //!
@@ -67,21 +73,27 @@
 //! model-urdf (dynamics, limits, linearisation), mpc-traits / mpc-config / mpc-diagnostics
 //! (vocabulary, configuration, diagnostics layout), mpc-controller (the controller the
 //! manager drives), mpc-rosbag (bags), mpc-report (tables, plots), nalgebra (matrices),
-//! thiserror (errors naming what is wrong); serde, serde_norway and serde_json for scenario
-//! files and JSON output; clap and indicatif for the command lines.
+//! thiserror (errors naming what is wrong); serde and serde_norway for scenario files; with
+//! feature `cli`, serde_json for JSON output, clap and indicatif for the command lines.
+// docs.rs (`--cfg docsrs`, nightly): badges naming the cargo feature each gated item needs.
+#![cfg_attr(docsrs, feature(doc_cfg))]
 #![warn(missing_docs)]
 #![forbid(unsafe_code)]
 // Index loops mirror the math (joint i, step k).
 #![allow(clippy::needless_range_loop)]
 
 pub mod arm;
+#[cfg(feature = "cli")]
 pub mod bench;
+#[cfg(feature = "cli")]
 pub mod cli;
 pub mod effective;
 pub mod hardware;
 pub mod joint_stops;
 pub mod manager;
+#[cfg(feature = "cli")]
 pub mod model_cmd;
+#[cfg(feature = "cli")]
 pub mod output;
 pub mod plant;
 pub mod prediction;

@@ -1,5 +1,5 @@
 //! The RRBot's scenarios: the generic [`mpc_sim::scenario`] (re-exported here) with the
-//! RRBot [preset](crate::preset) — its built-in scenarios ([`BUILTIN`](crate::preset::BUILTIN): `seed`, the
+//! RRBot [preset](crate::preset) — its built-in scenarios ([`BUILTIN`]: `seed`, the
 //! original's values; `hard-baseline`, the same with hard velocity bounds; `tracking`, the
 //! framework's recommended setup; `robust`, `tracking` on a heavier plant with friction, a
 //! step disturbance and velocity noise, with the offset-free MPC) and its defaults.
