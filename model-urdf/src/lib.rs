@@ -108,8 +108,10 @@
 //!   matrix exponential of the setup-time path;
 //! * `thiserror` — the typed errors;
 //! * `mpc-traits` — the model types ([`mpc_traits::model::LtiModel`], the
-//!   [`Linearizer`](mpc_traits::model::Linearizer) trait) this crate feeds;
-//! * `mpc-config` — the configuration [`validate::check_config`] checks against the URDF.
+//!   [`Linearizer`](mpc_traits::model::Linearizer) trait) this crate feeds.
+//!
+//! No controller or configuration crate: [`validate::check_bounds`] takes the bounds as plain
+//! slices, so the dynamics crate links no YAML parser.
 //!
 //! faer is not used: measured against nalgebra on this crate's sizes (`cargo bench -p mpc-tests
 //! --features faer --bench dense_kernels`, numbers in the guide's `docs/benchmarks.md`), its
@@ -141,7 +143,7 @@ pub use linearize::{deinterleave, interleave, ContinuousLinearization, Derivativ
 pub use linearizer::UrdfLinearizer;
 pub use parse::ChainOptions;
 pub use rk4::{rk4_step, Rk4Workspace};
-pub use validate::{check_bounds, check_config, BoundsCheck, Finding, Severity};
+pub use validate::{check_bounds, BoundsCheck, Finding, Severity};
 pub use zoh::{zoh_discretize, DiscreteLinearization};
 
 // The README's example runs as a doctest too, so the crates.io page cannot drift from the API.

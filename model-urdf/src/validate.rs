@@ -418,20 +418,3 @@ fn check_initial_state<S: AsRef<str>>(r: &mut Report, c: &BoundsCheck<'_, S>, x0
         }
     }
 }
-
-/// [`check_bounds`] for an mpc-config [`MpcConfig`](mpc_config::config::MpcConfig). Uses the
-/// configuration's `initial_state` if it has one.
-pub fn check_config(chain: &Chain, cfg: &mpc_config::config::MpcConfig) -> Vec<Finding> {
-    check_bounds(
-        chain,
-        &BoundsCheck {
-            joints: &cfg.joints,
-            state_lower: &cfg.spec.state_lower,
-            state_upper: &cfg.spec.state_upper,
-            input_lower: &cfg.spec.input_lower,
-            input_upper: &cfg.spec.input_upper,
-            soft_state_indices: &cfg.spec.soft_indices,
-            initial_state: cfg.initial_state.as_deref(),
-        },
-    )
-}

@@ -4,7 +4,7 @@
 
 mod common;
 use common::*;
-use model_urdf::validate::{check_bounds, check_config, has_errors, BoundsCheck, Severity};
+use model_urdf::validate::{check_bounds, has_errors, BoundsCheck, Severity};
 use model_urdf::{Chain, Finding};
 
 fn chain() -> Chain {
@@ -167,16 +167,4 @@ fn missing_urdf_effort_limit_is_a_warning() {
     assert_eq!(chain.joints[0].limits.effort, None);
     let f = check_bounds(&chain, &default_check(None));
     assert_eq!(fields(&f, Severity::Warning), ["input_upper[0]"]);
-}
-
-#[test]
-fn an_mpc_config_can_be_checked_directly() {
-    let yaml = "joints: [joint1, joint2]\n\
-                Q_diag: [100.0, 1.0, 100.0, 1.0]\nR_diag: [0.1, 0.1]\n\
-                state_lower: [-3.1, -5.0, -3.1, -5.0]\nstate_upper: [3.1, 5.0, 3.1, 5.0]\n\
-                velocity_indices: [1, 3]\n\
-                input_lower: [-3.0, -3.0]\ninput_upper: [4.0, 3.0]\n";
-    let cfg = mpc_config::config::MpcConfig::from_yaml_str(yaml, None).unwrap();
-    let f = check_config(&chain(), &cfg);
-    assert_eq!(fields(&f, Severity::Error), ["input_upper[0]"], "{f:?}");
 }

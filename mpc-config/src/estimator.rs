@@ -19,8 +19,8 @@
 //! means the default for every entry. Each variance must be finite, `> 0` (the covariances
 //! must be positive definite) and at most [`MAX_VARIANCE`].
 
-use crate::error::ConfigError;
 use crate::params::Parameters;
+use mpc_traits::error::ConfigError;
 
 /// The largest variance accepted for a noise parameter (the filter's Riccati equation is
 /// solved in double precision: a ratio beyond ~1e12 between two variances leaves no digits).

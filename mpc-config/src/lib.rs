@@ -25,8 +25,9 @@
 //! ```
 #![warn(missing_docs)]
 
-// The modules moved here from mpc-traits and still name the vocabulary as `crate::error`,
-// `crate::model`, … ; these aliases keep that spelling so the files stay as they were.
+// config.rs and params.rs still name mpc-traits' modules as `crate::error`, `crate::model`,
+// `crate::mpc`, `crate::solver`; these aliases go when those files name them as
+// `mpc_traits::…` (estimator.rs does).
 use mpc_traits::{error, model, mpc, solver};
 
 pub mod config;

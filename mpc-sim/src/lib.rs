@@ -44,6 +44,7 @@
 //! - [`effective`]: the scenario in effect as YAML (for a run from a robot's defaults);
 //! - `bench` (feature `cli`): alternating A/B closed-loop runs of variants, side by side;
 //! - [`solve`]: one MPC cycle outside the loop, as JSON;
+//! - [`urdf_check`]: the controller configuration checked against the URDF's limits;
 //! - `model_cmd` (feature `cli`): `model`: a URDF's dynamics, linearisation and damping stiffness at one
 //!   operating point, as JSON;
 //! - `cli` (feature `cli`): the subcommands both binaries share.
@@ -106,6 +107,7 @@ pub mod scenario;
 pub mod settings;
 pub mod sim;
 pub mod solve;
+pub mod urdf_check;
 
 /// The RRBot description, for the unit tests of the moved modules (the demo crate owns it).
 #[cfg(test)]

@@ -27,6 +27,7 @@ use crate::record::RunLog;
 use crate::reference::SineReference;
 use crate::scenario::Scenario;
 use crate::settings::{InitialEffort, PredictionModelKind};
+use crate::urdf_check::check_config;
 use model_urdf::validate::has_errors;
 use model_urdf::{Finding, LinearizeError, RigidBodyModel, UrdfError};
 use mpc_config::config::MpcConfig;
@@ -236,7 +237,7 @@ pub struct ConfiguredController {
 pub fn configured_controller(scenario: &Scenario) -> Result<ConfiguredController, SimError> {
     let robot = scenario.robot.model.clone();
     let config = &scenario.config;
-    let warnings = model_urdf::check_config(robot.chain(), config);
+    let warnings = check_config(robot.chain(), config);
     if has_errors(&warnings) {
         return Err(SimError::Validation { findings: warnings });
     }
