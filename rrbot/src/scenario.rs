@@ -10,19 +10,9 @@
 //! assert_eq!(s.config.spec.horizon, 20);
 //! ```
 
+use crate::preset::BUILTIN;
 pub use mpc_sim::scenario::*;
 use std::path::Path;
-
-/// The built-in scenarios: name and YAML text.
-pub const BUILTIN: &[(&str, &str)] = &[
-    ("seed", include_str!("../config/seed.yaml")),
-    (
-        "hard-baseline",
-        include_str!("../config/hard-baseline.yaml"),
-    ),
-    ("tracking", include_str!("../config/tracking.yaml")),
-    ("robust", include_str!("../config/robust.yaml")),
-];
 
 /// The names of the built-in scenarios.
 pub fn builtin_names() -> Vec<&'static str> {
