@@ -4,6 +4,8 @@
 #![warn(missing_docs)]
 
 pub mod cases;
+pub mod general_cases;
+pub mod stacked;
 
 use model_urdf::{DerivativeMethod, RigidBodyModel};
 use mpc_config::config::SolverKind;
