@@ -503,3 +503,159 @@ pub fn infeasible_case(
     debug_assert!(gc.case.spec.validate(nx, nu).is_ok());
     Some(gc)
 }
+
+/// The box-only case `c` written, in part and at random, with general terms that state the
+/// same problem (the same optimum, slacks and cost): part of `Q` and `R` as an output cost
+/// `y = T [x; u]` with `W = T⁻ᵀ blkdiag(Q₂, R₂) T⁻¹` (a state-space reference; or, with all of
+/// `Q` moved and `T = I`, an output-space one tracking `[r; 0]`), `P_N` as the terminal output
+/// (`C_N = I`, `W_N = P_N`, `terminal = none`), part of `S` as the full rate weight, hard state
+/// bounds as scaled general rows (the last stage's, sometimes, as a terminal set) and the soft
+/// state bounds, all or none, as soft general rows with `l1 = ρ₁`, `l2 = ρ₂`. `None` when `P_N`
+/// cannot be computed (or is not PSD to the validation's rounding).
+pub fn as_general_terms(c: &Case, seed: u64) -> Option<Case> {
+    let mut g = Rng::new(seed ^ 0x0E0A_11CE);
+    let sp = &c.spec;
+    let (nx, nu, n) = (sp.state_lower.len(), sp.input_lower.len(), sp.horizon);
+    let p_n = mpc_condense::weights::terminal_weight(&c.model, n, sp.terminal, &sp.weights).ok()?;
+    let mut out = c.clone();
+    let o = &mut out.spec;
+    o.terminal = mpc_traits::mpc::TerminalCost::None;
+    let outputs_space = chance(&mut g, 0.3);
+    let a = if outputs_space {
+        1.0
+    } else {
+        g.range(0.0, 1.0)
+    };
+    let b = g.range(0.0, 0.8);
+    let ny = nx + nu;
+    let mut w = DMatrix::zeros(ny, ny);
+    for i in 0..nx {
+        w[(i, i)] = a * sp.weights.q[i];
+        o.weights.q[i] = (1.0 - a) * sp.weights.q[i];
+    }
+    for j in 0..nu {
+        w[(nx + j, nx + j)] = b * sp.weights.r[j];
+        o.weights.r[j] = (1.0 - b) * sp.weights.r[j];
+    }
+    let mut cm = DMatrix::zeros(ny, nx);
+    cm.view_mut((0, 0), (nx, nx)).fill_with_identity();
+    let mut dm = DMatrix::zeros(ny, nu);
+    dm.view_mut((nx, 0), (nu, nu)).fill_with_identity();
+    if !outputs_space {
+        // A well-conditioned T = I + 0.3·random.
+        let t = DMatrix::identity(ny, ny) + matrix(&mut g, ny, ny) * (0.3 / ny as f64);
+        let ti = t.clone().try_inverse()?;
+        cm = &t * cm;
+        dm = &t * dm;
+        w = ti.transpose() * w * &ti;
+        w = (&w + w.transpose()) * 0.5;
+    }
+    let terminal = TerminalOutput {
+        c: DMatrix::identity(nx, nx),
+        w: (&p_n + p_n.transpose()) * 0.5,
+    };
+    o.general.output = Some(OutputCost {
+        c: PerStage::same(cm),
+        d: Some(PerStage::same(dm)),
+        w: PerStage::same(w),
+        reference: if outputs_space {
+            ReferenceSpace::Outputs { dim: nx }
+        } else {
+            ReferenceSpace::States
+        },
+        terminal: Some(terminal),
+    });
+    if chance(&mut g, 0.5) {
+        let f = g.range(0.0, 1.0);
+        o.general.rate_weight = Some(DMatrix::from_fn(nu, nu, |i, j| {
+            if i == j {
+                f * sp.weights.s[i]
+            } else {
+                0.0
+            }
+        }));
+        o.weights.s.iter_mut().for_each(|s| *s *= 1.0 - f);
+    }
+    // State bounds as rows: the soft ones all or none, hard ones at random.
+    let soft_too = chance(&mut g, 0.5);
+    let mut rows: Vec<(usize, f64, bool)> = Vec::new(); // (state, scale, soft)
+    if soft_too {
+        rows.extend(sp.soft_indices.iter().map(|&i| (i, 1.0, true)));
+    }
+    for i in (0..nx).filter(|i| !sp.soft_indices.contains(i)) {
+        if chance(&mut g, 0.6) {
+            let s = g.range(0.5, 2.0);
+            rows.push((i, if chance(&mut g, 0.3) { -s } else { s }, false));
+        }
+    }
+    if rows.is_empty() {
+        o.validate(nx, nu).ok()?;
+        return Some(out);
+    }
+    let nc = rows.len();
+    let gm = DMatrix::from_fn(
+        nc,
+        nx,
+        |r, col| if rows[r].0 == col { rows[r].1 } else { 0.0 },
+    );
+    let bounds = |r: usize| {
+        let (i, s, _) = rows[r];
+        let (lo, hi) = (sp.state_lower[i] * s, sp.state_upper[i] * s);
+        if s > 0.0 {
+            (lo, hi)
+        } else {
+            (hi, lo)
+        }
+    };
+    let lower: Vec<f64> = (0..nc).map(|r| bounds(r).0).collect();
+    let upper: Vec<f64> = (0..nc).map(|r| bounds(r).1).collect();
+    let soft: Vec<SoftRow> = (0..nc)
+        .filter(|&r| rows[r].2)
+        .map(|r| SoftRow {
+            row: r,
+            l1: sp.slack.rho1,
+            l2: sp.slack.rho2,
+        })
+        .collect();
+    for &(i, _, _) in &rows {
+        o.state_lower[i] = f64::NEG_INFINITY;
+        o.state_upper[i] = f64::INFINITY;
+    }
+    if soft_too {
+        o.soft_indices.clear();
+    }
+    // The hard rows of the last stage as a terminal set, sometimes.
+    let (lower, upper) = if chance(&mut g, 0.4) {
+        let hard: Vec<usize> = (0..nc).filter(|&r| !rows[r].2).collect();
+        let mut lo_n = lower.clone();
+        let mut hi_n = upper.clone();
+        for &r in &hard {
+            lo_n[r] = f64::NEG_INFINITY;
+            hi_n[r] = f64::INFINITY;
+        }
+        if !hard.is_empty() {
+            o.general.terminal_set = Some(TerminalSet {
+                g: DMatrix::from_fn(hard.len(), nx, |t, col| gm[(hard[t], col)]),
+                lower: hard.iter().map(|&r| lower[r]).collect(),
+                upper: hard.iter().map(|&r| upper[r]).collect(),
+                soft: vec![],
+            });
+        }
+        let mut lo = vec![lower; n];
+        let mut hi = vec![upper; n];
+        lo[n - 1] = lo_n;
+        hi[n - 1] = hi_n;
+        (PerStage::each(lo), PerStage::each(hi))
+    } else {
+        (PerStage::same(lower), PerStage::same(upper))
+    };
+    o.general.rows = Some(GeneralRows {
+        g: PerStage::same(gm),
+        h: None,
+        lower,
+        upper,
+        soft,
+    });
+    o.validate(nx, nu).ok()?;
+    Some(out)
+}

@@ -24,7 +24,9 @@
 use mpc_condense::{PredictionGrid, QpMpc};
 use mpc_config::config::FormulationKind;
 use mpc_tests::cases::{random_case, Case};
-use mpc_tests::general_cases::{infeasible_case, random_general_case, Infeasibility};
+use mpc_tests::general_cases::{
+    as_general_terms, infeasible_case, random_general_case, Infeasibility,
+};
 use mpc_tests::stacked::{Solution, Stacked, Status};
 use mpc_tests::{backends, tight_settings, Rng};
 use mpc_traits::mpc::{MpcInput, MpcSolver};
@@ -199,6 +201,12 @@ fn agree(
     );
     let (tp, tc) = tolerances(under);
     let dj = (out.cost - reference.objective).abs();
+    if std::env::var("GA_DEBUG").is_ok() {
+        eprintln!(
+            "DBG {under:?} du {du:.1e} dx {dx:.1e} de {de:.1e} dj {:.1e}",
+            dj / (1.0 + reference.objective.abs())
+        );
+    }
     prop_assert!(
         du <= tp && dx <= tp && de <= tp && dj <= tc * (1.0 + reference.objective.abs()),
         "{under:?} ({what}): |Δu| {du:.2e}, |Δx| {dx:.2e}, |Δε| {de:.2e}; cost {} vs reference {} \
@@ -225,7 +233,21 @@ fn general(
     (nx, nu, n): (usize, usize, usize),
     terminal: u8,
     non_uniform: bool,
+    box_terms: bool,
 ) -> Result<(), TestCaseError> {
+    if box_terms {
+        // Today's box terms written as general terms (`as_general_terms`).
+        let first = if non_uniform { 0.5 } else { 1.0 };
+        let (c, grid) = box_case(seed, (nx, nu, n), terminal, first);
+        let Some(ce) = as_general_terms(&c, seed) else {
+            return Ok(());
+        };
+        let Some((stacked, reference)) = stacked_of(&ce, grid) else {
+            return Ok(());
+        };
+        prop_assume!(!matches!(reference.status, Status::Failed(_)));
+        return agree(under, &ce, grid, &stacked, &reference);
+    }
     let Some(gc) = random_general_case(seed, nx, nu, n, terminal, non_uniform) else {
         return Ok(()); // stage 0 cannot be resampled: no such grid for this model
     };
@@ -347,17 +369,8 @@ proptest! {
         terminal in 0u8..3,
         first in prop::sample::select(vec![1.0, 1.0, 0.1, 0.5, 2.0]),
     ) {
-        let (nx, nu, n) = size;
-        let mut c = random_case(seed, nx, nu, n, terminal);
-        let grid = if first == 1.0 {
-            PredictionGrid::uniform()
-        } else {
-            c.first_step_scale = first;
-            PredictionGrid::with_first_interval(first).unwrap()
-        };
-        let Some((stacked, reference)) = reference_of(Stacked::lti(
-            &c.model, &c.spec, grid, &c.x0, &c.u_prev, &c.reference, c.first_step_scale,
-        )) else {
+        let (c, grid) = box_case(seed, size, terminal, first);
+        let Some((stacked, reference)) = stacked_of(&c, grid) else {
             return Ok(());
         };
         prop_assume!(!matches!(reference.status, Status::Failed(_)));
@@ -366,6 +379,67 @@ proptest! {
         }
         #[cfg(feature = "osqp")]
         for under in OSQP {
+            agree(under, &c, grid, &stacked, &reference)?;
+        }
+    }
+}
+
+/// A box-only case on the uniform grid (`first = 1`) or on a grid of first interval `first`.
+fn box_case(
+    seed: u64,
+    (nx, nu, n): (usize, usize, usize),
+    terminal: u8,
+    first: f64,
+) -> (Case, PredictionGrid) {
+    let mut c = random_case(seed, nx, nu, n, terminal);
+    if first == 1.0 {
+        (c, PredictionGrid::uniform())
+    } else {
+        c.first_step_scale = first;
+        (c, PredictionGrid::with_first_interval(first).unwrap())
+    }
+}
+
+fn stacked_of(c: &Case, grid: PredictionGrid) -> Option<(Stacked, Solution)> {
+    reference_of(Stacked::lti(
+        &c.model,
+        &c.spec,
+        grid,
+        &c.x0,
+        &c.u_prev,
+        &c.reference,
+        c.first_step_scale,
+    ))
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(cases(48)))]
+
+    /// The reference's general-term path against today's formulations: a box-only problem
+    /// written with general terms that state the same problem (`as_general_terms`: outputs
+    /// with a full `W` and feedthrough, terminal output, rate weight, rows, terminal set,
+    /// soft rows) has the reference solution of the box-only one, and every solver's on it.
+    #[test]
+    fn the_stacked_reference_takes_box_terms_written_as_general_terms(
+        seed in any::<u64>(),
+        size in sizes(),
+        terminal in 0u8..3,
+        first in prop::sample::select(vec![1.0, 1.0, 0.1, 0.5, 2.0]),
+    ) {
+        let (c, grid) = box_case(seed, size, terminal, first);
+        let Some(ce) = as_general_terms(&c, seed) else { return Ok(()) };
+        let (Some((_, plain)), Some((stacked, reference))) = (stacked_of(&c, grid), stacked_of(&ce, grid)) else {
+            return Ok(());
+        };
+        prop_assume!(!matches!(reference.status, Status::Failed(_)) && !matches!(plain.status, Status::Failed(_)));
+        prop_assert_eq!(&plain.status, &reference.status, "{}", describe(&ce));
+        if reference.status == Status::Solved {
+            let (du, dx, de) = (max_diff(&plain.u, &reference.u), max_diff(&plain.x, &reference.x), max_diff(&plain.slacks, &reference.slacks));
+            let dj = (plain.objective - reference.objective).abs();
+            prop_assert!(du <= 1e-6 && dx <= 1e-6 && de <= 1e-6 && dj <= 1e-6 * (1.0 + plain.objective.abs()),
+                "{}: |Δu| {du:.2e} |Δx| {dx:.2e} |Δε| {de:.2e}, J {} vs {}", describe(&ce), plain.objective, reference.objective);
+        }
+        for under in ALL {
             agree(under, &c, grid, &stacked, &reference)?;
         }
     }
@@ -383,8 +457,9 @@ macro_rules! solver_properties {
                     size in sizes(),
                     terminal in 0u8..3,
                     non_uniform in prop::bool::weighted(0.25),
+                    box_terms in prop::bool::weighted(0.25),
                 ) {
-                    general($under, seed, size, terminal, non_uniform)?;
+                    general($under, seed, size, terminal, non_uniform, box_terms)?;
                 }
 
                 #[test]
