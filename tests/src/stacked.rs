@@ -522,7 +522,8 @@ impl Stacked {
         }
     }
 
-    /// Solves the stacked QP with Clarabel at tight tolerances.
+    /// Solves the stacked QP with Clarabel at tight tolerances; the slacks are then the exact
+    /// ones its plan needs ([`slacks_for`](Self::slacks_for)) and the objective its cost.
     pub fn solve(&self) -> Solution {
         use clarabel::algebra::CscMatrix;
         use clarabel::solver::{
@@ -576,7 +577,11 @@ impl Stacked {
         let z = &sol.x;
         let x = z[..n * nx].to_vec();
         let u = z[n * nx..n * (nx + nu)].to_vec();
-        let slacks = z[n * (nx + nu)..].to_vec();
+        // Given the plan, each slack's problem is min l1·ε + l2·ε² over ε ≥ max(0, violation):
+        // its exact value. The interior point's own is only as accurate as the cost's
+        // sensitivity to it, which vanishes at ε = 0 when l1 = 0 (l2·ε² below the gap).
+        let slacks = self.slacks_for(&u, &x);
+        debug_assert_eq!(slacks.len(), z.len() - n * (nx + nu));
         let objective = self.cost(&u, &x, &slacks);
         Solution {
             status,
@@ -585,6 +590,39 @@ impl Stacked {
             slacks,
             objective,
         }
+    }
+
+    /// The slacks a plan needs: for each soft state bound, soft general row and soft
+    /// terminal row, `max(0, lower − row, row − upper)` (solvers' layout).
+    pub fn slacks_for(&self, u: &[f64], x: &[f64]) -> Vec<f64> {
+        let (nx, nu, n) = (self.nx(), self.nu(), self.n());
+        let sp = &self.spec;
+        let g = &sp.general;
+        let need = |v: f64, lo: f64, hi: f64| (lo - v).max(v - hi).max(0.0);
+        let mut out = Vec::with_capacity(n * sp.n_soft() + sp.n_soft_terminal());
+        for k in 0..n {
+            let xk = DVector::from_column_slice(&x[k * nx..(k + 1) * nx]);
+            let uk = DVector::from_column_slice(&u[k * nu..(k + 1) * nu]);
+            for &i in &sp.soft_indices {
+                out.push(need(xk[i], sp.state_lower[i], sp.state_upper[i]));
+            }
+            if let Some(r) = &g.rows {
+                let mut v = r.g.at(k) * &xk;
+                if let Some(h) = &r.h {
+                    v += h.at(k) * &uk;
+                }
+                for s in &r.soft {
+                    out.push(need(v[s.row], r.lower.at(k)[s.row], r.upper.at(k)[s.row]));
+                }
+            }
+        }
+        if let Some(t) = &g.terminal_set {
+            let v = &t.g * DVector::from_column_slice(&x[(n - 1) * nx..]);
+            for s in &t.soft {
+                out.push(need(v[s.row], t.lower[s.row], t.upper[s.row]));
+            }
+        }
+        out
     }
 
     /// The full MPC cost of a plan, term by term as the module docs write it (constants

@@ -13,6 +13,12 @@
 //! is the test's tolerance, not a solver error. OSQP (feature `osqp`), a first-order method,
 //! is held to `backends_agree`'s 1e-4 (cost) and 1e-3 (plan).
 //!
+//! The slacks are compared too, to 1e-6, but to 2e-4 for Clarabel: a soft row that holds with
+//! `l1 = 0` costs `l2·ε²` for a slack `ε` above its optimum 0, so a gap of 1e-10·(1 + |J|)
+//! leaves `ε` free to `√(1e-10·(1 + |J|)/l2)`, 2e-4 at `|J| = 200`, `l2 = 0.5` (seen: 1.3e-5),
+//! with the plan and the cost exact. The reference sets its own slacks to the exact ones its
+//! plan needs (`Stacked::slacks_for`) for that reason.
+//!
 //! The reference is validated before the general terms are trusted: on box-only problems
 //! (the general terms empty), which every formulation takes today, it must agree with all of
 //! them to the same tolerances, on the uniform grid and on grids whose first interval is a
@@ -50,12 +56,13 @@ impl Under {
     }
 }
 
-/// Tolerances of the properties (module docs): plan (absolute), cost (relative to `1 + |J|`).
-fn tolerances(under: Under) -> (f64, f64) {
-    if under.is_osqp() {
-        (1e-3, 1e-4)
-    } else {
-        (1e-6, 1e-6)
+/// Tolerances of the properties (module docs): plan (absolute), slacks (absolute), cost
+/// (relative to `1 + |J|`).
+fn tolerances(under: Under) -> (f64, f64, f64) {
+    match under {
+        Under::Qp("osqp", _) => (1e-3, 1e-3, 1e-4),
+        Under::Qp("clarabel", _) => (1e-6, 2e-4, 1e-6),
+        _ => (1e-6, 1e-6, 1e-6),
     }
 }
 
@@ -199,22 +206,18 @@ fn agree(
         max_diff(x, &reference.x),
         max_diff(e, &reference.slacks),
     );
-    let (tp, tc) = tolerances(under);
+    let (tp, ts, tc) = tolerances(under);
     let dj = (out.cost - reference.objective).abs();
-    if std::env::var("GA_DEBUG").is_ok() {
-        eprintln!(
-            "DBG {under:?} du {du:.1e} dx {dx:.1e} de {de:.1e} dj {:.1e}",
-            dj / (1.0 + reference.objective.abs())
-        );
-    }
     prop_assert!(
-        du <= tp && dx <= tp && de <= tp && dj <= tc * (1.0 + reference.objective.abs()),
+        du <= tp && dx <= tp && de <= ts && dj <= tc * (1.0 + reference.objective.abs()),
         "{under:?} ({what}): |Δu| {du:.2e}, |Δx| {dx:.2e}, |Δε| {de:.2e}; cost {} vs reference {} \
-         (Δ {dj:.2e}); its plan costs {} by the reference's evaluation and violates the rows by {:.2e}",
+         (Δ {dj:.2e}); its plan costs {} by the reference's evaluation and violates the rows by {:.2e}; \
+         its slacks {e:?}, the reference's {:?}",
         out.cost,
         reference.objective,
         stacked.cost(u, x, e),
-        stacked.violation(u, x, e)
+        stacked.violation(u, x, e),
+        reference.slacks
     );
     Ok(())
 }
@@ -495,4 +498,93 @@ solver_properties! {
     osqp_condensed_reports_infeasible_hard_rows: OSQP[0];
     osqp_sparse_agrees_on_general_problems,
     osqp_sparse_reports_infeasible_hard_rows: OSQP[1];
+}
+
+/// Not a property: a tally of how each solver fares on `GENERAL_SURVEY_CASES` (default 300)
+/// general and infeasible cases, every failure's first message line per kind, for whoever
+/// fixes them (`cargo test -p mpc-tests --test general_agree -- --ignored --nocapture`).
+#[test]
+#[ignore]
+fn survey() {
+    let count: u64 = std::env::var("GENERAL_SURVEY_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(300);
+    #[cfg(not(feature = "osqp"))]
+    let all: Vec<Under> = ALL.to_vec();
+    #[cfg(feature = "osqp")]
+    let all: Vec<Under> = ALL.iter().chain(&OSQP).copied().collect();
+    for under in all {
+        let mut tally: std::collections::BTreeMap<String, (usize, String)> = Default::default();
+        for i in 0..count {
+            let mut g = Rng::new(i + 1);
+            let seed = (g.range(0.0, 1.0) * 1e18) as u64;
+            let size = (
+                2 + (i % 3) as usize,
+                1 + (i % 2) as usize,
+                2 + (i % 7) as usize,
+            );
+            let kinds = [
+                Infeasibility::UnreachableTerminalSet,
+                Infeasibility::ContradictoryRows,
+                Infeasibility::RowBeyondInputBound,
+            ];
+            let runs = [
+                (
+                    "general",
+                    general(under, seed, size, (i % 3) as u8, i % 4 == 1, false),
+                ),
+                (
+                    "box terms as general",
+                    general(under, seed, size, (i % 3) as u8, i % 4 == 1, true),
+                ),
+                (
+                    "infeasible",
+                    infeasible(under, seed, size, i % 4 == 1, kinds[(i % 3) as usize]),
+                ),
+            ];
+            for (what, r) in runs {
+                let key = match &r {
+                    Ok(()) => "ok".to_string(),
+                    Err(TestCaseError::Reject(_)) => "skipped (reference not solved)".to_string(),
+                    Err(TestCaseError::Fail(m)) => {
+                        let m = m.to_string();
+                        let kind = if m.contains(" build ") {
+                            "build refused"
+                        } else if m.contains("where the reference solves") {
+                            "not solved where the reference solves"
+                        } else if m.contains("where the reference is infeasible") {
+                            "not infeasible where the reference is"
+                        } else if m.contains("|Δu|") {
+                            "plan or cost differ"
+                        } else {
+                            "other"
+                        };
+                        let e = tally
+                            .entry(format!("{what}: {kind}"))
+                            .or_insert((0, String::new()));
+                        if e.1.is_empty() {
+                            e.1 = format!("seed {seed}, size {size:?}: {m}");
+                        }
+                        e.0 += 1;
+                        continue;
+                    }
+                };
+                tally
+                    .entry(format!("{what}: {key}"))
+                    .or_insert((0, String::new()))
+                    .0 += 1;
+            }
+        }
+        println!("== {under:?}");
+        for (k, (n, example)) in tally {
+            println!("  {n:4}  {k}");
+            if !example.is_empty() {
+                println!(
+                    "        e.g. {}",
+                    example.chars().take(700).collect::<String>()
+                );
+            }
+        }
+    }
 }
