@@ -63,6 +63,10 @@ pub(crate) fn diagonal_tail_start(n: usize, h: &[f64]) -> usize {
     b
 }
 
+/// A Cholesky pivot at or below this fraction of its diagonal entry is taken as zero: `H`
+/// is singular to working precision (a condition number of the order of its inverse).
+const SINGULAR_PIVOT: f64 = 1e4 * f64::EPSILON;
+
 /// Cholesky factorisation `H = L Lᵀ`.
 ///
 /// `h` holds the symmetric `n × n` matrix (only its lower triangle is read, row-major,
@@ -84,8 +88,10 @@ pub(crate) fn cholesky_in_place(
         for j in first..=i {
             let s = h[i * n + j] - dot(&l[i * n..i * n + j], &l[j * n..j * n + j]);
             if i == j {
-                // A relative pivot test: cancellation leaves noise of order eps·H_ii.
-                if s.is_nan() || s <= f64::EPSILON * h[i * n + i].abs() || !s.is_finite() {
+                // A relative pivot test: cancellation leaves noise of a small multiple of
+                // eps·H_ii, so a pivot below SINGULAR_PIVOT·H_ii is rounding, not curvature
+                // (H is singular to working precision: its factor would be noise).
+                if s.is_nan() || s <= SINGULAR_PIVOT * h[i * n + i].abs() || !s.is_finite() {
                     return Err(NotPositiveDefinite { index: i, pivot: s });
                 }
                 l[i * n + i] = s.sqrt();

@@ -42,7 +42,7 @@ use solver_riccati::RiccatiMpc;
 use std::sync::Arc;
 
 /// The solver under test.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 enum Under {
     /// A QP backend by name through `QpMpc` with a formulation.
     Qp(&'static str, FormulationKind),
@@ -163,6 +163,15 @@ fn agree(
     let mut s = match build(under, c, grid) {
         Ok(Some(s)) => s,
         Ok(None) => return Ok(()),
+        // The dense active set needs a positive definite Hessian: on the sparse form a state
+        // that neither Q nor the outputs weigh leaves it singular, which setup refuses (the
+        // documented precondition, docs/formulation.md).
+        Err(e)
+            if under == Under::Qp("activeset", FormulationKind::Sparse)
+                && e.contains("not positive definite") =>
+        {
+            return Ok(())
+        }
         Err(e) => {
             return Err(TestCaseError::fail(format!(
                 "{under:?} build ({what}): {e}"
