@@ -283,6 +283,39 @@ fn a_thousand_cycles_with_the_estimator_allocate_nothing_on_the_real_stack() {
     }
 }
 
+/// The same with the general terms (an output cost on both positions with a state-space
+/// reference, so the busy thread's state references apply; full rate and cross weights; a
+/// soft general row; a hard terminal set on the velocities): every solver takes them on the
+/// real-time path without allocating.
+#[test]
+fn a_thousand_cycles_with_general_terms_allocate_nothing_on_the_real_stack() {
+    let d = |v: &[f64]| ParamValue::DoubleArray(v.to_vec());
+    real_stack_allocates_nothing(&[
+        ("C_data", d(&[1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0])),
+        ("W_data", d(&[10.0, 1.0, 1.0, 10.0])),
+        ("output_reference", ParamValue::String("states".into())),
+        ("N_data", d(&[0.0, 0.0, 0.01, 0.0, 0.0, 0.0, 0.0, 0.01])),
+        (
+            "Q_data",
+            d(&[
+                1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0,
+            ]),
+        ),
+        ("R_data", d(&[0.1, 0.0, 0.0, 0.1])),
+        ("S_data", d(&[0.5, 0.1, 0.1, 0.5])),
+        ("G_data", d(&[1.0, 0.0, -1.0, 0.0])),
+        ("constraint_lower", d(&[-0.5])),
+        ("constraint_upper", d(&[0.5])),
+        ("constraint_soft_indices", ParamValue::IntegerArray(vec![0])),
+        (
+            "terminal_G_data",
+            d(&[0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]),
+        ),
+        ("terminal_lower", d(&[-5.0, -5.0])),
+        ("terminal_upper", d(&[5.0, 5.0])),
+    ]);
+}
+
 fn real_stack_allocates_nothing(extra: &[(&str, ParamValue)]) {
     // At the default period (dt = 10 ms, the uniform grid) and at 1 kHz (the grid's first
     // interval 1 ms, set after configure as a node does: the solver is rebuilt for it).

@@ -104,9 +104,9 @@ impl CondensedGeneral {
             *q_u += &self.scratch;
             for k in 0..n {
                 let s = costs.stage(k);
-                let f = free.rows(k * nx, nx);
-                let rk = r.rows(k * nr, nr);
-                c += f.dot(&(&s.qxx * f)) - 2.0 * f.dot(&(&s.lx * rk)) + rk.dot(&(&s.k * rk));
+                let f = &free.as_slice()[k * nx..(k + 1) * nx];
+                let rk = &reference[k * nr..(k + 1) * nr];
+                c += quad(&s.qxx, f, f) - 2.0 * quad(&s.lx, f, rk) + quad(&s.k, rk, rk);
             }
         }
         if let Some(s0) = &self.rate0 {
@@ -185,9 +185,9 @@ impl CondensedGeneral {
         let per = self.rows.stage.len();
         if let Some(g) = &spec.general.rows {
             for k in 0..n {
-                let f = free.rows(k * nx, nx);
+                let f = &free.as_slice()[k * nx..(k + 1) * nx];
                 for (r, row) in self.rows.stage.iter().enumerate() {
-                    let off = g.g.at(k).row(row.row).transpose().dot(&f);
+                    let off = row_dot(g.g.at(k), row.row, f);
                     let (lo, hi) = self.rows.stage_bounds(spec, k, r, off);
                     l[stage_start + k * per + r] = lo;
                     u[stage_start + k * per + r] = hi;
@@ -195,15 +195,35 @@ impl CondensedGeneral {
             }
         }
         if let Some(t) = &spec.general.terminal_set {
-            let f = free.rows((n - 1) * nx, nx);
+            let f = &free.as_slice()[(n - 1) * nx..];
             for (r, row) in self.rows.terminal.iter().enumerate() {
-                let off = t.g.row(row.row).transpose().dot(&f);
+                let off = row_dot(&t.g, row.row, f);
                 let (lo, hi) = self.rows.terminal_bounds(spec, r, off);
                 l[terminal_start + r] = lo;
                 u[terminal_start + r] = hi;
             }
         }
     }
+}
+
+/// `aᵀ M b` by plain loops (nalgebra's products of views allocate their result). No
+/// allocation.
+fn quad(m: &DMatrix<f64>, a: &[f64], b: &[f64]) -> f64 {
+    let mut acc = 0.0;
+    for (j, bj) in b.iter().enumerate() {
+        let col = m.column(j);
+        let mut s = 0.0;
+        for (i, ai) in a.iter().enumerate() {
+            s += ai * col[i];
+        }
+        acc += s * bj;
+    }
+    acc
+}
+
+/// Row `r` of `m` times `x`. No allocation.
+fn row_dot(m: &DMatrix<f64>, r: usize, x: &[f64]) -> f64 {
+    x.iter().enumerate().map(|(j, v)| m[(r, j)] * v).sum()
 }
 
 /// `Dᵀ blkdiag(v_k S_full) D` (`D` the first difference, `(DU)₀ = u₀`).
