@@ -11,6 +11,10 @@
 //! | Riccati factor: `P_k`, gains, stage matrices | `N·(2n² + nx² + 2nx·nu + nu²) + O(N·n)` | `N·(2n³ + 4nu·n²)` | |
 //! | rows: bounds, norms, positions, the shifted working set | `≈ 9m` | `m · N·n²` (the norms `‖a‖_{H⁻¹}`) | `m` (one scan) |
 //! | working-set `LDLᵀ` and its vectors | `c² + 8c` | | `N·4n²` (one solve per iteration) |
+//! | general terms: the output cost's blocks `W_k` on `x̃_k` and per-stage maps, the full rate weight, `G_k`/`H_k`/`G_N` | `N·(n² + nx² + nx·nu + nu² + n·r + r²) + N·nu² + N·nc·n + nt·nx` | `N·n²` | `N·n·r` (linear terms) `+ m_g·n` (the scan of the general rows) |
+//!
+//! (`r` the reference values per stage, `nc` general rows per stage, `nt` terminal rows,
+//! `m_g` the QP rows they make — a soft row is two; without general terms that row is zero.)
 //!
 //! A time-varying solver holds the Riccati part twice (the second copy factors stages offered
 //! ahead of the next model: `MpcSolver::offer_stages`).
@@ -40,17 +44,38 @@ pub fn footprint(nx: usize, nu: usize, spec: &MpcSpec, time_varying: bool) -> Fo
         * (h * (2.0 * n * n + nxf * nxf + 2.0 * nxf * nuf + nuf * nuf)
             + (h + 1.0) * (n * n + 3.0 * nxf))
         + h * (7.0 * nuf + 2.0 * nxf + 3.0 * ns);
+    let nst = spec.n_soft_terminal() as f64;
+    let g = &spec.general;
+    let r = spec.reference_dim(nx) as f64;
+    let (nc, nt) = (g.nc() as f64, g.nt() as f64);
+    let output = if g.output.is_some() {
+        h * (n * n + nxf * nxf + nxf * nuf + nuf * nuf + n * r + r * r)
+    } else {
+        0.0
+    };
+    let rate = if g.rate_weight.is_some() {
+        h * nuf * nuf + nuf * nuf
+    } else {
+        0.0
+    };
+    // The blocks live in every copy of the factorisation, the rest once.
+    let general = copies * output + rate * copies + h * nc * n + nt * nxf + h * r;
+    // QP rows of the general rows and the terminal set (a soft row is two).
+    let m_general =
+        (h * g.soft_rows().len() as f64 + g.soft_terminal_rows().len() as f64) + h * nc + nt;
     // Trajectories (unconstrained, iterate, response; inputs, states, slacks out).
-    let trajectories = 4.0 * h * n + 4.0 * h * ns;
+    let trajectories = 4.0 * h * n + 4.0 * (h * ns + nst);
     // lo, hi, norms (f64); position (usize); members and the two shifted sets (4 words each);
     // `ignored` (a byte).
     let rows = 4.0 * m + 4.0 * m + m / F64;
     let ldl = (cap + 1.0) * cap.max(1.0) + 8.0 * (cap + 1.0) + 4.0 * cap;
     Footprint {
-        bytes: F64 * (riccati + trajectories + rows + ldl),
+        bytes: F64 * (riccati + general + trajectories + rows + ldl),
         transient_bytes: 0.0,
-        setup_flops: h * (2.0 * n * n * n + 4.0 * nuf * n * n) + m * h * n * n,
-        cycle_flops: 4.0 * h * n * n + m,
+        setup_flops: h * (2.0 * n * n * n + 4.0 * nuf * n * n)
+            + m * h * n * n
+            + output / n.max(1.0) * n,
+        cycle_flops: 4.0 * h * n * n + m + m_general * n + h * n * r,
     }
 }
 
@@ -97,5 +122,28 @@ mod tests {
         // 100× the horizon, ~10⁴× the memory once the factor dominates.
         assert!(long.bytes / short.bytes > 2e3);
         assert!(long.setup_flops > short.setup_flops);
+    }
+
+    #[test]
+    fn general_terms_are_counted() {
+        use mpc_traits::terms::{GeneralRows, OutputCost, PerStage};
+        use nalgebra::DMatrix;
+        let mut s = spec(50);
+        let plain = footprint(4, 2, &s, true);
+        s.general.output = Some(OutputCost::tracking(
+            DMatrix::from_element(2, 4, 1.0),
+            DMatrix::identity(2, 2),
+        ));
+        s.general.rows = Some(GeneralRows {
+            g: PerStage::same(DMatrix::from_element(12, 4, 1.0)),
+            h: None,
+            lower: PerStage::same(vec![-1.0; 12]),
+            upper: PerStage::same(vec![1.0; 12]),
+            soft: vec![],
+        });
+        s.validate(4, 2).unwrap();
+        let general = footprint(4, 2, &s, true);
+        assert!(general.bytes > plain.bytes + 8.0 * 50.0 * 12.0 * 6.0);
+        assert!(general.cycle_flops > plain.cycle_flops);
     }
 }
