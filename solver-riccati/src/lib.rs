@@ -8,7 +8,10 @@
 //! It solves the problem of [`mpc_traits::mpc`] exactly as the QP formulations state it — hard
 //! state, input and rate bounds, soft state bounds with the L1 + L2 slack penalty, the terminal
 //! weight (`dare` included), affine and stage-varying models, the prediction grid whose first
-//! interval is the control period — and implements [`MpcSolver`](mpc_traits::mpc::MpcSolver)
+//! interval is the control period, and the general terms of [`mpc_traits::terms`] (an output
+//! cost with full per-stage weights and a state- or output-space reference, a terminal output,
+//! a full rate weight, general rows and a terminal set, hard or soft with their own L1/L2) —
+//! and implements [`MpcSolver`](mpc_traits::mpc::MpcSolver)
 //! directly from an [`MpcSpec`](mpc_traits::mpc::MpcSpec) and a model, so the controller
 //! selects it like a QP backend (`solver: riccati`) without changing.
 //!
@@ -21,13 +24,16 @@
 //!   model or weight change, `O(N·(nx³ + nx²·nu))`, then solved for any linear terms in
 //!   `O(N·(nx² + nx·nu))`. A new model is refactored only from its highest stage whose
 //!   `A_k` or `B_k` changed down to stage 0 (a change of `c_k` alone: no refactorisation),
-//!   bit-identical to a full factorisation.
+//!   bit-identical to a full factorisation. The output cost of stage `k` (`u_k`, `x_{k+1}`)
+//!   is a dense block on `x̃_{k+1}` added to `P_{k+1}`, the full rate weight sits beside the
+//!   diagonal `S`: without them the recursion is the diagonal one, operation for operation.
 //! * The dual active set: the primal iterate for multipliers `λ` on the working set `W` is
 //!   one Riccati solve with linear terms `f + A_Wᵀλ`; a constraint entering `W` costs one
 //!   homogeneous solve (`−H⁻¹a_c`, from which every Gram entry `a_jᵀH⁻¹a_c` is read off one
-//!   or two stages) and an `O(|W|²)` update of the `LDLᵀ` factor shared with
+//!   or two stages; a general row reads its stage's `x_{k+1}` and `u_k`, a terminal row
+//!   `x_N`) and an `O(|W|²)` update of the `LDLᵀ` factor shared with
 //!   `solver-activeset` ([`solver_activeset::ldl`]). The soft rows' slacks are eliminated:
-//!   their bounds never enter the factor (module `das`).
+//!   their bounds never enter the factor, each slack with its own penalties (module `das`).
 //! * Hot start: the previous cycle's working set and multipliers, shifted by the steps the
 //!   plan has aged, exactly as the QP formulations shift their warm start.
 //!
