@@ -390,23 +390,23 @@ impl Runtime {
         solved: &mut SolveSummary,
     ) -> Result<CommandSource, FallbackReason> {
         let reference_len = self.reference_len_for_solve();
-        let (x0, reference, u_prev) = match self.estimator.as_ref() {
+        // The same σ as the command guard's: the QP's first rate row and the guard bound the
+        // same interval.
+        let first_step_scale = self.limits.first_step_scale;
+        let input = match self.estimator.as_ref() {
             Some(est) => est
-                .solve_input(self.solver.as_mut(), &self.reference[..reference_len])
+                .solve_input(
+                    self.solver.as_mut(),
+                    &self.reference[..reference_len],
+                    first_step_scale,
+                )
                 .map_err(|_| FallbackReason::SolverMisuse)?,
-            None => (
-                &self.x[..],
-                &self.reference[..reference_len],
-                &self.last_command[..],
-            ),
-        };
-        let input = MpcInput {
-            x0,
-            reference,
-            u_prev,
-            // The same σ as the command guard's: the QP's first rate row and the guard
-            // bound the same interval.
-            first_step_scale: self.limits.first_step_scale,
+            None => MpcInput {
+                x0: &self.x,
+                reference: &self.reference[..reference_len],
+                u_prev: &self.last_command,
+                first_step_scale,
+            },
         };
         let outcome = self
             .solver

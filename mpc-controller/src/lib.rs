@@ -1,8 +1,8 @@
 //! # mpc-controller
 //!
 //! The MPC controller shaped like a ros2_control `ControllerInterface` (the original's
-//! `MPCController`), usable from any control loop — the RRBot simulation, a ROS 2 node, a C ABI
-//! later — without knowing which: the loop owns an [`MpcController`], drives its lifecycle and
+//! `MPCController`), usable from any control loop — the RRBot simulation, a ROS 2 node, C and
+//! C++ through `mpc-capi` — without knowing which: the loop owns an [`MpcController`], drives its lifecycle and
 //! calls [`update`](MpcController::update) with the loaned interface values.
 //!
 //! ```
@@ -181,10 +181,11 @@
 //!
 //! # Backends and solvers
 //!
-//! The `solver` parameter names a QP backend in a [`BackendRegistry`] (module [`backends`]):
-//! the built-in ones are cargo features (`activeset`, `clarabel` on by default, `osqp` off);
-//! empty (the default) selects the first compiled in, in that order. A backend of your own
-//! implements [`QpSolver`](mpc_traits::solver::QpSolver) and either
+//! The `solver` parameter names a solver in a [`BackendRegistry`] (module [`backends`]): the
+//! built-in ones are cargo features — the structured `riccati` and the QP backends
+//! `activeset`, `clarabel` (all three on by default) and `osqp` (off); empty (the default)
+//! selects the first compiled in, in that order, so riccati in the default build. A backend
+//! of your own implements [`QpSolver`](mpc_traits::solver::QpSolver) and either
 //! [`QpBackend`](mpc_traits::solver::QpBackend) (setup from a `QpProblem` in the trait) or a
 //! [`BackendFactory`]; register it by name and hand the registry to
 //! [`set_solver_builder`](MpcController::set_solver_builder):
@@ -241,7 +242,8 @@
 //!
 //! `mpc-traits` (vocabulary), `mpc-config` (parameter table, validated configuration),
 //! `mpc-diagnostics` (the diagnostics layout), `mpc-condense` (the default builder's QP formulations),
-//! `solver-activeset` / `solver-clarabel` / `solver-osqp` (optional backends, cargo features
+//! `solver-riccati` (the structured solver, cargo feature `riccati`, on by default),
+//! `solver-activeset` / `solver-clarabel` / `solver-osqp` (optional QP backends, cargo features
 //! `activeset` and `clarabel` on by default, `osqp` off: it builds OSQP's C library with
 //! CMake), `triple_buffer` (wait-free latest-value buffers between threads), `thiserror`
 //! (typed errors), `thread-priority` ([`realtime`]: `SCHED_FIFO` for the control thread, as

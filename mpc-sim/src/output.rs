@@ -18,6 +18,7 @@
 use crate::record::RunLog;
 use crate::scenario::Scenario;
 use crate::sim::{RunSummary, SimError, Simulation};
+use mpc_config::config::SolverKind;
 use mpc_report::plot::{self, PlotOptions};
 use mpc_report::{markdown_table, Report, ReportError, ReportOptions, RunData};
 use std::collections::BTreeMap;
@@ -132,13 +133,20 @@ pub fn plot_options(scenario: &Scenario, title: String) -> PlotOptions {
     }
 }
 
-/// One line naming the run: scenario, backend, formulation, rate, realtime.
+/// One line naming the run: scenario, solver (with the formulation for a QP backend; the
+/// structured riccati has none), rate, realtime.
 pub fn run_label(scenario: &Scenario, realtime: bool) -> String {
+    let config = &scenario.config;
+    let solver = mpc_controller::backends::backend_name(config);
+    let structured = SolverKind::parse(solver).is_ok_and(|k| !k.is_qp_backend());
+    let solver = if structured {
+        solver.to_string()
+    } else {
+        format!("{solver} / {}", config.formulation.name())
+    };
     format!(
-        "{} — {} / {}, {} Hz{}",
+        "{} — {solver}, {} Hz{}",
         scenario.name,
-        mpc_controller::backends::backend_name(&scenario.config),
-        scenario.config.formulation.name(),
         scenario.update_rate,
         if realtime { ", realtime" } else { "" }
     )

@@ -7,12 +7,9 @@ use mpc_condense::grid::resample_stage;
 use mpc_config::config::MpcConfig;
 use mpc_config::estimator::{DisturbanceModel, EstimatorConfig, NoiseCovariances};
 use mpc_traits::model::{ModelBase, Stage};
-use mpc_traits::mpc::MpcSolver;
+use mpc_traits::mpc::{MpcInput, MpcSolver};
 use mpc_traits::{ConfigError, SolverError};
 use triple_buffer::Output;
-
-/// What a solve is given: `x₀`, the reference, `u₋₁`.
-pub(crate) type SolveInput<'a> = (&'a [f64], &'a [f64], &'a [f64]);
 
 /// The filter and the buffers of the values it shifts.
 pub(crate) struct EstimatorRuntime {
@@ -137,13 +134,15 @@ impl EstimatorRuntime {
     }
 
     /// What the solve is given: the estimated state, the reference (`reference`, the one
-    /// given to `begin_cycle`, shifted for an output disturbance) and the previous input
-    /// (shifted for an input disturbance); the solver's input bounds are shifted here.
+    /// given to `begin_cycle`, shifted for an output disturbance), the previous input
+    /// (shifted for an input disturbance) and `first_step_scale`; the solver's input bounds
+    /// are shifted here.
     pub(crate) fn solve_input<'a>(
         &'a self,
         solver: &mut dyn MpcSolver,
         reference: &'a [f64],
-    ) -> Result<SolveInput<'a>, SolverError> {
+        first_step_scale: f64,
+    ) -> Result<MpcInput<'a>, SolverError> {
         let reference = match self.filter.disturbance_model() {
             DisturbanceModel::Input => {
                 solver.set_input_offset(&self.offset)?;
@@ -152,7 +151,12 @@ impl EstimatorRuntime {
             DisturbanceModel::Output => &self.reference[..reference.len()],
             DisturbanceModel::None => reference,
         };
-        Ok((self.filter.state(), reference, &self.u_prev))
+        Ok(MpcInput {
+            x0: self.filter.state(),
+            reference,
+            u_prev: &self.u_prev,
+            first_step_scale,
+        })
     }
 
     /// The plan as commands: `v_k − d̂` for an input disturbance, else as planned.
