@@ -46,8 +46,8 @@
 use crate::robot::Robot;
 use crate::scenario::CONTROLLER_NAME;
 use crate::settings::{
-    InitialEffort, PredictionModelKind, PredictionModelSettings, ReferenceSettings,
-    ReferenceVelocity, SimSettings,
+    InitialEffort, PredictionModel, PredictionModelSettings, ReferenceSettings, ReferenceVelocity,
+    SimSettings,
 };
 use model_urdf::{Chain, RigidBodyModel, UrdfError};
 use mpc_config::params::{ParamValue, Parameters};
@@ -153,7 +153,7 @@ pub fn arm_sim_settings(chain: &Chain) -> SimSettings {
             preview: true,
         },
         prediction_model: PredictionModelSettings {
-            kind: PredictionModelKind::Fixed,
+            kind: PredictionModel::Fixed,
             linearize_at: q0,
             affine: true,
         },

@@ -13,7 +13,7 @@
 use crate::output::custom_data;
 use crate::robot::Robot;
 use crate::scenario::{Overrides, Scenario, ScenarioError};
-use crate::settings::PredictionModelKind;
+use crate::settings::PredictionModel;
 use crate::sim::{RunSummary, SimError, Simulation};
 use mpc_config::config::{FormulationKind, SolverKind};
 use mpc_config::estimator::EstimatorKind;
@@ -101,7 +101,7 @@ pub struct Variant {
     /// scenario's.
     pub rate: Option<f64>,
     /// Prediction model of this variant (`--prediction-models`), else the scenario's.
-    pub prediction_model: Option<PredictionModelKind>,
+    pub prediction_model: Option<PredictionModel>,
     /// Estimator of this variant (`--estimators`), else the scenario's.
     pub estimator: Option<EstimatorKind>,
 }
@@ -146,7 +146,7 @@ pub struct Dimensions<'a> {
     /// Formulations.
     pub formulations: &'a [FormulationKind],
     /// Prediction models (empty: the scenario's own).
-    pub prediction_models: &'a [PredictionModelKind],
+    pub prediction_models: &'a [PredictionModel],
     /// Estimators (empty: the scenario's own).
     pub estimators: &'a [EstimatorKind],
     /// Update rates (empty: the scenario's own).
@@ -160,7 +160,7 @@ pub fn variants(
     scenarios: &[ScenarioSource],
     solvers: &[SolverKind],
     formulations: &[FormulationKind],
-    prediction_models: &[PredictionModelKind],
+    prediction_models: &[PredictionModel],
     rates: &[f64],
 ) -> Vec<Variant> {
     variants_of(
@@ -582,7 +582,7 @@ mod tests {
             &[ScenarioSource::Defaults("ur5".into())],
             &[SolverKind::ActiveSet],
             &[FormulationKind::Condensed],
-            &[PredictionModelKind::Fixed, PredictionModelKind::AlongPlan],
+            &[PredictionModel::Fixed, PredictionModel::AlongPlan],
             &[1000.0],
         );
         assert_eq!(v.len(), 2);

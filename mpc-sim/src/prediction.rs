@@ -10,10 +10,11 @@
 //! hand-typed matrices were. At an equilibrium (upright at rest, `q₀ = 0`) `c_d` is zero
 //! anyway; away from one it carries the gravity the operating point does not balance.
 //!
-//! That is [`PredictionModelKind::Fixed`](crate::settings::PredictionModelKind::Fixed). The time-varying kinds (`at_state`,
-//! `along_plan`: re-linearised every cycle from the URDF by `model_urdf::UrdfLinearizer`,
-//! scenario key `sim.prediction_model.kind`, `--prediction-model`) start from the same model
-//! and are given to the controller in one place, [`crate::sim::configured_controller`].
+//! That is [`PredictionModel::Fixed`](crate::settings::PredictionModel::Fixed). The
+//! time-varying kinds (`at_state`, `along_plan`: re-linearised every cycle from the URDF by
+//! `model_urdf::UrdfLinearizer`, scenario key `sim.prediction_model.kind`,
+//! `--prediction-model`) start from the same model and are given to the controller in one
+//! place, [`crate::sim::configured_controller`].
 
 use crate::settings::PredictionModelSettings;
 use model_urdf::{DerivativeMethod, DiscreteLinearization, LinearizeError, RigidBodyModel};
@@ -22,7 +23,7 @@ use nalgebra::DVector;
 
 /// The discretised linearisation and the model handed to the controller.
 #[derive(Debug, Clone)]
-pub struct PredictionModel {
+pub struct LinearizedModel {
     /// The full ZOH linearisation (with `c_d`).
     pub discrete: DiscreteLinearization,
     /// What the controller gets (without `c_d` when `affine` is off).
@@ -34,7 +35,7 @@ pub fn prediction_model(
     robot: &RigidBodyModel,
     settings: &PredictionModelSettings,
     dt: f64,
-) -> Result<PredictionModel, LinearizeError> {
+) -> Result<LinearizedModel, LinearizeError> {
     let lin = robot.linearize_static_hold(&settings.linearize_at, DerivativeMethod::Analytic)?;
     let discrete = lin.discretize(dt)?;
     let model = if settings.affine {
@@ -46,5 +47,5 @@ pub fn prediction_model(
             DVector::zeros(discrete.a.nrows()),
         )?
     };
-    Ok(PredictionModel { discrete, model })
+    Ok(LinearizedModel { discrete, model })
 }

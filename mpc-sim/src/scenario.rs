@@ -36,7 +36,7 @@
 
 use crate::realism::{PlantErrors, SensorSettings};
 use crate::robot::Robot;
-use crate::settings::{InitialEffort, PredictionModelKind, ReferenceVelocity, SimSettings};
+use crate::settings::{InitialEffort, PredictionModel, ReferenceVelocity, SimSettings};
 use mpc_config::config::{FormulationKind, MpcConfig, SolverKind};
 use mpc_config::estimator::EstimatorKind;
 use mpc_config::params::{ParamValue, Parameters};
@@ -157,7 +157,7 @@ struct ReferenceOverlay {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct PredictionOverlay {
-    kind: Option<PredictionModelKind>,
+    kind: Option<PredictionModel>,
     linearize_at: Option<Vec<f64>>,
     affine: Option<bool>,
 }
@@ -220,7 +220,7 @@ pub struct Overrides {
     /// `sim.initial_state`.
     pub initial_state: Option<Vec<f64>>,
     /// `sim.prediction_model.kind`.
-    pub prediction_model: Option<PredictionModelKind>,
+    pub prediction_model: Option<PredictionModel>,
     /// `estimator` parameter.
     pub estimator: Option<EstimatorKind>,
 }
@@ -832,6 +832,6 @@ mod tests {
         let e = load(&robot, "sim:\n  initial_state: [0.0]\n").unwrap_err();
         assert!(e.to_string().contains("`sim.initial_state`"), "{e}");
         let e = load(&robot, "sim:\n  prediction_model:\n    kind: along_plan\n").unwrap();
-        assert_eq!(e.sim.prediction_model.kind, PredictionModelKind::AlongPlan);
+        assert_eq!(e.sim.prediction_model.kind, PredictionModel::AlongPlan);
     }
 }

@@ -5,9 +5,10 @@
 use crate::realism::{PlantErrors, SensorSettings};
 use serde::Deserialize;
 
-/// How the controller's prediction model follows the arm: the controller's own choice
-/// (`prediction_model`), read from scenario files and the command line under the same names.
-pub use mpc_config::config::PredictionModel as PredictionModelKind;
+/// How the controller's prediction model follows the arm (`sim.prediction_model.kind`): the
+/// controller's own choice (`prediction_model`), read from scenario files and the command line
+/// under the same names.
+pub use mpc_config::config::PredictionModel;
 
 /// How the reference velocity is formed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
@@ -40,7 +41,7 @@ pub struct ReferenceSettings {
 pub struct PredictionModelSettings {
     /// `kind`: linearised once at the start (`fixed`), or re-linearised from the URDF every
     /// cycle (`at_state`, `along_plan`).
-    pub kind: PredictionModelKind,
+    pub kind: PredictionModel,
     /// Joint positions `q₀` of the operating point (rad); at rest, with the static-hold
     /// effort `u₀ = g(q₀)`.
     pub linearize_at: Vec<f64>,

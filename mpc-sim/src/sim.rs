@@ -22,11 +22,11 @@
 use crate::hardware::SimulatedSystem;
 use crate::manager::{ControllerManager, ManagerError};
 use crate::plant::{Plant, PlantError};
-use crate::prediction::{prediction_model, PredictionModel};
+use crate::prediction::{prediction_model, LinearizedModel};
 use crate::record::RunLog;
 use crate::reference::SineReference;
 use crate::scenario::Scenario;
-use crate::settings::{InitialEffort, PredictionModelKind};
+use crate::settings::{InitialEffort, PredictionModel};
 use crate::urdf_check::check_config;
 use model_urdf::validate::has_errors;
 use model_urdf::{Finding, LinearizeError, RigidBodyModel, UrdfError};
@@ -191,7 +191,7 @@ pub struct Simulation {
     manager: ControllerManager,
     writer: ReferenceWriter,
     reference: SineReference,
-    prediction: PredictionModel,
+    prediction: LinearizedModel,
     warnings: Vec<Finding>,
     log: RunLog,
     period: Duration,
@@ -224,7 +224,7 @@ pub struct ConfiguredController {
     /// set to the scenario's control period, configured.
     pub controller: MpcController,
     /// The prediction model it was given.
-    pub prediction: PredictionModel,
+    pub prediction: LinearizedModel,
     /// Warnings of the configuration check against the URDF (errors are refused).
     pub warnings: Vec<Finding>,
     /// The robot the plant is built from.
@@ -274,13 +274,13 @@ fn give_prediction_model(
     robot: &RigidBodyModel,
     scenario: &Scenario,
     config: &MpcConfig,
-) -> Result<PredictionModel, SimError> {
+) -> Result<LinearizedModel, SimError> {
     let settings = &scenario.sim.prediction_model;
     let prediction = prediction_model(robot, settings, config.dt)?;
     controller
         .set_model(Box::new(prediction.model.clone()))
         .map_err(controller_err("set_model"))?;
-    if settings.kind != PredictionModelKind::Fixed {
+    if settings.kind != PredictionModel::Fixed {
         let name = ParamValue::String(settings.kind.name().to_string());
         controller
             .set_parameter("prediction_model", name)
@@ -454,7 +454,7 @@ impl Simulation {
     }
 
     /// The prediction model the controller uses.
-    pub fn prediction(&self) -> &PredictionModel {
+    pub fn prediction(&self) -> &LinearizedModel {
         &self.prediction
     }
 

@@ -13,7 +13,7 @@ mod common;
 use allocation_counter::measure;
 use model_urdf::example_robots as erd;
 use mpc_sim::scenario::{Origin, Overrides, Scenario};
-use mpc_sim::settings::PredictionModelKind;
+use mpc_sim::settings::PredictionModel;
 use mpc_sim::sim::Simulation;
 
 #[test]
@@ -22,10 +22,10 @@ fn ur5_cycles_do_not_allocate() {
         return;
     };
     let variants = [
-        (100.0, PredictionModelKind::Fixed, 300),
-        (1000.0, PredictionModelKind::Fixed, 300),
-        (100.0, PredictionModelKind::AtState, 60),
-        (1000.0, PredictionModelKind::AlongPlan, 60),
+        (100.0, PredictionModel::Fixed, 300),
+        (1000.0, PredictionModel::Fixed, 300),
+        (100.0, PredictionModel::AtState, 60),
+        (1000.0, PredictionModel::AlongPlan, 60),
     ];
     for (rate, kind, counted) in variants {
         let warmup = 10;

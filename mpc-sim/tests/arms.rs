@@ -6,18 +6,12 @@
 mod common;
 
 use model_urdf::example_robots as erd;
-use mpc_sim::settings::PredictionModelKind;
+use mpc_sim::settings::PredictionModel;
 use mpc_sim::sim::{RunSummary, Simulation};
 
 /// Runs `relative`'s defaults for `duration` s at 100 Hz.
 fn run(relative: &str, tip_link: Option<&str>, duration: f64) -> Option<RunSummary> {
-    run_with(
-        relative,
-        tip_link,
-        duration,
-        100.0,
-        PredictionModelKind::Fixed,
-    )
+    run_with(relative, tip_link, duration, 100.0, PredictionModel::Fixed)
 }
 
 /// Runs `relative`'s defaults for `duration` s at `rate` Hz with the prediction model `kind`.
@@ -26,7 +20,7 @@ fn run_with(
     tip_link: Option<&str>,
     duration: f64,
     rate: f64,
-    kind: PredictionModelKind,
+    kind: PredictionModel,
 ) -> Option<RunSummary> {
     let robot = common::robot(relative, tip_link)?;
     let mut scenario = common::defaults(&robot, duration, rate);
@@ -93,7 +87,7 @@ fn ur5_re_linearised_every_cycle_tracks_closer_than_the_fixed_model() {
     let Some(fixed) = run(erd::UR5, None, 2.0) else {
         return;
     };
-    for kind in [PredictionModelKind::AtState, PredictionModelKind::AlongPlan] {
+    for kind in [PredictionModel::AtState, PredictionModel::AlongPlan] {
         let s = run_with(erd::UR5, None, 2.0, 100.0, kind).expect("found above");
         assert_tracks("UR5", &s, 0.005);
         assert!(
@@ -110,13 +104,7 @@ fn ur5_re_linearised_every_cycle_tracks_closer_than_the_fixed_model() {
 /// over its own interval, so it configures and runs.
 #[test]
 fn the_stiff_xarm7_runs_at_1_khz_along_the_plan() {
-    if let Some(s) = run_with(
-        erd::XARM7,
-        None,
-        0.1,
-        1000.0,
-        PredictionModelKind::AlongPlan,
-    ) {
+    if let Some(s) = run_with(erd::XARM7, None, 0.1, 1000.0, PredictionModel::AlongPlan) {
         assert_eq!(s.optimal, s.cycles, "{s:?}");
     }
 }

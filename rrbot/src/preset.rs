@@ -7,8 +7,8 @@
 use model_urdf::RigidBodyModel;
 use mpc_sim::robot::Robot;
 use mpc_sim::settings::{
-    InitialEffort, PredictionModelKind, PredictionModelSettings, ReferenceSettings,
-    ReferenceVelocity, SimSettings,
+    InitialEffort, PredictionModel, PredictionModelSettings, ReferenceSettings, ReferenceVelocity,
+    SimSettings,
 };
 use std::sync::{Arc, OnceLock};
 
@@ -38,7 +38,7 @@ pub fn sim_defaults() -> SimSettings {
             preview: false,
         },
         prediction_model: PredictionModelSettings {
-            kind: PredictionModelKind::Fixed,
+            kind: PredictionModel::Fixed,
             linearize_at: vec![0.0, 0.0],
             affine: true,
         },

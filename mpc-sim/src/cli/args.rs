@@ -3,7 +3,7 @@
 //! lists, printing, and the error type every subcommand returns.
 
 use crate::scenario::{Overrides, ScenarioError};
-use crate::settings::PredictionModelKind;
+use crate::settings::PredictionModel;
 use clap::Args;
 use mpc_config::config::{FormulationKind, SolverKind};
 use mpc_config::estimator::EstimatorKind;
@@ -47,8 +47,8 @@ pub fn parse_formulation(s: &str) -> Result<FormulationKind, String> {
 }
 
 /// Parses a prediction model name (`fixed`, `at_state`, `along_plan`).
-pub fn parse_prediction_model(s: &str) -> Result<PredictionModelKind, String> {
-    PredictionModelKind::parse(s).map_err(|e| e.message)
+pub fn parse_prediction_model(s: &str) -> Result<PredictionModel, String> {
+    PredictionModel::parse(s).map_err(|e| e.message)
 }
 
 /// Parses `none | kalman` (the `estimator` parameter's values).
@@ -97,7 +97,7 @@ pub struct SimOverrides {
     /// cycle) or along_plan (along the last plan, after the command is written; the
     /// controller's `relinearize` says which stages).
     #[arg(long, value_name = "KIND", value_parser = parse_prediction_model)]
-    pub prediction_model: Option<PredictionModelKind>,
+    pub prediction_model: Option<PredictionModel>,
     /// The controller's `estimator` (none, kalman), overriding the scenario's.
     #[arg(long, value_name = "KIND", value_parser = parse_estimator)]
     pub estimator: Option<EstimatorKind>,

@@ -10,7 +10,7 @@ use crate::cli::args::{
 };
 use crate::robot::Robot;
 use crate::scenario::Overrides;
-use crate::settings::PredictionModelKind;
+use crate::settings::PredictionModel;
 use clap::Args;
 use mpc_config::config::{FormulationKind, SolverKind};
 use mpc_config::estimator::EstimatorKind;
@@ -35,7 +35,7 @@ pub struct BenchMatrix {
     /// Prediction models to compare, comma-separated (fixed, at_state, along_plan). Default:
     /// each scenario's own (`sim.prediction_model.kind`).
     #[arg(long, value_name = "LIST", value_delimiter = ',', value_parser = parse_prediction_model)]
-    pub prediction_models: Vec<PredictionModelKind>,
+    pub prediction_models: Vec<PredictionModel>,
     /// Estimators to compare, comma-separated (none, kalman), e.g. `--estimators none,kalman`
     /// for the offset-free MPC against the plain one. Default: each scenario's own.
     #[arg(long, value_name = "LIST", value_delimiter = ',', value_parser = parse_estimator)]
