@@ -32,7 +32,7 @@
 //! (measured by `mpc-controller`'s `tests/configure_budget.rs` with `allocation-counter`).
 
 use crate::rows::{rate_inputs, state_rows_per_step, StateRowKind};
-use mpc_config::config::FormulationKind;
+use mpc_traits::mpc::FormulationKind;
 use mpc_traits::mpc::MpcSpec;
 
 const F64: f64 = 8.0;

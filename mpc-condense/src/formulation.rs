@@ -4,9 +4,9 @@ use crate::blocks::BlockLayout;
 use crate::condensed::CondensedQp;
 use crate::grid::PredictionGrid;
 use crate::sparse::SparseQp;
-use mpc_config::config::FormulationKind;
 use mpc_traits::error::{ConfigError, SolverError};
 use mpc_traits::model::ModelBase;
+use mpc_traits::mpc::FormulationKind;
 use mpc_traits::mpc::{MpcDims, MpcSpec, Weights};
 use mpc_traits::qp::QpProblem;
 

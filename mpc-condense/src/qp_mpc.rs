@@ -13,9 +13,9 @@
 use crate::formulation::Formulation;
 use crate::grid::PredictionGrid;
 use crate::quad::{dot, half_quad_upper};
-use mpc_config::config::FormulationKind;
 use mpc_traits::error::{ConfigError, SolverError};
 use mpc_traits::model::ModelBase;
+use mpc_traits::mpc::FormulationKind;
 use mpc_traits::mpc::{
     MpcDims, MpcInput, MpcOutcome, MpcSolver, MpcSpec, WarmStart, WeightTuner, WeightUpdate,
     Weights,

@@ -3,8 +3,8 @@
 
 use mpc_condense::condensed::CondensedQp;
 use mpc_condense::Formulation;
-use mpc_config::config::FormulationKind;
 use mpc_traits::model::{LtiModel, ModelBase};
+use mpc_traits::mpc::FormulationKind;
 use mpc_traits::mpc::{MpcSpec, SlackPenalty, TerminalCost, Weights};
 use nalgebra::{DMatrix, DVector};
 use proptest::prelude::*;

@@ -7,8 +7,8 @@
 #![allow(clippy::needless_range_loop)]
 
 use mpc_condense::Formulation;
-use mpc_config::config::FormulationKind;
 use mpc_traits::model::{LtiModel, ModelBase};
+use mpc_traits::mpc::FormulationKind;
 use mpc_traits::mpc::{MpcSpec, SlackPenalty, TerminalCost, Weights};
 use mpc_traits::terms::{
     GeneralRows, GeneralTerms, OutputCost, PerStage, ReferenceSpace, SoftRow, TerminalOutput,

@@ -10,8 +10,8 @@ use mpc_condense::condensed::CondensedQp;
 use mpc_condense::grid::{resample_stage, PredictionGrid};
 use mpc_condense::sparse::SparseQp;
 use mpc_condense::Formulation;
-use mpc_config::config::FormulationKind;
 use mpc_traits::model::{LtiModel, LtvModel, ModelBase};
+use mpc_traits::mpc::FormulationKind;
 use mpc_traits::mpc::{MpcSpec, SlackPenalty, TerminalCost, Weights};
 use nalgebra::{DMatrix, DVector};
 

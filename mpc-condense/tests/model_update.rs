@@ -5,9 +5,9 @@
 
 use mpc_condense::grid::{GridModel, PredictionGrid};
 use mpc_condense::Formulation;
-use mpc_config::config::FormulationKind;
 use mpc_traits::conformance::SplitMix64;
 use mpc_traits::model::{LtiModel, LtvModel};
+use mpc_traits::mpc::FormulationKind;
 use mpc_traits::mpc::{MpcSpec, SlackPenalty, TerminalCost, Weights};
 use mpc_traits::qp::{CscMatrix, QpProblem};
 use nalgebra::{DMatrix, DVector};

@@ -2,9 +2,9 @@
 //! never leak into the next cycle (the original's NaN-slack cascade).
 
 use mpc_condense::QpMpc;
-use mpc_config::config::FormulationKind;
 use mpc_traits::error::SolverError;
 use mpc_traits::model::LtiModel;
+use mpc_traits::mpc::FormulationKind;
 use mpc_traits::mpc::{
     MpcInput, MpcSolver, MpcSpec, SlackPenalty, TerminalCost, WarmStart, Weights,
 };

@@ -24,23 +24,17 @@
 //! assert!((cfg.spec.delta_upper[0] - 0.1).abs() < 1e-12);
 //! ```
 
-use crate::error::ConfigError;
 use crate::estimator::EstimatorConfig;
 use crate::general::{general_from_parameters, parameter_of, DefaultPenalty};
-use crate::model::LtiModel;
-use crate::mpc::{MpcSpec, SlackPenalty, TerminalCost, Weights};
 use crate::params::Parameters;
-use crate::solver::QpSettings;
+use mpc_traits::error::ConfigError;
+use mpc_traits::model::LtiModel;
+use mpc_traits::mpc::{MpcSpec, SlackPenalty, TerminalCost, Weights};
+use mpc_traits::solver::QpSettings;
 use std::time::Duration;
 
-/// Which QP formulation to build.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum FormulationKind {
-    /// States substituted out; `z = [U, ε]`; Hessian cached.
-    Condensed,
-    /// States kept as variables, dynamics as equality rows.
-    Sparse,
-}
+/// Which QP formulation to build (the vocabulary's, here under the configuration's path too).
+pub use mpc_traits::mpc::FormulationKind;
 
 /// The built-in solvers, by the names they are registered under in the controller's backend
 /// registry (`mpc_controller::backends`): three QP backends, paired with a `formulation`, and
@@ -91,27 +85,6 @@ impl SolverKind {
     /// solver.
     pub fn is_qp_backend(self) -> bool {
         self != Self::Riccati
-    }
-}
-
-impl FormulationKind {
-    /// Parses `condensed | sparse`.
-    pub fn parse(s: &str) -> Result<Self, ConfigError> {
-        match s {
-            "condensed" => Ok(Self::Condensed),
-            "sparse" => Ok(Self::Sparse),
-            other => Err(ConfigError::new(
-                "formulation",
-                format!("unknown formulation `{other}`; expected condensed | sparse"),
-            )),
-        }
-    }
-    /// The config spelling.
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Condensed => "condensed",
-            Self::Sparse => "sparse",
-        }
     }
 }
 
@@ -309,7 +282,7 @@ fn positive(p: &Parameters, name: &str) -> Result<f64, ConfigError> {
 fn solver_name(name: &str) -> Result<Option<String>, ConfigError> {
     if name.is_empty() {
         Ok(None)
-    } else if crate::solver::is_backend_name(name) {
+    } else if mpc_traits::solver::is_backend_name(name) {
         Ok(Some(name.to_string()))
     } else {
         Err(ConfigError::new(
@@ -533,10 +506,10 @@ impl MpcConfig {
         };
         qp.validate().map_err(|e| {
             let field = match &e {
-                crate::error::SolverError::InvalidSetting {
+                mpc_traits::error::SolverError::InvalidSetting {
                     field: "eps_abs", ..
                 } => "abs_tol",
-                crate::error::SolverError::InvalidSetting {
+                mpc_traits::error::SolverError::InvalidSetting {
                     field: "eps_rel", ..
                 } => "rel_tol",
                 _ => "solver",
@@ -634,7 +607,7 @@ impl MpcConfig {
         self.spec.weights.r.len()
     }
 
-    /// [`MpcInput::first_step_scale`](crate::mpc::MpcInput::first_step_scale) for a loop
+    /// [`MpcInput::first_step_scale`](mpc_traits::mpc::MpcInput::first_step_scale) for a loop
     /// running every `period`: `period / dt`, so that the first rate row allows
     /// `rate · period` (the rows between prediction steps keep `rate · dt`).
     ///

@@ -25,11 +25,6 @@
 //! ```
 #![warn(missing_docs)]
 
-// config.rs and params.rs still name mpc-traits' modules as `crate::error`, `crate::model`,
-// `crate::mpc`, `crate::solver`; these aliases go when those files name them as
-// `mpc_traits::…` (estimator.rs does).
-use mpc_traits::{error, model, mpc, solver};
-
 pub mod config;
 pub mod estimator;
 mod general;

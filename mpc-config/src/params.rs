@@ -6,7 +6,7 @@
 //! parameters may change while the controller is active: the controller's `on_init`, the ROS 2
 //! node's parameter services and the configuration reference in `docs/` all read it.
 
-use crate::error::ConfigError;
+use mpc_traits::error::ConfigError;
 use std::collections::BTreeMap;
 use std::fmt;
 

@@ -356,6 +356,37 @@ impl MpcSpec {
     }
 }
 
+/// Which QP formulation a QP backend is paired with (`formulation`): the problem stated over
+/// the inputs alone, or over inputs and states.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FormulationKind {
+    /// States substituted out; `z = [U, ε]`; Hessian cached.
+    Condensed,
+    /// States kept as variables, dynamics as equality rows.
+    Sparse,
+}
+
+impl FormulationKind {
+    /// Parses `condensed | sparse`.
+    pub fn parse(s: &str) -> Result<Self, ConfigError> {
+        match s {
+            "condensed" => Ok(Self::Condensed),
+            "sparse" => Ok(Self::Sparse),
+            other => Err(ConfigError::new(
+                "formulation",
+                format!("unknown formulation `{other}`; expected condensed | sparse"),
+            )),
+        }
+    }
+    /// The config spelling.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Condensed => "condensed",
+            Self::Sparse => "sparse",
+        }
+    }
+}
+
 /// Sizes of an MPC problem.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct MpcDims {
