@@ -6,12 +6,21 @@
 //! The model: six joints, each a double integrator (`dt = 10 ms`) with a weak random coupling
 //! of the accelerations. The rows, on every stage: the six differences of neighbouring joint
 //! positions (`q_i − q_{i+1}` within ±0.3 rad, the last against joint 1; four soft) and six
-//! velocity–effort rows (`q̇_i + 0.05 u_i` within ±1.5, hard). The reference is a sine of
-//! 0.5 rad on every joint with phases that spread them, so that rows of both kinds become
-//! active and leave again. Closed loop on the model; per-cycle wall times (median, p99) after a
-//! warm-up, variants interleaved in rounds. `MPC_BENCH_CYCLES` sets the measured cycles
-//! (default 1000), `MPC_BENCH_HORIZONS` the horizons (default `50,100,200`). Writes the
-//! Markdown table to stdout and `target/bench-general-rows.md`.
+//! velocity–effort rows (`q̇_i + 0.05 u_i` within ±1.5, hard). Two references
+//! (`MPC_BENCH_REFERENCE`):
+//!
+//! - `steps` (default): every 1.5 s the joints swap between two configurations inside the
+//!   bands (neighbours 0.25 rad apart); the velocity–effort rows bind during each transient,
+//!   on the first stages of the plan, so the number of active rows does not grow with `N` —
+//!   the usual way constraints bind;
+//! - `sine`: a 0.5 rad, 0.5 Hz sine on every joint with phases that spread them beyond the
+//!   bands, so that rows are active over a fixed fraction of every horizon: the working set
+//!   grows with `N`, and with it the hot start's rebuild of its factor (one solve per member).
+//!
+//! Closed loop on the model; per-cycle wall times (median, p99) after a warm-up, variants
+//! interleaved in rounds. `MPC_BENCH_CYCLES` sets the measured cycles (default 1000),
+//! `MPC_BENCH_HORIZONS` the horizons (default `50,100,200`). Writes the Markdown table to
+//! stdout and `target/bench-general-rows.md`.
 
 use mpc_condense::QpMpc;
 use mpc_config::config::FormulationKind;
@@ -152,13 +161,22 @@ impl Variant {
         }
     }
 
-    fn cycle(&mut self, r: &mut [f64], model: &LtiModel, measure: bool) {
+    fn cycle(&mut self, r: &mut [f64], model: &LtiModel, measure: bool, sine: bool) {
         for k in 0..self.n {
             let time = (self.t + k + 1) as f64 * DT;
             for i in 0..JOINTS {
-                let phase = i as f64 * std::f64::consts::PI / 3.0;
-                r[k * 2 * JOINTS + 2 * i] =
-                    0.5 * (std::f64::consts::TAU * 0.5 * time + phase).sin();
+                r[k * 2 * JOINTS + 2 * i] = if sine {
+                    let phase = i as f64 * std::f64::consts::PI / 3.0;
+                    0.5 * (std::f64::consts::TAU * 0.5 * time + phase).sin()
+                } else {
+                    // Spread by 0.25 between neighbours (inside ±0.3), flipped every 1.5 s.
+                    let sign = if (time / 1.5) as usize % 2 == 0 {
+                        1.0
+                    } else {
+                        -1.0
+                    };
+                    sign * 0.25 * (i as f64 - 2.5)
+                };
                 r[k * 2 * JOINTS + 2 * i + 1] = 0.0;
             }
         }
@@ -200,13 +218,19 @@ fn main() {
         .and_then(|v| v.parse().ok())
         .unwrap_or(1000);
     let horizons: Vec<usize> = env_list("MPC_BENCH_HORIZONS", vec![50, 100, 200]);
+    let reference = std::env::var("MPC_BENCH_REFERENCE").unwrap_or_else(|_| "steps".into());
+    let sine = match reference.as_str() {
+        "steps" => false,
+        "sine" => true,
+        other => panic!("MPC_BENCH_REFERENCE: `{other}` is not steps | sine"),
+    };
     let model = model();
     let mut variants: Vec<Variant> = horizons.iter().map(|&n| Variant::new(n, false)).collect();
     variants.push(Variant::new(horizons[0], true));
     for v in &mut variants {
         let mut r = vec![0.0; 2 * JOINTS * v.n];
         for _ in 0..WARMUP {
-            v.cycle(&mut r, &model, false);
+            v.cycle(&mut r, &model, false, sine);
         }
     }
     let mut done = 0;
@@ -215,14 +239,14 @@ fn main() {
         for v in &mut variants {
             let mut r = vec![0.0; 2 * JOINTS * v.n];
             for _ in 0..chunk {
-                v.cycle(&mut r, &model, true);
+                v.cycle(&mut r, &model, true, sine);
             }
         }
         done += chunk;
     }
     let base = quantile(&variants[0].times_us, 0.5);
     let mut out = format!(
-        "UR5-sized (nx 12, nu 6), 12 general rows per stage (4 soft), {cycles} measured cycles per variant after {WARMUP} warm-up, closed loop.\n\n\
+        "UR5-sized (nx 12, nu 6), 12 general rows per stage (4 soft), reference `{reference}`, {cycles} measured cycles per variant after {WARMUP} warm-up, closed loop.\n\n\
          | solver | N | median µs | p99 µs | median iterations | not optimal | median / riccati at N = {} |\n|---|---:|---:|---:|---:|---:|---:|\n",
         horizons[0]
     );
