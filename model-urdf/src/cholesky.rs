@@ -55,7 +55,7 @@ pub(crate) fn solve_in_place(l: &DMatrix<f64>, b: &mut [f64]) {
 /// operations, in the same order, as [`solve_in_place`] per column, but row by row across
 /// all columns — the columns' substitutions are independent, so their divisions and
 /// dependent subtractions overlap instead of each column waiting on its own (one column
-/// at a time was latency-bound: 12 % of a UR5 linearisation for 18 solves of 6 × 6).
+/// at a time is latency-bound).
 pub(crate) fn solve_columns_in_place(l: &DMatrix<f64>, b: &mut DMatrix<f64>) {
     solve_columns(l, b, false);
 }

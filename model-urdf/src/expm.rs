@@ -28,9 +28,8 @@
 //!
 //! Tried and not kept: a mechanism's `A` has unit rows (`q̇ᵢ` is the rate of `qᵢ`), so in
 //! the order `[q; q̇]` every product with `M` on the left is half a product (its upper half
-//! is a scaled copy). On the UR5 and xArm7 that saved only ~16 % of the product time (the
-//! halves of 6 and 7 rows fill the register blocks less well) and reordering in and out
-//! cost more: 2–8 % slower overall.
+//! is a scaled copy). On 6- and 7-joint arms the halves fill the register blocks less well,
+//! so it saved little product time, and reordering in and out cost more than it saved.
 //!
 //! ## Approximant
 //!
@@ -529,7 +528,7 @@ fn add_combination(
 /// and 1 rows and two output columns at a time held in registers (fixed-size arrays the
 /// compiler keeps in vector registers), so that the inner loop loads one column block of
 /// `X₁` per two multiply–adds and never reloads or stores the output (updating whole
-/// output columns in memory instead made the UR5's exponential about 25 % slower).
+/// output columns in memory instead was measurably slower).
 fn mul_top(left: &DMatrix<f64>, right: &DMatrix<f64>, right_alpha: f64, out: &mut DMatrix<f64>) {
     let nx = left.nrows();
     let (l, r) = (left.as_slice(), right.as_slice());

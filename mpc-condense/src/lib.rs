@@ -52,9 +52,9 @@
 //! ```
 //!
 //! Dense algebra is nalgebra's. faer was measured on the same data (`cargo bench -p mpc-tests
-//! --features faer --bench dense_kernels`, numbers in the guide's `docs/benchmarks.md`): for
-//! the condensed Hessian (`2ΓᵀQ̄Γ`, at configure and on a retune) it was within 15 % of
-//! nalgebra, and slower for the DARE at these sizes (nx ≤ 12), so it is not a dependency.
+//! --features faer --bench dense_kernels`, numbers in the guide's `docs/benchmarks.md`): it
+//! did not win at these sizes (nx ≤ 12) for the condensed Hessian or the DARE, so it is not a
+//! dependency.
 #![warn(missing_docs)]
 // Index loops mirror the math (row i, column j, step k) in this numerical code.
 #![allow(clippy::needless_range_loop)]

@@ -316,8 +316,7 @@ impl Runtime {
     /// later cycle's is — linearised at the initial state, a plan solved from it (to the
     /// reference in force: hold the initial state), and the stages linearised along that
     /// plan — so that the first `update()` is the feedback alone, like every other, instead
-    /// of a linearisation, a factorisation of the whole horizon and a cold solve (1.7 ms on
-    /// a UR5 at N = 50). Only the prepared stages and the solver's warm start remain: the
+    /// of a linearisation, a factorisation of the whole horizon and a cold solve. Only the prepared stages and the solver's warm start remain: the
     /// plan is neither applied nor kept for the fallback. If any step fails, the first
     /// cycle linearises at its state as before. No allocation with an allocation-free solver.
     fn prepare_at_activation(&mut self) {
@@ -757,8 +756,8 @@ impl MpcController {
     /// discarded. With `prediction_model: along_plan` it also prepares the first cycle
     /// (linearises at `initial_state`, solves once and linearises along that plan, without
     /// applying it), so that the first [`update`](Self::update) costs what every later one
-    /// does; that takes about one cycle's worth of the whole horizon (1–2 ms on a UR5 at
-    /// N = 50), work the first update did before. Takes no lock and, when it succeeds,
+    /// does; that takes one linearisation and factorisation of the whole horizon and a cold
+    /// solve, work the first update did before. Takes no lock and, when it succeeds,
     /// allocates nothing (but for the activation's solve with a backend whose solve
     /// allocates: Clarabel): a node may call it (and
     /// [`on_deactivate`](Self::on_deactivate)) from its real-time thread.

@@ -100,11 +100,10 @@
 //! ([`MpcSolver::allocates_in_solve`](mpc_traits::mpc::MpcSolver::allocates_in_solve):
 //! Clarabel does, the active-set and OSQP backends do not).
 //!
-//! What the controller adds to a cycle (reference pick-up, guard, diagnostics, publication) is
-//! measured by `benches/update_cycle.rs` as the ratio `controller.update / solver.solve` on the
-//! same closed loop (RRBot size, N = 20); one run on the 2-core development machine: 1.18
-//! (activeset, condensed: ~43 → ~51 µs), 1.02 (activeset, sparse), 1.02 and 1.03 (Clarabel,
-//! condensed and sparse).
+//! What the controller adds to a cycle (reference pick-up, guard, diagnostics, publication):
+//! `O(nx·N + nu·N)` copies and checks, no solve; `benches/update_cycle.rs` measures it as the
+//! ratio `controller.update / solver.solve` on the same closed loop (figures in
+//! docs/benchmarks.md).
 //!
 //! # One cycle
 //!

@@ -30,7 +30,7 @@
 //! model (docs/simulator.md, docs/benchmarks.md); the position weight was raised until it
 //! stopped helping. `R` is small because it weighs the *absolute* effort, and the static hold
 //! of a stretched arm is tens of N·m. The velocity weight is low: the reference carries its
-//! velocity, and weighting it 10× more raised the UR5's error by 75 % when tuned. The
+//! velocity, and weighting it more raised the UR5's error when tuned (docs/benchmarks.md). The
 //! terminal weight is `10 Q`, not the DARE: the Kinova's light, undamped wrist makes the
 //! DARE too ill-conditioned to converge, and on the UR5 the choice does not change the error.
 //!

@@ -51,10 +51,9 @@ pub struct Settings {
     /// (`(n + m)²` doubles), read by [`crate::Solver::new`]. With the cache an entering
     /// constraint's Gram entries are loads and a primal step is a sum of sparse columns;
     /// without it both are computed from the transformed rows (slower, less memory).
-    /// Default 2 MiB: the cache pays while it stays in the core's caches (RRBot N = 20,
-    /// 460 kB: −12 % per cycle); measured no gain at N = 50 (2.9 MB) and a loss at
-    /// N = 100 (11.5 MB), where its dense columns cost more than the rows they replace.
-    /// 0 disables the cache.
+    /// Default 2 MiB: the cache pays while it stays in the core's caches, and beyond that its
+    /// dense columns cost more than the rows they replace (measurements in
+    /// docs/benchmarks.md). 0 disables the cache.
     pub gram_cache_bytes: usize,
     /// Compute `‖H z + f + Aᵀ y + y_b‖∞` at the end of each solve (costs `n²`). Default false:
     /// the method keeps stationarity exact by construction, so this is a diagnostic.

@@ -16,8 +16,10 @@ impl BackendRegistry {
     /// The solvers compiled into this build, in default order: the structured solver
     /// riccati (cargo feature `riccati`), then the QP backends activeset, clarabel, osqp
     /// (features `activeset`, `clarabel`, `osqp`; all but osqp on by default), each under its
-    /// [`SolverKind::name`]. Riccati comes first: it is the fastest at every horizon in
-    /// docs/benchmarks.md ("Structured solve against the horizon").
+    /// [`SolverKind::name`]. Riccati comes first: on box-constrained problems it is the
+    /// fastest at every horizon in docs/benchmarks.md ("Structured solve against the
+    /// horizon"); with many general rows the condensed active set can be faster at short
+    /// horizons ("The whole linear class").
     pub fn builtin() -> Self {
         #[allow(unused_mut)] // a build without any solver feature registers nothing
         let mut r = Self::new();
