@@ -229,6 +229,22 @@ fn list(rows: usize, soft: &[SoftRow], first_slack: usize) -> Vec<GeneralRow> {
     out
 }
 
+/// The blocks of the rate weight `Σ v_k Δu_kᵀ S Δu_k` over the stacked inputs, `Δu_k =
+/// u_k − u_{k−1}`: calls `add(r, c, w)` for each input block `(r, c)` that gets `w·S`
+/// (`+v_k` on `(k, k)`, and for `k ≥ 1` `+v_k` on `(k−1, k−1)`, `−v_k` on `(k, k−1)` and
+/// `(k−1, k)`), `v_k` the grid's move weight. Both QP forms place the full rate weight with it.
+pub fn rate_blocks(grid: &PredictionGrid, horizon: usize, mut add: impl FnMut(usize, usize, f64)) {
+    for k in 0..horizon {
+        let v = grid.move_weight_scale(k);
+        add(k, k, v);
+        if k > 0 {
+            add(k - 1, k - 1, v);
+            add(k, k - 1, -v);
+            add(k - 1, k, -v);
+        }
+    }
+}
+
 /// A slack's `(l1, l2)`: its cost is `l1·ε + l2·ε²`.
 pub type SlackWeight = (f64, f64);
 

@@ -1,6 +1,8 @@
 //! Both formulations against an independent evaluation of the MPC cost and constraints by
 //! forward simulation, for random models, weights, states, references and inputs.
 
+#[path = "common/qp_cost.rs"]
+mod qp_cost;
 use mpc_condense::condensed::CondensedQp;
 use mpc_condense::Formulation;
 use mpc_traits::model::{LtiModel, ModelBase};
@@ -8,18 +10,7 @@ use mpc_traits::mpc::FormulationKind;
 use mpc_traits::mpc::{MpcSpec, SlackPenalty, TerminalCost, Weights};
 use nalgebra::{DMatrix, DVector};
 use proptest::prelude::*;
-
-fn half_quad(p: &mpc_traits::qp::CscMatrix, z: &[f64]) -> f64 {
-    let d = DMatrix::from_column_slice(p.nrows, p.ncols, &p.to_dense_col_major());
-    let full = &d + d.transpose() - DMatrix::from_diagonal(&d.diagonal());
-    let zv = DVector::from_column_slice(z);
-    0.5 * zv.dot(&(full * &zv))
-}
-
-fn qp_cost(f: &Formulation, z: &[f64]) -> f64 {
-    let p = f.problem();
-    half_quad(&p.p, z) + p.q.iter().zip(z).map(|(a, b)| a * b).sum::<f64>() + f.constant()
-}
+use qp_cost::qp_cost;
 
 /// The cost of the `mpc` module docs, evaluated by simulating the model.
 #[allow(clippy::too_many_arguments)]

@@ -6,6 +6,8 @@
 
 #![allow(clippy::needless_range_loop)]
 
+#[path = "common/qp_cost.rs"]
+mod qp_cost;
 use mpc_condense::Formulation;
 use mpc_traits::model::{LtiModel, ModelBase};
 use mpc_traits::mpc::FormulationKind;
@@ -16,18 +18,7 @@ use mpc_traits::terms::{
 };
 use nalgebra::{DMatrix, DVector};
 use proptest::prelude::*;
-
-fn half_quad(p: &mpc_traits::qp::CscMatrix, z: &[f64]) -> f64 {
-    let d = DMatrix::from_column_slice(p.nrows, p.ncols, &p.to_dense_col_major());
-    let full = &d + d.transpose() - DMatrix::from_diagonal(&d.diagonal());
-    let zv = DVector::from_column_slice(z);
-    0.5 * zv.dot(&(full * &zv))
-}
-
-fn qp_cost(f: &Formulation, z: &[f64]) -> f64 {
-    let p = f.problem();
-    half_quad(&p.p, z) + p.q.iter().zip(z).map(|(a, b)| a * b).sum::<f64>() + f.constant()
-}
+use qp_cost::qp_cost;
 
 #[derive(Debug, Clone)]
 struct Case {

@@ -6,6 +6,8 @@
 #[path = "common/qp_dump.rs"]
 mod qp_dump;
 
+#[path = "common/qp_cost.rs"]
+mod qp_cost;
 use mpc_condense::condensed::CondensedQp;
 use mpc_condense::grid::{resample_stage, PredictionGrid};
 use mpc_condense::sparse::SparseQp;
@@ -14,6 +16,7 @@ use mpc_traits::model::{LtiModel, LtvModel, ModelBase};
 use mpc_traits::mpc::FormulationKind;
 use mpc_traits::mpc::{MpcSpec, SlackPenalty, TerminalCost, Weights};
 use nalgebra::{DMatrix, DVector};
+use qp_cost::qp_cost;
 
 const DT: f64 = 0.01;
 
@@ -44,18 +47,6 @@ fn t_equal_dt_reproduces_the_qp_of_the_code_before_the_grid_bit_for_bit() {
     s.refresh(&x0, &r, &u_prev, 1.0);
     qp_dump::dump("sparse", s.problem(), s.constant(), &mut out);
     assert_same_dump("on_grid(1.0)", &out);
-}
-
-fn half_quad(p: &mpc_traits::qp::CscMatrix, z: &[f64]) -> f64 {
-    let d = DMatrix::from_column_slice(p.nrows, p.ncols, &p.to_dense_col_major());
-    let full = &d + d.transpose() - DMatrix::from_diagonal(&d.diagonal());
-    let zv = DVector::from_column_slice(z);
-    0.5 * zv.dot(&(full * &zv))
-}
-
-fn qp_cost(f: &Formulation, z: &[f64]) -> f64 {
-    let p = f.problem();
-    half_quad(&p.p, z) + p.q.iter().zip(z).map(|(a, b)| a * b).sum::<f64>() + f.constant()
 }
 
 /// Only effort smoothing: `s` per second, so `S = s/dt`; no constraint but the input box.

@@ -136,7 +136,9 @@ pub struct MpcSpec {
     pub general: GeneralTerms,
 }
 
-fn check_interval(
+/// Lengths, NaN and order of an interval `[lo, hi]` of `len` entries, naming the field. The
+/// one place this check is written: the boxes here and the terminal set's bounds use it.
+pub(crate) fn check_interval(
     lo_name: &str,
     hi_name: &str,
     lo: &[f64],

@@ -294,7 +294,7 @@ impl GeneralTerms {
         if let Some(t) = &self.terminal_set {
             let nt = t.g.nrows();
             check_shape("general.terminal_set.g", &t.g, nt, nx)?;
-            check_bounds(
+            crate::mpc::check_interval(
                 "general.terminal_set.lower",
                 "general.terminal_set.upper",
                 &t.lower,
@@ -442,31 +442,6 @@ fn check_not_nan(field: &str, v: &[f64]) -> Result<(), ConfigError> {
         Some(i) => Err(ConfigError::new(format!("{field}[{i}]"), "is NaN")),
         None => Ok(()),
     }
-}
-
-fn check_bounds(
-    lo_name: &str,
-    hi_name: &str,
-    lo: &[f64],
-    hi: &[f64],
-    len: usize,
-) -> Result<(), ConfigError> {
-    for (name, v) in [(lo_name, lo), (hi_name, hi)] {
-        check_len(name, v, len)?;
-        check_not_nan(name, v)?;
-    }
-    for i in 0..len {
-        if lo[i] > hi[i] || lo[i] == f64::INFINITY || hi[i] == f64::NEG_INFINITY {
-            return Err(ConfigError::new(
-                format!("{lo_name}[{i}]"),
-                format!(
-                    "the interval [{}, {}] is empty or starts at +inf / ends at -inf",
-                    lo[i], hi[i]
-                ),
-            ));
-        }
-    }
-    Ok(())
 }
 
 fn check_soft(field: &str, soft: &[SoftRow], rows: usize) -> Result<(), ConfigError> {

@@ -229,19 +229,9 @@ fn row_dot(m: &DMatrix<f64>, r: usize, x: &[f64]) -> f64 {
 /// `Dᵀ blkdiag(v_k S_full) D` (`D` the first difference, `(DU)₀ = u₀`).
 fn rate_hessian(s: &DMatrix<f64>, grid: &PredictionGrid, nu: usize, n: usize) -> DMatrix<f64> {
     let mut h = DMatrix::zeros(nu * n, nu * n);
-    for k in 0..n {
-        let sk = s * grid.move_weight_scale(k);
-        // Δu_k = u_k − u_{k−1}: +S on (k,k), and for k ≥ 1 on (k−1,k−1), −S on (k,k−1), (k−1,k).
-        let mut add = |r: usize, c: usize, sign: f64| {
-            let mut v = h.view_mut((r * nu, c * nu), (nu, nu));
-            v += &sk * sign;
-        };
-        add(k, k, 1.0);
-        if k > 0 {
-            add(k - 1, k - 1, 1.0);
-            add(k, k - 1, -1.0);
-            add(k - 1, k, -1.0);
-        }
-    }
+    crate::general::rate_blocks(grid, n, |r, c, w| {
+        let mut v = h.view_mut((r * nu, c * nu), (nu, nu));
+        v += s * w;
+    });
     h
 }

@@ -63,19 +63,10 @@ impl SparseGeneral {
             }
         }
         if let Some((s, _)) = &self.rate {
-            for k in 0..n {
-                let sk = s * (2.0 * grid.move_weight_scale(k));
-                let mut add = |r: usize, c: usize, sign: f64| {
-                    let mut v = h.view_mut((u(r), u(c)), (nu, nu));
-                    v += &sk * sign;
-                };
-                add(k, k, 1.0);
-                if k > 0 {
-                    add(k - 1, k - 1, 1.0);
-                    add(k, k - 1, -1.0);
-                    add(k - 1, k, -1.0);
-                }
-            }
+            crate::general::rate_blocks(grid, n, |r, c, w| {
+                let mut v = h.view_mut((u(r), u(c)), (nu, nu));
+                v += s * (2.0 * w);
+            });
         }
     }
 
