@@ -28,14 +28,14 @@ pub fn terminal_weight(
         TerminalCost::Dare => {
             if weights.r.iter().any(|r| *r <= 0.0) {
                 return Err(ConfigError::new(
-                    "terminal_cost",
-                    "`dare` needs every R_diag entry > 0",
+                    "terminal",
+                    "the DARE terminal weight needs every input weight (weights.r) > 0",
                 ));
             }
             let stage = model.stage(horizon.saturating_sub(1));
             let r = DMatrix::from_diagonal(&nalgebra::DVector::from_column_slice(&weights.r));
             let p = solve_dare(stage.a, stage.b, &q, &r)
-                .map_err(|e| ConfigError::new("terminal_cost", e.to_string()))?;
+                .map_err(|e| ConfigError::new("terminal", e.to_string()))?;
             let pn = p - q;
             Ok((&pn + pn.transpose()) * 0.5)
         }

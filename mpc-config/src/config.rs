@@ -246,6 +246,23 @@ pub struct MpcConfig {
     pub estimator: Option<EstimatorConfig>,
 }
 
+/// An error of the problem description ([`MpcSpec::validate`], the formulations' build, a
+/// retune's weights), which names the spec's own fields (`weights.q[1]`, `delta_lower`,
+/// `general.rows.g`), renamed to the parameter it comes from (`Q_diag[1]`,
+/// `input_rate_lower`, `G_data`), the index kept (a general term's field is kept in the
+/// message, for its stage); an error naming a parameter already, or a field no parameter
+/// sets, stays as it is. For the controller, the node and the C ABI, which speak parameters.
+pub fn parameter_error(e: ConfigError) -> ConfigError {
+    let Some(name) = parameter_of(&e.field) else {
+        return e;
+    };
+    if e.field.starts_with("general.") {
+        return ConfigError::new(name, format!("{} ({})", e.message, e.field));
+    }
+    let index = &e.field[e.field.find('[').unwrap_or(e.field.len())..];
+    ConfigError::new(format!("{name}{index}"), e.message)
+}
+
 fn expand_or_default(
     p: &Parameters,
     name: &str,
@@ -396,7 +413,7 @@ impl MpcConfig {
             delta_upper: rate_upper.iter().map(|r| r * dt).collect(),
             general: Default::default(),
         };
-        spec.validate(nx, nu)?;
+        spec.validate(nx, nu).map_err(parameter_error)?;
         let penalty = DefaultPenalty {
             l1: spec.slack.rho1,
             l2: spec.slack.rho2,
@@ -405,11 +422,7 @@ impl MpcConfig {
             general: general_from_parameters(p, nx, nu, penalty)?,
             ..spec
         };
-        spec.validate(nx, nu)
-            .map_err(|e| match parameter_of(&e.field) {
-                Some(name) => ConfigError::new(name, format!("{} ({})", e.message, e.field)),
-                None => e,
-            })?;
+        spec.validate(nx, nu).map_err(parameter_error)?;
         Ok((spec, dt))
     }
 

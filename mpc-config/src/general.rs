@@ -46,10 +46,22 @@ pub(crate) fn general_from_parameters(
     })
 }
 
-/// Maps a field of [`GeneralTerms::validate`]'s errors to the parameter it comes from.
+/// Maps a field of [`MpcSpec::validate`](mpc_traits::mpc::MpcSpec::validate)'s errors (and
+/// of what the formulations refuse at build) to the parameter it comes from.
 pub(crate) fn parameter_of(field: &str) -> Option<&'static str> {
     let base = field.split('[').next().unwrap_or(field);
     Some(match base {
+        "weights.q" => "Q_diag",
+        "weights.r" => "R_diag",
+        "weights.s" => "S_diag",
+        "horizon" => "prediction_horizon",
+        "delta_lower" => "input_rate_lower",
+        "delta_upper" => "input_rate_upper",
+        "soft_indices" => "velocity_indices",
+        "slack.rho1" => "slack_rho_1",
+        "slack.rho2" => "slack_rho_2",
+        "terminal" => "terminal_cost",
+        "terminal.scale" => "terminal_cost_scale",
         "general.output.c" => "C_data",
         "general.output.d" => "D_data",
         "general.output.w" => "W_data",

@@ -12,6 +12,7 @@ use crate::relinearize::Relinearization;
 use crate::shared::lock;
 use crate::telemetry::{self, DiagnosticsPublisher, DiagnosticsReader, DiagnosticsShared};
 use crate::tuning::{self, ParamSharedRef, ParameterHandle, StateMirror, WeightSlot};
+use mpc_config::config::parameter_error;
 use mpc_config::config::MpcConfig;
 use mpc_config::params::{ParamValue, Parameters};
 use mpc_diagnostics::{Diagnostics, TailField};
@@ -1214,7 +1215,13 @@ fn build_solver(
     model: &Arc<dyn ModelBase>,
     config: &MpcConfig,
 ) -> Result<Box<dyn MpcSolver>, ControllerError> {
-    let solver = builder.build(Arc::clone(model), config)?;
+    // The build's own checks name the spec's fields: say the parameter's.
+    let solver = builder
+        .build(Arc::clone(model), config)
+        .map_err(|e| match e {
+            ControllerError::Config(e) => ControllerError::Config(parameter_error(e)),
+            other => other,
+        })?;
     let dims = solver.dims();
     let expected = config.spec.dims(config.nx(), config.nu());
     if dims != expected {

@@ -31,6 +31,7 @@
 use crate::estimator::retune::GainSession;
 use crate::lifecycle::LifecycleState;
 use crate::shared::lock;
+use mpc_config::config::parameter_error;
 use mpc_config::estimator::NoiseCovariances;
 use mpc_config::params::{descriptor, ParamDescriptor, ParamValue, Parameters, Reload, PARAMETERS};
 use mpc_traits::mpc::{WeightTuner, WeightUpdate, Weights};
@@ -225,9 +226,14 @@ impl ParamShared {
                 return Err(ConfigError::new(name, "is live but not a weight (internal)").into());
             }
         }
-        w.validate(session.nx, session.nu)?;
+        // The weights' and the tuner's errors name the spec's fields: say the parameter's.
+        w.validate(session.nx, session.nu)
+            .map_err(parameter_error)?;
         let slot = session.input.input_buffer_mut();
-        session.tuner.prepare(&w, &mut slot.update)?;
+        session
+            .tuner
+            .prepare(&w, &mut slot.update)
+            .map_err(parameter_error)?;
         session.revision += 1;
         slot.revision = session.revision;
         session.input.publish();

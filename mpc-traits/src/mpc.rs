@@ -48,16 +48,20 @@ impl Weights {
     /// `S` or the dynamics make the QP strictly convex, but a fully zero `R` and `S` is refused).
     pub fn validate(&self, nx: usize, nu: usize) -> Result<(), ConfigError> {
         for (field, v, len) in [
-            ("Q_diag", &self.q, nx),
-            ("R_diag", &self.r, nu),
-            ("S_diag", &self.s, nu),
+            ("weights.q", &self.q, nx),
+            ("weights.r", &self.r, nu),
+            ("weights.s", &self.s, nu),
         ] {
             if v.len() != len {
                 return Err(ConfigError::new(
                     field,
                     format!(
                         "expected {len} values (one per {}), got {}",
-                        if field == "Q_diag" { "state" } else { "input" },
+                        if field == "weights.q" {
+                            "state"
+                        } else {
+                            "input"
+                        },
                         v.len()
                     ),
                 ));
@@ -72,8 +76,8 @@ impl Weights {
         for j in 0..nu {
             if self.r[j] == 0.0 && self.s[j] == 0.0 {
                 return Err(ConfigError::new(
-                    format!("R_diag[{j}]"),
-                    "R_diag and S_diag are both 0 for this input: the QP would not be strictly convex",
+                    format!("weights.r[{j}]"),
+                    "the input weight and the rate weight are both 0 for this input: the QP would not be strictly convex",
                 ));
             }
         }
@@ -252,10 +256,12 @@ impl MpcSpec {
         }
     }
 
-    /// Checks every length, interval and weight against the model size, naming the parameter.
+    /// Checks every length, interval and weight against the model size, naming the field of
+    /// this struct (`weights.q[2]`, `delta_lower`, `soft_indices[0]`, `general.rows.g`; the
+    /// configuration maps them to its parameter names).
     pub fn validate(&self, nx: usize, nu: usize) -> Result<(), ConfigError> {
         if self.horizon == 0 {
-            return Err(ConfigError::new("prediction_horizon", "must be at least 1"));
+            return Err(ConfigError::new("horizon", "must be at least 1"));
         }
         self.weights.validate(nx, nu)?;
         self.validate_bounds(nx, nu)?;
@@ -281,8 +287,8 @@ impl MpcSpec {
             nu,
         )?;
         check_interval(
-            "input_rate_lower",
-            "input_rate_upper",
+            "delta_lower",
+            "delta_upper",
             &self.delta_lower,
             &self.delta_upper,
             nu,
@@ -290,7 +296,7 @@ impl MpcSpec {
         for (j, (lo, hi)) in self.delta_lower.iter().zip(&self.delta_upper).enumerate() {
             if *lo > 0.0 || *hi < 0.0 {
                 return Err(ConfigError::new(
-                    format!("input_rate_lower[{j}]"),
+                    format!("delta_lower[{j}]"),
                     "the rate interval must contain 0, or holding an input would be infeasible",
                 ));
             }
@@ -306,26 +312,26 @@ impl MpcSpec {
         Ok(())
     }
 
-    /// `velocity_indices`: in range, listed once, each with a finite bound to soften.
+    /// `soft_indices`: in range, listed once, each with a finite bound to soften.
     fn validate_soft_indices(&self, nx: usize) -> Result<(), ConfigError> {
         let mut seen = vec![false; nx];
         for (k, &i) in self.soft_indices.iter().enumerate() {
             if i >= nx {
                 return Err(ConfigError::new(
-                    format!("velocity_indices[{k}]"),
+                    format!("soft_indices[{k}]"),
                     format!("state index {i} is out of range 0..{nx}"),
                 ));
             }
             if seen[i] {
                 return Err(ConfigError::new(
-                    format!("velocity_indices[{k}]"),
+                    format!("soft_indices[{k}]"),
                     format!("state index {i} is listed twice"),
                 ));
             }
             seen[i] = true;
             if !self.state_lower[i].is_finite() && !self.state_upper[i].is_finite() {
                 return Err(ConfigError::new(
-                    format!("velocity_indices[{k}]"),
+                    format!("soft_indices[{k}]"),
                     format!("state {i} is soft but has no finite bound to soften"),
                 ));
             }
@@ -338,19 +344,19 @@ impl MpcSpec {
         let SlackPenalty { rho1, rho2 } = self.slack;
         if !(rho1.is_finite() && rho1 >= 0.0) {
             return Err(ConfigError::new(
-                "slack_rho_1",
+                "slack.rho1",
                 format!("must be finite and ≥ 0, got {rho1}"),
             ));
         }
         if !(rho2.is_finite() && rho2 > 0.0) && self.n_soft() > 0 {
             return Err(ConfigError::new(
-                "slack_rho_2",
+                "slack.rho2",
                 format!("must be finite and > 0 (keeps the QP strictly convex in the slacks), got {rho2}"),
             ));
         }
         match self.terminal {
             TerminalCost::ScaledQ(f) if !(f.is_finite() && f >= 0.0) => Err(ConfigError::new(
-                "terminal_cost_scale",
+                "terminal.scale",
                 format!("must be finite and ≥ 0, got {f}"),
             )),
             _ => Ok(()),
