@@ -9,10 +9,9 @@
 //! velocity–effort rows (`q̇_i + 0.05 u_i` within ±1.5, hard). Two references
 //! (`MPC_BENCH_REFERENCE`):
 //!
-//! - `steps` (default): every 1.5 s the joints swap between two configurations inside the
-//!   bands (neighbours 0.25 rad apart); the velocity–effort rows bind during each transient,
-//!   on the first stages of the plan, so the number of active rows does not grow with `N` —
-//!   the usual way constraints bind;
+//! - `steps` (default): every 5 s the joints swap between two configurations inside the
+//!   bands (every neighbouring difference within ±0.25 rad); rows bind during each transient
+//!   only, and a plan of at most 2 s sees at most one flip — the usual way constraints bind;
 //! - `sine`: a 0.5 rad, 0.5 Hz sine on every joint with phases that spread them beyond the
 //!   bands, so that rows are active over a fixed fraction of every horizon: the working set
 //!   grows with `N`, and with it the hot start's rebuild of its factor (one solve per member).
@@ -169,13 +168,12 @@ impl Variant {
                     let phase = i as f64 * std::f64::consts::PI / 3.0;
                     0.5 * (std::f64::consts::TAU * 0.5 * time + phase).sin()
                 } else {
-                    // Spread by 0.25 between neighbours (inside ±0.3), flipped every 1.5 s.
-                    let sign = if (time / 1.5) as usize % 2 == 0 {
-                        1.0
-                    } else {
-                        -1.0
-                    };
-                    sign * 0.25 * (i as f64 - 2.5)
+                    // Every neighbouring difference (the last against joint 1 too) within
+                    // ±0.25, inside the ±0.3 bands; flipped every 5 s, longer than the longest
+                    // horizon measured (N·dt = 2 s), so that a plan sees at most one flip.
+                    const SHAPE: [f64; JOINTS] = [-1.0, 0.0, 1.0, 1.0, 0.0, -1.0];
+                    let flipped = (time / 5.0) as usize % 2 == 1;
+                    0.25 * SHAPE[i] * if flipped { -1.0 } else { 1.0 }
                 };
                 r[k * 2 * JOINTS + 2 * i + 1] = 0.0;
             }
