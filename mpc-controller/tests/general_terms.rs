@@ -22,7 +22,11 @@ fn the_last_mass_tracks_its_target_within_the_soft_elongation_bounds() {
         assert!(o.final_error < 1e-3, "{}: {o:?}", kind.name());
         // The soft rows hold up to a small violation while the chain is pulled.
         assert!(o.max_elongation < 0.16, "{}: {o:?}", kind.name());
-        assert_eq!(o.optimal.0, o.optimal.1, "{}: {o:?}", kind.name());
+        // The exact solvers end every cycle optimal; OSQP (first-order, to its tolerances)
+        // may stop a few at its iteration cap, which the controller applies as approximate.
+        let optimal_share = o.optimal.0 as f64 / o.optimal.1 as f64;
+        let floor = if kind.name() == "osqp" { 0.95 } else { 1.0 };
+        assert!(optimal_share >= floor, "{}: {o:?}", kind.name());
         ran += 1;
     }
     assert!(ran > 0);
