@@ -357,18 +357,13 @@ fn validate_rows(r: &GeneralRows, nx: usize, nu: usize, n: usize) -> Result<(), 
         check_len(&f, v, nc).and_then(|_| check_not_nan(&f, v))
     })?;
     for k in 0..n {
-        let (lo, hi) = (r.lower.at(k), r.upper.at(k));
-        for i in 0..nc {
-            if lo[i] > hi[i] || lo[i] == f64::INFINITY || hi[i] == f64::NEG_INFINITY {
-                return Err(ConfigError::new(
-                    format!("general.rows.lower[stage {k}][{i}]"),
-                    format!(
-                        "the interval [{}, {}] is empty or starts at +inf / ends at -inf",
-                        lo[i], hi[i]
-                    ),
-                ));
-            }
-        }
+        crate::mpc::check_interval(
+            &format!("general.rows.lower[stage {k}]"),
+            &format!("general.rows.upper[stage {k}]"),
+            r.lower.at(k),
+            r.upper.at(k),
+            nc,
+        )?;
     }
     check_soft("general.rows.soft", &r.soft, nc)
 }
