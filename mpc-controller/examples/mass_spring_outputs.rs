@@ -53,6 +53,11 @@ mpc_controller:
     terminal_upper: [0.3, 0.3, 0.3, 0.3]
 "#;
 
+/// The chain the example controls (the model and the plant).
+pub fn chain_model() -> MassSpringChain {
+    MassSpringChain::new(4, 1.0, 20.0, 0.5, 0.02)
+}
+
 /// What one closed loop reached.
 #[derive(Debug)]
 pub struct Outcome {
@@ -68,12 +73,12 @@ pub struct Outcome {
 /// velocities ×10) and 2 s back to 0.1 m. The plant is the model itself.
 pub fn run(solver: &str) -> Result<Outcome, Box<dyn std::error::Error>> {
     let dt = 0.02;
-    let plant = MassSpringChain::new(4, 1.0, 20.0, 0.5, dt);
+    let plant = chain_model();
     let mut ctrl = MpcController::new();
     ctrl.on_init()?;
     ctrl.load_parameters_yaml(CONFIG, None)?;
     ctrl.set_parameter("solver", ParamValue::String(solver.into()))?;
-    ctrl.set_model(Box::new(MassSpringChain::new(4, 1.0, 20.0, 0.5, dt)))?;
+    ctrl.set_model(Box::new(chain_model()))?;
     ctrl.on_configure()?;
     let mut x = DVector::<f64>::zeros(8);
     let mut command = vec![0.0; 4];

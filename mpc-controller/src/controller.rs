@@ -113,12 +113,13 @@ fn finite_or_unavailable(v: f64) -> f64 {
 
 impl Runtime {
     /// Length of the reference slice handed to the solver: the whole trajectory with
-    /// preview, else its first setpoint (see the reference module docs).
+    /// preview, else its first setpoint (`reference_dim` values: a state, or the outputs'
+    /// reference; see the reference module docs).
     fn reference_len_for_solve(&self) -> usize {
         if self.config.reference_preview {
             self.reference_len
         } else {
-            self.dims.nx
+            self.dims.reference_dim
         }
     }
 

@@ -92,3 +92,35 @@ fn an_output_space_reference_has_the_outputs_dimension() {
     let c = MpcConfig::from_yaml_str(&format!("{base}Q_data: [1, 0.5, 0.5, 1]\n"), None).unwrap();
     assert_eq!(c.spec.reference_dim(2), 2);
 }
+
+/// Without the preview an output-space reference hands the solver its first setpoint of
+/// `reference_dim` values (not `nx`): every cycle solves.
+#[test]
+fn an_output_space_reference_without_preview_solves_every_cycle() {
+    use mpc_config::params::ParamValue;
+    use mpc_controller::{LoanedInterfaces, MpcController, ReturnType};
+    use std::time::Duration;
+    let mut c = MpcController::new();
+    c.on_init().unwrap();
+    c.load_parameters_yaml(example::CONFIG, None).unwrap();
+    c.set_parameter("reference_preview", ParamValue::Bool(false))
+        .unwrap();
+    c.set_parameter("solver", ParamValue::String("activeset".into()))
+        .unwrap();
+    c.set_model(Box::new(example::chain_model())).unwrap();
+    c.on_configure().unwrap();
+    let (x, mut u) = ([0.0; 8], [0.0; 4]);
+    c.on_activate(&x, Some(&u)).unwrap();
+    c.reference_writer().write(&vec![0.2; 25]).unwrap();
+    for _ in 0..5 {
+        let io = LoanedInterfaces {
+            state: &x,
+            command: &mut u,
+        };
+        assert_eq!(
+            c.update(Duration::ZERO, Duration::from_millis(20), io),
+            ReturnType::Ok
+        );
+    }
+    assert_eq!(c.stats().optimal, 5);
+}
