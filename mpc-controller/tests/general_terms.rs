@@ -105,7 +105,8 @@ fn an_output_space_reference_without_preview_solves_every_cycle() {
     c.load_parameters_yaml(example::CONFIG, None).unwrap();
     c.set_parameter("reference_preview", ParamValue::Bool(false))
         .unwrap();
-    c.set_parameter("solver", ParamValue::String("activeset".into()))
+    let first = backends::available()[0].name();
+    c.set_parameter("solver", ParamValue::String(first.into()))
         .unwrap();
     c.set_model(Box::new(example::chain_model())).unwrap();
     c.on_configure().unwrap();
