@@ -79,6 +79,28 @@ impl Formulation {
         each!(self, f => f.update_model(staged))
     }
 
+    /// True when [`update_general`](Self::update_general) can run: the sparse form. The
+    /// condensed form substitutes the states out, so new general values would change `ΓᵀQ̄gΓ`
+    /// and `GΓ` — a dense `O((nu·N)²·nx·N)` product per cycle — and it refuses them, as it
+    /// refuses general terms with a model that changes.
+    pub fn supports_general_update(&self) -> bool {
+        matches!(self, Self::Sparse(_))
+    }
+
+    /// Takes new values of the general terms ([`SparseQp::update_general`]). No allocation.
+    /// The condensed form refuses ([`supports_general_update`](Self::supports_general_update)).
+    pub fn update_general(
+        &mut self,
+        terms: &mpc_traits::terms::GeneralTerms,
+    ) -> Result<(), SolverError> {
+        match self {
+            Self::Sparse(f) => f.update_general(terms),
+            Self::Condensed(_) => Err(SolverError::InvalidData(
+                "the condensed formulation cannot take new general-term values each cycle (use formulation: sparse, or the riccati solver)".into(),
+            )),
+        }
+    }
+
     /// True when a model update changes the Hessian (condensed) and not only `A` (sparse).
     pub fn model_changes_hessian(&self) -> bool {
         matches!(self, Self::Condensed(_))

@@ -19,97 +19,11 @@
 
 use crate::grid::PredictionGrid;
 use mpc_traits::mpc::MpcSpec;
-use mpc_traits::terms::{ReferenceSpace, SoftRow};
-use nalgebra::DMatrix;
+use mpc_traits::terms::SoftRow;
 
-/// The output cost's blocks of one stage (see the [module docs](self)), grid weight and
-/// terminal output included.
-#[derive(Debug, Clone, PartialEq)]
-pub struct StageCost {
-    /// `Qxx` (`nx × nx`, symmetric).
-    pub qxx: DMatrix<f64>,
-    /// `Qxu` (`nx × nu`).
-    pub qxu: DMatrix<f64>,
-    /// `Quu` (`nu × nu`, symmetric).
-    pub quu: DMatrix<f64>,
-    /// `Lx` (`nx × reference_dim`).
-    pub lx: DMatrix<f64>,
-    /// `Lu` (`nu × reference_dim`).
-    pub lu: DMatrix<f64>,
-    /// `K` (`reference_dim × reference_dim`).
-    pub k: DMatrix<f64>,
-}
+mod costs;
 
-/// The output cost of every stage, or `None` without one. Allocates (build time).
-#[derive(Debug, Clone, PartialEq)]
-pub struct StageCosts {
-    stages: Vec<StageCost>,
-}
-
-impl StageCosts {
-    /// Expands `spec.general.output` on `grid` for a model of `nx` states, `nu` inputs.
-    /// `None` without an output cost. `spec` must be validated.
-    pub fn new(spec: &MpcSpec, grid: &PredictionGrid, nx: usize, nu: usize) -> Option<Self> {
-        let o = spec.general.output.as_ref()?;
-        let n = spec.horizon;
-        let nr = o.reference_dim(nx);
-        let selector = |rows: usize| match o.reference {
-            ReferenceSpace::States => None,
-            ReferenceSpace::Outputs { dim } => Some(DMatrix::from_fn(rows, dim, |i, j| {
-                f64::from(u8::from(i == j))
-            })),
-        };
-        let stages = (0..n)
-            .map(|k| {
-                let c = o.c.at(k);
-                let d =
-                    o.d.as_ref()
-                        .map_or_else(|| DMatrix::zeros(c.nrows(), nu), |d| d.at(k).clone());
-                let e = selector(c.nrows()).unwrap_or_else(|| c.clone());
-                let mut s = blocks(c, &d, o.w.at(k), &e, grid.stage_scale(k));
-                if k + 1 == n {
-                    if let Some(t) = &o.terminal {
-                        let e_n = selector(t.c.nrows()).unwrap_or_else(|| t.c.clone());
-                        let z = DMatrix::zeros(t.c.nrows(), nu);
-                        let tail = blocks(&t.c, &z, &t.w, &e_n, 1.0);
-                        s.qxx += tail.qxx;
-                        s.lx += tail.lx;
-                        s.k += tail.k;
-                    }
-                }
-                debug_assert_eq!(s.lx.ncols(), nr);
-                s
-            })
-            .collect();
-        Some(Self { stages })
-    }
-
-    /// The blocks of stage `k`.
-    pub fn stage(&self, k: usize) -> &StageCost {
-        &self.stages[k]
-    }
-}
-
-/// `w·(CᵀWC, CᵀWD, DᵀWD, CᵀWE, DᵀWE, EᵀWE)`, symmetrised where symmetric.
-fn blocks(
-    c: &DMatrix<f64>,
-    d: &DMatrix<f64>,
-    w: &DMatrix<f64>,
-    e: &DMatrix<f64>,
-    scale: f64,
-) -> StageCost {
-    let sym = |m: DMatrix<f64>| (&m + m.transpose()) * 0.5;
-    let ct_w = c.transpose() * w * scale;
-    let dt_w = d.transpose() * w * scale;
-    StageCost {
-        qxx: sym(&ct_w * c),
-        qxu: &ct_w * d,
-        quu: sym(&dt_w * d),
-        lx: &ct_w * e,
-        lu: &dt_w * e,
-        k: sym(e.transpose() * w * e * scale),
-    }
-}
+pub use costs::{StageCost, StageCosts};
 
 /// Which side of a general or terminal row a QP row enforces, and with which slack.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -280,7 +194,9 @@ pub fn slack_penalties_in_order(spec: &MpcSpec) -> Vec<(f64, f64)> {
 mod tests {
     use super::*;
     use mpc_traits::mpc::{SlackPenalty, TerminalCost, Weights};
-    use mpc_traits::terms::{GeneralRows, GeneralTerms, OutputCost, PerStage, TerminalOutput};
+    use mpc_traits::terms::{
+        GeneralRows, GeneralTerms, OutputCost, PerStage, ReferenceSpace, TerminalOutput,
+    };
     use nalgebra::dmatrix;
 
     fn spec(general: GeneralTerms) -> MpcSpec {

@@ -388,6 +388,20 @@ impl MpcSolver for QpMpc {
         Ok(())
     }
 
+    fn supports_general_update(&self) -> bool {
+        self.formulation.supports_general_update()
+    }
+
+    fn update_general(
+        &mut self,
+        terms: &mpc_traits::terms::GeneralTerms,
+    ) -> Result<(), SolverError> {
+        self.formulation.update_general(terms)?;
+        let p = self.formulation.problem();
+        self.solver
+            .update_matrices(Some(&p.p.nzval), Some(&p.a.nzval))
+    }
+
     fn update_model(&mut self, model: &dyn ModelBase) -> Result<(), SolverError> {
         self.formulation.update_model(model)?;
         let p = self.formulation.problem();

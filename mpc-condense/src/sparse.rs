@@ -34,8 +34,10 @@ use mpc_traits::qp::{CscMatrix, QpProblem};
 use nalgebra::{DMatrix, DVector};
 
 mod general;
+mod update;
 
 use general::SparseGeneral;
+use update::csc_position;
 
 /// The sparse QP and what is needed to refresh it.
 #[derive(Debug, Clone)]
@@ -59,6 +61,9 @@ pub struct SparseQp {
     a_sources: Option<Vec<ModelEntry>>,
     /// The general terms ([`general`]); `None` without any.
     general: Option<Box<SparseGeneral>>,
+    /// `P`'s values from the weights and slack penalties alone (a retune's data); `P` adds
+    /// the general terms' share to them.
+    p_weights: Vec<f64>,
 }
 
 /// The origin of a stored entry of the constraint matrix.
@@ -374,6 +379,21 @@ impl SparseQp {
             write_general,
         );
         let a_sources = time_varying.then(|| model_entries(&a_csc, &idx, &row_blocks));
+        let p_csc = hessian_pattern(&idx, vars.len(), general_terms.is_some());
+        let mut general_terms = general_terms;
+        if let (Some(g), Some(blocks)) = (general_terms.as_mut(), row_blocks.general) {
+            let mut at = Vec::new();
+            write_general_rows(spec, g, &idx, blocks, &mut |r, c, _| {
+                at.push(csc_position(&a_csc, r, c));
+            });
+            g.a_positions = at;
+            let mut at = Vec::new();
+            let (u, x) = (|k| idx.u(k, 0), |k| idx.x(k, 0));
+            g.emit_hessian(&grid, dims, (&u, &x), &mut |r, c, _| {
+                at.push(csc_position(&p_csc, r, c));
+            });
+            g.p_positions = at;
+        }
         let (lb, ub) = variable_bounds(spec, &idx, vars.len());
         let mut q = vec![0.0; vars.len()];
         let penalties = crate::general::slack_penalties_in_order(spec);
@@ -391,7 +411,7 @@ impl SparseQp {
             soft_rows,
             rate_inputs,
             problem: QpProblem {
-                p: hessian_pattern(&idx, vars.len(), general_terms.is_some()),
+                p: p_csc,
                 q,
                 a: a_csc,
                 l: vec![0.0; m],
@@ -404,6 +424,7 @@ impl SparseQp {
             constant: 0.0,
             a_sources,
             general: general_terms,
+            p_weights: Vec::new(),
         };
         qp.write_fixed_row_bounds(&staged, &row_blocks);
         let mut data = vec![0.0; qp.weight_data_len()];
@@ -458,7 +479,8 @@ impl SparseQp {
         }
     }
 
-    /// Row bounds that never change: dynamics `k ≥ 1` (`= c_k`) and the soft rows.
+    /// Row bounds that do not change with the cycle: dynamics `k ≥ 1` (`= c_k`), the soft
+    /// rows and the general rows.
     fn write_fixed_row_bounds(&mut self, staged: &GridModel<'_>, rb: &RowBlocks) {
         let n = self.dims.horizon;
         self.write_dynamics_offsets(staged);
@@ -469,7 +491,13 @@ impl SparseQp {
                 self.problem.u[rb.soft.start + k * self.soft_rows.len() + s] = u;
             }
         }
-        if let (Some(g), Some((stage, terminal))) = (&self.general, rb.general) {
+        self.write_general_bounds();
+    }
+
+    /// The general and terminal rows' bounds (from the values in `spec`). No allocation.
+    fn write_general_bounds(&mut self) {
+        let n = self.dims.horizon;
+        if let (Some(g), Some((stage, terminal))) = (&self.general, self.general_row_blocks()) {
             let (l, u) = (&mut self.problem.l, &mut self.problem.u);
             for k in 0..n {
                 for r in 0..g.rows.stage.len() {
@@ -557,16 +585,6 @@ impl SparseQp {
                 }
             }
         }
-        if let Some(g) = &self.general {
-            let (ub, xb) = (self.vars.blocks()[0].start, self.vars.blocks()[1].start);
-            g.add_hessian(
-                &mut h,
-                &self.grid,
-                self.dims,
-                |k| ub + k * nu,
-                |k| xb + k * nx,
-            );
-        }
         let penalties = crate::general::slack_penalties_in_order(&self.spec);
         for (i, (_, l2)) in (self.vars.blocks()[2].start..nz).zip(penalties) {
             h[(i, i)] = 2.0 * l2;
@@ -579,11 +597,42 @@ impl SparseQp {
         Ok(())
     }
 
-    /// Installs data made by [`prepare_weights`](Self::prepare_weights). No allocation.
+    /// Installs data made by [`prepare_weights`](Self::prepare_weights) (the weights' share of
+    /// `P`; the general terms' share is added to it). No allocation after the first call.
     pub fn apply_weights(&mut self, data: &[f64]) {
         let nnz = self.problem.p.nnz();
-        self.problem.p.nzval.copy_from_slice(&data[..nnz]);
+        self.p_weights.clear();
+        self.p_weights.extend_from_slice(&data[..nnz]);
         self.terminal.as_mut_slice().copy_from_slice(&data[nnz..]);
+        self.write_hessian_values();
+    }
+
+    /// `P = P_weights + P_general` (module [`general`]). No allocation.
+    fn write_hessian_values(&mut self) {
+        let idx = self.var_index();
+        let p = &mut self.problem.p.nzval;
+        p.copy_from_slice(&self.p_weights);
+        let Some(g) = &self.general else {
+            return;
+        };
+        let (u, x) = (|k| idx.u(k, 0), |k| idx.x(k, 0));
+        let mut at = g.p_positions.iter();
+        g.emit_hessian(&self.grid, self.dims, (&u, &x), &mut |_, _, v| {
+            if let Some(&i) = at.next() {
+                p[i] += v;
+            }
+        });
+    }
+
+    /// The variable indices of `z` (from the layout).
+    fn var_index(&self) -> VarIndex {
+        let b = self.vars.blocks();
+        VarIndex {
+            u: b[0],
+            x: b[1],
+            e: b[2],
+            dims: self.dims,
+        }
     }
 
     /// Sets the weights the linear term and constant use (lengths unchanged: no allocation).
@@ -603,6 +652,9 @@ impl SparseQp {
         let (nx, nu, n) = (self.dims.nx, self.dims.nu, self.dims.horizon);
         let xs = self.vars.blocks()[1].start;
         let s0 = self.grid.move_weight_scale(0);
+        // The general terms add to every input's entry (`−2 L_u r`): start from 0 each cycle.
+        let inputs = self.input_range();
+        self.problem.q[inputs].fill(0.0);
         for j in 0..nu {
             self.problem.q[j] = -2.0 * (self.spec.weights.s[j] * s0) * u_prev[j];
         }

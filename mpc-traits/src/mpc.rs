@@ -644,6 +644,29 @@ pub trait MpcSolver: Send {
         let _ = (model, stages);
         Ok(())
     }
+    /// True when [`update_general`](Self::update_general) is implemented: what general terms
+    /// whose values change every cycle ([`StageTerms`](crate::terms::StageTerms)) need.
+    /// Default: false.
+    fn supports_general_update(&self) -> bool {
+        false
+    }
+    /// Replaces the values of the general terms ([`crate::terms`]) for the next solves:
+    /// `terms` has the structure the solver was built with (checked:
+    /// [`GeneralTerms::check_update`](crate::terms::GeneralTerms::check_update)), with new
+    /// `C_k`, `D_k`, `W_k`, `G_k`, `H_k`, bounds, terminal set or full rate weight. Rebuilds
+    /// what depends on them in preallocated storage and hands the new values to the backend
+    /// without a new setup; the model, the weights and the working set stay. Refused (the
+    /// values in force stay) for a structure that differs or a non-finite value. No
+    /// allocation.
+    ///
+    /// The default refuses: a solver that cannot take new values says so at configure
+    /// through [`supports_general_update`](Self::supports_general_update).
+    fn update_general(&mut self, terms: &crate::terms::GeneralTerms) -> Result<(), SolverError> {
+        let _ = terms;
+        Err(SolverError::InvalidData(
+            "this MPC solver cannot take new general-term values each cycle".into(),
+        ))
+    }
     /// True when [`set_input_offset`](Self::set_input_offset) is implemented: what an
     /// estimated input disturbance (`estimator: kalman`, `disturbance: input`) needs.
     /// Default: false.

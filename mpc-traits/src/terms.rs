@@ -36,9 +36,21 @@
 //! A soft row `i` ([`SoftRow`]) gets one slack `ε ≥ 0` per stage, shared by its two sides
 //! (`lower − ε ≤ row ≤ upper + ε`), and adds `l1·ε + l2·ε²` to the cost. A hard row that
 //! cannot be met makes the problem infeasible (a typed status), never relaxed.
+//!
+//! # Values that change every cycle
+//!
+//! The structure is fixed when a solver is built; the values (`C_k`, `D_k`, `W_k`, `G_k`,
+//! `H_k`, the bounds, `G_N`, `S_full`) can be replaced before every solve
+//! ([`MpcSolver::update_general`](crate::mpc::MpcSolver::update_general), checked by
+//! [`GeneralTerms::check_update`]), computed by a [`StageTerms`] provider — outputs and rows
+//! linearised along the plan, as the prediction model is.
 
 use crate::error::ConfigError;
 use nalgebra::DMatrix;
+
+mod update;
+
+pub use update::{StagePoint, StageTerms};
 
 /// A value given once for every stage, or once per stage (`N` values).
 #[derive(Debug, Clone, PartialEq)]

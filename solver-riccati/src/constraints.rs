@@ -85,6 +85,8 @@ pub(crate) struct Constraints {
     h: Vec<f64>,
     /// `G_N` (`nt · nx`), row-major.
     gt: Vec<f64>,
+    /// The QP rows made from the general rows and the terminal set (their sides and slacks).
+    list: GeneralRowList,
     /// Bounds per constraint id, refreshed each cycle.
     pub(crate) lo: Vec<f64>,
     pub(crate) hi: Vec<f64>,
@@ -129,34 +131,7 @@ impl Constraints {
         let n = spec.horizon;
         let gen = &spec.general;
         let nc = gen.nc();
-        let (mut g, mut h) = (vec![0.0; n * nc * nx], Vec::new());
-        if let Some(gr) = &gen.rows {
-            if gr.h.is_some() {
-                h = vec![0.0; n * nc * nu];
-            }
-            for k in 0..n {
-                let gk = gr.g.at(k);
-                for r in 0..nc {
-                    for i in 0..nx {
-                        g[(k * nc + r) * nx + i] = gk[(r, i)];
-                    }
-                    if let Some(hs) = &gr.h {
-                        let hk = hs.at(k);
-                        for j in 0..nu {
-                            h[(k * nc + r) * nu + j] = hk[(r, j)];
-                        }
-                    }
-                }
-            }
-        }
-        let mut gt = vec![0.0; gen.nt() * nx];
-        if let Some(t) = &gen.terminal_set {
-            for r in 0..gen.nt() {
-                for i in 0..nx {
-                    gt[r * nx + i] = t.g[(r, i)];
-                }
-            }
-        }
+        let has_h = gen.rows.as_ref().is_some_and(|r| r.h.is_some());
         let total = rows.len() * n + terminal.len();
         let mut c = Self {
             nx,
@@ -167,12 +142,18 @@ impl Constraints {
             rows,
             terminal,
             nc,
-            g,
-            h,
-            gt,
+            g: vec![0.0; n * nc * nx],
+            h: if has_h {
+                vec![0.0; n * nc * nu]
+            } else {
+                Vec::new()
+            },
+            gt: vec![0.0; gen.nt() * nx],
+            list,
             lo: vec![0.0; total],
             hi: vec![0.0; total],
         };
+        c.copy_general(spec);
         for k in 0..spec.horizon {
             for (local, row) in c.rows.clone().iter().enumerate() {
                 let id = k * c.rows.len() + local;
@@ -187,23 +168,67 @@ impl Constraints {
                             (spec.state_lower[state], f64::INFINITY)
                         }
                     }
-                    RowKind::General { .. } => {
-                        let r = local - (c.rows.len() - list.stage.len());
-                        list.stage_bounds(spec, k, r, 0.0)
-                    }
+                    // Written by `write_general_bounds` below.
+                    RowKind::General { .. } => continue,
                     RowKind::Terminal { .. } => unreachable!("terminal rows are not per stage"),
                 };
                 c.lo[id] = lo;
                 c.hi[id] = hi;
             }
         }
-        let first = n * c.rows.len();
-        for r in 0..c.terminal.len() {
-            let (lo, hi) = list.terminal_bounds(spec, r, 0.0);
-            c.lo[first + r] = lo;
-            c.hi[first + r] = hi;
-        }
+        c.write_general_bounds(spec);
         c
+    }
+
+    /// Takes the values of `spec`'s general rows and terminal set (the structure these rows
+    /// were built with): their coefficients and bounds. No allocation.
+    pub(crate) fn update_general(&mut self, spec: &MpcSpec) {
+        self.copy_general(spec);
+        self.write_general_bounds(spec);
+    }
+
+    /// `G_k`, `H_k`, `G_N` of `spec`, row-major, into the storage sized at build.
+    fn copy_general(&mut self, spec: &MpcSpec) {
+        let (nx, nu, nc) = (self.nx, self.nu, self.nc);
+        if let Some(gr) = &spec.general.rows {
+            for k in 0..self.horizon {
+                let gk = gr.g.at(k);
+                for r in 0..nc {
+                    for i in 0..nx {
+                        self.g[(k * nc + r) * nx + i] = gk[(r, i)];
+                    }
+                    if let Some(hs) = &gr.h {
+                        let hk = hs.at(k);
+                        for j in 0..nu {
+                            self.h[(k * nc + r) * nu + j] = hk[(r, j)];
+                        }
+                    }
+                }
+            }
+        }
+        if let Some(t) = &spec.general.terminal_set {
+            for r in 0..t.g.nrows() {
+                for i in 0..nx {
+                    self.gt[r * nx + i] = t.g[(r, i)];
+                }
+            }
+        }
+    }
+
+    /// The bounds of the general rows of every stage (the last rows of each stage) and of the
+    /// terminal set.
+    fn write_general_bounds(&mut self, spec: &MpcSpec) {
+        let (p, per) = (self.rows.len(), self.list.stage.len());
+        for k in 0..self.horizon {
+            for r in 0..per {
+                let id = k * p + (p - per) + r;
+                (self.lo[id], self.hi[id]) = self.list.stage_bounds(spec, k, r, 0.0);
+            }
+        }
+        let first = self.horizon * p;
+        for r in 0..self.terminal.len() {
+            (self.lo[first + r], self.hi[first + r]) = self.list.terminal_bounds(spec, r, 0.0);
+        }
     }
 
     /// Rows per stage.

@@ -17,6 +17,7 @@ use mpc_traits::mpc::{
     Weights,
 };
 use mpc_traits::solver::{QpSettings, SolveInfo, SolverStatus};
+use mpc_traits::terms::GeneralTerms;
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -55,6 +56,10 @@ pub struct RiccatiMpc {
     costs: Option<StageCosts>,
     /// The full rate weight `S_full` (`nu · nu`, row-major), if any.
     rate_full: Option<Vec<f64>>,
+    /// The recursion's dense blocks as last handed to it (`general_blocks`; empty when
+    /// absent), kept to write new values in place.
+    s_full_blocks: Vec<f64>,
+    cost_blocks: Vec<f64>,
     /// `(l1, l2)` of every slack, `N · n_soft + n_soft_terminal`.
     penalties: Vec<(f64, f64)>,
     /// Whether the diagonal `Q` and `P_N` track the reference (else they weigh `x` itself).
@@ -125,16 +130,26 @@ impl RiccatiMpc {
         let costs = StageCosts::new(spec, &grid, nx, nu);
         let rate_full = spec.general.rate_weight.as_ref().map(|m| {
             let mut v = vec![0.0; nu * nu];
-            for i in 0..nu {
-                for j in 0..nu {
-                    v[i * nu + j] = m[(i, j)];
-                }
-            }
+            row_major_into(m, &mut v);
             v
         });
-        let (s_full, blocks) =
-            general_blocks(nx, nu, &grid, h, costs.as_ref(), rate_full.as_deref());
-        lqr.set_blocks(s_full.as_deref(), blocks.as_deref());
+        let mut s_full_blocks = vec![0.0; if rate_full.is_some() { h * nu * nu } else { 0 }];
+        let n1 = nx + nu;
+        let mut cost_blocks = vec![
+            0.0;
+            if costs.is_some() {
+                (h + 1) * n1 * n1
+            } else {
+                0
+            }
+        ];
+        general_blocks(
+            (nx, nu, h),
+            &grid,
+            (costs.as_ref(), rate_full.as_deref()),
+            (&mut s_full_blocks, &mut cost_blocks),
+        );
+        lqr.set_blocks(nonempty(&s_full_blocks), nonempty(&cost_blocks));
         let cons = Constraints::new(spec, nx, nu);
         let (step, term) = slack_penalties(spec);
         let penalties: Vec<(f64, f64)> = (0..h)
@@ -167,6 +182,8 @@ impl RiccatiMpc {
             wterm: vec![0.0; nx * nx],
             costs,
             rate_full,
+            s_full_blocks,
+            cost_blocks,
             penalties,
             tracks: spec.state_tracks_reference(),
             reference: vec![0.0; h * spec.reference_dim(nx)],
@@ -401,52 +418,113 @@ impl RiccatiMpc {
     }
 }
 
-/// The dense blocks of the recursion (`crate::riccati`'s module docs) in its `½`-form:
-/// the full rate weight `2 v_k S_full` per stage, and per level `k + 1` the output cost of
-/// stage `k` on `x̃_{k+1} = [x_{k+1}; u_k]`, `2 [Q_xx, Q_xu; Q_xuᵀ, Q_uu]` (grid weight and
-/// terminal output included by [`StageCosts`]). Allocates (build time).
+/// The dense blocks of the recursion (`crate::riccati`'s module docs) in its `½`-form,
+/// written into `s_full` and `blocks` (sized for them, empty when absent): the full rate
+/// weight `2 v_k S_full` per stage, and per level `k + 1` the output cost of stage `k` on
+/// `x̃_{k+1} = [x_{k+1}; u_k]`, `2 [Q_xx, Q_xu; Q_xuᵀ, Q_uu]` (grid weight and terminal
+/// output included by [`StageCosts`]). No allocation.
 fn general_blocks(
-    nx: usize,
-    nu: usize,
+    (nx, nu, h): (usize, usize, usize),
     grid: &PredictionGrid,
-    h: usize,
-    costs: Option<&StageCosts>,
-    rate_full: Option<&[f64]>,
-) -> (Option<Vec<f64>>, Option<Vec<f64>>) {
-    let s_full = rate_full.map(|sf| {
-        let mut v = vec![0.0; h * nu * nu];
+    (costs, rate_full): (Option<&StageCosts>, Option<&[f64]>),
+    (s_full, blocks): (&mut [f64], &mut [f64]),
+) {
+    if let Some(sf) = rate_full {
         for k in 0..h {
             let sm = 2.0 * grid.move_weight_scale(k);
-            for (d, s) in v[k * nu * nu..(k + 1) * nu * nu].iter_mut().zip(sf) {
+            for (d, s) in s_full[k * nu * nu..(k + 1) * nu * nu].iter_mut().zip(sf) {
                 *d = sm * s;
             }
         }
-        v
-    });
+    }
     let n = nx + nu;
-    let blocks = costs.map(|c| {
-        let mut v = vec![0.0; (h + 1) * n * n];
-        for k in 0..h {
-            let st = c.stage(k);
-            let w = &mut v[(k + 1) * n * n..(k + 2) * n * n];
-            for i in 0..nx {
-                for j in 0..nx {
-                    w[i * n + j] = 2.0 * st.qxx[(i, j)];
-                }
-                for j in 0..nu {
-                    w[i * n + nx + j] = 2.0 * st.qxu[(i, j)];
-                    w[(nx + j) * n + i] = 2.0 * st.qxu[(i, j)];
-                }
+    let Some(c) = costs else {
+        return;
+    };
+    for k in 0..h {
+        let st = c.stage(k);
+        let w = &mut blocks[(k + 1) * n * n..(k + 2) * n * n];
+        for i in 0..nx {
+            for j in 0..nx {
+                w[i * n + j] = 2.0 * st.qxx[(i, j)];
             }
-            for i in 0..nu {
-                for j in 0..nu {
-                    w[(nx + i) * n + nx + j] = 2.0 * st.quu[(i, j)];
-                }
+            for j in 0..nu {
+                w[i * n + nx + j] = 2.0 * st.qxu[(i, j)];
+                w[(nx + j) * n + i] = 2.0 * st.qxu[(i, j)];
             }
         }
-        v
-    });
-    (s_full, blocks)
+        for i in 0..nu {
+            for j in 0..nu {
+                w[(nx + i) * n + nx + j] = 2.0 * st.quu[(i, j)];
+            }
+        }
+    }
+}
+
+/// The outcome of a solve that could not run: the recursion has no factorisation of the
+/// values in force.
+fn unfactored(refresh_time: std::time::Duration) -> MpcOutcome {
+    MpcOutcome {
+        info: SolveInfo {
+            status: SolverStatus::NumericalError,
+            native_status: 0,
+            iterations: 0,
+            objective: f64::NAN,
+            primal_residual: f64::NAN,
+            dual_residual: f64::NAN,
+            setup_time: refresh_time,
+            solve_time: std::time::Duration::ZERO,
+        },
+        warm_start: WarmStart::ColdAfterFailure,
+        cost: f64::NAN,
+        refresh_time,
+    }
+}
+
+/// `m` row-major into `out`.
+fn row_major_into(m: &nalgebra::DMatrix<f64>, out: &mut [f64]) {
+    let nc = m.ncols();
+    for i in 0..m.nrows() {
+        for j in 0..nc {
+            out[i * nc + j] = m[(i, j)];
+        }
+    }
+}
+
+/// `Some(v)` unless `v` is empty (a block that is absent).
+fn nonempty(v: &[f64]) -> Option<&[f64]> {
+    (!v.is_empty()).then_some(v)
+}
+
+impl RiccatiMpc {
+    /// [`MpcSolver::update_general`]: new values into the stage blocks, the recursion's dense
+    /// blocks (refactored from the highest stage whose block changed) and the rows. No
+    /// allocation.
+    fn take_general(&mut self, terms: &GeneralTerms) -> Result<(), SolverError> {
+        self.spec.general.check_update(terms)?;
+        self.spec.general.copy_values_from(terms);
+        let g = &self.spec.general;
+        if let (Some(c), Some(o)) = (self.costs.as_mut(), &g.output) {
+            c.refill(o, &self.grid);
+        }
+        if let (Some(rf), Some(m)) = (self.rate_full.as_mut(), &g.rate_weight) {
+            row_major_into(m, rf);
+        }
+        let d = self.dims;
+        general_blocks(
+            (d.nx, d.nu, d.horizon),
+            &self.grid,
+            (self.costs.as_ref(), self.rate_full.as_deref()),
+            (&mut self.s_full_blocks, &mut self.cost_blocks),
+        );
+        let (sf, w) = (nonempty(&self.s_full_blocks), nonempty(&self.cost_blocks));
+        self.lqr.update_blocks(sf, w);
+        if let Some(next) = self.next.as_mut() {
+            next.update_blocks(sf, w);
+        }
+        self.cons.update_general(&self.spec);
+        self.lqr.factor().map_err(|e| not_pd(e.stage))
+    }
 }
 
 impl MpcSolver for RiccatiMpc {
@@ -467,6 +545,13 @@ impl MpcSolver for RiccatiMpc {
         self.engine.u_prev.copy_from_slice(input.u_prev);
         self.cons
             .refresh_rates(&self.spec, &self.grid, input.u_prev, input.first_step_scale);
+        // Current unless a model or general update failed to factor: then every solve is a
+        // numerical error (no plan) until values that factor arrive.
+        if self.lqr.factor().is_err() {
+            self.have_prev = false;
+            self.last_failed = true;
+            return Ok(unfactored(t0.elapsed()));
+        }
         self.engine.refresh_unconstrained(&mut self.lqr);
         let warm_start = if self.have_prev {
             self.map_previous(input.plan_age_steps());
@@ -573,6 +658,15 @@ impl MpcSolver for RiccatiMpc {
     }
     fn supports_input_offset(&self) -> bool {
         true
+    }
+    fn supports_general_update(&self) -> bool {
+        true
+    }
+    /// Refactors from the highest stage whose output cost or full rate weight changed
+    /// (bitwise) down to stage 0; new rows or bounds alone cost their copy. An indefinite
+    /// `W_k` that makes a stage's input Hessian lose definiteness is refused there.
+    fn update_general(&mut self, terms: &GeneralTerms) -> Result<(), SolverError> {
+        self.take_general(terms)
     }
     fn set_input_offset(&mut self, offset: &[f64]) -> Result<(), SolverError> {
         mpc_traits::mpc::check_input_offset(offset, self.dims.nu)?;

@@ -269,6 +269,38 @@ impl Riccati {
         self.dirty = self.horizon.checked_sub(1);
     }
 
+    /// Replaces the values of the dense blocks set by [`Self::set_blocks`] (the same ones
+    /// present, the same lengths) and marks the factorisation stale from the highest stage
+    /// whose block differs bitwise (`W_k` enters stage `k`'s factorisation, `W_N` and `S̄_{N−1}`
+    /// the last). Returns that stage, `None` when nothing changed. No allocation.
+    pub(crate) fn update_blocks(
+        &mut self,
+        s_full: Option<&[f64]>,
+        blocks: Option<&[f64]>,
+    ) -> Option<usize> {
+        let (nu, h) = (self.nu, self.horizon);
+        let n = self.nx + nu;
+        let mut changed = None;
+        let mut copy =
+            |into: &mut [f64], from: &[f64], per: usize, stage_of: &dyn Fn(usize) -> usize| {
+                for (level, (d, s)) in into.chunks_mut(per).zip(from.chunks(per)).enumerate() {
+                    if d.iter().zip(s).any(|(a, b)| a.to_bits() != b.to_bits()) {
+                        d.copy_from_slice(s);
+                        changed = changed.max(Some(stage_of(level)));
+                    }
+                }
+            };
+        if let Some(sf) = s_full.filter(|_| !self.s_full.is_empty()) {
+            copy(&mut self.s_full, sf, nu * nu, &|k| k);
+        }
+        if let Some(w) = blocks.filter(|_| !self.blocks.is_empty()) {
+            // Level 0 is unused; level N enters P_N, factored with stage N − 1.
+            copy(&mut self.blocks, w, n * n, &|level| level.min(h - 1));
+        }
+        self.dirty = self.dirty.max(changed);
+        changed
+    }
+
     /// The backward recursion for `P_k`, `K_k` and the Cholesky factors of `H_uu`, from the
     /// highest stale stage down to stage 0 ([`Self::set_model`] and [`Self::set_weights`]
     /// mark them): stage `k` needs only `P_{k+1}`, so the stages above the highest changed

@@ -659,3 +659,76 @@ pub fn as_general_terms(c: &Case, seed: u64) -> Option<Case> {
     o.validate(nx, nu).ok()?;
     Some(out)
 }
+
+/// New values for `terms` with the same structure (what a per-cycle update may bring): every
+/// `C`, `D`, `G`, `H`, `G_N` entry moved by up to `±scale` (relative to 1 + |entry|), every
+/// `W` and the full rate weight scaled by a factor in `[0.5, 1.5]` plus a small PSD term,
+/// every finite bound moved outward by up to `scale` (so the trajectory the hard rows were
+/// built around stays nearly feasible; the sides that are infinite stay infinite, an equality
+/// moves as a whole).
+pub fn perturbed_values(terms: &GeneralTerms, seed: u64, scale: f64) -> GeneralTerms {
+    let mut g = Rng::new(seed ^ 0x0BAD_5EED_7E57);
+    let mut out = terms.clone();
+    let mut nudge = |m: &mut DMatrix<f64>, g: &mut Rng| {
+        m.iter_mut()
+            .for_each(|v| *v += scale * (1.0 + v.abs()) * g.range(-1.0, 1.0));
+    };
+    let psd = |m: &mut DMatrix<f64>, g: &mut Rng| {
+        let n = m.nrows();
+        let f = g.range(0.5, 1.5);
+        let v = DMatrix::from_fn(n, 1, |_, _| g.range(-1.0, 1.0));
+        *m *= f;
+        *m += &v * v.transpose() * (scale * m.amax().max(1.0));
+    };
+    // An equality stays one (a backend fixes which rows are equalities), moved as a whole.
+    let widen = |lo: &mut [f64], hi: &mut [f64], g: &mut Rng| {
+        for (l, h) in lo.iter_mut().zip(hi.iter_mut()) {
+            if l == h {
+                let d = scale * g.range(-1.0, 1.0);
+                (*l, *h) = (*l + d, *h + d);
+                continue;
+            }
+            if l.is_finite() {
+                *l -= scale * g.uniform();
+            }
+            if h.is_finite() {
+                *h += scale * g.uniform();
+            }
+        }
+    };
+    if let Some(o) = &mut out.output {
+        o.c.values_mut().iter_mut().for_each(|m| nudge(m, &mut g));
+        if let Some(d) = &mut o.d {
+            d.values_mut().iter_mut().for_each(|m| nudge(m, &mut g));
+        }
+        o.w.values_mut().iter_mut().for_each(|m| psd(m, &mut g));
+        if let Some(t) = &mut o.terminal {
+            nudge(&mut t.c, &mut g);
+            psd(&mut t.w, &mut g);
+        }
+    }
+    if let Some(s) = &mut out.rate_weight {
+        psd(s, &mut g);
+    }
+    if let Some(r) = &mut out.rows {
+        r.g.values_mut().iter_mut().for_each(|m| nudge(m, &mut g));
+        if let Some(h) = &mut r.h {
+            h.values_mut().iter_mut().for_each(|m| nudge(m, &mut g));
+        }
+        let stages = r.lower.values().len().max(r.upper.values().len());
+        if r.lower.values().len() == r.upper.values().len() {
+            for k in 0..stages {
+                widen(
+                    &mut r.lower.values_mut()[k],
+                    &mut r.upper.values_mut()[k],
+                    &mut g,
+                );
+            }
+        }
+    }
+    if let Some(t) = &mut out.terminal_set {
+        nudge(&mut t.g, &mut g);
+        widen(&mut t.lower, &mut t.upper, &mut g);
+    }
+    out
+}

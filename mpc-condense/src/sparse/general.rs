@@ -8,20 +8,31 @@
 //! const += Σ r_{k+1}ᵀ K_k r_{k+1} + v₀ u₋₁ᵀ S_full u₋₁
 //! ```
 //!
-//! and the rows `G_k x_{k+1} + H_k u_k (± ε)`, `G_N x_N (± ε)`, whose bounds never change.
+//! and the rows `G_k x_{k+1} + H_k u_k (± ε)`, `G_N x_N (± ε)`, whose bounds change only
+//! with new values ([`SparseQp::update_general`](super::SparseQp::update_general)).
+//!
+//! Their entries of `P` and `A` are found once, by position in the fixed patterns, so new
+//! values are written in place: `P = P_weights + P_general`, the first from the weights (a
+//! retune replaces it), the second from these terms.
 
 use crate::general::{GeneralRowList, StageCosts};
 use crate::grid::PredictionGrid;
 use mpc_traits::mpc::{MpcDims, MpcSpec};
 use nalgebra::DMatrix;
 
-/// The sparse general terms (built once).
+/// The sparse general terms: built once, their values rewritten by
+/// [`refill`](SparseGeneral::refill).
 #[derive(Debug, Clone)]
 pub(super) struct SparseGeneral {
     pub(super) costs: Option<StageCosts>,
     /// `S_full` (unscaled) and `v₀ S_full`, if any.
     rate: Option<(DMatrix<f64>, DMatrix<f64>)>,
     pub(super) rows: GeneralRowList,
+    /// The position in `P`'s values of each entry [`emit_hessian`](Self::emit_hessian)
+    /// visits, in its order (filled once the pattern exists).
+    pub(super) p_positions: Vec<usize>,
+    /// The same for the entries of `A` the general rows write (`write_general_rows`).
+    pub(super) a_positions: Vec<usize>,
 }
 
 impl SparseGeneral {
@@ -35,37 +46,66 @@ impl SparseGeneral {
                 .as_ref()
                 .map(|s| (s.clone(), s * grid.move_weight_scale(0))),
             rows: GeneralRowList::new(spec),
+            p_positions: Vec::new(),
+            a_positions: Vec::new(),
         }
     }
 
-    /// Adds the general Hessian to the dense `h`; `u(k)` and `x(k)` give the first index of
-    /// `u_k` and `x_{k+1}` in `z`.
-    pub(super) fn add_hessian(
+    /// Rewrites the stage blocks and the rate weight for the values in `spec` (same
+    /// structure as at build). No allocation.
+    pub(super) fn refill(&mut self, spec: &MpcSpec, grid: &PredictionGrid) {
+        if let (Some(costs), Some(o)) = (&mut self.costs, &spec.general.output) {
+            costs.refill(o, grid);
+        }
+        if let (Some((s, s0)), Some(new)) = (&mut self.rate, &spec.general.rate_weight) {
+            s.copy_from(new);
+            s0.copy_from(new);
+            *s0 *= grid.move_weight_scale(0);
+        }
+    }
+
+    /// Visits the general Hessian's entries of the upper triangle (`row ≤ column`) in a fixed
+    /// order, as `(row, column, value)`; `u(k)` and `x(k)` give the first index of `u_k` and
+    /// `x_{k+1}` in `z`. An entry may be visited more than once (its values add up). No
+    /// allocation.
+    pub(super) fn emit_hessian(
         &self,
-        h: &mut DMatrix<f64>,
         grid: &PredictionGrid,
         dims: MpcDims,
-        u: impl Fn(usize) -> usize,
-        x: impl Fn(usize) -> usize,
+        (u, x): (&dyn Fn(usize) -> usize, &dyn Fn(usize) -> usize),
+        f: &mut dyn FnMut(usize, usize, f64),
     ) {
         let (nx, nu, n) = (dims.nx, dims.nu, dims.horizon);
         if let Some(costs) = &self.costs {
             for k in 0..n {
                 let s = costs.stage(k);
-                let mut v = h.view_mut((x(k), x(k)), (nx, nx));
-                v += &s.qxx * 2.0;
-                let mut v = h.view_mut((u(k), u(k)), (nu, nu));
-                v += &s.quu * 2.0;
-                let mut v = h.view_mut((x(k), u(k)), (nx, nu));
-                v += &s.qxu * 2.0;
-                let mut v = h.view_mut((u(k), x(k)), (nu, nx));
-                v += s.qxu.transpose() * 2.0;
+                for j in 0..nx {
+                    for i in 0..=j {
+                        f(x(k) + i, x(k) + j, 2.0 * s.qxx[(i, j)]);
+                    }
+                }
+                for j in 0..nu {
+                    for i in 0..=j {
+                        f(u(k) + i, u(k) + j, 2.0 * s.quu[(i, j)]);
+                    }
+                }
+                // `u_k` precedes `x_{k+1}` in `z`: the cross block is above the diagonal.
+                for i in 0..nx {
+                    for j in 0..nu {
+                        f(u(k) + j, x(k) + i, 2.0 * s.qxu[(i, j)]);
+                    }
+                }
             }
         }
         if let Some((s, _)) = &self.rate {
             crate::general::rate_blocks(grid, n, |r, c, w| {
-                let mut v = h.view_mut((u(r), u(c)), (nu, nu));
-                v += s * (2.0 * w);
+                for b in 0..nu {
+                    for a in 0..nu {
+                        if u(r) + a <= u(c) + b {
+                            f(u(r) + a, u(c) + b, 2.0 * w * s[(a, b)]);
+                        }
+                    }
+                }
             });
         }
     }
