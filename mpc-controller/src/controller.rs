@@ -10,6 +10,7 @@ use crate::lifecycle::{AllowedStates, LifecycleState, ReturnType};
 use crate::reference::{self, ReferenceShared, ReferenceSlot, ReferenceWriter};
 use crate::relinearize::Relinearization;
 use crate::shared::lock;
+use crate::stage_terms::{self, StageTermsRuntime};
 use crate::telemetry::{self, DiagnosticsPublisher, DiagnosticsReader, DiagnosticsShared};
 use crate::tuning::{self, ParamSharedRef, ParameterHandle, StateMirror, WeightSlot};
 use mpc_config::config::parameter_error;
@@ -19,6 +20,7 @@ use mpc_diagnostics::{Diagnostics, TailField};
 use mpc_traits::model::{Linearizer, ModelBase};
 use mpc_traits::mpc::{MpcDims, MpcInput, MpcSolver, WarmStart, Weights};
 use mpc_traits::solver::SolveInfo;
+use mpc_traits::terms::{StagePoint, StageTerms};
 use mpc_traits::{ConfigError, SolverError};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -37,6 +39,8 @@ pub struct MpcController {
     model: Option<Arc<dyn ModelBase>>,
     /// For a time-varying prediction model; moved into the runtime while configured.
     linearizer: Option<Box<dyn Linearizer>>,
+    /// General terms that change every cycle; moved into the runtime while configured.
+    stage_terms: Option<Box<dyn StageTerms>>,
     builder: Box<dyn SolverBuilder>,
     expected_period: Option<Duration>,
     rt: Option<Box<Runtime>>,
@@ -67,6 +71,11 @@ struct Runtime {
     solver: Box<dyn MpcSolver>,
     /// The time-varying prediction model (`prediction_model` ≠ fixed).
     relin: Option<Relinearization>,
+    /// General terms computed every cycle (`MpcController::set_stage_terms`).
+    stage_terms: Option<StageTermsRuntime>,
+    /// Whether the solver's plan is that of a usable solve (what a stage-terms provider may
+    /// linearise along).
+    plan_usable: bool,
     /// The state and disturbance estimator (`estimator: kalman`).
     estimator: Option<EstimatorRuntime>,
     weights_rx: Output<WeightSlot>,
@@ -207,7 +216,7 @@ impl Runtime {
         let mut usable = None;
         if fault.is_none() {
             match self
-                .model_for_this_cycle(retune_applied)
+                .problem_for_this_cycle(retune_applied)
                 .and_then(|()| self.solve_for_command(&mut solved))
             {
                 Ok(src) => usable = Some(src),
@@ -218,6 +227,7 @@ impl Runtime {
                 Err(why) => reason = Some(why),
             }
         }
+        self.plan_usable = usable.is_some();
         let source = self.command_source(usable);
         if fault.is_none() {
             fault = self.consecutive_failures_fault();
@@ -256,6 +266,41 @@ impl Runtime {
             Some(e) => Err(e),
             None => Ok(report),
         }
+    }
+
+    /// The problem of this cycle: its prediction model (time-varying ones) and then its
+    /// general terms (a stage-terms provider). No allocation.
+    fn problem_for_this_cycle(&mut self, retune_applied: bool) -> Result<(), FallbackReason> {
+        self.model_for_this_cycle(retune_applied)?;
+        let Some(st) = self.stage_terms.as_mut() else {
+            return Ok(());
+        };
+        let (x0, u_prev) = match self.estimator.as_ref() {
+            Some(est) => est.linearization_point(),
+            None => (&self.x[..], &self.last_command[..]),
+        };
+        let (states, inputs) = if self.plan_usable {
+            (self.solver.predicted_states(), self.solver.inputs())
+        } else {
+            (&[][..], &[][..])
+        };
+        let at = StagePoint {
+            x0,
+            u_prev,
+            plan_states: states,
+            plan_inputs: inputs,
+            age: MpcInput {
+                x0,
+                reference: &[],
+                u_prev,
+                first_step_scale: self.limits.first_step_scale,
+            }
+            .plan_age_steps(),
+        };
+        // The plan is the solver's own storage: the provider reads it, then the solver takes
+        // what it wrote.
+        st.compute(&at)?;
+        st.hand_over(self.solver.as_mut())
     }
 
     /// Installs this cycle's prediction model when it is time-varying: linearised at the
@@ -337,8 +382,9 @@ impl Runtime {
             );
         }
         let mut solved = SolveSummary::not_solved();
-        let ok =
-            self.model_for_this_cycle(false).is_ok() && self.solve_for_command(&mut solved).is_ok();
+        let ok = self.problem_for_this_cycle(false).is_ok()
+            && self.solve_for_command(&mut solved).is_ok();
+        self.plan_usable = ok;
         self.command.copy_from_slice(&self.last_command);
         self.plan.clear();
         self.prepare_next_cycle(ok);
@@ -598,6 +644,7 @@ impl MpcController {
             diagnostics_shared: Arc::new(Mutex::new(None)),
             model: None,
             linearizer: None,
+            stage_terms: None,
             builder: Box::new(DefaultSolverBuilder),
             expected_period: None,
             rt: None,
@@ -633,8 +680,13 @@ impl MpcController {
 
     /// Removes the configured runtime and the non-RT ends of its buffers.
     fn release(&mut self) {
-        if let Some(relin) = self.rt.take().and_then(|rt| rt.relin) {
-            self.linearizer = Some(relin.into_linearizer());
+        if let Some(rt) = self.rt.take() {
+            if let Some(relin) = rt.relin {
+                self.linearizer = Some(relin.into_linearizer());
+            }
+            if let Some(st) = rt.stage_terms {
+                self.stage_terms = Some(st.into_provider());
+            }
         }
         *lock(&self.references) = None;
         *lock(&self.diagnostics_shared) = None;
@@ -693,6 +745,9 @@ impl MpcController {
         config.check_model_size(model.nx(), model.nu())?;
         let (nx, nu, horizon) = (config.nx(), config.nu(), config.spec.horizon);
         check_joints(&config.joints, nx, nu)?;
+        if self.stage_terms.is_some() {
+            stage_terms::prepare_spec(&mut config.spec)?;
+        }
 
         let solver = build_solver(self.builder.as_ref(), &model, &config)?;
         let (estimator, gain_session) =
@@ -709,11 +764,23 @@ impl MpcController {
         };
         let (diagnostics_session, diagnostics_tx) = telemetry::channel(diagnostics.layout());
         let limits = CommandLimits::new(&config.spec, config.first_step_scale(expected_period));
+        let stage_terms = match self.stage_terms.take() {
+            Some(p) => match StageTermsRuntime::new(p, &config.spec, solver.as_ref()) {
+                Ok(st) => Some(st),
+                Err((p, e)) => {
+                    self.stage_terms = Some(p);
+                    return Err(e.into());
+                }
+            },
+            None => None,
+        };
         let rt = Runtime {
             model,
             dims,
             solver,
             relin,
+            stage_terms,
+            plan_usable: false,
             estimator,
             weights_rx,
             reference_rx,
@@ -993,6 +1060,29 @@ impl MpcController {
     ) -> Result<(), ControllerError> {
         self.require("set_linearizer", &[S::Uninitialized, S::Unconfigured])?;
         self.linearizer = Some(linearizer);
+        Ok(())
+    }
+
+    /// Supplies general terms whose values change every cycle — outputs and rows linearised
+    /// along the plan (task-space poses, collision distances), bounds that move
+    /// ([`StageTerms`]). The configured general terms (`C_data`, `W_data`, `G_data`,
+    /// `constraint_lower`/`upper`, … or a spec in code) fix the structure and the first
+    /// values; configure gives every per-stage value once per stage
+    /// ([`GeneralTerms::per_stage`](mpc_traits::terms::GeneralTerms::per_stage)) and refuses
+    /// a configuration without general terms (naming `G_data`) or a solver that cannot take
+    /// new values (naming `formulation`: the condensed form; use `solver: riccati` or
+    /// `formulation: sparse`). In every cycle, after the prediction model and before the
+    /// solve, the provider writes the cycle's values — seeing the state, `u₋₁` and the last
+    /// usable plan — and the solver takes them without allocation
+    /// ([`MpcSolver::update_general`]); a provider error or a refused value makes the cycle
+    /// fall back ([`FallbackReason::StageTerms`]). Before configure only; kept across
+    /// cleanup.
+    pub fn set_stage_terms(
+        &mut self,
+        provider: Box<dyn StageTerms>,
+    ) -> Result<(), ControllerError> {
+        self.require("set_stage_terms", &[S::Uninitialized, S::Unconfigured])?;
+        self.stage_terms = Some(provider);
         Ok(())
     }
 

@@ -46,6 +46,9 @@ pub enum FallbackReason {
     /// The time-varying prediction model could not be linearised or installed for this
     /// cycle (no solve ran).
     ModelUpdate,
+    /// The cycle's general terms could not be computed (the `StageTerms` provider failed)
+    /// or the solver refused them (no solve ran).
+    StageTerms,
 }
 
 /// The summary of one `update()`.

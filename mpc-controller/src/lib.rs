@@ -139,6 +139,14 @@
 //! [`CycleReport::preparation_time`], diagnostics `feedback_time_us`, `preparation_time_us`;
 //! docs/formulation.md says what is recomputed and what it costs).
 //!
+//! General terms whose values change every cycle — outputs and rows linearised along the
+//! plan, bounds that move — come from a [`StageTerms`](mpc_traits::terms::StageTerms)
+//! provider given with [`set_stage_terms`](MpcController::set_stage_terms): called after the
+//! cycle's model and before step 3, it writes the cycle's values and the solver takes them
+//! without allocating (riccati, or a QP backend on `formulation: sparse`; the condensed form
+//! is refused at configure). A provider error falls back like a failed solve
+//! ([`FallbackReason::StageTerms`]).
+//!
 //! A non-finite state value or a state slice of the wrong length: a fallback command is still
 //! written (hold flag) and `update()` returns `Error`, so the caller learns its hardware data
 //! is bad while the actuator gets a safe command. A command slice of the wrong length: `Error`,
@@ -265,6 +273,7 @@ pub mod realtime;
 pub mod reference;
 mod relinearize;
 mod shared;
+mod stage_terms;
 pub mod telemetry;
 pub mod tuning;
 

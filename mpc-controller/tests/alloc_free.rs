@@ -29,7 +29,8 @@ use mpc_traits::model::ModelBase;
 use mpc_traits::mpc::{
     MpcDims, MpcInput, MpcOutcome, MpcSolver, WeightTuner, WeightUpdate, Weights,
 };
-use mpc_traits::SolverError;
+use mpc_traits::terms::{GeneralTerms, StagePoint, StageTerms};
+use mpc_traits::{ModelError, SolverError};
 use std::cell::Cell;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Arc;
@@ -253,6 +254,12 @@ impl MpcSolver for PauseCountingInSolve {
     fn supports_input_offset(&self) -> bool {
         self.0.supports_input_offset()
     }
+    fn supports_general_update(&self) -> bool {
+        self.0.supports_general_update()
+    }
+    fn update_general(&mut self, terms: &GeneralTerms) -> Result<(), SolverError> {
+        self.0.update_general(terms)
+    }
     fn set_input_offset(&mut self, offset: &[f64]) -> Result<(), SolverError> {
         self.0.set_input_offset(offset)
     }
@@ -260,7 +267,7 @@ impl MpcSolver for PauseCountingInSolve {
 
 #[test]
 fn a_thousand_cycles_allocate_nothing_on_the_real_stack() {
-    real_stack_allocates_nothing(&[]);
+    real_stack_allocates_nothing(&[], None);
 }
 
 /// The same with the Kalman filter on each disturbance model (input: the QP's shifted input
@@ -279,7 +286,7 @@ fn a_thousand_cycles_with_the_estimator_allocate_nothing_on_the_real_stack() {
             ];
             extra.push(("A_data", ParamValue::DoubleArray(a.to_vec())));
         }
-        real_stack_allocates_nothing(&extra);
+        real_stack_allocates_nothing(&extra, None);
     }
 }
 
@@ -289,8 +296,51 @@ fn a_thousand_cycles_with_the_estimator_allocate_nothing_on_the_real_stack() {
 /// real-time path without allocating.
 #[test]
 fn a_thousand_cycles_with_general_terms_allocate_nothing_on_the_real_stack() {
+    real_stack_allocates_nothing(&general_terms(), None);
+}
+
+/// The same with every general value replaced in every cycle (`set_stage_terms`: each
+/// stage's `C_k` turned by an angle that moves with the state, the row's bounds opening and
+/// closing): the provider and the solvers that take new values (riccati, and every QP backend
+/// on the sparse form) allocate nothing.
+#[test]
+fn a_thousand_cycles_with_new_general_values_each_cycle_allocate_nothing() {
+    real_stack_allocates_nothing(&general_terms(), Some(|| Box::new(Moving(0.0))));
+}
+
+/// New values for the terms of [`general_terms`] each cycle, from arithmetic alone.
+struct Moving(f64);
+
+impl StageTerms for Moving {
+    fn update(&mut self, at: &StagePoint<'_>, terms: &mut GeneralTerms) -> Result<(), ModelError> {
+        self.0 += 1e-3;
+        let o = terms.output.as_mut().expect("configured");
+        for (k, c) in o.c.values_mut().iter_mut().enumerate() {
+            let x = at.plan_states.get(k * 4).copied().unwrap_or(at.x0[0]);
+            let th = 0.1 * (self.0 + x + 0.01 * k as f64).sin();
+            c[(0, 0)] = th.cos();
+            c[(0, 1)] = th.sin();
+        }
+        let r = terms.rows.as_mut().expect("configured");
+        for (k, (lo, hi)) in r
+            .lower
+            .values_mut()
+            .iter_mut()
+            .zip(r.upper.values_mut())
+            .enumerate()
+        {
+            let w = 0.5 + 0.1 * (self.0 + k as f64).cos();
+            (lo[0], hi[0]) = (-w, w);
+        }
+        Ok(())
+    }
+}
+
+/// An output cost on both positions with a state-space reference, full weights, a soft general
+/// row and a hard terminal set on the velocities (the RRBot file's 4 states, 2 inputs).
+fn general_terms() -> Vec<(&'static str, ParamValue)> {
     let d = |v: &[f64]| ParamValue::DoubleArray(v.to_vec());
-    real_stack_allocates_nothing(&[
+    vec![
         ("C_data", d(&[1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0])),
         ("W_data", d(&[10.0, 1.0, 1.0, 10.0])),
         ("output_reference", ParamValue::String("states".into())),
@@ -313,10 +363,13 @@ fn a_thousand_cycles_with_general_terms_allocate_nothing_on_the_real_stack() {
         ),
         ("terminal_lower", d(&[-5.0, -5.0])),
         ("terminal_upper", d(&[5.0, 5.0])),
-    ]);
+    ]
 }
 
-fn real_stack_allocates_nothing(extra: &[(&str, ParamValue)]) {
+/// What makes a stage-terms provider for a test.
+type MakeStageTerms = fn() -> Box<dyn StageTerms>;
+
+fn real_stack_allocates_nothing(extra: &[(&str, ParamValue)], stage_terms: Option<MakeStageTerms>) {
     // At the default period (dt = 10 ms, the uniform grid) and at 1 kHz (the grid's first
     // interval 1 ms, set after configure as a node does: the solver is rebuilt for it).
     // Every built-in solver: the QP backends and the structured `riccati`.
@@ -326,8 +379,14 @@ fn real_stack_allocates_nothing(extra: &[(&str, ParamValue)]) {
         .flat_map(|k| [(k, None), (k, Some(Duration::from_millis(1)))])
     {
         for formulation in ["condensed", "sparse"] {
+            if stage_terms.is_some() && formulation == "condensed" && name != "riccati" {
+                continue; // refused at configure (stage_terms.rs tests it)
+            }
             let mut c = MpcController::new();
             c.on_init().unwrap();
+            if let Some(make) = stage_terms {
+                c.set_stage_terms(make()).unwrap();
+            }
             c.load_parameters_yaml(RRBOT_YAML, None).unwrap();
             for (name, value) in extra {
                 c.set_parameter(name, value.clone()).unwrap();
@@ -363,6 +422,11 @@ fn real_stack_allocates_nothing(extra: &[(&str, ParamValue)]) {
             );
             assert!(retunes > 0 && refs > 0);
             assert_eq!((allocs, frees), (0, 0), "{}/{formulation}", name);
+            if stage_terms.is_some() {
+                // The new values were taken: the cycles solved, none fell back.
+                let st = c.stats();
+                assert_eq!(st.fallbacks, 0, "{name}/{formulation}: {st:?}");
+            }
             let (allocs, frees) = allocs_frees(measure(|| {
                 c.on_deactivate().unwrap();
                 c.on_activate(&[0.0; 4], Some(&[0.0, 0.0])).unwrap();

@@ -13,11 +13,7 @@ use mpc_controller::backends;
 #[test]
 fn the_last_mass_tracks_its_target_within_the_soft_elongation_bounds() {
     let mut ran = 0;
-    // riccati joins once it takes general terms (it refuses them at configure until then).
-    for kind in backends::available()
-        .into_iter()
-        .filter(|k| k.name() != "riccati")
-    {
+    for kind in backends::available() {
         let o = example::run(kind.name()).unwrap();
         assert!(o.final_error < 1e-3, "{}: {o:?}", kind.name());
         // The soft rows hold up to a small violation while the chain is pulled.
@@ -112,7 +108,7 @@ fn an_output_space_reference_without_preview_solves_every_cycle() {
     c.on_configure().unwrap();
     let (x, mut u) = ([0.0; 8], [0.0; 4]);
     c.on_activate(&x, Some(&u)).unwrap();
-    c.reference_writer().write(&vec![0.2; 25]).unwrap();
+    c.reference_writer().write(&[0.2; 25]).unwrap();
     for _ in 0..5 {
         let io = LoanedInterfaces {
             state: &x,

@@ -16,6 +16,10 @@
 //!   bands, so that rows are active over a fixed fraction of every horizon: the working set
 //!   grows with `N`, and with it the hot start's rebuild of its factor (one solve per member).
 //!
+//! Beside each riccati horizon, the same with new row values every cycle (`update_general`:
+//! every stage's bands and effort coefficients moving, handed over before each solve, the
+//! update inside the timed cycle) — what rows linearised along the plan cost.
+//!
 //! Closed loop on the model; per-cycle wall times (median, p99) after a warm-up, variants
 //! interleaved in rounds. `MPC_BENCH_CYCLES` sets the measured cycles (default 1000),
 //! `MPC_BENCH_HORIZONS` the horizons (default `50,100,200`). Writes the Markdown table to
@@ -113,10 +117,22 @@ fn spec(n: usize) -> MpcSpec {
     }
 }
 
+/// Which solver a variant runs, and whether its rows take new values every cycle.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Kind {
+    Riccati,
+    /// riccati with every stage's bands and velocity–effort coefficients replaced before each
+    /// solve (`update_general`), as rows linearised along a plan are.
+    RiccatiMoving,
+    ActiveSet,
+}
+
 struct Variant {
     label: String,
     n: usize,
     mpc: Box<dyn MpcSolver>,
+    /// The per-stage terms a moving variant rewrites and hands over each cycle.
+    moving: Option<GeneralTerms>,
     x: Vec<f64>,
     u: Vec<f64>,
     t: usize,
@@ -126,15 +142,19 @@ struct Variant {
 }
 
 impl Variant {
-    fn new(n: usize, qp: bool) -> Self {
+    fn new(n: usize, kind: Kind) -> Self {
         let model = Arc::new(model());
-        let spec = spec(n);
+        let mut spec = spec(n);
+        let moving = (kind == Kind::RiccatiMoving).then(|| {
+            spec.general = spec.general.per_stage(n);
+            spec.general.clone()
+        });
         let settings = QpSettings {
             eps_abs: 1e-6,
             eps_rel: 1e-6,
             ..QpSettings::default()
         };
-        let (label, mpc): (String, Box<dyn MpcSolver>) = if qp {
+        let (label, mpc): (String, Box<dyn MpcSolver>) = if kind == Kind::ActiveSet {
             let b = backends()
                 .into_iter()
                 .find(|b| b.name == "activeset")
@@ -145,12 +165,18 @@ impl Variant {
         } else {
             let m = RiccatiMpc::new(model, &spec, Default::default(), &settings, false)
                 .expect("builds");
-            ("riccati / structured".into(), Box::new(m))
+            let label = if moving.is_some() {
+                "riccati, new row values each cycle"
+            } else {
+                "riccati / structured"
+            };
+            (label.into(), Box::new(m))
         };
         Self {
             label,
             n,
             mpc,
+            moving,
             x: vec![0.0; 2 * JOINTS],
             u: vec![0.0; JOINTS],
             t: 0,
@@ -179,6 +205,10 @@ impl Variant {
             }
         }
         let t0 = Instant::now();
+        if let Some(terms) = self.moving.as_mut() {
+            breathe(terms, self.t);
+            self.mpc.update_general(terms).expect("same structure");
+        }
         let out = self
             .mpc
             .solve(&MpcInput {
@@ -203,6 +233,31 @@ impl Variant {
     }
 }
 
+/// Cycle `t`'s values: each stage's position bands widen and narrow by 5 % and the effort
+/// coefficient of the velocity–effort rows moves by 10 %, with the stage's time.
+fn breathe(terms: &mut GeneralTerms, t: usize) {
+    let rows = terms.rows.as_mut().expect("rows");
+    for (k, (lo, hi)) in rows
+        .lower
+        .values_mut()
+        .iter_mut()
+        .zip(rows.upper.values_mut())
+        .enumerate()
+    {
+        let phase = ((t + k) as f64 * DT).sin();
+        for r in 0..JOINTS {
+            (lo[r], hi[r]) = (-0.3 * (1.0 + 0.05 * phase), 0.3 * (1.0 + 0.05 * phase));
+        }
+    }
+    let h = rows.h.as_mut().expect("H");
+    for (k, hk) in h.values_mut().iter_mut().enumerate() {
+        let phase = ((t + k) as f64 * DT).cos();
+        for i in 0..JOINTS {
+            hk[(JOINTS + i, i)] = 0.05 * (1.0 + 0.1 * phase);
+        }
+    }
+}
+
 fn quantile(v: &[f64], q: f64) -> f64 {
     let mut s = v.to_vec();
     s.sort_by(|a, b| a.total_cmp(b));
@@ -223,8 +278,16 @@ fn main() {
         other => panic!("MPC_BENCH_REFERENCE: `{other}` is not steps | sine"),
     };
     let model = model();
-    let mut variants: Vec<Variant> = horizons.iter().map(|&n| Variant::new(n, false)).collect();
-    variants.push(Variant::new(horizons[0], true));
+    let mut variants: Vec<Variant> = horizons
+        .iter()
+        .flat_map(|&n| {
+            [
+                Variant::new(n, Kind::Riccati),
+                Variant::new(n, Kind::RiccatiMoving),
+            ]
+        })
+        .collect();
+    variants.push(Variant::new(horizons[0], Kind::ActiveSet));
     for v in &mut variants {
         let mut r = vec![0.0; 2 * JOINTS * v.n];
         for _ in 0..WARMUP {

@@ -669,7 +669,7 @@ pub fn as_general_terms(c: &Case, seed: u64) -> Option<Case> {
 pub fn perturbed_values(terms: &GeneralTerms, seed: u64, scale: f64) -> GeneralTerms {
     let mut g = Rng::new(seed ^ 0x0BAD_5EED_7E57);
     let mut out = terms.clone();
-    let mut nudge = |m: &mut DMatrix<f64>, g: &mut Rng| {
+    let nudge = |m: &mut DMatrix<f64>, g: &mut Rng| {
         m.iter_mut()
             .for_each(|v| *v += scale * (1.0 + v.abs()) * g.range(-1.0, 1.0));
     };

@@ -299,13 +299,7 @@ fn a_sparse_refresh_does_not_accumulate_the_output_terms() {
             continue;
         };
         let c = &gc.case;
-        if !c
-            .spec
-            .general
-            .output
-            .as_ref()
-            .is_some_and(|o| o.d.is_some())
-        {
+        if c.spec.general.output.as_ref().is_none_or(|o| o.d.is_none()) {
             continue; // no feedthrough: L_u = 0
         }
         let mut qp = SparseQp::on_grid(&c.model, &c.spec, gc.grid()).unwrap();
