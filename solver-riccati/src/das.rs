@@ -121,6 +121,12 @@ const SINGULAR_TOL: f64 = 1e-11;
 const RAY_TOL: f64 = 1e-12;
 /// Violations up to this multiple of `primal_tol` on a dependent row are rounding.
 const RESIDUAL_FACTOR: f64 = 1e3;
+/// Multipliers beyond this come from nearly dependent rows of a problem the iteration cannot
+/// solve, not from a solution: on a feasible problem `|λ|` is of the order of a violation times
+/// a weight, many decades below. An infeasible one whose rows are nearly dependent drives them
+/// to ~1e17 and can then cycle between zero-length steps (seen: a soft row switching its
+/// slack's mode back and forth), so the iteration stops there instead.
+const LAMBDA_CAP: f64 = 1e14;
 
 impl Engine {
     /// Buffers for `cons` (room for `cap` members); `penalties` the `(l1, l2)` of every slack
@@ -476,6 +482,17 @@ impl Engine {
             iterations += 1;
             let len = self.members.len();
             self.ldl.solve(&mut self.lambda_star[..len]);
+            if self.lambda_star[..len]
+                .iter()
+                .any(|l| !(l.abs() < LAMBDA_CAP))
+            {
+                self.primal(lqr, cons);
+                break if self.max_violation(cons) > RESIDUAL_FACTOR * limits.primal_tol {
+                    SolverStatus::PrimalInfeasible
+                } else {
+                    SolverStatus::NumericalError
+                };
+            }
             if let Some((alpha, block)) = self.blocking(cons) {
                 for i in 0..len {
                     self.lambda[i] += alpha * (self.lambda_star[i] - self.lambda[i]);

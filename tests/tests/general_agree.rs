@@ -597,3 +597,18 @@ fn survey() {
         }
     }
 }
+
+/// Kept from the survey: nearly dependent rows of an unreachable terminal set drove riccati's
+/// multipliers to ~1e17, after which it cycled between zero-length steps until its iteration
+/// cap (`MaxIterations`) where the reference is infeasible.
+#[test]
+fn riccati_reports_the_unreachable_terminal_set_the_survey_found() {
+    infeasible(
+        Under::Riccati,
+        91036795626965200,
+        (2, 2, 3),
+        false,
+        Infeasibility::UnreachableTerminalSet,
+    )
+    .unwrap();
+}
