@@ -27,7 +27,8 @@
 use mpc_sim::reference::SineReference;
 use mpc_sim::sim::Simulation;
 use rrbot::preset::BUILTIN;
-use rrbot::scenario::{from_yaml_str, Origin, Overrides, Scenario};
+use mpc_sim::scenario::{Origin, Overrides, Scenario};
+use rrbot::scenario::from_yaml_str;
 
 /// Which rows of each cycle's plan were active, counted over the run.
 #[derive(Debug, Default)]

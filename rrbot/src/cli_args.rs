@@ -3,7 +3,7 @@
 
 use clap::Args;
 use mpc_sim::cli::args::{BackendSelect, SimOverrides, Tool};
-use rrbot::scenario::{Scenario, ScenarioError};
+use mpc_sim::scenario::{Scenario, ScenarioError};
 use std::path::PathBuf;
 
 pub use mpc_sim::cli::args::{print_out, CliError};

@@ -20,7 +20,8 @@
 //!
 //! ```
 //! use mpc_sim::sim::Simulation;
-//! use rrbot::scenario::{builtin, Overrides};
+//! use mpc_sim::scenario::Overrides;
+//! use rrbot::scenario::builtin;
 //!
 //! let over = Overrides { duration: Some(0.05), ..Default::default() };
 //! let scenario = builtin("tracking", &over).unwrap();

@@ -39,7 +39,7 @@
 //! first effort command arrives ([`LiveHardware::wait_for_controller`]): the node activates on
 //! its first joint state, with that state as its reference. Then the clock starts.
 
-use crate::scenario::Scenario;
+use mpc_sim::scenario::Scenario;
 use model_urdf::Finding;
 use mpc_diagnostics::{DiagnosticsLayout, TailField};
 use mpc_ros2::hardware_bridge::{HardwareBridge, HardwareBridgeConfig};

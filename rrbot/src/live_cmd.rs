@@ -13,7 +13,7 @@ use mpc_sim::cli::args::SimOverrides;
 use mpc_sim::cli::run::{on_loop_thread, print_outputs, with_progress};
 use mpc_sim::output::{fresh_dir, run_label, write_log};
 use rrbot::live::{start_controller, LiveError, LiveHardware, LiveOptions, LiveSummary};
-use rrbot::scenario::Scenario;
+use mpc_sim::scenario::Scenario;
 use std::ffi::OsString;
 use std::io::Read;
 use std::path::{Path, PathBuf};

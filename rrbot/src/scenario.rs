@@ -1,17 +1,18 @@
-//! The RRBot's scenarios: the generic [`mpc_sim::scenario`] (re-exported here) with the
+//! The RRBot's scenarios: the generic [`mpc_sim::scenario`] with the
 //! RRBot [preset](crate::preset) — its built-in scenarios ([`BUILTIN`]: `seed`, the
 //! original's values; `hard-baseline`, the same with hard velocity bounds; `tracking`, the
 //! framework's recommended setup; `robust`, `tracking` on a heavier plant with friction, a
 //! step disturbance and velocity noise, with the offset-free MPC) and its defaults.
 //!
 //! ```
-//! use rrbot::scenario::{builtin, Overrides};
+//! use mpc_sim::scenario::Overrides;
+//! use rrbot::scenario::builtin;
 //! let s = builtin("tracking", &Overrides::default()).unwrap();
 //! assert_eq!(s.config.spec.horizon, 20);
 //! ```
 
 use crate::preset::BUILTIN;
-pub use mpc_sim::scenario::*;
+use mpc_sim::scenario::{Origin, Overrides, Scenario, ScenarioError};
 use std::path::Path;
 
 /// The names of the built-in scenarios.

@@ -10,7 +10,8 @@
 
 use allocation_counter::{measure, AllocationInfo};
 use mpc_sim::sim::Simulation;
-use rrbot::scenario::{self, Overrides};
+use mpc_sim::scenario::Overrides;
+use rrbot::scenario;
 
 /// What `counted` steps allocate on this thread, after `warmup` steps.
 fn allocations_per_run(name: &str, rate: f64, warmup: usize, counted: usize) -> AllocationInfo {

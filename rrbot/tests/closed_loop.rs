@@ -6,7 +6,8 @@ use mpc_rosbag::Bag;
 use mpc_sim::output::custom_data;
 use mpc_sim::record::{DIAGNOSTICS_TOPIC, JOINT_STATES_TOPIC, REFERENCE_TOPIC};
 use mpc_sim::sim::{RunSummary, Simulation};
-use rrbot::scenario::{self, Overrides};
+use mpc_sim::scenario::Overrides;
+use rrbot::scenario;
 use std::path::PathBuf;
 
 mod common;

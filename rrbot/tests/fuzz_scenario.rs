@@ -6,7 +6,8 @@
 use mpc_sim::solve::solve_once;
 use proptest::prelude::*;
 use rrbot::preset::BUILTIN;
-use rrbot::scenario::{self, Origin, Overrides, Scenario};
+use mpc_sim::scenario::{Origin, Overrides, Scenario};
+use rrbot::scenario;
 
 fn tracking() -> &'static str {
     BUILTIN.iter().find(|(n, _)| *n == "tracking").unwrap().1

@@ -9,7 +9,8 @@ use mpc_config::params::ParamValue;
 use mpc_ros2::peer::Peer;
 use mpc_ros2::{DdsConfig, ServiceMapping};
 use rrbot::live::{start_controller, LiveError, LiveHardware, LiveOptions};
-use rrbot::scenario::{self, Overrides, Scenario};
+use mpc_sim::scenario::{Overrides, Scenario};
+use rrbot::scenario;
 use std::sync::atomic::AtomicBool;
 use std::time::Duration;
 

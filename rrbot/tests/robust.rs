@@ -6,7 +6,8 @@
 
 use mpc_config::estimator::EstimatorKind;
 use mpc_sim::sim::{RunSummary, Simulation};
-use rrbot::scenario::{self, Overrides};
+use mpc_sim::scenario::Overrides;
+use rrbot::scenario;
 
 fn run(estimator: EstimatorKind) -> RunSummary {
     let o = Overrides {

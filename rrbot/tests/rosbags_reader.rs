@@ -6,7 +6,8 @@
 use mpc_sim::output::custom_data;
 use mpc_sim::sim::Simulation;
 use mpc_traits::conformance::reference_tool;
-use rrbot::scenario::{self, Overrides};
+use mpc_sim::scenario::Overrides;
+use rrbot::scenario;
 use std::process::Command;
 
 const PIP: &str = "python3 -m pip install rosbags";

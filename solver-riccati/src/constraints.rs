@@ -14,7 +14,9 @@
 
 use mpc_condense::general::{GeneralRowList, RowSide};
 use mpc_condense::grid::PredictionGrid;
-use mpc_condense::rows::{rate_inputs, rate_row_bounds, state_rows_per_step, StateRowKind};
+use mpc_condense::rows::{
+    rate_inputs, rate_row_bounds, state_row_bounds, state_rows_per_step, StateRow, StateRowKind,
+};
 use mpc_traits::mpc::MpcSpec;
 
 /// One row of a stage.
@@ -54,6 +56,22 @@ impl RowKind {
             RowKind::General { soft, .. } | RowKind::Terminal { soft, .. } => soft,
             _ => None,
         }
+    }
+
+    /// The state-bound row this is, in the formulations' terms (whose bounds
+    /// `mpc_condense::rows::state_row_bounds` gives), or `None` for another kind.
+    fn state_row(&self) -> Option<StateRow> {
+        let (state, kind) = match *self {
+            RowKind::Hard(i) => (i, StateRowKind::Hard),
+            RowKind::Soft {
+                state,
+                slack,
+                upper: true,
+            } => (state, StateRowKind::SoftUpper(slack)),
+            RowKind::Soft { state, slack, .. } => (state, StateRowKind::SoftLower(slack)),
+            _ => return None,
+        };
+        Some(StateRow { state, kind })
     }
 }
 
@@ -160,13 +178,8 @@ impl Constraints {
                 let (lo, hi) = match *row {
                     RowKind::Input(j) => (spec.input_lower[j], spec.input_upper[j]),
                     RowKind::Rate(_) => (0.0, 0.0), // per cycle
-                    RowKind::Hard(i) => (spec.state_lower[i], spec.state_upper[i]),
-                    RowKind::Soft { state, upper, .. } => {
-                        if upper {
-                            (f64::NEG_INFINITY, spec.state_upper[state])
-                        } else {
-                            (spec.state_lower[state], f64::INFINITY)
-                        }
+                    RowKind::Hard(_) | RowKind::Soft { .. } => {
+                        state_row_bounds(spec, row.state_row().expect("a state row"), 0.0)
                     }
                     // Written by `write_general_bounds` below.
                     RowKind::General { .. } => continue,
