@@ -1,0 +1,111 @@
+//! Obstacles: a named sphere, box or half-space in the world, standing still or moving with a
+//! constant linear velocity (its pose at time `t` is its pose at 0 translated by `v t`).
+
+use crate::distance::{capsule_box, capsule_half_space, capsule_sphere, Contact};
+use crate::error::CollisionError;
+use crate::shapes::{Capsule, HalfSpace, OrientedBox, Sphere};
+use nalgebra::{Translation3, Vector3};
+
+/// The shape of an obstacle, in the world frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ObstacleShape {
+    /// A ball.
+    Sphere(Sphere),
+    /// An oriented box.
+    Box(OrientedBox),
+    /// A half-space (a table top, a wall, a floor).
+    HalfSpace(HalfSpace),
+}
+
+impl ObstacleShape {
+    /// The shape translated by `offset` (m).
+    pub fn translated(&self, offset: &Vector3<f64>) -> Self {
+        match self {
+            Self::Sphere(s) => Self::Sphere(Sphere {
+                center: s.center + offset,
+                ..*s
+            }),
+            Self::Box(b) => Self::Box(OrientedBox {
+                pose: Translation3::from(*offset) * b.pose,
+                ..*b
+            }),
+            Self::HalfSpace(h) => Self::HalfSpace(HalfSpace {
+                offset: h.offset + h.normal.dot(offset),
+                ..*h
+            }),
+        }
+    }
+
+    /// The signed distance from `capsule` to this shape (see [`Contact`]).
+    pub fn distance_to(&self, capsule: &Capsule) -> Contact {
+        match self {
+            Self::Sphere(s) => capsule_sphere(capsule, s),
+            Self::Box(b) => capsule_box(capsule, b),
+            Self::HalfSpace(h) => capsule_half_space(capsule, h),
+        }
+    }
+}
+
+/// A named obstacle: its shape at time 0 and a constant linear velocity (m/s).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Obstacle {
+    name: String,
+    shape: ObstacleShape,
+    velocity: Vector3<f64>,
+}
+
+impl Obstacle {
+    /// A standing obstacle; refuses an empty name. (The shapes' constructors have already
+    /// checked their parameters.)
+    pub fn new(name: impl Into<String>, shape: ObstacleShape) -> Result<Self, CollisionError> {
+        let name = name.into();
+        if name.trim().is_empty() {
+            return Err(CollisionError::InvalidArgument {
+                field: "obstacle name",
+                reason: "must not be empty (errors and diagnostics name obstacles by it)".into(),
+            });
+        }
+        Ok(Self {
+            name,
+            shape,
+            velocity: Vector3::zeros(),
+        })
+    }
+
+    /// The same obstacle moving with `velocity` (m/s, world frame); refuses a non-finite one.
+    pub fn with_velocity(mut self, velocity: Vector3<f64>) -> Result<Self, CollisionError> {
+        if !velocity.iter().all(|v| v.is_finite()) {
+            return Err(CollisionError::InvalidObstacle {
+                obstacle: self.name,
+                field: "velocity",
+                reason: format!("{velocity:?} must be finite"),
+            });
+        }
+        self.velocity = velocity;
+        Ok(self)
+    }
+
+    /// The obstacle's name.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The shape at time 0.
+    pub fn shape(&self) -> &ObstacleShape {
+        &self.shape
+    }
+
+    /// The velocity (m/s).
+    pub fn velocity(&self) -> &Vector3<f64> {
+        &self.velocity
+    }
+
+    /// The shape at time `t` (s): translated by `velocity · t`. No allocation.
+    pub fn shape_at(&self, t: f64) -> ObstacleShape {
+        if t == 0.0 || self.velocity == Vector3::zeros() {
+            self.shape
+        } else {
+            self.shape.translated(&(self.velocity * t))
+        }
+    }
+}
