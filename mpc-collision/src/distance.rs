@@ -318,31 +318,56 @@ fn box_segment_penetration(
     b: &Point3<f64>,
 ) -> (f64, Vector3<f64>, f64) {
     let d = b - a;
-    let mut best = (f64::INFINITY, Vector3::z(), 0.5);
-    let mut consider = |n: Vector3<f64>| {
+    // (depth, normal, the axis's edge direction for a cross-product axis)
+    let mut best = (f64::INFINITY, Vector3::z(), None);
+    let mut consider = |n: Vector3<f64>, edge: Option<usize>| {
         let rb = e.x * n.x.abs() + e.y * n.y.abs() + e.z * n.z.abs();
         let (pa, pb) = (n.dot(&a.coords), n.dot(&b.coords));
         let plus = rb - pa.min(pb);
         let minus = rb + pa.max(pb);
         let candidate = if plus <= minus {
-            (plus, n, lower_end(pa, pb))
+            (plus, n, edge)
         } else {
-            (minus, -n, lower_end(-pa, -pb))
+            (minus, -n, edge)
         };
         if candidate.0 < best.0 {
             best = candidate;
         }
     };
     for i in 0..3 {
-        consider(Vector3::ith(i, 1.0));
+        consider(Vector3::ith(i, 1.0), None);
     }
     let dn = d.norm();
     for i in 0..3 {
         let c = Vector3::<f64>::ith(i, 1.0).cross(&d);
         let cn = c.norm();
         if cn > 1e-9 * dn && cn > 0.0 {
-            consider(c / cn);
+            consider(c / cn, Some(i));
         }
     }
-    best
+    let (depth, n, edge) = best;
+    let s = match edge {
+        // A face: the segment end deepest along the normal (½ for a segment parallel to it).
+        None => lower_end(n.dot(&a.coords), n.dot(&b.coords)),
+        // An edge × segment axis: n ⟂ d, so every segment point is equally deep; the facet
+        // of the Minkowski difference nearest the origin is met where the segment's line
+        // passes the box edge that supports n (the derivation is in docs/collision.md).
+        Some(i) => edge_crossing(e, &n, i, a, &d),
+    };
+    (depth, n, s)
+}
+
+/// The parameter of the point of the line `a + s d` closest to the box edge parallel to axis
+/// `i` that supports the direction `n` (clamped to the segment).
+fn edge_crossing(e: &Vector3<f64>, n: &Vector3<f64>, i: usize, a: &Point3<f64>, d: &Vector3<f64>) -> f64 {
+    let mut v = Vector3::from_fn(|j, _| e[j] * n[j].signum());
+    v[i] = 0.0;
+    let r = a.coords - v;
+    let (dd, b) = (d.norm_squared(), d[i]);
+    let denom = dd - b * b;
+    if denom <= DEGENERATE_SQ {
+        return 0.5;
+    }
+    // Lines a + s d and v + u eᵢ: s = (b f − c)/(dd − b²) with c = d·r, f = r_i.
+    ((b * r[i] - d.dot(&r)) / denom).clamp(0.0, 1.0)
 }
