@@ -1,1 +1,74 @@
-fn main() {}
+//! After the scene and the buffers exist, a stage's closest pairs (distances to every
+//! obstacle kind, moving ones included, and the self-collision pairs) allocate nothing, and
+//! neither do the refusals of bad poses and times.
+//!
+//! Counted with `allocation-counter` (per thread, inside `measure` only); its own `main` so
+//! that nothing else runs on the thread.
+
+mod common;
+use allocation_counter::measure;
+use common::*;
+use model_urdf::example_robots::XARM7;
+use mpc_collision::{
+    ClosestPairs, CollisionScene, HalfSpace, Obstacle, ObstacleShape, OrientedBox, PairRules,
+    RobotGeometry, Sphere,
+};
+use nalgebra::{Isometry3, Point3, Vector3};
+
+fn main() {
+    let Some((path, options)) = example_robot(XARM7) else {
+        return;
+    };
+    let robot = read_robot(&path);
+    let geometry = RobotGeometry::from_urdf_file(&path, &options).unwrap();
+    let ball = Sphere::new(Point3::new(0.3, 0.1, 0.4), 0.05).unwrap();
+    let crate_box = OrientedBox::new(Isometry3::translation(0.4, -0.3, 0.2), Vector3::new(0.1, 0.1, 0.2)).unwrap();
+    let obstacles = vec![
+        Obstacle::new("ball", ObstacleShape::Sphere(ball)).unwrap().with_velocity(Vector3::new(0.0, -0.1, 0.0)).unwrap(),
+        Obstacle::new("crate", ObstacleShape::Box(crate_box)).unwrap(),
+        Obstacle::new("table", ObstacleShape::HalfSpace(HalfSpace::new(Vector3::z(), -0.05).unwrap())).unwrap(),
+    ];
+    let mut scene = CollisionScene::new(geometry, &PairRules::default(), obstacles).unwrap();
+    let stages = 20;
+    let poses: Vec<Vec<Isometry3<f64>>> = (0..stages)
+        .map(|k| link_poses(&robot, &[0.1 * k as f64, 0.5, -0.2, 1.0, 0.3, 0.8, -0.4]))
+        .collect();
+    let mut buffers: Vec<ClosestPairs> = (0..stages).map(|_| ClosestPairs::with_capacity(8)).collect();
+    let mut bad = poses[0].clone();
+    bad[3].translation.vector.y = f64::NAN;
+    let mut kept = 0;
+    let info = measure(|| {
+        for round in 0..10 {
+            for (k, (p, out)) in poses.iter().zip(buffers.iter_mut()).enumerate() {
+                let t = 0.01 * (round * stages + k) as f64;
+                scene.closest_pairs(p, t, 0.5, out).unwrap();
+                kept += out.as_slice().len();
+            }
+            assert!(scene.closest_pairs(&bad, 0.0, 0.5, &mut buffers[0]).is_err());
+            assert!(scene.closest_pairs(&poses[0][1..], 0.0, 0.5, &mut buffers[0]).is_err());
+            assert!(scene.closest_pairs(&poses[0], f64::INFINITY, 0.5, &mut buffers[0]).is_err());
+        }
+    });
+    println!(
+        "closest pairs, {} capsules, {} self pairs, 3 obstacles, {stages} stages x 10: {} allocations, {} bytes, {kept} pairs kept",
+        scene.world_capsules().len(),
+        scene.self_pairs().len(),
+        info.count_total,
+        info.bytes_total
+    );
+    assert!(kept > 0, "the test kept no pair: it would prove nothing");
+    let ok = info.count_total == 0 && info.count_current == 0;
+    println!(
+        "test closest_pairs_allocate_nothing ... {}",
+        if ok { "ok" } else { "FAILED" }
+    );
+    println!(
+        "\ntest result: {}. {} passed; {} failed; 0 ignored; 0 measured; 0 filtered out\n",
+        if ok { "ok" } else { "FAILED" },
+        usize::from(ok),
+        usize::from(!ok)
+    );
+    if !ok {
+        std::process::exit(1);
+    }
+}
