@@ -188,11 +188,17 @@ fn segment_segment(first: &Capsule, second: &Capsule) -> (f64, f64) {
         return (0.5, 0.5);
     }
     if a <= DEGENERATE_SQ {
-        return (0.5, closest_param(&second.a, &second.b, &first.point_at(0.5)));
+        return (
+            0.5,
+            closest_param(&second.a, &second.b, &first.point_at(0.5)),
+        );
     }
     let c = d1.dot(&r);
     if e <= DEGENERATE_SQ {
-        return (closest_param(&first.a, &first.b, &second.point_at(0.5)), 0.5);
+        return (
+            closest_param(&first.a, &first.b, &second.point_at(0.5)),
+            0.5,
+        );
     }
     let b = d1.dot(&d2);
     let denom = a * e - b * b;
@@ -298,7 +304,11 @@ fn box_segment_closest(e: &Vector3<f64>, a: &Point3<f64>, b: &Point3<f64>) -> (f
             ab += alpha * d[i];
             bb += d[i] * d[i];
         }
-        let interior = if bb > 0.0 { (-ab / bb).clamp(s0, s1) } else { s0 };
+        let interior = if bb > 0.0 {
+            (-ab / bb).clamp(s0, s1)
+        } else {
+            s0
+        };
         for s in [interior, s1] {
             let v = at(s);
             if v < best.1 {
@@ -359,7 +369,13 @@ fn box_segment_penetration(
 
 /// The parameter of the point of the line `a + s d` closest to the box edge parallel to axis
 /// `i` that supports the direction `n` (clamped to the segment).
-fn edge_crossing(e: &Vector3<f64>, n: &Vector3<f64>, i: usize, a: &Point3<f64>, d: &Vector3<f64>) -> f64 {
+fn edge_crossing(
+    e: &Vector3<f64>,
+    n: &Vector3<f64>,
+    i: usize,
+    a: &Point3<f64>,
+    d: &Vector3<f64>,
+) -> f64 {
     let mut v = Vector3::from_fn(|j, _| e[j] * n[j].signum());
     v[i] = 0.0;
     let r = a.coords - v;

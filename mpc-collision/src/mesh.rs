@@ -7,6 +7,7 @@
 //! the axis that keeps every point within the radius. A convex capsule that holds every vertex
 //! holds their convex hull, so the whole mesh: the result is conservative, never tight.
 
+use crate::error::CollisionError;
 use crate::shapes::Capsule;
 use nalgebra::{Matrix3, Point3, SymmetricEigen, Vector3};
 use std::path::Path;
@@ -33,10 +34,12 @@ pub fn bounding_capsule(points: &[Point3<f64>]) -> Option<Capsule> {
     );
     // Centre the axis across it at the middle of the points' extent along v and w.
     let range = |dir: &Vector3<f64>| {
-        points.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
-            let x = dir.dot(&(p.coords - centroid));
-            (lo.min(x), hi.max(x))
-        })
+        points
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+                let x = dir.dot(&(p.coords - centroid));
+                (lo.min(x), hi.max(x))
+            })
     };
     let (vl, vh) = range(&v);
     let (wl, wh) = range(&w);
@@ -69,10 +72,15 @@ pub fn bounding_capsule(points: &[Point3<f64>]) -> Option<Capsule> {
     })
 }
 
-/// The vertices of an STL file (binary or ASCII), in the file's units.
-pub fn read_stl_vertices(path: &Path) -> Result<Vec<Point3<f64>>, String> {
-    let mut file = std::fs::File::open(path).map_err(|e| e.to_string())?;
-    let mesh = stl_io::read_stl(&mut file).map_err(|e| e.to_string())?;
+/// The vertices of an STL file (binary or ASCII), in the file's units; an unreadable or
+/// malformed file is [`CollisionError::Io`] naming it.
+pub fn read_stl_vertices(path: &Path) -> Result<Vec<Point3<f64>>, CollisionError> {
+    let io = |e: std::io::Error| CollisionError::Io {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    };
+    let mut file = std::fs::File::open(path).map_err(io)?;
+    let mesh = stl_io::read_stl(&mut file).map_err(io)?;
     Ok(mesh
         .vertices
         .iter()

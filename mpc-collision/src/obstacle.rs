@@ -36,6 +36,25 @@ impl ObstacleShape {
         }
     }
 
+    /// Checks the shape's parameters as its constructor does.
+    pub fn check(&self) -> Result<(), CollisionError> {
+        match self {
+            Self::Sphere(s) => Sphere::new(s.center, s.radius).map(drop),
+            Self::Box(b) => OrientedBox::new(b.pose, b.half_extents).map(drop),
+            Self::HalfSpace(h) => {
+                let n = h.normal.into_inner();
+                HalfSpace::new(n, h.offset).map(drop)?;
+                if (n.norm() - 1.0).abs() > 1e-9 {
+                    return Err(CollisionError::InvalidShape {
+                        field: "half-space normal",
+                        reason: format!("{n:?} must be a unit vector"),
+                    });
+                }
+                Ok(())
+            }
+        }
+    }
+
     /// The signed distance from `capsule` to this shape (see [`Contact`]).
     pub fn distance_to(&self, capsule: &Capsule) -> Contact {
         match self {
@@ -55,14 +74,22 @@ pub struct Obstacle {
 }
 
 impl Obstacle {
-    /// A standing obstacle; refuses an empty name. (The shapes' constructors have already
-    /// checked their parameters.)
+    /// A standing obstacle; refuses an empty name and a shape whose parameters are out of
+    /// range (the shapes' fields are public, so they are checked again here, naming the
+    /// obstacle).
     pub fn new(name: impl Into<String>, shape: ObstacleShape) -> Result<Self, CollisionError> {
         let name = name.into();
         if name.trim().is_empty() {
             return Err(CollisionError::InvalidArgument {
                 field: "obstacle name",
                 reason: "must not be empty (errors and diagnostics name obstacles by it)".into(),
+            });
+        }
+        if let Err(CollisionError::InvalidShape { field, reason }) = shape.check() {
+            return Err(CollisionError::InvalidObstacle {
+                obstacle: name,
+                field,
+                reason,
             });
         }
         Ok(Self {

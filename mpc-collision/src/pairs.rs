@@ -57,10 +57,12 @@ pub fn select_link_pairs(
         list.iter()
             .map(|(a, b)| {
                 let index = |name: &str| {
-                    let i = geometry.link_index(name).map_err(|_| CollisionError::UnknownLink {
-                        link: name.to_owned(),
-                        context,
-                    })?;
+                    let i = geometry
+                        .link_index(name)
+                        .map_err(|_| CollisionError::UnknownLink {
+                            link: name.to_owned(),
+                            context,
+                        })?;
                     geometry
                         .capsules_of(name)
                         .map_err(|_| CollisionError::NoGeometry {

@@ -254,7 +254,9 @@ impl CollisionScene {
     /// Removes the self-collision pairs whose capsules overlap at `poses` (a reference
     /// configuration, e.g. the URDF's zero): conservative capsules of links two joints apart
     /// often meet around a short link, and a pair in contact everywhere would only hold the
-    /// arm still. Returns the link pairs removed.
+    /// arm still. Returns the link pairs of the capsule pairs removed (each once); the
+    /// capsule pairs of those links that were apart stay. Refuses poses as
+    /// [`Self::set_poses`] does, naming the link.
     pub fn deny_overlapping_at(
         &mut self,
         poses: &[Isometry3<f64>],

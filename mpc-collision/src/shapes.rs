@@ -156,7 +156,9 @@ impl HalfSpace {
         if !(norm.is_finite() && norm > 1e-12 && offset.is_finite()) {
             return Err(CollisionError::InvalidShape {
                 field: "half-space normal",
-                reason: format!("normal {normal:?} must be finite and non-zero, offset {offset} finite"),
+                reason: format!(
+                    "normal {normal:?} must be finite and non-zero, offset {offset} finite"
+                ),
             });
         }
         Ok(Self {

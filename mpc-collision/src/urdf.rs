@@ -98,8 +98,11 @@ impl RobotGeometry {
     /// URDF lacks, a listed link without geometry, and geometry that cannot be read.
     pub fn from_robot(robot: &Robot, options: &GeometryOptions) -> Result<Self, CollisionError> {
         let links: Vec<String> = robot.links.iter().map(|l| l.name.clone()).collect();
-        let index: HashMap<&str, usize> =
-            links.iter().enumerate().map(|(i, l)| (l.as_str(), i)).collect();
+        let index: HashMap<&str, usize> = links
+            .iter()
+            .enumerate()
+            .map(|(i, l)| (l.as_str(), i))
+            .collect();
         let find = |name: &str, context| {
             index
                 .get(name)
@@ -112,6 +115,13 @@ impl RobotGeometry {
         let parents = link_parents(robot, &find)?;
         let mut overrides: HashMap<usize, &[Capsule]> = HashMap::new();
         for (name, capsules) in &options.overrides {
+            for c in capsules {
+                Capsule::new(c.a, c.b, c.radius).map_err(|e| CollisionError::Geometry {
+                    link: name.clone(),
+                    geometry: "override".into(),
+                    reason: e.to_string(),
+                })?;
+            }
             overrides.insert(find(name, "geometry override")?, capsules.as_slice());
         }
         let selected: Option<Vec<usize>> = options
@@ -135,7 +145,10 @@ impl RobotGeometry {
                         context: "geometry links",
                     });
                 }
-                capsules.extend(own.into_iter().map(|capsule| LinkCapsule { link: i, capsule }));
+                capsules.extend(
+                    own.into_iter()
+                        .map(|capsule| LinkCapsule { link: i, capsule }),
+                );
             }
             ranges.push(start..capsules.len());
         }
@@ -290,7 +303,10 @@ fn geometry_capsule(
         if v.is_finite() && v >= 0.0 {
             Ok(v)
         } else {
-            Err(bad(name, format!("{what} {v} must be finite and non-negative")))
+            Err(bad(
+                name,
+                format!("{what} {v} must be finite and non-negative"),
+            ))
         }
     };
     let along_z = |half: f64, radius: f64| Capsule {
@@ -308,7 +324,11 @@ fn geometry_capsule(
             })
         }
         Geometry::Cylinder { radius, length } | Geometry::Capsule { radius, length } => {
-            let name = if matches!(geometry, Geometry::Cylinder { .. }) { "cylinder" } else { "capsule" };
+            let name = if matches!(geometry, Geometry::Cylinder { .. }) {
+                "cylinder"
+            } else {
+                "capsule"
+            };
             let r = positive(name, "radius", *radius)?;
             let l = positive(name, "length", *length)?;
             Ok(along_z(0.5 * l, r))
@@ -319,7 +339,9 @@ fn geometry_capsule(
             }
             Ok(box_capsule(&Vector3::from(size.0)))
         }
-        Geometry::Mesh { filename, scale } => mesh_capsule(link, filename, scale.map(|s| s.0), options),
+        Geometry::Mesh { filename, scale } => {
+            mesh_capsule(link, filename, scale.map(|s| s.0), options)
+        }
     }
 }
 
@@ -357,7 +379,7 @@ fn mesh_capsule(
         return Err(bad(format!("scale {scale:?} must be finite")));
     }
     let points: Vec<Point3<f64>> = read_stl_vertices(&path)
-        .map_err(|e| bad(format!("{}: {e}", path.display())))?
+        .map_err(|e| bad(e.to_string()))?
         .into_iter()
         .map(|p| Point3::from(p.coords.component_mul(&scale)))
         .collect();

@@ -22,18 +22,31 @@ fn main() {
     let robot = read_robot(&path);
     let geometry = RobotGeometry::from_urdf_file(&path, &options).unwrap();
     let ball = Sphere::new(Point3::new(0.3, 0.1, 0.4), 0.05).unwrap();
-    let crate_box = OrientedBox::new(Isometry3::translation(0.4, -0.3, 0.2), Vector3::new(0.1, 0.1, 0.2)).unwrap();
+    let crate_box = OrientedBox::new(
+        Isometry3::translation(0.4, -0.3, 0.2),
+        Vector3::new(0.1, 0.1, 0.2),
+    )
+    .unwrap();
     let obstacles = vec![
-        Obstacle::new("ball", ObstacleShape::Sphere(ball)).unwrap().with_velocity(Vector3::new(0.0, -0.1, 0.0)).unwrap(),
+        Obstacle::new("ball", ObstacleShape::Sphere(ball))
+            .unwrap()
+            .with_velocity(Vector3::new(0.0, -0.1, 0.0))
+            .unwrap(),
         Obstacle::new("crate", ObstacleShape::Box(crate_box)).unwrap(),
-        Obstacle::new("table", ObstacleShape::HalfSpace(HalfSpace::new(Vector3::z(), -0.05).unwrap())).unwrap(),
+        Obstacle::new(
+            "table",
+            ObstacleShape::HalfSpace(HalfSpace::new(Vector3::z(), -0.05).unwrap()),
+        )
+        .unwrap(),
     ];
     let mut scene = CollisionScene::new(geometry, &PairRules::default(), obstacles).unwrap();
     let stages = 20;
     let poses: Vec<Vec<Isometry3<f64>>> = (0..stages)
         .map(|k| link_poses(&robot, &[0.1 * k as f64, 0.5, -0.2, 1.0, 0.3, 0.8, -0.4]))
         .collect();
-    let mut buffers: Vec<ClosestPairs> = (0..stages).map(|_| ClosestPairs::with_capacity(8)).collect();
+    let mut buffers: Vec<ClosestPairs> = (0..stages)
+        .map(|_| ClosestPairs::with_capacity(8))
+        .collect();
     let mut bad = poses[0].clone();
     bad[3].translation.vector.y = f64::NAN;
     let mut kept = 0;
@@ -44,9 +57,15 @@ fn main() {
                 scene.closest_pairs(p, t, 0.5, out).unwrap();
                 kept += out.as_slice().len();
             }
-            assert!(scene.closest_pairs(&bad, 0.0, 0.5, &mut buffers[0]).is_err());
-            assert!(scene.closest_pairs(&poses[0][1..], 0.0, 0.5, &mut buffers[0]).is_err());
-            assert!(scene.closest_pairs(&poses[0], f64::INFINITY, 0.5, &mut buffers[0]).is_err());
+            assert!(scene
+                .closest_pairs(&bad, 0.0, 0.5, &mut buffers[0])
+                .is_err());
+            assert!(scene
+                .closest_pairs(&poses[0][1..], 0.0, 0.5, &mut buffers[0])
+                .is_err());
+            assert!(scene
+                .closest_pairs(&poses[0], f64::INFINITY, 0.5, &mut buffers[0])
+                .is_err());
         }
     });
     println!(

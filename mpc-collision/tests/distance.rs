@@ -23,15 +23,20 @@ fn rotation() -> impl Strategy<Value = UnitQuaternion<f64>> {
 }
 
 fn oriented_box() -> impl Strategy<Value = OrientedBox> {
-    (point(), rotation(), 0.05..0.6f64, 0.05..0.6f64, 0.05..0.6f64).prop_map(
-        |(c, q, x, y, z)| {
+    (
+        point(),
+        rotation(),
+        0.05..0.6f64,
+        0.05..0.6f64,
+        0.05..0.6f64,
+    )
+        .prop_map(|(c, q, x, y, z)| {
             OrientedBox::new(
                 Isometry3::from_parts(Translation3::from(c.coords), q),
                 Vector3::new(x, y, z),
             )
             .unwrap()
-        },
-    )
+        })
 }
 
 /// Distance of a point to the box's solid, written independently: in the box frame, the
@@ -58,10 +63,7 @@ fn consistent(c: &Contact) {
 
 /// Central differences of `f` in every coordinate of `a` and `b` with two steps; `None` if
 /// they disagree (a kink), else the gradient.
-fn fd_gradient(
-    cap: &Capsule,
-    f: &dyn Fn(&Capsule) -> f64,
-) -> Option<(Vector3<f64>, Vector3<f64>)> {
+fn fd_gradient(cap: &Capsule, f: &dyn Fn(&Capsule) -> f64) -> Option<(Vector3<f64>, Vector3<f64>)> {
     let grad = |h: f64| {
         let mut ga = Vector3::zeros();
         let mut gb = Vector3::zeros();
@@ -238,7 +240,12 @@ fn capsule_against_box_face_edge_and_inside() {
     assert!((c.distance + 0.6).abs() < 1e-12, "{c:?}");
     // Cutting a corner off (the case where the deepest point is not the depth): the segment
     // on x + y = 0.9 in the plane z = 0 needs (1 − 0.9)/√2 along (1, 1, 0)/√2.
-    let cap = Capsule::new(Point3::new(-0.5, 1.4, 0.0), Point3::new(1.4, -0.5, 0.0), 0.0).unwrap();
+    let cap = Capsule::new(
+        Point3::new(-0.5, 1.4, 0.0),
+        Point3::new(1.4, -0.5, 0.0),
+        0.0,
+    )
+    .unwrap();
     let c = capsule_box(&cap, &bx);
     assert!((c.distance + 0.1 / 2f64.sqrt()).abs() < 1e-12, "{c:?}");
     let diag = Vector3::new(1.0, 1.0, 0.0).normalize();

@@ -12,18 +12,30 @@ use mpc_collision::{
 };
 use nalgebra::{Isometry3, Point3, Vector3};
 
-fn ur5_scene(rules: &PairRules, obstacles: Vec<Obstacle>) -> Option<(CollisionScene, urdf_rs::Robot)> {
+fn ur5_scene(
+    rules: &PairRules,
+    obstacles: Vec<Obstacle>,
+) -> Option<(CollisionScene, urdf_rs::Robot)> {
     let (path, options) = example_robot(UR5)?;
     let geometry = RobotGeometry::from_urdf_file(&path, &options).unwrap();
-    Some((CollisionScene::new(geometry, rules, obstacles).unwrap(), read_robot(&path)))
+    Some((
+        CollisionScene::new(geometry, rules, obstacles).unwrap(),
+        read_robot(&path),
+    ))
 }
 
 fn sphere(name: &str, c: [f64; 3], r: f64) -> Obstacle {
-    Obstacle::new(name, ObstacleShape::Sphere(Sphere::new(Point3::from(c), r).unwrap())).unwrap()
+    Obstacle::new(
+        name,
+        ObstacleShape::Sphere(Sphere::new(Point3::from(c), r).unwrap()),
+    )
+    .unwrap()
 }
 
 fn has(pairs: &[(&str, &str)], a: &str, b: &str) -> bool {
-    pairs.iter().any(|&(x, y)| (x, y) == (a, b) || (x, y) == (b, a))
+    pairs
+        .iter()
+        .any(|&(x, y)| (x, y) == (a, b) || (x, y) == (b, a))
 }
 
 #[test]
@@ -37,8 +49,14 @@ fn ur5_pairs_leave_out_adjacent_links_and_follow_the_lists() {
         let (i, j) = (g.link_index(a).unwrap(), g.link_index(b).unwrap());
         assert!(g.joints_between(i, j) >= 2, "{a}–{b} is adjacent");
     }
-    assert!(!has(&pairs, "shoulder_link", "upper_arm_link"), "parent and child");
-    assert!(!has(&pairs, "wrist_3_link", "ee_link"), "the same rigid body");
+    assert!(
+        !has(&pairs, "shoulder_link", "upper_arm_link"),
+        "parent and child"
+    );
+    assert!(
+        !has(&pairs, "wrist_3_link", "ee_link"),
+        "the same rigid body"
+    );
     assert!(has(&pairs, "base_link", "forearm_link"));
     assert!(has(&pairs, "upper_arm_link", "wrist_2_link"));
     // 8 links with geometry: C(8,2) = 28 pairs, minus the 8 fewer than two moving joints
@@ -63,12 +81,26 @@ fn pair_lists_naming_unknown_or_bare_links_are_refused() {
     let geometry = RobotGeometry::from_urdf_file(&path, &options).unwrap();
     let rules = PairRules::default().with_allowed("base_link", "elbow");
     let err = CollisionScene::new(geometry.clone(), &rules, vec![]).unwrap_err();
-    assert!(matches!(&err, CollisionError::UnknownLink { link, context } if link == "elbow" && *context == "pair allow-list"), "{err}");
+    assert!(
+        matches!(&err, CollisionError::UnknownLink { link, context } if link == "elbow" && *context == "pair allow-list"),
+        "{err}"
+    );
     let rules = PairRules::default().with_denied("tool0", "base_link");
     let err = CollisionScene::new(geometry.clone(), &rules, vec![]).unwrap_err();
-    assert!(matches!(&err, CollisionError::NoGeometry { link, context } if link == "tool0" && *context == "pair deny-list"), "{err}");
-    let err = CollisionScene::new(geometry, &PairRules::default(), vec![sphere("s", [1.0; 3], 0.1), sphere("s", [2.0; 3], 0.1)]).unwrap_err();
-    assert!(matches!(&err, CollisionError::DuplicateObstacle { obstacle } if obstacle == "s"), "{err}");
+    assert!(
+        matches!(&err, CollisionError::NoGeometry { link, context } if link == "tool0" && *context == "pair deny-list"),
+        "{err}"
+    );
+    let err = CollisionScene::new(
+        geometry,
+        &PairRules::default(),
+        vec![sphere("s", [1.0; 3], 0.1), sphere("s", [2.0; 3], 0.1)],
+    )
+    .unwrap_err();
+    assert!(
+        matches!(&err, CollisionError::DuplicateObstacle { obstacle } if obstacle == "s"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -93,17 +125,30 @@ fn overlapping_pairs_at_a_reference_pose_can_be_denied() {
 /// distance, in order, over random joint angles and a moving obstacle.
 #[test]
 fn closest_pairs_match_brute_force() {
-    let moving = sphere("ball", [0.4, 0.1, 0.3], 0.05).with_velocity(Vector3::new(-0.2, 0.0, 0.1)).unwrap();
-    let table = Obstacle::new("table", ObstacleShape::HalfSpace(HalfSpace::new(Vector3::z(), -0.2).unwrap())).unwrap();
-    let crate_box = OrientedBox::new(Isometry3::translation(0.3, -0.4, 0.2), Vector3::new(0.1, 0.2, 0.15)).unwrap();
+    let moving = sphere("ball", [0.4, 0.1, 0.3], 0.05)
+        .with_velocity(Vector3::new(-0.2, 0.0, 0.1))
+        .unwrap();
+    let table = Obstacle::new(
+        "table",
+        ObstacleShape::HalfSpace(HalfSpace::new(Vector3::z(), -0.2).unwrap()),
+    )
+    .unwrap();
+    let crate_box = OrientedBox::new(
+        Isometry3::translation(0.3, -0.4, 0.2),
+        Vector3::new(0.1, 0.2, 0.15),
+    )
+    .unwrap();
     let crate_box = Obstacle::new("crate", ObstacleShape::Box(crate_box)).unwrap();
-    let Some((mut scene, robot)) = ur5_scene(&PairRules::default(), vec![moving, table, crate_box]) else {
+    let Some((mut scene, robot)) = ur5_scene(&PairRules::default(), vec![moving, table, crate_box])
+    else {
         return;
     };
     let mut out = ClosestPairs::with_capacity(5);
     let mut state = 12345u64;
     let mut next = || {
-        state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
     };
     for round in 0..50 {
@@ -111,15 +156,27 @@ fn closest_pairs_match_brute_force() {
         let t = 0.1 * round as f64;
         let poses = link_poses(&robot, &q);
         let activation = 0.3;
-        scene.closest_pairs(&poses, t, activation, &mut out).unwrap();
+        scene
+            .closest_pairs(&poses, t, activation, &mut out)
+            .unwrap();
         // Brute force: every pair, from the geometry and the obstacles directly.
-        let world: Vec<_> = scene.geometry().capsules().iter().map(|c| c.capsule.transformed(&poses[c.link])).collect();
+        let world: Vec<_> = scene
+            .geometry()
+            .capsules()
+            .iter()
+            .map(|c| c.capsule.transformed(&poses[c.link]))
+            .collect();
         let mut all: Vec<f64> = Vec::new();
         for o in scene.obstacles() {
             let shape = o.shape_at(t);
             all.extend(world.iter().map(|c| shape.distance_to(c).distance));
         }
-        all.extend(scene.self_pairs().iter().map(|&(i, j)| capsule_capsule(&world[i], &world[j]).distance));
+        all.extend(
+            scene
+                .self_pairs()
+                .iter()
+                .map(|&(i, j)| capsule_capsule(&world[i], &world[j]).distance),
+        );
         all.retain(|&d| d <= activation);
         all.sort_by(f64::total_cmp);
         all.truncate(5);
@@ -137,19 +194,31 @@ fn closest_pairs_match_brute_force() {
 
 #[test]
 fn the_start_check_names_the_obstacle_and_the_link() {
-    let Some((mut scene, robot)) = ur5_scene(&PairRules::default(), vec![sphere("far", [2.0, 2.0, 2.0], 0.1)]) else {
+    let Some((mut scene, robot)) = ur5_scene(
+        &PairRules::default(),
+        vec![sphere("far", [2.0, 2.0, 2.0], 0.1)],
+    ) else {
         return;
     };
     let poses = link_poses(&robot, &[0.0; 6]);
     scene.check_start(&poses).unwrap();
     // A ball around the elbow.
-    let elbow = poses[scene.geometry().link_index("forearm_link").unwrap()].translation.vector;
+    let elbow = poses[scene.geometry().link_index("forearm_link").unwrap()]
+        .translation
+        .vector;
     let geometry = scene.geometry().clone();
-    let obstacles = vec![sphere("far", [2.0, 2.0, 2.0], 0.1), sphere("elbow_ball", [elbow.x, elbow.y, elbow.z], 0.05)];
+    let obstacles = vec![
+        sphere("far", [2.0, 2.0, 2.0], 0.1),
+        sphere("elbow_ball", [elbow.x, elbow.y, elbow.z], 0.05),
+    ];
     let mut scene = CollisionScene::new(geometry, &PairRules::default(), obstacles).unwrap();
     let err = scene.check_start(&poses).unwrap_err();
     match &err {
-        CollisionError::ObstacleContainsLink { obstacle, link, distance } => {
+        CollisionError::ObstacleContainsLink {
+            obstacle,
+            link,
+            distance,
+        } => {
             assert_eq!(obstacle, "elbow_ball");
             assert!(link == "upper_arm_link" || link == "forearm_link", "{link}");
             assert!(*distance < 0.0);
@@ -161,13 +230,23 @@ fn the_start_check_names_the_obstacle_and_the_link() {
 
 #[test]
 fn bad_poses_and_times_are_refused() {
-    let Some((mut scene, robot)) = ur5_scene(&PairRules::default(), vec![sphere("s", [1.0; 3], 0.1)]) else {
+    let Some((mut scene, robot)) =
+        ur5_scene(&PairRules::default(), vec![sphere("s", [1.0; 3], 0.1)])
+    else {
         return;
     };
     let mut out = ClosestPairs::with_capacity(3);
     let mut poses = link_poses(&robot, &[0.0; 6]);
-    let err = scene.closest_pairs(&poses[1..], 0.0, 0.1, &mut out).unwrap_err();
-    assert_eq!(err, StageError::PoseCount { expected: poses.len(), got: poses.len() - 1 });
+    let err = scene
+        .closest_pairs(&poses[1..], 0.0, 0.1, &mut out)
+        .unwrap_err();
+    assert_eq!(
+        err,
+        StageError::PoseCount {
+            expected: poses.len(),
+            got: poses.len() - 1
+        }
+    );
     let forearm = scene.geometry().link_index("forearm_link").unwrap();
     poses[forearm].translation.vector.x = f64::NAN;
     let err = scene.closest_pairs(&poses, 0.0, 0.1, &mut out).unwrap_err();
@@ -176,7 +255,9 @@ fn bad_poses_and_times_are_refused() {
     let text = scene.check_start(&poses).unwrap_err().to_string();
     assert!(text.contains("`forearm_link`"), "{text}");
     poses[forearm].translation.vector.x = 0.0;
-    let err = scene.closest_pairs(&poses, f64::NAN, 0.1, &mut out).unwrap_err();
+    let err = scene
+        .closest_pairs(&poses, f64::NAN, 0.1, &mut out)
+        .unwrap_err();
     assert!(matches!(err, StageError::NonFinite { field: "time", .. }));
 }
 
@@ -185,13 +266,20 @@ fn bad_poses_and_times_are_refused() {
 /// the distance itself; for self-collision `nᵀ (J_p₁ − J_p₂)`.
 #[test]
 fn joint_gradient_by_the_chain_rule_matches_finite_differences() {
-    for (relative, q0) in [(UR5, vec![0.3, -1.2, 1.9, -0.6, 1.1, 0.2]), (XARM7, vec![0.2, 0.7, -0.3, 1.6, 0.4, 0.9, -0.5])] {
+    for (relative, q0) in [
+        (UR5, vec![0.3, -1.2, 1.9, -0.6, 1.1, 0.2]),
+        (XARM7, vec![0.2, 0.7, -0.3, 1.6, 0.4, 0.9, -0.5]),
+    ] {
         let Some((path, options)) = example_robot(relative) else {
             return;
         };
         let robot = read_robot(&path);
         let geometry = RobotGeometry::from_urdf_file(&path, &options).unwrap();
-        let box_ = OrientedBox::new(Isometry3::translation(0.45, 0.3, 0.1), Vector3::new(0.1, 0.1, 0.1)).unwrap();
+        let box_ = OrientedBox::new(
+            Isometry3::translation(0.45, 0.3, 0.1),
+            Vector3::new(0.1, 0.1, 0.1),
+        )
+        .unwrap();
         let obstacles = vec![
             sphere("ball", [0.3, 0.2, 0.5], 0.05),
             Obstacle::new("box", ObstacleShape::Box(box_)).unwrap(),
@@ -199,13 +287,22 @@ fn joint_gradient_by_the_chain_rule_matches_finite_differences() {
         let mut scene = CollisionScene::new(geometry, &PairRules::default(), obstacles).unwrap();
         let n = dof(&robot);
         let mut out = ClosestPairs::with_capacity(64);
-        scene.closest_pairs(&link_poses(&robot, &q0), 0.0, 10.0, &mut out).unwrap();
+        scene
+            .closest_pairs(&link_poses(&robot, &q0), 0.0, 10.0, &mut out)
+            .unwrap();
         let pairs: Vec<_> = out.as_slice().to_vec();
         assert!(pairs.len() > 10);
         let distance_of = |scene: &mut CollisionScene, q: &[f64], pair: PairId| {
             let mut all = ClosestPairs::with_capacity(1000);
-            scene.closest_pairs(&link_poses(&robot, q), 0.0, 1e9, &mut all).unwrap();
-            all.as_slice().iter().find(|p| p.pair == pair).unwrap().contact.distance
+            scene
+                .closest_pairs(&link_poses(&robot, q), 0.0, 1e9, &mut all)
+                .unwrap();
+            all.as_slice()
+                .iter()
+                .find(|p| p.pair == pair)
+                .unwrap()
+                .contact
+                .distance
         };
         let poses0 = link_poses(&robot, &q0);
         let mut checked = 0;
@@ -213,7 +310,9 @@ fn joint_gradient_by_the_chain_rule_matches_finite_differences() {
             let c = &p.contact;
             // The witness points, held fixed in their links.
             let (link1, link2) = match p.pair {
-                PairId::Obstacle { capsule, .. } => (scene.geometry().capsules()[capsule].link, None),
+                PairId::Obstacle { capsule, .. } => {
+                    (scene.geometry().capsules()[capsule].link, None)
+                }
                 PairId::SelfCollision { first, second } => {
                     let caps = scene.geometry().capsules();
                     (caps[first].link, Some(caps[second].link))
@@ -234,20 +333,31 @@ fn joint_gradient_by_the_chain_rule_matches_finite_differences() {
                     jp -= (pp[l2] * local - pm[l2] * local) / (2.0 * h);
                 }
                 let chain = c.normal.dot(&jp);
-                let fd = (distance_of(&mut scene, &qp, p.pair) - distance_of(&mut scene, &qm, p.pair)) / (2.0 * h);
+                let fd = (distance_of(&mut scene, &qp, p.pair)
+                    - distance_of(&mut scene, &qm, p.pair))
+                    / (2.0 * h);
                 // A kink (a tie between witnesses): the difference depends on the step.
                 let (mut qp2, mut qm2) = (q0.clone(), q0.clone());
                 qp2[k] += 10.0 * h;
                 qm2[k] -= 10.0 * h;
-                let fd2 = (distance_of(&mut scene, &qp2, p.pair) - distance_of(&mut scene, &qm2, p.pair)) / (20.0 * h);
+                let fd2 = (distance_of(&mut scene, &qp2, p.pair)
+                    - distance_of(&mut scene, &qm2, p.pair))
+                    / (20.0 * h);
                 kink |= (fd - fd2).abs() > 1e-5;
                 max_err = max_err.max((chain - fd).abs());
             }
             if !kink {
-                assert!(max_err < 1e-6, "{relative} {:?}: chain rule off by {max_err}", p.pair);
+                assert!(
+                    max_err < 1e-6,
+                    "{relative} {:?}: chain rule off by {max_err}",
+                    p.pair
+                );
                 checked += 1;
             }
         }
-        assert!(checked > 10, "{relative}: only {checked} pairs away from kinks");
+        assert!(
+            checked > 10,
+            "{relative}: only {checked} pairs away from kinks"
+        );
     }
 }

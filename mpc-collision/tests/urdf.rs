@@ -5,9 +5,27 @@
 mod common;
 use common::*;
 use model_urdf::example_robots::{PANDA, UR5, XARM7};
-use mpc_collision::mesh::read_stl_vertices;
 use mpc_collision::{Capsule, CollisionError, GeometryOptions, RobotGeometry};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion};
+
+/// The vertices of a binary STL file, read here independently of the crate's reader: an
+/// 80-byte header, a triangle count, then 50 bytes per triangle (normal, three vertices as
+/// little-endian f32, attribute).
+fn binary_stl_vertices(path: &std::path::Path) -> Vec<Point3<f64>> {
+    let bytes = std::fs::read(path).unwrap();
+    let n = u32::from_le_bytes(bytes[80..84].try_into().unwrap()) as usize;
+    assert_eq!(
+        bytes.len(),
+        84 + 50 * n,
+        "{}: not a binary STL",
+        path.display()
+    );
+    let f = |at: usize| f32::from_le_bytes(bytes[at..at + 4].try_into().unwrap()) as f64;
+    (0..n)
+        .flat_map(|t| (1..4).map(move |v| 84 + 50 * t + 12 * v))
+        .map(|at| Point3::new(f(at), f(at + 4), f(at + 8)))
+        .collect()
+}
 
 fn distance_to_segment(c: &Capsule, p: &Point3<f64>) -> f64 {
     let d = c.b - c.a;
@@ -37,7 +55,7 @@ fn meshes_are_covered(relative: &str) {
             let file = filename
                 .strip_prefix(&format!("package://{}/", package.0))
                 .unwrap();
-            let vertices = read_stl_vertices(&package.1.join(file)).unwrap();
+            let vertices = binary_stl_vertices(&package.1.join(file));
             let scale = scale.map(|s| s.0).unwrap_or([1.0; 3]);
             let (x, r) = (c.origin.xyz.0, c.origin.rpy.0);
             let pose = Isometry3::from_parts(
@@ -50,15 +68,29 @@ fn meshes_are_covered(relative: &str) {
                 let inside = capsules
                     .iter()
                     .any(|lc| distance_to_segment(&lc.capsule, &p) <= lc.capsule.radius + 1e-9);
-                assert!(inside, "{relative}: vertex {p:?} of link `{}` is outside its capsules", link.name);
+                assert!(
+                    inside,
+                    "{relative}: vertex {p:?} of link `{}` is outside its capsules",
+                    link.name
+                );
             }
             checked += 1;
         }
         if let Ok(capsules) = geometry.capsules_of(&link.name) {
             for lc in capsules {
                 // Conservative, not absurd: an arm link's capsule is well under a metre.
-                assert!(lc.capsule.radius < 0.3 && lc.capsule.length() < 1.0, "{}: {:?}", link.name, lc.capsule);
-                eprintln!("{relative} {}: length {:.3} radius {:.3}", link.name, lc.capsule.length(), lc.capsule.radius);
+                assert!(
+                    lc.capsule.radius < 0.3 && lc.capsule.length() < 1.0,
+                    "{}: {:?}",
+                    link.name,
+                    lc.capsule
+                );
+                eprintln!(
+                    "{relative} {}: length {:.3} radius {:.3}",
+                    link.name,
+                    lc.capsule.length(),
+                    lc.capsule.radius
+                );
             }
         }
     }
@@ -83,7 +115,11 @@ fn panda_meshes_and_finger_boxes_are_covered() {
     };
     let geometry = RobotGeometry::from_urdf_file(&path, &options).unwrap();
     let robot = read_robot(&path);
-    let finger = robot.links.iter().find(|l| l.name == "panda_leftfinger").unwrap();
+    let finger = robot
+        .links
+        .iter()
+        .find(|l| l.name == "panda_leftfinger")
+        .unwrap();
     let capsules = geometry.capsules_of("panda_leftfinger").unwrap();
     assert_eq!(capsules.len(), finger.collision.len());
     for (c, lc) in finger.collision.iter().zip(capsules) {
@@ -144,7 +180,10 @@ fn primitives_become_covering_capsules() {
     }
     // Sphere: a ball at its centre.
     let ball = g.capsules_of("ball").unwrap()[0].capsule;
-    assert_eq!((ball.a, ball.b, ball.radius), (Point3::new(0.0, 0.3, 0.0), Point3::new(0.0, 0.3, 0.0), 0.07));
+    assert_eq!(
+        (ball.a, ball.b, ball.radius),
+        (Point3::new(0.0, 0.3, 0.0), Point3::new(0.0, 0.3, 0.0), 0.07)
+    );
     // Box 0.3 × 0.1 × 0.02: along x, 0.3 long, radius the half diagonal of 0.1 × 0.02.
     let plate = g.capsules_of("plate").unwrap()[0].capsule;
     assert!((plate.length() - 0.3).abs() < 1e-15);
@@ -160,13 +199,22 @@ fn a_link_without_geometry_is_named() {
     let mut options = options_without_scan();
     options.links.as_mut().unwrap().push("frame".into());
     let err = RobotGeometry::from_urdf_str(PRIMITIVES, &options).unwrap_err();
-    assert!(matches!(&err, CollisionError::NoGeometry { link, .. } if link == "frame"), "{err}");
+    assert!(
+        matches!(&err, CollisionError::NoGeometry { link, .. } if link == "frame"),
+        "{err}"
+    );
     assert!(err.to_string().contains("`frame`"));
     let g = RobotGeometry::from_urdf_str(PRIMITIVES, &options_without_scan()).unwrap();
     let err = g.capsules_of("frame").unwrap_err();
-    assert!(matches!(&err, CollisionError::NoGeometry { link, .. } if link == "frame"), "{err}");
+    assert!(
+        matches!(&err, CollisionError::NoGeometry { link, .. } if link == "frame"),
+        "{err}"
+    );
     let err = g.capsules_of("elbow").unwrap_err();
-    assert!(matches!(&err, CollisionError::UnknownLink { link, .. } if link == "elbow"), "{err}");
+    assert!(
+        matches!(&err, CollisionError::UnknownLink { link, .. } if link == "elbow"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -174,36 +222,91 @@ fn unreadable_meshes_are_named() {
     // A .dae mesh: refused naming the link and the file, with the way out.
     let err = RobotGeometry::from_urdf_str(PRIMITIVES, &GeometryOptions::default()).unwrap_err();
     let text = err.to_string();
-    assert!(text.contains("`scan`") && text.contains("scan.dae") && text.contains("override"), "{text}");
+    assert!(
+        text.contains("`scan`") && text.contains("scan.dae") && text.contains("override"),
+        "{text}"
+    );
     // An override replaces it.
     let options = GeometryOptions {
-        overrides: vec![("scan".into(), vec![Capsule::new(Point3::origin(), Point3::new(0.0, 0.0, 0.1), 0.05).unwrap()])],
+        overrides: vec![(
+            "scan".into(),
+            vec![Capsule::new(Point3::origin(), Point3::new(0.0, 0.0, 0.1), 0.05).unwrap()],
+        )],
         ..GeometryOptions::default()
     };
     let g = RobotGeometry::from_urdf_str(PRIMITIVES, &options).unwrap();
     assert_eq!(g.capsules_of("scan").unwrap().len(), 1);
     // An STL in a package nobody mapped, and a missing file.
     let stl = PRIMITIVES.replace("scan.dae", "scan.stl");
-    let text = RobotGeometry::from_urdf_str(&stl, &GeometryOptions::default()).unwrap_err().to_string();
-    assert!(text.contains("`scan`") && text.contains("package `nowhere`"), "{text}");
+    let text = RobotGeometry::from_urdf_str(&stl, &GeometryOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        text.contains("`scan`") && text.contains("package `nowhere`"),
+        "{text}"
+    );
     let options = GeometryOptions {
         package_dirs: vec![("nowhere".into(), "/nonexistent".into())],
         ..GeometryOptions::default()
     };
-    let text = RobotGeometry::from_urdf_str(&stl, &options).unwrap_err().to_string();
-    assert!(text.contains("`scan`") && text.contains("/nonexistent/scan.stl"), "{text}");
+    let text = RobotGeometry::from_urdf_str(&stl, &options)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        text.contains("`scan`") && text.contains("/nonexistent/scan.stl"),
+        "{text}"
+    );
     // An override for a link the URDF lacks.
     let options = GeometryOptions {
         overrides: vec![("elbow".into(), vec![])],
         ..GeometryOptions::default()
     };
     let err = RobotGeometry::from_urdf_str(PRIMITIVES, &options).unwrap_err();
-    assert!(matches!(&err, CollisionError::UnknownLink { link, .. } if link == "elbow"), "{err}");
+    assert!(
+        matches!(&err, CollisionError::UnknownLink { link, .. } if link == "elbow"),
+        "{err}"
+    );
 }
 
 #[test]
 fn bad_primitive_sizes_are_named() {
     let bad = PRIMITIVES.replace(r#"radius="0.07""#, r#"radius="-0.07""#);
-    let text = RobotGeometry::from_urdf_str(&bad, &options_without_scan()).unwrap_err().to_string();
-    assert!(text.contains("`ball`") && text.contains("sphere") && text.contains("-0.07"), "{text}");
+    let text = RobotGeometry::from_urdf_str(&bad, &options_without_scan())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        text.contains("`ball`") && text.contains("sphere") && text.contains("-0.07"),
+        "{text}"
+    );
+}
+
+#[test]
+fn bad_overrides_and_obstacles_are_named() {
+    use mpc_collision::{Obstacle, ObstacleShape, Sphere};
+    let bad = Capsule {
+        a: Point3::origin(),
+        b: Point3::new(0.0, 0.0, f64::NAN),
+        radius: 0.1,
+    };
+    let options = GeometryOptions {
+        overrides: vec![("scan".into(), vec![bad])],
+        ..GeometryOptions::default()
+    };
+    let text = RobotGeometry::from_urdf_str(PRIMITIVES, &options)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        text.contains("`scan`") && text.contains("override"),
+        "{text}"
+    );
+    // A sphere built by hand around the constructor is checked again by the obstacle.
+    let shape = ObstacleShape::Sphere(Sphere {
+        center: Point3::origin(),
+        radius: -1.0,
+    });
+    let err = Obstacle::new("ghost", shape).unwrap_err();
+    assert!(
+        matches!(&err, CollisionError::InvalidObstacle { obstacle, field: "sphere radius", .. } if obstacle == "ghost"),
+        "{err}"
+    );
 }
