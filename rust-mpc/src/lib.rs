@@ -27,6 +27,7 @@
 //! | read the per-cycle diagnostics array the controller publishes | [`mpc-diagnostics`](mpc_diagnostics) | [`diagnostics`] |
 //! | describe your robot's prediction model | [`ModelBase`] / [`LtiModel`] in [`mpc-traits`](mpc_traits) | [`traits`] |
 //! | get that model from a URDF (dynamics, linearisation, exact ZOH) | [`model-urdf`](https://docs.rs/model-urdf) | `urdf` (feature `urdf`, default) |
+//! | signed distances between link capsules, obstacles and each other, with normals and gradients, for collision rows | [`mpc-collision`](https://docs.rs/mpc-collision) | `collision` (feature) |
 //! | build and solve the QP yourself, outside the controller | [`mpc-condense`](mpc_condense) ([`condense::QpMpc`]) | [`condense`] |
 //! | a QP backend, or write your own | [`QpSolver`]; [`solver-activeset`](solver_activeset), [`solver-clarabel`](solver_clarabel), [`solver-osqp`](https://docs.rs/solver-osqp) | [`activeset`], [`clarabel`], `osqp` (feature) |
 //! | the default solver, built for long horizons and many joints: the structured solver (`solver: riccati`, cost linear in N) | [`MpcSolver`]; [`solver-riccati`](solver_riccati) | [`riccati`] |
@@ -106,6 +107,7 @@
 //! | feature | brings in | default |
 //! |---|---|---|
 //! | `urdf` | [`model-urdf`](https://docs.rs/model-urdf) as `urdf` | yes |
+//! | `collision` | [`mpc-collision`](https://docs.rs/mpc-collision) as `collision` | no |
 //! | `osqp` | [`solver-osqp`](https://docs.rs/solver-osqp) as `osqp`, and the controller's `solver: osqp` (builds OSQP 0.6 from C, needs CMake < 4) | no |
 //! | `rosbag` | [`mpc-rosbag`](https://docs.rs/mpc-rosbag) as `rosbag` | no |
 //! | `sqlite` | `rosbag`, reading rosbag2's sqlite3 storage too (compiles SQLite) | no |
@@ -140,6 +142,8 @@ pub use solver_riccati as riccati;
 
 #[cfg(feature = "urdf")]
 pub use model_urdf as urdf;
+#[cfg(feature = "collision")]
+pub use mpc_collision as collision;
 #[cfg(feature = "report")]
 pub use mpc_report as report;
 #[cfg(feature = "ros2")]
