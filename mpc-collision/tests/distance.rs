@@ -271,3 +271,33 @@ fn degenerate_cases_have_unit_normals() {
     assert!((c.s - 0.75).abs() < 1e-12 && (c.other_s.unwrap() - 1.0 / 6.0).abs() < 1e-12);
     assert!((c.distance - 0.3).abs() < 1e-12);
 }
+
+/// A segment cutting across an edge of the box (the edge parallel to z at x = y = ½): the
+/// depth comes from the edge × segment axis, every segment point is equally deep along it, and
+/// the end-point gradient must split where the segment's line passes the edge (s ≈ 0.4), not
+/// at the midpoint (a case the property test once found through a tilted thin box).
+#[test]
+fn edge_penetration_gradient_splits_at_the_edge_crossing() {
+    let bx = OrientedBox::new(Isometry3::identity(), Vector3::new(0.5, 0.5, 0.5)).unwrap();
+    let cap = Capsule::new(
+        Point3::new(-0.5, 1.4, -0.2),
+        Point3::new(1.9, -1.0, 0.3),
+        0.02,
+    )
+    .unwrap();
+    let contact = capsule_box(&cap, &bx);
+    let diag = Vector3::new(1.0, 1.0, 0.0).normalize();
+    assert!((contact.normal - diag).norm() < 1e-12, "{contact:?}");
+    assert!(
+        (contact.distance + 0.1 / 2f64.sqrt() + 0.02).abs() < 1e-12,
+        "{contact:?}"
+    );
+    assert!((contact.s - 0.95 / 2.4).abs() < 1e-12, "{contact:?}");
+    let f = |k: &Capsule| capsule_box(k, &bx).distance;
+    let (fa, fb) = fd_gradient(&cap, &f).expect("smooth here");
+    let (ga, gb) = contact.gradient_wrt_ends();
+    assert!(
+        (fa - ga).norm() < 1e-6 && (fb - gb).norm() < 1e-6,
+        "{contact:?}: ({fa:?}, {fb:?})"
+    );
+}
