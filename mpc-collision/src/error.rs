@@ -107,6 +107,22 @@ pub enum StageError {
         /// Index of the link (document order).
         link: usize,
     },
+    /// A new obstacle shape or velocity is out of range (see [`ObstacleShape::check`](crate::ObstacleShape::check)).
+    #[error("obstacle index {obstacle}: invalid {field}")]
+    InvalidObstacle {
+        /// Index of the obstacle.
+        obstacle: usize,
+        /// The field at fault.
+        field: &'static str,
+    },
+    /// An obstacle index beyond the scene's obstacles.
+    #[error("obstacle index {obstacle} is out of range (the scene has {count})")]
+    UnknownObstacle {
+        /// The index handed in.
+        obstacle: usize,
+        /// The number of obstacles.
+        count: usize,
+    },
     /// The time or the activation distance is not finite.
     #[error("{field} must be finite, got {value}")]
     NonFinite {

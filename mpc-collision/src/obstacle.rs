@@ -36,6 +36,33 @@ impl ObstacleShape {
         }
     }
 
+    /// The field of the first out-of-range parameter, without allocating (what
+    /// [`Self::check`] reports with the value).
+    fn check_fields(&self) -> Result<(), &'static str> {
+        let finite = |xs: &[f64]| xs.iter().all(|x| x.is_finite());
+        match self {
+            Self::Sphere(s) if !finite(s.center.coords.as_slice()) => Err("sphere center"),
+            Self::Sphere(s) if !(s.radius.is_finite() && s.radius > 0.0) => Err("sphere radius"),
+            Self::Box(b)
+                if !finite(b.pose.translation.vector.as_slice())
+                    || !finite(b.pose.rotation.quaternion().coords.as_slice()) =>
+            {
+                Err("box pose")
+            }
+            Self::Box(b) if !b.half_extents.iter().all(|h| h.is_finite() && *h >= 0.0) => {
+                Err("box half extents")
+            }
+            Self::HalfSpace(h)
+                if !finite(h.normal.as_slice())
+                    || (h.normal.norm() - 1.0).abs() > 1e-9
+                    || !h.offset.is_finite() =>
+            {
+                Err("half-space normal")
+            }
+            _ => Ok(()),
+        }
+    }
+
     /// Checks the shape's parameters as its constructor does.
     pub fn check(&self) -> Result<(), CollisionError> {
         match self {
@@ -125,6 +152,23 @@ impl Obstacle {
     /// The velocity (m/s).
     pub fn velocity(&self) -> &Vector3<f64> {
         &self.velocity
+    }
+
+    /// Replaces the shape and velocity in place (an obstacle tracked by a sensor or sent over
+    /// DDS), keeping the name; checks them without allocating: on a bad one, nothing changes
+    /// and the field at fault is returned.
+    pub fn set_motion(
+        &mut self,
+        shape: ObstacleShape,
+        velocity: Vector3<f64>,
+    ) -> Result<(), &'static str> {
+        shape.check_fields()?;
+        if !velocity.iter().all(|v| v.is_finite()) {
+            return Err("velocity");
+        }
+        self.shape = shape;
+        self.velocity = velocity;
+        Ok(())
     }
 
     /// The shape at time `t` (s): translated by `velocity · t`. No allocation.

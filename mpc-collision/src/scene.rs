@@ -3,11 +3,11 @@
 
 use crate::distance::{capsule_capsule, Contact};
 use crate::error::{CollisionError, StageError};
-use crate::obstacle::Obstacle;
+use crate::obstacle::{Obstacle, ObstacleShape};
 use crate::pairs::{select_link_pairs, PairRules};
 use crate::shapes::Capsule;
 use crate::urdf::RobotGeometry;
-use nalgebra::Isometry3;
+use nalgebra::{Isometry3, Vector3};
 
 /// What a [`Proximity`] is between.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -136,6 +136,30 @@ impl CollisionScene {
     /// The obstacles.
     pub fn obstacles(&self) -> &[Obstacle] {
         &self.obstacles
+    }
+
+    /// Moves obstacle `index` to a new shape and velocity (time 0 is now), keeping its name;
+    /// refuses an unknown index or an out-of-range shape or velocity (then nothing changes).
+    /// No allocation, so it may run in the control loop.
+    pub fn set_obstacle_motion(
+        &mut self,
+        index: usize,
+        shape: ObstacleShape,
+        velocity: Vector3<f64>,
+    ) -> Result<(), StageError> {
+        let count = self.obstacles.len();
+        let o = self
+            .obstacles
+            .get_mut(index)
+            .ok_or(StageError::UnknownObstacle {
+                obstacle: index,
+                count,
+            })?;
+        o.set_motion(shape, velocity)
+            .map_err(|field| StageError::InvalidObstacle {
+                obstacle: index,
+                field,
+            })
     }
 
     /// The self-collision pairs, as capsule indexes.

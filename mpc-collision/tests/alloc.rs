@@ -1,6 +1,6 @@
 //! After the scene and the buffers exist, a stage's closest pairs (distances to every
-//! obstacle kind, moving ones included, and the self-collision pairs) allocate nothing, and
-//! neither do the refusals of bad poses and times.
+//! obstacle kind, moving ones included, and the self-collision pairs) and moving an obstacle
+//! allocate nothing, and neither do the refusals of bad poses, times and obstacle updates.
 //!
 //! Counted with `allocation-counter` (per thread, inside `measure` only); its own `main` so
 //! that nothing else runs on the thread.
@@ -57,6 +57,22 @@ fn main() {
                 scene.closest_pairs(p, t, 0.5, out).unwrap();
                 kept += out.as_slice().len();
             }
+            // The ball moves (as a tracked obstacle would), a bad update is refused.
+            let moved =
+                Sphere::new(Point3::new(0.3, 0.1 + 0.01 * round as f64, 0.4), 0.05).unwrap();
+            scene
+                .set_obstacle_motion(
+                    0,
+                    ObstacleShape::Sphere(moved),
+                    Vector3::new(0.0, -0.1, 0.0),
+                )
+                .unwrap();
+            let nan = ObstacleShape::Sphere(Sphere {
+                center: Point3::origin(),
+                radius: f64::NAN,
+            });
+            assert!(scene.set_obstacle_motion(0, nan, Vector3::zeros()).is_err());
+            assert!(scene.set_obstacle_motion(7, nan, Vector3::zeros()).is_err());
             assert!(scene
                 .closest_pairs(&bad, 0.0, 0.5, &mut buffers[0])
                 .is_err());

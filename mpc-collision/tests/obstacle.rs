@@ -66,3 +66,37 @@ fn bad_obstacles_are_named() {
     assert!(OrientedBox::new(Isometry3::identity(), Vector3::new(0.1, -0.1, 0.1)).is_err());
     assert!(Capsule::new(Point3::origin(), Point3::origin(), f64::INFINITY).is_err());
 }
+
+#[test]
+fn set_motion_checks_without_changing_on_error() {
+    let [ball, bx, plane] = shapes()[..] else {
+        unreachable!()
+    };
+    let mut o = Obstacle::new("o", ball).unwrap();
+    o.set_motion(bx, Vector3::new(0.1, 0.0, 0.0)).unwrap();
+    assert_eq!(o.shape(), &bx);
+    let bad = ObstacleShape::Sphere(Sphere {
+        center: Point3::origin(),
+        radius: f64::NAN,
+    });
+    assert_eq!(o.set_motion(bad, Vector3::zeros()), Err("sphere radius"));
+    assert_eq!(
+        o.set_motion(plane, Vector3::new(f64::INFINITY, 0.0, 0.0)),
+        Err("velocity")
+    );
+    let mut h = match plane {
+        ObstacleShape::HalfSpace(h) => h,
+        _ => unreachable!(),
+    };
+    h.normal = nalgebra::Unit::new_unchecked(Vector3::new(0.0, 0.0, 2.0));
+    assert_eq!(
+        o.set_motion(ObstacleShape::HalfSpace(h), Vector3::zeros()),
+        Err("half-space normal")
+    );
+    // Nothing changed.
+    assert_eq!(
+        (o.shape(), o.velocity()),
+        (&bx, &Vector3::new(0.1, 0.0, 0.0))
+    );
+    assert_eq!(o.name(), "o");
+}
