@@ -27,6 +27,7 @@
 use crate::estimator::EstimatorConfig;
 use crate::general::{general_from_parameters, parameter_of, DefaultPenalty};
 use crate::params::Parameters;
+use crate::trajectory::TrajectoryConfig;
 use mpc_traits::error::ConfigError;
 use mpc_traits::model::LtiModel;
 use mpc_traits::mpc::{MpcSpec, SlackPenalty, TerminalCost, Weights};
@@ -232,6 +233,8 @@ pub struct MpcConfig {
     pub relinearize: Relinearize,
     /// Use full reference trajectories.
     pub reference_preview: bool,
+    /// Joint trajectories: capacity, partial goals, interpolation.
+    pub trajectory: TrajectoryConfig,
     /// Thresholds for using a non-optimal solve.
     pub approximate: ApproximateAcceptance,
     /// Expected initial state, checked against the state bounds.
@@ -587,6 +590,7 @@ impl MpcConfig {
             prediction_model: PredictionModel::parse(p.string("prediction_model")?)?,
             relinearize: Relinearize::parse(p.string("relinearize")?)?,
             reference_preview: p.boolean("reference_preview")?,
+            trajectory: TrajectoryConfig::from_parameters(p)?,
             approximate: ApproximateAcceptance {
                 primal_tol: positive(p, "approx_primal_tol")?,
                 dual_tol: positive(p, "approx_dual_tol")?,

@@ -29,6 +29,7 @@ pub mod config;
 pub mod estimator;
 mod general;
 pub mod params;
+pub mod trajectory;
 
 // The README's example runs as a doctest too, so the crates.io page cannot drift from the API.
 #[cfg(doctest)]
