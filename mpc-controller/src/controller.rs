@@ -11,6 +11,8 @@ use crate::reference::{self, ReferenceShared, ReferenceSlot, ReferenceWriter};
 use crate::relinearize::Relinearization;
 use crate::shared::lock;
 use crate::telemetry::{self, DiagnosticsPublisher, DiagnosticsReader, DiagnosticsShared};
+use crate::trajectory::runtime::TrajectoryRuntime;
+use crate::trajectory::{self, TrajectoryHandle, TrajectoryShared};
 use crate::tuning::{self, ParamSharedRef, ParameterHandle, StateMirror, WeightSlot};
 use mpc_config::config::parameter_error;
 use mpc_config::config::MpcConfig;
@@ -20,6 +22,7 @@ use mpc_traits::model::{Linearizer, ModelBase};
 use mpc_traits::mpc::{MpcDims, MpcInput, MpcSolver, WarmStart, Weights};
 use mpc_traits::solver::SolveInfo;
 use mpc_traits::{ConfigError, SolverError};
+use std::sync::atomic::AtomicU64;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 use triple_buffer::Output;
@@ -33,6 +36,9 @@ pub struct MpcController {
     state_mirror: StateMirror,
     params: ParamSharedRef,
     references: ReferenceShared,
+    trajectories: TrajectoryShared,
+    /// Write order of references and trajectories (the newer wins).
+    sequence: Arc<AtomicU64>,
     diagnostics_shared: DiagnosticsShared,
     model: Option<Arc<dyn ModelBase>>,
     /// For a time-varying prediction model; moved into the runtime while configured.
@@ -71,6 +77,10 @@ struct Runtime {
     estimator: Option<EstimatorRuntime>,
     weights_rx: Output<WeightSlot>,
     reference_rx: Output<ReferenceSlot>,
+    /// The write order of the last reference taken.
+    reference_seq: u64,
+    /// Joint trajectories (`None`: this configuration takes none).
+    trajectory: Option<TrajectoryRuntime>,
     diagnostics_tx: DiagnosticsPublisher,
     diagnostics: Diagnostics,
     state_interfaces: InterfaceConfiguration,
@@ -156,6 +166,7 @@ impl Runtime {
         }
         self.reference[..slot.len].copy_from_slice(&slot.data[..slot.len]);
         self.reference_len = slot.len;
+        self.reference_seq = slot.seq;
         self.stats.references_received += 1;
         true
     }
@@ -185,6 +196,7 @@ impl Runtime {
     fn cycle(
         &mut self,
         start: Instant,
+        time: Duration,
         io: LoanedInterfaces<'_>,
     ) -> Result<CycleReport, UpdateError> {
         let nu = self.dims.nu;
@@ -202,6 +214,9 @@ impl Runtime {
             Ok(()) => (None, None),
             Err((fault, reason)) => (Some(fault), Some(reason)),
         };
+        if fault.is_none() {
+            self.follow_trajectory(time, reference_updated);
+        }
         self.estimate(fault.is_none());
         let mut solved = SolveSummary::not_solved();
         let mut usable = None;
@@ -256,6 +271,32 @@ impl Runtime {
             Some(e) => Err(e),
             None => Ok(report),
         }
+    }
+
+    /// Joint trajectories: takes a new one (or a cancel), stops them for a newer raw
+    /// reference, and samples the one in force onto the prediction grid as the reference.
+    /// No allocation.
+    fn follow_trajectory(&mut self, time: Duration, reference_updated: bool) {
+        let Some(tr) = self.trajectory.as_mut() else {
+            return;
+        };
+        let t = time.as_secs_f64();
+        tr.pickup(t, &self.x, &self.reference);
+        if reference_updated && self.reference_seq > tr.last_seq() {
+            tr.stop();
+        }
+        if !tr.in_force() {
+            return;
+        }
+        let (first, dt, horizon) = (
+            self.config.control_period,
+            self.config.dt,
+            self.dims.horizon,
+        );
+        tr.track(t, &self.x, &mut self.reference, horizon, |k| {
+            first + k as f64 * dt
+        });
+        self.reference_len = self.dims.nx * horizon;
     }
 
     /// Installs this cycle's prediction model when it is time-varying: linearised at the
@@ -595,6 +636,8 @@ impl MpcController {
             state_mirror,
             params,
             references: Arc::new(Mutex::new(None)),
+            trajectories: Arc::new(Mutex::new(None)),
+            sequence: Arc::default(),
             diagnostics_shared: Arc::new(Mutex::new(None)),
             model: None,
             linearizer: None,
@@ -637,6 +680,7 @@ impl MpcController {
             self.linearizer = Some(relin.into_linearizer());
         }
         *lock(&self.references) = None;
+        *lock(&self.trajectories) = None;
         *lock(&self.diagnostics_shared) = None;
         let mut shared = lock(&self.params);
         shared.session = None;
@@ -701,7 +745,16 @@ impl MpcController {
         let dims = solver.dims();
         let (tune_session, weights_rx) = tuning::channel(solver.tuner(), solver.weights().clone());
         let nr = config.spec.reference_dim(nx);
-        let (reference_session, reference_rx) = reference::channel(nr, horizon);
+        let (reference_session, reference_rx) =
+            reference::channel(nr, horizon, self.sequence.clone());
+        let (trajectory_session, trajectory_ends) = trajectory::channel(
+            &config.joints,
+            config.trajectory,
+            trajectories_unavailable(&config),
+            self.sequence.clone(),
+        );
+        let trajectory = trajectory_ends
+            .map(|ends| TrajectoryRuntime::new(config.joints.len(), &config.trajectory, ends));
         let diagnostics = if estimator.is_some() {
             Diagnostics::with_estimate(nx, nu)
         } else {
@@ -717,6 +770,8 @@ impl MpcController {
             estimator,
             weights_rx,
             reference_rx,
+            reference_seq: 0,
+            trajectory,
             diagnostics_tx,
             diagnostics,
             state_interfaces: InterfaceConfiguration::states(&config.joints),
@@ -741,6 +796,7 @@ impl MpcController {
         shared.estimator = gain_session;
         drop(shared);
         *lock(&self.references) = Some(reference_session);
+        *lock(&self.trajectories) = Some(trajectory_session);
         *lock(&self.diagnostics_shared) = Some(diagnostics_session);
         self.rt = Some(Box::new(rt));
         self.set_state(S::Inactive);
@@ -800,6 +856,9 @@ impl MpcController {
         }
         rt.apply_pending_weights();
         rt.reference_rx.update(); // discard a reference written while inactive
+        if let Some(tr) = rt.trajectory.as_mut() {
+            tr.reset(); // and a trajectory
+        }
         hold_reference(
             &rt.config.spec,
             initial_state,
@@ -893,7 +952,7 @@ impl MpcController {
     /// compared with this call's own compute time.
     pub fn try_update(
         &mut self,
-        _time: Duration,
+        time: Duration,
         _period: Duration,
         io: LoanedInterfaces<'_>,
     ) -> Result<CycleReport, UpdateError> {
@@ -904,7 +963,7 @@ impl MpcController {
             });
         }
         match self.rt.as_mut() {
-            Some(rt) => rt.cycle(start, io),
+            Some(rt) => rt.cycle(start, time, io),
             None => Err(UpdateError::WrongState {
                 current: self.state,
             }),
@@ -1109,6 +1168,22 @@ impl MpcController {
         ReferenceWriter::new(self.references.clone())
     }
 
+    /// A handle for joint trajectories (module [`trajectory`](crate::trajectory)): set,
+    /// cancel, feedback, for a non-real-time thread. Valid for the controller's whole life;
+    /// refused while not configured.
+    pub fn trajectory_handle(&self) -> TrajectoryHandle {
+        TrajectoryHandle::new(self.trajectories.clone())
+    }
+
+    /// [`TrajectoryHandle::set_trajectory`] on this controller's channel (not real-time:
+    /// validates and copies on the calling thread).
+    pub fn set_trajectory(
+        &self,
+        trajectory: &crate::trajectory::JointTrajectory,
+    ) -> Result<crate::trajectory::TrajectoryId, crate::trajectory::TrajectoryError> {
+        self.trajectory_handle().set_trajectory(trajectory)
+    }
+
     /// A handle for reading and changing parameters from a non-real-time thread.
     pub fn parameter_handle(&self) -> ParameterHandle {
         ParameterHandle::new(self.params.clone(), self.state_mirror.clone())
@@ -1262,6 +1337,19 @@ fn hold_reference(spec: &mpc_traits::mpc::MpcSpec, x: &[f64], u: &[f64], out: &m
             o.output_at(0, x, u, &mut out[..dim]);
         }
         _ => out[..x.len()].copy_from_slice(x),
+    }
+}
+
+/// Why a configuration takes no joint trajectories (`None`: it takes them).
+fn trajectories_unavailable(config: &MpcConfig) -> Option<&'static str> {
+    if config.joints.is_empty() {
+        Some("the controller has no joints (joints: []), so a trajectory has nothing to name")
+    } else if !config.spec.state_tracks_reference() {
+        Some("the reference is in output space (C_data with output_reference: outputs); trajectories set a state reference")
+    } else if config.trajectory.max_points == 0 {
+        Some("trajectory_max_points is 0")
+    } else {
+        None
     }
 }
 

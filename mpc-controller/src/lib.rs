@@ -266,6 +266,7 @@ pub mod reference;
 mod relinearize;
 mod shared;
 pub mod telemetry;
+pub mod trajectory;
 pub mod tuning;
 
 pub use backends::{BackendFactory, BackendRegistry, DefaultSolverBuilder, SolverBuilder};
@@ -277,6 +278,7 @@ pub use interfaces::{InterfaceConfiguration, InterfaceConfigurationType, LoanedI
 pub use lifecycle::{LifecycleState, ReturnType};
 pub use reference::{ReferenceError, ReferenceWriter};
 pub use telemetry::DiagnosticsReader;
+pub use trajectory::{JointTrajectory, TrajectoryHandle, TrajectoryPoint};
 pub use tuning::{ParameterError, ParameterHandle, ParameterInfo};
 
 // The README's example runs as a doctest too, so the crates.io page cannot drift from the API.

@@ -22,6 +22,7 @@
 //! the robot is); a message written before activation is discarded then.
 
 use crate::shared::lock;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use thiserror::Error;
 use triple_buffer::{Input, Output};
@@ -61,6 +62,8 @@ pub enum ReferenceError {
 /// One slot of the triple buffer: `len` valid values out of `N·nx` preallocated.
 #[derive(Debug, Clone)]
 pub(crate) struct ReferenceSlot {
+    /// Write order, shared with the trajectory channel: the newer of the two wins.
+    pub(crate) seq: u64,
     pub(crate) len: usize,
     pub(crate) data: Vec<f64>,
 }
@@ -70,19 +73,31 @@ pub(crate) struct ReferenceSession {
     nx: usize,
     horizon: usize,
     input: Input<ReferenceSlot>,
+    sequence: Arc<AtomicU64>,
 }
 
 pub(crate) type ReferenceShared = Arc<Mutex<Option<ReferenceSession>>>;
 
 /// Creates the buffer for `nx` states and horizon `horizon`; returns the writer's end (to be
 /// installed in the shared slot) and the reader's end (owned by the real-time side).
-pub(crate) fn channel(nx: usize, horizon: usize) -> (ReferenceSession, Output<ReferenceSlot>) {
+pub(crate) fn channel(
+    nx: usize,
+    horizon: usize,
+    sequence: Arc<AtomicU64>,
+) -> (ReferenceSession, Output<ReferenceSlot>) {
     let initial = ReferenceSlot {
+        seq: 0,
         len: 0,
         data: vec![0.0; nx * horizon],
     };
     let (input, output) = triple_buffer::triple_buffer(&initial);
-    (ReferenceSession { nx, horizon, input }, output)
+    let session = ReferenceSession {
+        nx,
+        horizon,
+        input,
+        sequence,
+    };
+    (session, output)
 }
 
 /// Checks a message against the sizes; `Ok` means it may be published.
@@ -140,9 +155,11 @@ impl ReferenceWriter {
         let mut guard = lock(&self.shared);
         let session = guard.as_mut().ok_or(ReferenceError::NotConfigured)?;
         validate_reference(values, session.nx, session.horizon)?;
+        let seq = session.sequence.fetch_add(1, Ordering::AcqRel) + 1;
         let slot = session.input.input_buffer_mut();
         slot.data[..values.len()].copy_from_slice(values);
         slot.len = values.len();
+        slot.seq = seq;
         session.input.publish();
         Ok(())
     }
@@ -186,7 +203,7 @@ mod tests {
     #[test]
     fn latest_write_wins() {
         let shared: ReferenceShared = Arc::new(Mutex::new(None));
-        let (session, mut out) = channel(2, 2);
+        let (session, mut out) = channel(2, 2, Arc::default());
         *shared.lock().unwrap() = Some(session);
         let w = ReferenceWriter::new(shared);
         w.write(&[1.0, 2.0]).unwrap();
