@@ -286,6 +286,7 @@ impl Runtime {
             tr.stop();
         }
         if !tr.in_force() {
+            tr.publish_idle(t, &self.x, &self.reference);
             return;
         }
         let (first, dt, horizon) = (

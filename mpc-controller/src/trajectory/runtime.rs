@@ -205,8 +205,12 @@ impl TrajectoryRuntime {
         r.points.copy_from(&self.slots.output_buffer().points);
         // Joints the trajectory does not name hold their reference at its start.
         r.points.fill_absent(&self.start_q);
+        for j in (0..self.n).filter(|&j| !r.points.present[j]) {
+            self.start_v[j] = 0.0;
+        }
         if !waits && !self.from_desired {
-            for j in 0..self.n {
+            // (the joints not named stay at rest at their reference)
+            for j in (0..self.n).filter(|&j| r.points.present[j]) {
                 self.start_q[j] = x[2 * j];
                 self.start_v[j] = x[2 * j + 1];
             }
@@ -286,6 +290,27 @@ impl TrajectoryRuntime {
         }
     }
 
+    /// Publishes the feedback of a cycle without a trajectory in force: the reference's
+    /// first stage as the desired state.
+    pub(crate) fn publish_idle(&mut self, t_now: f64, x: &[f64], reference: &[f64]) {
+        let fb = self.feedback_tx.input_buffer_mut();
+        fb.time = t_now;
+        fb.active = None;
+        fb.queued = None;
+        fb.holding = false;
+        fb.time_from_start = 0.0;
+        fb.last_outcome = self.last_outcome;
+        for j in 0..self.n {
+            let d = Sample {
+                q: reference[2 * j],
+                v: reference[2 * j + 1],
+                a: 0.0,
+            };
+            fill_joint(fb, j, d, x);
+        }
+        self.feedback_tx.publish();
+    }
+
     fn publish_feedback(&mut self, t_now: f64, x: &[f64]) {
         let a = &self.active;
         let fb = self.feedback_tx.input_buffer_mut();
@@ -296,15 +321,7 @@ impl TrajectoryRuntime {
         fb.time_from_start = t_now - a.start;
         fb.last_outcome = self.last_outcome;
         for j in 0..self.n {
-            let d = a.sample(t_now, j, self.method);
-            let (q, v) = (x[2 * j], x[2 * j + 1]);
-            fb.desired_positions[j] = d.q;
-            fb.desired_velocities[j] = d.v;
-            fb.desired_accelerations[j] = d.a;
-            fb.actual_positions[j] = q;
-            fb.actual_velocities[j] = v;
-            fb.error_positions[j] = d.q - q;
-            fb.error_velocities[j] = d.v - v;
+            fill_joint(fb, j, a.sample(t_now, j, self.method), x);
         }
         self.feedback_tx.publish();
     }
@@ -314,4 +331,16 @@ impl TrajectoryRuntime {
 enum Which {
     Active,
     Queued,
+}
+
+/// Joint `j`'s desired, actual and error values.
+fn fill_joint(fb: &mut TrajectoryFeedback, j: usize, d: Sample, x: &[f64]) {
+    let (q, v) = (x[2 * j], x[2 * j + 1]);
+    fb.desired_positions[j] = d.q;
+    fb.desired_velocities[j] = d.v;
+    fb.desired_accelerations[j] = d.a;
+    fb.actual_positions[j] = q;
+    fb.actual_velocities[j] = v;
+    fb.error_positions[j] = d.q - q;
+    fb.error_velocities[j] = d.v - v;
 }
