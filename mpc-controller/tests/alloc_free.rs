@@ -1,6 +1,7 @@
 //! Real-time proof: 1,000 `update()` calls while another thread writes references (good and
 //! bad), retunes Q/R/S (good and bad) and reads diagnostics — zero heap allocations and zero
-//! deallocations on the real-time thread inside `update()`.
+//! deallocations on the real-time thread inside `update()`; the same while another thread
+//! sets joint trajectories (now, later, bad), cancels them and reads their feedback.
 //!
 //! `allocation_counter` is this test binary's global allocator. It counts per thread, inside
 //! `measure(..)` only, and the control thread measures only around each `update()` call, so
@@ -397,5 +398,152 @@ fn real_stack_allocates_nothing(extra: &[(&str, ParamValue)]) {
                 );
             }
         }
+    }
+}
+
+/// A planner-like trajectory of `points` waypoints with velocities and accelerations for the
+/// RRBot's two joints, starting at `start` (0 = now).
+fn planned(points: usize, amplitude: f64, start: Duration) -> mpc_controller::JointTrajectory {
+    use mpc_controller::trajectory::TrajectoryPoint;
+    let pts = (1..=points)
+        .map(|k| {
+            let s = k as f64 / points as f64;
+            let (q, v, a) = if k == points {
+                (amplitude, 0.0, 0.0)
+            } else {
+                (amplitude * s, amplitude, 0.0)
+            };
+            TrajectoryPoint {
+                positions: vec![q, -q],
+                velocities: vec![v, -v],
+                accelerations: vec![a, -a],
+                time_from_start: Duration::from_millis(20 * k as u64),
+            }
+        })
+        .collect();
+    mpc_controller::JointTrajectory {
+        joint_names: vec!["joint2".into(), "joint1".into()],
+        points: pts,
+        start_time: start,
+    }
+}
+
+/// 1,000 cycles while another thread sets trajectories (now, later, partial, bad), cancels
+/// and reads the feedback: `update()` samples, replaces, promotes, checks tolerances and
+/// publishes without allocating or freeing. Returns how many distinct trajectories were in
+/// force.
+fn trajectory_hammer(c: &mut MpcController) -> (AllocationInfo, usize) {
+    use mpc_controller::trajectory::{JointTolerance, TrajectoryTolerances};
+    c.on_activate(&[0.0; 4], None).unwrap();
+    let handle = c.trajectory_handle();
+    let reader = handle.clone();
+    let stop = Arc::new(AtomicBool::new(false));
+    let stop2 = stop.clone();
+    let busy = std::thread::spawn(move || {
+        let tolerances = TrajectoryTolerances {
+            path: vec![JointTolerance {
+                name: "joint1".into(),
+                position: 10.0,
+                ..Default::default()
+            }],
+            goal: vec![JointTolerance {
+                name: "joint2".into(),
+                position: 1e-3,
+                velocity: 1e-2,
+                ..Default::default()
+            }],
+            goal_time: Duration::from_millis(50),
+        };
+        let mut i = 0u64;
+        while !stop2.load(Ordering::Relaxed) {
+            let amplitude = 0.05 * (1 + i % 5) as f64;
+            if i % 3 == 0 {
+                // a later start (the controller's clock: the cycle index in ms); it waits
+                let now = reader.with_feedback(|f| f.time).unwrap_or(0.0);
+                let later = Duration::from_secs_f64(now + 0.05);
+                let _ = handle.set_trajectory(&planned(4, -amplitude, later));
+            } else {
+                let now = planned(8, amplitude, Duration::ZERO);
+                let _ = handle.set_trajectory_with_tolerances(&now, &tolerances);
+            }
+            if i % 7 == 0 {
+                handle.cancel().unwrap();
+            }
+            let mut bad = planned(3, amplitude, Duration::ZERO);
+            bad.points[1].positions[0] = f64::NAN;
+            assert!(handle.set_trajectory(&bad).is_err());
+            i += 1;
+            std::thread::sleep(Duration::from_micros(300));
+        }
+    });
+    let mut seen = std::collections::BTreeSet::new();
+    let mut waited = false;
+    let mut u = [0.0; 2];
+    let mut x = [0.0; 4];
+    let mut in_update = AllocationInfo::default();
+    for k in 0..1000u64 {
+        let mut r = ReturnType::Error;
+        in_update += measure(|| {
+            r = c.update(
+                Duration::from_millis(k),
+                Duration::from_millis(1),
+                LoanedInterfaces {
+                    state: &x,
+                    command: &mut u,
+                },
+            )
+        });
+        assert_eq!(r, ReturnType::Ok);
+        // the model itself as the plant, at 1 ms
+        for j in 0..2 {
+            x[2 * j] += 0.001 * x[2 * j + 1] + 0.5e-6 * u[j];
+            x[2 * j + 1] += 0.001 * u[j];
+        }
+        if let Some((active, waiting)) = active_and_waiting(c) {
+            seen.extend(active);
+            waited |= waiting;
+        }
+        std::thread::sleep(Duration::from_micros(100));
+    }
+    stop.store(true, Ordering::Relaxed);
+    busy.join().unwrap();
+    assert!(waited, "a trajectory with a later start waited in some cycle");
+    (in_update, seen.len())
+}
+
+/// The trajectory in force and whether one waits (read outside the counted window).
+fn active_and_waiting(c: &MpcController) -> Option<(Option<u64>, bool)> {
+    c.trajectory_handle()
+        .with_feedback(|f| (f.active.map(|id| id.0), f.queued.is_some()))
+}
+
+#[test]
+fn a_thousand_cycles_sampling_and_replacing_trajectories_allocate_nothing() {
+    // the mock solver, and every built-in solver on the real stack, at 1 kHz
+    let (mut c, _) = mock_controller(RRBOT_YAML);
+    c.on_configure().unwrap();
+    c.set_expected_period(Duration::from_millis(1)).unwrap();
+    let (info, trajectories) = trajectory_hammer(&mut c);
+    println!("mock: {:?} allocations/frees, {trajectories} trajectories in force", allocs_frees(info));
+    assert!(trajectories > 5, "{trajectories} trajectories taken");
+    assert_eq!(allocs_frees(info), (0, 0), "mock: (allocations, frees) inside update()");
+    for name in BackendRegistry::builtin().names() {
+        let mut c = MpcController::new();
+        c.on_init().unwrap();
+        c.load_parameters_yaml(RRBOT_YAML, None).unwrap();
+        c.set_parameter("solver", ParamValue::String(name.to_string()))
+            .unwrap();
+        c.set_solver_builder(Box::new(
+            |m: Arc<dyn ModelBase>, cfg: &MpcConfig| -> Result<Box<dyn MpcSolver>, ControllerError> {
+                Ok(Box::new(PauseCountingInSolve(DefaultSolverBuilder.build(m, cfg)?)))
+            },
+        ))
+        .unwrap();
+        c.on_configure().unwrap();
+        c.set_expected_period(Duration::from_millis(1)).unwrap();
+        let (info, trajectories) = trajectory_hammer(&mut c);
+        println!("{name}: {:?} allocations/frees in update(), {trajectories} trajectories in force", allocs_frees(info));
+        assert!(trajectories > 5, "{name}: {trajectories}");
+        assert_eq!(allocs_frees(info), (0, 0), "{name}: (allocations, frees) inside update()");
     }
 }
