@@ -948,9 +948,12 @@ impl MpcController {
     /// - A solve that fails: the fallback command is written and flagged; this is `Ok` (it is
     ///   an expected, handled condition).
     ///
-    /// `time` and `period` are accepted for ros2_control compatibility; the deadline is the
-    /// expected period ([`set_expected_period`](Self::set_expected_period), default `dt`),
-    /// compared with this call's own compute time.
+    /// `time` is the clock of joint trajectories (their start times, the sampling of the
+    /// prediction grid at `time + T + k·dt`; module [`trajectory`](crate::trajectory)); it
+    /// should increase by the period from cycle to cycle. `period` is accepted for
+    /// ros2_control compatibility; the deadline is the expected period
+    /// ([`set_expected_period`](Self::set_expected_period), default `dt`), compared with this
+    /// call's own compute time.
     pub fn try_update(
         &mut self,
         time: Duration,

@@ -85,6 +85,7 @@
 //! | control (RT) thread | owns the `MpcController`; `update()` every cycle | — |
 //! | any thread | [`ReferenceWriter::write`] | validated on the writer's thread, then a wait-free triple buffer; `update()` takes the latest at the start of its cycle |
 //! | any thread | [`ParameterHandle::set`] (Q/R/S live) | validated, Hessian / DARE rebuilt by the solver's [`WeightTuner`](mpc_traits::mpc::WeightTuner) on the caller's thread into a preallocated slot of a triple buffer; `update()` applies it with `MpcSolver::apply_weights` (a copy) before the next solve |
+//! | any thread | [`TrajectoryHandle`] (set, cancel, feedback) | validated and copied into a preallocated slot on the caller's thread, then a wait-free triple buffer; `update()` samples the trajectory onto the prediction grid, checks its tolerances and publishes its feedback into another ([`trajectory`] module) |
 //! | any thread | [`DiagnosticsReader`] | `update()` copies its diagnostics into a triple buffer; the reader takes the latest |
 //! | lifecycle caller | `on_*` transitions | non-real-time; installs / removes the buffers |
 //!

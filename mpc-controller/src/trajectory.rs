@@ -99,8 +99,8 @@ mod points;
 pub(crate) mod runtime;
 pub mod spline;
 
-pub(crate) use channel::{channel, TrajectoryShared};
 pub use channel::TrajectoryHandle;
+pub(crate) use channel::{channel, TrajectoryShared};
 pub use message::{
     JointTolerance, JointTrajectory, PointField, TrajectoryError, TrajectoryErrorCode,
     TrajectoryPoint, TrajectoryTolerances,

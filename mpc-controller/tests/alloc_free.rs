@@ -507,7 +507,10 @@ fn trajectory_hammer(c: &mut MpcController) -> (AllocationInfo, usize) {
     }
     stop.store(true, Ordering::Relaxed);
     busy.join().unwrap();
-    assert!(waited, "a trajectory with a later start waited in some cycle");
+    assert!(
+        waited,
+        "a trajectory with a later start waited in some cycle"
+    );
     (in_update, seen.len())
 }
 
@@ -524,9 +527,16 @@ fn a_thousand_cycles_sampling_and_replacing_trajectories_allocate_nothing() {
     c.on_configure().unwrap();
     c.set_expected_period(Duration::from_millis(1)).unwrap();
     let (info, trajectories) = trajectory_hammer(&mut c);
-    println!("mock: {:?} allocations/frees, {trajectories} trajectories in force", allocs_frees(info));
+    println!(
+        "mock: {:?} allocations/frees, {trajectories} trajectories in force",
+        allocs_frees(info)
+    );
     assert!(trajectories > 5, "{trajectories} trajectories taken");
-    assert_eq!(allocs_frees(info), (0, 0), "mock: (allocations, frees) inside update()");
+    assert_eq!(
+        allocs_frees(info),
+        (0, 0),
+        "mock: (allocations, frees) inside update()"
+    );
     for name in BackendRegistry::builtin().names() {
         let mut c = MpcController::new();
         c.on_init().unwrap();
@@ -534,16 +544,27 @@ fn a_thousand_cycles_sampling_and_replacing_trajectories_allocate_nothing() {
         c.set_parameter("solver", ParamValue::String(name.to_string()))
             .unwrap();
         c.set_solver_builder(Box::new(
-            |m: Arc<dyn ModelBase>, cfg: &MpcConfig| -> Result<Box<dyn MpcSolver>, ControllerError> {
-                Ok(Box::new(PauseCountingInSolve(DefaultSolverBuilder.build(m, cfg)?)))
+            |m: Arc<dyn ModelBase>,
+             cfg: &MpcConfig|
+             -> Result<Box<dyn MpcSolver>, ControllerError> {
+                Ok(Box::new(PauseCountingInSolve(
+                    DefaultSolverBuilder.build(m, cfg)?,
+                )))
             },
         ))
         .unwrap();
         c.on_configure().unwrap();
         c.set_expected_period(Duration::from_millis(1)).unwrap();
         let (info, trajectories) = trajectory_hammer(&mut c);
-        println!("{name}: {:?} allocations/frees in update(), {trajectories} trajectories in force", allocs_frees(info));
+        println!(
+            "{name}: {:?} allocations/frees in update(), {trajectories} trajectories in force",
+            allocs_frees(info)
+        );
         assert!(trajectories > 5, "{name}: {trajectories}");
-        assert_eq!(allocs_frees(info), (0, 0), "{name}: (allocations, frees) inside update()");
+        assert_eq!(
+            allocs_frees(info),
+            (0, 0),
+            "{name}: (allocations, frees) inside update()"
+        );
     }
 }

@@ -53,7 +53,12 @@ fn active(extra: &[(&str, ParamValue)]) -> (MpcController, TrajectoryHandle) {
 }
 
 /// One cycle at `time` with the measured state `x`; the feedback after it.
-fn cycle(c: &mut MpcController, h: &TrajectoryHandle, time: f64, x: &[f64; 4]) -> TrajectoryFeedback {
+fn cycle(
+    c: &mut MpcController,
+    h: &TrajectoryHandle,
+    time: f64,
+    x: &[f64; 4],
+) -> TrajectoryFeedback {
     let mut u = [0.0; 2];
     let io = LoanedInterfaces {
         state: x,
@@ -66,7 +71,12 @@ fn cycle(c: &mut MpcController, h: &TrajectoryHandle, time: f64, x: &[f64; 4]) -
 #[test]
 fn refusals_name_the_point_and_the_field_with_the_result_code() {
     let (c, h) = active(&[]);
-    let good = || traj(vec![pt(1.0, None, None, 1.0), pt(2.0, Some(0.0), None, 2.0)], 0.0);
+    let good = || {
+        traj(
+            vec![pt(1.0, None, None, 1.0), pt(2.0, Some(0.0), None, 2.0)],
+            0.0,
+        )
+    };
     let check = |t: JointTrajectory, code: TrajectoryErrorCode, text: &str| {
         let e = h.set_trajectory(&t).unwrap_err();
         assert_eq!(e.error_code(), code, "{e}");
@@ -75,57 +85,126 @@ fn refusals_name_the_point_and_the_field_with_the_result_code() {
     };
     let mut t = good();
     t.joint_names[1] = "elbow".into();
-    check(t, TrajectoryErrorCode::InvalidJoints, "joint_names[1] `elbow` is not one of the controller's joints (joint1, joint2)");
+    check(
+        t,
+        TrajectoryErrorCode::InvalidJoints,
+        "joint_names[1] `elbow` is not one of the controller's joints (joint1, joint2)",
+    );
     let mut t = good();
     t.joint_names[1] = "joint1".into();
-    check(t, TrajectoryErrorCode::InvalidJoints, "joint_names[1] `joint1` is listed twice");
+    check(
+        t,
+        TrajectoryErrorCode::InvalidJoints,
+        "joint_names[1] `joint1` is listed twice",
+    );
     let mut t = good();
     t.joint_names.pop();
     for p in &mut t.points {
         p.positions.pop();
         p.velocities.truncate(1);
     }
-    check(t, TrajectoryErrorCode::InvalidJoints, "joints joint2 are missing");
+    check(
+        t,
+        TrajectoryErrorCode::InvalidJoints,
+        "joints joint2 are missing",
+    );
     let mut t = good();
     t.joint_names.clear();
-    check(t, TrajectoryErrorCode::InvalidJoints, "joint_names is empty");
-    check(traj(vec![], 0.0), TrajectoryErrorCode::InvalidGoal, "no points");
+    check(
+        t,
+        TrajectoryErrorCode::InvalidJoints,
+        "joint_names is empty",
+    );
+    check(
+        traj(vec![], 0.0),
+        TrajectoryErrorCode::InvalidGoal,
+        "no points",
+    );
     let mut t = good();
     t.points[1].positions.push(0.0);
-    let e = check(t, TrajectoryErrorCode::InvalidGoal, "points[1].positions has 3 values, expected 2");
-    assert!(matches!(e, TrajectoryError::WrongLength { point: 1, field: PointField::Positions, .. }));
+    let e = check(
+        t,
+        TrajectoryErrorCode::InvalidGoal,
+        "points[1].positions has 3 values, expected 2",
+    );
+    assert!(matches!(
+        e,
+        TrajectoryError::WrongLength {
+            point: 1,
+            field: PointField::Positions,
+            ..
+        }
+    ));
     let mut t = good();
     t.points[0].velocities = vec![1.0];
-    check(t, TrajectoryErrorCode::InvalidGoal, "points[0].velocities has 1 values, expected 2 (one per joint name, or none)");
+    check(
+        t,
+        TrajectoryErrorCode::InvalidGoal,
+        "points[0].velocities has 1 values, expected 2 (one per joint name, or none)",
+    );
     let mut t = good();
     t.points[1].velocities[1] = f64::NAN;
-    check(t, TrajectoryErrorCode::InvalidGoal, "points[1].velocities[1] (joint `joint2`) is not finite (NaN)");
+    check(
+        t,
+        TrajectoryErrorCode::InvalidGoal,
+        "points[1].velocities[1] (joint `joint2`) is not finite (NaN)",
+    );
     let mut t = good();
     t.points[0].positions[0] = f64::INFINITY;
-    check(t, TrajectoryErrorCode::InvalidGoal, "points[0].positions[0] (joint `joint1`) is not finite (inf)");
+    check(
+        t,
+        TrajectoryErrorCode::InvalidGoal,
+        "points[0].positions[0] (joint `joint1`) is not finite (inf)",
+    );
     let mut t = good();
     t.points[1].time_from_start = secs(1.0);
-    check(t, TrajectoryErrorCode::InvalidGoal, "points[1].time_from_start (1s) is not after points[0].time_from_start (1s)");
+    check(
+        t,
+        TrajectoryErrorCode::InvalidGoal,
+        "points[1].time_from_start (1s) is not after points[0].time_from_start (1s)",
+    );
     let mut t = good();
     t.points[0].accelerations = vec![0.0, 0.0];
-    check(t, TrajectoryErrorCode::InvalidGoal, "points[0] gives accelerations without velocities");
+    check(
+        t,
+        TrajectoryErrorCode::InvalidGoal,
+        "points[0] gives accelerations without velocities",
+    );
     let mut t = good();
     t.points[1].velocities[0] = 0.1;
-    check(t, TrajectoryErrorCode::InvalidGoal, "the last point's velocity of joint `joint1` is 0.1");
+    check(
+        t,
+        TrajectoryErrorCode::InvalidGoal,
+        "the last point's velocity of joint `joint1` is 0.1",
+    );
     let tol = TrajectoryTolerances {
-        path: vec![JointTolerance { name: "joint2".into(), position: -2.0, ..Default::default() }],
+        path: vec![JointTolerance {
+            name: "joint2".into(),
+            position: -2.0,
+            ..Default::default()
+        }],
         ..Default::default()
     };
     let e = h.set_trajectory_with_tolerances(&good(), &tol).unwrap_err();
     assert!(e.to_string().contains("path_tolerance[0].position"), "{e}");
     let tol = TrajectoryTolerances {
-        goal: vec![JointTolerance { name: "wrist".into(), ..Default::default() }],
+        goal: vec![JointTolerance {
+            name: "wrist".into(),
+            ..Default::default()
+        }],
         ..Default::default()
     };
     let e = h.set_trajectory_with_tolerances(&good(), &tol).unwrap_err();
     assert!(e.to_string().contains("goal_tolerance[0].name"), "{e}");
-    let long = traj((1..=257).map(|k| pt(0.0, None, None, k as f64)).collect(), 0.0);
-    check(long, TrajectoryErrorCode::InvalidGoal, "257 points, but trajectory_max_points is 256");
+    let long = traj(
+        (1..=257).map(|k| pt(0.0, None, None, k as f64)).collect(),
+        0.0,
+    );
+    check(
+        long,
+        TrajectoryErrorCode::InvalidGoal,
+        "257 points, but trajectory_max_points is 256",
+    );
     // Nothing was taken: the hold of the activation state stays.
     assert_eq!(c.reference().unwrap(), &[0.0; 4]);
 }
@@ -134,14 +213,26 @@ fn refusals_name_the_point_and_the_field_with_the_result_code() {
 fn a_trajectory_that_ended_before_the_controllers_time_is_an_old_header_timestamp() {
     let (mut c, h) = active(&[]);
     cycle_untracked(&mut c, 10.0);
-    let e = h.set_trajectory(&traj(vec![pt(1.0, None, None, 1.0)], 5.0)).unwrap_err();
-    assert_eq!(e.error_code(), TrajectoryErrorCode::OldHeaderTimestamp, "{e}");
+    let e = h
+        .set_trajectory(&traj(vec![pt(1.0, None, None, 1.0)], 5.0))
+        .unwrap_err();
+    assert_eq!(
+        e.error_code(),
+        TrajectoryErrorCode::OldHeaderTimestamp,
+        "{e}"
+    );
     // ending later is accepted (it started in the past: it is sampled where it is now)
-    h.set_trajectory(&traj(vec![pt(1.0, None, None, 1.0), pt(2.0, None, None, 7.0)], 5.0))
-        .unwrap();
+    h.set_trajectory(&traj(
+        vec![pt(1.0, None, None, 1.0), pt(2.0, None, None, 7.0)],
+        5.0,
+    ))
+    .unwrap();
     let fb = cycle(&mut c, &h, 10.5, &[0.0; 4]);
     // 5.5 s into the segment 1 s → 7 s from 1 to 2
-    assert!((fb.desired_positions[0] - (1.0 + 4.5 / 6.0)).abs() < EPS, "{fb:?}");
+    assert!(
+        (fb.desired_positions[0] - (1.0 + 4.5 / 6.0)).abs() < EPS,
+        "{fb:?}"
+    );
 }
 
 fn cycle_untracked(c: &mut MpcController, time: f64) {
@@ -160,7 +251,11 @@ fn positions_only_are_linear_as_in_joint_trajectory_controller() {
     let (mut c, h) = active(&[]);
     let t0 = 100.0;
     h.set_trajectory(&traj(
-        vec![pt(1.0, None, None, 1.0), pt(2.0, None, None, 2.0), pt(3.0, None, None, 3.0)],
+        vec![
+            pt(1.0, None, None, 1.0),
+            pt(2.0, None, None, 2.0),
+            pt(3.0, None, None, 3.0),
+        ],
         0.0,
     ))
     .unwrap();
@@ -176,7 +271,10 @@ fn positions_only_are_linear_as_in_joint_trajectory_controller() {
     ] {
         let fb = cycle(&mut c, &h, t0 + dt, &[0.0; 4]);
         assert!((fb.desired_positions[0] - q).abs() < EPS, "at {dt}: {fb:?}");
-        assert!((fb.desired_velocities[1] - v).abs() < EPS, "at {dt}: {fb:?}");
+        assert!(
+            (fb.desired_velocities[1] - v).abs() < EPS,
+            "at {dt}: {fb:?}"
+        );
         assert!((fb.time_from_start - dt).abs() < 1e-9);
     }
 }
@@ -187,11 +285,23 @@ fn positions_only_are_linear_as_in_joint_trajectory_controller() {
 fn interpolation_none_steps_to_the_next_point_as_in_joint_trajectory_controller() {
     let (mut c, h) = active(&[("interpolation_method", ParamValue::String("none".into()))]);
     h.set_trajectory(&traj(
-        vec![pt(1.0, None, None, 1.0), pt(2.0, None, None, 2.0), pt(3.0, None, None, 3.0)],
+        vec![
+            pt(1.0, None, None, 1.0),
+            pt(2.0, None, None, 2.0),
+            pt(3.0, None, None, 3.0),
+        ],
         0.0,
     ))
     .unwrap();
-    for (dt, q) in [(0.0, 0.0), (0.5, 0.0), (1.0, 2.0), (1.5, 2.0), (2.5, 3.0), (3.0, 3.0), (3.125, 3.0)] {
+    for (dt, q) in [
+        (0.0, 0.0),
+        (0.5, 0.0),
+        (1.0, 2.0),
+        (1.5, 2.0),
+        (2.5, 3.0),
+        (3.0, 3.0),
+        (3.125, 3.0),
+    ] {
         let fb = cycle(&mut c, &h, dt, &[0.0; 4]);
         assert!((fb.desired_positions[0] - q).abs() < EPS, "at {dt}: {fb:?}");
     }
@@ -219,7 +329,12 @@ fn the_prediction_grid_gets_the_samples_in_the_controllers_joint_order() {
         let s = 0.01 + 0.01 * k as f64;
         let want = [s, 1.0, 2.0 * s, 2.0];
         for i in 0..4 {
-            assert!((r[4 * k + i] - want[i]).abs() < EPS, "stage {k} state {i}: {} vs {}", r[4 * k + i], want[i]);
+            assert!(
+                (r[4 * k + i] - want[i]).abs() < EPS,
+                "stage {k} state {i}: {} vs {}",
+                r[4 * k + i],
+                want[i]
+            );
         }
     }
 }
@@ -229,23 +344,36 @@ fn the_prediction_grid_gets_the_samples_in_the_controllers_joint_order() {
 #[test]
 fn the_first_segment_starts_from_the_measured_state() {
     let (mut c, h) = active(&[]);
-    h.set_trajectory(&traj(vec![pt(1.0, Some(0.5), None, 1.0), pt(1.5, Some(0.0), None, 2.0)], 0.0))
-        .unwrap();
+    h.set_trajectory(&traj(
+        vec![pt(1.0, Some(0.5), None, 1.0), pt(1.5, Some(0.0), None, 2.0)],
+        0.0,
+    ))
+    .unwrap();
     let x = [0.2, 0.3, 0.2, 0.3];
     let fb = cycle(&mut c, &h, 0.0, &x);
-    assert!((fb.desired_positions[0] - 0.2).abs() < EPS && (fb.desired_velocities[0] - 0.3).abs() < EPS);
+    assert!(
+        (fb.desired_positions[0] - 0.2).abs() < EPS && (fb.desired_velocities[0] - 0.3).abs() < EPS
+    );
     let fb = cycle(&mut c, &h, 1.0, &x);
-    assert!((fb.desired_positions[0] - 1.0).abs() < EPS && (fb.desired_velocities[0] - 0.5).abs() < EPS);
-    assert!((fb.error_positions[0] - 0.8).abs() < EPS && (fb.actual_velocities[1] - 0.3).abs() < EPS);
+    assert!(
+        (fb.desired_positions[0] - 1.0).abs() < EPS && (fb.desired_velocities[0] - 0.5).abs() < EPS
+    );
+    assert!(
+        (fb.error_positions[0] - 0.8).abs() < EPS && (fb.actual_velocities[1] - 0.3).abs() < EPS
+    );
 }
 
 /// With interpolate_from_desired_state the segment starts from the reference in force.
 #[test]
 fn interpolate_from_desired_state_starts_from_the_reference() {
     let (mut c, h) = active(&[("interpolate_from_desired_state", ParamValue::Bool(true))]);
-    h.set_trajectory(&traj(vec![pt(1.0, None, None, 1.0)], 0.0)).unwrap();
+    h.set_trajectory(&traj(vec![pt(1.0, None, None, 1.0)], 0.0))
+        .unwrap();
     let fb = cycle(&mut c, &h, 0.0, &[0.7, 0.0, 0.7, 0.0]);
-    assert!(fb.desired_positions[0].abs() < EPS, "the activation's hold (0), not the measured 0.7: {fb:?}");
+    assert!(
+        fb.desired_positions[0].abs() < EPS,
+        "the activation's hold (0), not the measured 0.7: {fb:?}"
+    );
 }
 
 #[test]
@@ -260,7 +388,10 @@ fn partial_goals_hold_the_other_joints_reference() {
         }],
         start_time: Duration::ZERO,
     };
-    assert_eq!(h.set_trajectory(&partial).unwrap_err().error_code(), TrajectoryErrorCode::InvalidJoints);
+    assert_eq!(
+        h.set_trajectory(&partial).unwrap_err().error_code(),
+        TrajectoryErrorCode::InvalidJoints
+    );
     drop(c);
     let (mut c, h) = active(&[("allow_partial_joints_goal", ParamValue::Bool(true))]);
     c.reference_writer().write(&[0.4, 0.0, -0.2, 0.0]).unwrap();
@@ -268,7 +399,10 @@ fn partial_goals_hold_the_other_joints_reference() {
     h.set_trajectory(&partial).unwrap();
     for t in [0.01, 0.5, 2.0] {
         let fb = cycle(&mut c, &h, t, &[0.0; 4]);
-        assert!((fb.desired_positions[0] - 0.4).abs() < EPS, "joint1 holds its reference: {fb:?}");
+        assert!(
+            (fb.desired_positions[0] - 0.4).abs() < EPS,
+            "joint1 holds its reference: {fb:?}"
+        );
     }
     let fb = h.feedback().unwrap();
     assert!((fb.desired_positions[1] - 1.0).abs() < EPS);
@@ -279,21 +413,33 @@ fn partial_goals_hold_the_other_joints_reference() {
 #[test]
 fn a_new_trajectory_replaces_the_remainder_from_its_start_time() {
     let (mut c, h) = active(&[]);
-    let first = h.set_trajectory(&traj(vec![pt(1.0, None, None, 1.0), pt(2.0, None, None, 2.0)], 0.0)).unwrap();
+    let first = h
+        .set_trajectory(&traj(
+            vec![pt(1.0, None, None, 1.0), pt(2.0, None, None, 2.0)],
+            0.0,
+        ))
+        .unwrap();
     cycle(&mut c, &h, 10.0, &[0.0; 4]);
     // starts at 10.5 s (the first is at 0.5 then), its first point 0 at 11.5 s
-    let second = h.set_trajectory(&traj(vec![pt(0.0, None, None, 1.0)], 10.5)).unwrap();
+    let second = h
+        .set_trajectory(&traj(vec![pt(0.0, None, None, 1.0)], 10.5))
+        .unwrap();
     let fb = cycle(&mut c, &h, 10.2, &[0.0; 4]);
     assert_eq!((fb.active, fb.queued), (Some(first), Some(second)));
     assert!((fb.desired_positions[0] - 0.2).abs() < EPS, "{fb:?}");
     // the grid at 10.21 … 10.30 is still the first one's
     assert!((c.reference().unwrap()[36] - 0.3).abs() < EPS);
-    let e = h.set_trajectory(&traj(vec![pt(0.0, None, None, 1.0)], 10.8)).unwrap_err();
+    let e = h
+        .set_trajectory(&traj(vec![pt(0.0, None, None, 1.0)], 10.8))
+        .unwrap_err();
     assert!(matches!(e, TrajectoryError::QueueFull { .. }), "{e}");
     let fb = cycle(&mut c, &h, 10.45, &[0.0; 4]);
     // stages at 10.46 … 10.55: from 10.5 the second, from the first's 0.5 towards 0
     let r = c.reference().unwrap();
-    assert!((r[0] - 0.46).abs() < EPS && (r[4 * 3] - 0.49).abs() < EPS, "{r:?}");
+    assert!(
+        (r[0] - 0.46).abs() < EPS && (r[4 * 3] - 0.49).abs() < EPS,
+        "{r:?}"
+    );
     assert!((r[4 * 5] - 0.5 * (1.0 - 0.01)).abs() < EPS, "{r:?}");
     assert_eq!(fb.active, Some(first));
     let fb = cycle(&mut c, &h, 11.0, &[0.0; 4]);
@@ -301,7 +447,9 @@ fn a_new_trajectory_replaces_the_remainder_from_its_start_time() {
     assert_eq!(fb.last_outcome, Some((first, TrajectoryOutcome::Replaced)));
     assert!((fb.desired_positions[0] - 0.25).abs() < EPS, "{fb:?}");
     // starting now replaces at once
-    let third = h.set_trajectory(&traj(vec![pt(1.0, None, None, 1.0)], 0.0)).unwrap();
+    let third = h
+        .set_trajectory(&traj(vec![pt(1.0, None, None, 1.0)], 0.0))
+        .unwrap();
     let fb = cycle(&mut c, &h, 11.1, &[0.3, 0.0, 0.3, 0.0]);
     assert_eq!(fb.active, Some(third));
     assert_eq!(fb.last_outcome, Some((second, TrajectoryOutcome::Replaced)));
@@ -311,20 +459,28 @@ fn a_new_trajectory_replaces_the_remainder_from_its_start_time() {
 #[test]
 fn a_later_start_before_the_previous_trajectory_was_taken_is_busy() {
     let (mut c, h) = active(&[]);
-    h.set_trajectory(&traj(vec![pt(1.0, None, None, 1.0)], 0.0)).unwrap();
-    let e = h.set_trajectory(&traj(vec![pt(1.0, None, None, 1.0)], 5.0)).unwrap_err();
+    h.set_trajectory(&traj(vec![pt(1.0, None, None, 1.0)], 0.0))
+        .unwrap();
+    let e = h
+        .set_trajectory(&traj(vec![pt(1.0, None, None, 1.0)], 5.0))
+        .unwrap_err();
     assert_eq!(e, TrajectoryError::Busy);
     // one starting now replaces it whole: accepted
-    let id = h.set_trajectory(&traj(vec![pt(0.5, None, None, 1.0)], 0.0)).unwrap();
+    let id = h
+        .set_trajectory(&traj(vec![pt(0.5, None, None, 1.0)], 0.0))
+        .unwrap();
     let fb = cycle(&mut c, &h, 1.0, &[0.0; 4]);
     assert_eq!(fb.active, Some(id));
-    h.set_trajectory(&traj(vec![pt(1.0, None, None, 1.0)], 5.0)).unwrap();
+    h.set_trajectory(&traj(vec![pt(1.0, None, None, 1.0)], 5.0))
+        .unwrap();
 }
 
 #[test]
 fn cancel_holds_the_measured_positions() {
     let (mut c, h) = active(&[]);
-    let id = h.set_trajectory(&traj(vec![pt(1.0, None, None, 1.0)], 0.0)).unwrap();
+    let id = h
+        .set_trajectory(&traj(vec![pt(1.0, None, None, 1.0)], 0.0))
+        .unwrap();
     cycle(&mut c, &h, 0.0, &[0.0; 4]);
     cycle(&mut c, &h, 0.5, &[0.3, 0.6, 0.4, 0.6]);
     h.cancel().unwrap();
@@ -340,14 +496,21 @@ fn cancel_holds_the_measured_positions() {
 fn the_newer_of_a_raw_reference_and_a_trajectory_wins() {
     let (mut c, h) = active(&[]);
     let w = c.reference_writer();
-    let id = h.set_trajectory(&traj(vec![pt(1.0, None, None, 1.0)], 0.0)).unwrap();
+    let id = h
+        .set_trajectory(&traj(vec![pt(1.0, None, None, 1.0)], 0.0))
+        .unwrap();
     w.write(&[0.5, 0.0, 0.5, 0.0]).unwrap();
     cycle_untracked(&mut c, 0.0);
     assert_eq!(c.reference().unwrap(), &[0.5, 0.0, 0.5, 0.0]);
     // taken and replaced by the newer reference in the same cycle
-    assert_eq!(h.feedback().unwrap().last_outcome, Some((id, TrajectoryOutcome::Replaced)));
+    assert_eq!(
+        h.feedback().unwrap().last_outcome,
+        Some((id, TrajectoryOutcome::Replaced))
+    );
     w.write(&[0.1, 0.0, 0.1, 0.0]).unwrap();
-    let id2 = h.set_trajectory(&traj(vec![pt(1.0, None, None, 1.0)], 0.0)).unwrap();
+    let id2 = h
+        .set_trajectory(&traj(vec![pt(1.0, None, None, 1.0)], 0.0))
+        .unwrap();
     let fb = cycle(&mut c, &h, 0.1, &[0.0; 4]);
     assert_eq!(fb.active, Some(id2));
     assert!(id2 > id);
@@ -355,16 +518,27 @@ fn the_newer_of_a_raw_reference_and_a_trajectory_wins() {
     w.write(&[0.2, 0.0, 0.2, 0.0]).unwrap();
     cycle_untracked(&mut c, 0.2);
     assert_eq!(c.reference().unwrap(), &[0.2, 0.0, 0.2, 0.0]);
-    assert_eq!(h.feedback().unwrap().last_outcome, Some((id2, TrajectoryOutcome::Replaced)));
+    assert_eq!(
+        h.feedback().unwrap().last_outcome,
+        Some((id2, TrajectoryOutcome::Replaced))
+    );
 }
 
 fn tolerances(path: f64, goal: f64, goal_time: f64) -> TrajectoryTolerances {
     let each = |p: f64| {
         ["joint1", "joint2"]
-            .map(|n| JointTolerance { name: n.into(), position: p, ..Default::default() })
+            .map(|n| JointTolerance {
+                name: n.into(),
+                position: p,
+                ..Default::default()
+            })
             .to_vec()
     };
-    TrajectoryTolerances { path: each(path), goal: each(goal), goal_time: secs(goal_time) }
+    TrajectoryTolerances {
+        path: each(path),
+        goal: each(goal),
+        goal_time: secs(goal_time),
+    }
 }
 
 #[test]
@@ -372,7 +546,9 @@ fn tolerances_decide_the_outcome() {
     let line = || traj(vec![pt(1.0, None, None, 1.0)], 0.0);
     // within the path, reaching the goal: succeeded, the last point held
     let (mut c, h) = active(&[]);
-    let id = h.set_trajectory_with_tolerances(&line(), &tolerances(0.1, 0.01, 0.5)).unwrap();
+    let id = h
+        .set_trajectory_with_tolerances(&line(), &tolerances(0.1, 0.01, 0.5))
+        .unwrap();
     for (t, q) in [(0.0, 0.0), (0.5, 0.45), (0.99, 0.95)] {
         let fb = cycle(&mut c, &h, t, &[q, 1.0, q, 1.0]);
         assert_eq!((fb.active, fb.last_outcome), (Some(id), None), "at {t}");
@@ -384,24 +560,39 @@ fn tolerances_decide_the_outcome() {
     assert_eq!(c.reference().unwrap()[..4], [1.0, 0.0, 1.0, 0.0]);
     // leaving the path: violated, the measured positions held
     let (mut c, h) = active(&[]);
-    let id = h.set_trajectory_with_tolerances(&line(), &tolerances(0.1, 0.01, 0.5)).unwrap();
+    let id = h
+        .set_trajectory_with_tolerances(&line(), &tolerances(0.1, 0.01, 0.5))
+        .unwrap();
     cycle(&mut c, &h, 0.0, &[0.0; 4]);
     let fb = cycle(&mut c, &h, 0.5, &[0.45, 0.0, 0.3, 0.0]);
-    assert_eq!(fb.last_outcome, Some((id, TrajectoryOutcome::PathToleranceViolated { joint: 1 })));
-    assert_eq!(fb.last_outcome.unwrap().1.error_code(), TrajectoryErrorCode::PathToleranceViolated);
+    assert_eq!(
+        fb.last_outcome,
+        Some((id, TrajectoryOutcome::PathToleranceViolated { joint: 1 }))
+    );
+    assert_eq!(
+        fb.last_outcome.unwrap().1.error_code(),
+        TrajectoryErrorCode::PathToleranceViolated
+    );
     assert_eq!(c.reference().unwrap()[..4], [0.45, 0.0, 0.3, 0.0]);
     // short of the goal after goal_time: goal tolerance violated; before it: waiting
     let (mut c, h) = active(&[]);
-    let id = h.set_trajectory_with_tolerances(&line(), &tolerances(0.0, 0.01, 0.5)).unwrap();
+    let id = h
+        .set_trajectory_with_tolerances(&line(), &tolerances(0.0, 0.01, 0.5))
+        .unwrap();
     cycle(&mut c, &h, 0.0, &[0.0; 4]);
     let fb = cycle(&mut c, &h, 1.4, &[0.9, 0.0, 1.0, 0.0]);
     assert_eq!((fb.active, fb.last_outcome), (Some(id), None));
     let fb = cycle(&mut c, &h, 1.6, &[0.9, 0.0, 1.0, 0.0]);
-    assert_eq!(fb.last_outcome, Some((id, TrajectoryOutcome::GoalToleranceViolated { joint: 0 })));
+    assert_eq!(
+        fb.last_outcome,
+        Some((id, TrajectoryOutcome::GoalToleranceViolated { joint: 0 }))
+    );
     assert_eq!(c.reference().unwrap()[..4], [0.9, 0.0, 1.0, 0.0]);
     // -1 erases a tolerance
     let (mut c, h) = active(&[]);
-    let id = h.set_trajectory_with_tolerances(&line(), &tolerances(-1.0, -1.0, 0.0)).unwrap();
+    let id = h
+        .set_trajectory_with_tolerances(&line(), &tolerances(-1.0, -1.0, 0.0))
+        .unwrap();
     cycle(&mut c, &h, 0.0, &[0.0; 4]);
     let fb = cycle(&mut c, &h, 1.0, &[0.0; 4]);
     assert_eq!(fb.last_outcome, Some((id, TrajectoryOutcome::Succeeded)));
@@ -410,11 +601,17 @@ fn tolerances_decide_the_outcome() {
 #[test]
 fn configurations_without_joints_or_capacity_refuse_trajectories() {
     let (mut c, _) = mock_controller(RRBOT_YAML);
-    c.set_parameter("trajectory_max_points", ParamValue::Integer(0)).unwrap();
+    c.set_parameter("trajectory_max_points", ParamValue::Integer(0))
+        .unwrap();
     let h = c.trajectory_handle();
-    assert_eq!(h.set_trajectory(&traj(vec![], 0.0)).unwrap_err(), TrajectoryError::NotConfigured);
+    assert_eq!(
+        h.set_trajectory(&traj(vec![], 0.0)).unwrap_err(),
+        TrajectoryError::NotConfigured
+    );
     c.on_configure().unwrap();
-    let e = h.set_trajectory(&traj(vec![pt(1.0, None, None, 1.0)], 0.0)).unwrap_err();
+    let e = h
+        .set_trajectory(&traj(vec![pt(1.0, None, None, 1.0)], 0.0))
+        .unwrap_err();
     assert!(e.to_string().contains("trajectory_max_points is 0"), "{e}");
     assert!(h.feedback().is_none());
 }
@@ -424,7 +621,8 @@ fn a_trajectory_written_while_inactive_is_discarded_at_activation() {
     let (mut c, _) = mock_controller(RRBOT_YAML);
     c.on_configure().unwrap();
     let h = c.trajectory_handle();
-    h.set_trajectory(&traj(vec![pt(1.0, None, None, 1.0)], 0.0)).unwrap();
+    h.set_trajectory(&traj(vec![pt(1.0, None, None, 1.0)], 0.0))
+        .unwrap();
     c.on_activate(&[0.0; 4], None).unwrap();
     cycle_untracked(&mut c, 0.0);
     assert_eq!(c.reference().unwrap(), &[0.0; 4]);

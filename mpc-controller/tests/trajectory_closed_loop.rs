@@ -67,7 +67,12 @@ impl Loop {
         c.on_configure().unwrap();
         c.on_activate(&[0.0; 4], None).unwrap();
         let h = c.trajectory_handle();
-        Self { c, h, x: [0.0; 4], k: 0 }
+        Self {
+            c,
+            h,
+            x: [0.0; 4],
+            k: 0,
+        }
     }
 
     fn time(&self) -> f64 {
@@ -88,9 +93,9 @@ impl Loop {
         );
         assert_eq!(r, ReturnType::Ok);
         let fb = self.h.feedback().unwrap();
-        for j in 0..2 {
-            self.x[2 * j] += DT * self.x[2 * j + 1] + 0.5 * DT * DT * u[j];
-            self.x[2 * j + 1] += DT * u[j];
+        for (j, uj) in u.iter().enumerate() {
+            self.x[2 * j] += DT * self.x[2 * j + 1] + 0.5 * DT * DT * uj;
+            self.x[2 * j + 1] += DT * uj;
         }
         self.k += 1;
         fb
@@ -124,9 +129,8 @@ fn active_ids(feedback: &[TrajectoryFeedback]) -> Vec<Option<TrajectoryId>> {
 #[test]
 fn a_trajectory_is_tracked_replaced_from_its_start_time_held_and_cancelled() {
     let mut lp = Loop::new();
-    let a = lp
-        .h
-        .set_trajectory(&trajectory(
+    let a =
+        lp.h.set_trajectory(&trajectory(
             &[
                 (0.5, 0.1, 0.4, 0.0),
                 (1.0, 0.3, 0.4, 0.0),
@@ -138,9 +142,8 @@ fn a_trajectory_is_tracked_replaced_from_its_start_time_held_and_cancelled() {
         .unwrap();
     let mut fb = lp.run_until(1.0);
     // written at 1.0 s, starting at 1.3 s: back to 0 over 1 s
-    let b = lp
-        .h
-        .set_trajectory(&trajectory(
+    let b =
+        lp.h.set_trajectory(&trajectory(
             &[(0.5, 0.2, -0.4, 0.0), (1.0, 0.0, 0.0, 0.0)],
             1.3,
         ))
@@ -154,14 +157,22 @@ fn a_trajectory_is_tracked_replaced_from_its_start_time_held_and_cancelled() {
     println!("tracking over 2.3 s: RMS {rms:.2e} rad, peak {peak:.2e} rad");
     assert!(rms < 1e-3 && peak < 2e-3, "RMS {rms}, peak {peak}");
     // A until 1.3 s (B waiting), B from then on
-    assert!(before.iter().all(|f| f.active == Some(a) && f.queued == Some(b)));
+    assert!(before
+        .iter()
+        .all(|f| f.active == Some(a) && f.queued == Some(b)));
     assert_eq!(active_ids(&after), vec![Some(b)]);
-    assert_eq!(after[0].last_outcome, Some((a, TrajectoryOutcome::Replaced)));
+    assert_eq!(
+        after[0].last_outcome,
+        Some((a, TrajectoryOutcome::Replaced))
+    );
     // at the switch the arm was near A's path (going up), and it ends at B's last point
     assert!(q_at_switch > 0.35, "{q_at_switch}");
     // the last point held (velocity zero), B succeeded
     let held = lp.run_until(3.0);
-    assert_eq!(held.last().unwrap().last_outcome, Some((b, TrajectoryOutcome::Succeeded)));
+    assert_eq!(
+        held.last().unwrap().last_outcome,
+        Some((b, TrajectoryOutcome::Succeeded))
+    );
     for f in &held[20..] {
         for j in 0..2 {
             assert!(f.actual_positions[j].abs() < 1e-3, "{f:?}");
@@ -170,10 +181,9 @@ fn a_trajectory_is_tracked_replaced_from_its_start_time_held_and_cancelled() {
     }
 
     // a cancel mid-way holds where the arm is
-    let c = lp
-        .h
-        .set_trajectory(&trajectory(&[(1.0, 0.5, 0.0, 0.0)], 0.0))
-        .unwrap();
+    let c =
+        lp.h.set_trajectory(&trajectory(&[(1.0, 0.5, 0.0, 0.0)], 0.0))
+            .unwrap();
     lp.run_until(3.5);
     assert!(lp.x[1] > 0.3, "moving at the cancel: {:?}", lp.x);
     lp.h.cancel().unwrap();
@@ -194,7 +204,10 @@ fn a_trajectory_is_tracked_replaced_from_its_start_time_held_and_cancelled() {
         .iter()
         .map(|f| f.actual_positions[0] - q_cancel)
         .fold(0.0f64, f64::max);
-    assert!(overshoot < 0.05, "stops near the cancel point: overshoot {overshoot}");
+    assert!(
+        overshoot < 0.05,
+        "stops near the cancel point: overshoot {overshoot}"
+    );
 }
 
 /// The horizon's preview of the trajectory is what the sampling onto the grid buys: without
@@ -206,12 +219,20 @@ fn the_preview_of_the_trajectory_over_the_horizon_tracks_better_than_its_next_sa
     for preview in [true, false] {
         let mut lp = Loop::with_preview(preview);
         lp.h.set_trajectory(&trajectory(
-            &[(0.5, 0.1, 0.4, 0.0), (1.0, 0.3, 0.4, 0.0), (1.5, 0.5, 0.2, -0.4), (2.0, 0.6, 0.0, 0.0)],
+            &[
+                (0.5, 0.1, 0.4, 0.0),
+                (1.0, 0.3, 0.4, 0.0),
+                (1.5, 0.5, 0.2, -0.4),
+                (2.0, 0.6, 0.0, 0.0),
+            ],
             0.0,
         ))
         .unwrap();
         rms.push(rms_and_peak(&lp.run_until(2.0)).0);
     }
-    println!("tracking RMS with the preview {:.2e} rad, without {:.2e} rad", rms[0], rms[1]);
+    println!(
+        "tracking RMS with the preview {:.2e} rad, without {:.2e} rad",
+        rms[0], rms[1]
+    );
     assert!(rms[0] < 0.5 * rms[1], "{rms:?}");
 }

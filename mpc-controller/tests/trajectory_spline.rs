@@ -30,12 +30,23 @@ fn reference_coefficients(a: &[f64], b: &[f64], t: f64) -> Vec<f64> {
         rhs[d] = a[d];
         rhs[m + d] = b[d];
     }
-    mat.lu().solve(&rhs).expect("regular").iter().copied().collect()
+    mat.lu()
+        .solve(&rhs)
+        .expect("regular")
+        .iter()
+        .copied()
+        .collect()
 }
 
 fn evaluate(c: &[f64], s: f64) -> Sample {
-    let q = c.iter().enumerate().map(|(i, ci)| ci * s.powi(i as i32)).sum();
-    let v = (1..c.len()).map(|i| i as f64 * c[i] * s.powi(i as i32 - 1)).sum();
+    let q = c
+        .iter()
+        .enumerate()
+        .map(|(i, ci)| ci * s.powi(i as i32))
+        .sum();
+    let v = (1..c.len())
+        .map(|i| i as f64 * c[i] * s.powi(i as i32 - 1))
+        .sum();
     let a = (2..c.len())
         .map(|i| (i * (i - 1)) as f64 * c[i] * s.powi(i as i32 - 2))
         .sum();
@@ -53,12 +64,18 @@ fn knot(q: f64, v: Option<f64>, a: Option<f64>) -> Knot {
 #[test]
 fn joint_trajectory_controllers_cubic_case() {
     // x³ − 2x on [0, 2] (the segment from 1 s to 3 s)
-    let (a, b) = (knot(0.0, Some(-2.0), None), knot(4.0, Some(10.0), Some(0.0)));
+    let (a, b) = (
+        knot(0.0, Some(-2.0), None),
+        knot(4.0, Some(10.0), Some(0.0)),
+    );
     let s = interpolate(a, b, 2.0, 0.0);
     assert!(close(s.q, 0.0, 1e-12) && close(s.v, -2.0, 1e-12) && close(s.a, 0.0, 1e-12));
     let s = interpolate(a, b, 2.0, 2f64.sqrt());
     assert!(close(s.q, 0.0, 1e-12), "{s:?}");
-    assert!(close(s.v, 4.0, 1e-12) && close(s.a, 6.0 * 2f64.sqrt(), 1e-12), "{s:?}");
+    assert!(
+        close(s.v, 4.0, 1e-12) && close(s.a, 6.0 * 2f64.sqrt(), 1e-12),
+        "{s:?}"
+    );
     let s = interpolate(a, b, 2.0, 2.0);
     assert!(close(s.q, 4.0, 1e-12) && close(s.v, 10.0, 1e-12) && close(s.a, 12.0, 1e-12));
 }
@@ -73,7 +90,10 @@ fn joint_trajectory_controllers_quintic_case() {
     let s = interpolate(a, b, 2.0, 0.0);
     assert!(close(s.q, 0.0, 1e-12) && close(s.v, 24.0, 1e-12) && close(s.a, -100.0, 1e-12));
     let s = interpolate(a, b, 2.0, 1.0);
-    assert!(close(s.q, 0.0, 1e-12) && close(s.v, -6.0, 1e-12) && close(s.a, 10.0, 1e-12), "{s:?}");
+    assert!(
+        close(s.q, 0.0, 1e-12) && close(s.v, -6.0, 1e-12) && close(s.a, 10.0, 1e-12),
+        "{s:?}"
+    );
     let s = interpolate(a, b, 2.0, 2.0);
     assert!(close(s.q, 0.0, 1e-12) && close(s.v, 4.0, 1e-12) && close(s.a, 0.0, 1e-12));
 }
@@ -82,7 +102,14 @@ fn joint_trajectory_controllers_quintic_case() {
 fn the_degree_follows_the_derivatives_both_ends_give() {
     // velocities at one end only: linear
     let s = interpolate(knot(1.0, Some(5.0), None), knot(3.0, None, None), 2.0, 0.5);
-    assert_eq!(s, Sample { q: 1.5, v: 1.0, a: 0.0 });
+    assert_eq!(
+        s,
+        Sample {
+            q: 1.5,
+            v: 1.0,
+            a: 0.0
+        }
+    );
     // accelerations at one end only: cubic (x³ − 2x again)
     let s = interpolate(
         knot(0.0, Some(-2.0), Some(7.0)),
@@ -93,8 +120,22 @@ fn the_degree_follows_the_derivatives_both_ends_give() {
     assert!(close(s.q, 0.0, 1e-12) && close(s.v, 4.0, 1e-12));
     // outside the segment: clamped, linear
     let (a, b) = (knot(0.0, Some(-2.0), None), knot(4.0, Some(10.0), None));
-    assert_eq!(interpolate(a, b, 2.0, 3.0), Sample { q: 4.0, v: 2.0, a: 0.0 });
-    assert_eq!(interpolate(a, b, 2.0, -1.0), Sample { q: 0.0, v: 2.0, a: 0.0 });
+    assert_eq!(
+        interpolate(a, b, 2.0, 3.0),
+        Sample {
+            q: 4.0,
+            v: 2.0,
+            a: 0.0
+        }
+    );
+    assert_eq!(
+        interpolate(a, b, 2.0, -1.0),
+        Sample {
+            q: 0.0,
+            v: 2.0,
+            a: 0.0
+        }
+    );
     // a segment of no duration is its start
     assert_eq!(interpolate(a, b, 0.0, 0.0).q, 0.0);
 }

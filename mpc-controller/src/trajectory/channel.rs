@@ -146,11 +146,19 @@ impl TrajectorySession {
 
     /// Refuses what the real-time side could not honour: a past trajectory, one that would
     /// drop an unread predecessor, a second waiting one.
-    fn check_timing(&self, msg: &JointTrajectory, start: Option<f64>) -> Result<(), TrajectoryError> {
+    fn check_timing(
+        &self,
+        msg: &JointTrajectory,
+        start: Option<f64>,
+    ) -> Result<(), TrajectoryError> {
         let Some(start) = start else {
             return Ok(());
         };
-        let end = start + msg.points.last().map_or(0.0, |p| p.time_from_start.as_secs_f64());
+        let end = start
+            + msg
+                .points
+                .last()
+                .map_or(0.0, |p| p.time_from_start.as_secs_f64());
         if let Some(now) = self.clock.time() {
             if end < now {
                 return Err(TrajectoryError::EndsInThePast {
@@ -240,7 +248,10 @@ impl TrajectoryHandle {
     /// [`feedback`](Self::feedback) names. No tolerances (it ends `Succeeded` at its last
     /// point's time). Copies into preallocated storage: allocates only for an error's
     /// message and the joint map (one small vector).
-    pub fn set_trajectory(&self, trajectory: &JointTrajectory) -> Result<TrajectoryId, TrajectoryError> {
+    pub fn set_trajectory(
+        &self,
+        trajectory: &JointTrajectory,
+    ) -> Result<TrajectoryId, TrajectoryError> {
         self.set_trajectory_with_tolerances(trajectory, &TrajectoryTolerances::default())
     }
 

@@ -155,7 +155,9 @@ pub enum TrajectoryError {
         name: String,
     },
     /// Not every joint, and partial goals are not allowed.
-    #[error("trajectory rejected: joints {missing} are missing (allow_partial_joints_goal is false)")]
+    #[error(
+        "trajectory rejected: joints {missing} are missing (allow_partial_joints_goal is false)"
+    )]
     MissingJoints {
         /// The missing joints, comma-separated.
         missing: String,
@@ -203,7 +205,9 @@ pub enum TrajectoryError {
         time: Duration,
     },
     /// The last point moves: the hold after the end would jump.
-    #[error("trajectory rejected: the last point's velocity of joint `{joint}` is {value}, not zero")]
+    #[error(
+        "trajectory rejected: the last point's velocity of joint `{joint}` is {value}, not zero"
+    )]
     NonZeroFinalVelocity {
         /// The joint.
         joint: String,

@@ -15,8 +15,8 @@ pub(crate) struct StateTolerance {
 impl StateTolerance {
     /// Whether the error is within (a zero bound is not checked).
     pub(crate) fn admits(&self, e_q: f64, e_v: f64) -> bool {
-        !(self.position > 0.0 && e_q.abs() > self.position)
-            && !(self.velocity > 0.0 && e_v.abs() > self.velocity)
+        let outside = |bound: f64, e: f64| bound > 0.0 && e.abs() > bound;
+        !(outside(self.position, e_q) || outside(self.velocity, e_v))
     }
 }
 

@@ -201,7 +201,11 @@ impl TrajectoryRuntime {
             self.finish(Which::Queued, TrajectoryOutcome::Replaced);
             self.queued.on = false;
         }
-        let r = if waits { &mut self.queued } else { &mut self.active };
+        let r = if waits {
+            &mut self.queued
+        } else {
+            &mut self.active
+        };
         r.points.copy_from(&self.slots.output_buffer().points);
         // Joints the trajectory does not name hold their reference at its start.
         r.points.fill_absent(&self.start_q);
@@ -223,8 +227,11 @@ impl TrajectoryRuntime {
         r.before_rel = (t_now.max(start)) - start;
         r.before_q.copy_from_slice(&self.start_q);
         r.before_v.copy_from_slice(&self.start_v);
-        self.clock
-            .set_queued_start(if self.queued.on { Some(self.queued.start) } else { None });
+        self.clock.set_queued_start(if self.queued.on {
+            Some(self.queued.start)
+        } else {
+            None
+        });
     }
 
     /// Checks the tolerances at `t_now` against the measured state `x` (holding the measured

@@ -45,7 +45,7 @@ pub fn interpolate(a: Knot, b: Knot, duration: f64, s: f64) -> Sample {
     let mut s = s;
     let mut vel = a.v.zip(b.v);
     let mut acc = a.a.zip(b.a);
-    if !(s >= 0.0) {
+    if s.is_nan() || s < 0.0 {
         s = 0.0;
         (vel, acc) = (None, None);
     }
