@@ -2,7 +2,8 @@
 //!
 //! The ROS 2 messages the framework speaks, as one set of plain Rust structs serving both the
 //! bags (`mpc-rosbag`) and DDS (`mpc-ros2`): `std_msgs/Float64MultiArray` (references,
-//! commands, diagnostics), `sensor_msgs/JointState`, and what they contain.
+//! commands, diagnostics), `sensor_msgs/JointState`, `trajectory_msgs/JointTrajectory`, and what
+//! they contain.
 //!
 //! Each type has two encodings that produce the same bytes:
 //!
@@ -40,10 +41,12 @@ pub mod cdr;
 mod ros2;
 mod sensor_msgs;
 mod std_msgs;
+mod trajectory_msgs;
 
 pub use builtin_interfaces::Time;
 pub use sensor_msgs::JointState;
 pub use std_msgs::{Float64MultiArray, Header, MultiArrayDimension, MultiArrayLayout};
+pub use trajectory_msgs::{Duration, JointTrajectory, JointTrajectoryPoint};
 
 use crate::cdr::{CdrError, CdrReader, CdrWriter};
 

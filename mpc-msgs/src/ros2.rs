@@ -1,11 +1,12 @@
 //! `ros2_client::Message` for the message types (feature `ros2-client`), so that ros2-client
 //! publishes and subscribes them directly; it serialises them with their serde derives.
 
-use crate::{Float64MultiArray, JointState};
+use crate::{Float64MultiArray, JointState, JointTrajectory};
 use ros2_client::{Message, MessageTypeName};
 
 impl Message for Float64MultiArray {}
 impl Message for JointState {}
+impl Message for JointTrajectory {}
 
 impl Float64MultiArray {
     /// The ROS type name, `std_msgs/msg/Float64MultiArray`, as ros2-client's topics take it.
@@ -18,5 +19,13 @@ impl JointState {
     /// The ROS type name, `sensor_msgs/msg/JointState`, as ros2-client's topics take it.
     pub fn type_name() -> MessageTypeName {
         MessageTypeName::new("sensor_msgs", "JointState")
+    }
+}
+
+impl JointTrajectory {
+    /// The ROS type name, `trajectory_msgs/msg/JointTrajectory`, as ros2-client's topics take
+    /// it.
+    pub fn type_name() -> MessageTypeName {
+        MessageTypeName::new("trajectory_msgs", "JointTrajectory")
     }
 }

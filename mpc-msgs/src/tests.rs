@@ -28,6 +28,57 @@ fn joint_state_matches_rosbags_bytes() {
     assert_eq!(JointState::decode(&buf).unwrap(), m);
 }
 
+/// Bytes `rosbags` 0.11 produces for a `JointTrajectory` of two joints `a`, `bc` (stamp
+/// 7 s 5 ns, frame `w`) and two points: positions [1, −2], velocities [0.5, 0] at 1.25 s;
+/// positions [3, 4] at 2 s.
+const ROSBAGS_JOINT_TRAJECTORY: [u8; 152] = [
+    0, 1, 0, 0, 7, 0, 0, 0, 5, 0, 0, 0, 2, 0, 0, 0, 119, 0, 0, 0, 2, 0, 0, 0, 2, 0, 0, 0, 97, 0, 0,
+    0, 3, 0, 0, 0, 98, 99, 0, 0, 2, 0, 0, 0, 2, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 240, 63, 0,
+    0, 0, 0, 0, 0, 0, 192, 2, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 224, 63, 0, 0, 0, 0, 0, 0, 0,
+    0, 0, 0, 0, 0, 0, 0, 0, 0, 1, 0, 0, 0, 128, 178, 230, 14, 2, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0,
+    0, 0, 8, 64, 0, 0, 0, 0, 0, 0, 16, 64, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 2, 0, 0, 0, 0, 0, 0,
+    0,
+];
+
+#[test]
+fn joint_trajectory_matches_rosbags_bytes() {
+    let m = JointTrajectory {
+        header: Header {
+            stamp: Time { sec: 7, nanosec: 5 },
+            frame_id: "w".into(),
+        },
+        joint_names: vec!["a".into(), "bc".into()],
+        points: vec![
+            JointTrajectoryPoint {
+                positions: vec![1.0, -2.0],
+                velocities: vec![0.5, 0.0],
+                time_from_start: Duration {
+                    sec: 1,
+                    nanosec: 250_000_000,
+                },
+                ..Default::default()
+            },
+            JointTrajectoryPoint {
+                positions: vec![3.0, 4.0],
+                time_from_start: Duration { sec: 2, nanosec: 0 },
+                ..Default::default()
+            },
+        ],
+    };
+    let mut buf = Vec::new();
+    m.encode(&mut buf).unwrap();
+    assert_eq!(buf, ROSBAGS_JOINT_TRAJECTORY);
+    assert_eq!(JointTrajectory::decode(&buf).unwrap(), m);
+    // the serde path (DDS through ros2-client) writes the same bytes
+    assert_eq!(&buf[4..], &serde_cdr_body(&m)[..]);
+    for cut in 0..buf.len() {
+        assert!(
+            JointTrajectory::decode(&buf[..cut]).is_err(),
+            "truncated at {cut}"
+        );
+    }
+}
+
 #[test]
 fn float64_multi_array_layout() {
     let m = Float64MultiArray::from_slice(&[1.0, -2.0]);
