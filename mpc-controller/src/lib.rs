@@ -109,7 +109,9 @@
 //! # One cycle
 //!
 //! 1. apply a pending retune; take a pending reference;
-//! 2. read the state from the state interfaces (nx values in model order);
+//! 2. read the state from the state interfaces (nx values in model order); with joint
+//!    trajectories ([`trajectory`]), take a pending one (or a cancel), check the tolerances
+//!    of the one in force and sample it onto the prediction grid as the reference;
 //! 3. solve with `u₋₁` = the last *applied* command, one expected period `T` ago: the first
 //!    rate row allows `rate · T`, the rows between prediction steps `rate · dt`;
 //! 4. decide the command ([`fallback`] module): `u₀` when optimal, or when the solver stopped

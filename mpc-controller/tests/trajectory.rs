@@ -627,3 +627,38 @@ fn a_trajectory_written_while_inactive_is_discarded_at_activation() {
     cycle_untracked(&mut c, 0.0);
     assert_eq!(c.reference().unwrap(), &[0.0; 4]);
 }
+
+/// Quintic segments through velocities and accelerations: at each knot the sample is the
+/// point, and position, velocity and acceleration are continuous across it.
+#[test]
+fn samples_are_continuous_across_knots_and_equal_the_points_at_them() {
+    let (mut c, h) = active(&[]);
+    let knots = [
+        (0.4, 0.1, 0.5, 1.0),
+        (0.9, 0.35, 0.4, -0.5),
+        (1.3, 0.5, 0.1, -0.8),
+        (1.8, 0.55, 0.0, 0.0),
+    ];
+    let points = knots
+        .iter()
+        .map(|&(t, q, v, a)| pt(q, Some(v), Some(a), t))
+        .collect();
+    h.set_trajectory(&traj(points, 0.0)).unwrap();
+    cycle(&mut c, &h, 0.0, &[0.0; 4]);
+    let eps = 1e-6;
+    for &(t, q, v, a) in &knots[..3] {
+        let at = cycle(&mut c, &h, t, &[0.0; 4]);
+        assert!((at.desired_positions[0] - q).abs() < 1e-9, "{t}: {at:?}");
+        assert!((at.desired_velocities[0] - v).abs() < 1e-9, "{t}: {at:?}");
+        assert!(
+            (at.desired_accelerations[0] - a).abs() < 1e-7,
+            "{t}: {at:?}"
+        );
+        let left = cycle(&mut c, &h, t - eps, &[0.0; 4]);
+        let right = cycle(&mut c, &h, t + eps, &[0.0; 4]);
+        let jump = |f: fn(&TrajectoryFeedback) -> f64| (f(&left) - f(&right)).abs();
+        assert!(jump(|f| f.desired_positions[0]) < 1e-5, "{t}");
+        assert!(jump(|f| f.desired_velocities[0]) < 1e-4, "{t}");
+        assert!(jump(|f| f.desired_accelerations[0]) < 1e-3, "{t}");
+    }
+}
