@@ -68,31 +68,41 @@ fn cycle(
     h.feedback().unwrap()
 }
 
+fn good() -> JointTrajectory {
+    traj(
+        vec![pt(1.0, None, None, 1.0), pt(2.0, Some(0.0), None, 2.0)],
+        0.0,
+    )
+}
+
+/// Refused with `code`, the message saying `text`.
+fn refused(
+    h: &TrajectoryHandle,
+    t: JointTrajectory,
+    code: TrajectoryErrorCode,
+    text: &str,
+) -> TrajectoryError {
+    let e = h.set_trajectory(&t).unwrap_err();
+    assert_eq!(e.error_code(), code, "{e}");
+    assert!(e.to_string().contains(text), "`{e}` should say `{text}`");
+    e
+}
+
 #[test]
-fn refusals_name_the_point_and_the_field_with_the_result_code() {
+fn joint_name_refusals_are_invalid_joints() {
     let (c, h) = active(&[]);
-    let good = || {
-        traj(
-            vec![pt(1.0, None, None, 1.0), pt(2.0, Some(0.0), None, 2.0)],
-            0.0,
-        )
-    };
-    let check = |t: JointTrajectory, code: TrajectoryErrorCode, text: &str| {
-        let e = h.set_trajectory(&t).unwrap_err();
-        assert_eq!(e.error_code(), code, "{e}");
-        assert!(e.to_string().contains(text), "`{e}` should say `{text}`");
-        e
-    };
     let mut t = good();
     t.joint_names[1] = "elbow".into();
-    check(
+    refused(
+        &h,
         t,
         TrajectoryErrorCode::InvalidJoints,
         "joint_names[1] `elbow` is not one of the controller's joints (joint1, joint2)",
     );
     let mut t = good();
     t.joint_names[1] = "joint1".into();
-    check(
+    refused(
+        &h,
         t,
         TrajectoryErrorCode::InvalidJoints,
         "joint_names[1] `joint1` is listed twice",
@@ -103,30 +113,32 @@ fn refusals_name_the_point_and_the_field_with_the_result_code() {
         p.positions.pop();
         p.velocities.truncate(1);
     }
-    check(
+    refused(
+        &h,
         t,
         TrajectoryErrorCode::InvalidJoints,
         "joints joint2 are missing",
     );
     let mut t = good();
     t.joint_names.clear();
-    check(
+    refused(
+        &h,
         t,
         TrajectoryErrorCode::InvalidJoints,
         "joint_names is empty",
     );
-    check(
-        traj(vec![], 0.0),
-        TrajectoryErrorCode::InvalidGoal,
-        "no points",
-    );
+    // Nothing was taken: the hold of the activation state stays.
+    assert_eq!(c.reference().unwrap(), &[0.0; 4]);
+}
+
+#[test]
+fn point_refusals_name_the_point_and_the_field() {
+    let (_c, h) = active(&[]);
+    let code = TrajectoryErrorCode::InvalidGoal;
+    refused(&h, traj(vec![], 0.0), code, "no points");
     let mut t = good();
     t.points[1].positions.push(0.0);
-    let e = check(
-        t,
-        TrajectoryErrorCode::InvalidGoal,
-        "points[1].positions has 3 values, expected 2",
-    );
+    let e = refused(&h, t, code, "points[1].positions has 3 values, expected 2");
     assert!(matches!(
         e,
         TrajectoryError::WrongLength {
@@ -137,46 +149,67 @@ fn refusals_name_the_point_and_the_field_with_the_result_code() {
     ));
     let mut t = good();
     t.points[0].velocities = vec![1.0];
-    check(
+    refused(
+        &h,
         t,
-        TrajectoryErrorCode::InvalidGoal,
+        code,
         "points[0].velocities has 1 values, expected 2 (one per joint name, or none)",
     );
     let mut t = good();
     t.points[1].velocities[1] = f64::NAN;
-    check(
+    refused(
+        &h,
         t,
-        TrajectoryErrorCode::InvalidGoal,
+        code,
         "points[1].velocities[1] (joint `joint2`) is not finite (NaN)",
     );
     let mut t = good();
     t.points[0].positions[0] = f64::INFINITY;
-    check(
+    refused(
+        &h,
         t,
-        TrajectoryErrorCode::InvalidGoal,
+        code,
         "points[0].positions[0] (joint `joint1`) is not finite (inf)",
     );
     let mut t = good();
     t.points[1].time_from_start = secs(1.0);
-    check(
+    refused(
+        &h,
         t,
-        TrajectoryErrorCode::InvalidGoal,
+        code,
         "points[1].time_from_start (1s) is not after points[0].time_from_start (1s)",
     );
     let mut t = good();
     t.points[0].accelerations = vec![0.0, 0.0];
-    check(
+    refused(
+        &h,
         t,
-        TrajectoryErrorCode::InvalidGoal,
+        code,
         "points[0] gives accelerations without velocities",
     );
     let mut t = good();
     t.points[1].velocities[0] = 0.1;
-    check(
+    refused(
+        &h,
         t,
-        TrajectoryErrorCode::InvalidGoal,
+        code,
         "the last point's velocity of joint `joint1` is 0.1",
     );
+    let long = traj(
+        (1..=257).map(|k| pt(0.0, None, None, k as f64)).collect(),
+        0.0,
+    );
+    refused(
+        &h,
+        long,
+        code,
+        "257 points, but trajectory_max_points is 256",
+    );
+}
+
+#[test]
+fn tolerance_refusals_name_the_field() {
+    let (_c, h) = active(&[]);
     let tol = TrajectoryTolerances {
         path: vec![JointTolerance {
             name: "joint2".into(),
@@ -187,6 +220,7 @@ fn refusals_name_the_point_and_the_field_with_the_result_code() {
     };
     let e = h.set_trajectory_with_tolerances(&good(), &tol).unwrap_err();
     assert!(e.to_string().contains("path_tolerance[0].position"), "{e}");
+    assert_eq!(e.error_code(), TrajectoryErrorCode::InvalidGoal);
     let tol = TrajectoryTolerances {
         goal: vec![JointTolerance {
             name: "wrist".into(),
@@ -196,17 +230,6 @@ fn refusals_name_the_point_and_the_field_with_the_result_code() {
     };
     let e = h.set_trajectory_with_tolerances(&good(), &tol).unwrap_err();
     assert!(e.to_string().contains("goal_tolerance[0].name"), "{e}");
-    let long = traj(
-        (1..=257).map(|k| pt(0.0, None, None, k as f64)).collect(),
-        0.0,
-    );
-    check(
-        long,
-        TrajectoryErrorCode::InvalidGoal,
-        "257 points, but trajectory_max_points is 256",
-    );
-    // Nothing was taken: the hold of the activation state stays.
-    assert_eq!(c.reference().unwrap(), &[0.0; 4]);
 }
 
 #[test]
