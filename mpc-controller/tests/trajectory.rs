@@ -685,3 +685,22 @@ fn samples_are_continuous_across_knots_and_equal_the_points_at_them() {
         assert!(jump(|f| f.desired_accelerations[0]) < 1e-3, "{t}");
     }
 }
+
+/// A trajectory starting later while a raw reference is in force waits (reported queued) and
+/// takes over at its start time.
+#[test]
+fn a_later_trajectory_over_a_raw_reference_takes_over_at_its_start() {
+    let (mut c, h) = active(&[]);
+    c.reference_writer().write(&[0.2, 0.0, 0.2, 0.0]).unwrap();
+    cycle_untracked(&mut c, 1.0);
+    let id = h
+        .set_trajectory(&traj(vec![pt(1.0, None, None, 1.0)], 2.0))
+        .unwrap();
+    let fb = cycle(&mut c, &h, 1.5, &[0.0; 4]);
+    assert_eq!((fb.active, fb.queued), (None, Some(id)));
+    assert_eq!(c.reference().unwrap(), &[0.2, 0.0, 0.2, 0.0]);
+    let fb = cycle(&mut c, &h, 2.5, &[0.0; 4]);
+    assert_eq!((fb.active, fb.queued), (Some(id), None));
+    // from the raw reference's 0.2 at 2 s to 1 at 3 s
+    assert!((fb.desired_positions[0] - 0.6).abs() < EPS, "{fb:?}");
+}

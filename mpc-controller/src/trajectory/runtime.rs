@@ -303,7 +303,7 @@ impl TrajectoryRuntime {
         let fb = self.feedback_tx.input_buffer_mut();
         fb.time = t_now;
         fb.active = None;
-        fb.queued = None;
+        fb.queued = self.queued.on.then_some(TrajectoryId(self.queued.id));
         fb.holding = false;
         fb.time_from_start = 0.0;
         fb.last_outcome = self.last_outcome;
