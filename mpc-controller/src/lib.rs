@@ -85,6 +85,7 @@
 //! | control (RT) thread | owns the `MpcController`; `update()` every cycle | — |
 //! | any thread | [`ReferenceWriter::write`] | validated on the writer's thread, then a wait-free triple buffer; `update()` takes the latest at the start of its cycle |
 //! | any thread | [`ParameterHandle::set`] (Q/R/S live) | validated, Hessian / DARE rebuilt by the solver's [`WeightTuner`](mpc_traits::mpc::WeightTuner) on the caller's thread into a preallocated slot of a triple buffer; `update()` applies it with `MpcSolver::apply_weights` (a copy) before the next solve |
+//! | any thread | [`TrajectoryHandle`] (set, cancel, feedback) | validated and copied into a preallocated slot on the caller's thread, then a wait-free triple buffer; `update()` samples the trajectory onto the prediction grid, checks its tolerances and publishes its feedback into another ([`trajectory`] module) |
 //! | any thread | [`DiagnosticsReader`] | `update()` copies its diagnostics into a triple buffer; the reader takes the latest |
 //! | lifecycle caller | `on_*` transitions | non-real-time; installs / removes the buffers |
 //!
@@ -108,7 +109,9 @@
 //! # One cycle
 //!
 //! 1. apply a pending retune; take a pending reference;
-//! 2. read the state from the state interfaces (nx values in model order);
+//! 2. read the state from the state interfaces (nx values in model order); with joint
+//!    trajectories ([`trajectory`]), take a pending one (or a cancel), check the tolerances
+//!    of the one in force and sample it onto the prediction grid as the reference;
 //! 3. solve with `u₋₁` = the last *applied* command, one expected period `T` ago: the first
 //!    rate row allows `rate · T`, the rows between prediction steps `rate · dt`;
 //! 4. decide the command ([`fallback`] module): `u₀` when optimal, or when the solver stopped
@@ -275,6 +278,7 @@ mod relinearize;
 mod shared;
 mod stage_terms;
 pub mod telemetry;
+pub mod trajectory;
 pub mod tuning;
 
 pub use backends::{BackendFactory, BackendRegistry, DefaultSolverBuilder, SolverBuilder};
@@ -286,6 +290,7 @@ pub use interfaces::{InterfaceConfiguration, InterfaceConfigurationType, LoanedI
 pub use lifecycle::{LifecycleState, ReturnType};
 pub use reference::{ReferenceError, ReferenceWriter};
 pub use telemetry::DiagnosticsReader;
+pub use trajectory::{JointTrajectory, TrajectoryHandle, TrajectoryPoint};
 pub use tuning::{ParameterError, ParameterHandle, ParameterInfo};
 
 // The README's example runs as a doctest too, so the crates.io page cannot drift from the API.

@@ -114,6 +114,8 @@ pub(crate) struct Shared {
     pub(crate) joint_states_rejected: AtomicU64,
     pub(crate) references_accepted: AtomicU64,
     pub(crate) references_rejected: AtomicU64,
+    pub(crate) trajectories_accepted: AtomicU64,
+    pub(crate) trajectories_rejected: AtomicU64,
     pub(crate) parameter_sets_accepted: AtomicU64,
     pub(crate) parameter_sets_refused: AtomicU64,
     pub(crate) commands_published: AtomicU64,
@@ -142,6 +144,8 @@ impl Shared {
             joint_states_rejected: AtomicU64::new(0),
             references_accepted: AtomicU64::new(0),
             references_rejected: AtomicU64::new(0),
+            trajectories_accepted: AtomicU64::new(0),
+            trajectories_rejected: AtomicU64::new(0),
             parameter_sets_accepted: AtomicU64::new(0),
             parameter_sets_refused: AtomicU64::new(0),
             commands_published: AtomicU64::new(0),
@@ -529,6 +533,12 @@ impl ControlLoop {
                 stats: Mutex::new(stats_rx),
             },
         ))
+    }
+
+    /// The wall-clock time of the loop's time zero (the `time` its `update()` calls count
+    /// from): a ROS stamp `s` is the loop time `s − clock_origin()`.
+    pub fn clock_origin(&self) -> std::time::SystemTime {
+        std::time::SystemTime::now() - self.start.elapsed()
     }
 
     /// A stream of every cycle's diagnostics, with room for `cycles` arrays (allocated now).

@@ -25,9 +25,9 @@
 //!   or an effort bound active, and the time the first move's row was last active.
 
 use mpc_sim::reference::SineReference;
+use mpc_sim::scenario::{Origin, Overrides, Scenario};
 use mpc_sim::sim::Simulation;
 use rrbot::preset::BUILTIN;
-use mpc_sim::scenario::{Origin, Overrides, Scenario};
 use rrbot::scenario::from_yaml_str;
 
 /// Which rows of each cycle's plan were active, counted over the run.

@@ -39,7 +39,6 @@
 //! first effort command arrives ([`LiveHardware::wait_for_controller`]): the node activates on
 //! its first joint state, with that state as its reference. Then the clock starts.
 
-use mpc_sim::scenario::Scenario;
 use model_urdf::Finding;
 use mpc_diagnostics::{DiagnosticsLayout, TailField};
 use mpc_ros2::hardware_bridge::{HardwareBridge, HardwareBridgeConfig};
@@ -48,6 +47,7 @@ use mpc_ros2::{DdsConfig, MpcNode, NodeConfig, NodeError};
 use mpc_sim::plant::Plant;
 use mpc_sim::record::RunLog;
 use mpc_sim::reference::SineReference;
+use mpc_sim::scenario::Scenario;
 use mpc_sim::sim::{
     aligned_position_rms, configured_controller, initial_plant, ConfiguredController, Progress,
     RunSummary, SimError,

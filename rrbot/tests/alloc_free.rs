@@ -9,8 +9,8 @@
 //! is allocations minus frees there, so a free of older memory makes it negative.
 
 use allocation_counter::{measure, AllocationInfo};
-use mpc_sim::sim::Simulation;
 use mpc_sim::scenario::Overrides;
+use mpc_sim::sim::Simulation;
 use rrbot::scenario;
 
 /// What `counted` steps allocate on this thread, after `warmup` steps.

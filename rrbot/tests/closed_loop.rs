@@ -5,8 +5,8 @@ use mpc_rosbag::msgs::{Float64MultiArray, JointState};
 use mpc_rosbag::Bag;
 use mpc_sim::output::custom_data;
 use mpc_sim::record::{DIAGNOSTICS_TOPIC, JOINT_STATES_TOPIC, REFERENCE_TOPIC};
-use mpc_sim::sim::{RunSummary, Simulation};
 use mpc_sim::scenario::Overrides;
+use mpc_sim::sim::{RunSummary, Simulation};
 use rrbot::scenario;
 use std::path::PathBuf;
 

@@ -3,10 +3,10 @@
 //! typed `ScenarioError` — never a panic, never an abort. Only parsing and validation run (no
 //! solver is built), so the cases are cheap.
 
+use mpc_sim::scenario::{Origin, Overrides, Scenario};
 use mpc_sim::solve::solve_once;
 use proptest::prelude::*;
 use rrbot::preset::BUILTIN;
-use mpc_sim::scenario::{Origin, Overrides, Scenario};
 use rrbot::scenario;
 
 fn tracking() -> &'static str {

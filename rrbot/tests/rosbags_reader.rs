@@ -4,9 +4,9 @@
 //! `mpc_traits::conformance::reference_tool`); install with `python3 -m pip install rosbags`.
 
 use mpc_sim::output::custom_data;
+use mpc_sim::scenario::Overrides;
 use mpc_sim::sim::Simulation;
 use mpc_traits::conformance::reference_tool;
-use mpc_sim::scenario::Overrides;
 use rrbot::scenario;
 use std::process::Command;
 
