@@ -127,6 +127,25 @@ pub struct Chain {
     /// Every moving body, parents before children. Empty means the plain serial chain
     /// `joints[0] → joints[1] → …` (what a hand-built `Chain` may leave it as).
     pub tree: Vec<TreeNode>,
+    /// Where every URDF link sits on the moving bodies, in the URDF's link order (links of
+    /// folded branches and beyond a `tip_link` included, at their folded positions). Empty
+    /// means each body's child link and the root link, each at its body frame (what a
+    /// hand-built `Chain` may leave it as); see [`link_frames`](Self::link_frames).
+    pub frames: Vec<LinkFrame>,
+}
+
+/// A URDF link's frame, fixed on one moving body of the [tree](Chain::tree) (or on the root
+/// body): what forward kinematics needs to place any link, folded ones included.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LinkFrame {
+    /// The link's URDF name.
+    pub link: String,
+    /// The index in [`Chain::tree_nodes`] of the body it is fixed to; `None`: the root body
+    /// (fixed to the world).
+    pub body: Option<usize>,
+    /// Transform from that body's frame to the link's frame (identity for the body's own
+    /// first link).
+    pub offset: Transform,
 }
 
 impl Chain {
@@ -168,6 +187,32 @@ impl Chain {
                 joint: TreeJoint::Independent(i),
             })
             .collect()
+    }
+
+    /// The link frames, with the default of [`frames`](Self::frames) spelled out when it is
+    /// empty: the root link on the root body, each tree body's child link at its body frame.
+    /// Allocates (setup time).
+    pub fn link_frames(&self) -> Vec<LinkFrame> {
+        if !self.frames.is_empty() {
+            return self.frames.clone();
+        }
+        let root = LinkFrame {
+            link: self.root_link.clone(),
+            body: None,
+            offset: Transform::identity(),
+        };
+        let bodies = self.tree_nodes().into_iter().enumerate().map(|(i, node)| {
+            let joint = match node.joint {
+                TreeJoint::Independent(j) => &self.joints[j],
+                TreeJoint::Mimic(m) => &self.mimics[m].joint,
+            };
+            LinkFrame {
+                link: joint.child_link.clone(),
+                body: Some(i),
+                offset: Transform::identity(),
+            }
+        });
+        std::iter::once(root).chain(bodies).collect()
     }
 
     /// The URDF effort limit of every independent joint, root first, or an error naming the

@@ -37,7 +37,7 @@
 //! added to its leader's row times `k`, each `M_tree` entry to its leaders' entry times
 //! `k_i k_j`. For a serial chain without mimics `G = I` and nothing changes.
 
-use crate::chain::{Chain, JointKind, TreeJoint};
+use crate::chain::{Chain, JointKind, LinkFrame, TreeJoint};
 use crate::cholesky;
 use crate::error::{DynamicsError, UrdfError};
 use crate::spatial::{
@@ -80,6 +80,8 @@ pub struct RigidBodyModel {
     subspace: Vec<SpatialVector>,
     /// How each body of the tree hangs and moves.
     bodies: Vec<TreeBody>,
+    /// Every link frame, on the body it is fixed to (forward kinematics).
+    frames: Vec<LinkFrame>,
 }
 
 /// One moving body of the tree, flattened for the recursions.
@@ -221,8 +223,10 @@ impl RigidBodyModel {
                 }
             })
             .collect();
+        let frames = chain.link_frames();
         Self {
             chain,
+            frames,
             gravity: Vector3::from(STANDARD_GRAVITY),
             coulomb: CoulombFriction::Ignored,
             inertia,
@@ -343,6 +347,11 @@ impl RigidBodyModel {
         (self.bodies[i].coord, self.bodies[i].k)
     }
 
+    /// The link frames, on the bodies they are fixed to.
+    pub(crate) fn frames(&self) -> &[LinkFrame] {
+        &self.frames
+    }
+
     pub(crate) fn subspace(&self, i: usize) -> &SpatialVector {
         &self.subspace[i]
     }
@@ -373,19 +382,47 @@ impl RigidBodyModel {
 
     /// Fills the tree coordinates `ws.qb` and the transforms `ws.x` for configuration `q`.
     pub(crate) fn update_transforms(&self, ws: &mut DynamicsWorkspace, q: &[f64]) {
+        self.tree_transforms(q, &mut ws.qb, &mut ws.x);
+    }
+
+    /// The tree coordinates `qb` and the parent-to-body transforms `x` of configuration `q`.
+    pub(crate) fn tree_transforms(&self, q: &[f64], qb: &mut [f64], x: &mut [Transform]) {
         for (i, b) in self.bodies.iter().enumerate() {
-            let qb = b.k * q[b.coord] + b.offset;
-            ws.qb[i] = qb;
-            ws.x[i] = self.joint_transform(i, qb);
+            qb[i] = b.k * q[b.coord] + b.offset;
+            x[i] = self.joint_transform(i, qb[i]);
         }
     }
 
     /// Fills the tree velocities (`None`: zero) and accelerations.
     fn update_rates(&self, ws: &mut DynamicsWorkspace, qd: Option<&[f64]>, qdd: Option<&[f64]>) {
+        self.tree_rates(qd, &mut ws.qdb);
+        self.tree_rates(qdd, &mut ws.qddb);
+    }
+
+    /// The tree rates `out` (velocities or accelerations) of joint-space rates `rates`
+    /// (`None`: zero), `ṙ_b = k ṙ[coord]`.
+    pub(crate) fn tree_rates(&self, rates: Option<&[f64]>, out: &mut [f64]) {
         for (i, b) in self.bodies.iter().enumerate() {
-            ws.qdb[i] = qd.map_or(0.0, |v| b.k * v[b.coord]);
-            ws.qddb[i] = qdd.map_or(0.0, |v| b.k * v[b.coord]);
+            out[i] = rates.map_or(0.0, |v| b.k * v[b.coord]);
         }
+    }
+
+    /// One body step of the forward recursion: body `i`'s velocity and acceleration from its
+    /// parent's (`vp`, `ap`), its transform `x` and its joint's tree rates,
+    /// `v = X vp + S q̇`, `a = X ap + S q̈ + v × S q̇`. Returns `(v, a)`.
+    #[inline]
+    pub(crate) fn body_motion(
+        &self,
+        i: usize,
+        x: &Transform,
+        (vp, ap): (&SpatialVector, &SpatialVector),
+        (qd, qdd): (f64, f64),
+    ) -> (SpatialVector, SpatialVector) {
+        let s = &self.subspace[i];
+        let vj = s * qd;
+        let v = x.motion(vp) + vj;
+        let a = x.motion(ap) + s * qdd + cross_motion(&v, &vj);
+        (v, a)
     }
 
     /// The RNEA proper: rigid-body torques only (no damping/friction). `qd`/`qdd` = `None`
@@ -417,17 +454,11 @@ impl RigidBodyModel {
         self.update_rates(ws, qd, qdd);
         let a0 = self.base_acceleration(with_gravity);
         for i in 0..nb {
-            let s = &self.subspace[i];
-            let qdi = ws.qdb[i];
-            let qddi = ws.qddb[i];
             let (vp, ap) = match self.bodies[i].parent {
                 None => (SpatialVector::zeros(), a0),
                 Some(p) => (ws.v[p], ws.a[p]),
             };
-            let x = &ws.x[i];
-            let vj = s * qdi;
-            let v = x.motion(&vp) + vj;
-            let a = x.motion(&ap) + s * qddi + cross_motion(&v, &vj);
+            let (v, a) = self.body_motion(i, &ws.x[i], (&vp, &ap), (ws.qdb[i], ws.qddb[i]));
             let inertia = &self.inertia[i];
             let h = inertia * v;
             ws.f[i] = inertia * a + cross_force(&v, &h);

@@ -191,6 +191,16 @@ pub enum UrdfError {
         /// The chain's moving joints, root first.
         known: Vec<String>,
     },
+    /// A frame name that is not a link of the URDF.
+    #[error("frame `{frame}` is not a link of robot `{robot}` (nearest link names: [{}])", nearby.join(", "))]
+    UnknownFrame {
+        /// The name asked for.
+        frame: String,
+        /// The `<robot name>`.
+        robot: String,
+        /// The link names closest to it, closest first, at most five.
+        nearby: Vec<String>,
+    },
 }
 
 /// Bad arguments to, or a singular result from, a dynamics computation.
@@ -243,6 +253,22 @@ pub enum DynamicsError {
     InvalidStep {
         /// The step given.
         dt: f64,
+    },
+    /// A kinematics query needs a rate the last forward-kinematics call was not given.
+    #[error("`{quantity}` needs the joint {missing} in the last forward kinematics call")]
+    NotComputed {
+        /// What was asked for.
+        quantity: &'static str,
+        /// The argument that was `None` (`qd` or `qdd`).
+        missing: &'static str,
+    },
+    /// A frame id that does not belong to this model (from another model's lookup).
+    #[error("frame id {index} is not one of this model's {count} link frames")]
+    InvalidFrame {
+        /// The id's index.
+        index: usize,
+        /// The number of frames of this model.
+        count: usize,
     },
 }
 
@@ -313,6 +339,12 @@ impl From<DynamicsError> for ModelError {
             },
             DynamicsError::InvalidStep { .. } => ModelError::Linearization {
                 what: "the step `dt` must be positive and finite",
+            },
+            DynamicsError::NotComputed { .. } => ModelError::Linearization {
+                what: "a kinematics query ran before the forward kinematics it needs",
+            },
+            DynamicsError::InvalidFrame { .. } => ModelError::Linearization {
+                what: "a frame id of another model was used",
             },
         }
     }

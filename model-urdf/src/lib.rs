@@ -27,7 +27,10 @@
 //!    `A_data`/`B_data`/`c_data` YAML the configuration reads.
 //! 5. [`validate`] — the configuration's bounds and initial state against the URDF limits,
 //!    before the first cycle.
-//! 6. [`UrdfLinearizer`] — the same linearisation and exact ZOH about any `(x, u)`, every
+//! 6. [`kinematics`] — forward kinematics of any link frame: placement, geometric Jacobian,
+//!    velocity, classical acceleration (`J̇ q̇`) and `∂(J q̇)/∂q`, allocation-free in a
+//!    [`KinematicsWorkspace`]; frames looked up by link name ([`RigidBodyModel::frame_id`]).
+//! 7. [`UrdfLinearizer`] — the same linearisation and exact ZOH about any `(x, u)`, every
 //!    cycle and stage, without allocating: mpc-traits'
 //!    [`Linearizer`](mpc_traits::model::Linearizer) for a time-varying prediction model
 //!    (`prediction_model: at_state | along_plan`), built by [`RigidBodyModel::linearizer`].
@@ -125,6 +128,7 @@ pub mod dynamics;
 pub mod error;
 pub mod example_robots;
 pub mod expm;
+pub mod kinematics;
 pub mod linearize;
 pub mod linearizer;
 mod parse;
@@ -134,11 +138,13 @@ pub mod validate;
 pub mod zoh;
 
 pub use chain::{
-    Chain, ChainJoint, JointDynamics, JointKind, JointLimits, MimicJoint, TreeJoint, TreeNode,
+    Chain, ChainJoint, JointDynamics, JointKind, JointLimits, LinkFrame, MimicJoint, TreeJoint,
+    TreeNode,
 };
 pub use dynamics::{CoulombFriction, DynamicsWorkspace, RigidBodyModel, STANDARD_GRAVITY};
 pub use error::{DynamicsError, LinearizeError, UrdfError};
 pub use expm::{ExpmScaling, ZohDiscretizer};
+pub use kinematics::{FrameId, FrameMotion, FramePlacement, KinematicsWorkspace, ReferenceFrame};
 pub use linearize::{deinterleave, interleave, ContinuousLinearization, DerivativeMethod};
 pub use linearizer::UrdfLinearizer;
 pub use parse::ChainOptions;

@@ -3,7 +3,8 @@
 //! parent body and collects the moving joints root first.
 
 use crate::chain::{
-    Chain, ChainJoint, JointDynamics, JointKind, JointLimits, MimicJoint, TreeJoint, TreeNode,
+    Chain, ChainJoint, JointDynamics, JointKind, JointLimits, LinkFrame, MimicJoint, TreeJoint,
+    TreeNode,
 };
 use crate::error::UrdfError;
 use crate::spatial::{prismatic_transform, revolute_transform, rpy_matrix, BodyInertia, Transform};
@@ -324,6 +325,8 @@ struct Walk<'b, 'a> {
     joint_urdf: Vec<usize>,
     /// The mimic joints with their leader's URDF index (resolved at the end).
     mimics: Vec<(ChainJoint, usize, f64, f64)>,
+    /// Every link visited, on the body it was folded into (sorted into URDF order at the end).
+    frames: Vec<LinkFrame>,
 }
 
 impl<'b, 'a> Walk<'b, 'a> {
@@ -336,6 +339,7 @@ impl<'b, 'a> Walk<'b, 'a> {
             joints: Vec::new(),
             joint_urdf: Vec::new(),
             mimics: Vec::new(),
+            frames: Vec::new(),
         }
     }
 
@@ -373,19 +377,22 @@ impl<'b, 'a> Walk<'b, 'a> {
                 offset,
             });
         }
+        let mut frames = std::mem::take(&mut self.frames);
+        frames.sort_by_key(|f| self.builder.links[f.link.as_str()]);
         Ok(Chain {
             robot_name: robot.name.clone(),
             root_link: self.builder.root.to_owned(),
             joints: self.joints,
             mimics,
             tree: self.tree,
+            frames,
         })
     }
 
     /// Walks the rigid body that starts at `start` (moved by tree node `node`), then the
     /// bodies hanging from it. Returns whether an independent joint moves anything in it.
     fn body(&mut self, start: &'a str, node: Option<usize>) -> Result<bool, UrdfError> {
-        let (inertia, hanging) = self.collect_body(start)?;
+        let (inertia, hanging) = self.collect_body(start, node)?;
         if let Some(n) = node {
             let joint = match self.tree[n].joint {
                 TreeJoint::Independent(i) => &mut self.joints[i],
@@ -438,11 +445,13 @@ impl<'b, 'a> Walk<'b, 'a> {
 
     /// Walks the rigid body that starts at `start` through fixed and folded joints. Returns
     /// its inertia (in `start`'s frame) and the moving joints hanging from it, each with the
-    /// transform from `start`'s frame to that joint's parent link frame.
+    /// transform from `start`'s frame to that joint's parent link frame. Records each link's
+    /// frame on tree node `node`.
     #[allow(clippy::type_complexity)]
     fn collect_body(
         &mut self,
         start: &'a str,
+        node: Option<usize>,
     ) -> Result<(BodyInertia, Vec<(usize, Transform)>), UrdfError> {
         let b = self.builder;
         let mut inertia = BodyInertia::zero();
@@ -450,6 +459,11 @@ impl<'b, 'a> Walk<'b, 'a> {
         let mut stack = vec![(start, Transform::identity())];
         while let Some((link, to_link)) = stack.pop() {
             self.visited.insert(link);
+            self.frames.push(LinkFrame {
+                link: link.to_owned(),
+                body: node,
+                offset: to_link,
+            });
             let l = &b.robot.links[b.links[link]];
             inertia = inertia.combine(&link_inertia(l)?.expressed_in_parent(&to_link));
             for &ji in b.children.get(link).map(Vec::as_slice).unwrap_or(&[]) {

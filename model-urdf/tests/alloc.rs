@@ -1,4 +1,5 @@
-//! After the model and its workspaces are built, the dynamics allocate nothing.
+//! After the model and its workspaces are built, the dynamics and the kinematics allocate
+//! nothing (their error paths included).
 //!
 //! Counted with `allocation-counter` (the workspace's allocation counter: per thread, inside
 //! `measure` only). `count_total` is the allocations (a realloc counts as one),
@@ -8,7 +9,7 @@ mod common;
 use allocation_counter::{measure, AllocationInfo};
 use common::*;
 use model_urdf::example_robots::{self as erd, require};
-use model_urdf::{rk4_step, RigidBodyModel, Rk4Workspace};
+use model_urdf::{rk4_step, FrameId, ReferenceFrame, RigidBodyModel, Rk4Workspace};
 use mpc_traits::model::{Linearizer, LtvModel};
 use nalgebra::DMatrix;
 
@@ -82,6 +83,47 @@ fn count_allocations(model: &RigidBodyModel) -> AllocationInfo {
     })
 }
 
+/// Every kinematics query on every link frame, 100 times, after the workspace exists.
+fn count_kinematics_allocations(model: &RigidBodyModel) -> AllocationInfo {
+    let n = model.dof();
+    let frames: Vec<FrameId> = model
+        .frame_names()
+        .map(|f| model.frame_id(f).unwrap())
+        .collect();
+    let mut ws = model.kinematics_workspace();
+    let mut fresh = model.kinematics_workspace();
+    let mut jac = DMatrix::zeros(6, n);
+    let mut wrong = DMatrix::zeros(6, n + 1);
+    let (q, qd, qdd) = (vec![0.3; n], vec![-0.2; n], vec![0.1; n]);
+    let bad = vec![f64::NAN; n];
+    let lwa = ReferenceFrame::LocalWorldAligned;
+    measure(|| {
+        for _ in 0..100 {
+            // Refused (so nothing computed), then positions only: typed errors, no allocation.
+            assert!(model.forward_kinematics(&mut fresh, &bad).is_err());
+            assert!(model.frame_placement(&fresh, frames[0]).is_err());
+            model.forward_kinematics(&mut fresh, &q).unwrap();
+            assert!(model.frame_velocity(&fresh, frames[0], lwa).is_err());
+            model
+                .forward_kinematics_with_rates(&mut ws, &q, &qd, Some(&qdd))
+                .unwrap();
+            model
+                .forward_kinematics_with_rates(&mut ws, &q, &qd, None)
+                .unwrap();
+            for &f in &frames {
+                for rf in [lwa, ReferenceFrame::Local] {
+                    model.frame_jacobian(&ws, f, rf, &mut jac).unwrap();
+                    model.frame_velocity(&ws, f, rf).unwrap();
+                    model.frame_classical_acceleration(&ws, f, rf).unwrap();
+                }
+                model.frame_placement(&ws, f).unwrap();
+                model.frame_velocity_derivative(&ws, f, &mut jac).unwrap();
+                assert!(model.frame_jacobian(&ws, f, lwa, &mut wrong).is_err());
+            }
+        }
+    })
+}
+
 fn main() {
     let mut failed = 0;
     let mut models = vec![
@@ -89,7 +131,7 @@ fn main() {
         ("general_chain".to_string(), general_chain(0.3)),
     ];
     // Real arms (stiff ones too), under the workspace's policy for a missing reference.
-    for urdf in [erd::UR5, erd::XARM7] {
+    for urdf in [erd::UR5, erd::XARM7, erd::PANDA] {
         if let Some(path) = require(urdf) {
             models.push((
                 urdf.to_string(),
@@ -97,17 +139,27 @@ fn main() {
             ));
         }
     }
-    let total = models.len();
-    for (name, model) in models {
-        let stats = count_allocations(&model);
-        let ok = stats.count_total == 0 && stats.count_current == 0;
-        println!(
-            "test dynamics_allocate_nothing_after_build::{name} ... {}",
-            if ok { "ok" } else { "FAILED" }
-        );
-        if !ok {
-            println!("  {stats:?}");
-            failed += 1;
+    let total = 2 * models.len();
+    type Count = fn(&RigidBodyModel) -> AllocationInfo;
+    let checks: [(&str, Count); 2] = [
+        ("dynamics_allocate_nothing_after_build", count_allocations),
+        (
+            "kinematics_allocate_nothing_after_build",
+            count_kinematics_allocations,
+        ),
+    ];
+    for (name, model) in &models {
+        for (check, count) in checks {
+            let stats = count(model);
+            let ok = stats.count_total == 0 && stats.count_current == 0;
+            println!(
+                "test {check}::{name} ... {}",
+                if ok { "ok" } else { "FAILED" }
+            );
+            if !ok {
+                println!("  {stats:?}");
+                failed += 1;
+            }
         }
     }
     println!(
