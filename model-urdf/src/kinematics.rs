@@ -130,6 +130,15 @@ pub struct KinematicsWorkspace {
     filled: Filled,
 }
 
+impl KinematicsWorkspace {
+    /// Forgets the last forward-kinematics call: queries answer
+    /// [`DynamicsError::NotComputed`] until the next one (for a caller whose own checks
+    /// refused a state, so that nothing reads the previous one as current).
+    pub fn clear(&mut self) {
+        self.filled = Filled::Nothing;
+    }
+}
+
 impl RigidBodyModel {
     /// The frame of the URDF link called `link`, or [`UrdfError::UnknownFrame`] listing the
     /// nearest link names (those containing it or contained in it first, then by edit
