@@ -27,6 +27,7 @@
 //! | read the per-cycle diagnostics array the controller publishes | [`mpc-diagnostics`](mpc_diagnostics) | [`diagnostics`] |
 //! | describe your robot's prediction model | [`ModelBase`] / [`LtiModel`] in [`mpc-traits`](mpc_traits) | [`traits`] |
 //! | get that model from a URDF (dynamics, linearisation, exact ZOH) | [`model-urdf`](https://docs.rs/model-urdf) | `urdf` (feature `urdf`, default) |
+//! | task-space terms of a URDF arm: a frame's pose and twist as linearised outputs, Cartesian rows | [`mpc-task`](https://docs.rs/mpc-task) | `task` (feature `urdf`, default) |
 //! | build and solve the QP yourself, outside the controller | [`mpc-condense`](mpc_condense) ([`condense::QpMpc`]) | [`condense`] |
 //! | a QP backend, or write your own | [`QpSolver`]; [`solver-activeset`](solver_activeset), [`solver-clarabel`](solver_clarabel), [`solver-osqp`](https://docs.rs/solver-osqp) | [`activeset`], [`clarabel`], `osqp` (feature) |
 //! | the default solver, built for long horizons and many joints: the structured solver (`solver: riccati`, cost linear in N) | [`MpcSolver`]; [`solver-riccati`](solver_riccati) | [`riccati`] |
@@ -105,7 +106,7 @@
 //!
 //! | feature | brings in | default |
 //! |---|---|---|
-//! | `urdf` | [`model-urdf`](https://docs.rs/model-urdf) as `urdf` | yes |
+//! | `urdf` | [`model-urdf`](https://docs.rs/model-urdf) as `urdf`, [`mpc-task`](https://docs.rs/mpc-task) as `task` | yes |
 //! | `osqp` | [`solver-osqp`](https://docs.rs/solver-osqp) as `osqp`, and the controller's `solver: osqp` (builds OSQP 0.6 from C, needs CMake < 4) | no |
 //! | `rosbag` | [`mpc-rosbag`](https://docs.rs/mpc-rosbag) as `rosbag` | no |
 //! | `sqlite` | `rosbag`, reading rosbag2's sqlite3 storage too (compiles SQLite) | no |
@@ -146,6 +147,8 @@ pub use mpc_report as report;
 pub use mpc_ros2 as ros2;
 #[cfg(feature = "rosbag")]
 pub use mpc_rosbag as rosbag;
+#[cfg(feature = "urdf")]
+pub use mpc_task as task;
 #[cfg(feature = "osqp")]
 pub use solver_osqp as osqp;
 
