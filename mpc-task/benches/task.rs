@@ -64,11 +64,19 @@ fn bench_arm(c: &mut Criterion, name: &str, model: &RigidBodyModel, frame: &str)
             })
         });
     }
+    let task = FrameTask::new(model, frame, &pose_terms).unwrap();
+    let (mut y, mut cm) = (vec![0.0; 6], DMatrix::zeros(6, 2 * n));
+    group.bench_function("pose_task (set_positions + linearize)", |b| {
+        b.iter(|| {
+            ws.set_positions(model, black_box(&x)).unwrap();
+            task.linearize(model, &mut ws, &pose, &mut y, &mut cm)
+        })
+    });
     let rows = CartesianRows::new(model, frame, &HalfSpace::boxed([-1.0; 3], [1.0; 3])).unwrap();
     let (mut g, mut h) = (DMatrix::zeros(6, 2 * n), vec![0.0; 6]);
-    group.bench_function("box_rows (set_state + linearize)", |b| {
+    group.bench_function("box_rows (set_positions + linearize)", |b| {
         b.iter(|| {
-            ws.set_state(model, black_box(&x)).unwrap();
+            ws.set_positions(model, black_box(&x)).unwrap();
             rows.linearize(model, &mut ws, &mut g, &mut h)
         })
     });

@@ -7,8 +7,8 @@ use thiserror::Error;
 ///
 /// The per-cycle paths ([`FrameTask::linearize`](crate::FrameTask::linearize),
 /// [`CartesianRows::linearize`](crate::CartesianRows::linearize),
-/// [`TaskWorkspace::set_state`](crate::TaskWorkspace::set_state)) only return the variants
-/// whose fields are `'static` or `Copy` ([`Dimension`](Self::Dimension),
+/// [`TaskWorkspace::set_state`](crate::TaskWorkspace::set_state) and `set_positions`) only
+/// return the variants whose fields are `'static` or `Copy` ([`Dimension`](Self::Dimension),
 /// [`NonFinite`](Self::NonFinite), [`Kinematics`](Self::Kinematics)), so failing allocates
 /// nothing either.
 #[derive(Debug, Clone, PartialEq, Error)]

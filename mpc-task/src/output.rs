@@ -4,7 +4,7 @@ use crate::error::{check_len, check_shape, check_values, TaskError};
 use crate::reference::{PoseReference, TwistReference};
 use crate::so3::{log3, right_jacobian_inverse};
 use crate::workspace::TaskWorkspace;
-use model_urdf::{FrameId, ReferenceFrame, RigidBodyModel};
+use model_urdf::{FrameId, FrameMotion, ReferenceFrame, RigidBodyModel};
 use nalgebra::{DMatrix, Matrix3, Vector3};
 
 /// One three-row output of a frame (all in world axes).
@@ -142,7 +142,8 @@ impl FrameTask {
     /// * orientation: `[J_r⁻¹(e) Rᵀ J_ω, 0]` (`e = log(R_refᵀ R)`);
     /// * linear / angular velocity: `[∂(J v)/∂q, J]` (the linear or angular half).
     ///
-    /// Allocates nothing; refuses wrong shapes, and a workspace without a state.
+    /// Allocates nothing; refuses wrong shapes, and a workspace without a state (or, for the
+    /// velocity terms, one from [`TaskWorkspace::set_positions`]).
     pub fn linearize(
         &self,
         model: &RigidBodyModel,
@@ -156,11 +157,18 @@ impl FrameTask {
         let placement = model.frame_placement(&ws.kinematics, self.frame)?;
         let lwa = ReferenceFrame::LocalWorldAligned;
         model.frame_jacobian(&ws.kinematics, self.frame, lwa, &mut ws.jacobian)?;
-        let velocity = model.frame_velocity(&ws.kinematics, self.frame, lwa)?;
-        if self.velocity_derivative {
+        // Position and orientation terms read no velocity (a workspace from
+        // `set_positions` has none).
+        let velocity = if self.velocity_derivative {
             let dv = &mut ws.velocity_derivative;
             model.frame_velocity_derivative(&ws.kinematics, self.frame, dv)?;
-        }
+            model.frame_velocity(&ws.kinematics, self.frame, lwa)?
+        } else {
+            FrameMotion {
+                linear: Vector3::zeros(),
+                angular: Vector3::zeros(),
+            }
+        };
         c.fill(0.0);
         for (k, term) in self.terms.iter().enumerate() {
             let row = 3 * k;

@@ -82,6 +82,24 @@ impl TaskWorkspace {
     /// accelerations zero). Refuses a wrong length or a non-finite entry; allocates nothing.
     /// After a refusal the workspace holds no state (the outputs and rows refuse to read it).
     pub fn set_state(&mut self, model: &RigidBodyModel, x: &[f64]) -> Result<(), TaskError> {
+        self.split(x)?;
+        model.forward_kinematics_with_rates(&mut self.kinematics, &self.q, &self.v, None)?;
+        Ok(())
+    }
+
+    /// [`set_state`](Self::set_state) without the velocities: enough for
+    /// [`TaskTerm::Position`](crate::TaskTerm::Position),
+    /// [`TaskTerm::Orientation`](crate::TaskTerm::Orientation) and
+    /// [`CartesianRows`](crate::CartesianRows), which do not depend on `v` (velocity terms
+    /// then refuse with [`TaskError::Kinematics`]). Cheaper: the velocity pass is skipped.
+    pub fn set_positions(&mut self, model: &RigidBodyModel, x: &[f64]) -> Result<(), TaskError> {
+        self.split(x)?;
+        model.forward_kinematics(&mut self.kinematics, &self.q)?;
+        Ok(())
+    }
+
+    /// Checks `x` and splits it into `q` and `v`; forgets the previous state first.
+    fn split(&mut self, x: &[f64]) -> Result<(), TaskError> {
         self.kinematics.clear();
         check_len("x", x, self.nx())?;
         if let Some(index) = x.iter().position(|v| !v.is_finite()) {
@@ -95,7 +113,6 @@ impl TaskWorkspace {
             self.q[j] = x[self.layout.q_index(j)];
             self.v[j] = x[self.layout.v_index(j, self.n)];
         }
-        model.forward_kinematics_with_rates(&mut self.kinematics, &self.q, &self.v, None)?;
         Ok(())
     }
 

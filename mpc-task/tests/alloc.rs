@@ -1,5 +1,5 @@
 //! After setup, the per-cycle task calls allocate nothing (their error paths included):
-//! `set_state`, `FrameTask::linearize` / `reference`, `CartesianRows::linearize`, on the RRBot
+//! `set_state`, `set_positions`, `FrameTask::linearize` / `reference`, `CartesianRows::linearize`, on the RRBot
 //! and on UR5 and Panda from example-robot-data when installed.
 
 use allocation_counter::measure;
@@ -41,6 +41,11 @@ fn count(model: &RigidBodyModel, frame: &str) -> allocation_counter::AllocationI
                 .unwrap();
             task.reference(&pose, &twist, &mut r).unwrap();
             rows.linearize(model, &mut ws, &mut g, &mut h).unwrap();
+            ws.set_positions(model, &x).unwrap();
+            rows.linearize(model, &mut ws, &mut g, &mut h).unwrap();
+            assert!(task
+                .linearize(model, &mut ws, &pose, &mut y, &mut c)
+                .is_err());
             assert!(task
                 .linearize(model, &mut ws, &pose, &mut y, &mut wrong)
                 .is_err());

@@ -278,3 +278,34 @@ fn log3_agrees_with_the_quaternion_route_near_pi() {
         }
     }
 }
+
+#[test]
+fn positions_only_state_serves_pose_terms_and_rows_and_refuses_velocity_terms() {
+    let model = RigidBodyModel::from_urdf_str(RRBOT).unwrap();
+    let pose_terms = [
+        (TaskTerm::Position, [1.0; 3]),
+        (TaskTerm::Orientation, [1.0; 3]),
+    ];
+    let task = FrameTask::new(&model, "tool_link", &pose_terms).unwrap();
+    let pose = PoseReference::new([0.0; 3], [0.0, 0.6, 0.8, 0.0]).unwrap();
+    let x = state(2, 0.9);
+    let (mut full, mut cheap) = (
+        TaskWorkspace::new(&model, StateLayout::Stacked),
+        TaskWorkspace::new(&model, StateLayout::Stacked),
+    );
+    full.set_state(&model, &x).unwrap();
+    cheap.set_positions(&model, &x).unwrap();
+    let (mut y1, mut c1) = (vec![0.0; 6], DMatrix::zeros(6, 4));
+    let (mut y2, mut c2) = (vec![0.0; 6], DMatrix::zeros(6, 4));
+    task.linearize(&model, &mut full, &pose, &mut y1, &mut c1)
+        .unwrap();
+    task.linearize(&model, &mut cheap, &pose, &mut y2, &mut c2)
+        .unwrap();
+    assert_eq!((y1, c1), (y2, c2));
+    let twist = FrameTask::new(&model, "tool_link", &all_terms()).unwrap();
+    let (mut y, mut c) = (vec![0.0; 12], DMatrix::zeros(12, 4));
+    let e = twist
+        .linearize(&model, &mut cheap, &pose, &mut y, &mut c)
+        .unwrap_err();
+    assert!(matches!(e, TaskError::Kinematics(_)), "{e:?}");
+}
