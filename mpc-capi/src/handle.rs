@@ -1,10 +1,10 @@
 //! The opaque handle and the boundary every call goes through: null checks, the poisoned
-//! state, and `catch_unwind`, so that no panic ever unwinds into C or C++.
+//! state, and mpc-controller's `catch_panic`, so that no panic ever unwinds into C or C++.
 
 use crate::status::{wants_message, write_message, Failure, MpcStatus};
+use mpc_controller::panic_boundary::catch_panic;
 use mpc_controller::{MpcController, UpdateError};
 use std::ffi::{c_char, CStr};
-use std::panic::{catch_unwind, AssertUnwindSafe};
 
 /// The controller behind the C ABI. Opaque to C: created by `mpc_create`, freed by
 /// `mpc_destroy`, used from one thread at a time (the controller manager's), like a
@@ -12,7 +12,7 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 pub struct MpcHandle {
     pub(crate) controller: MpcController,
     /// The URDF the prediction model is built from at configure, if one was given.
-    pub(crate) urdf: Option<crate::model::UrdfModelSource>,
+    pub(crate) urdf: Option<model_urdf::UrdfModelSource>,
     /// Set when a panic was caught; cleared by a successful cleanup or error transition.
     pub(crate) poisoned: bool,
     /// The last error `mpc_update` returned, kept so that `mpc_last_update_error` can format
@@ -76,19 +76,18 @@ pub(crate) unsafe fn with_handle(
             ),
         );
     }
-    let outcome = catch_unwind(AssertUnwindSafe(|| {
+    let outcome = catch_panic(|| {
         #[cfg(feature = "fault-injection")]
         if std::mem::take(&mut h.panic_next) {
             panic!("fault injection: mpc_debug_inject_panic");
         }
         f(h)
-    }));
+    });
     match outcome {
         Ok(Ok(())) => MpcStatus::Ok,
         Ok(Err(failure)) => report(err, err_len, failure),
-        Err(payload) => {
+        Err(what) => {
             h.poisoned = true;
-            let what = panic_text(payload.as_ref());
             report(
                 err,
                 err_len,
@@ -103,10 +102,10 @@ pub(crate) unsafe fn with_handle(
 
 /// Runs `f` without a handle (creation), catching panics.
 pub(crate) fn guarded<T>(f: impl FnOnce() -> Result<T, Failure>) -> Result<T, Failure> {
-    catch_unwind(AssertUnwindSafe(f)).unwrap_or_else(|payload| {
+    catch_panic(f).unwrap_or_else(|what| {
         Err(Failure::text(
             MpcStatus::Panic,
-            format!("panic inside mpc-capi: {}", panic_text(payload.as_ref())),
+            format!("panic inside mpc-capi: {what}"),
         ))
     })
 }
@@ -118,16 +117,6 @@ pub(crate) fn report(err: *mut c_char, err_len: usize, failure: Failure) -> MpcS
         unsafe { write_message(err, err_len, &failure.message()) };
     }
     failure.status
-}
-
-fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
-    if let Some(s) = payload.downcast_ref::<&str>() {
-        (*s).to_string()
-    } else if let Some(s) = payload.downcast_ref::<String>() {
-        s.clone()
-    } else {
-        "(a panic without a message)".to_string()
-    }
 }
 
 /// A caller's NUL-terminated UTF-8 string; `what` names the argument in the error.

@@ -67,7 +67,6 @@
 
 mod handle;
 mod lifecycle;
-mod model;
 mod params;
 mod reference;
 mod status;
@@ -75,7 +74,9 @@ mod update;
 
 pub use handle::MpcHandle;
 pub use lifecycle::*;
-pub use model::{urdf_prediction_model, UrdfModelError, UrdfModelSource};
+// Moved to model-urdf (the Python package builds the same model); re-exported so that the
+// C ABI's Rust users keep their paths.
+pub use model_urdf::{urdf_prediction_model, UrdfModelError, UrdfModelSource};
 pub use params::*;
 pub use reference::*;
 pub use status::MpcStatus;

@@ -3,8 +3,8 @@
 use crate::handle::{
     c_str, doubles, guarded, opt_c_str, report, with_handle, MpcHandle, WhenPoisoned,
 };
-use crate::model::{urdf_prediction_model, UrdfModelSource};
 use crate::status::{Failure, MpcStatus};
+use model_urdf::{urdf_prediction_model, UrdfModelSource};
 use mpc_config::params::ParamValue;
 use mpc_controller::{LifecycleState, MpcController};
 use std::ffi::c_char;
@@ -82,12 +82,12 @@ pub unsafe extern "C" fn mpc_destroy(handle: *mut MpcHandle) {
     }
     // SAFETY: from Box::into_raw in mpc_create, by contract not used again.
     let mut h = unsafe { Box::from_raw(handle) };
-    let _ = std::panic::catch_unwind(std::panic::AssertUnwindSafe(move || {
+    let _ = mpc_controller::panic_boundary::catch_panic(move || {
         if h.controller.state() != LifecycleState::Finalized {
             let _ = h.controller.on_shutdown();
         }
         drop(h);
-    }));
+    });
 }
 
 /// The lifecycle state (`Finalized` for a null handle).

@@ -261,6 +261,7 @@ pub mod estimator;
 pub mod fallback;
 pub mod interfaces;
 pub mod lifecycle;
+pub mod panic_boundary;
 pub mod realtime;
 pub mod reference;
 mod relinearize;

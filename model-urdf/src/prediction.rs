@@ -1,0 +1,82 @@
+//! A controller's prediction model from a URDF string: what a controller built from a
+//! `robot_description` (the C ABI, the Python package) needs at configure.
+//!
+//! The URDF is linearised at rest at `q₀` with the static-hold effort `u₀ = g(q₀)` and
+//! discretised exactly (zero-order hold) at the configured `dt`:
+//! `x_{k+1} = A_d x_k + B_d u_k + c_d`, with the state interleaved per joint
+//! (`[q₁, q̇₁, q₂, q̇₂, …]`, the order of the state interfaces). The URDF's joint order must be
+//! the `joints` parameter's order, so that the model's state matches the interfaces.
+
+use crate::{DerivativeMethod, RigidBodyModel};
+use mpc_traits::model::LtiModel;
+
+/// Why the URDF gave no prediction model.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{message}")]
+pub struct UrdfModelError {
+    /// The input at fault, as a controller names it: `robot_description` (the URDF, or a
+    /// model that cannot be built from it), `joints` (not the URDF's movable joints),
+    /// `linearize_at` (the linearisation point), `dt` (the discretisation).
+    pub field: &'static str,
+    /// What is wrong, starting with the field (or the URDF element) it is about.
+    pub message: String,
+}
+
+/// A URDF and the point its linearisation is taken at.
+#[derive(Debug, Clone)]
+pub struct UrdfModelSource {
+    /// The URDF text (`robot_description`).
+    pub urdf: String,
+    /// Joint positions to linearise at; empty means all zero.
+    pub linearize_at: Vec<f64>,
+}
+
+/// Builds the discrete affine model of `source` at step `dt`, checking that the URDF's joints
+/// are `joints`, in that order (an empty `joints` is refused unless the URDF has no movable
+/// joint). Allocates (parsing, linearisation, the exponential): a setup-time call.
+pub fn urdf_prediction_model(
+    source: &UrdfModelSource,
+    joints: &[String],
+    dt: f64,
+) -> Result<LtiModel, UrdfModelError> {
+    let config = |field, message| UrdfModelError { field, message };
+    let robot = RigidBodyModel::from_urdf_str(&source.urdf).map_err(|e| {
+        config(
+            "robot_description",
+            format!("robot_description (URDF): {e}"),
+        )
+    })?;
+    let urdf_joints = robot.chain().joint_names();
+    if urdf_joints != joints.iter().map(String::as_str).collect::<Vec<_>>() {
+        return Err(config("joints", format!(
+            "joints: the URDF's movable joints are {urdf_joints:?} (in chain order), the `joints` parameter lists {joints:?}; they must be the same, in the same order"
+        )));
+    }
+    let q0 = if source.linearize_at.is_empty() {
+        vec![0.0; robot.dof()]
+    } else {
+        source.linearize_at.clone()
+    };
+    if q0.len() != robot.dof() {
+        return Err(config(
+            "linearize_at",
+            format!(
+                "linearisation point: expected {} joint positions, got {}",
+                robot.dof(),
+                q0.len()
+            ),
+        ));
+    }
+    let lin = robot
+        .linearize_static_hold(&q0, DerivativeMethod::Analytic)
+        .map_err(|e| config("robot_description", format!("linearising the URDF: {e}")))?;
+    let discrete = lin.discretize(dt).map_err(|e| {
+        config(
+            "dt",
+            format!("discretising the URDF model at dt = {dt}: {e}"),
+        )
+    })?;
+    discrete
+        .to_lti_model()
+        .map_err(|e| config("robot_description", format!("URDF model: {e}")))
+}
