@@ -1,0 +1,88 @@
+//! A closed loop of the controller on its own prediction model, printed cycle by cycle with
+//! every number in Rust's shortest round-trip form — the reference trace the Python package's
+//! tests (`python/tests/test_bit_for_bit.py`) replay to check that `rust_mpc.Controller` gives
+//! the same commands, bit for bit.
+//!
+//! ```text
+//! cargo run --release -p mpc-python --example closed_loop_trace -- CONFIG.yaml STEPS X0 REFERENCE
+//! ```
+//!
+//! It lives in the Python package's crate, though it uses no Python, so that it is built with
+//! the wheel's dependency set (the same crates, features and profile as the controller inside
+//! `rust_mpc`): after `pip install ./python` it costs one small compile.
+//!
+//! `CONFIG.yaml`: the controller's parameters with the model in `A_data`/`B_data`/`c_data`;
+//! `X0`, `REFERENCE`: comma-separated values (the reference: a setpoint or an N-step
+//! preview, written before the first cycle). At cycle `STEPS / 2` the loop retunes `Q_diag`
+//! to twice its value (live). The plant is the model, `x⁺ = A x + B u + c`, evaluated here.
+//! Each output line is one cycle: the state read, `|`, the command written.
+
+use mpc_config::params::ParamValue;
+use mpc_controller::{LoanedInterfaces, MpcController};
+use mpc_traits::model::ModelBase;
+use std::time::Duration;
+
+fn values(arg: &str) -> Vec<f64> {
+    arg.split(',')
+        .map(|v| v.trim().parse().expect("a comma-separated list of numbers"))
+        .collect()
+}
+
+fn line(v: &[f64]) -> String {
+    v.iter()
+        .map(|x| format!("{x:?}"))
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let [_, config, steps, x0, reference] = &args[..] else {
+        eprintln!("usage: closed_loop_trace CONFIG.yaml STEPS X0 REFERENCE");
+        std::process::exit(2);
+    };
+    let steps: usize = steps.parse().expect("STEPS is a number");
+    let mut c = MpcController::new();
+    c.on_init().unwrap();
+    c.load_parameters_file(std::path::Path::new(config), None)
+        .unwrap();
+    c.on_configure().unwrap();
+    let model = c
+        .config()
+        .unwrap()
+        .model
+        .clone()
+        .expect("A_data/B_data in the file");
+    let (nx, nu) = (model.nx(), model.nu());
+    let mut x = values(x0);
+    c.on_activate(&x, None).unwrap();
+    c.reference_writer().write(&values(reference)).unwrap();
+    let q = match c.get_parameter("Q_diag") {
+        Some(ParamValue::DoubleArray(q)) => q,
+        other => panic!("Q_diag: {other:?}"),
+    };
+    let mut u = vec![0.0; nu];
+    let dt = Duration::from_secs_f64(c.config().unwrap().dt);
+    for k in 0..steps {
+        if k == steps / 2 {
+            let doubled = q.iter().map(|v| 2.0 * v).collect();
+            c.set_parameter("Q_diag", ParamValue::DoubleArray(doubled))
+                .unwrap();
+        }
+        let io = LoanedInterfaces {
+            state: &x,
+            command: &mut u,
+        };
+        c.try_update(dt * k as u32, dt, io).unwrap();
+        println!("{} | {}", line(&x), line(&u));
+        let stage = model.stage(0);
+        let (a, b, cc) = (stage.a, stage.b, stage.c);
+        x = (0..nx)
+            .map(|i| {
+                let ax: f64 = (0..nx).map(|j| a[(i, j)] * x[j]).sum();
+                let bu: f64 = (0..nu).map(|j| b[(i, j)] * u[j]).sum();
+                ax + bu + cc[i]
+            })
+            .collect();
+    }
+}

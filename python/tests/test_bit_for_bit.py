@@ -1,0 +1,70 @@
+"""The Python controller's commands equal the Rust controller's bit for bit on the same closed
+loop: the Rust example `closed_loop_trace` (python/examples) runs the controller on its
+own model and prints every state it read and command it wrote in shortest round-trip form; the
+Python controller is fed the same states (the same reference, the same live retune at the same
+cycle) and must write the same bits."""
+
+import os
+import pathlib
+import shutil
+import subprocess
+
+import numpy as np
+import pytest
+import rust_mpc
+
+from conftest import REPO, in_ci, params, yaml_text
+
+STEPS = 120
+
+
+def rust_trace(config: pathlib.Path, x0, reference):
+    cargo = shutil.which("cargo")
+    if cargo is None:
+        why = "cargo is not on PATH: the Rust side of the trace cannot be built"
+        if in_ci():
+            pytest.fail(why)
+        pytest.skip(f"SKIPPED: {why}; install with: the Rust toolchain (rustup)")
+    # The features of the installed wheel, so that cargo reuses its build of the package.
+    features = ["--features", "fault-injection"] if hasattr(rust_mpc.Controller, "_debug_inject_panic") else []
+    cmd = [cargo, "run", "--quiet", "--release", "-p", "mpc-python", *features, "--example", "closed_loop_trace", "--",
+           str(config), str(STEPS), ",".join(repr(float(v)) for v in x0), ",".join(repr(float(v)) for v in reference)]
+    out = subprocess.run(cmd, cwd=REPO, check=True, capture_output=True, text=True).stdout
+    rows = []
+    for line in out.strip().splitlines():
+        x, u = line.split("|")
+        rows.append((np.array([float(v) for v in x.split()]), np.array([float(v) for v in u.split()])))
+    return rows
+
+
+CASES = {
+    "setpoint": dict(x0=[0.4, 0.0, -0.3, 0.5], reference=[0.0, 0.0, 0.2, 0.0], overrides={}),
+    "preview_sparse_clarabel": dict(
+        x0=[0.0, 0.0, 0.0, 0.0],
+        reference=np.column_stack([np.linspace(0.01, 0.3, 15), np.zeros(15), np.linspace(0.0, -0.2, 15), np.zeros(15)]).ravel().tolist(),
+        overrides={"solver": "clarabel", "formulation": "sparse"},
+    ),
+    "activeset_dare": dict(x0=[0.9, 1.5, -0.8, -1.0], reference=[0.0, 0.0, 0.0, 0.0],
+                           overrides={"solver": "activeset", "terminal_cost": "dare"}),
+}
+
+
+@pytest.mark.parametrize("case", list(CASES))
+def test_commands_equal_the_rust_controllers_bit_for_bit(case, tmp_path):
+    spec = CASES[case]
+    p = params(**spec["overrides"])
+    config = tmp_path / "controller.yaml"
+    config.write_text(yaml_text(p))
+    trace = rust_trace(config, spec["x0"], spec["reference"])
+    assert len(trace) == STEPS
+    c = rust_mpc.Controller.from_yaml(config)
+    c.configure()
+    c.activate(np.array(spec["x0"]))
+    c.set_reference(np.array(spec["reference"]))
+    q = c.get_parameter("Q_diag")
+    for k, (x, u_rust) in enumerate(trace):
+        if k == STEPS // 2:
+            c.set_parameter("Q_diag", [2.0 * v for v in q])
+        u = c.update(x, t=0.01 * k, period=0.01)
+        assert u.tobytes() == u_rust.tobytes(), f"cycle {k}: python {u!r} != rust {u_rust!r}"
+    assert c.stats()["retunes_applied"] == 1
