@@ -6,7 +6,8 @@ numpy in and numpy out.
 - `solve`: one MPC cycle's whole plan (`Plan`: u, x, slacks, status, objective).
 - `UrdfModel`: mass matrix, bias/gravity/Coriolis torques, forward/inverse dynamics,
   linearisation and its zero-order-hold discretisation.
-- `solvers`: the solvers compiled in.
+- `simulate`: mpc-sim's closed loop of an arm from its URDF, the run as numpy arrays.
+- `solvers`, `parameter_table`: the solvers compiled in, the parameter table.
 
 Arrays are float64 (another dtype raises `TypeError`), of the documented shape (another raises
 `ValueError` naming the argument and both shapes); lists of numbers are accepted too. States are
@@ -221,6 +222,21 @@ def solve(params: Mapping[str, ParamValue], x0: ArrayLike, reference: Optional[U
     the loop rate 1/dt, with the solver built as the controller builds it. The GIL is released
     during the solve. Raises `ParameterError` naming the parameter at fault,
     ValueError/TypeError for arguments of the wrong shape or type."""
+
+def simulate(urdf: PathLike, config: Optional[PathLike] = None, *, duration: Optional[float] = None, rate: Optional[float] = None, tip_link: Optional[str] = None, bag: Optional[PathLike] = None) -> Dict[str, Any]:
+    """Runs mpc-sim's closed loop on the serial arm of the URDF: the nonlinear plant (RK4,
+    effort limits, joint stops) behind simulated ros2_control hardware and the MPC controller,
+    with the arm's defaults (mid-range start, a sine on every joint) or the scenario YAML
+    `config` over them, on a simulated clock with the GIL released. `duration` (s) and `rate`
+    (Hz) override the scenario's; `bag`: a folder (which must not exist) the run is written to
+    as the CLI's rosbag2 bag.
+
+    Returns a dict: `time` (cycles,), `position`, `velocity`, `effort` (cycles, dof),
+    `reference` (cycles, reference length), `diagnostics` (cycles, fields) with
+    `diagnostics_fields` naming its columns, `joints`, and `summary` (cycles, optimal,
+    approximate, holds, deadline_misses, update_errors, saturations, stop_hits, all_finite).
+    Raises ValueError for a refused URDF or scenario, OSError for a file that cannot be read
+    or written."""
 
 class UrdfModel:
     """A serial chain's rigid-body dynamics from its URDF:

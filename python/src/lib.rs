@@ -27,6 +27,8 @@
 //!   objective) as numpy arrays;
 //! - `UrdfModel` ([`model`]): mass matrix, bias, gravity and Coriolis torques, forward and
 //!   inverse dynamics, the linearisation and its ZOH discretisation;
+//! - `simulate` ([`simulate`]): mpc-sim's closed loop of an arm from its URDF (defaults or a
+//!   scenario YAML), the run as numpy arrays, optionally written as the CLI's bag;
 //! - `solvers()`: the solvers compiled in; `parameter_table()`: the parameter table (names,
 //!   types, defaults, live flags, descriptions).
 //!
@@ -64,7 +66,8 @@
 //! mpc-controller (the controller and its panic boundary), mpc-config (the parameter table and
 //! configuration), mpc-traits (the model type, the configuration error), model-urdf (the URDF
 //! dynamics and the prediction model from a URDF, shared with the C ABI), mpc-sim (the
-//! one-shot solve), nalgebra (matrices).
+//! one-shot solve and the simulator), mpc-diagnostics (the field names of recorded
+//! diagnostics), nalgebra (matrices).
 #![warn(missing_docs)]
 
 pub mod controller;
@@ -73,6 +76,7 @@ pub mod errors;
 pub mod model;
 pub mod params;
 pub mod plan;
+pub mod simulate;
 
 use pyo3::prelude::*;
 
@@ -83,6 +87,7 @@ fn rust_mpc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<plan::Plan>()?;
     m.add_class::<model::UrdfModel>()?;
     m.add_function(wrap_pyfunction!(plan::solve, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(controller::solvers, m)?)?;
     m.add_function(wrap_pyfunction!(params::parameter_table, m)?)?;
     errors::register(m)?;

@@ -1,0 +1,31 @@
+"""rust_mpc.simulate runs mpc-sim's closed loop on a URDF and returns the run as numpy arrays."""
+
+import numpy as np
+import pytest
+import rust_mpc
+
+from conftest import RRBOT_URDF
+
+
+def test_the_rrbot_defaults_run_and_come_back_as_arrays(tmp_path):
+    run = rust_mpc.simulate(RRBOT_URDF, duration=0.5, bag=tmp_path / "bag")
+    n = run["summary"]["cycles"]
+    assert n == 50  # 0.5 s at the default 100 Hz
+    assert run["joints"] == ["joint1", "joint2"]
+    assert run["time"].shape == (n,)
+    np.testing.assert_allclose(np.diff(run["time"]), 0.01, atol=1e-12)
+    for key in ("position", "velocity", "effort"):
+        assert run[key].shape == (n, 2)
+    assert run["diagnostics"].shape == (n, len(run["diagnostics_fields"]))
+    assert run["summary"]["all_finite"]
+    assert run["summary"]["optimal"] == n
+    fields = run["diagnostics_fields"]
+    d = run["diagnostics"]
+    assert d[:, fields.index("solved")].tolist() == [1.0] * n
+    assert np.all(np.abs(d[:, fields.index("control[0]")]) <= 3.0)  # the RRBot's effort limit
+    assert (tmp_path / "bag" / "metadata.yaml").exists()
+
+
+def test_a_missing_urdf_is_an_os_error():
+    with pytest.raises(OSError):
+        rust_mpc.simulate("/no/such.urdf")
