@@ -132,6 +132,7 @@ pub mod kinematics;
 pub mod linearize;
 pub mod linearizer;
 mod parse;
+pub mod prediction;
 pub mod rk4;
 pub mod spatial;
 pub mod validate;
@@ -148,6 +149,7 @@ pub use kinematics::{FrameId, FrameMotion, FramePlacement, KinematicsWorkspace, 
 pub use linearize::{deinterleave, interleave, ContinuousLinearization, DerivativeMethod};
 pub use linearizer::UrdfLinearizer;
 pub use parse::ChainOptions;
+pub use prediction::{urdf_prediction_model, UrdfModelError, UrdfModelSource};
 pub use rk4::{rk4_step, Rk4Workspace};
 pub use validate::{check_bounds, BoundsCheck, Finding, Severity};
 pub use zoh::{zoh_discretize, DiscreteLinearization};
