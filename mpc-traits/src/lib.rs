@@ -31,6 +31,7 @@
 // Index loops mirror the math (row i, column j, step k) in this numerical code.
 #![allow(clippy::needless_range_loop)]
 
+mod check;
 #[cfg(feature = "testing")]
 pub mod conformance;
 pub mod error;

@@ -27,6 +27,7 @@
 //! An OCP-structured backend (e.g. a Riccati interior point) can implement [`MpcSolver`]
 //! straight from an [`MpcSpec`] and a model, without going through a QP.
 
+use crate::check::check_interval;
 use crate::error::{ConfigError, SolverError};
 use crate::solver::SolveInfo;
 pub use crate::terms::GeneralTerms;
@@ -138,43 +139,6 @@ pub struct MpcSpec {
     /// a terminal set, a full rate weight, soft rows. `GeneralTerms::default()` (none) is
     /// the problem above alone.
     pub general: GeneralTerms,
-}
-
-/// Lengths, NaN and order of an interval `[lo, hi]` of `len` entries, naming the field. The
-/// one place this check is written: the boxes here and the terminal set's bounds use it.
-pub(crate) fn check_interval(
-    lo_name: &str,
-    hi_name: &str,
-    lo: &[f64],
-    hi: &[f64],
-    len: usize,
-) -> Result<(), ConfigError> {
-    for (name, v) in [(lo_name, lo), (hi_name, hi)] {
-        if v.len() != len {
-            return Err(ConfigError::new(
-                name,
-                format!("expected {len} values, got {}", v.len()),
-            ));
-        }
-        if let Some(i) = v.iter().position(|x| x.is_nan()) {
-            return Err(ConfigError::new(format!("{name}[{i}]"), "is NaN"));
-        }
-    }
-    for i in 0..len {
-        if lo[i] > hi[i] {
-            return Err(ConfigError::new(
-                format!("{lo_name}[{i}]"),
-                format!("lower bound {} is above {hi_name}[{i}] = {}", lo[i], hi[i]),
-            ));
-        }
-        if lo[i] == f64::INFINITY || hi[i] == f64::NEG_INFINITY {
-            return Err(ConfigError::new(
-                format!("{lo_name}[{i}]"),
-                "an interval cannot start at +inf or end at -inf",
-            ));
-        }
-    }
-    Ok(())
 }
 
 impl MpcSpec {

@@ -306,7 +306,7 @@ impl GeneralTerms {
         if let Some(t) = &self.terminal_set {
             let nt = t.g.nrows();
             check_shape("general.terminal_set.g", &t.g, nt, nx)?;
-            crate::mpc::check_interval(
+            crate::check::check_interval(
                 "general.terminal_set.lower",
                 "general.terminal_set.upper",
                 &t.lower,
@@ -369,7 +369,7 @@ fn validate_rows(r: &GeneralRows, nx: usize, nu: usize, n: usize) -> Result<(), 
         check_len(&f, v, nc).and_then(|_| check_not_nan(&f, v))
     })?;
     for k in 0..n {
-        crate::mpc::check_interval(
+        crate::check::check_interval(
             &format!("general.rows.lower[stage {k}]"),
             &format!("general.rows.upper[stage {k}]"),
             r.lower.at(k),
