@@ -14,6 +14,7 @@
 // the same inputs into the Rust controller and compare the commands bit for bit.
 
 #include "mpc_capi.h"
+#include "rrbot_plant.hpp"
 
 #include <atomic>
 #include <cmath>
@@ -102,47 +103,6 @@ std::string read_file(const char *path) {
   s << f.rdbuf();
   return s.str();
 }
-
-// ---------------------------------------------------------------- the plant
-
-// The RRBot (rrbot/description/rrbot.urdf): two 1 kg links, centre of mass 0.45 m from the
-// joint, joint 2 0.9 m above joint 1, inertia about the centre of mass 0.084167 kg m² about
-// the joint axis, viscous damping 0.7 N m s/rad, q = 0 upright. A planar double pendulum,
-// integrated with RK4 at the control period.
-struct Rrbot {
-  static constexpr double m = 1.0, c = 0.45, l1 = 0.9, inertia = 0.084167, damping = 0.7, g = 9.80665;
-
-  // x = [q1, q1dot, q2, q2dot] -> dx/dt
-  static void derivative(const double x[4], const double u[2], double dx[4]) {
-    const double q1 = x[0], v1 = x[1], q2 = x[2], v2 = x[3];
-    const double s2 = std::sin(q2), c2 = std::cos(q2);
-    const double m11 = 2 * inertia + m * c * c + m * (l1 * l1 + c * c + 2 * l1 * c * c2);
-    const double m12 = inertia + m * (c * c + l1 * c * c2);
-    const double m22 = inertia + m * c * c;
-    const double h = m * l1 * c * s2;
-    const double gravity1 = -g * ((m * c + m * l1) * std::sin(q1) + m * c * std::sin(q1 + q2));
-    const double gravity2 = -g * m * c * std::sin(q1 + q2);
-    const double r1 = u[0] + h * (2 * v1 * v2 + v2 * v2) - gravity1 - damping * v1;
-    const double r2 = u[1] - h * v1 * v1 - gravity2 - damping * v2;
-    const double det = m11 * m22 - m12 * m12;
-    dx[0] = v1;
-    dx[1] = (m22 * r1 - m12 * r2) / det;
-    dx[2] = v2;
-    dx[3] = (m11 * r2 - m12 * r1) / det;
-  }
-
-  static void step(double x[4], const double u[2], double h) {
-    double k1[4], k2[4], k3[4], k4[4], t[4];
-    derivative(x, u, k1);
-    for (int i = 0; i < 4; ++i) t[i] = x[i] + 0.5 * h * k1[i];
-    derivative(t, u, k2);
-    for (int i = 0; i < 4; ++i) t[i] = x[i] + 0.5 * h * k2[i];
-    derivative(t, u, k3);
-    for (int i = 0; i < 4; ++i) t[i] = x[i] + h * k3[i];
-    derivative(t, u, k4);
-    for (int i = 0; i < 4; ++i) x[i] += h / 6.0 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]);
-  }
-};
 
 void hex_values(std::FILE *out, const double *v, size_t n) {
   for (size_t i = 0; i < n; ++i) std::fprintf(out, " %a", v[i]);
