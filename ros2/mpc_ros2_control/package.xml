@@ -13,6 +13,10 @@
   <license>Apache-2.0</license>
 
   <buildtool_depend>ament_cmake</buildtool_depend>
+  <!-- The Rust toolchain that builds the mpc-capi staticlib (rosdep key `cargo`, which brings
+       rustc); the workspace's rust-version may need a newer one than the distribution's
+       (rustup). -->
+  <buildtool_depend>cargo</buildtool_depend>
 
   <depend>controller_interface</depend>
   <depend>hardware_interface</depend>
@@ -23,6 +27,10 @@
   <depend>std_msgs</depend>
 
   <exec_depend>controller_manager</exec_depend>
+
+  <test_depend>ament_cmake_gmock</test_depend>
+  <test_depend>controller_manager</test_depend>
+  <test_depend>ros2_control_test_assets</test_depend>
 
   <export>
     <build_type>ament_cmake</build_type>

@@ -40,9 +40,11 @@ mpc_controller:
     reference_preview: true
     solver: activeset
     max_consecutive_failures: 50            # then update() returns ERROR (fallback_controllers)
-    # The plugin's own parameters. The prediction model comes from a URDF: robot_description
-    # (a string parameter), else urdf_path, else what controller_manager received as
-    # robot_description. Linearised at rest at linearize_at (empty = all joints at 0).
-    urdf_path: ""
-    linearize_at: [0.0, 0.0]
-    diagnostics_decimation: 10              # publish ~/diagnostics every 10th cycle (100 Hz)
+    # Every key above is the library's: the same file configures the Rust controller
+    # (mpc_create(text, "mpc_controller"), `rrbot sim`-style YAML loading), which refuses
+    # keys it does not know. The plugin's own parameters are left at their defaults here:
+    # the prediction model is the URDF controller_manager received as robot_description
+    # (linearised at rest at q = 0), and ~/diagnostics is published every cycle. To change
+    # them, set them for the plugin only, e.g. in the launch file or a second parameter file:
+    #   robot_description / urdf_path: "..."   linearize_at: [0.0, 0.0]
+    #   diagnostics_decimation: 10             # every 10th cycle (100 Hz)

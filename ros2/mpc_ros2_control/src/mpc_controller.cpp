@@ -33,6 +33,11 @@ constexpr const char * kUrdfPath = "urdf_path";
 constexpr const char * kLinearizeAt = "linearize_at";
 constexpr const char * kDiagnosticsDecimation = "diagnostics_decimation";
 
+// ~/reference keeps this many messages that the executor has not taken yet, reliably: a burst
+// (a bad message and its correction sent back to back, a trajectory streamed faster than the
+// executor runs) arrives whole instead of only its last message (the system default is depth 1).
+constexpr std::size_t kReferenceQueueDepth = 100;
+
 /// The names of one interface list, in the library's order.
 std::vector<std::string> interface_names(MpcHandle * handle, MpcInterfaceKind kind)
 {
@@ -332,7 +337,7 @@ void MpcController::create_topics()
   diagnostics_rt_->unlock();
 
   reference_subscription_ = node->create_subscription<Float64MultiArray>(
-    "~/reference", rclcpp::SystemDefaultsQoS(),
+    "~/reference", rclcpp::QoS(rclcpp::KeepLast(kReferenceQueueDepth)).reliable(),
     [this](const std::shared_ptr<const Float64MultiArray> msg) {
       const std::size_t n = msg->data.size();
       // Checked here, off the real-time thread, so that it can log; the library checks again.
