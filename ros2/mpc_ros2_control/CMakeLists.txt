@@ -39,8 +39,10 @@ if(NOT CARGO_EXECUTABLE)
   message(FATAL_ERROR "cargo not found: install a Rust toolchain (https://rustup.rs)")
 endif()
 
-# Cargo's output stays inside this build directory (nothing is written into the sources).
-set(MPC_CARGO_TARGET_DIR "${CMAKE_CURRENT_BINARY_DIR}/cargo-target")
+# Cargo's output stays inside this build directory (nothing is written into the sources),
+# unless MPC_CARGO_TARGET_DIR names another (e.g. a target directory shared with other builds).
+set(MPC_CARGO_TARGET_DIR "${CMAKE_CURRENT_BINARY_DIR}/cargo-target" CACHE PATH
+  "Cargo's --target-dir for the mpc-capi staticlib")
 set(MPC_CAPI_LIBRARY
   "${MPC_CARGO_TARGET_DIR}/release/${CMAKE_STATIC_LIBRARY_PREFIX}mpc_capi${CMAKE_STATIC_LIBRARY_SUFFIX}")
 
@@ -96,6 +98,57 @@ install(TARGETS mpc_ros2_control
   RUNTIME DESTINATION bin
 )
 install(DIRECTORY config launch DESTINATION share/mpc_ros2_control)
+
+# ---------------------------------------------------------------- tests
+# In the style of ros2_controllers' own: gmock, the plugin loaded through pluginlib by its
+# exported name (so they run after `install`, as `colcon test` does), and a controller_manager
+# with mock_components/GenericSystem from ros2_control_test_assets' robot.
+if(BUILD_TESTING)
+  find_package(ament_cmake_gmock REQUIRED)
+  find_package(controller_manager REQUIRED)
+  find_package(ros2_control_test_assets REQUIRED)
+
+  set(MPC_TEST_DEFINITIONS
+    "MPC_RRBOT_URDF=\"${MPC_WORKSPACE_ROOT}/rrbot/description/rrbot.urdf\""
+    "MPC_RRBOT_CONTROLLERS_YAML=\"${CMAKE_CURRENT_SOURCE_DIR}/config/rrbot_controllers.yaml\""
+  )
+  # The RRBot plant the C ABI's C++ test closes the loop with (one copy, shared).
+  set(MPC_TEST_INCLUDES "${MPC_WORKSPACE_ROOT}/mpc-capi/tests/cpp")
+
+  # The controller alone, as controller_manager drives it; it counts every heap operation of
+  # its own thread (the test binary interposes malloc & co.), so it is a binary of its own.
+  ament_add_gmock(test_mpc_controller
+    test/test_mpc_controller.cpp
+    test/counting_allocator.cpp
+    test/log_capture.cpp
+    TIMEOUT 300)
+  target_compile_definitions(test_mpc_controller PRIVATE ${MPC_TEST_DEFINITIONS})
+  target_include_directories(test_mpc_controller PRIVATE ${MPC_TEST_INCLUDES})
+  # It also links the C ABI itself, to hold the plugin's refusals against the library's own
+  # messages (the plugin's copy stays private to the plugin).
+  add_dependencies(test_mpc_controller mpc_capi_cargo)
+  target_link_libraries(test_mpc_controller
+    mpc_capi pthread dl m
+    controller_interface::controller_interface
+    hardware_interface::hardware_interface
+    pluginlib::pluginlib
+    rclcpp::rclcpp
+    rclcpp_lifecycle::rclcpp_lifecycle
+    ${std_msgs_TARGETS}
+    ${rcl_interfaces_TARGETS}
+  )
+
+  # Loaded by a real controller_manager (pluginlib, the parameter file, the switch).
+  ament_add_gmock(test_load_mpc_controller test/test_load_mpc_controller.cpp TIMEOUT 300)
+  target_compile_definitions(test_load_mpc_controller PRIVATE ${MPC_TEST_DEFINITIONS})
+  target_link_libraries(test_load_mpc_controller
+    controller_manager::controller_manager
+    hardware_interface::hardware_interface
+    pluginlib::pluginlib
+    rclcpp::rclcpp
+    ros2_control_test_assets::ros2_control_test_assets
+  )
+endif()
 
 ament_export_targets(export_mpc_ros2_control HAS_LIBRARY_TARGET)
 ament_export_dependencies(${THIS_PACKAGE_INCLUDE_DEPENDS})
