@@ -40,9 +40,9 @@ mpc_controller:
     reference_preview: true
     solver: activeset
     max_consecutive_failures: 50            # then update() returns ERROR (fallback_controllers)
-    # Every key above is the library's: the same file configures the Rust controller
-    # (mpc_create(text, "mpc_controller"), `rrbot sim`-style YAML loading), which refuses
-    # keys it does not know. The plugin's own parameters are left at their defaults here:
+    # Every key above is the library's: the same file configures the Rust controller directly
+    # (mpc_create(text, "mpc_controller") in the C ABI, MpcController::load_parameters_yaml),
+    # which refuses keys it does not know. The plugin's own parameters are left at their defaults here:
     # the prediction model is the URDF controller_manager received as robot_description
     # (linearised at rest at q = 0), and ~/diagnostics is published every cycle. To change
     # them, set them for the plugin only, e.g. in the launch file or a second parameter file:
