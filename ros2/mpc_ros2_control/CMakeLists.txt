@@ -88,10 +88,24 @@ endif()
 
 pluginlib_export_plugin_description_file(controller_interface mpc_ros2_control.xml)
 
+# ---------------------------------------------------------------- the simulated RRBot
+# A hardware component (mpc_ros2_control/RrbotSystem) so that a controller_manager's loop moves
+# an arm: the RRBot plant of the C ABI's C++ test, integrated in write().
+add_library(mpc_ros2_control_rrbot_system SHARED src/rrbot_system.cpp)
+target_compile_features(mpc_ros2_control_rrbot_system PUBLIC cxx_std_17)
+target_include_directories(mpc_ros2_control_rrbot_system PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:include/mpc_ros2_control>
+)
+target_include_directories(mpc_ros2_control_rrbot_system PRIVATE
+  "${MPC_WORKSPACE_ROOT}/mpc-capi/tests/cpp")
+ament_target_dependencies(mpc_ros2_control_rrbot_system PUBLIC hardware_interface pluginlib rclcpp)
+pluginlib_export_plugin_description_file(hardware_interface rrbot_system.xml)
+
 install(DIRECTORY include/ DESTINATION include/mpc_ros2_control)
 install(FILES "${MPC_WORKSPACE_ROOT}/mpc-capi/include/mpc_capi.h"
   DESTINATION include/mpc_ros2_control)
-install(TARGETS mpc_ros2_control
+install(TARGETS mpc_ros2_control mpc_ros2_control_rrbot_system
   EXPORT export_mpc_ros2_control
   ARCHIVE DESTINATION lib
   LIBRARY DESTINATION lib
@@ -147,6 +161,16 @@ if(BUILD_TESTING)
     pluginlib::pluginlib
     rclcpp::rclcpp
     ros2_control_test_assets::ros2_control_test_assets
+  )
+
+  # A controller_manager running read -> update -> write with the MPC on the simulated RRBot.
+  ament_add_gmock(test_rrbot_loop test/test_rrbot_loop.cpp TIMEOUT 300)
+  target_compile_definitions(test_rrbot_loop PRIVATE ${MPC_TEST_DEFINITIONS})
+  target_link_libraries(test_rrbot_loop
+    controller_manager::controller_manager
+    hardware_interface::hardware_interface
+    rclcpp::rclcpp
+    ${std_msgs_TARGETS}
   )
 endif()
 

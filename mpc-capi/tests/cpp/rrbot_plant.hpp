@@ -1,5 +1,6 @@
-// The RRBot plant (rrbot/description/rrbot.urdf) in C++, for the C++ tests that close the loop
-// through the C ABI: this directory's closed_loop.cpp and ros2/mpc_ros2_control's plugin tests.
+// The RRBot plant (rrbot/description/rrbot.urdf) in C++, for the C++ code that closes the loop
+// through the C ABI: this directory's closed_loop.cpp, and ros2/mpc_ros2_control's tests and its
+// simulated-RRBot hardware component (mpc_ros2_control/RrbotSystem). Header-only, no deps.
 #ifndef MPC_CAPI_TESTS_RRBOT_PLANT_HPP_
 #define MPC_CAPI_TESTS_RRBOT_PLANT_HPP_
 
