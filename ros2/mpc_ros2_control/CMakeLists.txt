@@ -172,6 +172,14 @@ if(BUILD_TESTING)
     rclcpp::rclcpp
     ${std_msgs_TARGETS}
   )
+
+  # ros2_control_node itself (real time, wall clock) on the simulated RRBot, the MPC loaded,
+  # configured and switched through controller_manager's services from rclpy.
+  find_package(Python3 REQUIRED COMPONENTS Interpreter)
+  add_test(NAME test_rrbot_spawn
+    COMMAND "${Python3_EXECUTABLE}" "${CMAKE_CURRENT_SOURCE_DIR}/test/test_rrbot_spawn.py")
+  set_tests_properties(test_rrbot_spawn PROPERTIES TIMEOUT 120 ENVIRONMENT
+    "MPC_RRBOT_URDF=${MPC_WORKSPACE_ROOT}/rrbot/description/rrbot.urdf;MPC_RRBOT_CONTROLLERS_YAML=${CMAKE_CURRENT_SOURCE_DIR}/config/rrbot_controllers.yaml")
 endif()
 
 ament_export_targets(export_mpc_ros2_control HAS_LIBRARY_TARGET)
