@@ -39,8 +39,10 @@ if(NOT CARGO_EXECUTABLE)
   message(FATAL_ERROR "cargo not found: install a Rust toolchain (https://rustup.rs)")
 endif()
 
-# Cargo's output stays inside this build directory (nothing is written into the sources).
-set(MPC_CARGO_TARGET_DIR "${CMAKE_CURRENT_BINARY_DIR}/cargo-target")
+# Cargo's output stays inside this build directory (nothing is written into the sources),
+# unless MPC_CARGO_TARGET_DIR names another (e.g. a target directory shared with other builds).
+set(MPC_CARGO_TARGET_DIR "${CMAKE_CURRENT_BINARY_DIR}/cargo-target" CACHE PATH
+  "Cargo's --target-dir for the mpc-capi staticlib")
 set(MPC_CAPI_LIBRARY
   "${MPC_CARGO_TARGET_DIR}/release/${CMAKE_STATIC_LIBRARY_PREFIX}mpc_capi${CMAKE_STATIC_LIBRARY_SUFFIX}")
 
@@ -86,16 +88,99 @@ endif()
 
 pluginlib_export_plugin_description_file(controller_interface mpc_ros2_control.xml)
 
+# ---------------------------------------------------------------- the simulated RRBot
+# A hardware component (mpc_ros2_control/RrbotSystem) so that a controller_manager's loop moves
+# an arm: the RRBot plant of the C ABI's C++ test, integrated in write().
+add_library(mpc_ros2_control_rrbot_system SHARED src/rrbot_system.cpp)
+target_compile_features(mpc_ros2_control_rrbot_system PUBLIC cxx_std_17)
+target_include_directories(mpc_ros2_control_rrbot_system PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:include/mpc_ros2_control>
+)
+target_include_directories(mpc_ros2_control_rrbot_system PRIVATE
+  "${MPC_WORKSPACE_ROOT}/mpc-capi/tests/cpp")
+ament_target_dependencies(mpc_ros2_control_rrbot_system PUBLIC hardware_interface pluginlib rclcpp)
+pluginlib_export_plugin_description_file(hardware_interface rrbot_system.xml)
+
 install(DIRECTORY include/ DESTINATION include/mpc_ros2_control)
 install(FILES "${MPC_WORKSPACE_ROOT}/mpc-capi/include/mpc_capi.h"
   DESTINATION include/mpc_ros2_control)
-install(TARGETS mpc_ros2_control
+install(TARGETS mpc_ros2_control mpc_ros2_control_rrbot_system
   EXPORT export_mpc_ros2_control
   ARCHIVE DESTINATION lib
   LIBRARY DESTINATION lib
   RUNTIME DESTINATION bin
 )
 install(DIRECTORY config launch DESTINATION share/mpc_ros2_control)
+
+# ---------------------------------------------------------------- tests
+# In the style of ros2_controllers' own: gmock, the plugin loaded through pluginlib by its
+# exported name (so they run after `install`, as `colcon test` does), and a controller_manager
+# with mock_components/GenericSystem from ros2_control_test_assets' robot.
+if(BUILD_TESTING)
+  find_package(ament_cmake_gmock REQUIRED)
+  find_package(controller_manager REQUIRED)
+  find_package(ros2_control_test_assets REQUIRED)
+
+  set(MPC_TEST_DEFINITIONS
+    "MPC_RRBOT_URDF=\"${MPC_WORKSPACE_ROOT}/rrbot/description/rrbot.urdf\""
+    "MPC_RRBOT_CONTROLLERS_YAML=\"${CMAKE_CURRENT_SOURCE_DIR}/config/rrbot_controllers.yaml\""
+  )
+  # The RRBot plant the C ABI's C++ test closes the loop with (one copy, shared).
+  set(MPC_TEST_INCLUDES "${MPC_WORKSPACE_ROOT}/mpc-capi/tests/cpp")
+
+  # The controller alone, as controller_manager drives it; it counts every heap operation of
+  # its own thread (the test binary interposes malloc & co.), so it is a binary of its own.
+  ament_add_gmock(test_mpc_controller
+    test/test_mpc_controller.cpp
+    test/counting_allocator.cpp
+    test/log_capture.cpp
+    TIMEOUT 300)
+  target_compile_definitions(test_mpc_controller PRIVATE ${MPC_TEST_DEFINITIONS})
+  target_include_directories(test_mpc_controller PRIVATE ${MPC_TEST_INCLUDES})
+  # It also links the C ABI itself, to hold the plugin's refusals against the library's own
+  # messages (the plugin's copy stays private to the plugin).
+  add_dependencies(test_mpc_controller mpc_capi_cargo)
+  target_link_libraries(test_mpc_controller
+    mpc_capi pthread dl m
+    controller_interface::controller_interface
+    hardware_interface::hardware_interface
+    pluginlib::pluginlib
+    rclcpp::rclcpp
+    rclcpp_lifecycle::rclcpp_lifecycle
+    ${std_msgs_TARGETS}
+    ${rcl_interfaces_TARGETS}
+  )
+
+  # Loaded by a real controller_manager (pluginlib, the parameter file, the switch).
+  ament_add_gmock(test_load_mpc_controller test/test_load_mpc_controller.cpp TIMEOUT 300)
+  target_compile_definitions(test_load_mpc_controller PRIVATE ${MPC_TEST_DEFINITIONS})
+  target_link_libraries(test_load_mpc_controller
+    controller_manager::controller_manager
+    hardware_interface::hardware_interface
+    pluginlib::pluginlib
+    rclcpp::rclcpp
+    ros2_control_test_assets::ros2_control_test_assets
+  )
+
+  # A controller_manager running read -> update -> write with the MPC on the simulated RRBot.
+  ament_add_gmock(test_rrbot_loop test/test_rrbot_loop.cpp TIMEOUT 300)
+  target_compile_definitions(test_rrbot_loop PRIVATE ${MPC_TEST_DEFINITIONS})
+  target_link_libraries(test_rrbot_loop
+    controller_manager::controller_manager
+    hardware_interface::hardware_interface
+    rclcpp::rclcpp
+    ${std_msgs_TARGETS}
+  )
+
+  # ros2_control_node itself (real time, wall clock) on the simulated RRBot, the MPC loaded,
+  # configured and switched through controller_manager's services from rclpy.
+  find_package(Python3 REQUIRED COMPONENTS Interpreter)
+  add_test(NAME test_rrbot_spawn
+    COMMAND "${Python3_EXECUTABLE}" "${CMAKE_CURRENT_SOURCE_DIR}/test/test_rrbot_spawn.py")
+  set_tests_properties(test_rrbot_spawn PROPERTIES TIMEOUT 120 ENVIRONMENT
+    "MPC_RRBOT_URDF=${MPC_WORKSPACE_ROOT}/rrbot/description/rrbot.urdf;MPC_RRBOT_CONTROLLERS_YAML=${CMAKE_CURRENT_SOURCE_DIR}/config/rrbot_controllers.yaml")
+endif()
 
 ament_export_targets(export_mpc_ros2_control HAS_LIBRARY_TARGET)
 ament_export_dependencies(${THIS_PACKAGE_INCLUDE_DEPENDS})
