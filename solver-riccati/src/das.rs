@@ -484,7 +484,7 @@ impl Engine {
             self.ldl.solve(&mut self.lambda_star[..len]);
             if self.lambda_star[..len]
                 .iter()
-                .any(|l| !(l.abs() < LAMBDA_CAP))
+                .any(|l| l.is_nan() || l.abs() >= LAMBDA_CAP)
             {
                 self.primal(lqr, cons);
                 break if self.max_violation(cons) > RESIDUAL_FACTOR * limits.primal_tol {
