@@ -145,7 +145,10 @@ fn a_receding_wall_is_met_in_every_cycle_while_the_arm_presses_on_it() {
             pressed > 60,
             "{name}: pressed the wall in {pressed} of 200 cycles"
         );
-        assert!(fallbacks <= 10, "{name}: {fallbacks} of 200 cycles fell back");
+        assert!(
+            fallbacks <= 10,
+            "{name}: {fallbacks} of 200 cycles fell back"
+        );
         ran += 1;
     }
     assert!(ran > 0);
