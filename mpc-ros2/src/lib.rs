@@ -142,6 +142,7 @@ pub mod parameters;
 pub mod peer;
 mod rosout;
 pub mod rt;
+pub mod trajectory;
 
 pub use config::{DdsConfig, DiscoveryRange, NodeConfig, ServiceMapping, StalePolicy};
 pub use error::NodeError;

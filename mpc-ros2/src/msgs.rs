@@ -18,7 +18,8 @@
 //! hand-written codec writes and reads.
 
 pub use mpc_msgs::{
-    Float64MultiArray, Header, JointState, MultiArrayDimension, MultiArrayLayout, Time,
+    Float64MultiArray, Header, JointState, JointTrajectory, MultiArrayDimension, MultiArrayLayout,
+    Time,
 };
 
 #[cfg(test)]
@@ -97,6 +98,31 @@ mod tests {
         assert_eq!(wire_bytes(&m), bag_bytes(&m));
         let decoded: JointState = wire_decode(&bag_bytes(&m));
         assert_eq!(decoded, m);
+    }
+
+    #[test]
+    fn joint_trajectory_bytes_match_the_bag_encoder() {
+        let m = JointTrajectory {
+            header: Header {
+                stamp: Time { sec: 3, nanosec: 4 },
+                frame_id: String::new(),
+            },
+            joint_names: vec!["joint2".into(), "joint1".into()],
+            points: vec![mpc_msgs::JointTrajectoryPoint {
+                positions: vec![0.1, 0.2],
+                velocities: vec![0.0, 0.0],
+                accelerations: vec![],
+                effort: vec![],
+                time_from_start: mpc_msgs::Duration { sec: 1, nanosec: 5 },
+            }],
+        };
+        assert_eq!(wire_bytes(&m), bag_bytes(&m));
+        let decoded: JointTrajectory = wire_decode(&bag_bytes(&m));
+        assert_eq!(decoded, m);
+        assert_eq!(
+            JointTrajectory::type_name().dds_msg_type(),
+            "trajectory_msgs::msg::dds_::JointTrajectory_"
+        );
     }
 
     #[test]

@@ -8,7 +8,7 @@ use crate::lifecycle::{
     self, ChangeStateRequest, ChangeStateResponse, EmptyRequest, GetAvailableStatesResponse,
     GetAvailableTransitionsResponse, GetStateResponse, TransitionEvent,
 };
-use crate::msgs::{Float64MultiArray, JointState};
+use crate::msgs::{Float64MultiArray, JointState, JointTrajectory};
 use crate::names::{node_name, topic_name};
 use crate::parameters;
 use crate::rosout::{node_log, NodeLog};
@@ -23,6 +23,7 @@ use mpc_config::config::MpcConfig;
 use mpc_controller::realtime::set_current_thread_fifo;
 use mpc_controller::{
     ControllerStats, LifecycleState, MpcController, ParameterHandle, ReferenceWriter,
+    TrajectoryHandle,
 };
 use ros2_client::parameters::raw;
 use ros2_client::rcl_interfaces::{
@@ -125,6 +126,7 @@ struct Inputs {
 struct Endpoints {
     joint_states: ros2_client::Subscription<JointState>,
     reference: ros2_client::Subscription<Float64MultiArray>,
+    joint_trajectory: ros2_client::Subscription<JointTrajectory>,
     services: Services,
     lifecycle: LifecycleServices,
 }
@@ -139,10 +141,14 @@ struct Handlers {
     map: JointStateMap,
     state_tx: StateWriter,
     writer: ReferenceWriter,
+    trajectories: TrajectoryHandle,
+    /// The wall-clock time of the control loop's time zero (for trajectory stamps).
+    clock_origin: std::time::SystemTime,
     params: ParameterHandle,
     shared: Arc<Shared>,
     joint_state_throttle: Throttle,
     reference_throttle: Throttle,
+    trajectory_throttle: Throttle,
     request_throttle: Throttle,
     lifecycle: LifecycleClient,
     events: Events,
@@ -277,6 +283,15 @@ fn create_endpoints(
     let reference = node
         .create_subscription(&reference_t, None)
         .map_err(|e| NodeError::dds("the ~/reference subscription", e))?;
+    let joint_trajectory_t = topic(
+        node,
+        &resolve("joint_trajectory", "~/joint_trajectory")?,
+        JointTrajectory::type_name(),
+        &dds::reliable_reader(),
+    )?;
+    let joint_trajectory = node
+        .create_subscription(&joint_trajectory_t, None)
+        .map_err(|e| NodeError::dds("the ~/joint_trajectory subscription", e))?;
     let joint_states = node
         .create_subscription(&joint_states_t, None)
         .map_err(|e| NodeError::dds("the joint states subscription", e))?;
@@ -306,6 +321,7 @@ fn create_endpoints(
     let endpoints = Endpoints {
         joint_states,
         reference,
+        joint_trajectory,
         services,
         lifecycle,
     };
@@ -361,7 +377,7 @@ fn log_started(
         log,
         Level::Info,
         "{fqn} on ROS_DOMAIN_ID {domain_id} ({:?} discovery): {:.1} Hz, joints {:?}, \
-         ~/reference + {} in, {} + ~/diagnostics out, parameter and lifecycle services \
+         ~/reference + ~/joint_trajectory + {} in, {} + ~/diagnostics out, parameter and lifecycle services \
          ({:?} mapping), /rosout, /parameter_events",
         config.dds.discovery,
         1.0 / period.as_secs_f64(),
@@ -401,6 +417,7 @@ impl MpcNode {
         let (stop_in, stop_rx) = futures::channel::oneshot::channel();
         let params = controller.parameter_handle();
         let references = controller.reference_writer();
+        let trajectories = controller.trajectory_handle();
         let settings = LoopSettings {
             period,
             stale_timeout: config.stale_timeout,
@@ -412,6 +429,7 @@ impl MpcNode {
         let ring_cycles = ((1.0 / period.as_secs_f64()).ceil() as usize).clamp(64, 10_000);
         let stream = control.diagnostics_stream(ring_cycles);
         let lifecycle_client = control.lifecycle_client();
+        let clock_origin = control.clock_origin();
 
         let outputs = Outputs {
             commands,
@@ -432,10 +450,13 @@ impl MpcNode {
                 map: JointStateMap::new(&cfg.joints),
                 state_tx,
                 writer: references.clone(),
+                trajectories,
+                clock_origin,
                 params: params.clone(),
                 shared: shared.clone(),
                 joint_state_throttle: Throttle::default(),
                 reference_throttle: Throttle::default(),
+                trajectory_throttle: Throttle::default(),
                 request_throttle: Throttle::default(),
                 lifecycle: lifecycle_client,
                 events,
@@ -753,6 +774,36 @@ impl Handlers {
         }
     }
 
+    /// `~/joint_trajectory`: converted (the stamp onto the loop's clock) and handed to the
+    /// controller; a refusal is logged (up to 10 a second), the trajectory in force stays.
+    fn on_joint_trajectory(&mut self, m: &JointTrajectory) {
+        let result =
+            crate::trajectory::trajectory_from_message(m, self.clock_origin).and_then(|t| {
+                self.trajectories
+                    .set_trajectory(&t)
+                    .map_err(|e| e.to_string())
+            });
+        match result {
+            Ok(id) => node_log!(
+                self.log,
+                Level::Debug,
+                "~/joint_trajectory: trajectory {} accepted ({} points)",
+                id.0,
+                m.points.len()
+            ),
+            Err(e) => {
+                if let Some(n) = self.trajectory_throttle.check_burst(Instant::now(), 10) {
+                    node_log!(
+                        self.log,
+                        Level::Warn,
+                        "~/joint_trajectory: {e}{}",
+                        suppressed(n)
+                    );
+                }
+            }
+        }
+    }
+
     fn count_sets(&self, oks: impl IntoIterator<Item = bool>) {
         for ok in oks {
             Shared::bump(if ok {
@@ -922,6 +973,7 @@ async fn serve(
     };
     let mut js = std::pin::pin!(e.joint_states.async_stream());
     let mut rf = std::pin::pin!(e.reference.async_stream());
+    let mut jt = std::pin::pin!(e.joint_trajectory.async_stream());
     let s = &e.services;
     let mut get = s.get.receive_request_stream();
     let mut get_types = s.get_types.receive_request_stream();
@@ -953,6 +1005,14 @@ async fn serve(
                     Shared::bump(&h.shared.references_rejected);
                     if let Some(n) = h.reference_throttle.check_burst(Instant::now(), 10) {
                         node_log!(h.log, Level::Warn, "~/reference: undecodable message dropped: {err:?}{}", suppressed(n));
+                    }
+                }
+            },
+            m = jt.select_next_some() => match m {
+                Ok((m, _)) => h.on_joint_trajectory(&m),
+                Err(err) => {
+                    if let Some(n) = h.trajectory_throttle.check_burst(Instant::now(), 10) {
+                        node_log!(h.log, Level::Warn, "~/joint_trajectory: undecodable message dropped: {err:?}{}", suppressed(n));
                     }
                 }
             },

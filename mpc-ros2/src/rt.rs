@@ -531,6 +531,12 @@ impl ControlLoop {
         ))
     }
 
+    /// The wall-clock time of the loop's time zero (the `time` its `update()` calls count
+    /// from): a ROS stamp `s` is the loop time `s − clock_origin()`.
+    pub fn clock_origin(&self) -> std::time::SystemTime {
+        std::time::SystemTime::now() - self.start.elapsed()
+    }
+
     /// A stream of every cycle's diagnostics, with room for `cycles` arrays (allocated now).
     /// Asking again replaces the previous stream.
     pub fn diagnostics_stream(&mut self, cycles: usize) -> DiagnosticsStream {
