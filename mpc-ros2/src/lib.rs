@@ -13,6 +13,13 @@
 //!   controller's wait-free reference buffer through its
 //!   [`ReferenceWriter`](mpc_controller::ReferenceWriter); a message of the wrong length or
 //!   with a NaN is logged with the writer's reason and dropped, the last good reference stays;
+//! - subscribes `~/joint_trajectory` (`trajectory_msgs/msg/JointTrajectory`, as
+//!   joint_trajectory_controller does): handed to the controller's
+//!   [`TrajectoryHandle`](mpc_controller::TrajectoryHandle) (module
+//!   [`trajectory`](mpc_controller::trajectory): joint_trajectory_controller's rules, sampled
+//!   onto the prediction grid), the header stamp mapped onto the control loop's clock
+//!   ([`trajectory`]); a refusal is logged with its reason and counted
+//!   ([`NodeStats::trajectories_rejected`]), the trajectory in force stays;
 //! - subscribes `/joint_states` (`sensor_msgs/msg/JointState`): the controller's joints are
 //!   picked by name in any order ([`joint_state::JointStateMap`]), state
 //!   `[q₁, q̇₁, q₂, q̇₂, …]`;

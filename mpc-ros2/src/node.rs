@@ -66,6 +66,10 @@ pub struct NodeStats {
     pub references_accepted: u64,
     /// Reference messages rejected (logged with the reason).
     pub references_rejected: u64,
+    /// `~/joint_trajectory` messages the controller accepted.
+    pub trajectories_accepted: u64,
+    /// `~/joint_trajectory` messages refused (undecodable, or the controller's refusal).
+    pub trajectories_rejected: u64,
     /// Parameter sets accepted through the parameter services.
     pub parameter_sets_accepted: u64,
     /// Parameter sets refused (the caller got `successful: false` and the reason).
@@ -513,6 +517,8 @@ impl MpcNode {
             joint_states_rejected: load(&s.joint_states_rejected),
             references_accepted: load(&s.references_accepted),
             references_rejected: load(&s.references_rejected),
+            trajectories_accepted: load(&s.trajectories_accepted),
+            trajectories_rejected: load(&s.trajectories_rejected),
             parameter_sets_accepted: load(&s.parameter_sets_accepted),
             parameter_sets_refused: load(&s.parameter_sets_refused),
             commands_published: load(&s.commands_published),
@@ -784,14 +790,18 @@ impl Handlers {
                     .map_err(|e| e.to_string())
             });
         match result {
-            Ok(id) => node_log!(
-                self.log,
-                Level::Debug,
-                "~/joint_trajectory: trajectory {} accepted ({} points)",
-                id.0,
-                m.points.len()
-            ),
+            Ok(id) => {
+                Shared::bump(&self.shared.trajectories_accepted);
+                node_log!(
+                    self.log,
+                    Level::Debug,
+                    "~/joint_trajectory: trajectory {} accepted ({} points)",
+                    id.0,
+                    m.points.len()
+                )
+            }
             Err(e) => {
+                Shared::bump(&self.shared.trajectories_rejected);
                 if let Some(n) = self.trajectory_throttle.check_burst(Instant::now(), 10) {
                     node_log!(
                         self.log,
@@ -1011,6 +1021,7 @@ async fn serve(
             m = jt.select_next_some() => match m {
                 Ok((m, _)) => h.on_joint_trajectory(&m),
                 Err(err) => {
+                    Shared::bump(&h.shared.trajectories_rejected);
                     if let Some(n) = h.trajectory_throttle.check_burst(Instant::now(), 10) {
                         node_log!(h.log, Level::Warn, "~/joint_trajectory: undecodable message dropped: {err:?}{}", suppressed(n));
                     }

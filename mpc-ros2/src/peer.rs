@@ -7,7 +7,7 @@
 use crate::config::{DdsConfig, ServiceMapping};
 use crate::dds;
 use crate::error::NodeError;
-use crate::msgs::Float64MultiArray;
+use crate::msgs::{Float64MultiArray, JointTrajectory};
 use crate::names::{node_name, topic_name};
 use crate::parameters::{from_wire, to_wire};
 use mpc_config::params::ParamValue;
@@ -38,6 +38,20 @@ impl std::fmt::Debug for Peer {
 /// Publishes `~/reference` of the target node.
 pub struct ReferencePublisher {
     publisher: Publisher<Float64MultiArray>,
+}
+
+/// Publishes `~/joint_trajectory` of the target node.
+pub struct TrajectoryPublisher {
+    publisher: Publisher<JointTrajectory>,
+}
+
+impl TrajectoryPublisher {
+    /// Publishes a trajectory.
+    pub fn publish(&self, trajectory: JointTrajectory) -> Result<(), NodeError> {
+        self.publisher
+            .publish(trajectory)
+            .map_err(|e| NodeError::dds("a joint trajectory sample", format!("{e:?}")))
+    }
 }
 
 /// Reads `~/diagnostics` of the target node.
@@ -101,13 +115,36 @@ impl Peer {
         private: &str,
         qos: &ros2_client::QosProfile,
     ) -> Result<rustdds::Topic, NodeError> {
+        self.typed_topic(private, Float64MultiArray::type_name(), qos)
+    }
+
+    fn typed_topic(
+        &mut self,
+        private: &str,
+        ty: ros2_client::MessageTypeName,
+        qos: &ros2_client::QosProfile,
+    ) -> Result<rustdds::Topic, NodeError> {
         let n = topic_name(private, &self.target).map_err(|reason| NodeError::Config {
             field: "target",
             reason,
         })?;
         self.node
-            .create_topic(&n, Float64MultiArray::type_name(), qos)
+            .create_topic(&n, ty, qos)
             .map_err(|e| NodeError::dds(format!("topic {n}"), e))
+    }
+
+    /// A publisher of the target's `~/joint_trajectory`.
+    pub fn trajectory_publisher(&mut self) -> Result<TrajectoryPublisher, NodeError> {
+        let t = self.typed_topic(
+            "~/joint_trajectory",
+            JointTrajectory::type_name(),
+            &dds::reliable_reader(),
+        )?;
+        let publisher = self
+            .node
+            .create_publisher(&t, None)
+            .map_err(|e| NodeError::dds("the joint trajectory publisher", e))?;
+        Ok(TrajectoryPublisher { publisher })
     }
 
     /// A publisher of the target's `~/reference`.

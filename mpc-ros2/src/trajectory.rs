@@ -4,8 +4,8 @@
 //!
 //! The loop's `update()` time counts from the loop's start; a stamp is wall-clock (ROS) time.
 //! A stamp of zero means "now" (unchanged); any other stamp `s` becomes `s − origin`, `origin`
-//! the wall-clock time of the loop's time zero ([`ControlLoop::clock_origin`]
-//! (crate::rt::ControlLoop::clock_origin)); a stamp before the origin becomes the earliest
+//! the wall-clock time of the loop's time zero
+//! ([`ControlLoop::clock_origin`](crate::rt::ControlLoop::clock_origin)); a stamp before the origin becomes the earliest
 //! non-zero time (a trajectory in the past, refused when it has ended). Efforts are refused:
 //! the MPC computes the effort.
 
