@@ -46,14 +46,16 @@ fn assert_checks(report: &serde_json::Value, code: Option<i32>, node: &Proc, pee
     );
 }
 
-// KNOWN REGRESSION, ignored so that the rest lands: since the changes after cc63d7c (where it
-// passes in 12 s on the same machine) the rclpy peer hangs at the parameter services after the
-// atomic refusal (`wait_for_service` of get_parameters never succeeds; the node's threads are
-// idle, not deadlocked). Not the `~/joint_trajectory` topic (taken out, it still hangs) nor the
-// parameter descriptions' length. Bisect between cc63d7c and this commit, fix, and un-ignore:
-// `cargo test -p mpc-ros2 --test rclpy_interop -- --ignored`.
+// Ignored: blocked by a RustDDS defect (see the README, "Known limitation"). RustDDS 0.15
+// writes a DATA_FRAG's inline QoS as an `Option` (one stray tag byte), so a service reply
+// larger than one datagram is malformed; with the controller's 70 parameters the full
+// `list_parameters` reply (about 1.3 KB) is fragmented, and under debug assertions RustDDS's
+// event loop panics on it (`write_to_vec_fast`: left 1409, right 1408), taking the node's
+// participant with it. It passed while the table had 66 parameters (the reply fit one
+// datagram). With the one-line fix in a local copy of RustDDS the full reply reaches rclpy.
+// Un-ignore when a fixed RustDDS is released: `cargo test -p mpc-ros2 --test rclpy_interop -- --ignored`.
 #[test]
-#[ignore = "known regression: the peer hangs at the parameter services (see the comment)"]
+#[ignore = "blocked by RustDDS 0.15: a fragmented service reply is malformed (see the comment)"]
 fn rclpy_ros2_control_side_sees_the_node_closes_the_loop_and_drives_parameters() {
     if !rclpy_available() {
         return;
