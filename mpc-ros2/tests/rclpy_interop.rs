@@ -46,31 +46,52 @@ fn assert_checks(report: &serde_json::Value, code: Option<i32>, node: &Proc, pee
     );
 }
 
+/// The names `ros2 param list` must show (the peer's `param_list` check), asked for by prefix.
+const LISTED: &[&str] = &[
+    "Q_diag",
+    "R_diag",
+    "S_diag",
+    "prediction_horizon",
+    "dt",
+    "joints",
+    "use_sim_time",
+];
+
+#[test]
+fn rclpy_ros2_control_side_sees_the_node_closes_the_loop_and_drives_parameters() {
+    let mut args = vec!["--list-prefixes"];
+    args.extend_from_slice(LISTED);
+    interop_scenario(181, &args);
+}
+
 // Ignored: blocked by a RustDDS defect (see the README, "Known limitation"). RustDDS 0.15
 // writes a DATA_FRAG's inline QoS as an `Option` (one stray tag byte), so a service reply
 // larger than one datagram is malformed; with the controller's 70 parameters the full
-// `list_parameters` reply (about 1.3 KB) is fragmented, and under debug assertions RustDDS's
-// event loop panics on it (`write_to_vec_fast`: left 1409, right 1408), taking the node's
-// participant with it. It passed while the table had 66 parameters (the reply fit one
-// datagram). With the one-line fix in a local copy of RustDDS the full reply reaches rclpy.
-// Un-ignore when a fixed RustDDS is released: `cargo test -p mpc-ros2 --test rclpy_interop -- --ignored`.
+// `list_parameters` reply (about 1.3 KB, as `ros2 param list` asks for it) is fragmented, and
+// under debug assertions RustDDS's event loop panics on it (`write_to_vec_fast`: left 1409,
+// right 1408), taking the node's participant with it. It passed while the table had 66
+// parameters (the reply fit one datagram). With the one-line fix in a local copy of RustDDS
+// the full reply reaches rclpy. Un-ignore when a fixed RustDDS is released:
+// `cargo test -p mpc-ros2 --test rclpy_interop -- --ignored`.
 #[test]
 #[ignore = "blocked by RustDDS 0.15: a fragmented service reply is malformed (see the comment)"]
-fn rclpy_ros2_control_side_sees_the_node_closes_the_loop_and_drives_parameters() {
+fn rclpy_lists_every_parameter_as_ros2_param_list_does() {
+    interop_scenario(189, &[]);
+}
+
+/// The peer's `interop` scenario against a node of its own on `domain`.
+fn interop_scenario(domain: u16, extra: &[&str]) {
     if !rclpy_available() {
         return;
     }
-    let domain = 181;
     let scratch = Scratch::new("rclpy_interop");
     let mut node = Proc::node(&scratch, domain, &[]);
     node.wait_line("on ROS_DOMAIN_ID", Duration::from_secs(30))
         .unwrap_or_else(|| panic!("node did not start:\n{}", node.stderr()));
-    let (code, report, err) = run_rclpy_peer(
-        "rclpy_peer.py",
-        domain,
-        &["--scenario", "interop", "--timeout", "20"],
-        Duration::from_secs(240),
-    );
+    let mut args = vec!["--scenario", "interop", "--timeout", "20"];
+    args.extend_from_slice(extra);
+    let (code, report, err) =
+        run_rclpy_peer("rclpy_peer.py", domain, &args, Duration::from_secs(240));
     assert_checks(&report, code, &node, &err);
     // The malformed references were dropped *and logged* by the node, each with its reason.
     assert!(

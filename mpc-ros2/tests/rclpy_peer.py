@@ -313,7 +313,10 @@ class Peer:
 
     def parameters(self):
         """The parameter services as `ros2 param` drives them."""
-        lst = self.call(ListParameters, "list_parameters", ListParameters.Request(prefixes=[], depth=0))
+        # `ros2 param list` asks for everything (no prefixes); --list-prefixes asks for those
+        # names only (a reply small enough for one datagram, see the test's comment).
+        prefixes = self.args.list_prefixes or []
+        lst = self.call(ListParameters, "list_parameters", ListParameters.Request(prefixes=prefixes, depth=0))
         names = list(lst.result.names) if lst else []
         self.report["parameter_names"] = names
         self.check("param_list", {"Q_diag", "R_diag", "S_diag", "prediction_horizon", "dt",
@@ -578,6 +581,8 @@ def main():
     ap.add_argument("--lifecycle", action="store_true", help="also expect the lifecycle services")
     ap.add_argument("--shutdown", action="store_true", help="end the lifecycle scenario with `shutdown`")
     ap.add_argument("--timeout", type=float, default=20.0, help="seconds for each step")
+    ap.add_argument("--list-prefixes", nargs="*", default=None,
+                    help="list_parameters with these prefixes instead of every parameter")
     args = ap.parse_args()
     if args.scenario == "lifecycle":
         args.lifecycle = True
