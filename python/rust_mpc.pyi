@@ -275,3 +275,23 @@ class UrdfModel:
     def discretize(self, dt: float, q: ArrayLike, qd: Optional[ArrayLike] = None, u: Optional[ArrayLike] = None) -> Tuple[FloatArray, FloatArray, FloatArray]:
         """The linearisation at (q, qd, u) discretised exactly (zero-order hold) at dt:
         x+ = A x + B u + c, what the controller predicts with."""
+    @property
+    def frame_names(self) -> List[str]:
+        """The URDF links that are frames (every link, those folded into a body by fixed or
+        locked joints included), in URDF order: the names the kinematics accept."""
+    def frame_placement(self, frame: str, q: ArrayLike) -> Tuple[FloatArray, FloatArray]:
+        """(rotation, position) of the link frame `frame` at q: its axes in world (root-link)
+        coordinates, shape (3, 3), and its origin in the world, shape (3,) (Pinocchio's oMf).
+        Raises ValueError naming an unknown frame (and the nearest link names), or for a q of
+        the wrong length or with a non-finite value."""
+    def frame_jacobian(self, frame: str, q: ArrayLike, reference: str = "local_world_aligned") -> FloatArray:
+        """The geometric Jacobian of `frame` at q, shape (6, dof), rows [v; w] (the origin's
+        linear velocity first, Pinocchio's order) in world axes ("local_world_aligned", the
+        default) or the frame's own axes ("local"). Raises ValueError for an unknown frame or
+        reference, or a bad q."""
+    def frame_velocity(self, frame: str, q: ArrayLike, qd: ArrayLike, reference: str = "local_world_aligned") -> FloatArray:
+        """The velocity [v; w] of `frame` at (q, qd), shape (6,), in the axes of `reference`:
+        frame_jacobian(frame, q, reference) @ qd. Raises as frame_jacobian."""
+    def frame_acceleration(self, frame: str, q: ArrayLike, qd: ArrayLike, qdd: Optional[ArrayLike] = None, reference: str = "local_world_aligned") -> FloatArray:
+        """The classical acceleration [a; alpha] of `frame` at (q, qd, qdd), shape (6,), in the
+        axes of `reference`: J qdd + dJ/dt qd (qdd None: zero). Raises as frame_jacobian."""

@@ -1,10 +1,12 @@
 //! `rust_mpc.UrdfModel`: a URDF's rigid-body dynamics (model-urdf) from Python — mass
 //! matrix, bias, gravity and Coriolis torques, forward and inverse dynamics, the
-//! linearisation and its exact zero-order-hold discretisation.
+//! linearisation and its exact zero-order-hold discretisation — and the kinematics of any
+//! link frame by name (placement, Jacobian, velocity, classical acceleration).
 
 use crate::convert::{matrix_out, vector, vector_out};
 use model_urdf::{
-    zoh_discretize, Chain, ChainOptions, DerivativeMethod, DynamicsWorkspace, RigidBodyModel,
+    zoh_discretize, Chain, ChainOptions, DerivativeMethod, DynamicsWorkspace, FrameId, FrameMotion,
+    KinematicsWorkspace, ReferenceFrame, RigidBodyModel,
 };
 use nalgebra::{DMatrix, DVector};
 use numpy::{PyArray1, PyArray2};
@@ -29,7 +31,12 @@ pub struct UrdfModel {
     model: RigidBodyModel,
     /// The preallocated workspace of the dynamics (one call at a time).
     ws: Mutex<DynamicsWorkspace>,
+    /// The preallocated workspace of the kinematics (one call at a time).
+    kin: Mutex<KinematicsWorkspace>,
 }
+
+/// A frame's placement as numpy: `(rotation (3, 3), position (3,))`.
+type Placement<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>);
 
 fn dynamics_error(e: impl std::fmt::Display) -> PyErr {
     PyValueError::new_err(e.to_string())
@@ -41,7 +48,8 @@ impl UrdfModel {
         let chain = Chain::from_urdf_str_with(text, &options).map_err(dynamics_error)?;
         let model = RigidBodyModel::new(chain);
         let ws = Mutex::new(model.workspace());
-        Ok(Self { model, ws })
+        let kin = Mutex::new(model.kinematics_workspace());
+        Ok(Self { model, ws, kin })
     }
 
     fn joints(&self, obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<f64>> {
@@ -240,6 +248,120 @@ impl UrdfModel {
         ))
     }
 
+    // ------------------------------------------------------------------ kinematics
+
+    /// The URDF links that are frames (every link, those folded into a body by fixed or
+    /// locked joints included), in URDF order: the names the kinematics accept.
+    #[getter]
+    fn frame_names(&self) -> Vec<String> {
+        self.model.frame_names().map(str::to_string).collect()
+    }
+
+    /// Where the link frame `frame` is at the joint positions `q`: `(rotation, position)`,
+    /// the frame's axes in world (root-link) coordinates, shape (3, 3), and its origin in the
+    /// world, shape (3,) — Pinocchio's `oMf`. Raises `ValueError` naming an unknown frame (and
+    /// the nearest link names) or a `q` of the wrong length or with a non-finite value.
+    fn frame_placement<'py>(
+        &self,
+        py: Python<'py>,
+        frame: &str,
+        q: &Bound<'_, PyAny>,
+    ) -> PyResult<Placement<'py>> {
+        let (id, q) = (self.frame(frame)?, self.joints(q, "q")?);
+        let mut ws = self.kin.lock().unwrap_or_else(|e| e.into_inner());
+        self.model
+            .forward_kinematics(&mut ws, &q)
+            .map_err(dynamics_error)?;
+        let pose = self
+            .model
+            .frame_placement(&ws, id)
+            .map_err(dynamics_error)?;
+        let rotation = DMatrix::from_iterator(3, 3, pose.rotation.iter().copied());
+        Ok((
+            matrix_out(py, &rotation),
+            vector_out(py, pose.position.as_slice()),
+        ))
+    }
+
+    /// The geometric Jacobian of the link frame `frame` at `q`, shape (6, dof): rows
+    /// `[v; ω]` (the frame origin's linear velocity first, Pinocchio's order), in world axes
+    /// (`reference="local_world_aligned"`, the default: `ṗ = J[:3] q̇` for the origin `p`) or
+    /// the frame's own axes (`"local"`). Raises `ValueError` for an unknown frame or
+    /// reference, or a bad `q`.
+    #[pyo3(signature = (frame, q, reference = "local_world_aligned"))]
+    fn frame_jacobian<'py>(
+        &self,
+        py: Python<'py>,
+        frame: &str,
+        q: &Bound<'_, PyAny>,
+        reference: &str,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let (id, reference) = (self.frame(frame)?, reference_frame(reference)?);
+        let q = self.joints(q, "q")?;
+        let mut jac = DMatrix::zeros(6, self.model.dof());
+        let mut ws = self.kin.lock().unwrap_or_else(|e| e.into_inner());
+        self.model
+            .forward_kinematics(&mut ws, &q)
+            .map_err(dynamics_error)?;
+        self.model
+            .frame_jacobian(&ws, id, reference, &mut jac)
+            .map_err(dynamics_error)?;
+        Ok(matrix_out(py, &jac))
+    }
+
+    /// The velocity of the link frame `frame` at `(q, qd)`, shape (6,): `[v; ω]` (its
+    /// origin's linear velocity, its angular velocity) in the axes of `reference` (as
+    /// `frame_jacobian`), equal to `frame_jacobian(frame, q, reference) @ qd`. Raises as
+    /// `frame_jacobian`.
+    #[pyo3(signature = (frame, q, qd, reference = "local_world_aligned"))]
+    fn frame_velocity<'py>(
+        &self,
+        py: Python<'py>,
+        frame: &str,
+        q: &Bound<'_, PyAny>,
+        qd: &Bound<'_, PyAny>,
+        reference: &str,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let (id, reference) = (self.frame(frame)?, reference_frame(reference)?);
+        let (q, qd) = (self.joints(q, "q")?, self.joints(qd, "qd")?);
+        let mut ws = self.kin.lock().unwrap_or_else(|e| e.into_inner());
+        self.model
+            .forward_kinematics_with_rates(&mut ws, &q, &qd, None)
+            .map_err(dynamics_error)?;
+        let v = self
+            .model
+            .frame_velocity(&ws, id, reference)
+            .map_err(dynamics_error)?;
+        Ok(motion_out(py, &v))
+    }
+
+    /// The classical acceleration of the link frame `frame` at `(q, qd, qdd)`, shape (6,):
+    /// `[a; α]` (its origin's linear acceleration, its angular acceleration) in the axes of
+    /// `reference`, `J q̈ + J̇ q̇` (`qdd` None: zero, so `J̇ q̇`). Raises as `frame_jacobian`.
+    #[pyo3(signature = (frame, q, qd, qdd = None, reference = "local_world_aligned"))]
+    fn frame_acceleration<'py>(
+        &self,
+        py: Python<'py>,
+        frame: &str,
+        q: &Bound<'_, PyAny>,
+        qd: &Bound<'_, PyAny>,
+        qdd: Option<&Bound<'_, PyAny>>,
+        reference: &str,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let (id, reference) = (self.frame(frame)?, reference_frame(reference)?);
+        let (q, qd) = (self.joints(q, "q")?, self.joints(qd, "qd")?);
+        let qdd = qdd.map(|a| self.joints(a, "qdd")).transpose()?;
+        let mut ws = self.kin.lock().unwrap_or_else(|e| e.into_inner());
+        self.model
+            .forward_kinematics_with_rates(&mut ws, &q, &qd, qdd.as_deref())
+            .map_err(dynamics_error)?;
+        let a = self
+            .model
+            .frame_classical_acceleration(&ws, id, reference)
+            .map_err(dynamics_error)?;
+        Ok(motion_out(py, &a))
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "rust_mpc.UrdfModel(joints={:?})",
@@ -248,7 +370,29 @@ impl UrdfModel {
     }
 }
 
+/// `"local_world_aligned"` or `"local"` as the kinematics' reference frame.
+fn reference_frame(name: &str) -> PyResult<ReferenceFrame> {
+    match name {
+        "local_world_aligned" => Ok(ReferenceFrame::LocalWorldAligned),
+        "local" => Ok(ReferenceFrame::Local),
+        other => Err(PyValueError::new_err(format!(
+            "reference: expected \"local_world_aligned\" or \"local\", got {other:?}"
+        ))),
+    }
+}
+
+/// A frame motion as numpy `[linear; angular]`, shape (6,).
+fn motion_out<'py>(py: Python<'py>, m: &FrameMotion) -> Bound<'py, PyArray1<f64>> {
+    let v: Vec<f64> = m.linear.iter().chain(m.angular.iter()).copied().collect();
+    vector_out(py, &v)
+}
+
 impl UrdfModel {
+    /// The frame of the link called `name`, or a `ValueError` naming it and the nearest links.
+    fn frame(&self, name: &str) -> PyResult<FrameId> {
+        self.model.frame_id(name).map_err(dynamics_error)
+    }
+
     fn continuous(
         &self,
         q: &Bound<'_, PyAny>,
