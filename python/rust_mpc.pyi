@@ -1,12 +1,14 @@
 """rust_mpc: the rust-mpc model predictive controller, a URDF's dynamics and one-shot MPC solves,
 numpy in and numpy out.
 
-- `Controller`: the ros2_control-shaped controller (parameter dict or YAML, lifecycle,
-  `update(x, t)`, references, live retuning, diagnostics by name, the solver by name).
+- `Controller`: the ros2_control-shaped controller (parameter dict or YAML, a model from
+  matrices, a URDF or a Python object of your own, lifecycle, `update(x, t)`, references and
+  joint trajectories, live retuning, diagnostics by name, the solver by name).
 - `solve`: one MPC cycle's whole plan (`Plan`: u, x, slacks, status, objective).
 - `UrdfModel`: mass matrix, bias/gravity/Coriolis torques, forward/inverse dynamics,
-  linearisation and its zero-order-hold discretisation.
-- `simulate`: mpc-sim's closed loop of an arm from its URDF, the run as numpy arrays.
+  linearisation and its zero-order-hold discretisation, link-frame kinematics by name.
+- `simulate`: mpc-sim's closed loop of an arm from its URDF, the run as numpy arrays (and the
+  CLI's bag or whole run folder with its report).
 - `solvers`, `parameter_table`: the solvers compiled in, the parameter table.
 
 Arrays are float64 (another dtype raises `TypeError`), of the documented shape (another raises
@@ -46,6 +48,21 @@ class UpdateError(MpcError):
     `command` is the command written."""
 
     command: FloatArray
+
+class TrajectoryError(ValueError):
+    """A joint trajectory was refused; what was in force stays.
+
+    `code` is the FollowJointTrajectory result code (-1 INVALID_GOAL, -2 INVALID_JOINTS,
+    -3 OLD_HEADER_TIMESTAMP) and `code_name` its name; `field` the argument at fault
+    (`joint_names[i]`, `times`, `positions`, `velocities`, `accelerations`, `start_time`,
+    `goal_time`, or a tolerance such as `path_tolerance[1].velocity`), `point` the point's
+    index and `joint` the joint's name where they apply (else None)."""
+
+    code: int
+    code_name: str
+    field: Optional[str]
+    point: Optional[int]
+    joint: Optional[str]
 
 class PanicError(MpcError):
     """A panic inside the Rust library was caught. The controller is poisoned: it refuses every
@@ -118,6 +135,22 @@ class Controller:
         B (nx, nu), c (nx,) or None for 0), or with `continuous=True` `dx/dt = A x + B u + c`,
         discretised exactly (zero-order hold) at the parameter `dt` by configure().
         `A_data`/`B_data` must then be empty. Only while unconfigured."""
+    def set_python_model(self, model: Any, x0: ArrayLike, u0: ArrayLike) -> None:
+        """The prediction model from a Python object of your own: for prototyping, NOT real
+        time (every evaluation takes the GIL inside update()). `model` has a method
+        `discrete(x, u, dt) -> (A, B, c)` (x+ ~ A x + B u + c over dt seconds about (x, u)) or
+        `continuous(x, u) -> (A, B, c)` (dx/dt ~ A x + B u + c, discretised exactly with a
+        zero-order hold); x, u are float64 arrays, the results float64 arrays (or lists) of
+        shapes (nx, nx), (nx, nu), (nx,).
+
+        At configure() it is evaluated at (x0, u0) over dt: the prediction model with
+        `prediction_model: fixed`, otherwise the first cycle's and the dare terminal weight's.
+        With `prediction_model: at_state | along_plan` it is also evaluated in every update()
+        (about the measured state and last command, or along the last plan). An exception it
+        raises, or a result of the wrong shape, makes that cycle fall back (its command is
+        written, as for a failed solve) and is raised from update() (at configure: from
+        configure(), nothing configured). It must not call this controller. A_data/B_data must
+        be empty. Only while unconfigured; TypeError for an object without either method."""
     def set_urdf(self, path: PathLike, linearize_at: Optional[ArrayLike] = None) -> None:
         """The prediction model from a URDF file: at configure() linearised at rest at the joint
         positions `linearize_at` (None: all zero) with the static-hold effort and discretised
@@ -165,6 +198,47 @@ class Controller:
         stays), `MpcError` when not configured."""
     def reference(self) -> Optional[FloatArray]:
         """The reference in force (nr or N*nr values); None before configure."""
+    def set_trajectory(
+        self,
+        joint_names: Sequence[str],
+        times: ArrayLike,
+        positions: MatrixLike,
+        velocities: Optional[MatrixLike] = None,
+        accelerations: Optional[MatrixLike] = None,
+        *,
+        start_time: float = 0.0,
+        path_tolerance: Optional[Mapping[str, Union[float, Sequence[float]]]] = None,
+        goal_tolerance: Optional[Mapping[str, Union[float, Sequence[float]]]] = None,
+        goal_time: float = 0.0,
+    ) -> int:
+        """Hands a joint trajectory (a FollowJointTrajectory goal, joint_trajectory_controller's
+        rules) to the controller and returns its id. `joint_names`: the `joints` parameter's
+        names in any order (a subset with allow_partial_joints_goal); `times` (P,): each
+        point's time_from_start in seconds, strictly increasing; `positions` (P, J): a row per
+        point, a column per name; `velocities`, `accelerations` (P, J) or None; the last point
+        at rest. `start_time`: seconds on the clock of update's `t` (0: the next update());
+        `path_tolerance` / `goal_tolerance`: {joint: position} or {joint: (position,
+        velocity[, acceleration])} (0 or -1: none); `goal_time`: seconds (0: wait
+        indefinitely). It replaces what is in force from its start time; the MPC sees it over
+        the whole horizon from the next update().
+
+        Raises `TrajectoryError` (code, code_name, field, point, joint) when refused (nothing
+        changes), TypeError for a dtype other than float64, `MpcError` when not configured.
+        Not real time: validates and copies into preallocated storage on this thread."""
+    def cancel_trajectory(self) -> None:
+        """Cancels the trajectory in force (and a waiting one): from the next update() the
+        controller holds the positions measured then, at rest; the outcome becomes
+        "cancelled". Raises `MpcError` when not configured, `TrajectoryError` when this
+        configuration takes no trajectories."""
+    def trajectory_feedback(self) -> Optional[Dict[str, Any]]:
+        """The control cycle's latest trajectory feedback (None when not configured or
+        trajectories are unavailable): `time`, `joints` (the arrays' order), `active` /
+        `queued` (ids or None), `holding`, `time_from_start`, `last_outcome` (None or a dict
+        `id`, `outcome` ("succeeded", "path_tolerance_violated", "goal_tolerance_violated",
+        "replaced", "cancelled"), `code`, `code_name` (the FollowJointTrajectory result),
+        `joint` (the joint at fault or None)), and the float64 arrays `desired_positions`,
+        `desired_velocities`, `desired_accelerations`, `actual_positions`,
+        `actual_velocities`, `error_positions`, `error_velocities` (desired minus actual)."""
 
     def diagnostics(self) -> Optional[Dict[str, float]]:
         """The last cycle's diagnostics by name (the bag's diagnostics fields: nx, nu,

@@ -13,12 +13,14 @@
 //!
 //! `CONFIG.yaml`: the controller's parameters with the model in `A_data`/`B_data`/`c_data`;
 //! `X0`, `REFERENCE`: comma-separated values (the reference: a setpoint or an N-step
-//! preview, written before the first cycle). At cycle `STEPS / 2` the loop retunes `Q_diag`
+//! preview, written before the first cycle), or `REFERENCE` = `trajectory:FILE`, a joint
+//! trajectory of the `joints` in order handed over before the first cycle (FILE: one point a
+//! line, `time_from_start` in seconds then one position per joint, space-separated). At cycle `STEPS / 2` the loop retunes `Q_diag`
 //! to twice its value (live). The plant is the model, `x⁺ = A x + B u + c`, evaluated here.
 //! Each output line is one cycle: the state read, `|`, the command written.
 
 use mpc_config::params::ParamValue;
-use mpc_controller::{LoanedInterfaces, MpcController};
+use mpc_controller::{JointTrajectory, LoanedInterfaces, MpcController, TrajectoryPoint};
 use mpc_traits::model::ModelBase;
 use std::time::Duration;
 
@@ -26,6 +28,28 @@ fn values(arg: &str) -> Vec<f64> {
     arg.split(',')
         .map(|v| v.trim().parse().expect("a comma-separated list of numbers"))
         .collect()
+}
+
+/// The trajectory of `FILE` (see the crate docs) over `joints`.
+fn trajectory(path: &str, joints: Vec<String>) -> JointTrajectory {
+    let text = std::fs::read_to_string(path).expect("the trajectory file");
+    let points = text
+        .lines()
+        .filter(|l| !l.trim().is_empty())
+        .map(|l| {
+            let v: Vec<f64> = l.split_whitespace().map(|x| x.parse().unwrap()).collect();
+            TrajectoryPoint {
+                positions: v[1..].to_vec(),
+                time_from_start: Duration::from_secs_f64(v[0]),
+                ..Default::default()
+            }
+        })
+        .collect();
+    JointTrajectory {
+        joint_names: joints,
+        points,
+        start_time: Duration::ZERO,
+    }
 }
 
 fn line(v: &[f64]) -> String {
@@ -56,13 +80,23 @@ fn main() {
     let (nx, nu) = (model.nx(), model.nu());
     let mut x = values(x0);
     c.on_activate(&x, None).unwrap();
-    c.reference_writer().write(&values(reference)).unwrap();
+    match reference.strip_prefix("trajectory:") {
+        Some(path) => {
+            let joints = match c.get_parameter("joints") {
+                Some(ParamValue::StringArray(j)) => j,
+                other => panic!("joints: {other:?}"),
+            };
+            c.set_trajectory(&trajectory(path, joints)).unwrap();
+        }
+        None => c.reference_writer().write(&values(reference)).unwrap(),
+    }
     let q = match c.get_parameter("Q_diag") {
         Some(ParamValue::DoubleArray(q)) => q,
         other => panic!("Q_diag: {other:?}"),
     };
     let mut u = vec![0.0; nu];
-    let dt = Duration::from_secs_f64(c.config().unwrap().dt);
+    let dt_s = c.config().unwrap().dt;
+    let dt = Duration::from_secs_f64(dt_s);
     for k in 0..steps {
         if k == steps / 2 {
             let doubled = q.iter().map(|v| 2.0 * v).collect();
@@ -73,7 +107,10 @@ fn main() {
             state: &x,
             command: &mut u,
         };
-        c.try_update(dt * k as u32, dt, io).unwrap();
+        // The time as Python computes it (`0.01 * k`, then seconds to a Duration), so that a
+        // trajectory is sampled at the same instants on both sides.
+        let time = Duration::from_secs_f64(dt_s * k as f64);
+        c.try_update(time, dt, io).unwrap();
         println!("{} | {}", line(&x), line(&u));
         let stage = model.stage(0);
         let (a, b, cc) = (stage.a, stage.b, stage.c);

@@ -7,10 +7,14 @@ use crate::errors::{
     UpdateError as PyUpdateError,
 };
 use crate::params;
+use crate::trajectory;
+use crate::user_model::{ErrorSlot, PythonModel};
 use model_urdf::{urdf_prediction_model, zoh_discretize, UrdfModelSource};
 use mpc_config::params::ParamValue;
 use mpc_controller::panic_boundary::catch_panic;
-use mpc_controller::{LoanedInterfaces, MpcController, ReferenceWriter, UpdateError};
+use mpc_controller::{
+    LoanedInterfaces, MpcController, ReferenceWriter, TrajectoryHandle, UpdateError,
+};
 use mpc_traits::model::LtiModel;
 use nalgebra::{DMatrix, DVector};
 use numpy::prelude::*;
@@ -30,6 +34,9 @@ enum ModelSource {
     Urdf(UrdfModelSource),
     /// `ẋ = A x + B u + c`, discretised exactly (ZOH) at `dt` at configure.
     Continuous(DMatrix<f64>, DMatrix<f64>, DVector<f64>),
+    /// A user's Python object: evaluated at configure, and the linearizer of a time-varying
+    /// `prediction_model` (not real time).
+    Python(PythonModel),
 }
 
 /// Everything behind the Python object, used by one call at a time (the mutex).
@@ -37,6 +44,9 @@ struct Inner {
     controller: MpcController,
     model: ModelSource,
     reference: ReferenceWriter,
+    trajectory: TrajectoryHandle,
+    /// What a Python model raised inside the last cycle, for `update()` to raise.
+    model_errors: ErrorSlot,
     /// Set when a panic was caught; cleared by a successful cleanup or error transition.
     poisoned: bool,
     /// The state and command of `update()`, sized at configure, so a cycle allocates nothing
@@ -69,11 +79,14 @@ pub struct Controller {
 impl Controller {
     fn with_controller(controller: MpcController) -> Self {
         let reference = controller.reference_writer();
+        let trajectory = controller.trajectory_handle();
         Self {
             inner: Mutex::new(Inner {
                 controller,
                 model: ModelSource::Parameters,
                 reference,
+                trajectory,
+                model_errors: ErrorSlot::default(),
                 poisoned: false,
                 x: Vec::new(),
                 u: Vec::new(),
@@ -160,6 +173,7 @@ fn model_from_source(
                 .map(Some)
                 .map_err(|e| parameter_error(py, e.field, e.message))
         }
+        ModelSource::Python(m) => m.fixed_model(py, dt()?).map(Some),
         ModelSource::Continuous(a, b, cc) => {
             let dt = dt()?;
             let (ad, bd, cd) = zoh_discretize(a, b, cc, dt).map_err(|e| {
@@ -336,6 +350,41 @@ impl Controller {
         })
     }
 
+    /// The prediction model from a Python object of your own — for prototyping, **not real
+    /// time** (every evaluation takes the GIL inside `update()`). `model` has a method
+    /// `discrete(x, u, dt) -> (A, B, c)` (`x⁺ ≈ A x + B u + c` over `dt` seconds about
+    /// `(x, u)`) or `continuous(x, u) -> (A, B, c)` (`ẋ ≈ A x + B u + c`, discretised exactly
+    /// with a zero-order hold); `x`, `u` are float64 arrays, the results float64 arrays (or
+    /// lists) of shapes (nx, nx), (nx, nu), (nx,).
+    ///
+    /// At `configure()` it is evaluated at `(x0, u0)` (nx and nu values) over `dt`: the
+    /// prediction model with `prediction_model: fixed`, otherwise the first cycle's and the
+    /// `dare` terminal weight's. With `prediction_model: at_state | along_plan` it is also
+    /// evaluated in every `update()` (about the measured state, or along the last plan, over
+    /// each stage's interval). An exception it raises, or a result of the wrong shape, makes
+    /// that cycle fall back (its command written, as for a failed solve) and is raised from
+    /// `update()` (at configure: from `configure()`, nothing configured). It must not call
+    /// this controller. `A_data`/`B_data` must be empty. Only while unconfigured; raises
+    /// `TypeError` for an object without either method.
+    fn set_python_model(
+        &self,
+        py: Python<'_>,
+        model: &Bound<'_, PyAny>,
+        x0: &Bound<'_, PyAny>,
+        u0: &Bound<'_, PyAny>,
+    ) -> PyResult<()> {
+        let model = PythonModel::new(model, vector(x0, "x0", None)?, vector(u0, "u0", None)?)?;
+        self.call(WhenPoisoned::Refuse, |inner| {
+            require_unconfigured(&inner.controller, "set_python_model")?;
+            inner
+                .controller
+                .clear_model()
+                .map_err(|e| controller_error(py, e))?;
+            inner.model = ModelSource::Python(model);
+            Ok(())
+        })
+    }
+
     /// The prediction model from a URDF file: at `configure()` linearised at rest at the joint
     /// positions `linearize_at` (one per joint; None: all zero) with the static-hold effort,
     /// and discretised exactly at `dt`, the state interleaved `[q1, qd1, q2, qd2, …]`. The
@@ -406,6 +455,13 @@ impl Controller {
                 inner
                     .controller
                     .set_model(Box::new(model))
+                    .map_err(|e| controller_error(py, e))?;
+            }
+            if let ModelSource::Python(m) = &inner.model {
+                let linearizer = m.linearizer(inner.model_errors.clone());
+                inner
+                    .controller
+                    .set_linearizer(linearizer)
                     .map_err(|e| controller_error(py, e))?;
             }
             inner
@@ -522,12 +578,18 @@ impl Controller {
             let period = period
                 .or_else(|| inner.controller.expected_period())
                 .unwrap_or_default();
-            let Inner { controller, x, u, .. } = inner;
+            let Inner { controller, x, u, model_errors, .. } = inner;
             let result = py.detach(|| {
                 let io = LoanedInterfaces { state: x, command: u };
                 controller.try_update(time, period, io).map(|_| ())
             });
             let command = write_command(py, u, out)?;
+            // A Python model's exception: the cycle fell back (its command is written); the
+            // caller sees the exception itself.
+            let raised = model_errors.lock().unwrap_or_else(|p| p.into_inner()).take();
+            if let Some(e) = raised {
+                return Err(e);
+            }
             match result {
                 Ok(()) => Ok(command),
                 Err(UpdateError::WrongState { .. } | UpdateError::InterfaceLength { .. }) => {
@@ -555,6 +617,90 @@ impl Controller {
         };
         self.call(WhenPoisoned::Refuse, |inner| {
             inner.reference.write(&values).map_err(reference_error)
+        })
+    }
+
+    /// Hands a joint trajectory to the controller (a `FollowJointTrajectory` goal, with
+    /// joint_trajectory_controller's rules): `joint_names` (the `joints` parameter's names, any
+    /// order; a subset with `allow_partial_joints_goal`), `times` (P,) the points'
+    /// `time_from_start` in seconds, strictly increasing, `positions` (P, J) one row per point
+    /// and one column per name, `velocities` and `accelerations` (P, J) or None, the last point
+    /// at rest. `start_time` (s, on the clock of `update`'s `t`; 0 = the next `update()`),
+    /// `path_tolerance` / `goal_tolerance` (`{joint: position}` or `{joint: (position,
+    /// velocity[, acceleration])}`, 0 or -1 = none) and `goal_time` (s; 0 = wait
+    /// indefinitely) as the action's goal carries them. It replaces what is in force from its
+    /// start time; the MPC sees it over its whole horizon from the next `update()`.
+    ///
+    /// Returns its id (named by `trajectory_feedback()`). Raises `TrajectoryError` (with
+    /// `.code`, `.code_name`, `.field`, `.point`, `.joint`) when refused — nothing changes —,
+    /// `TypeError` for a dtype other than float64, `MpcError` when not configured. Not real
+    /// time: validates and copies into the controller's preallocated storage on this thread.
+    #[pyo3(signature = (joint_names, times, positions, velocities = None, accelerations = None, *, start_time = 0.0, path_tolerance = None, goal_tolerance = None, goal_time = 0.0))]
+    #[allow(clippy::too_many_arguments)] // the action goal's fields, by keyword
+    fn set_trajectory(
+        &self,
+        py: Python<'_>,
+        joint_names: Vec<String>,
+        times: &Bound<'_, PyAny>,
+        positions: &Bound<'_, PyAny>,
+        velocities: Option<&Bound<'_, PyAny>>,
+        accelerations: Option<&Bound<'_, PyAny>>,
+        start_time: f64,
+        path_tolerance: Option<&Bound<'_, PyDict>>,
+        goal_tolerance: Option<&Bound<'_, PyDict>>,
+        goal_time: f64,
+    ) -> PyResult<u64> {
+        let args = trajectory::TrajectoryArgs {
+            joint_names,
+            times,
+            positions,
+            velocities,
+            accelerations,
+            start_time,
+            path_tolerance,
+            goal_tolerance,
+            goal_time,
+        };
+        let goal = trajectory::build(py, &args)?;
+        let tolerances = trajectory::tolerances(py, &args)?;
+        self.call(WhenPoisoned::Refuse, |inner| {
+            inner
+                .trajectory
+                .set_trajectory_with_tolerances(&goal, &tolerances)
+                .map(|id| id.0)
+                .map_err(|e| trajectory::trajectory_error(py, e, &goal.joint_names))
+        })
+    }
+
+    /// Cancels the trajectory in force (and a waiting one): from the next `update()` the
+    /// controller holds the positions it measures then, at rest; the trajectory's outcome
+    /// becomes `"cancelled"`. Raises `MpcError` when not configured, `TrajectoryError` when
+    /// this configuration takes no trajectories.
+    fn cancel_trajectory(&self, py: Python<'_>) -> PyResult<()> {
+        self.call(WhenPoisoned::Refuse, |inner| {
+            inner
+                .trajectory
+                .cancel()
+                .map_err(|e| trajectory::trajectory_error(py, e, &[]))
+        })
+    }
+
+    /// The latest trajectory feedback of the control cycle, None when not configured or
+    /// trajectories are unavailable: a dict with `time` (the cycle's `t`), `joints` (the
+    /// order of every array), `active` / `queued` (trajectory ids or None), `holding`,
+    /// `time_from_start`, `last_outcome` (None, or a dict `id`, `outcome` — `"succeeded"`,
+    /// `"path_tolerance_violated"`, `"goal_tolerance_violated"`, `"replaced"`, `"cancelled"`
+    /// —, `code` and `code_name` the `FollowJointTrajectory` result, `joint` the joint at
+    /// fault or None), and the arrays `desired_positions`, `desired_velocities`,
+    /// `desired_accelerations`, `actual_positions`, `actual_velocities`, `error_positions`,
+    /// `error_velocities` (desired minus actual).
+    fn trajectory_feedback<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+        self.call(WhenPoisoned::Refuse, |inner| {
+            let joints = inner.trajectory.joints().unwrap_or_default();
+            inner
+                .trajectory
+                .with_feedback(|f| trajectory::feedback_dict(py, f, &joints))
+                .transpose()
         })
     }
 

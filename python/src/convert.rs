@@ -144,6 +144,25 @@ pub(crate) fn matrix(
     rows: Option<usize>,
     cols: Option<usize>,
 ) -> PyResult<DMatrix<f64>> {
+    let m = matrix_values(obj, what, rows, cols)?;
+    if let Some(i) = m.iter().position(|x| !x.is_finite()) {
+        let (r, c) = (i % m.nrows(), i / m.nrows());
+        return Err(PyValueError::new_err(format!(
+            "{what}[{r}, {c}] is not finite ({})",
+            m[(r, c)]
+        )));
+    }
+    Ok(m)
+}
+
+/// As [`matrix`], non-finite values passed through (for a caller whose own validation names
+/// them better, e.g. a trajectory's point and joint).
+pub(crate) fn matrix_values(
+    obj: &Bound<'_, PyAny>,
+    what: &str,
+    rows: Option<usize>,
+    cols: Option<usize>,
+) -> PyResult<DMatrix<f64>> {
     let expected = || {
         let d = |n: Option<usize>| n.map_or("n".to_string(), |n| n.to_string());
         format!("({}, {})", d(rows), d(cols))
@@ -170,13 +189,6 @@ pub(crate) fn matrix(
             expected(),
             m.nrows(),
             m.ncols()
-        )));
-    }
-    if let Some(i) = m.iter().position(|x| !x.is_finite()) {
-        let (r, c) = (i % m.nrows(), i / m.nrows());
-        return Err(PyValueError::new_err(format!(
-            "{what}[{r}, {c}] is not finite ({})",
-            m[(r, c)]
         )));
     }
     Ok(m)

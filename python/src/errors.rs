@@ -6,6 +6,7 @@
 //! | a call in the wrong lifecycle state, a solver that cannot be built | `MpcError(RuntimeError)` |
 //! | `update()` wrote a fallback command and reports an error | `UpdateError(MpcError)`, `.command` = that command |
 //! | a panic caught at the boundary; any later call on the poisoned controller | `PanicError(MpcError)` |
+//! | a joint trajectory refused (`TrajectoryError`) | `TrajectoryError(ValueError)`, `.code` / `.code_name` = the `FollowJointTrajectory` result, `.field`, `.point`, `.joint` |
 //! | a value of the wrong shape or length, a non-finite value | `ValueError` |
 //! | an array of the wrong dtype, an argument of the wrong type | `TypeError` |
 
@@ -20,6 +21,12 @@ create_exception!(
     ParameterError,
     PyValueError,
     "A parameter (or the configuration it is part of) was refused; nothing changed. `.parameter` names the field as written in the parameter table or YAML (e.g. `Q_diag`, `state_lower[2]`, `joints`)."
+);
+create_exception!(
+    rust_mpc,
+    TrajectoryError,
+    PyValueError,
+    "A joint trajectory was refused; what was in force stays. `.code` is the `FollowJointTrajectory` result code (an int: -1 INVALID_GOAL, -2 INVALID_JOINTS, -3 OLD_HEADER_TIMESTAMP), `.code_name` its name, `.field` the argument at fault (`joint_names[i]`, `times`, `positions`, `velocities`, `accelerations`, `start_time`, `goal_time`, or a tolerance such as `path_tolerance[1].velocity`), `.point` the point's index and `.joint` the joint's name where they apply (else None)."
 );
 create_exception!(
     rust_mpc,
@@ -91,6 +98,7 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
     m.add("ParameterError", py.get_type::<ParameterError>())?;
     m.add("MpcError", py.get_type::<MpcError>())?;
+    m.add("TrajectoryError", py.get_type::<TrajectoryError>())?;
     m.add("UpdateError", py.get_type::<UpdateError>())?;
     m.add("PanicError", py.get_type::<PanicError>())?;
     Ok(())

@@ -21,14 +21,19 @@
 //! - `Controller` ([`controller`]): parameter dict or YAML file (the controller's own table and
 //!   validation; a refused value raises `ParameterError(ValueError)` whose `.parameter` names
 //!   the field), a model from matrices (discrete, or continuous and discretised at `dt`) or a
-//!   URDF, the lifecycle, `update(x, t)` with the GIL released, references (setpoint or
-//!   preview), live retuning, diagnostics by name, the solver by its registered name;
+//!   URDF or a user's own Python model object ([`user_model`], not real time), the lifecycle,
+//!   `update(x, t)` with the GIL released, references (setpoint or preview), joint
+//!   trajectories ([`trajectory`]: set, cancel, feedback; a refusal raises `TrajectoryError`
+//!   with the `FollowJointTrajectory` result code and the field, point and joint), live
+//!   retuning, diagnostics by name, the solver by its registered name;
 //! - `solve` ([`plan`]): one cycle from a cold start, the whole `Plan` (u, x, slacks, status,
 //!   objective) as numpy arrays;
 //! - `UrdfModel` ([`model`]): mass matrix, bias, gravity and Coriolis torques, forward and
-//!   inverse dynamics, the linearisation and its ZOH discretisation;
+//!   inverse dynamics, the linearisation and its ZOH discretisation, and the kinematics of
+//!   any link frame by name (placement, Jacobian, velocity, classical acceleration);
 //! - `simulate` ([`simulate`]): mpc-sim's closed loop of an arm from its URDF (defaults or a
-//!   scenario YAML), the run as numpy arrays, optionally written as the CLI's bag;
+//!   scenario YAML), the run as numpy arrays, optionally written as the CLI's bag or as the
+//!   CLI's whole run folder (bag, scenario, report, plots);
 //! - `solvers()`: the solvers compiled in; `parameter_table()`: the parameter table (names,
 //!   types, defaults, live flags, descriptions).
 //!
@@ -48,7 +53,9 @@
 //! released while Rust reads it, so Rust must not read Python's memory then), releases the
 //! GIL, runs the controller's allocation-free cycle, and returns the command as a new numpy
 //! array (one allocation on the Python side) or writes it into `out=`. What that adds to the
-//! Rust cycle is measured in docs/benchmarks.md, never asserted in a test.
+//! Rust cycle is measured in docs/benchmarks.md, never asserted in a test. A Python model
+//! object (`set_python_model`) gives that up: with a time-varying `prediction_model` every
+//! cycle takes the GIL back and calls Python, which allocates (prototyping only).
 //!
 //! ## Build
 //!
@@ -66,8 +73,8 @@
 //! mpc-controller (the controller and its panic boundary), mpc-config (the parameter table and
 //! configuration), mpc-traits (the model type, the configuration error), model-urdf (the URDF
 //! dynamics and the prediction model from a URDF, shared with the C ABI), mpc-sim (the
-//! one-shot solve and the simulator), mpc-diagnostics (the field names of recorded
-//! diagnostics), nalgebra (matrices).
+//! one-shot solve, the simulator and, with its feature `report`, the CLI's run folder),
+//! mpc-diagnostics (the field names of recorded diagnostics), nalgebra (matrices).
 #![warn(missing_docs)]
 
 pub mod controller;
@@ -77,6 +84,8 @@ pub mod model;
 pub mod params;
 pub mod plan;
 pub mod simulate;
+pub mod trajectory;
+pub mod user_model;
 
 use pyo3::prelude::*;
 

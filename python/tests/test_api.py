@@ -40,7 +40,7 @@ def test_every_public_method_and_property_is_in_the_stubs_with_a_docstring():
         for name in public(cls):
             assert name in stubbed, f"{cls.__name__}.{name} is missing from the stubs"
             assert (getattr(cls, name).__doc__ or "").strip(), f"{cls.__name__}.{name} has no docstring"
-    for cls in (rust_mpc.ParameterError, rust_mpc.MpcError, rust_mpc.UpdateError, rust_mpc.PanicError):
+    for cls in (rust_mpc.ParameterError, rust_mpc.MpcError, rust_mpc.UpdateError, rust_mpc.PanicError, rust_mpc.TrajectoryError):
         assert cls.__name__ in classes and (cls.__doc__ or "").strip()
 
 
@@ -49,6 +49,7 @@ def test_the_exception_hierarchy():
     assert issubclass(rust_mpc.MpcError, RuntimeError)
     assert issubclass(rust_mpc.UpdateError, rust_mpc.MpcError)
     assert issubclass(rust_mpc.PanicError, rust_mpc.MpcError)
+    assert issubclass(rust_mpc.TrajectoryError, ValueError)
 
 
 def test_an_unreadable_yaml_file_is_a_parameter_error(tmp_path):

@@ -27,8 +27,10 @@ def rust_trace(config: pathlib.Path, x0, reference):
         pytest.skip(f"SKIPPED: {why}; install with: the Rust toolchain (rustup)")
     # The features of the installed wheel, so that cargo reuses its build of the package.
     features = ["--features", "fault-injection"] if hasattr(rust_mpc.Controller, "_debug_inject_panic") else []
+    if not isinstance(reference, str):
+        reference = ",".join(repr(float(v)) for v in reference)
     cmd = [cargo, "run", "--quiet", "--release", "-p", "mpc-python", *features, "--example", "closed_loop_trace", "--",
-           str(config), str(STEPS), ",".join(repr(float(v)) for v in x0), ",".join(repr(float(v)) for v in reference)]
+           str(config), str(STEPS), ",".join(repr(float(v)) for v in x0), reference]
     out = subprocess.run(cmd, cwd=REPO, check=True, capture_output=True, text=True).stdout
     rows = []
     for line in out.strip().splitlines():
@@ -68,3 +70,26 @@ def test_commands_equal_the_rust_controllers_bit_for_bit(case, tmp_path):
         u = c.update(x, t=0.01 * k, period=0.01)
         assert u.tobytes() == u_rust.tobytes(), f"cycle {k}: python {u!r} != rust {u_rust!r}"
     assert c.stats()["retunes_applied"] == 1
+
+
+def test_a_joint_trajectory_gives_the_rust_controllers_commands_bit_for_bit(tmp_path):
+    """The same trajectory handed to the Rust controller (TrajectoryHandle) and through
+    Controller.set_trajectory: the same commands, bit for bit, through the live retune."""
+    times = np.array([0.3, 0.7, 1.0])
+    positions = np.array([[0.2, -0.1], [0.5, -0.3], [0.6, -0.25]])
+    config, points = tmp_path / "controller.yaml", tmp_path / "trajectory.txt"
+    config.write_text(yaml_text(params()))
+    points.write_text("".join(f"{float(t)!r} {float(p[0])!r} {float(p[1])!r}\n" for t, p in zip(times, positions)))
+    x0 = [0.05, 0.0, 0.0, 0.0]
+    trace = rust_trace(config, x0, f"trajectory:{points}")
+    c = rust_mpc.Controller.from_yaml(config)
+    c.configure()
+    c.activate(np.array(x0))
+    c.set_trajectory(["j1", "j2"], times, positions)
+    q = c.get_parameter("Q_diag")
+    for k, (x, u_rust) in enumerate(trace):
+        if k == STEPS // 2:
+            c.set_parameter("Q_diag", [2.0 * v for v in q])
+        u = c.update(x, t=0.01 * k, period=0.01)
+        assert u.tobytes() == u_rust.tobytes(), f"cycle {k}: python {u!r} != rust {u_rust!r}"
+    assert c.trajectory_feedback()["last_outcome"]["outcome"] == "succeeded"
