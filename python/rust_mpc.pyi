@@ -297,18 +297,23 @@ def solve(params: Mapping[str, ParamValue], x0: ArrayLike, reference: Optional[U
     during the solve. Raises `ParameterError` naming the parameter at fault,
     ValueError/TypeError for arguments of the wrong shape or type."""
 
-def simulate(urdf: PathLike, config: Optional[PathLike] = None, *, duration: Optional[float] = None, rate: Optional[float] = None, tip_link: Optional[str] = None, bag: Optional[PathLike] = None) -> Dict[str, Any]:
+def simulate(urdf: PathLike, config: Optional[PathLike] = None, *, duration: Optional[float] = None, rate: Optional[float] = None, tip_link: Optional[str] = None, bag: Optional[PathLike] = None, report: Optional[PathLike] = None, plots: bool = True) -> Dict[str, Any]:
     """Runs mpc-sim's closed loop on the serial arm of the URDF: the nonlinear plant (RK4,
     effort limits, joint stops) behind simulated ros2_control hardware and the MPC controller,
     with the arm's defaults (mid-range start, a sine on every joint) or the scenario YAML
     `config` over them, on a simulated clock with the GIL released. `duration` (s) and `rate`
     (Hz) override the scenario's; `bag`: a folder (which must not exist) the run is written to
-    as the CLI's rosbag2 bag.
+    as the CLI's rosbag2 bag. `report`: a folder the run is written to as `mpc-sim sim --out`
+    writes one: `bag/`, `scenario.yaml`, `report.md` (mpc-report's metrics table computed from
+    that bag, and the simulation's counters) and, with `plots` (default True), the dashboard and
+    latency plots as PNG and SVG; refused (OSError) when it already holds a `bag/`.
 
     Returns a dict: `time` (cycles,), `position`, `velocity`, `effort` (cycles, dof),
     `reference` (cycles, reference length), `diagnostics` (cycles, fields) with
     `diagnostics_fields` naming its columns, `joints`, and `summary` (cycles, optimal,
-    approximate, holds, deadline_misses, update_errors, saturations, stop_hits, all_finite).
+    approximate, holds, deadline_misses, update_errors, saturations, stop_hits, all_finite);
+    with `report`, `outputs` too: `dir`, `bag`, `report_md` (paths as str), `plots` (a list of
+    paths) and `report_text` (the contents of report.md).
     Raises ValueError for a refused URDF or scenario, OSError for a file that cannot be read
     or written."""
 

@@ -39,7 +39,7 @@
 //! - [`reference`](mod@reference): the sine reference, as a setpoint or a preview;
 //! - [`sim`]: the closed loop on one simulated clock, optionally paced to the wall clock;
 //! - [`record`]: the run log and the rosbag2 folder it becomes;
-//! - `output` (feature `cli`): a run's folder: bag, scenario, metrics table and plots
+//! - `output` (feature `report`, part of `cli`): a run's folder: bag, scenario, metrics table and plots
 //!   (mpc-report);
 //! - [`effective`]: the scenario in effect as YAML (for a run from a robot's defaults);
 //! - `bench` (feature `cli`): alternating A/B closed-loop runs of variants, side by side;
@@ -50,9 +50,11 @@
 //! - `cli` (feature `cli`): the subcommands both binaries share.
 //!
 //! Without features the crate is the library alone: the plant, the loop, scenarios and the
-//! recording, without clap, indicatif, serde_json or mpc-report (plotters). Feature `cli`
-//! adds the command line: the `mpc-sim` binary (`cargo install mpc-sim --features cli`,
-//! `cargo run -p mpc-sim --features cli -- …`) and the modules it runs on.
+//! recording, without clap, indicatif, serde_json or mpc-report (plotters). Feature `report`
+//! adds `output` and mpc-report (a run folder as the CLI writes it, for a library caller such
+//! as the Python package); feature `cli` adds it and the command line: the `mpc-sim` binary
+//! (`cargo install mpc-sim --features cli`, `cargo run -p mpc-sim --features cli -- …`) and
+//! the modules it runs on.
 //!
 //! ## The command line
 //!
@@ -94,7 +96,7 @@ pub mod joint_stops;
 pub mod manager;
 #[cfg(feature = "cli")]
 pub mod model_cmd;
-#[cfg(feature = "cli")]
+#[cfg(feature = "report")]
 pub mod output;
 pub mod plant;
 pub mod prediction;

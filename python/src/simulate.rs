@@ -1,10 +1,12 @@
 //! `rust_mpc.simulate`: mpc-sim's closed loop of a serial arm from its URDF (nonlinear plant,
 //! simulated ros2_control hardware, the controller), the run as numpy arrays, optionally
-//! written as the CLI's rosbag2 bag.
+//! written as the CLI's rosbag2 bag or as the CLI's whole run folder (bag, scenario, report,
+//! plots: mpc-sim's `output`, the same code as `mpc-sim sim --out`).
 
 use crate::convert::{rows_out, vector_out};
 use model_urdf::{Chain, ChainOptions, RigidBodyModel};
 use mpc_sim::arm::arm_robot;
+use mpc_sim::output::{self, OutputError, RunOutputs};
 use mpc_sim::record::RunLog;
 use mpc_sim::scenario::{Overrides, Scenario};
 use mpc_sim::sim::Simulation;
@@ -73,16 +75,23 @@ fn run_arrays<'py>(py: Python<'py>, log: &RunLog, dof: usize) -> PyResult<Bound<
 /// controller, with the arm's defaults (mid-range start, a sine on every joint) or the
 /// scenario YAML `config` over them, on a simulated clock (not paced) with the GIL released.
 /// `duration` (s) and `rate` (Hz) override the scenario's. `bag`: a folder (which must not
-/// exist) the run is written to as the CLI's rosbag2 bag.
+/// exist) the run is written to as the CLI's rosbag2 bag. `report`: a folder the run is
+/// written to as `mpc-sim sim --out` writes one — `bag/`, `scenario.yaml`, `report.md` (the
+/// metrics table mpc-report computes from that bag and the simulation's counters) and, with
+/// `plots` (default True), the dashboard and latency plots (PNG and SVG); refused when it
+/// already holds a `bag/`.
 ///
 /// Returns a dict: `time` (cycles,), `position`, `velocity`, `effort` (cycles, dof),
 /// `reference` (cycles, reference message length), `diagnostics` (cycles, fields) with
 /// `diagnostics_fields` naming its columns, `joints`, and `summary` (cycles, optimal,
-/// approximate, holds, deadline_misses, update_errors, saturations, stop_hits, all_finite).
+/// approximate, holds, deadline_misses, update_errors, saturations, stop_hits, all_finite);
+/// with `report`, `outputs` too: `dir`, `bag`, `report_md` (paths as str), `plots` (a list of
+/// them) and `report_text` (the contents of `report.md`).
 /// Raises `ValueError` for a URDF or scenario that is refused (the message names the field),
 /// `OSError` for a file that cannot be read or written.
 #[pyfunction]
-#[pyo3(signature = (urdf, config = None, *, duration = None, rate = None, tip_link = None, bag = None))]
+#[pyo3(signature = (urdf, config = None, *, duration = None, rate = None, tip_link = None, bag = None, report = None, plots = true))]
+#[allow(clippy::too_many_arguments)] // keyword arguments of one Python function
 pub fn simulate<'py>(
     py: Python<'py>,
     urdf: PathBuf,
@@ -91,6 +100,8 @@ pub fn simulate<'py>(
     rate: Option<f64>,
     tip_link: Option<String>,
     bag: Option<PathBuf>,
+    report: Option<PathBuf>,
+    plots: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let over = Overrides {
         duration,
@@ -121,6 +132,10 @@ pub fn simulate<'py>(
             .map_err(|e| PyOSError::new_err(format!("writing the bag {}: {e}", dir.display())))?;
     }
     let d = run_arrays(py, log, joints.len())?;
+    if let Some(dir) = report {
+        let outputs = write_run(&sim, &summary, &dir, plots)?;
+        d.set_item("outputs", outputs_dict(py, &outputs)?)?;
+    }
     let fields: Vec<String> = match log.len() {
         0 => Vec::new(),
         _ => {
@@ -149,4 +164,35 @@ pub fn simulate<'py>(
 /// The layout a recorded diagnostics array describes (its header says nx, nu and the blocks).
 fn mpc_diagnostics_layout(data: &[f64]) -> PyResult<mpc_diagnostics::DiagnosticsLayout> {
     mpc_diagnostics::DiagnosticsLayout::from_array(data).map_err(value_error)
+}
+
+/// The CLI's run folder (mpc-sim's `output::write_run`), its errors as `OSError` (a file) or
+/// `ValueError` (the bag could not be read back).
+fn write_run(
+    sim: &Simulation,
+    summary: &mpc_sim::sim::RunSummary,
+    dir: &std::path::Path,
+    plots: bool,
+) -> PyResult<RunOutputs> {
+    output::write_run(sim, summary, dir, plots).map_err(|e| match e {
+        OutputError::Exists { .. } | OutputError::Io { .. } => PyOSError::new_err(e.to_string()),
+        other => PyValueError::new_err(format!(
+            "writing the report into {}: {other}",
+            dir.display()
+        )),
+    })
+}
+
+/// What the run folder holds, as a dict of paths.
+fn outputs_dict<'py>(py: Python<'py>, o: &RunOutputs) -> PyResult<Bound<'py, PyDict>> {
+    let text = |p: &std::path::Path| p.display().to_string();
+    let d = PyDict::new(py);
+    d.set_item("dir", text(&o.dir))?;
+    d.set_item("bag", text(&o.bag))?;
+    d.set_item("report_md", text(&o.report_md))?;
+    d.set_item("plots", o.plots.iter().map(|p| text(p)).collect::<Vec<_>>())?;
+    let report_text = std::fs::read_to_string(&o.report_md)
+        .map_err(|e| PyOSError::new_err(format!("reading {}: {e}", o.report_md.display())))?;
+    d.set_item("report_text", report_text)?;
+    Ok(d)
 }
