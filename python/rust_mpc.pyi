@@ -147,9 +147,12 @@ class Controller:
         `prediction_model: fixed`, otherwise the first cycle's and the dare terminal weight's.
         With `prediction_model: at_state | along_plan` it is also evaluated in every update()
         (about the measured state and last command, or along the last plan). An exception it
-        raises, or a result of the wrong shape, makes that cycle fall back (its command is
-        written, as for a failed solve) and is raised from update() (at configure: from
-        configure(), nothing configured). It must not call this controller. A_data/B_data must
+        raises, or a result of the wrong shape, is raised from the update() that called it (at
+        configure: from configure(), nothing configured): with at_state that cycle falls back
+        as for a failed solve (its fallback command written); with along_plan it happened in
+        the preparation after the command (or in activate()'s, then raised from the first
+        update()) and the next cycle linearises at its measured state instead. It must not call
+        this controller. A_data/B_data must
         be empty. Only while unconfigured; TypeError for an object without either method."""
     def set_urdf(self, path: PathLike, linearize_at: Optional[ArrayLike] = None) -> None:
         """The prediction model from a URDF file: at configure() linearised at rest at the joint

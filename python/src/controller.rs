@@ -361,9 +361,12 @@ impl Controller {
     /// prediction model with `prediction_model: fixed`, otherwise the first cycle's and the
     /// `dare` terminal weight's. With `prediction_model: at_state | along_plan` it is also
     /// evaluated in every `update()` (about the measured state, or along the last plan, over
-    /// each stage's interval). An exception it raises, or a result of the wrong shape, makes
-    /// that cycle fall back (its command written, as for a failed solve) and is raised from
-    /// `update()` (at configure: from `configure()`, nothing configured). It must not call
+    /// each stage's interval). An exception it raises, or a result of the wrong shape, is
+    /// raised from the `update()` that called it (at configure: from `configure()`, nothing
+    /// configured) — with `at_state` that cycle falls back as for a failed solve (its
+    /// fallback command written); with `along_plan` it happened in the preparation after the
+    /// command (or in `activate()`'s, then raised from the first `update()`) and the next
+    /// cycle linearises at its measured state instead. It must not call
     /// this controller. `A_data`/`B_data` must be empty. Only while unconfigured; raises
     /// `TypeError` for an object without either method.
     fn set_python_model(

@@ -8,8 +8,8 @@
 //! cycle's and the `dare` terminal weight's otherwise); with `prediction_model: at_state |
 //! along_plan` it is also the controller's [`Linearizer`], called every cycle from inside
 //! `update()` (which takes the GIL back for it). An exception it raises, or a result of the
-//! wrong shape, makes that cycle fall back (a failed linearisation) and is raised from the
-//! `update()` call.
+//! wrong shape, is a failed linearisation (the cycle it was for falls back) and is raised from
+//! the `update()` call it happened in.
 
 use crate::convert::{matrix, type_name, vector};
 use model_urdf::zoh_discretize;

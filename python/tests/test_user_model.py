@@ -188,3 +188,23 @@ def test_objects_and_states_refused():
     mismatched.set_python_model(Pendulum(), np.zeros(2), [0.0])
     with pytest.raises(rust_mpc.ParameterError):
         mismatched.configure()
+
+
+def test_along_plan_linearises_along_the_plan_in_a_closed_loop():
+    """prediction_model: along_plan with the Python pendulum: every stage is re-linearised after
+    each command about the plan's points (many distinct states per cycle), every cycle solves,
+    and the nonlinear pendulum reaches the setpoint."""
+    model = Pendulum()
+    c = pendulum_controller(model, np.zeros(2), "along_plan")
+    x = np.zeros(2)
+    for k in range(150):
+        n = len(model.states)
+        u = c.update(x, t=DT * k)
+        if k > 0:
+            assert len(model.states) - n >= 2, "the stages along the plan"
+        # The nonlinear plant, explicit Euler in 10 sub-steps.
+        for _ in range(10):
+            f = np.array([x[1], -G_OVER_L * np.sin(x[0]) - DAMPING * x[1] + u[0] / INERTIA])
+            x = x + DT / 10 * f
+    assert c.stats()["optimal"] == 150
+    assert abs(x[0] - 1.0) < 0.02
