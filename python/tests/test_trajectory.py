@@ -48,15 +48,18 @@ def test_a_closed_loop_tracks_the_trajectory_to_its_last_point():
 
 
 def test_the_joint_order_is_the_trajectorys_own():
+    """The same trajectory with its joints named in the other order (the columns swapped)
+    gives the same commands, bit for bit."""
     straight, swapped = active(), active()
-    straight.set_trajectory(["j1", "j2"], TIMES, POSITIONS)
-    swapped.set_trajectory(["j2", "j1"], TIMES, POSITIONS[:, ::-1].copy(), velocities=np.zeros((3, 2)))
+    v = np.zeros((3, 2))
+    straight.set_trajectory(["j1", "j2"], TIMES, POSITIONS, v)
+    swapped.set_trajectory(["j2", "j1"], TIMES, POSITIONS[:, ::-1].copy(), v)
     x = np.zeros(4)
-    # Same positions; the swapped one also gives zero velocities (cubic instead of linear).
-    u1, u2 = straight.update(x), swapped.update(x)
-    assert np.all(np.isfinite(u1)) and np.all(np.isfinite(u2))
-    fb = swapped.trajectory_feedback()
-    assert fb["joints"] == ["j1", "j2"]
+    for k in range(30):
+        u1, u2 = straight.update(x, t=DT * k), swapped.update(x, t=DT * k)
+        assert u1.tobytes() == u2.tobytes(), k
+        x[0::2] += 0.002  # the same (made-up) measurement for both
+    assert swapped.trajectory_feedback()["joints"] == ["j1", "j2"]
 
 
 def test_velocities_and_accelerations_shape_the_splines():
