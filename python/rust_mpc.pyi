@@ -1,12 +1,14 @@
 """rust_mpc: the rust-mpc model predictive controller, a URDF's dynamics and one-shot MPC solves,
 numpy in and numpy out.
 
-- `Controller`: the ros2_control-shaped controller (parameter dict or YAML, lifecycle,
-  `update(x, t)`, references, live retuning, diagnostics by name, the solver by name).
+- `Controller`: the ros2_control-shaped controller (parameter dict or YAML, a model from
+  matrices, a URDF or a Python object of your own, lifecycle, `update(x, t)`, references and
+  joint trajectories, live retuning, diagnostics by name, the solver by name).
 - `solve`: one MPC cycle's whole plan (`Plan`: u, x, slacks, status, objective).
 - `UrdfModel`: mass matrix, bias/gravity/Coriolis torques, forward/inverse dynamics,
-  linearisation and its zero-order-hold discretisation.
-- `simulate`: mpc-sim's closed loop of an arm from its URDF, the run as numpy arrays.
+  linearisation and its zero-order-hold discretisation, link-frame kinematics by name.
+- `simulate`: mpc-sim's closed loop of an arm from its URDF, the run as numpy arrays (and the
+  CLI's bag or whole run folder with its report).
 - `solvers`, `parameter_table`: the solvers compiled in, the parameter table.
 
 Arrays are float64 (another dtype raises `TypeError`), of the documented shape (another raises
@@ -46,6 +48,21 @@ class UpdateError(MpcError):
     `command` is the command written."""
 
     command: FloatArray
+
+class TrajectoryError(ValueError):
+    """A joint trajectory was refused; what was in force stays.
+
+    `code` is the FollowJointTrajectory result code (-1 INVALID_GOAL, -2 INVALID_JOINTS,
+    -3 OLD_HEADER_TIMESTAMP) and `code_name` its name; `field` the argument at fault
+    (`joint_names[i]`, `times`, `positions`, `velocities`, `accelerations`, `start_time`,
+    `goal_time`, or a tolerance such as `path_tolerance[1].velocity`), `point` the point's
+    index and `joint` the joint's name where they apply (else None)."""
+
+    code: int
+    code_name: str
+    field: Optional[str]
+    point: Optional[int]
+    joint: Optional[str]
 
 class PanicError(MpcError):
     """A panic inside the Rust library was caught. The controller is poisoned: it refuses every
@@ -118,6 +135,25 @@ class Controller:
         B (nx, nu), c (nx,) or None for 0), or with `continuous=True` `dx/dt = A x + B u + c`,
         discretised exactly (zero-order hold) at the parameter `dt` by configure().
         `A_data`/`B_data` must then be empty. Only while unconfigured."""
+    def set_python_model(self, model: Any, x0: ArrayLike, u0: ArrayLike) -> None:
+        """The prediction model from a Python object of your own: for prototyping, NOT real
+        time (every evaluation takes the GIL inside update()). `model` has a method
+        `discrete(x, u, dt) -> (A, B, c)` (x+ ~ A x + B u + c over dt seconds about (x, u)) or
+        `continuous(x, u) -> (A, B, c)` (dx/dt ~ A x + B u + c, discretised exactly with a
+        zero-order hold); x, u are float64 arrays, the results float64 arrays (or lists) of
+        shapes (nx, nx), (nx, nu), (nx,).
+
+        At configure() it is evaluated at (x0, u0) over dt: the prediction model with
+        `prediction_model: fixed`, otherwise the first cycle's and the dare terminal weight's.
+        With `prediction_model: at_state | along_plan` it is also evaluated in every update()
+        (about the measured state and last command, or along the last plan). An exception it
+        raises, or a result of the wrong shape, is raised from the update() that called it (at
+        configure: from configure(), nothing configured): with at_state that cycle falls back
+        as for a failed solve (its fallback command written); with along_plan it happened in
+        the preparation after the command (or in activate()'s, then raised from the first
+        update()) and the next cycle linearises at its measured state instead. It must not call
+        this controller. A_data/B_data must
+        be empty. Only while unconfigured; TypeError for an object without either method."""
     def set_urdf(self, path: PathLike, linearize_at: Optional[ArrayLike] = None) -> None:
         """The prediction model from a URDF file: at configure() linearised at rest at the joint
         positions `linearize_at` (None: all zero) with the static-hold effort and discretised
@@ -165,6 +201,47 @@ class Controller:
         stays), `MpcError` when not configured."""
     def reference(self) -> Optional[FloatArray]:
         """The reference in force (nr or N*nr values); None before configure."""
+    def set_trajectory(
+        self,
+        joint_names: Sequence[str],
+        times: ArrayLike,
+        positions: MatrixLike,
+        velocities: Optional[MatrixLike] = None,
+        accelerations: Optional[MatrixLike] = None,
+        *,
+        start_time: float = 0.0,
+        path_tolerance: Optional[Mapping[str, Union[float, Sequence[float]]]] = None,
+        goal_tolerance: Optional[Mapping[str, Union[float, Sequence[float]]]] = None,
+        goal_time: float = 0.0,
+    ) -> int:
+        """Hands a joint trajectory (a FollowJointTrajectory goal, joint_trajectory_controller's
+        rules) to the controller and returns its id. `joint_names`: the `joints` parameter's
+        names in any order (a subset with allow_partial_joints_goal); `times` (P,): each
+        point's time_from_start in seconds, strictly increasing; `positions` (P, J): a row per
+        point, a column per name; `velocities`, `accelerations` (P, J) or None; the last point
+        at rest. `start_time`: seconds on the clock of update's `t` (0: the next update());
+        `path_tolerance` / `goal_tolerance`: {joint: position} or {joint: (position,
+        velocity[, acceleration])} (0 or -1: none); `goal_time`: seconds (0: wait
+        indefinitely). It replaces what is in force from its start time; the MPC sees it over
+        the whole horizon from the next update().
+
+        Raises `TrajectoryError` (code, code_name, field, point, joint) when refused (nothing
+        changes), TypeError for a dtype other than float64, `MpcError` when not configured.
+        Not real time: validates and copies into preallocated storage on this thread."""
+    def cancel_trajectory(self) -> None:
+        """Cancels the trajectory in force (and a waiting one): from the next update() the
+        controller holds the positions measured then, at rest; the outcome becomes
+        "cancelled". Raises `MpcError` when not configured, `TrajectoryError` when this
+        configuration takes no trajectories."""
+    def trajectory_feedback(self) -> Optional[Dict[str, Any]]:
+        """The control cycle's latest trajectory feedback (None when not configured or
+        trajectories are unavailable): `time`, `joints` (the arrays' order), `active` /
+        `queued` (ids or None), `holding`, `time_from_start`, `last_outcome` (None or a dict
+        `id`, `outcome` ("succeeded", "path_tolerance_violated", "goal_tolerance_violated",
+        "replaced", "cancelled"), `code`, `code_name` (the FollowJointTrajectory result),
+        `joint` (the joint at fault or None)), and the float64 arrays `desired_positions`,
+        `desired_velocities`, `desired_accelerations`, `actual_positions`,
+        `actual_velocities`, `error_positions`, `error_velocities` (desired minus actual)."""
 
     def diagnostics(self) -> Optional[Dict[str, float]]:
         """The last cycle's diagnostics by name (the bag's diagnostics fields: nx, nu,
@@ -223,18 +300,23 @@ def solve(params: Mapping[str, ParamValue], x0: ArrayLike, reference: Optional[U
     during the solve. Raises `ParameterError` naming the parameter at fault,
     ValueError/TypeError for arguments of the wrong shape or type."""
 
-def simulate(urdf: PathLike, config: Optional[PathLike] = None, *, duration: Optional[float] = None, rate: Optional[float] = None, tip_link: Optional[str] = None, bag: Optional[PathLike] = None) -> Dict[str, Any]:
+def simulate(urdf: PathLike, config: Optional[PathLike] = None, *, duration: Optional[float] = None, rate: Optional[float] = None, tip_link: Optional[str] = None, bag: Optional[PathLike] = None, report: Optional[PathLike] = None, plots: bool = True) -> Dict[str, Any]:
     """Runs mpc-sim's closed loop on the serial arm of the URDF: the nonlinear plant (RK4,
     effort limits, joint stops) behind simulated ros2_control hardware and the MPC controller,
     with the arm's defaults (mid-range start, a sine on every joint) or the scenario YAML
     `config` over them, on a simulated clock with the GIL released. `duration` (s) and `rate`
     (Hz) override the scenario's; `bag`: a folder (which must not exist) the run is written to
-    as the CLI's rosbag2 bag.
+    as the CLI's rosbag2 bag. `report`: a folder the run is written to as `mpc-sim sim --out`
+    writes one: `bag/`, `scenario.yaml`, `report.md` (mpc-report's metrics table computed from
+    that bag, and the simulation's counters) and, with `plots` (default True), the dashboard and
+    latency plots as PNG and SVG; refused (OSError) when it already holds a `bag/`.
 
     Returns a dict: `time` (cycles,), `position`, `velocity`, `effort` (cycles, dof),
     `reference` (cycles, reference length), `diagnostics` (cycles, fields) with
     `diagnostics_fields` naming its columns, `joints`, and `summary` (cycles, optimal,
-    approximate, holds, deadline_misses, update_errors, saturations, stop_hits, all_finite).
+    approximate, holds, deadline_misses, update_errors, saturations, stop_hits, all_finite);
+    with `report`, `outputs` too: `dir`, `bag`, `report_md` (paths as str), `plots` (a list of
+    paths) and `report_text` (the contents of report.md).
     Raises ValueError for a refused URDF or scenario, OSError for a file that cannot be read
     or written."""
 
@@ -275,3 +357,23 @@ class UrdfModel:
     def discretize(self, dt: float, q: ArrayLike, qd: Optional[ArrayLike] = None, u: Optional[ArrayLike] = None) -> Tuple[FloatArray, FloatArray, FloatArray]:
         """The linearisation at (q, qd, u) discretised exactly (zero-order hold) at dt:
         x+ = A x + B u + c, what the controller predicts with."""
+    @property
+    def frame_names(self) -> List[str]:
+        """The URDF links that are frames (every link, those folded into a body by fixed or
+        locked joints included), in URDF order: the names the kinematics accept."""
+    def frame_placement(self, frame: str, q: ArrayLike) -> Tuple[FloatArray, FloatArray]:
+        """(rotation, position) of the link frame `frame` at q: its axes in world (root-link)
+        coordinates, shape (3, 3), and its origin in the world, shape (3,) (Pinocchio's oMf).
+        Raises ValueError naming an unknown frame (and the nearest link names), or for a q of
+        the wrong length or with a non-finite value."""
+    def frame_jacobian(self, frame: str, q: ArrayLike, reference: str = "local_world_aligned") -> FloatArray:
+        """The geometric Jacobian of `frame` at q, shape (6, dof), rows [v; w] (the origin's
+        linear velocity first, Pinocchio's order) in world axes ("local_world_aligned", the
+        default) or the frame's own axes ("local"). Raises ValueError for an unknown frame or
+        reference, or a bad q."""
+    def frame_velocity(self, frame: str, q: ArrayLike, qd: ArrayLike, reference: str = "local_world_aligned") -> FloatArray:
+        """The velocity [v; w] of `frame` at (q, qd), shape (6,), in the axes of `reference`:
+        frame_jacobian(frame, q, reference) @ qd. Raises as frame_jacobian."""
+    def frame_acceleration(self, frame: str, q: ArrayLike, qd: ArrayLike, qdd: Optional[ArrayLike] = None, reference: str = "local_world_aligned") -> FloatArray:
+        """The classical acceleration [a; alpha] of `frame` at (q, qd, qdd), shape (6,), in the
+        axes of `reference`: J qdd + dJ/dt qd (qdd None: zero). Raises as frame_jacobian."""
