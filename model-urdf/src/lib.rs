@@ -149,7 +149,9 @@ pub use kinematics::{FrameId, FrameMotion, FramePlacement, KinematicsWorkspace, 
 pub use linearize::{deinterleave, interleave, ContinuousLinearization, DerivativeMethod};
 pub use linearizer::UrdfLinearizer;
 pub use parse::ChainOptions;
-pub use prediction::{urdf_prediction_model, UrdfModelError, UrdfModelSource};
+pub use prediction::{
+    urdf_prediction_model, urdf_time_varying_model, UrdfModelError, UrdfModelSource,
+};
 pub use rk4::{rk4_step, Rk4Workspace};
 pub use validate::{check_bounds, BoundsCheck, Finding, Severity};
 pub use zoh::{zoh_discretize, DiscreteLinearization};

@@ -6,8 +6,12 @@
 //! `x_{k+1} = A_d x_k + B_d u_k + c_d`, with the state interleaved per joint
 //! (`[q₁, q̇₁, q₂, q̇₂, …]`, the order of the state interfaces). The URDF's joint order must be
 //! the `joints` parameter's order, so that the model's state matches the interfaces.
+//!
+//! A time-varying prediction model (`prediction_model: at_state | along_plan`) needs, besides
+//! that model, the URDF's [`UrdfLinearizer`]: [`urdf_time_varying_model`] gives both from one
+//! parse.
 
-use crate::{DerivativeMethod, RigidBodyModel};
+use crate::{DerivativeMethod, RigidBodyModel, UrdfLinearizer};
 use mpc_traits::model::LtiModel;
 
 /// Why the URDF gave no prediction model.
@@ -39,8 +43,32 @@ pub fn urdf_prediction_model(
     joints: &[String],
     dt: f64,
 ) -> Result<LtiModel, UrdfModelError> {
-    let config = |field, message| UrdfModelError { field, message };
-    let robot = RigidBodyModel::from_urdf_str(&source.urdf).map_err(|e| {
+    let robot = robot_with_joints(&source.urdf, joints)?;
+    fixed_model(&robot, source, dt)
+}
+
+/// The fixed model of [`urdf_prediction_model`] and the URDF's allocation-free
+/// [`UrdfLinearizer`], from one parse: what a time-varying prediction model
+/// (`prediction_model: at_state | along_plan`) needs — the linearizer re-linearises every
+/// stage each cycle, the fixed model is the first cycle's and the one a `dare` terminal weight
+/// is computed for. Refuses what [`urdf_prediction_model`] refuses. Allocates (setup time).
+pub fn urdf_time_varying_model(
+    source: &UrdfModelSource,
+    joints: &[String],
+    dt: f64,
+) -> Result<(LtiModel, UrdfLinearizer), UrdfModelError> {
+    let robot = robot_with_joints(&source.urdf, joints)?;
+    let model = fixed_model(&robot, source, dt)?;
+    Ok((model, robot.linearizer()))
+}
+
+fn config(field: &'static str, message: String) -> UrdfModelError {
+    UrdfModelError { field, message }
+}
+
+/// Parses `urdf` and checks its movable joints are `joints`, in that order.
+fn robot_with_joints(urdf: &str, joints: &[String]) -> Result<RigidBodyModel, UrdfModelError> {
+    let robot = RigidBodyModel::from_urdf_str(urdf).map_err(|e| {
         config(
             "robot_description",
             format!("robot_description (URDF): {e}"),
@@ -52,6 +80,15 @@ pub fn urdf_prediction_model(
             "joints: the URDF's movable joints are {urdf_joints:?} (in chain order), the `joints` parameter lists {joints:?}; they must be the same, in the same order"
         )));
     }
+    Ok(robot)
+}
+
+/// The robot linearised at `source.linearize_at` and discretised at `dt`.
+fn fixed_model(
+    robot: &RigidBodyModel,
+    source: &UrdfModelSource,
+    dt: f64,
+) -> Result<LtiModel, UrdfModelError> {
     let q0 = if source.linearize_at.is_empty() {
         vec![0.0; robot.dof()]
     } else {

@@ -157,8 +157,12 @@ enum MpcStatus mpc_set_backend(struct MpcHandle *handle,
 
 // Takes the prediction model from a URDF (e.g. `robot_description`): at configure it is
 // linearised at rest at the joint positions `q0` (`q0_len` values, one per joint; null and 0
-// mean all zero) and discretised at `dt`; `A_data`/`B_data` must then be empty. A null `urdf`
-// removes a model given earlier. Only while unconfigured.
+// mean all zero) and discretised at `dt`; `A_data`/`B_data` must then be empty. With the
+// parameter `prediction_model: at_state | along_plan` the controller also gets the URDF's
+// linearizer and re-linearises every cycle (about the measured state, or each stage along the
+// last plan, prepared after the command is written — the `preparation_time_us` diagnostic);
+// the model at `q0` is then the first cycle's and the one a `dare` terminal weight is computed
+// for. A null `urdf` removes a model given earlier. Only while unconfigured.
 //
 // # Safety
 // `handle` live; `urdf` null or NUL-terminated; `q0` null or `q0_len` values; `err` null or

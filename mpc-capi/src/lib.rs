@@ -16,7 +16,9 @@
 //! - a reference writer ([`MpcReferenceWriter`], wait-free for the real-time thread) and a
 //!   parameter client ([`MpcParameters`]: count, describe, get, validated set) that may live on
 //!   other threads;
-//! - the diagnostics array ([`mpc_diagnostics_copy`], its field names).
+//! - the diagnostics array ([`mpc_diagnostics_copy`], its field names);
+//! - the prediction model from a URDF ([`mpc_set_model_urdf`]): fixed, or re-linearised every
+//!   cycle with `prediction_model: at_state | along_plan`.
 //!
 //! A panic never crosses the boundary: it is caught, reported as [`MpcStatus::Panic`], and the
 //! handle refuses updates ([`MpcStatus::Poisoned`]) until cleanup.

@@ -4,7 +4,10 @@ use crate::handle::{
     c_str, doubles, guarded, opt_c_str, report, with_handle, MpcHandle, WhenPoisoned,
 };
 use crate::status::{Failure, MpcStatus};
-use model_urdf::{urdf_prediction_model, UrdfModelSource};
+use model_urdf::{
+    urdf_prediction_model, urdf_time_varying_model, UrdfModelError, UrdfModelSource,
+};
+use mpc_config::config::PredictionModel;
 use mpc_config::params::ParamValue;
 use mpc_controller::{LifecycleState, MpcController};
 use std::ffi::c_char;
@@ -137,8 +140,12 @@ pub unsafe extern "C" fn mpc_set_backend(
 
 /// Takes the prediction model from a URDF (e.g. `robot_description`): at configure it is
 /// linearised at rest at the joint positions `q0` (`q0_len` values, one per joint; null and 0
-/// mean all zero) and discretised at `dt`; `A_data`/`B_data` must then be empty. A null `urdf`
-/// removes a model given earlier. Only while unconfigured.
+/// mean all zero) and discretised at `dt`; `A_data`/`B_data` must then be empty. With the
+/// parameter `prediction_model: at_state | along_plan` the controller also gets the URDF's
+/// linearizer and re-linearises every cycle (about the measured state, or each stage along the
+/// last plan, prepared after the command is written — the `preparation_time_us` diagnostic);
+/// the model at `q0` is then the first cycle's and the one a `dare` terminal weight is computed
+/// for. A null `urdf` removes a model given earlier. Only while unconfigured.
 ///
 /// # Safety
 /// `handle` live; `urdf` null or NUL-terminated; `q0` null or `q0_len` values; `err` null or
@@ -189,19 +196,42 @@ pub unsafe extern "C" fn mpc_on_configure(
 
 fn configure(h: &mut MpcHandle) -> Result<(), Failure> {
     if let Some(source) = &h.urdf {
-        let joints = match h.controller.get_parameter("joints") {
-            Some(ParamValue::StringArray(j)) => j,
-            _ => Vec::new(),
-        };
-        let dt = match h.controller.get_parameter("dt") {
-            Some(ParamValue::Double(dt)) => dt,
-            _ => return Err(Failure::fixed(MpcStatus::Config, "dt: not set")),
-        };
-        let model = urdf_prediction_model(source, &joints, dt)
-            .map_err(|e| Failure::text(MpcStatus::Config, e))?;
-        h.controller.set_model(Box::new(model))?;
+        give_urdf_model(&mut h.controller, source)?;
     }
     Ok(h.controller.on_configure()?)
+}
+
+/// Gives the controller (unconfigured) the prediction model of `source` at the `dt`
+/// parameter: the fixed linearisation, and for `prediction_model: at_state | along_plan` also
+/// the URDF's linearizer (re-linearising every cycle; the fixed model is then the first
+/// cycle's and the one a `dare` terminal weight is computed for). An unknown
+/// `prediction_model` is left to `on_configure`, which refuses it naming the parameter.
+fn give_urdf_model(c: &mut MpcController, source: &UrdfModelSource) -> Result<(), Failure> {
+    let joints = match c.get_parameter("joints") {
+        Some(ParamValue::StringArray(j)) => j,
+        _ => Vec::new(),
+    };
+    let dt = match c.get_parameter("dt") {
+        Some(ParamValue::Double(dt)) => dt,
+        _ => return Err(Failure::fixed(MpcStatus::Config, "dt: not set")),
+    };
+    let time_varying = match c.get_parameter("prediction_model") {
+        Some(ParamValue::String(kind)) => {
+            PredictionModel::parse(&kind).is_ok_and(PredictionModel::is_time_varying)
+        }
+        _ => false,
+    };
+    let urdf_error = |e: UrdfModelError| Failure::text(MpcStatus::Config, e);
+    if time_varying {
+        let (model, linearizer) =
+            urdf_time_varying_model(source, &joints, dt).map_err(urdf_error)?;
+        c.set_model(Box::new(model))?;
+        c.set_linearizer(Box::new(linearizer))?;
+    } else {
+        let model = urdf_prediction_model(source, &joints, dt).map_err(urdf_error)?;
+        c.set_model(Box::new(model))?;
+    }
+    Ok(())
 }
 
 /// `on_activate`: the measured state (`state_len` values, the state interfaces' order) becomes

@@ -8,67 +8,13 @@
 use mpc_capi::{urdf_prediction_model, UrdfModelSource};
 use mpc_config::params::ParamValue;
 use mpc_controller::{LoanedInterfaces, MpcController};
-use mpc_traits::conformance::reference_tool;
-use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Duration;
 
+mod common;
+use common::{build_program, gxx_available, scratch_dir, workspace};
+
 const PERIOD: Duration = Duration::from_millis(1);
-
-fn workspace() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
-}
-
-/// The static library cargo built with this test: `cargo test` leaves it in
-/// `target/<profile>/deps/libmpc_capi-<hash>.a` without copying it up, so the newest one there
-/// is this build's (it has the test-only fault injection, which the link then needs).
-fn staticlib() -> PathBuf {
-    let exe = std::env::current_exe().expect("test binary path");
-    let deps = exe.parent().expect("target/<profile>/deps");
-    let newest = std::fs::read_dir(deps)
-        .expect("read deps")
-        .filter_map(Result::ok)
-        .filter(|e| {
-            let n = e.file_name();
-            let n = n.to_string_lossy();
-            n.starts_with("libmpc_capi-") && n.ends_with(".a")
-        })
-        .max_by_key(|e| e.metadata().and_then(|m| m.modified()).ok());
-    newest.map(|e| e.path()).unwrap_or_else(|| {
-        panic!(
-            "no libmpc_capi-*.a in {}: the crate-type list must include staticlib",
-            deps.display()
-        )
-    })
-}
-
-/// Whether `g++` runs, by the workspace's one reference-tool policy (a failure in CI, SKIPPED
-/// with the install command elsewhere).
-fn gxx_available() -> bool {
-    reference_tool::require(
-        reference_tool::program_runs("g++", &["--version"]),
-        "g++ is not available, so the C++ test program did not run",
-        "apt-get install g++",
-    )
-}
-
-fn build_program(out_dir: &Path) -> PathBuf {
-    let crate_dir = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let exe = out_dir.join("closed_loop");
-    let status = Command::new("g++")
-        .args(["-std=c++17", "-Wall", "-Wextra", "-Werror", "-O1"])
-        .arg("-DMPC_CAPI_FAULT_INJECTION")
-        .arg("-I")
-        .arg(crate_dir.join("include"))
-        .arg(crate_dir.join("tests/cpp/closed_loop.cpp"))
-        .arg(staticlib())
-        .args(["-lpthread", "-ldl", "-lm", "-o"])
-        .arg(&exe)
-        .status()
-        .expect("run g++");
-    assert!(status.success(), "g++ failed to build closed_loop.cpp");
-    exe
-}
 
 fn hex_float(s: &str) -> f64 {
     // C's %a: [-]0x1.<hex>p<exp>, or 0x0p+0, inf, nan.
@@ -170,9 +116,8 @@ fn cpp_program_drives_the_closed_loop_and_matches_the_rust_controller_bit_for_bi
     if !gxx_available() {
         return;
     }
-    let dir = std::env::temp_dir().join(format!("mpc-capi-cpp-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let exe = build_program(&dir);
+    let dir = scratch_dir("cpp");
+    let exe = build_program("closed_loop", &dir);
     let yaml_path = workspace().join("rrbot/config/tracking.yaml");
     let urdf_path = workspace().join("rrbot/description/rrbot.urdf");
     let trace_path = dir.join("trace.txt");

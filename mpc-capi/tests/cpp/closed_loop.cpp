@@ -4,15 +4,15 @@
 // the failure paths: bad YAML, wrong array lengths, bad references, a panic caught and the
 // handle poisoned until cleanup.
 //
-// It interposes malloc/calloc/realloc/free/posix_memalign/aligned_alloc/memalign, so every
-// heap operation of the process — the Rust library's included, since Rust's system allocator
-// calls these — is counted while a call to mpc_update is in flight.
+// Every heap operation of the process (the Rust library's included) is counted while a call to
+// mpc_update is in flight (counting_alloc.hpp).
 //
 // Usage: closed_loop PARAMS.yaml ROBOT.urdf TRACE.txt
 // The trace records, per cycle, the state handed to mpc_update and the command it wrote (as
 // hexadecimal floats, exact), and the events in between, so that the Rust test can replay
 // the same inputs into the Rust controller and compare the commands bit for bit.
 
+#include "counting_alloc.hpp"
 #include "mpc_capi.h"
 #include "rrbot_plant.hpp"
 
@@ -25,63 +25,6 @@
 #include <sstream>
 #include <string>
 #include <vector>
-
-// ---------------------------------------------------------------- counting allocator
-
-extern "C" {
-void *__libc_malloc(size_t);
-void *__libc_calloc(size_t, size_t);
-void *__libc_realloc(void *, size_t);
-void *__libc_memalign(size_t, size_t);
-void __libc_free(void *);
-}
-
-namespace {
-std::atomic<bool> g_counting{false};
-std::atomic<long> g_allocs{0};
-std::atomic<long> g_frees{0};
-
-inline void count_alloc() {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocs.fetch_add(1, std::memory_order_relaxed);
-}
-inline void count_free(void *p) {
-  if (p != nullptr && g_counting.load(std::memory_order_relaxed)) g_frees.fetch_add(1, std::memory_order_relaxed);
-}
-}  // namespace
-
-extern "C" {
-void *malloc(size_t n) {
-  count_alloc();
-  return __libc_malloc(n);
-}
-void *calloc(size_t k, size_t n) {
-  count_alloc();
-  return __libc_calloc(k, n);
-}
-void *realloc(void *p, size_t n) {
-  count_alloc();
-  return __libc_realloc(p, n);
-}
-void free(void *p) {
-  count_free(p);
-  __libc_free(p);
-}
-void *memalign(size_t align, size_t n) {
-  count_alloc();
-  return __libc_memalign(align, n);
-}
-void *aligned_alloc(size_t align, size_t n) {
-  count_alloc();
-  return __libc_memalign(align, n);
-}
-int posix_memalign(void **out, size_t align, size_t n) {
-  count_alloc();
-  void *p = __libc_memalign(align, n);
-  if (p == nullptr) return 12;  // ENOMEM
-  *out = p;
-  return 0;
-}
-}
 
 // ---------------------------------------------------------------- checks
 
@@ -120,12 +63,12 @@ struct Counts {
 
 // One update with the allocator counting; the command goes to the trace.
 MpcStatus counted_update(MpcHandle *mpc, double t, const double x[4], double u[2], Counts &counts) {
-  const long a0 = g_allocs.load(), f0 = g_frees.load();
-  g_counting.store(true);
+  const long a0 = counting_alloc::allocs.load(), f0 = counting_alloc::frees.load();
+  counting_alloc::counting.store(true);
   const MpcStatus s = mpc_update(mpc, t, kPeriod, x, 4, u, 2);
-  g_counting.store(false);
-  counts.allocs += g_allocs.load() - a0;
-  counts.frees += g_frees.load() - f0;
+  counting_alloc::counting.store(false);
+  counts.allocs += counting_alloc::allocs.load() - a0;
+  counts.frees += counting_alloc::frees.load() - f0;
   ++counts.updates;
   return s;
 }
@@ -134,17 +77,17 @@ MpcStatus counted_update(MpcHandle *mpc, double t, const double x[4], double u[2
 // query builds a Vec<String>). Without this the zero below could be a blind counter's zero.
 void check_counter_sees_allocations(MpcHandle *mpc) {
   char name[64];
-  const long a0 = g_allocs.load();
-  g_counting.store(true);
+  const long a0 = counting_alloc::allocs.load();
+  counting_alloc::counting.store(true);
   void *volatile p = std::malloc(16);
-  g_counting.store(false);
+  counting_alloc::counting.store(false);
   std::free(p);
-  check(g_allocs.load() - a0 == 1, "the counter sees a C malloc");
-  const long a1 = g_allocs.load(), f1 = g_frees.load();
-  g_counting.store(true);
+  check(counting_alloc::allocs.load() - a0 == 1, "the counter sees a C malloc");
+  const long a1 = counting_alloc::allocs.load(), f1 = counting_alloc::frees.load();
+  counting_alloc::counting.store(true);
   mpc_interface_name(mpc, MPC_INTERFACE_KIND_STATE, 0, name, sizeof name, nullptr);
-  g_counting.store(false);
-  check(g_allocs.load() > a1 && g_frees.load() > f1, "the counter sees the Rust library's allocations");
+  counting_alloc::counting.store(false);
+  check(counting_alloc::allocs.load() > a1 && counting_alloc::frees.load() > f1, "the counter sees the Rust library's allocations");
 }
 
 void check_interfaces(MpcHandle *mpc) {

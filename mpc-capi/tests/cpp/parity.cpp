@@ -1,0 +1,188 @@
+// What the Rust controller offers beyond a fixed model, driven through the C ABI on the
+// nonlinear RRBot plant at 1 kHz (dt = 10 ms), as a C++ ros2_control plugin would:
+//
+// - prediction_model: fixed | at_state | along_plan from the URDF (mpc_set_model_urdf):
+//   moving both joints half a radian, along_plan tracks better than the model fixed at q0,
+//   and its preparation runs after the command (preparation_time_us);
+//
+// and no heap operation in any mpc_update, counted on the C side (counting_alloc.hpp).
+//
+// Usage: parity ROBOT.urdf
+
+#include "counting_alloc.hpp"
+#include "mpc_capi.h"
+#include "rrbot_plant.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <functional>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace {
+int g_checks = 0;
+int g_failures = 0;
+
+void check(bool ok, const std::string &what) {
+  ++g_checks;
+  if (!ok) {
+    ++g_failures;
+    std::fprintf(stderr, "FAILED: %s\n", what.c_str());
+  }
+}
+
+std::string read_file(const char *path) {
+  std::ifstream f(path);
+  std::stringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+constexpr double kPeriod = 0.001;  // 1 kHz, as controller_manager's update_rate
+std::string g_urdf;
+
+// The RRBot with effort room to hold it half a radian away from upright.
+std::string yaml(const std::string &extra) {
+  return "joints: [joint1, joint2]\n"
+         "prediction_horizon: 20\n"
+         "dt: 0.01\n"
+         "R_diag: [0.0001, 0.0001]\n"
+         "input_lower: [-40.0, -40.0]\n"
+         "input_upper: [40.0, 40.0]\n"
+         "solver: riccati\n" +
+         extra;
+}
+const std::string kStateWeights = "Q_diag: [1000.0, 10.0, 1000.0, 10.0]\nterminal_cost: dare\n";
+
+// Created, model from the URDF (linearised at q = 0), period 1 ms, configured.
+MpcHandle *configured(const std::string &params, const std::string &what) {
+  char err[512] = {0};
+  MpcHandle *mpc = mpc_create(params.c_str(), nullptr, err, sizeof err);
+  check(mpc != nullptr, what + ": create: " + err);
+  if (mpc == nullptr) return nullptr;
+  check(mpc_set_model_urdf(mpc, g_urdf.c_str(), nullptr, 0, err, sizeof err) == MPC_STATUS_OK,
+        what + ": model from the URDF: " + err);
+  check(mpc_set_expected_period(mpc, kPeriod, err, sizeof err) == MPC_STATUS_OK, what + ": period");
+  check(mpc_on_configure(mpc, err, sizeof err) == MPC_STATUS_OK, what + ": configure: " + err);
+  return mpc;
+}
+
+// A closed-loop run's figures.
+struct Run {
+  double rms = 0;            // position error against `target(t)`, over every cycle
+  double settled_rms = 0;    // the same over the second half of the run
+  double final_error = 0;    // max |q - target| at the end
+  long heap_ops = 0;         // in mpc_update calls
+  double max_preparation_us = 0;
+  bool all_ok = true;
+  double x[4] = {0, 0, 0, 0};
+};
+
+size_t field_index(MpcHandle *mpc, const char *name) {
+  char field[64];
+  for (size_t i = 0; i < mpc_diagnostics_len(mpc); ++i) {
+    if (mpc_diagnostics_field_name(mpc, i, field, sizeof field, nullptr) == MPC_STATUS_OK &&
+        std::strcmp(field, name) == 0)
+      return i;
+  }
+  return static_cast<size_t>(-1);
+}
+
+// Activates at rest upright and runs `cycles` cycles; `before(k)` runs before cycle k's update
+// (references, retunes); the plant gets the command plus `torque`. `target(t, q)` writes the
+// positions the error is measured against.
+Run closed_loop(MpcHandle *mpc, int cycles, const std::function<void(int)> &before,
+                const std::function<void(double, double *)> &target, const double torque[2]) {
+  Run run;
+  char err[512];
+  double u[2] = {0, 0};
+  check(mpc_on_activate(mpc, run.x, 4, u, 2, err, sizeof err) == MPC_STATUS_OK, std::string("activate: ") + err);
+  const size_t prep = field_index(mpc, "preparation_time_us");
+  std::vector<double> diag(mpc_diagnostics_len(mpc));
+  double sum = 0, settled = 0;
+  for (int k = 0; k < cycles; ++k) {
+    before(k);
+    const double t = k * kPeriod;
+    MpcStatus s = MPC_STATUS_OK;
+    const auto counted = counting_alloc::count([&] { s = mpc_update(mpc, t, kPeriod, run.x, 4, u, 2); });
+    run.heap_ops += counted.allocs + counted.frees;
+    run.all_ok = run.all_ok && s == MPC_STATUS_OK && std::isfinite(u[0]) && std::isfinite(u[1]);
+    mpc_diagnostics_copy(mpc, diag.data(), diag.size());
+    if (prep < diag.size()) run.max_preparation_us = std::fmax(run.max_preparation_us, diag[prep]);
+    const double applied[2] = {u[0] + torque[0], u[1] + torque[1]};
+    Rrbot::step(run.x, applied, kPeriod);
+    double q[2];
+    target(t + kPeriod, q);
+    const double e1 = run.x[0] - q[0], e2 = run.x[2] - q[1];
+    sum += e1 * e1 + e2 * e2;
+    if (2 * k >= cycles) settled += e1 * e1 + e2 * e2;
+    run.final_error = std::fmax(std::fabs(e1), std::fabs(e2));
+  }
+  run.rms = std::sqrt(sum / (2.0 * cycles));
+  run.settled_rms = std::sqrt(settled / (2.0 * (cycles - cycles / 2)));
+  check(mpc_on_deactivate(mpc, err, sizeof err) == MPC_STATUS_OK, "deactivate");
+  return run;
+}
+
+const double kNoTorque[2] = {0, 0};
+
+// ---------------------------------------------------------------- the prediction model
+
+Run half_radian(const char *kind) {
+  MpcHandle *mpc = configured(yaml(kStateWeights + "prediction_model: " + kind + "\n"), kind);
+  MpcReferenceWriter *ref = mpc_reference_writer_new(mpc);
+  const double r[4] = {0.5, 0.0, 0.5, 0.0};
+  Run run = closed_loop(
+      mpc, 2000,
+      [&](int k) {
+        if (k == 0) check(mpc_reference_write(ref, r, 4, nullptr, 0) == MPC_STATUS_OK, "setpoint");
+      },
+      [](double, double *q) { q[0] = 0.5, q[1] = 0.5; }, kNoTorque);
+  mpc_reference_writer_free(ref);
+  mpc_destroy(mpc);
+  std::printf("prediction_model %-10s: RMS %.5f rad (second half %.6f), final error %.6f rad, %ld heap ops\n", kind,
+              run.rms, run.settled_rms, run.final_error, run.heap_ops);
+  return run;
+}
+
+void check_prediction_models() {
+  const Run fixed = half_radian("fixed");
+  const Run at_state = half_radian("at_state");
+  const Run along_plan = half_radian("along_plan");
+  for (const Run *r : {&fixed, &at_state, &along_plan}) {
+    check(r->all_ok, "every update OK with finite commands");
+    check(r->heap_ops == 0, "no heap operation in any update (C side counted)");
+  }
+  check(along_plan.final_error < 0.5 * fixed.final_error,
+        "along_plan ends nearer the setpoint than the model fixed at q0");
+  check(along_plan.rms < fixed.rms, "along_plan tracks with a smaller RMS than the model fixed at q0");
+  check(along_plan.settled_rms < 0.5 * fixed.settled_rms,
+        "along_plan's RMS over the second half is under half the fixed model's");
+  check(at_state.final_error < 0.5 * fixed.final_error, "at_state ends nearer the setpoint than fixed");
+  check(along_plan.final_error < 1e-3, "along_plan reaches the setpoint within 1 mrad");
+  check(along_plan.max_preparation_us > 0 && fixed.max_preparation_us == 0,
+        "along_plan prepares after the command, fixed does not");
+
+  char err[512];
+  MpcHandle *mpc = mpc_create(yaml(kStateWeights + "prediction_model: sideways\n").c_str(), nullptr, err, sizeof err);
+  check(mpc_set_model_urdf(mpc, g_urdf.c_str(), nullptr, 0, err, sizeof err) == MPC_STATUS_OK, "urdf");
+  check(mpc_on_configure(mpc, err, sizeof err) == MPC_STATUS_CONFIG && std::strstr(err, "prediction_model"),
+        std::string("an unknown prediction_model is refused naming it: ") + err);
+  mpc_destroy(mpc);
+}
+
+}  // namespace
+
+int main(int argc, char **argv) {
+  if (argc != 2) {
+    std::fprintf(stderr, "usage: %s ROBOT.urdf\n", argv[0]);
+    return 2;
+  }
+  g_urdf = read_file(argv[1]);
+  check_prediction_models();
+  std::printf("C ABI parity checks: %d ok, %d failed\n", g_checks - g_failures, g_failures);
+  return g_failures == 0 ? 0 : 1;
+}
