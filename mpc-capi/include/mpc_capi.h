@@ -12,20 +12,6 @@
 #include <stdint.h>
 #include <stdlib.h>
 
-// The controller's lifecycle state, as ros2_control's primary states.
-typedef enum MpcLifecycleState {
-  // Created, not initialised (not reachable through the C ABI: `mpc_create` initialises).
-  MPC_LIFECYCLE_STATE_UNINITIALIZED = 0,
-  // Parameters declared and settable; nothing allocated.
-  MPC_LIFECYCLE_STATE_UNCONFIGURED = 1,
-  // Configured: model, solver and buffers allocated.
-  MPC_LIFECYCLE_STATE_INACTIVE = 2,
-  // Controlling.
-  MPC_LIFECYCLE_STATE_ACTIVE = 3,
-  // Shut down.
-  MPC_LIFECYCLE_STATE_FINALIZED = 4,
-} MpcLifecycleState;
-
 // What a call did. `MPC_STATUS_OK` is 0; every other value is an error class, with the details
 // in the message buffer.
 typedef enum MpcStatus {
@@ -54,6 +40,20 @@ typedef enum MpcStatus {
   // An output array is too small (the message says how many values it needs).
   MPC_STATUS_BUFFER_TOO_SMALL = 10,
 } MpcStatus;
+
+// The controller's lifecycle state, as ros2_control's primary states.
+typedef enum MpcLifecycleState {
+  // Created, not initialised (not reachable through the C ABI: `mpc_create` initialises).
+  MPC_LIFECYCLE_STATE_UNINITIALIZED = 0,
+  // Parameters declared and settable; nothing allocated.
+  MPC_LIFECYCLE_STATE_UNCONFIGURED = 1,
+  // Configured: model, solver and buffers allocated.
+  MPC_LIFECYCLE_STATE_INACTIVE = 2,
+  // Controlling.
+  MPC_LIFECYCLE_STATE_ACTIVE = 3,
+  // Shut down.
+  MPC_LIFECYCLE_STATE_FINALIZED = 4,
+} MpcLifecycleState;
 
 // A parameter's type, as ROS 2's `rcl_interfaces/ParameterType`.
 typedef enum MpcParamType {
@@ -112,6 +112,25 @@ typedef struct MpcParamDescription {
 #ifdef __cplusplus
 extern "C" {
 #endif // __cplusplus
+
+// Copies the last cycle's estimate: the estimated state `x̂` (nx values, what the MPC was
+// given; its velocities are the filtered ones) into `state` and the estimated disturbance `d̂`
+// (nu values: an effort per input with `disturbance: input`, an offset per joint position with
+// `output`, zeros with `none`) into `disturbance`. Either array may be null with length 0 to
+// skip it. Refuses with `MPC_STATUS_WRONG_STATE` before configure, `MPC_STATUS_NOT_FOUND`
+// without an estimator (`estimator: none`), `MPC_STATUS_BUFFER_TOO_SMALL` for an array shorter
+// than its block (nothing written). Allocation-free: callable on the real-time thread after
+// `mpc_update`. Before the first update after activation the values are those of the last
+// cycle run (zeros after configure).
+//
+// # Safety
+// `handle` live; `state` null or valid for `state_len` writes; `disturbance` null or valid
+// for `disturbance_len` writes.
+enum MpcStatus mpc_estimate_copy(struct MpcHandle *handle,
+                                 double *state,
+                                 size_t state_len,
+                                 double *disturbance,
+                                 size_t disturbance_len);
 
 // Creates a controller, runs `on_init` (every parameter declared with its default) and loads
 // the parameters from `params_yaml` — flat, or ros2_control's

@@ -16,7 +16,8 @@
 //! - a reference writer ([`MpcReferenceWriter`], wait-free for the real-time thread) and a
 //!   parameter client ([`MpcParameters`]: count, describe, get, validated set) that may live on
 //!   other threads;
-//! - the diagnostics array ([`mpc_diagnostics_copy`], its field names);
+//! - the diagnostics array ([`mpc_diagnostics_copy`], its field names) and the state
+//!   estimator's estimate ([`mpc_estimate_copy`]);
 //! - the prediction model from a URDF ([`mpc_set_model_urdf`]): fixed, or re-linearised every
 //!   cycle with `prediction_model: at_state | along_plan`.
 //!
@@ -67,6 +68,7 @@
 // pointer contracts; inside them every dereference has its own SAFETY comment.
 #![deny(unsafe_op_in_unsafe_fn)]
 
+mod estimate;
 mod handle;
 mod lifecycle;
 mod params;
@@ -74,6 +76,7 @@ mod reference;
 mod status;
 mod update;
 
+pub use estimate::*;
 pub use handle::MpcHandle;
 pub use lifecycle::*;
 // Moved to model-urdf (the Python package builds the same model); re-exported so that the

@@ -4,6 +4,9 @@
 // - prediction_model: fixed | at_state | along_plan from the URDF (mpc_set_model_urdf):
 //   moving both joints half a radian, along_plan tracks better than the model fixed at q0,
 //   and its preparation runs after the command (preparation_time_us);
+// - the state estimator (estimator: kalman, configured through the parameter client): a
+//   constant external torque leaves no steady offset, mpc_estimate_copy reads the
+//   disturbance back, its noise is retuned live;
 //
 // and no heap operation in any mpc_update, counted on the C side (counting_alloc.hpp).
 //
@@ -174,6 +177,76 @@ void check_prediction_models() {
   mpc_destroy(mpc);
 }
 
+// ---------------------------------------------------------------- the estimator
+
+Run hold_against_torque(const char *estimator, MpcParameters **keep_params, MpcHandle **keep) {
+  char err[512];
+  MpcHandle *mpc = mpc_create(yaml(kStateWeights).c_str(), nullptr, err, sizeof err);
+  MpcParameters *params = mpc_parameters_new(mpc);
+  const char *value[1] = {estimator};
+  check(mpc_param_set_string(params, "estimator", value, 1, false, err, sizeof err) == MPC_STATUS_OK,
+        std::string("estimator set through the parameter client: ") + err);
+  const char *input[1] = {"input"};
+  check(mpc_param_set_string(params, "disturbance", input, 1, false, err, sizeof err) == MPC_STATUS_OK,
+        std::string("disturbance: input: ") + err);
+  check(mpc_set_model_urdf(mpc, g_urdf.c_str(), nullptr, 0, err, sizeof err) == MPC_STATUS_OK, "urdf");
+  check(mpc_set_expected_period(mpc, kPeriod, err, sizeof err) == MPC_STATUS_OK, "period");
+  check(mpc_on_configure(mpc, err, sizeof err) == MPC_STATUS_OK, std::string("configure: ") + err);
+  const double torque[2] = {1.0, -0.5};
+  Run run = closed_loop(
+      mpc, 3000,
+      [&](int k) {
+        if (k != 1500 || std::strcmp(estimator, "kalman") != 0) return;
+        const double noise[2] = {1e-3, 1e-3};
+        check(mpc_param_set_double_array(params, "estimator_disturbance_noise", noise, 2, err, sizeof err) ==
+                  MPC_STATUS_OK,
+              std::string("live retune of the disturbance noise: ") + err);
+        const double bad[2] = {0.0, 1e-3};
+        check(mpc_param_set_double_array(params, "estimator_disturbance_noise", bad, 2, err, sizeof err) != MPC_STATUS_OK &&
+                  std::strstr(err, "estimator_disturbance_noise") != nullptr,
+              std::string("a noise out of range is refused naming it: ") + err);
+        check(mpc_param_set_double_array(params, "estimator_disturbance_noise", noise, 1, err, sizeof err) != MPC_STATUS_OK,
+              std::string("a noise of the wrong length is refused: ") + err);
+      },
+      [](double, double *q) { q[0] = 0, q[1] = 0; }, torque);
+  std::printf("estimator %-6s against (1.0, -0.5) N m: final error %.6f rad, %ld heap ops\n", estimator,
+              run.final_error, run.heap_ops);
+  *keep_params = params;
+  *keep = mpc;
+  return run;
+}
+
+void check_estimator() {
+  MpcParameters *params_none, *params_kalman;
+  MpcHandle *none, *kalman;
+  const Run plain = hold_against_torque("none", &params_none, &none);
+  const Run offset_free = hold_against_torque("kalman", &params_kalman, &kalman);
+  check(plain.all_ok && offset_free.all_ok, "every update OK");
+  check(plain.heap_ops == 0 && offset_free.heap_ops == 0, "no heap operation in any update (C side counted)");
+  check(plain.final_error > 1e-4, "without the estimator the torque leaves an offset");
+  check(offset_free.final_error < 1e-5, "with the Kalman estimator no steady offset is left");
+
+  double x_hat[4], d_hat[2];
+  MpcStatus s = MPC_STATUS_OK;
+  const auto counted = counting_alloc::count([&] { s = mpc_estimate_copy(kalman, x_hat, 4, d_hat, 2); });
+  check(s == MPC_STATUS_OK && counted.allocs == 0, "the estimate is read without a heap operation");
+  std::printf("estimated disturbance (%.4f, %.4f) N m, estimated q (%.5f, %.5f)\n", d_hat[0], d_hat[1], x_hat[0],
+              x_hat[2]);
+  check(std::fabs(d_hat[0] - 1.0) < 0.02 && std::fabs(d_hat[1] + 0.5) < 0.02,
+        "the estimated disturbance is the applied torque");
+  check(std::fabs(x_hat[0]) < 1e-3 && std::fabs(x_hat[2]) < 1e-3, "the estimated state is at the setpoint");
+  check(mpc_estimate_copy(kalman, x_hat, 3, nullptr, 0) == MPC_STATUS_BUFFER_TOO_SMALL, "a short state array");
+  check(mpc_estimate_copy(kalman, nullptr, 0, d_hat, 2) == MPC_STATUS_OK, "the disturbance alone");
+  check(mpc_estimate_copy(none, x_hat, 4, d_hat, 2) == MPC_STATUS_NOT_FOUND, "no estimate without an estimator");
+  double noise[4];
+  size_t len = 0;
+  check(mpc_param_get_double_array(params_kalman, "estimator_disturbance_noise", noise, 4, &len) == MPC_STATUS_OK &&
+            len == 2 && noise[0] == 1e-3,
+        "the retuned noise reads back");
+  for (MpcParameters *p : {params_none, params_kalman}) mpc_parameters_free(p);
+  for (MpcHandle *h : {none, kalman}) mpc_destroy(h);
+}
+
 }  // namespace
 
 int main(int argc, char **argv) {
@@ -183,6 +256,7 @@ int main(int argc, char **argv) {
   }
   g_urdf = read_file(argv[1]);
   check_prediction_models();
+  check_estimator();
   std::printf("C ABI parity checks: %d ok, %d failed\n", g_checks - g_failures, g_failures);
   return g_failures == 0 ? 0 : 1;
 }
