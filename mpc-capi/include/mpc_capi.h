@@ -12,6 +12,24 @@
 #include <stdint.h>
 #include <stdlib.h>
 
+// `control_msgs/action/FollowJointTrajectory`'s `error_code` values.
+#define MPC_TRAJECTORY_SUCCESSFUL 0
+
+// `INVALID_GOAL`: a point or the trajectory as a whole is malformed (the message says which).
+#define MPC_TRAJECTORY_INVALID_GOAL -1
+
+// `INVALID_JOINTS`: an unknown, repeated or missing joint name.
+#define MPC_TRAJECTORY_INVALID_JOINTS -2
+
+// `OLD_HEADER_TIMESTAMP`: the trajectory ends before the controller's time.
+#define MPC_TRAJECTORY_OLD_HEADER_TIMESTAMP -3
+
+// `PATH_TOLERANCE_VIOLATED` (an outcome, not a refusal).
+#define MPC_TRAJECTORY_PATH_TOLERANCE_VIOLATED -4
+
+// `GOAL_TOLERANCE_VIOLATED` (an outcome, not a refusal).
+#define MPC_TRAJECTORY_GOAL_TOLERANCE_VIOLATED -5
+
 // What a call did. `MPC_STATUS_OK` is 0; every other value is an error class, with the details
 // in the message buffer.
 typedef enum MpcStatus {
@@ -73,6 +91,22 @@ typedef enum MpcParamType {
   MPC_PARAM_TYPE_STRING_ARRAY = 9,
 } MpcParamType;
 
+// How the latest ended trajectory ended.
+typedef enum MpcTrajectoryOutcome {
+  // No trajectory has ended yet.
+  MPC_TRAJECTORY_OUTCOME_NONE = 0,
+  // Within the goal tolerance after its last point's time; its last point is held.
+  MPC_TRAJECTORY_OUTCOME_SUCCEEDED = 1,
+  // A joint left the path tolerance; the measured positions are held.
+  MPC_TRAJECTORY_OUTCOME_PATH_TOLERANCE_VIOLATED = 2,
+  // A joint still outside the goal tolerance after `goal_time`; the positions are held.
+  MPC_TRAJECTORY_OUTCOME_GOAL_TOLERANCE_VIOLATED = 3,
+  // A newer trajectory or reference took over.
+  MPC_TRAJECTORY_OUTCOME_REPLACED = 4,
+  // Cancelled (`mpc_trajectory_cancel`).
+  MPC_TRAJECTORY_OUTCOME_CANCELLED = 5,
+} MpcTrajectoryOutcome;
+
 // Which interface list a query is about.
 typedef enum MpcInterfaceKind {
   // State interfaces the controller reads (`<joint>/position`, `<joint>/velocity`).
@@ -97,6 +131,11 @@ typedef struct MpcParameters MpcParameters;
 // writes take effect at the start of the next `mpc_update`. Valid across reconfigurations.
 typedef struct MpcReferenceWriter MpcReferenceWriter;
 
+// A trajectory writer (opaque). `Send`: it may live on another thread than the controller
+// (an action server's); a trajectory takes effect at the next `mpc_update`. Valid across
+// reconfigurations; free it with `mpc_trajectory_writer_free` before `mpc_destroy`.
+typedef struct MpcTrajectoryWriter MpcTrajectoryWriter;
+
 // What `mpc_param_describe` reports besides the name and description.
 typedef struct MpcParamDescription {
   // The type.
@@ -108,6 +147,46 @@ typedef struct MpcParamDescription {
   // The parameter has a value (a required one without a default may not).
   bool has_value;
 } MpcParamDescription;
+
+// One point of a trajectory, as `trajectory_msgs/JointTrajectoryPoint` without efforts (the
+// MPC decides the effort). Each array holds one value per joint name of the call, in that
+// order; `velocities` and `accelerations` may be null with length 0 (not given).
+typedef struct MpcTrajectoryPoint {
+  // Positions (rad or m), one per joint name.
+  const double *positions;
+  // Values at `positions`.
+  size_t positions_len;
+  // Velocities, one per joint name, or null and 0.
+  const double *velocities;
+  // Values at `velocities`.
+  size_t velocities_len;
+  // Accelerations, one per joint name, or null and 0 (needs velocities).
+  const double *accelerations;
+  // Values at `accelerations`.
+  size_t accelerations_len;
+  // When the point is to be reached after the trajectory's start, seconds (≥ 0, strictly
+  // increasing over the points).
+  double time_from_start_s;
+} MpcTrajectoryPoint;
+
+// The real-time side's latest trajectory state (`mpc_trajectory_status`).
+typedef struct MpcTrajectoryStatus {
+  // The trajectory being executed (its id from `mpc_trajectory_set`), 0 = none.
+  uint64_t active_id;
+  // A trajectory waiting for its start time, 0 = none.
+  uint64_t queued_id;
+  // Holding (after a cancel, a violation, or the last point after success).
+  bool holding;
+  // The cycle's time minus the start of the trajectory in force, seconds.
+  double time_from_start_s;
+  // The latest trajectory that ended, 0 = none.
+  uint64_t last_id;
+  // How it ended.
+  enum MpcTrajectoryOutcome last_outcome;
+  // Its `FollowJointTrajectory` `error_code` (`Replaced`, `Cancelled`: `INVALID_GOAL`, as
+  // joint_trajectory_controller reports a preempted goal).
+  int32_t last_error_code;
+} MpcTrajectoryStatus;
 
 #ifdef __cplusplus
 extern "C" {
@@ -431,8 +510,21 @@ struct MpcReferenceWriter *mpc_reference_writer_new(const struct MpcHandle *hand
 // `writer` null or from `mpc_reference_writer_new`, not used again.
 void mpc_reference_writer_free(struct MpcReferenceWriter *writer);
 
+// The shape a reference takes in the current configuration: `values_per_step` (nx, or ny
+// when `C_data` gives outputs and `output_reference: outputs`) and the horizon `N` (a preview
+// is `N·values_per_step` values). `MPC_STATUS_WRONG_STATE` before configure; the outputs are
+// then untouched. Takes the writer's lock (never taken by the real-time thread).
+//
+// # Safety
+// `writer` live; `values_per_step` and `horizon` null or one `size_t` each.
+enum MpcStatus mpc_reference_dims(const struct MpcReferenceWriter *writer,
+                                  size_t *values_per_step,
+                                  size_t *horizon);
+
 // Publishes a reference: `nx` values (a setpoint, held over the horizon) or `N·nx` (a
-// trajectory, step-major: `r₁ … r_N`), validated (length, finite values) — a refused one
+// preview, step-major: `r₁ … r_N`; with `reference_preview: false` only `r₁` is used) — `ny`
+// and `N·ny` for output references (`C_data` with `output_reference: outputs`; see
+// `mpc_reference_dims`), validated (length, finite values) — a refused one
 // changes nothing (`MPC_STATUS_REFUSED`, the message names the bad index). Wait-free for the
 // real-time thread, allocation-free here when `err` is null (writes from several threads are
 // serialised among themselves only).
@@ -444,6 +536,73 @@ enum MpcStatus mpc_reference_write(const struct MpcReferenceWriter *writer,
                                    size_t len,
                                    char *err,
                                    size_t err_len);
+
+// Makes a trajectory writer for the controller (null on a null handle). Free it with
+// `mpc_trajectory_writer_free` before `mpc_destroy`.
+//
+// # Safety
+// `handle` null or live.
+struct MpcTrajectoryWriter *mpc_trajectory_writer_new(const struct MpcHandle *handle);
+
+// Frees a writer (null is ignored).
+//
+// # Safety
+// `writer` null or from `mpc_trajectory_writer_new`, not used again.
+void mpc_trajectory_writer_free(struct MpcTrajectoryWriter *writer);
+
+// Hands a joint trajectory to the controller (`MpcController::trajectory_handle`'s
+// `set_trajectory`): `joint_count` joint names (the `joints` parameter's names, in any order;
+// all of them unless `allow_partial_joints_goal`), `point_count` points, and `start_time_s`
+// on the clock of `mpc_update`'s `time_s` (0 = at the next update, "now"). It replaces what
+// is in force from its start; the last point is held after it. No tolerances: it ends
+// `SUCCEEDED` at its last point's time.
+//
+// `MPC_STATUS_OK` with its id in `id` (may be null), or a refusal — nothing changes — with
+// the `FollowJointTrajectory` code in `error_code` (may be null; `MPC_TRAJECTORY_SUCCESSFUL`
+// on success) and the message, naming the point, field and joint at fault, in `err`:
+// `MPC_STATUS_REFUSED` (a bad trajectory: `INVALID_JOINTS`, `INVALID_GOAL`,
+// `OLD_HEADER_TIMESTAMP`), `MPC_STATUS_WRONG_STATE` (not configured), `MPC_STATUS_INVALID_ARGUMENT`
+// (a null array with a non-zero length, a name that is not UTF-8). Not real-time: it
+// copies the points (allocating) and takes the writer's lock, which the real-time thread
+// never takes.
+//
+// # Safety
+// `writer` live; `joint_names` null (with 0) or `joint_count` NUL-terminated strings;
+// `points` null (with 0) or `point_count` points whose arrays are null (with 0) or valid for
+// their lengths; `id` null or one `uint64_t`; `error_code` null or one `int32_t`; `err` null
+// or `err_len` bytes.
+enum MpcStatus mpc_trajectory_set(const struct MpcTrajectoryWriter *writer,
+                                  const char *const *joint_names,
+                                  size_t joint_count,
+                                  const struct MpcTrajectoryPoint *points,
+                                  size_t point_count,
+                                  double start_time_s,
+                                  uint64_t *id,
+                                  int32_t *error_code,
+                                  char *err,
+                                  size_t err_len);
+
+// Stops the trajectory in force (and a waiting one): the controller holds the measured
+// positions of the cycle that takes the cancel, at rest; its outcome becomes `Cancelled`.
+// `MPC_STATUS_WRONG_STATE` when not configured, `MPC_STATUS_REFUSED` when trajectories are
+// unavailable in this configuration. Not real-time (the writer's lock).
+//
+// # Safety
+// `writer` live; `err` null or `err_len` bytes.
+enum MpcStatus mpc_trajectory_cancel(const struct MpcTrajectoryWriter *writer,
+                                     char *err,
+                                     size_t err_len);
+
+// The real-time side's latest trajectory state into `out`: what runs, what waits, and how
+// the latest ended trajectory ended with its `FollowJointTrajectory` code — what an action
+// server reports as feedback and result. `MPC_STATUS_WRONG_STATE` when not configured or
+// trajectories are unavailable. Allocation-free (the writer's lock, never taken by the
+// real-time thread).
+//
+// # Safety
+// `writer` live; `out` valid for one write.
+enum MpcStatus mpc_trajectory_status(const struct MpcTrajectoryWriter *writer,
+                                     struct MpcTrajectoryStatus *out);
 
 // One control cycle (ros2_control's `update(time, period)`): reads `state` (`state_len`
 // values, in the order of the state interfaces), writes `command` (`command_len` values, in

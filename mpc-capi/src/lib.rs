@@ -13,8 +13,10 @@
 //! - [`mpc_update`] reading the state values from, and writing the commands into, caller-owned
 //!   `double` arrays in the order of the interface lists ([`mpc_interface_name`]) — no heap
 //!   allocation, no lock;
-//! - a reference writer ([`MpcReferenceWriter`], wait-free for the real-time thread) and a
-//!   parameter client ([`MpcParameters`]: count, describe, get, validated set) that may live on
+//! - a reference writer ([`MpcReferenceWriter`], wait-free for the real-time thread: a
+//!   setpoint, an N-step preview, or output references when `C_data` is given), a joint
+//!   trajectory writer ([`MpcTrajectoryWriter`]: points by joint name, refusals with their
+//!   `FollowJointTrajectory` code) and a parameter client ([`MpcParameters`]: count, describe, get, validated set) that may live on
 //!   other threads;
 //! - the diagnostics array ([`mpc_diagnostics_copy`], its field names) and the state
 //!   estimator's estimate ([`mpc_estimate_copy`]);
@@ -74,6 +76,7 @@ mod lifecycle;
 mod params;
 mod reference;
 mod status;
+mod trajectory;
 mod update;
 
 pub use estimate::*;
@@ -85,6 +88,7 @@ pub use model_urdf::{urdf_prediction_model, UrdfModelError, UrdfModelSource};
 pub use params::*;
 pub use reference::*;
 pub use status::MpcStatus;
+pub use trajectory::*;
 pub use update::*;
 
 // The README's example runs as a doctest too, so the crates.io page cannot drift from the API.

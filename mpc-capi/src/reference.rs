@@ -42,8 +42,42 @@ pub unsafe extern "C" fn mpc_reference_writer_free(writer: *mut MpcReferenceWrit
     }
 }
 
+/// The shape a reference takes in the current configuration: `values_per_step` (nx, or ny
+/// when `C_data` gives outputs and `output_reference: outputs`) and the horizon `N` (a preview
+/// is `N·values_per_step` values). `MPC_STATUS_WRONG_STATE` before configure; the outputs are
+/// then untouched. Takes the writer's lock (never taken by the real-time thread).
+///
+/// # Safety
+/// `writer` live; `values_per_step` and `horizon` null or one `size_t` each.
+#[no_mangle]
+pub unsafe extern "C" fn mpc_reference_dims(
+    writer: *const MpcReferenceWriter,
+    values_per_step: *mut usize,
+    horizon: *mut usize,
+) -> MpcStatus {
+    // SAFETY: by contract.
+    let Some(w) = (unsafe { writer.as_ref() }) else {
+        return MpcStatus::InvalidArgument;
+    };
+    let Some((n, steps)) = w.writer.dims() else {
+        return MpcStatus::WrongState;
+    };
+    // SAFETY: by contract, null or one value each.
+    unsafe {
+        if let Some(v) = values_per_step.as_mut() {
+            *v = n;
+        }
+        if let Some(h) = horizon.as_mut() {
+            *h = steps;
+        }
+    }
+    MpcStatus::Ok
+}
+
 /// Publishes a reference: `nx` values (a setpoint, held over the horizon) or `N·nx` (a
-/// trajectory, step-major: `r₁ … r_N`), validated (length, finite values) — a refused one
+/// preview, step-major: `r₁ … r_N`; with `reference_preview: false` only `r₁` is used) — `ny`
+/// and `N·ny` for output references (`C_data` with `output_reference: outputs`; see
+/// `mpc_reference_dims`), validated (length, finite values) — a refused one
 /// changes nothing (`MPC_STATUS_REFUSED`, the message names the bad index). Wait-free for the
 /// real-time thread, allocation-free here when `err` is null (writes from several threads are
 /// serialised among themselves only).

@@ -5,6 +5,7 @@
 //! the buffer at a UTF-8 character boundary). A null `err` or `err_len == 0` means "no message
 //! wanted": nothing is formatted, which is what a real-time caller passes.
 
+use mpc_controller::trajectory::TrajectoryError;
 use mpc_controller::{ControllerError, ParameterError, ReferenceError, UpdateError};
 use std::ffi::c_char;
 use std::fmt::Display;
@@ -53,6 +54,7 @@ enum Cause {
     Parameter(ParameterError),
     Reference(ReferenceError),
     Update(UpdateError),
+    Trajectory(TrajectoryError),
     Text(String),
     Static(&'static str),
 }
@@ -81,6 +83,7 @@ impl Failure {
             Cause::Parameter(e) => e.to_string(),
             Cause::Reference(e) => e.to_string(),
             Cause::Update(e) => e.to_string(),
+            Cause::Trajectory(e) => e.to_string(),
             Cause::Text(s) => s.clone(),
             Cause::Static(s) => (*s).to_string(),
         }
@@ -135,6 +138,19 @@ impl From<ReferenceError> for Failure {
         Self {
             status,
             cause: Cause::Reference(e),
+        }
+    }
+}
+
+impl From<TrajectoryError> for Failure {
+    fn from(e: TrajectoryError) -> Self {
+        let status = match e {
+            TrajectoryError::NotConfigured => MpcStatus::WrongState,
+            _ => MpcStatus::Refused,
+        };
+        Self {
+            status,
+            cause: Cause::Trajectory(e),
         }
     }
 }

@@ -1,4 +1,4 @@
-// What the Rust controller offers beyond a fixed model, driven through the C ABI on the
+// What the Rust controller offers beyond a fixed setpoint, driven through the C ABI on the
 // nonlinear RRBot plant at 1 kHz (dt = 10 ms), as a C++ ros2_control plugin would:
 //
 // - prediction_model: fixed | at_state | along_plan from the URDF (mpc_set_model_urdf):
@@ -7,6 +7,8 @@
 // - the state estimator (estimator: kalman, configured through the parameter client): a
 //   constant external torque leaves no steady offset, mpc_estimate_copy reads the
 //   disturbance back, its noise is retuned live;
+// - every reference kind: a setpoint, an N-step preview, output references (C_data), joint
+//   trajectories by joint name (mpc_trajectory_set) with their refusals' codes;
 //
 // and no heap operation in any mpc_update, counted on the C side (counting_alloc.hpp).
 //
@@ -247,6 +249,195 @@ void check_estimator() {
   for (MpcHandle *h : {none, kalman}) mpc_destroy(h);
 }
 
+// ---------------------------------------------------------------- references
+
+// A sine on both joints, and its velocity.
+void sine(double t, double *q, double *qd) {
+  const double w = 2 * M_PI * 0.5;
+  q[0] = 0.2 * std::sin(w * t), q[1] = -0.2 * std::sin(w * t);
+  if (qd != nullptr) qd[0] = 0.2 * w * std::cos(w * t), qd[1] = -0.2 * w * std::cos(w * t);
+}
+
+void state_at(double t, double *r) {
+  double q[2], qd[2];
+  sine(t, q, qd);
+  r[0] = q[0], r[1] = qd[0], r[2] = q[1], r[3] = qd[1];
+}
+
+Run follow_sine(bool preview) {
+  MpcHandle *mpc = configured(yaml(kStateWeights + "prediction_model: along_plan\n"), "sine");
+  MpcReferenceWriter *ref = mpc_reference_writer_new(mpc);
+  size_t per_step = 0, horizon = 0;
+  check(mpc_reference_dims(ref, &per_step, &horizon) == MPC_STATUS_OK && per_step == 4 && horizon == 20,
+        "reference dims: 4 per step, 20 steps");
+  std::vector<double> r(per_step * horizon);
+  Run run = closed_loop(
+      mpc, 3000,
+      [&](int k) {
+        if (k % 10 != 0) return;  // a new reference every 10 ms, as a planner would send it
+        const double t = k * kPeriod;
+        for (size_t j = 0; j < (preview ? horizon : 1); ++j) state_at(t + kPeriod + 0.01 * j, &r[4 * j]);
+        check(mpc_reference_write(ref, r.data(), preview ? r.size() : 4, nullptr, 0) == MPC_STATUS_OK, "reference");
+      },
+      [](double t, double *q) { sine(t, q, nullptr); }, kNoTorque);
+  std::printf("sine, %-8s: RMS %.5f rad, %ld heap ops\n", preview ? "preview" : "setpoint", run.rms, run.heap_ops);
+  char err[512];
+  check(mpc_reference_write(ref, r.data(), 2 * 4, err, sizeof err) == MPC_STATUS_REFUSED && std::strstr(err, "80"),
+        std::string("a reference neither nx nor N*nx long is refused: ") + err);
+  mpc_reference_writer_free(ref);
+  mpc_destroy(mpc);
+  return run;
+}
+
+// The same setpoint as nx values or repeated over the horizon: the same commands, bit for bit.
+void check_preview_of_a_setpoint() {
+  MpcHandle *a = configured(yaml(kStateWeights), "setpoint");
+  MpcHandle *b = configured(yaml(kStateWeights), "preview");
+  MpcReferenceWriter *ra = mpc_reference_writer_new(a), *rb = mpc_reference_writer_new(b);
+  char err[512];
+  double xa[4] = {0, 0, 0, 0}, xb[4] = {0, 0, 0, 0}, ua[2] = {0, 0}, ub[2] = {0, 0};
+  mpc_on_activate(a, xa, 4, ua, 2, err, sizeof err);
+  mpc_on_activate(b, xb, 4, ub, 2, err, sizeof err);
+  const double r[4] = {0.05, 0.0, -0.05, 0.0};
+  std::vector<double> repeated(80);
+  for (size_t i = 0; i < repeated.size(); ++i) repeated[i] = r[i % 4];
+  check(mpc_reference_write(ra, r, 4, nullptr, 0) == MPC_STATUS_OK, "setpoint");
+  check(mpc_reference_write(rb, repeated.data(), repeated.size(), nullptr, 0) == MPC_STATUS_OK, "preview");
+  bool same = true;
+  for (int k = 0; k < 500; ++k) {
+    mpc_update(a, k * kPeriod, kPeriod, xa, 4, ua, 2);
+    mpc_update(b, k * kPeriod, kPeriod, xb, 4, ub, 2);
+    same = same && std::memcmp(ua, ub, sizeof ua) == 0;
+    Rrbot::step(xa, ua, kPeriod);
+    Rrbot::step(xb, ub, kPeriod);
+  }
+  check(same, "a setpoint repeated over the horizon gives the setpoint's commands bit for bit");
+  mpc_reference_writer_free(ra);
+  mpc_reference_writer_free(rb);
+  mpc_destroy(a);
+  mpc_destroy(b);
+}
+
+void check_output_references() {
+  // Outputs: the two joint positions; the state weight keeps only the velocities damped.
+  MpcHandle *mpc = configured(yaml("Q_diag: [0.0, 10.0, 0.0, 10.0]\n"
+                                   "C_data: [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0]\n"
+                                   "W_diag: [1000.0, 1000.0]\n"
+                                   "prediction_model: along_plan\n"),
+                              "outputs");
+  MpcReferenceWriter *ref = mpc_reference_writer_new(mpc);
+  size_t per_step = 0, horizon = 0;
+  check(mpc_reference_dims(ref, &per_step, &horizon) == MPC_STATUS_OK && per_step == 2,
+        "output references: 2 values per step");
+  char err[512];
+  const double y[2] = {0.1, -0.1};
+  Run run = closed_loop(
+      mpc, 2000,
+      [&](int k) {
+        if (k != 0) return;
+        check(mpc_reference_write(ref, y, 2, nullptr, 0) == MPC_STATUS_OK, "an output setpoint (ny values)");
+        const double x[4] = {0.1, 0.0, -0.1, 0.0};
+        check(mpc_reference_write(ref, x, 4, err, sizeof err) == MPC_STATUS_REFUSED,
+              std::string("a state-sized reference is refused with outputs: ") + err);
+      },
+      [](double, double *q) { q[0] = 0.1, q[1] = -0.1; }, kNoTorque);
+  std::printf("output reference: final error %.6f rad, %ld heap ops\n", run.final_error, run.heap_ops);
+  check(run.all_ok && run.heap_ops == 0, "output references: every update OK, no heap operation");
+  check(run.final_error < 2e-3, "the outputs reach their reference");
+  mpc_reference_writer_free(ref);
+  mpc_destroy(mpc);
+}
+
+// ---------------------------------------------------------------- joint trajectories
+
+struct Point {
+  std::vector<double> q, qd;
+  double t;
+};
+
+MpcStatus send(MpcTrajectoryWriter *w, const std::vector<const char *> &names, const std::vector<Point> &points,
+               int32_t *code, char *err, size_t err_len, uint64_t *id = nullptr) {
+  std::vector<MpcTrajectoryPoint> p;
+  for (const Point &pt : points) {
+    p.push_back(MpcTrajectoryPoint{pt.q.data(), pt.q.size(), pt.qd.empty() ? nullptr : pt.qd.data(), pt.qd.size(),
+                                   nullptr, 0, pt.t});
+  }
+  return mpc_trajectory_set(w, names.data(), names.size(), p.data(), p.size(), 0.0, id, code, err, err_len);
+}
+
+void check_trajectories() {
+  char err[512];
+  int32_t code = 99;
+  // Before configure: refused, the controller does not know its joints yet.
+  MpcHandle *early = mpc_create(yaml(kStateWeights).c_str(), nullptr, err, sizeof err);
+  MpcTrajectoryWriter *early_w = mpc_trajectory_writer_new(early);
+  check(send(early_w, {"joint1", "joint2"}, {{{0.1, 0.1}, {}, 1.0}}, &code, err, sizeof err) == MPC_STATUS_WRONG_STATE,
+        std::string("a trajectory before configure: ") + err);
+  mpc_trajectory_writer_free(early_w);
+  mpc_destroy(early);
+
+  MpcHandle *mpc = configured(yaml(kStateWeights + "prediction_model: along_plan\n"), "trajectory");
+  MpcTrajectoryWriter *w = mpc_trajectory_writer_new(mpc);
+  // Joints by name, in another order than the controller's; the last point at rest.
+  const std::vector<const char *> names = {"joint2", "joint1"};
+  const std::vector<Point> path = {{{-0.1, 0.1}, {-0.2, 0.2}, 0.5}, {{-0.3, 0.3}, {0.0, 0.0}, 1.5}};
+  uint64_t id = 0;
+  Run run = closed_loop(
+      mpc, 2500,
+      [&](int k) {
+        if (k != 0) return;
+        check(send(w, names, path, &code, err, sizeof err, &id) == MPC_STATUS_OK && code == 0 && id > 0,
+              std::string("a trajectory by joint name is accepted: ") + err);
+      },
+      [](double, double *q) { q[0] = 0.3, q[1] = -0.3; }, kNoTorque);
+  std::printf("trajectory: final error %.6f rad, %ld heap ops\n", run.final_error, run.heap_ops);
+  check(run.all_ok && run.heap_ops == 0, "trajectory: every update OK, no heap operation");
+  check(run.final_error < 2e-3, "the arm ends at the last point (joint2 = -0.3, joint1 = 0.3)");
+  MpcTrajectoryStatus st{};
+  check(mpc_trajectory_status(w, &st) == MPC_STATUS_OK && st.last_id == id &&
+            st.last_outcome == MPC_TRAJECTORY_OUTCOME_SUCCEEDED && st.last_error_code == MPC_TRAJECTORY_SUCCESSFUL,
+        "the trajectory's outcome: succeeded, code 0");
+
+  // Refusals, each with its FollowJointTrajectory code and a message naming what is wrong.
+  check(send(w, {"joint1", "elbow"}, path, &code, err, sizeof err) == MPC_STATUS_REFUSED &&
+            code == MPC_TRAJECTORY_INVALID_JOINTS && std::strstr(err, "elbow") != nullptr,
+        std::string("an unknown joint: INVALID_JOINTS: ") + err);
+  check(send(w, {"joint1"}, {{{0.1}, {}, 1.0}}, &code, err, sizeof err) == MPC_STATUS_REFUSED &&
+            code == MPC_TRAJECTORY_INVALID_JOINTS && std::strstr(err, "joint2") != nullptr,
+        std::string("a missing joint: INVALID_JOINTS: ") + err);
+  check(send(w, names, {{{0.1, 0.1}, {}, 0.5}, {{0.1}, {}, 1.0}}, &code, err, sizeof err) == MPC_STATUS_REFUSED &&
+            code == MPC_TRAJECTORY_INVALID_GOAL && std::strstr(err, "points[1].positions") != nullptr,
+        std::string("a point of the wrong length: INVALID_GOAL: ") + err);
+  check(send(w, names, {{{0.1, 0.1}, {}, -0.5}}, &code, err, sizeof err) == MPC_STATUS_REFUSED &&
+            code == MPC_TRAJECTORY_INVALID_GOAL && std::strstr(err, "points[0].time_from_start") != nullptr,
+        std::string("a negative time_from_start: INVALID_GOAL: ") + err);
+  check(send(w, names, {{{0.1, 0.1}, {}, 1.0}, {{0.2, 0.2}, {}, 0.5}}, &code, err, sizeof err) == MPC_STATUS_REFUSED &&
+            code == MPC_TRAJECTORY_INVALID_GOAL && std::strstr(err, "points[1].time_from_start") != nullptr,
+        std::string("times not increasing: INVALID_GOAL: ") + err);
+  check(send(w, names, {{{NAN, 0.1}, {}, 1.0}}, &code, err, sizeof err) == MPC_STATUS_REFUSED &&
+            code == MPC_TRAJECTORY_INVALID_GOAL && std::strstr(err, "joint2") != nullptr,
+        std::string("a NaN position: INVALID_GOAL naming the joint: ") + err);
+  const char *null_name[2] = {"joint1", nullptr};
+  MpcTrajectoryPoint one{path[0].q.data(), 2, nullptr, 0, nullptr, 0, 1.0};
+  check(mpc_trajectory_set(w, null_name, 2, &one, 1, 0.0, nullptr, &code, err, sizeof err) ==
+            MPC_STATUS_INVALID_ARGUMENT,
+        std::string("a null joint name: ") + err);
+
+  // A cancel is reported as such.
+  double x[4] = {0.3, 0, -0.3, 0}, u[2] = {0, 0};
+  mpc_on_activate(mpc, x, 4, u, 2, err, sizeof err);
+  check(send(w, names, {{{0.0, 0.0}, {}, 2.0}}, &code, err, sizeof err, &id) == MPC_STATUS_OK, "a second trajectory");
+  for (int k = 0; k < 100; ++k) {
+    if (k == 50) check(mpc_trajectory_cancel(w, err, sizeof err) == MPC_STATUS_OK, "cancel");
+    mpc_update(mpc, 10.0 + k * kPeriod, kPeriod, x, 4, u, 2);
+    Rrbot::step(x, u, kPeriod);
+  }
+  check(mpc_trajectory_status(w, &st) == MPC_STATUS_OK && st.last_id == id &&
+            st.last_outcome == MPC_TRAJECTORY_OUTCOME_CANCELLED && st.holding,
+        "the cancelled trajectory's outcome, and the hold");
+  mpc_trajectory_writer_free(w);
+  mpc_destroy(mpc);
+}
 }  // namespace
 
 int main(int argc, char **argv) {
@@ -257,6 +448,13 @@ int main(int argc, char **argv) {
   g_urdf = read_file(argv[1]);
   check_prediction_models();
   check_estimator();
+  check_preview_of_a_setpoint();
+  const Run setpoint = follow_sine(false);
+  const Run preview = follow_sine(true);
+  check(setpoint.heap_ops == 0 && preview.heap_ops == 0, "references: no heap operation in any update");
+  check(preview.rms < 0.5 * setpoint.rms, "an N-step preview tracks the sine better than its current setpoint");
+  check_output_references();
+  check_trajectories();
   std::printf("C ABI parity checks: %d ok, %d failed\n", g_checks - g_failures, g_failures);
   return g_failures == 0 ? 0 : 1;
 }
