@@ -4,9 +4,7 @@ use crate::handle::{
     c_str, doubles, guarded, opt_c_str, report, with_handle, MpcHandle, WhenPoisoned,
 };
 use crate::status::{Failure, MpcStatus};
-use model_urdf::{
-    urdf_prediction_model, urdf_time_varying_model, UrdfModelError, UrdfModelSource,
-};
+use model_urdf::{urdf_prediction_model, urdf_time_varying_model, UrdfModelError, UrdfModelSource};
 use mpc_config::config::PredictionModel;
 use mpc_config::params::ParamValue;
 use mpc_controller::{LifecycleState, MpcController};

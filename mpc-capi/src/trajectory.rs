@@ -186,8 +186,12 @@ unsafe fn read_trajectory(
         out.push(TrajectoryPoint {
             positions: array(p.positions, p.positions_len, "points[i].positions is null")
                 .map_err(argument)?,
-            velocities: array(p.velocities, p.velocities_len, "points[i].velocities is null")
-                .map_err(argument)?,
+            velocities: array(
+                p.velocities,
+                p.velocities_len,
+                "points[i].velocities is null",
+            )
+            .map_err(argument)?,
             accelerations: array(
                 p.accelerations,
                 p.accelerations_len,
@@ -256,29 +260,22 @@ pub unsafe extern "C" fn mpc_trajectory_set(
 ) -> MpcStatus {
     let done = guarded(|| {
         // SAFETY: by contract.
-        let w = unsafe { writer.as_ref() }.ok_or(Failure::fixed(
-            MpcStatus::InvalidArgument,
-            "writer is null",
-        ))?;
+        let w = unsafe { writer.as_ref() }
+            .ok_or(Failure::fixed(MpcStatus::InvalidArgument, "writer is null"))?;
         // SAFETY: forwarded contract.
-        let outcome = unsafe {
-            read_trajectory(joint_names, joint_count, points, point_count, start_time_s)
-        }
-        .and_then(|t| {
-            w.handle.set_trajectory(&t).map_err(|e| Refusal {
-                code: e.error_code().code(),
-                failure: e.into(),
-            })
-        });
+        let outcome =
+            unsafe { read_trajectory(joint_names, joint_count, points, point_count, start_time_s) }
+                .and_then(|t| {
+                    w.handle.set_trajectory(&t).map_err(|e| Refusal {
+                        code: e.error_code().code(),
+                        failure: e.into(),
+                    })
+                });
         Ok(outcome)
     });
     let (status, code, new_id) = match done {
         Ok(Ok(new_id)) => (MpcStatus::Ok, MPC_TRAJECTORY_SUCCESSFUL, new_id.0),
-        Ok(Err(refusal)) => (
-            report(err, err_len, refusal.failure),
-            refusal.code,
-            0,
-        ),
+        Ok(Err(refusal)) => (report(err, err_len, refusal.failure), refusal.code, 0),
         Err(f) => (report(err, err_len, f), MPC_TRAJECTORY_INVALID_GOAL, 0),
     };
     // SAFETY: by contract, null or one value each.
@@ -308,10 +305,8 @@ pub unsafe extern "C" fn mpc_trajectory_cancel(
 ) -> MpcStatus {
     let done = guarded(|| {
         // SAFETY: by contract.
-        let w = unsafe { writer.as_ref() }.ok_or(Failure::fixed(
-            MpcStatus::InvalidArgument,
-            "writer is null",
-        ))?;
+        let w = unsafe { writer.as_ref() }
+            .ok_or(Failure::fixed(MpcStatus::InvalidArgument, "writer is null"))?;
         Ok(w.handle.cancel()?)
     });
     match done {
@@ -350,10 +345,8 @@ pub unsafe extern "C" fn mpc_trajectory_status(
 ) -> MpcStatus {
     let done = guarded(|| {
         // SAFETY: by contract.
-        let w = unsafe { writer.as_ref() }.ok_or(Failure::fixed(
-            MpcStatus::InvalidArgument,
-            "writer is null",
-        ))?;
+        let w = unsafe { writer.as_ref() }
+            .ok_or(Failure::fixed(MpcStatus::InvalidArgument, "writer is null"))?;
         if out.is_null() {
             return Err(Failure::fixed(MpcStatus::InvalidArgument, "out is null"));
         }
@@ -368,9 +361,8 @@ pub unsafe extern "C" fn mpc_trajectory_status(
                     time_from_start_s: f.time_from_start,
                     last_id: last.map_or(0, |(i, _)| i.0),
                     last_outcome: outcome_of(last.map(|(_, o)| o)),
-                    last_error_code: last.map_or(MPC_TRAJECTORY_SUCCESSFUL, |(_, o)| {
-                        o.error_code().code()
-                    }),
+                    last_error_code: last
+                        .map_or(MPC_TRAJECTORY_SUCCESSFUL, |(_, o)| o.error_code().code()),
                 }
             })
             .ok_or(Failure::fixed(
@@ -391,16 +383,12 @@ pub unsafe extern "C" fn mpc_trajectory_status(
 const _: () = {
     assert!(TrajectoryErrorCode::InvalidJoints as i32 == MPC_TRAJECTORY_INVALID_JOINTS);
     assert!(TrajectoryErrorCode::InvalidGoal as i32 == MPC_TRAJECTORY_INVALID_GOAL);
+    assert!(TrajectoryErrorCode::OldHeaderTimestamp as i32 == MPC_TRAJECTORY_OLD_HEADER_TIMESTAMP);
     assert!(
-        TrajectoryErrorCode::OldHeaderTimestamp as i32 == MPC_TRAJECTORY_OLD_HEADER_TIMESTAMP
+        TrajectoryErrorCode::PathToleranceViolated as i32 == MPC_TRAJECTORY_PATH_TOLERANCE_VIOLATED
     );
     assert!(
-        TrajectoryErrorCode::PathToleranceViolated as i32
-            == MPC_TRAJECTORY_PATH_TOLERANCE_VIOLATED
-    );
-    assert!(
-        TrajectoryErrorCode::GoalToleranceViolated as i32
-            == MPC_TRAJECTORY_GOAL_TOLERANCE_VIOLATED
+        TrajectoryErrorCode::GoalToleranceViolated as i32 == MPC_TRAJECTORY_GOAL_TOLERANCE_VIOLATED
     );
     assert!(TrajectoryErrorCode::Successful as i32 == MPC_TRAJECTORY_SUCCESSFUL);
 };
