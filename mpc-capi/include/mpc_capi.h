@@ -127,6 +127,10 @@ typedef struct MpcHandle MpcHandle;
 // `mpc_destroy`.
 typedef struct MpcParameters MpcParameters;
 
+// A simulated arm (opaque): the URDF's model and its integration storage. Used by one thread
+// at a time; free it with `mpc_plant_destroy`.
+typedef struct MpcPlant MpcPlant;
+
 // A reference writer (opaque). `Send`: it may live on another thread than the controller;
 // writes take effect at the start of the next `mpc_update`. Valid across reconfigurations.
 typedef struct MpcReferenceWriter MpcReferenceWriter;
@@ -496,6 +500,56 @@ enum MpcStatus mpc_param_set_string(const struct MpcParameters *params,
                                     bool array,
                                     char *err,
                                     size_t err_len);
+
+// Makes a plant from a URDF string (e.g. `robot_description`): its movable joints, in chain
+// order, are the plant's (`mpc_plant_joint_name`). Returns null on error, with the message (the
+// URDF element at fault) in `err`. Allocates.
+//
+// # Safety
+// `urdf` NUL-terminated; `err` null or valid for `err_len` bytes.
+struct MpcPlant *mpc_plant_create(const char *urdf, char *err, size_t err_len);
+
+// Frees a plant (null is ignored).
+//
+// # Safety
+// `plant` null or from `mpc_plant_create`, not used again.
+void mpc_plant_destroy(struct MpcPlant *plant);
+
+// The plant's degrees of freedom `n` (its movable joints; 0 for a null plant). Its state is
+// `2n` values interleaved per joint, `[q₁, q̇₁, q₂, q̇₂, …]` — the controller's state interface
+// order — and its input `n` efforts.
+//
+// # Safety
+// `plant` null or live.
+size_t mpc_plant_dof(const struct MpcPlant *plant);
+
+// The name of joint `index` (chain order), NUL-terminated into `buf`; `needed` (may be null)
+// receives the size it needs. `MPC_STATUS_NOT_FOUND` past the last joint. Allocates.
+//
+// # Safety
+// `plant` live; `buf` null or `len` bytes; `needed` null or one `size_t`.
+enum MpcStatus mpc_plant_joint_name(const struct MpcPlant *plant,
+                                    size_t index,
+                                    char *buf,
+                                    size_t len,
+                                    size_t *needed);
+
+// Advances the state `x` (`x_len = 2n` values, interleaved, updated in place) by `h` seconds
+// under the constant efforts `u` (`u_len = n`), with one RK4 step of the URDF's forward
+// dynamics (call it several times for sub-steps). `MPC_STATUS_INVALID_ARGUMENT` for a null
+// array, a wrong length, or `h` not positive and finite; `MPC_STATUS_UPDATE_ERROR` when the
+// dynamics fail (a non-finite state or effort, a singular mass matrix). On error `x` is
+// unchanged. Allocation-free: a hardware component's `write()` may call it.
+//
+// # Safety
+// `plant` live and used by this thread only; `x` valid for `x_len` reads and writes; `u`
+// valid for `u_len` reads.
+enum MpcStatus mpc_plant_step(struct MpcPlant *plant,
+                              double *x,
+                              size_t x_len,
+                              const double *u,
+                              size_t u_len,
+                              double h);
 
 // Makes a reference writer for the controller (null on a null handle). Free it with
 // `mpc_reference_writer_free`; it may outlive nothing: free it before `mpc_destroy`.

@@ -21,7 +21,9 @@
 //! - the diagnostics array ([`mpc_diagnostics_copy`], its field names) and the state
 //!   estimator's estimate ([`mpc_estimate_copy`]);
 //! - the prediction model from a URDF ([`mpc_set_model_urdf`]): fixed, or re-linearised every
-//!   cycle with `prediction_model: at_state | along_plan`.
+//!   cycle with `prediction_model: at_state | along_plan`;
+//! - a simulated arm from any URDF ([`MpcPlant`]: RK4 over its rigid-body dynamics,
+//!   allocation-free), for a hardware component that closes the loop without hardware.
 //!
 //! A panic never crosses the boundary: it is caught, reported as [`MpcStatus::Panic`], and the
 //! handle refuses updates ([`MpcStatus::Poisoned`]) until cleanup.
@@ -74,6 +76,7 @@ mod estimate;
 mod handle;
 mod lifecycle;
 mod params;
+mod plant;
 mod reference;
 mod status;
 mod trajectory;
@@ -86,6 +89,7 @@ pub use lifecycle::*;
 // C ABI's Rust users keep their paths.
 pub use model_urdf::{urdf_prediction_model, UrdfModelError, UrdfModelSource};
 pub use params::*;
+pub use plant::*;
 pub use reference::*;
 pub use status::MpcStatus;
 pub use trajectory::*;

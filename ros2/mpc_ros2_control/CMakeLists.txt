@@ -90,15 +90,21 @@ pluginlib_export_plugin_description_file(controller_interface mpc_ros2_control.x
 
 # ---------------------------------------------------------------- the simulated RRBot
 # A hardware component (mpc_ros2_control/RrbotSystem) so that a controller_manager's loop moves
-# an arm: the RRBot plant of the C ABI's C++ test, integrated in write().
+# an arm: the RRBot plant (include/mpc_ros2_control/rrbot_plant.hpp), or any URDF arm through
+# the C ABI's plant, integrated in write().
 add_library(mpc_ros2_control_rrbot_system SHARED src/rrbot_system.cpp)
+add_dependencies(mpc_ros2_control_rrbot_system mpc_capi_cargo)
 target_compile_features(mpc_ros2_control_rrbot_system PUBLIC cxx_std_17)
 target_include_directories(mpc_ros2_control_rrbot_system PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<BUILD_INTERFACE:${MPC_WORKSPACE_ROOT}/mpc-capi/include>
   $<INSTALL_INTERFACE:include/mpc_ros2_control>
 )
-target_include_directories(mpc_ros2_control_rrbot_system PRIVATE
-  "${MPC_WORKSPACE_ROOT}/mpc-capi/tests/cpp")
+target_link_libraries(mpc_ros2_control_rrbot_system PRIVATE mpc_capi pthread dl m)
+if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
+  # Its own copy of the Rust library, kept private as the controller plugin's is.
+  target_link_options(mpc_ros2_control_rrbot_system PRIVATE "LINKER:--exclude-libs,ALL")
+endif()
 ament_target_dependencies(mpc_ros2_control_rrbot_system PUBLIC hardware_interface pluginlib rclcpp)
 pluginlib_export_plugin_description_file(hardware_interface rrbot_system.xml)
 
@@ -126,8 +132,8 @@ if(BUILD_TESTING)
     "MPC_RRBOT_URDF=\"${MPC_WORKSPACE_ROOT}/rrbot/description/rrbot.urdf\""
     "MPC_RRBOT_CONTROLLERS_YAML=\"${CMAKE_CURRENT_SOURCE_DIR}/config/rrbot_controllers.yaml\""
   )
-  # The RRBot plant the C ABI's C++ test closes the loop with (one copy, shared).
-  set(MPC_TEST_INCLUDES "${MPC_WORKSPACE_ROOT}/mpc-capi/tests/cpp")
+  # The RRBot plant the tests close the loop with (the hardware component's).
+  set(MPC_TEST_INCLUDES "${CMAKE_CURRENT_SOURCE_DIR}/include")
 
   # The controller alone, as controller_manager drives it; it counts every heap operation of
   # its own thread (the test binary interposes malloc & co.), so it is a binary of its own.

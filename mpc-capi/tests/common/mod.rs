@@ -43,7 +43,8 @@ pub fn gxx_available() -> bool {
 }
 
 /// Compiles `tests/cpp/<name>.cpp` with `g++ -std=c++17 -Wall -Wextra -Werror` against the
-/// header and the static library into `out_dir/<name>`.
+/// header, the RRBot plant (`ros2/mpc_ros2_control/include/mpc_ros2_control/rrbot_plant.hpp`)
+/// and the static library into `out_dir/<name>`.
 pub fn build_program(name: &str, out_dir: &Path) -> PathBuf {
     let crate_dir = Path::new(env!("CARGO_MANIFEST_DIR"));
     let exe = out_dir.join(name);
@@ -52,6 +53,9 @@ pub fn build_program(name: &str, out_dir: &Path) -> PathBuf {
         .arg("-DMPC_CAPI_FAULT_INJECTION")
         .arg("-I")
         .arg(crate_dir.join("include"))
+        // The RRBot plant, the ros2_control plugin's simulated hardware.
+        .arg("-I")
+        .arg(workspace().join("ros2/mpc_ros2_control/include"))
         .arg(crate_dir.join(format!("tests/cpp/{name}.cpp")))
         .arg(staticlib())
         .args(["-lpthread", "-ldl", "-lm", "-o"])

@@ -14,7 +14,7 @@
 
 #include "counting_alloc.hpp"
 #include "mpc_capi.h"
-#include "rrbot_plant.hpp"
+#include "mpc_ros2_control/rrbot_plant.hpp"
 
 #include <atomic>
 #include <cmath>

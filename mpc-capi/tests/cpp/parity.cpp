@@ -10,13 +10,16 @@
 // - every reference kind: a setpoint, an N-step preview, output references (C_data), joint
 //   trajectories by joint name (mpc_trajectory_set) with their refusals' codes;
 //
-// and no heap operation in any mpc_update, counted on the C side (counting_alloc.hpp).
+// - the simulated arm from the URDF (mpc_plant_*) against the hand-written RRBot plant;
+//
+// and no heap operation in any mpc_update or mpc_plant_step, counted on the C side
+// (counting_alloc.hpp).
 //
 // Usage: parity ROBOT.urdf
 
 #include "counting_alloc.hpp"
 #include "mpc_capi.h"
-#include "rrbot_plant.hpp"
+#include "mpc_ros2_control/rrbot_plant.hpp"
 
 #include <cmath>
 #include <cstdio>
@@ -438,6 +441,52 @@ void check_trajectories() {
   mpc_trajectory_writer_free(w);
   mpc_destroy(mpc);
 }
+// ---------------------------------------------------------------- the plant
+
+// The URDF's rigid-body dynamics (model-urdf's ABA, RK4) against the RRBot's equations written
+// out by hand (rrbot_plant.hpp): two independent derivations of the same arm.
+void check_plant() {
+  char err[512];
+  check(mpc_plant_create("<robot name='x'><link", err, sizeof err) == nullptr && std::strstr(err, "URDF") != nullptr,
+        std::string("a bad URDF is refused: ") + err);
+  MpcPlant *plant = mpc_plant_create(g_urdf.c_str(), err, sizeof err);
+  check(plant != nullptr, std::string("plant from the URDF: ") + err);
+  if (plant == nullptr) return;
+  char name[64];
+  check(mpc_plant_dof(plant) == 2, "2 degrees of freedom");
+  check(mpc_plant_joint_name(plant, 1, name, sizeof name, nullptr) == MPC_STATUS_OK && std::strcmp(name, "joint2") == 0,
+        "joint 1 is joint2");
+  check(mpc_plant_joint_name(plant, 2, name, sizeof name, nullptr) == MPC_STATUS_NOT_FOUND, "no joint 2");
+  // One step at a time from the same state (the arm swings chaotically: over seconds, any
+  // rounding difference grows), along a 2 s swing under varying efforts.
+  double x[4] = {0.3, -0.5, -0.2, 0.8}, y[4];
+  double worst = 0;
+  long heap_ops = 0;
+  bool ok = true;
+  for (int k = 0; k < 2000; ++k) {
+    const double u[2] = {2.0 * std::sin(0.01 * k), -1.5 * std::cos(0.013 * k)};
+    std::memcpy(y, x, sizeof x);
+    MpcStatus s = MPC_STATUS_OK;
+    const auto counted = counting_alloc::count([&] { s = mpc_plant_step(plant, x, 4, u, 2, kPeriod); });
+    heap_ops += counted.allocs + counted.frees;
+    ok = ok && s == MPC_STATUS_OK;
+    Rrbot::step(y, u, kPeriod);
+    for (int i = 0; i < 4; ++i) worst = std::fmax(worst, std::fabs(x[i] - y[i]));
+  }
+  std::printf("plant: 2000 RK4 steps, URDF dynamics vs hand-written RRBot, max one-step difference %.3g, %ld heap ops\n", worst,
+              heap_ops);
+  check(ok && heap_ops == 0, "every plant step OK, no heap operation");
+  // They differ in gravity alone: model-urdf's 9.81 m/s² against rrbot_plant.hpp's 9.80665, about
+  // 1e-5 per step here; a missing damping or a wrong inertia would be ~1e-3.
+  check(worst < 2e-5, "each URDF plant step equals the hand-written RRBot's (up to the gravity constant)");
+  const double u[2] = {0, 0}, nan_u[2] = {NAN, 0};
+  check(mpc_plant_step(plant, x, 3, u, 2, kPeriod) == MPC_STATUS_INVALID_ARGUMENT, "a state of the wrong length");
+  check(mpc_plant_step(plant, x, 4, u, 2, 0.0) == MPC_STATUS_INVALID_ARGUMENT, "a zero step");
+  std::memcpy(y, x, sizeof x);
+  check(mpc_plant_step(plant, x, 4, nan_u, 2, kPeriod) == MPC_STATUS_UPDATE_ERROR && std::memcmp(x, y, sizeof x) == 0,
+        "a NaN effort is refused and the state left unchanged");
+  mpc_plant_destroy(plant);
+}
 }  // namespace
 
 int main(int argc, char **argv) {
@@ -455,6 +504,7 @@ int main(int argc, char **argv) {
   check(preview.rms < 0.5 * setpoint.rms, "an N-step preview tracks the sine better than its current setpoint");
   check_output_references();
   check_trajectories();
+  check_plant();
   std::printf("C ABI parity checks: %d ok, %d failed\n", g_checks - g_failures, g_failures);
   return g_failures == 0 ? 0 : 1;
 }

@@ -4,7 +4,7 @@
 // of ros2_controllers' tests: loaded through pluginlib by its exported name, initialised with
 // the parameter file config/rrbot_controllers.yaml and the RRBot URDF as robot_description,
 // configured, given loaned interfaces, activated, updated at 1 kHz against the RRBot plant
-// (mpc-capi/tests/cpp/rrbot_plant.hpp), deactivated; chained mode through its exported
+// (include/mpc_ros2_control/rrbot_plant.hpp), deactivated; chained mode through its exported
 // reference interfaces; a reference on ~/reference and a live retune through the parameter
 // service; every update() counted for heap operations on its thread.
 //
@@ -37,7 +37,7 @@
 #include "std_msgs/msg/float64_multi_array.hpp"
 
 #include "mpc_capi.h"
-#include "rrbot_plant.hpp"
+#include "mpc_ros2_control/rrbot_plant.hpp"
 
 #include "counting_allocator.hpp"
 #include "log_capture.hpp"
@@ -449,6 +449,30 @@ TEST_F(MpcControllerTest, tracks_a_reference_from_the_topic_without_heap_operati
   for (std::size_t i = 0; i < 4; ++i) {
     EXPECT_DOUBLE_EQ(last_diagnostics.data[5 + 4 + i], r[i]) << "r1[" << i << "]";
   }
+  ASSERT_EQ(deactivate(), State::PRIMARY_STATE_INACTIVE);
+}
+
+TEST_F(MpcControllerTest, runs_along_plan_with_the_estimator_from_its_parameters_without_heap_operations)
+{
+  // The time-varying prediction model (the library re-linearises robot_description along the
+  // plan) and the Kalman estimator: plain library parameters, passed through as any other.
+  ASSERT_EQ(
+    init({rclcpp::Parameter("prediction_model", "along_plan"), rclcpp::Parameter("estimator", "kalman")}),
+    return_type::OK);
+  ASSERT_EQ(configure(), State::PRIMARY_STATE_INACTIVE);
+  // 34 values and the estimator's block (its model code, x-hat, d-hat).
+  EXPECT_TRUE(mpc_test::logged_containing("configured: nx = 4, nu = 2, N = 20, 41 diagnostics values"));
+  double x[4] = {0.02, 0.0, -0.01, 0.0};
+  assign_interfaces(x);
+  ASSERT_EQ(activate(), State::PRIMARY_STATE_ACTIVE);
+  for (int k = 0; k < 2000; ++k) {
+    ASSERT_EQ(cycle(k, x), return_type::OK) << "cycle " << k;
+  }
+  EXPECT_EQ(allocations_, 0) << "heap allocations in update()";
+  EXPECT_EQ(frees_, 0) << "heap frees in update()";
+  // It holds where it was activated.
+  EXPECT_NEAR(x[0], 0.02, 0.005);
+  EXPECT_NEAR(x[2], -0.01, 0.005);
   ASSERT_EQ(deactivate(), State::PRIMARY_STATE_INACTIVE);
 }
 

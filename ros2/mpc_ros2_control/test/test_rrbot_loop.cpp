@@ -5,6 +5,8 @@
 // equilibrium, holds where it was at activation, then tracks a setpoint sent on ~/reference;
 // the state is read back from the controller's ~/diagnostics topic. The loop runs in simulated
 // time (each cycle one period), its executor on a thread of its own as in ros2_control_node.
+// Twice: with the hand-written RRBot plant, and with the URDF's dynamics through the C ABI's
+// plant (the hardware parameter urdf_path).
 
 #include <gmock/gmock.h>
 
@@ -49,11 +51,16 @@ void replace_all(std::string & text, const std::string & from, const std::string
   }
 }
 
-/// The RRBot's URDF with the simulated RRBot as its hardware, started at q = (0.02, -0.01).
-std::string rrbot_simulated()
+/// The RRBot's URDF with the simulated RRBot as its hardware, started at q = (0.02, -0.01);
+/// with `urdf_plant`, the hardware simulates the URDF file itself (`urdf_path`).
+std::string rrbot_simulated(bool urdf_plant)
 {
   std::string urdf = read_file(MPC_RRBOT_URDF);
-  replace_all(urdf, "rrbot/SimulatedRRBot", "mpc_ros2_control/RrbotSystem");
+  std::string plugin = "<plugin>mpc_ros2_control/RrbotSystem</plugin>";
+  if (urdf_plant) {
+    plugin += std::string("<param name=\"urdf_path\">") + MPC_RRBOT_URDF + "</param>";
+  }
+  replace_all(urdf, "<plugin>rrbot/SimulatedRRBot</plugin>", plugin);
   const std::string initial = "<param name=\"initial_value\">0.0</param>";
   const auto first = urdf.find(initial);
   const auto second = urdf.find(initial, first + 1);
@@ -63,13 +70,13 @@ std::string rrbot_simulated()
   return urdf;
 }
 
-TEST(RrbotLoop, controller_manager_runs_the_mpc_on_the_simulated_rrbot)
+void run_the_loop(bool urdf_plant)
 {
   auto executor = std::make_shared<rclcpp::executors::SingleThreadedExecutor>();
   rclcpp::NodeOptions options = controller_manager::get_cm_node_options();
   options.arguments({"--ros-args", "--params-file", MPC_RRBOT_CONTROLLERS_YAML});
   auto cm = std::make_shared<controller_manager::ControllerManager>(
-    executor, rrbot_simulated(), true, "controller_manager", "", options);
+    executor, rrbot_simulated(urdf_plant), true, "controller_manager", "", options);
   ASSERT_EQ(cm->get_update_rate(), 1000u);
 
   rclcpp::Time now(0, 0, RCL_ROS_TIME);
@@ -168,6 +175,16 @@ TEST(RrbotLoop, controller_manager_runs_the_mpc_on_the_simulated_rrbot)
   executor->cancel();
   spinner.join();
   executor->remove_node(client);
+}
+
+TEST(RrbotLoop, controller_manager_runs_the_mpc_on_the_simulated_rrbot)
+{
+  run_the_loop(false);
+}
+
+TEST(RrbotLoop, controller_manager_runs_the_mpc_on_the_urdf_arm_through_the_c_abi_plant)
+{
+  run_the_loop(true);
 }
 
 }  // namespace

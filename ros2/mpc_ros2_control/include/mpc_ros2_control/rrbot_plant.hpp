@@ -1,8 +1,9 @@
-// The RRBot plant (rrbot/description/rrbot.urdf) in C++, for the C++ code that closes the loop
-// through the C ABI: this directory's closed_loop.cpp, and ros2/mpc_ros2_control's tests and its
-// simulated-RRBot hardware component (mpc_ros2_control/RrbotSystem). Header-only, no deps.
-#ifndef MPC_CAPI_TESTS_RRBOT_PLANT_HPP_
-#define MPC_CAPI_TESTS_RRBOT_PLANT_HPP_
+// The RRBot plant (rrbot/description/rrbot.urdf) in C++: what this package's simulated-RRBot
+// hardware component (mpc_ros2_control/RrbotSystem) integrates, and what the C++ code closing
+// the loop through the C ABI simulates (this package's tests, mpc-capi/tests/cpp).
+// Header-only, no dependencies.
+#ifndef MPC_ROS2_CONTROL__RRBOT_PLANT_HPP_
+#define MPC_ROS2_CONTROL__RRBOT_PLANT_HPP_
 
 #include <cmath>
 
@@ -45,4 +46,4 @@ struct Rrbot {
   }
 };
 
-#endif  // MPC_CAPI_TESTS_RRBOT_PLANT_HPP_
+#endif  // MPC_ROS2_CONTROL__RRBOT_PLANT_HPP_
