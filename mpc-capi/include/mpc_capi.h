@@ -12,19 +12,23 @@
 #include <stdint.h>
 #include <stdlib.h>
 
-// The controller's lifecycle state, as ros2_control's primary states.
-typedef enum MpcLifecycleState {
-  // Created, not initialised (not reachable through the C ABI: `mpc_create` initialises).
-  MPC_LIFECYCLE_STATE_UNINITIALIZED = 0,
-  // Parameters declared and settable; nothing allocated.
-  MPC_LIFECYCLE_STATE_UNCONFIGURED = 1,
-  // Configured: model, solver and buffers allocated.
-  MPC_LIFECYCLE_STATE_INACTIVE = 2,
-  // Controlling.
-  MPC_LIFECYCLE_STATE_ACTIVE = 3,
-  // Shut down.
-  MPC_LIFECYCLE_STATE_FINALIZED = 4,
-} MpcLifecycleState;
+// `control_msgs/action/FollowJointTrajectory`'s `error_code` values.
+#define MPC_TRAJECTORY_SUCCESSFUL 0
+
+// `INVALID_GOAL`: a point or the trajectory as a whole is malformed (the message says which).
+#define MPC_TRAJECTORY_INVALID_GOAL -1
+
+// `INVALID_JOINTS`: an unknown, repeated or missing joint name.
+#define MPC_TRAJECTORY_INVALID_JOINTS -2
+
+// `OLD_HEADER_TIMESTAMP`: the trajectory ends before the controller's time.
+#define MPC_TRAJECTORY_OLD_HEADER_TIMESTAMP -3
+
+// `PATH_TOLERANCE_VIOLATED` (an outcome, not a refusal).
+#define MPC_TRAJECTORY_PATH_TOLERANCE_VIOLATED -4
+
+// `GOAL_TOLERANCE_VIOLATED` (an outcome, not a refusal).
+#define MPC_TRAJECTORY_GOAL_TOLERANCE_VIOLATED -5
 
 // What a call did. `MPC_STATUS_OK` is 0; every other value is an error class, with the details
 // in the message buffer.
@@ -55,6 +59,20 @@ typedef enum MpcStatus {
   MPC_STATUS_BUFFER_TOO_SMALL = 10,
 } MpcStatus;
 
+// The controller's lifecycle state, as ros2_control's primary states.
+typedef enum MpcLifecycleState {
+  // Created, not initialised (not reachable through the C ABI: `mpc_create` initialises).
+  MPC_LIFECYCLE_STATE_UNINITIALIZED = 0,
+  // Parameters declared and settable; nothing allocated.
+  MPC_LIFECYCLE_STATE_UNCONFIGURED = 1,
+  // Configured: model, solver and buffers allocated.
+  MPC_LIFECYCLE_STATE_INACTIVE = 2,
+  // Controlling.
+  MPC_LIFECYCLE_STATE_ACTIVE = 3,
+  // Shut down.
+  MPC_LIFECYCLE_STATE_FINALIZED = 4,
+} MpcLifecycleState;
+
 // A parameter's type, as ROS 2's `rcl_interfaces/ParameterType`.
 typedef enum MpcParamType {
   // bool (ROS type 1).
@@ -72,6 +90,22 @@ typedef enum MpcParamType {
   // string[] (9).
   MPC_PARAM_TYPE_STRING_ARRAY = 9,
 } MpcParamType;
+
+// How the latest ended trajectory ended.
+typedef enum MpcTrajectoryOutcome {
+  // No trajectory has ended yet.
+  MPC_TRAJECTORY_OUTCOME_NONE = 0,
+  // Within the goal tolerance after its last point's time; its last point is held.
+  MPC_TRAJECTORY_OUTCOME_SUCCEEDED = 1,
+  // A joint left the path tolerance; the measured positions are held.
+  MPC_TRAJECTORY_OUTCOME_PATH_TOLERANCE_VIOLATED = 2,
+  // A joint still outside the goal tolerance after `goal_time`; the positions are held.
+  MPC_TRAJECTORY_OUTCOME_GOAL_TOLERANCE_VIOLATED = 3,
+  // A newer trajectory or reference took over.
+  MPC_TRAJECTORY_OUTCOME_REPLACED = 4,
+  // Cancelled (`mpc_trajectory_cancel`).
+  MPC_TRAJECTORY_OUTCOME_CANCELLED = 5,
+} MpcTrajectoryOutcome;
 
 // Which interface list a query is about.
 typedef enum MpcInterfaceKind {
@@ -93,9 +127,18 @@ typedef struct MpcHandle MpcHandle;
 // `mpc_destroy`.
 typedef struct MpcParameters MpcParameters;
 
+// A simulated arm (opaque): the URDF's model and its integration storage. Used by one thread
+// at a time; free it with `mpc_plant_destroy`.
+typedef struct MpcPlant MpcPlant;
+
 // A reference writer (opaque). `Send`: it may live on another thread than the controller;
 // writes take effect at the start of the next `mpc_update`. Valid across reconfigurations.
 typedef struct MpcReferenceWriter MpcReferenceWriter;
+
+// A trajectory writer (opaque). `Send`: it may live on another thread than the controller
+// (an action server's); a trajectory takes effect at the next `mpc_update`. Valid across
+// reconfigurations; free it with `mpc_trajectory_writer_free` before `mpc_destroy`.
+typedef struct MpcTrajectoryWriter MpcTrajectoryWriter;
 
 // What `mpc_param_describe` reports besides the name and description.
 typedef struct MpcParamDescription {
@@ -109,9 +152,68 @@ typedef struct MpcParamDescription {
   bool has_value;
 } MpcParamDescription;
 
+// One point of a trajectory, as `trajectory_msgs/JointTrajectoryPoint` without efforts (the
+// MPC decides the effort). Each array holds one value per joint name of the call, in that
+// order; `velocities` and `accelerations` may be null with length 0 (not given).
+typedef struct MpcTrajectoryPoint {
+  // Positions (rad or m), one per joint name.
+  const double *positions;
+  // Values at `positions`.
+  size_t positions_len;
+  // Velocities, one per joint name, or null and 0.
+  const double *velocities;
+  // Values at `velocities`.
+  size_t velocities_len;
+  // Accelerations, one per joint name, or null and 0 (needs velocities).
+  const double *accelerations;
+  // Values at `accelerations`.
+  size_t accelerations_len;
+  // When the point is to be reached after the trajectory's start, seconds (≥ 0, strictly
+  // increasing over the points).
+  double time_from_start_s;
+} MpcTrajectoryPoint;
+
+// The real-time side's latest trajectory state (`mpc_trajectory_status`).
+typedef struct MpcTrajectoryStatus {
+  // The trajectory being executed (its id from `mpc_trajectory_set`), 0 = none.
+  uint64_t active_id;
+  // A trajectory waiting for its start time, 0 = none.
+  uint64_t queued_id;
+  // Holding (after a cancel, a violation, or the last point after success).
+  bool holding;
+  // The cycle's time minus the start of the trajectory in force, seconds.
+  double time_from_start_s;
+  // The latest trajectory that ended, 0 = none.
+  uint64_t last_id;
+  // How it ended.
+  enum MpcTrajectoryOutcome last_outcome;
+  // Its `FollowJointTrajectory` `error_code` (`Replaced`, `Cancelled`: `INVALID_GOAL`, as
+  // joint_trajectory_controller reports a preempted goal).
+  int32_t last_error_code;
+} MpcTrajectoryStatus;
+
 #ifdef __cplusplus
 extern "C" {
 #endif // __cplusplus
+
+// Copies the last cycle's estimate: the estimated state `x̂` (nx values, what the MPC was
+// given; its velocities are the filtered ones) into `state` and the estimated disturbance `d̂`
+// (nu values: an effort per input with `disturbance: input`, an offset per joint position with
+// `output`, zeros with `none`) into `disturbance`. Either array may be null with length 0 to
+// skip it. Refuses with `MPC_STATUS_WRONG_STATE` before configure, `MPC_STATUS_NOT_FOUND`
+// without an estimator (`estimator: none`), `MPC_STATUS_BUFFER_TOO_SMALL` for an array shorter
+// than its block (nothing written). Allocation-free: callable on the real-time thread after
+// `mpc_update`. Before the first update after activation the values are those of the last
+// cycle run (zeros after configure).
+//
+// # Safety
+// `handle` live; `state` null or valid for `state_len` writes; `disturbance` null or valid
+// for `disturbance_len` writes.
+enum MpcStatus mpc_estimate_copy(struct MpcHandle *handle,
+                                 double *state,
+                                 size_t state_len,
+                                 double *disturbance,
+                                 size_t disturbance_len);
 
 // Creates a controller, runs `on_init` (every parameter declared with its default) and loads
 // the parameters from `params_yaml` — flat, or ros2_control's
@@ -157,8 +259,12 @@ enum MpcStatus mpc_set_backend(struct MpcHandle *handle,
 
 // Takes the prediction model from a URDF (e.g. `robot_description`): at configure it is
 // linearised at rest at the joint positions `q0` (`q0_len` values, one per joint; null and 0
-// mean all zero) and discretised at `dt`; `A_data`/`B_data` must then be empty. A null `urdf`
-// removes a model given earlier. Only while unconfigured.
+// mean all zero) and discretised at `dt`; `A_data`/`B_data` must then be empty. With the
+// parameter `prediction_model: at_state | along_plan` the controller also gets the URDF's
+// linearizer and re-linearises every cycle (about the measured state, or each stage along the
+// last plan, prepared after the command is written — the `preparation_time_us` diagnostic);
+// the model at `q0` is then the first cycle's and the one a `dare` terminal weight is computed
+// for. A null `urdf` removes a model given earlier. Only while unconfigured.
 //
 // # Safety
 // `handle` live; `urdf` null or NUL-terminated; `q0` null or `q0_len` values; `err` null or
@@ -395,6 +501,56 @@ enum MpcStatus mpc_param_set_string(const struct MpcParameters *params,
                                     char *err,
                                     size_t err_len);
 
+// Makes a plant from a URDF string (e.g. `robot_description`): its movable joints, in chain
+// order, are the plant's (`mpc_plant_joint_name`). Returns null on error, with the message (the
+// URDF element at fault) in `err`. Allocates.
+//
+// # Safety
+// `urdf` NUL-terminated; `err` null or valid for `err_len` bytes.
+struct MpcPlant *mpc_plant_create(const char *urdf, char *err, size_t err_len);
+
+// Frees a plant (null is ignored).
+//
+// # Safety
+// `plant` null or from `mpc_plant_create`, not used again.
+void mpc_plant_destroy(struct MpcPlant *plant);
+
+// The plant's degrees of freedom `n` (its movable joints; 0 for a null plant). Its state is
+// `2n` values interleaved per joint, `[q₁, q̇₁, q₂, q̇₂, …]` — the controller's state interface
+// order — and its input `n` efforts.
+//
+// # Safety
+// `plant` null or live.
+size_t mpc_plant_dof(const struct MpcPlant *plant);
+
+// The name of joint `index` (chain order), NUL-terminated into `buf`; `needed` (may be null)
+// receives the size it needs. `MPC_STATUS_NOT_FOUND` past the last joint. Allocates.
+//
+// # Safety
+// `plant` live; `buf` null or `len` bytes; `needed` null or one `size_t`.
+enum MpcStatus mpc_plant_joint_name(const struct MpcPlant *plant,
+                                    size_t index,
+                                    char *buf,
+                                    size_t len,
+                                    size_t *needed);
+
+// Advances the state `x` (`x_len = 2n` values, interleaved, updated in place) by `h` seconds
+// under the constant efforts `u` (`u_len = n`), with one RK4 step of the URDF's forward
+// dynamics (call it several times for sub-steps). `MPC_STATUS_INVALID_ARGUMENT` for a null
+// array, a wrong length, or `h` not positive and finite; `MPC_STATUS_UPDATE_ERROR` when the
+// dynamics fail (a non-finite state or effort, a singular mass matrix). On error `x` is
+// unchanged. Allocation-free: a hardware component's `write()` may call it.
+//
+// # Safety
+// `plant` live and used by this thread only; `x` valid for `x_len` reads and writes; `u`
+// valid for `u_len` reads.
+enum MpcStatus mpc_plant_step(struct MpcPlant *plant,
+                              double *x,
+                              size_t x_len,
+                              const double *u,
+                              size_t u_len,
+                              double h);
+
 // Makes a reference writer for the controller (null on a null handle). Free it with
 // `mpc_reference_writer_free`; it may outlive nothing: free it before `mpc_destroy`.
 //
@@ -408,8 +564,21 @@ struct MpcReferenceWriter *mpc_reference_writer_new(const struct MpcHandle *hand
 // `writer` null or from `mpc_reference_writer_new`, not used again.
 void mpc_reference_writer_free(struct MpcReferenceWriter *writer);
 
+// The shape a reference takes in the current configuration: `values_per_step` (nx, or ny
+// when `C_data` gives outputs and `output_reference: outputs`) and the horizon `N` (a preview
+// is `N·values_per_step` values). `MPC_STATUS_WRONG_STATE` before configure; the outputs are
+// then untouched. Takes the writer's lock (never taken by the real-time thread).
+//
+// # Safety
+// `writer` live; `values_per_step` and `horizon` null or one `size_t` each.
+enum MpcStatus mpc_reference_dims(const struct MpcReferenceWriter *writer,
+                                  size_t *values_per_step,
+                                  size_t *horizon);
+
 // Publishes a reference: `nx` values (a setpoint, held over the horizon) or `N·nx` (a
-// trajectory, step-major: `r₁ … r_N`), validated (length, finite values) — a refused one
+// preview, step-major: `r₁ … r_N`; with `reference_preview: false` only `r₁` is used) — `ny`
+// and `N·ny` for output references (`C_data` with `output_reference: outputs`; see
+// `mpc_reference_dims`), validated (length, finite values) — a refused one
 // changes nothing (`MPC_STATUS_REFUSED`, the message names the bad index). Wait-free for the
 // real-time thread, allocation-free here when `err` is null (writes from several threads are
 // serialised among themselves only).
@@ -421,6 +590,73 @@ enum MpcStatus mpc_reference_write(const struct MpcReferenceWriter *writer,
                                    size_t len,
                                    char *err,
                                    size_t err_len);
+
+// Makes a trajectory writer for the controller (null on a null handle). Free it with
+// `mpc_trajectory_writer_free` before `mpc_destroy`.
+//
+// # Safety
+// `handle` null or live.
+struct MpcTrajectoryWriter *mpc_trajectory_writer_new(const struct MpcHandle *handle);
+
+// Frees a writer (null is ignored).
+//
+// # Safety
+// `writer` null or from `mpc_trajectory_writer_new`, not used again.
+void mpc_trajectory_writer_free(struct MpcTrajectoryWriter *writer);
+
+// Hands a joint trajectory to the controller (`MpcController::trajectory_handle`'s
+// `set_trajectory`): `joint_count` joint names (the `joints` parameter's names, in any order;
+// all of them unless `allow_partial_joints_goal`), `point_count` points, and `start_time_s`
+// on the clock of `mpc_update`'s `time_s` (0 = at the next update, "now"). It replaces what
+// is in force from its start; the last point is held after it. No tolerances: it ends
+// `SUCCEEDED` at its last point's time.
+//
+// `MPC_STATUS_OK` with its id in `id` (may be null), or a refusal — nothing changes — with
+// the `FollowJointTrajectory` code in `error_code` (may be null; `MPC_TRAJECTORY_SUCCESSFUL`
+// on success) and the message, naming the point, field and joint at fault, in `err`:
+// `MPC_STATUS_REFUSED` (a bad trajectory: `INVALID_JOINTS`, `INVALID_GOAL`,
+// `OLD_HEADER_TIMESTAMP`), `MPC_STATUS_WRONG_STATE` (not configured), `MPC_STATUS_INVALID_ARGUMENT`
+// (a null array with a non-zero length, a name that is not UTF-8). Not real-time: it
+// copies the points (allocating) and takes the writer's lock, which the real-time thread
+// never takes.
+//
+// # Safety
+// `writer` live; `joint_names` null (with 0) or `joint_count` NUL-terminated strings;
+// `points` null (with 0) or `point_count` points whose arrays are null (with 0) or valid for
+// their lengths; `id` null or one `uint64_t`; `error_code` null or one `int32_t`; `err` null
+// or `err_len` bytes.
+enum MpcStatus mpc_trajectory_set(const struct MpcTrajectoryWriter *writer,
+                                  const char *const *joint_names,
+                                  size_t joint_count,
+                                  const struct MpcTrajectoryPoint *points,
+                                  size_t point_count,
+                                  double start_time_s,
+                                  uint64_t *id,
+                                  int32_t *error_code,
+                                  char *err,
+                                  size_t err_len);
+
+// Stops the trajectory in force (and a waiting one): the controller holds the measured
+// positions of the cycle that takes the cancel, at rest; its outcome becomes `Cancelled`.
+// `MPC_STATUS_WRONG_STATE` when not configured, `MPC_STATUS_REFUSED` when trajectories are
+// unavailable in this configuration. Not real-time (the writer's lock).
+//
+// # Safety
+// `writer` live; `err` null or `err_len` bytes.
+enum MpcStatus mpc_trajectory_cancel(const struct MpcTrajectoryWriter *writer,
+                                     char *err,
+                                     size_t err_len);
+
+// The real-time side's latest trajectory state into `out`: what runs, what waits, and how
+// the latest ended trajectory ended with its `FollowJointTrajectory` code — what an action
+// server reports as feedback and result. `MPC_STATUS_WRONG_STATE` when not configured or
+// trajectories are unavailable. Allocation-free (the writer's lock, never taken by the
+// real-time thread).
+//
+// # Safety
+// `writer` live; `out` valid for one write.
+enum MpcStatus mpc_trajectory_status(const struct MpcTrajectoryWriter *writer,
+                                     struct MpcTrajectoryStatus *out);
 
 // One control cycle (ros2_control's `update(time, period)`): reads `state` (`state_len`
 // values, in the order of the state interfaces), writes `command` (`command_len` values, in

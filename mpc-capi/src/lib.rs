@@ -13,10 +13,17 @@
 //! - [`mpc_update`] reading the state values from, and writing the commands into, caller-owned
 //!   `double` arrays in the order of the interface lists ([`mpc_interface_name`]) — no heap
 //!   allocation, no lock;
-//! - a reference writer ([`MpcReferenceWriter`], wait-free for the real-time thread) and a
-//!   parameter client ([`MpcParameters`]: count, describe, get, validated set) that may live on
+//! - a reference writer ([`MpcReferenceWriter`], wait-free for the real-time thread: a
+//!   setpoint, an N-step preview, or output references when `C_data` is given), a joint
+//!   trajectory writer ([`MpcTrajectoryWriter`]: points by joint name, refusals with their
+//!   `FollowJointTrajectory` code) and a parameter client ([`MpcParameters`]: count, describe, get, validated set) that may live on
 //!   other threads;
-//! - the diagnostics array ([`mpc_diagnostics_copy`], its field names).
+//! - the diagnostics array ([`mpc_diagnostics_copy`], its field names) and the state
+//!   estimator's estimate ([`mpc_estimate_copy`]);
+//! - the prediction model from a URDF ([`mpc_set_model_urdf`]): fixed, or re-linearised every
+//!   cycle with `prediction_model: at_state | along_plan`;
+//! - a simulated arm from any URDF ([`MpcPlant`]: RK4 over its rigid-body dynamics,
+//!   allocation-free), for a hardware component that closes the loop without hardware.
 //!
 //! A panic never crosses the boundary: it is caught, reported as [`MpcStatus::Panic`], and the
 //! handle refuses updates ([`MpcStatus::Poisoned`]) until cleanup.
@@ -65,21 +72,27 @@
 // pointer contracts; inside them every dereference has its own SAFETY comment.
 #![deny(unsafe_op_in_unsafe_fn)]
 
+mod estimate;
 mod handle;
 mod lifecycle;
 mod params;
+mod plant;
 mod reference;
 mod status;
+mod trajectory;
 mod update;
 
+pub use estimate::*;
 pub use handle::MpcHandle;
 pub use lifecycle::*;
 // Moved to model-urdf (the Python package builds the same model); re-exported so that the
 // C ABI's Rust users keep their paths.
 pub use model_urdf::{urdf_prediction_model, UrdfModelError, UrdfModelSource};
 pub use params::*;
+pub use plant::*;
 pub use reference::*;
 pub use status::MpcStatus;
+pub use trajectory::*;
 pub use update::*;
 
 // The README's example runs as a doctest too, so the crates.io page cannot drift from the API.
