@@ -123,6 +123,38 @@ pub enum StageError {
         /// The number of obstacles.
         count: usize,
     },
+    /// A configuration of the wrong length (collision rows: one position per model joint).
+    #[error("joint positions: expected {expected} (one per model joint), got {got}")]
+    StateLength {
+        /// The model's joints.
+        expected: usize,
+        /// The length handed in.
+        got: usize,
+    },
+    /// The kinematic model refused a query at a configuration it had accepted (a model and
+    /// scene out of step: a bug, reported rather than a row left half-written).
+    #[error("collision rows: the kinematic model refused a frame query")]
+    Kinematics,
+    /// The general rows handed in are too few or have the wrong width for the collision rows'
+    /// range (`first_row + M` rows of the interleaved state, `2·dof` columns).
+    #[error("collision rows: the stage's rows are {rows} × {columns}, need at least {needed_rows} rows of {needed_columns} columns")]
+    RowStorage {
+        /// Rows available.
+        rows: usize,
+        /// Columns available.
+        columns: usize,
+        /// Rows needed (`first_row + M`).
+        needed_rows: usize,
+        /// Columns needed (`2 · dof`).
+        needed_columns: usize,
+    },
+    /// The general terms handed to the provider lack rows or have a per-stage count other
+    /// than the horizon's.
+    #[error("collision rows: {what}")]
+    Terms {
+        /// What is missing.
+        what: &'static str,
+    },
     /// The time or the activation distance is not finite.
     #[error("{field} must be finite, got {value}")]
     NonFinite {

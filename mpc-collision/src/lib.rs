@@ -10,8 +10,11 @@
 //! selects the self-collision pairs the structure allows and, per stage, at most `M` closest
 //! pairs within an activation distance into a preallocated buffer.
 //!
-//! The crate knows no kinematics: link poses (one [`Isometry3`](nalgebra::Isometry3) per URDF
-//! link, document order) are inputs, computed by whoever has the forward kinematics.
+//! The geometry knows no kinematics: link poses (one [`Isometry3`](nalgebra::Isometry3) per
+//! URDF link, document order) are its inputs. [`CollisionLinearizer`] ties it to a
+//! `model-urdf` model and turns the closest pairs at a configuration into linearised
+//! constraint rows, and [`CollisionStageTerms`] writes them for every stage of the MPC
+//! problem each cycle (see [`provider`]).
 //!
 //! ```
 //! use mpc_collision::{
@@ -54,7 +57,11 @@
 //! * [`mesh`] — bounding capsules of point sets, the STL reader;
 //! * [`urdf`] — link capsules from `<collision>`, the link tree;
 //! * [`pairs`] — the self-collision pair rules;
-//! * [`scene`] — the scene, the per-stage closest pairs, the start check.
+//! * [`scene`] — the scene, the per-stage closest pairs, the start check;
+//! * [`rows`] — the scene tied to a kinematic model: the closest pairs at a configuration
+//!   linearised into rows `∇_q d · q ≥ d_safe − d + ∇_q d · q̄` ([`CollisionLinearizer`]);
+//! * [`provider`] — those rows for every stage along the plan, each cycle: a
+//!   `StageTerms` provider for the controller ([`CollisionStageTerms`]).
 //!
 //! The math (the distances, the penetration depth, the gradients and why they are exact) is
 //! written out in the workspace's `docs/collision.md`.
@@ -65,10 +72,11 @@
 //! * `thiserror` — the typed errors naming the link, obstacle or field;
 //! * `urdf-rs` — reads the URDF's links, joints and `<collision>` elements;
 //! * `stl_io` — reads the STL meshes (binary and ASCII) of `<collision>` elements for their
-//!   bounding capsules.
-//!
-//! No workspace crate: the crate sits beside `model-urdf` (which has the kinematics) and
-//! takes link poses as plain inputs, so neither depends on the other.
+//!   bounding capsules;
+//! * `model-urdf` — the forward kinematics and link Jacobians the rows are chained through
+//!   ([`rows`] only; the geometry takes poses);
+//! * `mpc-traits` — the general rows, soft rows and the `StageTerms` trait the provider
+//!   writes and implements.
 #![warn(missing_docs)]
 
 pub mod distance;
@@ -76,6 +84,8 @@ pub mod error;
 pub mod mesh;
 pub mod obstacle;
 pub mod pairs;
+pub mod provider;
+pub mod rows;
 pub mod scene;
 pub mod shapes;
 pub mod urdf;
@@ -84,6 +94,10 @@ pub use distance::{capsule_box, capsule_capsule, capsule_half_space, capsule_sph
 pub use error::{CollisionError, StageError};
 pub use obstacle::{Obstacle, ObstacleShape};
 pub use pairs::PairRules;
+pub use provider::CollisionStageTerms;
+pub use rows::{
+    CollisionLinearizer, LinearizedPairs, RowSettings, RowTemplate, Softness, INACTIVE_LOWER,
+};
 pub use scene::{ClosestPairs, CollisionScene, PairId, Proximity};
 pub use shapes::{Capsule, HalfSpace, OrientedBox, Sphere};
 pub use urdf::{GeometryOptions, LinkCapsule, RobotGeometry};

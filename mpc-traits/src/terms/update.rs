@@ -32,6 +32,35 @@ pub struct StagePoint<'a> {
     pub age: usize,
 }
 
+impl<'a> StagePoint<'a> {
+    /// The state stage `k`'s terms are linearised about, `nx` values: the plan's predicted
+    /// `x_{k+1+age}` (the point stage `k`'s state `x_{k+1}` had in the plan, shifted by the
+    /// steps it aged; its last state past the end), or [`x0`](Self::x0) when there is no
+    /// plan. No allocation; `nx` must be the model's (a plan of another size answers `x0`).
+    ///
+    /// ```
+    /// use mpc_traits::terms::StagePoint;
+    /// let plan = [1.0, 2.0, 3.0]; // x₁, x₂, x₃ of a one-state model
+    /// let at = StagePoint { x0: &[0.0], u_prev: &[0.0], plan_states: &plan, plan_inputs: &[], age: 1 };
+    /// assert_eq!(at.planned_state(0, 1), &[2.0]); // x₁ of this cycle was x₂ of the plan
+    /// assert_eq!(at.planned_state(5, 1), &[3.0]); // past the end: the last
+    /// let fresh = StagePoint { plan_states: &[], ..at };
+    /// assert_eq!(fresh.planned_state(0, 1), &[0.0]);
+    /// ```
+    pub fn planned_state(&self, k: usize, nx: usize) -> &'a [f64] {
+        let steps = if nx == 0 {
+            0
+        } else {
+            self.plan_states.len() / nx
+        };
+        if steps == 0 || steps * nx != self.plan_states.len() {
+            return self.x0;
+        }
+        let j = (k + self.age).min(steps - 1);
+        &self.plan_states[j * nx..(j + 1) * nx]
+    }
+}
+
 /// Computes the general terms of each cycle: outputs and rows linearised along the plan
 /// (task-space poses, collision distances), bounds that move. Implement it for your own
 /// terms and give it to the controller (`MpcController::set_stage_terms`), which calls it in
