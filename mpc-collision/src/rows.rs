@@ -67,7 +67,9 @@ pub struct RowSettings {
 }
 
 impl Default for RowSettings {
-    /// 8 rows from row 0, activation 0.1 m, safety 0.01 m, soft with `l1 = 10⁴`, `l2 = 10⁶`.
+    /// 8 rows from row 0, activation 0.1 m, safety 0.01 m, soft with `l1 = 10⁶`, `l2 = 10⁸`
+    /// (per metre: above the rows' multipliers under position weights of ~10⁵ per rad², as
+    /// mpc-sim's arm defaults have; with `l1 = 10⁴` a UR5 pressed 9 mm into a sphere).
     fn default() -> Self {
         Self {
             max_rows: 8,
