@@ -288,14 +288,10 @@ fn the_provider_linearises_each_stage_at_its_planned_state_and_time() {
         let expect = check.linearize(&qk, t).unwrap().clone();
         let lower = rows.lower.at(k);
         assert_eq!(expect.len(), 3, "stage {k}");
-        for i in 0..3 {
+        for (i, &l) in lower.iter().enumerate() {
             let off: f64 = expect.gradient(i).iter().zip(&qk).map(|(g, q)| g * q).sum();
             let want = 0.01 - expect.distance(i) + off;
-            assert!(
-                (lower[i] - want).abs() < 1e-12,
-                "stage {k} row {i}: {} vs {want}",
-                lower[i]
-            );
+            assert!((l - want).abs() < 1e-12, "stage {k} row {i}: {l} vs {want}");
         }
     }
     assert!((provider.time() - 0.001).abs() < 1e-15);

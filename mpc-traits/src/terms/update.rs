@@ -48,11 +48,7 @@ impl<'a> StagePoint<'a> {
     /// assert_eq!(fresh.planned_state(0, 1), &[0.0]);
     /// ```
     pub fn planned_state(&self, k: usize, nx: usize) -> &'a [f64] {
-        let steps = if nx == 0 {
-            0
-        } else {
-            self.plan_states.len() / nx
-        };
+        let steps = self.plan_states.len().checked_div(nx).unwrap_or(0);
         if steps == 0 || steps * nx != self.plan_states.len() {
             return self.x0;
         }
