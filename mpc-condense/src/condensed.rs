@@ -362,6 +362,11 @@ impl CondensedQp {
         self.dims
     }
 
+    /// The general terms with their current values (those of the last general update).
+    pub fn general(&self) -> &mpc_traits::terms::GeneralTerms {
+        &self.spec.general
+    }
+
     /// The prediction grid it was built on.
     pub fn grid(&self) -> PredictionGrid {
         self.grid

@@ -122,6 +122,10 @@ impl Formulation {
     pub fn dims(&self) -> MpcDims {
         each!(self, f => f.dims())
     }
+    /// The general terms with their current values (those of the last general update).
+    pub fn general(&self) -> &mpc_traits::terms::GeneralTerms {
+        each!(self, f => f.general())
+    }
     /// The QP with the data of the last refresh.
     pub fn problem(&self) -> &QpProblem {
         each!(self, f => f.problem())

@@ -228,6 +228,7 @@ mod tests {
         // C = [I; 0], D = [0; I], W = [[Q, M], [Mᵀ, R]]: the cost (x−r)ᵀQ(x−r) + 2(x−r)ᵀMu + uᵀRu.
         let w = dmatrix![2.0, 0.5, 0.1; 0.5, 1.0, 0.0; 0.1, 0.0, 3.0];
         let o = OutputCost {
+            offset: None,
             c: PerStage::same(dmatrix![1.0, 0.0; 0.0, 1.0; 0.0, 0.0]),
             d: Some(PerStage::same(dmatrix![0.0; 0.0; 1.0])),
             w: PerStage::same(w.clone()),

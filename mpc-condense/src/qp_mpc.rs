@@ -261,6 +261,10 @@ impl MpcSolver for QpMpc {
         let t0 = Instant::now();
         let dim = self.dims.reference_dim;
         input.expand_reference(dim, self.reference_preview, &mut self.reference);
+        // The output offset is the reference shifted by −e_k (mpc_traits::terms).
+        self.formulation
+            .general()
+            .shift_reference(&mut self.reference);
         self.formulation.refresh(
             input.x0,
             &self.reference,

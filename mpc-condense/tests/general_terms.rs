@@ -81,6 +81,7 @@ fn case() -> impl Strategy<Value = Case> {
             let ny = 1 + (seed as usize % 3);
             let nc = 1 + (seed as usize / 7 % 3);
             let output = OutputCost {
+                offset: None,
                 c: g.per_stage(n, each, |g| g.mat(ny, nx)),
                 d: feedthrough.then(|| g.per_stage(n, each, |g| g.mat(ny, nu))),
                 w: g.per_stage(n, each, |g| g.psd(ny, 1 + ny / 2)),

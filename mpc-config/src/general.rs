@@ -5,6 +5,7 @@
 //! | parameters | term |
 //! |---|---|
 //! | `C_data` (ny·nx), `D_data` (ny·nu, empty = 0), `W_data` (ny·ny) or `W_diag` (ny), `output_reference` | output cost `(C x + D u − ŷ)ᵀ W (…)` per stage |
+//! | `output_offset` (ny, empty = none) | the outputs' affine offset `e`: `C x + D u + e` (output-space reference only) |
 //! | `terminal_C_data` (nyN·nx), `terminal_W_data` / `terminal_W_diag` | terminal output cost |
 //! | `Q_data` (nx·nx), `R_data` (nu·nu), `N_data` (nx·nu) | full state, input and cross weights, added to the diagonals: `(x−r)ᵀQ(x−r) + 2(x−r)ᵀN u + uᵀRu` |
 //! | `S_data` (nu·nu) | full input-rate weight, added to `S_diag` |
@@ -23,7 +24,7 @@ use mpc_traits::terms::{
     GeneralRows, GeneralTerms, OutputCost, PerStage, ReferenceSpace, SoftRow, TerminalOutput,
     TerminalSet,
 };
-use nalgebra::DMatrix;
+use nalgebra::{DMatrix, DVector};
 
 /// The default slack penalties of soft rows without their own (`slack_rho_1`, `slack_rho_2`).
 pub(crate) struct DefaultPenalty {
@@ -66,6 +67,7 @@ pub(crate) fn parameter_of(field: &str) -> Option<&'static str> {
         "general.output.d" => "D_data",
         "general.output.w" => "W_data",
         "general.output.reference" => "output_reference",
+        "general.output.offset" => "output_offset",
         "general.output.terminal.c" => "terminal_C_data",
         "general.output.terminal.w" => "terminal_W_data",
         "general.rate_weight" => "S_data",
@@ -154,7 +156,13 @@ fn output_cost(p: &Parameters, nx: usize, nu: usize) -> Result<Option<OutputCost
         let d = optional_matrix(p, "D_data", ny, nu)?.unwrap_or_else(|| DMatrix::zeros(ny, nu));
         Some((c, d, weight(p, "W_data", "W_diag", ny)?))
     } else {
-        for name in ["D_data", "W_data", "W_diag", "terminal_C_data"] {
+        for name in [
+            "D_data",
+            "W_data",
+            "W_diag",
+            "terminal_C_data",
+            "output_offset",
+        ] {
             if !p.doubles(name)?.is_empty() {
                 return Err(ConfigError::new(name, "given without C_data (the outputs)"));
             }
@@ -177,13 +185,33 @@ fn output_cost(p: &Parameters, nx: usize, nu: usize) -> Result<Option<OutputCost
         (o, Some(f)) => stack(o, f, nx, nu),
     };
     let terminal = terminal_output(p, nx)?;
+    let offset = output_offset(p, ny)?;
     Ok(Some(OutputCost {
+        offset,
         c: PerStage::same(c),
         d: Some(PerStage::same(d)),
         w: PerStage::same(w),
         reference,
         terminal,
     }))
+}
+
+/// `output_offset` (`ny` values, or empty for none), the same at every stage.
+fn output_offset(p: &Parameters, ny: usize) -> Result<Option<PerStage<DVector<f64>>>, ConfigError> {
+    let e = p.doubles("output_offset")?;
+    if e.is_empty() {
+        return Ok(None);
+    }
+    if e.len() != ny {
+        return Err(ConfigError::new(
+            "output_offset",
+            format!(
+                "expected ny = {ny} values (the rows of C_data), got {}",
+                e.len()
+            ),
+        ));
+    }
+    Ok(Some(PerStage::same(DVector::from_column_slice(e))))
 }
 
 /// `[[Q, N], [Nᵀ, R]]` from `Q_data`, `R_data`, `N_data` (absent = 0), checked positive

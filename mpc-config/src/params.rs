@@ -175,6 +175,7 @@ pub const PARAMETERS: &[ParamDescriptor] = &[
     p!("W_data", DoubleArray, Some("[]"), Reconfigure, "Output weight W (ny*ny, row-major, symmetric positive semidefinite). Give W_data or W_diag."),
     p!("W_diag", DoubleArray, Some("[]"), Reconfigure, "Output weight diagonal (ny), instead of W_data."),
     p!("output_reference", String, Some("\"outputs\""), Reconfigure, "What the reference is when C_data is given: outputs (ny values per step; Q_diag, Q_data and the terminal weight then weigh x around 0) | states (nx values per step, y_ref = C r)."),
+    p!("output_offset", DoubleArray, Some("[]"), Reconfigure, "Affine output offset e (ny values, output_reference: outputs): the outputs are C x_{k+1} + D u_k + e, the same every stage; a stage-terms provider in code rewrites it per stage (a nonlinear output linearised at a planned state: e = h(x_bar) - C x_bar). Empty = none."),
     p!("terminal_C_data", DoubleArray, Some("[]"), Reconfigure, "Terminal output matrix C_N (nyN*nx, row-major): (C_N x_N - y_ref)' W_N (...) beside terminal_cost. Empty = none."),
     p!("terminal_W_data", DoubleArray, Some("[]"), Reconfigure, "Terminal output weight W_N (nyN*nyN, row-major, symmetric PSD). Give it or terminal_W_diag."),
     p!("terminal_W_diag", DoubleArray, Some("[]"), Reconfigure, "Terminal output weight diagonal (nyN)."),

@@ -26,6 +26,12 @@
 //! the reference is a state (full state weights as the special case `C = [I; 0]`,
 //! `D = [0; I]`, `W = [[Q, M], [Mᵀ, R]]`), or `[r_{k+1}; 0]` when it is in output space.
 //!
+//! An output may be affine, `C_k x_{k+1} + D_k u_k + e_k` ([`OutputCost::offset`]): a
+//! nonlinear output linearised at a planned state `x̄`, `h(x) ≈ h(x̄) + C (x − x̄)`, has
+//! `e = h(x̄) − C x̄`. Since `(C x + D u + e − ŷ)` is `(C x + D u − (ŷ − e))`, the offset is
+//! the reference shifted by `−e_k` ([`OutputCost::shift_reference`]), which the solvers apply
+//! to their expanded reference; nothing else in them knows about it.
+//!
 //! # The rows added
 //!
 //! ```text
@@ -39,14 +45,14 @@
 //!
 //! # Values that change every cycle
 //!
-//! The structure is fixed when a solver is built; the values (`C_k`, `D_k`, `W_k`, `G_k`,
+//! The structure is fixed when a solver is built; the values (`C_k`, `D_k`, `W_k`, `e_k`, `G_k`,
 //! `H_k`, the bounds, `G_N`, `S_full`) can be replaced before every solve
 //! ([`MpcSolver::update_general`](crate::mpc::MpcSolver::update_general), checked by
 //! [`GeneralTerms::check_update`]), computed by a [`StageTerms`] provider — outputs and rows
 //! linearised along the plan, as the prediction model is.
 
 use crate::error::ConfigError;
-use nalgebra::DMatrix;
+use nalgebra::{DMatrix, DVector};
 
 mod update;
 
@@ -157,6 +163,14 @@ pub struct OutputCost {
     pub reference: ReferenceSpace,
     /// The terminal output cost, if any (beside the terminal weight `P_N`).
     pub terminal: Option<TerminalOutput>,
+    /// The affine offset `e_k` of the outputs that track the reference (`dim` values per
+    /// stage, [`ReferenceSpace::Outputs`]): those outputs are `C_k x_{k+1} + D_k u_k + e_k`
+    /// (the outputs past `dim`, which track 0, have none). A linearised output
+    /// `h(x) ≈ h(x̄) + C (x − x̄)` has `e = h(x̄) − C x̄`. `None`: no offset (`e = 0`). Then
+    /// `(C x + D u + e − r)ᵀW(…)` is the cost of tracking `r − e`, which is how every solver
+    /// takes it ([`shift_reference`](Self::shift_reference)). The terminal output's first
+    /// `dim` outputs take the last stage's offset (they track the same `r_N`).
+    pub offset: Option<PerStage<DVector<f64>>>,
 }
 
 impl OutputCost {
@@ -170,6 +184,7 @@ impl OutputCost {
             w: PerStage::same(w),
             reference: ReferenceSpace::Outputs { dim: ny },
             terminal: None,
+            offset: None,
         }
     }
 
@@ -178,7 +193,7 @@ impl OutputCost {
         self.c.at(0).nrows()
     }
 
-    /// Writes the first `out.len()` outputs of stage `k`, `C_k x + D_k u`, into `out` (a
+    /// Writes the first `out.len()` outputs of stage `k`, `C_k x + D_k u + e_k`, into `out` (a
     /// controller holding where it is takes this as its output-space reference). No
     /// allocation; `out.len() ≤ ny`, `x` and `u` of the model's sizes.
     pub fn output_at(&self, k: usize, x: &[f64], u: &[f64], out: &mut [f64]) {
@@ -188,6 +203,27 @@ impl OutputCost {
             if let Some(d) = &self.d {
                 let d = d.at(k);
                 *y += (0..d.ncols()).map(|j| d[(i, j)] * u[j]).sum::<f64>();
+            }
+            if let Some(e) = self.offset.as_ref().and_then(|e| e.at(k).get(i)) {
+                *y += e;
+            }
+        }
+    }
+
+    /// Subtracts each stage's offset from its reference: `r_{k+1} ← r_{k+1} − e_k` in the
+    /// expanded reference `reference` (`N · dim` values, step-major, as
+    /// [`MpcInput::expand_reference`](crate::mpc::MpcInput::expand_reference) writes it).
+    /// The cost of tracking the shifted reference with `e = 0` is the cost with the offset,
+    /// so a solver calls this once after expanding the reference and needs nothing else.
+    /// Nothing happens without an offset. No allocation; `O(N·dim)`.
+    pub fn shift_reference(&self, reference: &mut [f64]) {
+        let Some(e) = &self.offset else {
+            return;
+        };
+        let dim = e.at(0).len();
+        for (k, r) in reference.chunks_exact_mut(dim).enumerate() {
+            for (ri, ei) in r.iter_mut().zip(e.at(k).iter()) {
+                *ri -= ei;
             }
         }
     }
@@ -290,6 +326,14 @@ impl GeneralTerms {
         self.terminal_set.as_ref().map_or(0, |t| t.g.nrows())
     }
 
+    /// [`OutputCost::shift_reference`] of the output cost, if any: what every solver does to
+    /// its expanded reference so that the output offset needs nothing else. No allocation.
+    pub fn shift_reference(&self, reference: &mut [f64]) {
+        if let Some(o) = &self.output {
+            o.shift_reference(reference);
+        }
+    }
+
     /// Checks every shape, value and index against `nx`, `nu` and `horizon`, naming the field
     /// (`general.rows.g[stage 3]`) and the shape expected.
     pub fn validate(&self, nx: usize, nu: usize, horizon: usize) -> Result<(), ConfigError> {
@@ -339,6 +383,9 @@ fn validate_output(o: &OutputCost, nx: usize, nu: usize, n: usize) -> Result<(),
             ));
         }
     }
+    if let Some(e) = &o.offset {
+        validate_offset(e, o.reference, n)?;
+    }
     if let Some(t) = &o.terminal {
         let nyn = t.c.nrows();
         check_shape("general.output.terminal.c", &t.c, nyn, nx)?;
@@ -354,6 +401,34 @@ fn validate_output(o: &OutputCost, nx: usize, nu: usize, n: usize) -> Result<(),
         }
     }
     Ok(())
+}
+
+fn validate_offset(
+    e: &PerStage<DVector<f64>>,
+    reference: ReferenceSpace,
+    n: usize,
+) -> Result<(), ConfigError> {
+    let ReferenceSpace::Outputs { dim } = reference else {
+        return Err(ConfigError::new(
+            "general.output.offset",
+            "an offset needs an output-space reference (reference: Outputs): with a state reference the outputs track C r, which no shift of r can offset in general",
+        ));
+    };
+    e.validate("general.output.offset", n, |v, f| {
+        if v.len() != dim {
+            return Err(ConfigError::new(
+                f,
+                format!(
+                    "expected {dim} values (one per reference value), got {}",
+                    v.len()
+                ),
+            ));
+        }
+        match v.iter().position(|x| !x.is_finite()) {
+            Some(i) => Err(ConfigError::new(format!("{f}[{i}]"), "is not finite")),
+            None => Ok(()),
+        }
+    })
 }
 
 fn validate_rows(r: &GeneralRows, nx: usize, nu: usize, n: usize) -> Result<(), ConfigError> {

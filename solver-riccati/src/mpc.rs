@@ -540,6 +540,8 @@ impl MpcSolver for RiccatiMpc {
             self.reference_preview,
             &mut self.reference,
         );
+        // The output offset is the reference shifted by −e_k (mpc_traits::terms).
+        self.spec.general.shift_reference(&mut self.reference);
         self.linear_terms();
         self.engine.x0.copy_from_slice(input.x0);
         self.engine.u_prev.copy_from_slice(input.u_prev);

@@ -41,6 +41,7 @@ fn spec() -> MpcSpec {
         delta_upper: vec![0.3; 2],
         general: GeneralTerms {
             output: Some(OutputCost {
+                offset: None,
                 c: PerStage::same(c.clone()),
                 d: Some(PerStage::same(dmatrix![0.1, 0.0; 0.0, 0.1])),
                 w: PerStage::same(dmatrix![4.0, 1.0; 1.0, 2.0]),

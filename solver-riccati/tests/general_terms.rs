@@ -146,6 +146,7 @@ fn random_case(seed: u64, nx: usize, nu: usize, n: usize, o: Options) -> Case {
             }
         });
         OutputCost {
+            offset: None,
             c,
             d,
             w,

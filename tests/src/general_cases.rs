@@ -249,6 +249,7 @@ pub fn random_general_case(
             (0..n * dim).map(|_| g.range(-1.0, 1.0)).collect()
         };
         gen.output = Some(OutputCost {
+            offset: None,
             c: cm,
             d,
             w,
@@ -555,6 +556,7 @@ pub fn as_general_terms(c: &Case, seed: u64) -> Option<Case> {
         w: (&p_n + p_n.transpose()) * 0.5,
     };
     o.general.output = Some(OutputCost {
+        offset: None,
         c: PerStage::same(cm),
         d: Some(PerStage::same(dm)),
         w: PerStage::same(w),

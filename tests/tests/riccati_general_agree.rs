@@ -48,6 +48,7 @@ fn add_general(c: &mut Case, seed: u64, pick: u8) {
         let outputs = pick & 2 != 0;
         let dim = 1 + (g.uniform() * (ny as f64 - 0.01)) as usize;
         general.output = Some(OutputCost {
+            offset: None,
             c: per(&mut g, ny, nx),
             d: (pick & 4 != 0).then(|| per(&mut g, ny, nu)),
             w: PerStage::same(psd(&mut g, ny)),

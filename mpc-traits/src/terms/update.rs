@@ -11,7 +11,7 @@
 
 use super::{GeneralRows, GeneralTerms, OutputCost, PerStage, TerminalSet};
 use crate::error::{ModelError, SolverError};
-use nalgebra::DMatrix;
+use nalgebra::{DMatrix, DVector};
 
 /// What a [`StageTerms`] provider may read to compute a cycle's terms.
 #[derive(Debug, Clone, Copy)]
@@ -246,10 +246,37 @@ fn check_output(built: &OutputCost, new: &OutputCost) -> Result<(), SolverError>
             "differs from the build's (only values can change)",
         ));
     }
+    same_presence("general.output.offset", &built.offset, &new.offset)?;
+    if let (Some(b), Some(n)) = (&built.offset, &new.offset) {
+        check_offsets(b, n)?;
+    }
     same_presence("general.output.terminal", &built.terminal, &new.terminal)?;
     if let (Some(b), Some(n)) = (&built.terminal, &new.terminal) {
         check_matrix("general.output.terminal.c", None, &b.c, &n.c, false)?;
         check_matrix("general.output.terminal.w", None, &b.w, &n.w, true)?;
+    }
+    Ok(())
+}
+
+/// Same count and lengths, every entry finite.
+fn check_offsets(
+    built: &PerStage<DVector<f64>>,
+    new: &PerStage<DVector<f64>>,
+) -> Result<(), SolverError> {
+    let field = "general.output.offset";
+    check_count(field, built.values().len(), new.values().len())?;
+    for (k, (b, e)) in built.values().iter().zip(new.values()).enumerate() {
+        let stage = (!new.is_shared()).then_some(k);
+        if b.len() != e.len() {
+            return Err(refuse(
+                field,
+                stage,
+                format!("expected {} values, got {}", b.len(), e.len()),
+            ));
+        }
+        if let Some(i) = e.iter().position(|v| !v.is_finite()) {
+            return Err(refuse(field, stage, format!("entry {i} is not finite")));
+        }
     }
     Ok(())
 }
@@ -348,6 +375,11 @@ impl GeneralTerms {
                 copy_matrices(dd, sd);
             }
             copy_matrices(&mut d.w, &s.w);
+            if let (Some(de), Some(se)) = (&mut d.offset, &s.offset) {
+                for (a, b) in de.values_mut().iter_mut().zip(se.values()) {
+                    a.copy_from(b);
+                }
+            }
             if let (Some(dt), Some(st)) = (&mut d.terminal, &s.terminal) {
                 dt.c.copy_from(&st.c);
                 dt.w.copy_from(&st.w);
@@ -383,6 +415,7 @@ impl GeneralTerms {
             o.c = each(&o.c, horizon);
             o.d = o.d.as_ref().map(|d| each(d, horizon));
             o.w = each(&o.w, horizon);
+            o.offset = o.offset.as_ref().map(|e| each(e, horizon));
         }
         if let Some(r) = &mut out.rows {
             r.g = each(&r.g, horizon);
