@@ -77,6 +77,14 @@ pub enum TaskError {
         /// Its value.
         value: f64,
     },
+    /// General terms that cannot hold a provider's task terms (setup time).
+    #[error("`{field}` must be {expected}")]
+    Structure {
+        /// The general-terms field.
+        field: String,
+        /// What it must be.
+        expected: String,
+    },
     /// The kinematics refused the call.
     #[error("kinematics: {0}")]
     Kinematics(#[from] DynamicsError),

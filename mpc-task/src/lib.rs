@@ -49,6 +49,9 @@
 //!
 //! * `model-urdf` — the forward kinematics, frame Jacobians and velocity derivatives (checked
 //!   there against Pinocchio);
+//! * `mpc-traits` — the controller's vocabulary for terms that change every cycle
+//!   (`StageTerms`, `GeneralTerms`), which [`TaskStageTerms`] implements;
+//! * `triple_buffer` — the wait-free hand-over of the path to track ([`TaskPathWriter`]);
 //! * `nalgebra` — 3-vectors, rotations, and the `C`/`G` matrices handed to the caller;
 //! * `thiserror` — the typed errors ([`TaskError`]), each naming its field.
 #![warn(missing_docs)]
@@ -58,12 +61,14 @@ pub mod output;
 pub mod reference;
 pub mod rows;
 pub mod so3;
+pub mod stage_terms;
 pub mod workspace;
 
 pub use error::{Size, TaskError};
 pub use output::{FrameTask, TaskTerm};
 pub use reference::{PoseReference, TwistReference};
 pub use rows::{CartesianRows, HalfSpace};
+pub use stage_terms::{TaskPath, TaskPathWriter, TaskPlacement, TaskStageTerms};
 pub use workspace::{StateLayout, TaskWorkspace};
 
 // The README's example runs as a doctest too, so the crates.io page cannot drift from the API.

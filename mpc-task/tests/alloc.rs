@@ -53,6 +53,67 @@ fn count(model: &RigidBodyModel, frame: &str) -> allocation_counter::AllocationI
     })
 }
 
+/// The stage-terms provider's cycle (path read, every stage's outputs, offset and rows).
+fn count_provider(model: &RigidBodyModel, frame: &str) -> allocation_counter::AllocationInfo {
+    use mpc_traits::terms::{StagePoint, StageTerms};
+    let n = 20;
+    let task = FrameTask::new(
+        model,
+        frame,
+        &[
+            (TaskTerm::Position, [1.0; 3]),
+            (TaskTerm::Orientation, [1.0; 3]),
+        ],
+    )
+    .unwrap();
+    let nx = 2 * model.dof();
+    let mut terms = stage_terms::task_general_terms(&task, nx, 1, n);
+    let pose = PoseReference::new([0.3, 0.1, 0.5], [1.0, 0.0, 0.0, 0.0]).unwrap();
+    let at = TaskPlacement {
+        output_start: 0,
+        row_start: 0,
+    };
+    let (p, mut writer) = TaskStageTerms::new(
+        model.clone(),
+        StateLayout::Interleaved,
+        task,
+        at,
+        n,
+        pose,
+        &terms,
+    )
+    .unwrap();
+    let rows = CartesianRows::new(
+        model,
+        frame,
+        &[HalfSpace::above([0.0, 0.0, 0.1], [0.0, 0.0, 1.0])],
+    )
+    .unwrap();
+    let mut p = p.with_rows(rows, &terms).unwrap();
+    let plan: Vec<f64> = (0..n * nx).map(|i| 0.01 * (i % 7) as f64).collect();
+    let x0 = vec![0.1; nx];
+    let u = vec![0.0; model.dof()];
+    measure(|| {
+        for cycle in 0..20 {
+            for k in 0..n {
+                writer
+                    .set_pose(k, [0.3, 0.1 * k as f64, 0.5], [1.0, 0.0, 0.0, 0.0])
+                    .unwrap();
+            }
+            writer.publish();
+            let states = if cycle % 2 == 0 { &plan[..] } else { &[][..] };
+            let at = StagePoint {
+                x0: &x0,
+                u_prev: &u,
+                plan_states: states,
+                plan_inputs: &[],
+                age: cycle % 3,
+            };
+            p.update(&at, &mut terms).unwrap();
+        }
+    })
+}
+
 fn main() {
     let rrbot = include_str!("../../rrbot/description/rrbot.urdf");
     let mut models = vec![(
@@ -69,8 +130,15 @@ fn main() {
         }
     }
     let mut failed = 0;
+    let mut runs = Vec::new();
     for (name, model, frame) in &models {
-        let stats = count(model, frame);
+        runs.push((name.to_string(), count(model, frame)));
+        runs.push((
+            format!("{name}::stage_terms_provider"),
+            count_provider(model, frame),
+        ));
+    }
+    for (name, stats) in &runs {
         let ok = stats.count_total == 0 && stats.count_current == 0;
         println!(
             "test task_calls_allocate_nothing_after_setup::{name} ... {}",
@@ -84,7 +152,7 @@ fn main() {
     println!(
         "\ntest result: {}. {} passed; {failed} failed; 0 ignored; 0 measured; 0 filtered out\n",
         if failed == 0 { "ok" } else { "FAILED" },
-        models.len() - failed
+        runs.len() - failed
     );
     if failed > 0 {
         std::process::exit(1);

@@ -1,0 +1,446 @@
+//! A [`StageTerms`] provider for the controller: a frame's task outputs (and, optionally, its
+//! Cartesian rows) linearised at each stage's planned state, every cycle.
+//!
+//! For stage `k` (`u_k` and the state `x_{k+1}` it leads to) the provider takes the planned
+//! state `x̄_k` — point `k + age` of the last usable plan (the plan shifted by the steps it
+//! has aged, the last point repeated past its end), or the measured state when there is no
+//! plan — and writes, into the general terms the solver was built with:
+//!
+//! * rows `out..out+ny` of `C_k`: `∂h/∂x (x̄_k)` ([`FrameTask::linearize`]);
+//! * the same entries of the output offset `e_k`: `h(x̄_k) − C_k x̄_k − ŷ_k`, so that the
+//!   output `C_k x + e_k` is the linearised *tracking error* `h(x) − ŷ_k` and its entries of
+//!   the controller's reference are 0 — the stage's pose reference `ŷ_k` is folded into the
+//!   offset, since the orientation error is measured against it anyway;
+//! * with rows, rows `row..row+nc` of `G_k` and their upper bounds `h_k`
+//!   ([`CartesianRows::linearize`]), leaving every other row to other providers.
+//!
+//! The pose to track at each stage comes from a [`TaskPathWriter`] (a wait-free triple
+//! buffer): the caller writes `N` poses for the grid's times and publishes; each cycle reads
+//! the newest. Nothing allocates per cycle.
+
+use crate::error::TaskError;
+use crate::output::FrameTask;
+use crate::reference::{PoseReference, TwistReference};
+use crate::rows::CartesianRows;
+use crate::workspace::{StateLayout, TaskWorkspace};
+use model_urdf::RigidBodyModel;
+use mpc_traits::terms::{GeneralTerms, ReferenceSpace, StagePoint, StageTerms};
+use mpc_traits::ModelError;
+use nalgebra::DMatrix;
+use triple_buffer::{Input, Output};
+
+/// The pose (and twist) to track at each of the `N` stages.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TaskPath {
+    /// Stage `k`'s pose (for `x_{k+1}`), `N` of them.
+    pub poses: Vec<PoseReference>,
+    /// Stage `k`'s twist (read by velocity terms only), `N` of them.
+    pub twists: Vec<TwistReference>,
+}
+
+/// Writes the path the provider tracks, from any thread (the provider reads the newest one
+/// at its next cycle, wait-free).
+pub struct TaskPathWriter {
+    input: Input<TaskPath>,
+}
+
+impl std::fmt::Debug for TaskPathWriter {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("TaskPathWriter").finish_non_exhaustive()
+    }
+}
+
+impl TaskPathWriter {
+    /// The path being written (the last one published, or the initial one): change its poses
+    /// in place, then [`publish`](Self::publish). No allocation.
+    pub fn path_mut(&mut self) -> &mut TaskPath {
+        self.input.input_buffer_mut()
+    }
+
+    /// Hands the path written to the provider. No allocation, no lock.
+    pub fn publish(&mut self) {
+        self.input.publish();
+    }
+
+    /// Sets stage `k`'s pose from a position (m) and a quaternion `[w, x, y, z]`; refuses a
+    /// non-finite value or a non-unit quaternion naming `path[k].position` or
+    /// `path[k].orientation` (the error allocates; success does not), and `k ≥ N`.
+    pub fn set_pose(
+        &mut self,
+        k: usize,
+        position: [f64; 3],
+        wxyz: [f64; 4],
+    ) -> Result<(), TaskError> {
+        let poses = &mut self.input.input_buffer_mut().poses;
+        let n = poses.len();
+        if k >= n {
+            return Err(TaskError::Dimension {
+                argument: "k (a stage of the path)",
+                expected: crate::error::Size::Len(n),
+                got: crate::error::Size::Len(k + 1),
+            });
+        }
+        let check = PoseReference::new(position, wxyz);
+        poses[k] = check.map_err(|e| rename(e, k))?;
+        Ok(())
+    }
+}
+
+/// The field of a pose error, with its stage (`path[3].orientation`).
+fn rename(e: TaskError, k: usize) -> TaskError {
+    match e {
+        TaskError::NonUnitQuaternion { field, norm } => TaskError::NonUnitQuaternion {
+            field: format!("path[{k}].{field}"),
+            norm,
+        },
+        TaskError::InvalidValue {
+            field,
+            index,
+            value,
+            expected,
+        } => TaskError::InvalidValue {
+            field: format!("path[{k}].{field}"),
+            index,
+            value,
+            expected,
+        },
+        other => other,
+    }
+}
+
+/// Where the provider's terms go in the general terms.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct TaskPlacement {
+    /// The first of the task's `ny` output rows (of `C`, `W` and the offset; they must be
+    /// among the outputs that track the reference).
+    pub output_start: usize,
+    /// The first of the rows' `nc` general rows (with [`TaskStageTerms::with_rows`]).
+    pub row_start: usize,
+}
+
+/// The provider of the [module docs](self).
+pub struct TaskStageTerms {
+    model: RigidBodyModel,
+    ws: TaskWorkspace,
+    task: FrameTask,
+    rows: Option<CartesianRows>,
+    at: TaskPlacement,
+    horizon: usize,
+    path: Output<TaskPath>,
+    y: Vec<f64>,
+    y_ref: Vec<f64>,
+    c: DMatrix<f64>,
+    g: DMatrix<f64>,
+    h: Vec<f64>,
+}
+
+impl std::fmt::Debug for TaskStageTerms {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("TaskStageTerms")
+            .field("frame", &self.task.frame_name())
+            .field("placement", &self.at)
+            .field("horizon", &self.horizon)
+            .finish()
+    }
+}
+
+/// A structure error of [`TaskStageTerms::new`]: the general-terms field and what it must be.
+fn structure(field: &str, expected: String) -> TaskError {
+    TaskError::Structure {
+        field: field.to_owned(),
+        expected,
+    }
+}
+
+impl TaskStageTerms {
+    /// A provider of `task`'s outputs for a controller of `horizon` stages whose state is
+    /// `model`'s in `layout` (the controller's URDF state is [`StateLayout::Interleaved`]),
+    /// holding `initial` as the pose of every stage until a path is written. `general` is the
+    /// configured general terms it will update: it needs an output cost with an
+    /// output-space reference whose offset is present and whose reference values cover
+    /// outputs `at.output_start .. + task.ny()`; refused naming the field otherwise.
+    /// Allocates (setup time). Returns the writer of the path it tracks.
+    pub fn new(
+        model: RigidBodyModel,
+        layout: StateLayout,
+        task: FrameTask,
+        at: TaskPlacement,
+        horizon: usize,
+        initial: PoseReference,
+        general: &GeneralTerms,
+    ) -> Result<(Self, TaskPathWriter), TaskError> {
+        let ws = TaskWorkspace::new(&model, layout);
+        let nx = ws.nx();
+        check_output_structure(general, &task, at.output_start, nx)?;
+        let path = TaskPath {
+            poses: vec![initial; horizon],
+            twists: vec![TwistReference::default(); horizon],
+        };
+        let (input, output) = triple_buffer::triple_buffer(&path);
+        let ny = task.ny();
+        Ok((
+            Self {
+                model,
+                ws,
+                task,
+                rows: None,
+                at,
+                horizon,
+                path: output,
+                y: vec![0.0; ny],
+                y_ref: vec![0.0; ny],
+                c: DMatrix::zeros(ny, nx),
+                g: DMatrix::zeros(0, nx),
+                h: Vec::new(),
+            },
+            TaskPathWriter { input },
+        ))
+    }
+
+    /// Adds Cartesian rows, written into general rows `at.row_start .. + rows.nc()` of every
+    /// stage (upper bounds; their lower bounds must be `−∞` at build). Refused naming
+    /// `general.rows` when the configured rows do not hold them. Allocates (setup time).
+    pub fn with_rows(
+        mut self,
+        rows: CartesianRows,
+        general: &GeneralTerms,
+    ) -> Result<Self, TaskError> {
+        let nc = rows.nc();
+        let Some(r) = &general.rows else {
+            return Err(structure(
+                "general.rows",
+                format!("general rows (at least {} of them)", self.at.row_start + nc),
+            ));
+        };
+        if r.nc() < self.at.row_start + nc {
+            return Err(structure(
+                "general.rows",
+                format!(
+                    "at least {} rows per stage (the Cartesian rows at {}..{}), got {}",
+                    self.at.row_start + nc,
+                    self.at.row_start,
+                    self.at.row_start + nc,
+                    r.nc()
+                ),
+            ));
+        }
+        for k in 0..r.lower.values().len() {
+            let lower = &r.lower.values()[k][self.at.row_start..self.at.row_start + nc];
+            let upper = &r.upper.values()[k][self.at.row_start..self.at.row_start + nc];
+            if lower.iter().any(|l| *l != f64::NEG_INFINITY) || upper.iter().any(|u| !u.is_finite())
+            {
+                return Err(structure(
+                    "general.rows.lower/upper",
+                    format!(
+                        "rows {}..{}: lower −∞ and a finite upper bound (a half-space row a·p ≤ b)",
+                        self.at.row_start,
+                        self.at.row_start + nc
+                    ),
+                ));
+            }
+        }
+        let nx = self.ws.nx();
+        self.g = DMatrix::zeros(nc, nx);
+        self.h = vec![0.0; nc];
+        self.rows = Some(rows);
+        Ok(self)
+    }
+
+    /// The task it provides.
+    pub fn task(&self) -> &FrameTask {
+        &self.task
+    }
+
+    /// The planned state for stage `k` (see the [module docs](self)).
+    fn planned<'a>(&self, at: &StagePoint<'a>, k: usize) -> &'a [f64] {
+        let nx = self.ws.nx();
+        let points = at.plan_states.len() / nx;
+        if points == 0 {
+            return at.x0;
+        }
+        let i = (k + at.age).min(points - 1);
+        &at.plan_states[i * nx..(i + 1) * nx]
+    }
+
+    /// Stage `k`'s values into `terms`. No allocation.
+    fn write_stage(
+        &mut self,
+        x: &[f64],
+        k: usize,
+        terms: &mut GeneralTerms,
+    ) -> Result<(), ModelError> {
+        let velocity = self.task.terms().iter().any(|t| {
+            matches!(
+                t,
+                crate::TaskTerm::LinearVelocity | crate::TaskTerm::AngularVelocity
+            )
+        });
+        let set = if velocity {
+            self.ws.set_state(&self.model, x)
+        } else {
+            self.ws.set_positions(&self.model, x)
+        };
+        set.map_err(|_| {
+            failed("a planned state is not a state of the arm (length or a non-finite entry)")
+        })?;
+        let path = self.path.output_buffer();
+        let (pose, twist) = (&path.poses[k], &path.twists[k]);
+        self.task
+            .linearize(&self.model, &mut self.ws, pose, &mut self.y, &mut self.c)
+            .map_err(|_| failed("the task's kinematics failed at a planned state"))?;
+        self.task
+            .reference(pose, twist, &mut self.y_ref)
+            .map_err(|_| failed("the task's reference"))?;
+        let o = terms
+            .output
+            .as_mut()
+            .ok_or_else(|| failed("the general terms lost their output cost"))?;
+        let (c, e) = (
+            &mut o.c.values_mut()[k],
+            &mut o
+                .offset
+                .as_mut()
+                .ok_or_else(|| failed("the output cost lost its offset"))?
+                .values_mut()[k],
+        );
+        let s = self.at.output_start;
+        for i in 0..self.task.ny() {
+            let mut cx = 0.0;
+            for j in 0..self.c.ncols() {
+                let v = self.c[(i, j)];
+                c[(s + i, j)] = v;
+                cx += v * x[j];
+            }
+            e[s + i] = self.y[i] - cx - self.y_ref[i];
+        }
+        if let Some(rows) = &self.rows {
+            rows.linearize(&self.model, &mut self.ws, &mut self.g, &mut self.h)
+                .map_err(|_| failed("the Cartesian rows' kinematics failed at a planned state"))?;
+            let r = terms
+                .rows
+                .as_mut()
+                .ok_or_else(|| failed("the general terms lost their rows"))?;
+            let (g, upper) = (&mut r.g.values_mut()[k], &mut r.upper.values_mut()[k]);
+            let s = self.at.row_start;
+            for i in 0..rows.nc() {
+                for j in 0..self.g.ncols() {
+                    g[(s + i, j)] = self.g[(i, j)];
+                }
+                upper[s + i] = self.h[i];
+            }
+        }
+        Ok(())
+    }
+}
+
+fn failed(what: &'static str) -> ModelError {
+    ModelError::Linearization { what }
+}
+
+/// The output cost must hold the task's rows among those that track the reference, with an
+/// offset.
+fn check_output_structure(
+    general: &GeneralTerms,
+    task: &FrameTask,
+    start: usize,
+    nx: usize,
+) -> Result<(), TaskError> {
+    let Some(o) = &general.output else {
+        return Err(structure(
+            "general.output",
+            "an output cost (C, W) holding the task's outputs".into(),
+        ));
+    };
+    let end = start + task.ny();
+    let ReferenceSpace::Outputs { dim } = o.reference else {
+        return Err(structure(
+            "general.output.reference",
+            "an output-space reference (the task's entries of it are 0)".into(),
+        ));
+    };
+    if end > dim {
+        return Err(structure(
+            "general.output.c",
+            format!("the task's outputs {start}..{end} among the {dim} that track the reference"),
+        ));
+    }
+    if o.c.at(0).ncols() != nx {
+        return Err(structure(
+            "general.output.c",
+            format!("{nx} columns (the arm's state), got {}", o.c.at(0).ncols()),
+        ));
+    }
+    if o.offset.is_none() {
+        return Err(structure(
+            "general.output.offset",
+            format!(
+                "an offset of {dim} values (output_offset), which the provider rewrites per stage"
+            ),
+        ));
+    }
+    Ok(())
+}
+
+impl StageTerms for TaskStageTerms {
+    /// Reads the newest path, then writes every stage's `C_k` rows, offset entries and (with
+    /// rows) `G_k` rows and upper bounds at its planned state. Refuses (a fallback cycle)
+    /// general terms that are not given once per stage, and a planned state the kinematics
+    /// refuse. No allocation.
+    fn update(&mut self, at: &StagePoint<'_>, terms: &mut GeneralTerms) -> Result<(), ModelError> {
+        self.path.update();
+        let per_stage = terms.output.as_ref().is_some_and(|o| {
+            o.c.values().len() == self.horizon
+                && o.offset
+                    .as_ref()
+                    .is_some_and(|e| e.values().len() == self.horizon)
+        });
+        if !per_stage {
+            return Err(failed("the task's output terms must be given once per stage (GeneralTerms::per_stage; the controller does this at configure)"));
+        }
+        if self.rows.is_some()
+            && terms.rows.as_ref().is_none_or(|r| {
+                r.g.values().len() != self.horizon || r.upper.values().len() != self.horizon
+            })
+        {
+            return Err(failed("the task's rows must be given once per stage"));
+        }
+        for k in 0..self.horizon {
+            let x = self.planned(at, k);
+            self.write_stage(x, k, terms)?;
+        }
+        Ok(())
+    }
+}
+
+/// General terms that hold `task`'s outputs (rows `0..ny` of an output cost tracking an
+/// output-space reference of `ny` values, `W = diag(task weights)`, `C = 0` and offset 0
+/// until the provider's first cycle) and, with `nc > 0`, `nc` general rows on the state
+/// (`G = 0`, `−∞ ≤ · ≤ 0` until then), every value once per stage for `horizon` stages: the
+/// structure a solver is built with for a [`TaskStageTerms`] at
+/// `TaskPlacement { output_start: 0, row_start: 0 }`. Allocates (setup time).
+pub fn task_general_terms(task: &FrameTask, nx: usize, nc: usize, horizon: usize) -> GeneralTerms {
+    use mpc_traits::terms::{GeneralRows, OutputCost, PerStage};
+    let ny = task.ny();
+    let w = DMatrix::from_diagonal(&nalgebra::DVector::from_column_slice(task.weights()));
+    let output = OutputCost {
+        c: PerStage::same(DMatrix::zeros(ny, nx)),
+        d: None,
+        w: PerStage::same(w),
+        reference: ReferenceSpace::Outputs { dim: ny },
+        terminal: None,
+        offset: Some(PerStage::same(nalgebra::DVector::zeros(ny))),
+    };
+    let rows = (nc > 0).then(|| GeneralRows {
+        g: PerStage::same(DMatrix::zeros(nc, nx)),
+        h: None,
+        lower: PerStage::same(vec![f64::NEG_INFINITY; nc]),
+        upper: PerStage::same(vec![0.0; nc]),
+        soft: vec![],
+    });
+    GeneralTerms {
+        output: Some(output),
+        rows,
+        ..Default::default()
+    }
+    .per_stage(horizon)
+}
