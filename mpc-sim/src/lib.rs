@@ -86,6 +86,7 @@
 pub mod arm;
 #[cfg(feature = "cli")]
 pub mod bench;
+pub mod cartesian;
 #[cfg(feature = "cli")]
 pub mod cli;
 pub mod effective;
