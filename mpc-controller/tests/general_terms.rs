@@ -34,6 +34,24 @@ fn config_error(extra: &str) -> mpc_traits::ConfigError {
 }
 
 #[test]
+fn a_bad_output_offset_is_refused_by_its_parameter() {
+    let e = config_error("C_data: [1, 0]\nW_diag: [1]\noutput_offset: [0.1, 0.2]\n");
+    assert_eq!(e.field, "output_offset", "{e:?}");
+    assert!(e.message.contains("ny = 1"), "{e:?}");
+    let e = config_error(
+        "C_data: [1, 0]\nW_diag: [1]\noutput_offset: [0.1]\noutput_reference: states\n",
+    );
+    assert_eq!(e.field, "output_offset", "{e:?}");
+    let e = config_error("output_offset: [0.1]\n");
+    assert_eq!(e.field, "output_offset", "{e:?}");
+    let base = "Q_diag: [1, 1]\nR_diag: [1]\ninput_lower: [-1]\ninput_upper: [1]\n";
+    let ok = format!("{base}C_data: [1, 0]\nW_diag: [1]\noutput_offset: [0.1]\n");
+    let c = MpcConfig::from_yaml_str(&ok, None).unwrap();
+    let o = c.spec.general.output.as_ref().unwrap();
+    assert_eq!(o.offset.as_ref().unwrap().at(3).as_slice(), &[0.1]);
+}
+
+#[test]
 fn bad_general_parameters_are_refused_with_their_names() {
     assert_eq!(
         config_error("C_data: [1, 0, 0]\nW_diag: [1]\n").field,
