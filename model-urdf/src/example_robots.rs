@@ -8,9 +8,22 @@
 //! found by asking `python3`, or taken from the environment variable
 //! `EXAMPLE_ROBOT_DATA_ROBOTS` when set.
 //!
-//! [`require`] applies the workspace's policy for a missing reference: with `CI=true` it
-//! panics (a test that cannot run fails), elsewhere it prints `SKIPPED` with the install
-//! command and returns `None`.
+//! [`require`] applies a policy for a missing reference: with `CI=true` it panics (a test that
+//! cannot run fails), elsewhere it prints `SKIPPED` with the install command and returns `None`.
+//! With this crate's feature `testing`, [`installed`] and [`load`] apply the workspace's one
+//! policy, `mpc_traits::conformance::reference_tool` (which also fails under `CI=1` and writes
+//! SKIPPED past the test harness's output capture), and [`load`] builds the model:
+//!
+//! ```no_run
+//! # #[cfg(feature = "testing")] {
+//! use model_urdf::{example_robots as erd, ChainOptions};
+//! // In a #[test]:
+//! let Some(ur5) = erd::load(erd::UR5, &ChainOptions::default()) else {
+//!     return; // SKIPPED (outside CI)
+//! };
+//! assert_eq!(ur5.dof(), 6);
+//! # }
+//! ```
 
 use std::path::PathBuf;
 use std::process::Command;
@@ -74,4 +87,31 @@ pub fn require(relative: &str) -> Option<PathBuf> {
         eprintln!("SKIPPED: {message}");
     }
     found
+}
+
+/// [`find`] under the workspace's one policy for a missing reference
+/// (`mpc_traits::conformance::reference_tool::require`): the path when installed; `None` after
+/// printing `SKIPPED` and [`INSTALL`] outside CI; a panic (a failed test) under `CI`. Runs
+/// `python3` once, as [`find`] does.
+#[cfg(feature = "testing")]
+pub fn installed(relative: &str) -> Option<PathBuf> {
+    use mpc_traits::conformance::reference_tool;
+    let found = find(relative);
+    let why = format!("example-robot-data's `{relative}` was not found, so this check did not run");
+    if reference_tool::require(found.is_some(), &why, INSTALL) {
+        found
+    } else {
+        None
+    }
+}
+
+/// The model of an installed description (e.g. [`UR5`]) read with `options`, under the policy
+/// of [`installed`] (`None` = skipped). Panics, naming the file, when the description is
+/// installed but does not load: a test of a real arm must not pass without it.
+#[cfg(feature = "testing")]
+pub fn load(relative: &str, options: &crate::ChainOptions) -> Option<crate::RigidBodyModel> {
+    let path = installed(relative)?;
+    let chain = crate::Chain::from_urdf_file_with(&path, options)
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    Some(crate::RigidBodyModel::new(chain))
 }

@@ -8,8 +8,9 @@
 mod common;
 use allocation_counter::{measure, AllocationInfo};
 use common::*;
-use model_urdf::example_robots::{self as erd, require};
-use model_urdf::{rk4_step, FrameId, ReferenceFrame, RigidBodyModel, Rk4Workspace};
+use model_urdf::example_robots as erd;
+use model_urdf::{rk4_step, ChainOptions, FrameId, ReferenceFrame, RigidBodyModel, Rk4Workspace};
+use mpc_traits::conformance::allocation_report::AllocationReport;
 use mpc_traits::model::{Linearizer, LtvModel};
 use nalgebra::DMatrix;
 
@@ -125,21 +126,16 @@ fn count_kinematics_allocations(model: &RigidBodyModel) -> AllocationInfo {
 }
 
 fn main() {
-    let mut failed = 0;
     let mut models = vec![
         ("rrbot".to_string(), rrbot()),
         ("general_chain".to_string(), general_chain(0.3)),
     ];
     // Real arms (stiff ones too), under the workspace's policy for a missing reference.
     for urdf in [erd::UR5, erd::XARM7, erd::PANDA] {
-        if let Some(path) = require(urdf) {
-            models.push((
-                urdf.to_string(),
-                RigidBodyModel::from_urdf_file(path).unwrap(),
-            ));
+        if let Some(model) = erd::load(urdf, &ChainOptions::default()) {
+            models.push((urdf.to_string(), model));
         }
     }
-    let total = 2 * models.len();
     type Count = fn(&RigidBodyModel) -> AllocationInfo;
     let checks: [(&str, Count); 2] = [
         ("dynamics_allocate_nothing_after_build", count_allocations),
@@ -148,26 +144,13 @@ fn main() {
             count_kinematics_allocations,
         ),
     ];
+    let mut report = AllocationReport::new();
     for (name, model) in &models {
         for (check, count) in checks {
             let stats = count(model);
-            let ok = stats.count_total == 0 && stats.count_current == 0;
-            println!(
-                "test {check}::{name} ... {}",
-                if ok { "ok" } else { "FAILED" }
-            );
-            if !ok {
-                println!("  {stats:?}");
-                failed += 1;
-            }
+            let name = format!("{check}::{name}");
+            report.check(&name, stats.count_total, stats.count_current, &stats);
         }
     }
-    println!(
-        "\ntest result: {}. {} passed; {failed} failed; 0 ignored; 0 measured; 0 filtered out\n",
-        if failed == 0 { "ok" } else { "FAILED" },
-        total - failed
-    );
-    if failed > 0 {
-        std::process::exit(1);
-    }
+    report.finish();
 }

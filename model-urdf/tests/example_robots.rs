@@ -5,7 +5,7 @@
 //! FD ∘ ID = identity, analytic Jacobians against central differences. Panda's mimic finger
 //! is checked against the same hand with the fingers locked; Talos against its tree.
 
-use model_urdf::example_robots::{self as erd, require};
+use model_urdf::example_robots::{self as erd, installed, load};
 use model_urdf::{Chain, ChainOptions, DerivativeMethod, RigidBodyModel, UrdfError};
 use nalgebra::DMatrix;
 
@@ -116,13 +116,6 @@ fn check_consistent(model: &RigidBodyModel) {
             "analytic vs central differences: A {da:e}, B {db:e}"
         );
     }
-}
-
-fn load(relative: &str, options: &ChainOptions) -> Option<RigidBodyModel> {
-    let path = require(relative)?;
-    let chain = Chain::from_urdf_file_with(&path, options)
-        .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    Some(RigidBodyModel::new(chain))
 }
 
 #[test]
@@ -253,7 +246,7 @@ fn talos_left_arm_through_tip_link() {
     assert_eq!(names[8], "arm_left_7_joint");
     check_consistent(&model);
     // Without a tip link the humanoid is a tree: a typed error that says what to do.
-    let path = require(erd::TALOS_REDUCED).unwrap();
+    let path = installed(erd::TALOS_REDUCED).unwrap();
     let e = Chain::from_urdf_file(&path).unwrap_err();
     assert!(matches!(e, UrdfError::Branch { .. }), "{e}");
     assert!(e.to_string().contains("tip_link"), "{e}");
@@ -276,7 +269,7 @@ fn talos_gripper_mimics_nest_and_reverse() {
 
 #[test]
 fn unknown_tip_link_is_named() {
-    let Some(path) = require(erd::UR5) else {
+    let Some(path) = installed(erd::UR5) else {
         return;
     };
     let e = Chain::from_urdf_file_with(&path, &ChainOptions::default().with_tip_link("hand"))

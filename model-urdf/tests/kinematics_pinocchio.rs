@@ -22,8 +22,6 @@ use model_urdf::example_robots::{self as erd};
 use model_urdf::{ChainOptions, ReferenceFrame, RigidBodyModel, TreeJoint};
 use mpc_traits::conformance::reference_tool;
 use nalgebra::DMatrix;
-use std::io::Write;
-use std::process::{Command, Stdio};
 
 const PIP: &str = "python3 -m pip install pin example-robot-data";
 
@@ -142,29 +140,6 @@ fn script_input(path: &str, model: &RigidBodyModel, cases: &[(Vec<f64>, Vec<f64>
     s
 }
 
-fn run_pinocchio(input: &str) -> String {
-    let mut child = Command::new("python3")
-        .args(["-c", SCRIPT])
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("python3 runs");
-    child
-        .stdin
-        .take()
-        .unwrap()
-        .write_all(input.as_bytes())
-        .unwrap();
-    let out = child.wait_with_output().unwrap();
-    assert!(
-        out.status.success(),
-        "the Pinocchio script failed:\n{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout).unwrap()
-}
-
 /// Our numbers for one frame, in the script's order.
 fn ours(model: &RigidBodyModel, ws: &model_urdf::KinematicsWorkspace, name: &str) -> Vec<f64> {
     let n = model.dof();
@@ -194,17 +169,13 @@ fn ours(model: &RigidBodyModel, ws: &model_urdf::KinematicsWorkspace, name: &str
 
 /// Compares every frame at every case; returns the largest difference found.
 fn compare(relative: &str, options: &ChainOptions) -> Option<f64> {
-    let found = erd::find(relative);
-    let why = format!("example-robot-data's `{relative}` was not found, so this arm did not run");
-    if !reference_tool::require(found.is_some(), &why, erd::INSTALL) {
-        return None;
-    }
-    let path = found.unwrap();
-    let model = RigidBodyModel::new(
-        model_urdf::Chain::from_urdf_file_with(&path, options).expect("the arm loads"),
-    );
+    let model = erd::load(relative, options)?;
+    let path = erd::find(relative).expect("installed, as it loaded");
     let cases = cases(&model, 4);
-    let text = run_pinocchio(&script_input(path.to_str().unwrap(), &model, &cases));
+    let text = reference_tool::python_output(
+        SCRIPT,
+        &script_input(path.to_str().unwrap(), &model, &cases),
+    );
     let mut lines = text.lines();
     let mut ws = model.kinematics_workspace();
     let mut worst: f64 = 0.0;

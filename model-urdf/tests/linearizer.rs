@@ -5,8 +5,10 @@
 
 mod common;
 use common::*;
-use model_urdf::example_robots::{self as erd, require};
-use model_urdf::{zoh_discretize, DerivativeMethod, ExpmScaling, RigidBodyModel, ZohDiscretizer};
+use model_urdf::example_robots as erd;
+use model_urdf::{
+    zoh_discretize, ChainOptions, DerivativeMethod, ExpmScaling, RigidBodyModel, ZohDiscretizer,
+};
 use mpc_traits::model::{Linearizer, LtvModel, ModelBase};
 use mpc_traits::ModelError;
 use nalgebra::{DMatrix, DVector};
@@ -93,7 +95,7 @@ fn compare_with_expm(name: &str, model: &RigidBodyModel) -> (f64, u32) {
 }
 
 fn real_arm(relative: &str) -> Option<RigidBodyModel> {
-    require(relative).map(|p| RigidBodyModel::from_urdf_file(p).unwrap())
+    erd::load(relative, &ChainOptions::default())
 }
 
 #[test]

@@ -3,10 +3,10 @@
 //! and on UR5 and Panda from example-robot-data when installed.
 
 use allocation_counter::measure;
-use model_urdf::example_robots::{self as erd};
-use model_urdf::RigidBodyModel;
+use model_urdf::example_robots as erd;
+use model_urdf::{ChainOptions, RigidBodyModel};
 use mpc_task::*;
-use mpc_traits::conformance::reference_tool;
+use mpc_traits::conformance::allocation_report::AllocationReport;
 use nalgebra::DMatrix;
 
 fn count(model: &RigidBodyModel, frame: &str) -> allocation_counter::AllocationInfo {
@@ -61,32 +61,15 @@ fn main() {
         "tool_link",
     )];
     for (urdf, frame) in [(erd::UR5, "tool0"), (erd::PANDA, "panda_hand")] {
-        let found = erd::find(urdf);
-        let why = format!("example-robot-data's `{urdf}` was not found, so it did not run");
-        if reference_tool::require(found.is_some(), &why, erd::INSTALL) {
-            let model = RigidBodyModel::from_urdf_file(found.unwrap()).unwrap();
+        if let Some(model) = erd::load(urdf, &ChainOptions::default()) {
             models.push((urdf.to_string(), model, frame));
         }
     }
-    let mut failed = 0;
+    let mut report = AllocationReport::new();
     for (name, model, frame) in &models {
         let stats = count(model, frame);
-        let ok = stats.count_total == 0 && stats.count_current == 0;
-        println!(
-            "test task_calls_allocate_nothing_after_setup::{name} ... {}",
-            if ok { "ok" } else { "FAILED" }
-        );
-        if !ok {
-            println!("  {stats:?}");
-            failed += 1;
-        }
+        let name = format!("task_calls_allocate_nothing_after_setup::{name}");
+        report.check(&name, stats.count_total, stats.count_current, &stats);
     }
-    println!(
-        "\ntest result: {}. {} passed; {failed} failed; 0 ignored; 0 measured; 0 filtered out\n",
-        if failed == 0 { "ok" } else { "FAILED" },
-        models.len() - failed
-    );
-    if failed > 0 {
-        std::process::exit(1);
-    }
+    report.finish();
 }

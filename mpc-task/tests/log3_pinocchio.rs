@@ -5,8 +5,6 @@
 use mpc_task::so3::{exp3, log3};
 use mpc_traits::conformance::reference_tool;
 use nalgebra::{Matrix3, Vector3};
-use std::io::Write;
-use std::process::{Command, Stdio};
 
 const PIP: &str = "python3 -m pip install pin";
 
@@ -57,26 +55,7 @@ fn log3_matches_pinocchio() {
             row_major.join(" ") + "\n"
         })
         .collect();
-    let mut child = Command::new("python3")
-        .args(["-c", SCRIPT])
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("python3 runs");
-    child
-        .stdin
-        .take()
-        .unwrap()
-        .write_all(input.as_bytes())
-        .unwrap();
-    let out = child.wait_with_output().unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let text = String::from_utf8(out.stdout).unwrap();
+    let text = reference_tool::python_output(SCRIPT, &input);
     let mut worst: f64 = 0.0;
     for (r, line) in rs.iter().zip(text.lines()) {
         let v: Vec<f64> = line.split(' ').map(|x| x.parse().unwrap()).collect();

@@ -6,7 +6,9 @@
 //! fixture and the quantity on failure: they are meant to be called from `#[test]` functions.
 //!
 //! [`reference_tool`] holds the one skip policy of tests that need an independent reference
-//! tool (fail in CI, say SKIPPED with the install command elsewhere).
+//! tool (fail in CI, say SKIPPED with the install command elsewhere) and runs a Python
+//! reference script; [`allocation_report`] is the verdict and output of the allocation tests
+//! that are their own `main`.
 //!
 //! ```
 //! use mpc_traits::conformance;
@@ -14,6 +16,7 @@
 //! assert!(conformance::fixtures().len() >= 4);
 //! ```
 
+pub mod allocation_report;
 pub mod reference_tool;
 
 use crate::error::SolverError;

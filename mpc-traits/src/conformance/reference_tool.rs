@@ -24,6 +24,7 @@
 
 use std::io::Write;
 use std::process::{Command, Stdio};
+use std::thread;
 
 /// True when running in CI: `CI` is set to anything but empty, `false` or `0`.
 pub fn in_ci() -> bool {
@@ -104,6 +105,35 @@ pub fn python_modules(modules: &[&str], install: &str) -> bool {
     )
 }
 
+/// Runs `python3 -c script` with `input` on its standard input and returns its standard output:
+/// how a test asks a Python reference (Pinocchio, …) for its numbers. Call it after
+/// [`python_modules`] said the modules are there. Panics (fails the test) when `python3` does
+/// not start, exits unsuccessfully (the panic carries its stderr) or prints other than UTF-8.
+/// Costs one `python3` process; `input` is written from a second thread, so a script that
+/// prints before it has read everything cannot deadlock against a full pipe.
+pub fn python_output(script: &str, input: &str) -> String {
+    let mut child = Command::new("python3")
+        .args(["-c", script])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("python3 starts");
+    let mut stdin = child.stdin.take().expect("the child's stdin is piped");
+    let input = input.to_owned();
+    let writer = thread::spawn(move || stdin.write_all(input.as_bytes()));
+    let out = child.wait_with_output().expect("python3 runs to its end");
+    let written = writer.join().expect("the stdin writer does not panic");
+    assert!(
+        out.status.success(),
+        "the Python reference script failed ({}):\n{}",
+        out.status,
+        String::from_utf8_lossy(&out.stderr)
+    );
+    written.expect("the Python reference script reads its input");
+    String::from_utf8(out.stdout).expect("the Python reference script prints UTF-8")
+}
+
 /// True when `program` runs (`program args…` exits successfully), e.g. `("cmake", &["--version"])`.
 pub fn program_runs(program: &str, args: &[&str]) -> bool {
     Command::new(program)
@@ -144,5 +174,21 @@ mod tests {
         assert!(require(true, "never printed", "nothing"));
         assert!(!python_can_import(&["no_such_module_mpc_reference_tool"]));
         assert!(!program_runs("no-such-program-mpc-reference-tool", &[]));
+    }
+
+    #[test]
+    fn python_output_feeds_stdin_and_returns_stdout_or_fails_with_stderr() {
+        let python = program_runs("python3", &["--version"]);
+        if !require(python, "python3 is not available", "install python3") {
+            return;
+        }
+        let script = "import sys\nfor line in sys.stdin: print(2 * int(line))";
+        assert_eq!(python_output(script, "1\n20\n"), "2\n40\n");
+        let failed = std::panic::catch_unwind(|| python_output("raise SystemExit('no')", ""));
+        let message = *failed.unwrap_err().downcast::<String>().unwrap();
+        assert!(
+            message.contains("failed") && message.contains("no"),
+            "{message}"
+        );
     }
 }
