@@ -10,6 +10,7 @@
 //! [`update_model`](crate::mpc::MpcSolver::update_model) replaces `A_k`, `B_k`, `c_k`.
 
 use super::{GeneralRows, GeneralTerms, OutputCost, PerStage, TerminalSet};
+use crate::check::interval_fault;
 use crate::error::{ModelError, SolverError};
 use nalgebra::DMatrix;
 
@@ -206,7 +207,7 @@ fn check_interval(
         ));
     }
     for (i, (&l, &h)) in lo.iter().zip(hi).enumerate() {
-        if l.is_nan() || h.is_nan() || l > h || l == f64::INFINITY || h == f64::NEG_INFINITY {
+        if interval_fault(l, h).is_some() {
             return Err(refuse(
                 field,
                 Some(k),
