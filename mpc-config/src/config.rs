@@ -26,7 +26,7 @@
 
 use crate::estimator::EstimatorConfig;
 use crate::general::{general_from_parameters, parameter_of, DefaultPenalty};
-use crate::params::Parameters;
+use crate::params::{self, Parameters};
 use crate::trajectory::TrajectoryConfig;
 use mpc_traits::error::ConfigError;
 use mpc_traits::model::LtiModel;
@@ -266,23 +266,14 @@ pub fn parameter_error(e: ConfigError) -> ConfigError {
     ConfigError::new(format!("{name}{index}"), e.message)
 }
 
+/// A list parameter with a default: [`params::expand_or_default`] of its value.
 fn expand_or_default(
     p: &Parameters,
     name: &str,
     len: usize,
     default: f64,
 ) -> Result<Vec<f64>, ConfigError> {
-    let v = p.doubles(name)?;
-    if v.is_empty() {
-        Ok(vec![default; len])
-    } else if v.len() == len {
-        Ok(v.to_vec())
-    } else {
-        Err(ConfigError::new(
-            name,
-            format!("expected {len} values (or none), got {}", v.len()),
-        ))
-    }
+    params::expand_or_default(name, p.doubles(name)?, len, default, "values")
 }
 
 fn positive(p: &Parameters, name: &str) -> Result<f64, ConfigError> {

@@ -19,7 +19,7 @@
 //! means the default for every entry. Each variance must be finite, `> 0` (the covariances
 //! must be positive definite) and at most [`MAX_VARIANCE`].
 
-use crate::params::Parameters;
+use crate::params::{expand_or_default, Parameters};
 use mpc_traits::error::ConfigError;
 
 /// The largest variance accepted for a noise parameter (the filter's Riccati equation is
@@ -165,18 +165,7 @@ impl NoiseCovariances {
 
 /// `len` variances from `v` (empty = `default` for all), each finite, positive and in range.
 fn variances(name: &str, v: &[f64], len: usize, default: f64) -> Result<Vec<f64>, ConfigError> {
-    if v.is_empty() {
-        return Ok(vec![default; len]);
-    }
-    if v.len() != len {
-        return Err(ConfigError::new(
-            name,
-            format!(
-                "expected {len} variances (or none, for the default {default:e}), got {}",
-                v.len()
-            ),
-        ));
-    }
+    let v = expand_or_default(name, v, len, default, "variances")?;
     for (i, &x) in v.iter().enumerate() {
         let field = format!("{name}[{i}]");
         if x.is_nan() || x <= 0.0 {
@@ -194,7 +183,7 @@ fn variances(name: &str, v: &[f64], len: usize, default: f64) -> Result<Vec<f64>
             ));
         }
     }
-    Ok(v.to_vec())
+    Ok(v)
 }
 
 /// The estimator section of the configuration.

@@ -506,9 +506,55 @@ impl Parameters {
     }
 }
 
+/// The list `v` given for the parameter `name` as `len` entries: an empty list means `default`
+/// for every entry, a list of `len` is taken as it is, any other length is refused naming
+/// `name`, the length expected and `default` (`entries` says what they are: "values",
+/// "variances"). The one place this rule is written for the list parameters with a default
+/// (weights, bounds, noise covariances); what an entry may be is the caller's check. Costs one
+/// allocation of `len`.
+pub(crate) fn expand_or_default(
+    name: &str,
+    v: &[f64],
+    len: usize,
+    default: f64,
+    entries: &str,
+) -> Result<Vec<f64>, ConfigError> {
+    if v.is_empty() {
+        Ok(vec![default; len])
+    } else if v.len() == len {
+        Ok(v.to_vec())
+    } else {
+        Err(ConfigError::new(
+            name,
+            format!(
+                "expected {len} {entries} (or none, for the default {default:?}), got {}",
+                v.len()
+            ),
+        ))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_list_with_a_default_is_empty_or_of_its_length() {
+        assert_eq!(
+            expand_or_default("S_diag", &[], 2, 0.0, "values"),
+            Ok(vec![0.0; 2])
+        );
+        assert_eq!(
+            expand_or_default("S_diag", &[1.0, 2.0], 2, 0.0, "values"),
+            Ok(vec![1.0, 2.0])
+        );
+        let e = expand_or_default("noise", &[1.0], 2, 1e-6, "variances").unwrap_err();
+        assert_eq!(e.field, "noise");
+        assert_eq!(
+            e.message,
+            "expected 2 variances (or none, for the default 1e-6), got 1"
+        );
+    }
 
     #[test]
     fn defaults_parse() {

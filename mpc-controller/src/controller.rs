@@ -9,18 +9,19 @@ use crate::interfaces::{InterfaceConfiguration, LoanedInterfaces};
 use crate::lifecycle::{AllowedStates, LifecycleState, ReturnType};
 use crate::reference::{self, ReferenceShared, ReferenceSlot, ReferenceWriter};
 use crate::relinearize::Relinearization;
+use crate::retune_slot::RetuneReader;
 use crate::shared::lock;
 use crate::stage_terms::{self, StageTermsRuntime};
 use crate::telemetry::{self, DiagnosticsPublisher, DiagnosticsReader, DiagnosticsShared};
 use crate::trajectory::runtime::TrajectoryRuntime;
 use crate::trajectory::{self, TrajectoryHandle, TrajectoryShared};
-use crate::tuning::{self, ParamSharedRef, ParameterHandle, StateMirror, WeightSlot};
+use crate::tuning::{self, ParamSharedRef, ParameterHandle, StateMirror};
 use mpc_config::config::parameter_error;
 use mpc_config::config::MpcConfig;
 use mpc_config::params::{ParamValue, Parameters};
 use mpc_diagnostics::{Diagnostics, TailField};
 use mpc_traits::model::{Linearizer, ModelBase};
-use mpc_traits::mpc::{MpcDims, MpcInput, MpcSolver, WarmStart, Weights};
+use mpc_traits::mpc::{MpcDims, MpcInput, MpcSolver, WarmStart, WeightUpdate, Weights};
 use mpc_traits::solver::SolveInfo;
 use mpc_traits::terms::{StagePoint, StageTerms};
 use mpc_traits::{ConfigError, SolverError};
@@ -84,7 +85,8 @@ struct Runtime {
     plan_usable: bool,
     /// The state and disturbance estimator (`estimator: kalman`).
     estimator: Option<EstimatorRuntime>,
-    weights_rx: Output<WeightSlot>,
+    /// Weights retuned on a non-real-time thread, as the solver's update.
+    weights_rx: RetuneReader<WeightUpdate>,
     reference_rx: Output<ReferenceSlot>,
     /// The write order of the last reference taken.
     reference_seq: u64,
@@ -112,7 +114,6 @@ struct Runtime {
     failed_in_a_row: u64,
     last: Option<CycleReport>,
     stats: ControllerStats,
-    weights_revision: u64,
 }
 
 /// µs as f64.
@@ -144,15 +145,10 @@ impl Runtime {
 
     /// Applies a pending retune, if any. No allocation.
     fn apply_pending_weights(&mut self) -> bool {
-        if !self.weights_rx.update() {
+        let Some(update) = self.weights_rx.take() else {
             return false;
-        }
-        let slot = self.weights_rx.output_buffer();
-        if slot.revision <= self.weights_revision {
-            return false;
-        }
-        self.weights_revision = slot.revision;
-        match self.solver.apply_weights(&slot.update) {
+        };
+        match self.solver.apply_weights(update) {
             Ok(()) => {
                 self.stats.retunes_applied += 1;
                 true
@@ -857,7 +853,6 @@ impl MpcController {
             failed_in_a_row: 0,
             last: None,
             stats: ControllerStats::default(),
-            weights_revision: 0,
             config,
         };
         shared.session = Some(tune_session);
@@ -1209,7 +1204,6 @@ impl MpcController {
                 rt.estimator = estimator;
                 rt.solver = solver;
                 rt.weights_rx = weights_rx;
-                rt.weights_revision = 0;
                 if let Some(relin) = rt.relin.as_mut() {
                     relin.set_first_interval(config.control_period);
                 }

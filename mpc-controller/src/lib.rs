@@ -276,6 +276,7 @@ pub mod panic_boundary;
 pub mod realtime;
 pub mod reference;
 mod relinearize;
+mod retune_slot;
 mod shared;
 mod stage_terms;
 pub mod telemetry;

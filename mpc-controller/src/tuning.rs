@@ -30,6 +30,7 @@
 
 use crate::estimator::retune::GainSession;
 use crate::lifecycle::LifecycleState;
+use crate::retune_slot::{retune_slot, RetuneReader, RetuneWriter};
 use crate::shared::lock;
 use mpc_config::config::parameter_error;
 use mpc_config::estimator::NoiseCovariances;
@@ -39,7 +40,6 @@ use mpc_traits::ConfigError;
 use std::sync::atomic::{AtomicU8, Ordering};
 use std::sync::{Arc, Mutex};
 use thiserror::Error;
-use triple_buffer::{Input, Output};
 
 /// Why a parameter change was refused. Nothing was changed.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -82,21 +82,14 @@ pub struct ParameterInfo {
     pub read_only_now: bool,
 }
 
-/// One slot of the retune triple buffer.
-#[derive(Debug, Clone)]
-pub(crate) struct WeightSlot {
-    pub(crate) revision: u64,
-    pub(crate) update: WeightUpdate,
-}
-
 /// The non-real-time end of a configured controller's retuning.
 pub(crate) struct TuneSession {
     tuner: Box<dyn WeightTuner>,
     weights: Weights,
     nx: usize,
     nu: usize,
-    input: Input<WeightSlot>,
-    revision: u64,
+    /// The tuner's update for the weights in force.
+    update: RetuneWriter<WeightUpdate>,
 }
 
 /// The controller's lifecycle state, mirrored for the handles. An atomic, so that
@@ -150,12 +143,8 @@ impl TuneSession {
 pub(crate) fn channel(
     tuner: Box<dyn WeightTuner>,
     weights: Weights,
-) -> (TuneSession, Output<WeightSlot>) {
-    let initial = WeightSlot {
-        revision: 0,
-        update: tuner.new_update(),
-    };
-    let (input, output) = triple_buffer::triple_buffer(&initial);
+) -> (TuneSession, RetuneReader<WeightUpdate>) {
+    let (update, reader) = retune_slot(tuner.new_update());
     let (nx, nu) = (weights.q.len(), weights.r.len());
     (
         TuneSession {
@@ -163,10 +152,9 @@ pub(crate) fn channel(
             weights,
             nx,
             nu,
-            input,
-            revision: 0,
+            update,
         },
-        output,
+        reader,
     )
 }
 
@@ -229,14 +217,11 @@ impl ParamShared {
         // The weights' and the tuner's errors name the spec's fields: say the parameter's.
         w.validate(session.nx, session.nu)
             .map_err(parameter_error)?;
-        let slot = session.input.input_buffer_mut();
+        let tuner = &mut session.tuner;
         session
-            .tuner
-            .prepare(&w, &mut slot.update)
+            .update
+            .publish_with(|update| tuner.prepare(&w, update))
             .map_err(parameter_error)?;
-        session.revision += 1;
-        slot.revision = session.revision;
-        session.input.publish();
         session.weights = w;
         self.params.set(name, value)?;
         Ok(())
@@ -317,7 +302,7 @@ impl ParameterHandle {
         lock(&self.shared)
             .session
             .as_ref()
-            .map_or(0, |s| s.revision)
+            .map_or(0, |s| s.update.published())
     }
 }
 

@@ -1,21 +1,21 @@
 //! The filter inside the controller's cycle: what the MPC is given instead of the measured
 //! state, and how its plan is turned back into commands. Allocation-free after `build`.
 
-use super::retune::{self, GainSession, GainSlot};
+use super::retune::{self, GainSession};
 use super::{row_major, EstimatorModel, KalmanFilter};
+use crate::retune_slot::RetuneReader;
 use mpc_condense::grid::resample_stage;
 use mpc_config::config::MpcConfig;
 use mpc_config::estimator::{DisturbanceModel, EstimatorConfig, NoiseCovariances};
 use mpc_traits::model::{ModelBase, Stage};
 use mpc_traits::mpc::{MpcInput, MpcSolver};
 use mpc_traits::{ConfigError, SolverError};
-use triple_buffer::Output;
 
 /// The filter and the buffers of the values it shifts.
 pub(crate) struct EstimatorRuntime {
     pub(crate) filter: KalmanFilter,
-    gain_rx: Output<GainSlot>,
-    gain_revision: u64,
+    /// A gain retuned on a non-real-time thread (row-major).
+    gain_rx: RetuneReader<Vec<f64>>,
     /// `u₋₁ + d̂` (input disturbance) or `u₋₁`.
     u_prev: Vec<f64>,
     /// The reference with the positions shifted by `−d̂` (output disturbance only), N·nx.
@@ -79,7 +79,6 @@ impl EstimatorRuntime {
         let rt = Self {
             filter,
             gain_rx,
-            gain_revision: 0,
             u_prev: vec![0.0; nu],
             reference: vec![0.0; nx * n],
             plan: vec![0.0; nu * n],
@@ -90,15 +89,10 @@ impl EstimatorRuntime {
 
     /// Copies in a gain retuned since the last cycle. No allocation.
     pub(crate) fn apply_pending_gain(&mut self) -> bool {
-        if !self.gain_rx.update() {
+        let Some(gain) = self.gain_rx.take() else {
             return false;
-        }
-        let slot = self.gain_rx.output_buffer();
-        if slot.revision <= self.gain_revision {
-            return false;
-        }
-        self.gain_revision = slot.revision;
-        self.filter.set_gain(&slot.gain);
+        };
+        self.filter.set_gain(gain);
         true
     }
 
