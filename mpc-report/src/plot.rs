@@ -15,6 +15,9 @@ use crate::error::ReportError;
 use crate::metrics::{percentile, PositionIndices};
 use crate::run::RunData;
 
+mod style;
+use style::{color, darker, line_key, title_font, ALERT, FONT};
+
 /// What the plots show and how they are labelled.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlotOptions {
@@ -52,27 +55,6 @@ impl Default for PlotOptions {
             histogram_size: (1000, 600),
         }
     }
-}
-
-const PALETTE: [RGBColor; 6] = [
-    RGBColor(31, 119, 180),
-    RGBColor(255, 127, 14),
-    RGBColor(44, 160, 44),
-    RGBColor(148, 103, 189),
-    RGBColor(140, 86, 75),
-    RGBColor(227, 119, 194),
-];
-const ALERT: RGBColor = RGBColor(214, 39, 40);
-const FONT: &str = "sans-serif";
-
-fn color(i: usize) -> RGBColor {
-    PALETTE[i % PALETTE.len()]
-}
-
-/// A darker shade of a palette colour, for the reference drawn over its state.
-fn darker(c: RGBColor) -> RGBColor {
-    let d = |v: u8| (f64::from(v) * 0.55) as u8;
-    RGBColor(d(c.0), d(c.1), d(c.2))
 }
 
 fn register_fonts() {
@@ -158,28 +140,21 @@ fn line_panel<DB: DrawingBackend>(
             .chain(hlines.iter().map(|h| &h.0)),
     );
     let mut chart = ChartBuilder::on(area)
-        .caption(caption, (FONT, 22).into_font().style(FontStyle::Bold))
+        .caption(caption, title_font(22))
         .margin(12)
         .x_label_area_size(48)
         .y_label_area_size(80)
         .build_cartesian_2d(x_range.clone(), y_range)?;
-    chart
-        .configure_mesh()
+    style::mesh(&mut chart.configure_mesh())
         .x_desc("time [s]")
         .y_desc(y_desc)
-        .label_style((FONT, 15))
-        .axis_desc_style((FONT, 17))
-        .bold_line_style(BLACK.mix(0.12))
-        .light_line_style(BLACK.mix(0.04))
         .draw()?;
     for (y, c, label) in hlines {
         let style = ShapeStyle::from(c).stroke_width(2);
         let pts = vec![(x_range.start, *y), (x_range.end, *y)];
         let drawn = chart.draw_series(DashedLineSeries::new(pts, 10, 6, style))?;
         if let Some(label) = label {
-            drawn
-                .label(label.clone())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], style));
+            drawn.label(label.clone()).legend(line_key(style));
         }
     }
     for s in series {
@@ -189,18 +164,9 @@ fn line_panel<DB: DrawingBackend>(
         } else {
             chart.draw_series(LineSeries::new(s.points.clone(), style))?
         };
-        let label_style = style;
-        drawn
-            .label(s.label.clone())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], label_style));
+        drawn.label(s.label.clone()).legend(line_key(style));
     }
-    chart
-        .configure_series_labels()
-        .position(legend_pos)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK.mix(0.3))
-        .label_font((FONT, 15))
-        .draw()?;
+    style::legend(&mut chart.configure_series_labels(), legend_pos).draw()?;
     Ok(())
 }
 
@@ -217,21 +183,16 @@ fn solver_panel<DB: DrawingBackend>(
     let y_max = solve.iter().copied().fold(0.0f64, f64::max).max(1.0) * 1.08;
     let it_max = iters.iter().copied().fold(0.0f64, f64::max).max(1.0) * 1.08;
     let mut chart = ChartBuilder::on(area)
-        .caption("Solver", (FONT, 22).into_font().style(FontStyle::Bold))
+        .caption("Solver", title_font(22))
         .margin(12)
         .x_label_area_size(48)
         .y_label_area_size(80)
         .right_y_label_area_size(70)
         .build_cartesian_2d(x_range.clone(), 0.0..y_max)?
         .set_secondary_coord(x_range, 0.0..it_max);
-    chart
-        .configure_mesh()
+    style::mesh(&mut chart.configure_mesh())
         .x_desc("time [s]")
         .y_desc("solve time [µs]")
-        .label_style((FONT, 15))
-        .axis_desc_style((FONT, 17))
-        .bold_line_style(BLACK.mix(0.12))
-        .light_line_style(BLACK.mix(0.04))
         .draw()?;
     chart
         .configure_secondary_axes()
@@ -243,12 +204,12 @@ fn solver_panel<DB: DrawingBackend>(
     chart
         .draw_secondary_series(LineSeries::new(decimate(t, &iters, buckets), it_style))?
         .label("iterations (right axis)")
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], it_style));
+        .legend(line_key(it_style));
     let st_style = ShapeStyle::from(&color(0)).stroke_width(2);
     chart
         .draw_series(LineSeries::new(decimate(t, &solve, buckets), st_style))?
         .label("solve time")
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], st_style));
+        .legend(line_key(st_style));
     let failed: Vec<(f64, f64)> = (0..run.cycles())
         .filter(|&k| solved[k] != 1.0)
         .map(|k| (t[k], solve[k]))
@@ -264,13 +225,11 @@ fn solver_panel<DB: DrawingBackend>(
             .label(format!("not optimal ({n} cycles)"))
             .legend(|(x, y)| Cross::new((x + 12, y), 5, ShapeStyle::from(&ALERT).stroke_width(2)));
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK.mix(0.3))
-        .label_font((FONT, 15))
-        .draw()?;
+    style::legend(
+        &mut chart.configure_series_labels(),
+        SeriesLabelPosition::UpperRight,
+    )
+    .draw()?;
     Ok(())
 }
 
@@ -361,7 +320,7 @@ fn draw_dashboard<DB: DrawingBackend>(
     let title = opts.title.clone().unwrap_or_else(|| run.name().to_string());
     let root = root.titled(
         &format!("{title} — {} cycles", run.cycles()),
-        (FONT, 28).into_font().style(FontStyle::Bold),
+        title_font(28),
     )?;
     let panels = root.split_evenly((2, 2));
     let l = run.layout();
@@ -491,20 +450,15 @@ fn draw_histogram<DB: DrawingBackend>(
     let mut chart = ChartBuilder::on(&root)
         .caption(
             format!("Solve latency — {title} ({} cycles)", run.cycles()),
-            (FONT, 24).into_font().style(FontStyle::Bold),
+            title_font(24),
         )
         .margin(16)
         .x_label_area_size(50)
         .y_label_area_size(80)
         .build_cartesian_2d(0.0..upper, 0.0..y_max)?;
-    chart
-        .configure_mesh()
+    style::mesh(&mut chart.configure_mesh())
         .x_desc("solve time [µs]")
         .y_desc("cycles")
-        .label_style((FONT, 15))
-        .axis_desc_style((FONT, 17))
-        .bold_line_style(BLACK.mix(0.12))
-        .light_line_style(BLACK.mix(0.04))
         .y_label_formatter(&|v| format!("{v:.0}"))
         .draw()?;
     let bar = color(0).mix(0.75).filled();
@@ -524,12 +478,12 @@ fn draw_histogram<DB: DrawingBackend>(
             mean_style,
         ))?
         .label(format!("mean {mean:.1} µs"))
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], mean_style));
+        .legend(line_key(mean_style));
     let p95_style = ShapeStyle::from(&ALERT).stroke_width(3);
     chart
         .draw_series(LineSeries::new(vec![(p95, 0.0), (p95, y_max)], p95_style))?
         .label(format!("P95 {p95:.1} µs"))
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], p95_style));
+        .legend(line_key(p95_style));
     if beyond > 0 {
         let note = format!("{beyond} cycles ≥ {upper:.0} µs not shown (max {max:.0} µs)");
         chart
@@ -540,13 +494,12 @@ fn draw_histogram<DB: DrawingBackend>(
             .label(note)
             .legend(|(x, y)| PathElement::new(vec![(x, y)], WHITE));
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK.mix(0.3))
-        .label_font((FONT, 16))
-        .draw()?;
+    style::legend(
+        &mut chart.configure_series_labels(),
+        SeriesLabelPosition::UpperRight,
+    )
+    .label_font((FONT, 16))
+    .draw()?;
     root.present()?;
     Ok(())
 }
@@ -745,7 +698,7 @@ pub fn scaling_chart(
     let svg = render_svg((900, 600), path, |root| {
         root.fill(&WHITE)?;
         let mut chart = ChartBuilder::on(&root)
-            .caption(title, (FONT, 22).into_font().style(FontStyle::Bold))
+            .caption(title, title_font(22))
             .margin(16)
             .x_label_area_size(50)
             .y_label_area_size(80)
@@ -753,14 +706,9 @@ pub fn scaling_chart(
                 (x0 / 1.2..x1 * 1.2).log_scale(),
                 (y0 / 1.5..y1 * 1.5).log_scale(),
             )?;
-        chart
-            .configure_mesh()
+        style::mesh(&mut chart.configure_mesh())
             .x_desc(x_desc)
             .y_desc(y_desc)
-            .label_style((FONT, 15))
-            .axis_desc_style((FONT, 17))
-            .bold_line_style(BLACK.mix(0.12))
-            .light_line_style(BLACK.mix(0.04))
             .draw()?;
         for (i, s) in series.iter().enumerate() {
             let style = ShapeStyle::from(&color(i)).stroke_width(3);
@@ -774,15 +722,14 @@ pub fn scaling_chart(
             chart
                 .draw_series(LineSeries::new(line, style))?
                 .label(s.label.clone())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], style));
+                .legend(line_key(style));
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
-            .background_style(WHITE.mix(0.9))
-            .border_style(BLACK.mix(0.3))
-            .label_font((FONT, 15))
-            .draw()?;
+        style::legend(
+            &mut chart.configure_series_labels(),
+            SeriesLabelPosition::UpperLeft,
+        )
+        .background_style(WHITE.mix(0.9))
+        .draw()?;
         root.present()
     })?;
     save(&svg, &[path])
