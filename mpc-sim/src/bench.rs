@@ -153,30 +153,11 @@ pub struct Dimensions<'a> {
     pub rates: &'a [f64],
 }
 
-/// Every combination, scenarios outermost, then solvers, formulations, prediction models,
-/// estimators, rates innermost (`prediction_models` / `rates` empty: the scenario's own). The
-/// structured solver runs once, with the first formulation (it ignores the parameter).
-pub fn variants(
-    scenarios: &[ScenarioSource],
-    solvers: &[SolverKind],
-    formulations: &[FormulationKind],
-    prediction_models: &[PredictionModel],
-    rates: &[f64],
-) -> Vec<Variant> {
-    variants_of(
-        scenarios,
-        &Dimensions {
-            solvers,
-            formulations,
-            prediction_models,
-            estimators: &[],
-            rates,
-        },
-    )
-}
-
-/// [`variants`] over every dimension of `d`.
-pub fn variants_of(scenarios: &[ScenarioSource], d: &Dimensions<'_>) -> Vec<Variant> {
+/// Every combination of `scenarios` and the dimensions of `d`: scenarios outermost, then
+/// solvers, formulations, prediction models, estimators, rates innermost (an empty dimension:
+/// the scenario's own). The structured solver runs once, with the first formulation (it
+/// ignores the parameter). Returns the product of the dimensions' lengths; refuses nothing.
+pub fn variants(scenarios: &[ScenarioSource], d: &Dimensions<'_>) -> Vec<Variant> {
     let (models, rates) = (or_unset(d.prediction_models), or_unset(d.rates));
     let (estimators, solvers) = (or_unset(d.estimators), or_unset(d.solvers));
     let mut v = Vec::new();
@@ -562,38 +543,45 @@ mod tests {
         );
         let v = variants(
             &[ScenarioSource::Builtin("tracking".into())],
-            &[SolverKind::ActiveSet, SolverKind::Clarabel],
-            &[FormulationKind::Condensed],
-            &[],
-            &[],
+            &Dimensions {
+                solvers: &[SolverKind::ActiveSet, SolverKind::Clarabel],
+                formulations: &[FormulationKind::Condensed],
+                ..Default::default()
+            },
         );
         assert_eq!(v.len(), 2);
         assert_eq!(v[1].label(), "tracking/clarabel/condensed");
         let v = variants(
             &[ScenarioSource::Builtin("tracking".into())],
-            &[SolverKind::ActiveSet],
-            &[FormulationKind::Condensed],
-            &[],
-            &[100.0, 1000.0],
+            &Dimensions {
+                solvers: &[SolverKind::ActiveSet],
+                formulations: &[FormulationKind::Condensed],
+                rates: &[100.0, 1000.0],
+                ..Default::default()
+            },
         );
         assert_eq!(v.len(), 2);
         assert_eq!(v[1].label(), "tracking/activeset/condensed@1000Hz");
         let v = variants(
             &[ScenarioSource::Defaults("ur5".into())],
-            &[SolverKind::ActiveSet],
-            &[FormulationKind::Condensed],
-            &[PredictionModel::Fixed, PredictionModel::AlongPlan],
-            &[1000.0],
+            &Dimensions {
+                solvers: &[SolverKind::ActiveSet],
+                formulations: &[FormulationKind::Condensed],
+                prediction_models: &[PredictionModel::Fixed, PredictionModel::AlongPlan],
+                rates: &[1000.0],
+                ..Default::default()
+            },
         );
         assert_eq!(v.len(), 2);
         assert_eq!(v[1].label(), "ur5/activeset/condensed/along_plan@1000Hz");
         // The structured solver has no formulation: it runs once and its label names none.
         let v = variants(
             &[ScenarioSource::Builtin("tracking".into())],
-            &[SolverKind::Riccati, SolverKind::ActiveSet],
-            &[FormulationKind::Condensed, FormulationKind::Sparse],
-            &[],
-            &[],
+            &Dimensions {
+                solvers: &[SolverKind::Riccati, SolverKind::ActiveSet],
+                formulations: &[FormulationKind::Condensed, FormulationKind::Sparse],
+                ..Default::default()
+            },
         );
         let labels: Vec<String> = v.iter().map(Variant::label).collect();
         assert_eq!(
@@ -606,10 +594,10 @@ mod tests {
         );
         let v = variants(
             &[ScenarioSource::File("riccati.yaml".into())],
-            &[],
-            &[FormulationKind::Condensed],
-            &[],
-            &[],
+            &Dimensions {
+                formulations: &[FormulationKind::Condensed],
+                ..Default::default()
+            },
         );
         assert_eq!(v.len(), 1, "no backends: the scenario's own solver");
         assert_eq!(v[0].solver, None);

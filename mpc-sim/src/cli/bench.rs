@@ -2,7 +2,7 @@
 //! rates × scenarios, compared side by side.
 
 use crate::bench::{
-    comparison_table, default_out, run_bench, variants_of, BenchOptions, Dimensions, ScenarioSource,
+    comparison_table, default_out, run_bench, variants, BenchOptions, Dimensions, ScenarioSource,
 };
 use crate::cli::args::{
     parse_estimator, parse_formulation, parse_prediction_model, parse_solver, print_out, CliError,
@@ -79,7 +79,7 @@ pub fn run(
     };
     let opts = BenchOptions {
         robot,
-        variants: variants_of(
+        variants: variants(
             scenarios,
             &Dimensions {
                 solvers: &solvers,
