@@ -21,7 +21,9 @@ use mpc_config::config::MpcConfig;
 use mpc_config::params::{ParamValue, Parameters};
 use mpc_diagnostics::{Diagnostics, TailField};
 use mpc_traits::model::{Linearizer, ModelBase};
-use mpc_traits::mpc::{MpcDims, MpcInput, MpcSolver, WarmStart, WeightUpdate, Weights};
+use mpc_traits::mpc::{
+    plan_age_steps, MpcDims, MpcInput, MpcSolver, WarmStart, WeightUpdate, Weights,
+};
 use mpc_traits::solver::SolveInfo;
 use mpc_traits::terms::{StagePoint, StageTerms};
 use mpc_traits::{ConfigError, SolverError};
@@ -300,13 +302,7 @@ impl Runtime {
             u_prev,
             plan_states: states,
             plan_inputs: inputs,
-            age: MpcInput {
-                x0,
-                reference: &[],
-                u_prev,
-                first_step_scale: self.limits.first_step_scale,
-            }
-            .plan_age_steps(),
+            age: plan_age_steps(self.limits.first_step_scale),
         };
         // The plan is the solver's own storage: the provider reads it, then the solver takes
         // what it wrote.

@@ -401,6 +401,19 @@ pub struct MpcInput<'a> {
     pub first_step_scale: f64,
 }
 
+/// [`MpcInput::plan_age_steps`] from the first step's scale `σ` alone, for a caller that has
+/// no whole input (the controller, before a stage-terms provider linearises along the plan):
+/// `σ` rounded to the nearest integer. Constant time; a NaN or negative `σ` gives 0 and a huge
+/// one saturates (`validate` refuses σ ≤ 0 or not finite).
+///
+/// ```
+/// assert_eq!(mpc_traits::mpc::plan_age_steps(0.6), 1);
+/// ```
+pub fn plan_age_steps(first_step_scale: f64) -> usize {
+    // `as` saturates: a huge σ means "older than the horizon", which the shift handles.
+    (first_step_scale + 0.5).floor() as usize
+}
+
 impl MpcInput<'_> {
     /// How many prediction steps the previous cycle's plan has aged: `σ = first_step_scale`
     /// rounded to the nearest integer. The warm start shifts the previous solution by this
@@ -418,9 +431,7 @@ impl MpcInput<'_> {
     /// assert_eq!(at(2.0).plan_age_steps(), 2);
     /// ```
     pub fn plan_age_steps(&self) -> usize {
-        // `as` saturates: a huge σ means "older than the horizon", which the shift handles
-        // (σ > 0 is checked by `validate`).
-        (self.first_step_scale + 0.5).floor() as usize
+        plan_age_steps(self.first_step_scale)
     }
 
     /// Writes the reference of every step `r₁ … r_N` into `out` (`horizon · dim` values, `dim`
