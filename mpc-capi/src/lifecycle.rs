@@ -193,6 +193,11 @@ pub unsafe extern "C" fn mpc_on_configure(
 }
 
 fn configure(h: &mut MpcHandle) -> Result<(), Failure> {
+    // The handle's URDF is the one source of a model in code: what an earlier configure gave
+    // the controller goes, so a URDF removed (or a prediction model set back to `fixed`) does
+    // not leave its model or linearizer behind.
+    h.controller.clear_model()?;
+    h.controller.clear_linearizer()?;
     if let Some(source) = &h.urdf {
         give_urdf_model(&mut h.controller, source)?;
     }

@@ -1147,6 +1147,16 @@ impl MpcController {
         Ok(())
     }
 
+    /// Removes a linearizer given with [`set_linearizer`](Self::set_linearizer), so that a
+    /// later configure with `prediction_model: at_state | along_plan` is refused (naming
+    /// `prediction_model`) instead of re-linearising a model that is no longer the one
+    /// configured. Before configure only.
+    pub fn clear_linearizer(&mut self) -> Result<(), ControllerError> {
+        self.require("clear_linearizer", &[S::Uninitialized, S::Unconfigured])?;
+        self.linearizer = None;
+        Ok(())
+    }
+
     /// Replaces the solver builder (default: [`DefaultSolverBuilder`]). Before configure only.
     pub fn set_solver_builder(
         &mut self,

@@ -564,3 +564,19 @@ fn the_linearizer_survives_cleanup_and_a_failed_configure() {
     .unwrap();
     c.on_configure().unwrap();
 }
+
+#[test]
+fn a_cleared_linearizer_is_gone_for_the_next_configure() {
+    let mut c = controller("at_state", Duration::from_millis(10));
+    assert!(c.clear_linearizer().is_err(), "only before configure");
+    c.on_cleanup().unwrap();
+    c.clear_linearizer().unwrap();
+    // The model alone no longer makes a time-varying prediction: refused, not the old one.
+    let e = c.on_configure().unwrap_err().to_string();
+    assert!(
+        e.contains("prediction_model") && e.contains("set_linearizer"),
+        "{e}"
+    );
+    c.set_linearizer(Box::new(Pendulum)).unwrap();
+    c.on_configure().unwrap();
+}

@@ -454,6 +454,12 @@ impl Controller {
     /// named by `solver` and every buffer. On error the controller stays unconfigured.
     fn configure(&self, py: Python<'_>) -> PyResult<()> {
         self.call(WhenPoisoned::Refuse, |inner| {
+            // A linearizer of an earlier configure (a Python model since replaced) must not
+            // outlive its model: the current source gives one again below, or none.
+            inner
+                .controller
+                .clear_linearizer()
+                .map_err(|e| controller_error(py, e))?;
             if let Some(model) = model_from_source(py, &inner.controller, &inner.model)? {
                 inner
                     .controller

@@ -208,3 +208,14 @@ def test_along_plan_linearises_along_the_plan_in_a_closed_loop():
             x = x + DT / 10 * f
     assert c.stats()["optimal"] == 150
     assert abs(x[0] - 1.0) < 0.02
+
+
+def test_a_replaced_python_model_takes_its_linearizer_with_it():
+    c = pendulum_controller(Pendulum(), np.zeros(2), "at_state")
+    c.deactivate()
+    c.cleanup()
+    # Matrices now: nothing linearises them every cycle, so at_state is refused, not run on
+    # the Python model given before.
+    c.set_model(np.eye(2), np.array([[0.0], [DT]]))
+    with pytest.raises(Exception, match="prediction_model"):
+        c.configure()

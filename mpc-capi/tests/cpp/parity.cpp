@@ -137,6 +137,24 @@ Run closed_loop(MpcHandle *mpc, int cycles, const std::function<void(int)> &befo
 
 const double kNoTorque[2] = {0, 0};
 
+// ---------------------------------------------------------------- the model source
+
+// A URDF removed after a configure takes its model and linearizer with it: the next configure
+// has no model (refused naming A_data) instead of silently running the old URDF's.
+void check_model_removed() {
+  char err[512] = {0};
+  MpcHandle *mpc = configured(yaml(kStateWeights + "prediction_model: along_plan\n"), "removed URDF");
+  if (mpc == nullptr) return;
+  check(mpc_on_cleanup(mpc, err, sizeof err) == MPC_STATUS_OK, std::string("cleanup: ") + err);
+  check(mpc_set_model_urdf(mpc, nullptr, nullptr, 0, err, sizeof err) == MPC_STATUS_OK, "remove the URDF");
+  err[0] = 0;
+  check(mpc_on_configure(mpc, err, sizeof err) != MPC_STATUS_OK && std::strstr(err, "A_data") != nullptr,
+        std::string("configure without a model is refused naming A_data: ") + err);
+  check(mpc_set_model_urdf(mpc, g_urdf.c_str(), nullptr, 0, err, sizeof err) == MPC_STATUS_OK, "the URDF again");
+  check(mpc_on_configure(mpc, err, sizeof err) == MPC_STATUS_OK, std::string("configure with it again: ") + err);
+  mpc_destroy(mpc);
+}
+
 // ---------------------------------------------------------------- the prediction model
 
 Run half_radian(const char *kind) {
@@ -496,6 +514,7 @@ int main(int argc, char **argv) {
   }
   g_urdf = read_file(argv[1]);
   check_prediction_models();
+  check_model_removed();
   check_estimator();
   check_preview_of_a_setpoint();
   const Run setpoint = follow_sine(false);
