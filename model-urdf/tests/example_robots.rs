@@ -139,7 +139,7 @@ fn serial_arms_load_and_are_consistent() {
 
 #[test]
 fn xarm7_last_joint_is_stiffly_damped() {
-    // The integrator's stiff case (issue 11): damping 2 N m s/rad on ~1e-4 kg m².
+    // The integrator's stiff case (the time-varying models' case): damping 2 N m s/rad on ~1e-4 kg m².
     let Some(model) = load(erd::XARM7, &ChainOptions::default()) else {
         return;
     };

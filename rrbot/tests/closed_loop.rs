@@ -190,7 +190,7 @@ fn started_on_the_reference(duration: f64, rate: f64) -> (RunSummary, f64) {
     (s, (sum / n as f64).sqrt())
 }
 
-/// Faster must not be worse (issue 17): with the cost the same continuous-time cost at every
+/// Faster must not be worse (the prediction grid): with the cost the same continuous-time cost at every
 /// rate (the prediction grid's scalings), 1 kHz tracks at least as well as 100 Hz at the same
 /// instant, and the diagnostics' RMS is below 100 Hz's and the issue's 0.0018 rad. Started on
 /// the reference: from rest the first seconds are a catch on the effort-rate limit, in which
