@@ -10,9 +10,9 @@
 //!
 //! [`require`] applies a policy for a missing reference: with `CI=true` it panics (a test that
 //! cannot run fails), elsewhere it prints `SKIPPED` with the install command and returns `None`.
-//! With this crate's feature `testing`, [`installed`] and [`load`] apply the workspace's one
+//! With this crate's feature `testing`, `installed` and `load` apply the workspace's one
 //! policy, `mpc_traits::conformance::reference_tool` (which also fails under `CI=1` and writes
-//! SKIPPED past the test harness's output capture), and [`load`] builds the model:
+//! SKIPPED past the test harness's output capture), and `load` builds the model:
 //!
 //! ```no_run
 //! # #[cfg(feature = "testing")] {
