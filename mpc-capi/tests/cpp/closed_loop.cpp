@@ -12,6 +12,7 @@
 // hexadecimal floats, exact), and the events in between, so that the Rust test can replay
 // the same inputs into the Rust controller and compare the commands bit for bit.
 
+#include "checks.hpp"
 #include "counting_alloc.hpp"
 #include "mpc_capi.h"
 #include "mpc_ros2_control/rrbot_plant.hpp"
@@ -29,23 +30,10 @@
 // ---------------------------------------------------------------- checks
 
 namespace {
-int g_checks = 0;
-int g_failures = 0;
-
-void check(bool ok, const std::string &what) {
-  ++g_checks;
-  if (!ok) {
-    ++g_failures;
-    std::fprintf(stderr, "FAILED: %s\n", what.c_str());
-  }
-}
-
-std::string read_file(const char *path) {
-  std::ifstream f(path);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
+using checks::check;
+using checks::g_checks;
+using checks::g_failures;
+using checks::read_file;
 
 void hex_values(std::FILE *out, const double *v, size_t n) {
   for (size_t i = 0; i < n; ++i) std::fprintf(out, " %a", v[i]);

@@ -17,6 +17,7 @@
 //
 // Usage: parity ROBOT.urdf
 
+#include "checks.hpp"
 #include "counting_alloc.hpp"
 #include "mpc_capi.h"
 #include "mpc_ros2_control/rrbot_plant.hpp"
@@ -31,23 +32,10 @@
 #include <vector>
 
 namespace {
-int g_checks = 0;
-int g_failures = 0;
-
-void check(bool ok, const std::string &what) {
-  ++g_checks;
-  if (!ok) {
-    ++g_failures;
-    std::fprintf(stderr, "FAILED: %s\n", what.c_str());
-  }
-}
-
-std::string read_file(const char *path) {
-  std::ifstream f(path);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
+using checks::check;
+using checks::g_checks;
+using checks::g_failures;
+using checks::read_file;
 
 constexpr double kPeriod = 0.001;  // 1 kHz, as controller_manager's update_rate
 std::string g_urdf;
