@@ -6,7 +6,6 @@ use model_urdf::example_robots::{self as erd};
 use model_urdf::{ReferenceFrame, RigidBodyModel};
 use mpc_task::so3::{exp3, log3};
 use mpc_task::*;
-use mpc_traits::conformance::reference_tool;
 use nalgebra::{DMatrix, DVector, UnitQuaternion, Vector3};
 
 const RRBOT: &str = include_str!("../../rrbot/description/rrbot.urdf");
@@ -133,12 +132,10 @@ fn arm_outputs_match_central_differences() {
         (erd::XARM7, "link7"),
         (erd::PANDA, "panda_hand"),
     ] {
-        let found = erd::find(urdf);
-        let why = format!("example-robot-data's `{urdf}` was not found, so it did not run");
-        if !reference_tool::require(found.is_some(), &why, erd::INSTALL) {
+        let Some(path) = erd::installed(urdf) else {
             continue;
-        }
-        let model = RigidBodyModel::from_urdf_file(found.unwrap()).unwrap();
+        };
+        let model = RigidBodyModel::from_urdf_file(path).unwrap();
         let x = state(model.dof(), 0.7);
         for angle in [0.3, 3.0] {
             let pose = pose_off(&model, frame, &x, Vector3::new(1.0, -0.4, 0.5), angle);

@@ -10,9 +10,10 @@ use std::path::PathBuf;
 use urdf_rs::{JointType, Robot};
 
 /// The URDF path and options resolving `package://example-robot-data/…`, or `None` (SKIPPED,
-/// or a panic under CI=true) when the package is not installed.
+/// or a failed test under CI) when the package is not installed: the workspace's one
+/// reference-tool policy.
 pub fn example_robot(relative: &str) -> Option<(PathBuf, GeometryOptions)> {
-    let path = example_robots::require(relative)?;
+    let path = example_robots::installed(relative)?;
     let robots = example_robots::robots_dir()?;
     let package = robots.parent()?.to_path_buf();
     let options = GeometryOptions {
