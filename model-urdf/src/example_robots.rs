@@ -8,11 +8,10 @@
 //! found by asking `python3`, or taken from the environment variable
 //! `EXAMPLE_ROBOT_DATA_ROBOTS` when set.
 //!
-//! [`require`] applies a policy for a missing reference: with `CI=true` it panics (a test that
-//! cannot run fails), elsewhere it prints `SKIPPED` with the install command and returns `None`.
-//! With this crate's feature `testing`, `installed` and `load` apply the workspace's one
-//! policy, `mpc_traits::conformance::reference_tool` (which also fails under `CI=1` and writes
-//! SKIPPED past the test harness's output capture), and `load` builds the model:
+//! [`find`] only looks. With this crate's feature `testing`, `installed` and `load` apply the
+//! workspace's one policy for a missing reference, `mpc_traits::conformance::reference_tool`
+//! (a failed test under `CI`, `SKIPPED` with the install command elsewhere, written past the
+//! test harness's output capture), and `load` builds the model:
 //!
 //! ```no_run
 //! # #[cfg(feature = "testing")] {
@@ -72,21 +71,6 @@ pub fn find(relative: &str) -> Option<PathBuf> {
     robots_dir()
         .map(|d| d.join(relative))
         .filter(|p| p.is_file())
-}
-
-/// [`find`] with the test policy: panics under `CI=true`, else prints `SKIPPED` and the
-/// install command and returns `None`.
-pub fn require(relative: &str) -> Option<PathBuf> {
-    let found = find(relative);
-    if found.is_none() {
-        let message =
-            format!("example-robot-data's `{relative}` was not found (install it: {INSTALL})");
-        if std::env::var("CI").is_ok_and(|v| v == "true") {
-            panic!("{message}");
-        }
-        eprintln!("SKIPPED: {message}");
-    }
-    found
 }
 
 /// [`find`] under the workspace's one policy for a missing reference

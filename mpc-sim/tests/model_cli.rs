@@ -1,7 +1,7 @@
 //! `mpc-sim model` on real arms: the JSON names joints, mimics and the damping stiffness;
 //! errors name what is wrong.
 
-use model_urdf::example_robots::{self as erd, require};
+use model_urdf::example_robots::{self as erd, installed};
 use std::process::Command;
 
 fn mpc_sim(args: &[&str]) -> std::process::Output {
@@ -13,7 +13,7 @@ fn mpc_sim(args: &[&str]) -> std::process::Output {
 
 #[test]
 fn model_of_the_panda_with_its_mimic_finger() {
-    let Some(path) = require(erd::PANDA) else {
+    let Some(path) = installed(erd::PANDA) else {
         return;
     };
     let out = mpc_sim(&["model", "--urdf", path.to_str().unwrap()]);
@@ -34,7 +34,7 @@ fn model_of_the_panda_with_its_mimic_finger() {
 
 #[test]
 fn a_tree_without_tip_link_and_a_missing_urdf_are_errors() {
-    let Some(path) = require(erd::TALOS_REDUCED) else {
+    let Some(path) = installed(erd::TALOS_REDUCED) else {
         return;
     };
     let out = mpc_sim(&["model", "--urdf", path.to_str().unwrap()]);

@@ -1,12 +1,12 @@
 //! The plant survives real URDFs: xArm7's last joint (damping rate ~1.5·10⁴ s⁻¹) and the Z1
 //! at a 1 ms physics step, checked against a reference integration at a tight step.
 
-use model_urdf::example_robots::{self as erd, require};
+use model_urdf::example_robots::{self as erd, installed};
 use model_urdf::{rk4_step, RigidBodyModel, Rk4Workspace};
 use mpc_sim::plant::Plant;
 
 fn model(relative: &str) -> Option<RigidBodyModel> {
-    let path = require(relative)?;
+    let path = installed(relative)?;
     Some(RigidBodyModel::from_urdf_file(path).unwrap())
 }
 

@@ -5,7 +5,6 @@
 use model_urdf::example_robots::{self as erd};
 use mpc_sim::robot::Robot;
 use mpc_sim::scenario::{Overrides, Scenario};
-use mpc_traits::conformance::reference_tool;
 use std::path::PathBuf;
 use std::process::{Command, Output};
 use std::sync::Arc;
@@ -13,13 +12,7 @@ use std::sync::Arc;
 /// The installed description `relative` (e.g. [`erd::UR5`]), or `None` after printing
 /// SKIPPED (outside CI; in CI a missing package fails the test).
 pub fn urdf(relative: &str) -> Option<PathBuf> {
-    let found = erd::find(relative);
-    let why = format!("example-robot-data's `{relative}` was not found, so this arm did not run");
-    if reference_tool::require(found.is_some(), &why, erd::INSTALL) {
-        found
-    } else {
-        None
-    }
+    erd::installed(relative)
 }
 
 /// The arm's preset from its installed URDF.
