@@ -157,11 +157,53 @@ class Controller:
     def set_urdf(self, path: PathLike, linearize_at: Optional[ArrayLike] = None) -> None:
         """The prediction model from a URDF file: at configure() linearised at rest at the joint
         positions `linearize_at` (None: all zero) with the static-hold effort and discretised
-        exactly at `dt`. The URDF's movable joints must be the `joints` parameter, in order
-        (else `ParameterError` for `robot_description`). Only while unconfigured. Raises
-        `OSError` when the file cannot be read."""
+        exactly at `dt`. With `prediction_model: at_state | along_plan` the controller also
+        gets the URDF's linearizer (in Rust, allocation-free, the GIL not taken): every update()
+        re-linearises the URDF about the measured state (`at_state`) or along the last plan
+        (`along_plan`, prepared after the command); the fixed model is then the first cycle's
+        and the one a `dare` terminal weight is computed for. The URDF's movable joints must be
+        the `joints` parameter, in order (else `ParameterError` for `joints`; an unreadable URDF
+        for `robot_description`). Only while unconfigured. Raises `OSError` when the file
+        cannot be read."""
     def set_urdf_string(self, xml: str, linearize_at: Optional[ArrayLike] = None) -> None:
         """As `set_urdf`, from the URDF text (e.g. a robot_description)."""
+    def set_task(
+        self,
+        frame: str,
+        position_weight: Optional[Union[float, ArrayLike]] = None,
+        orientation_weight: Optional[Union[float, ArrayLike]] = None,
+    ) -> None:
+        """Tracks the pose of the URDF link `frame` along the plan (task space): its position
+        error and orientation error (log map) become the controller's six outputs, linearised
+        at every stage's planned state each cycle (in Rust, allocation-free, the GIL not
+        taken): the output cost is sum_k |p(q_k+1) - p_ref,k|^2_Wp + |log(R_ref,k^T R(q_k+1))|^2_Wo.
+        `position_weight` (1/m^2, None: 1e6), `orientation_weight` (1/rad^2, None: 1e4): one
+        number for the three axes, or three. Needs the model from a URDF (`set_urdf`, called first) and a solver
+        that takes new terms every cycle (`solver: riccati`, or `formulation: sparse`);
+        `prediction_model: along_plan` follows the arm's nonlinearity best.
+
+        The task owns the output cost: configure() writes `C_data`, `W_diag`, `output_offset`
+        and `output_reference: outputs` for it and raises `ParameterError` naming any of those
+        (or `D_data`, `W_data`) you set yourself. Keep the positions' weight in `Q_diag` at 0
+        and give the velocities a small one. activate(x0) holds the frame's pose at x0;
+        `set_task_pose` / `set_task_path` replace it. Only while unconfigured. Raises
+        `ValueError` for an unknown frame (naming the nearest links), a weight of another
+        shape than () or (3,), or a negative or non-finite weight (naming it, e.g.
+        `position_weight[1]`); `MpcError` without a URDF."""
+    def set_task_pose(self, position: ArrayLike, quaternion: ArrayLike) -> None:
+        """The pose the `set_task` frame tracks at every stage from the next update():
+        `position` (3,) in metres in the URDF's root frame, `quaternion` (4,) a unit quaternion
+        [w, x, y, z] (scalar first, as Pinocchio; ROS messages are x, y, z, w). Raises
+        `ValueError` for another shape (naming the argument and the shape expected), a
+        non-finite value or a quaternion whose norm is further than 1e-6 from 1 (nothing
+        changes); `TypeError` for a dtype other than float64; `MpcError` when not configured or
+        without a task. Not real time (validates on this thread); the hand-over is wait-free."""
+    def set_task_path(self, positions: MatrixLike, quaternions: MatrixLike) -> None:
+        """A path of poses for the `set_task` frame, one per stage, in force from the next
+        update(): row k is the pose for the state x_k+1, at the prediction grid's time
+        t + T + k*dt (t the next update's time, T the control period). `positions` (N, 3) in
+        metres in the URDF's root frame, `quaternions` (N, 4) unit quaternions [w, x, y, z].
+        Refusals as `set_task_pose`, a row's naming it (e.g. `quaternions[3]`)."""
     def set_expected_period(self, seconds_: float) -> None:
         """The control period T in seconds (1 / the loop rate): each cycle's deadline and the
         first interval of the prediction grid. Default `dt`. Not while active."""

@@ -7,9 +7,11 @@ use crate::errors::{
     UpdateError as PyUpdateError,
 };
 use crate::params;
+use crate::task::{self, Count, Task, TaskSpec};
 use crate::trajectory;
 use crate::user_model::{ErrorSlot, PythonModel};
-use model_urdf::{urdf_prediction_model, zoh_discretize, UrdfModelSource};
+use model_urdf::{urdf_prediction_model, urdf_time_varying_model, zoh_discretize, UrdfModelSource};
+use mpc_config::config::PredictionModel;
 use mpc_config::params::ParamValue;
 use mpc_controller::panic_boundary::catch_panic;
 use mpc_controller::{
@@ -47,6 +49,8 @@ struct Inner {
     trajectory: TrajectoryHandle,
     /// What a Python model raised inside the last cycle, for `update()` to raise.
     model_errors: ErrorSlot,
+    /// A frame's pose tracked along the plan (`set_task`), built at configure.
+    task: Option<Task>,
     /// Set when a panic was caught; cleared by a successful cleanup or error transition.
     poisoned: bool,
     /// The state and command of `update()`, sized at configure, so a cycle allocates nothing
@@ -87,6 +91,7 @@ impl Controller {
                 reference,
                 trajectory,
                 model_errors: ErrorSlot::default(),
+                task: None,
                 poisoned: false,
                 x: Vec::new(),
                 u: Vec::new(),
@@ -164,15 +169,8 @@ fn model_from_source(
     };
     match source {
         ModelSource::Parameters => Ok(None),
-        ModelSource::Urdf(urdf) => {
-            let joints = match c.get_parameter("joints") {
-                Some(ParamValue::StringArray(j)) => j,
-                _ => Vec::new(),
-            };
-            urdf_prediction_model(urdf, &joints, dt()?)
-                .map(Some)
-                .map_err(|e| parameter_error(py, e.field, e.message))
-        }
+        // The URDF's linearizer (time-varying models) is handed over by `configure` itself.
+        ModelSource::Urdf(_) => Ok(None),
         ModelSource::Python(m) => m.fixed_model(py, dt()?).map(Some),
         ModelSource::Continuous(a, b, cc) => {
             let dt = dt()?;
@@ -187,6 +185,45 @@ fn model_from_source(
                 .map(Some)
                 .map_err(|e| PyValueError::new_err(format!("continuous model: {e}")))
         }
+    }
+}
+
+/// Whether the parameters ask for a model re-linearised every cycle (`prediction_model:
+/// at_state | along_plan`). An unknown name is not one: `on_configure` refuses it, naming the
+/// parameter.
+fn time_varying(c: &MpcController) -> bool {
+    match c.get_parameter("prediction_model") {
+        Some(ParamValue::String(kind)) => {
+            PredictionModel::parse(&kind).is_ok_and(PredictionModel::is_time_varying)
+        }
+        _ => false,
+    }
+}
+
+/// Gives the (unconfigured) controller the prediction model of a URDF at the `dt` parameter:
+/// the fixed linearisation at `linearize_at`, and for a time-varying `prediction_model` also
+/// the URDF's allocation-free linearizer, both from one parse (the C ABI's rule). Refusals
+/// name `robot_description`, `joints`, `linearize_at` or `dt`.
+fn give_urdf_model(py: Python<'_>, c: &mut MpcController, urdf: &UrdfModelSource) -> PyResult<()> {
+    let joints = match c.get_parameter("joints") {
+        Some(ParamValue::StringArray(j)) => j,
+        _ => Vec::new(),
+    };
+    let dt = match c.get_parameter("dt") {
+        Some(ParamValue::Double(dt)) => dt,
+        _ => return Err(parameter_error(py, "dt", "dt: not set".to_string())),
+    };
+    let refused = |e: model_urdf::UrdfModelError| parameter_error(py, e.field, e.message);
+    if time_varying(c) {
+        let (model, linearizer) = urdf_time_varying_model(urdf, &joints, dt).map_err(refused)?;
+        c.set_model(Box::new(model))
+            .map_err(|e| controller_error(py, e))?;
+        c.set_linearizer(Box::new(linearizer))
+            .map_err(|e| controller_error(py, e))
+    } else {
+        let model = urdf_prediction_model(urdf, &joints, dt).map_err(refused)?;
+        c.set_model(Box::new(model))
+            .map_err(|e| controller_error(py, e))
     }
 }
 
@@ -390,9 +427,14 @@ impl Controller {
 
     /// The prediction model from a URDF file: at `configure()` linearised at rest at the joint
     /// positions `linearize_at` (one per joint; None: all zero) with the static-hold effort,
-    /// and discretised exactly at `dt`, the state interleaved `[q1, qd1, q2, qd2, …]`. The
-    /// URDF's movable joints must be the `joints` parameter, in order. Only while
-    /// unconfigured.
+    /// and discretised exactly at `dt`, the state interleaved `[q1, qd1, q2, qd2, …]`. With
+    /// `prediction_model: at_state | along_plan` the controller also gets the URDF's
+    /// linearizer (allocation-free, in Rust, the GIL not taken): the fixed model is then the
+    /// first cycle's and the one a `dare` terminal weight is computed for, and every
+    /// `update()` re-linearises the URDF about the measured state (`at_state`) or along the
+    /// last plan (`along_plan`, prepared after the command). The URDF's movable joints must be
+    /// the `joints` parameter, in order. Only while unconfigured; a refusal at `configure()`
+    /// raises `ParameterError` naming `robot_description`, `joints`, `linearize_at` or `dt`.
     #[pyo3(signature = (path, linearize_at = None))]
     fn set_urdf(
         &self,
@@ -435,6 +477,100 @@ impl Controller {
         })
     }
 
+    /// Tracks a URDF link frame's pose along the plan (task space): the frame's position
+    /// and orientation error become the controller's outputs, linearised at every stage's
+    /// planned state each cycle (in Rust, allocation-free, the GIL not taken), so the output
+    /// cost is `Σ_k |p(q_{k+1}) − p_ref,k|²_Wp + |log(R_ref,kᵀ R(q_{k+1}))|²_Wo`.
+    /// `position_weight` (1/m²) and `orientation_weight` (1/rad²): one number for the three
+    /// axes, or three. Needs the model from a URDF (`set_urdf`, called first) and a solver
+    /// that takes new terms every cycle (`solver: riccati`, or `formulation: sparse`).
+    ///
+    /// The task owns the output cost: `configure()` writes `C_data`, `W_diag`,
+    /// `output_offset` and `output_reference: outputs` for it and refuses (`ParameterError`
+    /// naming it) a value of yours in those or in `D_data`/`W_data`. The controller's
+    /// reference is then the outputs' (all 0: the pose is folded into the offset); the state
+    /// weight `Q_diag` still weighs `x` around 0, so give the positions 0 and the velocities a
+    /// small weight. `prediction_model: along_plan` follows the arm's nonlinearity best.
+    /// `activate(x0)` holds the frame's pose at `x0`; `set_task_pose` / `set_task_path`
+    /// replace it. Only while unconfigured; raises `ValueError` for an unknown frame (naming
+    /// the nearest links) or a negative or non-finite weight, `MpcError` without a URDF.
+    /// None for a weight: 1e6 (position), 1e4 (orientation).
+    #[pyo3(signature = (frame, position_weight = None, orientation_weight = None))]
+    fn set_task(
+        &self,
+        frame: &str,
+        position_weight: Option<&Bound<'_, PyAny>>,
+        orientation_weight: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<()> {
+        let spec = TaskSpec {
+            frame: frame.to_string(),
+            position_weight: task::axis_weights(position_weight, "position_weight", 1.0e6)?,
+            orientation_weight: task::axis_weights(
+                orientation_weight,
+                "orientation_weight",
+                1.0e4,
+            )?,
+        };
+        self.call(WhenPoisoned::Refuse, |inner| {
+            require_unconfigured(&inner.controller, "set_task")?;
+            let ModelSource::Urdf(urdf) = &inner.model else {
+                return Err(MpcError::new_err(
+                    "set_task needs the prediction model from a URDF: call set_urdf first",
+                ));
+            };
+            spec.frame_task(&task::robot(urdf)?)?;
+            inner.task = Some(Task::new(spec));
+            Ok(())
+        })
+    }
+
+    /// The pose the `set_task` frame tracks at every stage from the next `update()`:
+    /// `position` (3,) in metres in the URDF's root frame, `quaternion` (4,) a unit
+    /// quaternion `[w, x, y, z]` (scalar first, as Pinocchio; ROS messages are `x, y, z, w`).
+    /// Raises `ValueError` for another shape (naming the argument and the shape expected), a
+    /// non-finite value or a quaternion whose norm is further than 1e-6 from 1 (nothing
+    /// changes), `TypeError` for a dtype other than float64, `MpcError` when not configured
+    /// or without a task. Not real time (validates on this thread); the hand-over is
+    /// wait-free.
+    fn set_task_pose(
+        &self,
+        position: &Bound<'_, PyAny>,
+        quaternion: &Bound<'_, PyAny>,
+    ) -> PyResult<()> {
+        let poses = task::poses(position, quaternion, Count::One)?;
+        self.call(WhenPoisoned::Refuse, |inner| {
+            live_task(inner, "set_task_pose")?.publish(&poses);
+            Ok(())
+        })
+    }
+
+    /// A path of poses for the `set_task` frame, one per stage, in force from the next
+    /// `update()`: row `k` is the pose for the state `x_{k+1}`, at the prediction grid's time
+    /// `t + T + k·dt` (`t` the next update's time, `T` the control period). `positions`
+    /// (N, 3) in metres in the URDF's root frame, `quaternions` (N, 4) unit quaternions
+    /// `[w, x, y, z]`. Refusals as `set_task_pose`, naming the row (`quaternions[3]`).
+    fn set_task_path(
+        &self,
+        positions: &Bound<'_, PyAny>,
+        quaternions: &Bound<'_, PyAny>,
+    ) -> PyResult<()> {
+        let n = {
+            let mut inner = self.lock();
+            live_task(&mut inner, "set_task_path")?.horizon()
+        };
+        let poses = task::poses(positions, quaternions, Count::Path(n))?;
+        self.call(WhenPoisoned::Refuse, |inner| {
+            let live = live_task(inner, "set_task_path")?;
+            if live.horizon() != n {
+                return Err(MpcError::new_err(
+                    "set_task_path: the controller was reconfigured meanwhile",
+                ));
+            }
+            live.publish(&poses);
+            Ok(())
+        })
+    }
+
     /// The control period `T` in seconds (the loop's `1/rate`): the deadline of every cycle
     /// and the first interval of the prediction grid. Default `dt`. Not while active.
     fn set_expected_period(&self, py: Python<'_>, seconds_: f64) -> PyResult<()> {
@@ -466,12 +602,26 @@ impl Controller {
                     .set_model(Box::new(model))
                     .map_err(|e| controller_error(py, e))?;
             }
-            if let ModelSource::Python(m) = &inner.model {
-                let linearizer = m.linearizer(inner.model_errors.clone());
-                inner
-                    .controller
-                    .set_linearizer(linearizer)
-                    .map_err(|e| controller_error(py, e))?;
+            match &inner.model {
+                ModelSource::Python(m) => {
+                    let linearizer = m.linearizer(inner.model_errors.clone());
+                    inner
+                        .controller
+                        .set_linearizer(linearizer)
+                        .map_err(|e| controller_error(py, e))?;
+                }
+                ModelSource::Urdf(urdf) => give_urdf_model(py, &mut inner.controller, urdf)?,
+                ModelSource::Parameters | ModelSource::Continuous(..) => {}
+            }
+            if let Some(t) = inner.task.as_mut() {
+                t.live = None;
+                let ModelSource::Urdf(urdf) = &inner.model else {
+                    return Err(MpcError::new_err(
+                        "set_task needs the prediction model from a URDF (set_urdf); the model was replaced since",
+                    ));
+                };
+                let robot = task::robot(urdf)?;
+                task::give_task(py, &mut inner.controller, t, robot, &urdf.linearize_at)?;
             }
             inner
                 .controller
@@ -499,6 +649,10 @@ impl Controller {
             require_configured(&inner.controller, "activate")?;
             let x0 = vector(x0, "x0", Some(nx))?;
             let u = u.map(|u| vector(u, "u", Some(nu))).transpose()?;
+            // The task's pose at x0 first: `along_plan` solves its first plan in on_activate.
+            if let Some(live) = inner.task.as_mut().and_then(|t| t.live.as_mut()) {
+                live.hold_pose_of(&x0)?;
+            }
             inner
                 .controller
                 .on_activate(&x0, u.as_deref())
@@ -903,4 +1057,22 @@ pub fn solvers() -> Vec<String> {
         .into_iter()
         .map(str::to_string)
         .collect()
+}
+
+/// The configured task's writer, or `MpcError` naming the call.
+fn live_task<'a>(inner: &'a mut Inner, call: &str) -> PyResult<&'a mut task::LiveTask> {
+    if !matches!(
+        inner.controller.state(),
+        mpc_controller::LifecycleState::Inactive | mpc_controller::LifecycleState::Active
+    ) {
+        return Err(MpcError::new_err(format!(
+            "`{call}` is not allowed while the controller is {}; it requires the controller to be configured",
+            inner.controller.state()
+        )));
+    }
+    inner
+        .task
+        .as_mut()
+        .and_then(|t| t.live.as_mut())
+        .ok_or_else(|| MpcError::new_err(format!("`{call}`: no task (set_task before configure)")))
 }

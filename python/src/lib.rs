@@ -21,7 +21,10 @@
 //! - `Controller` ([`controller`]): parameter dict or YAML file (the controller's own table and
 //!   validation; a refused value raises `ParameterError(ValueError)` whose `.parameter` names
 //!   the field), a model from matrices (discrete, or continuous and discretised at `dt`) or a
-//!   URDF or a user's own Python model object ([`user_model`], not real time), the lifecycle,
+//!   URDF (re-linearised every cycle by the URDF's own linearizer with `prediction_model:
+//!   at_state | along_plan`, as the C ABI's) or a user's own Python model object
+//!   ([`user_model`], not real time), a URDF frame's pose tracked along the plan ([`task`]:
+//!   `set_task`, `set_task_pose`, `set_task_path`), the lifecycle,
 //!   `update(x, t)` with the GIL released, references (setpoint or preview), joint
 //!   trajectories ([`trajectory`]: set, cancel, feedback; a refusal raises `TrajectoryError`
 //!   with the `FollowJointTrajectory` result code and the field, point and joint), live
@@ -64,8 +67,9 @@
 //! installed wheel, run by `.ci/python.sh`), so building it there would only add the compile
 //! of pyo3, numpy, ndarray and the extension to every test run, and make a Python
 //! interpreter a requirement of `cargo test` (pyo3's build script asks it for its version).
-//! The example `closed_loop_trace` (the Rust side of the bit-for-bit test) lives here so that
-//! it is built with the wheel's crates, features and profile.
+//! The examples `closed_loop_trace`, `urdf_trace` and `task_trace` (the Rust side of the
+//! bit-for-bit tests: a model from matrices, a URDF's fixed and time-varying models, a task)
+//! live here so that they are built with the wheel's crates, features and profile.
 //!
 //! ## Dependencies
 //!
@@ -74,6 +78,7 @@
 //! configuration), mpc-traits (the model type, the configuration error), model-urdf (the URDF
 //! dynamics and the prediction model from a URDF, shared with the C ABI), mpc-sim (the
 //! one-shot solve, the simulator and, with its feature `report`, the CLI's run folder),
+//! mpc-task (a frame's pose task: its stage-terms provider and path writer),
 //! mpc-diagnostics (the field names of recorded diagnostics), nalgebra (matrices).
 #![warn(missing_docs)]
 
@@ -84,6 +89,7 @@ pub mod model;
 pub mod params;
 pub mod plan;
 pub mod simulate;
+pub mod task;
 pub mod trajectory;
 pub mod user_model;
 

@@ -5,6 +5,8 @@ reference fails under CI and is SKIPPED with its install command elsewhere)."""
 import importlib
 import os
 import pathlib
+import shutil
+import subprocess
 
 import numpy as np
 import pytest
@@ -89,3 +91,25 @@ def yaml_text(p) -> str:
             v = repr(v)
         lines.append(f"{k}: {v}")
     return "\n".join(lines) + "\n"
+
+
+def run_rust_example(name: str, *args) -> str:
+    """The stdout of the Rust example `name` of mpc-python (python/examples), built in release
+    with the installed wheel's features so that cargo reuses its build of the crates; fails (CI)
+    or is SKIPPED (elsewhere) without cargo."""
+    import rust_mpc
+
+    cargo = shutil.which("cargo")
+    if cargo is None:
+        why = f"cargo is not on PATH: the Rust side ({name}) cannot be built"
+        if in_ci():
+            pytest.fail(why)
+        pytest.skip(f"SKIPPED: {why}; install with: the Rust toolchain (rustup)")
+    features = ["--features", "fault-injection"] if hasattr(rust_mpc.Controller, "_debug_inject_panic") else []
+    cmd = [cargo, "run", "--quiet", "--release", "-p", "mpc-python", *features, "--example", name, "--", *map(str, args)]
+    return subprocess.run(cmd, cwd=REPO, check=True, capture_output=True, text=True).stdout
+
+
+def csv(values) -> str:
+    """Numbers as the Rust examples' comma-separated arguments, each exactly (repr)."""
+    return ",".join(repr(float(v)) for v in values)

@@ -4,34 +4,21 @@ own model and prints every state it read and command it wrote in shortest round-
 Python controller is fed the same states (the same reference, the same live retune at the same
 cycle) and must write the same bits."""
 
-import os
 import pathlib
-import shutil
-import subprocess
 
 import numpy as np
 import pytest
 import rust_mpc
 
-from conftest import REPO, in_ci, params, yaml_text
+from conftest import csv, params, run_rust_example, yaml_text
 
 STEPS = 120
 
 
 def rust_trace(config: pathlib.Path, x0, reference):
-    cargo = shutil.which("cargo")
-    if cargo is None:
-        why = "cargo is not on PATH: the Rust side of the trace cannot be built"
-        if in_ci():
-            pytest.fail(why)
-        pytest.skip(f"SKIPPED: {why}; install with: the Rust toolchain (rustup)")
-    # The features of the installed wheel, so that cargo reuses its build of the package.
-    features = ["--features", "fault-injection"] if hasattr(rust_mpc.Controller, "_debug_inject_panic") else []
     if not isinstance(reference, str):
-        reference = ",".join(repr(float(v)) for v in reference)
-    cmd = [cargo, "run", "--quiet", "--release", "-p", "mpc-python", *features, "--example", "closed_loop_trace", "--",
-           str(config), str(STEPS), ",".join(repr(float(v)) for v in x0), reference]
-    out = subprocess.run(cmd, cwd=REPO, check=True, capture_output=True, text=True).stdout
+        reference = csv(reference)
+    out = run_rust_example("closed_loop_trace", config, STEPS, csv(x0), reference)
     rows = []
     for line in out.strip().splitlines():
         x, u = line.split("|")
