@@ -203,3 +203,14 @@ def test_a_second_configure_keeps_the_task():
     fresh.set_task_pose(position, quaternion)
     for k in range(3):
         assert c.update(x, t=k * PERIOD).tobytes() == fresh.update(x, t=k * PERIOD).tobytes()
+
+
+def test_a_model_replaced_after_set_task_is_refused_at_configure():
+    """The task needs the URDF: a model from matrices given since makes configure() refuse."""
+    c = rust_mpc.Controller(task_params())
+    c.set_urdf(RRBOT_URDF)
+    c.set_task(FRAME)
+    c.set_model(*rust_mpc.UrdfModel(RRBOT_URDF).discretize(0.01, np.zeros(2)))
+    with pytest.raises(rust_mpc.MpcError, match="set_task needs the prediction model from a URDF"):
+        c.configure()
+    assert c.state == "unconfigured"
