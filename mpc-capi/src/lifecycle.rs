@@ -5,7 +5,6 @@ use crate::handle::{
 };
 use crate::status::{Failure, MpcStatus};
 use model_urdf::{urdf_prediction_model, urdf_time_varying_model, UrdfModelError, UrdfModelSource};
-use mpc_config::config::PredictionModel;
 use mpc_config::params::ParamValue;
 use mpc_controller::{LifecycleState, MpcController};
 use std::ffi::c_char;
@@ -210,28 +209,19 @@ fn configure(h: &mut MpcHandle) -> Result<(), Failure> {
 /// cycle's and the one a `dare` terminal weight is computed for). An unknown
 /// `prediction_model` is left to `on_configure`, which refuses it naming the parameter.
 fn give_urdf_model(c: &mut MpcController, source: &UrdfModelSource) -> Result<(), Failure> {
-    let joints = match c.get_parameter("joints") {
-        Some(ParamValue::StringArray(j)) => j,
-        _ => Vec::new(),
-    };
-    let dt = match c.get_parameter("dt") {
-        Some(ParamValue::Double(dt)) => dt,
-        _ => return Err(Failure::fixed(MpcStatus::Config, "dt: not set")),
-    };
-    let time_varying = match c.get_parameter("prediction_model") {
-        Some(ParamValue::String(kind)) => {
-            PredictionModel::parse(&kind).is_ok_and(PredictionModel::is_time_varying)
-        }
-        _ => false,
-    };
+    let request = c.model_request();
+    let dt = request
+        .dt
+        .ok_or(Failure::fixed(MpcStatus::Config, "dt: not set"))?;
     let urdf_error = |e: UrdfModelError| Failure::text(MpcStatus::Config, e);
-    if time_varying {
+    let joints = &request.joints;
+    if request.time_varying {
         let (model, linearizer) =
-            urdf_time_varying_model(source, &joints, dt).map_err(urdf_error)?;
+            urdf_time_varying_model(source, joints, dt).map_err(urdf_error)?;
         c.set_model(Box::new(model))?;
         c.set_linearizer(Box::new(linearizer))?;
     } else {
-        let model = urdf_prediction_model(source, &joints, dt).map_err(urdf_error)?;
+        let model = urdf_prediction_model(source, joints, dt).map_err(urdf_error)?;
         c.set_model(Box::new(model))?;
     }
     Ok(())

@@ -11,7 +11,6 @@ use crate::task::{self, Count, Task, TaskSpec};
 use crate::trajectory;
 use crate::user_model::{ErrorSlot, PythonModel};
 use model_urdf::{urdf_prediction_model, urdf_time_varying_model, zoh_discretize, UrdfModelSource};
-use mpc_config::config::PredictionModel;
 use mpc_config::params::ParamValue;
 use mpc_controller::panic_boundary::catch_panic;
 use mpc_controller::{
@@ -188,40 +187,25 @@ fn model_from_source(
     }
 }
 
-/// Whether the parameters ask for a model re-linearised every cycle (`prediction_model:
-/// at_state | along_plan`). An unknown name is not one: `on_configure` refuses it, naming the
-/// parameter.
-fn time_varying(c: &MpcController) -> bool {
-    match c.get_parameter("prediction_model") {
-        Some(ParamValue::String(kind)) => {
-            PredictionModel::parse(&kind).is_ok_and(PredictionModel::is_time_varying)
-        }
-        _ => false,
-    }
-}
-
 /// Gives the (unconfigured) controller the prediction model of a URDF at the `dt` parameter:
 /// the fixed linearisation at `linearize_at`, and for a time-varying `prediction_model` also
 /// the URDF's allocation-free linearizer, both from one parse (the C ABI's rule). Refusals
 /// name `robot_description`, `joints`, `linearize_at` or `dt`.
 fn give_urdf_model(py: Python<'_>, c: &mut MpcController, urdf: &UrdfModelSource) -> PyResult<()> {
-    let joints = match c.get_parameter("joints") {
-        Some(ParamValue::StringArray(j)) => j,
-        _ => Vec::new(),
-    };
-    let dt = match c.get_parameter("dt") {
-        Some(ParamValue::Double(dt)) => dt,
-        _ => return Err(parameter_error(py, "dt", "dt: not set".to_string())),
-    };
+    let request = c.model_request();
+    let dt = request
+        .dt
+        .ok_or_else(|| parameter_error(py, "dt", "dt: not set".to_string()))?;
     let refused = |e: model_urdf::UrdfModelError| parameter_error(py, e.field, e.message);
-    if time_varying(c) {
-        let (model, linearizer) = urdf_time_varying_model(urdf, &joints, dt).map_err(refused)?;
+    let joints = &request.joints;
+    if request.time_varying {
+        let (model, linearizer) = urdf_time_varying_model(urdf, joints, dt).map_err(refused)?;
         c.set_model(Box::new(model))
             .map_err(|e| controller_error(py, e))?;
         c.set_linearizer(Box::new(linearizer))
             .map_err(|e| controller_error(py, e))
     } else {
-        let model = urdf_prediction_model(urdf, &joints, dt).map_err(refused)?;
+        let model = urdf_prediction_model(urdf, joints, dt).map_err(refused)?;
         c.set_model(Box::new(model))
             .map_err(|e| controller_error(py, e))
     }
