@@ -117,6 +117,12 @@ impl<'a> CdrWriter<'a> {
         self.buf.extend_from_slice(&v.to_le_bytes());
     }
 
+    /// Writes a `uint16`.
+    pub fn u16(&mut self, v: u16) {
+        self.align(2);
+        self.buf.extend_from_slice(&v.to_le_bytes());
+    }
+
     /// Writes an `int32`.
     pub fn i32(&mut self, v: i32) {
         self.align(4);
@@ -213,6 +219,12 @@ impl<'a> CdrReader<'a> {
         Ok(&self.body[start..start + n])
     }
 
+    /// Reads a `uint16`.
+    pub fn u16(&mut self, field: &'static str) -> Result<u16, CdrError> {
+        let b = self.take(field, 2, 2)?;
+        Ok(u16::from_le_bytes([b[0], b[1]]))
+    }
+
     /// Reads a `uint32`.
     pub fn u32(&mut self, field: &'static str) -> Result<u32, CdrError> {
         let b = self.take(field, 4, 4)?;
@@ -298,6 +310,25 @@ impl<'a> CdrReader<'a> {
             a.copy_from_slice(c);
             f64::from_le_bytes(a)
         }));
+        Ok(())
+    }
+
+    /// Reads a sequence of structs into `out` (truncated or extended with defaults to the count,
+    /// the elements already there reused), each with `read`; `min_element_size` bounds the
+    /// count by the bytes left (see [`sequence_len`](Self::sequence_len)).
+    pub fn sequence_into<T: Default>(
+        &mut self,
+        field: &'static str,
+        min_element_size: usize,
+        out: &mut Vec<T>,
+        mut read: impl FnMut(&mut Self, &mut T) -> Result<(), CdrError>,
+    ) -> Result<(), CdrError> {
+        let count = self.sequence_len(field, min_element_size)?;
+        out.truncate(count);
+        out.resize_with(count, T::default);
+        for item in out.iter_mut() {
+            read(self, item)?;
+        }
         Ok(())
     }
 

@@ -2,8 +2,10 @@
 //!
 //! The ROS 2 messages the framework speaks, as one set of plain Rust structs serving both the
 //! bags (`mpc-rosbag`) and DDS (`mpc-ros2`): `std_msgs/Float64MultiArray` (references,
-//! commands, diagnostics), `sensor_msgs/JointState`, `trajectory_msgs/JointTrajectory`, and what
-//! they contain.
+//! commands, diagnostics), `sensor_msgs/JointState`, `trajectory_msgs/JointTrajectory`,
+//! `control_msgs/JointTrajectoryControllerState`, the messages of the
+//! `control_msgs/action/FollowJointTrajectory` action ([`follow_joint_trajectory`]), and what
+//! they contain (`geometry_msgs` transforms and twists of multi-DOF points).
 //!
 //! Each type has two encodings that produce the same bytes:
 //!
@@ -19,7 +21,8 @@
 //! That both encodings agree byte for byte is a test of this crate (against the
 //! `cdr-encoding` serializer RustDDS uses) and of `mpc-ros2` (against RustDDS's own adapter);
 //! that the bytes, definitions and type hashes are what ROS 2 Jazzy tools read and write is
-//! checked against PyPI `rosbags` (`mpc-rosbag`'s `independent_reader` test).
+//! checked against PyPI `rosbags` (`mpc-rosbag`'s `independent_reader` test; for the
+//! control_msgs types, fixtures `rosbags` wrote, `tests/py/control_fixtures.py`).
 //!
 //! Each type knows its ROS name, its concatenated `.msg` definition (what rosbag2 stores as the
 //! MCAP schema, dependencies appended after a line of 80 `=` and a `MSG: pkg/Type` header) and
@@ -37,6 +40,10 @@
 
 mod builtin_interfaces;
 pub mod cdr;
+mod control_msgs;
+pub mod follow_joint_trajectory;
+mod geometry_msgs;
+mod multi_dof_trajectory;
 #[cfg(feature = "ros2-client")]
 mod ros2;
 mod sensor_msgs;
@@ -44,6 +51,12 @@ mod std_msgs;
 mod trajectory_msgs;
 
 pub use builtin_interfaces::Time;
+pub use control_msgs::{JointComponentTolerance, JointTolerance, JointTrajectoryControllerState};
+pub use follow_joint_trajectory::{
+    FollowJointTrajectoryFeedback, FollowJointTrajectoryGoal, FollowJointTrajectoryResult,
+};
+pub use geometry_msgs::{Point, Pose, PoseStamped, Quaternion, Transform, Twist, Vector3};
+pub use multi_dof_trajectory::{MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint};
 pub use sensor_msgs::JointState;
 pub use std_msgs::{Float64MultiArray, Header, MultiArrayDimension, MultiArrayLayout};
 pub use trajectory_msgs::{Duration, JointTrajectory, JointTrajectoryPoint};
@@ -96,6 +109,8 @@ pub trait RosMessage: Sized + Default {
 
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod tests_control;
 
 // The README's example runs as a doctest too, so the crates.io page cannot drift from the API.
 #[cfg(doctest)]

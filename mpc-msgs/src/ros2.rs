@@ -29,3 +29,24 @@ impl JointTrajectory {
         MessageTypeName::new("trajectory_msgs", "JointTrajectory")
     }
 }
+
+impl Message for crate::JointTrajectoryControllerState {}
+impl Message for crate::FollowJointTrajectoryGoal {}
+impl Message for crate::FollowJointTrajectoryResult {}
+impl Message for crate::FollowJointTrajectoryFeedback {}
+
+impl crate::JointTrajectoryControllerState {
+    /// The ROS type name, `control_msgs/msg/JointTrajectoryControllerState`, as ros2-client's
+    /// topics take it.
+    pub fn type_name() -> MessageTypeName {
+        MessageTypeName::new("control_msgs", "JointTrajectoryControllerState")
+    }
+}
+
+impl crate::FollowJointTrajectoryGoal {
+    /// The action's type name, `control_msgs/action/FollowJointTrajectory`, as ros2-client's
+    /// action servers and clients take it (it derives the wrappers' DDS type names).
+    pub fn action_type_name() -> ros2_client::ActionTypeName {
+        ros2_client::ActionTypeName::new("control_msgs", "FollowJointTrajectory")
+    }
+}

@@ -14,6 +14,7 @@ macro_rules! header_def {
         "builtin_interfaces/Time stamp\nstring frame_id\n"
     };
 }
+pub(crate) use {header_def, time_def};
 macro_rules! dimension_def {
     () => {
         "string label\nuint32 size\nuint32 stride\n"

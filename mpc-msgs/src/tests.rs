@@ -226,7 +226,7 @@ proptest! {
 }
 
 /// The body (after the encapsulation header) as the serde CDR serializer RustDDS uses writes it.
-fn serde_cdr_body<T: serde::Serialize>(m: &T) -> Vec<u8> {
+pub(super) fn serde_cdr_body<T: serde::Serialize>(m: &T) -> Vec<u8> {
     cdr_encoding::to_vec::<T, byteorder::LittleEndian>(m).unwrap()
 }
 

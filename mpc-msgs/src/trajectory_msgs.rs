@@ -15,6 +15,7 @@ macro_rules! point_def {
         "float64[] positions\nfloat64[] velocities\nfloat64[] accelerations\nfloat64[] effort\nbuiltin_interfaces/Duration time_from_start\n"
     };
 }
+pub(crate) use {duration_def, point_def};
 
 /// `builtin_interfaces/msg/Duration`: a signed span of seconds and nanoseconds.
 #[derive(
@@ -41,12 +42,12 @@ impl Duration {
         }
     }
 
-    fn write(&self, w: &mut CdrWriter<'_>) {
+    pub(crate) fn write(&self, w: &mut CdrWriter<'_>) {
         w.i32(self.sec);
         w.u32(self.nanosec);
     }
 
-    fn read(r: &mut CdrReader<'_>) -> Result<Self, CdrError> {
+    pub(crate) fn read(r: &mut CdrReader<'_>) -> Result<Self, CdrError> {
         Ok(Self {
             sec: r.i32("time_from_start.sec")?,
             nanosec: r.u32("time_from_start.nanosec")?,
@@ -88,7 +89,7 @@ pub struct JointTrajectoryPoint {
 }
 
 impl JointTrajectoryPoint {
-    fn write(&self, w: &mut CdrWriter<'_>) -> Result<(), CdrError> {
+    pub(crate) fn write(&self, w: &mut CdrWriter<'_>) -> Result<(), CdrError> {
         w.f64_sequence("points[].positions", &self.positions)?;
         w.f64_sequence("points[].velocities", &self.velocities)?;
         w.f64_sequence("points[].accelerations", &self.accelerations)?;
@@ -97,7 +98,7 @@ impl JointTrajectoryPoint {
         Ok(())
     }
 
-    fn read_into(&mut self, r: &mut CdrReader<'_>) -> Result<(), CdrError> {
+    pub(crate) fn read_into(&mut self, r: &mut CdrReader<'_>) -> Result<(), CdrError> {
         r.f64_sequence_into("points[].positions", &mut self.positions)?;
         r.f64_sequence_into("points[].velocities", &mut self.velocities)?;
         r.f64_sequence_into("points[].accelerations", &mut self.accelerations)?;
