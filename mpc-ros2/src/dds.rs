@@ -62,6 +62,15 @@ pub(crate) fn service() -> QosProfile {
         .history(History::KeepLast { depth: 10 })
 }
 
+/// An action's status topic: rcl_action's status profile (reliable, transient-local,
+/// keep-last 1), so a client that joins late sees the goals' statuses.
+pub(crate) fn action_status() -> QosProfile {
+    QosProfile::publisher_default()
+        .reliability_reliable(WhenFull::Fail)
+        .durability(Durability::TransientLocal)
+        .history(History::KeepLast { depth: 1 })
+}
+
 /// `/rosout` writer: rcl's rosout profile (reliable, transient-local, keep-last 1000), so a
 /// console that subscribes late still gets the recent lines.
 pub(crate) fn rosout() -> QosProfile {

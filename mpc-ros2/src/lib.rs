@@ -135,9 +135,11 @@
 #![warn(missing_docs)]
 #![forbid(unsafe_code)]
 
+mod action;
 pub mod config;
 mod dds;
 pub mod error;
+mod goal;
 pub mod hardware_bridge;
 pub mod joint_state;
 pub mod lifecycle;

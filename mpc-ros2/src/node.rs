@@ -1,5 +1,6 @@
 //! [`MpcNode`]: the controller as a running ROS 2 node.
 
+use crate::action::{ActionEndpoints, ActionSide};
 use crate::config::NodeConfig;
 use crate::dds::{self, Throttle};
 use crate::error::NodeError;
@@ -336,6 +337,24 @@ fn create_endpoints(
     Ok((endpoints, events, commands, diagnostics))
 }
 
+/// The `~/follow_joint_trajectory` action server and the `~/controller_state` publisher of
+/// the `mpc-action` thread ([`crate::action`]).
+fn create_action(
+    node: &mut Node,
+    fqn: &str,
+    config: &NodeConfig,
+) -> Result<ActionEndpoints, NodeError> {
+    let resolve = |field: &'static str, topic: &str| -> Result<Name, NodeError> {
+        topic_name(topic, fqn).map_err(|reason| NodeError::Config { field, reason })
+    };
+    crate::action::create(
+        node,
+        &resolve("follow_joint_trajectory", "~/follow_joint_trajectory")?,
+        &resolve("controller_state", "~/controller_state")?,
+        config.service_mapping.to_ros2_client(),
+    )
+}
+
 /// Starts the `mpc-rt` thread. `SCHED_FIFO` is set from inside the thread, before its first
 /// tick; the result comes back here to be logged (the RT thread does not log). Returns the
 /// priority in effect (`None` when none was asked for or the system refused it).
@@ -416,12 +435,14 @@ impl MpcNode {
         let log = Arc::new(NodeLog::new(Some(rosout), &fqn));
         let (endpoints, events, commands, diagnostics) =
             create_endpoints(&mut node, &ctx, &fqn, &config)?;
+        let action_endpoints = create_action(&mut node, &fqn, &config)?;
 
         let shared = Arc::new(Shared::new());
         let (stop_in, stop_rx) = futures::channel::oneshot::channel();
         let params = controller.parameter_handle();
         let references = controller.reference_writer();
         let trajectories = controller.trajectory_handle();
+        let trajectories_for_action = trajectories.clone();
         let settings = LoopSettings {
             period,
             stale_timeout: config.stale_timeout,
@@ -470,6 +491,15 @@ impl MpcNode {
             stop: stop_rx,
         };
         let input = spawn("mpc-dds-in", move || inputs.run())?;
+        let action = ActionSide::new(
+            action_endpoints,
+            trajectories_for_action,
+            clock_origin,
+            shared.clone(),
+            log.clone(),
+            cfg.joints.clone(),
+        );
+        let act = spawn("mpc-action", move || action.run())?;
         control.notify(out.thread().clone());
         let (rt, realtime_priority) = spawn_realtime(control, config.rt_priority, &log)?;
         log_started(&log, &fqn, domain_id, &config, period, &cfg.joints);
@@ -478,7 +508,7 @@ impl MpcNode {
             monitor,
             stop_in: Some(stop_in),
             rt: Some(rt),
-            threads: vec![input, out],
+            threads: vec![input, out, act],
             params,
             references,
             domain_id,
