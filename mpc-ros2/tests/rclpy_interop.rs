@@ -7,7 +7,7 @@
 
 mod common;
 
-use common::process::{run_rclpy_peer, Proc, Scratch};
+use common::process::{assert_checks, run_rclpy_peer, Proc, Scratch};
 use mpc_traits::conformance::reference_tool;
 use std::time::Duration;
 
@@ -27,23 +27,6 @@ fn rclpy_available() -> bool {
         ],
         PIP,
     )
-}
-
-/// Every check the peer reports must hold; prints the report either way.
-fn assert_checks(report: &serde_json::Value, code: Option<i32>, node: &Proc, peer_err: &str) {
-    println!("rclpy peer report: {report:#}");
-    let failed: Vec<&String> = report["checks"]
-        .as_object()
-        .expect("checks")
-        .iter()
-        .filter(|(_, ok)| ok != &&serde_json::Value::Bool(true))
-        .map(|(name, _)| name)
-        .collect();
-    assert!(
-        failed.is_empty() && code == Some(0),
-        "failed checks {failed:?} (exit {code:?})\nreport: {report:#}\npeer stderr: {peer_err}\nnode stderr:\n{}",
-        node.stderr()
-    );
 }
 
 /// The names `ros2 param list` must show (the peer's `param_list` check), asked for by prefix.

@@ -172,6 +172,17 @@ pub fn run_rclpy_peer(
     let mut cmd = Command::new("python3");
     cmd.arg(format!("{}/tests/{script}", env!("CARGO_MANIFEST_DIR")))
         .args(args);
+    run_peer(cmd, domain, timeout)
+}
+
+/// Runs a peer command (a Python script and its arguments, maybe behind a shell that sets
+/// up its environment first) as an rclpy peer on `domain`; parses the one JSON line it
+/// prints. Returns (exit code, report, stderr).
+pub fn run_peer(
+    mut cmd: Command,
+    domain: u16,
+    timeout: Duration,
+) -> (Option<i32>, serde_json::Value, String) {
     rclpy_env(&mut cmd, domain);
     let mut p = Proc::spawn(cmd);
     let (status, out) = p.finish(timeout);
@@ -184,4 +195,21 @@ pub fn run_rclpy_peer(
             panic!("peer printed no JSON; status {status:?}\nstdout: {out}\nstderr: {err}")
         });
     (status.and_then(|s| s.code()), report, err)
+}
+
+/// Every check the peer reports must hold; prints the report either way.
+pub fn assert_checks(report: &serde_json::Value, code: Option<i32>, node: &Proc, peer_err: &str) {
+    println!("rclpy peer report: {report:#}");
+    let failed: Vec<&String> = report["checks"]
+        .as_object()
+        .expect("checks")
+        .iter()
+        .filter(|(_, ok)| ok != &&serde_json::Value::Bool(true))
+        .map(|(name, _)| name)
+        .collect();
+    assert!(
+        failed.is_empty() && code == Some(0),
+        "failed checks {failed:?} (exit {code:?})\nreport: {report:#}\npeer stderr: {peer_err}\nnode stderr:\n{}",
+        node.stderr()
+    );
 }
