@@ -6,7 +6,8 @@ control_msgs' Python bindings from the ROS 2 Jazzy build of .ci/build-ros2-jazzy
 Checks: a goal executes with feedback and ends SUCCEEDED / SUCCESSFUL with the arm at its last
 point; an unknown joint ends with INVALID_JOINTS and an error_string naming it; a newer goal
 preempts the one in force (ABORTED, INVALID_GOAL); a cancel ends the goal CANCELED and the arm
-holds still short of the target; ~/controller_state carries the joints.
+holds still short of the target; a path tolerance too tight to keep ends the goal ABORTED with
+PATH_TOLERANCE_VIOLATED naming the joint; ~/controller_state carries the joints.
 
 Prints one JSON object on stdout and exits 0 when every check passed, 1 otherwise, 2 on a setup
 error. Every wait is bounded (--timeout per step).
@@ -107,6 +108,7 @@ class Peer:
         self.invalid_joints()
         self.preempts()
         self.cancels()
+        self.path_tolerance()
         states = list(self.states)
         self.check("controller_state", len(states) > 10 and list(states[-1].joint_names) == JOINTS,
                    {"messages": len(states)})
@@ -163,6 +165,17 @@ class Peer:
         x = self.plant.state()
         self.check("holds_after_cancel", abs(x[0] - q1) < 0.01 and abs(x[1]) < 0.05 and x[0] < 0.9,
                    {"q_then": q1, "q_now": x[0], "qd_now": x[1]})
+
+    def path_tolerance(self):
+        x = self.plant.state()
+        g = goal([point([x[0] + 0.4, x[2]], 1.0)])
+        g.path_tolerance = [JointTolerance(name="joint1", position=1e-5)]
+        _, result = self.send(g)
+        r = self.future(result) if result else None
+        self.check("path_tolerance_violated", r is not None and r.status == GoalStatus.STATUS_ABORTED
+                   and r.result.error_code == FollowJointTrajectory.Result.PATH_TOLERANCE_VIOLATED
+                   and "joint1" in r.result.error_string,
+                   {"status": r and r.status, "error_string": r and r.result.error_string})
 
     def close(self):
         self.plant.stop = True
