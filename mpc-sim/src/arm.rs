@@ -124,11 +124,17 @@ pub fn start_positions(chain: &Chain) -> Vec<f64> {
 /// The sine amplitude of each joint: [`AMPLITUDE`], clipped so that `q₀ ± A` stays
 /// [`LIMIT_MARGIN`] inside the limits (never negative).
 pub fn amplitudes(chain: &Chain) -> Vec<f64> {
-    let q0 = start_positions(chain);
+    amplitudes_around(chain, &start_positions(chain))
+}
+
+/// [`amplitudes`] around the positions `q` instead of the start positions: per joint
+/// [`AMPLITUDE`], clipped so that `q ± A` stays [`LIMIT_MARGIN`] inside the limits (never
+/// negative; a `q` outside the limits gives 0). Joints past the end of `q` are left out.
+pub fn amplitudes_around(chain: &Chain, q: &[f64]) -> Vec<f64> {
     chain
         .joints
         .iter()
-        .zip(&q0)
+        .zip(q)
         .map(|(j, &q)| {
             let room_up = j.limits.upper.map_or(f64::INFINITY, |u| u - q);
             let room_down = j.limits.lower.map_or(f64::INFINITY, |l| q - l);

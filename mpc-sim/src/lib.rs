@@ -44,6 +44,9 @@
 //! - [`effective`]: the scenario in effect as YAML (for a run from a robot's defaults);
 //! - `bench` (feature `cli`): alternating A/B closed-loop runs of variants, side by side;
 //! - [`solve`]: one MPC cycle outside the loop, as JSON;
+//! - [`trajectory`](mod@trajectory): planned joint trajectories (quintic waypoints, replaced,
+//!   cancelled) handed to the controller as a planner hands them, and the PID baselines on the
+//!   same plant;
 //! - [`urdf_check`]: the controller configuration checked against the URDF's limits;
 //! - `model_cmd` (feature `cli`): `model`: a URDF's dynamics, linearisation and damping stiffness at one
 //!   operating point, as JSON;
@@ -69,6 +72,8 @@
 //! mpc-sim report --bags DIR... [--plot OUT] [--markdown] [--max-failed-rate F]
 //! mpc-sim solve  --urdf FILE [...] [--config FILE] [--x0 ...] [--reference ...] [--u-prev ...]
 //! mpc-sim model  --urdf FILE [--tip-link LINK] [--q ...] [--qd ...] [--u ...] [--dt S]
+//! mpc-sim trajectory --urdf FILE [--config SCENARIO.yaml] [--rate HZ] [--prediction-model K]
+//!                [--waypoints N] [--no-cancel] [--compare [--bandwidth HZ]] [--out DIR]
 //! ```
 //!
 //! ## Dependencies
@@ -110,6 +115,7 @@ pub mod scenario;
 pub mod settings;
 pub mod sim;
 pub mod solve;
+pub mod trajectory;
 pub mod urdf_check;
 
 /// The RRBot description, for the unit tests of the moved modules (the demo crate owns it).

@@ -38,6 +38,11 @@ enum Command {
     /// at (q, qd, u), its zero-order-hold discretisation (A_d, B_d, c_d) and the
     /// eigenvalues. Needs --urdf; the state is interleaved [q1, qd1, q2, qd2, ...].
     Model(model_cmd::ModelArgs),
+    /// Follow planned joint trajectories (quintic waypoints derived from the arm's limits,
+    /// replaced mid-way, cancelled near the end) handed to the controller as a planner hands
+    /// them, at 1 kHz along the plan; with --compare, the PID baselines (joint_trajectory_
+    /// controller's effort law, without and with the URDF's feed-forward) on the same plant.
+    Trajectory(mpc_sim::cli::trajectory::TrajectoryArgs),
 }
 
 fn main() -> ExitCode {
@@ -51,6 +56,7 @@ fn main() -> ExitCode {
         Command::Report(args) => done(arm::report(&args)),
         Command::Solve(args) => done(arm::solve(&args)),
         Command::Model(args) => model(&args),
+        Command::Trajectory(args) => done(mpc_sim::cli::trajectory::trajectory(&args)),
     }
 }
 

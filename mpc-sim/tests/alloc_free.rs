@@ -75,3 +75,46 @@ fn counts_nothing(scenario: Scenario, warmup: usize, counted: usize, what: &str)
         "{what}: (allocations, allocations − frees) = {info:?}"
     );
 }
+
+/// The `trajectory` scenario's loop (RRBot, 1 kHz, along the plan): from the cycle after the
+/// replacement was sent, through its start (the real-time side switches to it) and the
+/// cancel, to the end, the cycles — the controller sampling the trajectory, the feedback
+/// read, the recording, the physics — allocate and free nothing, the cancel written on this
+/// thread included. The two trajectory writes (validated and copied on the writer's side,
+/// which builds a small joint map) come before the counted cycles.
+#[test]
+fn trajectory_cycles_do_not_allocate_through_replacement_and_cancel() {
+    use mpc_sim::trajectory::{TrajectoryRun, TrajectorySettings};
+    let urdf = include_str!("../../rrbot/description/rrbot.urdf");
+    let model = model_urdf::RigidBodyModel::from_urdf_str(urdf).unwrap();
+    let robot = mpc_sim::arm::arm_robot(model).unwrap().shared();
+    let o = Overrides {
+        rate: Some(1000.0),
+        prediction_model: Some(PredictionModel::AlongPlan),
+        ..Default::default()
+    };
+    let scenario = Scenario::defaults(&robot, "trajectory", &o).unwrap();
+    // Within what the RRBot's 3 N·m drives hold upright (as tests/trajectory.rs runs it).
+    let settings = TrajectorySettings {
+        waypoints: 2,
+        amplitude_scale: 0.25,
+        min_segment: 1.0,
+        ..Default::default()
+    };
+    let mut run = TrajectoryRun::new(scenario, &settings).unwrap();
+    let sent = run.planned().send_replacement_at.as_millis() as usize;
+    for _ in 0..=sent {
+        run.step().unwrap();
+    }
+    let info = measure(|| {
+        while !run.finished() {
+            run.step().unwrap();
+        }
+    });
+    assert_eq!(
+        (info.count_total, info.count_current),
+        (0, 0),
+        "trajectory cycles: (allocations, allocations − frees) = {info:?}"
+    );
+    assert!(run.outcomes().1.is_some());
+}

@@ -9,7 +9,8 @@
 //!   its folder written and its table printed;
 //! - [`bench`](mod@bench): `bench` — variants side by side;
 //! - [`report`]: `report` — the table (and plots) of bags;
-//! - [`solve`]: `solve` — one cycle as JSON.
+//! - [`solve`]: `solve` — one cycle as JSON;
+//! - [`trajectory`](mod@trajectory): `trajectory` — the planned-trajectory scenario and its PID baselines.
 //!
 //! [`CliError`]: args::CliError
 
@@ -19,3 +20,4 @@ pub mod bench;
 pub mod report;
 pub mod run;
 pub mod solve;
+pub mod trajectory;

@@ -1,0 +1,520 @@
+//! The `trajectory` scenario on any URDF arm: planner-like joint trajectories handed to the
+//! MPC controller as a planner hands them to joint_trajectory_controller — several waypoints
+//! with velocities and accelerations (quintic splines), replaced once mid-way by a new
+//! trajectory, then cancelled near the end — and the same samples followed by PID
+//! baselines on the same plant, for the comparison.
+//!
+//! ```text
+//! t = 0        the first trajectory (start time 0 = now) from rest at q₀
+//! t_r − lead   the replacement is sent, stamped t_r: it replaces the rest of the first from t_r
+//! t_c          cancel (optional): hold the positions measured then, at rest
+//! end + settle the run ends
+//! ```
+//!
+//! The waypoints, their timing and derivatives come from the arm's limits and start pose
+//! ([`plan`](mod@plan) says how). The loop is the simulator's (the URDF plant by RK4, the simulated
+//! ros2_control hardware, the controller manager), the controller the scenario's, fed through
+//! `MpcController::trajectory_handle()` instead of a reference; the scenario's sine
+//! reference is not used. Each cycle records the desired state the controller published in
+//! its feedback (the trajectory sampled at the cycle's time) as the reference message, and
+//! the plant's state as the joint state, so the bag ([`crate::record`]) holds desired and
+//! actual at the same instant; [`metrics`] measures a run against the [`plan::Schedule`], the
+//! trajectory sampled independently of the controller.
+//!
+//! ```no_run
+//! use mpc_sim::arm::load;
+//! use mpc_sim::scenario::{Overrides, Scenario};
+//! use mpc_sim::settings::PredictionModel;
+//! use mpc_sim::trajectory::{TrajectoryRun, TrajectorySettings};
+//! let robot = load("ur5_robot.urdf".as_ref(), &Default::default()).unwrap().shared();
+//! let over = Overrides {
+//!     rate: Some(1000.0),
+//!     prediction_model: Some(PredictionModel::AlongPlan),
+//!     ..Default::default()
+//! };
+//! let scenario = Scenario::defaults(&robot, "trajectory", &over).unwrap();
+//! let mut run = TrajectoryRun::new(scenario, &TrajectorySettings::default()).unwrap();
+//! let summary = run.run().unwrap();
+//! println!("{:?}, RMS {} rad", run.outcome(), run.metrics().position_rms);
+//! # let _ = summary;
+//! ```
+
+pub mod baseline;
+pub mod metrics;
+pub mod plan;
+
+use crate::hardware::SimulatedSystem;
+use crate::manager::ControllerManager;
+use crate::record::RunLog;
+use crate::scenario::Scenario;
+use crate::sim::{
+    configured_controller, hold_initial_effort, initial_plant, max_effort_rate,
+    ConfiguredController, RunSummary, SimError,
+};
+use metrics::TrackingMetrics;
+use mpc_controller::trajectory::{
+    JointTolerance, JointTrajectory, TrajectoryError, TrajectoryHandle, TrajectoryId,
+    TrajectoryOutcome, TrajectoryTolerances,
+};
+use mpc_controller::CommandSource;
+use plan::{PlanError, PlannedTrajectories, Schedule};
+use std::time::{Duration, Instant};
+
+/// The settings of a `trajectory` run (the waypoints' derivation is in [`plan`](mod@plan)).
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrajectorySettings {
+    /// Waypoints of each trajectory (≥ 1).
+    pub waypoints: usize,
+    /// The fraction of the arm's default amplitude ([`crate::arm::amplitudes_around`]) the
+    /// waypoints span, in (0, 1] (an arm whose drives cannot hold it 0.3 rad away from its
+    /// start, as the RRBot upright, takes less).
+    pub amplitude_scale: f64,
+    /// The fraction of each joint's URDF velocity limit a segment's rest-to-rest peak
+    /// speed may reach, in (0, 1].
+    pub velocity_scale: f64,
+    /// The shortest segment (s).
+    pub min_segment: f64,
+    /// When the replacement starts, as a fraction of the first trajectory's duration, in (0, 1).
+    pub replace_fraction: f64,
+    /// How long before its start the replacement is sent (s).
+    pub replace_lead: f64,
+    /// When the cancel is sent, as a fraction of the replacement's duration, in (0, 1);
+    /// `None`: no cancel (the replacement runs to its end and its outcome is decided by the
+    /// goal tolerance).
+    pub cancel_fraction: Option<f64>,
+    /// Simulated time after the replacement's last point (s).
+    pub settle: f64,
+    /// The goal tolerance on every joint's position (rad or m; > 0).
+    pub goal_position_tolerance: f64,
+    /// The goal tolerance on every joint's velocity (rad/s or m/s; > 0).
+    pub goal_velocity_tolerance: f64,
+    /// How long after the last point the goal tolerance may still be outside (s; 0 = no
+    /// limit).
+    pub goal_time: f64,
+}
+
+impl Default for TrajectorySettings {
+    fn default() -> Self {
+        Self {
+            waypoints: 4,
+            amplitude_scale: 1.0,
+            velocity_scale: 0.5,
+            min_segment: 0.5,
+            replace_fraction: 0.5,
+            replace_lead: 0.1,
+            cancel_fraction: Some(0.8),
+            settle: 0.5,
+            goal_position_tolerance: 0.005,
+            goal_velocity_tolerance: 0.05,
+            goal_time: 0.5,
+        }
+    }
+}
+
+/// Why a `trajectory` run could not be built or run.
+#[derive(Debug, thiserror::Error)]
+pub enum TrajectoryRunError {
+    /// The plan's settings or start.
+    #[error(transparent)]
+    Plan(#[from] PlanError),
+    /// The simulation (controller, plant, hardware).
+    #[error(transparent)]
+    Sim(#[from] SimError),
+    /// The controller refused a trajectory or the cancel (naming the point and field).
+    #[error("the controller refused {what}: {error}")]
+    Refused {
+        /// Which write.
+        what: &'static str,
+        /// The controller's error.
+        error: TrajectoryError,
+    },
+    /// The scenario's run would be longer than one run may record.
+    #[error("the trajectories last {seconds:.1} s: {cycles} cycles at {rate} Hz are more than one run records ({max:.0})")]
+    TooLong {
+        /// Seconds of the whole run.
+        seconds: f64,
+        /// Cycles.
+        cycles: u64,
+        /// The update rate.
+        rate: f64,
+        /// The limit.
+        max: f64,
+    },
+}
+
+/// The start positions `q₀` of a scenario (its `sim.initial_state`'s positions).
+pub fn start_positions(scenario: &Scenario) -> Vec<f64> {
+    scenario
+        .sim
+        .initial_state
+        .iter()
+        .step_by(2)
+        .copied()
+        .collect()
+}
+
+/// The goal tolerances of `settings` on every joint of `names`.
+pub fn goal_tolerances(names: &[String], settings: &TrajectorySettings) -> TrajectoryTolerances {
+    TrajectoryTolerances {
+        path: Vec::new(),
+        goal: names
+            .iter()
+            .map(|name| JointTolerance {
+                name: name.clone(),
+                position: settings.goal_position_tolerance,
+                velocity: settings.goal_velocity_tolerance,
+                acceleration: 0.0,
+            })
+            .collect(),
+        goal_time: Duration::from_secs_f64(settings.goal_time.max(0.0)),
+    }
+}
+
+/// The scenario's plan and its run length: the scenario with `sim.duration` set to the
+/// replacement's end plus [`TrajectorySettings::settle`].
+pub fn planned_scenario(
+    mut scenario: Scenario,
+    settings: &TrajectorySettings,
+) -> Result<(Scenario, PlannedTrajectories), TrajectoryRunError> {
+    let chain = scenario.robot.model.chain();
+    let planned = plan::plan(chain, &start_positions(&scenario), settings)?;
+    if !(settings.settle.is_finite() && settings.settle >= 0.0) {
+        return Err(PlanError::Setting {
+            field: "settle",
+            message: format!(
+                "must be a finite number of seconds ≥ 0, got {}",
+                settings.settle
+            ),
+        }
+        .into());
+    }
+    let seconds = planned.end.as_secs_f64() + settings.settle;
+    let cycles = (seconds * scenario.update_rate).round();
+    if cycles > crate::scenario::MAX_CYCLES {
+        return Err(TrajectoryRunError::TooLong {
+            seconds,
+            cycles: cycles as u64,
+            rate: scenario.update_rate,
+            max: crate::scenario::MAX_CYCLES,
+        });
+    }
+    scenario.sim.duration = seconds;
+    Ok((scenario, planned))
+}
+
+/// The MPC's closed loop of the `trajectory` scenario (see the [module docs](self)).
+pub struct TrajectoryRun {
+    scenario: Scenario,
+    planned: PlannedTrajectories,
+    schedule: Schedule,
+    tolerances: TrajectoryTolerances,
+    manager: ControllerManager,
+    handle: TrajectoryHandle,
+    ids: (Option<TrajectoryId>, Option<TrajectoryId>),
+    outcomes: (Option<TrajectoryOutcome>, Option<TrajectoryOutcome>),
+    cancelled: bool,
+    log: RunLog,
+    desired: Vec<f64>,
+    /// The controller's compute time of every cycle (s).
+    update_times: Vec<f64>,
+    period_ns: u64,
+    physics_steps: u64,
+    cycle: u64,
+    total_cycles: u64,
+    summary: RunSummary,
+}
+
+impl std::fmt::Debug for TrajectoryRun {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("TrajectoryRun")
+            .field("scenario", &self.scenario.name)
+            .field("cycle", &self.cycle)
+            .field("total_cycles", &self.total_cycles)
+            .finish_non_exhaustive()
+    }
+}
+
+impl TrajectoryRun {
+    /// Plans the trajectories for the scenario's arm and start, builds the scenario's
+    /// controller (configured, activated) on its plant, and sizes every buffer for the run.
+    pub fn new(
+        scenario: Scenario,
+        settings: &TrajectorySettings,
+    ) -> Result<Self, TrajectoryRunError> {
+        let (scenario, planned) = planned_scenario(scenario, settings)?;
+        let ConfiguredController {
+            controller, robot, ..
+        } = configured_controller(&scenario)?;
+        let mut hardware = SimulatedSystem::new(initial_plant(robot, &scenario)?)
+            .with_sensors(&scenario.sim.sensors);
+        hold_initial_effort(&mut hardware, &scenario)?;
+        let handle = controller.trajectory_handle();
+        let mut manager = ControllerManager::new(hardware, controller).map_err(SimError::from)?;
+        manager.activate().map_err(|error| SimError::Controller {
+            call: "on_activate",
+            error,
+        })?;
+        let joints = manager.hardware().joint_names();
+        let nx = scenario.config.nx();
+        let diag_len = manager
+            .controller()
+            .diagnostics()
+            .map(|d| d.as_slice().len())
+            .unwrap_or(0);
+        let total_cycles = scenario.cycles();
+        let log = RunLog::with_capacity(joints, nx, diag_len, nx, total_cycles as usize);
+        let q0 = start_positions(&scenario);
+        let tolerances = goal_tolerances(&scenario.config.joints, settings);
+        Ok(Self {
+            schedule: Schedule::new(&planned, &q0),
+            planned,
+            tolerances,
+            manager,
+            handle,
+            ids: (None, None),
+            outcomes: (None, None),
+            cancelled: false,
+            log,
+            desired: vec![0.0; nx],
+            update_times: Vec::with_capacity(total_cycles as usize),
+            period_ns: scenario.period_ns(),
+            physics_steps: scenario.physics_steps_per_cycle(),
+            cycle: 0,
+            total_cycles,
+            summary: RunSummary::default(),
+            scenario,
+        })
+    }
+
+    /// The scenario (its `sim.duration` the planned run's).
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+
+    /// The planned trajectories.
+    pub fn planned(&self) -> &PlannedTrajectories {
+        &self.planned
+    }
+
+    /// What is desired when (with the cancel, once sent, at the positions measured then).
+    pub fn schedule(&self) -> &Schedule {
+        &self.schedule
+    }
+
+    /// The recorded cycles: the reference message is the desired state of the controller's
+    /// feedback.
+    pub fn log(&self) -> &RunLog {
+        &self.log
+    }
+
+    /// The controller manager (hardware and controller).
+    pub fn manager(&self) -> &ControllerManager {
+        &self.manager
+    }
+
+    /// True when every cycle has been stepped.
+    pub fn finished(&self) -> bool {
+        self.cycle >= self.total_cycles
+    }
+
+    /// How the first trajectory and the replacement ended (as the controller's feedback
+    /// said; `None`: not yet).
+    pub fn outcomes(&self) -> (Option<TrajectoryOutcome>, Option<TrajectoryOutcome>) {
+        self.outcomes
+    }
+
+    /// How the replacement ended (`None`: not yet).
+    pub fn outcome(&self) -> Option<TrajectoryOutcome> {
+        self.outcomes.1
+    }
+
+    /// The controller's compute time of every cycle so far (s).
+    pub fn update_times(&self) -> &[f64] {
+        &self.update_times
+    }
+
+    /// The run so far measured against the schedule.
+    pub fn metrics(&self) -> TrackingMetrics {
+        let cuts = self.manager.hardware().plant().saturations();
+        let times = self.update_times.clone();
+        TrackingMetrics::of(
+            "MPC",
+            &self.scenario,
+            &self.schedule,
+            &self.log,
+            cuts,
+            times,
+        )
+    }
+
+    /// The counters so far, as [`crate::sim::Simulation`] keeps them (the aligned RMS
+    /// against the schedule).
+    pub fn summary(&self) -> RunSummary {
+        let mut s = self.summary;
+        let plant = self.manager.hardware().plant();
+        s.saturations = plant.saturations();
+        s.stop_hits = plant.stop_hits();
+        s.all_finite = self.log.all_finite();
+        s.aligned_position_rms = self.metrics().position_rms;
+        s.max_effort_rate = max_effort_rate(&self.log);
+        s
+    }
+
+    /// The writes of the cycle at `t`: the first trajectory at 0, the replacement and the
+    /// cancel when their time has come. These are the planner's side (they validate and
+    /// copy on this thread, as an action server's thread would).
+    fn send(&mut self, t: Duration) -> Result<(), TrajectoryRunError> {
+        let refused = |what| move |error| TrajectoryRunError::Refused { what, error };
+        if self.ids.0.is_none() {
+            let id = self
+                .handle
+                .set_trajectory_with_tolerances(&self.planned.first, &self.tolerances)
+                .map_err(refused("the first trajectory"))?;
+            self.ids.0 = Some(id);
+        }
+        if self.ids.1.is_none() && t >= self.planned.send_replacement_at {
+            let id = self
+                .handle
+                .set_trajectory_with_tolerances(&self.planned.replacement, &self.tolerances)
+                .map_err(refused("the replacement"))?;
+            self.ids.1 = Some(id);
+        }
+        if !self.cancelled && self.planned.cancel_at.is_some_and(|c| t >= c) {
+            self.handle.cancel().map_err(refused("the cancel"))?;
+            let q = self.manager.hardware().plant().position();
+            self.schedule.cancel(t.as_secs_f64(), q);
+            self.cancelled = true;
+        }
+        Ok(())
+    }
+
+    /// One controller cycle and the physics up to the next.
+    pub fn step(&mut self) -> Result<(), TrajectoryRunError> {
+        let t_ns = self.cycle * self.period_ns;
+        let t = Duration::from_nanos(t_ns);
+        self.send(t)?;
+        let started = Instant::now();
+        let mc = self.manager.update(t, Duration::from_nanos(self.period_ns));
+        let wall = started.elapsed();
+        let report = self.manager.controller().last_cycle();
+        self.update_times
+            .push(report.map_or(wall, |r| r.compute_time).as_secs_f64());
+        self.count(mc);
+        self.read_feedback();
+        let hw = self.manager.hardware();
+        let plant = hw.plant();
+        let diag = self
+            .manager
+            .controller()
+            .diagnostics()
+            .map(|d| d.as_slice())
+            .unwrap_or(&[]);
+        self.log.push(
+            t_ns,
+            diag,
+            &self.desired,
+            plant.position(),
+            plant.velocity(),
+            plant.effort(),
+        );
+        let hw = self.manager.hardware_mut();
+        for _ in 0..self.physics_steps {
+            hw.advance().map_err(SimError::from)?;
+        }
+        self.cycle += 1;
+        self.summary.sim_time = self.cycle as f64 * self.period_ns as f64 * 1e-9;
+        Ok(())
+    }
+
+    fn count(&mut self, mc: crate::manager::ManagerCycle) {
+        let s = &mut self.summary;
+        s.cycles += 1;
+        match mc.controller {
+            Ok(r) => {
+                match r.source {
+                    CommandSource::Optimal => s.optimal += 1,
+                    CommandSource::Approximate => s.approximate += 1,
+                    _ => s.holds += 1,
+                }
+                s.deadline_misses += r.deadline_missed as u64;
+            }
+            Err(_) => s.update_errors += 1,
+        }
+        s.hardware_errors += (mc.read != crate::hardware::HardwareReturn::Ok) as u64
+            + (mc.write != crate::hardware::HardwareReturn::Ok) as u64;
+        for q in self.manager.hardware().plant().position() {
+            s.max_abs_position = s.max_abs_position.max(q.abs());
+        }
+    }
+
+    /// Copies the feedback's desired state into the recorded reference and notes outcomes.
+    fn read_feedback(&mut self) {
+        let (desired, ids, outcomes) = (&mut self.desired, self.ids, &mut self.outcomes);
+        self.handle.with_feedback(|f| {
+            for j in 0..desired.len() / 2 {
+                desired[2 * j] = f.desired_positions[j];
+                desired[2 * j + 1] = f.desired_velocities[j];
+            }
+            if let Some((id, outcome)) = f.last_outcome {
+                if Some(id) == ids.0 {
+                    outcomes.0 = Some(outcome);
+                } else if Some(id) == ids.1 {
+                    outcomes.1 = Some(outcome);
+                }
+            }
+        });
+    }
+
+    /// Runs every remaining cycle (as fast as it can) and returns the counters.
+    pub fn run(&mut self) -> Result<RunSummary, TrajectoryRunError> {
+        let start = Instant::now();
+        while !self.finished() {
+            self.step()?;
+        }
+        let mut s = self.summary();
+        s.wall_time = start.elapsed();
+        Ok(s)
+    }
+}
+
+/// One line about `t`: its points, its last point's time and its start time.
+pub fn describe(t: &JointTrajectory) -> String {
+    let end = t
+        .points
+        .last()
+        .map_or(0.0, |p| p.time_from_start.as_secs_f64());
+    format!(
+        "{} points over {end:.2} s from {:.2} s",
+        t.points.len(),
+        t.start_time.as_secs_f64()
+    )
+}
+
+/// The comparison in one run: the MPC ([`TrajectoryRun`]) and the three baselines
+/// ([`baseline`]: PID, PID + gravity, PID + inverse dynamics, gains [`baseline::pid_gains`]
+/// at `bandwidth_hz`) each following the same planned trajectories on the same plant, in
+/// that order. Returns the MPC's run (for its bag) and the four figures.
+pub fn compare(
+    scenario: Scenario,
+    settings: &TrajectorySettings,
+    bandwidth_hz: f64,
+) -> Result<(TrajectoryRun, Vec<TrackingMetrics>), TrajectoryRunError> {
+    use baseline::{pid_gains, run_baseline, FeedForward, JointPid};
+    let mut mpc = TrajectoryRun::new(scenario, settings)?;
+    mpc.run()?;
+    let scenario = mpc.scenario().clone();
+    let model = &scenario.robot.model;
+    let limits = model.chain().effort_limits().map_err(SimError::from)?;
+    let gains = pid_gains(model, &start_positions(&scenario), &limits, bandwidth_hz)
+        .map_err(|e| SimError::Plant(crate::plant::PlantError::Dynamics(e)))?;
+    let mut all = vec![mpc.metrics()];
+    for ff in [
+        FeedForward::None,
+        FeedForward::Gravity,
+        FeedForward::InverseDynamics,
+    ] {
+        let pid = JointPid::new(model.clone(), gains.clone(), ff);
+        all.push(run_baseline(ff.label(), &scenario, mpc.planned(), pid)?);
+    }
+    Ok((mpc, all))
+}
