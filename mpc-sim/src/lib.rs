@@ -73,7 +73,8 @@
 //! mpc-sim solve  --urdf FILE [...] [--config FILE] [--x0 ...] [--reference ...] [--u-prev ...]
 //! mpc-sim model  --urdf FILE [--tip-link LINK] [--q ...] [--qd ...] [--u ...] [--dt S]
 //! mpc-sim trajectory --urdf FILE [--config SCENARIO.yaml] [--rate HZ] [--prediction-model K]
-//!                [--waypoints N] [--no-cancel] [--compare [--bandwidth HZ]] [--out DIR]
+//!                [--waypoints N] [--amplitude-scale F] [--min-segment S] [--no-cancel]
+//!                [--compare [--bandwidth HZ]] [--out DIR]
 //! ```
 //!
 //! ## Dependencies

@@ -285,3 +285,53 @@ fn the_baselines_follow_the_same_samples_on_the_same_plant() {
     // Near its drives' limit the MPC keeps within them; the PIDs' commands are cut.
     assert_eq!(all[0].effort_limit_cuts, 0, "{:?}", all[0]);
 }
+
+#[test]
+fn the_command_line_writes_the_bag_and_the_comparison() {
+    let urdf = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../rrbot/description/rrbot.urdf"
+    );
+    let out = common::temp("trajectory");
+    let args = [
+        "trajectory",
+        "--urdf",
+        urdf,
+        "--rate",
+        "100",
+        "--waypoints",
+        "2",
+        "--amplitude-scale",
+        "0.25",
+        "--min-segment",
+        "1",
+        "--compare",
+        "--bandwidth",
+        "3",
+        "--no-plots",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    let o = common::mpc_sim(&args);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let text = common::stdout(&o);
+    assert!(text.contains("| PID + gravity FF |"), "{text}");
+    for f in [
+        "bag/metadata.yaml",
+        "scenario.yaml",
+        "report.md",
+        "trajectory.md",
+    ] {
+        assert!(out.join(f).is_file(), "{f} missing");
+    }
+    let table = std::fs::read_to_string(out.join("trajectory.md")).unwrap();
+    assert!(table.contains("Cancelled"), "{table}");
+    std::fs::remove_dir_all(&out).ok();
+    let bad = |flag: &str, value: &str, needle: &str| {
+        let o = common::mpc_sim(&["trajectory", "--urdf", urdf, flag, value]);
+        common::assert_clean_failure(&o, needle);
+    };
+    bad("--bandwidth", "0", "--bandwidth");
+    bad("--amplitude-scale", "2", "trajectory.amplitude_scale");
+    bad("--waypoints", "0", "trajectory.waypoints");
+}

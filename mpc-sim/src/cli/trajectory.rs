@@ -31,6 +31,14 @@ pub struct TrajectoryArgs {
     /// Waypoints of each trajectory.
     #[arg(long, value_name = "N", default_value_t = 4)]
     pub waypoints: usize,
+    /// The fraction of the arm's default amplitude (0.3 rad, clipped inside the limits) the
+    /// waypoints span, in (0, 1]: less for an arm whose drives cannot hold it that far from
+    /// its start (the RRBot upright: 0.25).
+    #[arg(long, value_name = "F", default_value_t = 1.0)]
+    pub amplitude_scale: f64,
+    /// The shortest segment between waypoints (s); longer segments ask less acceleration.
+    #[arg(long, value_name = "S", default_value_t = 0.5)]
+    pub min_segment: f64,
     /// Let the replacement run to its end (its outcome decided by the goal tolerance)
     /// instead of cancelling it at 80 % of its duration.
     #[arg(long)]
@@ -92,6 +100,8 @@ pub fn trajectory(args: &TrajectoryArgs) -> Result<(), CliError> {
     scenario.name = "trajectory".into();
     let settings = TrajectorySettings {
         waypoints: args.waypoints,
+        amplitude_scale: args.amplitude_scale,
+        min_segment: args.min_segment,
         cancel_fraction: (!args.no_cancel).then_some(0.8),
         ..Default::default()
     };
