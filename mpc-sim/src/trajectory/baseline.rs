@@ -36,8 +36,9 @@ use nalgebra::DMatrix;
 use std::f64::consts::TAU;
 use std::time::{Duration, Instant};
 
-/// The closed-loop bandwidth of [`pid_gains`] (Hz): a tenth of a 100 Hz loop's rate and a
-/// hundredth of 1 kHz, well inside both.
+/// The closed-loop bandwidth of [`pid_gains`] (Hz): a hundredth of a 1 kHz loop's rate
+/// (`ω T = 0.06`). At 100 Hz (`ω T = 0.63`) the discrete loop is near its edge and its
+/// commands chatter at the effort limit: take 3 Hz or less there.
 pub const BANDWIDTH_HZ: f64 = 10.0;
 
 /// The feed-forward effort `τ_d` the trajectory carries.
