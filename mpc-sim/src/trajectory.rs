@@ -171,11 +171,17 @@ pub fn goal_tolerances(names: &[String], settings: &TrajectorySettings) -> Traje
 }
 
 /// The scenario's plan and its run length: the scenario with `sim.duration` set to the
-/// replacement's end plus [`TrajectorySettings::settle`].
+/// replacement's end plus [`TrajectorySettings::settle`]. Refuses a start not at rest,
+/// settings out of range (naming the field) and a run of more than
+/// [`MAX_CYCLES`](crate::scenario::MAX_CYCLES) cycles.
 pub fn planned_scenario(
     mut scenario: Scenario,
     settings: &TrajectorySettings,
 ) -> Result<(Scenario, PlannedTrajectories), TrajectoryRunError> {
+    let velocities = scenario.sim.initial_state.iter().skip(1).step_by(2);
+    if let Some((joint, &velocity)) = velocities.enumerate().find(|(_, v)| **v != 0.0) {
+        return Err(PlanError::NotAtRest { joint, velocity }.into());
+    }
     let chain = scenario.robot.model.chain();
     let planned = plan::plan(chain, &start_positions(&scenario), settings)?;
     if !(settings.settle.is_finite() && settings.settle >= 0.0) {
@@ -236,7 +242,10 @@ impl std::fmt::Debug for TrajectoryRun {
 
 impl TrajectoryRun {
     /// Plans the trajectories for the scenario's arm and start, builds the scenario's
-    /// controller (configured, activated) on its plant, and sizes every buffer for the run.
+    /// controller (configured, activated) on its plant, and sizes every buffer for the run
+    /// (allocates them all now: the cycles between and after the two trajectory writes
+    /// allocate nothing, tests/alloc_free.rs). Refuses what
+    /// [`planned_scenario`] refuses and a controller the scenario cannot build.
     pub fn new(
         scenario: Scenario,
         settings: &TrajectorySettings,
@@ -388,7 +397,9 @@ impl TrajectoryRun {
         Ok(())
     }
 
-    /// One controller cycle and the physics up to the next.
+    /// One controller cycle and the physics up to the next; first the writes due at the
+    /// cycle's time (the first trajectory, the replacement, the cancel: on this thread, as
+    /// a planner's). Fails on a write the controller refuses or a physics error.
     pub fn step(&mut self) -> Result<(), TrajectoryRunError> {
         let t_ns = self.cycle * self.period_ns;
         let t = Duration::from_nanos(t_ns);

@@ -250,6 +250,14 @@ fn bad_settings_are_refused_by_name() {
         let e = TrajectoryRun::new(sc(), &s).unwrap_err().to_string();
         assert!(e.contains(field), "{field}: {e}");
     }
+    let moving = Overrides {
+        rate: Some(100.0),
+        initial_state: Some(vec![0.0, 0.5, 0.0, 0.0]),
+        ..Default::default()
+    };
+    let moving = Scenario::defaults(&robot, "trajectory", &moving).unwrap();
+    let e = TrajectoryRun::new(moving, &TrajectorySettings::default()).unwrap_err();
+    assert!(e.to_string().contains("sim.initial_state"), "{e}");
 }
 
 #[test]

@@ -60,6 +60,15 @@ pub enum PlanError {
         /// What is wrong and what is expected.
         message: String,
     },
+    /// The start is not at rest (the trajectories start from rest at `q₀`, as the schedule
+    /// they are measured against does).
+    #[error("sim.initial_state: the trajectories start at rest, but joint {joint}'s velocity is {velocity} (expected 0)")]
+    NotAtRest {
+        /// The joint (0-based, chain order).
+        joint: usize,
+        /// Its velocity.
+        velocity: f64,
+    },
     /// The start positions do not fit the arm.
     #[error("the start positions: expected {expected} (one per joint), got {got}")]
     StartLength {
