@@ -1,7 +1,7 @@
 //! The `trajectory` scenario: planned joint trajectories (quintic waypoints) handed to the
 //! MPC through its trajectory handle, replaced mid-way, cancelled near the end.
 //!
-//! - UR5 (example-robot-data) at 1 kHz along the plan, a shortened run without the cancel:
+//! - UR5 (example-robot-data) at 1 kHz along the plan, four waypoints each, without the cancel:
 //!   joint RMS against the trajectory ≤ 1 mrad, the final error within the goal tolerance,
 //!   the replacement `Succeeded` and the first one `Replaced`; what the controller published
 //!   as desired equals the trajectory sampled here on its own; and the MPC closer to the
@@ -76,7 +76,6 @@ fn ur5_follows_the_replaced_trajectory_within_a_milliradian_at_1khz_closer_than_
         return;
     };
     let settings = TrajectorySettings {
-        waypoints: 2,
         cancel_fraction: None,
         ..Default::default()
     };
