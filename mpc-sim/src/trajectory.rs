@@ -476,15 +476,16 @@ impl TrajectoryRun {
         });
     }
 
-    /// Runs every remaining cycle (as fast as it can) and returns the counters.
+    /// Runs every remaining cycle (as fast as it can) and returns the counters (their
+    /// `wall_time` the time spent in this and earlier calls of `run`, kept for
+    /// [`summary`](Self::summary)).
     pub fn run(&mut self) -> Result<RunSummary, TrajectoryRunError> {
         let start = Instant::now();
         while !self.finished() {
             self.step()?;
         }
-        let mut s = self.summary();
-        s.wall_time = start.elapsed();
-        Ok(s)
+        self.summary.wall_time += start.elapsed();
+        Ok(self.summary())
     }
 }
 

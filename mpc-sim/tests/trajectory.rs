@@ -90,6 +90,7 @@ fn ur5_follows_the_replaced_trajectory_within_a_milliradian_at_1khz_closer_than_
     }
     println!("outcomes {:?}", run.outcomes());
     assert_eq!(s.optimal, s.cycles, "{s:?}");
+    assert!(!s.wall_time.is_zero(), "{s:?}");
     assert!(s.all_finite);
     assert_eq!(
         run.outcomes(),
