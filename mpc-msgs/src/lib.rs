@@ -2,8 +2,8 @@
 //!
 //! The ROS 2 messages the framework speaks, as one set of plain Rust structs serving both the
 //! bags (`mpc-rosbag`) and DDS (`mpc-ros2`): `std_msgs/Float64MultiArray` (references,
-//! commands, diagnostics), `sensor_msgs/JointState`, `trajectory_msgs/JointTrajectory`, and what
-//! they contain.
+//! commands, diagnostics), `sensor_msgs/JointState`, `trajectory_msgs/JointTrajectory`,
+//! `geometry_msgs/PoseStamped` (a tool pose and its reference), and what they contain.
 //!
 //! Each type has two encodings that produce the same bytes:
 //!
@@ -37,6 +37,7 @@
 
 mod builtin_interfaces;
 pub mod cdr;
+mod geometry_msgs;
 #[cfg(feature = "ros2-client")]
 mod ros2;
 mod sensor_msgs;
@@ -44,6 +45,7 @@ mod std_msgs;
 mod trajectory_msgs;
 
 pub use builtin_interfaces::Time;
+pub use geometry_msgs::{Point, Pose, PoseStamped, Quaternion, Transform, Twist, Vector3};
 pub use sensor_msgs::JointState;
 pub use std_msgs::{Float64MultiArray, Header, MultiArrayDimension, MultiArrayLayout};
 pub use trajectory_msgs::{Duration, JointTrajectory, JointTrajectoryPoint};

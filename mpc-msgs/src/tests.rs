@@ -120,6 +120,35 @@ fn truncated_payload_names_the_field() {
     );
 }
 
+/// Bytes `rosbags` 0.11 produces for `PoseStamped(header=Header(stamp=Time(3, 4),
+/// frame_id='base'), pose=Pose(position=Point(1, −2, 0.5), orientation=Quaternion(0, 0, 0.6,
+/// 0.8)))`: the header's string, the padding to 8 before the doubles, x y z w order.
+const ROSBAGS_POSE_STAMPED: [u8; 84] = [
+    0, 1, 0, 0, 3, 0, 0, 0, 4, 0, 0, 0, 5, 0, 0, 0, 98, 97, 115, 101, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0,
+    0, 0, 0, 0, 240, 63, 0, 0, 0, 0, 0, 0, 0, 192, 0, 0, 0, 0, 0, 0, 224, 63, 0, 0, 0, 0, 0, 0, 0,
+    0, 0, 0, 0, 0, 0, 0, 0, 0, 51, 51, 51, 51, 51, 51, 227, 63, 154, 153, 153, 153, 153, 153, 233,
+    63,
+];
+
+#[test]
+fn pose_stamped_matches_rosbags_bytes_and_serde() {
+    let m = PoseStamped {
+        header: Header {
+            stamp: Time { sec: 3, nanosec: 4 },
+            frame_id: "base".into(),
+        },
+        pose: Pose::from_arrays([1.0, -2.0, 0.5], [0.8, 0.0, 0.0, 0.6]),
+    };
+    let mut buf = Vec::new();
+    m.encode(&mut buf).unwrap();
+    assert_eq!(buf, ROSBAGS_POSE_STAMPED);
+    assert_eq!(PoseStamped::decode(&buf).unwrap(), m);
+    assert_eq!(&buf[4..], &serde_cdr_body(&m)[..]);
+    assert_eq!(Quaternion::default().w, 1.0);
+    let e = PoseStamped::decode(&buf[..60]).unwrap_err().to_string();
+    assert!(e.contains("pose.orientation"), "{e}");
+}
+
 #[test]
 fn definitions_use_the_standard_separator() {
     let sep = format!("{}\n", "=".repeat(80));
@@ -128,6 +157,10 @@ fn definitions_use_the_standard_separator() {
     assert_eq!(JointState::DEFINITION.matches(&sep).count(), 2);
     assert!(JointState::DEFINITION.contains("MSG: builtin_interfaces/Time\n"));
     assert!(Header::DEFINITION.starts_with("builtin_interfaces/Time stamp\n"));
+    assert_eq!(PoseStamped::DEFINITION.matches(&sep).count(), 5);
+    assert!(PoseStamped::DEFINITION.ends_with(
+        "MSG: geometry_msgs/Quaternion\nfloat64 x 0\nfloat64 y 0\nfloat64 z 0\nfloat64 w 1\n"
+    ));
 }
 
 #[test]
