@@ -49,13 +49,16 @@
 //! `H_k`, the bounds, `G_N`, `S_full`) can be replaced before every solve
 //! ([`MpcSolver::update_general`](crate::mpc::MpcSolver::update_general), checked by
 //! [`GeneralTerms::check_update`]), computed by a [`StageTerms`] provider — outputs and rows
-//! linearised along the plan, as the prediction model is.
+//! linearised along the plan, as the prediction model is. Several providers, each writing
+//! its own outputs and row ranges, are one provider as a [`StageTermsStack`].
 
 use crate::error::ConfigError;
 use nalgebra::{DMatrix, DVector};
 
+mod stack;
 mod update;
 
+pub use stack::StageTermsStack;
 pub use update::{StagePoint, StageTerms};
 
 /// A value given once for every stage, or once per stage (`N` values).
