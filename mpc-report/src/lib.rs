@@ -69,12 +69,14 @@ pub mod plot;
 mod report;
 mod run;
 mod table;
+pub mod task;
 
 pub use error::ReportError;
 pub use metrics::{percentile, PositionIndices, QualityGate, RunMetrics};
 pub use report::{find_bags, Report, ReportOptions};
 pub use run::{RunData, DIAGNOSTICS_TOPIC, JOINT_STATES_TOPIC, REFERENCE_TOPIC};
 pub use table::{markdown_table, text_table};
+pub use task::TaskData;
 
 // The README's example runs as a doctest too, so the crates.io page cannot drift from the API.
 #[cfg(doctest)]

@@ -16,7 +16,9 @@ use crate::metrics::{percentile, PositionIndices};
 use crate::run::RunData;
 
 mod style;
+mod task;
 use style::{color, darker, line_key, title_font, ALERT, FONT};
+pub use task::{task_plot, write_task_plots};
 
 /// What the plots show and how they are labelled.
 #[derive(Debug, Clone, PartialEq)]

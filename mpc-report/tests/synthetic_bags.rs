@@ -366,3 +366,62 @@ fn plots_are_written_as_png_and_svg() {
     assert!(err.contains(".png or .svg"), "{err}");
     std::fs::remove_dir_all(root).ok();
 }
+
+/// A task-space bag by hand: the tool 3 mm off its reference along x at every cycle and
+/// turned by 0.02 rad about z, the obstacle distance falling 30, 20, 10 mm, and one tool pose
+/// without a reference (left out). `TaskData` pairs the poses by stamp and the figure draws.
+#[test]
+fn task_topics_give_the_pose_error_and_distances_and_plot() {
+    use mpc_report::task::{OBSTACLE_DISTANCE_TOPIC, TOOL_POSE_TOPIC, TOOL_REFERENCE_TOPIC};
+    use mpc_report::TaskData;
+    use mpc_rosbag::msgs::{Pose, PoseStamped};
+    let dir = scratch("task");
+    let bag = dir.join("bag");
+    let mut w = BagWriter::create(&bag).unwrap();
+    let qos = QosProfile::default_publisher();
+    let tool = w.add_topic::<PoseStamped>(TOOL_POSE_TOPIC, &qos).unwrap();
+    let reference = w
+        .add_topic::<PoseStamped>(TOOL_REFERENCE_TOPIC, &qos)
+        .unwrap();
+    let distance = w
+        .add_topic::<Float64MultiArray>(OBSTACLE_DISTANCE_TOPIC, &qos)
+        .unwrap();
+    let (s, c) = (0.01f64.sin(), 0.01f64.cos());
+    for k in 0..4u64 {
+        let t = k * 1_000_000;
+        let p = 0.5 + 0.001 * k as f64;
+        let at = |x: f64, q: [f64; 4]| PoseStamped {
+            pose: Pose::from_arrays([x, 0.0, 0.3], q),
+            ..Default::default()
+        };
+        w.write(tool, t, &at(p + 0.003, [c, 0.0, 0.0, s])).unwrap();
+        if k < 3 {
+            w.write(reference, t, &at(p, [1.0, 0.0, 0.0, 0.0])).unwrap();
+            let d = Float64MultiArray::from_slice(&[0.03 - 0.01 * k as f64]);
+            w.write(distance, t, &d).unwrap();
+        }
+    }
+    w.finish().unwrap();
+    let task = TaskData::load(&bag).unwrap().expect("the tool pose topic");
+    assert_eq!(task.times_s, vec![0.0, 0.001, 0.002]);
+    assert!(task
+        .position_error
+        .iter()
+        .all(|e| (e - 0.003).abs() < 1e-12));
+    assert!((task.orientation_rms() - 0.02).abs() < 1e-9);
+    assert_eq!(task.reference_position[2], [0.502, 0.0, 0.3]);
+    assert!((task.min_obstacle_distance().unwrap() - 0.01).abs() < 1e-12);
+    assert_eq!(task.min_table_clearance(), None);
+    assert!(task.markdown().contains("position error RMS: 3.0000 mm"));
+    let files = plot::write_task_plots(&task, "task", Some(0.01), &dir, "t").unwrap();
+    assert!(files
+        .iter()
+        .all(|f| std::fs::metadata(f).unwrap().len() > 1000));
+    // A bag without the topic has no task data.
+    let plain = dir.join("plain");
+    let mut w = BagWriter::create(&plain).unwrap();
+    w.add_topic::<Float64MultiArray>(DIAGNOSTICS_TOPIC, &qos)
+        .unwrap();
+    w.finish().unwrap();
+    assert_eq!(TaskData::load(&plain).unwrap(), None);
+}
