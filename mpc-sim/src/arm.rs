@@ -96,21 +96,26 @@ pub const UPDATE_RATE: f64 = 100.0;
 /// Physics rate (Hz).
 pub const PHYSICS_RATE: f64 = 1000.0;
 
-/// The preset of an arm: its model, the defaults above, the built-in scenario `robust`
-/// ([`crate::robust`]), bag keys
+/// The preset of an arm: its model, the defaults above, the built-in scenarios `robust`
+/// ([`crate::robust`]) and `cartesian`, `obstacle`, `table` ([`crate::task`]), bag keys
 /// `mpc_sim.*`, named after the URDF's `<robot name>`. Fails naming the first joint without
 /// an effort limit (the drive and the controller's input bounds need one).
 pub fn arm_robot(model: RigidBodyModel) -> Result<Robot, ArmError> {
     let parameters = arm_parameters(model.chain())?;
     let sim = arm_sim_settings(model.chain());
     let robust = crate::robust::arm_robust_scenario(model.chain().dof());
+    let builtins = [(crate::robust::NAME.into(), robust)]
+        .into_iter()
+        .chain(crate::task::builtin_task_scenarios(model.chain()))
+        .collect();
     Ok(Robot {
         name: model.chain().robot_name.clone(),
         model,
         parameters: Some(parameters),
         update_rate: UPDATE_RATE,
         sim,
-        builtins: vec![(crate::robust::NAME.into(), robust)],
+        builtins,
+        description: None,
         metadata_prefix: "mpc_sim".into(),
         position_note: None,
     })
@@ -159,6 +164,7 @@ pub fn arm_sim_settings(chain: &Chain) -> SimSettings {
         },
         plant: Default::default(),
         sensors: Default::default(),
+        task: None,
     }
 }
 
@@ -244,7 +250,9 @@ pub fn arm_parameters(chain: &Chain) -> Result<Parameters, ArmError> {
 /// Reads the arm's URDF file with `options` (tip link, locked joints) and makes its preset.
 pub fn load(path: &std::path::Path, options: &model_urdf::ChainOptions) -> Result<Robot, ArmError> {
     let chain = Chain::from_urdf_file_with(path, options)?;
-    arm_robot(RigidBodyModel::new(chain))
+    let mut robot = arm_robot(RigidBodyModel::new(chain))?;
+    robot.description = Some(path.to_path_buf());
+    Ok(robot)
 }
 
 #[cfg(test)]

@@ -37,7 +37,11 @@
 //!   a robot's defaults;
 //! - [`prediction`]: the controller's prediction model, linearised from the same URDF;
 //! - [`reference`](mod@reference): the sine reference, as a setpoint or a preview;
-//! - [`sim`]: the closed loop on one simulated clock, optionally paced to the wall clock;
+//! - [`sim`]: the closed loop on one simulated clock, optionally paced to the wall clock,
+//!   with [`Attachments`](sim::Attachments): a stage-terms provider and a hook before each
+//!   update;
+//! - [`task`]: the task-space scenarios `cartesian`, `obstacle`, `table` (a tool path through
+//!   mpc-task's outputs, mpc-collision's rows, a Cartesian row) and their measurement;
 //! - [`record`]: the run log and the rosbag2 folder it becomes;
 //! - `output` (feature `report`, part of `cli`): a run's folder: bag, scenario, metrics table and plots
 //!   (mpc-report);
@@ -60,6 +64,7 @@
 //!
 //! ```text
 //! mpc-sim sim    --urdf FILE [--tip-link LINK] [--lock JOINT=POS]... [--config SCENARIO.yaml]
+//!                [--scenario robust|cartesian|obstacle|table]
 //!                [--solver B] [--formulation F] [--prediction-model fixed|at_state|along_plan]
 //!                [--duration S] [--rate HZ] [--amplitude RAD] [--frequency HZ]
 //!                [--initial-state ...] [--out DIR] [--realtime [--rt-priority P]] [--no-plots]
@@ -75,7 +80,8 @@
 //!
 //! model-urdf (dynamics, limits, linearisation), mpc-traits / mpc-config / mpc-diagnostics
 //! (vocabulary, configuration, diagnostics layout), mpc-controller (the controller the
-//! manager drives), mpc-rosbag (bags), mpc-report (tables, plots), nalgebra (matrices),
+//! manager drives), mpc-task (the tool-pose outputs and Cartesian rows of the task
+//! scenarios), mpc-collision (their link capsules, obstacle and collision rows), mpc-rosbag (bags), mpc-report (tables, plots), nalgebra (matrices),
 //! thiserror (errors naming what is wrong); serde and serde_norway for scenario files; with
 //! feature `cli`, serde_json for JSON output, clap and indicatif for the command lines.
 // docs.rs (`--cfg docsrs`, nightly): badges naming the cargo feature each gated item needs.
@@ -88,7 +94,6 @@
 pub mod arm;
 #[cfg(feature = "cli")]
 pub mod bench;
-pub mod cartesian;
 #[cfg(feature = "cli")]
 pub mod cli;
 pub mod effective;
@@ -110,6 +115,7 @@ pub mod scenario;
 pub mod settings;
 pub mod sim;
 pub mod solve;
+pub mod task;
 pub mod urdf_check;
 
 /// The RRBot description, for the unit tests of the moved modules (the demo crate owns it).

@@ -8,7 +8,8 @@
 //! ├── tracking_dashboard.png    2×2 dashboard (positions vs reference, error, solve time, input)
 //! ├── tracking_dashboard.svg
 //! ├── tracking_latency.png      solve-latency histogram (mean and P95)
-//! └── tracking_latency.svg
+//! ├── tracking_latency.svg
+//! └── tracking_task.{png,svg}   task scenarios only: task-space error, obstacle distance, table height
 //! ```
 //!
 //! The table and the plots are computed by mpc-report **from the bag**, exactly as
@@ -20,7 +21,7 @@ use crate::scenario::Scenario;
 use crate::sim::{RunSummary, SimError, Simulation};
 use mpc_config::config::SolverKind;
 use mpc_report::plot::{self, PlotOptions};
-use mpc_report::{markdown_table, Report, ReportError, ReportOptions, RunData};
+use mpc_report::{markdown_table, Report, ReportError, ReportOptions, RunData, TaskData};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::{SystemTime, UNIX_EPOCH};
@@ -199,7 +200,16 @@ pub fn write_log(
         return Err(OutputError::Exists { path: bag });
     }
     std::fs::create_dir_all(dir).map_err(io(dir))?;
-    log.write_bag(&bag, custom_data(scenario, summary.realtime))
+    let judge = crate::task::TaskJudge::new(scenario)?;
+    let record = judge.as_ref().map(|j| j.record(log));
+    let root = &scenario.robot.model.chain().root_link;
+    let mut topics = record
+        .as_ref()
+        .map(|r| crate::task::TaskTopics::new(r, root));
+    let extra = topics
+        .as_mut()
+        .map(|t| t as &mut dyn crate::record::ExtraTopics);
+    log.write_bag_with(&bag, custom_data(scenario, summary.realtime), extra)
         .map_err(SimError::from)?;
 
     let yaml_path = dir.join("scenario.yaml");
@@ -226,7 +236,12 @@ pub fn write_log(
     let run = RunData::load(&bag)?.with_name(scenario.name.clone());
     let report = Report::new(std::slice::from_ref(&run), &ReportOptions::default())?;
     let report_md = dir.join("report.md");
-    let summary_md = summary_markdown(summary, scenario.robot.position_note.as_ref());
+    let mut summary_md = summary_markdown(summary, scenario.robot.position_note.as_ref());
+    let task = TaskData::load(&bag)?;
+    if let Some(t) = &task {
+        summary_md.push('\n');
+        summary_md.push_str(&t.markdown());
+    }
     let text = format!(
         "# {}\n\n{}\n{}",
         run_label(scenario, summary.realtime),
@@ -235,11 +250,22 @@ pub fn write_log(
     );
     std::fs::write(&report_md, text).map_err(io(&report_md))?;
     let plots = if plots {
-        plot::write_plots(
-            &run,
-            &plot_options(scenario, run_label(scenario, summary.realtime)),
-            dir,
-        )?
+        let label = run_label(scenario, summary.realtime);
+        let mut files = plot::write_plots(&run, &plot_options(scenario, label.clone()), dir)?;
+        if let Some(t) = &task {
+            let safety = judge
+                .as_ref()
+                .filter(|j| j.plan().scene.is_some())
+                .map(|j| j.plan().settings.obstacle.safety);
+            files.extend(plot::write_task_plots(
+                t,
+                &label,
+                safety,
+                dir,
+                &scenario.name,
+            )?);
+        }
+        files
     } else {
         Vec::new()
     };

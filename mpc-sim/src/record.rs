@@ -10,6 +10,11 @@
 //! | `/mpc_controller/diagnostics` | `std_msgs/msg/Float64MultiArray` | the controller's diagnostics array (34 values for the RRBot, layout in mpc-diagnostics) |
 //! | `/mpc_controller/reference` | `std_msgs/msg/Float64MultiArray` | the reference message sent (nx values, or N·nx with a `step` × `state` layout) |
 //! | `/joint_states` | `sensor_msgs/msg/JointState` | measured position and velocity at the cycle start, effort applied by the drive |
+//!
+//! A task-space run adds its own topics ([`ExtraTopics`]; the tool pose and its reference,
+//! the distances: `mpc_sim::task::TaskTopics`, with feature `report`). With a [hook](crate::sim::CycleHook) the
+//! reference topic carries the hook's message (empty for the task scenarios, whose reference
+//! is the tool path).
 
 use mpc_rosbag::msgs::{Float64MultiArray, JointState, MultiArrayDimension, Time};
 use mpc_rosbag::{BagError, BagSummary, BagWriter, QosProfile, WriterOptions};
@@ -145,6 +150,17 @@ impl RunLog {
         dir: &Path,
         custom_data: BTreeMap<String, String>,
     ) -> Result<BagSummary, BagError> {
+        self.write_bag_with(dir, custom_data, None)
+    }
+
+    /// [`write_bag`](Self::write_bag) with a run's own topics (a task's tool pose), written
+    /// cycle by cycle after the log's three.
+    pub fn write_bag_with(
+        &self,
+        dir: &Path,
+        custom_data: BTreeMap<String, String>,
+        mut extra: Option<&mut dyn ExtraTopics>,
+    ) -> Result<BagSummary, BagError> {
         let options = WriterOptions {
             custom_data,
             ..WriterOptions::default()
@@ -154,6 +170,9 @@ impl RunLog {
         let diag_topic = w.add_topic::<Float64MultiArray>(DIAGNOSTICS_TOPIC, &qos)?;
         let ref_topic = w.add_topic::<Float64MultiArray>(REFERENCE_TOPIC, &qos)?;
         let js_topic = w.add_topic::<JointState>(JOINT_STATES_TOPIC, &qos)?;
+        if let Some(x) = extra.as_mut() {
+            x.add_topics(&mut w)?;
+        }
 
         let mut diag = Float64MultiArray::default();
         let mut reference = Float64MultiArray::default();
@@ -186,12 +205,26 @@ impl RunLog {
             js.effort.clear();
             js.effort.extend_from_slice(e);
             w.write(js_topic, t, &js)?;
+            if let Some(x) = extra.as_mut() {
+                x.write_cycle(k, t, &mut w)?;
+            }
         }
         w.finish()
     }
 }
 
-fn dim(label: &str, size: u32, stride: u32) -> MultiArrayDimension {
+/// Topics a run adds to its bag beyond the log's (a task's tool pose and distances,
+/// `mpc_sim::task::TaskTopics`), written cycle by cycle with them so that the bag is in
+/// time order.
+pub trait ExtraTopics {
+    /// Adds the topics to the writer (before the first message).
+    fn add_topics(&mut self, w: &mut BagWriter) -> Result<(), BagError>;
+    /// Writes cycle `k`'s messages, stamped `t_ns` (sim time).
+    fn write_cycle(&mut self, k: usize, t_ns: u64, w: &mut BagWriter) -> Result<(), BagError>;
+}
+
+/// A `dim` entry of a multi-array layout.
+pub fn dim(label: &str, size: u32, stride: u32) -> MultiArrayDimension {
     MultiArrayDimension {
         label: label.to_string(),
         size,

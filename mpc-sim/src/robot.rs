@@ -32,6 +32,9 @@ pub struct Robot {
     pub builtins: Vec<(String, String)>,
     /// Prefix of the bag's `metadata.yaml` custom-data keys (`rrbot` → `rrbot.scenario`).
     pub metadata_prefix: String,
+    /// The URDF file the model was read from, when it was (the task scenarios read its
+    /// `<collision>` geometry and resolve its meshes next to it).
+    pub description: Option<std::path::PathBuf>,
     /// A remark added to the run summary when the largest |q| reached exceeds the threshold
     /// (rad), e.g. the RRBot's "the arm left the upright region".
     pub position_note: Option<(f64, String)>,

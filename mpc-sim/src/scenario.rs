@@ -142,6 +142,7 @@ struct SimOverlay {
     prediction_model: Option<PredictionOverlay>,
     plant: Option<PlantErrors>,
     sensors: Option<SensorSettings>,
+    task: Option<crate::task::TaskSettings>,
 }
 
 #[derive(Deserialize)]
@@ -184,6 +185,9 @@ impl SimOverlay {
         put(&mut sim.initial_effort, self.initial_effort);
         put(&mut sim.plant, self.plant);
         put(&mut sim.sensors, self.sensors);
+        if let Some(task) = self.task {
+            sim.task = Some(task);
+        }
         if let Some(r) = self.reference {
             let d = &mut sim.reference;
             put(&mut d.amplitude, r.amplitude);
@@ -325,6 +329,12 @@ impl Scenario {
         };
         let mut sim = overlay.unwrap_or_default().apply(robot.sim.clone());
 
+        if let Some(task) = &sim.task {
+            task.validate()
+                .map_err(|(field, message)| ScenarioError::field(&origin, field, message))?;
+            crate::task::task_parameters(&mut parameters, task, robot.model.chain())
+                .map_err(|e| ScenarioError::config(&origin, e))?;
+        }
         let handed = apply_overrides(
             &origin,
             overrides,

@@ -81,4 +81,6 @@ pub struct SimSettings {
     pub plant: PlantErrors,
     /// What the sensors do to the state they report (`sim.sensors`).
     pub sensors: SensorSettings,
+    /// A task-space scenario's task (`sim.task`, [`crate::task`]); `None`: joint space.
+    pub task: Option<crate::task::TaskSettings>,
 }

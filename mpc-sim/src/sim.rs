@@ -34,6 +34,7 @@ use mpc_config::config::MpcConfig;
 use mpc_config::params::ParamValue;
 use mpc_controller::{ControllerError, MpcController, ReferenceError, ReferenceWriter};
 use mpc_rosbag::BagError;
+use mpc_traits::terms::StageTerms;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -82,6 +83,14 @@ pub enum SimError {
     /// Writing the bag failed.
     #[error("writing the bag: {0}")]
     Bag(BagError),
+    /// A task scenario (`sim.task`, [`crate::task`]) could not be built.
+    #[error("sim.task.{field}: {message}")]
+    Task {
+        /// The field of `sim.task` at fault (`tool_link`, `obstacle`, …).
+        field: String,
+        /// What is wrong and what is expected.
+        message: String,
+    },
 }
 
 // `From` by hand, not `#[from]`: the message already shows the inner error, so it must not
@@ -185,12 +194,58 @@ pub struct RunSummary {
     pub realtime: bool,
 }
 
+/// What a loop runs beyond the scenario's parameters: values of the general terms computed
+/// every cycle, and a hook that writes what the controller reads (a task path, a reference of
+/// its own) instead of the scenario's sine. [`Simulation::with_attachments`].
+#[derive(Default)]
+pub struct Attachments {
+    /// The provider of the general terms' values (outputs and rows along the plan), handed to
+    /// the controller before it configures ([`configured_controller_with`]). Several compose
+    /// as one `mpc_traits::terms::StageTermsStack`.
+    pub stage_terms: Option<Box<dyn StageTerms>>,
+    /// Called before every cycle's update instead of the sine reference being written.
+    pub hook: Option<Box<dyn CycleHook>>,
+}
+
+impl std::fmt::Debug for Attachments {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Attachments")
+            .field("stage_terms", &self.stage_terms.is_some())
+            .field("hook", &self.hook.is_some())
+            .finish()
+    }
+}
+
+/// What a loop with [`Attachments::hook`] does before each controller update, in place of
+/// writing the scenario's sine reference: writes the controller's inputs for the cycle (a
+/// task path through `mpc_task::TaskPathWriter`, a reference through the controller's
+/// writer). Runs on the loop's thread: must not allocate.
+pub trait CycleHook: Send {
+    /// The length of [`reference`](Self::reference), fixed for the run (0: nothing is
+    /// recorded on the reference topic).
+    fn reference_len(&self) -> usize;
+
+    /// Before the update of the cycle starting at `t` (s) of period `period` (s); `writer`
+    /// is the controller's reference writer. An error stops the run.
+    fn before_update(
+        &mut self,
+        t: f64,
+        period: f64,
+        writer: &ReferenceWriter,
+    ) -> Result<(), SimError>;
+
+    /// The reference message of the last cycle, as recorded on the reference topic
+    /// ([`reference_len`](Self::reference_len) values).
+    fn reference(&self) -> &[f64];
+}
+
 /// The whole closed loop of one scenario.
 pub struct Simulation {
     scenario: Scenario,
     manager: ControllerManager,
     writer: ReferenceWriter,
     reference: SineReference,
+    hook: Option<Box<dyn CycleHook>>,
     prediction: LinearizedModel,
     warnings: Vec<Finding>,
     log: RunLog,
@@ -235,6 +290,18 @@ pub struct ConfiguredController {
 /// node run it: checks the configuration against the URDF, linearises the prediction model,
 /// sets the parameters and the expected period, and configures.
 pub fn configured_controller(scenario: &Scenario) -> Result<ConfiguredController, SimError> {
+    configured_controller_with(scenario, None)
+}
+
+/// [`configured_controller`] with a provider of the general terms' values, given to the
+/// controller before it configures (`MpcController::set_stage_terms`: the scenario's
+/// parameters fix the outputs' and rows' structure, the provider rewrites their values every
+/// cycle; compose several with `mpc_traits::terms::StageTermsStack`). Refused as configure
+/// refuses it (no general terms configured, a solver that cannot take new values).
+pub fn configured_controller_with(
+    scenario: &Scenario,
+    stage_terms: Option<Box<dyn StageTerms>>,
+) -> Result<ConfiguredController, SimError> {
     let robot = scenario.robot.model.clone();
     let config = &scenario.config;
     let warnings = check_config(robot.chain(), config);
@@ -247,6 +314,11 @@ pub fn configured_controller(scenario: &Scenario) -> Result<ConfiguredController
         .set_parameters(scenario.parameters.clone())
         .map_err(controller_err("set_parameters"))?;
     let prediction = give_prediction_model(&mut controller, &robot, scenario, config)?;
+    if let Some(provider) = stage_terms {
+        controller
+            .set_stage_terms(provider)
+            .map_err(controller_err("set_stage_terms"))?;
+    }
     controller
         .set_expected_period(Duration::from_nanos(scenario.period_ns()))
         .map_err(controller_err("set_expected_period"))?;
@@ -374,14 +446,29 @@ const MAX_LOG_BYTES: usize = 4 << 30;
 
 impl Simulation {
     /// Builds the plant, the hardware, the prediction model and the controller (configured and
-    /// activated from the initial state), and sizes every buffer for the whole run.
+    /// activated from the initial state), and sizes every buffer for the whole run. A
+    /// scenario with a task (`sim.task`, [`crate::task`]) gets the task's attachments
+    /// ([`crate::task::task_attachments`]).
     pub fn new(scenario: Scenario) -> Result<Self, SimError> {
+        let attachments = crate::task::task_attachments(&scenario)?;
+        Self::with_attachments(scenario, attachments)
+    }
+
+    /// [`new`](Self::new) with `attachments` instead of the scenario's own: a stage-terms
+    /// provider given to the controller before it configures, and a hook called before every
+    /// update in place of the sine reference (whose message is then not recorded; the hook's
+    /// is).
+    pub fn with_attachments(
+        scenario: Scenario,
+        attachments: Attachments,
+    ) -> Result<Self, SimError> {
+        let Attachments { stage_terms, hook } = attachments;
         let ConfiguredController {
             controller,
             prediction,
             warnings: findings,
             robot,
-        } = configured_controller(&scenario)?;
+        } = configured_controller_with(&scenario, stage_terms)?;
         let config = &scenario.config;
         let mut hardware = SimulatedSystem::new(initial_plant(robot, &scenario)?)
             .with_sensors(&scenario.sim.sensors);
@@ -405,12 +492,10 @@ impl Simulation {
             .unwrap_or(0);
         let total_cycles = scenario.cycles();
         let joints = manager.hardware().joint_names();
-        let bytes = RunLog::bytes_for(
-            joints.len(),
-            diag_len,
-            reference.message_len(),
-            total_cycles as usize,
-        );
+        let ref_len = hook
+            .as_ref()
+            .map_or(reference.message_len(), |h| h.reference_len());
+        let bytes = RunLog::bytes_for(joints.len(), diag_len, ref_len, total_cycles as usize);
         if bytes > MAX_LOG_BYTES {
             return Err(SimError::TooLong {
                 cycles: total_cycles,
@@ -421,7 +506,7 @@ impl Simulation {
             joints,
             config.nx(),
             diag_len,
-            reference.message_len(),
+            ref_len,
             total_cycles as usize,
         );
         let dof = manager.hardware().plant().dof();
@@ -433,6 +518,7 @@ impl Simulation {
             manager,
             writer,
             reference,
+            hook,
             prediction,
             log,
             period,
@@ -484,7 +570,11 @@ impl Simulation {
         s.saturations = self.manager.hardware().plant().saturations();
         s.stop_hits = self.manager.hardware().plant().stop_hits();
         s.all_finite = self.log.all_finite();
-        s.aligned_position_rms = aligned_position_rms(&self.log, &self.reference);
+        // With a hook the sine was not the reference: there is no joint reference to compare.
+        s.aligned_position_rms = match self.hook {
+            None => aligned_position_rms(&self.log, &self.reference),
+            Some(_) => f64::NAN,
+        };
         s.max_effort_rate = max_effort_rate(&self.log);
         s
     }
@@ -493,8 +583,11 @@ impl Simulation {
     pub fn step(&mut self) -> Result<(), SimError> {
         let t_ns = self.cycle * self.period_ns;
         let t = Duration::from_nanos(t_ns);
-        let message = self.reference.message(t_ns as f64 * 1e-9);
-        self.writer.write(message)?;
+        let now = t_ns as f64 * 1e-9;
+        match self.hook.as_mut() {
+            Some(hook) => hook.before_update(now, self.period.as_secs_f64(), &self.writer)?,
+            None => self.writer.write(self.reference.message(now))?,
+        }
         self.scenario
             .sim
             .plant
@@ -540,10 +633,14 @@ impl Simulation {
         // The state recorded is the plant's true state at the cycle start (what the
         // controller read, unless `sim.sensors` delays, quantises or adds noise to it: the
         // diagnostics carry what it read).
+        let sent = match self.hook.as_ref() {
+            Some(hook) => hook.reference(),
+            None => self.reference.last_message(),
+        };
         self.log.push(
             t_ns,
             diag,
-            self.reference.last_message(),
+            sent,
             plant.position(),
             plant.velocity(),
             plant.effort(),

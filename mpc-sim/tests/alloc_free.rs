@@ -5,6 +5,8 @@
 //! and with the structured `riccati` solver along the plan at 1 kHz under every
 //! `relinearize` mode (per_step: stage 0 and a rotating window, the partial refactorisation;
 //! per_step_batched: the staging copy handed over once per sweep).
+//! The task-space scenarios (task outputs, a Cartesian row, collision rows through a
+//! provider stack) allocate nothing per cycle either, on the UR5 and the xArm7.
 //! `allocation_counter` is this test binary's global allocator and counts per thread, inside
 //! `measure(..)` only.
 
@@ -54,6 +56,33 @@ fn ur5_cycles_do_not_allocate() {
             counted,
             &format!("1 kHz, riccati along_plan {refresh}"),
         );
+    }
+}
+
+/// The task-space scenarios as the CLI runs them: the controller with the task provider
+/// (tool pose outputs along the plan), with the table's Cartesian row, and stacked with the
+/// collision provider (`obstacle`: the closest link–sphere pairs linearised every stage),
+/// the path written before every update — on the UR5 and the xArm7, past the point where the
+/// obstacle's rows become active (the tool reaches the sphere, half a revolution on, about
+/// 2.6 s in, so the obstacle runs are counted from 2.6 s).
+#[test]
+fn task_scenarios_do_not_allocate() {
+    for arm in [erd::UR5, erd::XARM7] {
+        let Some(robot) = common::robot(arm, None) else {
+            continue;
+        };
+        for (name, warmup, counted) in [
+            ("cartesian", 10, 60),
+            ("table", 10, 60),
+            ("obstacle", 2600, 300),
+        ] {
+            let o = Overrides {
+                duration: Some((warmup + counted) as f64 / 1000.0),
+                ..Default::default()
+            };
+            let scenario = Scenario::builtin(&robot, name, &o).unwrap();
+            counts_nothing(scenario, warmup, counted, &format!("{arm} {name}"));
+        }
     }
 }
 

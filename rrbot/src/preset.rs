@@ -44,6 +44,7 @@ pub fn sim_defaults() -> SimSettings {
         },
         plant: Default::default(),
         sensors: Default::default(),
+        task: None,
     }
 }
 
@@ -68,6 +69,7 @@ pub fn robot() -> Arc<Robot> {
                 .iter()
                 .map(|(n, t)| (n.to_string(), t.to_string()))
                 .collect(),
+            description: None,
             metadata_prefix: "rrbot".into(),
             position_note: Some((0.5, "the arm left the upright region".into())),
         }

@@ -78,7 +78,11 @@ pub struct ArmScenario {
     pub config: Option<PathBuf>,
     /// A built-in scenario over the arm's defaults instead of a file: `robust` (the plant
     /// 20 % heavier with a 2 kg payload, friction, a step torque and velocity noise; the
-    /// offset-free MPC).
+    /// offset-free MPC); the task-space scenarios at 1 kHz from the arm's start pose, the
+    /// tool pose tracked along the plan: `cartesian` (the tool traces a circle of 0.1 m at
+    /// 0.2 Hz, orientation held), `obstacle` (the circle with a sphere of 0.05 m on it, kept
+    /// 1 cm from every link by collision rows) and `table` (a line dipping 5 cm below a table
+    /// plane, the tool kept above it by a Cartesian row).
     #[arg(long, value_name = "NAME", conflicts_with = "config")]
     pub scenario: Option<String>,
     /// Backend and formulation.
@@ -123,7 +127,8 @@ pub struct BenchArgs {
     /// Default: the defaults alone.
     #[arg(long, value_name = "LIST", value_delimiter = ',')]
     pub configs: Vec<PathBuf>,
-    /// Built-in scenarios to compare (after the files), comma-separated: `robust`.
+    /// Built-in scenarios to compare (after the files), comma-separated: `robust`,
+    /// `cartesian`, `obstacle`, `table`.
     #[arg(long, value_name = "LIST", value_delimiter = ',')]
     pub scenarios: Vec<String>,
     /// What is varied, and for how long.

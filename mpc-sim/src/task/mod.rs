@@ -1,0 +1,158 @@
+//! The task-space scenarios on any URDF arm — `cartesian`, `obstacle` and `table` — as
+//! scenarios with a `sim.task` section ([`TaskSettings`]), built in for every arm
+//! ([`task_scenario_yaml`]) and run by the same loop as the joint-space ones
+//! ([`Simulation`](crate::sim::Simulation), with the
+//! [`Attachments`](crate::sim::Attachments) of [`task_attachments`]).
+//!
+//! * **`cartesian`:** the tool traces a circle (radius [`TaskSettings::radius`], 0.1 m, at
+//!   [`TaskSettings::frequency`], 0.2 Hz) in the vertical plane through its start position
+//!   that faces the arm's base, passing through the start at `t = 0`, the phase ramped up
+//!   over [`TaskSettings::ramp`] s; the start orientation is held.
+//! * **`obstacle`:** the same circle with a sphere (radius 0.05 m) centred on it half a
+//!   revolution on (the far side, at the start's height); collision rows (mpc-collision, the closest link–sphere pairs,
+//!   soft with a penalty above their multipliers) keep every link capsule of the URDF's
+//!   `<collision>` geometry `d_safe` = 1 cm from it, so the tool goes around.
+//! * **`table`:** a line of 0.2 m across the base-to-tool line, travelled in 4 s, whose height
+//!   dips 0.1 m half-way, below a table plane 0.05 m under the start; one Cartesian
+//!   half-space row on the tool position (mpc-task, soft with a penalty above its
+//!   multiplier) keeps the tool above the plane.
+//!
+//! Each runs at 1 kHz (physics 4 kHz) for 10 s from the arm's [start pose](start_pose) at
+//! rest, with `prediction_model: along_plan`. The controller tracks the tool's position and
+//! orientation error as outputs (`mpc_task::TaskStageTerms`: `C_k` and the offset `e_k`
+//! rewritten at every stage's planned state each cycle; their entries of the output-space
+//! reference are 0, so nothing is written to the controller's reference), with no joint
+//! position weight and a small velocity weight ([`task_parameters`]). Each cycle, before
+//! the update, the path is written for the prediction grid's times `t + T + k·dt`. The
+//! collision provider writes its own rows of the same general terms; the two are one
+//! provider as a `mpc_traits::terms::StageTermsStack`.
+//!
+//! What a run did is measured afterwards from the recorded joint states, by forward
+//! kinematics and the exact capsule–sphere distances, independently of the controller's
+//! linearisations ([`TaskJudge`]).
+
+mod geometry;
+mod judge;
+mod path;
+mod settings;
+mod setup;
+#[cfg(feature = "report")]
+mod topics;
+
+pub use geometry::{arm_geometry, link_poses, package_dirs, sphere_scene};
+pub use judge::{TaskJudge, TaskMetrics, TaskRecord};
+pub use path::{default_tool, start_pose, CirclePath, DipLine, PathShape, ToolPath};
+pub use settings::{ObstacleSettings, TableSettings, TaskKind, TaskSettings};
+pub use setup::{task_attachments, TaskPlan};
+#[cfg(feature = "report")]
+pub use topics::TaskTopics;
+
+use model_urdf::Chain;
+use mpc_config::params::{ParamValue, Parameters};
+use mpc_traits::ConfigError;
+
+/// Outputs of the tool task: position (3) and orientation error (3).
+pub const TASK_OUTPUTS: usize = 6;
+
+/// The controller parameters a task fixes on top of the arm's (set by the scenario loader
+/// when `sim.task` is present, so a file's own values for these are replaced):
+/// `Q_diag = [0, velocity_weight]` per joint, the six task outputs (`C_data` and
+/// `output_offset` zero, rewritten every cycle; `W_diag` the position and orientation
+/// weights; `output_reference: outputs`), and the general rows of the kind — none
+/// (`cartesian`), the table's half-space row `−∞ ≤ G x ≤ h` (`table`), or the collision rows
+/// of `mpc_collision::RowSettings::template` (`obstacle`) — soft with the kind's penalties.
+/// Refuses nothing the parameter table accepts (an error is a bug, named by field).
+pub fn task_parameters(
+    parameters: &mut Parameters,
+    task: &TaskSettings,
+    chain: &Chain,
+) -> Result<(), ConfigError> {
+    let n = chain.dof();
+    let (nx, ny) = (2 * n, TASK_OUTPUTS);
+    let d = |v: Vec<f64>| ParamValue::DoubleArray(v);
+    let mut values = vec![
+        (
+            "Q_diag",
+            d((0..n).flat_map(|_| [0.0, task.velocity_weight]).collect()),
+        ),
+        ("C_data", d(vec![0.0; ny * nx])),
+        (
+            "W_diag",
+            d([[task.position_weight; 3], [task.orientation_weight; 3]].concat()),
+        ),
+        ("output_offset", d(vec![0.0; ny])),
+        ("output_reference", ParamValue::String("outputs".into())),
+    ];
+    let rows = match task.kind {
+        TaskKind::Cartesian => None,
+        TaskKind::Table => Some((
+            vec![0.0; nx],
+            vec![f64::NEG_INFINITY],
+            vec![0.0],
+            vec![(0, task.table.l1, task.table.l2)],
+        )),
+        TaskKind::Obstacle => {
+            let t = setup::row_settings(task).template(nx);
+            let soft = t.soft.iter().map(|s| (s.row, s.l1, s.l2)).collect();
+            Some((t.g.transpose().as_slice().to_vec(), t.lower, t.upper, soft))
+        }
+    };
+    if let Some((g, lower, upper, soft)) = rows {
+        values.extend([
+            ("G_data", d(g)),
+            ("constraint_lower", d(lower)),
+            ("constraint_upper", d(upper)),
+            (
+                "constraint_soft_indices",
+                ParamValue::IntegerArray(soft.iter().map(|s| s.0 as i64).collect()),
+            ),
+            ("constraint_soft_l1", d(soft.iter().map(|s| s.1).collect())),
+            ("constraint_soft_l2", d(soft.iter().map(|s| s.2).collect())),
+        ]);
+    }
+    for (name, value) in values {
+        parameters.set(name, value)?;
+    }
+    Ok(())
+}
+
+/// The built-in scenario `kind` of an arm (YAML over the arm's defaults): the controller at
+/// 1 kHz, physics at 4 kHz, 10 s from the arm's [`start_pose`] (its mid-range when it has
+/// none) at rest, `prediction_model: along_plan` linearised there, and `sim.task` of
+/// `kind` with its defaults.
+pub fn task_scenario_yaml(kind: TaskKind, chain: &Chain) -> String {
+    let q0 = start_pose(&chain.robot_name).unwrap_or_else(|| chain.mid_range());
+    let list = |v: &[f64]| {
+        v.iter()
+            .map(|x| format!("{x:?}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let x0: Vec<f64> = q0.iter().flat_map(|&q| [q, 0.0]).collect();
+    format!(
+        "# `{name}`: the task-space scenario `{name}` of mpc_sim::task on this arm (the tool's
+# pose tracked as outputs along the plan), from its start pose at rest.
+controller_manager:
+  ros__parameters:
+    update_rate: 1000
+sim:
+  duration: 10.0
+  physics_rate: 4000
+  initial_state: [{x0}]
+  prediction_model: {{ kind: along_plan, linearize_at: [{q0}] }}
+  task:
+    kind: {name}
+",
+        name = kind.name(),
+        x0 = list(&x0),
+        q0 = list(&q0),
+    )
+}
+
+/// The task scenarios as `(name, YAML)` for an arm's built-ins.
+pub fn builtin_task_scenarios(chain: &Chain) -> Vec<(String, String)> {
+    TaskKind::ALL
+        .iter()
+        .map(|&k| (k.name().to_string(), task_scenario_yaml(k, chain)))
+        .collect()
+}

@@ -1,0 +1,222 @@
+//! `sim.task`: which task-space scenario, the tool, the path, the weights, and the obstacle
+//! or table — read from a scenario file, every key optional but `kind`.
+
+use serde::Deserialize;
+
+/// Which task-space scenario.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TaskKind {
+    /// The tool traces the circle, orientation held.
+    Cartesian,
+    /// The circle with a sphere on it: collision rows keep every link capsule `d_safe` from it.
+    Obstacle,
+    /// A line that dips below a table plane: a Cartesian half-space row keeps the tool above.
+    Table,
+}
+
+impl TaskKind {
+    /// Every kind, in the order of the built-in scenarios.
+    pub const ALL: [TaskKind; 3] = [TaskKind::Cartesian, TaskKind::Obstacle, TaskKind::Table];
+
+    /// The name (of the built-in scenario, and in `sim.task.kind`).
+    pub fn name(self) -> &'static str {
+        match self {
+            TaskKind::Cartesian => "cartesian",
+            TaskKind::Obstacle => "obstacle",
+            TaskKind::Table => "table",
+        }
+    }
+}
+
+/// `sim.task.obstacle`: the sphere on the circle and the collision rows that keep away
+/// from it.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ObstacleSettings {
+    /// The sphere's radius, m.
+    pub radius: f64,
+    /// Where on the circle its centre is, as the fraction of a revolution from the start
+    /// (0.5, the default: the far side, at the start's height; nearer the top the sphere
+    /// overlaps the UR5's forearm at the start).
+    pub at: f64,
+    /// `d_safe`, m: the distance every link capsule keeps.
+    pub safety: f64,
+    /// Pairs farther apart than this make no row, m.
+    pub activation: f64,
+    /// Rows per stage (the closest link–sphere pairs).
+    pub max_rows: usize,
+    /// Linear slack penalty of the rows, per m.
+    pub l1: f64,
+    /// Quadratic slack penalty of the rows, per m².
+    pub l2: f64,
+}
+
+impl Default for ObstacleSettings {
+    fn default() -> Self {
+        Self {
+            radius: 0.05,
+            at: 0.5,
+            safety: 0.01,
+            activation: 0.1,
+            max_rows: 4,
+            l1: 1e6,
+            l2: 1e8,
+        }
+    }
+}
+
+/// `sim.task.table`: the line that dips and the table plane below the start.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TableSettings {
+    /// How far below the tool's start the table's (horizontal) plane is, m.
+    pub below: f64,
+    /// How far the line dips below the start half-way, m (more than `below`: the reference
+    /// goes through the table).
+    pub dip: f64,
+    /// The line's length, m.
+    pub length: f64,
+    /// When the tool sets off, s.
+    pub start_time: f64,
+    /// How long the line takes, s.
+    pub travel_time: f64,
+    /// Linear slack penalty of the row, per m.
+    pub l1: f64,
+    /// Quadratic slack penalty of the row, per m².
+    pub l2: f64,
+}
+
+impl Default for TableSettings {
+    fn default() -> Self {
+        Self {
+            below: 0.05,
+            dip: 0.1,
+            length: 0.2,
+            start_time: 0.5,
+            travel_time: 4.0,
+            l1: 1e6,
+            l2: 1e8,
+        }
+    }
+}
+
+/// The `sim.task` section.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TaskSettings {
+    /// Which scenario (`cartesian` unless given).
+    pub kind: TaskKind,
+    /// The tool frame (a URDF link); `None`: [`default_tool`](super::default_tool).
+    pub tool_link: Option<String>,
+    /// The orientation to hold, a unit quaternion `[w, x, y, z]` (scalar first, as
+    /// `mpc_task::PoseReference`) in the URDF's root frame; `None`: the tool's start
+    /// orientation. A norm further than `mpc_task::reference::UNIT_TOLERANCE` from 1 is
+    /// refused, not renormalised.
+    pub orientation: Option<[f64; 4]>,
+    /// The circle's radius, m.
+    pub radius: f64,
+    /// Revolutions per second.
+    pub frequency: f64,
+    /// Seconds over which the circle's phase rate ramps up from 0.
+    pub ramp: f64,
+    /// Weight of each position output (`W_diag`), 1/m².
+    pub position_weight: f64,
+    /// Weight of each orientation-error output (`W_diag`), 1/rad².
+    pub orientation_weight: f64,
+    /// Weight of each joint velocity (`Q_diag`'s velocity entries; its position entries
+    /// are 0: the task outputs are the objective).
+    pub velocity_weight: f64,
+    /// The obstacle (`kind: obstacle`).
+    pub obstacle: ObstacleSettings,
+    /// The table (`kind: table`).
+    pub table: TableSettings,
+}
+
+impl Default for TaskSettings {
+    fn default() -> Self {
+        Self {
+            kind: TaskKind::Cartesian,
+            tool_link: None,
+            orientation: None,
+            radius: 0.1,
+            frequency: 0.2,
+            ramp: 1.0,
+            position_weight: 1.0e6,
+            orientation_weight: 1.0e4,
+            velocity_weight: 0.1,
+            obstacle: ObstacleSettings::default(),
+            table: TableSettings::default(),
+        }
+    }
+}
+
+/// A value that must be finite and `> 0` (`positive`) or `≥ 0`.
+fn check(field: &str, v: f64, positive: bool) -> Result<(), (String, String)> {
+    let ok = v.is_finite() && if positive { v > 0.0 } else { v >= 0.0 };
+    if ok {
+        return Ok(());
+    }
+    let bound = if positive { "> 0" } else { "≥ 0" };
+    Err((
+        format!("sim.task.{field}"),
+        format!("must be a finite number {bound}, got {v}"),
+    ))
+}
+
+impl TaskSettings {
+    /// Checks every value, naming the first bad one (`sim.task.obstacle.radius`) and what it
+    /// must be.
+    pub fn validate(&self) -> Result<(), (String, String)> {
+        if let Some(wxyz) = self.orientation {
+            mpc_task::PoseReference::named("position", "sim.task.orientation", [0.0; 3], wxyz)
+                .map_err(|e| ("sim.task.orientation".to_string(), e.to_string()))?;
+        }
+        check("radius", self.radius, true)?;
+        check("frequency", self.frequency, false)?;
+        check("ramp", self.ramp, false)?;
+        check("position_weight", self.position_weight, true)?;
+        check("orientation_weight", self.orientation_weight, false)?;
+        check("velocity_weight", self.velocity_weight, false)?;
+        let o = &self.obstacle;
+        check("obstacle.radius", o.radius, true)?;
+        check("obstacle.at", o.at, false)?;
+        check("obstacle.safety", o.safety, false)?;
+        check("obstacle.activation", o.activation, true)?;
+        check("obstacle.l1", o.l1, false)?;
+        check("obstacle.l2", o.l2, true)?;
+        if o.activation <= o.safety {
+            return Err((
+                "sim.task.obstacle.activation".into(),
+                format!(
+                    "must exceed the safety distance ({} m), got {} m",
+                    o.safety, o.activation
+                ),
+            ));
+        }
+        if o.max_rows == 0 {
+            return Err((
+                "sim.task.obstacle.max_rows".into(),
+                "must be at least 1 (rows per stage)".into(),
+            ));
+        }
+        let t = &self.table;
+        check("table.below", t.below, false)?;
+        check("table.dip", t.dip, false)?;
+        check("table.length", t.length, false)?;
+        check("table.start_time", t.start_time, false)?;
+        check("table.travel_time", t.travel_time, true)?;
+        check("table.l1", t.l1, false)?;
+        check("table.l2", t.l2, true)
+    }
+
+    /// General rows per stage the scenario needs: the collision rows (`obstacle`), the
+    /// table's half-space row (`table`), none (`cartesian`).
+    pub fn rows(&self) -> usize {
+        match self.kind {
+            TaskKind::Cartesian => 0,
+            TaskKind::Obstacle => self.obstacle.max_rows,
+            TaskKind::Table => 1,
+        }
+    }
+}

@@ -1,0 +1,179 @@
+//! The task-space scenarios on the UR5 and the xArm7 (example-robot-data), as the CLI runs
+//! them (`Scenario::builtin` + `Simulation`): controller at 1 kHz, task outputs linearised
+//! along the plan, riccati. Measured from the recorded joint states by forward kinematics and
+//! exact capsule–sphere distances (`mpc_sim::task::TaskJudge`), not by the controller's
+//! linearisations. Shortened runs; no timing is asserted.
+//!
+//! * `cartesian`: same-instant tool position RMS ≤ 1 mm, orientation RMS ≤ 0.01 rad.
+//! * `obstacle`: no link capsule ever inside the sphere (distance ≥ 0), the tool back on the
+//!   circle within 1 s after each contact.
+//! * `table`: the tool never more than 1 mm below the table plane, though the path dips 5 cm
+//!   below it.
+//!
+//! Every cycle solved, no hold. Bad input (an unknown tool frame, a non-unit quaternion, a
+//! bad obstacle value, an obstacle holding a link at the start) is refused naming the field.
+
+use model_urdf::example_robots as erd;
+use model_urdf::ChainOptions;
+use mpc_sim::robot::Robot;
+use mpc_sim::scenario::{Origin, Overrides, Scenario};
+use mpc_sim::sim::{RunSummary, Simulation};
+use mpc_sim::task::{task_scenario_yaml, TaskJudge, TaskKind, TaskMetrics};
+use std::sync::Arc;
+
+/// The arm's preset from its installed URDF; `None` (skipped) without example-robot-data.
+fn robot(arm: &str) -> Option<Arc<Robot>> {
+    let path = erd::installed(arm)?;
+    Some(
+        mpc_sim::arm::load(&path, &ChainOptions::default())
+            .unwrap()
+            .shared(),
+    )
+}
+
+/// The arm's built-in scenario `name`, `seconds` long.
+fn builtin(arm: &str, name: &str, seconds: f64) -> Option<Scenario> {
+    let over = Overrides {
+        duration: Some(seconds),
+        ..Default::default()
+    };
+    Some(Scenario::builtin(&robot(arm)?, name, &over).unwrap())
+}
+
+/// The scenario of `kind` with `extra` lines appended to its `sim.task` section.
+fn with_task_lines(robot: &Arc<Robot>, kind: TaskKind, extra: &str) -> Result<Scenario, String> {
+    let yaml = task_scenario_yaml(kind, robot.model.chain()) + extra;
+    let origin = Origin::File("t.yaml".into());
+    Scenario::from_yaml_str(robot, "t", origin, &yaml, &Overrides::default())
+        .map_err(|e| e.to_string())
+}
+
+fn run(scenario: Scenario) -> (RunSummary, TaskMetrics) {
+    let judge = TaskJudge::new(&scenario).unwrap().expect("a task scenario");
+    let safety = judge.plan().settings.obstacle.safety;
+    let mut sim = Simulation::new(scenario).unwrap();
+    let summary = sim.run(false, None).unwrap();
+    let m = judge.record(sim.log()).metrics(safety);
+    println!(
+        "{} ({}): travel {:.3} m, position RMS {:.4} mm (max {:.3} mm), orientation RMS \
+         {:.5} rad, min obstacle distance {:?} m, recovery {:?} s, min table clearance {:?} m, \
+         optimal/approximate/held {}/{}/{}",
+        sim.scenario().name,
+        sim.scenario().robot.model.chain().robot_name,
+        m.travel,
+        m.position_rms * 1e3,
+        m.position_max * 1e3,
+        m.orientation_rms,
+        m.min_obstacle_distance,
+        m.recovery_time,
+        m.min_table_clearance,
+        summary.optimal,
+        summary.approximate,
+        summary.holds
+    );
+    assert_eq!(summary.holds, 0);
+    assert_eq!(summary.update_errors, 0);
+    assert_eq!(summary.optimal + summary.approximate, summary.cycles);
+    assert!(summary.all_finite);
+    (summary, m)
+}
+
+/// 2.5 s is the ramp and about 0.4 of a revolution: the tool is well away from its start.
+fn tracks_the_circle(arm: &str) {
+    let Some(s) = builtin(arm, "cartesian", 2.5) else {
+        return;
+    };
+    let (_, m) = run(s);
+    assert!(m.travel > 0.15, "the tool moved only {} m", m.travel);
+    assert!(m.position_rms <= 1e-3, "position RMS {} m", m.position_rms);
+    assert!(
+        m.orientation_rms <= 0.01,
+        "orientation RMS {} rad",
+        m.orientation_rms
+    );
+}
+
+#[test]
+fn ur5_tool_tracks_the_circle_to_a_millimetre() {
+    tracks_the_circle(erd::UR5);
+}
+
+#[test]
+fn xarm7_tool_tracks_the_circle_to_a_millimetre() {
+    tracks_the_circle(erd::XARM7);
+}
+
+#[test]
+fn ur5_goes_around_the_sphere_on_the_circle_and_back_onto_it() {
+    let Some(s) = builtin(erd::UR5, "obstacle", 5.0) else {
+        return;
+    };
+    let (_, m) = run(s);
+    let d = m.min_obstacle_distance.unwrap();
+    assert!(d >= 0.0, "a link capsule went {} m into the sphere", -d);
+    // Held off: the path runs through the sphere, so the tool left it by centimetres.
+    assert!(
+        m.position_max > 0.02,
+        "never held off ({} m)",
+        m.position_max
+    );
+    let back = m.recovery_time.unwrap();
+    assert!(back <= 1.0, "back on the circle {back} s after the contact");
+}
+
+#[test]
+fn ur5_tool_stays_above_the_table_where_the_line_dips_below_it() {
+    let Some(s) = builtin(erd::UR5, "table", 5.0) else {
+        return;
+    };
+    let (_, m) = run(s);
+    let c = m.min_table_clearance.unwrap();
+    assert!(c >= -1e-3, "the tool went {} mm below the table", -c * 1e3);
+    // The line's dip is 5 cm below the table: the row, not the path, kept the tool up.
+    assert!(c < 5e-3, "the tool never came near the table ({c} m)");
+}
+
+#[test]
+fn bad_task_input_is_refused_naming_the_field() {
+    let Some(robot) = robot(erd::UR5) else {
+        return;
+    };
+    // An unknown tool frame: refused when the loop is built, naming the field and the
+    // nearest links.
+    let s = with_task_lines(&robot, TaskKind::Cartesian, "    tool_link: tool9\n").unwrap();
+    let e = Simulation::new(s).unwrap_err().to_string();
+    assert!(
+        e.contains("sim.task.tool_link") && e.contains("tool9"),
+        "{e}"
+    );
+    assert!(e.contains("tool0"), "the nearest link is suggested: {e}");
+    // A quaternion that is not unit: refused by the loader.
+    let lines = "    orientation: [1.0, 1.0, 0.0, 0.0]\n";
+    let e = with_task_lines(&robot, TaskKind::Cartesian, lines).unwrap_err();
+    assert!(
+        e.contains("sim.task.orientation") && e.contains("unit"),
+        "{e}"
+    );
+    // A value out of range.
+    let lines = "    obstacle: { radius: -1.0 }\n";
+    let e = with_task_lines(&robot, TaskKind::Obstacle, lines).unwrap_err();
+    assert!(e.contains("`sim.task.obstacle.radius`"), "{e}");
+    // The sphere centred on the tool's start (a big one): it holds links at the start.
+    let lines = "    obstacle: { at: 0.0, radius: 0.08 }\n";
+    let s = with_task_lines(&robot, TaskKind::Obstacle, lines).unwrap();
+    let e = Simulation::new(s).unwrap_err().to_string();
+    assert!(e.contains("sim.task.obstacle"), "{e}");
+    assert!(e.contains("sphere"), "the obstacle is named: {e}");
+}
+
+#[test]
+fn a_held_orientation_given_as_a_unit_quaternion_is_taken() {
+    let Some(robot) = robot(erd::UR5) else {
+        return;
+    };
+    let lines = "    orientation: [0.0, 1.0, 0.0, 0.0]\n";
+    let s = with_task_lines(&robot, TaskKind::Cartesian, lines).unwrap();
+    let judge = TaskJudge::new(&s).unwrap().unwrap();
+    let q = judge.plan().path.orientation;
+    assert_eq!([q.w, q.i, q.j, q.k], [0.0, 1.0, 0.0, 0.0]);
+}
