@@ -105,7 +105,7 @@ fn xarm7_tool_tracks_the_circle_to_a_millimetre() {
 
 #[test]
 fn ur5_goes_around_the_sphere_on_the_circle_and_back_onto_it() {
-    let Some(s) = builtin(erd::UR5, "obstacle", 5.0) else {
+    let Some(s) = builtin(erd::UR5, "obstacle", 7.0) else {
         return;
     };
     let (_, m) = run(s);

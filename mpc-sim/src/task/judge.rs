@@ -61,7 +61,7 @@ pub struct TaskMetrics {
     pub min_obstacle_distance: Option<f64>,
     /// `obstacle`: the longest time from the end of a contact (the nearest capsule within
     /// [`CONTACT_BAND`] of `d_safe`) until the tool is back within [`ON_PATH`] of the path,
-    /// s (0 without contact; infinite when it never came back).
+    /// s (0 without contact; infinite when it never came back, or the run ended in contact).
     pub recovery_time: Option<f64>,
     /// `table`: the tool's lowest height above the table plane, m (negative: below).
     pub min_table_clearance: Option<f64>,
@@ -185,6 +185,10 @@ impl TaskRecord {
                 None => f64::INFINITY,
             };
             worst = worst.max(time);
+        }
+        // Still held off when the run ended: it did not come back within the run.
+        if n > 0 && contact(n - 1) {
+            return f64::INFINITY;
         }
         worst
     }
