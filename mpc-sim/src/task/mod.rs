@@ -40,7 +40,7 @@ mod setup;
 mod topics;
 
 pub use geometry::{arm_geometry, link_poses, package_dirs, sphere_scene};
-pub use judge::{TaskJudge, TaskMetrics, TaskRecord};
+pub use judge::{TaskJudge, TaskMetrics, TaskRecord, CONTACT_BAND, ON_PATH};
 pub use path::{default_tool, start_pose, CirclePath, DipLine, PathShape, ToolPath};
 pub use settings::{ObstacleSettings, TableSettings, TaskKind, TaskSettings};
 pub use setup::{task_attachments, TaskPlan};

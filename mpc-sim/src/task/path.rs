@@ -49,8 +49,9 @@ fn across(start: &Vector3<f64>) -> Vector3<f64> {
 }
 
 /// A circle in the vertical plane through the start position that faces the arm's base
-/// (spanned by [`across`] and the world's `z`), through the start at `t = 0`; the phase rate
-/// ramps up from 0 over `ramp` s along a half cosine, so that the path starts at rest.
+/// (spanned by the horizontal direction across the base-to-start line and the world's `z`),
+/// through the start at `t = 0`; the phase rate ramps up from 0 over `ramp` s along a half
+/// cosine, so that the path starts at rest.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CirclePath {
     centre: Vector3<f64>,
@@ -99,8 +100,8 @@ impl CirclePath {
     }
 }
 
-/// A line from the start along [`across`], `length` m long, travelled from `start_time` over
-/// `duration` s (a half-cosine profile, at rest at both ends), whose height dips by
+/// A line from the start across the base-to-start line (horizontal), `length` m long,
+/// travelled from `start_time` over `duration` s (a half-cosine profile, at rest at both ends), whose height dips by
 /// `dip · sin²(π u)` below the start's at the fraction `u` travelled — the deepest point,
 /// `dip` m down, half-way.
 #[derive(Debug, Clone, Copy, PartialEq)]
