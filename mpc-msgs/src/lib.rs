@@ -3,6 +3,7 @@
 //! The ROS 2 messages the framework speaks, as one set of plain Rust structs serving both the
 //! bags (`mpc-rosbag`) and DDS (`mpc-ros2`): `std_msgs/Float64MultiArray` (references,
 //! commands, diagnostics), `sensor_msgs/JointState`, `trajectory_msgs/JointTrajectory`,
+//! `geometry_msgs/PoseStamped` (a tool pose and its reference),
 //! `control_msgs/JointTrajectoryControllerState`, the messages of the
 //! `control_msgs/action/FollowJointTrajectory` action ([`follow_joint_trajectory`]), and what
 //! they contain (`geometry_msgs` transforms and twists of multi-DOF points).
