@@ -173,6 +173,40 @@ typedef struct MpcTrajectoryPoint {
   double time_from_start_s;
 } MpcTrajectoryPoint;
 
+// The tolerance of one joint, as `control_msgs/JointTolerance`: for each of position,
+// velocity and acceleration, `> 0` bounds `|desired − actual|`, `0` or `−1` means none (any
+// other negative value, or a non-finite one, is refused naming the field).
+typedef struct MpcJointTolerance {
+  // The joint, by a name of the `joints` parameter (NUL-terminated UTF-8).
+  const char *name;
+  // Position bound (rad or m), or 0 / −1: none.
+  double position;
+  // Velocity bound, or 0 / −1: none.
+  double velocity;
+  // Acceleration bound, or 0 / −1: none (the measured acceleration is not read, so its
+  // error counts as zero).
+  double acceleration;
+} MpcJointTolerance;
+
+// A goal's tolerances. Joints not listed have none; all empty with `goal_time_tolerance_s`
+// 0 checks nothing (the trajectory ends `SUCCESSFUL` at its last point's time).
+typedef struct MpcTrajectoryTolerances {
+  // Checked from the start until the last point's time (`PATH_TOLERANCE_VIOLATED`); null
+  // with `path_len` 0: none.
+  const struct MpcJointTolerance *path;
+  // Entries at `path`.
+  size_t path_len;
+  // Checked from the last point's time on: all within ends the trajectory `SUCCESSFUL`;
+  // null with `goal_len` 0: none.
+  const struct MpcJointTolerance *goal;
+  // Entries at `goal`.
+  size_t goal_len;
+  // How long after the last point's time the goal tolerance may still be outside
+  // (`GOAL_TOLERANCE_VIOLATED` after it), seconds ≥ 0; 0 = wait indefinitely, as
+  // joint_trajectory_controller does.
+  double goal_time_tolerance_s;
+} MpcTrajectoryTolerances;
+
 // The real-time side's latest trajectory state (`mpc_trajectory_status`).
 typedef struct MpcTrajectoryStatus {
   // The trajectory being executed (its id from `mpc_trajectory_set`), 0 = none.
@@ -190,7 +224,33 @@ typedef struct MpcTrajectoryStatus {
   // Its `FollowJointTrajectory` `error_code` (`Replaced`, `Cancelled`: `INVALID_GOAL`, as
   // joint_trajectory_controller reports a preempted goal).
   int32_t last_error_code;
+  // For a tolerance violation, the first joint outside, as its index in the `joints`
+  // parameter; −1 otherwise.
+  int32_t last_joint;
 } MpcTrajectoryStatus;
+
+// The caller's buffers for the feedback's per-joint values, each in the order of the
+// `joints` parameter (the controller's, whatever order the trajectory named them in). Each
+// pointer is null (skipped) or valid for `len` doubles; `len` must be at least the number of
+// joints (values beyond it are left alone).
+typedef struct MpcTrajectoryFeedbackBuffers {
+  // Desired positions now (the trajectory sampled at this cycle, or the hold).
+  double *desired_positions;
+  // Desired velocities now.
+  double *desired_velocities;
+  // Desired accelerations now.
+  double *desired_accelerations;
+  // Measured positions of the cycle.
+  double *actual_positions;
+  // Measured velocities of the cycle.
+  double *actual_velocities;
+  // Desired minus measured positions.
+  double *error_positions;
+  // Desired minus measured velocities.
+  double *error_velocities;
+  // Doubles each non-null pointer holds.
+  size_t len;
+} MpcTrajectoryFeedbackBuffers;
 
 #ifdef __cplusplus
 extern "C" {
@@ -609,22 +669,11 @@ void mpc_trajectory_writer_free(struct MpcTrajectoryWriter *writer);
 // all of them unless `allow_partial_joints_goal`), `point_count` points, and `start_time_s`
 // on the clock of `mpc_update`'s `time_s` (0 = at the next update, "now"). It replaces what
 // is in force from its start; the last point is held after it. No tolerances: it ends
-// `SUCCEEDED` at its last point's time.
-//
-// `MPC_STATUS_OK` with its id in `id` (may be null), or a refusal — nothing changes — with
-// the `FollowJointTrajectory` code in `error_code` (may be null; `MPC_TRAJECTORY_SUCCESSFUL`
-// on success) and the message, naming the point, field and joint at fault, in `err`:
-// `MPC_STATUS_REFUSED` (a bad trajectory: `INVALID_JOINTS`, `INVALID_GOAL`,
-// `OLD_HEADER_TIMESTAMP`), `MPC_STATUS_WRONG_STATE` (not configured), `MPC_STATUS_INVALID_ARGUMENT`
-// (a null array with a non-zero length, a name that is not UTF-8). Not real-time: it
-// copies the points (allocating) and takes the writer's lock, which the real-time thread
-// never takes.
+// `SUCCEEDED` at its last point's time (`mpc_trajectory_set_with_tolerances` with null
+// tolerances). Returns and refuses as that function does.
 //
 // # Safety
-// `writer` live; `joint_names` null (with 0) or `joint_count` NUL-terminated strings;
-// `points` null (with 0) or `point_count` points whose arrays are null (with 0) or valid for
-// their lengths; `id` null or one `uint64_t`; `error_code` null or one `int32_t`; `err` null
-// or `err_len` bytes.
+// As `mpc_trajectory_set_with_tolerances`.
 enum MpcStatus mpc_trajectory_set(const struct MpcTrajectoryWriter *writer,
                                   const char *const *joint_names,
                                   size_t joint_count,
@@ -636,27 +685,79 @@ enum MpcStatus mpc_trajectory_set(const struct MpcTrajectoryWriter *writer,
                                   char *err,
                                   size_t err_len);
 
+// Hands a joint trajectory to the controller with a `FollowJointTrajectory` goal's
+// tolerances (`tolerances` null: none, as `mpc_trajectory_set`): the path tolerance is
+// checked every cycle until the last point's time (a joint outside ends it
+// `PATH_TOLERANCE_VIOLATED`), the goal tolerance from then on (all within: `SUCCESSFUL`;
+// still outside `goal_time_tolerance_s` later: `GOAL_TOLERANCE_VIOLATED`); on a violation
+// the controller holds the measured positions. The outcome is read with
+// `mpc_trajectory_status`.
+//
+// `MPC_STATUS_OK` with its id in `id` (may be null), or a refusal — nothing changes — with
+// the `FollowJointTrajectory` code in `error_code` (may be null; `MPC_TRAJECTORY_SUCCESSFUL`
+// on success) and the message, naming the point, field and joint at fault, in `err`:
+// `MPC_STATUS_REFUSED` (a bad trajectory or tolerance: `INVALID_JOINTS`, `INVALID_GOAL`,
+// `OLD_HEADER_TIMESTAMP`; a tolerance of an unknown joint, negative other than −1 or not
+// finite is `INVALID_GOAL` naming e.g. `path_tolerance[1].velocity`), `MPC_STATUS_WRONG_STATE`
+// (not configured), `MPC_STATUS_INVALID_ARGUMENT` (a null array with a non-zero length, a
+// name that is not UTF-8; code `INVALID_GOAL`). Not real-time: it copies the points
+// (allocating) and takes the writer's lock, which the real-time thread never takes.
+//
+// # Safety
+// `writer` null or live; `joint_names` null (with 0) or `joint_count` NUL-terminated strings;
+// `points` null (with 0) or `point_count` points whose arrays are null (with 0) or valid for
+// their lengths; `tolerances` null or valid, its arrays null (with 0) or valid for their
+// lengths and each name NUL-terminated; `id` null or one `uint64_t`; `error_code` null or one
+// `int32_t`; `err` null or `err_len` bytes.
+enum MpcStatus mpc_trajectory_set_with_tolerances(const struct MpcTrajectoryWriter *writer,
+                                                  const char *const *joint_names,
+                                                  size_t joint_count,
+                                                  const struct MpcTrajectoryPoint *points,
+                                                  size_t point_count,
+                                                  double start_time_s,
+                                                  const struct MpcTrajectoryTolerances *tolerances,
+                                                  uint64_t *id,
+                                                  int32_t *error_code,
+                                                  char *err,
+                                                  size_t err_len);
+
 // Stops the trajectory in force (and a waiting one): the controller holds the measured
 // positions of the cycle that takes the cancel, at rest; its outcome becomes `Cancelled`.
 // `MPC_STATUS_WRONG_STATE` when not configured, `MPC_STATUS_REFUSED` when trajectories are
 // unavailable in this configuration. Not real-time (the writer's lock).
 //
 // # Safety
-// `writer` live; `err` null or `err_len` bytes.
+// `writer` null or live; `err` null or `err_len` bytes.
 enum MpcStatus mpc_trajectory_cancel(const struct MpcTrajectoryWriter *writer,
                                      char *err,
                                      size_t err_len);
 
 // The real-time side's latest trajectory state into `out`: what runs, what waits, and how
 // the latest ended trajectory ended with its `FollowJointTrajectory` code — what an action
-// server reports as feedback and result. `MPC_STATUS_WRONG_STATE` when not configured or
-// trajectories are unavailable. Allocation-free (the writer's lock, never taken by the
-// real-time thread).
+// server reports as feedback and result. `MPC_STATUS_INVALID_ARGUMENT` for a null writer or
+// `out`, `MPC_STATUS_WRONG_STATE` when not configured or trajectories are unavailable.
+// Allocation-free (the writer's lock, never taken by the real-time thread).
 //
 // # Safety
-// `writer` live; `out` valid for one write.
+// `writer` null or live; `out` null or valid for one write.
 enum MpcStatus mpc_trajectory_status(const struct MpcTrajectoryWriter *writer,
                                      struct MpcTrajectoryStatus *out);
+
+// The latest feedback of the real-time side, from one cycle: its status into `status` (null:
+// skipped) and its per-joint arrays into the caller's `buffers` (null: skipped; each null
+// array inside skipped). Refuses, writing nothing: `MPC_STATUS_INVALID_ARGUMENT` for a null
+// writer or for `status` and `buffers` both null, `MPC_STATUS_WRONG_STATE` when not
+// configured or trajectories are unavailable, `MPC_STATUS_BUFFER_TOO_SMALL` when
+// `buffers->len` is less than the number of joints. Before the first update after configure
+// the arrays are zeros. Allocation-free, O(joints); takes the writer's lock, which the
+// real-time thread never takes (call it from a feedback timer, not from `update()`).
+//
+// # Safety
+// `writer` null or live; `status` null or valid for one write; `buffers` null or valid, each
+// of its non-null arrays valid for `len` writes.
+enum MpcStatus mpc_trajectory_feedback_copy(const struct MpcTrajectoryWriter *writer,
+                                            struct MpcTrajectoryStatus *status,
+                                            const struct MpcTrajectoryFeedbackBuffers *buffers);
 
 // One control cycle (ros2_control's `update(time, period)`): reads `state` (`state_len`
 // values, in the order of the state interfaces), writes `command` (`command_len` values, in

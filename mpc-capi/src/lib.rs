@@ -16,7 +16,9 @@
 //! - a reference writer ([`MpcReferenceWriter`], wait-free for the real-time thread: a
 //!   setpoint, an N-step preview, or output references when `C_data` is given), a joint
 //!   trajectory writer ([`MpcTrajectoryWriter`]: points by joint name, refusals with their
-//!   `FollowJointTrajectory` code) and a parameter client ([`MpcParameters`]: count, describe, get, validated set) that may live on
+//!   `FollowJointTrajectory` code, a goal's tolerances ([`MpcTrajectoryTolerances`]), the
+//!   outcome and the feedback's desired/actual/error arrays ([`mpc_trajectory_feedback_copy`]))
+//!   and a parameter client ([`MpcParameters`]: count, describe, get, validated set) that may live on
 //!   other threads;
 //! - the diagnostics array ([`mpc_diagnostics_copy`], its field names) and the state
 //!   estimator's estimate ([`mpc_estimate_copy`]);

@@ -2,12 +2,19 @@
 //! server or a `~/joint_trajectory` subscriber receives them): joints by name, points with
 //! positions, velocities, accelerations and `time_from_start`, sampled by the controller
 //! along its prediction grid (mpc-controller's module `trajectory`). Refusals carry the
-//! action's `error_code`.
+//! action's `error_code`; a goal's tolerances in [`MpcTrajectoryTolerances`]; what the
+//! real-time side reports back (status, desired/actual/error arrays) in module `feedback`.
+
+mod feedback;
+mod tolerance;
+
+pub use feedback::*;
+pub use tolerance::*;
 
 use crate::handle::{c_str, doubles, guarded, report, MpcHandle};
 use crate::status::{Failure, MpcStatus};
 use mpc_controller::trajectory::{
-    JointTrajectory, TrajectoryErrorCode, TrajectoryHandle, TrajectoryOutcome, TrajectoryPoint,
+    JointTrajectory, TrajectoryErrorCode, TrajectoryHandle, TrajectoryPoint,
 };
 use std::ffi::c_char;
 use std::time::Duration;
@@ -55,45 +62,6 @@ pub const MPC_TRAJECTORY_PATH_TOLERANCE_VIOLATED: i32 = -4;
 /// `GOAL_TOLERANCE_VIOLATED` (an outcome, not a refusal).
 pub const MPC_TRAJECTORY_GOAL_TOLERANCE_VIOLATED: i32 = -5;
 
-/// How the latest ended trajectory ended.
-#[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum MpcTrajectoryOutcome {
-    /// No trajectory has ended yet.
-    None = 0,
-    /// Within the goal tolerance after its last point's time; its last point is held.
-    Succeeded = 1,
-    /// A joint left the path tolerance; the measured positions are held.
-    PathToleranceViolated = 2,
-    /// A joint still outside the goal tolerance after `goal_time`; the positions are held.
-    GoalToleranceViolated = 3,
-    /// A newer trajectory or reference took over.
-    Replaced = 4,
-    /// Cancelled (`mpc_trajectory_cancel`).
-    Cancelled = 5,
-}
-
-/// The real-time side's latest trajectory state (`mpc_trajectory_status`).
-#[repr(C)]
-#[derive(Debug, Clone, Copy)]
-pub struct MpcTrajectoryStatus {
-    /// The trajectory being executed (its id from `mpc_trajectory_set`), 0 = none.
-    pub active_id: u64,
-    /// A trajectory waiting for its start time, 0 = none.
-    pub queued_id: u64,
-    /// Holding (after a cancel, a violation, or the last point after success).
-    pub holding: bool,
-    /// The cycle's time minus the start of the trajectory in force, seconds.
-    pub time_from_start_s: f64,
-    /// The latest trajectory that ended, 0 = none.
-    pub last_id: u64,
-    /// How it ended.
-    pub last_outcome: MpcTrajectoryOutcome,
-    /// Its `FollowJointTrajectory` `error_code` (`Replaced`, `Cancelled`: `INVALID_GOAL`, as
-    /// joint_trajectory_controller reports a preempted goal).
-    pub last_error_code: i32,
-}
-
 /// Makes a trajectory writer for the controller (null on a null handle). Free it with
 /// `mpc_trajectory_writer_free` before `mpc_destroy`.
 ///
@@ -124,6 +92,23 @@ pub unsafe extern "C" fn mpc_trajectory_writer_free(writer: *mut MpcTrajectoryWr
     }
 }
 
+/// Runs `f` on the writer behind `writer` inside the panic boundary (as `with_handle` does for
+/// handles): a null writer is `InvalidArgument`, a panic is `Panic`.
+///
+/// # Safety
+/// `writer` null or live.
+unsafe fn with_writer<T>(
+    writer: *const MpcTrajectoryWriter,
+    f: impl FnOnce(&MpcTrajectoryWriter) -> Result<T, Failure>,
+) -> Result<T, Failure> {
+    guarded(|| {
+        // SAFETY: by contract.
+        let w = unsafe { writer.as_ref() }
+            .ok_or(Failure::fixed(MpcStatus::InvalidArgument, "writer is null"))?;
+        f(w)
+    })
+}
+
 /// A refusal with its `FollowJointTrajectory` code.
 struct Refusal {
     failure: Failure,
@@ -134,6 +119,13 @@ impl Refusal {
     fn invalid_goal(message: String) -> Self {
         Self {
             failure: Failure::text(MpcStatus::Refused, message),
+            code: MPC_TRAJECTORY_INVALID_GOAL,
+        }
+    }
+    /// A malformed argument (a null array, a name that is not UTF-8): `INVALID_GOAL`.
+    fn argument(failure: Failure) -> Self {
+        Self {
+            failure,
             code: MPC_TRAJECTORY_INVALID_GOAL,
         }
     }
@@ -159,10 +151,7 @@ unsafe fn read_trajectory(
     point_count: usize,
     start_time_s: f64,
 ) -> Result<JointTrajectory, Refusal> {
-    let argument = |f: Failure| Refusal {
-        failure: f,
-        code: MPC_TRAJECTORY_INVALID_GOAL,
-    };
+    let argument = Refusal::argument;
     let mut names = Vec::with_capacity(joint_count);
     if joint_count > 0 && joint_names.is_null() {
         return Err(argument(Failure::fixed(
@@ -229,22 +218,11 @@ unsafe fn point_slice<'a>(
 /// all of them unless `allow_partial_joints_goal`), `point_count` points, and `start_time_s`
 /// on the clock of `mpc_update`'s `time_s` (0 = at the next update, "now"). It replaces what
 /// is in force from its start; the last point is held after it. No tolerances: it ends
-/// `SUCCEEDED` at its last point's time.
-///
-/// `MPC_STATUS_OK` with its id in `id` (may be null), or a refusal — nothing changes — with
-/// the `FollowJointTrajectory` code in `error_code` (may be null; `MPC_TRAJECTORY_SUCCESSFUL`
-/// on success) and the message, naming the point, field and joint at fault, in `err`:
-/// `MPC_STATUS_REFUSED` (a bad trajectory: `INVALID_JOINTS`, `INVALID_GOAL`,
-/// `OLD_HEADER_TIMESTAMP`), `MPC_STATUS_WRONG_STATE` (not configured), `MPC_STATUS_INVALID_ARGUMENT`
-/// (a null array with a non-zero length, a name that is not UTF-8). Not real-time: it
-/// copies the points (allocating) and takes the writer's lock, which the real-time thread
-/// never takes.
+/// `SUCCEEDED` at its last point's time (`mpc_trajectory_set_with_tolerances` with null
+/// tolerances). Returns and refuses as that function does.
 ///
 /// # Safety
-/// `writer` live; `joint_names` null (with 0) or `joint_count` NUL-terminated strings;
-/// `points` null (with 0) or `point_count` points whose arrays are null (with 0) or valid for
-/// their lengths; `id` null or one `uint64_t`; `error_code` null or one `int32_t`; `err` null
-/// or `err_len` bytes.
+/// As `mpc_trajectory_set_with_tolerances`.
 #[no_mangle]
 pub unsafe extern "C" fn mpc_trajectory_set(
     writer: *const MpcTrajectoryWriter,
@@ -258,21 +236,79 @@ pub unsafe extern "C" fn mpc_trajectory_set(
     err: *mut c_char,
     err_len: usize,
 ) -> MpcStatus {
-    let done = guarded(|| {
-        // SAFETY: by contract.
-        let w = unsafe { writer.as_ref() }
-            .ok_or(Failure::fixed(MpcStatus::InvalidArgument, "writer is null"))?;
-        // SAFETY: forwarded contract.
-        let outcome =
-            unsafe { read_trajectory(joint_names, joint_count, points, point_count, start_time_s) }
-                .and_then(|t| {
-                    w.handle.set_trajectory(&t).map_err(|e| Refusal {
+    // SAFETY: forwarded contract.
+    unsafe {
+        mpc_trajectory_set_with_tolerances(
+            writer,
+            joint_names,
+            joint_count,
+            points,
+            point_count,
+            start_time_s,
+            std::ptr::null(),
+            id,
+            error_code,
+            err,
+            err_len,
+        )
+    }
+}
+
+/// Hands a joint trajectory to the controller with a `FollowJointTrajectory` goal's
+/// tolerances (`tolerances` null: none, as `mpc_trajectory_set`): the path tolerance is
+/// checked every cycle until the last point's time (a joint outside ends it
+/// `PATH_TOLERANCE_VIOLATED`), the goal tolerance from then on (all within: `SUCCESSFUL`;
+/// still outside `goal_time_tolerance_s` later: `GOAL_TOLERANCE_VIOLATED`); on a violation
+/// the controller holds the measured positions. The outcome is read with
+/// `mpc_trajectory_status`.
+///
+/// `MPC_STATUS_OK` with its id in `id` (may be null), or a refusal — nothing changes — with
+/// the `FollowJointTrajectory` code in `error_code` (may be null; `MPC_TRAJECTORY_SUCCESSFUL`
+/// on success) and the message, naming the point, field and joint at fault, in `err`:
+/// `MPC_STATUS_REFUSED` (a bad trajectory or tolerance: `INVALID_JOINTS`, `INVALID_GOAL`,
+/// `OLD_HEADER_TIMESTAMP`; a tolerance of an unknown joint, negative other than −1 or not
+/// finite is `INVALID_GOAL` naming e.g. `path_tolerance[1].velocity`), `MPC_STATUS_WRONG_STATE`
+/// (not configured), `MPC_STATUS_INVALID_ARGUMENT` (a null array with a non-zero length, a
+/// name that is not UTF-8; code `INVALID_GOAL`). Not real-time: it copies the points
+/// (allocating) and takes the writer's lock, which the real-time thread never takes.
+///
+/// # Safety
+/// `writer` null or live; `joint_names` null (with 0) or `joint_count` NUL-terminated strings;
+/// `points` null (with 0) or `point_count` points whose arrays are null (with 0) or valid for
+/// their lengths; `tolerances` null or valid, its arrays null (with 0) or valid for their
+/// lengths and each name NUL-terminated; `id` null or one `uint64_t`; `error_code` null or one
+/// `int32_t`; `err` null or `err_len` bytes.
+#[no_mangle]
+#[allow(clippy::too_many_arguments)] // the C signature: arrays with their lengths
+pub unsafe extern "C" fn mpc_trajectory_set_with_tolerances(
+    writer: *const MpcTrajectoryWriter,
+    joint_names: *const *const c_char,
+    joint_count: usize,
+    points: *const MpcTrajectoryPoint,
+    point_count: usize,
+    start_time_s: f64,
+    tolerances: *const MpcTrajectoryTolerances,
+    id: *mut u64,
+    error_code: *mut i32,
+    err: *mut c_char,
+    err_len: usize,
+) -> MpcStatus {
+    // SAFETY: forwarded contract.
+    let done = unsafe {
+        with_writer(writer, |w| {
+            let trajectory =
+                read_trajectory(joint_names, joint_count, points, point_count, start_time_s);
+            Ok(trajectory.and_then(|t| {
+                let tolerances = read_tolerances(tolerances)?;
+                w.handle
+                    .set_trajectory_with_tolerances(&t, &tolerances)
+                    .map_err(|e| Refusal {
                         code: e.error_code().code(),
                         failure: e.into(),
                     })
-                });
-        Ok(outcome)
-    });
+            }))
+        })
+    };
     let (status, code, new_id) = match done {
         Ok(Ok(new_id)) => (MpcStatus::Ok, MPC_TRAJECTORY_SUCCESSFUL, new_id.0),
         Ok(Err(refusal)) => (report(err, err_len, refusal.failure), refusal.code, 0),
@@ -296,86 +332,18 @@ pub unsafe extern "C" fn mpc_trajectory_set(
 /// unavailable in this configuration. Not real-time (the writer's lock).
 ///
 /// # Safety
-/// `writer` live; `err` null or `err_len` bytes.
+/// `writer` null or live; `err` null or `err_len` bytes.
 #[no_mangle]
 pub unsafe extern "C" fn mpc_trajectory_cancel(
     writer: *const MpcTrajectoryWriter,
     err: *mut c_char,
     err_len: usize,
 ) -> MpcStatus {
-    let done = guarded(|| {
-        // SAFETY: by contract.
-        let w = unsafe { writer.as_ref() }
-            .ok_or(Failure::fixed(MpcStatus::InvalidArgument, "writer is null"))?;
-        Ok(w.handle.cancel()?)
-    });
+    // SAFETY: forwarded contract.
+    let done = unsafe { with_writer(writer, |w| Ok(w.handle.cancel()?)) };
     match done {
         Ok(()) => MpcStatus::Ok,
         Err(f) => report(err, err_len, f),
-    }
-}
-
-fn outcome_of(o: Option<TrajectoryOutcome>) -> MpcTrajectoryOutcome {
-    match o {
-        None => MpcTrajectoryOutcome::None,
-        Some(TrajectoryOutcome::Succeeded) => MpcTrajectoryOutcome::Succeeded,
-        Some(TrajectoryOutcome::PathToleranceViolated { .. }) => {
-            MpcTrajectoryOutcome::PathToleranceViolated
-        }
-        Some(TrajectoryOutcome::GoalToleranceViolated { .. }) => {
-            MpcTrajectoryOutcome::GoalToleranceViolated
-        }
-        Some(TrajectoryOutcome::Replaced) => MpcTrajectoryOutcome::Replaced,
-        Some(TrajectoryOutcome::Cancelled) => MpcTrajectoryOutcome::Cancelled,
-    }
-}
-
-/// The real-time side's latest trajectory state into `out`: what runs, what waits, and how
-/// the latest ended trajectory ended with its `FollowJointTrajectory` code — what an action
-/// server reports as feedback and result. `MPC_STATUS_WRONG_STATE` when not configured or
-/// trajectories are unavailable. Allocation-free (the writer's lock, never taken by the
-/// real-time thread).
-///
-/// # Safety
-/// `writer` live; `out` valid for one write.
-#[no_mangle]
-pub unsafe extern "C" fn mpc_trajectory_status(
-    writer: *const MpcTrajectoryWriter,
-    out: *mut MpcTrajectoryStatus,
-) -> MpcStatus {
-    let done = guarded(|| {
-        // SAFETY: by contract.
-        let w = unsafe { writer.as_ref() }
-            .ok_or(Failure::fixed(MpcStatus::InvalidArgument, "writer is null"))?;
-        if out.is_null() {
-            return Err(Failure::fixed(MpcStatus::InvalidArgument, "out is null"));
-        }
-        let status = w
-            .handle
-            .with_feedback(|f| {
-                let last = f.last_outcome;
-                MpcTrajectoryStatus {
-                    active_id: f.active.map_or(0, |i| i.0),
-                    queued_id: f.queued.map_or(0, |i| i.0),
-                    holding: f.holding,
-                    time_from_start_s: f.time_from_start,
-                    last_id: last.map_or(0, |(i, _)| i.0),
-                    last_outcome: outcome_of(last.map(|(_, o)| o)),
-                    last_error_code: last
-                        .map_or(MPC_TRAJECTORY_SUCCESSFUL, |(_, o)| o.error_code().code()),
-                }
-            })
-            .ok_or(Failure::fixed(
-                MpcStatus::WrongState,
-                "not configured, or trajectories are unavailable",
-            ))?;
-        // SAFETY: non-null, one writable value by contract.
-        unsafe { *out = status };
-        Ok(())
-    });
-    match done {
-        Ok(()) => MpcStatus::Ok,
-        Err(f) => f.status,
     }
 }
 

@@ -8,7 +8,10 @@
 //   constant external torque leaves no steady offset, mpc_estimate_copy reads the
 //   disturbance back, its noise is retuned live;
 // - every reference kind: a setpoint, an N-step preview, output references (C_data), joint
-//   trajectories by joint name (mpc_trajectory_set) with their refusals' codes;
+//   trajectories by joint name (mpc_trajectory_set) with their refusals' codes, a goal's
+//   path/goal tolerances and goal_time_tolerance (mpc_trajectory_set_with_tolerances: each
+//   result code reached, each malformed tolerance refused), and the feedback's
+//   desired/actual/error arrays (mpc_trajectory_feedback_copy, allocation-free);
 //
 // - the simulated arm from the URDF (mpc_plant_*) against the hand-written RRBot plant;
 //
@@ -365,13 +368,18 @@ struct Point {
 };
 
 MpcStatus send(MpcTrajectoryWriter *w, const std::vector<const char *> &names, const std::vector<Point> &points,
-               int32_t *code, char *err, size_t err_len, uint64_t *id = nullptr) {
+               int32_t *code, char *err, size_t err_len, uint64_t *id = nullptr,
+               const MpcTrajectoryTolerances *tolerances = nullptr) {
   std::vector<MpcTrajectoryPoint> p;
   for (const Point &pt : points) {
     p.push_back(MpcTrajectoryPoint{pt.q.data(), pt.q.size(), pt.qd.empty() ? nullptr : pt.qd.data(), pt.qd.size(),
                                    nullptr, 0, pt.t});
   }
-  return mpc_trajectory_set(w, names.data(), names.size(), p.data(), p.size(), 0.0, id, code, err, err_len);
+  if (tolerances == nullptr) {
+    return mpc_trajectory_set(w, names.data(), names.size(), p.data(), p.size(), 0.0, id, code, err, err_len);
+  }
+  return mpc_trajectory_set_with_tolerances(w, names.data(), names.size(), p.data(), p.size(), 0.0, tolerances, id,
+                                            code, err, err_len);
 }
 
 void check_trajectories() {
@@ -447,6 +455,149 @@ void check_trajectories() {
   mpc_trajectory_writer_free(w);
   mpc_destroy(mpc);
 }
+// A goal's tolerances: each result code reached in closed loop, the joint at fault named, each
+// malformed tolerance refused with INVALID_GOAL naming its field.
+void check_trajectory_tolerances() {
+  char err[512];
+  int32_t code = 99;
+  uint64_t id = 0;
+  MpcTrajectoryStatus st{};
+  MpcHandle *mpc = configured(yaml(kStateWeights + "prediction_model: along_plan\n"), "tolerances");
+  MpcTrajectoryWriter *w = mpc_trajectory_writer_new(mpc);
+  const std::vector<const char *> names = {"joint1", "joint2"};
+  const auto run = [&](const std::vector<Point> &path, const MpcTrajectoryTolerances &tol, int cycles,
+                       const char *what) {
+    Run r = closed_loop(
+        mpc, cycles,
+        [&](int k) {
+          if (k == 0)
+            check(send(w, names, path, &code, err, sizeof err, &id, &tol) == MPC_STATUS_OK && code == 0,
+                  std::string(what) + ": accepted: " + err);
+        },
+        [](double, double *q) { q[0] = 0, q[1] = 0; }, kNoTorque);
+    check(r.all_ok && r.heap_ops == 0, std::string(what) + ": every update OK, no heap operation");
+    check(mpc_trajectory_status(w, &st) == MPC_STATUS_OK && st.last_id == id, std::string(what) + ": ended");
+  };
+
+  // Reachable, with goal tolerances it meets: SUCCESSFUL.
+  MpcJointTolerance goal_ok[2] = {{"joint1", 5e-3, -1, 0}, {"joint2", 5e-3, 0, 0}};
+  run({{{0.2, -0.2}, {0, 0}, 1.0}}, MpcTrajectoryTolerances{nullptr, 0, goal_ok, 2, 1.0}, 2000, "goal met");
+  check(st.last_outcome == MPC_TRAJECTORY_OUTCOME_SUCCEEDED && st.last_error_code == MPC_TRAJECTORY_SUCCESSFUL &&
+            st.last_joint == -1,
+        "within the goal tolerance: SUCCESSFUL, no joint named");
+
+  // Half a radian of joint2 in 20 ms (the effort limits cannot): joint2 leaves a 1 mrad path.
+  MpcJointTolerance path_tight[1] = {{"joint2", 1e-3, 0, 0}};
+  run({{{0.0, 0.5}, {}, 0.02}, {{0.0, 0.5}, {0, 0}, 1.0}}, MpcTrajectoryTolerances{path_tight, 1, nullptr, 0, 0},
+      300, "path");
+  check(st.last_outcome == MPC_TRAJECTORY_OUTCOME_PATH_TOLERANCE_VIOLATED &&
+            st.last_error_code == MPC_TRAJECTORY_PATH_TOLERANCE_VIOLATED && st.last_joint == 1 && st.holding,
+        "out of the path tolerance: PATH_TOLERANCE_VIOLATED naming joint2 (index 1), holding");
+
+  // A goal 1e-12 rad tight that 50 ms cannot meet: GOAL_TOLERANCE_VIOLATED naming joint1.
+  MpcJointTolerance goal_tight[1] = {{"joint1", 1e-12, 0, 0}};
+  run({{{0.3, 0.0}, {0, 0}, 0.3}}, MpcTrajectoryTolerances{nullptr, 0, goal_tight, 1, 0.05}, 600, "goal");
+  check(st.last_outcome == MPC_TRAJECTORY_OUTCOME_GOAL_TOLERANCE_VIOLATED &&
+            st.last_error_code == MPC_TRAJECTORY_GOAL_TOLERANCE_VIOLATED && st.last_joint == 0,
+        "out of the goal tolerance after goal_time_tolerance: GOAL_TOLERANCE_VIOLATED naming joint1");
+
+  // Refusals: nothing changes, INVALID_GOAL and the field named.
+  const std::vector<Point> one = {{{0.1, 0.1}, {}, 1.0}};
+  const auto refused = [&](const MpcTrajectoryTolerances &tol, MpcStatus status, const char *field, const char *what) {
+    err[0] = 0;
+    code = 99;
+    check(send(w, names, one, &code, err, sizeof err, nullptr, &tol) == status && code == MPC_TRAJECTORY_INVALID_GOAL &&
+              std::strstr(err, field) != nullptr,
+          std::string(what) + ": " + err);
+  };
+  MpcJointTolerance unknown[1] = {{"elbow", 0.1, 0, 0}};
+  refused({nullptr, 0, unknown, 1, 0}, MPC_STATUS_REFUSED, "elbow", "a tolerance of an unknown joint");
+  MpcJointTolerance negative[2] = {{"joint1", 0.1, 0, 0}, {"joint2", 0.1, -2.0, 0}};
+  refused({negative, 2, nullptr, 0, 0}, MPC_STATUS_REFUSED, "path_tolerance[1].velocity",
+          "a velocity tolerance of -2");
+  MpcJointTolerance nan_tol[1] = {{"joint1", NAN, 0, 0}};
+  refused({nullptr, 0, nan_tol, 1, 0}, MPC_STATUS_REFUSED, "goal_tolerance[0].position", "a NaN tolerance");
+  refused({nullptr, 0, nullptr, 0, -1.0}, MPC_STATUS_REFUSED, "goal_time_tolerance",
+          "a negative goal_time_tolerance");
+  refused({nullptr, 0, nullptr, 0, INFINITY}, MPC_STATUS_REFUSED, "goal_time_tolerance",
+          "an infinite goal_time_tolerance");
+  MpcJointTolerance no_name[1] = {{nullptr, 0.1, 0, 0}};
+  refused({no_name, 1, nullptr, 0, 0}, MPC_STATUS_INVALID_ARGUMENT, "path_tolerance[0].name is null",
+          "a null joint name");
+  refused({nullptr, 1, nullptr, 0, 0}, MPC_STATUS_INVALID_ARGUMENT, "path_tolerance is null",
+          "a null array with a length");
+  check(mpc_trajectory_set_with_tolerances(nullptr, names.data(), 2, nullptr, 0, 0.0, nullptr, nullptr, &code, err,
+                                           sizeof err) == MPC_STATUS_INVALID_ARGUMENT &&
+            std::strstr(err, "writer is null") != nullptr,
+        std::string("a null writer: ") + err);
+  mpc_trajectory_writer_free(w);
+  mpc_destroy(mpc);
+}
+
+// The feedback's arrays, in the controller's joint order whatever order the trajectory used:
+// the desired state is the trajectory sampled at the cycle's time, the error desired − actual;
+// copied without a heap operation; the refusals.
+void check_trajectory_feedback() {
+  char err[512];
+  int32_t code = 99;
+  uint64_t id = 0;
+  double desired_q[2], desired_v[2], desired_a[2], actual_q[2], actual_v[2], error_q[2], error_v[2];
+  MpcTrajectoryFeedbackBuffers buffers{desired_q, desired_v, desired_a, actual_q, actual_v, error_q, error_v, 2};
+  MpcTrajectoryStatus st{};
+
+  MpcHandle *early = mpc_create(yaml(kStateWeights).c_str(), nullptr, err, sizeof err);
+  MpcTrajectoryWriter *early_w = mpc_trajectory_writer_new(early);
+  check(mpc_trajectory_feedback_copy(early_w, &st, &buffers) == MPC_STATUS_WRONG_STATE, "feedback before configure");
+  mpc_trajectory_writer_free(early_w);
+  mpc_destroy(early);
+
+  MpcHandle *mpc = configured(yaml(kStateWeights + "prediction_model: along_plan\n"), "feedback");
+  MpcTrajectoryWriter *w = mpc_trajectory_writer_new(mpc);
+  const std::vector<const char *> names = {"joint2", "joint1"};
+  long copy_heap_ops = 0;
+  bool copied = false;
+  closed_loop(
+      mpc, 1000,
+      [&](int k) {
+        if (k == 0) check(send(w, names, {{{-0.1, 0.1}, {-0.2, 0.2}, 0.5}, {{-0.3, 0.3}, {0, 0}, 1.5}}, &code, err,
+                               sizeof err, &id) == MPC_STATUS_OK,
+                          std::string("a trajectory: ") + err);
+        // The feedback of the update at t = 0.5 s, the first point's time.
+        if (k != 501) return;
+        const auto counted = counting_alloc::count(
+            [&] { copied = mpc_trajectory_feedback_copy(w, &st, &buffers) == MPC_STATUS_OK; });
+        copy_heap_ops = counted.allocs + counted.frees;
+      },
+      [](double, double *q) { q[0] = 0, q[1] = 0; }, kNoTorque);
+  check(copied && copy_heap_ops == 0, "the feedback is copied without a heap operation");
+  std::printf("feedback at t = 0.5 s: desired (%.6f, %.6f), actual (%.6f, %.6f)\n", desired_q[0], desired_q[1],
+              actual_q[0], actual_q[1]);
+  check(st.active_id == id && std::fabs(st.time_from_start_s - 0.5) < 1e-9, "the status of the same cycle");
+  check(std::fabs(desired_q[0] - 0.1) < 1e-12 && std::fabs(desired_q[1] + 0.1) < 1e-12 &&
+            std::fabs(desired_v[0] - 0.2) < 1e-12 && std::fabs(desired_v[1] + 0.2) < 1e-12,
+        "desired = the first point, in controller order (joint1, joint2)");
+  check(std::isfinite(desired_a[0]) && std::isfinite(desired_a[1]), "desired accelerations");
+  bool consistent = true, close = true;
+  for (int i = 0; i < 2; ++i) {
+    consistent = consistent && error_q[i] == desired_q[i] - actual_q[i] && error_v[i] == desired_v[i] - actual_v[i];
+    close = close && std::fabs(error_q[i]) < 0.02;
+  }
+  check(consistent, "error = desired - actual");
+  check(close, "the arm is near the desired position (actual = the measured state)");
+
+  double small[1];
+  MpcTrajectoryFeedbackBuffers short_buffers{small, nullptr, nullptr, nullptr, nullptr, nullptr, nullptr, 1};
+  small[0] = 42;
+  check(mpc_trajectory_feedback_copy(w, &st, &short_buffers) == MPC_STATUS_BUFFER_TOO_SMALL && small[0] == 42,
+        "buffers shorter than the joints: BUFFER_TOO_SMALL, nothing written");
+  MpcTrajectoryFeedbackBuffers only_error{nullptr, nullptr, nullptr, nullptr, nullptr, error_q, nullptr, 2};
+  check(mpc_trajectory_feedback_copy(w, nullptr, &only_error) == MPC_STATUS_OK, "null arrays are skipped");
+  check(mpc_trajectory_feedback_copy(w, nullptr, nullptr) == MPC_STATUS_INVALID_ARGUMENT, "nothing asked for");
+  check(mpc_trajectory_feedback_copy(nullptr, &st, nullptr) == MPC_STATUS_INVALID_ARGUMENT, "a null writer");
+  mpc_trajectory_writer_free(w);
+  mpc_destroy(mpc);
+}
+
 // ---------------------------------------------------------------- the plant
 
 // The URDF's rigid-body dynamics (model-urdf's ABA, RK4) against the RRBot's equations written
@@ -511,6 +662,8 @@ int main(int argc, char **argv) {
   check(preview.rms < 0.5 * setpoint.rms, "an N-step preview tracks the sine better than its current setpoint");
   check_output_references();
   check_trajectories();
+  check_trajectory_tolerances();
+  check_trajectory_feedback();
   check_plant();
   std::printf("C ABI parity checks: %d ok, %d failed\n", g_checks - g_failures, g_failures);
   return g_failures == 0 ? 0 : 1;
