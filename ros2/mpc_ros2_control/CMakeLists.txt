@@ -12,13 +12,16 @@ if(CMAKE_CXX_COMPILER_ID MATCHES "(GNU|Clang)")
 endif()
 
 set(THIS_PACKAGE_INCLUDE_DEPENDS
+  control_msgs
   controller_interface
   hardware_interface
   pluginlib
   rclcpp
+  rclcpp_action
   rclcpp_lifecycle
   realtime_tools
   std_msgs
+  trajectory_msgs
 )
 
 find_package(ament_cmake REQUIRED)
@@ -69,6 +72,7 @@ add_dependencies(mpc_capi mpc_capi_cargo)
 add_library(mpc_ros2_control SHARED
   src/mpc_controller.cpp
   src/parameter_bridge.cpp
+  src/trajectory_server.cpp
 )
 add_dependencies(mpc_ros2_control mpc_capi_cargo)
 target_compile_features(mpc_ros2_control PUBLIC cxx_std_17)
@@ -177,6 +181,19 @@ if(BUILD_TESTING)
     hardware_interface::hardware_interface
     rclcpp::rclcpp
     ${std_msgs_TARGETS}
+  )
+
+  # The ~/follow_joint_trajectory action and ~/joint_trajectory topic, from an rclcpp_action
+  # client, while the controller_manager loop runs the MPC on the simulated RRBot.
+  ament_add_gmock(test_trajectory_action test/test_trajectory_action.cpp TIMEOUT 300)
+  target_compile_definitions(test_trajectory_action PRIVATE ${MPC_TEST_DEFINITIONS})
+  target_link_libraries(test_trajectory_action
+    controller_manager::controller_manager
+    hardware_interface::hardware_interface
+    rclcpp::rclcpp
+    rclcpp_action::rclcpp_action
+    ${control_msgs_TARGETS}
+    ${trajectory_msgs_TARGETS}
   )
 
   # ros2_control_node itself (real time, wall clock) on the simulated RRBot, the MPC loaded,

@@ -18,13 +18,16 @@
        (rustup). -->
   <buildtool_depend>cargo</buildtool_depend>
 
+  <depend>control_msgs</depend>
   <depend>controller_interface</depend>
   <depend>hardware_interface</depend>
   <depend>pluginlib</depend>
   <depend>rclcpp</depend>
+  <depend>rclcpp_action</depend>
   <depend>rclcpp_lifecycle</depend>
   <depend>realtime_tools</depend>
   <depend>std_msgs</depend>
+  <depend>trajectory_msgs</depend>
 
   <exec_depend>controller_manager</exec_depend>
 

@@ -11,9 +11,11 @@
 #include <string>
 #include <vector>
 
+#include "lifecycle_msgs/msg/state.hpp"
 #include "pluginlib/class_list_macros.hpp"
 
 #include "parameter_bridge.hpp"
+#include "trajectory_server.hpp"
 
 namespace mpc_ros2_control
 {
@@ -27,11 +29,15 @@ constexpr std::size_t kErrLen = 1024;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // The plugin's own parameters (not in the library's table): where the URDF comes from, the
-// joint positions to linearise it at, and how often to publish diagnostics.
+// joint positions to linearise it at, how often to publish diagnostics, and how often the
+// trajectory action publishes feedback and checks its goal's outcome (joint_trajectory_
+// controller's name and default).
 constexpr const char * kRobotDescription = "robot_description";
 constexpr const char * kUrdfPath = "urdf_path";
 constexpr const char * kLinearizeAt = "linearize_at";
 constexpr const char * kDiagnosticsDecimation = "diagnostics_decimation";
+constexpr const char * kActionMonitorRate = "action_monitor_rate";
+constexpr double kDefaultActionMonitorRate = 20.0;  // Hz
 
 // ~/reference keeps this many messages that the executor has not taken yet, reliably: a burst
 // (a bad message and its correction sent back to back, a trajectory streamed faster than the
@@ -129,6 +135,7 @@ CallbackReturn MpcController::on_init()
     auto_declare<std::string>(kUrdfPath, "");
     auto_declare<std::vector<double>>(kLinearizeAt, std::vector<double>());
     auto_declare<std::int64_t>(kDiagnosticsDecimation, 1);
+    auto_declare<double>(kActionMonitorRate, kDefaultActionMonitorRate);
   } catch (const std::exception & e) {
     // e.g. rclcpp::exceptions::InvalidParameterTypeException: `dt: 1` for a double.
     RCLCPP_ERROR(get_node()->get_logger(), "declaring the parameters failed: %s", e.what());
@@ -253,6 +260,13 @@ CallbackReturn MpcController::on_configure(const rclcpp_lifecycle::State &)
   }
   diagnostics_decimation_ = std::max<std::int64_t>(
     1, get_node()->get_parameter(kDiagnosticsDecimation).as_int());
+  const double monitor_rate = get_node()->get_parameter(kActionMonitorRate).as_double();
+  if (!(monitor_rate > 0.0 && std::isfinite(monitor_rate))) {
+    RCLCPP_ERROR(
+      get_node()->get_logger(), "%s is %g Hz; expected a finite rate > 0", kActionMonitorRate,
+      monitor_rate);
+    return CallbackReturn::ERROR;
+  }
   const MpcStatus s = mpc_on_configure(handle_, err.data(), err.size());
   if (s != MPC_STATUS_OK) {
     log_failure("configure", s, err.data());
@@ -262,6 +276,11 @@ CallbackReturn MpcController::on_configure(const rclcpp_lifecycle::State &)
     return CallbackReturn::ERROR;
   }
   create_topics();
+  trajectory_server_ = std::make_unique<TrajectoryServer>(
+    get_node(), handle_, get_node()->get_parameter("joints").as_string_array(), monitor_rate,
+    [this] {
+      return get_lifecycle_state().id() == lifecycle_msgs::msg::State::PRIMARY_STATE_ACTIVE;
+    });
   RCLCPP_INFO(
     get_node()->get_logger(), "configured: nx = %zu, nu = %zu, N = %zu, %zu diagnostics values",
     nx_, command_names_.size(), horizon_, diagnostics_len_);
@@ -364,6 +383,7 @@ void MpcController::create_topics()
 
 void MpcController::release_topics()
 {
+  trajectory_server_.reset();  // its writer before the handle
   reference_subscription_.reset();
   diagnostics_rt_.reset();
   diagnostics_publisher_.reset();
@@ -448,6 +468,9 @@ CallbackReturn MpcController::on_deactivate(const rclcpp_lifecycle::State &)
     RCLCPP_WARN(
       get_node()->get_logger(), "%llu command interface write(s) failed while active",
       static_cast<unsigned long long>(write_failures));
+  }
+  if (trajectory_server_ != nullptr) {
+    trajectory_server_->abort_active_goal("Current goal cancelled during deactivate transition.");
   }
   return lifecycle_transition("deactivate", mpc_on_deactivate);
 }

@@ -4,7 +4,9 @@
 // forwarded to the Rust MPC controller through its C ABI (mpc-capi/include/mpc_capi.h). The
 // plugin owns the ROS side only: parameters declared from the library's table, interfaces,
 // the ~/reference subscription (through a realtime buffer), the ~/diagnostics publisher
-// (through a realtime publisher) and the exported reference interfaces for chaining. The
+// (through a realtime publisher), the exported reference interfaces for chaining, and the
+// ~/joint_trajectory topic and ~/follow_joint_trajectory action (src/trajectory_server.hpp,
+// through the library's wait-free trajectory writer). The
 // numerics, validation and the allocation-free update live in the library.
 
 #ifndef MPC_ROS2_CONTROL__MPC_CONTROLLER_HPP_
@@ -27,6 +29,8 @@
 
 namespace mpc_ros2_control
 {
+
+class TrajectoryServer;
 
 /// The MPC controller as a ros2_control plugin (`mpc_ros2_control/MpcController`).
 ///
@@ -141,6 +145,9 @@ private:
   std::unique_ptr<realtime_tools::RealtimePublisher<Float64MultiArray>> diagnostics_rt_;
 
   std::atomic<std::uint64_t> command_write_failures_{0};
+
+  // ~/joint_trajectory and ~/follow_joint_trajectory, from configure to cleanup.
+  std::unique_ptr<TrajectoryServer> trajectory_server_;
 };
 
 }  // namespace mpc_ros2_control

@@ -1,0 +1,197 @@
+// Copyright 2026 The mpc-rs authors. Licensed under the Apache License, Version 2.0.
+//
+// What the controller_manager tests share: a robot description with the simulated arm
+// (mpc_ros2_control/RrbotSystem) as its hardware, and a controller_manager running
+// read -> update -> write in simulated time (each cycle one period, as fast as the machine
+// goes), its executor on a thread of its own as in ros2_control_node.
+
+#ifndef MPC_ROS2_CONTROL__TEST__CM_LOOP_HPP_
+#define MPC_ROS2_CONTROL__TEST__CM_LOOP_HPP_
+
+#include <gmock/gmock.h>
+
+#include <chrono>
+#include <fstream>
+#include <future>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "controller_manager/controller_manager.hpp"
+#include "controller_manager_msgs/srv/switch_controller.hpp"
+#include "rclcpp/rclcpp.hpp"
+
+namespace cm_loop
+{
+
+inline std::string read_file(const std::string & path)
+{
+  std::ifstream file(path);
+  std::stringstream text;
+  text << file.rdbuf();
+  return text.str();
+}
+
+inline void replace_all(std::string & text, const std::string & from, const std::string & to)
+{
+  for (auto at = text.find(from); at != std::string::npos; at = text.find(from, at + to.size())) {
+    text.replace(at, from.size(), to);
+  }
+}
+
+/// The RRBot's URDF with the simulated RRBot as its hardware, started at q = (0.02, -0.01);
+/// with `urdf_plant`, the hardware simulates the URDF file itself (`urdf_path`).
+inline std::string rrbot_simulated(bool urdf_plant)
+{
+  std::string urdf = read_file(MPC_RRBOT_URDF);
+  std::string plugin = "<plugin>mpc_ros2_control/RrbotSystem</plugin>";
+  if (urdf_plant) {
+    plugin += std::string("<param name=\"urdf_path\">") + MPC_RRBOT_URDF + "</param>";
+  }
+  replace_all(urdf, "<plugin>rrbot/SimulatedRRBot</plugin>", plugin);
+  const std::string initial = "<param name=\"initial_value\">0.0</param>";
+  const auto first = urdf.find(initial);
+  const auto second = urdf.find(initial, first + 1);
+  EXPECT_NE(second, std::string::npos) << "the URDF's initial positions";
+  urdf.replace(second, initial.size(), "<param name=\"initial_value\">-0.01</param>");
+  urdf.replace(first, initial.size(), "<param name=\"initial_value\">0.02</param>");
+  return urdf;
+}
+
+/// Polls `done()` every millisecond of wall time for up to `timeout`; true when done.
+template<typename Done>
+bool wait_for(Done done, std::chrono::milliseconds timeout = std::chrono::seconds(5))
+{
+  const auto until = std::chrono::steady_clock::now() + timeout;
+  while (!done()) {
+    if (std::chrono::steady_clock::now() > until) {
+      return false;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  return true;
+}
+
+/// A controller_manager over `description` with `params_file` (update_rate, the controllers'
+/// types and parameters), stepped by the test.
+class Loop
+{
+public:
+  Loop(const std::string & description, const std::string & params_file, double period_s)
+  : executor_(std::make_shared<rclcpp::executors::SingleThreadedExecutor>()),
+    now_(0, 0, RCL_ROS_TIME),
+    period_(rclcpp::Duration::from_seconds(period_s))
+  {
+    rclcpp::NodeOptions options = controller_manager::get_cm_node_options();
+    options.arguments({"--ros-args", "--params-file", params_file});
+    cm_ = std::make_shared<controller_manager::ControllerManager>(
+      executor_, description, true, "controller_manager", "", options);
+  }
+
+  ~Loop()
+  {
+    executor_->cancel();
+    if (spinner_.joinable()) {
+      spinner_.join();
+    }
+    for (const auto & node : nodes_) {
+      executor_->remove_node(node);
+    }
+  }
+
+  Loop(const Loop &) = delete;
+  Loop & operator=(const Loop &) = delete;
+
+  controller_manager::ControllerManager & cm() {return *cm_;}
+  const rclcpp::Time & now() const {return now_;}
+
+  /// One read -> update -> write at the current time, then the time advances one period.
+  void cycle()
+  {
+    cm_->read(now_, period_);
+    EXPECT_EQ(cm_->update(now_, period_), controller_interface::return_type::OK);
+    cm_->write(now_, period_);
+    now_ += period_;
+  }
+
+  /// Runs `cycles` cycles, yielding to the executor's thread now and then (its callbacks,
+  /// the controller's topics and timers, run meanwhile).
+  void run(int cycles)
+  {
+    for (int k = 0; k < cycles; ++k) {
+      cycle();
+      if (k % 20 == 19) {
+        std::this_thread::sleep_for(std::chrono::microseconds(200));
+      }
+    }
+  }
+
+  /// Cycles until `done()` or `max_cycles`; true when done.
+  template<typename Done>
+  bool run_until(Done done, int max_cycles)
+  {
+    for (int k = 0; k < max_cycles; ++k) {
+      if (done()) {
+        return true;
+      }
+      run(1);
+      if (k % 20 == 19) {
+        std::this_thread::sleep_for(std::chrono::microseconds(200));
+      }
+    }
+    return done();
+  }
+
+  /// Calls `request` on another thread, cycling until it returns (a switch waits for update).
+  template<typename Request>
+  auto while_running(Request request)
+  {
+    auto result = std::async(std::launch::async, request);
+    while (result.wait_for(std::chrono::milliseconds(1)) != std::future_status::ready) {
+      cycle();
+    }
+    return result.get();
+  }
+
+  /// Loads and configures `name`, starts spinning, and activates it by a switch.
+  void start(const std::string & name)
+  {
+    ASSERT_NE(cm_->load_controller(name), nullptr);
+    ASSERT_EQ(cm_->configure_controller(name), controller_interface::return_type::OK);
+    spinner_ = std::thread([this] {executor_->spin();});
+    switch_to({name}, {});
+  }
+
+  /// Activates `on` and deactivates `off` (STRICT).
+  void switch_to(const std::vector<std::string> & on, const std::vector<std::string> & off)
+  {
+    ASSERT_EQ(
+      while_running([&] {
+        return cm_->switch_controller(
+          on, off, controller_manager_msgs::srv::SwitchController::Request::STRICT, true,
+          rclcpp::Duration::from_seconds(5.0));
+      }),
+      controller_interface::return_type::OK);
+  }
+
+  /// Spins `node` on the loop's executor (removed again at the end).
+  void add_node(const rclcpp::Node::SharedPtr & node)
+  {
+    executor_->add_node(node);
+    nodes_.push_back(node);
+  }
+
+private:
+  std::shared_ptr<rclcpp::executors::SingleThreadedExecutor> executor_;
+  std::shared_ptr<controller_manager::ControllerManager> cm_;
+  rclcpp::Time now_;
+  rclcpp::Duration period_;
+  std::thread spinner_;
+  std::vector<rclcpp::Node::SharedPtr> nodes_;
+};
+
+}  // namespace cm_loop
+
+#endif  // MPC_ROS2_CONTROL__TEST__CM_LOOP_HPP_
