@@ -37,7 +37,7 @@ const STIFF: Softness = Softness::Soft { l1: 1e6, l2: 1e8 };
 
 /// The URDF path and the geometry options resolving example-robot-data's meshes.
 fn example(relative: &str) -> Option<(std::path::PathBuf, GeometryOptions)> {
-    let path = erd::require(relative)?;
+    let path = erd::installed(relative)?;
     let package = erd::robots_dir()?.parent()?.to_path_buf();
     let options = GeometryOptions {
         package_dirs: vec![("example-robot-data".into(), package)],
