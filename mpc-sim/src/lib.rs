@@ -98,11 +98,13 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod arm;
+mod attachments;
 #[cfg(feature = "cli")]
 pub mod bench;
 #[cfg(feature = "cli")]
 pub mod cli;
 pub mod effective;
+mod error;
 pub mod hardware;
 pub mod joint_stops;
 pub mod manager;
@@ -122,6 +124,7 @@ pub mod settings;
 pub mod sim;
 pub mod solve;
 pub mod task;
+mod task_settings;
 pub mod trajectory;
 pub mod urdf_check;
 

@@ -142,7 +142,7 @@ struct SimOverlay {
     prediction_model: Option<PredictionOverlay>,
     plant: Option<PlantErrors>,
     sensors: Option<SensorSettings>,
-    task: Option<crate::task::TaskSettings>,
+    task: Option<crate::task_settings::TaskSettings>,
 }
 
 #[derive(Deserialize)]
@@ -332,7 +332,7 @@ impl Scenario {
         if let Some(task) = &sim.task {
             task.validate()
                 .map_err(|(field, message)| ScenarioError::field(&origin, field, message))?;
-            crate::task::task_parameters(&mut parameters, task, robot.model.chain())
+            crate::task_settings::task_parameters(&mut parameters, task, robot.model.chain())
                 .map_err(|e| ScenarioError::config(&origin, e))?;
         }
         let handed = apply_overrides(

@@ -82,5 +82,5 @@ pub struct SimSettings {
     /// What the sensors do to the state they report (`sim.sensors`).
     pub sensors: SensorSettings,
     /// A task-space scenario's task (`sim.task`, [`crate::task`]); `None`: joint space.
-    pub task: Option<crate::task::TaskSettings>,
+    pub task: Option<crate::task_settings::TaskSettings>,
 }

@@ -19,8 +19,10 @@
 //! cycle that overruns its period is a real miss ([`RunSummary::loop_overruns`]), on top of
 //! the controller's own deadline flag (its compute time against the period).
 
+pub use crate::attachments::{Attachments, CycleHook};
+pub use crate::error::SimError;
 use crate::hardware::SimulatedSystem;
-use crate::manager::{ControllerManager, ManagerError};
+use crate::manager::ControllerManager;
 use crate::plant::{Plant, PlantError};
 use crate::prediction::{prediction_model, LinearizedModel};
 use crate::record::RunLog;
@@ -29,107 +31,14 @@ use crate::scenario::Scenario;
 use crate::settings::{InitialEffort, PredictionModel};
 use crate::urdf_check::check_config;
 use model_urdf::validate::has_errors;
-use model_urdf::{Finding, LinearizeError, RigidBodyModel, UrdfError};
+use model_urdf::{Finding, RigidBodyModel};
 use mpc_config::config::MpcConfig;
 use mpc_config::params::ParamValue;
-use mpc_controller::{ControllerError, MpcController, ReferenceError, ReferenceWriter};
-use mpc_rosbag::BagError;
+use mpc_controller::{ControllerError, MpcController, ReferenceWriter};
 use mpc_traits::terms::StageTerms;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
-use thiserror::Error;
-
-/// Why a simulation could not be built or run.
-#[derive(Debug, Error)]
-pub enum SimError {
-    /// The URDF could not be read.
-    #[error("robot description: {0}")]
-    Urdf(UrdfError),
-    /// The configuration does not fit the robot description (model-urdf's checks).
-    #[error("the controller configuration does not fit the robot description:\n  {}", findings.iter().map(|f| f.to_string()).collect::<Vec<_>>().join("\n  "))]
-    Validation {
-        /// Every finding (errors and warnings).
-        findings: Vec<Finding>,
-    },
-    /// Linearising the URDF model failed.
-    #[error("prediction model: {0}")]
-    Model(LinearizeError),
-    /// The plant could not be built or stepped.
-    #[error("plant: {0}")]
-    Plant(PlantError),
-    /// A controller lifecycle call failed.
-    #[error("controller {call}: {error}")]
-    Controller {
-        /// The lifecycle call.
-        call: &'static str,
-        /// The controller's error.
-        error: ControllerError,
-    },
-    /// The controller could not be attached to the hardware.
-    #[error("controller manager: {0}")]
-    Manager(ManagerError),
-    /// The reference writer refused a message (a bug in the scenario's sizes).
-    #[error("reference: {0}")]
-    Reference(ReferenceError),
-    /// The run would not fit in memory.
-    #[error("a run of {cycles} cycles would need {gib:.1} GiB of recording buffers; shorten sim.duration or lower the rate")]
-    TooLong {
-        /// Cycles.
-        cycles: u64,
-        /// Memory needed.
-        gib: f64,
-    },
-    /// Writing the bag failed.
-    #[error("writing the bag: {0}")]
-    Bag(BagError),
-    /// A task scenario (`sim.task`, [`crate::task`]) could not be built.
-    #[error("sim.task.{field}: {message}")]
-    Task {
-        /// The field of `sim.task` at fault (`tool_link`, `obstacle`, …).
-        field: String,
-        /// What is wrong and what is expected.
-        message: String,
-    },
-}
-
-// `From` by hand, not `#[from]`: the message already shows the inner error, so it must not
-// also be its `source()` (the CLI prints the source chain, which would repeat it).
-impl From<UrdfError> for SimError {
-    fn from(e: UrdfError) -> Self {
-        Self::Urdf(e)
-    }
-}
-
-impl From<LinearizeError> for SimError {
-    fn from(e: LinearizeError) -> Self {
-        Self::Model(e)
-    }
-}
-
-impl From<PlantError> for SimError {
-    fn from(e: PlantError) -> Self {
-        Self::Plant(e)
-    }
-}
-
-impl From<ManagerError> for SimError {
-    fn from(e: ManagerError) -> Self {
-        Self::Manager(e)
-    }
-}
-
-impl From<ReferenceError> for SimError {
-    fn from(e: ReferenceError) -> Self {
-        Self::Reference(e)
-    }
-}
-
-impl From<BagError> for SimError {
-    fn from(e: BagError) -> Self {
-        Self::Bag(e)
-    }
-}
 
 /// Progress shared with a non-real-time thread (the progress bar): cycles done so far.
 #[derive(Debug, Default)]
@@ -192,51 +101,6 @@ pub struct RunSummary {
     pub all_finite: bool,
     /// Whether the loop was paced to the wall clock.
     pub realtime: bool,
-}
-
-/// What a loop runs beyond the scenario's parameters: values of the general terms computed
-/// every cycle, and a hook that writes what the controller reads (a task path, a reference of
-/// its own) instead of the scenario's sine. [`Simulation::with_attachments`].
-#[derive(Default)]
-pub struct Attachments {
-    /// The provider of the general terms' values (outputs and rows along the plan), handed to
-    /// the controller before it configures ([`configured_controller_with`]). Several compose
-    /// as one `mpc_traits::terms::StageTermsStack`.
-    pub stage_terms: Option<Box<dyn StageTerms>>,
-    /// Called before every cycle's update instead of the sine reference being written.
-    pub hook: Option<Box<dyn CycleHook>>,
-}
-
-impl std::fmt::Debug for Attachments {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Attachments")
-            .field("stage_terms", &self.stage_terms.is_some())
-            .field("hook", &self.hook.is_some())
-            .finish()
-    }
-}
-
-/// What a loop with [`Attachments::hook`] does before each controller update, in place of
-/// writing the scenario's sine reference: writes the controller's inputs for the cycle (a
-/// task path through `mpc_task::TaskPathWriter`, a reference through the controller's
-/// writer). Runs on the loop's thread: must not allocate.
-pub trait CycleHook: Send {
-    /// The length of [`reference`](Self::reference), fixed for the run (0: nothing is
-    /// recorded on the reference topic).
-    fn reference_len(&self) -> usize;
-
-    /// Before the update of the cycle starting at `t` (s) of period `period` (s); `writer`
-    /// is the controller's reference writer. An error stops the run.
-    fn before_update(
-        &mut self,
-        t: f64,
-        period: f64,
-        writer: &ReferenceWriter,
-    ) -> Result<(), SimError>;
-
-    /// The reference message of the last cycle, as recorded on the reference topic
-    /// ([`reference_len`](Self::reference_len) values).
-    fn reference(&self) -> &[f64];
 }
 
 /// The whole closed loop of one scenario.

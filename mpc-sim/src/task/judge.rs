@@ -5,9 +5,9 @@
 
 use super::geometry::link_poses;
 use super::setup::TaskPlan;
+use crate::error::SimError;
 use crate::record::RunLog;
 use crate::scenario::Scenario;
-use crate::sim::SimError;
 use mpc_collision::ClosestPairs;
 use mpc_task::so3;
 

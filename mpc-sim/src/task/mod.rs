@@ -34,87 +34,21 @@
 mod geometry;
 mod judge;
 mod path;
-mod settings;
 mod setup;
 #[cfg(feature = "report")]
 mod topics;
 
+pub use crate::task_settings::{
+    task_parameters, ObstacleSettings, TableSettings, TaskKind, TaskSettings, TASK_OUTPUTS,
+};
 pub use geometry::{arm_geometry, link_poses, package_dirs, sphere_scene};
 pub use judge::{TaskJudge, TaskMetrics, TaskRecord, CONTACT_BAND, ON_PATH};
 pub use path::{default_tool, start_pose, CirclePath, DipLine, PathShape, ToolPath};
-pub use settings::{ObstacleSettings, TableSettings, TaskKind, TaskSettings};
 pub use setup::{task_attachments, TaskPlan};
 #[cfg(feature = "report")]
 pub use topics::TaskTopics;
 
 use model_urdf::Chain;
-use mpc_config::params::{ParamValue, Parameters};
-use mpc_traits::ConfigError;
-
-/// Outputs of the tool task: position (3) and orientation error (3).
-pub const TASK_OUTPUTS: usize = 6;
-
-/// The controller parameters a task fixes on top of the arm's (set by the scenario loader
-/// when `sim.task` is present, so a file's own values for these are replaced):
-/// `Q_diag = [0, velocity_weight]` per joint, the six task outputs (`C_data` and
-/// `output_offset` zero, rewritten every cycle; `W_diag` the position and orientation
-/// weights; `output_reference: outputs`), and the general rows of the kind — none
-/// (`cartesian`), the table's half-space row `−∞ ≤ G x ≤ h` (`table`), or the collision rows
-/// of `mpc_collision::RowSettings::template` (`obstacle`) — soft with the kind's penalties.
-/// Refuses nothing the parameter table accepts (an error is a bug, named by field).
-pub fn task_parameters(
-    parameters: &mut Parameters,
-    task: &TaskSettings,
-    chain: &Chain,
-) -> Result<(), ConfigError> {
-    let n = chain.dof();
-    let (nx, ny) = (2 * n, TASK_OUTPUTS);
-    let d = |v: Vec<f64>| ParamValue::DoubleArray(v);
-    let mut values = vec![
-        (
-            "Q_diag",
-            d((0..n).flat_map(|_| [0.0, task.velocity_weight]).collect()),
-        ),
-        ("C_data", d(vec![0.0; ny * nx])),
-        (
-            "W_diag",
-            d([[task.position_weight; 3], [task.orientation_weight; 3]].concat()),
-        ),
-        ("output_offset", d(vec![0.0; ny])),
-        ("output_reference", ParamValue::String("outputs".into())),
-    ];
-    let rows = match task.kind {
-        TaskKind::Cartesian => None,
-        TaskKind::Table => Some((
-            vec![0.0; nx],
-            vec![f64::NEG_INFINITY],
-            vec![0.0],
-            vec![(0, task.table.l1, task.table.l2)],
-        )),
-        TaskKind::Obstacle => {
-            let t = setup::row_settings(task).template(nx);
-            let soft = t.soft.iter().map(|s| (s.row, s.l1, s.l2)).collect();
-            Some((t.g.transpose().as_slice().to_vec(), t.lower, t.upper, soft))
-        }
-    };
-    if let Some((g, lower, upper, soft)) = rows {
-        values.extend([
-            ("G_data", d(g)),
-            ("constraint_lower", d(lower)),
-            ("constraint_upper", d(upper)),
-            (
-                "constraint_soft_indices",
-                ParamValue::IntegerArray(soft.iter().map(|s| s.0 as i64).collect()),
-            ),
-            ("constraint_soft_l1", d(soft.iter().map(|s| s.1).collect())),
-            ("constraint_soft_l2", d(soft.iter().map(|s| s.2).collect())),
-        ]);
-    }
-    for (name, value) in values {
-        parameters.set(name, value)?;
-    }
-    Ok(())
-}
 
 /// The built-in scenario `kind` of an arm (YAML over the arm's defaults): the controller at
 /// 1 kHz, physics at 4 kHz, 10 s from the arm's [`start_pose`] (its mid-range when it has

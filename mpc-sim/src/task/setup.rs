@@ -4,13 +4,12 @@
 
 use super::geometry::{arm_geometry, sphere_scene};
 use super::path::{default_tool, CirclePath, DipLine, PathShape, ToolPath};
-use super::settings::{TaskKind, TaskSettings};
+use crate::attachments::{Attachments, CycleHook};
+use crate::error::SimError;
 use crate::scenario::Scenario;
-use crate::sim::{Attachments, CycleHook, SimError};
+use crate::task_settings::{row_settings, TaskKind, TaskSettings};
 use model_urdf::{FrameId, RigidBodyModel};
-use mpc_collision::{
-    CollisionLinearizer, CollisionScene, CollisionStageTerms, RowSettings, Softness,
-};
+use mpc_collision::{CollisionLinearizer, CollisionScene, CollisionStageTerms};
 use mpc_controller::ReferenceWriter;
 use mpc_task::{
     CartesianRows, FrameTask, HalfSpace, PoseReference, StateLayout, TaskPathWriter, TaskPlacement,
@@ -25,18 +24,6 @@ pub(crate) fn task_error(field: &str, message: impl std::fmt::Display) -> SimErr
     SimError::Task {
         field: field.to_string(),
         message: message.to_string(),
-    }
-}
-
-/// The collision rows of an `obstacle` task: from general row 0.
-pub(crate) fn row_settings(task: &TaskSettings) -> RowSettings {
-    let o = &task.obstacle;
-    RowSettings {
-        max_rows: o.max_rows,
-        activation: o.activation,
-        safety: o.safety,
-        first_row: 0,
-        softness: Softness::Soft { l1: o.l1, l2: o.l2 },
     }
 }
 

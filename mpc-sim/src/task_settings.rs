@@ -1,6 +1,13 @@
 //! `sim.task`: which task-space scenario, the tool, the path, the weights, and the obstacle
-//! or table — read from a scenario file, every key optional but `kind`.
+//! or table — read from a scenario file, every key optional but `kind` — and the controller
+//! parameters and collision-row settings a task fixes. The settings layer of
+//! [`task`](crate::task) (which builds the loop's pieces from a whole scenario), kept apart so
+//! that the scenario loader can read and apply a task without the loop.
 
+use model_urdf::Chain;
+use mpc_collision::{RowSettings, Softness};
+use mpc_config::params::{ParamValue, Parameters};
+use mpc_traits::ConfigError;
 use serde::Deserialize;
 
 /// Which task-space scenario.
@@ -107,7 +114,7 @@ impl Default for TableSettings {
 pub struct TaskSettings {
     /// Which scenario (`cartesian` unless given).
     pub kind: TaskKind,
-    /// The tool frame (a URDF link); `None`: [`default_tool`](super::default_tool).
+    /// The tool frame (a URDF link); `None`: [`default_tool`](crate::task::default_tool).
     pub tool_link: Option<String>,
     /// The orientation to hold, a unit quaternion `[w, x, y, z]` (scalar first, as
     /// `mpc_task::PoseReference`) in the URDF's root frame; `None`: the tool's start
@@ -218,5 +225,82 @@ impl TaskSettings {
             TaskKind::Obstacle => self.obstacle.max_rows,
             TaskKind::Table => 1,
         }
+    }
+}
+
+/// Outputs of the tool task: position (3) and orientation error (3).
+pub const TASK_OUTPUTS: usize = 6;
+
+/// The controller parameters a task fixes on top of the arm's (set by the scenario loader
+/// when `sim.task` is present, so a file's own values for these are replaced):
+/// `Q_diag = [0, velocity_weight]` per joint, the six task outputs (`C_data` and
+/// `output_offset` zero, rewritten every cycle; `W_diag` the position and orientation
+/// weights; `output_reference: outputs`), and the general rows of the kind — none
+/// (`cartesian`), the table's half-space row `−∞ ≤ G x ≤ h` (`table`), or the collision rows
+/// of `mpc_collision::RowSettings::template` (`obstacle`) — soft with the kind's penalties.
+/// Refuses nothing the parameter table accepts (an error is a bug, named by field).
+pub fn task_parameters(
+    parameters: &mut Parameters,
+    task: &TaskSettings,
+    chain: &Chain,
+) -> Result<(), ConfigError> {
+    let n = chain.dof();
+    let (nx, ny) = (2 * n, TASK_OUTPUTS);
+    let d = |v: Vec<f64>| ParamValue::DoubleArray(v);
+    let mut values = vec![
+        (
+            "Q_diag",
+            d((0..n).flat_map(|_| [0.0, task.velocity_weight]).collect()),
+        ),
+        ("C_data", d(vec![0.0; ny * nx])),
+        (
+            "W_diag",
+            d([[task.position_weight; 3], [task.orientation_weight; 3]].concat()),
+        ),
+        ("output_offset", d(vec![0.0; ny])),
+        ("output_reference", ParamValue::String("outputs".into())),
+    ];
+    let rows = match task.kind {
+        TaskKind::Cartesian => None,
+        TaskKind::Table => Some((
+            vec![0.0; nx],
+            vec![f64::NEG_INFINITY],
+            vec![0.0],
+            vec![(0, task.table.l1, task.table.l2)],
+        )),
+        TaskKind::Obstacle => {
+            let t = row_settings(task).template(nx);
+            let soft = t.soft.iter().map(|s| (s.row, s.l1, s.l2)).collect();
+            Some((t.g.transpose().as_slice().to_vec(), t.lower, t.upper, soft))
+        }
+    };
+    if let Some((g, lower, upper, soft)) = rows {
+        values.extend([
+            ("G_data", d(g)),
+            ("constraint_lower", d(lower)),
+            ("constraint_upper", d(upper)),
+            (
+                "constraint_soft_indices",
+                ParamValue::IntegerArray(soft.iter().map(|s| s.0 as i64).collect()),
+            ),
+            ("constraint_soft_l1", d(soft.iter().map(|s| s.1).collect())),
+            ("constraint_soft_l2", d(soft.iter().map(|s| s.2).collect())),
+        ]);
+    }
+    for (name, value) in values {
+        parameters.set(name, value)?;
+    }
+    Ok(())
+}
+
+/// The collision rows of an `obstacle` task: from general row 0.
+pub(crate) fn row_settings(task: &TaskSettings) -> RowSettings {
+    let o = &task.obstacle;
+    RowSettings {
+        max_rows: o.max_rows,
+        activation: o.activation,
+        safety: o.safety,
+        first_row: 0,
+        softness: Softness::Soft { l1: o.l1, l2: o.l2 },
     }
 }
