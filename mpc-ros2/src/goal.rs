@@ -183,6 +183,20 @@ fn fill_point(p: &mut JointTrajectoryPoint, positions: &[f64], velocities: &[f64
     }
 }
 
+/// The feedback's three points — desired (positions, velocities, accelerations), measured and
+/// their difference (positions, velocities) — into `desired`, `actual`, `error`: what both the
+/// action's feedback and `~/controller_state` carry.
+fn fill_points(fb: &TrajectoryFeedback, [desired, actual, error]: [&mut JointTrajectoryPoint; 3]) {
+    fill_point(
+        desired,
+        &fb.desired_positions,
+        &fb.desired_velocities,
+        &fb.desired_accelerations,
+    );
+    fill_point(actual, &fb.actual_positions, &fb.actual_velocities, &[]);
+    fill_point(error, &fb.error_positions, &fb.error_velocities, &[]);
+}
+
 /// Fills `out` (the action's feedback) from the controller's feedback: desired, actual,
 /// error per joint (positions, velocities; desired accelerations), stamped `stamp`.
 pub fn fill_feedback(
@@ -193,24 +207,7 @@ pub fn fill_feedback(
 ) {
     out.header.stamp = stamp;
     assign_names(&mut out.joint_names, joints);
-    fill_point(
-        &mut out.desired,
-        &fb.desired_positions,
-        &fb.desired_velocities,
-        &fb.desired_accelerations,
-    );
-    fill_point(
-        &mut out.actual,
-        &fb.actual_positions,
-        &fb.actual_velocities,
-        &[],
-    );
-    fill_point(
-        &mut out.error,
-        &fb.error_positions,
-        &fb.error_velocities,
-        &[],
-    );
+    fill_points(fb, [&mut out.desired, &mut out.actual, &mut out.error]);
 }
 
 /// Fills `out` (`~/controller_state`) as joint_trajectory_controller does: `reference` the
@@ -224,24 +221,7 @@ pub fn fill_state(
 ) {
     out.header.stamp = stamp;
     assign_names(&mut out.joint_names, joints);
-    fill_point(
-        &mut out.reference,
-        &fb.desired_positions,
-        &fb.desired_velocities,
-        &fb.desired_accelerations,
-    );
-    fill_point(
-        &mut out.feedback,
-        &fb.actual_positions,
-        &fb.actual_velocities,
-        &[],
-    );
-    fill_point(
-        &mut out.error,
-        &fb.error_positions,
-        &fb.error_velocities,
-        &[],
-    );
+    fill_points(fb, [&mut out.reference, &mut out.feedback, &mut out.error]);
     out.speed_scaling_factor = 1.0;
 }
 

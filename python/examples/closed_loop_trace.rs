@@ -24,11 +24,8 @@ use mpc_controller::{JointTrajectory, LoanedInterfaces, MpcController, Trajector
 use mpc_traits::model::ModelBase;
 use std::time::Duration;
 
-fn values(arg: &str) -> Vec<f64> {
-    arg.split(',')
-        .map(|v| v.trim().parse().expect("a comma-separated list of numbers"))
-        .collect()
-}
+mod common;
+use common::{line, values};
 
 /// The trajectory of `FILE` (see the crate docs) over `joints`.
 fn trajectory(path: &str, joints: Vec<String>) -> JointTrajectory {
@@ -50,13 +47,6 @@ fn trajectory(path: &str, joints: Vec<String>) -> JointTrajectory {
         points,
         start_time: Duration::ZERO,
     }
-}
-
-fn line(v: &[f64]) -> String {
-    v.iter()
-        .map(|x| format!("{x:?}"))
-        .collect::<Vec<_>>()
-        .join(" ")
 }
 
 fn main() {

@@ -24,18 +24,8 @@ use mpc_task::{FrameTask, PoseReference, StateLayout, TaskPlacement, TaskStageTe
 use nalgebra::{Rotation3, UnitQuaternion};
 use std::time::Duration;
 
-fn values(arg: &str) -> Vec<f64> {
-    arg.split(',')
-        .map(|v| v.trim().parse().expect("a comma-separated list of numbers"))
-        .collect()
-}
-
-fn line(v: &[f64]) -> String {
-    v.iter()
-        .map(|x| format!("{x:?}"))
-        .collect::<Vec<_>>()
-        .join(" ")
-}
+mod common;
+use common::{line, values};
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();

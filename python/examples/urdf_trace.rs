@@ -22,18 +22,8 @@ use mpc_controller::{LoanedInterfaces, MpcController};
 use mpc_sim::settings::PredictionModelSettings;
 use std::time::Duration;
 
-fn values(arg: &str) -> Vec<f64> {
-    arg.split(',')
-        .map(|v| v.trim().parse().expect("a comma-separated list of numbers"))
-        .collect()
-}
-
-fn line(v: &[f64]) -> String {
-    v.iter()
-        .map(|x| format!("{x:?}"))
-        .collect::<Vec<_>>()
-        .join(" ")
-}
+mod common;
+use common::{line, values};
 
 /// The controller of `config`, given the URDF's model as the simulator does.
 fn controller(config: &str, robot: &model_urdf::RigidBodyModel, period: f64) -> MpcController {
