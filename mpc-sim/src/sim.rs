@@ -21,8 +21,9 @@
 
 pub use crate::attachments::{Attachments, CycleHook};
 pub use crate::error::SimError;
+use crate::hardware::HardwareReturn;
 use crate::hardware::SimulatedSystem;
-use crate::manager::ControllerManager;
+use crate::manager::{ControllerManager, ManagerCycle};
 use crate::plant::{Plant, PlantError};
 use crate::prediction::{prediction_model, LinearizedModel};
 use crate::record::RunLog;
@@ -101,6 +102,37 @@ pub struct RunSummary {
     pub all_finite: bool,
     /// Whether the loop was paced to the wall clock.
     pub realtime: bool,
+}
+
+impl RunSummary {
+    /// Counts one manager cycle `mc` of `manager`: its command source (optimal,
+    /// approximate, held — an update error whose cycle fell back counts as a hold too),
+    /// deadline misses, update and hardware errors, and the largest joint position so far.
+    /// No allocation.
+    pub(crate) fn count_cycle(&mut self, mc: &ManagerCycle, manager: &ControllerManager) {
+        self.cycles += 1;
+        match &mc.controller {
+            Ok(report) => {
+                match report.source {
+                    mpc_controller::CommandSource::Optimal => self.optimal += 1,
+                    mpc_controller::CommandSource::Approximate => self.approximate += 1,
+                    _ => self.holds += 1,
+                }
+                self.deadline_misses += report.deadline_missed as u64;
+            }
+            Err(_) => {
+                self.update_errors += 1;
+                if let Some(r) = manager.controller().last_cycle() {
+                    self.holds += r.source.is_fallback() as u64;
+                }
+            }
+        }
+        self.hardware_errors +=
+            (mc.read != HardwareReturn::Ok) as u64 + (mc.write != HardwareReturn::Ok) as u64;
+        for q in manager.hardware().plant().position() {
+            self.max_abs_position = self.max_abs_position.max(q.abs());
+        }
+    }
 }
 
 /// The whole closed loop of one scenario.
@@ -462,32 +494,8 @@ impl Simulation {
             .set_external_effort(&self.external)?;
         let mc = self.manager.update(t, self.period);
 
-        let s = &mut self.summary;
-        s.cycles += 1;
-        match mc.controller {
-            Ok(report) => {
-                match report.source {
-                    mpc_controller::CommandSource::Optimal => s.optimal += 1,
-                    mpc_controller::CommandSource::Approximate => s.approximate += 1,
-                    _ => s.holds += 1,
-                }
-                s.deadline_misses += report.deadline_missed as u64;
-            }
-            Err(_) => {
-                s.update_errors += 1;
-                if let Some(r) = self.manager.controller().last_cycle() {
-                    s.holds += r.source.is_fallback() as u64;
-                }
-            }
-        }
-        s.hardware_errors += (mc.read != crate::hardware::HardwareReturn::Ok) as u64
-            + (mc.write != crate::hardware::HardwareReturn::Ok) as u64;
-
-        let hw = self.manager.hardware();
-        let plant = hw.plant();
-        for q in plant.position() {
-            s.max_abs_position = s.max_abs_position.max(q.abs());
-        }
+        self.summary.count_cycle(&mc, &self.manager);
+        let plant = self.manager.hardware().plant();
         let diag = self
             .manager
             .controller()

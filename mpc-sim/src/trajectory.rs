@@ -56,7 +56,6 @@ use mpc_controller::trajectory::{
     JointTolerance, JointTrajectory, TrajectoryError, TrajectoryHandle, TrajectoryId,
     TrajectoryOutcome, TrajectoryTolerances,
 };
-use mpc_controller::CommandSource;
 use plan::{PlanError, PlannedTrajectories, Schedule};
 use std::time::{Duration, Instant};
 
@@ -410,7 +409,7 @@ impl TrajectoryRun {
         let report = self.manager.controller().last_cycle();
         self.update_times
             .push(report.map_or(wall, |r| r.compute_time).as_secs_f64());
-        self.count(mc);
+        self.summary.count_cycle(&mc, &self.manager);
         self.read_feedback();
         let hw = self.manager.hardware();
         let plant = hw.plant();
@@ -435,27 +434,6 @@ impl TrajectoryRun {
         self.cycle += 1;
         self.summary.sim_time = self.cycle as f64 * self.period_ns as f64 * 1e-9;
         Ok(())
-    }
-
-    fn count(&mut self, mc: crate::manager::ManagerCycle) {
-        let s = &mut self.summary;
-        s.cycles += 1;
-        match mc.controller {
-            Ok(r) => {
-                match r.source {
-                    CommandSource::Optimal => s.optimal += 1,
-                    CommandSource::Approximate => s.approximate += 1,
-                    _ => s.holds += 1,
-                }
-                s.deadline_misses += r.deadline_missed as u64;
-            }
-            Err(_) => s.update_errors += 1,
-        }
-        s.hardware_errors += (mc.read != crate::hardware::HardwareReturn::Ok) as u64
-            + (mc.write != crate::hardware::HardwareReturn::Ok) as u64;
-        for q in self.manager.hardware().plant().position() {
-            s.max_abs_position = s.max_abs_position.max(q.abs());
-        }
     }
 
     /// Copies the feedback's desired state into the recorded reference and notes outcomes.
