@@ -43,6 +43,12 @@ pub struct RiccatiMpc {
     /// The lowest stage of the offers made since the last hand-over, when they form one run
     /// down from stage `N − 1` (each offer ending where the last began); `None` otherwise.
     offered_from: Option<usize>,
+    /// The last [`MpcSolver::update_general`] changed the recursion's dense blocks: general
+    /// terms that change every cycle (a stage-terms provider) make every stage stale again
+    /// before the next solve, so a model update or an offer then only copies its stages and
+    /// the factorisation waits for the next general update (or solve), instead of being done
+    /// twice.
+    blocks_change: bool,
     cons: Constraints,
     engine: Engine,
     /// `P_N`, `nx · nx` row-major (not doubled).
@@ -172,6 +178,7 @@ impl RiccatiMpc {
             grid,
             next: time_varying.then(|| lqr.clone()),
             offered_from: None,
+            blocks_change: false,
             lqr,
             cons,
             engine,
@@ -518,10 +525,11 @@ impl RiccatiMpc {
             (&mut self.s_full_blocks, &mut self.cost_blocks),
         );
         let (sf, w) = (nonempty(&self.s_full_blocks), nonempty(&self.cost_blocks));
-        self.lqr.update_blocks(sf, w);
+        let changed = self.lqr.update_blocks(sf, w);
         if let Some(next) = self.next.as_mut() {
             next.update_blocks(sf, w);
         }
+        self.blocks_change = changed.is_some();
         self.cons.update_general(&self.spec);
         self.lqr.factor().map_err(|e| not_pd(e.stage))
     }
@@ -687,20 +695,32 @@ impl MpcSolver for RiccatiMpc {
     /// typically) are factored here, and that copy becomes the one the solves use. Until
     /// then the update goes to the copy in use as without offers. The same comparison makes
     /// the result exact whatever was offered.
+    ///
+    /// While general terms change the recursion's blocks every cycle (the last
+    /// [`update_general`](MpcSolver::update_general) changed them), the stages are only
+    /// copied: the next general update refactors every stage anyway, and factors the new
+    /// model with it (or the next solve does), so a model that does not factor is reported
+    /// there instead of here.
     fn update_model(&mut self, model: &dyn ModelBase) -> Result<(), SolverError> {
         mpc_condense::grid::check_model_size(model, self.dims.nx, self.dims.nu)?;
         let swept = self.offered_from.is_some_and(|lowest| lowest <= 1);
+        let factor_now = !self.blocks_change;
         match self.next.as_mut() {
             Some(next) if swept => {
                 self.offered_from = None;
                 next.set_model(model);
-                next.factor().map_err(|e| not_pd(e.stage))?;
+                if factor_now {
+                    next.factor().map_err(|e| not_pd(e.stage))?;
+                }
                 std::mem::swap(&mut self.lqr, next);
                 Ok(())
             }
             _ => {
                 self.lqr.set_model(model);
-                self.lqr.factor().map_err(|e| not_pd(e.stage))
+                if factor_now {
+                    self.lqr.factor().map_err(|e| not_pd(e.stage))?;
+                }
+                Ok(())
             }
         }
     }
@@ -710,7 +730,9 @@ impl MpcSolver for RiccatiMpc {
     /// earlier offer), leaving the model the solves use unchanged. Offered from the last
     /// stage down, one window per cycle, the next model's factorisation is spread over the
     /// cycles instead of falling on the one that brings it. No allocation. A solver built
-    /// without `time_varying` ignores the offer.
+    /// without `time_varying` ignores the offer; while general terms change the blocks every
+    /// cycle (see [`update_model`](MpcSolver::update_model)) the offer is copied, not
+    /// factored.
     fn offer_stages(
         &mut self,
         model: &dyn ModelBase,
@@ -736,6 +758,9 @@ impl MpcSolver for RiccatiMpc {
         };
         let lowest = stages.start;
         next.set_stages(model, stages);
+        if self.blocks_change {
+            return Ok(());
+        }
         next.factor_down_to(lowest).map_err(|e| not_pd(e.stage))
     }
 }
@@ -1008,6 +1033,85 @@ mod tests {
             assert_same(&mut s, &mut fresh, &mut g, &format!("round {round}"));
         }
         assert!(s.offer_stages(&in_use, 0..N + 1).is_err());
+    }
+
+    /// `spec` with an output cost whose `C_k` differs per stage, drawn from `g`.
+    fn with_output_cost(mut spec: MpcSpec, g: &mut Rng) -> MpcSpec {
+        use mpc_traits::terms::{OutputCost, PerStage, ReferenceSpace};
+        use nalgebra::DMatrix;
+        let c = (0..N)
+            .map(|_| DMatrix::from_fn(2, NX, |_, _| g.next()))
+            .collect();
+        spec.general.output = Some(OutputCost {
+            offset: None,
+            c: PerStage::each(c),
+            d: None,
+            w: PerStage::same(DMatrix::identity(2, 2) * 3.0),
+            reference: ReferenceSpace::States,
+            terminal: None,
+        });
+        spec
+    }
+
+    /// New `C_k` at every stage, as a stage-terms provider along the plan writes them.
+    fn redraw_output(terms: &mut GeneralTerms, g: &mut Rng) {
+        let out = terms.output.as_mut().unwrap();
+        for c in out.c.values_mut() {
+            c.iter_mut().for_each(|v| *v = g.next());
+        }
+    }
+
+    /// With general terms that change every cycle, model updates and offers only copy and
+    /// the general update factors: every plan is still a fresh build's, through offers, a
+    /// hand-over and a cycle without a general update (the solve factors then).
+    #[test]
+    fn offers_with_general_terms_each_cycle_give_the_same_plan() {
+        let mut g = Rng::new(0x5DEE_CE66_D1CE_4E5B);
+        let grid = PredictionGrid::with_first_interval(0.1).unwrap();
+        let settings = QpSettings {
+            eps_abs: 1e-9,
+            ..QpSettings::default()
+        };
+        let mut in_use = LtvModel::zeros(NX, NU, N).unwrap();
+        for k in 0..N {
+            randomize(&mut in_use, k, &mut g, true, true);
+        }
+        let spec = with_output_cost(spec(TerminalCost::ScaledQ(3.0)), &mut g);
+        let build = |model: &LtvModel, spec: &MpcSpec| {
+            RiccatiMpc::new(Arc::new(model.clone()), spec, grid, &settings, true).unwrap()
+        };
+        let mut s = build(&in_use, &spec);
+        let mut terms = spec.general.clone();
+        for round in 0..6 {
+            let mut next = in_use.clone();
+            for k in 1..N {
+                randomize(&mut next, k, &mut g, true, true);
+            }
+            let mut end = N;
+            while end > 1 {
+                let start = end.saturating_sub(2).max(1);
+                s.offer_stages(&next, start..end).unwrap();
+                end = start;
+                randomize(&mut in_use, 0, &mut g, true, true);
+                let model = if end == 1 { &next } else { &in_use };
+                s.update_model(model).unwrap();
+                if end == 1 {
+                    in_use = next.clone();
+                }
+                if !(round == 3 && end == 5) {
+                    redraw_output(&mut terms, &mut g);
+                    s.update_general(&terms).unwrap();
+                }
+                let mut fresh = build(
+                    &in_use,
+                    &MpcSpec {
+                        general: terms.clone(),
+                        ..spec.clone()
+                    },
+                );
+                assert_same(&mut s, &mut fresh, &mut g, &format!("round {round}, {end}"));
+            }
+        }
     }
 
     #[test]
