@@ -8,13 +8,16 @@
 //! mpc-report from those bags, one cycle-weighted aggregate per variant, side by side, with
 //! each variant's difference and ratio to the first; the median and P99 of `update()`'s
 //! compute time (the diagnostics' cycle time) and the same-instant tracking RMS are added
-//! from the same runs.
+//! from the same runs. A task-space variant (`cartesian`, `obstacle`, `table`: no joint
+//! reference) shows `—` in the joint-space accuracy rows and its tool's accuracy, obstacle
+//! distance and table clearance ([`TaskJudge`]) in rows of their own.
 
 use crate::output::custom_data;
 use crate::robot::Robot;
 use crate::scenario::{Overrides, Scenario, ScenarioError};
 use crate::settings::PredictionModel;
 use crate::sim::{RunSummary, SimError, Simulation};
+use crate::task::{TaskJudge, TaskMetrics};
 use mpc_config::config::{FormulationKind, SolverKind};
 use mpc_config::estimator::EstimatorKind;
 use mpc_diagnostics::TailField;
@@ -218,6 +221,9 @@ pub struct BenchRun {
     pub bag: PathBuf,
     /// The simulation's counters.
     pub summary: RunSummary,
+    /// A task-space scenario's accuracy, measured from the run's joints ([`TaskJudge`]);
+    /// `None` for a joint-space one.
+    pub task: Option<TaskMetrics>,
 }
 
 /// The benchmark's results.
@@ -280,8 +286,13 @@ pub fn run_bench(
                 run,
                 error: Box::new(error),
             };
+            let judge = TaskJudge::new(scenario).map_err(err)?;
             let mut sim = Simulation::new(scenario.clone()).map_err(err)?;
             let summary = sim.run(opts.realtime, None).map_err(err)?;
+            let task = judge.map(|j| {
+                let safety = j.plan().settings.obstacle.safety;
+                j.record(sim.log()).metrics(safety)
+            });
             let bag = opts
                 .out
                 .join(folder_name(&variant.label()))
@@ -294,6 +305,7 @@ pub fn run_bench(
                 run,
                 bag,
                 summary,
+                task,
             };
             on_run(vi, run, variant, Some(&r));
             runs.push(r);
@@ -334,6 +346,8 @@ struct Row {
     name: &'static str,
     value: fn(&RunMetrics) -> f64,
     decimals: usize,
+    /// Measured against a joint reference: `—` for a task-space variant, which has none.
+    joint_space: bool,
 }
 
 const ROWS: &[Row] = &[
@@ -341,61 +355,73 @@ const ROWS: &[Row] = &[
         name: "runs",
         value: |m| m.runs as f64,
         decimals: 0,
+        joint_space: false,
     },
     Row {
         name: "cycles",
         value: |m| m.cycles as f64,
         decimals: 0,
+        joint_space: false,
     },
     Row {
         name: "optimal rate (%)",
         value: |m| 100.0 * m.optimal_rate,
         decimals: 2,
+        joint_space: false,
     },
     Row {
         name: "failed rate (%)",
         value: |m| 100.0 * m.failed_rate,
         decimals: 2,
+        joint_space: false,
     },
     Row {
         name: "hold cycles",
         value: |m| m.hold_cycles as f64,
         decimals: 0,
+        joint_space: false,
     },
     Row {
         name: "mean solve (µs)",
         value: |m| m.mean_solve_us,
         decimals: 1,
+        joint_space: false,
     },
     Row {
         name: "P95 solve (µs)",
         value: |m| m.p95_solve_us,
         decimals: 1,
+        joint_space: false,
     },
     Row {
         name: "mean cycle (µs)",
         value: |m| m.mean_cycle_us,
         decimals: 1,
+        joint_space: false,
     },
     Row {
         name: "mean iterations",
         value: |m| m.mean_iterations,
         decimals: 2,
+        joint_space: false,
     },
     Row {
         name: "deadline-miss rate (%)",
         value: |m| 100.0 * m.deadline_miss_rate,
         decimals: 2,
+        joint_space: false,
     },
     Row {
         name: "position RMS (rad)",
         value: |m| m.position_rms,
         decimals: 5,
+        joint_space: true,
     },
     Row {
         name: "max slack",
         value: |m| m.max_slack,
         decimals: 4,
+        joint_space: false,
     },
 ];
 
@@ -419,16 +445,32 @@ pub fn comparison_table(result: &BenchResult) -> String {
         header.push(format!("{l}/A"));
     }
     let mut rows = vec![header];
+    let is_task: Vec<bool> = (0..result.variants.len())
+        .map(|vi| task_runs(result, vi).next().is_some())
+        .collect();
     let metric_rows = ROWS.iter().map(|row| {
         let vals: Vec<f64> = result
             .reports
             .iter()
-            .map(|r| (row.value)(&r.aggregate))
+            .zip(&is_task)
+            .map(|(r, &task)| {
+                if task && row.joint_space {
+                    f64::NAN
+                } else {
+                    (row.value)(&r.aggregate)
+                }
+            })
             .collect();
         (row.name, vals, row.decimals)
     });
     let aligned = (0..result.variants.len())
-        .map(|vi| aligned_rms(result, vi))
+        .map(|vi| {
+            if is_task[vi] {
+                f64::NAN
+            } else {
+                aligned_rms(result, vi)
+            }
+        })
         .collect();
     let median = result.update_times_us.iter().map(|t| t.0).collect();
     let p99 = result.update_times_us.iter().map(|t| t.1).collect();
@@ -441,10 +483,27 @@ pub fn comparison_table(result: &BenchResult) -> String {
         ("P99 feedback (µs)", feedback_p99, 1),
         ("same-instant RMS (rad)", aligned, 5),
     ]);
+    let task_rows = is_task
+        .iter()
+        .any(|&t| t)
+        .then(|| task_rows(result))
+        .into_iter()
+        .flatten();
+    let all = all.chain(task_rows);
     for (name, vals, d) in all {
         let mut cells = vec![name.to_string()];
-        cells.extend(vals.iter().map(|v| format!("{v:.d$}")));
+        cells.extend(vals.iter().map(|v| {
+            if v.is_nan() {
+                "—".to_string()
+            } else {
+                format!("{v:.d$}")
+            }
+        }));
         for v in &vals[1..] {
+            if v.is_nan() || vals[0].is_nan() {
+                cells.extend(["—".to_string(), "—".to_string()]);
+                continue;
+            }
             cells.push(format!("{:+.d$}", v - vals[0]));
             cells.push(if vals[0] != 0.0 {
                 format!("{:.3}×", v / vals[0])
@@ -489,6 +548,70 @@ pub fn comparison_table(result: &BenchResult) -> String {
         ));
     }
     out
+}
+
+/// The task metrics of `variant`'s runs (none for a joint-space variant).
+fn task_runs(result: &BenchResult, variant: usize) -> impl Iterator<Item = &TaskMetrics> {
+    result
+        .runs
+        .iter()
+        .filter(move |r| r.variant == variant)
+        .filter_map(|r| r.task.as_ref())
+}
+
+/// The task-space rows: the tool's position RMS (runs weighted by cycles) and maximum, the
+/// orientation RMS, the smallest link–obstacle distance and table clearance over the runs;
+/// NaN (shown `—`) where a variant has no such quantity.
+fn task_rows(result: &BenchResult) -> Vec<(&'static str, Vec<f64>, usize)> {
+    let per_variant = |f: &dyn Fn(usize) -> f64| (0..result.variants.len()).map(f).collect();
+    let weighted_rms = |vi: usize, pick: fn(&TaskMetrics) -> f64| {
+        let (mut sum, mut cycles) = (0.0, 0.0);
+        for r in result.runs.iter().filter(|r| r.variant == vi) {
+            if let Some(m) = &r.task {
+                let n = r.summary.cycles as f64;
+                sum += n * pick(m).powi(2);
+                cycles += n;
+            }
+        }
+        if cycles > 0.0 {
+            (sum / cycles).sqrt()
+        } else {
+            f64::NAN
+        }
+    };
+    let extreme = |vi: usize, pick: fn(&TaskMetrics) -> Option<f64>, max: bool| {
+        task_runs(result, vi)
+            .filter_map(pick)
+            .reduce(|a, b| if max { a.max(b) } else { a.min(b) })
+            .unwrap_or(f64::NAN)
+    };
+    vec![
+        (
+            "tool position RMS (mm)",
+            per_variant(&|vi| 1e3 * weighted_rms(vi, |m| m.position_rms)),
+            4,
+        ),
+        (
+            "tool position max (mm)",
+            per_variant(&|vi| 1e3 * extreme(vi, |m| Some(m.position_max), true)),
+            3,
+        ),
+        (
+            "orientation RMS (mrad)",
+            per_variant(&|vi| 1e3 * weighted_rms(vi, |m| m.orientation_rms)),
+            4,
+        ),
+        (
+            "min obstacle distance (mm)",
+            per_variant(&|vi| 1e3 * extreme(vi, |m| m.min_obstacle_distance, false)),
+            2,
+        ),
+        (
+            "min table clearance (mm)",
+            per_variant(&|vi| 1e3 * extreme(vi, |m| m.min_table_clearance, false)),
+            3,
+        ),
+    ]
 }
 
 /// A variant's position RMS with reference and position at the same instant (the
