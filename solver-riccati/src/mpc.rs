@@ -1114,46 +1114,6 @@ mod tests {
         }
     }
 
-    /// The AVX2 build of the recursion and the solve against the portable one: the same
-    /// factors and plans bit for bit (no fused multiply-add either way). Meaningful where
-    /// AVX2 is present; elsewhere both runs are the portable code.
-    #[test]
-    fn the_avx2_recursion_is_the_portable_one_bit_for_bit() {
-        let mut g = Rng::new(0xA5A5_5A5A_1234_8765);
-        let grid = PredictionGrid::with_first_interval(0.1).unwrap();
-        let mut model = LtvModel::zeros(NX, NU, N).unwrap();
-        for k in 0..N {
-            randomize(&mut model, k, &mut g, true, true);
-        }
-        let spec = with_output_cost(spec(TerminalCost::ScaledQ(3.0)), &mut g);
-        let settings = QpSettings::default();
-        let build =
-            || RiccatiMpc::new(Arc::new(model.clone()), &spec, grid, &settings, true).unwrap();
-        let x0: Vec<f64> = (0..NX).map(|_| 0.8 * g.next()).collect();
-        let reference: Vec<f64> = (0..N * NX).map(|_| 0.5 * g.next()).collect();
-        let input = MpcInput {
-            x0: &x0,
-            reference: &reference,
-            u_prev: &[0.1, -0.2],
-            first_step_scale: 0.1,
-        };
-        let run = |portable: bool| {
-            crate::riccati::PORTABLE_ONLY.with(|p| p.set(portable));
-            let mut s = build();
-            let out = s.solve(&input).unwrap();
-            crate::riccati::PORTABLE_ONLY.with(|p| p.set(false));
-            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-            (
-                out.cost.to_bits(),
-                bits(s.inputs()),
-                bits(s.predicted_states()),
-                bits(&s.lqr.p),
-                bits(&s.lqr.k),
-            )
-        };
-        assert_eq!(run(true), run(false));
-    }
-
     #[test]
     fn a_failed_factorisation_is_redone_in_full() {
         let mut g = Rng::new(7);

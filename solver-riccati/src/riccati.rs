@@ -89,10 +89,10 @@ pub(crate) struct Riccati {
     /// empty (none).
     blocks: Vec<f64>,
     // The factorisation.
-    pub(crate) p: Vec<f64>,
+    p: Vec<f64>,
     g: Vec<f64>,
     l: Vec<f64>,
-    pub(crate) k: Vec<f64>,
+    k: Vec<f64>,
     // Scratch.
     y: Vec<f64>,
     t: Vec<f64>,
@@ -336,41 +336,16 @@ impl Riccati {
                 pn.iter_mut().zip(w).for_each(|(p, w)| *p += w);
             }
         }
-        if let Err(stage) = self.factor_stages(lowest, top.min(h - 1)) {
-            self.dirty = h.checked_sub(1);
-            return Err(NotPositiveDefinite { stage });
+        for k in (lowest..=top.min(h - 1)).rev() {
+            if self.factor_stage(k).is_err() {
+                self.dirty = h.checked_sub(1);
+                return Err(NotPositiveDefinite { stage: k });
+            }
         }
         self.dirty = lowest.checked_sub(1);
         Ok(())
     }
 
-    /// Stages `top` down to `lowest`; the first that fails, if any. On x86-64 with AVX2 the
-    /// same code compiled for it: 4-wide vectors for the row updates. Rust never fuses a
-    /// multiply and an add, so the result is bit-identical to the baseline build's.
-    fn factor_stages(&mut self, lowest: usize, top: usize) -> Result<(), usize> {
-        #[cfg(target_arch = "x86_64")]
-        if has_avx2() {
-            // SAFETY: AVX2 is present (checked at run time just above).
-            return unsafe { self.factor_stages_avx2(lowest, top) };
-        }
-        self.factor_stages_portable(lowest, top)
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    unsafe fn factor_stages_avx2(&mut self, lowest: usize, top: usize) -> Result<(), usize> {
-        self.factor_stages_portable(lowest, top)
-    }
-
-    #[inline(always)]
-    fn factor_stages_portable(&mut self, lowest: usize, top: usize) -> Result<(), usize> {
-        for k in (lowest..=top).rev() {
-            self.factor_stage(k).map_err(|()| k)?;
-        }
-        Ok(())
-    }
-
-    #[inline(always)]
     fn factor_stage(&mut self, k: usize) -> Result<(), ()> {
         let (nx, nu) = (self.nx, self.nu);
         let n = nx + nu;
@@ -387,10 +362,11 @@ impl Riccati {
         // where a row update vectorises. Each entry still sums its terms in the same order
         // (`l` ascending), so the result is the dot-product form's bit for bit.
         // Y = P_xx B + P_xu.
-        for (yi, prow) in self.y.chunks_exact_mut(nu).zip(pn.chunks_exact(n)).take(nx) {
-            yi.copy_from_slice(&prow[nx..]);
-            for (&p, brow) in prow[..nx].iter().zip(b.chunks_exact(nu)) {
-                axpy(yi, p, brow);
+        for i in 0..nx {
+            let yi = &mut self.y[i * nu..(i + 1) * nu];
+            yi.copy_from_slice(&pn[i * n + nx..(i + 1) * n]);
+            for l in 0..nx {
+                axpy(yi, pn[i * n + l], &b[l * nu..(l + 1) * nu]);
             }
         }
         // H_uu (lower triangle into l) = R + S + Bᵀ Y + P_ux B + P_uu.
@@ -429,9 +405,10 @@ impl Riccati {
         // G = [Aᵀ Y; −S].
         let gk = &mut self.g[k * n * nu..(k + 1) * n * nu];
         gk[..nx * nu].fill(0.0);
-        for (yl, arow) in self.y.chunks_exact(nu).zip(a.chunks_exact(nx)) {
-            for (gi, &ali) in gk[..nx * nu].chunks_exact_mut(nu).zip(arow) {
-                axpy(gi, ali, yl);
+        for l in 0..nx {
+            let yl = &self.y[l * nu..(l + 1) * nu];
+            for i in 0..nx {
+                axpy(&mut gk[i * nu..(i + 1) * nu], a[l * nx + i], yl);
             }
         }
         for i in 0..nu {
@@ -481,9 +458,10 @@ impl Riccati {
         }
         // T = P_xx A.
         self.t.fill(0.0);
-        for (ti, prow) in self.t.chunks_exact_mut(nx).zip(pn.chunks_exact(n)) {
-            for (&p, arow) in prow[..nx].iter().zip(a.chunks_exact(nx)) {
-                axpy(ti, p, arow);
+        for i in 0..nx {
+            let ti = &mut self.t[i * nx..(i + 1) * nx];
+            for l in 0..nx {
+                axpy(ti, pn[i * n + l], &a[l * nx..(l + 1) * nx]);
             }
         }
         // P_k = [Q + Aᵀ T, 0; 0, S] − Zᵀ Z (upper triangle, then mirrored).
@@ -491,9 +469,10 @@ impl Riccati {
         for i in 0..n {
             pk[i * n + i..(i + 1) * n].fill(0.0);
         }
-        for (tl, arow) in self.t.chunks_exact(nx).zip(a.chunks_exact(nx)) {
-            for (i, (prow, &ali)) in pk.chunks_exact_mut(n).zip(arow).enumerate() {
-                axpy(&mut prow[i..nx], ali, &tl[i..]);
+        for l in 0..nx {
+            let tl = &self.t[l * nx..(l + 1) * nx];
+            for i in 0..nx {
+                axpy(&mut pk[i * n + i..i * n + nx], a[l * nx + i], &tl[i..]);
             }
         }
         for i in 0..nx {
@@ -531,25 +510,8 @@ impl Riccati {
         Ok(())
     }
 
-    /// Solves the unconstrained problem for `data` into `out`. No allocation. Dispatched as
-    /// [`Self::factor_down_to`]'s stages are (AVX2 when present, bit-identical).
+    /// Solves the unconstrained problem for `data` into `out`. No allocation.
     pub(crate) fn solve(&mut self, data: &SolveData<'_>, out: &mut Trajectory) {
-        #[cfg(target_arch = "x86_64")]
-        if has_avx2() {
-            // SAFETY: AVX2 is present (checked at run time just above).
-            return unsafe { self.solve_avx2(data, out) };
-        }
-        self.solve_portable(data, out)
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    unsafe fn solve_avx2(&mut self, data: &SolveData<'_>, out: &mut Trajectory) {
-        self.solve_portable(data, out)
-    }
-
-    #[inline(always)]
-    fn solve_portable(&mut self, data: &SolveData<'_>, out: &mut Trajectory) {
         let (nx, nu, h) = (self.nx, self.nu, self.horizon);
         let n = nx + nu;
         let last = data.last.min(h - 1);
@@ -650,7 +612,6 @@ impl Riccati {
 
 /// Lower Cholesky factor of the symmetric matrix whose lower triangle is in `m` (row-major
 /// `n × n`), in place. `Err` unless positive definite.
-#[inline(always)]
 fn cholesky_in_place(m: &mut [f64], n: usize) -> Result<(), ()> {
     for j in 0..n {
         let mut d = m[j * n + j];
@@ -674,7 +635,6 @@ fn cholesky_in_place(m: &mut [f64], n: usize) -> Result<(), ()> {
 }
 
 /// `x ← (L Lᵀ)⁻¹ x` for the factor of [`cholesky_in_place`].
-#[inline(always)]
 fn cholesky_solve(l: &[f64], n: usize, x: &mut [f64]) {
     for i in 0..n {
         let mut acc = x[i];
@@ -692,25 +652,8 @@ fn cholesky_solve(l: &[f64], n: usize, x: &mut [f64]) {
     }
 }
 
-#[cfg(test)]
-thread_local! {
-    /// Tests: run the portable code even where AVX2 is present, to compare the two.
-    pub(crate) static PORTABLE_ONLY: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
-}
-
-/// Whether the AVX2 build of the recursion runs (detected once, then a cached atomic load).
-#[cfg(target_arch = "x86_64")]
-#[inline]
-fn has_avx2() -> bool {
-    #[cfg(test)]
-    if PORTABLE_ONLY.with(|p| p.get()) {
-        return false;
-    }
-    std::arch::is_x86_feature_detected!("avx2")
-}
-
 /// `y ← y + α x` over the common length.
-#[inline(always)]
+#[inline]
 fn axpy(y: &mut [f64], alpha: f64, x: &[f64]) {
     for (yi, &xi) in y.iter_mut().zip(x) {
         *yi += alpha * xi;
