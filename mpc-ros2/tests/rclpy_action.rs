@@ -3,7 +3,9 @@
 //! in its own process, with rclpy's two-joint plant as the ros2_control side
 //! (`tests/rclpy_action_peer.py`): a goal with feedback ending `SUCCESSFUL`, an unknown joint
 //! ending `INVALID_JOINTS`, preemption, a cancel ending `CANCELED` with the arm holding, a
-//! path tolerance ending `PATH_TOLERANCE_VIOLATED`, and `~/controller_state`.
+//! path tolerance ending `PATH_TOLERANCE_VIOLATED`, a goal tolerance missed past
+//! `goal_time_tolerance` ending `GOAL_TOLERANCE_VIOLATED`, a multi-DOF trajectory and a
+//! component tolerance ending `INVALID_JOINTS` with the field named, and `~/controller_state`.
 //!
 //! control_msgs has no PyPI wheel: its Python bindings come from the ROS 2 Jazzy build of
 //! `.ci/build-ros2-jazzy.sh` (which prints the `env.sh` to source). The test sources the file

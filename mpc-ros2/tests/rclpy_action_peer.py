@@ -7,7 +7,10 @@ Checks: a goal executes with feedback and ends SUCCEEDED / SUCCESSFUL with the a
 point; an unknown joint ends with INVALID_JOINTS and an error_string naming it; a newer goal
 preempts the one in force (ABORTED, INVALID_GOAL); a cancel ends the goal CANCELED and the arm
 holds still short of the target; a path tolerance too tight to keep ends the goal ABORTED with
-PATH_TOLERANCE_VIOLATED naming the joint; ~/controller_state carries the joints.
+PATH_TOLERANCE_VIOLATED naming the joint; a goal tolerance not met within goal_time_tolerance
+ends it ABORTED with GOAL_TOLERANCE_VIOLATED naming the joint; a multi-DOF trajectory and a
+component tolerance end with INVALID_JOINTS and an error_string naming the field;
+~/controller_state carries the joints.
 
 Prints one JSON object on stdout and exits 0 when every check passed, 1 otherwise, 2 on a setup
 error. Every wait is bounded (--timeout per step).
@@ -28,7 +31,7 @@ try:
     from action_msgs.msg import GoalStatus
     from builtin_interfaces.msg import Duration
     from control_msgs.action import FollowJointTrajectory
-    from control_msgs.msg import JointTolerance, JointTrajectoryControllerState
+    from control_msgs.msg import JointComponentTolerance, JointTolerance, JointTrajectoryControllerState
     from trajectory_msgs.msg import JointTrajectoryPoint
     from rclpy_peer import Plant
 except ImportError as e:  # the Rust test checks for the modules before running this
@@ -109,6 +112,8 @@ class Peer:
         self.preempts()
         self.cancels()
         self.path_tolerance()
+        self.goal_tolerance()
+        self.multi_dof_refused()
         states = list(self.states)
         self.check("controller_state", len(states) > 10 and list(states[-1].joint_names) == JOINTS,
                    {"messages": len(states)})
@@ -176,6 +181,34 @@ class Peer:
                    and r.result.error_code == FollowJointTrajectory.Result.PATH_TOLERANCE_VIOLATED
                    and "joint1" in r.result.error_string,
                    {"status": r and r.status, "error_string": r and r.result.error_string})
+
+    def goal_tolerance(self):
+        x = self.plant.state()
+        g = goal([point([x[0] - 0.3, x[2]], 0.4)])
+        g.goal_tolerance = [JointTolerance(name="joint1", position=1e-7)]
+        g.goal_time_tolerance = Duration(sec=0, nanosec=50_000_000)
+        _, result = self.send(g)
+        r = self.future(result) if result else None
+        self.check("goal_tolerance_violated", r is not None and r.status == GoalStatus.STATUS_ABORTED
+                   and r.result.error_code == FollowJointTrajectory.Result.GOAL_TOLERANCE_VIOLATED
+                   and "joint1" in r.result.error_string,
+                   {"status": r and r.status, "error_string": r and r.result.error_string})
+
+    def multi_dof_refused(self):
+        x = self.plant.state()
+        for field in ("multi_dof_trajectory", "component_goal_tolerance"):
+            g = goal([point([x[0], x[2]], 0.5)])
+            if field == "multi_dof_trajectory":
+                g.multi_dof_trajectory.joint_names = ["base"]
+            else:
+                g.component_goal_tolerance = [JointComponentTolerance(joint_name="base")]
+            _, result = self.send(g)
+            r = self.future(result) if result else None
+            self.check(f"{field}_invalid_joints", r is not None
+                       and r.status == GoalStatus.STATUS_ABORTED
+                       and r.result.error_code == FollowJointTrajectory.Result.INVALID_JOINTS
+                       and field in r.result.error_string,
+                       {"status": r and r.status, "error_string": r and r.result.error_string})
 
     def close(self):
         self.plant.stop = True
