@@ -7,6 +7,9 @@
 # ROS 2 Jazzy comes from .ci/build-ros2-jazzy.sh (built once per machine, then cached), unless
 # MPC_ROS2_ENV names an env.sh (or any script setting AMENT_PREFIX_PATH & co.) to source.
 #
+# With joint_trajectory_controller in the environment (.ci/build-ros2-jtc.sh's env.sh, which
+# chains the Jazzy one), the MPC-vs-JTC comparison test is built too; under CI=true it is required.
+#
 # Environment: MPC_ROS2_PLUGIN_BUILD (default target/ros2-plugin: build/ and install/),
 # CARGO_TARGET_DIR (cargo's target for the staticlib; default: the build directory's own).
 set -euo pipefail
@@ -44,6 +47,7 @@ cmake -S ros2/mpc_ros2_control -B "$build" -G Ninja \
   -DCMAKE_INSTALL_PREFIX="$install" \
   -DCMAKE_COMPILE_WARNING_AS_ERROR=ON \
   -DCMAKE_EXE_LINKER_FLAGS="$link_flags" \
+  -DMPC_REQUIRE_JTC="$([ "${CI:-}" = true ] && echo ON || echo OFF)" \
   "${cargo_args[@]}"
 nice -n 10 cmake --build "$build" -j "${MPC_ROS2_JOBS:-2}"
 cmake --install "$build" >/dev/null

@@ -196,6 +196,30 @@ if(BUILD_TESTING)
     ${trajectory_msgs_TARGETS}
   )
 
+  # The MPC against ros2_controllers' joint_trajectory_controller on the same trajectory, arm and
+  # torque limits (.ci/build-ros2-jtc.sh builds it); without it the test is left out, unless
+  # MPC_REQUIRE_JTC (CI) makes that an error.
+  option(MPC_REQUIRE_JTC "Fail when joint_trajectory_controller is not found" OFF)
+  if(MPC_REQUIRE_JTC)
+    find_package(joint_trajectory_controller REQUIRED)
+  else()
+    find_package(joint_trajectory_controller QUIET)
+  endif()
+  if(joint_trajectory_controller_FOUND)
+    ament_add_gmock(test_jtc_comparison test/test_jtc_comparison.cpp TIMEOUT 600)
+    target_compile_definitions(test_jtc_comparison PRIVATE ${MPC_TEST_DEFINITIONS})
+    target_include_directories(test_jtc_comparison PRIVATE ${MPC_TEST_INCLUDES})
+    target_link_libraries(test_jtc_comparison
+      mpc_ros2_control
+      joint_trajectory_controller::joint_trajectory_controller
+      controller_manager::controller_manager
+      rclcpp_action::rclcpp_action
+      ${control_msgs_TARGETS}
+    )
+  else()
+    message(STATUS "joint_trajectory_controller not found: test_jtc_comparison is not built")
+  endif()
+
   # ros2_control_node itself (real time, wall clock) on the simulated RRBot, the MPC loaded,
   # configured and switched through controller_manager's services from rclpy.
   find_package(Python3 REQUIRED COMPONENTS Interpreter)

@@ -21,6 +21,7 @@
 
 #include "controller_manager/controller_manager.hpp"
 #include "controller_manager_msgs/srv/switch_controller.hpp"
+#include "rcl/time.h"
 #include "rclcpp/rclcpp.hpp"
 
 namespace cm_loop
@@ -75,13 +76,18 @@ bool wait_for(Done done, std::chrono::milliseconds timeout = std::chrono::second
 }
 
 /// A controller_manager over `description` with `params_file` (update_rate, the controllers'
-/// types and parameters), stepped by the test.
+/// types and parameters), stepped by the test from `start_s` (s). controller_manager hands
+/// its controllers its own clock's time: with `use_sim_time: true` in the file that clock is
+/// set to the loop's time each cycle (a start after 0 then: it refuses a zero time), otherwise
+/// it is the wall clock.
 class Loop
 {
 public:
-  Loop(const std::string & description, const std::string & params_file, double period_s)
+  Loop(
+    const std::string & description, const std::string & params_file, double period_s,
+    double start_s = 0.0)
   : executor_(std::make_shared<rclcpp::executors::SingleThreadedExecutor>()),
-    now_(0, 0, RCL_ROS_TIME),
+    now_(rclcpp::Time(0, 0, RCL_ROS_TIME) + rclcpp::Duration::from_seconds(start_s)),
     period_(rclcpp::Duration::from_seconds(period_s))
   {
     rclcpp::NodeOptions options = controller_manager::get_cm_node_options();
@@ -110,6 +116,7 @@ public:
   /// One read -> update -> write at the current time, then the time advances one period.
   void cycle()
   {
+    sync_clock();
     cm_->read(now_, period_);
     EXPECT_EQ(cm_->update(now_, period_), controller_interface::return_type::OK);
     cm_->write(now_, period_);
@@ -159,6 +166,22 @@ public:
   void start(const std::string & name)
   {
     ASSERT_NE(cm_->load_controller(name), nullptr);
+    configure_and_activate(name);
+  }
+
+  /// As start(name), for a controller the test made (added as `type`, not through pluginlib).
+  template<typename Controller>
+  void start(
+    const std::shared_ptr<Controller> & controller, const std::string & name,
+    const std::string & type)
+  {
+    ASSERT_NE(cm_->add_controller(controller, name, type), nullptr);
+    configure_and_activate(name);
+  }
+
+  /// Configures the loaded `name`, starts spinning, and activates it by a switch.
+  void configure_and_activate(const std::string & name)
+  {
     ASSERT_EQ(cm_->configure_controller(name), controller_interface::return_type::OK);
     spinner_ = std::thread([this] {executor_->spin();});
     switch_to({name}, {});
@@ -184,6 +207,16 @@ public:
   }
 
 private:
+  /// With `use_sim_time`, controller_manager's clock (its controllers' time) is the loop's.
+  void sync_clock()
+  {
+    rcl_clock_t * clock = cm_->get_clock()->get_clock_handle();
+    bool simulated = false;
+    if (rcl_is_enabled_ros_time_override(clock, &simulated) == RCL_RET_OK && simulated) {
+      EXPECT_EQ(rcl_set_ros_time_override(clock, now_.nanoseconds()), RCL_RET_OK);
+    }
+  }
+
   std::shared_ptr<rclcpp::executors::SingleThreadedExecutor> executor_;
   std::shared_ptr<controller_manager::ControllerManager> cm_;
   rclcpp::Time now_;

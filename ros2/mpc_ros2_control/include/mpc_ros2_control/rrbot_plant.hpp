@@ -14,18 +14,30 @@
 struct Rrbot {
   static constexpr double m = 1.0, c = 0.45, l1 = 0.9, inertia = 0.084167, damping = 0.7, g = 9.80665;
 
+  // The mass matrix at joint 2's angle q2: {m11, m12, m22}.
+  static void mass_matrix(double q2, double mass[3]) {
+    const double c2 = std::cos(q2);
+    mass[0] = 2 * inertia + m * c * c + m * (l1 * l1 + c * c + 2 * l1 * c * c2);
+    mass[1] = inertia + m * (c * c + l1 * c * c2);
+    mass[2] = inertia + m * c * c;
+  }
+
+  // The efforts that hold the arm still at (q1, q2) against gravity, g(q).
+  static void gravity(double q1, double q2, double tau[2]) {
+    tau[0] = -g * ((m * c + m * l1) * std::sin(q1) + m * c * std::sin(q1 + q2));
+    tau[1] = -g * m * c * std::sin(q1 + q2);
+  }
+
   // x = [q1, q1dot, q2, q2dot] -> dx/dt
   static void derivative(const double x[4], const double u[2], double dx[4]) {
     const double q1 = x[0], v1 = x[1], q2 = x[2], v2 = x[3];
-    const double s2 = std::sin(q2), c2 = std::cos(q2);
-    const double m11 = 2 * inertia + m * c * c + m * (l1 * l1 + c * c + 2 * l1 * c * c2);
-    const double m12 = inertia + m * (c * c + l1 * c * c2);
-    const double m22 = inertia + m * c * c;
-    const double h = m * l1 * c * s2;
-    const double gravity1 = -g * ((m * c + m * l1) * std::sin(q1) + m * c * std::sin(q1 + q2));
-    const double gravity2 = -g * m * c * std::sin(q1 + q2);
-    const double r1 = u[0] + h * (2 * v1 * v2 + v2 * v2) - gravity1 - damping * v1;
-    const double r2 = u[1] - h * v1 * v1 - gravity2 - damping * v2;
+    double mass[3], gravity_tau[2];
+    mass_matrix(q2, mass);
+    gravity(q1, q2, gravity_tau);
+    const double m11 = mass[0], m12 = mass[1], m22 = mass[2];
+    const double h = m * l1 * c * std::sin(q2);
+    const double r1 = u[0] + h * (2 * v1 * v2 + v2 * v2) - gravity_tau[0] - damping * v1;
+    const double r2 = u[1] - h * v1 * v1 - gravity_tau[1] - damping * v2;
     const double det = m11 * m22 - m12 * m12;
     dx[0] = v1;
     dx[1] = (m22 * r1 - m12 * r2) / det;
