@@ -197,13 +197,14 @@ std::string parameter_file()
   EXPECT_NE(at, std::string::npos) << "rrbot_controllers.yaml's update_rate";
   // The loop's simulated time for every controller (see cm_loop::Loop), and the URDF's limits.
   text.insert(at + rate.size(), "\n    use_sim_time: true\n    enforce_command_limits: true");
-  // The same MPC predicting along its plan with the URDF's dynamics and estimating a
-  // disturbance (offset-free): the section repeated under another controller name.
+  // The same MPC tuned for tracking: predicting along its plan with the URDF's dynamics,
+  // estimating a disturbance, effort weighed 100x less (the section repeated under another
+  // controller name, the changed keys after it: the last of a key counts).
   const std::string section = "mpc_controller:\n  ros__parameters:\n";
   const auto mpc = text.find(section);
   EXPECT_NE(mpc, std::string::npos) << "rrbot_controllers.yaml's mpc_controller section";
-  text += "\nmpc_along_plan:\n  ros__parameters:\n    prediction_model: along_plan\n    estimator: kalman\n" +
-    text.substr(mpc + section.size());
+  text += "\nmpc_along_plan:\n  ros__parameters:\n" + text.substr(mpc + section.size()) +
+    "\n    prediction_model: along_plan\n    estimator: kalman\n    R_diag: [0.0005, 0.0005]\n";
   double mass[3];
   Rrbot::mass_matrix(kStart[1], mass);
   const double w = 2.0 * M_PI * kBandwidthHz;
@@ -356,7 +357,7 @@ TEST(JtcComparison, mpc_and_joint_trajectory_controller_follow_the_same_trajecto
       "MPC", std::make_shared<RecordedMpc>(), "mpc_controller", "mpc_ros2_control/MpcController",
       goal(false), params));
   runs.push_back(run(
-      "MPC (along_plan, kalman)", std::make_shared<RecordedMpc>(), "mpc_along_plan",
+      "MPC (along_plan, kalman, R / 100)", std::make_shared<RecordedMpc>(), "mpc_along_plan",
       "mpc_ros2_control/MpcController", goal(false), params));
   runs.push_back(run("JTC (PID)", std::make_shared<RecordedJtc>(), "jtc", jtc_type, goal(false),
     params));
