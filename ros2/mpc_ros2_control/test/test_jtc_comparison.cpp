@@ -50,7 +50,7 @@ using GoalHandle = rclcpp_action::ClientGoalHandle<FollowJointTrajectory>;
 using controller_interface::return_type;
 
 constexpr double kPeriod = 0.001;     // s, the controller_manager's update period
-constexpr double kHold = 0.5;         // s held at the start before the goal
+constexpr double kHold = 2.0;         // s held at the start before the goal
 constexpr double kDuration = 4.0;     // s, the trajectory
 constexpr double kSettle = 0.5;       // s after its end, measured too
 constexpr double kSpacing = 0.02;     // s between the trajectory's points (a planner's sampling)
@@ -58,7 +58,7 @@ constexpr double kEffortLimit = 3.0;  // N m, the URDF's <limit effort="3">
 constexpr double kBandwidthHz = 10.0; // the PID gains' closed-loop bandwidth (see jtc_yaml)
 constexpr double kTrackingRms = 0.002;  // rad: "tracks"
 constexpr int kMaxCycles = 20000;
-const std::array<double, 2> kStart = {0.02, -0.01};     // cm_loop::rrbot_simulated's state
+const std::array<double, 2> kStart = {0.0, 0.0};  // upright: at rest without effort
 const std::array<double, 2> kAmplitude = {0.06, -0.05}; // rad
 
 /// The planned motion: q_d = q0 + A s(t), s = ((1 - cos ωt) / 2)², two strokes out and back,
@@ -197,14 +197,13 @@ std::string parameter_file()
   EXPECT_NE(at, std::string::npos) << "rrbot_controllers.yaml's update_rate";
   // The loop's simulated time for every controller (see cm_loop::Loop), and the URDF's limits.
   text.insert(at + rate.size(), "\n    use_sim_time: true\n    enforce_command_limits: true");
-  // The same MPC tuned for tracking: predicting along its plan with the URDF's dynamics,
-  // estimating a disturbance, effort weighed 100x less (the section repeated under another
-  // controller name, the changed keys after it: the last of a key counts).
+  // The same MPC with the effort weighed 100x less (the section repeated under another
+  // controller name, the changed key after it: the last of a key counts).
   const std::string section = "mpc_controller:\n  ros__parameters:\n";
   const auto mpc = text.find(section);
   EXPECT_NE(mpc, std::string::npos) << "rrbot_controllers.yaml's mpc_controller section";
-  text += "\nmpc_along_plan:\n  ros__parameters:\n" + text.substr(mpc + section.size()) +
-    "\n    prediction_model: along_plan\n    estimator: kalman\n    R_diag: [0.0005, 0.0005]\n";
+  text += "\nmpc_low_r:\n  ros__parameters:\n" + text.substr(mpc + section.size()) +
+    "\n    R_diag: [0.0005, 0.0005]\n";
   double mass[3];
   Rrbot::mass_matrix(kStart[1], mass);
   const double w = 2.0 * M_PI * kBandwidthHz;
@@ -278,6 +277,20 @@ Figures figures(const std::string & name, const Log & log, double t0)
   return f;
 }
 
+/// The simulated RRBot started upright, the equilibrium that needs no effort: the arm stays
+/// there, exactly, however many cycles pass before a controller is active, so every run
+/// starts from the same state.
+std::string upright()
+{
+  std::string urdf = cm_loop::rrbot_simulated(false);
+  for (const char * q : {"0.02", "-0.01"}) {
+    cm_loop::replace_all(
+      urdf, std::string("<param name=\"initial_value\">") + q + "</param>",
+      "<param name=\"initial_value\">0.0</param>");
+  }
+  return urdf;
+}
+
 /// Runs `controller` (made by the test, added as `type` under `name`) on a fresh
 /// controller_manager over the simulated RRBot: held kHold, then `g` sent; cycles until the
 /// result and kSettle past the trajectory's end. The figures from its log.
@@ -290,7 +303,7 @@ Figures run(
   auto client_node = std::make_shared<rclcpp::Node>("jtc_comparison_client");
   auto client = rclcpp_action::create_client<FollowJointTrajectory>(
     client_node, "/" + name + "/follow_joint_trajectory");
-  cm_loop::Loop loop(cm_loop::rrbot_simulated(false), params, kPeriod, 1.0);
+  cm_loop::Loop loop(upright(), params, kPeriod, 1.0);
   loop.add_node(client_node);
   loop.start(controller, name, type);
   EXPECT_TRUE(cm_loop::wait_for([&] {return client->action_server_is_ready();}));
@@ -357,7 +370,7 @@ TEST(JtcComparison, mpc_and_joint_trajectory_controller_follow_the_same_trajecto
       "MPC", std::make_shared<RecordedMpc>(), "mpc_controller", "mpc_ros2_control/MpcController",
       goal(false), params));
   runs.push_back(run(
-      "MPC (along_plan, kalman, R / 100)", std::make_shared<RecordedMpc>(), "mpc_along_plan",
+      "MPC (R / 100)", std::make_shared<RecordedMpc>(), "mpc_low_r",
       "mpc_ros2_control/MpcController", goal(false), params));
   runs.push_back(run("JTC (PID)", std::make_shared<RecordedJtc>(), "jtc", jtc_type, goal(false),
     params));
