@@ -4,11 +4,11 @@
 # compiler warning an error, then runs its gmock tests with ctest from the installed package
 # (pluginlib finds the plugin through the install's ament index, as after `colcon build`).
 #
-# ROS 2 Jazzy comes from .ci/build-ros2-jazzy.sh (built once per machine, then cached), unless
-# MPC_ROS2_ENV names an env.sh (or any script setting AMENT_PREFIX_PATH & co.) to source.
-#
-# With joint_trajectory_controller in the environment (.ci/build-ros2-jtc.sh's env.sh, which
-# chains the Jazzy one), the MPC-vs-JTC comparison test is built too; under CI=true it is required.
+# ROS 2 Jazzy with ros2_controllers' joint_trajectory_controller comes from
+# .ci/build-ros2-jtc.sh (over .ci/build-ros2-jazzy.sh; each built once per machine, then
+# cached), unless MPC_ROS2_ENV names an env.sh (or any script setting AMENT_PREFIX_PATH & co.)
+# to source. With joint_trajectory_controller in the environment the MPC-vs-JTC comparison test
+# is built too; under CI=true it is required.
 #
 # Environment: MPC_ROS2_PLUGIN_BUILD (default target/ros2-plugin: build/ and install/),
 # CARGO_TARGET_DIR (cargo's target for the staticlib; default: the build directory's own).
@@ -20,7 +20,7 @@ t0=$SECONDS
 if [ -n "${MPC_ROS2_ENV:-}" ]; then
   env_file="$MPC_ROS2_ENV"
 else
-  env_file="$(bash .ci/build-ros2-jazzy.sh)"
+  env_file="$(bash .ci/build-ros2-jtc.sh)"
 fi
 echo "-- ROS 2 Jazzy: $env_file ($((SECONDS - t0)) s)"
 # A distribution's setup.bash reads unset variables.
