@@ -337,15 +337,16 @@ enum MpcStatus mpc_set_model_urdf(struct MpcHandle *handle,
                                   size_t err_len);
 
 // `on_configure`: validates the parameters, builds the model (from the URDF when one was
-// given) and the solver, allocates every buffer. On error the controller stays unconfigured.
+// given), the task's provider (`mpc_set_task`) and the solver, allocates every buffer. On
+// error the controller stays unconfigured.
 //
 // # Safety
 // `handle` live; `err` null or `err_len` bytes.
 enum MpcStatus mpc_on_configure(struct MpcHandle *handle, char *err, size_t err_len);
 
 // `on_activate`: the measured state (`state_len` values, the state interfaces' order) becomes
-// the reference to hold; `command` (`command_len` values, or null and 0 for "all zero") is the
-// command the hardware has now, `u₋₁`.
+// the reference to hold (with a task, its frame's pose too); `command` (`command_len` values,
+// or null and 0 for "all zero") is the command the hardware has now, `u₋₁`.
 //
 // # Safety
 // `handle` live; `state` `state_len` values; `command` null or `command_len` values; `err`
@@ -650,6 +651,71 @@ enum MpcStatus mpc_reference_write(const struct MpcReferenceWriter *writer,
                                    size_t len,
                                    char *err,
                                    size_t err_len);
+
+// Tracks the URDF link `frame`'s pose along the plan (task space): its position and
+// orientation error become the controller's outputs, linearised at every stage's planned
+// state each cycle (allocation-free), so the output cost is
+// `Σ_k |p(q_{k+1}) − p_ref,k|²_Wp + |log(R_ref,kᵀ R(q_{k+1}))|²_Wo`. `position_weight`
+// (1/m², world x, y, z) and `orientation_weight` (1/rad², the frame's axes) are 3 values
+// each, or null for the defaults 1e6 and 1e4. Needs the model from a URDF
+// (`mpc_set_model_urdf`, called first) and a solver that takes new terms every cycle
+// (`solver: riccati`, or `formulation: sparse`); `prediction_model: along_plan` follows the
+// arm's nonlinearity best.
+//
+// The task owns the output cost: configure writes `C_data`, `W_diag`, `output_offset` and
+// `output_reference: outputs` for it and refuses (`MPC_STATUS_CONFIG`, naming it) a value of
+// the caller's in those or in `D_data`/`W_data`; `Q_diag` still weighs the state around 0
+// (give the positions 0 and the velocities a small weight). `mpc_on_activate` holds the
+// frame's pose at the state given; `mpc_set_task_pose` / `mpc_set_task_path` replace it. Only
+// while unconfigured: `MPC_STATUS_WRONG_STATE` otherwise, `MPC_STATUS_CONFIG` without a URDF,
+// `MPC_STATUS_INVALID_ARGUMENT` for a null `frame`, `MPC_STATUS_REFUSED` for an unknown
+// frame (the message names the nearest links) or a negative or non-finite weight (naming
+// `position_weight[i]` / `orientation_weight[i]`). Replaces a task given earlier. Allocates.
+//
+// # Safety
+// `handle` live; `frame` NUL-terminated; each weight null or 3 values; `err` null or
+// `err_len` bytes.
+enum MpcStatus mpc_set_task(struct MpcHandle *handle,
+                            const char *frame,
+                            const double *position_weight,
+                            const double *orientation_weight,
+                            char *err,
+                            size_t err_len);
+
+// The pose the `mpc_set_task` frame tracks at every stage from the next `mpc_update`:
+// `position` 3 values (m, the URDF's root frame), `quaternion` 4 values `w, x, y, z`, unit
+// to within 1e-6. `MPC_STATUS_INVALID_ARGUMENT` for a null array (naming it),
+// `MPC_STATUS_REFUSED` for a non-finite value or a quaternion that is not unit (naming
+// `position` or `quaternion`; nothing changes), `MPC_STATUS_WRONG_STATE` when not configured
+// or without a task. Not real time (validates and allocates on the caller's thread); the
+// hand-over to `mpc_update` is wait-free.
+//
+// # Safety
+// `handle` live; `position` null or 3 values; `quaternion` null or 4 values; `err` null or
+// `err_len` bytes.
+enum MpcStatus mpc_set_task_pose(struct MpcHandle *handle,
+                                 const double *position,
+                                 const double *quaternion,
+                                 char *err,
+                                 size_t err_len);
+
+// A path of poses for the `mpc_set_task` frame, one per stage, in force from the next
+// `mpc_update`: pose `k` is for the state `x_{k+1}`, at the prediction grid's time
+// `t + T + k·dt` (`t` the next update's time, `T` the control period). `positions` holds
+// `3·N` values (`x, y, z` per pose, m), `quaternions` `4·N` (`w, x, y, z` per pose), `N`
+// the horizon (`mpc_reference_dims`). Refusals as `mpc_set_task_pose`, a length other than
+// `3·N` / `4·N` too (`MPC_STATUS_INVALID_ARGUMENT`), naming the pose (`quaternions[3]`).
+//
+// # Safety
+// `handle` live; `positions` null or `positions_len` values; `quaternions` null or
+// `quaternions_len` values; `err` null or `err_len` bytes.
+enum MpcStatus mpc_set_task_path(struct MpcHandle *handle,
+                                 const double *positions,
+                                 size_t positions_len,
+                                 const double *quaternions,
+                                 size_t quaternions_len,
+                                 char *err,
+                                 size_t err_len);
 
 // Makes a trajectory writer for the controller (null on a null handle). Free it with
 // `mpc_trajectory_writer_free` before `mpc_destroy`.

@@ -24,6 +24,8 @@
 //!   estimator's estimate ([`mpc_estimate_copy`]);
 //! - the prediction model from a URDF ([`mpc_set_model_urdf`]): fixed, or re-linearised every
 //!   cycle with `prediction_model: at_state | along_plan`;
+//! - task space on that model ([`mpc_set_task`]): a link frame's pose tracked along the plan,
+//!   one pose ([`mpc_set_task_pose`]) or a path of one per stage ([`mpc_set_task_path`]);
 //! - a simulated arm from any URDF ([`MpcPlant`]: RK4 over its rigid-body dynamics,
 //!   allocation-free), for a hardware component that closes the loop without hardware.
 //!
@@ -81,6 +83,7 @@ mod params;
 mod plant;
 mod reference;
 mod status;
+mod task;
 mod trajectory;
 mod update;
 
@@ -94,6 +97,7 @@ pub use params::*;
 pub use plant::*;
 pub use reference::*;
 pub use status::MpcStatus;
+pub use task::*;
 pub use trajectory::*;
 pub use update::*;
 

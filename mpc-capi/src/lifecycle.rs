@@ -177,7 +177,8 @@ pub unsafe extern "C" fn mpc_set_model_urdf(
 }
 
 /// `on_configure`: validates the parameters, builds the model (from the URDF when one was
-/// given) and the solver, allocates every buffer. On error the controller stays unconfigured.
+/// given), the task's provider (`mpc_set_task`) and the solver, allocates every buffer. On
+/// error the controller stays unconfigured.
 ///
 /// # Safety
 /// `handle` live; `err` null or `err_len` bytes.
@@ -199,6 +200,9 @@ fn configure(h: &mut MpcHandle) -> Result<(), Failure> {
     h.controller.clear_linearizer()?;
     if let Some(source) = &h.urdf {
         give_urdf_model(&mut h.controller, source)?;
+    }
+    if let Some(task) = h.task.as_mut() {
+        crate::task::give_task(&mut h.controller, task, h.urdf.as_ref())?;
     }
     Ok(h.controller.on_configure()?)
 }
@@ -228,8 +232,8 @@ fn give_urdf_model(c: &mut MpcController, source: &UrdfModelSource) -> Result<()
 }
 
 /// `on_activate`: the measured state (`state_len` values, the state interfaces' order) becomes
-/// the reference to hold; `command` (`command_len` values, or null and 0 for "all zero") is the
-/// command the hardware has now, `u₋₁`.
+/// the reference to hold (with a task, its frame's pose too); `command` (`command_len` values,
+/// or null and 0 for "all zero") is the command the hardware has now, `u₋₁`.
 ///
 /// # Safety
 /// `handle` live; `state` `state_len` values; `command` null or `command_len` values; `err`
@@ -253,6 +257,15 @@ pub unsafe extern "C" fn mpc_on_activate(
             } else {
                 Some(doubles(command, command_len, "command is null")?)
             };
+            // The task's pose at x first: `along_plan` solves its first plan in on_activate.
+            if let Some(live) = h.task.as_mut().and_then(mpc_task::ControllerTask::live) {
+                live.hold_pose_of(x).map_err(|e| {
+                    Failure::text(
+                        MpcStatus::InvalidArgument,
+                        format!("state (the task frame's pose): {e}"),
+                    )
+                })?;
+            }
             Ok(h.controller.on_activate(x, u)?)
         })
     }

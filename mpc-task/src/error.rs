@@ -85,6 +85,15 @@ pub enum TaskError {
         /// What it must be.
         expected: String,
     },
+    /// A controller parameter a pose task needs or owns
+    /// ([`ControllerTask::parameters`](crate::ControllerTask::parameters)).
+    #[error("{message}")]
+    Parameter {
+        /// The parameter.
+        name: &'static str,
+        /// What is wrong with it and what to do, starting with its name.
+        message: String,
+    },
     /// The kinematics refused the call.
     #[error("kinematics: {0}")]
     Kinematics(#[from] DynamicsError),

@@ -51,6 +51,8 @@
 //!   there against Pinocchio);
 //! * `mpc-traits` — the controller's vocabulary for terms that change every cycle
 //!   (`StageTerms`, `GeneralTerms`), which [`TaskStageTerms`] implements;
+//! * `mpc-config` — the controller's parameter values a pose task writes and checks
+//!   ([`ControllerTask`]: the output cost it owns, for the front ends that hand it over);
 //! * `triple_buffer` — the wait-free hand-over of the path to track ([`TaskPathWriter`]);
 //! * `nalgebra` — 3-vectors, rotations, and the `C`/`G` matrices handed to the caller;
 //! * `thiserror` — the typed errors ([`TaskError`]), each naming its field.
@@ -58,6 +60,7 @@
 
 pub mod error;
 pub mod output;
+pub mod pose_task;
 pub mod reference;
 pub mod rows;
 pub mod so3;
@@ -66,6 +69,9 @@ pub mod workspace;
 
 pub use error::{Size, TaskError};
 pub use output::{FrameTask, TaskTerm};
+pub use pose_task::{
+    frame_pose, poses_from_values, ControllerTask, PoseTask, PoseTaskSpec, TaskParameters,
+};
 pub use reference::{PoseReference, TwistReference};
 pub use rows::{CartesianRows, HalfSpace};
 pub use stage_terms::{TaskPath, TaskPathWriter, TaskPlacement, TaskStageTerms};

@@ -7,7 +7,7 @@ use crate::errors::{
     UpdateError as PyUpdateError,
 };
 use crate::params;
-use crate::task::{self, Count, Task, TaskSpec};
+use crate::task::{self, Count};
 use crate::trajectory;
 use crate::user_model::{ErrorSlot, PythonModel};
 use model_urdf::{urdf_prediction_model, urdf_time_varying_model, zoh_discretize, UrdfModelSource};
@@ -16,6 +16,7 @@ use mpc_controller::panic_boundary::catch_panic;
 use mpc_controller::{
     LoanedInterfaces, MpcController, ReferenceWriter, TrajectoryHandle, UpdateError,
 };
+use mpc_task::{ControllerTask, PoseTask, PoseTaskSpec};
 use mpc_traits::model::LtiModel;
 use nalgebra::{DMatrix, DVector};
 use numpy::prelude::*;
@@ -49,7 +50,7 @@ struct Inner {
     /// What a Python model raised inside the last cycle, for `update()` to raise.
     model_errors: ErrorSlot,
     /// A frame's pose tracked along the plan (`set_task`), built at configure.
-    task: Option<Task>,
+    task: Option<ControllerTask>,
     /// Set when a panic was caught; cleared by a successful cleanup or error transition.
     poisoned: bool,
     /// The state and command of `update()`, sized at configure, so a cycle allocates nothing
@@ -486,13 +487,17 @@ impl Controller {
         position_weight: Option<&Bound<'_, PyAny>>,
         orientation_weight: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<()> {
-        let spec = TaskSpec {
+        let spec = PoseTaskSpec {
             frame: frame.to_string(),
-            position_weight: task::axis_weights(position_weight, "position_weight", 1.0e6)?,
+            position_weight: task::axis_weights(
+                position_weight,
+                "position_weight",
+                mpc_task::pose_task::DEFAULT_POSITION_WEIGHT,
+            )?,
             orientation_weight: task::axis_weights(
                 orientation_weight,
                 "orientation_weight",
-                1.0e4,
+                mpc_task::pose_task::DEFAULT_ORIENTATION_WEIGHT,
             )?,
         };
         self.call(WhenPoisoned::Refuse, |inner| {
@@ -502,8 +507,8 @@ impl Controller {
                     "set_task needs the prediction model from a URDF: call set_urdf first",
                 ));
             };
-            spec.frame_task(&task::robot(urdf)?)?;
-            inner.task = Some(Task::new(spec));
+            task::check_spec(&spec, &task::robot(urdf)?)?;
+            inner.task = Some(ControllerTask::new(spec));
             Ok(())
         })
     }
@@ -523,8 +528,7 @@ impl Controller {
     ) -> PyResult<()> {
         let poses = task::poses(position, quaternion, Count::One)?;
         self.call(WhenPoisoned::Refuse, |inner| {
-            live_task(inner, "set_task_pose")?.publish(&poses);
-            Ok(())
+            publish(live_task(inner, "set_task_pose")?, &poses)
         })
     }
 
@@ -550,8 +554,7 @@ impl Controller {
                     "set_task_path: the controller was reconfigured meanwhile",
                 ));
             }
-            live.publish(&poses);
-            Ok(())
+            publish(live, &poses)
         })
     }
 
@@ -598,7 +601,6 @@ impl Controller {
                 ModelSource::Parameters | ModelSource::Continuous(..) => {}
             }
             if let Some(t) = inner.task.as_mut() {
-                t.live = None;
                 let ModelSource::Urdf(urdf) = &inner.model else {
                     return Err(MpcError::new_err(
                         "set_task needs the prediction model from a URDF (set_urdf); the model was replaced since",
@@ -634,8 +636,9 @@ impl Controller {
             let x0 = vector(x0, "x0", Some(nx))?;
             let u = u.map(|u| vector(u, "u", Some(nu))).transpose()?;
             // The task's pose at x0 first: `along_plan` solves its first plan in on_activate.
-            if let Some(live) = inner.task.as_mut().and_then(|t| t.live.as_mut()) {
-                live.hold_pose_of(&x0)?;
+            if let Some(live) = inner.task.as_mut().and_then(ControllerTask::live) {
+                live.hold_pose_of(&x0)
+                    .map_err(|e| PyValueError::new_err(format!("the task frame's pose: {e}")))?;
             }
             inner
                 .controller
@@ -1044,7 +1047,7 @@ pub fn solvers() -> Vec<String> {
 }
 
 /// The configured task's writer, or `MpcError` naming the call.
-fn live_task<'a>(inner: &'a mut Inner, call: &str) -> PyResult<&'a mut task::LiveTask> {
+fn live_task<'a>(inner: &'a mut Inner, call: &str) -> PyResult<&'a mut PoseTask> {
     if !matches!(
         inner.controller.state(),
         mpc_controller::LifecycleState::Inactive | mpc_controller::LifecycleState::Active
@@ -1057,6 +1060,12 @@ fn live_task<'a>(inner: &'a mut Inner, call: &str) -> PyResult<&'a mut task::Liv
     inner
         .task
         .as_mut()
-        .and_then(|t| t.live.as_mut())
+        .and_then(ControllerTask::live)
         .ok_or_else(|| MpcError::new_err(format!("`{call}`: no task (set_task before configure)")))
+}
+
+/// Publishes poses already checked for the live task's horizon (`MpcError` otherwise).
+fn publish(live: &mut PoseTask, poses: &[mpc_task::PoseReference]) -> PyResult<()> {
+    live.publish(poses)
+        .map_err(|e| MpcError::new_err(format!("the task's path: {e}")))
 }
