@@ -3,7 +3,8 @@
 //! The ROS 2 messages the framework speaks, as one set of plain Rust structs serving both the
 //! bags (`mpc-rosbag`) and DDS (`mpc-ros2`): `std_msgs/Float64MultiArray` (references,
 //! commands, diagnostics), `sensor_msgs/JointState`, `trajectory_msgs/JointTrajectory`,
-//! `geometry_msgs/PoseStamped` (a tool pose and its reference),
+//! `geometry_msgs/PoseStamped` (a tool pose and its reference), `nav_msgs/Path` (a tool path,
+//! each pose stamped),
 //! `control_msgs/JointTrajectoryControllerState`, the messages of the
 //! `control_msgs/action/FollowJointTrajectory` action ([`follow_joint_trajectory`]), and what
 //! they contain (`geometry_msgs` transforms and twists of multi-DOF points).
@@ -45,6 +46,7 @@ mod control_msgs;
 pub mod follow_joint_trajectory;
 mod geometry_msgs;
 mod multi_dof_trajectory;
+mod nav_msgs;
 #[cfg(feature = "ros2-client")]
 mod ros2;
 mod sensor_msgs;
@@ -58,6 +60,7 @@ pub use follow_joint_trajectory::{
 };
 pub use geometry_msgs::{Point, Pose, PoseStamped, Quaternion, Transform, Twist, Vector3};
 pub use multi_dof_trajectory::{MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint};
+pub use nav_msgs::Path;
 pub use sensor_msgs::JointState;
 pub use std_msgs::{Float64MultiArray, Header, MultiArrayDimension, MultiArrayLayout};
 pub use trajectory_msgs::{Duration, JointTrajectory, JointTrajectoryPoint};

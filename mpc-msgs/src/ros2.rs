@@ -1,12 +1,28 @@
 //! `ros2_client::Message` for the message types (feature `ros2-client`), so that ros2-client
 //! publishes and subscribes them directly; it serialises them with their serde derives.
 
-use crate::{Float64MultiArray, JointState, JointTrajectory};
+use crate::{Float64MultiArray, JointState, JointTrajectory, Path, PoseStamped};
 use ros2_client::{Message, MessageTypeName};
 
 impl Message for Float64MultiArray {}
 impl Message for JointState {}
 impl Message for JointTrajectory {}
+impl Message for PoseStamped {}
+impl Message for Path {}
+
+impl PoseStamped {
+    /// The ROS type name, `geometry_msgs/msg/PoseStamped`, as ros2-client's topics take it.
+    pub fn type_name() -> MessageTypeName {
+        MessageTypeName::new("geometry_msgs", "PoseStamped")
+    }
+}
+
+impl Path {
+    /// The ROS type name, `nav_msgs/msg/Path`, as ros2-client's topics take it.
+    pub fn type_name() -> MessageTypeName {
+        MessageTypeName::new("nav_msgs", "Path")
+    }
+}
 
 impl Float64MultiArray {
     /// The ROS type name, `std_msgs/msg/Float64MultiArray`, as ros2-client's topics take it.

@@ -149,6 +149,57 @@ fn pose_stamped_matches_rosbags_bytes_and_serde() {
     assert!(e.contains("pose.orientation"), "{e}");
 }
 
+/// Bytes `rosbags` 0.11 produces for `Path(header=Header(stamp=Time(7, 8), frame_id='world'),
+/// poses=[PoseStamped(Header(Time(1, 5), 'world'), Pose(Point(0.5, −1, 0.25),
+/// Quaternion(0, 0, 0.6, 0.8))), PoseStamped(Header(Time(2, 5), ''), Pose(Point(1.5, −1,
+/// 0.25), Quaternion(0, 0, 0, 1)))])`.
+const ROSBAGS_PATH: [u8; 180] = [
+    0, 1, 0, 0, 7, 0, 0, 0, 8, 0, 0, 0, 6, 0, 0, 0, 119, 111, 114, 108, 100, 0, 0, 0, 2, 0, 0, 0,
+    1, 0, 0, 0, 5, 0, 0, 0, 6, 0, 0, 0, 119, 111, 114, 108, 100, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0,
+    0, 0, 224, 63, 0, 0, 0, 0, 0, 0, 240, 191, 0, 0, 0, 0, 0, 0, 208, 63, 0, 0, 0, 0, 0, 0, 0, 0,
+    0, 0, 0, 0, 0, 0, 0, 0, 51, 51, 51, 51, 51, 51, 227, 63, 154, 153, 153, 153, 153, 153, 233, 63,
+    2, 0, 0, 0, 5, 0, 0, 0, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 248, 63, 0, 0, 0, 0, 0, 0,
+    240, 191, 0, 0, 0, 0, 0, 0, 208, 63, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0,
+    0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 240, 63,
+];
+
+/// The RIHS01 hash of `nav_msgs/msg/Path` in the `type_hashes` of
+/// `share/nav_msgs/msg/Path.json` of the Jazzy wheel `ros-nav-msgs` 5.3.6 (rosidl's), copied
+/// here so that the test runs without ROS.
+const ROSIDL_PATH_HASH: &str =
+    "RIHS01_1957a5bb3cee5da65c4e52e52b65a93df227efce4c20f8458b36e73066ca334b";
+
+#[test]
+fn path_matches_rosbags_bytes_serde_and_rosidls_hash() {
+    let stamped = |sec, x, wxyz, frame: &str| PoseStamped {
+        header: Header {
+            stamp: Time { sec, nanosec: 5 },
+            frame_id: frame.into(),
+        },
+        pose: Pose::from_arrays([x, -1.0, 0.25], wxyz),
+    };
+    let m = Path {
+        header: Header {
+            stamp: Time { sec: 7, nanosec: 8 },
+            frame_id: "world".into(),
+        },
+        poses: vec![
+            stamped(1, 0.5, [0.8, 0.0, 0.0, 0.6], "world"),
+            stamped(2, 1.5, [1.0, 0.0, 0.0, 0.0], ""),
+        ],
+    };
+    let mut buf = Vec::new();
+    m.encode(&mut buf).unwrap();
+    assert_eq!(buf, ROSBAGS_PATH);
+    assert_eq!(Path::decode(&buf).unwrap(), m);
+    assert_eq!(&buf[4..], &serde_cdr_body(&m)[..]);
+    assert_eq!(Path::TYPE_HASH, ROSIDL_PATH_HASH);
+    let e = Path::decode(&buf[..150]).unwrap_err().to_string();
+    assert!(e.contains("pose"), "{e}");
+    let sep = format!("{}\n", "=".repeat(80));
+    assert_eq!(Path::DEFINITION.matches(&sep).count(), 6);
+}
+
 #[test]
 fn definitions_use_the_standard_separator() {
     let sep = format!("{}\n", "=".repeat(80));
