@@ -135,6 +135,12 @@ typedef struct MpcPlant MpcPlant;
 // writes take effect at the start of the next `mpc_update`. Valid across reconfigurations.
 typedef struct MpcReferenceWriter MpcReferenceWriter;
 
+// A writer of the task's pose or path (opaque). `Send`: it may live on another thread than
+// the controller (a subscriber callback); a pose written takes effect at the next
+// `mpc_update`. Valid across reconfigurations; free it with `mpc_task_writer_free` before
+// `mpc_destroy`.
+typedef struct MpcTaskWriter MpcTaskWriter;
+
 // A trajectory writer (opaque). `Send`: it may live on another thread than the controller
 // (an action server's); a trajectory takes effect at the next `mpc_update`. Valid across
 // reconfigurations; free it with `mpc_trajectory_writer_free` before `mpc_destroy`.
@@ -666,7 +672,8 @@ enum MpcStatus mpc_reference_write(const struct MpcReferenceWriter *writer,
 // `output_reference: outputs` for it and refuses (`MPC_STATUS_CONFIG`, naming it) a value of
 // the caller's in those or in `D_data`/`W_data`; `Q_diag` still weighs the state around 0
 // (give the positions 0 and the velocities a small weight). `mpc_on_activate` holds the
-// frame's pose at the state given; `mpc_set_task_pose` / `mpc_set_task_path` replace it. Only
+// frame's pose at the state given; a task writer's `mpc_task_write_pose` /
+// `mpc_task_write_path` replace it (`mpc_task_writer_new`). Only
 // while unconfigured: `MPC_STATUS_WRONG_STATE` otherwise, `MPC_STATUS_CONFIG` without a URDF,
 // `MPC_STATUS_INVALID_ARGUMENT` for a null `frame`, `MPC_STATUS_REFUSED` for an unknown
 // frame (the message names the nearest links) or a negative or non-finite weight (naming
@@ -682,40 +689,54 @@ enum MpcStatus mpc_set_task(struct MpcHandle *handle,
                             char *err,
                             size_t err_len);
 
-// The pose the `mpc_set_task` frame tracks at every stage from the next `mpc_update`:
-// `position` 3 values (m, the URDF's root frame), `quaternion` 4 values `w, x, y, z`, unit
-// to within 1e-6. `MPC_STATUS_INVALID_ARGUMENT` for a null array (naming it),
-// `MPC_STATUS_REFUSED` for a non-finite value or a quaternion that is not unit (naming
-// `position` or `quaternion`; nothing changes), `MPC_STATUS_WRONG_STATE` when not configured
-// or without a task. Not real time (validates and allocates on the caller's thread); the
-// hand-over to `mpc_update` is wait-free.
+// Makes a task writer for the controller (null on a null handle). It writes once a task is
+// configured (`mpc_set_task`, then `mpc_on_configure`).
 //
 // # Safety
-// `handle` live; `position` null or 3 values; `quaternion` null or 4 values; `err` null or
-// `err_len` bytes.
-enum MpcStatus mpc_set_task_pose(struct MpcHandle *handle,
-                                 const double *position,
-                                 const double *quaternion,
-                                 char *err,
-                                 size_t err_len);
+// `handle` null or live.
+struct MpcTaskWriter *mpc_task_writer_new(const struct MpcHandle *handle);
+
+// Frees a task writer (null is ignored).
+//
+// # Safety
+// `writer` null or from `mpc_task_writer_new`, not used again.
+void mpc_task_writer_free(struct MpcTaskWriter *writer);
+
+// The pose the `mpc_set_task` frame tracks at every stage from the next `mpc_update`:
+// `position` 3 values (m, the URDF's root frame), `quaternion` 4 values `w, x, y, z`, unit
+// to within 1e-6. `MPC_STATUS_INVALID_ARGUMENT` for a null writer or array (naming it),
+// `MPC_STATUS_REFUSED` for a non-finite value or a quaternion that is not unit (naming
+// `position` or `quaternion`; nothing changes), `MPC_STATUS_WRONG_STATE` before a task is
+// configured. Not real time (validates and allocates on the caller's thread; writers on
+// several threads are serialised among themselves); the hand-over to `mpc_update` is
+// wait-free.
+//
+// # Safety
+// `writer` null or live; `position` null or 3 values; `quaternion` null or 4 values; `err`
+// null or `err_len` bytes.
+enum MpcStatus mpc_task_write_pose(const struct MpcTaskWriter *writer,
+                                   const double *position,
+                                   const double *quaternion,
+                                   char *err,
+                                   size_t err_len);
 
 // A path of poses for the `mpc_set_task` frame, one per stage, in force from the next
 // `mpc_update`: pose `k` is for the state `x_{k+1}`, at the prediction grid's time
 // `t + T + k·dt` (`t` the next update's time, `T` the control period). `positions` holds
 // `3·N` values (`x, y, z` per pose, m), `quaternions` `4·N` (`w, x, y, z` per pose), `N`
-// the horizon (`mpc_reference_dims`). Refusals as `mpc_set_task_pose`, a length other than
+// the horizon (`mpc_reference_dims`). Refusals as `mpc_task_write_pose`, a length other than
 // `3·N` / `4·N` too (`MPC_STATUS_INVALID_ARGUMENT`), naming the pose (`quaternions[3]`).
 //
 // # Safety
-// `handle` live; `positions` null or `positions_len` values; `quaternions` null or
+// `writer` null or live; `positions` null or `positions_len` values; `quaternions` null or
 // `quaternions_len` values; `err` null or `err_len` bytes.
-enum MpcStatus mpc_set_task_path(struct MpcHandle *handle,
-                                 const double *positions,
-                                 size_t positions_len,
-                                 const double *quaternions,
-                                 size_t quaternions_len,
-                                 char *err,
-                                 size_t err_len);
+enum MpcStatus mpc_task_write_path(const struct MpcTaskWriter *writer,
+                                   const double *positions,
+                                   size_t positions_len,
+                                   const double *quaternions,
+                                   size_t quaternions_len,
+                                   char *err,
+                                   size_t err_len);
 
 // Makes a trajectory writer for the controller (null on a null handle). Free it with
 // `mpc_trajectory_writer_free` before `mpc_destroy`.

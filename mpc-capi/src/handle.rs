@@ -13,8 +13,9 @@ pub struct MpcHandle {
     pub(crate) controller: MpcController,
     /// The URDF the prediction model is built from at configure, if one was given.
     pub(crate) urdf: Option<model_urdf::UrdfModelSource>,
-    /// The frame pose tracked along the plan (`mpc_set_task`), built at configure.
-    pub(crate) task: Option<mpc_task::ControllerTask>,
+    /// The frame pose tracked along the plan (`mpc_set_task`), built at configure, shared
+    /// with the task writers.
+    pub(crate) task: crate::task::SharedTask,
     /// Set when a panic was caught; cleared by a successful cleanup or error transition.
     pub(crate) poisoned: bool,
     /// The last error `mpc_update` returned, kept so that `mpc_last_update_error` can format
@@ -30,7 +31,7 @@ impl MpcHandle {
         Self {
             controller,
             urdf: None,
-            task: None,
+            task: Default::default(),
             poisoned: false,
             last_update_error: None,
             #[cfg(feature = "fault-injection")]

@@ -25,7 +25,8 @@
 //! - the prediction model from a URDF ([`mpc_set_model_urdf`]): fixed, or re-linearised every
 //!   cycle with `prediction_model: at_state | along_plan`;
 //! - task space on that model ([`mpc_set_task`]): a link frame's pose tracked along the plan,
-//!   one pose ([`mpc_set_task_pose`]) or a path of one per stage ([`mpc_set_task_path`]);
+//!   one pose ([`mpc_task_write_pose`]) or a path of one per stage ([`mpc_task_write_path`])
+//!   written through a task writer ([`MpcTaskWriter`], wait-free for the real-time thread);
 //! - a simulated arm from any URDF ([`MpcPlant`]: RK4 over its rigid-body dynamics,
 //!   allocation-free), for a hardware component that closes the loop without hardware.
 //!

@@ -1,18 +1,19 @@
 //! Task space over the C ABI: a URDF link frame's pose tracked along the plan (mpc-task's
 //! provider, handed to the controller at configure by [`ControllerTask`]), and the pose or
-//! path it tracks.
+//! path it tracks, written through a [`MpcTaskWriter`] from any thread.
 //!
 //! Poses are positions in metres in the URDF's root frame and unit quaternions
 //! `w, x, y, z` (scalar first, as Eigen's `Quaterniond(w, x, y, z)` constructor; ROS's
 //! `geometry_msgs/Quaternion` is `x, y, z, w`: reorder).
 
-use crate::handle::{c_str, doubles, with_handle, MpcHandle, WhenPoisoned};
+use crate::handle::{c_str, doubles, guarded, report, with_handle, MpcHandle, WhenPoisoned};
 use crate::status::{Failure, MpcStatus};
 use model_urdf::{RigidBodyModel, UrdfModelSource};
 use mpc_controller::{LifecycleState, MpcController};
 use mpc_task::pose_task::{DEFAULT_ORIENTATION_WEIGHT, DEFAULT_POSITION_WEIGHT};
-use mpc_task::{poses_from_values, ControllerTask, PoseTask, PoseTaskSpec, TaskError};
+use mpc_task::{poses_from_values, ControllerTask, PoseTaskSpec, TaskError};
 use std::ffi::c_char;
+use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
 
 /// The status class of a task error: a parameter the task owns or needs is `Config`, a
 /// wrong length `InvalidArgument`, a bad value (non-finite, a non-unit quaternion, an unknown
@@ -65,7 +66,8 @@ unsafe fn weights(p: *const f64, default: f64) -> [f64; 3] {
 /// `output_reference: outputs` for it and refuses (`MPC_STATUS_CONFIG`, naming it) a value of
 /// the caller's in those or in `D_data`/`W_data`; `Q_diag` still weighs the state around 0
 /// (give the positions 0 and the velocities a small weight). `mpc_on_activate` holds the
-/// frame's pose at the state given; `mpc_set_task_pose` / `mpc_set_task_path` replace it. Only
+/// frame's pose at the state given; a task writer's `mpc_task_write_pose` /
+/// `mpc_task_write_path` replace it (`mpc_task_writer_new`). Only
 /// while unconfigured: `MPC_STATUS_WRONG_STATE` otherwise, `MPC_STATUS_CONFIG` without a URDF,
 /// `MPC_STATUS_INVALID_ARGUMENT` for a null `frame`, `MPC_STATUS_REFUSED` for an unknown
 /// frame (the message names the nearest links) or a negative or non-finite weight (naming
@@ -100,7 +102,7 @@ pub unsafe extern "C" fn mpc_set_task(
             let model = robot(h.urdf.as_ref(), "mpc_set_task")?;
             spec.frame_task(&model)
                 .map_err(|e| task_failure("mpc_set_task", e))?;
-            h.task = Some(ControllerTask::new(spec));
+            *lock(&h.task) = Some(ControllerTask::new(spec));
             Ok(())
         })
     }
@@ -128,115 +130,158 @@ pub(crate) fn give_task(
     Ok(c.set_stage_terms(Box::new(provider))?)
 }
 
-/// The configured task's writer, or `WrongState` naming the call.
-fn live<'a>(h: &'a mut MpcHandle, call: &str) -> Result<&'a mut PoseTask, Failure> {
-    if !matches!(
-        h.controller.state(),
-        LifecycleState::Inactive | LifecycleState::Active
-    ) {
-        return Err(Failure::text(
-            MpcStatus::WrongState,
-            format!("{call}: the controller is not configured"),
-        ));
+/// The task as the handle and its writers share it: set, built and held by the handle's calls
+/// (setup time), written by [`MpcTaskWriter`]s from any thread. The real-time `mpc_update`
+/// never takes the lock (the provider reads its path through a wait-free buffer).
+pub(crate) type SharedTask = Arc<Mutex<Option<ControllerTask>>>;
+
+/// The shared task, locked (a panic caught while it was held leaves it usable: every change
+/// to it is whole or not made).
+pub(crate) fn lock(task: &SharedTask) -> MutexGuard<'_, Option<ControllerTask>> {
+    task.lock().unwrap_or_else(PoisonError::into_inner)
+}
+
+/// A writer of the task's pose or path (opaque). `Send`: it may live on another thread than
+/// the controller (a subscriber callback); a pose written takes effect at the next
+/// `mpc_update`. Valid across reconfigurations; free it with `mpc_task_writer_free` before
+/// `mpc_destroy`.
+pub struct MpcTaskWriter {
+    task: SharedTask,
+}
+
+/// Makes a task writer for the controller (null on a null handle). It writes once a task is
+/// configured (`mpc_set_task`, then `mpc_on_configure`).
+///
+/// # Safety
+/// `handle` null or live.
+#[no_mangle]
+pub unsafe extern "C" fn mpc_task_writer_new(handle: *const MpcHandle) -> *mut MpcTaskWriter {
+    // SAFETY: by contract.
+    match unsafe { handle.as_ref() } {
+        Some(h) => Box::into_raw(Box::new(MpcTaskWriter {
+            task: Arc::clone(&h.task),
+        })),
+        None => std::ptr::null_mut(),
     }
-    h.task
-        .as_mut()
-        .and_then(ControllerTask::live)
-        .ok_or_else(|| {
-            Failure::text(
-                MpcStatus::WrongState,
-                format!("{call}: no task (mpc_set_task before mpc_on_configure)"),
-            )
-        })
+}
+
+/// Frees a task writer (null is ignored).
+///
+/// # Safety
+/// `writer` null or from `mpc_task_writer_new`, not used again.
+#[no_mangle]
+pub unsafe extern "C" fn mpc_task_writer_free(writer: *mut MpcTaskWriter) {
+    if !writer.is_null() {
+        // SAFETY: from Box::into_raw, by contract not used again.
+        drop(unsafe { Box::from_raw(writer) });
+    }
 }
 
 /// Checks and publishes poses from `3·n` positions and `4·n` quaternions (`n` is 1, or the
-/// horizon for a path).
+/// horizon for a path) through `writer`, with the message in `err`.
 ///
 /// # Safety
-/// As the exported callers: `positions` null or `positions_len` values, `quaternions` null or
-/// `quaternions_len` values.
+/// As the exported callers: `writer` null or live, `positions` null or `positions_len`
+/// values, `quaternions` null or `quaternions_len` values, `err` null or `err_len` bytes.
 #[allow(clippy::too_many_arguments)]
-unsafe fn publish(
-    h: &mut MpcHandle,
-    call: &str,
+unsafe fn write(
+    writer: *const MpcTaskWriter,
+    call: &'static str,
     names: (&'static str, &'static str),
-    positions: *const f64,
-    positions_len: usize,
-    quaternions: *const f64,
-    quaternions_len: usize,
+    (positions, positions_len): (*const f64, usize),
+    (quaternions, quaternions_len): (*const f64, usize),
     path: bool,
-) -> Result<(), Failure> {
-    let live = live(h, call)?;
-    let n = if path { live.horizon() } else { 1 };
-    let null = |what: &str| {
-        Failure::text(
-            MpcStatus::InvalidArgument,
-            format!("{call}: {what} is null"),
-        )
-    };
-    if positions.is_null() {
-        return Err(null(names.0));
-    }
-    if quaternions.is_null() {
-        return Err(null(names.1));
-    }
-    for (name, len, width) in [(names.0, positions_len, 3), (names.1, quaternions_len, 4)] {
-        if len != width * n {
-            return Err(Failure::text(
+    err: *mut c_char,
+    err_len: usize,
+) -> MpcStatus {
+    let done = guarded(|| {
+        // SAFETY: by contract.
+        let w = unsafe { writer.as_ref() }
+            .ok_or(Failure::fixed(MpcStatus::InvalidArgument, "writer is null"))?;
+        let mut task = lock(&w.task);
+        let live = task
+            .as_mut()
+            .and_then(ControllerTask::live)
+            .ok_or_else(|| {
+                Failure::text(
+                    MpcStatus::WrongState,
+                    format!("{call}: no task configured (mpc_set_task, then mpc_on_configure)"),
+                )
+            })?;
+        let n = if path { live.horizon() } else { 1 };
+        let null = |what: &str| {
+            Failure::text(
                 MpcStatus::InvalidArgument,
-                format!(
-                    "{call}: {name} must hold {} values ({width} per pose, {n} poses), got {len}",
-                    width * n
-                ),
-            ));
+                format!("{call}: {what} is null"),
+            )
+        };
+        if positions.is_null() {
+            return Err(null(names.0));
         }
+        if quaternions.is_null() {
+            return Err(null(names.1));
+        }
+        for (name, len, width) in [(names.0, positions_len, 3), (names.1, quaternions_len, 4)] {
+            if len != width * n {
+                return Err(Failure::text(
+                    MpcStatus::InvalidArgument,
+                    format!(
+                        "{call}: {name} must hold {} values ({width} per pose, {n} poses), got {len}",
+                        width * n
+                    ),
+                ));
+            }
+        }
+        // SAFETY: non-null with the lengths checked, by the caller's contract.
+        let (p, q) = unsafe {
+            (
+                doubles(positions, positions_len, "positions")?,
+                doubles(quaternions, quaternions_len, "quaternions")?,
+            )
+        };
+        let poses = poses_from_values(names.0, p, names.1, q).map_err(|e| task_failure(call, e))?;
+        live.publish(&poses).map_err(|e| task_failure(call, e))
+    });
+    match done {
+        Ok(()) => MpcStatus::Ok,
+        Err(f) => report(err, err_len, f),
     }
-    // SAFETY: non-null with the lengths checked, by the caller's contract.
-    let (p, q) = unsafe {
-        (
-            doubles(positions, positions_len, "positions")?,
-            doubles(quaternions, quaternions_len, "quaternions")?,
-        )
-    };
-    let poses = poses_from_values(names.0, p, names.1, q).map_err(|e| task_failure(call, e))?;
-    live.publish(&poses).map_err(|e| task_failure(call, e))
 }
 
 /// The pose the `mpc_set_task` frame tracks at every stage from the next `mpc_update`:
 /// `position` 3 values (m, the URDF's root frame), `quaternion` 4 values `w, x, y, z`, unit
-/// to within 1e-6. `MPC_STATUS_INVALID_ARGUMENT` for a null array (naming it),
+/// to within 1e-6. `MPC_STATUS_INVALID_ARGUMENT` for a null writer or array (naming it),
 /// `MPC_STATUS_REFUSED` for a non-finite value or a quaternion that is not unit (naming
-/// `position` or `quaternion`; nothing changes), `MPC_STATUS_WRONG_STATE` when not configured
-/// or without a task. Not real time (validates and allocates on the caller's thread); the
-/// hand-over to `mpc_update` is wait-free.
+/// `position` or `quaternion`; nothing changes), `MPC_STATUS_WRONG_STATE` before a task is
+/// configured. Not real time (validates and allocates on the caller's thread; writers on
+/// several threads are serialised among themselves); the hand-over to `mpc_update` is
+/// wait-free.
 ///
 /// # Safety
-/// `handle` live; `position` null or 3 values; `quaternion` null or 4 values; `err` null or
-/// `err_len` bytes.
+/// `writer` null or live; `position` null or 3 values; `quaternion` null or 4 values; `err`
+/// null or `err_len` bytes.
 #[no_mangle]
-pub unsafe extern "C" fn mpc_set_task_pose(
-    handle: *mut MpcHandle,
+pub unsafe extern "C" fn mpc_task_write_pose(
+    writer: *const MpcTaskWriter,
     position: *const f64,
     quaternion: *const f64,
     err: *mut c_char,
     err_len: usize,
 ) -> MpcStatus {
+    let names = ("position", "quaternion");
+    let call = "mpc_task_write_pose";
     // SAFETY: forwarded contract.
     unsafe {
-        with_handle(handle, err, err_len, WhenPoisoned::Refuse, |h| {
-            let names = ("position", "quaternion");
-            publish(
-                h,
-                "mpc_set_task_pose",
-                names,
-                position,
-                3,
-                quaternion,
-                4,
-                false,
-            )
-        })
+        write(
+            writer,
+            call,
+            names,
+            (position, 3),
+            (quaternion, 4),
+            false,
+            err,
+            err_len,
+        )
     }
 }
 
@@ -244,15 +289,15 @@ pub unsafe extern "C" fn mpc_set_task_pose(
 /// `mpc_update`: pose `k` is for the state `x_{k+1}`, at the prediction grid's time
 /// `t + T + k·dt` (`t` the next update's time, `T` the control period). `positions` holds
 /// `3·N` values (`x, y, z` per pose, m), `quaternions` `4·N` (`w, x, y, z` per pose), `N`
-/// the horizon (`mpc_reference_dims`). Refusals as `mpc_set_task_pose`, a length other than
+/// the horizon (`mpc_reference_dims`). Refusals as `mpc_task_write_pose`, a length other than
 /// `3·N` / `4·N` too (`MPC_STATUS_INVALID_ARGUMENT`), naming the pose (`quaternions[3]`).
 ///
 /// # Safety
-/// `handle` live; `positions` null or `positions_len` values; `quaternions` null or
+/// `writer` null or live; `positions` null or `positions_len` values; `quaternions` null or
 /// `quaternions_len` values; `err` null or `err_len` bytes.
 #[no_mangle]
-pub unsafe extern "C" fn mpc_set_task_path(
-    handle: *mut MpcHandle,
+pub unsafe extern "C" fn mpc_task_write_path(
+    writer: *const MpcTaskWriter,
     positions: *const f64,
     positions_len: usize,
     quaternions: *const f64,
@@ -260,12 +305,19 @@ pub unsafe extern "C" fn mpc_set_task_path(
     err: *mut c_char,
     err_len: usize,
 ) -> MpcStatus {
+    let names = ("positions", "quaternions");
+    let call = "mpc_task_write_path";
     // SAFETY: forwarded contract.
     unsafe {
-        with_handle(handle, err, err_len, WhenPoisoned::Refuse, |h| {
-            let names = ("positions", "quaternions");
-            let (p, pl, q, ql) = (positions, positions_len, quaternions, quaternions_len);
-            publish(h, "mpc_set_task_path", names, p, pl, q, ql, true)
-        })
+        write(
+            writer,
+            call,
+            names,
+            (positions, positions_len),
+            (quaternions, quaternions_len),
+            true,
+            err,
+            err_len,
+        )
     }
 }

@@ -1,6 +1,6 @@
 //! The C++ test program `tests/cpp/task.cpp` (g++ `-std=c++17 -Wall -Wextra -Werror` against
 //! the static library) drives task space through the C ABI on the RRBot: every refusal of
-//! `mpc_set_task`, `mpc_set_task_pose` and `mpc_set_task_path` with its status and the
+//! `mpc_set_task`, `mpc_task_write_pose` and `mpc_task_write_path` with its status and the
 //! argument named, a path of equal poses equal to the pose, a second configure, and a closed
 //! loop with no heap operation in any update. Its trace (the bits of every cycle's state and
 //! command) must equal, bit for bit, the Rust controller's built here by hand with the same

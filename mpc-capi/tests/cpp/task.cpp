@@ -1,6 +1,6 @@
 // Task space through the C ABI, as a C++ ros2_control plugin would use it: a URDF frame's
-// pose tracked along the plan (mpc_set_task), one pose (mpc_set_task_pose) or a path of one
-// per stage (mpc_set_task_path):
+// pose tracked along the plan (mpc_set_task), one pose (mpc_task_write_pose) or a path of one
+// per stage (mpc_task_write_path) through a task writer:
 //
 // - every refusal with its status and a message naming the argument (a task without a URDF,
 //   a null or unknown frame, a bad weight, an output cost of the caller's, poses before
@@ -51,6 +51,20 @@ std::vector<double> values(const char *csv) {
 
 bool has(const char *err, const char *what) { return std::strstr(err, what) != nullptr; }
 
+// Through a writer made for the call (a plugin keeps one for its subscriber's thread).
+MpcStatus set_pose(MpcHandle *mpc, const double *p, const double *q, char *err, size_t len) {
+  MpcTaskWriter *w = mpc_task_writer_new(mpc);
+  const MpcStatus s = mpc_task_write_pose(w, p, q, err, len);
+  mpc_task_writer_free(w);
+  return s;
+}
+MpcStatus set_path(MpcHandle *mpc, const double *p, size_t p_len, const double *q, size_t q_len, char *err, size_t len) {
+  MpcTaskWriter *w = mpc_task_writer_new(mpc);
+  const MpcStatus s = mpc_task_write_path(w, p, p_len, q, q_len, err, len);
+  mpc_task_writer_free(w);
+  return s;
+}
+
 // Created from the configuration, model from the URDF at q0, period set; the task when `task`.
 MpcHandle *created(const std::string &yaml, bool task) {
   char err[512] = {0};
@@ -97,10 +111,14 @@ void check_setup_refusals() {
             has(err, "orientation_weight[0]"),
         std::string("a NaN weight names its axis: ") + err);
   const double p[3] = {0, 0, 1}, q[4] = {1, 0, 0, 0};
-  check(mpc_set_task_pose(mpc, p, q, err, sizeof err) == MPC_STATUS_WRONG_STATE, "a pose before configure");
+  check(set_pose(mpc, p, q, err, sizeof err) == MPC_STATUS_WRONG_STATE && has(err, "no task configured"),
+        std::string("a pose before configure: ") + err);
+  check(mpc_task_writer_new(nullptr) == nullptr, "no writer for a null handle");
+  check(mpc_task_write_pose(nullptr, p, q, err, sizeof err) == MPC_STATUS_INVALID_ARGUMENT && has(err, "writer is null"),
+        std::string("a null writer: ") + err);
   // Configured without a task: poses are refused, and a task only while unconfigured.
   check(mpc_on_configure(mpc, err, sizeof err) == MPC_STATUS_OK, std::string("configure: ") + err);
-  check(mpc_set_task_pose(mpc, p, q, err, sizeof err) == MPC_STATUS_WRONG_STATE && has(err, "no task"),
+  check(set_pose(mpc, p, q, err, sizeof err) == MPC_STATUS_WRONG_STATE && has(err, "no task configured"),
         std::string("a pose without a task: ") + err);
   check(mpc_set_task(mpc, g_frame.c_str(), nullptr, nullptr, err, sizeof err) == MPC_STATUS_WRONG_STATE,
         "set_task while configured");
@@ -118,13 +136,13 @@ void check_pose_refusals() {
   double x[4];
   MpcHandle *mpc = active(x);
   const double p[3] = {0, 0.1, 1.9}, q[4] = {1, 0, 0, 0}, long_q[4] = {1, 1, 0, 0}, nan_p[3] = {0, NAN, 1};
-  check(mpc_set_task_pose(mpc, nullptr, q, err, sizeof err) == MPC_STATUS_INVALID_ARGUMENT && has(err, "position is null"),
+  check(set_pose(mpc, nullptr, q, err, sizeof err) == MPC_STATUS_INVALID_ARGUMENT && has(err, "position is null"),
         std::string("a null position: ") + err);
-  check(mpc_set_task_pose(mpc, p, nullptr, err, sizeof err) == MPC_STATUS_INVALID_ARGUMENT && has(err, "quaternion is null"),
+  check(set_pose(mpc, p, nullptr, err, sizeof err) == MPC_STATUS_INVALID_ARGUMENT && has(err, "quaternion is null"),
         std::string("a null quaternion: ") + err);
-  check(mpc_set_task_pose(mpc, p, long_q, err, sizeof err) == MPC_STATUS_REFUSED && has(err, "`quaternion` must be a unit"),
+  check(set_pose(mpc, p, long_q, err, sizeof err) == MPC_STATUS_REFUSED && has(err, "`quaternion` must be a unit"),
         std::string("a non-unit quaternion: ") + err);
-  check(mpc_set_task_pose(mpc, nan_p, q, err, sizeof err) == MPC_STATUS_REFUSED && has(err, "`position[1]`"),
+  check(set_pose(mpc, nan_p, q, err, sizeof err) == MPC_STATUS_REFUSED && has(err, "`position[1]`"),
         std::string("a NaN position names its entry: ") + err);
   size_t n = 0, per_step = 0;
   MpcReferenceWriter *w = mpc_reference_writer_new(mpc);
@@ -132,18 +150,18 @@ void check_pose_refusals() {
   mpc_reference_writer_free(w);
   std::vector<double> ps(3 * n), qs(4 * n);
   for (size_t k = 0; k < n; ++k) std::memcpy(&ps[3 * k], p, sizeof p), std::memcpy(&qs[4 * k], q, sizeof q);
-  check(mpc_set_task_path(mpc, ps.data(), 3 * n - 3, qs.data(), 4 * n, err, sizeof err) == MPC_STATUS_INVALID_ARGUMENT &&
+  check(set_path(mpc, ps.data(), 3 * n - 3, qs.data(), 4 * n, err, sizeof err) == MPC_STATUS_INVALID_ARGUMENT &&
             has(err, "positions must hold 60 values"),
         std::string("a path of the wrong length: ") + err);
-  check(mpc_set_task_path(mpc, ps.data(), 3 * n, nullptr, 4 * n, err, sizeof err) == MPC_STATUS_INVALID_ARGUMENT &&
+  check(set_path(mpc, ps.data(), 3 * n, nullptr, 4 * n, err, sizeof err) == MPC_STATUS_INVALID_ARGUMENT &&
             has(err, "quaternions is null"),
         std::string("a null path array: ") + err);
   qs[4 * 3 + 1] = 1.0;
-  check(mpc_set_task_path(mpc, ps.data(), 3 * n, qs.data(), 4 * n, err, sizeof err) == MPC_STATUS_REFUSED &&
+  check(set_path(mpc, ps.data(), 3 * n, qs.data(), 4 * n, err, sizeof err) == MPC_STATUS_REFUSED &&
             has(err, "quaternions[3]"),
         std::string("a non-unit quaternion of the path names its pose: ") + err);
   qs[4 * 3 + 1] = 0.0;
-  check(mpc_set_task_path(mpc, ps.data(), 3 * n, qs.data(), 4 * n, err, sizeof err) == MPC_STATUS_OK,
+  check(set_path(mpc, ps.data(), 3 * n, qs.data(), 4 * n, err, sizeof err) == MPC_STATUS_OK,
         std::string("the path: ") + err);
   mpc_destroy(mpc);
 }
@@ -159,8 +177,8 @@ void check_path_equals_pose() {
     ps.insert(ps.end(), g_pose, g_pose + 3);
     qs.insert(qs.end(), g_pose + 3, g_pose + 7);
   }
-  check(mpc_set_task_pose(one, g_pose, g_pose + 3, err, sizeof err) == MPC_STATUS_OK, std::string("pose: ") + err);
-  check(mpc_set_task_path(path, ps.data(), ps.size(), qs.data(), qs.size(), err, sizeof err) == MPC_STATUS_OK,
+  check(set_pose(one, g_pose, g_pose + 3, err, sizeof err) == MPC_STATUS_OK, std::string("pose: ") + err);
+  check(set_path(path, ps.data(), ps.size(), qs.data(), qs.size(), err, sizeof err) == MPC_STATUS_OK,
         std::string("path: ") + err);
   bool same = true;
   for (int k = 0; k < 3; ++k) {
@@ -188,11 +206,14 @@ void print_bits(const double *v, int n) {
 // The closed loop whose trace tests/cpp_task.rs compares with the Rust controller's.
 void trace(int steps) {
   char err[512];
-  double x[4];
-  MpcHandle *mpc = active(x);
+  MpcHandle *mpc = created(g_yaml, true);
+  MpcTaskWriter *writer = mpc_task_writer_new(mpc);  // made before configure, valid after it
+  check(mpc_on_configure(mpc, err, sizeof err) == MPC_STATUS_OK, std::string("configure: ") + err);
+  double x[4] = {g_q0[0], 0, g_q0[1], 0};
+  check(mpc_on_activate(mpc, x, 4, nullptr, 0, err, sizeof err) == MPC_STATUS_OK, std::string("activate: ") + err);
   MpcPlant *plant = mpc_plant_create(g_urdf.c_str(), err, sizeof err);
   check(plant != nullptr, std::string("plant: ") + err);
-  check(mpc_set_task_pose(mpc, g_pose, g_pose + 3, err, sizeof err) == MPC_STATUS_OK, std::string("target: ") + err);
+  check(mpc_task_write_pose(writer, g_pose, g_pose + 3, err, sizeof err) == MPC_STATUS_OK, std::string("target: ") + err);
   long heap_ops = 0;
   bool ok = true;
   double u[2] = {0, 0};
@@ -212,6 +233,7 @@ void trace(int steps) {
   check(ok, "every update and plant step OK");
   check(heap_ops == 0, "no heap operation in any mpc_update with a task");
   mpc_plant_destroy(plant);
+  mpc_task_writer_free(writer);
   mpc_destroy(mpc);
 }
 }  // namespace
