@@ -4,7 +4,9 @@
 use crate::status::{wants_message, write_message, Failure, MpcStatus};
 use mpc_controller::panic_boundary::catch_panic;
 use mpc_controller::{MpcController, UpdateError};
+use mpc_task::ControllerTask;
 use std::ffi::{c_char, CStr};
+use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
 
 /// The controller behind the C ABI. Opaque to C: created by `mpc_create`, freed by
 /// `mpc_destroy`, used from one thread at a time (the controller manager's), like a
@@ -15,7 +17,7 @@ pub struct MpcHandle {
     pub(crate) urdf: Option<model_urdf::UrdfModelSource>,
     /// The frame pose tracked along the plan (`mpc_set_task`), built at configure, shared
     /// with the task writers.
-    pub(crate) task: crate::task::SharedTask,
+    pub(crate) task: SharedTask,
     /// Set when a panic was caught; cleared by a successful cleanup or error transition.
     pub(crate) poisoned: bool,
     /// The last error `mpc_update` returned, kept so that `mpc_last_update_error` can format
@@ -38,6 +40,17 @@ impl MpcHandle {
             panic_next: false,
         }
     }
+}
+
+/// The task as the handle and its writers share it: set, built and held by the handle's calls
+/// (setup time), written by task writers (`MpcTaskWriter`) from any thread. The real-time
+/// `mpc_update` never takes the lock (the provider reads its path through a wait-free buffer).
+pub(crate) type SharedTask = Arc<Mutex<Option<ControllerTask>>>;
+
+/// The shared task, locked (a panic caught while it was held leaves it usable: every change
+/// to it is whole or not made).
+pub(crate) fn lock_task(task: &SharedTask) -> MutexGuard<'_, Option<ControllerTask>> {
+    task.lock().unwrap_or_else(PoisonError::into_inner)
 }
 
 /// Whether a call is accepted on a poisoned handle.

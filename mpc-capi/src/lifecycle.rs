@@ -201,7 +201,7 @@ fn configure(h: &mut MpcHandle) -> Result<(), Failure> {
     if let Some(source) = &h.urdf {
         give_urdf_model(&mut h.controller, source)?;
     }
-    if let Some(task) = crate::task::lock(&h.task).as_mut() {
+    if let Some(task) = crate::handle::lock_task(&h.task).as_mut() {
         crate::task::give_task(&mut h.controller, task, h.urdf.as_ref())?;
     }
     Ok(h.controller.on_configure()?)
@@ -258,7 +258,7 @@ pub unsafe extern "C" fn mpc_on_activate(
                 Some(doubles(command, command_len, "command is null")?)
             };
             // The task's pose at x first: `along_plan` solves its first plan in on_activate.
-            let mut task = crate::task::lock(&h.task);
+            let mut task = crate::handle::lock_task(&h.task);
             if let Some(live) = task.as_mut().and_then(mpc_task::ControllerTask::live) {
                 live.hold_pose_of(x).map_err(|e| {
                     Failure::text(

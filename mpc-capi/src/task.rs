@@ -6,14 +6,17 @@
 //! `w, x, y, z` (scalar first, as Eigen's `Quaterniond(w, x, y, z)` constructor; ROS's
 //! `geometry_msgs/Quaternion` is `x, y, z, w`: reorder).
 
-use crate::handle::{c_str, doubles, guarded, report, with_handle, MpcHandle, WhenPoisoned};
+use crate::handle::{
+    c_str, doubles, guarded, lock_task as lock, report, with_handle, MpcHandle, SharedTask,
+    WhenPoisoned,
+};
 use crate::status::{Failure, MpcStatus};
 use model_urdf::{RigidBodyModel, UrdfModelSource};
 use mpc_controller::{LifecycleState, MpcController};
 use mpc_task::pose_task::{DEFAULT_ORIENTATION_WEIGHT, DEFAULT_POSITION_WEIGHT};
 use mpc_task::{poses_from_values, ControllerTask, PoseTaskSpec, TaskError};
 use std::ffi::c_char;
-use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
+use std::sync::Arc;
 
 /// The status class of a task error: a parameter the task owns or needs is `Config`, a
 /// wrong length `InvalidArgument`, a bad value (non-finite, a non-unit quaternion, an unknown
@@ -128,17 +131,6 @@ pub(crate) fn give_task(
         .build(model, wanted.horizon, q0)
         .map_err(|e| task_failure("mpc_set_task", e))?;
     Ok(c.set_stage_terms(Box::new(provider))?)
-}
-
-/// The task as the handle and its writers share it: set, built and held by the handle's calls
-/// (setup time), written by [`MpcTaskWriter`]s from any thread. The real-time `mpc_update`
-/// never takes the lock (the provider reads its path through a wait-free buffer).
-pub(crate) type SharedTask = Arc<Mutex<Option<ControllerTask>>>;
-
-/// The shared task, locked (a panic caught while it was held leaves it usable: every change
-/// to it is whole or not made).
-pub(crate) fn lock(task: &SharedTask) -> MutexGuard<'_, Option<ControllerTask>> {
-    task.lock().unwrap_or_else(PoisonError::into_inner)
 }
 
 /// A writer of the task's pose or path (opaque). `Send`: it may live on another thread than
