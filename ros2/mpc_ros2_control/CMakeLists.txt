@@ -196,6 +196,23 @@ if(BUILD_TESTING)
     ${trajectory_msgs_TARGETS}
   )
 
+  # The RRBot under controller_manager at 1 kHz against `rrbot sim` on the same scenario
+  # (position RMS within 10 %), with update() timed and its heap allocations counted; run by
+  # cargo in the same test, from the Cargo target above (the workspace's debug build).
+  # MPC_BENCH_SECONDS=20 makes it the measurement of docs/benchmarks.md.
+  ament_add_gmock(test_rrbot_bench test/test_rrbot_bench.cpp test/counting_allocator.cpp
+    TIMEOUT 900)
+  target_compile_definitions(test_rrbot_bench PRIVATE ${MPC_TEST_DEFINITIONS}
+    "MPC_CARGO=\"${CARGO_EXECUTABLE}\""
+    "MPC_WORKSPACE=\"${MPC_WORKSPACE_ROOT}\""
+    "MPC_CARGO_TARGET=\"${MPC_CARGO_TARGET_DIR}\"")
+  target_link_libraries(test_rrbot_bench
+    controller_manager::controller_manager
+    hardware_interface::hardware_interface
+    rclcpp::rclcpp
+    ${std_msgs_TARGETS}
+  )
+
   # ros2_control_node itself (real time, wall clock) on the simulated RRBot, the MPC loaded,
   # configured and switched through controller_manager's services from rclpy.
   find_package(Python3 REQUIRED COMPONENTS Interpreter)

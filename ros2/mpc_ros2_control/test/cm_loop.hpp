@@ -11,28 +11,23 @@
 #include <gmock/gmock.h>
 
 #include <chrono>
-#include <fstream>
 #include <future>
 #include <memory>
-#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "controller_manager/controller_manager.hpp"
 #include "controller_manager_msgs/srv/switch_controller.hpp"
+#include "hardware_interface/loaned_state_interface.hpp"
 #include "rclcpp/rclcpp.hpp"
+#include "test_support.hpp"
 
 namespace cm_loop
 {
 
-inline std::string read_file(const std::string & path)
-{
-  std::ifstream file(path);
-  std::stringstream text;
-  text << file.rdbuf();
-  return text.str();
-}
+using mpc_test::read_file;
+using mpc_test::wait_for;
 
 inline void replace_all(std::string & text, const std::string & from, const std::string & to)
 {
@@ -41,8 +36,12 @@ inline void replace_all(std::string & text, const std::string & from, const std:
   }
 }
 
-/// The RRBot's URDF with the simulated RRBot as its hardware, started at q = (0.02, -0.01);
-/// with `urdf_plant`, the hardware simulates the URDF file itself (`urdf_path`).
+/// Where the simulated RRBot starts (rad, at rest): off the upright equilibrium.
+constexpr double kInitialQ1 = 0.02;
+constexpr double kInitialQ2 = -0.01;
+
+/// The RRBot's URDF with the simulated RRBot as its hardware, started at q = (kInitialQ1,
+/// kInitialQ2); with `urdf_plant`, the hardware simulates the URDF file itself (`urdf_path`).
 inline std::string rrbot_simulated(bool urdf_plant)
 {
   std::string urdf = read_file(MPC_RRBOT_URDF);
@@ -55,24 +54,28 @@ inline std::string rrbot_simulated(bool urdf_plant)
   const auto first = urdf.find(initial);
   const auto second = urdf.find(initial, first + 1);
   EXPECT_NE(second, std::string::npos) << "the URDF's initial positions";
-  urdf.replace(second, initial.size(), "<param name=\"initial_value\">-0.01</param>");
-  urdf.replace(first, initial.size(), "<param name=\"initial_value\">0.02</param>");
+  const auto value = [](double q) {
+      return "<param name=\"initial_value\">" + std::to_string(q) + "</param>";
+    };
+  urdf.replace(second, initial.size(), value(kInitialQ2));
+  urdf.replace(first, initial.size(), value(kInitialQ1));
   return urdf;
 }
 
-/// Polls `done()` every millisecond of wall time for up to `timeout`; true when done.
-template<typename Done>
-bool wait_for(Done done, std::chrono::milliseconds timeout = std::chrono::seconds(5))
+/// A controller_manager that also lends its hardware's state interfaces to the test (what a
+/// broadcaster would read), so that the test sees the state each cycle without a topic.
+class Manager : public controller_manager::ControllerManager
 {
-  const auto until = std::chrono::steady_clock::now() + timeout;
-  while (!done()) {
-    if (std::chrono::steady_clock::now() > until) {
-      return false;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+public:
+  using controller_manager::ControllerManager::ControllerManager;
+
+  /// The state interface `name` (e.g. "joint1/position"); shared with the controllers that
+  /// read it, released when the returned handle is destroyed (before the manager).
+  hardware_interface::LoanedStateInterface claim_state(const std::string & name)
+  {
+    return resource_manager_->claim_state_interface(name);
   }
-  return true;
-}
+};
 
 /// A controller_manager over `description` with `params_file` (update_rate, the controllers'
 /// types and parameters), stepped by the test.
@@ -80,38 +83,44 @@ class Loop
 {
 public:
   Loop(const std::string & description, const std::string & params_file, double period_s)
-  : executor_(std::make_shared<rclcpp::executors::SingleThreadedExecutor>()),
-    now_(0, 0, RCL_ROS_TIME),
+  : now_(0, 0, RCL_ROS_TIME),
     period_(rclcpp::Duration::from_seconds(period_s))
   {
     rclcpp::NodeOptions options = controller_manager::get_cm_node_options();
     options.arguments({"--ros-args", "--params-file", params_file});
-    cm_ = std::make_shared<controller_manager::ControllerManager>(
-      executor_, description, true, "controller_manager", "", options);
+    cm_ = std::make_shared<Manager>(
+      spinner_.executor(), description, true, "controller_manager", "", options);
   }
 
   ~Loop()
   {
-    executor_->cancel();
-    if (spinner_.joinable()) {
-      spinner_.join();
-    }
+    spinner_.stop();
     for (const auto & node : nodes_) {
-      executor_->remove_node(node);
+      spinner_.executor()->remove_node(node);
     }
   }
 
   Loop(const Loop &) = delete;
   Loop & operator=(const Loop &) = delete;
 
-  controller_manager::ControllerManager & cm() {return *cm_;}
+  Manager & cm() {return *cm_;}
   const rclcpp::Time & now() const {return now_;}
 
   /// One read -> update -> write at the current time, then the time advances one period.
   void cycle()
   {
+    cycle_with([](auto update) {update();});
+  }
+
+  /// cycle() with the update run by `around_update(update)` after the read, so that a test can
+  /// look at the state the update sees and measure the update itself.
+  template<typename Around>
+  void cycle_with(Around around_update)
+  {
     cm_->read(now_, period_);
-    EXPECT_EQ(cm_->update(now_, period_), controller_interface::return_type::OK);
+    around_update([this] {
+      EXPECT_EQ(cm_->update(now_, period_), controller_interface::return_type::OK);
+    });
     cm_->write(now_, period_);
     now_ += period_;
   }
@@ -160,7 +169,7 @@ public:
   {
     ASSERT_NE(cm_->load_controller(name), nullptr);
     ASSERT_EQ(cm_->configure_controller(name), controller_interface::return_type::OK);
-    spinner_ = std::thread([this] {executor_->spin();});
+    spinner_.start();
     switch_to({name}, {});
   }
 
@@ -179,16 +188,16 @@ public:
   /// Spins `node` on the loop's executor (removed again at the end).
   void add_node(const rclcpp::Node::SharedPtr & node)
   {
-    executor_->add_node(node);
+    spinner_.executor()->add_node(node);
     nodes_.push_back(node);
   }
 
 private:
-  std::shared_ptr<rclcpp::executors::SingleThreadedExecutor> executor_;
-  std::shared_ptr<controller_manager::ControllerManager> cm_;
+  // Declared first, destroyed last: the manager goes before its executor.
+  mpc_test::Spinner spinner_;
+  std::shared_ptr<Manager> cm_;
   rclcpp::Time now_;
   rclcpp::Duration period_;
-  std::thread spinner_;
   std::vector<rclcpp::Node::SharedPtr> nodes_;
 };
 

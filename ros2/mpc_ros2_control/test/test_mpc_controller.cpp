@@ -41,6 +41,7 @@
 
 #include "counting_allocator.hpp"
 #include "log_capture.hpp"
+#include "test_support.hpp"
 
 namespace
 {
@@ -55,13 +56,7 @@ constexpr char kPlugin[] = "mpc_ros2_control/MpcController";
 constexpr char kName[] = "mpc_controller";
 constexpr double kPeriod = 0.001;  // update_rate 1000, as in the parameter file
 
-std::string read_file(const std::string & path)
-{
-  std::ifstream file(path);
-  std::stringstream text;
-  text << file.rdbuf();
-  return text.str();
-}
+using mpc_test::read_file;
 
 /// The C ABI's message for `R_diag` (or another double array) set to `values` on a controller
 /// created from the parameter file: what the plugin must report for the same value.
@@ -195,51 +190,26 @@ protected:
   /// controller_manager's executor does while the real-time thread updates.
   void spin_in_background(const std::vector<rclcpp::Node::SharedPtr> & others = {})
   {
-    executor_ = std::make_unique<Spinner>();
-    executor_->executor.add_node(controller_->get_node()->get_node_base_interface());
+    executor_ = std::make_unique<mpc_test::Spinner>();
+    executor_->executor()->add_node(controller_->get_node()->get_node_base_interface());
     for (const auto & node : others) {
-      executor_->executor.add_node(node);
+      executor_->executor()->add_node(node);
     }
-    executor_->thread = std::thread([this] { executor_->executor.spin(); });
+    executor_->start();
   }
-
-  struct Spinner
-  {
-    rclcpp::executors::SingleThreadedExecutor executor;
-    std::thread thread;
-    ~Spinner()
-    {
-      executor.cancel();
-      if (thread.joinable()) {
-        thread.join();
-      }
-    }
-  };
 
   static std::unique_ptr<pluginlib::ClassLoader<Controller>> loader_;
   std::shared_ptr<Controller> controller_;
   std::vector<hardware_interface::CommandInterface::SharedPtr> command_itfs_;
   std::vector<hardware_interface::StateInterface::SharedPtr> state_itfs_;
-  std::unique_ptr<Spinner> executor_;
+  std::unique_ptr<mpc_test::Spinner> executor_;
   long allocations_ = 0;
   long frees_ = 0;
 };
 
 std::unique_ptr<pluginlib::ClassLoader<Controller>> MpcControllerTest::loader_;
 
-/// Polls `done` for up to `timeout`.
-template <typename F>
-bool wait_until(F done, std::chrono::milliseconds timeout = std::chrono::milliseconds(5000))
-{
-  const auto until = std::chrono::steady_clock::now() + timeout;
-  while (!done()) {
-    if (std::chrono::steady_clock::now() > until) {
-      return false;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(1));
-  }
-  return true;
-}
+using mpc_test::wait_for;
 
 // ----------------------------------------------------------------------------- loading
 
@@ -406,7 +376,7 @@ TEST_F(MpcControllerTest, tracks_a_reference_from_the_topic_without_heap_operati
   executor.add_node(controller_->get_node()->get_node_base_interface());
   executor.add_node(client);
   const auto spin_until = [&](auto done) {
-    return wait_until([&] {
+    return wait_for([&] {
       executor.spin_some(std::chrono::milliseconds(10));
       return done();
     });
