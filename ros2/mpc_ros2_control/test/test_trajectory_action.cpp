@@ -233,6 +233,23 @@ TEST_F(TrajectoryActionTest, a_new_goal_preempts_the_one_in_force_and_a_cancel_e
   ASSERT_TRUE(cycle_until(cancel));
   const auto canceled = result_of(second);
   EXPECT_EQ(canceled.code, ResultCode::CANCELED);
+
+  // The arm holds where it was when the goal ended (as joint_trajectory_controller does): 1 s
+  // later it is within 5 mrad of there, at rest.
+  std::vector<hardware_interface::LoanedStateInterface> state;
+  for (const char * name :
+    {"joint1/position", "joint1/velocity", "joint2/position", "joint2/velocity"})
+  {
+    state.push_back(loop_->cm().claim_state(name));
+  }
+  const auto value = [&](std::size_t i) {return state[i].get_optional().value_or(NAN);};
+  const double q1 = value(0), q2 = value(2);
+  EXPECT_GT(std::fabs(q1 - 0.02), 1e-3) << "the goal had moved the arm before the cancel";
+  loop_->run(1000);
+  EXPECT_NEAR(value(0), q1, 5e-3) << "joint1 holds after CANCELED";
+  EXPECT_NEAR(value(2), q2, 5e-3) << "joint2 holds after CANCELED";
+  EXPECT_NEAR(value(1), 0.0, 1e-2) << "joint1 at rest";
+  EXPECT_NEAR(value(3), 0.0, 1e-2) << "joint2 at rest";
 }
 
 TEST_F(TrajectoryActionTest, a_trajectory_on_the_topic_replaces_the_goal_in_force)
