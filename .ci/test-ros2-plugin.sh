@@ -13,6 +13,14 @@ set -euo pipefail
 repo="$(cd "$(dirname "$0")/.." && pwd)"
 cd "$repo"
 
+# example-robot-data (the UR5 of test_cm_bench) is installed for the system python3
+# (scripts/test.sh); the ROS environment's Python does not see it, so name its robots here.
+if [ -z "${EXAMPLE_ROBOT_DATA_ROBOTS:-}" ]; then
+  robots="$(python3 -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])' 2>/dev/null)"
+  robots="$robots/cmeel.prefix/share/example-robot-data/robots"
+  if [ -d "$robots" ]; then export EXAMPLE_ROBOT_DATA_ROBOTS="$robots"; fi
+fi
+
 t0=$SECONDS
 if [ -n "${MPC_ROS2_ENV:-}" ]; then
   env_file="$MPC_ROS2_ENV"

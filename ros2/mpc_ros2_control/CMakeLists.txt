@@ -196,17 +196,18 @@ if(BUILD_TESTING)
     ${trajectory_msgs_TARGETS}
   )
 
-  # The RRBot under controller_manager at 1 kHz against `rrbot sim` on the same scenario
-  # (position RMS within 10 %), with update() timed and its heap allocations counted; run by
-  # cargo in the same test, from the Cargo target above (the workspace's debug build).
-  # MPC_BENCH_SECONDS=20 makes it the measurement of docs/benchmarks.md.
-  ament_add_gmock(test_rrbot_bench test/test_rrbot_bench.cpp test/counting_allocator.cpp
+  # The RRBot and the UR5 (along_plan) under controller_manager at 1 kHz against `rrbot sim`
+  # and `mpc-sim sim` on the same scenarios (position RMS within 10 %), with update() timed and
+  # its heap allocations counted; the CLIs built by cargo in the same test, in the Cargo target
+  # above (debug). MPC_BENCH_SECONDS=20 makes it the measurement of docs/benchmarks.md.
+  ament_add_gmock(test_cm_bench test/test_cm_bench.cpp test/counting_allocator.cpp
     TIMEOUT 900)
-  target_compile_definitions(test_rrbot_bench PRIVATE ${MPC_TEST_DEFINITIONS}
+  target_compile_definitions(test_cm_bench PRIVATE ${MPC_TEST_DEFINITIONS}
     "MPC_CARGO=\"${CARGO_EXECUTABLE}\""
     "MPC_WORKSPACE=\"${MPC_WORKSPACE_ROOT}\""
-    "MPC_CARGO_TARGET=\"${MPC_CARGO_TARGET_DIR}\"")
-  target_link_libraries(test_rrbot_bench
+    "MPC_CARGO_TARGET=\"${MPC_CARGO_TARGET_DIR}\""
+    "MPC_UR5_CONTROLLERS_YAML=\"${CMAKE_CURRENT_SOURCE_DIR}/config/ur5_controllers.yaml\"")
+  target_link_libraries(test_cm_bench
     controller_manager::controller_manager
     hardware_interface::hardware_interface
     rclcpp::rclcpp
