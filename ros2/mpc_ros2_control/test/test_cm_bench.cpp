@@ -31,6 +31,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <memory>
 #include <sstream>
@@ -116,6 +117,9 @@ bool build_clis(std::string & why)
         << "\" -p rrbot -p mpc-sim --features mpc-sim/cli > " << log << " 2>&1";
     std::printf("building the reference CLIs: %s\n", cmd.str().c_str());
     status = std::system(cmd.str().c_str());
+    if (status == 0) {
+      std::remove(log.c_str());
+    }
   }
   if (status != 0) {
     why = "cargo build of rrbot and mpc-sim failed: " + mpc_test::read_file(log);
@@ -124,8 +128,8 @@ bool build_clis(std::string & why)
 }
 
 /// Runs the workspace's CLI `tool` (rrbot, mpc-sim; debug build) with `args` and
-/// `--no-plots --out <fresh dir>`; the position RMS of the run's report, or NaN with the
-/// reason in `why`.
+/// `--no-plots --out <fresh dir>`; the position RMS of the run's report (the folder is then
+/// removed), or NaN with the reason in `why`.
 double cli_position_rms(const std::string & tool, const std::string & args, std::string & why)
 {
   char dir_template[] = "/tmp/mpc_plugin_bench_XXXXXX";
@@ -147,7 +151,10 @@ double cli_position_rms(const std::string & tool, const std::string & args, std:
   const double rms = position_rms_from_report(mpc_test::read_file(out + "/report.md"));
   if (!std::isfinite(rms)) {
     why = "no `pos RMS` in " + out + "/report.md";
+    return rms;  // the run's folder kept for a look
   }
+  std::error_code ignored;
+  std::filesystem::remove_all(dir, ignored);
   return rms;
 }
 
