@@ -31,8 +31,12 @@
 
   <exec_depend>controller_manager</exec_depend>
 
+  <test_depend>action_msgs</test_depend>
   <test_depend>ament_cmake_gmock</test_depend>
+  <test_depend>builtin_interfaces</test_depend>
   <test_depend>controller_manager</test_depend>
+  <test_depend>controller_manager_msgs</test_depend>
+  <test_depend>rclpy</test_depend>
   <test_depend>ros2_control_test_assets</test_depend>
 
   <export>

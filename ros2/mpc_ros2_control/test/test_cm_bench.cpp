@@ -52,11 +52,20 @@ using Float64MultiArray = std_msgs::msg::Float64MultiArray;
 constexpr char kName[] = "mpc_controller";
 constexpr double kPeriod = 0.001;
 
+/// Simulated seconds per scenario: MPC_BENCH_SECONDS (at least one cycle), else 2; a value
+/// that is not a finite number > 0 is named and replaced by 2.
 double bench_seconds()
 {
   const char * text = std::getenv("MPC_BENCH_SECONDS");
-  const double seconds = text == nullptr ? 2.0 : std::atof(text);
-  return seconds > 0.0 && std::isfinite(seconds) ? seconds : 2.0;
+  if (text == nullptr) {
+    return 2.0;
+  }
+  const double seconds = std::atof(text);
+  if (!(seconds > 0.0 && std::isfinite(seconds))) {
+    std::printf("MPC_BENCH_SECONDS=`%s` is not a finite number of seconds > 0; 2 s instead\n", text);
+    return 2.0;
+  }
+  return std::max(seconds, kPeriod);
 }
 
 /// The cells of one Markdown table row (`| a | b |` -> {"a", "b"}).
@@ -251,7 +260,8 @@ BenchResult run_under_controller_manager(const Scenario & scenario)
   return result;
 }
 
-/// Prints the `bench:` line of `what` and checks the RMS against the CLI's `expected`.
+/// Prints the `bench:` line of `what`, checks the RMS against the CLI's `expected` and that
+/// update() allocated nothing.
 void report(const char * what, const char * cli, const BenchResult & r, double expected)
 {
   std::printf(
@@ -262,6 +272,7 @@ void report(const char * what, const char * cli, const BenchResult & r, double e
     r.p99_us, r.allocations_per_update);
   EXPECT_NEAR(r.position_rms, expected, 0.1 * expected)
     << "position RMS under controller_manager vs " << cli << " on the same scenario";
+  EXPECT_EQ(r.allocations_per_update, 0.0) << "heap allocations in controller_manager's update()";
 }
 
 TEST(RrbotBench, tracks_under_controller_manager_at_1khz_as_rrbot_sim_does)

@@ -66,8 +66,8 @@ void run_the_loop(bool urdf_plant)
   loop.run(1000);
   auto x = latest_state();
   ASSERT_EQ(x.size(), 4u) << "no diagnostics arrived";
-  EXPECT_NEAR(x[0], 0.02, 0.01);
-  EXPECT_NEAR(x[2], -0.01, 0.01);
+  EXPECT_NEAR(x[0], cm_loop::kInitialQ1, 0.01);
+  EXPECT_NEAR(x[2], cm_loop::kInitialQ2, 0.01);
 
   // Tracking a setpoint from the topic.
   ASSERT_TRUE(cm_loop::wait_for([&] {return reference->get_subscription_count() > 0;}));
