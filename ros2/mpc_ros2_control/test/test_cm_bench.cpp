@@ -202,6 +202,8 @@ struct Scenario
   std::vector<std::string> joints;
   std::vector<double> setpoint;
   int cycles = 0;
+  /// The controller's `prediction_model` parameter as the file sets it (checked once loaded).
+  std::string prediction_model = "fixed";
 };
 
 /// The scenario under controller_manager: activation, the setpoint, `cycles` measured cycles.
@@ -219,6 +221,11 @@ BenchResult run_under_controller_manager(const Scenario & scenario)
   cm_loop::Loop loop(scenario.description, scenario.params_file, kPeriod);
   loop.add_node(client);
   loop.start(kName);
+  for (const auto & spec : loop.cm().get_loaded_controllers()) {
+    EXPECT_EQ(
+      spec.c->get_node()->get_parameter("prediction_model").as_string(),
+      scenario.prediction_model) << "the parameter file's prediction model";
+  }
   std::vector<hardware_interface::LoanedStateInterface> positions;
   for (const auto & joint : scenario.joints) {
     positions.push_back(loop.cm().claim_state(joint + "/position"));
@@ -355,6 +362,7 @@ TEST(Ur5Bench, tracks_along_plan_under_controller_manager_at_1khz_as_mpc_sim_doe
   scenario.params_file = MPC_UR5_CONTROLLERS_YAML;
   scenario.joints = joints;
   scenario.setpoint.assign(12, 0.0);
+  scenario.prediction_model = "along_plan";
   scenario.cycles = static_cast<int>(std::lround(seconds / kPeriod));
   report("UR5 along_plan", "mpc-sim sim", run_under_controller_manager(scenario), expected);
 }
