@@ -219,6 +219,23 @@ if(BUILD_TESTING)
   else()
     message(STATUS "joint_trajectory_controller not found: test_jtc_comparison is not built")
   endif()
+  # The RRBot and the UR5 (along_plan) under controller_manager at 1 kHz against `rrbot sim`
+  # and `mpc-sim sim` on the same scenarios (position RMS within 10 %), with update() timed and
+  # its heap allocations counted; the CLIs built by cargo in the same test, in the Cargo target
+  # above (debug). MPC_BENCH_SECONDS=20 makes it the measurement of docs/benchmarks.md.
+  ament_add_gmock(test_cm_bench test/test_cm_bench.cpp test/counting_allocator.cpp
+    TIMEOUT 900)
+  target_compile_definitions(test_cm_bench PRIVATE ${MPC_TEST_DEFINITIONS}
+    "MPC_CARGO=\"${CARGO_EXECUTABLE}\""
+    "MPC_WORKSPACE=\"${MPC_WORKSPACE_ROOT}\""
+    "MPC_CARGO_TARGET=\"${MPC_CARGO_TARGET_DIR}\""
+    "MPC_UR5_CONTROLLERS_YAML=\"${CMAKE_CURRENT_SOURCE_DIR}/config/ur5_controllers.yaml\"")
+  target_link_libraries(test_cm_bench
+    controller_manager::controller_manager
+    hardware_interface::hardware_interface
+    rclcpp::rclcpp
+    ${std_msgs_TARGETS}
+  )
 
   # ros2_control_node itself (real time, wall clock) on the simulated RRBot, the MPC loaded,
   # configured and switched through controller_manager's services from rclpy.
