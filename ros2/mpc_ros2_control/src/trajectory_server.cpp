@@ -198,15 +198,27 @@ TrajectoryServer::Sent TrajectoryServer::send(
     }
   }
   if (goal != nullptr) {
-    if (!goal->multi_dof_trajectory.points.empty()) {
-      sent.error = "trajectory rejected: multi_dof_trajectory is not supported (leave it empty)";
+    // As the DDS node refuses them: the controller moves single-DOF joints only.
+    const auto & multi = goal->multi_dof_trajectory;
+    if (!multi.joint_names.empty() || !multi.points.empty()) {
+      sent.code = Result::INVALID_JOINTS;
+      sent.error = "goal rejected: multi_dof_trajectory has " +
+        std::to_string(multi.joint_names.size()) + " joints and " +
+        std::to_string(multi.points.size()) +
+        " points; this controller moves single-DOF joints only, leave it empty";
       return sent;
     }
-    if (!goal->component_path_tolerance.empty() || !goal->component_goal_tolerance.empty()) {
-      sent.error =
-        "trajectory rejected: component_path_tolerance / component_goal_tolerance are not "
-        "supported (use path_tolerance / goal_tolerance)";
-      return sent;
+    for (const auto & [field, list] : {
+        std::pair{"component_path_tolerance", &goal->component_path_tolerance},
+        std::pair{"component_goal_tolerance", &goal->component_goal_tolerance}})
+    {
+      if (!list->empty()) {
+        sent.code = Result::INVALID_JOINTS;
+        sent.error = std::string("goal rejected: ") + field + "[0] names multi-DOF joint `" +
+          list->front().joint_name + "`; this controller has single-DOF joints only, leave " +
+          field + " empty";
+        return sent;
+      }
     }
   }
   std::vector<const char *> names;

@@ -204,6 +204,28 @@ TEST_F(TrajectoryActionTest, a_goal_naming_an_unknown_joint_ends_with_invalid_jo
   EXPECT_THAT(result.result->error_string, ::testing::HasSubstr("elbow"));
 }
 
+TEST_F(TrajectoryActionTest, multi_dof_parts_of_a_goal_end_with_invalid_joints_naming_the_field)
+{
+  auto multi = goal_of({"joint1", "joint2"}, {{{0.05, 0.0}, 1.0}});
+  multi.multi_dof_trajectory.joint_names = {"base"};
+  multi.multi_dof_trajectory.points.resize(1);
+  auto component = goal_of({"joint1", "joint2"}, {{{0.05, 0.0}, 1.0}});
+  component.component_goal_tolerance.resize(1);
+  component.component_goal_tolerance[0].joint_name = "base";
+  for (const auto & [goal, field] : {
+      std::pair{multi, "multi_dof_trajectory"},
+      std::pair{component, "component_goal_tolerance[0]"}})
+  {
+    const auto handle = send(goal);
+    ASSERT_NE(handle, nullptr);
+    const auto result = result_of(handle);
+    EXPECT_EQ(result.code, ResultCode::ABORTED);
+    ASSERT_NE(result.result, nullptr);
+    EXPECT_EQ(result.result->error_code, Result::INVALID_JOINTS);
+    EXPECT_THAT(result.result->error_string, ::testing::HasSubstr(field));
+  }
+}
+
 TEST_F(TrajectoryActionTest, a_path_tolerance_the_arm_cannot_keep_ends_path_tolerance_violated)
 {
   // Half a radian in 50 ms, beyond the torque limits, with a 1 mrad path tolerance on joint1.
