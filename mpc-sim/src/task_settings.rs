@@ -43,9 +43,15 @@ impl TaskKind {
 pub struct ObstacleSettings {
     /// The sphere's radius, m.
     pub radius: f64,
-    /// Where on the circle its centre is, as the fraction of a revolution from the start
-    /// (0.5, the default: the far side, at the start's height; nearer the top the sphere
-    /// overlaps the UR5's forearm at the start).
+    /// Where on the circle its centre is, as the fraction of a revolution from the start.
+    /// The default, 0.75, is the circle's lowest point, where the path runs horizontally
+    /// across, square to the tool pointing down: the links above the tool (the UR5's
+    /// `wrist_2_link` and forearm, the xArm7's `link6` and `link5`) pass over the sphere,
+    /// and only the tool's own link (`wrist_3_link`, `link7`) meets it. At 0.5 (the far
+    /// side, at the start's height) the path runs down through the sphere along the tool's
+    /// axis, so those links follow the tool into it and hold the tool off the circle well
+    /// after the path has left the sphere (the UR5's forearm is near it at the start);
+    /// near the top (0.25) it overlaps the UR5's forearm at the start.
     pub at: f64,
     /// `d_safe`, m: the distance every link capsule keeps.
     pub safety: f64,
@@ -63,7 +69,7 @@ impl Default for ObstacleSettings {
     fn default() -> Self {
         Self {
             radius: 0.05,
-            at: 0.5,
+            at: 0.75,
             safety: 0.01,
             activation: 0.1,
             max_rows: 4,

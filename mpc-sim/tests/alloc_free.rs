@@ -63,8 +63,8 @@ fn ur5_cycles_do_not_allocate() {
 /// (tool pose outputs along the plan), with the table's Cartesian row, and stacked with the
 /// collision provider (`obstacle`: the closest link–sphere pairs linearised every stage),
 /// the path written before every update — on the UR5 and the xArm7, past the point where the
-/// obstacle's rows become active (the tool reaches the sphere, half a revolution on, about
-/// 2.6 s in, so the obstacle runs are counted from 2.6 s).
+/// obstacle's rows hold the tool (it meets the sphere, three quarters of a revolution on,
+/// about 3.5 s in, so the obstacle runs are counted from 3.5 s).
 #[test]
 fn task_scenarios_do_not_allocate() {
     for arm in [erd::UR5, erd::XARM7] {
@@ -74,7 +74,7 @@ fn task_scenarios_do_not_allocate() {
         for (name, warmup, counted) in [
             ("cartesian", 10, 60),
             ("table", 10, 60),
-            ("obstacle", 2600, 300),
+            ("obstacle", 3500, 300),
         ] {
             let o = Overrides {
                 duration: Some((warmup + counted) as f64 / 1000.0),

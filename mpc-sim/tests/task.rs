@@ -5,8 +5,8 @@
 //! linearisations. Shortened runs; no timing is asserted.
 //!
 //! * `cartesian`: same-instant tool position RMS ≤ 1 mm, orientation RMS ≤ 0.01 rad.
-//! * `obstacle`: no link capsule ever inside the sphere (distance ≥ 0), the tool back on the
-//!   circle within 1 s after each contact.
+//! * `obstacle`: no link capsule ever inside the sphere (distance ≥ 0), the tool back within
+//!   1 mm of the circle within 1 s after the path leaves the sphere, and on it from then on.
 //! * `table`: the tool never more than 1 mm below the table plane, though the path dips 5 cm
 //!   below it.
 //!
@@ -18,7 +18,7 @@ use model_urdf::ChainOptions;
 use mpc_sim::robot::Robot;
 use mpc_sim::scenario::{Origin, Overrides, Scenario};
 use mpc_sim::sim::{RunSummary, Simulation};
-use mpc_sim::task::{task_scenario_yaml, TaskJudge, TaskKind, TaskMetrics};
+use mpc_sim::task::{task_scenario_yaml, TaskJudge, TaskKind, TaskMetrics, TaskRecord, ON_PATH};
 use std::sync::Arc;
 
 /// The arm's preset from its installed URDF; `None` (skipped) without example-robot-data.
@@ -49,11 +49,17 @@ fn with_task_lines(robot: &Arc<Robot>, kind: TaskKind, extra: &str) -> Result<Sc
 }
 
 fn run(scenario: Scenario) -> (RunSummary, TaskMetrics) {
+    let (summary, _, m) = run_recorded(scenario);
+    (summary, m)
+}
+
+/// [`run`], with the task record.
+fn run_recorded(scenario: Scenario) -> (RunSummary, TaskRecord, TaskMetrics) {
     let judge = TaskJudge::new(&scenario).unwrap().expect("a task scenario");
-    let safety = judge.plan().settings.obstacle.safety;
     let mut sim = Simulation::new(scenario).unwrap();
     let summary = sim.run(false, None).unwrap();
-    let m = judge.record(sim.log()).metrics(safety);
+    let record = judge.record(sim.log());
+    let m = record.metrics();
     println!(
         "{} ({}): travel {:.3} m, position RMS {:.4} mm (max {:.3} mm), orientation RMS \
          {:.5} rad, min obstacle distance {:?} m, recovery {:?} s, min table clearance {:?} m, \
@@ -75,7 +81,7 @@ fn run(scenario: Scenario) -> (RunSummary, TaskMetrics) {
     assert_eq!(summary.update_errors, 0);
     assert_eq!(summary.optimal + summary.approximate, summary.cycles);
     assert!(summary.all_finite);
-    (summary, m)
+    (summary, record, m)
 }
 
 /// 2.5 s is the ramp and about 0.4 of a revolution: the tool is well away from its start.
@@ -103,12 +109,13 @@ fn xarm7_tool_tracks_the_circle_to_a_millimetre() {
     tracks_the_circle(erd::XARM7);
 }
 
-#[test]
-fn ur5_goes_around_the_sphere_on_the_circle_and_back_onto_it() {
-    let Some(s) = builtin(erd::UR5, "obstacle", 7.0) else {
+/// 6.5 s: the path reaches the sphere (its lowest point) about 3.5 s in, leaves it at 4.65 s;
+/// the tool is to be back within 1 s and stay on the circle to the end.
+fn goes_around_the_sphere_and_back_onto_the_circle(arm: &str) {
+    let Some(s) = builtin(arm, "obstacle", 6.5) else {
         return;
     };
-    let (_, m) = run(s);
+    let (_, record, m) = run_recorded(s);
     let d = m.min_obstacle_distance.unwrap();
     assert!(d >= 0.0, "a link capsule went {} m into the sphere", -d);
     // Held off: the path runs through the sphere, so the tool left it by centimetres.
@@ -117,13 +124,44 @@ fn ur5_goes_around_the_sphere_on_the_circle_and_back_onto_it() {
         "never held off ({} m)",
         m.position_max
     );
+    let passes = record.sphere_passes();
+    assert_eq!(
+        passes.len(),
+        1,
+        "one passage through the sphere: {passes:?}"
+    );
     let back = m.recovery_time.unwrap();
-    assert!(back <= 1.0, "back on the circle {back} s after the contact");
+    assert!(
+        back <= 1.0,
+        "back on the circle {back} s after the path left the sphere"
+    );
+    // And on it from then to the end (the run covers more than the second after the exit).
+    let exit = passes[0].1;
+    let from = exit + 1000;
+    assert!(from + 500 < record.position_error.len());
+    let off = record.position_error[from..]
+        .iter()
+        .copied()
+        .fold(0.0, f64::max);
+    assert!(
+        off <= ON_PATH,
+        "{off} m off the circle more than 1 s after the sphere"
+    );
 }
 
 #[test]
-fn ur5_tool_stays_above_the_table_where_the_line_dips_below_it() {
-    let Some(s) = builtin(erd::UR5, "table", 5.0) else {
+fn ur5_goes_around_the_sphere_on_the_circle_and_back_onto_it() {
+    goes_around_the_sphere_and_back_onto_the_circle(erd::UR5);
+}
+
+#[test]
+fn xarm7_goes_around_the_sphere_on_the_circle_and_back_onto_it() {
+    goes_around_the_sphere_and_back_onto_the_circle(erd::XARM7);
+}
+
+/// 5 s: the line's dip and back.
+fn stays_above_the_table(arm: &str) {
+    let Some(s) = builtin(arm, "table", 5.0) else {
         return;
     };
     let (_, m) = run(s);
@@ -131,6 +169,16 @@ fn ur5_tool_stays_above_the_table_where_the_line_dips_below_it() {
     assert!(c >= -1e-3, "the tool went {} mm below the table", -c * 1e3);
     // The line's dip is 5 cm below the table: the row, not the path, kept the tool up.
     assert!(c < 5e-3, "the tool never came near the table ({c} m)");
+}
+
+#[test]
+fn ur5_tool_stays_above_the_table_where_the_line_dips_below_it() {
+    stays_above_the_table(erd::UR5);
+}
+
+#[test]
+fn xarm7_tool_stays_above_the_table_where_the_line_dips_below_it() {
+    stays_above_the_table(erd::XARM7);
 }
 
 #[test]

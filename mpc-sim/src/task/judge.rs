@@ -11,10 +11,6 @@ use crate::scenario::Scenario;
 use mpc_collision::ClosestPairs;
 use mpc_task::so3;
 
-/// How close to `d_safe` (m) the sphere's nearest capsule counts as held off by it, for
-/// [`TaskMetrics::recovery_time`].
-pub const CONTACT_BAND: f64 = 0.005;
-
 /// A tool pose error above this (m) is "off the path", for [`TaskMetrics::recovery_time`].
 pub const ON_PATH: f64 = 1e-3;
 
@@ -59,9 +55,11 @@ pub struct TaskMetrics {
     pub travel: f64,
     /// `obstacle`: the smallest link–sphere distance over the run, m.
     pub min_obstacle_distance: Option<f64>,
-    /// `obstacle`: the longest time from the end of a contact (the nearest capsule within
-    /// [`CONTACT_BAND`] of `d_safe`) until the tool is back within [`ON_PATH`] of the path,
-    /// s (0 without contact; infinite when it never came back, or the run ended in contact).
+    /// `obstacle`: the longest time from the path leaving the sphere (the reference position
+    /// passing out of it, [`TaskRecord::sphere_passes`]) until the tool is back within
+    /// [`ON_PATH`] of the path, s — whichever link held the tool off. 0 when the path never
+    /// left the sphere; infinite when the tool was not back before the path entered the
+    /// sphere again or the run ended.
     pub recovery_time: Option<f64>,
     /// `table`: the tool's lowest height above the table plane, m (negative: below).
     pub min_table_clearance: Option<f64>,
@@ -145,8 +143,8 @@ fn rms(v: &[f64]) -> f64 {
 }
 
 impl TaskRecord {
-    /// The run's [`TaskMetrics`]; `safety` is the obstacle's `d_safe`, m.
-    pub fn metrics(&self, safety: f64) -> TaskMetrics {
+    /// The run's [`TaskMetrics`].
+    pub fn metrics(&self) -> TaskMetrics {
         let start = self.tool_position.first().copied().unwrap_or_default();
         let travel = self
             .tool_position
@@ -164,32 +162,99 @@ impl TaskRecord {
             orientation_rms: rms(&self.orientation_error),
             travel,
             min_obstacle_distance: min(&self.obstacle_distance),
-            recovery_time: (!self.obstacle_distance.is_empty()).then(|| self.recovery(safety)),
+            recovery_time: (!self.obstacle_distance.is_empty()).then(|| self.recovery()),
             min_table_clearance: min(&self.table_clearance),
         }
     }
 
-    /// See [`TaskMetrics::recovery_time`].
-    fn recovery(&self, safety: f64) -> f64 {
-        let contact = |k: usize| self.obstacle_distance[k] < safety + CONTACT_BAND;
-        let n = self.obstacle_distance.len();
-        let mut worst = 0.0f64;
-        for k in 1..n {
-            if !contact(k - 1) || contact(k) {
-                continue;
+    /// Whether the path's position at record entry `k` is inside an obstacle sphere
+    /// (`false` without obstacles).
+    pub fn path_inside(&self, k: usize) -> bool {
+        let r = self.reference_position[k];
+        self.obstacles.iter().any(|o| {
+            let d2: f64 = (0..3).map(|i| (r[i] - o[i]).powi(2)).sum();
+            d2.sqrt() <= o[3]
+        })
+    }
+
+    /// The path's passages through the obstacle spheres as record entries `(entry, exit)`:
+    /// the first entry inside and the first outside again (a passage the run ended in has
+    /// no exit and is left out). Allocates.
+    pub fn sphere_passes(&self) -> Vec<(usize, usize)> {
+        let n = self.reference_position.len();
+        let mut passes = Vec::new();
+        let mut entry = None;
+        for k in 0..n {
+            match (entry, self.path_inside(k)) {
+                (None, true) => entry = Some(k),
+                (Some(e), false) => {
+                    passes.push((e, k));
+                    entry = None;
+                }
+                _ => {}
             }
-            let back = (k..n).find(|&j| self.position_error[j] <= ON_PATH || contact(j));
-            let time = match back {
-                Some(j) if !contact(j) => (self.times_ns[j] - self.times_ns[k]) as f64 * 1e-9,
-                Some(_) => 0.0, // in contact again before it was back: that one counts
-                None => f64::INFINITY,
-            };
+        }
+        passes
+    }
+
+    /// See [`TaskMetrics::recovery_time`].
+    fn recovery(&self) -> f64 {
+        let passes = self.sphere_passes();
+        let n = self.position_error.len();
+        let mut worst = 0.0f64;
+        for (i, &(_, exit)) in passes.iter().enumerate() {
+            let until = passes.get(i + 1).map_or(n, |p| p.0);
+            let back = (exit..until).find(|&j| self.position_error[j] <= ON_PATH);
+            let time = back.map_or(f64::INFINITY, |j| {
+                (self.times_ns[j] - self.times_ns[exit]) as f64 * 1e-9
+            });
             worst = worst.max(time);
         }
-        // Still held off when the run ended: it did not come back within the run.
-        if n > 0 && contact(n - 1) {
-            return f64::INFINITY;
-        }
         worst
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A path along `x` through a sphere of radius 0.05 at the origin, 1 m/s, 1 ms apart
+    /// (inside from 0.15 s to 0.25 s), the tool `error(t)` off it.
+    fn record(error: impl Fn(f64) -> f64) -> TaskRecord {
+        let n = 600;
+        let t = |k: usize| k as f64 * 1e-3;
+        TaskRecord {
+            times_ns: (0..n).map(|k| k as u64 * 1_000_000).collect(),
+            reference_position: (0..n).map(|k| [t(k) - 0.2, 0.0, 0.0]).collect(),
+            position_error: (0..n).map(|k| error(t(k))).collect(),
+            obstacle_distance: vec![0.02; n],
+            obstacles: vec![[0.0, 0.0, 0.0, 0.05]],
+            ..TaskRecord::default()
+        }
+    }
+
+    #[test]
+    fn recovery_counts_from_the_path_leaving_the_sphere() {
+        let r = record(|t| if (0.1..0.4).contains(&t) { 0.05 } else { 0.0 });
+        let passes = r.sphere_passes();
+        assert_eq!(passes.len(), 1);
+        let (entry, exit) = passes[0];
+        assert!((entry as f64 * 1e-3 - 0.15).abs() < 2e-3, "{entry}");
+        assert!((exit as f64 * 1e-3 - 0.25).abs() < 2e-3, "{exit}");
+        let back = r.metrics().recovery_time.unwrap();
+        assert!((back - 0.15).abs() < 2e-3, "{back}");
+    }
+
+    #[test]
+    fn a_tool_never_back_or_a_path_that_never_left_is_judged_as_documented() {
+        let never = record(|t| if t > 0.1 { 0.05 } else { 0.0 });
+        assert_eq!(never.metrics().recovery_time, Some(f64::INFINITY));
+        let mut inside = record(|_| 0.0);
+        inside.obstacles = vec![[0.0, 0.0, 0.0, 1.0]];
+        assert!(inside.sphere_passes().is_empty());
+        assert_eq!(inside.metrics().recovery_time, Some(0.0));
+        let mut none = record(|_| 0.0);
+        none.obstacle_distance.clear();
+        assert_eq!(none.metrics().recovery_time, None);
     }
 }

@@ -8,10 +8,12 @@
 //!   [`TaskSettings::frequency`], 0.2 Hz) in the vertical plane through its start position
 //!   that faces the arm's base, passing through the start at `t = 0`, the phase ramped up
 //!   over [`TaskSettings::ramp`] s; the start orientation is held.
-//! * **`obstacle`:** the same circle with a sphere (radius 0.05 m) centred on it half a
-//!   revolution on (the far side, at the start's height); collision rows (mpc-collision, the closest link–sphere pairs,
-//!   soft with a penalty above their multipliers) keep every link capsule of the URDF's
-//!   `<collision>` geometry `d_safe` = 1 cm from it, so the tool goes around.
+//! * **`obstacle`:** the same circle with a sphere (radius 0.05 m) centred on it three
+//!   quarters of a revolution on (its lowest point, where the path runs across, square to
+//!   the tool; [`ObstacleSettings::at`] says why there on the UR5 and the xArm7); collision
+//!   rows (mpc-collision, the closest link–sphere pairs, soft with a penalty above their
+//!   multipliers) keep every link capsule of the URDF's `<collision>` geometry `d_safe` =
+//!   1 cm from it, so the tool slides over it and back onto the circle.
 //! * **`table`:** a line of 0.2 m across the base-to-tool line, travelled in 4 s, whose height
 //!   dips 0.1 m half-way, below a table plane 0.05 m under the start; one Cartesian
 //!   half-space row on the tool position (mpc-task, soft with a penalty above its
@@ -42,7 +44,7 @@ pub use crate::task_settings::{
     task_parameters, ObstacleSettings, TableSettings, TaskKind, TaskSettings, TASK_OUTPUTS,
 };
 pub use geometry::{arm_geometry, link_poses, package_dirs, sphere_scene};
-pub use judge::{TaskJudge, TaskMetrics, TaskRecord, CONTACT_BAND, ON_PATH};
+pub use judge::{TaskJudge, TaskMetrics, TaskRecord, ON_PATH};
 pub use path::{default_tool, start_pose, CirclePath, DipLine, PathShape, ToolPath};
 pub use setup::{task_attachments, TaskPlan};
 #[cfg(feature = "report")]
