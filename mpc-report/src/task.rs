@@ -1,5 +1,6 @@
 //! A task-space run's own topics, when its bag has them: the tool pose against its reference
-//! (`geometry_msgs/PoseStamped`), the distance to an obstacle and the height above a table
+//! (`geometry_msgs/PoseStamped`), the distance to an obstacle, the smallest distance between
+//! two of the arm's links and the height above a table
 //! (`std_msgs/Float64MultiArray`, one value per message) — read into time series of the
 //! task-space path, its error and the distances, for
 //! [`plot::task_plot`](crate::plot::task_plot). The obstacles' topic ([`OBSTACLES_TOPIC`]) is
@@ -18,6 +19,9 @@ pub const TOOL_POSE_TOPIC: &str = "/task/tool_pose";
 pub const TOOL_REFERENCE_TOPIC: &str = "/task/tool_pose_reference";
 /// The smallest distance between the arm and an obstacle, m.
 pub const OBSTACLE_DISTANCE_TOPIC: &str = "/task/obstacle_distance";
+/// The smallest distance between two of the arm's link capsules (a checked self-collision
+/// pair), m.
+pub const SELF_DISTANCE_TOPIC: &str = "/task/self_distance";
 /// The tool's height above a table plane, m.
 pub const TABLE_CLEARANCE_TOPIC: &str = "/task/table_clearance";
 /// The obstacles (spheres, `[x, y, z, radius]` each, m), once at the start.
@@ -42,6 +46,8 @@ pub struct TaskData {
     pub obstacle_distance: Vec<(f64, f64)>,
     /// `(t, height)` above the table, s and m (empty without the topic).
     pub table_clearance: Vec<(f64, f64)>,
+    /// `(t, distance)` of the closest self-collision pair, s and m (empty without the topic).
+    pub self_distance: Vec<(f64, f64)>,
 }
 
 /// The angle of `a⁻¹ b` for unit quaternions, rad, in `[0, π]`.
@@ -95,6 +101,7 @@ impl TaskData {
         for (topic, series) in [
             (OBSTACLE_DISTANCE_TOPIC, &mut out.obstacle_distance),
             (TABLE_CLEARANCE_TOPIC, &mut out.table_clearance),
+            (SELF_DISTANCE_TOPIC, &mut out.self_distance),
         ] {
             if bag.topic(topic).is_none() {
                 continue;
@@ -123,6 +130,11 @@ impl TaskData {
         min(&self.obstacle_distance)
     }
 
+    /// The smallest self-collision pair distance, m (`None` without the topic).
+    pub fn min_self_distance(&self) -> Option<f64> {
+        min(&self.self_distance)
+    }
+
     /// The lowest height above the table, m (`None` without the topic).
     pub fn min_table_clearance(&self) -> Option<f64> {
         min(&self.table_clearance)
@@ -141,6 +153,12 @@ impl TaskData {
         if let Some(d) = self.min_obstacle_distance() {
             s.push_str(&format!(
                 "- smallest distance to the obstacle: {:.2} mm\n",
+                d * 1e3
+            ));
+        }
+        if let Some(d) = self.min_self_distance() {
+            s.push_str(&format!(
+                "- smallest distance between two links (self-collision pairs): {:.2} mm\n",
                 d * 1e3
             ));
         }

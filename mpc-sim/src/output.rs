@@ -253,10 +253,7 @@ pub fn write_log(
         let label = run_label(scenario, summary.realtime);
         let mut files = plot::write_plots(&run, &plot_options(scenario, label.clone()), dir)?;
         if let Some(t) = &task {
-            let safety = judge
-                .as_ref()
-                .filter(|j| j.plan().scene.is_some())
-                .map(|j| j.plan().settings.obstacle.safety);
+            let safety = judge.as_ref().and_then(|j| j.plan().collision_safety());
             files.extend(plot::write_task_plots(
                 t,
                 &label,

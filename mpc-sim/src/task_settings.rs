@@ -20,11 +20,20 @@ pub enum TaskKind {
     Obstacle,
     /// A line that dips below a table plane: a Cartesian half-space row keeps the tool above.
     Table,
+    /// A joint-space fold into the arm itself: self-collision rows keep every non-adjacent
+    /// link pair `d_safe` apart.
+    SelfCollision,
 }
 
 impl TaskKind {
-    /// Every kind, in the order of the built-in scenarios.
-    pub const ALL: [TaskKind; 3] = [TaskKind::Cartesian, TaskKind::Obstacle, TaskKind::Table];
+    /// Every kind, in the order of the built-in scenarios (`self_collision` only on the arms
+    /// with a [`fold_target`](crate::task::fold_target)).
+    pub const ALL: [TaskKind; 4] = [
+        TaskKind::Cartesian,
+        TaskKind::Obstacle,
+        TaskKind::Table,
+        TaskKind::SelfCollision,
+    ];
 
     /// The name (of the built-in scenario, and in `sim.task.kind`).
     pub fn name(self) -> &'static str {
@@ -32,6 +41,7 @@ impl TaskKind {
             TaskKind::Cartesian => "cartesian",
             TaskKind::Obstacle => "obstacle",
             TaskKind::Table => "table",
+            TaskKind::SelfCollision => "self_collision",
         }
     }
 }
@@ -114,6 +124,48 @@ impl Default for TableSettings {
     }
 }
 
+/// `sim.task.self_collision`: the joint-space fold ([`JointFold`](crate::task::JointFold)) from
+/// the start and the self-collision rows that stop it short of contact.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SelfCollisionSettings {
+    /// The fold's far end, rad per joint; `None`: the arm's
+    /// [`fold_target`](crate::task::fold_target).
+    pub target: Option<Vec<f64>>,
+    /// When the fold sets off, s.
+    pub start_time: f64,
+    /// How long each way takes, s.
+    pub travel_time: f64,
+    /// How long the reference stays at the far end, s.
+    pub hold_time: f64,
+    /// `d_safe`, m: the distance every checked link pair keeps.
+    pub safety: f64,
+    /// Pairs farther apart than this make no row, m.
+    pub activation: f64,
+    /// Rows per stage (the closest pairs).
+    pub max_rows: usize,
+    /// Linear slack penalty of the rows, per m.
+    pub l1: f64,
+    /// Quadratic slack penalty of the rows, per m².
+    pub l2: f64,
+}
+
+impl Default for SelfCollisionSettings {
+    fn default() -> Self {
+        Self {
+            target: None,
+            start_time: 0.5,
+            travel_time: 2.0,
+            hold_time: 1.0,
+            safety: 0.01,
+            activation: 0.15,
+            max_rows: 10,
+            l1: 1e7,
+            l2: 1e9,
+        }
+    }
+}
+
 /// The `sim.task` section.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -144,6 +196,8 @@ pub struct TaskSettings {
     pub obstacle: ObstacleSettings,
     /// The table (`kind: table`).
     pub table: TableSettings,
+    /// The fold (`kind: self_collision`).
+    pub self_collision: SelfCollisionSettings,
 }
 
 impl Default for TaskSettings {
@@ -160,6 +214,7 @@ impl Default for TaskSettings {
             velocity_weight: 0.1,
             obstacle: ObstacleSettings::default(),
             table: TableSettings::default(),
+            self_collision: SelfCollisionSettings::default(),
         }
     }
 }
@@ -220,16 +275,55 @@ impl TaskSettings {
         check("table.start_time", t.start_time, false)?;
         check("table.travel_time", t.travel_time, true)?;
         check("table.l1", t.l1, false)?;
-        check("table.l2", t.l2, true)
+        check("table.l2", t.l2, true)?;
+        self.validate_self_collision()
     }
 
-    /// General rows per stage the scenario needs: the collision rows (`obstacle`), the
-    /// table's half-space row (`table`), none (`cartesian`).
+    /// The `self_collision` values (the target's length is checked against the arm when the
+    /// scenario is built).
+    fn validate_self_collision(&self) -> Result<(), (String, String)> {
+        let c = &self.self_collision;
+        if let Some(target) = &c.target {
+            if let Some(j) = target.iter().position(|v| !v.is_finite()) {
+                return Err((
+                    "sim.task.self_collision.target".into(),
+                    format!("joint {j}: must be finite (rad), got {}", target[j]),
+                ));
+            }
+        }
+        check("self_collision.start_time", c.start_time, false)?;
+        check("self_collision.travel_time", c.travel_time, true)?;
+        check("self_collision.hold_time", c.hold_time, false)?;
+        check("self_collision.safety", c.safety, false)?;
+        check("self_collision.activation", c.activation, true)?;
+        check("self_collision.l1", c.l1, false)?;
+        check("self_collision.l2", c.l2, true)?;
+        if c.activation <= c.safety {
+            return Err((
+                "sim.task.self_collision.activation".into(),
+                format!(
+                    "must exceed the safety distance ({} m), got {} m",
+                    c.safety, c.activation
+                ),
+            ));
+        }
+        if c.max_rows == 0 {
+            return Err((
+                "sim.task.self_collision.max_rows".into(),
+                "must be at least 1 (rows per stage)".into(),
+            ));
+        }
+        Ok(())
+    }
+
+    /// General rows per stage the scenario needs: the collision rows (`obstacle`,
+    /// `self_collision`), the table's half-space row (`table`), none (`cartesian`).
     pub fn rows(&self) -> usize {
         match self.kind {
             TaskKind::Cartesian => 0,
             TaskKind::Obstacle => self.obstacle.max_rows,
             TaskKind::Table => 1,
+            TaskKind::SelfCollision => self.self_collision.max_rows,
         }
     }
 }
@@ -243,7 +337,9 @@ pub const TASK_OUTPUTS: usize = 6;
 /// `output_offset` zero, rewritten every cycle; `W_diag` the position and orientation
 /// weights; `output_reference: outputs`), and the general rows of the kind — none
 /// (`cartesian`), the table's half-space row `−∞ ≤ G x ≤ h` (`table`), or the collision rows
-/// of `mpc_collision::RowSettings::template` (`obstacle`) — soft with the kind's penalties.
+/// of `mpc_collision::RowSettings::template` (`obstacle`, `self_collision`) — soft with the
+/// kind's penalties. `self_collision` tracks joints: it keeps the arm's weights and sets only
+/// the rows.
 /// Refuses nothing the parameter table accepts (an error is a bug, named by field).
 pub fn task_parameters(
     parameters: &mut Parameters,
@@ -253,19 +349,22 @@ pub fn task_parameters(
     let n = chain.dof();
     let (nx, ny) = (2 * n, TASK_OUTPUTS);
     let d = |v: Vec<f64>| ParamValue::DoubleArray(v);
-    let mut values = vec![
-        (
-            "Q_diag",
-            d((0..n).flat_map(|_| [0.0, task.velocity_weight]).collect()),
-        ),
-        ("C_data", d(vec![0.0; ny * nx])),
-        (
-            "W_diag",
-            d([[task.position_weight; 3], [task.orientation_weight; 3]].concat()),
-        ),
-        ("output_offset", d(vec![0.0; ny])),
-        ("output_reference", ParamValue::String("outputs".into())),
-    ];
+    let mut values = Vec::new();
+    if task.kind != TaskKind::SelfCollision {
+        values = vec![
+            (
+                "Q_diag",
+                d((0..n).flat_map(|_| [0.0, task.velocity_weight]).collect()),
+            ),
+            ("C_data", d(vec![0.0; ny * nx])),
+            (
+                "W_diag",
+                d([[task.position_weight; 3], [task.orientation_weight; 3]].concat()),
+            ),
+            ("output_offset", d(vec![0.0; ny])),
+            ("output_reference", ParamValue::String("outputs".into())),
+        ];
+    }
     let rows = match task.kind {
         TaskKind::Cartesian => None,
         TaskKind::Table => Some((
@@ -274,7 +373,7 @@ pub fn task_parameters(
             vec![0.0],
             vec![(0, task.table.l1, task.table.l2)],
         )),
-        TaskKind::Obstacle => {
+        TaskKind::Obstacle | TaskKind::SelfCollision => {
             let t = row_settings(task).template(nx);
             let soft = t.soft.iter().map(|s| (s.row, s.l1, s.l2)).collect();
             Some((t.g.transpose().as_slice().to_vec(), t.lower, t.upper, soft))
@@ -299,14 +398,18 @@ pub fn task_parameters(
     Ok(())
 }
 
-/// The collision rows of an `obstacle` task: from general row 0.
+/// The collision rows of an `obstacle` or `self_collision` task: from general row 0.
 pub(crate) fn row_settings(task: &TaskSettings) -> RowSettings {
-    let o = &task.obstacle;
+    let (o, c) = (&task.obstacle, &task.self_collision);
+    let (max_rows, activation, safety, l1, l2) = match task.kind {
+        TaskKind::SelfCollision => (c.max_rows, c.activation, c.safety, c.l1, c.l2),
+        _ => (o.max_rows, o.activation, o.safety, o.l1, o.l2),
+    };
     RowSettings {
-        max_rows: o.max_rows,
-        activation: o.activation,
-        safety: o.safety,
+        max_rows,
+        activation,
+        safety,
         first_row: 0,
-        softness: Softness::Soft { l1: o.l1, l2: o.l2 },
+        softness: Softness::Soft { l1, l2 },
     }
 }

@@ -6,7 +6,8 @@
 //! `relinearize` mode (per_step: stage 0 and a rotating window, the partial refactorisation;
 //! per_step_batched: the staging copy handed over once per sweep).
 //! The task-space scenarios (task outputs, a Cartesian row, collision rows through a
-//! provider stack) allocate nothing per cycle either, on the UR5 and the xArm7.
+//! provider stack) allocate nothing per cycle either, on the UR5 and the xArm7, and so does
+//! the xArm7's `self_collision` fold (self-collision rows, the joint reference from a hook).
 //! `allocation_counter` is this test binary's global allocator and counts per thread, inside
 //! `measure(..)` only.
 
@@ -83,6 +84,16 @@ fn task_scenarios_do_not_allocate() {
             let scenario = Scenario::builtin(&robot, name, &o).unwrap();
             counts_nothing(scenario, warmup, counted, &format!("{arm} {name}"));
         }
+    }
+    // The xArm7's fold, counted where the self-collision rows hold it (from 1.5 s).
+    if let Some(robot) = common::robot(erd::XARM7, None) {
+        let (warmup, counted) = (1500, 300);
+        let o = Overrides {
+            duration: Some((warmup + counted) as f64 / 1000.0),
+            ..Default::default()
+        };
+        let scenario = Scenario::builtin(&robot, "self_collision", &o).unwrap();
+        counts_nothing(scenario, warmup, counted, "xArm7 self_collision");
     }
 }
 

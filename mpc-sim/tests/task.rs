@@ -9,6 +9,10 @@
 //!   1 mm of the circle within 1 s after the path leaves the sphere, and on it from then on.
 //! * `table`: the tool never more than 1 mm below the table plane, though the path dips 5 cm
 //!   below it.
+//! * `self_collision` (xArm7): a joint-space fold whose far end puts two links into contact
+//!   is followed while safe and stopped short: no checked link pair closer than the safety
+//!   distance (to 1 mm, the linearisation's error along the fold), the joints the fold leaves
+//!   alone still, the reference tracked again after.
 //!
 //! Every cycle solved, no hold. Bad input (an unknown tool frame, a non-unit quaternion, a
 //! bad obstacle value, an obstacle holding a link at the start) is refused naming the field.
@@ -181,6 +185,86 @@ fn xarm7_tool_stays_above_the_table_where_the_line_dips_below_it() {
     stays_above_the_table(erd::XARM7);
 }
 
+/// The xArm7's fold (shoulder forward, elbow folded back) whose far end drives a link pair
+/// into contact: followed while safe, stopped short of contact, back on the reference after.
+#[test]
+fn xarm7_folding_into_itself_keeps_every_pair_apart_and_tracks_where_safe() {
+    let Some(s) = builtin(erd::XARM7, "self_collision", 6.5) else {
+        return;
+    };
+    let judge = TaskJudge::new(&s).unwrap().unwrap();
+    let plan = judge.plan().clone();
+    let fold = plan.fold.clone().expect("the fold");
+    let safety = plan.collision_safety().unwrap();
+    // Without the rows the reference's far end would put a pair into contact.
+    let mut scene = plan.scene.clone().unwrap();
+    let (mut kin, mut poses) = (plan.model.kinematics_workspace(), Vec::new());
+    mpc_sim::task::link_poses(&plan.model, &mut kin, &scene, &fold.to, &mut poses);
+    let mut one = mpc_collision::ClosestPairs::with_capacity(1);
+    scene
+        .closest_pairs(&poses, 0.0, f64::MAX, &mut one)
+        .unwrap();
+    let far_end = one.as_slice()[0].contact.distance;
+    assert!(far_end < 0.0, "the far end is no collision ({far_end} m)");
+
+    let mut sim = Simulation::new(s).unwrap();
+    let summary = sim.run(false, None).unwrap();
+    assert_eq!(summary.holds, 0);
+    assert_eq!(summary.optimal + summary.approximate, summary.cycles);
+    let record = judge.record(sim.log());
+    let worst = record.metrics().min_self_distance.unwrap();
+    // Joint errors against the fold: the moving joints held back at the far end, every joint
+    // on the reference where it is safe (before the fold, and at the end, back at the start).
+    let log = sim.log();
+    let n = fold.from.len();
+    let mut q_ref = vec![0.0; n];
+    let error = |k: usize, q_ref: &mut Vec<f64>| {
+        let t = log.times_ns()[k] as f64 * 1e-9;
+        fold.position(t, q_ref);
+        let (q, _, _) = log.joint_state(k);
+        q.iter()
+            .zip(q_ref.iter())
+            .map(|(a, b)| (a - b).abs())
+            .collect::<Vec<f64>>()
+    };
+    let far = ((fold.start_time + fold.travel + 0.5 * fold.hold) * 1000.0) as usize;
+    let held = error(far, &mut q_ref);
+    let blocked = held.iter().copied().fold(0.0, f64::max);
+    let last = error(log.times_ns().len() - 1, &mut q_ref);
+    let end = last.iter().copied().fold(0.0, f64::max);
+    let start = error((fold.start_time * 1000.0) as usize, &mut q_ref);
+    let still = fold
+        .from
+        .iter()
+        .zip(&fold.to)
+        .zip(&held)
+        .filter(|((a, b), _)| a == b)
+        .map(|(_, e)| *e)
+        .fold(0.0, f64::max);
+    println!(
+        "self_collision (xArm7): min pair distance {:.2} mm (safety {} mm), far end {:.1} mm \
+         without rows; joint error at the far end {held:.3?} rad, at the end {end:.2e} rad; \
+         joints the fold leaves alone off by {still:.2e} rad; optimal/approximate/held {}/{}/{}",
+        worst * 1e3,
+        safety * 1e3,
+        far_end * 1e3,
+        summary.optimal,
+        summary.approximate,
+        summary.holds
+    );
+    assert!(worst >= safety - 1e-3, "a pair came within {worst} m");
+    assert!(blocked > 0.05, "never held back ({blocked} rad)");
+    assert!(
+        start.iter().all(|&e| e < 1e-3),
+        "off before the fold: {start:?}"
+    );
+    assert!(end < 5e-3, "not back on the reference: {last:?}");
+    assert!(
+        still < 0.05,
+        "the joints the fold leaves alone moved {still} rad"
+    );
+}
+
 #[test]
 fn bad_task_input_is_refused_naming_the_field() {
     let Some(robot) = robot(erd::UR5) else {
@@ -206,6 +290,17 @@ fn bad_task_input_is_refused_naming_the_field() {
     let lines = "    obstacle: { radius: -1.0 }\n";
     let e = with_task_lines(&robot, TaskKind::Obstacle, lines).unwrap_err();
     assert!(e.contains("`sim.task.obstacle.radius`"), "{e}");
+    // A fold target of the wrong length, and an arm without a built-in fold.
+    let lines = "    self_collision: { target: [0.0, 1.0] }\n";
+    let s = with_task_lines(&robot, TaskKind::SelfCollision, lines).unwrap();
+    let e = Simulation::new(s).unwrap_err().to_string();
+    assert!(
+        e.contains("sim.task.self_collision.target") && e.contains("6"),
+        "{e}"
+    );
+    let s = with_task_lines(&robot, TaskKind::SelfCollision, "").unwrap();
+    let e = Simulation::new(s).unwrap_err().to_string();
+    assert!(e.contains("sim.task.self_collision.target"), "{e}");
     // The sphere centred on the tool's start (a big one): it holds links at the start.
     let lines = "    obstacle: { at: 0.0, radius: 0.08 }\n";
     let s = with_task_lines(&robot, TaskKind::Obstacle, lines).unwrap();

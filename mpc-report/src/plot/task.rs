@@ -17,8 +17,8 @@ const POINTS: usize = 800;
 /// Draws a task-space run to `path` (`.png` or `.svg`): the tool's position against its
 /// reference (each axis, mm from the reference's first position; the reference dashed), the
 /// position error (mm) and orientation error (mrad), and, when the run has them, the distance
-/// to the obstacle with `safety` (m) marked and the height above the table with the plane
-/// marked (mm). Refuses another extension, and fails as writing the file fails.
+/// to the obstacle and the smallest distance between the arm's links, each with `safety` (m)
+/// marked, and the height above the table with the plane marked (mm). Refuses another extension, and fails as writing the file fails.
 pub fn task_plot(
     task: &TaskData,
     title: &str,
@@ -54,6 +54,7 @@ fn task_svg(
 ) -> Result<String, ReportError> {
     let panels = 2
         + usize::from(!task.obstacle_distance.is_empty())
+        + usize::from(!task.self_distance.is_empty())
         + usize::from(!task.table_clearance.is_empty());
     render_svg((1600, 420 * panels as u32 + 60), path, |root| {
         draw_task(root, task, title, safety, panels)
@@ -116,6 +117,7 @@ fn draw_task<DB: DrawingBackend>(
         .copied()
         .into_iter()
         .chain(task.obstacle_distance.last().map(|p| p.0))
+        .chain(task.self_distance.last().map(|p| p.0))
         .chain(task.table_clearance.last().map(|p| p.0))
         .fold(1e-3, f64::max);
     let x = 0.0..end;
@@ -164,21 +166,28 @@ fn draw_task<DB: DrawingBackend>(
             v.iter().map(|p| p.1).collect(),
         )
     };
-    if !task.obstacle_distance.is_empty() {
-        let (ts, ds) = mm(&task.obstacle_distance);
-        let s = [series(
+    let distances = [
+        (
+            &task.obstacle_distance,
             "smallest link–obstacle distance",
-            2,
-            &ts,
-            &ds,
-            1e3,
-            false,
-        )];
+            "Distance to the obstacle",
+        ),
+        (
+            &task.self_distance,
+            "smallest distance of a self-collision pair",
+            "Distance between the arm's links",
+        ),
+    ];
+    for (distance, label, caption) in distances {
+        if distance.is_empty() {
+            continue;
+        }
+        let (ts, ds) = mm(distance);
+        let s = [series(label, 2, &ts, &ds, 1e3, false)];
         let mut lines = vec![(0.0, ALERT, Some("contact".to_string()))];
         if let Some(d) = safety {
             lines.push((d * 1e3, darker(color(3)), Some("d_safe".to_string())));
         }
-        let caption = "Distance to the obstacle";
         line_panel(
             &areas[next],
             caption,

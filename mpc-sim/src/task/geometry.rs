@@ -1,6 +1,7 @@
 //! The arm's collision geometry for the `obstacle` scenario: the URDF's `<collision>`
 //! elements as link capsules (mpc-collision), restricted to the links the controlled chain
-//! has as frames, the sphere on the circle, and the scene that measures their distances.
+//! has as frames, the sphere on the circle or the arm's own pairs (`self_collision`), and the
+//! scene that measures their distances.
 
 use model_urdf::RigidBodyModel;
 use mpc_collision::{
@@ -79,6 +80,23 @@ pub fn sphere_scene(
         ..PairRules::default()
     };
     CollisionScene::new(geometry, &obstacles_only, vec![obstacle])
+}
+
+/// The scene of `geometry` with no obstacle and the self-collision pairs of
+/// `PairRules::default()` (links at least two moving joints apart), less the capsule pairs
+/// that already overlap at `model`'s zero configuration (conservative capsules of links two
+/// joints apart often meet around a short link; a pair in contact everywhere would only hold
+/// the arm still: `CollisionScene::deny_overlapping_at`).
+pub fn self_scene(
+    geometry: RobotGeometry,
+    model: &RigidBodyModel,
+) -> Result<CollisionScene, CollisionError> {
+    let mut scene = CollisionScene::new(geometry, &PairRules::default(), vec![])?;
+    let mut ws = model.kinematics_workspace();
+    let mut poses = Vec::new();
+    link_poses(model, &mut ws, &scene, &vec![0.0; model.dof()], &mut poses);
+    scene.deny_overlapping_at(&poses)?;
+    Ok(scene)
 }
 
 /// Every scene link's pose at `q` (the links not in the model, none after

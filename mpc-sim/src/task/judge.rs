@@ -1,7 +1,7 @@
 //! Measuring a task run from its recorded joint states, independently of the controller's
 //! linearisations: the tool's pose by forward kinematics against the path at the same
-//! instant, the exact distance of every link capsule to the sphere, the tool's height above
-//! the table.
+//! instant, the exact distance of every link capsule to the sphere or of every checked link
+//! pair (`self_collision`), the tool's height above the table.
 
 use super::geometry::link_poses;
 use super::setup::TaskPlan;
@@ -23,10 +23,12 @@ pub struct TaskRecord {
     pub tool_position: Vec<[f64; 3]>,
     /// The tool's orientation, quaternion `[w, x, y, z]`.
     pub tool_orientation: Vec<[f64; 4]>,
-    /// The path's position at the same instant, m.
+    /// The path's position at the same instant, m (`self_collision`: the tool's at the joint
+    /// reference).
     pub reference_position: Vec<[f64; 3]>,
-    /// The orientation held, `[w, x, y, z]`.
-    pub reference_orientation: [f64; 4],
+    /// The reference orientation at the same instant, `[w, x, y, z]` (the one held, but for
+    /// `self_collision`).
+    pub reference_orientation: Vec<[f64; 4]>,
     /// `|p − p_ref|`, m.
     pub position_error: Vec<f64>,
     /// `|log(R_refᵀ R)|`, rad.
@@ -34,6 +36,9 @@ pub struct TaskRecord {
     /// `obstacle`: the smallest exact distance between a link capsule and the sphere, m
     /// (empty otherwise).
     pub obstacle_distance: Vec<f64>,
+    /// `self_collision`: the smallest exact distance between two link capsules of a checked
+    /// pair, m (empty otherwise).
+    pub self_distance: Vec<f64>,
     /// `table`: the tool's height above the table plane, m (negative below; empty
     /// otherwise).
     pub table_clearance: Vec<f64>,
@@ -63,6 +68,9 @@ pub struct TaskMetrics {
     pub recovery_time: Option<f64>,
     /// `table`: the tool's lowest height above the table plane, m (negative: below).
     pub min_table_clearance: Option<f64>,
+    /// `self_collision`: the smallest distance between two link capsules of a checked pair
+    /// over the run, m.
+    pub min_self_distance: Option<f64>,
 }
 
 /// Measures the runs of one task scenario.
@@ -91,22 +99,23 @@ impl TaskJudge {
         let mut scene = p.scene.clone();
         let mut poses = Vec::new();
         let mut one = ClosestPairs::with_capacity(1);
-        let q_ref = p.path.orientation;
-        let r_ref = q_ref.to_rotation_matrix().into_inner();
+        let mut q_fold = p.q0.clone();
+        let mut kin_ref = model.kinematics_workspace();
         let obstacles = p
             .sphere_centre
             .iter()
             .map(|c| [c.x, c.y, c.z, p.settings.obstacle.radius])
             .collect();
         let mut out = TaskRecord {
-            reference_orientation: [q_ref.w, q_ref.i, q_ref.j, q_ref.k],
             obstacles,
             ..TaskRecord::default()
         };
         for (k, &t_ns) in log.times_ns().iter().enumerate() {
             let (q, _, _) = log.joint_state(k);
             let t = t_ns as f64 * 1e-9;
-            let reference = p.path.position(t);
+            let Some(reference) = p.reference_pose(t, &mut q_fold, &mut kin_ref) else {
+                continue;
+            };
             let placement = model
                 .forward_kinematics(&mut kin, q)
                 .ok()
@@ -118,8 +127,13 @@ impl TaskJudge {
             out.times_ns.push(t_ns);
             out.tool_position.push(tool.position.into());
             out.tool_orientation.push([quat.w, quat.i, quat.j, quat.k]);
-            out.reference_position.push(reference.into());
-            out.position_error.push((tool.position - reference).norm());
+            let q_ref = reference.orientation;
+            out.reference_position.push(reference.position.into());
+            out.reference_orientation
+                .push([q_ref.w, q_ref.i, q_ref.j, q_ref.k]);
+            out.position_error
+                .push((tool.position - reference.position).norm());
+            let r_ref = q_ref.to_rotation_matrix().into_inner();
             let e = so3::log3(&(r_ref.transpose() * tool.rotation));
             out.orientation_error.push(e.norm());
             if let Some(height) = p.table_height {
@@ -131,7 +145,11 @@ impl TaskJudge {
                     .closest_pairs(&poses, 0.0, f64::MAX, &mut one)
                     .ok()
                     .and_then(|()| one.as_slice().first().map(|c| c.contact.distance));
-                out.obstacle_distance.push(d.unwrap_or(f64::NAN));
+                let d = d.unwrap_or(f64::NAN);
+                match p.fold {
+                    Some(_) => out.self_distance.push(d),
+                    None => out.obstacle_distance.push(d),
+                }
             }
         }
         out
@@ -164,6 +182,7 @@ impl TaskRecord {
             min_obstacle_distance: min(&self.obstacle_distance),
             recovery_time: (!self.obstacle_distance.is_empty()).then(|| self.recovery()),
             min_table_clearance: min(&self.table_clearance),
+            min_self_distance: min(&self.self_distance),
         }
     }
 

@@ -41,11 +41,14 @@ mod setup;
 mod topics;
 
 pub use crate::task_settings::{
-    task_parameters, ObstacleSettings, TableSettings, TaskKind, TaskSettings, TASK_OUTPUTS,
+    task_parameters, ObstacleSettings, SelfCollisionSettings, TableSettings, TaskKind,
+    TaskSettings, TASK_OUTPUTS,
 };
-pub use geometry::{arm_geometry, link_poses, package_dirs, sphere_scene};
+pub use geometry::{arm_geometry, link_poses, package_dirs, self_scene, sphere_scene};
 pub use judge::{TaskJudge, TaskMetrics, TaskRecord, ON_PATH};
-pub use path::{default_tool, start_pose, CirclePath, DipLine, PathShape, ToolPath};
+pub use path::{
+    default_tool, fold_target, start_pose, CirclePath, DipLine, JointFold, PathShape, ToolPath,
+};
 pub use setup::{task_attachments, TaskPlan};
 #[cfg(feature = "report")]
 pub use topics::TaskTopics;
@@ -85,10 +88,13 @@ sim:
     )
 }
 
-/// The task scenarios as `(name, YAML)` for an arm's built-ins.
+/// The task scenarios as `(name, YAML)` for an arm's built-ins (`self_collision` only for an
+/// arm with a [`fold_target`]).
 pub fn builtin_task_scenarios(chain: &Chain) -> Vec<(String, String)> {
+    let has_fold = fold_target(&chain.robot_name).is_some();
     TaskKind::ALL
         .iter()
+        .filter(|&&k| k != TaskKind::SelfCollision || has_fold)
         .map(|&k| (k.name().to_string(), task_scenario_yaml(k, chain)))
         .collect()
 }

@@ -21,6 +21,19 @@ pub fn start_pose(robot_name: &str) -> Option<Vec<f64>> {
     }
 }
 
+/// The far end of the `self_collision` scenario's fold for the arms that have one, by the
+/// URDF's robot name: the xArm7 (`UF_ROBOT`): `[0, 1.75, 0, 0.6, 0, 0.125, 0]` from its
+/// [`start_pose`] — the shoulder pitched far forward with the elbow nearly straight, which
+/// brings the forearm down into the base (its capsules 5 cm deep in the base's and the
+/// shoulder's there). `None` for other arms (then `sim.task.self_collision.target` must be
+/// given).
+pub fn fold_target(robot_name: &str) -> Option<Vec<f64>> {
+    match robot_name {
+        "UF_ROBOT" => Some(vec![0.0, 1.75, 0.0, 0.6, 0.0, 0.125, 0.0]),
+        _ => None,
+    }
+}
+
 /// The tool frame when none is given: the UR5's `tool0`, the xArm7's (`UF_ROBOT`)
 /// `link_eef`, else the last moving joint's child link.
 pub fn default_tool(model: &RigidBodyModel) -> String {
@@ -142,6 +155,63 @@ impl DipLine {
     }
 }
 
+/// A joint-space reference out and back: from `from` to `to` over `travel` s from
+/// `start_time` (a half-cosine profile, at rest at both ends), held there for `hold` s, back
+/// to `from` over `travel` s, then held at `from`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct JointFold {
+    /// The start (and end) joint positions, rad.
+    pub from: Vec<f64>,
+    /// The far end, rad.
+    pub to: Vec<f64>,
+    /// When it sets off, s.
+    pub start_time: f64,
+    /// How long each way takes, s.
+    pub travel: f64,
+    /// How long it stays at the far end, s.
+    pub hold: f64,
+}
+
+impl JointFold {
+    /// The fraction `s(t)` of the way from `from` to `to`, and its rate `ṡ(t)` (1/s).
+    fn progress(&self, t: f64) -> (f64, f64) {
+        let tr = self.travel.max(1e-9);
+        let ramp = |x: f64| {
+            let x = x / tr;
+            if (0.0..=1.0).contains(&x) {
+                (0.5 - 0.5 * (PI * x).cos(), 0.5 * PI / tr * (PI * x).sin())
+            } else {
+                (x.clamp(0.0, 1.0), 0.0)
+            }
+        };
+        let back = self.start_time + tr + self.hold;
+        if t < back {
+            ramp(t - self.start_time)
+        } else {
+            let (s, v) = ramp(t - back);
+            (1.0 - s, -v)
+        }
+    }
+
+    /// The joint positions at `t` into `q` (as many as `from` has). No allocation.
+    pub fn position(&self, t: f64, q: &mut [f64]) {
+        let (s, _) = self.progress(t);
+        for ((q, a), b) in q.iter_mut().zip(&self.from).zip(&self.to) {
+            *q = a + (b - a) * s;
+        }
+    }
+
+    /// The reference state at `t` in the interleaved order `[q₁, q̇₁, q₂, q̇₂, …]` into `x`
+    /// (twice as many values as `from` has). No allocation.
+    pub fn state(&self, t: f64, x: &mut [f64]) {
+        let (s, v) = self.progress(t);
+        for ((x, a), b) in x.chunks_exact_mut(2).zip(&self.from).zip(&self.to) {
+            x[0] = a + (b - a) * s;
+            x[1] = (b - a) * v;
+        }
+    }
+}
+
 /// A scenario's tool path: where the tool is to be at `t`, its orientation held.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ToolPath {
@@ -200,5 +270,39 @@ mod tests {
         assert!((mid.z - (start.z - 0.1)).abs() < 1e-12, "{mid}");
         let end = l.position(10.0);
         assert!(((end - start).norm() - 0.2).abs() < 1e-12 && (end.z - start.z).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_fold_goes_out_holds_and_comes_back_with_its_velocity() {
+        let fold = JointFold {
+            from: vec![0.0, 1.0],
+            to: vec![2.0, 1.0],
+            start_time: 0.5,
+            travel: 1.0,
+            hold: 0.5,
+        };
+        let mut x = [0.0; 4];
+        for (t, q0) in [
+            (0.0, 0.0),
+            (1.0, 1.0),
+            (1.5, 2.0),
+            (2.0, 2.0),
+            (2.5, 1.0),
+            (9.0, 0.0),
+        ] {
+            fold.state(t, &mut x);
+            assert!(
+                (x[0] - q0).abs() < 1e-12 && x[2] == 1.0 && x[3] == 0.0,
+                "{t}: {x:?}"
+            );
+        }
+        // The velocity is the position's derivative, out and back.
+        for t in [0.7, 1.2, 2.3] {
+            let (mut a, mut b) = ([0.0; 4], [0.0; 4]);
+            fold.state(t - 1e-6, &mut a);
+            fold.state(t + 1e-6, &mut b);
+            fold.state(t, &mut x);
+            assert!(((b[0] - a[0]) / 2e-6 - x[1]).abs() < 1e-6, "{t}");
+        }
     }
 }

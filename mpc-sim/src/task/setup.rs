@@ -2,8 +2,8 @@
 //! path ([`TaskPlan`]), the providers (task outputs, table row, collision rows) and the hook
 //! that writes the path every cycle.
 
-use super::geometry::{arm_geometry, sphere_scene};
-use super::path::{default_tool, CirclePath, DipLine, PathShape, ToolPath};
+use super::geometry::{arm_geometry, self_scene, sphere_scene};
+use super::path::{default_tool, fold_target, CirclePath, DipLine, JointFold, PathShape, ToolPath};
 use crate::attachments::{Attachments, CycleHook};
 use crate::error::SimError;
 use crate::scenario::Scenario;
@@ -16,7 +16,7 @@ use mpc_task::{
     TaskStageTerms, TaskTerm,
 };
 use mpc_traits::terms::{StageTerms, StageTermsStack};
-use nalgebra::Vector3;
+use nalgebra::{UnitQuaternion, Vector3};
 use std::f64::consts::PI;
 
 /// A task error, named by its `sim.task` field.
@@ -44,8 +44,12 @@ pub struct TaskPlan {
     pub q0: Vec<f64>,
     /// The tool path.
     pub path: ToolPath,
-    /// `obstacle`: the arm's capsules and the sphere.
+    /// `obstacle`: the arm's capsules and the sphere; `self_collision`: the arm's capsules
+    /// and its self-collision pairs.
     pub scene: Option<CollisionScene>,
+    /// `self_collision`: the joint-space reference (the tool's reference pose is its forward
+    /// kinematics; [`path`](Self::path) is not used).
+    pub fold: Option<JointFold>,
     /// `obstacle`: the sphere's centre, m.
     pub sphere_centre: Option<Vector3<f64>>,
     /// `table`: the height of the table plane (world `z`), m.
@@ -56,7 +60,8 @@ impl TaskPlan {
     /// The plan of `scenario`'s `sim.task`; `None` without one. Refuses an unknown tool link
     /// (naming `sim.task.tool_link` and the links there are), an `obstacle` on an arm not read
     /// from a file (the URDF's `<collision>` geometry is needed), geometry the URDF lacks, and
-    /// a sphere that contains a link at the start.
+    /// a sphere that contains a link at the start, and a `self_collision` target of the
+    /// wrong length or missing (an arm without a [`fold_target`]).
     pub fn of(scenario: &Scenario) -> Result<Option<Self>, SimError> {
         let Some(settings) = scenario.sim.task.clone() else {
             return Ok(None);
@@ -104,6 +109,7 @@ impl TaskPlan {
         let mut plan = Self {
             path,
             scene: None,
+            fold: None,
             sphere_centre: None,
             table_height: (s.kind == TaskKind::Table).then(|| start.position.z - s.table.below),
             settings: settings.clone(),
@@ -112,21 +118,71 @@ impl TaskPlan {
             frame,
             q0,
         };
+        if settings.kind == TaskKind::SelfCollision {
+            plan.fold = Some(plan.joint_fold()?);
+            let geometry = plan.geometry(scenario)?;
+            let scene = self_scene(geometry, &plan.model).map_err(|e| task_error("kind", e))?;
+            plan.scene = Some(scene);
+        }
         if settings.kind == TaskKind::Obstacle {
             let centre = circle.at_angle(2.0 * PI * settings.obstacle.at);
-            let Some(urdf) = scenario.robot.description.as_ref() else {
-                return Err(task_error(
-                    "kind",
-                    "`obstacle` needs the arm's <collision> geometry: load the arm from its URDF file (--urdf)",
-                ));
-            };
-            let geometry = arm_geometry(urdf, &plan.model).map_err(|e| task_error("kind", e))?;
+            let geometry = plan.geometry(scenario)?;
             let scene = sphere_scene(geometry, &centre, settings.obstacle.radius)
                 .map_err(|e| task_error("obstacle", e))?;
             plan.scene = Some(scene);
             plan.sphere_centre = Some(centre);
         }
         Ok(Some(plan))
+    }
+
+    /// The arm's link capsules from the URDF file the scenario's arm was read from.
+    fn geometry(&self, scenario: &Scenario) -> Result<mpc_collision::RobotGeometry, SimError> {
+        let Some(urdf) = scenario.robot.description.as_ref() else {
+            return Err(task_error(
+                "kind",
+                format!(
+                    "`{}` needs the arm's <collision> geometry: load the arm from its URDF file (--urdf)",
+                    self.settings.kind.name()
+                ),
+            ));
+        };
+        arm_geometry(urdf, &self.model).map_err(|e| task_error("kind", e))
+    }
+
+    /// The `self_collision` fold from the start to the target (given or the arm's).
+    fn joint_fold(&self) -> Result<JointFold, SimError> {
+        let c = &self.settings.self_collision;
+        let field = "self_collision.target";
+        let name = &self.model.chain().robot_name;
+        let to = c
+            .target
+            .clone()
+            .or_else(|| fold_target(name))
+            .ok_or_else(|| {
+                task_error(
+                    field,
+                    format!(
+                        "arm `{name}` has no built-in fold: give the far end's joint positions"
+                    ),
+                )
+            })?;
+        if to.len() != self.q0.len() {
+            return Err(task_error(
+                field,
+                format!(
+                    "expected {} joint positions (rad), got {}",
+                    self.q0.len(),
+                    to.len()
+                ),
+            ));
+        }
+        Ok(JointFold {
+            from: self.q0.clone(),
+            to,
+            start_time: c.start_time,
+            travel: c.travel_time,
+            hold: c.hold_time,
+        })
     }
 
     /// The frame task: position and orientation error (the weights are the controller's
@@ -139,12 +195,40 @@ impl TaskPlan {
         FrameTask::new(&self.model, &self.tool, &terms).map_err(|e| task_error("tool_link", e))
     }
 
-    /// The pose at `t`.
+    /// `d_safe` of the collision rows (`obstacle`, `self_collision`), m; `None` without.
+    pub fn collision_safety(&self) -> Option<f64> {
+        self.scene
+            .as_ref()
+            .map(|_| row_settings(&self.settings).safety)
+    }
+
+    /// The path's pose at `t` (`self_collision`: see [`reference_pose`](Self::reference_pose)).
     pub fn pose(&self, t: f64) -> PoseReference {
         PoseReference {
             position: self.path.position(t),
             orientation: self.path.orientation,
         }
+    }
+
+    /// The tool's reference pose at `t`: the path's, or (`self_collision`) the tool's pose at
+    /// the fold's joint positions (`q`, `kin`: scratch of the model's size); `None` when the
+    /// kinematics fail.
+    pub fn reference_pose(
+        &self,
+        t: f64,
+        q: &mut [f64],
+        kin: &mut model_urdf::KinematicsWorkspace,
+    ) -> Option<PoseReference> {
+        let Some(fold) = &self.fold else {
+            return Some(self.pose(t));
+        };
+        fold.position(t, q);
+        self.model.forward_kinematics(kin, q).ok()?;
+        let p = self.model.frame_placement(kin, self.frame).ok()?;
+        Some(PoseReference {
+            position: p.position,
+            orientation: UnitQuaternion::from_matrix(&p.rotation),
+        })
     }
 }
 
@@ -179,6 +263,39 @@ impl CycleHook for PathHook {
     }
 }
 
+/// Writes the `self_collision` fold's joint reference for the prediction grid's times (or the
+/// one setpoint without `reference_preview`) before each update.
+struct FoldHook {
+    fold: JointFold,
+    message: Vec<f64>,
+    nx: usize,
+    dt: f64,
+}
+
+impl CycleHook for FoldHook {
+    fn reference_len(&self) -> usize {
+        self.message.len()
+    }
+
+    fn before_update(&mut self, t: f64, period: f64, w: &ReferenceWriter) -> Result<(), SimError> {
+        let preview = self.message.len() > self.nx;
+        for (k, x) in self.message.chunks_exact_mut(self.nx).enumerate() {
+            let tk = if preview {
+                t + period + k as f64 * self.dt
+            } else {
+                t
+            };
+            self.fold.state(tk, x);
+        }
+        w.write(&self.message)?;
+        Ok(())
+    }
+
+    fn reference(&self) -> &[f64] {
+        &self.message
+    }
+}
+
 /// The attachments of `scenario`'s task — the task provider (with the table's row), the
 /// collision provider (`obstacle`) in one [`StageTermsStack`], and the hook writing the path —
 /// or none without `sim.task`. Refuses what [`TaskPlan::of`] refuses, and general terms the
@@ -194,6 +311,9 @@ pub fn task_attachments(scenario: &Scenario) -> Result<Attachments, SimError> {
         output_start: 0,
         row_start: 0,
     };
+    if let Some(fold) = plan.fold.clone() {
+        return fold_attachments(scenario, plan, fold);
+    }
     let (mut provider, writer) = TaskStageTerms::new(
         plan.model.clone(),
         StateLayout::Interleaved,
@@ -229,6 +349,43 @@ pub fn task_attachments(scenario: &Scenario) -> Result<Attachments, SimError> {
         dt: config.dt,
     };
     let stage_terms: Box<dyn StageTerms> = Box::new(stack);
+    Ok(Attachments {
+        stage_terms: Some(stage_terms),
+        hook: Some(Box::new(hook)),
+    })
+}
+
+/// `self_collision`: the collision provider alone (the objective is the arm's joint
+/// tracking) and the hook writing the fold.
+fn fold_attachments(
+    scenario: &Scenario,
+    plan: TaskPlan,
+    fold: JointFold,
+) -> Result<Attachments, SimError> {
+    let config = &scenario.config;
+    let scene = plan
+        .scene
+        .clone()
+        .ok_or_else(|| task_error("kind", "no scene"))?;
+    let settings = row_settings(&plan.settings);
+    let linearizer = CollisionLinearizer::new(plan.model.clone(), scene, settings, &plan.q0)
+        .map_err(|e| task_error("self_collision", e))?;
+    let period = 1.0 / scenario.update_rate;
+    let collision = CollisionStageTerms::new(linearizer, period, config.dt)
+        .map_err(|e| task_error("self_collision", e))?;
+    let nx = config.nx();
+    let len = if config.reference_preview {
+        nx * config.spec.horizon
+    } else {
+        nx
+    };
+    let hook = FoldHook {
+        fold,
+        message: vec![0.0; len],
+        nx,
+        dt: config.dt,
+    };
+    let stage_terms: Box<dyn StageTerms> = Box::new(collision);
     Ok(Attachments {
         stage_terms: Some(stage_terms),
         hook: Some(Box::new(hook)),

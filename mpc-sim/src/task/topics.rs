@@ -1,7 +1,8 @@
 //! A task run's bag topics, from its [`TaskRecord`]: the tool pose and the path's pose at
 //! the same instant as `geometry_msgs/PoseStamped` (in the URDF's root frame, so RViz and
-//! Foxglove draw them over the robot model), and the distance to the obstacle and the height
-//! above the table as one-value `std_msgs/Float64MultiArray`s, and the obstacles once, at the
+//! Foxglove draw them over the robot model), and the distance to the obstacle, the smallest
+//! self-collision pair distance and the height above the table as one-value
+//! `std_msgs/Float64MultiArray`s, and the obstacles once, at the
 //! first cycle, as a `std_msgs/Float64MultiArray` of `[x, y, z, radius]` per sphere (layout
 //! `obstacle` × `center_xyz_radius`). The topic names are mpc-report's (`mpc_report::task`),
 //! which plots them.
@@ -9,8 +10,8 @@
 use super::judge::TaskRecord;
 use crate::record::{dim, ExtraTopics};
 use mpc_report::task::{
-    OBSTACLES_TOPIC, OBSTACLE_DISTANCE_TOPIC, TABLE_CLEARANCE_TOPIC, TOOL_POSE_TOPIC,
-    TOOL_REFERENCE_TOPIC,
+    OBSTACLES_TOPIC, OBSTACLE_DISTANCE_TOPIC, SELF_DISTANCE_TOPIC, TABLE_CLEARANCE_TOPIC,
+    TOOL_POSE_TOPIC, TOOL_REFERENCE_TOPIC,
 };
 use mpc_rosbag::msgs::{Float64MultiArray, Pose, PoseStamped, Time};
 use mpc_rosbag::{BagError, BagWriter, QosProfile, Topic};
@@ -23,6 +24,7 @@ pub struct TaskTopics<'a> {
     topics: Option<[Topic<PoseStamped>; 2]>,
     obstacle: Option<Topic<Float64MultiArray>>,
     table: Option<Topic<Float64MultiArray>>,
+    self_distance: Option<Topic<Float64MultiArray>>,
     obstacles: Option<Topic<Float64MultiArray>>,
 }
 
@@ -36,6 +38,7 @@ impl<'a> TaskTopics<'a> {
             topics: None,
             obstacle: None,
             table: None,
+            self_distance: None,
             obstacles: None,
         }
     }
@@ -79,6 +82,9 @@ impl ExtraTopics for TaskTopics<'_> {
         if !self.record.table_clearance.is_empty() {
             self.table = Some(w.add_topic(TABLE_CLEARANCE_TOPIC, &qos)?);
         }
+        if !self.record.self_distance.is_empty() {
+            self.self_distance = Some(w.add_topic(SELF_DISTANCE_TOPIC, &qos)?);
+        }
         if !self.record.obstacles.is_empty() {
             self.obstacles = Some(w.add_topic(OBSTACLES_TOPIC, &qos)?);
         }
@@ -103,13 +109,16 @@ impl ExtraTopics for TaskTopics<'_> {
             }
             let p = Pose::from_arrays(r.tool_position[i], r.tool_orientation[i]);
             w.write(tool, t_ns, &self.pose(t_ns, p))?;
-            let q = Pose::from_arrays(r.reference_position[i], r.reference_orientation);
+            let q = Pose::from_arrays(r.reference_position[i], r.reference_orientation[i]);
             w.write(reference, t_ns, &self.pose(t_ns, q))?;
             if let (Some(topic), Some(&d)) = (self.obstacle, r.obstacle_distance.get(i)) {
                 w.write(topic, t_ns, &scalar(d))?;
             }
             if let (Some(topic), Some(&h)) = (self.table, r.table_clearance.get(i)) {
                 w.write(topic, t_ns, &scalar(h))?;
+            }
+            if let (Some(topic), Some(&d)) = (self.self_distance, r.self_distance.get(i)) {
+                w.write(topic, t_ns, &scalar(d))?;
             }
         }
         Ok(())
