@@ -97,7 +97,8 @@ pub const UPDATE_RATE: f64 = 100.0;
 pub const PHYSICS_RATE: f64 = 1000.0;
 
 /// The preset of an arm: its model, the defaults above, the built-in scenarios `robust`
-/// ([`crate::robust`]) and `cartesian`, `obstacle`, `table` ([`crate::task`]), bag keys
+/// ([`crate::robust`]) and `cartesian`, `obstacle`, `table`, `self_collision` (arms with a
+/// fold, [`crate::task::fold_target`]) ([`crate::task`]), bag keys
 /// `mpc_sim.*`, named after the URDF's `<robot name>`. Fails naming the first joint without
 /// an effort limit (the drive and the controller's input bounds need one).
 pub fn arm_robot(model: RigidBodyModel) -> Result<Robot, ArmError> {

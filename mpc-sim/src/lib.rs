@@ -40,8 +40,9 @@
 //! - [`sim`]: the closed loop on one simulated clock, optionally paced to the wall clock,
 //!   with [`Attachments`](sim::Attachments): a stage-terms provider and a hook before each
 //!   update;
-//! - [`task`]: the task-space scenarios `cartesian`, `obstacle`, `table` (a tool path through
-//!   mpc-task's outputs, mpc-collision's rows, a Cartesian row) and their measurement;
+//! - [`task`]: the task-space scenarios `cartesian`, `obstacle`, `table`, `self_collision` (a
+//!   tool path through mpc-task's outputs, mpc-collision's rows, a Cartesian row; a joint
+//!   fold against self-collision rows) and their measurement;
 //! - [`record`]: the run log and the rosbag2 folder it becomes;
 //! - `output` (feature `report`, part of `cli`): a run's folder: bag, scenario, metrics table and plots
 //!   (mpc-report);
@@ -67,7 +68,7 @@
 //!
 //! ```text
 //! mpc-sim sim    --urdf FILE [--tip-link LINK] [--lock JOINT=POS]... [--config SCENARIO.yaml]
-//!                [--scenario robust|cartesian|obstacle|table]
+//!                [--scenario robust|cartesian|obstacle|table|self_collision]
 //!                [--solver B] [--formulation F] [--prediction-model fixed|at_state|along_plan]
 //!                [--duration S] [--rate HZ] [--amplitude RAD] [--frequency HZ]
 //!                [--initial-state ...] [--out DIR] [--realtime [--rt-priority P]] [--no-plots]

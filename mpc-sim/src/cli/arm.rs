@@ -81,8 +81,9 @@ pub struct ArmScenario {
     /// offset-free MPC); the task-space scenarios at 1 kHz from the arm's start pose, the
     /// tool pose tracked along the plan: `cartesian` (the tool traces a circle of 0.1 m at
     /// 0.2 Hz, orientation held), `obstacle` (the circle with a sphere of 0.05 m on it, kept
-    /// 1 cm from every link by collision rows) and `table` (a line dipping 5 cm below a table
-    /// plane, the tool kept above it by a Cartesian row).
+    /// 1 cm from every link by collision rows), `table` (a line dipping 5 cm below a table
+    /// plane, the tool kept above it by a Cartesian row) and, on the xArm7, `self_collision`
+    /// (a joint-space fold into the base, stopped 1 cm short by self-collision rows).
     #[arg(long, value_name = "NAME", conflicts_with = "config")]
     pub scenario: Option<String>,
     /// Backend and formulation.
@@ -128,7 +129,7 @@ pub struct BenchArgs {
     #[arg(long, value_name = "LIST", value_delimiter = ',')]
     pub configs: Vec<PathBuf>,
     /// Built-in scenarios to compare (after the files), comma-separated: `robust`,
-    /// `cartesian`, `obstacle`, `table`.
+    /// `cartesian`, `obstacle`, `table`, `self_collision` (xArm7).
     #[arg(long, value_name = "LIST", value_delimiter = ',')]
     pub scenarios: Vec<String>,
     /// What is varied, and for how long.

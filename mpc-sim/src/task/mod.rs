@@ -1,5 +1,6 @@
-//! The task-space scenarios on any URDF arm — `cartesian`, `obstacle` and `table` — as
-//! scenarios with a `sim.task` section ([`TaskSettings`]), built in for every arm
+//! The task-space scenarios on any URDF arm — `cartesian`, `obstacle`, `table` and
+//! `self_collision` — as scenarios with a `sim.task` section ([`TaskSettings`]), built in for
+//! every arm (`self_collision` for the arms with a [`fold_target`])
 //! ([`task_scenario_yaml`]) and run by the same loop as the joint-space ones
 //! ([`Simulation`](crate::sim::Simulation), with the
 //! [`Attachments`](crate::sim::Attachments) of [`task_attachments`]).
@@ -18,9 +19,17 @@
 //!   dips 0.1 m half-way, below a table plane 0.05 m under the start; one Cartesian
 //!   half-space row on the tool position (mpc-task, soft with a penalty above its
 //!   multiplier) keeps the tool above the plane.
+//! * **`self_collision`:** a joint-space reference ([`JointFold`]: out from the start over
+//!   2 s from 0.5 s, held 1 s, back over 2 s) to a far end where links would overlap (the
+//!   xArm7's forearm in its base, [`fold_target`]), tracked by the arm's joint weights (no
+//!   task outputs); self-collision rows (mpc-collision, the 10 closest pairs of links at least
+//!   two moving joints apart within 0.15 m, those overlapping at the zero configuration left
+//!   out, soft) keep every checked pair `d_safe` = 1 cm apart, so the arm follows the fold as
+//!   far as that is safe.
 //!
 //! Each runs at 1 kHz (physics 4 kHz) for 10 s from the arm's [start pose](start_pose) at
-//! rest, with `prediction_model: along_plan`. The controller tracks the tool's position and
+//! rest, with `prediction_model: along_plan`. Apart from `self_collision`, the controller
+//! tracks the tool's position and
 //! orientation error as outputs (`mpc_task::TaskStageTerms`: `C_k` and the offset `e_k`
 //! rewritten at every stage's planned state each cycle; their entries of the output-space
 //! reference are 0, so nothing is written to the controller's reference), with no joint
@@ -30,8 +39,8 @@
 //! provider as a `mpc_traits::terms::StageTermsStack`.
 //!
 //! What a run did is measured afterwards from the recorded joint states, by forward
-//! kinematics and the exact capsule–sphere distances, independently of the controller's
-//! linearisations ([`TaskJudge`]).
+//! kinematics and the exact capsule–sphere and capsule–capsule distances, independently of
+//! the controller's linearisations ([`TaskJudge`]).
 
 mod geometry;
 mod judge;
