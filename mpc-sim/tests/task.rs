@@ -11,7 +11,7 @@
 //!   below it.
 //! * `self_collision` (xArm7): a joint-space fold whose far end puts two links into contact
 //!   is followed while safe and stopped short: no checked link pair closer than the safety
-//!   distance (to 1 mm, the linearisation's error along the fold), the joints the fold leaves
+//!   distance (to 0.1 mm, the linearisation's error along the fold), the joints the fold leaves
 //!   alone still, the reference tracked again after.
 //!
 //! Every cycle solved, no hold. Bad input (an unknown tool frame, a non-unit quaternion, a
@@ -252,7 +252,7 @@ fn xarm7_folding_into_itself_keeps_every_pair_apart_and_tracks_where_safe() {
         summary.approximate,
         summary.holds
     );
-    assert!(worst >= safety - 1e-3, "a pair came within {worst} m");
+    assert!(worst >= safety - 1e-4, "a pair came within {worst} m");
     assert!(blocked > 0.05, "never held back ({blocked} rad)");
     assert!(
         start.iter().all(|&e| e < 1e-3),
