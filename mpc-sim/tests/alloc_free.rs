@@ -6,7 +6,8 @@
 //! `relinearize` mode (per_step: stage 0 and a rotating window, the partial refactorisation;
 //! per_step_batched: the staging copy handed over once per sweep).
 //! The task-space scenarios (task outputs, a Cartesian row, collision rows through a
-//! provider stack) allocate nothing per cycle either, on the UR5 and the xArm7.
+//! provider stack) allocate nothing per cycle either, on the UR5 and the xArm7, and so does
+//! the xArm7's `self_collision` fold (self-collision rows, the joint reference from a hook).
 //! `allocation_counter` is this test binary's global allocator and counts per thread, inside
 //! `measure(..)` only.
 
@@ -63,8 +64,8 @@ fn ur5_cycles_do_not_allocate() {
 /// (tool pose outputs along the plan), with the table's Cartesian row, and stacked with the
 /// collision provider (`obstacle`: the closest link–sphere pairs linearised every stage),
 /// the path written before every update — on the UR5 and the xArm7, past the point where the
-/// obstacle's rows become active (the tool reaches the sphere, half a revolution on, about
-/// 2.6 s in, so the obstacle runs are counted from 2.6 s).
+/// obstacle's rows hold the tool (it meets the sphere, three quarters of a revolution on,
+/// about 3.5 s in, so the obstacle runs are counted from 3.5 s).
 #[test]
 fn task_scenarios_do_not_allocate() {
     for arm in [erd::UR5, erd::XARM7] {
@@ -74,7 +75,7 @@ fn task_scenarios_do_not_allocate() {
         for (name, warmup, counted) in [
             ("cartesian", 10, 60),
             ("table", 10, 60),
-            ("obstacle", 2600, 300),
+            ("obstacle", 3500, 300),
         ] {
             let o = Overrides {
                 duration: Some((warmup + counted) as f64 / 1000.0),
@@ -83,6 +84,16 @@ fn task_scenarios_do_not_allocate() {
             let scenario = Scenario::builtin(&robot, name, &o).unwrap();
             counts_nothing(scenario, warmup, counted, &format!("{arm} {name}"));
         }
+    }
+    // The xArm7's fold, counted where the self-collision rows hold it (from 1.5 s).
+    if let Some(robot) = common::robot(erd::XARM7, None) {
+        let (warmup, counted) = (1500, 300);
+        let o = Overrides {
+            duration: Some((warmup + counted) as f64 / 1000.0),
+            ..Default::default()
+        };
+        let scenario = Scenario::builtin(&robot, "self_collision", &o).unwrap();
+        counts_nothing(scenario, warmup, counted, "xArm7 self_collision");
     }
 }
 

@@ -1,5 +1,6 @@
-//! The task-space scenarios on any URDF arm — `cartesian`, `obstacle` and `table` — as
-//! scenarios with a `sim.task` section ([`TaskSettings`]), built in for every arm
+//! The task-space scenarios on any URDF arm — `cartesian`, `obstacle`, `table` and
+//! `self_collision` — as scenarios with a `sim.task` section ([`TaskSettings`]), built in for
+//! every arm (`self_collision` for the arms with a [`fold_target`])
 //! ([`task_scenario_yaml`]) and run by the same loop as the joint-space ones
 //! ([`Simulation`](crate::sim::Simulation), with the
 //! [`Attachments`](crate::sim::Attachments) of [`task_attachments`]).
@@ -8,17 +9,27 @@
 //!   [`TaskSettings::frequency`], 0.2 Hz) in the vertical plane through its start position
 //!   that faces the arm's base, passing through the start at `t = 0`, the phase ramped up
 //!   over [`TaskSettings::ramp`] s; the start orientation is held.
-//! * **`obstacle`:** the same circle with a sphere (radius 0.05 m) centred on it half a
-//!   revolution on (the far side, at the start's height); collision rows (mpc-collision, the closest link–sphere pairs,
-//!   soft with a penalty above their multipliers) keep every link capsule of the URDF's
-//!   `<collision>` geometry `d_safe` = 1 cm from it, so the tool goes around.
+//! * **`obstacle`:** the same circle with a sphere (radius 0.05 m) centred on it three
+//!   quarters of a revolution on (its lowest point, where the path runs across, square to
+//!   the tool; [`ObstacleSettings::at`] says why there on the UR5 and the xArm7); collision
+//!   rows (mpc-collision, the closest link–sphere pairs, soft with a penalty above their
+//!   multipliers) keep every link capsule of the URDF's `<collision>` geometry `d_safe` =
+//!   1 cm from it, so the tool slides over it and back onto the circle.
 //! * **`table`:** a line of 0.2 m across the base-to-tool line, travelled in 4 s, whose height
 //!   dips 0.1 m half-way, below a table plane 0.05 m under the start; one Cartesian
 //!   half-space row on the tool position (mpc-task, soft with a penalty above its
 //!   multiplier) keeps the tool above the plane.
+//! * **`self_collision`:** a joint-space reference ([`JointFold`]: out from the start over
+//!   2 s from 0.5 s, held 1 s, back over 2 s) to a far end where links would overlap (the
+//!   xArm7's forearm in its base, [`fold_target`]), tracked by the arm's joint weights (no
+//!   task outputs); self-collision rows (mpc-collision, the 10 closest pairs of links at least
+//!   two moving joints apart within 0.15 m, those overlapping at the zero configuration left
+//!   out, soft) keep every checked pair `d_safe` = 1 cm apart, so the arm follows the fold as
+//!   far as that is safe.
 //!
 //! Each runs at 1 kHz (physics 4 kHz) for 10 s from the arm's [start pose](start_pose) at
-//! rest, with `prediction_model: along_plan`. The controller tracks the tool's position and
+//! rest, with `prediction_model: along_plan`. Apart from `self_collision`, the controller
+//! tracks the tool's position and
 //! orientation error as outputs (`mpc_task::TaskStageTerms`: `C_k` and the offset `e_k`
 //! rewritten at every stage's planned state each cycle; their entries of the output-space
 //! reference are 0, so nothing is written to the controller's reference), with no joint
@@ -28,8 +39,8 @@
 //! provider as a `mpc_traits::terms::StageTermsStack`.
 //!
 //! What a run did is measured afterwards from the recorded joint states, by forward
-//! kinematics and the exact capsule–sphere distances, independently of the controller's
-//! linearisations ([`TaskJudge`]).
+//! kinematics and the exact capsule–sphere and capsule–capsule distances, independently of
+//! the controller's linearisations ([`TaskJudge`]).
 
 mod geometry;
 mod judge;
@@ -39,11 +50,14 @@ mod setup;
 mod topics;
 
 pub use crate::task_settings::{
-    task_parameters, ObstacleSettings, TableSettings, TaskKind, TaskSettings, TASK_OUTPUTS,
+    task_parameters, ObstacleSettings, SelfCollisionSettings, TableSettings, TaskKind,
+    TaskSettings, TASK_OUTPUTS,
 };
-pub use geometry::{arm_geometry, link_poses, package_dirs, sphere_scene};
-pub use judge::{TaskJudge, TaskMetrics, TaskRecord, CONTACT_BAND, ON_PATH};
-pub use path::{default_tool, start_pose, CirclePath, DipLine, PathShape, ToolPath};
+pub use geometry::{arm_geometry, link_poses, package_dirs, self_scene, sphere_scene};
+pub use judge::{TaskJudge, TaskMetrics, TaskRecord, ON_PATH};
+pub use path::{
+    default_tool, fold_target, start_pose, CirclePath, DipLine, JointFold, PathShape, ToolPath,
+};
 pub use setup::{task_attachments, TaskPlan};
 #[cfg(feature = "report")]
 pub use topics::TaskTopics;
@@ -83,10 +97,13 @@ sim:
     )
 }
 
-/// The task scenarios as `(name, YAML)` for an arm's built-ins.
+/// The task scenarios as `(name, YAML)` for an arm's built-ins (`self_collision` only for an
+/// arm with a [`fold_target`]).
 pub fn builtin_task_scenarios(chain: &Chain) -> Vec<(String, String)> {
+    let has_fold = fold_target(&chain.robot_name).is_some();
     TaskKind::ALL
         .iter()
+        .filter(|&&k| k != TaskKind::SelfCollision || has_fold)
         .map(|&k| (k.name().to_string(), task_scenario_yaml(k, chain)))
         .collect()
 }
