@@ -10,7 +10,8 @@
 //! compute time (the diagnostics' cycle time) and the same-instant tracking RMS are added
 //! from the same runs. A task-space variant (`cartesian`, `obstacle`, `table`: no joint
 //! reference) shows `—` in the joint-space accuracy rows and its tool's accuracy, obstacle
-//! distance and table clearance ([`TaskJudge`]) in rows of their own.
+//! distance and recovery, self-collision distance and table clearance ([`TaskJudge`]) in rows
+//! of their own.
 
 use crate::output::custom_data;
 use crate::robot::Robot;
@@ -289,10 +290,7 @@ pub fn run_bench(
             let judge = TaskJudge::new(scenario).map_err(err)?;
             let mut sim = Simulation::new(scenario.clone()).map_err(err)?;
             let summary = sim.run(opts.realtime, None).map_err(err)?;
-            let task = judge.map(|j| {
-                let safety = j.plan().settings.obstacle.safety;
-                j.record(sim.log()).metrics(safety)
-            });
+            let task = judge.map(|j| j.record(sim.log()).metrics());
             let bag = opts
                 .out
                 .join(folder_name(&variant.label()))
@@ -560,7 +558,8 @@ fn task_runs(result: &BenchResult, variant: usize) -> impl Iterator<Item = &Task
 }
 
 /// The task-space rows: the tool's position RMS (runs weighted by cycles) and maximum, the
-/// orientation RMS, the smallest link–obstacle distance and table clearance over the runs;
+/// orientation RMS, the smallest link–obstacle distance, the longest recovery after the
+/// obstacle, the smallest link–link distance and table clearance over the runs;
 /// NaN (shown `—`) where a variant has no such quantity.
 fn task_rows(result: &BenchResult) -> Vec<(&'static str, Vec<f64>, usize)> {
     let per_variant = |f: &dyn Fn(usize) -> f64| (0..result.variants.len()).map(f).collect();
@@ -604,6 +603,16 @@ fn task_rows(result: &BenchResult) -> Vec<(&'static str, Vec<f64>, usize)> {
         (
             "min obstacle distance (mm)",
             per_variant(&|vi| 1e3 * extreme(vi, |m| m.min_obstacle_distance, false)),
+            2,
+        ),
+        (
+            "obstacle recovery (s)",
+            per_variant(&|vi| extreme(vi, |m| m.recovery_time, true)),
+            3,
+        ),
+        (
+            "min self distance (mm)",
+            per_variant(&|vi| 1e3 * extreme(vi, |m| m.min_self_distance, false)),
             2,
         ),
         (
