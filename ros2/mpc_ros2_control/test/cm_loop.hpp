@@ -41,9 +41,11 @@ inline void replace_all(std::string & text, const std::string & from, const std:
 constexpr double kInitialQ1 = 0.02;
 constexpr double kInitialQ2 = -0.01;
 
-/// The RRBot's URDF with the simulated RRBot as its hardware, started at q = (kInitialQ1,
-/// kInitialQ2); with `urdf_plant`, the hardware simulates the URDF file itself (`urdf_path`).
-inline std::string rrbot_simulated(bool urdf_plant)
+/// The RRBot's URDF with the simulated RRBot as its hardware, started at rest at
+/// q = (`q1`, `q2`), by default (kInitialQ1, kInitialQ2); with `urdf_plant`, the hardware
+/// simulates the URDF file itself (`urdf_path`).
+inline std::string rrbot_simulated(
+  bool urdf_plant, double q1 = kInitialQ1, double q2 = kInitialQ2)
 {
   std::string urdf = read_file(MPC_RRBOT_URDF);
   std::string plugin = "<plugin>mpc_ros2_control/RrbotSystem</plugin>";
@@ -58,8 +60,8 @@ inline std::string rrbot_simulated(bool urdf_plant)
   const auto value = [](double q) {
       return "<param name=\"initial_value\">" + std::to_string(q) + "</param>";
     };
-  urdf.replace(second, initial.size(), value(kInitialQ2));
-  urdf.replace(first, initial.size(), value(kInitialQ1));
+  urdf.replace(second, initial.size(), value(q2));
+  urdf.replace(first, initial.size(), value(q1));
   return urdf;
 }
 

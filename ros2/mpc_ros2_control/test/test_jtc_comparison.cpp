@@ -282,13 +282,7 @@ Figures figures(const std::string & name, const Log & log, double t0)
 /// starts from the same state.
 std::string upright()
 {
-  std::string urdf = cm_loop::rrbot_simulated(false);
-  for (const char * q : {"0.02", "-0.01"}) {
-    cm_loop::replace_all(
-      urdf, std::string("<param name=\"initial_value\">") + q + "</param>",
-      "<param name=\"initial_value\">0.0</param>");
-  }
-  return urdf;
+  return cm_loop::rrbot_simulated(false, kStart[0], kStart[1]);
 }
 
 /// Runs `controller` (made by the test, added as `type` under `name`) on a fresh
