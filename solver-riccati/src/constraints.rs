@@ -17,7 +17,11 @@ use mpc_condense::grid::PredictionGrid;
 use mpc_condense::rows::{
     rate_inputs, rate_row_bounds, state_row_bounds, state_rows_per_step, StateRow, StateRowKind,
 };
-use mpc_traits::mpc::MpcSpec;
+use mpc_traits::error::SolverError;
+use mpc_traits::mpc::{MpcSpec, Weights};
+use mpc_traits::terms::{GeneralRows, GeneralTerms};
+use nalgebra::DMatrix;
+use std::borrow::Borrow;
 
 /// One row of a stage.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -84,9 +88,12 @@ fn soft_of(side: RowSide) -> Option<(usize, f64)> {
     }
 }
 
-/// The rows of every stage and their bounds.
+/// The rows of every stage and their bounds, over the spec they were built from (`S`: the
+/// solver's own copy, or a borrowed one for an estimate). The general rows' and the terminal
+/// set's coefficients are read in place from the spec's `G_k`, `H_k`, `G_N`.
 #[derive(Debug, Clone)]
-pub(crate) struct Constraints {
+pub(crate) struct Constraints<S = MpcSpec> {
+    spec: S,
     pub(crate) nx: usize,
     pub(crate) nu: usize,
     pub(crate) ns: usize,
@@ -96,13 +103,6 @@ pub(crate) struct Constraints {
     pub(crate) rows: Vec<RowKind>,
     /// The terminal set's rows (ids from `N · per_stage`).
     pub(crate) terminal: Vec<RowKind>,
-    /// General rows per stage, and `G_k` (`N · nc · nx`), `H_k` (`N · nc · nu`, empty when
-    /// absent), row-major.
-    nc: usize,
-    g: Vec<f64>,
-    h: Vec<f64>,
-    /// `G_N` (`nt · nx`), row-major.
-    gt: Vec<f64>,
     /// The QP rows made from the general rows and the terminal set (their sides and slacks).
     list: GeneralRowList,
     /// Bounds per constraint id, refreshed each cycle.
@@ -110,9 +110,10 @@ pub(crate) struct Constraints {
     pub(crate) hi: Vec<f64>,
 }
 
-impl Constraints {
+impl<S: Borrow<MpcSpec>> Constraints<S> {
     /// The rows of `spec`, with the bounds that do not change between cycles.
-    pub(crate) fn new(spec: &MpcSpec, nx: usize, nu: usize) -> Self {
+    pub(crate) fn new(spec_of: S, nx: usize, nu: usize) -> Self {
+        let spec = spec_of.borrow();
         let mut rows: Vec<RowKind> = (0..nu)
             .filter(|&j| spec.input_lower[j].is_finite() || spec.input_upper[j].is_finite())
             .map(RowKind::Input)
@@ -147,35 +148,14 @@ impl Constraints {
             })
             .collect();
         let n = spec.horizon;
-        let gen = &spec.general;
-        let nc = gen.nc();
-        let has_h = gen.rows.as_ref().is_some_and(|r| r.h.is_some());
         let total = rows.len() * n + terminal.len();
-        let mut c = Self {
-            nx,
-            nu,
-            ns: spec.n_soft(),
-            nst: spec.n_soft_terminal(),
-            horizon: n,
-            rows,
-            terminal,
-            nc,
-            g: vec![0.0; n * nc * nx],
-            h: if has_h {
-                vec![0.0; n * nc * nu]
-            } else {
-                Vec::new()
-            },
-            gt: vec![0.0; gen.nt() * nx],
-            list,
-            lo: vec![0.0; total],
-            hi: vec![0.0; total],
-        };
-        c.copy_general(spec);
-        for k in 0..spec.horizon {
-            for (local, row) in c.rows.clone().iter().enumerate() {
-                let id = k * c.rows.len() + local;
-                let (lo, hi) = match *row {
+        let (ns, nst) = (spec.n_soft(), spec.n_soft_terminal());
+        let mut lo = vec![0.0; total];
+        let mut hi = vec![0.0; total];
+        for k in 0..n {
+            for (local, row) in rows.iter().enumerate() {
+                let id = k * rows.len() + local;
+                (lo[id], hi[id]) = match *row {
                     RowKind::Input(j) => (spec.input_lower[j], spec.input_upper[j]),
                     RowKind::Rate(_) => (0.0, 0.0), // per cycle
                     RowKind::Hard(_) | RowKind::Soft { .. } => {
@@ -185,53 +165,36 @@ impl Constraints {
                     RowKind::General { .. } => continue,
                     RowKind::Terminal { .. } => unreachable!("terminal rows are not per stage"),
                 };
-                c.lo[id] = lo;
-                c.hi[id] = hi;
             }
         }
-        c.write_general_bounds(spec);
+        let mut c = Self {
+            spec: spec_of,
+            nx,
+            nu,
+            ns,
+            nst,
+            horizon: n,
+            rows,
+            terminal,
+            list,
+            lo,
+            hi,
+        };
+        c.write_general_bounds();
         c
     }
 
-    /// Takes the values of `spec`'s general rows and terminal set (the structure these rows
-    /// were built with): their coefficients and bounds. No allocation.
-    pub(crate) fn update_general(&mut self, spec: &MpcSpec) {
-        self.copy_general(spec);
-        self.write_general_bounds(spec);
-    }
-
-    /// `G_k`, `H_k`, `G_N` of `spec`, row-major, into the storage sized at build.
-    fn copy_general(&mut self, spec: &MpcSpec) {
-        let (nx, nu, nc) = (self.nx, self.nu, self.nc);
-        if let Some(gr) = &spec.general.rows {
-            for k in 0..self.horizon {
-                let gk = gr.g.at(k);
-                for r in 0..nc {
-                    for i in 0..nx {
-                        self.g[(k * nc + r) * nx + i] = gk[(r, i)];
-                    }
-                    if let Some(hs) = &gr.h {
-                        let hk = hs.at(k);
-                        for j in 0..nu {
-                            self.h[(k * nc + r) * nu + j] = hk[(r, j)];
-                        }
-                    }
-                }
-            }
-        }
-        if let Some(t) = &spec.general.terminal_set {
-            for r in 0..t.g.nrows() {
-                for i in 0..nx {
-                    self.gt[r * nx + i] = t.g[(r, i)];
-                }
-            }
-        }
+    /// The spec the rows were built from, with the general terms' values in force.
+    #[inline]
+    pub(crate) fn spec(&self) -> &MpcSpec {
+        self.spec.borrow()
     }
 
     /// The bounds of the general rows of every stage (the last rows of each stage) and of the
     /// terminal set.
-    fn write_general_bounds(&mut self, spec: &MpcSpec) {
+    fn write_general_bounds(&mut self) {
         let (p, per) = (self.rows.len(), self.list.stage.len());
+        let spec = self.spec.borrow();
         for k in 0..self.horizon {
             for r in 0..per {
                 let id = k * p + (p - per) + r;
@@ -279,27 +242,30 @@ impl Constraints {
         }
     }
 
-    /// `G_k` row `row`, `H_k` row `row` (empty without `H`).
-    fn general_row(&self, k: usize, row: usize) -> (&[f64], &[f64]) {
-        let (nx, nu, at) = (self.nx, self.nu, k * self.nc + row);
-        let h = if self.h.is_empty() {
-            &[][..]
-        } else {
-            &self.h[at * nu..(at + 1) * nu]
-        };
-        (&self.g[at * nx..(at + 1) * nx], h)
+    /// The general rows (present whenever a row of kind [`RowKind::General`] is).
+    #[inline]
+    fn general_rows(&self) -> &GeneralRows {
+        let rows = self.spec().general.rows.as_ref();
+        rows.expect("general rows without `general.rows`")
+    }
+
+    /// `G_N` (present whenever a row of kind [`RowKind::Terminal`] is).
+    #[inline]
+    fn terminal_g(&self) -> &DMatrix<f64> {
+        let set = self.spec().general.terminal_set.as_ref();
+        &set.expect("terminal rows without `general.terminal_set`").g
     }
 
     /// The rate-row bounds of this cycle (the only bounds that move: `u₋₁` and the first
     /// step's length). No allocation.
     pub(crate) fn refresh_rates(
         &mut self,
-        spec: &MpcSpec,
         grid: &PredictionGrid,
         u_prev: &[f64],
         first_step_scale: f64,
     ) {
         let p = self.rows.len();
+        let spec = self.spec.borrow();
         for k in 0..self.horizon {
             for local in 0..p {
                 if let RowKind::Rate(j) = self.rows[local] {
@@ -313,8 +279,9 @@ impl Constraints {
 
     /// Input bounds shifted by `offset` (`u_lo + offset ≤ v ≤ u_hi + offset`, see
     /// `MpcSolver::set_input_offset`). No allocation.
-    pub(crate) fn shift_inputs(&mut self, spec: &MpcSpec, offset: &[f64]) {
+    pub(crate) fn shift_inputs(&mut self, offset: &[f64]) {
         let p = self.rows.len();
+        let spec = self.spec.borrow();
         for k in 0..self.horizon {
             for local in 0..p {
                 if let RowKind::Input(j) = self.rows[local] {
@@ -367,15 +334,15 @@ impl Constraints {
         let (nx, nu) = (self.nx, self.nu);
         let (mut v, soft) = match row {
             RowKind::General { row: r, soft } => {
-                let (g, h) = self.general_row(k, r);
-                let mut v = dot(g, &x[k * nx..(k + 1) * nx]);
-                if !h.is_empty() {
-                    v += dot(h, &u[k * nu..(k + 1) * nu]);
+                let rows = self.general_rows();
+                let mut v = dot_row(rows.g.at(k), r, &x[k * nx..(k + 1) * nx]);
+                if let Some(h) = &rows.h {
+                    v += dot_row(h.at(k), r, &u[k * nu..(k + 1) * nu]);
                 }
                 (v, soft)
             }
             RowKind::Terminal { row: r, soft } => (
-                dot(&self.gt[r * nx..(r + 1) * nx], &x[k * nx..(k + 1) * nx]),
+                dot_row(self.terminal_g(), r, &x[k * nx..(k + 1) * nx]),
                 soft,
             ),
             _ => unreachable!("not a general row"),
@@ -434,16 +401,22 @@ impl Constraints {
                 el[k * ns + slack] += if upper { -lambda } else { lambda };
             }
             RowKind::General { row: i, soft } => {
-                let (g, h) = self.general_row(k, i);
-                axpy(&mut q[(k + 1) * nx..(k + 2) * nx], lambda, g);
-                axpy(&mut r[k * nu..(k + 1) * nu], lambda, h);
+                let rows = self.general_rows();
+                axpy_row(&mut q[(k + 1) * nx..(k + 2) * nx], lambda, rows.g.at(k), i);
+                if let Some(h) = &rows.h {
+                    axpy_row(&mut r[k * nu..(k + 1) * nu], lambda, h.at(k), i);
+                }
                 if let Some((s, coef)) = soft {
                     el[self.slack_index(k, row, s)] += coef * lambda;
                 }
             }
             RowKind::Terminal { row: i, soft } => {
-                let g = &self.gt[i * nx..(i + 1) * nx];
-                axpy(&mut q[(k + 1) * nx..(k + 2) * nx], lambda, g);
+                axpy_row(
+                    &mut q[(k + 1) * nx..(k + 2) * nx],
+                    lambda,
+                    self.terminal_g(),
+                    i,
+                );
                 if let Some((s, coef)) = soft {
                     el[self.slack_index(k, row, s)] += coef * lambda;
                 }
@@ -465,14 +438,36 @@ impl Constraints {
     }
 }
 
-#[inline]
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
+impl Constraints<MpcSpec> {
+    /// Takes new values of the general terms for the cycles to come (the structure these rows
+    /// were built with, checked: [`GeneralTerms::check_update`]): one copy into the spec, whose
+    /// matrices the rows read in place, and the general rows' bounds rewritten. Refused with
+    /// the check's error, nothing changed. No allocation unless refused; `O(N·nc·(nx + nu))`.
+    pub(crate) fn take_general(&mut self, terms: &GeneralTerms) -> Result<(), SolverError> {
+        self.spec.general.check_update(terms)?;
+        self.spec.general.copy_values_from(terms);
+        self.write_general_bounds();
+        Ok(())
+    }
+
+    /// The weights, to be retuned in place (the rows do not read them).
+    pub(crate) fn weights_mut(&mut self) -> &mut Weights {
+        &mut self.spec.weights
+    }
 }
 
+/// Row `r` of `m` (column-major: entry `r` of each column) dotted with `v`, summed in column
+/// order.
 #[inline]
-fn axpy(y: &mut [f64], alpha: f64, x: &[f64]) {
-    for (yi, &xi) in y.iter_mut().zip(x) {
-        *yi += alpha * xi;
+fn dot_row(m: &DMatrix<f64>, r: usize, v: &[f64]) -> f64 {
+    let columns = m.as_slice().chunks_exact(m.nrows());
+    columns.zip(v).map(|(col, b)| col[r] * b).sum()
+}
+
+/// `y += alpha · (row r of m)`.
+#[inline]
+fn axpy_row(y: &mut [f64], alpha: f64, m: &DMatrix<f64>, r: usize) {
+    for (yi, col) in y.iter_mut().zip(m.as_slice().chunks_exact(m.nrows())) {
+        *yi += alpha * col[r];
     }
 }

@@ -23,8 +23,10 @@
 
 use crate::constraints::Constraints;
 use crate::riccati::{Riccati, SolveData, Trajectory};
+use mpc_traits::mpc::MpcSpec;
 use mpc_traits::solver::SolverStatus;
 use solver_activeset::ldl::WorkingSetLdl;
+use std::borrow::Borrow;
 use std::time::{Duration, Instant};
 
 /// Which bound a member holds.
@@ -166,7 +168,7 @@ impl Engine {
 
     /// Room for members: at most one per row, and no more independent rows than primal
     /// variables (`N·nu` inputs, plus one slack per free soft row).
-    pub(crate) fn capacity(cons: &Constraints) -> usize {
+    pub(crate) fn capacity<S: Borrow<MpcSpec>>(cons: &Constraints<S>) -> usize {
         cons.len()
             .min(cons.horizon * (cons.nu + cons.ns) + cons.nst)
             .max(1)

@@ -31,7 +31,6 @@ pub const NAME: &str = "riccati";
 pub struct RiccatiMpc {
     /// The `dt` model (for the DARE terminal weight of a retune).
     model: Arc<dyn ModelBase>,
-    spec: MpcSpec,
     grid: PredictionGrid,
     dims: MpcDims,
     limits: Limits,
@@ -43,6 +42,7 @@ pub struct RiccatiMpc {
     /// The lowest stage of the offers made since the last hand-over, when they form one run
     /// down from stage `N − 1` (each offer ending where the last began); `None` otherwise.
     offered_from: Option<usize>,
+    /// The rows, over the solver's copy of the spec (weights and general terms in force).
     cons: Constraints,
     engine: Engine,
     /// `P_N`, `nx · nx` row-major (not doubled).
@@ -113,6 +113,14 @@ impl RiccatiMpc {
     /// the control period; stage 0 is resampled to it unless `time_varying`, whose first
     /// [`update_model`](MpcSolver::update_model) brings it). `settings`: `max_iter`,
     /// `eps_abs` (primal feasibility tolerance) and `time_limit` are used.
+    ///
+    /// Refused ([`BuildError`]) for a spec that does not validate against the model's sizes
+    /// (naming the field), a model that cannot be resampled to the grid, a terminal weight
+    /// that cannot be computed (`dare` without a solution), and a stage whose input Hessian
+    /// is not positive definite. Allocates everything the cycles use
+    /// ([`footprint`](crate::footprint::footprint) gives the sizes); cost: one factorisation,
+    /// `O(N·(nx + nu)³)`, and one homogeneous solve per constraint row for its norm,
+    /// `O(m·N·(nx + nu)²)` for `m` rows.
     pub fn new(
         model: Arc<dyn ModelBase>,
         spec: &MpcSpec,
@@ -150,7 +158,7 @@ impl RiccatiMpc {
             (&mut s_full_blocks, &mut cost_blocks),
         );
         lqr.set_blocks(nonempty(&s_full_blocks), nonempty(&cost_blocks));
-        let cons = Constraints::new(spec, nx, nu);
+        let cons = Constraints::new(spec.clone(), nx, nu);
         let (step, term) = slack_penalties(spec);
         let penalties: Vec<(f64, f64)> = (0..h)
             .flat_map(|_| step.iter().copied())
@@ -168,7 +176,6 @@ impl RiccatiMpc {
                 time_limit: settings.time_limit,
             },
             model,
-            spec: spec.clone(),
             grid,
             next: time_varying.then(|| lqr.clone()),
             offered_from: None,
@@ -204,7 +211,7 @@ impl RiccatiMpc {
     }
 
     /// With `false`, a trajectory reference uses only its first setpoint for every step.
-    /// Default `true`.
+    /// Default `true`. `O(1)`; in force from the next solve.
     pub fn set_reference_preview(&mut self, on: bool) {
         self.reference_preview = on;
     }
@@ -212,7 +219,7 @@ impl RiccatiMpc {
     /// The weights in the recursion's form, then the factorisation. No allocation.
     fn refactor_weights(&mut self) -> Result<(), SolverError> {
         let (nx, nu, h) = (self.dims.nx, self.dims.nu, self.dims.horizon);
-        let w = &self.spec.weights;
+        let w = &self.cons.spec().weights;
         self.wq[..nx].fill(0.0);
         for k in 0..h {
             let sq = 2.0 * self.grid.stage_scale(k);
@@ -330,7 +337,7 @@ impl RiccatiMpc {
             self.dims.horizon,
             self.dims.reference_dim,
         );
-        let w = &self.spec.weights;
+        let w = &self.cons.spec().weights;
         let z = &self.engine.z;
         // The diagonal state weight's reference: r itself, or 0 with an output-space one.
         let target = |k: usize, i: usize| {
@@ -497,13 +504,13 @@ fn nonempty(v: &[f64]) -> Option<&[f64]> {
 }
 
 impl RiccatiMpc {
-    /// [`MpcSolver::update_general`]: new values into the stage blocks, the recursion's dense
-    /// blocks (refactored from the highest stage whose block changed) and the rows. No
+    /// [`MpcSolver::update_general`]: new values into the spec (one copy: the rows read its
+    /// matrices in place, their bounds are rewritten), then the stage blocks and the
+    /// recursion's dense blocks (refactored from the highest stage whose block changed). No
     /// allocation.
     fn take_general(&mut self, terms: &GeneralTerms) -> Result<(), SolverError> {
-        self.spec.general.check_update(terms)?;
-        self.spec.general.copy_values_from(terms);
-        let g = &self.spec.general;
+        self.cons.take_general(terms)?;
+        let g = &self.cons.spec().general;
         if let (Some(c), Some(o)) = (self.costs.as_mut(), &g.output) {
             c.refill(o, &self.grid);
         }
@@ -522,7 +529,6 @@ impl RiccatiMpc {
         if let Some(next) = self.next.as_mut() {
             next.update_blocks(sf, w);
         }
-        self.cons.update_general(&self.spec);
         self.lqr.factor().map_err(|e| not_pd(e.stage))
     }
 }
@@ -541,12 +547,15 @@ impl MpcSolver for RiccatiMpc {
             &mut self.reference,
         );
         // The output offset is the reference shifted by −e_k (mpc_traits::terms).
-        self.spec.general.shift_reference(&mut self.reference);
+        self.cons
+            .spec()
+            .general
+            .shift_reference(&mut self.reference);
         self.linear_terms();
         self.engine.x0.copy_from_slice(input.x0);
         self.engine.u_prev.copy_from_slice(input.u_prev);
         self.cons
-            .refresh_rates(&self.spec, &self.grid, input.u_prev, input.first_step_scale);
+            .refresh_rates(&self.grid, input.u_prev, input.first_step_scale);
         // Current unless a model or general update failed to factor: then every solve is a
         // numerical error (no plan) until values that factor arrive.
         if self.lqr.factor().is_err() {
@@ -624,12 +633,12 @@ impl MpcSolver for RiccatiMpc {
         self.last_failed = false;
     }
     fn weights(&self) -> &Weights {
-        &self.spec.weights
+        &self.cons.spec().weights
     }
     fn tuner(&self) -> Box<dyn WeightTuner> {
         Box::new(Tuner {
             model: self.model.clone(),
-            spec: self.spec.clone(),
+            spec: self.cons.spec().clone(),
         })
     }
     fn apply_weights(&mut self, update: &WeightUpdate) -> Result<(), SolverError> {
@@ -645,7 +654,7 @@ impl MpcSolver for RiccatiMpc {
             .weights
             .validate(nx, self.dims.nu)
             .map_err(|e| SolverError::InvalidData(e.to_string()))?;
-        mpc_condense::weights::copy_weights(&mut self.spec.weights, &update.weights);
+        mpc_condense::weights::copy_weights(self.cons.weights_mut(), &update.weights);
         self.terminal.copy_from_slice(&update.data);
         self.refactor_weights()
     }
@@ -672,7 +681,7 @@ impl MpcSolver for RiccatiMpc {
     }
     fn set_input_offset(&mut self, offset: &[f64]) -> Result<(), SolverError> {
         mpc_traits::mpc::check_input_offset(offset, self.dims.nu)?;
-        self.cons.shift_inputs(&self.spec, offset);
+        self.cons.shift_inputs(offset);
         Ok(())
     }
     /// Copies the stages and refactors only what changed: the backward recursion runs from
