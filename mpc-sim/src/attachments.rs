@@ -3,7 +3,8 @@
 //! (the task scenarios) need not depend on it ([`sim`](crate::sim) re-exports both).
 
 use crate::error::SimError;
-use mpc_controller::ReferenceWriter;
+use crate::manager::ControllerManager;
+use mpc_controller::{MpcController, ReferenceWriter};
 use mpc_traits::terms::StageTerms;
 
 /// What a loop runs beyond the scenario's parameters: values of the general terms computed
@@ -30,9 +31,19 @@ impl std::fmt::Debug for Attachments {
 
 /// What a loop with [`Attachments::hook`] does before each controller update, in place of
 /// writing the scenario's sine reference: writes the controller's inputs for the cycle (a
-/// task path through `mpc_task::TaskPathWriter`, a reference through the controller's
-/// writer). Runs on the loop's thread: must not allocate.
+/// task path through `mpc_task::TaskPathWriter`, a reference or a trajectory through the
+/// controller's writer or handle), and what it reads back after the update. Runs on the
+/// loop's thread: must not allocate in [`before_update`](Self::before_update) and
+/// [`after_update`](Self::after_update).
 pub trait CycleHook: Send {
+    /// Once, when the loop has configured and activated `controller`, before the first
+    /// cycle: takes what it writes through (its trajectory handle, say). An error stops the
+    /// build. Default: nothing.
+    fn attach(&mut self, controller: &MpcController) -> Result<(), SimError> {
+        let _ = controller;
+        Ok(())
+    }
+
     /// The length of [`reference`](Self::reference), fixed for the run (0: nothing is
     /// recorded on the reference topic).
     fn reference_len(&self) -> usize;
@@ -45,6 +56,13 @@ pub trait CycleHook: Send {
         period: f64,
         writer: &ReferenceWriter,
     ) -> Result<(), SimError>;
+
+    /// After the update of the cycle, before it is recorded, with the plant still at the
+    /// cycle's start: reads what the controller published (its feedback, its cycle report).
+    /// Default: nothing.
+    fn after_update(&mut self, manager: &ControllerManager) {
+        let _ = manager;
+    }
 
     /// The reference message of the last cycle, as recorded on the reference topic
     /// ([`reference_len`](Self::reference_len) values).

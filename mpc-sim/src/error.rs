@@ -5,6 +5,7 @@
 use crate::manager::ManagerError;
 use crate::plant::PlantError;
 use model_urdf::{Finding, LinearizeError, UrdfError};
+use mpc_controller::trajectory::TrajectoryError;
 use mpc_controller::{ControllerError, ReferenceError};
 use mpc_rosbag::BagError;
 use thiserror::Error;
@@ -59,6 +60,15 @@ pub enum SimError {
         field: String,
         /// What is wrong and what is expected.
         message: String,
+    },
+    /// The controller refused a trajectory or a cancel a scenario wrote (naming the point and
+    /// field).
+    #[error("the controller refused {what}: {error}")]
+    Trajectory {
+        /// Which write.
+        what: &'static str,
+        /// The controller's error.
+        error: TrajectoryError,
     },
 }
 

@@ -351,14 +351,17 @@ impl Simulation {
     }
 
     /// [`new`](Self::new) with `attachments` instead of the scenario's own: a stage-terms
-    /// provider given to the controller before it configures, and a hook called before every
-    /// update in place of the sine reference (whose message is then not recorded; the hook's
-    /// is).
+    /// provider given to the controller before it configures, and a hook attached to the
+    /// activated controller, then called before every update in place of the sine reference
+    /// (whose message is then not recorded; the hook's is) and after it.
     pub fn with_attachments(
         scenario: Scenario,
         attachments: Attachments,
     ) -> Result<Self, SimError> {
-        let Attachments { stage_terms, hook } = attachments;
+        let Attachments {
+            stage_terms,
+            mut hook,
+        } = attachments;
         let ConfiguredController {
             controller,
             prediction,
@@ -374,6 +377,9 @@ impl Simulation {
         let mut manager = ControllerManager::new(hardware, controller)?;
         manager.activate().map_err(controller_err("on_activate"))?;
         let writer = manager.controller().reference_writer();
+        if let Some(hook) = hook.as_mut() {
+            hook.attach(manager.controller())?;
+        }
 
         let reference = SineReference::on_grid(
             scenario.sim.reference.clone(),
@@ -495,6 +501,9 @@ impl Simulation {
         let mc = self.manager.update(t, self.period);
 
         self.summary.count_cycle(&mc, &self.manager);
+        if let Some(hook) = self.hook.as_mut() {
+            hook.after_update(&self.manager);
+        }
         let plant = self.manager.hardware().plant();
         let diag = self
             .manager

@@ -12,8 +12,9 @@
 //! ```
 //!
 //! The waypoints, their timing and derivatives come from the arm's limits and start pose
-//! ([`plan`](mod@plan) says how). The loop is the simulator's (the URDF plant by RK4, the simulated
-//! ros2_control hardware, the controller manager), the controller the scenario's, fed through
+//! ([`plan`](mod@plan) says how). The loop is the simulator's ([`Simulation`]: the URDF plant by
+//! RK4, the simulated ros2_control hardware, the controller manager) with the scenario as its
+//! [`CycleHook`], the controller the scenario's, fed through
 //! `MpcController::trajectory_handle()` instead of a reference; the scenario's sine
 //! reference is not used. Each cycle records the desired state the controller published in
 //! its feedback (the trajectory sampled at the cycle's time) as the reference message, and
@@ -43,20 +44,19 @@ pub mod baseline;
 pub mod metrics;
 pub mod plan;
 
-use crate::hardware::SimulatedSystem;
+use crate::attachments::{Attachments, CycleHook};
 use crate::manager::ControllerManager;
 use crate::record::RunLog;
 use crate::scenario::Scenario;
-use crate::sim::{
-    configured_controller, hold_initial_effort, initial_plant, max_effort_rate,
-    ConfiguredController, RunSummary, SimError,
-};
+use crate::sim::{RunSummary, SimError, Simulation};
 use metrics::TrackingMetrics;
 use mpc_controller::trajectory::{
-    JointTolerance, JointTrajectory, TrajectoryError, TrajectoryHandle, TrajectoryId,
-    TrajectoryOutcome, TrajectoryTolerances,
+    JointTolerance, JointTrajectory, TrajectoryHandle, TrajectoryId, TrajectoryOutcome,
+    TrajectoryTolerances,
 };
+use mpc_controller::{MpcController, ReferenceWriter};
 use plan::{PlanError, PlannedTrajectories, Schedule};
+use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
 use std::time::{Duration, Instant};
 
 /// The settings of a `trajectory` run (the waypoints' derivation is in [`plan`](mod@plan)).
@@ -116,17 +116,10 @@ pub enum TrajectoryRunError {
     /// The plan's settings or start.
     #[error(transparent)]
     Plan(#[from] PlanError),
-    /// The simulation (controller, plant, hardware).
+    /// The simulation (controller, plant, hardware), or the controller refusing a
+    /// trajectory or the cancel ([`SimError::Trajectory`]).
     #[error(transparent)]
     Sim(#[from] SimError),
-    /// The controller refused a trajectory or the cancel (naming the point and field).
-    #[error("the controller refused {what}: {error}")]
-    Refused {
-        /// Which write.
-        what: &'static str,
-        /// The controller's error.
-        error: TrajectoryError,
-    },
     /// The scenario's run would be longer than one run may record.
     #[error("the trajectories last {seconds:.1} s: {cycles} cycles at {rate} Hz are more than one run records ({max:.0})")]
     TooLong {
@@ -207,96 +200,194 @@ pub fn planned_scenario(
     Ok((scenario, planned))
 }
 
-/// The MPC's closed loop of the `trajectory` scenario (see the [module docs](self)).
+/// What the hook hands the run: outcomes, the cancel, the compute times.
+#[derive(Debug)]
+struct Shared {
+    outcomes: (Option<TrajectoryOutcome>, Option<TrajectoryOutcome>),
+    /// The cancel's time (s), once sent and not yet taken into the run's schedule.
+    cancel: Option<f64>,
+    /// The positions measured at the cancel.
+    hold: Vec<f64>,
+    /// The controller's compute time of the cycles not yet taken by the run (s).
+    update_times: Vec<f64>,
+}
+
+/// Locks `shared`, whose holder cannot leave it broken (it only copies values in).
+fn lock(shared: &Mutex<Shared>) -> MutexGuard<'_, Shared> {
+    shared.lock().unwrap_or_else(PoisonError::into_inner)
+}
+
+/// The scenario in the loop ([`CycleHook`]): before an update the writes due at the cycle's
+/// time — the first trajectory, the replacement, the cancel — on the loop's thread, as a
+/// planner's (they validate and copy there, as an action server's thread would); after it
+/// the desired state the controller published (the reference recorded) and its outcomes.
+struct TrajectoryHook {
+    /// The controller's handle (from [`CycleHook::attach`]).
+    handle: Option<TrajectoryHandle>,
+    planned: PlannedTrajectories,
+    tolerances: TrajectoryTolerances,
+    ids: (Option<TrajectoryId>, Option<TrajectoryId>),
+    cancelled: bool,
+    /// The cancel sent before this cycle's update (its time, s), for its hold positions.
+    cancel_sent: Option<f64>,
+    /// When the writes of this cycle were done: the update's wall time without a report.
+    written: Instant,
+    desired: Vec<f64>,
+    shared: Arc<Mutex<Shared>>,
+}
+
+impl TrajectoryHook {
+    /// The writes due at `t`.
+    fn send(&mut self, handle: &TrajectoryHandle, t: Duration) -> Result<(), SimError> {
+        let refused = |what| move |error| SimError::Trajectory { what, error };
+        if self.ids.0.is_none() {
+            let id = handle
+                .set_trajectory_with_tolerances(&self.planned.first, &self.tolerances)
+                .map_err(refused("the first trajectory"))?;
+            self.ids.0 = Some(id);
+        }
+        if self.ids.1.is_none() && t >= self.planned.send_replacement_at {
+            let id = handle
+                .set_trajectory_with_tolerances(&self.planned.replacement, &self.tolerances)
+                .map_err(refused("the replacement"))?;
+            self.ids.1 = Some(id);
+        }
+        if !self.cancelled && self.planned.cancel_at.is_some_and(|c| t >= c) {
+            handle.cancel().map_err(refused("the cancel"))?;
+            self.cancel_sent = Some(t.as_secs_f64());
+            self.cancelled = true;
+        }
+        Ok(())
+    }
+}
+
+impl CycleHook for TrajectoryHook {
+    fn attach(&mut self, controller: &MpcController) -> Result<(), SimError> {
+        self.handle = Some(controller.trajectory_handle());
+        Ok(())
+    }
+
+    fn reference_len(&self) -> usize {
+        self.desired.len()
+    }
+
+    fn before_update(&mut self, t: f64, _: f64, _: &ReferenceWriter) -> Result<(), SimError> {
+        // The loop's clock is whole nanoseconds (`t` is `k·T` of them, in seconds).
+        let t = Duration::from_nanos((t * 1e9).round() as u64);
+        if let Some(handle) = self.handle.take() {
+            let sent = self.send(&handle, t);
+            self.handle = Some(handle);
+            sent?;
+        }
+        self.written = Instant::now();
+        Ok(())
+    }
+
+    fn after_update(&mut self, manager: &ControllerManager) {
+        let wall = self.written.elapsed();
+        let report = manager.controller().last_cycle();
+        let mut shared = lock(&self.shared);
+        let shared = &mut *shared;
+        let time = report.map_or(wall, |r| r.compute_time);
+        shared.update_times.push(time.as_secs_f64());
+        if let Some(t) = self.cancel_sent.take() {
+            shared.cancel = Some(t);
+            let measured = manager.hardware().plant().position();
+            for (h, q) in shared.hold.iter_mut().zip(measured) {
+                *h = *q;
+            }
+        }
+        let (desired, ids, outcomes) = (&mut self.desired, self.ids, &mut shared.outcomes);
+        let Some(handle) = self.handle.as_ref() else {
+            return;
+        };
+        handle.with_feedback(|f| {
+            for j in 0..desired.len() / 2 {
+                desired[2 * j] = f.desired_positions[j];
+                desired[2 * j + 1] = f.desired_velocities[j];
+            }
+            if let Some((id, outcome)) = f.last_outcome {
+                if Some(id) == ids.0 {
+                    outcomes.0 = Some(outcome);
+                } else if Some(id) == ids.1 {
+                    outcomes.1 = Some(outcome);
+                }
+            }
+        });
+    }
+
+    fn reference(&self) -> &[f64] {
+        &self.desired
+    }
+}
+
+/// The MPC's closed loop of the `trajectory` scenario (see the [module docs](self)): the
+/// simulator's loop ([`Simulation::with_attachments`]) with the scenario as its hook.
 pub struct TrajectoryRun {
-    scenario: Scenario,
+    sim: Simulation,
     planned: PlannedTrajectories,
     schedule: Schedule,
-    tolerances: TrajectoryTolerances,
-    manager: ControllerManager,
-    handle: TrajectoryHandle,
-    ids: (Option<TrajectoryId>, Option<TrajectoryId>),
+    shared: Arc<Mutex<Shared>>,
     outcomes: (Option<TrajectoryOutcome>, Option<TrajectoryOutcome>),
-    cancelled: bool,
-    log: RunLog,
-    desired: Vec<f64>,
     /// The controller's compute time of every cycle (s).
     update_times: Vec<f64>,
-    period_ns: u64,
-    physics_steps: u64,
-    cycle: u64,
-    total_cycles: u64,
-    summary: RunSummary,
 }
 
 impl std::fmt::Debug for TrajectoryRun {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("TrajectoryRun")
-            .field("scenario", &self.scenario.name)
-            .field("cycle", &self.cycle)
-            .field("total_cycles", &self.total_cycles)
+            .field("sim", &self.sim)
             .finish_non_exhaustive()
     }
 }
 
 impl TrajectoryRun {
-    /// Plans the trajectories for the scenario's arm and start, builds the scenario's
-    /// controller (configured, activated) on its plant, and sizes every buffer for the run
-    /// (allocates them all now: the cycles between and after the two trajectory writes
-    /// allocate nothing, tests/alloc_free.rs). Refuses what
-    /// [`planned_scenario`] refuses and a controller the scenario cannot build.
+    /// Plans the trajectories for the scenario's arm and start, builds the simulator's loop
+    /// with the scenario's controller (configured, activated) on its plant, and sizes every
+    /// buffer for the run (allocates them all now: the cycles between and after the two
+    /// trajectory writes allocate nothing, tests/alloc_free.rs). Refuses what
+    /// [`planned_scenario`] refuses and what [`Simulation::with_attachments`] refuses.
     pub fn new(
         scenario: Scenario,
         settings: &TrajectorySettings,
     ) -> Result<Self, TrajectoryRunError> {
         let (scenario, planned) = planned_scenario(scenario, settings)?;
-        let ConfiguredController {
-            controller, robot, ..
-        } = configured_controller(&scenario)?;
-        let mut hardware = SimulatedSystem::new(initial_plant(robot, &scenario)?)
-            .with_sensors(&scenario.sim.sensors);
-        hold_initial_effort(&mut hardware, &scenario)?;
-        let handle = controller.trajectory_handle();
-        let mut manager = ControllerManager::new(hardware, controller).map_err(SimError::from)?;
-        manager.activate().map_err(|error| SimError::Controller {
-            call: "on_activate",
-            error,
-        })?;
-        let joints = manager.hardware().joint_names();
-        let nx = scenario.config.nx();
-        let diag_len = manager
-            .controller()
-            .diagnostics()
-            .map(|d| d.as_slice().len())
-            .unwrap_or(0);
-        let total_cycles = scenario.cycles();
-        let log = RunLog::with_capacity(joints, nx, diag_len, nx, total_cycles as usize);
         let q0 = start_positions(&scenario);
-        let tolerances = goal_tolerances(&scenario.config.joints, settings);
+        let cycles = scenario.cycles() as usize;
+        let shared = Arc::new(Mutex::new(Shared {
+            outcomes: (None, None),
+            cancel: None,
+            hold: vec![0.0; q0.len()],
+            update_times: Vec::with_capacity(cycles),
+        }));
+        let hook = TrajectoryHook {
+            handle: None,
+            planned: planned.clone(),
+            tolerances: goal_tolerances(&scenario.config.joints, settings),
+            ids: (None, None),
+            cancelled: false,
+            cancel_sent: None,
+            written: Instant::now(),
+            desired: vec![0.0; scenario.config.nx()],
+            shared: shared.clone(),
+        };
+        let attachments = Attachments {
+            stage_terms: None,
+            hook: Some(Box::new(hook)),
+        };
         Ok(Self {
+            sim: Simulation::with_attachments(scenario, attachments)?,
             schedule: Schedule::new(&planned, &q0),
             planned,
-            tolerances,
-            manager,
-            handle,
-            ids: (None, None),
+            shared,
             outcomes: (None, None),
-            cancelled: false,
-            log,
-            desired: vec![0.0; nx],
-            update_times: Vec::with_capacity(total_cycles as usize),
-            period_ns: scenario.period_ns(),
-            physics_steps: scenario.physics_steps_per_cycle(),
-            cycle: 0,
-            total_cycles,
-            summary: RunSummary::default(),
-            scenario,
+            update_times: Vec::with_capacity(cycles),
         })
     }
 
     /// The scenario (its `sim.duration` the planned run's).
     pub fn scenario(&self) -> &Scenario {
-        &self.scenario
+        self.sim.scenario()
     }
 
     /// The planned trajectories.
@@ -312,17 +403,17 @@ impl TrajectoryRun {
     /// The recorded cycles: the reference message is the desired state of the controller's
     /// feedback.
     pub fn log(&self) -> &RunLog {
-        &self.log
+        self.sim.log()
     }
 
     /// The controller manager (hardware and controller).
     pub fn manager(&self) -> &ControllerManager {
-        &self.manager
+        self.sim.manager()
     }
 
     /// True when every cycle has been stepped.
     pub fn finished(&self) -> bool {
-        self.cycle >= self.total_cycles
+        self.sim.finished()
     }
 
     /// How the first trajectory and the replacement ended (as the controller's feedback
@@ -343,127 +434,53 @@ impl TrajectoryRun {
 
     /// The run so far measured against the schedule.
     pub fn metrics(&self) -> TrackingMetrics {
-        let cuts = self.manager.hardware().plant().saturations();
+        let cuts = self.manager().hardware().plant().saturations();
         let times = self.update_times.clone();
         TrackingMetrics::of(
             "MPC",
-            &self.scenario,
+            self.scenario(),
             &self.schedule,
-            &self.log,
+            self.log(),
             cuts,
             times,
         )
     }
 
-    /// The counters so far, as [`crate::sim::Simulation`] keeps them (the aligned RMS
-    /// against the schedule).
+    /// The loop's counters so far ([`Simulation::summary`]), the aligned RMS against the
+    /// schedule.
     pub fn summary(&self) -> RunSummary {
-        let mut s = self.summary;
-        let plant = self.manager.hardware().plant();
-        s.saturations = plant.saturations();
-        s.stop_hits = plant.stop_hits();
-        s.all_finite = self.log.all_finite();
+        let mut s = self.sim.summary();
         s.aligned_position_rms = self.metrics().position_rms;
-        s.max_effort_rate = max_effort_rate(&self.log);
         s
     }
 
-    /// The writes of the cycle at `t`: the first trajectory at 0, the replacement and the
-    /// cancel when their time has come. These are the planner's side (they validate and
-    /// copy on this thread, as an action server's thread would).
-    fn send(&mut self, t: Duration) -> Result<(), TrajectoryRunError> {
-        let refused = |what| move |error| TrajectoryRunError::Refused { what, error };
-        if self.ids.0.is_none() {
-            let id = self
-                .handle
-                .set_trajectory_with_tolerances(&self.planned.first, &self.tolerances)
-                .map_err(refused("the first trajectory"))?;
-            self.ids.0 = Some(id);
-        }
-        if self.ids.1.is_none() && t >= self.planned.send_replacement_at {
-            let id = self
-                .handle
-                .set_trajectory_with_tolerances(&self.planned.replacement, &self.tolerances)
-                .map_err(refused("the replacement"))?;
-            self.ids.1 = Some(id);
-        }
-        if !self.cancelled && self.planned.cancel_at.is_some_and(|c| t >= c) {
-            self.handle.cancel().map_err(refused("the cancel"))?;
-            let q = self.manager.hardware().plant().position();
-            self.schedule.cancel(t.as_secs_f64(), q);
-            self.cancelled = true;
-        }
-        Ok(())
-    }
-
-    /// One controller cycle and the physics up to the next; first the writes due at the
-    /// cycle's time (the first trajectory, the replacement, the cancel: on this thread, as
-    /// a planner's). Fails on a write the controller refuses or a physics error.
+    /// One cycle of the loop ([`Simulation::step`], the scenario's writes before the
+    /// update). Fails on a write the controller refuses or a physics error. Allocates
+    /// nothing but the writes of the two trajectories.
     pub fn step(&mut self) -> Result<(), TrajectoryRunError> {
-        let t_ns = self.cycle * self.period_ns;
-        let t = Duration::from_nanos(t_ns);
-        self.send(t)?;
-        let started = Instant::now();
-        let mc = self.manager.update(t, Duration::from_nanos(self.period_ns));
-        let wall = started.elapsed();
-        let report = self.manager.controller().last_cycle();
-        self.update_times
-            .push(report.map_or(wall, |r| r.compute_time).as_secs_f64());
-        self.summary.count_cycle(&mc, &self.manager);
-        self.read_feedback();
-        let hw = self.manager.hardware();
-        let plant = hw.plant();
-        let diag = self
-            .manager
-            .controller()
-            .diagnostics()
-            .map(|d| d.as_slice())
-            .unwrap_or(&[]);
-        self.log.push(
-            t_ns,
-            diag,
-            &self.desired,
-            plant.position(),
-            plant.velocity(),
-            plant.effort(),
-        );
-        let hw = self.manager.hardware_mut();
-        for _ in 0..self.physics_steps {
-            hw.advance().map_err(SimError::from)?;
-        }
-        self.cycle += 1;
-        self.summary.sim_time = self.cycle as f64 * self.period_ns as f64 * 1e-9;
+        self.sim.step()?;
+        self.take_shared();
         Ok(())
     }
 
-    /// Copies the feedback's desired state into the recorded reference and notes outcomes.
-    fn read_feedback(&mut self) {
-        let (desired, ids, outcomes) = (&mut self.desired, self.ids, &mut self.outcomes);
-        self.handle.with_feedback(|f| {
-            for j in 0..desired.len() / 2 {
-                desired[2 * j] = f.desired_positions[j];
-                desired[2 * j + 1] = f.desired_velocities[j];
-            }
-            if let Some((id, outcome)) = f.last_outcome {
-                if Some(id) == ids.0 {
-                    outcomes.0 = Some(outcome);
-                } else if Some(id) == ids.1 {
-                    outcomes.1 = Some(outcome);
-                }
-            }
-        });
+    /// Runs every remaining cycle (as fast as it can: [`Simulation::run`]) and returns the
+    /// counters (their `wall_time` this call's loop).
+    pub fn run(&mut self) -> Result<RunSummary, TrajectoryRunError> {
+        let ran = self.sim.run(false, None);
+        self.take_shared();
+        ran?;
+        Ok(self.summary())
     }
 
-    /// Runs every remaining cycle (as fast as it can) and returns the counters (their
-    /// `wall_time` the time spent in this and earlier calls of `run`, kept for
-    /// [`summary`](Self::summary)).
-    pub fn run(&mut self) -> Result<RunSummary, TrajectoryRunError> {
-        let start = Instant::now();
-        while !self.finished() {
-            self.step()?;
+    /// Takes what the hook noted since the last call: outcomes, the cancel into the schedule,
+    /// the compute times. No allocation (the buffers are sized for the run).
+    fn take_shared(&mut self) {
+        let mut shared = lock(&self.shared);
+        self.outcomes = shared.outcomes;
+        if let Some(t) = shared.cancel.take() {
+            self.schedule.cancel(t, &shared.hold);
         }
-        self.summary.wall_time += start.elapsed();
-        Ok(self.summary())
+        self.update_times.append(&mut shared.update_times);
     }
 }
 
