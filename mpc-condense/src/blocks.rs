@@ -5,8 +5,8 @@
 //! one of `n_soft`, the rate rows one of `nu`, …). The warm start moves every block on its own:
 //! step `k` of the new guess is step `k+s` of the previous solution (`s` the number of
 //! prediction steps the plan has aged, usually one), and the last step repeats.
-//! Shifting the whole vector by one offset would push, say, slacks into inputs — the original's
-//! warm start shifted `[U, ε]` as one vector, which is what let a NaN slack cascade.
+//! Shifting the whole vector by one offset would push, say, slacks into inputs (and a NaN
+//! slack into every following warm start).
 
 /// A block of `per_step × steps` consecutive entries starting at `start`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

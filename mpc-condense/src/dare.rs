@@ -59,7 +59,12 @@ pub fn dare_residual(
     (rhs - p).norm() / p.norm().max(1e-300)
 }
 
-/// Solves the DARE for `(A, B, Q, R)`.
+/// Solves the DARE for `(A, B, Q, R)` (`A` `n × n`, `B` `n × m`, `Q` `n × n`, `R` `m × m`)
+/// and returns `P` (`n × n`, symmetric). Refuses an `R` without a Cholesky factor
+/// ([`DareError::SingularR`]) and an iterate that does not satisfy the equation to a relative
+/// residual of `1e-8` ([`DareError::NoConvergence`]: `(A, B)` not stabilisable, or badly
+/// conditioned). Cost: at most 200 doubling steps of `O(n³)` each (a few dozen in practice)
+/// and `O(m³ + n²m)` for `R⁻¹`; allocates (configure time).
 pub fn solve_dare(
     a: &DMatrix<f64>,
     b: &DMatrix<f64>,

@@ -55,6 +55,11 @@
 //! --features faer --bench dense_kernels`, numbers in the guide's `docs/benchmarks.md`): it
 //! did not win at these sizes (nx ≤ 12) for the condensed Hessian or the DARE, so it is not a
 //! dependency.
+//!
+//! ## Dependencies
+//!
+//! `mpc-traits` (the problem, the QP and the backend trait) and `nalgebra` (dense algebra),
+//! nothing else.
 #![warn(missing_docs)]
 // Index loops mirror the math (row i, column j, step k) in this numerical code.
 #![allow(clippy::needless_range_loop)]

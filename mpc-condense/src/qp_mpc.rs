@@ -6,9 +6,8 @@
 //! each variable block and each dual row block on its own
 //! ([`BlockLayout::shift_into`](crate::blocks::BlockLayout::shift_into)), solve, and extract
 //! the plan. A previous solve that failed or produced a non-finite value is never used as a
-//! warm start: the next solve is cold and the outcome says why ([`WarmStart`]). This is the fix
-//! for the original's cascade, where a NaN slack in one cycle's solution was shifted into every
-//! following cycle's warm start.
+//! warm start: the next solve is cold and the outcome says why ([`WarmStart`]), so a NaN in one
+//! cycle's solution never reaches a following cycle's warm start.
 
 use crate::formulation::Formulation;
 use crate::grid::PredictionGrid;

@@ -14,6 +14,11 @@ use nalgebra::DMatrix;
 /// weight on `x_N`, `Q + P_N`, is the infinite-horizon cost-to-go `P_∞`. `model` is the
 /// model on steps of `dt` (not resampled to the control period): past the horizon the plan
 /// continues on `dt` steps, so `P_N` does not depend on the controller's period.
+///
+/// Returns `P_N` (`nx × nx`, symmetric). Refused (naming `terminal`) for `Dare` when an
+/// input weight is not positive or the DARE has no solution ([`solve_dare`]).
+/// Cost: `O(nx²)` for `None` / `ScaledQ`, one DARE (`O(nx³)` per doubling step) for `Dare`;
+/// allocates.
 pub fn terminal_weight(
     model: &dyn ModelBase,
     horizon: usize,

@@ -1,7 +1,6 @@
 //! # mpc-controller
 //!
-//! The MPC controller shaped like a ros2_control `ControllerInterface` (the original's
-//! `MPCController`), usable from any control loop — the RRBot simulation, a ROS 2 node, C and
+//! The MPC controller shaped like a ros2_control `ControllerInterface`, usable from any control loop — the RRBot simulation, a ROS 2 node, C and
 //! C++ through `mpc-capi` — without knowing which: the loop owns an [`MpcController`], drives its lifecycle and
 //! calls [`update`](MpcController::update) with the loaned interface values.
 //!
@@ -255,9 +254,10 @@
 //! `solver-riccati` (the structured solver, cargo feature `riccati`, on by default),
 //! `solver-activeset` / `solver-clarabel` / `solver-osqp` (optional QP backends, cargo features
 //! `activeset` and `clarabel` on by default, `osqp` off: it builds OSQP's C library with
-//! CMake), `triple_buffer` (wait-free latest-value buffers between threads), `thiserror`
-//! (typed errors), `thread-priority` ([`realtime`]: `SCHED_FIFO` for the control thread, as
-//! ros2_control's controller manager uses, without `unsafe` here).
+//! CMake), `nalgebra` (the estimator's design), `triple_buffer` (wait-free latest-value
+//! buffers between threads), `thiserror` (typed errors), `thread-priority` ([`realtime`]:
+//! `SCHED_FIFO` for the control thread, as ros2_control's controller manager uses, without
+//! `unsafe` here).
 // docs.rs (`--cfg docsrs`, nightly): badges naming the cargo feature each gated item needs.
 #![cfg_attr(docsrs, feature(doc_cfg))]
 #![warn(missing_docs)]

@@ -54,8 +54,7 @@
 //! stage's point is then up to about `2 dt` old when used, instead of `dt`. Where `per_step`
 //! refreshes every stage at once (after an `at_state` cycle, a new period), the sweep
 //! restarts instead, and the stages linearised at the state serve until it completes: no
-//! cycle re-linearises the whole horizon, so none costs much more than another (the first
-//! cycle of a 1 kHz xArm7 run took 1.6 ms that way).
+//! cycle re-linearises the whole horizon, so none costs much more than another.
 //!
 //! Everything here is allocation-free after construction.
 

@@ -3,7 +3,7 @@
 //! The shared vocabulary of the MPC framework: what a model, a QP, a backend and an MPC solver
 //! are. Every other crate depends on this one and on nothing above it:
 //!
-//! - [`model`]: the prediction model trait ([`model::ModelBase`], the original's `ModelBase`)
+//! - [`model`]: the prediction model trait ([`model::ModelBase`])
 //!   and the LTI / LTV models most users need;
 //! - [`mpc`]: the MPC problem ([`mpc::MpcSpec`]: weights, bounds, horizon, terminal cost) with
 //!   its exact cost convention, and the [`mpc::MpcSolver`] trait the controller talks to;
@@ -12,7 +12,7 @@
 //! - [`qp`]: the QP a formulation hands to a backend ([`qp::QpProblem`], CSC matrices);
 //! - [`pattern`]: which bounds are finite, fixed at setup and checked on every bound update;
 //! - [`kkt`]: KKT residuals of a primal-dual point (backends' residuals, tests of the duals);
-//! - [`solver`]: the backend trait ([`solver::QpSolver`], the original's `SolverBase`), its
+//! - [`solver`]: the backend trait ([`solver::QpSolver`]), its
 //!   settings and its typed outcome ([`solver::SolverStatus`], kept apart from errors);
 //! - [`error`]: error types that name what is wrong;
 //! - `conformance` (feature `testing`): the contract every QP backend must meet, as checks its

@@ -1,4 +1,4 @@
-//! Prediction models: the `ModelBase` idea of the original.
+//! Prediction models: the [`ModelBase`] trait and the LTI / LTV models.
 //!
 //! A model gives, for each prediction stage `k = 0..N−1`, the affine discrete-time dynamics
 //!

@@ -222,7 +222,11 @@ impl MpcSpec {
 
     /// Checks every length, interval and weight against the model size, naming the field of
     /// this struct (`weights.q[2]`, `delta_lower`, `soft_indices[0]`, `general.rows.g`; the
-    /// configuration maps them to its parameter names).
+    /// configuration maps them to its parameter names). Returns the first problem found as a
+    /// [`ConfigError`]; `Ok` means the spec is well-formed (a solver may still refuse what it
+    /// cannot factor, e.g. a `dare` terminal weight without a solution). Cost: one pass over
+    /// the spec's values and [`GeneralTerms::validate`](crate::terms::GeneralTerms::validate)'s
+    /// checks of the general terms (configure time).
     pub fn validate(&self, nx: usize, nu: usize) -> Result<(), ConfigError> {
         if self.horizon == 0 {
             return Err(ConfigError::new("horizon", "must be at least 1"));
@@ -449,7 +453,9 @@ impl MpcInput<'_> {
         }
     }
 
-    /// Checks lengths and finiteness against `dims`, naming the field.
+    /// Checks lengths and finiteness against `dims`, naming the field: refused with
+    /// [`SolverError::Dimension`] or [`SolverError::InvalidData`]. `O(N·reference_dim + nx +
+    /// nu)`, no allocation unless refused.
     pub fn validate(&self, dims: MpcDims) -> Result<(), SolverError> {
         let d = |what, expected, got| SolverError::Dimension {
             what,

@@ -83,7 +83,8 @@ impl CscMatrix {
         self.nzval.len()
     }
 
-    /// Checks the structural invariants (pointer lengths, sorted in-range rows, finite values).
+    /// Checks the structural invariants (pointer lengths, sorted in-range rows, finite values):
+    /// refused with [`SolverError::InvalidData`] naming the matrix (`name`). `O(nnz + ncols)`.
     pub fn validate(&self, name: &'static str) -> Result<(), SolverError> {
         let bad = |m: String| Err(SolverError::InvalidData(format!("{name}: {m}")));
         if self.colptr.len() != self.ncols + 1 || self.colptr[0] != 0 {
@@ -194,7 +195,8 @@ impl QpProblem {
         }
     }
 
-    /// Checks dimensions, that `P` is upper triangular, and that the bounds are consistent.
+    /// Checks dimensions, that `P` is upper triangular, and that the bounds are consistent:
+    /// refused with the [`SolverError`] naming what is wrong. `O(nnz(P) + nnz(A) + n + m)`.
     pub fn validate(&self) -> Result<(), SolverError> {
         let n = self.n();
         self.p.validate("P")?;
@@ -230,7 +232,8 @@ impl QpProblem {
     }
 }
 
-/// Checks lengths and `lower ≤ upper`, no NaN, for a bound update.
+/// Checks lengths and `lower ≤ upper`, no NaN, for a bound update: refused with the
+/// [`SolverError`] naming the vector. `O(n + m)`, no allocation unless refused.
 pub fn check_bounds(b: QpBounds<'_>, n: usize, m: usize) -> Result<(), SolverError> {
     for (what, v, len) in [
         ("lb", b.lb, n),

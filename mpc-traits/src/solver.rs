@@ -1,4 +1,4 @@
-//! The QP backend trait (the original's `SolverBase`), its settings and its outcome.
+//! The QP backend trait ([`QpSolver`]), its settings and its outcome.
 //!
 //! A backend is set up once from a [`QpProblem`] — which fixes the sparsity of `P` and `A` and
 //! which bounds are infinite — and then, every cycle, receives new values without a re-setup:
@@ -109,24 +109,24 @@ impl Default for SolveInfo {
 /// ignored by it (documented per backend).
 #[derive(Debug, Clone, PartialEq)]
 pub struct QpSettings {
-    /// Iteration cap (`max_iterations`).
+    /// Iteration cap (`max_iterations`). Default 4000.
     pub max_iter: u32,
-    /// Absolute tolerance (`abs_tol`).
+    /// Absolute tolerance (`abs_tol`). Default `1e-5`.
     pub eps_abs: f64,
-    /// Relative tolerance (`rel_tol`).
+    /// Relative tolerance (`rel_tol`). Default `1e-5`.
     pub eps_rel: f64,
-    /// Time budget for one solve; `None` = unlimited.
+    /// Time budget for one solve; `None` (the default) = unlimited.
     pub time_limit: Option<Duration>,
-    /// OSQP: solution polishing. Off by default: OSQP's polish step `malloc`s in every solve
-    /// (measured with valgrind), which the real-time path must not do.
+    /// OSQP: solution polishing. Off by default: OSQP's polish step `malloc`s in every solve,
+    /// which the real-time path must not do.
     pub polish: bool,
-    /// OSQP: adaptive step-size ρ.
+    /// OSQP: adaptive step-size ρ. Default on.
     pub adaptive_rho: bool,
-    /// OSQP: initial ρ.
+    /// OSQP: initial ρ. Default 0.1.
     pub rho: f64,
-    /// OSQP: number of Ruiz scaling iterations (0 = off).
+    /// OSQP: number of Ruiz scaling iterations (0 = off). Default 10.
     pub scaling: u32,
-    /// Print the backend's own log.
+    /// Print the backend's own log. Default off.
     pub verbose: bool,
 }
 

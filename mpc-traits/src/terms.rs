@@ -338,7 +338,10 @@ impl GeneralTerms {
     }
 
     /// Checks every shape, value and index against `nx`, `nu` and `horizon`, naming the field
-    /// (`general.rows.g[stage 3]`) and the shape expected.
+    /// (`general.rows.g[stage 3]`) and the shape expected: the first problem found is returned
+    /// as a [`ConfigError`]. Cost: one pass over the values and a symmetric eigenvalue
+    /// problem per stored `W_k` and rate weight (`O(ny³)`, `O(nu³)`; these allocate:
+    /// configure time).
     pub fn validate(&self, nx: usize, nu: usize, horizon: usize) -> Result<(), ConfigError> {
         if let Some(o) = &self.output {
             validate_output(o, nx, nu, horizon)?;

@@ -148,13 +148,16 @@ impl BackendRegistry {
         Self::default()
     }
 
-    /// Registers the backend type `B` under [`B::NAME`](QpBackend::NAME).
+    /// Registers the backend type `B` under [`B::NAME`](QpBackend::NAME). Returns the
+    /// registry for chaining; refused as [`register_factory`](Self::register_factory) refuses.
     pub fn register<B: QpBackend>(&mut self) -> Result<&mut Self, RegistryError> {
         self.register_factory(B::NAME, Typed::<B>(PhantomData))
     }
 
     /// Registers `factory` under `name`. The name must be new and spelled as a `solver`
-    /// parameter value can be ([`is_backend_name`]).
+    /// parameter value can be ([`is_backend_name`]): refused otherwise
+    /// ([`RegistryError::InvalidName`], [`RegistryError::Duplicate`]), the registry unchanged.
+    /// Returns the registry for chaining. Cost: a scan of the names registered.
     pub fn register_factory(
         &mut self,
         name: &str,
@@ -166,6 +169,7 @@ impl BackendRegistry {
     /// Registers a whole structured MPC solver under `name`: `solver: <name>` then builds it
     /// with `builder` from the model and the configuration, instead of pairing a QP backend
     /// with the `formulation` (which such a solver ignores). The built-in `riccati` is one.
+    /// Refused, and returns, as [`register_factory`](Self::register_factory).
     pub fn register_structured(
         &mut self,
         name: &str,
