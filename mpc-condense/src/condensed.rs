@@ -228,7 +228,11 @@ fn linear_cost_template(spec: &MpcSpec, nz: usize, nuu: usize) -> Vec<f64> {
 }
 
 impl CondensedQp {
-    /// Builds the QP for `model` and `spec` (validated here) on the uniform grid. Allocates.
+    /// Builds the QP for `model` and `spec` (validated here) on the uniform grid. Refused
+    /// ([`ConfigError`], naming the field) for what [`MpcSpec::validate`] refuses and a
+    /// terminal weight that cannot be computed (`dare` without a solution). Allocates the
+    /// dense Hessian of `z = [U, ε]`, `(N·(nu + n_soft))²` entries; cost `O(N³·nu²·nx)` to
+    /// condense it.
     pub fn new(model: &dyn ModelBase, spec: &MpcSpec) -> Result<Self, ConfigError> {
         Self::on_grid(model, spec, PredictionGrid::uniform())
     }

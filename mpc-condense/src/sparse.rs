@@ -298,7 +298,9 @@ fn variable_bounds(spec: &MpcSpec, idx: &VarIndex, nz: usize) -> (Vec<f64>, Vec<
 }
 
 impl SparseQp {
-    /// Builds the QP for `model` and `spec` (validated here) on the uniform grid. Allocates.
+    /// Builds the QP for `model` and `spec` (validated here) on the uniform grid. Refused as
+    /// [`CondensedQp::new`](crate::condensed::CondensedQp::new) is. Allocates the `O(N·(nx +
+    /// nu)²)` nonzeros of the stage-wise matrices; cost linear in `N`.
     pub fn new(model: &dyn ModelBase, spec: &MpcSpec) -> Result<Self, ConfigError> {
         Self::on_grid(model, spec, PredictionGrid::uniform())
     }
