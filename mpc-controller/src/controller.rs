@@ -1089,7 +1089,8 @@ impl MpcController {
     // ---------------------------------------------------------------- setup
 
     /// Supplies the prediction model in code (e.g. linearised from a URDF); `A_data`/`B_data`
-    /// must then be empty. Before configure only.
+    /// must then be empty. Before configure only (else refused with
+    /// [`ControllerError::WrongState`]).
     pub fn set_model(&mut self, model: Box<dyn ModelBase>) -> Result<(), ControllerError> {
         self.set_model_arc(Arc::from(model))
     }
@@ -1107,7 +1108,8 @@ impl MpcController {
     /// plan ([`Linearizer`]; the controller's module `relinearize` says where each stage is
     /// linearised). The model of [`set_model`](Self::set_model) (or `A_data`) is still
     /// needed: it is the first cycle's model until the first linearisation, and the one a
-    /// `dare` terminal weight is computed for. Before configure only; kept across cleanup.
+    /// `dare` terminal weight is computed for. Before configure only (else refused with
+    /// [`ControllerError::WrongState`]); kept across cleanup.
     pub fn set_linearizer(
         &mut self,
         linearizer: Box<dyn Linearizer>,
@@ -1129,8 +1131,8 @@ impl MpcController {
     /// solve, the provider writes the cycle's values — seeing the state, `u₋₁` and the last
     /// usable plan — and the solver takes them without allocation
     /// ([`MpcSolver::update_general`]); a provider error or a refused value makes the cycle
-    /// fall back ([`FallbackReason::StageTerms`]). Before configure only; kept across
-    /// cleanup.
+    /// fall back ([`FallbackReason::StageTerms`]). Before configure only (else refused with
+    /// [`ControllerError::WrongState`]); kept across cleanup.
     pub fn set_stage_terms(
         &mut self,
         provider: Box<dyn StageTerms>,
@@ -1140,7 +1142,8 @@ impl MpcController {
         Ok(())
     }
 
-    /// Removes a model given with [`set_model`](Self::set_model). Before configure only.
+    /// Removes a model given with [`set_model`](Self::set_model). Before configure only
+    /// (else refused with [`ControllerError::WrongState`]).
     pub fn clear_model(&mut self) -> Result<(), ControllerError> {
         self.require("clear_model", &[S::Uninitialized, S::Unconfigured])?;
         self.model = None;
@@ -1150,14 +1153,15 @@ impl MpcController {
     /// Removes a linearizer given with [`set_linearizer`](Self::set_linearizer), so that a
     /// later configure with `prediction_model: at_state | along_plan` is refused (naming
     /// `prediction_model`) instead of re-linearising a model that is no longer the one
-    /// configured. Before configure only.
+    /// configured. Before configure only (else refused with [`ControllerError::WrongState`]).
     pub fn clear_linearizer(&mut self) -> Result<(), ControllerError> {
         self.require("clear_linearizer", &[S::Uninitialized, S::Unconfigured])?;
         self.linearizer = None;
         Ok(())
     }
 
-    /// Replaces the solver builder (default: [`DefaultSolverBuilder`]). Before configure only.
+    /// Replaces the solver builder (default: [`DefaultSolverBuilder`]). Before configure only
+    /// (else refused with [`ControllerError::WrongState`]).
     pub fn set_solver_builder(
         &mut self,
         builder: Box<dyn SolverBuilder>,
