@@ -1,6 +1,6 @@
 //! Task-space references from Python: a URDF link frame's pose (position and orientation)
-//! tracked along the plan by mpc-task's [`TaskStageTerms`], and its path written through the
-//! provider's [`TaskPathWriter`].
+//! tracked along the plan by mpc-task's [`TaskStageTerms`](mpc_task::TaskStageTerms), and its
+//! path written through the provider's [`TaskPathWriter`](mpc_task::TaskPathWriter).
 //!
 //! `Controller.set_task(frame, …)` records the task; `configure()` builds the provider on the
 //! controller's URDF (`set_urdf`): six outputs (position, orientation error) whose `C_k` and
