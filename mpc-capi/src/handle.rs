@@ -3,7 +3,7 @@
 
 use crate::status::{wants_message, write_message, Failure, MpcStatus};
 use mpc_controller::panic_boundary::catch_panic;
-use mpc_controller::{MpcController, UpdateError};
+use mpc_controller::{LifecycleState, MpcController, UpdateError};
 use mpc_task::ControllerTask;
 use std::ffi::{c_char, CStr};
 use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
@@ -58,6 +58,16 @@ pub(crate) fn lock_task(task: &SharedTask) -> MutexGuard<'_, Option<ControllerTa
 pub(crate) enum WhenPoisoned {
     Refuse,
     Allow,
+}
+
+/// `Ok` while `h`'s controller is unconfigured, else `WrongState` with `message` (a set-up
+/// call that only a controller before `mpc_configure` takes).
+pub(crate) fn require_unconfigured(h: &MpcHandle, message: &'static str) -> Result<(), Failure> {
+    if h.controller.state() == LifecycleState::Unconfigured {
+        Ok(())
+    } else {
+        Err(Failure::fixed(MpcStatus::WrongState, message))
+    }
 }
 
 /// Runs `f` on the handle behind `handle` with the boundary's rules: a null handle is

@@ -1,7 +1,8 @@
 //! Creation, destruction, the lifecycle transitions, and the model and backend choice.
 
 use crate::handle::{
-    c_str, doubles, guarded, opt_c_str, report, with_handle, MpcHandle, WhenPoisoned,
+    c_str, doubles, guarded, opt_c_str, report, require_unconfigured, with_handle, MpcHandle,
+    WhenPoisoned,
 };
 use crate::status::{Failure, MpcStatus};
 use model_urdf::{urdf_prediction_model, urdf_time_varying_model, UrdfModelError, UrdfModelSource};
@@ -159,12 +160,7 @@ pub unsafe extern "C" fn mpc_set_model_urdf(
     // SAFETY: forwarded contract.
     unsafe {
         with_handle(handle, err, err_len, WhenPoisoned::Refuse, |h| {
-            if h.controller.state() != LifecycleState::Unconfigured {
-                return Err(Failure::fixed(
-                    MpcStatus::WrongState,
-                    "mpc_set_model_urdf: only while unconfigured",
-                ));
-            }
+            require_unconfigured(h, "mpc_set_model_urdf: only while unconfigured")?;
             let urdf = opt_c_str(urdf, "urdf")?;
             let q0 = doubles(q0, q0_len, "q0 is null")?;
             h.urdf = urdf.map(|u| UrdfModelSource {

@@ -7,12 +7,12 @@
 //! `geometry_msgs/Quaternion` is `x, y, z, w`: reorder).
 
 use crate::handle::{
-    c_str, doubles, guarded, lock_task as lock, report, with_handle, MpcHandle, SharedTask,
-    WhenPoisoned,
+    c_str, doubles, guarded, lock_task as lock, report, require_unconfigured, with_handle,
+    MpcHandle, SharedTask, WhenPoisoned,
 };
 use crate::status::{Failure, MpcStatus};
 use model_urdf::{RigidBodyModel, UrdfModelSource};
-use mpc_controller::{LifecycleState, MpcController};
+use mpc_controller::MpcController;
 use mpc_task::pose_task::{DEFAULT_ORIENTATION_WEIGHT, DEFAULT_POSITION_WEIGHT};
 use mpc_task::{poses_from_values, ControllerTask, PoseTaskSpec, TaskError};
 use std::ffi::c_char;
@@ -91,12 +91,7 @@ pub unsafe extern "C" fn mpc_set_task(
     // SAFETY: forwarded contract.
     unsafe {
         with_handle(handle, err, err_len, WhenPoisoned::Refuse, |h| {
-            if h.controller.state() != LifecycleState::Unconfigured {
-                return Err(Failure::fixed(
-                    MpcStatus::WrongState,
-                    "mpc_set_task: only while unconfigured",
-                ));
-            }
+            require_unconfigured(h, "mpc_set_task: only while unconfigured")?;
             let spec = PoseTaskSpec {
                 frame: c_str(frame, "frame")?.to_string(),
                 position_weight: weights(position_weight, DEFAULT_POSITION_WEIGHT),
