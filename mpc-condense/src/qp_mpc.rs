@@ -49,6 +49,13 @@ pub struct QpMpc {
     lb_shifted: Vec<f64>,
     ub_shifted: Vec<f64>,
     offset_active: bool,
+    /// The cycle's input reference `ū` (N·nu), the linear term with its `−2σR ū` added (n),
+    /// and its constant `Σ σ ūᵀRū`; `input_reference_active` when `ū` is not all zeros (else
+    /// the formulation's own linear term is handed over as it is).
+    input_reference: Vec<f64>,
+    q_shifted: Vec<f64>,
+    input_reference_constant: f64,
+    input_reference_active: bool,
     /// Whether `*_prev` hold a usable previous solution.
     have_prev: bool,
     /// Whether the last solve failed (for the outcome's warm-start reason).
@@ -165,6 +172,10 @@ impl QpMpc {
             lb_shifted: p.lb.clone(),
             ub_shifted: p.ub.clone(),
             offset_active: false,
+            input_reference: vec![0.0; nu * h],
+            q_shifted: p.q.clone(),
+            input_reference_constant: 0.0,
+            input_reference_active: false,
             have_prev: false,
             last_failed: false,
             formulation,
@@ -212,6 +223,24 @@ impl QpMpc {
             self.lb_shifted[idx] += self.offset[i % nu];
             self.ub_shifted[idx] += self.offset[i % nu];
         }
+    }
+
+    /// Adds the input reference's terms to the formulation's linear term, into `q_shifted`:
+    /// `w_k (u − ū)ᵀR(u − ū)` is the formulation's `w_k uᵀRu` plus `−2 w_k R ū` on `u_k` and the
+    /// constant `w_k ūᵀRū`. `O(n)`, no allocation.
+    fn fold_input_reference(&mut self) {
+        let nu = self.dims.nu;
+        let grid = self.formulation.grid();
+        self.q_shifted
+            .copy_from_slice(&self.formulation.problem().q);
+        let mut constant = 0.0;
+        for (i, idx) in self.formulation.input_range().enumerate() {
+            let wr = grid.stage_scale(i / nu) * self.weights.r[i % nu];
+            let u = self.input_reference[i];
+            self.q_shifted[idx] -= 2.0 * wr * u;
+            constant += wr * u * u;
+        }
+        self.input_reference_constant = constant;
     }
 
     /// Chooses and installs the warm start for this cycle, the previous plan being `age`
@@ -270,8 +299,16 @@ impl MpcSolver for QpMpc {
             input.u_prev,
             input.first_step_scale,
         );
+        input.expand_input_reference(&mut self.input_reference);
+        self.input_reference_active = self.input_reference.iter().any(|&u| u != 0.0);
+        if self.input_reference_active {
+            self.fold_input_reference();
+            self.solver.update_linear_term(&self.q_shifted)?;
+        } else {
+            self.solver
+                .update_linear_term(&self.formulation.problem().q)?;
+        }
         let p = self.formulation.problem();
-        self.solver.update_linear_term(&p.q)?;
         if self.offset_active {
             self.shift_input_bounds();
             let p = self.formulation.problem();
@@ -300,7 +337,12 @@ impl MpcSolver for QpMpc {
         let usable = finite && keeps_iterate(info.status);
         let cost = if finite {
             let p = self.formulation.problem();
-            half_quad_upper(&p.p, z) + dot(&p.q, z) + self.formulation.constant()
+            let linear = if self.input_reference_active {
+                dot(&self.q_shifted, z) + self.input_reference_constant
+            } else {
+                dot(&p.q, z)
+            };
+            half_quad_upper(&p.p, z) + linear + self.formulation.constant()
         } else {
             f64::NAN
         };

@@ -145,6 +145,7 @@ fn input() -> MpcInput<'static> {
         reference: &[0.0, 0.0],
         u_prev: &[0.0],
         first_step_scale: 1.0,
+        input_reference: &[],
     }
 }
 

@@ -89,6 +89,41 @@ impl SolverKind {
     }
 }
 
+/// What the diagonal input weight `R` weighs the inputs around (`input_reference`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum InputReference {
+    /// Zero: `R` weighs the input itself (an effort that holds the arm against gravity costs,
+    /// so the plan settles short of the reference by `R`'s weight).
+    #[default]
+    None,
+    /// The input the prediction model needs to follow the state reference, computed every
+    /// cycle from the model's stages and the reference (the effort that holds the arm, plus
+    /// the one that accelerates it along a trajectory): `R` then damps the plan around that
+    /// feed-forward instead of pulling it off the reference. Needs a state reference.
+    Model,
+}
+
+impl InputReference {
+    /// Parses `none | model`.
+    pub fn parse(s: &str) -> Result<Self, ConfigError> {
+        match s {
+            "none" => Ok(Self::None),
+            "model" => Ok(Self::Model),
+            other => Err(ConfigError::new(
+                "input_reference",
+                format!("unknown input reference `{other}`; expected none or model"),
+            )),
+        }
+    }
+    /// The config spelling.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::None => "none",
+            Self::Model => "model",
+        }
+    }
+}
+
 /// Which prediction model the MPC uses each cycle (`prediction_model`). Deserialises from
 /// its config spelling (`fixed`, `at_state`, `along_plan`).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Deserialize)]
@@ -233,6 +268,8 @@ pub struct MpcConfig {
     pub relinearize: Relinearize,
     /// Use full reference trajectories.
     pub reference_preview: bool,
+    /// What `R` weighs the inputs around.
+    pub input_reference: InputReference,
     /// Joint trajectories: capacity, partial goals, interpolation.
     pub trajectory: TrajectoryConfig,
     /// Thresholds for using a non-optimal solve.
@@ -581,6 +618,7 @@ impl MpcConfig {
             prediction_model: PredictionModel::parse(p.string("prediction_model")?)?,
             relinearize: Relinearize::parse(p.string("relinearize")?)?,
             reference_preview: p.boolean("reference_preview")?,
+            input_reference: InputReference::parse(p.string("input_reference")?)?,
             trajectory: TrajectoryConfig::from_parameters(p)?,
             approximate: ApproximateAcceptance {
                 primal_tol: positive(p, "approx_primal_tol")?,
@@ -593,6 +631,12 @@ impl MpcConfig {
         };
         if let Some(x0) = &cfg.initial_state {
             cfg.check_initial_state(x0)?;
+        }
+        if cfg.input_reference == InputReference::Model && !cfg.spec.state_tracks_reference() {
+            return Err(ConfigError::new(
+                "input_reference",
+                "`model` computes the input that follows a state reference; with an output-space reference (output_reference: outputs) give it none",
+            ));
         }
         let output_disturbance = cfg.estimator.as_ref().map(|e| e.disturbance)
             == Some(crate::estimator::DisturbanceModel::Output);

@@ -56,6 +56,7 @@ fn bench(c: &mut Criterion) {
                             reference: &r,
                             u_prev: &u,
                             first_step_scale: 1.0,
+                            input_reference: &[],
                         })
                         .unwrap();
                     u.copy_from_slice(&solver.inputs()[..2]);

@@ -5,6 +5,7 @@ use crate::cycle::{CommandSource, ControllerStats, CycleReport, FallbackReason};
 use crate::error::{ControllerError, UpdateError};
 use crate::estimator::runtime::EstimatorRuntime;
 use crate::fallback::{CommandLimits, FallbackPlan};
+use crate::input_reference::ModelInputReference;
 use crate::interfaces::{InterfaceConfiguration, LoanedInterfaces};
 use crate::lifecycle::{AllowedStates, LifecycleState, ReturnType};
 use crate::reference::{self, ReferenceShared, ReferenceSlot, ReferenceWriter};
@@ -17,7 +18,7 @@ use crate::trajectory::runtime::TrajectoryRuntime;
 use crate::trajectory::{self, TrajectoryHandle, TrajectoryShared};
 use crate::tuning::{self, ParamSharedRef, ParameterHandle, StateMirror};
 use mpc_config::config::parameter_error;
-use mpc_config::config::MpcConfig;
+use mpc_config::config::{InputReference, MpcConfig};
 use mpc_config::params::{ParamValue, Parameters};
 use mpc_diagnostics::{Diagnostics, TailField};
 use mpc_traits::model::{Linearizer, ModelBase};
@@ -94,6 +95,8 @@ struct Runtime {
     reference_seq: u64,
     /// Joint trajectories (`None`: this configuration takes none).
     trajectory: Option<TrajectoryRuntime>,
+    /// `input_reference: model`: the feed-forward `R` weighs the inputs around.
+    input_reference: Option<ModelInputReference>,
     diagnostics_tx: DiagnosticsPublisher,
     diagnostics: Diagnostics,
     state_interfaces: InterfaceConfiguration,
@@ -477,7 +480,7 @@ impl Runtime {
         // The same σ as the command guard's: the QP's first rate row and the guard bound the
         // same interval.
         let first_step_scale = self.limits.first_step_scale;
-        let input = match self.estimator.as_ref() {
+        let mut input = match self.estimator.as_ref() {
             Some(est) => est
                 .solve_input(
                     self.solver.as_mut(),
@@ -490,8 +493,17 @@ impl Runtime {
                 reference: &self.reference[..reference_len],
                 u_prev: &self.last_command,
                 first_step_scale,
+                input_reference: &[],
             },
         };
+        if let Some(ir) = self.input_reference.as_mut() {
+            // The stages this cycle's solve predicts with (time-varying ones as installed).
+            let model: &dyn ModelBase = match self.relin.as_ref() {
+                Some(relin) => relin.stages(),
+                None => self.model.as_ref(),
+            };
+            input.input_reference = ir.compute(model, input.reference, first_step_scale);
+        }
         let outcome = self
             .solver
             .solve(&input)
@@ -832,6 +844,8 @@ impl MpcController {
             reference_rx,
             reference_seq: 0,
             trajectory,
+            input_reference: (config.input_reference == InputReference::Model)
+                .then(|| ModelInputReference::new(nx, nu, horizon)),
             diagnostics_tx,
             diagnostics,
             state_interfaces: InterfaceConfiguration::states(&config.joints),

@@ -270,6 +270,7 @@ pub mod docs;
 pub mod error;
 pub mod estimator;
 pub mod fallback;
+mod input_reference;
 pub mod interfaces;
 pub mod lifecycle;
 mod model_request;

@@ -291,6 +291,16 @@ fn a_thousand_cycles_with_the_estimator_allocate_nothing_on_the_real_stack() {
     }
 }
 
+/// The same with `input_reference: model` (the feed-forward solved from the model's stages
+/// every cycle), alone and with the estimator's input disturbance.
+#[test]
+fn a_thousand_cycles_with_the_model_input_reference_allocate_nothing_on_the_real_stack() {
+    let model = ("input_reference", ParamValue::String("model".into()));
+    real_stack_allocates_nothing(std::slice::from_ref(&model), None);
+    let kalman = ("estimator", ParamValue::String("kalman".into()));
+    real_stack_allocates_nothing(&[model, kalman], None);
+}
+
 /// The same with the general terms (an output cost on both positions with a state-space
 /// reference, so the busy thread's state references apply; full rate and cross weights; a
 /// soft general row; a hard terminal set on the velocities): every solver takes them on the
@@ -606,6 +616,9 @@ fn a_thousand_cycles_sampling_and_replacing_trajectories_allocate_nothing() {
         c.on_init().unwrap();
         c.load_parameters_yaml(RRBOT_YAML, None).unwrap();
         c.set_parameter("solver", ParamValue::String(name.to_string()))
+            .unwrap();
+        // The feed-forward along the sampled trajectory, too.
+        c.set_parameter("input_reference", ParamValue::String("model".into()))
             .unwrap();
         c.set_solver_builder(Box::new(
             |m: Arc<dyn ModelBase>,

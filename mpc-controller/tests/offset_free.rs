@@ -283,6 +283,7 @@ fn the_input_offset_shifts_the_input_bounds_of_every_built_in_solver() {
                     reference: &[10.0, 0.0],
                     u_prev: &[u_prev],
                     first_step_scale: 1.0,
+                    input_reference: &[],
                 };
                 s.solve(&input).unwrap();
                 s.inputs()[0]

@@ -125,6 +125,7 @@ pub fn solve_once(
         u_prev,
         // `u_prev` was applied one control period ago, as in the simulation.
         first_step_scale: config.first_step_scale(period),
+        input_reference: &[],
     };
     input.validate(solver.dims())?;
     let outcome = solver.solve(&input)?;
@@ -205,6 +206,7 @@ pub fn solve_config(
         reference,
         u_prev,
         first_step_scale: 1.0,
+        input_reference: &[],
     };
     input.validate(solver.dims())?;
     let outcome = solver.solve(&input)?;

@@ -403,6 +403,13 @@ pub struct MpcInput<'a> {
     /// The first rate row allows `first_step_scale · [Δ_lo, Δ_hi]` ([`MpcSpec::rate_interval`]).
     /// `1.0` when the loop runs at `1/dt`; `0.1` at 1 kHz with `dt = 0.01`. Finite and > 0.
     pub first_step_scale: f64,
+    /// The input reference `ū₀ … ū_{N−1}` that the diagonal input weight `R` weighs the inputs
+    /// around: the stage cost is `w_k (u_k − ū_k)ᵀ R (u_k − ū_k)`. Empty: `ū = 0` (`R` weighs
+    /// the input itself); `nu` values: one for every stage; `N·nu` values (step-major): one per
+    /// stage. A feed-forward such as the effort that holds the reference against gravity
+    /// (docs/formulation.md) lets `R` damp the input without pulling the plan off the
+    /// reference. Finite.
+    pub input_reference: &'a [f64],
 }
 
 /// [`MpcInput::plan_age_steps`] from the first step's scale `σ` alone, for a caller that has
@@ -428,7 +435,7 @@ impl MpcInput<'_> {
     ///
     /// ```
     /// # use mpc_traits::mpc::MpcInput;
-    /// let at = |s| MpcInput { x0: &[], reference: &[], u_prev: &[], first_step_scale: s };
+    /// let at = |s| MpcInput { x0: &[], reference: &[], u_prev: &[], first_step_scale: s, input_reference: &[] };
     /// assert_eq!(at(1.0).plan_age_steps(), 1);
     /// assert_eq!(at(0.1).plan_age_steps(), 0);
     /// assert_eq!(at(0.6).plan_age_steps(), 1);
@@ -453,9 +460,35 @@ impl MpcInput<'_> {
         }
     }
 
+    /// Writes the input reference of every stage `ū₀ … ū_{N−1}` into `out` (`horizon · nu`
+    /// values): zeros when [`input_reference`](Self::input_reference) is empty, its `nu` values
+    /// repeated, or the trajectory as given. No allocation; the lengths must be
+    /// [`validate`](Self::validate)d.
+    ///
+    /// ```
+    /// # use mpc_traits::mpc::MpcInput;
+    /// let input = MpcInput { x0: &[], reference: &[], u_prev: &[], first_step_scale: 1.0,
+    ///     input_reference: &[0.5] };
+    /// let mut out = [9.0; 3];
+    /// input.expand_input_reference(&mut out);
+    /// assert_eq!(out, [0.5; 3]);
+    /// ```
+    pub fn expand_input_reference(&self, out: &mut [f64]) {
+        let r = self.input_reference;
+        if r.is_empty() {
+            out.fill(0.0);
+        } else if r.len() == out.len() {
+            out.copy_from_slice(r);
+        } else {
+            for step in out.chunks_exact_mut(r.len()) {
+                step.copy_from_slice(r);
+            }
+        }
+    }
+
     /// Checks lengths and finiteness against `dims`, naming the field: refused with
-    /// [`SolverError::Dimension`] or [`SolverError::InvalidData`]. `O(N·reference_dim + nx +
-    /// nu)`, no allocation unless refused.
+    /// [`SolverError::Dimension`] or [`SolverError::InvalidData`]. `O(N·(reference_dim + nu)
+    /// + nx)`, no allocation unless refused.
     pub fn validate(&self, dims: MpcDims) -> Result<(), SolverError> {
         let d = |what, expected, got| SolverError::Dimension {
             what,
@@ -476,10 +509,19 @@ impl MpcInput<'_> {
                 r,
             ));
         }
+        let ur = self.input_reference.len();
+        if ur != 0 && ur != dims.nu && ur != dims.nu * dims.horizon {
+            return Err(d(
+                "input_reference (empty, nu values, or N·nu of them)",
+                dims.nu * dims.horizon,
+                ur,
+            ));
+        }
         for (what, v) in [
             ("x0", self.x0),
             ("reference", self.reference),
             ("u_prev", self.u_prev),
+            ("input_reference", self.input_reference),
         ] {
             if let Some(i) = v.iter().position(|x| !x.is_finite()) {
                 return Err(SolverError::InvalidData(format!(

@@ -72,6 +72,8 @@ pub struct RiccatiMpc {
     tracks: bool,
     /// The cycle's reference, `N · reference_dim`.
     reference: Vec<f64>,
+    /// The cycle's input reference `ū₀ … ū_{N−1}`, `N · nu`.
+    input_reference: Vec<f64>,
     reference_preview: bool,
     previous: Vec<(Member, f64)>,
     mapped: Vec<(Member, f64)>,
@@ -201,6 +203,7 @@ impl RiccatiMpc {
             penalties,
             tracks: spec.state_tracks_reference(),
             reference: vec![0.0; h * spec.reference_dim(nx)],
+            input_reference: vec![0.0; h * nu],
             reference_preview: true,
             previous: Vec::with_capacity(cap),
             // A new stage takes all members of one old stage, and two new stages can take the
@@ -286,10 +289,14 @@ impl RiccatiMpc {
         } else {
             f_q[nx..].fill(0.0);
         }
+        // `(u − ū)ᵀ σR (u − ū)`: `−2σR ū` on each input, in the ½-form `−wr·ū`.
+        let f_r = &mut self.engine.f_r;
+        for ((f, w), u) in f_r.iter_mut().zip(&self.wr).zip(&self.input_reference) {
+            *f = -w * u;
+        }
         let Some(costs) = &self.costs else {
             return;
         };
-        let f_r = &mut self.engine.f_r;
         for k in 0..h {
             let st = costs.stage(k);
             let r = &self.reference[k * nr..(k + 1) * nr];
@@ -305,7 +312,7 @@ impl RiccatiMpc {
                 for j in 0..nr {
                     acc += st.lu[(i, j)] * r[j];
                 }
-                f_r[k * nu + i] = -2.0 * acc;
+                f_r[k * nu + i] -= 2.0 * acc;
             }
         }
     }
@@ -369,7 +376,8 @@ impl RiccatiMpc {
                 } else {
                     z.u[(k - 1) * nu + j]
                 };
-                cost += sq * w.r[j] * u * u + sm * w.s[j] * (u - prev) * (u - prev);
+                let e = u - self.input_reference[k * nu + j];
+                cost += sq * w.r[j] * e * e + sm * w.s[j] * (u - prev) * (u - prev);
             }
             if let Some(sf) = &self.rate_full {
                 let du = |j: usize| {
@@ -554,6 +562,7 @@ impl MpcSolver for RiccatiMpc {
             self.reference_preview,
             &mut self.reference,
         );
+        input.expand_input_reference(&mut self.input_reference);
         // The output offset is the reference shifted by −e_k (mpc_traits::terms).
         self.cons
             .spec()
@@ -898,6 +907,7 @@ mod tests {
             reference: &reference,
             u_prev: &u_prev,
             first_step_scale: 0.1,
+            input_reference: &[],
         };
         a.reset();
         b.reset();

@@ -144,6 +144,7 @@ fn solve_and_update_model_allocate_nothing_with_general_terms() {
                     reference: &reference,
                     u_prev: &u,
                     first_step_scale: 0.5,
+                    input_reference: &[],
                 })
                 .unwrap();
             if out.info.status.is_optimal() {

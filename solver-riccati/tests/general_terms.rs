@@ -665,6 +665,7 @@ fn check_cycle(c: &Case, s: &mut RiccatiMpc, cycle: usize) -> Result<bool, TestC
             reference: &c.reference,
             u_prev: &c.u_prev,
             first_step_scale: 1.0,
+            input_reference: &[],
         })
         .unwrap();
     let (z, polished) = match dense_solve(&d) {
@@ -798,6 +799,7 @@ fn contradictory_hard_rows_are_reported_infeasible() {
                 reference: &c.reference,
                 u_prev: &c.u_prev,
                 first_step_scale: 1.0,
+                input_reference: &[],
             })
             .unwrap();
         assert_eq!(
@@ -842,6 +844,7 @@ fn most_references_are_polished_and_some_cases_are_infeasible() {
             reference: &c.reference,
             u_prev: &c.u_prev,
             first_step_scale: 1.0,
+            input_reference: &[],
         };
         s.solve(&input).unwrap();
         if s.solve(&input).unwrap().warm_start == mpc_traits::mpc::WarmStart::Shifted {

@@ -92,6 +92,7 @@ impl Variant {
                 reference: r,
                 u_prev: &self.u,
                 first_step_scale: 1.0,
+                input_reference: &[],
             })
             .expect("valid input");
         let us = t0.elapsed().as_secs_f64() * 1e6;

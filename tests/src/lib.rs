@@ -8,13 +8,16 @@ pub mod general_cases;
 pub mod stacked;
 
 use model_urdf::{DerivativeMethod, RigidBodyModel};
+use mpc_condense::{PredictionGrid, QpMpc};
 use mpc_config::config::SolverKind;
 use mpc_controller::backends::{available, qp_backend};
 use mpc_traits::error::SolverError;
 use mpc_traits::model::LtiModel;
-use mpc_traits::mpc::{MpcSpec, SlackPenalty, TerminalCost, Weights};
+use mpc_traits::mpc::{FormulationKind, MpcSolver, MpcSpec, SlackPenalty, TerminalCost, Weights};
 use mpc_traits::qp::QpProblem;
 use mpc_traits::solver::{QpSettings, QpSolver};
+use solver_riccati::RiccatiMpc;
+use std::sync::Arc;
 
 /// The RRBot description shipped by the `rrbot` crate.
 pub const RRBOT_URDF: &str = include_str!("../../rrbot/description/rrbot.urdf");
@@ -46,6 +49,33 @@ pub fn backends() -> Vec<Backend> {
             kind,
         })
         .collect()
+}
+
+/// Every MPC solver of this build on `c` with [`tight_settings`], by name: each QP backend on
+/// the sparse form (`"clarabel (Sparse)"`), the active set on the condensed form too, and the
+/// structured `"riccati"`. A solver that refuses the case (a DARE it cannot solve, a grid its
+/// model does not resample to) is left out.
+pub fn every_solver(c: &cases::Case, grid: PredictionGrid) -> Vec<(String, Box<dyn MpcSolver>)> {
+    let settings = tight_settings();
+    let mut out: Vec<(String, Box<dyn MpcSolver>)> = Vec::new();
+    for b in backends() {
+        for kind in [FormulationKind::Condensed, FormulationKind::Sparse] {
+            if b.name != "activeset" && kind == FormulationKind::Condensed {
+                continue;
+            }
+            let built = QpMpc::on_grid(Arc::new(c.model.clone()), &c.spec, kind, grid, |qp| {
+                b.make(qp, &settings)
+            });
+            if let Ok(s) = built {
+                out.push((format!("{} ({kind:?})", b.name), Box::new(s)));
+            }
+        }
+    }
+    let model = Arc::new(c.model.clone());
+    if let Ok(s) = RiccatiMpc::new(model, &c.spec, grid, &settings, false) {
+        out.push(("riccati".into(), Box::new(s)));
+    }
+    out
 }
 
 /// Tight settings for agreement tests: each backend as accurate as it usefully gets.

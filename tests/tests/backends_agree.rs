@@ -40,6 +40,7 @@ fn solve(c: &Case, backend: Backend, kind: FormulationKind) -> Solved {
             reference: &c.reference,
             u_prev: &c.u_prev,
             first_step_scale: c.first_step_scale,
+            input_reference: &[],
         })
         .unwrap();
     Solved {

@@ -184,6 +184,7 @@ fn agree(
             reference: &c.reference,
             u_prev: &c.u_prev,
             first_step_scale: c.first_step_scale,
+            input_reference: &[],
         })
         .map_err(|e| TestCaseError::fail(format!("{under:?} solve ({what}): {e}")))?;
     let status = out.info.status;

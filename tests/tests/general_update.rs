@@ -67,6 +67,7 @@ fn solve(s: &mut dyn MpcSolver, c: &Case) -> MpcOutcome {
         reference: &c.reference,
         u_prev: &c.u_prev,
         first_step_scale: c.first_step_scale,
+        input_reference: &[],
     })
     .expect("solve")
 }

@@ -6,16 +6,13 @@
 //! (checked, so the first property cannot hold by accident), and an offset replaced by
 //! `update_general` plans as a solver built with it.
 
-use mpc_condense::{PredictionGrid, QpMpc};
-use mpc_config::config::FormulationKind;
+use mpc_condense::PredictionGrid;
 use mpc_tests::cases::{random_case, Case};
-use mpc_tests::{backends, tight_settings, Rng};
+use mpc_tests::{every_solver as solvers, Rng};
 use mpc_traits::mpc::{MpcInput, MpcSolver};
 use mpc_traits::terms::{GeneralTerms, OutputCost, PerStage, ReferenceSpace, TerminalOutput};
 use nalgebra::{DMatrix, DVector};
 use proptest::prelude::*;
-use solver_riccati::RiccatiMpc;
-use std::sync::Arc;
 
 fn mat(g: &mut Rng, r: usize, c: usize) -> DMatrix<f64> {
     DMatrix::from_fn(r, c, |_, _| g.range(-1.0, 1.0))
@@ -74,36 +71,13 @@ fn shifted(reference: &[f64], offsets: &[DVector<f64>]) -> Vec<f64> {
         .collect()
 }
 
-/// Every solver of this build on `c`, by name.
-fn solvers(c: &Case, grid: PredictionGrid) -> Vec<(String, Box<dyn MpcSolver>)> {
-    let settings = tight_settings();
-    let mut out: Vec<(String, Box<dyn MpcSolver>)> = Vec::new();
-    for b in backends() {
-        for kind in [FormulationKind::Condensed, FormulationKind::Sparse] {
-            if b.name != "activeset" && kind == FormulationKind::Condensed {
-                continue;
-            }
-            let built = QpMpc::on_grid(Arc::new(c.model.clone()), &c.spec, kind, grid, |qp| {
-                b.make(qp, &settings)
-            });
-            if let Ok(s) = built {
-                out.push((format!("{} ({kind:?})", b.name), Box::new(s)));
-            }
-        }
-    }
-    let model = Arc::new(c.model.clone());
-    if let Ok(s) = RiccatiMpc::new(model, &c.spec, grid, &settings, false) {
-        out.push(("riccati".into(), Box::new(s)));
-    }
-    out
-}
-
 fn plan(s: &mut dyn MpcSolver, c: &Case, reference: &[f64]) -> Option<Vec<f64>> {
     let input = MpcInput {
         x0: &c.x0,
         reference,
         u_prev: &c.u_prev,
         first_step_scale: c.first_step_scale,
+        input_reference: &[],
     };
     let out = s.solve(&input).unwrap();
     out.info.status.is_optimal().then(|| s.inputs().to_vec())

@@ -153,6 +153,7 @@ fn agree(
             reference: &c.reference,
             u_prev: &u_prev,
             first_step_scale: c.first_step_scale,
+            input_reference: &[],
         };
         let b = structured.solve(&input).unwrap();
         // Clarabel, an interior point sharing no code with either, on every first cycle.

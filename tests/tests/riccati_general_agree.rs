@@ -140,6 +140,7 @@ fn agree(c: &Case, cycles: usize, grid: PredictionGrid) -> Result<(), TestCaseEr
             reference: &c.reference,
             u_prev: &u_prev,
             first_step_scale: c.first_step_scale,
+            input_reference: &[],
         };
         let b = structured.solve(&input).unwrap();
         let mut a = reference.solve(&input).unwrap();

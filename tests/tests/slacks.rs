@@ -25,6 +25,7 @@ fn slacks_for(x0: [f64; 4]) -> Vec<(String, f64)> {
                     reference: &[0.0; 4],
                     u_prev: &[0.0, 0.0],
                     first_step_scale: 1.0,
+                    input_reference: &[],
                 })
                 .unwrap();
             assert!(

@@ -150,6 +150,7 @@ impl EstimatorRuntime {
             reference,
             u_prev: &self.u_prev,
             first_step_scale,
+            input_reference: &[],
         })
     }
 

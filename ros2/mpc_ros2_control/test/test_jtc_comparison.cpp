@@ -202,8 +202,11 @@ std::string parameter_file()
   const std::string section = "mpc_controller:\n  ros__parameters:\n";
   const auto mpc = text.find(section);
   EXPECT_NE(mpc, std::string::npos) << "rrbot_controllers.yaml's mpc_controller section";
-  text += "\nmpc_low_r:\n  ros__parameters:\n" + text.substr(mpc + section.size()) +
-    "\n    R_diag: [0.0005, 0.0005]\n";
+  const std::string shipped = text.substr(mpc + section.size());
+  text += "\nmpc_low_r:\n  ros__parameters:\n" + shipped + "\n    R_diag: [0.0005, 0.0005]\n";
+  // The same MPC with R weighing the effort around the model's feed-forward along the
+  // trajectory (input_reference: model) instead of around zero.
+  text += "\nmpc_model_ff:\n  ros__parameters:\n" + shipped + "\n    input_reference: model\n";
   double mass[3];
   Rrbot::mass_matrix(kStart[1], mass);
   const double w = 2.0 * M_PI * kBandwidthHz;
@@ -365,6 +368,9 @@ TEST(JtcComparison, mpc_and_joint_trajectory_controller_follow_the_same_trajecto
       goal(false), params));
   runs.push_back(run(
       "MPC (R / 100)", std::make_shared<RecordedMpc>(), "mpc_low_r",
+      "mpc_ros2_control/MpcController", goal(false), params));
+  runs.push_back(run(
+      "MPC (input_reference: model)", std::make_shared<RecordedMpc>(), "mpc_model_ff",
       "mpc_ros2_control/MpcController", goal(false), params));
   runs.push_back(run("JTC (PID)", std::make_shared<RecordedJtc>(), "jtc", jtc_type, goal(false),
     params));
