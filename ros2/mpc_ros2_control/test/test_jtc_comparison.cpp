@@ -12,9 +12,12 @@
 // trajectory, the final error, RMS effort, cycles over the limit and the controller's update()
 // time (median, p99).
 //
+// The MPC runs as shipped, with the effort weighed 100x less, with `input_reference: model`
+// (R weighs the effort around the model's feed-forward along the trajectory), and with that
+// and the effort's rate weighed 100x less.
 // Asserted: every goal ends SUCCESSFUL, every run tracks (RMS under kTrackingRms), nothing
 // asks for more than the limit. Which controller tracks closer is measured, not asserted
-// (docs/benchmarks.md: JTC's stiff PID does, on this exact, noise-free plant).
+// (docs/benchmarks.md).
 // MPC_JTC_REPORT=<file> appends the table and the machine's load average.
 
 #include <gmock/gmock.h>
@@ -207,6 +210,10 @@ std::string parameter_file()
   // The same MPC with R weighing the effort around the model's feed-forward along the
   // trajectory (input_reference: model) instead of around zero.
   text += "\nmpc_model_ff:\n  ros__parameters:\n" + shipped + "\n    input_reference: model\n";
+  // ... and the effort's rate weighed 100x less: the first move's weight is S·dt/T, 10 S at
+  // 1 kHz, which brakes the command following the feed-forward's change from cycle to cycle.
+  text += "\nmpc_model_ff_low_s:\n  ros__parameters:\n" + shipped +
+    "\n    input_reference: model\n    S_diag: [0.01, 0.01]\n";
   double mass[3];
   Rrbot::mass_matrix(kStart[1], mass);
   const double w = 2.0 * M_PI * kBandwidthHz;
@@ -372,6 +379,9 @@ TEST(JtcComparison, mpc_and_joint_trajectory_controller_follow_the_same_trajecto
   runs.push_back(run(
       "MPC (input_reference: model)", std::make_shared<RecordedMpc>(), "mpc_model_ff",
       "mpc_ros2_control/MpcController", goal(false), params));
+  runs.push_back(run(
+      "MPC (input_reference: model, S / 100)", std::make_shared<RecordedMpc>(),
+      "mpc_model_ff_low_s", "mpc_ros2_control/MpcController", goal(false), params));
   runs.push_back(run("JTC (PID)", std::make_shared<RecordedJtc>(), "jtc", jtc_type, goal(false),
     params));
   runs.push_back(run(
