@@ -6,6 +6,10 @@
 //!   the replacement `Succeeded` and the first one `Replaced`; what the controller published
 //!   as desired equals the trajectory sampled here on its own; and the MPC closer to the
 //!   trajectory (RMS and peak) than the PID with gravity feed-forward on the same plant.
+//! - UR5 on a plan whose accelerations need the drives' limits (segments of 0.12 s), the MPC
+//!   with `input_reference: model` and a small `S_diag`: it stays inside the limits where
+//!   the PIDs are cut, and tracks closer than the PID with the full inverse-dynamics
+//!   feed-forward (RMS and peak).
 //! - RRBot (in the repository, within what its 3 N·m drives hold upright): the cancel holds
 //!   where the arm was; the plan's speeds stay inside the URDF limits; bad settings are
 //!   refused by name; the PID baselines follow the same samples.
@@ -19,7 +23,7 @@ use model_urdf::RigidBodyModel;
 use mpc_controller::trajectory::TrajectoryOutcome;
 use mpc_sim::arm::arm_robot;
 use mpc_sim::robot::Robot;
-use mpc_sim::scenario::{Overrides, Scenario};
+use mpc_sim::scenario::{Origin, Overrides, Scenario};
 use mpc_sim::settings::PredictionModel;
 use mpc_sim::trajectory::baseline::BANDWIDTH_HZ;
 use mpc_sim::trajectory::plan::plan;
@@ -127,6 +131,45 @@ fn ur5_follows_the_replaced_trajectory_within_a_milliradian_at_1khz_closer_than_
         .map(|(a, b)| (a - b).abs())
         .fold(0.0, f64::max);
     assert!(travel > 0.1, "moved {travel} rad");
+}
+
+#[test]
+fn ur5_with_the_model_feed_forward_tracks_a_plan_at_the_torque_limits_closer_than_computed_torque()
+{
+    let Some(robot) = common::robot(erd::UR5, None) else {
+        return;
+    };
+    let settings = TrajectorySettings {
+        cancel_fraction: None,
+        min_segment: 0.12,
+        ..Default::default()
+    };
+    let o = Overrides {
+        rate: Some(1000.0),
+        prediction_model: Some(PredictionModel::AlongPlan),
+        ..Default::default()
+    };
+    let yaml = "mpc_controller:\n  ros__parameters:\n    input_reference: model\n    \
+                S_diag: [1.0e-4, 1.0e-4, 1.0e-4, 1.0e-4, 1.0e-4, 1.0e-4]\n";
+    let origin = Origin::Defaults("feed-forward".into());
+    let scenario = Scenario::from_yaml_str(&robot, "trajectory", origin, yaml, &o).unwrap();
+    let (run, all) = compare(scenario, &settings, BANDWIDTH_HZ).unwrap();
+    for m in &all {
+        println!(
+            "UR5 at the limits, {}: RMS {:.3e} rad, peak {:.3e} rad, cuts {}",
+            m.controller, m.position_rms, m.peak_error, m.effort_limit_cuts
+        );
+    }
+    let (m, computed_torque) = (&all[0], &all[3]);
+    assert_eq!(computed_torque.controller, "PID + inverse-dynamics FF");
+    assert_eq!(run.summary().optimal, run.summary().cycles);
+    // The plan needs the limits: computed torque asks for more and is cut; the MPC is not.
+    assert!(computed_torque.effort_limit_cuts > 0, "{computed_torque:?}");
+    assert_eq!(m.effort_limit_cuts, 0, "{m:?}");
+    assert!(
+        m.position_rms < computed_torque.position_rms && m.peak_error < computed_torque.peak_error,
+        "MPC {m:?}\nvs {computed_torque:?}"
+    );
 }
 
 #[test]
