@@ -88,6 +88,7 @@ fn provider(c: &mut Criterion) {
                 plan_states: &plan,
                 plan_inputs: &[],
                 age: 0,
+                keep_later_stages: false,
             };
             c.bench_function(&format!("{name} provider cycle N = {n}, M = 8"), |b| {
                 b.iter(|| p.update(black_box(&at), &mut terms).unwrap())

@@ -161,6 +161,7 @@ fn provider_allocates_nothing(
         plan_states: &plan,
         plan_inputs: &[],
         age: 0,
+        keep_later_stages: false,
     };
     let fresh = StagePoint {
         plan_states: &[],

@@ -277,6 +277,7 @@ fn the_provider_linearises_each_stage_at_its_planned_state_and_time() {
         plan_states: &plan,
         plan_inputs: &[],
         age: 1,
+        keep_later_stages: false,
     };
     provider.update(&at, &mut terms).unwrap();
     built.check_update(&terms).unwrap();

@@ -255,6 +255,50 @@ mod tests {
         assert_eq!(c.stage(2).qxx[(0, 0)], 2.0 + 5.0); // terminal output, unscaled
     }
 
+    /// A refill recomputes the stages whose values changed and leaves the others bitwise: every
+    /// stage equals a fresh expansion of the new values, whichever stages changed (terminal
+    /// output included).
+    #[test]
+    fn a_refill_equals_a_fresh_expansion_whichever_stages_changed() {
+        let stage = |k: usize, v: f64| dmatrix![1.0 + v, 0.1 * k as f64; 0.3, v];
+        let o = |v: [f64; 3], terminal: f64| OutputCost {
+            offset: None,
+            c: PerStage::each((0..3).map(|k| stage(k, v[k])).collect()),
+            d: Some(PerStage::each(
+                (0..3).map(|k| dmatrix![v[k]; 0.5]).collect(),
+            )),
+            w: PerStage::same(dmatrix![2.0, 0.5; 0.5, 1.0]),
+            reference: ReferenceSpace::Outputs { dim: 2 },
+            terminal: Some(TerminalOutput {
+                c: dmatrix![terminal, 1.0; 0.0, 1.0],
+                w: dmatrix![5.0, 0.0; 0.0, 1.0],
+            }),
+        };
+        let spec_of = |o: OutputCost| {
+            spec(GeneralTerms {
+                output: Some(o),
+                ..Default::default()
+            })
+        };
+        let grid = PredictionGrid::with_first_interval(0.5).unwrap();
+        let first = spec_of(o([0.1, 0.2, 0.3], 1.0));
+        first.validate(2, 1).unwrap();
+        let mut costs = StageCosts::new(&first, &grid, 2, 1).unwrap();
+        for (v, t) in [
+            ([0.1, 0.7, 0.3], 1.0), // stage 1 only
+            ([0.1, 0.7, 0.3], 2.0), // the terminal output only
+            ([0.9, 0.7, 0.3], 2.0), // stage 0 only
+            ([0.9, 0.7, 0.3], 2.0), // nothing
+        ] {
+            let new = o(v, t);
+            costs.refill(&new, &grid);
+            let fresh = StageCosts::new(&spec_of(new), &grid, 2, 1).unwrap();
+            for k in 0..3 {
+                assert_eq!(costs.stage(k), fresh.stage(k), "{v:?}, {t}: stage {k}");
+            }
+        }
+    }
+
     #[test]
     fn soft_rows_become_two_rows_sharing_a_slack_after_the_state_slacks() {
         let mut s = spec(GeneralTerms {

@@ -306,6 +306,8 @@ impl Runtime {
             plan_states: states,
             plan_inputs: inputs,
             age: plan_age_steps(self.limits.first_step_scale),
+            keep_later_stages: self.plan_usable
+                && self.relin.as_ref().is_some_and(|r| r.later_stages_kept()),
         };
         // The plan is the solver's own storage: the provider reads it, then the solver takes
         // what it wrote.

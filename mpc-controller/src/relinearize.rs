@@ -87,6 +87,9 @@ pub(crate) struct Relinearization {
     staging: Option<LtvModel>,
     /// `per_step_batched`: the stages of `staging` the last preparation linearised.
     staged: std::ops::Range<usize>,
+    /// True when the last preparation left stages `1 … N−1` as they were (a
+    /// `per_step_batched` window into the staging copy, the sweep not yet complete).
+    later_kept: bool,
 }
 
 /// The later stages (of `1 … horizon−1`) one preparation refreshes (module docs): all of them
@@ -138,6 +141,7 @@ impl Relinearization {
             cursor: 1,
             staging,
             staged: 0..0,
+            later_kept: false,
         })
     }
 
@@ -173,6 +177,14 @@ impl Relinearization {
     /// True when the stages were prepared along the last plan (`along_plan`).
     pub(crate) fn is_prepared(&self) -> bool {
         self.prepared
+    }
+
+    /// True when the stages the coming cycle uses have the last cycle's stages `1 … N−1`:
+    /// prepared along the plan by a `per_step_batched` window whose sweep is not complete
+    /// (`StagePoint::keep_later_stages`). False after anything else, and before a
+    /// preparation.
+    pub(crate) fn later_stages_kept(&self) -> bool {
+        self.prepared && self.later_kept
     }
 
     /// Forgets a preparation (activation, a failed solve): the next cycle linearises at
@@ -221,6 +233,7 @@ impl Relinearization {
         let restart = !self.prepared;
         self.prepared = false;
         self.staged = 0..0;
+        self.later_kept = false;
         let plan = Plan {
             x_now,
             states,
@@ -258,6 +271,8 @@ impl Relinearization {
             self.staged = start..self.cursor;
             if start == 1 {
                 self.publish_staging();
+            } else {
+                self.later_kept = !restart;
             }
             self.cursor = start;
         }
@@ -371,6 +386,17 @@ mod tests {
     }
 
     #[test]
+    fn only_per_step_batched_keeps_the_later_stages() {
+        for refresh in [Relinearize::PerStep, Relinearize::EveryCycle] {
+            let mut r = relin(refresh, 0.001);
+            for cycle in 0..30 {
+                prepare(&mut r, cycle as f64);
+                assert!(!r.later_stages_kept(), "{refresh:?}, cycle {cycle}");
+            }
+        }
+    }
+
+    #[test]
     fn every_cycle_refreshes_every_stage_at_1_khz() {
         let mut r = relin(Relinearize::EveryCycle, 0.001);
         for cycle in 0..12 {
@@ -453,6 +479,10 @@ mod tests {
                     _ => vec![0],
                 };
                 assert_eq!(done, expected, "T = {period}, cycle {cycle}");
+                // The coming cycle keeps the later stages unless the sweep just completed
+                // (or restarted: the first preparation after the cycle at the state).
+                let kept = cycle % sweep != 0 && cycle != 1;
+                assert_eq!(r.later_stages_kept(), kept, "T = {period}, cycle {cycle}");
                 // The windows offered to the solver: from the end down, each right below
                 // the last, the sweep's last one ending at stage 1 — a backward recursion's
                 // order, every later stage once per sweep.
@@ -468,6 +498,7 @@ mod tests {
             // Mid-sweep, a cycle at the state (a failed solve): the sweep restarts.
             assert_eq!(prepare(&mut r, 100.0), vec![0]);
             r.linearize_at(&[1.0, 1.0], &[1.0]).unwrap();
+            assert!(!r.later_stages_kept(), "linearised at the state");
             for cycle in 1..sweep {
                 assert_eq!(
                     prepare(&mut r, 100.0 + cycle as f64),

@@ -68,7 +68,7 @@ pub mod stage_terms;
 pub mod workspace;
 
 pub use error::{Size, TaskError};
-pub use output::{FrameTask, TaskTerm};
+pub use output::{FramePoint, FrameTask, TaskTerm};
 pub use pose_task::{
     frame_pose, poses_from_values, ControllerTask, PoseTask, PoseTaskSpec, TaskParameters,
 };

@@ -7,6 +7,21 @@ use crate::workspace::TaskWorkspace;
 use model_urdf::{FrameId, FrameMotion, ReferenceFrame, RigidBodyModel};
 use nalgebra::{DMatrix, Matrix3, Vector3};
 
+/// Where a frame was when its outputs were linearised, as [`FrameTask::linearize`] found it:
+/// what [`FrameTask::outputs_at`] needs to evaluate the outputs again for another reference
+/// without the kinematics.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FramePoint {
+    /// The frame's position in the world (m).
+    pub position: Vector3<f64>,
+    /// Its orientation in the world.
+    pub rotation: Matrix3<f64>,
+    /// Its linear and angular velocity in the world (zero unless a velocity term is tracked).
+    pub linear: Vector3<f64>,
+    /// See [`linear`](Self::linear).
+    pub angular: Vector3<f64>,
+}
+
 /// One three-row output of a frame (all in world axes).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum TaskTerm {
@@ -142,8 +157,9 @@ impl FrameTask {
     /// * orientation: `[J_r⁻¹(e) Rᵀ J_ω, 0]` (`e = log(R_refᵀ R)`);
     /// * linear / angular velocity: `[∂(J v)/∂q, J]` (the linear or angular half).
     ///
-    /// Allocates nothing; refuses wrong shapes, and a workspace without a state (or, for the
-    /// velocity terms, one from [`TaskWorkspace::set_positions`]).
+    /// Returns where the frame is ([`FramePoint`]). Allocates nothing; refuses wrong shapes,
+    /// and a workspace without a state (or, for the velocity terms, one from
+    /// [`TaskWorkspace::set_positions`]).
     pub fn linearize(
         &self,
         model: &RigidBodyModel,
@@ -151,7 +167,7 @@ impl FrameTask {
         pose: &PoseReference,
         y: &mut [f64],
         c: &mut DMatrix<f64>,
-    ) -> Result<(), TaskError> {
+    ) -> Result<FramePoint, TaskError> {
         check_len("y", y, self.ny())?;
         check_shape("c", c, self.ny(), ws.nx())?;
         let placement = model.frame_placement(&ws.kinematics, self.frame)?;
@@ -199,6 +215,34 @@ impl FrameTask {
                 }
             };
             y[row..row + 3].copy_from_slice(value.as_slice());
+        }
+        Ok(FramePoint {
+            position: placement.position,
+            rotation: placement.rotation,
+            linear: velocity.linear,
+            angular: velocity.angular,
+        })
+    }
+
+    /// The outputs `y` (`ny`) of the frame at `point` for the reference `pose`: what
+    /// [`linearize`](Self::linearize) wrote into `y` there, without the kinematics (position
+    /// and velocities as found, the orientation error `log(R_refᵀ R)` against `pose`).
+    /// Allocates nothing; `O(ny)`. Refuses a `y` of another length.
+    pub fn outputs_at(
+        &self,
+        point: &FramePoint,
+        pose: &PoseReference,
+        y: &mut [f64],
+    ) -> Result<(), TaskError> {
+        check_len("y", y, self.ny())?;
+        for (k, term) in self.terms.iter().enumerate() {
+            let value = match term {
+                TaskTerm::Position => point.position,
+                TaskTerm::Orientation => log3(&(pose.rotation().transpose() * point.rotation)),
+                TaskTerm::LinearVelocity => point.linear,
+                TaskTerm::AngularVelocity => point.angular,
+            };
+            y[3 * k..3 * k + 3].copy_from_slice(value.as_slice());
         }
         Ok(())
     }

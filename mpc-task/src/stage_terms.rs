@@ -14,12 +14,21 @@
 //! * with rows, rows `row..row+nc` of `G_k` and their upper bounds `h_k`
 //!   ([`CartesianRows::linearize`]), leaving every other row to other providers.
 //!
+//! When the cycle keeps the prediction model's later stages
+//! ([`StagePoint::keep_later_stages`]: a `per_step_batched` model between the hand-overs of
+//! its sweeps), stages `1 … N−1` keep their linearisation too: their `C_k` and rows stay as
+//! they are (bitwise, so that the solver refactors stage 0 alone), and only the offsets follow
+//! the new path — the outputs evaluated again at the stage's last linearisation point for the
+//! stage's new pose ([`FrameTask::outputs_at`]), `O(ny)` per stage instead of the kinematics.
+//! (An orientation row's `C_k` then holds the right Jacobian of the pose it was linearised
+//! for; the pose moves little between two sweeps, and the next sweep renews it.)
+//!
 //! The pose to track at each stage comes from a [`TaskPathWriter`] (a wait-free triple
 //! buffer): the caller writes `N` poses for the grid's times and publishes; each cycle reads
 //! the newest. Nothing allocates per cycle.
 
 use crate::error::TaskError;
-use crate::output::FrameTask;
+use crate::output::{FramePoint, FrameTask};
 use crate::reference::{PoseReference, TwistReference};
 use crate::rows::CartesianRows;
 use crate::workspace::{StateLayout, TaskWorkspace};
@@ -132,6 +141,14 @@ pub struct TaskStageTerms {
     c: DMatrix<f64>,
     g: DMatrix<f64>,
     h: Vec<f64>,
+    /// Per stage, where the frame was at its last linearisation and `C_k x̄_k` of the task's
+    /// rows (`N · ny`), for the offsets of a stage that keeps its linearisation.
+    points: Vec<FramePoint>,
+    cx: Vec<f64>,
+    /// Per stage, the state it was last linearised at (`N · nx`).
+    linearized_at: Vec<f64>,
+    /// True once every stage has been linearised (and none failed since).
+    linearized: bool,
 }
 
 impl std::fmt::Debug for TaskStageTerms {
@@ -192,6 +209,18 @@ impl TaskStageTerms {
                 c: DMatrix::zeros(ny, nx),
                 g: DMatrix::zeros(0, nx),
                 h: Vec::new(),
+                points: vec![
+                    FramePoint {
+                        position: nalgebra::Vector3::zeros(),
+                        rotation: nalgebra::Matrix3::identity(),
+                        linear: nalgebra::Vector3::zeros(),
+                        angular: nalgebra::Vector3::zeros(),
+                    };
+                    horizon
+                ],
+                cx: vec![0.0; horizon * ny],
+                linearized_at: vec![0.0; horizon * nx],
+                linearized: false,
             },
             TaskPathWriter { input },
         ))
@@ -285,7 +314,8 @@ impl TaskStageTerms {
         })?;
         let path = self.path.output_buffer();
         let (pose, twist) = (&path.poses[k], &path.twists[k]);
-        self.task
+        self.points[k] = self
+            .task
             .linearize(&self.model, &mut self.ws, pose, &mut self.y, &mut self.c)
             .map_err(|_| failed("the task's kinematics failed at a planned state"))?;
         self.task
@@ -303,14 +333,15 @@ impl TaskStageTerms {
                 .ok_or_else(|| failed("the output cost lost its offset"))?
                 .values_mut()[k],
         );
-        let s = self.at.output_start;
-        for i in 0..self.task.ny() {
+        let (s, ny) = (self.at.output_start, self.task.ny());
+        for i in 0..ny {
             let mut cx = 0.0;
             for j in 0..self.c.ncols() {
                 let v = self.c[(i, j)];
                 c[(s + i, j)] = v;
                 cx += v * x[j];
             }
+            self.cx[k * ny + i] = cx;
             e[s + i] = self.y[i] - cx - self.y_ref[i];
         }
         if let Some(rows) = &self.rows {
@@ -332,6 +363,36 @@ impl TaskStageTerms {
         Ok(())
     }
 }
+
+impl TaskStageTerms {
+    /// Stage `k`'s offset for the newest path at its last linearisation (module docs):
+    /// `C_k` and the rows stay. No allocation, no kinematics.
+    fn refresh_offset(&mut self, k: usize, terms: &mut GeneralTerms) -> Result<(), ModelError> {
+        let path = self.path.output_buffer();
+        let (pose, twist) = (&path.poses[k], &path.twists[k]);
+        self.task
+            .outputs_at(&self.points[k], pose, &mut self.y)
+            .map_err(|_| failed("the task's outputs"))?;
+        self.task
+            .reference(pose, twist, &mut self.y_ref)
+            .map_err(|_| failed("the task's reference"))?;
+        let e = &mut terms
+            .output
+            .as_mut()
+            .and_then(|o| o.offset.as_mut())
+            .ok_or_else(|| failed("the output cost lost its offset"))?
+            .values_mut()[k];
+        let (s, ny) = (self.at.output_start, self.task.ny());
+        for i in 0..ny {
+            e[s + i] = self.y[i] - self.cx[k * ny + i] - self.y_ref[i];
+        }
+        Ok(())
+    }
+}
+
+/// How far (rad or m, any entry of the state) a stage's planned state may have moved from the
+/// one it was linearised at and still keep that linearisation.
+const KEEP_TOLERANCE: f64 = 1e-2;
 
 fn failed(what: &'static str) -> ModelError {
     ModelError::Linearization { what }
@@ -383,7 +444,8 @@ fn check_output_structure(
 
 impl StageTerms for TaskStageTerms {
     /// Reads the newest path, then writes every stage's `C_k` rows, offset entries and (with
-    /// rows) `G_k` rows and upper bounds at its planned state. Refuses (a fallback cycle)
+    /// rows) `G_k` rows and upper bounds at its planned state — or, when the cycle keeps the
+    /// later stages ([module docs](self)), stage 0's and the later stages' offsets only. Refuses (a fallback cycle)
     /// general terms that are not given once per stage, and a planned state the kinematics
     /// refuse. No allocation.
     fn update(&mut self, at: &StagePoint<'_>, terms: &mut GeneralTerms) -> Result<(), ModelError> {
@@ -404,10 +466,24 @@ impl StageTerms for TaskStageTerms {
         {
             return Err(failed("the task's rows must be given once per stage"));
         }
+        let keep = at.keep_later_stages && self.linearized;
+        self.linearized = false;
+        let nx = self.ws.nx();
         for k in 0..self.horizon {
             let x = self.planned(at, k);
-            self.write_stage(x, k, terms)?;
+            let point = &mut self.linearized_at[k * nx..(k + 1) * nx];
+            let moved = x
+                .iter()
+                .zip(point.iter())
+                .any(|(a, b)| (a - b).abs() > KEEP_TOLERANCE);
+            if keep && k > 0 && !moved {
+                self.refresh_offset(k, terms)?;
+            } else {
+                point.copy_from_slice(x);
+                self.write_stage(x, k, terms)?;
+            }
         }
+        self.linearized = true;
         Ok(())
     }
 }

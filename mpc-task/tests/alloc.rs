@@ -108,6 +108,7 @@ fn count_provider(model: &RigidBodyModel, frame: &str) -> allocation_counter::Al
                 plan_states: states,
                 plan_inputs: &[],
                 age: cycle % 3,
+                keep_later_stages: false,
             };
             p.update(&at, &mut terms).unwrap();
         }

@@ -144,6 +144,7 @@ fn each_stage_is_linearised_at_its_planned_state() {
             plan_states: &states,
             plan_inputs: &[0.0; 2 * N],
             age,
+            keep_later_stages: false,
         };
         p.update(&at, &mut terms).unwrap();
         for k in 0..N {
@@ -158,6 +159,7 @@ fn each_stage_is_linearised_at_its_planned_state() {
         plan_states: &[],
         plan_inputs: &[],
         age: 0,
+        keep_later_stages: false,
     };
     p.update(&at, &mut terms).unwrap();
     for k in 0..N {
@@ -177,6 +179,7 @@ fn the_linearised_output_is_the_tracking_error_to_first_order() {
         plan_states: &[],
         plan_inputs: &[],
         age: 0,
+        keep_later_stages: false,
     };
     p.update(&at, &mut terms).unwrap();
     let o = terms.output.as_ref().unwrap();
@@ -285,6 +288,91 @@ fn terms_that_are_not_per_stage_fail_the_cycle() {
         plan_states: &[],
         plan_inputs: &[],
         age: 0,
+        keep_later_stages: false,
     };
     assert!(p.update(&at, &mut shared).is_err());
+}
+
+/// The cycle's point along `states`, keeping the later stages or not.
+fn along(states: &[f64], keep: bool) -> StagePoint<'_> {
+    StagePoint {
+        x0: &[0.0; 4],
+        u_prev: &[0.0, 0.0],
+        plan_states: states,
+        plan_inputs: &[0.0; 2 * N],
+        age: 0,
+        keep_later_stages: keep,
+    }
+}
+
+/// Writes the path moved 1 mm along x and turned 1 mrad about z.
+fn move_path(w: &mut TaskPathWriter) -> [f64; 4] {
+    let turned = [(0.0005f64).cos(), 0.0, 0.0, (0.0005f64).sin()];
+    for k in 0..N {
+        let q = pose(k).position + nalgebra::Vector3::new(1e-3, 0.0, 0.0);
+        w.set_pose(k, q.into(), turned).unwrap();
+    }
+    w.publish();
+    turned
+}
+
+/// A cycle that keeps the model's later stages keeps the task's too: stages `1 … N−1` keep
+/// `C_k` and their rows bitwise, their offsets follow the new path (the outputs evaluated
+/// again at the stage's linearisation point: exactly the full linearisation's for the
+/// position rows, to first order in the pose's change for the orientation rows); stage 0 is
+/// linearised afresh; so is a stage whose planned state moved more than the tolerance.
+#[test]
+fn a_cycle_that_keeps_the_later_stages_moves_only_their_offsets() {
+    let m = model();
+    let (mut p, mut w, mut terms) = provider(&m);
+    let states = plan();
+    // Keeping before any linearisation linearises everything.
+    p.update(&along(&states, true), &mut terms).unwrap();
+    for k in 0..N {
+        check(&m, &terms, k, &states[4 * k..4 * k + 4]);
+    }
+    let before = terms.clone();
+    move_path(&mut w);
+    // The plan moved a little everywhere, stage 0's and stage 3's points beyond the tolerance.
+    let mut moved = states.clone();
+    moved.iter_mut().for_each(|v| *v += 1e-3);
+    moved[0] += 0.05;
+    moved[12] += 0.05;
+    p.update(&along(&moved, true), &mut terms).unwrap();
+    // The reference: a provider that linearises every stage for the same path.
+    let (mut full, mut w_full, _) = provider(&m);
+    move_path(&mut w_full);
+    let (o, o_before) = (
+        terms.output.as_ref().unwrap(),
+        before.output.as_ref().unwrap(),
+    );
+    for k in 0..N {
+        let renewed = k == 0 || k == 3;
+        let rows = |t: &GeneralTerms| t.rows.as_ref().unwrap().g.at(k).clone();
+        if renewed {
+            assert_ne!(o.c.at(k), o_before.c.at(k), "stage {k}: C renewed");
+        } else {
+            assert_eq!(o.c.at(k), o_before.c.at(k), "stage {k}: C kept bitwise");
+            assert_eq!(rows(&terms), rows(&before), "stage {k}: rows kept bitwise");
+        }
+        // Linearised at the point the stage was linearised at, for the new path: the two
+        // affine outputs `C x + e` agree there (the kept orientation rows' slope holds the
+        // old pose's right Jacobian, so they differ away from it, to first order in the turn).
+        let point = if renewed { &moved } else { &states };
+        let xk = nalgebra::DVector::from_column_slice(&point[4 * k..4 * k + 4]);
+        let mut one = before.clone();
+        full.update(&along(point, false), &mut one).unwrap();
+        let of = one.output.as_ref().unwrap();
+        let y_full = of.c.at(k) * &xk + of.offset.as_ref().unwrap().at(k);
+        let y = o.c.at(k) * &xk + o.offset.as_ref().unwrap().at(k);
+        assert!((&y - &y_full).amax() < 1e-14, "stage {k}: {y} vs {y_full}");
+        let e_full = of.offset.as_ref().unwrap().at(k);
+        let e = o.offset.as_ref().unwrap().at(k);
+        for i in 0..3 {
+            assert!(
+                (e[i] - e_full[i]).abs() < 1e-14,
+                "stage {k}: position offset {i}"
+            );
+        }
+    }
 }

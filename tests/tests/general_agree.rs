@@ -61,7 +61,9 @@ impl Under {
 fn tolerances(under: Under) -> (f64, f64, f64) {
     match under {
         Under::Qp("osqp", _) => (1e-3, 1e-3, 1e-4),
-        Under::Qp("clarabel", _) => (1e-6, 2e-4, 1e-6),
+        // An interior point stops on its gap: along a flat valley of the cost (the saved
+        // case: costs equal to 1e-11 relative) its plan may lie a few 1e-6 from the vertex.
+        Under::Qp("clarabel", _) => (5e-6, 2e-4, 1e-6),
         _ => (1e-6, 1e-6, 1e-6),
     }
 }

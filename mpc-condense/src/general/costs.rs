@@ -50,10 +50,54 @@ struct Scratch {
     raw: StageCost,
 }
 
-/// The output cost of every stage. Built once; [`refill`](Self::refill) rewrites it.
+/// What a stage's blocks were computed from: its `(C, D, W)`, the grid weight, and (last
+/// stage) the terminal output's `(C_N, W_N)`.
+#[derive(Debug, Clone, PartialEq)]
+struct StageInputs {
+    c: DMatrix<f64>,
+    d: Option<DMatrix<f64>>,
+    w: DMatrix<f64>,
+    scale: f64,
+    terminal: Option<(DMatrix<f64>, DMatrix<f64>)>,
+}
+
+impl StageInputs {
+    /// True when `output`'s stage `k` (on `grid`) is what these hold.
+    fn holds(&self, output: &OutputCost, k: usize, last: bool, scale: f64) -> bool {
+        let d = output.d.as_ref().map(|d| d.at(k));
+        let terminal = if last { output.terminal.as_ref() } else { None };
+        self.scale == scale
+            && self.c == *output.c.at(k)
+            && self.d.as_ref() == d
+            && self.w == *output.w.at(k)
+            && match (&self.terminal, terminal) {
+                (None, None) => true,
+                (Some((c, w)), Some(t)) => *c == t.c && *w == t.w,
+                _ => false,
+            }
+    }
+
+    /// Copies `output`'s stage `k` in (same shapes: no allocation).
+    fn take(&mut self, output: &OutputCost, k: usize, last: bool, scale: f64) {
+        self.c.copy_from(output.c.at(k));
+        if let (Some(mine), Some(d)) = (self.d.as_mut(), output.d.as_ref()) {
+            mine.copy_from(d.at(k));
+        }
+        self.w.copy_from(output.w.at(k));
+        self.scale = scale;
+        if let (Some((c, w)), Some(t), true) = (self.terminal.as_mut(), &output.terminal, last) {
+            c.copy_from(&t.c);
+            w.copy_from(&t.w);
+        }
+    }
+}
+
+/// The output cost of every stage. Built once; [`refill`](Self::refill) rewrites what changed.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StageCosts {
     stages: Vec<StageCost>,
+    /// Per stage, the values its blocks were last computed from (`NaN` scale: never).
+    inputs: Vec<StageInputs>,
     scratch: Scratch,
 }
 
@@ -64,8 +108,23 @@ impl StageCosts {
         let o = spec.general.output.as_ref()?;
         let nr = o.reference_dim(nx);
         let ny = o.ny().max(o.terminal.as_ref().map_or(0, |t| t.c.nrows()));
+        let n = spec.horizon;
+        let inputs = (0..n)
+            .map(|k| StageInputs {
+                c: o.c.at(k).clone(),
+                d: o.d.as_ref().map(|d| d.at(k).clone()),
+                w: o.w.at(k).clone(),
+                scale: f64::NAN,
+                terminal: o
+                    .terminal
+                    .as_ref()
+                    .filter(|_| k + 1 == n)
+                    .map(|t| (t.c.clone(), t.w.clone())),
+            })
+            .collect();
         let mut costs = Self {
-            stages: vec![StageCost::zeros(nx, nu, nr); spec.horizon],
+            stages: vec![StageCost::zeros(nx, nu, nr); n],
+            inputs,
             scratch: Scratch {
                 cw: DMatrix::zeros(nx, ny),
                 dw: DMatrix::zeros(nu, ny),
@@ -77,12 +136,19 @@ impl StageCosts {
         Some(costs)
     }
 
-    /// Rewrites every stage's blocks for `output` (the same structure as at
-    /// [`new`](Self::new): sizes, reference space and terminal output). No allocation;
-    /// `O(N·(nx+nu)²·ny)`.
+    /// Rewrites the blocks of every stage whose values in `output` (or grid weight) differ
+    /// from those they were computed from (the same structure as at [`new`](Self::new):
+    /// sizes, reference space and terminal output); a stage whose values are the same keeps
+    /// its blocks, bitwise. No allocation; `O(N·ny·(nx+nu+ny))` for the comparison, and
+    /// `O((nx+nu)²·ny)` per changed stage.
     pub fn refill(&mut self, output: &OutputCost, grid: &PredictionGrid) {
         let n = self.stages.len();
         for k in 0..n {
+            let (last, scale) = (k + 1 == n, grid.stage_scale(k));
+            if self.inputs[k].holds(output, k, last, scale) {
+                continue;
+            }
+            self.inputs[k].take(output, k, last, scale);
             let (c, w) = (output.c.at(k), output.w.at(k));
             let d = output.d.as_ref().map(|d| d.at(k));
             let s = &mut self.scratch;

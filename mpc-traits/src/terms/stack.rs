@@ -40,7 +40,7 @@ use crate::error::ModelError;
 /// let mut stack = StageTermsStack::new()
 ///     .with(Box::new(Bound { row: 0, value: 1.0 }))
 ///     .with(Box::new(Bound { row: 1, value: 2.0 }));
-/// let at = StagePoint { x0: &[0.0, 0.0], u_prev: &[0.0], plan_states: &[], plan_inputs: &[], age: 0 };
+/// let at = StagePoint { x0: &[0.0, 0.0], u_prev: &[0.0], plan_states: &[], plan_inputs: &[], age: 0, keep_later_stages: false };
 /// stack.update(&at, &mut terms).unwrap();
 /// assert_eq!(terms.rows.unwrap().upper.at(2), &vec![1.0, 2.0]);
 /// ```
@@ -135,6 +135,7 @@ mod tests {
         plan_states: &[],
         plan_inputs: &[],
         age: 0,
+        keep_later_stages: false,
     };
 
     #[test]

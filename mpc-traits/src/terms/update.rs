@@ -31,6 +31,14 @@ pub struct StagePoint<'a> {
     /// ([`MpcInput::plan_age_steps`](crate::mpc::MpcInput::plan_age_steps)): stage `k` of this
     /// cycle is about point `k + age` of the plan.
     pub age: usize,
+    /// True when the prediction model's stages `1 … N−1` are the ones of the last cycle (a
+    /// `relinearize: per_step_batched` model between the hand-overs of its sweeps, which
+    /// re-linearises stage 0 alone each cycle): a provider may then keep its linearisation of
+    /// those stages too — refreshing only what the cycle changes, such as a moving reference
+    /// folded into an offset — so that their blocks stay bitwise the same and a solver that
+    /// refactors only what changed factors stage 0 alone. `false` (every cycle of any other
+    /// model, and the cycle a sweep's stages take over): linearise every stage.
+    pub keep_later_stages: bool,
 }
 
 impl<'a> StagePoint<'a> {
@@ -42,7 +50,7 @@ impl<'a> StagePoint<'a> {
     /// ```
     /// use mpc_traits::terms::StagePoint;
     /// let plan = [1.0, 2.0, 3.0]; // x₁, x₂, x₃ of a one-state model
-    /// let at = StagePoint { x0: &[0.0], u_prev: &[0.0], plan_states: &plan, plan_inputs: &[], age: 1 };
+    /// let at = StagePoint { x0: &[0.0], u_prev: &[0.0], plan_states: &plan, plan_inputs: &[], age: 1, keep_later_stages: false };
     /// assert_eq!(at.planned_state(0, 1), &[2.0]); // x₁ of this cycle was x₂ of the plan
     /// assert_eq!(at.planned_state(5, 1), &[3.0]); // past the end: the last
     /// let fresh = StagePoint { plan_states: &[], ..at };
@@ -91,7 +99,7 @@ impl<'a> StagePoint<'a> {
 ///     ..Default::default()
 /// };
 /// let built = terms.clone();
-/// let at = StagePoint { x0: &[0.0, 0.0], u_prev: &[0.0], plan_states: &[], plan_inputs: &[], age: 0 };
+/// let at = StagePoint { x0: &[0.0, 0.0], u_prev: &[0.0], plan_states: &[], plan_inputs: &[], age: 0, keep_later_stages: false };
 /// Opening(0.0).update(&at, &mut terms).unwrap();
 /// built.check_update(&terms).unwrap(); // same structure, new values
 /// ```
