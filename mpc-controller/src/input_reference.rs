@@ -92,9 +92,9 @@ impl ModelInputReference {
     fn solve_stage(&mut self, model: &dyn ModelBase, k: usize, from: &[f64], to: &[f64]) {
         let (nx, nu) = (self.nx, self.nu);
         let st = model.stage(k);
-        for i in 0..nx {
+        for (i, (res, target)) in self.residual.iter_mut().zip(to).enumerate() {
             let ar: f64 = (0..nx).map(|j| st.a[(i, j)] * from[j]).sum();
-            self.residual[i] = to[i] - ar - st.c[i];
+            *res = target - ar - st.c[i];
         }
         for p in 0..nu {
             self.rhs[p] = (0..nx).map(|i| st.b[(i, p)] * self.residual[i]).sum();
