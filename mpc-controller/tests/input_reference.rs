@@ -93,7 +93,9 @@ fn the_model_input_reference_holds_a_setpoint_that_needs_an_effort_without_offse
     ));
     println!("steady offset under gravity: none {off:.2e} rad, model {on:.2e} rad");
     assert!(off > 1e-3, "R should pull `none` short: {off:e}");
-    assert!(on < 1e-8, "`model` holds the setpoint: {on:e}");
+    // To the solver's accuracy: riccati's exact solve leaves ~1e-13, an interior point
+    // (clarabel alone compiled in) ~1e-8.
+    assert!(on < 1e-6, "`model` holds the setpoint: {on:e}");
 }
 
 #[test]
