@@ -74,7 +74,7 @@ pub mod grid;
 pub mod qp_mpc;
 mod quad;
 pub mod rows;
-mod small;
+pub mod small;
 pub mod sparse;
 pub mod weights;
 

@@ -1,4 +1,6 @@
-//! Products of the small stage matrices (`nx`, `nu` ≤ a few tens), without allocating.
+//! Products of the small stage matrices (`nx`, `nu` ≤ a few tens), and the Cholesky factor and
+//! solve of a small symmetric positive definite matrix held row-major in a slice, without
+//! allocating.
 //!
 //! nalgebra hands dynamically sized products above a few dozen entries to `matrixmultiply`,
 //! which allocates a packing buffer on every call — on the real-time path of a model that
@@ -88,5 +90,57 @@ pub(crate) fn mul_add_vec<R1, C1, S1, R2, S2, R3, S3>(
         for i in 0..a.nrows() {
             y[i] += a[(i, k)] * xk;
         }
+    }
+}
+
+/// A pivot that was not positive (or not finite): the matrix is not positive definite. Holds
+/// the pivot's index.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct NotPositiveDefinite(pub usize);
+
+/// Lower Cholesky factor `L` (`m = L Lᵀ`) of the symmetric matrix whose lower triangle is in
+/// `m` (row-major `n × n`), in place over that triangle (the upper one is not read). Refuses
+/// at the first pivot that is not positive and finite, `m` then partly overwritten. No
+/// allocation; `O(n³/6)`.
+#[inline]
+pub fn cholesky_in_place(m: &mut [f64], n: usize) -> Result<(), NotPositiveDefinite> {
+    for j in 0..n {
+        let mut d = m[j * n + j];
+        for l in 0..j {
+            d -= m[j * n + l] * m[j * n + l];
+        }
+        if !(d > 0.0 && d.is_finite()) {
+            return Err(NotPositiveDefinite(j));
+        }
+        let d = d.sqrt();
+        m[j * n + j] = d;
+        for i in j + 1..n {
+            let mut acc = m[i * n + j];
+            for l in 0..j {
+                acc -= m[i * n + l] * m[j * n + l];
+            }
+            m[i * n + j] = acc / d;
+        }
+    }
+    Ok(())
+}
+
+/// `x ← (L Lᵀ)⁻¹ x` for the factor `l` of [`cholesky_in_place`] (row-major `n × n`, lower
+/// triangle; `x` of length `n`). No allocation; `O(n²)`.
+#[inline]
+pub fn cholesky_solve(l: &[f64], n: usize, x: &mut [f64]) {
+    for i in 0..n {
+        let mut acc = x[i];
+        for j in 0..i {
+            acc -= l[i * n + j] * x[j];
+        }
+        x[i] = acc / l[i * n + i];
+    }
+    for i in (0..n).rev() {
+        let mut acc = x[i];
+        for j in i + 1..n {
+            acc -= l[j * n + i] * x[j];
+        }
+        x[i] = acc / l[i * n + i];
     }
 }

@@ -20,6 +20,7 @@
 //! `B`) gets `ū = 0` instead of a failure. Without this term `R` weighs the input itself, and a
 //! plan that needs a holding effort settles short of the reference by that weight.
 
+use mpc_condense::small::{cholesky_in_place, cholesky_solve};
 use mpc_traits::model::ModelBase;
 
 /// `ū₀ … ū_{N−1}` and the scratch of its least-squares solves, sized at configure.
@@ -29,7 +30,7 @@ pub(crate) struct ModelInputReference {
     nu: usize,
     /// `N · nu` values.
     values: Vec<f64>,
-    /// `BᵀB` (`nu × nu`, row-major; factored in place), `r_{k+1} − A r_k − c` (`nx`), and the
+    /// `BᵀB` (`nu × nu`, row-major; factored in place by `mpc_condense::small`), `r_{k+1} − A r_k − c` (`nx`), and the
     /// right-hand side `Bᵀ(…)` (`nu`), solved in place.
     gram: Vec<f64>,
     residual: Vec<f64>,
@@ -107,33 +108,13 @@ impl ModelInputReference {
         for p in 0..nu {
             self.gram[p * nu + p] += eps;
         }
-        cholesky_solve_in_place(&mut self.gram, &mut self.rhs, nu);
+        // The regularised Gram matrix is positive definite unless `B` holds a non-finite
+        // value; then ū = 0 rather than a NaN.
+        match cholesky_in_place(&mut self.gram, nu) {
+            Ok(()) => cholesky_solve(&self.gram, nu, &mut self.rhs),
+            Err(_) => self.rhs.fill(0.0),
+        }
         self.values[k * nu..(k + 1) * nu].copy_from_slice(&self.rhs);
-    }
-}
-
-/// Solves `G y = b` for a symmetric positive definite `G` (`n × n`, row-major, overwritten by
-/// its Cholesky factor), `b` overwritten by `y`. A non-positive pivot (which the regularised
-/// Gram matrix does not have) gives `y = 0` rather than a NaN.
-fn cholesky_solve_in_place(g: &mut [f64], b: &mut [f64], n: usize) {
-    for j in 0..n {
-        let d = g[j * n + j] - (0..j).map(|p| g[j * n + p] * g[j * n + p]).sum::<f64>();
-        if !(d > 0.0 && d.is_finite()) {
-            b.fill(0.0);
-            return;
-        }
-        let d = d.sqrt();
-        g[j * n + j] = d;
-        for i in j + 1..n {
-            let s = g[i * n + j] - (0..j).map(|p| g[i * n + p] * g[j * n + p]).sum::<f64>();
-            g[i * n + j] = s / d;
-        }
-    }
-    for i in 0..n {
-        b[i] = (b[i] - (0..i).map(|p| g[i * n + p] * b[p]).sum::<f64>()) / g[i * n + i];
-    }
-    for i in (0..n).rev() {
-        b[i] = (b[i] - (i + 1..n).map(|p| g[p * n + i] * b[p]).sum::<f64>()) / g[i * n + i];
     }
 }
 

@@ -54,6 +54,7 @@
 //! `H_uu ≻ 0` holds whenever `R + S ≻ 0` (validated: `R_diag` and `S_diag` are never both 0),
 //! because `P ⪰ 0` (a sum of squares) and the blocks are PSD.
 
+use mpc_condense::small::{cholesky_in_place, cholesky_solve};
 use mpc_traits::model::ModelBase;
 
 /// The stage matrices and cost of the unconstrained problem, and its Riccati factorisation.
@@ -401,7 +402,7 @@ impl Riccati {
                 }
             }
         }
-        cholesky_in_place(lk, nu)?;
+        cholesky_in_place(lk, nu).map_err(|_| ())?;
         // G = [Aᵀ Y; −S].
         let gk = &mut self.g[k * n * nu..(k + 1) * n * nu];
         gk[..nx * nu].fill(0.0);
@@ -607,48 +608,6 @@ impl Riccati {
                 *v += g * d;
             }
         }
-    }
-}
-
-/// Lower Cholesky factor of the symmetric matrix whose lower triangle is in `m` (row-major
-/// `n × n`), in place. `Err` unless positive definite.
-fn cholesky_in_place(m: &mut [f64], n: usize) -> Result<(), ()> {
-    for j in 0..n {
-        let mut d = m[j * n + j];
-        for l in 0..j {
-            d -= m[j * n + l] * m[j * n + l];
-        }
-        if !(d > 0.0 && d.is_finite()) {
-            return Err(());
-        }
-        let d = d.sqrt();
-        m[j * n + j] = d;
-        for i in j + 1..n {
-            let mut acc = m[i * n + j];
-            for l in 0..j {
-                acc -= m[i * n + l] * m[j * n + l];
-            }
-            m[i * n + j] = acc / d;
-        }
-    }
-    Ok(())
-}
-
-/// `x ← (L Lᵀ)⁻¹ x` for the factor of [`cholesky_in_place`].
-fn cholesky_solve(l: &[f64], n: usize, x: &mut [f64]) {
-    for i in 0..n {
-        let mut acc = x[i];
-        for j in 0..i {
-            acc -= l[i * n + j] * x[j];
-        }
-        x[i] = acc / l[i * n + i];
-    }
-    for i in (0..n).rev() {
-        let mut acc = x[i];
-        for j in i + 1..n {
-            acc -= l[j * n + i] * x[j];
-        }
-        x[i] = acc / l[i * n + i];
     }
 }
 
