@@ -185,19 +185,23 @@ impl FrameTask {
                 angular: Vector3::zeros(),
             }
         };
+        let point = FramePoint {
+            position: placement.position,
+            rotation: placement.rotation,
+            linear: velocity.linear,
+            angular: velocity.angular,
+        };
+        // The values first: the orientation rows' slope needs the error itself.
+        self.outputs_at(&point, pose, y)?;
         c.fill(0.0);
         for (k, term) in self.terms.iter().enumerate() {
             let row = 3 * k;
-            let value = match term {
-                TaskTerm::Position => {
-                    ws.write_block(&ws.jacobian, 0, c, row, false);
-                    placement.position
-                }
+            match term {
+                TaskTerm::Position => ws.write_block(&ws.jacobian, 0, c, row, false),
                 TaskTerm::Orientation => {
-                    let e = log3(&(pose.rotation().transpose() * placement.rotation));
+                    let e = Vector3::new(y[row], y[row + 1], y[row + 2]);
                     let m = right_jacobian_inverse(&e) * placement.rotation.transpose();
                     write_rotated(ws, &m, c, row);
-                    e
                 }
                 TaskTerm::LinearVelocity | TaskTerm::AngularVelocity => {
                     let r0 = if *term == TaskTerm::LinearVelocity {
@@ -207,21 +211,10 @@ impl FrameTask {
                     };
                     ws.write_block(&ws.velocity_derivative, r0, c, row, false);
                     ws.write_block(&ws.jacobian, r0, c, row, true);
-                    if r0 == 0 {
-                        velocity.linear
-                    } else {
-                        velocity.angular
-                    }
                 }
-            };
-            y[row..row + 3].copy_from_slice(value.as_slice());
+            }
         }
-        Ok(FramePoint {
-            position: placement.position,
-            rotation: placement.rotation,
-            linear: velocity.linear,
-            angular: velocity.angular,
-        })
+        Ok(point)
     }
 
     /// The outputs `y` (`ny`) of the frame at `point` for the reference `pose`: what
