@@ -83,14 +83,15 @@ fn worst(errors: &[f64]) -> f64 {
     errors.iter().fold(0.0, |m, e| e.abs().max(m))
 }
 
+/// The worst error of the last second with `input_reference: none` and with `model`, 12 s each.
+fn none_and_model(moving: bool) -> (f64, f64) {
+    let mut worst_of = |extra: &str| worst(&run(&mut controller(extra).unwrap(), moving, 12.0));
+    (worst_of(""), worst_of("input_reference: model\n"))
+}
+
 #[test]
 fn the_model_input_reference_holds_a_setpoint_that_needs_an_effort_without_offset() {
-    let off = worst(&run(&mut controller("").unwrap(), false, 12.0));
-    let on = worst(&run(
-        &mut controller("input_reference: model\n").unwrap(),
-        false,
-        12.0,
-    ));
+    let (off, on) = none_and_model(false);
     println!("steady offset under gravity: none {off:.2e} rad, model {on:.2e} rad");
     assert!(off > 1e-3, "R should pull `none` short: {off:e}");
     // To the solver's accuracy: riccati's exact solve leaves ~1e-13, an interior point
@@ -100,12 +101,7 @@ fn the_model_input_reference_holds_a_setpoint_that_needs_an_effort_without_offse
 
 #[test]
 fn the_model_input_reference_follows_a_motion_closer() {
-    let off = worst(&run(&mut controller("").unwrap(), true, 12.0));
-    let on = worst(&run(
-        &mut controller("input_reference: model\n").unwrap(),
-        true,
-        12.0,
-    ));
+    let (off, on) = none_and_model(true);
     println!("peak error along the motion: none {off:.2e} rad, model {on:.2e} rad");
     assert!(on * 100.0 < off && on < 1e-4, "none {off:e}, model {on:e}");
 }

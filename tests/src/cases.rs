@@ -77,3 +77,15 @@ pub fn random_case(seed: u64, nx: usize, nu: usize, n: usize, terminal: u8) -> C
         spec,
     }
 }
+
+/// Puts every box of `c` out of the way (±1e6 on the states, inputs and input moves), so that a
+/// change of the cost moves the plan of every solver.
+pub fn widen_bounds(c: &mut Case) {
+    let s = &mut c.spec;
+    for v in [&mut s.input_lower, &mut s.delta_lower, &mut s.state_lower] {
+        v.iter_mut().for_each(|b| *b = -1e6);
+    }
+    for v in [&mut s.input_upper, &mut s.delta_upper, &mut s.state_upper] {
+        v.iter_mut().for_each(|b| *b = 1e6);
+    }
+}

@@ -78,6 +78,19 @@ pub fn every_solver(c: &cases::Case, grid: PredictionGrid) -> Vec<(String, Box<d
     out
 }
 
+/// Panics unless `built` (names as [`every_solver`] gives them) holds the active set on the
+/// condensed form, Clarabel on the sparse form and riccati: the solvers every build has, so that
+/// a property checked over `built` cannot pass by building none of them. `context` goes into
+/// the message.
+pub fn assert_every_kind_built(built: &[String], context: &str) {
+    for must in ["activeset (Condensed)", "clarabel (Sparse)", "riccati"] {
+        assert!(
+            built.iter().any(|n| n == must),
+            "{context}: {must} not built (built: {built:?})"
+        );
+    }
+}
+
 /// Tight settings for agreement tests: each backend as accurate as it usefully gets.
 pub fn tight_settings() -> QpSettings {
     QpSettings {

@@ -8,8 +8,8 @@
 //! stage, and a wrong length or a NaN is refused, naming the field.
 
 use mpc_condense::PredictionGrid;
-use mpc_tests::cases::{random_case, Case};
-use mpc_tests::{every_solver, Rng};
+use mpc_tests::cases::{random_case, widen_bounds, Case};
+use mpc_tests::{assert_every_kind_built, every_solver, Rng};
 use mpc_traits::error::SolverError;
 use mpc_traits::mpc::{MpcInput, MpcSolver};
 use mpc_traits::terms::{GeneralTerms, OutputCost, PerStage, ReferenceSpace};
@@ -145,13 +145,7 @@ proptest! {
 fn an_input_reference_moves_every_plan_and_one_value_per_input_is_every_stages() {
     for seed in 0..6u64 {
         let mut c = case(seed, 3, 2, 6, 4);
-        let s = &mut c.spec;
-        for v in [&mut s.input_lower, &mut s.delta_lower, &mut s.state_lower] {
-            v.iter_mut().for_each(|b| *b = -1e6);
-        }
-        for v in [&mut s.input_upper, &mut s.delta_upper, &mut s.state_upper] {
-            v.iter_mut().for_each(|b| *b = 1e6);
-        }
+        widen_bounds(&mut c);
         let grid = PredictionGrid::uniform();
         let u_ref = random_input_reference(seed, 2);
         let repeated: Vec<f64> = u_ref.iter().copied().cycle().take(12).collect();
@@ -171,12 +165,7 @@ fn an_input_reference_moves_every_plan_and_one_value_per_input_is_every_stages()
             );
             names.push(name);
         }
-        for must in ["activeset (Condensed)", "clarabel (Sparse)", "riccati"] {
-            assert!(
-                names.iter().any(|n| n == must),
-                "{must} not built: {names:?}"
-            );
-        }
+        assert_every_kind_built(&names, &format!("seed {seed}"));
     }
 }
 

@@ -7,8 +7,8 @@
 //! `update_general` plans as a solver built with it.
 
 use mpc_condense::PredictionGrid;
-use mpc_tests::cases::{random_case, Case};
-use mpc_tests::{every_solver as solvers, Rng};
+use mpc_tests::cases::{random_case, widen_bounds, Case};
+use mpc_tests::{assert_every_kind_built, every_solver as solvers, Rng};
 use mpc_traits::mpc::{MpcInput, MpcSolver};
 use mpc_traits::terms::{GeneralTerms, OutputCost, PerStage, ReferenceSpace, TerminalOutput};
 use nalgebra::{DMatrix, DVector};
@@ -168,14 +168,7 @@ proptest! {
 fn ignoring_the_offset_changes_every_solvers_plan() {
     for seed in 0..8u64 {
         let (mut c, _) = case(seed, 3, 2, 6, 12); // feedthrough, a terminal output, no DARE
-        let s = &mut c.spec;
-        let wide = |v: &mut Vec<f64>, x: f64| v.iter_mut().for_each(|b| *b = x);
-        wide(&mut s.input_lower, -1e6);
-        wide(&mut s.input_upper, 1e6);
-        wide(&mut s.delta_lower, -1e6);
-        wide(&mut s.delta_upper, 1e6);
-        wide(&mut s.state_lower, -1e6);
-        wide(&mut s.state_upper, 1e6);
+        widen_bounds(&mut c);
         c.first_step_scale = 1.0; // the uniform grid: every random A resamples
         let grid = PredictionGrid::uniform();
         let plain = without_offset(&c);
@@ -190,12 +183,7 @@ fn ignoring_the_offset_changes_every_solvers_plan() {
             );
             checked.push(name);
         }
-        for must in ["activeset (Condensed)", "clarabel (Sparse)", "riccati"] {
-            assert!(
-                checked.iter().any(|n| n == must),
-                "seed {seed}: {must} not built (built: {checked:?})"
-            );
-        }
+        assert_every_kind_built(&checked, &format!("seed {seed}"));
     }
 }
 
