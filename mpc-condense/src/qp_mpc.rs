@@ -49,13 +49,10 @@ pub struct QpMpc {
     lb_shifted: Vec<f64>,
     ub_shifted: Vec<f64>,
     offset_active: bool,
-    /// The cycle's input reference `ū` (N·nu), the linear term with its `−2σR ū` added (n),
-    /// and its constant `Σ σ ūᵀRū`; `input_reference_active` when `ū` is not all zeros (else
-    /// the formulation's own linear term is handed over as it is).
+    /// The cycle's input reference `ū` (N·nu) and the linear term with its `−2σR ū` added (n;
+    /// used only when `ū` is not all zeros, else the formulation's own is handed over).
     input_reference: Vec<f64>,
     q_shifted: Vec<f64>,
-    input_reference_constant: f64,
-    input_reference_active: bool,
     /// Whether `*_prev` hold a usable previous solution.
     have_prev: bool,
     /// Whether the last solve failed (for the outcome's warm-start reason).
@@ -174,8 +171,6 @@ impl QpMpc {
             offset_active: false,
             input_reference: vec![0.0; nu * h],
             q_shifted: p.q.clone(),
-            input_reference_constant: 0.0,
-            input_reference_active: false,
             have_prev: false,
             last_failed: false,
             formulation,
@@ -227,8 +222,8 @@ impl QpMpc {
 
     /// Adds the input reference's terms to the formulation's linear term, into `q_shifted`:
     /// `w_k (u − ū)ᵀR(u − ū)` is the formulation's `w_k uᵀRu` plus `−2 w_k R ū` on `u_k` and the
-    /// constant `w_k ūᵀRū`. `O(n)`, no allocation.
-    fn fold_input_reference(&mut self) {
+    /// constant `w_k ūᵀRū`, which it returns. `O(n)`, no allocation.
+    fn fold_input_reference(&mut self) -> f64 {
         let nu = self.dims.nu;
         let grid = self.formulation.grid();
         self.q_shifted
@@ -240,7 +235,7 @@ impl QpMpc {
             self.q_shifted[idx] -= 2.0 * wr * u;
             constant += wr * u * u;
         }
-        self.input_reference_constant = constant;
+        constant
     }
 
     /// Chooses and installs the warm start for this cycle, the previous plan being `age`
@@ -300,14 +295,16 @@ impl MpcSolver for QpMpc {
             input.first_step_scale,
         );
         input.expand_input_reference(&mut self.input_reference);
-        self.input_reference_active = self.input_reference.iter().any(|&u| u != 0.0);
-        if self.input_reference_active {
-            self.fold_input_reference();
+        // The constant the input reference adds to the cost, when it is not all zeros.
+        let input_reference_constant = if self.input_reference.iter().any(|&u| u != 0.0) {
+            let constant = self.fold_input_reference();
             self.solver.update_linear_term(&self.q_shifted)?;
+            Some(constant)
         } else {
             self.solver
                 .update_linear_term(&self.formulation.problem().q)?;
-        }
+            None
+        };
         let p = self.formulation.problem();
         if self.offset_active {
             self.shift_input_bounds();
@@ -337,10 +334,9 @@ impl MpcSolver for QpMpc {
         let usable = finite && keeps_iterate(info.status);
         let cost = if finite {
             let p = self.formulation.problem();
-            let linear = if self.input_reference_active {
-                dot(&self.q_shifted, z) + self.input_reference_constant
-            } else {
-                dot(&p.q, z)
+            let linear = match input_reference_constant {
+                Some(constant) => dot(&self.q_shifted, z) + constant,
+                None => dot(&p.q, z),
             };
             half_quad_upper(&p.p, z) + linear + self.formulation.constant()
         } else {
