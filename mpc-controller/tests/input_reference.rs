@@ -85,7 +85,7 @@ fn worst(errors: &[f64]) -> f64 {
 
 /// The worst error of the last second with `input_reference: none` and with `model`, 12 s each.
 fn none_and_model(moving: bool) -> (f64, f64) {
-    let mut worst_of = |extra: &str| worst(&run(&mut controller(extra).unwrap(), moving, 12.0));
+    let worst_of = |extra: &str| worst(&run(&mut controller(extra).unwrap(), moving, 12.0));
     (worst_of(""), worst_of("input_reference: model\n"))
 }
 
