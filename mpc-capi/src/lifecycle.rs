@@ -5,7 +5,7 @@ use crate::handle::{
     WhenPoisoned,
 };
 use crate::status::{Failure, MpcStatus};
-use model_urdf::{urdf_prediction_model, urdf_time_varying_model, UrdfModelError, UrdfModelSource};
+use model_urdf::UrdfModelSource;
 use mpc_config::params::ParamValue;
 use mpc_controller::{LifecycleState, MpcController};
 use std::ffi::c_char;
@@ -203,28 +203,12 @@ fn configure(h: &mut MpcHandle) -> Result<(), Failure> {
     Ok(h.controller.on_configure()?)
 }
 
-/// Gives the controller (unconfigured) the prediction model of `source` at the `dt`
-/// parameter: the fixed linearisation, and for `prediction_model: at_state | along_plan` also
-/// the URDF's linearizer (re-linearising every cycle; the fixed model is then the first
-/// cycle's and the one a `dare` terminal weight is computed for). An unknown
-/// `prediction_model` is left to `on_configure`, which refuses it naming the parameter.
+/// Gives the controller (unconfigured) the prediction model of `source` (mpc-robot's rule:
+/// the fixed linearisation at the `dt` parameter, and for a time-varying `prediction_model`
+/// the URDF's linearizer). Refusals are `MPC_STATUS_CONFIG`, naming the field.
 fn give_urdf_model(c: &mut MpcController, source: &UrdfModelSource) -> Result<(), Failure> {
-    let request = c.model_request();
-    let dt = request
-        .dt
-        .ok_or(Failure::fixed(MpcStatus::Config, "dt: not set"))?;
-    let urdf_error = |e: UrdfModelError| Failure::text(MpcStatus::Config, e);
-    let joints = &request.joints;
-    if request.time_varying {
-        let (model, linearizer) =
-            urdf_time_varying_model(source, joints, dt).map_err(urdf_error)?;
-        c.set_model(Box::new(model))?;
-        c.set_linearizer(Box::new(linearizer))?;
-    } else {
-        let model = urdf_prediction_model(source, joints, dt).map_err(urdf_error)?;
-        c.set_model(Box::new(model))?;
-    }
-    Ok(())
+    mpc_robot::give_urdf_model(c, source)
+        .map_err(|e| crate::task::setup_failure("mpc_on_configure", e))
 }
 
 /// `on_activate`: the measured state (`state_len` values, the state interfaces' order) becomes

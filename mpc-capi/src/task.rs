@@ -13,6 +13,7 @@ use crate::handle::{
 use crate::status::{Failure, MpcStatus};
 use model_urdf::{RigidBodyModel, UrdfModelSource};
 use mpc_controller::MpcController;
+use mpc_robot::SetupError;
 use mpc_task::pose_task::{DEFAULT_ORIENTATION_WEIGHT, DEFAULT_POSITION_WEIGHT};
 use mpc_task::{poses_from_values, ControllerTask, PoseTaskSpec, TaskError};
 use std::ffi::c_char;
@@ -107,25 +108,27 @@ pub unsafe extern "C" fn mpc_set_task(
 }
 
 /// Gives the (unconfigured) controller the task's provider and the output-cost parameters it
-/// needs (configure's step after the URDF model). Refuses what
-/// [`ControllerTask::parameters`] refuses, and a task whose URDF was removed since.
+/// needs (configure's step after the URDF model, mpc-robot's rule). Refuses what
+/// [`mpc_robot::give_task`] refuses, and a task whose URDF was removed since.
 pub(crate) fn give_task(
     c: &mut MpcController,
     task: &mut ControllerTask,
     source: Option<&UrdfModelSource>,
 ) -> Result<(), Failure> {
     let model = robot(source, "mpc_set_task")?;
-    let wanted = task
-        .parameters(&model, |name| c.get_parameter(name))
-        .map_err(|e| task_failure("mpc_set_task", e))?;
-    for (name, value) in wanted.values {
-        c.set_parameter(name, value)?;
-    }
     let q0 = source.map_or(&[][..], |s| &s.linearize_at[..]);
-    let provider = task
-        .build(model, wanted.horizon, q0)
-        .map_err(|e| task_failure("mpc_set_task", e))?;
-    Ok(c.set_stage_terms(Box::new(provider))?)
+    mpc_robot::give_task(c, task, model, q0).map_err(|e| setup_failure("mpc_set_task", e))
+}
+
+/// The status class of a setup error (`call` names the task's call in a task error): an
+/// unset `dt` or a URDF model refused is `Config`; a controller error its own class.
+pub(crate) fn setup_failure(call: &str, e: SetupError) -> Failure {
+    match e {
+        SetupError::DtNotSet => Failure::fixed(MpcStatus::Config, "dt: not set"),
+        SetupError::Urdf(e) => Failure::text(MpcStatus::Config, e),
+        SetupError::Controller(e) => e.into(),
+        SetupError::Task(e) => task_failure(call, e),
+    }
 }
 
 /// A writer of the task's pose or path (opaque). `Send`: it may live on another thread than

@@ -10,7 +10,7 @@ use crate::params;
 use crate::task::{self, Count};
 use crate::trajectory;
 use crate::user_model::{ErrorSlot, PythonModel};
-use model_urdf::{urdf_prediction_model, urdf_time_varying_model, zoh_discretize, UrdfModelSource};
+use model_urdf::{zoh_discretize, UrdfModelSource};
 use mpc_config::params::ParamValue;
 use mpc_controller::panic_boundary::catch_panic;
 use mpc_controller::{
@@ -188,28 +188,12 @@ fn model_from_source(
     }
 }
 
-/// Gives the (unconfigured) controller the prediction model of a URDF at the `dt` parameter:
-/// the fixed linearisation at `linearize_at`, and for a time-varying `prediction_model` also
-/// the URDF's allocation-free linearizer, both from one parse (the C ABI's rule). Refusals
-/// name `robot_description`, `joints`, `linearize_at` or `dt`.
+/// Gives the (unconfigured) controller the prediction model of a URDF (mpc-robot's rule, the
+/// C ABI's: the fixed linearisation at `linearize_at` and the `dt` parameter, and for a
+/// time-varying `prediction_model` also the URDF's allocation-free linearizer, both from one
+/// parse). Refusals name `robot_description`, `joints`, `linearize_at` or `dt`.
 fn give_urdf_model(py: Python<'_>, c: &mut MpcController, urdf: &UrdfModelSource) -> PyResult<()> {
-    let request = c.model_request();
-    let dt = request
-        .dt
-        .ok_or_else(|| parameter_error(py, "dt", "dt: not set".to_string()))?;
-    let refused = |e: model_urdf::UrdfModelError| parameter_error(py, e.field, e.message);
-    let joints = &request.joints;
-    if request.time_varying {
-        let (model, linearizer) = urdf_time_varying_model(urdf, joints, dt).map_err(refused)?;
-        c.set_model(Box::new(model))
-            .map_err(|e| controller_error(py, e))?;
-        c.set_linearizer(Box::new(linearizer))
-            .map_err(|e| controller_error(py, e))
-    } else {
-        let model = urdf_prediction_model(urdf, joints, dt).map_err(refused)?;
-        c.set_model(Box::new(model))
-            .map_err(|e| controller_error(py, e))
-    }
+    mpc_robot::give_urdf_model(c, urdf).map_err(|e| task::setup_error(py, e))
 }
 
 #[pymethods]

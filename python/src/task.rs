@@ -20,6 +20,7 @@ use crate::convert::{matrix_values, shape_text, vector};
 use crate::errors::parameter_error;
 use model_urdf::{RigidBodyModel, UrdfModelSource};
 use mpc_controller::MpcController;
+use mpc_robot::SetupError;
 use mpc_task::{ControllerTask, PoseReference, PoseTaskSpec, TaskError};
 use nalgebra::DMatrix;
 use numpy::{PyUntypedArray, PyUntypedArrayMethods};
@@ -49,10 +50,10 @@ pub(crate) fn robot(urdf: &UrdfModelSource) -> PyResult<RigidBodyModel> {
 }
 
 /// Builds the task's provider on `model` and hands it to the (unconfigured) controller, with
-/// the output-cost parameters it needs (mpc-task's [`ControllerTask`]). Refuses
-/// (`ParameterError` naming it) an output-cost parameter the user set (`C_data`, `D_data`,
-/// `W_data`, `W_diag`, `output_offset`, `output_reference: states`), and a missing
-/// `prediction_horizon`. Allocates (setup time).
+/// the output-cost parameters it needs (mpc-robot's [`give_task`](mpc_robot::give_task), the
+/// C ABI's rule). Refuses (`ParameterError` naming it) an output-cost parameter the user set
+/// (`C_data`, `D_data`, `W_data`, `W_diag`, `output_offset`, `output_reference: states`),
+/// and a missing `prediction_horizon`. Allocates (setup time).
 pub(crate) fn give_task(
     py: Python<'_>,
     c: &mut MpcController,
@@ -60,18 +61,19 @@ pub(crate) fn give_task(
     model: RigidBodyModel,
     linearize_at: &[f64],
 ) -> PyResult<()> {
-    let wanted = task
-        .parameters(&model, |name| c.get_parameter(name))
-        .map_err(|e| task_error(py, e))?;
-    for (name, value) in wanted.values {
-        c.set_parameter(name, value)
-            .map_err(|e| crate::errors::controller_error(py, e))?;
+    mpc_robot::give_task(c, task, model, linearize_at).map_err(|e| setup_error(py, e))
+}
+
+/// A URDF model's or a task's setup error as Python's: an unset `dt` and a URDF refusal as
+/// `ParameterError` naming the field, a controller error by its class, a task error as
+/// [`task_error`].
+pub(crate) fn setup_error(py: Python<'_>, e: SetupError) -> PyErr {
+    match e {
+        SetupError::DtNotSet => parameter_error(py, "dt", "dt: not set".to_string()),
+        SetupError::Urdf(e) => parameter_error(py, e.field, e.message),
+        SetupError::Controller(e) => crate::errors::controller_error(py, e),
+        SetupError::Task(e) => task_error(py, e),
     }
-    let provider = task
-        .build(model, wanted.horizon, linearize_at)
-        .map_err(|e| task_error(py, e))?;
-    c.set_stage_terms(Box::new(provider))
-        .map_err(|e| crate::errors::controller_error(py, e))
 }
 
 /// How many poses an argument holds: one (every stage) or the path's `N`.

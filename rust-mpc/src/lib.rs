@@ -29,6 +29,7 @@
 //! | get that model from a URDF (dynamics, linearisation, exact ZOH) | [`model-urdf`](https://docs.rs/model-urdf) | `urdf` (feature `urdf`, default) |
 //! | signed distances between link capsules, obstacles and each other, with normals and gradients, for collision rows | [`mpc-collision`](https://docs.rs/mpc-collision) | `collision` (feature) |
 //! | task-space terms of a URDF arm: a frame's pose and twist as linearised outputs, Cartesian rows | [`mpc-task`](https://docs.rs/mpc-task) | `task` (feature `urdf`, default) |
+//! | give the controller a URDF's model and a tool pose task, by the rule the C ABI, Python and the DDS node use | [`mpc-robot`](https://docs.rs/mpc-robot) | `robot` (feature `urdf`, default) |
 //! | build and solve the QP yourself, outside the controller | [`mpc-condense`](mpc_condense) ([`condense::QpMpc`]) | [`condense`] |
 //! | a QP backend, or write your own | [`QpSolver`]; [`solver-activeset`](solver_activeset), [`solver-clarabel`](solver_clarabel), [`solver-osqp`](https://docs.rs/solver-osqp) | [`activeset`], [`clarabel`], `osqp` (feature) |
 //! | the default solver, built for long horizons and many joints: the structured solver (`solver: riccati`, cost linear in N) | [`MpcSolver`]; [`solver-riccati`](solver_riccati) | [`riccati`] |
@@ -107,7 +108,7 @@
 //!
 //! | feature | brings in | default |
 //! |---|---|---|
-//! | `urdf` | [`model-urdf`](https://docs.rs/model-urdf) as `urdf`, [`mpc-task`](https://docs.rs/mpc-task) as `task` | yes |
+//! | `urdf` | [`model-urdf`](https://docs.rs/model-urdf) as `urdf`, [`mpc-task`](https://docs.rs/mpc-task) as `task`, [`mpc-robot`](https://docs.rs/mpc-robot) as `robot` | yes |
 //! | `collision` | [`mpc-collision`](https://docs.rs/mpc-collision) as `collision` | no |
 //! | `osqp` | [`solver-osqp`](https://docs.rs/solver-osqp) as `osqp`, and the controller's `solver: osqp` (builds OSQP 0.6 from C, needs CMake < 4) | no |
 //! | `rosbag` | [`mpc-rosbag`](https://docs.rs/mpc-rosbag) as `rosbag` | no |
@@ -147,6 +148,8 @@ pub use model_urdf as urdf;
 pub use mpc_collision as collision;
 #[cfg(feature = "report")]
 pub use mpc_report as report;
+#[cfg(feature = "urdf")]
+pub use mpc_robot as robot;
 #[cfg(feature = "ros2")]
 pub use mpc_ros2 as ros2;
 #[cfg(feature = "rosbag")]
