@@ -20,6 +20,9 @@
 //!   onto the prediction grid), the header stamp mapped onto the control loop's clock
 //!   ([`trajectory`]); a refusal is logged with its reason and counted
 //!   ([`NodeStats::trajectories_rejected`]), the trajectory in force stays;
+//! - with a pose task ([`MpcNode::start_with_task`], see [Tool poses](#tool-poses)),
+//!   subscribes `~/pose_reference` (`geometry_msgs/msg/PoseStamped`) and `~/path`
+//!   (`nav_msgs/msg/Path`);
 //! - subscribes `/joint_states` (`sensor_msgs/msg/JointState`): the controller's joints are
 //!   picked by name in any order ([`joint_state::JointStateMap`]), state
 //!   `[q₁, q̇₁, q₂, q̇₂, …]`;
@@ -42,6 +45,19 @@
 //!   (`rcl_interfaces/msg/Log`), as an rcl node does;
 //! - stops commanding when joint states are older than [`NodeConfig::stale_timeout`], and says
 //!   so; what the robot is left with is the [`StalePolicy`].
+//!
+//! ## Tool poses
+//!
+//! A node started with a pose task ([`MpcNode::start_with_task`]: the controller given a URDF
+//! model and the task by `mpc_robot::give_urdf_model` / `give_task`; the binary's `--urdf`,
+//! `--task-frame`) writes what arrives on `~/pose_reference` and `~/path` into the task's
+//! wait-free writer on the DDS-in thread. Poses are in the URDF's root link (a `frame_id`
+//! must be empty or that link: there is no tf); the quaternion is reordered from ROS's
+//! `x, y, z, w`; a path holds `N` poses, pose `k` for the state `x_{k+1}`, or one for every
+//! stage, its stamps not read. A refusal (another frame, a non-finite value, a quaternion
+//! further than 1e-6 from unit, another path length) is logged naming the field and counted
+//! ([`NodeStats::poses_rejected`]); the pose in force stays. Until a pose arrives the node holds
+//! the frame's pose at the first joint state, and after an `activate` transition at the newest.
 //!
 //! ## Threads (real time first)
 //!
@@ -149,6 +165,7 @@ pub mod names;
 mod node;
 pub mod parameters;
 pub mod peer;
+mod pose;
 mod rosout;
 pub mod rt;
 pub mod trajectory;

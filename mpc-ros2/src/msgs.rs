@@ -12,6 +12,8 @@
 //! std_msgs/Header                builtin_interfaces/Time stamp, string frame_id
 //! sensor_msgs/JointState         Header header, string[] name, float64[] position,
 //!                                float64[] velocity, float64[] effort
+//! geometry_msgs/PoseStamped      Header header, Pose pose (Point position, Quaternion orientation)
+//! nav_msgs/Path                  Header header, PoseStamped[] poses
 //! ```
 //!
 //! The tests below check that what RustDDS puts on the wire is byte for byte what the bags'
@@ -19,7 +21,7 @@
 
 pub use mpc_msgs::{
     Float64MultiArray, Header, JointState, JointTrajectory, MultiArrayDimension, MultiArrayLayout,
-    Time,
+    Path, Point, Pose, PoseStamped, Quaternion, Time,
 };
 
 #[cfg(test)]

@@ -9,15 +9,16 @@ use crate::lifecycle::{
     self, ChangeStateRequest, ChangeStateResponse, EmptyRequest, GetAvailableStatesResponse,
     GetAvailableTransitionsResponse, GetStateResponse, TransitionEvent,
 };
-use crate::msgs::{Float64MultiArray, JointState, JointTrajectory};
+use crate::msgs::{Float64MultiArray, JointState, JointTrajectory, Path, PoseStamped};
 use crate::names::{node_name, topic_name};
 use crate::parameters;
+use crate::pose::NodeTask;
 use crate::rosout::{node_log, NodeLog};
 use crate::rt::{
     CommandReader, ControlLoop, DiagnosticsStream, LifecycleClient, LoopMonitor, LoopSettings,
-    NodeStatus, Shared, StateWriter,
+    LoopTransition, NodeStatus, Shared, StateWriter,
 };
-use futures::future::FusedFuture;
+use futures::future::{Either, FusedFuture};
 use futures::{FutureExt, StreamExt};
 use log::Level;
 use mpc_config::config::MpcConfig;
@@ -26,6 +27,7 @@ use mpc_controller::{
     ControllerStats, LifecycleState, MpcController, ParameterHandle, ReferenceWriter,
     TrajectoryHandle,
 };
+use mpc_task::ControllerTask;
 use ros2_client::parameters::raw;
 use ros2_client::rcl_interfaces::{
     DescribeParametersRequest, DescribeParametersResponse, GetParameterTypesRequest,
@@ -71,6 +73,11 @@ pub struct NodeStats {
     pub trajectories_accepted: u64,
     /// `~/joint_trajectory` messages refused (undecodable, or the controller's refusal).
     pub trajectories_rejected: u64,
+    /// `~/pose_reference` and `~/path` messages the pose task took (0 without a task).
+    pub poses_accepted: u64,
+    /// `~/pose_reference` and `~/path` messages refused (undecodable, another frame, a
+    /// non-unit quaternion, a path of another length).
+    pub poses_rejected: u64,
     /// Parameter sets accepted through the parameter services.
     pub parameter_sets_accepted: u64,
     /// Parameter sets refused (the caller got `successful: false` and the reason).
@@ -132,8 +139,16 @@ struct Endpoints {
     joint_states: ros2_client::Subscription<JointState>,
     reference: ros2_client::Subscription<Float64MultiArray>,
     joint_trajectory: ros2_client::Subscription<JointTrajectory>,
+    /// `~/pose_reference` and `~/path`, with a pose task only.
+    pose_topics: Option<PoseTopics>,
     services: Services,
     lifecycle: LifecycleServices,
+}
+
+/// The pose task's subscriptions.
+struct PoseTopics {
+    pose: ros2_client::Subscription<PoseStamped>,
+    path: ros2_client::Subscription<Path>,
 }
 
 /// What the DDS-in thread publishes about itself: `/parameter_events`, `~/transition_event`.
@@ -155,6 +170,9 @@ struct Handlers {
     reference_throttle: Throttle,
     trajectory_throttle: Throttle,
     request_throttle: Throttle,
+    /// The pose task (`~/pose_reference`, `~/path`), if the node was started with one.
+    task: Option<NodeTask>,
+    pose_throttle: Throttle,
     lifecycle: LifecycleClient,
     events: Events,
     log: Arc<NodeLog>,
@@ -244,6 +262,7 @@ fn create_endpoints(
     ctx: &Context,
     fqn: &str,
     config: &NodeConfig,
+    with_task: bool,
 ) -> Result<
     (
         Endpoints,
@@ -323,10 +342,16 @@ fn create_endpoints(
     let transitions = node
         .create_publisher(&transition_t, None)
         .map_err(|e| NodeError::dds("the ~/transition_event publisher", e))?;
+    let pose_topics = if with_task {
+        Some(create_pose_topics(node, fqn)?)
+    } else {
+        None
+    };
     let endpoints = Endpoints {
         joint_states,
         reference,
         joint_trajectory,
+        pose_topics,
         services,
         lifecycle,
     };
@@ -335,6 +360,36 @@ fn create_endpoints(
         transitions,
     };
     Ok((endpoints, events, commands, diagnostics))
+}
+
+/// The pose task's `~/pose_reference` and `~/path` subscriptions (reliable, as the
+/// references').
+fn create_pose_topics(node: &mut Node, fqn: &str) -> Result<PoseTopics, NodeError> {
+    let resolve = |field: &'static str, topic: &str| -> Result<Name, NodeError> {
+        topic_name(topic, fqn).map_err(|reason| NodeError::Config { field, reason })
+    };
+    let pose_t = node
+        .create_topic(
+            &resolve("pose_reference", "~/pose_reference")?,
+            PoseStamped::type_name(),
+            &dds::reliable_reader(),
+        )
+        .map_err(|e| NodeError::dds("topic ~/pose_reference", e))?;
+    let path_t = node
+        .create_topic(
+            &resolve("path", "~/path")?,
+            Path::type_name(),
+            &dds::reliable_reader(),
+        )
+        .map_err(|e| NodeError::dds("topic ~/path", e))?;
+    Ok(PoseTopics {
+        pose: node
+            .create_subscription(&pose_t, None)
+            .map_err(|e| NodeError::dds("the ~/pose_reference subscription", e))?,
+        path: node
+            .create_subscription(&path_t, None)
+            .map_err(|e| NodeError::dds("the ~/path subscription", e))?,
+    })
 }
 
 /// The `~/follow_joint_trajectory` action server and the `~/controller_state` publisher of
@@ -416,9 +471,39 @@ impl MpcNode {
     /// loaded and a model given in code or in `A_data`/`B_data`), creates the ROS 2 node and
     /// starts the three threads. The controller activates when the first complete joint state
     /// arrives (that state becomes the initial reference, u₋₁ = 0).
-    pub fn start(mut controller: MpcController, config: NodeConfig) -> Result<Self, NodeError> {
+    pub fn start(controller: MpcController, config: NodeConfig) -> Result<Self, NodeError> {
+        Self::start_with(controller, None, config)
+    }
+
+    /// [`start`](Self::start) with a pose task: the controller tracks `task`'s frame (built
+    /// and given to it, e.g. by `mpc_robot::give_task`, before configure), and the node
+    /// subscribes `~/pose_reference` (`geometry_msgs/msg/PoseStamped`) and `~/path`
+    /// (`nav_msgs/msg/Path`) into its writer ([tool poses](crate#tool-poses)). Until a pose
+    /// arrives it holds the frame's pose at the first joint state (and, after an `activate`
+    /// transition, at the newest one). Refuses a task not built (`NodeError::Config`, field
+    /// `task`) and what [`start`](Self::start) refuses.
+    pub fn start_with_task(
+        controller: MpcController,
+        task: ControllerTask,
+        config: NodeConfig,
+    ) -> Result<Self, NodeError> {
+        Self::start_with(controller, Some(task), config)
+    }
+
+    fn start_with(
+        mut controller: MpcController,
+        task: Option<ControllerTask>,
+        config: NodeConfig,
+    ) -> Result<Self, NodeError> {
         config.validate()?;
         let (cfg, period) = prepare_controller(&mut controller, &config)?;
+        let task = match task {
+            Some(t) => Some(NodeTask::new(t, cfg.nx()).ok_or_else(|| NodeError::Config {
+                field: "task",
+                reason: "the pose task is not built: give it to the controller (mpc_robot::give_task) before starting the node".into(),
+            })?),
+            None => None,
+        };
 
         let fqn = config.fully_qualified_name();
         let name = node_name(&config.namespace, &config.node_name)?;
@@ -434,7 +519,7 @@ impl MpcNode {
             .map_err(|e| NodeError::dds("the /rosout publisher", e))?;
         let log = Arc::new(NodeLog::new(Some(rosout), &fqn));
         let (endpoints, events, commands, diagnostics) =
-            create_endpoints(&mut node, &ctx, &fqn, &config)?;
+            create_endpoints(&mut node, &ctx, &fqn, &config, task.is_some())?;
         let action_endpoints = create_action(&mut node, &fqn, &config)?;
 
         let shared = Arc::new(Shared::new());
@@ -483,6 +568,8 @@ impl MpcNode {
                 reference_throttle: Throttle::default(),
                 trajectory_throttle: Throttle::default(),
                 request_throttle: Throttle::default(),
+                task,
+                pose_throttle: Throttle::default(),
                 lifecycle: lifecycle_client,
                 events,
                 log: log.clone(),
@@ -549,6 +636,8 @@ impl MpcNode {
             references_rejected: load(&s.references_rejected),
             trajectories_accepted: load(&s.trajectories_accepted),
             trajectories_rejected: load(&s.trajectories_rejected),
+            poses_accepted: load(&s.poses_accepted),
+            poses_rejected: load(&s.poses_rejected),
             parameter_sets_accepted: load(&s.parameter_sets_accepted),
             parameter_sets_refused: load(&s.parameter_sets_refused),
             commands_published: load(&s.commands_published),
@@ -769,6 +858,12 @@ impl Handlers {
         {
             Ok(()) => {
                 Shared::bump(&self.shared.joint_states_received);
+                if let Some(task) = &mut self.task {
+                    // Before the loop sees the state: an activation on it plans for its pose.
+                    if let Err(e) = task.on_state(self.state_tx.state_mut()) {
+                        node_log!(self.log, Level::Warn, "pose task: {e}");
+                    }
+                }
                 self.state_tx.publish(received);
             }
             Err(e) => {
@@ -844,6 +939,36 @@ impl Handlers {
         }
     }
 
+    /// `~/pose_reference` or `~/path` (`topic`): `result` is the pose task's; a refusal is
+    /// logged (up to 10 a second) and counted, the pose in force stays.
+    fn count_pose(&mut self, topic: &str, result: Result<(), String>) {
+        match result {
+            Ok(()) => Shared::bump(&self.shared.poses_accepted),
+            Err(e) => {
+                Shared::bump(&self.shared.poses_rejected);
+                if let Some(n) = self.pose_throttle.check_burst(Instant::now(), 10) {
+                    node_log!(self.log, Level::Warn, "{topic}: {e}{}", suppressed(n));
+                }
+            }
+        }
+    }
+
+    fn on_pose(&mut self, m: &PoseStamped) {
+        let result = match &mut self.task {
+            Some(t) => t.on_pose(m),
+            None => return,
+        };
+        self.count_pose("~/pose_reference", result);
+    }
+
+    fn on_path(&mut self, m: &Path) {
+        let result = match &mut self.task {
+            Some(t) => t.on_path(m),
+            None => return,
+        };
+        self.count_pose("~/path", result);
+    }
+
     fn count_sets(&self, oks: impl IntoIterator<Item = bool>) {
         for ok in oks {
             Shared::bump(if ok {
@@ -917,6 +1042,12 @@ impl Handlers {
         };
         let [into, _] = lifecycle::events(&edge, true, now_nanos());
         self.publish_transition(into);
+        if let (LoopTransition::Activate, Some(task)) = (edge.action, &mut self.task) {
+            // As joint_trajectory_controller holds its positions: the pose of the newest state.
+            if let Err(e) = task.on_activate() {
+                node_log!(self.log, Level::Warn, "pose task: {e}");
+            }
+        }
         let result = self.lifecycle.request(edge.action, TRANSITION_TIMEOUT);
         let [_, out] = lifecycle::events(&edge, result.is_ok(), now_nanos());
         let reached = out.goal_state.label.clone();
@@ -1014,6 +1145,19 @@ async fn serve(
     let mut js = std::pin::pin!(e.joint_states.async_stream());
     let mut rf = std::pin::pin!(e.reference.async_stream());
     let mut jt = std::pin::pin!(e.joint_trajectory.async_stream());
+    // Without a task the pose streams never yield (the topics do not exist).
+    let (pose_stream, path_stream) = match &e.pose_topics {
+        Some(t) => (
+            Either::Left(t.pose.async_stream()),
+            Either::Left(t.path.async_stream()),
+        ),
+        None => (
+            Either::Right(futures::stream::pending()),
+            Either::Right(futures::stream::pending()),
+        ),
+    };
+    let mut ps = std::pin::pin!(pose_stream.fuse());
+    let mut pa = std::pin::pin!(path_stream.fuse());
     let s = &e.services;
     let mut get = s.get.receive_request_stream();
     let mut get_types = s.get_types.receive_request_stream();
@@ -1056,6 +1200,14 @@ async fn serve(
                         node_log!(h.log, Level::Warn, "~/joint_trajectory: undecodable message dropped: {err:?}{}", suppressed(n));
                     }
                 }
+            },
+            m = ps.select_next_some() => match m {
+                Ok((m, _)) => h.on_pose(&m),
+                Err(err) => h.count_pose("~/pose_reference", Err(format!("undecodable message dropped: {err:?}"))),
+            },
+            m = pa.select_next_some() => match m {
+                Ok((m, _)) => h.on_path(&m),
+                Err(err) => h.count_pose("~/path", Err(format!("undecodable message dropped: {err:?}"))),
             },
             r = get.select_next_some() => match r {
                 Ok((id, req)) => {

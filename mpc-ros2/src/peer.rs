@@ -7,7 +7,7 @@
 use crate::config::{DdsConfig, ServiceMapping};
 use crate::dds;
 use crate::error::NodeError;
-use crate::msgs::{Float64MultiArray, JointTrajectory};
+use crate::msgs::{Float64MultiArray, JointTrajectory, Path, PoseStamped};
 use crate::names::{node_name, topic_name};
 use crate::parameters::{from_wire, to_wire};
 use mpc_config::params::ParamValue;
@@ -40,19 +40,24 @@ pub struct ReferencePublisher {
     publisher: Publisher<Float64MultiArray>,
 }
 
-/// Publishes `~/joint_trajectory` of the target node.
-pub struct TrajectoryPublisher {
-    publisher: Publisher<JointTrajectory>,
+/// Publishes one of the target node's message topics (`~/joint_trajectory`,
+/// `~/pose_reference`, `~/path`).
+pub struct MessagePublisher<M: serde::Serialize + std::fmt::Debug> {
+    publisher: Publisher<M>,
+    what: &'static str,
 }
 
-impl TrajectoryPublisher {
-    /// Publishes a trajectory.
-    pub fn publish(&self, trajectory: JointTrajectory) -> Result<(), NodeError> {
+impl<M: serde::Serialize + std::fmt::Debug> MessagePublisher<M> {
+    /// Publishes a message; refuses (naming the topic) what the DDS writer refuses.
+    pub fn publish(&self, message: M) -> Result<(), NodeError> {
         self.publisher
-            .publish(trajectory)
-            .map_err(|e| NodeError::dds("a joint trajectory sample", format!("{e:?}")))
+            .publish(message)
+            .map_err(|e| NodeError::dds(self.what, format!("{e:?}")))
     }
 }
+
+/// Publishes `~/joint_trajectory` of the target node.
+pub type TrajectoryPublisher = MessagePublisher<JointTrajectory>;
 
 /// Reads `~/diagnostics` of the target node.
 pub struct DiagnosticsSubscription {
@@ -133,18 +138,35 @@ impl Peer {
             .map_err(|e| NodeError::dds(format!("topic {n}"), e))
     }
 
-    /// A publisher of the target's `~/joint_trajectory`.
-    pub fn trajectory_publisher(&mut self) -> Result<TrajectoryPublisher, NodeError> {
-        let t = self.typed_topic(
-            "~/joint_trajectory",
-            JointTrajectory::type_name(),
-            &dds::reliable_reader(),
-        )?;
+    fn message_publisher<M: serde::Serialize + std::fmt::Debug>(
+        &mut self,
+        private: &'static str,
+        ty: ros2_client::MessageTypeName,
+    ) -> Result<MessagePublisher<M>, NodeError> {
+        let t = self.typed_topic(private, ty, &dds::reliable_reader())?;
         let publisher = self
             .node
             .create_publisher(&t, None)
-            .map_err(|e| NodeError::dds("the joint trajectory publisher", e))?;
-        Ok(TrajectoryPublisher { publisher })
+            .map_err(|e| NodeError::dds(format!("the {private} publisher"), e))?;
+        Ok(MessagePublisher {
+            publisher,
+            what: private,
+        })
+    }
+
+    /// A publisher of the target's `~/joint_trajectory`.
+    pub fn trajectory_publisher(&mut self) -> Result<TrajectoryPublisher, NodeError> {
+        self.message_publisher("~/joint_trajectory", JointTrajectory::type_name())
+    }
+
+    /// A publisher of the target's `~/pose_reference` (a node started with a pose task).
+    pub fn pose_publisher(&mut self) -> Result<MessagePublisher<PoseStamped>, NodeError> {
+        self.message_publisher("~/pose_reference", PoseStamped::type_name())
+    }
+
+    /// A publisher of the target's `~/path` (a node started with a pose task).
+    pub fn path_publisher(&mut self) -> Result<MessagePublisher<Path>, NodeError> {
+        self.message_publisher("~/path", Path::type_name())
     }
 
     /// A publisher of the target's `~/reference`.

@@ -264,6 +264,11 @@ impl PoseTask {
         self.publish(&[pose])
     }
 
+    /// The URDF's root link: the frame the poses are in.
+    pub fn root_frame(&self) -> &str {
+        &self.model.chain().root_link
+    }
+
     /// The horizon `N`: how many poses a path has.
     pub fn horizon(&self) -> usize {
         self.horizon

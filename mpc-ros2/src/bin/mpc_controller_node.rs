@@ -6,14 +6,21 @@
 //! ```
 //!
 //! The parameter file is the controller's YAML (flat, or ros2_control's
-//! `<name>: ros__parameters: {…}` form); the model comes from its `A_data`/`B_data`/`c_data`.
+//! `<name>: ros__parameters: {…}` form); the model comes from its `A_data`/`B_data`/`c_data`,
+//! or from a URDF (`--urdf robot.urdf`, linearised at `--linearize-at`, re-linearised every
+//! cycle with `prediction_model: at_state | along_plan`). `--task-frame tool0` tracks that
+//! link's pose (`~/pose_reference`, `~/path`) instead of the joint reference.
 
 use clap::Parser;
+use model_urdf::{RigidBodyModel, UrdfModelSource};
 use mpc_controller::MpcController;
+use mpc_robot::SetupError;
 use mpc_ros2::{
     DdsConfig, DiscoveryRange, MpcNode, NodeConfig, NodeError, NodeStatus, ServiceMapping,
     StalePolicy,
 };
+use mpc_task::pose_task::{DEFAULT_ORIENTATION_WEIGHT, DEFAULT_POSITION_WEIGHT};
+use mpc_task::{ControllerTask, PoseTaskSpec};
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
@@ -73,6 +80,31 @@ struct Args {
     /// Stop after this many seconds (default: run until interrupted).
     #[arg(long)]
     duration: Option<f64>,
+    /// The robot's URDF: the prediction model comes from it (for the `joints` parameter's
+    /// joints, at `dt`) instead of `A_data`/`B_data`/`c_data`.
+    #[arg(long, value_name = "FILE")]
+    urdf: Option<PathBuf>,
+    /// Joint positions the URDF model is linearised at, comma-separated (default all zero).
+    #[arg(
+        long,
+        value_name = "Q",
+        value_delimiter = ',',
+        allow_hyphen_values = true,
+        requires = "urdf"
+    )]
+    linearize_at: Vec<f64>,
+    /// Track this URDF link's pose: subscribes `~/pose_reference` (geometry_msgs/PoseStamped)
+    /// and `~/path` (nav_msgs/Path); holds the pose at the first joint state until one arrives.
+    #[arg(long, value_name = "LINK", requires = "urdf")]
+    task_frame: Option<String>,
+    /// The task's position weights (world x, y, z; 1/m²), comma-separated.
+    #[arg(long, value_name = "W", value_delimiter = ',', requires = "task_frame",
+          default_values_t = [DEFAULT_POSITION_WEIGHT; 3])]
+    position_weight: Vec<f64>,
+    /// The task's orientation weights (the frame's axes; 1/rad²), comma-separated.
+    #[arg(long, value_name = "W", value_delimiter = ',', requires = "task_frame",
+          default_values_t = [DEFAULT_ORIENTATION_WEIGHT; 3])]
+    orientation_weight: Vec<f64>,
     /// Log level: error, warn, info, debug.
     #[arg(long, default_value = "info")]
     log_level: String,
@@ -126,8 +158,13 @@ fn run(args: Args) -> Result<(), String> {
         let _ = signal_tx.send(());
     })
     .map_err(|e| format!("installing the SIGINT/SIGTERM handler: {e}"))?;
+    let task = give_robot(&mut controller, &args)?;
     let started = Instant::now();
-    let node = MpcNode::start(controller, config).map_err(|e: NodeError| e.to_string())?;
+    let node = match task {
+        Some(task) => MpcNode::start_with_task(controller, task, config),
+        None => MpcNode::start(controller, config),
+    }
+    .map_err(|e: NodeError| e.to_string())?;
     let until = args.duration.map(|d| started + Duration::from_secs_f64(d));
     let why = loop {
         match signal_rx.recv_timeout(Duration::from_millis(100)) {
@@ -150,12 +187,55 @@ fn run(args: Args) -> Result<(), String> {
     Ok(())
 }
 
+/// Gives the controller the `--urdf` model and the `--task-frame` task (mpc-robot's rule, the
+/// C ABI's and Python's); returns the task to start the node with.
+fn give_robot(c: &mut MpcController, args: &Args) -> Result<Option<ControllerTask>, String> {
+    let Some(path) = &args.urdf else {
+        return Ok(None);
+    };
+    let urdf =
+        std::fs::read_to_string(path).map_err(|e| format!("--urdf {}: {e}", path.display()))?;
+    let source = UrdfModelSource {
+        urdf,
+        linearize_at: args.linearize_at.clone(),
+    };
+    let refused = |flag: &str| {
+        let flag = flag.to_string();
+        move |e: SetupError| format!("{flag}: {e}")
+    };
+    mpc_robot::give_urdf_model(c, &source).map_err(refused("--urdf"))?;
+    let Some(frame) = &args.task_frame else {
+        return Ok(None);
+    };
+    let spec = PoseTaskSpec {
+        frame: frame.clone(),
+        position_weight: three("--position-weight", &args.position_weight)?,
+        orientation_weight: three("--orientation-weight", &args.orientation_weight)?,
+    };
+    let robot = RigidBodyModel::from_urdf_str(&source.urdf)
+        .map_err(|e| format!("--urdf {}: {e}", path.display()))?;
+    let mut task = ControllerTask::new(spec);
+    mpc_robot::give_task(c, &mut task, robot, &source.linearize_at)
+        .map_err(refused("--task-frame"))?;
+    Ok(Some(task))
+}
+
+/// The three comma-separated values of `flag`; refuses another count, naming the flag.
+fn three(flag: &str, v: &[f64]) -> Result<[f64; 3], String> {
+    <[f64; 3]>::try_from(v).map_err(|_| {
+        format!(
+            "{flag}: expected 3 comma-separated values (x, y, z), got {}",
+            v.len()
+        )
+    })
+}
+
 /// One line with what the run did, the last thing the binary prints.
 fn summary_line(why: &str, elapsed: Duration, s: &mpc_ros2::NodeStats) -> String {
     format!(
         "mpc_controller_node: stopped ({why}) after {:.1} s: {} ticks, {} overruns, {} commands \
          and {} diagnostics published ({} dropped), {} joint states ({} rejected), {} references \
-         ({} rejected), {} parameter sets ({} refused), {} publish errors",
+         ({} rejected), {} poses ({} rejected), {} parameter sets ({} refused), {} publish errors",
         elapsed.as_secs_f64(),
         s.ticks,
         s.overruns,
@@ -166,6 +246,8 @@ fn summary_line(why: &str, elapsed: Duration, s: &mpc_ros2::NodeStats) -> String
         s.joint_states_rejected,
         s.references_accepted,
         s.references_rejected,
+        s.poses_accepted,
+        s.poses_rejected,
         s.parameter_sets_accepted,
         s.parameter_sets_refused,
         s.publish_errors,
