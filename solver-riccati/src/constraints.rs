@@ -19,7 +19,7 @@ use mpc_condense::rows::{
 };
 use mpc_traits::error::SolverError;
 use mpc_traits::mpc::{MpcSpec, Weights};
-use mpc_traits::terms::{GeneralRows, GeneralTerms};
+use mpc_traits::terms::{GeneralRows, GeneralTerms, PerStage};
 use nalgebra::DMatrix;
 use std::borrow::Borrow;
 
@@ -89,8 +89,9 @@ fn soft_of(side: RowSide) -> Option<(usize, f64)> {
 }
 
 /// The rows of every stage and their bounds, over the spec they were built from (`S`: the
-/// solver's own copy, or a borrowed one for an estimate). The general rows' and the terminal
-/// set's coefficients are read in place from the spec's `G_k`, `H_k`, `G_N`.
+/// solver's own copy, or a borrowed one for an estimate). The general rows' coefficients are
+/// read from a row-major copy of `G_k`, `H_k` (contiguous per row), the terminal set's in
+/// place from the spec's `G_N`.
 #[derive(Debug, Clone)]
 pub(crate) struct Constraints<S = MpcSpec> {
     spec: S,
@@ -108,6 +109,35 @@ pub(crate) struct Constraints<S = MpcSpec> {
     /// Bounds per constraint id, refreshed each cycle.
     pub(crate) lo: Vec<f64>,
     pub(crate) hi: Vec<f64>,
+    /// The general rows' values in force, row-major per stage: `G_k` (`N · nc · nx`) and
+    /// `H_k` (`N · nc · nu`; empty without `H`). After [`Constraints::take_general`] these
+    /// are the only copy: the spec's `G_k`, `H_k` keep the values of the build.
+    g_rows: Vec<f64>,
+    h_rows: Vec<f64>,
+    /// Rows per stage of the general rows (0 without them).
+    nc: usize,
+}
+
+/// `rows`' `G_k` and `H_k` of `horizon` stages, row-major per stage, into `g` and `h`
+/// (resized only when their length differs: at build). `O(N·nc·(nx + nu))`.
+fn rows_row_major(rows: &GeneralRows, horizon: usize, g: &mut Vec<f64>, h: &mut Vec<f64>) {
+    fn into(m: &PerStage<DMatrix<f64>>, horizon: usize, out: &mut Vec<f64>) {
+        let (nc, n) = m.at(0).shape();
+        out.resize(horizon * nc * n, 0.0);
+        for k in 0..horizon {
+            let mk = m.at(k);
+            for r in 0..nc {
+                for (j, v) in out[(k * nc + r) * n..][..n].iter_mut().enumerate() {
+                    *v = mk[(r, j)];
+                }
+            }
+        }
+    }
+    into(&rows.g, horizon, g);
+    match &rows.h {
+        Some(hm) => into(hm, horizon, h),
+        None => h.clear(),
+    }
 }
 
 impl<S: Borrow<MpcSpec>> Constraints<S> {
@@ -167,6 +197,11 @@ impl<S: Borrow<MpcSpec>> Constraints<S> {
                 };
             }
         }
+        let (mut g_rows, mut h_rows) = (Vec::new(), Vec::new());
+        let nc = spec.general.rows.as_ref().map_or(0, |r| {
+            rows_row_major(r, n, &mut g_rows, &mut h_rows);
+            r.g.at(0).nrows()
+        });
         let mut c = Self {
             spec: spec_of,
             nx,
@@ -179,6 +214,9 @@ impl<S: Borrow<MpcSpec>> Constraints<S> {
             list,
             lo,
             hi,
+            g_rows,
+            h_rows,
+            nc,
         };
         c.write_general_bounds();
         c
@@ -242,11 +280,16 @@ impl<S: Borrow<MpcSpec>> Constraints<S> {
         }
     }
 
-    /// The general rows (present whenever a row of kind [`RowKind::General`] is).
+    /// Row `r` of stage `k`'s `G_k` (`nx` values) and `H_k` (`nu`, empty without `H`).
     #[inline]
-    fn general_rows(&self) -> &GeneralRows {
-        let rows = self.spec().general.rows.as_ref();
-        rows.expect("general rows without `general.rows`")
+    fn general_row(&self, k: usize, r: usize) -> (&[f64], &[f64]) {
+        let (nx, nu, i) = (self.nx, self.nu, k * self.nc + r);
+        let h = if self.h_rows.is_empty() {
+            &[][..]
+        } else {
+            &self.h_rows[i * nu..(i + 1) * nu]
+        };
+        (&self.g_rows[i * nx..(i + 1) * nx], h)
     }
 
     /// `G_N` (present whenever a row of kind [`RowKind::Terminal`] is).
@@ -334,10 +377,10 @@ impl<S: Borrow<MpcSpec>> Constraints<S> {
         let (nx, nu) = (self.nx, self.nu);
         let (mut v, soft) = match row {
             RowKind::General { row: r, soft } => {
-                let rows = self.general_rows();
-                let mut v = dot_row(rows.g.at(k), r, &x[k * nx..(k + 1) * nx]);
-                if let Some(h) = &rows.h {
-                    v += dot_row(h.at(k), r, &u[k * nu..(k + 1) * nu]);
+                let (g, h) = self.general_row(k, r);
+                let mut v = dot(g, &x[k * nx..(k + 1) * nx]);
+                if !h.is_empty() {
+                    v += dot(h, &u[k * nu..(k + 1) * nu]);
                 }
                 (v, soft)
             }
@@ -401,11 +444,9 @@ impl<S: Borrow<MpcSpec>> Constraints<S> {
                 el[k * ns + slack] += if upper { -lambda } else { lambda };
             }
             RowKind::General { row: i, soft } => {
-                let rows = self.general_rows();
-                axpy_row(&mut q[(k + 1) * nx..(k + 2) * nx], lambda, rows.g.at(k), i);
-                if let Some(h) = &rows.h {
-                    axpy_row(&mut r[k * nu..(k + 1) * nu], lambda, h.at(k), i);
-                }
+                let (g, h) = self.general_row(k, i);
+                axpy(&mut q[(k + 1) * nx..(k + 2) * nx], lambda, g);
+                axpy(&mut r[k * nu..(k + 1) * nu], lambda, h);
                 if let Some((s, coef)) = soft {
                     el[self.slack_index(k, row, s)] += coef * lambda;
                 }
@@ -440,12 +481,18 @@ impl<S: Borrow<MpcSpec>> Constraints<S> {
 
 impl Constraints<MpcSpec> {
     /// Takes new values of the general terms for the cycles to come (the structure these rows
-    /// were built with, checked: [`GeneralTerms::check_update`]): one copy into the spec, whose
-    /// matrices the rows read in place, and the general rows' bounds rewritten. Refused with
-    /// the check's error, nothing changed. No allocation unless refused; `O(N·nc·(nx + nu))`.
+    /// were built with, checked: [`GeneralTerms::check_update`]): one copy of each value —
+    /// the rows' `G_k`, `H_k` into the row-major copy the rows read, everything else into the
+    /// spec — and the general rows' bounds rewritten. Refused with the check's error, nothing
+    /// changed. No allocation unless refused; `O(N·nc·(nx + nu))`.
     pub(crate) fn take_general(&mut self, terms: &GeneralTerms) -> Result<(), SolverError> {
         self.spec.general.check_update(terms)?;
-        self.spec.general.copy_values_from(terms);
+        self.spec
+            .general
+            .copy_values_except_row_matrices_from(terms);
+        if let Some(rows) = &terms.rows {
+            rows_row_major(rows, self.horizon, &mut self.g_rows, &mut self.h_rows);
+        }
         self.write_general_bounds();
         Ok(())
     }
@@ -453,6 +500,20 @@ impl Constraints<MpcSpec> {
     /// The weights, to be retuned in place (the rows do not read them).
     pub(crate) fn weights_mut(&mut self) -> &mut Weights {
         &mut self.spec.weights
+    }
+}
+
+/// `a · b`, summed in order (the order `dot_row` sums a column-major row in).
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// `y += alpha · x` over the common length.
+#[inline]
+fn axpy(y: &mut [f64], alpha: f64, x: &[f64]) {
+    for (yi, xi) in y.iter_mut().zip(x) {
+        *yi += alpha * xi;
     }
 }
 

@@ -11,7 +11,7 @@
 //! | Riccati factor: `P_k`, gains, stage matrices | `N·(2n² + nx² + 2nx·nu + nu²) + O(N·n)` | `N·(2n³ + 4nu·n²)` | |
 //! | rows: bounds, norms, positions, the shifted working set | `≈ 9m` | `m · N·n²` (the norms `‖a‖_{H⁻¹}`) | `m` (one scan) |
 //! | working-set `LDLᵀ` and its vectors | `c² + 8c` | | `N·4n²` (one solve per iteration) |
-//! | general terms: the output cost's blocks `W_k` on `x̃_k` and per-stage maps, the full rate weight, `G_k`/`H_k`/`G_N` (the solver's copy of the spec, which the rows read in place; per stage at most) | `N·(n² + nx² + nx·nu + nu² + n·r + r²) + N·nu² + N·nc·n + nt·nx` | `N·n²` | `N·n·r` (linear terms) `+ m_g·n` (the scan of the general rows) |
+//! | general terms: the output cost's blocks `W_k` on `x̃_k` and per-stage maps, the full rate weight, `G_k`/`H_k`/`G_N` (the solver's copy of the spec, per stage at most, and the row-major copy of `G_k`/`H_k` the rows read) | `N·(n² + nx² + nx·nu + nu² + n·r + r²) + N·nu² + 2N·nc·n + nt·nx` | `N·n²` | `N·n·r` (linear terms) `+ m_g·n` (the scan of the general rows) |
 //!
 //! (`r` the reference values per stage, `nc` general rows per stage, `nt` terminal rows,
 //! `m_g` the QP rows they make — a soft row is two; without general terms that row is zero.)
@@ -59,7 +59,8 @@ pub fn footprint(nx: usize, nu: usize, spec: &MpcSpec, time_varying: bool) -> Fo
         0.0
     };
     // The blocks live in every copy of the factorisation, the rest once.
-    let general = copies * output + rate * copies + h * nc * n + nt * nxf + h * r;
+    // The spec's G_k/H_k and the rows' row-major copy of them: 2·N·nc·n.
+    let general = copies * output + rate * copies + 2.0 * h * nc * n + nt * nxf + h * r;
     // QP rows of the general rows and the terminal set (a soft row is two).
     let m_general =
         (h * g.soft_rows().len() as f64 + g.soft_terminal_rows().len() as f64) + h * nc + nt;

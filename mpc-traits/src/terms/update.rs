@@ -401,8 +401,23 @@ impl GeneralTerms {
 
     /// Copies every value of `new` into these terms, in place. `new` must have passed
     /// [`check_update`](Self::check_update) against them (same structure); sizes are not
-    /// checked again. No allocation.
+    /// checked again. No allocation; `O` of the values' count.
     pub fn copy_values_from(&mut self, new: &GeneralTerms) {
+        self.copy_values_except_row_matrices_from(new);
+        if let (Some(d), Some(s)) = (&mut self.rows, &new.rows) {
+            copy_matrices(&mut d.g, &s.g);
+            if let (Some(dh), Some(sh)) = (&mut d.h, &s.h) {
+                copy_matrices(dh, sh);
+            }
+        }
+    }
+
+    /// [`copy_values_from`](Self::copy_values_from) without the general rows' `G_k` and
+    /// `H_k` (their bounds are copied): for a solver that keeps the row matrices in a layout
+    /// of its own and copies them there from `new` itself, so that an update is one copy. The
+    /// `G_k`, `H_k` of these terms are then no longer the ones in force. Same contract
+    /// otherwise.
+    pub fn copy_values_except_row_matrices_from(&mut self, new: &GeneralTerms) {
         if let (Some(d), Some(s)) = (&mut self.output, &new.output) {
             copy_matrices(&mut d.c, &s.c);
             if let (Some(dd), Some(sd)) = (&mut d.d, &s.d) {
@@ -423,10 +438,6 @@ impl GeneralTerms {
             d.copy_from(s);
         }
         if let (Some(d), Some(s)) = (&mut self.rows, &new.rows) {
-            copy_matrices(&mut d.g, &s.g);
-            if let (Some(dh), Some(sh)) = (&mut d.h, &s.h) {
-                copy_matrices(dh, sh);
-            }
             copy_vectors(&mut d.lower, &s.lower);
             copy_vectors(&mut d.upper, &s.upper);
         }
