@@ -70,13 +70,20 @@ impl Default for RowSettings {
     /// 8 rows from row 0, activation 0.1 m, safety 0.01 m, soft with `l1 = 10⁶`, `l2 = 10⁸`
     /// (per metre: above the rows' multipliers under position weights of ~10⁵ per rad², as
     /// mpc-sim's arm defaults have; with `l1 = 10⁴` a UR5 pressed 9 mm into a sphere).
+    ///
+    /// ```
+    /// use mpc_collision::{RowSettings, Softness};
+    /// let s = RowSettings::default();
+    /// assert_eq!((s.max_rows, s.activation, s.safety, s.first_row), (8, 0.1, 0.01, 0));
+    /// assert_eq!(s.softness, Softness::Soft { l1: 1e6, l2: 1e8 });
+    /// ```
     fn default() -> Self {
         Self {
             max_rows: 8,
             activation: 0.1,
             safety: 0.01,
             first_row: 0,
-            softness: Softness::Soft { l1: 1e4, l2: 1e6 },
+            softness: Softness::Soft { l1: 1e6, l2: 1e8 },
         }
     }
 }
