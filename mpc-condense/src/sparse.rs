@@ -428,6 +428,7 @@ impl SparseQp {
             general: general_terms,
             p_weights: Vec::new(),
         };
+        qp.p_weights = vec![0.0; qp.problem.p.nnz()];
         qp.write_fixed_row_bounds(&staged, &row_blocks);
         let mut data = vec![0.0; qp.weight_data_len()];
         qp.prepare_weights(model, &spec.weights, &mut data)?;
@@ -605,11 +606,12 @@ impl SparseQp {
     }
 
     /// Installs data made by [`prepare_weights`](Self::prepare_weights) (the weights' share of
-    /// `P`; the general terms' share is added to it). No allocation after the first call.
+    /// `P`; the general terms' share is added to it). `data` holds
+    /// [`weight_data_len`](Self::weight_data_len) values (a shorter one panics: it comes from
+    /// `prepare_weights` on this problem). No allocation; `O(nnz(P))`.
     pub fn apply_weights(&mut self, data: &[f64]) {
         let nnz = self.problem.p.nnz();
-        self.p_weights.clear();
-        self.p_weights.extend_from_slice(&data[..nnz]);
+        self.p_weights.copy_from_slice(&data[..nnz]);
         self.terminal.as_mut_slice().copy_from_slice(&data[nnz..]);
         self.write_hessian_values();
     }
