@@ -83,7 +83,12 @@ pub trait Linearizer: Send {
     /// Number of inputs.
     fn nu(&self) -> usize;
     /// Writes the discrete affine model over `dt` about `(x, u)` into `out` (shapes
-    /// `nx × nx`, `nx × nu`, `nx`). Must not allocate. An `Err` leaves `out` unspecified.
+    /// `nx × nx`, `nx × nu`, `nx`): `x⁺ ≈ A x + B u + c`. Called on the real-time thread for
+    /// every stage a cycle re-linearises: must not allocate, block or panic. Refuse a point it
+    /// cannot linearise at (a non-finite entry, a singular mass matrix) with an `Err` naming
+    /// it; `out` is then unspecified and the controller falls back for that cycle. The
+    /// controller's cycle time grows with its cost (a URDF arm: `O(n³)` in the joints, the
+    /// matrix exponential included).
     fn linearize(
         &mut self,
         x: &[f64],
@@ -113,9 +118,13 @@ pub trait ModelBase: Send + Sync {
     fn nx(&self) -> usize;
     /// Number of inputs.
     fn nu(&self) -> usize;
-    /// Dynamics of stage `k` (`0 ≤ k < N`). Must not allocate.
+    /// Dynamics of stage `k` (`0 ≤ k < N`) as borrowed views: `A` `nx × nx`, `B` `nx × nu`,
+    /// `c` `nx`. Called per stage by the solvers, also on the real-time thread of a
+    /// time-varying model: must not allocate; `O(1)` (a borrow). A `k` past the stages a
+    /// model holds answers its last one (as [`LtvModel`] does).
     fn stage(&self, k: usize) -> Stage<'_>;
-    /// True when [`stage`](Self::stage) returns the same matrices for every `k`.
+    /// True when [`stage`](Self::stage) returns the same matrices for every `k` (lets a
+    /// solver build one stage's products and share them). `O(1)`.
     fn is_time_invariant(&self) -> bool {
         true
     }

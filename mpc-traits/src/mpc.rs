@@ -47,6 +47,8 @@ pub struct Weights {
 impl Weights {
     /// Checks lengths and that every weight is finite and ≥ 0 (`R` > 0 is not required when
     /// `S` or the dynamics make the QP strictly convex, but a fully zero `R` and `S` is refused).
+    /// Returns the first problem as a [`ConfigError`] naming `weights.q`, `weights.r` or
+    /// `weights.s` (with the index). `O(nx + nu)`; allocates only an error's text.
     pub fn validate(&self, nx: usize, nu: usize) -> Result<(), ConfigError> {
         for (field, v, len) in [
             ("weights.q", &self.q, nx),
@@ -239,6 +241,7 @@ impl MpcSpec {
     }
 
     /// The state, input and rate intervals: lengths, order, rates containing 0, finite inputs.
+    /// `O(nx + nu)`.
     fn validate_bounds(&self, nx: usize, nu: usize) -> Result<(), ConfigError> {
         check_interval(
             "state_lower",
@@ -580,7 +583,12 @@ pub struct WeightUpdate {
 pub trait WeightTuner: Send {
     /// A correctly sized update buffer (allocates; call once per buffer at configure).
     fn new_update(&self) -> WeightUpdate;
-    /// Validates `weights` and writes everything the solver needs into `out`.
+    /// Validates `weights` ([`Weights::validate`], and what the structure needs: a Hessian
+    /// that stays positive definite) and writes everything the solver needs into `out`, on a
+    /// non-real-time thread. Refuses with a [`ConfigError`] naming the weight; `out` is then
+    /// unspecified and must not be applied. No allocation with a buffer from
+    /// [`new_update`](Self::new_update); costs the Hessian's rebuild (a condensed QP:
+    /// `O(N²·nu²·nx)` products; riccati: `O(N)` copies).
     fn prepare(&mut self, weights: &Weights, out: &mut WeightUpdate) -> Result<(), ConfigError>;
 }
 
@@ -603,11 +611,22 @@ pub fn check_input_offset(offset: &[f64], nu: usize) -> Result<(), SolverError> 
 }
 
 /// An MPC solver: a formulation plus a backend, or a structured solver of its own.
+///
+/// The controller calls every method but [`tuner`](Self::tuner) on its real-time thread after
+/// configure: an implementation allocates nothing there (unless
+/// [`allocates_in_solve`](Self::allocates_in_solve) says so, which the controller reports)
+/// and takes no lock another thread can hold. Accessors are `O(1)` borrows of the last
+/// solve's buffers.
 pub trait MpcSolver: Send {
-    /// Problem sizes.
+    /// Problem sizes, as built. `O(1)`.
     fn dims(&self) -> MpcDims;
-    /// Solves one cycle. `Err` only for misuse (lengths, non-finite input); solver failures
-    /// are in the outcome's status, with the best iterate still readable.
+    /// Solves one cycle from `input` (checked first: [`MpcInput::validate`]). Returns the
+    /// outcome — status, iterations, cost, timings — with the plan readable through
+    /// [`inputs`](Self::inputs), [`predicted_states`](Self::predicted_states) and
+    /// [`slacks`](Self::slacks), the best iterate even when not optimal. `Err` only for
+    /// misuse (lengths, non-finite input), nothing solved; a solver failure is the outcome's
+    /// status. Warm-started from the last usable solve unless [`reset`](Self::reset). Cost:
+    /// the backend's (riccati: `O(N·(nx + nu)²)` per iteration after its factorisation).
     fn solve(&mut self, input: &MpcInput<'_>) -> Result<MpcOutcome, SolverError>;
     /// The planned inputs `u₀ … u_{N−1}` of the last solve (nu·N, step-major).
     fn inputs(&self) -> &[f64];
@@ -616,17 +635,22 @@ pub trait MpcSolver: Send {
     fn slacks(&self) -> &[f64];
     /// Predicted states `x₁ … x_N` of the last solve (nx·N, step-major).
     fn predicted_states(&self) -> &[f64];
-    /// Forgets the warm start: the next solve is cold.
+    /// Forgets the warm start: the next solve is cold. `O(1)`, no allocation.
     fn reset(&mut self);
-    /// The weights in force.
+    /// The weights in force (the build's, or the last applied retune). `O(1)`.
     fn weights(&self) -> &Weights;
-    /// A tuner for this solver's structure, to be moved to a non-real-time thread.
+    /// A tuner for this solver's structure, to be moved to a non-real-time thread (it
+    /// validates and prepares retunes there, allocating). Called at configure; allocates.
     fn tuner(&self) -> Box<dyn WeightTuner>;
-    /// Applies a prepared retune (takes effect on the next solve). No allocation.
+    /// Applies a retune that this solver's [`tuner`](Self::tuner) prepared; it takes effect
+    /// on the next solve. Refuses (the weights in force stay) data of another length or
+    /// weights of other sizes, naming them. No allocation; the cost of refactoring the
+    /// Hessian (a condensed QP: `O((N·nu)³)`; riccati: one factorisation).
     fn apply_weights(&mut self, update: &WeightUpdate) -> Result<(), SolverError>;
-    /// Backend name.
+    /// Backend name, as the registry and the diagnostics name it. `O(1)`.
     fn backend(&self) -> &'static str;
-    /// True when [`solve`](Self::solve) may allocate.
+    /// True when [`solve`](Self::solve) may allocate (e.g. Clarabel's): the controller then
+    /// does not claim an allocation-free update. `O(1)`.
     fn allocates_in_solve(&self) -> bool;
     /// True when [`update_model`](Self::update_model) is implemented: what a time-varying
     /// prediction model (`prediction_model: at_state | along_plan`) needs. Default: false.

@@ -147,7 +147,10 @@ impl Default for QpSettings {
 }
 
 impl QpSettings {
-    /// Checks ranges, naming the offending setting.
+    /// Checks ranges, naming the offending setting: `max_iter ≥ 1`, finite non-negative
+    /// tolerances not both 0, a finite positive `rho`, a non-zero time limit if given.
+    /// Returns the first problem as [`SolverError::InvalidSetting`]. `O(1)`; allocates only
+    /// an error's text.
     pub fn validate(&self) -> Result<(), SolverError> {
         let bad = |field: &'static str, message: String| {
             Err(SolverError::InvalidSetting { field, message })
@@ -219,7 +222,9 @@ pub fn check_values(
 }
 
 /// Checks a warm start for a problem with `n` variables and `m` rows: the primal guess
-/// (length n) and, when given, the bound duals (n) and row duals (m), all finite.
+/// (length n) and, when given, the bound duals (n) and row duals (m), all finite. Refuses the
+/// first wrong length or non-finite entry, naming the vector and the index. `O(n + m)`; no
+/// allocation unless refused.
 pub fn check_warm_start(
     primal: &[f64],
     dual: Option<DualWarmStart<'_>>,
@@ -263,18 +268,28 @@ mod check_tests {
 }
 
 /// A QP backend. Object safe: formulations hold a `Box<dyn QpSolver>`.
+///
+/// After setup the formulations call the updates and [`solve`](Self::solve) on the
+/// controller's real-time thread: an implementation allocates nothing there unless
+/// [`allocates_in_solve`](Self::allocates_in_solve) says so. Every update checks its input
+/// (lengths, finiteness, the pattern) and refuses misuse with an `Err` naming it, leaving the
+/// data in force unchanged — never a panic (`conformance::check_misuse_errors` holds a
+/// backend to this). Accessors are `O(1)` borrows.
 pub trait QpSolver: Send {
     /// Short backend name (`"clarabel"`, `"osqp"`, `"activeset"`).
     fn backend(&self) -> &'static str;
     /// `(n, m)`: variables and general rows, as set up.
     fn dimensions(&self) -> (usize, usize);
-    /// Replaces the linear term `q`.
+    /// Replaces the linear term `q` (`n` finite values). `O(n)`.
     fn update_linear_term(&mut self, q: &[f64]) -> Result<(), SolverError>;
-    /// Replaces the bounds. Which entries are infinite must not change.
+    /// Replaces the bounds (`n` variable and `m` row intervals, `lo ≤ hi`). Which entries
+    /// are infinite must not change (refused, naming the index). `O(n + m)`.
     fn update_bounds(&mut self, bounds: QpBounds<'_>) -> Result<(), SolverError>;
-    /// Replaces the values of `P` (upper triangle) in the pattern given at setup.
+    /// Replaces the values of `P` (upper triangle) in the pattern given at setup (`nnz(P)`
+    /// finite values). Costs the backend's refactorisation (a dense one: `O(n³)`).
     fn update_hessian(&mut self, p_values: &[f64]) -> Result<(), SolverError>;
-    /// Replaces the values of `A` in the pattern given at setup.
+    /// Replaces the values of `A` in the pattern given at setup (`nnz(A)` finite values).
+    /// Costs what the backend keeps of `A` (a refactorisation for a direct KKT solver).
     fn update_constraint_matrix(&mut self, a_values: &[f64]) -> Result<(), SolverError>;
     /// Replaces `P` and `A` together, as a prediction model that changes every cycle does
     /// (`None` leaves that matrix as it is). The default calls
@@ -295,16 +310,21 @@ pub trait QpSolver: Send {
         }
         Ok(())
     }
-    /// Starts the next solve from this primal (and, if given, dual) point. Backends without
-    /// warm start ignore it (and say so in their docs).
+    /// Starts the next solve from this primal (and, if given, dual) point: `n` values and
+    /// `n` + `m` duals, checked ([`check_warm_start`]). Backends without warm start ignore
+    /// it (and say so in their docs). `O(n + m)`.
     fn warm_start(
         &mut self,
         primal: &[f64],
         dual: Option<DualWarmStart<'_>>,
     ) -> Result<(), SolverError>;
-    /// Forgets any previous iterate / working set: the next solve starts cold.
+    /// Forgets any previous iterate / working set: the next solve starts cold. `O(1)` or
+    /// `O(n + m)`, no allocation.
     fn cold_start(&mut self);
-    /// Solves with the current data.
+    /// Solves with the current data; returns the status (typed, [`SolverStatus`]), the
+    /// iterations, residuals and timings. Never fails: infeasibility, an iteration or time
+    /// limit and numerical trouble are statuses, with the best iterate in
+    /// [`primal`](Self::primal). Cost: the backend's per iteration.
     fn solve(&mut self) -> SolveInfo;
     /// Primal iterate of the last solve (best available even when not optimal), length n.
     fn primal(&self) -> &[f64];
