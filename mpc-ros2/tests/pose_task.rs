@@ -243,47 +243,32 @@ fn the_binary_refuses_an_unknown_task_frame_naming_it() {
     let (urdf, params) = (dir.join("planar.urdf"), dir.join("params.yaml"));
     std::fs::write(&urdf, URDF).unwrap();
     std::fs::write(&params, YAML).unwrap();
-    let run = |extra: &[&str]| {
+    // The binary run with `extra` must fail, its stderr naming every one of `names`.
+    let refused = |extra: &[&str], names: &[&str]| {
         let out = std::process::Command::new(env!("CARGO_BIN_EXE_mpc_controller_node"))
             .arg("--params")
             .arg(&params)
             .args(extra)
             .output()
             .unwrap();
-        (
-            out.status.success(),
-            String::from_utf8_lossy(&out.stderr).into_owned(),
-        )
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{extra:?} was not refused");
+        assert!(names.iter().all(|n| err.contains(n)), "{extra:?}: {err}");
     };
     let urdf = urdf.to_str().unwrap();
-    let (ok, err) = run(&["--urdf", urdf, "--task-frame", "tool_lnk"]);
-    assert!(!ok);
-    assert!(
-        err.contains("--task-frame") && err.contains("tool_lnk"),
-        "{err}"
+    let task = ["--urdf", urdf, "--task-frame", "tool_link"];
+    refused(
+        &["--urdf", urdf, "--task-frame", "tool_lnk"],
+        &["--task-frame", "tool_lnk"],
     );
-    let (ok, err) = run(&["--task-frame", "tool_link"]);
-    assert!(!ok);
-    assert!(err.contains("--urdf"), "{err}");
-    let (ok, err) = run(&[
-        "--urdf",
-        urdf,
-        "--task-frame",
-        "tool_link",
-        "--position-weight",
-        "1,-2,3",
-    ]);
-    assert!(!ok);
-    assert!(err.contains("position_weight[1]"), "{err}");
-    let (ok, err) = run(&[
-        "--urdf",
-        urdf,
-        "--task-frame",
-        "tool_link",
-        "--orientation-weight",
-        "1,2",
-    ]);
-    assert!(!ok);
-    assert!(err.contains("--orientation-weight: expected 3"), "{err}");
+    refused(&["--task-frame", "tool_link"], &["--urdf"]);
+    refused(
+        &[&task[..], &["--position-weight", "1,-2,3"]].concat(),
+        &["position_weight[1]"],
+    );
+    refused(
+        &[&task[..], &["--orientation-weight", "1,2"]].concat(),
+        &["--orientation-weight: expected 3"],
+    );
     std::fs::remove_dir_all(&dir).ok();
 }
