@@ -1,5 +1,4 @@
-//! Metrics tables and plots from rosbag2 recordings of the MPC controller — the Rust
-//! counterpart of the original's `benchmark_plot.py`.
+//! Metrics tables and plots from rosbag2 recordings of the MPC controller.
 //!
 //! A *run* is one bag holding `/mpc_controller/diagnostics` (std_msgs/msg/Float64MultiArray, the
 //! self-describing layout of [`mpc_diagnostics`]: `nx`, `nu` first, 34 values for the

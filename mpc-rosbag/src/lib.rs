@@ -73,7 +73,7 @@
 //! `offered_qos_profiles` as a YAML list or a YAML string, zstd- or lz4-compressed MCAP chunks,
 //! several storage files) and, with the `sqlite` cargo feature, the older sqlite3 storage
 //! (`.db3`, tables `topics` and `messages`). The feature is off by default because it compiles
-//! SQLite from C (about 75 s of CPU on this project's 2-core machine). Topic counts come from
+//! SQLite from C (slow on a small machine). Topic counts come from
 //! the storage itself (MCAP summary statistics, or a scan of a file without summary), not from
 //! `metadata.yaml`. A truncated MCAP (a recorder killed before closing) is an error naming the
 //! file, not silently a shorter run. Bags compressed per file or per message

@@ -1,7 +1,7 @@
 //! `rrbot bench` / `mpc-sim bench`: closed-loop A/B comparison of backends × formulations ×
 //! scenarios × rates × prediction models.
 //!
-//! Like the original's paired A/B benchmark, variants run in **alternating order** —
+//! Variants run in **alternating order** —
 //! `A B A B …` (or `A B C A B C …`), several runs each — so that a slow drift of the machine
 //! (thermal state, another process) falls on every variant alike instead of on whichever ran
 //! last. Every run is a full simulation recorded to its own bag; the table is computed by

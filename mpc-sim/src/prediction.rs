@@ -6,8 +6,7 @@
 //! x_{k+1} = A_d x_k + B_d u_k + c_d
 //! ```
 //!
-//! With `affine: false` the model is `A_d, B_d` alone (`c_d` dropped), as the original's
-//! hand-typed matrices were. At an equilibrium (upright at rest, `q₀ = 0`) `c_d` is zero
+//! With `affine: false` the model is `A_d, B_d` alone (`c_d` dropped). At an equilibrium (upright at rest, `q₀ = 0`) `c_d` is zero
 //! anyway; away from one it carries the gravity the operating point does not balance.
 //!
 //! That is [`PredictionModel::Fixed`](crate::settings::PredictionModel::Fixed). The

@@ -6,8 +6,7 @@
 //! ```
 //!
 //! in the controller's interleaved state order `[q₁, q̇₁, q₂, q̇₂]`. Each cycle at time `t` it
-//! is sent either as one setpoint (`nx` values, the sine at `t`, as the original's publisher
-//! did) or as a preview over the horizon (`N·nx` values, the sine at the prediction grid's
+//! is sent either as one setpoint (`nx` values, the sine at `t`) or as a preview over the horizon (`N·nx` values, the sine at the prediction grid's
 //! times `t + t_k`, `k = 1..N`, with `t₁ = T` (the control period) and `t_k = T + (k−1)·dt`:
 //! the times the predicted states `x₁ … x_N` refer to, docs/formulation.md). At `T = dt`
 //! these are `t + k·dt`.

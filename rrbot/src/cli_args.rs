@@ -17,8 +17,8 @@ pub const TOOL: Tool = Tool {
 /// Which scenario, with which backend and formulation.
 #[derive(Debug, Clone, Args)]
 pub struct ScenarioSelect {
-    /// Built-in scenario to run: `seed` (the original's values: N=20, dt=0.01, no terminal
-    /// cost; the upright arm is expected to fall), `hard-baseline` (seed with hard velocity
+    /// Built-in scenario to run: `seed` (N=20, dt=0.01, no terminal cost: the
+    /// upright arm is expected to fall), `hard-baseline` (seed with hard velocity
     /// bounds), `tracking` (the recommended setup: DARE terminal cost, affine model,
     /// reference preview) or `robust` (tracking on a heavier plant with friction, a step
     /// torque and velocity noise, with the offset-free MPC).

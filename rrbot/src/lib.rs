@@ -51,7 +51,7 @@
 //! `q = 0` is upright: the RRBot is an inverted double pendulum (open-loop poles at
 //! +3.39 and +2.65 rad/s). With ±3 N·m joint 1 can hold itself only within ~±0.17 rad; the
 //! 0.05 rad, 0.5 Hz sine needs about 2 N·m and 6 N·m/s of the ±10 N·m/s effort-rate limit.
-//! `seed` (the original's settings: N = 20 at 10 ms, no terminal cost) does not keep the arm
+//! `seed` (N = 20 at 10 ms, no terminal cost) does not keep the arm
 //! up — it falls in the first seconds and the run goes on for its 65 s with every failed cycle
 //! held and flagged. `tracking` (DARE terminal cost, preview, velocity-weighted) keeps it up
 //! and tracks within 10 % of the amplitude. The URDF position limits (±π) are joint stops, as
