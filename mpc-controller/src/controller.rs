@@ -828,7 +828,10 @@ impl MpcController {
             Some(p) => match StageTermsRuntime::new(p, &config.spec, solver.as_ref()) {
                 Ok(st) => Some(st),
                 Err((p, e)) => {
+                    // A refused configure keeps what was given in code: the provider, and
+                    // the linearizer the re-linearisation had taken.
                     self.stage_terms = Some(p);
+                    self.linearizer = relin.map(Relinearization::into_linearizer);
                     return Err(e.into());
                 }
             },
@@ -1386,16 +1389,20 @@ fn relinearization(
         )).into());
     }
     let lin = linearizer.take().expect("checked above");
-    Relinearization::new(
+    match Relinearization::new(
         mode,
         config.relinearize,
         lin,
         config.spec.horizon,
         config.control_period,
         config.dt,
-    )
-    .map(Some)
-    .map_err(|e| ConfigError::new(field, e.to_string()).into())
+    ) {
+        Ok(r) => Ok(Some(r)),
+        Err((lin, e)) => {
+            *linearizer = Some(lin);
+            Err(ConfigError::new(field, e.to_string()).into())
+        }
+    }
 }
 
 /// Builds the solver for `config` (its `control_period` fixes the prediction grid) and

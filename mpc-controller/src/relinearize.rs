@@ -113,7 +113,8 @@ fn window_for(
 
 impl Relinearization {
     /// Storage for `horizon` stages; `first_interval` = `T`, `dt` the prediction step,
-    /// `refresh` which stages a preparation re-linearises.
+    /// `refresh` which stages a preparation re-linearises. Refused (the linearizer handed
+    /// back with the error) when the stages cannot be sized. Allocates (configure time).
     pub(crate) fn new(
         mode: PredictionModel,
         refresh: Relinearize,
@@ -121,8 +122,11 @@ impl Relinearization {
         horizon: usize,
         first_interval: f64,
         dt: f64,
-    ) -> Result<Self, ModelError> {
-        let stages = LtvModel::zeros(linearizer.nx(), linearizer.nu(), horizon)?;
+    ) -> Result<Self, (Box<dyn Linearizer>, ModelError)> {
+        let stages = match LtvModel::zeros(linearizer.nx(), linearizer.nu(), horizon) {
+            Ok(s) => s,
+            Err(e) => return Err((linearizer, e)),
+        };
         let staging = match refresh {
             Relinearize::PerStepBatched => Some(stages.clone()),
             _ => None,
@@ -198,7 +202,8 @@ impl Relinearization {
         self.mode == PredictionModel::AlongPlan
     }
 
-    /// Takes the linearizer back (cleanup), leaving the storage.
+    /// Takes the linearizer back (cleanup, or a configure refused after it was taken),
+    /// dropping the storage.
     pub(crate) fn into_linearizer(self) -> Box<dyn Linearizer> {
         self.linearizer
     }
@@ -361,7 +366,9 @@ mod tests {
 
     fn relin(refresh: Relinearize, period: f64) -> Relinearization {
         let mode = PredictionModel::AlongPlan;
-        Relinearization::new(mode, refresh, Box::new(Counting(0)), N, period, DT).unwrap()
+        Relinearization::new(mode, refresh, Box::new(Counting(0)), N, period, DT)
+            .map_err(|(_, e)| e)
+            .unwrap()
     }
 
     /// One preparation on a plan whose every value is `v`; returns the stages it refreshed.

@@ -7,11 +7,21 @@
 mod common;
 
 use common::RRBOT_YAML;
+use mpc_config::config::MpcConfig;
 use mpc_config::params::ParamValue;
 use mpc_controller::backends;
-use mpc_controller::{ControllerError, FallbackReason, LoanedInterfaces, MpcController};
+use mpc_controller::{
+    ControllerError, DefaultSolverBuilder, FallbackReason, LoanedInterfaces, MpcController,
+    SolverBuilder,
+};
+use mpc_traits::error::SolverError;
+use mpc_traits::model::ModelBase;
+use mpc_traits::mpc::{
+    MpcDims, MpcInput, MpcOutcome, MpcSolver, WeightTuner, WeightUpdate, Weights,
+};
 use mpc_traits::terms::{GeneralTerms, StagePoint, StageTerms};
 use mpc_traits::ModelError;
+use std::sync::Arc;
 use std::time::Duration;
 
 const DT: f64 = 0.01;
@@ -202,4 +212,99 @@ fn a_failing_provider_makes_the_cycle_fall_back_with_its_reason() {
         .unwrap();
     assert_eq!(report.fallback_reason, Some(FallbackReason::StageTerms));
     assert!(u.iter().all(|v| v.is_finite() && v.abs() <= 3.0), "{u:?}");
+}
+
+/// The RRBot file's own matrices as a linearizer (what `at_state` needs to configure).
+struct Fixed;
+
+impl mpc_traits::model::Linearizer for Fixed {
+    fn nx(&self) -> usize {
+        4
+    }
+    fn nu(&self) -> usize {
+        2
+    }
+    fn linearize(
+        &mut self,
+        _: &[f64],
+        _: &[f64],
+        dt: f64,
+        out: mpc_traits::model::StageMut<'_>,
+    ) -> Result<(), ModelError> {
+        out.a.fill_with_identity();
+        out.b.fill(0.0);
+        for j in 0..2 {
+            out.a[(2 * j, 2 * j + 1)] = dt;
+            out.b[(2 * j + 1, j)] = dt;
+        }
+        out.c.fill(0.0);
+        Ok(())
+    }
+}
+
+/// A built-in solver that takes new models but says it cannot take new general terms: the
+/// refusal then comes after the re-linearisation has taken the linearizer.
+struct NoGeneralUpdate(Box<dyn MpcSolver>);
+
+impl MpcSolver for NoGeneralUpdate {
+    fn dims(&self) -> MpcDims {
+        self.0.dims()
+    }
+    fn solve(&mut self, input: &MpcInput<'_>) -> Result<MpcOutcome, SolverError> {
+        self.0.solve(input)
+    }
+    fn inputs(&self) -> &[f64] {
+        self.0.inputs()
+    }
+    fn slacks(&self) -> &[f64] {
+        self.0.slacks()
+    }
+    fn predicted_states(&self) -> &[f64] {
+        self.0.predicted_states()
+    }
+    fn reset(&mut self) {
+        self.0.reset()
+    }
+    fn weights(&self) -> &Weights {
+        self.0.weights()
+    }
+    fn tuner(&self) -> Box<dyn WeightTuner> {
+        self.0.tuner()
+    }
+    fn apply_weights(&mut self, update: &WeightUpdate) -> Result<(), SolverError> {
+        self.0.apply_weights(update)
+    }
+    fn backend(&self) -> &'static str {
+        self.0.backend()
+    }
+    fn allocates_in_solve(&self) -> bool {
+        self.0.allocates_in_solve()
+    }
+    fn supports_model_update(&self) -> bool {
+        true
+    }
+    fn update_model(&mut self, model: &dyn ModelBase) -> Result<(), SolverError> {
+        self.0.update_model(model)
+    }
+}
+
+#[test]
+fn a_configure_refused_for_the_provider_keeps_the_linearizer() {
+    let mut c = controller("riccati", "condensed", Box::new(Wall { cycle: 0 }));
+    c.set_parameter("prediction_model", ParamValue::String("at_state".into()))
+        .unwrap();
+    c.set_linearizer(Box::new(Fixed)).unwrap();
+    let wrapped = |model: Arc<dyn ModelBase>, config: &MpcConfig| {
+        let inner = DefaultSolverBuilder.build(model, config)?;
+        Ok(Box::new(NoGeneralUpdate(inner)) as Box<dyn MpcSolver>)
+    };
+    c.set_solver_builder(Box::new(wrapped)).unwrap();
+    match c.on_configure() {
+        Err(ControllerError::Config(e)) => assert_eq!(e.field, "formulation", "{e}"),
+        other => panic!("expected a refusal naming formulation, got {other:?}"),
+    }
+    // What was given in code is still there: with the default builder it configures.
+    c.set_solver_builder(Box::new(DefaultSolverBuilder))
+        .unwrap();
+    c.on_configure().unwrap();
 }
