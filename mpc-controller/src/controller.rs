@@ -402,9 +402,10 @@ impl Runtime {
     /// later cycle's is — linearised at the initial state, a plan solved from it (to the
     /// reference in force: hold the initial state), and the stages linearised along that
     /// plan — so that the first `update()` is the feedback alone, like every other, instead
-    /// of a linearisation, a factorisation of the whole horizon and a cold solve. Only the prepared stages and the solver's warm start remain: the
-    /// plan is neither applied nor kept for the fallback. If any step fails, the first
-    /// cycle linearises at its state as before. No allocation with an allocation-free solver.
+    /// of a linearisation, a factorisation of the whole horizon and a cold solve. Only the
+    /// prepared stages and the solver's warm start remain: the plan is neither applied nor
+    /// kept for the fallback. If any step fails, the first cycle linearises at its state.
+    /// No allocation with an allocation-free solver.
     fn prepare_at_activation(&mut self) {
         let along_plan = self.relin.as_ref().is_some_and(|r| r.prepares_along_plan());
         if !along_plan {
@@ -681,7 +682,7 @@ impl SolveSummary {
 
 impl MpcController {
     /// A controller in the `Uninitialized` state, with the default solver builder
-    /// ([`DefaultSolverBuilder`]).
+    /// ([`DefaultSolverBuilder`]). Allocates the shared slots of the handles (small, fixed).
     pub fn new() -> Self {
         let (params, state_mirror) = tuning::new_shared();
         Self {
@@ -749,7 +750,8 @@ impl MpcController {
     // ---------------------------------------------------------------- lifecycle
 
     /// Declares every parameter of [`PARAMETERS`](mpc_config::params::PARAMETERS) with its
-    /// default. `Uninitialized → Unconfigured`.
+    /// default. `Uninitialized → Unconfigured`; refused in any other state
+    /// ([`ControllerError::WrongState`]). Allocates the parameter table.
     pub fn on_init(&mut self) -> Result<(), ControllerError> {
         self.require("on_init", &[S::Uninitialized])?;
         lock(&self.params).params = Parameters::with_defaults();
@@ -763,7 +765,20 @@ impl MpcController {
     ///
     /// The model is the one given with [`set_model`](Self::set_model) if any, else the one in
     /// `A_data`/`B_data`/`c_data`; giving both is an error (naming `A_data`), as is giving
-    /// neither. With joints named, nx must be 2·joints and nu must be joints.
+    /// neither. With joints named, nx must be 2·joints and nu must be joints, each named once
+    /// (naming `joints`).
+    ///
+    /// Refused: [`ControllerError::WrongState`] when not unconfigured;
+    /// [`ControllerError::Config`] naming the parameter for an invalid value, a model that
+    /// does not fit `Q_diag`/`R_diag`, a solver name the builder does not know (`solver`), a
+    /// configuration over `max_solver_memory_mb` (naming `prediction_horizon`), a
+    /// time-varying `prediction_model` without a fitting linearizer, a stage-terms provider
+    /// the configuration cannot serve ([`set_stage_terms`](Self::set_stage_terms)), an
+    /// estimator that cannot be designed; [`ControllerError::Solver`] when the backend cannot
+    /// be built or is not compiled in.
+    ///
+    /// Allocates everything the cycle needs (configure time). Holds the parameter lock
+    /// throughout, so a [`ParameterHandle`] call waits for it.
     pub fn on_configure(&mut self) -> Result<(), ControllerError> {
         self.require("on_configure", &[S::Unconfigured])?;
         // Held for the whole configure so that no parameter changes between the snapshot and
@@ -885,17 +900,23 @@ impl MpcController {
     /// which becomes the reference until one is written, and `current_command` (nu values)
     /// as `u₋₁` for the rate constraint — `None` means 0. `Inactive → Active`.
     ///
-    /// Refused (staying inactive) when a value is not finite, when the state violates a
-    /// **hard** state bound (the first QP would be infeasible), or when `u₋₁` is outside
-    /// the input limits ([`ControllerError::CommandOutOfLimits`]: it is never clamped).
-    /// A retune made while inactive is applied now; a reference written while inactive is
-    /// discarded. With `prediction_model: along_plan` it also prepares the first cycle
-    /// (linearises at `initial_state`, solves once and linearises along that plan, without
-    /// applying it), so that the first [`update`](Self::update) costs what every later one
-    /// does; that takes one linearisation and factorisation of the whole horizon and a cold
-    /// solve, work the first update did before. Takes no lock and, when it succeeds,
-    /// allocates nothing (but for the activation's solve with a backend whose solve
-    /// allocates: Clarabel): a node may call it (and
+    /// Refused (staying inactive): [`ControllerError::WrongState`] when not inactive;
+    /// [`ControllerError::Length`] / [`ControllerError::NonFinite`] (naming `initial_state`
+    /// or `current_command`) for a slice of the wrong length or a value that is not finite;
+    /// [`ControllerError::Config`] (naming `state_lower[i]`) when the state violates a
+    /// **hard** state bound (the first QP would be infeasible);
+    /// [`ControllerError::CommandOutOfLimits`] when `u₋₁` is outside the input limits (it is
+    /// never clamped). A weight retune made while inactive is applied now; a reference or
+    /// trajectory written while inactive is discarded. With an output-space reference the
+    /// reference is the outputs at `initial_state`.
+    ///
+    /// With `prediction_model: along_plan` it also prepares the first cycle (linearises at
+    /// `initial_state`, solves once and linearises along that plan, without applying it), so
+    /// that the first [`update`](Self::update) costs what every later one does; that takes
+    /// one linearisation and factorisation of the whole horizon and a cold solve. Otherwise
+    /// `O(nx + nu)` checks and copies besides the solver's `reset`. Takes no lock and, when
+    /// it succeeds, allocates nothing (but for the activation's solve with a solver whose
+    /// solve allocates: Clarabel, OSQP with `polish`): a node may call it (and
     /// [`on_deactivate`](Self::on_deactivate)) from its real-time thread.
     pub fn on_activate(
         &mut self,
@@ -964,15 +985,19 @@ impl MpcController {
         Ok(())
     }
 
-    /// Stops controlling. `Active → Inactive`. Nothing is written to the command interfaces:
-    /// the hardware keeps the last command, as in ros2_control.
+    /// Stops controlling. `Active → Inactive` ([`ControllerError::WrongState`] otherwise).
+    /// Nothing is written to the command interfaces: the hardware keeps the last command, as
+    /// in ros2_control. No allocation, no lock.
     pub fn on_deactivate(&mut self) -> Result<(), ControllerError> {
         self.require("on_deactivate", &[S::Active])?;
         self.set_state(S::Inactive);
         Ok(())
     }
 
-    /// Frees the solver and the buffers; parameters are kept. `Inactive → Unconfigured`.
+    /// Frees the solver and the buffers; parameters, a model, linearizer and stage-terms
+    /// provider given in code are kept. `Inactive → Unconfigured`
+    /// ([`ControllerError::WrongState`] otherwise). Deallocates and takes the handles' locks:
+    /// not real-time.
     pub fn on_cleanup(&mut self) -> Result<(), ControllerError> {
         self.require("on_cleanup", &[S::Inactive])?;
         self.release();
@@ -981,7 +1006,8 @@ impl MpcController {
     }
 
     /// Error processing: frees everything as cleanup does (parameters are kept) and returns
-    /// to `Unconfigured`, from `Unconfigured`, `Inactive` or `Active`.
+    /// to `Unconfigured`, from `Unconfigured`, `Inactive` or `Active`
+    /// ([`ControllerError::WrongState`] otherwise). Not real-time, as cleanup.
     pub fn on_error(&mut self) -> Result<(), ControllerError> {
         self.require("on_error", &[S::Unconfigured, S::Inactive, S::Active])?;
         self.release();
@@ -989,8 +1015,9 @@ impl MpcController {
         Ok(())
     }
 
-    /// Frees everything; every later call is refused. From `Unconfigured`, `Inactive` or
-    /// `Active` to `Finalized`.
+    /// Frees the solver and the buffers; every later lifecycle call and parameter change is
+    /// refused. From `Unconfigured`, `Inactive` or `Active` to `Finalized`
+    /// ([`ControllerError::WrongState`] otherwise). Not real-time, as cleanup.
     pub fn on_shutdown(&mut self) -> Result<(), ControllerError> {
         self.require("on_shutdown", &[S::Unconfigured, S::Inactive, S::Active])?;
         self.release();
@@ -1001,9 +1028,16 @@ impl MpcController {
     // ---------------------------------------------------------------- real time
 
     /// One control cycle (ros2_control's `update(time, period)`): reads the state
-    /// interfaces, solves, writes the command interfaces. `Error` when not active or when the
-    /// interface data is bad (see [`try_update`](Self::try_update)). Real-time safe after
-    /// `on_activate`: no allocation, no lock.
+    /// interfaces, solves, writes the command interfaces. `Error` whenever
+    /// [`try_update`](Self::try_update) returns `Err` (not active, bad interface data,
+    /// `max_consecutive_failures` reached, solver misuse); a failed solve is `Ok`.
+    ///
+    /// Real-time safe after `on_activate`: no allocation, no lock, provided the solver's
+    /// solve ([`MpcSolver::allocates_in_solve`]) and a linearizer or stage-terms provider
+    /// given in code allocate nothing. Cost: the solve (and that linearizer's or provider's
+    /// work), plus the controller's own `O(N·(nx + nu))` copies and checks; with a joint
+    /// trajectory `O(N·joints·log points)` sampling, with the estimator `O(nx·(nx + nu))`,
+    /// with `input_reference: model` `O(N·nx·nu·(nx + nu))`.
     pub fn update(
         &mut self,
         time: Duration,
@@ -1018,12 +1052,18 @@ impl MpcController {
 
     /// [`update`](Self::update) with the cycle's summary or a typed error.
     ///
-    /// - Wrong state, or a command slice of the wrong length: `Err`, nothing written.
-    /// - A state slice of the wrong length or a non-finite state value: a fallback command is
+    /// - Wrong state ([`UpdateError::WrongState`]), or a command slice of the wrong length
+    ///   ([`UpdateError::InterfaceLength`] naming `command`): `Err`, nothing written.
+    /// - A state slice of the wrong length ([`UpdateError::InterfaceLength`] naming `state`)
+    ///   or a non-finite state value ([`UpdateError::NonFiniteState`]): a fallback command is
     ///   written (hold flag) and `Err` is returned, so the caller learns the hardware data is
     ///   bad while the actuator still gets a safe command.
     /// - A solve that fails: the fallback command is written and flagged; this is `Ok` (it is
-    ///   an expected, handled condition).
+    ///   an expected, handled condition) — until `max_consecutive_failures` cycles in a row
+    ///   failed ([`UpdateError::ConsecutiveFailures`], the fallback still written). A solver
+    ///   that refuses its input is [`UpdateError::SolverMisuse`], the fallback written.
+    ///
+    /// Costs what [`update`](Self::update) costs; no allocation, no lock.
     ///
     /// `time` is the clock of joint trajectories (their start times, the sampling of the
     /// prediction grid at `time + T + k·dt`; module [`trajectory`](crate::trajectory)); it
@@ -1054,9 +1094,11 @@ impl MpcController {
     // ---------------------------------------------------------------- parameters
 
     /// Sets one parameter, with the rules of [`ParameterHandle::set`] (any parameter while
-    /// unconfigured; only Q/R/S while configured, applied at the next cycle). Not real-time:
-    /// a retune runs the solver's tuner (Hessian, DARE) on the calling thread; from a control
-    /// loop, use a [`ParameterHandle`] on another thread.
+    /// unconfigured; only the live ones — Q/R/S, the estimator's noise covariances — while
+    /// configured, applied at the next cycle); refused with [`ControllerError::Parameter`]
+    /// naming it. Not real-time: takes the parameter lock, and a retune runs the solver's
+    /// tuner (Hessian, DARE) or the Kalman design on the calling thread; from a control loop,
+    /// use a [`ParameterHandle`] on another thread.
     pub fn set_parameter(&mut self, name: &str, value: ParamValue) -> Result<(), ControllerError> {
         Ok(lock(&self.params).set(name, value)?)
     }
@@ -1065,6 +1107,11 @@ impl MpcController {
     /// or ros2_control's `<controller_name>: ros__parameters: {…}`; `controller_name` picks
     /// one when several are present). Only while unconfigured. Values set earlier with
     /// [`set_parameter`](Self::set_parameter) are replaced too: the file is the whole set.
+    ///
+    /// Refused, nothing changed: [`ControllerError::WrongState`] when not unconfigured;
+    /// [`ControllerError::Config`] for YAML that does not parse, a missing or ambiguous
+    /// controller section, an unknown parameter or a value of the wrong type (naming it).
+    /// Values are checked against each other only at `on_configure`. Allocates.
     pub fn load_parameters_yaml(
         &mut self,
         text: &str,
@@ -1076,7 +1123,8 @@ impl MpcController {
         Ok(())
     }
 
-    /// [`load_parameters_yaml`](Self::load_parameters_yaml) from a file.
+    /// [`load_parameters_yaml`](Self::load_parameters_yaml) from a file; a file that cannot
+    /// be read is [`ControllerError::Config`] (field `<file>`), other errors name the path.
     pub fn load_parameters_file(
         &mut self,
         path: &std::path::Path,
@@ -1088,19 +1136,22 @@ impl MpcController {
         Ok(())
     }
 
-    /// Replaces all parameter values. Only while unconfigured.
+    /// Replaces all parameter values, unchecked until `on_configure`. Only while
+    /// unconfigured ([`ControllerError::WrongState`] otherwise).
     pub fn set_parameters(&mut self, parameters: Parameters) -> Result<(), ControllerError> {
         self.require("set_parameters", &[S::Unconfigured])?;
         lock(&self.params).params = parameters;
         Ok(())
     }
 
-    /// A snapshot of all parameter values (empty before `on_init`).
+    /// A snapshot of all parameter values (empty before `on_init`). Takes the parameter lock;
+    /// allocates the copy.
     pub fn parameters(&self) -> Parameters {
         lock(&self.params).params.clone()
     }
 
-    /// The value of one parameter.
+    /// The value of one parameter: `None` before `on_init`, for an unknown name or a required
+    /// parameter not set. Takes the parameter lock; allocates the copy.
     pub fn get_parameter(&self, name: &str) -> Option<ParamValue> {
         lock(&self.params).params.get(name).cloned()
     }
@@ -1124,11 +1175,11 @@ impl MpcController {
     /// Supplies the linearizer of a time-varying prediction model (`prediction_model:
     /// at_state | along_plan`), e.g. `model_urdf`'s for the robot's URDF: every cycle it
     /// linearises and discretises the dynamics about the measured state or along the last
-    /// plan ([`Linearizer`]; the controller's module `relinearize` says where each stage is
-    /// linearised). The model of [`set_model`](Self::set_model) (or `A_data`) is still
-    /// needed: it is the first cycle's model until the first linearisation, and the one a
-    /// `dare` terminal weight is computed for. Before configure only (else refused with
-    /// [`ControllerError::WrongState`]); kept across cleanup.
+    /// plan ([`Linearizer`]; docs/formulation.md says where each stage is linearised and
+    /// which stages `relinearize` refreshes). The model of [`set_model`](Self::set_model) (or
+    /// `A_data`) is still needed: it is the first cycle's model until the first
+    /// linearisation, and the one a `dare` terminal weight is computed for. Before configure
+    /// only (else refused with [`ControllerError::WrongState`]); kept across cleanup.
     pub fn set_linearizer(
         &mut self,
         linearizer: Box<dyn Linearizer>,
@@ -1196,11 +1247,15 @@ impl MpcController {
     /// first interval of the prediction grid (docs/formulation.md: stage 0 is discretised
     /// over `T`, its cost and the first moves' `S` weighted for `T`, the reference preview
     /// sampled at `t + T, t + T + dt, …`). Set it whenever the loop does not run at `1/dt`
-    /// (e.g. 1 kHz with `dt: 0.01`). Not while active.
+    /// (e.g. 1 kHz with `dt: 0.01`). Refused while active or finalized
+    /// ([`ControllerError::WrongState`]), and for a zero period
+    /// ([`ControllerError::Config`] naming `expected_period`).
     ///
-    /// Configured (inactive), a new period rebuilds the solver and its retune channel on the
-    /// calling thread (allocates; the cached Hessian depends on `T`), with the weights of
-    /// the latest retune. On error the controller keeps its previous period and solver.
+    /// Configured (inactive), a period that changes the grid's first interval rebuilds the
+    /// solver, its retune channel and the estimator on the calling thread (allocates, as
+    /// configure does; the cached Hessian depends on `T`), with the weights of the latest
+    /// retune; that restarts [`ParameterHandle::retunes_accepted`]. On error (the build's, as
+    /// at configure) the controller keeps its previous period and solver.
     pub fn set_expected_period(&mut self, period: Duration) -> Result<(), ControllerError> {
         self.require(
             "set_expected_period",
@@ -1256,7 +1311,8 @@ impl MpcController {
     // ---------------------------------------------------------------- interfaces & handles
 
     /// The command interfaces claimed: `<joint>/effort` per joint (from the configured
-    /// `joints`, or the current parameter value before configure).
+    /// `joints`, or the current parameter value before configure, read under the parameter
+    /// lock). Allocates the names.
     pub fn command_interface_configuration(&self) -> InterfaceConfiguration {
         match &self.rt {
             Some(rt) => rt.command_interfaces.clone(),
@@ -1264,7 +1320,9 @@ impl MpcController {
         }
     }
 
-    /// The state interfaces read: `<joint>/position, <joint>/velocity` per joint.
+    /// The state interfaces read: `<joint>/position, <joint>/velocity` per joint (sources as
+    /// for [`command_interface_configuration`](Self::command_interface_configuration)).
+    /// Allocates the names.
     pub fn state_interface_configuration(&self) -> InterfaceConfiguration {
         match &self.rt {
             Some(rt) => rt.state_interfaces.clone(),
@@ -1280,14 +1338,15 @@ impl MpcController {
     }
 
     /// A writer for the reference channel (for a non-real-time thread). Valid for the
-    /// controller's whole life; writes are refused while not configured.
+    /// controller's whole life; writes are refused while not configured. Cheap (an `Arc`
+    /// clone).
     pub fn reference_writer(&self) -> ReferenceWriter {
         ReferenceWriter::new(self.references.clone())
     }
 
     /// A handle for joint trajectories (module [`trajectory`](crate::trajectory)): set,
     /// cancel, feedback, for a non-real-time thread. Valid for the controller's whole life;
-    /// refused while not configured.
+    /// refused while not configured. Cheap (an `Arc` clone).
     pub fn trajectory_handle(&self) -> TrajectoryHandle {
         TrajectoryHandle::new(self.trajectories.clone())
     }
@@ -1301,30 +1360,34 @@ impl MpcController {
         self.trajectory_handle().set_trajectory(trajectory)
     }
 
-    /// A handle for reading and changing parameters from a non-real-time thread.
+    /// A handle for reading and changing parameters from a non-real-time thread. Cheap (an
+    /// `Arc` clone).
     pub fn parameter_handle(&self) -> ParameterHandle {
         ParameterHandle::new(self.params.clone(), self.state_mirror.clone())
     }
 
-    /// A wait-free reader of the latest diagnostics, for a non-real-time thread.
+    /// A reader of the latest diagnostics, for a non-real-time thread: it never waits for
+    /// `update()`. Cheap (an `Arc` clone).
     pub fn diagnostics_reader(&self) -> DiagnosticsReader {
         DiagnosticsReader::new(self.diagnostics_shared.clone())
     }
 
     // ---------------------------------------------------------------- inspection
 
-    /// The validated configuration (after configure).
+    /// The validated configuration (`None` when not configured).
     pub fn config(&self) -> Option<&MpcConfig> {
         self.rt.as_ref().map(|r| &r.config)
     }
 
-    /// The diagnostics of the last cycle (after configure; all zeros but the header before
-    /// the first cycle). See [`mpc_diagnostics`] for the layout.
+    /// The diagnostics of the last cycle (`None` when not configured): after configure all
+    /// zeros but the header; `on_activate` writes the initial state (as state and reference)
+    /// and `u₋₁` into it. See [`mpc_diagnostics`] for the layout.
     pub fn diagnostics(&self) -> Option<&Diagnostics> {
         self.rt.as_ref().map(|r| &r.diagnostics)
     }
 
-    /// The summary of the last cycle since activation.
+    /// The summary of the last cycle since activation (`None` before the first, or when not
+    /// configured).
     pub fn last_cycle(&self) -> Option<CycleReport> {
         self.rt.as_ref().and_then(|r| r.last)
     }
@@ -1334,7 +1397,8 @@ impl MpcController {
         self.rt.as_ref().map(|r| r.stats).unwrap_or_default()
     }
 
-    /// The last command written (or `u₋₁` right after activation).
+    /// The last command written (or `u₋₁` right after activation, zeros before the first;
+    /// `None` when not configured).
     pub fn last_command(&self) -> Option<&[f64]> {
         self.rt.as_ref().map(|r| r.last_command.as_slice())
     }

@@ -13,11 +13,12 @@ pub enum CommandSource {
     /// `u₀` of an early-stopped solve whose residuals were under `approx_primal_tol` /
     /// `approx_dual_tol` (diagnostics: approximate flag).
     Approximate,
-    /// Step `k` of the last good plan, the one meant for now (`k = ⌊c·T/dt⌋` after `c` failed
-    /// periods; `k = 0` re-applies `u₀` while the controller runs faster than 1/dt)
-    /// (fallback; diagnostics: hold flag).
+    /// Step `k ≥ 1` of the last good plan, the one meant for now (`k = 1 + ⌊(c−1)·T/dt⌋`
+    /// after `c` failed periods: `u₁` for the first `dt/T` of them when the loop runs faster
+    /// than 1/dt), projected onto the limits (fallback; diagnostics: hold flag).
     PlanStep(usize),
-    /// The last applied command, held (fallback; diagnostics: hold flag).
+    /// The last applied command, held (fallback once the plan is exhausted or there is none;
+    /// diagnostics: hold flag).
     Hold,
 }
 
@@ -41,7 +42,8 @@ pub enum FallbackReason {
     NonFiniteState,
     /// The state slice had the wrong length (no solve ran).
     StateLength,
-    /// The solver refused its input (no usable solve).
+    /// The solver (or the estimator's input offset) refused the cycle's input (no usable
+    /// solve).
     SolverMisuse,
     /// The time-varying prediction model could not be linearised or installed for this
     /// cycle (no solve ran).
@@ -84,7 +86,8 @@ pub struct CycleReport {
 /// Counters since activation.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct ControllerStats {
-    /// `update()` calls that ran a cycle (including fault cycles).
+    /// `update()` calls that ran a cycle (including fault cycles; a call refused before the
+    /// cycle — not active, a command slice of the wrong length — is not counted).
     pub cycles: u64,
     /// Cycles whose command was an optimal solution.
     pub optimal: u64,
@@ -94,7 +97,9 @@ pub struct ControllerStats {
     pub fallbacks: u64,
     /// Cycles that exceeded the expected period.
     pub deadline_misses: u64,
-    /// Cycles that returned an error (bad interface data, solver misuse).
+    /// `update()` calls that returned an error while active (bad interface data, solver
+    /// misuse, `max_consecutive_failures` reached), a command slice of the wrong length
+    /// included.
     pub faults: u64,
     /// Retunes applied.
     pub retunes_applied: u64,

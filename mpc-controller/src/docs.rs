@@ -22,7 +22,8 @@ fn cell(s: &str) -> String {
 }
 
 /// The parameter reference as a Markdown table: name, type, default, when it may change, and
-/// its description, in declaration order.
+/// its description, in declaration order, followed by a note on *live* and *reconfigure*.
+/// Allocates the string, `O(parameters)`.
 ///
 /// ```
 /// let md = mpc_controller::parameter_reference_markdown();
@@ -50,16 +51,18 @@ pub fn parameter_reference_markdown() -> String {
         ));
     }
     s.push_str(
-        "\n*live*: may be set while the controller is active (`ros2 param set`); validated, \
-         the cached Hessian (and DARE terminal weight) rebuilt off the real-time thread, in \
-         force from the next cycle. *reconfigure*: refused while configured; set it, then \
-         deactivate → cleanup → configure → activate.\n",
+        "\n*live*: may be set while the controller is active (`ros2 param set`); validated \
+         and prepared off the real-time thread (the weights: the cached Hessian and a DARE \
+         terminal weight rebuilt; the estimator's noise covariances: its gain designed \
+         again), in force from the next cycle. *reconfigure*: refused while configured; set \
+         it, then deactivate → cleanup → configure → activate.\n",
     );
     s
 }
 
 /// The diagnostics table for a model with `nx` states and `nu` inputs: every index with its
-/// field name and unit.
+/// field name and meaning (unit included), for the layout without the estimator's block.
+/// Allocates the string, `O(nx + nu)` rows.
 ///
 /// ```
 /// let md = mpc_controller::diagnostics_reference_markdown(4, 2);

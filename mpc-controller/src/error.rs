@@ -39,7 +39,8 @@ pub enum ControllerError {
     /// A parameter change was refused.
     #[error(transparent)]
     Parameter(#[from] crate::tuning::ParameterError),
-    /// The solver could not be built.
+    /// The solver could not be built (a backend not compiled in, a setup failure, sizes that
+    /// do not match the configuration).
     #[error("building the MPC solver failed: {0}")]
     Solver(#[from] SolverError),
     /// A slice handed to a lifecycle call has the wrong length.
@@ -76,7 +77,9 @@ pub enum ControllerError {
         /// The value.
         value: f64,
     },
-    /// The initial reference was refused (should not happen: it is the current state).
+    /// A reference was refused. No method of [`MpcController`](crate::MpcController) returns
+    /// it (`on_activate` sets the reference itself); it lets a caller fold a
+    /// [`ReferenceError`] into a `ControllerError` (`From`).
     #[error(transparent)]
     Reference(#[from] ReferenceError),
 }
@@ -91,7 +94,8 @@ pub enum UpdateError {
         /// The state the controller is in.
         current: LifecycleState,
     },
-    /// A loaned interface slice has the wrong length; nothing was written.
+    /// A loaned interface slice has the wrong length: for `command` nothing was written; for
+    /// `state` a fallback command was written (diagnostics: hold flag).
     #[error("{which} interfaces: expected {expected} values (as the interface configuration), got {got}")]
     InterfaceLength {
         /// `"state"` or `"command"`.
@@ -101,14 +105,15 @@ pub enum UpdateError {
         /// Actual length.
         got: usize,
     },
-    /// A state interface value is NaN or infinite; a hold command was written.
+    /// A state interface value is NaN or infinite; a fallback command was written
+    /// (diagnostics: hold flag).
     #[error("state interface {index} is not finite; a hold command was written")]
     NonFiniteState {
         /// Index in the state vector.
         index: usize,
     },
-    /// The solver refused its input (a bug: the controller validates before calling); a hold
-    /// command was written.
+    /// The solver refused its input (a bug: the controller validates before calling); a
+    /// fallback command was written.
     #[error("the MPC solver refused the cycle's input; a hold command was written")]
     SolverMisuse,
     /// `max_consecutive_failures` cycles in a row had no usable solve: the controller gives

@@ -59,7 +59,8 @@ pub struct KalmanFilter {
 
 impl KalmanFilter {
     /// A filter for `model` with `gain` ([`EstimatorModel::gain`]), starting at `x = 0`,
-    /// `d = 0`.
+    /// `d = 0`. A gain of other sizes than `(nx + n_d) × nx` is ignored (the gain stays 0).
+    /// Allocates (configure time), `O((nx + n_d)·nx)`.
     pub fn new(model: EstimatorModel, gain: &KalmanGain) -> Self {
         let (nx, nd, nu) = (model.nx(), model.nd(), model.nu());
         let mut f = Self {
@@ -82,7 +83,7 @@ impl KalmanFilter {
     }
 
     /// Replaces the gain (row-major `(nx + n_d) × nx`); other lengths are ignored. No
-    /// allocation.
+    /// allocation, `O((nx + n_d)·nx)`.
     pub fn set_gain(&mut self, gain: &[f64]) {
         if gain.len() == self.gain.len() {
             self.gain.copy_from_slice(gain);
@@ -90,7 +91,7 @@ impl KalmanFilter {
     }
 
     /// Starts from the state `x` (nx values) with no disturbance (activation). `false`
-    /// (nothing changed) when `x` has the wrong length.
+    /// (nothing changed) when `x` has the wrong length. No allocation, `O(nx + n_d)`.
     pub fn reset(&mut self, x: &[f64]) -> bool {
         if x.len() != self.nx {
             return false;
@@ -102,7 +103,7 @@ impl KalmanFilter {
     }
 
     /// The measurement update with `y` (nx measured states). `false` (nothing changed)
-    /// when `y` has the wrong length. No allocation.
+    /// when `y` has the wrong length. No allocation, `O((nx + n_d)·nx)`.
     pub fn correct(&mut self, y: &[f64]) -> bool {
         let (nx, nd) = (self.nx, self.nd);
         if y.len() != nx {
@@ -129,7 +130,8 @@ impl KalmanFilter {
 
     /// The measurement update of a cycle without a valid measurement: the prediction stands
     /// as the estimate (`x̂ = x̂⁻`), so that the next [`predict`](Self::predict) goes on from
-    /// it instead of from the last corrected estimate, one period older. No allocation.
+    /// it instead of from the last corrected estimate, one period older. No allocation,
+    /// `O(nx + n_d)`.
     pub fn skip_correction(&mut self) {
         self.post.copy_from_slice(&self.prior);
     }
@@ -137,7 +139,7 @@ impl KalmanFilter {
     /// The time update over one control period with the command `u` (nu values) just
     /// written, by the configured model or, for a time-varying prediction model, by this
     /// cycle's `stage` (of the filter's sizes). `false` (nothing changed) when a size does not
-    /// fit. No allocation.
+    /// fit. No allocation, `O(nx·(nx + nu))`.
     pub fn predict(&mut self, u: &[f64], stage: Option<Stage<'_>>) -> bool {
         let nx = self.nx;
         let (a, b, c) = match stage {

@@ -19,9 +19,11 @@
 //! # Fallback
 //!
 //! When the solve is neither optimal nor an acceptable approximation, the controller applies,
-//! in order of preference: the next unused input of the last good plan (`u₁`, then `u₂`, … as
-//! failures continue), else the last applied command (hold). Either is projected onto `C`, so
-//! it respects the input and rate limits relative to the command actually applied.
+//! in order of preference: the input of the last good plan meant for now (step
+//! `k = 1 + ⌊(c−1)·T/dt⌋` after `c` failed periods: `u₁`, then `u₂`, … as failures continue),
+//! else, once the plan is exhausted or without one, the last applied command (hold). Either
+//! is projected onto `C`, so it respects the input and rate limits relative to the command
+//! actually applied.
 //!
 //! # Final guard
 //!

@@ -39,7 +39,8 @@ pub const HW_IF_VELOCITY: &str = "velocity";
 pub const HW_IF_EFFORT: &str = "effort";
 
 impl InterfaceConfiguration {
-    /// `<joint>/effort` for each joint.
+    /// `<joint>/effort` for each joint ([`None`](InterfaceConfigurationType::None) for no
+    /// joints). Allocates the names.
     pub fn commands(joints: &[String]) -> Self {
         Self::from_names(
             joints
@@ -49,7 +50,8 @@ impl InterfaceConfiguration {
         )
     }
 
-    /// `<joint>/position, <joint>/velocity` for each joint.
+    /// `<joint>/position, <joint>/velocity` for each joint
+    /// ([`None`](InterfaceConfigurationType::None) for no joints). Allocates the names.
     pub fn states(joints: &[String]) -> Self {
         Self::from_names(
             joints
@@ -78,9 +80,11 @@ impl InterfaceConfiguration {
 /// (`state`: nx values, `command`: nu values).
 #[derive(Debug)]
 pub struct LoanedInterfaces<'a> {
-    /// State interface values, as [`state_interface_configuration`](crate::MpcController::state_interface_configuration).
+    /// State interface values, as
+    /// [`state_interface_configuration`](crate::MpcController::state_interface_configuration).
     pub state: &'a [f64],
-    /// Command interface values, as [`command_interface_configuration`](crate::MpcController::command_interface_configuration).
+    /// Command interface values, as
+    /// [`command_interface_configuration`](crate::MpcController::command_interface_configuration).
     pub command: &'a mut [f64],
 }
 

@@ -1,8 +1,9 @@
 //! # mpc-controller
 //!
-//! The MPC controller shaped like a ros2_control `ControllerInterface`, usable from any control loop — the RRBot simulation, a ROS 2 node, C and
-//! C++ through `mpc-capi` — without knowing which: the loop owns an [`MpcController`], drives its lifecycle and
-//! calls [`update`](MpcController::update) with the loaned interface values.
+//! The MPC controller shaped like a ros2_control `ControllerInterface`, usable from any control
+//! loop — the RRBot simulation, a ROS 2 node, C and C++ through `mpc-capi` — without knowing
+//! which: the loop owns an [`MpcController`], drives its lifecycle and calls
+//! [`update`](MpcController::update) with the loaned interface values.
 //!
 //! ```
 //! use mpc_controller::{LoanedInterfaces, MpcController, ReturnType};
@@ -56,9 +57,10 @@
 //!    on_configure ────────► inactive       parameters validated (MpcConfig::from_parameters),
 //!                                          model, formulation, backend, buffers allocated;
 //!                                          failure: stays unconfigured, nothing kept
-//!    on_activate(x, u) ───► active         x becomes the reference, u (or 0) becomes u₋₁;
-//!                                          refused if not finite, x violates a hard state
-//!                                          bound or u is outside the input limits
+//!    on_activate(x, u) ───► active         x (or its outputs) becomes the reference, u (or 0)
+//!                                          becomes u₋₁; refused if of the wrong length, not
+//!                                          finite, x violates a hard state bound or u is
+//!                                          outside the input limits
 //!    update() …                            only while active
 //!    on_deactivate ───────► inactive       nothing written; hardware keeps the last command
 //!    on_cleanup ──────────► unconfigured   (from inactive) solver and buffers freed,
@@ -83,10 +85,10 @@
 //! |---|---|---|
 //! | control (RT) thread | owns the `MpcController`; `update()` every cycle | — |
 //! | any thread | [`ReferenceWriter::write`] | validated on the writer's thread, then a wait-free triple buffer; `update()` takes the latest at the start of its cycle |
-//! | any thread | [`ParameterHandle::set`] (Q/R/S live) | validated, Hessian / DARE rebuilt by the solver's [`WeightTuner`](mpc_traits::mpc::WeightTuner) on the caller's thread into a preallocated slot of a triple buffer; `update()` applies it with `MpcSolver::apply_weights` (a copy) before the next solve |
+//! | any thread | [`ParameterHandle::set`] (Q/R/S and the noise covariances live) | validated, Hessian / DARE rebuilt by the solver's [`WeightTuner`](mpc_traits::mpc::WeightTuner) (or the Kalman gain redesigned) on the caller's thread into a preallocated slot of a triple buffer; `update()` applies it with `MpcSolver::apply_weights` (a copy) before the next solve |
 //! | any thread | [`TrajectoryHandle`] (set, cancel, feedback) | validated and copied into a preallocated slot on the caller's thread, then a wait-free triple buffer; `update()` samples the trajectory onto the prediction grid, checks its tolerances and publishes its feedback into another ([`trajectory`] module) |
 //! | any thread | [`DiagnosticsReader`] | `update()` copies its diagnostics into a triple buffer; the reader takes the latest |
-//! | lifecycle caller | `on_*` transitions | non-real-time; installs / removes the buffers |
+//! | lifecycle caller | `on_*` transitions | configure, cleanup, error, shutdown (non-real-time) install / remove the buffers; `on_activate` / `on_deactivate` take no lock |
 //!
 //! The handles are `Send + Sync + Clone` and stay valid across reconfigurations. The locks
 //! inside them serialise only non-real-time parties (several writers, the lifecycle
@@ -98,7 +100,8 @@
 //! `allocation-counter` crate over 1,000 cycles while another thread writes references and
 //! retunes), provided the solver's own `solve` does not allocate
 //! ([`MpcSolver::allocates_in_solve`](mpc_traits::mpc::MpcSolver::allocates_in_solve):
-//! Clarabel does, the active-set and OSQP backends do not).
+//! Clarabel does, and OSQP with `polish: true`; riccati, the active set and OSQP without
+//! polishing do not), nor a linearizer or stage-terms provider given in code.
 //!
 //! What the controller adds to a cycle (reference pick-up, guard, diagnostics, publication):
 //! `O(nx·N + nu·N)` copies and checks, no solve; `benches/update_cycle.rs` measures it as the
@@ -116,11 +119,10 @@
 //! 4. decide the command ([`fallback`] module): `u₀` when optimal, or when the solver stopped
 //!    early (max iterations, inaccurate, time limit) with primal and dual residuals under
 //!    `approx_primal_tol` / `approx_dual_tol` (flagged approximate); otherwise the input the
-//!    last good plan holds for now (`u_k`, `k = ⌊c·T/dt⌋` after `c` failed periods: `u₁`,
-//!    `u₂`, … at 1/dt, each `u_k` for ten periods at 1 kHz with dt = 10 ms), else hold the
-//!    last command —
-//!    always projected onto the input limits and the rate limits relative to the last applied
-//!    command (flagged hold);
+//!    last good plan holds for now (`u_k`, `k = 1 + ⌊(c−1)·T/dt⌋` after `c` failed periods:
+//!    `u₁`, `u₂`, … at 1/dt, each `u_k` for ten periods at 1 kHz with dt = 10 ms), else hold
+//!    the last command — always projected onto the input limits and the rate limits relative
+//!    to the last applied command (flagged hold);
 //! 5. write the command (finite and within limits by construction), fill the diagnostics,
 //!    compare the cycle's own compute time with the expected period (flag a miss), publish.
 //!
@@ -242,22 +244,22 @@
 //! Objective and residuals the solver could not give (NaN) are written as −1, so a healthy
 //! stream never carries NaN; slack statistics are those of the applied solution, 0 on fallback
 //! cycles. On a cycle where no solve ran because the state was bad (`update()` returned
-//! `Error`) iterations, times and status are 0 and the state block is what the interfaces gave
-//! (non-finite values included — that is the fault being reported), or the last valid state
-//! when the slice had the wrong length. [`diagnostics_reference_markdown`] renders the table
-//! for any size.
+//! `Error`) iterations, solve and setup times and status are 0, objective and residuals −1,
+//! and the state block is what the interfaces gave (non-finite values included — that is the
+//! fault being reported), or the last valid state when the slice had the wrong length.
+//! [`diagnostics_reference_markdown`] renders the table for any size.
 //!
 //! # Dependencies
 //!
 //! `mpc-traits` (vocabulary), `mpc-config` (parameter table, validated configuration),
-//! `mpc-diagnostics` (the diagnostics layout), `mpc-condense` (the default builder's QP formulations),
-//! `solver-riccati` (the structured solver, cargo feature `riccati`, on by default),
-//! `solver-activeset` / `solver-clarabel` / `solver-osqp` (optional QP backends, cargo features
-//! `activeset` and `clarabel` on by default, `osqp` off: it builds OSQP's C library with
-//! CMake), `nalgebra` (the estimator's design), `triple_buffer` (wait-free latest-value
-//! buffers between threads), `thiserror` (typed errors), `thread-priority` ([`realtime`]:
-//! `SCHED_FIFO` for the control thread, as ros2_control's controller manager uses, without
-//! `unsafe` here).
+//! `mpc-diagnostics` (the diagnostics layout), `mpc-condense` (the default builder's QP
+//! formulations), `solver-riccati` (the structured solver, cargo feature `riccati`, on by
+//! default), `solver-activeset` / `solver-clarabel` / `solver-osqp` (optional QP backends,
+//! cargo features `activeset` and `clarabel` on by default, `osqp` off: it builds OSQP's C
+//! library with CMake), `nalgebra` (the estimator's design), `triple_buffer` (wait-free
+//! latest-value buffers between threads), `thiserror` (typed errors), `thread-priority`
+//! ([`realtime`]: `SCHED_FIFO` for the control thread, as ros2_control's controller manager
+//! uses, without `unsafe` here).
 // docs.rs (`--cfg docsrs`, nightly): badges naming the cargo feature each gated item needs.
 #![cfg_attr(docsrs, feature(doc_cfg))]
 #![warn(missing_docs)]

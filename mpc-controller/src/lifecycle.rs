@@ -20,13 +20,13 @@ use std::fmt;
 pub enum LifecycleState {
     /// Created; `on_init` not called yet: no parameter is declared.
     Uninitialized,
-    /// Parameters declared; they can be set. Nothing is allocated.
+    /// Parameters declared; they can be set. No model, solver or buffer exists.
     Unconfigured,
     /// Configured: model, solver and buffers allocated; not controlling.
     Inactive,
     /// Controlling: `update()` runs every cycle.
     Active,
-    /// Shut down; every call is refused.
+    /// Shut down; every lifecycle call and parameter change is refused.
     Finalized,
 }
 
@@ -84,8 +84,9 @@ impl fmt::Display for AllowedStates {
 pub enum ReturnType {
     /// The cycle ran; a command was written (possibly a flagged fallback).
     Ok,
-    /// The cycle could not run normally (wrong state, bad interface data). When the command
-    /// slice had the right length, a safe hold command was still written.
+    /// The cycle could not run normally (wrong state, bad interface data, solver misuse,
+    /// `max_consecutive_failures` reached). While active with a command slice of the right
+    /// length, a safe fallback command was still written.
     Error,
 }
 

@@ -29,7 +29,7 @@ pub struct CaughtPanic {
 /// whatever `f` was changing as possibly inconsistent (the closure is asserted unwind-safe:
 /// the bindings poison their handle instead). Costs nothing on the path without a panic: no
 /// allocation, no lock (real-time safe around `update()`); the message is formatted only when
-/// a panic was caught.
+/// a panic was caught. A build with `panic = "abort"` catches nothing: the process aborts.
 pub fn catch_panic<T>(f: impl FnOnce() -> T) -> Result<T, CaughtPanic> {
     catch_unwind(AssertUnwindSafe(f)).map_err(|payload| CaughtPanic {
         message: panic_text(payload.as_ref()),

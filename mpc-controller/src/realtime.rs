@@ -49,7 +49,10 @@ pub enum RealtimeError {
     },
 }
 
-/// Puts the calling thread under `SCHED_FIFO` at `priority` (1..=99).
+/// Puts the calling thread under `SCHED_FIFO` at `priority` (1..=99). Refused: a priority
+/// outside that range ([`RealtimeError::Priority`], before the OS is asked), or the OS's
+/// refusal ([`RealtimeError::Refused`], with its reason; the thread keeps its policy). One
+/// system call; allocates only the error's reason.
 pub fn set_current_thread_fifo(priority: u8) -> Result<(), RealtimeError> {
     if !(1..=99).contains(&priority) {
         return Err(RealtimeError::Priority(priority));

@@ -6,10 +6,12 @@
 //! cycle without blocking or allocating. A rejected message changes nothing — the last good
 //! reference stays in force — and the error says why, for the caller to log.
 //!
-//! Accepted shapes (step-major, each step in the model's state order):
+//! Accepted shapes (step-major), with `nr` values per step — `nx` for a state reference (in
+//! the model's state order), the output-space dimension with an output-space reference
+//! (`C_data` with `output_reference: outputs`):
 //!
-//! - `nx` values: a setpoint, used for every step of the horizon;
-//! - `N·nx` values: a trajectory `r₁ … r_N` over the horizon, `r_k` the setpoint for the
+//! - `nr` values: a setpoint, used for every step of the horizon;
+//! - `N·nr` values: a trajectory `r₁ … r_N` over the horizon, `r_k` the setpoint for the
 //!   prediction grid's time `t_k` after the cycle that uses it: `t₁ = T` (the expected
 //!   period), `t_k = T + (k−1)·dt` (docs/formulation.md; `k·dt` when the loop runs at
 //!   `1/dt`). A publisher that samples a trajectory samples it at these times. With
@@ -18,8 +20,10 @@
 //!
 //! Every value must be finite.
 //!
-//! At `on_activate` the reference is reset to the current state (the controller holds where
-//! the robot is); a message written before activation is discarded then.
+//! At `on_activate` the reference is reset to the current state, or its outputs (the
+//! controller holds where the robot is); a message written before activation is discarded
+//! then. A reference written after a joint trajectory replaces it (module
+//! [`trajectory`](crate::trajectory): the newer wins).
 
 use crate::shared::lock;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -33,16 +37,16 @@ pub enum ReferenceError {
     /// The controller is not configured, so the expected size is not known.
     #[error("reference rejected: the controller is not configured yet (nx and N are unknown)")]
     NotConfigured,
-    /// Neither `nx` nor `N·nx` values.
+    /// Neither `nr` nor `N·nr` values (`nr`: the values per step, module docs).
     #[error("reference rejected: expected {nx} values (a setpoint, nx = {nx}) or {trajectory} values (a trajectory, N = {horizon} steps × nx = {nx}), got {got}; the last good reference stays in force")]
     WrongLength {
         /// Values received.
         got: usize,
-        /// States per step.
+        /// Values per step (`nr`: nx for a state reference).
         nx: usize,
         /// Horizon N.
         horizon: usize,
-        /// `N·nx`.
+        /// `N·nr`.
         trajectory: usize,
     },
     /// A NaN or infinite value.
@@ -50,9 +54,9 @@ pub enum ReferenceError {
     NonFinite {
         /// Index in the message.
         index: usize,
-        /// Step of the horizon (`index / nx`).
+        /// Step of the horizon (`index / nr`).
         step: usize,
-        /// State index (`index % nx`).
+        /// Index within the step (`index % nr`: the state index for a state reference).
         state: usize,
         /// The value.
         value: f64,
@@ -100,7 +104,11 @@ pub(crate) fn channel(
     (session, output)
 }
 
-/// Checks a message against the sizes; `Ok` means it may be published.
+/// Checks a message of `nx` values per step (the `nr` of the module docs) over `horizon` steps:
+/// `Ok` means it may be published. Refuses a length other than `nx` or `horizon·nx`
+/// ([`ReferenceError::WrongLength`]), then the first non-finite value
+/// ([`ReferenceError::NonFinite`], naming its index, step and entry). No allocation;
+/// `O(values)`.
 pub fn validate_reference(values: &[f64], nx: usize, horizon: usize) -> Result<(), ReferenceError> {
     let trajectory = nx * horizon;
     if values.len() != nx && values.len() != trajectory {
@@ -144,13 +152,17 @@ impl ReferenceWriter {
         Self { shared }
     }
 
-    /// `(nx, N)` of the current configuration, `None` before configure.
+    /// `(nr, N)` of the current configuration (values per step: nx for a state reference;
+    /// horizon), `None` when not configured. Takes the writer's lock.
     pub fn dims(&self) -> Option<(usize, usize)> {
         lock(&self.shared).as_ref().map(|s| (s.nx, s.horizon))
     }
 
     /// Validates and publishes a reference (see the [module docs](self) for the shapes). Takes
-    /// effect at the start of the next `update()`. Does not allocate.
+    /// effect at the start of the next `update()`. Refused, the last good reference staying
+    /// in force: [`ReferenceError::NotConfigured`], or as [`validate_reference`]. Does not
+    /// allocate; `O(N·nr)`; takes the writer's lock (shared with the writer's clones and the
+    /// lifecycle calls, never with `update()`).
     pub fn write(&self, values: &[f64]) -> Result<(), ReferenceError> {
         let mut guard = lock(&self.shared);
         let session = guard.as_mut().ok_or(ReferenceError::NotConfigured)?;

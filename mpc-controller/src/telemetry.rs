@@ -78,13 +78,16 @@ impl DiagnosticsReader {
         Self { shared }
     }
 
-    /// The layout of the current configuration, `None` before configure.
+    /// The layout of the current configuration, `None` when not configured. Takes the
+    /// reader's lock.
     pub fn layout(&self) -> Option<DiagnosticsLayout> {
         lock(&self.shared).as_ref().map(|s| s.layout)
     }
 
     /// Calls `f` with the latest published array; `None` before the first cycle after
-    /// configure (or when not configured).
+    /// configure (or when not configured). Never waits for `update()`; `f` runs under the
+    /// reader's lock (shared with its clones and the lifecycle calls), so keep it short.
+    /// Allocates nothing itself.
     pub fn read_latest<R>(&self, f: impl FnOnce(&[f64]) -> R) -> Option<R> {
         let mut g = lock(&self.shared);
         let s = g.as_mut()?;
@@ -94,7 +97,7 @@ impl DiagnosticsReader {
     }
 
     /// Like [`read_latest`](Self::read_latest), but only when a cycle was published since
-    /// the last read through this reader (or its clones).
+    /// the last read through this reader (or its clones). Same costs.
     pub fn read_new<R>(&self, f: impl FnOnce(&[f64]) -> R) -> Option<R> {
         let mut g = lock(&self.shared);
         let s = g.as_mut()?;
@@ -105,7 +108,8 @@ impl DiagnosticsReader {
         slot.published.then(|| f(&slot.data))
     }
 
-    /// A copy of the latest array (allocates; convenience for non-real-time code).
+    /// A copy of the latest array (allocates; convenience for non-real-time code), `None` as
+    /// for [`read_latest`](Self::read_latest).
     pub fn latest(&self) -> Option<Vec<f64>> {
         self.read_latest(<[f64]>::to_vec)
     }

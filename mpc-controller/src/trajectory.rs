@@ -68,8 +68,9 @@
 //!   time. One trajectory waits at a time: one starting after a waiting one is refused
 //!   ([`TrajectoryError::QueueFull`]); so is one starting after a predecessor the real-time
 //!   side has not taken yet ([`TrajectoryError::Busy`], within one cycle of the previous
-//!   write). A raw reference written after a trajectory ([`ReferenceWriter`](crate::ReferenceWriter))
-//!   replaces it, and the other way round: the newer wins.
+//!   write). A raw reference written after a trajectory
+//!   ([`ReferenceWriter`](crate::ReferenceWriter)) replaces it, and the other way round: the
+//!   newer wins.
 //! - **Sampling** (`interpolation_method`): before the first point, the segment from the
 //!   state at the trajectory's start (measured, or with `interpolate_from_desired_state`
 //!   the reference in force); between points the spline of the derivatives both ends give
@@ -148,9 +149,10 @@ impl TrajectoryOutcome {
     }
 }
 
-/// What the real-time side publishes every cycle while a trajectory (or a hold) is in force:
-/// an action server's feedback and `~/controller_state`. Per joint, in the controller's
-/// joint order ([`TrajectoryHandle::joints`]).
+/// What the real-time side publishes every cycle that reads a valid state: an action
+/// server's feedback and `~/controller_state`. Per joint, in the controller's joint order
+/// ([`TrajectoryHandle::joints`]). With no trajectory (or hold) in force the desired values
+/// are the reference's first stage, accelerations 0.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct TrajectoryFeedback {
     /// The cycle's `time` (s).
@@ -161,7 +163,7 @@ pub struct TrajectoryFeedback {
     pub queued: Option<TrajectoryId>,
     /// Holding (a cancel, a violation, or the last point after success).
     pub holding: bool,
-    /// `time` minus the start of the trajectory in force (s).
+    /// `time` minus the start of the trajectory in force (s; 0 with none in force).
     pub time_from_start: f64,
     /// The latest trajectory that ended, and how.
     pub last_outcome: Option<(TrajectoryId, TrajectoryOutcome)>,

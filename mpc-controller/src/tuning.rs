@@ -1,5 +1,6 @@
 //! Parameters: reading them (for ROS 2 parameter services) and changing them, including live
-//! retuning of `Q_diag`, `R_diag`, `S_diag` while active.
+//! retuning of `Q_diag`, `R_diag`, `S_diag` and the estimator's noise covariances while
+//! configured.
 //!
 //! # Who may change what, when
 //!
@@ -7,7 +8,7 @@
 //! |---|---|---|
 //! | uninitialized, finalized | refused (not declared) | refused |
 //! | unconfigured | stored; read at `on_configure` | stored; read at `on_configure` |
-//! | inactive, active | validated, prepared, applied at the next `update()` (or `on_activate`) | refused: needs reconfigure |
+//! | inactive, active | validated, prepared, applied at the next `update()` (weights also at `on_activate`) | refused: needs reconfigure |
 //!
 //! # A live retune
 //!
@@ -24,7 +25,8 @@
 //!
 //! The estimator's noise covariances (`estimator_process_noise`, `…_disturbance_noise`,
 //! `…_measurement_noise`) are retuned the same way: checked, the Kalman gain redesigned on
-//! the caller's thread, published to the next `update()`, which copies it in.
+//! the caller's thread, published to the next `update()`, which copies it in. With
+//! `estimator: none` a new value is only stored, for the next configure.
 //!
 //! [`MpcSolver::apply_weights`]: mpc_traits::mpc::MpcSolver::apply_weights
 
@@ -251,28 +253,35 @@ impl ParameterHandle {
 
     /// Sets a parameter (see the [module docs](self) for what is allowed when). While active,
     /// a weight change takes effect at the next `update()`. On `Err` nothing changed; the
-    /// message names the parameter and says what to do.
+    /// message names the parameter and says what to do (the cases of [`ParameterError`]).
+    ///
+    /// Not real-time: takes the parameter lock (which a configure in progress holds) and, for
+    /// a live retune, runs the solver's tuner (Hessian rebuild, DARE) or the Kalman design on
+    /// this thread, at their cost; allocates. Never waits for `update()`.
     pub fn set(&self, name: &str, value: ParamValue) -> Result<(), String> {
         self.try_set(name, value).map_err(|e| e.to_string())
     }
 
-    /// [`set`](Self::set) with a typed error.
+    /// [`set`](Self::set) with a typed error; the same rules and costs.
     pub fn try_set(&self, name: &str, value: ParamValue) -> Result<(), ParameterError> {
         lock(&self.shared).set(name, value)
     }
 
-    /// The current value of a parameter (`None` when undeclared or a required one not set).
+    /// The current value of a parameter (`None` before `on_init`, for an unknown name or a
+    /// required one not set). Takes the parameter lock; allocates the copy.
     pub fn get(&self, name: &str) -> Option<ParamValue> {
         lock(&self.shared).params.get(name).cloned()
     }
 
-    /// A snapshot of all values.
+    /// A snapshot of all values (empty before `on_init`). Takes the parameter lock; allocates
+    /// the copy.
     pub fn values(&self) -> Parameters {
         lock(&self.shared).params.clone()
     }
 
     /// Every declared parameter, in [`PARAMETERS`] order, with its value and whether it is
-    /// read-only in the current state. Empty before `on_init`.
+    /// read-only in the current state. Empty before `on_init` and after `on_shutdown`. Takes
+    /// the parameter lock; allocates, `O(parameters)`.
     pub fn list(&self) -> Vec<ParameterInfo> {
         let g = lock(&self.shared);
         if matches!(
@@ -292,12 +301,15 @@ impl ParameterHandle {
             .collect()
     }
 
-    /// The controller's lifecycle state as last seen by the lifecycle calls.
+    /// The controller's lifecycle state as last seen by the lifecycle calls (an atomic
+    /// load: no lock).
     pub fn state(&self) -> LifecycleState {
         self.state.get()
     }
 
-    /// How many live retunes were accepted since configure.
+    /// How many live weight retunes (Q/R/S) were accepted since configure, or since a new
+    /// expected period rebuilt the solver; noise-covariance retunes are not counted. 0 when
+    /// not configured.
     pub fn retunes_accepted(&self) -> u64 {
         lock(&self.shared)
             .session

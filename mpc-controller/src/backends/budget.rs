@@ -82,7 +82,8 @@ fn human_bytes(b: f64) -> String {
 /// `Ok(estimate)` when `config` solved by `solver` ([`estimate_config`]) fits in
 /// `max_solver_memory_mb`; otherwise an error on `prediction_horizon` (the size that drives
 /// the estimate) naming the solver (and for a QP backend the formulation), the estimate and
-/// the limit.
+/// the limit. Arithmetic on the sizes, as [`estimate_config`]; allocates only the error's
+/// message.
 pub fn check(
     config: &MpcConfig,
     solver: &str,

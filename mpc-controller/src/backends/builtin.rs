@@ -16,10 +16,9 @@ impl BackendRegistry {
     /// The solvers compiled into this build, in default order: the structured solver
     /// riccati (cargo feature `riccati`), then the QP backends activeset, clarabel, osqp
     /// (features `activeset`, `clarabel`, `osqp`; all but osqp on by default), each under its
-    /// [`SolverKind::name`]. Riccati comes first: on box-constrained problems it is the
-    /// fastest at every horizon in docs/benchmarks.md ("Structured solve against the
-    /// horizon"); with many general rows the condensed active set can be faster at short
-    /// horizons ("The whole linear class").
+    /// [`SolverKind::name`]. Riccati comes first, so an empty `solver` selects it
+    /// (docs/benchmarks.md compares the solvers against the horizon and with general rows).
+    /// Allocates the entries; never panics (the built-in names are distinct and valid).
     pub fn builtin() -> Self {
         #[allow(unused_mut)] // a build without any solver feature registers nothing
         let mut r = Self::new();
@@ -49,7 +48,8 @@ impl BackendRegistry {
 
 /// Sets up the built-in backend `kind` for `problem` (which fixes the sparsity) with
 /// `settings`, through [`BackendRegistry::builtin`]. A backend not compiled in is
-/// [`SolverError::Unavailable`].
+/// [`SolverError::Unavailable`], as is [`SolverKind::Riccati`] (a structured solver, not a
+/// QP backend); a setup failure is the backend's error. Allocates (configure time).
 pub fn qp_backend(
     kind: SolverKind,
     problem: &QpProblem,
@@ -61,8 +61,10 @@ pub fn qp_backend(
 /// The default builder: [`BackendRegistry::builtin`] — the structured solver when `solver`
 /// names riccati, else [`QpMpc`](mpc_condense::QpMpc) with the formulation named by
 /// `formulation` and the compiled-in backend named by `solver` (empty = the first compiled in
-/// of riccati, activeset, clarabel, osqp), reference preview as configured. For a registry
-/// with backends of your own, pass the registry itself to
+/// of riccati, activeset, clarabel, osqp), reference preview as configured, after the memory
+/// budget ([`budget::check`](super::budget::check)). Errors as
+/// [`BackendRegistry::resolve`] and the build's. For a registry with backends of your own,
+/// pass the registry itself to
 /// [`MpcController::set_solver_builder`](crate::MpcController::set_solver_builder).
 #[derive(Debug, Clone, Copy, Default)]
 pub struct DefaultSolverBuilder;

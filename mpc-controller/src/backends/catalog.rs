@@ -17,7 +17,8 @@ pub fn is_available(kind: SolverKind) -> bool {
 }
 
 /// The built-in solvers compiled in, in default order (riccati, activeset, clarabel, osqp):
-/// the entries of [`BackendRegistry::builtin`](super::BackendRegistry::builtin).
+/// the entries of [`BackendRegistry::builtin`](super::BackendRegistry::builtin). Allocates the
+/// list.
 pub fn available() -> Vec<SolverKind> {
     SolverKind::ALL
         .into_iter()
@@ -26,7 +27,8 @@ pub fn available() -> Vec<SolverKind> {
 }
 
 /// The name of the built-in solver `config` selects: its `solver` as written, or when that is
-/// empty the default (the first compiled in); `"none"` in a build without any solver feature.
+/// empty the default (the first compiled in; allocates a small list to find it); `"none"` in a
+/// build without any solver feature.
 pub fn backend_name(config: &MpcConfig) -> &str {
     match &config.solver {
         Some(name) => name,

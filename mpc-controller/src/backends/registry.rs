@@ -143,7 +143,7 @@ impl fmt::Debug for BackendRegistry {
 }
 
 impl BackendRegistry {
-    /// A registry without any backend.
+    /// A registry without any backend. No allocation.
     pub fn new() -> Self {
         Self::default()
     }
@@ -157,7 +157,8 @@ impl BackendRegistry {
     /// Registers `factory` under `name`. The name must be new and spelled as a `solver`
     /// parameter value can be ([`is_backend_name`]): refused otherwise
     /// ([`RegistryError::InvalidName`], [`RegistryError::Duplicate`]), the registry unchanged.
-    /// Returns the registry for chaining. Cost: a scan of the names registered.
+    /// Returns the registry for chaining. Cost: a scan of the names registered; allocates
+    /// the entry.
     pub fn register_factory(
         &mut self,
         name: &str,
@@ -192,13 +193,13 @@ impl BackendRegistry {
         Ok(self)
     }
 
-    /// The registered names, in registration order.
+    /// The registered names, in registration order (allocates the list).
     pub fn names(&self) -> Vec<&str> {
         self.entries.iter().map(|e| e.name.as_str()).collect()
     }
 
     /// True when `name` is registered (exactly; aliases are resolved by
-    /// [`resolve`](Self::resolve)).
+    /// [`resolve`](Self::resolve)). A scan of the names; no allocation.
     pub fn contains(&self, name: &str) -> bool {
         self.entry(name).is_some()
     }
@@ -221,8 +222,9 @@ impl BackendRegistry {
 
     /// The registered name that the `solver` parameter `requested` selects (`None` = the
     /// default). Errors as in the [type docs](Self): a [`ConfigError`] for `solver` listing
-    /// the registered names, or [`SolverError::Unavailable`] for a built-in backend whose
-    /// cargo feature is off.
+    /// the registered names (also for `None` on an empty registry), or
+    /// [`SolverError::Unavailable`] for a built-in backend whose cargo feature is off. A scan
+    /// of the names; allocates only for an error.
     pub fn resolve(&self, requested: Option<&str>) -> Result<&str, ControllerError> {
         let Some(name) = requested else {
             return self.default_name().ok_or_else(|| {
@@ -264,7 +266,9 @@ impl BackendRegistry {
     }
 
     /// Sets up the backend `requested` selects ([`resolve`](Self::resolve)) for `problem`.
-    /// A name that does not resolve is [`SolverError::Unavailable`] with the reason.
+    /// A name that does not resolve, or names a structured solver, is
+    /// [`SolverError::Unavailable`] with the reason; a setup failure is the backend's error.
+    /// Allocates what the backend's setup allocates (configure time).
     pub fn setup(
         &self,
         requested: Option<&str>,

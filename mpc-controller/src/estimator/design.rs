@@ -7,7 +7,8 @@ use mpc_traits::ConfigError;
 use nalgebra::{DMatrix, DVector};
 
 /// The model the filter predicts with, over one control period `T`, and the structure of
-/// its disturbance.
+/// its disturbance. [`augmented`](Self::augmented), [`check_observable`](Self::check_observable)
+/// and [`gain`](Self::gain) panic when `a` is not square or `b` does not have nx rows.
 #[derive(Debug, Clone)]
 pub struct EstimatorModel {
     /// `A` over `T`, nx × nx.
@@ -45,7 +46,7 @@ impl EstimatorModel {
         self.disturbance.count(self.nx(), self.nu())
     }
 
-    /// `B_d` (nx × n_d): how the disturbance enters the dynamics.
+    /// `B_d` (nx × n_d): how the disturbance enters the dynamics. Allocates.
     pub fn b_d(&self) -> DMatrix<f64> {
         match self.disturbance {
             DisturbanceModel::Input => self.b.clone(),
@@ -54,6 +55,7 @@ impl EstimatorModel {
     }
 
     /// `C_d` (nx × n_d): how the disturbance enters the measurement (`y = x + C_d d`).
+    /// Allocates.
     pub fn c_d(&self) -> DMatrix<f64> {
         let mut c = DMatrix::zeros(self.nx(), self.nd());
         if self.disturbance == DisturbanceModel::Output {
@@ -65,7 +67,7 @@ impl EstimatorModel {
     }
 
     /// The augmented pair `(A_a, C_a)` of `[x; d]`: `A_a = [[A, B_d], [0, I]]`,
-    /// `C_a = [I, C_d]`.
+    /// `C_a = [I, C_d]`. Allocates.
     pub fn augmented(&self) -> (DMatrix<f64>, DMatrix<f64>) {
         let (nx, nd) = (self.nx(), self.nd());
         let mut aa = DMatrix::identity(nx + nd, nx + nd);
@@ -80,7 +82,8 @@ impl EstimatorModel {
     /// Checks that every disturbance can be estimated. The state is measured (`C = I`), so
     /// the augmented model is observable iff `[[A − I, B_d], [I, C_d]]` has full column rank
     /// (the only new mode is the disturbances' eigenvalue 1). A null vector names the
-    /// disturbance that a change of the state can mimic.
+    /// disturbance that a change of the state can mimic: [`ConfigError`] on `disturbance`.
+    /// Allocates; an SVD of `2nx × (nx + n_d)`, `O(nx·(nx + n_d)²)`.
     pub fn check_observable(&self) -> Result<(), ConfigError> {
         let (nx, nd) = (self.nx(), self.nd());
         if nd == 0 {
@@ -133,6 +136,14 @@ impl EstimatorModel {
     /// The steady-state gain for `noise`: `P = A_a P A_aᵀ − A_a P C_aᵀ (C_a P C_aᵀ + V)⁻¹
     /// C_a P A_aᵀ + diag(W, W_d)` (the control DARE of `(A_aᵀ, C_aᵀ)`, solved by
     /// [`solve_dare`]), `L = P C_aᵀ (C_a P C_aᵀ + V)⁻¹`.
+    ///
+    /// Refused ([`ConfigError`]): a disturbance that cannot be estimated
+    /// ([`check_observable`](Self::check_observable), on `disturbance`), no stabilising
+    /// solution (on `estimator`), an innovation covariance that is not positive definite
+    /// (on `estimator_measurement_noise`), a gain that is not finite (on `estimator`).
+    /// Allocates (configure time); `O((nx + n_d)³)` per doubling step of [`solve_dare`].
+    /// Panics when `noise` does not fit the model: nx measurement variances, and nx + n_d
+    /// process and disturbance variances together (a validated configuration fits).
     pub fn gain(&self, noise: &NoiseCovariances) -> Result<KalmanGain, ConfigError> {
         self.check_observable()?;
         let (aa, ca) = self.augmented();

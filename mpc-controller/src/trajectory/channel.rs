@@ -246,8 +246,18 @@ impl TrajectoryHandle {
     /// Validates `trajectory` and hands it to the real-time side; it replaces what is in
     /// force from its start time (see the [module docs](super)). Returns its id, which the
     /// [`feedback`](Self::feedback) names. No tolerances (it ends `Succeeded` at its last
-    /// point's time). Copies into preallocated storage: allocates only for an error's
-    /// message and the joint map (one small vector).
+    /// point's time).
+    ///
+    /// Refused, what is in force staying: [`TrajectoryError::NotConfigured`],
+    /// [`Unavailable`](TrajectoryError::Unavailable); a start time whose trajectory ends
+    /// before the last cycle's time ([`EndsInThePast`](TrajectoryError::EndsInThePast)), one
+    /// that cannot wait ([`Busy`](TrajectoryError::Busy),
+    /// [`QueueFull`](TrajectoryError::QueueFull)); then a shape the [module docs](super)
+    /// exclude, the error naming the joint name, or the point and the field.
+    ///
+    /// Copies into preallocated storage: allocates only for an error's message and the joint
+    /// map (one small vector). `O(points·joints + joints²)`; takes the handle's lock (shared
+    /// with its clones and the lifecycle calls, never with `update()`).
     pub fn set_trajectory(
         &self,
         trajectory: &JointTrajectory,
@@ -257,7 +267,9 @@ impl TrajectoryHandle {
 
     /// [`set_trajectory`](Self::set_trajectory) with path and goal tolerances, as a
     /// `FollowJointTrajectory` goal carries them (refused: a negative value other than −1,
-    /// a non-finite one, an unknown joint name, each naming the field).
+    /// a non-finite one, an unknown joint name, each naming the field:
+    /// [`TrajectoryError::InvalidTolerance`]). Costs as `set_trajectory`, plus
+    /// `O(tolerances·joints)`.
     pub fn set_trajectory_with_tolerances(
         &self,
         trajectory: &JointTrajectory,
@@ -270,7 +282,9 @@ impl TrajectoryHandle {
 
     /// Stops the trajectory in force (and a waiting one): the controller holds the measured
     /// positions of the cycle that takes the cancel, at rest, and the MPC brings the arm
-    /// there within its limits. The trajectory's outcome becomes `Cancelled`.
+    /// there within its limits. The trajectory's outcome becomes `Cancelled`. Refused with
+    /// [`TrajectoryError::NotConfigured`] or [`Unavailable`](TrajectoryError::Unavailable).
+    /// No allocation; takes the handle's lock.
     pub fn cancel(&self) -> Result<(), TrajectoryError> {
         let mut guard = lock(&self.shared);
         let session = guard.as_mut().ok_or(TrajectoryError::NotConfigured)?;
@@ -278,14 +292,15 @@ impl TrajectoryHandle {
     }
 
     /// The controller's joints, in the order of the feedback's values (`None`: not
-    /// configured).
+    /// configured). Takes the handle's lock; allocates the copy.
     pub fn joints(&self) -> Option<Vec<String>> {
         lock(&self.shared).as_ref().map(|s| s.joints.clone())
     }
 
     /// Calls `f` with the latest feedback of the real-time side (desired, actual, error per
-    /// joint, outcomes), wait-free; `None` when not configured or trajectories are
-    /// unavailable. Allocates nothing itself.
+    /// joint, outcomes), never waiting for `update()`; `None` when not configured or
+    /// trajectories are unavailable. `f` runs under the handle's lock. Allocates nothing
+    /// itself.
     pub fn with_feedback<R>(&self, f: impl FnOnce(&TrajectoryFeedback) -> R) -> Option<R> {
         let mut guard = lock(&self.shared);
         let out = guard.as_mut()?.feedback.as_mut()?;

@@ -40,7 +40,8 @@ pub struct Sample {
 }
 
 /// The segment's polynomial from `a` to `b` over `duration` seconds, sampled `s` seconds
-/// into it.
+/// into it (degree, clamping and a zero duration as in the module docs). Never panics; no
+/// allocation, `O(1)`.
 pub fn interpolate(a: Knot, b: Knot, duration: f64, s: f64) -> Sample {
     let mut s = s;
     let mut vel = a.v.zip(b.v);
