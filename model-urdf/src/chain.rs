@@ -33,7 +33,8 @@ impl JointKind {
 /// Joint limits from the URDF `<limit>` element. `None` where the URDF gives no limit.
 ///
 /// URDF ≤ 1.1 writes an absent effort/velocity as 0 and a continuous joint has no position
-/// limits; both are read as `None` here ("no limit stated") rather than "must not move".
+/// limits; both are read as `None` here ("no limit stated") rather than "must not move", as
+/// are an infinite value and `lower = upper = 0` (what an absent `<limit>` reads as).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct JointLimits {
     /// Lower position limit (rad or m).
@@ -154,12 +155,13 @@ impl Chain {
         self.joints.len()
     }
 
-    /// The moving joints' names, root first.
+    /// The moving joints' names, root first. Allocates, `O(n)`.
     pub fn joint_names(&self) -> Vec<&str> {
         self.joints.iter().map(|j| j.name.as_str()).collect()
     }
 
-    /// The index of the moving joint called `name`.
+    /// The index of the moving joint called `name`: `O(n)`, no allocation; a name the chain
+    /// lacks is [`UrdfError::UnknownJoint`], listing its joints (the error allocates).
     pub fn joint_index(&self, name: &str) -> Result<usize, UrdfError> {
         self.joints
             .iter()
@@ -170,13 +172,13 @@ impl Chain {
             })
     }
 
-    /// The moving joint called `name`.
+    /// The moving joint called `name`; refuses as [`joint_index`](Self::joint_index) does.
     pub fn joint(&self, name: &str) -> Result<&ChainJoint, UrdfError> {
         self.joint_index(name).map(|i| &self.joints[i])
     }
 
     /// The kinematic tree, with the serial default spelled out when [`tree`](Self::tree)
-    /// is empty. Allocates (setup time).
+    /// is empty. Allocates (setup time), `O(b)`.
     pub fn tree_nodes(&self) -> Vec<TreeNode> {
         if !self.tree.is_empty() {
             return self.tree.clone();
@@ -191,7 +193,7 @@ impl Chain {
 
     /// The link frames, with the default of [`frames`](Self::frames) spelled out when it is
     /// empty: the root link on the root body, each tree body's child link at its body frame.
-    /// Allocates (setup time).
+    /// Allocates (setup time), `O(l)` in the links.
     pub fn link_frames(&self) -> Vec<LinkFrame> {
         if !self.frames.is_empty() {
             return self.frames.clone();
@@ -217,7 +219,8 @@ impl Chain {
 
     /// The URDF effort limit of every independent joint, root first, or an error naming the
     /// first joint whose URDF states none (`<limit effort>` absent or 0): a plant or a
-    /// controller that bounds the effort by the URDF needs one for every joint.
+    /// controller that bounds the effort by the URDF needs one for every joint
+    /// ([`UrdfError::NoEffortLimit`]). Allocates, `O(n)`.
     pub fn effort_limits(&self) -> Result<Vec<f64>, UrdfError> {
         self.joints
             .iter()
@@ -230,7 +233,7 @@ impl Chain {
     }
 
     /// The middle of each independent joint's position range (0 where a limit is missing,
-    /// e.g. a continuous joint): a neutral starting configuration.
+    /// e.g. a continuous joint): a neutral starting configuration. Allocates, `O(n)`.
     pub fn mid_range(&self) -> Vec<f64> {
         self.joints
             .iter()

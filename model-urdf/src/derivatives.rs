@@ -37,9 +37,9 @@
 //! reused by its CRBA, by the RNEA at `q̈` and by the passes. The `3n` Cholesky solves run
 //! row by row across all right-hand sides (same operations, same order, as one solve per
 //! column, but the columns' dependent divisions and subtractions overlap), `M⁻¹`'s column
-//! `j` from row `j` (the forward substitution of `eⱼ` is zero above it). Only the inertia products round differently from
-//! the 6 × 6 product (the Jacobians move in their last bits); the rest gives the same
-//! operations in the same order as the plain passes.
+//! `j` from row `j` (the forward substitution of `eⱼ` is zero above it). Only the inertia
+//! products round differently from the 6 × 6 product (the Jacobians move in their last
+//! bits); the rest gives the same operations in the same order as the plain passes.
 
 use crate::cholesky;
 use crate::dynamics::{check_arg, check_out, check_square, DynamicsWorkspace, RigidBodyModel};
@@ -133,7 +133,9 @@ impl RigidBodyModel {
 
     /// Derivatives of [`inverse_dynamics`](Self::inverse_dynamics) at `(q, q̇, q̈)`:
     /// `∂τ/∂q` into `dtau_dq` and `∂τ/∂q̇` (including damping and friction) into `dtau_dqd`,
-    /// both `n × n`. Allocates nothing.
+    /// both `n × n`. `O(n b)` (an RNEA and `2n` tangent passes), no allocation; refuses bad
+    /// lengths or shapes and non-finite inputs, naming the argument
+    /// ([`dynamics`](crate::dynamics) module docs).
     pub fn inverse_dynamics_derivatives(
         &self,
         ws: &mut DynamicsWorkspace,
@@ -178,7 +180,9 @@ impl RigidBodyModel {
 
     /// Forward dynamics and its derivatives at `(q, q̇, τ)`: `q̈` into `qdd`, `∂q̈/∂q` into
     /// `dqdd_dq`, `∂q̈/∂q̇` into `dqdd_dqd` and `∂q̈/∂τ = M⁻¹` into `minv` (all `n × n`).
-    /// Allocates nothing.
+    /// `O(b d + n b + n³)`, no allocation; refuses bad lengths or shapes, non-finite inputs
+    /// and a mass matrix that is not positive definite ([`dynamics`](crate::dynamics) module
+    /// docs).
     #[allow(clippy::too_many_arguments)]
     pub fn forward_dynamics_derivatives(
         &self,

@@ -36,6 +36,15 @@
 //! `M = Gᵀ M_tree G`, `h = Gᵀ h_tree(q_tree, G q̇)`, `D = Gᵀ D_tree G`: each tree torque is
 //! added to its leader's row times `k`, each `M_tree` entry to its leaders' entry times
 //! `k_i k_j`. For a serial chain without mimics `G = I` and nothing changes.
+//!
+//! **Contract of the evaluations**: each checks its arguments before any work and refuses,
+//! without allocating, a workspace sized for another model or a slice or matrix of the
+//! wrong length ([`DynamicsError::Dimension`]) and a non-finite input
+//! ([`DynamicsError::NonFinite`]), each naming the argument; those that factor `M(q)` also
+//! refuse a mass matrix that is not positive definite
+//! ([`DynamicsError::MassMatrixNotPositiveDefinite`]). None panics on a model read from a
+//! URDF. Costs (sizes as in the [crate docs](crate)): RNEA `O(b)`, CRBA
+//! `O(b d)` (`O(b²)` for a serial chain), Cholesky factorisation `O(n³)`.
 
 use crate::chain::{Chain, JointKind, LinkFrame, TreeJoint};
 use crate::cholesky;
@@ -178,6 +187,13 @@ pub(crate) fn check_square(
 
 impl RigidBodyModel {
     /// Builds the model with standard gravity `(0, 0, −9.81)` and Coulomb friction ignored.
+    /// Allocates (setup time), `O(b + l)` for `l` links.
+    ///
+    /// # Panics
+    ///
+    /// A hand-built [`Chain`] must be consistent: `tree` and `mimics` indices in range,
+    /// parents before children, every mimic `leader < n`. Otherwise `new` or the evaluations
+    /// may panic on an index out of bounds. A chain read from a URDF always is.
     pub fn new(chain: Chain) -> Self {
         let bodies: Vec<TreeBody> = chain
             .tree_nodes()
@@ -241,24 +257,28 @@ impl RigidBodyModel {
         self.bodies.len()
     }
 
-    /// Reads the URDF text and builds the model (see [`Chain::from_urdf_str`]).
+    /// Reads the URDF text and builds the model; refuses what [`Chain::from_urdf_str`]
+    /// refuses. Allocates (setup time).
     pub fn from_urdf_str(text: &str) -> Result<Self, UrdfError> {
         Chain::from_urdf_str(text).map(Self::new)
     }
 
-    /// Reads the URDF file and builds the model.
+    /// Reads the URDF file and builds the model; refuses what [`Chain::from_urdf_file`]
+    /// refuses (an unreadable file: [`UrdfError::Io`]). Allocates (setup time).
     pub fn from_urdf_file(path: impl AsRef<std::path::Path>) -> Result<Self, UrdfError> {
         Chain::from_urdf_file(path).map(Self::new)
     }
 
-    /// Sets the gravity vector (m/s², in the root link's frame).
+    /// Sets the gravity vector (m/s², in the root link's frame); refuses a non-finite
+    /// component ([`DynamicsError::NonFinite`], argument `gravity`).
     pub fn with_gravity(mut self, gravity: [f64; 3]) -> Result<Self, DynamicsError> {
         check_arg("gravity", &gravity, 3)?;
         self.gravity = Vector3::from(gravity);
         Ok(self)
     }
 
-    /// Sets how Coulomb friction is modelled.
+    /// Sets how Coulomb friction is modelled; refuses a `velocity_scale` that is not positive
+    /// and finite ([`DynamicsError::InvalidParameter`]).
     pub fn with_coulomb_friction(
         mut self,
         coulomb: CoulombFriction,
@@ -296,7 +316,7 @@ impl RigidBodyModel {
         self.coulomb
     }
 
-    /// A workspace sized for this model. Allocates; do it once, at setup.
+    /// A workspace sized for this model. Allocates (`O(b + n²)`); do it once, at setup.
     pub fn workspace(&self) -> DynamicsWorkspace {
         let n = self.dof();
         let nb = self.body_count();
@@ -505,7 +525,8 @@ impl RigidBodyModel {
     }
 
     /// The damping coefficient on the diagonal of `D = Gᵀ D_tree G` for joint `i`
-    /// (N m s/rad): the URDF damping of the joint plus `k²` times that of its mimics.
+    /// (N m s/rad): the URDF damping of the joint plus `k²` times that of its mimics (0 for
+    /// an `i` out of range). `O(b)`, no allocation.
     pub fn joint_damping(&self, i: usize) -> f64 {
         self.bodies
             .iter()
@@ -514,7 +535,8 @@ impl RigidBodyModel {
             .sum()
     }
 
-    /// Inverse dynamics: `τ = M q̈ + C q̇ + g + D q̇ + τ_c` (writes `tau`).
+    /// Inverse dynamics: `τ = M q̈ + C q̇ + g + D q̇ + τ_c` (writes `tau`). `O(b)`, no
+    /// allocation; refuses bad lengths and non-finite inputs ([module docs](self)).
     pub fn inverse_dynamics(
         &self,
         ws: &mut DynamicsWorkspace,
@@ -534,7 +556,8 @@ impl RigidBodyModel {
         Ok(())
     }
 
-    /// The bias torques `h = C q̇ + g + D q̇ + τ_c` (inverse dynamics at `q̈ = 0`).
+    /// The bias torques `h = C q̇ + g + D q̇ + τ_c` (inverse dynamics at `q̈ = 0`) into `out`.
+    /// `O(b)`, no allocation; refuses bad lengths and non-finite inputs ([module docs](self)).
     pub fn bias_torques(
         &self,
         ws: &mut DynamicsWorkspace,
@@ -552,7 +575,8 @@ impl RigidBodyModel {
         Ok(())
     }
 
-    /// The gravity torques `g(q)`: the efforts that hold the chain still at `q`.
+    /// The gravity torques `g(q)` into `out`: the efforts that hold the chain still at `q`.
+    /// `O(b)`, no allocation; refuses bad lengths and non-finite inputs ([module docs](self)).
     pub fn gravity_torques(
         &self,
         ws: &mut DynamicsWorkspace,
@@ -567,7 +591,9 @@ impl RigidBodyModel {
         Ok(())
     }
 
-    /// The Coriolis and centrifugal torques `C(q, q̇) q̇` (no gravity, damping or friction).
+    /// The Coriolis and centrifugal torques `C(q, q̇) q̇` (no gravity, damping or friction)
+    /// into `out`. `O(b)`, no allocation; refuses bad lengths and non-finite inputs
+    /// ([module docs](self)).
     pub fn coriolis_torques(
         &self,
         ws: &mut DynamicsWorkspace,
@@ -618,7 +644,8 @@ impl RigidBodyModel {
         }
     }
 
-    /// The joint-space mass matrix `M(q)` (written into `out`, `n × n`).
+    /// The joint-space mass matrix `M(q)` (written into `out`, `n × n`). `O(b d + n²)`, no
+    /// allocation; refuses bad shapes and a non-finite `q` ([module docs](self)).
     pub fn mass_matrix(
         &self,
         ws: &mut DynamicsWorkspace,
@@ -636,7 +663,8 @@ impl RigidBodyModel {
 
     /// The inverse mass matrix `M(q)⁻¹` (written into `out`, `n × n`). Column `j` is the
     /// joint-velocity change a unit impulse on joint `j` causes, `Δq̇ = M⁻¹ eⱼ`: what a contact
-    /// at a joint stop needs. Allocates nothing.
+    /// at a joint stop needs. `O(b d + n³)`, no allocation; refuses bad shapes, a non-finite
+    /// `q` and a mass matrix that is not positive definite ([module docs](self)).
     pub fn inverse_mass_matrix(
         &self,
         ws: &mut DynamicsWorkspace,
@@ -661,7 +689,8 @@ impl RigidBodyModel {
     ///
     /// `M⁻¹D` is similar to the symmetric `D^½ M⁻¹ D^½`, whose largest eigenvalue is bounded
     /// by its largest Gershgorin row sum `maxᵢ Σⱼ √dᵢ |M⁻¹ᵢⱼ| √dⱼ`. Uses `minv` (`n × n`) as
-    /// scratch; allocates nothing.
+    /// scratch; allocates nothing. `O(b d + n³ + n² b)`; refuses as
+    /// [`inverse_mass_matrix`](Self::inverse_mass_matrix) does.
     pub fn damping_rate_bound(
         &self,
         ws: &mut DynamicsWorkspace,
@@ -683,7 +712,9 @@ impl RigidBodyModel {
 
     /// Forward dynamics: `q̈ = M⁻¹ (τ − C q̇ − g − D q̇ − τ_c)` (writes `qdd`).
     ///
-    /// Leaves the Cholesky factor of `M(q)` in the workspace.
+    /// Leaves the Cholesky factor of `M(q)` in the workspace. `O(b d + n³)`, no allocation;
+    /// refuses bad lengths, non-finite inputs and a mass matrix that is not positive definite
+    /// ([module docs](self)).
     pub fn forward_dynamics(
         &self,
         ws: &mut DynamicsWorkspace,
@@ -710,7 +741,8 @@ impl RigidBodyModel {
         Ok(())
     }
 
-    /// Kinetic energy `½ q̇ᵀ M(q) q̇` (J), summed body by body as `½ vᵢᵀ Iᵢ vᵢ`.
+    /// Kinetic energy `½ q̇ᵀ M(q) q̇` (J), summed body by body as `½ vᵢᵀ Iᵢ vᵢ`. `O(b)`, no
+    /// allocation; refuses bad lengths and non-finite inputs ([module docs](self)).
     pub fn kinetic_energy(
         &self,
         ws: &mut DynamicsWorkspace,
@@ -736,7 +768,8 @@ impl RigidBodyModel {
     }
 
     /// Gravitational potential energy `−Σ mᵢ g·pᵢ` (J), `pᵢ` the centre of mass of body `i` in
-    /// the root frame (zero at the root origin).
+    /// the root frame (zero at the root origin). `O(b)`, no allocation; refuses a bad length
+    /// or a non-finite `q` ([module docs](self)).
     pub fn potential_energy(
         &self,
         ws: &mut DynamicsWorkspace,

@@ -148,8 +148,9 @@ pub enum UrdfError {
         /// The joint that moves it.
         joint: String,
     },
-    /// An inertial that is not physical (negative mass, non-finite, or an inertia tensor that
-    /// is not positive semi-definite / violates the triangle inequality).
+    /// An inertial that is not physical: a mass that is negative, not finite or above 10⁹ kg,
+    /// a tensor or origin entry that is not finite or above 10⁹ in magnitude, or an inertia
+    /// tensor that is not positive semi-definite.
     #[error("link `{link}` has an invalid inertial: {reason}")]
     InvalidInertial {
         /// The link.
@@ -165,7 +166,10 @@ pub enum UrdfError {
         /// The axis as written.
         axis: [f64; 3],
     },
-    /// A number in the description that must be finite (or non-negative) is not.
+    /// A number in the description out of its range (`expected` says which): an origin entry
+    /// not finite or above 10⁹ in magnitude, a NaN or inverted position limit, a NaN or
+    /// negative effort/velocity limit, a damping or friction that is negative or not finite,
+    /// a non-finite locked position.
     #[error("joint `{joint}`: `{field}` = {value} is invalid ({expected})")]
     InvalidJointValue {
         /// The joint.

@@ -55,7 +55,8 @@ for p in paths:
         break
 "#;
 
-/// The installed `robots/` directory, if any (runs `python3` once per call).
+/// The installed `robots/` directory, if any: `EXAMPLE_ROBOT_DATA_ROBOTS` when set (`None`
+/// if that is not a directory), else asked of `python3` (one process per call). Allocates.
 pub fn robots_dir() -> Option<PathBuf> {
     if let Some(dir) = std::env::var_os("EXAMPLE_ROBOT_DATA_ROBOTS") {
         return Some(PathBuf::from(dir)).filter(|d| d.is_dir());
@@ -66,7 +67,8 @@ pub fn robots_dir() -> Option<PathBuf> {
     (out.status.success() && !text.trim().is_empty() && dir.is_dir()).then_some(dir)
 }
 
-/// The path of one description (e.g. [`UR5`]) if the package is installed and has it.
+/// The path of one description (e.g. [`UR5`]) if the package is installed and has it (looked
+/// up by [`robots_dir`] on every call).
 pub fn find(relative: &str) -> Option<PathBuf> {
     robots_dir()
         .map(|d| d.join(relative))
@@ -75,8 +77,8 @@ pub fn find(relative: &str) -> Option<PathBuf> {
 
 /// [`find`] under the workspace's one policy for a missing reference
 /// (`mpc_traits::conformance::reference_tool::require`): the path when installed; `None` after
-/// printing `SKIPPED` and [`INSTALL`] outside CI; a panic (a failed test) under `CI`. Runs
-/// `python3` once, as [`find`] does.
+/// printing `SKIPPED` and [`INSTALL`] outside CI; a panic (a failed test) under `CI`. Looks
+/// the directory up once, as [`find`] does.
 #[cfg(feature = "testing")]
 pub fn installed(relative: &str) -> Option<PathBuf> {
     use mpc_traits::conformance::reference_tool;

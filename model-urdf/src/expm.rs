@@ -26,10 +26,10 @@
 //! by row operations on contiguous rows. Both give every entry the same operations in the
 //! same order as the plain loops, so the result does not depend on the blocking.
 //!
-//! Tried and not kept: a mechanism's `A` has unit rows (`q̇ᵢ` is the rate of `qᵢ`), so in
-//! the order `[q; q̇]` every product with `M` on the left is half a product (its upper half
-//! is a scaled copy). On 6- and 7-joint arms the halves fill the register blocks less well,
-//! so it saved little product time, and reordering in and out cost more than it saved.
+//! Not exploited: a mechanism's `A` has unit rows (`q̇ᵢ` is the rate of `qᵢ`), so in the
+//! order `[q; q̇]` every product with `M` on the left is half a product (its upper half is a
+//! scaled copy); on 6- and 7-joint arms the halves fill the register blocks less well, and
+//! reordering in and out costs more than it saves.
 //!
 //! ## Approximant
 //!
@@ -197,7 +197,7 @@ pub struct ZohDiscretizer {
 }
 
 impl ZohDiscretizer {
-    /// Storage for `nx` states and `nu` inputs (allocates, once).
+    /// Storage for `nx` states and `nu` inputs (allocates `O(nx (nx + nu))`, once).
     pub fn new(nx: usize, nu: usize) -> Self {
         let top = DMatrix::zeros(nx, nx + nu + 1);
         Self {
@@ -225,9 +225,18 @@ impl ZohDiscretizer {
     }
 
     /// Writes `A_d = e^{A dt}`, `B_d = Γ B`, `c_d = Γ c` (`Γ = ∫₀^dt e^{A s} ds`) into `out`
-    /// and returns the degree and squarings used. Allocates nothing, also on error: shapes
-    /// (`A` `nx × nx`, `B` `nx × nu`, `c` `nx`, and `out` alike) and finiteness are checked
-    /// first, a non-finite result is an error. An `Err` leaves `out` unspecified.
+    /// and returns the degree and squarings used.
+    ///
+    /// Refuses, without allocating (an `Err` leaves `out` unspecified): a `dt` that is not
+    /// positive and finite ([`LinearizeError::InvalidSamplingTime`]); a shape other than `A`
+    /// `nx × nx`, `B` `nx × nu`, `c` `nx` and `out` alike ([`ModelError::Shape`] naming the
+    /// matrix, as [`LinearizeError::Model`]); a non-finite entry ([`ModelError::NonFinite`]
+    /// with its row and column); a `‖A dt‖₁` that would need more than 64 squarings
+    /// ([`LinearizeError::ExponentialOutOfRange`]); a singular Padé denominator or a
+    /// non-finite result ([`LinearizeError::NonFiniteExponential`]).
+    ///
+    /// Cost `O((p + s) nx² (nx + nu + 1))`: `p ≤ 6` products for the approximant, one
+    /// `nx × nx` LU factorisation and its solve, and `s` squarings ([`ExpmScaling`]).
     pub fn discretize(
         &mut self,
         a: &DMatrix<f64>,
@@ -527,8 +536,7 @@ fn add_combination(
 /// Each output column is `Σₖ right[k, j] · X₁[:, k]`, accumulated over row blocks of 8, 4, 2
 /// and 1 rows and two output columns at a time held in registers (fixed-size arrays the
 /// compiler keeps in vector registers), so that the inner loop loads one column block of
-/// `X₁` per two multiply–adds and never reloads or stores the output (updating whole
-/// output columns in memory instead was measurably slower).
+/// `X₁` per two multiply–adds and never reloads or stores the output.
 fn mul_top(left: &DMatrix<f64>, right: &DMatrix<f64>, right_alpha: f64, out: &mut DMatrix<f64>) {
     let nx = left.nrows();
     let (l, r) = (left.as_slice(), right.as_slice());

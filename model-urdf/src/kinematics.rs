@@ -13,6 +13,11 @@
 //! [`RigidBodyModel::forward_kinematics_with_rates`] (also velocities and accelerations) and
 //! query as many frames as needed from the same workspace.
 //!
+//! Every query refuses, without allocating, a workspace sized for another model
+//! ([`DynamicsError::Dimension`]), a [`FrameId`] out of the model's range
+//! ([`DynamicsError::InvalidFrame`]) and a workspace whose last forward-kinematics call was
+//! refused, or did not compute the rates the query needs ([`DynamicsError::NotComputed`]).
+//!
 //! ## Conventions
 //!
 //! * The world is the root link's frame. A [`FramePlacement`] is Pinocchio's `oMf`: the
@@ -142,7 +147,8 @@ impl KinematicsWorkspace {
 impl RigidBodyModel {
     /// The frame of the URDF link called `link`, or [`UrdfError::UnknownFrame`] listing the
     /// nearest link names (those containing it or contained in it first, then by edit
-    /// distance). Allocates only for the error (setup time).
+    /// distance). `O(l)` in the links, no allocation on success; the error allocates and
+    /// ranks every link name (setup time).
     pub fn frame_id(&self, link: &str) -> Result<FrameId, UrdfError> {
         if let Some(i) = self.frames().iter().position(|f| f.link == link) {
             return Ok(FrameId(i));
@@ -167,11 +173,12 @@ impl RigidBodyModel {
     }
 
     /// The link names that are frames, in URDF order (a [`FrameId`]'s index is its place here).
+    /// No allocation.
     pub fn frame_names(&self) -> impl Iterator<Item = &str> {
         self.frames().iter().map(|f| f.link.as_str())
     }
 
-    /// A workspace for this model's kinematics. Allocates; do it once, at setup.
+    /// A workspace for this model's kinematics. Allocates (`O(b)`); do it once, at setup.
     pub fn kinematics_workspace(&self) -> KinematicsWorkspace {
         let nb = self.body_count();
         let z = SpatialVector::zeros();
@@ -190,8 +197,10 @@ impl RigidBodyModel {
 
     /// Places every body at configuration `q` (one entry per independent joint): enough for
     /// [`frame_placement`](Self::frame_placement) and [`frame_jacobian`](Self::frame_jacobian).
-    /// `O(bodies)`, allocates nothing; refuses a wrong length or a non-finite entry, and then
-    /// leaves the workspace empty (queries answer [`DynamicsError::NotComputed`]).
+    /// `O(b)`, allocates nothing; refuses a wrong length or a non-finite entry
+    /// ([`DynamicsError::Dimension`], [`DynamicsError::NonFinite`], naming `q`) and a workspace
+    /// sized for another model, and then leaves the workspace empty (queries answer
+    /// [`DynamicsError::NotComputed`]).
     pub fn forward_kinematics(
         &self,
         ws: &mut KinematicsWorkspace,
@@ -216,7 +225,9 @@ impl RigidBodyModel {
     /// accelerations at `qdd` (`None`: zero, so that the classical acceleration is `J̇ q̇`),
     /// for [`frame_velocity`](Self::frame_velocity),
     /// [`frame_classical_acceleration`](Self::frame_classical_acceleration) and
-    /// [`frame_velocity_derivative`](Self::frame_velocity_derivative). Allocates nothing.
+    /// [`frame_velocity_derivative`](Self::frame_velocity_derivative). `O(b)`, allocates
+    /// nothing; refuses as `forward_kinematics` does, and a `qd` or `qdd` of the wrong length
+    /// or not finite, leaving the workspace empty.
     pub fn forward_kinematics_with_rates(
         &self,
         ws: &mut KinematicsWorkspace,
@@ -245,7 +256,8 @@ impl RigidBodyModel {
         Ok(())
     }
 
-    /// Where `frame` is, at the configuration of the last forward-kinematics call.
+    /// Where `frame` is, at the configuration of the last forward-kinematics call. `O(1)`, no
+    /// allocation; refuses as every query does ([module docs](self)).
     pub fn frame_placement(
         &self,
         ws: &KinematicsWorkspace,
@@ -259,8 +271,9 @@ impl RigidBodyModel {
     }
 
     /// The geometric Jacobian of `frame` into `out` (`6 × n`, rows `[v; ω]` in the axes of
-    /// `reference`; columns of joints that do not move the frame are zero). Allocates nothing;
-    /// refuses an `out` of another shape.
+    /// `reference`; columns of joints that do not move the frame are zero). `O(n + d)`,
+    /// allocates nothing; refuses an `out` of another shape ([`DynamicsError::Dimension`]) and
+    /// as every query does ([module docs](self)).
     pub fn frame_jacobian(
         &self,
         ws: &KinematicsWorkspace,
@@ -284,7 +297,8 @@ impl RigidBodyModel {
 
     /// The velocity of `frame` (its origin's linear velocity and its angular velocity, in the
     /// axes of `reference`), `J q̇`. Needs
-    /// [`forward_kinematics_with_rates`](Self::forward_kinematics_with_rates).
+    /// [`forward_kinematics_with_rates`](Self::forward_kinematics_with_rates) (else
+    /// [`DynamicsError::NotComputed`]). `O(1)`, no allocation.
     pub fn frame_velocity(
         &self,
         ws: &KinematicsWorkspace,
@@ -299,6 +313,7 @@ impl RigidBodyModel {
     /// The classical acceleration of `frame`: its origin's linear acceleration and its angular
     /// acceleration, in the axes of `reference`; `J q̈ + J̇ q̇`, so `J̇ q̇` when the last
     /// [`forward_kinematics_with_rates`](Self::forward_kinematics_with_rates) had `qdd = None`.
+    /// Needs that call (else [`DynamicsError::NotComputed`]). `O(1)`, no allocation.
     pub fn frame_classical_acceleration(
         &self,
         ws: &KinematicsWorkspace,
@@ -314,7 +329,9 @@ impl RigidBodyModel {
     /// `∂(J(q) q̇)/∂q` of `frame` in world axes into `out` (`6 × n`, rows `[∂ṗ/∂q; ∂ω/∂q]`):
     /// with `J` ([`ReferenceFrame::LocalWorldAligned`]) it linearises the frame's velocity
     /// `[ṗ; ω] = J(q) q̇` in both `q` and `q̇`. Needs
-    /// [`forward_kinematics_with_rates`](Self::forward_kinematics_with_rates); allocates nothing.
+    /// [`forward_kinematics_with_rates`](Self::forward_kinematics_with_rates) (else
+    /// [`DynamicsError::NotComputed`]); refuses an `out` of another shape. `O(n + d)`,
+    /// allocates nothing.
     pub fn frame_velocity_derivative(
         &self,
         ws: &KinematicsWorkspace,

@@ -2,8 +2,8 @@
 //!
 //! From a robot description to the prediction model of the MPC: read a URDF, compute the
 //! rigid-body dynamics of its serial chain, linearise them at an operating point and
-//! discretise exactly with a zero-order hold. In the original controller the `A`/`B` matrices
-//! were typed into YAML by hand; here they come from the URDF.
+//! discretise exactly with a zero-order hold: the `A`/`B` matrices come from the URDF, not
+//! from YAML typed by hand.
 //!
 //! The pipeline:
 //!
@@ -68,6 +68,9 @@
 //!   joint 1 towards +q₁). `D` is the URDF damping; Coulomb friction is off unless
 //!   [`CoulombFriction::Smooth`] is chosen.
 //! * Spatial vectors follow Featherstone (`[angular; linear]`), see [`spatial`].
+//! * Costs are stated in `n`, the independent joints, and `b`, the moving bodies
+//!   ([`RigidBodyModel::body_count`]: the joints plus the mimic joints, `b = n` for a plain
+//!   serial arm); `d ≤ b` is the depth of the tree of bodies.
 //!
 //! ## The math
 //!
@@ -86,8 +89,8 @@
 //! **Derivatives** ([`derivatives`]): forward-mode differentiation of the RNEA gives
 //! `∂τ/∂q`, `∂τ/∂q̇` exactly; then `∂q̈/∂q = −M⁻¹ ∂τ/∂q`, `∂q̈/∂q̇ = −M⁻¹ ∂τ/∂q̇`,
 //! `∂q̈/∂τ = M⁻¹`. Central differences are available as a cross-check
-//! ([`DerivativeMethod::CentralDifference`]); the tests hold the two within 10⁻⁸ relative
-//! (about 10⁻¹⁰ observed), and the analytic ones against closed forms.
+//! ([`DerivativeMethod::CentralDifference`]); the tests hold the two within 10⁻⁸ relative,
+//! and the analytic ones against closed forms.
 //!
 //! **ZOH** ([`zoh`]): for `ẋ = A_c x + B_c u + c_c` with `c_c = f₀ − A_c x₀ − B_c u₀`,
 //!
@@ -99,9 +102,9 @@
 //!
 //! **ZOH without allocating** ([`expm`]): only the top block row `[Φ Ψ]` of the augmented
 //! exponential is stored and squared (`[Φ, Ψ]² = [Φ², ΦΨ + Ψ]`); the Padé degree
-//! (3, 5, 7, 9, 13) and the number of squarings come from `‖A_c dt‖₁` alone, which keeps the
-//! stiff arms (xArm7: `‖A_c dt‖ ≈ 146` at 10 ms, five squarings) accurate to about 10⁻¹⁴
-//! against nalgebra's `exp()`.
+//! (3, 5, 7, 9, 13) and the number of squarings come from `‖A_c dt‖₁` alone (a stiff arm
+//! such as the xArm7 has `‖A_c dt‖ ≈ 146` at 10 ms: five squarings); the tests hold the result
+//! to 10⁻¹⁰ relative against nalgebra's `exp()`.
 //!
 //! ## Dependencies
 //!

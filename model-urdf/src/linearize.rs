@@ -72,12 +72,16 @@ pub struct ContinuousLinearization {
 }
 
 impl ContinuousLinearization {
-    /// The affine term in absolute coordinates, `c_c = f₀ − A_c x₀ − B_c u₀`.
+    /// The affine term in absolute coordinates, `c_c = f₀ − A_c x₀ − B_c u₀`. Allocates,
+    /// `O(n²)`; panics if the public fields' shapes were edited out of agreement.
     pub fn affine_term(&self) -> DVector<f64> {
         &self.f0 - &self.a * &self.x0 - &self.b * &self.u0
     }
 
-    /// Exact zero-order-hold discretisation with sampling time `dt` (see [`crate::zoh`]).
+    /// Exact zero-order-hold discretisation with sampling time `dt` (see [`crate::zoh`]);
+    /// refuses what [`zoh_discretize`] refuses (a `dt` that is not positive and finite, a
+    /// non-finite result). Allocates (setup time), dense products of the `(3n + 1)`-square
+    /// augmented matrix, `O(n³)` each.
     pub fn discretize(&self, dt: f64) -> Result<DiscreteLinearization, LinearizeError> {
         let (a, b, c) = zoh_discretize(&self.a, &self.b, &self.affine_term(), dt)?;
         Ok(DiscreteLinearization {
@@ -90,18 +94,25 @@ impl ContinuousLinearization {
         })
     }
 
-    /// The linear model's prediction of `ẋ` at `(x, u)`.
+    /// The linear model's prediction of `ẋ` at `(x, u)`. Allocates, `O(n²)`; panics if `x`
+    /// is not of length `2n` or `u` of length `n`.
     pub fn eval(&self, x: &DVector<f64>, u: &DVector<f64>) -> DVector<f64> {
         &self.f0 + &self.a * (x - &self.x0) + &self.b * (u - &self.u0)
     }
 }
 
-/// Interleaves positions and velocities into `[q₁, q̇₁, q₂, q̇₂, …]`.
+/// Interleaves positions and velocities into `[q₁, q̇₁, q₂, q̇₂, …]` (length `2 · q.len()`;
+/// entries of `qd` beyond `q.len()` are ignored). Allocates, `O(n)`.
+///
+/// # Panics
+///
+/// If `qd` is shorter than `q`.
 pub fn interleave(q: &[f64], qd: &[f64]) -> DVector<f64> {
     DVector::from_iterator(2 * q.len(), q.iter().zip(qd).flat_map(|(&p, &v)| [p, v]))
 }
 
-/// Splits an interleaved state `[q₁, q̇₁, …]` into positions and velocities.
+/// Splits an interleaved state `[q₁, q̇₁, …]` into positions and velocities (an odd length
+/// gives one position more than velocities). Allocates, `O(n)`.
 pub fn deinterleave(x: &[f64]) -> (Vec<f64>, Vec<f64>) {
     (
         x.iter().step_by(2).copied().collect(),
@@ -192,7 +203,9 @@ impl FdJacobians {
 }
 
 impl RigidBodyModel {
-    /// The static-hold effort `u₀ = g(q₀)`: what keeps the chain at rest at `q₀`.
+    /// The static-hold effort `u₀ = g(q₀)`: what keeps the chain at rest at `q₀`. Refuses a
+    /// `q0` of the wrong length or not finite ([`DynamicsError`] naming `q`). Allocates (a
+    /// workspace, setup time), `O(b + n²)`.
     pub fn static_hold(&self, q0: &[f64]) -> Result<DVector<f64>, DynamicsError> {
         let mut ws = self.workspace();
         let mut g = DVector::zeros(self.dof());
@@ -201,6 +214,12 @@ impl RigidBodyModel {
     }
 
     /// Linearises `ẋ = f(x, u)` at `(q₀, q̇₀, u₀)` (allocates: a setup-time operation).
+    ///
+    /// Refuses a `q0`, `qd0` or `u0` of the wrong length or not finite
+    /// ([`LinearizeError::Dynamics`] naming it), a mass matrix that is not positive definite,
+    /// and a central-difference `relative_step` that is not positive and finite
+    /// ([`LinearizeError::InvalidStep`]). Cost: `O(b d + n b + n³)` analytic; `6n + 1`
+    /// forward dynamics, `O(n (b d + n³))`, by central differences.
     pub fn linearize(
         &self,
         q0: &[f64],
@@ -257,7 +276,8 @@ impl RigidBodyModel {
     }
 
     /// Linearises at rest (`q̇₀ = 0`) with the static-hold effort `u₀ = g(q₀)`: an
-    /// equilibrium, so `f₀ = 0`.
+    /// equilibrium, so `f₀ = 0`. Refuses and costs as [`linearize`](Self::linearize)
+    /// (a bad `q0` is named `q`). Allocates (setup time).
     pub fn linearize_static_hold(
         &self,
         q0: &[f64],

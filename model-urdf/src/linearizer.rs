@@ -103,22 +103,25 @@ impl UrdfLinearizer {
         &self.model
     }
 
-    /// `A_c = ∂f/∂x` of the last successful [`linearize`](Linearizer::linearize) (`2n × 2n`).
+    /// `A_c = ∂f/∂x` (`2n × 2n`) of the last [`linearize`](Linearizer::linearize) whose
+    /// derivatives succeeded (also when its exponential then failed, e.g. on `out`'s shape).
     pub fn continuous_a(&self) -> &DMatrix<f64> {
         &self.a_c
     }
 
-    /// `B_c = ∂f/∂u` of the last successful call (`2n × n`).
+    /// `B_c = ∂f/∂u` (`2n × n`), from the same call as [`continuous_a`](Self::continuous_a).
     pub fn continuous_b(&self) -> &DMatrix<f64> {
         &self.b_c
     }
 
-    /// The drift `f₀ = f(x, u)` of the last successful call (length `2n`).
+    /// The drift `f₀ = f(x, u)` (length `2n`), from the same call as
+    /// [`continuous_a`](Self::continuous_a).
     pub fn drift(&self) -> &DVector<f64> {
         &self.f0
     }
 
-    /// The Padé degree and squarings of the last successful call's exponential.
+    /// The Padé degree and squarings of the last call's exponential; `None` before the first
+    /// call and after one that failed.
     pub fn last_scaling(&self) -> Option<ExpmScaling> {
         self.scaling
     }
@@ -191,7 +194,8 @@ impl Linearizer for UrdfLinearizer {
     /// [`ModelError::Shape`] naming it; a non-finite entry of `x` or `u`
     /// [`ModelError::NonFinite`] with its index as `row`; a `dt` that is not positive and
     /// finite, a mass matrix that is not positive definite or a non-finite result
-    /// [`ModelError::Linearization`].
+    /// [`ModelError::Linearization`]. Cost: the derivatives, `O(b d + n b + n³)`, and the
+    /// exponential, `O((6 + s) n³)` for `s` squarings ([`last_scaling`](Self::last_scaling)).
     fn linearize(
         &mut self,
         x: &[f64],

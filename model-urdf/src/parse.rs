@@ -49,7 +49,8 @@ impl ChainOptions {
 }
 
 impl Chain {
-    /// Reads a chain from URDF text.
+    /// Reads a chain from URDF text: [`from_urdf_str_with`](Self::from_urdf_str_with) with
+    /// the default [`ChainOptions`] (the whole robot, nothing locked).
     ///
     /// ```
     /// let urdf = r#"<robot name="pendulum">
@@ -69,7 +70,10 @@ impl Chain {
         Chain::from_urdf_str_with(text, &ChainOptions::default())
     }
 
-    /// Reads a chain from URDF text with [`ChainOptions`] (tip link, locked joints).
+    /// Reads a chain from URDF text with [`ChainOptions`] (tip link, locked joints). Text that
+    /// is not URDF XML is [`UrdfError::Malformed`]; the rest is refused as
+    /// [`from_robot_with`](Self::from_robot_with) refuses it. Allocates (setup time): reading
+    /// the XML, then the cost of `from_robot_with`.
     pub fn from_urdf_str_with(text: &str, options: &ChainOptions) -> Result<Chain, UrdfError> {
         let robot = urdf_rs::read_from_string(text).map_err(|e| UrdfError::Malformed {
             message: e.to_string(),
@@ -77,12 +81,15 @@ impl Chain {
         Chain::from_robot_with(&robot, options)
     }
 
-    /// Reads a chain from a URDF file.
+    /// Reads a chain from a URDF file with the default [`ChainOptions`]; see
+    /// [`from_urdf_file_with`](Self::from_urdf_file_with).
     pub fn from_urdf_file(path: impl AsRef<Path>) -> Result<Chain, UrdfError> {
         Chain::from_urdf_file_with(path, &ChainOptions::default())
     }
 
-    /// Reads a chain from a URDF file with [`ChainOptions`].
+    /// Reads a chain from a URDF file with [`ChainOptions`]: an unreadable file is
+    /// [`UrdfError::Io`] naming the path, the rest as
+    /// [`from_urdf_str_with`](Self::from_urdf_str_with). Allocates (setup time).
     pub fn from_urdf_file_with(
         path: impl AsRef<Path>,
         options: &ChainOptions,
@@ -95,12 +102,25 @@ impl Chain {
         Chain::from_urdf_str_with(&text, options)
     }
 
-    /// Builds a chain from an already parsed [`urdf_rs::Robot`].
+    /// Builds a chain from an already parsed [`urdf_rs::Robot`] with the default
+    /// [`ChainOptions`]; see [`from_robot_with`](Self::from_robot_with).
     pub fn from_robot(robot: &Robot) -> Result<Chain, UrdfError> {
         Chain::from_robot_with(robot, &ChainOptions::default())
     }
 
     /// Builds a chain from an already parsed [`urdf_rs::Robot`] with [`ChainOptions`].
+    ///
+    /// Refuses, with a [`UrdfError`] naming the link or joint: no links, a repeated link or
+    /// joint name, a joint naming an undeclared link, a link with two parents, a root count
+    /// other than one, a link cut off from the root, a floating, planar or spherical joint, a
+    /// mimic that cannot be followed or a cycle of mimics, an unknown `tip_link` or locked
+    /// joint, independent joints that branch (without a `tip_link` that picks one path), a
+    /// body moved by an independent joint without mass, an unphysical inertial, a zero or
+    /// non-finite axis, an out-of-range number ([`UrdfError::InvalidJointValue`]) and a
+    /// robot without a moving joint.
+    ///
+    /// Allocates (setup time); `O(l log l + j)` for `l` links and `j` joints, plus
+    /// `O(n + c²)` per mimic joint (`c` the length of its chain of mimics).
     pub fn from_robot_with(robot: &Robot, options: &ChainOptions) -> Result<Chain, UrdfError> {
         let builder = Builder::new(robot)?;
         let roles = builder.roles(options)?;

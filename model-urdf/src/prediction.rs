@@ -18,11 +18,12 @@ use mpc_traits::model::LtiModel;
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 #[error("{message}")]
 pub struct UrdfModelError {
-    /// The input at fault, as a controller names it: `robot_description` (the URDF, or a
-    /// model that cannot be built from it), `joints` (not the URDF's movable joints),
-    /// `linearize_at` (the linearisation point), `dt` (the discretisation).
+    /// The input at fault, as a controller names it: `robot_description` (the URDF refused,
+    /// or no model at the point: the linearisation failed, a non-finite `linearize_at`
+    /// included), `joints` (not the URDF's movable joints), `linearize_at` (not one position
+    /// per joint), `dt` (the discretisation failed).
     pub field: &'static str,
-    /// What is wrong, starting with the field (or the URDF element) it is about.
+    /// What is wrong, naming the field or the step that failed (`linearising the URDF: …`).
     pub message: String,
 }
 
@@ -36,8 +37,12 @@ pub struct UrdfModelSource {
 }
 
 /// Builds the discrete affine model of `source` at step `dt`, checking that the URDF's joints
-/// are `joints`, in that order (an empty `joints` is refused unless the URDF has no movable
-/// joint). Allocates (parsing, linearisation, the exponential): a setup-time call.
+/// are `joints`, in that order (so an empty `joints` is always refused: a URDF without a
+/// movable joint is refused as `robot_description`). Refusals are [`UrdfModelError`]s naming
+/// the field. Allocates (parsing, linearisation, the exponential): a setup-time call, costing
+/// what [`Chain::from_robot_with`](crate::Chain::from_robot_with),
+/// [`RigidBodyModel::linearize`] and
+/// [`ContinuousLinearization::discretize`](crate::ContinuousLinearization::discretize) cost.
 pub fn urdf_prediction_model(
     source: &UrdfModelSource,
     joints: &[String],

@@ -40,8 +40,11 @@ impl Rk4Workspace {
 
 /// Advances `(q, qd)` by `dt` seconds under the constant effort `tau`.
 ///
-/// On error (bad lengths, a non-finite value, a singular mass matrix) `q` and `qd` are left
-/// unchanged. Allocates nothing.
+/// Refuses a `dt` that is not positive and finite ([`DynamicsError::InvalidStep`]), a `q`,
+/// `qd`, `tau` or workspace of the wrong length or a non-finite input
+/// ([`DynamicsError::Dimension`], [`DynamicsError::NonFinite`], naming it) and a mass matrix
+/// that is not positive definite at a stage point; on error `q` and `qd` are left unchanged.
+/// Four forward dynamics, `O(b d + n³)`; allocates nothing.
 pub fn rk4_step(
     model: &RigidBodyModel,
     ws: &mut Rk4Workspace,

@@ -1,5 +1,5 @@
 //! Spatial (6-D) vector algebra in Featherstone's conventions, on fixed-size nalgebra types so
-//! that nothing here allocates.
+//! that nothing here allocates; every operation is `O(1)` and none fails or panics.
 //!
 //! * A **motion** vector is `[ω; v]`: angular velocity, then the linear velocity of the body
 //!   point at the frame origin.

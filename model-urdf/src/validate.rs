@@ -17,9 +17,8 @@
 //! | the initial state outside a **soft** state bound (the first cycles use slack) | warning |
 //! | the URDF states no effort limit, so the effort bounds cannot be checked | warning |
 //!
-//! The original controller started RRBot near ±3.14 rad with ±2.5 rad hard position bounds:
-//! the very first QP was infeasible and the whole run failed. Here that is an error at
-//! configure time:
+//! An RRBot started near ±3.14 rad with ±2.5 rad hard position bounds makes the very first
+//! QP infeasible; here that is an error at configure time:
 //!
 //! ```
 //! # let urdf = include_str!("../../rrbot/description/rrbot.urdf");
@@ -72,7 +71,7 @@ impl fmt::Display for Finding {
     }
 }
 
-/// True if any finding is an error.
+/// True if any finding is an error. `O(findings)`, no allocation.
 pub fn has_errors(findings: &[Finding]) -> bool {
     findings.iter().any(|f| f.severity == Severity::Error)
 }
@@ -150,7 +149,9 @@ fn usable(report: &mut Report, field: &str, values: &[f64], expected: usize, sha
 }
 
 /// Compares the configuration with the chain's limits. See the [module docs](self) for the
-/// list of checks. An empty result means nothing to report.
+/// list of checks. An empty result means nothing to report. Never fails or panics: every
+/// problem is a finding. Allocates (the findings and their messages); `O(n (n + m + s))` for
+/// `n` configured joints, `m` chain joints and `s` soft indices.
 pub fn check_bounds<S: AsRef<str>>(chain: &Chain, cfg: &BoundsCheck<'_, S>) -> Vec<Finding> {
     let mut r = Report(Vec::new());
     let names: Vec<&str> = cfg.joints.iter().map(AsRef::as_ref).collect();

@@ -39,6 +39,14 @@ pub type ZohMatrices = (DMatrix<f64>, DMatrix<f64>, DVector<f64>);
 
 /// Discretises `ẋ = a x + b u + c` exactly for a zero-order hold of `dt` seconds.
 /// Returns `(A_d, B_d, c_d)`.
+///
+/// Refuses a `dt` that is not positive and finite ([`LinearizeError::InvalidSamplingTime`]),
+/// an `a` that is not square or a `b`, `c` with another number of rows
+/// ([`ModelError::Shape`](mpc_traits::ModelError::Shape) naming `A`, `B` or `c`), a
+/// non-finite entry ([`ModelError::NonFinite`](mpc_traits::ModelError::NonFinite), with its
+/// row and column) and a non-finite result ([`LinearizeError::NonFiniteExponential`]).
+/// Allocates (setup time): nalgebra's `exp()` of the `(nx + nu + 1)`-square augmented matrix,
+/// dense products of `O((nx + nu + 1)³)` each.
 pub fn zoh_discretize(
     a: &DMatrix<f64>,
     b: &DMatrix<f64>,
@@ -137,12 +145,13 @@ pub struct DiscreteLinearization {
 }
 
 impl DiscreteLinearization {
-    /// One step of the model.
+    /// One step of the model. Allocates, `O(n²)`; panics if `x` or `u` has the wrong length.
     pub fn predict(&self, x: &DVector<f64>, u: &DVector<f64>) -> DVector<f64> {
         &self.a * x + &self.b * u + &self.c
     }
 
-    /// The model as mpc-traits' [`LtiModel`], ready for the MPC formulations.
+    /// The model as mpc-traits' [`LtiModel`], ready for the MPC formulations; refuses what
+    /// [`LtiModel::new`] refuses ([`LinearizeError::Model`]). Allocates (copies the matrices).
     pub fn to_lti_model(&self) -> Result<LtiModel, LinearizeError> {
         Ok(LtiModel::new(
             self.a.clone(),
@@ -154,6 +163,7 @@ impl DiscreteLinearization {
     /// The model as the controller configuration's YAML keys `A_data`, `B_data` (row-major)
     /// and `c_data`, with a comment naming the operating point. Every number is written with
     /// Rust's shortest round-trip formatting, so reading it back gives the same `f64`s.
+    /// Allocates, `O(n²)`.
     pub fn yaml_fragment(&self) -> String {
         let list = |v: &mut dyn Iterator<Item = f64>| {
             let items: Vec<String> = v.map(|x| format!("{x:?}")).collect();

@@ -1,7 +1,9 @@
 //! Signed distances between a capsule and a sphere, a box, a half-space or another capsule,
 //! with witness points, the unit normal and the gradient with respect to the segment's end
 //! points. Exact for these pairs (the derivations are in the workspace's `docs/collision.md`);
-//! each call is a few dozen flops on the stack and allocates nothing.
+//! each call is a bounded number of operations on the stack (`O(1)`) and allocates nothing.
+//! None fails or panics: degenerate and touching pairs take the fallback normals described
+//! at each function.
 
 use crate::shapes::{Capsule, HalfSpace, OrientedBox, Sphere};
 use nalgebra::{Point3, Vector3};

@@ -107,7 +107,8 @@ pub enum StageError {
         /// Index of the link (document order).
         link: usize,
     },
-    /// A new obstacle shape or velocity is out of range (see [`ObstacleShape::check`](crate::ObstacleShape::check)).
+    /// A new obstacle shape or velocity is out of range (see
+    /// [`ObstacleShape::check`](crate::ObstacleShape::check)).
     #[error("obstacle index {obstacle}: invalid {field}")]
     InvalidObstacle {
         /// Index of the obstacle.

@@ -24,9 +24,11 @@
 //! use nalgebra::{Isometry3, Point3, Vector3};
 //!
 //! let urdf = r#"<robot name="two_links">
-//!   <link name="base"><collision><geometry><cylinder radius="0.05" length="0.2"/></geometry></collision></link>
+//!   <link name="base"><collision>
+//!     <geometry><cylinder radius="0.05" length="0.2"/></geometry></collision></link>
 //!   <joint name="j1" type="revolute"><parent link="base"/><child link="arm"/>
-//!     <origin xyz="0 0 0.1"/><axis xyz="0 1 0"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+//!     <origin xyz="0 0 0.1"/><axis xyz="0 1 0"/>
+//!     <limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
 //!   <link name="arm"><collision><origin xyz="0 0 0.25"/>
 //!     <geometry><cylinder radius="0.04" length="0.5"/></geometry></collision></link>
 //! </robot>"#;

@@ -13,7 +13,7 @@ use nalgebra::{Matrix3, Point3, SymmetricEigen, Vector3};
 use std::path::Path;
 
 /// The bounding capsule of `points` (described above); `None` for an empty slice or a
-/// non-finite point.
+/// non-finite point. `O(p)` in the points, no allocation.
 pub fn bounding_capsule(points: &[Point3<f64>]) -> Option<Capsule> {
     if points.is_empty() || !points.iter().all(|p| p.iter().all(|x| x.is_finite())) {
         return None;
@@ -73,7 +73,8 @@ pub fn bounding_capsule(points: &[Point3<f64>]) -> Option<Capsule> {
 }
 
 /// The vertices of an STL file (binary or ASCII), in the file's units; an unreadable or
-/// malformed file is [`CollisionError::Io`] naming it.
+/// malformed file is [`CollisionError::Io`] naming it. Allocates (setup time), `O(v)` in the
+/// vertices.
 pub fn read_stl_vertices(path: &Path) -> Result<Vec<Point3<f64>>, CollisionError> {
     let io = |e: std::io::Error| CollisionError::Io {
         path: path.display().to_string(),

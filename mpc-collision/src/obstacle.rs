@@ -63,7 +63,9 @@ impl ObstacleShape {
         }
     }
 
-    /// Checks the shape's parameters as its constructor does.
+    /// Checks the shape's parameters as its constructor does and, for a half-space, that the
+    /// normal is a unit vector (within 10⁻⁹): [`CollisionError::InvalidShape`] naming the
+    /// field. `O(1)`; only the error allocates.
     pub fn check(&self) -> Result<(), CollisionError> {
         match self {
             Self::Sphere(s) => Sphere::new(s.center, s.radius).map(drop),
@@ -82,7 +84,8 @@ impl ObstacleShape {
         }
     }
 
-    /// The signed distance from `capsule` to this shape (see [`Contact`]).
+    /// The signed distance from `capsule` to this shape (see [`Contact`]). `O(1)`, no
+    /// allocation.
     pub fn distance_to(&self, capsule: &Capsule) -> Contact {
         match self {
             Self::Sphere(s) => capsule_sphere(capsule, s),
@@ -101,9 +104,10 @@ pub struct Obstacle {
 }
 
 impl Obstacle {
-    /// A standing obstacle; refuses an empty name and a shape whose parameters are out of
-    /// range (the shapes' fields are public, so they are checked again here, naming the
-    /// obstacle).
+    /// A standing obstacle; refuses an empty or blank name ([`CollisionError::InvalidArgument`],
+    /// `obstacle name`) and a shape whose parameters are out of range (the shapes' fields are
+    /// public, so they are checked again here: [`CollisionError::InvalidObstacle`] naming the
+    /// obstacle and the field). Allocates (the name).
     pub fn new(name: impl Into<String>, shape: ObstacleShape) -> Result<Self, CollisionError> {
         let name = name.into();
         if name.trim().is_empty() {

@@ -6,8 +6,9 @@
 //! never changes) and adjacent links (1: parent and child, whose capsules meet at the joint
 //! by construction). Then the [`allow`](PairRules::allow) list adds pairs back whatever the
 //! rule says, and the [`deny`](PairRules::deny) list removes pairs (e.g. those an SRDF marks
-//! as never colliding). [`CollisionScene::deny_overlapping_at`](crate::CollisionScene::deny_overlapping_at)
-//! also removes the pairs whose conservative capsules overlap at a reference configuration.
+//! as never colliding).
+//! [`CollisionScene::deny_overlapping_at`](crate::CollisionScene::deny_overlapping_at) also
+//! removes the pairs whose conservative capsules overlap at a reference configuration.
 
 use crate::error::CollisionError;
 use crate::urdf::RobotGeometry;
@@ -48,7 +49,10 @@ impl PairRules {
 }
 
 /// The link pairs `(i, j)`, `i < j`, the rules select. Refuses a listed link that the URDF
-/// lacks or that has no geometry, naming it and the list.
+/// lacks ([`CollisionError::UnknownLink`]) or that has no geometry
+/// ([`CollisionError::NoGeometry`]), naming it and the list. Allocates (setup time);
+/// `O(l c + g² (d² + a))` for `l` links, `c` capsules, `g` links with geometry, `d` the
+/// tree's depth and `a` listed pairs.
 pub fn select_link_pairs(
     geometry: &RobotGeometry,
     rules: &PairRules,

@@ -98,7 +98,9 @@ impl CollisionStageTerms {
     /// Writes every stage's collision rows into `rows` (one value per stage, the controller's
     /// working copy) along `at` at the clock's time, without advancing it. Refuses rows that
     /// are shared by every stage while the plan has more, or too small for the range
-    /// ([`StageError::RowStorage`]), and a state of the wrong size. No allocation.
+    /// ([`StageError::RowStorage`]), a state of the wrong size, and what
+    /// [`CollisionLinearizer::linearize`] refuses at a stage. One `linearize` and
+    /// `write_rows` per stage, no allocation.
     pub fn write_stages(
         &mut self,
         at: &StagePoint<'_>,
@@ -140,7 +142,7 @@ impl CollisionStageTerms {
 
 impl StageTerms for CollisionStageTerms {
     /// [`write_stages`](CollisionStageTerms::write_stages) into the terms' general rows, then
-    /// the clock advances by the period. A failure (kept in
+    /// the clock advances by the period (also on failure). A failure (kept in
     /// [`last_error`](CollisionStageTerms::last_error)) makes the cycle fall back.
     fn update(&mut self, at: &StagePoint<'_>, terms: &mut GeneralTerms) -> Result<(), ModelError> {
         let result = match terms.rows.as_mut() {

@@ -69,7 +69,7 @@ pub struct RowSettings {
 impl Default for RowSettings {
     /// 8 rows from row 0, activation 0.1 m, safety 0.01 m, soft with `l1 = 10⁶`, `l2 = 10⁸`
     /// (per metre: above the rows' multipliers under position weights of ~10⁵ per rad², as
-    /// mpc-sim's arm defaults have; with `l1 = 10⁴` a UR5 pressed 9 mm into a sphere).
+    /// mpc-sim's arm defaults have, so that the soft rows stay exact there).
     ///
     /// ```
     /// use mpc_collision::{RowSettings, Softness};
@@ -89,7 +89,10 @@ impl Default for RowSettings {
 }
 
 impl RowSettings {
-    /// Refuses, naming the field and the range expected, a value out of range.
+    /// Refuses, naming the field and the range expected, a value out of range
+    /// ([`CollisionError::InvalidArgument`]): `max_rows` 0, `safety` not finite and `≥ 0`,
+    /// `activation` not finite and above `safety`, a soft `l1` not finite and `≥ 0` or `l2`
+    /// not finite and `> 0`. `O(1)`; only the error allocates.
     pub fn check(&self) -> Result<(), CollisionError> {
         let bad = |field, reason: String| Err(CollisionError::InvalidArgument { field, reason });
         if self.max_rows == 0 {
@@ -125,7 +128,7 @@ impl RowSettings {
     /// lower bounds [`INACTIVE_LOWER`], upper `+inf`, and the soft rows (indexes counted from
     /// [`first_row`](Self::first_row), as in the caller's whole set of rows). The caller puts
     /// them at rows `first_row …` of its general rows (alone: `first_row = 0`, and
-    /// [`RowTemplate::into_general_rows`]). Allocates (setup).
+    /// [`RowTemplate::into_general_rows`]). Allocates (setup), `O(M nx)`.
     pub fn template(&self, nx: usize) -> RowTemplate {
         let m = self.max_rows;
         let soft = match self.softness {
@@ -213,17 +216,17 @@ impl LinearizedPairs {
         self.count == 0
     }
 
-    /// Pair `i` (`i < len`).
+    /// Pair `i`. Panics unless `i < len`.
     pub fn pair(&self, i: usize) -> PairId {
         self.pairs[..self.count][i]
     }
 
-    /// The signed distance of pair `i` at the configuration (m).
+    /// The signed distance of pair `i` at the configuration (m). Panics unless `i < len`.
     pub fn distance(&self, i: usize) -> f64 {
         self.distances[..self.count][i]
     }
 
-    /// `∇_q d` of pair `i` (one entry per joint, m/rad or m/m).
+    /// `∇_q d` of pair `i` (one entry per joint, m/rad or m/m). Panics unless `i < len`.
     pub fn gradient(&self, i: usize) -> &[f64] {
         assert!(i < self.count, "pair {i} of {}", self.count);
         &self.gradients[i * self.dof..(i + 1) * self.dof]
@@ -251,7 +254,8 @@ impl CollisionLinearizer {
     /// settings out of range (naming the field), a link with capsules that `model` lacks
     /// ([`CollisionError::UnknownLink`], e.g. a link beyond a `tip_link`), a `q_start` of the
     /// wrong length or not finite (field `q_start`), and an obstacle overlapping a link at
-    /// `q_start` ([`CollisionError::ObstacleContainsLink`], naming both). Allocates.
+    /// `q_start` ([`CollisionError::ObstacleContainsLink`], naming both). Allocates (setup
+    /// time), `O(c l + b + M n)` for `c` capsules and `l` links, plus one start check.
     pub fn new(
         model: RigidBodyModel,
         scene: CollisionScene,
@@ -336,9 +340,10 @@ impl CollisionLinearizer {
 
     /// The closest `M` pairs within the activation distance at joint positions `q` (one per
     /// model joint) and time `t` (s, for moving obstacles), each with its signed distance and
-    /// `∇_q d`. Refuses a `q` of the wrong length or not finite and a non-finite `t`. Cost:
-    /// one forward kinematics, one distance query per pair, one frame Jacobian per row (two
-    /// for a self-collision row); no allocation.
+    /// `∇_q d`. Refuses a `q` of the wrong length ([`StageError::StateLength`]) or not
+    /// finite ([`StageError::NonFinite`]) and a non-finite `t`. Cost: one forward kinematics
+    /// (`O(b)`), the scene's [`closest_pairs`](CollisionScene::closest_pairs), one frame
+    /// Jacobian (`O(n + d)`) per row, two for a self-collision row; no allocation.
     pub fn linearize(&mut self, q: &[f64], t: f64) -> Result<&LinearizedPairs, StageError> {
         self.place(q)?;
         self.scene
@@ -379,8 +384,11 @@ impl CollisionLinearizer {
     /// Writes the rows of [`linearize`](Self::linearize)'s last result into rows
     /// `first_row … first_row + M` of `g` (`nc × 2·dof`, the interleaved state) and `lower`,
     /// about the joint positions `q_bar` it was linearised at; unused rows inactive. `h` (when
-    /// the rows have an input part) gets zeros in those rows. Refuses storage too small for
-    /// the range (no allocation either way).
+    /// the rows have an input part and at least `first_row + M` of them; a smaller one is
+    /// left alone) gets zeros in those rows. `q_bar` holds `dof` positions (not checked: with
+    /// fewer, the later joints drop out of `G` and the bound). Refuses a `g` or `lower` with
+    /// fewer rows than the range or a `g` without `2·dof` columns ([`StageError::RowStorage`]).
+    /// `O(M n)`, no allocation either way.
     pub fn write_rows(
         &self,
         q_bar: &[f64],

@@ -46,7 +46,7 @@ pub struct ClosestPairs {
 }
 
 impl ClosestPairs {
-    /// An empty buffer for at most `capacity` pairs.
+    /// An empty buffer for at most `capacity` pairs (0 keeps none). Allocates, once.
     pub fn with_capacity(capacity: usize) -> Self {
         Self {
             entries: Vec::with_capacity(capacity),
@@ -94,8 +94,10 @@ pub struct CollisionScene {
 }
 
 impl CollisionScene {
-    /// A scene; refuses duplicate obstacle names and pair lists naming unknown links or links
-    /// without geometry (see [`PairRules`]).
+    /// A scene; refuses duplicate obstacle names ([`CollisionError::DuplicateObstacle`]) and
+    /// pair lists naming unknown links or links without geometry (see [`PairRules`]).
+    /// Allocates (setup time); `O(o² + c² q)` for `o` obstacles, `c` capsules and `q` selected
+    /// link pairs, plus [`select_link_pairs`].
     pub fn new(
         geometry: RobotGeometry,
         rules: &PairRules,
@@ -167,7 +169,7 @@ impl CollisionScene {
         &self.self_pairs
     }
 
-    /// The self-collision pairs by link name (one entry per capsule pair).
+    /// The self-collision pairs by link name (one entry per capsule pair). Allocates, `O(p)`.
     pub fn self_pair_names(&self) -> Vec<(&str, &str)> {
         self.self_pairs
             .iter()
@@ -175,12 +177,13 @@ impl CollisionScene {
             .collect()
     }
 
-    /// The name of link `link` (document order).
+    /// The name of link `link` (document order). Panics if `link` is not a link index.
     pub fn link_name(&self, link: usize) -> &str {
         &self.geometry.link_names()[link]
     }
 
-    /// The name of the link capsule `capsule` belongs to.
+    /// The name of the link capsule `capsule` belongs to. Panics if `capsule` is not a capsule
+    /// index.
     pub fn capsule_link(&self, capsule: usize) -> &str {
         self.link_name(self.geometry.capsules()[capsule].link)
     }
@@ -191,8 +194,10 @@ impl CollisionScene {
     }
 
     /// Places the capsules in the world: `poses[i]` is the pose of link `i` (document order,
-    /// [`RobotGeometry::link_names`]). Refuses a slice of the wrong length or a non-finite
-    /// pose of a link with geometry. No allocation.
+    /// [`RobotGeometry::link_names`]). Refuses a slice of the wrong length
+    /// ([`StageError::PoseCount`]) or a non-finite pose of a link with geometry
+    /// ([`StageError::NonFinitePose`]; the capsules before it are then already moved).
+    /// `O(c)`, no allocation.
     pub fn set_poses(&mut self, poses: &[Isometry3<f64>]) -> Result<(), StageError> {
         let expected = self.geometry.link_names().len();
         if poses.len() != expected {
@@ -216,7 +221,11 @@ impl CollisionScene {
     /// One stage: places the capsules at `poses`, evaluates every capsule–obstacle pair (the
     /// obstacles at time `t`) and every self-collision pair, and keeps in `out` the
     /// [`capacity`](ClosestPairs::capacity) closest with a signed distance at most
-    /// `activation` (m), closest first. Cost: one distance query per pair; no allocation.
+    /// `activation` (m), closest first. Refuses a non-finite `t` or `activation`
+    /// ([`StageError::NonFinite`]) and poses as [`set_poses`](Self::set_poses) does, leaving
+    /// `out` as it was. Cost: one distance query per pair (`o c` obstacle pairs for `o`
+    /// obstacles and `c` capsules, `p` self pairs), each kept one inserted in `O(M)`:
+    /// `O((o c + p) M)`, no allocation.
     pub fn closest_pairs(
         &mut self,
         poses: &[Isometry3<f64>],
@@ -256,7 +265,10 @@ impl CollisionScene {
     }
 
     /// The start check: refuses, naming the obstacle and the link, an obstacle that overlaps
-    /// a link capsule (signed distance < 0) at `poses` and time 0.
+    /// a link capsule (signed distance < 0) at `poses` and time 0
+    /// ([`CollisionError::ObstacleContainsLink`]), and poses as [`set_poses`](Self::set_poses)
+    /// does ([`CollisionError::InvalidArgument`] `link poses`, naming the link of a non-finite
+    /// pose). Self-collision is not checked. `O(o c)`; only an error allocates.
     pub fn check_start(&mut self, poses: &[Isometry3<f64>]) -> Result<(), CollisionError> {
         self.set_poses(poses).map_err(|e| self.stage_error(e))?;
         for o in &self.obstacles {
@@ -280,7 +292,7 @@ impl CollisionScene {
     /// often meet around a short link, and a pair in contact everywhere would only hold the
     /// arm still. Returns the link pairs of the capsule pairs removed (each once); the
     /// capsule pairs of those links that were apart stay. Refuses poses as
-    /// [`Self::set_poses`] does, naming the link.
+    /// [`Self::set_poses`] does, naming the link. Allocates (setup time), `O(p²)`.
     pub fn deny_overlapping_at(
         &mut self,
         poses: &[Isometry3<f64>],

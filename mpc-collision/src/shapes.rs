@@ -1,5 +1,7 @@
 //! The primitive shapes: [`Sphere`], [`Capsule`] (a segment swept by a ball), [`OrientedBox`]
-//! and [`HalfSpace`], each checked for sense when made and movable by a rigid pose.
+//! and [`HalfSpace`], each checked for sense when made and movable by a rigid pose. Every
+//! function here is `O(1)` and allocates nothing, except for a refusal's message
+//! ([`CollisionError::InvalidShape`], naming the field).
 
 use crate::error::CollisionError;
 use nalgebra::{Isometry3, Point3, Unit, Vector3};
@@ -102,7 +104,7 @@ impl Capsule {
     }
 
     /// The capsule moved rigidly by `pose` (a link's capsule, given in the link frame, by the
-    /// link's pose in the world). Three point transforms, no allocation.
+    /// link's pose in the world). Two point transforms, no allocation.
     pub fn transformed(&self, pose: &Isometry3<f64>) -> Self {
         Self {
             a: pose * self.a,

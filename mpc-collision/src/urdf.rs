@@ -15,9 +15,9 @@
 //!   [override](GeometryOptions::overrides) instead.
 //!
 //! Mesh file names: `package://NAME/rest` is looked up in
-//! [`package_dirs`](GeometryOptions::package_dirs), `file://` is a path, anything else is
-//! relative to [`base_dir`](GeometryOptions::base_dir) (the URDF's directory when read from a
-//! file).
+//! [`package_dirs`](GeometryOptions::package_dirs), `file://` is a path, an absolute path is
+//! taken as it is and a relative one against [`base_dir`](GeometryOptions::base_dir) (the
+//! URDF's directory when read from a file; without one, the working directory).
 
 use crate::error::CollisionError;
 use crate::mesh::{bounding_capsule, read_stl_vertices};
@@ -68,7 +68,8 @@ pub struct RobotGeometry {
 
 impl RobotGeometry {
     /// Reads the geometry from a URDF file; relative mesh names are resolved against the
-    /// file's directory unless [`GeometryOptions::base_dir`] is set.
+    /// file's directory unless [`GeometryOptions::base_dir`] is set. An unreadable file is
+    /// [`CollisionError::Io`]; the rest as [`from_urdf_str`](Self::from_urdf_str).
     pub fn from_urdf_file(
         path: impl AsRef<Path>,
         options: &GeometryOptions,
@@ -85,7 +86,8 @@ impl RobotGeometry {
         Self::from_urdf_str(&text, &options)
     }
 
-    /// Reads the geometry from URDF text.
+    /// Reads the geometry from URDF text: text that is not URDF is [`CollisionError::Urdf`],
+    /// the rest as [`from_robot`](Self::from_robot).
     pub fn from_urdf_str(text: &str, options: &GeometryOptions) -> Result<Self, CollisionError> {
         let robot = urdf_rs::read_from_string(text).map_err(|e| CollisionError::Urdf {
             message: e.to_string(),
@@ -95,7 +97,10 @@ impl RobotGeometry {
 
     /// Builds the geometry from a parsed [`urdf_rs::Robot`]. Refuses a joint naming an
     /// unknown link, a link with two parents, a loop, an override or listed link that the
-    /// URDF lacks, a listed link without geometry, and geometry that cannot be read.
+    /// URDF lacks, a listed link without geometry, and geometry that cannot be read (an
+    /// invalid override or size, a mesh that is not a readable STL): each error names the
+    /// link. Allocates (setup time); `O(l d + j + c)` for `l` links of depth at most `d`, `j`
+    /// joints and `c` capsules, plus reading the meshes and `O(l)` per listed link.
     pub fn from_robot(robot: &Robot, options: &GeometryOptions) -> Result<Self, CollisionError> {
         let links: Vec<String> = robot.links.iter().map(|l| l.name.clone()).collect();
         let index: HashMap<&str, usize> = links
@@ -171,7 +176,8 @@ impl RobotGeometry {
         &self.links
     }
 
-    /// The index of a link; an error names a link the URDF lacks.
+    /// The index of a link; an error names a link the URDF lacks. `O(l)`; only the error
+    /// allocates.
     pub fn link_index(&self, name: &str) -> Result<usize, CollisionError> {
         self.links
             .iter()
@@ -183,7 +189,7 @@ impl RobotGeometry {
     }
 
     /// The capsules of a link (link frame); an error names a link that is unknown or has no
-    /// geometry.
+    /// geometry. `O(l)`; only the error allocates.
     pub fn capsules_of(&self, name: &str) -> Result<&[LinkCapsule], CollisionError> {
         let i = self.link_index(name)?;
         let c = &self.capsules[self.ranges[i].clone()];
@@ -201,13 +207,22 @@ impl RobotGeometry {
         &self.capsules
     }
 
-    /// The parent of link `i` and whether the joint to it moves (`None` for the root).
+    /// The parent of link `i` and whether the joint to it moves (`None` for a root).
+    ///
+    /// # Panics
+    ///
+    /// If `i` is not a link index.
     pub fn parent(&self, i: usize) -> Option<(usize, bool)> {
         self.parents[i]
     }
 
     /// The number of moving joints on the tree path between links `i` and `j` (0: the same
-    /// rigid body, joined by fixed joints only).
+    /// rigid body, joined by fixed joints only; `usize::MAX` for links of two separate trees).
+    /// Allocates (setup time), `O(d²)` for the tree's depth `d`.
+    ///
+    /// # Panics
+    ///
+    /// If `i` or `j` is not a link index.
     pub fn joints_between(&self, i: usize, j: usize) -> usize {
         let up = |mut k: usize| {
             // (link, moving joints from the start link up to it)

@@ -39,9 +39,10 @@ pub use mpc_traits::mpc::FormulationKind;
 
 /// The built-in solvers, by the names they are registered under in the controller's backend
 /// registry (`mpc_controller::backends`): three QP backends, paired with a `formulation`, and
-/// the structured Riccati solver, which builds from the model directly. The `solver`
-/// parameter is a name, not this enum, so that a user's own backend can be selected the same
-/// way.
+/// the structured Riccati solver, which builds from the model directly. Each is compiled in
+/// with mpc-controller's cargo feature of its name (`riccati`, `activeset` and `clarabel` by
+/// default, `osqp` not). The `solver` parameter is a name, not this enum, so that a user's
+/// own backend can be selected the same way.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum SolverKind {
     /// The structured dual active set with Riccati solves (`solver-riccati`), cost linear in
@@ -60,7 +61,8 @@ impl SolverKind {
     /// default).
     pub const ALL: [SolverKind; 4] = [Self::Riccati, Self::ActiveSet, Self::Clarabel, Self::Osqp];
 
-    /// Parses `riccati | activeset | clarabel | osqp`.
+    /// Parses `riccati | activeset | clarabel | osqp` (`active_set` and `daqp` also name the
+    /// active-set solver); anything else is an error naming `solver`.
     pub fn parse(s: &str) -> Result<Self, ConfigError> {
         match s {
             "riccati" => Ok(Self::Riccati),
@@ -104,7 +106,7 @@ pub enum InputReference {
 }
 
 impl InputReference {
-    /// Parses `none | model`.
+    /// Parses `none | model`; anything else is an error naming `input_reference`.
     pub fn parse(s: &str) -> Result<Self, ConfigError> {
         match s {
             "none" => Ok(Self::None),
@@ -142,7 +144,8 @@ pub enum PredictionModel {
 }
 
 impl PredictionModel {
-    /// Parses `fixed | at_state | along_plan`.
+    /// Parses `fixed | at_state | along_plan`; anything else is an error naming
+    /// `prediction_model`.
     pub fn parse(s: &str) -> Result<Self, ConfigError> {
         match s {
             "fixed" => Ok(Self::Fixed),
@@ -200,7 +203,8 @@ pub enum Relinearize {
 }
 
 impl Relinearize {
-    /// Parses `per_step | per_step_batched | every_cycle`.
+    /// Parses `per_step | per_step_batched | every_cycle`; anything else is an error naming
+    /// `relinearize`.
     pub fn parse(s: &str) -> Result<Self, ConfigError> {
         match s {
             "per_step" => Ok(Self::PerStep),
@@ -343,12 +347,14 @@ fn solver_name(name: &str) -> Result<Option<String>, ConfigError> {
 }
 
 impl MpcConfig {
-    /// Parses YAML (flat or ros2_control form) and validates.
+    /// Parses YAML (flat or ros2_control form) and validates: refuses what
+    /// [`Parameters::from_yaml_str`] and [`from_parameters`](Self::from_parameters) refuse.
     pub fn from_yaml_str(text: &str, controller_name: Option<&str>) -> Result<Self, ConfigError> {
         Self::from_parameters(&Parameters::from_yaml_str(text, controller_name)?)
     }
 
-    /// Reads a YAML file and validates.
+    /// Reads a YAML file and validates: refuses what [`Parameters::from_yaml_file`] and
+    /// [`from_parameters`](Self::from_parameters) refuse.
     pub fn from_yaml_file(
         path: &std::path::Path,
         controller_name: Option<&str>,
@@ -357,8 +363,8 @@ impl MpcConfig {
     }
 
     /// Builds and validates the typed configuration. Every inconsistency is an error naming
-    /// the parameter: lengths, intervals, weights, model sizes, indices, and an initial state
-    /// outside hard bounds.
+    /// the parameter: lengths, intervals, weights, model sizes, indices, unknown choices, and
+    /// an initial state outside hard bounds. Allocates (setup time).
     pub fn from_parameters(p: &Parameters) -> Result<Self, ConfigError> {
         // The parts are read in the order the parameters were always checked, so that the
         // first error reported for a file with several problems stays the same.
@@ -666,7 +672,8 @@ impl MpcConfig {
     /// ```
     /// # use mpc_config::config::MpcConfig;
     /// # use std::time::Duration;
-    /// # let cfg = MpcConfig::from_yaml_str("dt: 0.01\nQ_diag: [1]\nR_diag: [1]\ninput_lower: [-1]\ninput_upper: [1]\n", None).unwrap();
+    /// # let yaml = "dt: 0.01\nQ_diag: [1]\nR_diag: [1]\ninput_lower: [-1]\ninput_upper: [1]\n";
+    /// # let cfg = MpcConfig::from_yaml_str(yaml, None).unwrap();
     /// assert!((cfg.first_step_scale(Duration::from_millis(1)) - 0.1).abs() < 1e-12);
     /// assert!((cfg.first_step_scale(Duration::from_millis(10)) - 1.0).abs() < 1e-12);
     /// ```
@@ -687,8 +694,10 @@ impl MpcConfig {
     }
 
     /// Checks that a state satisfies the **hard** state bounds. A start outside them makes
-    /// the first QP infeasible (the original's failure with ±2.5 rad bounds and a start near
-    /// ±3.14): better refused at configure time. Soft bounds may be violated.
+    /// the first QP infeasible (±2.5 rad bounds and a start near ±3.14): better refused at
+    /// configure time. Soft bounds may be violated. Refuses a wrong length (`initial_state`),
+    /// a non-finite entry (`initial_state[i]`) and an entry outside its hard bounds
+    /// (`state_lower[i]`). `O(nx s)` for `s` soft indices; only the error allocates.
     pub fn check_initial_state(&self, x0: &[f64]) -> Result<(), ConfigError> {
         if x0.len() != self.nx() {
             return Err(ConfigError::new(
@@ -719,7 +728,8 @@ impl MpcConfig {
         Ok(())
     }
 
-    /// Checks that a model matches the configured sizes.
+    /// Checks that a model matches the configured sizes: an error names `Q_diag` (whose
+    /// length is `nx`) or `R_diag` (`nu`). Only the error allocates.
     pub fn check_model_size(&self, nx: usize, nu: usize) -> Result<(), ConfigError> {
         if nx != self.nx() {
             return Err(ConfigError::new(

@@ -16,8 +16,8 @@
 //! gravity torque, friction), the number of joints for `disturbance: output` (a constant
 //! offset of each measured position, states 0, 2, 4, … of the interleaved `[q, q̇]` layout),
 //! 0 for `none` (a plain Kalman filter: filtered state, no offset removal). An empty list
-//! means the default for every entry. Each variance must be finite, `> 0` (the covariances
-//! must be positive definite) and at most [`MAX_VARIANCE`].
+//! means the default for every entry. Each variance must be `> 0` (the covariances must be
+//! positive definite) and between [`MIN_VARIANCE`] and [`MAX_VARIANCE`].
 
 use crate::params::{expand_or_default, Parameters};
 use mpc_traits::error::ConfigError;
@@ -46,7 +46,7 @@ pub enum EstimatorKind {
 }
 
 impl EstimatorKind {
-    /// Parses `none | kalman`.
+    /// Parses `none | kalman`; anything else is an error naming `estimator`.
     pub fn parse(s: &str) -> Result<Self, ConfigError> {
         match s {
             "none" => Ok(Self::None),
@@ -86,7 +86,7 @@ pub enum DisturbanceModel {
 }
 
 impl DisturbanceModel {
-    /// Parses `none | input | output`.
+    /// Parses `none | input | output`; anything else is an error naming `disturbance`.
     pub fn parse(s: &str) -> Result<Self, ConfigError> {
         match s {
             "none" => Ok(Self::None),
@@ -108,7 +108,8 @@ impl DisturbanceModel {
         }
     }
 
-    /// Number of disturbance states for a model of `nx` states and `nu` inputs.
+    /// Number of disturbance states for a model of `nx` states and `nu` inputs: 0, `nu`, or
+    /// `nx / 2` (one per joint of the interleaved state) for `output`.
     pub fn count(self, nx: usize, nu: usize) -> usize {
         match self {
             Self::None => 0,
@@ -138,7 +139,9 @@ impl NoiseCovariances {
         "estimator_measurement_noise",
     ];
 
-    /// Reads and checks the three diagonals (`n_d` disturbance states).
+    /// Reads and checks the three diagonals (`n_d` disturbance states): a list neither empty
+    /// nor of its length (`nx`, `n_d`, `nx`) or a variance out of range is refused, naming the
+    /// parameter (and the entry). Allocates.
     pub fn from_parameters(p: &Parameters, nx: usize, n_d: usize) -> Result<Self, ConfigError> {
         let [pn, dn, mn] = Self::PARAMETERS;
         Ok(Self {
@@ -149,7 +152,8 @@ impl NoiseCovariances {
     }
 
     /// A copy with parameter `name` (one of [`PARAMETERS`](Self::PARAMETERS)) set to `v`,
-    /// checked as at configure (for a live retune).
+    /// checked as at configure (for a live retune); another `name` is refused naming it.
+    /// Allocates (a copy).
     pub fn with(&self, name: &str, v: &[f64]) -> Result<Self, ConfigError> {
         let mut out = self.clone();
         let (slot, default) = match name {
@@ -197,6 +201,8 @@ pub struct EstimatorConfig {
 
 impl EstimatorConfig {
     /// `None` for `estimator: none`; else the checked section for `nx` states, `nu` inputs.
+    /// Refuses an unknown `estimator` or `disturbance`, `disturbance: output` unless
+    /// `nx = 2·nu`, and what [`NoiseCovariances::from_parameters`] refuses.
     pub fn from_parameters(
         p: &Parameters,
         nx: usize,

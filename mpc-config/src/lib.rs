@@ -6,7 +6,14 @@
 //!   ones hot-reload), typed values, and YAML loading (flat, or ros2_control's
 //!   `<controller_name>: ros__parameters: {…}` form);
 //! - [`config`]: the typed, validated [`MpcConfig`](config::MpcConfig) built from those
-//!   parameters — model, [`MpcSpec`](mpc_traits::mpc::MpcSpec), solver settings, loop timing.
+//!   parameters — model, [`MpcSpec`](mpc_traits::mpc::MpcSpec), solver settings, loop timing;
+//! - [`estimator`]: the state estimator's section (`estimator`, `disturbance`, the noise
+//!   covariances);
+//! - [`trajectory`]: the joint-trajectory settings.
+//!
+//! Everything here is setup time (reading and validating allocate), and every refusal is a
+//! [`ConfigError`](mpc_traits::error::ConfigError) naming the parameter (with its index for
+//! a list entry).
 //!
 //! It sits directly above `mpc-traits` (the vocabulary it validates into) so that the core
 //! model / QP / solver types carry no YAML parser, and a user who builds an `MpcSpec` in code

@@ -77,8 +77,9 @@ impl ParamValue {
     }
 
     /// Converts to the declared type where that loses nothing (an integer where a number is
-    /// expected, an integer list where a list of numbers is expected, an empty list of any
-    /// kind); anything else is an error naming the parameter.
+    /// expected, an integer list where a list of numbers is expected, an empty list of
+    /// integers — what YAML's `[]` reads as — as any list type, an empty list of numbers as a
+    /// list of integers); anything else is an error naming the parameter. `O(len)`.
     pub fn coerce(self, name: &str, ty: ParamType) -> Result<ParamValue, ConfigError> {
         use ParamValue as V;
         let got = self.param_type();
@@ -149,8 +150,7 @@ macro_rules! p {
     };
 }
 
-/// Every parameter the controller declares, in documentation order. The original's names are
-/// unchanged; the others are new.
+/// Every parameter the controller declares, in documentation order.
 pub const PARAMETERS: &[ParamDescriptor] = &[
     p!("joints", StringArray, Some("[]"), Reconfigure, "Joint names, in the model's order. Each joint claims <joint>/effort and reads <joint>/position, <joint>/velocity; the state is [q1, qd1, q2, qd2, ...]."),
     p!("prediction_horizon", Integer, Some("20"), Reconfigure, "Horizon N (steps)."),
@@ -226,7 +226,8 @@ pub const PARAMETERS: &[ParamDescriptor] = &[
     p!("estimator_measurement_noise", DoubleArray, Some("[]"), Live, "Kalman filter: variance of each measured state (nx; positions: encoder quantisation, velocities: differencing noise), each in [1e-14, 1e6]. Empty = 1e-6 each."),
 ];
 
-/// Looks up a declared parameter.
+/// Looks up a declared parameter (`None` for a name not declared). `O(P)` in the
+/// [`PARAMETERS`], no allocation.
 pub fn descriptor(name: &str) -> Option<&'static ParamDescriptor> {
     PARAMETERS.iter().find(|d| d.name == name)
 }
@@ -312,7 +313,7 @@ fn yaml_to_value(name: &str, y: &serde_norway::Value) -> Result<ParamValue, Conf
 
 impl Parameters {
     /// All declared parameters that have a default, at their default (the controller's
-    /// `on_init`).
+    /// `on_init`). Allocates, `O(P log P)`.
     pub fn with_defaults() -> Self {
         let mut values = BTreeMap::new();
         for d in PARAMETERS {
@@ -331,7 +332,10 @@ impl Parameters {
     /// Defaults overridden by a YAML document: either a flat map of parameters, or the
     /// ros2_control form `<controller_name>: { ros__parameters: { … } }` (a single controller
     /// entry, or the one named `controller_name`). Unknown keys are errors (a typo must not be
-    /// silently ignored).
+    /// silently ignored), as are values that do not convert to the declared type
+    /// ([`ParamValue::coerce`]), text that is not a YAML mapping (field `<yaml>`), several
+    /// `ros__parameters` sections without a `controller_name` and a `controller_name` without
+    /// its section. Allocates.
     pub fn from_yaml_str(text: &str, controller_name: Option<&str>) -> Result<Self, ConfigError> {
         use serde_norway::Value as Y;
         let doc: Y = serde_norway::from_str(text)
@@ -399,7 +403,8 @@ impl Parameters {
         Ok(out)
     }
 
-    /// Reads a YAML file (see [`from_yaml_str`](Self::from_yaml_str)).
+    /// Reads a YAML file (see [`from_yaml_str`](Self::from_yaml_str)); an unreadable file is
+    /// refused with the field `<file>`, and every error's message names the path.
     pub fn from_yaml_file(
         path: &std::path::Path,
         controller_name: Option<&str>,
@@ -413,7 +418,9 @@ impl Parameters {
         })
     }
 
-    /// Sets a declared parameter, converting losslessly to its declared type.
+    /// Sets a declared parameter, converting losslessly to its declared type; refuses an
+    /// undeclared name or a value that does not convert ([`ParamValue::coerce`]), naming the
+    /// parameter. `O(P)`.
     pub fn set(&mut self, name: &str, value: ParamValue) -> Result<(), ConfigError> {
         let d = descriptor(name).ok_or_else(|| {
             ConfigError::new(name, "unknown parameter (see the configuration reference)")
@@ -423,7 +430,7 @@ impl Parameters {
         Ok(())
     }
 
-    /// The value of a parameter, if set.
+    /// The value of a parameter, if set. `O(log P)`, no allocation.
     pub fn get(&self, name: &str) -> Option<&ParamValue> {
         self.values.get(name)
     }
@@ -439,7 +446,7 @@ impl Parameters {
             .ok_or_else(|| ConfigError::new(name, "is required and was not given"))
     }
 
-    /// A `double` parameter.
+    /// A `double` parameter; an error names it when it is unset or of another type.
     pub fn double(&self, name: &str) -> Result<f64, ConfigError> {
         match self.require(name)? {
             ParamValue::Double(d) => Ok(*d),
@@ -449,7 +456,7 @@ impl Parameters {
             )),
         }
     }
-    /// An `int64` parameter.
+    /// An `int64` parameter; an error names it when it is unset or of another type.
     pub fn integer(&self, name: &str) -> Result<i64, ConfigError> {
         match self.require(name)? {
             ParamValue::Integer(i) => Ok(*i),
@@ -459,14 +466,14 @@ impl Parameters {
             )),
         }
     }
-    /// A `bool` parameter.
+    /// A `bool` parameter; an error names it when it is unset or of another type.
     pub fn boolean(&self, name: &str) -> Result<bool, ConfigError> {
         match self.require(name)? {
             ParamValue::Bool(b) => Ok(*b),
             v => Err(ConfigError::new(name, format!("expected a bool, got {v}"))),
         }
     }
-    /// A `string` parameter.
+    /// A `string` parameter; an error names it when it is unset or of another type.
     pub fn string(&self, name: &str) -> Result<&str, ConfigError> {
         match self.require(name)? {
             ParamValue::String(s) => Ok(s),
@@ -476,7 +483,7 @@ impl Parameters {
             )),
         }
     }
-    /// A `double[]` parameter.
+    /// A `double[]` parameter; an error names it when it is unset or of another type.
     pub fn doubles(&self, name: &str) -> Result<&[f64], ConfigError> {
         match self.require(name)? {
             ParamValue::DoubleArray(v) => Ok(v),
@@ -486,7 +493,7 @@ impl Parameters {
             )),
         }
     }
-    /// An `int64[]` parameter.
+    /// An `int64[]` parameter; an error names it when it is unset or of another type.
     pub fn integers(&self, name: &str) -> Result<&[i64], ConfigError> {
         match self.require(name)? {
             ParamValue::IntegerArray(v) => Ok(v),
@@ -496,7 +503,7 @@ impl Parameters {
             )),
         }
     }
-    /// A `string[]` parameter.
+    /// A `string[]` parameter; an error names it when it is unset or of another type.
     pub fn strings(&self, name: &str) -> Result<&[String], ConfigError> {
         match self.require(name)? {
             ParamValue::StringArray(v) => Ok(v),

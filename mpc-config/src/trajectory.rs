@@ -18,7 +18,7 @@ pub enum TrajectoryInterpolation {
 }
 
 impl TrajectoryInterpolation {
-    /// Parses `splines | none`.
+    /// Parses `splines | none`; anything else is an error naming `interpolation_method`.
     pub fn parse(s: &str) -> Result<Self, ConfigError> {
         match s {
             "splines" => Ok(Self::Splines),
@@ -57,8 +57,8 @@ pub struct TrajectoryConfig {
 pub const MAX_TRAJECTORY_POINTS: i64 = 1_000_000;
 
 impl TrajectoryConfig {
-    /// Reads the four parameters; refuses a capacity outside `0..=1_000_000` and an unknown
-    /// interpolation method, naming the parameter.
+    /// Reads the four parameters; refuses a capacity outside `0..=1_000_000`, an unknown
+    /// interpolation method and an unset or mistyped parameter, naming the parameter.
     pub fn from_parameters(p: &Parameters) -> Result<Self, ConfigError> {
         let max_points = p.integer("trajectory_max_points")?;
         if !(0..=MAX_TRAJECTORY_POINTS).contains(&max_points) {

@@ -11,7 +11,9 @@
 //! output tracking `C_k x ≈ ŷ_k − y_k + C_k x̄_k`.
 //!
 //! Everything per cycle runs in a [`TaskWorkspace`] made once and writes into the caller's
-//! buffers: nothing allocates after setup (proved by `tests/alloc.rs`).
+//! buffers: nothing allocates after setup (proved by `tests/alloc.rs`). Costs are stated in
+//! `n` joints, `b` moving bodies of the model (see `model-urdf`), `ny` outputs, `nc` rows and
+//! `N` stages.
 //!
 //! ```
 //! use mpc_task::{CartesianRows, FrameTask, HalfSpace, PoseReference, StateLayout, TaskTerm,
@@ -27,7 +29,8 @@
 //!     &[HalfSpace::above([0.0, 0.0, 0.2], [0.0, 0.0, 1.0])]).unwrap();
 //! let mut ws = TaskWorkspace::new(&model, StateLayout::Stacked);
 //! let (ny, nx) = (task.ny(), ws.nx());
-//! let (mut y, mut c, mut y_ref) = (vec![0.0; ny], nalgebra::DMatrix::zeros(ny, nx), vec![0.0; ny]);
+//! let (mut y, mut y_ref) = (vec![0.0; ny], vec![0.0; ny]);
+//! let mut c = nalgebra::DMatrix::zeros(ny, nx);
 //! let (mut g, mut h) = (nalgebra::DMatrix::zeros(1, nx), vec![0.0; 1]);
 //!
 //! // Per stage k (allocation-free): at the plan's state x̄_k and the stage's reference.
@@ -49,8 +52,8 @@
 //!
 //! * `model-urdf` — the forward kinematics, frame Jacobians and velocity derivatives (checked
 //!   there against Pinocchio);
-//! * `mpc-traits` — the controller's vocabulary for terms that change every cycle
-//!   (`StageTerms`, `GeneralTerms`), which [`TaskStageTerms`] implements;
+//! * `mpc-traits` — the controller's vocabulary for terms that change every cycle: the
+//!   `StageTerms` trait, which [`TaskStageTerms`] implements, and the `GeneralTerms` it writes;
 //! * `mpc-config` — the controller's parameter values a pose task writes and checks
 //!   ([`ControllerTask`]: the output cost it owns, for the front ends that hand it over);
 //! * `triple_buffer` — the wait-free hand-over of the path to track ([`TaskPathWriter`]);

@@ -129,7 +129,8 @@ impl FrameTask {
 
     /// The reference `ŷ` of every output into `out` (`ny`): the pose's position, 0 for the
     /// orientation error (its reference is already inside it), the twist's parts.
-    /// Allocates nothing.
+    /// Refuses an `out` of another length ([`TaskError::Dimension`]). `O(ny)`, allocates
+    /// nothing.
     pub fn reference(
         &self,
         pose: &PoseReference,
@@ -157,9 +158,10 @@ impl FrameTask {
     /// * orientation: `[J_r⁻¹(e) Rᵀ J_ω, 0]` (`e = log(R_refᵀ R)`);
     /// * linear / angular velocity: `[∂(J v)/∂q, J]` (the linear or angular half).
     ///
-    /// Returns where the frame is ([`FramePoint`]). Allocates nothing; refuses wrong shapes,
-    /// and a workspace without a state (or, for the velocity terms, one from
-    /// [`TaskWorkspace::set_positions`]).
+    /// Returns where the frame is ([`FramePoint`]). `O(ny n + d)` (`d` the frame's depth in
+    /// the tree), allocates nothing; refuses wrong shapes ([`TaskError::Dimension`] naming `y`
+    /// or `c`), and a workspace without a state, sized for another model, or (for the
+    /// velocity terms) from [`TaskWorkspace::set_positions`] ([`TaskError::Kinematics`]).
     pub fn linearize(
         &self,
         model: &RigidBodyModel,

@@ -10,7 +10,8 @@
 //! controller) and keeps its writer ([`PoseTask`]): the pose of the start state held
 //! ([`PoseTask::hold_pose_of`]), one pose or a path of `N` published
 //! ([`PoseTask::publish`]). Everything here is setup time and allocates, except
-//! [`PoseTask::publish`], which only copies and hands over (wait-free, no allocation).
+//! [`frame_pose`] (forward kinematics, no allocation) and [`PoseTask::publish`], which only
+//! copies and hands over (wait-free, no allocation).
 
 use crate::error::{Size, TaskError};
 use crate::output::{FrameTask, TaskTerm};
@@ -32,9 +33,9 @@ pub const OWNED_PARAMETERS: [&str; 6] = [
     "output_reference",
 ];
 
-/// The default position weight, 1/m² (per axis).
+/// The front ends' default position weight (the DDS node, Python, the C ABI), 1/m² per axis.
 pub const DEFAULT_POSITION_WEIGHT: f64 = 1.0e6;
-/// The default orientation weight, 1/rad² (per axis).
+/// The front ends' default orientation weight, 1/rad² per axis.
 pub const DEFAULT_ORIENTATION_WEIGHT: f64 = 1.0e4;
 
 /// What a front end asks for: the frame (a URDF link) and its per-axis weights.
@@ -138,7 +139,7 @@ impl ControllerTask {
     /// writer of an earlier build. Refuses (naming the parameter, [`TaskError::Parameter`])
     /// a value of the user's in an [owned parameter](OWNED_PARAMETERS) and a
     /// `prediction_horizon` that is not a positive integer, and what
-    /// [`PoseTaskSpec::frame_task`] refuses. Allocates.
+    /// [`PoseTaskSpec::frame_task`] refuses. Allocates, `O(ny · n)` (the zero `C_data`).
     pub fn parameters(
         &mut self,
         model: &RigidBodyModel,
@@ -175,7 +176,9 @@ impl ControllerTask {
     /// joint positions `q0` (empty: all zero) until a pose is published; keeps the writer
     /// ([`live`](Self::live)). Give the returned provider to the controller
     /// (`set_stage_terms`) after writing [`parameters`](Self::parameters)' values. Refuses
-    /// what [`PoseTaskSpec::frame_task`] and the kinematics refuse. Allocates.
+    /// what [`PoseTaskSpec::frame_task`] and the kinematics refuse (a non-empty `q0` of the
+    /// wrong length or not finite, as [`TaskError::Kinematics`]). Allocates,
+    /// `O(N ny (n + ny))`.
     pub fn build(
         &mut self,
         model: RigidBodyModel,
@@ -220,8 +223,9 @@ impl ControllerTask {
     }
 }
 
-/// The pose of `frame` at the joint positions `q`. Refuses (naming the kinematics' error) a
-/// wrong length or a non-finite position. Allocates nothing.
+/// The pose of `frame` at the joint positions `q`. Refuses, as [`TaskError::Kinematics`], a
+/// wrong length or a non-finite position (naming `q`), a workspace sized for another model
+/// and a frame out of the model's range. `O(b)`, allocates nothing.
 pub fn frame_pose(
     model: &RigidBodyModel,
     kin: &mut KinematicsWorkspace,
@@ -249,8 +253,9 @@ pub struct PoseTask {
 
 impl PoseTask {
     /// Holds the frame's pose at the state `x0` (interleaved `[q1, qd1, …]`) at every stage.
-    /// Refuses a state of the wrong length or with a non-finite position. Allocates (setup
-    /// time: call it before activation).
+    /// Refuses a state of the wrong length (naming `x0`) or with a non-finite position (the
+    /// kinematics' error, naming `q`; the velocities are not read). Allocates (setup time:
+    /// call it before activation); `O(b + N)`.
     pub fn hold_pose_of(&mut self, x0: &[f64]) -> Result<(), TaskError> {
         if x0.len() != 2 * self.model.dof() {
             return Err(TaskError::Dimension {
@@ -276,7 +281,7 @@ impl PoseTask {
 
     /// Publishes `poses` as the path: one pose for every stage, or `N` of them (stage `k`'s
     /// pose for the state `x_{k+1}`). Refuses another count (naming `poses`), changing
-    /// nothing. Wait-free, no allocation on success.
+    /// nothing. Wait-free, `O(N)`, no allocation.
     pub fn publish(&mut self, poses: &[PoseReference]) -> Result<(), TaskError> {
         let path = &mut self.writer.path_mut().poses;
         match poses {
@@ -299,7 +304,7 @@ impl PoseTask {
 /// (`4·n`, `w, x, y, z` per pose), named `{positions}[k]` / `{quaternions}[k]` in the errors
 /// when `n > 1` (the bare names for one pose). Refuses lengths that are not `3·n` and `4·n`
 /// for the same `n ≥ 1`, a non-finite value and a non-unit quaternion (see
-/// [`PoseReference::named`]). Allocates (the poses and an error's text).
+/// [`PoseReference::named`]). Allocates (the poses and an error's text), `O(n)`.
 pub fn poses_from_values(
     positions_name: &'static str,
     positions: &[f64],

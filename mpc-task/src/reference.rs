@@ -20,7 +20,8 @@ impl PoseReference {
     /// A pose from a position (m) and a quaternion `[w, x, y, z]` (the scalar first, as
     /// Eigen/Pinocchio; ROS's `geometry_msgs/Quaternion` is `x, y, z, w`: reorder). Refuses a
     /// non-finite entry and a quaternion whose norm is further than [`UNIT_TOLERANCE`] from 1,
-    /// naming `position` or `orientation`; a near-unit one is normalised.
+    /// naming `position` or `orientation`; a near-unit one is normalised. No allocation
+    /// except for an error.
     ///
     /// ```
     /// use mpc_task::PoseReference;
@@ -75,7 +76,8 @@ pub struct TwistReference {
 }
 
 impl TwistReference {
-    /// A twist from its parts; refuses a non-finite entry naming `linear` or `angular`.
+    /// A twist from its parts; refuses a non-finite entry naming `linear` or `angular`
+    /// ([`TaskError::InvalidValue`], which allocates; success does not).
     pub fn new(linear: [f64; 3], angular: [f64; 3]) -> Result<Self, TaskError> {
         check_values("linear", &linear, false)?;
         check_values("angular", &angular, false)?;

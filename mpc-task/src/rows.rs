@@ -17,7 +17,8 @@ pub struct HalfSpace {
 
 impl HalfSpace {
     /// "Above the plane through `point` with upward normal `up`": `up·p ≥ up·point`, stored
-    /// as `−up·p ≤ −up·point` (e.g. a tool kept above a table).
+    /// as `−up·p ≤ −up·point` (e.g. a tool kept above a table). Not checked here: a zero or
+    /// non-finite `up` or a non-finite `point` is refused by [`CartesianRows::new`].
     pub fn above(point: [f64; 3], up: [f64; 3]) -> Self {
         let up = Vector3::from(up);
         Self {
@@ -26,8 +27,8 @@ impl HalfSpace {
         }
     }
 
-    /// The sides of the box `lower ≤ p ≤ upper` (per axis; an infinite side gives no row),
-    /// in the order `x ≤`, `x ≥`, `y ≤`, … Allocates (setup time).
+    /// The sides of the box `lower ≤ p ≤ upper` (per axis; a side that is not finite, ±∞ or
+    /// NaN, gives no row), in the order `x ≤`, `x ≥`, `y ≤`, … Allocates (setup time).
     pub fn boxed(lower: [f64; 3], upper: [f64; 3]) -> Vec<HalfSpace> {
         let mut rows = Vec::new();
         for axis in 0..3 {
@@ -116,8 +117,10 @@ impl CartesianRows {
     }
 
     /// The rows linearised at the workspace's state: `G` into `g` (`nc × nx`, columns in the
-    /// workspace's layout) and `h` into `h` (`nc`). Allocates nothing; refuses wrong shapes
-    /// and a workspace without a state.
+    /// workspace's layout) and `h` into `h` (`nc`). `O(nc n + d)` (`d` the frame's depth in
+    /// the tree), allocates nothing; refuses wrong shapes ([`TaskError::Dimension`] naming `g`
+    /// or `h`) and a workspace without a state or sized for another model
+    /// ([`TaskError::Kinematics`]).
     pub fn linearize(
         &self,
         model: &RigidBodyModel,

@@ -16,10 +16,12 @@
 //!
 //! When the cycle keeps the prediction model's later stages
 //! ([`StagePoint::keep_later_stages`]: a `per_step_batched` model between the hand-overs of
-//! its sweeps), stages `1 … N−1` keep their linearisation too: their `C_k` and rows stay as
-//! they are (bitwise, so that the solver refactors stage 0 alone), and only the offsets follow
-//! the new path — the outputs evaluated again at the stage's last linearisation point for the
-//! stage's new pose ([`FrameTask::outputs_at`]), `O(ny)` per stage instead of the kinematics.
+//! its sweeps), each of stages `1 … N−1` whose planned state is within 10⁻² (rad or m, every
+//! entry) of the one it was last linearised at keeps its linearisation too: its `C_k` and rows
+//! stay as they are (bitwise, so that the solver refactors stage 0 alone), and only the offset
+//! follows the new path — the outputs evaluated again at the stage's last linearisation point
+//! for the stage's new pose ([`FrameTask::outputs_at`]), `O(ny)` per stage instead of the
+//! kinematics. Stage 0, and a stage that moved further, are linearised again.
 //! (An orientation row's `C_k` then holds the right Jacobian of the pose it was linearised
 //! for; the pose moves little between two sweeps, and the next sweep renews it.)
 //!
@@ -60,8 +62,10 @@ impl std::fmt::Debug for TaskPathWriter {
 }
 
 impl TaskPathWriter {
-    /// The path being written (the last one published, or the initial one): change its poses
-    /// in place, then [`publish`](Self::publish). No allocation.
+    /// The path being written: the triple buffer's input buffer, which after a
+    /// [`publish`](Self::publish) holds an earlier path (the initial one or one published
+    /// before), not necessarily the last one. Write every pose you rely on, then publish. No
+    /// allocation.
     pub fn path_mut(&mut self) -> &mut TaskPath {
         self.input.input_buffer_mut()
     }
@@ -73,7 +77,9 @@ impl TaskPathWriter {
 
     /// Sets stage `k`'s pose from a position (m) and a quaternion `[w, x, y, z]`; refuses a
     /// non-finite value or a non-unit quaternion naming `path[k].position` or
-    /// `path[k].orientation` (the error allocates; success does not), and `k ≥ N`.
+    /// `path[k].orientation` (the error allocates; success does not), and `k ≥ N`. Writes the
+    /// buffer of [`path_mut`](Self::path_mut): after a publish the other stages hold an
+    /// earlier path, so set every stage before publishing.
     pub fn set_pose(
         &mut self,
         k: usize,
@@ -175,8 +181,9 @@ impl TaskStageTerms {
     /// holding `initial` as the pose of every stage until a path is written. `general` is the
     /// configured general terms it will update: it needs an output cost with an
     /// output-space reference whose offset is present and whose reference values cover
-    /// outputs `at.output_start .. + task.ny()`; refused naming the field otherwise.
-    /// Allocates (setup time). Returns the writer of the path it tracks.
+    /// outputs `at.output_start .. + task.ny()`, and whose `C` has the state's `nx` columns;
+    /// refused naming the field otherwise ([`TaskError::Structure`]). Allocates (setup time),
+    /// `O(N (n + ny) + ny n)`. Returns the writer of the path it tracks.
     pub fn new(
         model: RigidBodyModel,
         layout: StateLayout,
@@ -227,8 +234,10 @@ impl TaskStageTerms {
     }
 
     /// Adds Cartesian rows, written into general rows `at.row_start .. + rows.nc()` of every
-    /// stage (upper bounds; their lower bounds must be `−∞` at build). Refused naming
-    /// `general.rows` when the configured rows do not hold them. Allocates (setup time).
+    /// stage (upper bounds; at build their lower bounds must be `−∞` and their upper bounds
+    /// finite). Refused ([`TaskError::Structure`]) naming `general.rows` when the configured
+    /// rows do not hold them, `general.rows.lower/upper` when those bounds are otherwise.
+    /// Allocates (setup time), `O(N nc + nc n)`.
     pub fn with_rows(
         mut self,
         rows: CartesianRows,
@@ -445,9 +454,10 @@ fn check_output_structure(
 impl StageTerms for TaskStageTerms {
     /// Reads the newest path, then writes every stage's `C_k` rows, offset entries and (with
     /// rows) `G_k` rows and upper bounds at its planned state — or, when the cycle keeps the
-    /// later stages ([module docs](self)), stage 0's and the later stages' offsets only. Refuses (a fallback cycle)
+    /// later stages ([module docs](self)), stage 0 in full and only the offsets of the later
+    /// stages that did not move. Refuses ([`ModelError::Linearization`]: a fallback cycle)
     /// general terms that are not given once per stage, and a planned state the kinematics
-    /// refuse. No allocation.
+    /// refuse. `O(N (b + (ny + nc) n))`, no allocation.
     fn update(&mut self, at: &StagePoint<'_>, terms: &mut GeneralTerms) -> Result<(), ModelError> {
         self.path.update();
         let per_stage = terms.output.as_ref().is_some_and(|o| {
@@ -493,7 +503,8 @@ impl StageTerms for TaskStageTerms {
 /// until the provider's first cycle) and, with `nc > 0`, `nc` general rows on the state
 /// (`G = 0`, `−∞ ≤ · ≤ 0` until then), every value once per stage for `horizon` stages: the
 /// structure a solver is built with for a [`TaskStageTerms`] at
-/// `TaskPlacement { output_start: 0, row_start: 0 }`. Allocates (setup time).
+/// `TaskPlacement { output_start: 0, row_start: 0 }`. Allocates (setup time),
+/// `O(N ((ny + nc) nx + ny²))`.
 pub fn task_general_terms(task: &FrameTask, nx: usize, nc: usize, horizon: usize) -> GeneralTerms {
     use mpc_traits::terms::{GeneralRows, OutputCost, PerStage};
     let ny = task.ny();

@@ -53,7 +53,8 @@ pub struct TaskWorkspace {
 }
 
 impl TaskWorkspace {
-    /// A workspace for `model` with states laid out as `layout` (`nx = 2n`).
+    /// A workspace for `model` with states laid out as `layout` (`nx = 2n`). Allocates
+    /// (setup time), `O(n + b)`.
     pub fn new(model: &RigidBodyModel, layout: StateLayout) -> Self {
         let n = model.dof();
         Self {
@@ -79,8 +80,10 @@ impl TaskWorkspace {
 
     /// Sets the state `x` (`2n`, in [`layout`](Self::layout)) every output and row is
     /// linearised at, and runs the forward kinematics there (velocities included, joint
-    /// accelerations zero). Refuses a wrong length or a non-finite entry; allocates nothing.
-    /// After a refusal the workspace holds no state (the outputs and rows refuse to read it).
+    /// accelerations zero). Refuses a wrong length ([`TaskError::Dimension`]) or a non-finite
+    /// entry ([`TaskError::NonFinite`]), naming `x`, and a workspace sized for another model
+    /// ([`TaskError::Kinematics`]); `O(b)`, allocates nothing. After a refusal the workspace
+    /// holds no state (the outputs and rows refuse to read it).
     pub fn set_state(&mut self, model: &RigidBodyModel, x: &[f64]) -> Result<(), TaskError> {
         self.split(x)?;
         model.forward_kinematics_with_rates(&mut self.kinematics, &self.q, &self.v, None)?;
@@ -92,6 +95,7 @@ impl TaskWorkspace {
     /// [`TaskTerm::Orientation`](crate::TaskTerm::Orientation) and
     /// [`CartesianRows`](crate::CartesianRows), which do not depend on `v` (velocity terms
     /// then refuse with [`TaskError::Kinematics`]). Cheaper: the velocity pass is skipped.
+    /// Refuses as `set_state` does; `O(b)`, allocates nothing.
     pub fn set_positions(&mut self, model: &RigidBodyModel, x: &[f64]) -> Result<(), TaskError> {
         self.split(x)?;
         model.forward_kinematics(&mut self.kinematics, &self.q)?;
