@@ -383,12 +383,11 @@ impl CollisionLinearizer {
 
     /// Writes the rows of [`linearize`](Self::linearize)'s last result into rows
     /// `first_row … first_row + M` of `g` (`nc × 2·dof`, the interleaved state) and `lower`,
-    /// about the joint positions `q_bar` it was linearised at; unused rows inactive. `h` (when
-    /// the rows have an input part and at least `first_row + M` of them; a smaller one is
-    /// left alone) gets zeros in those rows. `q_bar` holds `dof` positions (not checked: with
-    /// fewer, the later joints drop out of `G` and the bound). Refuses a `g` or `lower` with
-    /// fewer rows than the range or a `g` without `2·dof` columns ([`StageError::RowStorage`]).
-    /// `O(M n)`, no allocation either way.
+    /// about the joint positions `q_bar` (`dof` values) it was linearised at; unused rows
+    /// inactive. `h` (when the rows have an input part) gets zeros in those rows. Refuses,
+    /// writing nothing, a `q_bar` of another length ([`StageError::StateLength`]) and a `g`,
+    /// `lower` or `h` with fewer rows than the range or a `g` without `2·dof` columns
+    /// ([`StageError::RowStorage`]). `O(M n)`, no allocation either way.
     pub fn write_rows(
         &self,
         q_bar: &[f64],
@@ -409,10 +408,22 @@ impl CollisionLinearizer {
                 needed_columns: 2 * dof,
             });
         }
+        if q_bar.len() != dof {
+            return Err(StageError::StateLength {
+                expected: dof,
+                got: q_bar.len(),
+            });
+        }
         if let Some(h) = h {
-            if h.nrows() >= first + m {
-                h.rows_mut(first, m).fill(0.0);
+            if h.nrows() < first + m {
+                return Err(StageError::RowStorage {
+                    rows: h.nrows(),
+                    columns: h.ncols(),
+                    needed_rows: first + m,
+                    needed_columns: h.ncols(),
+                });
             }
+            h.rows_mut(first, m).fill(0.0);
         }
         let out = &self.out;
         for i in 0..m {

@@ -232,6 +232,30 @@ fn rows_hold_the_linearisation_and_leave_other_rows_alone() {
         matches!(err, StageError::RowStorage { needed_rows: 8, .. }),
         "{err}"
     );
+    // A short configuration or an input block without the rows is refused, nothing written.
+    let before = g.clone();
+    let err = lin
+        .write_rows(&q[..5], &mut g, None, &mut lower)
+        .unwrap_err();
+    assert!(
+        matches!(
+            err,
+            StageError::StateLength {
+                expected: 6,
+                got: 5
+            }
+        ),
+        "{err}"
+    );
+    let mut h = DMatrix::from_element(7, 6, 1.0);
+    let err = lin
+        .write_rows(&q, &mut g, Some(&mut h), &mut lower)
+        .unwrap_err();
+    assert!(
+        matches!(err, StageError::RowStorage { needed_rows: 8, .. }),
+        "{err}"
+    );
+    assert_eq!((g, h), (before, DMatrix::from_element(7, 6, 1.0)));
 }
 
 #[test]
