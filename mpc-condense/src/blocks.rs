@@ -68,7 +68,8 @@ impl BlockLayout {
     /// Writes into `out` the previous vector `prev` advanced `steps` steps, block by block:
     /// step `k` of each block takes step `min(k + steps, last)`, so the last step repeats
     /// (`steps = 0` copies). Returns `false` (and leaves `out` partially written) if any value
-    /// is not finite.
+    /// is not finite. No allocation; `O(len)`. Panics if `prev` or `out` is shorter than
+    /// [`len`](Self::len).
     pub fn shift_into(&self, prev: &[f64], out: &mut [f64], steps: usize) -> bool {
         self.shift_into_from(prev, out, steps, steps)
     }
@@ -77,6 +78,7 @@ impl BlockLayout {
     /// step `k + steps` (each capped at the last): on a grid whose first interval is shorter
     /// than the others, the new step 0 lies inside the old step 1 whatever the age
     /// ([`PredictionGrid::warm_source_of_first`](crate::grid::PredictionGrid::warm_source_of_first)).
+    /// Returns, costs and panics as `shift_into`.
     pub fn shift_into_from(
         &self,
         prev: &[f64],

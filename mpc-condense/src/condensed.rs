@@ -32,8 +32,9 @@
 //! flops), `q_U = G d` (nu·N·nx·N flops) and the row bounds.
 //!
 //! Rows (step-major): for each step `k = 1..N` the state rows of [`rows::state_rows_per_step`]
-//! (`Γ_row U` with, for soft rows, `± ε_{k,s}`), then for each step the rate rows `(DU)_k`.
-//! Variable bounds: `u_lo ≤ u_k ≤ u_hi`, `ε ≥ 0`.
+//! (`Γ_row U` with, for soft rows, `± ε_{k,s}`), then for each step the rate rows `(DU)_k`,
+//! then, with general terms ([`mpc_traits::terms`]), their rows of every step and the
+//! terminal rows. Variable bounds: `u_lo ≤ u_k ≤ u_hi`, `ε ≥ 0`.
 //!
 //! [`mpc`]: mpc_traits::mpc
 //! [`rows::state_rows_per_step`]: crate::rows::state_rows_per_step
@@ -230,15 +231,19 @@ fn linear_cost_template(spec: &MpcSpec, nz: usize, nuu: usize) -> Vec<f64> {
 impl CondensedQp {
     /// Builds the QP for `model` and `spec` (validated here) on the uniform grid. Refused
     /// ([`ConfigError`], naming the field) for what [`MpcSpec::validate`] refuses and a
-    /// terminal weight that cannot be computed (`dare` without a solution). Allocates the
-    /// dense Hessian of `z = [U, ε]`, `(N·(nu + n_soft))²` entries; cost `O(N³·nu²·nx)` to
-    /// condense it.
+    /// terminal weight that cannot be computed (`terminal`: `dare` without a solution).
+    /// Allocates (setup time): it keeps `Φ`, `Γ` and `G` (`nx·N·(nx + 2·nu·N)` values) and
+    /// the Hessian's upper triangle, and builds the constraint matrix (`m × n`), `Q̄`
+    /// (`(nx·N)²`) and the Hessian (`n²`) dense on the way. Cost `O(N³·nu·(nx + nu)²)` to
+    /// condense (the products `ΓᵀQ̄`, `GΓ`, `DᵀS̄D`), plus one DARE for `dare`.
     pub fn new(model: &dyn ModelBase, spec: &MpcSpec) -> Result<Self, ConfigError> {
         Self::on_grid(model, spec, PredictionGrid::uniform())
     }
 
     /// Builds the QP on `grid` ([`crate::grid`]): stage 0 of `model` resampled to the first
-    /// interval, the stage weights and `S` scaled to it. `model` is the `dt` model. Allocates.
+    /// interval, the stage weights and `S` scaled to it. `model` is the `dt` model. Refused
+    /// as [`new`](Self::new) is, and (naming `A_data`) when stage 0 cannot be resampled
+    /// ([`resample_stage`](crate::grid::resample_stage)). Allocates; cost as `new`.
     pub fn on_grid(
         model: &dyn ModelBase,
         spec: &MpcSpec,
@@ -252,7 +257,9 @@ impl CondensedQp {
     /// stage-varying model can fill, and the storage of the re-condensing is allocated here.
     /// Until the first update the QP is that of `model` with stage 0 **not** resampled to
     /// the first interval (the first update brings stage 0 over it; on the uniform grid the
-    /// QP is exactly `on_grid`'s).
+    /// QP is exactly `on_grid`'s). Refused as [`new`](Self::new) is, and (naming
+    /// `formulation`) when `spec` has general terms: this form takes them with a fixed model
+    /// only.
     pub fn time_varying(
         model: &dyn ModelBase,
         spec: &MpcSpec,
@@ -381,12 +388,14 @@ impl CondensedQp {
         &self.problem
     }
 
-    /// Variable blocks `[U, ε]`.
+    /// Variable blocks `[U, ε]`, then the terminal slacks' block when there are soft
+    /// terminal rows.
     pub fn variable_layout(&self) -> &BlockLayout {
         &self.vars
     }
 
-    /// Row blocks `[state rows, rate rows]`.
+    /// Row blocks `[state rows, rate rows]`, then with general terms `[general rows,
+    /// terminal rows]`.
     pub fn row_layout(&self) -> &BlockLayout {
         &self.rows
     }
@@ -412,8 +421,12 @@ impl CondensedQp {
         self.problem.p.nnz() + nu * n * nx * n + nx * nx
     }
 
-    /// Computes the weight-dependent data for `weights` into `out` (allocates; run off the
-    /// real-time thread).
+    /// Computes the weight-dependent data for `weights` into `out`
+    /// ([`weight_data_len`](Self::weight_data_len) values), to run off the real-time thread.
+    /// Refused for what [`Weights::validate`] refuses (naming `weights.q`, `weights.r` or
+    /// `weights.s`) and a terminal weight that cannot be computed (naming `terminal`).
+    /// Allocates `Q̄` (`(nx·N)²`), `G`, the `(nu·N)²` products and the dense Hessian; cost
+    /// `O(N³·nu·(nx + nu)²)`, plus one DARE for `dare`. Panics if `out` has another length.
     pub fn prepare_weights(
         &self,
         model: &dyn ModelBase,
@@ -476,7 +489,9 @@ impl CondensedQp {
         Ok(())
     }
 
-    /// Installs data made by [`prepare_weights`](Self::prepare_weights). No allocation.
+    /// Installs data made by [`prepare_weights`](Self::prepare_weights). No allocation;
+    /// `O(len(data))`. Panics unless `data` has [`weight_data_len`](Self::weight_data_len)
+    /// values.
     pub fn apply_weights(&mut self, data: &[f64]) {
         let nnz = self.problem.p.nnz();
         let gl = self.g.len();
@@ -487,15 +502,19 @@ impl CondensedQp {
             .copy_from_slice(&data[nnz + gl..]);
     }
 
-    /// Sets the weights the constant term uses (the vectors keep their lengths: no allocation).
+    /// Sets the weights the constant term uses (the vectors keep their lengths: no allocation;
+    /// `O(nx + nu)`). Panics if a length differs from the problem's.
     pub fn set_weight_vectors(&mut self, weights: &Weights) {
         copy_weights(&mut self.spec.weights, weights);
     }
 
-    /// Refreshes the linear term and the row bounds for a new state, reference trajectory
-    /// (`nx·N`, step-major, already expanded), previous input and first-step rate scale
+    /// Refreshes the linear term, the constant and the row bounds for a new state, reference
+    /// trajectory (`reference_dim·N`, step-major, already expanded), previous input and
+    /// first-step rate scale
     /// ([`MpcInput::first_step_scale`](mpc_traits::mpc::MpcInput::first_step_scale)). The
-    /// cached matrices are untouched. No allocation.
+    /// cached matrices are untouched. No allocation; cost `O(N·nx² + N²·nu·nx)` (`Φx₀`, then
+    /// `G d`), with an output cost also `O(N²·nu·reference_dim)`. Panics if `x0`,
+    /// `reference` or `u_prev` is shorter than that.
     pub fn refresh(
         &mut self,
         x0: &[f64],
@@ -577,7 +596,8 @@ impl CondensedQp {
     }
 
     /// Predicted states `X = Φ x₀ + Γ U + w` for the `U` part of `z` (uses the free response
-    /// of the last refresh). No allocation.
+    /// of the last refresh) into `out[..nx·N]`. No allocation; `O(N²·nx·nu)`. Panics if `z`
+    /// is shorter than `nu·N` or `out` than `nx·N`.
     pub fn predict_states(&self, z: &[f64], out: &mut [f64]) {
         let (nx, nu, n) = (self.dims.nx, self.dims.nu, self.dims.horizon);
         out[..nx * n].copy_from_slice(self.free.as_slice());

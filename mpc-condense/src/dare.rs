@@ -41,7 +41,9 @@ impl std::fmt::Display for DareError {
     }
 }
 
-/// Relative residual `‖Q + AᵀPA − AᵀPB(R+BᵀPB)⁻¹BᵀPA − P‖ / ‖P‖` (Frobenius norms).
+/// Relative residual `‖Q + AᵀPA − AᵀPB(R+BᵀPB)⁻¹BᵀPA − P‖ / ‖P‖` (Frobenius norms);
+/// `∞` when `R + BᵀPB` is singular. Allocates; `O(n³ + m³ + n²m)` for `A` `n × n`, `B`
+/// `n × m`. Panics if the shapes do not match.
 pub fn dare_residual(
     a: &DMatrix<f64>,
     b: &DMatrix<f64>,
@@ -64,7 +66,8 @@ pub fn dare_residual(
 /// ([`DareError::SingularR`]) and an iterate that does not satisfy the equation to a relative
 /// residual of `1e-8` ([`DareError::NoConvergence`]: `(A, B)` not stabilisable, or badly
 /// conditioned). Cost: at most 200 doubling steps of `O(n³)` each (a few dozen in practice)
-/// and `O(m³ + n²m)` for `R⁻¹`; allocates (configure time).
+/// and `O(m³ + n·m·(n + m))` for `B R⁻¹ Bᵀ`; allocates (configure time). Panics if the
+/// shapes do not match.
 pub fn solve_dare(
     a: &DMatrix<f64>,
     b: &DMatrix<f64>,

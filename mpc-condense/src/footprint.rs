@@ -6,17 +6,28 @@
 //!
 //! # What is counted
 //!
-//! With `N` the horizon, `nuu = nu·N`, `n_s` slacks per step, `n` variables and `m` rows of
-//! the QP ([`QpShape`], exact), 8 bytes per `f64` or index:
+//! With `N` the horizon, `nuu = nu·N`, `n` variables and `m` rows of the QP ([`QpShape`]),
+//! 8 bytes per `f64` or index; memory in `f64`s, work in floating-point operations:
 //!
-//! | part | memory (f64s) | setup flops | cycle flops |
-//! |------|---------------|-------------|-------------|
-//! | condensed: `Φ`, `Γ`, `G = 2ΓᵀQ̄` kept | `nx·N·nx + 2·nuu·nx·N` | | `nx²·N + nuu·nx·N` (refresh) |
-//! | condensed: building `A` dense, `Q̄`, `Dᵀ S̄ D`, `P` | `m·n + (nx·N)² + 8·nuu² + n²` (peak, freed) | `2·nuu·(nx·N)² + 2·nuu²·nx·N + 4·nuu³` | |
-//! | sparse: building `A` dense, then `P` dense (one after the other) | `max(1.125·m·n, n²)` (peak, freed) | `m·n + n²` | `nx²·N` (refresh) |
-//! | either: the QP in CSC (values + row indices), vectors, and the retuning copy | `2·(2·nnz(P) + 2·nnz(A) + 5·(n + m))` | | |
-//! | [`BackendClass::DenseActiveSet`]: `H`, `A` dense (twice: adapter and solver), `R⁻¹`, `M = A R⁻¹`, working-set factor | `6·n² + 4·m·n` | `n³/3 + m·n²/2` | `2·(n² + nnz(A))` (one iteration) |
-//! | [`BackendClass::InteriorPoint`] / [`BackendClass::Admm`]: KKT matrix `K` (`n + m + n` rows) and its LDLᵀ factor `L` | `4·(nnz(K) + nnz(L))` | condensed `n³/3 + nnz(A)·n`, sparse `K·w²` | IPM: the factorisation again; ADMM: `4·nnz(L)` (one iteration) |
+//! - condensed, kept (twice: the solver's and the retuning copy): `Φ`, `Γ`, `G = 2ΓᵀQ̄` and
+//!   the `nx·N` vectors, `2·(nx·N·nx + 2·nuu·nx·N + 4·nx·N)`; setup `nx²·nu·N²` (`Φ`, `Γ`);
+//!   cycle `2·(nx²·N + nuu·nx·N) + 4·(n + m)` (the refresh);
+//! - condensed, while building (peak, freed): `A` dense, `Q̄`, `G`, the `nuu²` products and
+//!   `P` dense, `m·n + (nx·N)² + nuu·nx·N + 8·nuu² + n²`; setup
+//!   `2·nuu·(nx·N)² + 2·nuu²·nx·N + 4·nuu³`;
+//! - sparse, while building (peak, freed): `A` dense with a one-byte mask, then `P` dense,
+//!   `max(1.125·m·n, n²)`; setup `m·n + n²`; cycle `2·nx²·N + 4·(n + m)` (the refresh);
+//! - either, kept: the QP in CSC (values + row indices), its vectors and the retuning copy,
+//!   `2·(2·nnz(P) + 2·nnz(A) + 5·(n + m))`;
+//! - [`BackendClass::DenseActiveSet`]: `H`, `A` dense (twice: adapter and solver), `R⁻¹`,
+//!   `M = A R⁻¹`, the working-set factor and vectors, `6·n² + 4·m·n + 12·(n + m)`, and the
+//!   CSC data, `2·(nnz(P) + nnz(A))`; setup `n³/3 + m·n²/2`; cycle `2·(n² + nnz(A))` (one
+//!   iteration);
+//! - [`BackendClass::InteriorPoint`] / [`BackendClass::Admm`]: the KKT matrix `K`
+//!   (`n + m + n` rows, `nnz(K) = nnz(P) + nnz(A) + n + K`) and its LDLᵀ factor `L`, values
+//!   and indices with their permuted / scaled copies, and vectors,
+//!   `4·(nnz(K) + nnz(L)) + 20·K`; setup condensed `n³/3 + nnz(A)·n`, sparse `K·w²`; cycle:
+//!   IPM the factorisation again, ADMM `4·nnz(L)` (one iteration).
 //!
 //! The factor of a sparse KKT matrix is estimated from its structure under a fill-reducing
 //! ordering: the condensed problem's dense Hessian block fills in (`n²/2`) and its rows keep
@@ -26,10 +37,11 @@
 //! counts the refresh and **one** backend iteration
 //! (the number of iterations depends on the data, not on the shape). The construction peaks
 //! are real: both formulations assemble their constraint matrix densely before compressing
-//! it, so even the sparse formulation needs `m·n` bytes for a moment.
+//! it, so even the sparse formulation needs `m·n` values for a moment.
 //!
-//! The estimate is within a factor of about 2 of what `on_configure` allocates at its peak
-//! (measured by `mpc-controller`'s `tests/configure_budget.rs` with `allocation-counter`).
+//! `mpc-controller`'s `tests/configure_budget.rs` checks, with `allocation-counter`, that the
+//! estimate is within a factor of 2 of what `on_configure` allocates at its peak, for every
+//! formulation and backend.
 
 use crate::rows::{rate_inputs, state_rows_per_step, StateRowKind};
 use mpc_traits::mpc::FormulationKind;
@@ -37,7 +49,8 @@ use mpc_traits::mpc::MpcSpec;
 
 const F64: f64 = 8.0;
 
-/// The exact size of the QP a formulation builds.
+/// The size of the QP a formulation builds: exact for a problem without general terms
+/// ([`mpc_traits::terms`]), whose rows, terminal slacks and entries it does not count.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct QpShape {
     /// Variables `n`.
@@ -97,7 +110,8 @@ pub enum BackendClass {
     DenseActiveSet,
     /// Sparse LDLᵀ of the KKT matrix, refactored every iteration (Clarabel).
     InteriorPoint,
-    /// Sparse LDLᵀ of the KKT matrix, factored once (OSQP).
+    /// Sparse LDLᵀ of the KKT matrix, factored at setup and again only when `ρ`, the
+    /// equality rows or the matrices change (OSQP).
     Admm,
 }
 
@@ -121,7 +135,9 @@ impl Estimate {
     }
 }
 
-/// The shape of the QP that `kind` builds for `spec` with `nx` states and `nu` inputs.
+/// The shape of the QP that `kind` builds for `spec` with `nx` states and `nu` inputs
+/// (general terms not counted: [`QpShape`]). Allocates two short row lists;
+/// `O(nx·soft_indices.len() + nu)`.
 pub fn qp_shape(kind: FormulationKind, nx: usize, nu: usize, spec: &MpcSpec) -> QpShape {
     let n_h = spec.horizon as f64;
     let (nxf, nuf, ns) = (nx as f64, nu as f64, spec.n_soft() as f64);
@@ -165,7 +181,8 @@ fn qp_storage(s: &QpShape) -> f64 {
     2.0 * F64 * (2.0 * s.nnz_p + 2.0 * s.nnz_a + 5.0 * (s.n + s.m))
 }
 
-/// Memory and work of the formulation `kind`.
+/// Memory and work of the formulation `kind` on a QP of shape `s` (the module's table).
+/// Arithmetic only: `O(1)`, no allocation.
 pub fn formulation_footprint(
     kind: FormulationKind,
     nx: usize,
@@ -203,7 +220,8 @@ pub fn formulation_footprint(
     }
 }
 
-/// Memory and work of a backend of `class` on a QP of `shape` built by `kind`.
+/// Memory and work of a backend of `class` on a QP of shape `s` built by `kind` (the
+/// module's table). Arithmetic only: `O(1)`, no allocation.
 pub fn backend_footprint(class: BackendClass, kind: FormulationKind, s: &QpShape) -> Footprint {
     let (n, m) = (s.n, s.m);
     match class {
@@ -245,7 +263,7 @@ pub fn backend_footprint(class: BackendClass, kind: FormulationKind, s: &QpShape
 }
 
 /// The estimate for formulation `kind` and a backend of `class` (`None` when unknown: only
-/// the formulation is counted).
+/// the formulation is counted). Nothing is built: [`qp_shape`] and arithmetic.
 pub fn estimate(
     kind: FormulationKind,
     class: Option<BackendClass>,

@@ -29,7 +29,9 @@ macro_rules! each {
 }
 
 impl Formulation {
-    /// Builds the formulation of `kind` on the uniform grid.
+    /// Builds the formulation of `kind` on the uniform grid. Refused as
+    /// [`CondensedQp::new`] and [`SparseQp::new`] are (a [`ConfigError`] naming the field).
+    /// Allocates (setup time).
     pub fn new(
         kind: FormulationKind,
         model: &dyn ModelBase,
@@ -39,6 +41,8 @@ impl Formulation {
     }
 
     /// Builds the formulation of `kind` on `grid` ([`crate::grid`]); `model` is the `dt` model.
+    /// Refused as [`CondensedQp::on_grid`] and [`SparseQp::on_grid`] are. Allocates (setup
+    /// time).
     pub fn on_grid(
         kind: FormulationKind,
         model: &dyn ModelBase,
@@ -53,7 +57,9 @@ impl Formulation {
 
     /// [`on_grid`](Self::on_grid) for a model that changes every cycle
     /// ([`update_model`](Self::update_model)): structural sparsity and the storage of the
-    /// re-condensing are allocated here.
+    /// re-condensing are allocated here. Refused as [`CondensedQp::time_varying`] and
+    /// [`SparseQp::time_varying`] are (the condensed form refuses general terms, naming
+    /// `formulation`).
     pub fn time_varying(
         kind: FormulationKind,
         model: &dyn ModelBase,
@@ -74,7 +80,10 @@ impl Formulation {
     }
 
     /// Takes a new model whose stage `k` is stage `k` on the grid (see
-    /// [`CondensedQp::update_model`], [`SparseQp::update_model`]). No allocation.
+    /// [`CondensedQp::update_model`], [`SparseQp::update_model`]). Refused with
+    /// [`SolverError::Dimension`] for a model of other sizes and [`SolverError::InvalidData`]
+    /// unless built by [`time_varying`](Self::time_varying). No allocation; cost
+    /// `O(N·nx³ + N²·nx·nu·(nx + nu))` condensed, `O(nnz(A) + N·nx)` sparse.
     pub fn update_model(&mut self, staged: &dyn ModelBase) -> Result<(), SolverError> {
         each!(self, f => f.update_model(staged))
     }
@@ -87,8 +96,10 @@ impl Formulation {
         matches!(self, Self::Sparse(_))
     }
 
-    /// Takes new values of the general terms ([`SparseQp::update_general`]). No allocation.
-    /// The condensed form refuses ([`supports_general_update`](Self::supports_general_update)).
+    /// Takes new values of the general terms ([`SparseQp::update_general`]: refused, naming
+    /// the field, when their structure differs or a value is not finite). No allocation. The
+    /// condensed form refuses with [`SolverError::InvalidData`]
+    /// ([`supports_general_update`](Self::supports_general_update)).
     pub fn update_general(
         &mut self,
         terms: &mpc_traits::terms::GeneralTerms,
@@ -142,8 +153,10 @@ impl Formulation {
     pub fn constant(&self) -> f64 {
         each!(self, f => f.constant())
     }
-    /// Refreshes for a state, an expanded reference trajectory (nx·N), `u₋₁` and the scale of
-    /// the first rate row (control period / dt). No allocation.
+    /// Refreshes for a state, an expanded reference trajectory (`reference_dim·N`), `u₋₁` and
+    /// the scale of the first rate row (control period / dt). No allocation; cost as
+    /// [`CondensedQp::refresh`], [`SparseQp::refresh`]. Panics if a slice is shorter than
+    /// that.
     pub fn refresh(
         &mut self,
         x0: &[f64],
@@ -153,11 +166,14 @@ impl Formulation {
     ) {
         each!(self, f => f.refresh(x0, reference, u_prev, first_step_scale))
     }
-    /// Length of a weight update's data.
+    /// Length of a weight update's data ([`prepare_weights`](Self::prepare_weights)).
     pub fn weight_data_len(&self) -> usize {
         each!(self, f => f.weight_data_len())
     }
-    /// Computes weight-dependent data (allocates).
+    /// Computes the weight-dependent data for `weights` into `out`
+    /// ([`weight_data_len`](Self::weight_data_len) values), to run off the real-time thread.
+    /// Refused as [`CondensedQp::prepare_weights`] and [`SparseQp::prepare_weights`] are
+    /// (naming `weights.*` or `terminal`). Allocates; cost as theirs.
     pub fn prepare_weights(
         &self,
         model: &dyn ModelBase,
@@ -166,7 +182,9 @@ impl Formulation {
     ) -> Result<(), ConfigError> {
         each!(self, f => f.prepare_weights(model, weights, out))
     }
-    /// Installs prepared weight data and the weight vectors. No allocation.
+    /// Installs prepared weight data and the weight vectors. No allocation; `O(len(data))`.
+    /// Panics unless `data` has [`weight_data_len`](Self::weight_data_len) values and
+    /// `weights` the problem's lengths.
     pub fn apply_weights(&mut self, weights: &Weights, data: &[f64]) {
         each!(self, f => { f.apply_weights(data); f.set_weight_vectors(weights) })
     }
@@ -178,7 +196,9 @@ impl Formulation {
     pub fn slack_range(&self) -> std::ops::Range<usize> {
         each!(self, f => f.slack_range())
     }
-    /// Predicted states `x₁ … x_N` for `z`. No allocation.
+    /// Predicted states `x₁ … x_N` (`nx·N` values into `out`) for `z`. No allocation;
+    /// `O(N²·nx·nu)` condensed, `O(nx·N)` sparse. Panics if `out` is not `nx·N` long (sparse)
+    /// or shorter (condensed), or `z` is shorter than the QP's `n`.
     pub fn predicted_states(&self, z: &[f64], out: &mut [f64]) {
         match self {
             Self::Condensed(f) => f.predict_states(z, out),

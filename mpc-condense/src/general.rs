@@ -70,7 +70,8 @@ pub struct GeneralRowList {
 }
 
 impl GeneralRowList {
-    /// The rows of `spec`'s general rows and terminal set.
+    /// The rows of `spec`'s general rows and terminal set. Allocates (setup time);
+    /// `O((nc + nt)·soft rows)`.
     pub fn new(spec: &MpcSpec) -> Self {
         let g = &spec.general;
         Self {
@@ -80,7 +81,8 @@ impl GeneralRowList {
     }
 
     /// Bounds `(l, u)` of stage row `r` at step `k`, less `offset` (the free response's
-    /// value of the row in the condensed form, 0 in the sparse form).
+    /// value of the row in the condensed form, 0 in the sparse form). `O(1)`. Panics if
+    /// `spec` has no general rows or `r`, `k` is out of range.
     pub fn stage_bounds(&self, spec: &MpcSpec, k: usize, r: usize, offset: f64) -> (f64, f64) {
         let rows = spec
             .general
@@ -95,7 +97,8 @@ impl GeneralRowList {
         )
     }
 
-    /// Bounds `(l, u)` of terminal row `r`, less `offset`.
+    /// Bounds `(l, u)` of terminal row `r`, less `offset`. `O(1)`. Panics if `spec` has no
+    /// terminal set or `r` is out of range.
     pub fn terminal_bounds(&self, spec: &MpcSpec, r: usize, offset: f64) -> (f64, f64) {
         let t = spec
             .general
@@ -164,7 +167,7 @@ pub type SlackWeight = (f64, f64);
 
 /// The L1 and L2 weights of every slack: `(per step, terminal)`, each a list of `(l1, l2)`
 /// in slack order — the soft state indices with `spec.slack`, then the soft general rows,
-/// and the soft terminal rows with their own.
+/// and the soft terminal rows with their own. Allocates; `O(n_soft + n_soft_terminal)`.
 pub fn slack_penalties(spec: &MpcSpec) -> (Vec<SlackWeight>, Vec<SlackWeight>) {
     let state = spec
         .soft_indices
@@ -180,7 +183,7 @@ pub fn slack_penalties(spec: &MpcSpec) -> (Vec<SlackWeight>, Vec<SlackWeight>) {
 }
 
 /// `(l1, l2)` of every slack in the order of the slack vector ([`MpcSolver::slacks`]):
-/// step-major, then the terminal ones.
+/// step-major, then the terminal ones. Allocates; `O(N·n_soft + n_soft_terminal)`.
 ///
 /// [`MpcSolver::slacks`]: mpc_traits::mpc::MpcSolver::slacks
 pub fn slack_penalties_in_order(spec: &MpcSpec) -> Vec<(f64, f64)> {

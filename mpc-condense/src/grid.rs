@@ -49,7 +49,7 @@ impl PredictionGrid {
     }
 
     /// A first interval of `first_interval_steps = T/dt` prediction steps, then `dt` steps.
-    /// Refused unless finite and > 0.
+    /// Refused (a [`ConfigError`] naming `expected_period`) unless finite and > 0.
     pub fn with_first_interval(first_interval_steps: f64) -> Result<Self, ConfigError> {
         if first_interval_steps.is_finite() && first_interval_steps > 0.0 {
             Ok(Self {
@@ -127,7 +127,8 @@ pub struct GridModel<'a> {
 
 impl<'a> GridModel<'a> {
     /// Stage 0 of `base` resampled to the grid's first interval ([`resample_stage`]); on a
-    /// uniform grid the base itself, untouched.
+    /// uniform grid the base itself, untouched (no allocation). Refused, naming `A_data`, as
+    /// [`resample_stage`] refuses; resampling allocates and costs as it does there.
     pub fn new(base: &'a dyn ModelBase, grid: PredictionGrid) -> Result<Self, ConfigError> {
         let first = if grid.is_uniform() {
             None
@@ -145,7 +146,7 @@ impl<'a> GridModel<'a> {
     /// that will change (`time_varying` builds) `base` as it is, stage 0 not resampled — its
     /// first update (before any solve) brings stage 0 over the first interval, so resampling
     /// the configured one would be wasted, and it fails for stiff models whose `dt`
-    /// transition has eigenvalues near 0.
+    /// transition has eigenvalues near 0. Refused only as [`new`](Self::new) is.
     pub fn for_build(
         base: &'a dyn ModelBase,
         grid: PredictionGrid,
@@ -159,8 +160,9 @@ impl<'a> GridModel<'a> {
     }
 }
 
-/// Checks that a model given to `update_model` has the solver's sizes (`nx`, `nu`), naming
-/// which differs.
+/// Checks that a model given to `update_model` has the solver's sizes (`nx`, `nu`): refused
+/// with [`SolverError::Dimension`](mpc_traits::SolverError::Dimension) naming `model (nx)` or
+/// `model (nu)`. `O(1)`, no allocation.
 pub fn check_model_size(
     staged: &dyn ModelBase,
     nx: usize,
@@ -266,6 +268,10 @@ fn logm(m: &DMatrix<f64>) -> Option<DMatrix<f64>> {
 /// the same treatment. Refused (naming `A_data`) when `M` has no real principal logarithm
 /// (an eigenvalue of `A` on the negative real axis: no continuous model with a held input
 /// samples to it, so there is nothing to resample) or the result does not check out.
+///
+/// Allocates (setup time). Cost `O((nx + nu)³)` per matrix product or inverse, for the square
+/// roots of the logarithm (at most 60, each at most 100 Denman–Beavers steps of two inverses),
+/// its 23 series terms and two exponentials. Panics unless `b` and `c` have `A`'s rows.
 pub fn resample_stage(
     a: &DMatrix<f64>,
     b: &DMatrix<f64>,

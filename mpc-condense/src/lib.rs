@@ -5,8 +5,8 @@
 //! [`QpSolver`](mpc_traits::solver::QpSolver) backend, two ways:
 //!
 //! - [`condensed::CondensedQp`]: states substituted out, `z = [U, ε]` (nu·N + n_soft·N
-//!   variables), Hessian computed once and cached; per cycle only the linear term and the
-//!   bounds are refreshed;
+//!   variables, and one per soft terminal row), Hessian computed once and cached; per cycle
+//!   only the linear term and the bounds are refreshed;
 //! - [`sparse::SparseQp`]: states kept, dynamics as equality rows, `z = [U, X, ε]`.
 //!
 //! Both give the same optimum (tested). [`QpMpc`] pairs a formulation with a backend and
@@ -51,10 +51,9 @@
 //! assert_eq!((p.n(), p.m()), (20, 30));
 //! ```
 //!
-//! Dense algebra is nalgebra's. faer was measured on the same data (`cargo bench -p mpc-tests
-//! --features faer --bench dense_kernels`, numbers in the guide's `docs/benchmarks.md`): it
-//! did not win at these sizes (nx ≤ 12) for the condensed Hessian or the DARE, so it is not a
-//! dependency.
+//! Dense algebra is nalgebra's: at these sizes (nx ≤ 12) faer does not beat it for the
+//! condensed Hessian or the DARE, so it is not a dependency (`cargo bench -p mpc-tests
+//! --features faer --bench dense_kernels`; the guide's `docs/benchmarks.md`).
 //!
 //! ## Dependencies
 //!

@@ -25,6 +25,21 @@ use std::sync::Arc;
 use std::time::Instant;
 
 /// A formulation and a backend, solving one MPC cycle at a time.
+///
+/// [`solve`](MpcSolver::solve) refuses an input of the wrong sizes ([`MpcInput::validate`])
+/// and returns the backend's refusal of the new data; otherwise it refreshes the formulation
+/// ([`Formulation::refresh`]), hands the backend the linear term and the bounds, warm starts
+/// and solves. Its own work is that refresh, [`Formulation::predicted_states`] and
+/// `O(nnz(P) + n + m)` (the warm start, the cost `½ zᵀPz + qᵀz`, the plan), without
+/// allocating (every buffer is sized at build); the backend's work comes on top, allocating
+/// or not as its [`allocates_in_solve`](MpcSolver::allocates_in_solve) says.
+/// [`tuner`](MpcSolver::tuner) clones the formulation (allocates; off the real-time thread).
+/// [`apply_weights`](MpcSolver::apply_weights) refuses data of another length (`weight update
+/// data`) and weights of other sizes (`weights`) with [`SolverError::Dimension`], then installs
+/// them ([`Formulation::apply_weights`]) and hands the backend the new Hessian values;
+/// [`update_model`](MpcSolver::update_model) and [`update_general`](MpcSolver::update_general)
+/// are the formulation's ([`Formulation::update_model`], [`Formulation::update_general`]),
+/// then the backend's `update_matrices`. None of them allocates on this side.
 pub struct QpMpc {
     model: Arc<dyn ModelBase>,
     formulation: Formulation,
@@ -72,9 +87,10 @@ impl std::fmt::Debug for QpMpc {
 /// Errors building a [`QpMpc`].
 #[derive(Debug, Clone, PartialEq)]
 pub enum BuildError {
-    /// The spec or weights are inconsistent.
+    /// The formulation refused the spec, the weights or the model (the error names the
+    /// field).
     Config(ConfigError),
-    /// The backend refused the QP.
+    /// The backend refused the QP, or its dimensions are not the QP's (`backend variables`).
     Solver(SolverError),
 }
 
@@ -107,7 +123,10 @@ fn keeps_iterate(s: SolverStatus) -> bool {
 
 impl QpMpc {
     /// Builds the formulation of `kind` for `model` and `spec` on the uniform grid, then the
-    /// backend by calling `make_solver` with the QP (which fixes its sparsity).
+    /// backend by calling `make_solver` with the QP (which fixes its sparsity). Refused with
+    /// [`BuildError::Config`] for what [`Formulation::new`] refuses and
+    /// [`BuildError::Solver`] for `make_solver`'s error or a backend whose dimensions are not
+    /// the QP's. Allocates (setup time): the formulation, the backend and `O(n + m)` buffers.
     pub fn new(
         model: Arc<dyn ModelBase>,
         spec: &MpcSpec,
@@ -119,7 +138,8 @@ impl QpMpc {
 
     /// [`new`](Self::new) on `grid` ([`crate::grid`]: first interval = the control period).
     /// `model` is the `dt` model; the cached Hessian depends on the grid, so a new control
-    /// period means a new `QpMpc`.
+    /// period means a new `QpMpc`. Refused and allocates as [`new`](Self::new) does (the
+    /// formulation's refusals are [`Formulation::on_grid`]'s).
     pub fn on_grid(
         model: Arc<dyn ModelBase>,
         spec: &MpcSpec,
@@ -179,7 +199,9 @@ impl QpMpc {
 
     /// [`on_grid`](Self::on_grid) for a prediction model that changes every cycle
     /// ([`MpcSolver::update_model`]): the formulation is built by
-    /// [`Formulation::time_varying`]; until the first update it solves `model`'s QP.
+    /// [`Formulation::time_varying`]; until the first update it solves `model`'s QP. Refused
+    /// and allocates as [`new`](Self::new) does (the formulation's refusals are
+    /// `Formulation::time_varying`'s).
     pub fn time_varying(
         model: Arc<dyn ModelBase>,
         spec: &MpcSpec,
@@ -191,8 +213,8 @@ impl QpMpc {
         Self::with_formulation(model, spec, formulation, make_solver)
     }
 
-    /// With `false`, a trajectory reference (N·nx values) uses only its first setpoint for every
-    /// step. Default `true`.
+    /// With `false`, a trajectory reference (`N·reference_dim` values) uses only its first
+    /// setpoint for every step. Default `true`. `O(1)`.
     pub fn set_reference_preview(&mut self, on: bool) {
         self.reference_preview = on;
     }

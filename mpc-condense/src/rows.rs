@@ -26,6 +26,7 @@ pub struct StateRow {
 
 /// The state-bound rows of one step (the same for every step), hard ones included if asked.
 /// States without finite bounds get no row; a soft state gets one row per finite side.
+/// Allocates (setup time); `O(nx·soft_indices.len())`.
 pub fn state_rows_per_step(spec: &MpcSpec, include_hard: bool) -> Vec<StateRow> {
     let mut rows = Vec::new();
     for i in 0..spec.state_lower.len() {
@@ -66,7 +67,8 @@ pub fn state_row_bounds(spec: &MpcSpec, row: StateRow, offset: f64) -> (f64, f64
     }
 }
 
-/// Inputs with at least one finite rate bound (each gets one rate row per step).
+/// Inputs with at least one finite rate bound (each gets one rate row per step). Allocates
+/// (setup time); `O(nu)`.
 pub fn rate_inputs(spec: &MpcSpec) -> Vec<usize> {
     (0..spec.delta_lower.len())
         .filter(|&j| spec.delta_lower[j].is_finite() || spec.delta_upper[j].is_finite())
@@ -98,7 +100,8 @@ pub fn rate_row_bounds(
 
 /// Writes the rate-row bounds of every step into `l[start..]`, `u[start..]` (step-major,
 /// `inputs.len()` rows per step). Only bounds change with `u_prev` and `first_step_scale`:
-/// the row matrix is fixed. No allocation.
+/// the row matrix is fixed. No allocation; `O(N·inputs.len())`. Panics if `l` or `u` is
+/// shorter than `start + N·inputs.len()`.
 #[allow(clippy::too_many_arguments)]
 pub fn write_rate_bounds(
     spec: &MpcSpec,

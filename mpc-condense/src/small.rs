@@ -3,9 +3,9 @@
 //! allocating.
 //!
 //! nalgebra hands dynamically sized products above a few dozen entries to `matrixmultiply`,
-//! which allocates a packing buffer on every call — on the real-time path of a model that
-//! changes every cycle that was ~80 allocations per cycle for a 6-joint arm. At these sizes a
-//! plain loop over contiguous columns is as fast and allocates nothing.
+//! which allocates a packing buffer on every call: on the real-time path of a model that
+//! changes every cycle, one allocation per product. At these sizes a plain loop over
+//! contiguous columns is as fast and allocates nothing.
 
 use nalgebra::{Dim, Matrix, RawStorage, RawStorageMut, U1};
 
@@ -101,7 +101,7 @@ pub struct NotPositiveDefinite(pub usize);
 /// Lower Cholesky factor `L` (`m = L Lᵀ`) of the symmetric matrix whose lower triangle is in
 /// `m` (row-major `n × n`), in place over that triangle (the upper one is not read). Refuses
 /// at the first pivot that is not positive and finite, `m` then partly overwritten. No
-/// allocation; `O(n³/6)`.
+/// allocation; `O(n³/6)`. Panics if `m` holds fewer than `n²` values.
 #[inline]
 pub fn cholesky_in_place(m: &mut [f64], n: usize) -> Result<(), NotPositiveDefinite> {
     for j in 0..n {
@@ -126,7 +126,8 @@ pub fn cholesky_in_place(m: &mut [f64], n: usize) -> Result<(), NotPositiveDefin
 }
 
 /// `x ← (L Lᵀ)⁻¹ x` for the factor `l` of [`cholesky_in_place`] (row-major `n × n`, lower
-/// triangle; `x` of length `n`). No allocation; `O(n²)`.
+/// triangle; `x` of length `n`). No allocation; `O(n²)`. Panics if `l` holds fewer than
+/// `n²` values or `x` fewer than `n`.
 #[inline]
 pub fn cholesky_solve(l: &[f64], n: usize, x: &mut [f64]) {
     for i in 0..n {

@@ -15,7 +15,8 @@
 //!
 //! Rows (step-major blocks): dynamics `x_{k+1} − A_k x_k − B_k u_k = c_k` (for `k = 0` the
 //! right-hand side is `A_0 x₀ + c_0`), then the soft state rows `x_k[i] ± ε_{k,s}`, then the rate
-//! rows. Hard state bounds are variable bounds on `X`. On a non-uniform prediction grid
+//! rows, then, with general terms ([`mpc_traits::terms`]), their rows of every step and the
+//! terminal rows. Hard state bounds are variable bounds on `X`. On a non-uniform prediction grid
 //! ([`crate::grid`]) the first dynamics block is stage 0 over the control period and the
 //! weights are scaled as in the condensed form. The Hessian does not depend on the
 //! model, and only the first dynamics block's bounds depend on `x₀`.
@@ -299,14 +300,17 @@ fn variable_bounds(spec: &MpcSpec, idx: &VarIndex, nz: usize) -> (Vec<f64>, Vec<
 
 impl SparseQp {
     /// Builds the QP for `model` and `spec` (validated here) on the uniform grid. Refused as
-    /// [`CondensedQp::new`](crate::condensed::CondensedQp::new) is. Allocates the `O(N·(nx +
-    /// nu)²)` nonzeros of the stage-wise matrices; cost linear in `N`.
+    /// [`CondensedQp::new`](crate::condensed::CondensedQp::new) is. Allocates (setup time):
+    /// it keeps the `O(N·(nx + nu)²)` nonzeros of the stage-wise matrices, and builds the
+    /// constraint matrix dense (`m × n`, with a mask of as many bytes) and then the Hessian
+    /// dense (`n²`) on the way; cost `O(m·n + n²)`, quadratic in `N`.
     pub fn new(model: &dyn ModelBase, spec: &MpcSpec) -> Result<Self, ConfigError> {
         Self::on_grid(model, spec, PredictionGrid::uniform())
     }
 
     /// Builds the QP on `grid` (as [`CondensedQp::on_grid`](crate::condensed::CondensedQp::on_grid)).
-    /// Allocates.
+    /// Refused as [`new`](Self::new) is, and (naming `A_data`) when stage 0 cannot be
+    /// resampled. Allocates; cost as `new`.
     pub fn on_grid(
         model: &dyn ModelBase,
         spec: &MpcSpec,
@@ -319,6 +323,7 @@ impl SparseQp {
     /// ([`update_model`](Self::update_model)): the constraint matrix keeps every entry of the
     /// stage matrices. Until the first update the QP is that of `model`, stage 0 not
     /// resampled (as [`CondensedQp::time_varying`](crate::condensed::CondensedQp::time_varying)).
+    /// Refused as [`new`](Self::new) is; general terms are accepted.
     pub fn time_varying(
         model: &dyn ModelBase,
         spec: &MpcSpec,
@@ -446,8 +451,11 @@ impl SparseQp {
     /// Takes a new model: `staged.stage(k)` is stage `k` on this QP's grid (stage 0 over the
     /// first interval, as the caller discretised it). Rewrites the dynamics rows' values of
     /// `A`, their right-hand sides `c_k` and the `A_0`, `c_0` the next
-    /// [`refresh`](Self::refresh) uses; the Hessian does not depend on the model. No
-    /// allocation. Pass the new `A` values ([`problem`](Self::problem)) to the backend.
+    /// [`refresh`](Self::refresh) uses; the Hessian does not depend on the model. Pass the
+    /// new `A` values ([`problem`](Self::problem)) to the backend. Refused with
+    /// [`SolverError::Dimension`] (naming `model (nx)` or `model (nu)`) for a model of other
+    /// sizes and [`SolverError::InvalidData`] for a QP built for a fixed model, nothing
+    /// changed. No allocation; `O(nnz(A) + N·nx)`.
     pub fn update_model(&mut self, staged: &dyn ModelBase) -> Result<(), SolverError> {
         crate::grid::check_model_size(staged, self.dims.nx, self.dims.nu)?;
         let Some(sources) = &self.a_sources else {
@@ -533,11 +541,13 @@ impl SparseQp {
     pub fn problem(&self) -> &QpProblem {
         &self.problem
     }
-    /// Variable blocks `[U, X, ε]`.
+    /// Variable blocks `[U, X, ε]`, then the terminal slacks' block when there are soft
+    /// terminal rows.
     pub fn variable_layout(&self) -> &BlockLayout {
         &self.vars
     }
-    /// Row blocks `[dynamics, soft state rows, rate rows]`.
+    /// Row blocks `[dynamics, soft state rows, rate rows]`, then with general terms
+    /// `[general rows, terminal rows]`.
     pub fn row_layout(&self) -> &BlockLayout {
         &self.rows
     }
@@ -551,7 +561,11 @@ impl SparseQp {
         self.problem.p.nnz() + self.dims.nx * self.dims.nx
     }
 
-    /// Computes the weight-dependent data into `out` (allocates; off the real-time thread).
+    /// Computes the weight-dependent data for `weights` into `out`
+    /// ([`weight_data_len`](Self::weight_data_len) values), to run off the real-time thread.
+    /// Refused as [`CondensedQp::prepare_weights`](crate::condensed::CondensedQp::prepare_weights)
+    /// is (naming `weights.*` or `terminal`). Allocates the dense Hessian (`n²`); cost
+    /// `O(n² + N·nx²)`, plus one DARE for `dare`. Panics if `out` has another length.
     pub fn prepare_weights(
         &self,
         model: &dyn ModelBase,
@@ -644,13 +658,16 @@ impl SparseQp {
         }
     }
 
-    /// Sets the weights the linear term and constant use (lengths unchanged: no allocation).
+    /// Sets the weights the linear term and constant use (lengths unchanged: no allocation;
+    /// `O(nx + nu)`). Panics if a length differs from the problem's.
     pub fn set_weight_vectors(&mut self, weights: &Weights) {
         copy_weights(&mut self.spec.weights, weights);
     }
 
-    /// Refreshes the linear term and bounds (arguments as in
-    /// [`CondensedQp::refresh`](crate::condensed::CondensedQp::refresh)). No allocation.
+    /// Refreshes the linear term, the constant and the bounds (arguments as in
+    /// [`CondensedQp::refresh`](crate::condensed::CondensedQp::refresh)). No allocation; cost
+    /// `O(N·nx²)`, with an output cost also `O(N·(nx + nu + reference_dim)·reference_dim)`.
+    /// Panics if `x0`, `reference` or `u_prev` is shorter than its size.
     pub fn refresh(
         &mut self,
         x0: &[f64],

@@ -67,7 +67,8 @@ pub fn state_weight_entry(
     }
 }
 
-/// Copies weight values into `dst` in place (lengths are equal by construction: no allocation).
+/// Copies weight values into `dst` in place (lengths are equal by construction: no
+/// allocation; `O(nx + nu)`). Panics if a length differs.
 pub fn copy_weights(dst: &mut Weights, src: &Weights) {
     dst.q.copy_from_slice(&src.q);
     dst.r.copy_from_slice(&src.r);

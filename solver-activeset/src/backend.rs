@@ -28,6 +28,13 @@ use crate::solver::{Solver, SolverError};
 pub const DUAL_ACTIVE_THRESHOLD: f64 = 1e-9;
 
 /// The dense dual active-set backend behind the framework's [`QpSolver`] trait.
+///
+/// [`setup`](Self::setup) allocates (dense `H` and `A` twice: here and in the [`Solver`]);
+/// nothing after it does ([`allocates_in_solve`](QpSolver::allocates_in_solve) is false).
+/// `update_hessian`, `update_constraint_matrix` and `update_matrices` scatter the CSC
+/// values (`O(n² + m·n)`) and refactor as the [`Solver`] methods of those names do;
+/// `update_linear_term`, `update_bounds` and `warm_start` check and copy (`O(n + m)`); each
+/// solve also computes the dual residual (`n²`, [`settings_from`]).
 #[derive(Debug, Clone)]
 pub struct ActiveSetSolver {
     inner: Solver,
@@ -48,7 +55,12 @@ pub struct ActiveSetSolver {
 /// * `eps_abs` → [`Settings::primal_tol`] (the accepted constraint violation; `eps_rel`
 ///   is used if `eps_abs` is 0). The active-set solution is otherwise exact, so there is
 ///   no dual or gap tolerance to map;
-/// * `polish`, `adaptive_rho`, `rho`, `scaling`, `verbose` are ignored (OSQP knobs).
+/// * `polish`, `adaptive_rho`, `rho`, `scaling`, `verbose` are ignored (OSQP knobs);
+/// * [`Settings::compute_dual_residual`] is on (the trait reports a dual residual), the
+///   other fields keep their defaults.
+///
+/// Refused with what [`QpSettings::validate`] refuses (a [`TraitError::InvalidSetting`]
+/// naming the field). `O(1)`, no allocation.
 pub fn settings_from(qs: &QpSettings) -> Result<Settings, TraitError> {
     qs.validate()?;
     let tol = if qs.eps_abs > 0.0 {
@@ -140,6 +152,11 @@ fn map_status(s: SolverStatus) -> TraitStatus {
 impl ActiveSetSolver {
     /// Validates `problem` and `settings`, converts the CSC data to dense and factors `P`.
     /// `P` must be positive definite (the condensed MPC Hessian is).
+    ///
+    /// Refused with what [`QpProblem::validate`] and [`settings_from`] refuse (naming the
+    /// field), and with [`TraitError::Setup`] when `P` is not positive definite. Allocates
+    /// (setup time): the dense copies (`2·(n² + m·n)`) and [`Solver::new`]'s buffers; cost
+    /// as `Solver::new`.
     pub fn setup(problem: &QpProblem, settings: &QpSettings) -> Result<Self, TraitError> {
         let start = Instant::now();
         problem.validate()?;
@@ -172,11 +189,13 @@ impl ActiveSetSolver {
     }
 
     /// The underlying solver (working-set flags, [`crate::SolveInfo`] with hot/cold detail).
+    /// `O(1)`.
     pub fn inner(&self) -> &Solver {
         &self.inner
     }
 
     /// The underlying solver, mutably (to set a working set directly, change settings).
+    /// `O(1)`.
     pub fn inner_mut(&mut self) -> &mut Solver {
         &mut self.inner
     }

@@ -6,7 +6,8 @@ use std::time::Duration;
 /// How a solve ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum SolverStatus {
-    /// No solve has run since setup or the last data change.
+    /// No solve has run since setup (data and matrix updates leave the last status in
+    /// place).
     Unsolved,
     /// Optimal: primal feasible within `primal_tol`, multipliers of the right sign
     /// within `dual_tol`, stationarity exact by construction.
@@ -56,9 +57,8 @@ pub struct SolveInfo {
     /// `½ zᵀ H z + fᵀ z` at the returned iterate. Computed directly when
     /// [`crate::Settings::compute_dual_residual`] is set; otherwise, to spare the `H z`
     /// product, as `½ fᵀz − ½ Σ λᵢ aᵢᵀz` (equal in exact arithmetic, since
-    /// `z = −H⁻¹(f + A_Wᵀλ)`), whose rounding error grows with `Σ |λᵢ aᵢᵀz|`: with
-    /// multipliers of 10⁴–10⁵ it can be off in the sixth digit. The MPC layer reports its
-    /// own cost, evaluated directly.
+    /// `z = −H⁻¹(f + A_Wᵀλ)`), whose rounding error grows with `Σ |λᵢ aᵢᵀz|`: large
+    /// multipliers cost digits. The MPC layer reports its own cost, evaluated directly.
     pub objective: f64,
     /// Largest constraint violation `max(l − Az, Az − u, lb − z, z − ub, 0)` (∞-norm).
     pub primal_residual: f64,

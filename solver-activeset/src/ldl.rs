@@ -40,7 +40,8 @@ pub struct WorkingSetLdl {
 }
 
 impl WorkingSetLdl {
-    /// Room for up to `cap` rows (plus one scratch row for the singular test).
+    /// Room for up to `cap` rows (plus one scratch row for the singular test). Allocates
+    /// `(cap + 1)·cap + 3·(cap + 1)` values, the only allocation of this type.
     pub fn new(cap: usize) -> Self {
         Self {
             cap,
@@ -57,7 +58,7 @@ impl WorkingSetLdl {
         self.len
     }
 
-    /// Drops every row (the working set becomes empty).
+    /// Drops every row (the working set becomes empty). `O(1)`.
     pub fn clear(&mut self) {
         self.len = 0;
     }
@@ -88,6 +89,8 @@ impl WorkingSetLdl {
     ///
     /// `d` comes from a cancellation, so its absolute error grows with the condition
     /// of `L D Lᵀ`; the caller re-measures small pivots directly (see the workspace).
+    /// No allocation; `O(len²)`. Panics if `g` is shorter than `len` or the factor holds
+    /// `cap + 1` rows (a commit past [`is_full`](Self::is_full)).
     pub fn stage(&mut self, g: &[f64], gamma: f64) -> f64 {
         let n = self.len;
         debug_assert_eq!(g.len(), n);
@@ -109,12 +112,14 @@ impl WorkingSetLdl {
         pivot
     }
 
-    /// Whether another row fits.
+    /// Whether another row fits (`len ≥ cap`). `O(1)`.
     pub fn is_full(&self) -> bool {
         self.len >= self.cap
     }
 
-    /// Appends the staged row with pivot `pivot` (> 0) and right-hand side `rhs`.
+    /// Appends the staged row with pivot `pivot` (> 0) and right-hand side `rhs`. The caller
+    /// checks [`is_full`](Self::is_full) and the pivot first (debug builds assert both). No
+    /// allocation; `O(len)`.
     pub fn commit(&mut self, pivot: f64, rhs: f64) {
         let n = self.len;
         let cap = self.cap;
@@ -144,14 +149,16 @@ impl WorkingSetLdl {
 
     /// For the staged row: `c` (length `len`) with `M_W M_Wᵀ c = M_W m_new`, i.e. the
     /// solution of `Lᵀ c = l`; `M_Wᵀ c` is the projection of `m_new` on the span of the
-    /// working set (equal to `m_new` when it is dependent).
+    /// working set (equal to `m_new` when it is dependent). No allocation; `O(len²)`.
+    /// Panics if `c` is shorter than `len`.
     pub fn singular_direction(&self, c: &mut [f64]) {
         let n = self.len;
         c[..n].copy_from_slice(&self.l[n * self.cap..n * self.cap + n]);
         self.back_substitute(&mut c[..n]);
     }
 
-    /// Solves `L D Lᵀ x = r` (the stored right-hand side) into `x`.
+    /// Solves `L D Lᵀ x = r` (the stored right-hand side) into `x[..len]`. No allocation;
+    /// `O(len²)`. Panics if `x` is shorter than `len`.
     pub fn solve(&self, x: &mut [f64]) {
         let n = self.len;
         let x = &mut x[..n];
@@ -195,7 +202,9 @@ impl WorkingSetLdl {
     /// With `L = [L₁₁ 0 0; l₂₁ᵀ 1 0; L₃₁ l₃₂ L₃₃]`, deleting the middle block row and
     /// column leaves the trailing block `L₃₃ D₃ L₃₃ᵀ + d_k l₃₂ l₃₂ᵀ`: a rank-one update
     /// with a positive weight, done stably with the Gill–Golub–Murray–Saunders
-    /// recurrence (method C1), then the rows are shifted up by one.
+    /// recurrence (method C1), then the rows are shifted up by one. No allocation;
+    /// `O((len − k)²)` for the update, `O(len·(len − k))` for the shift and the forward
+    /// substitution. Panics if `k ≥ len`.
     pub fn remove(&mut self, k: usize) {
         let n = self.len;
         debug_assert!(k < n);

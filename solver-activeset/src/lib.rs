@@ -139,7 +139,9 @@
 //!
 //! ## Cost
 //!
-//! Setup / Hessian update: `n³/3 + nnz(A)·n/2`. Per solve: `n² + nnz(A)` to refresh.
+//! Setup / Hessian or matrix update: `n³/3 + nnz(A)·n/2`, and with the Gram cache
+//! ([`Settings::gram_cache_bytes`]) `(n + m)²/2` products of transformed rows (each over
+//! their shared non-zeros, at most `n`). Per solve: `n² + nnz(A)` to refresh.
 //! Per iteration: `|W|²` for the subproblem, `O(|W|·n)` to enter a constraint,
 //! `O((|W|−k)²)` to drop one, and on a primal step `n²/2 + nnz(A) + Σ_W |m_c|` to
 //! evaluate the constraints. Measured numbers are in `benches/cycle.rs` and the

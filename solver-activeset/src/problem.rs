@@ -170,6 +170,11 @@ impl DenseQp {
     /// `h` is `n × n` symmetric, `a` is `m × n` **row-major**.
     ///
     /// Positive definiteness of `h` is checked when a [`crate::Solver`] factors it.
+    ///
+    /// Refused with the first [`ProblemError`] found, naming the field (and index): a length
+    /// that does not fit `n`, `m`; a non-finite value in `h`, `f` or `a`; an asymmetric `h`;
+    /// a NaN bound, an infinity on the wrong side, crossed bounds. Keeps the vectors (no
+    /// copy); `O(n² + m·n)`.
     #[allow(clippy::too_many_arguments)]
     pub fn new(
         h: Vec<f64>,
@@ -242,7 +247,8 @@ impl DenseQp {
         &self.ub
     }
 
-    /// Replaces `f` (no allocation).
+    /// Replaces `f` (no allocation, `O(n)`). Refused (naming `f`: length, a value not
+    /// finite), nothing changed.
     pub fn update_linear_term(&mut self, f: &[f64]) -> Result<(), ProblemError> {
         check_len("f", f, self.n)?;
         check_finite("f", f)?;
@@ -250,7 +256,8 @@ impl DenseQp {
         Ok(())
     }
 
-    /// Replaces `l` and `u` (no allocation).
+    /// Replaces `l` and `u` (no allocation, `O(m)`). Refused (naming `l` or `u`: length, a
+    /// bad or crossed bound), nothing changed.
     pub fn update_row_bounds(&mut self, l: &[f64], u: &[f64]) -> Result<(), ProblemError> {
         check_len("l", l, self.m)?;
         check_len("u", u, self.m)?;
@@ -260,7 +267,8 @@ impl DenseQp {
         Ok(())
     }
 
-    /// Replaces `lb` and `ub` (no allocation).
+    /// Replaces `lb` and `ub` (no allocation, `O(n)`). Refused (naming `lb` or `ub`: length,
+    /// a bad or crossed bound), nothing changed.
     pub fn update_var_bounds(&mut self, lb: &[f64], ub: &[f64]) -> Result<(), ProblemError> {
         check_len("lb", lb, self.n)?;
         check_len("ub", ub, self.n)?;
@@ -270,14 +278,16 @@ impl DenseQp {
         Ok(())
     }
 
-    /// Replaces `H` (values only; the caller refactors).
+    /// Replaces `H` (values only; the caller refactors). Refused (naming `h`: length, a value
+    /// not finite, not symmetric), nothing changed. No allocation, `O(n²)`.
     pub fn update_hessian(&mut self, h: &[f64]) -> Result<(), ProblemError> {
         validate_hessian(self.n, h)?;
         self.h.copy_from_slice(h);
         Ok(())
     }
 
-    /// Replaces `A` (row-major, values only; the caller recomputes the transform).
+    /// Replaces `A` (row-major, values only; the caller recomputes the transform). Refused
+    /// (naming `a`: length, a value not finite), nothing changed. No allocation, `O(m·n)`.
     pub fn update_constraint_matrix(&mut self, a: &[f64]) -> Result<(), ProblemError> {
         check_len("a", a, self.m * self.n)?;
         check_finite("a", a)?;

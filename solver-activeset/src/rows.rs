@@ -53,7 +53,8 @@ impl SegmentedRows {
     }
 
     /// Rebuilds the segment lists from the values (exact zeros are structural).
-    /// Reuses the segment storage; grows it only if there are more segments than ever.
+    /// Reuses the segment storage, reserved for the worst case by [`Self::new`]: no
+    /// allocation.
     pub(crate) fn index(&mut self) {
         self.segs.clear();
         let rows = self.ptr.len() - 1;

@@ -29,7 +29,8 @@ pub enum SettingsError {
 pub struct Settings {
     /// Cap on iterations (one iteration = one working-set subproblem solve). Default 1000.
     pub max_iter: usize,
-    /// Wall-clock budget per solve, checked once per iteration; `None` = no limit.
+    /// Wall-clock budget per solve, checked once per iteration; `None` = no limit. Default
+    /// `None`.
     pub time_limit: Option<Duration>,
     /// Accepted absolute constraint violation, in the units of `A z` and `z`. Default 1e-8.
     pub primal_tol: f64,
@@ -48,12 +49,14 @@ pub struct Settings {
     /// Default true.
     pub cold_start_after_failure: bool,
     /// Memory budget for caching the Gram matrix of all `n + m` constraints
-    /// (`(n + m)²` doubles), read by [`crate::Solver::new`]. With the cache an entering
-    /// constraint's Gram entries are loads and a primal step is a sum of sparse columns;
-    /// without it both are computed from the transformed rows (slower, less memory).
+    /// (`(n + m)²` doubles), read by [`crate::Solver::new`] only (a later
+    /// [`update_settings`](crate::Solver::update_settings) does not change whether the cache
+    /// exists). With the cache an entering constraint's Gram entries are loads and a primal
+    /// step is a sum of sparse columns; without it both are computed from the transformed
+    /// rows (slower, less memory).
     /// Default 2 MiB: the cache pays while it stays in the core's caches, and beyond that its
-    /// dense columns cost more than the rows they replace (measurements in
-    /// docs/benchmarks.md). 0 disables the cache.
+    /// dense columns cost more than the rows they replace (measurements in the crate's
+    /// README, `benches/cycle.rs`). 0 disables the cache.
     pub gram_cache_bytes: usize,
     /// Compute `‖H z + f + Aᵀ y + y_b‖∞` at the end of each solve (costs `n²`). Default false:
     /// the method keeps stationarity exact by construction, so this is a diagnostic.
@@ -78,6 +81,8 @@ impl Default for Settings {
 
 impl Settings {
     /// Checks every field; the solver calls this on construction and on `update_settings`.
+    /// Returns the first problem as a [`SettingsError`] naming the field: a tolerance that is
+    /// not finite and > 0, `max_iter = 0`, a zero `time_limit`. `O(1)`, no allocation.
     pub fn validate(&self) -> Result<(), SettingsError> {
         for (field, value) in [
             ("primal_tol", self.primal_tol),

@@ -56,8 +56,9 @@ pub enum SolverError {
 
 /// Dense dual active-set QP solver. See the crate docs for the method.
 ///
-/// Setup ([`Solver::new`], [`Solver::update_hessian`], [`Solver::update_constraint_matrix`])
-/// allocates and factors; [`Solver::solve`] and the other updates never allocate.
+/// [`Solver::new`] allocates every buffer and factors `H`; after it nothing allocates: the
+/// refactorisations ([`Solver::update_hessian`], [`Solver::update_constraint_matrix`],
+/// [`Solver::update_matrices`]) work in place, as do [`Solver::solve`] and the other updates.
 #[derive(Debug, Clone)]
 pub struct Solver {
     problem: DenseQp,
@@ -88,6 +89,10 @@ fn check_len(field: &'static str, actual: usize, expected: usize) -> Result<(), 
 
 impl Solver {
     /// Validates the settings, factors `H` and sizes every buffer. The first solve is cold.
+    /// Refused with [`SolverError::Settings`] (naming the field) and
+    /// [`SolverError::NotPositiveDefinite`]. Allocates about
+    /// [`required_f64s`](Self::required_f64s) values; cost `n³/3 + nnz(A)·n/2`, and
+    /// `(n + m)²/2` row products with the Gram cache.
     pub fn new(problem: DenseQp, settings: Settings) -> Result<Self, SolverError> {
         settings.validate()?;
         let start = Instant::now();
@@ -114,9 +119,10 @@ impl Solver {
         })
     }
 
-    /// Number of `f64` values held by the solver's buffers for `n` variables and `m`
-    /// rows (the problem copy and index lists excluded): what [`Solver::new`] allocates
-    /// once, the Gram cache included when `settings` allow it.
+    /// An estimate, in 8-byte words, of what [`Solver::new`] allocates for `n` variables and
+    /// `m` rows, the problem copy excluded: the factors and transformed rows
+    /// (`3n² + (n + m)·n + m·n`, the working-set factor included), the `O(n + m)` vectors
+    /// and, when `settings` allow it, the Gram cache (`(n + m)²`). `O(1)`, no allocation.
     pub fn required_f64s(n: usize, m: usize, settings: &Settings) -> usize {
         let k = n + m;
         let gram = if k * k * std::mem::size_of::<f64>() <= settings.gram_cache_bytes {
@@ -137,33 +143,42 @@ impl Solver {
         &self.settings
     }
 
-    /// Replaces the settings (validated first).
+    /// Replaces the settings (validated first: refused with [`SolverError::Settings`] naming
+    /// the field, nothing changed). [`Settings::gram_cache_bytes`] only takes effect in
+    /// [`new`](Self::new). `O(1)`, no allocation.
     pub fn update_settings(&mut self, settings: Settings) -> Result<(), SolverError> {
         settings.validate()?;
         self.settings = settings;
         Ok(())
     }
 
-    /// Replaces `f`. No allocation; the working set is kept for a hot start.
+    /// Replaces `f`. No allocation, `O(n)`; the working set is kept for a hot start. Refused
+    /// ([`SolverError::Problem`] naming `f`: wrong length, a value not finite), nothing
+    /// changed.
     pub fn update_linear_term(&mut self, f: &[f64]) -> Result<(), SolverError> {
         self.problem.update_linear_term(f)?;
         Ok(())
     }
 
-    /// Replaces the row bounds `l`, `u`. No allocation.
+    /// Replaces the row bounds `l`, `u`. No allocation, `O(m)`. Refused
+    /// ([`SolverError::Problem`] naming `l` or `u` and the index: wrong length, NaN, an
+    /// infinity on the wrong side, crossed bounds), nothing changed.
     pub fn update_row_bounds(&mut self, l: &[f64], u: &[f64]) -> Result<(), SolverError> {
         self.problem.update_row_bounds(l, u)?;
         Ok(())
     }
 
-    /// Replaces the variable bounds `lb`, `ub`. No allocation.
+    /// Replaces the variable bounds `lb`, `ub`. No allocation, `O(n)`. Refused as
+    /// [`update_row_bounds`](Self::update_row_bounds) is, naming `lb` or `ub`.
     pub fn update_var_bounds(&mut self, lb: &[f64], ub: &[f64]) -> Result<(), SolverError> {
         self.problem.update_var_bounds(lb, ub)?;
         Ok(())
     }
 
-    /// Replaces `H` and refactors (`O(n³ + nnz(A)·n)`, no allocation). On failure
-    /// (not positive definite) the previous `H` stays in force.
+    /// Replaces `H` and refactors (`O(n³ + nnz(A)·n)`, and `(n + m)²/2` row products with
+    /// the Gram cache; no allocation). Refused with [`SolverError::Problem`] (naming `h`:
+    /// length, a value not finite, not symmetric), nothing changed, and with
+    /// [`SolverError::NotPositiveDefinite`], the previous `H` staying in force.
     pub fn update_hessian(&mut self, h: &[f64]) -> Result<(), SolverError> {
         let start = Instant::now();
         crate::problem::validate_hessian(self.problem.num_variables(), h)?;
@@ -196,8 +211,11 @@ impl Solver {
         Ok(())
     }
 
-    /// Replaces `A` (row-major) and recomputes the transformed rows (`O(nnz(A)·n)`;
-    /// allocates only if `A` has more non-zeros than ever before).
+    /// Replaces `A` (row-major) and recomputes the transformed rows, refactoring `H` with
+    /// them (`O(n³ + nnz(A)·n)`, and `(n + m)²/2` row products with the Gram cache; no
+    /// allocation: the segment lists are sized for the densest `A` at
+    /// [`new`](Self::new)). Refused ([`SolverError::Problem`] naming `a`: length, a value
+    /// not finite), nothing changed.
     pub fn update_constraint_matrix(&mut self, a: &[f64]) -> Result<(), SolverError> {
         let start = Instant::now();
         self.problem.update_constraint_matrix(a)?;
@@ -208,11 +226,12 @@ impl Solver {
     }
 
     /// Replaces `H` and/or `A` (row-major) with one refactorisation, as a prediction model
-    /// that changes every cycle needs (`O(n³ + nnz(A)·n)`, no allocation while `A` keeps
-    /// its non-zero segments). The Gram cache is switched off for good on the first call:
-    /// with matrices that change every cycle, its `(n + m)²/2` products per refactor cost
-    /// more than they save in the iterations. On failure (`H` not positive definite) the
-    /// previous `H` stays in force, with the new `A`.
+    /// that changes every cycle needs (`O(n³ + nnz(A)·n)`, no allocation). The Gram cache
+    /// is switched off for good on the first call: with matrices that change every cycle,
+    /// its `(n + m)²/2` products per refactor cost more than they save in the iterations.
+    /// Refused with [`SolverError::Problem`] (naming `h` or `a`), nothing changed; on
+    /// [`SolverError::NotPositiveDefinite`] the previous `H` stays in force, with the new
+    /// `A`.
     pub fn update_matrices(
         &mut self,
         h: Option<&[f64]>,
@@ -229,8 +248,8 @@ impl Solver {
 
     /// [`update_matrices`](Self::update_matrices) for data checked by the caller: `h`
     /// symmetric, finite and `n × n`, `a` finite and `m × n` (the `QpSolver` adapter scatters
-    /// checked CSC values, symmetric by construction). Per cycle these `O(n² + m·n)` passes
-    /// were a tenth of a time-varying cycle.
+    /// checked CSC values, symmetric by construction), without repeating those
+    /// `O(n² + m·n)` passes every cycle.
     pub(crate) fn update_matrices_prechecked(
         &mut self,
         h: Option<&[f64]>,
@@ -246,7 +265,7 @@ impl Solver {
         Ok(())
     }
 
-    /// The next solve starts from the equalities only.
+    /// The next solve starts from the equalities only. `O(1)`.
     pub fn cold_start(&mut self) {
         self.next_start = StartKind::Cold;
         self.use_warm_duals = false;
@@ -255,7 +274,8 @@ impl Solver {
     /// The next solve starts hot from these flags (bounds and rows separately).
     ///
     /// A flag naming an infinite side is ignored (that side can never be active);
-    /// equalities are always in the working set.
+    /// equalities are always in the working set. Refused ([`SolverError::Length`] naming
+    /// `bounds` or `rows`), nothing changed. No allocation, `O(n + m)`.
     pub fn set_working_set(
         &mut self,
         bounds: &[ActiveState],
@@ -279,6 +299,9 @@ impl Solver {
     /// Any sign-consistent multiplier vector is dual feasible, so a good guess (the
     /// previous solution shifted along the horizon) lets the first dual steps make
     /// real progress rather than dropping wrong constraints one at a time at `λ = 0`.
+    ///
+    /// Refused ([`SolverError::Length`], [`SolverError::NotFinite`], naming `bound_duals` or
+    /// `row_duals`), nothing changed. No allocation, `O(n + m)`.
     pub fn set_working_set_from_duals(
         &mut self,
         bound_duals: &[f64],
@@ -377,7 +400,12 @@ impl Solver {
         &self.info
     }
 
-    /// Solves the QP in place. Never allocates.
+    /// Solves the QP in place and returns the report (also kept: [`info`](Self::info)); the
+    /// outcome is its [`SolverStatus`], never an error. Never allocates. Cost: `n² + nnz(A)`
+    /// to refresh, then per iteration as in the crate docs (*Cost*), `n²` more with
+    /// [`Settings::compute_dual_residual`]. After a status other than `Solved` the next
+    /// solve starts cold if [`Settings::cold_start_after_failure`] is set (the default);
+    /// otherwise it starts hot from this working set.
     pub fn solve(&mut self) -> SolveInfo {
         let start = Instant::now();
         let kind = self.next_start;

@@ -93,8 +93,8 @@ impl Transform {
 
     /// Recomputes everything from `H` (symmetric `n × n`) and `A` (row-major `m × n`).
     ///
-    /// Cost `n³/3 + nnz(A)·n/2`; reuses storage (the segment lists grow only if
-    /// `A` gains segments).
+    /// Cost `n³/3 + nnz(A)·n/2` (and `(n + m)²/2` row products with the Gram cache);
+    /// reuses storage (the segment lists are sized for the worst case: no allocation).
     pub(crate) fn refactor(&mut self, h: &[f64], a: &[f64]) -> Result<(), NotPositiveDefinite> {
         let (n, m) = (self.n, self.m);
         cholesky_in_place(n, h, &mut self.l)?;

@@ -1,11 +1,11 @@
 //! # solver-clarabel
 //!
-//! The default QP backend of the MPC framework: [`ClarabelSolver`] implements
-//! [`mpc_traits::solver::QpSolver`] on top of [Clarabel](https://clarabel.org), a pure Rust
-//! interior point solver. It needs no C toolchain, is robust on badly scaled problems and
-//! certifies infeasibility reliably; it has no warm start, and it allocates inside `solve()`
-//! (so it is not the choice for a hard real-time loop; see `solver-osqp` and
-//! `solver-activeset`).
+//! A QP backend of the MPC framework (`solver: clarabel`, compiled into `mpc-controller` by
+//! default): [`ClarabelSolver`] implements [`mpc_traits::solver::QpSolver`] on top of
+//! [Clarabel](https://clarabel.org), a pure Rust interior point solver. It needs no C
+//! toolchain, is robust on badly scaled problems and certifies infeasibility reliably; it
+//! has no warm start, and it allocates inside `solve()` (so it is not the choice for a hard
+//! real-time loop; see `solver-osqp` and `solver-activeset`).
 //!
 //! Set up once with a fixed sparsity, then update values in place every cycle — Clarabel's
 //! data-update API rewrites its internal (equilibrated) copy and refactors numerically at the
@@ -103,22 +103,31 @@
 //!   compare directly with OSQP's. They are NaN on infeasibility.
 //! - `setup_time` is the time spent in setup and data updates since the previous solve;
 //!   `solve_time` is the wall-clock time of Clarabel's `solve()`.
-//! - Settings: see the table below. `warm_start` is checked (lengths, finite values) and
+//! - Settings: see the list below. `warm_start` is checked (lengths, finite values) and
 //!   **ignored**: Clarabel has no warm start. `allocates_in_solve()` is `true`.
 //!
-//! | `QpSettings`  | Clarabel                                                              |
-//! |---------------|-----------------------------------------------------------------------|
-//! | `max_iter`    | `max_iter`                                                            |
-//! | `time_limit`  | `time_limit` (seconds; `None` → ∞)                                    |
-//! | `eps_abs`     | `tol_gap_abs`                                                         |
-//! | `eps_rel`     | `tol_gap_rel`                                                         |
-//! | both          | `tol_feas = min⁺(eps_abs, eps_rel)`: Clarabel's relative residual test `t·max(1, s)` is then at least as strict as OSQP's `eps_abs + eps_rel·s` |
-//! | `verbose`     | `verbose`                                                             |
-//! | `polish`, `adaptive_rho`, `rho`, `scaling` | ignored (OSQP knobs)                     |
+//! `QpSettings` → Clarabel:
+//!
+//! - `max_iter` → `max_iter`; `time_limit` → `time_limit` (seconds; `None` → ∞);
+//!   `verbose` → `verbose`;
+//! - `eps_abs` → `tol_gap_abs`, `eps_rel` → `tol_gap_rel`;
+//! - both → `tol_feas = min⁺(eps_abs, eps_rel)` (the smaller positive one): when both are
+//!   positive, Clarabel's relative residual test `t·max(1, s)` is then at least as strict
+//!   as OSQP's `eps_abs + eps_rel·s`;
+//! - `polish`, `adaptive_rho`, `rho`, `scaling`: ignored (OSQP knobs).
 //!
 //! The "reduced" tolerances behind `AlmostSolved` are Clarabel's defaults, loosened to the
 //! requested ones when those are looser. Presolve and zero-dropping are off: Clarabel refuses
 //! data updates when either has changed the problem's structure.
+//!
+//! ## Cost
+//!
+//! Setup allocates: a copy of the problem, `A_c` (one row per finite side, at most
+//! `2·(n + m)` rows and `2·(nnz(A) + n)` entries) and Clarabel's solver with its KKT system
+//! and symbolic factorisation. The updates write values in place (no allocation; `O` of
+//! their count, the bounds `O(n + m)`). A solve allocates; it runs Clarabel's interior-point
+//! iterations, each a numerical `LDLᵀ` factorisation of the KKT matrix, then this crate's
+//! residuals and objective (`O(nnz(P) + nnz(A) + n + m)`).
 //!
 //! ## Dependencies
 //!

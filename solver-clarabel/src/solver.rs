@@ -17,8 +17,8 @@ const BACKEND: &str = "clarabel";
 
 /// The Clarabel backend: a [`QpSolver`] over Clarabel's interior point method.
 ///
-/// See the [crate docs](crate) for how bounds become cones, the status mapping and the dual
-/// sign convention.
+/// See the [crate docs](crate) for how bounds become cones, the status mapping, the dual
+/// sign convention and the cost of each call.
 pub struct ClarabelSolver {
     inner: DefaultSolver<f64>,
     layout: ConeLayout,
@@ -42,6 +42,10 @@ impl ClarabelSolver {
     ///
     /// The sparsity of `P` and `A`, which bound sides are infinite and which bounds are
     /// equalities are fixed from here on; see [`QpSolver::update_bounds`].
+    ///
+    /// Refused with what [`QpProblem::validate`] and [`QpSettings::validate`] refuse (naming
+    /// the field), and with [`SolverError::Setup`] when Clarabel refuses the data or the
+    /// settings. Allocates (setup time), as the crate docs' *Cost* says.
     pub fn setup(problem: &QpProblem, settings: &QpSettings) -> Result<Self, SolverError> {
         let start = Instant::now();
         problem.validate()?;
@@ -78,12 +82,12 @@ impl ClarabelSolver {
         })
     }
 
-    /// The outcome of the last solve ([`SolveInfo::default`] before the first one).
+    /// The outcome of the last solve ([`SolveInfo::default`] before the first one). `O(1)`.
     pub fn last_info(&self) -> &SolveInfo {
         &self.last
     }
 
-    /// The problem with the values currently loaded (after all updates).
+    /// The problem with the values currently loaded (after all updates). `O(1)`.
     pub fn problem(&self) -> &QpProblem {
         &self.data
     }
@@ -129,6 +133,9 @@ impl QpSolver for ClarabelSolver {
 
     /// Replaces the bounds. Finite sides must stay finite and infinite ones infinite; an
     /// equality (`l = u` at setup) must stay an equality, while an interval may narrow to one.
+    /// Refused, nothing changed, for wrong lengths ([`SolverError::Dimension`]) and bad
+    /// values or another shape ([`SolverError::InvalidData`] naming the entry). No
+    /// allocation; `O(n + m)`.
     fn update_bounds(&mut self, bounds: QpBounds<'_>) -> Result<(), SolverError> {
         let start = Instant::now();
         check_bounds(bounds, self.data.n(), self.data.m())?;
@@ -145,7 +152,8 @@ impl QpSolver for ClarabelSolver {
 
     /// Replaces the values of `P` in place (no new solver object; Clarabel keeps its symbolic
     /// factorisation and refactors numerically at the next solve). Convexity is not re-checked:
-    /// a non-PSD `P` shows up as a failed solve.
+    /// a non-PSD `P` shows up as a failed solve. Refused, nothing changed, for a wrong length
+    /// or a value that is not finite (naming `P values`). No allocation; `O(nnz(P))`.
     fn update_hessian(&mut self, p_values: &[f64]) -> Result<(), SolverError> {
         let start = Instant::now();
         check_values("P values", p_values, self.data.p.nnz())?;

@@ -1,11 +1,11 @@
 //! # solver-osqp
 //!
 //! The OSQP backend of the MPC framework: [`OsqpSolver`] implements
-//! [`mpc_traits::solver::QpSolver`] on top of [OSQP](https://osqp.org) 0.6 (ADMM, the version
-//! the original C++ controller used). ADMM warm-starts well from the previous cycle's shifted
-//! solution, and after setup an update + warm start + unpolished solve cycle allocates nothing,
-//! which makes it a real-time backend. Downstream crates build it only behind their cargo
-//! feature `osqp` (the C library needs CMake; `.ci/install-osqp-deps.sh` installs it).
+//! [`mpc_traits::solver::QpSolver`] on top of [OSQP](https://osqp.org) 0.6 (ADMM). ADMM
+//! warm-starts well from the previous cycle's shifted solution, and after setup an update +
+//! warm start + unpolished solve cycle allocates nothing, which makes it a real-time backend.
+//! Downstream crates build it only behind their cargo feature `osqp` (the C library needs
+//! CMake < 4; `.ci/install-osqp-deps.sh` installs it).
 //!
 //! ```
 //! use mpc_traits::qp::{CscMatrix, QpProblem};
@@ -81,14 +81,16 @@
 //! `Status::x()` of the `osqp` crate is `None` except for `Solved`; this backend matches the
 //! variant instead, so the best iterate is kept for the inaccurate / capped / timed-out cases.
 //! `native_status` is OSQP's `status_val`. `objective`, `primal_residual`, `dual_residual` are
-//! OSQP's (unscaled ∞-norms), NaN when there is no iterate.
+//! OSQP's (unscaled ∞-norms), NaN when there is no iterate (`objective` also when the iterate
+//! is not finite).
 //!
 //! ## Warm start and iterate reset
 //!
 //! OSQP starts every solve from its current iterate: the previous solution, or what
-//! [`QpSolver::warm_start`](mpc_traits::solver::QpSolver::warm_start) set (primal and, if given, duals; without duals they start at zero,
-//! so stale duals are never mixed with a new primal), or zero after [`QpSolver::cold_start`](mpc_traits::solver::QpSolver::cold_start).
-//! After an infeasible or failed solve the backend resets the iterate to zero itself, so a
+//! [`QpSolver::warm_start`] set (primal and, if given, duals; without duals they start at
+//! zero, so stale duals are never mixed with a new primal), or zero after
+//! [`QpSolver::cold_start`]. After a solve that leaves no finite iterate (infeasible,
+//! non-convex, a non-finite value) the backend resets the iterate to zero itself, so a
 //! diverged iterate cannot seed the next cycle.
 //!
 //! ## Settings
@@ -103,6 +105,7 @@
 //! | `rho`          | `rho`          |
 //! | `scaling`      | `scaling` (0 = off) |
 //! | `verbose`      | `verbose`      |
+//! | —              | `warm_start` always on |
 //!
 //! ## Allocation
 //!
@@ -110,21 +113,37 @@
 //! stacked copies in place and hand OSQP borrowed views; the solution is copied into our own
 //! buffers, so `primal()` and the duals are plain slices. OSQP's `solve` allocates nothing —
 //! **except polishing**: OSQP 0.6 `malloc`s the reduced KKT system in C each time it polishes a
-//! `Solved` result. [`QpSolver::allocates_in_solve`](mpc_traits::solver::QpSolver::allocates_in_solve) therefore returns the `polish` setting:
+//! `Solved` result. [`QpSolver::allocates_in_solve`] therefore returns the `polish` setting:
 //! **turn polishing off on a real-time thread.** The crate's allocation test
-//! (`tests/allocations.rs`) counts both sides of a cycle: Rust's heap with
-//! `allocation-counter`, and C's by interposing `malloc`/`calloc`/`realloc`/`free` in the test
-//! binary (a self-check first proves it sees OSQP's own C allocations at setup). On a
-//! 40-variable, 60-row problem, 200 cycles: without polish **zero** heap calls per cycle, C
-//! included; with polish zero on the Rust side and 42 C allocations (≈ 136 kB), all freed,
-//! per polished solve.
+//! (`tests/allocations.rs`) counts both sides of a cycle (linear-term and bound updates, warm
+//! start, solve): Rust's heap with `allocation-counter`, and C's by interposing
+//! `malloc`/`calloc`/`realloc`/`free` in the test binary (a self-check first proves it sees
+//! OSQP's own C allocations at setup). On a 40-variable, 60-row problem it requires, without
+//! polish, **zero** heap calls per cycle, C included; with polish, none on the Rust side and
+//! C allocations in every polished solve, all freed.
+//!
+//! ## Cost
+//!
+//! Setup allocates: the stacked `A_s` (`nnz(A)` entries plus one per variable bound with a
+//! finite side), our copies of the bounds and the iterate (`O(n + m)`), and OSQP's workspace
+//! with the `LDLᵀ` factor of its KKT matrix (`n + m_s` square, `m_s` the
+//! [`stacked_rows`](OsqpSolver::stacked_rows)).
+//! A linear-term or bound update is `O(n + m)` (a bound update refactors when a row switches
+//! between equality and interval); a Hessian or constraint-matrix update rewrites the values
+//! and refactors the KKT matrix numerically. A solve runs ADMM iterations, each a solve with
+//! the factor and products with `P` and `A_s` (`O(nnz(L) + nnz(P) + nnz(A_s))`), refactoring
+//! when adaptive ρ changes ρ.
 //!
 //! ## Dependencies
 //!
 //! - `mpc-traits`: the QP type and the backend trait implemented here.
-//! - `osqp` (= 0.6.3): safe Rust bindings to OSQP 0.6; builds the C library with CMake.
-//! - `osqp-sys` (= 0.6.3, already a dependency of `osqp`): only for OSQP's status-code
+//! - `osqp` (0.6.3): safe Rust bindings to OSQP 0.6; builds the C library with CMake (< 4).
+//! - `osqp-sys` (0.6.3, already a dependency of `osqp`): only for OSQP's status-code
 //!   constants, so `native_status` is OSQP's real `status_val`.
+//!
+//! [`QpSolver::warm_start`]: mpc_traits::solver::QpSolver::warm_start
+//! [`QpSolver::cold_start`]: mpc_traits::solver::QpSolver::cold_start
+//! [`QpSolver::allocates_in_solve`]: mpc_traits::solver::QpSolver::allocates_in_solve
 #![warn(missing_docs)]
 #![forbid(unsafe_code)]
 

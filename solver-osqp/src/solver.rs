@@ -18,8 +18,8 @@ const BACKEND: &str = "osqp";
 
 /// The OSQP backend: a [`QpSolver`] over OSQP 0.6's ADMM.
 ///
-/// See the [crate docs](crate) for the stacking of bounds, the status mapping, the warm start
-/// and what allocates.
+/// See the [crate docs](crate) for the stacking of bounds, the status mapping, the warm start,
+/// what allocates and what each call costs.
 pub struct OsqpSolver {
     prob: Problem,
     n: usize,
@@ -73,6 +73,11 @@ impl OsqpSolver {
     /// Validates `problem` and `settings` and sets OSQP up (allocates; call once).
     ///
     /// The sparsity of `P` and `A` and which bound sides are infinite are fixed from here on.
+    ///
+    /// Refused with what [`QpProblem::validate`] and [`QpSettings::validate`] refuse (naming
+    /// the field), and with [`SolverError::Setup`] when OSQP's setup fails (for example a `P`
+    /// that is not positive semidefinite). Allocates (setup time), as the crate docs' *Cost*
+    /// says.
     pub fn setup(problem: &QpProblem, settings: &QpSettings) -> Result<Self, SolverError> {
         let start = Instant::now();
         problem.validate()?;
@@ -117,12 +122,13 @@ impl OsqpSolver {
         })
     }
 
-    /// The outcome of the last solve ([`SolveInfo::default`] before the first one).
+    /// The outcome of the last solve ([`SolveInfo::default`] before the first one). `O(1)`.
     pub fn last_info(&self) -> &SolveInfo {
         &self.last
     }
 
     /// Number of rows OSQP works with: general rows and variable bounds with a finite side.
+    /// `O(1)`.
     pub fn stacked_rows(&self) -> usize {
         self.stacking.m_stacked
     }
@@ -161,7 +167,12 @@ impl QpSolver for OsqpSolver {
     }
 
     /// Replaces the bounds. Finite sides must stay finite and infinite ones infinite; any
-    /// bound may switch between equality and interval.
+    /// bound may switch between equality and interval. Refused, nothing changed, for wrong
+    /// lengths ([`SolverError::Dimension`]) and bad values or another shape
+    /// ([`SolverError::InvalidData`] naming the entry). No allocation; `O(n + m)`, and a
+    /// numerical refactorisation when a row switched between equality and interval. Panics if
+    /// that refactorisation fails (the `osqp` crate asserts on it; the matrix updates catch
+    /// the same failure as an error).
     fn update_bounds(&mut self, bounds: QpBounds<'_>) -> Result<(), SolverError> {
         let start = Instant::now();
         check_bounds(bounds, self.n, self.m)?;
@@ -172,7 +183,10 @@ impl QpSolver for OsqpSolver {
         Ok(())
     }
 
-    /// Replaces the values of `P` (OSQP refactors its KKT matrix in place, no new setup).
+    /// Replaces the values of `P` (OSQP refactors its KKT matrix in place, no new setup; no
+    /// allocation). Refused for a wrong length or a value that is not finite (naming
+    /// `P values`), nothing changed, and with [`SolverError::Setup`] when OSQP cannot refactor
+    /// with the new values (OSQP then holds them: set up again).
     fn update_hessian(&mut self, p_values: &[f64]) -> Result<(), SolverError> {
         let start = Instant::now();
         check_values("P values", p_values, self.p_rowval.len())?;
@@ -197,6 +211,8 @@ impl QpSolver for OsqpSolver {
 
     /// Sets OSQP's primal iterate and its duals (stacked from `dual.rows` and `dual.bounds`).
     /// Without duals they start at zero: stale duals from an earlier solve are never kept.
+    /// Refused, nothing changed, for wrong lengths or values that are not finite. No
+    /// allocation; `O(n + m)`.
     fn warm_start(
         &mut self,
         primal: &[f64],
@@ -217,7 +233,8 @@ impl QpSolver for OsqpSolver {
 
     /// Solves from the current iterate (the previous solution, or what `warm_start` /
     /// `cold_start` set). After an infeasible or failed solve the iterate is reset to zero,
-    /// so a diverged iterate never seeds the next solve.
+    /// so a diverged iterate never seeds the next solve. Allocates only with `polish` on
+    /// ([`allocates_in_solve`](QpSolver::allocates_in_solve)); cost in the crate docs.
     fn solve(&mut self) -> SolveInfo {
         let start = Instant::now();
         let status = self.prob.solve();

@@ -17,7 +17,8 @@
 //! so one backward sweep over `j` (a Lyapunov-like recursion for `P_j`) and, inside it, a
 //! sweep down `i` carrying `Y = A_{i+1}ᵀ ⋯ A_jᵀ P_j B_j` give every block of the upper
 //! triangle for `N·(2nx³) + N²/2·(nx²nu + nx·nu²)` flops, instead of the `(nx·N)·(nu·N)²`
-//! of the dense product. `Φ`, `Γ`, `w` cost `N²/2·nx²nu`, `G` `N²/2·nx·nu` (diagonal `Q`).
+//! of the dense product. `Φ`, `Γ`, `w` cost `N·nx³ + N²/2·nx²nu`, `G` `N²·nx·nu` (diagonal
+//! `Q`; `N·nx²·nu` more for the terminal block).
 //! Everything is written into storage allocated when the formulation was built
 //! ([`CondensedQp::time_varying`]).
 
@@ -97,8 +98,12 @@ impl CondensedQp {
     /// (stage 0 over the first interval, as the caller discretised it). Recomputes `Φ`, `Γ`,
     /// `w`, `G`, the Hessian values (by the backward sweep of docs/formulation.md) and the
     /// state rows' values of `A` with the weights and terminal weight in force; the next
-    /// [`refresh`](Self::refresh) uses them. No allocation. Pass the new `P` and `A` values
+    /// [`refresh`](Self::refresh) uses them. Pass the new `P` and `A` values
     /// ([`problem`](Self::problem)) to the backend.
+    ///
+    /// Refused with [`SolverError::Dimension`] (naming `model (nx)` or `model (nu)`) for a
+    /// model of other sizes and [`SolverError::InvalidData`] for a QP built for a fixed model,
+    /// nothing changed. No allocation; cost `O(N·nx³ + N²·nx·nu·(nx + nu) + nnz(A))`.
     pub fn update_model(&mut self, staged: &dyn ModelBase) -> Result<(), SolverError> {
         crate::grid::check_model_size(staged, self.dims.nx, self.dims.nu)?;
         let Some(mut scratch) = self.ltv.take() else {

@@ -103,7 +103,8 @@ pub struct StageCosts {
 
 impl StageCosts {
     /// Expands `spec.general.output` on `grid` for a model of `nx` states, `nu` inputs.
-    /// `None` without an output cost. `spec` must be validated. Allocates (build time).
+    /// `None` without an output cost. `spec` must be validated. Allocates (build time); cost
+    /// that of a [`refill`](Self::refill) of every stage.
     pub fn new(spec: &MpcSpec, grid: &PredictionGrid, nx: usize, nu: usize) -> Option<Self> {
         let o = spec.general.output.as_ref()?;
         let nr = o.reference_dim(nx);
@@ -140,7 +141,8 @@ impl StageCosts {
     /// from those they were computed from (the same structure as at [`new`](Self::new):
     /// sizes, reference space and terminal output); a stage whose values are the same keeps
     /// its blocks, bitwise. No allocation; `O(N·ny·(nx+nu+ny))` for the comparison, and
-    /// `O((nx+nu)²·ny)` per changed stage.
+    /// `O((nx+nu)·ny·(nx+nu+ny))` per changed stage. Panics if a shape differs from the
+    /// one at `new`.
     pub fn refill(&mut self, output: &OutputCost, grid: &PredictionGrid) {
         let n = self.stages.len();
         for k in 0..n {
@@ -164,7 +166,7 @@ impl StageCosts {
         }
     }
 
-    /// The blocks of stage `k`.
+    /// The blocks of stage `k`. Panics if `k ≥ N`.
     pub fn stage(&self, k: usize) -> &StageCost {
         &self.stages[k]
     }

@@ -27,9 +27,10 @@ impl SparseQp {
     /// with: [`GeneralTerms::check_update`]). Rewrites the stage blocks, the general share of
     /// `P`'s values (the weights' share stays), the general rows' values of `A` and their
     /// bounds; the patterns, the model and the weights do not change. No allocation; cost
-    /// `O(N·((nx+nu)²·ny + nc·(nx+nu)))`. Pass the new `P` and `A` values
+    /// `O(N·((nx+nu)·ny·(nx+nu+ny) + nc·(nx+nu)) + nnz(P))`. Pass the new `P` and `A` values
     /// ([`problem`](Self::problem)) to the backend. Refused, with nothing changed, when the
-    /// structure differs or a value is not finite.
+    /// structure differs or a value is not finite (a [`SolverError`] naming the field and
+    /// the stage).
     pub fn update_general(&mut self, terms: &GeneralTerms) -> Result<(), SolverError> {
         self.spec.general.check_update(terms)?;
         self.spec.general.copy_values_from(terms);
