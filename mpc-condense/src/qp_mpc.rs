@@ -90,7 +90,8 @@ pub enum BuildError {
     /// The formulation refused the spec, the weights or the model (the error names the
     /// field).
     Config(ConfigError),
-    /// The backend refused the QP, or its dimensions are not the QP's (`backend variables`).
+    /// The backend refused the QP, or its dimensions are not the QP's (`backend variables`
+    /// or `backend rows`).
     Solver(SolverError),
 }
 
@@ -160,11 +161,17 @@ impl QpMpc {
         let solver = make_solver(formulation.problem())?;
         let p = formulation.problem();
         let (n, m) = (p.n(), p.m());
-        if solver.dimensions() != (n, m) {
+        let (bn, bm) = solver.dimensions();
+        if (bn, bm) != (n, m) {
+            let (what, expected, got) = if bn != n {
+                ("backend variables", n, bn)
+            } else {
+                ("backend rows", m, bm)
+            };
             return Err(BuildError::Solver(SolverError::Dimension {
-                what: "backend variables",
-                expected: n,
-                got: solver.dimensions().0,
+                what,
+                expected,
+                got,
             }));
         }
         let dims = formulation.dims();

@@ -260,3 +260,31 @@ fn bad_input_is_an_error_not_a_solve() {
         );
     }
 }
+
+/// A backend whose sizes are not the QP's is refused, naming what differs.
+#[test]
+fn a_backend_of_other_sizes_is_refused_naming_them() {
+    let model = LtiModel::linear(dmatrix![1.0, 0.1; 0.0, 1.0], dmatrix![0.0; 0.1]).unwrap();
+    let build = |dn: usize, dm: usize| {
+        let backend = move |qp: &QpProblem| {
+            Ok(Box::new(Scripted {
+                n: qp.n() + dn,
+                m: qp.m() + dm,
+                script: vec![],
+                z: vec![],
+                yb: vec![],
+                yr: vec![],
+                seen: Default::default(),
+            }) as Box<dyn QpSolver>)
+        };
+        let model = Arc::new(model.clone());
+        QpMpc::new(model, &spec(), FormulationKind::Condensed, backend)
+            .err()
+            .expect("refused")
+            .to_string()
+    };
+    let rows = build(0, 1);
+    assert!(rows.contains("backend rows"), "{rows}");
+    let variables = build(1, 0);
+    assert!(variables.contains("backend variables"), "{variables}");
+}
