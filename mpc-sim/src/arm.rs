@@ -19,20 +19,20 @@
 //! `Q = diag(`[`POSITION_WEIGHT`]`, `[`VELOCITY_WEIGHT`]`)` per joint, `R_j =`
 //! [`EFFORT_WEIGHT`]` / τ_max,j²`, `S_j =` [`EFFORT_RATE_WEIGHT`]` / τ_max,j²` (efforts
 //! weighted relative to each joint's own limit, so a 28 N·m wrist and a 150 N·m shoulder are
-//! treated alike), terminal weight [`TERMINAL_SCALE`]` · Q`; efforts bounded by the URDF `<limit effort>`, effort
-//! rates by [`EFFORT_RATE_PER_LIMIT`]` · τ_max` per second; positions hard-bounded by the
-//! URDF position limits, velocities soft-bounded by the URDF velocity limits. Prediction
-//! model: `fixed`, linearised once at `q₀` at rest (static hold `u₀ = g(q₀)`, exact ZOH,
-//! affine term kept).
+//! treated alike), terminal weight [`TERMINAL_SCALE`]` · Q`; efforts bounded by the URDF
+//! `<limit effort>`, effort rates by [`EFFORT_RATE_PER_LIMIT`]` · τ_max` per second;
+//! positions hard-bounded by the URDF position limits, velocities soft-bounded by the URDF
+//! velocity limits (joints without one: unbounded). Prediction model: `fixed`, linearised
+//! once at `q₀` at rest (static hold `u₀ = g(q₀)`, exact ZOH, affine term kept).
 //!
-//! Why these numbers: they track the default reference on a UR5 (the issue's test arm)
-//! within ~1.5 mrad RMS with every cycle solved, at 100 Hz and at 1 kHz, with the fixed
-//! model (docs/simulator.md, docs/benchmarks.md); the position weight was raised until it
-//! stopped helping. `R` is small because it weighs the *absolute* effort, and the static hold
-//! of a stretched arm is tens of N·m. The velocity weight is low: the reference carries its
-//! velocity, and weighting it more raised the UR5's error when tuned (docs/benchmarks.md). The
-//! terminal weight is `10 Q`, not the DARE: the Kinova's light, undamped wrist makes the
-//! DARE too ill-conditioned to converge, and on the UR5 the choice does not change the error.
+//! Why these numbers: they track the default reference on a UR5 with every cycle solved, at
+//! 100 Hz and at 1 kHz, with the fixed model (the figures: docs/simulator.md,
+//! docs/benchmarks.md); a larger position weight does not track better. `R` is small because
+//! it weighs the *absolute* effort, and the static hold of a stretched arm is tens of N·m.
+//! The velocity weight is low: the reference carries its velocity, and a larger weight
+//! raises the UR5's error. The terminal weight is `10 Q`, not the DARE: the Kinova's light,
+//! undamped wrist makes the DARE too ill-conditioned to converge, and on the UR5 the choice
+//! does not change the error.
 //!
 //! ```
 //! use mpc_sim::arm::arm_robot;
@@ -78,8 +78,8 @@ pub const EFFORT_WEIGHT: f64 = 1.0;
 /// `S_j · τ_max,j²`: the effort-change weight relative to the joint's effort limit.
 pub const EFFORT_RATE_WEIGHT: f64 = 10.0;
 /// The effort-rate limit, in effort limits per second (100: from 0 to the limit in 10 ms,
-/// one prediction step). At 10 per second it bound in the start-up transient and through
-/// the sine's turns, and tripled the UR5's tracking error (measured, docs/simulator.md).
+/// one prediction step). A tenth of it binds in the start-up transient and through the
+/// sine's turns, at a large cost in the UR5's tracking error (docs/simulator.md).
 pub const EFFORT_RATE_PER_LIMIT: f64 = 100.0;
 /// The terminal weight `P_N = TERMINAL_SCALE · Q` (`terminal_cost: scaled_q`).
 pub const TERMINAL_SCALE: f64 = 10.0;
@@ -98,9 +98,10 @@ pub const PHYSICS_RATE: f64 = 1000.0;
 
 /// The preset of an arm: its model, the defaults above, the built-in scenarios `robust`
 /// ([`crate::robust`]) and `cartesian`, `obstacle`, `table`, `self_collision` (arms with a
-/// fold, [`crate::task::fold_target`]) ([`crate::task`]), bag keys
-/// `mpc_sim.*`, named after the URDF's `<robot name>`. Fails naming the first joint without
-/// an effort limit (the drive and the controller's input bounds need one).
+/// fold, [`crate::task::fold_target`]) ([`crate::task`]), bag keys `mpc_sim.*`, named after
+/// the URDF's `<robot name>`; [`Robot::description`] is `None` (see [`load`]). Fails naming
+/// the first joint without an effort limit ([`ArmError::Urdf`]: the drive and the
+/// controller's input bounds need one).
 pub fn arm_robot(model: RigidBodyModel) -> Result<Robot, ArmError> {
     let parameters = arm_parameters(model.chain())?;
     let sim = arm_sim_settings(model.chain());
@@ -122,7 +123,7 @@ pub fn arm_robot(model: RigidBodyModel) -> Result<Robot, ArmError> {
     })
 }
 
-/// `q₀`: the middle of each joint's range (0 without limits).
+/// `q₀`: the middle of each joint's range (0 without limits), one per joint.
 pub fn start_positions(chain: &Chain) -> Vec<f64> {
     chain.mid_range()
 }
@@ -149,7 +150,8 @@ pub fn amplitudes_around(chain: &Chain, q: &[f64]) -> Vec<f64> {
         .collect()
 }
 
-/// The `sim:` defaults of the arm.
+/// The `sim:` defaults of the arm (module docs): [`DURATION`], [`PHYSICS_RATE`], at rest at
+/// [`start_positions`] held by `static_hold`, the clipped sine previewed, the `fixed` model.
 pub fn arm_sim_settings(chain: &Chain) -> SimSettings {
     let q0 = start_positions(chain);
     SimSettings {
@@ -187,7 +189,8 @@ fn per_state(
 }
 
 /// The controller parameters of the arm (mpc-config's defaults for everything not listed in
-/// the [module docs](self)).
+/// the [module docs](self)). Fails naming the first joint without an effort limit
+/// ([`ArmError::Urdf`]).
 pub fn arm_parameters(chain: &Chain) -> Result<Parameters, ArmError> {
     let tau = chain.effort_limits()?;
     let j = &chain.joints;
@@ -254,7 +257,10 @@ pub fn arm_parameters(chain: &Chain) -> Result<Parameters, ArmError> {
     Ok(p)
 }
 
-/// Reads the arm's URDF file with `options` (tip link, locked joints) and makes its preset.
+/// Reads the arm's URDF file with `options` (tip link, locked joints) and makes its preset
+/// ([`arm_robot`]), its [`Robot::description`] the file. Refuses what
+/// `Chain::from_urdf_file_with` refuses (an unreadable file, no serial chain, an unknown tip
+/// link or locked joint: [`ArmError::Urdf`], naming it) and what [`arm_robot`] refuses.
 pub fn load(path: &std::path::Path, options: &model_urdf::ChainOptions) -> Result<Robot, ArmError> {
     let chain = Chain::from_urdf_file_with(path, options)?;
     let mut robot = arm_robot(RigidBodyModel::new(chain))?;

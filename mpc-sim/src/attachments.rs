@@ -9,14 +9,18 @@ use mpc_traits::terms::StageTerms;
 
 /// What a loop runs beyond the scenario's parameters: values of the general terms computed
 /// every cycle, and a hook that writes what the controller reads (a task path, a reference of
-/// its own) instead of the scenario's sine. [`Simulation::with_attachments`](crate::sim::Simulation::with_attachments).
+/// its own) instead of the scenario's sine
+/// ([`Simulation::with_attachments`](crate::sim::Simulation::with_attachments)). The default
+/// has neither: the scenario's sine alone.
 #[derive(Default)]
 pub struct Attachments {
     /// The provider of the general terms' values (outputs and rows along the plan), handed to
-    /// the controller before it configures ([`configured_controller_with`](crate::sim::configured_controller_with)). Several compose
-    /// as one `mpc_traits::terms::StageTermsStack`.
+    /// the controller before it configures
+    /// ([`configured_controller_with`](crate::sim::configured_controller_with)). Several
+    /// compose as one `mpc_traits::terms::StageTermsStack`.
     pub stage_terms: Option<Box<dyn StageTerms>>,
-    /// Called before every cycle's update instead of the sine reference being written.
+    /// Called before every cycle's update instead of the sine reference being written, and
+    /// after it.
     pub hook: Option<Box<dyn CycleHook>>,
 }
 
@@ -33,8 +37,8 @@ impl std::fmt::Debug for Attachments {
 /// writing the scenario's sine reference: writes the controller's inputs for the cycle (a
 /// task path through `mpc_task::TaskPathWriter`, a reference or a trajectory through the
 /// controller's writer or handle), and what it reads back after the update. Runs on the
-/// loop's thread: must not allocate in [`before_update`](Self::before_update) and
-/// [`after_update`](Self::after_update).
+/// loop's thread: for the loop to stay allocation-free, [`before_update`](Self::before_update)
+/// and [`after_update`](Self::after_update) must not allocate.
 pub trait CycleHook: Send {
     /// Once, when the loop has configured and activated `controller`, before the first
     /// cycle: takes what it writes through (its trajectory handle, say). An error stops the
@@ -49,7 +53,8 @@ pub trait CycleHook: Send {
     fn reference_len(&self) -> usize;
 
     /// Before the update of the cycle starting at `t` (s) of period `period` (s); `writer`
-    /// is the controller's reference writer. An error stops the run.
+    /// is the controller's reference writer. An error stops the run
+    /// ([`Simulation::step`](crate::sim::Simulation::step) returns it).
     fn before_update(
         &mut self,
         t: f64,

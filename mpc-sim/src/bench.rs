@@ -1,5 +1,5 @@
 //! `rrbot bench` / `mpc-sim bench`: closed-loop A/B comparison of backends × formulations ×
-//! scenarios × rates × prediction models.
+//! scenarios × rates × prediction models × estimators.
 //!
 //! Variants run in **alternating order** —
 //! `A B A B …` (or `A B C A B C …`), several runs each — so that a slow drift of the machine
@@ -8,10 +8,10 @@
 //! mpc-report from those bags, one cycle-weighted aggregate per variant, side by side, with
 //! each variant's difference and ratio to the first; the median and P99 of `update()`'s
 //! compute time (the diagnostics' cycle time) and the same-instant tracking RMS are added
-//! from the same runs. A task-space variant (`cartesian`, `obstacle`, `table`: no joint
-//! reference) shows `—` in the joint-space accuracy rows and its tool's accuracy, obstacle
-//! distance and recovery, self-collision distance and table clearance ([`TaskJudge`]) in rows
-//! of their own.
+//! from the same runs. A task-space variant (a scenario with `sim.task`: `cartesian`,
+//! `obstacle`, `table`, `self_collision`) shows `—` in the joint-space accuracy rows and its
+//! tool's accuracy, obstacle distance and recovery, self-collision distance and table
+//! clearance ([`TaskJudge`]) in rows of their own.
 
 use crate::output::custom_data;
 use crate::robot::Robot;
@@ -112,8 +112,8 @@ pub struct Variant {
 
 impl Variant {
     /// `scenario/solver/formulation` (`solver` = `scenario` for the scenario's own; no
-    /// formulation for the structured solver, which has none), then `/<prediction model>` and
-    /// `@<rate>Hz` when the variant sets them.
+    /// formulation for the structured solver, which has none), then `/<prediction model>`,
+    /// `/estimator-<estimator>` and `@<rate>Hz` when the variant sets them. Allocates.
     pub fn label(&self) -> String {
         let solver = self.solver.map_or("scenario", SolverKind::name);
         let mut label = format!("{}/{solver}", self.scenario.label());
@@ -158,9 +158,10 @@ pub struct Dimensions<'a> {
 }
 
 /// Every combination of `scenarios` and the dimensions of `d`: scenarios outermost, then
-/// solvers, formulations, prediction models, estimators, rates innermost (an empty dimension:
-/// the scenario's own). The structured solver runs once, with the first formulation (it
-/// ignores the parameter). Returns the product of the dimensions' lengths; refuses nothing.
+/// solvers, formulations, prediction models, estimators, rates innermost (an empty dimension
+/// but `formulations`: the scenario's own; no formulation, no variant). The structured
+/// solver runs once, with the first formulation (it ignores the parameter). Returns one
+/// variant per combination; refuses nothing. Allocates.
 pub fn variants(scenarios: &[ScenarioSource], d: &Dimensions<'_>) -> Vec<Variant> {
     let (models, rates) = (or_unset(d.prediction_models), or_unset(d.rates));
     let (estimators, solvers) = (or_unset(d.estimators), or_unset(d.solvers));
@@ -249,8 +250,14 @@ fn folder_name(label: &str) -> String {
     label.replace('/', "-")
 }
 
-/// Runs the benchmark. `on_run` is called before (`None`) and after (`Some`) each run, for
-/// progress output.
+/// Runs the benchmark: every variant's scenario loaded first, then the runs in
+/// [`run_order`], each a full simulation recorded to `<out>/<variant>/run_NN`, then the
+/// reports read back from the bags. `on_run` is called before (`None`) and after (`Some`)
+/// each run, for progress output. Refuses no variant or `runs` 0
+/// ([`BenchError::Options`]), a scenario that does not load ([`BenchError::Scenario`],
+/// before any run), a run whose task, simulation or bag fails ([`BenchError::Run`], naming
+/// the variant and run; a bag folder that exists is one) and bags that cannot be read back
+/// ([`BenchError::Report`]). Cost: `variants × runs` simulations.
 pub fn run_bench(
     opts: &BenchOptions,
     mut on_run: impl FnMut(usize, usize, &Variant, Option<&BenchRun>),
@@ -639,14 +646,16 @@ fn aligned_rms(result: &BenchResult, variant: usize) -> f64 {
     }
 }
 
-/// The run order for `variants` × `runs` as `(variant, run)` pairs: `A1 B1 A2 B2 …`.
+/// The run order for `variants` × `runs` as `(variant, run)` pairs: `A1 B1 A2 B2 …`
+/// (runs numbered from 1). Allocates.
 pub fn run_order(variants: usize, runs: usize) -> Vec<(usize, usize)> {
     (1..=runs)
         .flat_map(|r| (0..variants).map(move |v| (v, r)))
         .collect()
 }
 
-/// The default benchmark folder under `root`.
+/// The default benchmark folder under `root`: a fresh `bench-<UTC timestamp>` path
+/// ([`fresh_dir`](crate::output::fresh_dir), not created).
 pub fn default_out(root: &Path) -> PathBuf {
     crate::output::fresh_dir(root, "bench")
 }

@@ -1,6 +1,7 @@
-//! A scenario as the YAML that reproduces it: the controller parameters, the controller
-//! manager's rate and the `sim:` section in effect — written into a run's `scenario.yaml`
-//! when the run came from a robot's defaults rather than a file, so the folder says what ran.
+//! A scenario as the YAML that reproduces it over the same robot: the controller parameters,
+//! the controller manager's rate and the `sim:` section in effect — written into a run's
+//! `scenario.yaml` when the run came from a robot's defaults rather than a file, so the
+//! folder says what ran.
 
 use crate::scenario::{Scenario, CONTROLLER_NAME};
 use crate::settings::{InitialEffort, ReferenceVelocity};
@@ -36,7 +37,10 @@ fn value(v: &ParamValue) -> String {
     }
 }
 
-/// The scenario in effect, as a scenario file.
+/// The scenario in effect, as a scenario file: the update rate, every controller parameter,
+/// and `sim:`'s duration, physics rate, initial state, initial effort, reference and
+/// prediction model. `sim.plant`, `sim.sensors` and `sim.task` are not written (read back
+/// over the same robot, they keep its defaults). Allocates, `O(parameters)`.
 pub fn effective_yaml(s: &Scenario) -> String {
     let mut out = format!(
         "controller_manager:\n  ros__parameters:\n    update_rate: {}\n\n{CONTROLLER_NAME}:\n  ros__parameters:\n",

@@ -42,12 +42,12 @@ pub enum SimError {
     /// The reference writer refused a message (a bug in the scenario's sizes).
     #[error("reference: {0}")]
     Reference(ReferenceError),
-    /// The run would not fit in memory.
+    /// The run's recording buffers, sized for every cycle up front, would exceed 4 GiB.
     #[error("a run of {cycles} cycles would need {gib:.1} GiB of recording buffers; shorten sim.duration or lower the rate")]
     TooLong {
         /// Cycles.
         cycles: u64,
-        /// Memory needed.
+        /// Memory needed (GiB).
         gib: f64,
     },
     /// Writing the bag failed.

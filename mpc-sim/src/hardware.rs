@@ -1,4 +1,5 @@
-//! A simulated hardware component shaped like a ros2_control `hardware_interface::SystemInterface`.
+//! A simulated hardware component shaped like a ros2_control
+//! `hardware_interface::SystemInterface`.
 //!
 //! It wraps the [`Plant`] and exports, per joint of the URDF chain,
 //!
@@ -28,7 +29,8 @@ pub enum HardwareReturn {
     Error,
 }
 
-/// The simulated RRBot system component.
+/// The simulated system component of an arm: the plant, its interfaces, and the sensors
+/// between them.
 #[derive(Debug, Clone)]
 pub struct SimulatedSystem {
     plant: Plant,
@@ -48,7 +50,8 @@ pub struct SimulatedSystem {
 }
 
 impl SimulatedSystem {
-    /// Wraps a plant; the interfaces are named after its chain's joints.
+    /// Wraps a plant; the interfaces are named after its chain's joints, the state interfaces
+    /// holding the plant's state. Allocates (setup time).
     pub fn new(plant: Plant) -> Self {
         let joints: Vec<String> = plant
             .model()
@@ -80,7 +83,8 @@ impl SimulatedSystem {
     }
 
     /// Puts `settings`' sensors between the plant and the state interfaces (the delay line
-    /// starts filled with the current state). Sensors that change nothing are left out.
+    /// starts filled with the current state), and samples them once into the state
+    /// interfaces. Sensors that change nothing are left out. Allocates the delay line.
     pub fn with_sensors(mut self, settings: &SensorSettings) -> Self {
         if !settings.is_none() {
             self.copy_truth();
@@ -97,7 +101,7 @@ impl SimulatedSystem {
         }
     }
 
-    /// Joint names, in chain order.
+    /// Joint names, in chain order. Allocates.
     pub fn joint_names(&self) -> Vec<String> {
         self.plant
             .model()
@@ -131,14 +135,17 @@ impl SimulatedSystem {
     }
 
     /// `read(time, period)`: samples the plant into the state interfaces (through the
-    /// sensors, when there are any).
+    /// sensors, when there are any: each read draws new velocity noise). Always
+    /// [`HardwareReturn::Ok`]; no allocation.
     pub fn read(&mut self, _time: Duration, _period: Duration) -> HardwareReturn {
         self.copy_state();
         HardwareReturn::Ok
     }
 
     /// `write(time, period)`: applies the command interfaces to the drives (saturated at the
-    /// URDF effort limit by the plant).
+    /// URDF effort limit by the plant). A non-finite command is refused:
+    /// [`HardwareReturn::Error`], counted in [`faults`](Self::faults), the previous effort
+    /// still applied. No allocation.
     pub fn write(&mut self, _time: Duration, _period: Duration) -> HardwareReturn {
         match self.plant.set_effort(&self.command) {
             Ok(()) => HardwareReturn::Ok,
@@ -149,7 +156,8 @@ impl SimulatedSystem {
         }
     }
 
-    /// One physics step of the plant.
+    /// One physics step of the plant ([`Plant::advance`], refusing what it refuses), the new
+    /// true state fed to the sensors' delay line. No allocation.
     pub fn advance(&mut self) -> Result<(), PlantError> {
         self.plant.advance()?;
         if self.sensors.is_some() {

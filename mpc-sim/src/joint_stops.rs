@@ -7,7 +7,8 @@
 //! `λᵢ` with
 //!
 //! ```text
-//! q̇⁺ = q̇⁻ + M(q)⁻¹ Σᵢ eᵢ λᵢ,     sᵢ q̇⁺ᵢ ≥ 0,   sᵢ λᵢ ≥ 0,   λᵢ · q̇⁺ᵢ = 0    (i ∈ C)
+//! q̇⁺ = q̇⁻ + M(q)⁻¹ Σᵢ eᵢ λᵢ,
+//! sᵢ q̇⁺ᵢ ≥ 0,   sᵢ λᵢ ≥ 0,   λᵢ · q̇⁺ᵢ = 0    (i ∈ C)
 //! ```
 //!
 //! a linear complementarity problem with matrix `(M⁻¹)_CC`, solved by projected Gauss–Seidel
@@ -42,7 +43,8 @@ pub struct JointStops {
 }
 
 impl JointStops {
-    /// The stops of `model`'s joints from its URDF limits.
+    /// The stops of `model`'s joints from its URDF limits (±∞ where the URDF has none).
+    /// Allocates (setup time): an `n × n` matrix for `n` joints.
     pub fn new(model: &RigidBodyModel) -> Self {
         let n = model.dof();
         let limits = model
@@ -66,7 +68,7 @@ impl JointStops {
         }
     }
 
-    /// `(lower, upper)` of joint `i`.
+    /// `(lower, upper)` of joint `i`; panics if there is no joint `i`.
     pub fn limits(&self, i: usize) -> (f64, f64) {
         self.limits[i]
     }
@@ -85,7 +87,9 @@ impl JointStops {
 
     /// Puts every joint past a stop back on it and applies the contact impulses (module docs).
     /// On error (a mass matrix that is not positive definite) positions are already clamped
-    /// and velocities unchanged.
+    /// and velocities unchanged. No allocation; `O(n)` without a contact, else the inverse
+    /// mass matrix and at most 100 sweeps of `O(n)` per stopped joint. Panics if `q` or `qd`
+    /// is shorter than the model's joints.
     pub fn resolve(
         &mut self,
         model: &RigidBodyModel,

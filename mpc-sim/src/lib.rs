@@ -34,7 +34,10 @@
 //! - [`robot`]: a preset — the robot's model and the defaults its scenarios start from;
 //! - [`arm`]: the defaults of any serial arm from its URDF (reference, weights, limits);
 //! - [`scenario`]: a YAML scenario (ros2_control parameter file plus a `sim:` section) over
-//!   a robot's defaults;
+//!   a robot's defaults, the `sim:` section's settings in [`settings`];
+//! - [`realism`]: what the plant has and the model lacks (heavier links, a payload,
+//!   friction, a disturbance) and what the sensors do (delay, quantisation, noise);
+//! - [`robust`]: the built-in `robust` scenario of every arm, on such a plant;
 //! - [`prediction`]: the controller's prediction model, linearised from the same URDF;
 //! - [`reference`](mod@reference): the sine reference, as a setpoint or a preview;
 //! - [`sim`]: the closed loop on one simulated clock, optionally paced to the wall clock,
@@ -44,8 +47,8 @@
 //!   tool path through mpc-task's outputs, mpc-collision's rows, a Cartesian row; a joint
 //!   fold against self-collision rows) and their measurement;
 //! - [`record`]: the run log and the rosbag2 folder it becomes;
-//! - `output` (feature `report`, part of `cli`): a run's folder: bag, scenario, metrics table and plots
-//!   (mpc-report);
+//! - `output` (feature `report`, part of `cli`): a run's folder: bag, scenario, metrics table
+//!   and plots (mpc-report);
 //! - [`effective`]: the scenario in effect as YAML (for a run from a robot's defaults);
 //! - `bench` (feature `cli`): alternating A/B closed-loop runs of variants, side by side;
 //! - [`solve`]: one MPC cycle outside the loop, as JSON;
@@ -53,8 +56,8 @@
 //!   cancelled) handed to the controller as a planner hands them, and the PID baselines on the
 //!   same plant;
 //! - [`urdf_check`]: the controller configuration checked against the URDF's limits;
-//! - `model_cmd` (feature `cli`): `model`: a URDF's dynamics, linearisation and damping stiffness at one
-//!   operating point, as JSON;
+//! - `model_cmd` (feature `cli`): `model`: a URDF's dynamics, linearisation and damping
+//!   stiffness at one operating point, as JSON;
 //! - `cli` (feature `cli`): the subcommands both binaries share.
 //!
 //! Without features the crate is the library alone: the plant, the loop, scenarios and the
@@ -88,9 +91,10 @@
 //! model-urdf (dynamics, limits, linearisation), mpc-traits / mpc-config / mpc-diagnostics
 //! (vocabulary, configuration, diagnostics layout), mpc-controller (the controller the
 //! manager drives), mpc-task (the tool-pose outputs and Cartesian rows of the task
-//! scenarios), mpc-collision (their link capsules, obstacle and collision rows), mpc-rosbag (bags), mpc-report (tables, plots), nalgebra (matrices),
-//! thiserror (errors naming what is wrong); serde and serde_norway for scenario files; with
-//! feature `cli`, serde_json for JSON output, clap and indicatif for the command lines.
+//! scenarios), mpc-collision (their link capsules, obstacle and collision rows), mpc-rosbag
+//! (bags), nalgebra (matrices), thiserror (errors naming what is wrong); serde and
+//! serde_norway for scenario files; with feature `report`, mpc-report (tables, plots); with
+//! feature `cli`, also serde_json for JSON output, clap and indicatif for the command lines.
 // docs.rs (`--cfg docsrs`, nightly): badges naming the cargo feature each gated item needs.
 #![cfg_attr(docsrs, feature(doc_cfg))]
 #![warn(missing_docs)]

@@ -2,7 +2,8 @@
 //! the controller, hands the controller the interfaces it claims, and runs
 //!
 //! ```text
-//! every controller period:  hardware.read()  →  controller.update(time, period)  →  hardware.write()
+//! every controller period:
+//!     hardware.read()  →  controller.update(time, period)  →  hardware.write()
 //! ```
 //!
 //! Interfaces are matched by name: the controller's `state_interface_configuration()` and
@@ -84,7 +85,11 @@ fn map_names(
 }
 
 impl ControllerManager {
-    /// Attaches a configured controller to the hardware.
+    /// Attaches a configured controller to the hardware. Refuses a controller not configured
+    /// ([`ManagerError::NotConfigured`], naming its state), one that claims no interfaces
+    /// ([`ManagerError::NoInterfaces`]) and a claimed interface the hardware does not export
+    /// ([`ManagerError::MissingInterface`], naming it). Allocates the index maps (setup time),
+    /// `O(claimed · exported)`.
     pub fn new(hardware: SimulatedSystem, controller: MpcController) -> Result<Self, ManagerError> {
         if controller.config().is_none() {
             return Err(ManagerError::NotConfigured(controller.state().to_string()));
@@ -112,8 +117,9 @@ impl ControllerManager {
         })
     }
 
-    /// The state the controller would see now (after a `read`), in its order: what
-    /// `on_activate` takes as the initial state.
+    /// The state the controller would see now, in its order: what `on_activate` takes as the
+    /// initial state. Calls the hardware's `read` (a noisy sensor draws a sample). No
+    /// allocation.
     pub fn claimed_state(&mut self) -> &[f64] {
         self.hardware.read(Duration::ZERO, Duration::ZERO);
         let hw = self.hardware.state_values();
@@ -123,7 +129,9 @@ impl ControllerManager {
         &self.state_buf
     }
 
-    /// One cycle: read, update, write. Allocates nothing.
+    /// One cycle: read, update, write. A command the update does not write (an update error)
+    /// stays as the hardware held it; every result is in the [`ManagerCycle`], nothing is an
+    /// error here. Allocates nothing.
     pub fn update(&mut self, time: Duration, period: Duration) -> ManagerCycle {
         let read = self.hardware.read(time, period);
         let hw = self.hardware.state_values();
@@ -176,7 +184,10 @@ impl ControllerManager {
         &mut self.controller
     }
 
-    /// Activates the controller from the hardware's current state and command.
+    /// Activates the controller from the hardware's current state ([`claimed_state`]) and
+    /// command; refuses what the controller's `on_activate` refuses. Allocates two vectors.
+    ///
+    /// [`claimed_state`]: Self::claimed_state
     pub fn activate(&mut self) -> Result<(), mpc_controller::ControllerError> {
         let x0 = self.claimed_state().to_vec();
         let hw_cmd = self.hardware.command_values();

@@ -249,7 +249,13 @@ fn mimic_descriptions(chain: &Chain) -> Vec<String> {
         .collect()
 }
 
-/// Builds the report for `args`, with `builtin_urdf` as the default description.
+/// Builds the report for `args`, with `builtin_urdf` as the default description (read when
+/// `args.urdf` is `None`). Refuses, naming the option, a `--dt` that is not finite and
+/// positive and a `--q`, `--qd` or `--u` that is not one finite number per joint
+/// ([`ModelCmdError::Argument`]); then what reading the URDF, the dynamics, the
+/// linearisation and discretisation refuse, and eigenvalues that do not converge. Allocates;
+/// dense `O(n³)` linear algebra (mass matrix, matrix exponential, two eigenvalue
+/// decompositions) for `n` joints.
 pub fn run(args: &ModelArgs, builtin_urdf: &str) -> Result<ModelReport, ModelCmdError> {
     if !(args.dt > 0.0 && args.dt.is_finite()) {
         return Err(ModelCmdError::Argument {

@@ -3,13 +3,16 @@
 //! ```text
 //! rrbot-out/tracking-20260101-120000/
 //! ├── bag/                      rosbag2 folder (metadata.yaml + bag_0.mcap)
-//! ├── scenario.yaml             the scenario file as run (overrides listed on top)
+//! ├── scenario.yaml             the scenario file as run, under a header with the effective
+//! │                             duration, rate, solver and formulation (from a robot's
+//! │                             defaults: the scenario in effect, crate::effective)
 //! ├── report.md                 mpc-report's metrics table + the simulation's own counters
-//! ├── tracking_dashboard.png    2×2 dashboard (positions vs reference, error, solve time, input)
-//! ├── tracking_dashboard.svg
+//! ├── tracking_dashboard.png    2×2 dashboard (positions vs reference, error, solve time,
+//! ├── tracking_dashboard.svg    input)
 //! ├── tracking_latency.png      solve-latency histogram (mean and P95)
 //! ├── tracking_latency.svg
-//! └── tracking_task.{png,svg}   task scenarios only: task-space error, obstacle distance, table height
+//! └── tracking_task.{png,svg}   task scenarios only: task-space error, obstacle distance,
+//!                               table height
 //! ```
 //!
 //! The table and the plots are computed by mpc-report **from the bag**, exactly as
@@ -71,7 +74,7 @@ pub struct RunOutputs {
     pub summary_md: String,
 }
 
-/// `YYYYmmdd-HHMMSS` in UTC, for folder names.
+/// `YYYYmmdd-HHMMSS` in UTC, for folder names (a clock before 1970 gives the epoch's).
 pub fn timestamp() -> String {
     let secs = SystemTime::now()
         .duration_since(UNIX_EPOCH)
@@ -96,7 +99,8 @@ pub fn timestamp() -> String {
     )
 }
 
-/// A fresh folder under `root` named `<name>-<timestamp>` (with a numeric suffix if taken).
+/// A fresh folder path under `root` named `<name>-<timestamp>` (with a numeric suffix `-2`,
+/// `-3`, … if taken); the folder is not created.
 pub fn fresh_dir(root: &Path, name: &str) -> PathBuf {
     let base = root.join(format!("{name}-{}", timestamp()));
     let mut dir = base.clone();
@@ -115,7 +119,8 @@ fn io(path: &Path) -> impl FnOnce(std::io::Error) -> OutputError + '_ {
     }
 }
 
-/// Plot labels for a run of `scenario`: its joints, their efforts and effort limits.
+/// Plot labels for a run of `scenario`: its joints, their efforts and effort limits (the
+/// controller's input bounds), titled `title`.
 pub fn plot_options(scenario: &Scenario, title: String) -> PlotOptions {
     let joints = &scenario.config.joints;
     PlotOptions {
@@ -176,7 +181,7 @@ pub fn custom_data(scenario: &Scenario, realtime: bool) -> BTreeMap<String, Stri
 }
 
 /// Writes the bag of a finished simulation into `dir/bag`, then the scenario, the report and
-/// (if `plots`) the plots, all read back from the bag.
+/// (if `plots`) the plots, all read back from the bag: [`write_log`] of its log.
 pub fn write_run(
     sim: &Simulation,
     summary: &RunSummary,
@@ -187,7 +192,12 @@ pub fn write_run(
 }
 
 /// Writes the bag of `log` (a run of `scenario`, simulated or live) into `dir/bag`, then the
-/// scenario, the report and (if `plots`) the plots, all read back from the bag.
+/// scenario, the report and (if `plots`) the plots, all read back from the bag; a task
+/// scenario's bag also gets its task topics ([`crate::task::TaskTopics`]). Refuses a
+/// `dir/bag` that exists ([`OutputError::Exists`]), a file that cannot be written
+/// ([`OutputError::Io`], naming it), a task plan or bag that fails ([`OutputError::Sim`])
+/// and a bag that cannot be read back or plotted ([`OutputError::Report`]). Cost: the bag
+/// written and read back, `O(cycles)`, plus the plots.
 pub fn write_log(
     scenario: &Scenario,
     log: &RunLog,

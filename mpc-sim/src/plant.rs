@@ -1,6 +1,6 @@
 //! The simulated robot: an arm's nonlinear rigid-body dynamics from its URDF, integrated
-//! with RK4 at a fixed physics step (1 kHz by default), substepped where the joint damping
-//! is stiff.
+//! with RK4 at a fixed physics step (the scenario's `sim.physics_rate`, 1 kHz in the arm and
+//! RRBot defaults), substepped where the joint damping is stiff.
 //!
 //! ```text
 //! M(q) q̈ + C(q, q̇) q̇ + g(q) + D q̇ = τ,    τ = sat(τ_cmd, ±τ_max)
@@ -13,8 +13,9 @@
 //! commands).
 //!
 //! **Stiff damping.** Damping on a light joint is fast: xArm7's last joint (≈ 10⁻⁴ kg m²,
-//! 2 N m s/rad) relaxes its velocity at `λ ≈ 1.5·10⁴ s⁻¹`, the Z1's at `≈ 3.3·10³ s⁻¹`, and
-//! explicit RK4 is stable only for `h λ < 2.79` — below 0.19 ms and 0.84 ms, not at 1 ms.
+//! 2 N m s/rad) relaxes its velocity at `λ ≈ 1.5·10⁴ s⁻¹`, the Z1's at `≈ 3.3·10³ s⁻¹`,
+//! and explicit RK4 is stable only for `h λ < 2.79` — below 0.19 ms and 0.84 ms, not at
+//! 1 ms.
 //! Each physics step therefore bounds `λ ≥ λ_max(M⁻¹ D)` at the current configuration
 //! ([`RigidBodyModel::damping_rate_bound`]) and splits the step into
 //! `⌈h λ / `[`MAX_STEP_TIMES_RATE`]`⌉` equal RK4 substeps: plain RK4 (one substep, results
@@ -124,6 +125,11 @@ fn check(what: &'static str, v: &[f64], n: usize) -> Result<(), PlantError> {
 
 impl Plant {
     /// A plant at `(q0, qd0)` with zero effort, integrated with physics step `step` seconds.
+    /// Refuses a `step` that is not finite and positive ([`PlantError::BadStep`]), a joint
+    /// without an effort limit ([`PlantError::NoEffortLimit`], naming it), and initial
+    /// positions or velocities of the wrong length, not finite, or (positions) outside the
+    /// URDF limits ([`PlantError::BadValue`], naming which and the joint). Allocates
+    /// (setup time): workspaces and two `n × n` matrices for `n` joints.
     pub fn new(
         model: RigidBodyModel,
         step: f64,
@@ -228,8 +234,10 @@ impl Plant {
         self.steps
     }
 
-    /// Sets the effort held from now on, saturated at `±τ_max`. A non-finite entry is refused
-    /// (the held effort is unchanged) and reported; it never reaches the dynamics.
+    /// Sets the effort held from now on, saturated at `±τ_max`, each cut counted in
+    /// [`saturations`](Self::saturations). A non-finite entry or a wrong length is refused
+    /// ([`PlantError::BadValue`], the held effort unchanged); it never reaches the dynamics.
+    /// No allocation on success.
     pub fn set_effort(&mut self, tau: &[f64]) -> Result<(), PlantError> {
         check("effort command", tau, self.dof())?;
         for ((held, &cmd), &lim) in self.effort.iter_mut().zip(tau).zip(&self.effort_limit) {
@@ -242,7 +250,8 @@ impl Plant {
     }
 
     /// Sets the external torque on the joints from now on (a disturbance the controller does
-    /// not know; not saturated: it is not the drives'). A non-finite entry is refused.
+    /// not know; not saturated: it is not the drives'). A non-finite entry or a wrong length
+    /// is refused ([`PlantError::BadValue`], the torque unchanged). No allocation on success.
     pub fn set_external_effort(&mut self, tau: &[f64]) -> Result<(), PlantError> {
         check("external effort", tau, self.dof())?;
         self.external.copy_from_slice(tau);
@@ -254,12 +263,18 @@ impl Plant {
         &self.external
     }
 
-    /// Advances one physics step under the held effort, resolving the joint stops. On an
-    /// error the state is that of the last substep that succeeded (all of them finite).
+    /// Advances one physics step under the held effort plus the external torque, resolving
+    /// the joint stops. Refuses a step that would need more than [`MAX_SUBSTEPS`] substeps
+    /// ([`PlantError::TooStiff`], the state unchanged) and a dynamics failure
+    /// ([`PlantError::Dynamics`]: a mass matrix that is not positive definite, a non-finite
+    /// state); on the latter the state is that of the last substep that succeeded, with its
+    /// positions put on the stops when the contact failed.
     ///
     /// The step is split into [`substeps`](Self::substeps) equal RK4 steps as the damping's
     /// stiffness at the current configuration requires (see the [module docs](self)); the
-    /// stops are resolved after each.
+    /// stops are resolved after each. No allocation; `4 · substeps` forward-dynamics
+    /// evaluations (`O(b d + n³)` each for `b` bodies of chain depth `d`, model-urdf) plus one
+    /// damping-rate bound, and at a stop the inverse mass matrix ([`crate::joint_stops`]).
     pub fn advance(&mut self) -> Result<(), PlantError> {
         let rate =
             self.model

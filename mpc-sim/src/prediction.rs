@@ -6,8 +6,11 @@
 //! x_{k+1} = A_d x_k + B_d u_k + c_d
 //! ```
 //!
-//! With `affine: false` the model is `A_d, B_d` alone (`c_d` dropped). At an equilibrium (upright at rest, `q₀ = 0`) `c_d` is zero
-//! anyway; away from one it carries the gravity the operating point does not balance.
+//! in absolute coordinates, `c_d = Γ (f₀ − A_c x₀ − B_c u₀)` (`Γ = ∫₀^dt e^{A_c s} ds`,
+//! `f₀ = 0` at a static hold). With `affine: false` the model is `A_d, B_d` alone (`c_d`
+//! dropped). `c_d` is zero when the operating point is the origin with `g(q₀) = 0` (the
+//! RRBot upright at rest); elsewhere it carries the operating point's offset and gravity
+//! hold, which a model without it gets wrong.
 //!
 //! That is [`PredictionModel::Fixed`](crate::settings::PredictionModel::Fixed). The
 //! time-varying kinds (`at_state`, `along_plan`: re-linearised every cycle from the URDF by
@@ -29,7 +32,13 @@ pub struct LinearizedModel {
     pub model: LtiModel,
 }
 
-/// Builds the prediction model for `settings` at step `dt`.
+/// Builds the prediction model for `settings` at step `dt`: the static-hold linearisation
+/// at `settings.linearize_at` (analytic derivatives) and its exact ZOH (whatever
+/// `settings.kind`: the time-varying kinds start from it). Refuses what model-urdf's
+/// linearisation and discretisation refuse ([`LinearizeError`]: a `linearize_at` of the
+/// wrong length or not finite, a `dt` that is not finite and positive, a non-finite result).
+/// Allocates (setup time): one matrix exponential of the `(3n + 1)`-square augmented matrix
+/// for `n` joints.
 pub fn prediction_model(
     robot: &RigidBodyModel,
     settings: &PredictionModelSettings,

@@ -3,13 +3,15 @@
 //!
 //! ```yaml
 //! sim:
-//!   plant:                         # the plant's truth (the prediction model keeps the URDF's)
-//!     link_mass_scale: 1.2         # every link's mass and inertia × 1.2
-//!     payload: { mass: 2.0, at: [0.0, 0.0, 0.1] }   # a point mass fixed to the last link (m, its frame)
-//!     coulomb_friction: [0.05, 0.05]                 # N·m per joint, smoothed over friction_velocity_scale
-//!     friction_velocity_scale: 0.001                 # rad/s
-//!     viscous_friction: [0.0, 0.0]                   # N·m·s/rad per joint, on top of the URDF damping
-//!     disturbance: { effort: [0.3, 0.0], start: 5.0 } # an external torque from t = start (0: constant)
+//!   plant:                   # the plant's truth (the prediction model keeps the URDF's)
+//!     link_mass_scale: 1.2   # every link's mass and inertia × 1.2
+//!     payload: { mass: 2.0, at: [0.0, 0.0, 0.1] }  # a point mass fixed to the last link
+//!                                                  # (m, in its frame)
+//!     coulomb_friction: [0.05, 0.05]   # N·m per joint, smoothed over friction_velocity_scale
+//!     friction_velocity_scale: 0.001   # rad/s
+//!     viscous_friction: [0.0, 0.0]     # N·m·s/rad per joint, on top of the URDF damping
+//!     disturbance: { effort: [0.3, 0.0], start: 5.0 }  # an external torque from t = start
+//!                                                      # (0: constant)
 //!   sensors:
 //!     position_resolution: 0.0     # rad per encoder count (0 = exact positions)
 //!     velocity_noise: 0.01         # σ of white Gaussian noise on each velocity, rad/s
@@ -19,7 +21,8 @@
 //!
 //! Every key is optional and defaults to "none" (scale 1, no payload, no friction, no
 //! disturbance, exact and immediate sensors). The plant part changes the plant's
-//! [`RigidBodyModel`] ([`PlantErrors::apply`]) and adds the external effort each physics step
+//! [`RigidBodyModel`] ([`PlantErrors::apply`]) and sets the external effort at the start of
+//! each controller cycle, held over its physics steps
 //! ([`crate::plant::Plant::set_external_effort`]); the sensor part is applied by the simulated
 //! hardware's `read` ([`Sensors`]). The run log and its bag record the plant's true state.
 
@@ -45,7 +48,8 @@ pub struct Payload {
 pub struct Disturbance {
     /// N·m per joint.
     pub effort: Vec<f64>,
-    /// From this time on (s); 0 = a constant disturbance.
+    /// From this time on (s): from the first controller cycle starting at or after it; 0 = a
+    /// constant disturbance.
     #[serde(default)]
     pub start: f64,
 }
@@ -150,7 +154,12 @@ impl PlantErrors {
         *self == Self::default()
     }
 
-    /// Checks every value for a robot of `dof` joints.
+    /// Checks every value for a robot of `dof` joints: a mass scale or friction velocity
+    /// scale that is not finite and positive, a payload mass or friction that is negative or
+    /// not finite, a payload position or disturbance effort that is not finite, a list of the
+    /// wrong length (friction: `dof` values or none; the disturbance: `dof`) and a start that
+    /// is negative or not finite are refused as `(field path, message)`, the path naming the
+    /// entry (`sim.plant.coulomb_friction[1]`).
     pub fn validate(&self, dof: usize) -> Result<(), RealismError> {
         finite_at_least("sim.plant.link_mass_scale", self.link_mass_scale, 0.0, true)?;
         if let Some(p) = &self.payload {
@@ -188,7 +197,11 @@ impl PlantErrors {
         Ok(())
     }
 
-    /// The plant's model: `model` with the masses scaled, the payload added, the friction set.
+    /// The plant's model: `model` with the masses scaled (mimic bodies too), the payload
+    /// added to the last link, the friction set (smooth Coulomb friction when any is
+    /// positive); `model` itself when [`is_none`](Self::is_none). Refuses what
+    /// `RigidBodyModel::with_gravity` and `with_coulomb_friction` refuse. Allocates (setup
+    /// time): a copy of the chain and a new model.
     pub fn apply(&self, model: &RigidBodyModel) -> Result<RigidBodyModel, DynamicsError> {
         if self.is_none() {
             return Ok(model.clone());
@@ -229,7 +242,8 @@ impl PlantErrors {
             .with_coulomb_friction(coulomb)
     }
 
-    /// The external torque at time `t` into `out` (zeros before the start or without one).
+    /// The external torque at time `t` into `out` (zeros before the start or without one;
+    /// `out` entries beyond the disturbance's stay zero). No allocation.
     pub fn disturbance_at(&self, t: f64, out: &mut [f64]) {
         out.fill(0.0);
         if let Some(d) = &self.disturbance {
@@ -248,7 +262,8 @@ impl SensorSettings {
         self.position_resolution == 0.0 && self.velocity_noise == 0.0 && self.delay_steps == 0
     }
 
-    /// Checks every value.
+    /// Checks every value: a resolution or noise that is negative or not finite, and a delay
+    /// above [`MAX_DELAY_STEPS`], are refused as `(field path, message)`.
     pub fn validate(&self) -> Result<(), RealismError> {
         finite_at_least(
             "sim.sensors.position_resolution",
@@ -276,7 +291,7 @@ impl SensorSettings {
 }
 
 /// A seeded source of standard normal numbers (xorshift64* and Box–Muller): the same seed
-/// gives the same run on every machine. No allocation.
+/// gives the same sequence, with no state from the OS or a global generator. No allocation.
 #[derive(Debug, Clone)]
 pub struct GaussianNoise {
     state: u64,
@@ -284,7 +299,8 @@ pub struct GaussianNoise {
 }
 
 impl GaussianNoise {
-    /// A generator from `seed` (any value; 0 is remapped).
+    /// A generator from `seed` (any value, 0 included: the seed is mixed by splitmix64
+    /// first).
     pub fn new(seed: u64) -> Self {
         // splitmix64 of the seed, so that nearby seeds give unrelated streams.
         let mut z = seed.wrapping_add(0x9E37_79B9_7F4A_7C15);
@@ -335,7 +351,7 @@ pub struct Sensors {
 
 impl Sensors {
     /// Sensors for `settings`, the delay line filled with the initial state `x0`
-    /// (interleaved `[q₁, q̇₁, …]`).
+    /// (interleaved `[q₁, q̇₁, …]`). Allocates `delay_steps + 1` states.
     pub fn new(settings: SensorSettings, x0: &[f64]) -> Self {
         Self {
             ring: vec![x0.to_vec(); settings.delay_steps + 1],
@@ -345,14 +361,16 @@ impl Sensors {
         }
     }
 
-    /// Records the true state after a physics step.
+    /// Records the true state after a physics step. No allocation; panics if `x` is not as
+    /// long as `x0` was.
     pub fn record(&mut self, x: &[f64]) {
         self.head = (self.head + 1) % self.ring.len();
         self.ring[self.head].copy_from_slice(x);
     }
 
     /// What the sensors report now into `out`: the state `delay_steps` steps old, positions
-    /// rounded to the encoder resolution, velocities with noise.
+    /// rounded to the encoder resolution, velocities with noise (a new sample each call). No
+    /// allocation; panics if `out` is not as long as `x0` was.
     pub fn measure(&mut self, out: &mut [f64]) {
         // The oldest entry: the one after the newest.
         let oldest = (self.head + 1) % self.ring.len();

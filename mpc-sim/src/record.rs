@@ -5,16 +5,19 @@
 //! blocks on disk). After the run, [`RunLog::write_bag`] writes the rosbag2 folder with
 //! mpc-rosbag, stamped with **sim time** (ns from 0):
 //!
-//! | topic | type | per cycle |
-//! |---|---|---|
-//! | `/mpc_controller/diagnostics` | `std_msgs/msg/Float64MultiArray` | the controller's diagnostics array (34 values for the RRBot, layout in mpc-diagnostics) |
-//! | `/mpc_controller/reference` | `std_msgs/msg/Float64MultiArray` | the reference message sent (nx values, or N·nx with a `step` × `state` layout) |
-//! | `/joint_states` | `sensor_msgs/msg/JointState` | measured position and velocity at the cycle start, effort applied by the drive |
+//! - `/mpc_controller/diagnostics` (`std_msgs/msg/Float64MultiArray`): the controller's
+//!   diagnostics array (34 values for the RRBot without an estimator, layout in
+//!   mpc-diagnostics);
+//! - `/mpc_controller/reference` (`std_msgs/msg/Float64MultiArray`): the reference message
+//!   sent (nx values, or N·nx with a `step` × `state` layout);
+//! - `/joint_states` (`sensor_msgs/msg/JointState`): the plant's true position and velocity
+//!   at the cycle start (what the controller read, unless `sim.sensors` alters it) and the
+//!   effort the drive applied.
 //!
 //! A task-space run adds its own topics ([`ExtraTopics`]; the tool pose and its reference,
-//! the distances: `mpc_sim::task::TaskTopics`, with feature `report`). With a [hook](crate::sim::CycleHook) the
-//! reference topic carries the hook's message (empty for the task scenarios, whose reference
-//! is the tool path).
+//! the distances: `mpc_sim::task::TaskTopics`, with feature `report`). With a
+//! [hook](crate::sim::CycleHook) the reference topic carries the hook's message (empty for
+//! the task scenarios that track the tool path).
 
 use mpc_rosbag::msgs::{Float64MultiArray, JointState, MultiArrayDimension, Time};
 use mpc_rosbag::{BagError, BagSummary, BagWriter, QosProfile, WriterOptions};
@@ -28,7 +31,9 @@ pub const REFERENCE_TOPIC: &str = "/mpc_controller/reference";
 /// Joint state topic.
 pub const JOINT_STATES_TOPIC: &str = "/joint_states";
 
-/// Every cycle of a run, in flat preallocated buffers.
+/// Every cycle of a run, in flat preallocated buffers: per cycle a time, a diagnostics array,
+/// a reference message and the joints' positions, velocities and efforts, each of a length
+/// fixed at construction.
 #[derive(Debug, Clone)]
 pub struct RunLog {
     joints: Vec<String>,
@@ -45,7 +50,9 @@ pub struct RunLog {
 }
 
 impl RunLog {
-    /// Buffers for `cycles` cycles. Allocates everything now.
+    /// Buffers for `cycles` cycles of `joints`, `diag_len` diagnostics and `ref_len`
+    /// reference values (`nx` states per reference step, for the bag's layout). Allocates
+    /// everything now: [`bytes_for`](Self::bytes_for) bytes.
     pub fn with_capacity(
         joints: Vec<String>,
         nx: usize,
@@ -67,7 +74,7 @@ impl RunLog {
         }
     }
 
-    /// Bytes the buffers of a run of `cycles` cycles take.
+    /// Bytes the buffers of a run of `cycles` cycles take (8 per value and timestamp).
     pub fn bytes_for(joints: usize, diag_len: usize, ref_len: usize, cycles: usize) -> usize {
         cycles * (8 + 8 * (diag_len + ref_len + 3 * joints))
     }
@@ -117,24 +124,24 @@ impl RunLog {
         &self.times_ns
     }
 
-    /// The diagnostics array of cycle `k`.
+    /// The diagnostics array of cycle `k`; panics if `k ≥ len()`.
     pub fn diagnostics(&self, k: usize) -> &[f64] {
         &self.diagnostics[k * self.diag_len..(k + 1) * self.diag_len]
     }
 
-    /// The reference message of cycle `k`.
+    /// The reference message of cycle `k`; panics if `k ≥ len()` (and `ref_len > 0`).
     pub fn reference(&self, k: usize) -> &[f64] {
         &self.references[k * self.ref_len..(k + 1) * self.ref_len]
     }
 
-    /// `(position, velocity, effort)` of cycle `k`.
+    /// `(position, velocity, effort)` of cycle `k`; panics if `k ≥ len()` (with joints).
     pub fn joint_state(&self, k: usize) -> (&[f64], &[f64], &[f64]) {
         let n = self.joints.len();
         let s = &self.joint_states[k * 3 * n..(k + 1) * 3 * n];
         (&s[..n], &s[n..2 * n], &s[2 * n..])
     }
 
-    /// True when every recorded number is finite.
+    /// True when every recorded number is finite. `O(recorded values)`.
     pub fn all_finite(&self) -> bool {
         self.diagnostics
             .iter()
@@ -144,7 +151,9 @@ impl RunLog {
     }
 
     /// Writes the bag folder `dir` (which must not exist). `custom_data` goes to
-    /// `metadata.yaml` (scenario name, solver, ...).
+    /// `metadata.yaml` (scenario name, solver, ...). Returns the bag's summary; refuses what
+    /// mpc-rosbag's writer refuses ([`BagError`]: an existing folder, an I/O error). Writes
+    /// three messages per recorded cycle, reusing one buffer per topic.
     pub fn write_bag(
         &self,
         dir: &Path,
@@ -154,7 +163,7 @@ impl RunLog {
     }
 
     /// [`write_bag`](Self::write_bag) with a run's own topics (a task's tool pose), written
-    /// cycle by cycle after the log's three.
+    /// cycle by cycle after the log's three; an error of `extra` stops the bag there.
     pub fn write_bag_with(
         &self,
         dir: &Path,
@@ -223,7 +232,7 @@ pub trait ExtraTopics {
     fn write_cycle(&mut self, k: usize, t_ns: u64, w: &mut BagWriter) -> Result<(), BagError>;
 }
 
-/// A `dim` entry of a multi-array layout.
+/// A `dim` entry of a multi-array layout. Allocates the label.
 pub fn dim(label: &str, size: u32, stride: u32) -> MultiArrayDimension {
     MultiArrayDimension {
         label: label.to_string(),

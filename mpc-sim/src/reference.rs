@@ -6,10 +6,10 @@
 //! ```
 //!
 //! in the controller's interleaved state order `[q₁, q̇₁, q₂, q̇₂]`. Each cycle at time `t` it
-//! is sent either as one setpoint (`nx` values, the sine at `t`) or as a preview over the horizon (`N·nx` values, the sine at the prediction grid's
-//! times `t + t_k`, `k = 1..N`, with `t₁ = T` (the control period) and `t_k = T + (k−1)·dt`:
-//! the times the predicted states `x₁ … x_N` refer to, docs/formulation.md). At `T = dt`
-//! these are `t + k·dt`.
+//! is sent either as one setpoint (`nx` values, the sine at `t`) or as a preview over the
+//! horizon (`N·nx` values, the sine at the prediction grid's times `t + t_k`, `k = 1..N`,
+//! with `t₁ = T` (the control period) and `t_k = T + (k−1)·dt`: the times the predicted
+//! states `x₁ … x_N` refer to, docs/formulation.md). At `T = dt` these are `t + k·dt`.
 
 use crate::settings::{ReferenceSettings, ReferenceVelocity};
 use std::f64::consts::TAU;
@@ -28,13 +28,15 @@ pub struct SineReference {
 
 impl SineReference {
     /// A generator for `settings`, previewing `horizon` steps of `dt` when asked to (a loop
-    /// running at `1/dt`; see [`on_grid`](Self::on_grid) otherwise).
+    /// running at `1/dt`; see [`on_grid`](Self::on_grid) otherwise). Allocates the message
+    /// buffer.
     pub fn new(settings: ReferenceSettings, dt: f64, horizon: usize) -> Self {
         Self::on_grid(settings, dt, dt, horizon)
     }
 
     /// A generator whose preview samples the prediction grid of a loop with period `period`:
-    /// `t + period`, then steps of `dt`.
+    /// `t + period`, then steps of `dt`. One joint per entry of `settings.amplitude`
+    /// (`settings.offset` must have as many). Allocates the message buffer.
     pub fn on_grid(settings: ReferenceSettings, period: f64, dt: f64, horizon: usize) -> Self {
         let nx = 2 * settings.amplitude.len();
         let len = if settings.preview { nx * horizon } else { nx };
@@ -62,7 +64,8 @@ impl SineReference {
         &self.buffer
     }
 
-    /// Writes the reference state at time `t` into `out` (`nx` values).
+    /// Writes the reference state at time `t` into `out` (`nx` values). No allocation;
+    /// panics if `out` is shorter than `nx` or the offsets are fewer than the amplitudes.
     pub fn sample(&self, t: f64, out: &mut [f64]) {
         let s = &self.settings;
         let w = TAU * s.frequency;
@@ -76,7 +79,9 @@ impl SineReference {
         }
     }
 
-    /// The message for the cycle at time `t` (setpoint or preview). Allocates nothing.
+    /// The message for the cycle at time `t` (setpoint or preview), also kept as
+    /// [`last_message`](Self::last_message). Allocates nothing; panics if the offsets are
+    /// fewer than the amplitudes.
     pub fn message(&mut self, t: f64) -> &[f64] {
         let nx = self.nx();
         let mut buffer = std::mem::take(&mut self.buffer);

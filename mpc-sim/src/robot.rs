@@ -4,7 +4,7 @@
 //! The closed loop itself ([`crate::sim`]) is the same for every arm; what differs is held
 //! here: the dynamics, the controller parameters and `sim:` settings a scenario that leaves
 //! a key out gets, the built-in scenarios, and how the run is labelled. The `rrbot` demo is
-//! one preset (its URDF, its hand-written scenarios, its historical defaults);
+//! one preset (its URDF, its hand-written scenarios, its own `sim:` defaults);
 //! [`crate::arm::arm_robot`] makes one for any serial arm from its URDF alone.
 
 use crate::settings::SimSettings;
@@ -56,7 +56,8 @@ impl Robot {
             .collect()
     }
 
-    /// Shared, for the scenarios built from it.
+    /// Shared, for the scenarios built from it (each [`Scenario`](crate::scenario::Scenario)
+    /// holds an `Arc` of it).
     pub fn shared(self) -> Arc<Robot> {
         Arc::new(self)
     }

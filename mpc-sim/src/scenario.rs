@@ -22,17 +22,18 @@
 //!   prediction_model: { kind: fixed, linearize_at: [0.0, 0.0], affine: true }
 //! ```
 //!
-//! Every key of `sim` is optional: a key left out keeps the [robot's](crate::robot::Robot)
-//! default ([`Robot::sim`](crate::robot::Robot::sim)), and so does every controller
-//! parameter the `mpc_controller` section leaves out when the robot has default parameters
-//! ([`Robot::parameters`](crate::robot::Robot::parameters), as every
+//! `sim:` may also hold `plant` and `sensors` ([`crate::realism`]) and `task`
+//! ([`crate::task`]). Every key of `sim` is optional: a key left out keeps the
+//! [robot's](crate::robot::Robot) default ([`Robot::sim`](crate::robot::Robot::sim)), and so
+//! does every controller parameter the `mpc_controller` section leaves out when the robot
+//! has default parameters ([`Robot::parameters`](crate::robot::Robot::parameters), as every
 //! arm read by [`crate::arm`] has; the RRBot preset has none, so its scenarios bring a whole
 //! controller section). An unknown key is an error. Other `<node>: ros__parameters:` sections
 //! (a `joint_state_broadcaster`, say) are ignored, as they configure nodes this simulation
 //! does not run; any other top-level key is an error.
 //!
-//! A robot's built-in scenarios ([`Robot::builtins`](crate::robot::Robot::builtins)) are loaded by name
-//! ([`Scenario::builtin`]); a user's file with [`Scenario::from_file`].
+//! A robot's built-in scenarios ([`Robot::builtins`](crate::robot::Robot::builtins)) are
+//! loaded by name ([`Scenario::builtin`]); a user's file with [`Scenario::from_file`].
 
 use crate::realism::{PlantErrors, SensorSettings};
 use crate::robot::Robot;
@@ -206,7 +207,8 @@ impl SimOverlay {
     }
 }
 
-/// Command-line overrides of a scenario's values (`None` = as in the file).
+/// Command-line overrides of a scenario's values (`None` = as in the file), applied after
+/// the file and checked with it.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Overrides {
     /// `solver` parameter.
@@ -217,7 +219,8 @@ pub struct Overrides {
     pub duration: Option<f64>,
     /// `controller_manager.update_rate`.
     pub rate: Option<f64>,
-    /// `sim.reference.amplitude`, the same for every joint.
+    /// `sim.reference.amplitude`, the same for every joint (the scenario's number of values,
+    /// at least one).
     pub amplitude: Option<f64>,
     /// `sim.reference.frequency`.
     pub frequency: Option<f64>,
@@ -254,7 +257,9 @@ pub struct Scenario {
 pub const MAX_CYCLES: f64 = 20_000_000.0;
 
 impl Scenario {
-    /// One of `robot`'s built-in scenarios, by name.
+    /// One of `robot`'s built-in scenarios, by name; an unknown name is
+    /// [`ScenarioError::Unknown`] (listing the known ones), the rest as
+    /// [`from_yaml_str`](Self::from_yaml_str).
     pub fn builtin(
         robot: &Arc<Robot>,
         name: &str,
@@ -271,7 +276,8 @@ impl Scenario {
         Self::from_yaml_str(robot, n, Origin::Builtin(n.clone()), text, overrides)
     }
 
-    /// A scenario file for `robot`.
+    /// A scenario file for `robot`, named after its stem: an unreadable file is
+    /// [`ScenarioError::Read`], the rest as [`from_yaml_str`](Self::from_yaml_str).
     pub fn from_file(
         robot: &Arc<Robot>,
         path: &Path,
@@ -305,7 +311,20 @@ impl Scenario {
         Self::from_yaml_str(robot, name, Origin::Defaults(name.into()), "", overrides)
     }
 
-    /// Parses and validates scenario YAML for `robot` (an empty text: its defaults).
+    /// Parses and validates scenario YAML for `robot` (an empty text: its defaults), applies
+    /// `sim.task`'s controller parameters ([`crate::task::task_parameters`]) and `overrides`,
+    /// and validates the configuration ([`MpcConfig::from_parameters`]). Refuses YAML that
+    /// does not parse or has the wrong shape ([`ScenarioError::Yaml`]), and as
+    /// [`ScenarioError::Field`] naming the field: an unknown top-level key or
+    /// `controller_manager` parameter, a missing controller section where the robot has no
+    /// default parameters, no `joints`, a list of the wrong length for the robot, an invalid
+    /// controller parameter (`mpc_controller.ros__parameters.<name>`), a duration or update
+    /// rate that is not finite and positive, a physics rate outside (0, 1 MHz], rates that do
+    /// not give whole nanoseconds per physics step and whole physics steps per cycle, fewer
+    /// than one or more than [`MAX_CYCLES`] cycles, an initial state, reference or
+    /// `linearize_at` of the wrong length or not finite, a reference leaving the position
+    /// bounds, and bad `sim.plant`, `sim.sensors` or `sim.task` values. Allocates (setup
+    /// time): the text is kept in [`yaml`](Self::yaml).
     pub fn from_yaml_str(
         robot: &Arc<Robot>,
         name: &str,
@@ -363,7 +382,7 @@ impl Scenario {
         })
     }
 
-    /// Controller cycles in the run.
+    /// Controller cycles in the run: `duration · update_rate`, rounded.
     pub fn cycles(&self) -> u64 {
         (self.sim.duration * self.update_rate).round() as u64
     }

@@ -67,9 +67,10 @@ pub enum InitialEffort {
 pub struct SimSettings {
     /// Simulated time (s).
     pub duration: f64,
-    /// Physics rate (Hz): the RK4 step of the plant is `1 / physics_rate`.
+    /// Physics rate (Hz): the plant's physics step is `1 / physics_rate`, split into RK4
+    /// substeps where the joint damping is stiff ([`crate::plant`]).
     pub physics_rate: f64,
-    /// Initial state `[q1, qd1, q2, qd2]` (rad, rad/s).
+    /// Initial state `[q1, qd1, q2, qd2, …]` (rad, rad/s), one pair per joint.
     pub initial_state: Vec<f64>,
     /// The drives' effort before the first command.
     pub initial_effort: InitialEffort,

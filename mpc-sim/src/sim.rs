@@ -3,17 +3,19 @@
 //!
 //! ```text
 //! for each controller cycle k, t = k·T (T = 1 / update_rate):
-//!     reference writer  ← sine at t (nx values) or at the grid times t + T + i·dt, i = 0..N−1 (N·nx)
+//!     --realtime: sleep until the wall clock reaches start + k·T
+//!     reference writer  ← sine at t (nx values), or at the grid times t + T + i·dt,
+//!                         i = 0..N−1 (N·nx values); with a hook, the hook's writes instead
 //!     hardware.read()   → controller.update(t, T) → hardware.write()   (controller manager)
 //!     record diagnostics, reference, joint state at t
-//!     T / h RK4 steps of the plant, h = 1 / physics_rate, effort held
-//!     --realtime: sleep until the wall clock reaches start + (k+1)·T
+//!     T / h physics steps of the plant, h = 1 / physics_rate, effort held
 //! ```
 //!
 //! Everything is built and allocated in [`Simulation::new`]; a cycle ([`Simulation::step`])
-//! allocates nothing and takes no lock another thread holds (the reference writer's lock is
-//! taken on this same thread, so it is never contended — the write is made here, not on a
-//! separate publisher thread, so that runs are reproducible cycle for cycle).
+//! allocates nothing (a hook's own writes aside) and takes no lock another thread holds (the
+//! reference writer's lock is taken on this same thread, so it is never contended — the
+//! write is made here, not on a separate publisher thread, so that runs are reproducible
+//! cycle for cycle).
 //!
 //! In `--realtime` mode each cycle is paced to the wall clock on an absolute schedule, so a
 //! cycle that overruns its period is a real miss ([`RunSummary::loop_overruns`]), on top of
@@ -76,7 +78,7 @@ pub struct RunSummary {
     pub update_errors: u64,
     /// Hardware `read`/`write` calls that failed.
     pub hardware_errors: u64,
-    /// Commands cut at the drive limit by the plant.
+    /// Commands cut at the drive limit by the plant (counted per joint and write).
     pub saturations: u64,
     /// Arrivals of a joint at a joint stop (the URDF position limits).
     pub stop_hits: u64,
@@ -93,7 +95,8 @@ pub struct RunSummary {
     /// RMS over all cycles and joints of `q_ref(t) − q(t)`, reference and position at the
     /// same time `t`. (The diagnostics' tracking error, which mpc-report's RMS uses, compares
     /// the state with the *first reference of the horizon*: with a preview that is
-    /// `q_ref(t + T)`, one control period ahead — the prediction grid's `t₁`.)
+    /// `q_ref(t + T)`, one control period ahead — the prediction grid's `t₁`.) NaN for a run
+    /// with a [`CycleHook`], which has no sine reference to compare with.
     pub aligned_position_rms: f64,
     /// Largest change of the applied effort between two cycles divided by the period
     /// (N·m/s), over all joints: what the drive saw, to compare with `input_rate_*`.
@@ -184,7 +187,11 @@ pub struct ConfiguredController {
 
 /// Builds the controller of a scenario as both the simulation and `rrbot live`'s controller
 /// node run it: checks the configuration against the URDF, linearises the prediction model,
-/// sets the parameters and the expected period, and configures.
+/// sets the parameters and the expected period, and configures. Refuses a configuration the
+/// URDF check finds errors in ([`SimError::Validation`], every finding), a linearisation that
+/// fails ([`SimError::Model`]) and any lifecycle call the controller refuses
+/// ([`SimError::Controller`], naming the call). Allocates (setup time): one linearisation and
+/// matrix exponential, and the controller's own buffers.
 pub fn configured_controller(scenario: &Scenario) -> Result<ConfiguredController, SimError> {
     configured_controller_with(scenario, None)
 }
@@ -261,7 +268,10 @@ fn give_prediction_model(
 }
 
 /// The plant of a scenario at its initial state (`sim.initial_state`, interleaved
-/// `[q₁, q̇₁, q₂, q̇₂]`), stepped at its physics rate.
+/// `[q₁, q̇₁, q₂, q̇₂]`), stepped at its physics rate: `robot` with `sim.plant`'s model
+/// differences applied ([`PlantErrors::apply`](crate::realism::PlantErrors::apply)), zero
+/// effort, no external torque yet. Refuses what [`Plant::new`] refuses and a model the
+/// differences make invalid ([`SimError::Plant`]). Allocates (setup time).
 pub fn initial_plant(robot: RigidBodyModel, scenario: &Scenario) -> Result<Plant, SimError> {
     // The plant's truth: the URDF's model with `sim.plant`'s differences (the controller's
     // prediction model was derived from the URDF's before).
@@ -277,8 +287,10 @@ pub fn initial_plant(robot: RigidBodyModel, scenario: &Scenario) -> Result<Plant
     Ok(Plant::new(robot, physics_dt, &q0, &qd0)?)
 }
 
-/// Puts the drives' effort before the first command: `sim.initial_effort` (zero, or the
-/// static hold `g(q(0))` written to the command interfaces).
+/// Puts the drives' effort before the first command: `sim.initial_effort` (zero: nothing
+/// is done; or the static hold `g(q(0))`, of the plant's own model, written to the command
+/// interfaces and applied). Refuses a hold that cannot be computed or is not finite
+/// ([`SimError::Plant`]). Allocates one vector for the hold.
 pub fn hold_initial_effort(hw: &mut SimulatedSystem, scenario: &Scenario) -> Result<(), SimError> {
     if scenario.sim.initial_effort == InitialEffort::Zero {
         return Ok(());
@@ -299,7 +311,8 @@ pub fn hold_initial_effort(hw: &mut SimulatedSystem, scenario: &Scenario) -> Res
 }
 
 /// Largest change of the recorded effort between two consecutive log entries divided by the
-/// time between them (N·m/s), over all joints.
+/// time between them (N·m/s), over all joints; 0 for fewer than two entries. No allocation,
+/// `O(entries · joints)`.
 pub fn max_effort_rate(log: &RunLog) -> f64 {
     let t = log.times_ns();
     let mut max = 0.0f64;
@@ -318,7 +331,8 @@ pub fn max_effort_rate(log: &RunLog) -> f64 {
 }
 
 /// RMS over all log entries and joints of `q_ref(t) − q(t)`, the reference sampled at each
-/// entry's own time.
+/// entry's own time; 0 for an empty log. Allocates one state vector, `O(entries · joints)`;
+/// panics if the log has more joints than `reference`.
 pub fn aligned_position_rms(log: &RunLog, reference: &SineReference) -> f64 {
     let mut r = vec![0.0; reference.nx()];
     let (mut sum, mut count) = (0.0, 0usize);
@@ -344,7 +358,8 @@ impl Simulation {
     /// Builds the plant, the hardware, the prediction model and the controller (configured and
     /// activated from the initial state), and sizes every buffer for the whole run. A
     /// scenario with a task (`sim.task`, [`crate::task`]) gets the task's attachments
-    /// ([`crate::task::task_attachments`]).
+    /// ([`crate::task::task_attachments`], refusing what it refuses, [`SimError::Task`]).
+    /// Otherwise refuses as [`with_attachments`](Self::with_attachments).
     pub fn new(scenario: Scenario) -> Result<Self, SimError> {
         let attachments = crate::task::task_attachments(&scenario)?;
         Self::with_attachments(scenario, attachments)
@@ -354,6 +369,13 @@ impl Simulation {
     /// provider given to the controller before it configures, and a hook attached to the
     /// activated controller, then called before every update in place of the sine reference
     /// (whose message is then not recorded; the hook's is) and after it.
+    ///
+    /// Refuses what [`configured_controller_with`] and [`initial_plant`] refuse, an initial
+    /// effort that cannot be held ([`hold_initial_effort`]), a controller the manager cannot
+    /// attach ([`SimError::Manager`]) or that refuses to activate ([`SimError::Controller`]),
+    /// a hook's `attach` error, and a run whose recording would exceed 4 GiB
+    /// ([`SimError::TooLong`]). Allocates (setup time): the recording for every cycle,
+    /// `O(cycles · (diagnostics + reference + 3 · joints))` values.
     pub fn with_attachments(
         scenario: Scenario,
         attachments: Attachments,
@@ -466,7 +488,9 @@ impl Simulation {
         self.cycle >= self.total_cycles
     }
 
-    /// The counters so far.
+    /// The counters so far, with the aligned RMS and the effort rate computed over the log
+    /// ([`aligned_position_rms`], [`max_effort_rate`]): `O(cycles · joints)`, one small
+    /// allocation.
     pub fn summary(&self) -> RunSummary {
         let mut s = self.summary;
         s.saturations = self.manager.hardware().plant().saturations();
@@ -481,7 +505,11 @@ impl Simulation {
         s
     }
 
-    /// One controller cycle and the physics up to the next. Allocates nothing.
+    /// One controller cycle and the physics up to the next. Allocates nothing (a hook's own
+    /// writes aside). Fails on a hook's error, a reference the controller's writer refuses
+    /// ([`SimError::Reference`]) and a physics step that fails ([`SimError::Plant`]); a failed
+    /// `update()` or hardware call is counted ([`RunSummary`]), not an error. After the last
+    /// cycle ([`finished`](Self::finished)) the log is full: further steps run unrecorded.
     pub fn step(&mut self) -> Result<(), SimError> {
         let t_ns = self.cycle * self.period_ns;
         let t = Duration::from_nanos(t_ns);
@@ -536,8 +564,11 @@ impl Simulation {
         Ok(())
     }
 
-    /// Runs every remaining cycle, paced to the wall clock when `realtime`, reporting
-    /// progress through `progress`.
+    /// Runs every remaining cycle, paced to the wall clock when `realtime` (then it takes the
+    /// remaining simulated time), reporting progress through `progress`, and returns the
+    /// [`summary`](Self::summary). Stops at the first error of [`step`](Self::step); the
+    /// counters so far stay in [`summary`](Self::summary). Cost: the remaining cycles of one
+    /// simulation of `sim.duration` at the update rate, each with its physics steps.
     pub fn run(
         &mut self,
         realtime: bool,

@@ -19,13 +19,14 @@ use thiserror::Error;
 /// Why the cycle could not be solved.
 #[derive(Debug, Error)]
 pub enum SolveError {
-    /// The model could not be built.
+    /// The prediction model could not be built ([`SimError::Model`]).
     #[error(transparent)]
     Sim(#[from] SimError),
     /// The solver could not be built from the configuration.
     #[error("building the solver: {0}")]
     Build(ControllerError),
-    /// The input was refused (wrong length, non-finite value).
+    /// The solver refused the input (wrong length, non-finite value) or failed to solve; or
+    /// the configuration has no model ([`solve_config`]).
     #[error(transparent)]
     Input(#[from] SolverError),
 }
@@ -75,7 +76,7 @@ pub struct SolveReport {
     pub slacks: Vec<Vec<f64>>,
     /// The predicted states `x₁ … x_N`, one row per step.
     pub predicted_states: Vec<Vec<f64>>,
-    /// The inputs of the cycle, echoed.
+    /// The cycle's state `x₀`, echoed.
     pub x0: Vec<f64>,
     /// The reference, echoed (nx or N·nx values).
     pub reference: Vec<f64>,
@@ -91,7 +92,7 @@ fn rows(v: &[f64], width: usize) -> Vec<Vec<f64>> {
 }
 
 /// The default reference of a scenario for `solve`: its sine at `t = 0`, as the
-/// simulation sends it (setpoint or preview).
+/// simulation sends it (setpoint or preview). Allocates.
 pub fn default_reference(scenario: &Scenario) -> Vec<f64> {
     let mut r = crate::reference::SineReference::on_grid(
         scenario.sim.reference.clone(),
@@ -102,8 +103,13 @@ pub fn default_reference(scenario: &Scenario) -> Vec<f64> {
     r.message(0.0).to_vec()
 }
 
-/// Solves one cycle of `scenario`'s MPC at `x0` with `reference` and `u_prev` (applied one control
-/// period ago: the first rate row allows `rate · period`).
+/// Solves one cycle of `scenario`'s MPC at `x0` with `reference` and `u_prev` (applied one
+/// control period ago: the first rate row allows `rate · period`), with the `fixed` model
+/// whatever `sim.prediction_model.kind`, from a cold start. Refuses a model that cannot be
+/// built ([`SolveError::Sim`]), a solver the configuration cannot build
+/// ([`SolveError::Build`]) and inputs of the wrong length or not finite, or a failed solve
+/// ([`SolveError::Input`]). Allocates (setup time): the model's matrix exponential, the
+/// solver, the report.
 pub fn solve_once(
     scenario: &Scenario,
     x0: &[f64],
@@ -178,7 +184,7 @@ pub struct PlanReport {
     pub slacks: Vec<Vec<f64>>,
     /// The slacks of the soft terminal rows.
     pub terminal_slacks: Vec<f64>,
-    /// The inputs of the cycle, echoed.
+    /// The cycle's state `x₀`, echoed.
     pub x0: Vec<f64>,
     /// The reference, echoed (one setpoint of `reference_dim` values, or N of them).
     pub reference: Vec<f64>,
@@ -188,7 +194,10 @@ pub struct PlanReport {
 
 /// Solves one cycle of `config`'s problem with its own model (`A_data`/`B_data`/`c_data`)
 /// from a cold start at `x0`, `reference`, `u_prev` (at the loop rate `1/dt`), with the
-/// solver the configuration names, built as the controller builds it at configure.
+/// solver the configuration names, built as the controller builds it at configure. Refuses a
+/// configuration without a model and inputs of the wrong length or not finite, or a failed
+/// solve ([`SolveError::Input`]), and a solver it cannot build ([`SolveError::Build`]).
+/// Allocates (setup time): the solver and the report.
 pub fn solve_config(
     config: &mpc_config::config::MpcConfig,
     x0: &[f64],

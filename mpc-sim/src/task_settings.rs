@@ -1,8 +1,9 @@
 //! `sim.task`: which task-space scenario, the tool, the path, the weights, and the obstacle
-//! or table — read from a scenario file, every key optional but `kind` — and the controller
-//! parameters and collision-row settings a task fixes. The settings layer of
-//! [`task`](crate::task) (which builds the loop's pieces from a whole scenario), kept apart so
-//! that the scenario loader can read and apply a task without the loop.
+//! or table — read from a scenario file, every key optional (`kind` defaults to
+//! `cartesian`) — and the controller parameters and collision-row settings a task fixes.
+//! The settings layer of [`task`](crate::task) (which builds the loop's pieces from a whole
+//! scenario), kept apart so that the scenario loader can read and apply a task without the
+//! loop.
 
 use model_urdf::Chain;
 use mpc_collision::{RowSettings, Softness};
@@ -234,7 +235,13 @@ fn check(field: &str, v: f64, positive: bool) -> Result<(), (String, String)> {
 
 impl TaskSettings {
     /// Checks every value, naming the first bad one (`sim.task.obstacle.radius`) and what it
-    /// must be.
+    /// must be, as `(field path, message)`: an orientation that is not a unit quaternion, a
+    /// value that is not finite or out of its range (radii, `position_weight`, `l2`, travel
+    /// times and activations `> 0`; the rest `≥ 0`), an activation not above its safety
+    /// distance, `max_rows` 0, a non-finite `self_collision.target`. The target's length is
+    /// checked when the scenario is built ([`TaskPlan::of`]).
+    ///
+    /// [`TaskPlan::of`]: crate::task::TaskPlan::of
     pub fn validate(&self) -> Result<(), (String, String)> {
         if let Some(wxyz) = self.orientation {
             mpc_task::PoseReference::named("position", "sim.task.orientation", [0.0; 3], wxyz)
@@ -336,11 +343,11 @@ pub const TASK_OUTPUTS: usize = 6;
 /// `Q_diag = [0, velocity_weight]` per joint, the six task outputs (`C_data` and
 /// `output_offset` zero, rewritten every cycle; `W_diag` the position and orientation
 /// weights; `output_reference: outputs`), and the general rows of the kind — none
-/// (`cartesian`), the table's half-space row `−∞ ≤ G x ≤ h` (`table`), or the collision rows
-/// of `mpc_collision::RowSettings::template` (`obstacle`, `self_collision`) — soft with the
-/// kind's penalties. `self_collision` tracks joints: it keeps the arm's weights and sets only
-/// the rows.
-/// Refuses nothing the parameter table accepts (an error is a bug, named by field).
+/// (`cartesian`), the table's half-space row `−∞ ≤ G x ≤ h` (`table`), or the collision
+/// rows of `mpc_collision::RowSettings::template` (`obstacle`, `self_collision`) — soft with
+/// the kind's penalties. `self_collision` tracks joints: it keeps the arm's weights and sets
+/// only the rows. Refuses nothing the parameter table accepts (an error is a bug, named by
+/// field). Allocates, `O(outputs · nx)` for `C_data` and `O(rows · nx)` for `G_data`.
 pub fn task_parameters(
     parameters: &mut Parameters,
     task: &TaskSettings,

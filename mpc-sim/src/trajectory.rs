@@ -12,8 +12,8 @@
 //! ```
 //!
 //! The waypoints, their timing and derivatives come from the arm's limits and start pose
-//! ([`plan`](mod@plan) says how). The loop is the simulator's ([`Simulation`]: the URDF plant by
-//! RK4, the simulated ros2_control hardware, the controller manager) with the scenario as its
+//! ([`plan`](mod@plan) says how). The loop is the simulator's ([`Simulation`]: the URDF plant
+//! by RK4, the simulated ros2_control hardware, the controller manager) with the scenario as its
 //! [`CycleHook`], the controller the scenario's, fed through
 //! `MpcController::trajectory_handle()` instead of a reference; the scenario's sine
 //! reference is not used. Each cycle records the desired state the controller published in
@@ -83,12 +83,15 @@ pub struct TrajectorySettings {
     pub cancel_fraction: Option<f64>,
     /// Simulated time after the replacement's last point (s).
     pub settle: f64,
-    /// The goal tolerance on every joint's position (rad or m; > 0).
+    /// The goal tolerance on every joint's position (rad or m; 0 or −1: none, as in
+    /// `control_msgs/JointTolerance`; another negative value is refused by the controller at
+    /// the first write, [`SimError::Trajectory`]).
     pub goal_position_tolerance: f64,
-    /// The goal tolerance on every joint's velocity (rad/s or m/s; > 0).
+    /// The goal tolerance on every joint's velocity (rad/s or m/s; 0: none, as for the
+    /// position).
     pub goal_velocity_tolerance: f64,
     /// How long after the last point the goal tolerance may still be outside (s; 0 = no
-    /// limit).
+    /// limit; a negative value counts as 0).
     pub goal_time: f64,
 }
 
@@ -134,7 +137,7 @@ pub enum TrajectoryRunError {
     },
 }
 
-/// The start positions `q₀` of a scenario (its `sim.initial_state`'s positions).
+/// The start positions `q₀` of a scenario (its `sim.initial_state`'s positions). Allocates.
 pub fn start_positions(scenario: &Scenario) -> Vec<f64> {
     scenario
         .sim
@@ -145,7 +148,8 @@ pub fn start_positions(scenario: &Scenario) -> Vec<f64> {
         .collect()
 }
 
-/// The goal tolerances of `settings` on every joint of `names`.
+/// The goal tolerances of `settings` on every joint of `names` (no path tolerances).
+/// Allocates; panics if `settings.goal_time` is infinite or too large for a [`Duration`].
 pub fn goal_tolerances(names: &[String], settings: &TrajectorySettings) -> TrajectoryTolerances {
     TrajectoryTolerances {
         path: Vec::new(),
@@ -163,9 +167,10 @@ pub fn goal_tolerances(names: &[String], settings: &TrajectorySettings) -> Traje
 }
 
 /// The scenario's plan and its run length: the scenario with `sim.duration` set to the
-/// replacement's end plus [`TrajectorySettings::settle`]. Refuses a start not at rest,
-/// settings out of range (naming the field) and a run of more than
-/// [`MAX_CYCLES`](crate::scenario::MAX_CYCLES) cycles.
+/// replacement's end plus [`TrajectorySettings::settle`]. Refuses a start not at rest
+/// ([`PlanError::NotAtRest`]), settings out of range ([`PlanError::Setting`], naming the
+/// field) and a run of more than [`MAX_CYCLES`](crate::scenario::MAX_CYCLES) cycles
+/// ([`TrajectoryRunError::TooLong`]). Allocates the two trajectories.
 pub fn planned_scenario(
     mut scenario: Scenario,
     settings: &TrajectorySettings,
@@ -345,8 +350,9 @@ impl TrajectoryRun {
     /// Plans the trajectories for the scenario's arm and start, builds the simulator's loop
     /// with the scenario's controller (configured, activated) on its plant, and sizes every
     /// buffer for the run (allocates them all now: the cycles between and after the two
-    /// trajectory writes allocate nothing, tests/alloc_free.rs). Refuses what
-    /// [`planned_scenario`] refuses and what [`Simulation::with_attachments`] refuses.
+    /// trajectory writes allocate nothing, mpc-sim's `tests/alloc_free.rs`). Refuses what
+    /// [`planned_scenario`] refuses and what [`Simulation::with_attachments`] refuses; panics
+    /// as [`goal_tolerances`].
     pub fn new(
         scenario: Scenario,
         settings: &TrajectorySettings,
@@ -432,7 +438,8 @@ impl TrajectoryRun {
         &self.update_times
     }
 
-    /// The run so far measured against the schedule.
+    /// The run so far measured against the schedule ([`TrackingMetrics::of`]). Allocates (a
+    /// copy of the compute times), `O(cycles · joints)`.
     pub fn metrics(&self) -> TrackingMetrics {
         let cuts = self.manager().hardware().plant().saturations();
         let times = self.update_times.clone();
@@ -447,7 +454,7 @@ impl TrajectoryRun {
     }
 
     /// The loop's counters so far ([`Simulation::summary`]), the aligned RMS against the
-    /// schedule.
+    /// schedule ([`metrics`](Self::metrics)'s `position_rms`). `O(cycles · joints)`.
     pub fn summary(&self) -> RunSummary {
         let mut s = self.sim.summary();
         s.aligned_position_rms = self.metrics().position_rms;
@@ -464,7 +471,9 @@ impl TrajectoryRun {
     }
 
     /// Runs every remaining cycle (as fast as it can: [`Simulation::run`]) and returns the
-    /// counters (their `wall_time` this call's loop).
+    /// counters (their `wall_time` this call's loop). Fails as [`step`](Self::step) does, at
+    /// the first failing cycle (what the hook noted up to it is kept). Cost: the rest of one
+    /// simulation of the planned run at the scenario's update rate.
     pub fn run(&mut self) -> Result<RunSummary, TrajectoryRunError> {
         let ran = self.sim.run(false, None);
         self.take_shared();
@@ -484,7 +493,7 @@ impl TrajectoryRun {
     }
 }
 
-/// One line about `t`: its points, its last point's time and its start time.
+/// One line about `t`: its points, its last point's time and its start time. Allocates.
 pub fn describe(t: &JointTrajectory) -> String {
     let end = t
         .points
@@ -500,7 +509,11 @@ pub fn describe(t: &JointTrajectory) -> String {
 /// The comparison in one run: the MPC ([`TrajectoryRun`]) and the three baselines
 /// ([`baseline`]: PID, PID + gravity, PID + inverse dynamics, gains [`baseline::pid_gains`]
 /// at `bandwidth_hz`) each following the same planned trajectories on the same plant, in
-/// that order. Returns the MPC's run (for its bag) and the four figures.
+/// that order. Returns the MPC's run (for its bag) and the four [`TrackingMetrics`], the
+/// MPC's first. Refuses what [`TrajectoryRun::new`] and [`TrajectoryRun::run`] refuse, an
+/// arm without effort limits, and gains or baseline runs whose dynamics fail
+/// ([`SimError::Plant`]). Cost: four simulations of the planned run (the MPC's, then each
+/// baseline's, [`baseline::run_baseline`]).
 pub fn compare(
     scenario: Scenario,
     settings: &TrajectorySettings,

@@ -10,8 +10,7 @@ use mpc_sim::cli::bench::BenchMatrix;
 #[derive(Debug, Clone, Args)]
 pub struct BenchArgs {
     /// Scenarios to compare, comma-separated: built-in names (seed, hard-baseline, tracking,
-    /// robust)
-    /// or YAML files.
+    /// robust) or YAML files (a name with `/` or ending in .yaml/.yml).
     #[arg(
         long,
         value_name = "LIST",

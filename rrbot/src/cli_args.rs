@@ -27,7 +27,8 @@ pub struct ScenarioSelect {
     /// A scenario YAML file to run instead of a built-in one: a ros2_control parameter file
     /// (`mpc_controller: ros__parameters: {...}`, optionally `controller_manager:
     /// ros__parameters: {update_rate: ...}`) with an optional `sim:` section (duration,
-    /// physics_rate, initial_state, reference, prediction_model). See rrbot/config/*.yaml.
+    /// physics_rate, initial_state, reference, prediction_model, plant, sensors). See
+    /// rrbot/config/*.yaml.
     #[arg(long, short = 'c', value_name = "FILE")]
     pub config: Option<PathBuf>,
     #[command(flatten)]
@@ -35,7 +36,8 @@ pub struct ScenarioSelect {
 }
 
 impl ScenarioSelect {
-    /// Loads the scenario with these and `sim`'s overrides.
+    /// Loads the scenario (the file if given, else the built-in one) with these and `sim`'s
+    /// overrides, refusing what the scenario loader refuses.
     pub fn load(&self, sim: &SimOverrides) -> Result<Scenario, ScenarioError> {
         let o = sim.with_backend(&self.backend);
         match &self.config {

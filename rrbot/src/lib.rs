@@ -1,15 +1,14 @@
 //! # rrbot
 //!
 //! The RRBot demo: the MPC controller in closed loop with a nonlinear simulation of the
-//! two-link arm, shaped like ros2_control, recorded as rosbag2 bags. What the original did
-//! with Gazebo, `ros2 bag record` and a Python plotting script, in one binary (`rrbot`, see
-//! `rrbot --help`).
+//! two-link arm, shaped like ros2_control, recorded as rosbag2 bags, with metrics tables and
+//! plots, in one binary (`rrbot`, see `rrbot --help`).
 //!
 //! The closed loop is the generic one of [`mpc_sim`], shared with every other arm; the RRBot
 //! is a preset of it. This crate holds what is the RRBot's own:
 //!
 //! - [`preset`]: the RRBot as a [`mpc_sim::robot::Robot`] — its embedded URDF
-//!   ([`RRBOT_URDF`]), its historical `sim:` defaults, its built-in scenarios;
+//!   ([`RRBOT_URDF`]), its `sim:` defaults, its built-in scenarios;
 //! - [`scenario`]: those scenarios (`rrbot/config/*.yaml`, ros2_control parameter files plus
 //!   a `sim:` section) by name, or the user's own file, over the preset;
 //! - `live` (feature `dds`): the closed loop across processes over DDS, the controller as an
@@ -34,8 +33,8 @@
 //! ## The command line
 //!
 //! ```text
-//! rrbot                                   the `tracking` demo → ./rrbot-out/tracking-<timestamp>/
-//! rrbot sim --scenario seed|hard-baseline|tracking | --config FILE
+//! rrbot                      the `tracking` demo → ./rrbot-out/tracking-<timestamp>/
+//! rrbot sim --scenario seed|hard-baseline|tracking|robust | --config FILE
 //!           [--solver riccati|activeset|clarabel|osqp] [--formulation condensed|sparse]
 //!           [--duration S] [--rate HZ] [--out DIR] [--realtime] [--no-plots]
 //! rrbot report --bags DIR... [--plot OUT]   |   rrbot report --demo --plot OUT
@@ -43,14 +42,16 @@
 //!             [--rates ...] [--runs N] [--duration S]
 //! rrbot solve [--scenario NAME | --config FILE] [--x0 ...] [--reference ...] [--u-prev ...]
 //! rrbot model [--urdf FILE] [--q ...] [--qd ...] [--u ...] [--dt ...]
-//! rrbot live [--role both|hardware|controller] [--domain-id ID] [scenario options]  (feature dds)
+//! rrbot live [--role both|hardware|controller] [--domain-id ID] [scenario options]
+//!            (feature dds)
 //! ```
 //!
 //! ## What the scenarios show
 //!
 //! `q = 0` is upright: the RRBot is an inverted double pendulum (open-loop poles at
 //! +3.39 and +2.65 rad/s). With ±3 N·m joint 1 can hold itself only within ~±0.17 rad; the
-//! 0.05 rad, 0.5 Hz sine needs about 2 N·m and 6 N·m/s of the ±10 N·m/s effort-rate limit.
+//! 0.05 rad, 0.5 Hz sine on both joints needs about 2.5 N·m and 8 N·m/s on joint 1, within
+//! the ±3 N·m and ±10 N·m/s limits.
 //! `seed` (N = 20 at 10 ms, no terminal cost) does not keep the arm
 //! up — it falls in the first seconds and the run goes on for its 65 s with every failed cycle
 //! held and flagged. `tracking` (DARE terminal cost, preview, velocity-weighted) keeps it up

@@ -1,16 +1,17 @@
-//! The closed loop across processes over DDS (feature `dds`): what the original ran as Gazebo
-//! + ros2_control + the controller plugin, with the ROS 2 wire protocol between the pieces.
+//! The closed loop across processes over DDS (feature `dds`): the simulated robot and the
+//! controller node as separate ROS 2 participants, as a Gazebo + ros2_control setup runs
+//! them, with the ROS 2 wire protocol between the pieces.
 //!
 //! ```text
-//!  hardware side (LiveHardware)                         controller side (MpcNode)
-//!  ────────────────────────────                          ──────────────────────────
+//!  hardware side (LiveHardware)                controller side (MpcNode)
+//!  ────────────────────────────                 ─────────────────────────
 //!  plant, RK4 at the physics rate, paced to the wall clock
 //!    every physics step:
-//!      latest effort ◄──── /effort_controller/commands ──── update() at the controller rate
-//!      /joint_states ─────────────────────────────────────► newest joint state
+//!      latest effort ◄── /effort_controller/commands ── update() at the controller rate
+//!      /joint_states ──────────────────────────────────► newest joint state
 //!    every controller period:
-//!      sine reference ──── /mpc_controller/reference ─────► reference buffer
-//!      recorder ◄───────── /mpc_controller/diagnostics ──── every cycle
+//!      sine reference ── /mpc_controller/reference ───► reference buffer
+//!      recorder ◄─────── /mpc_controller/diagnostics ── every cycle
 //! ```
 //!
 //! The controller side is the `mpc-ros2` node with the scenario's controller
@@ -29,9 +30,13 @@
 //! received** (one per controller cycle): the diagnostics as published by the controller, the
 //! last reference sent, and the plant's joint state at the physics step the message arrived
 //! in, stamped with that step's time (ns since the start of the run, the clock of the
-//! published joint states). The bag has the same topics and layout as
-//! a simulated run's ([`mpc_sim::record`]), so `rrbot report` reads both alike; the tracking error
-//! in the diagnostics is the controller's own (its state against its reference).
+//! published joint states). The bag has the same topics and layout as a simulated run's
+//! ([`mpc_sim::record`]), so `rrbot report` reads both alike; the tracking error in the
+//! diagnostics is the controller's own (its state against its reference).
+//!
+//! The plant is the scenario's (`sim.plant`'s model differences included), but the hardware
+//! side applies neither `sim.plant.disturbance` nor `sim.sensors`: the joint states it
+//! publishes are the plant's true state.
 //!
 //! ## Before the run
 //!
@@ -147,7 +152,9 @@ impl LiveOptions {
 }
 
 /// Starts the controller side: the scenario's controller as an `mpc-ros2` node at the
-/// scenario's update rate. Returns the node and the configuration check's warnings.
+/// scenario's update rate. Returns the node and the configuration check's warnings. Refuses
+/// what [`configured_controller`] refuses ([`LiveError::Sim`]) and a node that cannot start
+/// ([`LiveError::Dds`]).
 pub fn start_controller(
     scenario: &Scenario,
     options: &LiveOptions,
@@ -180,10 +187,11 @@ pub struct LiveSummary {
     /// True when the run was stopped before its end (Ctrl-C, the controller process ended):
     /// the counters and the recording cover the part that ran.
     pub interrupted: bool,
-    /// Largest age of the command applied at a physics step: the command path's latency
-    /// plus the controller period.
+    /// Largest age of the command applied at a physics step, counted from its arrival at the
+    /// hardware side (up to about a controller period when commands arrive on time; the
+    /// transport's latency before the arrival is not in it).
     pub max_command_age: Duration,
-    /// Mean age of the command applied at a physics step.
+    /// Mean age of the command applied at a physics step, counted as for the largest.
     pub mean_command_age: Duration,
 }
 
@@ -225,7 +233,10 @@ fn log_capacity(cycles: u64) -> usize {
 
 impl LiveHardware {
     /// Builds the plant at the scenario's initial state and the DDS endpoints (joint states
-    /// out, commands in, reference out, diagnostics in), and sizes the recorder for the run.
+    /// out, commands in, reference out, diagnostics in), and sizes the recorder for the run
+    /// (the scenario's cycles plus a tenth plus 200, allocated now). Refuses a plant that
+    /// cannot be built ([`LiveError::Sim`]) and endpoints that cannot be created
+    /// ([`LiveError::Dds`]).
     pub fn new(scenario: Scenario, options: LiveOptions) -> Result<Self, LiveError> {
         let robot = scenario.robot.model.clone();
         let joints: Vec<String> = robot
@@ -310,7 +321,10 @@ impl LiveHardware {
     }
 
     /// Holds the plant at its initial state, publishing it every 10 ms, until the first
-    /// effort command arrives (or `stop` is set, or the connect timeout passes).
+    /// effort command arrives; returns how long that took. Fails when `stop` is set
+    /// ([`LiveError::Interrupted`]), when the connect timeout passes
+    /// ([`LiveError::NoController`]) and on a failed publish ([`LiveError::Dds`]). Diagnostics
+    /// received before the first command are discarded.
     pub fn wait_for_controller(&mut self, stop: &AtomicBool) -> Result<Duration, LiveError> {
         let start = Instant::now();
         while self.bridge.latest_command().is_none() {
@@ -384,7 +398,11 @@ impl LiveHardware {
 
     /// Runs the scenario for its duration, paced to the wall clock at the physics rate, until
     /// done or `stop` is set (then [`LiveSummary::interrupted`] says so and the summary covers
-    /// what ran). Call [`wait_for_controller`](Self::wait_for_controller) first.
+    /// what ran), then waits 50 ms for the last diagnostics. Call
+    /// [`wait_for_controller`](Self::wait_for_controller) first: without a command yet, or
+    /// when the last one is older than the connect timeout, it fails
+    /// ([`LiveError::NoController`]); a failed publish is [`LiveError::Dds`] and a physics
+    /// step that fails [`LiveError::Sim`]. Takes the scenario's `sim.duration` of wall clock.
     pub fn run(
         &mut self,
         stop: &AtomicBool,
@@ -466,7 +484,8 @@ impl LiveHardware {
         Ok(self.summary())
     }
 
-    /// The counters so far.
+    /// The counters so far, with the aligned RMS over the recording
+    /// ([`aligned_position_rms`]): `O(cycles · joints)`.
     pub fn summary(&self) -> LiveSummary {
         let mut s = self.summary;
         let bridge = self.bridge.stats();

@@ -1,10 +1,10 @@
 //! `rrbot`: the RRBot demo's command-line tool.
 //!
-//! Each subcommand's logic lives in its own module (`model_cmd.rs` for `rrbot model`,
-//! `sim_cmd.rs`, `report_cmd.rs`, `bench_cmd.rs`, `solve_cmd.rs`, `live_cmd.rs` with the `dds`
-//! feature); this file only parses the
-//! command line, dispatches, prints and turns errors into an exit code. Without a
-//! subcommand, `rrbot` runs the `tracking` demo (as `rrbot sim`).
+//! Each subcommand's logic lives in its own module (`sim_cmd.rs`, `report_cmd.rs`,
+//! `bench_cmd.rs`, `solve_cmd.rs`, `live_cmd.rs` with the `dds` feature; `rrbot model` is
+//! `mpc_sim::model_cmd` on the embedded URDF); this file only parses the command line,
+//! dispatches, prints and turns errors into an exit code. Without a subcommand, `rrbot` runs
+//! the `tracking` demo (as `rrbot sim`).
 
 mod bench_cmd;
 mod cli_args;
@@ -47,19 +47,19 @@ enum Command {
     /// [q1, qd1, q2, qd2, ...]; matrices are lists of rows.
     Model(model_cmd::ModelArgs),
     /// Run a scenario in closed loop: the nonlinear RRBot (RK4 at 1 kHz, damping, gravity,
-    /// efforts saturated at the URDF limit, joint stops at its position limits) behind a simulated ros2_control hardware
-    /// component, the MPC controller updated at the controller rate. Writes a folder with the
-    /// rosbag2 bag (/mpc_controller/diagnostics, /mpc_controller/reference, /joint_states,
-    /// sim time), the scenario, the metrics table and the dashboard/latency plots, and prints
-    /// the table.
+    /// efforts saturated at the URDF limit, joint stops at its position limits) behind a
+    /// simulated ros2_control hardware component, the MPC controller updated at the
+    /// controller rate. Writes a folder with the rosbag2 bag (/mpc_controller/diagnostics,
+    /// /mpc_controller/reference, /joint_states, sim time), the scenario, the metrics table
+    /// and the dashboard/latency plots, and prints the table.
     Sim(sim_cmd::SimArgs),
     /// Metrics table (cycles, optimal rate, mean/P95 solve time, mean cycle time,
     /// deadline-miss rate, position RMS error, holds; cycle-weighted and clean aggregates)
     /// from bags, optionally with plots.
     Report(report_cmd::ReportArgs),
-    /// Compare backends × formulations × scenarios in closed loop: runs alternate A B A B ...,
-    /// each recorded to a bag; prints the aggregates side by side with differences and
-    /// ratios to the first variant.
+    /// Compare backends × formulations × scenarios (× prediction models, estimators, rates)
+    /// in closed loop: runs alternate A B A B ..., each recorded to a bag; prints the
+    /// aggregates side by side with differences and ratios to the first variant.
     Bench(bench_cmd::BenchArgs),
     /// Solve one MPC cycle of a scenario's controller and print the solution as JSON
     /// (u0, the planned inputs, slacks, predicted states, objective, status, iterations).

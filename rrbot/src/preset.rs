@@ -1,8 +1,8 @@
 //! The RRBot as a preset of the generic machinery ([`mpc_sim::robot::Robot`]): its embedded
-//! URDF, its built-in scenarios, and the historical defaults a scenario file's `sim:` section
-//! overrides (65 s, physics at 1 kHz, upright at rest, a 0.05 rad 0.5 Hz sine sent as a
-//! setpoint, linearised upright with the affine term). Its scenarios bring their whole
-//! controller section: the preset has no default parameters.
+//! URDF, its built-in scenarios, and the defaults a scenario file's `sim:` section overrides
+//! (65 s, physics at 1 kHz, upright at rest with zero initial effort, a 0.05 rad 0.5 Hz sine
+//! sent as a setpoint, linearised upright with the affine term; the controller at 100 Hz).
+//! Its scenarios bring their whole controller section: the preset has no default parameters.
 
 use model_urdf::RigidBodyModel;
 use mpc_sim::robot::Robot;
@@ -12,7 +12,7 @@ use mpc_sim::settings::{
 };
 use std::sync::{Arc, OnceLock};
 
-/// The built-in scenarios: name and YAML text.
+/// The built-in scenarios: name and YAML text (`rrbot/config/*.yaml`, embedded).
 pub const BUILTIN: &[(&str, &str)] = &[
     ("seed", include_str!("../config/seed.yaml")),
     (
@@ -23,7 +23,7 @@ pub const BUILTIN: &[(&str, &str)] = &[
     ("robust", include_str!("../config/robust.yaml")),
 ];
 
-/// The `sim:` defaults of an RRBot scenario.
+/// The `sim:` defaults of an RRBot scenario (module docs). Allocates.
 pub fn sim_defaults() -> SimSettings {
     SimSettings {
         duration: 65.0,
@@ -48,14 +48,16 @@ pub fn sim_defaults() -> SimSettings {
     }
 }
 
-/// The embedded RRBot description's dynamics.
+/// The embedded RRBot description's dynamics. Allocates (setup time); panics only if the
+/// embedded URDF does not parse (the crate's tests parse it).
 pub fn rrbot_model() -> RigidBodyModel {
     // The description is part of the binary and parsed by this crate's tests: it cannot fail
     // at run time.
     RigidBodyModel::from_urdf_str(crate::RRBOT_URDF).expect("the embedded RRBot URDF parses")
 }
 
-/// The RRBot preset (built once, shared).
+/// The RRBot preset (built once per process on first use, then shared: later calls clone
+/// the `Arc`).
 pub fn robot() -> Arc<Robot> {
     static ROBOT: OnceLock<Arc<Robot>> = OnceLock::new();
     Arc::clone(ROBOT.get_or_init(|| {

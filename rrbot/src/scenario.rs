@@ -1,8 +1,9 @@
-//! The RRBot's scenarios: the generic [`mpc_sim::scenario`] with the
-//! RRBot [preset](crate::preset) — its built-in scenarios ([`BUILTIN`]: `seed`, the
-//! original's values; `hard-baseline`, the same with hard velocity bounds; `tracking`, the
-//! framework's recommended setup; `robust`, `tracking` on a heavier plant with friction, a
-//! step disturbance and velocity noise, with the offset-free MPC) and its defaults.
+//! The RRBot's scenarios: the generic [`mpc_sim::scenario`] with the RRBot
+//! [preset](crate::preset) — its built-in scenarios ([`BUILTIN`]: `seed`, N = 20 at 10 ms
+//! without a terminal cost, with which the upright arm falls; `hard-baseline`, the same with
+//! hard velocity bounds; `tracking`, the framework's recommended setup; `robust`, `tracking`
+//! on a heavier plant with friction, a step disturbance and velocity noise, with the
+//! offset-free MPC) and its defaults.
 //!
 //! ```
 //! use mpc_sim::scenario::Overrides;
@@ -15,22 +16,27 @@ use crate::preset::BUILTIN;
 use mpc_sim::scenario::{Origin, Overrides, Scenario, ScenarioError};
 use std::path::Path;
 
-/// The names of the built-in scenarios.
+/// The names of the built-in scenarios, in [`BUILTIN`]'s order.
 pub fn builtin_names() -> Vec<&'static str> {
     BUILTIN.iter().map(|(n, _)| *n).collect()
 }
 
-/// A built-in RRBot scenario by name.
+/// A built-in RRBot scenario by name; refuses an unknown name
+/// ([`ScenarioError::Unknown`], listing the known ones) and what
+/// [`Scenario::from_yaml_str`] refuses.
 pub fn builtin(name: &str, overrides: &Overrides) -> Result<Scenario, ScenarioError> {
     Scenario::builtin(&crate::preset::robot(), name, overrides)
 }
 
-/// An RRBot scenario file.
+/// An RRBot scenario file; refuses an unreadable file ([`ScenarioError::Read`]) and what
+/// [`Scenario::from_yaml_str`] refuses. The file must bring its controller section (the
+/// preset has no default parameters).
 pub fn from_file(path: &Path, overrides: &Overrides) -> Result<Scenario, ScenarioError> {
     Scenario::from_file(&crate::preset::robot(), path, overrides)
 }
 
-/// Parses and validates RRBot scenario YAML.
+/// Parses and validates RRBot scenario YAML ([`Scenario::from_yaml_str`] over the preset,
+/// refusing what it refuses).
 pub fn from_yaml_str(
     name: &str,
     origin: Origin,

@@ -21,7 +21,7 @@ pub struct Tool {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Floats(pub Vec<f64>);
 
-/// Parses `a,b,c` into numbers; the error names the item that is not one.
+/// Parses `a,b,c` into numbers; the error names the first item that is not a finite number.
 pub fn parse_floats(s: &str) -> Result<Floats, String> {
     s.split(',')
         .enumerate()
@@ -74,13 +74,14 @@ pub struct BackendSelect {
 /// Values of the simulation that can be overridden.
 #[derive(Debug, Clone, Default, Args)]
 pub struct SimOverrides {
-    /// Simulated time in seconds, overriding `sim.duration` (65 s in rrbot's built-in
-    /// scenarios, 20 s for an arm's defaults).
+    /// Simulated time in seconds, overriding `sim.duration` (the scenario's; 20 s for an
+    /// arm's defaults).
     #[arg(long, value_name = "SECONDS")]
     pub duration: Option<f64>,
-    /// Controller update rate in Hz, overriding `controller_manager.update_rate` (100 Hz by
-    /// default). Must divide the physics rate (1000 Hz): 100, 200, 500 or 1000 Hz work. The
-    /// prediction step `dt` stays as configured.
+    /// Controller update rate in Hz, overriding `controller_manager.update_rate` (100 Hz for
+    /// an arm's defaults and rrbot's scenarios). Must divide the physics rate
+    /// (`sim.physics_rate`, 1000 Hz there: 100, 200, 500 or 1000 Hz work). The prediction step
+    /// `dt` stays as configured.
     #[arg(long, value_name = "HZ")]
     pub rate: Option<f64>,
     /// Amplitude of the sine reference in rad, on every joint (`sim.reference.amplitude`).
@@ -121,7 +122,8 @@ impl SimOverrides {
 }
 
 /// Writes `text` and a newline to stdout. A closed pipe (`mpc-sim solve | head`) ends the
-/// output quietly instead of panicking as `println!` would.
+/// output quietly instead of panicking as `println!` would; another write error is
+/// [`CliError::Stdout`].
 pub fn print_out(text: &str) -> Result<(), CliError> {
     use std::io::Write;
     let mut out = std::io::stdout().lock();

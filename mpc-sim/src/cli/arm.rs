@@ -22,7 +22,8 @@ pub const TOOL: Tool = Tool {
     out_root: "mpc-sim-out",
 };
 
-/// Parses `JOINT=POSITION`; the error says which half is wrong.
+/// Parses `JOINT=POSITION` (both halves trimmed); the error says which half is wrong (no
+/// `=`, or a position that is not a finite number).
 pub fn parse_lock(s: &str) -> Result<(String, f64), String> {
     let (joint, pos) = s
         .split_once('=')
@@ -54,7 +55,8 @@ pub struct ArmSource {
 }
 
 impl ArmSource {
-    /// The arm's preset: its model and the defaults of [`crate::arm`].
+    /// The arm's preset: its model and the defaults of [`crate::arm`]. Refuses what
+    /// [`arm::load`] refuses ([`CliError::Arm`]). Allocates (setup time).
     pub fn robot(&self) -> Result<Arc<Robot>, CliError> {
         let options = ChainOptions {
             tip_link: self.tip_link.clone(),
@@ -73,7 +75,8 @@ pub struct ArmScenario {
     /// A scenario YAML whose keys override the arm's defaults (a ros2_control parameter file:
     /// `mpc_controller: ros__parameters: {...}`, `controller_manager: ros__parameters:
     /// {update_rate: ...}`, and a `sim:` section with duration, physics_rate,
-    /// initial_state, reference, prediction_model). Without it: the defaults alone.
+    /// initial_state, reference, prediction_model, plant, sensors, task). Without it: the
+    /// defaults alone.
     #[arg(long, short = 'c', value_name = "FILE")]
     pub config: Option<PathBuf>,
     /// A built-in scenario over the arm's defaults instead of a file: `robust` (the plant
@@ -92,7 +95,10 @@ pub struct ArmScenario {
 }
 
 impl ArmScenario {
-    /// Loads the arm and its scenario with `overrides` (the backend's taken from here).
+    /// Loads the arm and its scenario with `overrides` (the backend's taken from here): the
+    /// file, else the built-in scenario, else the arm's defaults named after the robot.
+    /// Refuses what [`ArmSource::robot`] and the scenario loader refuse
+    /// ([`CliError::Scenario`]).
     pub fn load(&self, overrides: &SimOverrides) -> Result<Scenario, CliError> {
         let robot = self.arm.robot()?;
         let o: Overrides = overrides.with_backend(&self.backend);
@@ -207,13 +213,15 @@ impl SolveArgs {
     }
 }
 
-/// `mpc-sim sim`.
+/// `mpc-sim sim`: loads the arm and its scenario, runs it and writes its folder
+/// ([`crate::cli::run::run`]), refusing what they refuse.
 pub fn sim(args: &SimArgs) -> Result<(), CliError> {
     let scenario = args.scenario.load(&args.overrides)?;
     crate::cli::run::run(scenario, &args.run, &TOOL)
 }
 
-/// `mpc-sim bench`.
+/// `mpc-sim bench`: the files, then the built-in scenarios (the arm's defaults when neither
+/// is given), run as [`crate::cli::bench::run`] runs them.
 pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
     let robot = args.arm.robot()?;
     let scenarios: Vec<ScenarioSource> = if args.configs.is_empty() && args.scenarios.is_empty() {
@@ -226,12 +234,15 @@ pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
     crate::cli::bench::run(robot, &scenarios, &args.matrix, &TOOL)
 }
 
-/// `mpc-sim report`.
+/// `mpc-sim report`: [`crate::cli::report::report_bags`], plots included.
 pub fn report(args: &ReportArgs) -> Result<(), CliError> {
     crate::cli::report::report_bags(&args.bags, &args.options, true)
 }
 
-/// `mpc-sim solve`.
+/// `mpc-sim solve`: one cycle of the arm's scenario with `--urdf`
+/// ([`crate::cli::solve::run`]), else of the parameter file's own model
+/// ([`crate::cli::solve::run_config`]). Panics if `args` has neither `urdf` nor `config`
+/// (clap refuses that command line).
 pub fn solve(args: &SolveArgs) -> Result<(), CliError> {
     match (args.arm_scenario(), &args.config) {
         (Some(arm), _) => {

@@ -1,5 +1,5 @@
 //! `bench`: alternating A/B closed-loop runs of backends × formulations × prediction models ×
-//! rates × scenarios, compared side by side.
+//! estimators × rates × scenarios, compared side by side.
 
 use crate::bench::{
     comparison_table, default_out, run_bench, variants, BenchOptions, Dimensions, ScenarioSource,
@@ -47,7 +47,7 @@ pub struct BenchMatrix {
     /// Simulated seconds per run, overriding the scenarios' `sim.duration`.
     #[arg(long, value_name = "SECONDS")]
     pub duration: Option<f64>,
-    /// Controller update rate in Hz for every run (100 Hz by default).
+    /// Controller update rate in Hz for every run (default: each scenario's).
     #[arg(long, value_name = "HZ", conflicts_with = "rates")]
     pub rate: Option<f64>,
     /// A rate sweep: one variant per controller update rate (Hz), comma-separated, e.g.
@@ -57,13 +57,17 @@ pub struct BenchMatrix {
     /// Pace every run to the wall clock (each takes its simulated duration).
     #[arg(long)]
     pub realtime: bool,
-    /// Benchmark folder (bags in `DIR/<scenario>-<solver>-<formulation>/run_NN`). Default:
-    /// `bench-<UTC timestamp>` under ./rrbot-out (rrbot) or ./mpc-sim-out (mpc-sim).
+    /// Benchmark folder (bags in `DIR/<variant>/run_NN`, the variant's label with `-` for
+    /// `/`, e.g. `tracking-activeset-condensed`). Default: `bench-<UTC timestamp>` under
+    /// ./rrbot-out (rrbot) or ./mpc-sim-out (mpc-sim).
     #[arg(long, short = 'o', value_name = "DIR")]
     pub out: Option<PathBuf>,
 }
 
-/// `bench` on `robot`'s `scenarios`: runs every variant, prints the comparison table.
+/// `bench` on `robot`'s `scenarios`: runs every variant ([`run_bench`], progress on stderr),
+/// prints the comparison table and the folder. Refuses what [`run_bench`] refuses
+/// ([`CliError::Bench`]). Cost: variants × `--runs` simulations, each bag written and read
+/// back.
 pub fn run(
     robot: Arc<Robot>,
     scenarios: &[ScenarioSource],

@@ -38,7 +38,9 @@ fn run_name(bag: &Path) -> String {
 
 /// Prints the table of `bags` (bag folders, `.mcap` files or folders holding bags); draws
 /// each run's plots into `--plot` when `plot_bags` (a bag does not say what its inputs'
-/// limits are: none are drawn); then lists the bags.
+/// limits are: none are drawn); then lists the bags. Refuses a `--max-failed-rate` the
+/// quality gate refuses, bags that cannot be found or read, and plots that cannot be
+/// written ([`CliError::Report`]).
 pub fn report_bags(
     bags: &[PathBuf],
     args: &ReportOptionsArgs,

@@ -38,7 +38,8 @@ pub struct RunArgs {
 }
 
 /// Runs `sim` with a progress bar on stderr (hidden when stderr is not a terminal), on a loop
-/// thread of its own under SCHED_FIFO when `rt_priority` is given.
+/// thread of its own under SCHED_FIFO when `rt_priority` is given ([`on_loop_thread`],
+/// refusing what it refuses). A failed run is [`CliError::Sim`].
 pub fn run_with_progress(
     sim: &mut Simulation,
     realtime: bool,
@@ -53,7 +54,8 @@ pub fn run_with_progress(
 }
 
 /// Runs `work` while a progress bar on stderr (hidden when stderr is not a terminal) shows
-/// the cycles it reports through its [`Progress`], out of `total`.
+/// the cycles it reports through its [`Progress`], out of `total`; returns what `work`
+/// returns. The bar is drawn from a thread of its own, every 100 ms.
 pub fn with_progress<T>(total: u64, prefix: &str, work: impl FnOnce(&Arc<Progress>) -> T) -> T {
     let bar = if std::io::stderr().is_terminal() {
         let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr());
@@ -112,8 +114,9 @@ fn print_header(scenario: &Scenario, sim: &Simulation, realtime: bool, tool: &To
 /// first puts itself under SCHED_FIFO at that priority. Only the loop runs at real-time
 /// priority: the progress bar and the writing of the bag and plots afterwards keep the normal
 /// policy (a thread created by a SCHED_FIFO thread would inherit it). A refusal by the system
-/// is reported on stderr and the loop runs at normal priority; an out-of-range value is an
-/// error.
+/// is reported on stderr and the loop runs at normal priority; a priority outside 1..=99 is
+/// [`CliError::Argument`] (`--rt-priority`) and a thread that cannot be started
+/// [`CliError::Process`]. A panic of `work` is passed on.
 pub fn on_loop_thread<T: Send>(
     rt_priority: Option<u8>,
     who: &str,
@@ -152,7 +155,10 @@ pub fn on_loop_thread<T: Send>(
 }
 
 /// Runs one scenario and writes its folder (`args.out`, else a fresh one under the tool's
-/// output root).
+/// output root) with [`write_run`]. Refuses what [`Simulation::new`] refuses, a failed run
+/// ([`CliError::Sim`]) and what [`write_run`] refuses ([`CliError::Output`]: a folder that
+/// already holds a bag, an I/O error). Cost: one simulation of the scenario's `sim.duration`
+/// at its update rate (in real time with `--realtime`), then the bag written and read back.
 pub fn simulate(scenario: Scenario, args: &RunArgs, tool: &Tool) -> Result<RunOutputs, CliError> {
     let dir = args
         .out
@@ -174,13 +180,14 @@ pub fn simulate(scenario: Scenario, args: &RunArgs, tool: &Tool) -> Result<RunOu
     Ok(write_run(&sim, &summary, &dir, !args.no_plots)?)
 }
 
-/// `sim`: simulate, write, print.
+/// `sim`: [`simulate`], then [`print_outputs`].
 pub fn run(scenario: Scenario, args: &RunArgs, tool: &Tool) -> Result<(), CliError> {
     let out = simulate(scenario, args, tool)?;
     print_outputs(&out, "")
 }
 
-/// Prints a run's metrics table, its counters (and `extra` lines) and where its files are.
+/// Prints a run's metrics table, its counters (and `extra` lines) and where its files are,
+/// to stdout ([`print_out`]).
 pub fn print_outputs(out: &RunOutputs, extra: &str) -> Result<(), CliError> {
     print_out(&mpc_report::text_table(&out.report))?;
     print_out(&out.summary_md)?;

@@ -30,6 +30,7 @@ pub struct SolveInputs {
 }
 
 /// `solve`: one cycle of `scenario` with `inputs` (defaults filled in), as JSON on stdout.
+/// Refuses what [`solve_once`] refuses ([`CliError::Solve`]).
 pub fn run(scenario: &Scenario, inputs: &SolveInputs) -> Result<(), CliError> {
     let given = |f: &Option<Floats>| f.as_ref().map(|f| f.0.clone());
     let x0 = given(&inputs.x0).unwrap_or_else(|| scenario.sim.initial_state.clone());
@@ -43,7 +44,9 @@ pub fn run(scenario: &Scenario, inputs: &SolveInputs) -> Result<(), CliError> {
 
 /// `solve --config FILE` without an arm: one cycle of the file's own model, the whole plan
 /// as JSON. Defaults: `x0` the file's `initial_state` (else 0), the reference 0 (one
-/// setpoint of the reference's dimension), `u₋₁` 0.
+/// setpoint of the reference's dimension), `u₋₁` 0. Refuses a file that is not a valid
+/// configuration ([`CliError::Config`]) and what [`solve_config`] refuses
+/// ([`CliError::Solve`]).
 pub fn run_config(
     path: &Path,
     backend: &BackendSelect,

@@ -25,7 +25,8 @@ pub struct TrajectoryArgs {
     /// The controller's prediction model: fixed, at_state or along_plan.
     #[arg(long, value_name = "KIND", value_parser = parse_prediction_model, default_value = "along_plan")]
     pub prediction_model: PredictionModel,
-    /// Start state q1,qd1,q2,qd2,... (at rest; default: the arm's, mid-range).
+    /// Start state q1,qd1,q2,qd2,... (at rest; default: the scenario's, mid-range for the
+    /// arm's defaults).
     #[arg(long, value_name = "Q1,QD1,...", allow_hyphen_values = true, value_parser = parse_floats)]
     pub initial_state: Option<Floats>,
     /// Waypoints of each trajectory.
@@ -82,7 +83,12 @@ pub fn comparison_table(all: &[TrackingMetrics]) -> String {
     out
 }
 
-/// `mpc-sim trajectory`.
+/// `mpc-sim trajectory`: plans and runs the scenario (with `--compare`, the baselines
+/// too), writes its folder and `trajectory.md`, prints the table. Refuses a `--bandwidth`
+/// that is not finite and positive ([`CliError::Argument`]), what the scenario loader
+/// refuses, a run that fails ([`CliError::Other`], a
+/// [`TrajectoryRunError`](crate::trajectory::TrajectoryRunError)) and outputs that cannot be
+/// written. Cost: one simulation of the planned run, four with `--compare`.
 pub fn trajectory(args: &TrajectoryArgs) -> Result<(), CliError> {
     if !(args.bandwidth.is_finite() && args.bandwidth > 0.0) {
         return Err(CliError::Argument {

@@ -1,7 +1,7 @@
-//! The arm's collision geometry for the `obstacle` scenario: the URDF's `<collision>`
-//! elements as link capsules (mpc-collision), restricted to the links the controlled chain
-//! has as frames, the sphere on the circle or the arm's own pairs (`self_collision`), and the
-//! scene that measures their distances.
+//! The arm's collision geometry for the `obstacle` and `self_collision` scenarios: the URDF's
+//! `<collision>` elements as link capsules (mpc-collision), restricted to the links the
+//! controlled chain has as frames, the sphere on the circle or the arm's own pairs
+//! (`self_collision`), and the scene that measures their distances.
 
 use model_urdf::RigidBodyModel;
 use mpc_collision::{
@@ -15,6 +15,7 @@ use std::path::{Path, PathBuf};
 /// nearest folder up from the URDF's own named `NAME` (example-robot-data's
 /// `package://example-robot-data/robots/…` is the folder holding its `robots/`), or holding a
 /// folder `NAME`. A package found nowhere is left out (the mesh's error then names it).
+/// Reads no file; looks at the folders up from the URDF's. Allocates.
 pub fn package_dirs(urdf: &Path, text: &str) -> Vec<(String, PathBuf)> {
     let mut names: Vec<&str> = text
         .split("package://")
@@ -43,7 +44,10 @@ pub fn package_dirs(urdf: &Path, text: &str) -> Vec<(String, PathBuf)> {
 }
 
 /// The link capsules of the URDF at `urdf` for the links of `model` (the controlled chain's
-/// frames) that have geometry.
+/// frames) that have geometry, its `package://` meshes resolved by [`package_dirs`]. Refuses
+/// an unreadable file ([`CollisionError::Io`], naming it) and what mpc-collision's URDF
+/// reader refuses (a mesh it cannot find or read, naming it). Allocates (setup time): the
+/// file is read once and its geometry built twice.
 pub fn arm_geometry(urdf: &Path, model: &RigidBodyModel) -> Result<RobotGeometry, CollisionError> {
     let text = std::fs::read_to_string(urdf).map_err(|e| CollisionError::Io {
         path: urdf.display().to_string(),
@@ -67,7 +71,8 @@ pub fn arm_geometry(urdf: &Path, model: &RigidBodyModel) -> Result<RobotGeometry
 }
 
 /// The scene of `geometry` and one sphere (`centre`, `radius`), obstacle pairs only (the
-/// `obstacle` scenario does not add self-collision rows).
+/// `obstacle` scenario does not add self-collision rows). Refuses a non-finite centre or a
+/// radius that is not finite and positive, as mpc-collision does. Allocates (setup time).
 pub fn sphere_scene(
     geometry: RobotGeometry,
     centre: &Vector3<f64>,
@@ -86,7 +91,8 @@ pub fn sphere_scene(
 /// `PairRules::default()` (links at least two moving joints apart), less the capsule pairs
 /// that already overlap at `model`'s zero configuration (conservative capsules of links two
 /// joints apart often meet around a short link; a pair in contact everywhere would only hold
-/// the arm still: `CollisionScene::deny_overlapping_at`).
+/// the arm still: `CollisionScene::deny_overlapping_at`). Refuses what mpc-collision's
+/// scene refuses. Allocates (setup time).
 pub fn self_scene(
     geometry: RobotGeometry,
     model: &RigidBodyModel,
@@ -99,8 +105,10 @@ pub fn self_scene(
     Ok(scene)
 }
 
-/// Every scene link's pose at `q` (the links not in the model, none after
-/// [`arm_geometry`], at the identity).
+/// Every scene link's pose at `q` into `out`, in the scene's link order (the links not in
+/// the model, none after [`arm_geometry`], at the identity). `out` is left empty when the
+/// forward kinematics fail (a `q` of the wrong length or not finite). One forward-kinematics
+/// pass; allocates only when `out` grows.
 pub fn link_poses(
     model: &RigidBodyModel,
     ws: &mut model_urdf::KinematicsWorkspace,

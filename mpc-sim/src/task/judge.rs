@@ -11,10 +11,12 @@ use crate::scenario::Scenario;
 use mpc_collision::ClosestPairs;
 use mpc_task::so3;
 
-/// A tool pose error above this (m) is "off the path", for [`TaskMetrics::recovery_time`].
+/// A tool position error above this (m) is "off the path", for
+/// [`TaskMetrics::recovery_time`].
 pub const ON_PATH: f64 = 1e-3;
 
-/// The task quantities of every recorded cycle (sim time of the cycle start).
+/// The task quantities of every recorded cycle (sim time of the cycle start) whose forward
+/// kinematics succeeded (a cycle whose pose cannot be computed is left out).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct TaskRecord {
     /// The cycle times, ns.
@@ -81,7 +83,7 @@ pub struct TaskJudge {
 
 impl TaskJudge {
     /// The judge of `scenario`'s task (`None` without `sim.task`); refuses what
-    /// [`TaskPlan::of`] refuses.
+    /// [`TaskPlan::of`] refuses. Allocates (setup time).
     pub fn new(scenario: &Scenario) -> Result<Option<Self>, SimError> {
         Ok(TaskPlan::of(scenario)?.map(|plan| Self { plan }))
     }
@@ -91,7 +93,9 @@ impl TaskJudge {
         &self.plan
     }
 
-    /// The task quantities of every cycle of `log`. Allocates (after the run).
+    /// The task quantities of every cycle of `log`. Allocates (after the run); per cycle the
+    /// forward kinematics and, with a scene, one closest-pair query (a failed query records
+    /// NaN).
     pub fn record(&self, log: &RunLog) -> TaskRecord {
         let p = &self.plan;
         let model = &p.model;
@@ -161,7 +165,8 @@ fn rms(v: &[f64]) -> f64 {
 }
 
 impl TaskRecord {
-    /// The run's [`TaskMetrics`].
+    /// The run's [`TaskMetrics`] (zeros for an empty record). `O(entries)`; the recovery
+    /// time allocates its list of passes.
     pub fn metrics(&self) -> TaskMetrics {
         let start = self.tool_position.first().copied().unwrap_or_default();
         let travel = self
@@ -187,7 +192,7 @@ impl TaskRecord {
     }
 
     /// Whether the path's position at record entry `k` is inside an obstacle sphere
-    /// (`false` without obstacles).
+    /// (`false` without obstacles); panics if there is no entry `k`.
     pub fn path_inside(&self, k: usize) -> bool {
         let r = self.reference_position[k];
         self.obstacles.iter().any(|o| {

@@ -28,15 +28,15 @@
 //!   far as that is safe.
 //!
 //! Each runs at 1 kHz (physics 4 kHz) for 10 s from the arm's [start pose](start_pose) at
-//! rest, with `prediction_model: along_plan`. Apart from `self_collision`, the controller
-//! tracks the tool's position and
-//! orientation error as outputs (`mpc_task::TaskStageTerms`: `C_k` and the offset `e_k`
-//! rewritten at every stage's planned state each cycle; their entries of the output-space
-//! reference are 0, so nothing is written to the controller's reference), with no joint
-//! position weight and a small velocity weight ([`task_parameters`]). Each cycle, before
-//! the update, the path is written for the prediction grid's times `t + T + k·dt`. The
-//! collision provider writes its own rows of the same general terms; the two are one
-//! provider as a `mpc_traits::terms::StageTermsStack`.
+//! rest (its mid-range for an arm without one), with `prediction_model: along_plan`. Apart
+//! from `self_collision`, the controller tracks the tool's position and orientation error as
+//! outputs (`mpc_task::TaskStageTerms`: `C_k` and the offset `e_k` rewritten at every
+//! stage's planned state each cycle; their entries of the output-space reference are 0, so
+//! nothing is written to the controller's reference), with no joint position weight and a
+//! small velocity weight ([`task_parameters`]). Each cycle, before the update, the path (for
+//! `self_collision`, the fold's joint reference) is written for the prediction grid's times
+//! `t + T + k·dt`. The collision provider writes its own rows of the same general terms; the
+//! two are one provider as a `mpc_traits::terms::StageTermsStack`.
 //!
 //! What a run did is measured afterwards from the recorded joint states, by forward
 //! kinematics and the exact capsule–sphere and capsule–capsule distances, independently of
@@ -97,8 +97,8 @@ sim:
     )
 }
 
-/// The task scenarios as `(name, YAML)` for an arm's built-ins (`self_collision` only for an
-/// arm with a [`fold_target`]).
+/// The task scenarios as `(name, YAML)` ([`task_scenario_yaml`]) for an arm's built-ins, in
+/// [`TaskKind::ALL`]'s order (`self_collision` only for an arm with a [`fold_target`]).
 pub fn builtin_task_scenarios(chain: &Chain) -> Vec<(String, String)> {
     let has_fold = fold_target(&chain.robot_name).is_some();
     TaskKind::ALL

@@ -1,5 +1,6 @@
 //! The tool paths of the task scenarios — a circle (`cartesian`, `obstacle`) and a line that
-//! dips (`table`) — and the arms' start poses and tool frames.
+//! dips (`table`) — the joint-space fold of `self_collision`, and the arms' start poses and
+//! tool frames.
 
 use model_urdf::RigidBodyModel;
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
@@ -76,7 +77,8 @@ pub struct CirclePath {
 }
 
 impl CirclePath {
-    /// The circle through `start` of `radius` (m) at `frequency` (revolutions per second).
+    /// The circle through `start` of `radius` (m) at `frequency` (revolutions per second),
+    /// its phase rate ramped up over `ramp` s (`≤ 0`: no ramp).
     pub fn new(start: &Vector3<f64>, radius: f64, frequency: f64, ramp: f64) -> Self {
         let e1 = across(start);
         Self {
@@ -114,9 +116,9 @@ impl CirclePath {
 }
 
 /// A line from the start across the base-to-start line (horizontal), `length` m long,
-/// travelled from `start_time` over `duration` s (a half-cosine profile, at rest at both ends), whose height dips by
-/// `dip · sin²(π u)` below the start's at the fraction `u` travelled — the deepest point,
-/// `dip` m down, half-way.
+/// travelled from `start_time` over `duration` s (a half-cosine profile, at rest at both
+/// ends), whose height dips by `dip · sin²(π u)` below the start's at the fraction `u`
+/// travelled — the deepest point, `dip` m down, half-way.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DipLine {
     start: Vector3<f64>,
@@ -217,7 +219,7 @@ impl JointFold {
 pub struct ToolPath {
     /// The positions.
     pub shape: PathShape,
-    /// The orientation held (the start's).
+    /// The orientation held (the start's, or `sim.task.orientation`).
     pub orientation: UnitQuaternion<f64>,
 }
 

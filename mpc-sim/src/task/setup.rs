@@ -57,11 +57,14 @@ pub struct TaskPlan {
 }
 
 impl TaskPlan {
-    /// The plan of `scenario`'s `sim.task`; `None` without one. Refuses an unknown tool link
-    /// (naming `sim.task.tool_link` and the links there are), an `obstacle` on an arm not read
-    /// from a file (the URDF's `<collision>` geometry is needed), geometry the URDF lacks, and
-    /// a sphere that contains a link at the start, and a `self_collision` target of the
-    /// wrong length or missing (an arm without a [`fold_target`]).
+    /// The plan of `scenario`'s `sim.task`; `None` without one. Refuses, as
+    /// [`SimError::Task`] naming the `sim.task` field: an unknown tool link
+    /// (`sim.task.tool_link`), a start pose whose kinematics fail, an invalid `orientation`,
+    /// an `obstacle` or `self_collision` on an arm not read from a file (the URDF's
+    /// `<collision>` geometry is needed) or whose geometry cannot be read, an invalid sphere,
+    /// and a `self_collision` target of the wrong length or missing (an arm without a
+    /// [`fold_target`]). Allocates (setup time): the model's copy and, for the collision
+    /// kinds, the URDF's geometry.
     pub fn of(scenario: &Scenario) -> Result<Option<Self>, SimError> {
         let Some(settings) = scenario.sim.task.clone() else {
             return Ok(None);
@@ -195,7 +198,8 @@ impl TaskPlan {
         FrameTask::new(&self.model, &self.tool, &terms).map_err(|e| task_error("tool_link", e))
     }
 
-    /// `d_safe` of the collision rows (`obstacle`, `self_collision`), m; `None` without.
+    /// `d_safe` of the collision rows (`obstacle`, `self_collision`), m; `None` for the
+    /// other kinds.
     pub fn collision_safety(&self) -> Option<f64> {
         self.scene
             .as_ref()
@@ -212,7 +216,7 @@ impl TaskPlan {
 
     /// The tool's reference pose at `t`: the path's, or (`self_collision`) the tool's pose at
     /// the fold's joint positions (`q`, `kin`: scratch of the model's size); `None` when the
-    /// kinematics fail.
+    /// kinematics fail. No allocation.
     pub fn reference_pose(
         &self,
         t: f64,
@@ -297,9 +301,11 @@ impl CycleHook for FoldHook {
 }
 
 /// The attachments of `scenario`'s task — the task provider (with the table's row), the
-/// collision provider (`obstacle`) in one [`StageTermsStack`], and the hook writing the path —
-/// or none without `sim.task`. Refuses what [`TaskPlan::of`] refuses, and general terms the
-/// providers cannot write (naming the field). Allocates (setup time).
+/// collision provider (`obstacle`) in one [`StageTermsStack`], and the hook writing the path;
+/// for `self_collision`, the collision provider alone and a hook writing the fold's joint
+/// reference — or none without `sim.task`. Refuses, as [`SimError::Task`] naming the field,
+/// what [`TaskPlan::of`] refuses, general terms the providers cannot write, and a sphere
+/// overlapping a link at the start (mpc-collision's start check). Allocates (setup time).
 pub fn task_attachments(scenario: &Scenario) -> Result<Attachments, SimError> {
     let Some(plan) = TaskPlan::of(scenario)? else {
         return Ok(Attachments::default());

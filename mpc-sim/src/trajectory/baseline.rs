@@ -10,16 +10,16 @@
 //! (control_toolbox's PID, legacy anti-windup), `k_ff = 0` (JTC's default), and `τ_d` the
 //! trajectory's effort: none ([`FeedForward::None`], JTC with a planner that sends no
 //! efforts), the URDF's gravity torques `g(q_d)` ([`FeedForward::Gravity`]) or its inverse
-//! dynamics `M(q_d) q̈_d + C(q_d, q̇_d) q̇_d + g(q_d) + D q̇_d` ([`FeedForward::InverseDynamics`]),
-//! evaluated at every cycle's sample — at least as good as JTC's linear interpolation of
-//! efforts given at the waypoints. The command is cut at the URDF effort limit by the plant,
-//! the same drive limit the MPC's input bounds hold.
+//! dynamics `M(q_d) q̈_d + C(q_d, q̇_d) q̇_d + g(q_d) + D q̇_d`
+//! ([`FeedForward::InverseDynamics`]), evaluated at every cycle's sample — at least as good
+//! as JTC's linear interpolation of efforts given at the waypoints. The command is cut at the
+//! URDF effort limit by the plant, the same drive limit the MPC's input bounds hold.
 //!
 //! JTC's documentation gives the law, not gains. [`pid_gains`] places the closed loop of
 //! each joint's inertia `m_j = M_jj(q₀)` at a triple pole `−ω` (`m s³ + k_d s² + k_p s + k_i
 //! = m (s + ω)³`: `k_p = 3 m ω²`, `k_d = 3 m ω`, `k_i = m ω³`), the textbook choice for a
-//! PID on a double integrator, with `ω = 2π ·` [`BANDWIDTH_HZ`] and the integral clamped
-//! at the effort limit.
+//! PID on a double integrator, with `ω = 2π ·` the bandwidth ([`BANDWIDTH_HZ`] by default)
+//! and the integral clamped at the effort limit.
 //!
 //! This is the law running in the simulator's own loop, not ros2_controllers' controller
 //! inside a controller manager.
@@ -53,7 +53,7 @@ pub enum FeedForward {
 }
 
 impl FeedForward {
-    /// A short name for tables (`PID`, `PID + gravity`, `PID + inverse dynamics`).
+    /// A short name for tables (`PID`, `PID + gravity FF`, `PID + inverse-dynamics FF`).
     pub fn label(self) -> &'static str {
         match self {
             FeedForward::None => "PID",
@@ -77,7 +77,9 @@ pub struct PidGains {
 }
 
 /// The gains of the [module docs](self) for every joint of `model` at `q0`, with the integral
-/// clamped at each joint's effort limit (`effort_limits`).
+/// clamped at each joint's effort limit (`effort_limits`; a joint past its end: unclamped).
+/// Refuses a `q0` the mass matrix refuses (wrong length, not finite). Allocates, one mass
+/// matrix.
 pub fn pid_gains(
     model: &RigidBodyModel,
     q0: &[f64],
@@ -117,7 +119,8 @@ pub struct JointPid {
 }
 
 impl JointPid {
-    /// A PID per joint of `model` with `gains`.
+    /// A PID per joint of `model` with `gains` (one per joint), the integrals at zero.
+    /// Allocates (setup time).
     pub fn new(model: RigidBodyModel, gains: Vec<PidGains>, feed_forward: FeedForward) -> Self {
         let n = model.dof();
         Self {
@@ -134,7 +137,10 @@ impl JointPid {
     }
 
     /// The effort command at `t` for the measured state `x` (`[q₁, q̇₁, …]`) into `out`:
-    /// the error against `schedule` at `t`, the feed-forward from its sample at `t + period`.
+    /// the error against `schedule` at `t`, the feed-forward from its sample at `t + period`;
+    /// the integrals advance by one `period`. Refuses what the URDF's gravity or inverse
+    /// dynamics refuse. No allocation; panics if `x`, `out` or `schedule` has fewer joints
+    /// than the gains.
     pub fn command(
         &mut self,
         schedule: &Schedule,
@@ -173,9 +179,12 @@ impl JointPid {
     }
 }
 
-/// Runs the baseline `pid` on the scenario's plant (the same URDF plant, drive limits,
-/// physics rate, initial effort and rate as the MPC's run) following `planned`, with the
-/// cancel holding the positions measured then; returns its figures, named `name`.
+/// Runs the baseline `pid` on the scenario's plant (the same URDF plant with `sim.plant`'s
+/// differences, sensors, drive limits, physics rate, initial effort and rate as the MPC's
+/// run; no external disturbance) following `planned`, with the cancel holding the positions
+/// measured then; returns its figures, named `name`. Refuses a plant that cannot be built or
+/// stepped and a PID whose dynamics fail ([`TrajectoryRunError::Sim`]). Cost: one simulation
+/// of the scenario's `sim.duration` at its update rate; allocates its recording up front.
 pub fn run_baseline(
     name: &str,
     scenario: &Scenario,

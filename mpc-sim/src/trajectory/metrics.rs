@@ -15,7 +15,7 @@ pub struct TrackingMetrics {
     pub cycles: usize,
     /// RMS over every cycle and joint of `q_d(t) − q(t)` (rad or m).
     pub position_rms: f64,
-    /// The largest `|q_d(t) − q(t)|` of any cycle and joint.
+    /// The largest `|q_d(t) − q(t)|` of any cycle and joint (rad or m).
     pub peak_error: f64,
     /// The largest `|q_d − q|` of any joint at the last cycle.
     pub final_error: f64,
@@ -36,7 +36,8 @@ pub struct TrackingMetrics {
 impl TrackingMetrics {
     /// Measures the run `log` of `scenario` (its joints' URDF limits) against `schedule`.
     /// `effort_limit_cuts` is the plant's count; `update_times` the controller's compute
-    /// times.
+    /// times (kept). No allocation beyond the name, `O(cycles · joints)`; panics if `log` or
+    /// `schedule` has fewer joints than the scenario's arm.
     pub fn of(
         controller: &str,
         scenario: &Scenario,

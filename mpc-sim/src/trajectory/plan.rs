@@ -12,9 +12,9 @@
 //! `g = −0.8, 0.6, −0.4, 0.9, …` (cycled) ending at `0.5` (the hold is not the start).
 //!
 //! **Timing.** Each segment lasts the time a rest-to-rest quintic needs to keep its peak
-//! speed `1.875 |Δq| / T` at [`TrajectorySettings::velocity_scale`] of the URDF velocity
-//! limit on its slowest joint, at least [`TrajectorySettings::min_segment`], rounded up to
-//! 10 ms.
+//! speed `1.875 |Δq| / T` within [`TrajectorySettings::velocity_scale`] of the URDF velocity
+//! limit on every joint that has one (the most constrained joint sets it), at least
+//! [`TrajectorySettings::min_segment`], rounded up to 10 ms.
 //!
 //! **Derivatives.** As a time-parameterising planner hands them over: the velocity at an
 //! interior waypoint is the central difference of its neighbours
@@ -27,10 +27,10 @@
 //! `q₀`). The replacement is sent [`TrajectorySettings::replace_lead`] before its start time
 //! `t_r` ([`TrajectorySettings::replace_fraction`] of the first one's duration) with that
 //! start time in its header, so it replaces the remainder of the first one from `t_r` and its
-//! first segment starts from the first one's desired state at `t_r` (joint_trajectory_controller's
-//! rule). Its velocities at its first waypoint use that state as the point before. A cancel
-//! at [`TrajectorySettings::cancel_fraction`] of the replacement's duration holds the
-//! positions measured then, at rest.
+//! first segment starts from the first one's desired state at `t_r`
+//! (joint_trajectory_controller's rule). Its velocities at its first waypoint use that state
+//! as the point before. A cancel at [`TrajectorySettings::cancel_fraction`] of the
+//! replacement's duration (rounded up to 10 ms) holds the positions measured then, at rest.
 
 use super::TrajectorySettings;
 use model_urdf::Chain;
@@ -86,11 +86,12 @@ pub struct PlannedTrajectories {
     pub first: JointTrajectory,
     /// The replacement, its `start_time` the replacement time.
     pub replacement: JointTrajectory,
-    /// When the replacement is sent (s), [`TrajectorySettings::replace_lead`] before its start.
+    /// When the replacement is sent, [`TrajectorySettings::replace_lead`] before its start
+    /// (not before 0).
     pub send_replacement_at: Duration,
-    /// When the cancel is sent (s); `None`: the replacement runs to its end.
+    /// When the cancel is sent; `None`: the replacement runs to its end.
     pub cancel_at: Option<Duration>,
-    /// The replacement's last point's time (s after 0).
+    /// The replacement's last point's time (after 0).
     pub end: Duration,
 }
 
@@ -172,7 +173,9 @@ pub struct Schedule {
 }
 
 impl Schedule {
-    /// The schedule of `planned`, starting at rest at `q0`.
+    /// The schedule of `planned`, starting at rest at `q0` (one position per joint of the
+    /// trajectories). Allocates; panics if a trajectory has no point or fewer joints than
+    /// `q0`.
     pub fn new(planned: &PlannedTrajectories, q0: &[f64]) -> Self {
         let n = q0.len();
         let first = Segments::new(&planned.first, 0.0, q0.to_vec(), vec![0.0; n]);
@@ -201,7 +204,8 @@ impl Schedule {
         }
     }
 
-    /// Joint `j`'s desired position, velocity and acceleration at `t` (s).
+    /// Joint `j`'s desired position, velocity and acceleration at `t` (s). No allocation;
+    /// panics if there is no joint `j`.
     pub fn sample(&self, t: f64, j: usize) -> Sample {
         if t >= self.hold_at {
             Sample {
@@ -217,6 +221,7 @@ impl Schedule {
     }
 
     /// The desired state `[q₁, q̇₁, q₂, q̇₂, …]` at `t` into `out` (`2 · joints` values).
+    /// No allocation; panics if `out` is longer than that.
     pub fn state(&self, t: f64, out: &mut [f64]) {
         for j in 0..out.len() / 2 {
             let s = self.sample(t, j);
@@ -281,8 +286,10 @@ fn check_settings(s: &TrajectorySettings) -> Result<(), PlanError> {
 }
 
 /// Plans the scenario's trajectories for `chain` from rest at `q0` (see the
-/// [module docs](self)). Refuses settings out of range and a `q0` of the wrong length,
-/// naming them.
+/// [module docs](self)). Refuses settings out of range ([`PlanError::Setting`], naming the
+/// setting: `waypoints` 0, scales outside (0, 1], a `min_segment` or `replace_lead` that is
+/// not finite and positive, fractions outside (0, 1)) and a `q0` of the wrong length
+/// ([`PlanError::StartLength`]). Allocates, `O(waypoints · joints)`.
 pub fn plan(
     chain: &Chain,
     q0: &[f64],
