@@ -12,7 +12,8 @@
 #include <stdint.h>
 #include <stdlib.h>
 
-// `control_msgs/action/FollowJointTrajectory`'s `error_code` values.
+// `SUCCESSFUL`, the first of `control_msgs/action/FollowJointTrajectory`'s `error_code`
+// values: a trajectory accepted, or one that ended within its goal tolerance.
 #define MPC_TRAJECTORY_SUCCESSFUL 0
 
 // `INVALID_GOAL`: a point or the trajectory as a whole is malformed (the message says which).
@@ -21,7 +22,8 @@
 // `INVALID_JOINTS`: an unknown, repeated or missing joint name.
 #define MPC_TRAJECTORY_INVALID_JOINTS -2
 
-// `OLD_HEADER_TIMESTAMP`: the trajectory ends before the controller's time.
+// `OLD_HEADER_TIMESTAMP`: a trajectory with a start time that ends before the controller's
+// time (the last update's).
 #define MPC_TRAJECTORY_OLD_HEADER_TIMESTAMP -3
 
 // `PATH_TOLERANCE_VIOLATED` (an outcome, not a refusal).
@@ -31,11 +33,13 @@
 #define MPC_TRAJECTORY_GOAL_TOLERANCE_VIOLATED -5
 
 // What a call did. `MPC_STATUS_OK` is 0; every other value is an error class, with the details
-// in the message buffer.
+// in the message buffer where the call takes one.
 typedef enum MpcStatus {
   // Done.
   MPC_STATUS_OK = 0,
-  // A null pointer, a string that is not UTF-8, or an array of the wrong length.
+  // A null pointer, a string that is not UTF-8, an array of the wrong length, a time, period
+  // or step out of range (negative or not finite; a zero step), or a parameter read as
+  // another type than its own.
   MPC_STATUS_INVALID_ARGUMENT = 1,
   // The call is not allowed in the controller's current lifecycle state.
   MPC_STATUS_WRONG_STATE = 2,
@@ -43,19 +47,27 @@ typedef enum MpcStatus {
   MPC_STATUS_CONFIG = 3,
   // The solver could not be built.
   MPC_STATUS_SOLVER = 4,
-  // A parameter change or a reference was refused; nothing changed.
+  // A parameter change, a reference, a trajectory, a pose or a value handed to a lifecycle
+  // call (a non-finite state, a command outside the input limits) was refused; nothing
+  // changed.
   MPC_STATUS_REFUSED = 5,
-  // `update` wrote a fallback command and reports an error (bad state values, or
-  // `max_consecutive_failures` reached): ros2_control's `return_type::ERROR`.
+  // `update` wrote a fallback command and reports an error (a non-finite state value, a
+  // solver that refused its input, or `max_consecutive_failures` reached): ros2_control's
+  // `return_type::ERROR`. From `mpc_plant_step`: the dynamics failed.
   MPC_STATUS_UPDATE_ERROR = 6,
-  // A panic inside the library was caught at the boundary; the handle is poisoned.
+  // A panic inside the library was caught at the boundary. A call on a handle poisons the
+  // handle; a writer's, a parameter client's or a plant's call poisons nothing.
   MPC_STATUS_PANIC = 7,
-  // The handle is poisoned by an earlier panic: only cleanup, error, shutdown and destroy
-  // are accepted until `mpc_on_cleanup` or `mpc_on_error` succeeds.
+  // The handle is poisoned by an earlier panic: until `mpc_on_cleanup` or `mpc_on_error`
+  // succeeds it refuses configure, activate, update and the set-up calls; the other
+  // transitions, the queries, the writers, the parameter clients and `mpc_destroy` still
+  // work.
   MPC_STATUS_POISONED = 8,
-  // No such parameter, interface or field index.
+  // No such parameter (or it has no value), interface, diagnostics field, string item or
+  // plant joint; no estimator to read.
   MPC_STATUS_NOT_FOUND = 9,
-  // An output array is too small (the message says how many values it needs).
+  // An output buffer is too small: a string's `needed`, an array's `len` output (where the
+  // call has one) says how many it needs.
   MPC_STATUS_BUFFER_TOO_SMALL = 10,
 } MpcStatus;
 
@@ -150,7 +162,8 @@ typedef struct MpcTrajectoryWriter MpcTrajectoryWriter;
 typedef struct MpcParamDescription {
   // The type.
   enum MpcParamType ty;
-  // Changeable while active (a live weight); otherwise it needs reconfigure.
+  // Changeable while active (a live weight or noise covariance); otherwise it needs
+  // reconfigure.
   bool live;
   // A set would be refused in the current state (ROS 2's `read_only` hint).
   bool read_only_now;
@@ -266,9 +279,11 @@ extern "C" {
 // given; its velocities are the filtered ones) into `state` and the estimated disturbance `d̂`
 // (nu values: an effort per input with `disturbance: input`, an offset per joint position with
 // `output`, zeros with `none`) into `disturbance`. Either array may be null with length 0 to
-// skip it. Refuses with `MPC_STATUS_WRONG_STATE` before configure, `MPC_STATUS_NOT_FOUND`
-// without an estimator (`estimator: none`), `MPC_STATUS_BUFFER_TOO_SMALL` for an array shorter
-// than its block (nothing written). Allocation-free: callable on the real-time thread after
+// skip it. Refuses, writing nothing: `MPC_STATUS_INVALID_ARGUMENT` for a null handle or a null
+// array with a non-zero length, `MPC_STATUS_WRONG_STATE` before configure,
+// `MPC_STATUS_NOT_FOUND` without an estimator (`estimator: none`),
+// `MPC_STATUS_BUFFER_TOO_SMALL` for an array shorter than its block. Accepted on a poisoned
+// handle. Allocation-free, no lock, `O(nx + nu)`: callable on the real-time thread after
 // `mpc_update`. Before the first update after activation the values are those of the last
 // cycle run (zeros after configure).
 //
@@ -284,7 +299,11 @@ enum MpcStatus mpc_estimate_copy(struct MpcHandle *handle,
 // Creates a controller, runs `on_init` (every parameter declared with its default) and loads
 // the parameters from `params_yaml` — flat, or ros2_control's
 // `<controller_name>: ros__parameters: {…}` (`controller_name` picks one; null takes the only
-// one). Returns null on error, with the message in `err`.
+// one). Returns the unconfigured handle, or null with the message in `err`: a null or
+// non-UTF-8 argument (naming it), YAML that does not parse, a missing or ambiguous controller
+// section, an unknown parameter or a value of the wrong type (naming it), or a caught panic.
+// Values are checked against each other only at `mpc_on_configure`. Allocates: not
+// real-time.
 //
 // # Safety
 // `params_yaml` is a NUL-terminated string; `controller_name` is null or one; `err` is null
@@ -295,26 +314,33 @@ struct MpcHandle *mpc_create(const char *params_yaml,
                              size_t err_len);
 
 // Frees a controller made by `mpc_create` (null is ignored). Runs `on_shutdown` first when
-// the controller is not finalized, so nothing keeps running.
+// the controller is not finalized, so nothing keeps running. A panic inside is caught and
+// dropped (there is no status to report it with). Deallocates: not real-time.
 //
 // # Safety
 // `handle` is null or from `mpc_create`, not used again afterwards.
 void mpc_destroy(struct MpcHandle *handle);
 
-// The lifecycle state (`Finalized` for a null handle).
+// The lifecycle state (`Finalized` for a null handle). No lock, no allocation.
 //
 // # Safety
 // `handle` is null or live.
 enum MpcLifecycleState mpc_state(const struct MpcHandle *handle);
 
-// Whether a panic has poisoned the handle (see `MPC_STATUS_POISONED`).
+// Whether a panic has poisoned the handle (see `MPC_STATUS_POISONED`); false for a null
+// handle. No lock, no allocation.
 //
 // # Safety
 // `handle` is null or live.
 bool mpc_is_poisoned(const struct MpcHandle *handle);
 
-// Selects the solver by name (the `solver` parameter: `riccati`, `activeset`, `clarabel`, `osqp` —
-// those compiled in). Only while unconfigured; checked at configure.
+// Selects the solver by name (the `solver` parameter: `riccati`, `activeset`, `clarabel`,
+// `osqp` — those compiled in). The name is checked at configure: `MPC_STATUS_CONFIG` naming
+// `solver` for one not registered (listing those that are), `MPC_STATUS_SOLVER` for a
+// built-in not compiled in. Refused here: `MPC_STATUS_INVALID_ARGUMENT` for a null
+// or non-UTF-8 `name`, `MPC_STATUS_REFUSED` while configured (it needs reconfigure),
+// `MPC_STATUS_WRONG_STATE` after shutdown, `MPC_STATUS_POISONED`. Takes the parameter lock;
+// allocates.
 //
 // # Safety
 // `handle` live; `name` NUL-terminated; `err` null or `err_len` bytes.
@@ -330,7 +356,12 @@ enum MpcStatus mpc_set_backend(struct MpcHandle *handle,
 // linearizer and re-linearises every cycle (about the measured state, or each stage along the
 // last plan, prepared after the command is written — the `preparation_time_us` diagnostic);
 // the model at `q0` is then the first cycle's and the one a `dare` terminal weight is computed
-// for. A null `urdf` removes a model given earlier. Only while unconfigured.
+// for. A null `urdf` removes a model given earlier. Only while unconfigured
+// (`MPC_STATUS_WRONG_STATE` otherwise); `MPC_STATUS_INVALID_ARGUMENT` for a `urdf` that is
+// not UTF-8 or a null `q0` with `q0_len > 0`. The URDF is only copied here (allocates): it is
+// parsed at configure, which refuses it with `MPC_STATUS_CONFIG` naming `robot_description`,
+// `joints`, `linearize_at` (a `q0` of the wrong length) or `dt`, and a model in
+// `A_data`/`B_data` beside it naming `A_data`.
 //
 // # Safety
 // `handle` live; `urdf` null or NUL-terminated; `q0` null or `q0_len` values; `err` null or
@@ -344,15 +375,31 @@ enum MpcStatus mpc_set_model_urdf(struct MpcHandle *handle,
 
 // `on_configure`: validates the parameters, builds the model (from the URDF when one was
 // given), the task's provider (`mpc_set_task`) and the solver, allocates every buffer. On
-// error the controller stays unconfigured.
+// error the controller stays unconfigured: `MPC_STATUS_WRONG_STATE` when not unconfigured,
+// `MPC_STATUS_CONFIG` naming the parameter (an invalid value, a model that does not fit, the
+// URDF or the task refused, a solver name not registered), `MPC_STATUS_SOLVER` when the
+// backend cannot be built or is not compiled in, `MPC_STATUS_REFUSED` for a task frame the URDF no longer has,
+// `MPC_STATUS_POISONED`. Costs the URDF's parse and linearisation, the task's terms and the
+// solver's set-up; takes the parameter and task locks; allocates: not real-time.
 //
 // # Safety
 // `handle` live; `err` null or `err_len` bytes.
-enum MpcStatus mpc_on_configure(struct MpcHandle *handle, char *err, size_t err_len);
+enum MpcStatus mpc_on_configure(struct MpcHandle *handle,
+                                char *err,
+                                size_t err_len);
 
 // `on_activate`: the measured state (`state_len` values, the state interfaces' order) becomes
 // the reference to hold (with a task, its frame's pose too); `command` (`command_len` values,
-// or null and 0 for "all zero") is the command the hardware has now, `u₋₁`.
+// or null for "all zero") is the command the hardware has now, `u₋₁`. A reference or
+// trajectory written while inactive is discarded. Refused, staying inactive:
+// `MPC_STATUS_WRONG_STATE` when not inactive; `MPC_STATUS_INVALID_ARGUMENT` for a null
+// `state` or a length other than nx / nu (the message names the argument) and, with a task,
+// a state whose positions are not finite; `MPC_STATUS_REFUSED` for another non-finite value
+// or a command outside the input limits; `MPC_STATUS_CONFIG` for a state outside a hard
+// state bound (naming `state_lower[i]`); `MPC_STATUS_POISONED`. Takes the task lock (which a
+// task writer holds only while it checks a pose); with a task it allocates the pose held,
+// without one it allocates nothing when the solver's solve allocates nothing. With
+// `prediction_model: along_plan` it also linearises along a first plan and solves once.
 //
 // # Safety
 // `handle` live; `state` `state_len` values; `command` null or `command_len` values; `err`
@@ -366,27 +413,32 @@ enum MpcStatus mpc_on_activate(struct MpcHandle *handle,
                                size_t err_len);
 
 // `on_deactivate`: stops controlling; nothing is written (the hardware keeps the last
-// command).
+// command). `MPC_STATUS_WRONG_STATE` unless active; accepted on a poisoned handle (it stays
+// poisoned). No lock, no allocation.
 //
 // # Safety
 // `handle` live; `err` null or `err_len` bytes.
 enum MpcStatus mpc_on_deactivate(struct MpcHandle *handle, char *err, size_t err_len);
 
-// `on_cleanup` (from inactive): frees the solver and buffers, keeps the parameters, and
-// clears a poisoned handle.
+// `on_cleanup` (from inactive; `MPC_STATUS_WRONG_STATE` otherwise): frees the solver and
+// buffers, keeps the parameters, the URDF and the task, and clears a poisoned handle.
+// Deallocates and takes the controller's locks: not real-time.
 //
 // # Safety
 // `handle` live; `err` null or `err_len` bytes.
 enum MpcStatus mpc_on_cleanup(struct MpcHandle *handle, char *err, size_t err_len);
 
-// `on_error`: back to unconfigured from any working state, as cleanup; clears a poisoned
-// handle.
+// `on_error`: back to unconfigured from unconfigured, inactive or active
+// (`MPC_STATUS_WRONG_STATE` otherwise), freeing what cleanup frees; clears a poisoned handle.
+// Not real-time, as cleanup.
 //
 // # Safety
 // `handle` live; `err` null or `err_len` bytes.
 enum MpcStatus mpc_on_error(struct MpcHandle *handle, char *err, size_t err_len);
 
-// `on_shutdown`: finalizes; every later call is refused.
+// `on_shutdown`: finalizes from unconfigured, inactive or active (`MPC_STATUS_WRONG_STATE`
+// otherwise), freeing what cleanup frees; every later transition and parameter change is
+// refused (`MPC_STATUS_WRONG_STATE`); free the handle with `mpc_destroy`. Not real-time.
 //
 // # Safety
 // `handle` live; `err` null or `err_len` bytes.
@@ -403,7 +455,12 @@ void mpc_debug_inject_panic(struct MpcHandle *handle);
 
 // Sets the control period `T` in seconds (controller_manager's `1 / update_rate`): the
 // deadline of every cycle and the time between two applied commands (see
-// `MpcController::set_expected_period`). Default `dt`. Not while active.
+// `MpcController::set_expected_period`). Default `dt`. Refused: `MPC_STATUS_INVALID_ARGUMENT`
+// for a negative or non-finite `period_s`, `MPC_STATUS_CONFIG` for 0 (naming
+// `expected_period`), `MPC_STATUS_WRONG_STATE` while active or finalized,
+// `MPC_STATUS_POISONED`. While inactive a period that changes the prediction grid's first
+// interval rebuilds the solver and the estimator on this thread (allocates, as configure;
+// on error the previous period and solver stay): not real-time.
 //
 // # Safety
 // `handle` live; `err` null or `err_len` bytes.
@@ -412,7 +469,8 @@ enum MpcStatus mpc_set_expected_period(struct MpcHandle *handle,
                                        char *err,
                                        size_t err_len);
 
-// Makes a parameter client for the controller (null on a null handle).
+// Makes a parameter client for the controller (null on a null handle). Allocates the client
+// (`O(1)`).
 //
 // # Safety
 // `handle` null or live.
@@ -424,11 +482,15 @@ struct MpcParameters *mpc_parameters_new(const struct MpcHandle *handle);
 // `params` null or from `mpc_parameters_new`, not used again.
 void mpc_parameters_free(struct MpcParameters *params);
 
-// Number of declared parameters (the table in docs/configuration.md).
+// Number of declared parameters (the table in docs/configuration.md). `O(1)`, no lock.
 size_t mpc_param_count(void);
 
 // Describes parameter `index` (0 ≤ index < `mpc_param_count()`): its name and description
-// into the caller's buffers (either may be null to skip it), the rest into `out`.
+// into the caller's buffers (either may be null to skip it), the rest into `out` (null:
+// skipped). `MPC_STATUS_INVALID_ARGUMENT` for a null `params`, `MPC_STATUS_NOT_FOUND` for an
+// index past the table, `MPC_STATUS_BUFFER_TOO_SMALL` when the name or description does not
+// fit whole (`out` and the name may be written by then). Lists the table under the lock:
+// `O(parameters)`.
 //
 // # Safety
 // `params` live; `out` valid for one write; buffers null or of the given sizes.
@@ -440,7 +502,10 @@ enum MpcStatus mpc_param_describe(const struct MpcParameters *params,
                                   char *description,
                                   size_t description_len);
 
-// A bool parameter's value into `out`.
+// A bool parameter's value into `out`. `MPC_STATUS_INVALID_ARGUMENT` for a null `params`,
+// `name` or `out`, a name that is not UTF-8 or a parameter of another type;
+// `MPC_STATUS_NOT_FOUND` for an unknown name or a parameter without a value. The other
+// scalar getters refuse alike.
 //
 // # Safety
 // `params` live; `name` NUL-terminated; `out` one writable value.
@@ -464,7 +529,8 @@ enum MpcStatus mpc_param_get_double(const struct MpcParameters *params,
 
 // A double-array parameter's values into `out` (`capacity` values); `len` (not null)
 // receives the array's length, and `BufferTooSmall` means it exceeds `capacity` (call with
-// capacity 0 to ask for the length).
+// capacity 0 to ask for the length). Refuses as `mpc_param_get_bool` otherwise; an integer
+// array is not read as doubles.
 //
 // # Safety
 // `params` live; `name` NUL-terminated; `out` null or `capacity` writable values; `len` null
@@ -488,6 +554,9 @@ enum MpcStatus mpc_param_get_integer_array(const struct MpcParameters *params,
 // A string parameter's value, NUL-terminated into `buf`; `needed` (may be null) receives the
 // size it needs. For a string-array parameter, `item` picks the element (and `count`, when
 // not null, receives the number of elements); for a string parameter `item` must be 0.
+// Refuses as `mpc_param_get_bool`, and with `MPC_STATUS_NOT_FOUND` an `item` past the last
+// element (`count` is written first), `MPC_STATUS_BUFFER_TOO_SMALL` a string that does not
+// fit with its NUL.
 //
 // # Safety
 // `params` live; `name` NUL-terminated; `buf` null or `len` bytes; `needed`, `count` null or
@@ -500,7 +569,13 @@ enum MpcStatus mpc_param_get_string(const struct MpcParameters *params,
                                     size_t *needed,
                                     size_t *count);
 
-// Sets a bool parameter through the validated setter.
+// Sets a bool parameter through the validated setter; on error nothing changed and `err`
+// names the parameter and the reason: `MPC_STATUS_INVALID_ARGUMENT` for a null `params` or
+// `name` or a name that is not UTF-8, `MPC_STATUS_NOT_FOUND` for an unknown name,
+// `MPC_STATUS_REFUSED` for a value the parameter cannot take or a parameter that cannot
+// change in this state (the message says which transitions it needs),
+// `MPC_STATUS_WRONG_STATE` after shutdown. The other setters refuse alike. Not real-time: a
+// live retune runs the solver's tuner (Hessian, DARE) or the Kalman design on this thread.
 //
 // # Safety
 // `params` live; `name` NUL-terminated; `err` null or `err_len` bytes.
@@ -531,7 +606,8 @@ enum MpcStatus mpc_param_set_double(const struct MpcParameters *params,
                                     size_t err_len);
 
 // Sets a double-array parameter (e.g. a live `Q_diag` retune: validated, the Hessian rebuilt
-// on this thread, applied at the next cycle).
+// on this thread, applied at the next cycle). Refuses as `mpc_param_set_bool`, and a null
+// `values` with `len > 0` (`MPC_STATUS_INVALID_ARGUMENT`).
 //
 // # Safety
 // `params` live; `name` NUL-terminated; `values` null (with `len` 0) or `len` values; `err`
@@ -555,7 +631,9 @@ enum MpcStatus mpc_param_set_integer_array(const struct MpcParameters *params,
                                            size_t err_len);
 
 // Sets a string parameter (`count` = 1 with `values[0]`, and `array` false) or a string-array
-// parameter (`array` true, `count` strings).
+// parameter (`array` true, `count` strings). Refuses as `mpc_param_set_bool`, and with
+// `MPC_STATUS_INVALID_ARGUMENT` a null `values` with `count > 0`, a null or non-UTF-8 string,
+// a `count` other than 1 without `array`.
 //
 // # Safety
 // `params` live; `name` NUL-terminated; `values` null (with `count` 0) or `count`
@@ -569,8 +647,9 @@ enum MpcStatus mpc_param_set_string(const struct MpcParameters *params,
                                     size_t err_len);
 
 // Makes a plant from a URDF string (e.g. `robot_description`): its movable joints, in chain
-// order, are the plant's (`mpc_plant_joint_name`). Returns null on error, with the message (the
-// URDF element at fault) in `err`. Allocates.
+// order, are the plant's (`mpc_plant_joint_name`). Returns null on error, with the message in
+// `err`: a null or non-UTF-8 `urdf`, a URDF refused (naming the element at fault), a caught
+// panic. Allocates: not real-time.
 //
 // # Safety
 // `urdf` NUL-terminated; `err` null or valid for `err_len` bytes.
@@ -584,14 +663,16 @@ void mpc_plant_destroy(struct MpcPlant *plant);
 
 // The plant's degrees of freedom `n` (its movable joints; 0 for a null plant). Its state is
 // `2n` values interleaved per joint, `[q₁, q̇₁, q₂, q̇₂, …]` — the controller's state interface
-// order — and its input `n` efforts.
+// order — and its input `n` efforts. `O(1)`, no allocation.
 //
 // # Safety
 // `plant` null or live.
 size_t mpc_plant_dof(const struct MpcPlant *plant);
 
 // The name of joint `index` (chain order), NUL-terminated into `buf`; `needed` (may be null)
-// receives the size it needs. `MPC_STATUS_NOT_FOUND` past the last joint. Allocates.
+// receives the size it needs. `MPC_STATUS_INVALID_ARGUMENT` for a null plant,
+// `MPC_STATUS_NOT_FOUND` past the last joint, `MPC_STATUS_BUFFER_TOO_SMALL` when the name and
+// its NUL do not fit. Allocates the names, `O(n)`.
 //
 // # Safety
 // `plant` live; `buf` null or `len` bytes; `needed` null or one `size_t`.
@@ -605,8 +686,9 @@ enum MpcStatus mpc_plant_joint_name(const struct MpcPlant *plant,
 // under the constant efforts `u` (`u_len = n`), with one RK4 step of the URDF's forward
 // dynamics (call it several times for sub-steps). `MPC_STATUS_INVALID_ARGUMENT` for a null
 // array, a wrong length, or `h` not positive and finite; `MPC_STATUS_UPDATE_ERROR` when the
-// dynamics fail (a non-finite state or effort, a singular mass matrix). On error `x` is
-// unchanged. Allocation-free: a hardware component's `write()` may call it.
+// dynamics fail (a non-finite state or effort, a mass matrix that is not positive definite).
+// On error `x` is unchanged. Four forward dynamics, `O(b d + n³)`; allocation-free, no lock:
+// a hardware component's `write()` may call it.
 //
 // # Safety
 // `plant` live and used by this thread only; `x` valid for `x_len` reads and writes; `u`
@@ -620,6 +702,7 @@ enum MpcStatus mpc_plant_step(struct MpcPlant *plant,
 
 // Makes a reference writer for the controller (null on a null handle). Free it with
 // `mpc_reference_writer_free`; it may outlive nothing: free it before `mpc_destroy`.
+// Allocates the writer (`O(1)`).
 //
 // # Safety
 // `handle` null or live.
@@ -633,8 +716,9 @@ void mpc_reference_writer_free(struct MpcReferenceWriter *writer);
 
 // The shape a reference takes in the current configuration: `values_per_step` (nx, or ny
 // when `C_data` gives outputs and `output_reference: outputs`) and the horizon `N` (a preview
-// is `N·values_per_step` values). `MPC_STATUS_WRONG_STATE` before configure; the outputs are
-// then untouched. Takes the writer's lock (never taken by the real-time thread).
+// is `N·values_per_step` values). `MPC_STATUS_INVALID_ARGUMENT` for a null writer,
+// `MPC_STATUS_WRONG_STATE` before configure; the outputs are then untouched. Takes the
+// writer's lock (never taken by the real-time thread); no allocation.
 //
 // # Safety
 // `writer` live; `values_per_step` and `horizon` null or one `size_t` each.
@@ -646,9 +730,12 @@ enum MpcStatus mpc_reference_dims(const struct MpcReferenceWriter *writer,
 // preview, step-major: `r₁ … r_N`; with `reference_preview: false` only `r₁` is used) — `ny`
 // and `N·ny` for output references (`C_data` with `output_reference: outputs`; see
 // `mpc_reference_dims`), validated (length, finite values) — a refused one
-// changes nothing (`MPC_STATUS_REFUSED`, the message names the bad index). Wait-free for the
-// real-time thread, allocation-free here when `err` is null (writes from several threads are
-// serialised among themselves only).
+// changes nothing (`MPC_STATUS_REFUSED`, the message names the bad index;
+// `MPC_STATUS_WRONG_STATE` before configure; `MPC_STATUS_INVALID_ARGUMENT` for a null writer,
+// or null `values` with `len > 0`). Takes effect at the start of the next `mpc_update`.
+// Wait-free for the real-time thread, allocation-free here when `err` is null, `O(len)`;
+// takes the writer's lock, which writes from several threads and the lifecycle calls share
+// (never `mpc_update`).
 //
 // # Safety
 // `writer` live; `values` `len` values; `err` null or `err_len` bytes.
@@ -665,8 +752,9 @@ enum MpcStatus mpc_reference_write(const struct MpcReferenceWriter *writer,
 // (1/m², world x, y, z) and `orientation_weight` (1/rad², the frame's axes) are 3 values
 // each, or null for the defaults 1e6 and 1e4. Needs the model from a URDF
 // (`mpc_set_model_urdf`, called first) and a solver that takes new terms every cycle
-// (`solver: riccati`, or `formulation: sparse`); `prediction_model: along_plan` follows the
-// arm's nonlinearity best.
+// (`solver: riccati`, or `formulation: sparse`; configure refuses another with
+// `MPC_STATUS_CONFIG` naming `formulation`); `prediction_model: along_plan` follows the arm's
+// nonlinearity best.
 //
 // The task owns the output cost: configure writes `C_data`, `W_diag`, `output_offset` and
 // `output_reference: outputs` for it and refuses (`MPC_STATUS_CONFIG`, naming it) a value of
@@ -674,10 +762,12 @@ enum MpcStatus mpc_reference_write(const struct MpcReferenceWriter *writer,
 // (give the positions 0 and the velocities a small weight). `mpc_on_activate` holds the
 // frame's pose at the state given; a task writer's `mpc_task_write_pose` /
 // `mpc_task_write_path` replace it (`mpc_task_writer_new`). Only
-// while unconfigured: `MPC_STATUS_WRONG_STATE` otherwise, `MPC_STATUS_CONFIG` without a URDF,
-// `MPC_STATUS_INVALID_ARGUMENT` for a null `frame`, `MPC_STATUS_REFUSED` for an unknown
-// frame (the message names the nearest links) or a negative or non-finite weight (naming
-// `position_weight[i]` / `orientation_weight[i]`). Replaces a task given earlier. Allocates.
+// while unconfigured: `MPC_STATUS_WRONG_STATE` otherwise, `MPC_STATUS_CONFIG` without a URDF
+// or for one that does not parse, `MPC_STATUS_INVALID_ARGUMENT` for a null or non-UTF-8
+// `frame`, `MPC_STATUS_REFUSED` for an unknown frame (the message names the nearest links) or
+// a negative or non-finite weight (naming `position_weight[i]` / `orientation_weight[i]`),
+// `MPC_STATUS_POISONED`. Replaces a task given earlier. Parses the URDF and takes the task
+// lock; allocates: not real-time.
 //
 // # Safety
 // `handle` live; `frame` NUL-terminated; each weight null or 3 values; `err` null or
@@ -690,7 +780,7 @@ enum MpcStatus mpc_set_task(struct MpcHandle *handle,
                             size_t err_len);
 
 // Makes a task writer for the controller (null on a null handle). It writes once a task is
-// configured (`mpc_set_task`, then `mpc_on_configure`).
+// configured (`mpc_set_task`, then `mpc_on_configure`). Allocates the writer (`O(1)`).
 //
 // # Safety
 // `handle` null or live.
@@ -707,9 +797,9 @@ void mpc_task_writer_free(struct MpcTaskWriter *writer);
 // to within 1e-6. `MPC_STATUS_INVALID_ARGUMENT` for a null writer or array (naming it),
 // `MPC_STATUS_REFUSED` for a non-finite value or a quaternion that is not unit (naming
 // `position` or `quaternion`; nothing changes), `MPC_STATUS_WRONG_STATE` before a task is
-// configured. Not real time (validates and allocates on the caller's thread; writers on
-// several threads are serialised among themselves); the hand-over to `mpc_update` is
-// wait-free.
+// configured. Not real time (validates and allocates on the caller's thread under the task
+// lock, which serialises writers on several threads and which `mpc_on_activate` and the
+// set-up calls take too); the hand-over to `mpc_update` is wait-free, `O(N)`.
 //
 // # Safety
 // `writer` null or live; `position` null or 3 values; `quaternion` null or 4 values; `err`
@@ -739,7 +829,7 @@ enum MpcStatus mpc_task_write_path(const struct MpcTaskWriter *writer,
                                    size_t err_len);
 
 // Makes a trajectory writer for the controller (null on a null handle). Free it with
-// `mpc_trajectory_writer_free` before `mpc_destroy`.
+// `mpc_trajectory_writer_free` before `mpc_destroy`. Allocates the writer (`O(1)`).
 //
 // # Safety
 // `handle` null or live.
@@ -784,11 +874,15 @@ enum MpcStatus mpc_trajectory_set(const struct MpcTrajectoryWriter *writer,
 // the `FollowJointTrajectory` code in `error_code` (may be null; `MPC_TRAJECTORY_SUCCESSFUL`
 // on success) and the message, naming the point, field and joint at fault, in `err`:
 // `MPC_STATUS_REFUSED` (a bad trajectory or tolerance: `INVALID_JOINTS`, `INVALID_GOAL`,
-// `OLD_HEADER_TIMESTAMP`; a tolerance of an unknown joint, negative other than −1 or not
-// finite is `INVALID_GOAL` naming e.g. `path_tolerance[1].velocity`), `MPC_STATUS_WRONG_STATE`
-// (not configured), `MPC_STATUS_INVALID_ARGUMENT` (a null array with a non-zero length, a
-// name that is not UTF-8; code `INVALID_GOAL`). Not real-time: it copies the points
-// (allocating) and takes the writer's lock, which the real-time thread never takes.
+// `OLD_HEADER_TIMESTAMP`; a negative or non-finite time is `INVALID_GOAL`; a tolerance of an
+// unknown joint, negative other than −1 or not finite is `INVALID_GOAL` naming e.g.
+// `path_tolerance[1].velocity`; trajectories unavailable in this configuration, or one that
+// cannot wait for its start yet — retry after a cycle — are `INVALID_GOAL` too),
+// `MPC_STATUS_WRONG_STATE` (not configured), `MPC_STATUS_INVALID_ARGUMENT` (a null writer, a
+// null array with a non-zero length, a null or non-UTF-8 name; code `INVALID_GOAL`). Not
+// real-time: it copies the points (allocating), `O(points·joints + joints²)` with
+// `O(tolerances·joints)`, and takes the writer's lock, which the real-time thread never
+// takes.
 //
 // # Safety
 // `writer` null or live; `joint_names` null (with 0) or `joint_count` NUL-terminated strings;
@@ -810,8 +904,10 @@ enum MpcStatus mpc_trajectory_set_with_tolerances(const struct MpcTrajectoryWrit
 
 // Stops the trajectory in force (and a waiting one): the controller holds the measured
 // positions of the cycle that takes the cancel, at rest; its outcome becomes `Cancelled`.
-// `MPC_STATUS_WRONG_STATE` when not configured, `MPC_STATUS_REFUSED` when trajectories are
-// unavailable in this configuration. Not real-time (the writer's lock).
+// `MPC_STATUS_INVALID_ARGUMENT` for a null writer, `MPC_STATUS_WRONG_STATE` when not
+// configured, `MPC_STATUS_REFUSED` when trajectories are unavailable in this configuration.
+// No allocation (but for an error's message in `err`); takes the writer's lock: not for the
+// real-time thread.
 //
 // # Safety
 // `writer` null or live; `err` null or `err_len` bytes.
@@ -848,16 +944,23 @@ enum MpcStatus mpc_trajectory_feedback_copy(const struct MpcTrajectoryWriter *wr
 
 // One control cycle (ros2_control's `update(time, period)`): reads `state` (`state_len`
 // values, in the order of the state interfaces), writes `command` (`command_len` values, in
-// the order of the command interfaces). `MPC_STATUS_OK`, or:
+// the order of the command interfaces). `time_s` is the clock of joint trajectories (it
+// should grow by the period from call to call); `period_s` is accepted for ros2_control's
+// signature, the deadline being the expected period (`mpc_set_expected_period`).
+// `MPC_STATUS_OK`, or:
 // - `MPC_STATUS_UPDATE_ERROR`: a fallback command was written and the cycle is an error
-//   (a non-finite state value, or `max_consecutive_failures` reached) — return ERROR to the
-//   controller manager;
-// - `MPC_STATUS_INVALID_ARGUMENT`: a null array or a wrong length; nothing written;
+//   (a non-finite state value, a solver that refused its input, or
+//   `max_consecutive_failures` reached) — return ERROR to the controller manager;
+// - `MPC_STATUS_INVALID_ARGUMENT`: a null array, a negative or non-finite `time_s` /
+//   `period_s`, or a `command_len` other than the command interfaces': nothing written; a
+//   `state_len` other than the state interfaces': a fallback command written;
 // - `MPC_STATUS_WRONG_STATE`, `MPC_STATUS_POISONED`, `MPC_STATUS_PANIC`: nothing usable
 //   written.
 //
 // A failed solve is not an error: the fallback command is written and flagged in the
-// diagnostics. Allocation-free after activation.
+// diagnostics. After activation no allocation and no lock, with a solver whose solve
+// allocates nothing (module docs); costs what `MpcController::update` costs (the solve, plus
+// the controller's `O(N·(nx + nu))` copies and checks).
 //
 // # Safety
 // `handle` live and used by this thread only; `state` valid for `state_len` reads;
@@ -871,13 +974,17 @@ enum MpcStatus mpc_update(struct MpcHandle *handle,
                           size_t command_len);
 
 // Formats the error of the last `mpc_update` that failed with an update error (empty when the
-// last cycle succeeded). Not real-time (it formats).
+// last cycle succeeded), NUL-terminated into `buf`. `MPC_STATUS_INVALID_ARGUMENT` for a null
+// handle, `MPC_STATUS_BUFFER_TOO_SMALL` when the text and its NUL do not fit (nothing
+// written). Not real-time (it formats, allocating).
 //
 // # Safety
 // `handle` live; `buf` null or `len` bytes.
 enum MpcStatus mpc_last_update_error(const struct MpcHandle *handle, char *buf, size_t len);
 
-// How many interfaces of `kind` there are (from the `joints` parameter; 0 on a null handle).
+// How many interfaces of `kind` there are (from the configured joints, or the `joints`
+// parameter before configure, read under the parameter lock; 0 on a null handle). Allocates
+// the names: not real-time.
 //
 // # Safety
 // `handle` null or live.
@@ -885,6 +992,9 @@ size_t mpc_interface_count(const struct MpcHandle *handle, enum MpcInterfaceKind
 
 // The name of interface `index` of `kind` (e.g. `joint1/position`), NUL-terminated into
 // `buf`. `needed` (may be null) receives the size the name needs.
+// `MPC_STATUS_INVALID_ARGUMENT` for a null handle, `MPC_STATUS_NOT_FOUND` past the last
+// interface, `MPC_STATUS_BUFFER_TOO_SMALL` when the name and its NUL do not fit; accepted on
+// a poisoned handle. Allocates the names, as `mpc_interface_count`: not real-time.
 //
 // # Safety
 // `handle` live; `buf` null or `len` bytes; `needed` null or one `size_t`.
@@ -895,22 +1005,30 @@ enum MpcStatus mpc_interface_name(struct MpcHandle *handle,
                                   size_t len,
                                   size_t *needed);
 
-// Length of the diagnostics array (`5 + 3·nx + nu + 15`), 0 before configure.
+// Length of the diagnostics array (`5 + 3·nx + nu + 15`, and `16 + nx + nu` instead of the
+// `15` with `estimator: kalman`), 0 before configure and for a null handle. No lock, no
+// allocation.
 //
 // # Safety
 // `handle` null or live.
 size_t mpc_diagnostics_len(const struct MpcHandle *handle);
 
 // Copies the last cycle's diagnostics into `out` (`len` ≥ `mpc_diagnostics_len`).
-// Allocation-free: call it on the real-time thread after `mpc_update` and hand the values to
-// a realtime publisher.
+// `MPC_STATUS_INVALID_ARGUMENT` for a null handle, `MPC_STATUS_WRONG_STATE` before configure,
+// `MPC_STATUS_BUFFER_TOO_SMALL` for a null or short `out` (nothing written); accepted on a
+// poisoned handle. Allocation-free, no lock, `O(len)`: call it on the real-time thread after
+// `mpc_update` and hand the values to a realtime publisher.
 //
 // # Safety
 // `handle` live; `out` valid for `len` writes.
 enum MpcStatus mpc_diagnostics_copy(struct MpcHandle *handle, double *out, size_t len);
 
 // The name of diagnostics field `index` (e.g. `x[2]`, `objective`), as the layout describes
-// it (docs/diagnostics.md). Needs a configured controller.
+// it (docs/diagnostics.md), NUL-terminated into `buf`; `needed` (may be null) receives the
+// size it needs. `MPC_STATUS_INVALID_ARGUMENT` for a null handle, `MPC_STATUS_WRONG_STATE`
+// before configure, `MPC_STATUS_NOT_FOUND` past the last field,
+// `MPC_STATUS_BUFFER_TOO_SMALL` when the name does not fit. Formats the name (allocates):
+// not real-time.
 //
 // # Safety
 // `handle` live; `buf` null or `len` bytes; `needed` null or one `size_t`.

@@ -12,9 +12,11 @@ use std::ffi::c_char;
 /// given; its velocities are the filtered ones) into `state` and the estimated disturbance `d̂`
 /// (nu values: an effort per input with `disturbance: input`, an offset per joint position with
 /// `output`, zeros with `none`) into `disturbance`. Either array may be null with length 0 to
-/// skip it. Refuses with `MPC_STATUS_WRONG_STATE` before configure, `MPC_STATUS_NOT_FOUND`
-/// without an estimator (`estimator: none`), `MPC_STATUS_BUFFER_TOO_SMALL` for an array shorter
-/// than its block (nothing written). Allocation-free: callable on the real-time thread after
+/// skip it. Refuses, writing nothing: `MPC_STATUS_INVALID_ARGUMENT` for a null handle or a null
+/// array with a non-zero length, `MPC_STATUS_WRONG_STATE` before configure,
+/// `MPC_STATUS_NOT_FOUND` without an estimator (`estimator: none`),
+/// `MPC_STATUS_BUFFER_TOO_SMALL` for an array shorter than its block. Accepted on a poisoned
+/// handle. Allocation-free, no lock, `O(nx + nu)`: callable on the real-time thread after
 /// `mpc_update`. Before the first update after activation the values are those of the last
 /// cycle run (zeros after configure).
 ///

@@ -12,7 +12,7 @@
 //!   [`MpcStatus`] with the message in a buffer the caller owns;
 //! - [`mpc_update`] reading the state values from, and writing the commands into, caller-owned
 //!   `double` arrays in the order of the interface lists ([`mpc_interface_name`]) — no heap
-//!   allocation, no lock;
+//!   allocation, no lock, with a solver whose solve allocates nothing (riccati, activeset);
 //! - a reference writer ([`MpcReferenceWriter`], wait-free for the real-time thread: a
 //!   setpoint, an N-step preview, or output references when `C_data` is given), a joint
 //!   trajectory writer ([`MpcTrajectoryWriter`]: points by joint name, refusals with their
@@ -30,8 +30,10 @@
 //! - a simulated arm from any URDF ([`MpcPlant`]: RK4 over its rigid-body dynamics,
 //!   allocation-free), for a hardware component that closes the loop without hardware.
 //!
-//! A panic never crosses the boundary: it is caught, reported as [`MpcStatus::Panic`], and the
-//! handle refuses updates ([`MpcStatus::Poisoned`]) until cleanup.
+//! A panic never crosses the boundary: it is caught and reported as [`MpcStatus::Panic`] (as
+//! null with the message by `mpc_create` and `mpc_plant_create`; dropped by `mpc_destroy`,
+//! which returns nothing). A panic in a call on the handle poisons it: it refuses updates
+//! ([`MpcStatus::Poisoned`]) until `mpc_on_cleanup` or `mpc_on_error`.
 //!
 //! ```c
 //! char err[256];
@@ -67,7 +69,7 @@
 //!     assert_eq!(mpc_on_activate(h, x.as_ptr(), 2, std::ptr::null(), 0, std::ptr::null_mut(), 0), MpcStatus::Ok);
 //!     assert_eq!(mpc_update(h, 0.0, 0.01, x.as_ptr(), 2, u.as_mut_ptr(), 1), MpcStatus::Ok);
 //!     assert!(u[0].is_finite());
-//!     // A wrong length is refused, nothing written.
+//!     // A wrong state length is refused; a fallback (hold) command is written.
 //!     assert_eq!(mpc_update(h, 0.0, 0.01, x.as_ptr(), 1, u.as_mut_ptr(), 1), MpcStatus::InvalidArgument);
 //!     mpc_destroy(h);
 //! }

@@ -41,7 +41,11 @@ impl From<LifecycleState> for MpcLifecycleState {
 /// Creates a controller, runs `on_init` (every parameter declared with its default) and loads
 /// the parameters from `params_yaml` — flat, or ros2_control's
 /// `<controller_name>: ros__parameters: {…}` (`controller_name` picks one; null takes the only
-/// one). Returns null on error, with the message in `err`.
+/// one). Returns the unconfigured handle, or null with the message in `err`: a null or
+/// non-UTF-8 argument (naming it), YAML that does not parse, a missing or ambiguous controller
+/// section, an unknown parameter or a value of the wrong type (naming it), or a caught panic.
+/// Values are checked against each other only at `mpc_on_configure`. Allocates: not
+/// real-time.
 ///
 /// # Safety
 /// `params_yaml` is a NUL-terminated string; `controller_name` is null or one; `err` is null
@@ -72,7 +76,8 @@ pub unsafe extern "C" fn mpc_create(
 }
 
 /// Frees a controller made by `mpc_create` (null is ignored). Runs `on_shutdown` first when
-/// the controller is not finalized, so nothing keeps running.
+/// the controller is not finalized, so nothing keeps running. A panic inside is caught and
+/// dropped (there is no status to report it with). Deallocates: not real-time.
 ///
 /// # Safety
 /// `handle` is null or from `mpc_create`, not used again afterwards.
@@ -91,7 +96,7 @@ pub unsafe extern "C" fn mpc_destroy(handle: *mut MpcHandle) {
     });
 }
 
-/// The lifecycle state (`Finalized` for a null handle).
+/// The lifecycle state (`Finalized` for a null handle). No lock, no allocation.
 ///
 /// # Safety
 /// `handle` is null or live.
@@ -104,7 +109,8 @@ pub unsafe extern "C" fn mpc_state(handle: *const MpcHandle) -> MpcLifecycleStat
     }
 }
 
-/// Whether a panic has poisoned the handle (see `MPC_STATUS_POISONED`).
+/// Whether a panic has poisoned the handle (see `MPC_STATUS_POISONED`); false for a null
+/// handle. No lock, no allocation.
 ///
 /// # Safety
 /// `handle` is null or live.
@@ -114,8 +120,13 @@ pub unsafe extern "C" fn mpc_is_poisoned(handle: *const MpcHandle) -> bool {
     unsafe { handle.as_ref() }.is_some_and(|h| h.poisoned)
 }
 
-/// Selects the solver by name (the `solver` parameter: `riccati`, `activeset`, `clarabel`, `osqp` —
-/// those compiled in). Only while unconfigured; checked at configure.
+/// Selects the solver by name (the `solver` parameter: `riccati`, `activeset`, `clarabel`,
+/// `osqp` — those compiled in). The name is checked at configure: `MPC_STATUS_CONFIG` naming
+/// `solver` for one not registered (listing those that are), `MPC_STATUS_SOLVER` for a
+/// built-in not compiled in. Refused here: `MPC_STATUS_INVALID_ARGUMENT` for a null
+/// or non-UTF-8 `name`, `MPC_STATUS_REFUSED` while configured (it needs reconfigure),
+/// `MPC_STATUS_WRONG_STATE` after shutdown, `MPC_STATUS_POISONED`. Takes the parameter lock;
+/// allocates.
 ///
 /// # Safety
 /// `handle` live; `name` NUL-terminated; `err` null or `err_len` bytes.
@@ -143,7 +154,12 @@ pub unsafe extern "C" fn mpc_set_backend(
 /// linearizer and re-linearises every cycle (about the measured state, or each stage along the
 /// last plan, prepared after the command is written — the `preparation_time_us` diagnostic);
 /// the model at `q0` is then the first cycle's and the one a `dare` terminal weight is computed
-/// for. A null `urdf` removes a model given earlier. Only while unconfigured.
+/// for. A null `urdf` removes a model given earlier. Only while unconfigured
+/// (`MPC_STATUS_WRONG_STATE` otherwise); `MPC_STATUS_INVALID_ARGUMENT` for a `urdf` that is
+/// not UTF-8 or a null `q0` with `q0_len > 0`. The URDF is only copied here (allocates): it is
+/// parsed at configure, which refuses it with `MPC_STATUS_CONFIG` naming `robot_description`,
+/// `joints`, `linearize_at` (a `q0` of the wrong length) or `dt`, and a model in
+/// `A_data`/`B_data` beside it naming `A_data`.
 ///
 /// # Safety
 /// `handle` live; `urdf` null or NUL-terminated; `q0` null or `q0_len` values; `err` null or
@@ -174,7 +190,12 @@ pub unsafe extern "C" fn mpc_set_model_urdf(
 
 /// `on_configure`: validates the parameters, builds the model (from the URDF when one was
 /// given), the task's provider (`mpc_set_task`) and the solver, allocates every buffer. On
-/// error the controller stays unconfigured.
+/// error the controller stays unconfigured: `MPC_STATUS_WRONG_STATE` when not unconfigured,
+/// `MPC_STATUS_CONFIG` naming the parameter (an invalid value, a model that does not fit, the
+/// URDF or the task refused, a solver name not registered), `MPC_STATUS_SOLVER` when the
+/// backend cannot be built or is not compiled in, `MPC_STATUS_REFUSED` for a task frame the URDF no longer has,
+/// `MPC_STATUS_POISONED`. Costs the URDF's parse and linearisation, the task's terms and the
+/// solver's set-up; takes the parameter and task locks; allocates: not real-time.
 ///
 /// # Safety
 /// `handle` live; `err` null or `err_len` bytes.
@@ -213,7 +234,16 @@ fn give_urdf_model(c: &mut MpcController, source: &UrdfModelSource) -> Result<()
 
 /// `on_activate`: the measured state (`state_len` values, the state interfaces' order) becomes
 /// the reference to hold (with a task, its frame's pose too); `command` (`command_len` values,
-/// or null and 0 for "all zero") is the command the hardware has now, `u₋₁`.
+/// or null for "all zero") is the command the hardware has now, `u₋₁`. A reference or
+/// trajectory written while inactive is discarded. Refused, staying inactive:
+/// `MPC_STATUS_WRONG_STATE` when not inactive; `MPC_STATUS_INVALID_ARGUMENT` for a null
+/// `state` or a length other than nx / nu (the message names the argument) and, with a task,
+/// a state whose positions are not finite; `MPC_STATUS_REFUSED` for another non-finite value
+/// or a command outside the input limits; `MPC_STATUS_CONFIG` for a state outside a hard
+/// state bound (naming `state_lower[i]`); `MPC_STATUS_POISONED`. Takes the task lock (which a
+/// task writer holds only while it checks a pose); with a task it allocates the pose held,
+/// without one it allocates nothing when the solver's solve allocates nothing. With
+/// `prediction_model: along_plan` it also linearises along a first plan and solves once.
 ///
 /// # Safety
 /// `handle` live; `state` `state_len` values; `command` null or `command_len` values; `err`
@@ -277,7 +307,8 @@ unsafe fn transition(
 }
 
 /// `on_deactivate`: stops controlling; nothing is written (the hardware keeps the last
-/// command).
+/// command). `MPC_STATUS_WRONG_STATE` unless active; accepted on a poisoned handle (it stays
+/// poisoned). No lock, no allocation.
 ///
 /// # Safety
 /// `handle` live; `err` null or `err_len` bytes.
@@ -291,8 +322,9 @@ pub unsafe extern "C" fn mpc_on_deactivate(
     unsafe { transition(handle, err, err_len, false, MpcController::on_deactivate) }
 }
 
-/// `on_cleanup` (from inactive): frees the solver and buffers, keeps the parameters, and
-/// clears a poisoned handle.
+/// `on_cleanup` (from inactive; `MPC_STATUS_WRONG_STATE` otherwise): frees the solver and
+/// buffers, keeps the parameters, the URDF and the task, and clears a poisoned handle.
+/// Deallocates and takes the controller's locks: not real-time.
 ///
 /// # Safety
 /// `handle` live; `err` null or `err_len` bytes.
@@ -306,8 +338,9 @@ pub unsafe extern "C" fn mpc_on_cleanup(
     unsafe { transition(handle, err, err_len, true, MpcController::on_cleanup) }
 }
 
-/// `on_error`: back to unconfigured from any working state, as cleanup; clears a poisoned
-/// handle.
+/// `on_error`: back to unconfigured from unconfigured, inactive or active
+/// (`MPC_STATUS_WRONG_STATE` otherwise), freeing what cleanup frees; clears a poisoned handle.
+/// Not real-time, as cleanup.
 ///
 /// # Safety
 /// `handle` live; `err` null or `err_len` bytes.
@@ -321,7 +354,9 @@ pub unsafe extern "C" fn mpc_on_error(
     unsafe { transition(handle, err, err_len, true, MpcController::on_error) }
 }
 
-/// `on_shutdown`: finalizes; every later call is refused.
+/// `on_shutdown`: finalizes from unconfigured, inactive or active (`MPC_STATUS_WRONG_STATE`
+/// otherwise), freeing what cleanup frees; every later transition and parameter change is
+/// refused (`MPC_STATUS_WRONG_STATE`); free the handle with `mpc_destroy`. Not real-time.
 ///
 /// # Safety
 /// `handle` live; `err` null or `err_len` bytes.
@@ -351,7 +386,12 @@ pub unsafe extern "C" fn mpc_debug_inject_panic(handle: *mut MpcHandle) {
 
 /// Sets the control period `T` in seconds (controller_manager's `1 / update_rate`): the
 /// deadline of every cycle and the time between two applied commands (see
-/// `MpcController::set_expected_period`). Default `dt`. Not while active.
+/// `MpcController::set_expected_period`). Default `dt`. Refused: `MPC_STATUS_INVALID_ARGUMENT`
+/// for a negative or non-finite `period_s`, `MPC_STATUS_CONFIG` for 0 (naming
+/// `expected_period`), `MPC_STATUS_WRONG_STATE` while active or finalized,
+/// `MPC_STATUS_POISONED`. While inactive a period that changes the prediction grid's first
+/// interval rebuilds the solver and the estimator on this thread (allocates, as configure;
+/// on error the previous period and solver stay): not real-time.
 ///
 /// # Safety
 /// `handle` live; `err` null or `err_len` bytes.

@@ -1,10 +1,14 @@
 //! Parameters for ROS parameter callbacks: list and describe the table, get values, set them
 //! through the controller's validated setter (any parameter while unconfigured; `Q_diag`,
-//! `R_diag`, `S_diag` live while configured, applied at the next cycle; anything else refused
-//! with the transitions it needs).
+//! `R_diag`, `S_diag` and the estimator's `estimator_*_noise` covariances live while
+//! configured, applied at the next cycle; anything else refused with the transitions it
+//! needs).
 //!
 //! The calls go through an [`MpcParameters`] handle, which may live on the executor thread that
-//! runs the parameter callbacks while the controller runs on the real-time thread.
+//! runs the parameter callbacks while the controller runs on the real-time thread. The getters,
+//! the setters and `mpc_param_describe` take the parameter lock (never taken by `mpc_update`;
+//! a configure or a retune holds it) and may allocate: none is for the real-time thread. Only
+//! the setters take a message buffer.
 
 use crate::handle::{c_str, copy_out_str, guarded, report, MpcHandle};
 use crate::status::{Failure, MpcStatus};
@@ -58,7 +62,8 @@ impl From<ParamType> for MpcParamType {
 pub struct MpcParamDescription {
     /// The type.
     pub ty: MpcParamType,
-    /// Changeable while active (a live weight); otherwise it needs reconfigure.
+    /// Changeable while active (a live weight or noise covariance); otherwise it needs
+    /// reconfigure.
     pub live: bool,
     /// A set would be refused in the current state (ROS 2's `read_only` hint).
     pub read_only_now: bool,
@@ -66,7 +71,8 @@ pub struct MpcParamDescription {
     pub has_value: bool,
 }
 
-/// Makes a parameter client for the controller (null on a null handle).
+/// Makes a parameter client for the controller (null on a null handle). Allocates the client
+/// (`O(1)`).
 ///
 /// # Safety
 /// `handle` null or live.
@@ -93,14 +99,18 @@ pub unsafe extern "C" fn mpc_parameters_free(params: *mut MpcParameters) {
     }
 }
 
-/// Number of declared parameters (the table in docs/configuration.md).
+/// Number of declared parameters (the table in docs/configuration.md). `O(1)`, no lock.
 #[no_mangle]
 pub extern "C" fn mpc_param_count() -> usize {
     PARAMETERS.len()
 }
 
 /// Describes parameter `index` (0 ≤ index < `mpc_param_count()`): its name and description
-/// into the caller's buffers (either may be null to skip it), the rest into `out`.
+/// into the caller's buffers (either may be null to skip it), the rest into `out` (null:
+/// skipped). `MPC_STATUS_INVALID_ARGUMENT` for a null `params`, `MPC_STATUS_NOT_FOUND` for an
+/// index past the table, `MPC_STATUS_BUFFER_TOO_SMALL` when the name or description does not
+/// fit whole (`out` and the name may be written by then). Lists the table under the lock:
+/// `O(parameters)`.
 ///
 /// # Safety
 /// `params` live; `out` valid for one write; buffers null or of the given sizes.
@@ -218,7 +228,10 @@ fn get_scalar<T>(
     })
 }
 
-/// A bool parameter's value into `out`.
+/// A bool parameter's value into `out`. `MPC_STATUS_INVALID_ARGUMENT` for a null `params`,
+/// `name` or `out`, a name that is not UTF-8 or a parameter of another type;
+/// `MPC_STATUS_NOT_FOUND` for an unknown name or a parameter without a value. The other
+/// scalar getters refuse alike.
 ///
 /// # Safety
 /// `params` live; `name` NUL-terminated; `out` one writable value.
@@ -288,7 +301,8 @@ fn get_array<T: Copy>(
 
 /// A double-array parameter's values into `out` (`capacity` values); `len` (not null)
 /// receives the array's length, and `BufferTooSmall` means it exceeds `capacity` (call with
-/// capacity 0 to ask for the length).
+/// capacity 0 to ask for the length). Refuses as `mpc_param_get_bool` otherwise; an integer
+/// array is not read as doubles.
 ///
 /// # Safety
 /// `params` live; `name` NUL-terminated; `out` null or `capacity` writable values; `len` null
@@ -356,6 +370,9 @@ unsafe fn copy_out_slice<T: Copy>(
 /// A string parameter's value, NUL-terminated into `buf`; `needed` (may be null) receives the
 /// size it needs. For a string-array parameter, `item` picks the element (and `count`, when
 /// not null, receives the number of elements); for a string parameter `item` must be 0.
+/// Refuses as `mpc_param_get_bool`, and with `MPC_STATUS_NOT_FOUND` an `item` past the last
+/// element (`count` is written first), `MPC_STATUS_BUFFER_TOO_SMALL` a string that does not
+/// fit with its NUL.
 ///
 /// # Safety
 /// `params` live; `name` NUL-terminated; `buf` null or `len` bytes; `needed`, `count` null or
@@ -408,7 +425,13 @@ fn set(
     })
 }
 
-/// Sets a bool parameter through the validated setter.
+/// Sets a bool parameter through the validated setter; on error nothing changed and `err`
+/// names the parameter and the reason: `MPC_STATUS_INVALID_ARGUMENT` for a null `params` or
+/// `name` or a name that is not UTF-8, `MPC_STATUS_NOT_FOUND` for an unknown name,
+/// `MPC_STATUS_REFUSED` for a value the parameter cannot take or a parameter that cannot
+/// change in this state (the message says which transitions it needs),
+/// `MPC_STATUS_WRONG_STATE` after shutdown. The other setters refuse alike. Not real-time: a
+/// live retune runs the solver's tuner (Hessian, DARE) or the Kalman design on this thread.
 ///
 /// # Safety
 /// `params` live; `name` NUL-terminated; `err` null or `err_len` bytes.
@@ -477,7 +500,8 @@ unsafe fn array_value<T: Copy>(
 }
 
 /// Sets a double-array parameter (e.g. a live `Q_diag` retune: validated, the Hessian rebuilt
-/// on this thread, applied at the next cycle).
+/// on this thread, applied at the next cycle). Refuses as `mpc_param_set_bool`, and a null
+/// `values` with `len > 0` (`MPC_STATUS_INVALID_ARGUMENT`).
 ///
 /// # Safety
 /// `params` live; `name` NUL-terminated; `values` null (with `len` 0) or `len` values; `err`
@@ -517,7 +541,9 @@ pub unsafe extern "C" fn mpc_param_set_integer_array(
 }
 
 /// Sets a string parameter (`count` = 1 with `values[0]`, and `array` false) or a string-array
-/// parameter (`array` true, `count` strings).
+/// parameter (`array` true, `count` strings). Refuses as `mpc_param_set_bool`, and with
+/// `MPC_STATUS_INVALID_ARGUMENT` a null `values` with `count > 0`, a null or non-UTF-8 string,
+/// a `count` other than 1 without `array`.
 ///
 /// # Safety
 /// `params` live; `name` NUL-terminated; `values` null (with `count` 0) or `count`

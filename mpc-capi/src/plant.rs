@@ -1,6 +1,8 @@
 //! A simulated arm for closing a loop through the C ABI without hardware: any URDF's rigid-body
-//! dynamics (model-urdf's articulated-body forward dynamics), integrated with RK4 under a
-//! constant effort — what a ros2_control hardware component simulating the robot needs.
+//! dynamics (model-urdf's forward dynamics: the mass matrix and its Cholesky factor),
+//! integrated with RK4 under a constant effort — what a ros2_control hardware component
+//! simulating the robot needs. Costs are in `n` joints, `b` moving bodies and the depth
+//! `d ≤ b` of their tree (model-urdf's terms).
 
 use crate::handle::{c_str, copy_out_str, guarded, report};
 use crate::status::{Failure, MpcStatus};
@@ -17,8 +19,9 @@ pub struct MpcPlant {
 }
 
 /// Makes a plant from a URDF string (e.g. `robot_description`): its movable joints, in chain
-/// order, are the plant's (`mpc_plant_joint_name`). Returns null on error, with the message (the
-/// URDF element at fault) in `err`. Allocates.
+/// order, are the plant's (`mpc_plant_joint_name`). Returns null on error, with the message in
+/// `err`: a null or non-UTF-8 `urdf`, a URDF refused (naming the element at fault), a caught
+/// panic. Allocates: not real-time.
 ///
 /// # Safety
 /// `urdf` NUL-terminated; `err` null or valid for `err_len` bytes.
@@ -65,7 +68,7 @@ pub unsafe extern "C" fn mpc_plant_destroy(plant: *mut MpcPlant) {
 
 /// The plant's degrees of freedom `n` (its movable joints; 0 for a null plant). Its state is
 /// `2n` values interleaved per joint, `[q₁, q̇₁, q₂, q̇₂, …]` — the controller's state interface
-/// order — and its input `n` efforts.
+/// order — and its input `n` efforts. `O(1)`, no allocation.
 ///
 /// # Safety
 /// `plant` null or live.
@@ -76,7 +79,9 @@ pub unsafe extern "C" fn mpc_plant_dof(plant: *const MpcPlant) -> usize {
 }
 
 /// The name of joint `index` (chain order), NUL-terminated into `buf`; `needed` (may be null)
-/// receives the size it needs. `MPC_STATUS_NOT_FOUND` past the last joint. Allocates.
+/// receives the size it needs. `MPC_STATUS_INVALID_ARGUMENT` for a null plant,
+/// `MPC_STATUS_NOT_FOUND` past the last joint, `MPC_STATUS_BUFFER_TOO_SMALL` when the name and
+/// its NUL do not fit. Allocates the names, `O(n)`.
 ///
 /// # Safety
 /// `plant` live; `buf` null or `len` bytes; `needed` null or one `size_t`.
@@ -109,8 +114,9 @@ pub unsafe extern "C" fn mpc_plant_joint_name(
 /// under the constant efforts `u` (`u_len = n`), with one RK4 step of the URDF's forward
 /// dynamics (call it several times for sub-steps). `MPC_STATUS_INVALID_ARGUMENT` for a null
 /// array, a wrong length, or `h` not positive and finite; `MPC_STATUS_UPDATE_ERROR` when the
-/// dynamics fail (a non-finite state or effort, a singular mass matrix). On error `x` is
-/// unchanged. Allocation-free: a hardware component's `write()` may call it.
+/// dynamics fail (a non-finite state or effort, a mass matrix that is not positive definite).
+/// On error `x` is unchanged. Four forward dynamics, `O(b d + n³)`; allocation-free, no lock:
+/// a hardware component's `write()` may call it.
 ///
 /// # Safety
 /// `plant` live and used by this thread only; `x` valid for `x_len` reads and writes; `u`

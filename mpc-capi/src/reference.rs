@@ -14,6 +14,7 @@ pub struct MpcReferenceWriter {
 
 /// Makes a reference writer for the controller (null on a null handle). Free it with
 /// `mpc_reference_writer_free`; it may outlive nothing: free it before `mpc_destroy`.
+/// Allocates the writer (`O(1)`).
 ///
 /// # Safety
 /// `handle` null or live.
@@ -44,8 +45,9 @@ pub unsafe extern "C" fn mpc_reference_writer_free(writer: *mut MpcReferenceWrit
 
 /// The shape a reference takes in the current configuration: `values_per_step` (nx, or ny
 /// when `C_data` gives outputs and `output_reference: outputs`) and the horizon `N` (a preview
-/// is `N·values_per_step` values). `MPC_STATUS_WRONG_STATE` before configure; the outputs are
-/// then untouched. Takes the writer's lock (never taken by the real-time thread).
+/// is `N·values_per_step` values). `MPC_STATUS_INVALID_ARGUMENT` for a null writer,
+/// `MPC_STATUS_WRONG_STATE` before configure; the outputs are then untouched. Takes the
+/// writer's lock (never taken by the real-time thread); no allocation.
 ///
 /// # Safety
 /// `writer` live; `values_per_step` and `horizon` null or one `size_t` each.
@@ -78,9 +80,12 @@ pub unsafe extern "C" fn mpc_reference_dims(
 /// preview, step-major: `r₁ … r_N`; with `reference_preview: false` only `r₁` is used) — `ny`
 /// and `N·ny` for output references (`C_data` with `output_reference: outputs`; see
 /// `mpc_reference_dims`), validated (length, finite values) — a refused one
-/// changes nothing (`MPC_STATUS_REFUSED`, the message names the bad index). Wait-free for the
-/// real-time thread, allocation-free here when `err` is null (writes from several threads are
-/// serialised among themselves only).
+/// changes nothing (`MPC_STATUS_REFUSED`, the message names the bad index;
+/// `MPC_STATUS_WRONG_STATE` before configure; `MPC_STATUS_INVALID_ARGUMENT` for a null writer,
+/// or null `values` with `len > 0`). Takes effect at the start of the next `mpc_update`.
+/// Wait-free for the real-time thread, allocation-free here when `err` is null, `O(len)`;
+/// takes the writer's lock, which writes from several threads and the lifecycle calls share
+/// (never `mpc_update`).
 ///
 /// # Safety
 /// `writer` live; `values` `len` values; `err` null or `err_len` bytes.

@@ -11,13 +11,15 @@ use std::ffi::c_char;
 use std::fmt::Display;
 
 /// What a call did. `MPC_STATUS_OK` is 0; every other value is an error class, with the details
-/// in the message buffer.
+/// in the message buffer where the call takes one.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum MpcStatus {
     /// Done.
     Ok = 0,
-    /// A null pointer, a string that is not UTF-8, or an array of the wrong length.
+    /// A null pointer, a string that is not UTF-8, an array of the wrong length, a time, period
+    /// or step out of range (negative or not finite; a zero step), or a parameter read as
+    /// another type than its own.
     InvalidArgument = 1,
     /// The call is not allowed in the controller's current lifecycle state.
     WrongState = 2,
@@ -25,19 +27,27 @@ pub enum MpcStatus {
     Config = 3,
     /// The solver could not be built.
     Solver = 4,
-    /// A parameter change or a reference was refused; nothing changed.
+    /// A parameter change, a reference, a trajectory, a pose or a value handed to a lifecycle
+    /// call (a non-finite state, a command outside the input limits) was refused; nothing
+    /// changed.
     Refused = 5,
-    /// `update` wrote a fallback command and reports an error (bad state values, or
-    /// `max_consecutive_failures` reached): ros2_control's `return_type::ERROR`.
+    /// `update` wrote a fallback command and reports an error (a non-finite state value, a
+    /// solver that refused its input, or `max_consecutive_failures` reached): ros2_control's
+    /// `return_type::ERROR`. From `mpc_plant_step`: the dynamics failed.
     UpdateError = 6,
-    /// A panic inside the library was caught at the boundary; the handle is poisoned.
+    /// A panic inside the library was caught at the boundary. A call on a handle poisons the
+    /// handle; a writer's, a parameter client's or a plant's call poisons nothing.
     Panic = 7,
-    /// The handle is poisoned by an earlier panic: only cleanup, error, shutdown and destroy
-    /// are accepted until `mpc_on_cleanup` or `mpc_on_error` succeeds.
+    /// The handle is poisoned by an earlier panic: until `mpc_on_cleanup` or `mpc_on_error`
+    /// succeeds it refuses configure, activate, update and the set-up calls; the other
+    /// transitions, the queries, the writers, the parameter clients and `mpc_destroy` still
+    /// work.
     Poisoned = 8,
-    /// No such parameter, interface or field index.
+    /// No such parameter (or it has no value), interface, diagnostics field, string item or
+    /// plant joint; no estimator to read.
     NotFound = 9,
-    /// An output array is too small (the message says how many values it needs).
+    /// An output buffer is too small: a string's `needed`, an array's `len` output (where the
+    /// call has one) says how many it needs.
     BufferTooSmall = 10,
 }
 

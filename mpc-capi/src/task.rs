@@ -63,8 +63,9 @@ unsafe fn weights(p: *const f64, default: f64) -> [f64; 3] {
 /// (1/m², world x, y, z) and `orientation_weight` (1/rad², the frame's axes) are 3 values
 /// each, or null for the defaults 1e6 and 1e4. Needs the model from a URDF
 /// (`mpc_set_model_urdf`, called first) and a solver that takes new terms every cycle
-/// (`solver: riccati`, or `formulation: sparse`); `prediction_model: along_plan` follows the
-/// arm's nonlinearity best.
+/// (`solver: riccati`, or `formulation: sparse`; configure refuses another with
+/// `MPC_STATUS_CONFIG` naming `formulation`); `prediction_model: along_plan` follows the arm's
+/// nonlinearity best.
 ///
 /// The task owns the output cost: configure writes `C_data`, `W_diag`, `output_offset` and
 /// `output_reference: outputs` for it and refuses (`MPC_STATUS_CONFIG`, naming it) a value of
@@ -72,10 +73,12 @@ unsafe fn weights(p: *const f64, default: f64) -> [f64; 3] {
 /// (give the positions 0 and the velocities a small weight). `mpc_on_activate` holds the
 /// frame's pose at the state given; a task writer's `mpc_task_write_pose` /
 /// `mpc_task_write_path` replace it (`mpc_task_writer_new`). Only
-/// while unconfigured: `MPC_STATUS_WRONG_STATE` otherwise, `MPC_STATUS_CONFIG` without a URDF,
-/// `MPC_STATUS_INVALID_ARGUMENT` for a null `frame`, `MPC_STATUS_REFUSED` for an unknown
-/// frame (the message names the nearest links) or a negative or non-finite weight (naming
-/// `position_weight[i]` / `orientation_weight[i]`). Replaces a task given earlier. Allocates.
+/// while unconfigured: `MPC_STATUS_WRONG_STATE` otherwise, `MPC_STATUS_CONFIG` without a URDF
+/// or for one that does not parse, `MPC_STATUS_INVALID_ARGUMENT` for a null or non-UTF-8
+/// `frame`, `MPC_STATUS_REFUSED` for an unknown frame (the message names the nearest links) or
+/// a negative or non-finite weight (naming `position_weight[i]` / `orientation_weight[i]`),
+/// `MPC_STATUS_POISONED`. Replaces a task given earlier. Parses the URDF and takes the task
+/// lock; allocates: not real-time.
 ///
 /// # Safety
 /// `handle` live; `frame` NUL-terminated; each weight null or 3 values; `err` null or
@@ -140,7 +143,7 @@ pub struct MpcTaskWriter {
 }
 
 /// Makes a task writer for the controller (null on a null handle). It writes once a task is
-/// configured (`mpc_set_task`, then `mpc_on_configure`).
+/// configured (`mpc_set_task`, then `mpc_on_configure`). Allocates the writer (`O(1)`).
 ///
 /// # Safety
 /// `handle` null or live.
@@ -243,9 +246,9 @@ unsafe fn write(
 /// to within 1e-6. `MPC_STATUS_INVALID_ARGUMENT` for a null writer or array (naming it),
 /// `MPC_STATUS_REFUSED` for a non-finite value or a quaternion that is not unit (naming
 /// `position` or `quaternion`; nothing changes), `MPC_STATUS_WRONG_STATE` before a task is
-/// configured. Not real time (validates and allocates on the caller's thread; writers on
-/// several threads are serialised among themselves); the hand-over to `mpc_update` is
-/// wait-free.
+/// configured. Not real time (validates and allocates on the caller's thread under the task
+/// lock, which serialises writers on several threads and which `mpc_on_activate` and the
+/// set-up calls take too); the hand-over to `mpc_update` is wait-free, `O(N)`.
 ///
 /// # Safety
 /// `writer` null or live; `position` null or 3 values; `quaternion` null or 4 values; `err`

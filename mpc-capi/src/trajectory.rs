@@ -49,13 +49,15 @@ pub struct MpcTrajectoryPoint {
     pub time_from_start_s: f64,
 }
 
-/// `control_msgs/action/FollowJointTrajectory`'s `error_code` values.
+/// `SUCCESSFUL`, the first of `control_msgs/action/FollowJointTrajectory`'s `error_code`
+/// values: a trajectory accepted, or one that ended within its goal tolerance.
 pub const MPC_TRAJECTORY_SUCCESSFUL: i32 = 0;
 /// `INVALID_GOAL`: a point or the trajectory as a whole is malformed (the message says which).
 pub const MPC_TRAJECTORY_INVALID_GOAL: i32 = -1;
 /// `INVALID_JOINTS`: an unknown, repeated or missing joint name.
 pub const MPC_TRAJECTORY_INVALID_JOINTS: i32 = -2;
-/// `OLD_HEADER_TIMESTAMP`: the trajectory ends before the controller's time.
+/// `OLD_HEADER_TIMESTAMP`: a trajectory with a start time that ends before the controller's
+/// time (the last update's).
 pub const MPC_TRAJECTORY_OLD_HEADER_TIMESTAMP: i32 = -3;
 /// `PATH_TOLERANCE_VIOLATED` (an outcome, not a refusal).
 pub const MPC_TRAJECTORY_PATH_TOLERANCE_VIOLATED: i32 = -4;
@@ -63,7 +65,7 @@ pub const MPC_TRAJECTORY_PATH_TOLERANCE_VIOLATED: i32 = -4;
 pub const MPC_TRAJECTORY_GOAL_TOLERANCE_VIOLATED: i32 = -5;
 
 /// Makes a trajectory writer for the controller (null on a null handle). Free it with
-/// `mpc_trajectory_writer_free` before `mpc_destroy`.
+/// `mpc_trajectory_writer_free` before `mpc_destroy`. Allocates the writer (`O(1)`).
 ///
 /// # Safety
 /// `handle` null or live.
@@ -266,11 +268,15 @@ pub unsafe extern "C" fn mpc_trajectory_set(
 /// the `FollowJointTrajectory` code in `error_code` (may be null; `MPC_TRAJECTORY_SUCCESSFUL`
 /// on success) and the message, naming the point, field and joint at fault, in `err`:
 /// `MPC_STATUS_REFUSED` (a bad trajectory or tolerance: `INVALID_JOINTS`, `INVALID_GOAL`,
-/// `OLD_HEADER_TIMESTAMP`; a tolerance of an unknown joint, negative other than −1 or not
-/// finite is `INVALID_GOAL` naming e.g. `path_tolerance[1].velocity`), `MPC_STATUS_WRONG_STATE`
-/// (not configured), `MPC_STATUS_INVALID_ARGUMENT` (a null array with a non-zero length, a
-/// name that is not UTF-8; code `INVALID_GOAL`). Not real-time: it copies the points
-/// (allocating) and takes the writer's lock, which the real-time thread never takes.
+/// `OLD_HEADER_TIMESTAMP`; a negative or non-finite time is `INVALID_GOAL`; a tolerance of an
+/// unknown joint, negative other than −1 or not finite is `INVALID_GOAL` naming e.g.
+/// `path_tolerance[1].velocity`; trajectories unavailable in this configuration, or one that
+/// cannot wait for its start yet — retry after a cycle — are `INVALID_GOAL` too),
+/// `MPC_STATUS_WRONG_STATE` (not configured), `MPC_STATUS_INVALID_ARGUMENT` (a null writer, a
+/// null array with a non-zero length, a null or non-UTF-8 name; code `INVALID_GOAL`). Not
+/// real-time: it copies the points (allocating), `O(points·joints + joints²)` with
+/// `O(tolerances·joints)`, and takes the writer's lock, which the real-time thread never
+/// takes.
 ///
 /// # Safety
 /// `writer` null or live; `joint_names` null (with 0) or `joint_count` NUL-terminated strings;
@@ -328,8 +334,10 @@ pub unsafe extern "C" fn mpc_trajectory_set_with_tolerances(
 
 /// Stops the trajectory in force (and a waiting one): the controller holds the measured
 /// positions of the cycle that takes the cancel, at rest; its outcome becomes `Cancelled`.
-/// `MPC_STATUS_WRONG_STATE` when not configured, `MPC_STATUS_REFUSED` when trajectories are
-/// unavailable in this configuration. Not real-time (the writer's lock).
+/// `MPC_STATUS_INVALID_ARGUMENT` for a null writer, `MPC_STATUS_WRONG_STATE` when not
+/// configured, `MPC_STATUS_REFUSED` when trajectories are unavailable in this configuration.
+/// No allocation (but for an error's message in `err`); takes the writer's lock: not for the
+/// real-time thread.
 ///
 /// # Safety
 /// `writer` null or live; `err` null or `err_len` bytes.

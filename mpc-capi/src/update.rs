@@ -1,9 +1,11 @@
 //! The real-time cycle, the interface lists and the diagnostics array.
 //!
 //! `mpc_update` is the one call of the real-time loop: after `mpc_on_activate` it allocates
-//! nothing and takes no lock (the controller's own guarantee; the boundary adds a null check
-//! and `catch_unwind`, neither of which allocates). Its errors carry no message buffer: the
-//! error is kept and `mpc_last_update_error` formats it later, off the real-time path.
+//! nothing and takes no lock, with a solver whose solve allocates nothing (riccati,
+//! activeset; not Clarabel, nor OSQP with `polish`) — the controller's own guarantee; the
+//! boundary adds a null check and `catch_unwind`, neither of which allocates. Its errors carry
+//! no message buffer: the error is kept and `mpc_last_update_error` formats it later, off the
+//! real-time path.
 
 use crate::handle::{copy_out_str, with_handle, MpcHandle, WhenPoisoned};
 use crate::status::{Failure, MpcStatus};
@@ -17,16 +19,23 @@ fn seconds(what: &'static str, s: f64) -> Result<Duration, Failure> {
 
 /// One control cycle (ros2_control's `update(time, period)`): reads `state` (`state_len`
 /// values, in the order of the state interfaces), writes `command` (`command_len` values, in
-/// the order of the command interfaces). `MPC_STATUS_OK`, or:
+/// the order of the command interfaces). `time_s` is the clock of joint trajectories (it
+/// should grow by the period from call to call); `period_s` is accepted for ros2_control's
+/// signature, the deadline being the expected period (`mpc_set_expected_period`).
+/// `MPC_STATUS_OK`, or:
 /// - `MPC_STATUS_UPDATE_ERROR`: a fallback command was written and the cycle is an error
-///   (a non-finite state value, or `max_consecutive_failures` reached) — return ERROR to the
-///   controller manager;
-/// - `MPC_STATUS_INVALID_ARGUMENT`: a null array or a wrong length; nothing written;
+///   (a non-finite state value, a solver that refused its input, or
+///   `max_consecutive_failures` reached) — return ERROR to the controller manager;
+/// - `MPC_STATUS_INVALID_ARGUMENT`: a null array, a negative or non-finite `time_s` /
+///   `period_s`, or a `command_len` other than the command interfaces': nothing written; a
+///   `state_len` other than the state interfaces': a fallback command written;
 /// - `MPC_STATUS_WRONG_STATE`, `MPC_STATUS_POISONED`, `MPC_STATUS_PANIC`: nothing usable
 ///   written.
 ///
 /// A failed solve is not an error: the fallback command is written and flagged in the
-/// diagnostics. Allocation-free after activation.
+/// diagnostics. After activation no allocation and no lock, with a solver whose solve
+/// allocates nothing (module docs); costs what `MpcController::update` costs (the solve, plus
+/// the controller's `O(N·(nx + nu))` copies and checks).
 ///
 /// # Safety
 /// `handle` live and used by this thread only; `state` valid for `state_len` reads;
@@ -72,7 +81,9 @@ pub unsafe extern "C" fn mpc_update(
 }
 
 /// Formats the error of the last `mpc_update` that failed with an update error (empty when the
-/// last cycle succeeded). Not real-time (it formats).
+/// last cycle succeeded), NUL-terminated into `buf`. `MPC_STATUS_INVALID_ARGUMENT` for a null
+/// handle, `MPC_STATUS_BUFFER_TOO_SMALL` when the text and its NUL do not fit (nothing
+/// written). Not real-time (it formats, allocating).
 ///
 /// # Safety
 /// `handle` live; `buf` null or `len` bytes.
@@ -119,7 +130,9 @@ fn interface_names(c: &MpcController, kind: MpcInterfaceKind) -> Vec<String> {
     }
 }
 
-/// How many interfaces of `kind` there are (from the `joints` parameter; 0 on a null handle).
+/// How many interfaces of `kind` there are (from the configured joints, or the `joints`
+/// parameter before configure, read under the parameter lock; 0 on a null handle). Allocates
+/// the names: not real-time.
 ///
 /// # Safety
 /// `handle` null or live.
@@ -134,6 +147,9 @@ pub unsafe extern "C" fn mpc_interface_count(
 
 /// The name of interface `index` of `kind` (e.g. `joint1/position`), NUL-terminated into
 /// `buf`. `needed` (may be null) receives the size the name needs.
+/// `MPC_STATUS_INVALID_ARGUMENT` for a null handle, `MPC_STATUS_NOT_FOUND` past the last
+/// interface, `MPC_STATUS_BUFFER_TOO_SMALL` when the name and its NUL do not fit; accepted on
+/// a poisoned handle. Allocates the names, as `mpc_interface_count`: not real-time.
 ///
 /// # Safety
 /// `handle` live; `buf` null or `len` bytes; `needed` null or one `size_t`.
@@ -158,7 +174,9 @@ pub unsafe extern "C" fn mpc_interface_name(
     }
 }
 
-/// Length of the diagnostics array (`5 + 3·nx + nu + 15`), 0 before configure.
+/// Length of the diagnostics array (`5 + 3·nx + nu + 15`, and `16 + nx + nu` instead of the
+/// `15` with `estimator: kalman`), 0 before configure and for a null handle. No lock, no
+/// allocation.
 ///
 /// # Safety
 /// `handle` null or live.
@@ -171,8 +189,10 @@ pub unsafe extern "C" fn mpc_diagnostics_len(handle: *const MpcHandle) -> usize 
 }
 
 /// Copies the last cycle's diagnostics into `out` (`len` ≥ `mpc_diagnostics_len`).
-/// Allocation-free: call it on the real-time thread after `mpc_update` and hand the values to
-/// a realtime publisher.
+/// `MPC_STATUS_INVALID_ARGUMENT` for a null handle, `MPC_STATUS_WRONG_STATE` before configure,
+/// `MPC_STATUS_BUFFER_TOO_SMALL` for a null or short `out` (nothing written); accepted on a
+/// poisoned handle. Allocation-free, no lock, `O(len)`: call it on the real-time thread after
+/// `mpc_update` and hand the values to a realtime publisher.
 ///
 /// # Safety
 /// `handle` live; `out` valid for `len` writes.
@@ -200,7 +220,11 @@ pub unsafe extern "C" fn mpc_diagnostics_copy(
 }
 
 /// The name of diagnostics field `index` (e.g. `x[2]`, `objective`), as the layout describes
-/// it (docs/diagnostics.md). Needs a configured controller.
+/// it (docs/diagnostics.md), NUL-terminated into `buf`; `needed` (may be null) receives the
+/// size it needs. `MPC_STATUS_INVALID_ARGUMENT` for a null handle, `MPC_STATUS_WRONG_STATE`
+/// before configure, `MPC_STATUS_NOT_FOUND` past the last field,
+/// `MPC_STATUS_BUFFER_TOO_SMALL` when the name does not fit. Formats the name (allocates):
+/// not real-time.
 ///
 /// # Safety
 /// `handle` live; `buf` null or `len` bytes; `needed` null or one `size_t`.

@@ -61,7 +61,7 @@ pub enum SetupError {
     #[error(transparent)]
     Controller(#[from] ControllerError),
     /// The task refused: a parameter it owns set by the user, no `prediction_horizon`, an
-    /// unknown frame or a bad weight.
+    /// unknown frame, a bad weight or a bad `linearize_at`.
     #[error(transparent)]
     Task(#[from] TaskError),
 }
@@ -96,11 +96,13 @@ pub fn give_urdf_model(c: &mut MpcController, source: &UrdfModelSource) -> Resul
 /// ([`ControllerTask::parameters`]), builds its provider for the controller's
 /// `prediction_horizon`, holding the frame's pose at the joint positions `linearize_at`
 /// (empty: all zero) until a pose is published, and hands it over (`set_stage_terms`); the
-/// task's writer is then [`ControllerTask::live`]. Refuses ([`SetupError::Task`]) an
-/// output-cost parameter the user set (`C_data`, `D_data`, `W_data`, `W_diag`,
-/// `output_offset`, `output_reference: states`), a missing `prediction_horizon`, an unknown
-/// frame; ([`SetupError::Controller`]) what the controller refuses. Allocates; costs one
-/// forward kinematics and the `N` stages' output terms.
+/// task's writer is then [`ControllerTask::live`]. Refuses ([`SetupError::Task`], naming the
+/// parameter or field) an output-cost parameter the user set (`C_data`, `D_data`, `W_data`,
+/// `W_diag`, `output_offset`, `output_reference: states`), a `prediction_horizon` that is not
+/// a positive integer, an unknown frame, a negative or non-finite weight, a non-empty
+/// `linearize_at` of the wrong length or not finite; ([`SetupError::Controller`]) what the
+/// controller refuses (a configured controller). Allocates; costs one forward kinematics and
+/// the `N` stages' output terms.
 pub fn give_task(
     c: &mut MpcController,
     task: &mut ControllerTask,

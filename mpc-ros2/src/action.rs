@@ -28,8 +28,8 @@
 //!   control loop runs (at most the control rate).
 //!
 //! The thread polls every [`POLL_PERIOD`]; it reads the real-time side's feedback wait-free
-//! and never blocks the control loop. RustDDS cannot send a service reply larger than about
-//! 1.3 KB (the README's known limitation): the replies here (goal response, result with its
+//! and never blocks the control loop. RustDDS cannot send a service reply larger than one
+//! datagram (the README's known limitation): the replies here (goal response, result with its
 //! `error_string`, cancel response) are far smaller; feedback and state go on topics, which
 //! are not affected.
 

@@ -34,7 +34,8 @@ pub enum StalePolicy {
 }
 
 impl StalePolicy {
-    /// Parses `stop` / `zero`.
+    /// Parses `stop` (or `stop_publishing`) / `zero` (or `publish_zero`); anything else is
+    /// [`NodeError::Config`] naming `stale_policy`.
     pub fn parse(s: &str) -> Result<Self, NodeError> {
         match s {
             "stop" | "stop_publishing" => Ok(Self::StopPublishing),
@@ -61,7 +62,8 @@ pub enum ServiceMapping {
 }
 
 impl ServiceMapping {
-    /// Parses `fastdds` / `cyclone`.
+    /// Parses `fastdds` (or `fastrtps`, `enhanced`) / `cyclone` (or `cyclonedds`); anything
+    /// else is [`NodeError::Config`] naming `service_mapping`.
     pub fn parse(s: &str) -> Result<Self, NodeError> {
         match s {
             "fastdds" | "fastrtps" | "enhanced" => Ok(Self::FastDds),
@@ -93,7 +95,8 @@ pub enum DiscoveryRange {
 }
 
 impl DiscoveryRange {
-    /// Parses `localhost` / `subnet` (case-insensitive, as ROS's environment variable).
+    /// Parses `localhost` / `subnet` (case-insensitive, as ROS's environment variable);
+    /// anything else is [`NodeError::Config`] naming `discovery_range`.
     pub fn parse(s: &str) -> Result<Self, NodeError> {
         match s.to_ascii_lowercase().as_str() {
             "localhost" => Ok(Self::Localhost),
@@ -109,6 +112,7 @@ impl DiscoveryRange {
 impl DiscoveryRange {
     /// The range in force: `flag` (a command-line value) when given, else
     /// `ROS_AUTOMATIC_DISCOVERY_RANGE` when set and not empty, else [`Localhost`](Self::Localhost).
+    /// Refuses what [`parse`](Self::parse) refuses.
     pub fn resolve(flag: Option<&str>) -> Result<Self, NodeError> {
         match (flag, std::env::var("ROS_AUTOMATIC_DISCOVERY_RANGE")) {
             (Some(s), _) => Self::parse(s),
@@ -131,7 +135,9 @@ pub struct DdsConfig {
 pub const MAX_DOMAIN_ID: u16 = 232;
 
 impl DdsConfig {
-    /// The domain in force: [`domain_id`](Self::domain_id), else `ROS_DOMAIN_ID`, else 0.
+    /// The domain in force: [`domain_id`](Self::domain_id), else `ROS_DOMAIN_ID` when set and
+    /// not blank, else 0. Refuses ([`NodeError::Config`] naming `ROS_DOMAIN_ID`) a variable
+    /// that is not an integer and a domain above [`MAX_DOMAIN_ID`].
     pub fn resolve_domain(&self) -> Result<u16, NodeError> {
         let id = match self.domain_id {
             Some(d) => d,
@@ -150,7 +156,9 @@ impl DdsConfig {
     }
 }
 
-/// Parses a `ROS_DOMAIN_ID` value.
+/// Parses a `ROS_DOMAIN_ID` value (surrounding whitespace allowed); refuses a value that is
+/// not a `u16` ([`NodeError::Config`] naming `ROS_DOMAIN_ID`). The range is checked by
+/// [`DdsConfig::resolve_domain`].
 pub fn parse_domain_id(s: &str) -> Result<u16, NodeError> {
     s.trim().parse::<u16>().map_err(|_| NodeError::Config {
         field: "ROS_DOMAIN_ID",
@@ -219,7 +227,11 @@ impl NodeConfig {
         }
     }
 
-    /// Checks what can be checked without the controller.
+    /// Checks what can be checked without the controller, refusing ([`NodeError::Config`]
+    /// naming the field) a `rate_hz` outside (0, 10000], an `rt_priority` outside 1..=99, a
+    /// zero `stale_timeout`, a topic that is not a valid ROS 2 name (`joint_states_topic`,
+    /// `command_topic`), an invalid node name or namespace (`node_name`) and the domain
+    /// [`DdsConfig::resolve_domain`] refuses. Reads `ROS_DOMAIN_ID`; allocates.
     pub fn validate(&self) -> Result<(), NodeError> {
         if let Some(r) = self.rate_hz {
             if !(r.is_finite() && r > 0.0 && r <= 10_000.0) {

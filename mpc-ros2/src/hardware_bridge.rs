@@ -137,7 +137,8 @@ impl std::fmt::Debug for HardwareBridge {
     }
 }
 
-/// Checks a command against the joints.
+/// Checks a command against the joints: one value per joint, each finite; `Err` says which
+/// (naming the joint). `O(joints)`; allocates only the error's text.
 pub fn validate_command(values: &[f64], joints: &[String]) -> Result<(), String> {
     if values.len() != joints.len() {
         return Err(format!(
@@ -214,7 +215,11 @@ fn receive_commands(
 }
 
 impl HardwareBridge {
-    /// Creates the node (publisher of joint states, subscriber of commands) and its thread.
+    /// Creates the node (publisher of joint states, keep-last 1; subscriber of commands,
+    /// reliable, keep-last 10) and its thread, `hw-bridge-in`. Refuses ([`NodeError::Config`]
+    /// naming the field) no `joints`, an invalid node name, topic or domain, and what DDS
+    /// ([`NodeError::Dds`]) or the OS ([`NodeError::Thread`]) refuses. Dropping the bridge
+    /// stops and joins the thread.
     pub fn start(cfg: HardwareBridgeConfig) -> Result<Self, NodeError> {
         if cfg.joints.is_empty() {
             return Err(NodeError::Config {
@@ -302,7 +307,9 @@ impl HardwareBridge {
     /// Publishes a `sensor_msgs/JointState` with `stamp` (the plant's clock: sim time or wall
     /// time since an epoch of the caller's choosing). `effort` may be empty. Lengths must match
     /// the joints and values must be finite: a simulation that produces a NaN must stop, not
-    /// publish it.
+    /// publish it ([`NodeError::Config`] naming `position`, `velocity` or `effort`;
+    /// [`NodeError::Dds`] when the write fails). Allocates the message and writes to DDS on
+    /// the caller's thread.
     pub fn publish_joint_state(
         &mut self,
         stamp: Duration,
@@ -346,7 +353,7 @@ impl HardwareBridge {
         Ok(())
     }
 
-    /// The newest valid command, `None` before the first one.
+    /// The newest valid command, `None` before the first one. Wait-free, no allocation.
     pub fn latest_command(&mut self) -> Option<Command<'_>> {
         self.commands.update();
         let slot = self.commands.output_buffer();

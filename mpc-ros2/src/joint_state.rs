@@ -7,8 +7,9 @@
 //! [`InterfaceConfiguration::states`](mpc_controller::InterfaceConfiguration::states)).
 //!
 //! A message is refused as a whole, with a reason naming the joint and the field, when a
-//! controlled joint is missing, when `position` or `velocity` is not one value per name, or
-//! when a value the controller needs is NaN or infinite. `effort` is never read.
+//! controlled joint is missing or named twice, when `position` or `velocity` is not one value
+//! per name, or when a value the controller needs is NaN or infinite. `effort` is never
+//! read.
 
 use thiserror::Error;
 
@@ -60,7 +61,7 @@ pub struct JointStateMap {
 }
 
 impl JointStateMap {
-    /// For the controller's joints, in model order.
+    /// For the controller's joints, in model order. Allocates the names.
     pub fn new(joints: &[String]) -> Self {
         Self {
             joints: joints.to_vec(),
@@ -78,7 +79,11 @@ impl JointStateMap {
     }
 
     /// Writes `[q₁, q̇₁, q₂, q̇₂, …]` into `state` (length [`state_len`](Self::state_len)).
-    /// On `Err`, `state` may be partly written and must not be used.
+    /// Refuses ([`JointStateError`], naming the joint or field) lengths that do not match
+    /// `names`, then a missing or repeated joint and a non-finite value; on `Err`, `state` may
+    /// be partly written and must not be used. `O(joints · names)`; allocates only an
+    /// error. A `state` shorter than `state_len` may panic (in debug builds, a `state` of any
+    /// other length panics).
     pub fn extract(
         &self,
         names: &[String],

@@ -20,6 +20,10 @@
 //!   onto the prediction grid), the header stamp mapped onto the control loop's clock
 //!   ([`trajectory`]); a refusal is logged with its reason and counted
 //!   ([`NodeStats::trajectories_rejected`]), the trajectory in force stays;
+//! - serves the action `~/follow_joint_trajectory` (`control_msgs/action/FollowJointTrajectory`,
+//!   joint_trajectory_controller's: goals, feedback, cancel, results with their
+//!   `error_code`) and publishes `~/controller_state`
+//!   (`control_msgs/msg/JointTrajectoryControllerState`) on its own thread, `mpc-action`;
 //! - with a pose task ([`MpcNode::start_with_task`], see [Tool poses](#tool-poses)),
 //!   subscribes `~/pose_reference` (`geometry_msgs/msg/PoseStamped`) and `~/path`
 //!   (`nav_msgs/msg/Path`);
@@ -31,13 +35,14 @@
 //!   `effort_controllers/JointGroupEffortController`. **The effort controller's `joints` must
 //!   list the same joints in the same order**: a command array carries no names;
 //! - publishes `~/diagnostics` every cycle, none skipped between the real-time thread and
-//!   the publisher (the self-describing layout of
-//!   [`mpc_diagnostics`], 34 values for nx = 4, nu = 2);
+//!   the publisher unless it falls a second behind ([`NodeStats::diagnostics_dropped`]) (the
+//!   self-describing layout of [`mpc_diagnostics`], 34 values for nx = 4, nu = 2);
 //! - serves the ROS 2 parameter services ([`parameters`]): every parameter of
 //!   [`PARAMETERS`](mpc_config::params::PARAMETERS) with its type, value and description;
-//!   `Q_diag`/`R_diag`/`S_diag` settable while active through the controller's
-//!   [`ParameterHandle`](mpc_controller::ParameterHandle) (a refused value answers
-//!   `successful: false` with the reason), the rest read-only while configured;
+//!   `Q_diag`/`R_diag`/`S_diag` and the estimator's `estimator_*_noise` covariances settable
+//!   while active through the controller's [`ParameterHandle`](mpc_controller::ParameterHandle)
+//!   (a refused value answers `successful: false` with the reason), the rest read-only while
+//!   configured;
 //! - serves the managed-node lifecycle services (`~/change_state` and the rest,
 //!   [`lifecycle`]) mapped onto the controller's lifecycle: deactivate, clean up, change a
 //!   structural parameter, configure and activate again without a restart;
@@ -69,12 +74,14 @@
 //!
 //! [`rt::ControlLoop`] is the real-time part: a fixed-period loop that reads the newest state,
 //! calls `update()` and writes the command, touching only wait-free buffers and atomics — no
-//! allocation (a counting-allocator test runs 1,000 ticks while another thread writes states,
-//! references and retunes), no lock a DDS thread can hold, no logging. All DDS work (decoding,
-//! parameter validation and the Hessian rebuild of a retune, publishing, logging) runs on the
-//! two DDS threads. Lifecycle transitions (activation on the first joint state, re-activation
-//! after a stale period under [`StalePolicy::PublishZero`]) happen on the RT thread but are not
-//! control cycles.
+//! allocation with a solver whose solve allocates nothing (`tests/rt_alloc.rs` counts the
+//! ticks' heap operations while another thread writes states, references and retunes), no lock
+//! a DDS thread can hold, no logging. All DDS work (decoding, parameter validation and the
+//! Hessian rebuild of a retune, publishing, logging) runs on the two DDS threads and, for the
+//! action and `~/controller_state`, on `mpc-action`, which never blocks the control loop.
+//! Lifecycle transitions (activation on the first joint state, re-activation after
+//! a stale period under [`StalePolicy::PublishZero`], the `~/change_state` transitions) happen
+//! on the RT thread between ticks but are not control cycles.
 //!
 //! ## DDS
 //!
@@ -143,11 +150,13 @@
 //!
 //! `ros2-client` (ROS 2 names, QoS, topics, services, discovery info; DDS backend only),
 //! `rustdds` (the participant: domain and loopback-only discovery), `futures` (executor and
-//! `select!` for ros2-client's async streams), `mpc-msgs` (the message types, shared with the bags), `triple_buffer`
-//! (wait-free buffers to and from the RT thread), `rtrb` (the wait-free diagnostics ring, so
-//! no cycle is skipped), `mpc-controller` / `mpc-config` / `mpc-diagnostics`
-//! (the controller, its parameter table, the diagnostics layout), `log`, `thiserror`, `clap` (the
-//! `mpc_controller_node` binary).
+//! `select!` for ros2-client's async streams), `mpc-msgs` (the message types, shared with the
+//! bags), `triple_buffer` (wait-free buffers to and from the RT thread), `rtrb` (the wait-free
+//! diagnostics ring, so no cycle is skipped), `mpc-controller` / `mpc-config` /
+//! `mpc-diagnostics` (the controller, its parameter table, the diagnostics layout), `mpc-task`
+//! / `mpc-robot` / `model-urdf` (the pose task, the binary's URDF model), `serde` /
+//! `serde_json` (the `lifecycle_msgs` types, an action cancel's goal), `log`, `thiserror`,
+//! `clap` and `ctrlc` (the `mpc_controller_node` binary's command line and signals).
 #![warn(missing_docs)]
 #![forbid(unsafe_code)]
 

@@ -13,7 +13,7 @@
 //! | `unconfigured` (1) | [`NodeStatus::Unconfigured`]: nothing published; every parameter settable | unconfigured |
 //! | `finalized` (4) | [`NodeStatus::Finalized`] (the binary then exits) | finalized |
 //!
-//! The node starts `active` (configured, and activating on the first joint state as before), so
+//! The node starts `active` (configured, and activating on the first joint state), so
 //! a user can `deactivate`, `cleanup`, set a structural parameter such as
 //! `prediction_horizon`, `configure` and `activate` again without restarting the process. The
 //! joints (and so nx, nu) are fixed when the process starts: a configure with other joints is
@@ -71,8 +71,9 @@ pub struct TransitionEvent {
     pub goal_state: State,
 }
 
-/// An empty request (`GetState`, `GetAvailableStates`, `GetAvailableTransitions`): the ROS IDL
-/// gives an empty structure one `uint8` member, and that byte is what goes on the wire.
+/// An empty request (`GetState`, `GetAvailableStates`, `GetAvailableTransitions`,
+/// `GetTransitionGraph`): the ROS IDL gives an empty structure one `uint8` member, and that
+/// byte is what goes on the wire.
 #[derive(Debug, Clone, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct EmptyRequest {
     /// Always 0 (`structure_needs_at_least_one_member`).
@@ -298,7 +299,8 @@ pub const EDGES: [Edge; 7] = [
 ];
 
 /// The edge a `ChangeState` request asks for from state `current` (by id, or by label when
-/// the id is 0, as rclcpp); `Err` says why none applies.
+/// the id is 0, as rclcpp); `Err` says why none applies, listing the transitions available.
+/// `O(edges)`.
 pub fn resolve(current: u8, t: &Transition) -> Result<Edge, String> {
     let found = EDGES.iter().find(|e| {
         e.start == current

@@ -73,14 +73,16 @@ impl Log for StderrLogger {
     fn flush(&self) {}
 }
 
-/// Parses a log level name (`error`, `warn`, `info`, `debug`, `trace`, `off`).
+/// Parses a log level name (`error`, `warn`, `info`, `debug`, `trace`, `off`, in any case);
+/// `Err` says what was expected.
 pub fn parse_level(s: &str) -> Result<LevelFilter, String> {
     s.parse()
         .map_err(|_| format!("expected error|warn|info|debug|trace|off, got `{s}`"))
 }
 
 /// Installs the logger for the whole process, every line starting with `prefix` (may be
-/// empty). Fails if a logger is already installed.
+/// empty). Fails if a logger is already installed. Allocates the logger once (it lives for
+/// the process); each line is formatted and written to stderr on the logging thread.
 pub fn init(level: LevelFilter, prefix: &str) -> Result<(), String> {
     let logger = Box::leak(Box::new(StderrLogger {
         level,

@@ -14,9 +14,14 @@
 //!                                float64[] velocity, float64[] effort
 //! geometry_msgs/PoseStamped      Header header, Pose pose (Point position, Quaternion orientation)
 //! nav_msgs/Path                  Header header, PoseStamped[] poses
+//! trajectory_msgs/JointTrajectory
+//!                                Header header, string[] joint_names,
+//!                                JointTrajectoryPoint[] points (float64[] positions,
+//!                                velocities, accelerations, effort,
+//!                                builtin_interfaces/Duration time_from_start)
 //! ```
 //!
-//! The tests below check that what RustDDS puts on the wire is byte for byte what the bags'
+//! The crate's tests check that what RustDDS puts on the wire is byte for byte what the bags'
 //! hand-written codec writes and reads.
 
 pub use mpc_msgs::{

@@ -53,21 +53,24 @@ pub struct NodeStats {
     pub status: NodeStatus,
     /// Ticks of the real-time loop.
     pub ticks: u64,
-    /// Times the controller was activated (first joint state, recovery under `PublishZero`).
+    /// Times the controller was activated (first joint state, recovery under `PublishZero`,
+    /// the first joint state after an `activate` transition).
     pub activations: u64,
     /// Times joint states went stale while active.
     pub stale_events: u64,
-    /// Ticks that started more than a period late.
+    /// Ticks that started more than a period late (the schedule then restarts).
     pub overruns: u64,
-    /// `update()` calls that returned an error (a hold command was still written).
+    /// `update()` calls that returned an error (a fallback command was still written).
     pub update_errors: u64,
-    /// Joint state messages used / dropped (missing joint, bad lengths, NaN).
+    /// Joint state messages used (every controlled joint present once, finite).
     pub joint_states_received: u64,
-    /// Joint state messages dropped.
+    /// Joint state messages dropped (undecodable, a missing or repeated joint, bad lengths,
+    /// NaN).
     pub joint_states_rejected: u64,
     /// Reference messages accepted by the controller's reference buffer.
     pub references_accepted: u64,
-    /// Reference messages rejected (logged with the reason).
+    /// Reference messages rejected (undecodable, or refused by the reference buffer; logged
+    /// with the reason).
     pub references_rejected: u64,
     /// `~/joint_trajectory` messages the controller accepted.
     pub trajectories_accepted: u64,
@@ -78,9 +81,11 @@ pub struct NodeStats {
     /// `~/pose_reference` and `~/path` messages refused (undecodable, another frame, a
     /// non-unit quaternion, a path of another length).
     pub poses_rejected: u64,
-    /// Parameter sets accepted through the parameter services.
+    /// Parameter sets accepted through the parameter services (one per parameter of a
+    /// `set_parameters` request, one per `set_parameters_atomically` request).
     pub parameter_sets_accepted: u64,
-    /// Parameter sets refused (the caller got `successful: false` and the reason).
+    /// Parameter sets refused (the caller got `successful: false` and the reason), counted as
+    /// the accepted ones.
     pub parameter_sets_refused: u64,
     /// Effort commands published.
     pub commands_published: u64,
@@ -89,7 +94,8 @@ pub struct NodeStats {
     /// Cycles whose diagnostics were dropped because the publisher fell more than a second
     /// behind (the ring between the threads was full).
     pub diagnostics_dropped: u64,
-    /// Publishes that failed (e.g. a reliable reader's window full).
+    /// Publishes that failed (commands, diagnostics, `/parameter_events`,
+    /// `~/transition_event`; e.g. a reliable reader's window full).
     pub publish_errors: u64,
     /// The controller's own counters (cycles, optimal, fallbacks, retunes applied, …).
     pub controller: ControllerStats,
@@ -99,8 +105,9 @@ pub struct NodeStats {
 /// get the controller back).
 ///
 /// Threads: `mpc-rt` (the control loop, see [`crate::rt`]), `mpc-dds-in` (joint states,
-/// references, parameter services, the ROS 2 spinner) and `mpc-dds-out` (commands,
-/// diagnostics, status log lines).
+/// references, trajectories, poses, parameter and lifecycle services, the ROS 2 spinner),
+/// `mpc-dds-out` (commands, diagnostics, status log lines) and `mpc-action`
+/// (`~/follow_joint_trajectory`, `~/controller_state`).
 pub struct MpcNode {
     shared: Arc<Shared>,
     monitor: LoopMonitor,
@@ -468,9 +475,17 @@ fn log_started(
 
 impl MpcNode {
     /// Configures the controller if it is not yet (it must be initialised, with its parameters
-    /// loaded and a model given in code or in `A_data`/`B_data`), creates the ROS 2 node and
-    /// starts the three threads. The controller activates when the first complete joint state
-    /// arrives (that state becomes the initial reference, u₋₁ = 0).
+    /// loaded and a model given in code or in `A_data`/`B_data`), sets its expected period to
+    /// the node's rate, creates the ROS 2 node and starts the four threads. The controller
+    /// activates when the first complete joint state arrives (that state becomes the initial
+    /// reference, u₋₁ = 0).
+    ///
+    /// Refuses: [`NodeError::Config`] for a setting [`NodeConfig::validate`] refuses, a
+    /// controller neither unconfigured nor inactive (field `controller`) or without `joints`
+    /// (field `joints`); [`NodeError::Controller`] for what `on_configure` or
+    /// `set_expected_period` refuses; [`NodeError::Dds`] for a participant, topic, endpoint or
+    /// service DDS cannot create; [`NodeError::Thread`]. Allocates, builds the DDS participant
+    /// and waits for the real-time thread to report its scheduling: not real-time.
     pub fn start(controller: MpcController, config: NodeConfig) -> Result<Self, NodeError> {
         Self::start_with(controller, None, config)
     }
@@ -608,17 +623,18 @@ impl MpcNode {
 
     /// The `SCHED_FIFO` priority the real-time thread runs at: `None` when none was asked for
     /// ([`NodeConfig::rt_priority`](crate::NodeConfig::rt_priority)) or the system refused it
-    /// (logged as a warning).
+    /// (logged as a warning). `O(1)`.
     pub fn realtime_priority(&self) -> Option<u8> {
         self.realtime_priority
     }
 
-    /// What the node is doing now.
+    /// What the node is doing now (an atomic load).
     pub fn status(&self) -> NodeStatus {
         self.shared.status()
     }
 
-    /// Counters since start.
+    /// Counters since start: atomic loads, and the controller's counters through the
+    /// monitor's lock (never the real-time thread's). No allocation.
     pub fn stats(&self) -> NodeStats {
         let s = &self.shared;
         let load = |c: &std::sync::atomic::AtomicU64| c.load(Ordering::Relaxed);
@@ -649,7 +665,7 @@ impl MpcNode {
     }
 
     /// Waits (polling every 5 ms) until `pred(stats)` holds or `timeout` passes; returns the
-    /// last stats and whether it held. For tests and supervisors.
+    /// last stats and whether it held. Blocks the caller; for tests and supervisors.
     pub fn wait_until(
         &self,
         timeout: Duration,
@@ -688,7 +704,7 @@ impl MpcNode {
         &self.fqn
     }
 
-    /// The control period.
+    /// The control period: `1 / rate_hz`, or the controller's `dt`.
     pub fn period(&self) -> Duration {
         self.period
     }
@@ -708,7 +724,8 @@ impl MpcNode {
 
     /// Stops the threads (the controller is deactivated: nothing more is published, and the
     /// effort controller keeps the last command, as in ros2_control) and returns the
-    /// controller.
+    /// controller; `None` when the real-time thread panicked. Blocks until every thread has
+    /// joined.
     pub fn shutdown(self) -> Option<MpcController> {
         self.shutdown_with_stats().0
     }

@@ -7,11 +7,15 @@
 //!
 //! - every parameter of [`PARAMETERS`] is declared with its type, its value and its
 //!   **description** (`ros2 param describe`), and `read_only` says whether it can change now;
-//! - a set goes through the controller's own validation ([`ParameterHandle::try_set`]): while
-//!   the controller is active, `Q_diag`/`R_diag`/`S_diag` are validated, the Hessian is rebuilt
-//!   on the calling (DDS) thread and the change takes effect at the next cycle; any other
+//! - a set goes through the controller's own validation ([`ParameterHandle::set`]): while
+//!   the controller is configured, `Q_diag`/`R_diag`/`S_diag` are validated, the Hessian is
+//!   rebuilt on the calling (DDS) thread and the change takes effect at the next cycle (the
+//!   `estimator_*_noise` covariances likewise, the Kalman gain redesigned); any other
 //!   parameter is refused with a reason saying it needs reconfigure. A refusal is
 //!   `successful: false` with that reason, as `ros2 param set` prints it.
+//!
+//! Every function here that takes the [`ParameterHandle`] takes the parameter lock and
+//! allocates its answer: they run on the DDS thread, never the real-time one.
 //!
 //! `use_sim_time` (which every ROS 2 node has) is declared too, `false` and read-only: the
 //! node runs on the steady clock.
@@ -108,7 +112,8 @@ fn use_sim_time_value() -> raw::ParameterValue {
     to_wire(&ParamValue::Bool(false))
 }
 
-/// `get_parameters`: the values, `NOT_SET` for unknown names (as rclcpp).
+/// `get_parameters`: the values, `NOT_SET` for unknown names (as rclcpp) and for a required
+/// parameter not set yet. `O(names)` lookups.
 pub fn get_parameters(handle: &ParameterHandle, names: &[String]) -> GetParametersResponse {
     GetParametersResponse {
         values: names
@@ -126,7 +131,7 @@ pub fn get_parameters(handle: &ParameterHandle, names: &[String]) -> GetParamete
     }
 }
 
-/// `get_parameter_types`: the declared types, `NOT_SET` (0) for unknown names.
+/// `get_parameter_types`: the declared types, `NOT_SET` (0) for unknown names. No lock.
 pub fn get_parameter_types(names: &[String]) -> GetParameterTypesResponse {
     GetParameterTypesResponse {
         values: names
@@ -176,7 +181,8 @@ pub fn list_parameters(prefixes: &[String], depth: u64) -> ListParametersRespons
 }
 
 /// `describe_parameters`: type, description (with when it may change) and whether it is
-/// read-only in the controller's current state.
+/// read-only in the controller's current state; an unknown name is described as `NOT_SET`,
+/// read-only, "unknown parameter". `O(names · parameters)`.
 pub fn describe_parameters(
     handle: &ParameterHandle,
     names: &[String],
@@ -219,7 +225,10 @@ pub fn describe_parameters(
     DescribeParametersResponse { values }
 }
 
-/// One set, with the controller's rules. `Err` is the reason returned to the caller.
+/// One set, with the controller's rules. `Err` is the reason returned to the caller: a value
+/// [`from_wire`] refuses, `use_sim_time` set to anything but `false`, or the controller's
+/// refusal (an unknown name, a bad value, a parameter that cannot change now, naming it). A
+/// live retune runs the solver's tuner or the Kalman design on the calling thread.
 pub fn set_one(handle: &ParameterHandle, p: &raw::Parameter) -> Result<(), String> {
     if p.name == USE_SIM_TIME {
         return match from_wire(&p.name, &p.value)? {

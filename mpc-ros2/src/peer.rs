@@ -18,8 +18,8 @@ use ros2_client::rcl_interfaces::{
 use ros2_client::{Client, Name, Node, NodeOptions, Publisher, ServiceTypeName, Subscription};
 use std::time::{Duration, Instant};
 
-/// A ROS 2 node that talks to an [`MpcNode`](crate::MpcNode) (or the original C++ controller)
-/// by its fully qualified name.
+/// A ROS 2 node that talks to an [`MpcNode`](crate::MpcNode) (or any node with the same topic
+/// and service names) by its fully qualified name.
 pub struct Peer {
     node: Node,
     target: String,
@@ -92,7 +92,10 @@ pub enum CallError {
 
 impl Peer {
     /// Creates a node `name` (in `/`) that talks to the node `target` (fully qualified, e.g.
-    /// `/mpc_controller`).
+    /// `/mpc_controller`). Refuses ([`NodeError::Config`]) an invalid `name` (field
+    /// `node_name`) or domain (`ROS_DOMAIN_ID`), and ([`NodeError::Dds`]) a participant or node
+    /// DDS cannot create; `target` is checked when an endpoint is made (field `target`).
+    /// Allocates, builds a DDS participant.
     pub fn start(name: &str, target: &str, dds_config: &DdsConfig) -> Result<Self, NodeError> {
         let (ctx, domain_id) = dds::context(dds_config)?;
         let node = ctx
@@ -154,7 +157,9 @@ impl Peer {
         })
     }
 
-    /// A publisher of the target's `~/joint_trajectory`.
+    /// A publisher of the target's `~/joint_trajectory` (reliable, keep-last 10). Refuses an
+    /// invalid target name (field `target`) and what DDS refuses; the other endpoint makers
+    /// refuse alike.
     pub fn trajectory_publisher(&mut self) -> Result<TrajectoryPublisher, NodeError> {
         self.message_publisher("~/joint_trajectory", JointTrajectory::type_name())
     }
@@ -169,7 +174,7 @@ impl Peer {
         self.message_publisher("~/path", Path::type_name())
     }
 
-    /// A publisher of the target's `~/reference`.
+    /// A publisher of the target's `~/reference` (reliable, keep-last 10).
     pub fn reference_publisher(&mut self) -> Result<ReferencePublisher, NodeError> {
         let t = self.topic("~/reference", &dds::diagnostics_writer())?;
         let publisher = self
@@ -179,7 +184,7 @@ impl Peer {
         Ok(ReferencePublisher { publisher })
     }
 
-    /// A subscription to the target's `~/diagnostics`.
+    /// A subscription to the target's `~/diagnostics` (reliable, keep-last 10).
     pub fn diagnostics_subscription(&mut self) -> Result<DiagnosticsSubscription, NodeError> {
         let t = self.topic("~/diagnostics", &dds::reliable_reader())?;
         let subscription = self
@@ -254,7 +259,8 @@ impl DiagnosticsSubscription {
         }
     }
 
-    /// Waits up to `timeout` for a diagnostics array.
+    /// Waits up to `timeout` for a diagnostics array (polling every 5 ms), the newest one as
+    /// [`latest`](Self::latest); `None` when none came. Blocks the caller.
     pub fn wait(&self, timeout: Duration) -> Option<Vec<f64>> {
         let end = Instant::now() + timeout;
         loop {
@@ -300,6 +306,9 @@ fn call<Req: ros2_client::Message + Clone + 'static, Resp: ros2_client::Message 
 
 impl ParameterClient {
     /// `set_parameters` with one parameter: `Ok(Ok(()))` accepted, `Ok(Err(reason))` refused.
+    /// Blocks up to `timeout`, resending the request every 500 ms until a reply comes (a
+    /// request sent before discovery matched is lost); `Err`: [`CallError::Timeout`],
+    /// [`CallError::Dds`], or [`CallError::Value`] for an empty reply.
     pub fn set(
         &self,
         name: &str,
@@ -324,7 +333,9 @@ impl ParameterClient {
         })
     }
 
-    /// `get_parameters`: the values (`None` for an unknown name).
+    /// `get_parameters`: the values, in the order of `names` (`None` for an unknown name or a
+    /// parameter without a value). Blocks and resends as [`set`](Self::set); `Err` as `set`,
+    /// [`CallError::Value`] for a value of a type no controller parameter has.
     pub fn get(
         &self,
         names: &[&str],

@@ -10,11 +10,13 @@
 //! Per tick the thread reads the newest joint state, decides from its age whether it may
 //! control, runs one `update()` (or not), writes the command slot and wakes the publishing
 //! thread (`Thread::unpark`: an atomic and at most a futex wake, never a lock). It never logs,
-//! never allocates and never takes a lock a DDS thread can hold while active; what it has to
+//! never allocates (with a solver whose solve allocates nothing: not Clarabel, nor OSQP with
+//! `polish`) and never takes a lock a DDS thread can hold while active; what it has to
 //! say goes through atomics (read with [`LoopMonitor`] and
 //! [`MpcNode::stats`](crate::MpcNode::stats)) that the publishing thread turns into log lines.
-//! The only exceptions are lifecycle transitions (activation, and re-activation after a stale
-//! period under [`StalePolicy::PublishZero`]), which are not control cycles.
+//! The only exceptions are lifecycle transitions (activation, re-activation after a stale
+//! period under [`StalePolicy::PublishZero`], and the [`LoopTransition`]s), which are not
+//! control cycles.
 
 use crate::config::StalePolicy;
 use mpc_controller::{ControllerStats, LifecycleState, LoanedInterfaces, MpcController};
@@ -27,7 +29,8 @@ use triple_buffer::{Input, Output};
 /// What the node is doing, as seen from outside.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum NodeStatus {
-    /// Configured; no joint state received yet, so not controlling (nothing published).
+    /// Configured; no fresh joint state since start (or since an `activate` transition), so
+    /// not controlling (nothing published).
     WaitingForJointStates,
     /// Controlling: a command is published every cycle.
     Active,
@@ -228,8 +231,11 @@ impl std::fmt::Debug for LifecycleClient {
 }
 
 impl LifecycleClient {
-    /// Asks for `t` and waits up to `timeout` for the loop to take it; `Err` is the reason it
-    /// was refused (or that the loop did not answer: it is not running).
+    /// Asks for `t` and waits up to `timeout` for the loop to take it (it does so before its
+    /// next tick); `Err` is the reason it was refused (a transition not available from the
+    /// node's status, the controller's refusal, a configure with other joints) or that the
+    /// loop did not answer (it is not running). Blocks the caller; not for the real-time
+    /// thread.
     pub fn request(&self, t: LoopTransition, timeout: std::time::Duration) -> Result<(), String> {
         while self.replies.try_recv().is_ok() {} // a late answer to an earlier request
         self.shared
@@ -281,12 +287,14 @@ impl std::fmt::Debug for StateWriter {
 }
 
 impl StateWriter {
-    /// The slot to fill (nx values), then [`publish`](Self::publish) it.
+    /// The slot to fill (nx values, all of them: it holds an older state), then
+    /// [`publish`](Self::publish) it. Wait-free, no allocation.
     pub fn state_mut(&mut self) -> &mut [f64] {
         &mut self.input.input_buffer_mut().x
     }
 
-    /// Publishes the filled slot, stamped `received` (when the measurement arrived).
+    /// Publishes the filled slot, stamped `received` (when the measurement arrived; the loop
+    /// judges staleness from it). Wait-free, no allocation.
     pub fn publish(&mut self, received: Instant) {
         self.seq += 1;
         let slot = self.input.input_buffer_mut();
@@ -295,7 +303,8 @@ impl StateWriter {
         self.input.publish();
     }
 
-    /// Copies `x` (nx values) and publishes it, stamped now.
+    /// Copies `x` (nx values) and publishes it, stamped now. Panics if `x` is not nx values
+    /// long.
     pub fn write(&mut self, x: &[f64]) {
         self.state_mut().copy_from_slice(x);
         self.publish(Instant::now());
@@ -326,7 +335,8 @@ impl std::fmt::Debug for CommandReader {
 }
 
 impl CommandReader {
-    /// The newest tick's command if a tick ran since the last call.
+    /// The newest tick's command if a tick ran since the last call (older ticks' commands
+    /// are skipped). Wait-free, no allocation.
     pub fn read_new(&mut self) -> Option<TickCommand<'_>> {
         if !self.output.update() {
             return None;
@@ -365,7 +375,8 @@ impl LoopMonitor {
         self.shared.ticks.load(Ordering::Relaxed)
     }
 
-    /// The controller's counters as of the last tick.
+    /// The controller's counters as of the last tick. Takes the monitor's own lock (never the
+    /// loop's), no allocation.
     pub fn controller_stats(&self) -> ControllerStats {
         let mut rx = self.stats.lock().unwrap_or_else(|p| p.into_inner());
         rx.update();
@@ -439,6 +450,7 @@ impl DiagnosticsStream {
     }
 
     /// Calls `f` with each cycle's array not read yet, oldest first; returns how many.
+    /// Wait-free towards the real-time thread, no allocation, `O(arrays · array_len)`.
     pub fn drain(&mut self, mut f: impl FnMut(&[f64])) -> usize {
         let mut n = 0;
         while let Ok(chunk) = self.rx.read_chunk(self.len) {
@@ -469,7 +481,11 @@ impl std::fmt::Debug for ControlLoop {
 }
 
 impl ControlLoop {
-    /// A loop for a configured (inactive) controller; allocates every buffer now.
+    /// A loop for a configured (inactive) controller; allocates every buffer now. The loop
+    /// ticks at `settings.period`: set the controller's expected period to it
+    /// (`MpcController::set_expected_period`). Refuses ([`NodeError::Config`](crate::NodeError))
+    /// a controller that is not configured (field `controller`) and a zero period or stale
+    /// timeout (field `period`).
     pub fn new(
         controller: MpcController,
         settings: LoopSettings,
@@ -662,8 +678,11 @@ impl ControlLoop {
         &self.controller
     }
 
-    /// One tick at `now`. Allocation-free while active (`tests/rt_alloc.rs` counts this
-    /// thread's heap operations over 1,000 ticks).
+    /// One tick at `now`: takes a pending lifecycle transition, then runs `update()` on the
+    /// newest state when it is fresh (activating the controller first when it is not active
+    /// yet), and hands the command over. Allocation-free and lock-free while active, with a
+    /// solver whose solve allocates nothing (`tests/rt_alloc.rs` counts this thread's heap
+    /// operations); a transition or an activation may allocate. Costs one `update()`.
     pub fn tick(&mut self, now: Instant) {
         // One atomic load per tick; a transition is taken before the cycle, never during it.
         if self.shared.lifecycle_request.load(Ordering::Acquire) != 0 {
@@ -773,7 +792,9 @@ impl ControlLoop {
     }
 
     /// Runs ticks at the period until [`LoopMonitor::request_stop`]; returns the controller,
-    /// deactivated.
+    /// deactivated. A tick due more than a period ago is counted as an overrun and the
+    /// schedule restarts from now (no burst of catch-up ticks). Call it on the real-time
+    /// thread.
     pub fn run(mut self) -> MpcController {
         let period = self.settings.period;
         let mut next = Instant::now();

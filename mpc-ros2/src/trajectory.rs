@@ -5,15 +5,18 @@
 //! The loop's `update()` time counts from the loop's start; a stamp is wall-clock (ROS) time.
 //! A stamp of zero means "now" (unchanged); any other stamp `s` becomes `s − origin`, `origin`
 //! the wall-clock time of the loop's time zero
-//! ([`ControlLoop::clock_origin`](crate::rt::ControlLoop::clock_origin)); a stamp before the origin becomes the earliest
-//! non-zero time (a trajectory in the past, refused when it has ended). Efforts are refused:
-//! the MPC computes the effort.
+//! ([`ControlLoop::clock_origin`](crate::rt::ControlLoop::clock_origin)); a stamp before the
+//! origin becomes the earliest non-zero time (a trajectory in the past, refused when it has
+//! ended). Efforts are refused: the MPC computes the effort.
 
 use mpc_controller::trajectory::{JointTrajectory, TrajectoryPoint};
 use mpc_msgs::JointTrajectory as JointTrajectoryMsg;
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
-/// Converts a message; `Err` names the field (the controller validates the rest).
+/// Converts a message; `Err` names the field (the controller validates the rest): a
+/// `points[i].time_from_start` that is negative or not normalised, a non-empty
+/// `points[i].effort`, a `header.stamp` before 1970. Copies the points (allocates),
+/// `O(points · joints)`.
 pub fn trajectory_from_message(
     m: &JointTrajectoryMsg,
     origin: SystemTime,
