@@ -413,6 +413,7 @@ pub struct ControlLoop {
     last_activation_attempt: Option<Instant>,
     /// Every cycle's diagnostics to the publisher, when a stream was asked for.
     diagnostics_tx: Option<rtrb::Producer<f64>>,
+    /// The longest diagnostics array for the model's sizes (with the estimator's block).
     diagnostics_len: usize,
     /// Where lifecycle outcomes go, when a [`LifecycleClient`] was asked for.
     lifecycle_tx: Option<std::sync::mpsc::SyncSender<Result<(), String>>>,
@@ -438,13 +439,14 @@ impl std::fmt::Debug for DiagnosticsStream {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("DiagnosticsStream")
             .field("array_len", &self.len)
-            .field("queued_cycles", &(self.rx.slots() / self.len.max(1)))
+            .field("queued_values", &self.rx.slots())
             .finish()
     }
 }
 
 impl DiagnosticsStream {
-    /// Values per array (the diagnostics layout's length).
+    /// The longest array the stream holds: the diagnostics layout with the estimator's
+    /// block for the model's sizes (an array without it is shorter).
     pub fn array_len(&self) -> usize {
         self.len
     }
@@ -453,14 +455,20 @@ impl DiagnosticsStream {
     /// Wait-free towards the real-time thread, no allocation, `O(arrays · array_len)`.
     pub fn drain(&mut self, mut f: impl FnMut(&[f64])) -> usize {
         let mut n = 0;
-        while let Ok(chunk) = self.rx.read_chunk(self.len) {
+        while let Ok(&len) = self.rx.peek() {
+            // The writer commits a record whole, so its length is followed by its values.
+            let Ok(chunk) = self.rx.read_chunk(1 + len as usize) else {
+                break;
+            };
             let (a, b) = chunk.as_slices();
             if b.is_empty() {
-                f(a);
+                f(&a[1..]);
+            } else if a.len() == 1 {
+                f(b);
             } else {
                 // The array wraps around the end of the ring.
                 self.scratch.clear();
-                self.scratch.extend_from_slice(a);
+                self.scratch.extend_from_slice(&a[1..]);
                 self.scratch.extend_from_slice(b);
                 f(&self.scratch);
             }
@@ -536,7 +544,7 @@ impl ControlLoop {
             tick: 0,
             last_activation_attempt: None,
             diagnostics_tx: None,
-            diagnostics_len: mpc_diagnostics::DiagnosticsLayout::new(nx, nu).len(),
+            diagnostics_len: mpc_diagnostics::DiagnosticsLayout::with_estimate(nx, nu).len(),
             lifecycle_tx: None,
             joints,
             transitioned: false,
@@ -561,11 +569,13 @@ impl ControlLoop {
         std::time::SystemTime::now() - self.start.elapsed()
     }
 
-    /// A stream of every cycle's diagnostics, with room for `cycles` arrays (allocated now).
-    /// Asking again replaces the previous stream.
+    /// A stream of every cycle's diagnostics, with room for `cycles` arrays of the longest
+    /// layout for this model's sizes (the one with the estimator's block; allocated now), so
+    /// that a configuration with or without an estimator — also one reconfigured through the
+    /// lifecycle — streams every cycle. Asking again replaces the previous stream.
     pub fn diagnostics_stream(&mut self, cycles: usize) -> DiagnosticsStream {
         let len = self.diagnostics_len;
-        let (tx, rx) = rtrb::RingBuffer::new(len * cycles.max(1));
+        let (tx, rx) = rtrb::RingBuffer::new((1 + len) * cycles.max(1));
         self.diagnostics_tx = Some(tx);
         DiagnosticsStream {
             rx,
@@ -580,17 +590,20 @@ impl ControlLoop {
         else {
             return;
         };
+        // A record is the array's length, then the array: the layout depends on the
+        // configuration (the estimator's block), which a lifecycle reconfigure may change.
         let d = d.as_slice();
-        match tx.write_chunk(self.diagnostics_len) {
-            Ok(mut chunk) if d.len() == self.diagnostics_len => {
+        match tx.write_chunk(1 + d.len()) {
+            Ok(mut chunk) if d.len() <= self.diagnostics_len => {
                 let (a, b) = chunk.as_mut_slices();
-                let (da, db) = d.split_at(a.len());
-                a.copy_from_slice(da);
-                b.copy_from_slice(db);
+                let record = std::iter::once(d.len() as f64).chain(d.iter().copied());
+                for (slot, v) in a.iter_mut().chain(b.iter_mut()).zip(record) {
+                    *slot = v;
+                }
                 chunk.commit_all();
             }
-            // Full (the reader is far behind), or a layout that changed under us: drop
-            // (an uncommitted chunk is discarded) and count.
+            // Full (the reader is far behind): drop (an uncommitted chunk is discarded) and
+            // count.
             _ => Shared::bump(&self.shared.diagnostics_dropped),
         }
     }

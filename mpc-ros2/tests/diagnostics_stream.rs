@@ -25,7 +25,10 @@ fn a_late_reader_gets_every_cycle_in_order_and_a_full_ring_counts_its_drops() {
     // Room for 7 cycles: the ring wraps around after a few reads.
     let mut stream = control.diagnostics_stream(7);
     let layout = DiagnosticsLayout::new(4, 2);
-    assert_eq!(stream.array_len(), layout.len());
+    assert_eq!(
+        stream.array_len(),
+        DiagnosticsLayout::with_estimate(4, 2).len()
+    );
     states.write(&[0.1, 0.0, -0.1, 0.0]);
 
     let mut seen = Vec::new();
@@ -46,10 +49,48 @@ fn a_late_reader_gets_every_cycle_in_order_and_a_full_ring_counts_its_drops() {
     assert_eq!(seen, expected, "every cycle once, in order");
     assert_eq!(monitor.diagnostics_dropped(), 0);
 
-    // A reader that does not read: 7 fit, the next 3 are dropped and counted.
-    for _ in 0..10 {
+    // A reader that does not read: the ring holds 7 of the longest arrays (each stored with
+    // its length), so `fit` of these shorter ones; the next 3 are dropped and counted.
+    let fit = 7 * (1 + stream.array_len()) / (1 + layout.len());
+    for _ in 0..fit + 3 {
         control.tick(Instant::now());
     }
     assert_eq!(monitor.diagnostics_dropped(), 3);
-    assert_eq!(stream.drain(|_| {}), 7);
+    assert_eq!(stream.drain(|_| {}), fit);
+}
+
+/// With the Kalman filter the arrays carry the estimator's block: every cycle still reaches
+/// the reader, whole.
+#[test]
+fn arrays_with_the_estimators_block_are_streamed_whole() {
+    let mut controller = common::controller();
+    controller
+        .set_parameter(
+            "estimator",
+            mpc_config::params::ParamValue::String("kalman".into()),
+        )
+        .unwrap();
+    controller.on_configure().unwrap();
+    let (mut control, mut states, _commands, monitor) =
+        ControlLoop::new(controller, settings()).unwrap();
+    let mut stream = control.diagnostics_stream(3);
+    let layout = DiagnosticsLayout::with_estimate(4, 2);
+    states.write(&[0.1, 0.0, -0.1, 0.0]);
+    let mut seen = Vec::new();
+    for _ in 0..4 {
+        for _ in 0..2 {
+            control.tick(Instant::now());
+        }
+        stream.drain(|d| {
+            assert_eq!(d.len(), layout.len());
+            assert_eq!((d[0], d[1]), (4.0, 2.0), "a whole array, header first");
+            seen.push(d[layout.tail(TailField::CycleIndex)]);
+        });
+    }
+    assert_eq!(seen.len(), 8, "every cycle: {seen:?}");
+    assert!(
+        seen.windows(2).all(|w| w[1] == w[0] + 1.0),
+        "in order: {seen:?}"
+    );
+    assert_eq!(monitor.diagnostics_dropped(), 0);
 }
