@@ -11,7 +11,7 @@ pub enum DiagnosticsError {
         /// Length received.
         len: usize,
     },
-    /// nx or nu is not a small non-negative integer.
+    /// nx or nu is not a finite non-negative integer below 10⁶.
     #[error("diagnostics header nx = {nx}, nu = {nu} is not a pair of non-negative integers")]
     BadHeader {
         /// Header nx value.

@@ -1,7 +1,7 @@
 //! The self-describing diagnostics array published every cycle.
 //!
-//! The layout is the original controller's, extended. The first two entries give `nx` and `nu`,
-//! so a reader can locate every other field without knowing the model:
+//! The first two entries give `nx` and `nu`, so a reader can locate every other field without
+//! knowing the model:
 //!
 //! | index | field |
 //! |---|---|
@@ -32,7 +32,7 @@
 //!
 //!
 //! Total length `5 + 3nx + nu + 15`; for nx = 4, nu = 2 that is 34 values. Fields are only
-//! ever appended: an array of the previous layout (13 tail fields, without the two times,
+//! ever appended: an array with 13 tail fields (without the feedback and preparation times,
 //! 32 values for the RRBot) is still read ([`DiagnosticsLayout::from_array`]), and
 //! [`DiagnosticsLayout::has`] says which fields it carries.
 //!
@@ -42,8 +42,11 @@
 //! | index | field |
 //! |---|---|
 //! | j+15 | disturbance model: 0 none, 1 input, 2 output |
-//! | j+16 .. j+16+nx | estimated state x̂ (what the MPC was given; its velocities are the filtered ones) |
-//! | j+16+nx .. j+16+nx+nu | estimated disturbance d̂ (input: an effort per input; output: an offset per joint position; 0 for none) |
+//! | j+16 .. j+16+nx | estimated state x̂ (given to the MPC, velocities filtered) |
+//! | j+16+nx .. j+16+nx+nu | estimated disturbance d̂ (see below) |
+//!
+//! The disturbance is an effort per input (input model), an offset per joint position (output
+//! model), or 0 (none).
 //!
 //! Length `5 + 3nx + nu + 16 + nx + nu`; the three lengths for one `(nx, nu)` differ, so
 //! [`DiagnosticsLayout::from_array`] tells them apart and [`DiagnosticsLayout::has_estimate`]
@@ -180,6 +183,16 @@ impl DiagnosticsLayout {
     }
 
     /// Reads the layout from a received array, checking that its length matches its own header.
+    ///
+    /// The length picks the variant: 13 tail fields, 15, or 16 with the estimator's block (the
+    /// three lengths differ for one `(nx, nu)`). O(1), no allocation.
+    ///
+    /// # Errors
+    ///
+    /// [`DiagnosticsError::TooShort`] under two entries; [`DiagnosticsError::BadHeader`] when
+    /// `data[0]` (nx) or `data[1]` (nu) is not a finite non-negative integer below 10⁶;
+    /// [`DiagnosticsError::LengthMismatch`] (nx, nu, expected length of the 15-field layout,
+    /// length received) when the length is none of the three.
     pub fn from_array(data: &[f64]) -> Result<Self, DiagnosticsError> {
         if data.len() < 2 {
             return Err(DiagnosticsError::TooShort { len: data.len() });
@@ -248,12 +261,14 @@ impl DiagnosticsLayout {
     pub const fn tail_start(&self) -> usize {
         5 + 3 * self.nx + self.nu
     }
-    /// Index of a tail field.
+    /// Index of a tail field. Not checked against [`has`](Self::has): for a field the array
+    /// does not carry, the index is at or past its end.
     pub const fn tail(&self, field: TailField) -> usize {
         self.tail_start() + field as usize
     }
 
-    /// Human-readable name of every index, e.g. `state[2]`, `objective`.
+    /// Human-readable name of every index, e.g. `state[2]`, `objective`; `None` at or past
+    /// [`len`](Self::len). Allocates the returned string.
     pub fn field_name(&self, index: usize) -> Option<String> {
         const TAIL: [&str; TAIL_FIELDS_ESTIMATE] = [
             "objective",
@@ -306,7 +321,9 @@ pub struct Diagnostics {
 }
 
 impl Diagnostics {
-    /// Allocates the array for `nx` states and `nu` inputs, header filled, everything else 0.
+    /// Allocates the array for `nx` states and `nu` inputs (one `Vec` of
+    /// [`DiagnosticsLayout::len`] values), header filled, everything else 0. The writers below
+    /// do not allocate.
     pub fn new(nx: usize, nu: usize) -> Self {
         Self::of_layout(DiagnosticsLayout::new(nx, nu))
     }
@@ -343,7 +360,8 @@ impl Diagnostics {
 
     /// Writes state, reference and the tracking error `reference − state`.
     ///
-    /// Slices shorter or longer than `nx` are a programming error and are truncated to `nx`.
+    /// Slices of a length other than `nx` are a programming error: only the first
+    /// `min(nx, state.len(), reference.len())` entries are written, the rest keep their values.
     pub fn set_tracking(&mut self, state: &[f64], reference: &[f64]) {
         let l = self.layout;
         for i in 0..l.nx().min(state.len()).min(reference.len()) {
@@ -353,7 +371,8 @@ impl Diagnostics {
         }
     }
 
-    /// Writes the applied control input.
+    /// Writes the applied control input: its first `nu` values (a shorter slice leaves the
+    /// remaining entries as they were).
     pub fn set_control(&mut self, u: &[f64]) {
         let r = self.layout.control();
         for (d, v) in self.data[r].iter_mut().zip(u) {
@@ -362,17 +381,23 @@ impl Diagnostics {
     }
 
     /// Writes one tail field.
+    ///
+    /// # Panics
+    ///
+    /// For [`TailField::DisturbanceModel`] on an array without the estimator's block
+    /// ([`new`](Self::new)).
     pub fn set(&mut self, field: TailField, value: f64) {
         let i = self.layout.tail(field);
         self.data[i] = value;
     }
 
-    /// Writes one boolean tail field as 0/1.
+    /// Writes one boolean tail field as 0/1. Panics as [`set`](Self::set).
     pub fn set_flag(&mut self, field: TailField, value: bool) {
         self.set(field, if value { 1.0 } else { 0.0 });
     }
 
-    /// Writes the slack statistics (max, L1 norm, count above [`SLACK_ACTIVE_THRESHOLD`]).
+    /// Writes the slack statistics: max (0 for an empty slice, never below 0), L1 norm and the
+    /// count above [`SLACK_ACTIVE_THRESHOLD`]. O(`slacks.len()`), no allocation.
     pub fn set_slacks(&mut self, slacks: &[f64]) {
         let mut max = 0.0f64;
         let mut l1 = 0.0;
@@ -390,7 +415,8 @@ impl Diagnostics {
     }
 
     /// Writes the estimator's block: the disturbance model code, the estimated state and
-    /// the estimated disturbance (missing values 0). Does nothing without the block.
+    /// the estimated disturbance (at most nx and nu values; missing disturbance values 0,
+    /// missing state values keep theirs). Does nothing without the block.
     pub fn set_estimate(&mut self, model_code: f64, state: &[f64], disturbance: &[f64]) {
         let l = self.layout;
         if !l.has_estimate() {
@@ -406,7 +432,7 @@ impl Diagnostics {
         }
     }
 
-    /// Reads one tail field.
+    /// Reads one tail field. Panics as [`set`](Self::set).
     pub fn get(&self, field: TailField) -> f64 {
         self.data[self.layout.tail(field)]
     }

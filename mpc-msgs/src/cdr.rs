@@ -92,7 +92,8 @@ pub struct CdrWriter<'a> {
 }
 
 impl<'a> CdrWriter<'a> {
-    /// Clears `buf` and starts a payload in it (header written).
+    /// Clears `buf` and starts a payload in it (header written). The writers below return
+    /// [`CdrError::TooLong`] for a length beyond `u32`, and allocate only when `buf` grows.
     pub fn new(buf: &'a mut Vec<u8>) -> Self {
         buf.clear();
         buf.extend_from_slice(&ENCAPSULATION_HEADER);
@@ -183,6 +184,12 @@ pub struct CdrReader<'a> {
 
 impl<'a> CdrReader<'a> {
     /// Checks the encapsulation header and positions the reader at the start of the body.
+    ///
+    /// # Errors
+    ///
+    /// [`CdrError::MissingHeader`] under 4 bytes; [`CdrError::UnsupportedEncapsulation`] unless
+    /// the first two bytes are `00 01`. Every reader below returns [`CdrError::Truncated`]
+    /// naming `field` when the bytes left do not hold the value.
     pub fn new(payload: &'a [u8]) -> Result<Self, CdrError> {
         if payload.len() < 4 {
             return Err(CdrError::MissingHeader { len: payload.len() });
@@ -245,7 +252,13 @@ impl<'a> CdrReader<'a> {
         Ok(f64::from_le_bytes(a))
     }
 
-    /// Reads a `string` into `out` (cleared first, its allocation reused).
+    /// Reads a `string` into `out` (cleared first, its allocation reused); a length of 0 reads
+    /// as the empty string.
+    ///
+    /// # Errors
+    ///
+    /// [`CdrError::Truncated`], or [`CdrError::BadString`] (offset of the length prefix) when
+    /// the last byte is not NUL or the text is not UTF-8.
     pub fn string_into(&mut self, field: &'static str, out: &mut String) -> Result<(), CdrError> {
         let offset = self.pos;
         let len = self.u32(field)? as usize;
@@ -315,7 +328,8 @@ impl<'a> CdrReader<'a> {
 
     /// Reads a sequence of structs into `out` (truncated or extended with defaults to the count,
     /// the elements already there reused), each with `read`; `min_element_size` bounds the
-    /// count by the bytes left (see [`sequence_len`](Self::sequence_len)).
+    /// count by the bytes left (see [`sequence_len`](Self::sequence_len)), so it must be
+    /// non-zero for a garbage count to be refused before `out` grows.
     pub fn sequence_into<T: Default>(
         &mut self,
         field: &'static str,
@@ -350,7 +364,8 @@ impl<'a> CdrReader<'a> {
         Ok(())
     }
 
-    /// Checks that at most a few bytes of padding follow the last field.
+    /// Checks that at most 7 bytes of padding follow the last field, else
+    /// [`CdrError::TrailingBytes`].
     pub fn finish(self) -> Result<(), CdrError> {
         let extra = self.remaining();
         if extra > MAX_TRAILING_PADDING {

@@ -16,9 +16,12 @@
 //!   every length against the bytes left before allocating, and names the field a truncated
 //!   payload broke in;
 //! - `serde` derives, with which ros2-client (RustDDS) puts the same types on the wire. With the
-//!   feature `ros2-client` the types implement `ros2_client::Message` and give their
-//!   `MessageTypeName` — implemented here because the orphan rule allows it only in the crate
-//!   of the type or of the trait.
+//!   feature `ros2-client` the types published or served (`Float64MultiArray`, `JointState`,
+//!   `JointTrajectory`, `PoseStamped`, `Path`, `JointTrajectoryControllerState` and the action's
+//!   goal, result and feedback) implement `ros2_client::Message`, and all but the latter three
+//!   give their `MessageTypeName` (`type_name()`; the goal gives the action's,
+//!   `action_type_name()`) — implemented here because the orphan rule allows it only in the
+//!   crate of the type or of the trait.
 //!
 //! That both encodings agree byte for byte is a test of this crate (against the
 //! `cdr-encoding` serializer RustDDS uses) and of `mpc-ros2` (against RustDDS's own adapter);
@@ -85,25 +88,48 @@ pub trait RosMessage: Sized + Default {
     const TYPE_HASH: &'static str;
 
     /// Writes the fields (no encapsulation header) in declaration order.
+    ///
+    /// # Errors
+    ///
+    /// [`CdrError::TooLong`] naming the field whose sequence or string has more elements than
+    /// a `u32` length prefix holds.
     fn write_fields(&self, w: &mut CdrWriter<'_>) -> Result<(), CdrError>;
 
     /// Reads the fields into `self`, reusing its allocations.
+    ///
+    /// # Errors
+    ///
+    /// [`CdrError::Truncated`] or [`CdrError::BadString`] naming the field and its body offset;
+    /// `self` is then partly overwritten.
     fn read_fields(&mut self, r: &mut CdrReader<'_>) -> Result<(), CdrError>;
 
-    /// Encodes into `buf` (cleared first): header `00 01 00 00` then the body.
+    /// Encodes into `buf` (cleared first): header `00 01 00 00` then the body. O(encoded
+    /// size); allocates only when `buf` must grow.
+    ///
+    /// # Errors
+    ///
+    /// As [`write_fields`](Self::write_fields).
     fn encode(&self, buf: &mut Vec<u8>) -> Result<(), CdrError> {
         let mut w = CdrWriter::new(buf);
         self.write_fields(&mut w)
     }
 
-    /// Decodes a whole payload (header included).
+    /// Decodes a whole payload (header included) into a new message: allocates its vectors
+    /// and strings. Errors as [`decode_into`](Self::decode_into).
     fn decode(payload: &[u8]) -> Result<Self, CdrError> {
         let mut m = Self::default();
         m.decode_into(payload)?;
         Ok(m)
     }
 
-    /// Decodes a whole payload into `self`, reusing its vectors and strings.
+    /// Decodes a whole payload into `self`, reusing its vectors and strings (it allocates only
+    /// where a sequence or string outgrows what `self` held). O(payload length).
+    ///
+    /// # Errors
+    ///
+    /// [`CdrError::MissingHeader`] or [`CdrError::UnsupportedEncapsulation`] for the header,
+    /// then as [`read_fields`](Self::read_fields), and [`CdrError::TrailingBytes`] when more
+    /// than 7 bytes follow the last field. Never panics on any input.
     fn decode_into(&mut self, payload: &[u8]) -> Result<(), CdrError> {
         let mut r = CdrReader::new(payload)?;
         self.read_fields(&mut r)?;

@@ -18,7 +18,7 @@
 //! - [`text_table`] / [`markdown_table`]: the report as aligned text or Markdown.
 //! - [`plot`]: a 2×2 dashboard (positions vs reference, tracking error, solve time and
 //!   iterations, control input with limits) and a solve-latency histogram with mean and P95,
-//!   as PNG or SVG.
+//!   as PNG or SVG; for a task-space run ([`TaskData`]) its tool path and distances.
 //!
 //! # Example
 //!
@@ -56,9 +56,9 @@
 //! # Dependencies
 //!
 //! `mpc-rosbag` (bags and messages), `mpc-diagnostics` (the diagnostics layout, shared with
-//! the controller that writes it), `plotters` (PNG via `bitmap_backend`/`bitmap_encoder`, SVG via
-//! `svg_backend`, `line_series`, text via `ab_glyph`), `dejavu` (the embedded font, so text
-//! renders without system fonts), `thiserror` (errors naming bag, cycle and field).
+//! the controller that writes it), `plotters` (SVG via `svg_backend`, `line_series`, text
+//! metrics via `ab_glyph`), `resvg` (the SVG rasterised to PNG), `dejavu` (the embedded font,
+//! so text renders without system fonts), `thiserror` (errors naming bag, cycle and field).
 #![warn(missing_docs)]
 #![forbid(unsafe_code)]
 

@@ -47,6 +47,11 @@ pub enum PositionIndices {
 
 impl PositionIndices {
     /// Resolves to concrete indices for a model with `nx` states, checking the range.
+    ///
+    /// # Errors
+    ///
+    /// [`ReportError::InvalidOption`] (`position indices`) for an empty explicit list;
+    /// [`ReportError::BadPositionIndex`] naming the first index `≥ nx`.
     pub fn resolve(&self, nx: usize) -> Result<Vec<usize>, ReportError> {
         match self {
             Self::Even => Ok((0..nx).step_by(2).collect()),
@@ -83,6 +88,11 @@ impl Default for QualityGate {
 
 impl QualityGate {
     /// A gate with the given threshold, which must be in `0..=1`.
+    ///
+    /// # Errors
+    ///
+    /// [`ReportError::InvalidOption`] (`quality gate max failed rate`) for a value outside
+    /// `0..=1`, NaN included.
     pub fn new(max_failed_rate: f64) -> Result<Self, ReportError> {
         if !(0.0..=1.0).contains(&max_failed_rate) {
             return Err(ReportError::InvalidOption {
@@ -148,8 +158,9 @@ fn mean(values: impl ExactSizeIterator<Item = f64>) -> f64 {
     values.sum::<f64>() / n as f64
 }
 
-/// The `p`-quantile (`0..=1`) by linear interpolation between closest ranks (NumPy default).
-/// `values` need not be sorted; NaN-free input expected. Empty input gives 0.
+/// The `p`-quantile (`p` clamped to `0..=1`) by linear interpolation between closest ranks
+/// (NumPy default). `values` need not be sorted; NaN-free input expected. Empty input gives 0.
+/// Sorts a copy: one allocation, O(n log n).
 pub fn percentile(values: &[f64], p: f64) -> f64 {
     if values.is_empty() {
         return 0.0;
@@ -163,7 +174,12 @@ pub fn percentile(values: &[f64], p: f64) -> f64 {
 }
 
 impl RunMetrics {
-    /// Computes the metrics of one run.
+    /// Computes the metrics of one run (definitions in the module docs): O(cycles × position
+    /// indices), plus sorting a copy of the solve times, O(cycles · log cycles).
+    ///
+    /// # Errors
+    ///
+    /// As [`PositionIndices::resolve`] for the run's `nx`.
     pub fn compute(run: &RunData, positions: &PositionIndices) -> Result<Self, ReportError> {
         let l = run.layout();
         let positions = positions.resolve(l.nx())?;
@@ -210,7 +226,9 @@ impl RunMetrics {
         })
     }
 
-    /// The cycle-weighted aggregate of several runs (see the module docs); `None` if empty.
+    /// The cycle-weighted aggregate of several runs (see the module docs); `None` if empty or
+    /// without a cycle. Per-joint RMS values are kept for the joints every run has. O(runs ×
+    /// joints).
     pub fn aggregate(name: impl Into<String>, runs: &[&RunMetrics]) -> Option<Self> {
         let total: usize = runs.iter().map(|r| r.cycles).sum();
         if runs.is_empty() || total == 0 {

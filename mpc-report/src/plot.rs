@@ -1,4 +1,11 @@
-//! The 2×2 dashboard and the solve-latency histogram, as PNG or SVG (by file extension).
+//! The 2×2 dashboard, the solve-latency histogram, the task-space figure and a log–log
+//! scaling chart, as PNG or SVG (by file extension).
+//!
+//! Every function refuses a file name ending neither in `.png` nor `.svg` (any case) before
+//! drawing, and reports a drawing or writing failure, as [`ReportError::Plot`] naming the file;
+//! missing parent folders are created. A run's lines are decimated to about one point per
+//! pixel column (min and max per bucket of cycles), so drawing is O(cycles) and the line data
+//! in an SVG does not grow with the run (the dashboard's markers of non-optimal cycles do).
 //!
 //! Each figure is drawn once with plotters' SVG backend; a `.png` is that SVG rasterised by
 //! resvg. Text uses DejaVu Sans embedded in the binary (for plotters' layout metrics and for
@@ -595,13 +602,20 @@ fn histogram_svg(run: &RunData, opts: &PlotOptions, path: &Path) -> Result<Strin
 /// Draws the 2×2 dashboard of a run to `path` (`.png` or `.svg`): positions vs reference,
 /// tracking error, solve time with iterations (non-optimal cycles marked), control input with
 /// its limits.
+///
+/// # Errors
+///
+/// [`ReportError::Plot`] (module docs), or as [`PositionIndices::resolve`] for
+/// `opts.positions`.
 pub fn dashboard(run: &RunData, opts: &PlotOptions, path: &Path) -> Result<(), ReportError> {
     format_of(path)?;
     save(&dashboard_svg(run, opts, path)?, &[path])
 }
 
 /// Draws the solve-latency histogram of a run to `path` (`.png` or `.svg`), mean and P95
-/// marked.
+/// marked; 100 bins. When the largest solve time exceeds 2 × P99.5 the axis is cut (at
+/// 1.5 × P99.5 or 1.1 × P95, whichever is larger) and the legend counts the cycles beyond.
+/// Errors: [`ReportError::Plot`] (module docs).
 pub fn latency_histogram(
     run: &RunData,
     opts: &PlotOptions,
@@ -612,7 +626,8 @@ pub fn latency_histogram(
 }
 
 /// Writes `<run>_dashboard.{png,svg}` and `<run>_latency.{png,svg}` into `dir` (created if
-/// needed); returns the four paths.
+/// needed; `<run>` is the run's name with every character but letters, digits, `-` and `_`
+/// replaced by `_`); returns the four paths, PNGs first. Errors as [`dashboard()`].
 pub fn write_plots(
     run: &RunData,
     opts: &PlotOptions,
@@ -673,7 +688,11 @@ pub struct ScalingSeries {
 
 /// Draws how a cost grows with a size (e.g. cycle time against the horizon `N`), one line per
 /// method, on log–log axes so that a power law is a straight line, to `path` (`.png` or
-/// `.svg`). Non-positive values are left out.
+/// `.svg`), 900 × 600 px. Non-positive values are left out.
+///
+/// # Errors
+///
+/// [`ReportError::Plot`] (module docs), also when no point is positive.
 pub fn scaling_chart(
     series: &[ScalingSeries],
     title: &str,

@@ -31,7 +31,13 @@ pub struct Report {
 }
 
 impl Report {
-    /// Computes the report of the given runs (at least one).
+    /// Computes the report of the given runs (at least one): O(total cycles × position
+    /// indices), plus sorting each run's solve times for its P95.
+    ///
+    /// # Errors
+    ///
+    /// As [`RunMetrics::compute`] (the position indices), or
+    /// [`ReportError::InvalidOption`] (`runs`) for an empty slice.
     pub fn new(runs: &[RunData], options: &ReportOptions) -> Result<Self, ReportError> {
         let metrics = runs
             .iter()
@@ -40,7 +46,11 @@ impl Report {
         Self::from_metrics(metrics, options.gate)
     }
 
-    /// Builds the report from already computed per-run metrics (at least one).
+    /// Builds the report from already computed per-run metrics (at least one); O(runs).
+    ///
+    /// # Errors
+    ///
+    /// [`ReportError::InvalidOption`] (`runs`) when `runs` is empty or has no cycle at all.
     pub fn from_metrics(runs: Vec<RunMetrics>, gate: QualityGate) -> Result<Self, ReportError> {
         let all: Vec<&RunMetrics> = runs.iter().collect();
         let aggregate =
@@ -65,7 +75,9 @@ impl Report {
         })
     }
 
-    /// Loads every bag and computes the report.
+    /// Loads every bag ([`RunData::load`]) and computes the report; returns the runs too, all
+    /// held in memory. The first bag or run that fails is the error, as in
+    /// [`RunData::load`] and [`new`](Self::new).
     pub fn from_bags<P: AsRef<Path>>(
         bags: &[P],
         options: &ReportOptions,
@@ -80,7 +92,12 @@ impl Report {
 
 /// Expands paths into bags: a path that is a bag (a folder with `metadata.yaml`, a `.mcap` or
 /// `.db3` file) is taken as is; a folder that is not is searched one level deep for bags
-/// (sorted by name). A path that yields no bag is an error naming it.
+/// (sorted by name; entries that cannot be read are skipped). Nothing is opened.
+///
+/// # Errors
+///
+/// [`ReportError::NoBags`] naming a path that yields no bag; [`ReportError::Io`] naming a
+/// folder that cannot be listed.
 pub fn find_bags<P: AsRef<Path>>(paths: &[P]) -> Result<Vec<PathBuf>, ReportError> {
     let mut found = Vec::new();
     for p in paths {

@@ -39,8 +39,17 @@ pub struct RunData {
 
 impl RunData {
     /// Builds a run from `(log time ns, diagnostics array)` pairs, checking every array:
-    /// its length must match its own nx/nu header, nx/nu must not change within the run, and
-    /// the fields metrics and plots use must be finite.
+    /// its length must match its own nx/nu header, the layout (nx, nu and which fields the
+    /// array carries) must not change within the run, and the fields metrics and plots use
+    /// (solve time, iterations, solved flag, the state to control blocks, cycle time, the
+    /// approximate, hold and deadline flags, max slack and slack L1) must be finite. Copies
+    /// the arrays into one `Vec`: O(cycles × array length).
+    ///
+    /// # Errors
+    ///
+    /// [`ReportError::BadCycle`] naming `name`, the cycle, its time and the problem (the
+    /// header, the length, the changed layout, or the field and its value);
+    /// [`ReportError::EmptyRun`] for no array.
     pub fn from_arrays<'a>(
         name: impl Into<String>,
         arrays: impl IntoIterator<Item = (u64, &'a [f64])>,
@@ -101,8 +110,18 @@ impl RunData {
     }
 
     /// Loads the run recorded in a bag (folder, `.mcap` or `.db3`); its name is the bag's
-    /// file name. `/joint_states` and `/mpc_controller/reference` are decoded too when present
-    /// (so a corrupt message there is reported) and counted.
+    /// file name without extension. `/joint_states` and `/mpc_controller/reference` are
+    /// decoded too when present (so a corrupt message there is reported) and counted.
+    ///
+    /// Holds the decoded diagnostics messages and the run at once (O(cycles × array length)
+    /// memory) and makes one pass over the bag per topic read.
+    ///
+    /// # Errors
+    ///
+    /// [`ReportError::Bag`] when the bag cannot be opened or a message of those topics does
+    /// not decode or has another type; [`ReportError::MissingDiagnostics`] listing the
+    /// topics there are; [`ReportError::EmptyRun`]; [`ReportError::BadCycle`] as
+    /// [`from_arrays`](Self::from_arrays), naming the bag's path.
     pub fn load(path: impl AsRef<Path>) -> Result<Self, ReportError> {
         let path = path.as_ref();
         let bag = Bag::open(path)?;
@@ -139,7 +158,8 @@ impl RunData {
         Ok(run)
     }
 
-    /// The run's name (the bag's file name, or what was given to [`from_arrays`](Self::from_arrays)).
+    /// The run's name (the bag's file name without extension, or what was given to
+    /// [`from_arrays`](Self::from_arrays) or [`with_name`](Self::with_name)).
     pub fn name(&self) -> &str {
         &self.name
     }
@@ -166,19 +186,26 @@ impl RunData {
     }
 
     /// The whole diagnostics array of cycle `k`.
+    ///
+    /// # Panics
+    ///
+    /// If `k >= cycles()`.
     pub fn cycle(&self, k: usize) -> &[f64] {
         let n = self.layout.len();
         &self.values[k * n..(k + 1) * n]
     }
 
-    /// One field over all cycles.
+    /// One field over all cycles, lazily (no allocation). `index` must be below
+    /// `layout().len()`; this is not checked (a larger one yields other cycles' values, then
+    /// panics).
     pub fn column(&self, index: usize) -> impl ExactSizeIterator<Item = f64> + Clone + '_ {
         let n = self.layout.len();
         (0..self.cycles()).map(move |k| self.values[k * n + index])
     }
 
-    /// One tail field over all cycles; empty for a field the run's layout does not carry
-    /// (a bag of an older layout, before the field was appended: `DiagnosticsLayout::has`).
+    /// One tail field over all cycles, lazily; empty for a field the run's layout does not
+    /// carry ([`DiagnosticsLayout::has`]: arrays with 13 tail fields, or the estimator's field
+    /// without an estimator).
     pub fn tail_column(&self, field: TailField) -> impl ExactSizeIterator<Item = f64> + Clone + '_ {
         let (n, index) = (self.layout.len(), self.layout.tail(field));
         let cycles = if self.layout.has(field) {

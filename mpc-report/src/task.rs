@@ -59,7 +59,13 @@ fn angle_between(a: &Quaternion, b: &Quaternion) -> f64 {
 impl TaskData {
     /// The task series of the bag at `path`, `None` when it has no tool pose topic. The tool
     /// poses are paired with the reference of the same log time (poses without one are
-    /// left out). A message that does not decode is an error naming its topic.
+    /// left out); a distance message contributes its first value. Each topic is read whole
+    /// into memory, one pass over the bag per topic: O(messages of the bag × topics read).
+    ///
+    /// # Errors
+    ///
+    /// [`ReportError::Bag`] when the bag cannot be opened, or a message of these topics does
+    /// not decode or has another type (naming the topic).
     pub fn load(path: impl AsRef<Path>) -> Result<Option<Self>, ReportError> {
         let bag = Bag::open(path.as_ref())?;
         if bag.topic(TOOL_POSE_TOPIC).is_none() {
@@ -115,27 +121,27 @@ impl TaskData {
         Ok(Some(out))
     }
 
-    /// RMS of the position error, m.
+    /// RMS of the position error, m (0 without paired poses).
     pub fn position_rms(&self) -> f64 {
         rms(&self.position_error)
     }
 
-    /// RMS of the orientation error, rad.
+    /// RMS of the orientation error, rad (0 without paired poses).
     pub fn orientation_rms(&self) -> f64 {
         rms(&self.orientation_error)
     }
 
-    /// The smallest obstacle distance, m (`None` without the topic).
+    /// The smallest obstacle distance, m (`None` when the series is empty).
     pub fn min_obstacle_distance(&self) -> Option<f64> {
         min(&self.obstacle_distance)
     }
 
-    /// The smallest self-collision pair distance, m (`None` without the topic).
+    /// The smallest self-collision pair distance, m (`None` when the series is empty).
     pub fn min_self_distance(&self) -> Option<f64> {
         min(&self.self_distance)
     }
 
-    /// The lowest height above the table, m (`None` without the topic).
+    /// The lowest height above the table, m (`None` when the series is empty).
     pub fn min_table_clearance(&self) -> Option<f64> {
         min(&self.table_clearance)
     }

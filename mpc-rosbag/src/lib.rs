@@ -1,10 +1,11 @@
 //! rosbag2 recordings of the MPC topics, without a ROS install: a writer producing bags that
 //! ROS 2 tools open, and a reader for those and for bags a real `ros2 bag record` made.
 //!
-//! - [`msgs`] (the `mpc-msgs` crate, re-exported): `builtin_interfaces/Time`, `std_msgs/Header`,
-//!   `std_msgs/MultiArrayDimension`, `std_msgs/MultiArrayLayout`, `std_msgs/Float64MultiArray`,
-//!   `sensor_msgs/JointState`, each with its ROS name, concatenated `.msg` definition and
-//!   RIHS01 hash ([`RosMessage`]). The same types the DDS node (`mpc-ros2`) publishes.
+//! - [`msgs`] (the `mpc-msgs` crate, re-exported): `std_msgs/Float64MultiArray`,
+//!   `sensor_msgs/JointState`, `trajectory_msgs/JointTrajectory`, `geometry_msgs/PoseStamped`,
+//!   `nav_msgs/Path`, the control_msgs types and what they contain, each with its ROS name,
+//!   concatenated `.msg` definition and RIHS01 hash ([`RosMessage`]). The same types the DDS
+//!   node (`mpc-ros2`) publishes.
 //! - [`cdr`] (from `mpc-msgs`): the XCDR1 little-endian encoder/decoder (allocation-aware,
 //!   panic-free on garbage).
 //! - [`BagWriter`]: a bag folder with `metadata.yaml` (version 9, storage `mcap`) and
@@ -49,7 +50,11 @@
 //! let qos = QosProfile::default_publisher();
 //! let diag = writer.add_topic::<Float64MultiArray>("/mpc_controller/diagnostics", &qos)?;
 //! let joints = writer.add_topic::<JointState>("/joint_states", &qos)?;
-//! let mut js = JointState { name: vec!["joint1".into()], position: vec![0.0], ..Default::default() };
+//! let mut js = JointState {
+//!     name: vec!["joint1".into()],
+//!     position: vec![0.0],
+//!     ..Default::default()
+//! };
 //! for k in 0..10u64 {
 //!     let t = k * 10_000_000; // 100 Hz sim time, ns
 //!     writer.write(diag, t, &Float64MultiArray::from_slice(&[k as f64, 1.0]))?;
@@ -112,6 +117,7 @@ pub use writer::{
 };
 
 /// Whether `path` looks like a bag: a folder with `metadata.yaml`, or a `.mcap`/`.db3` file.
+/// Looks at the file system only (no file is opened); never fails.
 pub fn is_bag(path: &std::path::Path) -> bool {
     if path.is_dir() {
         return path.join(METADATA_FILE).is_file();

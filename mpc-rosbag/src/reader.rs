@@ -41,7 +41,8 @@ enum Storage {
     Sqlite(crate::sqlite::SqliteFile),
 }
 
-/// An opened bag. MCAP files are read into memory once; messages are decoded lazily.
+/// An opened bag. MCAP files are read into memory once (the bag holds them while it lives);
+/// messages are decoded lazily.
 pub struct Bag {
     path: PathBuf,
     metadata: Option<BagMetadata>,
@@ -61,6 +62,19 @@ impl std::fmt::Debug for Bag {
 
 impl Bag {
     /// Opens a bag folder (with `metadata.yaml`), or a single `.mcap` or `.db3` file.
+    ///
+    /// Reads every MCAP storage file whole into memory and walks it once (each chunk
+    /// decompressed and its CRC checked); topic counts come from the MCAP summary, or from a
+    /// second full pass over a file without one: O(bag size) time and memory.
+    ///
+    /// # Errors
+    ///
+    /// [`BagError::Io`] for a path that cannot be read; [`BagError::NotABag`] for a folder
+    /// without `metadata.yaml` or a file that is not `.mcap`/`.db3`; [`BagError::Yaml`] for a
+    /// bad `metadata.yaml`; [`BagError::Unsupported`] for `compression_mode` file or message,
+    /// metadata listing no storage file, a storage of another extension, or a `.db3` without
+    /// the `sqlite` feature; [`BagError::Mcap`] for a malformed or truncated MCAP file;
+    /// `BagError::Sqlite` for an unreadable `.db3`. Each names the file.
     pub fn open(path: impl AsRef<Path>) -> Result<Self, BagError> {
         let path = path.as_ref().to_path_buf();
         let meta = std::fs::metadata(&path).map_err(|e| BagError::io(&path, e))?;
@@ -100,7 +114,7 @@ impl Bag {
         &self.topics
     }
 
-    /// One topic by name.
+    /// One topic by name (linear search over the topics).
     pub fn topic(&self, name: &str) -> Option<&TopicInfo> {
         self.topics.iter().find(|t| t.name == name)
     }
@@ -113,7 +127,17 @@ impl Bag {
         })
     }
 
-    /// Raw messages of one topic, in storage order (file by file, as recorded).
+    /// Raw messages of one topic, in storage order (file by file, as recorded; a `.db3` by
+    /// timestamp).
+    ///
+    /// A pass over an MCAP file decompresses all its chunks and skips the other topics'
+    /// messages: O(messages of the whole bag) per pass. A `.db3` file's messages of the topic
+    /// are loaded into memory when the iterator reaches that file. An item's error (a broken
+    /// file) is the last item.
+    ///
+    /// # Errors
+    ///
+    /// [`BagError::UnknownTopic`] naming the topic and listing those there are.
     pub fn raw_messages(&self, topic: &str) -> Result<RawMessages<'_>, BagError> {
         self.require_topic(topic)?;
         Ok(RawMessages {
@@ -125,6 +149,14 @@ impl Bag {
     }
 
     /// Decoded messages of one topic; fails up front if the topic's type is not `M`.
+    ///
+    /// Costs as [`raw_messages`](Self::raw_messages), plus one allocated `M` per message. A
+    /// payload that does not decode is a [`BagError::Decode`] item (topic, index, log time,
+    /// field) and the iteration goes on; a broken file ends it.
+    ///
+    /// # Errors
+    ///
+    /// [`BagError::UnknownTopic`], or [`BagError::TypeMismatch`] naming the type recorded.
     pub fn messages<M: RosMessage>(&self, topic: &str) -> Result<Messages<'_, M>, BagError> {
         let info = self.require_topic(topic)?;
         if info.type_name != M::TYPE_NAME {
@@ -142,7 +174,8 @@ impl Bag {
         })
     }
 
-    /// All decoded messages of one topic, collected; the first bad one is the error.
+    /// All decoded messages of one topic, collected into one `Vec`; the first bad one is the
+    /// error. Errors as [`messages`](Self::messages) and its items.
     pub fn read_all<M: RosMessage>(&self, topic: &str) -> Result<Vec<Stamped<M>>, BagError> {
         self.messages(topic)?.collect()
     }

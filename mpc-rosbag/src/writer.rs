@@ -127,12 +127,19 @@ pub struct BagWriter {
 }
 
 impl BagWriter {
-    /// Creates the bag folder `dir` (which must not exist) with default options.
+    /// Creates the bag folder `dir` (which must not exist) with default options; see
+    /// [`create_with`](Self::create_with).
     pub fn create(dir: impl AsRef<Path>) -> Result<Self, BagError> {
         Self::create_with(dir, WriterOptions::default())
     }
 
-    /// Creates the bag folder `dir` (which must not exist; its parent is created if needed).
+    /// Creates the bag folder `dir` (which must not exist; its parent is created if needed)
+    /// and in it `<dir name>_0.mcap`, its header written.
+    ///
+    /// # Errors
+    ///
+    /// [`BagError::AlreadyExists`] when `dir` exists; [`BagError::Io`] or [`BagError::Mcap`]
+    /// naming the folder or file that could not be created.
     pub fn create_with(dir: impl AsRef<Path>, options: WriterOptions) -> Result<Self, BagError> {
         let dir = dir.as_ref().to_path_buf();
         if dir.exists() {
@@ -175,7 +182,8 @@ impl BagWriter {
         &self.dir
     }
 
-    /// Registers a topic of a modelled message type.
+    /// Registers a topic of a modelled message type, with `qos` as its one offered profile.
+    /// Errors as [`add_raw_topic`](Self::add_raw_topic).
     pub fn add_topic<M: RosMessage>(
         &mut self,
         name: &str,
@@ -194,7 +202,14 @@ impl BagWriter {
         })
     }
 
-    /// Registers a topic described by hand (any type, payloads encoded by the caller).
+    /// Registers a topic described by hand (any type, payloads encoded by the caller): writes
+    /// its schema and channel records. O(topics) for the duplicate check.
+    ///
+    /// # Errors
+    ///
+    /// [`BagError::InvalidTopic`] naming the topic when its name is not absolute (`/` and at
+    /// least one character), is registered already, or its type is not `package/msg/Type`;
+    /// [`BagError::Mcap`] when the records cannot be written.
     pub fn add_raw_topic(&mut self, spec: TopicSpec) -> Result<RawTopic, BagError> {
         let invalid = |problem: &str| BagError::InvalidTopic {
             topic: spec.name.clone(),
@@ -238,6 +253,16 @@ impl BagWriter {
     }
 
     /// Encodes `msg` and writes it at `time_ns` (log and publish time; sim time in this project).
+    /// Timestamps need not increase. O(encoded size).
+    ///
+    /// `topic` must come from this writer: a handle of another writer is refused only when its
+    /// index is not one of this writer's.
+    ///
+    /// # Errors
+    ///
+    /// [`BagError::Encode`] naming the topic and field (a sequence too long for CDR);
+    /// [`BagError::InvalidTopic`] for a foreign handle; [`BagError::Mcap`] or [`BagError::Io`]
+    /// naming the MCAP file when writing fails.
     pub fn write<M: RosMessage>(
         &mut self,
         topic: Topic<M>,
@@ -254,7 +279,8 @@ impl BagWriter {
         result
     }
 
-    /// Writes an already CDR-encoded payload (encapsulation header included).
+    /// Writes an already CDR-encoded payload (encapsulation header included); not checked.
+    /// Errors as [`write`](Self::write), without `Encode`.
     pub fn write_raw(&mut self, topic: RawTopic, time_ns: u64, cdr: &[u8]) -> Result<(), BagError> {
         self.write_index(topic.index, time_ns, cdr)
     }
@@ -296,7 +322,12 @@ impl BagWriter {
         Ok(())
     }
 
-    /// Completes the MCAP file (summary, footer), flushes it to disk and writes `metadata.yaml`.
+    /// Completes the MCAP file (summary, footer), flushes it to disk (`fsync`) and writes
+    /// `metadata.yaml` (through a temporary file renamed into place).
+    ///
+    /// # Errors
+    ///
+    /// [`BagError::Yaml`], [`BagError::Mcap`] or [`BagError::Io`], naming the file.
     pub fn finish(mut self) -> Result<BagSummary, BagError> {
         self.finish_inner()
     }

@@ -5,10 +5,11 @@
 //! | a parameter refused or invalid (`ConfigError`, `ParameterError`) | `ParameterError(ValueError)`, `.parameter` = the field |
 //! | a call in the wrong lifecycle state, a solver that cannot be built | `MpcError(RuntimeError)` |
 //! | `update()` wrote a fallback command and reports an error | `UpdateError(MpcError)`, `.command` = that command |
-//! | a panic caught at the boundary; any later call on the poisoned controller | `PanicError(MpcError)` |
+//! | a panic caught at the boundary; a later call the poisoned controller refuses (crate docs) | `PanicError(MpcError)` |
 //! | a joint trajectory refused (`TrajectoryError`) | `TrajectoryError(ValueError)`, `.code` / `.code_name` = the `FollowJointTrajectory` result, `.field`, `.point`, `.joint` |
 //! | a value of the wrong shape or length, a non-finite value | `ValueError` |
 //! | an array of the wrong dtype, an argument of the wrong type | `TypeError` |
+//! | a file that cannot be read or written (a URDF; `simulate`'s bag or run folder) | `OSError` |
 
 use mpc_controller::{ControllerError, ParameterError as RustParameterError, ReferenceError};
 use mpc_traits::ConfigError;

@@ -42,13 +42,16 @@
 //!
 //! ## The boundary
 //!
-//! No panic crosses into Python: every call into the controller runs under
-//! `mpc_controller::panic_boundary::catch_panic`, as the C ABI's do; a panic becomes
-//! `PanicError` and poisons the controller, which then refuses every call but `cleanup()` /
-//! `error()` (which clear it) — the C ABI's rule. Numpy inputs must be float64 (`TypeError`
-//! otherwise) of the documented shape (`ValueError` naming the argument, the shape expected
-//! and the shape given); a C-contiguous array is read in place, any other layout copied once
-//! ([`convert`]).
+//! No panic crosses into Python: every call that changes or runs the controller (and
+//! `trajectory_feedback()`), and `solve` and `simulate`, runs under
+//! `mpc_controller::panic_boundary::catch_panic`, as the C ABI's calls do; a panic becomes
+//! `PanicError`. It poisons the controller, which then refuses (`PanicError`) those calls but
+//! `deactivate()`, `cleanup()`, `error()` (the latter two clear it) and `shutdown()`; the
+//! read-only getters and inspection methods (`diagnostics()`, `plan()`, `stats()`, …) run
+//! outside it and still answer (pyo3 would raise its own `PanicException` for a panic there).
+//! Numpy inputs must be float64 (`TypeError` otherwise) of the documented shape (`ValueError`
+//! naming the argument, the shape expected and the shape given); a C-contiguous array is read
+//! in place, any other layout copied once ([`convert`]).
 //!
 //! ## Cost of a cycle
 //!
@@ -78,7 +81,8 @@
 //! configuration), mpc-traits (the model type, the configuration error), model-urdf (the URDF
 //! dynamics and the prediction model from a URDF, shared with the C ABI), mpc-sim (the
 //! one-shot solve, the simulator and, with its feature `report`, the CLI's run folder),
-//! mpc-task (a frame's pose task: its stage-terms provider and path writer),
+//! mpc-task (a frame's pose task: its stage-terms provider and path writer), mpc-robot (the
+//! URDF model and the pose task handed to the controller by the C ABI's rule),
 //! mpc-diagnostics (the field names of recorded diagnostics), nalgebra (matrices).
 #![warn(missing_docs)]
 

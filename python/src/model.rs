@@ -26,6 +26,13 @@ type Abc<'py> = (
 /// (D the URDF joint damping), gravity `(0, 0, -9.81)` in the root frame. Arrays in and out
 /// are float64, one value per joint (`dof`); the linearised state is interleaved
 /// `[q1, qd1, q2, qd2, …]`, as the controller's.
+///
+/// Every method raises `ValueError` naming the argument for an array of another length or a
+/// non-finite value (and for a mass matrix that is not positive definite where it is
+/// factored), `TypeError` for a dtype other than float64. Each call computes in a workspace
+/// allocated with the model and allocates only its result arrays; for a serial chain the
+/// torques and the kinematics cost `O(dof)` (plus finding the frame by name, `O(links)`),
+/// `mass_matrix` `O(dof²)`, `forward_dynamics`, `linearize` and `discretize` `O(dof³)`.
 #[pyclass(module = "rust_mpc", frozen)]
 pub struct UrdfModel {
     model: RigidBodyModel,
@@ -229,7 +236,7 @@ impl UrdfModel {
 
     /// The linearisation at `(q, qd, u)` (as `linearize`) discretised exactly with a
     /// zero-order hold at `dt` seconds: `x⁺ = A x + B u + c`, what the controller predicts
-    /// with.
+    /// with. Raises `ValueError` for a `dt` that is not positive and finite.
     #[pyo3(signature = (dt, q, qd = None, u = None))]
     fn discretize<'py>(
         &self,

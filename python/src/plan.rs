@@ -91,8 +91,11 @@ fn solve_error(py: Python<'_>, e: SolveError) -> PyErr {
 /// its model in `A_data`/`B_data`/`c_data`, which may be 2-D arrays) from a cold start, at
 /// the state `x0`, with `reference` (a setpoint of nr values or an (N, nr) preview; None:
 /// hold `x0`) and the previous input `u_prev` (None: 0), at the loop rate 1/dt. Returns the
-/// whole `Plan`. The GIL is released during the solve. Raises `ParameterError` naming the
-/// parameter at fault, `ValueError` / `TypeError` for arguments of the wrong shape or type.
+/// whole `Plan`. Builds the solver on every call, as `configure()` does (allocates); the GIL
+/// is released during the solve. Raises `ParameterError` naming the parameter at fault,
+/// `ValueError` / `TypeError` for arguments of the wrong shape or type, `ValueError` for a
+/// configuration without a model or an input the solver refuses, `MpcError` for a solver
+/// that cannot be built, `PanicError` for a panic caught inside.
 #[pyfunction]
 #[pyo3(signature = (params, x0, reference = None, u_prev = None))]
 pub fn solve(

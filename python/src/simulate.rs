@@ -87,8 +87,10 @@ fn run_arrays<'py>(py: Python<'py>, log: &RunLog, dof: usize) -> PyResult<Bound<
 /// approximate, holds, deadline_misses, update_errors, saturations, stop_hits, all_finite);
 /// with `report`, `outputs` too: `dir`, `bag`, `report_md` (paths as str), `plots` (a list of
 /// them) and `report_text` (the contents of `report.md`).
-/// Raises `ValueError` for a URDF or scenario that is refused (the message names the field),
-/// `OSError` for a file that cannot be read or written.
+/// The whole run is held in memory (O(cycles · diagnostics length)) and copied into the
+/// arrays. Raises `ValueError` for a URDF or scenario that is refused (the message names the
+/// field) or a run that fails, `OSError` for a file that cannot be read or written (and a
+/// `report` folder that already holds a `bag/`), `PanicError` for a panic caught inside.
 #[pyfunction]
 #[pyo3(signature = (urdf, config = None, *, duration = None, rate = None, tip_link = None, bag = None, report = None, plots = true))]
 #[allow(clippy::too_many_arguments)] // keyword arguments of one Python function

@@ -149,9 +149,10 @@ pub(crate) fn poses(
 }
 
 /// A weight per axis of `what` (`position_weight`, `orientation_weight`): one number for the
-/// three axes, or three values (None: `default` for the three); each finite and `>= 0`. Refuses another shape (`ValueError`
-/// with the shape expected), a dtype other than float64 (`TypeError`) and a negative or
-/// non-finite weight (`ValueError` naming `what`, or `what[i]` for the axis).
+/// three axes, or three values (None: `default` for the three); each finite and `>= 0`.
+/// Refuses another shape (`ValueError` with the shape expected), a dtype other than float64
+/// (`TypeError`) and a negative or non-finite weight (`ValueError` naming `what`, or
+/// `what[i]` for the axis).
 pub(crate) fn axis_weights(
     obj: Option<&Bound<'_, PyAny>>,
     what: &str,

@@ -3,24 +3,26 @@
 //! (mpc-controller's `max_solver_memory_mb`), as it does for the QP formulations.
 //!
 //! With `N` the horizon, `n = nx + nu` the augmented state, `m` the constraint rows of all
-//! stages and `c = min(m, N·(nu + n_s))` the working set's capacity (no more independent rows
-//! than primal variables), in `f64`s:
+//! stages and `c = min(m, N·(nu + n_s) + n_st)` the working set's capacity (no more
+//! independent rows than primal variables; `n_s` soft states, `n_st` soft terminal rows), in
+//! `f64`s:
 //!
 //! | part | memory | setup flops | cycle flops |
 //! |------|--------|-------------|-------------|
-//! | Riccati factor: `P_k`, gains, stage matrices | `N·(2n² + nx² + 2nx·nu + nu²) + O(N·n)` | `N·(2n³ + 4nu·n²)` | |
-//! | rows: bounds, norms, positions, the shifted working set | `≈ 9m` | `m · N·n²` (the norms `‖a‖_{H⁻¹}`) | `m` (one scan) |
-//! | working-set `LDLᵀ` and its vectors | `c² + 8c` | | `N·4n²` (one solve per iteration) |
+//! | Riccati factor: `P_k`, gains, stage matrices | `N·(3n² + nx² + 2nx·nu + nu²) + O(N·n)` | `N·(2n³ + 4nu·n²)` | |
+//! | rows: bounds, norms, positions, the shifted working set | `≈ 8m` | `m · N·n²` (the norms `‖a‖_{H⁻¹}`) | `m` (one scan) |
+//! | working-set `LDLᵀ` and its vectors | `c² + 13c` | | `N·4n²` (one solve per iteration) |
 //! | general terms: the output cost's blocks `W_k` on `x̃_k` and per-stage maps, the full rate weight, `G_k`/`H_k`/`G_N` (the solver's copy of the spec, per stage at most, and the row-major copy of `G_k`/`H_k` the rows read) | `N·(n² + nx² + nx·nu + nu² + n·r + r²) + N·nu² + 2N·nc·n + nt·nx` | `N·n²` | `N·n·r` (linear terms) `+ m_g·n` (the scan of the general rows) |
 //!
 //! (`r` the reference values per stage, `nc` general rows per stage, `nt` terminal rows,
 //! `m_g` the QP rows they make — a soft row is two; without general terms that row is zero.)
 //!
-//! A time-varying solver holds the Riccati part twice (the second copy factors stages offered
-//! ahead of the next model: `MpcSolver::offer_stages`).
+//! A time-varying solver holds the Riccati part and the general terms' blocks twice (the second
+//! copy factors stages offered ahead of the next model: `MpcSolver::offer_stages`).
 //!
-//! The `LDLᵀ` is the only part quadratic in `N`: a long horizon with many rows is refused on
-//! it (RRBot, N = 10 000: ~13 GB).
+//! The `LDLᵀ` is the only part of the memory quadratic in `N` (`8c²` bytes, `c` growing as
+//! `N·(nu + n_s)`): a long horizon with many rows is refused on it. The setup's norms are
+//! quadratic in `N` too (`m · N·n²` flops); every other term is linear.
 
 use crate::constraints::Constraints;
 use crate::das::Engine;
@@ -30,9 +32,9 @@ use mpc_traits::mpc::MpcSpec;
 const F64: f64 = 8.0;
 
 /// The estimate for `spec` with `nx` states and `nu` inputs (`spec` as validated by
-/// [`MpcSpec::validate`]), built `time_varying` or not (as
-/// [`RiccatiMpc::new`](crate::RiccatiMpc::new)). Allocates only the per-row table (`O(N)`, a
-/// few bytes per row).
+/// [`MpcSpec::validate`]: another may panic), built `time_varying` or not (as
+/// [`RiccatiMpc::new`](crate::RiccatiMpc::new)). Allocates the rows' table only: two bounds
+/// per row and, with general rows, their row-major copy (`O(m + N·nc·n)` time and memory).
 pub fn footprint(nx: usize, nu: usize, spec: &MpcSpec, time_varying: bool) -> Footprint {
     let cons = Constraints::new(spec, nx, nu);
     let (m, cap) = (cons.len() as f64, Engine::capacity(&cons) as f64);

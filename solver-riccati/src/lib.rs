@@ -40,7 +40,9 @@
 //! Per cycle, for an LTI model: one solve for the unconstrained minimiser, `|W|` solves to
 //! rebuild the hot-started factor, then per iteration one solve and a scan of the
 //! `N·rows` constraints. For a time-varying model add one factorisation of the stages up to
-//! the highest one that changed. Nothing is `O(N²)`.
+//! the highest one that changed. Besides the working set's own `LDLᵀ` (`O(|W|²)` per change,
+//! so `O(|W|³)` to rebuild it, `|W|` at most `N·(nu + n_soft)` plus the soft terminal rows),
+//! nothing is `O(N²)`.
 //!
 //! [`footprint`] estimates the memory and work of a configuration from its sizes, for
 //! configure's budget check.

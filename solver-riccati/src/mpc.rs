@@ -691,8 +691,14 @@ impl MpcSolver for RiccatiMpc {
         true
     }
     /// Refactors from the highest stage whose output cost or full rate weight changed
-    /// (bitwise) down to stage 0; new rows or bounds alone cost their copy. An indefinite
-    /// `W_k` that makes a stage's input Hessian lose definiteness is refused there.
+    /// (bitwise) down to stage 0; new rows or bounds alone cost their copy,
+    /// `O(N·nc·(nx + nu))`. No allocation unless refused.
+    ///
+    /// Terms of another structure than the build's are refused with the error of
+    /// [`GeneralTerms::check_update`], nothing changed. An indefinite `W_k` that makes a
+    /// stage's input Hessian lose definiteness is refused there ([`SolverError::InvalidData`]
+    /// naming the stage); the new terms are then in force but unfactored, and every solve
+    /// reports [`SolverStatus::NumericalError`] until terms or a model that factor arrive.
     fn update_general(&mut self, terms: &GeneralTerms) -> Result<(), SolverError> {
         self.take_general(terms)
     }
@@ -713,6 +719,12 @@ impl MpcSolver for RiccatiMpc {
     /// typically) are factored here, and that copy becomes the one the solves use. Until
     /// then the update goes to the copy in use as without offers. The same comparison makes
     /// the result exact whatever was offered.
+    ///
+    /// Refused with [`SolverError::Dimension`] (`model (nx)` / `model (nu)`) for a model of
+    /// other sizes, and with [`SolverError::InvalidData`] naming the stage whose input Hessian
+    /// is not positive definite: then the solves report [`SolverStatus::NumericalError`]
+    /// until a model that factors arrives, except at a hand-over, where the model in use
+    /// stays.
     ///
     /// While general terms change the recursion's blocks every cycle (the last
     /// [`update_general`](MpcSolver::update_general) changed them), the stages are only
@@ -750,7 +762,13 @@ impl MpcSolver for RiccatiMpc {
     /// cycles instead of falling on the one that brings it. No allocation. A solver built
     /// without `time_varying` ignores the offer; while general terms change the blocks every
     /// cycle (see [`update_model`](MpcSolver::update_model)) the offer is copied, not
-    /// factored.
+    /// factored. Cost: the stale stages of that copy, from the highest down to
+    /// `stages.start`, are factored, `O((nx + nu)³)` each (`stages.len()` of them for an offer
+    /// right below the previous one).
+    ///
+    /// Refused with [`SolverError::Dimension`] for a model of other sizes or
+    /// `stages.end > N`, and with [`SolverError::InvalidData`] naming a stage whose input
+    /// Hessian is not positive definite (the model in use is not affected).
     fn offer_stages(
         &mut self,
         model: &dyn ModelBase,

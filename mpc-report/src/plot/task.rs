@@ -18,7 +18,12 @@ const POINTS: usize = 800;
 /// reference (each axis, mm from the reference's first position; the reference dashed), the
 /// position error (mm) and orientation error (mrad), and, when the run has them, the distance
 /// to the obstacle and the smallest distance between the arm's links, each with `safety` (m)
-/// marked, and the height above the table with the plane marked (mm). Refuses another extension, and fails as writing the file fails.
+/// marked, and the height above the table with the plane marked (mm).
+///
+/// # Errors
+///
+/// [`ReportError::Plot`] naming the file: an extension other than `.png`/`.svg`, or drawing
+/// or writing failed.
 pub fn task_plot(
     task: &TaskData,
     title: &str,
@@ -29,8 +34,8 @@ pub fn task_plot(
     save(&task_svg(task, title, safety, path)?, &[path])
 }
 
-/// Writes [`task_plot`]'s figure as `<stem>_task.png` and `<stem>_task.svg` into `dir`;
-/// returns the two paths.
+/// Writes [`task_plot`]'s figure as `<stem>_task.png` and `<stem>_task.svg` into `dir`
+/// (created if needed); returns the two paths. Errors as [`task_plot`].
 pub fn write_task_plots(
     task: &TaskData,
     title: &str,
