@@ -134,6 +134,15 @@ impl ControllerTask {
         }
     }
 
+    /// Replaces what is asked for by `spec` (a front end's second `set_task`), keeping the
+    /// record of the values written for the earlier spec, so that the next
+    /// [`parameters`](Self::parameters) still recognises them as the task's and not the
+    /// user's. Drops the writer of an earlier build. `O(1)`, no allocation.
+    pub fn replace_spec(&mut self, spec: PoseTaskSpec) {
+        self.spec = spec;
+        self.live = None;
+    }
+
     /// The parameter values to write on a controller whose parameters `current` reads, for
     /// `model` (the state is its `2·dof` interleaved positions and velocities). Drops the
     /// writer of an earlier build. Refuses (naming the parameter, [`TaskError::Parameter`])

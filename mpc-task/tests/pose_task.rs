@@ -62,6 +62,28 @@ fn parameters_are_the_tasks_and_a_users_value_is_refused_naming_it() {
 }
 
 #[test]
+fn a_replaced_spec_still_knows_the_values_written_for_the_earlier_one() {
+    let model = RigidBodyModel::from_urdf_str(URDF).unwrap();
+    let mut task = ControllerTask::new(spec());
+    let mut params = horizon(20);
+    let wanted = task.parameters(&model, |n| params.get(n).cloned()).unwrap();
+    params.extend(wanted.values.iter().cloned());
+    let mut other = spec();
+    other.position_weight = [1.0; 3];
+    // A new task object would take the earlier task's values for the user's.
+    let e = ControllerTask::new(other.clone())
+        .parameters(&model, |n| params.get(n).cloned())
+        .unwrap_err();
+    assert!(matches!(e, TaskError::Parameter { .. }), "{e}");
+    task.replace_spec(other);
+    let wanted = task.parameters(&model, |n| params.get(n).cloned()).unwrap();
+    assert_eq!(
+        wanted.values[1].1,
+        ParamValue::DoubleArray(vec![1.0, 1.0, 1.0, 1e2, 1e2, 1e2])
+    );
+}
+
+#[test]
 fn the_built_task_holds_the_start_pose_and_publishes_one_or_n_poses() {
     let model = RigidBodyModel::from_urdf_str(URDF).unwrap();
     let mut task = ControllerTask::new(spec());

@@ -492,7 +492,11 @@ impl Controller {
                 ));
             };
             task::check_spec(&spec, &task::robot(urdf)?)?;
-            inner.task = Some(ControllerTask::new(spec));
+            // A task given again keeps the record of what the earlier one wrote.
+            match inner.task.as_mut() {
+                Some(t) => t.replace_spec(spec),
+                None => inner.task = Some(ControllerTask::new(spec)),
+            }
             Ok(())
         })
     }

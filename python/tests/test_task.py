@@ -205,6 +205,27 @@ def test_a_second_configure_keeps_the_task():
         assert c.update(x, t=k * PERIOD).tobytes() == fresh.update(x, t=k * PERIOD).tobytes()
 
 
+def test_a_task_given_again_after_cleanup_configures_with_its_own_weights():
+    """set_task again after a configure: what the first task wrote is not taken for the user's."""
+    c, x = task_controller()
+    c.deactivate()
+    c.cleanup()
+    c.set_task(FRAME, 2.0 * WEIGHTS[0], WEIGHTS[1])
+    c.configure()
+    c.activate(x, u=rust_mpc.UrdfModel(RRBOT_URDF).gravity_torques(Q0))
+    position, quaternion = target_pose()
+    c.set_task_pose(position, quaternion)
+    fresh = rust_mpc.Controller(task_params())
+    fresh.set_urdf(RRBOT_URDF, linearize_at=Q0)
+    fresh.set_task(FRAME, 2.0 * WEIGHTS[0], WEIGHTS[1])
+    fresh.set_expected_period(PERIOD)
+    fresh.configure()
+    fresh.activate(x, u=rust_mpc.UrdfModel(RRBOT_URDF).gravity_torques(Q0))
+    fresh.set_task_pose(position, quaternion)
+    for k in range(3):
+        assert c.update(x, t=k * PERIOD).tobytes() == fresh.update(x, t=k * PERIOD).tobytes()
+
+
 def test_a_model_replaced_after_set_task_is_refused_at_configure():
     """The task needs the URDF: a model from matrices given since makes configure() refuse."""
     c = rust_mpc.Controller(task_params())
