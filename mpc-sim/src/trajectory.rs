@@ -84,14 +84,14 @@ pub struct TrajectorySettings {
     /// Simulated time after the replacement's last point (s).
     pub settle: f64,
     /// The goal tolerance on every joint's position (rad or m; 0 or −1: none, as in
-    /// `control_msgs/JointTolerance`; another negative value is refused by the controller at
-    /// the first write, [`SimError::Trajectory`]).
+    /// `control_msgs/JointTolerance`; another negative value is refused when the run is
+    /// planned, naming the field).
     pub goal_position_tolerance: f64,
     /// The goal tolerance on every joint's velocity (rad/s or m/s; 0: none, as for the
     /// position).
     pub goal_velocity_tolerance: f64,
     /// How long after the last point the goal tolerance may still be outside (s; 0 = no
-    /// limit; a negative value counts as 0).
+    /// limit; in [0, 86400], refused otherwise when the run is planned).
     pub goal_time: f64,
 }
 
@@ -149,7 +149,8 @@ pub fn start_positions(scenario: &Scenario) -> Vec<f64> {
 }
 
 /// The goal tolerances of `settings` on every joint of `names` (no path tolerances).
-/// Allocates; panics if `settings.goal_time` is infinite or too large for a [`Duration`].
+/// Allocates; no panic (a negative or NaN `goal_time` counts as 0, one too long for a
+/// [`Duration`] as the longest; the plan refuses both, naming it).
 pub fn goal_tolerances(names: &[String], settings: &TrajectorySettings) -> TrajectoryTolerances {
     TrajectoryTolerances {
         path: Vec::new(),
@@ -162,7 +163,8 @@ pub fn goal_tolerances(names: &[String], settings: &TrajectorySettings) -> Traje
                 acceleration: 0.0,
             })
             .collect(),
-        goal_time: Duration::from_secs_f64(settings.goal_time.max(0.0)),
+        goal_time: Duration::try_from_secs_f64(settings.goal_time.max(0.0))
+            .unwrap_or(Duration::MAX),
     }
 }
 

@@ -288,6 +288,27 @@ fn bad_settings_are_refused_by_name() {
             },
             "trajectory.settle",
         ),
+        (
+            TrajectorySettings {
+                goal_time: f64::INFINITY,
+                ..Default::default()
+            },
+            "trajectory.goal_time",
+        ),
+        (
+            TrajectorySettings {
+                goal_position_tolerance: -0.5,
+                ..Default::default()
+            },
+            "trajectory.goal_position_tolerance",
+        ),
+        (
+            TrajectorySettings {
+                goal_velocity_tolerance: f64::NAN,
+                ..Default::default()
+            },
+            "trajectory.goal_velocity_tolerance",
+        ),
     ];
     for (s, field) in cases {
         let e = TrajectoryRun::new(sc(), &s).unwrap_err().to_string();

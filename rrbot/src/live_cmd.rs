@@ -72,7 +72,7 @@ pub struct LiveArgs {
     #[arg(long, default_value = "/effort_controller/commands")]
     pub command_topic: String,
     /// Seconds the hardware side waits for the first command (and tolerates silence during
-    /// the run) before giving up.
+    /// the run) before giving up, in (0, 86400].
     #[arg(long, value_name = "SECONDS", default_value_t = 20.0)]
     pub connect_timeout: f64,
     /// Publish joint states every this many physics steps (1 = at the physics rate).
@@ -99,10 +99,17 @@ impl LiveArgs {
     fn options(&self) -> Result<LiveOptions, CliError> {
         let discovery = DiscoveryRange::resolve(self.discovery_range.as_deref())
             .map_err(|e| bad("--discovery-range", e.to_string()))?;
-        if !(self.connect_timeout.is_finite() && self.connect_timeout > 0.0) {
+        // A day bounds it: a Duration (and an Instant plus it) holds that on every platform.
+        if !(self.connect_timeout.is_finite()
+            && self.connect_timeout > 0.0
+            && self.connect_timeout <= 86_400.0)
+        {
             return Err(bad(
                 "--connect-timeout",
-                format!("expected seconds > 0, got {}", self.connect_timeout),
+                format!(
+                    "expected seconds in (0, 86400], got {}",
+                    self.connect_timeout
+                ),
             ));
         }
         if self.joint_state_every == 0 {

@@ -77,7 +77,7 @@ struct Args {
     /// ROS_AUTOMATIC_DISCOVERY_RANGE when set.
     #[arg(long)]
     discovery_range: Option<String>,
-    /// Stop after this many seconds (default: run until interrupted).
+    /// Stop after this many seconds, in (0, 3.2e7] (default: run until interrupted).
     #[arg(long)]
     duration: Option<f64>,
     /// The robot's URDF: the prediction model comes from it (for the `joints` parameter's
@@ -133,8 +133,11 @@ fn run(args: Args) -> Result<(), String> {
         },
     };
     if let Some(d) = args.duration {
-        if !(d.is_finite() && d > 0.0) {
-            return Err(format!("--duration: expected seconds > 0, got {d}"));
+        // A year bounds it: an Instant plus it is representable everywhere.
+        if !(d.is_finite() && d > 0.0 && d <= 3.2e7) {
+            return Err(format!(
+                "--duration: expected seconds in (0, 3.2e7], got {d}"
+            ));
         }
     }
 

@@ -271,6 +271,12 @@ fn check_settings(s: &TrajectorySettings) -> Result<(), PlanError> {
     }
     positive("min_segment", s.min_segment)?;
     positive("replace_lead", s.replace_lead)?;
+    if s.replace_lead > 86_400.0 {
+        return Err(setting(
+            "replace_lead",
+            format!("must be at most 86400 s, got {}", s.replace_lead),
+        ));
+    }
     let fraction = |field, v: f64| {
         if v.is_finite() && v > 0.0 && v < 1.0 {
             Ok(())
@@ -282,13 +288,34 @@ fn check_settings(s: &TrajectorySettings) -> Result<(), PlanError> {
     if let Some(c) = s.cancel_fraction {
         fraction("cancel_fraction", c)?;
     }
+    // control_msgs/JointTolerance: ≥ 0, or −1 for none.
+    let tolerance = |field, v: f64| {
+        if v.is_finite() && (v >= 0.0 || v == -1.0) {
+            Ok(())
+        } else {
+            Err(setting(
+                field,
+                format!("must be ≥ 0 (0: none) or −1 (none), got {v}"),
+            ))
+        }
+    };
+    tolerance("goal_position_tolerance", s.goal_position_tolerance)?;
+    tolerance("goal_velocity_tolerance", s.goal_velocity_tolerance)?;
+    // A finite number of seconds a Duration can hold (a day is far beyond any run).
+    if !(s.goal_time.is_finite() && (0.0..=86_400.0).contains(&s.goal_time)) {
+        return Err(setting(
+            "goal_time",
+            format!("must be in [0, 86400] s (0: no limit), got {}", s.goal_time),
+        ));
+    }
     Ok(())
 }
 
 /// Plans the scenario's trajectories for `chain` from rest at `q0` (see the
 /// [module docs](self)). Refuses settings out of range ([`PlanError::Setting`], naming the
 /// setting: `waypoints` 0, scales outside (0, 1], a `min_segment` or `replace_lead` that is
-/// not finite and positive, fractions outside (0, 1)) and a `q0` of the wrong length
+/// not finite and positive, fractions outside (0, 1), goal tolerances that are neither ≥ 0
+/// nor −1, a `goal_time` outside [0, 86400] s) and a `q0` of the wrong length
 /// ([`PlanError::StartLength`]). Allocates, `O(waypoints · joints)`.
 pub fn plan(
     chain: &Chain,
