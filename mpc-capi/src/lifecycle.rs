@@ -268,8 +268,15 @@ pub unsafe extern "C" fn mpc_on_activate(
                 Some(doubles(command, command_len, "command is null")?)
             };
             // The task's pose at x first: `along_plan` solves its first plan in on_activate.
+            // Only from inactive: an activation refused for its state must not replace the
+            // pose an active controller tracks.
             let mut task = crate::handle::lock_task(&h.task);
-            if let Some(live) = task.as_mut().and_then(mpc_task::ControllerTask::live) {
+            let inactive = h.controller.state() == mpc_controller::LifecycleState::Inactive;
+            if let Some(live) = task
+                .as_mut()
+                .and_then(mpc_task::ControllerTask::live)
+                .filter(|_| inactive)
+            {
                 live.hold_pose_of(x).map_err(|e| {
                     Failure::text(
                         MpcStatus::InvalidArgument,

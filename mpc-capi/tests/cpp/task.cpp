@@ -214,6 +214,9 @@ void trace(int steps) {
   MpcPlant *plant = mpc_plant_create(g_urdf.c_str(), err, sizeof err);
   check(plant != nullptr, std::string("plant: ") + err);
   check(mpc_task_write_pose(writer, g_pose, g_pose + 3, err, sizeof err) == MPC_STATUS_OK, std::string("target: ") + err);
+  // Refused while active: the pose just written stays (the trace would follow the start
+  // pose instead, and differ from the Rust controller's).
+  check(mpc_on_activate(mpc, x, 4, nullptr, 0, err, sizeof err) == MPC_STATUS_WRONG_STATE, "a second activate is refused");
   long heap_ops = 0;
   bool ok = true;
   double u[2] = {0, 0};
