@@ -1,8 +1,8 @@
 # Scenario `seed`: the original controller's configuration, value for value.
 #
-# The original ran this on the RRBot in Gazebo with OSQP. Here the backend is the framework's
-# default (the native active-set solver) unless `rrbot sim --solver osqp` is given: the QP is
-# the same, only the solver differs. The prediction model is what the original typed in by
+# The original ran this on the RRBot in Gazebo with OSQP. Here the solver is the framework's
+# default (riccati, the structured solver) unless `rrbot sim --solver osqp` is given: the
+# problem is the same, only the solver differs. The prediction model is what the original typed in by
 # hand, now derived from the URDF: linearised upright at rest (q = 0) and discretised with a
 # zero-order hold at dt, without an affine term. No terminal cost, one setpoint per cycle (the
 # current value of the sine), as the original's reference publisher sent it.

@@ -13,7 +13,7 @@
 # - weights Q = [100, 300, 100, 300], R = [0.05, 0.05], S = [1, 1]. The reference carries the
 #   sine's velocity, so a velocity error is a tracking (phase) error too: weighting it is what
 #   removes the lag that preview alone leaves. R is halved: it penalises the absolute effort,
-#   and this sine needs about 2 N m on joint 1. Higher position gains (Q_q >= 300 with
+#   and this sine (on both joints) needs about 2.5 N m on joint 1. Higher position gains (Q_q >= 300 with
 #   Q_qd <= 10, or R <= 0.03 with S = 1) make the first, rate-limited effort ramp overshoot
 #   from rest, and with +-10 N m/s the arm cannot be caught again: it falls. The chosen point
 #   sits in the middle of a plateau of equally good settings (see results-sim.md).
