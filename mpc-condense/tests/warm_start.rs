@@ -278,10 +278,10 @@ fn a_backend_of_other_sizes_is_refused_naming_them() {
             }) as Box<dyn QpSolver>)
         };
         let model = Arc::new(model.clone());
-        QpMpc::new(model, &spec(), FormulationKind::Condensed, backend)
-            .err()
-            .expect("refused")
-            .to_string()
+        match QpMpc::new(model, &spec(), FormulationKind::Condensed, backend) {
+            Err(e) => e.to_string(),
+            Ok(_) => panic!("a backend of other sizes was accepted"),
+        }
     };
     let rows = build(0, 1);
     assert!(rows.contains("backend rows"), "{rows}");
