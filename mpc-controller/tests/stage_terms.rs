@@ -14,11 +14,7 @@ use mpc_controller::{
     ControllerError, DefaultSolverBuilder, FallbackReason, LoanedInterfaces, MpcController,
     SolverBuilder,
 };
-use mpc_traits::error::SolverError;
 use mpc_traits::model::ModelBase;
-use mpc_traits::mpc::{
-    MpcDims, MpcInput, MpcOutcome, MpcSolver, WeightTuner, WeightUpdate, Weights,
-};
 use mpc_traits::terms::{GeneralTerms, StagePoint, StageTerms};
 use mpc_traits::ModelError;
 use std::sync::Arc;
@@ -242,69 +238,35 @@ impl mpc_traits::model::Linearizer for Fixed {
     }
 }
 
-/// A built-in solver that takes new models but says it cannot take new general terms: the
-/// refusal then comes after the re-linearisation has taken the linearizer.
-struct NoGeneralUpdate(Box<dyn MpcSolver>);
-
-impl MpcSolver for NoGeneralUpdate {
-    fn dims(&self) -> MpcDims {
-        self.0.dims()
-    }
-    fn solve(&mut self, input: &MpcInput<'_>) -> Result<MpcOutcome, SolverError> {
-        self.0.solve(input)
-    }
-    fn inputs(&self) -> &[f64] {
-        self.0.inputs()
-    }
-    fn slacks(&self) -> &[f64] {
-        self.0.slacks()
-    }
-    fn predicted_states(&self) -> &[f64] {
-        self.0.predicted_states()
-    }
-    fn reset(&mut self) {
-        self.0.reset()
-    }
-    fn weights(&self) -> &Weights {
-        self.0.weights()
-    }
-    fn tuner(&self) -> Box<dyn WeightTuner> {
-        self.0.tuner()
-    }
-    fn apply_weights(&mut self, update: &WeightUpdate) -> Result<(), SolverError> {
-        self.0.apply_weights(update)
-    }
-    fn backend(&self) -> &'static str {
-        self.0.backend()
-    }
-    fn allocates_in_solve(&self) -> bool {
-        self.0.allocates_in_solve()
-    }
-    fn supports_model_update(&self) -> bool {
-        true
-    }
-    fn update_model(&mut self, model: &dyn ModelBase) -> Result<(), SolverError> {
-        self.0.update_model(model)
-    }
-}
-
 #[test]
 fn a_configure_refused_for_the_provider_keeps_the_linearizer() {
-    let mut c = controller("riccati", "condensed", Box::new(Wall { cycle: 0 }));
+    let Some(qp) = backends::available()
+        .into_iter()
+        .find(|k| k.name() != "riccati")
+    else {
+        return; // a riccati-only build: nothing refuses
+    };
+    let mut c = controller(qp.name(), "condensed", Box::new(Wall { cycle: 0 }));
     c.set_parameter("prediction_model", ParamValue::String("at_state".into()))
         .unwrap();
     c.set_linearizer(Box::new(Fixed)).unwrap();
-    let wrapped = |model: Arc<dyn ModelBase>, config: &MpcConfig| {
-        let inner = DefaultSolverBuilder.build(model, config)?;
-        Ok(Box::new(NoGeneralUpdate(inner)) as Box<dyn MpcSolver>)
+    // The condensed form built without the general terms takes new models but no new
+    // general terms: the refusal then comes after the re-linearisation took the linearizer.
+    let without_general = |model: Arc<dyn ModelBase>, config: &MpcConfig| {
+        let mut config = config.clone();
+        config.spec.general = Default::default();
+        DefaultSolverBuilder.build(model, &config)
     };
-    c.set_solver_builder(Box::new(wrapped)).unwrap();
+    c.set_solver_builder(Box::new(without_general)).unwrap();
     match c.on_configure() {
         Err(ControllerError::Config(e)) => assert_eq!(e.field, "formulation", "{e}"),
         other => panic!("expected a refusal naming formulation, got {other:?}"),
     }
-    // What was given in code is still there: with the default builder it configures.
+    // What was given in code is still there: with the default builder and the sparse form
+    // the same controller configures.
     c.set_solver_builder(Box::new(DefaultSolverBuilder))
+        .unwrap();
+    c.set_parameter("formulation", ParamValue::String("sparse".into()))
         .unwrap();
     c.on_configure().unwrap();
 }
