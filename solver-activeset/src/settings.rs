@@ -55,8 +55,8 @@ pub struct Settings {
     /// step is a sum of sparse columns; without it both are computed from the transformed
     /// rows (slower, less memory).
     /// Default 2 MiB: the cache pays while it stays in the core's caches, and beyond that its
-    /// dense columns cost more than the rows they replace (measurements in the crate's
-    /// README, `benches/cycle.rs`). 0 disables the cache.
+    /// dense columns cost more than the rows they replace (`benches/cycle.rs`; figures in
+    /// docs/benchmarks.md, "The active-set backend alone"). 0 disables the cache.
     pub gram_cache_bytes: usize,
     /// Compute `‖H z + f + Aᵀ y + y_b‖∞` at the end of each solve (costs `n²`). Default false:
     /// the method keeps stationarity exact by construction, so this is a diagnostic.
