@@ -35,7 +35,7 @@ pub struct CscMatrix {
 }
 
 impl CscMatrix {
-    /// An empty `nrows × ncols` matrix.
+    /// An empty `nrows × ncols` matrix (no stored entry). Allocates `ncols + 1` pointers.
     pub fn zeros(nrows: usize, ncols: usize) -> Self {
         Self {
             nrows,
@@ -50,6 +50,8 @@ impl CscMatrix {
     ///
     /// The pattern is decided by `keep`, not by the values: a structurally non-zero entry that
     /// happens to be zero now stays in the pattern, so later value updates keep the sparsity.
+    /// Calls `keep` for every entry and `value` for the kept ones: `O(nrows · ncols)`;
+    /// allocates the pattern. Refuses nothing ([`validate`](Self::validate) checks values).
     pub fn from_fn_pattern(
         nrows: usize,
         ncols: usize,
@@ -78,7 +80,7 @@ impl CscMatrix {
         }
     }
 
-    /// Number of stored entries.
+    /// Number of stored entries. `O(1)`.
     pub fn nnz(&self) -> usize {
         self.nzval.len()
     }
@@ -116,7 +118,8 @@ impl CscMatrix {
         Ok(())
     }
 
-    /// Dense column-major copy (`nrows * ncols`), for tests and dense backends.
+    /// Dense column-major copy (`nrows * ncols`), for tests and dense backends. Allocates;
+    /// `O(nrows · ncols + nnz)`.
     pub fn to_dense_col_major(&self) -> Vec<f64> {
         let mut d = vec![0.0; self.nrows * self.ncols];
         self.scatter_col_major(&mut d);
@@ -124,6 +127,7 @@ impl CscMatrix {
     }
 
     /// Writes the stored entries into a dense column-major buffer (other entries untouched).
+    /// Panics on a buffer shorter than `nrows · ncols`. `O(nnz + ncols)`, no allocation.
     pub fn scatter_col_major(&self, out: &mut [f64]) {
         for c in 0..self.ncols {
             for k in self.colptr[c]..self.colptr[c + 1] {
@@ -132,7 +136,8 @@ impl CscMatrix {
         }
     }
 
-    /// `y += self · x`.
+    /// `y += self · x`. Panics on an `x` shorter than `ncols` or a `y` shorter than `nrows`.
+    /// `O(nnz + ncols)`, no allocation.
     pub fn mul_add(&self, x: &[f64], y: &mut [f64]) {
         for c in 0..self.ncols {
             let xc = x[c];
