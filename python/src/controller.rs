@@ -713,6 +713,11 @@ impl Controller {
                 )));
             }
             copy_vector_into(x, "x", &mut inner.x)?;
+            // Before the cycle: a bad `out` refused after it would lose a command applied to
+            // nothing while the controller moved on.
+            if let Some(out) = &out {
+                check_out(out, inner.u.len())?;
+            }
             let period = period
                 .or_else(|| inner.controller.expected_period())
                 .unwrap_or_default();
@@ -980,6 +985,21 @@ impl Controller {
 }
 
 /// The command as a numpy array: written into `out` when given (shape (nu,)), else new.
+/// Refuses an `out` that is not a writable float64 array of `nu` values (`ValueError` naming
+/// `out` and the shape). No allocation.
+fn check_out(out: &Bound<'_, PyArray1<f64>>, nu: usize) -> PyResult<()> {
+    let w = out
+        .try_readwrite()
+        .map_err(|e| PyValueError::new_err(format!("out: {e}")))?;
+    let len = w.as_array().len();
+    if len != nu {
+        return Err(PyValueError::new_err(format!(
+            "out: expected shape ({nu},), got ({len},)"
+        )));
+    }
+    Ok(())
+}
+
 fn write_command<'py>(
     py: Python<'py>,
     u: &[f64],

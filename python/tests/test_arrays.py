@@ -60,6 +60,12 @@ def test_out_must_be_float64_of_the_command_shape(c):
         c.update(np.zeros(4), out=np.zeros(3))
     with pytest.raises(TypeError):
         c.update(np.zeros(4), out=np.zeros(2, dtype=np.float32))
+    read_only = np.zeros(2)
+    read_only.flags.writeable = False
+    with pytest.raises(ValueError, match="out: "):
+        c.update(np.zeros(4), out=read_only)
+    # Refused before the cycle: none ran, no command was lost.
+    assert c.stats()["cycles"] == 0
 
 
 def test_negative_or_non_finite_time_is_refused(c):
