@@ -126,10 +126,19 @@ pub fn cholesky_in_place(m: &mut [f64], n: usize) -> Result<(), NotPositiveDefin
 }
 
 /// `x ← (L Lᵀ)⁻¹ x` for the factor `l` of [`cholesky_in_place`] (row-major `n × n`, lower
-/// triangle; `x` of length `n`). No allocation; `O(n²)`. Panics if `l` holds fewer than
-/// `n²` values or `x` fewer than `n`.
+/// triangle; `x` of length `n`): [`cholesky_forward`], then [`cholesky_backward`]. No
+/// allocation; `O(n²)`. Panics if `l` holds fewer than `n²` values or `x` fewer than `n`.
 #[inline]
 pub fn cholesky_solve(l: &[f64], n: usize, x: &mut [f64]) {
+    cholesky_forward(l, n, x);
+    cholesky_backward(l, n, x);
+}
+
+/// `x ← L⁻¹ x` (forward substitution) for the factor `l` of [`cholesky_in_place`]: the half
+/// of [`cholesky_solve`] whose squared norm is `xᵀ (L Lᵀ)⁻¹ x`. No allocation; `O(n²/2)`.
+/// Panics if `l` holds fewer than `n²` values or `x` fewer than `n`.
+#[inline]
+pub fn cholesky_forward(l: &[f64], n: usize, x: &mut [f64]) {
     for i in 0..n {
         let mut acc = x[i];
         for j in 0..i {
@@ -137,6 +146,12 @@ pub fn cholesky_solve(l: &[f64], n: usize, x: &mut [f64]) {
         }
         x[i] = acc / l[i * n + i];
     }
+}
+
+/// `x ← L⁻ᵀ x` (back substitution) for the factor `l` of [`cholesky_in_place`]. No
+/// allocation; `O(n²/2)`. Panics if `l` holds fewer than `n²` values or `x` fewer than `n`.
+#[inline]
+pub fn cholesky_backward(l: &[f64], n: usize, x: &mut [f64]) {
     for i in (0..n).rev() {
         let mut acc = x[i];
         for j in i + 1..n {
