@@ -5,9 +5,14 @@
 //! MPC cost in them (the states are eliminated by the dynamics, as in the condensed form,
 //! but never formed). For a working set `W` with multipliers `λ` the primal iterate is one
 //! Riccati solve, `z(λ) = argmin ½ zᵀHz + (f + A_Wᵀλ)ᵀz`, and the Gram matrix
-//! `M = A_W H⁻¹ A_Wᵀ` grows by one column per entering constraint `c`, from one
-//! homogeneous solve `v = −H⁻¹ a_c`: `M_jc = −a_jᵀ v` reads one or two entries of `v` per
-//! member, because every row is local to one or two stages.
+//! `M = A_W H⁻¹ A_Wᵀ` grows by one column per entering constraint `c`, from the backward
+//! sweep alone of one homogeneous solve: the sweep for the right-hand side `a_c` meets the
+//! gradient `g_k` at stage `k` and half-solves it, `w_k(c) = L_k⁻¹ g_k` (`L_k` the Cholesky
+//! factor of the stage's input Hessian). Dynamic programming gives the value of
+//! `min ½ zᵀHz + a_cᵀz` as `−½ aᵀ H⁻¹ a = −½ Σ_k ‖w_k‖²`, and the sweep is linear in `a`,
+//! so `M_jc = a_jᵀ H⁻¹ a_c = Σ_k w_k(j)·w_k(c)`. A row local to stage `s` has `w_k = 0` for
+//! `k > s`: the sweep runs from `s` down, the product over the stages both rows reach, and
+//! each member keeps its `w` (no forward sweep, no state trajectory per column).
 //!
 //! **Slacks without slack bounds.** A soft row `x − ε ≤ hi` shares its slack with no other
 //! member (its lower twin cannot be active at the same time). Its slack is either *fixed*
@@ -101,10 +106,17 @@ pub(crate) struct Engine {
     unc: Trajectory,
     pub(crate) z: Trajectory,
     pub(crate) eps: Vec<f64>,
-    v: Trajectory,
-    /// The constraint and stage bound `v` was last computed for: a dependent row re-entered
-    /// along a dual ray reuses it instead of another Riccati solve.
-    v_of: Option<(usize, usize)>,
+    /// Half-solved gradients ([`Riccati::half_solve`]), `N · nu` per slot: one slot per
+    /// member (`slot`), the free ones in `free`; a row of stage `s` fills stages `0 ..= s`.
+    w: Vec<f64>,
+    /// Per member (in the members' order), its slot in `w`.
+    slot: Vec<usize>,
+    free: Vec<usize>,
+    /// The entering row's `w` (stages `0 ..= its stage`).
+    w_new: Vec<f64>,
+    /// The constraint `w_new` was last computed for: a dependent row re-entered along a dual
+    /// ray reuses it instead of another Riccati sweep.
+    w_of: Option<usize>,
     zero_e: Vec<f64>,
     pub(crate) x0: Vec<f64>,
     pub(crate) u_prev: Vec<f64>,
@@ -119,6 +131,12 @@ pub(crate) struct Outcome {
 }
 
 const SINGULAR_TOL: f64 = 1e-11;
+/// The warm start's stricter test: a mapped member whose pivot is below this fraction of its
+/// diagonal is left out. It is only a guess at the working set, and a nearly dependent
+/// member re-entered there can give multipliers of ~1e19 at the first step (seen on the
+/// xArm7 folding into its base, 150 self-collision rows mapped), ending the solve, where
+/// leaving it out costs at most the iteration that adds it back if it is violated.
+const WARM_SINGULAR_TOL: f64 = 1e-8;
 /// Ray components below this fraction of the largest are rounding (as in `solver-activeset`).
 const RAY_TOL: f64 = 1e-12;
 /// Violations up to this multiple of `primal_tol` on a dependent row are rounding.
@@ -158,8 +176,11 @@ impl Engine {
             unc: Trajectory::new(nx, nu, h),
             z: Trajectory::new(nx, nu, h),
             eps: vec![0.0; ne],
-            v: Trajectory::new(nx, nu, h),
-            v_of: None,
+            w: vec![0.0; cap * h * nu],
+            slot: Vec::with_capacity(cap),
+            free: (0..cap).rev().collect(),
+            w_new: vec![0.0; h * nu],
+            w_of: None,
             zero_e: vec![0.0; ne],
             x0: vec![0.0; nx],
             u_prev: vec![0.0; nu],
@@ -176,10 +197,10 @@ impl Engine {
 
     /// `‖a_c‖_{H⁻¹}` of every row with a fixed slack (at configure).
     pub(crate) fn compute_norms(&mut self, lqr: &mut Riccati, cons: &Constraints) {
-        self.v_of = None; // the factor may be new
+        self.w_of = None; // the factor may be new
         for id in 0..cons.len() {
-            self.response(lqr, cons, id, cons.stage_of(id) + 1);
-            let v = -cons.value(id, &self.v.u, &self.v.x, &self.zero_e);
+            let reach = self.half_solve(lqr, cons, id);
+            let v = dot(&self.w_new[..reach], &self.w_new[..reach]);
             self.norms[id] = if v.is_finite() && v > 0.0 {
                 v.sqrt()
             } else {
@@ -188,29 +209,29 @@ impl Engine {
         }
     }
 
-    /// `v = −H⁻¹ a_id` (inputs and states) up to stage `until − 1`, into `self.v`; nothing
-    /// to do when `v` already holds it up to that stage or further.
-    fn response(&mut self, lqr: &mut Riccati, cons: &Constraints, id: usize, until: usize) {
-        if self
-            .v_of
-            .is_some_and(|(of, reach)| of == id && reach >= until)
-        {
-            return;
+    /// `w` of row `id` ([module docs](self)) into `w_new`; returns how many of its values
+    /// are filled (`(stage + 1) · nu`, zero beyond). Nothing to do when `w_new` already holds
+    /// it.
+    fn half_solve(&mut self, lqr: &mut Riccati, cons: &Constraints, id: usize) -> usize {
+        let last = cons.stage_of(id);
+        let reach = (last + 1) * cons.nu;
+        if self.w_of == Some(id) {
+            return reach;
         }
-        self.v_of = Some((id, until));
+        self.w_of = Some(id);
         self.q.fill(0.0);
         self.r.fill(0.0);
         cons.inject(id, 1.0, &mut self.q, &mut self.r, &mut self.el);
-        let last = cons.stage_of(id);
-        let data = SolveData {
-            q: &self.q,
-            r: &self.r,
-            start: None,
-            affine: false,
-            last,
-            until,
-        };
-        lqr.solve(&data, &mut self.v);
+        lqr.half_solve(&self.q, &self.r, last, &mut self.w_new);
+        reach
+    }
+
+    /// Member `j`'s `w`, its filled part.
+    fn w_of_member(&self, j: usize, cons: &Constraints) -> &[f64] {
+        let len = cons.horizon * cons.nu;
+        let reach = (cons.stage_of(self.members[j].id) + 1) * cons.nu;
+        let start = self.slot[j] * len;
+        &self.w[start..start + reach]
     }
 
     /// Slack `s`'s `ε` at the unconstrained minimiser (free).
@@ -250,30 +271,44 @@ impl Engine {
         m: Member,
         lambda0: f64,
     ) -> Result<(), ()> {
-        // Entries are read at the members' stages only: the forward sweep stops there.
-        let until = self
-            .members
-            .iter()
-            .map(|mj| cons.stage_of(mj.id))
-            .fold(cons.stage_of(m.id), usize::max)
-            + 1;
-        self.response(lqr, cons, m.id, until);
+        self.add_unless_below(lqr, cons, m, lambda0, SINGULAR_TOL)
+    }
+
+    /// [`add`](Self::add) with the pivot test at `singular` (a fraction of the diagonal).
+    fn add_unless_below(
+        &mut self,
+        lqr: &mut Riccati,
+        cons: &Constraints,
+        m: Member,
+        lambda0: f64,
+        singular: f64,
+    ) -> Result<(), ()> {
+        let reach = self.half_solve(lqr, cons, m.id);
         let len = self.members.len();
-        for (j, mj) in self.members.iter().enumerate() {
-            self.gram[j] = -cons.value(mj.id, &self.v.u, &self.v.x, &self.zero_e);
+        for j in 0..len {
+            let wj = self.w_of_member(j, cons);
+            let common = wj.len().min(reach);
+            self.gram[j] = dot(&wj[..common], &self.w_new[..common]);
         }
-        let mut gamma = -cons.value(m.id, &self.v.u, &self.v.x, &self.zero_e);
+        let mut gamma = dot(&self.w_new[..reach], &self.w_new[..reach]);
         if m.free {
             if let Some((s, _)) = cons.slack_of(m.id) {
                 gamma += 1.0 / (2.0 * self.rho2[s]);
             }
         }
         let pivot = self.ldl.stage(&self.gram[..len], gamma);
-        if self.ldl.is_full() || !pivot.is_finite() || pivot <= SINGULAR_TOL * gamma.max(1e-300) {
+        if self.ldl.is_full() || !pivot.is_finite() || pivot <= singular * gamma.max(1e-300) {
             return Err(());
         }
         let rhs = self.rhs(cons, m);
         self.ldl.commit(pivot, rhs);
+        let slot = self
+            .free
+            .pop()
+            .expect("a slot per member: the factor was not full");
+        let width = cons.horizon * cons.nu;
+        self.w[slot * width..slot * width + reach].copy_from_slice(&self.w_new[..reach]);
+        self.slot.push(slot);
         self.members.push(m);
         self.lambda.push(lambda0);
         self.position[m.id] = len + 1;
@@ -283,6 +318,7 @@ impl Engine {
     fn remove(&mut self, i: usize) {
         self.ldl.remove(i);
         let gone = self.members.remove(i);
+        self.free.push(self.slot.remove(i));
         self.lambda.remove(i);
         self.position[gone.id] = 0;
         for (j, m) in self.members.iter().enumerate().skip(i) {
@@ -335,7 +371,7 @@ impl Engine {
     }
 
     /// Starts from `previous` (members with multipliers, already mapped to this cycle's
-    /// stages), skipping any that has become dependent. The bounds of a general row may differ
+    /// stages), skipping any that has become dependent or nearly so (`WARM_SINGULAR_TOL`). The bounds of a general row may differ
     /// from stage to stage, so a member mapped to another stage is re-read against the
     /// bounds there: an equality that is a range there holds the side its multiplier's sign
     /// says, and a side whose bound is infinite there is left out.
@@ -354,17 +390,18 @@ impl Engine {
                 continue;
             }
             if self.position[m.id] == 0 && !self.ldl.is_full() {
-                let _ = self.add(lqr, cons, m, l);
+                let _ = self.add_unless_below(lqr, cons, m, l, WARM_SINGULAR_TOL);
             }
         }
     }
 
-    /// Empties the working set (and forgets `v`: the factor may have changed since).
+    /// Empties the working set (and forgets `w_new`: the factor may have changed since).
     pub(crate) fn clear(&mut self) {
-        self.v_of = None;
+        self.w_of = None;
         for m in &self.members {
             self.position[m.id] = 0;
         }
+        self.free.append(&mut self.slot);
         self.members.clear();
         self.lambda.clear();
         self.ldl.clear();
@@ -471,8 +508,8 @@ impl Engine {
         let t0 = Instant::now();
         self.ignored.fill(false);
         // The factor may have changed since the last solve (a new model or weights); `start`
-        // and `clear` forget `v` too.
-        self.v_of = None;
+        // and `clear` forget `w_new` too.
+        self.w_of = None;
         let mut iterations = 0u32;
         let status = loop {
             if iterations >= limits.max_iter {
@@ -631,4 +668,44 @@ impl Engine {
         });
         worst
     }
+}
+
+#[cfg(test)]
+impl Engine {
+    /// `a_iᵀ H⁻¹ a_j` two ways: from the half-solved gradients (as the iteration forms the
+    /// Gram matrix) and from a full homogeneous solve for `a_j` read at row `i` (`−a_iᵀ v`).
+    pub(crate) fn gram_entry_both_ways(
+        &mut self,
+        lqr: &mut Riccati,
+        cons: &Constraints,
+        i: usize,
+        j: usize,
+    ) -> (f64, f64) {
+        let reach_i = self.half_solve(lqr, cons, i);
+        let wi = self.w_new[..reach_i].to_vec();
+        let reach_j = self.half_solve(lqr, cons, j);
+        let common = reach_i.min(reach_j);
+        let by_halves = dot(&wi[..common], &self.w_new[..common]);
+        self.q.fill(0.0);
+        self.r.fill(0.0);
+        cons.inject(j, 1.0, &mut self.q, &mut self.r, &mut self.el);
+        let data = crate::riccati::SolveData {
+            q: &self.q,
+            r: &self.r,
+            start: None,
+            affine: false,
+            last: cons.stage_of(j),
+            until: usize::MAX,
+        };
+        let mut v = Trajectory::new(cons.nx, cons.nu, cons.horizon);
+        lqr.solve(&data, &mut v);
+        let by_response = -cons.value(i, &v.u, &v.x, &self.zero_e);
+        (by_halves, by_response)
+    }
+}
+
+/// `aᵀb` over the common length, summed in order.
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }

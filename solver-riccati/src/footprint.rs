@@ -12,6 +12,7 @@
 //! | Riccati factor: `P_k`, gains, stage matrices | `N·(3n² + nx² + 2nx·nu + nu²) + O(N·n)` | `N·(2n³ + 4nu·n²)` | |
 //! | rows: bounds, norms, positions, the shifted working set | `≈ 8m` | `m · N·n²` (the norms `‖a‖_{H⁻¹}`) | `m` (one scan) |
 //! | working-set `LDLᵀ` and its vectors | `c² + 13c` | | `N·4n²` (one solve per iteration) |
+//! | the members' half-solved gradients (`w_k = L_k⁻¹ g_k` of each row's backward sweep, the Gram matrix's factors) | `(c + 1)·N·nu + 2c` | | `s·2n²` per entering row of stage `s` (its backward sweep) |
 //! | general terms: the output cost's blocks `W_k` on `x̃_k` and per-stage maps, the full rate weight, `G_k`/`H_k`/`G_N` (the solver's copy of the spec, per stage at most, and the row-major copy of `G_k`/`H_k` the rows read) | `N·(n² + nx² + nx·nu + nu² + n·r + r²) + N·nu² + 2N·nc·n + nt·nx` | `N·n²` | `N·n·r` (linear terms) `+ m_g·n` (the scan of the general rows) |
 //!
 //! (`r` the reference values per stage, `nc` general rows per stage, `nt` terminal rows,
@@ -20,8 +21,9 @@
 //! A time-varying solver holds the Riccati part and the general terms' blocks twice (the second
 //! copy factors stages offered ahead of the next model: `MpcSolver::offer_stages`).
 //!
-//! The `LDLᵀ` is the only part of the memory quadratic in `N` (`8c²` bytes, `c` growing as
-//! `N·(nu + n_s)`): a long horizon with many rows is refused on it. The setup's norms are
+//! The `LDLᵀ` and the members' gradients are the parts of the memory quadratic in `N` (`8c²`
+//! and `8c·N·nu` bytes, `c` growing as `N·(nu + n_s)`): a long horizon with many rows is
+//! refused on them. The setup's norms are
 //! quadratic in `N` too (`m · N·n²` flops); every other term is linear.
 
 use crate::constraints::Constraints;
@@ -66,14 +68,17 @@ pub fn footprint(nx: usize, nu: usize, spec: &MpcSpec, time_varying: bool) -> Fo
     // QP rows of the general rows and the terminal set (a soft row is two).
     let m_general =
         (h * g.soft_rows().len() as f64 + g.soft_terminal_rows().len() as f64) + h * nc + nt;
-    // Trajectories (unconstrained, iterate, response; inputs, states, slacks out).
-    let trajectories = 4.0 * h * n + 4.0 * (h * ns + nst);
+    // Trajectories (unconstrained, iterate; inputs, states, slacks out).
+    let trajectories = 3.0 * h * n + 4.0 * (h * ns + nst);
+    // Each member's half-solved gradients (`N · nu` a slot), the entering row's, and the
+    // slots' two index lists (a word each).
+    let gradients = (cap + 1.0) * h * nuf + 2.0 * cap;
     // lo, hi, norms (f64); position (usize); members and the two shifted sets (4 words each);
     // `ignored` (a byte).
     let rows = 4.0 * m + 4.0 * m + m / F64;
     let ldl = (cap + 1.0) * cap.max(1.0) + 8.0 * (cap + 1.0) + 4.0 * cap;
     Footprint {
-        bytes: F64 * (riccati + general + trajectories + rows + ldl),
+        bytes: F64 * (riccati + general + trajectories + gradients + rows + ldl),
         transient_bytes: 0.0,
         setup_flops: h * (2.0 * n * n * n + 4.0 * nuf * n * n)
             + m * h * n * n

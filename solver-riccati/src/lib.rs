@@ -28,21 +28,21 @@
 //!   is a dense block on `x̃_{k+1}` added to `P_{k+1}`, the full rate weight sits beside the
 //!   diagonal `S`: without them the recursion is the diagonal one, operation for operation.
 //! * The dual active set: the primal iterate for multipliers `λ` on the working set `W` is
-//!   one Riccati solve with linear terms `f + A_Wᵀλ`; a constraint entering `W` costs one
-//!   homogeneous solve (`−H⁻¹a_c`, from which every Gram entry `a_jᵀH⁻¹a_c` is read off one
-//!   or two stages; a general row reads its stage's `x_{k+1}` and `u_k`, a terminal row
-//!   `x_N`) and an `O(|W|²)` update of the `LDLᵀ` factor shared with
+//!   one Riccati solve with linear terms `f + A_Wᵀλ`; a constraint entering `W` costs the
+//!   backward sweep of one homogeneous solve from its stage down, whose half-solved
+//!   gradients `w_k = L_k⁻¹ g_k` give every Gram entry as `a_jᵀH⁻¹a_c = Σ_k w_k(j)·w_k(c)`
+//!   (docs/formulation.md; each member keeps its `w`), and an `O(|W|²)` update of the `LDLᵀ` factor shared with
 //!   `solver-activeset` ([`solver_activeset::ldl`]). The soft rows' slacks are eliminated:
 //!   their bounds never enter the factor, each slack with its own penalties (module `das`).
 //! * Hot start: the previous cycle's working set and multipliers, shifted by the steps the
 //!   plan has aged, exactly as the QP formulations shift their warm start.
 //!
-//! Per cycle, for an LTI model: one solve for the unconstrained minimiser, `|W|` solves to
-//! rebuild the hot-started factor, then per iteration one solve and a scan of the
+//! Per cycle, for an LTI model: one solve for the unconstrained minimiser, `|W|` backward
+//! sweeps to rebuild the hot-started factor, then per iteration one solve and a scan of the
 //! `N·rows` constraints. For a time-varying model add one factorisation of the stages up to
 //! the highest one that changed. Besides the working set's own `LDLᵀ` (`O(|W|²)` per change,
-//! so `O(|W|³)` to rebuild it, `|W|` at most `N·(nu + n_soft)` plus the soft terminal rows),
-//! nothing is `O(N²)`.
+//! so `O(|W|³)` to rebuild it, `|W|` at most `N·(nu + n_soft)` plus the soft terminal rows)
+//! and the members' gradients (`N·nu` each), nothing is `O(N²)`.
 //!
 //! [`footprint`] estimates the memory and work of a configuration from its sizes, for
 //! configure's budget check.

@@ -950,6 +950,32 @@ mod tests {
         );
     }
 
+    /// The dual active set's Gram entries from the backward sweeps alone (the half-solved
+    /// gradients) equal `a_iᵀ H⁻¹ a_j` read from full homogeneous solves, for every pair of
+    /// rows: state and input bounds, input rates, soft rows, the terminal stage.
+    #[test]
+    fn gram_entries_from_half_solves_match_full_responses() {
+        let mut g = Rng::new(0x05EE_D0F6_AA11);
+        let grid = PredictionGrid::with_first_interval(0.1).unwrap();
+        let mut model = LtvModel::zeros(NX, NU, N).unwrap();
+        for k in 0..N {
+            randomize(&mut model, k, &mut g, true, true);
+        }
+        let mut s = built(&model, TerminalCost::ScaledQ(5.0), grid);
+        s.lqr.factor().unwrap();
+        let rows = s.cons.len();
+        let mut worst: f64 = 0.0;
+        for i in 0..rows {
+            for j in 0..rows {
+                let (halves, response) = s.engine.gram_entry_both_ways(&mut s.lqr, &s.cons, i, j);
+                let scale = 1.0 + response.abs();
+                worst = worst.max((halves - response).abs() / scale);
+            }
+        }
+        assert!(rows > 100, "{rows} rows");
+        assert!(worst < 1e-12, "largest relative difference {worst:e}");
+    }
+
     #[test]
     fn partial_refactorisation_matches_a_fresh_build() {
         let mut g = Rng::new(0x9E37_79B9_7F4A_7C15);

@@ -54,7 +54,7 @@
 //! `H_uu ≻ 0` holds whenever `R + S ≻ 0` (validated: `R_diag` and `S_diag` are never both 0),
 //! because `P ⪰ 0` (a sum of squares) and the blocks are PSD.
 
-use mpc_condense::small::{cholesky_in_place, cholesky_solve};
+use mpc_condense::small::{cholesky_backward, cholesky_forward, cholesky_in_place};
 use mpc_traits::model::ModelBase;
 
 /// The stage matrices and cost of the unconstrained problem, and its Riccati factorisation.
@@ -521,7 +521,7 @@ impl Riccati {
         self.pv[..nx].copy_from_slice(&data.q[(last + 1) * nx..(last + 2) * nx]);
         self.d[(last + 1) * nu..].fill(0.0);
         for k in (0..=last).rev() {
-            self.backward_stage(k, data);
+            self.backward_stage(k, data, None);
         }
         // Forward.
         match data.start {
@@ -560,8 +560,36 @@ impl Riccati {
         }
     }
 
-    /// One step of the backward sweep: `pv` holds `p_{k+1}` on entry, `p_k` on exit.
-    fn backward_stage(&mut self, k: usize, data: &SolveData<'_>) {
+    /// The backward sweep alone of a homogeneous solve ([`Self::solve`] with `start: None`,
+    /// `affine: false`) for linear terms `q`, `r` that are zero past stage `last`, keeping of
+    /// each stage `k ≤ last` the half-solved gradient `w_k = L_k⁻¹ g_k` (`L_k` the Cholesky
+    /// factor of the stage's input Hessian, `g_k` the gradient the sweep meets there) in
+    /// `w[k·nu .. (k+1)·nu]`. The dynamic-programming value of the problem is `−½ Σ_k ‖w_k‖²`,
+    /// so for two right-hand sides `a`, `b` the product `aᵀ H⁻¹ b` of the eliminated problem's
+    /// Hessian is `Σ_k w_k(a)·w_k(b)`: the dual active set's Gram entries without a forward
+    /// sweep. `O((last + 1) · n²)`, no allocation. Panics if `w` holds fewer than
+    /// `(last + 1) · nu` values.
+    pub(crate) fn half_solve(&mut self, q: &[f64], r: &[f64], last: usize, w: &mut [f64]) {
+        let (nx, nu) = (self.nx, self.nu);
+        let last = last.min(self.horizon - 1);
+        self.pv.fill(0.0);
+        self.pv[..nx].copy_from_slice(&q[(last + 1) * nx..(last + 2) * nx]);
+        let data = SolveData {
+            q,
+            r,
+            start: None,
+            affine: false,
+            last,
+            until: 0,
+        };
+        for k in (0..=last).rev() {
+            self.backward_stage(k, &data, Some(&mut w[k * nu..(k + 1) * nu]));
+        }
+    }
+
+    /// One step of the backward sweep: `pv` holds `p_{k+1}` on entry, `p_k` on exit; `w`, if
+    /// given, receives `L_k⁻¹ g_k` ([`Self::half_solve`]).
+    fn backward_stage(&mut self, k: usize, data: &SolveData<'_>, w: Option<&mut [f64]>) {
         let (nx, nu) = (self.nx, self.nu);
         let n = nx + nu;
         // e = p + P c̃.
@@ -586,7 +614,12 @@ impl Riccati {
             axpy(&mut self.gu, self.e[i], &b[i * nu..(i + 1) * nu]);
         }
         let lk = &self.l[k * nu * nu..(k + 1) * nu * nu];
-        cholesky_solve(lk, nu, &mut self.gu);
+        // (L Lᵀ)⁻¹ in two halves, the first kept when asked for.
+        cholesky_forward(lk, nu, &mut self.gu);
+        if let Some(w) = w {
+            w.copy_from_slice(&self.gu[..nu]);
+        }
+        cholesky_backward(lk, nu, &mut self.gu);
         let dk = &mut self.d[k * nu..(k + 1) * nu];
         for j in 0..nu {
             dk[j] = -self.gu[j];
