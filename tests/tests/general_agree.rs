@@ -2,8 +2,9 @@
 //! over `[x, u, ε]` built with dense matrices from the docs' cost and rows, solved by Clarabel
 //! called directly) on random problems with the general terms of `mpc_traits::terms`
 //! (`mpc_tests::general_cases`): the same plan (`u`, `x` and the slacks, to 1e-6) and the same
-//! objective (to 1e-6 of `1 + |J|`) where the reference solves, "infeasible" where hard rows
-//! cannot be met.
+//! objective (to 1e-6 of `1 + |J|`) where the reference solves — or, along a flat valley of the
+//! cost, a plan that meets the rows and costs what the reference does to 1e-10 of `1 + |J|` by
+//! the reference's own evaluation —, "infeasible" where hard rows cannot be met.
 //!
 //! Solvers: each QP backend of `mpc_tests::backends()` through `QpMpc` with both formulations
 //! (condensed, sparse), and `solver_riccati::RiccatiMpc` — one property per solver, so a
@@ -220,8 +221,17 @@ fn agree(
     );
     let (tp, ts, tc) = tolerances(under);
     let dj = (out.cost - reference.objective).abs();
+    let scale = 1.0 + reference.objective.abs();
+    // Along a flat valley of the cost two plans far apart cost the same to rounding, and the
+    // reference — an interior point too — may be the one off its vertex (seen: riccati's plan
+    // 3e-5 from it and cheaper by 1.5e-12 relative, Clarabel's 1e-4 away and dearer by
+    // 1.9e-12). A plan that meets the rows and costs, by the reference's own evaluation, what
+    // the reference does to 1e-10 is as optimal as the reference can tell.
+    let equally_optimal = (stacked.cost(u, x, e) - reference.objective).abs() <= 1e-10 * scale
+        && stacked.violation(u, x, e) <= 1e-9
+        && dj <= tc * scale;
     prop_assert!(
-        du <= tp && dx <= tp && de <= ts && dj <= tc * (1.0 + reference.objective.abs()),
+        (du <= tp && dx <= tp && de <= ts && dj <= tc * scale) || equally_optimal,
         "{under:?} ({what}): |Δu| {du:.2e}, |Δx| {dx:.2e}, |Δε| {de:.2e}; cost {} vs reference {} \
          (Δ {dj:.2e}); its plan costs {} by the reference's evaluation and violates the rows by {:.2e}; \
          its slacks {e:?}, the reference's {:?}",
