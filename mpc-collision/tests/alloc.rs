@@ -139,7 +139,10 @@ fn provider_allocates_nothing(
     };
     let q0 = [2.5, 0.0, 0.0, 0.5, 0.0, 0.5, 0.0];
     let lin = CollisionLinearizer::new(model, scene, settings, &q0).unwrap();
-    let mut provider = CollisionStageTerms::new(lin, 0.001, 0.01).unwrap();
+    let mut provider = CollisionStageTerms::new(lin, 0.001, 0.01)
+        .unwrap()
+        .keeping_stages(20, 0.01, 0.005)
+        .unwrap();
     let (n, nx) = (20, 14);
     let mut terms = GeneralTerms {
         rows: Some(settings.template(nx).into_general_rows()),
@@ -167,10 +170,15 @@ fn provider_allocates_nothing(
         plan_states: &[],
         ..along
     };
+    let keeping = StagePoint {
+        keep_later_stages: true,
+        ..along
+    };
     let mut active = 0;
     let info = measure(|| {
         for _ in 0..10 {
             provider.update(&along, &mut terms).unwrap();
+            provider.update(&keeping, &mut terms).unwrap();
             provider.update(&fresh, &mut terms).unwrap();
             assert!(provider.update(&along, &mut shared).is_err());
             let rows = terms.rows.as_ref().unwrap();

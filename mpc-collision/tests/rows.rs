@@ -258,6 +258,188 @@ fn rows_hold_the_linearisation_and_leave_other_rows_alone() {
     assert_eq!((g, h), (before, DMatrix::from_element(7, 6, 1.0)));
 }
 
+/// The UR5 provider over a still ball, keeping stages, its per-stage terms and the state of
+/// each stage's plan point (`q + shift_k`).
+fn keeping_provider(
+    margin: f64,
+) -> Option<(CollisionStageTerms, CollisionLinearizer, GeneralTerms)> {
+    let ball = sphere("ball", [0.35, 0.6, 0.5], 0.05);
+    let (model, scene) = robot(
+        UR5,
+        &PairRules {
+            min_joints_apart: usize::MAX,
+            ..Default::default()
+        },
+        vec![ball],
+    )?;
+    let settings = RowSettings {
+        max_rows: 3,
+        activation: 1.0,
+        ..RowSettings::default()
+    };
+    let lin = CollisionLinearizer::new(model, scene, settings, &KEEP_Q).unwrap();
+    let provider = CollisionStageTerms::new(lin.clone(), 0.001, 0.01)
+        .unwrap()
+        .keeping_stages(KEEP_N, 0.01, margin)
+        .unwrap();
+    let terms = GeneralTerms {
+        rows: Some(settings.template(12).into_general_rows()),
+        ..Default::default()
+    }
+    .per_stage(KEEP_N);
+    Some((provider, lin, terms))
+}
+
+const KEEP_N: usize = 5;
+const KEEP_Q: [f64; 6] = [0.3, -1.2, 1.4, -1.0, 1.2, 0.4];
+
+/// A plan with stage `k` at `KEEP_Q + 0.02 k`, stage `moved` shifted by `by` more.
+fn keeping_plan(moved: usize, by: f64) -> Vec<f64> {
+    (0..KEEP_N)
+        .flat_map(|k| {
+            let extra = if k == moved { by } else { 0.0 };
+            KEEP_Q
+                .iter()
+                .flat_map(move |&v| [v + 0.02 * k as f64 + extra, 0.1])
+        })
+        .collect()
+}
+
+/// The cycle's point: the plan, and whether the later stages are kept.
+fn keeping_point<'a>(x0: &'a [f64], plan: &'a [f64], keep: bool) -> StagePoint<'a> {
+    StagePoint {
+        x0,
+        u_prev: &[0.0; 6],
+        plan_states: plan,
+        plan_inputs: &[],
+        age: 0,
+        keep_later_stages: keep,
+    }
+}
+
+/// Writes a sentinel into every stage's first lower bound.
+fn poison(terms: &mut GeneralTerms) {
+    for l in terms.rows.as_mut().unwrap().lower.values_mut() {
+        l[0] = 123.0;
+    }
+}
+
+/// Which stages hold the sentinel still (were kept).
+fn kept(terms: &GeneralTerms) -> Vec<bool> {
+    terms
+        .rows
+        .as_ref()
+        .unwrap()
+        .lower
+        .values()
+        .iter()
+        .map(|l| l[0] == 123.0)
+        .collect()
+}
+
+#[test]
+fn a_kept_stage_keeps_its_rows_until_its_plan_moves_or_a_pair_comes_near() {
+    let Some((mut provider, mut check, mut terms)) = keeping_provider(0.005) else {
+        return;
+    };
+    let x0: Vec<f64> = KEEP_Q.iter().flat_map(|&v| [v, 0.0]).collect();
+    let plan = keeping_plan(0, 0.0);
+    let at = |plan, keep| keeping_point(&x0, plan, keep);
+    // The first cycle linearises every stage, whatever the plan says.
+    poison(&mut terms);
+    provider.update(&at(&plan, true), &mut terms).unwrap();
+    assert_eq!(kept(&terms), [false; KEEP_N]);
+    // Nothing moved: stages 1.. keep their rows, stage 0 is new.
+    poison(&mut terms);
+    provider.update(&at(&plan, true), &mut terms).unwrap();
+    assert_eq!(kept(&terms), [false, true, true, true, true]);
+    // Stage 2's plan moved beyond the tolerance: linearised again there, at its new point.
+    let moved = keeping_plan(2, 0.011);
+    poison(&mut terms);
+    provider.update(&at(&moved, true), &mut terms).unwrap();
+    assert_eq!(kept(&terms), [false, true, false, true, true]);
+    let q2: Vec<f64> = KEEP_Q.iter().map(|&v| v + 0.04 + 0.011).collect();
+    let expect = check
+        .linearize(&q2, 0.002 + 0.001 + 2.0 * 0.01)
+        .unwrap()
+        .clone();
+    let lower = terms.rows.as_ref().unwrap().lower.at(2);
+    let off: f64 = expect.gradient(0).iter().zip(&q2).map(|(g, q)| g * q).sum();
+    assert!((lower[0] - (0.01 - expect.distance(0) + off)).abs() < 1e-12);
+    // A cycle that does not keep the later stages (a hand-over) linearises them all.
+    poison(&mut terms);
+    provider.update(&at(&moved, false), &mut terms).unwrap();
+    assert_eq!(kept(&terms), [false; KEEP_N]);
+    // After the linearizer was lent out (obstacles may have moved), all again.
+    provider.update(&at(&moved, true), &mut terms).unwrap();
+    let _ = provider.linearizer_mut();
+    poison(&mut terms);
+    provider.update(&at(&moved, true), &mut terms).unwrap();
+    assert_eq!(kept(&terms), [false; KEEP_N]);
+    // So does a clock set from outside.
+    provider.set_time(1.0);
+    poison(&mut terms);
+    provider.update(&at(&moved, true), &mut terms).unwrap();
+    assert_eq!(kept(&terms), [false; KEEP_N]);
+    // And write_stages, the call for another provider's update, writes every stage.
+    poison(&mut terms);
+    provider
+        .write_stages(&at(&moved, true), terms.rows.as_mut().unwrap())
+        .unwrap();
+    assert_eq!(kept(&terms), [false; KEEP_N]);
+}
+
+#[test]
+fn near_pairs_and_moving_obstacles_are_linearised_every_cycle() {
+    let x0: Vec<f64> = KEEP_Q.iter().flat_map(|&v| [v, 0.0]).collect();
+    let plan = keeping_plan(0, 0.0);
+    let at = keeping_point(&x0, &plan, true);
+    // A margin that makes every pair near: nothing is kept.
+    let Some((mut provider, _, mut terms)) = keeping_provider(10.0) else {
+        return;
+    };
+    for _ in 0..3 {
+        poison(&mut terms);
+        provider.update(&at, &mut terms).unwrap();
+        assert_eq!(kept(&terms), [false; KEEP_N]);
+    }
+    // A moving ball: its rows are for their stage's time, so nothing is kept either.
+    let Some((mut provider, _, mut terms)) = keeping_provider(0.005) else {
+        return;
+    };
+    let ball = *provider.linearizer().scene().obstacles()[0].shape();
+    provider
+        .linearizer_mut()
+        .scene_mut()
+        .set_obstacle_motion(0, ball, Vector3::new(0.0, -0.1, 0.0))
+        .unwrap();
+    for _ in 0..3 {
+        poison(&mut terms);
+        provider.update(&at, &mut terms).unwrap();
+        assert_eq!(kept(&terms), [false; KEEP_N]);
+    }
+}
+
+#[test]
+fn keeping_stages_refuses_what_it_cannot_use() {
+    let Some((provider, _, _)) = keeping_provider(0.005) else {
+        return;
+    };
+    let fresh = || CollisionStageTerms::new(provider.linearizer().clone(), 0.001, 0.01).unwrap();
+    for (horizon, tolerance, margin, field) in [
+        (0, 0.01, 0.0, "horizon"),
+        (5, f64::NAN, 0.0, "tolerance"),
+        (5, -1.0, 0.0, "tolerance"),
+        (5, 0.01, -0.1, "margin"),
+        (5, 0.01, f64::INFINITY, "margin"),
+    ] {
+        match fresh().keeping_stages(horizon, tolerance, margin) {
+            Err(CollisionError::InvalidArgument { field: f, .. }) => assert_eq!(f, field),
+            other => panic!("{field}: {:?}", other.map(|_| ())),
+        }
+    }
+}
+
 #[test]
 fn the_provider_linearises_each_stage_at_its_planned_state_and_time() {
     // A ball moving along −y: the later stages see it nearer the arm.

@@ -77,7 +77,7 @@ pub use pose_task::{
 };
 pub use reference::{PoseReference, TwistReference};
 pub use rows::{CartesianRows, HalfSpace};
-pub use stage_terms::{TaskPath, TaskPathWriter, TaskPlacement, TaskStageTerms};
+pub use stage_terms::{TaskPath, TaskPathWriter, TaskPlacement, TaskStageTerms, KEEP_TOLERANCE};
 pub use workspace::{StateLayout, TaskWorkspace};
 
 // The README's example runs as a doctest too, so the crates.io page cannot drift from the API.

@@ -400,8 +400,11 @@ impl TaskStageTerms {
 }
 
 /// How far (rad or m, any entry of the state) a stage's planned state may have moved from the
-/// one it was linearised at and still keep that linearisation.
-const KEEP_TOLERANCE: f64 = 1e-2;
+/// one it was linearised at and still keep that linearisation (docs/formulation.md, "Kept
+/// stages"). Other providers that keep stages on the same schedule, such as the collision
+/// rows' (`mpc_collision::CollisionStageTerms::keeping_stages`), can use it too, so that the
+/// stages they keep are the ones kept here.
+pub const KEEP_TOLERANCE: f64 = 1e-2;
 
 fn failed(what: &'static str) -> ModelError {
     ModelError::Linearization { what }

@@ -13,11 +13,18 @@ use mpc_collision::{CollisionLinearizer, CollisionScene, CollisionStageTerms};
 use mpc_controller::ReferenceWriter;
 use mpc_task::{
     CartesianRows, FrameTask, HalfSpace, PoseReference, StateLayout, TaskPathWriter, TaskPlacement,
-    TaskStageTerms, TaskTerm,
+    TaskStageTerms, TaskTerm, KEEP_TOLERANCE,
 };
 use mpc_traits::terms::{StageTerms, StageTermsStack};
 use nalgebra::{UnitQuaternion, Vector3};
 use std::f64::consts::PI;
+
+/// How much farther than the safety distance (m) every pair of a stage must have been, where
+/// its collision rows were linearised, for the stage to keep them between the prediction
+/// model's sweeps (`CollisionStageTerms::keeping_stages`, on the task outputs' schedule and
+/// tolerance): rows near their bound are linearised every cycle (kept there, the active set
+/// changes from cycle to cycle: docs/benchmarks.md, "Task space").
+const KEEP_MARGIN: f64 = 0.005;
 
 /// A task error, named by its `sim.task` field.
 pub(crate) fn task_error(field: &str, message: impl std::fmt::Display) -> SimError {
@@ -345,6 +352,7 @@ pub fn task_attachments(scenario: &Scenario) -> Result<Attachments, SimError> {
             .map_err(|e| task_error("obstacle", e))?;
         let period = 1.0 / scenario.update_rate;
         let collision = CollisionStageTerms::new(linearizer, period, config.dt)
+            .and_then(|c| c.keeping_stages(horizon, KEEP_TOLERANCE, KEEP_MARGIN))
             .map_err(|e| task_error("obstacle", e))?;
         stack.push(Box::new(collision));
     }
@@ -378,6 +386,7 @@ fn fold_attachments(
         .map_err(|e| task_error("self_collision", e))?;
     let period = 1.0 / scenario.update_rate;
     let collision = CollisionStageTerms::new(linearizer, period, config.dt)
+        .and_then(|c| c.keeping_stages(config.spec.horizon, KEEP_TOLERANCE, KEEP_MARGIN))
         .map_err(|e| task_error("self_collision", e))?;
     let nx = config.nx();
     let len = if config.reference_preview {
