@@ -105,11 +105,7 @@ pub unsafe extern "C" fn mpc_set_task(
             spec.frame_task(&model)
                 .map_err(|e| task_failure("mpc_set_task", e))?;
             // A task given again keeps the record of what the earlier one wrote.
-            let mut task = lock(&h.task);
-            match task.as_mut() {
-                Some(t) => t.replace_spec(spec),
-                None => *task = Some(ControllerTask::new(spec)),
-            }
+            ControllerTask::set_in(&mut lock(&h.task), spec);
             Ok(())
         })
     }

@@ -143,6 +143,16 @@ impl ControllerTask {
         self.live = None;
     }
 
+    /// A front end's `set_task`: gives `spec` to the task in `slot` with
+    /// [`replace_spec`](Self::replace_spec) (its record kept), or puts a
+    /// [`new`](Self::new) one there. `O(1)`, no allocation.
+    pub fn set_in(slot: &mut Option<Self>, spec: PoseTaskSpec) {
+        match slot.as_mut() {
+            Some(t) => t.replace_spec(spec),
+            None => *slot = Some(Self::new(spec)),
+        }
+    }
+
     /// The parameter values to write on a controller whose parameters `current` reads, for
     /// `model` (the state is its `2·dof` interleaved positions and velocities). Drops the
     /// writer of an earlier build. Refuses (naming the parameter, [`TaskError::Parameter`])

@@ -75,12 +75,19 @@ fn a_replaced_spec_still_knows_the_values_written_for_the_earlier_one() {
         .parameters(&model, |n| params.get(n).cloned())
         .unwrap_err();
     assert!(matches!(e, TaskError::Parameter { .. }), "{e}");
-    task.replace_spec(other);
+    // The front ends' set_task: the task in the slot gets the new spec, its record kept.
+    let mut slot = Some(task);
+    ControllerTask::set_in(&mut slot, other.clone());
+    let mut task = slot.unwrap();
     let wanted = task.parameters(&model, |n| params.get(n).cloned()).unwrap();
     assert_eq!(
         wanted.values[1].1,
         ParamValue::DoubleArray(vec![1.0, 1.0, 1.0, 1e2, 1e2, 1e2])
     );
+    // An empty slot gets a new task.
+    let mut empty = None;
+    ControllerTask::set_in(&mut empty, other);
+    assert!(empty.is_some_and(|mut t| t.live().is_none()));
 }
 
 #[test]

@@ -493,10 +493,7 @@ impl Controller {
             };
             task::check_spec(&spec, &task::robot(urdf)?)?;
             // A task given again keeps the record of what the earlier one wrote.
-            match inner.task.as_mut() {
-                Some(t) => t.replace_spec(spec),
-                None => inner.task = Some(ControllerTask::new(spec)),
-            }
+            ControllerTask::set_in(&mut inner.task, spec);
             Ok(())
         })
     }
