@@ -160,15 +160,20 @@ fn a_receding_wall_is_met_in_every_cycle_while_the_arm_presses_on_it() {
     assert!(ran > 0);
 }
 
+/// The first QP backend compiled in (not the structured solver), if any.
+fn first_qp_backend() -> Option<&'static str> {
+    backends::available()
+        .into_iter()
+        .map(|k| k.name())
+        .find(|&name| name != "riccati")
+}
+
 #[test]
 fn configurations_that_cannot_take_new_values_are_refused_by_name() {
-    let Some(qp) = backends::available()
-        .into_iter()
-        .find(|k| k.name() != "riccati")
-    else {
+    let Some(qp) = first_qp_backend() else {
         return; // a riccati-only build: nothing refuses
     };
-    let mut c = controller(qp.name(), "condensed", Box::new(Wall { cycle: 0 }));
+    let mut c = controller(qp, "condensed", Box::new(Wall { cycle: 0 }));
     match c.on_configure() {
         Err(ControllerError::Config(e)) => assert_eq!(e.field, "formulation", "{e}"),
         other => panic!("expected a refusal naming formulation, got {other:?}"),
@@ -240,13 +245,10 @@ impl mpc_traits::model::Linearizer for Fixed {
 
 #[test]
 fn a_configure_refused_for_the_provider_keeps_the_linearizer() {
-    let Some(qp) = backends::available()
-        .into_iter()
-        .find(|k| k.name() != "riccati")
-    else {
+    let Some(qp) = first_qp_backend() else {
         return; // a riccati-only build: nothing refuses
     };
-    let mut c = controller(qp.name(), "condensed", Box::new(Wall { cycle: 0 }));
+    let mut c = controller(qp, "condensed", Box::new(Wall { cycle: 0 }));
     c.set_parameter("prediction_model", ParamValue::String("at_state".into()))
         .unwrap();
     c.set_linearizer(Box::new(Fixed)).unwrap();
