@@ -267,25 +267,17 @@ pub unsafe extern "C" fn mpc_on_activate(
             } else {
                 Some(doubles(command, command_len, "command is null")?)
             };
-            // The task's pose at x first: `along_plan` solves its first plan in on_activate.
-            // Only from inactive: an activation refused for its state must not replace the
-            // pose an active controller tracks.
+            // The task's pose at x first (only from inactive): mpc-robot's rule.
             let mut task = crate::handle::lock_task(&h.task);
-            let inactive = h.controller.state() == mpc_controller::LifecycleState::Inactive;
-            if let Some(live) = task
-                .as_mut()
-                .and_then(mpc_task::ControllerTask::live)
-                .filter(|_| inactive)
-            {
-                live.hold_pose_of(x).map_err(|e| {
-                    Failure::text(
+            mpc_robot::activate_with_task(&mut h.controller, task.as_mut(), x, u).map_err(|e| {
+                match e {
+                    mpc_robot::SetupError::Controller(e) => Failure::from(e),
+                    e => Failure::text(
                         MpcStatus::InvalidArgument,
                         format!("state (the task frame's pose): {e}"),
-                    )
-                })?;
-            }
-            drop(task);
-            Ok(h.controller.on_activate(x, u)?)
+                    ),
+                }
+            })
         })
     }
 }

@@ -6,7 +6,9 @@
 //! `prediction_model: at_state | along_plan` the URDF's allocation-free linearizer — and, for
 //! a tool pose to track, [`give_task`] — the pose task's output-cost parameters and its
 //! stage-terms provider. Both run before `on_configure`, allocate (setup time) and leave the
-//! controller unconfigured; the rule is the same whichever front end calls them.
+//! controller unconfigured; the rule is the same whichever front end calls them. At
+//! activation, [`activate_with_task`] holds the task frame's pose at the activation state
+//! before the controller's `on_activate` plans its first cycle.
 //!
 //! ```
 //! use mpc_controller::MpcController;
@@ -31,6 +33,16 @@
 //! mpc_robot::give_task(&mut c, &mut task, robot, &source.linearize_at).unwrap();
 //! c.on_configure().unwrap();
 //! assert!(task.live().is_some());
+//!
+//! // Activation holds the tool where it is at this state, then plans the first cycle.
+//! let x = [0.3, 0.0, -0.4, 0.0];
+//! mpc_robot::activate_with_task(&mut c, Some(&mut task), &x, None).unwrap();
+//! assert_eq!(c.state(), mpc_controller::LifecycleState::Active);
+//! // Inactive again: a state of the wrong length is refused naming it, before the
+//! // controller sees it.
+//! c.on_deactivate().unwrap();
+//! let e = mpc_robot::activate_with_task(&mut c, Some(&mut task), &x[..2], None).unwrap_err();
+//! assert!(e.to_string().contains("x0"), "{e}");
 //! ```
 //!
 //! ## Dependencies
@@ -44,7 +56,7 @@
 use model_urdf::{
     urdf_prediction_model, urdf_time_varying_model, RigidBodyModel, UrdfModelError, UrdfModelSource,
 };
-use mpc_controller::{ControllerError, MpcController};
+use mpc_controller::{ControllerError, LifecycleState, MpcController};
 use mpc_task::{ControllerTask, TaskError};
 
 /// Why a URDF model or a task could not be given to the controller.
@@ -115,5 +127,27 @@ pub fn give_task(
     }
     let provider = task.build(model, wanted.horizon, linearize_at)?;
     c.set_stage_terms(Box::new(provider))?;
+    Ok(())
+}
+
+/// Activates `c` at the state `x` (with the last command `u`, if given), the pose task's frame
+/// held first at its pose in `x` at every stage: `along_plan` solves its first plan inside
+/// `on_activate`, and that plan must track where the tool is. The pose is held only from
+/// `Inactive`, so an activation the controller refuses for its lifecycle state leaves the pose
+/// an active controller tracks alone; `task` `None` or not built (before configure) holds
+/// nothing. Refuses ([`SetupError::Task`], naming `x0` or `q`) a state of the wrong length or
+/// with a non-finite position, before `on_activate` runs, and ([`SetupError::Controller`]) what
+/// `on_activate` refuses. Allocates (setup time); costs one forward kinematics and `on_activate`.
+pub fn activate_with_task(
+    c: &mut MpcController,
+    task: Option<&mut ControllerTask>,
+    x: &[f64],
+    u: Option<&[f64]>,
+) -> Result<(), SetupError> {
+    let inactive = c.state() == LifecycleState::Inactive;
+    if let Some(live) = task.and_then(ControllerTask::live).filter(|_| inactive) {
+        live.hold_pose_of(x)?;
+    }
+    c.on_activate(x, u)?;
     Ok(())
 }

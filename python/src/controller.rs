@@ -620,15 +620,14 @@ impl Controller {
             require_configured(&inner.controller, "activate")?;
             let x0 = vector(x0, "x0", Some(nx))?;
             let u = u.map(|u| vector(u, "u", Some(nu))).transpose()?;
-            // The task's pose at x0 first: `along_plan` solves its first plan in on_activate.
-            if let Some(live) = inner.task.as_mut().and_then(ControllerTask::live) {
-                live.hold_pose_of(&x0)
-                    .map_err(|e| PyValueError::new_err(format!("the task frame's pose: {e}")))?;
-            }
-            inner
-                .controller
-                .on_activate(&x0, u.as_deref())
-                .map_err(|e| controller_error(py, e))
+            // The task's pose at x0 first (only from inactive): mpc-robot's rule.
+            let task = inner.task.as_mut();
+            mpc_robot::activate_with_task(&mut inner.controller, task, &x0, u.as_deref()).map_err(
+                |e| match e {
+                    mpc_robot::SetupError::Controller(e) => controller_error(py, e),
+                    e => PyValueError::new_err(format!("the task frame's pose: {e}")),
+                },
+            )
         })
     }
 
