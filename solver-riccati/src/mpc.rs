@@ -463,7 +463,8 @@ fn general_blocks(
     let Some(c) = costs else {
         return;
     };
-    for k in 0..h {
+    // The stages the last refill left alone keep the blocks written for them before.
+    for k in (0..h).filter(|&k| c.changed()[k]) {
         let st = c.stage(k);
         let w = &mut blocks[(k + 1) * n * n..(k + 2) * n * n];
         for i in 0..nx {
@@ -540,9 +541,12 @@ impl RiccatiMpc {
             (&mut self.s_full_blocks, &mut self.cost_blocks),
         );
         let (sf, w) = (nonempty(&self.s_full_blocks), nonempty(&self.cost_blocks));
-        let changed = self.lqr.update_blocks(sf, w);
+        // Both copies of the recursion hold every block written so far: only the stages the
+        // refill rewrote can differ.
+        let stages = self.costs.as_ref().map(StageCosts::changed);
+        let changed = self.lqr.update_blocks(sf, w, stages);
         if let Some(next) = self.next.as_mut() {
-            next.update_blocks(sf, w);
+            next.update_blocks(sf, w, stages);
         }
         self.blocks_change = changed.is_some();
         self.lqr.factor().map_err(|e| not_pd(e.stage))

@@ -273,30 +273,43 @@ impl Riccati {
     /// Replaces the values of the dense blocks set by [`Self::set_blocks`] (the same ones
     /// present, the same lengths) and marks the factorisation stale from the highest stage
     /// whose block differs bitwise (`W_k` enters stage `k`'s factorisation, `W_N` and `S̄_{N−1}`
-    /// the last). Returns that stage, `None` when nothing changed. No allocation.
+    /// the last). With `stages` (one flag per stage), the output cost's blocks of a stage
+    /// whose flag is false are taken to be the ones held already and not compared. Returns
+    /// that stage, `None` when nothing changed. No allocation.
     pub(crate) fn update_blocks(
         &mut self,
         s_full: Option<&[f64]>,
         blocks: Option<&[f64]>,
+        stages: Option<&[bool]>,
     ) -> Option<usize> {
         let (nu, h) = (self.nu, self.horizon);
         let n = self.nx + nu;
         let mut changed = None;
-        let mut copy =
-            |into: &mut [f64], from: &[f64], per: usize, stage_of: &dyn Fn(usize) -> usize| {
-                for (level, (d, s)) in into.chunks_mut(per).zip(from.chunks(per)).enumerate() {
-                    if d.iter().zip(s).any(|(a, b)| a.to_bits() != b.to_bits()) {
-                        d.copy_from_slice(s);
-                        changed = changed.max(Some(stage_of(level)));
-                    }
+        let mut copy = |into: &mut [f64],
+                        from: &[f64],
+                        per: usize,
+                        stage_of: &dyn Fn(usize) -> usize,
+                        skip: &dyn Fn(usize) -> bool| {
+            for (level, (d, s)) in into.chunks_mut(per).zip(from.chunks(per)).enumerate() {
+                if skip(level) {
+                    continue;
                 }
-            };
+                if d.iter().zip(s).any(|(a, b)| a.to_bits() != b.to_bits()) {
+                    d.copy_from_slice(s);
+                    changed = changed.max(Some(stage_of(level)));
+                }
+            }
+        };
         if let Some(sf) = s_full.filter(|_| !self.s_full.is_empty()) {
-            copy(&mut self.s_full, sf, nu * nu, &|k| k);
+            copy(&mut self.s_full, sf, nu * nu, &|k| k, &|_| false);
         }
         if let Some(w) = blocks.filter(|_| !self.blocks.is_empty()) {
-            // Level 0 is unused; level N enters P_N, factored with stage N − 1.
-            copy(&mut self.blocks, w, n * n, &|level| level.min(h - 1));
+            // Level 0 is unused; level N enters P_N, factored with stage N − 1. Level `l` holds
+            // stage `l − 1`'s output cost.
+            let kept = |level: usize| {
+                stages.is_some_and(|s| level == 0 || s.get(level - 1).is_some_and(|&c| !c))
+            };
+            copy(&mut self.blocks, w, n * n, &|level| level.min(h - 1), &kept);
         }
         self.dirty = self.dirty.max(changed);
         changed

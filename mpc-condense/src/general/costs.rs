@@ -98,6 +98,8 @@ pub struct StageCosts {
     stages: Vec<StageCost>,
     /// Per stage, the values its blocks were last computed from (`NaN` scale: never).
     inputs: Vec<StageInputs>,
+    /// Per stage, whether the last refill rewrote its blocks.
+    changed: Vec<bool>,
     scratch: Scratch,
 }
 
@@ -126,6 +128,7 @@ impl StageCosts {
         let mut costs = Self {
             stages: vec![StageCost::zeros(nx, nu, nr); n],
             inputs,
+            changed: vec![true; n],
             scratch: Scratch {
                 cw: DMatrix::zeros(nx, ny),
                 dw: DMatrix::zeros(nu, ny),
@@ -147,7 +150,8 @@ impl StageCosts {
         let n = self.stages.len();
         for k in 0..n {
             let (last, scale) = (k + 1 == n, grid.stage_scale(k));
-            if self.inputs[k].holds(output, k, last, scale) {
+            self.changed[k] = !self.inputs[k].holds(output, k, last, scale);
+            if !self.changed[k] {
                 continue;
             }
             self.inputs[k].take(output, k, last, scale);
@@ -164,6 +168,12 @@ impl StageCosts {
                 }
             }
         }
+    }
+
+    /// Per stage, whether the last [`refill`](Self::refill) (or [`new`](Self::new), every
+    /// stage) rewrote its blocks: a consumer that copied them before copies these alone.
+    pub fn changed(&self) -> &[bool] {
+        &self.changed
     }
 
     /// The blocks of stage `k`. Panics if `k ≥ N`.
