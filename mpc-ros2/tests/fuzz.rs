@@ -235,8 +235,8 @@ fn random_and_truncated_payloads_are_dropped_and_valid_traffic_is_not_lost() {
     );
     // The cycle held: ticks at the rate (100 Hz) within 10 %, next to no overrun. An overrun is
     // a late tick, which the scheduler of a loaded 2-core CI machine causes whatever the node
-    // does (3 of 395 seen there): the flood must not starve the control thread, so at most 2 %
-    // of the ticks may be late rather than a fixed count.
+    // does: the flood must not starve the control thread, so at most 2 % of the ticks may be
+    // late rather than a fixed count.
     let expected = elapsed.as_secs_f64() / node.period().as_secs_f64();
     let ticks = (after.ticks - before.ticks) as f64;
     assert!(

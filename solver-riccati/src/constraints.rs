@@ -503,9 +503,10 @@ impl Constraints<MpcSpec> {
     }
 }
 
-/// `a · b`, summed in order (the order `dot_row` sums a column-major row in).
+/// `a · b` over the common length, summed in order (the order `dot_row` sums a column-major
+/// row in).
 #[inline]
-fn dot(a: &[f64], b: &[f64]) -> f64 {
+pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 

@@ -26,7 +26,7 @@
 //! other geometry) instead of dropping it. The `N·n_soft` slack bounds, almost all active,
 //! thus never enter the factor, whose size is the number of *rows* in `W`.
 
-use crate::constraints::Constraints;
+use crate::constraints::{dot, Constraints};
 use crate::riccati::{Riccati, SolveData, Trajectory};
 use mpc_traits::mpc::MpcSpec;
 use mpc_traits::solver::SolverStatus;
@@ -365,7 +365,6 @@ impl Engine {
             start: Some((&self.x0, &self.u_prev)),
             affine: true,
             last: usize::MAX,
-            until: usize::MAX,
         };
         lqr.solve(&data, &mut self.unc);
     }
@@ -421,7 +420,6 @@ impl Engine {
             start: Some((&self.x0, &self.u_prev)),
             affine: true,
             last: usize::MAX,
-            until: usize::MAX,
         };
         lqr.solve(&data, &mut self.z);
         self.eps.fill(0.0);
@@ -695,17 +693,10 @@ impl Engine {
             start: None,
             affine: false,
             last: cons.stage_of(j),
-            until: usize::MAX,
         };
         let mut v = Trajectory::new(cons.nx, cons.nu, cons.horizon);
         lqr.solve(&data, &mut v);
         let by_response = -cons.value(i, &v.u, &v.x, &self.zero_e);
         (by_halves, by_response)
     }
-}
-
-/// `aᵀb` over the common length, summed in order.
-#[inline]
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }

@@ -124,9 +124,6 @@ pub(crate) struct SolveData<'a> {
     /// The last stage `s` whose linear terms may be non-zero: `r_k = 0` for `k > s` and
     /// `q_k = 0` for `k > s + 1` (`N − 1` for a full solve).
     pub(crate) last: usize,
-    /// The forward sweep stops after stage `until − 1` (`N` for a full solve): later inputs
-    /// and states are left as they were.
-    pub(crate) until: usize,
 }
 
 /// Inputs `u₀ … u_{N−1}` and states `x₁ … x_N` of a solve.
@@ -545,7 +542,7 @@ impl Riccati {
             None => self.xt.fill(0.0),
         }
         let affine = data.affine && self.affine;
-        for k in 0..data.until.min(h) {
+        for k in 0..h {
             let kk = &self.k[k * nu * n..(k + 1) * nu * n];
             let uk = &mut out.u[k * nu..(k + 1) * nu];
             for i in 0..nu {
@@ -593,7 +590,6 @@ impl Riccati {
             start: None,
             affine: false,
             last,
-            until: 0,
         };
         for k in (0..=last).rev() {
             self.backward_stage(k, &data, Some(&mut w[k * nu..(k + 1) * nu]));
